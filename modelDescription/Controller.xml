@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Controller"
-  guid="{8f2c5a91-4d7e-4b3a-a6c1-5e9d0b7f3c14}"
+  guid="{36a26112-acb1-41e2-a647-7c6693835164}"
   description="Vehicle controller of the thesis: driver PI (2.3.1, eqs. 2.1-2.3) on a drive cycle, the CVT ratio from the engine optimal operating line (2.3.7), the control strategies of chapter 3 (conventional 3.2, parallel excluding 3.3.1 and mixed 3.3.2, series one-point 3.4) and the drive-shaft oscillation regulation of 3.5.2 (eq. 3.2). A sampled controller: no direct feedthrough"
   author="hev-fmu developers"
   version="0.1.0"
@@ -55,7 +55,7 @@
 
   <ModelVariables>
     <!-- 1 --><ScalarVariable name="strategy" valueReference="0" causality="parameter" variability="fixed"
-      description="Control strategy (thesis chapter 3): conventional (the 2.3 L reference car with the step gearbox, 3.2), excluding (parallel: EM alone below v_em_limit, ICE above, 3.3.1), mixed (parallel: excluding at low speed, EM assist at accelerations, 3.3.2), series (one-point strategy, 3.4), ecms (parallel, online: the P_ice/P_em split of an ECMS with SOC feedback, parameters ecms_s0, ecms_k_p), mpc (parallel, online: receding-horizon MPC over the known cycle ahead, mpc_horizon, re-solved every split_period). An unknown name is an error at initialization">
+      description="Control strategy (thesis chapter 3): conventional (the 2.3 L reference car with the step gearbox, 3.2), excluding (parallel: EM alone below v_em_limit, ICE above, 3.3.1), mixed (parallel: excluding at low speed, EM assist at accelerations, 3.3.2), series (one-point strategy, 3.4), ecms (parallel, online: the P_ice/P_em split of an ECMS with SOC feedback, parameters ecms_s0, ecms_k_p), mpc (parallel, online: receding-horizon MPC over the known cycle ahead, mpc_horizon, re-solved every split_period), replay (parallel, open loop: the split of the file split_schedule replayed against time, thesis 4.4.4). An unknown name is an error at initialization">
       <String start="excluding"/></ScalarVariable>
     <!-- 2 --><ScalarVariable name="cycle" valueReference="1" causality="parameter" variability="fixed"
       description="Drive cycle of the driver model (2.3.1): the name of a cycle shipped in the resources folder (NEDC, US06, UDDS, FTP75, HWFET, WLTC3b, from the project cycles/ folder; their sources in resources/SOURCES.md), or the absolute path of a CSV file with the header time_s,speed_kmh (linear between the points, held after the end). A malformed file is an error at initialization naming the file and the line">
@@ -302,6 +302,9 @@
       description="Online strategies: the EM power of the held split (eq. 4.1; negative: charging or regenerating)"><Real unit="W"/></ScalarVariable>
     <!-- 91 --><ScalarVariable name="split_solve_time" valueReference="219" causality="output" variability="discrete"
       description="Online strategies: wall-clock time of the last policy evaluation (MPC: the solve time of the convex program)"><Real unit="s"/></ScalarVariable>
+    <!-- 92 --><ScalarVariable name="split_schedule" valueReference="54" causality="parameter" variability="fixed"
+      description="Strategy replay: the absolute path of a power-split schedule CSV (time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC, equally spaced from 0, as hev-optimize writes its optimal splits), replayed open loop against time from the cycle's start as in thesis 4.4.4 (the ICE delivers the scheduled power, the EM its share of the driver's demand). Unused by the other strategies; a missing or malformed file is an error at initialization naming the file and the line">
+      <String start=""/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>

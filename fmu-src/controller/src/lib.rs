@@ -5,7 +5,7 @@
 //! resources folder, or a user's CSV file).
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
-use hev_optimize::online::{Kind, OnlinePolicy};
+use hev_optimize::online::{Kind, OnlinePolicy, SchedulePolicy};
 use hev_physics::controller::{Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy};
 use std::sync::Arc;
 use hev_physics::cycle::DriveCycle;
@@ -22,6 +22,8 @@ pub struct ControllerFmu {
     p: ControllerParameters,
     strategy: String,
     cycle: String,
+    /// Strategy replay: the path of the split schedule.
+    split_schedule: String,
     resources: Option<PathBuf>,
     m: Measurements,
     ctl: Controller,
@@ -74,12 +76,26 @@ impl ControllerFmu {
     /// Builds the online policy if the strategy needs one and it is missing.
     fn ensure_policy(&mut self) -> Result<(), String> {
         if self.ctl.strategy.uses_policy() && self.policy.is_none() {
-            let kind = match self.ctl.strategy {
-                Strategy::Mpc => Kind::Mpc { horizon: (self.p.mpc_horizon.round() as usize).max(1) },
-                _ => Kind::Ecms { s0: self.p.ecms_s0, k_p: self.p.ecms_k_p },
+            let t0 = self.ctl.demand.cycle.start_time();
+            let policy: Arc<dyn PowerSplitPolicy> = match self.ctl.strategy {
+                Strategy::Replay => {
+                    let name = self.split_schedule.trim();
+                    if name.is_empty() || !Path::new(name).is_absolute() {
+                        return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
+                    }
+                    let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
+                    Arc::new(SchedulePolicy::from_csv(&text, name, t0)?)
+                }
+                Strategy::Mpc => {
+                    let kind = Kind::Mpc { horizon: (self.p.mpc_horizon.round() as usize).max(1) };
+                    Arc::new(OnlinePolicy::new(kind, &self.ctl.demand.cycle, self.p.soc_target)?)
+                }
+                _ => {
+                    let kind = Kind::Ecms { s0: self.p.ecms_s0, k_p: self.p.ecms_k_p };
+                    Arc::new(OnlinePolicy::new(kind, &self.ctl.demand.cycle, self.p.soc_target)?)
+                }
             };
-            let policy = OnlinePolicy::new(kind, &self.ctl.demand.cycle, self.p.soc_target)?;
-            self.policy = Some(Arc::new(policy));
+            self.policy = Some(policy);
         }
         Ok(())
     }
@@ -102,6 +118,7 @@ impl Model for ControllerFmu {
             p: ControllerParameters::default(),
             strategy: String::new(),
             cycle: String::new(),
+            split_schedule: String::new(),
             resources: resources.map(Path::to_path_buf),
             m: Measurements::default(),
             ctl: placeholder()?,
@@ -305,6 +322,7 @@ impl Model for ControllerFmu {
         match r {
             vr::STRATEGY => Some(self.strategy.as_str()),
             vr::CYCLE => Some(self.cycle.as_str()),
+            vr::SPLIT_SCHEDULE => Some(self.split_schedule.as_str()),
             _ => None,
         }
     }
@@ -313,6 +331,10 @@ impl Model for ControllerFmu {
         match r {
             vr::STRATEGY => self.strategy = x.to_owned(),
             vr::CYCLE => self.cycle = x.to_owned(),
+            vr::SPLIT_SCHEDULE => {
+                self.split_schedule = x.to_owned();
+                self.policy = None; // read again at initialization
+            }
             _ => return false,
         }
         true

@@ -5,6 +5,7 @@
 //! FMU file (or the instance), the call and the simulation time, with the messages the FMU
 //! logged.
 
+pub mod chapter4;
 pub mod cosim;
 pub mod monolithic;
 pub mod plot;

@@ -139,13 +139,17 @@ enum Command {
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
     },
-    /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures) or shaft
-    /// (the drive-shaft oscillation experiment of Fig. 3.24).
+    /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures), chapter4
+    /// (Table 4.2, all strategies, the 4.4.4 validation), shaft (Fig. 3.24) or convergence.
     Reproduce {
-        /// chapter3, chapter4 (Table 4.2), shaft or convergence (co-simulation vs the monolithic reference).
+        /// chapter3, chapter4 (Table 4.2, all strategies against the DP optimum, the 4.4.4
+        /// validation), shaft or convergence (co-simulation vs the monolithic reference).
         experiment: String,
         #[arg(long)]
         out: PathBuf,
+        /// chapter4: the cycles of the all-strategies table (shipped names, comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = hev_master::chapter4::CYCLES.map(String::from))]
+        cycles: Vec<String>,
         #[command(flatten)]
         sim: SimArgs,
     },
@@ -261,11 +265,11 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
-        Command::Reproduce { experiment, out, sim } => match experiment.as_str() {
+        Command::Reproduce { experiment, out, cycles, sim } => match experiment.as_str() {
             "chapter3" => reproduce::chapter3(&sim.options(), &out, &mut |label, f| run_with_bar(label, f)),
             "shaft" => reproduce::shaft(&sim.options(), &out, &mut |label, f| run_with_bar(label, f)),
             "convergence" => reproduce::convergence(&sim.options(), &out, &mut |label, f| run_with_bar(label, f)),
-            "chapter4" => reproduce::chapter4(&sim.options(), &out),
+            "chapter4" => hev_master::chapter4::run(&sim.options(), &out, &cycles, &mut |label, f| run_with_bar(label, f)),
             other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
         },
     }

@@ -230,38 +230,6 @@ pub fn convergence(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -
     Ok(())
 }
 
-/// Table 4.2 of the thesis (the predictive optimization on NEDC, the cycle split into intervals
-/// of PH seconds, SOC start = end = 0.6 in each), solved with `hev_optimize` at the full 1 s
-/// sample time, beside the thesis's numbers; CSVs of Fig. 4.3 and of the splits (Figs 4.4–4.8).
-pub fn chapter4(opts: &SimOptions, out: &Path) -> Result<(), String> {
-    use hev_optimize::linear::{THESIS_TABLE_4_2, table_4_2, write_table_csvs};
-    use hev_optimize::model::{LinearProblem, PowerDemand, Vehicle};
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let cycle = study::load_cycle(&opts.fmu_dir, "NEDC")?;
-    let vehicle = Vehicle::default();
-    let demand = PowerDemand::from_cycle(&cycle, &vehicle, 1.0)?;
-    let pb = LinearProblem::thesis(&demand);
-    let rows = table_4_2(&pb, &demand)?;
-    write_table_csvs(&rows, out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut t = String::from("Table 4.2: optimal fuel consumption vs prediction horizon, NEDC, 1 s samples, linear fuel model (4.7)\n\n| PH [s] | FC [l/10 km] | I [%] | thesis FC | thesis I [%] | solve time [ms] |\n|---|---|---|---|---|---|\n");
-    for r in &rows {
-        let th = THESIS_TABLE_4_2.iter().find(|x| x.0 == r.ph_label);
-        let _ = writeln!(
-            t,
-            "| {} | {:.4} | {:.2} | {} | {} | {:.1} |",
-            r.ph_label,
-            r.fc_l_per_10km,
-            r.improvement_pct,
-            th.map_or("".into(), |x| format!("{:.3}", x.1)),
-            th.map_or("".into(), |x| format!("{:.1}", x.2)),
-            r.solve_seconds * 1e3
-        );
-    }
-    write_atomic(&out.join("table_4_2.md"), &t)?;
-    print!("{t}");
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -298,7 +298,7 @@ impl VehicleConfig {
         }
         if self.topology == Topology::Parallel {
             r.push("controller.G_ice".into());
-            if matches!(self.strategy.trim().to_ascii_lowercase().as_str(), "ecms" | "mpc") {
+            if hev_physics::controller::Strategy::from_name(&self.strategy).is_ok_and(|s| s.uses_policy()) {
                 // the online policy's split and its solve time (issue 5)
                 r.extend(["controller.P_demand", "controller.P_ice_split", "controller.P_em_split", "controller.split_solve_time"].iter().map(|s| s.to_string()));
             }

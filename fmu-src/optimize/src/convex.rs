@@ -189,6 +189,11 @@ impl AccurateModel {
         self.current(self.terminal_power(p_em)).map_or(f64::INFINITY, |i| self.u * i)
     }
 
+    /// The most propulsion power the ICE and the EM give together [W].
+    pub fn max_propulsion_power(&self) -> f64 {
+        self.p_ice_max + self.em_range().1
+    }
+
     /// The EM power range the current limits allow.
     pub fn em_range(&self) -> (f64, f64) {
         let pt_max = self.u * self.i_discharge_max - self.r_discharge * self.i_discharge_max.powi(2);

@@ -84,6 +84,22 @@ impl PowerDemand {
         PowerDemand { ts: self.ts, p_prop: self.p_prop[a..b].to_vec(), distance: v_mean.iter().sum::<f64>() * self.ts, v_mean }
     }
 
+    /// The demand limited to `p_max` [W], the most the powertrain can deliver (US06 asks more
+    /// of the 1.15 L parallel car than its ICE and EM together give): the clipped demand, the
+    /// number of samples clipped and the propulsion energy not delivered [J].
+    pub fn clipped(&self, p_max: f64) -> (PowerDemand, usize, f64) {
+        let mut d = self.clone();
+        let (mut n, mut e) = (0, 0.0);
+        for p in &mut d.p_prop {
+            if *p > p_max {
+                n += 1;
+                e += (*p - p_max) * self.ts;
+                *p = p_max;
+            }
+        }
+        (d, n, e)
+    }
+
     pub fn len(&self) -> usize {
         self.p_prop.len()
     }
@@ -206,5 +222,123 @@ impl Split {
             writeln!(w, "{},,,,,{:.6}", self.p_prop.len() as f64 * self.ts, s)?;
         }
         Ok(())
+    }
+
+    /// Reads what [`Split::write_csv`] writes (a split schedule, e.g. for the Controller's
+    /// `replay` strategy). The rows must start at time 0 and be equally spaced; the last row may
+    /// hold the final SOC only. The fuel is not in the file: it is 0. Errors name
+    /// `origin:line`.
+    pub fn from_csv(text: &str, origin: &str) -> Result<Split, String> {
+        const HEADER: [&str; 6] = ["time_s", "P_prop_kW", "P_ice_kW", "P_em_kW", "P_brake_kW", "SOC"];
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) = lines.next().ok_or_else(|| format!("{origin}: empty file, expected the header {}", HEADER.join(",")))?;
+        let names: Vec<&str> = header.trim_start_matches('\u{feff}').split(',').map(str::trim).collect();
+        if names != HEADER {
+            return Err(format!("{origin}:1: header '{}' is not {}", header.trim(), HEADER.join(",")));
+        }
+        let mut split = Split::default();
+        let mut times = Vec::new();
+        let mut ended = false;
+        for (i, line) in lines {
+            let at = format!("{origin}:{}", i + 1);
+            if ended {
+                return Err(format!("{at}: a row after the final SOC-only row"));
+            }
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            if cells.len() != HEADER.len() {
+                return Err(format!("{at}: {} fields, expected {}", cells.len(), HEADER.len()));
+            }
+            let num = |j: usize| -> Result<f64, String> {
+                let x: f64 = cells[j].parse().map_err(|_| format!("{at}: {} '{}' is not a number", HEADER[j], cells[j]))?;
+                if x.is_finite() { Ok(x) } else { Err(format!("{at}: {} '{}' is not finite", HEADER[j], cells[j])) }
+            };
+            times.push(num(0)?);
+            split.soc.push(num(5)?);
+            if cells[1..5].iter().all(|c| c.is_empty()) {
+                ended = true;
+                continue;
+            }
+            split.p_prop.push(num(1)? * 1e3);
+            split.p_ice.push(num(2)? * 1e3);
+            split.p_em.push(num(3)? * 1e3);
+            split.p_brake.push(num(4)? * 1e3);
+        }
+        if split.p_prop.is_empty() {
+            return Err(format!("{origin}: no split rows"));
+        }
+        if times[0] != 0.0 {
+            return Err(format!("{origin}: the first row is at {} s, expected 0", times[0]));
+        }
+        let ts = if times.len() > 1 { times[1] - times[0] } else { 1.0 };
+        if !(ts > 0.0) {
+            return Err(format!("{origin}: the rows are not in increasing time"));
+        }
+        if let Some(k) = times.iter().enumerate().position(|(k, t)| (t - k as f64 * ts).abs() > 1e-6 * ts.max(1.0) + 1e-9 * t.abs()) {
+            return Err(format!("{origin}: row {} is at {} s, expected {} s (equally spaced by {ts} s)", k + 1, times[k], k as f64 * ts));
+        }
+        if !ended {
+            // no final SOC row: the SOC after the last sample is unknown; repeat the last one
+            if let Some(&last) = split.soc.last() {
+                split.soc.push(last);
+            }
+        }
+        split.ts = ts;
+        Ok(split)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Split {
+        Split {
+            ts: 1.0,
+            p_prop: vec![10e3, -4e3, 20e3],
+            p_ice: vec![12e3, 0.0, 15e3],
+            p_em: vec![-2e3, -3e3, 5e3],
+            p_brake: vec![0.0, -1e3, 0.0],
+            soc: vec![0.6, 0.601, 0.602, 0.599],
+            fuel: 0.0,
+        }
+    }
+
+    #[test]
+    fn clipping_limits_the_demand_and_counts_what_is_lost() {
+        let d = PowerDemand { ts: 2.0, p_prop: vec![10e3, 60e3, -20e3, 75e3], v_mean: vec![1.0; 4], distance: 8.0 };
+        let (c, n, e) = d.clipped(50e3);
+        assert_eq!(c.p_prop, vec![10e3, 50e3, -20e3, 50e3]);
+        assert_eq!((n, e), (2, 2.0 * 10e3 + 2.0 * 25e3));
+        assert_eq!((c.distance, c.ts), (d.distance, d.ts));
+    }
+
+    #[test]
+    fn a_split_survives_its_csv() {
+        let s = sample();
+        let mut buf = Vec::new();
+        s.write_csv(&mut buf).unwrap();
+        let r = Split::from_csv(std::str::from_utf8(&buf).unwrap(), "s.csv").unwrap();
+        assert_eq!(r, s);
+    }
+
+    #[test]
+    fn a_malformed_schedule_is_refused_naming_the_line() {
+        let mut buf = Vec::new();
+        sample().write_csv(&mut buf).unwrap();
+        let good = String::from_utf8(buf).unwrap();
+        let bad_number = good.replacen("-4.0000", "-4.0x00", 1);
+        let e = Split::from_csv(&bad_number, "s.csv").unwrap_err();
+        assert!(e.contains("s.csv:3") && e.contains("P_prop_kW"), "{e}");
+        let e = Split::from_csv(&good.replacen("P_em_kW", "P_x", 1), "s.csv").unwrap_err();
+        assert!(e.contains("s.csv:1"), "{e}");
+        let gap = good.replacen("\n2,", "\n2.5,", 1);
+        let e = Split::from_csv(&gap, "s.csv").unwrap_err();
+        assert!(e.contains("row 3"), "{e}");
+        let e = Split::from_csv(&good.replacen("\n1,", "\n1,1,", 1), "s.csv").unwrap_err();
+        assert!(e.contains("s.csv:3") && e.contains("fields"), "{e}");
+        assert!(Split::from_csv("", "s.csv").is_err());
+        assert!(Split::from_csv("time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n", "s.csv").is_err());
+        let nan = good.replacen("12.0000", "NaN", 1);
+        assert!(Split::from_csv(&nan, "s.csv").unwrap_err().contains("not finite"));
     }
 }

@@ -9,7 +9,7 @@
 
 use crate::convex::{AccurateModel, BatteryForm};
 use crate::ecms::{ecms_split, Ecms};
-use crate::model::{PowerDemand, Vehicle};
+use crate::model::{PowerDemand, Split, Vehicle};
 use crate::mpc::mpc_step_accurate;
 use hev_physics::controller::{PolicySplit, PowerSplitPolicy};
 use hev_physics::cycle::DriveCycle;
@@ -37,8 +37,9 @@ pub struct OnlinePolicy {
 impl OnlinePolicy {
     /// The policy on `cycle` with 1 s samples.
     pub fn new(kind: Kind, cycle: &DriveCycle, soc_ref: f64) -> Result<Self, String> {
-        let demand = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?;
         let plant = AccurateModel::default_for(1.0)?;
+        // What the powertrain cannot deliver is not planned for (the driver PI falls behind).
+        let (demand, _, _) = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?.clipped(plant.max_propulsion_power());
         let mut ecms = Ecms::new(plant);
         ecms.soc_ref = soc_ref;
         if let Kind::Ecms { s0, k_p } = kind {
@@ -85,6 +86,34 @@ impl PowerSplitPolicy for OnlinePolicy {
     }
 }
 
+/// A precomputed split replayed against time (strategy `replay`, the validation of thesis
+/// 4.4.4): sample k of the schedule holds over [t0 + k T_s, t0 + (k+1) T_s]; the measured SOC is
+/// not used (open loop, as in the thesis). After the schedule's end: no power.
+#[derive(Debug, Clone)]
+pub struct SchedulePolicy {
+    pub schedule: Split,
+    /// Time of the schedule's first sample [s] (the cycle's start).
+    pub t0: f64,
+}
+
+impl SchedulePolicy {
+    /// The schedule of a [`Split::write_csv`] file; `origin` names it in errors.
+    pub fn from_csv(text: &str, origin: &str, t0: f64) -> Result<Self, String> {
+        Ok(SchedulePolicy { schedule: Split::from_csv(text, origin)?, t0 })
+    }
+}
+
+impl PowerSplitPolicy for SchedulePolicy {
+    fn split(&self, t: f64, _soc: f64) -> Result<PolicySplit, String> {
+        let k = ((t - self.t0) / self.schedule.ts + 1e-9).floor().max(0.0) as usize;
+        let s = &self.schedule;
+        Ok(match (s.p_prop.get(k), s.p_ice.get(k), s.p_em.get(k)) {
+            (Some(&p_demand), Some(&p_ice), Some(&p_em)) => PolicySplit { p_demand, p_ice, p_em, solve_seconds: 0.0 },
+            _ => PolicySplit::default(),
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +153,20 @@ mod tests {
         // near the end: the window shrinks to the remaining samples, still solvable
         assert!(pol.split(118.5, 0.6).is_ok());
         assert!(OnlinePolicy::new(Kind::Mpc { horizon: 0 }, &cycle(), 0.6).is_err());
+    }
+
+    #[test]
+    fn a_schedule_is_replayed_sample_by_sample_whatever_the_soc() {
+        let text = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,5,0,5,0,0.6\n2,20,25,-5,0,0.59\n4,-8,0,-6,-2,0.6\n6,,,,,0.61\n";
+        let pol = SchedulePolicy::from_csv(text, "s.csv", 10.0).unwrap();
+        let at = |t: f64, soc: f64| pol.split(t, soc).unwrap();
+        assert_eq!(at(10.0, 0.6), PolicySplit { p_demand: 5e3, p_ice: 0.0, p_em: 5e3, solve_seconds: 0.0 });
+        assert_eq!(at(11.99, 0.3), at(10.0, 0.9));
+        assert_eq!(at(12.0, 0.6).p_ice, 25e3);
+        assert_eq!(at(15.5, 0.6).p_em, -6e3);
+        // before the start: the first sample; after the end: nothing
+        assert_eq!(at(0.0, 0.6).p_em, 5e3);
+        assert_eq!(at(16.0, 0.6), PolicySplit::default());
+        assert!(SchedulePolicy::from_csv("time_s,speed_kmh\n0,0\n", "bad.csv", 0.0).unwrap_err().contains("bad.csv:1"));
     }
 }

@@ -49,10 +49,14 @@ pub enum Strategy {
     /// Parallel, online: receding-horizon MPC over the known cycle ahead (issue 5), from a
     /// [`PowerSplitPolicy`] plugged in by the caller.
     Mpc,
+    /// Parallel, open loop: a precomputed P_ice / P_em split replayed against time (the
+    /// validation of thesis 4.4.4: the optimizer's split applied to the dynamic vehicle), from
+    /// a [`PowerSplitPolicy`] plugged in by the caller.
+    Replay,
 }
 
 impl Strategy {
-    pub const NAMES: [&'static str; 6] = ["conventional", "excluding", "mixed", "series", "ecms", "mpc"];
+    pub const NAMES: [&'static str; 7] = ["conventional", "excluding", "mixed", "series", "ecms", "mpc", "replay"];
 
     pub fn from_name(name: &str) -> Result<Self, String> {
         match name.trim().to_ascii_lowercase().as_str() {
@@ -62,17 +66,18 @@ impl Strategy {
             "series" => Ok(Strategy::Series),
             "ecms" => Ok(Strategy::Ecms),
             "mpc" => Ok(Strategy::Mpc),
+            "replay" => Ok(Strategy::Replay),
             _ => Err(format!("strategy '{name}' is unknown; the known strategies are {}", Strategy::NAMES.join(", "))),
         }
     }
 
     pub fn is_parallel(self) -> bool {
-        matches!(self, Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc)
+        matches!(self, Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc | Strategy::Replay)
     }
 
     /// Does the strategy take its power split from a [`PowerSplitPolicy`]?
     pub fn uses_policy(self) -> bool {
-        matches!(self, Strategy::Ecms | Strategy::Mpc)
+        matches!(self, Strategy::Ecms | Strategy::Mpc | Strategy::Replay)
     }
 }
 
@@ -736,7 +741,7 @@ impl Controller {
         self.x.shaft_integral += dw * h;
         self.x.shaft_filter += (dw - self.x.shaft_filter) * (1.0 - (-h / self.p.tau_d_shaft).exp());
         match self.strategy {
-            Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc => self.advance_parallel(h, v.max(0.0), m),
+            Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc | Strategy::Replay => self.advance_parallel(h, v.max(0.0), m),
             Strategy::Series => self.advance_series(h, m),
             Strategy::Conventional => self.advance_conventional(h, t1, u, m),
         }
@@ -969,7 +974,7 @@ impl Controller {
                     Mode::Standstill
                 };
             }
-            Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc => {
+            Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc | Strategy::Replay => {
                 self.parallel_commands(&mut c, drive, brake, neutral, f_dis, f_chg, m);
             }
         }
@@ -1619,6 +1624,7 @@ mod policy_tests {
     fn new_names_are_known_and_unknown_lists_them() {
         assert_eq!(Strategy::from_name("ECMS").unwrap(), Strategy::Ecms);
         assert_eq!(Strategy::from_name("mpc").unwrap(), Strategy::Mpc);
+        assert_eq!(Strategy::from_name("Replay").unwrap(), Strategy::Replay);
         let e = Strategy::from_name("dp").unwrap_err();
         assert!(e.contains("ecms") && e.contains("mpc"), "{e}");
     }

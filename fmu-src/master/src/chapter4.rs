@@ -1,0 +1,500 @@
+//! The experiments of thesis chapter 4 and of the extensions its chapter 5 asks for (issue 5):
+//!
+//! - Table 4.2: the horizon study of the thesis's linear problem on the NEDC (hev-optimize).
+//! - The all-strategies table: the rule-based strategies of chapter 3, ECMS, MPC at several
+//!   horizons and the dynamic-programming optimum replayed, each running in the dynamic
+//!   co-simulation of the parallel vehicle, on NEDC, US06, UDDS and WLTC3b, against the DP
+//!   optimum of the quasi-static model (the lower bound on that model).
+//! - The validation of 4.4.4: an optimizer's split replayed open loop on the dynamic vehicle
+//!   (Controller strategy `replay`), its fuel and SOC trace against the prediction (Fig. 4.9).
+
+use crate::plot::{Series, panels};
+use crate::ssp::Value;
+use crate::study::{self, Results, SimOptions, Summary, write_atomic};
+use crate::vehicle::{Topology, VehicleConfig};
+use hev_optimize::convex::{AccurateModel, FuelCurve};
+use hev_optimize::dp::{self, DpGrid};
+use hev_optimize::model::{LinearProblem, PowerDemand, Split, Vehicle};
+use hev_physics::cycle::DriveCycle;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+pub use crate::reproduce::WithProgress;
+
+/// The cycles of the all-strategies table.
+pub const CYCLES: [&str; 4] = ["NEDC", "US06", "UDDS", "WLTC3b"];
+/// The MPC prediction horizons of the table [s].
+pub const MPC_HORIZONS_S: [u32; 4] = [10, 30, 60, 120];
+/// SOC at the start, and the target at the end, of every run (4.4).
+pub const SOC_REF: f64 = 0.6;
+/// The DP's SOC grid: spacing and window (the optimum stays well inside it on these cycles;
+/// the grid error at 1e-4 is below 1e-5 relative on the NEDC, hev-optimize README).
+pub const DP_GRID: DpGrid = DpGrid { delta: 1e-4, soc_lo: 0.4, soc_hi: 0.8 };
+/// The end-SOC offset of the DP runs that price a SOC deviation [-].
+const DP_SENSITIVITY: f64 = 0.01;
+
+/// The reference: the DP optimum of the quasi-static model on one cycle.
+#[derive(Debug, Clone)]
+pub struct DpReference {
+    pub split: Split,
+    /// Distance of the quasi-static cycle [m].
+    pub distance_m: f64,
+    /// Fuel of the optimum from SOC_REF back to SOC_REF [l].
+    pub fuel_l: f64,
+    /// The optimum's marginal fuel of charge dJ/dSOC_end [l per unit SOC], by central
+    /// difference of DP runs ending at SOC_REF ± 0.01: the price of a run's SOC deviation.
+    pub fuel_per_soc: f64,
+    /// Samples whose demand exceeds what ICE and EM give together, clipped to it, and the
+    /// energy not delivered [J].
+    pub clipped_samples: usize,
+    pub clipped_energy_j: f64,
+    pub seconds: f64,
+}
+
+impl DpReference {
+    pub fn l_per_10km(&self) -> f64 {
+        self.fuel_l / self.distance_m * 1e4
+    }
+
+    /// Fuel of a run corrected to zero SOC change with the optimum's marginal fuel of charge.
+    pub fn soc_corrected_fuel(&self, fuel_l: f64, soc_start: f64, soc_end: f64) -> f64 {
+        fuel_l + self.fuel_per_soc * (soc_start - soc_end)
+    }
+}
+
+/// The quasi-static model the DP optimizes: the accurate convex model's parts (the Engine's
+/// optimal operating line, battery resistance, η_em 0.9) with the engine allowed to stop —
+/// the dynamic vehicle's parallel strategies stop it too.
+pub fn dp_model() -> Result<AccurateModel, String> {
+    Ok(AccurateModel { fuel_curve: FuelCurve::Line, engine_can_stop: true, ..AccurateModel::default_for(1.0)? })
+}
+
+/// The DP optimum on `cycle` (1 s samples, the Driveline's road load).
+pub fn dp_reference(cycle: &DriveCycle) -> Result<DpReference, String> {
+    let start = std::time::Instant::now();
+    let m = dp_model()?;
+    let full = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?;
+    let (demand, clipped_samples, clipped_energy_j) = full.clipped(m.max_propulsion_power());
+    let solve = |end: f64| dp::solve(&m, &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP on {}: {e}", cycle.name));
+    let opt = solve(SOC_REF)?;
+    let up = solve(SOC_REF + DP_SENSITIVITY)?;
+    let down = solve(SOC_REF - DP_SENSITIVITY)?;
+    Ok(DpReference {
+        fuel_l: opt.split.fuel,
+        fuel_per_soc: (up.split.fuel - down.split.fuel) / (2.0 * DP_SENSITIVITY),
+        split: opt.split,
+        distance_m: demand.distance,
+        clipped_samples,
+        clipped_energy_j,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Table 4.2 of the thesis (the predictive optimization on NEDC, the cycle split into intervals
+/// of PH seconds, SOC start = end = 0.6 in each), solved with `hev_optimize` at the full 1 s
+/// sample time, beside the thesis's numbers; CSVs of Fig. 4.3 and of the splits (Figs 4.4–4.8).
+pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
+    use hev_optimize::linear::{THESIS_TABLE_4_2, table_4_2, write_table_csvs};
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let cycle = study::load_cycle(&opts.fmu_dir, "NEDC")?;
+    let vehicle = Vehicle::default();
+    let demand = PowerDemand::from_cycle(&cycle, &vehicle, 1.0)?;
+    let pb = LinearProblem::thesis(&demand);
+    let rows = table_4_2(&pb, &demand)?;
+    write_table_csvs(&rows, out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut t = String::from("Table 4.2: optimal fuel consumption vs prediction horizon, NEDC, 1 s samples, linear fuel model (4.7)\n\n| PH [s] | FC [l/10 km] | I [%] | thesis FC | thesis I [%] | solve time [ms] |\n|---|---|---|---|---|---|\n");
+    for r in &rows {
+        let th = THESIS_TABLE_4_2.iter().find(|x| x.0 == r.ph_label);
+        let _ = writeln!(
+            t,
+            "| {} | {:.4} | {:.2} | {} | {} | {:.1} |",
+            r.ph_label,
+            r.fc_l_per_10km,
+            r.improvement_pct,
+            th.map_or("".into(), |x| format!("{:.3}", x.1)),
+            th.map_or("".into(), |x| format!("{:.1}", x.2)),
+            r.solve_seconds * 1e3
+        );
+    }
+    write_atomic(&out.join("table_4_2.md"), &t)?;
+    print!("{t}");
+    Ok(())
+}
+
+/// `hev reproduce chapter4`: Table 4.2, then every strategy on `cycles` in the co-simulation
+/// with the DP reference and the 4.4.4 validation.
+pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], progress: &mut WithProgress) -> Result<(), String> {
+    table_4_2(opts, out)?;
+    println!();
+    strategies(opts, out, cycles, progress)
+}
+
+/// One co-simulated strategy.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Run {
+    /// A chapter-3 strategy (excluding, mixed) with its speed limit for the cycle.
+    Rule(&'static str),
+    Ecms,
+    Mpc(u32),
+    /// The split of a file replayed open loop (4.4.4); the label names the split.
+    Replay { label: &'static str, schedule: PathBuf },
+}
+
+impl Run {
+    pub fn label(&self) -> String {
+        match self {
+            Run::Rule(s) => (*s).to_owned(),
+            Run::Ecms => "ecms".into(),
+            Run::Mpc(n) => format!("mpc {n} s"),
+            Run::Replay { label, .. } => format!("replay {label}"),
+        }
+    }
+
+    fn dir_name(&self) -> String {
+        self.label().replace(' ', "_")
+    }
+
+    /// The vehicle of this run on `cycle` (a shipped name or a file).
+    pub fn config(&self, cycle_name: &str, cycle: &str) -> VehicleConfig {
+        let mut cfg = VehicleConfig::new(Topology::Parallel);
+        cfg.cycle = cycle.to_owned();
+        let set = |cfg: &mut VehicleConfig, p: &str, v: Value| cfg.overrides.push(("controller".into(), p.into(), v));
+        match self {
+            Run::Rule(s) => {
+                cfg.strategy = (*s).to_owned();
+                // thesis 3.3.1: the EM drives alone up to 30 km/h (52 km/h on US06)
+                let limit = if cycle_name == "US06" { 52.0 } else { 30.0 };
+                set(&mut cfg, "v_em_limit", Value::Real(limit / 3.6));
+            }
+            Run::Ecms => cfg.strategy = "ecms".into(),
+            Run::Mpc(n) => {
+                cfg.strategy = "mpc".into();
+                set(&mut cfg, "mpc_horizon", Value::Real(f64::from(*n)));
+            }
+            Run::Replay { schedule, .. } => {
+                cfg.strategy = "replay".into();
+                set(&mut cfg, "split_schedule", Value::String(schedule.display().to_string()));
+            }
+        }
+        cfg
+    }
+}
+
+/// One row of the all-strategies table.
+#[derive(Debug, Clone)]
+pub struct StrategyRow {
+    pub cycle: String,
+    pub label: String,
+    pub summary: Summary,
+    /// l/10 km with the SOC change priced at the DP's marginal fuel of charge.
+    pub corrected_l_per_10km: f64,
+    /// Policy evaluation time per call: median and maximum [s] (online policies).
+    pub policy_seconds: Option<(f64, f64)>,
+}
+
+/// The SOC and ICE power of a run against the split it replayed (4.4.4, Fig. 4.9).
+#[derive(Debug, Clone)]
+pub struct Validation {
+    pub cycle: String,
+    pub label: String,
+    pub predicted_l_per_10km: f64,
+    pub simulated_l_per_10km: f64,
+    pub predicted_soc_end: f64,
+    pub simulated_soc_end: f64,
+    /// RMS and largest |SOC_sim − SOC_pred| at the sample instants.
+    pub soc_rms: f64,
+    pub soc_max: f64,
+    /// ICE work [J]: planned (Σ P_ice T_s) and delivered (∫ max(P_ice, 0) dt).
+    pub ice_work_predicted_j: f64,
+    pub ice_work_simulated_j: f64,
+}
+
+/// Linear interpolation of the recorded `(time, value)` at `t`.
+fn at(time: &[f64], v: &[f64], t: f64) -> f64 {
+    match time.iter().position(|&x| x >= t) {
+        Some(0) => v[0],
+        Some(i) => v[i - 1] + (v[i] - v[i - 1]) * (t - time[i - 1]) / (time[i] - time[i - 1]),
+        None => v.last().copied().unwrap_or(f64::NAN),
+    }
+}
+
+/// Compares a replayed run with the split it replayed.
+pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, summary: &Summary, r: &Results) -> Result<Validation, String> {
+    let soc = r.column("battery.SOC").ok_or("the results have no battery.SOC")?;
+    let p_ice = r.column("engine.P_ice").ok_or("the results have no engine.P_ice")?;
+    let t_end = r.time.last().copied().unwrap_or(0.0);
+    let diffs: Vec<f64> = split
+        .soc
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (k as f64 * split.ts, s))
+        .filter(|(t, _)| *t <= t_end + 1e-9)
+        .map(|(t, s)| at(&r.time, &soc, t) - s)
+        .collect();
+    let soc_rms = (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len().max(1) as f64).sqrt();
+    let soc_max = diffs.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    let work: f64 = r.time.windows(2).zip(p_ice.windows(2)).map(|(t, p)| 0.5 * (p[0].max(0.0) + p[1].max(0.0)) * (t[1] - t[0])).sum();
+    Ok(Validation {
+        cycle: cycle.to_owned(),
+        label: label.to_owned(),
+        predicted_l_per_10km: split.fuel / distance_m * 1e4,
+        simulated_l_per_10km: summary.fuel_l_per_10km,
+        predicted_soc_end: split.soc.last().copied().unwrap_or(f64::NAN),
+        simulated_soc_end: summary.soc_end.unwrap_or(f64::NAN),
+        soc_rms,
+        soc_max,
+        ice_work_predicted_j: split.p_ice.iter().map(|p| p * split.ts).sum(),
+        ice_work_simulated_j: work,
+    })
+}
+
+/// Fig. 4.9: the SOC of the dynamic vehicle replaying a split against the split's own, and the
+/// planned against the delivered ICE power.
+fn plot_validation(path: &Path, title: &str, split: &Split, r: &Results) -> Result<(), String> {
+    let pred_soc: Vec<(f64, f64)> = split.soc.iter().enumerate().map(|(k, s)| (k as f64 * split.ts, *s)).collect();
+    let pred_ice: Vec<(f64, f64)> = split.p_ice.iter().enumerate().map(|(k, p)| ((k as f64 + 0.5) * split.ts, p / 1e3)).collect();
+    let col = |n: &str, s: f64| -> Vec<(f64, f64)> { r.column(n).map(|c| r.time.iter().copied().zip(c.into_iter().map(|v| v * s)).collect()).unwrap_or_default() };
+    panels(
+        path,
+        title,
+        "time [s]",
+        &[
+            ("SOC [-]", vec![Series { name: "optimizer (quasi-static)", points: pred_soc }, Series { name: "dynamic vehicle", points: col("battery.SOC", 1.0) }]),
+            ("ICE power [kW]", vec![Series { name: "planned", points: pred_ice }, Series { name: "delivered", points: col("engine.P_ice", 1e-3) }]),
+            ("speed [km/h]", vec![Series { name: "demanded", points: col("controller.v_demand", 3.6) }, Series { name: "vehicle", points: col("driveline.v_vehicle", 3.6) }]),
+        ],
+    )
+}
+
+fn write_split(path: &Path, s: &Split) -> Result<(), String> {
+    let mut buf = Vec::new();
+    s.write_csv(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
+    write_atomic(path, &String::from_utf8_lossy(&buf))
+}
+
+/// `cycle` cut at `stop` [s] as a `time_s,speed_kmh` CSV (the speed interpolated at `stop`).
+pub fn truncated_csv(cycle: &DriveCycle, stop: f64) -> String {
+    let mut s = String::from("time_s,speed_kmh\n");
+    for (t, v) in cycle.points().take_while(|(t, _)| *t < stop) {
+        let _ = writeln!(s, "{t},{}", v * 3.6);
+    }
+    let _ = writeln!(s, "{stop},{}", cycle.speed(stop) * 3.6);
+    s
+}
+
+fn median_max(v: &[f64]) -> Option<(f64, f64)> {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| *x > 0.0).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some((v[v.len() / 2], v[v.len() - 1]))
+}
+
+/// Every strategy on every cycle of `cycles` in the co-simulation, with the DP optimum as the
+/// reference, and the replayed optima validated (4.4.4). Writes strategies.csv/.md,
+/// validation.csv/.md, the splits, and per run its results in `out/<cycle>/<run>/`.
+pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &mut WithProgress) -> Result<(), String> {
+    let mut rows: Vec<StrategyRow> = Vec::new();
+    let mut references: Vec<(String, DpReference)> = Vec::new();
+    let mut validations: Vec<Validation> = Vec::new();
+    for name in cycles {
+        let dir = out.join(name);
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let full = study::load_cycle(&opts.fmu_dir, name)?;
+        // A shortened cycle (--stop) is a cycle of its own: the DP, the policies' preview and
+        // the driver all see the same one.
+        let (cycle, cycle_arg) = match opts.stop_time {
+            Some(stop) if stop < full.end_time() => {
+                let path = std::path::absolute(dir.join(format!("{name}_to_{stop}s.csv"))).map_err(|e| format!("{}: {e}", dir.display()))?;
+                let text = truncated_csv(&full, stop);
+                write_atomic(&path, &text)?;
+                (DriveCycle::from_csv(&text, &path.display().to_string())?, path.display().to_string())
+            }
+            _ => (full, name.clone()),
+        };
+        let reference = dp_reference(&cycle)?;
+        let dp_path = std::path::absolute(dir.join("dp_optimum_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
+        write_split(&dp_path, &reference.split)?;
+        let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
+        runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
+        runs.push(Run::Replay { label: "DP optimum", schedule: dp_path.clone() });
+        // The thesis's own 4.4.4 experiment: its linear problem solved over the whole cycle.
+        let mut thesis_split = None;
+        if name == "NEDC" {
+            let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0)?;
+            let lp = hev_optimize::linear::solve_interval(&LinearProblem::thesis(&demand), &demand.p_prop, SOC_REF, SOC_REF)?.split;
+            let p = std::path::absolute(dir.join("thesis_lp_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
+            write_split(&p, &lp)?;
+            runs.push(Run::Replay { label: "thesis LP optimum", schedule: p });
+            thesis_split = Some((lp, demand.distance));
+        }
+        for run in runs {
+            let cfg = run.config(name, &cycle_arg);
+            let o = SimOptions { stop_time: None, ..opts.clone() };
+            let rdir = dir.join(run.dir_name());
+            let label = format!("{name} {}", run.label());
+            let (mut summary, r) = progress(&label, &mut |p| study::simulate(&cfg, &o, &rdir, p))?;
+            summary.cycle = name.clone();
+            let (a, b) = (summary.soc_start.unwrap_or(SOC_REF), summary.soc_end.unwrap_or(SOC_REF));
+            let corrected = reference.soc_corrected_fuel(summary.fuel_l, a, b) / (summary.distance_km * 1e3) * 1e4;
+            let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
+            if let Run::Replay { label, .. } = &run {
+                let (split, dist) = match (*label, &thesis_split) {
+                    ("thesis LP optimum", Some((s, d))) => (s, *d),
+                    _ => (&reference.split, reference.distance_m),
+                };
+                validations.push(validate(name, label, split, dist, &summary, &r)?);
+                if opts.plots {
+                    plot_validation(&rdir.join("fig_4_9.png"), &format!("{name}: the {label} split replayed on the dynamic vehicle (thesis Fig. 4.9)"), split, &r)?;
+                }
+            }
+            rows.push(StrategyRow { cycle: name.clone(), label: run.label(), summary, corrected_l_per_10km: corrected, policy_seconds });
+        }
+        references.push((name.clone(), reference));
+    }
+    let (csv, md) = strategies_table(&rows, &references);
+    write_atomic(&out.join("strategies.csv"), &csv)?;
+    write_atomic(&out.join("strategies.md"), &md)?;
+    print!("{md}");
+    let (csv, md) = validation_table(&validations);
+    write_atomic(&out.join("validation.csv"), &csv)?;
+    write_atomic(&out.join("validation.md"), &md)?;
+    print!("\n{md}");
+    Ok(())
+}
+
+fn strategies_table(rows: &[StrategyRow], references: &[(String, DpReference)]) -> (String, String) {
+    let mut csv = String::from(
+        "cycle,strategy,fuel_l_per_10km,soc_start,soc_end,soc_change,fuel_l_per_10km_soc_corrected,vs_dp_pct,speed_error_rms_kmh,policy_median_ms,policy_max_ms,distance_km\n",
+    );
+    let mut md = String::from(
+        "All strategies, parallel vehicle (1.15 L), each in the dynamic co-simulation; reference: the DP optimum of the quasi-static model (engine on/off, 1 s samples, SOC grid 1e-4, SOC 0.6 back to 0.6).\n\
+         - SOC-corrected: the fuel plus the DP optimum's marginal fuel of charge (dJ/dSOC_end, central difference ±0.01) times the SOC deficit.\n\
+         - vs DP: the SOC-corrected figure against the optimum. The quasi-static optimum knows no transients, clutch, CVT lag or the machines' real losses: no dynamic run reaches it.\n\
+         - replay: the optimizer's split applied open loop (4.4.4); mpc N s: receding horizon of N s, re-solved every second closed loop.\n\n\
+         | cycle | strategy | fuel [l/10 km] | SOC end − start | SOC-corrected [l/10 km] | vs DP | speed error RMS [km/h] | policy time median / max [ms] |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for (name, r) in references {
+        let clipped = if r.clipped_samples > 0 {
+            format!(" ({} samples clipped to the powertrain's {:.1} kW, {:.2} MJ not delivered)", r.clipped_samples, dp_model().map_or(f64::NAN, |m| m.max_propulsion_power() / 1e3), r.clipped_energy_j / 1e6)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            md,
+            "| {name} | **DP optimum** (quasi-static){clipped} | {:.4} | 0 | {:.4} | reference | – | {:.1} s for 3 DP runs |",
+            r.l_per_10km(),
+            r.l_per_10km(),
+            r.seconds
+        );
+        let _ = writeln!(csv, "{name},dp_optimum,{},{SOC_REF},{SOC_REF},0,{},0,,,,{}", r.l_per_10km(), r.l_per_10km(), r.distance_m / 1e3);
+        for row in rows.iter().filter(|x| &x.cycle == name) {
+            let s = &row.summary;
+            let (a, b) = (s.soc_start.unwrap_or(f64::NAN), s.soc_end.unwrap_or(f64::NAN));
+            let vs = 100.0 * (row.corrected_l_per_10km / r.l_per_10km() - 1.0);
+            let pt = row.policy_seconds.map_or("–".into(), |(m, x)| format!("{:.3} / {:.3}", m * 1e3, x * 1e3));
+            let _ = writeln!(
+                md,
+                "| {name} | {} | {:.4} | {:+.4} | {:.4} | {vs:+.1} % | {:.2} | {pt} |",
+                row.label,
+                s.fuel_l_per_10km,
+                b - a,
+                row.corrected_l_per_10km,
+                s.speed_error_rms_kmh
+            );
+            let (pm, px) = row.policy_seconds.map_or((String::new(), String::new()), |(m, x)| ((m * 1e3).to_string(), (x * 1e3).to_string()));
+            let _ = writeln!(
+                csv,
+                "{name},{},{},{a},{b},{},{},{vs},{},{pm},{px},{}",
+                row.label,
+                s.fuel_l_per_10km,
+                b - a,
+                row.corrected_l_per_10km,
+                s.speed_error_rms_kmh,
+                s.distance_km
+            );
+        }
+    }
+    (csv, md)
+}
+
+fn validation_table(v: &[Validation]) -> (String, String) {
+    let mut csv = String::from(
+        "cycle,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ\n",
+    );
+    let mut md = String::from(
+        "Validation (thesis 4.4.4, Fig. 4.9): the optimal split replayed open loop on the dynamic vehicle (fig_4_9.png in each replay folder). Thesis: 0.44 l/10 km on the dynamic model vs 0.465 predicted.\n\n\
+         | cycle | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for x in v {
+        let d = 100.0 * (x.simulated_l_per_10km / x.predicted_l_per_10km - 1.0);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.4} | {:.4} | {d:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} |",
+            x.cycle,
+            x.label,
+            x.predicted_l_per_10km,
+            x.simulated_l_per_10km,
+            x.predicted_soc_end,
+            x.simulated_soc_end,
+            x.soc_rms,
+            x.soc_max,
+            x.ice_work_predicted_j / 1e6,
+            x.ice_work_simulated_j / 1e6
+        );
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{d},{},{},{},{},{},{}",
+            x.cycle,
+            x.label,
+            x.predicted_l_per_10km,
+            x.simulated_l_per_10km,
+            x.predicted_soc_end,
+            x.simulated_soc_end,
+            x.soc_rms,
+            x.soc_max,
+            x.ice_work_predicted_j / 1e6,
+            x.ice_work_simulated_j / 1e6
+        );
+    }
+    (csv, md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_truncated_cycle_ends_at_the_stop_with_the_interpolated_speed() {
+        let c = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n10,36\n20,36\n30,0\n", "c").unwrap();
+        let t = DriveCycle::from_csv(&truncated_csv(&c, 25.0), "t").unwrap();
+        assert_eq!(t.end_time(), 25.0);
+        assert!((t.speed(25.0) - 5.0).abs() < 1e-12 && (t.speed(5.0) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_recorded_trace_is_interpolated_linearly() {
+        let (t, v) = ([0.0, 1.0, 3.0], [1.0, 2.0, 6.0]);
+        assert_eq!(at(&t, &v, 2.0), 4.0);
+        assert_eq!(at(&t, &v, -1.0), 1.0);
+        assert_eq!(at(&t, &v, 9.0), 6.0);
+    }
+
+    #[test]
+    fn the_dp_reference_prices_charge_positively_and_consistently() {
+        // 3 min of urban driving: the optimum, and a positive marginal fuel of charge (more
+        // charge at the end costs fuel).
+        let c = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n15,50\n60,50\n75,0\n90,0\n105,35\n150,35\n165,0\n180,0\n", "c").unwrap();
+        let r = dp_reference(&c).unwrap();
+        assert!(r.fuel_l > 0.0 && r.fuel_per_soc > 0.0, "{r:?}");
+        assert_eq!(r.clipped_samples, 0);
+        assert!((r.split.soc[0] - SOC_REF).abs() < 1e-12 && (r.split.soc.last().unwrap() - SOC_REF).abs() < 1e-9);
+        // pricing is consistent: ending 0.01 higher costs about fuel_per_soc × 0.01 more
+        let m = dp_model().unwrap();
+        let d = PowerDemand::from_cycle(&c, &Vehicle::default(), 1.0).unwrap();
+        let up = dp::solve(&m, &d.p_prop, SOC_REF, SOC_REF + 0.01, DP_GRID).unwrap().split.fuel;
+        let e = (up - r.fuel_l) / (0.01 * r.fuel_per_soc) - 1.0;
+        assert!(e.abs() < 0.5, "one-sided vs central difference: {e}");
+    }
+}
