@@ -1,6 +1,8 @@
 """The experiment commands produce their tables (short runs; the full runs are in the notes)."""
 import csv
 
+import pytest
+
 from conftest import FMU_DIR
 from test_whole_vehicle import hev
 
@@ -32,13 +34,43 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
     assert "| parallel | excluding | NEDC |" in (tmp_path / "chapter3.md").read_text()
 
 
-def test_chapter4_table_4_2(tmp_path):
-    hev("reproduce", "chapter4", "--out", tmp_path, "--fmu-dir", FMU_DIR)
+def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
+    # Table 4.2 is always the whole NEDC; the co-simulated strategies on its first 100 s here
+    # (the full four cycles are in the notes: they take minutes)
+    hev("reproduce", "chapter4", "--out", tmp_path, "--cycles", "NEDC", "--stop", 100, "--step", 0.01,
+        "--fmu-dir", FMU_DIR)
     r = rows(tmp_path / "table_4_2.csv")
     assert [int(x["PH_s"]) for x in r] == [0, 10, 30, 60, 80, 100, 120, 300, 1200]
     imp = [float(x["I_pct"]) for x in r]
     assert imp[0] == 0.0 and imp[-1] >= max(imp[:-1]) - 1e-9  # the whole cycle is the best
     assert 15.0 < imp[-1] < 30.0
+
+    s = rows(tmp_path / "strategies.csv")
+    assert [x["strategy"] for x in s] == ["dp_optimum", "excluding", "mixed", "ecms", "mpc 10 s", "mpc 30 s",
+                                          "mpc 60 s", "mpc 120 s", "replay DP optimum", "replay thesis LP optimum"]
+    dp = float(s[0]["fuel_l_per_10km"])
+    assert dp > 0
+    for x in s[1:]:
+        # the quasi-static optimum is a lower bound: no dynamic run, its SOC change priced at
+        # the optimum's marginal fuel of charge, burns less
+        assert float(x["fuel_l_per_10km_soc_corrected"]) > dp, x
+        assert float(x["vs_dp_pct"]) > 0 and float(x["soc_start"]) == pytest.approx(0.6, abs=1e-9)
+        assert float(x["distance_km"]) > 0.9 * float(s[0]["distance_km"]), x  # the cycle is driven
+        # the price of charge is positive: a deficit adds fuel, a surplus removes it
+        assert (float(x["fuel_l_per_10km_soc_corrected"]) > float(x["fuel_l_per_10km"])) == (float(x["soc_change"]) < 0)
+    online = [x for x in s if x["strategy"].startswith(("mpc", "ecms"))]
+    assert all(float(x["policy_median_ms"]) > 0 for x in online)
+
+    v = rows(tmp_path / "validation.csv")
+    assert [x["split"] for x in v] == ["DP optimum", "thesis LP optimum"]
+    # the replayed DP split is the reference's own
+    assert float(v[0]["predicted_l_per_10km"]) == pytest.approx(dp, rel=1e-9)
+    for x in v:
+        assert float(x["predicted_soc_end"]) == pytest.approx(0.6, abs=1e-6)
+        assert 0 < float(x["soc_rms_difference"]) <= float(x["soc_max_difference"]) < 0.1
+        assert float(x["ice_work_simulated_MJ"]) > 0
+    assert (tmp_path / "NEDC" / "replay_DP_optimum" / "fig_4_9.png").stat().st_size > 5000
+    assert "| NEDC | **DP optimum** (quasi-static) |" in (tmp_path / "strategies.md").read_text()
 
 
 def test_shaft_experiment_reports_both_cases(tmp_path):
