@@ -5,7 +5,7 @@
 //! resources folder, or a user's CSV file).
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
-use hev_optimize::online::{Kind, OnlinePolicy, SchedulePolicy};
+use hev_optimize::online::policy_for;
 use hev_physics::controller::{Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy};
 use std::sync::Arc;
 use hev_physics::cycle::DriveCycle;
@@ -76,26 +76,7 @@ impl ControllerFmu {
     /// Builds the online policy if the strategy needs one and it is missing.
     fn ensure_policy(&mut self) -> Result<(), String> {
         if self.ctl.strategy.uses_policy() && self.policy.is_none() {
-            let t0 = self.ctl.demand.cycle.start_time();
-            let policy: Arc<dyn PowerSplitPolicy> = match self.ctl.strategy {
-                Strategy::Replay => {
-                    let name = self.split_schedule.trim();
-                    if name.is_empty() || !Path::new(name).is_absolute() {
-                        return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
-                    }
-                    let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
-                    Arc::new(SchedulePolicy::from_csv(&text, name, t0)?)
-                }
-                Strategy::Mpc => {
-                    let kind = Kind::Mpc { horizon: (self.p.mpc_horizon.round() as usize).max(1) };
-                    Arc::new(OnlinePolicy::new(kind, &self.ctl.demand.cycle, self.p.soc_target)?)
-                }
-                _ => {
-                    let kind = Kind::Ecms { s0: self.p.ecms_s0, k_p: self.p.ecms_k_p };
-                    Arc::new(OnlinePolicy::new(kind, &self.ctl.demand.cycle, self.p.soc_target)?)
-                }
-            };
-            self.policy = Some(policy);
+            self.policy = policy_for(self.ctl.strategy, &self.p, &self.ctl.demand.cycle, &self.split_schedule)?;
         }
         Ok(())
     }

@@ -207,6 +207,10 @@ pub struct Validation {
     /// ICE work [J]: planned (Σ P_ice T_s) and delivered (∫ max(P_ice, 0) dt).
     pub ice_work_predicted_j: f64,
     pub ice_work_simulated_j: f64,
+    /// The dynamic EM's energy efficiency motoring (∫P_mech / ∫P_elec where P_elec > 0) and
+    /// generating (∫P_elec / ∫P_mech where P_elec < 0), against the optimizer's constant η_em.
+    pub em_efficiency: (f64, f64),
+    pub eta_em_model: f64,
 }
 
 /// Linear interpolation of the recorded `(time, value)` at `t`.
@@ -219,7 +223,7 @@ fn at(time: &[f64], v: &[f64], t: f64) -> f64 {
 }
 
 /// Compares a replayed run with the split it replayed.
-pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, summary: &Summary, r: &Results) -> Result<Validation, String> {
+pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, eta_em_model: f64, summary: &Summary, r: &Results) -> Result<Validation, String> {
     let soc = r.column("battery.SOC").ok_or("the results have no battery.SOC")?;
     let p_ice = r.column("engine.P_ice").ok_or("the results have no engine.P_ice")?;
     let t_end = r.time.last().copied().unwrap_or(0.0);
@@ -234,6 +238,19 @@ pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, summar
     let soc_rms = (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len().max(1) as f64).sqrt();
     let soc_max = diffs.iter().fold(0.0f64, |m, d| m.max(d.abs()));
     let work: f64 = r.time.windows(2).zip(p_ice.windows(2)).map(|(t, p)| 0.5 * (p[0].max(0.0) + p[1].max(0.0)) * (t[1] - t[0])).sum();
+    let (pe, pm) = (r.column("em.p_electric").ok_or("the results have no em.p_electric")?, r.column("em.p_mechanical").ok_or("the results have no em.p_mechanical")?);
+    // rectangle rule on the recorded rows (every output interval)
+    let (mut e_in, mut m_out, mut m_in, mut e_out) = (0.0, 0.0, 0.0, 0.0);
+    for ((e, m), dt) in pe.iter().zip(&pm).zip(r.time.windows(2).map(|w| w[1] - w[0])) {
+        if *e > 0.0 {
+            e_in += e * dt;
+            m_out += m * dt;
+        } else if *e < 0.0 {
+            e_out -= e * dt;
+            m_in -= m * dt;
+        }
+    }
+    let eta = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
     Ok(Validation {
         cycle: cycle.to_owned(),
         label: label.to_owned(),
@@ -245,6 +262,8 @@ pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, summar
         soc_max,
         ice_work_predicted_j: split.p_ice.iter().map(|p| p * split.ts).sum(),
         ice_work_simulated_j: work,
+        em_efficiency: (eta(m_out, e_in), eta(e_out, m_in)),
+        eta_em_model,
     })
 }
 
@@ -323,11 +342,12 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
         let mut thesis_split = None;
         if name == "NEDC" {
             let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0)?;
-            let lp = hev_optimize::linear::solve_interval(&LinearProblem::thesis(&demand), &demand.p_prop, SOC_REF, SOC_REF)?.split;
+            let pb = LinearProblem::thesis(&demand);
+            let lp = hev_optimize::linear::solve_interval(&pb, &demand.p_prop, SOC_REF, SOC_REF)?.split;
             let p = std::path::absolute(dir.join("thesis_lp_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
             write_split(&p, &lp)?;
             runs.push(Run::Replay { label: "thesis LP optimum", schedule: p });
-            thesis_split = Some((lp, demand.distance));
+            thesis_split = Some((lp, demand.distance, pb.eta_em));
         }
         for run in runs {
             let cfg = run.config(name, &cycle_arg);
@@ -340,11 +360,11 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
             let corrected = reference.soc_corrected_fuel(summary.fuel_l, a, b) / (summary.distance_km * 1e3) * 1e4;
             let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
             if let Run::Replay { label, .. } = &run {
-                let (split, dist) = match (*label, &thesis_split) {
-                    ("thesis LP optimum", Some((s, d))) => (s, *d),
-                    _ => (&reference.split, reference.distance_m),
+                let (split, dist, eta) = match (*label, &thesis_split) {
+                    ("thesis LP optimum", Some((s, d, eta))) => (s, *d, *eta),
+                    _ => (&reference.split, reference.distance_m, dp_model()?.eta_em),
                 };
-                validations.push(validate(name, label, split, dist, &summary, &r)?);
+                validations.push(validate(name, label, split, dist, eta, &summary, &r)?);
                 if opts.plots {
                     plot_validation(&rdir.join("fig_4_9.png"), &format!("{name}: the {label} split replayed on the dynamic vehicle (thesis Fig. 4.9)"), split, &r)?;
                 }
@@ -421,17 +441,17 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, DpReference)]) 
 
 fn validation_table(v: &[Validation]) -> (String, String) {
     let mut csv = String::from(
-        "cycle,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ\n",
+        "cycle,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ,em_efficiency_motoring,em_efficiency_generating,eta_em_model\n",
     );
     let mut md = String::from(
         "Validation (thesis 4.4.4, Fig. 4.9): the optimal split replayed open loop on the dynamic vehicle (fig_4_9.png in each replay folder). Thesis: 0.44 l/10 km on the dynamic model vs 0.465 predicted.\n\n\
-         | cycle | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] |\n|---|---|---|---|---|---|---|---|\n",
+         | cycle | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] | EM efficiency motoring / generating (model's η_em) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for x in v {
         let d = 100.0 * (x.simulated_l_per_10km / x.predicted_l_per_10km - 1.0);
         let _ = writeln!(
             md,
-            "| {} | {} | {:.4} | {:.4} | {d:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} |",
+            "| {} | {} | {:.4} | {:.4} | {d:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} | {:.3} / {:.3} ({}) |",
             x.cycle,
             x.label,
             x.predicted_l_per_10km,
@@ -441,11 +461,14 @@ fn validation_table(v: &[Validation]) -> (String, String) {
             x.soc_rms,
             x.soc_max,
             x.ice_work_predicted_j / 1e6,
-            x.ice_work_simulated_j / 1e6
+            x.ice_work_simulated_j / 1e6,
+            x.em_efficiency.0,
+            x.em_efficiency.1,
+            x.eta_em_model
         );
         let _ = writeln!(
             csv,
-            "{},{},{},{},{d},{},{},{},{},{},{}",
+            "{},{},{},{},{d},{},{},{},{},{},{},{},{},{}",
             x.cycle,
             x.label,
             x.predicted_l_per_10km,
@@ -455,7 +478,10 @@ fn validation_table(v: &[Validation]) -> (String, String) {
             x.soc_rms,
             x.soc_max,
             x.ice_work_predicted_j / 1e6,
-            x.ice_work_simulated_j / 1e6
+            x.ice_work_simulated_j / 1e6,
+            x.em_efficiency.0,
+            x.em_efficiency.1,
+            x.eta_em_model
         );
     }
     (csv, md)

@@ -136,6 +136,10 @@ enum Command {
         dt: f64,
         #[arg(long)]
         stop: Option<f64>,
+        /// Parameter overrides, controller.parameter=value (repeatable; v_em_limit,
+        /// shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule).
+        #[arg(long = "set", value_name = "C.P=V")]
+        set: Vec<String>,
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
     },
@@ -246,9 +250,10 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
-        Command::Reference { vehicle: va, dt, stop, fmu_dir } => {
+        Command::Reference { vehicle: va, dt, stop, set, fmu_dir } => {
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
-            let cfg = va.config();
+            let mut cfg = va.config();
+            cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
             let c = study::load_cycle(&fmu_dir, &cycle)?;
             let stop = stop.unwrap_or(c.end_time());
             let o = run_with_bar("monolithic reference", |p| hev_master::monolithic::run(&cfg, c, stop, dt, p))?;

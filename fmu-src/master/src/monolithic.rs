@@ -38,15 +38,28 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
         cp.alpha = vehicle::SERIES_ALPHA;
         cp.k_gen = vehicle::SERIES_K_GEN;
     }
+    let mut split_schedule = String::new();
     for (c, name, v) in &cfg.overrides {
-        match (c.as_str(), name.as_str(), v) {
-            ("controller", "v_em_limit", crate::ssp::Value::Real(x)) => cp.v_em_limit = *x,
-            ("controller", "shaft_damping", crate::ssp::Value::Boolean(b)) => cp.shaft_damping = *b,
+        use crate::ssp::Value;
+        let real = match v {
+            Value::Real(x) => Some(*x),
+            Value::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        };
+        match (c.as_str(), name.as_str(), real, v) {
+            ("controller", "v_em_limit", Some(x), _) => cp.v_em_limit = x,
+            ("controller", "mpc_horizon", Some(x), _) => cp.mpc_horizon = x,
+            ("controller", "ecms_s0", Some(x), _) => cp.ecms_s0 = x,
+            ("controller", "ecms_k_p", Some(x), _) => cp.ecms_k_p = x,
+            ("controller", "shaft_damping", _, Value::Boolean(b)) => cp.shaft_damping = *b,
+            ("controller", "split_schedule", _, Value::String(x)) => split_schedule = x.clone(),
             _ => return Err(format!("the monolithic reference does not support the override {c}.{name}")),
         }
     }
     let strategy = Strategy::from_name(&cfg.strategy)?;
     let end = stop.min(cycle.end_time());
+    // The online strategies' policy, built as the Controller FMU builds it.
+    let policy = hev_optimize::online::policy_for(strategy, &cp, &cycle, &split_schedule)?;
     let mut ctl = Controller::new(cp, strategy, cycle)?;
 
     let ep = EngineParameters::with_displacement(t.displacement_l() * 1e-3);
@@ -114,7 +127,11 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
         let time = k as f64 * dt;
         let o = driveline.outputs(&du);
         let eo = engine.outputs(&ei);
-        let cmd = *ctl.step(time, dt, &measure(&o, &battery, eo.power, u_last, i_gen_last));
+        let m = measure(&o, &battery, eo.power, u_last, i_gen_last);
+        let cmd = match &policy {
+            Some(p) => *ctl.step_with_policy(time, dt, &m, p.as_ref()).map_err(|e| format!("controller at t = {time} s: {e}"))?,
+            None => *ctl.step(time, dt, &m),
+        };
         // Commands reach the plant for the step that follows, as in the co-simulation.
         ei = EngineInputs { s_ice: cmd.s_ice, omega: engine_speed(&o), on: cmd.engine_on };
         // The terminal voltage with the current demanded a moment ago (dt earlier).

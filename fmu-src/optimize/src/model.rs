@@ -270,7 +270,7 @@ impl Split {
             return Err(format!("{origin}: the first row is at {} s, expected 0", times[0]));
         }
         let ts = if times.len() > 1 { times[1] - times[0] } else { 1.0 };
-        if !(ts > 0.0) {
+        if ts.is_nan() || ts <= 0.0 {
             return Err(format!("{origin}: the rows are not in increasing time"));
         }
         if let Some(k) = times.iter().enumerate().position(|(k, t)| (t - k as f64 * ts).abs() > 1e-6 * ts.max(1.0) + 1e-9 * t.abs()) {

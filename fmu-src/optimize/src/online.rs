@@ -11,7 +11,7 @@ use crate::convex::{AccurateModel, BatteryForm};
 use crate::ecms::{ecms_split, Ecms};
 use crate::model::{PowerDemand, Split, Vehicle};
 use crate::mpc::mpc_step_accurate;
-use hev_physics::controller::{PolicySplit, PowerSplitPolicy};
+use hev_physics::controller::{ControllerParameters, PolicySplit, PowerSplitPolicy, Strategy};
 use hev_physics::cycle::DriveCycle;
 
 /// Which policy.
@@ -112,6 +112,31 @@ impl PowerSplitPolicy for SchedulePolicy {
             _ => PolicySplit::default(),
         })
     }
+}
+
+/// The policy a Controller with `strategy` runs (None for the rule-based strategies): ECMS or
+/// MPC from the parameters on `cycle`, or the schedule of the file `split_schedule` (replay,
+/// an absolute path). The one place the Controller FMU and the monolithic reference build it.
+pub fn policy_for(
+    strategy: Strategy,
+    p: &ControllerParameters,
+    cycle: &DriveCycle,
+    split_schedule: &str,
+) -> Result<Option<std::sync::Arc<dyn PowerSplitPolicy>>, String> {
+    use std::sync::Arc;
+    Ok(Some(match strategy {
+        Strategy::Replay => {
+            let name = split_schedule.trim();
+            if name.is_empty() || !std::path::Path::new(name).is_absolute() {
+                return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
+            }
+            let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
+            Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time())?)
+        }
+        Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?),
+        Strategy::Ecms => Arc::new(OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, cycle, p.soc_target)?),
+        _ => return Ok(None),
+    }))
 }
 
 #[cfg(test)]
