@@ -27,9 +27,9 @@ pub const CYCLES: [&str; 4] = ["NEDC", "US06", "UDDS", "WLTC3b"];
 pub const MPC_HORIZONS_S: [u32; 4] = [10, 30, 60, 120];
 /// SOC at the start, and the target at the end, of every run (4.4).
 pub const SOC_REF: f64 = 0.6;
-/// The DP's SOC grid: spacing and window (the optimum stays well inside it on these cycles;
-/// the grid error at 1e-4 is below 1e-5 relative on the NEDC, hev-optimize README).
-pub const DP_GRID: DpGrid = DpGrid { delta: 1e-4, soc_lo: 0.4, soc_hi: 0.8 };
+/// The DP's SOC grid: spacing, and the Battery's whole BMS window (the grid error at 1e-4 is
+/// below 1e-5 relative on the NEDC, hev-optimize README).
+pub const DP_GRID: DpGrid = DpGrid { delta: 1e-4, soc_lo: 0.1, soc_hi: 0.9 };
 /// The end-SOC offset of the DP runs that price a SOC deviation [-].
 const DP_SENSITIVITY: f64 = 0.01;
 
@@ -74,7 +74,8 @@ pub fn dp_reference(cycle: &DriveCycle) -> Result<DpReference, String> {
     let start = std::time::Instant::now();
     let m = dp_model()?;
     let full = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?;
-    let (demand, clipped_samples, clipped_energy_j) = full.clipped(m.max_propulsion_power());
+    let em_max = dp::max_em_power_on_grid(&m, DP_GRID.delta).ok_or("the DP grid has no discharging move")?;
+    let (demand, clipped_samples, clipped_energy_j) = full.clipped(m.p_ice_max + em_max);
     let solve = |end: f64| dp::solve(&m, &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP on {}: {e}", cycle.name));
     let opt = solve(SOC_REF)?;
     let up = solve(SOC_REF + DP_SENSITIVITY)?;
@@ -397,7 +398,7 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, DpReference)]) 
     );
     for (name, r) in references {
         let clipped = if r.clipped_samples > 0 {
-            format!(" ({} samples clipped to the powertrain's {:.1} kW, {:.2} MJ not delivered)", r.clipped_samples, dp_model().map_or(f64::NAN, |m| m.max_propulsion_power() / 1e3), r.clipped_energy_j / 1e6)
+            format!(" ({} samples clipped to the powertrain's maximum, {:.2} MJ not delivered)", r.clipped_samples, r.clipped_energy_j / 1e6)
         } else {
             String::new()
         };

@@ -29,6 +29,15 @@ pub struct DpResult {
     pub transitions_evaluated: u64,
 }
 
+/// The largest EM power a DP move can give on a grid of spacing `delta`: the discharge move
+/// of the most whole grid steps within the EM's range (a demand above the ICE's maximum plus
+/// this is infeasible on the grid even if the continuous problem could just meet it).
+pub fn max_em_power_on_grid(plant: &dyn Plant, delta: f64) -> Option<f64> {
+    let (_, em_hi) = plant.p_em_range();
+    let steps = (-plant.dsoc(em_hi) / delta + 1e-9).floor();
+    plant.em_for_battery_power(steps * delta * plant.energy_capacity() / plant.ts())
+}
+
 /// Solves min Σ fuel over `p_prop` [W] from `soc0` back to `soc_end` (both put on the grid
 /// as the nearest point to `soc0` + m δ).
 pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: DpGrid) -> Result<DpResult, String> {

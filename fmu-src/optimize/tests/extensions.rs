@@ -130,6 +130,25 @@ fn accurate_lp_has_a_certificate_and_agrees_with_dp() {
 }
 
 #[test]
+fn a_demand_at_the_grids_largest_em_power_is_feasible_and_one_above_is_not() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let delta = 1e-4;
+    let grid = DpGrid { delta, soc_lo: 0.1, soc_hi: 0.9 };
+    let em = dp::max_em_power_on_grid(&m, delta).unwrap();
+    let (_, em_hi) = m.em_range();
+    // within one grid step's worth of EM power below the range's end
+    let step_power = delta * m.energy_capacity() / m.ts();
+    assert!(em <= em_hi && em > em_hi - step_power, "{em} vs {em_hi}");
+    // a short peak above the ICE's maximum, then easy driving to recharge
+    let mut p = vec![m.p_ice_max + em, m.p_ice_max + em];
+    p.extend(std::iter::repeat_n(8e3, 40));
+    let r = dp::solve(&m, &p, 0.6, 0.6, grid).unwrap();
+    assert!((r.split.p_em[0] - em).abs() < 1e-6 * em && r.split.p_ice[0] <= m.p_ice_max * (1.0 + 1e-12), "{:?}", &r.split.p_em[..2]);
+    p[0] += 1.0;
+    assert!(dp::solve(&m, &p, 0.6, 0.6, grid).is_err());
+}
+
+#[test]
 fn dp_with_engine_stop_is_no_worse_than_idling() {
     let p = synthetic(30, 5);
     let mut m = AccurateModel::default_for(1.0).unwrap();
