@@ -26,7 +26,7 @@ def schedule(tmp_path_factory):
     d = tmp_path_factory.mktemp("schedule")
     hev("reproduce", "chapter4", "--out", d, "--cycles", "NEDC", "--stop", STOP, "--step", 0.05, "--no-plots",
         "--fmu-dir", FMU_DIR)
-    return d / "NEDC" / "dp_optimum_split.csv", d / "NEDC" / f"NEDC_to_{STOP}s.csv"
+    return d / "NEDC" / "DP_optimum_DC_machine_split.csv", d / "NEDC" / f"NEDC_to_{STOP}s.csv"
 
 
 @pytest.mark.parametrize("strategy", ["ecms", "mpc", "replay"])

@@ -46,11 +46,14 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     assert 15.0 < imp[-1] < 30.0
 
     s = rows(tmp_path / "strategies.csv")
-    assert [x["strategy"] for x in s] == ["dp_optimum", "excluding", "mixed", "ecms", "mpc 10 s", "mpc 30 s",
-                                          "mpc 60 s", "mpc 120 s", "replay DP optimum", "replay thesis LP optimum"]
+    dp_rows = ["DP optimum (DC machine)", "DP optimum (eta_em 0.9)"]
+    assert [x["strategy"] for x in s] == dp_rows + [
+        "excluding", "mixed", "ecms", "mpc 10 s", "mpc 30 s", "mpc 60 s", "mpc 120 s",
+        *("replay " + d for d in dp_rows), "replay thesis LP optimum"]
     dp = float(s[0]["fuel_l_per_10km"])
-    assert dp > 0
-    for x in s[1:]:
+    # the DC machine's losses at urban speeds (efficiency 0.6-0.8) cost fuel against eta_em 0.9
+    assert 0 < float(s[1]["fuel_l_per_10km"]) < dp
+    for x in s[2:]:
         # the quasi-static optimum is a lower bound: no dynamic run, its SOC change priced at
         # the optimum's marginal fuel of charge, burns less
         assert float(x["fuel_l_per_10km_soc_corrected"]) > dp, x
@@ -62,15 +65,17 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     assert all(float(x["policy_median_ms"]) > 0 for x in online)
 
     v = rows(tmp_path / "validation.csv")
-    assert [x["split"] for x in v] == ["DP optimum", "thesis LP optimum"]
+    assert [x["split"] for x in v] == dp_rows + ["thesis LP optimum"]
     # the replayed DP split is the reference's own
     assert float(v[0]["predicted_l_per_10km"]) == pytest.approx(dp, rel=1e-9)
     for x in v:
         assert float(x["predicted_soc_end"]) == pytest.approx(0.6, abs=1e-6)
         assert 0 < float(x["soc_rms_difference"]) <= float(x["soc_max_difference"]) < 0.1
         assert float(x["ice_work_simulated_MJ"]) > 0
-    assert (tmp_path / "NEDC" / "replay_DP_optimum" / "fig_4_9.png").stat().st_size > 5000
-    assert "| NEDC | **DP optimum** (quasi-static) |" in (tmp_path / "strategies.md").read_text()
+        # the dynamic EM is lossier than either quasi-static model
+        assert 0.2 < float(x["em_efficiency_motoring"]) < 0.9 and 0.2 < float(x["em_efficiency_generating"]) < 0.9
+    assert (tmp_path / "NEDC" / "replay_DP_optimum_DC_machine" / "fig_4_9.png").stat().st_size > 5000
+    assert "| NEDC | **DP optimum (DC machine)** (quasi-static) |" in (tmp_path / "strategies.md").read_text()
 
 
 def test_shaft_experiment_reports_both_cases(tmp_path):

@@ -14,6 +14,8 @@ use crate::study::{self, Results, SimOptions, Summary, write_atomic};
 use crate::vehicle::{Topology, VehicleConfig};
 use hev_optimize::convex::{AccurateModel, FuelCurve};
 use hev_optimize::dp::{self, DpGrid};
+use hev_optimize::machine::MachinePlant;
+use hev_optimize::plant::Plant;
 use hev_optimize::model::{LinearProblem, PowerDemand, Split, Vehicle};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
@@ -33,9 +35,29 @@ pub const DP_GRID: DpGrid = DpGrid { delta: 1e-4, soc_lo: 0.1, soc_hi: 0.9 };
 /// The end-SOC offset of the DP runs that price a SOC deviation [-].
 const DP_SENSITIVITY: f64 = 0.01;
 
-/// The reference: the DP optimum of the quasi-static model on one cycle.
+/// The EM of the quasi-static model the DP optimizes on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EmModel {
+    /// The ElectricMachine FMU's DC machine in steady state, at the speed of each sample
+    /// (`hev_optimize::machine::MachinePlant`): the reference of the table.
+    DcMachine,
+    /// The accurate convex model's constant η_em = 0.9 (`AccurateModel`).
+    ConstantEfficiency,
+}
+
+impl EmModel {
+    pub fn label(self) -> &'static str {
+        match self {
+            EmModel::DcMachine => "DP optimum (DC machine)",
+            EmModel::ConstantEfficiency => "DP optimum (eta_em 0.9)",
+        }
+    }
+}
+
+/// A DP optimum of the quasi-static model on one cycle.
 #[derive(Debug, Clone)]
 pub struct DpReference {
+    pub em: EmModel,
     pub split: Split,
     /// Distance of the quasi-static cycle [m].
     pub distance_m: f64,
@@ -44,8 +66,8 @@ pub struct DpReference {
     /// The optimum's marginal fuel of charge dJ/dSOC_end [l per unit SOC], by central
     /// difference of DP runs ending at SOC_REF ± 0.01: the price of a run's SOC deviation.
     pub fuel_per_soc: f64,
-    /// Samples whose demand exceeds what ICE and EM give together, clipped to it, and the
-    /// energy not delivered [J].
+    /// Samples whose demand exceeds what ICE and EM give together (on the DP's grid), clipped
+    /// to it, and the energy not delivered [J].
     pub clipped_samples: usize,
     pub clipped_energy_j: f64,
     pub seconds: f64,
@@ -69,18 +91,32 @@ pub fn dp_model() -> Result<AccurateModel, String> {
     Ok(AccurateModel { fuel_curve: FuelCurve::Line, engine_can_stop: true, ..AccurateModel::default_for(1.0)? })
 }
 
-/// The DP optimum on `cycle` (1 s samples, the Driveline's road load).
-pub fn dp_reference(cycle: &DriveCycle) -> Result<DpReference, String> {
+/// The DP optimum on `cycle` (1 s samples, the Driveline's road load) with the EM model `em`.
+pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, String> {
     let start = std::time::Instant::now();
-    let m = dp_model()?;
+    let base = dp_model()?;
     let full = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?;
-    let em_max = dp::max_em_power_on_grid(&m, DP_GRID.delta).ok_or("the DP grid has no discharging move")?;
-    let (demand, clipped_samples, clipped_energy_j) = full.clipped(m.p_ice_max + em_max);
-    let solve = |end: f64| dp::solve(&m, &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP on {}: {e}", cycle.name));
+    let plant: Box<dyn Plant> = match em {
+        EmModel::DcMachine => Box::new(MachinePlant::new(base.clone(), &full.v_mean)),
+        EmModel::ConstantEfficiency => Box::new(base.clone()),
+    };
+    // What ICE and EM cannot deliver together (on the grid's moves) is not asked for.
+    let mut demand = full.clone();
+    let (mut clipped_samples, mut clipped_energy_j) = (0, 0.0);
+    for (k, p) in demand.p_prop.iter_mut().enumerate() {
+        let max = base.p_ice_max + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0);
+        if *p > max {
+            clipped_samples += 1;
+            clipped_energy_j += (*p - max) * demand.ts;
+            *p = max;
+        }
+    }
+    let solve = |end: f64| dp::solve(plant.as_ref(), &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP ({}) on {}: {e}", em.label(), cycle.name));
     let opt = solve(SOC_REF)?;
     let up = solve(SOC_REF + DP_SENSITIVITY)?;
     let down = solve(SOC_REF - DP_SENSITIVITY)?;
     Ok(DpReference {
+        em,
         fuel_l: opt.split.fuel,
         fuel_per_soc: (up.split.fuel - down.split.fuel) / (2.0 * DP_SENSITIVITY),
         split: opt.split,
@@ -137,8 +173,20 @@ pub enum Run {
     Rule(&'static str),
     Ecms,
     Mpc(u32),
-    /// The split of a file replayed open loop (4.4.4); the label names the split.
-    Replay { label: &'static str, schedule: PathBuf },
+    /// An optimizer's split replayed open loop (4.4.4), from its file.
+    Replay(Box<Plan>),
+}
+
+/// A split to replay and what it predicts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub label: String,
+    pub schedule: PathBuf,
+    pub split: Split,
+    /// Distance of the quasi-static cycle [m].
+    pub distance_m: f64,
+    /// The optimizer's EM model, for the validation table.
+    pub em_model: String,
 }
 
 impl Run {
@@ -147,12 +195,14 @@ impl Run {
             Run::Rule(s) => (*s).to_owned(),
             Run::Ecms => "ecms".into(),
             Run::Mpc(n) => format!("mpc {n} s"),
-            Run::Replay { label, .. } => format!("replay {label}"),
+            Run::Replay(plan) => format!("replay {}", plan.label),
         }
     }
 
+    /// The label as a folder name: runs of other characters than [A-Za-z0-9.-] become one '_'.
     fn dir_name(&self) -> String {
-        self.label().replace(' ', "_")
+        let s: String = self.label().chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { ' ' }).collect();
+        s.split_whitespace().collect::<Vec<_>>().join("_")
     }
 
     /// The vehicle of this run on `cycle` (a shipped name or a file).
@@ -172,9 +222,9 @@ impl Run {
                 cfg.strategy = "mpc".into();
                 set(&mut cfg, "mpc_horizon", Value::Real(f64::from(*n)));
             }
-            Run::Replay { schedule, .. } => {
+            Run::Replay(plan) => {
                 cfg.strategy = "replay".into();
-                set(&mut cfg, "split_schedule", Value::String(schedule.display().to_string()));
+                set(&mut cfg, "split_schedule", Value::String(plan.schedule.display().to_string()));
             }
         }
         cfg
@@ -211,7 +261,7 @@ pub struct Validation {
     /// The dynamic EM's energy efficiency motoring (∫P_mech / ∫P_elec where P_elec > 0) and
     /// generating (∫P_elec / ∫P_mech where P_elec < 0), against the optimizer's constant η_em.
     pub em_efficiency: (f64, f64),
-    pub eta_em_model: f64,
+    pub em_model: String,
 }
 
 /// Linear interpolation of the recorded `(time, value)` at `t`.
@@ -224,7 +274,8 @@ fn at(time: &[f64], v: &[f64], t: f64) -> f64 {
 }
 
 /// Compares a replayed run with the split it replayed.
-pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, eta_em_model: f64, summary: &Summary, r: &Results) -> Result<Validation, String> {
+pub fn validate(cycle: &str, plan: &Plan, summary: &Summary, r: &Results) -> Result<Validation, String> {
+    let (label, split, distance_m) = (plan.label.as_str(), &plan.split, plan.distance_m);
     let soc = r.column("battery.SOC").ok_or("the results have no battery.SOC")?;
     let p_ice = r.column("engine.P_ice").ok_or("the results have no engine.P_ice")?;
     let t_end = r.time.last().copied().unwrap_or(0.0);
@@ -264,7 +315,7 @@ pub fn validate(cycle: &str, label: &str, split: &Split, distance_m: f64, eta_em
         ice_work_predicted_j: split.p_ice.iter().map(|p| p * split.ts).sum(),
         ice_work_simulated_j: work,
         em_efficiency: (eta(m_out, e_in), eta(e_out, m_in)),
-        eta_em_model,
+        em_model: plan.em_model.clone(),
     })
 }
 
@@ -316,7 +367,7 @@ fn median_max(v: &[f64]) -> Option<(f64, f64)> {
 /// validation.csv/.md, the splits, and per run its results in `out/<cycle>/<run>/`.
 pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &mut WithProgress) -> Result<(), String> {
     let mut rows: Vec<StrategyRow> = Vec::new();
-    let mut references: Vec<(String, DpReference)> = Vec::new();
+    let mut references: Vec<(String, Vec<DpReference>)> = Vec::new();
     let mut validations: Vec<Validation> = Vec::new();
     for name in cycles {
         let dir = out.join(name);
@@ -333,23 +384,34 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
             }
             _ => (full, name.clone()),
         };
-        let reference = dp_reference(&cycle)?;
-        let dp_path = std::path::absolute(dir.join("dp_optimum_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
-        write_split(&dp_path, &reference.split)?;
-        let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
-        runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
-        runs.push(Run::Replay { label: "DP optimum", schedule: dp_path.clone() });
+        let mut refs = Vec::new();
+        let mut plans = Vec::new();
+        for em in [EmModel::DcMachine, EmModel::ConstantEfficiency] {
+            let r = dp_reference(&cycle, em)?;
+            let file = format!("{}_split.csv", Run::Rule(em.label()).dir_name());
+            let schedule = std::path::absolute(dir.join(file)).map_err(|e| format!("{}: {e}", dir.display()))?;
+            write_split(&schedule, &r.split)?;
+            let em_model = match em {
+                EmModel::DcMachine => "DC machine".to_owned(),
+                EmModel::ConstantEfficiency => format!("eta_em {}", dp_model()?.eta_em),
+            };
+            plans.push(Plan { label: em.label().to_owned(), schedule, split: r.split.clone(), distance_m: r.distance_m, em_model });
+            refs.push(r);
+        }
         // The thesis's own 4.4.4 experiment: its linear problem solved over the whole cycle.
-        let mut thesis_split = None;
         if name == "NEDC" {
             let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0)?;
             let pb = LinearProblem::thesis(&demand);
-            let lp = hev_optimize::linear::solve_interval(&pb, &demand.p_prop, SOC_REF, SOC_REF)?.split;
-            let p = std::path::absolute(dir.join("thesis_lp_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
-            write_split(&p, &lp)?;
-            runs.push(Run::Replay { label: "thesis LP optimum", schedule: p });
-            thesis_split = Some((lp, demand.distance, pb.eta_em));
+            let split = hev_optimize::linear::solve_interval(&pb, &demand.p_prop, SOC_REF, SOC_REF)?.split;
+            let schedule = std::path::absolute(dir.join("thesis_LP_optimum_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
+            write_split(&schedule, &split)?;
+            plans.push(Plan { label: "thesis LP optimum".into(), schedule, split, distance_m: demand.distance, em_model: format!("eta_em {}", pb.eta_em) });
         }
+        // The reference: the DP optimum with the DC machine, the model closest to the vehicle.
+        let reference = refs[0].clone();
+        let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
+        runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
+        runs.extend(plans.into_iter().map(|p| Run::Replay(Box::new(p))));
         for run in runs {
             let cfg = run.config(name, &cycle_arg);
             let o = SimOptions { stop_time: None, ..opts.clone() };
@@ -360,19 +422,16 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
             let (a, b) = (summary.soc_start.unwrap_or(SOC_REF), summary.soc_end.unwrap_or(SOC_REF));
             let corrected = reference.soc_corrected_fuel(summary.fuel_l, a, b) / (summary.distance_km * 1e3) * 1e4;
             let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
-            if let Run::Replay { label, .. } = &run {
-                let (split, dist, eta) = match (*label, &thesis_split) {
-                    ("thesis LP optimum", Some((s, d, eta))) => (s, *d, *eta),
-                    _ => (&reference.split, reference.distance_m, dp_model()?.eta_em),
-                };
-                validations.push(validate(name, label, split, dist, eta, &summary, &r)?);
+            if let Run::Replay(plan) = &run {
+                validations.push(validate(name, plan, &summary, &r)?);
                 if opts.plots {
-                    plot_validation(&rdir.join("fig_4_9.png"), &format!("{name}: the {label} split replayed on the dynamic vehicle (thesis Fig. 4.9)"), split, &r)?;
+                    let title = format!("{name}: the {} split replayed on the dynamic vehicle (thesis Fig. 4.9)", plan.label);
+                    plot_validation(&rdir.join("fig_4_9.png"), &title, &plan.split, &r)?;
                 }
             }
             rows.push(StrategyRow { cycle: name.clone(), label: run.label(), summary, corrected_l_per_10km: corrected, policy_seconds });
         }
-        references.push((name.clone(), reference));
+        references.push((name.clone(), refs));
     }
     let (csv, md) = strategies_table(&rows, &references);
     write_atomic(&out.join("strategies.csv"), &csv)?;
@@ -385,31 +444,44 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
     Ok(())
 }
 
-fn strategies_table(rows: &[StrategyRow], references: &[(String, DpReference)]) -> (String, String) {
+fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference>)]) -> (String, String) {
     let mut csv = String::from(
         "cycle,strategy,fuel_l_per_10km,soc_start,soc_end,soc_change,fuel_l_per_10km_soc_corrected,vs_dp_pct,speed_error_rms_kmh,policy_median_ms,policy_max_ms,distance_km\n",
     );
     let mut md = String::from(
-        "All strategies, parallel vehicle (1.15 L), each in the dynamic co-simulation; reference: the DP optimum of the quasi-static model (engine on/off, 1 s samples, SOC grid 1e-4, SOC 0.6 back to 0.6).\n\
-         - SOC-corrected: the fuel plus the DP optimum's marginal fuel of charge (dJ/dSOC_end, central difference ±0.01) times the SOC deficit.\n\
-         - vs DP: the SOC-corrected figure against the optimum. The quasi-static optimum knows no transients, clutch, CVT lag or the machines' real losses: no dynamic run reaches it.\n\
+        "All strategies, parallel vehicle (1.15 L), each in the dynamic co-simulation, against the DP optimum of the quasi-static model (engine on/off, 1 s samples, SOC grid 1e-4, SOC 0.6 back to 0.6). The reference (first row of each cycle) has the ElectricMachine FMU's DC machine at each sample's speed; the second DP row has the accurate convex model's constant eta_em 0.9.\n\
+         - SOC-corrected: the fuel plus the reference's marginal fuel of charge (dJ/dSOC_end, central difference ±0.01) times the SOC deficit.\n\
+         - vs DP: the SOC-corrected figure against the reference. The quasi-static optimum knows no transients, clutch, CVT lag or launch: no dynamic run reaches it.\n\
          - replay: the optimizer's split applied open loop (4.4.4); mpc N s: receding horizon of N s, re-solved every second closed loop.\n\n\
          | cycle | strategy | fuel [l/10 km] | SOC end − start | SOC-corrected [l/10 km] | vs DP | speed error RMS [km/h] | policy time median / max [ms] |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for (name, r) in references {
-        let clipped = if r.clipped_samples > 0 {
-            format!(" ({} samples clipped to the powertrain's maximum, {:.2} MJ not delivered)", r.clipped_samples, r.clipped_energy_j / 1e6)
-        } else {
-            String::new()
-        };
-        let _ = writeln!(
-            md,
-            "| {name} | **DP optimum** (quasi-static){clipped} | {:.4} | 0 | {:.4} | reference | – | {:.1} s for 3 DP runs |",
-            r.l_per_10km(),
-            r.l_per_10km(),
-            r.seconds
-        );
-        let _ = writeln!(csv, "{name},dp_optimum,{},{SOC_REF},{SOC_REF},0,{},0,,,,{}", r.l_per_10km(), r.l_per_10km(), r.distance_m / 1e3);
+    for (name, refs) in references {
+        let Some(r) = refs.first() else { continue };
+        for d in refs {
+            let clipped = if d.clipped_samples > 0 {
+                format!(" ({} samples clipped to the powertrain's maximum, {:.2} MJ not delivered)", d.clipped_samples, d.clipped_energy_j / 1e6)
+            } else {
+                String::new()
+            };
+            let vs = if std::ptr::eq(d, r) { "reference".to_owned() } else { format!("{:+.1} %", 100.0 * (d.l_per_10km() / r.l_per_10km() - 1.0)) };
+            let _ = writeln!(
+                md,
+                "| {name} | **{}** (quasi-static){clipped} | {:.4} | 0 | {:.4} | {vs} | – | {:.1} s for 3 DP runs |",
+                d.em.label(),
+                d.l_per_10km(),
+                d.l_per_10km(),
+                d.seconds
+            );
+            let _ = writeln!(
+                csv,
+                "{name},{},{},{SOC_REF},{SOC_REF},0,{},{},,,,{}",
+                d.em.label(),
+                d.l_per_10km(),
+                d.l_per_10km(),
+                100.0 * (d.l_per_10km() / r.l_per_10km() - 1.0),
+                d.distance_m / 1e3
+            );
+        }
         for row in rows.iter().filter(|x| &x.cycle == name) {
             let s = &row.summary;
             let (a, b) = (s.soc_start.unwrap_or(f64::NAN), s.soc_end.unwrap_or(f64::NAN));
@@ -442,11 +514,11 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, DpReference)]) 
 
 fn validation_table(v: &[Validation]) -> (String, String) {
     let mut csv = String::from(
-        "cycle,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ,em_efficiency_motoring,em_efficiency_generating,eta_em_model\n",
+        "cycle,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ,em_efficiency_motoring,em_efficiency_generating,optimizer_em_model\n",
     );
     let mut md = String::from(
         "Validation (thesis 4.4.4, Fig. 4.9): the optimal split replayed open loop on the dynamic vehicle (fig_4_9.png in each replay folder). Thesis: 0.44 l/10 km on the dynamic model vs 0.465 predicted.\n\n\
-         | cycle | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] | EM efficiency motoring / generating (model's η_em) |\n|---|---|---|---|---|---|---|---|---|\n",
+         | cycle | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] | dynamic EM's efficiency motoring / generating (optimizer's EM model) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for x in v {
         let d = 100.0 * (x.simulated_l_per_10km / x.predicted_l_per_10km - 1.0);
@@ -465,7 +537,7 @@ fn validation_table(v: &[Validation]) -> (String, String) {
             x.ice_work_simulated_j / 1e6,
             x.em_efficiency.0,
             x.em_efficiency.1,
-            x.eta_em_model
+            x.em_model
         );
         let _ = writeln!(
             csv,
@@ -482,7 +554,7 @@ fn validation_table(v: &[Validation]) -> (String, String) {
             x.ice_work_simulated_j / 1e6,
             x.em_efficiency.0,
             x.em_efficiency.1,
-            x.eta_em_model
+            x.em_model
         );
     }
     (csv, md)
@@ -513,15 +585,24 @@ mod tests {
         // 3 min of urban driving: the optimum, and a positive marginal fuel of charge (more
         // charge at the end costs fuel).
         let c = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n15,50\n60,50\n75,0\n90,0\n105,35\n150,35\n165,0\n180,0\n", "c").unwrap();
-        let r = dp_reference(&c).unwrap();
+        let r = dp_reference(&c, EmModel::DcMachine).unwrap();
         assert!(r.fuel_l > 0.0 && r.fuel_per_soc > 0.0, "{r:?}");
         assert_eq!(r.clipped_samples, 0);
         assert!((r.split.soc[0] - SOC_REF).abs() < 1e-12 && (r.split.soc.last().unwrap() - SOC_REF).abs() < 1e-9);
         // pricing is consistent: ending 0.01 higher costs about fuel_per_soc × 0.01 more
-        let m = dp_model().unwrap();
         let d = PowerDemand::from_cycle(&c, &Vehicle::default(), 1.0).unwrap();
+        let m = MachinePlant::new(dp_model().unwrap(), &d.v_mean);
         let up = dp::solve(&m, &d.p_prop, SOC_REF, SOC_REF + 0.01, DP_GRID).unwrap().split.fuel;
         let e = (up - r.fuel_l) / (0.01 * r.fuel_per_soc) - 1.0;
         assert!(e.abs() < 0.5, "one-sided vs central difference: {e}");
+        // the DC machine's losses at urban speeds exceed the constant 0.9's: the optimum burns more
+        let eta = dp_reference(&c, EmModel::ConstantEfficiency).unwrap();
+        assert!(eta.fuel_l < r.fuel_l, "{} vs {}", eta.fuel_l, r.fuel_l);
+        // and the DC machine optimum never uses the EM at standstill
+        for (k, v) in d.v_mean.iter().enumerate() {
+            if *v == 0.0 {
+                assert_eq!(r.split.p_em[k], 0.0, "sample {k}");
+            }
+        }
     }
 }

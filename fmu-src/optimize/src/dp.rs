@@ -33,9 +33,15 @@ pub struct DpResult {
 /// of the most whole grid steps within the EM's range (a demand above the ICE's maximum plus
 /// this is infeasible on the grid even if the continuous problem could just meet it).
 pub fn max_em_power_on_grid(plant: &dyn Plant, delta: f64) -> Option<f64> {
-    let (_, em_hi) = plant.p_em_range();
-    let steps = (-plant.dsoc(em_hi) / delta + 1e-9).floor();
-    plant.em_for_battery_power(steps * delta * plant.energy_capacity() / plant.ts())
+    max_em_power_on_grid_at(plant, 0, delta)
+}
+
+/// [`max_em_power_on_grid`] at sample `k` (plants whose EM range depends on the sample).
+pub fn max_em_power_on_grid_at(plant: &dyn Plant, k: usize, delta: f64) -> Option<f64> {
+    let (_, em_hi) = plant.p_em_range_at(k);
+    let dsoc = plant.ts() * plant.battery_power_at(k, em_hi) / plant.energy_capacity();
+    let steps = (dsoc / delta + 1e-9).floor();
+    plant.em_for_battery_power_at(k, steps * delta * plant.energy_capacity() / plant.ts())
 }
 
 /// Solves min Σ fuel over `p_prop` [W] from `soc0` back to `soc_end` (both put on the grid
@@ -62,21 +68,34 @@ pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: D
     let i_end = i_end as usize;
     // Reachable SOC steps per sample from the EM range.
     let (em_lo, em_hi) = plant.p_em_range();
-    let d_max = plant.dsoc(em_lo).max(plant.dsoc(em_hi));
-    let d_min = plant.dsoc(em_lo).min(plant.dsoc(em_hi));
+    // (over every sample's own range, for plants whose EM range depends on the sample)
+    let dsoc_at = |k: usize, p: f64| -plant.ts() * plant.battery_power_at(k, p) / plant.energy_capacity();
+    let (mut d_min, mut d_max) = (plant.dsoc(em_lo).min(plant.dsoc(em_hi)), plant.dsoc(em_lo).max(plant.dsoc(em_hi)));
+    if !(d_min.is_finite() && d_max.is_finite()) {
+        (d_min, d_max) = (0.0, 0.0);
+    }
+    for k in 0..n {
+        let (lo, hi) = plant.p_em_range_at(k);
+        for d in [dsoc_at(k, lo), dsoc_at(k, hi)].into_iter().filter(|d| d.is_finite()) {
+            d_min = d_min.min(d);
+            d_max = d_max.max(d);
+        }
+    }
     let j_up = (d_max / grid.delta + 1e-9).floor() as i64;
     let j_dn = (d_min / grid.delta - 1e-9).ceil() as i64;
     if j_up > i64::from(i16::MAX) || j_dn < i64::from(i16::MIN) {
         return Err(format!("grid spacing {} is too fine: one sample spans more than {} grid steps", grid.delta, i16::MAX));
     }
-    // The EM power of each step offset (independent of the sample).
+    // The EM power of each step offset at sample k (the same for every grid point).
     let cap = plant.energy_capacity();
-    let moves: Vec<(i64, f64)> = (j_dn..=j_up)
-        .filter_map(|j| {
-            let p_batt = -(j as f64) * grid.delta * cap / plant.ts();
-            plant.em_for_battery_power(p_batt).map(|p| (j, p))
-        })
-        .collect();
+    let moves_at = |k: usize| -> Vec<(i64, f64)> {
+        (j_dn..=j_up)
+            .filter_map(|j| {
+                let p_batt = -(j as f64) * grid.delta * cap / plant.ts();
+                plant.em_for_battery_power_at(k, p_batt).map(|p| (j, p))
+            })
+            .collect()
+    };
     let inf = f64::INFINITY;
     let mut value = vec![inf; g];
     value[i_end] = 0.0;
@@ -85,6 +104,7 @@ pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: D
     for k in (0..n).rev() {
         let mut next = vec![inf; g];
         // Fuel of each move at this sample (the same for every grid point).
+        let moves = moves_at(k);
         let costs: Vec<Option<f64>> = moves.iter().map(|&(_, p)| plant.step(p_prop[k], p).map(|s| s.2)).collect();
         for (i, slot) in next.iter_mut().enumerate() {
             let mut best = inf;
@@ -116,7 +136,7 @@ pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: D
     split.soc.push(soc_of(i));
     for (k, &pp) in p_prop.iter().enumerate() {
         let j = policy[k * g + i];
-        let p_em = moves.iter().find(|m| m.0 == i64::from(j)).map(|m| m.1).unwrap_or(0.0);
+        let p_em = moves_at(k).iter().find(|m| m.0 == i64::from(j)).map(|m| m.1).unwrap_or(0.0);
         let (p_ice, p_brake, fuel) = plant.step(pp, p_em).ok_or("DP path is infeasible")?;
         split.p_ice.push(p_ice);
         split.p_em.push(p_em);

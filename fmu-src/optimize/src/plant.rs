@@ -22,6 +22,20 @@ pub trait Plant {
     /// Whether the engine may stop (fuel 0) when P_ice = 0. The thesis's model: no, it idles.
     fn engine_can_stop(&self) -> bool;
 
+    /// The EM power range at sample `k` of the demand (a plant whose EM limits depend on the
+    /// sample, e.g. on the vehicle's speed, overrides the three `_at` methods).
+    fn p_em_range_at(&self, _k: usize) -> (f64, f64) {
+        self.p_em_range()
+    }
+    /// [`Plant::battery_power`] at sample `k`.
+    fn battery_power_at(&self, _k: usize, p_em: f64) -> f64 {
+        self.battery_power(p_em)
+    }
+    /// [`Plant::em_for_battery_power`] at sample `k`.
+    fn em_for_battery_power_at(&self, _k: usize, p_batt: f64) -> Option<f64> {
+        self.em_for_battery_power(p_batt)
+    }
+
     /// SOC change over one sample.
     fn dsoc(&self, p_em: f64) -> f64 {
         -self.ts() * self.battery_power(p_em) / self.energy_capacity()

@@ -1,0 +1,210 @@
+//! The quasi-static plant with the ElectricMachine FMU's own DC machine instead of a constant
+//! η_em: eqs. 2.14–2.16 in steady state (di/dt = 0). In the parallel car the EM is geared to
+//! the wheels, so its speed at each sample is known from the cycle:
+//! ω = G_em G_f v̄ / r_w (the Driveline's defaults). With the current i:
+//!
+//! - shaft power P_em = k ω i (eq. 2.14: T = k i),
+//! - terminal power P_t = U_em i = (k ω + R i) i = P_em + R (P_em / k ω)² (eq. 2.15, di/dt = 0),
+//! - the inverter's limits −i_gen,max ≤ i ≤ i_mot,max, and the chopper's U_em = k ω + R i ≤ U
+//!   (duty ≤ 1: above the speed where the back-EMF reaches the battery voltage the EM cannot
+//!   motor), and P_em = 0 at standstill (the EM turns with the wheels: no charging at rest).
+//!
+//! The battery, SOC dynamics and fuel are those of [`AccurateModel`]. P_t(P_em) is convex, so
+//! P_batt(P_em) stays convex per sample; this plant is for DP (any plant) — the dynamic
+//! vehicle's EM losses at low speed (efficiency 0.6–0.8 at the NEDC's urban speeds, against
+//! the constant 0.9 of [`AccurateModel`]) are what made the optimizer's SOC trace drift away
+//! from the co-simulated one in the 4.4.4 validation.
+
+use crate::convex::AccurateModel;
+use crate::plant::Plant;
+use hev_physics::driveline::DrivelineParameters;
+use hev_physics::electric_machine::ElectricMachineParameters;
+
+/// The plant on one cycle's samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MachinePlant {
+    pub base: AccurateModel,
+    /// k_em [V·s/rad], R_em [Ω], inverter limits [A] (positive numbers).
+    pub k: f64,
+    pub r: f64,
+    pub i_motor_max: f64,
+    pub i_generator_max: f64,
+    /// EM speed per sample [rad/s].
+    pub omega: Vec<f64>,
+}
+
+impl MachinePlant {
+    /// The defaults of the ElectricMachine and Driveline FMUs on samples of mean speed `v_mean`
+    /// [m/s] (e.g. [`crate::model::PowerDemand::v_mean`]).
+    pub fn new(base: AccurateModel, v_mean: &[f64]) -> Self {
+        let e = ElectricMachineParameters::default();
+        let d = DrivelineParameters::default();
+        let gear = d.g_em * d.g_f / d.r_wheel;
+        MachinePlant {
+            base,
+            k: e.k,
+            r: e.resistance,
+            i_motor_max: e.i_motor_max,
+            i_generator_max: e.i_generator_max,
+            omega: v_mean.iter().map(|v| gear * v.max(0.0)).collect(),
+        }
+    }
+
+    fn omega_at(&self, k: usize) -> f64 {
+        self.omega.get(k).copied().unwrap_or(0.0)
+    }
+
+    /// The machine current range at sample k [A]: the inverter's, the voltage limit
+    /// k ω + R i ≤ U, and none at standstill.
+    pub fn current_range(&self, k: usize) -> (f64, f64) {
+        let w = self.omega_at(k);
+        if w <= 1e-9 {
+            return (0.0, 0.0);
+        }
+        let hi = self.i_motor_max.min((self.base.u - self.k * w) / self.r).max(0.0);
+        (-self.i_generator_max, hi)
+    }
+
+    /// Terminal power [W] for shaft power `p_em` at sample k (`None` outside the current range).
+    pub fn terminal_power_at(&self, k: usize, p_em: f64) -> Option<f64> {
+        let w = self.omega_at(k);
+        let (lo, hi) = self.current_range(k);
+        if w <= 1e-9 {
+            return (p_em.abs() <= 1e-9).then_some(0.0);
+        }
+        let i = p_em / (self.k * w);
+        (i >= lo * (1.0 + 1e-12) - 1e-12 && i <= hi * (1.0 + 1e-12) + 1e-12).then(|| p_em + self.r * i * i)
+    }
+
+    /// The shaft power whose terminal power is `p_t` (the root of P_em + a P_em² = P_t on the
+    /// branch through 0), `None` outside the current range.
+    pub fn shaft_power_for_terminal(&self, k: usize, p_t: f64) -> Option<f64> {
+        let w = self.omega_at(k);
+        if w <= 1e-9 {
+            return (p_t.abs() <= 1e-9).then_some(0.0);
+        }
+        let a = self.r / (self.k * w).powi(2);
+        let disc = 1.0 + 4.0 * a * p_t;
+        if disc < 0.0 {
+            return None;
+        }
+        let p_em = 2.0 * p_t / (1.0 + disc.sqrt());
+        let i = p_em / (self.k * w);
+        let (lo, hi) = self.current_range(k);
+        (i >= lo * (1.0 + 1e-9) - 1e-9 && i <= hi * (1.0 + 1e-9) + 1e-9).then_some(p_em)
+    }
+}
+
+impl Plant for MachinePlant {
+    fn ts(&self) -> f64 {
+        self.base.ts
+    }
+    fn energy_capacity(&self) -> f64 {
+        self.base.energy_capacity_j()
+    }
+    /// The widest range over the samples (the battery's); per sample see `p_em_range_at`.
+    fn p_em_range(&self) -> (f64, f64) {
+        (0..self.omega.len()).map(|k| self.p_em_range_at(k)).fold((0.0, 0.0), |(a, b), (c, d)| (f64::min(a, c), f64::max(b, d)))
+    }
+    fn p_ice_max(&self) -> f64 {
+        self.base.p_ice_max
+    }
+    fn soc_range(&self) -> (f64, f64) {
+        (self.base.soc_min, self.base.soc_max)
+    }
+    fn battery_power(&self, p_em: f64) -> f64 {
+        self.battery_power_at(0, p_em)
+    }
+    fn em_for_battery_power(&self, p_batt: f64) -> Option<f64> {
+        self.em_for_battery_power_at(0, p_batt)
+    }
+    fn fuel_rate(&self, p_ice: f64) -> f64 {
+        self.base.fuel_rate(p_ice)
+    }
+    fn engine_can_stop(&self) -> bool {
+        self.base.engine_can_stop
+    }
+
+    fn p_em_range_at(&self, k: usize) -> (f64, f64) {
+        let w = self.omega_at(k);
+        let (lo, hi) = self.current_range(k);
+        // also within what the battery's current limits allow at the terminals
+        let (b_lo, b_hi) = battery_terminal_range(&self.base);
+        let shaft = |i: f64, bound: f64| {
+            let p = self.k * w * i;
+            let pt = p + self.r * i * i;
+            if (pt > bound && bound >= 0.0) || (pt < bound && bound < 0.0) { self.shaft_power_for_terminal(k, bound).unwrap_or(0.0) } else { p }
+        };
+        (shaft(lo, b_lo), shaft(hi, b_hi))
+    }
+    fn battery_power_at(&self, k: usize, p_em: f64) -> f64 {
+        match self.terminal_power_at(k, p_em) {
+            Some(p_t) => self.base.current(p_t).map_or(f64::INFINITY, |i| self.base.u * i),
+            None => f64::INFINITY,
+        }
+    }
+    fn em_for_battery_power_at(&self, k: usize, p_batt: f64) -> Option<f64> {
+        let b = &self.base;
+        let i = p_batt / b.u;
+        if i > b.i_discharge_max * (1.0 + 1e-12) || i < -b.i_charge_max * (1.0 + 1e-12) {
+            return None;
+        }
+        let r = if i >= 0.0 { b.r_discharge } else { b.r_charge };
+        self.shaft_power_for_terminal(k, b.u * i - r * i * i)
+    }
+}
+
+/// The terminal power range the battery's current limits allow [W] (U I − R I² at the limits).
+fn battery_terminal_range(b: &AccurateModel) -> (f64, f64) {
+    (-(b.u * b.i_charge_max + b.r_charge * b.i_charge_max.powi(2)), b.u * b.i_discharge_max - b.r_discharge * b.i_discharge_max.powi(2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hev_physics::electric_machine::{ElectricMachine, MachineInputs};
+
+    fn plant(v: &[f64]) -> MachinePlant {
+        MachinePlant::new(AccurateModel::default_for(1.0).unwrap(), v)
+    }
+
+    #[test]
+    fn the_terminal_power_is_the_dc_machines_in_steady_state() {
+        // independent: the ElectricMachine physics itself, stepped to steady state at a fixed
+        // duty, gives (P_mech, P_elec); the plant maps the same P_mech to the same P_t
+        let p = plant(&[10.0]);
+        let w = p.omega[0];
+        for s in [0.45, 0.6, 0.75] {
+            let mut em = ElectricMachine::new(ElectricMachineParameters::default()).unwrap();
+            let u = MachineInputs { s, u_batt: 273.6, omega: w };
+            for _ in 0..2000 {
+                em.step(&u, 1e-3);
+            }
+            let p_mech = em.mechanical_power(w);
+            let p_el = em.applied(&u).voltage * em.current;
+            let p_t = p.terminal_power_at(0, p_mech).unwrap();
+            assert!((p_t - p_el).abs() < 1e-6 * p_el.abs().max(1.0), "S {s}: {p_t} vs {p_el}");
+            let back = p.shaft_power_for_terminal(0, p_t).unwrap();
+            assert!((back - p_mech).abs() < 1e-6 * p_mech.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn no_em_power_at_standstill_and_no_motoring_above_the_back_emf_speed() {
+        let p = plant(&[0.0, 30.0, 5.0]);
+        assert_eq!(p.p_em_range_at(0), (0.0, 0.0));
+        assert_eq!(p.em_for_battery_power_at(0, 1e3), None);
+        assert_eq!(p.em_for_battery_power_at(0, 0.0), Some(0.0));
+        // 30 m/s: k ω = 0.44 · 811 rad/s = 357 V > 273.6 V: generating only
+        let (lo, hi) = p.p_em_range_at(1);
+        assert!(lo < -10e3 && hi == 0.0, "{lo} {hi}");
+        // 5 m/s (18 km/h): the current limits bound it, both ways, and the machine is lossy
+        let (lo, hi) = p.p_em_range_at(2);
+        assert!(lo < 0.0 && hi > 0.0);
+        let eta_motor = hi / p.terminal_power_at(2, hi).unwrap();
+        assert!(eta_motor > 0.5 && eta_motor < 0.8, "{eta_motor}");
+        // the SOC-changing battery power grows faster than the shaft power (convex, increasing)
+        let f = |x: f64| p.battery_power_at(2, x);
+        assert!(f(0.5 * hi) > 0.5 * hi && f(hi) - f(0.5 * hi) > f(0.5 * hi) - f(0.0));
+    }
+}
