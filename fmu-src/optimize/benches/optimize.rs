@@ -1,4 +1,4 @@
-//! Solve-time benchmarks (criterion): `cargo bench -p hev-optimize` (about 4 min on 2 cores);
+//! Solve-time benchmarks (criterion): `cargo bench -p hev-optimize` (about 3 min on 2 cores);
 //! one group: `cargo bench -p hev-optimize -- dp_vs_grid`. All on the NEDC at 1 s samples.
 //!
 //! - `thesis_lp_vs_horizon`: the LP of Table 4.1 (`linear::solve_interval`) for one interval
