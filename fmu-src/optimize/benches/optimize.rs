@@ -14,8 +14,9 @@
 //! - `ecms_call`: one `ecms::ecms_split` call (accurate model, 69 candidates), and a sweep
 //!   over the NEDC's 1180 samples (throughput = calls).
 //!
-//! `HEV_BENCH_FIND_WORST=1 cargo bench -p hev-optimize -- mpc_step` first runs the MPC closed
-//! loops and prints the worst step of each (the table [`WORST`] is its output).
+//! `HEV_BENCH_FIND_WORST=1 cargo bench -p hev-optimize -- mpc_step --list` runs the MPC closed
+//! loops (about 1.5 min) and prints the worst step of each: the table [`WORST`] is its output
+//! (without `--list` the timing follows).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
