@@ -73,7 +73,7 @@ impl MachinePlant {
             return (p_em.abs() <= 1e-9).then_some(0.0);
         }
         let i = p_em / (self.k * w);
-        (i >= lo * (1.0 + 1e-12) - 1e-12 && i <= hi * (1.0 + 1e-12) + 1e-12).then(|| p_em + self.r * i * i)
+        (i >= lo * (1.0 + 1e-12) - 1e-12 && i <= hi * (1.0 + 1e-12) + 1e-12).then_some(p_em + self.r * i * i)
     }
 
     /// The shaft power whose terminal power is `p_t` (the root of P_em + a P_em² = P_t on the

@@ -149,6 +149,59 @@ fn a_demand_at_the_grids_largest_em_power_is_feasible_and_one_above_is_not() {
 }
 
 #[test]
+fn dp_on_the_dc_machine_plant_is_the_brute_force_optimum() {
+    // 5 samples of 1 s at different speeds (one at standstill): every sequence of SOC moves on
+    // the grid enumerated by hand, with the plant's own per-sample EM powers
+    use hev_optimize::machine::MachinePlant;
+    let mut base = AccurateModel::default_for(1.0).unwrap();
+    base.engine_can_stop = true;
+    let v = [3.0, 8.0, 0.0, 12.0, 6.0];
+    let p_prop = [9e3, 14e3, 0.0, -6e3, 5e3];
+    let m = MachinePlant::new(base, &v);
+    let delta = 5e-4;
+    let grid = DpGrid { delta, soc_lo: 0.58, soc_hi: 0.62 };
+    let r = dp::solve(&m, &p_prop, 0.6, 0.6, grid).unwrap();
+    let cap = m.energy_capacity();
+    let mut best = f64::INFINITY;
+    let js: Vec<i64> = (-8..=8).collect(); // one sample moves at most 3.6e-3 = 7.2 grid steps
+    let mut seq = [0usize; 5];
+    loop {
+        let moves: Vec<i64> = seq.iter().map(|&i| js[i]).collect();
+        let mut soc = 0;
+        let mut fuel = 0.0;
+        let mut ok = moves.iter().sum::<i64>() == 0;
+        for (k, &j) in moves.iter().enumerate() {
+            soc += j;
+            ok &= (-40..=40).contains(&soc); // the grid window 0.58..0.62
+            let p_em = m.em_for_battery_power_at(k, -(j as f64) * delta * cap / m.ts());
+            match p_em.and_then(|p| m.step(p_prop[k], p)) {
+                Some((_, _, f)) if ok => fuel += f,
+                _ => ok = false,
+            }
+        }
+        if ok {
+            best = best.min(fuel);
+        }
+        // next sequence
+        let mut i = 0;
+        while i < 5 {
+            seq[i] += 1;
+            if seq[i] < js.len() {
+                break;
+            }
+            seq[i] = 0;
+            i += 1;
+        }
+        if i == 5 {
+            break;
+        }
+    }
+    assert!(best.is_finite());
+    assert!((r.split.fuel - best).abs() < 1e-12, "DP {} vs brute force {best}", r.split.fuel);
+    assert_eq!(r.split.p_em[2], 0.0); // standstill: no EM power
+}
+
+#[test]
 fn dp_with_engine_stop_is_no_worse_than_idling() {
     let p = synthetic(30, 5);
     let mut m = AccurateModel::default_for(1.0).unwrap();
