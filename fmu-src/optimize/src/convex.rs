@@ -19,6 +19,7 @@
 //! and MPC; the DP may also let the engine stop at P_ice = 0, which is not convex.
 
 use crate::lp::{Certificate, Lp, LpSolution};
+use crate::machine::MachinePlant;
 use crate::model::{MODULE_NOMINAL_V, PowerDemand, Split};
 use crate::plant::Plant;
 use hev_physics::battery::BatteryParameters;
@@ -404,6 +405,20 @@ pub fn split_with_horizon(m: &AccurateModel, demand: &PowerDemand, horizon: usiz
 /// P_batt − P_t ≥ L_d + L_c, P_t ≥ P_em/η_em and P_t ≥ η_em P_em. As for the tangent LP, the
 /// relaxation is exact in value and the split is made exact on the true curve.
 pub fn solve_interval_socp(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
+    socp(m, None, p_prop, soc0, soc_end)
+}
+
+/// The same SOCP with the ElectricMachine's DC machine instead of the constant η_em
+/// ([`MachinePlant`], its samples those of `p_prop`): per sample the EM's own power range, and
+/// P_t − P_em ≥ a_k P_em² with a_k = R / (k ω_k)² (one more rotated cone), P_em = 0 at standstill.
+pub fn solve_interval_socp_machine(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
+    if mp.omega.len() < p_prop.len() {
+        return Err(format!("the machine plant has {} samples, the demand {}", mp.omega.len(), p_prop.len()));
+    }
+    socp(&mp.base, Some(mp), p_prop, soc0, soc_end)
+}
+
+fn socp(m: &AccurateModel, machine: Option<&MachinePlant>, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
     let n = p_prop.len();
     if n == 0 {
         return Err("an optimization interval needs at least one sample".into());
@@ -419,8 +434,8 @@ pub fn solve_interval_socp(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end
     let c = 100.0 * m.ts * 1e3 / m.energy_capacity_j();
     lp.eq(vec![(soc(0), 1.0)], 100.0 * soc0);
     lp.eq(vec![(soc(n), 1.0)], 100.0 * soc_end);
-    let (em_lo, em_hi) = m.em_range();
     for (k, &pp) in p_prop.iter().enumerate() {
+        let (em_lo, em_hi) = machine.map_or_else(|| m.em_range(), |mp| mp.p_em_range_at(k));
         lp.eq(vec![(soc(k + 1), 1.0), (soc(k), -1.0), (v(k, bat), c)], 0.0);
         lp.eq(vec![(v(k, bat), 1.0), (v(k, ip), -m.u / 1e3), (v(k, im), m.u / 1e3)], 0.0);
         lp.le(vec![(v(k, ice), -1.0)], 0.0);
@@ -431,8 +446,18 @@ pub fn solve_interval_socp(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end
         for h in &m.hull {
             lp.le(vec![(v(k, ice), 1e6 * h.b), (v(k, psi), -1.0)], -1e3 * h.a);
         }
-        lp.le(vec![(v(k, em), 1.0 / m.eta_em), (v(k, pt), -1.0)], 0.0);
-        lp.le(vec![(v(k, em), m.eta_em), (v(k, pt), -1.0)], 0.0);
+        match machine.map(|mp| mp.loss_coefficient(k)) {
+            // P_t − P_em ≥ a P_em² [kW: a 1e3]  ⇔  (q + 1, 2 √(1e3 a) P_em, q − 1) ∈ Q³, q = P_t − P_em
+            Some(Some(a)) => {
+                let q = vec![(v(k, pt), -1.0), (v(k, em), 1.0)];
+                lp.cone([(q.clone(), 1.0), (vec![(v(k, em), -2.0 * (1e3 * a).sqrt())], 0.0), (q, -1.0)]);
+            }
+            Some(None) => lp.le(vec![(v(k, em), 1.0), (v(k, pt), -1.0)], 0.0), // at rest: P_em = 0 ≤ P_t
+            None => {
+                lp.le(vec![(v(k, em), 1.0 / m.eta_em), (v(k, pt), -1.0)], 0.0);
+                lp.le(vec![(v(k, em), m.eta_em), (v(k, pt), -1.0)], 0.0);
+            }
+        }
         lp.le(vec![(v(k, pt), 1.0), (v(k, ld), 1.0), (v(k, lc), 1.0), (v(k, bat), -1.0)], 0.0);
         for (i, cap) in [(ip, m.i_discharge_max), (im, m.i_charge_max)] {
             lp.le(vec![(v(k, i), -1.0)], 0.0);
@@ -455,7 +480,14 @@ pub fn solve_interval_socp(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end
     let mut p_em = Vec::with_capacity(n);
     let mut p_brake = Vec::with_capacity(n);
     for k in 0..n {
-        let e = m.em_for_battery_power(p_batt[k]).unwrap_or(x[v(k, em)] * 1e3);
+        let e = match machine {
+            // within the sample's range (solver round-off: exactly 0 at standstill)
+            Some(mp) => {
+                let (lo, hi) = mp.p_em_range_at(k);
+                mp.em_for_battery_power_at(k, p_batt[k]).unwrap_or(x[v(k, em)] * 1e3).clamp(lo, hi)
+            }
+            None => m.em_for_battery_power(p_batt[k]).unwrap_or(x[v(k, em)] * 1e3),
+        };
         let rest = p_prop[k] - p_ice[k] - e;
         if rest > 0.0 {
             p_ice[k] += rest;

@@ -38,16 +38,35 @@ impl MachinePlant {
     /// [m/s] (e.g. [`crate::model::PowerDemand::v_mean`]).
     pub fn new(base: AccurateModel, v_mean: &[f64]) -> Self {
         let e = ElectricMachineParameters::default();
+        Self::with_machine(base, v_mean, e.k, e.resistance)
+    }
+
+    /// The same with the machine constant `k` [V·s/rad] and resistance `r` [Ω] given (e.g. the
+    /// Controller's k_em, R_em).
+    pub fn with_machine(base: AccurateModel, v_mean: &[f64], k: f64, r: f64) -> Self {
+        let e = ElectricMachineParameters::default();
         let d = DrivelineParameters::default();
         let gear = d.g_em * d.g_f / d.r_wheel;
         MachinePlant {
             base,
-            k: e.k,
-            r: e.resistance,
+            k,
+            r,
             i_motor_max: e.i_motor_max,
             i_generator_max: e.i_generator_max,
             omega: v_mean.iter().map(|v| gear * v.max(0.0)).collect(),
         }
+    }
+
+    /// The samples `[a, b)` as a plant of their own (an MPC window).
+    pub fn window(&self, a: usize, b: usize) -> MachinePlant {
+        let b = b.min(self.omega.len());
+        MachinePlant { omega: self.omega[a.min(b)..b].to_vec(), ..self.clone() }
+    }
+
+    /// a_k = R / (k ω_k)² [1/W] of the copper loss R i² = a_k P_em², `None` at standstill.
+    pub fn loss_coefficient(&self, k: usize) -> Option<f64> {
+        let w = self.omega_at(k);
+        (w > 1e-9).then(|| self.r / (self.k * w).powi(2))
     }
 
     fn omega_at(&self, k: usize) -> f64 {

@@ -5,6 +5,7 @@
 use crate::convex::{self, AccurateModel, BatteryForm};
 use crate::ecms::PowerSplit;
 use crate::linear;
+use crate::machine::MachinePlant;
 use crate::model::{LinearProblem, Split};
 use crate::plant::Plant;
 
@@ -27,6 +28,19 @@ pub fn mpc_step_accurate(m: &AccurateModel, p_ahead: &[f64], soc: f64, soc_targe
     let s = match convex::solve(m, p_ahead, soc, soc_target, form) {
         Ok(s) => s,
         Err(_) => convex::solve(m, p_ahead, soc, soc, form)?,
+    };
+    let u = PowerSplit { p_ice: s.split.p_ice[0], p_em: s.split.p_em[0], p_brake: s.split.p_brake[0] };
+    Ok((u, t.elapsed().as_secs_f64()))
+}
+
+/// The same with the ElectricMachine's DC machine ([`MachinePlant`] over the whole cycle; the
+/// window is its samples `[k, k + p_ahead.len())`).
+pub fn mpc_step_machine(mp: &MachinePlant, k: usize, p_ahead: &[f64], soc: f64, soc_target: f64) -> Result<(PowerSplit, f64), String> {
+    let t = std::time::Instant::now();
+    let w = mp.window(k, k + p_ahead.len());
+    let s = match convex::solve_interval_socp_machine(&w, p_ahead, soc, soc_target) {
+        Ok(s) => s,
+        Err(_) => convex::solve_interval_socp_machine(&w, p_ahead, soc, soc)?,
     };
     let u = PowerSplit { p_ice: s.split.p_ice[0], p_em: s.split.p_em[0], p_brake: s.split.p_brake[0] };
     Ok((u, t.elapsed().as_secs_f64()))

@@ -10,7 +10,9 @@
 use crate::convex::{AccurateModel, BatteryForm};
 use crate::ecms::{ecms_split, Ecms};
 use crate::model::{PowerDemand, Split, Vehicle};
-use crate::mpc::mpc_step_accurate;
+use crate::machine::MachinePlant;
+use crate::plant::Plant;
+use crate::mpc::{mpc_step_accurate, mpc_step_machine};
 use hev_physics::controller::{ControllerParameters, PolicySplit, PowerSplitPolicy, Strategy};
 use hev_physics::cycle::DriveCycle;
 
@@ -32,6 +34,9 @@ pub struct OnlinePolicy {
     pub t0: f64,
     pub soc_ref: f64,
     ecms: Ecms<AccurateModel>,
+    /// MPC: plan on the ElectricMachine's DC machine at each sample's speed instead of the
+    /// constant η_em ([`OnlinePolicy::with_dc_machine`]).
+    machine: Option<MachinePlant>,
 }
 
 impl OnlinePolicy {
@@ -49,7 +54,19 @@ impl OnlinePolicy {
         if kind == (Kind::Mpc { horizon: 0 }) {
             return Err("the MPC horizon must be at least one sample".into());
         }
-        Ok(OnlinePolicy { kind, demand, t0: cycle.start_time(), soc_ref, ecms })
+        Ok(OnlinePolicy { kind, demand, t0: cycle.start_time(), soc_ref, ecms, machine: None })
+    }
+
+    /// The MPC on the DC machine with constant `k_em` [V·s/rad] and resistance `r_em` [Ω]
+    /// (`machine::MachinePlant`): the demand is clipped, per sample, to what the ICE and the EM
+    /// at that speed can deliver.
+    pub fn with_dc_machine(mut self, k_em: f64, r_em: f64) -> Self {
+        let mp = MachinePlant::with_machine(self.ecms.plant.clone(), &self.demand.v_mean, k_em, r_em);
+        for (k, p) in self.demand.p_prop.iter_mut().enumerate() {
+            *p = p.min(mp.base.p_ice_max + mp.p_em_range_at(k).1);
+        }
+        self.machine = Some(mp);
+        self
     }
 
     /// The sample at time t (None past the cycle's end).
@@ -78,8 +95,12 @@ impl PowerSplitPolicy for OnlinePolicy {
             Kind::Mpc { horizon } => {
                 let end = (k + horizon).min(self.demand.p_prop.len());
                 let soc_m = soc.clamp(0.0, 1.0);
-                let (u, seconds) = mpc_step_accurate(&self.ecms.plant, &self.demand.p_prop[k..end], soc_m, self.soc_ref, BatteryForm::Cone)
-                    .map_err(|e| format!("MPC at t = {t} s (SOC {soc:.4}): {e}"))?;
+                let ahead = &self.demand.p_prop[k..end];
+                let (u, seconds) = match &self.machine {
+                    Some(mp) => mpc_step_machine(mp, k, ahead, soc_m, self.soc_ref),
+                    None => mpc_step_accurate(&self.ecms.plant, ahead, soc_m, self.soc_ref, BatteryForm::Cone),
+                }
+                .map_err(|e| format!("MPC at t = {t} s (SOC {soc:.4}): {e}"))?;
                 Ok(PolicySplit { p_demand: p, p_ice: u.p_ice, p_em: u.p_em, solve_seconds: seconds })
             }
         }
@@ -133,7 +154,7 @@ pub fn policy_for(
             let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
             Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time())?)
         }
-        Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?),
+        Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p.k_em, p.r_em)),
         Strategy::Ecms => Arc::new(OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, cycle, p.soc_target)?),
         _ => return Ok(None),
     }))
@@ -178,6 +199,17 @@ mod tests {
         // near the end: the window shrinks to the remaining samples, still solvable
         assert!(pol.split(118.5, 0.6).is_ok());
         assert!(OnlinePolicy::new(Kind::Mpc { horizon: 0 }, &cycle(), 0.6).is_err());
+    }
+
+    #[test]
+    fn the_dc_machine_mpc_plans_no_em_power_at_rest_and_balances_power() {
+        let pol = OnlinePolicy::new(Kind::Mpc { horizon: 30 }, &cycle(), 0.6).unwrap().with_dc_machine(0.44, 0.705);
+        // 110 s: standing still at the end of the cycle
+        assert_eq!(pol.split(110.0, 0.6).unwrap().p_em, 0.0);
+        let a = pol.split(50.0, 0.6).unwrap();
+        assert!((a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0), "{a:?}");
+        // a low SOC: the EM gives less (or charges more) than at a high one
+        assert!(pol.split(50.0, 0.5).unwrap().p_em <= pol.split(50.0, 0.7).unwrap().p_em);
     }
 
     #[test]

@@ -202,6 +202,38 @@ fn dp_on_the_dc_machine_plant_is_the_brute_force_optimum() {
 }
 
 #[test]
+fn the_dc_machine_socp_has_a_certificate_and_agrees_with_dp() {
+    use hev_optimize::machine::MachinePlant;
+    // the first 40 s of NEDC's second ECE hill (launch, 15 km/h, stop, launch) and a
+    // synthetic demand at urban speeds: the speeds give each sample its EM range and losses
+    let d = nedc();
+    let (a, b) = (45, 85);
+    let (p, v) = (d.p_prop[a..b].to_vec(), d.v_mean[a..b].to_vec());
+    let mut m = AccurateModel::default_for(1.0).unwrap();
+    m.soc_min = 0.59;
+    m.soc_max = 0.61;
+    let mp = MachinePlant::new(m.clone(), &v);
+    let s = convex::solve_interval_socp_machine(&mp, &p, 0.6, 0.6).unwrap();
+    assert!(s.certificate().holds(1e-6), "{:?}", s.certificate());
+    let value = s.solution.objective / 1e3;
+    assert!((s.split.fuel - value).abs() < 1e-6 * value, "{} vs {value}", s.split.fuel);
+    for k in 0..p.len() {
+        // the split is exact on the machine's curves, within its per-sample range
+        let (lo, hi) = mp.p_em_range_at(k);
+        let e = s.split.p_em[k];
+        assert!(e >= lo - 1e-6 && e <= hi + 1e-6, "{k}: {e} not in [{lo}, {hi}]");
+        let ds = s.split.soc[k + 1] - s.split.soc[k] + mp.battery_power_at(k, e) / mp.energy_capacity();
+        assert!(ds.abs() < 1e-8, "{k}: {ds}");
+        if v[k] == 0.0 {
+            assert_eq!(e, 0.0);
+        }
+    }
+    // DP on the same plant: a feasible path, never below the convex optimum, close to it
+    let r = dp::solve(&mp, &p, 0.6, 0.6, DpGrid { delta: 1.25e-5, soc_lo: 0.0, soc_hi: 1.0 }).unwrap();
+    assert!(r.split.fuel >= value - 1e-9 && r.split.fuel < value * (1.0 + 3e-3), "DP {} vs SOCP {value}", r.split.fuel);
+}
+
+#[test]
 fn dp_with_engine_stop_is_no_worse_than_idling() {
     let p = synthetic(30, 5);
     let mut m = AccurateModel::default_for(1.0).unwrap();
