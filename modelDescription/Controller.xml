@@ -286,11 +286,11 @@
       description="Online strategies (ecms, mpc): the power-split policy is evaluated every split_period from the measured SOC and its split held in between (a slower rate than the controller step for the MPC). 1 s: the sample time of the quasi-static demand (eq. 4.2) the policies optimise on">
       <Real start="1" unit="s" min="0.001" max="100"/></ScalarVariable>
     <!-- 85 --><ScalarVariable name="ecms_s0" valueReference="51" causality="parameter" variability="fixed"
-      description="ECMS equivalence factor at SOC_target (battery energy priced at s times the engine's marginal fuel between 10 and 20 kW). 0.693: calibrated charge-sustaining on the UDDS with hev-optimize ecms::tune_s0 (fmu-src/optimize/README.md), so causal on the other cycles">
-      <Real start="0.693" min="0" max="10"/></ScalarVariable>
+      description="ECMS equivalence factor at SOC_target (battery energy priced at s times the engine's marginal fuel between 10 and 20 kW). 0.931: calibrated charge-sustaining on ONE cycle, the UDDS, in this co-simulation (hev simulate --vehicle parallel --cycle UDDS --strategy ecms, 1 ms, ecms_k_p = 20: regula falsi on s0 until SOC end = start, 0.600 -> 0.600), so causal on the other cycles (NEDC +0.011, WLTC3b +0.016, HWFET +0.012, FTP75 +0.004 SOC). The quasi-static calibration (hev-optimize ecms::tune_s0 on the UDDS, 0.693) ends the co-simulated NEDC 0.054 low: the FMUs lose more (EM copper, battery resistance, CVT lag); fmu-src/optimize/README.md">
+      <Real start="0.931" min="0" max="10"/></ScalarVariable>
     <!-- 86 --><ScalarVariable name="ecms_k_p" valueReference="52" causality="parameter" variability="fixed"
-      description="ECMS SOC feedback gain: s = ecms_s0 + ecms_k_p (SOC_target - SOC). 2: hev-optimize README (k_p = 2 keeps the quasi-static NEDC within 2 % SOC)">
-      <Real start="2" min="0" max="1000"/></ScalarVariable>
+      description="ECMS SOC feedback gain: s = ecms_s0 + ecms_k_p (SOC_target - SOC). 20: chosen in the co-simulation (s0 recalibrated on the UDDS for each gain) as the gain of 2, 10, 15, 20, 30, 40 that ends NEDC and WLTC3b within 0.02 of the start SOC with margin (WLTC3b: +0.069 at 2, +0.025 at 10, +0.019 at 15, +0.016 at 20) without degrading the UDDS speed tracking (30 and 40 do: 4.8 and 5.5 km/h RMS against 4.5); fmu-src/optimize/README.md">
+      <Real start="20" min="0" max="1000"/></ScalarVariable>
     <!-- 87 --><ScalarVariable name="mpc_horizon" valueReference="53" causality="parameter" variability="fixed"
       description="MPC prediction horizon over the known cycle ahead (1 s samples, SOC back to SOC_target at its end, first element applied). 60 s: the receding horizon that reaches the whole-cycle optimum of the thesis model on the NEDC (hev-optimize README, thesis 4.4.5)">
       <Real start="60" unit="s" min="1" max="10000"/></ScalarVariable>

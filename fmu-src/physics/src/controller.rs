@@ -199,7 +199,8 @@ pub struct ControllerParameters {
     /// Online strategies (ecms, mpc): the policy is evaluated every `split_period` [s] and its
     /// split held in between.
     pub split_period: f64,
-    /// ECMS equivalence factor at SOC_target and its SOC feedback gain [1/unit SOC].
+    /// ECMS equivalence factor at SOC_target and its SOC feedback gain [1/unit SOC] (defaults:
+    /// calibrated in the co-simulation, see modelDescription/Controller.xml).
     pub ecms_s0: f64,
     pub ecms_k_p: f64,
     /// MPC prediction horizon [s].
@@ -260,8 +261,8 @@ impl Default for ControllerParameters {
             zero_torque_switch: false,
             zero_torque_time: 0.5,
             split_period: 1.0,
-            ecms_s0: 0.693,
-            ecms_k_p: 2.0,
+            ecms_s0: 0.931,
+            ecms_k_p: 20.0,
             mpc_horizon: 60.0,
         }
     }
