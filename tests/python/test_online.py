@@ -2,7 +2,8 @@
 accepted, an unknown one still lists the known ones, the battery limits hold whatever the
 policy says; closed loop with the `hev` master on the parallel vehicle (300 s of NEDC at
 10 ms): the vehicle follows the cycle about as well as with the excluding strategy, the battery
-stays within its SOC window and current limits, and the charge is sustained within a band.
+stays within its SOC window and current limits, and the charge is sustained within a band; the
+default ECMS sustains the charge over whole cycles it was not calibrated on (NEDC, HWFET).
 """
 import pytest
 
@@ -60,10 +61,11 @@ def rms_speed_error_kmh(r):
 @pytest.mark.parametrize("strategy", ["ecms", "mpc"])
 def test_closed_loop_follows_the_cycle_within_the_battery_limits_and_sustains_charge(runs, strategy):
     r, ref = runs[strategy], runs["excluding"]
-    # tracking about as good as the excluding strategy's (measured: ecms 1.93, mpc 1.86, excluding 3.35 km/h RMS)
+    # tracking about as good as the excluding strategy's (measured: ecms 1.86, mpc 1.86, excluding 3.35 km/h RMS)
     assert rms_speed_error_kmh(r) < 1.5 * rms_speed_error_kmh(ref) + 0.5
     # distance: at least 90 % of the cycle's, within 5 % of it from the excluding run's
-    # (measured: excluding 1296 m, ecms 1364 m, mpc 1360 m of 1383 m; SOC end 0.544 / 0.564 / 0.589)
+    # (measured: excluding 1296 m, ecms 1360 m, mpc 1360 m of 1383 m; SOC end 0.544 / 0.601 / 0.589;
+    # ecms with the old quasi-static defaults s0 0.693, k_p 2: 1.93 km/h RMS, 1364 m, SOC 0.564)
     d_cycle = float(((r["controller.v_demand"][1:] + r["controller.v_demand"][:-1]) / 2 * (r["time"][1:] - r["time"][:-1])).sum())
     d, d_ref = r["driveline.distance"][-1], ref["driveline.distance"][-1]
     assert d > 0.9 * d_cycle and abs(d - d_ref) < 0.05 * d_cycle, (d, d_ref, d_cycle)
@@ -72,6 +74,26 @@ def test_closed_loop_follows_the_cycle_within_the_battery_limits_and_sustains_ch
     assert i.max() <= I_DISCHARGE_MAX + 1e-6 and i.min() >= -I_CHARGE_MAX - 1e-6
     # charge sustaining over the first 300 s of NEDC: end SOC within 0.05 of the start
     assert abs(soc[-1] - soc[0]) < 0.05, (soc[0], soc[-1])
+
+
+@pytest.mark.parametrize("cycle,soc_end_measured", [("NEDC", 0.6105), ("HWFET", 0.6121)])
+def test_default_ecms_sustains_the_charge_on_a_cycle_it_was_not_calibrated_on(tmp_path, cycle, soc_end_measured):
+    """The ECMS defaults (Controller.xml: ecms_s0 = 0.931 calibrated charge-sustaining on the
+    UDDS in this co-simulation, ecms_k_p = 20) keep the whole NEDC and the whole HWFET within
+    0.02 of the start SOC. s0 never saw either cycle; the gain k_p was chosen with the NEDC and
+    WLTC3b in view, the HWFET was used for neither (held out). The old quasi-static calibration
+    (s0 0.693, k_p 2) ends the NEDC at 0.546, so this fails on it; on the HWFET it ends 0.588.
+    Step 10 ms instead of the default 1 ms to keep CI cheap (about 4 + 3 s): the end SOC agrees
+    within 1e-4 (measured at 1 ms / 10 ms: NEDC 0.6105 / 0.6105, HWFET 0.6122 / 0.6121)."""
+    d = tmp_path / cycle
+    hev("simulate", "--vehicle", "parallel", "--strategy", "ecms", "--cycle", cycle, "--no-plots",
+        "--step", 0.01, "--output-interval", 1.0, "--out", d)
+    r = read_csv(d / "results.csv")
+    soc = r["battery.SOC"]
+    assert r["time"][-1] > {"NEDC": 1179.0, "HWFET": 764.0}[cycle]  # the whole cycle
+    assert abs(soc[-1] - soc[0]) < 0.02, (cycle, soc[0], soc[-1], soc_end_measured)
+    # and not by leaving the SOC window on the way
+    assert 0.55 < soc.min() and soc.max() < 0.65, (soc.min(), soc.max())
 
 
 @pytest.mark.parametrize("strategy", ["ecms", "mpc"])
