@@ -95,7 +95,9 @@ mod tests {
 
     #[test]
     fn ecms_splits_the_demand_and_regenerates_when_braking() {
-        let pol = OnlinePolicy::new(Kind::Ecms { s0: 0.693, k_p: 2.0 }, &cycle(), 0.6).unwrap();
+        // the Controller's defaults (calibrated in the co-simulation, Controller.xml)
+        let p = hev_physics::controller::ControllerParameters::default();
+        let pol = OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, &cycle(), p.soc_target).unwrap();
         for t in [5.5, 50.0, 90.0] {
             let s = pol.split(t, 0.6).unwrap();
             let k = t.floor() as usize;
