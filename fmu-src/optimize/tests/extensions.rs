@@ -217,14 +217,14 @@ fn the_dc_machine_socp_has_a_certificate_and_agrees_with_dp() {
     assert!(s.certificate().holds(1e-6), "{:?}", s.certificate());
     let value = s.solution.objective / 1e3;
     assert!((s.split.fuel - value).abs() < 1e-6 * value, "{} vs {value}", s.split.fuel);
-    for k in 0..p.len() {
+    for (k, &vk) in v.iter().enumerate() {
         // the split is exact on the machine's curves, within its per-sample range
         let (lo, hi) = mp.p_em_range_at(k);
         let e = s.split.p_em[k];
         assert!(e >= lo - 1e-6 && e <= hi + 1e-6, "{k}: {e} not in [{lo}, {hi}]");
         let ds = s.split.soc[k + 1] - s.split.soc[k] + mp.battery_power_at(k, e) / mp.energy_capacity();
         assert!(ds.abs() < 1e-8, "{k}: {ds}");
-        if v[k] == 0.0 {
+        if vk == 0.0 {
             assert_eq!(e, 0.0);
         }
     }
