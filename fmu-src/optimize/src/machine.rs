@@ -10,10 +10,13 @@
 //!   motor), and P_em = 0 at standstill (the EM turns with the wheels: no charging at rest).
 //!
 //! The battery, SOC dynamics and fuel are those of [`AccurateModel`]. P_t(P_em) is convex, so
-//! P_batt(P_em) stays convex per sample; this plant is for DP (any plant) — the dynamic
-//! vehicle's EM losses at low speed (efficiency 0.6–0.8 at the NEDC's urban speeds, against
-//! the constant 0.9 of [`AccurateModel`]) are what made the optimizer's SOC trace drift away
-//! from the co-simulated one in the 4.4.4 validation.
+//! P_batt(P_em) stays convex per sample: the plant serves DP (through the per-sample `_at`
+//! methods of [`Plant`]) and the exact SOCP (`convex::solve_interval_socp_machine`, one more
+//! rotated cone per sample), hence the online MPC (`mpc::mpc_step_machine`). At the NEDC's
+//! urban speeds the DC machine is far lossier than the constant η_em = 0.9 of
+//! [`AccurateModel`] (motoring 40 A at 20 km/h: 0.70), at moderate speed and current it is
+//! better (10 A at 50 km/h: 0.96); and it cannot charge at standstill, which the constant-η
+//! model (and the thesis's linear problem) allow.
 
 use crate::convex::AccurateModel;
 use crate::plant::Plant;
