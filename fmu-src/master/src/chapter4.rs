@@ -522,40 +522,27 @@ fn validation_table(v: &[Validation]) -> (String, String) {
     );
     for x in v {
         let d = 100.0 * (x.simulated_l_per_10km / x.predicted_l_per_10km - 1.0);
+        // in the order of the CSV header
+        let n = [
+            x.predicted_l_per_10km,
+            x.simulated_l_per_10km,
+            d,
+            x.predicted_soc_end,
+            x.simulated_soc_end,
+            x.soc_rms,
+            x.soc_max,
+            x.ice_work_predicted_j / 1e6,
+            x.ice_work_simulated_j / 1e6,
+            x.em_efficiency.0,
+            x.em_efficiency.1,
+        ];
         let _ = writeln!(
             md,
-            "| {} | {} | {:.4} | {:.4} | {d:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} | {:.3} / {:.3} ({}) |",
-            x.cycle,
-            x.label,
-            x.predicted_l_per_10km,
-            x.simulated_l_per_10km,
-            x.predicted_soc_end,
-            x.simulated_soc_end,
-            x.soc_rms,
-            x.soc_max,
-            x.ice_work_predicted_j / 1e6,
-            x.ice_work_simulated_j / 1e6,
-            x.em_efficiency.0,
-            x.em_efficiency.1,
-            x.em_model
+            "| {} | {} | {:.4} | {:.4} | {:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} | {:.3} / {:.3} ({}) |",
+            x.cycle, x.label, n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], n[8], n[9], n[10], x.em_model
         );
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{d},{},{},{},{},{},{},{},{},{}",
-            x.cycle,
-            x.label,
-            x.predicted_l_per_10km,
-            x.simulated_l_per_10km,
-            x.predicted_soc_end,
-            x.simulated_soc_end,
-            x.soc_rms,
-            x.soc_max,
-            x.ice_work_predicted_j / 1e6,
-            x.ice_work_simulated_j / 1e6,
-            x.em_efficiency.0,
-            x.em_efficiency.1,
-            x.em_model
-        );
+        let numbers: Vec<String> = n.iter().map(f64::to_string).collect();
+        let _ = writeln!(csv, "{},{},{},{}", x.cycle, x.label, numbers.join(","), x.em_model);
     }
     (csv, md)
 }
