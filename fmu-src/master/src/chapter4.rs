@@ -101,16 +101,8 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, Stri
         EmModel::ConstantEfficiency => Box::new(base.clone()),
     };
     // What ICE and EM cannot deliver together (on the grid's moves) is not asked for.
-    let mut demand = full.clone();
-    let (mut clipped_samples, mut clipped_energy_j) = (0, 0.0);
-    for (k, p) in demand.p_prop.iter_mut().enumerate() {
-        let max = base.p_ice_max + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0);
-        if *p > max {
-            clipped_samples += 1;
-            clipped_energy_j += (*p - max) * demand.ts;
-            *p = max;
-        }
-    }
+    let (demand, clipped_samples, clipped_energy_j) =
+        full.clipped_by(|k| base.p_ice_max + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0));
     let solve = |end: f64| dp::solve(plant.as_ref(), &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP ({}) on {}: {e}", em.label(), cycle.name));
     let opt = solve(SOC_REF)?;
     let up = solve(SOC_REF + DP_SENSITIVITY)?;

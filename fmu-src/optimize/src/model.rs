@@ -88,13 +88,19 @@ impl PowerDemand {
     /// of the 1.15 L parallel car than its ICE and EM together give): the clipped demand, the
     /// number of samples clipped and the propulsion energy not delivered [J].
     pub fn clipped(&self, p_max: f64) -> (PowerDemand, usize, f64) {
+        self.clipped_by(|_| p_max)
+    }
+
+    /// [`PowerDemand::clipped`] with a limit per sample, `p_max(k)` [W].
+    pub fn clipped_by(&self, p_max: impl Fn(usize) -> f64) -> (PowerDemand, usize, f64) {
         let mut d = self.clone();
         let (mut n, mut e) = (0, 0.0);
-        for p in &mut d.p_prop {
-            if *p > p_max {
+        for (k, p) in d.p_prop.iter_mut().enumerate() {
+            let max = p_max(k);
+            if *p > max {
                 n += 1;
-                e += (*p - p_max) * self.ts;
-                *p = p_max;
+                e += (*p - max) * self.ts;
+                *p = max;
             }
         }
         (d, n, e)

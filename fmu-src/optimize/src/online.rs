@@ -62,9 +62,7 @@ impl OnlinePolicy {
     /// at that speed can deliver.
     pub fn with_dc_machine(mut self, k_em: f64, r_em: f64) -> Self {
         let mp = MachinePlant::with_machine(self.ecms.plant.clone(), &self.demand.v_mean, k_em, r_em);
-        for (k, p) in self.demand.p_prop.iter_mut().enumerate() {
-            *p = p.min(mp.base.p_ice_max + mp.p_em_range_at(k).1);
-        }
+        self.demand = self.demand.clipped_by(|k| mp.base.p_ice_max + mp.p_em_range_at(k).1).0;
         self.machine = Some(mp);
         self
     }
