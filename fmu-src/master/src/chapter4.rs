@@ -64,7 +64,8 @@ pub struct DpReference {
     /// Fuel of the optimum from SOC_REF back to SOC_REF [l].
     pub fuel_l: f64,
     /// The optimum's marginal fuel of charge dJ/dSOC_end [l per unit SOC], by central
-    /// difference of DP runs ending at SOC_REF ± 0.01: the price of a run's SOC deviation.
+    /// difference of DP runs ending at SOC_REF ± 0.01 (one-sided, or a smaller step, where an
+    /// end SOC cannot be reached): the price of a run's SOC deviation.
     pub fuel_per_soc: f64,
     /// Samples whose demand exceeds what ICE and EM give together (on the DP's grid), clipped
     /// to it, and the energy not delivered [J].
@@ -105,12 +106,25 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, Stri
         full.clipped_by(|k| base.p_ice_max + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0));
     let solve = |end: f64| dp::solve(plant.as_ref(), &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP ({}) on {}: {e}", em.label(), cycle.name));
     let opt = solve(SOC_REF)?;
-    let up = solve(SOC_REF + DP_SENSITIVITY)?;
-    let down = solve(SOC_REF - DP_SENSITIVITY)?;
+    // The price of charge: a central difference, one-sided where one side cannot be reached
+    // (a short cycle may not be able to charge 0.01 more), smaller steps if neither can.
+    let mut fuel_per_soc = None;
+    for d in [DP_SENSITIVITY, DP_SENSITIVITY / 2.0, DP_SENSITIVITY / 5.0, DP_SENSITIVITY / 10.0] {
+        fuel_per_soc = match (solve(SOC_REF + d), solve(SOC_REF - d)) {
+            (Ok(up), Ok(down)) => Some((up.split.fuel - down.split.fuel) / (2.0 * d)),
+            (Ok(up), Err(_)) => Some((up.split.fuel - opt.split.fuel) / d),
+            (Err(_), Ok(down)) => Some((opt.split.fuel - down.split.fuel) / d),
+            (Err(_), Err(_)) => None,
+        };
+        if fuel_per_soc.is_some() {
+            break;
+        }
+    }
+    let fuel_per_soc = fuel_per_soc.ok_or_else(|| format!("DP ({}) on {}: no end SOC near {SOC_REF} but itself is reachable", em.label(), cycle.name))?;
     Ok(DpReference {
         em,
         fuel_l: opt.split.fuel,
-        fuel_per_soc: (up.split.fuel - down.split.fuel) / (2.0 * DP_SENSITIVITY),
+        fuel_per_soc,
         split: opt.split,
         distance_m: demand.distance,
         clipped_samples,
@@ -121,9 +135,11 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, Stri
 
 /// Table 4.2 of the thesis (the predictive optimization on NEDC, the cycle split into intervals
 /// of PH seconds, SOC start = end = 0.6 in each), solved with `hev_optimize` at the full 1 s
-/// sample time, beside the thesis's numbers; CSVs of Fig. 4.3 and of the splits (Figs 4.4–4.8).
+/// sample time, beside the thesis's numbers and the receding-horizon MPC with the same window
+/// (4.4.5); CSVs and plots of Fig. 4.3 and of the splits (Figs 4.4–4.8).
 pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
     use hev_optimize::linear::{THESIS_TABLE_4_2, table_4_2, write_table_csvs};
+    use hev_optimize::mpc;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let cycle = study::load_cycle(&opts.fmu_dir, "NEDC")?;
     let vehicle = Vehicle::default();
@@ -131,12 +147,29 @@ pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
     let pb = LinearProblem::thesis(&demand);
     let rows = table_4_2(&pb, &demand)?;
     write_table_csvs(&rows, out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut t = String::from("Table 4.2: optimal fuel consumption vs prediction horizon, NEDC, 1 s samples, linear fuel model (4.7)\n\n| PH [s] | FC [l/10 km] | I [%] | thesis FC | thesis I [%] | solve time [ms] |\n|---|---|---|---|---|---|\n");
+    let base = rows.first().map_or(f64::NAN, |r| r.fuel_l);
+    let mut t = String::from(
+        "Table 4.2: optimal fuel consumption vs prediction horizon, NEDC, 1 s samples, linear fuel model (4.7); beside it the receding-horizon MPC (4.4.5) with a window of the same length, re-solved every second (quasi-static, the same model)\n\n\
+         | PH [s] | FC [l/10 km] | I [%] | thesis FC | thesis I [%] | solve time [ms] | MPC FC [l/10 km] | MPC I [%] | MPC mean step [ms] |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut mpc_csv = String::from("PH_s,MPC_FC_l_per_10km,MPC_I_pct,MPC_mean_step_ms\n");
+    let mut mpc_points = Vec::new();
     for r in &rows {
         let th = THESIS_TABLE_4_2.iter().find(|x| x.0 == r.ph_label);
+        // the MPC over the whole cycle is the whole-cycle optimum; at PH 0 there is no window
+        let m = if (10..=300).contains(&r.ph_label) {
+            let run = mpc::run(&pb, &demand.p_prop, pb.soc_start, r.horizon, |a, soc| mpc::mpc_step_linear(&pb, a, soc, pb.soc_start))?;
+            let ms = run.solve_times.iter().sum::<f64>() / run.solve_times.len().max(1) as f64 * 1e3;
+            let i = 100.0 * (1.0 - run.split.fuel / base);
+            let _ = writeln!(mpc_csv, "{},{},{i},{ms}", r.ph_label, run.split.fuel / demand.distance * 1e4);
+            mpc_points.push((f64::from(r.ph_label), i));
+            format!("{:.4} | {i:.2} | {ms:.2}", run.split.fuel / demand.distance * 1e4)
+        } else {
+            "– | – | –".to_owned()
+        };
         let _ = writeln!(
             t,
-            "| {} | {:.4} | {:.2} | {} | {} | {:.1} |",
+            "| {} | {:.4} | {:.2} | {} | {} | {:.1} | {m} |",
             r.ph_label,
             r.fc_l_per_10km,
             r.improvement_pct,
@@ -146,7 +179,46 @@ pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
         );
     }
     write_atomic(&out.join("table_4_2.md"), &t)?;
+    write_atomic(&out.join("fig_4_3_mpc.csv"), &mpc_csv)?;
     print!("{t}");
+    if opts.plots {
+        let pick = |f: fn(&hev_optimize::linear::HorizonRow) -> Option<f64>| rows.iter().filter_map(|r| f(r).map(|y| (f64::from(r.ph_label), y))).collect::<Vec<_>>();
+        panels(
+            &out.join("fig_4_3.png"),
+            "Improvement in fuel consumption vs prediction horizon, NEDC (thesis Fig. 4.3)",
+            "prediction horizon [s]",
+            &[(
+                "improvement over PH 0 [%]",
+                vec![
+                    Series { name: "block optimization (Table 4.2), this work", points: pick(|r| Some(r.improvement_pct)) },
+                    Series { name: "thesis Table 4.2", points: pick(|r| THESIS_TABLE_4_2.iter().find(|x| x.0 == r.ph_label).map(|x| x.2)) },
+                    Series { name: "receding-horizon MPC, window PH", points: mpc_points },
+                ],
+            )],
+        )?;
+        // Figs 4.4–4.8: the splits at PH 0, 30, 80, 120 and the whole cycle
+        for r in rows.iter().filter(|r| [0, 30, 80, 120, 1200].contains(&r.ph_label)) {
+            let s = &r.split;
+            let series = |v: &[f64]| v.iter().enumerate().map(|(k, p)| ((k as f64 + 0.5) * s.ts, p / 1e3)).collect::<Vec<_>>();
+            panels(
+                &out.join(format!("fig_split_PH{}.png", r.ph_label)),
+                &format!("Power split, prediction horizon {} s, NEDC (thesis Figs 4.4-4.8)", r.ph_label),
+                "time [s]",
+                &[
+                    (
+                        "power [kW]",
+                        vec![
+                            Series { name: "P_prop", points: series(&s.p_prop) },
+                            Series { name: "P_ice", points: series(&s.p_ice) },
+                            Series { name: "P_em", points: series(&s.p_em) },
+                            Series { name: "P_brake", points: series(&s.p_brake) },
+                        ],
+                    ),
+                    ("SOC [-]", vec![Series { name: "SOC", points: s.soc.iter().enumerate().map(|(k, x)| (k as f64 * s.ts, *x)).collect() }]),
+                ],
+            )?;
+        }
+    }
     Ok(())
 }
 
@@ -458,7 +530,7 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
             let vs = if std::ptr::eq(d, r) { "reference".to_owned() } else { format!("{:+.1} %", 100.0 * (d.l_per_10km() / r.l_per_10km() - 1.0)) };
             let _ = writeln!(
                 md,
-                "| {name} | **{}** (quasi-static){clipped} | {:.4} | 0 | {:.4} | {vs} | – | {:.1} s for 3 DP runs |",
+                "| {name} | **{}** (quasi-static){clipped} | {:.4} | 0 | {:.4} | {vs} | – | {:.1} s for the DP runs |",
                 d.em.label(),
                 d.l_per_10km(),
                 d.l_per_10km(),

@@ -5,7 +5,6 @@
 use hev_optimize::dp::{self, DpGrid};
 use hev_optimize::linear::{self, THESIS_TABLE_4_2};
 use hev_optimize::model::{LinearProblem, PowerDemand, Vehicle};
-use hev_optimize::mpc;
 use hev_physics::cycle::DriveCycle;
 use std::path::PathBuf;
 
@@ -136,18 +135,6 @@ fn main() -> Result<(), String> {
             100.0 * (1.0 - w / z)
         );
     }
-    // The receding-horizon companion of Fig. 4.3: MPC with a window of N samples.
-    println!("\nMPC (receding horizon N, SOC 0.6 at each window's end), improvement over PH = 0:");
-    let mut mpc_csv = String::from("N_s,FC_l_per_10km,I_pct,mean_step_ms\n");
-    for n in [10usize, 30, 60, 80, 100, 120, 300] {
-        let run = mpc::run(&pb, &demand.p_prop, pb.soc_start, n, |a, soc| mpc::mpc_step_linear(&pb, a, soc, pb.soc_start))?;
-        let fc = run.split.fuel * per10;
-        let i = 100.0 * (1.0 - run.split.fuel / base0);
-        let ms = run.solve_times.iter().sum::<f64>() / run.solve_times.len() as f64 * 1e3;
-        println!("  N = {n:>4}: {fc:.4} l/10km, I = {i:.2} %, {ms:.2} ms per step");
-        mpc_csv.push_str(&format!("{n},{fc:.5},{i:.3},{ms:.3}\n"));
-    }
-    std::fs::write(out.join("fig_4_3_mpc.csv"), mpc_csv).map_err(|e| format!("{}: {e}", out.display()))?;
-    println!("\nwrote {}/table_4_2.csv, fig_4_3.csv, fig_4_3_mpc.csv, split_PH*.csv", out.display());
+    println!("\nwrote {}/table_4_2.csv, fig_4_3.csv, split_PH*.csv (the MPC beside Table 4.2 and the plots: hev reproduce chapter4)", out.display());
     Ok(())
 }

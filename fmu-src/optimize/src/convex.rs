@@ -405,7 +405,7 @@ pub fn split_with_horizon(m: &AccurateModel, demand: &PowerDemand, horizon: usiz
 /// P_batt − P_t ≥ L_d + L_c, P_t ≥ P_em/η_em and P_t ≥ η_em P_em. As for the tangent LP, the
 /// relaxation is exact in value and the split is made exact on the true curve.
 pub fn solve_interval_socp(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
-    socp(m, None, p_prop, soc0, soc_end)
+    socp(m, None, p_prop, soc0, EndSoc::Exact(soc_end))
 }
 
 /// The same SOCP with the ElectricMachine's DC machine instead of the constant η_em
@@ -415,10 +415,28 @@ pub fn solve_interval_socp_machine(mp: &MachinePlant, p_prop: &[f64], soc0: f64,
     if mp.omega.len() < p_prop.len() {
         return Err(format!("the machine plant has {} samples, the demand {}", mp.omega.len(), p_prop.len()));
     }
-    socp(&mp.base, Some(mp), p_prop, soc0, soc_end)
+    socp(&mp.base, Some(mp), p_prop, soc0, EndSoc::Exact(soc_end))
 }
 
-fn socp(m: &AccurateModel, machine: Option<&MachinePlant>, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
+/// [`solve_interval_socp_machine`] with a soft end: SOC_end ≤ `soc_target`, and each percent
+/// short of it costs `price_ml_per_pct` ml of fuel in the objective. For windows that cannot
+/// bring the SOC back (a launch at full power: the DC machine can hardly charge at low speed);
+/// with a price above the hard constraint's multiplier it reaches the target whenever it can.
+pub fn solve_interval_socp_machine_soft(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_target: f64, price_ml_per_pct: f64) -> Result<AccurateSolution, String> {
+    if mp.omega.len() < p_prop.len() {
+        return Err(format!("the machine plant has {} samples, the demand {}", mp.omega.len(), p_prop.len()));
+    }
+    socp(&mp.base, Some(mp), p_prop, soc0, EndSoc::AtMost { target: soc_target, price_ml_per_pct })
+}
+
+/// The end condition of a SOCP interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum EndSoc {
+    Exact(f64),
+    AtMost { target: f64, price_ml_per_pct: f64 },
+}
+
+fn socp(m: &AccurateModel, machine: Option<&MachinePlant>, p_prop: &[f64], soc0: f64, end: EndSoc) -> Result<AccurateSolution, String> {
     let n = p_prop.len();
     if n == 0 {
         return Err("an optimization interval needs at least one sample".into());
@@ -433,7 +451,14 @@ fn socp(m: &AccurateModel, machine: Option<&MachinePlant>, p_prop: &[f64], soc0:
     }
     let c = 100.0 * m.ts * 1e3 / m.energy_capacity_j();
     lp.eq(vec![(soc(0), 1.0)], 100.0 * soc0);
-    lp.eq(vec![(soc(n), 1.0)], 100.0 * soc_end);
+    match end {
+        EndSoc::Exact(soc_end) => lp.eq(vec![(soc(n), 1.0)], 100.0 * soc_end),
+        EndSoc::AtMost { target, price_ml_per_pct } => {
+            lp.le(vec![(soc(n), 1.0)], 100.0 * target);
+            lp.le(vec![(soc(n), -1.0)], -100.0 * m.soc_min);
+            lp.q[soc(n)] = -price_ml_per_pct;
+        }
+    }
     for (k, &pp) in p_prop.iter().enumerate() {
         let (em_lo, em_hi) = machine.map_or_else(|| m.em_range(), |mp| mp.p_em_range_at(k));
         lp.eq(vec![(soc(k + 1), 1.0), (soc(k), -1.0), (v(k, bat), c)], 0.0);

@@ -33,14 +33,26 @@ pub fn mpc_step_accurate(m: &AccurateModel, p_ahead: &[f64], soc: f64, soc_targe
     Ok((u, t.elapsed().as_secs_f64()))
 }
 
+/// The price of each percent of SOC a window ends short of its target when it cannot reach
+/// it [ml of fuel]: 20 ml/% = 2 l per unit SOC, about three times the fuel that recharging
+/// 6.1 MJ (the pack's 6.2 Ah at 273.6 V) through the engine at 30 % and the EM costs
+/// (6.1 MJ / 0.3 / 32 MJ/l = 0.64 l), so the soft end reaches the target whenever it can.
+pub const SOFT_END_PRICE_ML_PER_PCT: f64 = 20.0;
+
 /// The same with the ElectricMachine's DC machine ([`MachinePlant`] over the whole cycle; the
-/// window is its samples `[k, k + p_ahead.len())`).
+/// window is its samples `[k, k + p_ahead.len())`). A window that can reach neither the
+/// target nor the measured SOC (it must discharge more than it can recharge) ends as close to
+/// the target as it can, at [`SOFT_END_PRICE_ML_PER_PCT`].
 pub fn mpc_step_machine(mp: &MachinePlant, k: usize, p_ahead: &[f64], soc: f64, soc_target: f64) -> Result<(PowerSplit, f64), String> {
     let t = std::time::Instant::now();
     let w = mp.window(k, k + p_ahead.len());
     let s = match convex::solve_interval_socp_machine(&w, p_ahead, soc, soc_target) {
         Ok(s) => s,
-        Err(_) => convex::solve_interval_socp_machine(&w, p_ahead, soc, soc)?,
+        Err(_) => match convex::solve_interval_socp_machine(&w, p_ahead, soc, soc) {
+            Ok(s) => s,
+            // the window must spend charge it cannot win back: as little as possible
+            Err(_) => convex::solve_interval_socp_machine_soft(&w, p_ahead, soc, soc_target, SOFT_END_PRICE_ML_PER_PCT)?,
+        },
     };
     let u = PowerSplit { p_ice: s.split.p_ice[0], p_em: s.split.p_em[0], p_brake: s.split.p_brake[0] };
     Ok((u, t.elapsed().as_secs_f64()))

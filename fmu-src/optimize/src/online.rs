@@ -44,7 +44,8 @@ impl OnlinePolicy {
     pub fn new(kind: Kind, cycle: &DriveCycle, soc_ref: f64) -> Result<Self, String> {
         let plant = AccurateModel::default_for(1.0)?;
         // What the powertrain cannot deliver is not planned for (the driver PI falls behind).
-        let (demand, _, _) = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?.clipped(plant.max_propulsion_power());
+        // (0.1 % below the bound, see `with_dc_machine`)
+        let (demand, _, _) = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?.clipped(plant.max_propulsion_power() * (1.0 - 1e-3));
         let mut ecms = Ecms::new(plant);
         ecms.soc_ref = soc_ref;
         if let Kind::Ecms { s0, k_p } = kind {
@@ -62,7 +63,9 @@ impl OnlinePolicy {
     /// at that speed can deliver.
     pub fn with_dc_machine(mut self, k_em: f64, r_em: f64) -> Self {
         let mp = MachinePlant::with_machine(self.ecms.plant.clone(), &self.demand.v_mean, k_em, r_em);
-        self.demand = self.demand.clipped_by(|k| mp.base.p_ice_max + mp.p_em_range_at(k).1).0;
+        // 0.1 % below the bound: a demand exactly at it leaves the convex program a feasible
+        // set without interior (one point), which the interior-point solver may call infeasible
+        self.demand = self.demand.clipped_by(|k| (mp.base.p_ice_max + mp.p_em_range_at(k).1) * (1.0 - 1e-3)).0;
         self.machine = Some(mp);
         self
     }

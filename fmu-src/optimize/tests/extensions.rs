@@ -234,6 +234,34 @@ fn the_dc_machine_socp_has_a_certificate_and_agrees_with_dp() {
 }
 
 #[test]
+fn the_soft_end_equals_the_hard_one_when_reachable_and_spends_least_when_not() {
+    use hev_optimize::machine::MachinePlant;
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let d = nedc();
+    let (a, b) = (45, 85);
+    let mp = MachinePlant::new(m.clone(), &d.v_mean[a..b]);
+    let p = &d.p_prop[a..b];
+    let hard = convex::solve_interval_socp_machine(&mp, p, 0.6, 0.6).unwrap();
+    let soft = convex::solve_interval_socp_machine_soft(&mp, p, 0.6, 0.6, mpc::SOFT_END_PRICE_ML_PER_PCT).unwrap();
+    assert!((soft.split.fuel - hard.split.fuel).abs() < 1e-6 * hard.split.fuel, "{} vs {}", soft.split.fuel, hard.split.fuel);
+    assert!((soft.split.soc[p.len()] - 0.6).abs() < 1e-6);
+    // a full-power launch after a stop: 5 s at rest, then 5 s of 0 -> 50 km/h at the ICE's
+    // limit; the DC machine cannot charge at rest and hardly at launch speeds, so the
+    // window cannot win back what the EM must add
+    let v: Vec<f64> = (0..10).map(|k| if k < 5 { 0.0 } else { 2.8 * (k - 4) as f64 }).collect();
+    let mp = MachinePlant::new(m.clone(), &v);
+    let p: Vec<f64> = (0..10).map(|k| if k < 5 { 0.0 } else { (m.p_ice_max + 0.5 * mp.p_em_range_at(k).1).min(m.p_ice_max + 4e3) }).collect();
+    assert!(convex::solve_interval_socp_machine(&mp, &p, 0.55, 0.55).is_err());
+    let s = convex::solve_interval_socp_machine_soft(&mp, &p, 0.55, 0.55, mpc::SOFT_END_PRICE_ML_PER_PCT).unwrap();
+    let end = s.split.soc[p.len()];
+    assert!(end < 0.55 && end > 0.54, "{end}");
+    // the ICE at its maximum wherever the EM must add: no more discharge than needed
+    for (k, &pk) in p.iter().enumerate().skip(5) {
+        assert!(s.split.p_em[k] <= pk - m.p_ice_max + 1.0 || s.split.p_ice[k] < m.p_ice_max - 1.0, "{k}");
+    }
+}
+
+#[test]
 fn dp_with_engine_stop_is_no_worse_than_idling() {
     let p = synthetic(30, 5);
     let mut m = AccurateModel::default_for(1.0).unwrap();
