@@ -32,6 +32,8 @@ pub const SOC_REF: f64 = 0.6;
 /// The DP's SOC grid: spacing, and the Battery's whole BMS window (the grid error at 1e-4 is
 /// below 1e-5 relative on the NEDC, hev-optimize README).
 pub const DP_GRID: DpGrid = DpGrid { delta: 1e-4, soc_lo: 0.1, soc_hi: 0.9 };
+/// Above this speed error [km/h RMS] a run is marked as having driven a gentler cycle.
+const SLOWER_DRIVE_KMH: f64 = 3.0;
 /// The end-SOC offset of the DP runs that price a SOC deviation [-].
 const DP_SENSITIVITY: f64 = 0.01;
 
@@ -516,7 +518,8 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
         "All strategies, parallel vehicle (1.15 L), each in the dynamic co-simulation, against the DP optimum of the quasi-static model (engine on/off, 1 s samples, SOC grid 1e-4, SOC 0.6 back to 0.6). The reference (first row of each cycle) has the ElectricMachine FMU's DC machine at each sample's speed; the second DP row has the accurate convex model's constant eta_em 0.9.\n\
          - SOC-corrected: the fuel plus the reference's marginal fuel of charge (dJ/dSOC_end, central difference ±0.01) times the SOC deficit.\n\
          - vs DP: the SOC-corrected figure against the reference. The quasi-static optimum knows no transients, clutch, CVT lag or launch: no dynamic run reaches it.\n\
-         - replay: the optimizer's split applied open loop (4.4.4); mpc N s: receding horizon of N s, re-solved every second closed loop.\n\n\
+         - replay: the optimizer's split applied open loop (4.4.4); mpc N s: receding horizon of N s, re-solved every second closed loop.\n\
+         - †: the car fell behind the cycle (speed error above 3 km/h RMS; the launches on the EM alone, and on US06 the 1.15 L car's power): it drove a gentler cycle than the optimum's, so its gap is not like for like.\n\n\
          | cycle | strategy | fuel [l/10 km] | SOC end − start | SOC-corrected [l/10 km] | vs DP | speed error RMS [km/h] | policy time median / max [ms] |\n|---|---|---|---|---|---|---|---|\n",
     );
     for (name, refs) in references {
@@ -553,11 +556,12 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
             let pt = row.policy_seconds.map_or("–".into(), |(m, x)| format!("{:.3} / {:.3}", m * 1e3, x * 1e3));
             let _ = writeln!(
                 md,
-                "| {name} | {} | {:.4} | {:+.4} | {:.4} | {vs:+.1} % | {:.2} | {pt} |",
+                "| {name} | {} | {:.4} | {:+.4} | {:.4} | {vs:+.1} %{} | {:.2} | {pt} |",
                 row.label,
                 s.fuel_l_per_10km,
                 b - a,
                 row.corrected_l_per_10km,
+                if s.speed_error_rms_kmh > SLOWER_DRIVE_KMH { " †" } else { "" },
                 s.speed_error_rms_kmh
             );
             let (pm, px) = row.policy_seconds.map_or((String::new(), String::new()), |(m, x)| ((m * 1e3).to_string(), (x * 1e3).to_string()));
