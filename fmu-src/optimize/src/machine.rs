@@ -7,7 +7,8 @@
 //! - terminal power P_t = U_em i = (k ω + R i) i = P_em + R (P_em / k ω)² (eq. 2.15, di/dt = 0),
 //! - the inverter's limits −i_gen,max ≤ i ≤ i_mot,max, and the chopper's U_em = k ω + R i ≤ U
 //!   (duty ≤ 1: above the speed where the back-EMF reaches the battery voltage the EM cannot
-//!   motor), and P_em = 0 at standstill (the EM turns with the wheels: no charging at rest).
+//!   motor), and P_em = 0 at standstill (the EM turns with the wheels: no charging at rest) and
+//!   where the Controller opens the EM clutch (at and above v_em_disengage, 70 km/h, thesis 3.3.1).
 //!
 //! The battery, SOC dynamics and fuel are those of [`AccurateModel`]. P_t(P_em) is convex, so
 //! P_batt(P_em) stays convex per sample: the plant serves DP (through the per-sample `_at`
@@ -20,6 +21,7 @@
 
 use crate::convex::AccurateModel;
 use crate::plant::Plant;
+use hev_physics::controller::ControllerParameters;
 use hev_physics::driveline::DrivelineParameters;
 use hev_physics::electric_machine::ElectricMachineParameters;
 
@@ -32,31 +34,33 @@ pub struct MachinePlant {
     pub r: f64,
     pub i_motor_max: f64,
     pub i_generator_max: f64,
-    /// EM speed per sample [rad/s].
+    /// EM speed per sample [rad/s]; 0 where the EM is not coupled (standstill, or declutched
+    /// above `v_em_disengage`): no EM power there.
     pub omega: Vec<f64>,
 }
 
 impl MachinePlant {
     /// The defaults of the ElectricMachine and Driveline FMUs on samples of mean speed `v_mean`
     /// [m/s] (e.g. [`crate::model::PowerDemand::v_mean`]).
+    /// The EM is declutched at and above the Controller's default `v_em_disengage`.
     pub fn new(base: AccurateModel, v_mean: &[f64]) -> Self {
-        let e = ElectricMachineParameters::default();
-        Self::with_machine(base, v_mean, e.k, e.resistance)
+        Self::for_controller(base, v_mean, &ControllerParameters::default())
     }
 
-    /// The same with the machine constant `k` [V·s/rad] and resistance `r` [Ω] given (e.g. the
-    /// Controller's k_em, R_em).
-    pub fn with_machine(base: AccurateModel, v_mean: &[f64], k: f64, r: f64) -> Self {
+    /// The machine as a Controller with parameters `p` runs it: its `k_em` [V·s/rad] and
+    /// `R_em` [Ω], and the EM clutch open at and above `v_em_disengage` (thesis 3.3.1: 70 km/h;
+    /// the EM then gives and takes nothing).
+    pub fn for_controller(base: AccurateModel, v_mean: &[f64], p: &ControllerParameters) -> Self {
         let e = ElectricMachineParameters::default();
         let d = DrivelineParameters::default();
         let gear = d.g_em * d.g_f / d.r_wheel;
         MachinePlant {
             base,
-            k,
-            r,
+            k: p.k_em,
+            r: p.r_em,
             i_motor_max: e.i_motor_max,
             i_generator_max: e.i_generator_max,
-            omega: v_mean.iter().map(|v| gear * v.max(0.0)).collect(),
+            omega: v_mean.iter().map(|&v| if v < p.v_em_disengage { gear * v.max(0.0) } else { 0.0 }).collect(),
         }
     }
 
@@ -217,9 +221,17 @@ mod tests {
         assert_eq!(p.p_em_range_at(0), (0.0, 0.0));
         assert_eq!(p.em_for_battery_power_at(0, 1e3), None);
         assert_eq!(p.em_for_battery_power_at(0, 0.0), Some(0.0));
-        // 30 m/s: k ω = 0.44 · 811 rad/s = 357 V > 273.6 V: generating only
-        let (lo, hi) = p.p_em_range_at(1);
-        assert!(lo < -10e3 && hi == 0.0, "{lo} {hi}");
+        // 30 m/s (108 km/h): above v_em_disengage the EM is declutched
+        assert_eq!(p.p_em_range_at(1), (0.0, 0.0));
+        // 19 m/s (68 km/h), still coupled: k ω = 0.44 · 514 rad/s = 226 V; motoring is bound by
+        // U_em = k ω + R i ≤ 273.6 V (67 A) and, first, by the battery's terminal power at 80 A
+        let q = plant(&[19.0]);
+        let (lo, hi) = q.p_em_range_at(0);
+        let i_hi = hi / (q.k * q.omega[0]);
+        let b = &q.base;
+        let terminal_max = b.u * b.i_discharge_max - b.r_discharge * b.i_discharge_max.powi(2);
+        assert!(lo < -10e3 && hi > 0.0 && i_hi <= (273.6 - q.k * q.omega[0]) / q.r, "{lo} {hi} {i_hi}");
+        assert!((q.terminal_power_at(0, hi).unwrap() - terminal_max).abs() < 1e-6 * terminal_max);
         // 5 m/s (18 km/h): the current limits bound it, both ways, and the machine is lossy
         let (lo, hi) = p.p_em_range_at(2);
         assert!(lo < 0.0 && hi > 0.0);

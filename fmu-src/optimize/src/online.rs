@@ -58,11 +58,11 @@ impl OnlinePolicy {
         Ok(OnlinePolicy { kind, demand, t0: cycle.start_time(), soc_ref, ecms, machine: None })
     }
 
-    /// The MPC on the DC machine with constant `k_em` [V·s/rad] and resistance `r_em` [Ω]
-    /// (`machine::MachinePlant`): the demand is clipped, per sample, to what the ICE and the EM
-    /// at that speed can deliver.
-    pub fn with_dc_machine(mut self, k_em: f64, r_em: f64) -> Self {
-        let mp = MachinePlant::with_machine(self.ecms.plant.clone(), &self.demand.v_mean, k_em, r_em);
+    /// The MPC on the DC machine as the Controller with parameters `p` runs it
+    /// (`machine::MachinePlant::for_controller`: its k_em, R_em, v_em_disengage): the demand is
+    /// clipped, per sample, to what the ICE and the EM at that speed can deliver.
+    pub fn with_dc_machine(mut self, p: &ControllerParameters) -> Self {
+        let mp = MachinePlant::for_controller(self.ecms.plant.clone(), &self.demand.v_mean, p);
         // 0.1 % below the bound: a demand exactly at it leaves the convex program a feasible
         // set without interior (one point), which the interior-point solver may call infeasible
         self.demand = self.demand.clipped_by(|k| (mp.base.p_ice_max + mp.p_em_range_at(k).1) * (1.0 - 1e-3)).0;
@@ -155,7 +155,7 @@ pub fn policy_for(
             let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
             Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time())?)
         }
-        Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p.k_em, p.r_em)),
+        Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p)),
         Strategy::Ecms => Arc::new(OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, cycle, p.soc_target)?),
         _ => return Ok(None),
     }))
@@ -206,7 +206,7 @@ mod tests {
 
     #[test]
     fn the_dc_machine_mpc_plans_no_em_power_at_rest_and_balances_power() {
-        let pol = OnlinePolicy::new(Kind::Mpc { horizon: 30 }, &cycle(), 0.6).unwrap().with_dc_machine(0.44, 0.705);
+        let pol = OnlinePolicy::new(Kind::Mpc { horizon: 30 }, &cycle(), 0.6).unwrap().with_dc_machine(&ControllerParameters::default());
         // 110 s: standing still at the end of the cycle
         assert_eq!(pol.split(110.0, 0.6).unwrap().p_em, 0.0);
         let a = pol.split(50.0, 0.6).unwrap();
