@@ -265,10 +265,8 @@ impl Run {
         }
     }
 
-    /// The label as a folder name: runs of other characters than [A-Za-z0-9.-] become one '_'.
     fn dir_name(&self) -> String {
-        let s: String = self.label().chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { ' ' }).collect();
-        s.split_whitespace().collect::<Vec<_>>().join("_")
+        file_name(&self.label())
     }
 
     /// The vehicle of this run on `cycle` (a shipped name or a file).
@@ -295,6 +293,12 @@ impl Run {
         }
         cfg
     }
+}
+
+/// A label as a file or folder name: runs of characters other than [A-Za-z0-9.-] become one '_'.
+fn file_name(label: &str) -> String {
+    let s: String = label.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { ' ' }).collect();
+    s.split_whitespace().collect::<Vec<_>>().join("_")
 }
 
 /// One row of the all-strategies table.
@@ -454,7 +458,7 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
         let mut plans = Vec::new();
         for em in [EmModel::DcMachine, EmModel::ConstantEfficiency] {
             let r = dp_reference(&cycle, em)?;
-            let file = format!("{}_split.csv", Run::Rule(em.label()).dir_name());
+            let file = format!("{}_split.csv", file_name(em.label()));
             let schedule = std::path::absolute(dir.join(file)).map_err(|e| format!("{}: {e}", dir.display()))?;
             write_split(&schedule, &r.split)?;
             let em_model = match em {
