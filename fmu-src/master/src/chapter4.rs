@@ -105,7 +105,7 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, Stri
     };
     // What ICE and EM cannot deliver together (on the grid's moves) is not asked for.
     let (demand, clipped_samples, clipped_energy_j) =
-        full.clipped_by(|k| base.p_ice_max + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0));
+        full.clipped_by(|k| plant.p_ice_max_at(k) + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0));
     let solve = |end: f64| dp::solve(plant.as_ref(), &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP ({}) on {}: {e}", em.label(), cycle.name));
     let opt = solve(SOC_REF)?;
     // The price of charge: a central difference, one-sided where one side cannot be reached

@@ -131,6 +131,8 @@ pub struct AccurateModel {
     pub p_ice_max: f64,
     /// Fuel [l/s] over P_ice [W] along the optimal operating line.
     pub line: Table1D,
+    /// Engine speed [rad/s] over P_ice [W] along the same line.
+    pub line_omega: Table1D,
     /// Its lower convex hull, simplified to within [`HULL_TOL_L_PER_S`].
     pub hull: Vec<Affine>,
     pub fuel_curve: FuelCurve,
@@ -163,6 +165,7 @@ impl AccurateModel {
             soc_max: b.soc_max,
             soc_start: 0.6,
             p_ice_max: line.max_power(),
+            line_omega: line.omega.clone(),
             line: fuel,
             hull,
             fuel_curve: FuelCurve::Hull,
@@ -188,6 +191,24 @@ impl AccurateModel {
     /// P_batt = U I(P_t(P_em)): convex and increasing.
     pub fn battery_power_exact(&self, p_em: f64) -> f64 {
         self.current(self.terminal_power(p_em)).map_or(f64::INFINITY, |i| self.u * i)
+    }
+
+    /// The most ICE power on the operating line at an engine speed of at most `omega` [W]
+    /// (the line's speed grows with its power; 0 below its lowest speed).
+    pub fn line_power_at_speed(&self, omega: f64) -> f64 {
+        let (x, y) = (self.line_omega.x(), self.line_omega.y());
+        let mut best = 0.0;
+        for i in 0..x.len() {
+            if y[i] <= omega {
+                best = x[i];
+            } else {
+                if i > 0 && y[i] > y[i - 1] {
+                    best = x[i - 1] + (x[i] - x[i - 1]) * (omega - y[i - 1]) / (y[i] - y[i - 1]);
+                }
+                break;
+            }
+        }
+        best.min(self.p_ice_max)
     }
 
     /// The most propulsion power the ICE and the EM give together [W].
@@ -464,7 +485,7 @@ fn socp(m: &AccurateModel, machine: Option<&MachinePlant>, p_prop: &[f64], soc0:
         lp.eq(vec![(soc(k + 1), 1.0), (soc(k), -1.0), (v(k, bat), c)], 0.0);
         lp.eq(vec![(v(k, bat), 1.0), (v(k, ip), -m.u / 1e3), (v(k, im), m.u / 1e3)], 0.0);
         lp.le(vec![(v(k, ice), -1.0)], 0.0);
-        lp.le(vec![(v(k, ice), 1.0)], m.p_ice_max / 1e3);
+        lp.le(vec![(v(k, ice), 1.0)], machine.map_or(m.p_ice_max, |mp| mp.p_ice_max_at(k)) / 1e3);
         lp.le(vec![(v(k, em), 1.0)], em_hi / 1e3);
         lp.le(vec![(v(k, em), -1.0)], -em_lo / 1e3);
         lp.le(vec![(v(k, ice), -1.0), (v(k, em), -1.0)], -pp / 1e3);

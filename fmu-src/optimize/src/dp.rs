@@ -105,7 +105,7 @@ pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: D
         let mut next = vec![inf; g];
         // Fuel of each move at this sample (the same for every grid point).
         let moves = moves_at(k);
-        let costs: Vec<Option<f64>> = moves.iter().map(|&(_, p)| plant.step(p_prop[k], p).map(|s| s.2)).collect();
+        let costs: Vec<Option<f64>> = moves.iter().map(|&(_, p)| plant.step_at(k, p_prop[k], p).map(|s| s.2)).collect();
         for (i, slot) in next.iter_mut().enumerate() {
             let mut best = inf;
             let mut arg = 0i16;
@@ -137,7 +137,7 @@ pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: D
     for (k, &pp) in p_prop.iter().enumerate() {
         let j = policy[k * g + i];
         let p_em = moves_at(k).iter().find(|m| m.0 == i64::from(j)).map(|m| m.1).unwrap_or(0.0);
-        let (p_ice, p_brake, fuel) = plant.step(pp, p_em).ok_or("DP path is infeasible")?;
+        let (p_ice, p_brake, fuel) = plant.step_at(k, pp, p_em).ok_or("DP path is infeasible")?;
         split.p_ice.push(p_ice);
         split.p_em.push(p_em);
         split.p_brake.push(p_brake);

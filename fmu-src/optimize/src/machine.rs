@@ -37,6 +37,11 @@ pub struct MachinePlant {
     /// EM speed per sample [rad/s]; 0 where the EM is not coupled (standstill, or declutched
     /// above `v_em_disengage`): no EM power there.
     pub omega: Vec<f64>,
+    /// The ICE's power limit per sample [W]: the Controller launches on the EM while the CVT
+    /// at `G_ice_max` cannot bring the engine to its operating-line speed for the power
+    /// (G_ice_max G_f ω_wheel < ω_line(P_ice)), so the ICE gives at most the line's power at
+    /// that reachable speed (nothing below about 8 km/h, the line's 1000 rpm at G_ice_max).
+    pub p_ice_max: Vec<f64>,
 }
 
 impl MachinePlant {
@@ -55,25 +60,32 @@ impl MachinePlant {
         let d = DrivelineParameters::default();
         let gear = d.g_em * d.g_f / d.r_wheel;
         MachinePlant {
-            base,
             k: p.k_em,
             r: p.r_em,
             i_motor_max: e.i_motor_max,
             i_generator_max: e.i_generator_max,
             omega: v_mean.iter().map(|&v| if v < p.v_em_disengage { gear * v.max(0.0) } else { 0.0 }).collect(),
+            p_ice_max: v_mean.iter().map(|&v| base.line_power_at_speed(p.g_ice_max * p.g_f * v.max(0.0) / d.r_wheel)).collect(),
+            base,
         }
     }
 
     /// The samples `[a, b)` as a plant of their own (an MPC window).
     pub fn window(&self, a: usize, b: usize) -> MachinePlant {
         let b = b.min(self.omega.len());
-        MachinePlant { omega: self.omega[a.min(b)..b].to_vec(), ..self.clone() }
+        let b_ice = b.min(self.p_ice_max.len());
+        MachinePlant { omega: self.omega[a.min(b)..b].to_vec(), p_ice_max: self.p_ice_max[a.min(b_ice)..b_ice].to_vec(), ..self.clone() }
     }
 
     /// a_k = R / (k ω_k)² [1/W] of the copper loss R i² = a_k P_em², `None` at standstill.
     pub fn loss_coefficient(&self, k: usize) -> Option<f64> {
         let w = self.omega_at(k);
         (w > 1e-9).then(|| self.r / (self.k * w).powi(2))
+    }
+
+    /// The most propulsion power the ICE and the EM give together at sample k [W].
+    pub fn max_propulsion_at(&self, k: usize) -> f64 {
+        self.p_ice_max_at(k) + self.p_em_range_at(k).1
     }
 
     fn omega_at(&self, k: usize) -> f64 {
@@ -151,6 +163,9 @@ impl Plant for MachinePlant {
         self.base.engine_can_stop
     }
 
+    fn p_ice_max_at(&self, k: usize) -> f64 {
+        self.p_ice_max.get(k).copied().unwrap_or(self.base.p_ice_max)
+    }
     fn p_em_range_at(&self, k: usize) -> (f64, f64) {
         let w = self.omega_at(k);
         let (lo, hi) = self.current_range(k);
@@ -213,6 +228,26 @@ mod tests {
             let back = p.shaft_power_for_terminal(0, p_t).unwrap();
             assert!((back - p_mech).abs() < 1e-6 * p_mech.abs().max(1.0));
         }
+    }
+
+    #[test]
+    fn the_ice_gives_nothing_at_launch_and_its_line_power_at_the_reachable_speed_above() {
+        let p = plant(&[1.0, 3.0, 6.0, 25.0]);
+        let c = ControllerParameters::default();
+        let d = DrivelineParameters::default();
+        // 1 m/s: G_ice_max G_f ω_wheel = 3.5 · 4.056 · 3.33 = 47 rad/s, below the line's lowest speed
+        assert_eq!(p.p_ice_max_at(0), 0.0);
+        // 3 and 6 m/s: the line's power at the reachable speed, growing with it
+        let reach = |v: f64| c.g_ice_max * c.g_f * v / d.r_wheel;
+        for (k, v) in [(1, 3.0), (2, 6.0)] {
+            let pk = p.p_ice_max_at(k);
+            assert!(pk > 0.0 && pk < p.base.p_ice_max, "{k}: {pk}");
+            let line_speed = p.base.line_omega.eval(pk);
+            assert!(line_speed <= reach(v) + 1e-6, "{line_speed} vs {}", reach(v));
+        }
+        assert!(p.p_ice_max_at(2) > p.p_ice_max_at(1));
+        // 25 m/s: the whole line
+        assert_eq!(p.p_ice_max_at(3), p.base.p_ice_max);
     }
 
     #[test]

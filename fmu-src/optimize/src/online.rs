@@ -11,7 +11,6 @@ use crate::convex::{AccurateModel, BatteryForm};
 use crate::ecms::{ecms_split, Ecms};
 use crate::model::{PowerDemand, Split, Vehicle};
 use crate::machine::MachinePlant;
-use crate::plant::Plant;
 use crate::mpc::{mpc_step_accurate, mpc_step_machine};
 use hev_physics::controller::{ControllerParameters, PolicySplit, PowerSplitPolicy, Strategy};
 use hev_physics::cycle::DriveCycle;
@@ -63,9 +62,13 @@ impl OnlinePolicy {
     /// clipped, per sample, to what the ICE and the EM at that speed can deliver.
     pub fn with_dc_machine(mut self, p: &ControllerParameters) -> Self {
         let mp = MachinePlant::for_controller(self.ecms.plant.clone(), &self.demand.v_mean, p);
-        // 0.1 % below the bound: a demand exactly at it leaves the convex program a feasible
-        // set without interior (one point), which the interior-point solver may call infeasible
-        self.demand = self.demand.clipped_by(|k| (mp.base.p_ice_max + mp.p_em_range_at(k).1) * (1.0 - 1e-3)).0;
+        // 0.1 % (at least 50 W) below the bound: a demand exactly at it leaves the convex
+        // program a feasible set without interior (one point), which the interior-point
+        // solver may call infeasible
+        self.demand = self.demand.clipped_by(|k| {
+            let max = mp.max_propulsion_at(k);
+            (max - (1e-3 * max).max(50.0)).max(0.0)
+        }).0;
         self.machine = Some(mp);
         self
     }

@@ -27,6 +27,11 @@ pub trait Plant {
     fn p_em_range_at(&self, _k: usize) -> (f64, f64) {
         self.p_em_range()
     }
+    /// The ICE's power limit at sample `k` (a plant where the engine can deliver less at
+    /// some samples, e.g. at launch, overrides it).
+    fn p_ice_max_at(&self, _k: usize) -> f64 {
+        self.p_ice_max()
+    }
     /// [`Plant::battery_power`] at sample `k`.
     fn battery_power_at(&self, _k: usize, p_em: f64) -> f64 {
         self.battery_power(p_em)
@@ -44,9 +49,14 @@ pub trait Plant {
     /// One sample: (P_ice, P_brake, fuel [l]) for a demand and an EM power (eq. 4.1 with
     /// P_ice ≥ 0, P_brake ≤ 0), `None` if the ICE cannot supply the rest.
     fn step(&self, p_prop: f64, p_em: f64) -> Option<(f64, f64, f64)> {
+        self.step_at(0, p_prop, p_em)
+    }
+
+    /// [`Plant::step`] at sample `k` (with the ICE limit of that sample).
+    fn step_at(&self, k: usize, p_prop: f64, p_em: f64) -> Option<(f64, f64, f64)> {
         let rest = p_prop - p_em;
         let p_ice = rest.max(0.0);
-        if p_ice > self.p_ice_max() * (1.0 + 1e-12) {
+        if p_ice > self.p_ice_max_at(k) * (1.0 + 1e-12) + 1e-9 {
             return None;
         }
         let fuel = if p_ice <= 0.0 && self.engine_can_stop() { 0.0 } else { self.ts() * self.fuel_rate(p_ice) };

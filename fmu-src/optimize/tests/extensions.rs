@@ -208,11 +208,15 @@ fn the_dc_machine_socp_has_a_certificate_and_agrees_with_dp() {
     // synthetic demand at urban speeds: the speeds give each sample its EM range and losses
     let d = nedc();
     let (a, b) = (45, 85);
-    let (p, v) = (d.p_prop[a..b].to_vec(), d.v_mean[a..b].to_vec());
+    let v = d.v_mean[a..b].to_vec();
     let mut m = AccurateModel::default_for(1.0).unwrap();
     m.soc_min = 0.59;
     m.soc_max = 0.61;
     let mp = MachinePlant::new(m.clone(), &v);
+    // the launches ask more than the EM alone gives (the ICE cannot yet run coupled): the
+    // demand clipped to what the DP grid's moves deliver, as `hev reproduce chapter4` does
+    let delta = 1.25e-5;
+    let p: Vec<f64> = (a..b).map(|k| d.p_prop[k].min(mp.p_ice_max_at(k - a) + dp::max_em_power_on_grid_at(&mp, k - a, delta).unwrap())).collect();
     let s = convex::solve_interval_socp_machine(&mp, &p, 0.6, 0.6).unwrap();
     assert!(s.certificate().holds(1e-6), "{:?}", s.certificate());
     let value = s.solution.objective / 1e3;
@@ -229,7 +233,7 @@ fn the_dc_machine_socp_has_a_certificate_and_agrees_with_dp() {
         }
     }
     // DP on the same plant: a feasible path, never below the convex optimum, close to it
-    let r = dp::solve(&mp, &p, 0.6, 0.6, DpGrid { delta: 1.25e-5, soc_lo: 0.0, soc_hi: 1.0 }).unwrap();
+    let r = dp::solve(&mp, &p, 0.6, 0.6, DpGrid { delta, soc_lo: 0.0, soc_hi: 1.0 }).unwrap();
     assert!(r.split.fuel >= value - 1e-9 && r.split.fuel < value * (1.0 + 3e-3), "DP {} vs SOCP {value}", r.split.fuel);
 }
 
@@ -240,7 +244,8 @@ fn the_soft_end_equals_the_hard_one_when_reachable_and_spends_least_when_not() {
     let d = nedc();
     let (a, b) = (45, 85);
     let mp = MachinePlant::new(m.clone(), &d.v_mean[a..b]);
-    let p = &d.p_prop[a..b];
+    let p: Vec<f64> = (a..b).map(|k| d.p_prop[k].min(mp.max_propulsion_at(k - a) - 50.0)).collect();
+    let p = &p[..];
     let hard = convex::solve_interval_socp_machine(&mp, p, 0.6, 0.6).unwrap();
     let soft = convex::solve_interval_socp_machine_soft(&mp, p, 0.6, 0.6, mpc::SOFT_END_PRICE_ML_PER_PCT).unwrap();
     assert!((soft.split.fuel - hard.split.fuel).abs() < 1e-6 * hard.split.fuel, "{} vs {}", soft.split.fuel, hard.split.fuel);
@@ -250,14 +255,15 @@ fn the_soft_end_equals_the_hard_one_when_reachable_and_spends_least_when_not() {
     // window cannot win back what the EM must add
     let v: Vec<f64> = (0..10).map(|k| if k < 5 { 0.0 } else { 2.8 * (k - 4) as f64 }).collect();
     let mp = MachinePlant::new(m.clone(), &v);
-    let p: Vec<f64> = (0..10).map(|k| if k < 5 { 0.0 } else { (m.p_ice_max + 0.5 * mp.p_em_range_at(k).1).min(m.p_ice_max + 4e3) }).collect();
+    let p: Vec<f64> = (0..10).map(|k| if k < 5 { 0.0 } else { mp.p_ice_max_at(k) + (0.5 * mp.p_em_range_at(k).1).min(4e3) }).collect();
     assert!(convex::solve_interval_socp_machine(&mp, &p, 0.55, 0.55).is_err());
     let s = convex::solve_interval_socp_machine_soft(&mp, &p, 0.55, 0.55, mpc::SOFT_END_PRICE_ML_PER_PCT).unwrap();
     let end = s.split.soc[p.len()];
     assert!(end < 0.55 && end > 0.54, "{end}");
     // the ICE at its maximum wherever the EM must add: no more discharge than needed
     for (k, &pk) in p.iter().enumerate().skip(5) {
-        assert!(s.split.p_em[k] <= pk - m.p_ice_max + 1.0 || s.split.p_ice[k] < m.p_ice_max - 1.0, "{k}");
+        let ice = mp.p_ice_max_at(k);
+        assert!(s.split.p_em[k] <= pk - ice + 1.0 || s.split.p_ice[k] < ice - 1.0, "{k}");
     }
 }
 
