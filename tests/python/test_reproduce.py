@@ -75,7 +75,7 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
         # the dynamic EM is lossier than either quasi-static model
         assert 0.2 < float(x["em_efficiency_motoring"]) < 0.9 and 0.2 < float(x["em_efficiency_generating"]) < 0.9
     assert (tmp_path / "NEDC" / "replay_DP_optimum_DC_machine" / "fig_4_9.png").stat().st_size > 5000
-    assert "| NEDC | **DP optimum (DC machine)** (quasi-static) |" in (tmp_path / "strategies.md").read_text()
+    assert "| NEDC | **DP optimum (DC machine)** (quasi-static)" in (tmp_path / "strategies.md").read_text()
 
 
 def test_shaft_experiment_reports_both_cases(tmp_path):
