@@ -8,7 +8,10 @@
 //! - the inverter's limits −i_gen,max ≤ i ≤ i_mot,max, and the chopper's U_em = k ω + R i ≤ U
 //!   (duty ≤ 1: above the speed where the back-EMF reaches the battery voltage the EM cannot
 //!   motor), and P_em = 0 at standstill (the EM turns with the wheels: no charging at rest) and
-//!   where the Controller opens the EM clutch (at and above v_em_disengage, 70 km/h, thesis 3.3.1).
+//!   where the Controller opens the EM clutch (at and above v_em_disengage, 70 km/h, thesis 3.3.1);
+//! - the launch: the Controller drives on the EM alone while the CVT at G_ice_max cannot bring
+//!   the engine to its operating-line speed for the power, so at each sample the ICE gives at
+//!   most the line's power at the reachable speed G_ice_max G_f v̄ / r_w (none below ~8 km/h).
 //!
 //! The battery, SOC dynamics and fuel are those of [`AccurateModel`]. P_t(P_em) is convex, so
 //! P_batt(P_em) stays convex per sample: the plant serves DP (through the per-sample `_at`
