@@ -94,6 +94,12 @@ pub fn dp_model() -> Result<AccurateModel, String> {
     Ok(AccurateModel { fuel_curve: FuelCurve::Line, engine_can_stop: true, ..AccurateModel::default_for(1.0)? })
 }
 
+/// The demand without what the ICE and the EM cannot deliver together at each sample (on the
+/// DP grid's moves): the demand, the samples clipped and the energy not delivered [J].
+fn deliverable(plant: &dyn Plant, full: &PowerDemand) -> (PowerDemand, usize, f64) {
+    full.clipped_by(|k| plant.p_ice_max_at(k) + dp::max_em_power_on_grid_at(plant, k, DP_GRID.delta).unwrap_or(0.0))
+}
+
 /// The DP optimum on `cycle` (1 s samples, the Driveline's road load) with the EM model `em`.
 pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, String> {
     let start = std::time::Instant::now();
@@ -103,9 +109,7 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, Stri
         EmModel::DcMachine => Box::new(MachinePlant::new(base.clone(), &full.v_mean)),
         EmModel::ConstantEfficiency => Box::new(base.clone()),
     };
-    // What ICE and EM cannot deliver together (on the grid's moves) is not asked for.
-    let (demand, clipped_samples, clipped_energy_j) =
-        full.clipped_by(|k| plant.p_ice_max_at(k) + dp::max_em_power_on_grid_at(plant.as_ref(), k, DP_GRID.delta).unwrap_or(0.0));
+    let (demand, clipped_samples, clipped_energy_j) = deliverable(plant.as_ref(), &full);
     let solve = |end: f64| dp::solve(plant.as_ref(), &demand.p_prop, SOC_REF, end, DP_GRID).map_err(|e| format!("DP ({}) on {}: {e}", em.label(), cycle.name));
     let opt = solve(SOC_REF)?;
     // The price of charge: a central difference, one-sided where one side cannot be reached
@@ -646,11 +650,21 @@ mod tests {
         let c = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n15,50\n60,50\n75,0\n90,0\n105,35\n150,35\n165,0\n180,0\n", "c").unwrap();
         let r = dp_reference(&c, EmModel::DcMachine).unwrap();
         assert!(r.fuel_l > 0.0 && r.fuel_per_soc > 0.0, "{r:?}");
-        assert_eq!(r.clipped_samples, 0);
         assert!((r.split.soc[0] - SOC_REF).abs() < 1e-12 && (r.split.soc.last().unwrap() - SOC_REF).abs() < 1e-9);
+        // only the launches are clipped: the first seconds from rest, where the ICE cannot yet
+        // run coupled and the EM near stall gives little; a small part of the cycle's work
+        let full = PowerDemand::from_cycle(&c, &Vehicle::default(), 1.0).unwrap();
+        let m = MachinePlant::new(dp_model().unwrap(), &full.v_mean);
+        let (d, n, e) = deliverable(&m, &full);
+        assert_eq!((n, e), (r.clipped_samples, r.clipped_energy_j));
+        for k in 0..full.len() {
+            if d.p_prop[k] < full.p_prop[k] {
+                assert!(full.v_mean[k] < 3.0 && m.p_ice_max_at(k) < m.base.p_ice_max, "sample {k} at {} m/s", full.v_mean[k]);
+            }
+        }
+        let work: f64 = full.p_prop.iter().filter(|p| **p > 0.0).sum();
+        assert!(n > 0 && e < 0.05 * work, "{n} samples, {e} J of {work} J");
         // pricing is consistent: ending 0.01 higher costs about fuel_per_soc × 0.01 more
-        let d = PowerDemand::from_cycle(&c, &Vehicle::default(), 1.0).unwrap();
-        let m = MachinePlant::new(dp_model().unwrap(), &d.v_mean);
         let up = dp::solve(&m, &d.p_prop, SOC_REF, SOC_REF + 0.01, DP_GRID).unwrap().split.fuel;
         let e = (up - r.fuel_l) / (0.01 * r.fuel_per_soc) - 1.0;
         assert!(e.abs() < 0.5, "one-sided vs central difference: {e}");
@@ -658,7 +672,7 @@ mod tests {
         let eta = dp_reference(&c, EmModel::ConstantEfficiency).unwrap();
         assert!(eta.fuel_l < r.fuel_l, "{} vs {}", eta.fuel_l, r.fuel_l);
         // and the DC machine optimum never uses the EM at standstill
-        for (k, v) in d.v_mean.iter().enumerate() {
+        for (k, v) in full.v_mean.iter().enumerate() {
             if *v == 0.0 {
                 assert_eq!(r.split.p_em[k], 0.0, "sample {k}");
             }
