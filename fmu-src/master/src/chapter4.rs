@@ -458,6 +458,7 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
             }
             _ => (full, name.clone()),
         };
+        let eta_em = dp_model()?.eta_em;
         let mut refs = Vec::new();
         let mut plans = Vec::new();
         for em in [EmModel::DcMachine, EmModel::ConstantEfficiency] {
@@ -467,7 +468,7 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
             write_split(&schedule, &r.split)?;
             let em_model = match em {
                 EmModel::DcMachine => "DC machine".to_owned(),
-                EmModel::ConstantEfficiency => format!("eta_em {}", dp_model()?.eta_em),
+                EmModel::ConstantEfficiency => format!("eta_em {eta_em}"),
             };
             plans.push(Plan { label: em.label().to_owned(), schedule, split: r.split.clone(), distance_m: r.distance_m, em_model });
             refs.push(r);

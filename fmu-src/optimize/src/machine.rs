@@ -77,7 +77,16 @@ impl MachinePlant {
     pub fn window(&self, a: usize, b: usize) -> MachinePlant {
         let b = b.min(self.omega.len());
         let b_ice = b.min(self.p_ice_max.len());
-        MachinePlant { omega: self.omega[a.min(b)..b].to_vec(), p_ice_max: self.p_ice_max[a.min(b_ice)..b_ice].to_vec(), ..self.clone() }
+        // field by field: only the window's samples are copied (this runs at every MPC step)
+        MachinePlant {
+            base: self.base.clone(),
+            k: self.k,
+            r: self.r,
+            i_motor_max: self.i_motor_max,
+            i_generator_max: self.i_generator_max,
+            omega: self.omega[a.min(b)..b].to_vec(),
+            p_ice_max: self.p_ice_max[a.min(b_ice)..b_ice].to_vec(),
+        }
     }
 
     /// a_k = R / (k ω_k)² [1/W] of the copper loss R i² = a_k P_em², `None` at standstill.
