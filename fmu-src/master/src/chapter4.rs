@@ -9,7 +9,7 @@
 //!   (Controller strategy `replay`), its fuel and SOC trace against the prediction (Fig. 4.9).
 
 use crate::plot::{Series, panels};
-use crate::ssp::Value;
+use cosim::ssp::Value;
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
 use crate::vehicle::{Topology, VehicleConfig};
 use hev_optimize::convex::{AccurateModel, FuelCurve};

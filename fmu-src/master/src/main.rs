@@ -6,9 +6,9 @@
 //! - `hev reproduce chapter3 --out DIR`: the thesis's chapter 3 table and figures
 
 use clap::{Parser, Subcommand};
-use hev_master::cosim::{self, CsvRecorder, Loaded, Options, Ordering};
+use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
 use hev_master::reproduce;
-use hev_master::ssp;
+use cosim::ssp;
 use hev_master::study::{self, SimOptions};
 use hev_master::vehicle::{Machines, Topology, VehicleConfig, parse_override};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -250,7 +250,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let loaded = Loaded::open(&fmus).map_err(|e| e.to_string())?;
             let mut record = Vec::new();
             for (c, f) in system.components.iter().zip(&fmus) {
-                let fmu = hev_master::Fmu::open(f).map_err(|e| e.to_string())?;
+                let fmu = cosim::Fmu::open(f).map_err(|e| e.to_string())?;
                 for v in fmu.model_description().variables() {
                     if v.causality == hev_model_description::Causality::Output && v.var_type() != Some(hev_model_description::VarType::String) {
                         record.push(format!("{}.{}", c.name, v.name));
@@ -262,7 +262,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let csv = out.join("results.csv");
             let file = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
             let mut rec = CsvRecorder::new(file);
-            let stats = run_with_bar(&system.name, |p| cosim::run(&system, &loaded, &opts, &mut rec, p)).map_err(|e| e.to_string())?;
+            let stats = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p)).map_err(|e| e.to_string())?;
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
@@ -308,7 +308,7 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
         let file = Path::new(&c.source).file_name().unwrap_or_default().to_owned();
         let path = fmu_dir.join(&file);
         if !fmus.iter().any(|(s, _)| s == &c.source) {
-            let fmu = hev_master::Fmu::open(&path).map_err(|e| e.to_string())?;
+            let fmu = cosim::Fmu::open(&path).map_err(|e| e.to_string())?;
             descriptions.insert(c.source.clone(), fmu.model_description().clone());
             fmus.push((c.source.clone(), path));
         }

@@ -56,7 +56,7 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
     }
     let mut split_schedule = String::new();
     for (c, name, v) in &cfg.overrides {
-        use crate::ssp::Value;
+        use cosim::ssp::Value;
         let real = match v {
             Value::Real(x) => Some(*x),
             Value::Integer(i) => Some(f64::from(*i)),

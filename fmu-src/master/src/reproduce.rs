@@ -6,7 +6,7 @@
 //! - `shaft`: the engine switch of the parallel vehicle with the flexible drive shaft (3.5),
 //!   without and with the oscillation damping (Fig. 3.24).
 
-use crate::ssp::Value;
+use cosim::ssp::Value;
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
 use crate::vehicle::{Machines, Topology, VehicleConfig};
 use std::fmt::Write as _;

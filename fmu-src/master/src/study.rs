@@ -2,7 +2,7 @@
 //! (fuel in l/10 km, distance, SOC, whether the car followed the trace: [`crate::trace`]) and the
 //! plots.
 
-use crate::cosim::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
+use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
 use hev_physics::cycle::DriveCycle;
@@ -21,7 +21,7 @@ pub struct SimOptions {
     pub plots: bool,
     /// End the run here instead of at the end of the cycle.
     pub stop_time: Option<f64>,
-    /// First-order input extrapolation (see [`crate::cosim::Options::extrapolate`]).
+    /// First-order input extrapolation (see [`cosim::master::Options::extrapolate`]).
     pub extrapolate: bool,
     /// A stranded car ([`crate::trace::StrandWatch`]) does not end the run with an error: the
     /// run goes on to the end and the summary carries the warning.
@@ -398,7 +398,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     let csv_path = out.join("results.csv");
     let file = std::fs::File::create(&csv_path).map_err(|e| format!("{}: {e}", csv_path.display()))?;
     let mut tee = Tee { csv: CsvRecorder::new(file), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !opts.allow_trace_miss };
-    if let Err(e) = cosim::run(&system, &loaded, &options, &mut tee, progress) {
+    if let Err(e) = master::run(&system, &loaded, &options, &mut tee, progress) {
         return Err(match tee.results.time.last() {
             Some(t) => format!("{e} (the results up to t = {t} s are in {})", csv_path.display()),
             None => {

@@ -6,7 +6,7 @@
 //!   (topology 2), whose battery current enters the Battery's `i_aux`;
 //! - conventional: Controller, Engine (2.3 L), Driveline (topology 3, step gearbox).
 
-use crate::ssp::{Component, Connection, System, Value};
+use cosim::ssp::{Component, Connection, System, Value};
 use hev_physics::electric_machine::ElectricMachineParameters;
 
 /// Series genset power [W]: 12 kW on the 1.15 L engine's optimal operating line

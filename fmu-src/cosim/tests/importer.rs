@@ -2,7 +2,7 @@
 //! The importer against the project's Battery.fmu (built by build-fmu before the Rust tests run
 //! in tests/run.sh) and against broken archives made from it.
 
-use hev_master::{Error, Fmu, Slave};
+use cosim::{Error, Fmu, Slave};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 

@@ -407,7 +407,7 @@ fn exchange(system: &System, slaves: &mut [Slave], links: &mut [Link]) -> Result
 }
 
 /// Components ordered sources-first along the connections (depth-first; feedback edges, which
-/// every closed-loop vehicle has, are cut where the depth-first search meets them).
+/// every closed-loop system has, are cut where the depth-first search meets them).
 fn gauss_seidel_order(n: usize, links: &[Link]) -> Vec<usize> {
     let mut order = Vec::with_capacity(n);
     let mut state = vec![0u8; n]; // 0 new, 1 on stack, 2 done

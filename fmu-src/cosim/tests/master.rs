@@ -2,8 +2,8 @@
 //! The co-simulation algorithm on a system of two Battery FMUs: `a` is discharged at 10 A,
 //! `b` is fed with the current that flows in `a` (a.i_actual -> b.i_batt).
 
-use hev_master::cosim::{self, CsvRecorder, Loaded, Options, Ordering};
-use hev_master::ssp::{Component, Connection, System, Value};
+use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
+use cosim::ssp::{Component, Connection, System, Value};
 use std::path::{Path, PathBuf};
 
 fn battery_fmu() -> PathBuf {
@@ -37,7 +37,7 @@ fn run(ordering: Ordering) -> Vec<Vec<f64>> {
     let mut buf = Vec::new();
     let mut rec = CsvRecorder::new(&mut buf);
     let mut calls = 0;
-    let stats = cosim::run(&system(), &loaded, &opts, &mut rec, &mut |_, _| calls += 1).unwrap();
+    let stats = master::run(&system(), &loaded, &opts, &mut rec, &mut |_, _| calls += 1).unwrap();
     drop(rec);
     assert_eq!(stats.steps, 200);
     assert_eq!(calls, 200);
@@ -68,8 +68,8 @@ fn ssp_archive_round_trip_runs_the_same() {
     let ssp = tmp.path().join("two packs.ssp");
     let sys = system();
     let xml = sys.to_ssd(&|_| vec![]);
-    hev_master::ssp::write_ssp(&ssp, &xml, &[("resources/Battery.fmu".into(), battery_fmu())]).unwrap();
-    let (back, paths) = hev_master::ssp::read_ssp(&ssp, &tmp.path().join("x")).unwrap();
+    cosim::ssp::write_ssp(&ssp, &xml, &[("resources/Battery.fmu".into(), battery_fmu())]).unwrap();
+    let (back, paths) = cosim::ssp::read_ssp(&ssp, &tmp.path().join("x")).unwrap();
     assert_eq!(back, sys);
     assert_eq!(paths.len(), 2);
     assert!(paths[0].is_file());
@@ -82,14 +82,14 @@ fn bad_wiring_is_reported_before_running() {
     sys.connections[0].start_connector = "i_batt".into(); // an input as a source
     let opts = Options { start: 0.0, stop: 1.0, step: 0.5, ordering: Ordering::Jacobi, output_every: 1, record: vec![], extrapolate: false };
     let mut rec = CsvRecorder::new(Vec::new());
-    let e = cosim::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
+    let e = master::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("'a.i_batt' is a Input"), "{e}");
     let mut sys = system();
     sys.connections[0].end_connector = "nothing".into();
-    let e = cosim::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
+    let e = master::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("has no variable 'nothing'"), "{e}");
     let opts = Options { stop: 1.2, ..opts };
-    let e = cosim::run(&system(), &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
+    let e = master::run(&system(), &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("not a whole number"), "{e}");
 }
 
@@ -102,7 +102,7 @@ fn a_refused_parameter_stops_the_run_naming_the_component_and_cause() {
     sys.components[0].parameters.push(("SOC_max".into(), Value::Real(2.0))); // outside [0, 1]
     let opts = Options { start: 0.0, stop: 10.0, step: 1.0, ordering: Ordering::Jacobi, output_every: 1, record: vec!["a.SOC".into()], extrapolate: false };
     let mut rec = CsvRecorder::new(Vec::new());
-    let e = cosim::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
+    let e = master::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("'b'") && e.contains("fmi2SetReal") && e.contains("outside its range"), "{e}");
 }
 
@@ -112,7 +112,7 @@ struct StopBelow {
     rows: Vec<(f64, f64)>,
 }
 
-impl cosim::Recorder for StopBelow {
+impl master::Recorder for StopBelow {
     fn header(&mut self, _: &[String]) -> std::io::Result<()> {
         Ok(())
     }
@@ -134,7 +134,7 @@ fn a_recorder_can_end_the_run_at_a_recorded_row() {
     let opts = Options { start: 0.0, stop: 100.0, step: 0.5, ordering: Ordering::GaussSeidel, output_every: 20, record: vec!["a.SOC".into()], extrapolate: false };
     // a.SOC = 0.6 − 10 t / (3600 · 6.2): below 0.595 from t = 11.16 s, the first row after it 20 s
     let mut rec = StopBelow { threshold: 0.595, rows: Vec::new() };
-    let stats = cosim::run(&system(), &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap();
+    let stats = master::run(&system(), &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap();
     assert_eq!(stats.end_time, 20.0);
     assert_eq!(stats.steps, 40);
     assert_eq!(rec.rows.iter().map(|r| r.0).collect::<Vec<_>>(), [0.0, 10.0, 20.0]);

@@ -1,0 +1,456 @@
+//! A general FMI 2.0 Co-Simulation master, as a library. It knows nothing of the vehicles
+//! it is used for: any SSP of FMI 2.0 Co-Simulation FMUs runs on it.
+//!
+//! - The importer (this module): opens an `.fmu` (safely unzipped into a private temporary
+//!   folder), reads its model description, loads its shared library with `dlopen`, resolves
+//!   every FMI 2.0 common and Co-Simulation function, and drives instances through a safe API
+//!   ([`Slave`]). Every failure is an [`Error`] naming the FMU file (or the instance), the call
+//!   and the simulation time, with the messages the FMU logged.
+//! - [`ssp`]: SSP 1.0 archives (the system structure, read and written).
+//! - [`master`]: the co-simulation algorithms (Jacobi, Gauss-Seidel, input extrapolation) and
+//!   the recording of results.
+
+pub mod master;
+pub mod ssp;
+
+use hev_model_description::{ModelDescription, VarType};
+use std::cell::RefCell;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::path::{Path, PathBuf};
+
+/// The FMU's status codes (any other integer an FMU may return is `Invalid`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+    Invalid(i32),
+}
+
+impl From<c_int> for Status {
+    fn from(s: c_int) -> Self {
+        match s {
+            0 => Status::Ok,
+            1 => Status::Warning,
+            2 => Status::Discard,
+            3 => Status::Error,
+            4 => Status::Fatal,
+            5 => Status::Pending,
+            other => Status::Invalid(other),
+        }
+    }
+}
+
+/// A message the FMU sent to the logger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogMessage {
+    pub instance: String,
+    pub status: Status,
+    pub category: String,
+    pub message: String,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{fmu}: {message}")]
+    Load { fmu: PathBuf, message: String },
+    #[error("FMU instance '{instance}': {call} returned {status:?} at t = {time} s{log}")]
+    Call { instance: String, call: &'static str, status: Status, time: f64, log: String },
+    #[error("FMU instance '{instance}': {message}")]
+    Usage { instance: String, message: String },
+}
+
+type Comp = *mut c_void;
+type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+#[repr(C)]
+struct Callbacks {
+    logger: Option<Logger>,
+    allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    component_environment: *mut c_void,
+}
+
+unsafe extern "C" {
+    fn hev_fmi2_logger(env: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char, ...);
+}
+
+type SinkFn = extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+
+/// `componentEnvironment` as the C shim reads it.
+#[repr(C)]
+struct LogEnv {
+    sink: SinkFn,
+    user: *mut c_void,
+}
+
+fn c_text(s: *const c_char) -> String {
+    if s.is_null() {
+        return String::new();
+    }
+    // SAFETY: the shim passes NUL-terminated strings.
+    unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+}
+
+extern "C" fn sink(user: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
+    // SAFETY: user is the slave's boxed log, alive while the instance exists.
+    let log = unsafe { &*(user as *const RefCell<Vec<LogMessage>>) };
+    if let Ok(mut log) = log.try_borrow_mut() {
+        log.push(LogMessage {
+            instance: c_text(instance),
+            status: Status::from(status),
+            category: c_text(category),
+            message: c_text(message),
+        });
+    }
+}
+
+/// The FMI 2.0 functions the master calls, resolved from the shared library.
+#[allow(clippy::type_complexity)]
+struct Api {
+    instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp,
+    free_instance: unsafe extern "C" fn(Comp),
+    setup_experiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int,
+    enter_initialization_mode: unsafe extern "C" fn(Comp) -> c_int,
+    exit_initialization_mode: unsafe extern "C" fn(Comp) -> c_int,
+    terminate: unsafe extern "C" fn(Comp) -> c_int,
+    reset: unsafe extern "C" fn(Comp) -> c_int,
+    get_real: unsafe extern "C" fn(Comp, *const u32, usize, *mut f64) -> c_int,
+    set_real: unsafe extern "C" fn(Comp, *const u32, usize, *const f64) -> c_int,
+    get_integer: unsafe extern "C" fn(Comp, *const u32, usize, *mut c_int) -> c_int,
+    set_integer: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> c_int,
+    get_boolean: unsafe extern "C" fn(Comp, *const u32, usize, *mut c_int) -> c_int,
+    set_boolean: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> c_int,
+    set_string: unsafe extern "C" fn(Comp, *const u32, usize, *const *const c_char) -> c_int,
+    do_step: unsafe extern "C" fn(Comp, f64, f64, c_int) -> c_int,
+}
+
+/// Every function an FMI 2.0 Co-Simulation FMU must export.
+pub const REQUIRED_SYMBOLS: [&str; 34] = [
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
+    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
+    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate",
+    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+];
+
+/// An opened FMU: its extracted folder, model description and loaded library.
+pub struct Fmu {
+    path: PathBuf,
+    dir: tempfile::TempDir,
+    md: ModelDescription,
+    handle: *mut c_void,
+    api: Api,
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        // SAFETY: handle came from dlopen; every Slave borrows the Fmu, so none is alive.
+        unsafe { libc::dlclose(self.handle) };
+    }
+}
+
+impl Fmu {
+    /// Opens `path`: unzips it safely, checks the model description and loads the library.
+    pub fn open(path: &Path) -> Result<Fmu, Error> {
+        let err = |message: String| Error::Load { fmu: path.to_path_buf(), message };
+        let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|e| err(format!("not a valid FMU (zip) archive: {e}")))?;
+        let dir = tempfile::Builder::new()
+            .prefix("cosim-fmu-")
+            .tempdir()
+            .map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
+        for i in 0..zip.len() {
+            let mut entry = zip.by_index(i).map_err(|e| err(format!("zip entry {i}: {e}")))?;
+            let Some(rel) = entry.enclosed_name() else {
+                return Err(err(format!("zip entry '{}' would be written outside the FMU's folder", entry.name())));
+            };
+            let dest = dir.path().join(rel);
+            if entry.is_dir() {
+                std::fs::create_dir_all(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
+                continue;
+            }
+            if let Some(parent) = dest.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| err(format!("{}: {e}", parent.display())))?;
+            }
+            let mut out = std::fs::File::create(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
+            std::io::copy(&mut entry, &mut out).map_err(|e| err(format!("extracting '{}': {e}", entry.name())))?;
+        }
+        let md_path = dir.path().join("modelDescription.xml");
+        if !md_path.is_file() {
+            return Err(err("the archive has no modelDescription.xml".into()));
+        }
+        let md = ModelDescription::read(&md_path).map_err(|e| err(e.to_string()))?;
+        if md.fmi_version != "2.0" {
+            return Err(err(format!("fmiVersion {} is not 2.0", md.fmi_version)));
+        }
+        let id = md
+            .model_identifier()
+            .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
+            .to_owned();
+        let lib = dir.path().join("binaries").join("linux64").join(format!("{id}.so"));
+        if !lib.is_file() {
+            return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));
+        }
+        let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
+        // SAFETY: loading a library runs its initializers: that is what importing an FMU means.
+        let handle = unsafe { libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        if handle.is_null() {
+            // SAFETY: dlerror returns a message or NULL.
+            let why = c_text(unsafe { libc::dlerror() });
+            return Err(err(format!("cannot load binaries/linux64/{id}.so: {why}")));
+        }
+        let missing: Vec<&str> = REQUIRED_SYMBOLS
+            .iter()
+            .copied()
+            .filter(|s| {
+                let name = CString::new(*s).unwrap_or_default();
+                // SAFETY: handle is a live library handle.
+                unsafe { libc::dlsym(handle, name.as_ptr()) }.is_null()
+            })
+            .collect();
+        if !missing.is_empty() {
+            // SAFETY: handle is live and unused.
+            unsafe { libc::dlclose(handle) };
+            return Err(err(format!("binaries/linux64/{id}.so does not export {}", missing.join(", "))));
+        }
+        macro_rules! sym {
+            ($name:literal) => {{
+                // SAFETY: the symbol exists (checked above) and has the standard's signature
+                // (the target type is the Api field it is assigned to).
+                #[allow(clippy::missing_transmute_annotations)]
+                unsafe { std::mem::transmute::<*mut c_void, _>(libc::dlsym(handle, concat!($name, "\0").as_ptr().cast())) }
+            }};
+        }
+        let api = Api {
+            instantiate: sym!("fmi2Instantiate"),
+            free_instance: sym!("fmi2FreeInstance"),
+            setup_experiment: sym!("fmi2SetupExperiment"),
+            enter_initialization_mode: sym!("fmi2EnterInitializationMode"),
+            exit_initialization_mode: sym!("fmi2ExitInitializationMode"),
+            terminate: sym!("fmi2Terminate"),
+            reset: sym!("fmi2Reset"),
+            get_real: sym!("fmi2GetReal"),
+            set_real: sym!("fmi2SetReal"),
+            get_integer: sym!("fmi2GetInteger"),
+            set_integer: sym!("fmi2SetInteger"),
+            get_boolean: sym!("fmi2GetBoolean"),
+            set_boolean: sym!("fmi2SetBoolean"),
+            set_string: sym!("fmi2SetString"),
+            do_step: sym!("fmi2DoStep"),
+        };
+        Ok(Fmu { path: path.to_path_buf(), dir, md, handle, api })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn model_description(&self) -> &ModelDescription {
+        &self.md
+    }
+
+    /// The `file:` URI of the extracted `resources` folder.
+    pub fn resource_uri(&self) -> String {
+        let mut uri = String::from("file://");
+        for b in self.dir.path().join("resources").as_os_str().as_encoded_bytes() {
+            match *b {
+                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => uri.push(*b as char),
+                other => uri.push_str(&format!("%{other:02X}")),
+            }
+        }
+        uri
+    }
+
+    /// The value reference and type of a variable, by name.
+    pub fn variable(&self, name: &str) -> Option<(u32, VarType)> {
+        self.md.variable(name).and_then(|v| v.var_type().map(|t| (v.value_reference, t)))
+    }
+}
+
+/// One instance of an FMU, driven through the FMI 2.0 Co-Simulation calls.
+pub struct Slave<'f> {
+    fmu: &'f Fmu,
+    c: Comp,
+    name: String,
+    time: f64,
+    // Boxed so that their addresses, handed to the FMU, never move.
+    log: Box<RefCell<Vec<LogMessage>>>,
+    _env: Box<LogEnv>,
+    _callbacks: Box<Callbacks>,
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        // SAFETY: c is a live instance of this FMU.
+        unsafe { (self.fmu.api.free_instance)(self.c) };
+    }
+}
+
+impl<'f> Slave<'f> {
+    /// `fmi2Instantiate` as Co-Simulation, with the resources folder and a logger that keeps the
+    /// messages.
+    pub fn new(fmu: &'f Fmu, name: &str, logging_on: bool) -> Result<Self, Error> {
+        let log: Box<RefCell<Vec<LogMessage>>> = Box::default();
+        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<Vec<LogMessage>> as *mut c_void });
+        let callbacks = Box::new(Callbacks {
+            logger: Some(hev_fmi2_logger),
+            allocate_memory: Some(libc::calloc),
+            free_memory: Some(libc::free),
+            step_finished: None,
+            component_environment: &*env as *const LogEnv as *mut c_void,
+        });
+        let usage = |message: String| Error::Usage { instance: name.to_owned(), message };
+        let c_name = CString::new(name).map_err(|e| usage(e.to_string()))?;
+        let guid = CString::new(fmu.md.guid.as_str()).map_err(|e| usage(e.to_string()))?;
+        let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
+        // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
+        let c = unsafe {
+            (fmu.api.instantiate)(c_name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on))
+        };
+        if c.is_null() {
+            let msgs: Vec<String> = log.borrow().iter().map(|m| m.message.clone()).collect();
+            return Err(Error::Load {
+                fmu: fmu.path.clone(),
+                message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
+            });
+        }
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, _env: env, _callbacks: callbacks })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn fmu(&self) -> &Fmu {
+        self.fmu
+    }
+
+    /// The messages logged so far (and clears them).
+    pub fn take_messages(&self) -> Vec<LogMessage> {
+        std::mem::take(&mut *self.log.borrow_mut())
+    }
+
+    fn check(&self, call: &'static str, status: c_int) -> Result<Status, Error> {
+        let status = Status::from(status);
+        if status <= Status::Warning {
+            return Ok(status);
+        }
+        let msgs = self.log.borrow();
+        let log = if msgs.is_empty() {
+            String::new()
+        } else {
+            let last: Vec<String> = msgs.iter().rev().take(5).rev().map(|m| m.message.clone()).collect();
+            format!(": {}", last.join("; "))
+        };
+        Err(Error::Call { instance: self.name.clone(), call, status, time: self.time, log })
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
+        self.time = start;
+        // SAFETY: live instance.
+        let s = unsafe { (self.fmu.api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) };
+        self.check("fmi2SetupExperiment", s).map(drop)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
+        // SAFETY: live instance.
+        let s = unsafe { (self.fmu.api.enter_initialization_mode)(self.c) };
+        self.check("fmi2EnterInitializationMode", s).map(drop)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
+        // SAFETY: live instance.
+        let s = unsafe { (self.fmu.api.exit_initialization_mode)(self.c) };
+        self.check("fmi2ExitInitializationMode", s).map(drop)
+    }
+
+    pub fn terminate(&mut self) -> Result<(), Error> {
+        // SAFETY: live instance.
+        let s = unsafe { (self.fmu.api.terminate)(self.c) };
+        self.check("fmi2Terminate", s).map(drop)
+    }
+
+    pub fn reset(&mut self) -> Result<(), Error> {
+        // SAFETY: live instance.
+        let s = unsafe { (self.fmu.api.reset)(self.c) };
+        self.time = 0.0;
+        self.check("fmi2Reset", s).map(drop)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        // SAFETY: live instance.
+        let s = unsafe { (self.fmu.api.do_step)(self.c, t, h, 1) };
+        self.check("fmi2DoStep", s)?;
+        self.time = t + h;
+        Ok(())
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        if vrs.len() != out.len() {
+            return Err(Error::Usage { instance: self.name.clone(), message: "get_real: lengths differ".into() });
+        }
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe { (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        self.check("fmi2GetReal", s).map(drop)
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(Error::Usage { instance: self.name.clone(), message: "set_real: lengths differ".into() });
+        }
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe { (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetReal", s).map(drop)
+    }
+
+    pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
+        let mut v = 0;
+        // SAFETY: one-element arrays.
+        let s = unsafe { (self.fmu.api.get_integer)(self.c, &vr, 1, &mut v) };
+        self.check("fmi2GetInteger", s).map(|_| v)
+    }
+
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
+        // SAFETY: one-element arrays.
+        let s = unsafe { (self.fmu.api.set_integer)(self.c, &vr, 1, &value) };
+        self.check("fmi2SetInteger", s).map(drop)
+    }
+
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
+        let mut v = 0;
+        // SAFETY: one-element arrays.
+        let s = unsafe { (self.fmu.api.get_boolean)(self.c, &vr, 1, &mut v) };
+        self.check("fmi2GetBoolean", s).map(|_| v != 0)
+    }
+
+    pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
+        let v = c_int::from(value);
+        // SAFETY: one-element arrays.
+        let s = unsafe { (self.fmu.api.set_boolean)(self.c, &vr, 1, &v) };
+        self.check("fmi2SetBoolean", s).map(drop)
+    }
+
+    pub fn set_string(&mut self, vr: u32, value: &str) -> Result<(), Error> {
+        let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
+        let p = v.as_ptr();
+        // SAFETY: one-element arrays; v lives across the call.
+        let s = unsafe { (self.fmu.api.set_string)(self.c, &vr, 1, &p) };
+        self.check("fmi2SetString", s).map(drop)
+    }
+
+    /// The value reference of a variable, or an error naming it.
+    pub fn vr(&self, name: &str) -> Result<u32, Error> {
+        self.fmu.variable(name).map(|(vr, _)| vr).ok_or_else(|| Error::Usage {
+            instance: self.name.clone(),
+            message: format!("{} has no variable '{name}'", self.fmu.path.display()),
+        })
+    }
+}
