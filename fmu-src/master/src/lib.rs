@@ -9,5 +9,6 @@ pub mod monolithic;
 pub mod plot;
 pub mod reproduce;
 pub mod study;
+pub mod sweep;
 pub mod trace;
 pub mod vehicle;

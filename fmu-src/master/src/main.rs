@@ -157,6 +157,11 @@ enum Command {
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
     },
+    /// A design-space sweep from a TOML spec: a grid, a table or a sample of vehicles,
+    /// strategies, cycles and parameters, run in parallel into DIR/sweep.csv (resumable) with plots.
+    Sweep(hev_master::sweep::cli::SweepArgs),
+    /// Run one case of a sweep plan (JSON) and print its sweep.csv row as JSON (Dask workers).
+    SweepCase(hev_master::sweep::cli::CaseArgs),
     /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures), chapter4
     /// (Table 4.2, all strategies, the 4.4.4 validation), shaft (Fig. 3.24) or convergence.
     Reproduce {
@@ -286,6 +291,8 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
+        Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),
+        Command::SweepCase(a) => hev_master::sweep::cli::case(&a),
         Command::Reproduce { experiment, out, cycles, sim } => {
             // A study goes on past a stranded run: its tables say which runs followed the trace.
             let o = SimOptions { allow_trace_miss: true, ..sim.options() };

@@ -15,7 +15,7 @@ const FONT_PATHS: [&str; 3] = [
 ];
 
 /// Registers the font once per call site; cheap enough to repeat.
-fn ensure_font() -> Result<(), String> {
+pub(crate) fn ensure_font() -> Result<(), String> {
     for p in FONT_PATHS {
         if let Ok(bytes) = std::fs::read(p) {
             // plotters keeps a reference for the process's lifetime.

@@ -438,7 +438,7 @@ const DRIVELINE: &str = "driveline";
 
 /// The summary of the recorded run `r`, planned to end at `planned_end` [s]; `energy` are the
 /// Driveline's energy outputs (recorded as `driveline.<name>`).
-fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
+pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
     let need = |n: &str| r.last(n).ok_or_else(|| format!("the results have no column {n}"));
     let distance_m = need("driveline.distance")?;
     let fuel_l = need("engine.fuel_volume")?;

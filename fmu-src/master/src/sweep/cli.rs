@@ -1,0 +1,162 @@
+//! `hev sweep` and `hev sweep-case` (the Dask workers' command).
+
+use super::run::{self, Row};
+use super::{Descriptions, Planned, RunCase, plan, spec};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Clone)]
+pub struct SweepArgs {
+    /// The sweep's spec (TOML): base, grid, table, sample (see `fmu-src/master/src/sweep/spec.rs`
+    /// and the README).
+    pub spec: PathBuf,
+    /// Output folder: sweep.csv, the plots, runs/<run_id>/ (with `results = true`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Runs at once (threads; each run its own FMU instances).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Folder with the built FMUs (build-fmu's output).
+    #[arg(long, default_value_os_t = default_fmu_dir())]
+    pub fmu_dir: PathBuf,
+    /// Skip the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Check the spec and print the plan as JSON (columns, every case with its run_id and
+    /// the runs still missing from --out): what `python -m hev_sweep` submits to Dask.
+    #[arg(long)]
+    pub plan: bool,
+    /// Run nothing: rewrite sweep.csv from the rows it has (in the spec's order, the
+    /// SOC-balanced figures) and draw the plots (after Dask workers added rows).
+    #[arg(long)]
+    pub no_run: bool,
+}
+
+#[derive(clap::Args, Clone)]
+pub struct CaseArgs {
+    /// The case as JSON ({"run_id", "case"}: one entry of `hev sweep --plan`), or - for stdin.
+    pub case: PathBuf,
+    #[arg(long, default_value_os_t = default_fmu_dir())]
+    pub fmu_dir: PathBuf,
+    /// Also write the run's results.csv and summary.txt to this folder.
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+}
+
+pub fn default_fmu_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+}
+
+/// One entry of the plan.
+#[derive(Serialize, Deserialize)]
+pub struct PlanEntry {
+    pub run_id: String,
+    pub case: RunCase,
+}
+
+#[derive(Serialize, Deserialize)]
+pub struct PlanJson {
+    pub columns: Vec<String>,
+    pub cases: Vec<PlanEntry>,
+    /// run_ids not yet in --out's sweep.csv (each once), in order.
+    pub pending: Vec<String>,
+    /// Whether each run keeps its results.csv (the spec's `results`).
+    pub results: bool,
+}
+
+fn bar(total: usize) -> ProgressBar {
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+pub fn sweep(a: &SweepArgs) -> Result<(), String> {
+    let spec = spec::read(&a.spec)?;
+    let mut mds = Descriptions::new(&a.fmu_dir);
+    let mut cycles = HashMap::new();
+    let planned = plan(&spec, &mut mds, &mut cycles)?;
+    let csv_path = a.out.join("sweep.csv");
+    if a.plan {
+        let rows = run::read_rows(&csv_path);
+        let mut seen = std::collections::HashSet::new();
+        let pending = planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).map(|p| p.run_id.clone()).collect();
+        let out = PlanJson {
+            columns: run::header(&spec.keys),
+            cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone() }).collect(),
+            pending,
+            results: spec.fixed.results,
+        };
+        println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    let report = if a.no_run {
+        std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+        let mut rows = run::read_rows(&csv_path);
+        run::write_rows(&csv_path, &spec.keys, &planned, &mut rows)?;
+        None
+    } else {
+        let distinct: std::collections::HashSet<&str> = planned.iter().map(|p| p.run_id.as_str()).collect();
+        eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
+        let b = bar(0);
+        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results };
+        let r = run::execute(&planned, &spec.keys, &cycles, &opts, &mut |done, total| {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+        });
+        b.finish_and_clear();
+        Some(r?)
+    };
+    if !a.no_plots {
+        let rows = run::read_rows(&csv_path);
+        let ordered: Vec<Row> = planned.iter().filter_map(|p| rows.get(&p.run_id).cloned()).collect();
+        run_plots(&a.out, &spec, &ordered)?;
+    }
+    if let Some(r) = report {
+        println!(
+            "{} runs ({} run now): {} ok, {} failed, {} missed the trace; {}",
+            r.total,
+            r.ran,
+            r.ok,
+            r.failed,
+            r.missed_trace,
+            csv_path.display()
+        );
+    } else {
+        println!("{}", csv_path.display());
+    }
+    Ok(())
+}
+
+fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> {
+    super::plot::all(out, &spec.axes, rows, &spec.fixed.pareto).map(drop)
+}
+
+/// The row of one case, as JSON on stdout: {"run_id", "cells": {column: text}}.
+pub fn case(a: &CaseArgs) -> Result<(), String> {
+    let mut text = String::new();
+    if a.case.as_os_str() == "-" {
+        std::io::stdin().read_to_string(&mut text).map_err(|e| format!("stdin: {e}"))?;
+    } else {
+        text = std::fs::read_to_string(&a.case).map_err(|e| format!("{}: {e}", a.case.display()))?;
+    }
+    let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
+    let row = run::one(&entry.run_id, &entry.case, &a.fmu_dir, a.results.as_deref())?;
+    let cells: std::collections::BTreeMap<&String, &String> = row.iter().collect();
+    println!("{}", serde_json::json!({"run_id": entry.run_id, "cells": cells}));
+    Ok(())
+}
+
+/// The planned cases of a spec (for tests and tools).
+pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
+    let spec = spec::read(spec_path)?;
+    let mut mds = Descriptions::new(fmu_dir);
+    let planned = plan(&spec, &mut mds, &mut HashMap::new())?;
+    Ok((spec, planned))
+}

@@ -1,0 +1,386 @@
+//! Design-space sweeps (issue 12): many vehicles × strategies × cycles × parameters from one
+//! spec ([`spec`]), checked whole before the first run, run in parallel in one process
+//! ([`run`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
+//! plotted ([`plot`]). The same cases can be sent to a Dask cluster by the Python package
+//! `python/hev_sweep`, whose workers run one case each with `hev sweep-case`.
+
+pub mod cli;
+pub mod plot;
+pub mod run;
+pub mod spec;
+
+use crate::study;
+use crate::vehicle::{Machines, Topology, VehicleConfig};
+use cosim::ssp::Value;
+use hev_model_description::{Causality, ModelDescription, VarType};
+use hev_physics::cycle::DriveCycle;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use spec::{Case, Errors, Fixed, Origin, Scalar, Spec};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// One run, resolved: everything that decides its result. Serialized as the case a Dask
+/// worker receives (`hev sweep-case`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunCase {
+    pub vehicle: String,
+    pub strategy: String,
+    pub cycle: String,
+    pub machines: String,
+    pub step: f64,
+    pub stop: Option<f64>,
+    pub output_interval: f64,
+    pub allow_trace_miss: bool,
+    pub flexible_shaft: bool,
+    /// `component.parameter` and its value's text, in the order applied.
+    pub parameters: Vec<(String, ParamValue)>,
+    /// The parameter columns' cells of sweep.csv (the case's keys; the run's own).
+    pub cells: Vec<(String, String)>,
+}
+
+/// A parameter value as it travels in JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ParamValue {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl ParamValue {
+    pub fn value(&self) -> Value {
+        match self {
+            ParamValue::Real(x) => Value::Real(*x),
+            ParamValue::Integer(i) => Value::Integer(*i),
+            ParamValue::Boolean(b) => Value::Boolean(*b),
+            ParamValue::String(s) => Value::String(s.clone()),
+        }
+    }
+    fn from_value(v: &Value) -> ParamValue {
+        match v {
+            Value::Real(x) => ParamValue::Real(*x),
+            Value::Integer(i) => ParamValue::Integer(*i),
+            Value::Boolean(b) => ParamValue::Boolean(*b),
+            Value::String(s) => ParamValue::String(s.clone()),
+        }
+    }
+    /// Canonical text for the run's key (`{:?}` of a float round-trips exactly).
+    fn canonical(&self) -> String {
+        match self {
+            ParamValue::Real(x) => format!("real:{x:?}"),
+            ParamValue::Integer(i) => format!("integer:{i}"),
+            ParamValue::Boolean(b) => format!("boolean:{b}"),
+            ParamValue::String(s) => format!("string:{s:?}"),
+        }
+    }
+}
+
+impl RunCase {
+    pub fn topology(&self) -> Result<Topology, String> {
+        self.vehicle.parse()
+    }
+
+    /// The vehicle of this run.
+    pub fn config(&self) -> Result<VehicleConfig, String> {
+        let mut cfg = VehicleConfig::new(self.topology()?);
+        cfg.strategy = self.strategy.clone();
+        cfg.cycle = self.cycle.clone();
+        cfg.machines = self.machines.parse::<Machines>()?;
+        cfg.flexible_shaft = self.flexible_shaft;
+        for (name, v) in &self.parameters {
+            let (c, p) = name.split_once('.').ok_or_else(|| format!("'{name}': expected component.parameter"))?;
+            cfg.overrides.push((c.to_owned(), p.to_owned(), v.value()));
+        }
+        Ok(cfg)
+    }
+
+    /// The run's key: a hash of everything that decides its result — the vehicle, strategy,
+    /// cycle (a file's contents too), machines, step, stop, recording, the parameters in the
+    /// order applied, and the GUIDs of the FMUs it runs (`guids`: FMU file name, GUID).
+    pub fn key(&self, guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
+        let mut t = String::from("hev-sweep run v1\n");
+        t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
+        if let Some(bytes) = cycle_file {
+            t.push_str(&format!("cycle_sha256={:x}\n", Sha256::digest(bytes)));
+        }
+        t.push_str(&format!(
+            "step={:?}\nstop={:?}\noutput_interval={:?}\nallow_trace_miss={}\nflexible_shaft={}\n",
+            self.step, self.stop, self.output_interval, self.allow_trace_miss, self.flexible_shaft
+        ));
+        for (n, v) in &self.parameters {
+            t.push_str(&format!("set {n}={}\n", v.canonical()));
+        }
+        for (f, g) in guids {
+            t.push_str(&format!("fmu {f} guid={g}\n"));
+        }
+        let h = Sha256::digest(t.as_bytes());
+        h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+/// Whether `cycle` names a file (not a shipped cycle): as [`study::load_cycle`] decides.
+pub fn is_cycle_file(cycle: &str) -> bool {
+    Path::new(cycle).is_absolute() || cycle.contains('/') || cycle.ends_with(".csv")
+}
+
+/// The strategies each vehicle's Controller runs.
+fn strategies_of(t: Topology) -> &'static [&'static str] {
+    match t {
+        Topology::Parallel => &["excluding", "mixed", "ecms", "mpc", "replay"],
+        Topology::Series => &["series"],
+        Topology::Conventional => &["conventional"],
+    }
+}
+
+/// The FMU file names of a system's components, in order.
+pub fn fmu_files(cfg: &VehicleConfig) -> Vec<String> {
+    cfg.system()
+        .components
+        .iter()
+        .map(|c| Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default())
+        .collect()
+}
+
+/// The model descriptions of the FMUs in `fmu_dir`, read from the archives (by file name).
+pub struct Descriptions {
+    pub fmu_dir: PathBuf,
+    mds: HashMap<String, ModelDescription>,
+}
+
+impl Descriptions {
+    pub fn new(fmu_dir: &Path) -> Self {
+        Descriptions { fmu_dir: fmu_dir.to_path_buf(), mds: HashMap::new() }
+    }
+
+    pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
+        if !self.mds.contains_key(file) {
+            let path = self.fmu_dir.join(file);
+            let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e} (run `cargo run --release -p build-fmu` first)", path.display()))?;
+            let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
+            let mut text = String::new();
+            std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").map_err(|e| format!("{}: {e}", path.display()))?, &mut text)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            let md = ModelDescription::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
+            self.mds.insert(file.to_owned(), md);
+        }
+        self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
+    }
+
+    /// The (file name, GUID) of each FMU of the vehicle, sorted and once each.
+    pub fn guids(&mut self, cfg: &VehicleConfig) -> Result<Vec<(String, String)>, String> {
+        let mut files = fmu_files(cfg);
+        files.sort();
+        files.dedup();
+        files.into_iter().map(|f| Ok((f.clone(), self.get(&f)?.guid.clone()))).collect()
+    }
+}
+
+/// A case checked and resolved, with its key.
+#[derive(Debug, Clone)]
+pub struct Planned {
+    pub run_id: String,
+    pub case: RunCase,
+}
+
+/// Checks every case of the spec against the vehicles and their FMUs (every parameter
+/// exists in its component's FMU as a parameter, its value has the type and lies within the
+/// declared range; the vehicle, strategy, machines and cycle exist), all errors at once with
+/// the line each value came from; then resolves each case and computes its key.
+pub fn plan(spec: &Spec, mds: &mut Descriptions, cycles: &mut HashMap<String, DriveCycle>) -> Result<Vec<Planned>, String> {
+    let mut errors = Errors::default();
+    let mut planned = Vec::new();
+    let spec_dir = spec.path.parent().map(Path::to_path_buf).unwrap_or_default();
+    for case in &spec.cases {
+        if let Some(p) = resolve(case, &spec.fixed, &spec_dir, mds, cycles, &mut errors) {
+            planned.push(p);
+        }
+    }
+    errors.into_result()?;
+    Ok(planned)
+}
+
+fn text<'a>(case: &'a Case, key: &str, errors: &mut Errors) -> Option<(&'a str, &'a Origin)> {
+    let (v, o) = case.get(key)?;
+    match v {
+        Scalar::Text(s) => Some((s.as_str(), o)),
+        other => {
+            errors.at(o, format!("{key} must be text, not {}", spec::kind(other)));
+            None
+        }
+    }
+}
+
+fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, cycles: &mut HashMap<String, DriveCycle>, errors: &mut Errors) -> Option<Planned> {
+    let n_errors = errors.0.len();
+    let (vehicle, vo) = text(case, "vehicle", errors)?;
+    let topology: Topology = match vehicle.parse() {
+        Ok(t) => t,
+        Err(e) => {
+            errors.at(vo, e);
+            return None;
+        }
+    };
+    let strategy = match text(case, "strategy", errors) {
+        Some((s, o)) => {
+            if !strategies_of(topology).contains(&s) {
+                errors.at(o, format!("the {} vehicle has no strategy '{s}' (it runs {})", topology.name(), strategies_of(topology).join(", ")));
+            }
+            s.to_owned()
+        }
+        None => topology.default_strategy().to_owned(),
+    };
+    let machines = match text(case, "machines", errors) {
+        Some((m, o)) => match m.parse::<Machines>() {
+            Ok(x) => x.name().to_owned(),
+            Err(e) => {
+                errors.at(o, e);
+                m.to_owned()
+            }
+        },
+        None => "sized".to_owned(),
+    };
+    let mut cycle = "NEDC".to_owned();
+    if let Some((c, o)) = text(case, "cycle", errors) {
+        // a cycle file is relative to the spec
+        cycle = if is_cycle_file(c) && !Path::new(c).is_absolute() { spec_dir.join(c).display().to_string() } else { c.to_owned() };
+        if !cycles.contains_key(&cycle) {
+            match study::load_cycle(&mds.fmu_dir, &cycle) {
+                Ok(dc) => {
+                    cycles.insert(cycle.clone(), dc);
+                }
+                Err(e) => errors.at(o, e),
+            }
+        }
+    }
+    let mut step = 1e-3;
+    if let Some((v, o)) = case.get("step") {
+        match v.as_f64() {
+            Some(x) if x > 0.0 && x <= 1.0 => step = x,
+            _ => errors.at(o, format!("step must be a number of seconds in (0, 1], not {}", v.cell())),
+        }
+    }
+    let mut cfg = VehicleConfig::new(topology);
+    cfg.strategy = strategy.clone();
+    let system = cfg.system();
+    let mut parameters: Vec<(String, ParamValue)> = Vec::new();
+    for (key, (v, o)) in &case.values {
+        if spec::SETTINGS.contains(&key.as_str()) {
+            continue;
+        }
+        let Some((comp, name)) = key.split_once('.') else {
+            errors.at(o, format!("'{key}' is neither a setting ({}) nor a parameter component.parameter", spec::SETTINGS.join(", ")));
+            continue;
+        };
+        let Some(c) = system.component(comp) else {
+            let names: Vec<&str> = system.components.iter().map(|c| c.name.as_str()).collect();
+            errors.at(o, format!("{key}: the {} vehicle has no component '{comp}' (it has {})", topology.name(), names.join(", ")));
+            continue;
+        };
+        let file = Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        let md = match mds.get(&file) {
+            Ok(md) => md,
+            Err(e) => {
+                errors.at(o, e);
+                continue;
+            }
+        };
+        let Some(var) = md.variable(name) else {
+            errors.at(o, format!("{key}: {file} has no variable '{name}'"));
+            continue;
+        };
+        if var.causality != Causality::Parameter {
+            errors.at(o, format!("{key}: '{name}' of {file} is a {:?}, not a parameter", var.causality));
+            continue;
+        }
+        let value = match (var.var_type(), v) {
+            (Some(VarType::Real), Scalar::Int(_) | Scalar::Float(_)) => Value::Real(v.as_f64().unwrap_or(f64::NAN)),
+            (Some(VarType::Integer | VarType::Enumeration), Scalar::Int(i)) => match i32::try_from(*i) {
+                Ok(i) => Value::Integer(i),
+                Err(_) => {
+                    errors.at(o, format!("{key} = {i} does not fit an Integer"));
+                    continue;
+                }
+            },
+            (Some(VarType::Boolean), Scalar::Bool(b)) => Value::Boolean(*b),
+            (Some(VarType::String), Scalar::Text(s)) => Value::String(s.clone()),
+            (ty, v) => {
+                errors.at(o, format!("{key} is a {} parameter, the value {} is {}", ty.map_or("untyped", |t| t.name()), v.cell(), spec::kind(v)));
+                continue;
+            }
+        };
+        if let Some(x) = v.as_f64() {
+            let (lo, hi) = var.range();
+            let unit = var.real.as_ref().and_then(|r| r.unit.clone()).map(|u| format!(" {u}")).unwrap_or_default();
+            if !x.is_finite() {
+                errors.at(o, format!("{key} = {x} is not a finite number"));
+            }
+            if let Some(lo) = lo.filter(|lo| x < *lo) {
+                errors.at(o, format!("{key} = {x} is below the parameter's minimum {lo}{unit} ({file})"));
+            }
+            if let Some(hi) = hi.filter(|hi| x > *hi) {
+                errors.at(o, format!("{key} = {x} is above the parameter's maximum {hi}{unit} ({file})"));
+            }
+        }
+        parameters.push((key.clone(), ParamValue::from_value(&value)));
+    }
+    // The Controller's copy of the engine's displacement follows the Engine's.
+    if let Some((_, v)) = parameters.iter().find(|(k, _)| k == "engine.V_d").cloned()
+        && !parameters.iter().any(|(k, _)| k == "controller.V_d")
+        && system.component("controller").is_some()
+    {
+        parameters.push(("controller.V_d".into(), v));
+    }
+    if errors.0.len() > n_errors {
+        return None;
+    }
+    let cells: Vec<(String, String)> = case
+        .values
+        .iter()
+        .map(|(k, (v, _))| {
+            let cell = match k.as_str() {
+                "strategy" => strategy.clone(),
+                "machines" => machines.clone(),
+                "cycle" => cycles.get(&cycle).map_or(cycle.clone(), |_| v.cell()),
+                _ => v.cell(),
+            };
+            (k.clone(), cell)
+        })
+        .chain(std::iter::once(("strategy".to_owned(), strategy.clone())))
+        .fold(Vec::new(), |mut acc, (k, c)| {
+            if !acc.iter().any(|(x, _): &(String, String)| *x == k) {
+                acc.push((k, c));
+            }
+            acc
+        });
+    let rc = RunCase {
+        vehicle: topology.name().into(),
+        strategy,
+        cycle: cycle.clone(),
+        machines,
+        step,
+        stop: fixed.stop,
+        output_interval: fixed.output_interval,
+        allow_trace_miss: fixed.allow_trace_miss,
+        flexible_shaft: fixed.flexible_shaft,
+        parameters,
+        cells,
+    };
+    let cfg = match rc.config() {
+        Ok(c) => c,
+        Err(e) => {
+            errors.at(vo, e);
+            return None;
+        }
+    };
+    let guids = match mds.guids(&cfg) {
+        Ok(g) => g,
+        Err(e) => {
+            errors.at(vo, e);
+            return None;
+        }
+    };
+    let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
+    Some(Planned { run_id: rc.key(&guids, bytes.as_deref()), case: rc })
+}
+

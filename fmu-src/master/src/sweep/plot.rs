@@ -1,0 +1,216 @@
+//! The sweep's plots (plotters, as [`crate::plot`]): the fuel against each numeric axis, one
+//! series per strategy and cycle; a heat map of the fuel over the first two numeric axes (one
+//! per cycle and strategy); the Pareto front of the fuel against a second objective (the speed
+//! error unless the spec names another column). Runs that missed the trace are drawn as
+//! crosses and never on a front; failed runs are not drawn.
+
+use super::run::Row;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+const FUEL: &str = "fuel_l_per_10km";
+
+fn err(path: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: {e}", path.display())
+}
+
+fn num(r: &Row, c: &str) -> Option<f64> {
+    r.get(c).and_then(|s| s.parse::<f64>().ok()).filter(|x| x.is_finite())
+}
+
+fn followed(r: &Row) -> bool {
+    r.get("followed_trace").is_some_and(|s| s == "true")
+}
+
+fn file_part(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect()
+}
+
+fn bounds(points: impl Iterator<Item = (f64, f64)>) -> (f64, f64, f64, f64) {
+    let mut r = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in points {
+        r = (r.0.min(x), r.1.max(x), r.2.min(y), r.3.max(y));
+    }
+    if !r.0.is_finite() {
+        return (0.0, 1.0, 0.0, 1.0);
+    }
+    let px = ((r.1 - r.0) * 0.05).max(1e-6 * r.0.abs().max(1.0));
+    let py = ((r.3 - r.2) * 0.08).max(1e-6 * r.2.abs().max(1.0));
+    (r.0 - px, r.1 + px, r.2 - py, r.3 + py)
+}
+
+const COLORS: [RGBColor; 8] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, BLACK, CYAN, RGBColor(230, 140, 0), RGBColor(120, 60, 160)];
+
+/// The points of a scatter plot by series: (x, y, followed the trace).
+type Groups = BTreeMap<String, Vec<(f64, f64, bool)>>;
+
+fn scatter(path: &Path, title: &str, x_label: &str, y_label: &str, groups: &Groups, front: &[(f64, f64)]) -> Result<(), String> {
+    crate::plot::ensure_font()?;
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let all = groups.values().flatten().map(|p| (p.0, p.1));
+    let (x0, x1, y0, y1) = bounds(all);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(path, e))?;
+    chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw().map_err(|e| err(path, e))?;
+    for (i, (name, pts)) in groups.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        let mut line: Vec<(f64, f64)> = pts.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
+        line.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if front.is_empty() {
+            chart.draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(1))).map_err(|e| err(path, e))?;
+        }
+        chart
+            .draw_series(pts.iter().filter(|p| p.2).map(|p| Circle::new((p.0, p.1), 4, color.filled())))
+            .map_err(|e| err(path, e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
+        chart
+            .draw_series(pts.iter().filter(|p| !p.2).map(|p| Cross::new((p.0, p.1), 5, color.stroke_width(2))))
+            .map_err(|e| err(path, e))?;
+    }
+    if !front.is_empty() {
+        chart
+            .draw_series(LineSeries::new(front.iter().copied(), BLACK.stroke_width(2)))
+            .map_err(|e| err(path, e))?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}
+
+/// The non-dominated points (both objectives minimized), sorted by the first.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = points.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for q in p {
+        if front.last().is_none_or(|l| q.1 < l.1) {
+            front.push(q);
+        }
+    }
+    front
+}
+
+/// A heat map's cells by (x, y) text: x, y, the mean fuel, whether all its runs followed the trace.
+type Cells = BTreeMap<(String, String), (f64, f64, f64, bool)>;
+
+fn heat_map(path: &Path, title: &str, ax: &str, ay: &str, cells: &Cells) -> Result<(), String> {
+    crate::plot::ensure_font()?;
+    let mut xs: Vec<f64> = cells.values().map(|c| c.0).collect();
+    let mut ys: Vec<f64> = cells.values().map(|c| c.1).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    ys.sort_by(f64::total_cmp);
+    ys.dedup();
+    let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let (nx, ny) = (xs.len().max(1), ys.len().max(1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .map_err(|e| err(path, e))?;
+    let (xl, yl) = (xs.clone(), ys.clone());
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(ax)
+        .y_desc(ay)
+        .x_labels(nx)
+        .y_labels(ny)
+        .x_label_formatter(&|v| xl.get(v.floor() as usize).filter(|_| v.fract() > 0.25 && v.fract() < 0.75).map(|x| format!("{x}")).unwrap_or_default())
+        .y_label_formatter(&|v| yl.get(v.floor() as usize).filter(|_| v.fract() > 0.25 && v.fract() < 0.75).map(|y| format!("{y}")).unwrap_or_default())
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| err(path, e))?;
+    let (lo, hi) = cells.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.2), b.max(c.2)));
+    let span = (hi - lo).max(1e-12);
+    for c in cells.values() {
+        let (Some(i), Some(j)) = (xs.iter().position(|x| *x == c.0), ys.iter().position(|y| *y == c.1)) else { continue };
+        let shade = (c.2 - lo) / span;
+        let color = HSLColor(0.6 - 0.6 * shade, 0.8, 0.75 - 0.35 * shade);
+        let (x, y) = (i as f64, j as f64);
+        chart.draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], color.filled()))).map_err(|e| err(path, e))?;
+        let label = format!("{:.3}{}", c.2, if c.3 { "" } else { " †" });
+        chart
+            .draw_series(std::iter::once(Text::new(label, (x + 0.3, y + 0.55), ("sans-serif", 15).into_font())))
+            .map_err(|e| err(path, e))?;
+    }
+    root.present().map_err(|e| err(path, e))
+}
+
+/// Every plot of a sweep into `out`; returns the files written.
+pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Vec<PathBuf>, String> {
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.get("status").is_some_and(|s| s == "ok") && num(r, FUEL).is_some()).collect();
+    let mut written = Vec::new();
+    if ok.is_empty() {
+        return Ok(written);
+    }
+    let series = |r: &Row| format!("{} {} {}", r.get("vehicle").map_or("", String::as_str), r.get("strategy").map_or("", String::as_str), r.get("cycle").map_or("", String::as_str));
+    let numeric: Vec<&String> = axes.iter().filter(|a| ok.iter().all(|r| num(r, a).is_some())).collect();
+    for a in &numeric {
+        let mut g = Groups::new();
+        for r in &ok {
+            if let (Some(x), Some(y)) = (num(r, a), num(r, FUEL)) {
+                g.entry(series(r)).or_default().push((x, y, followed(r)));
+            }
+        }
+        let p = out.join(format!("fuel_vs_{}.png", file_part(a)));
+        scatter(&p, &format!("fuel against {a} (crosses: missed the trace)"), a, "fuel [l/10 km]", &g, &[])?;
+        written.push(p);
+    }
+    if numeric.len() >= 2 {
+        let (ax, ay) = (numeric[0], numeric[1]);
+        let mut maps: BTreeMap<String, Cells> = BTreeMap::new();
+        let mut counts: BTreeMap<(String, String, String), usize> = BTreeMap::new();
+        for r in &ok {
+            let (Some(x), Some(y), Some(f)) = (num(r, ax), num(r, ay), num(r, FUEL)) else { continue };
+            let key = (x.to_string(), y.to_string());
+            let m = maps.entry(series(r)).or_default();
+            let n = counts.entry((series(r), key.0.clone(), key.1.clone())).or_insert(0);
+            let e = m.entry(key).or_insert((x, y, 0.0, true));
+            // the mean over the other axes
+            e.2 = (e.2 * *n as f64 + f) / (*n + 1) as f64;
+            e.3 &= followed(r);
+            *n += 1;
+        }
+        for (s, cells) in &maps {
+            let p = out.join(format!("heatmap_{}_{}_{}.png", file_part(ax), file_part(ay), file_part(s.trim())));
+            heat_map(&p, &format!("{s}: fuel [l/10 km] (mean over other axes; † missed the trace)"), ax, ay, cells)?;
+            written.push(p);
+        }
+    }
+    if ok.iter().any(|r| num(r, pareto).is_some()) {
+        let mut g = Groups::new();
+        let mut candidates = Vec::new();
+        for r in &ok {
+            if let (Some(x), Some(y)) = (num(r, pareto), num(r, FUEL)) {
+                g.entry(series(r)).or_default().push((x, y, followed(r)));
+                if followed(r) {
+                    candidates.push((x, y));
+                }
+            }
+        }
+        let p = out.join("pareto.png");
+        scatter(&p, &format!("fuel against {pareto}: the Pareto front of the runs that followed the trace"), pareto, "fuel [l/10 km]", &g, &pareto_front(&candidates))?;
+        written.push(p);
+    }
+    Ok(written)
+}

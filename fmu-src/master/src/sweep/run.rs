@@ -1,0 +1,436 @@
+//! Running a sweep: the cases still missing from `DIR/sweep.csv` run on `jobs` threads in this
+//! process, each run with its own FMU instances of FMUs unpacked once for the whole sweep; each
+//! finished run becomes a row (a failed run a row with its error); `sweep.csv` is rewritten
+//! (atomically) as rows come in, in the spec's order, so that an interrupted sweep started
+//! again runs only what is missing.
+
+use super::{Descriptions, Planned, RunCase, fmu_files};
+use crate::study::{self, Results};
+use crate::trace::StrandWatch;
+use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
+use hev_physics::cycle::DriveCycle;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
+use std::time::{Duration, Instant};
+
+/// The columns after the parameters, in order. `wall_time_s` is last: the only column that
+/// differs between two sweeps of the same spec.
+pub const SUMMARY_COLUMNS: [&str; 21] = [
+    "fuel_l_per_10km",
+    "fuel_l_per_10km_soc_balanced",
+    "fuel_l_per_10km_soc_corrected",
+    "fuel_l",
+    "fuel_l_per_10km_cycle",
+    "soc_start",
+    "soc_end",
+    "distance_km",
+    "cycle_distance_km",
+    "distance_difference_pct",
+    "speed_error_rms_kmh",
+    "speed_error_max_kmh",
+    "time_outside_band_s",
+    "energy_audit_residual",
+    "end_time_s",
+    "planned_end_s",
+    "followed_trace",
+    "trace_miss",
+    "status",
+    "error",
+    "wall_time_s",
+];
+
+/// The key on which the SOC-balanced figure regresses (the runs that differ only in it).
+pub const SOC_INIT_KEY: &str = "battery.SOC_init";
+
+/// One row of sweep.csv, by column.
+pub type Row = HashMap<String, String>;
+
+/// The header of sweep.csv for a spec with these parameter columns.
+pub fn header(keys: &[String]) -> Vec<String> {
+    std::iter::once("run_id".to_owned()).chain(keys.iter().cloned()).chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string())).collect()
+}
+
+/// The rows of an existing sweep.csv by run_id (rows that cannot be read whole are left out:
+/// their runs run again).
+pub fn read_rows(path: &Path) -> HashMap<String, Row> {
+    let mut rows = HashMap::new();
+    let Ok(mut r) = csv::ReaderBuilder::new().flexible(true).from_path(path) else { return rows };
+    let Ok(h) = r.headers().cloned() else { return rows };
+    for rec in r.records().flatten() {
+        if rec.len() != h.len() {
+            continue;
+        }
+        let row: Row = h.iter().zip(rec.iter()).map(|(a, b)| (a.to_owned(), b.to_owned())).collect();
+        let complete = row.get("run_id").is_some_and(|s| !s.is_empty())
+            && row.get("status").is_some_and(|s| ["ok", "error", "stranded"].contains(&s.as_str()))
+            && row.contains_key("wall_time_s");
+        if complete && let Some(id) = row.get("run_id").cloned() {
+            rows.insert(id, row);
+        }
+    }
+    rows
+}
+
+/// Fills `fuel_l_per_10km_soc_balanced`: for the runs that differ only in the start SOC
+/// ([`SOC_INIT_KEY`]), the fuel at zero SOC change from the least-squares line of l/10 km over
+/// the SOC change (SAE J1711's regression, as `hev reproduce chapter3`); empty where fewer than
+/// two such runs with distinct SOC changes finished.
+fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>) {
+    let group_key = |p: &Planned| -> String {
+        keys.iter()
+            .filter(|k| k.as_str() != SOC_INIT_KEY)
+            .map(|k| p.case.cells.iter().find(|(c, _)| c == k).map_or("", |(_, v)| v.as_str()))
+            .collect::<Vec<_>>()
+            .join("\u{1f}")
+    };
+    let mut groups: HashMap<String, Vec<&str>> = HashMap::new();
+    for p in planned {
+        groups.entry(group_key(p)).or_default().push(&p.run_id);
+    }
+    let num = |r: &Row, c: &str| r.get(c).and_then(|s| s.parse::<f64>().ok());
+    for ids in groups.values() {
+        let points: Vec<(f64, f64)> = ids
+            .iter()
+            .filter_map(|id| rows.get(*id))
+            .filter(|r| r.get("status").is_some_and(|s| s == "ok"))
+            .filter_map(|r| Some((num(r, "soc_end")? - num(r, "soc_start")?, num(r, "fuel_l_per_10km")?)))
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .collect();
+        let balanced = crate::reproduce::soc_balanced_fuel(&points).map(|f| f.to_string()).unwrap_or_default();
+        for id in ids {
+            if let Some(r) = rows.get_mut(*id) {
+                r.insert("fuel_l_per_10km_soc_balanced".into(), balanced.clone());
+            }
+        }
+    }
+}
+
+/// Writes sweep.csv: the planned runs that have a row, in the spec's order.
+pub fn write_rows(path: &Path, keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>) -> Result<(), String> {
+    balance(keys, planned, rows);
+    let header = header(keys);
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    w.write_record(&header).map_err(|e| e.to_string())?;
+    for p in planned {
+        if let Some(r) = rows.get(&p.run_id) {
+            w.write_record(header.iter().map(|h| r.get(h).map_or("", String::as_str))).map_err(|e| e.to_string())?;
+        }
+    }
+    let bytes = w.into_inner().map_err(|e| e.to_string())?;
+    study::write_atomic(path, &String::from_utf8_lossy(&bytes))
+}
+
+/// The opened FMUs of a sweep, each archive unpacked once: one [`Loaded`] per list of
+/// component FMUs, where a vehicle whose list is the beginning of another's (the conventional
+/// car's of the parallel car's, the parallel car's of the series car's) shares the longer one.
+pub struct Pool {
+    sets: Vec<(Vec<String>, Loaded)>,
+}
+
+// SAFETY: a `Loaded` holds the unpacked folders, the model descriptions and the shared
+// libraries' handles and function pointers, none of which change after opening. Each run
+// creates, steps and frees its own instances on its own thread; the project's FMUs keep no
+// global state (any number of instances per process, the README's FMI behaviour), and FMUs
+// that declare canBeInstantiatedOnlyOncePerProcess are refused by `Pool::open`. The pool is
+// dropped (the libraries closed) on the thread that opened it, after every run has ended.
+unsafe impl Sync for Pool {}
+
+impl Pool {
+    pub fn open(fmu_dir: &Path, lists: &[Vec<String>]) -> Result<Pool, String> {
+        let mut lists = lists.to_vec();
+        lists.sort_by_key(|l| std::cmp::Reverse(l.len()));
+        let mut sets: Vec<(Vec<String>, Loaded)> = Vec::new();
+        for l in lists {
+            if sets.iter().any(|(s, _)| s.starts_with(&l)) {
+                continue;
+            }
+            let paths: Vec<PathBuf> = l.iter().map(|f| fmu_dir.join(f)).collect();
+            let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
+            for i in 0..l.len() {
+                if let Some(f) = loaded.fmu(i)
+                    && f.model_description().co_simulation.as_ref().is_some_and(|c| c.can_be_instantiated_only_once_per_process)
+                {
+                    return Err(format!("{}: canBeInstantiatedOnlyOncePerProcess: its runs cannot run side by side in one process", f.path().display()));
+                }
+            }
+            sets.push((l, loaded));
+        }
+        Ok(Pool { sets })
+    }
+
+    fn get(&self, files: &[String]) -> Option<&Loaded> {
+        self.sets.iter().find(|(s, _)| s.starts_with(files)).map(|(_, l)| l)
+    }
+}
+
+/// Keeps the rows in memory (and writes results.csv when asked), watching for stranding, as
+/// `hev simulate` does.
+struct SweepRecorder {
+    csv: Option<CsvRecorder<std::fs::File>>,
+    results: Results,
+    watch: StrandWatch,
+    speeds: Option<(usize, usize)>,
+    stop_on_strand: bool,
+}
+
+impl Recorder for SweepRecorder {
+    fn header(&mut self, names: &[String]) -> std::io::Result<()> {
+        self.results.names = names.to_vec();
+        let at = |n: &str| names.iter().position(|x| x == n);
+        self.speeds = at("driveline.v_vehicle").zip(at("controller.v_demand"));
+        self.csv.as_mut().map_or(Ok(()), |c| c.header(names))
+    }
+    fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        if let Some((v, d)) = self.speeds
+            && let (Some(&v), Some(&d)) = (values.get(v), values.get(d))
+        {
+            self.watch.observe(time, v, d);
+        }
+        self.results.time.push(time);
+        self.results.rows.push(values.to_vec());
+        self.csv.as_mut().map_or(Ok(()), |c| c.row(time, values))
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.csv.as_mut().map_or(Ok(()), |c| c.finish())
+    }
+    fn stop_requested(&self) -> bool {
+        self.stop_on_strand && self.watch.first.is_some()
+    }
+}
+
+/// Runs one case on `loaded` (whose components are the case's vehicle's, or begin with them)
+/// and gives its row's summary cells; never fails: an error is the row's status and message.
+pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>) -> Row {
+    let started = Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(case, loaded, cycle, results_dir)))
+        .unwrap_or_else(|_| Err("the run panicked".into()));
+    let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
+    match outcome {
+        Ok((s, stranded_early)) => {
+            let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+            let cells = [
+                ("fuel_l_per_10km", s.fuel_l_per_10km.to_string()),
+                ("fuel_l_per_10km_soc_corrected", o(s.fuel_l_per_10km_soc_corrected)),
+                ("fuel_l", s.fuel_l.to_string()),
+                ("fuel_l_per_10km_cycle", s.fuel_l_per_10km_cycle.to_string()),
+                ("soc_start", o(s.soc_start)),
+                ("soc_end", o(s.soc_end)),
+                ("distance_km", s.distance_km.to_string()),
+                ("cycle_distance_km", s.cycle_distance_km.to_string()),
+                ("distance_difference_pct", (100.0 * s.distance_difference()).to_string()),
+                ("speed_error_rms_kmh", s.speed_error_rms_kmh.to_string()),
+                ("speed_error_max_kmh", s.speed_error_max_kmh.to_string()),
+                ("time_outside_band_s", s.time_outside_band_s.to_string()),
+                ("energy_audit_residual", s.energy_audit.residual().map(|r| format!("{r:e}")).unwrap_or_default()),
+                ("end_time_s", s.end_time_s.to_string()),
+                ("planned_end_s", s.planned_end_s.to_string()),
+                ("followed_trace", s.followed_trace().to_string()),
+                ("trace_miss", s.trace_misses().join(";")),
+                ("status", if stranded_early { "stranded" } else { "ok" }.to_owned()),
+            ];
+            for (k, v) in cells {
+                row.insert(k.into(), v);
+            }
+            if stranded_early {
+                row.insert("error".into(), "the car stranded; the run ended there and every figure is up to end_time_s (allow_trace_miss = true lets it go on)".into());
+            }
+        }
+        Err(e) => {
+            row.insert("status".into(), "error".into());
+            // one line per row
+            row.insert("error".into(), e.replace(['\n', '\r'], " "));
+        }
+    }
+    row.insert("wall_time_s".into(), format!("{:.3}", started.elapsed().as_secs_f64()));
+    row
+}
+
+/// The run itself: as `study::simulate`, without plots, results.csv only when asked.
+fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>) -> Result<(study::Summary, bool), String> {
+    let cfg = case.config()?;
+    let system = cfg.system();
+    for (i, c) in system.components.iter().enumerate() {
+        let want = Path::new(&c.source).file_name().map(|f| f.to_os_string()).unwrap_or_default();
+        if loaded.fmu(i).and_then(|f| f.path().file_name()).map(|f| f.to_os_string()) != Some(want) {
+            return Err(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name));
+        }
+    }
+    let end = case.stop.map_or(cycle.end_time(), |t| t.min(cycle.end_time()));
+    let stop = (end / case.step).floor() * case.step;
+    let every = (case.output_interval / case.step).round().max(1.0) as u64;
+    let mut record = cfg.record();
+    let driveline = system.components.iter().position(|c| c.name == "driveline").and_then(|i| loaded.fmu(i));
+    let energy: Vec<String> = driveline
+        .map(|f| {
+            f.model_description()
+                .variables()
+                .iter()
+                .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
+                .map(|v| v.name.clone())
+                .collect()
+        })
+        .unwrap_or_default();
+    for e in &energy {
+        let name = format!("driveline.{e}");
+        if !record.contains(&name) {
+            record.push(name);
+        }
+    }
+    let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
+    let csv = match results_dir {
+        Some(d) => {
+            std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+            let p = d.join("results.csv");
+            Some(CsvRecorder::new(std::fs::File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?))
+        }
+        None => None,
+    };
+    let mut rec = SweepRecorder { csv, results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !case.allow_trace_miss };
+    master::run(&system, loaded, &options, &mut rec, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    if rec.speeds.is_none() {
+        return Err("the results have no driveline.v_vehicle or controller.v_demand".into());
+    }
+    let mut summary = study::summarize(&cfg, cycle, &rec.results, &rec.watch, stop, &energy)?;
+    summary.step_s = case.step;
+    let stranded_early = summary.stranding.is_some() && !case.allow_trace_miss;
+    if let Some(d) = results_dir {
+        study::write_atomic(&d.join("summary.txt"), &summary.text())?;
+    }
+    Ok((summary, stranded_early))
+}
+
+/// What a finished sweep reports.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    pub total: usize,
+    pub ran: usize,
+    pub ok: usize,
+    pub failed: usize,
+    pub missed_trace: usize,
+}
+
+/// Runs the planned cases missing from `out/sweep.csv` on `jobs` threads, rewriting sweep.csv
+/// as runs finish; `progress(done, total)` after each.
+/// Where and how a sweep runs.
+#[derive(Debug, Clone)]
+pub struct ExecOptions {
+    pub fmu_dir: PathBuf,
+    pub out: PathBuf,
+    pub jobs: usize,
+    /// Keep each run's results.csv under `out/runs/<run_id>/`.
+    pub keep_results: bool,
+}
+
+pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, DriveCycle>, opts: &ExecOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
+    let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let csv_path = out.join("sweep.csv");
+    let mut rows = read_rows(&csv_path);
+    let pending: Vec<&Planned> = {
+        let mut seen = std::collections::HashSet::new();
+        planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).collect()
+    };
+    let mut lists: Vec<Vec<String>> = Vec::new();
+    for p in &pending {
+        let l = fmu_files(&p.case.config()?);
+        if !lists.contains(&l) {
+            lists.push(l);
+        }
+    }
+    let pool = Pool::open(fmu_dir, &lists)?;
+    let total = pending.len();
+    let next = AtomicUsize::new(0);
+    let mut report = Report { total: planned.len(), ran: total, ..Report::default() };
+    let (tx, rx) = std::sync::mpsc::channel::<(String, Row)>();
+    let result = std::thread::scope(|s| -> Result<(), String> {
+        for _ in 0..jobs.max(1).min(total.max(1)) {
+            let tx = tx.clone();
+            let (pending, pool, next) = (&pending, &pool, &next);
+            s.spawn(move || {
+                loop {
+                    let i = next.fetch_add(1, AtomicOrdering::SeqCst);
+                    let Some(p) = pending.get(i) else { break };
+                    let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
+                        (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
+                            Some(loaded) => {
+                                let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
+                                run_case(&p.case, loaded, cycle, dir.as_deref())
+                            }
+                            None => error_row("no opened FMUs for this vehicle"),
+                        },
+                        (Err(e), _) => error_row(&e),
+                        (_, None) => error_row(&format!("cycle '{}' not loaded", p.case.cycle)),
+                    };
+                    if tx.send((p.run_id.clone(), row)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut last_write = Instant::now();
+        let mut done = 0;
+        for (id, mut row) in rx {
+            done += 1;
+            if let Some(p) = planned.iter().find(|p| p.run_id == id) {
+                row.insert("run_id".into(), id.clone());
+                for (k, v) in &p.case.cells {
+                    row.insert(k.clone(), v.clone());
+                }
+            }
+            rows.insert(id, row);
+            if last_write.elapsed() > Duration::from_secs(1) {
+                write_rows(&csv_path, keys, planned, &mut rows)?;
+                last_write = Instant::now();
+            }
+            progress(done, total);
+        }
+        Ok(())
+    });
+    write_rows(&csv_path, keys, planned, &mut rows)?;
+    result?;
+    for p in planned {
+        if let Some(r) = rows.get(&p.run_id) {
+            match r.get("status").map(String::as_str) {
+                Some("ok") => report.ok += 1,
+                _ => report.failed += 1,
+            }
+            if r.get("followed_trace").is_some_and(|f| f != "true") {
+                report.missed_trace += 1;
+            }
+        }
+    }
+    Ok(report)
+}
+
+fn error_row(e: &str) -> Row {
+    let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
+    row.insert("status".into(), "error".into());
+    row.insert("error".into(), e.replace(['\n', '\r'], " "));
+    row.insert("wall_time_s".into(), "0.000".into());
+    row
+}
+
+/// One case alone (a Dask worker's `hev sweep-case`): checks the key against this machine's
+/// FMUs (a worker with other FMUs would compute other figures under the same key), runs it and
+/// gives its row.
+pub fn one(run_id: &str, case: &RunCase, fmu_dir: &Path, results_dir: Option<&Path>) -> Result<Row, String> {
+    let cfg = case.config()?;
+    let mut mds = Descriptions::new(fmu_dir);
+    let guids = mds.guids(&cfg)?;
+    let bytes = if super::is_cycle_file(&case.cycle) { std::fs::read(&case.cycle).ok() } else { None };
+    let key = case.key(&guids, bytes.as_deref());
+    if key != run_id {
+        return Err(format!("the case's key here is {key}, not {run_id}: this worker's FMUs ({}) or cycle differ from the client's", fmu_dir.display()));
+    }
+    let cycle = study::load_cycle(fmu_dir, &case.cycle)?;
+    let paths: Vec<PathBuf> = fmu_files(&cfg).iter().map(|f| fmu_dir.join(f)).collect();
+    let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
+    let mut row = run_case(case, &loaded, &cycle, results_dir);
+    row.insert("run_id".into(), run_id.to_owned());
+    for (k, v) in &case.cells {
+        row.insert(k.clone(), v.clone());
+    }
+    Ok(row)
+}
