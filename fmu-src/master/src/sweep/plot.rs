@@ -119,24 +119,28 @@ fn heat_map(path: &Path, title: &str, ax: &str, ay: &str, cells: &Cells) -> Resu
     ys.dedup();
     let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
-    let (nx, ny) = (xs.len().max(1), ys.len().max(1));
+    let (nx, ny) = (xs.len().max(1) as u32, ys.len().max(1) as u32);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .build_cartesian_2d((0..nx.saturating_sub(1).max(1)).into_segmented(), (0..ny.saturating_sub(1).max(1)).into_segmented())
         .map_err(|e| err(path, e))?;
+    let label = |values: &[f64], v: &SegmentValue<u32>| match v {
+        SegmentValue::CenterOf(i) => values.get(*i as usize).map(|x| format!("{x}")).unwrap_or_default(),
+        _ => String::new(),
+    };
     let (xl, yl) = (xs.clone(), ys.clone());
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(ax)
         .y_desc(ay)
-        .x_labels(nx)
-        .y_labels(ny)
-        .x_label_formatter(&|v| xl.get(v.floor() as usize).filter(|_| v.fract() > 0.25 && v.fract() < 0.75).map(|x| format!("{x}")).unwrap_or_default())
-        .y_label_formatter(&|v| yl.get(v.floor() as usize).filter(|_| v.fract() > 0.25 && v.fract() < 0.75).map(|y| format!("{y}")).unwrap_or_default())
+        .x_labels(nx as usize)
+        .y_labels(ny as usize)
+        .x_label_formatter(&|v| label(&xl, v))
+        .y_label_formatter(&|v| label(&yl, v))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| err(path, e))?;
@@ -146,11 +150,14 @@ fn heat_map(path: &Path, title: &str, ax: &str, ay: &str, cells: &Cells) -> Resu
         let (Some(i), Some(j)) = (xs.iter().position(|x| *x == c.0), ys.iter().position(|y| *y == c.1)) else { continue };
         let shade = (c.2 - lo) / span;
         let color = HSLColor(0.6 - 0.6 * shade, 0.8, 0.75 - 0.35 * shade);
-        let (x, y) = (i as f64, j as f64);
-        chart.draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], color.filled()))).map_err(|e| err(path, e))?;
-        let label = format!("{:.3}{}", c.2, if c.3 { "" } else { " †" });
+        let (i, j) = (i as u32, j as u32);
         chart
-            .draw_series(std::iter::once(Text::new(label, (x + 0.3, y + 0.55), ("sans-serif", 15).into_font())))
+            .draw_series(std::iter::once(Rectangle::new([(SegmentValue::Exact(i), SegmentValue::Exact(j)), (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1))], color.filled())))
+            .map_err(|e| err(path, e))?;
+        let text = format!("{:.3}{}", c.2, if c.3 { "" } else { " †" });
+        let style = ("sans-serif", 16).into_font().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(plotters::style::text_anchor::HPos::Center, plotters::style::text_anchor::VPos::Center));
+        chart
+            .draw_series(std::iter::once(Text::new(text, (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)), style)))
             .map_err(|e| err(path, e))?;
     }
     root.present().map_err(|e| err(path, e))

@@ -396,7 +396,7 @@ pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, Dr
                 Some("ok") => report.ok += 1,
                 _ => report.failed += 1,
             }
-            if r.get("followed_trace").is_some_and(|f| f != "true") {
+            if r.get("followed_trace").is_some_and(|f| f == "false") {
                 report.missed_trace += 1;
             }
         }

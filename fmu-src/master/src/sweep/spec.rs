@@ -228,7 +228,14 @@ impl Errors {
             self.0.push(m);
         }
     }
-    pub fn into_result(self) -> Result<(), String> {
+    /// All errors, ordered by file and line.
+    pub fn into_result(mut self) -> Result<(), String> {
+        let line = |m: &str| -> (String, usize) {
+            let mut parts = m.splitn(3, ':');
+            let file = parts.next().unwrap_or_default().to_owned();
+            (file, parts.next().and_then(|l| l.parse().ok()).unwrap_or(0))
+        };
+        self.0.sort_by_key(|m| line(m));
         if self.0.is_empty() { Ok(()) } else { Err(format!("the sweep spec has {} error(s):\n  {}", self.0.len(), self.0.join("\n  "))) }
     }
 }

@@ -1,0 +1,183 @@
+//! `hev sweep` on small sweeps (20 s of NEDC, a handful of runs): the grid's, table's and
+//! sample's cases, the spec checked whole with its lines, resuming, a failing case as an
+//! error row, and the same sweep.csv with 1 and 2 threads. Needs the FMUs built
+//! (`cargo run --release -p build-fmu`, as tests/run.sh does first).
+
+use hev_master::sweep::run::{self, ExecOptions};
+use hev_master::sweep::{Descriptions, Planned, plan, spec};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+fn fmu_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn planned(path: &Path) -> Result<(spec::Spec, Vec<Planned>, HashMap<String, hev_physics::cycle::DriveCycle>), String> {
+    let s = spec::read(path)?;
+    let mut cycles = HashMap::new();
+    let p = plan(&s, &mut Descriptions::new(&fmu_dir()), &mut cycles)?;
+    Ok((s, p, cycles))
+}
+
+fn sweep(path: &Path, out: &Path, jobs: usize) -> run::Report {
+    let (s, p, cycles) = planned(path).unwrap();
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.to_path_buf(), jobs, keep_results: false };
+    run::execute(&p, &s.keys, &cycles, &opts, &mut |_, _| {}).unwrap()
+}
+
+/// sweep.csv without its last column (wall_time_s, the one that differs between two sweeps).
+fn figures(out: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_owned()).collect()
+}
+
+const SMALL: &str = r#"[base]
+vehicle = "parallel"
+stop = 20.0
+
+[grid]
+"controller.v_em_limit" = [5.0, 10.0]
+strategy = ["excluding", "mixed"]
+"#;
+
+#[test]
+fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "s.toml", "[base]\nstop = 20.0\n[grid]\n\"engine.V_d\" = [1.0, 1.15, 1.5]\n\"battery.n_modules\" = [30, 38]\ncycle = [\"NEDC\", \"US06\"]\n");
+    let s = spec::read(&p).unwrap();
+    assert_eq!(s.cases.len(), 12);
+    // the first axis varies slowest
+    let v: Vec<String> = s.cases.iter().map(|c| c.get("engine.V_d").unwrap().0.cell()).collect();
+    assert_eq!(v[..4], ["1", "1", "1", "1"]);
+    assert_eq!(s.cases[1].get("cycle").unwrap().0.cell(), "US06");
+    // a table of 3 cases × a grid of 2
+    write(dir.path(), "cases.csv", "strategy,controller.v_em_limit\nexcluding,5\nmixed,\necms,8\n");
+    let t = write(dir.path(), "t.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n[grid]\n\"battery.SOC_init\" = [0.5, 0.7]\n");
+    let s = spec::read(&t).unwrap();
+    assert_eq!(s.cases.len(), 6);
+    assert!(s.cases[2].get("controller.v_em_limit").is_none(), "an empty cell leaves the base's value");
+    assert_eq!(s.cases[2].get("strategy").unwrap().1.line, 3, "a table's case names its CSV line");
+    // a Latin hypercube: each of n strata of each range once; the same seed the same points
+    let l = write(dir.path(), "l.toml", "[sample]\nmethod = \"lhs\"\nn = 10\nseed = 7\nranges = { \"controller.v_em_limit\" = [0.0, 10.0], \"battery.n_modules\" = [30, 39] }\n");
+    let s = spec::read(&l).unwrap();
+    assert_eq!(s.cases.len(), 10);
+    let mut strata: Vec<usize> = s.cases.iter().map(|c| c.get("controller.v_em_limit").unwrap().0.as_f64().unwrap() as usize).collect();
+    strata.sort();
+    assert_eq!(strata, (0..10).collect::<Vec<_>>());
+    let mut modules: Vec<i64> = s.cases.iter().map(|c| c.get("battery.n_modules").unwrap().0.as_f64().unwrap() as i64).collect();
+    modules.sort();
+    assert_eq!(modules, (30..40).collect::<Vec<_>>(), "integer ranges give integers, each stratum once");
+    let again = spec::read(&l).unwrap();
+    assert_eq!(format!("{:?}", again.cases), format!("{:?}", s.cases));
+}
+
+#[test]
+fn the_whole_spec_is_checked_before_any_run_with_each_error_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "bad.toml",
+        "[base]\nvehicle = \"parallel\"\nstop = 20.0\nset = { \"controller.no_such\" = 1.0 }\n\n[grid]\n\"battery.n_modules\" = [30, 2000]\nstrategy = [\"excluding\", \"warp\"]\n\"battery.SOC_init\" = [\"high\"]\n\"engine.T_ice\" = [1.0]\n",
+    );
+    let e = planned(&p).unwrap_err();
+    for (line, what) in [
+        (4, "Controller.fmu has no variable 'no_such'"),
+        (7, "battery.n_modules = 2000 is above the parameter's maximum 1000"),
+        (8, "no strategy 'warp'"),
+        (9, "the value high is text"),
+        (10, "not a parameter"),
+    ] {
+        assert!(e.contains(&format!("bad.toml:{line}: ")) && e.contains(what), "line {line}, {what}: {e}");
+    }
+    // a syntax error, a component the vehicle lacks, a missing table
+    let p = write(dir.path(), "b2.toml", "[base]\nstep = \"x\"\n");
+    assert!(planned(&p).unwrap_err().contains("b2.toml:2:"));
+    let p = write(dir.path(), "b3.toml", "[base]\nvehicle = \"conventional\"\n[grid]\n\"battery.n_modules\" = [30]\n");
+    assert!(planned(&p).unwrap_err().contains("b3.toml:4: battery.n_modules: the conventional vehicle has no component 'battery'"));
+    let p = write(dir.path(), "b4.toml", "[table]\nfile = \"missing.csv\"\n");
+    assert!(planned(&p).unwrap_err().contains("b4.toml:2: cannot read the table"));
+    // nothing ran
+    assert!(!dir.path().join("out").exists());
+}
+
+#[test]
+fn a_sweep_resumes_with_only_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "s.toml", SMALL);
+    let out = dir.path().join("out");
+    let r = sweep(&p, &out, 2);
+    assert_eq!((r.total, r.ran, r.ok, r.failed), (4, 4, 4, 0));
+    let first = figures(&out);
+    assert_eq!(first.len(), 5);
+    // again: nothing to run, the same file
+    let r = sweep(&p, &out, 2);
+    assert_eq!(r.ran, 0);
+    assert_eq!(figures(&out), first);
+    // one row deleted: that one runs again, with the same figures
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    std::fs::write(out.join("sweep.csv"), format!("{}\n{}\n{}\n{}\n", lines[0], lines[1], lines[3], lines[4])).unwrap();
+    let r = sweep(&p, &out, 2);
+    assert_eq!(r.ran, 1);
+    assert_eq!(figures(&out), first);
+    // a changed value is another run; the others are kept
+    let changed = write(dir.path(), "s.toml", &SMALL.replace("[5.0, 10.0]", "[5.0, 12.0]"));
+    let r = sweep(&changed, &out, 2);
+    assert_eq!((r.total, r.ran), (4, 2));
+}
+
+#[test]
+fn a_failing_run_is_an_error_row_and_the_sweep_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "cases.csv", "strategy,controller.split_schedule,controller.v_em_limit\nexcluding,,6\nreplay,/nonexistent/schedule.csv,\nmixed,,6\n");
+    let p = write(dir.path(), "f.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
+    let out = dir.path().join("out");
+    let r = sweep(&p, &out, 2);
+    assert_eq!((r.total, r.ok, r.failed), (3, 2, 1));
+    let rows = run::read_rows(&out.join("sweep.csv"));
+    let failed: Vec<_> = rows.values().filter(|r| r["status"] == "error").collect();
+    assert_eq!(failed.len(), 1);
+    assert!(failed[0]["error"].contains("split schedule"), "{:?}", failed[0]["error"]);
+    assert_eq!(failed[0]["fuel_l_per_10km"], "", "no figure for a failed run");
+    // a failed run is a row: it does not run again
+    assert_eq!(sweep(&p, &out, 2).ran, 0);
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_sweep_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "s.toml", SMALL);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    sweep(&p, &a, 1);
+    sweep(&p, &b, 2);
+    assert_eq!(figures(&a), figures(&b));
+    // the figures are those of `hev simulate`'s summary: a short excerpt misses the distance
+    // tolerance and says so
+    let rows = run::read_rows(&a.join("sweep.csv"));
+    assert!(rows.values().all(|r| r["status"] == "ok" && r["end_time_s"] == "20" && !r["speed_error_rms_kmh"].is_empty()));
+    assert!(rows.values().all(|r| r["followed_trace"] == "false" && r["trace_miss"].contains("distance")), "{rows:?}");
+}
+
+#[test]
+fn runs_that_differ_only_in_their_start_soc_give_the_soc_balanced_fuel() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "b.toml", "[base]\nstrategy = \"ecms\"\nstop = 60.0\n[grid]\n\"battery.SOC_init\" = [0.5, 0.6, 0.7]\n");
+    let out = dir.path().join("out");
+    sweep(&p, &out, 2);
+    let rows = run::read_rows(&out.join("sweep.csv"));
+    let mut rows: Vec<_> = rows.into_values().collect();
+    rows.sort_by(|a, b| a["battery.SOC_init"].cmp(&b["battery.SOC_init"]));
+    let b: Vec<&String> = rows.iter().map(|r| &r["fuel_l_per_10km_soc_balanced"]).collect();
+    assert!(!b[0].is_empty() && b.iter().all(|x| *x == b[0]), "{b:?}");
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r["soc_end"].parse::<f64>().unwrap() - r["soc_start"].parse::<f64>().unwrap(), r["fuel_l_per_10km"].parse::<f64>().unwrap()))
+        .collect();
+    assert_eq!(hev_master::reproduce::soc_balanced_fuel(&points).unwrap().to_string(), *b[0]);
+}
