@@ -3,6 +3,8 @@
 //! error row, and the same sweep.csv with 1 and 2 threads. Needs the FMUs built
 //! (`cargo run --release -p build-fmu`, as tests/run.sh does first).
 
+#![allow(clippy::unwrap_used)] // tests may unwrap (the helpers too)
+
 use hev_master::sweep::run::{self, ExecOptions};
 use hev_master::sweep::{Descriptions, Planned, plan, spec};
 use std::collections::HashMap;
@@ -18,7 +20,9 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn planned(path: &Path) -> Result<(spec::Spec, Vec<Planned>, HashMap<String, hev_physics::cycle::DriveCycle>), String> {
+type Plan = (spec::Spec, Vec<Planned>, HashMap<String, hev_physics::cycle::DriveCycle>);
+
+fn planned(path: &Path) -> Result<Plan, String> {
     let s = spec::read(path)?;
     let mut cycles = HashMap::new();
     let p = plan(&s, &mut Descriptions::new(&fmu_dir()), &mut cycles)?;
