@@ -3,7 +3,8 @@
 #   1. every FMU built in release mode and packaged by build-fmu (into target/fmu),
 #   2. Rust: lints (clippy; the deny-level lints forbid panics in library code) and tests (the
 #      master's importer tests load the FMUs built in 1),
-#   3. the Python venv (.venv) from the pinned tests/requirements.txt, with fmpy,
+#   3. the Python venv (.venv) from the pinned tests/requirements.txt, with fmpy, and the Dask
+#      sweep package python/hev_sweep with its pinned requirements,
 #   4. the C ABI check compiled against the standard's fmi2Functions.h, on every FMU,
 #   5. the fmpy-driven test suite (pytest).
 set -euo pipefail
@@ -23,6 +24,8 @@ if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/requirements.txt
+# the Dask sweep package (python/hev_sweep) with its pinned requirements
+.venv/bin/python -m pip install --quiet --disable-pip-version-check -r python/hev_sweep/requirements.txt ./python/hev_sweep
 
 echo "== 4. C ABI check against fmi2Functions.h"
 FMI2_HEADERS=$(.venv/bin/python -c "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))")

@@ -65,6 +65,8 @@ pub struct PlanJson {
     pub pending: Vec<String>,
     /// Whether each run keeps its results.csv (the spec's `results`).
     pub results: bool,
+    /// The FMUs the plan was made with (what the workers need).
+    pub fmu_dir: PathBuf,
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -92,6 +94,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone() }).collect(),
             pending,
             results: spec.fixed.results,
+            fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
         };
         println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
         return Ok(());

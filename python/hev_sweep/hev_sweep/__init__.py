@@ -1,0 +1,151 @@
+"""The sweeps of ``hev sweep`` on a Dask cluster.
+
+The spec is read, checked and expanded by the ``hev`` binary itself (``hev sweep SPEC --out DIR
+--plan``: every case resolved, with its run key, and the runs still missing from DIR/sweep.csv),
+so a spec means the same here as in ``hev sweep``. Each missing case is one Dask task; the task
+runs ``hev sweep-case`` on the worker, on the FMUs the client ships to every worker once (kept
+in a per-worker cache folder named by their hash), and returns the run's row. The rows are
+appended to DIR/sweep.csv as they arrive (an interrupted sweep started again submits only what
+is missing), and at the end ``hev sweep SPEC --out DIR --no-run`` writes the file in the spec's
+order with the SOC-balanced figures, and draws the plots: the same file, figure for figure, as
+``hev sweep`` writes (``wall_time_s`` aside, each run's own).
+
+What a worker needs: Python with this package's requirements (requirements.txt), this package,
+and the ``hev`` binary built for the worker's platform (``--worker-hev`` gives its path on the
+workers; by default the client's path, right for a LocalCluster or a shared file system). The
+FMUs travel with the tasks.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+__all__ = ["plan", "run_sweep", "run_case"]
+
+
+def _hev(hev: str, *args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
+    p = subprocess.run([hev, *args], input=stdin, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"{hev} {' '.join(args)}: {p.stderr.strip() or p.stdout.strip()}")
+    return p
+
+
+def plan(spec: str | os.PathLike, out: str | os.PathLike, hev: str = "hev", fmu_dir: str | os.PathLike | None = None) -> dict:
+    """The spec checked and expanded by ``hev sweep --plan``: {"columns", "cases", "pending"}."""
+    args = ["sweep", str(spec), "--out", str(out), "--plan"]
+    if fmu_dir is not None:
+        args += ["--fmu-dir", str(fmu_dir)]
+    return json.loads(_hev(hev, *args).stdout)
+
+
+def _fmu_cache(fmus: dict[str, bytes]) -> pathlib.Path:
+    """The worker's folder with these FMUs, written once (by their hash)."""
+    h = hashlib.sha256()
+    for name in sorted(fmus):
+        h.update(name.encode())
+        h.update(hashlib.sha256(fmus[name]).digest())
+    d = pathlib.Path(tempfile.gettempdir()) / "hev_sweep_fmus" / h.hexdigest()[:16]
+    if not all((d / n).is_file() for n in fmus):
+        d.mkdir(parents=True, exist_ok=True)
+        for name, data in fmus.items():
+            tmp = d / f".{name}.{os.getpid()}.partial"
+            tmp.write_bytes(data)
+            os.replace(tmp, d / name)
+    return d
+
+
+def run_case(entry: dict, fmus: dict[str, bytes], hev: str) -> dict:
+    """One case on this worker (a Dask task): its sweep.csv row, by column.
+
+    A run that fails is a row with status "error" (as in ``hev sweep``); a worker that cannot
+    run the case at all (no hev binary, other FMUs than the client's: another run key) raises,
+    and the case stays missing.
+    """
+    fmu_dir = _fmu_cache(fmus)
+    p = _hev(hev, "sweep-case", "-", "--fmu-dir", str(fmu_dir), stdin=json.dumps(entry))
+    return json.loads(p.stdout)["cells"]
+
+
+def _client(scheduler: str | None, n_workers: int):
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def run_sweep(
+    spec: str | os.PathLike,
+    out: str | os.PathLike,
+    scheduler: str | None = None,
+    n_workers: int = 2,
+    hev: str = "hev",
+    worker_hev: str | None = None,
+    fmu_dir: str | os.PathLike | None = None,
+    plots: bool = True,
+    log=sys.stderr,
+) -> dict:
+    """Runs the cases of `spec` missing from `out`/sweep.csv on a Dask cluster (`scheduler`
+    tcp://host:8786, or a LocalCluster of `n_workers`), then finishes sweep.csv with ``hev``.
+    Returns {"total", "submitted", "ok", "failed", "not_run"}."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p = plan(spec, out, hev, fmu_dir)
+    columns = p["columns"]
+    csv_path = out / "sweep.csv"
+    finish = ["sweep", str(spec), "--out", str(out), "--no-run"]
+    if fmu_dir is not None:
+        finish += ["--fmu-dir", str(fmu_dir)]
+    if csv_path.is_file():
+        with open(csv_path, newline="") as f:
+            header = next(csv.reader(f), None)
+        if header != columns:
+            # rows of another spec's columns: let hev rewrite them in this spec's
+            _hev(hev, *finish, "--no-plots")
+    pending = set(p["pending"])
+    todo, seen = [], set()
+    for e in p["cases"]:
+        if e["run_id"] in pending and e["run_id"] not in seen:
+            seen.add(e["run_id"])
+            todo.append(e)
+    stats = {"total": len(p["cases"]), "submitted": len(todo), "ok": 0, "failed": 0, "not_run": 0}
+    if todo:
+        fmu_root = pathlib.Path(fmu_dir if fmu_dir is not None else p["fmu_dir"])
+        fmus = {f.name: f.read_bytes() for f in sorted(fmu_root.glob("*.fmu"))}
+        if not fmus:
+            raise RuntimeError(f"no FMUs in {fmu_root} (give fmu_dir)")
+        client, cluster = _client(scheduler, n_workers)
+        try:
+            from dask.distributed import as_completed
+
+            shipped = client.scatter(fmus, broadcast=True)
+            futures = [client.submit(run_case, e, shipped, worker_hev or hev, key=f"hev-sweep-{e['run_id']}", pure=False) for e in todo]
+            new_file = not csv_path.is_file() or csv_path.stat().st_size == 0
+            with open(csv_path, "a", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=columns, lineterminator="\n", extrasaction="ignore")
+                if new_file:
+                    w.writeheader()
+                for i, fut in enumerate(as_completed(futures), 1):
+                    try:
+                        row = fut.result()
+                    except Exception as exc:  # the worker could not run it: it stays missing
+                        stats["not_run"] += 1
+                        print(f"hev_sweep: a case was not run: {exc}", file=log)
+                        continue
+                    w.writerow(row)
+                    f.flush()
+                    stats["ok" if row.get("status") == "ok" else "failed"] += 1
+                    print(f"hev_sweep: {i}/{len(todo)} runs", file=log)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    _hev(hev, *finish, *([] if plots else ["--no-plots"]))
+    return stats

@@ -1,0 +1,30 @@
+"""python -m hev_sweep SPEC.toml --out DIR [--scheduler tcp://host:8786 | --workers 2]"""
+import argparse
+import shutil
+import sys
+
+from . import run_sweep
+
+
+def main(argv=None) -> int:
+    a = argparse.ArgumentParser(prog="python -m hev_sweep", description=__doc__)
+    a.add_argument("spec")
+    a.add_argument("--out", required=True)
+    a.add_argument("--scheduler", help="a Dask scheduler's address (tcp://host:8786); without it a LocalCluster")
+    a.add_argument("--workers", type=int, default=2, help="the LocalCluster's workers (one run each at a time)")
+    a.add_argument("--hev", default=shutil.which("hev") or "hev", help="the hev binary on this machine")
+    a.add_argument("--worker-hev", help="the hev binary's path on the workers (default: --hev)")
+    a.add_argument("--fmu-dir", help="the FMUs to ship to the workers (default: the hev binary's own)")
+    a.add_argument("--no-plots", action="store_true")
+    args = a.parse_args(argv)
+    try:
+        s = run_sweep(args.spec, args.out, args.scheduler, args.workers, args.hev, args.worker_hev, args.fmu_dir, not args.no_plots)
+    except RuntimeError as e:
+        print(f"hev_sweep: error: {e}", file=sys.stderr)
+        return 1
+    print(f"{s['total']} runs ({s['submitted']} submitted): {s['ok']} ok, {s['failed']} failed, {s['not_run']} not run; {args.out}/sweep.csv")
+    return 0 if s["not_run"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
