@@ -20,6 +20,10 @@ use super::{Commands, Controller, DriverSignals, Launch, Measurements, Mode, STA
 /// charge-sustaining fallback).
 pub const SOC_DRIVE_HYSTERESIS: f64 = 0.02;
 
+/// A coupled EM kept in above `v_em_disengage` while the car is behind is let go at this
+/// fraction of its speed rating `omega_max` (before the ElectricMachine reports over-speed).
+pub const EM_SPEED_MARGIN: f64 = 0.97;
+
 /// The propulsion weights of the EM and the ICE and whether the ICE is to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Plan {
@@ -71,7 +75,12 @@ impl Controller {
         let e1 = self.demand.speed(t1) - m.v_vehicle;
         let limited = match self.x.source {
             Source::Em => self.out.em_saturated || !self.em_available(m),
-            Source::Ice => self.strategy != Strategy::Excluding && self.x.launch == Launch::Driving && self.out.s_ice >= 0.99,
+            // (an online policy shares the demand: its EM at its limit leaves the ICE short)
+            Source::Ice => {
+                self.strategy != Strategy::Excluding
+                    && self.x.launch == Launch::Driving
+                    && (self.out.s_ice >= 0.99 || (self.strategy.uses_policy() && self.out.em_saturated))
+            }
         };
         self.update_behind(h, e1, u, limited);
         if self.x.switching_from.is_none() {
@@ -144,9 +153,23 @@ impl Controller {
     pub(super) fn parallel_commands(&self, c: &mut Commands, d: &DriverSignals, m: &Measurements) {
         let DriverSignals { drive, brake } = *d;
         let v = m.v_vehicle.max(0.0);
-        let Plan { mut w_em, w_ice, .. } = self.parallel_plan();
+        let Plan { mut w_em, mut w_ice, ice_run } = self.parallel_plan();
         let policy = self.strategy.uses_policy();
         c.behind = self.x.behind.is_some();
+        // The EM clutch: closed below v_em_disengage (hysteresis). While the car is behind, a
+        // coupled EM stays in above v_em_disengage up to its own speed rating: the thesis
+        // disengages it at 70 km/h only because the battery is full by then (3.3.1), not
+        // because the machine cannot.
+        let em_rated = self.p.em.omega_max <= 0.0 || m.omega_em.abs() < EM_SPEED_MARGIN * self.p.em.omega_max;
+        let em_speed_ok = if self.out.clutch_em {
+            v < self.p.v_em_disengage || (self.x.behind.is_some() && self.strategy != Strategy::Excluding && em_rated)
+        } else {
+            v < self.p.v_em_disengage - self.p.v_hysteresis
+        };
+        let em_drive_possible = self.em_available(m);
+        if ice_run && !(em_speed_ok && em_drive_possible) {
+            w_ice = 1.0; // the EM cannot take its share: the ICE takes the whole demand
+        }
         // The ICE: its start and clutch, eq. 2.1 weighted by the plan.
         self.coupling_commands(c, w_ice * drive, m);
         let ice_on = self.x.launch == Launch::Driving;
@@ -166,7 +189,6 @@ impl Controller {
         // torque rating): its propelling share, the mixed strategy's assist, regenerative
         // braking first (eq. 2.2: the friction brake takes the rest), and charging while the
         // ICE drives below SOC_target (or as the policy's split says).
-        let em_drive_possible = self.em_available(m);
         let t_scale = self.em_torque_scale();
         let assist = if self.strategy == Strategy::Mixed { (drive - self.p.s_assist).max(0.0) * (1.0 - w_em) } else { 0.0 };
         let t_drive = if em_drive_possible { (w_em * drive + assist).min(1.0) * t_scale } else { 0.0 };
@@ -181,9 +203,7 @@ impl Controller {
         };
         let t_charge = p_chg / m.omega_em.abs().max(1.0);
         let t_regen = brake * t_scale;
-        // The EM clutch: closed below v_em_disengage (hysteresis), open when the EM may neither
-        // propel, charge nor regenerate.
-        let em_speed_ok = if self.out.clutch_em { v < self.p.v_em_disengage } else { v < self.p.v_em_disengage - self.p.v_hysteresis };
+        // The EM clutch is open when the EM may neither propel, charge nor regenerate.
         c.clutch_em = em_speed_ok && (em_drive_possible || t_charge > 0.0 || (brake > 0.0 && m.i_charge_available > 0.0));
         let mut regen_taken = 0.0;
         if c.clutch_em {
