@@ -97,7 +97,7 @@ impl RunCase {
 
     /// The run's key: a hash of everything that decides its result — the vehicle, strategy,
     /// cycle (a file's contents too), machines, step, stop, recording, the parameters in the
-    /// order applied, and the GUIDs of the FMUs it runs (`guids`: FMU file name, GUID).
+    /// order applied, and the FMUs it runs (`guids`: FMU file name, GUID and content digest).
     pub fn key(&self, guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
         let mut t = String::from("hev-sweep run v1\n");
         t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
@@ -146,11 +146,12 @@ pub fn fmu_files(cfg: &VehicleConfig) -> Vec<String> {
 pub struct Descriptions {
     pub fmu_dir: PathBuf,
     mds: HashMap<String, ModelDescription>,
+    digests: HashMap<String, String>,
 }
 
 impl Descriptions {
     pub fn new(fmu_dir: &Path) -> Self {
-        Descriptions { fmu_dir: fmu_dir.to_path_buf(), mds: HashMap::new() }
+        Descriptions { fmu_dir: fmu_dir.to_path_buf(), mds: HashMap::new(), digests: HashMap::new() }
     }
 
     pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
@@ -167,12 +168,45 @@ impl Descriptions {
         self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
     }
 
-    /// The (file name, GUID) of each FMU of the vehicle, sorted and once each.
+    /// The (file name, GUID and content digest) of each FMU of the vehicle, sorted and once
+    /// each. The digest (SHA-256 of the archive's entries, names and bytes, not the zip's
+    /// timestamps) changes with the FMU's binary even where its GUID, which this project keeps
+    /// in the hand-written model description, does not.
     pub fn guids(&mut self, cfg: &VehicleConfig) -> Result<Vec<(String, String)>, String> {
         let mut files = fmu_files(cfg);
         files.sort();
         files.dedup();
-        files.into_iter().map(|f| Ok((f.clone(), self.get(&f)?.guid.clone()))).collect()
+        files
+            .into_iter()
+            .map(|f| {
+                let guid = self.get(&f)?.guid.clone();
+                Ok((f.clone(), format!("{guid} sha256={}", self.digest(&f)?)))
+            })
+            .collect()
+    }
+
+    fn digest(&mut self, file: &str) -> Result<String, String> {
+        if let Some(d) = self.digests.get(file) {
+            return Ok(d.clone());
+        }
+        let path = self.fmu_dir.join(file);
+        let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut names: Vec<String> = zip.file_names().map(str::to_owned).collect();
+        names.sort();
+        let mut h = Sha256::new();
+        for n in names {
+            let mut e = zip.by_name(&n).map_err(|e| format!("{}: {n}: {e}", path.display()))?;
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut e, &mut bytes).map_err(|e| format!("{}: {n}: {e}", path.display()))?;
+            h.update((n.len() as u64).to_le_bytes());
+            h.update(n.as_bytes());
+            h.update((bytes.len() as u64).to_le_bytes());
+            h.update(&bytes);
+        }
+        let d = format!("{:x}", h.finalize());
+        self.digests.insert(file.to_owned(), d.clone());
+        Ok(d)
     }
 }
 
