@@ -342,6 +342,7 @@ pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, Dr
     let total = pending.len();
     let next = AtomicUsize::new(0);
     let mut report = Report { total: planned.len(), ran: total, ..Report::default() };
+    progress(0, total);
     let (tx, rx) = std::sync::mpsc::channel::<(String, Row)>();
     let result = std::thread::scope(|s| -> Result<(), String> {
         for _ in 0..jobs.max(1).min(total.max(1)) {
