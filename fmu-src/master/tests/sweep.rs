@@ -130,6 +130,10 @@ fn a_sweep_resumes_with_only_what_is_missing() {
     let r = sweep(&p, &out, 2);
     assert_eq!(r.ran, 1);
     assert_eq!(figures(&out), first);
+    // a value set to what the FMU has anyway is the same run
+    let same = write(dir.path(), "same.toml", &SMALL.replace("stop = 20.0", "stop = 20.0\nset = { \"battery.SOC_init\" = 0.6, \"battery.n_modules\" = 38 }"));
+    let r = sweep(&same, &out, 2);
+    assert_eq!((r.total, r.ran), (4, 0));
     // a changed value is another run; the others are kept
     let changed = write(dir.path(), "s.toml", &SMALL.replace("[5.0, 10.0]", "[5.0, 12.0]"));
     let r = sweep(&changed, &out, 2);

@@ -96,9 +96,11 @@ impl RunCase {
     }
 
     /// The run's key: a hash of everything that decides its result — the vehicle, strategy,
-    /// cycle (a file's contents too), machines, step, stop, recording, the parameters in the
-    /// order applied, and the FMUs it runs (`guids`: FMU file name, GUID and content digest).
-    pub fn key(&self, guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
+    /// cycle (a file's contents too), machines, step, stop, recording, the parameters every
+    /// component gets (`effective`: [`Descriptions::effective_parameters`], so that a value
+    /// set to what the vehicle or the FMU has anyway is the same run), and the FMUs it runs
+    /// (`guids`: FMU file name, GUID and content digest).
+    pub fn key(&self, effective: &[String], guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
         let mut t = String::from("hev-sweep run v1\n");
         t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
         if let Some(bytes) = cycle_file {
@@ -108,8 +110,8 @@ impl RunCase {
             "step={:?}\nstop={:?}\noutput_interval={:?}\nallow_trace_miss={}\nflexible_shaft={}\n",
             self.step, self.stop, self.output_interval, self.allow_trace_miss, self.flexible_shaft
         ));
-        for (n, v) in &self.parameters {
-            t.push_str(&format!("set {n}={}\n", v.canonical()));
+        for line in effective {
+            t.push_str(&format!("parameter {line}\n"));
         }
         for (f, g) in guids {
             t.push_str(&format!("fmu {f} guid={g}\n"));
@@ -183,6 +185,39 @@ impl Descriptions {
                 Ok((f.clone(), format!("{guid} sha256={}", self.digest(&f)?)))
             })
             .collect()
+    }
+
+    /// The parameters each component of the vehicle is given (the vehicle's own and the
+    /// overrides), as sorted `component.name=type:value` lines, leaving out those equal to the
+    /// FMU's start value.
+    pub fn effective_parameters(&mut self, cfg: &VehicleConfig) -> Result<Vec<String>, String> {
+        use hev_model_description::Start;
+        let mut lines = Vec::new();
+        for c in cfg.system().components {
+            let file = Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+            let md = self.get(&file)?;
+            for (name, v) in &c.parameters {
+                let var = md.variable(name);
+                let ty = var.and_then(|v| v.var_type());
+                let value = match (ty, v) {
+                    (Some(VarType::Real), Value::Integer(i)) => ParamValue::Real(f64::from(*i)),
+                    (_, v) => ParamValue::from_value(v),
+                };
+                let start = var.and_then(|v| v.start());
+                let same = match (&value, &start) {
+                    (ParamValue::Real(x), Some(Start::Real(s))) => x.to_bits() == s.to_bits(),
+                    (ParamValue::Integer(i), Some(Start::Integer(s))) => i == s,
+                    (ParamValue::Boolean(b), Some(Start::Boolean(s))) => b == s,
+                    (ParamValue::String(a), Some(Start::String(s))) => a == s,
+                    _ => false,
+                };
+                if !same {
+                    lines.push(format!("{}.{name}={}", c.name, value.canonical()));
+                }
+            }
+        }
+        lines.sort();
+        Ok(lines)
     }
 
     fn digest(&mut self, file: &str) -> Result<String, String> {
@@ -407,14 +442,14 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
             return None;
         }
     };
-    let guids = match mds.guids(&cfg) {
-        Ok(g) => g,
-        Err(e) => {
+    let (guids, effective) = match (mds.guids(&cfg), mds.effective_parameters(&cfg)) {
+        (Ok(g), Ok(p)) => (g, p),
+        (Err(e), _) | (_, Err(e)) => {
             errors.at(vo, e);
             return None;
         }
     };
     let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
-    Some(Planned { run_id: rc.key(&guids, bytes.as_deref()), case: rc })
+    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc })
 }
 

@@ -420,8 +420,9 @@ pub fn one(run_id: &str, case: &RunCase, fmu_dir: &Path, results_dir: Option<&Pa
     let cfg = case.config()?;
     let mut mds = Descriptions::new(fmu_dir);
     let guids = mds.guids(&cfg)?;
+    let effective = mds.effective_parameters(&cfg)?;
     let bytes = if super::is_cycle_file(&case.cycle) { std::fs::read(&case.cycle).ok() } else { None };
-    let key = case.key(&guids, bytes.as_deref());
+    let key = case.key(&effective, &guids, bytes.as_deref());
     if key != run_id {
         return Err(format!("the case's key here is {key}, not {run_id}: this worker's FMUs ({}) or cycle differ from the client's", fmu_dir.display()));
     }
