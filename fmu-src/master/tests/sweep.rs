@@ -189,3 +189,20 @@ fn runs_that_differ_only_in_their_start_soc_give_the_soc_balanced_fuel() {
         .collect();
     assert_eq!(hev_master::reproduce::soc_balanced_fuel(&points).unwrap().to_string(), *b[0]);
 }
+
+#[test]
+fn with_results_each_run_keeps_its_results_csv_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "r.toml", "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
+    let (s, planned, cycles) = planned(&p).unwrap();
+    assert!(s.fixed.results);
+    let out = dir.path().join("out");
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: s.fixed.results };
+    run::execute(&planned, &s.keys, &cycles, &opts, &mut |_, _| {}).unwrap();
+    for p in &planned {
+        let d = out.join("runs").join(&p.run_id);
+        let csv = std::fs::read_to_string(d.join("results.csv")).unwrap();
+        assert!(csv.starts_with("time,controller.v_demand,") && csv.lines().count() == 202, "{} rows", csv.lines().count());
+        assert!(std::fs::read_to_string(d.join("summary.txt")).unwrap().contains(&format!("strategy           {}", p.case.strategy)));
+    }
+}
