@@ -99,3 +99,21 @@ def test_the_series_traction_motor_is_efficient_over_the_nedc(tmp_path):
     t = read_csv(out / "results.csv")
     m = t["em.p_mechanical"] > 0.0
     assert t["em.p_mechanical"][m].sum() / t["em.p_electric"][m].sum() < 0.7
+
+
+@pytest.mark.parametrize("strategy", ["mixed", "ecms", "mpc"])
+def test_parallel_hybrids_follow_us06_wherever_the_car_can(tmp_path, strategy):
+    """US06 asks more than the parallel car's ICE and EM together give in 13 of its seconds
+    (listed by `hev_master::capability` from the demand: 89-93 s, 297-300 s at 115 km/h with the
+    EM beyond its 6000 rpm, 573-578 s, ...). The issue's targets: at most 2 km/h RMS, and 3.6 km/h
+    at most outside those seconds (and 3 s after them, to catch up). Measured: mixed 0.84 RMS,
+    3.27 outside; ECMS 0.69, 2.67; MPC 0.70, 2.65 km/h."""
+    hev("simulate", "--vehicle", "parallel", "--strategy", strategy, "--cycle", "US06", "--no-plots",
+        "--output-interval", 0.1, "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    s = summary(tmp_path)
+    assert float(s["beyond_car_s"]) == 13.0, s
+    assert float(s["speed_error_rms_kmh"]) <= 2.0, s
+    assert float(s["speed_error_max_within_car_kmh"]) <= MAX_KMH, s
+    # the summary says where the misses are the car's limits
+    text = (tmp_path / "summary.txt").read_text()
+    assert "the cycle asks more than the car can give in 13 s" in text and "the misses are the car's limits" in text

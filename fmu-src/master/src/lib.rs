@@ -4,6 +4,7 @@
 //! ([`reproduce`], [`chapter4`]) and their plots ([`plot`]). The `hev` command line is
 //! `src/main.rs`.
 
+pub mod capability;
 pub mod chapter4;
 pub mod monolithic;
 pub mod plot;

@@ -37,6 +37,50 @@ pub struct Outcome {
     pub steps: u64,
 }
 
+/// The plant's parameters of a vehicle (the physics' defaults, which are the FMUs' start
+/// values, with the vehicle's own settings of [`VehicleConfig::system`]); its overrides are not
+/// applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    pub engine: EngineParameters,
+    pub driveline: DrivelineParameters,
+    pub traction: hev_physics::electric_machine::ElectricMachineParameters,
+    pub generator: hev_physics::electric_machine::ElectricMachineParameters,
+    pub battery: BatteryParameters,
+}
+
+impl Plant {
+    pub fn of(cfg: &VehicleConfig) -> Plant {
+        let t = cfg.topology;
+        let traction = cfg.machines.traction(t);
+        let generator_p = cfg.machines.generator();
+        let ep = EngineParameters::with_displacement(t.displacement_l() * 1e-3);
+        let mut dp = DrivelineParameters {
+            topology: match t {
+                Topology::Parallel => 1,
+                Topology::Series => 2,
+                Topology::Conventional => 3,
+            },
+            flexible_shaft: cfg.flexible_shaft,
+            ..DrivelineParameters::default()
+        };
+        if t.has_battery() {
+            dp.i_em = traction.inertia;
+        }
+        if t == Topology::Series {
+            dp.g_em = vehicle::SERIES_G_EM;
+            dp.i_gen = generator_p.inertia;
+        }
+        if t == Topology::Parallel {
+            dp.t_clutch_max = vehicle::HYBRID_T_CLUTCH_MAX;
+        }
+        if t == Topology::Conventional {
+            dp.omega_ice_init = vehicle::CONVENTIONAL_OMEGA_ICE_INIT;
+        }
+        Plant { engine: ep, driveline: dp, traction, generator: generator_p, battery: BatteryParameters::default() }
+    }
+}
+
 /// Runs `cfg` on `cycle` to `stop` (at most the cycle's end) with the fixed step `dt`.
 pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress: &mut dyn FnMut(u64, u64)) -> Result<Outcome, String> {
     let t = cfg.topology;
@@ -78,29 +122,7 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
     let policy = hev_optimize::online::policy_for(strategy, &cp, &cycle, &split_schedule)?;
     let mut ctl = Controller::new(cp, strategy, cycle)?;
 
-    let ep = EngineParameters::with_displacement(t.displacement_l() * 1e-3);
-    let mut dp = DrivelineParameters {
-        topology: match t {
-            Topology::Parallel => 1,
-            Topology::Series => 2,
-            Topology::Conventional => 3,
-        },
-        flexible_shaft: cfg.flexible_shaft,
-        ..DrivelineParameters::default()
-    };
-    if t.has_battery() {
-        dp.i_em = traction.inertia;
-    }
-    if t == Topology::Series {
-        dp.g_em = vehicle::SERIES_G_EM;
-        dp.i_gen = generator_p.inertia;
-    }
-    if t == Topology::Parallel {
-        dp.t_clutch_max = vehicle::HYBRID_T_CLUTCH_MAX;
-    }
-    if t == Topology::Conventional {
-        dp.omega_ice_init = vehicle::CONVENTIONAL_OMEGA_ICE_INIT;
-    }
+    let Plant { engine: ep, driveline: dp, .. } = Plant::of(cfg);
     let mut driveline = Driveline::new(dp);
     let mut em = ElectricMachine::new(traction)?;
     let mut generator = ElectricMachine::new(generator_p)?;

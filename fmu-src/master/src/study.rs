@@ -3,6 +3,7 @@
 //! plots.
 
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
+use crate::capability::{Beyond, CATCH_UP_MARGIN};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
 use hev_physics::cycle::DriveCycle;
@@ -129,6 +130,9 @@ pub struct Summary {
     pub stranded_s: f64,
     /// The communication step of the run [s].
     pub step_s: f64,
+    /// The seconds of the cycle beyond the car ([`crate::capability`]) and the speed error
+    /// outside them.
+    pub beyond: Beyond,
 }
 
 /// The largest communication step the vehicles are validated at [s] (issue 9): their
@@ -211,8 +215,17 @@ impl Summary {
             ));
         }
         if self.speed_missed() {
+            let why = match &self.beyond {
+                Beyond::Computed { seconds, speed_error_max_kmh, ranges } if *seconds > 0.0 => format!(
+                    "; the cycle asks more than the car can give in {seconds:.0} s (t = {ranges} s), outside them (and {}s after) the error reaches {speed_error_max_kmh:.2} km/h{}",
+                    CATCH_UP_MARGIN,
+                    if trace::within(speed_error_max_kmh / 3.6, trace::SPEED_TOLERANCE) { ": the misses are the car's limits" } else { ": the car's control misses too" }
+                ),
+                Beyond::Computed { .. } => "; nowhere does the cycle ask more than the car can give: the misses are the car's control".to_owned(),
+                _ => String::new(),
+            };
             w.push(format!(
-                "WARNING: the speed error reaches {:.2} km/h, above the tolerance of {:.1} km/h ({} m/s)",
+                "WARNING: the speed error reaches {:.2} km/h, above the tolerance of {:.1} km/h ({} m/s){why}",
                 self.speed_error_max_kmh,
                 trace::SPEED_TOLERANCE * 3.6,
                 trace::SPEED_TOLERANCE
@@ -268,6 +281,16 @@ impl Summary {
         }
         let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
         let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
+        match &self.beyond {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+                let at = if ranges.is_empty() { String::new() } else { format!(" (t = {ranges} s)") };
+                let _ = writeln!(s, "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them {speed_error_max_kmh:.3} km/h max");
+            }
+            Beyond::NotComputed(why) => {
+                let _ = writeln!(s, "beyond the car     not computed: {why}");
+            }
+            Beyond::NotAvailable => {}
+        }
         match &self.energy_audit {
             EnergyAudit::Residual { relative, work_in_j } => {
                 let _ = writeln!(s, "energy audit       {relative:.2e} of the Driveline's {:.3} MJ work in unaccounted", work_in_j / 1e6);
@@ -287,13 +310,13 @@ impl Summary {
     pub fn csv_header() -> &'static str {
         "vehicle,strategy,cycle,distance_km,fuel_l,fuel_l_per_10km,soc_start,soc_end,fuel_l_per_10km_soc_corrected,speed_error_rms_kmh,speed_error_max_kmh,\
          cycle_distance_km,distance_difference_pct,fuel_l_per_10km_cycle,time_outside_band_s,energy_audit_residual,end_time_s,planned_end_s,\
-         stranded_at_s,stranded_s,followed_trace,trace_miss"
+         stranded_at_s,stranded_s,followed_trace,trace_miss,beyond_car_s,speed_error_max_within_car_kmh"
     }
 
     pub fn csv_row(&self) -> String {
         let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.vehicle,
             self.strategy,
             self.cycle,
@@ -315,7 +338,15 @@ impl Summary {
             o(self.stranding.map(|s| s.at_s)),
             self.stranded_s,
             self.followed_trace(),
-            self.trace_misses().join(";")
+            self.trace_misses().join(";"),
+            match &self.beyond {
+                Beyond::Computed { seconds, .. } => seconds.to_string(),
+                _ => String::new(),
+            },
+            match &self.beyond {
+                Beyond::Computed { speed_error_max_kmh, .. } => speed_error_max_kmh.to_string(),
+                _ => String::new(),
+            }
         )
     }
 }
@@ -495,6 +526,7 @@ fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &Stran
         speed_error_rms_kmh: rms * 3.6,
         speed_error_max_kmh: max * 3.6,
         time_outside_band_s: trace::time_outside_band(&r.time, &v, &vd),
+        beyond: Beyond::of_run(cfg, &cycle.points().collect::<Vec<_>>(), end_time, &r.time, &v, &vd),
         energy_audit,
         end_time_s: end_time,
         planned_end_s: planned_end,
@@ -582,6 +614,7 @@ mod tests {
             stranding: None,
             stranded_s: 0.0,
             step_s: 1e-3,
+            beyond: Beyond::NotAvailable,
         }
     }
 

@@ -1,0 +1,302 @@
+//! What a vehicle can give against what a cycle asks: the seconds of a drive cycle in which the
+//! power the cycle demands at the wheels exceeds the most the vehicle's engines together can
+//! deliver there (issue 9: "list those seconds from the demand, not from the run"). A car that
+//! misses the trace in those seconds meets a limit of its hardware; a miss anywhere else is its
+//! control's.
+//!
+//! Both sides are bounds, so that a listed second is beyond the car for certain:
+//! - the demand is a lower bound: the road load of the Driveline (eqs. 2.18–2.27 on level road:
+//!   m a + m g C_rr + F1 v + ½ ρ C_d A v²) with the vehicle's mass alone (no rotating inertia),
+//!   the cycle's speed linear between its points as the driver's demand is;
+//! - what the car gives is an upper bound, in steady state, losses only where they bound the
+//!   power: the engine at full throttle (its steady state, eqs. 2.4–2.13) at any speed its
+//!   gearing allows between its lowest running speed and the top of its map (6000 rpm,
+//!   `hev_physics::engine::default_map_speeds`), or slipping its clutch below that with its
+//!   largest torque; the electric machine within its ratings (torque, power, current with field
+//!   weakening, speed) and what the battery gives at its discharge limit at the start SOC
+//!   (OCV less the internal drop, 2.17), less the machine's copper loss (2.14–2.15). The series
+//!   car's traction motor is fed by the battery and the generator at its power rating.
+//!
+//! The plant's parameters are the vehicle's defaults ([`crate::monolithic::Plant`]); overrides of
+//! the plant are not applied (the summary says so).
+
+use crate::monolithic::Plant;
+use crate::vehicle::{Topology, VehicleConfig};
+use hev_physics::battery::{Battery, NIMH_MODULE_OCV_CSV, read_ocv_csv};
+use hev_physics::electric_machine::ElectricMachineParameters;
+use hev_physics::engine::{EngineParameters, rpm, steady_state};
+
+/// The top of the engine's map and optimal line [rad/s].
+pub fn engine_speed_max() -> f64 {
+    rpm(6000.0)
+}
+
+/// One second (one segment between two points) of the cycle beyond the car.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shortfall {
+    /// The segment [t0, t1] [s].
+    pub t0: f64,
+    pub t1: f64,
+    /// The power the cycle asks at the wheels and the most the car gives there [W] (at the
+    /// end of the segment where the shortfall is larger).
+    pub demand_w: f64,
+    pub available_w: f64,
+}
+
+/// The vehicle's bounds, evaluated at a speed.
+#[derive(Debug, Clone)]
+pub struct Capability {
+    topology: Topology,
+    plant: Plant,
+    /// What the battery gives at its discharge limit [W].
+    battery_w: f64,
+}
+
+impl Capability {
+    pub fn new(cfg: &VehicleConfig) -> Result<Capability, String> {
+        let plant = Plant::of(cfg);
+        let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
+        let battery = Battery::new(plant.battery.clone(), ocv)?;
+        let i = plant.battery.i_discharge_max;
+        let battery_w = if cfg.topology.has_battery() { (battery.ocv() - battery.resistance(i) * i) * i } else { 0.0 };
+        Ok(Capability { topology: cfg.topology, plant, battery_w: battery_w.max(0.0) })
+    }
+
+    /// The least force the cycle asks at the wheels at speed `v` [m/s] with acceleration `a`
+    /// [m/s²] [N].
+    pub fn demand_force(&self, v: f64, a: f64) -> f64 {
+        let d = &self.plant.driveline;
+        let rolling = if v > 0.0 { d.mass * d.g * d.c_rr } else { 0.0 };
+        d.mass * a + rolling + d.f1 * v + 0.5 * d.rho_air * d.c_d * d.area * v * v
+    }
+
+    /// The most the engine gives at the wheels at speed `v` through any of `ratios` (overall,
+    /// engine speed per wheel speed) [W].
+    fn engine_w(&self, v: f64, ratios: &[f64]) -> f64 {
+        let e: &EngineParameters = &self.plant.engine;
+        let omega_wheel = v / self.plant.driveline.r_wheel;
+        let (lo, hi) = (e.omega_min, engine_speed_max());
+        // The largest full-throttle torque over the running range (for a slipping clutch).
+        let t_max = (0..=100)
+            .map(|k| steady_state(e, lo + (hi - lo) * f64::from(k) / 100.0, 1.0).torque)
+            .fold(0.0, f64::max)
+            .min(self.plant.driveline.t_clutch_max);
+        ratios
+            .iter()
+            .map(|&g| {
+                let omega = g * omega_wheel;
+                if omega > hi {
+                    0.0
+                } else if omega >= lo {
+                    steady_state(e, omega, 1.0).power.max(0.0)
+                } else {
+                    // the clutch slips: the engine above its lowest speed, its torque through
+                    t_max * omega
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The most an electric machine gives at its shaft at `omega` [rad/s] fed with at most
+    /// `supply_w` [W].
+    fn machine_w(m: &ElectricMachineParameters, omega: f64, supply_w: f64) -> f64 {
+        let omega = omega.abs();
+        if omega <= 0.0 || (m.omega_max > 0.0 && omega > m.omega_max) {
+            return 0.0;
+        }
+        let k_eff = if m.omega_base > 0.0 { m.k * (m.omega_base / omega).min(1.0) } else { m.k };
+        let mut p = k_eff * m.i_motor_max * omega;
+        if m.t_max > 0.0 {
+            p = p.min(m.t_max * omega);
+        }
+        if m.p_max > 0.0 {
+            p = p.min(m.p_max);
+        }
+        // The supply feeds the shaft power and the copper loss: R (P / (k_eff ω))² + P = supply.
+        let c = m.resistance / (k_eff * omega).powi(2);
+        let from_supply = if c > 0.0 { ((1.0 + 4.0 * c * supply_w).sqrt() - 1.0) / (2.0 * c) } else { supply_w };
+        p.min(from_supply.max(0.0))
+    }
+
+    /// The most the car gives at the wheels at speed `v` [m/s] [W].
+    pub fn available_w(&self, v: f64) -> f64 {
+        let d = &self.plant.driveline;
+        let omega_wheel = v / d.r_wheel;
+        match self.topology {
+            Topology::Conventional => {
+                let ratios: Vec<f64> = d.gear_ratios.iter().map(|g| g * d.g_f).collect();
+                self.engine_w(v, &ratios)
+            }
+            Topology::Parallel => {
+                // the CVT's range, G_ice from the Controller's limits (its defaults)
+                let c = hev_physics::controller::ControllerParameters::default();
+                let ratios: Vec<f64> = (0..=50).map(|k| (c.g_ice_min + (c.g_ice_max - c.g_ice_min) * f64::from(k) / 50.0) * d.g_f).collect();
+                self.engine_w(v, &ratios) + Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w)
+            }
+            Topology::Series => {
+                let g = &self.plant.generator;
+                let generator_w = if g.p_max > 0.0 { g.p_max } else { g.k * g.i_generator_max * g.omega_max };
+                Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w + generator_w)
+            }
+        }
+    }
+
+    /// The segments of the cycle `points` (time [s], speed [m/s]) beyond the car.
+    pub fn shortfalls(&self, points: &[(f64, f64)]) -> Vec<Shortfall> {
+        points
+            .windows(2)
+            .filter_map(|w| {
+                let ((t0, v0), (t1, v1)) = (w[0], w[1]);
+                if t1 <= t0 {
+                    return None;
+                }
+                let a = (v1 - v0) / (t1 - t0);
+                [v0, v1]
+                    .into_iter()
+                    .map(|v| (self.demand_force(v, a) * v, self.available_w(v)))
+                    .filter(|(demand, available)| demand > available)
+                    .max_by(|x, y| (x.0 - x.1).total_cmp(&(y.0 - y.1)))
+                    .map(|(demand_w, available_w)| Shortfall { t0, t1, demand_w, available_w })
+            })
+            .collect()
+    }
+}
+
+/// After a second beyond the car, the car is given this long to catch up before a speed error
+/// counts as its control's [s].
+pub const CATCH_UP_MARGIN: f64 = 3.0;
+
+/// The plant components whose overrides the capability does not apply.
+const PLANT: [&str; 5] = ["engine", "driveline", "em", "battery", "generator"];
+
+/// A run's speed error against what its car can give.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Beyond {
+    /// Not computed (the reason).
+    NotComputed(String),
+    /// The seconds of the simulated cycle beyond the car, as ranges ("" for none) and in all
+    /// [s], and the largest speed error outside them (and `CATCH_UP_MARGIN` after) [km/h].
+    Computed { ranges: String, seconds: f64, speed_error_max_kmh: f64 },
+    #[default]
+    NotAvailable,
+}
+
+impl Beyond {
+    /// The seconds of the cycle `points` (to `end` [s]) beyond the vehicle `cfg`, and the
+    /// largest speed error of the recorded run (times `t`, speed `v`, demand `vd`, [m/s])
+    /// outside them.
+    pub fn of_run(cfg: &VehicleConfig, points: &[(f64, f64)], end: f64, t: &[f64], v: &[f64], vd: &[f64]) -> Beyond {
+        if let Some((c, n, _)) = cfg.overrides.iter().find(|(c, _, _)| PLANT.contains(&c.as_str())) {
+            return Beyond::NotComputed(format!("the plant is overridden ({c}.{n})"));
+        }
+        let cap = match Capability::new(cfg) {
+            Ok(c) => c,
+            Err(e) => return Beyond::NotComputed(e),
+        };
+        let points: Vec<(f64, f64)> = points.iter().copied().filter(|p| p.0 <= end + 1e-9).collect();
+        let s = cap.shortfalls(&points);
+        let max = t
+            .iter()
+            .zip(v.iter().zip(vd))
+            .filter(|(t, _)| !near_shortfall(&s, **t, CATCH_UP_MARGIN))
+            .map(|(_, (v, vd))| ((v - vd) * 3.6).abs())
+            .fold(0.0, f64::max);
+        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum(), speed_error_max_kmh: max }
+    }
+}
+
+/// Is time `t` within `margin` [s] after a shortfall (the car catches up after it)?
+pub fn near_shortfall(shortfalls: &[Shortfall], t: f64, margin: f64) -> bool {
+    shortfalls.iter().any(|s| t >= s.t0 && t <= s.t1 + margin)
+}
+
+/// The shortfalls as "t0–t1" ranges, merged where they touch, for a summary line.
+pub fn ranges(shortfalls: &[Shortfall]) -> String {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for s in shortfalls {
+        match out.last_mut() {
+            Some(last) if s.t0 <= last.1 + 1e-9 => last.1 = s.t1,
+            _ => out.push((s.t0, s.t1)),
+        }
+    }
+    out.iter().map(|(a, b)| format!("{a:.0}–{b:.0}")).collect::<Vec<_>>().join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::vehicle::Machines;
+
+    fn car(t: Topology) -> Capability {
+        Capability::new(&VehicleConfig { machines: Machines::Sized, ..VehicleConfig::new(t) }).unwrap()
+    }
+
+    #[test]
+    fn demand_is_the_road_load_by_hand() {
+        let c = car(Topology::Parallel);
+        let d = DrivelineDefaults::get();
+        // 20 m/s, 1 m/s²: m a + m g C_rr + ½ ρ C_d A v²
+        let by_hand = d.0 * 1.0 + d.0 * 9.81 * d.1 + 0.5 * 1.2 * d.2 * d.3 * 400.0;
+        assert!((c.demand_force(20.0, 1.0) - by_hand).abs() < 1e-9 * by_hand);
+        // standing still, no rolling resistance
+        assert_eq!(c.demand_force(0.0, 0.0), 0.0);
+    }
+
+    /// (mass, C_rr, C_d, A) of the Driveline's defaults.
+    struct DrivelineDefaults;
+    impl DrivelineDefaults {
+        fn get() -> (f64, f64, f64, f64) {
+            let d = hev_physics::driveline::DrivelineParameters::default();
+            (d.mass, d.c_rr, d.c_d, d.area)
+        }
+    }
+
+    #[test]
+    fn the_machine_bound_is_its_rating_or_its_supply() {
+        let m = ElectricMachineParameters::named("parallel_em").unwrap();
+        // Unlimited supply: the lower of T_max ω and P_max.
+        let w = 50.0;
+        assert!((Capability::machine_w(&m, w, 1e12) - (m.t_max * w).min(m.p_max)).abs() < 1e-6);
+        // Above its speed rating: nothing.
+        assert_eq!(Capability::machine_w(&m, 1.01 * m.omega_max, 1e12), 0.0);
+        // Supply-limited: the shaft power plus the copper loss R i² is the supply.
+        let (w, s) = (300.0, 10_000.0);
+        let p = Capability::machine_w(&m, w, s);
+        let k_eff = m.k * (m.omega_base / w).min(1.0);
+        let i = p / (k_eff * w);
+        assert!(p < m.p_max && (p + m.resistance * i * i - s).abs() < 1e-6 * s, "p {p}");
+    }
+
+    #[test]
+    fn a_gentle_cycle_is_within_every_car_and_a_200_kmh_one_beyond() {
+        let gentle: Vec<(f64, f64)> = (0..=60).map(|k| (f64::from(k), (f64::from(k) * 0.5).min(15.0))).collect();
+        let fast = [(0.0, 200.0 / 3.6), (1.0, 200.0 / 3.6)];
+        for t in [Topology::Parallel, Topology::Series, Topology::Conventional] {
+            let c = car(t);
+            assert!(c.shortfalls(&gentle).is_empty(), "{t:?}: {:?}", c.shortfalls(&gentle));
+            let s = c.shortfalls(&fast);
+            assert_eq!(s.len(), 1, "{t:?}");
+            assert!(s[0].demand_w > s[0].available_w);
+        }
+    }
+
+    #[test]
+    fn the_parallel_car_gives_more_than_its_engine_alone_below_the_ems_speed_limit() {
+        let p = car(Topology::Parallel);
+        let v = 10.0;
+        let em = Capability::machine_w(&p.plant.traction, p.plant.driveline.g_em * p.plant.driveline.g_f * v / p.plant.driveline.r_wheel, p.battery_w);
+        let engine = p.engine_w(v, &[p.plant.driveline.g_f * 3.5]);
+        assert!(em > 10_000.0 && engine > 10_000.0, "{em} {engine}");
+        assert!(p.available_w(v) >= em + engine - 1e-6);
+        // the battery at its discharge limit: OCV 38 modules at SOC 0.6 less the drop, ~21 kW
+        assert!((15_000.0..30_000.0).contains(&p.battery_w), "{}", p.battery_w);
+    }
+
+    #[test]
+    fn ranges_merge_touching_seconds() {
+        let s = |t0: f64| Shortfall { t0, t1: t0 + 1.0, demand_w: 1.0, available_w: 0.0 };
+        assert_eq!(ranges(&[s(3.0), s(4.0), s(9.0)]), "3–5, 9–10");
+        assert!(near_shortfall(&[s(3.0)], 5.5, 2.0) && !near_shortfall(&[s(3.0)], 6.5, 2.0));
+    }
+}
