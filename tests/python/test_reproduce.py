@@ -46,11 +46,19 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     assert imp[0] == 0.0 and imp[-1] >= max(imp[:-1]) - 1e-9  # the whole cycle is the best
     assert 15.0 < imp[-1] < 30.0
 
-    s = rows(tmp_path / "strategies.csv")
+    both = rows(tmp_path / "strategies.csv")
     dp_rows = ["DP optimum (DC machine)", "DP optimum (eta_em 0.9)"]
-    assert [x["strategy"] for x in s] == dp_rows + [
-        "excluding", "mixed", "ecms", "mpc 10 s", "mpc 30 s", "mpc 60 s", "mpc 120 s",
-        *("replay " + d for d in dp_rows), "replay thesis LP optimum"]
+    names = dp_rows + ["excluding", "mixed", "ecms", "mpc 10 s", "mpc 30 s", "mpc 60 s", "mpc 120 s",
+                       *("replay " + d for d in dp_rows), "replay thesis LP optimum"]
+    # both machine sets side by side, each with every strategy
+    assert [(x["machines"], x["strategy"]) for x in both] == [("sized", n) for n in names] + [("thesis", n) for n in names]
+    s = [x for x in both if x["machines"] == "sized"]
+    thesis = [x for x in both if x["machines"] == "thesis"]
+    # the Appendix A machine (0.705 ohm, its 35 N·m at 80 A) loses more: its optimum burns more,
+    # and so does each causal strategy
+    assert float(thesis[0]["fuel_l_per_10km"]) > 1.5 * float(s[0]["fuel_l_per_10km"])
+    for a, b in zip(s[2:9], thesis[2:9]):
+        assert float(b["fuel_l_per_10km_soc_corrected"]) > float(a["fuel_l_per_10km_soc_corrected"]), (a, b)
     dp = float(s[0]["fuel_l_per_10km"])
     # the sized DC machine (efficiency 0.94-0.99 at urban speeds, hev_physics's electric_machine
     # tests) loses less than the constant eta_em 0.9: the constant-efficiency optimum burns more
@@ -71,8 +79,11 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     online = [x for x in s if x["strategy"].startswith(("mpc", "ecms"))]
     assert all(float(x["policy_median_ms"]) > 0 for x in online)
 
-    v = rows(tmp_path / "validation.csv")
-    assert [x["split"] for x in v] == dp_rows + ["thesis LP optimum"]
+    v_both = rows(tmp_path / "validation.csv")
+    assert [(x["machines"], x["split"]) for x in v_both] == [(m, n) for m in ("sized", "thesis") for n in dp_rows + ["thesis LP optimum"]]
+    v = [x for x in v_both if x["machines"] == "sized"]
+    # the Appendix A machine converts far worse on the dynamic vehicle (measured 0.49-0.72)
+    assert all(float(x["em_efficiency_motoring"]) < 0.8 for x in v_both if x["machines"] == "thesis")
     # the replayed DP split is the reference's own
     assert float(v[0]["predicted_l_per_10km"]) == pytest.approx(dp, rel=1e-9)
     for x in v:
@@ -84,8 +95,8 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
         # was 0.2-0.9 here), and below 1
         for k in ("em_efficiency_motoring", "em_efficiency_generating"):
             assert 0.85 < float(x[k]) < 1.0, (k, x[k])
-    assert (tmp_path / "NEDC" / "replay_DP_optimum_DC_machine" / "fig_4_9.png").stat().st_size > 5000
-    assert "| NEDC | **DP optimum (DC machine)** (quasi-static)" in (tmp_path / "strategies.md").read_text()
+    assert (tmp_path / "NEDC" / "sized" / "replay_DP_optimum_DC_machine" / "fig_4_9.png").stat().st_size > 5000
+    assert "| NEDC | sized | **DP optimum (DC machine)** (quasi-static)" in (tmp_path / "strategies.md").read_text()
 
 
 def test_shaft_experiment_reports_both_cases(tmp_path):

@@ -11,7 +11,7 @@
 use crate::plot::{Series, panels};
 use cosim::ssp::Value;
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
-use crate::vehicle::{Topology, VehicleConfig};
+use crate::vehicle::{Machines, Topology, VehicleConfig};
 use hev_optimize::convex::{AccurateModel, FuelCurve};
 use hev_optimize::dp::{self, DpGrid};
 use hev_optimize::machine::MachinePlant;
@@ -100,13 +100,17 @@ fn deliverable(plant: &dyn Plant, full: &PowerDemand) -> (PowerDemand, usize, f6
     full.clipped_by(|k| plant.p_ice_max_at(k) + dp::max_em_power_on_grid_at(plant, k, DP_GRID.delta).unwrap_or(0.0))
 }
 
-/// The DP optimum on `cycle` (1 s samples, the Driveline's road load) with the EM model `em`.
-pub fn dp_reference(cycle: &DriveCycle, em: EmModel) -> Result<DpReference, String> {
+/// The DP optimum on `cycle` (1 s samples, the Driveline's road load) with the EM model `em`
+/// (the DC machine: the parallel EM of the machine set `machines`).
+pub fn dp_reference(cycle: &DriveCycle, em: EmModel, machines: Machines) -> Result<DpReference, String> {
     let start = std::time::Instant::now();
     let base = dp_model()?;
     let full = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?;
     let plant: Box<dyn Plant> = match em {
-        EmModel::DcMachine => Box::new(MachinePlant::new(base.clone(), &full.v_mean)),
+        EmModel::DcMachine => {
+            let c = hev_physics::controller::ControllerParameters { em: machines.traction(Topology::Parallel), ..Default::default() };
+            Box::new(MachinePlant::for_controller(base.clone(), &full.v_mean, &c))
+        }
         EmModel::ConstantEfficiency => Box::new(base.clone()),
     };
     let (demand, clipped_samples, clipped_energy_j) = deliverable(plant.as_ref(), &full);
@@ -230,10 +234,10 @@ pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
 
 /// `hev reproduce chapter4`: Table 4.2, then every strategy on `cycles` in the co-simulation
 /// with the DP reference and the 4.4.4 validation.
-pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], progress: &mut WithProgress) -> Result<(), String> {
+pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], progress: &mut WithProgress) -> Result<(), String> {
     table_4_2(opts, out)?;
     println!();
-    strategies(opts, out, cycles, progress)
+    strategies(opts, out, cycles, machine_sets, progress)
 }
 
 /// One co-simulated strategy.
@@ -273,10 +277,12 @@ impl Run {
         file_name(&self.label())
     }
 
-    /// The vehicle of this run on `cycle` (a shipped name or a file).
-    pub fn config(&self, cycle_name: &str, cycle: &str) -> VehicleConfig {
+    /// The vehicle of this run on `cycle` (a shipped name or a file) with the machine set
+    /// `machines`.
+    pub fn config(&self, cycle_name: &str, cycle: &str, machines: Machines) -> VehicleConfig {
         let mut cfg = VehicleConfig::new(Topology::Parallel);
         cfg.cycle = cycle.to_owned();
+        cfg.machines = machines;
         let set = |cfg: &mut VehicleConfig, p: &str, v: Value| cfg.overrides.push(("controller".into(), p.into(), v));
         match self {
             Run::Rule(s) => {
@@ -309,6 +315,7 @@ fn file_name(label: &str) -> String {
 #[derive(Debug, Clone)]
 pub struct StrategyRow {
     pub cycle: String,
+    pub machines: Machines,
     pub label: String,
     pub summary: Summary,
     /// l/10 km with the SOC change priced at the DP's marginal fuel of charge.
@@ -321,6 +328,7 @@ pub struct StrategyRow {
 #[derive(Debug, Clone)]
 pub struct Validation {
     pub cycle: String,
+    pub machines: Machines,
     pub label: String,
     pub predicted_l_per_10km: f64,
     pub simulated_l_per_10km: f64,
@@ -348,7 +356,7 @@ fn at(time: &[f64], v: &[f64], t: f64) -> f64 {
 }
 
 /// Compares a replayed run with the split it replayed.
-pub fn validate(cycle: &str, plan: &Plan, summary: &Summary, r: &Results) -> Result<Validation, String> {
+pub fn validate(cycle: &str, machines: Machines, plan: &Plan, summary: &Summary, r: &Results) -> Result<Validation, String> {
     let (label, split, distance_m) = (plan.label.as_str(), &plan.split, plan.distance_m);
     let soc = r.column("battery.SOC").ok_or("the results have no battery.SOC")?;
     let p_ice = r.column("engine.P_ice").ok_or("the results have no engine.P_ice")?;
@@ -379,6 +387,7 @@ pub fn validate(cycle: &str, plan: &Plan, summary: &Summary, r: &Results) -> Res
     let eta = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
     Ok(Validation {
         cycle: cycle.to_owned(),
+        machines,
         label: label.to_owned(),
         predicted_l_per_10km: split.fuel / distance_m * 1e4,
         simulated_l_per_10km: summary.fuel_l_per_10km,
@@ -439,9 +448,9 @@ fn median_max(v: &[f64]) -> Option<(f64, f64)> {
 /// Every strategy on every cycle of `cycles` in the co-simulation, with the DP optimum as the
 /// reference, and the replayed optima validated (4.4.4). Writes strategies.csv/.md,
 /// validation.csv/.md, the splits, and per run its results in `out/<cycle>/<run>/`.
-pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &mut WithProgress) -> Result<(), String> {
+pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], progress: &mut WithProgress) -> Result<(), String> {
     let mut rows: Vec<StrategyRow> = Vec::new();
-    let mut references: Vec<(String, Vec<DpReference>)> = Vec::new();
+    let mut references: Vec<(String, Machines, Vec<DpReference>)> = Vec::new();
     let mut validations: Vec<Validation> = Vec::new();
     for name in cycles {
         let dir = out.join(name);
@@ -459,54 +468,50 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
             _ => (full, name.clone()),
         };
         let eta_em = dp_model()?.eta_em;
-        let mut refs = Vec::new();
-        let mut plans = Vec::new();
-        for em in [EmModel::DcMachine, EmModel::ConstantEfficiency] {
-            let r = dp_reference(&cycle, em)?;
-            let file = format!("{}_split.csv", file_name(em.label()));
-            let schedule = std::path::absolute(dir.join(file)).map_err(|e| format!("{}: {e}", dir.display()))?;
-            write_split(&schedule, &r.split)?;
-            let em_model = match em {
-                EmModel::DcMachine => "DC machine".to_owned(),
-                EmModel::ConstantEfficiency => format!("eta_em {eta_em}"),
-            };
-            plans.push(Plan { label: em.label().to_owned(), schedule, split: r.split.clone(), distance_m: r.distance_m, em_model });
-            refs.push(r);
-        }
-        // The thesis's own 4.4.4 experiment: its linear problem solved over the whole cycle.
+        // The references and splits that do not depend on the machine set: the DP with the
+        // constant-efficiency EM and the thesis's own linear problem (4.4.4) on the NEDC.
+        let constant = dp_reference(&cycle, EmModel::ConstantEfficiency, Machines::Sized)?;
+        let mut shared_plans = vec![plan_of(&dir, &constant, format!("eta_em {eta_em}"))?];
         if name == "NEDC" {
             let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0)?;
             let pb = LinearProblem::thesis(&demand);
             let split = hev_optimize::linear::solve_interval(&pb, &demand.p_prop, SOC_REF, SOC_REF)?.split;
             let schedule = std::path::absolute(dir.join("thesis_LP_optimum_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
             write_split(&schedule, &split)?;
-            plans.push(Plan { label: "thesis LP optimum".into(), schedule, split, distance_m: demand.distance, em_model: format!("eta_em {}", pb.eta_em) });
+            shared_plans.push(Plan { label: "thesis LP optimum".into(), schedule, split, distance_m: demand.distance, em_model: format!("eta_em {}", pb.eta_em) });
         }
-        // The reference: the DP optimum with the DC machine, the model closest to the vehicle.
-        let reference = refs[0].clone();
-        let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
-        runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
-        runs.extend(plans.into_iter().map(|p| Run::Replay(Box::new(p))));
-        for run in runs {
-            let cfg = run.config(name, &cycle_arg);
-            let o = SimOptions { stop_time: None, ..opts.clone() };
-            let rdir = dir.join(run.dir_name());
-            let label = format!("{name} {}", run.label());
-            let (mut summary, r) = progress(&label, &mut |p| study::simulate(&cfg, &o, &rdir, p))?;
-            summary.cycle = name.clone();
-            let (a, b) = (summary.soc_start.unwrap_or(SOC_REF), summary.soc_end.unwrap_or(SOC_REF));
-            let corrected = reference.soc_corrected_fuel(summary.fuel_l, a, b) / (summary.distance_km * 1e3) * 1e4;
-            let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
-            if let Run::Replay(plan) = &run {
-                validations.push(validate(name, plan, &summary, &r)?);
-                if opts.plots {
-                    let title = format!("{name}: the {} split replayed on the dynamic vehicle (thesis Fig. 4.9)", plan.label);
-                    plot_validation(&rdir.join("fig_4_9.png"), &title, &plan.split, &r)?;
+        for &machines in machine_sets {
+            let mdir = if machine_sets.len() > 1 { dir.join(machines.name()) } else { dir.clone() };
+            std::fs::create_dir_all(&mdir).map_err(|e| format!("{}: {e}", mdir.display()))?;
+            // The reference: the DP optimum with this set's DC machine, the model closest to
+            // the vehicle.
+            let reference = dp_reference(&cycle, EmModel::DcMachine, machines)?;
+            let mut plans = vec![plan_of(&mdir, &reference, "DC machine".into())?];
+            plans.extend(shared_plans.iter().cloned());
+            let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
+            runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
+            runs.extend(plans.into_iter().map(|p| Run::Replay(Box::new(p))));
+            for run in runs {
+                let cfg = run.config(name, &cycle_arg, machines);
+                let o = SimOptions { stop_time: None, ..opts.clone() };
+                let rdir = mdir.join(run.dir_name());
+                let label = if machine_sets.len() > 1 { format!("{name} {} ({} machines)", run.label(), machines.name()) } else { format!("{name} {}", run.label()) };
+                let (mut summary, r) = progress(&label, &mut |p| study::simulate(&cfg, &o, &rdir, p))?;
+                summary.cycle = name.clone();
+                let (a, b) = (summary.soc_start.unwrap_or(SOC_REF), summary.soc_end.unwrap_or(SOC_REF));
+                let corrected = reference.soc_corrected_fuel(summary.fuel_l, a, b) / (summary.distance_km * 1e3) * 1e4;
+                let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
+                if let Run::Replay(plan) = &run {
+                    validations.push(validate(name, machines, plan, &summary, &r)?);
+                    if opts.plots {
+                        let title = format!("{name}: the {} split replayed on the dynamic vehicle (thesis Fig. 4.9)", plan.label);
+                        plot_validation(&rdir.join("fig_4_9.png"), &title, &plan.split, &r)?;
+                    }
                 }
+                rows.push(StrategyRow { cycle: name.clone(), machines, label: run.label(), summary, corrected_l_per_10km: corrected, policy_seconds });
             }
-            rows.push(StrategyRow { cycle: name.clone(), label: run.label(), summary, corrected_l_per_10km: corrected, policy_seconds });
+            references.push((name.clone(), machines, vec![reference, constant.clone()]));
         }
-        references.push((name.clone(), refs));
     }
     let (csv, md) = strategies_table(&rows, &references);
     write_atomic(&out.join("strategies.csv"), &csv)?;
@@ -519,9 +524,16 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], progress: &m
     Ok(())
 }
 
-fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference>)]) -> (String, String) {
+/// The replay plan of a DP reference, its split written into `dir`.
+fn plan_of(dir: &Path, r: &DpReference, em_model: String) -> Result<Plan, String> {
+    let schedule = std::path::absolute(dir.join(format!("{}_split.csv", file_name(r.em.label())))).map_err(|e| format!("{}: {e}", dir.display()))?;
+    write_split(&schedule, &r.split)?;
+    Ok(Plan { label: r.em.label().to_owned(), schedule, split: r.split.clone(), distance_m: r.distance_m, em_model })
+}
+
+fn strategies_table(rows: &[StrategyRow], references: &[(String, Machines, Vec<DpReference>)]) -> (String, String) {
     let mut csv = String::from(
-        "cycle,strategy,fuel_l_per_10km,soc_start,soc_end,soc_change,fuel_l_per_10km_soc_corrected,vs_dp_pct,speed_error_rms_kmh,policy_median_ms,policy_max_ms,distance_km,followed_trace\n",
+        "cycle,machines,strategy,fuel_l_per_10km,soc_start,soc_end,soc_change,fuel_l_per_10km_soc_corrected,vs_dp_pct,speed_error_rms_kmh,policy_median_ms,policy_max_ms,distance_km,followed_trace\n",
     );
     let mut md = String::from(
         "All strategies, parallel vehicle (1.15 L), each in the dynamic co-simulation, against the DP optimum of the quasi-static model (engine on/off, 1 s samples, SOC grid 1e-4, SOC 0.6 back to 0.6). The reference (first row of each cycle) has the ElectricMachine FMU's DC machine at each sample's speed; the second DP row has the accurate convex model's constant eta_em 0.9.\n\
@@ -529,9 +541,11 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
          - vs DP: the SOC-corrected figure against the reference. The quasi-static optimum knows no transients, clutch, CVT lag or launch: no dynamic run reaches it.\n\
          - replay: the optimizer's split applied open loop (4.4.4); mpc N s: receding horizon of N s, re-solved every second closed loop.\n\
          - †: the car fell behind the cycle (speed error above 3 km/h RMS; the launches on the EM alone, and on US06 the 1.15 L car's power): it drove a gentler cycle than the optimum's, so its gap is not like for like.\n\n\
-         | cycle | strategy | fuel [l/10 km] | SOC end − start | SOC-corrected [l/10 km] | vs DP | speed error RMS [km/h] | followed the trace (FASTSim's tolerances) | policy time median / max [ms] |\n|---|---|---|---|---|---|---|---|---|\n",
+         - machines: the EM set (sized: a Prius NHW11 MG2 class machine, the default; thesis: the thesis's Appendix A DC machine); the DP reference has the set's machine.\n\n\
+         | cycle | machines | strategy | fuel [l/10 km] | SOC end − start | SOC-corrected [l/10 km] | vs DP | speed error RMS [km/h] | followed the trace (FASTSim's tolerances) | policy time median / max [ms] |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for (name, refs) in references {
+    for (name, machines, refs) in references {
+        let set = machines.name();
         let Some(r) = refs.first() else { continue };
         for d in refs {
             let clipped = if d.clipped_samples > 0 {
@@ -542,7 +556,7 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
             let vs = if std::ptr::eq(d, r) { "reference".to_owned() } else { format!("{:+.1} %", 100.0 * (d.l_per_10km() / r.l_per_10km() - 1.0)) };
             let _ = writeln!(
                 md,
-                "| {name} | **{}** (quasi-static){clipped} | {:.4} | 0 | {:.4} | {vs} | – | – | {:.1} s for the DP runs |",
+                "| {name} | {set} | **{}** (quasi-static){clipped} | {:.4} | 0 | {:.4} | {vs} | – | – | {:.1} s for the DP runs |",
                 d.em.label(),
                 d.l_per_10km(),
                 d.l_per_10km(),
@@ -550,7 +564,7 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
             );
             let _ = writeln!(
                 csv,
-                "{name},{},{},{SOC_REF},{SOC_REF},0,{},{},,,,{},",
+                "{name},{set},{},{},{SOC_REF},{SOC_REF},0,{},{},,,,{},",
                 d.em.label(),
                 d.l_per_10km(),
                 d.l_per_10km(),
@@ -558,14 +572,14 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
                 d.distance_m / 1e3
             );
         }
-        for row in rows.iter().filter(|x| &x.cycle == name) {
+        for row in rows.iter().filter(|x| &x.cycle == name && x.machines == *machines) {
             let s = &row.summary;
             let (a, b) = (s.soc_start.unwrap_or(f64::NAN), s.soc_end.unwrap_or(f64::NAN));
             let vs = 100.0 * (row.corrected_l_per_10km / r.l_per_10km() - 1.0);
             let pt = row.policy_seconds.map_or("–".into(), |(m, x)| format!("{:.3} / {:.3}", m * 1e3, x * 1e3));
             let _ = writeln!(
                 md,
-                "| {name} | {} | {:.4} | {:+.4} | {:.4} | {vs:+.1} %{} | {:.2} | {} | {pt} |",
+                "| {name} | {set} | {} | {:.4} | {:+.4} | {:.4} | {vs:+.1} %{} | {:.2} | {} | {pt} |",
                 row.label,
                 s.fuel_l_per_10km,
                 b - a,
@@ -577,7 +591,7 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
             let (pm, px) = row.policy_seconds.map_or((String::new(), String::new()), |(m, x)| ((m * 1e3).to_string(), (x * 1e3).to_string()));
             let _ = writeln!(
                 csv,
-                "{name},{},{},{a},{b},{},{},{vs},{},{pm},{px},{},{}",
+                "{name},{set},{},{},{a},{b},{},{},{vs},{},{pm},{px},{},{}",
                 row.label,
                 s.fuel_l_per_10km,
                 b - a,
@@ -593,11 +607,11 @@ fn strategies_table(rows: &[StrategyRow], references: &[(String, Vec<DpReference
 
 fn validation_table(v: &[Validation]) -> (String, String) {
     let mut csv = String::from(
-        "cycle,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ,em_efficiency_motoring,em_efficiency_generating,optimizer_em_model\n",
+        "cycle,machines,split,predicted_l_per_10km,simulated_l_per_10km,fuel_difference_pct,predicted_soc_end,simulated_soc_end,soc_rms_difference,soc_max_difference,ice_work_predicted_MJ,ice_work_simulated_MJ,em_efficiency_motoring,em_efficiency_generating,optimizer_em_model\n",
     );
     let mut md = String::from(
         "Validation (thesis 4.4.4, Fig. 4.9): the optimal split replayed open loop on the dynamic vehicle (fig_4_9.png in each replay folder). Thesis: 0.44 l/10 km on the dynamic model vs 0.465 predicted.\n\n\
-         | cycle | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] | dynamic EM's efficiency motoring / generating (optimizer's EM model) |\n|---|---|---|---|---|---|---|---|---|\n",
+         | cycle | machines | split | predicted [l/10 km] | dynamic vehicle [l/10 km] | difference | SOC end predicted / dynamic | SOC difference RMS / max | ICE work planned / delivered [MJ] | dynamic EM's efficiency motoring / generating (optimizer's EM model) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for x in v {
         let d = 100.0 * (x.simulated_l_per_10km / x.predicted_l_per_10km - 1.0);
@@ -617,11 +631,11 @@ fn validation_table(v: &[Validation]) -> (String, String) {
         ];
         let _ = writeln!(
             md,
-            "| {} | {} | {:.4} | {:.4} | {:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} | {:.3} / {:.3} ({}) |",
-            x.cycle, x.label, n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], n[8], n[9], n[10], x.em_model
+            "| {} | {} | {} | {:.4} | {:.4} | {:+.1} % | {:.4} / {:.4} | {:.4} / {:.4} | {:.2} / {:.2} | {:.3} / {:.3} ({}) |",
+            x.cycle, x.machines.name(), x.label, n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], n[8], n[9], n[10], x.em_model
         );
         let numbers: Vec<String> = n.iter().map(f64::to_string).collect();
-        let _ = writeln!(csv, "{},{},{},{}", x.cycle, x.label, numbers.join(","), x.em_model);
+        let _ = writeln!(csv, "{},{},{},{},{}", x.cycle, x.machines.name(), x.label, numbers.join(","), x.em_model);
     }
     (csv, md)
 }
@@ -651,7 +665,7 @@ mod tests {
         // 3 min of urban driving: the optimum, and a positive marginal fuel of charge (more
         // charge at the end costs fuel).
         let c = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n15,50\n60,50\n75,0\n90,0\n105,35\n150,35\n165,0\n180,0\n", "c").unwrap();
-        let r = dp_reference(&c, EmModel::DcMachine).unwrap();
+        let r = dp_reference(&c, EmModel::DcMachine, Machines::Sized).unwrap();
         assert!(r.fuel_l > 0.0 && r.fuel_per_soc > 0.0, "{r:?}");
         assert!((r.split.soc[0] - SOC_REF).abs() < 1e-12 && (r.split.soc.last().unwrap() - SOC_REF).abs() < 1e-9);
         // at most the launches are clipped: the first seconds from rest, where the ICE cannot yet
@@ -674,7 +688,7 @@ mod tests {
         assert!(e.abs() < 0.5, "one-sided vs central difference: {e}");
         // the sized DC machine (0.94-0.99 efficient at these urban points, hev_physics's
         // electric_machine tests) loses less than the constant 0.9: its optimum burns less
-        let eta = dp_reference(&c, EmModel::ConstantEfficiency).unwrap();
+        let eta = dp_reference(&c, EmModel::ConstantEfficiency, Machines::Sized).unwrap();
         assert!(eta.fuel_l > r.fuel_l, "{} vs {}", eta.fuel_l, r.fuel_l);
         // and the DC machine optimum never uses the EM at standstill
         for (k, v) in full.v_mean.iter().enumerate() {

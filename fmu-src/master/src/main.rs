@@ -168,6 +168,10 @@ enum Command {
         /// chapter4: the cycles of the all-strategies table (shipped names, comma-separated).
         #[arg(long, value_delimiter = ',', default_values_t = hev_master::chapter4::CYCLES.map(String::from))]
         cycles: Vec<String>,
+        /// chapter4: the machine sets of the all-strategies table, side by side (sized, thesis;
+        /// comma-separated). chapter3 always runs both.
+        #[arg(long, value_delimiter = ',', default_values_t = Machines::ALL.map(|m| m.name().to_owned()))]
+        machines: Vec<String>,
         #[command(flatten)]
         sim: SimArgs,
     },
@@ -286,14 +290,15 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
-        Command::Reproduce { experiment, out, cycles, sim } => {
+        Command::Reproduce { experiment, out, cycles, machines, sim } => {
+            let machines = machines.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>()?;
             // A study goes on past a stranded run: its tables say which runs followed the trace.
             let o = SimOptions { allow_trace_miss: true, ..sim.options() };
             match experiment.as_str() {
                 "chapter3" => reproduce::chapter3(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "convergence" => reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f)),
-                "chapter4" => hev_master::chapter4::run(&o, &out, &cycles, &mut |label, f| run_with_bar(label, f)),
+                "chapter4" => hev_master::chapter4::run(&o, &out, &cycles, &machines, &mut |label, f| run_with_bar(label, f)),
                 other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
             }
         }
