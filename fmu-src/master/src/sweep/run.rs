@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 /// The columns after the parameters, in order. `wall_time_s` is last: the only column that
 /// differs between two sweeps of the same spec.
-pub const SUMMARY_COLUMNS: [&str; 21] = [
+pub const SUMMARY_COLUMNS: [&str; 23] = [
     "fuel_l_per_10km",
     "fuel_l_per_10km_soc_balanced",
     "fuel_l_per_10km_soc_corrected",
@@ -30,6 +30,8 @@ pub const SUMMARY_COLUMNS: [&str; 21] = [
     "speed_error_rms_kmh",
     "speed_error_max_kmh",
     "time_outside_band_s",
+    "beyond_car_s",
+    "speed_error_max_within_car_kmh",
     "energy_audit_residual",
     "end_time_s",
     "planned_end_s",
@@ -208,29 +210,19 @@ pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir
     let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
     match outcome {
         Ok((s, stranded_early)) => {
-            let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
-            let cells = [
-                ("fuel_l_per_10km", s.fuel_l_per_10km.to_string()),
-                ("fuel_l_per_10km_soc_corrected", o(s.fuel_l_per_10km_soc_corrected)),
-                ("fuel_l", s.fuel_l.to_string()),
-                ("fuel_l_per_10km_cycle", s.fuel_l_per_10km_cycle.to_string()),
-                ("soc_start", o(s.soc_start)),
-                ("soc_end", o(s.soc_end)),
-                ("distance_km", s.distance_km.to_string()),
-                ("cycle_distance_km", s.cycle_distance_km.to_string()),
-                ("distance_difference_pct", (100.0 * s.distance_difference()).to_string()),
-                ("speed_error_rms_kmh", s.speed_error_rms_kmh.to_string()),
-                ("speed_error_max_kmh", s.speed_error_max_kmh.to_string()),
-                ("time_outside_band_s", s.time_outside_band_s.to_string()),
-                ("energy_audit_residual", s.energy_audit.residual().map(|r| format!("{r:e}")).unwrap_or_default()),
-                ("end_time_s", s.end_time_s.to_string()),
-                ("planned_end_s", s.planned_end_s.to_string()),
-                ("followed_trace", s.followed_trace().to_string()),
-                ("trace_miss", s.trace_misses().join(";")),
-                ("status", if stranded_early { "stranded" } else { "ok" }.to_owned()),
-            ];
-            for (k, v) in cells {
-                row.insert(k.into(), v);
+            // the figures as `hev simulate`'s summary.csv has them, by its column names
+            let (header, cells) = (study::Summary::csv_header(), s.csv_row());
+            let (names, values): (Vec<&str>, Vec<&str>) = (header.split(',').collect(), cells.split(',').collect());
+            if names.len() != values.len() {
+                row.insert("status".into(), "error".into());
+                row.insert("error".into(), "the summary's CSV row does not fit its header".into());
+            } else {
+                for (k, v) in names.into_iter().zip(values) {
+                    if row.contains_key(k) {
+                        row.insert(k.into(), v.to_owned());
+                    }
+                }
+                row.insert("status".into(), if stranded_early { "stranded" } else { "ok" }.to_owned());
             }
             if stranded_early {
                 row.insert("error".into(), "the car stranded; the run ended there and every figure is up to end_time_s (allow_trace_miss = true lets it go on)".into());
