@@ -64,9 +64,9 @@ def main():
         wall, mb = peak_rss_mb([str(HEV), "sweep", str(spec), "--out", str(tmp / f"jobs{jobs}"), "--jobs", str(jobs), "--no-plots"])
         rate[jobs] = args.runs / wall * 60
         rss[jobs] = mb
-        print(f"hev sweep --jobs {jobs}: {wall:.1f} s, {rate[jobs]:.1f} runs/min, peak RSS {mb:.0f} MB")
+        print(f"hev sweep --jobs {jobs}: {wall:.1f} s, {rate[jobs]:.1f} runs/min, peak RSS {mb:.1f} MB")
     print(f"scaling 1 -> 2 jobs: {rate[2] / rate[1]:.2f}x")
-    print(f"memory per concurrent run: {rss[2] - rss[1]:.0f} MB (peak RSS with 2 jobs less with 1)")
+    print(f"memory per concurrent run: {rss[2] - rss[1]:.1f} MB (peak RSS with 2 jobs less with 1)")
     plan = json.loads(subprocess.run([str(HEV), "sweep", str(spec), "--out", str(tmp / "case"), "--plan"], check=True, capture_output=True, text=True).stdout)
     case = tmp / "case.json"
     case.write_text(json.dumps(plan["cases"][0]))
@@ -75,14 +75,21 @@ def main():
     if not args.skip_dask:
         sys.path.insert(0, str(ROOT / "python" / "hev_sweep"))
         import hev_sweep
+        from dask.distributed import LocalCluster
 
         t0 = time.perf_counter()
-        s = hev_sweep.run_sweep(spec, tmp / "dask", n_workers=2, hev=str(HEV), plots=False, log=open(os.devnull, "w"))
-        wall = time.perf_counter() - t0
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        start = time.perf_counter() - t0
+        try:
+            t0 = time.perf_counter()
+            s = hev_sweep.run_sweep(spec, tmp / "dask", scheduler=cluster.scheduler_address, hev=str(HEV), plots=False, log=open(os.devnull, "w"))
+            wall = time.perf_counter() - t0
+        finally:
+            cluster.close()
         assert s["ok"] + s["failed"] == args.runs, s
         r = args.runs / wall * 60
-        print(f"LocalCluster, 2 workers: {wall:.1f} s (cluster start included), {r:.1f} runs/min, overhead against --jobs 2: {100 * (rate[2] / r - 1):+.1f} %")
-
+        print(f"LocalCluster, 2 workers: started in {start:.1f} s; the sweep {wall:.1f} s, {r:.1f} runs/min, overhead against --jobs 2: {100 * (rate[2] / r - 1):+.1f} %")
+        print(f"  with the cluster's start: {100 * (rate[2] / (args.runs / (wall + start) * 60) - 1):+.1f} %")
 
 if __name__ == "__main__":
     main()

@@ -188,6 +188,8 @@ fn runs_that_differ_only_in_their_start_soc_give_the_soc_balanced_fuel() {
         .map(|r| (r["soc_end"].parse::<f64>().unwrap() - r["soc_start"].parse::<f64>().unwrap(), r["fuel_l_per_10km"].parse::<f64>().unwrap()))
         .collect();
     assert_eq!(hev_master::reproduce::soc_balanced_fuel(&points).unwrap().to_string(), *b[0]);
+    let one_side = points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
+    assert!(rows.iter().all(|r| r["soc_balanced_extrapolated"] == one_side.to_string()));
 }
 
 #[test]

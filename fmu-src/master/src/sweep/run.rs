@@ -16,9 +16,10 @@ use std::time::{Duration, Instant};
 
 /// The columns after the parameters, in order. `wall_time_s` is last: the only column that
 /// differs between two sweeps of the same spec.
-pub const SUMMARY_COLUMNS: [&str; 23] = [
+pub const SUMMARY_COLUMNS: [&str; 24] = [
     "fuel_l_per_10km",
     "fuel_l_per_10km_soc_balanced",
+    "soc_balanced_extrapolated",
     "fuel_l_per_10km_soc_corrected",
     "fuel_l",
     "fuel_l_per_10km_cycle",
@@ -99,10 +100,15 @@ fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>
             .filter_map(|r| Some((num(r, "soc_end")? - num(r, "soc_start")?, num(r, "fuel_l_per_10km")?)))
             .filter(|(a, b)| a.is_finite() && b.is_finite())
             .collect();
-        let balanced = crate::reproduce::soc_balanced_fuel(&points).map(|f| f.to_string()).unwrap_or_default();
+        let fuel = crate::reproduce::soc_balanced_fuel(&points);
+        let balanced = fuel.map(|f| f.to_string()).unwrap_or_default();
+        // every run ended below (or every run above) its start: zero SOC change lies outside them
+        let one_side = points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
+        let extrapolated = fuel.map(|_| one_side.to_string()).unwrap_or_default();
         for id in ids {
             if let Some(r) = rows.get_mut(*id) {
                 r.insert("fuel_l_per_10km_soc_balanced".into(), balanced.clone());
+                r.insert("soc_balanced_extrapolated".into(), extrapolated.clone());
             }
         }
     }
