@@ -9,7 +9,8 @@ use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const FUEL: &str = "fuel_l_per_10km";
+const FUEL_RAW: &str = "fuel_l_per_10km";
+const FUEL_BALANCED: &str = "fuel_l_per_10km_soc_balanced";
 
 fn err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
@@ -61,7 +62,14 @@ fn scatter(path: &Path, title: &str, x_label: &str, y_label: &str, groups: &Grou
     chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw().map_err(|e| err(path, e))?;
     for (i, (name, pts)) in groups.iter().enumerate() {
         let color = COLORS[i % COLORS.len()];
-        let mut line: Vec<(f64, f64)> = pts.iter().filter(|p| p.2).map(|p| (p.0, p.1)).collect();
+        // the line through the mean at each x (the other axes vary there)
+        let mut by_x: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
+        for p in pts.iter().filter(|p| p.2) {
+            let e = by_x.entry(format!("{:020.9}", p.0)).or_insert((p.0, 0.0, 0));
+            e.1 += p.1;
+            e.2 += 1;
+        }
+        let mut line: Vec<(f64, f64)> = by_x.values().map(|(x, sum, n)| (*x, sum / *n as f64)).collect();
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         if front.is_empty() {
             chart.draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(1))).map_err(|e| err(path, e))?;
@@ -165,7 +173,11 @@ fn heat_map(path: &Path, title: &str, ax: &str, ay: &str, cells: &Cells) -> Resu
 
 /// Every plot of a sweep into `out`; returns the files written.
 pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Vec<PathBuf>, String> {
-    let ok: Vec<&Row> = rows.iter().filter(|r| r.get("status").is_some_and(|s| s == "ok") && num(r, FUEL).is_some()).collect();
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.get("status").is_some_and(|s| s == "ok") && num(r, FUEL_RAW).is_some()).collect();
+    // the SOC-balanced fuel where every run has it (a start SOC axis), else the raw figure
+    let balanced = !ok.is_empty() && ok.iter().all(|r| num(r, FUEL_BALANCED).is_some());
+    let (fuel, fuel_label) = if balanced { (FUEL_BALANCED, "fuel, SOC-balanced [l/10 km]") } else { (FUEL_RAW, "fuel [l/10 km]") };
+    let axes: Vec<String> = axes.iter().filter(|a| !(balanced && a.as_str() == super::run::SOC_INIT_KEY)).cloned().collect();
     let mut written = Vec::new();
     if ok.is_empty() {
         return Ok(written);
@@ -175,12 +187,12 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
     for a in &numeric {
         let mut g = Groups::new();
         for r in &ok {
-            if let (Some(x), Some(y)) = (num(r, a), num(r, FUEL)) {
+            if let (Some(x), Some(y)) = (num(r, a), num(r, fuel)) {
                 g.entry(series(r)).or_default().push((x, y, followed(r)));
             }
         }
         let p = out.join(format!("fuel_vs_{}.png", file_part(a)));
-        scatter(&p, &format!("fuel against {a} (crosses: missed the trace)"), a, "fuel [l/10 km]", &g, &[])?;
+        scatter(&p, &format!("{fuel_label} against {a} (crosses: missed the trace)"), a, fuel_label, &g, &[])?;
         written.push(p);
     }
     if numeric.len() >= 2 {
@@ -188,7 +200,7 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
         let mut maps: BTreeMap<String, Cells> = BTreeMap::new();
         let mut counts: BTreeMap<(String, String, String), usize> = BTreeMap::new();
         for r in &ok {
-            let (Some(x), Some(y), Some(f)) = (num(r, ax), num(r, ay), num(r, FUEL)) else { continue };
+            let (Some(x), Some(y), Some(f)) = (num(r, ax), num(r, ay), num(r, fuel)) else { continue };
             let key = (x.to_string(), y.to_string());
             let m = maps.entry(series(r)).or_default();
             let n = counts.entry((series(r), key.0.clone(), key.1.clone())).or_insert(0);
@@ -200,7 +212,7 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
         }
         for (s, cells) in &maps {
             let p = out.join(format!("heatmap_{}_{}_{}.png", file_part(ax), file_part(ay), file_part(s.trim())));
-            heat_map(&p, &format!("{s}: fuel [l/10 km] (mean over other axes; † missed the trace)"), ax, ay, cells)?;
+            heat_map(&p, &format!("{s}: {fuel_label} (mean over other axes; † missed the trace)"), ax, ay, cells)?;
             written.push(p);
         }
     }
@@ -208,7 +220,7 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
         let mut g = Groups::new();
         let mut candidates = Vec::new();
         for r in &ok {
-            if let (Some(x), Some(y)) = (num(r, pareto), num(r, FUEL)) {
+            if let (Some(x), Some(y)) = (num(r, pareto), num(r, fuel)) {
                 g.entry(series(r)).or_default().push((x, y, followed(r)));
                 if followed(r) {
                     candidates.push((x, y));
@@ -216,7 +228,7 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
             }
         }
         let p = out.join("pareto.png");
-        scatter(&p, &format!("fuel against {pareto}: the Pareto front of the runs that followed the trace"), pareto, "fuel [l/10 km]", &g, &pareto_front(&candidates))?;
+        scatter(&p, &format!("fuel against {pareto}: the Pareto front of the runs that followed the trace"), pareto, fuel_label, &g, &pareto_front(&candidates))?;
         written.push(p);
     }
     Ok(written)
