@@ -121,7 +121,7 @@ def test_user_ocv_table_by_absolute_path(make_slave, tmp_path):
 def test_broken_ocv_table_is_an_error_naming_the_file(make_slave, tmp_path, log):
     from fmpy.fmi1 import FMICallException
     table = tmp_path / "broken.csv"
-    table.write_text("soc,ocv\n0,7\nabc,8\n1,9\n")
+    table.write_text("soc,ocv_module_V\n0,7\nabc,8\n1,9\n")
     s = make_slave("Battery", "broken")
     s.fmu.setupExperiment(startTime=0)
     s.set({"ocv_table": str(table)})

@@ -152,8 +152,7 @@ impl Model for BatteryFmu {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         let path = self.ocv_path().map_err(ModelError::Error)?;
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| ModelError::Error(format!("cannot read the OCV table {}: {e}", path.display())))?;
+        let text = hev_physics::csvfile::read_text_file(&path, "the OCV table").map_err(ModelError::Error)?;
         let ocv = read_ocv_csv(&text, &path.display().to_string()).map_err(ModelError::Error)?;
         self.battery = Battery::new(self.battery.p.clone(), ocv).map_err(ModelError::Error)?;
         self.e_terminal = 0.0;

@@ -46,7 +46,7 @@ impl ControllerFmu {
                 format!("cycle '{name}' is a shipped cycle in the resources folder, but the importer gave no fmuResourceLocation")
             })?;
             let path = dir.join(format!("{shipped}.csv"));
-            let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read the drive cycle {}: {e}", path.display()))?;
+            let text = hev_physics::csvfile::read_text_file(&path, "the drive cycle")?;
             return Ok((text, path.display().to_string()));
         }
         let path = Path::new(name);
@@ -56,7 +56,7 @@ impl ControllerFmu {
                 SHIPPED_CYCLES.join(", ")
             ));
         }
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read the drive cycle {name}: {e}"))?;
+        let text = hev_physics::csvfile::read_text_file(path, "the drive cycle")?;
         Ok((text, name.to_owned()))
     }
 

@@ -332,22 +332,24 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
 pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
     let p = Path::new(cycle);
     if p.is_absolute() || cycle.contains('/') || cycle.ends_with(".csv") {
-        let text = std::fs::read_to_string(p).map_err(|e| format!("cycle {}: {e}", p.display()))?;
+        let text = hev_physics::csvfile::read_text_file(p, "the drive cycle")?;
         return DriveCycle::from_csv(&text, &p.display().to_string());
     }
     let fmu = fmu_dir.join("Controller.fmu");
     let file = std::fs::File::open(&fmu).map_err(|e| format!("{}: {e} (run build-fmu first)", fmu.display()))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let entry = format!("resources/{cycle}.csv");
-    let mut text = String::new();
+    let mut bytes = Vec::new();
     let known: Vec<String> = zip
         .file_names()
         .filter_map(|n| n.strip_prefix("resources/").and_then(|n| n.strip_suffix(".csv")).map(str::to_owned))
         .collect();
     zip.by_name(&entry)
         .map_err(|_| format!("unknown cycle '{cycle}': shipped cycles are {}; or give a path to a time_s,speed_kmh CSV", known.join(", ")))?
-        .read_to_string(&mut text)
+        .take(hev_physics::csvfile::MAX_TABLE_BYTES)
+        .read_to_end(&mut bytes)
         .map_err(|e| format!("{}/{entry}: {e}", fmu.display()))?;
+    let text = hev_physics::csvfile::text_of(bytes, &format!("{}/{entry}", fmu.display()))?;
     DriveCycle::from_csv(&text, cycle)
 }
 

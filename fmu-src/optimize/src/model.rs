@@ -236,24 +236,17 @@ impl Split {
     /// `origin:line`.
     pub fn from_csv(text: &str, origin: &str) -> Result<Split, String> {
         const HEADER: [&str; 6] = ["time_s", "P_prop_kW", "P_ice_kW", "P_em_kW", "P_brake_kW", "SOC"];
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines.next().ok_or_else(|| format!("{origin}: empty file, expected the header {}", HEADER.join(",")))?;
-        let names: Vec<&str> = header.trim_start_matches('\u{feff}').split(',').map(str::trim).collect();
-        if names != HEADER {
-            return Err(format!("{origin}:1: header '{}' is not {}", header.trim(), HEADER.join(",")));
-        }
+        let at = |line: u64| format!("{origin}:{line}");
+        let rows = hev_physics::csvfile::read_rows(text, &HEADER, &at)?;
         let mut split = Split::default();
         let mut times = Vec::new();
         let mut ended = false;
-        for (i, line) in lines {
-            let at = format!("{origin}:{}", i + 1);
+        for row in &rows {
+            let at = at(row.line);
             if ended {
                 return Err(format!("{at}: a row after the final SOC-only row"));
             }
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cells.len() != HEADER.len() {
-                return Err(format!("{at}: {} fields, expected {}", cells.len(), HEADER.len()));
-            }
+            let cells = &row.cells;
             let num = |j: usize| -> Result<f64, String> {
                 let x: f64 = cells[j].parse().map_err(|_| format!("{at}: {} '{}' is not a number", HEADER[j], cells[j]))?;
                 if x.is_finite() { Ok(x) } else { Err(format!("{at}: {} '{}' is not finite", HEADER[j], cells[j])) }

@@ -155,7 +155,7 @@ pub fn policy_for(
             if name.is_empty() || !std::path::Path::new(name).is_absolute() {
                 return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
             }
-            let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
+            let text = hev_physics::csvfile::read_text_file(std::path::Path::new(name), "the split schedule")?;
             Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time())?)
         }
         Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p)),

@@ -20,29 +20,24 @@ use serde::{Deserialize, Serialize};
 /// `soc,ocv_module_V` CSV. The Battery FMU ships the same file in its `resources/`.
 pub const NIMH_MODULE_OCV_CSV: &str = include_str!("../data/ocv_nimh_module.csv");
 
-/// Reads an open-circuit-voltage table `soc,ocv` (one header line, SOC from 0 to 1).
+/// Reads an open-circuit-voltage table `soc,ocv_module_V` (through [`crate::csvfile`]; SOC
+/// from 0 to 1, finite values, errors with the file and the line).
 pub fn read_ocv_csv(text: &str, origin: &str) -> Result<Table1D, String> {
+    use crate::csvfile::{number, read_rows};
+    let at = |line: u64| format!("{origin}, line {line}");
+    let rows = read_rows(text, &["soc", "ocv_module_V"], &at)?;
     let mut soc = Vec::new();
     let mut ocv = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+    for r in &rows {
+        soc.push(number(r, 0, "soc", &at)?);
+        let v = number(r, 1, "ocv_module_V", &at)?;
+        if v <= 0.0 {
+            return Err(format!("{}: open-circuit voltage {v} V is not positive", at(r.line)));
         }
-        let mut fields = line.split(',').map(str::trim);
-        let parse = |f: Option<&str>, what: &str| -> Result<f64, String> {
-            f.ok_or_else(|| format!("{origin}, line {}: missing {what}", n + 1))?
-                .parse::<f64>()
-                .map_err(|e| format!("{origin}, line {}: {what}: {e}", n + 1))
-        };
-        soc.push(parse(fields.next(), "soc")?);
-        ocv.push(parse(fields.next(), "open-circuit voltage")?);
+        ocv.push(v);
     }
     if soc.first() != Some(&0.0) || soc.last() != Some(&1.0) {
         return Err(format!("{origin}: the SOC column must run from 0 to 1"));
-    }
-    if ocv.iter().any(|&v| v <= 0.0) {
-        return Err(format!("{origin}: open-circuit voltages must be positive"));
     }
     Table1D::new(soc, ocv).map_err(|e| format!("{origin}: {e}"))
 }
@@ -309,9 +304,12 @@ mod tests {
 
     #[test]
     fn malformed_ocv_tables_are_rejected_with_the_line() {
-        let e = read_ocv_csv("soc,ocv\n0,7\nx,8\n1,9\n", "f.csv").unwrap_err();
+        let e = read_ocv_csv("soc,ocv_module_V\n0,7\nx,8\n1,9\n", "f.csv").unwrap_err();
         assert!(e.contains("f.csv, line 3"), "{e}");
-        assert!(read_ocv_csv("soc,ocv\n0.1,7\n1,8\n", "f").is_err());
-        assert!(read_ocv_csv("soc,ocv\n0,7\n0.5,-1\n1,8\n", "f").is_err());
+        assert!(read_ocv_csv("soc,ocv_module_V\n0.1,7\n1,8\n", "f").is_err());
+        assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,-1\n1,8\n", "f").unwrap_err(), "f, line 3: open-circuit voltage -1 V is not positive");
+        assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,NaN\n1,8\n", "f").unwrap_err(), "f, line 3: ocv_module_V 'NaN' is not finite");
+        assert_eq!(read_ocv_csv("soc,ocv\n0,7\n1,8\n", "f").unwrap_err(), "f, line 1: the header must be 'soc,ocv_module_V', found 'soc,ocv'");
+        assert!(read_ocv_csv(&format!("\u{feff}{NIMH_MODULE_OCV_CSV}"), "f").is_ok());
     }
 }

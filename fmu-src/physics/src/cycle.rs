@@ -3,6 +3,13 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The highest speed a drive cycle may demand [km/h] (the shipped ones reach 131.3 km/h).
+pub const MAX_SPEED_KMH: f64 = 250.0;
+
+/// The largest acceleration or deceleration between two points [m/s²]: about 1 g, beyond any
+/// car's tyres (US06 reaches 3.8 m/s², an emergency stop about 9).
+pub const MAX_ACCELERATION: f64 = 10.0;
+
 /// A drive cycle: demanded speed over time, linear between the points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DriveCycle {
@@ -13,32 +20,42 @@ pub struct DriveCycle {
 }
 
 impl DriveCycle {
-    /// Reads `time_s,speed_kmh` CSV. Every problem is reported with `origin` and the line.
+    /// Reads `time_s,speed_kmh` CSV (through [`crate::csvfile`]: a BOM, `#` comments and
+    /// quoted cells are fine; every row has exactly two fields). The trace must be one a car can
+    /// drive: time from 0 s or later and increasing, speeds from 0 to [`MAX_SPEED_KMH`],
+    /// accelerations within ± [`MAX_ACCELERATION`]. Every problem is reported with `origin`
+    /// and the line.
     pub fn from_csv(text: &str, origin: &str) -> Result<Self, String> {
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-        let (_, header) = lines.next().ok_or_else(|| format!("{origin}: the file is empty"))?;
-        let cols: Vec<&str> = header.split(',').map(|c| c.trim().trim_matches('"')).collect();
-        if cols.len() < 2 || cols[0] != "time_s" || cols[1] != "speed_kmh" {
-            return Err(format!("{origin}, line 1: the header must be 'time_s,speed_kmh', found '{}'", header.trim()));
-        }
-        let (mut time, mut speed) = (Vec::new(), Vec::new());
-        for (n, line) in lines {
-            let at = || format!("{origin}, line {}", n + 1);
-            let mut f = line.split(',').map(str::trim);
-            let mut num = |what: &str| -> Result<f64, String> {
-                let s = f.next().ok_or_else(|| format!("{}: missing {what}", at()))?;
-                let x: f64 = s.parse().map_err(|_| format!("{}: {what} '{s}' is not a number", at()))?;
-                if x.is_finite() { Ok(x) } else { Err(format!("{}: {what} is not finite", at())) }
-            };
-            let t = num("time_s")?;
-            let v = num("speed_kmh")?;
-            if v < 0.0 {
-                return Err(format!("{}: negative speed {v} km/h", at()));
+        use crate::csvfile::{number, read_rows};
+        let at = |line: u64| format!("{origin}, line {line}");
+        let rows = read_rows(text, &["time_s", "speed_kmh"], &at)?;
+        let (mut time, mut speed): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+        for r in &rows {
+            let t = number(r, 0, "time_s", &at)?;
+            let v = number(r, 1, "speed_kmh", &at)?;
+            if t < 0.0 {
+                return Err(format!("{}: negative time {t} s (a cycle starts at 0 s or later)", at(r.line)));
             }
-            if let Some(&prev) = time.last()
-                && t <= prev {
-                    return Err(format!("{}: time {t} s does not increase (previous {prev} s)", at()));
+            if v < 0.0 {
+                return Err(format!("{}: negative speed {v} km/h", at(r.line)));
+            }
+            if v > MAX_SPEED_KMH {
+                return Err(format!("{}: speed {} km/h is above {MAX_SPEED_KMH} km/h, beyond any drive cycle", at(r.line), r.cells[1]));
+            }
+            if let (Some(&prev), Some(&v_prev)) = (time.last(), speed.last()) {
+                if t <= prev {
+                    return Err(format!("{}: time {t} s does not increase (previous {prev} s)", at(r.line)));
                 }
+                let a = (v / 3.6 - v_prev) / (t - prev);
+                if a.abs() > MAX_ACCELERATION {
+                    return Err(format!(
+                        "{}: {:.1} m/s² from the previous point ({v_prev_kmh} km/h at {prev} s to {v} km/h at {t} s), beyond the ± {MAX_ACCELERATION} m/s² a car can follow",
+                        at(r.line),
+                        a,
+                        v_prev_kmh = v_prev * 3.6
+                    ));
+                }
+            }
             time.push(t);
             speed.push(v / 3.6);
         }
@@ -50,6 +67,11 @@ impl DriveCycle {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| origin.to_owned());
         Ok(DriveCycle { name, time, speed })
+    }
+
+    /// The shortest interval between two points [s] (the cycle's resolution).
+    pub fn resolution(&self) -> f64 {
+        self.time.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min)
     }
 
     pub fn start_time(&self) -> f64 {
@@ -126,15 +148,30 @@ mod tests {
         assert_eq!(c.name, "t");
     }
 
+    /// Excel's "CSV UTF-8" starts with a BOM, and may quote cells and end lines with CRLF.
+    #[test]
+    fn a_bom_quotes_and_crlf_are_read() {
+        let c = DriveCycle::from_csv("\u{feff}time_s,speed_kmh\r\n0,0\r\n\"10\",\"36\"\r\n", "x.csv").unwrap();
+        assert_eq!(c.speed(10.0), 10.0);
+        assert_eq!(c.resolution(), 10.0);
+    }
+
     #[test]
     fn malformed_files_are_rejected_with_file_and_line() {
         let cases = [
-            ("", "is empty"),
+            ("", "line 1: the file is empty"),
             ("t,v\n0,0\n1,1\n", "line 1: the header"),
             ("time_s,speed_kmh\n0,0\n1,abc\n", "line 3: speed_kmh 'abc' is not a number"),
             ("time_s,speed_kmh\n0,0\n0,5\n", "line 3: time 0 s does not increase"),
             ("time_s,speed_kmh\n0,0\n1,-2\n", "line 3: negative speed"),
-            ("time_s,speed_kmh\n0,0\n1\n", "line 3: missing speed_kmh"),
+            ("time_s,speed_kmh\n0,0\n1\n", "line 3: 1 fields, expected 2"),
+            ("time_s,speed_kmh\n0,0\n1,5,3\n", "line 3: 3 fields, expected 2 (time_s,speed_kmh); a decimal comma?"),
+            ("time_s,speed_kmh\n-5,0\n1,5\n", "line 2: negative time -5 s"),
+            ("time_s,speed_kmh\n0,0\n1,1e300\n", "line 3: speed 1e300 km/h is above 250 km/h"),
+            ("time_s,speed_kmh\n0,0\n1,100000\n", "line 3: speed 100000 km/h is above 250 km/h"),
+            ("time_s,speed_kmh\n0,0\n1,50\n", "line 3: 13.9 m/s² from the previous point"),
+            ("time_s,speed_kmh\n0,0\n1,nan\n", "line 3: speed_kmh 'nan' is not finite"),
+            ("time_s,speed_kmh\n0,0\n1,inf\n", "line 3: speed_kmh 'inf' is not finite"),
             ("time_s,speed_kmh\n0,0\n", "at least two points"),
         ];
         for (text, expected) in cases {

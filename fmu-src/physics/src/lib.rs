@@ -4,6 +4,7 @@
 
 pub mod battery;
 pub mod controller;
+pub mod csvfile;
 pub mod cycle;
 pub mod electric_machine;
 pub mod driveline;

@@ -1,0 +1,132 @@
+//! Reading the project's tables (drive cycles, the OCV table, split schedules): bounded, from
+//! regular files only, parsed by the `csv` crate (quoting, a UTF-8 BOM, `#` comments), every
+//! problem reported with the file and the line.
+
+use std::io::Read as _;
+use std::path::Path;
+
+/// The largest table read [bytes]: a 1 Hz cycle of a whole day is about 1 MB.
+pub const MAX_TABLE_BYTES: u64 = 64 << 20;
+
+/// Reads `path` as UTF-8 text: a regular file (a FIFO, a device or a folder is refused before it
+/// is opened, so nothing blocks) of at most [`MAX_TABLE_BYTES`]. `what` names it in errors
+/// ("the drive cycle").
+pub fn read_text_file(path: &Path, what: &str) -> Result<String, String> {
+    let shown = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    if !meta.is_file() {
+        return Err(format!("cannot read {what} {shown}: not a regular file"));
+    }
+    if meta.len() > MAX_TABLE_BYTES {
+        return Err(format!("cannot read {what} {shown}: {} bytes, more than the limit of {MAX_TABLE_BYTES}", meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_TABLE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    if bytes.len() as u64 > MAX_TABLE_BYTES {
+        return Err(format!("cannot read {what} {shown}: more than the limit of {MAX_TABLE_BYTES} bytes"));
+    }
+    text_of(bytes, &shown.to_string())
+}
+
+/// `bytes` as UTF-8 text, or an error naming the line of the first byte that is not.
+pub fn text_of(bytes: Vec<u8>, origin: &str) -> Result<String, String> {
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+        format!("{origin}, line {line}: not UTF-8 text (byte {at}); save the file as UTF-8")
+    })
+}
+
+/// One data row: its line in the file (1-based) and its cells, trimmed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub line: u64,
+    pub cells: Vec<String>,
+}
+
+/// Reads CSV `text` whose header is exactly `header` (a UTF-8 BOM and `#` comment lines are
+/// skipped, cells trimmed, quoted cells allowed). Every row must have as many fields as the
+/// header. `at(line)` formats a location for the errors ("file, line 3").
+pub fn read_rows(text: &str, header: &[&str], at: &dyn Fn(u64) -> String) -> Result<Vec<Row>, String> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // Comment lines blanked rather than skipped by the reader, whose line count omits them.
+    let text: String = text
+        .split_inclusive('\n')
+        .map(|l| if l.trim_start().starts_with('#') { if l.ends_with('\n') { "\n" } else { "" } } else { l })
+        .collect();
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(text.as_bytes());
+    // The line of a record from its byte offset (the reader's own line count skips blank lines).
+    let newlines: Vec<usize> = text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i).collect();
+    // (a record's offset may point at the blank lines before it: they are skipped)
+    let bytes = text.as_bytes();
+    let line_of = |p: Option<&csv::Position>| {
+        p.map_or(0, |p| {
+            let mut b = p.byte() as usize;
+            while bytes.get(b).is_some_and(|c| *c == b'\n' || *c == b'\r') {
+                b += 1;
+            }
+            1 + newlines.partition_point(|&i| i < b) as u64
+        })
+    };
+    let csv_error = |e: csv::Error| format!("{}: {e}", at(line_of(e.position())));
+    let mut records = reader.records();
+    let first = records.next().ok_or_else(|| format!("{}: the file is empty, expected the header {}", at(1), header.join(",")))?;
+    let first = first.map_err(csv_error)?;
+    let line0 = line_of(first.position());
+    let found: Vec<&str> = first.iter().collect();
+    if found != header {
+        return Err(format!("{}: the header must be '{}', found '{}'", at(line0), header.join(","), found.join(",")));
+    }
+    let mut rows = Vec::new();
+    for r in records {
+        let r = r.map_err(csv_error)?;
+        let line = line_of(r.position());
+        if r.len() != header.len() {
+            let hint = if r.len() > header.len() { "; a decimal comma? numbers take a decimal point" } else { "" };
+            return Err(format!("{}: {} fields, expected {} ({}){hint}", at(line), r.len(), header.len(), header.join(",")));
+        }
+        rows.push(Row { line, cells: r.iter().map(str::to_owned).collect() });
+    }
+    Ok(rows)
+}
+
+/// The cell `j` of `row` as a finite number; `name` is the column's in errors.
+pub fn number(row: &Row, j: usize, name: &str, at: &dyn Fn(u64) -> String) -> Result<f64, String> {
+    let s = row.cells.get(j).map_or("", String::as_str);
+    let x: f64 = s.parse().map_err(|_| format!("{}: {name} '{s}' is not a number", at(row.line)))?;
+    if x.is_finite() { Ok(x) } else { Err(format!("{}: {name} '{s}' is not finite", at(row.line))) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(l: u64) -> String {
+        format!("t.csv, line {l}")
+    }
+
+    #[test]
+    fn bom_comments_quotes_and_field_counts() {
+        let rows = read_rows("\u{feff}a,b\n# note\n\"1\", 2\n\n3,4\n", &["a", "b"], &at).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!((rows[0].line, rows[0].cells.clone()), (3, vec!["1".to_owned(), "2".to_owned()]));
+        assert_eq!(rows[1].line, 5);
+        let e = read_rows("a,b\n0,0\n1,5,3\n", &["a", "b"], &at).unwrap_err();
+        assert_eq!(e, "t.csv, line 3: 3 fields, expected 2 (a,b); a decimal comma? numbers take a decimal point");
+        let e = read_rows("a,b\n1\n", &["a", "b"], &at).unwrap_err();
+        assert_eq!(e, "t.csv, line 2: 1 fields, expected 2 (a,b)");
+        let e = read_rows("a;b\n1;2\n", &["a", "b"], &at).unwrap_err();
+        assert_eq!(e, "t.csv, line 1: the header must be 'a,b', found 'a;b'");
+    }
+
+    #[test]
+    fn only_bounded_regular_files_are_read() {
+        let e = read_text_file(Path::new("/dev/zero"), "the table").unwrap_err();
+        assert_eq!(e, "cannot read the table /dev/zero: not a regular file");
+        let e = read_text_file(Path::new("/"), "the table").unwrap_err();
+        assert!(e.ends_with("not a regular file"), "{e}");
+        let e = text_of(b"a,b\n1,2\n3,\xff\n".to_vec(), "t.csv").unwrap_err();
+        assert_eq!(e, "t.csv, line 3: not UTF-8 text (byte 10); save the file as UTF-8");
+    }
+}
