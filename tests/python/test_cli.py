@@ -138,3 +138,99 @@ def test_a_run_that_follows_the_trace_has_no_warning(tmp_path):
     # the old columns are still there, distance_km the distance driven
     assert float(s["distance_km"]) == pytest.approx(float(s["cycle_distance_km"]), rel=1e-3)
     assert s["end_time_s"] == s["planned_end_s"] == "227"
+
+
+# Issue 11: everything checked before any work. Each case: the arguments, the exact error; the
+# run exits 1 and --out is not even created.
+BEFORE_ANY_WORK = [
+    (["--set", "Controller.v_em_limit=3"],
+     "hev: error: --set Controller.v_em_limit: the parallel vehicle has no component 'Controller' (did you mean "
+     "'controller'?); its components are controller, engine, driveline, em, battery"),
+    (["--set", "contoller.v_em_limit=3"], "(did you mean 'controller'?)"),
+    (["--set", "controller.v_em_limt=3"],
+     "hev: error: --set controller.v_em_limt: 'controller' (resources/Controller.fmu) has no parameter 'v_em_limt' "
+     "(did you mean 'v_em_limit'?)"),
+    (["--strategy", "conventional"],
+     "hev: error: --strategy conventional does not fit the parallel vehicle (it takes excluding, mixed, ecms, mpc or replay)"),
+    (["--vehicle", "conventional", "--strategy", "excluding"],
+     "hev: error: --strategy excluding does not fit the conventional vehicle (it takes conventional)"),
+    (["--set", "driveline.topology=3"], "hev: error: --set driveline.topology: the Driveline's topology is --vehicle's"),
+    (["--set", "controller.cycle=US06"],
+     "hev: error: --set controller.cycle: the cycle is --cycle's (the Controller's and the summary's one source)"),
+    (["--set", "controller.strategy=mixed"], "hev: error: --set controller.strategy: the strategy is --strategy's"),
+    (["--set", "controller.shaft_damping=TRUE"],
+     "hev: error: --set controller.shaft_damping: the parameter is a Boolean, the value 'TRUE' is not (a Boolean takes true or false)"),
+    (["--set", "controller.v_em_limit=nan"], "hev: error: 'controller.v_em_limit=nan': the value nan is not a finite number"),
+    (["--set", "battery.SOC_init=7"], "hev: error: --set battery.SOC_init=7: outside the parameter's range"),
+    (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
+    (["--stop=-1"], "hev: error: --stop -1: expected a finite number above 0"),
+    (["--step", "inf"], "hev: error: --step inf: expected a finite number above 0"),
+    (["--output-interval", "0"], "hev: error: --output-interval 0: expected a finite number above 0"),
+    (["--output-interval", "nan"], "hev: error: --output-interval NaN: expected a finite number above 0"),
+    (["--output-interval=-1"], "hev: error: --output-interval -1: expected a finite number above 0"),
+    (["--step", "0.3", "--output-interval", "0.3", "--stop", "10"],
+     "hev: error: --stop 10 s is not a whole number of --step 0.3 s steps (33.3333 steps): choose a step that divides it, or --stop 9.9"),
+    (["--step", "1e-12"], "hev: error: the cycle's 1180 s at --step 0.000000000001 s is 1180000000000000 steps, "
+     "more than the limit of 50000000 (--max-steps N raises it)"),
+    (["--max-steps", "999", "--stop", "1"], "hev: error: --stop 1 s at --step 0.001 s is 1000 steps, more than the limit of 999"),
+    (["--cycle", "/dev/zero"], "hev: error: cannot read the drive cycle /dev/zero: not a regular file"),
+]
+
+
+@pytest.mark.parametrize("args,error", BEFORE_ANY_WORK, ids=[" ".join(a) for a, _ in BEFORE_ANY_WORK])
+def test_bad_input_is_refused_before_any_work(tmp_path, args, error):
+    out = tmp_path / "out"
+    r = run("simulate", *args, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1, r.stderr
+    assert error in r.stderr, r.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text,error", [
+    ("time_s,speed_kmh\n0,0\n1,5,3\n2,0\n",
+     "c.csv, line 3: 3 fields, expected 2 (time_s,speed_kmh); a decimal comma? numbers take a decimal point"),
+    ("time_s,speed_kmh\n-5,0\n0,0\n10,10\n", "c.csv, line 2: negative time -5 s (a cycle starts at 0 s or later)"),
+    ("time_s,speed_kmh\n0,0\n10,1e300\n", "c.csv, line 3: speed 1e300 km/h is above 250 km/h, beyond any drive cycle"),
+    ("time_s,speed_kmh\n0,0\n10000,100000\n", "c.csv, line 3: speed 100000 km/h is above 250 km/h"),
+    ("time_s,speed_kmh\n0,0\n1,100\n", "c.csv, line 3: 27.8 m/s² from the previous point (0 km/h at 0 s to 100 km/h at 1 s)"),
+    ("time_s,speed_kmh\n0,0\n1,nan\n", "c.csv, line 3: speed_kmh 'nan' is not finite"),
+])
+def test_implausible_cycles_are_refused_with_the_line(tmp_path, text, error):
+    cycle = tmp_path / "c.csv"
+    cycle.write_text(text)
+    r = run("simulate", "--cycle", cycle, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_bom_cycle_from_excel_is_read(tmp_path):
+    cycle = tmp_path / "excel.csv"
+    cycle.write_bytes(b"\xef\xbb\xbftime_s,speed_kmh\r\n0,0\r\n\"2\",\"0\"\r\n")
+    r = run("simulate", "--cycle", cycle, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert "cycle              excel" in r.stdout
+
+
+def test_a_coarse_step_warns(tmp_path):
+    r = run("simulate", "--step", 2, "--output-interval", 2, "--stop", 4, "--out", tmp_path / "out",
+            "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert "hev: warning: --step 2 s is coarser than the cycle's resolution of 1 s" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("args,error", [
+    (["--dt", "nan"], "hev: error: --dt NaN: expected a finite number above 0"),
+    (["--dt", "0"], "hev: error: --dt 0: expected a finite number above 0"),
+    (["--dt", "0.3", "--stop", "10"], "hev: error: 10 s is not a whole number of --dt 0.3 s steps"),
+    (["--strategy", "series"], "hev: error: --strategy series does not fit the parallel vehicle"),
+])
+def test_reference_refuses_bad_numbers(args, error):
+    r = run("reference", *args, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+
+
+def test_chapter4_refuses_an_unknown_cycle_before_any_work(tmp_path):
+    r = run("reproduce", "chapter4", "--cycles", "NEDC,FOO", "--out", tmp_path / "out", "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1
+    assert r.stderr.startswith("hev: error: --cycles: unknown cycle 'FOO'"), r.stderr
+    assert not (tmp_path / "out").exists()

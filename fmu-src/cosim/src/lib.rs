@@ -18,6 +18,52 @@ use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
+/// The largest `modelDescription.xml` or `SystemStructure.ssd` read [bytes].
+pub const MAX_MODEL_DESCRIPTION_BYTES: u64 = 16 << 20;
+/// The largest file an archive (FMU or SSP) may unpack [bytes] (the project's FMUs are below 1 MB).
+pub const MAX_ENTRY_BYTES: u64 = 256 << 20;
+/// The most an archive may unpack in all [bytes].
+pub const MAX_ARCHIVE_BYTES: u64 = 1 << 30;
+
+/// Opens the zip archive `path` (`kind`: "FMU", ".ssp") for reading: a regular file, complete
+/// (a truncated archive is reported as such, not read through an archive stored inside it).
+pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot open: {e}"))?;
+    if !meta.is_file() {
+        return Err("cannot open: not a regular file".into());
+    }
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
+    let zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
+    if zip.offset() != 0 {
+        return Err(format!(
+            "the {kind} archive is truncated or damaged: its own directory is missing ({} bytes precede the only zip directory found, an archive stored inside it)",
+            zip.offset()
+        ));
+    }
+    if let Some(total) = zip.decompressed_size()
+        && total > u128::from(MAX_ARCHIVE_BYTES)
+    {
+        return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"));
+    }
+    Ok(zip)
+}
+
+/// Copies a zip entry to `out`, at most [`MAX_ENTRY_BYTES`] and `budget` (what the archive
+/// may still unpack, decreased): an entry larger than its header says is caught too.
+pub fn copy_bounded(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::io::Write, budget: &mut u64) -> Result<(), String> {
+    let limit = MAX_ENTRY_BYTES.min(*budget);
+    let n = std::io::copy(&mut std::io::Read::take(entry, limit + 1), out).map_err(|e| format!("extracting '{name}': {e}"))?;
+    if n > limit {
+        return Err(if limit == MAX_ENTRY_BYTES {
+            format!("'{name}' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file")
+        } else {
+            format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at '{name}')")
+        });
+    }
+    *budget -= n;
+    Ok(())
+}
+
 /// The FMU's status codes (any other integer an FMU may return is `Invalid`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
@@ -157,12 +203,17 @@ impl Drop for Fmu {
     }
 }
 
+/// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL.
+pub fn plain_file_name(s: &str) -> bool {
+    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0']) && !s.starts_with('~')
+}
+
 impl Fmu {
     /// Opens `path`: unzips it safely, checks the model description and loads the library.
     pub fn open(path: &Path) -> Result<Fmu, Error> {
         let err = |message: String| Error::Load { fmu: path.to_path_buf(), message };
-        let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| err(format!("not a valid FMU (zip) archive: {e}")))?;
+        let mut zip = open_archive(path, "FMU").map_err(err)?;
+        let mut budget = MAX_ARCHIVE_BYTES;
         let dir = tempfile::Builder::new()
             .prefix("cosim-fmu-")
             .tempdir()
@@ -180,12 +231,19 @@ impl Fmu {
             if let Some(parent) = dest.parent() {
                 std::fs::create_dir_all(parent).map_err(|e| err(format!("{}: {e}", parent.display())))?;
             }
+            if entry.size() > MAX_ENTRY_BYTES {
+                return Err(err(format!("'{}' unpacks to {} bytes, more than the limit of {MAX_ENTRY_BYTES} bytes per file", entry.name(), entry.size())));
+            }
+            let name = entry.name().to_owned();
             let mut out = std::fs::File::create(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
-            std::io::copy(&mut entry, &mut out).map_err(|e| err(format!("extracting '{}': {e}", entry.name())))?;
+            copy_bounded(&mut entry, &name, &mut out, &mut budget).map_err(err)?;
         }
         let md_path = dir.path().join("modelDescription.xml");
         if !md_path.is_file() {
             return Err(err("the archive has no modelDescription.xml".into()));
+        }
+        if md_path.metadata().map_or(0, |m| m.len()) > MAX_MODEL_DESCRIPTION_BYTES {
+            return Err(err(format!("modelDescription.xml is more than the limit of {MAX_MODEL_DESCRIPTION_BYTES} bytes")));
         }
         let md = ModelDescription::read(&md_path).map_err(|e| err(e.to_string()))?;
         if md.fmi_version != "2.0" {
@@ -195,6 +253,9 @@ impl Fmu {
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
             .to_owned();
+        if !plain_file_name(&id) {
+            return Err(err(format!("the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own")));
+        }
         let lib = dir.path().join("binaries").join("linux64").join(format!("{id}.so"));
         if !lib.is_file() {
             return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));

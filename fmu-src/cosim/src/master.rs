@@ -258,9 +258,17 @@ fn run_inner(
     }
     let mut recorded = Vec::new();
     for r in &opts.record {
-        let (comp, var) = r.split_once('.').ok_or_else(|| usage(system, format!("record '{r}': expected component.variable")))?;
-        let ci = index(comp).ok_or_else(|| usage(system, format!("record '{r}': unknown component '{comp}'")))?;
-        recorded.push(port(&slaves, ci, var, &[])?);
+        // component.variable, where either may contain dots (SSP allows them): the longest
+        // component name that prefixes it
+        let ci = system
+            .components
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| r.len() > c.name.len() + 1 && r.starts_with(c.name.as_str()) && r.as_bytes()[c.name.len()] == b'.')
+            .max_by_key(|(_, c)| c.name.len())
+            .map(|(i, _)| i)
+            .ok_or_else(|| usage(system, format!("record '{r}': expected component.variable of a component of the system")))?;
+        recorded.push(port(&slaves, ci, &r[system.components[ci].name.len() + 1..], &[])?);
     }
 
     // Initialization: parameters, experiment, initial outputs exchanged in initialization mode.

@@ -174,7 +174,12 @@ impl System {
                             let v = match name.as_ref() {
                                 b"Real" => Value::Real(raw.parse().map_err(|e: std::num::ParseFloatError| bad(e.to_string()))?),
                                 b"Integer" => Value::Integer(raw.parse().map_err(|e: std::num::ParseIntError| bad(e.to_string()))?),
-                                b"Boolean" => Value::Boolean(matches!(raw.as_str(), "true" | "1")),
+                                // XML Schema's xs:boolean: true, false, 1 or 0 (surrounding whitespace collapsed)
+                                b"Boolean" => Value::Boolean(match raw.trim() {
+                                    "true" | "1" => true,
+                                    "false" | "0" => false,
+                                    _ => return Err(bad("a Boolean is true, false, 1 or 0".into())),
+                                }),
                                 _ => Value::String(raw.clone()),
                             };
                             c.parameters.push((p, v));
@@ -205,6 +210,19 @@ impl System {
         }
         if sys.components.is_empty() {
             return Err(format!("{origin}: the system has no components"));
+        }
+        for (i, c) in sys.components.iter().enumerate() {
+            if sys.components[..i].iter().any(|d| d.name == c.name) {
+                return Err(format!("{origin}: two components are named '{}' (names must be unique)", c.name));
+            }
+        }
+        for (i, c) in sys.connections.iter().enumerate() {
+            if let Some(d) = sys.connections[..i].iter().find(|d| d.end_element == c.end_element && d.end_connector == c.end_connector) {
+                return Err(format!(
+                    "{origin}: the input {}.{} is connected twice (from {}.{} and from {}.{}); an input takes one source",
+                    c.end_element, c.end_connector, d.start_element, d.start_connector, c.start_element, c.start_connector
+                ));
+            }
         }
         for c in &sys.connections {
             for el in [&c.start_element, &c.end_element] {
@@ -248,13 +266,19 @@ pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(
 /// system and, per component, the path of its FMU on disk.
 pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), String> {
     let origin = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|e| format!("{origin}: {e}"))?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{origin}: not a valid .ssp (zip) archive: {e}"))?;
-    let mut ssd = String::new();
+    let mut zip = crate::open_archive(path, ".ssp").map_err(|e| format!("{origin}: {e}"))?;
+    let mut ssd = Vec::new();
+    let limit = crate::MAX_MODEL_DESCRIPTION_BYTES;
     zip.by_name("SystemStructure.ssd")
         .map_err(|_| format!("{origin}: no SystemStructure.ssd"))?
-        .read_to_string(&mut ssd)
+        .take(limit + 1)
+        .read_to_end(&mut ssd)
         .map_err(|e| format!("{origin}: SystemStructure.ssd: {e}"))?;
+    if ssd.len() as u64 > limit {
+        return Err(format!("{origin}: SystemStructure.ssd is more than the limit of {limit} bytes"));
+    }
+    let ssd = String::from_utf8(ssd).map_err(|e| format!("{origin}: SystemStructure.ssd is not UTF-8: {e}"))?;
+    let mut budget = crate::MAX_ARCHIVE_BYTES;
     let sys = System::from_ssd(&ssd, &format!("{origin}/SystemStructure.ssd"))?;
     let mut paths = Vec::new();
     for c in &sys.components {
@@ -271,7 +295,7 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
                 std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
             }
             let mut out = std::fs::File::create(&dest).map_err(|e| format!("{}: {e}", dest.display()))?;
-            std::io::copy(&mut entry, &mut out).map_err(|e| format!("{}: {e}", dest.display()))?;
+            crate::copy_bounded(&mut entry, &c.source, &mut out, &mut budget).map_err(|e| format!("{origin}: {e}"))?;
         }
         paths.push(dest);
     }
@@ -310,6 +334,30 @@ mod tests {
         let xml = s.to_ssd(&|_| vec![("i_batt".into(), "input".into(), "Real".into())]);
         let back = System::from_ssd(&xml, "t.ssd").unwrap();
         assert_eq!(back, s);
+    }
+
+    /// Booleans as XML Schema's xs:boolean; names unique; an input driven once.
+    #[test]
+    fn booleans_are_strict_names_unique_inputs_driven_once() {
+        let with = |b: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Integer value="38"/>"#, &format!(r#"<ssv:Boolean value="{b}"/>"#));
+        for (raw, v) in [("true", true), ("1", true), ("false", false), ("0", false), (" true ", true)] {
+            let s = System::from_ssd(&with(raw), "t.ssd").unwrap();
+            assert_eq!(s.components[0].parameters[1].1, Value::Boolean(v), "{raw}");
+        }
+        for raw in ["maybe", "TRUE", "yes", ""] {
+            let e = System::from_ssd(&with(raw), "t.ssd").unwrap_err();
+            assert_eq!(e, format!("t.ssd: parameter 'n_modules' of 'battery': bad value '{raw}'"), "{raw}");
+        }
+        let mut s = sample();
+        s.components[1].name = "battery".into();
+        s.connections.clear();
+        assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(), "t.ssd: two components are named 'battery' (names must be unique)");
+        let mut s = sample();
+        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into() });
+        assert_eq!(
+            System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(),
+            "t.ssd: the input battery.i_batt is connected twice (from load.i and from battery.u); an input takes one source"
+        );
     }
 
     #[test]

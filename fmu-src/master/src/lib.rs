@@ -5,6 +5,7 @@
 //! `src/main.rs`.
 
 pub mod chapter4;
+pub mod check;
 pub mod monolithic;
 pub mod plot;
 pub mod reproduce;

@@ -40,6 +40,9 @@ struct StepArgs {
     /// Stop before the end of the cycle (or the system's stop time) [s].
     #[arg(long)]
     stop: Option<f64>,
+    /// The most communication steps a run may take.
+    #[arg(long, default_value_t = hev_master::check::MAX_STEPS)]
+    max_steps: u64,
 }
 
 /// Which vehicle, strategy and cycle (shared by `simulate` and `reference`).
@@ -95,6 +98,7 @@ impl SimArgs {
             stop_time: self.steps.stop,
             extrapolate: self.steps.extrapolate,
             allow_trace_miss: false,
+            max_steps: self.steps.max_steps,
         }
     }
 }
@@ -150,6 +154,9 @@ enum Command {
         dt: f64,
         #[arg(long)]
         stop: Option<f64>,
+        /// The most steps the run may take.
+        #[arg(long, default_value_t = hev_master::check::MAX_STEPS)]
+        max_steps: u64,
         /// Parameter overrides, controller.parameter=value (repeatable; v_em_limit,
         /// shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule).
         #[arg(long = "set", value_name = "C.P=V")]
@@ -242,22 +249,44 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Run { ssp: path, steps, out } => {
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+            use hev_master::check;
+            let StepArgs { step, ordering, output_interval, extrapolate, stop, max_steps } = steps;
+            check::positive("--step", step)?;
+            if let Some(s) = stop {
+                check::positive("--stop", s)?;
+            }
+            let every = check::output_every(output_interval, step)?;
+            let dir = tempfile::Builder::new().prefix("hev-ssp-").tempdir().map_err(|e| e.to_string())?;
             let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
-            let StepArgs { step, ordering, output_interval, extrapolate, stop } = steps;
-            let stop = stop.or(system.stop_time).ok_or("no --stop and no stopTime in the SSP's DefaultExperiment")?;
+            if !system.start_time.is_finite() {
+                return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
+            }
+            let (stop, what) = match (stop, system.stop_time) {
+                (Some(s), _) => (s, format!("--stop {s} s")),
+                (None, Some(s)) => (s, format!("the SSP's stopTime {s} s")),
+                (None, None) => return Err("no --stop and no stopTime in the SSP's DefaultExperiment".into()),
+            };
+            if !(stop.is_finite() && stop > system.start_time) {
+                return Err(format!("{what} is not after the start time {} s", system.start_time));
+            }
+            check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
+            for c in &system.components {
+                // results.csv names its columns component.variable
+                if c.name.contains([',', '"', '\n', '\r']) || c.name.chars().any(char::is_control) {
+                    return Err(format!("{}: the component name {:?} cannot be a results.csv column (a comma, quote or control character)", path.display(), c.name));
+                }
+            }
             let loaded = Loaded::open(&fmus).map_err(|e| e.to_string())?;
             let mut record = Vec::new();
-            for (c, f) in system.components.iter().zip(&fmus) {
-                let fmu = cosim::Fmu::open(f).map_err(|e| e.to_string())?;
+            for (i, c) in system.components.iter().enumerate() {
+                let fmu = loaded.fmu(i).ok_or_else(|| format!("component '{}' has no FMU", c.name))?;
                 for v in fmu.model_description().variables() {
                     if v.causality == hev_model_description::Causality::Output && v.var_type() != Some(hev_model_description::VarType::String) {
                         record.push(format!("{}.{}", c.name, v.name));
                     }
                 }
             }
-            let every = (output_interval / step).round().max(1.0) as u64;
+            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
             let file = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
@@ -266,12 +295,19 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
-        Command::Reference { vehicle: va, dt, stop, set, fmu_dir } => {
+        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir } => {
+            use hev_master::check;
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config();
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
+            check::strategy_fits(vehicle, &cfg.strategy)?;
+            check::positive("--dt", dt)?;
+            if let Some(s) = stop {
+                check::positive("--stop", s)?;
+            }
             let c = study::load_cycle(&fmu_dir, &cycle)?;
-            let stop = stop.unwrap_or(c.end_time());
+            let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
+            check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
             let o = run_with_bar("monolithic reference", |p| hev_master::monolithic::run(&cfg, c, stop, dt, p))?;
             println!(
                 "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}",
@@ -293,7 +329,10 @@ fn run(cli: Cli) -> Result<(), String> {
                 "chapter3" => reproduce::chapter3(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "convergence" => reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f)),
-                "chapter4" => hev_master::chapter4::run(&o, &out, &cycles, &mut |label, f| run_with_bar(label, f)),
+                "chapter4" => cycles
+                    .iter()
+                    .try_for_each(|c| study::load_cycle(&o.fmu_dir, c).map(drop).map_err(|e| format!("--cycles: {e}")))
+                    .and_then(|()| hev_master::chapter4::run(&o, &out, &cycles, &mut |label, f| run_with_bar(label, f))),
                 other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
             }
         }

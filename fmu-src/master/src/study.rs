@@ -26,6 +26,8 @@ pub struct SimOptions {
     /// A stranded car ([`crate::trace::StrandWatch`]) does not end the run with an error: the
     /// run goes on to the end and the summary carries the warning.
     pub allow_trace_miss: bool,
+    /// The most communication steps the run may take ([`crate::check::MAX_STEPS`] by default).
+    pub max_steps: u64,
 }
 
 /// Recorded results, in memory.
@@ -360,8 +362,12 @@ pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
 /// plots are written; with [`SimOptions::allow_trace_miss`] the run goes on and the summary
 /// carries the warning.
 pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String> {
+    let plan = plan(cfg, opts)?;
+    for w in &plan.warnings {
+        eprintln!("hev: warning: {w}");
+    }
+    let Plan { cycle, stop, every, .. } = plan;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let cycle = load_cycle(&opts.fmu_dir, &cfg.cycle)?;
     let system = cfg.system();
     let paths: Vec<PathBuf> = system
         .components
@@ -374,9 +380,6 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         }
     }
     let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
-    let end = opts.stop_time.map_or(cycle.end_time(), |t| t.min(cycle.end_time()));
-    let stop = (end / opts.step).floor() * opts.step;
-    let every = (opts.output_interval / opts.step).round().max(1.0) as u64;
     // The vehicle's variables, and every energy output the Driveline has (for the audit).
     let mut record = cfg.record();
     let driveline = system.components.iter().position(|c| c.name == DRIVELINE).and_then(|i| loaded.fmu(i));
@@ -433,6 +436,64 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         ));
     }
     Ok((summary, results))
+}
+
+/// What [`plan`] found a run to be.
+pub struct Plan {
+    pub cycle: DriveCycle,
+    /// The run's end [s] (a whole number of steps) and its number of steps.
+    pub stop: f64,
+    pub steps: u64,
+    /// A row every so many steps.
+    pub every: u64,
+    /// What the user should know (the step coarser than the cycle or the controller's sample).
+    pub warnings: Vec<String>,
+}
+
+/// Checks everything `cfg` and `opts` give before any work ([`crate::check`]): the strategy
+/// against the vehicle, every `--set` against the vehicle's FMUs, the step, the stop time and
+/// the output interval, the number of steps; reads the cycle.
+pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
+    use crate::check;
+    check::strategy_fits(cfg.topology, &cfg.strategy)?;
+    let step = check::positive("--step", opts.step)?;
+    if let Some(s) = opts.stop_time {
+        check::positive("--stop", s)?;
+    }
+    let every = check::output_every(opts.output_interval, step)?;
+    let cycle = load_cycle(&opts.fmu_dir, &cfg.cycle)?;
+    let mut mds = std::collections::HashMap::new();
+    for c in cfg.system().components {
+        if !mds.contains_key(&c.source) {
+            let path = opts.fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default());
+            mds.insert(c.source.clone(), check::model_description_of(&path)?);
+        }
+    }
+    check::overrides(cfg, &mds)?;
+    let (end, what) = match opts.stop_time {
+        Some(s) if s < cycle.end_time() => (s, format!("--stop {s} s")),
+        _ => (cycle.end_time(), format!("the cycle's {} s", cycle.end_time())),
+    };
+    let steps = check::whole_steps(&what, end, step, "--step", opts.max_steps)?;
+    let mut warnings = Vec::new();
+    if step > cycle.resolution() {
+        warnings.push(format!("--step {step} s is coarser than the cycle's resolution of {} s: the demand is sampled, not followed", cycle.resolution()));
+    }
+    let policy = hev_physics::controller::Strategy::from_name(&cfg.strategy).is_ok_and(|s| s.uses_policy());
+    let split_period = cfg
+        .overrides
+        .iter()
+        .find(|(c, n, _)| c == "controller" && n == "split_period")
+        .and_then(|(_, _, v)| match v {
+            cosim::ssp::Value::Real(x) => Some(*x),
+            cosim::ssp::Value::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        })
+        .unwrap_or(1.0);
+    if policy && step > split_period {
+        warnings.push(format!("--step {step} s is coarser than the Controller's split_period of {split_period} s: the {} policy is evaluated once per step", cfg.strategy));
+    }
+    Ok(Plan { cycle, stop: steps as f64 * step, steps, every, warnings })
 }
 
 /// The component whose energy outputs the audit reads.

@@ -439,10 +439,16 @@ impl VehicleConfig {
 pub fn parse_override(s: &str) -> Result<(String, String, Value), String> {
     let (lhs, value) = s.split_once('=').ok_or_else(|| format!("'{s}': expected component.parameter=value"))?;
     let (component, name) = lhs.split_once('.').ok_or_else(|| format!("'{s}': expected component.parameter=value"))?;
+    if component.is_empty() || name.is_empty() {
+        return Err(format!("'{s}': expected component.parameter=value"));
+    }
     let v = if let Ok(i) = value.parse::<i32>() {
         // an Integer parameter accepts it; a Real one too (the master converts by type)
         Value::Integer(i)
     } else if let Ok(x) = value.parse::<f64>() {
+        if !x.is_finite() {
+            return Err(format!("'{s}': the value {value} is not a finite number"));
+        }
         Value::Real(x)
     } else if value == "true" || value == "false" {
         Value::Boolean(value == "true")
@@ -538,5 +544,9 @@ mod tests {
         assert_eq!(parse_override("controller.shaft_damping=true").unwrap().2, Value::Boolean(true));
         assert_eq!(parse_override("controller.cycle=US06").unwrap().2, Value::String("US06".into()));
         assert!(parse_override("nonsense").is_err());
+        assert_eq!(parse_override("controller.v_em_limit=nan").unwrap_err(), "'controller.v_em_limit=nan': the value nan is not a finite number");
+        assert!(parse_override("controller.v_em_limit=1e999").is_err() && parse_override("controller.x=-inf").is_err());
+        // only true and false are Booleans: TRUE is text (refused for a Boolean parameter)
+        assert_eq!(parse_override("controller.shaft_damping=TRUE").unwrap().2, Value::String("TRUE".into()));
     }
 }

@@ -1,0 +1,209 @@
+//! Everything a run is given, checked before any work (issue 11): the numbers (finite,
+//! positive, a whole number of steps, a bounded count of them), the `--set` overrides against
+//! the vehicle's components and their FMUs' model descriptions, the strategy against the
+//! vehicle, and one source for the cycle. Each error says what is wrong and where.
+
+use crate::vehicle::{Topology, VehicleConfig};
+use cosim::ssp::Value;
+use hev_model_description::{Causality, ModelDescription, VarType};
+use std::collections::HashMap;
+use std::io::Read as _;
+use std::path::Path;
+
+/// The most communication steps a run takes unless told otherwise (`--max-steps`): NEDC at
+/// 1 ms is 1.18 million; 50 million is about an hour of the parallel car at 1 ms steps.
+pub const MAX_STEPS: u64 = 50_000_000;
+
+/// `x` (given as `what`, e.g. "--step") is a finite number above zero.
+pub fn positive(what: &str, x: f64) -> Result<f64, String> {
+    if x.is_finite() && x > 0.0 { Ok(x) } else { Err(format!("{what} {x}: expected a finite number above 0")) }
+}
+
+/// The number of `step`s in `span` [s]: a whole number (to 1e-9 of a step) of at most
+/// `max_steps`. `what` names the span in errors ("the cycle's 10 s").
+pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps: u64) -> Result<u64, String> {
+    let n = span / step;
+    let whole = n.round();
+    if (n - whole).abs() > 1e-9 * n.max(1.0) || whole < 1.0 {
+        let below = (n.floor() * step * 1e9).round() / 1e9;
+        return Err(format!(
+            "{what} is not a whole number of {step_flag} {step} s steps ({n:.4} steps): choose a step that divides it, or --stop {below}"
+        ));
+    }
+    if whole > max_steps as f64 {
+        return Err(format!(
+            "{what} at {step_flag} {step} s is {whole:.0} steps, more than the limit of {max_steps} (--max-steps N raises it)"
+        ));
+    }
+    Ok(whole as u64)
+}
+
+/// Every `output_every` steps a row: the output interval is a whole number of steps.
+pub fn output_every(interval: f64, step: f64) -> Result<u64, String> {
+    positive("--output-interval", interval)?;
+    let n = interval / step;
+    let whole = n.round();
+    if whole < 1.0 || (n - whole).abs() > 1e-9 * n.max(1.0) {
+        return Err(format!("--output-interval {interval} s is not a whole number of --step {step} s steps ({n:.4})"));
+    }
+    Ok(whole as u64)
+}
+
+/// The closest of `known` to `name` (case-insensitive edit distance), for "did you mean".
+pub fn did_you_mean<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = name.to_lowercase();
+    known
+        .into_iter()
+        .map(|k| (distance(&lower, &k.to_lowercase()), k))
+        .filter(|(d, k)| *d <= 2.max(k.len() / 3))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k)
+}
+
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// The strategy fits the vehicle: the parallel car's strategies, `series`, `conventional`.
+pub fn strategy_fits(t: Topology, strategy: &str) -> Result<(), String> {
+    let s = hev_physics::controller::Strategy::from_name(strategy)?;
+    let fits = match t {
+        Topology::Parallel => s.is_parallel(),
+        Topology::Series => s == hev_physics::controller::Strategy::Series,
+        Topology::Conventional => s == hev_physics::controller::Strategy::Conventional,
+    };
+    if fits {
+        return Ok(());
+    }
+    let theirs = match t {
+        Topology::Parallel => "excluding, mixed, ecms, mpc or replay",
+        Topology::Series => "series",
+        Topology::Conventional => "conventional",
+    };
+    Err(format!("--strategy {strategy} does not fit the {} vehicle (it takes {theirs})", t.name()))
+}
+
+/// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).
+pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
+    let shown = fmu.display();
+    let file = std::fs::File::open(fmu).map_err(|e| format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{shown}: not a valid FMU (zip) archive: {e}"))?;
+    let mut xml = Vec::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|e| format!("{shown}: no modelDescription.xml: {e}"))?
+        .take(cosim::MAX_MODEL_DESCRIPTION_BYTES)
+        .read_to_end(&mut xml)
+        .map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
+    let xml = String::from_utf8(xml).map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
+    ModelDescription::parse(&xml, &format!("{shown}/modelDescription.xml")).map_err(|e| e.to_string())
+}
+
+/// The `--set` overrides of `cfg`: each names a component of the vehicle exactly and a
+/// parameter of its FMU (`mds`: by the component's source), with a value of the parameter's
+/// type; the overrides that would contradict the command line (the cycle, the strategy, the
+/// Driveline's topology) are refused with the option to use instead.
+pub fn overrides(cfg: &VehicleConfig, mds: &HashMap<String, ModelDescription>) -> Result<(), String> {
+    let system = cfg.system();
+    let names: Vec<&str> = system.components.iter().map(|c| c.name.as_str()).collect();
+    for (component, name, value) in &cfg.overrides {
+        let set = format!("--set {component}.{name}");
+        let Some(c) = system.component(component) else {
+            let hint = did_you_mean(component, names.iter().copied()).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default();
+            return Err(format!("{set}: the {} vehicle has no component '{component}'{hint}; its components are {}", cfg.topology.name(), names.join(", ")));
+        };
+        match (component.as_str(), name.as_str()) {
+            ("controller", "cycle") => return Err(format!("{set}: the cycle is --cycle's (the Controller's and the summary's one source)")),
+            ("controller", "strategy") => return Err(format!("{set}: the strategy is --strategy's")),
+            ("driveline", "topology") => return Err(format!("{set}: the Driveline's topology is --vehicle's")),
+            _ => {}
+        }
+        let md = mds.get(&c.source).ok_or_else(|| format!("{set}: no model description for {}", c.source))?;
+        let params: Vec<&str> = md.variables().iter().filter(|v| v.causality == Causality::Parameter).map(|v| v.name.as_str()).collect();
+        let Some(v) = md.variable(name).filter(|v| v.causality == Causality::Parameter) else {
+            let hint = did_you_mean(name, params.iter().copied()).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default();
+            return Err(format!("{set}: '{component}' ({}) has no parameter '{name}'{hint}", c.source));
+        };
+        let ty = v.var_type();
+        let fits = matches!(
+            (ty, value),
+            (Some(VarType::Real), Value::Real(_) | Value::Integer(_))
+                | (Some(VarType::Integer | VarType::Enumeration), Value::Integer(_))
+                | (Some(VarType::Boolean), Value::Boolean(_))
+                | (Some(VarType::String), Value::String(_))
+        );
+        if !fits {
+            let want = ty.map_or("?", |t| t.name());
+            return Err(format!("{set}: the parameter is a {want}, the value {} is not (a Boolean takes true or false)", shown(value)));
+        }
+        let x = match value {
+            Value::Real(x) => Some(*x),
+            Value::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        };
+        if let Some(x) = x {
+            let (lo, hi) = v.range();
+            if lo.is_some_and(|lo| x < lo) || hi.is_some_and(|hi| x > hi) {
+                return Err(format!("{set}={x}: outside the parameter's range [{}, {}]", lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY)));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn shown(v: &Value) -> String {
+    match v {
+        Value::Real(x) => x.to_string(),
+        Value::Integer(i) => i.to_string(),
+        Value::Boolean(b) => b.to_string(),
+        Value::String(s) => format!("'{s}'"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_and_steps() {
+        assert_eq!(positive("--step", f64::NAN).unwrap_err(), "--step NaN: expected a finite number above 0");
+        assert!(positive("--dt", 0.0).is_err() && positive("--dt", -1.0).is_err() && positive("--dt", f64::INFINITY).is_err());
+        assert_eq!(whole_steps("the cycle's 1180 s", 1180.0, 1e-3, "--step", MAX_STEPS), Ok(1_180_000));
+        assert_eq!(
+            whole_steps("the cycle's 10 s", 10.0, 0.3, "--step", MAX_STEPS).unwrap_err(),
+            "the cycle's 10 s is not a whole number of --step 0.3 s steps (33.3333 steps): choose a step that divides it, or --stop 9.9"
+        );
+        assert!(whole_steps("1e12 s", 1e12, 1e-3, "--step", MAX_STEPS).unwrap_err().contains("more than the limit of 50000000 (--max-steps N raises it)"));
+        assert!(whole_steps("1 s", 1.0, 1e-12, "--step", MAX_STEPS).unwrap_err().contains("more than the limit"));
+        assert_eq!(output_every(0.1, 1e-3), Ok(100));
+        for bad in [0.0, -1.0, f64::NAN] {
+            assert!(output_every(bad, 1e-3).unwrap_err().starts_with("--output-interval"), "{bad}");
+        }
+        assert!(output_every(0.15, 0.1).unwrap_err().contains("not a whole number"));
+    }
+
+    #[test]
+    fn suggestions() {
+        assert_eq!(did_you_mean("Controller", ["controller", "engine"]), Some("controller"));
+        assert_eq!(did_you_mean("v_em_limt", ["v_em_limit", "K_p"]), Some("v_em_limit"));
+        assert_eq!(did_you_mean("zzz", ["controller", "engine"]), None);
+    }
+
+    #[test]
+    fn strategies_fit_their_vehicles() {
+        assert!(strategy_fits(Topology::Parallel, "mpc").is_ok());
+        assert_eq!(strategy_fits(Topology::Parallel, "conventional").unwrap_err(), "--strategy conventional does not fit the parallel vehicle (it takes excluding, mixed, ecms, mpc or replay)");
+        assert!(strategy_fits(Topology::Conventional, "excluding").is_err());
+        assert!(strategy_fits(Topology::Series, "teleport").unwrap_err().contains("unknown"));
+    }
+}
