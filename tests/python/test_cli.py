@@ -234,3 +234,77 @@ def test_chapter4_refuses_an_unknown_cycle_before_any_work(tmp_path):
     assert r.returncode == 1
     assert r.stderr.startswith("hev: error: --cycles: unknown cycle 'FOO'"), r.stderr
     assert not (tmp_path / "out").exists()
+
+
+# Issue 11: outputs never lost. A signal stops the run at the next row: complete rows in
+# results.csv, the summary says "interrupted", no plots, no unpacked FMU left, exit 128 + signal.
+def start(out, tmp, *extra):
+    import subprocess
+    tmp.mkdir(exist_ok=True)
+    env = dict(os.environ, TMPDIR=str(tmp))
+    return subprocess.Popen([str(HEV), "simulate", "--cycle", "NEDC", "--out", str(out), "--fmu-dir", str(FMU_DIR), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def wait_for_rows(path, n, proc, timeout=60):
+    import time
+    end = time.time() + timeout
+    while time.time() < end:
+        if path.exists() and path.read_bytes().count(b"\n") > n:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError(f"no progress in {path}")
+
+
+@pytest.mark.parametrize("sig,code,name", [(2, 130, "SIGINT"), (15, 143, "SIGTERM")])
+def test_a_signal_stops_the_run_and_keeps_complete_rows(tmp_path, sig, code, name):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    # an earlier run's plots, which would not describe these results
+    out.mkdir()
+    (out / "traces.png").write_bytes(b"old")
+    p = start(out, tmp)
+    wait_for_rows(out / "results.csv.partial", 20, p)
+    p.send_signal(sig)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == code, stderr
+    header, body = results(out / "results.csv")
+    t_end = float(body[-1][0])
+    assert 2.0 <= t_end < 1180.0
+    assert f"interrupted by {name} at t = {round(t_end, 9):g} s" in stderr, stderr
+    text = (out / "summary.txt").read_text()
+    assert f"WARNING: interrupted at t = {round(t_end, 9):g} s by {name}, of 1180 s planned" in text, text
+    assert "followed the trace no" in text
+    s = summary_row(out / "summary.csv")
+    assert "interrupted" in s["trace_miss"].split(";") and float(s["end_time_s"]) == t_end
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.csv", "summary.txt"]
+    assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
+
+
+def test_a_second_run_into_one_out_is_refused(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    first = start(out, tmp, "--no-plots")
+    wait_for_rows(out / "results.csv.partial", 5, first)
+    r = run("simulate", "--cycle", "NEDC", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1
+    assert r.stderr.startswith(f"hev: error: another hev run is writing into {out} (it holds {out}/.hev.lock)"), r.stderr
+    first.send_signal(15)
+    first.communicate(timeout=60)
+    assert first.returncode == 143
+    results(out / "results.csv")  # the first run's rows, complete
+    # the lock is free again
+    r = run("simulate", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+
+
+def test_a_run_failing_at_initialization_keeps_the_earlier_results(tmp_path):
+    out = tmp_path / "out"
+    r = run("simulate", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    before = {n: (out / n).read_bytes() for n in ("results.csv", "summary.txt", "summary.csv")}
+    # a split schedule that does not exist: the Controller refuses it at initialization
+    r = run("simulate", "--strategy", "replay", "--set", f"controller.split_schedule={tmp_path}/none.csv", "--stop", 1,
+            "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1 and "none.csv" in r.stderr, r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert not (out / "results.csv.partial").exists()

@@ -7,6 +7,7 @@
 pub mod chapter4;
 pub mod check;
 pub mod monolithic;
+pub mod outdir;
 pub mod plot;
 pub mod reproduce;
 pub mod study;

@@ -210,11 +210,22 @@ fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
+        && let Err(e) = hev_master::outdir::install_signal_handlers()
+    {
+        eprintln!("hev: error: {e}");
+        return ExitCode::FAILURE;
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("hev: error: {e}");
-            ExitCode::FAILURE
+            // 128 + the signal, as a shell reports a process the signal ended
+            match hev_master::outdir::interrupted() {
+                Some(s) => ExitCode::from(u8::try_from(128 + s).unwrap_or(1)),
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }
@@ -286,12 +297,40 @@ fn run(cli: Cli) -> Result<(), String> {
                     }
                 }
             }
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let _lock = hev_master::outdir::lock(&out)?;
             let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
-            let file = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
-            let mut rec = CsvRecorder::new(file);
-            let stats = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p)).map_err(|e| e.to_string())?;
+            let (partial, file) = hev_master::outdir::Partial::create(csv.clone())?;
+            let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
+            let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
+            if let Some(e) = rec.write_error.take() {
+                partial.discard();
+                return Err(format!("writing {}.partial failed: {e}; nothing of this run is kept ({} is as before the run)", csv.display(), csv.display()));
+            }
+            let stats = match result {
+                Ok(s) => s,
+                Err(e) => {
+                    return Err(match rec.last_row {
+                        Some(t) => {
+                            partial.keep()?;
+                            format!("{e} (the results up to t = {} s are in {})", hev_master::outdir::secs(t), csv.display())
+                        }
+                        None => {
+                            partial.discard();
+                            e.to_string()
+                        }
+                    });
+                }
+            };
+            partial.keep()?;
+            if let Some(s) = hev_master::outdir::interrupted() {
+                return Err(format!(
+                    "interrupted by {} at t = {} s: {} has the complete rows up to there",
+                    hev_master::outdir::signal_name(s),
+                    hev_master::outdir::secs(stats.end_time),
+                    csv.display()
+                ));
+            }
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }

@@ -56,7 +56,7 @@ impl Results {
 
 /// Writes CSV, keeps the rows and watches them for stranding.
 struct Tee<W: std::io::Write> {
-    csv: CsvRecorder<W>,
+    csv: crate::outdir::Guarded<CsvRecorder<W>>,
     results: Results,
     watch: StrandWatch,
     /// The columns of the vehicle's and the demanded speed.
@@ -78,15 +78,16 @@ impl<W: std::io::Write> Recorder for Tee<W> {
         {
             self.watch.observe(time, v, d);
         }
+        self.csv.row(time, values)?;
         self.results.time.push(time);
         self.results.rows.push(values.to_vec());
-        self.csv.row(time, values)
+        Ok(())
     }
     fn finish(&mut self) -> std::io::Result<()> {
         self.csv.finish()
     }
     fn stop_requested(&self) -> bool {
-        self.stop_on_strand && self.watch.first.is_some()
+        self.csv.stop_requested() || (self.stop_on_strand && self.watch.first.is_some())
     }
 }
 
@@ -131,6 +132,8 @@ pub struct Summary {
     pub stranded_s: f64,
     /// The communication step of the run [s].
     pub step_s: f64,
+    /// The signal that stopped the run at [`Summary::end_time_s`], if one did.
+    pub interrupted: Option<String>,
 }
 
 /// The largest communication step the vehicles are validated at [s] (issue 9): their
@@ -162,6 +165,9 @@ impl Summary {
     /// `energy_audit` (the audit exceeded or not available).
     pub fn trace_misses(&self) -> Vec<&'static str> {
         let mut m = Vec::new();
+        if self.interrupted.is_some() {
+            m.push("interrupted");
+        }
         if self.stranding.is_some() {
             m.push("stranded");
         }
@@ -180,7 +186,7 @@ impl Summary {
     /// The car drove the cycle: it never stranded, and its speed and distance are within
     /// FASTSim's tolerances.
     pub fn followed_trace(&self) -> bool {
-        self.stranding.is_none() && !self.speed_missed() && !self.distance_missed()
+        self.interrupted.is_none() && self.stranding.is_none() && !self.speed_missed() && !self.distance_missed()
     }
 
     /// For a table's "followed the trace" column: `yes`, or `no (` the missed tolerances `)`.
@@ -195,6 +201,13 @@ impl Summary {
     /// One plain `WARNING:` line per exceeded tolerance.
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
+        if let Some(sig) = &self.interrupted {
+            w.push(format!(
+                "WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there",
+                crate::outdir::secs(self.end_time_s),
+                crate::outdir::secs(self.planned_end_s)
+            ));
+        }
         if self.step_s > VALIDATED_STEP {
             w.push(format!(
                 "WARNING: the communication step {} s is above the {} s the vehicles are validated at: their controllers and the clutch's lock-up are not resolved, every figure may be off by tens of per cent (hev reproduce convergence)",
@@ -367,7 +380,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         eprintln!("hev: warning: {w}");
     }
     let Plan { cycle, stop, every, .. } = plan;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let _lock = crate::outdir::lock(out)?;
     let system = cfg.system();
     let paths: Vec<PathBuf> = system
         .components
@@ -401,27 +414,55 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     }
     let options = Options { start: 0.0, stop, step: opts.step, ordering: opts.ordering, output_every: every, record, extrapolate: opts.extrapolate };
     let csv_path = out.join("results.csv");
-    let file = std::fs::File::create(&csv_path).map_err(|e| format!("{}: {e}", csv_path.display()))?;
-    let mut tee = Tee { csv: CsvRecorder::new(file), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !opts.allow_trace_miss };
-    if let Err(e) = master::run(&system, &loaded, &options, &mut tee, progress) {
+    let (partial, file) = crate::outdir::Partial::create(csv_path.clone())?;
+    let mut tee = Tee {
+        csv: crate::outdir::Guarded::new(CsvRecorder::new(file)),
+        results: Results::default(),
+        watch: StrandWatch::default(),
+        speeds: None,
+        stop_on_strand: !opts.allow_trace_miss,
+    };
+    let run = master::run(&system, &loaded, &options, &mut tee, progress);
+    if let Some(e) = tee.csv.write_error.take() {
+        // The file may end anywhere: none of it is kept, the earlier run's files stay as they were.
+        partial.discard();
+        return Err(format!("writing {} failed: {e}; nothing of this run is kept ({} and the summary are as before the run)", partial_name(&csv_path), csv_path.display()));
+    }
+    if let Err(e) = run {
         return Err(match tee.results.time.last() {
-            Some(t) => format!("{e} (the results up to t = {t} s are in {})", csv_path.display()),
+            Some(t) => {
+                partial.keep()?;
+                crate::outdir::remove_stale(out, &STALE);
+                format!("{e} (the results up to t = {} s are in {}; no summary)", crate::outdir::secs(*t), csv_path.display())
+            }
             None => {
-                let _ = std::fs::remove_file(&csv_path);
+                partial.discard();
                 e.to_string()
             }
         });
     }
+    partial.keep()?;
     if tee.speeds.is_none() {
         return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));
     }
     let (results, watch) = (tee.results, tee.watch);
     let mut summary = summarize(cfg, &cycle, &results, &watch, stop, &energy)?;
     summary.step_s = opts.step;
+    summary.interrupted = crate::outdir::interrupted().map(crate::outdir::signal_name);
     write_atomic(&out.join("summary.txt"), &summary.text())?;
     write_atomic(&out.join("summary.csv"), &format!("{}\n{}\n", Summary::csv_header(), summary.csv_row()))?;
-    if opts.plots {
+    if opts.plots && summary.interrupted.is_none() {
         plots(cfg, &results, out)?;
+    } else {
+        crate::outdir::remove_stale(out, &PLOTS);
+    }
+    if let Some(sig) = &summary.interrupted {
+        return Err(format!(
+            "interrupted by {sig} at t = {} s: {} has the complete rows up to there, {} says so",
+            crate::outdir::secs(summary.end_time_s),
+            csv_path.display(),
+            out.join("summary.txt").display()
+        ));
     }
     if let (Some(s), false) = (summary.stranding, opts.allow_trace_miss) {
         return Err(format!(
@@ -496,6 +537,15 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
     Ok(Plan { cycle, stop: steps as f64 * step, steps, every, warnings })
 }
 
+/// The plots a run writes, and every file besides results.csv (removed when a run leaves
+/// results without them, so that none describes other results).
+const PLOTS: [&str; 2] = ["traces.png", "operating_points.png"];
+const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
+
+fn partial_name(p: &Path) -> String {
+    format!("{}.partial", p.display())
+}
+
 /// The component whose energy outputs the audit reads.
 const DRIVELINE: &str = "driveline";
 
@@ -564,6 +614,7 @@ fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &Stran
         stranding: watch.first,
         stranded_s: watch.stranded_s(),
         step_s: f64::NAN,
+        interrupted: None,
     })
 }
 
@@ -645,6 +696,7 @@ mod tests {
             stranding: None,
             stranded_s: 0.0,
             step_s: 1e-3,
+            interrupted: None,
         }
     }
 

@@ -1,0 +1,177 @@
+//! A run's output folder (issue 11): one run at a time (an exclusive lock), `results.csv`
+//! written to a temporary file and renamed only when it holds complete rows, and SIGINT/SIGTERM
+//! turned into a stop at the next recorded row (a second signal ends the process at once).
+
+use cosim::master::Recorder;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// The signal that asked the run to stop (0: none).
+static SIGNAL: AtomicUsize = AtomicUsize::new(0);
+static SEEN: AtomicBool = AtomicBool::new(false);
+
+/// SIGINT and SIGTERM stop the run at the next recorded row ([`interrupted`]); a second one
+/// takes the default action (the process ends).
+pub fn install_signal_handlers() -> Result<(), String> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    for s in [SIGINT, SIGTERM] {
+        let e = |e: std::io::Error| format!("cannot install the handler of signal {s}: {e}");
+        signal_hook::flag::register_conditional_default(s, &SEEN).map_err(e)?;
+        signal_hook::flag::register(s, &SEEN).map_err(e)?;
+        signal_hook::flag::register_usize(s, &SIGNAL, s as usize).map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The signal received, if any (2 SIGINT, 15 SIGTERM).
+pub fn interrupted() -> Option<i32> {
+    match SIGNAL.load(Ordering::SeqCst) {
+        0 => None,
+        s => i32::try_from(s).ok(),
+    }
+}
+
+/// A time for a message: rounded to the nanosecond (9.2, not 9.200000000000001).
+pub fn secs(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
+}
+
+/// The name of a signal number.
+pub fn signal_name(s: i32) -> String {
+    match s {
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        s => format!("signal {s}"),
+    }
+}
+
+/// The exclusive lock on an output folder, held while the value lives.
+pub struct OutLock {
+    _file: File,
+}
+
+/// Creates `out` and takes its lock (`out/.hev.lock`, `flock`): a second run into the same
+/// folder is refused while the first one holds it.
+pub fn lock(out: &Path) -> Result<OutLock, String> {
+    use std::os::fd::AsRawFd as _;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let path = out.join(".hev.lock");
+    let file = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    // SAFETY: flock on a file descriptor this function owns.
+    let r = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+    if r != 0 {
+        let e = std::io::Error::last_os_error();
+        return Err(if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+            format!("another hev run is writing into {} (it holds {}): wait for it to end, or choose another --out", out.display(), path.display())
+        } else {
+            format!("cannot lock {}: {e}", path.display())
+        });
+    }
+    Ok(OutLock { _file: file })
+}
+
+/// `results.csv` being written: `results.csv.partial` until [`Partial::keep`] renames it.
+pub struct Partial {
+    pub tmp: PathBuf,
+    pub dest: PathBuf,
+}
+
+impl Partial {
+    pub fn create(dest: PathBuf) -> Result<(Partial, File), String> {
+        let mut tmp = dest.clone().into_os_string();
+        tmp.push(".partial");
+        let tmp = PathBuf::from(tmp);
+        let file = File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        Ok((Partial { tmp, dest }, file))
+    }
+    /// The file is complete (up to where the run ended): it becomes `dest`.
+    pub fn keep(self) -> Result<(), String> {
+        std::fs::rename(&self.tmp, &self.dest).map_err(|e| format!("{}: {e}", self.dest.display()))
+    }
+    /// Nothing of it is kept (`dest`, if any, is unchanged).
+    pub fn discard(self) {
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
+/// Removes the files of an earlier run that this one does not replace (they would sit beside
+/// results they do not describe).
+pub fn remove_stale(out: &Path, names: &[&str]) {
+    for n in names {
+        let _ = std::fs::remove_file(out.join(n));
+    }
+}
+
+/// A recorder that stops at the next row after a signal, and remembers a write failure.
+pub struct Guarded<R: Recorder> {
+    pub inner: R,
+    pub write_error: Option<String>,
+    /// The time of the last row written in full.
+    pub last_row: Option<f64>,
+}
+
+impl<R: Recorder> Guarded<R> {
+    pub fn new(inner: R) -> Self {
+        Guarded { inner, write_error: None, last_row: None }
+    }
+    fn note<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r
+            && self.write_error.is_none()
+        {
+            self.write_error = Some(e.to_string());
+        }
+        r
+    }
+}
+
+impl<R: Recorder> Recorder for Guarded<R> {
+    fn header(&mut self, names: &[String]) -> std::io::Result<()> {
+        let r = self.inner.header(names);
+        self.note(r)
+    }
+    fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        let r = self.inner.row(time, values);
+        self.note(r)?;
+        self.last_row = Some(time);
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        let r = self.inner.finish();
+        self.note(r)
+    }
+    fn stop_requested(&self) -> bool {
+        interrupted().is_some() || self.inner.stop_requested()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_lock_on_one_folder_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = lock(dir.path()).unwrap();
+        let e = lock(dir.path()).err().unwrap();
+        assert!(e.starts_with(&format!("another hev run is writing into {}", dir.path().display())), "{e}");
+        drop(first);
+        assert!(lock(dir.path()).is_ok());
+    }
+
+    #[test]
+    fn a_partial_file_is_kept_or_discarded() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("results.csv");
+        std::fs::write(&dest, "old").unwrap();
+        let (p, _) = Partial::create(dest.clone()).unwrap();
+        assert!(dir.path().join("results.csv.partial").exists());
+        p.discard();
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "old");
+        let (p, f) = Partial::create(dest.clone()).unwrap();
+        std::io::Write::write_all(&mut &f, b"new").unwrap();
+        p.keep().unwrap();
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new");
+        assert!(!dir.path().join("results.csv.partial").exists());
+    }
+}
