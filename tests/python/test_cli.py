@@ -308,3 +308,118 @@ def test_a_run_failing_at_initialization_keeps_the_earlier_results(tmp_path):
     assert r.returncode == 1 and "none.csv" in r.stderr, r.stderr
     assert {n: (out / n).read_bytes() for n in before} == before
     assert not (out / "results.csv.partial").exists()
+
+
+# Issue 11: archives trusted no further than they should be (hev run).
+def ssd(components, connections="", params=""):
+    comps = "".join(
+        f'<ssd:Component name="{n}" type="application/x-fmu-sharedlibrary" source="{s}">{params if i == 0 else ""}</ssd:Component>'
+        for i, (n, s) in enumerate(components))
+    return ('<?xml version="1.0" encoding="UTF-8"?>'
+            '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+            'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="t">'
+            f'<ssd:System name="t"><ssd:Elements>{comps}</ssd:Elements>'
+            f'<ssd:Connections>{connections}</ssd:Connections></ssd:System>'
+            '<ssd:DefaultExperiment startTime="0.0" stopTime="1.0"/></ssd:SystemStructureDescription>')
+
+
+def write_ssp(path, text, fmus=(("resources/Battery.fmu", None),)):
+    import zipfile
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", text)
+        for name, data in fmus:
+            z.writestr(name, data if data is not None else (FMU_DIR / "Battery.fmu").read_bytes(), zipfile.ZIP_STORED)
+    return path
+
+
+def param(name, kind, value):
+    return ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p">'
+            f'<ssv:Parameters><ssv:Parameter name="{name}"><ssv:{kind} value="{value}"/></ssv:Parameter></ssv:Parameters>'
+            '</ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>')
+
+
+BATTERY = ("battery", "resources/Battery.fmu")
+TWICE = ('<ssd:Connection startElement="a" startConnector="i_actual" endElement="b" endConnector="i_batt"/>'
+         '<ssd:Connection startElement="b" startConnector="i_actual" endElement="b" endConnector="i_batt"/>')
+BAD_SSPS = [
+    ("duplicate", ssd([BATTERY, BATTERY]), "SystemStructure.ssd: two components are named 'battery' (names must be unique)"),
+    ("twice", ssd([("a", BATTERY[1]), ("b", BATTERY[1])], TWICE),
+     "SystemStructure.ssd: the input b.i_batt is connected twice (from a.i_actual and from b.i_actual); an input takes one source"),
+    ("maybe", ssd([BATTERY], params=param("flag", "Boolean", "maybe")),
+     "SystemStructure.ssd: parameter 'flag' of 'battery': bad value 'maybe'"),
+    ("TRUE", ssd([BATTERY], params=param("flag", "Boolean", "TRUE")), "bad value 'TRUE'"),
+    ("comma", ssd([("bat,1", BATTERY[1])]), "the component name \"bat,1\" cannot be a results.csv column"),
+]
+
+
+@pytest.mark.parametrize("name,text,error", BAD_SSPS, ids=[b[0] for b in BAD_SSPS])
+def test_a_bad_system_is_refused(tmp_path, name, text, error):
+    path = write_ssp(tmp_path / "s.ssp", text)
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_dotted_component_name_is_recorded(tmp_path):
+    path = write_ssp(tmp_path / "s.ssp", ssd([("pack.1", BATTERY[1])]))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    header, body = results(tmp_path / "out" / "results.csv")
+    assert "pack.1.SOC" in header and float(body[-1][0]) == 1.0
+
+
+def test_a_truncated_ssp_is_reported_as_truncated(tmp_path):
+    import struct
+    whole = write_ssp(tmp_path / "whole.ssp", ssd([BATTERY])).read_bytes()
+    cut = tmp_path / "cut.ssp"
+    # cut just before the archive's own central directory: the FMU stored last is whole, and
+    # a reader that searches for any directory finds the FMU's
+    eocd = whole.rindex(b"PK\x05\x06")
+    cd_offset = struct.unpack("<I", whole[eocd + 16:eocd + 20])[0]
+    cut.write_bytes(whole[:cd_offset])
+    r = run("run", cut, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "cut.ssp: the .ssp archive is truncated or damaged: its own directory is missing" in r.stderr, r.stderr
+    cut.write_bytes(whole[: len(whole) // 2])
+    r = run("run", cut, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "cut.ssp: not a valid .ssp (zip) archive, or a truncated one" in r.stderr, r.stderr
+
+
+def test_a_model_identifier_outside_the_fmu_is_refused(tmp_path):
+    import io
+    import zipfile
+    buf = io.BytesIO()
+    with zipfile.ZipFile(FMU_DIR / "Battery.fmu") as src, zipfile.ZipFile(buf, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'modelIdentifier="Battery"', b'modelIdentifier="../../../../tmp/evil"')
+            dst.writestr(item, data)
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]), [("resources/Battery.fmu", buf.getvalue())])
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "the modelIdentifier '../../../../tmp/evil' is not a plain file name" in r.stderr, r.stderr
+
+
+def test_a_zip_bomb_system_structure_is_refused(tmp_path):
+    # 20 MB of XML whitespace, about 20 kB compressed
+    text = ssd([BATTERY]).replace("<ssd:System ", " " * (20 << 20) + "<ssd:System ", 1)
+    path = write_ssp(tmp_path / "bomb.ssp", text)
+    assert path.stat().st_size < 2 << 20
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "SystemStructure.ssd is more than the limit of 16777216 bytes" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("args,error", [
+    (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
+    (["--step", "0.3"], "hev: error: --output-interval 0.1 s is not a whole number of --step 0.3 s steps"),
+    (["--step", "0.3", "--output-interval", "0.3"], "hev: error: the SSP's stopTime 1 s from 0 s is not a whole number of --step 0.3 s steps"),
+    (["--step", "1e-9"], "more than the limit of 50000000 (--max-steps N raises it)"),
+])
+def test_run_checks_its_numbers_first(tmp_path, args, error):
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]))
+    r = run("run", path, *args, "--out", tmp_path / "out")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()

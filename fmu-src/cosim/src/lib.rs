@@ -515,3 +515,51 @@ impl<'f> Slave<'f> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn extraction_is_bounded_per_entry_and_in_all() {
+        let mut budget = 10;
+        let mut out = Vec::new();
+        copy_bounded(&mut &b"12345"[..], "a", &mut out, &mut budget).unwrap();
+        assert_eq!((out.len(), budget), (5, 5));
+        let e = copy_bounded(&mut &b"123456"[..], "b", &mut out, &mut budget).unwrap_err();
+        assert_eq!(e, format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at 'b')"));
+        // an entry larger than MAX_ENTRY_BYTES, whatever its header says, without allocating it
+        let mut budget = MAX_ARCHIVE_BYTES;
+        let e = copy_bounded(&mut std::io::Read::take(std::io::repeat(0), MAX_ENTRY_BYTES + 10), "big", &mut std::io::sink(), &mut budget).unwrap_err();
+        assert_eq!(e, format!("'big' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file"));
+    }
+
+    #[test]
+    fn a_model_identifier_is_a_plain_file_name() {
+        assert!(plain_file_name("Battery"));
+        for bad in ["", ".", "..", "../x", "/tmp/evil", "a\\b", "~x", "a\0b"] {
+            assert!(!plain_file_name(bad), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn only_complete_regular_archives_are_opened() {
+        assert_eq!(open_archive(Path::new("/dev/zero"), "FMU").err().unwrap(), "cannot open: not a regular file");
+        let dir = tempfile::tempdir().unwrap();
+        // an archive stored inside another, whose own directory was cut off
+        let inner = {
+            let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+            z.start_file("x", zip::write::SimpleFileOptions::default()).unwrap();
+            std::io::Write::write_all(&mut z, b"data").unwrap();
+            z.finish().unwrap().into_inner()
+        };
+        let mut outer = vec![b'P', b'K', 3, 4];
+        outer.extend_from_slice(&[0; 60]);
+        outer.extend_from_slice(&inner);
+        let p = dir.path().join("cut.ssp");
+        std::fs::write(&p, &outer).unwrap();
+        let e = open_archive(&p, ".ssp").err().unwrap();
+        assert!(e.starts_with("the .ssp archive is truncated or damaged: its own directory is missing (64 bytes precede"), "{e}");
+    }
+}

@@ -479,7 +479,29 @@ impl<M: Model> Instance<M> {
         if s.phase == Phase::StartAndEnd || s.phase == Phase::StepInProgress {
             return error(format!("serialized FMU state is in phase {:?}, which cannot be restored", s.phase));
         }
+        if s.stop_time.is_some_and(|t| !t.is_finite() || t < s.start_time) || s.time < s.start_time {
+            return error(format!("serialized FMU state is invalid: time {} s outside its experiment (start {} s, stop {:?})", s.time, s.start_time, s.stop_time));
+        }
         s.model.validate_restored().or_else(|e| error(format!("serialized FMU state is invalid: {e}")))?;
+        // Whatever the model checks itself: every Real it reports is finite, every parameter
+        // within its declared range (as fmi2Set* would have required); once initialized (before,
+        // the outputs are not computed yet).
+        let computed = !matches!(s.phase, Phase::Instantiated | Phase::InitializationMode);
+        for v in M::INFO.variables.iter().filter(|_| computed) {
+            let x = match v.ty {
+                crate::VarType::Real => s.model.get_real(v.vr),
+                crate::VarType::Integer | crate::VarType::Enumeration => s.model.get_integer(v.vr).map(f64::from),
+                _ => None,
+            };
+            let Some(x) = x else { continue };
+            if !x.is_finite() {
+                return error(format!("serialized FMU state is invalid: {} = {x} is not finite", v.name));
+            }
+            let out_of_range = v.min.is_some_and(|lo| x < lo) || v.max.is_some_and(|hi| x > hi);
+            if v.causality == crate::Causality::Parameter && out_of_range {
+                return error(format!("serialized FMU state is invalid: parameter {} = {x} is outside [{:?}, {:?}]", v.name, v.min, v.max));
+            }
+        }
         Ok(s)
     }
 }

@@ -268,3 +268,34 @@ fn communication_point_and_step_checks() {
     }
     unsafe { x::free_instance::<Toy>(c) };
 }
+
+/// A state whose checksum was recomputed after tampering is still refused when its contents
+/// are not physical: a non-finite value, a parameter outside its range (issue 11).
+#[test]
+fn a_tampered_state_with_a_valid_checksum_is_refused() {
+    let a = new_instance();
+    init(a);
+    let mut s: Fmi2FMUstate = null_mut();
+    assert_eq!(unsafe { x::get_fmu_state::<Toy>(a, &mut s) }, Fmi2Status::OK);
+    let mut size = 0usize;
+    assert_eq!(unsafe { x::serialized_fmu_state_size::<Toy>(a, s, &mut size) }, Fmi2Status::OK);
+    let mut bytes = vec![0u8; size];
+    assert_eq!(unsafe { x::serialize_fmu_state::<Toy>(a, s, bytes.as_mut_ptr() as *mut Fmi2Byte, size) }, Fmi2Status::OK);
+    let restore = |bytes: &[u8]| {
+        let mut t: Fmi2FMUstate = null_mut();
+        unsafe { x::deserialize_fmu_state::<Toy>(a, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut t) }
+    };
+    assert_eq!(restore(&bytes), Fmi2Status::OK);
+    // the payload follows magic (8), GUID length (4), GUID, payload length (8), CRC (4)
+    let start = 8 + 4 + INFO.guid.len() + 8 + 4;
+    let k = get(a, K);
+    let at = bytes[start..].windows(8).position(|w| w == k.to_le_bytes()).unwrap() + start;
+    for bad in [f64::NAN, 11.0] {
+        let mut t = bytes.clone();
+        t[at..at + 8].copy_from_slice(&bad.to_le_bytes());
+        let crc = crc32fast::hash(&t[start..]);
+        t[start - 4..start].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(restore(&t), Fmi2Status::Error, "k = {bad}");
+    }
+    unsafe { x::free_instance::<Toy>(a) };
+}
