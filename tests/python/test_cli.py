@@ -423,3 +423,23 @@ def test_run_checks_its_numbers_first(tmp_path, args, error):
     r = run("run", path, *args, "--out", tmp_path / "out")
     assert r.returncode == 1 and error in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("args,error", [
+    (["--strategy", "replay", "--set", "controller.split_schedule=/dev/zero"],
+     "cannot read the split schedule /dev/zero: not a regular file"),
+    (["--set", "battery.ocv_table=/dev/urandom"], "cannot read the OCV table /dev/urandom: not a regular file"),
+])
+def test_devices_are_refused_by_the_fmus_with_a_message(tmp_path, args, error):
+    r = run("simulate", *args, "--stop", 1, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out" / "results.csv").exists()
+
+
+def test_a_fifo_cycle_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "cycle.csv"
+    os.mkfifo(fifo)
+    r = subprocess.run([str(HEV), "simulate", "--cycle", str(fifo), "--out", str(tmp_path / "out"), "--fmu-dir", str(FMU_DIR)],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 1
+    assert f"hev: error: cannot read the drive cycle {fifo}: not a regular file" in r.stderr, r.stderr

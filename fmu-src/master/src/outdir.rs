@@ -159,6 +159,18 @@ mod tests {
         assert!(lock(dir.path()).is_ok());
     }
 
+    /// A full disk: the failure is remembered (the run's caller then keeps nothing of it and
+    /// says so), and the row that failed is not counted as written.
+    #[test]
+    fn a_write_failure_is_remembered() {
+        let mut g = Guarded::new(cosim::master::CsvRecorder::new(std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap()));
+        let names = vec!["x".to_owned()];
+        let r = g.header(&names).and_then(|()| g.row(0.0, &[1.0])).and_then(|()| g.finish());
+        assert!(r.is_err());
+        assert_eq!(g.write_error.as_deref(), Some("No space left on device (os error 28)"));
+        assert!(g.last_row.is_none() || g.finish().is_err());
+    }
+
     #[test]
     fn a_partial_file_is_kept_or_discarded() {
         let dir = tempfile::tempdir().unwrap();
