@@ -172,7 +172,12 @@ impl System {
                             let raw = attr(e, "value").ok_or_else(|| format!("{origin}: parameter '{p}' has no value"))?;
                             let bad = |_| format!("{origin}: parameter '{p}' of '{}': bad value '{raw}'", c.name);
                             let v = match name.as_ref() {
-                                b"Real" => Value::Real(raw.parse().map_err(|e: std::num::ParseFloatError| bad(e.to_string()))?),
+                                b"Real" => Value::Real(
+                                    raw.trim()
+                                        .parse::<f64>()
+                                        .map_err(|e| bad(e.to_string()))
+                                        .and_then(|x| if x.is_finite() { Ok(x) } else { Err(bad("not finite".into())) })?,
+                                ),
                                 b"Integer" => Value::Integer(raw.parse().map_err(|e: std::num::ParseIntError| bad(e.to_string()))?),
                                 // XML Schema's xs:boolean: true, false, 1 or 0 (surrounding whitespace collapsed)
                                 b"Boolean" => Value::Boolean(match raw.trim() {
@@ -194,8 +199,17 @@ impl System {
                             });
                         }
                         b"DefaultExperiment" => {
-                            sys.start_time = attr(e, "startTime").and_then(|s| s.parse().ok()).unwrap_or(0.0);
-                            sys.stop_time = attr(e, "stopTime").and_then(|s| s.parse().ok());
+                            let time = |k: &str| -> Result<Option<f64>, String> {
+                                match attr(e, k) {
+                                    None => Ok(None),
+                                    Some(s) => match s.trim().parse::<f64>() {
+                                        Ok(x) if x.is_finite() => Ok(Some(x)),
+                                        _ => Err(format!("{origin}: the DefaultExperiment's {k} '{s}' is not a finite number")),
+                                    },
+                                }
+                            };
+                            sys.start_time = time("startTime")?.unwrap_or(0.0);
+                            sys.stop_time = time("stopTime")?;
                         }
                         _ => {}
                     }
@@ -344,6 +358,10 @@ mod tests {
             let s = System::from_ssd(&with(raw), "t.ssd").unwrap();
             assert_eq!(s.components[0].parameters[1].1, Value::Boolean(v), "{raw}");
         }
+        let real = |r: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Real value="0.55"/>"#, &format!(r#"<ssv:Real value="{r}"/>"#));
+        assert!(System::from_ssd(&real("NaN"), "t.ssd").unwrap_err().contains("parameter 'SOC_init' of 'battery': bad value 'NaN'"));
+        let stop = sample().to_ssd(&|_| vec![]).replace(r#"stopTime="1180.0""#, r#"stopTime="soon""#);
+        assert_eq!(System::from_ssd(&stop, "t.ssd").unwrap_err(), "t.ssd: the DefaultExperiment's stopTime 'soon' is not a finite number");
         for raw in ["maybe", "TRUE", "yes", ""] {
             let e = System::from_ssd(&with(raw), "t.ssd").unwrap_err();
             assert_eq!(e, format!("t.ssd: parameter 'n_modules' of 'battery': bad value '{raw}'"), "{raw}");
