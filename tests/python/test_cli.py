@@ -443,3 +443,22 @@ def test_a_fifo_cycle_is_refused_without_blocking(tmp_path):
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 1
     assert f"hev: error: cannot read the drive cycle {fifo}: not a regular file" in r.stderr, r.stderr
+
+
+def test_a_signal_between_rows_stops_at_the_current_step(tmp_path):
+    import time
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    # a row every 1000 s: the signal comes between rows
+    p = start(out, tmp, "--no-plots", "--output-interval", "1000")
+    while not (out / "results.csv.partial").exists():  # (the rows are buffered: none on disk yet)
+        assert p.poll() is None
+        time.sleep(0.05)
+    time.sleep(1.0)
+    sent = time.time()
+    p.send_signal(2)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert time.time() - sent < 5.0
+    header, body = results(out / "results.csv")
+    assert [float(r[0]) for r in body][0] == 0.0 and len(body) == 2
+    assert 0.0 < float(body[-1][0]) < 1000.0

@@ -57,9 +57,9 @@ pub trait Recorder {
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()>;
     /// Flushes; called on success and on failure, so what was computed stays readable.
     fn finish(&mut self) -> std::io::Result<()>;
-    /// Asked after each recorded row: `true` ends the run there (the instances terminated, the
-    /// run's [`RunStats::end_time`] that row's time), e.g. when the recorded values show that
-    /// going on is pointless.
+    /// Asked after each step: `true` ends the run there, with a row recorded at that step (the
+    /// instances terminated, the run's [`RunStats::end_time`] that row's time), e.g. when the
+    /// recorded values show that going on is pointless, or the user interrupted the run.
     fn stop_requested(&self) -> bool {
         false
     }
@@ -354,7 +354,8 @@ fn run_inner(
             }
         }
         let done = k + 1;
-        if done % opts.output_every.max(1) == 0 || done == n_steps {
+        // a stop asked between rows (e.g. by a signal) ends the run at this step, recorded
+        if done % opts.output_every.max(1) == 0 || done == n_steps || recorder.stop_requested() {
             // Outputs at t + h with the inputs they were computed with: propagate first.
             exchange(system, &mut slaves, &mut links)?;
             record(&mut slaves, opts.start + done as f64 * opts.step, recorder)?;

@@ -386,8 +386,8 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
         let file = Path::new(&c.source).file_name().unwrap_or_default().to_owned();
         let path = fmu_dir.join(&file);
         if !fmus.iter().any(|(s, _)| s == &c.source) {
-            let fmu = cosim::Fmu::open(&path).map_err(|e| e.to_string())?;
-            descriptions.insert(c.source.clone(), fmu.model_description().clone());
+            // read from the archive, nothing unpacked
+            descriptions.insert(c.source.clone(), hev_master::check::model_description_of(&path)?);
             fmus.push((c.source.clone(), path));
         }
     }
