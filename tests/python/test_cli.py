@@ -462,3 +462,27 @@ def test_a_signal_between_rows_stops_at_the_current_step(tmp_path):
     header, body = results(out / "results.csv")
     assert [float(r[0]) for r in body][0] == 0.0 and len(body) == 2
     assert 0.0 < float(body[-1][0]) < 1000.0
+
+
+def test_after_a_sigkill_the_old_results_stay_and_the_next_run_sweeps_the_unpacked_fmus(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    r = subprocess.run([str(HEV), "simulate", "--stop", "1", "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    before = (out / "results.csv").read_bytes()
+    p = start(out, tmp, "--no-plots")
+    wait_for_rows(out / "results.csv.partial", 20, p)
+    p.kill()
+    p.communicate(timeout=60)
+    # SIGKILL cannot be handled: the earlier results are intact, the partial file is beside them
+    assert (out / "results.csv").read_bytes() == before
+    left = [d.name for d in tmp.iterdir()]
+    assert left and all(n.startswith(f"cosim-fmu-{p.pid}-") for n in left), left
+    # the next run removes what the killed one left behind
+    r = subprocess.run([str(HEV), "simulate", "--stop", "1", "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert list(tmp.iterdir()) == []
+    assert not (out / "results.csv.partial").exists()  # the next run's own, renamed

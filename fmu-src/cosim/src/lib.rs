@@ -64,6 +64,43 @@ pub fn copy_bounded(entry: &mut impl std::io::Read, name: &str, out: &mut dyn st
     Ok(())
 }
 
+/// A temporary folder `<kind>-<pid>-XXXXXX` (removed when dropped). The first call for a kind
+/// in a process also removes the folders of that kind that processes no longer running left
+/// behind (a run ended by SIGKILL cannot clean up after itself); only the user's own.
+pub fn private_tempdir(kind: &str) -> std::io::Result<tempfile::TempDir> {
+    static SWEPT: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    if let Ok(mut swept) = SWEPT.lock()
+        && !swept.iter().any(|k| k == kind)
+    {
+        swept.push(kind.to_owned());
+        sweep_abandoned(&std::env::temp_dir(), kind);
+    }
+    tempfile::Builder::new().prefix(&format!("{kind}-{}-", std::process::id())).tempdir()
+}
+
+/// Removes `dir/<kind>-<pid>-*` folders of processes that no longer exist, owned by this user.
+pub fn sweep_abandoned(dir: &Path, kind: &str) {
+    use std::os::unix::fs::MetadataExt as _;
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    // SAFETY: getuid has no preconditions.
+    let uid = unsafe { libc::getuid() };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(kind)).and_then(|n| n.strip_prefix('-')).and_then(|n| n.split_once('-')).and_then(|(p, _)| p.parse::<i32>().ok()) else {
+            continue;
+        };
+        if pid <= 0 || u32::try_from(pid).ok() == Some(std::process::id()) {
+            continue;
+        }
+        // SAFETY: signal 0 only asks whether the process exists.
+        let gone = unsafe { libc::kill(pid, 0) } != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH);
+        let ours = e.metadata().is_ok_and(|m| m.is_dir() && m.uid() == uid);
+        if gone && ours {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 /// The FMU's status codes (any other integer an FMU may return is `Invalid`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
@@ -214,10 +251,7 @@ impl Fmu {
         let err = |message: String| Error::Load { fmu: path.to_path_buf(), message };
         let mut zip = open_archive(path, "FMU").map_err(err)?;
         let mut budget = MAX_ARCHIVE_BYTES;
-        let dir = tempfile::Builder::new()
-            .prefix("cosim-fmu-")
-            .tempdir()
-            .map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
+        let dir = private_tempdir("cosim-fmu").map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
         for i in 0..zip.len() {
             let mut entry = zip.by_index(i).map_err(|e| err(format!("zip entry {i}: {e}")))?;
             let Some(rel) = entry.enclosed_name() else {
@@ -561,5 +595,29 @@ mod tests {
         std::fs::write(&p, &outer).unwrap();
         let e = open_archive(&p, ".ssp").err().unwrap();
         assert!(e.starts_with("the .ssp archive is truncated or damaged: its own directory is missing (64 bytes precede"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod sweep_tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The folders of a process that is gone are removed; a live process's and other names stay.
+    #[test]
+    fn abandoned_folders_are_swept() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        for n in [format!("cosim-fmu-{dead}-abc"), format!("cosim-fmu-{}-abc", std::process::id()), "cosim-fmu-x-1".into(), format!("other-{dead}-a")] {
+            std::fs::create_dir(dir.path().join(n)).unwrap();
+        }
+        sweep_abandoned(dir.path(), "cosim-fmu");
+        let mut left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        left.sort();
+        let mut want = vec![format!("cosim-fmu-{}-abc", std::process::id()), "cosim-fmu-x-1".into(), format!("other-{dead}-a")];
+        want.sort();
+        assert_eq!(left, want);
     }
 }

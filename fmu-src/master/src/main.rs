@@ -271,7 +271,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 check::positive("--stop", s)?;
             }
             let every = check::output_every(output_interval, step)?;
-            let dir = tempfile::Builder::new().prefix("hev-ssp-").tempdir().map_err(|e| e.to_string())?;
+            let dir = cosim::private_tempdir("hev-ssp").map_err(|e| format!("cannot create a temporary folder: {e}"))?;
             let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
             if !system.start_time.is_finite() {
                 return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
