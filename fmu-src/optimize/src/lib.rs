@@ -13,5 +13,6 @@ pub mod model;
 pub mod plant;
 pub mod convex;
 pub mod ecms;
+pub mod budget;
 pub mod mpc;
 pub mod online;

@@ -2,7 +2,8 @@
 //! known demand of the next N samples from the measured SOC, with the SOC back at its
 //! reference at the end of the window (4.4), and apply the first element only.
 
-use crate::convex::{self, AccurateModel, BatteryForm};
+use crate::budget::{self, Outcome};
+use crate::convex::{self, AccurateModel, AccurateSolution, BatteryForm};
 use crate::ecms::PowerSplit;
 use crate::linear;
 use crate::machine::MachinePlant;
@@ -22,14 +23,48 @@ pub fn mpc_step_linear(pb: &LinearProblem, p_ahead: &[f64], soc: f64, soc_target
     Ok((u, t.elapsed().as_secs_f64()))
 }
 
-/// The same on the accurate convex model.
+/// Which solver an MPC step of the SOCP uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    /// [`crate::budget`] (the dual of the SOC budget, a 1-D root find; exact), Clarabel where
+    /// it gives no unique answer (multiplier 0, a binding intermediate SOC bound).
+    Structured,
+    /// Clarabel (interior point) on the whole SOCP at every step.
+    Clarabel,
+}
+
+fn first(s: &Split) -> PowerSplit {
+    PowerSplit { p_ice: s.p_ice[0], p_em: s.p_em[0], p_brake: s.p_brake[0] }
+}
+
+/// The first element of the structured solver's answer, or of the general solver's where the
+/// structure gives none.
+fn first_of(o: impl FnOnce() -> Outcome, general: impl FnOnce() -> Result<AccurateSolution, String>, solver: Solver) -> Result<PowerSplit, String> {
+    if solver == Solver::Clarabel {
+        return general().map(|s| first(&s.split));
+    }
+    match o() {
+        Outcome::Solved(s) => Ok(first(&s.split)),
+        Outcome::Infeasible => Err("the window has no feasible split".into()),
+        Outcome::Delegate(_) => general().map(|s| first(&s.split)),
+    }
+}
+
+/// The same on the accurate convex model (the SOCP by the structured solver, see
+/// [`mpc_step_machine`]; the tangent LP with Clarabel).
 pub fn mpc_step_accurate(m: &AccurateModel, p_ahead: &[f64], soc: f64, soc_target: f64, form: BatteryForm) -> Result<(PowerSplit, f64), String> {
+    mpc_step_accurate_with(m, p_ahead, soc, soc_target, form, Solver::Structured)
+}
+
+/// [`mpc_step_accurate`] with a chosen solver for the SOCP.
+pub fn mpc_step_accurate_with(m: &AccurateModel, p_ahead: &[f64], soc: f64, soc_target: f64, form: BatteryForm, solver: Solver) -> Result<(PowerSplit, f64), String> {
     let t = std::time::Instant::now();
-    let s = match convex::solve(m, p_ahead, soc, soc_target, form) {
-        Ok(s) => s,
-        Err(_) => convex::solve(m, p_ahead, soc, soc, form)?,
+    let solver = if form == BatteryForm::Cone { solver } else { Solver::Clarabel };
+    let attempt = |end: f64| first_of(|| budget::solve_accurate(m, p_ahead, soc, end), || convex::solve(m, p_ahead, soc, end, form), solver);
+    let u = match attempt(soc_target) {
+        Ok(u) => u,
+        Err(_) => attempt(soc)?,
     };
-    let u = PowerSplit { p_ice: s.split.p_ice[0], p_em: s.split.p_em[0], p_brake: s.split.p_brake[0] };
     Ok((u, t.elapsed().as_secs_f64()))
 }
 
@@ -43,18 +78,30 @@ pub const SOFT_END_PRICE_ML_PER_PCT: f64 = 20.0;
 /// window is its samples `[k, k + p_ahead.len())`). A window that can reach neither the
 /// target nor the measured SOC (it must discharge more than it can recharge) ends as close to
 /// the target as it can, at [`SOFT_END_PRICE_ML_PER_PCT`].
+///
+/// Solved by [`crate::budget`] (exact, ~50 µs at N = 60), with Clarabel where the structure
+/// gives no unique answer; [`mpc_step_machine_with`] chooses the solver.
 pub fn mpc_step_machine(mp: &MachinePlant, k: usize, p_ahead: &[f64], soc: f64, soc_target: f64) -> Result<(PowerSplit, f64), String> {
+    mpc_step_machine_with(mp, k, p_ahead, soc, soc_target, Solver::Structured)
+}
+
+/// [`mpc_step_machine`] with a chosen solver.
+pub fn mpc_step_machine_with(mp: &MachinePlant, k: usize, p_ahead: &[f64], soc: f64, soc_target: f64, solver: Solver) -> Result<(PowerSplit, f64), String> {
     let t = std::time::Instant::now();
     let w = mp.window(k, k + p_ahead.len());
-    let s = match convex::solve_interval_socp_machine(&w, p_ahead, soc, soc_target) {
-        Ok(s) => s,
-        Err(_) => match convex::solve_interval_socp_machine(&w, p_ahead, soc, soc) {
-            Ok(s) => s,
+    let hard = |end: f64| first_of(|| budget::solve_machine(&w, p_ahead, soc, end), || convex::solve_interval_socp_machine(&w, p_ahead, soc, end), solver);
+    let u = match hard(soc_target) {
+        Ok(u) => u,
+        Err(_) => match hard(soc) {
+            Ok(u) => u,
             // the window must spend charge it cannot win back: as little as possible
-            Err(_) => convex::solve_interval_socp_machine_soft(&w, p_ahead, soc, soc_target, SOFT_END_PRICE_ML_PER_PCT)?,
+            Err(_) => first_of(
+                || budget::solve_machine_soft(&w, p_ahead, soc, soc_target, SOFT_END_PRICE_ML_PER_PCT),
+                || convex::solve_interval_socp_machine_soft(&w, p_ahead, soc, soc_target, SOFT_END_PRICE_ML_PER_PCT),
+                solver,
+            )?,
         },
     };
-    let u = PowerSplit { p_ice: s.split.p_ice[0], p_em: s.split.p_em[0], p_brake: s.split.p_brake[0] };
     Ok((u, t.elapsed().as_secs_f64()))
 }
 
