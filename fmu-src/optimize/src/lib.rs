@@ -8,6 +8,7 @@ pub mod dp;
 pub mod exact;
 pub mod linear;
 pub mod lp;
+pub mod lp_banded;
 pub mod machine;
 pub mod model;
 pub mod plant;

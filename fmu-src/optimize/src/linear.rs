@@ -77,15 +77,39 @@ impl IntervalSolution {
     }
 }
 
+/// Which solver [`solve_interval_with`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LpSolver {
+    /// [`crate::lp_banded`]: an interior-point method on the LP's tridiagonal structure.
+    Banded,
+    /// Clarabel (general sparse interior point).
+    Clarabel,
+}
+
 /// Solves one interval of Table 4.1 with Clarabel. The split's fuel is eq. 4.7 evaluated on
 /// the solution; tiny solver round-off outside the bounds is clipped (P_ice ≥ 0, P_brake ≤ 0).
+///
+/// Clarabel stays the default: the LP is degenerate (its optimal face is wide, see the
+/// crate's README), so another interior-point method returns the same fuel but another split
+/// among the optimal ones (up to ~3 kW apart on the whole NEDC), and the splits of record
+/// (Figs. 4.4–4.8, the replay of 4.4.4) are Clarabel's. [`LpSolver::Banded`] solves the
+/// whole cycle several times faster ([`solve_interval_with`]).
 pub fn solve_interval(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<IntervalSolution, String> {
+    solve_interval_with(pb, p_prop, soc0, soc_end, LpSolver::Clarabel)
+}
+
+/// [`solve_interval`] with a chosen solver (both return the LP's solution and duals in the
+/// layout of [`build`], checked by [`IntervalSolution::certificate`]).
+pub fn solve_interval_with(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64, solver: LpSolver) -> Result<IntervalSolution, String> {
     let n = p_prop.len();
     if n == 0 {
         return Err("an optimization interval needs at least one sample".into());
     }
     let lp = build(pb, p_prop, soc0, soc_end);
-    let solution = lp.lp.solve()?;
+    let solution = match solver {
+        LpSolver::Banded => crate::lp_banded::solve(pb, p_prop, soc0, soc_end)?,
+        LpSolver::Clarabel => lp.lp.solve()?,
+    };
     let x = &solution.x;
     let p_ice: Vec<f64> = (0..n).map(|k| (x[lp.ice(k)] * 1e3).max(0.0)).collect();
     let p_em: Vec<f64> = (0..n).map(|k| x[lp.em(k)] * 1e3).collect();
