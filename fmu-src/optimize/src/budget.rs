@@ -32,6 +32,8 @@
 //! unique), an intermediate SOC bound that binds, and budgets within rounding of the feasible
 //! set's edge.
 
+#![allow(clippy::needless_range_loop)] // index loops over the samples read as the equations do
+
 use crate::convex::{AccurateModel, Affine};
 use crate::machine::MachinePlant;
 use crate::model::Split;
@@ -157,11 +159,11 @@ fn envelope(pieces: &[Affine]) -> Vec<(f64, f64, f64)> {
     // equal slopes: keep the highest
     let mut q: Vec<Affine> = Vec::with_capacity(p.len());
     for a in p {
-        if let Some(last) = q.last_mut() {
-            if last.b == a.b {
-                *last = a;
-                continue;
-            }
+        if let Some(last) = q.last_mut()
+            && last.b == a.b
+        {
+            *last = a;
+            continue;
         }
         q.push(a);
     }
@@ -235,11 +237,11 @@ fn prepare(
     m: &AccurateModel,
     p_prop: &[f64],
     ranges: impl Iterator<Item = (f64, f64, f64, f64, f64, f64)>,
-) -> Result<Window, Outcome> {
+) -> Result<Window, Box<Outcome>> {
     let battery = Battery { u: m.u, r_discharge: m.r_discharge, r_charge: m.r_charge };
     let psi = envelope(&m.hull);
     if psi.is_empty() {
-        return Err(Outcome::Delegate("no fuel curve"));
+        return Err(Box::new(Outcome::Delegate("no fuel curve")));
     }
     let mut samples = Vec::with_capacity(p_prop.len());
     let mut segs = Vec::with_capacity(4 * p_prop.len());
@@ -252,10 +254,10 @@ fn prepare(
         }
         let tol = 1e-9 * (1.0 + hi.abs() + lo.abs() + pp.abs());
         if l > hi + tol {
-            return Err(Outcome::Infeasible);
+            return Err(Box::new(Outcome::Infeasible));
         }
         if l > hi - tol && hi > lo + tol {
-            return Err(Outcome::Delegate("a sample at the edge of its feasible set"));
+            return Err(Box::new(Outcome::Delegate("a sample at the edge of its feasible set")));
         }
         let l = l.min(hi);
         // fuel falls as P_em grows only while the ICE runs: P_em ≤ P_prop
@@ -453,14 +455,14 @@ fn root(w: &Window, b: f64, mu_lo: f64, mu_hi: f64, tol: f64) -> Option<(f64, u3
     Some((x1.exp(), it))
 }
 
-fn accurate_window(m: &AccurateModel, p_prop: &[f64]) -> Result<Window, Outcome> {
+fn accurate_window(m: &AccurateModel, p_prop: &[f64]) -> Result<Window, Box<Outcome>> {
     let (lo, hi) = m.em_range();
     prepare(m, p_prop, std::iter::repeat((lo, hi, m.p_ice_max, 0.0, 1.0 / m.eta_em, m.eta_em)))
 }
 
-fn machine_window(mp: &MachinePlant, p_prop: &[f64]) -> Result<Window, Outcome> {
+fn machine_window(mp: &MachinePlant, p_prop: &[f64]) -> Result<Window, Box<Outcome>> {
     if mp.omega.len() < p_prop.len() {
-        return Err(Outcome::Delegate("the machine plant is shorter than the demand"));
+        return Err(Box::new(Outcome::Delegate("the machine plant is shorter than the demand")));
     }
     prepare(
         &mp.base,
@@ -478,7 +480,7 @@ fn machine_window(mp: &MachinePlant, p_prop: &[f64]) -> Result<Window, Outcome> 
 pub fn solve_accurate(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64) -> Outcome {
     match accurate_window(m, p_prop) {
         Ok(w) => solve(&w, soc0, End::Exact(soc_end)),
-        Err(o) => o,
+        Err(o) => *o,
     }
 }
 
@@ -486,7 +488,7 @@ pub fn solve_accurate(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64
 pub fn solve_machine(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_end: f64) -> Outcome {
     match machine_window(mp, p_prop) {
         Ok(w) => solve(&w, soc0, End::Exact(soc_end)),
-        Err(o) => o,
+        Err(o) => *o,
     }
 }
 
@@ -494,7 +496,7 @@ pub fn solve_machine(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_end: f64)
 pub fn solve_machine_soft(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_target: f64, price_ml_per_pct: f64) -> Outcome {
     match machine_window(mp, p_prop) {
         Ok(w) => solve(&w, soc0, End::Soft { target: soc_target, price_ml_per_pct }),
-        Err(o) => o,
+        Err(o) => *o,
     }
 }
 

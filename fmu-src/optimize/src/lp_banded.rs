@@ -17,6 +17,8 @@
 //! Variables (units of `linear::build`: kW, %): P_ice,k, P_em,k (k < n) and SOC_1..SOC_{n−1};
 //! SOC_0 and SOC_n are fixed by eq. 4.4 and enter the right-hand side.
 
+#![allow(clippy::needless_range_loop)] // index loops over the rows read as the equations do
+
 use crate::lp::LpSolution;
 use crate::model::LinearProblem;
 
@@ -396,7 +398,7 @@ pub fn solve(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> Res
     if need < sum_lo - tol || need > sum_hi + tol {
         return Err("structured LP: PrimalInfeasible (the end SOC is out of reach)".into());
     }
-    if n > 1 && !(prob.soc_min < prob.soc_max) {
+    if n > 1 && prob.soc_min >= prob.soc_max {
         return Err("structured LP: PrimalInfeasible (empty SOC window)".into());
     }
     let m = prob.m_in();

@@ -2,7 +2,7 @@
 //! checked independently against Clarabel on random windows (fixed seed): the same optimum,
 //! a feasible split, a zero duality gap, and each sample's EM power the minimiser of its
 //! Lagrangian term on a fine grid (the KKT stationarity, checked by brute force).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::too_many_arguments, clippy::needless_range_loop)]
 
 use hev_optimize::budget::{self, Outcome};
 use hev_optimize::convex::{self, AccurateModel};
