@@ -82,6 +82,32 @@ pub enum Outcome {
     Infeasible,
     /// The structure gives no unique answer here; solve the general program.
     Delegate(&'static str),
+    /// The window must spend more charge than it can use (μ* = 0): its optimum is not unique
+    /// (where the surplus is burnt), but its first element is (see [`waste`]).
+    First { p_ice: f64, p_em: f64, p_brake: f64 },
+}
+
+/// μ* = 0: every optimum has each sample at its fuel minimum P_em ≥ right_k (otherwise more EM
+/// power there, paid from the surplus, would save fuel), and burns the rest of the budget where
+/// fuel is flat (P_em in [right_k, hi_k], or the SOCP's relaxation slack P_batt > g(P_em),
+/// up to U I_d,max per sample). The first element is therefore unique when the first sample's
+/// flat part is a point (right_0 = hi_0: the EM at its limit, or at rest); else delegated.
+fn waste(w: &Window, b: f64) -> Outcome {
+    let n = w.samples.len() as f64;
+    let most = n * w.battery.u * w.i_discharge_max;
+    if b > most * (1.0 + 1e-9) {
+        return Outcome::Infeasible;
+    }
+    if b > most * (1.0 - 1e-9) {
+        return Outcome::Delegate("the budget at the edge of the feasible set (all discharging)");
+    }
+    let s0 = &w.samples[0];
+    if s0.hi - s0.right > 1e-9 * (1.0 + s0.hi.abs()) {
+        return Outcome::Delegate("the window must waste charge (multiplier 0) and its first element is not unique");
+    }
+    let p_em = s0.right;
+    let p_ice = (s0.p_prop - p_em).max(0.0);
+    Outcome::First { p_ice, p_em, p_brake: (s0.p_prop - p_ice - p_em).min(0.0) }
 }
 
 /// A solution with its multiplier.
@@ -206,6 +232,7 @@ struct Window {
     capacity_j: f64,
     soc_min: f64,
     soc_max: f64,
+    i_discharge_max: f64,
 }
 
 impl Window {
@@ -290,7 +317,7 @@ fn prepare(
         }
         samples.push(Sample { end: segs.len(), ..sm });
     }
-    Ok(Window { battery, samples, segs, psi, ts: m.ts, capacity_j: m.energy_capacity_j(), soc_min: m.soc_min, soc_max: m.soc_max })
+    Ok(Window { battery, samples, segs, psi, ts: m.ts, capacity_j: m.energy_capacity_j(), soc_min: m.soc_min, soc_max: m.soc_max, i_discharge_max: m.i_discharge_max })
 }
 
 /// The end condition.
@@ -337,7 +364,7 @@ fn solve(w: &Window, soc0: f64, end: End) -> Outcome {
                 return Outcome::Delegate("the budget at the edge of the feasible set (all charging)");
             }
             if b > spend_useful + tol {
-                return Outcome::Delegate("the window must waste charge (multiplier 0)");
+                return waste(w, b);
             }
             match root(w, b, mu_lo, mu_hi, 1e-4 * tol) {
                 Some(r) => r,

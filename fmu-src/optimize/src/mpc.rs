@@ -46,6 +46,7 @@ fn first_of(o: impl FnOnce() -> Outcome, general: impl FnOnce() -> Result<Accura
     match o() {
         Outcome::Solved(s) => Ok(first(&s.split)),
         Outcome::Infeasible => Err("the window has no feasible split".into()),
+        Outcome::First { p_ice, p_em, p_brake } => Ok(PowerSplit { p_ice, p_em, p_brake }),
         Outcome::Delegate(_) => general().map(|s| first(&s.split)),
     }
 }

@@ -38,6 +38,7 @@ fn speeds(r: &mut Rng, n: usize) -> Vec<f64> {
 #[derive(Default, Debug)]
 struct Tally {
     solved: usize,
+    first: usize,
     infeasible: usize,
     delegated: usize,
     max_fuel_rel: f64,
@@ -103,6 +104,15 @@ fn check(
             }
         }
         (Outcome::Infeasible, Err(_)) => t.infeasible += 1,
+        (Outcome::First { p_ice, p_em, p_brake }, Ok(c)) => {
+            // a surplus the window must burn: only the first element is unique
+            t.first += 1;
+            let d = (p_em - c.split.p_em[0]).abs();
+            t.max_first_w = t.max_first_w.max(d);
+            assert!(d < 5.0, "{what}: first EM power {p_em} vs Clarabel {}", c.split.p_em[0]);
+            assert!((p_ice + p_em + p_brake - p[0]).abs() < 1e-6 * (1.0 + p[0].abs()));
+        }
+        (Outcome::First { .. }, Err(e)) => panic!("{what}: Clarabel failed ({e}), we gave a first element"),
         (Outcome::Delegate(why), _) => {
             eprintln!("{what}: delegated ({why})");
             t.delegated += 1;
@@ -137,7 +147,7 @@ fn the_structured_mpc_solver_agrees_with_clarabel_on_random_windows() {
         check(&mut ta, &m, &pa, soc0, soc_end, ours, c, &format!("accurate case {case} (n {n}, SOC {soc0} → {soc_end})"));
     }
     eprintln!("machine: {tm:?}\naccurate: {ta:?}");
-    assert!(tm.solved >= 40 && ta.solved >= 40, "too few solved: {tm:?} {ta:?}");
+    assert!(tm.solved >= 40 && ta.solved >= 40 && tm.first + ta.first >= 5, "too few solved: {tm:?} {ta:?}");
 }
 
 #[test]
