@@ -23,7 +23,7 @@ use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput, criterion_grou
 use hev_optimize::convex::{self, AccurateModel, BatteryForm, FuelCurve};
 use hev_optimize::dp::{self, DpGrid};
 use hev_optimize::ecms::{Ecms, PowerSplit, ecms_split};
-use hev_optimize::linear;
+use hev_optimize::linear::{self, LpSolver};
 use hev_optimize::model::{LinearProblem, PowerDemand};
 use hev_optimize::mpc;
 use std::hint::black_box;
@@ -59,7 +59,11 @@ fn thesis_lp_vs_horizon(c: &mut Criterion) {
         let r = linear::solve_interval(&s.pb, p, 0.6, 0.6).unwrap();
         eprintln!("thesis LP, horizon {h} s: {} variables, {} iterations", r.lp.lp.n(), r.solution.iterations);
         g.throughput(Throughput::Elements(h as u64));
-        g.bench_with_input(BenchmarkId::from_parameter(h), p, |b, p| b.iter(|| linear::solve_interval(&s.pb, black_box(p), 0.6, 0.6).unwrap()));
+        let r = linear::solve_interval_with(&s.pb, p, 0.6, 0.6, LpSolver::Banded).unwrap();
+        eprintln!("  banded interior point: {} iterations, fuel {:.9} l (Clarabel {:.9} l)", r.solution.iterations, r.split.fuel, linear::solve_interval(&s.pb, p, 0.6, 0.6).unwrap().split.fuel);
+        for (name, solver) in [("clarabel", LpSolver::Clarabel), ("banded", LpSolver::Banded)] {
+            g.bench_with_input(BenchmarkId::new(name, h), p, |b, p| b.iter(|| linear::solve_interval_with(&s.pb, black_box(p), 0.6, 0.6, solver).unwrap()));
+        }
     }
     g.finish();
 }
@@ -195,6 +199,40 @@ fn mpc_step(c: &mut Criterion) {
     g.finish();
 }
 
+/// The Controller's online MPC (`mpc::mpc_step_machine`: the DC machine, N = 60, the demand
+/// clipped as `online::OnlinePolicy::with_dc_machine` clips it), structured solver against
+/// Clarabel: at t = 100 s (SOC 0.6), at t = 839 s (SOC 0.5916, the closed loop's: a window
+/// that must burn a surplus, first element at the EM's limit) and at t = 1145 s (SOC 0.6: the final
+/// deceleration's surplus, first element not unique: the structured solver delegates).
+fn mpc_machine(c: &mut Criterion) {
+    use hev_optimize::machine::MachinePlant;
+    use hev_physics::controller::ControllerParameters;
+    let s = setup();
+    let (d, _, _) = s.demand.clipped(s.acc.max_propulsion_power() * (1.0 - 1e-3));
+    let mp = MachinePlant::for_controller(s.acc.clone(), &d.v_mean, &ControllerParameters::default());
+    let d = d.clipped_by(|k| {
+        let max = mp.max_propulsion_at(k);
+        (max - (1e-3 * max).max(50.0)).max(0.0)
+    }).0;
+    let mut g = c.benchmark_group("mpc_machine");
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    let n = 60;
+    for (at, k, soc) in [("t100", 100, 0.6), ("t839", 839, 0.5915984083651924), ("t1145", 1145, 0.6000000003418006)] {
+        let ahead = &d.p_prop[k..(k + n).min(d.len())];
+        let w = mp.window(k, k + ahead.len());
+        eprintln!("MPC machine N = {n} at t = {k} s, SOC {soc}: structured {:?}", match hev_optimize::budget::solve_machine(&w, ahead, soc, 0.6) {
+            hev_optimize::budget::Outcome::Solved(r) => format!("solved ({} root-find iterations)", r.iterations),
+            other => format!("{other:?}"),
+        });
+        for (name, solver) in [("structured", mpc::Solver::Structured), ("clarabel", mpc::Solver::Clarabel)] {
+            g.bench_with_input(BenchmarkId::new(format!("{name}_{at}"), n), ahead, |b, ahead| {
+                b.iter(|| mpc::mpc_step_machine_with(&mp, k, black_box(ahead), soc, 0.6, solver).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
 fn ecms_call(c: &mut Criterion) {
     let s = setup();
     let e = Ecms::new(s.acc.clone());
@@ -216,5 +254,5 @@ fn ecms_call(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, thesis_lp_vs_horizon, accurate_vs_horizon, dp_vs_grid, mpc_step, ecms_call);
+criterion_group!(benches, thesis_lp_vs_horizon, accurate_vs_horizon, dp_vs_grid, mpc_step, mpc_machine, ecms_call);
 criterion_main!(benches);

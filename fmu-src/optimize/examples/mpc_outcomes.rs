@@ -22,6 +22,7 @@ fn main() -> Result<(), String> {
     let mp = MachinePlant::for_controller(m, &d.v_mean, &p);
     let d = d.clipped_by(|k| { let max = mp.max_propulsion_at(k); (max - (1e-3 * max).max(50.0)).max(0.0) }).0;
     let (mut first, mut max_first) = (0, 0.0f64);
+    let mut delegated_at = Vec::new();
     let (mut solved, mut infeasible, mut delegated) = (0, 0, std::collections::BTreeMap::<&str, usize>::new());
     let (mut t_ours, mut t_clarabel, mut max_diff) = (Vec::new(), Vec::new(), 0.0f64);
     let mut soc = 0.6;
@@ -49,7 +50,7 @@ fn main() -> Result<(), String> {
                 if let Ok(c) = r { max_first = max_first.max((p_em - c.split.p_em[0]).abs()); }
                 r.as_ref().map_or(*p_em, |c| c.split.p_em[0])
             }
-            (Outcome::Delegate(why), r) => { *delegated.entry(why).or_default() += 1; if std::env::var_os("SHOW").is_some() && k == 839 { for j in 0..ahead.len() { let (lo, hi) = w.p_em_range_at(j); println!("  j {j}: p {:.0} lo {lo:.0} hi {hi:.0} ice {:.0} v {:.1}", ahead[j], w.p_ice_max_at(j), d.v_mean[k + j]); } } r.as_ref().map_or(0.0, |c| c.split.p_em[0]) }
+            (Outcome::Delegate(why), r) => { *delegated.entry(why).or_default() += 1; delegated_at.push((k, soc)); r.as_ref().map_or(0.0, |c| c.split.p_em[0]) }
         };
         let (_, _, f) = mp.step_at(k, d.p_prop[k], u).unwrap_or((0.0, 0.0, 0.0));
         fuel += f;
@@ -57,6 +58,7 @@ fn main() -> Result<(), String> {
     }
     let med = |v: &mut Vec<f64>| { v.sort_by(f64::total_cmp); 1e3 * v[v.len() / 2] };
     println!("N {n}: solved {solved}, first element only {first} (max |ΔP_em[0]| vs Clarabel {max_first:.3} W), infeasible {infeasible}, delegated {delegated:?}; solved: max |ΔP_em[0]| vs Clarabel {max_diff:.3} W");
+    println!("delegated at (k, SOC): {:?}", &delegated_at[..delegated_at.len().min(6)]);
     let mean = |v: &[f64]| 1e3 * v.iter().sum::<f64>() / v.len() as f64;
     println!("per step: structured median {:.4} ms, mean {:.4} ms; Clarabel median {:.3} ms, mean {:.3} ms", med(&mut t_ours.clone()), mean(&t_ours), med(&mut t_clarabel.clone()), mean(&t_clarabel));
     println!("fuel {fuel:.5} l ({:.4} l/10 km), end SOC {soc:.4}", fuel * 1e4 / d.distance);
