@@ -329,6 +329,20 @@ enum End {
 }
 
 fn solve(w: &Window, soc0: f64, end: End) -> Outcome {
+    match solve_window(w, soc0, end) {
+        // where the first sample's EM power has a single feasible value (at rest, declutched,
+        // or pinned by the ICE's limit) every optimum starts with it, whatever the rest
+        Outcome::Delegate(_) if w.samples.first().is_some_and(|s0| s0.hi - s0.lo <= 1e-9 * (1.0 + s0.hi.abs())) => {
+            let s0 = &w.samples[0];
+            let p_em = s0.lo;
+            let p_ice = (s0.p_prop - p_em).max(0.0);
+            Outcome::First { p_ice, p_em, p_brake: (s0.p_prop - p_ice - p_em).min(0.0) }
+        }
+        o => o,
+    }
+}
+
+fn solve_window(w: &Window, soc0: f64, end: End) -> Outcome {
     let n = w.samples.len();
     if n == 0 {
         return Outcome::Infeasible;
