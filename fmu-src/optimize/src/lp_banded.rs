@@ -342,10 +342,10 @@ impl Refine {
             for (a, b) in self.ep.iter_mut().zip(rp) {
                 *a += b;
             }
-            // refine only what rounding left above 1e-14 of the right-hand side
+            // refine while rounding leaves more than 1e-10 of the right-hand side
             let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             let scale = inf(rdx).max(inf(rde)).max(inf(rds)).max(inf(rp)).max(inf(ri)).max(1e-300);
-            if inf(&self.ex).max(inf(&self.ee)).max(inf(&self.es)).max(inf(&self.ep)) <= 1e-14 * scale {
+            if inf(&self.ex).max(inf(&self.ee)).max(inf(&self.es)).max(inf(&self.ep)) <= 1e-10 * scale {
                 break;
             }
             nt.solve(pb, sig, lam, &self.ex, &self.ee, &self.es, &self.ep, &self.zero, &self.zero, &mut self.corr);
