@@ -428,7 +428,7 @@ impl Controller {
         // (The accelerator counts only while it drives the car: not while idling or slipping.)
         let throttle = if self.x.launch == Launch::Driving { self.out.s_ice } else { 0.0 };
         let mut target = m.p_ice.max(0.0).max(throttle * p_max);
-        if self.strategy.uses_policy() && self.x.split.p_ice > 0.0 {
+        if self.strategy.uses_policy() && self.x.split.p_ice > parallel::P_ICE_PLANNED_MIN {
             // the planned ICE power plus what it charges (P_em < 0) sets the operating point
             target = target.max(self.x.split.p_ice);
         }

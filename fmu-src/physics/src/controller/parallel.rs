@@ -20,6 +20,10 @@ use super::{Commands, Controller, DriverSignals, Launch, Measurements, Mode, STA
 /// charge-sustaining fallback).
 pub const SOC_DRIVE_HYSTERESIS: f64 = 0.02;
 
+/// A policy's planned ICE power up to this is none [W]: a solver's round-off (1e-10 W seen
+/// from an interior-point method on a braking sample) must not start or keep the engine.
+pub const P_ICE_PLANNED_MIN: f64 = 1.0;
+
 /// A demand rising faster than this over the next second [m/s²] is a hard acceleration that
 /// brings both sources in at once: above every certification cycle's but US06's (NEDC 1.04,
 /// UDDS and FTP-75 1.48, HWFET 1.43, WLTC class 3b 1.67 m/s²; US06 3.75 m/s², from the shipped
@@ -55,7 +59,7 @@ impl Controller {
             // ICE up to its operating-line speed for the planned power, so the EM launches.
             let omega_req = self.line.as_ref().map_or(self.p.omega_idle, |l| l.omega.eval(self.x.split.p_ice)).max(self.p.omega_idle);
             let reach = self.p.g_ice_max * self.p.g_f * m.omega_wheel.max(0.0) * if current == Source::Ice { 1.1 } else { 1.0 };
-            return (self.x.split.p_ice <= 0.0 || reach < omega_req) && self.em_available(m);
+            return (self.x.split.p_ice <= P_ICE_PLANNED_MIN || reach < omega_req) && self.em_available(m);
         }
         let limit = if current == Source::Em { self.p.v_em_limit } else { self.p.v_em_limit - self.p.v_hysteresis };
         v < limit && self.em_available(m)
