@@ -201,7 +201,7 @@ impl Beyond {
             .filter(|(t, _)| !near_shortfall(&s, **t, CATCH_UP_MARGIN))
             .map(|(_, (v, vd))| ((v - vd) * 3.6).abs())
             .fold(0.0, f64::max);
-        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum(), speed_error_max_kmh: max }
+        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0, speed_error_max_kmh: max }
     }
 }
 
