@@ -9,7 +9,7 @@
 use crate::Model;
 use crate::ffi::*;
 use crate::instance::{CallResult, INSTANCE_MAGIC, Instance, error};
-use crate::logger::Logger;
+use crate::logger::{Known, Logger};
 use crate::snapshot::Snapshot;
 use crate::state::{Call, Phase};
 use std::ffi::{CStr, c_char};
@@ -37,6 +37,15 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
 
+#[cold]
+fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
+    let phase = inst.phase;
+    inst.fail(call, crate::instance::Failure {
+        status: Fmi2Status::Error,
+        message: format!("illegal call sequence: not allowed in phase {phase:?}"),
+    })
+}
+
 /// Runs `body` for the instance behind `c` as the FMI function `call`.
 ///
 /// # Safety
@@ -50,15 +59,9 @@ unsafe fn with_instance<M: Model>(
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return Fmi2Status::Error;
     };
-    if inst.logger.is_enabled(crate::category::CALLS) {
-        inst.logger.log(Fmi2Status::OK, crate::category::CALLS, call.name());
-    }
+    inst.logger.log_known(Fmi2Status::OK, Known::Calls, call.name());
     if !call.allowed_in(inst.phase) {
-        let phase = inst.phase;
-        return inst.fail(call, crate::instance::Failure {
-            status: Fmi2Status::Error,
-            message: format!("illegal call sequence: not allowed in phase {phase:?}"),
-        });
+        return illegal_call(inst, call);
     }
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(Ok(status)) => status,
@@ -551,7 +554,7 @@ pub unsafe fn get_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _val
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::GetStatus, |inst| {
-            inst.logger.log(Fmi2Status::Discard, crate::category::DISCARD,
+            inst.logger.log_known(Fmi2Status::Discard, Known::Discard,
                 "fmi2GetStatus: not available: fmi2DoStep never returns fmi2Pending (canRunAsynchronuously is false)");
             Ok(Fmi2Status::Discard)
         })

@@ -6,8 +6,8 @@ use crate::ffi::Fmi2Status;
 use crate::logger::{Logger, ModelLog};
 use crate::snapshot::{self, Snapshot};
 use crate::state::{Call, Phase};
-use crate::{Model, ModelError, StartValue, VarType, VariableInfo, category};
-use std::collections::HashMap;
+use crate::logger::Known;
+use crate::{Model, ModelError, StartValue, VarType, VariableInfo, VrTable};
 use std::ffi::CString;
 use std::path::PathBuf;
 
@@ -48,7 +48,7 @@ pub struct Instance<M: Model> {
     terminated: bool,
     resources: Option<PathBuf>,
     model: M,
-    index: HashMap<u32, &'static VariableInfo>,
+    index: VrTable,
     /// FMU states handed out by this instance (their addresses): only these are accepted back.
     pub(crate) fmu_states: std::collections::HashSet<usize>,
     /// Backing store of the strings returned by the last fmi2GetString.
@@ -58,7 +58,7 @@ pub struct Instance<M: Model> {
 impl<M: Model> Instance<M> {
     /// A new instance with the start values of the model description applied.
     pub(crate) fn new(logger: Logger, resources: Option<PathBuf>) -> Result<Self, String> {
-        let index = M::INFO.variables.iter().map(|v| (v.vr, v)).collect();
+        let index = VrTable::new(M::INFO.variables);
         let model = Self::fresh_model(resources.as_deref())?;
         Ok(Instance {
             magic: INSTANCE_MAGIC,
@@ -104,13 +104,16 @@ impl<M: Model> Instance<M> {
 
     /// Logs a failure, moves the instance on as FMI says (error: Terminated, fatal:
     /// StartAndEnd) and returns the status.
+    #[cold]
     pub(crate) fn fail(&mut self, call: Call, failure: Failure) -> Fmi2Status {
-        let text = format!("{}: {}", call.name(), failure.message);
-        match failure.status {
-            Fmi2Status::Discard => self.logger.log(Fmi2Status::Discard, category::DISCARD, &text),
-            Fmi2Status::Warning => self.logger.log(Fmi2Status::Warning, category::WARNING, &text),
-            Fmi2Status::Fatal => self.logger.log(Fmi2Status::Fatal, category::FATAL, &text),
-            _ => self.logger.error(&text),
+        let (status, category) = match failure.status {
+            Fmi2Status::Discard => (Fmi2Status::Discard, Known::Discard),
+            Fmi2Status::Warning => (Fmi2Status::Warning, Known::Warning),
+            Fmi2Status::Fatal => (Fmi2Status::Fatal, Known::Fatal),
+            _ => (Fmi2Status::Error, Known::Error),
+        };
+        if self.logger.enabled(category) {
+            self.logger.log_known(status, category, &format!("{}: {}", call.name(), failure.message));
         }
         match failure.status {
             Fmi2Status::Error if self.phase != Phase::StartAndEnd => self.phase = Phase::Terminated,
@@ -211,40 +214,61 @@ impl<M: Model> Instance<M> {
 
     // --- variables --------------------------------------------------------------------------
 
+    /// The variable behind `vr` if it has type `ty`. The table look-up is an index; the error
+    /// message is built only on the error path.
+    #[inline]
     fn lookup(&self, vr: u32, ty: VarType) -> CallResult<&'static VariableInfo> {
-        match self.index.get(&vr) {
-            None => error(format!("unknown value reference {vr}")),
-            Some(v) if v.ty != ty => error(format!(
-                "value reference {vr} is the {} variable '{}', not a {}",
-                v.ty.name(),
-                v.name,
-                ty.name()
-            )),
-            Some(v) => Ok(*v),
+        match self.index.get(vr) {
+            Some(v) if v.ty == ty => Ok(v),
+            found => Err(Self::lookup_failure(vr, ty, found)),
         }
     }
 
+    #[cold]
+    fn lookup_failure(vr: u32, ty: VarType, found: Option<&VariableInfo>) -> Failure {
+        let message = match found {
+            None => format!("unknown value reference {vr}"),
+            Some(v) => format!("value reference {vr} is the {} variable '{}', not a {}", v.ty.name(), v.name, ty.name()),
+        };
+        Failure { status: Fmi2Status::Error, message }
+    }
+
+    #[inline]
     fn check_settable(&self, vr: u32, ty: VarType) -> CallResult<&'static VariableInfo> {
         let v = self.lookup(vr, ty)?;
         if !v.settable_in(self.phase) {
-            return error(format!(
-                "variable '{}' ({:?}, {:?}) cannot be set in {:?}",
-                v.name, v.causality, v.variability, self.phase
-            ));
+            return Err(self.not_settable(v));
         }
         Ok(v)
     }
 
+    #[cold]
+    fn not_settable(&self, v: &VariableInfo) -> Failure {
+        Failure {
+            status: Fmi2Status::Error,
+            message: format!(
+                "variable '{}' ({:?}, {:?}) cannot be set in {:?}",
+                v.name, v.causality, v.variability, self.phase
+            ),
+        }
+    }
+
+    #[inline]
     fn check_range(v: &VariableInfo, x: f64) -> CallResult<()> {
         if v.min.is_some_and(|lo| x < lo) || v.max.is_some_and(|hi| x > hi) {
-            return error(format!(
-                "value {x} for '{}' is outside its range [{}, {}]",
-                v.name,
-                v.min.map_or("-inf".into(), |x| x.to_string()),
-                v.max.map_or("inf".into(), |x| x.to_string())
-            ));
+            return Self::out_of_range(v, x);
         }
         Ok(())
+    }
+
+    #[cold]
+    fn out_of_range(v: &VariableInfo, x: f64) -> CallResult<()> {
+        error(format!(
+            "value {x} for '{}' is outside its range [{}, {}]",
+            v.name,
+            v.min.map_or("-inf".into(), |x| x.to_string()),
+            v.max.map_or("inf".into(), |x| x.to_string())
+        ))
     }
 
     fn model_lacks_vr(vr: u32) -> Failure {
@@ -316,7 +340,7 @@ impl<M: Model> Instance<M> {
         for (&vr, &x) in vrs.iter().zip(values) {
             let v = self.check_settable(vr, VarType::Real)?;
             if !x.is_finite() {
-                return error(format!("value {x} for '{}' is not a finite number", v.name));
+                return Self::not_finite(v, x);
             }
             if v.causality != crate::Causality::Input {
                 Self::check_range(v, x)?;
@@ -324,34 +348,57 @@ impl<M: Model> Instance<M> {
         }
         let mut status = Fmi2Status::OK;
         for (&vr, &x) in vrs.iter().zip(values) {
-            let x = self.clamp_input(vr, x, "fmi2SetReal", &mut status);
+            let x = self.clamp_input(vr, x, Call::SetReal, &mut status);
             if !self.model.set_real(vr, x) {
-                return error(format!("internal error: the model does not accept value reference {vr}"));
+                return Err(Self::model_refuses(vr));
             }
         }
         self.dirty |= !vrs.is_empty();
         Ok(status)
     }
 
+    #[cold]
+    fn not_finite(v: &VariableInfo, x: f64) -> CallResult {
+        error(format!("value {x} for '{}' is not a finite number", v.name))
+    }
+
+    #[cold]
+    fn model_refuses(vr: u32) -> Failure {
+        Failure {
+            status: Fmi2Status::Error,
+            message: format!("internal error: the model does not accept value reference {vr}"),
+        }
+    }
+
     /// An input outside its declared [min, max] is clamped into it, with fmi2Warning and a
     /// message (a parameter outside its range is an error): masters that start every signal at
     /// 0 before the first exchange (e.g. fmpy.ssp) stay usable, and the model never computes
     /// with a value it is not designed for.
-    fn clamp_input(&self, vr: u32, x: f64, call: &str, status: &mut Fmi2Status) -> f64 {
-        let Some(v) = self.index.get(&vr) else { return x };
+    #[inline]
+    fn clamp_input(&self, vr: u32, x: f64, call: Call, status: &mut Fmi2Status) -> f64 {
+        let Some(v) = self.index.get(vr) else { return x };
         if v.causality != crate::Causality::Input {
             return x;
         }
-        let c = x.clamp(v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY));
+        let (lo, hi) = (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY));
+        let c = x.clamp(lo, hi);
         if c != x {
-            self.logger.log(
-                Fmi2Status::Warning,
-                category::WARNING,
-                &format!("{call}: value {x} for input '{}' is outside its range [{}, {}]: {c} is used", v.name, v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)),
-            );
+            self.clamped(v, call, x, c);
             *status = Fmi2Status::Warning;
         }
         c
+    }
+
+    #[cold]
+    fn clamped(&self, v: &VariableInfo, call: Call, x: f64, c: f64) {
+        if self.logger.enabled(Known::Warning) {
+            let (lo, hi) = (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY));
+            self.logger.log_known(
+                Fmi2Status::Warning,
+                Known::Warning,
+                &format!("{}: value {x} for input '{}' is outside its range [{lo}, {hi}]: {c} is used", call.name(), v.name),
+            );
+        }
     }
 
     pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
@@ -365,7 +412,7 @@ impl<M: Model> Instance<M> {
         }
         let mut status = Fmi2Status::OK;
         for (&vr, &x) in vrs.iter().zip(values) {
-            let x = self.clamp_input(vr, f64::from(x), "fmi2SetInteger", &mut status) as i32;
+            let x = self.clamp_input(vr, f64::from(x), Call::SetInteger, &mut status) as i32;
             if !self.model.set_integer(vr, x) {
                 return error(format!("internal error: the model does not accept value reference {vr}"));
             }

@@ -22,7 +22,7 @@ pub mod state;
 
 pub use hev_model_description::{Causality, Initial, VarType, Variability};
 pub use instance::Instance;
-pub use logger::Logger;
+pub use logger::{Known, Logger};
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -84,11 +84,72 @@ pub struct ModelInfo {
 }
 
 impl ModelInfo {
+    /// The variable with value reference `vr` (a linear search: for a table built once, see
+    /// [`VrTable`]).
     pub fn variable(&self, vr: u32) -> Option<&'static VariableInfo> {
         self.variables.iter().find(|v| v.vr == vr)
     }
     pub fn variable_by_name(&self, name: &str) -> Option<&'static VariableInfo> {
         self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+/// The variables of a model by value reference, resolved by index: value references are
+/// small integers known when the FMU is built (generated from its model description), so the
+/// table is a vector indexed by the value reference, built once per instance. No hashing per
+/// call. (For value references too sparse for a vector, a sorted table and binary search.)
+#[derive(Debug, Clone)]
+pub struct VrTable {
+    vars: &'static [VariableInfo],
+    lookup: VrLookup,
+}
+
+#[derive(Debug, Clone)]
+enum VrLookup {
+    /// `slots[vr]` is the variable's position in `vars` + 1, 0 for none.
+    Dense(Box<[u32]>),
+    /// (vr, position), sorted by vr.
+    Sorted(Box<[(u32, u32)]>),
+}
+
+impl VrTable {
+    /// The largest dense table built: value references up to 64 Ki plus 16 per variable.
+    const DENSE_SLACK: usize = 1 << 16;
+
+    pub fn new(vars: &'static [VariableInfo]) -> Self {
+        let max = vars.iter().map(|v| v.vr as usize).max();
+        let lookup = match max {
+            Some(max) if max < Self::DENSE_SLACK + 16 * vars.len() => {
+                let mut slots = vec![0u32; max + 1];
+                // Reversed, so that the first of duplicate value references wins, as in
+                // `ModelInfo::variable` (the model description check forbids duplicates).
+                for (i, v) in vars.iter().enumerate().rev() {
+                    slots[v.vr as usize] = i as u32 + 1;
+                }
+                VrLookup::Dense(slots.into_boxed_slice())
+            }
+            _ => {
+                let mut pairs: Vec<(u32, u32)> = vars.iter().enumerate().map(|(i, v)| (v.vr, i as u32)).collect();
+                pairs.sort_by_key(|&(vr, i)| (vr, i));
+                pairs.dedup_by_key(|p| p.0);
+                VrLookup::Sorted(pairs.into_boxed_slice())
+            }
+        };
+        VrTable { vars, lookup }
+    }
+
+    /// The variable with value reference `vr`.
+    #[inline]
+    pub fn get(&self, vr: u32) -> Option<&'static VariableInfo> {
+        let vars = self.vars;
+        let pos = match &self.lookup {
+            VrLookup::Dense(slots) => (*slots.get(vr as usize)? as usize).checked_sub(1)?,
+            VrLookup::Sorted(pairs) => {
+                let k = pairs.binary_search_by_key(&vr, |p| p.0).ok()?;
+                pairs.get(k)?.1 as usize
+            }
+        };
+        vars.get(pos)
     }
 }
 
@@ -174,5 +235,45 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// verifies): e.g. that a state of charge lies in [0, 1].
     fn validate_restored(&self) -> Result<(), String> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(vr: u32, name: &'static str) -> VariableInfo {
+        VariableInfo {
+            name,
+            vr,
+            ty: VarType::Real,
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: None,
+            start: StartValue::None,
+            min: None,
+            max: None,
+            depends_on: None,
+        }
+    }
+
+    /// The index table finds exactly what the linear search of the model description finds,
+    /// dense or sparse, for every value reference declared and for ones that are not.
+    #[test]
+    fn vr_table_agrees_with_the_linear_search() {
+        let dense: &'static [VariableInfo] = Box::leak(Box::new([var(0, "a"), var(3, "b"), var(20, "c"), var(3, "dup")]));
+        let sparse: &'static [VariableInfo] =
+            Box::leak(Box::new([var(7, "a"), var(4_000_000_000, "b"), var(1 << 20, "c"), var(7, "dup")]));
+        for vars in [dense, sparse] {
+            let info = ModelInfo { model_identifier: "t", guid: "g", log_categories: &[], variables: vars };
+            let table = VrTable::new(vars);
+            let probes = vars.iter().map(|v| v.vr).chain([1, 2, 21, 99, 1 << 19, u32::MAX]);
+            for vr in probes {
+                assert_eq!(table.get(vr).map(|v| v.name), info.variable(vr).map(|v| v.name), "vr {vr}");
+            }
+        }
+        assert!(matches!(VrTable::new(dense).lookup, VrLookup::Dense(_)));
+        assert!(matches!(VrTable::new(sparse).lookup, VrLookup::Sorted(_)));
+        assert!(VrTable::new(&[]).get(0).is_none());
     }
 }

@@ -2,7 +2,44 @@
 
 use crate::category;
 use crate::ffi::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
-use std::ffi::CString;
+use std::ffi::{CStr, CString};
+
+/// The categories the glue itself writes to (every model description declares them, see
+/// [`category::REQUIRED`]). Each is one bit of [`Logger`]'s mask, so that the check before a
+/// message (made on every FMI call for `logCalls`) is a bit test, not a string compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Known {
+    Events = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Calls = 5,
+}
+
+impl Known {
+    pub const ALL: [Known; 6] = [Known::Events, Known::Warning, Known::Discard, Known::Error, Known::Fatal, Known::Calls];
+
+    /// The category's name in the model description.
+    pub fn name(self) -> &'static str {
+        category::REQUIRED[self as usize]
+    }
+
+    fn c_name(self) -> &'static CStr {
+        match self {
+            Known::Events => c"logEvents",
+            Known::Warning => c"logStatusWarning",
+            Known::Discard => c"logStatusDiscard",
+            Known::Error => c"logStatusError",
+            Known::Fatal => c"logStatusFatal",
+            Known::Calls => c"logCalls",
+        }
+    }
+
+    const fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+}
 
 /// The logger of one instance: the importer's callback, the instance name and which of the
 /// model description's categories are enabled.
@@ -17,6 +54,9 @@ pub struct Logger {
     instance_name: CString,
     categories: &'static [&'static str],
     enabled: Vec<bool>,
+    /// The glue's own categories that are declared and enabled, one bit per [`Known`]:
+    /// derived from `enabled` whenever it changes.
+    known_on: u8,
 }
 
 fn c_string(text: &str) -> CString {
@@ -36,15 +76,33 @@ impl Logger {
             .iter()
             .map(|c| logging_on || *c == category::ERROR || *c == category::FATAL)
             .collect();
-        Logger { callback, environment, instance_name: c_string(instance_name), categories, enabled }
+        let mut logger =
+            Logger { callback, environment, instance_name: c_string(instance_name), categories, enabled, known_on: 0 };
+        logger.update_known();
+        logger
+    }
+
+    fn update_known(&mut self) {
+        self.known_on = Known::ALL
+            .iter()
+            .filter(|k| self.is_enabled(k.name()))
+            .fold(0, |m, k| m | k.bit());
     }
 
     pub fn instance_name(&self) -> &str {
         self.instance_name.to_str().unwrap_or("?")
     }
 
+    /// Is the category named `category` declared and enabled? (By name: for the glue's own
+    /// categories [`Logger::enabled`] is the bit test.)
     pub fn is_enabled(&self, category: &str) -> bool {
         self.categories.iter().zip(&self.enabled).any(|(c, on)| *c == category && *on)
+    }
+
+    /// Is one of the glue's own categories declared and enabled: one bit test.
+    #[inline]
+    pub fn enabled(&self, category: Known) -> bool {
+        self.known_on & category.bit() != 0
     }
 
     /// `fmi2SetDebugLogging`: with no categories, all are switched; else the named ones.
@@ -52,6 +110,7 @@ impl Logger {
     pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), Vec<String>> {
         if names.is_empty() {
             self.enabled.iter_mut().for_each(|e| *e = on);
+            self.update_known();
             return Ok(());
         }
         let unknown: Vec<String> =
@@ -64,16 +123,29 @@ impl Logger {
                 *e = on;
             }
         }
+        self.update_known();
         Ok(())
     }
 
-    /// Sends `message` if its category is enabled.
+    /// Sends `message` if the category named `category` is enabled.
     pub fn log(&self, status: Fmi2Status, category: &str, message: &str) {
-        let Some(callback) = self.callback else { return };
-        if !self.is_enabled(category) {
+        if self.callback.is_none() || !self.is_enabled(category) {
             return;
         }
-        let category = c_string(category);
+        self.send(status, &c_string(category), message);
+    }
+
+    /// Sends `message` if the glue's category `category` is enabled (a bit test first).
+    #[inline]
+    pub fn log_known(&self, status: Fmi2Status, category: Known, message: &str) {
+        if self.enabled(category) {
+            self.send(status, category.c_name(), message);
+        }
+    }
+
+    #[cold]
+    fn send(&self, status: Fmi2Status, category: &CStr, message: &str) {
+        let Some(callback) = self.callback else { return };
         let message = c_string(message);
         // SAFETY: the callback was given by the importer for this purpose; every string passed
         // is NUL-terminated and lives until the call returns; "%s" consumes exactly one
@@ -91,7 +163,7 @@ impl Logger {
     }
 
     pub fn error(&self, message: &str) {
-        self.log(Fmi2Status::Error, category::ERROR, message);
+        self.log_known(Fmi2Status::Error, Known::Error, message);
     }
 }
 
@@ -100,9 +172,36 @@ pub(crate) struct ModelLog<'a>(pub &'a Logger);
 
 impl crate::Log for ModelLog<'_> {
     fn event(&mut self, message: &str) {
-        self.0.log(Fmi2Status::OK, category::EVENTS, message);
+        self.0.log_known(Fmi2Status::OK, Known::Events, message);
     }
     fn warning(&mut self, message: &str) {
-        self.0.log(Fmi2Status::Warning, category::WARNING, message);
+        self.0.log_known(Fmi2Status::Warning, Known::Warning, message);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bit_mask_follows_the_named_categories() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "x", &category::REQUIRED, false);
+        for k in Known::ALL {
+            assert_eq!(l.enabled(k), l.is_enabled(k.name()), "{k:?}");
+        }
+        assert!(l.enabled(Known::Error) && l.enabled(Known::Fatal) && !l.enabled(Known::Calls));
+        l.set_debug_logging(true, &["logCalls".to_owned()]).unwrap();
+        assert!(l.enabled(Known::Calls) && !l.enabled(Known::Events));
+        l.set_debug_logging(false, &[]).unwrap();
+        assert!(Known::ALL.iter().all(|k| !l.enabled(*k)));
+        l.set_debug_logging(true, &[]).unwrap();
+        assert!(Known::ALL.iter().all(|k| l.enabled(*k)));
+        // A category the model description does not declare is never on.
+        let partial: &'static [&'static str] = &["logEvents", "logStatusError"];
+        let l = Logger::new(None, std::ptr::null_mut(), "x", partial, true);
+        assert!(l.enabled(Known::Events) && l.enabled(Known::Error) && !l.enabled(Known::Calls) && !l.enabled(Known::Fatal));
+        for k in Known::ALL {
+            assert_eq!(k.c_name().to_str().unwrap(), k.name());
+        }
     }
 }
