@@ -28,6 +28,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by `fmi2Instantiate` of this model and not yet freed.
+#[inline(always)]
 unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>> {
     if c.is_null() {
         return None;
@@ -50,6 +51,10 @@ fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
 ///
 /// # Safety
 /// As [`instance`]; `body` must uphold the safety of the raw pointers it captured.
+///
+/// Inlined into every entry point, so that `call` is a constant there: the state check is one
+/// AND with a constant mask.
+#[inline(always)]
 unsafe fn with_instance<M: Model>(
     c: Fmi2Component,
     call: Call,
@@ -73,16 +78,22 @@ unsafe fn with_instance<M: Model>(
     }
 }
 
+#[cold]
+fn null_array<T>(what: &str, n: usize) -> CallResult<T> {
+    error(format!("{what} is NULL with {n} elements"))
+}
+
 /// A C array as a slice; NULL is allowed only for `n == 0`.
 ///
 /// # Safety
 /// A non-NULL `ptr` must point to `n` readable elements.
+#[inline(always)]
 unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return error(format!("{what} is NULL with {n} elements"));
+        return null_array(what, n);
     }
     // SAFETY: contract above.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -90,12 +101,13 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T
 
 /// # Safety
 /// A non-NULL `ptr` must point to `n` writable elements.
+#[inline(always)]
 unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return error(format!("{what} is NULL with {n} elements"));
+        return null_array(what, n);
     }
     // SAFETY: contract above.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })

@@ -30,6 +30,7 @@ impl Phase {
         Phase::Terminated,
     ];
 
+    #[inline(always)]
     const fn bit(self) -> u16 {
         1 << (self as u16)
     }
@@ -138,6 +139,7 @@ impl Call {
     }
 
     /// The phases in which the function may be called, as a bit mask.
+    #[inline(always)]
     const fn allowed(self) -> u16 {
         use Call::*;
         match self {
@@ -161,6 +163,7 @@ impl Call {
         }
     }
 
+    #[inline(always)]
     pub fn allowed_in(self, phase: Phase) -> bool {
         self.allowed() & phase.bit() != 0
     }

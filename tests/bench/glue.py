@@ -1,0 +1,146 @@
+"""Benchmark (not a test) of issue 13's glue and vehicle targets. Prints, each measured side by
+side in this one run:
+
+1. the glue's cost per FMU per step (fmi2SetReal + fmi2DoStep + fmi2GetReal) on a one-state
+   integrator FMU built only for this benchmark (tests/bench/integrator, not packaged by
+   build-fmu): the model's Rust step called directly, the glue's entry points in-process, the
+   master's importer (hev_master::Slave on the .fmu), and fmpy's loop (FMU2Slave) on the same
+   .fmu;
+2. the parallel car on NEDC at 1 ms: `hev simulate` (Gauss-Seidel and Jacobi) against the
+   monolithic `hev reference --dt 0.001`, as medians of --pairs runs taken in turn;
+3. with --callgrind SECONDS: valgrind callgrind instruction counts (stable where wall time is
+   noisy) of `hev simulate` and `hev reference` over the first SECONDS of NEDC.
+
+usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmpy-steps 200000]
+           [--callgrind 200] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
+           [--integrator-dir DIR (a prebuilt libbench_integrator.so and glue_overhead, e.g. of another commit)]
+"""
+import argparse
+import pathlib
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BENCH = ROOT / "tests" / "bench" / "integrator"
+
+
+def build_integrator(tmp, prebuilt):
+    """The Integrator .fmu (zipped here) and the glue_overhead benchmark binary."""
+    if prebuilt is None:
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "bench-integrator", "--lib", "--example", "glue_overhead"],
+                       cwd=ROOT, check=True)
+        prebuilt = ROOT / "target" / "release"
+        exe = prebuilt / "examples" / "glue_overhead"
+    else:
+        prebuilt = pathlib.Path(prebuilt)
+        exe = prebuilt / "glue_overhead"
+    fmu = tmp / "Integrator.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(BENCH / "modelDescription.xml", "modelDescription.xml")
+        z.write(prebuilt / "libbench_integrator.so", "binaries/linux64/Integrator.so")
+    return fmu, exe
+
+
+def fmpy_loop(fmu, steps, h=1e-3):
+    """fmpy's FMU2Slave on the same FMU and the same feedback loop; ns per step."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(fmu))
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    u, x_ = [vrs["u"]], [vrs["x"]]
+    x, t = 0.0, 0.0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        s.setReal(u, [1.0 - x * 1e-3])
+        s.doStep(t, h)
+        t += h
+        x = s.getReal(x_)[0]
+    dt = time.perf_counter() - t0
+    s.terminate()
+    s.freeInstance()
+    return dt * 1e9 / steps
+
+
+def timed(cmd):
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return time.perf_counter() - t0
+
+
+def callgrind(cmd, tmp, tag):
+    out = tmp / f"callgrind.{tag}"
+    r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *cmd],
+                       check=True, capture_output=True, text=True)
+    m = re.search(r"Collected\s*:\s*([0-9]+)", r.stderr)
+    return int(m.group(1)) if m else float("nan")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pairs", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=2_000_000)
+    ap.add_argument("--fmpy-steps", type=int, default=200_000)
+    ap.add_argument("--callgrind", type=float, default=0.0, help="seconds of NEDC under callgrind (0: skip)")
+    ap.add_argument("--skip-vehicle", action="store_true")
+    ap.add_argument("--skip-glue", action="store_true")
+    ap.add_argument("--hev", default=str(ROOT / "target" / "release" / "hev"))
+    ap.add_argument("--fmu-dir", default=str(ROOT / "target" / "fmu"))
+    ap.add_argument("--integrator-dir", default=None)
+    a = ap.parse_args()
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="bench_glue_"))
+
+    if not a.skip_glue:
+        fmu, exe = build_integrator(tmp, a.integrator_dir)
+        r = subprocess.run([str(exe), str(fmu), "--steps", str(a.steps)], check=True, capture_output=True, text=True).stdout
+        print(r.rstrip())
+        got = dict(kv.split("=") for kv in r.split("RESULT", 1)[1].split())
+        direct = float(got["direct_ns"])
+        f = fmpy_loop(fmu, a.fmpy_steps)
+        print(f"  fmpy's loop (FMU2Slave, same .fmu)       {f:8.1f}   overhead {f - direct:6.1f}")
+        over = float(got["master_ns"]) - direct
+        print(f"glue target: <= 100 ns overhead per FMU per step through the master: {over:.1f} ns "
+              f"({'met' if over <= 100 else f'missed by {over - 100:.1f} ns'}); fmpy {f / float(got['master_ns']):.0f}x the master")
+
+    if not a.skip_vehicle:
+        hev, fmus = a.hev, a.fmu_dir
+        sim = lambda ordering: [hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--ordering",
+                                ordering, "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / f"sim_{ordering}")]
+        ref = [hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--fmu-dir", fmus]
+        ts = {"gauss-seidel": [], "jacobi": [], "reference": []}
+        for _ in range(a.pairs):
+            ts["gauss-seidel"].append(timed(sim("gauss-seidel")))
+            ts["reference"].append(timed(ref))
+            ts["jacobi"].append(timed(sim("jacobi")))
+        med = {k: statistics.median(v) for k, v in ts.items()}
+        print(f"parallel car, NEDC, 1 ms, medians of {a.pairs} (runs in turn):")
+        print(f"  hev reference --dt 0.001 (monolithic)   {med['reference']:6.2f} s  {ts['reference']}")
+        for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.3)):
+            ratio = med[o] / med["reference"]
+            ratios = [round(s / r, 2) for s, r in zip(ts[o], ts["reference"])]
+            print(f"  hev simulate --ordering {o:<13}   {med[o]:6.2f} s  ratio {ratio:.2f} (pairs {ratios}; "
+                  f"target <= {target}: {'met' if ratio <= target else f'missed by {ratio - target:.2f}'})")
+
+    if a.callgrind > 0:
+        stop = str(a.callgrind)
+        hev, fmus = a.hev, a.fmu_dir
+        ir_sim = callgrind([hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--stop", stop,
+                            "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / "cg_sim")], tmp, "simulate")
+        ir_ref = callgrind([hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--stop", stop,
+                            "--fmu-dir", fmus], tmp, "reference")
+        print(f"callgrind, first {stop} s of NEDC, 1 ms: hev simulate (Gauss-Seidel) {ir_sim:,} instructions, "
+              f"hev reference {ir_ref:,}: ratio {ir_sim / ir_ref:.2f} (files in {tmp})")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
