@@ -4,7 +4,7 @@ side in this one run:
 1. the glue's cost per FMU per step (fmi2SetReal + fmi2DoStep + fmi2GetReal) on a one-state
    integrator FMU built only for this benchmark (tests/bench/integrator, not packaged by
    build-fmu): the model's Rust step called directly, the glue's entry points in-process, the
-   master's importer (hev_master::Slave on the .fmu), and fmpy's loop (FMU2Slave) on the same
+   master's importer (cosim::Slave on the .fmu), and fmpy's loop (FMU2Slave) on the same
    .fmu;
 2. the parallel car on NEDC at 1 ms: `hev simulate` (Gauss-Seidel and Jacobi) against the
    monolithic `hev reference --dt 0.001`, as medians of --pairs runs taken in turn;

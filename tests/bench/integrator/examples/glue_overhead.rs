@@ -6,7 +6,7 @@
 //!   reference does);
 //! - glue: the glue's C entry points called in-process (`hev_fmi2::export`, no dlopen): the
 //!   glue's checks, state machine, look-ups and panic guard;
-//! - master: the `.fmu` opened by the master's importer (`hev_master::Fmu`, dlopen) and driven
+//! - master: the `.fmu` opened by the master's importer (`cosim::Fmu`, dlopen) and driven
 //!   through its `Slave` API, as the co-simulation does.
 //!
 //! The input is fed back from the output (u = 1 − x/1000) so that every step depends on the
@@ -90,8 +90,8 @@ fn glue(steps: u64) -> f64 {
     }
 }
 
-fn master(fmu: &hev_master::Fmu, steps: u64) -> f64 {
-    let mut s = hev_master::Slave::new(fmu, "bench", false).unwrap();
+fn master(fmu: &cosim::Fmu, steps: u64) -> f64 {
+    let mut s = cosim::Slave::new(fmu, "bench", false).unwrap();
     s.setup_experiment(0.0, None).unwrap();
     s.enter_initialization_mode().unwrap();
     s.exit_initialization_mode().unwrap();
@@ -131,7 +131,7 @@ fn main() {
             _ => fmu_path = Some(std::path::PathBuf::from(a)),
         }
     }
-    let fmu = hev_master::Fmu::open(&fmu_path.expect("usage: glue_overhead FMU [--steps N] [--repeat R]")).unwrap();
+    let fmu = cosim::Fmu::open(&fmu_path.expect("usage: glue_overhead FMU [--steps N] [--repeat R]")).unwrap();
     let (d, xd) = median_ns(repeat, steps, direct);
     let (m, xm) = median_ns(repeat, steps, model_trait);
     let (g, xg) = median_ns(repeat, steps, glue);
@@ -142,6 +142,6 @@ fn main() {
     println!("  direct (the model's Rust step)           {d:8.1}");
     println!("  the Model trait by value reference       {m:8.1}");
     println!("  glue in-process (hev_fmi2::export)       {g:8.1}   overhead {:6.1}", g - d);
-    println!("  master importer (hev_master::Slave, .fmu) {s:7.1}   overhead {:6.1}", s - d);
+    println!("  master importer (cosim::Slave, .fmu) {s:7.1}   overhead {:6.1}", s - d);
     println!("RESULT direct_ns={d:.2} trait_ns={m:.2} glue_ns={g:.2} master_ns={s:.2}");
 }
