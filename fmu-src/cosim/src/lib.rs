@@ -433,11 +433,21 @@ impl<'f> Slave<'f> {
         std::mem::take(&mut *self.log.borrow_mut())
     }
 
+    /// The status of a call: OK and Warning pass (one compare, inlined into every call), anything
+    /// else is an error with the messages the FMU logged.
+    #[inline(always)]
     fn check(&self, call: &'static str, status: c_int) -> Result<Status, Error> {
-        let status = Status::from(status);
-        if status <= Status::Warning {
-            return Ok(status);
+        match status {
+            0 => Ok(Status::Ok),
+            1 => Ok(Status::Warning),
+            _ => Err(self.failed(call, status)),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, call: &'static str, status: c_int) -> Error {
+        let status = Status::from(status);
         let msgs = self.log.borrow();
         let log = if msgs.is_empty() {
             String::new()
@@ -445,7 +455,13 @@ impl<'f> Slave<'f> {
             let last: Vec<String> = msgs.iter().rev().take(5).rev().map(|m| m.message.clone()).collect();
             format!(": {}", last.join("; "))
         };
-        Err(Error::Call { instance: self.name.clone(), call, status, time: self.time, log })
+        Error::Call { instance: self.name.clone(), call, status, time: self.time, log }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn lengths_differ(&self, call: &str) -> Error {
+        Error::Usage { instance: self.name.clone(), message: format!("{call}: lengths differ") }
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
@@ -480,6 +496,7 @@ impl<'f> Slave<'f> {
         self.check("fmi2Reset", s).map(drop)
     }
 
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
         // SAFETY: live instance.
         let s = unsafe { (self.fmu.api.do_step)(self.c, t, h, 1) };
@@ -488,24 +505,27 @@ impl<'f> Slave<'f> {
         Ok(())
     }
 
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
         if vrs.len() != out.len() {
-            return Err(Error::Usage { instance: self.name.clone(), message: "get_real: lengths differ".into() });
+            return Err(self.lengths_differ("get_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
         let s = unsafe { (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         self.check("fmi2GetReal", s).map(drop)
     }
 
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
         if vrs.len() != values.len() {
-            return Err(Error::Usage { instance: self.name.clone(), message: "set_real: lengths differ".into() });
+            return Err(self.lengths_differ("set_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
         let s = unsafe { (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetReal", s).map(drop)
     }
 
+    #[inline]
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
@@ -513,12 +533,14 @@ impl<'f> Slave<'f> {
         self.check("fmi2GetInteger", s).map(|_| v)
     }
 
+    #[inline]
     pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
         // SAFETY: one-element arrays.
         let s = unsafe { (self.fmu.api.set_integer)(self.c, &vr, 1, &value) };
         self.check("fmi2SetInteger", s).map(drop)
     }
 
+    #[inline]
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
@@ -526,6 +548,7 @@ impl<'f> Slave<'f> {
         self.check("fmi2GetBoolean", s).map(|_| v != 0)
     }
 
+    #[inline]
     pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
         let v = c_int::from(value);
         // SAFETY: one-element arrays.

@@ -299,6 +299,8 @@ fn run_inner(
     exchange(system, &mut slaves, &mut links)?;
 
     let order = gauss_seidel_order(system.components.len(), &links);
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, &links)).collect();
+    let mut stepped = vec![false; slaves.len()];
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
@@ -335,18 +337,23 @@ fn run_inner(
                 }
             }
             Ordering::GaussSeidel => {
-                let mut stepped = vec![false; slaves.len()];
-                for &i in &order {
-                    for l in links.iter_mut().filter(|l| l.to.slave == i) {
-                        let v = read(&mut slaves, l.from)?;
-                        let x = if opts.extrapolate && !stepped[l.from.slave] {
-                            l.remember(v);
-                            l.extrapolated(v)
-                        } else {
-                            v
-                        };
-                        write(&mut slaves, l.to, x)?;
-                        l.last = Some(x);
+                stepped.iter_mut().for_each(|s| *s = false);
+                for (&i, plan) in order.iter().zip(&mut plans) {
+                    match plan {
+                        Some(plan) => plan.set_inputs(&mut slaves, &mut links, &stepped, opts.extrapolate)?,
+                        None => {
+                            for l in links.iter_mut().filter(|l| l.to.slave == i) {
+                                let v = read(&mut slaves, l.from)?;
+                                let x = if opts.extrapolate && !stepped[l.from.slave] {
+                                    l.remember(v);
+                                    l.extrapolated(v)
+                                } else {
+                                    v
+                                };
+                                write(&mut slaves, l.to, x)?;
+                                l.last = Some(x);
+                            }
+                        }
                     }
                     slaves[i].do_step(t, opts.step)?;
                     stepped[i] = true;
@@ -372,6 +379,74 @@ fn run_inner(
         s.terminate()?;
     }
     Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step })
+}
+
+/// The inputs of one component in a Gauss-Seidel step, batched: one `fmi2GetReal` per source
+/// component for all its outputs this component reads, one `fmi2SetReal` for all its inputs.
+/// The same values as link by link: the sources are other instances, whose outputs do not
+/// depend on this component's inputs (a component fed by itself keeps the link-by-link path),
+/// and the inputs are set in the links' order.
+struct InputPlan {
+    /// (source component, its value references), in the links' order of first appearance.
+    reads: Vec<(usize, Vec<u32>)>,
+    /// The value references of this component's inputs, one per link in `links_in`.
+    write_vrs: Vec<u32>,
+    /// The links into this component, in their order.
+    links_in: Vec<usize>,
+    /// The slot of each link of `links_in` in the read buffers: (read group, position).
+    slots: Vec<(usize, usize)>,
+    buffers: Vec<Vec<f64>>,
+    values: Vec<f64>,
+    slave: usize,
+}
+
+impl InputPlan {
+    /// The plan of component `i`, if every link into it is a Real one from another component.
+    fn new(i: usize, links: &[Link]) -> Option<InputPlan> {
+        let links_in: Vec<usize> = (0..links.len()).filter(|&k| links[k].to.slave == i).collect();
+        if links_in.iter().any(|&k| links[k].from.slave == i || links[k].from.ty != VarType::Real || links[k].to.ty != VarType::Real) {
+            return None;
+        }
+        let mut reads: Vec<(usize, Vec<u32>)> = Vec::new();
+        let mut slots = Vec::new();
+        for &k in &links_in {
+            let from = links[k].from;
+            let g = match reads.iter().position(|r| r.0 == from.slave) {
+                Some(g) => g,
+                None => {
+                    reads.push((from.slave, Vec::new()));
+                    reads.len() - 1
+                }
+            };
+            slots.push((g, reads[g].1.len()));
+            reads[g].1.push(from.vr);
+        }
+        let buffers = reads.iter().map(|r| vec![0.0; r.1.len()]).collect();
+        let write_vrs = links_in.iter().map(|&k| links[k].to.vr).collect();
+        let values = vec![0.0; links_in.len()];
+        Some(InputPlan { reads, write_vrs, links_in, slots, buffers, values, slave: i })
+    }
+
+    fn set_inputs(&mut self, slaves: &mut [Slave], links: &mut [Link], stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
+        for ((src, vrs), buf) in self.reads.iter().zip(self.buffers.iter_mut()) {
+            slaves[*src].get_real(vrs, buf)?;
+        }
+        for ((&k, &(g, j)), x) in self.links_in.iter().zip(&self.slots).zip(self.values.iter_mut()) {
+            let l = &mut links[k];
+            let v = self.buffers[g][j];
+            *x = if extrapolate && !stepped[l.from.slave] {
+                l.remember(v);
+                l.extrapolated(v)
+            } else {
+                v
+            };
+            l.last = Some(*x);
+        }
+        if self.write_vrs.is_empty() {
+            return Ok(());
+        }
+        slaves[self.slave].set_real(&self.write_vrs, &self.values)
+    }
 }
 
 /// Relative change below which a connected value counts as settled.

@@ -142,6 +142,6 @@ fn main() {
     println!("  direct (the model's Rust step)           {d:8.1}");
     println!("  the Model trait by value reference       {m:8.1}");
     println!("  glue in-process (hev_fmi2::export)       {g:8.1}   overhead {:6.1}", g - d);
-    println!("  master importer (cosim::Slave, .fmu) {s:7.1}   overhead {:6.1}", s - d);
+    println!("  master importer (cosim::Slave, .fmu)     {s:8.1}   overhead {:6.1}", s - d);
     println!("RESULT direct_ns={d:.2} trait_ns={m:.2} glue_ns={g:.2} master_ns={s:.2}");
 }
