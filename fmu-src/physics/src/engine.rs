@@ -337,44 +337,49 @@ impl EngineParameters {
         leak + s_ice.clamp(0.0, 1.0) * (a - leak)
     }
 
-    /// Critical pressure ratio of the throttle (choked flow below it).
-    fn pi_crit(&self) -> f64 {
+    /// The terms of the throttle, combustion and friction equations that depend on the
+    /// parameters only, for a computation that evaluates them many times (a step's Newton
+    /// iterations, a steady-state solve): see [`EngineTerms`].
+    pub fn terms(&self) -> EngineTerms {
         let g = self.gamma_air;
-        (2.0 / (g + 1.0)).powf(g / (g - 1.0))
-    }
-
-    /// The isentropic flow function Ψ(Π) without linearisation, for Π in [Π_crit, 1].
-    fn psi_isentropic(&self, pi: f64) -> f64 {
-        let g = self.gamma_air;
-        let v = pi.powf(2.0 / g) - pi.powf((g + 1.0) / g);
-        (2.0 * g / (g - 1.0) * v.max(0.0)).sqrt()
+        let (a, b) = (2.0 / g, (g + 1.0) / g);
+        let psi_factor = 2.0 * g / (g - 1.0);
+        // The isentropic flow function Ψ(Π) without linearisation, for Π in [Π_crit, 1].
+        let psi_isentropic = |pi: f64| {
+            let v = pi.powf(a) - pi.powf(b);
+            (psi_factor * v.max(0.0)).sqrt()
+        };
+        // Critical pressure ratio of the throttle (choked flow below it).
+        let pi_crit = (2.0 / (g + 1.0)).powf(g / (g - 1.0));
+        EngineTerms {
+            pi_crit,
+            psi_choked: psi_isentropic(pi_crit),
+            slope_linear: -psi_isentropic(PI_LI) / (1.0 - PI_LI),
+            a,
+            b,
+            a1: a - 1.0,
+            b1: b - 1.0,
+            psi_factor,
+            dpsi_factor: g / (g - 1.0),
+            throttle_factor: self.p_amb / (self.r_air * self.t_amb).sqrt(),
+            p_amb: self.p_amb,
+            eta_ig: self.eta_ig_ch * (1.0 - self.r_c.powf(1.0 - self.gamma_cyl)),
+            stroke: self.stroke(),
+            fmep_k: self.xi_aux * (0.075 / self.bore()).sqrt(),
+            pi_bl: self.pi_bl,
+        }
     }
 
     /// The throttle flow function Ψ(Π) and its derivative dΨ/dΠ: choked (constant) below
     /// Π_crit, isentropic up to Π_li, then linear through Ψ(1) = 0 (and beyond 1, a reverse
     /// flow, reached only transiently).
     pub fn psi(&self, pi: f64) -> (f64, f64) {
-        let pc = self.pi_crit();
-        if pi <= pc {
-            (self.psi_isentropic(pc), 0.0)
-        } else if pi <= PI_LI {
-            let g = self.gamma_air;
-            let (a, b) = (2.0 / g, (g + 1.0) / g);
-            let psi = self.psi_isentropic(pi);
-            let dv = a * pi.powf(a - 1.0) - b * pi.powf(b - 1.0);
-            let dpsi = if psi > 0.0 { g / (g - 1.0) * dv / psi } else { 0.0 };
-            (psi, dpsi)
-        } else {
-            let slope = -self.psi_isentropic(PI_LI) / (1.0 - PI_LI);
-            (slope * (pi - 1.0), slope)
-        }
+        self.terms().psi(pi)
     }
 
     /// Air flow past the throttle m_at [kg/s] and d m_at / d p_im.
     pub fn m_at(&self, area: f64, p_im: f64) -> (f64, f64) {
-        let c = self.p_amb / (self.r_air * self.t_amb).sqrt() * area;
-        let (psi, dpsi) = self.psi(p_im / self.p_amb);
-        (c * psi, c * dpsi / self.p_amb)
+        self.terms().m_at(area, p_im)
     }
 
     /// (1 − 1/r_c^(γ−1)) η_ig,ch: the indicated gross efficiency at λ ≥ 1 (eq. 2.10).
@@ -384,16 +389,90 @@ impl EngineParameters {
 
     /// The FMEP of eq. 2.12 written as `fmep = f0 + f1 · BMEP` at a speed: (f0 [Pa], f1 [-]).
     pub fn fmep_coefficients(&self, omega: f64) -> (f64, f64) {
-        let n = omega.max(0.0) / (2.0 * PI);
-        let mps = 2.0 * self.stroke() * n; // mean piston speed [m/s]
-        let k = self.xi_aux * (0.075 / self.bore()).sqrt();
-        (k * (0.464 + 0.0072 * mps.powf(1.8)) * self.pi_bl * 1e5, k * 0.0215)
+        self.terms().fmep_coefficients(omega)
     }
 
     /// Torque from BMEP, eq. 2.13.
     pub fn torque_from_bmep(&self, bmep: f64) -> f64 {
         self.v_d * bmep / (2.0 * PI * N_R)
     }
+}
+
+/// The terms of the engine's equations that depend on the parameters only (Π_crit, Ψ(Π_crit),
+/// the slope of Ψ's linear branch, η_ig, the stroke, the FMEP's factor, the exponents), from
+/// [`EngineParameters::terms`]. A step computes them once instead of at every Newton
+/// iteration: the powers of the parameters (`powf`, `cbrt`) leave the inner loops, and every
+/// result is the same operations on the same numbers as before, bit for bit (tested against
+/// the former code in `terms_are_bit_identical_to_the_former_formulas`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineTerms {
+    pi_crit: f64,
+    psi_choked: f64,
+    slope_linear: f64,
+    /// The exponents 2/γ and (γ+1)/γ of Ψ, and each minus one.
+    a: f64,
+    b: f64,
+    a1: f64,
+    b1: f64,
+    /// 2γ/(γ−1) and γ/(γ−1).
+    psi_factor: f64,
+    dpsi_factor: f64,
+    /// p_amb / √(R T_amb).
+    throttle_factor: f64,
+    p_amb: f64,
+    pub eta_ig: f64,
+    stroke: f64,
+    /// ξ_aux √(0.075 m / B).
+    fmep_k: f64,
+    pi_bl: f64,
+}
+
+impl EngineTerms {
+    /// Ψ(Π) without linearisation, for Π in [Π_crit, 1].
+    #[inline]
+    fn psi_isentropic(&self, pi: f64) -> f64 {
+        let v = pi.powf(self.a) - pi.powf(self.b);
+        (self.psi_factor * v.max(0.0)).sqrt()
+    }
+
+    /// [`EngineParameters::psi`].
+    #[inline]
+    pub fn psi(&self, pi: f64) -> (f64, f64) {
+        if pi <= self.pi_crit {
+            (self.psi_choked, 0.0)
+        } else if pi <= PI_LI {
+            let psi = self.psi_isentropic(pi);
+            let dv = self.a * pi.powf(self.a1) - self.b * pi.powf(self.b1);
+            let dpsi = if psi > 0.0 { self.dpsi_factor * dv / psi } else { 0.0 };
+            (psi, dpsi)
+        } else {
+            (self.slope_linear * (pi - 1.0), self.slope_linear)
+        }
+    }
+
+    /// [`EngineParameters::m_at`].
+    #[inline]
+    pub fn m_at(&self, area: f64, p_im: f64) -> (f64, f64) {
+        let c = self.throttle_factor * area;
+        let (psi, dpsi) = self.psi(p_im / self.p_amb);
+        (c * psi, c * dpsi / self.p_amb)
+    }
+
+    /// [`EngineParameters::fmep_coefficients`].
+    #[inline]
+    pub fn fmep_coefficients(&self, omega: f64) -> (f64, f64) {
+        let n = omega.max(0.0) / (2.0 * PI);
+        let mps = 2.0 * self.stroke * n; // mean piston speed [m/s]
+        let k = self.fmep_k;
+        (k * (0.464 + 0.0072 * mps.powf(1.8)) * self.pi_bl * 1e5, k * 0.0215)
+    }
+}
+
+/// [`bmep`] with the parameter terms computed beforehand.
+#[inline]
+pub fn bmep_with(p: &EngineParameters, t: &EngineTerms, w_ig: f64, p_im: f64, omega: f64) -> f64 {
+    let (f0, f1) = t.fmep_coefficients(omega);
+    (w_ig / p.v_d - (p.p_em - p_im) - f0) / (1.0 + f1)
 }
 
 /// BMEP [Pa] from eqs. 2.8–2.13 in closed form. With W = V_d·BMEP (2.13 and 2.8:
@@ -519,12 +598,17 @@ impl Engine {
 
     /// The outputs for states `x` and inputs.
     pub fn outputs_at(&self, x: &EngineState, inputs: &EngineInputs) -> EngineOutputs {
+        self.outputs_with(&self.p.terms(), x, inputs)
+    }
+
+    /// [`Engine::outputs_at`] with the parameter terms computed beforehand.
+    fn outputs_with(&self, t: &EngineTerms, x: &EngineState, inputs: &EngineInputs) -> EngineOutputs {
         let p = &self.p;
         let omega = inputs.omega();
         let running = self.running(inputs);
         let area = self.throttle_area(inputs);
         let p_im = x.p_im.max(0.0);
-        let (m_at, _) = p.m_at(area, p_im);
+        let (m_at, _) = t.m_at(area, p_im);
         let m_ac = p.m_ac(omega, p_im);
         // Eq. 2.7: injection proportional to the air flow, corrected by λ_reg; none unless running.
         let m_fi = if running { m_ac * x.lambda_reg / p.af_s } else { 0.0 };
@@ -533,8 +617,8 @@ impl Engine {
         let lambda = if m_fc * LAMBDA_REPORT_MAX * p.af_s > m_ac { m_ac / (p.af_s * m_fc) } else { LAMBDA_REPORT_MAX };
         let n = omega / (2.0 * PI);
         // Eq. 2.10 with m_f = m_fc n_r / N, the fuel per cycle; no combustion unless running.
-        let w_ig = if running && n > 0.0 { m_fc * N_R / n * p.q_hv * p.eta_ig() * lambda.min(1.0) } else { 0.0 };
-        let b = bmep(p, w_ig, p_im, omega);
+        let w_ig = if running && n > 0.0 { m_fc * N_R / n * p.q_hv * t.eta_ig * lambda.min(1.0) } else { 0.0 };
+        let b = bmep_with(p, t, w_ig, p_im, omega);
         // A stopped engine has no drag: fade it in over the first N_drag_ramp (only ever
         // reached while not running, since N_drag_ramp <= N_min).
         let fade = (omega / p.omega_drag_ramp).min(1.0);
@@ -552,11 +636,11 @@ impl Engine {
     /// Solves the stage equation `Y = c + a f(Y)` of the implicit scheme for p_im, where
     /// f = (R T_i / V_i)(m_at − m_ac). g(Y) = Y − c − a f(Y) has g' >= 1 (f decreases with
     /// p_im), so the root is unique and lies between Y0 and Y0 − g(Y0); safeguarded Newton.
-    fn solve_stage(&self, c: f64, a: f64, area: f64, c_ac: f64, y0: f64) -> f64 {
+    fn solve_stage(&self, t: &EngineTerms, c: f64, a: f64, area: f64, c_ac: f64, y0: f64) -> f64 {
         let p = &self.p;
         let k = p.r_air * p.t_im / p.v_i();
         let g = |y: f64| {
-            let (m_at, dm_at) = p.m_at(area, y);
+            let (m_at, dm_at) = t.m_at(area, y);
             (y - c - a * k * (m_at - c_ac * y), 1.0 - a * k * (dm_at - c_ac))
         };
         let (g0, _) = g(y0);
@@ -590,17 +674,17 @@ impl Engine {
 
     /// Advances p_im over one sub-step `h` by the two-stage, L-stable, stiffly accurate SDIRK
     /// method of order 2 (Alexander), γ = 1 − 1/√2.
-    fn step_pressure(&self, p_im: f64, area: f64, c_ac: f64, h: f64) -> f64 {
+    fn step_pressure(&self, t: &EngineTerms, p_im: f64, area: f64, c_ac: f64, h: f64) -> f64 {
         let gamma = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
-        let y1 = self.solve_stage(p_im, gamma * h, area, c_ac, p_im);
+        let y1 = self.solve_stage(t, p_im, gamma * h, area, c_ac, p_im);
         let k1 = (y1 - p_im) / (gamma * h);
         let c2 = p_im + (1.0 - gamma) * h * k1;
-        self.solve_stage(c2, gamma * h, area, c_ac, y1)
+        self.solve_stage(t, c2, gamma * h, area, c_ac, y1)
     }
 
-    fn fuel_rates(&self, x: &EngineState, inputs: &EngineInputs) -> FuelRates {
+    fn fuel_rates(&self, t: &EngineTerms, x: &EngineState, inputs: &EngineInputs) -> FuelRates {
         let p = &self.p;
-        let o = self.outputs_at(x, inputs);
+        let o = self.outputs_with(t, x, inputs);
         let (lambda_meas, lambda_reg) = if o.running {
             // The sensor reads λ; the controller integrates its error (eq. 2.7's λ_reg).
             ((o.lambda - x.lambda_meas) / p.tau_lambda_sensor, p.k_lambda * (x.lambda_meas - 1.0))
@@ -630,11 +714,13 @@ impl Engine {
         let dt = h / n;
         let area = self.throttle_area(inputs);
         let c_ac = self.p.c_ac(inputs.omega());
+        let terms = self.p.terms();
+        let t = &terms;
         let steps = n as u64;
         for _ in 0..steps {
             let x0 = self.x;
-            let p1 = self.step_pressure(x0.p_im, area, c_ac, dt).max(0.0);
-            let k1 = self.fuel_rates(&x0, inputs);
+            let p1 = self.step_pressure(t, x0.p_im, area, c_ac, dt).max(0.0);
+            let k1 = self.fuel_rates(t, &x0, inputs);
             let pred = EngineState {
                 p_im: p1,
                 m_fp: x0.m_fp + dt * k1.m_fp,
@@ -642,7 +728,7 @@ impl Engine {
                 lambda_meas: x0.lambda_meas + dt * k1.lambda_meas,
                 ..x0
             };
-            let k2 = self.fuel_rates(&pred, inputs);
+            let k2 = self.fuel_rates(t, &pred, inputs);
             let half = 0.5 * dt;
             self.x = EngineState {
                 p_im: p1,
@@ -690,10 +776,11 @@ pub fn steady_pressure(p: &EngineParameters, area: f64, omega: f64) -> f64 {
     if c_ac <= 0.0 {
         return p.p_amb;
     }
+    let t = p.terms();
     let (mut lo, mut hi) = (0.0, p.p_amb);
     let mut y = 0.5 * p.p_amb;
     for _ in 0..200 {
-        let (m_at, dm_at) = p.m_at(area, y);
+        let (m_at, dm_at) = t.m_at(area, y);
         let r = m_at - c_ac * y;
         if r > 0.0 {
             lo = y;
@@ -741,16 +828,16 @@ impl OperatingPoint {
 
 /// The steady operating point at a speed [rad/s] and manifold pressure, with the accelerator
 /// signal that holds it (NaN if none in [0, 1] does). Explicit: no iteration.
-fn point_at_pressure(p: &EngineParameters, omega: f64, p_im: f64) -> OperatingPoint {
+fn point_at_pressure(p: &EngineParameters, t: &EngineTerms, omega: f64, p_im: f64) -> OperatingPoint {
     let m_air = p.m_ac(omega, p_im);
     let fuel = m_air / p.af_s;
     let n = omega / (2.0 * PI);
-    let w_ig = if n > 0.0 { fuel * N_R / n * p.q_hv * p.eta_ig() } else { 0.0 };
-    let b = bmep(p, w_ig, p_im, omega);
+    let w_ig = if n > 0.0 { fuel * N_R / n * p.q_hv * t.eta_ig } else { 0.0 };
+    let b = bmep_with(p, t, w_ig, p_im, omega);
     let torque = p.torque_from_bmep(b);
     let power = torque * omega;
     // The accelerator signal: the area that passes m_air at this pressure ratio.
-    let (psi, _) = p.psi(p_im / p.p_amb);
+    let (psi, _) = t.psi(p_im / p.p_amb);
     let c = p.p_amb / (p.r_air * p.t_amb).sqrt();
     let a_max = p.a_th_max();
     let leak = p.a_leak_rel * a_max;
@@ -773,7 +860,7 @@ fn point_at_pressure(p: &EngineParameters, omega: f64, p_im: f64) -> OperatingPo
 pub fn steady_state(p: &EngineParameters, omega: f64, s_ice: f64) -> OperatingPoint {
     let s = s_ice.clamp(0.0, 1.0);
     let p_im = steady_pressure(p, p.throttle_area(s), omega);
-    OperatingPoint { s_ice: s, ..point_at_pressure(p, omega, p_im) }
+    OperatingPoint { s_ice: s, ..point_at_pressure(p, &p.terms(), omega, p_im) }
 }
 
 /// The steady operating point delivering `torque` at `omega` (running, λ = 1), if an
@@ -784,8 +871,9 @@ pub fn steady_state_for_torque(p: &EngineParameters, omega: f64, torque: f64, s_
     if omega.is_nan() || omega <= 0.0 {
         return None;
     }
-    let t0 = point_at_pressure(p, omega, 0.0).torque;
-    let t1 = point_at_pressure(p, omega, p.p_amb).torque;
+    let terms = p.terms();
+    let t0 = point_at_pressure(p, &terms, omega, 0.0).torque;
+    let t1 = point_at_pressure(p, &terms, omega, p.p_amb).torque;
     if t1.is_nan() || t0.is_nan() || t1 <= t0 {
         return None;
     }
@@ -793,7 +881,7 @@ pub fn steady_state_for_torque(p: &EngineParameters, omega: f64, torque: f64, s_
     if !(p_im > 0.0 && p_im < p.p_amb) {
         return None;
     }
-    let op = point_at_pressure(p, omega, p_im);
+    let op = point_at_pressure(p, &terms, omega, p_im);
     (op.s_ice.is_finite() && op.s_ice >= 0.0 && op.s_ice <= s_max.min(1.0)).then_some(op)
 }
 
@@ -968,6 +1056,92 @@ mod tests {
 
     fn on(s_ice: f64, omega: f64) -> EngineInputs {
         EngineInputs { s_ice, omega, on: true }
+    }
+
+    /// The engine's equations as they were written before [`EngineTerms`] (verbatim), to show
+    /// that computing the parameter terms once changes no result by a single bit.
+    mod former {
+        use super::super::{EngineParameters, PI, PI_LI};
+        fn pi_crit(p: &EngineParameters) -> f64 {
+            let g = p.gamma_air;
+            (2.0 / (g + 1.0)).powf(g / (g - 1.0))
+        }
+        fn psi_isentropic(p: &EngineParameters, pi: f64) -> f64 {
+            let g = p.gamma_air;
+            let v = pi.powf(2.0 / g) - pi.powf((g + 1.0) / g);
+            (2.0 * g / (g - 1.0) * v.max(0.0)).sqrt()
+        }
+        pub fn psi(p: &EngineParameters, pi: f64) -> (f64, f64) {
+            let pc = pi_crit(p);
+            if pi <= pc {
+                (psi_isentropic(p, pc), 0.0)
+            } else if pi <= PI_LI {
+                let g = p.gamma_air;
+                let (a, b) = (2.0 / g, (g + 1.0) / g);
+                let psi = psi_isentropic(p, pi);
+                let dv = a * pi.powf(a - 1.0) - b * pi.powf(b - 1.0);
+                let dpsi = if psi > 0.0 { g / (g - 1.0) * dv / psi } else { 0.0 };
+                (psi, dpsi)
+            } else {
+                let slope = -psi_isentropic(p, PI_LI) / (1.0 - PI_LI);
+                (slope * (pi - 1.0), slope)
+            }
+        }
+        pub fn m_at(p: &EngineParameters, area: f64, p_im: f64) -> (f64, f64) {
+            let c = p.p_amb / (p.r_air * p.t_amb).sqrt() * area;
+            let (psi, dpsi) = psi(p, p_im / p.p_amb);
+            (c * psi, c * dpsi / p.p_amb)
+        }
+        pub fn eta_ig(p: &EngineParameters) -> f64 {
+            p.eta_ig_ch * (1.0 - p.r_c.powf(1.0 - p.gamma_cyl))
+        }
+        pub fn fmep_coefficients(p: &EngineParameters, omega: f64) -> (f64, f64) {
+            let n = omega.max(0.0) / (2.0 * PI);
+            let mps = 2.0 * p.stroke() * n;
+            let k = p.xi_aux * (0.075 / p.bore()).sqrt();
+            (k * (0.464 + 0.0072 * mps.powf(1.8)) * p.pi_bl * 1e5, k * 0.0215)
+        }
+        pub fn bmep(p: &EngineParameters, w_ig: f64, p_im: f64, omega: f64) -> f64 {
+            let (f0, f1) = fmep_coefficients(p, omega);
+            (w_ig / p.v_d - (p.p_em - p_im) - f0) / (1.0 + f1)
+        }
+    }
+
+    /// Bit for bit: Ψ, dΨ/dΠ, m_at and its derivative, η_ig, the FMEP coefficients and the
+    /// BMEP through [`EngineTerms`] against the former formulas, over the whole range of
+    /// pressure ratios (choked, isentropic, linear, reverse), speeds and three parameter sets.
+    #[test]
+    fn terms_are_bit_identical_to_the_former_formulas() {
+        let sets = [
+            p(),
+            EngineParameters::with_displacement(2.3e-3),
+            EngineParameters { gamma_air: 1.33, gamma_cyl: 1.25, r_c: 9.5, xi_aux: 1.3, pi_bl: 0.8, ..p() },
+        ];
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for q in &sets {
+            let t = q.terms();
+            assert!(same(t.eta_ig, former::eta_ig(q)) && same(q.eta_ig(), former::eta_ig(q)));
+            for k in 0..=20_000 {
+                let pi = -0.05 + 1.15 * f64::from(k) / 20_000.0;
+                let (a, b) = (t.psi(pi), former::psi(q, pi));
+                assert!(same(a.0, b.0) && same(a.1, b.1), "psi({pi}): {a:?} vs {b:?}");
+                assert_eq!(q.psi(pi), t.psi(pi));
+                let p_im = pi * q.p_amb;
+                for area in [0.0, 1e-6, 3.3e-4] {
+                    let (a, b) = (t.m_at(area, p_im), former::m_at(q, area, p_im));
+                    assert!(same(a.0, b.0) && same(a.1, b.1), "m_at({area}, {p_im})");
+                }
+            }
+            for k in 0..=5_000 {
+                let omega = -10.0 + 800.0 * f64::from(k) / 5_000.0;
+                let (a, b) = (t.fmep_coefficients(omega), former::fmep_coefficients(q, omega));
+                assert!(same(a.0, b.0) && same(a.1, b.1), "fmep({omega})");
+                for (w_ig, p_im) in [(0.0, 3e4), (150.0, 6e4), (900.0, 1e5)] {
+                    assert!(same(bmep_with(q, &t, w_ig, p_im, omega), former::bmep(q, w_ig, p_im, omega)));
+                    assert!(same(bmep(q, w_ig, p_im, omega), former::bmep(q, w_ig, p_im, omega)));
+                }
+            }
+        }
     }
 
     #[test]
