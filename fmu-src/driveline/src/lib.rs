@@ -4,7 +4,7 @@
 //! `modelDescription/Driveline.xml`.
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
-use hev_physics::driveline::{Driveline, DrivelineInputs, DrivelineParameters, TransitionReport};
+use hev_physics::driveline::{Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParameters, TransitionReport};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -18,9 +18,23 @@ pub struct DrivelineFmu {
     was_standstill: bool,
     /// Configuration changes committed since the last step, logged by the next step.
     pending: TransitionReport,
+    /// The outputs for the present state and inputs, computed once when the glue brings the
+    /// outputs up to date (initialization, a step, `update_outputs`) rather than at every
+    /// read; `None` after any set (and in a restored state), when a read computes them.
+    #[serde(skip)]
+    outputs: Option<DrivelineOutputs>,
 }
 
 impl DrivelineFmu {
+    /// `f` of the outputs now: the cached ones, or computed if a value was set since.
+    #[inline]
+    fn with_outputs<R>(&self, f: impl FnOnce(&DrivelineOutputs) -> R) -> R {
+        match &self.outputs {
+            Some(o) => f(o),
+            None => f(&self.driveline.outputs(&self.inputs)),
+        }
+    }
+
     /// A clutch, ratio or gear input changed: the change acts at once, in the order it happens.
     fn configuration_changed(&mut self) {
         let rep = self.driveline.apply_configuration(&self.inputs);
@@ -49,6 +63,7 @@ impl Model for DrivelineFmu {
             inputs: DrivelineInputs::default(),
             was_standstill: true,
             pending: TransitionReport::default(),
+            outputs: None,
         })
     }
 
@@ -96,7 +111,144 @@ impl Model for DrivelineFmu {
         if parameter_or_input.is_some() {
             return parameter_or_input;
         }
-        let o = self.driveline.outputs(u);
+        self.with_outputs(|o| Self::output(o, r))
+    }
+
+    fn set_real(&mut self, r: u32, x: f64) -> bool {
+        self.outputs = None;
+        self.set_real_value(r, x)
+    }
+
+    fn get_integer(&self, r: u32) -> Option<i32> {
+        match r {
+            vr::TOPOLOGY => Some(self.driveline.p.topology),
+            vr::GEAR => Some(self.inputs.gear),
+            vr::CLUTCH_ICE_STATE => Some(self.with_outputs(|o| o.clutch_ice_state.as_i32())),
+            _ => None,
+        }
+    }
+
+    fn set_integer(&mut self, r: u32, x: i32) -> bool {
+        self.outputs = None;
+        match r {
+            vr::TOPOLOGY => self.driveline.p.topology = x,
+            vr::GEAR => {
+                self.inputs.gear = x;
+                self.configuration_changed();
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    fn get_boolean(&self, r: u32) -> Option<bool> {
+        match r {
+            vr::FLEXIBLE_SHAFT => Some(self.driveline.p.flexible_shaft),
+            vr::CLUTCH_ICE => Some(self.inputs.clutch_ice),
+            vr::CLUTCH_EM => Some(self.inputs.clutch_em),
+            vr::STANDSTILL => Some(self.with_outputs(|o| o.standstill)),
+            _ => None,
+        }
+    }
+
+    fn set_boolean(&mut self, r: u32, x: bool) -> bool {
+        self.outputs = None;
+        match r {
+            vr::FLEXIBLE_SHAFT => self.driveline.p.flexible_shaft = x,
+            vr::CLUTCH_ICE => {
+                self.inputs.clutch_ice = x;
+                self.configuration_changed();
+            }
+            vr::CLUTCH_EM => {
+                self.inputs.clutch_em = x;
+                self.configuration_changed();
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        self.outputs = None;
+        self.driveline.initialize(&self.inputs).map_err(ModelError::Error)?;
+        self.pending = TransitionReport::default();
+        let o = self.driveline.outputs(&self.inputs);
+        self.was_standstill = o.standstill;
+        self.outputs = Some(o);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self) -> Result<(), ModelError> {
+        // Every output is a function of the state and the inputs: computed once here.
+        self.outputs = Some(self.driveline.outputs(&self.inputs));
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        if h > MAX_COMMUNICATION_STEP {
+            // bounded work per call: the internal sub-steps are fixed by the dynamics
+            return Err(ModelError::Discard(format!(
+                "t = {t} s: the step h = {h} s is longer than the {MAX_COMMUNICATION_STEP} s one call takes ({:.0} internal sub-steps of {} s); take shorter communication steps",
+                MAX_COMMUNICATION_STEP / hev_physics::driveline::SUBSTEP_MAX,
+                hev_physics::driveline::SUBSTEP_MAX
+            )));
+        }
+        self.outputs = None;
+        let mut next = self.driveline.clone();
+        let mut rep = next.step(&self.inputs, h);
+        rep.clutch_loss += self.pending.clutch_loss;
+        rep.engaged |= self.pending.engaged;
+        rep.disengaged |= self.pending.disengaged;
+        rep.ice_locked |= self.pending.ice_locked;
+        rep.ice_broke_away |= self.pending.ice_broke_away;
+        let o = next.outputs(&self.inputs);
+        let finite = [o.omega_ice, o.omega_em, o.omega_gen, o.omega_wheel, o.omega_final, o.shaft_twist, o.distance];
+        if finite.iter().any(|x| !x.is_finite()) {
+            return Err(ModelError::Error(format!("t = {t} s: the driveline state is no longer finite")));
+        }
+        if rep.engaged {
+            log.event(&format!("t = {t:.6} s: clutch engaged, {:.3} J of kinetic energy lost", rep.clutch_loss));
+        }
+        if rep.disengaged {
+            log.event(&format!("t = {t:.6} s: clutch disengaged"));
+        }
+        if rep.ice_locked {
+            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch locked up (slip reached zero)"));
+        }
+        if rep.ice_broke_away {
+            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch broke away (torque above its capacity)"));
+        }
+        if o.standstill != self.was_standstill {
+            log.event(&format!(
+                "t = {:.6} s: the vehicle {}",
+                t + h,
+                if o.standstill { "has stopped (held by brake and rolling resistance)" } else { "moves" }
+            ));
+        }
+        self.was_standstill = o.standstill;
+        self.pending = TransitionReport::default();
+        self.driveline = next;
+        self.outputs = Some(o);
+        Ok(())
+    }
+
+    fn validate_restored(&self) -> Result<(), String> {
+        self.driveline.p.check()?;
+        let s = &self.driveline.s;
+        let values = [s.omega_wheel, s.omega_final, s.twist, s.omega_ice_free, s.omega_em_free, s.omega_gen, s.distance];
+        if values.iter().any(|x| !x.is_finite()) {
+            return Err("a driveline state is not finite".into());
+        }
+        if !(0.0..=1.0).contains(&self.driveline.clutch_ice_engagement) {
+            return Err(format!("clutch_ice_engagement = {} is outside [0, 1]", self.driveline.clutch_ice_engagement));
+        }
+        Ok(())
+    }
+}
+
+impl DrivelineFmu {
+    /// The Real output `r` of outputs `o`.
+    fn output(o: &DrivelineOutputs, r: u32) -> Option<f64> {
         let e = &o.energies;
         Some(match r {
             vr::OMEGA_ICE => o.omega_ice,
@@ -126,7 +278,7 @@ impl Model for DrivelineFmu {
         })
     }
 
-    fn set_real(&mut self, r: u32, x: f64) -> bool {
+    fn set_real_value(&mut self, r: u32, x: f64) -> bool {
         let p = &mut self.driveline.p;
         let u = &mut self.inputs;
         if let Some(g) = GEAR_VRS.iter().position(|&g| g == r).and_then(|i| p.gear_ratios.get_mut(i)) {
@@ -173,122 +325,6 @@ impl Model for DrivelineFmu {
         true
     }
 
-    fn get_integer(&self, r: u32) -> Option<i32> {
-        match r {
-            vr::TOPOLOGY => Some(self.driveline.p.topology),
-            vr::GEAR => Some(self.inputs.gear),
-            vr::CLUTCH_ICE_STATE => Some(self.driveline.outputs(&self.inputs).clutch_ice_state.as_i32()),
-            _ => None,
-        }
-    }
-
-    fn set_integer(&mut self, r: u32, x: i32) -> bool {
-        match r {
-            vr::TOPOLOGY => self.driveline.p.topology = x,
-            vr::GEAR => {
-                self.inputs.gear = x;
-                self.configuration_changed();
-            }
-            _ => return false,
-        }
-        true
-    }
-
-    fn get_boolean(&self, r: u32) -> Option<bool> {
-        match r {
-            vr::FLEXIBLE_SHAFT => Some(self.driveline.p.flexible_shaft),
-            vr::CLUTCH_ICE => Some(self.inputs.clutch_ice),
-            vr::CLUTCH_EM => Some(self.inputs.clutch_em),
-            vr::STANDSTILL => Some(self.driveline.outputs(&self.inputs).standstill),
-            _ => None,
-        }
-    }
-
-    fn set_boolean(&mut self, r: u32, x: bool) -> bool {
-        match r {
-            vr::FLEXIBLE_SHAFT => self.driveline.p.flexible_shaft = x,
-            vr::CLUTCH_ICE => {
-                self.inputs.clutch_ice = x;
-                self.configuration_changed();
-            }
-            vr::CLUTCH_EM => {
-                self.inputs.clutch_em = x;
-                self.configuration_changed();
-            }
-            _ => return false,
-        }
-        true
-    }
-
-    fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
-        self.driveline.initialize(&self.inputs).map_err(ModelError::Error)?;
-        self.pending = TransitionReport::default();
-        self.was_standstill = self.driveline.outputs(&self.inputs).standstill;
-        Ok(())
-    }
-
-    fn update_outputs(&mut self) -> Result<(), ModelError> {
-        Ok(()) // every output is computed from the state and the inputs when read
-    }
-
-    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
-        if h > MAX_COMMUNICATION_STEP {
-            // bounded work per call: the internal sub-steps are fixed by the dynamics
-            return Err(ModelError::Discard(format!(
-                "t = {t} s: the step h = {h} s is longer than the {MAX_COMMUNICATION_STEP} s one call takes ({:.0} internal sub-steps of {} s); take shorter communication steps",
-                MAX_COMMUNICATION_STEP / hev_physics::driveline::SUBSTEP_MAX,
-                hev_physics::driveline::SUBSTEP_MAX
-            )));
-        }
-        let mut next = self.driveline.clone();
-        let mut rep = next.step(&self.inputs, h);
-        rep.clutch_loss += self.pending.clutch_loss;
-        rep.engaged |= self.pending.engaged;
-        rep.disengaged |= self.pending.disengaged;
-        rep.ice_locked |= self.pending.ice_locked;
-        rep.ice_broke_away |= self.pending.ice_broke_away;
-        let o = next.outputs(&self.inputs);
-        let finite = [o.omega_ice, o.omega_em, o.omega_gen, o.omega_wheel, o.omega_final, o.shaft_twist, o.distance];
-        if finite.iter().any(|x| !x.is_finite()) {
-            return Err(ModelError::Error(format!("t = {t} s: the driveline state is no longer finite")));
-        }
-        if rep.engaged {
-            log.event(&format!("t = {t:.6} s: clutch engaged, {:.3} J of kinetic energy lost", rep.clutch_loss));
-        }
-        if rep.disengaged {
-            log.event(&format!("t = {t:.6} s: clutch disengaged"));
-        }
-        if rep.ice_locked {
-            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch locked up (slip reached zero)"));
-        }
-        if rep.ice_broke_away {
-            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch broke away (torque above its capacity)"));
-        }
-        if o.standstill != self.was_standstill {
-            log.event(&format!(
-                "t = {:.6} s: the vehicle {}",
-                t + h,
-                if o.standstill { "has stopped (held by brake and rolling resistance)" } else { "moves" }
-            ));
-        }
-        self.was_standstill = o.standstill;
-        self.pending = TransitionReport::default();
-        self.driveline = next;
-        Ok(())
-    }
-
-    fn validate_restored(&self) -> Result<(), String> {
-        self.driveline.p.check()?;
-        let s = &self.driveline.s;
-        let values = [s.omega_wheel, s.omega_final, s.twist, s.omega_ice_free, s.omega_em_free, s.omega_gen, s.distance];
-        if values.iter().any(|x| !x.is_finite()) {
-            return Err("a driveline state is not finite".into());
-        }
-        if !(0.0..=1.0).contains(&self.driveline.clutch_ice_engagement) {
-            return Err(format!("clutch_ice_engagement = {} is outside [0, 1]", self.driveline.clutch_ice_engagement));
-        }
-        Ok(())
-    }
 }
 
 hev_fmi2::export_fmu!(DrivelineFmu);
@@ -377,6 +413,34 @@ mod tests {
     impl Log for NullLog {
         fn event(&mut self, _: &str) {}
         fn warning(&mut self, _: &str) {}
+    }
+
+    /// The outputs kept after a step, an update or the initialization are, bit for bit, the
+    /// ones computed from the state and inputs at the read; any set drops them.
+    #[test]
+    fn kept_outputs_are_the_computed_ones() {
+        let mut m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
+        m.initialize(0.0, &mut NullLog).unwrap();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
+        let compare = |m: &DrivelineFmu| {
+            assert!(m.outputs.is_some());
+            let mut fresh = m.clone();
+            fresh.outputs = None;
+            for &r in &reals {
+                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
+            }
+            assert_eq!(m.get_boolean(vr::STANDSTILL), fresh.get_boolean(vr::STANDSTILL));
+            assert_eq!(m.get_integer(vr::CLUTCH_ICE_STATE), fresh.get_integer(vr::CLUTCH_ICE_STATE));
+        };
+        compare(&m);
+        for k in 0..2000 {
+            assert!(m.set_real(vr::T_EM, 80.0 * (f64::from(k) * 0.01).sin()));
+            assert!(m.outputs.is_none());
+            m.update_outputs().unwrap();
+            compare(&m);
+            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut NullLog).unwrap();
+            compare(&m);
+        }
     }
 
     #[test]

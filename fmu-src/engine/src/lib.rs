@@ -5,7 +5,7 @@
 //! `modelDescription/Engine.xml` (converting its units: L, rpm, cm² to SI).
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
-use hev_physics::engine::{Engine, EngineInputs, EngineParameters, rpm, to_rpm};
+use hev_physics::engine::{Engine, EngineInputs, EngineOutputs, EngineParameters, rpm, to_rpm};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -26,6 +26,11 @@ pub struct EngineFmu {
     /// `cranking` after the last step (for the event when it changes).
     #[serde(default)]
     was_cranking: bool,
+    /// The outputs for the present states and inputs, computed once when the glue brings the
+    /// outputs up to date (initialization, a step, `update_outputs`) rather than at every
+    /// read; `None` after any set (and in a restored state), when a read computes them.
+    #[serde(skip)]
+    outputs: Option<EngineOutputs>,
 }
 
 impl EngineFmu {
@@ -59,6 +64,7 @@ impl Model for EngineFmu {
             was_running: false,
             was_negative: false,
             was_cranking: false,
+            outputs: None,
         })
     }
 
@@ -66,7 +72,7 @@ impl Model for EngineFmu {
         let e = &self.engine;
         let p = &e.p;
         let x = &e.x;
-        let o = || e.outputs(&self.inputs);
+        let o = || self.outputs.unwrap_or_else(|| e.outputs(&self.inputs));
         Some(match r {
             vr::V_D => p.v_d * 1e3,
             vr::BORE_STROKE_RATIO => p.bore_stroke_ratio,
@@ -130,6 +136,7 @@ impl Model for EngineFmu {
     }
 
     fn set_real(&mut self, r: u32, v: f64) -> bool {
+        self.outputs = None;
         let p = &mut self.engine.p;
         match r {
             vr::V_D => p.v_d = v * 1e-3,
@@ -174,6 +181,7 @@ impl Model for EngineFmu {
     }
 
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
+        self.outputs = None;
         match (r, u32::try_from(x)) {
             (vr::N_CYL, Ok(n)) => {
                 self.engine.p.n_cyl = n;
@@ -194,6 +202,7 @@ impl Model for EngineFmu {
     }
 
     fn set_boolean(&mut self, r: u32, x: bool) -> bool {
+        self.outputs = None;
         match r {
             vr::ENGINE_ON => self.inputs.on = x,
             vr::STARTER => self.starter = x,
@@ -217,11 +226,14 @@ impl Model for EngineFmu {
         self.was_running = self.engine.running(&self.inputs);
         self.was_negative = self.inputs.omega < 0.0;
         self.was_cranking = self.cranking();
+        self.outputs = Some(self.engine.outputs(&self.inputs));
         Ok(())
     }
 
     fn update_outputs(&mut self) -> Result<(), ModelError> {
-        Ok(()) // every output is computed from the states and the inputs when read
+        // Every output is a function of the states and the inputs: computed once here.
+        self.outputs = Some(self.engine.outputs(&self.inputs));
+        Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
@@ -233,6 +245,7 @@ impl Model for EngineFmu {
                 hev_physics::engine::MAX_SUBSTEP
             )));
         }
+        self.outputs = None;
         let negative = self.inputs.omega < 0.0;
         if negative && !self.was_negative {
             log.warning(&format!(
@@ -272,6 +285,7 @@ impl Model for EngineFmu {
             return Err(ModelError::Error(format!("t = {t} s: the engine states are not finite: {x:?}")));
         }
         self.engine = next;
+        self.outputs = Some(self.engine.outputs(&self.inputs));
         Ok(())
     }
 
@@ -292,6 +306,39 @@ hev_fmi2::export_fmu!(EngineFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The outputs kept after a step, an update or the initialization are, bit for bit, the
+    /// ones computed from the states and inputs at the read; any set drops them.
+    #[test]
+    fn kept_outputs_are_the_computed_ones() {
+        struct Quiet;
+        impl Log for Quiet {
+            fn event(&mut self, _: &str) {}
+            fn warning(&mut self, _: &str) {}
+        }
+        let mut m = hev_fmi2::conformance::with_start_values::<EngineFmu>(None).unwrap();
+        assert!(m.set_boolean(vr::ENGINE_ON, true));
+        assert!(m.set_real(vr::OMEGA_ICE, 200.0));
+        m.initialize(0.0, &mut Quiet).unwrap();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
+        let compare = |m: &EngineFmu| {
+            assert!(m.outputs.is_some());
+            let mut fresh = m.clone();
+            fresh.outputs = None;
+            for &r in &reals {
+                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
+            }
+        };
+        compare(&m);
+        for k in 0..500 {
+            assert!(m.set_real(vr::S_ICE, 0.5 + 0.5 * (f64::from(k) * 0.02).sin()));
+            assert!(m.outputs.is_none());
+            m.update_outputs().unwrap();
+            compare(&m);
+            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut Quiet).unwrap();
+            compare(&m);
+        }
+    }
 
     #[test]
     fn model_and_model_description_agree() {
