@@ -13,7 +13,8 @@ side in this one run:
 
 usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmpy-steps 200000]
            [--callgrind 200] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
-           [--integrator-dir DIR (a prebuilt libbench_integrator.so and glue_overhead, e.g. of another commit)]
+           [--integrator-dir DIR (a cargo release folder with libbench_integrator.so and examples/glue_overhead built
+           at another commit, e.g. CARGO_TARGET_DIR=/tmp/base cargo build --release -p bench-integrator --lib --example glue_overhead)]
 """
 import argparse
 import pathlib
@@ -38,7 +39,7 @@ def build_integrator(tmp, prebuilt):
         exe = prebuilt / "examples" / "glue_overhead"
     else:
         prebuilt = pathlib.Path(prebuilt)
-        exe = prebuilt / "glue_overhead"
+        exe = prebuilt / "examples" / "glue_overhead"
     fmu = tmp / "Integrator.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
         z.write(BENCH / "modelDescription.xml", "modelDescription.xml")

@@ -336,6 +336,28 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+        // The call of a master's every step: Real inputs only, finite values. Inputs may be set
+        // in every phase that allows fmi2SetReal at all (the state machine checked it), and
+        // are clamped into their range, not refused: so these are all the checks there are.
+        let index = &self.index;
+        if vrs.iter().zip(values).all(|(&vr, x)| x.is_finite() && index.real_input_range(vr).is_some()) {
+            let mut status = Fmi2Status::OK;
+            for (&vr, &x) in vrs.iter().zip(values) {
+                let Some((lo, hi)) = self.index.real_input_range(vr) else { return Err(Self::model_refuses(vr)) };
+                let c = x.clamp(lo, hi);
+                if c != x {
+                    if let Some(v) = self.index.get(vr) {
+                        self.clamped(v, Call::SetReal, x, c);
+                    }
+                    status = Fmi2Status::Warning;
+                }
+                if !self.model.set_real(vr, c) {
+                    return Err(Self::model_refuses(vr));
+                }
+            }
+            self.dirty |= !vrs.is_empty();
+            return Ok(status);
+        }
         // Check everything first, so that a refused call changes nothing.
         for (&vr, &x) in vrs.iter().zip(values) {
             let v = self.check_settable(vr, VarType::Real)?;

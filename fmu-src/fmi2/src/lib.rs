@@ -102,6 +102,9 @@ impl ModelInfo {
 pub struct VrTable {
     vars: &'static [VariableInfo],
     lookup: VrLookup,
+    /// For each variable (by position): its clamping range if it is a Real input, else `None`
+    /// (the set path of a master's every step, see `Instance::set_real`).
+    real_inputs: Box<[Option<(f64, f64)>]>,
 }
 
 #[derive(Debug, Clone)]
@@ -135,21 +138,39 @@ impl VrTable {
                 VrLookup::Sorted(pairs.into_boxed_slice())
             }
         };
-        VrTable { vars, lookup }
+        let real_inputs = vars
+            .iter()
+            .map(|v| {
+                (v.ty == VarType::Real && v.causality == Causality::Input)
+                    .then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
+            })
+            .collect();
+        VrTable { vars, lookup, real_inputs }
+    }
+
+    #[inline]
+    fn position(&self, vr: u32) -> Option<usize> {
+        match &self.lookup {
+            VrLookup::Dense(slots) => (*slots.get(vr as usize)? as usize).checked_sub(1),
+            VrLookup::Sorted(pairs) => {
+                let k = pairs.binary_search_by_key(&vr, |p| p.0).ok()?;
+                Some(pairs.get(k)?.1 as usize)
+            }
+        }
+    }
+
+    /// The declared range [min, max] (infinite where not declared) of `vr` if it is a Real
+    /// input, else `None`.
+    #[inline]
+    pub fn real_input_range(&self, vr: u32) -> Option<(f64, f64)> {
+        *self.real_inputs.get(self.position(vr)?)?
     }
 
     /// The variable with value reference `vr`.
     #[inline]
     pub fn get(&self, vr: u32) -> Option<&'static VariableInfo> {
         let vars = self.vars;
-        let pos = match &self.lookup {
-            VrLookup::Dense(slots) => (*slots.get(vr as usize)? as usize).checked_sub(1)?,
-            VrLookup::Sorted(pairs) => {
-                let k = pairs.binary_search_by_key(&vr, |p| p.0).ok()?;
-                pairs.get(k)?.1 as usize
-            }
-        };
-        vars.get(pos)
+        vars.get(self.position(vr)?)
     }
 }
 
@@ -270,10 +291,21 @@ mod tests {
             let probes = vars.iter().map(|v| v.vr).chain([1, 2, 21, 99, 1 << 19, u32::MAX]);
             for vr in probes {
                 assert_eq!(table.get(vr).map(|v| v.name), info.variable(vr).map(|v| v.name), "vr {vr}");
+                assert_eq!(table.real_input_range(vr), None, "vr {vr}: no input here");
             }
         }
         assert!(matches!(VrTable::new(dense).lookup, VrLookup::Dense(_)));
         assert!(matches!(VrTable::new(sparse).lookup, VrLookup::Sorted(_)));
         assert!(VrTable::new(&[]).get(0).is_none());
+        let inputs: &'static [VariableInfo] = Box::leak(Box::new([
+            VariableInfo { causality: Causality::Input, min: Some(-1.0), ..var(2, "u") },
+            VariableInfo { causality: Causality::Input, ..var(5, "w") },
+            VariableInfo { causality: Causality::Input, ty: VarType::Integer, ..var(6, "n") },
+            var(7, "y"),
+        ]));
+        let t = VrTable::new(inputs);
+        assert_eq!(t.real_input_range(2), Some((-1.0, f64::INFINITY)));
+        assert_eq!(t.real_input_range(5), Some((f64::NEG_INFINITY, f64::INFINITY)));
+        assert_eq!((t.real_input_range(6), t.real_input_range(7), t.real_input_range(3)), (None, None, None));
     }
 }
