@@ -460,11 +460,26 @@ const MAX_PASSES: usize = 500;
 /// [`SETTLED`]): direct feedthroughs settle in as many passes as the longest chain of them, and
 /// a contracting algebraic loop (e.g. battery voltage <-> a current-limited inverter's battery
 /// current) converges as a fixed-point iteration.
+///
+/// A link is read again only if its source component was set since the link last read it:
+/// an instance's outputs are a function of its state and inputs, so an output read twice with
+/// nothing set in between is the same value, and it did not move the second time either (it
+/// was either written then, or within [`SETTLED`] of the value held). The passes that confirm
+/// that nothing moves cost no calls where no feedthrough is active.
 fn exchange(system: &System, slaves: &mut [Slave], links: &mut [Link]) -> Result<(), Error> {
     let mut moving = Vec::new();
+    // Sets into each component during this exchange, and the count each link's source had
+    // when the link read it.
+    let mut sets = vec![0u64; slaves.len()];
+    let mut seen: Vec<Option<u64>> = vec![None; links.len()];
     for _ in 0..MAX_PASSES {
         moving.clear();
         for (i, l) in links.iter_mut().enumerate() {
+            let generation = sets[l.from.slave];
+            if seen[i] == Some(generation) {
+                continue;
+            }
+            seen[i] = Some(generation);
             let v = read(slaves, l.from)?;
             let moved = match l.last {
                 None => true,
@@ -474,6 +489,7 @@ fn exchange(system: &System, slaves: &mut [Slave], links: &mut [Link]) -> Result
                 moving.push((i, l.last, v));
                 write(slaves, l.to, v)?;
                 l.last = Some(v);
+                sets[l.to.slave] += 1;
             }
         }
         if moving.is_empty() {
