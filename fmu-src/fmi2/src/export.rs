@@ -9,7 +9,7 @@
 use crate::Model;
 use crate::ffi::*;
 use crate::instance::{CallResult, INSTANCE_MAGIC, Instance, error};
-use crate::logger::Logger;
+use crate::logger::{Known, Logger};
 use crate::snapshot::Snapshot;
 use crate::state::{Call, Phase};
 use std::ffi::{CStr, c_char};
@@ -28,6 +28,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by `fmi2Instantiate` of this model and not yet freed.
+#[inline(always)]
 unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>> {
     if c.is_null() {
         return None;
@@ -37,10 +38,23 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>
     (inst.magic == INSTANCE_MAGIC).then_some(inst)
 }
 
+#[cold]
+fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
+    let phase = inst.phase;
+    inst.fail(call, crate::instance::Failure {
+        status: Fmi2Status::Error,
+        message: format!("illegal call sequence: not allowed in phase {phase:?}"),
+    })
+}
+
 /// Runs `body` for the instance behind `c` as the FMI function `call`.
 ///
 /// # Safety
 /// As [`instance`]; `body` must uphold the safety of the raw pointers it captured.
+///
+/// Inlined into every entry point, so that `call` is a constant there: the state check is one
+/// AND with a constant mask.
+#[inline(always)]
 unsafe fn with_instance<M: Model>(
     c: Fmi2Component,
     call: Call,
@@ -50,15 +64,9 @@ unsafe fn with_instance<M: Model>(
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return Fmi2Status::Error;
     };
-    if inst.logger.is_enabled(crate::category::CALLS) {
-        inst.logger.log(Fmi2Status::OK, crate::category::CALLS, call.name());
-    }
+    inst.logger.log_known(Fmi2Status::OK, Known::Calls, call.name());
     if !call.allowed_in(inst.phase) {
-        let phase = inst.phase;
-        return inst.fail(call, crate::instance::Failure {
-            status: Fmi2Status::Error,
-            message: format!("illegal call sequence: not allowed in phase {phase:?}"),
-        });
+        return illegal_call(inst, call);
     }
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(Ok(status)) => status,
@@ -70,16 +78,22 @@ unsafe fn with_instance<M: Model>(
     }
 }
 
+#[cold]
+fn null_array<T>(what: &str, n: usize) -> CallResult<T> {
+    error(format!("{what} is NULL with {n} elements"))
+}
+
 /// A C array as a slice; NULL is allowed only for `n == 0`.
 ///
 /// # Safety
 /// A non-NULL `ptr` must point to `n` readable elements.
+#[inline(always)]
 unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return error(format!("{what} is NULL with {n} elements"));
+        return null_array(what, n);
     }
     // SAFETY: contract above.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -87,12 +101,13 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T
 
 /// # Safety
 /// A non-NULL `ptr` must point to `n` writable elements.
+#[inline(always)]
 unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return error(format!("{what} is NULL with {n} elements"));
+        return null_array(what, n);
     }
     // SAFETY: contract above.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -551,7 +566,7 @@ pub unsafe fn get_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _val
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::GetStatus, |inst| {
-            inst.logger.log(Fmi2Status::Discard, crate::category::DISCARD,
+            inst.logger.log_known(Fmi2Status::Discard, Known::Discard,
                 "fmi2GetStatus: not available: fmi2DoStep never returns fmi2Pending (canRunAsynchronuously is false)");
             Ok(Fmi2Status::Discard)
         })
