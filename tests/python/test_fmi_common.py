@@ -14,7 +14,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated, fmi2DoStepStatus
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES, fmu_path
+from conftest import FMU_NAMES, ROOT, fmu_path
+from scenarios import SCENARIOS
 
 ERROR, DISCARD = 3, 2
 pytestmark = pytest.mark.parametrize("name", FMU_NAMES)
@@ -27,14 +28,36 @@ def default_experiment(md):
     return float(stop), float(step)
 
 
-def run(slave, stop, step, n_steps=None):
-    """Steps from 0 and returns the outputs after every step, as an array."""
-    n = n_steps if n_steps is not None else int(round(stop / step))
+def compared_outputs(slave, name):
+    """The outputs a bit-identical comparison covers (all but the wall-clock ones)."""
+    return [o for o in output_names(slave) if o not in SCENARIOS[name].nondeterministic]
+
+
+def start(slave, name):
+    sc = SCENARIOS[name]
+    slave.init(sc.start_values, start_time=sc.t0)
+
+
+def drive(slave, name, k0, k1, record=None):
+    """Steps k0..k1-1 of the scenario (inputs set before every step); returns the outputs after
+    every step as an array (rows: steps, columns: `record`, default compared_outputs)."""
+    sc = SCENARIOS[name]
+    names = record or compared_outputs(slave, name)
     rows = []
-    for k in range(n):
-        slave.fmu.doStep(k * step, step)
-        rows.append([slave.get(v) for v in output_names(slave)])
+    for k in range(k0, k1):
+        t = sc.t0 + k * sc.step
+        slave.set(sc.inputs(t))
+        slave.fmu.doStep(t, sc.step)
+        rows.append([slave.get(v) for v in names])
     return np.array(rows, dtype=float)
+
+
+def assert_moves(rows, slave, name, at_least=0.6):
+    """Most outputs change over `rows`, so that a comparison of them can fail."""
+    names = compared_outputs(slave, name)
+    moving = [n for i, n in enumerate(names) if np.ptp(rows[:, i]) > 0.0]
+    assert len(moving) >= at_least * len(names), f"only {moving} of {names} move"
+    return moving
 
 
 def output_names(slave):
@@ -80,71 +103,117 @@ def test_simulate_fmu_runs_the_default_experiment(name):
     result = simulate_fmu(str(fmu_path(name)), fmi_type="CoSimulation", stop_time=stop,
                           step_size=step, output_interval=step)
     assert result["time"][-1] == pytest.approx(stop)
+    assert len(result) == round(stop / step) + 1
     for field in result.dtype.names:
         assert np.all(np.isfinite(result[field].astype(float))), field
 
 
+def test_simulate_fmu_with_inputs_gives_the_trajectory_of_direct_calls(name, make_slave):
+    """fmpy's own driver, the scenario's inputs given as a signal table, reproduces the outputs
+    of the calls made here (to 1e-5: fmpy takes its step sizes as differences of times, and an integrator
+    that sub-steps below a maximum length may take one sub-step more), and they move."""
+    sc = SCENARIOS[name]
+    md = read_model_description(str(fmu_path(name)))
+    types = {v.name: v.type for v in md.modelVariables}
+    times = [sc.t0 + k * sc.step for k in range(sc.n_steps + 1)]
+    rows = [sc.inputs(t) for t in times]
+    keys = list(rows[0])
+    dtypes = {"Real": np.float64, "Boolean": np.bool_, "Integer": np.int32}
+    signal = np.array([tuple([t] + [r[k] for k in keys]) for t, r in zip(times, rows)],
+                      dtype=[("time", np.float64)] + [(k, dtypes[types[k]]) for k in keys])
+    result = simulate_fmu(str(fmu_path(name)), fmi_type="CoSimulation", start_time=sc.t0,
+                          stop_time=times[-1], step_size=sc.step, output_interval=sc.step,
+                          start_values=sc.start_values, input=signal)
+    s = make_slave(name)
+    # fmpy applies the inputs at the start time before initialization: so do we here
+    s.init({**sc.start_values, **rows[0]}, start_time=sc.t0)
+    names = [n for n in result.dtype.names[1:] if n not in sc.nondeterministic]
+    mine = drive(s, name, 0, sc.n_steps, record=names)
+    theirs = np.array([[float(r[n]) for n in names] for r in result[1:]])
+    span = np.ptp(mine, axis=0)
+    assert np.count_nonzero(span) >= 0.6 * len(names)
+    for i, n in enumerate(names):
+        scale = max(span[i], np.max(np.abs(mine[:, i])))
+        np.testing.assert_allclose(theirs[:, i], mine[:, i], rtol=0, atol=1e-12 + 1e-5 * scale, err_msg=n)
+
+
+def test_every_fmu_has_a_moving_scenario(name):
+    assert name in SCENARIOS, f"add an input scenario for {name} to scenarios.py"
+
+
 def test_two_instances_in_one_process_do_not_interfere(name, make_slave):
+    n = SCENARIOS[name].n_steps
     a = make_slave(name, "a")
-    stop, step = default_experiment(a.md)
-    a.init()
-    alone = run(a, stop, step, n_steps=20)
+    start(a, name)
+    alone = drive(a, name, 0, n)
+    assert_moves(alone, a, name)
     b = make_slave(name, "b")
     c = make_slave(name, "c")
-    b.init()
-    c.init()
+    start(b, name)
+    # c runs other inputs (the scenario 3 steps ahead): shared state would leak into b
+    start(c, name)
+    sc = SCENARIOS[name]
+    names = compared_outputs(a, name)
     rows_b, rows_c = [], []
-    for k in range(20):  # interleaved
-        b.fmu.doStep(k * step, step)
-        c.fmu.doStep(k * step, step)
-        rows_b.append([b.get(v) for v in output_names(b)])
-        rows_c.append([c.get(v) for v in output_names(c)])
+    for k in range(n):  # interleaved
+        t = sc.t0 + k * sc.step
+        rows_b.append(drive(b, name, k, k + 1)[0])
+        c.set(sc.inputs(t + 3 * sc.step))
+        c.fmu.doStep(t, sc.step)
+        rows_c.append([c.get(v) for v in names])
     np.testing.assert_array_equal(np.array(rows_b), alone)
-    np.testing.assert_array_equal(np.array(rows_c), alone)
+    assert not np.array_equal(np.array(rows_c), alone), "the other inputs of c changed nothing"
 
 
 def test_reset_and_rerun_give_identical_results(name, make_slave):
     s = make_slave(name)
-    stop, step = default_experiment(s.md)
-    s.init()
-    first = run(s, stop, step, n_steps=30)
+    n = SCENARIOS[name].n_steps
+    start(s, name)
+    initial = [s.get(v) for v in compared_outputs(s, name)]
+    first = drive(s, name, 0, n)
+    assert_moves(first, s, name)
+    assert not np.array_equal(first[-1], initial)
     s.fmu.terminate()
     s.fmu.reset()
-    s.init()
-    second = run(s, stop, step, n_steps=30)
+    start(s, name)
+    assert [s.get(v) for v in compared_outputs(s, name)] == initial
+    second = drive(s, name, 0, n)
     np.testing.assert_array_equal(first, second)
 
 
 def test_fmu_state_round_trip_continues_exactly(name, make_slave):
+    """Get the state half way, go on, restore it and go on again: the same trajectory, bit for
+    bit, in the same instance and (serialized) in a fresh one; without the restore the fresh
+    instance does something else, so the state carries the whole difference."""
     s = make_slave(name)
-    stop, step = default_experiment(s.md)
-    s.init()
-    run(s, stop, step, n_steps=10)
+    n = SCENARIOS[name].n_steps
+    half = n // 2
+    start(s, name)
+    drive(s, name, 0, half)
+    at_snapshot = [s.get(v) for v in compared_outputs(s, name)]
     state = s.fmu.getFMUstate()
-    t = 10 * step
-    cont = []
-    for k in range(10):
-        s.fmu.doStep(t + k * step, step)
-        cont.append(s.outputs())
+    cont = drive(s, name, half, n)
+    assert_moves(cont, s, name)
     s.fmu.setFMUstate(state)
-    again = []
-    for k in range(10):
-        s.fmu.doStep(t + k * step, step)
-        again.append(s.outputs())
-    assert again == cont
+    assert [s.get(v) for v in compared_outputs(s, name)] == at_snapshot
+    again = drive(s, name, half, n)
+    np.testing.assert_array_equal(again, cont)
 
     # serialized, into a fresh instance of the same FMU
     blob = s.fmu.serializeFMUstate(state)
     s.fmu.freeFMUstate(state)
+    fresh = make_slave(name, "fresh")
+    start(fresh, name)
+    fresh_initial = [fresh.get(v) for v in compared_outputs(fresh, name)]
+    # a restore that set the time only would show the start's outputs
+    assert fresh_initial != at_snapshot, "the snapshot point must differ from the start"
     other = make_slave(name, "other")
-    other.init()
+    start(other, name)
     restored = other.fmu.deSerializeFMUstate(blob)
     other.fmu.setFMUstate(restored)
-    moved = []
-    for k in range(10):
-        other.fmu.doStep(t + k * step, step)
-        moved.append(other.outputs())
-    assert moved == cont
+    assert [other.get(v) for v in compared_outputs(other, name)] == at_snapshot
+    moved = drive(other, name, half, n)
+    np.testing.assert_array_equal(moved, cont)
     other.fmu.freeFMUstate(restored)
 
 
@@ -175,15 +244,50 @@ def test_resource_path_with_spaces(name, extracted, tmp_path):
     assert result["time"][-1] == pytest.approx(stop)
 
 
+STEP_FACTORS = (1.0, 0.1, 2.3, 0.5, 1.7, 0.02, 1.38)
+
+
 def test_variable_communication_step_sizes(name, make_slave):
-    s = make_slave(name)
-    s.init()
-    t = 0.0
-    for h in (0.001, 0.5, 0.01, 1.0, 0.123):
-        s.fmu.doStep(t, h)
-        t += h
-    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(t)
-    assert all(math.isfinite(float(x)) for x in s.outputs().values())
+    """Steps of varying length (factor 115 between the shortest and the longest), the inputs
+    held over each: the same as each step split into 8 equal ones at the same communication
+    points (the FMUs integrate their states exactly, or sub-step below 0.5 ms), and the time
+    follows the steps."""
+    sc = SCENARIOS[name]
+    runs = []
+    for split in (1, 8):
+        s = make_slave(name, f"split{split}")
+        start(s, name)
+        names = [v.name for v in s.md.modelVariables
+                 if v.causality == "output" and v.type == "Real" and v.variability == "continuous"]
+        t, rows = sc.t0, []
+        for k in range(sc.n_steps):
+            h = sc.step * STEP_FACTORS[k % len(STEP_FACTORS)]
+            s.set({**sc.inputs(t), **sc.split_overrides})
+            for j in range(split):
+                s.fmu.doStep(t + j * h / split, h / split)
+            t += h
+            rows.append([s.get(v) for v in names])
+        assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(t, rel=1e-12)
+        runs.append(np.array(rows))
+    coarse, fine = runs
+    span = np.ptp(np.vstack(runs), axis=0)
+    assert np.count_nonzero(span) >= 0.5 * len(names), "the outputs must move"
+    if name == "Controller":
+        # A sampled controller: its decisions (launch, engine on/off, the PI's anti-windup
+        # clamp) are taken at communication points, so its commands depend on the step by
+        # design. What must not: the demanded speed at each point is the cycle's (linear
+        # interpolation of cycles/NEDC.csv, read here) at that point's time.
+        cycle = np.loadtxt(ROOT / "cycles" / "NEDC.csv", delimiter=",", skiprows=1)
+        i = names.index("v_demand")
+        times = sc.t0 + np.cumsum([sc.step * STEP_FACTORS[k % len(STEP_FACTORS)] for k in range(sc.n_steps)])
+        expected = np.interp(times, cycle[:, 0], cycle[:, 1] / 3.6)
+        np.testing.assert_allclose(coarse[:, i], expected, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fine[:, i], expected, rtol=1e-12, atol=1e-12)
+        assert np.ptp(expected) > 3.0
+        return
+    worst = np.max(np.abs(coarse - fine), axis=0) / np.where(span > 0, span, 1.0)
+    bad = {n: w for n, w in zip(names, worst) if w > 1e-2}
+    assert not bad, f"split steps differ by more than 1 % of the output's range: {bad}"
 
 
 # --- errors: each returns an error status with a logged reason, and the process survives ---
@@ -356,4 +460,16 @@ def test_an_input_outside_its_range_is_clamped_with_a_warning(name, make_slave, 
         assert status == 1, f"{v.name}: status {status}"  # fmi2Warning
         assert float(s.get(v.name)) == pytest.approx(hi)
         assert f"input '{v.name}' is outside its range" in log.text()
+    # an input without a declared range takes any finite value as it is, without a warning
+    unranged = [v for v in s.md.modelVariables if v.causality == "input" and v.type == "Real"
+                and v.max is None and v.min is None]
+    assert ranged or unranged
+    before = len(log.messages)
+    for v in unranged:
+        big = 1e6 if v.start is None else 1e6 + abs(float(v.start))
+        status = s.fmu.fmi2SetReal(s.fmu.component, (ctypes.c_uint * 1)(v.valueReference), 1,
+                                   (ctypes.c_double * 1)(big))
+        assert status == 0, f"{v.name}: status {status}"
+        assert s.get(v.name) == big
+    assert not any("outside its range" in m[3] for m in log.messages[before:])
     s.fmu.doStep(0.0, 0.1)  # and the instance goes on
