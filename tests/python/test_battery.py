@@ -157,3 +157,29 @@ def test_two_current_inputs_add(make_slave):
     assert s.get("i_actual") == 10.0
     s.fmu.doStep(0.0, 100.0)
     assert s.get("SOC") == pytest.approx(analytic(100.0, 0.6, 10.0), abs=1e-12)
+
+
+def test_coulombic_efficiency_applies_to_charging_only(make_slave, extracted):
+    """eta_coulomb (eq. 2.17 with a coulombic efficiency, NREL ADVISOR's convention): a charge
+    current I raises the SOC by eta I t / (3600 Q); a discharge lowers it by I t / (3600 Q),
+    whatever eta is. With the other parameters moved too: 20 modules of 4 Ah, R 0.05/0.04 Ohm."""
+    eta, q, n, r_dis, r_chg = 0.8, 4.0, 20, 0.05, 0.04
+    ocv = ocv_module(extracted)
+    s = make_slave("Battery")
+    s.init({"eta_coulomb": eta, "Q_max": q, "n_modules": n, "R_module_discharge": r_dis,
+            "R_module_charge": r_chg, "SOC_init": 0.5, "i_batt": -25.0})
+    for k in range(15):
+        s.fmu.doStep(10.0 * k, 10.0)
+    soc_charged = 0.5 + eta * 25.0 * 150.0 / (3600.0 * q)
+    assert s.get("SOC") == pytest.approx(soc_charged, abs=1e-12)
+    assert s.get("u_terminal") == pytest.approx(n * (ocv(soc_charged) + r_chg * 25.0), rel=1e-12)
+    assert s.get("r_internal") == pytest.approx(n * r_chg, rel=1e-12)
+    assert s.get("p_loss") == pytest.approx(n * r_chg * 25.0 ** 2, rel=1e-12)
+    s.set({"i_batt": 25.0})
+    for k in range(15, 30):
+        s.fmu.doStep(10.0 * k, 10.0)
+    soc_end = soc_charged - 25.0 * 150.0 / (3600.0 * q)
+    assert s.get("SOC") == pytest.approx(soc_end, abs=1e-12)
+    assert s.get("u_terminal") == pytest.approx(n * (ocv(soc_end) - r_dis * 25.0), rel=1e-12)
+    # net: the pack has gained (eta - 1) of the charge put in, lost in the coulombic inefficiency
+    assert soc_end - 0.5 == pytest.approx((eta - 1.0) * 25.0 * 150.0 / (3600.0 * q), abs=1e-12)

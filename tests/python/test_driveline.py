@@ -533,3 +533,68 @@ def test_invalid_parameters_are_refused_with_a_message_naming_them(make_slave, l
         s.fmu.enterInitializationMode()
         s.fmu.exitInitializationMode()
     assert word in log.text()
+
+
+@pytest.mark.parametrize("coupled", [False, True])
+def test_coast_down_on_a_grade_with_every_road_load_and_inertia_parameter_moved(make_slave, coupled):
+    """Every vehicle parameter away from its default, on a 3 % climb: the grade adds
+    m g sin(theta) to the rolling resistance's m g C_rr cos(theta) (a force: the wheel torque
+    is r times it, eq. of 2.3.8), so m_eff dv/dt = -(F0 + F2 v^2) with F0 = m g (C_rr cos +
+    sin), F2 = rho C_d A / 2 and, coupled, m_eff = m + (n_ice^2 I_ice + n_em^2 I_em) / r^2
+    (eq. 2.21): the tan solution of the coast-down. The height climbed is x sin(theta), so
+    E_grade = m g x sin(theta)."""
+    m, r, g, c_rr, c_d, area, rho = 1300.0, 0.27, 9.7, 0.013, 0.34, 2.05, 1.15
+    i_ice, i_em, g_em, g_f, g_ice, theta = 0.17, 0.035, 2.6, 3.7, 1.3, math.atan(0.03)
+    s = make_slave(NAME)
+    v0 = 90 / 3.6
+    s.init({"m_vehicle": m, "r_wheel": r, "g_gravity": g, "C_rr": c_rr, "C_d": c_d, "A_front": area,
+            "rho_air": rho, "I_ice": i_ice, "I_em": i_em, "G_em": g_em, "G_f": g_f, "v_init": v0,
+            "clutch_ice": coupled, "clutch_em": coupled, "G_ice": g_ice, "road_grade": theta})
+    assert s.get("I_vehicle") == pytest.approx(r * r * m, rel=1e-15)
+    assert s.get("a0") == pytest.approx(r * m * g * c_rr, rel=1e-15)
+    assert s.get("a2") == pytest.approx(r * rho * c_d * area / 2, rel=1e-15)
+    j = (g_ice * g_f) ** 2 * i_ice + (g_em * g_f) ** 2 * i_em if coupled else 0.0
+    m_eff = m + j / r ** 2
+    f0 = m * g * (c_rr * math.cos(theta) + math.sin(theta))
+    f2 = 0.5 * rho * c_d * area
+    a, beta = math.sqrt(f0 / f2), math.sqrt(f0 * f2) / m_eff
+    th0 = math.atan(v0 / a)
+    h, t = 0.05, 0.0
+    for _ in range(200):  # 10 s
+        s.fmu.doStep(t, h)
+        t += h
+    v_ref = a * math.tan(th0 - beta * t)
+    x_ref = m_eff / f2 * math.log(math.cos(th0 - beta * t) / math.cos(th0))
+    assert s.get("v_vehicle") == pytest.approx(v_ref, rel=1e-6)
+    assert s.get("distance") == pytest.approx(x_ref, rel=1e-6)
+    assert s.get("E_grade") == pytest.approx(m * g * x_ref * math.sin(theta), rel=1e-6)
+    # the engines turn at their ratios: n omega_wheel
+    if coupled:
+        assert s.get("omega_em") == pytest.approx(g_em * g_f * v_ref / r, rel=1e-6)
+        assert s.get("omega_ice") == pytest.approx(g_ice * g_f * v_ref / r, rel=1e-6)
+
+
+def test_linear_road_load_coefficient_gives_an_exponential_coast_down(make_slave):
+    """F1_linear alone (C_rr = C_d = 0): m dv/dt = -F1 v, v = v0 exp(-F1 t / m); a1 = r F1."""
+    m, r, f1, v0 = 1500.0, 0.32, 40.0, 20.0
+    s = make_slave(NAME)
+    s.init({"m_vehicle": m, "r_wheel": r, "F1_linear": f1, "C_rr": 0.0, "C_d": 0.0, "v_init": v0,
+            "clutch_ice": False, "clutch_em": False})
+    assert s.get("a1") == pytest.approx(r * f1, rel=1e-15)
+    t = 0.0
+    for _ in range(100):
+        s.fmu.doStep(t, 0.1)
+        t += 0.1
+    assert s.get("v_vehicle") == pytest.approx(v0 * math.exp(-f1 * t / m), rel=1e-7)
+    assert s.get("E_road") == pytest.approx(0.5 * m * v0 ** 2 * (1 - math.exp(-2 * f1 * t / m)), rel=1e-6)
+
+
+def test_series_genset_inertia_is_the_sum_of_the_engine_and_generator_inertias(make_slave):
+    """Series genset (eq. 2.18 with the generator on the same shaft): (I_ice + I_gen) dw/dt =
+    T_ice + T_gen, both inertias moved."""
+    s = make_slave(NAME)
+    s.init({"topology": 2, "I_ice": 0.21, "I_gen": 0.043, "omega_ice_init": 80.0,
+            "T_ice": 40.0, "T_gen": -12.0})
+    s.fmu.doStep(0.0, 2.0)
+    assert s.get("omega_gen") == pytest.approx(80.0 + 28.0 / (0.21 + 0.043) * 2.0, rel=1e-12)
+    assert s.get("E_ice") == pytest.approx(40.0 * (80.0 + 28.0 / 0.253) * 2.0, rel=1e-12)
