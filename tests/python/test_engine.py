@@ -51,12 +51,21 @@ def run(s, t, h, n, inputs=None, record=()):
     return t, np.array(rows)
 
 
-def test_steady_state_satisfies_eqs_2_4_and_2_8_to_2_13(make_slave):
+# every efficiency and thermodynamic parameter of eqs. 2.4-2.13 away from its default
+MOVED = {"eta_ig_ch": 0.61, "eta_vol_max": 0.86, "eta_vol_drop": 0.2, "N_vol_peak": 3500.0,
+         "q_HV": 42.5e6, "gamma_cyl": 1.33, "r_c": 11.0, "AF_s": 14.2, "T_im": 320.0,
+         "R_air": 290.0, "p_em": 105000.0, "xi_aux": 1.2, "Pi_bl": 1.1, "V_d": 1.4,
+         "bore_stroke_ratio": 0.95, "n_cyl": 3, "A_leak_rel": 0.006, "A_th_per_litre": 7.0,
+         "p_amb": 98000.0, "T_amb": 290.0, "gamma_air": 1.38}
+
+
+@pytest.mark.parametrize("moved", [{}, MOVED], ids=["defaults", "moved"])
+def test_steady_state_satisfies_eqs_2_4_and_2_8_to_2_13(make_slave, moved):
     s = make_slave(NAME)
-    s.init({"S_ice": 0.1, "omega_ice": 3000 * RPM})
+    s.init({"S_ice": 0.1, "omega_ice": 3000 * RPM, **moved})
     s.set({"S_ice": 0.3})
     t, _ = run(s, 0.0, 0.05, 100)  # 5 s: manifold, film and lambda loop settled
-    p = params(s)
+    p = {**params(s), **moved}
     v_d, bore, stroke = geometry(p)
     omega = 3000 * RPM
     n = omega / (2 * math.pi)
@@ -65,6 +74,7 @@ def test_steady_state_satisfies_eqs_2_4_and_2_8_to_2_13(make_slave):
     torque, bmep = s.get("T_ice"), s.get("BMEP")
     assert m_at == pytest.approx(m_ac, rel=1e-6)  # eq. 2.5 in steady state
     assert lam == pytest.approx(1.0, abs=1e-4)
+    assert lam == pytest.approx(m_ac / (p["AF_s"] * m_fc), rel=1e-12)  # the definition of lambda
     assert s.get("m_dot_fuel") == pytest.approx(m_fc, rel=1e-5)  # film in equilibrium
     # eq. 2.4 with the documented eta_vol(N)
     x = (3000 - p["N_vol_peak"]) / p["N_vol_peak"]
