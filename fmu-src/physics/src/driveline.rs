@@ -461,7 +461,6 @@ impl Driveline {
         if old == new {
             return (s, rep);
         }
-        let ke_before = self.kinetic_energy(&s);
         // 1. Engines that stay coupled with a new ratio, and engines that open their clutch.
         let mut staying = Coupling::default();
         for (n_old, n_new, inertia, free) in [
@@ -481,27 +480,41 @@ impl Driveline {
         }
         staying.n_ice = old.n_ice.and(new.n_ice);
         staying.n_em = old.n_em.and(new.n_em);
-        // 2. Engines that close their clutch: an inelastic coupling at the node they join.
-        let mut momentum = self.j_final(&staying) * s.omega_final;
-        let mut inertia = self.j_final(&staying);
+        // 2. Engines that close their clutch: an inelastic coupling at the node they join. The
+        //    bodies that collide, as (inertia, speed) referred to the node: the node with the
+        //    engines that stay (and, stiff, the vehicle), and each engine that closes its clutch
+        //    (n² I at ω_free / n).
+        let mut node_inertia = self.j_final(&staying);
         if !p.flexible_shaft {
-            momentum += p.i_vehicle() * s.omega_wheel;
-            inertia += p.i_vehicle();
+            node_inertia += p.i_vehicle();
         }
+        let mut bodies = [(node_inertia, s.omega_final), (0.0, 0.0), (0.0, 0.0)];
         let mut engaging = false;
-        for (n_old, n_new, i_e, free) in [
+        for (k, (n_old, n_new, i_e, free)) in [
             (old.n_ice, new.n_ice, p.i_ice, s.omega_ice_free),
             (old.n_em, new.n_em, p.i_em, s.omega_em_free),
-        ] {
-            if let (None, Some(n)) = (n_old, n_new) {
-                momentum += n * i_e * free;
-                inertia += n * n * i_e;
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if let (None, Some(n)) = (n_old, n_new)
+                && n != 0.0
+            {
+                bodies[k + 1] = (n * n * i_e, free / n);
                 engaging = true;
             }
         }
         s.coupling = new;
+        let momentum: f64 = bodies.iter().map(|(j, w)| j * w).sum();
+        let inertia: f64 = bodies.iter().map(|(j, _)| j).sum();
         if engaging && inertia > 0.0 {
+            // Angular momentum is conserved (a perfectly inelastic coupling); the energy it
+            // destroys is the kinetic energy of the bodies' motion relative to their common
+            // speed, ½ Σ J_k (ω_k − ω)² (König's decomposition of the kinetic energy about the
+            // mean motion). Computed from the speeds, not as the kinetic energy's leftover, so
+            // that the energy balance checks the coupling.
             let w = momentum / inertia;
+            rep.clutch_loss = bodies.iter().map(|(j, wk)| 0.5 * j * (wk - w).powi(2)).sum();
             s.omega_final = w;
             if !p.flexible_shaft {
                 s.omega_wheel = w;
@@ -518,14 +531,6 @@ impl Driveline {
         }
         if let Some(n) = new.n_em {
             s.omega_em_free = n * s.omega_final;
-        }
-        let ke_after = self.kinetic_energy(&s);
-        // Energy the coupling destroyed: before + what the ratio change supplied − after.
-        rep.clutch_loss = (ke_before + rep.ratio_energy - ke_after).max(0.0);
-        if !rep.engaged {
-            // Without an engagement nothing is lost: the difference is the ratio energy (round-off).
-            rep.clutch_loss = 0.0;
-            rep.ratio_energy = ke_after - ke_before;
         }
         (s, rep)
     }
@@ -915,7 +920,54 @@ mod tests {
         run(&mut d, &u, 20.0, 0.05);
         let (a, b) = balance(&d, &u, k0, p0);
         assert!((a - b).abs() < 1e-9 * a.abs(), "{a} vs {b}");
-        assert!(d.e.clutch > 0.0 && d.e.ratio != 0.0);
+        // (the ICE breaks away at the ratio change, which then changes only its slip: E_ratio 0)
+        assert!(d.e.clutch > 0.0);
+    }
+
+    /// The two configuration changes' energies from their defining equations, computed here
+    /// from the speeds before the change: a CVT ratio change with the ICE locked adds
+    /// ½ I_ice (n_new² − n_old²) ω_final² (E_ratio); the EM's dog clutch closing is a perfectly
+    /// inelastic coupling that conserves the angular momentum and destroys
+    /// ½ Σ J_k (ω_k − ω)² (E_clutch). With both in, the energy balance closes only if the
+    /// speeds after the change are right.
+    #[test]
+    fn ratio_change_and_dog_clutch_energies_follow_their_defining_equations() {
+        for flexible in [false, true] {
+            let p = DrivelineParameters { flexible_shaft: flexible, v_init: 10.0, ..Default::default() };
+            let mut u = DrivelineInputs { t_ice: 20.0, t_em: 0.0, g_ice: 2.0, clutch_em: false, ..Default::default() };
+            let mut d = Driveline::new(p.clone());
+            d.initialize(&u).unwrap();
+            let (k0, p0) = (d.outputs(&u).e_kinetic, d.outputs(&u).e_shaft_potential);
+            u.t_em = 8.0; // the free EM spins up faster than the car
+            run(&mut d, &u, 1.0, 0.01);
+            assert_eq!(d.outputs(&u).clutch_ice_state, ClutchState::Locked);
+            // 1. the ratio change, ICE locked
+            let w_final = d.s.omega_final;
+            let (e_ratio0, e_clutch0) = (d.e.ratio, d.e.clutch);
+            u.g_ice = 1.4;
+            d.apply_configuration(&u);
+            let (n_old, n_new) = (2.0 * p.g_f, 1.4 * p.g_f);
+            let expected = 0.5 * p.i_ice * (n_new * n_new - n_old * n_old) * w_final * w_final;
+            assert!(expected < -1.0);
+            assert!((d.e.ratio - e_ratio0 - expected).abs() < 1e-12 * expected.abs(), "{} vs {expected}", d.e.ratio - e_ratio0);
+            assert_eq!(d.e.clutch, e_clutch0);
+            assert_eq!(d.s.omega_final, w_final);
+            // 2. the dog clutch closes: EM at omega_em_free onto the node
+            let n_em = p.g_em * p.g_f;
+            let (w_em, w_node) = (d.s.omega_em_free / n_em, d.s.omega_final);
+            assert!(w_em > 1.5 * w_node, "{w_em} vs {w_node}");
+            let j_node = n_new * n_new * p.i_ice + if flexible { 0.0 } else { p.i_vehicle() };
+            let j_em = n_em * n_em * p.i_em;
+            let w = (j_node * w_node + j_em * w_em) / (j_node + j_em);
+            let loss = 0.5 * j_node * (w_node - w).powi(2) + 0.5 * j_em * (w_em - w).powi(2);
+            u.clutch_em = true;
+            d.apply_configuration(&u);
+            assert!((d.s.omega_final - w).abs() < 1e-12 * w);
+            assert!((d.e.clutch - e_clutch0 - loss).abs() < 1e-9 * loss, "{} vs {loss}", d.e.clutch - e_clutch0);
+            run(&mut d, &u, 1.0, 0.01);
+            let (a, b) = balance(&d, &u, k0, p0);
+            assert!((a - b).abs() < 1e-9 * a.abs(), "flexible {flexible}: {a} vs {b}");
+        }
     }
 
     #[test]
