@@ -5,6 +5,8 @@ policy says; closed loop with the `hev` master on the parallel vehicle (300 s of
 stays within its SOC window and current limits, and the charge is sustained within a band; the
 default ECMS sustains the charge over whole cycles it was not calibrated on (NEDC, HWFET).
 """
+import time
+
 import pytest
 
 from test_controller import KMH, controller, flat_cycle, hold, init_error
@@ -18,14 +20,18 @@ SOC_MIN, SOC_MAX = 0.1, 0.9  # Battery.xml defaults
 def test_online_strategy_names_are_accepted_and_give_a_split(make_slave, tmp_path, strategy):
     s = controller(make_slave, {"strategy": strategy, "cycle": flat_cycle(tmp_path, 50), "SOC": 0.6}, strategy)
     assert s.get("strategy") == strategy
-    t = 0.0
+    t, walls = 0.0, []
     for _ in range(3):
+        w0 = time.perf_counter()
         t = hold(s, {"v_vehicle": 45 * KMH, "SOC": 0.6, "i_discharge_available": 80.0, "i_charge_available": 50.0}, t)
+        walls.append(time.perf_counter() - w0)
     # a flat 50 km/h cycle: steady road load (eq. 4.2) of the Driveline defaults, about 5 kW
     p = s.get("P_demand")
     assert 3e3 < p < 8e3, p
     assert abs(s.get("P_ice_split") + s.get("P_em_split") - p) < 1e-3 * p
-    assert s.get("split_solve_time") >= 0.0
+    # the policy's wall-clock time: it was evaluated (a solve takes time) within one of the
+    # doStep calls timed here
+    assert 0.0 < s.get("split_solve_time") <= max(walls), (s.get("split_solve_time"), walls)
 
 
 def test_unknown_strategy_lists_the_online_ones_too(make_slave, log):

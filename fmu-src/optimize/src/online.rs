@@ -196,12 +196,21 @@ mod tests {
     }
 
     #[test]
-    fn mpc_first_element_balances_power_and_is_deterministic() {
+    fn mpc_first_element_balances_power_and_a_one_sample_window_keeps_the_charge() {
         let pol = OnlinePolicy::new(Kind::Mpc { horizon: 60 }, &cycle(), 0.6).unwrap();
         let a = pol.split(10.0, 0.6).unwrap();
-        let b = pol.split(10.0, 0.6).unwrap();
         assert!((a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0), "{a:?}");
-        assert!((a.p_em - b.p_em).abs() < 1e-9 && a.solve_seconds > 0.0);
+        assert!(a.solve_seconds > 0.0);
+        // A one-sample window from SOC_ref back to SOC_ref: the battery may not change its
+        // charge over the sample, so the EM gives nothing and the ICE all the demand (the
+        // closed-form solution of the window's program, whatever the fuel model).
+        let one = OnlinePolicy::new(Kind::Mpc { horizon: 1 }, &cycle(), 0.6).unwrap();
+        for t in [10.0, 30.0, 50.0] {
+            let s = one.split(t, 0.6).unwrap();
+            assert!(s.p_demand > 1e3, "{t}: {s:?}");
+            assert!(s.p_em.abs() < 1e-4 * s.p_demand, "{t}: {s:?}");
+            assert!((s.p_ice - s.p_demand).abs() < 1e-3 * s.p_demand, "{t}: {s:?}");
+        }
         // near the end: the window shrinks to the remaining samples, still solvable
         assert!(pol.split(118.5, 0.6).is_ok());
         assert!(OnlinePolicy::new(Kind::Mpc { horizon: 0 }, &cycle(), 0.6).is_err());
