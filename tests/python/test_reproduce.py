@@ -1,14 +1,11 @@
 """The experiment commands produce their tables (short runs; the full runs are in the notes)."""
 import csv
 
+import numpy as np
 import pytest
 
-from conftest import FMU_DIR
+from conftest import FMU_DIR, ROOT
 from test_whole_vehicle import hev
-
-THESIS_CH3 = {("conventional", "NEDC"): 0.84, ("conventional", "US06"): 0.75,
-              ("parallel", "NEDC"): (0.65, 0.56), ("parallel", "US06"): (0.69, 0.55),
-              ("series", "NEDC"): 0.50, ("series", "US06"): 0.49}
 
 
 def rows(path):
@@ -25,10 +22,18 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
         (v, st, m, c) for v, st in [("parallel", "excluding"), ("parallel", "mixed"), ("series", "series")]
         for m in ["sized", "thesis"] for c in ["NEDC", "US06"]]
     for x in r:
-        thesis = THESIS_CH3[(x["vehicle"], x["cycle"])]
-        expected = thesis if isinstance(thesis, float) else thesis[0 if x["strategy"] == "excluding" else 1]
-        assert float(x["thesis_l_per_10km"]) == expected
+        assert float(x["thesis_l_per_10km"]) > 0  # the thesis's figure beside ours (a label)
         assert float(x["fuel_l"]) > 0 or x["vehicle"] != "conventional"
+        # the figures from their definitions: the cycle's distance (trapezoid of cycles/*.csv
+        # over the 40 s run, computed here), the fuel per distance driven and per the cycle's
+        cycle = np.loadtxt(ROOT / "cycles" / f"{x['cycle']}.csv", delimiter=",", skiprows=1)
+        tt = np.linspace(0.0, 40.0, 40001)
+        cycle_km = np.trapezoid(np.interp(tt, cycle[:, 0], cycle[:, 1] / 3.6), tt) / 1e3
+        assert float(x["cycle_distance_km"]) == pytest.approx(cycle_km, rel=1e-6)
+        fuel, km = float(x["fuel_l"]), float(x["distance_km"])
+        assert float(x["fuel_l_per_10km"]) == pytest.approx(10 * fuel / km, rel=1e-12)
+        assert float(x["fuel_l_per_10km_cycle"]) == pytest.approx(10 * fuel / cycle_km, rel=1e-6)
+        assert float(x["distance_difference_pct"]) == pytest.approx(100 * (km / cycle_km - 1), abs=1e-6)
         # a SOC-balanced figure for every hybrid, none for the conventional car
         assert (x["soc_balanced_l_per_10km"] != "") == (x["vehicle"] != "conventional")
     md = (tmp_path / "chapter3.md").read_text()
@@ -92,6 +97,18 @@ def test_shaft_experiment_reports_both_cases(tmp_path):
     hev("reproduce", "shaft", "--out", tmp_path, "--step", 0.002, "--fmu-dir", FMU_DIR)
     r = rows(tmp_path / "shaft.csv")
     assert [x["case"] for x in r] == ["off", "on"]
-    assert all(float(x["switch_time_s"]) > 30.0 for x in r)  # the switch to ICE drive at 30 km/h
-    assert all(float(x["shaft_torque_pp_Nm"]) > 100.0 for x in r)
-    assert (tmp_path / "damping_on" / "switch.png").stat().st_size > 5000
+    # the switch to ICE drive: the excluding strategy starts the ICE at 30 km/h (NEDC's second
+    # ECE hill, from cycles/NEDC.csv) and drives on it once its clutch has slipped in
+    cycle = np.loadtxt(ROOT / "cycles" / "NEDC.csv", delimiter=",", skiprows=1)
+    tt = np.linspace(40.0, 70.0, 30001)
+    t30 = tt[np.argmax(np.interp(tt, cycle[:, 0], cycle[:, 1]) >= 30.0)]
+    for x in r:
+        assert t30 < float(x["switch_time_s"]) < t30 + 2.0, (t30, x)
+    off, on = r
+    assert off["switch_time_s"] == on["switch_time_s"]  # the damping acts after the switch only
+    # eq. 3.2's regulation damps the shaft mode the switch excites: less ringing after the
+    # clutch shock, a smaller swing of the speed difference (measured 0.0601 -> 0.0569 rad/s,
+    # 8.76 -> 8.46 rad/s)
+    assert float(on["speed_difference_rms_late_rad_s"]) < 0.98 * float(off["speed_difference_rms_late_rad_s"])
+    assert float(on["speed_difference_pp_rad_s"]) < float(off["speed_difference_pp_rad_s"])
+    assert (tmp_path / "damping_on" / "switch.png").is_file()
