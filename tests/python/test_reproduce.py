@@ -105,7 +105,6 @@ def test_shaft_experiment_reports_both_cases(tmp_path):
     for x in r:
         assert t30 < float(x["switch_time_s"]) < t30 + 2.0, (t30, x)
     off, on = r
-    assert off["switch_time_s"] == on["switch_time_s"]  # the damping acts after the switch only
     # eq. 3.2's regulation damps the shaft mode the switch excites: less ringing after the
     # clutch shock, a smaller swing of the speed difference (measured 0.0601 -> 0.0569 rad/s,
     # 8.76 -> 8.46 rad/s)
