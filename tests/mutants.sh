@@ -12,6 +12,7 @@
 #   tests/mutants.sh --in-diff main        only the mutants in lines changed since main
 #   tests/mutants.sh --crates "hev-physics" --jobs 2
 #
+# MUTANT_TIMEOUT (s, default 150): the test timeout per mutant; a shared machine needs room.
 # Needs cargo-mutants (`cargo install cargo-mutants --locked`) and the FMUs built
 # (`cargo run --release -p build-fmu`: the master's tests load them; they are not rebuilt per
 # mutant, so a mutant of the physics is seen by the Rust tests only, not by the fmpy suite).
@@ -46,6 +47,8 @@ if ! cargo mutants --version >/dev/null 2>&1; then
     exit 2
 fi
 
+# cargo-mutants builds a copy of the tree without target/: the master's tests find the FMUs here
+export HEV_FMU_DIR="${HEV_FMU_DIR:-$(pwd)/target/fmu}"
 OUT=target/mutants
 mkdir -p "$OUT"
 DIFF_ARGS=()
@@ -63,7 +66,7 @@ for crate in $CRATES; do
     # exit codes: 0 all caught, 2 some missed, 3 some timed out; 1 and 4 are failures of the run
     set +e
     nice -n 10 cargo mutants --package "$crate" --test-workspace=true --jobs "$JOBS" \
-        --timeout-multiplier 3 --output "$OUT/$crate" "${SHARD_ARGS[@]}" "${DIFF_ARGS[@]}" "${FILES[@]}" \
+        --timeout "${MUTANT_TIMEOUT:-150}" --output "$OUT/$crate" "${SHARD_ARGS[@]}" "${DIFF_ARGS[@]}" "${FILES[@]}" \
         --no-shuffle
     rc=$?
     set -e
