@@ -9,7 +9,7 @@
 #   tests/mutants.sh --sample 1            everything (hours)
 #   tests/mutants.sh --shard 3 --sample 20 another 1-in-20 sample
 #   tests/mutants.sh --file fmu-src/physics/src/battery.rs --sample 1   one file, every mutant
-#   tests/mutants.sh --in-diff main        only the mutants in lines changed since main
+#   tests/mutants.sh --in-diff main        only the mutants in lines changed since the branch left main
 #   tests/mutants.sh --crates "hev-physics" --jobs 2
 #
 # MUTANT_TIMEOUT (s, default 150): the test timeout per mutant; a shared machine needs room.
@@ -53,7 +53,7 @@ OUT=target/mutants
 mkdir -p "$OUT"
 DIFF_ARGS=()
 if [ -n "$IN_DIFF" ]; then
-    git diff "$IN_DIFF" > "$OUT/changes.diff"
+    git diff "$(git merge-base "$IN_DIFF" HEAD)" > "$OUT/changes.diff"
     DIFF_ARGS=(--in-diff "$OUT/changes.diff")
 fi
 SHARD_ARGS=()
