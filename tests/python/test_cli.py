@@ -138,3 +138,351 @@ def test_a_run_that_follows_the_trace_has_no_warning(tmp_path):
     # the old columns are still there, distance_km the distance driven
     assert float(s["distance_km"]) == pytest.approx(float(s["cycle_distance_km"]), rel=1e-3)
     assert s["end_time_s"] == s["planned_end_s"] == "227"
+
+
+# Issue 11: everything checked before any work. Each case: the arguments, the exact error; the
+# run exits 1 and --out is not even created.
+BEFORE_ANY_WORK = [
+    (["--set", "Controller.v_em_limit=3"],
+     "hev: error: --set Controller.v_em_limit: the parallel vehicle has no component 'Controller' (did you mean "
+     "'controller'?); its components are controller, engine, driveline, em, battery"),
+    (["--set", "contoller.v_em_limit=3"], "(did you mean 'controller'?)"),
+    (["--set", "controller.v_em_limt=3"],
+     "hev: error: --set controller.v_em_limt: 'controller' (resources/Controller.fmu) has no parameter 'v_em_limt' "
+     "(did you mean 'v_em_limit'?)"),
+    (["--strategy", "conventional"],
+     "hev: error: --strategy conventional does not fit the parallel vehicle (it takes excluding, mixed, ecms, mpc or replay)"),
+    (["--vehicle", "conventional", "--strategy", "excluding"],
+     "hev: error: --strategy excluding does not fit the conventional vehicle (it takes conventional)"),
+    (["--set", "driveline.topology=3"], "hev: error: --set driveline.topology: the Driveline's topology is --vehicle's"),
+    (["--set", "controller.cycle=US06"],
+     "hev: error: --set controller.cycle: the cycle is --cycle's (the Controller's and the summary's one source)"),
+    (["--set", "controller.strategy=mixed"], "hev: error: --set controller.strategy: the strategy is --strategy's"),
+    (["--set", "controller.shaft_damping=TRUE"],
+     "hev: error: --set controller.shaft_damping: the parameter is a Boolean, the value 'TRUE' is not (a Boolean takes true or false)"),
+    (["--set", "controller.v_em_limit=nan"], "hev: error: 'controller.v_em_limit=nan': the value nan is not a finite number"),
+    (["--set", "battery.SOC_init=7"], "hev: error: --set battery.SOC_init=7: outside the parameter's range"),
+    (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
+    (["--stop=-1"], "hev: error: --stop -1: expected a finite number above 0"),
+    (["--step", "inf"], "hev: error: --step inf: expected a finite number above 0"),
+    (["--output-interval", "0"], "hev: error: --output-interval 0: expected a finite number above 0"),
+    (["--output-interval", "nan"], "hev: error: --output-interval NaN: expected a finite number above 0"),
+    (["--output-interval=-1"], "hev: error: --output-interval -1: expected a finite number above 0"),
+    (["--step", "0.3", "--output-interval", "0.3", "--stop", "10"],
+     "hev: error: --stop 10 s is not a whole number of --step 0.3 s steps (33.3333 steps): choose a step that divides it, or --stop 9.9"),
+    (["--step", "1e-12"], "hev: error: the cycle's 1180 s at --step 0.000000000001 s is 1180000000000000 steps, "
+     "more than the limit of 50000000 (--max-steps N raises it)"),
+    (["--max-steps", "999", "--stop", "1"], "hev: error: --stop 1 s at --step 0.001 s is 1000 steps, more than the limit of 999"),
+    (["--cycle", "/dev/zero"], "hev: error: cannot read the drive cycle /dev/zero: not a regular file"),
+]
+
+
+@pytest.mark.parametrize("args,error", BEFORE_ANY_WORK, ids=[" ".join(a) for a, _ in BEFORE_ANY_WORK])
+def test_bad_input_is_refused_before_any_work(tmp_path, args, error):
+    out = tmp_path / "out"
+    r = run("simulate", *args, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1, r.stderr
+    assert error in r.stderr, r.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("text,error", [
+    ("time_s,speed_kmh\n0,0\n1,5,3\n2,0\n",
+     "c.csv, line 3: 3 fields, expected 2 (time_s,speed_kmh); a decimal comma? numbers take a decimal point"),
+    ("time_s,speed_kmh\n-5,0\n0,0\n10,10\n", "c.csv, line 2: negative time -5 s (a cycle starts at 0 s or later)"),
+    ("time_s,speed_kmh\n0,0\n10,1e300\n", "c.csv, line 3: speed 1e300 km/h is above 250 km/h, beyond any drive cycle"),
+    ("time_s,speed_kmh\n0,0\n10000,100000\n", "c.csv, line 3: speed 100000 km/h is above 250 km/h"),
+    ("time_s,speed_kmh\n0,0\n1,100\n", "c.csv, line 3: 27.8 m/s² from the previous point (0 km/h at 0 s to 100 km/h at 1 s)"),
+    ("time_s,speed_kmh\n0,0\n1,nan\n", "c.csv, line 3: speed_kmh 'nan' is not finite"),
+])
+def test_implausible_cycles_are_refused_with_the_line(tmp_path, text, error):
+    cycle = tmp_path / "c.csv"
+    cycle.write_text(text)
+    r = run("simulate", "--cycle", cycle, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_bom_cycle_from_excel_is_read(tmp_path):
+    cycle = tmp_path / "excel.csv"
+    cycle.write_bytes(b"\xef\xbb\xbftime_s,speed_kmh\r\n0,0\r\n\"2\",\"0\"\r\n")
+    r = run("simulate", "--cycle", cycle, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert "cycle              excel" in r.stdout
+
+
+def test_a_coarse_step_warns(tmp_path):
+    r = run("simulate", "--step", 2, "--output-interval", 2, "--stop", 4, "--out", tmp_path / "out",
+            "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert "hev: warning: --step 2 s is coarser than the cycle's resolution of 1 s" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("args,error", [
+    (["--dt", "nan"], "hev: error: --dt NaN: expected a finite number above 0"),
+    (["--dt", "0"], "hev: error: --dt 0: expected a finite number above 0"),
+    (["--dt", "0.3", "--stop", "10"], "hev: error: 10 s is not a whole number of --dt 0.3 s steps"),
+    (["--strategy", "series"], "hev: error: --strategy series does not fit the parallel vehicle"),
+])
+def test_reference_refuses_bad_numbers(args, error):
+    r = run("reference", *args, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+
+
+def test_chapter4_refuses_an_unknown_cycle_before_any_work(tmp_path):
+    r = run("reproduce", "chapter4", "--cycles", "NEDC,FOO", "--out", tmp_path / "out", "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1
+    assert r.stderr.startswith("hev: error: --cycles: unknown cycle 'FOO'"), r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+# Issue 11: outputs never lost. A signal stops the run at the next row: complete rows in
+# results.csv, the summary says "interrupted", no plots, no unpacked FMU left, exit 128 + signal.
+def start(out, tmp, *extra):
+    import subprocess
+    tmp.mkdir(exist_ok=True)
+    env = dict(os.environ, TMPDIR=str(tmp))
+    return subprocess.Popen([str(HEV), "simulate", "--cycle", "NEDC", "--out", str(out), "--fmu-dir", str(FMU_DIR), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def wait_for_rows(path, n, proc, timeout=60):
+    import time
+    end = time.time() + timeout
+    while time.time() < end:
+        if path.exists() and path.read_bytes().count(b"\n") > n:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError(f"no progress in {path}")
+
+
+@pytest.mark.parametrize("sig,code,name", [(2, 130, "SIGINT"), (15, 143, "SIGTERM")])
+def test_a_signal_stops_the_run_and_keeps_complete_rows(tmp_path, sig, code, name):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    # an earlier run's plots, which would not describe these results
+    out.mkdir()
+    (out / "traces.png").write_bytes(b"old")
+    p = start(out, tmp)
+    wait_for_rows(out / "results.csv.partial", 20, p)
+    p.send_signal(sig)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == code, stderr
+    header, body = results(out / "results.csv")
+    t_end = float(body[-1][0])
+    assert 2.0 <= t_end < 1180.0
+    assert f"interrupted by {name} at t = {round(t_end, 9):g} s" in stderr, stderr
+    text = (out / "summary.txt").read_text()
+    assert f"WARNING: interrupted at t = {round(t_end, 9):g} s by {name}, of 1180 s planned" in text, text
+    assert "followed the trace no" in text
+    s = summary_row(out / "summary.csv")
+    assert "interrupted" in s["trace_miss"].split(";") and float(s["end_time_s"]) == t_end
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.csv", "summary.txt"]
+    assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
+
+
+def test_a_second_run_into_one_out_is_refused(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    first = start(out, tmp, "--no-plots")
+    wait_for_rows(out / "results.csv.partial", 5, first)
+    r = run("simulate", "--cycle", "NEDC", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1
+    assert r.stderr.startswith(f"hev: error: another hev run is writing into {out} (it holds {out}/.hev.lock)"), r.stderr
+    first.send_signal(15)
+    first.communicate(timeout=60)
+    assert first.returncode == 143
+    results(out / "results.csv")  # the first run's rows, complete
+    # the lock is free again
+    r = run("simulate", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+
+
+def test_a_run_failing_at_initialization_keeps_the_earlier_results(tmp_path):
+    out = tmp_path / "out"
+    r = run("simulate", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    before = {n: (out / n).read_bytes() for n in ("results.csv", "summary.txt", "summary.csv")}
+    # a split schedule that does not exist: the Controller refuses it at initialization
+    r = run("simulate", "--strategy", "replay", "--set", f"controller.split_schedule={tmp_path}/none.csv", "--stop", 1,
+            "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1 and "none.csv" in r.stderr, r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert not (out / "results.csv.partial").exists()
+
+
+# Issue 11: archives trusted no further than they should be (hev run).
+def ssd(components, connections="", params=""):
+    comps = "".join(
+        f'<ssd:Component name="{n}" type="application/x-fmu-sharedlibrary" source="{s}">{params if i == 0 else ""}</ssd:Component>'
+        for i, (n, s) in enumerate(components))
+    return ('<?xml version="1.0" encoding="UTF-8"?>'
+            '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+            'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="t">'
+            f'<ssd:System name="t"><ssd:Elements>{comps}</ssd:Elements>'
+            f'<ssd:Connections>{connections}</ssd:Connections></ssd:System>'
+            '<ssd:DefaultExperiment startTime="0.0" stopTime="1.0"/></ssd:SystemStructureDescription>')
+
+
+def write_ssp(path, text, fmus=(("resources/Battery.fmu", None),)):
+    import zipfile
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", text)
+        for name, data in fmus:
+            z.writestr(name, data if data is not None else (FMU_DIR / "Battery.fmu").read_bytes(), zipfile.ZIP_STORED)
+    return path
+
+
+def param(name, kind, value):
+    return ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p">'
+            f'<ssv:Parameters><ssv:Parameter name="{name}"><ssv:{kind} value="{value}"/></ssv:Parameter></ssv:Parameters>'
+            '</ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>')
+
+
+BATTERY = ("battery", "resources/Battery.fmu")
+TWICE = ('<ssd:Connection startElement="a" startConnector="i_actual" endElement="b" endConnector="i_batt"/>'
+         '<ssd:Connection startElement="b" startConnector="i_actual" endElement="b" endConnector="i_batt"/>')
+BAD_SSPS = [
+    ("duplicate", ssd([BATTERY, BATTERY]), "SystemStructure.ssd: two components are named 'battery' (names must be unique)"),
+    ("twice", ssd([("a", BATTERY[1]), ("b", BATTERY[1])], TWICE),
+     "SystemStructure.ssd: the input b.i_batt is connected twice (from a.i_actual and from b.i_actual); an input takes one source"),
+    ("maybe", ssd([BATTERY], params=param("flag", "Boolean", "maybe")),
+     "SystemStructure.ssd: parameter 'flag' of 'battery': bad value 'maybe'"),
+    ("TRUE", ssd([BATTERY], params=param("flag", "Boolean", "TRUE")), "bad value 'TRUE'"),
+    ("comma", ssd([("bat,1", BATTERY[1])]), "the component name \"bat,1\" cannot be a results.csv column"),
+]
+
+
+@pytest.mark.parametrize("name,text,error", BAD_SSPS, ids=[b[0] for b in BAD_SSPS])
+def test_a_bad_system_is_refused(tmp_path, name, text, error):
+    path = write_ssp(tmp_path / "s.ssp", text)
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_dotted_component_name_is_recorded(tmp_path):
+    path = write_ssp(tmp_path / "s.ssp", ssd([("pack.1", BATTERY[1])]))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    header, body = results(tmp_path / "out" / "results.csv")
+    assert "pack.1.SOC" in header and float(body[-1][0]) == 1.0
+
+
+def test_a_truncated_ssp_is_reported_as_truncated(tmp_path):
+    import struct
+    whole = write_ssp(tmp_path / "whole.ssp", ssd([BATTERY])).read_bytes()
+    cut = tmp_path / "cut.ssp"
+    # cut just before the archive's own central directory: the FMU stored last is whole, and
+    # a reader that searches for any directory finds the FMU's
+    eocd = whole.rindex(b"PK\x05\x06")
+    cd_offset = struct.unpack("<I", whole[eocd + 16:eocd + 20])[0]
+    cut.write_bytes(whole[:cd_offset])
+    r = run("run", cut, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "cut.ssp: the .ssp archive is truncated or damaged: its own directory is missing" in r.stderr, r.stderr
+    cut.write_bytes(whole[: len(whole) // 2])
+    r = run("run", cut, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "cut.ssp: not a valid .ssp (zip) archive, or a truncated one" in r.stderr, r.stderr
+
+
+def test_a_model_identifier_outside_the_fmu_is_refused(tmp_path):
+    import io
+    import zipfile
+    buf = io.BytesIO()
+    with zipfile.ZipFile(FMU_DIR / "Battery.fmu") as src, zipfile.ZipFile(buf, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'modelIdentifier="Battery"', b'modelIdentifier="../../../../tmp/evil"')
+            dst.writestr(item, data)
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]), [("resources/Battery.fmu", buf.getvalue())])
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "the modelIdentifier '../../../../tmp/evil' is not a plain file name" in r.stderr, r.stderr
+
+
+def test_a_zip_bomb_system_structure_is_refused(tmp_path):
+    # 20 MB of XML whitespace, about 20 kB compressed
+    text = ssd([BATTERY]).replace("<ssd:System ", " " * (20 << 20) + "<ssd:System ", 1)
+    path = write_ssp(tmp_path / "bomb.ssp", text)
+    assert path.stat().st_size < 2 << 20
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "SystemStructure.ssd is more than the limit of 16777216 bytes" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("args,error", [
+    (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
+    (["--step", "0.3"], "hev: error: --output-interval 0.1 s is not a whole number of --step 0.3 s steps"),
+    (["--step", "0.3", "--output-interval", "0.3"], "hev: error: the SSP's stopTime 1 s from 0 s is not a whole number of --step 0.3 s steps"),
+    (["--step", "1e-9"], "more than the limit of 50000000 (--max-steps N raises it)"),
+])
+def test_run_checks_its_numbers_first(tmp_path, args, error):
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]))
+    r = run("run", path, *args, "--out", tmp_path / "out")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("args,error", [
+    (["--strategy", "replay", "--set", "controller.split_schedule=/dev/zero"],
+     "cannot read the split schedule /dev/zero: not a regular file"),
+    (["--set", "battery.ocv_table=/dev/urandom"], "cannot read the OCV table /dev/urandom: not a regular file"),
+])
+def test_devices_are_refused_by_the_fmus_with_a_message(tmp_path, args, error):
+    r = run("simulate", *args, "--stop", 1, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out" / "results.csv").exists()
+
+
+def test_a_fifo_cycle_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "cycle.csv"
+    os.mkfifo(fifo)
+    r = subprocess.run([str(HEV), "simulate", "--cycle", str(fifo), "--out", str(tmp_path / "out"), "--fmu-dir", str(FMU_DIR)],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 1
+    assert f"hev: error: cannot read the drive cycle {fifo}: not a regular file" in r.stderr, r.stderr
+
+
+def test_a_signal_between_rows_stops_at_the_current_step(tmp_path):
+    import time
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    # a row every 1000 s: the signal comes between rows
+    p = start(out, tmp, "--no-plots", "--output-interval", "1000")
+    while not (out / "results.csv.partial").exists():  # (the rows are buffered: none on disk yet)
+        assert p.poll() is None
+        time.sleep(0.05)
+    time.sleep(1.0)
+    sent = time.time()
+    p.send_signal(2)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert time.time() - sent < 5.0
+    header, body = results(out / "results.csv")
+    assert [float(r[0]) for r in body][0] == 0.0 and len(body) == 2
+    assert 0.0 < float(body[-1][0]) < 1000.0
+
+
+def test_after_a_sigkill_the_old_results_stay_and_the_next_run_sweeps_the_unpacked_fmus(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    r = subprocess.run([str(HEV), "simulate", "--stop", "1", "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    before = (out / "results.csv").read_bytes()
+    p = start(out, tmp, "--no-plots")
+    wait_for_rows(out / "results.csv.partial", 20, p)
+    p.kill()
+    p.communicate(timeout=60)
+    # SIGKILL cannot be handled: the earlier results are intact, the partial file is beside them
+    assert (out / "results.csv").read_bytes() == before
+    left = [d.name for d in tmp.iterdir()]
+    assert left and all(n.startswith(f"cosim-fmu-{p.pid}-") for n in left), left
+    # the next run removes what the killed one left behind
+    r = subprocess.run([str(HEV), "simulate", "--stop", "1", "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert list(tmp.iterdir()) == []
+    assert not (out / "results.csv.partial").exists()  # the next run's own, renamed

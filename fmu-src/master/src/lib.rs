@@ -6,7 +6,9 @@
 
 pub mod capability;
 pub mod chapter4;
+pub mod check;
 pub mod monolithic;
+pub mod outdir;
 pub mod plot;
 pub mod reproduce;
 pub mod study;

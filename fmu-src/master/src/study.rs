@@ -27,6 +27,8 @@ pub struct SimOptions {
     /// A stranded car ([`crate::trace::StrandWatch`]) does not end the run with an error: the
     /// run goes on to the end and the summary carries the warning.
     pub allow_trace_miss: bool,
+    /// The most communication steps the run may take ([`crate::check::MAX_STEPS`] by default).
+    pub max_steps: u64,
 }
 
 /// Recorded results, in memory.
@@ -55,7 +57,7 @@ impl Results {
 
 /// Writes CSV, keeps the rows and watches them for stranding.
 struct Tee<W: std::io::Write> {
-    csv: CsvRecorder<W>,
+    csv: crate::outdir::Guarded<CsvRecorder<W>>,
     results: Results,
     watch: StrandWatch,
     /// The columns of the vehicle's and the demanded speed.
@@ -77,15 +79,16 @@ impl<W: std::io::Write> Recorder for Tee<W> {
         {
             self.watch.observe(time, v, d);
         }
+        self.csv.row(time, values)?;
         self.results.time.push(time);
         self.results.rows.push(values.to_vec());
-        self.csv.row(time, values)
+        Ok(())
     }
     fn finish(&mut self) -> std::io::Result<()> {
         self.csv.finish()
     }
     fn stop_requested(&self) -> bool {
-        self.stop_on_strand && self.watch.first.is_some()
+        self.csv.stop_requested() || (self.stop_on_strand && self.watch.first.is_some())
     }
 }
 
@@ -130,6 +133,8 @@ pub struct Summary {
     pub stranded_s: f64,
     /// The communication step of the run [s].
     pub step_s: f64,
+    /// The signal that stopped the run at [`Summary::end_time_s`], if one did.
+    pub interrupted: Option<String>,
     /// The seconds of the cycle beyond the car ([`crate::capability`]) and the speed error
     /// outside them.
     pub beyond: Beyond,
@@ -164,6 +169,9 @@ impl Summary {
     /// `energy_audit` (the audit exceeded or not available).
     pub fn trace_misses(&self) -> Vec<&'static str> {
         let mut m = Vec::new();
+        if self.interrupted.is_some() {
+            m.push("interrupted");
+        }
         if self.stranding.is_some() {
             m.push("stranded");
         }
@@ -182,7 +190,7 @@ impl Summary {
     /// The car drove the cycle: it never stranded, and its speed and distance are within
     /// FASTSim's tolerances.
     pub fn followed_trace(&self) -> bool {
-        self.stranding.is_none() && !self.speed_missed() && !self.distance_missed()
+        self.interrupted.is_none() && self.stranding.is_none() && !self.speed_missed() && !self.distance_missed()
     }
 
     /// For a table's "followed the trace" column: `yes`, or `no (` the missed tolerances `)`.
@@ -197,6 +205,13 @@ impl Summary {
     /// One plain `WARNING:` line per exceeded tolerance.
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
+        if let Some(sig) = &self.interrupted {
+            w.push(format!(
+                "WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there",
+                crate::outdir::secs(self.end_time_s),
+                crate::outdir::secs(self.planned_end_s)
+            ));
+        }
         if self.step_s > VALIDATED_STEP {
             w.push(format!(
                 "WARNING: the communication step {} s is above the {} s the vehicles are validated at: their controllers and the clutch's lock-up are not resolved, every figure may be off by tens of per cent (hev reproduce convergence)",
@@ -363,22 +378,24 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
 pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
     let p = Path::new(cycle);
     if p.is_absolute() || cycle.contains('/') || cycle.ends_with(".csv") {
-        let text = std::fs::read_to_string(p).map_err(|e| format!("cycle {}: {e}", p.display()))?;
+        let text = hev_physics::csvfile::read_text_file(p, "the drive cycle")?;
         return DriveCycle::from_csv(&text, &p.display().to_string());
     }
     let fmu = fmu_dir.join("Controller.fmu");
     let file = std::fs::File::open(&fmu).map_err(|e| format!("{}: {e} (run build-fmu first)", fmu.display()))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let entry = format!("resources/{cycle}.csv");
-    let mut text = String::new();
+    let mut bytes = Vec::new();
     let known: Vec<String> = zip
         .file_names()
         .filter_map(|n| n.strip_prefix("resources/").and_then(|n| n.strip_suffix(".csv")).map(str::to_owned))
         .collect();
     zip.by_name(&entry)
         .map_err(|_| format!("unknown cycle '{cycle}': shipped cycles are {}; or give a path to a time_s,speed_kmh CSV", known.join(", ")))?
-        .read_to_string(&mut text)
+        .take(hev_physics::csvfile::MAX_TABLE_BYTES)
+        .read_to_end(&mut bytes)
         .map_err(|e| format!("{}/{entry}: {e}", fmu.display()))?;
+    let text = hev_physics::csvfile::text_of(bytes, &format!("{}/{entry}", fmu.display()))?;
     DriveCycle::from_csv(&text, cycle)
 }
 
@@ -389,8 +406,12 @@ pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
 /// plots are written; with [`SimOptions::allow_trace_miss`] the run goes on and the summary
 /// carries the warning.
 pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let cycle = load_cycle(&opts.fmu_dir, &cfg.cycle)?;
+    let plan = plan(cfg, opts)?;
+    for w in &plan.warnings {
+        eprintln!("hev: warning: {w}");
+    }
+    let Plan { cycle, stop, every, .. } = plan;
+    let _lock = crate::outdir::lock(out)?;
     let system = cfg.system();
     let paths: Vec<PathBuf> = system
         .components
@@ -403,9 +424,6 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         }
     }
     let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
-    let end = opts.stop_time.map_or(cycle.end_time(), |t| t.min(cycle.end_time()));
-    let stop = (end / opts.step).floor() * opts.step;
-    let every = (opts.output_interval / opts.step).round().max(1.0) as u64;
     // The vehicle's variables, and every energy output the Driveline has (for the audit).
     let mut record = cfg.record();
     let driveline = system.components.iter().position(|c| c.name == DRIVELINE).and_then(|i| loaded.fmu(i));
@@ -427,27 +445,55 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     }
     let options = Options { start: 0.0, stop, step: opts.step, ordering: opts.ordering, output_every: every, record, extrapolate: opts.extrapolate };
     let csv_path = out.join("results.csv");
-    let file = std::fs::File::create(&csv_path).map_err(|e| format!("{}: {e}", csv_path.display()))?;
-    let mut tee = Tee { csv: CsvRecorder::new(file), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !opts.allow_trace_miss };
-    if let Err(e) = master::run(&system, &loaded, &options, &mut tee, progress) {
+    let (partial, file) = crate::outdir::Partial::create(csv_path.clone())?;
+    let mut tee = Tee {
+        csv: crate::outdir::Guarded::new(CsvRecorder::new(file)),
+        results: Results::default(),
+        watch: StrandWatch::default(),
+        speeds: None,
+        stop_on_strand: !opts.allow_trace_miss,
+    };
+    let run = master::run(&system, &loaded, &options, &mut tee, progress);
+    if let Some(e) = tee.csv.write_error.take() {
+        // The file may end anywhere: none of it is kept, the earlier run's files stay as they were.
+        partial.discard();
+        return Err(format!("writing {} failed: {e}; nothing of this run is kept ({} and the summary are as before the run)", partial_name(&csv_path), csv_path.display()));
+    }
+    if let Err(e) = run {
         return Err(match tee.results.time.last() {
-            Some(t) => format!("{e} (the results up to t = {t} s are in {})", csv_path.display()),
+            Some(t) => {
+                partial.keep()?;
+                crate::outdir::remove_stale(out, &STALE);
+                format!("{e} (the results up to t = {} s are in {}; no summary)", crate::outdir::secs(*t), csv_path.display())
+            }
             None => {
-                let _ = std::fs::remove_file(&csv_path);
+                partial.discard();
                 e.to_string()
             }
         });
     }
+    partial.keep()?;
     if tee.speeds.is_none() {
         return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));
     }
     let (results, watch) = (tee.results, tee.watch);
     let mut summary = summarize(cfg, &cycle, &results, &watch, stop, &energy)?;
     summary.step_s = opts.step;
+    summary.interrupted = crate::outdir::interrupted().map(crate::outdir::signal_name);
     write_atomic(&out.join("summary.txt"), &summary.text())?;
     write_atomic(&out.join("summary.csv"), &format!("{}\n{}\n", Summary::csv_header(), summary.csv_row()))?;
-    if opts.plots {
+    if opts.plots && summary.interrupted.is_none() {
         plots(cfg, &results, out)?;
+    } else {
+        crate::outdir::remove_stale(out, &PLOTS);
+    }
+    if let Some(sig) = &summary.interrupted {
+        return Err(format!(
+            "interrupted by {sig} at t = {} s: {} has the complete rows up to there, {} says so",
+            crate::outdir::secs(summary.end_time_s),
+            csv_path.display(),
+            out.join("summary.txt").display()
+        ));
     }
     if let (Some(s), false) = (summary.stranding, opts.allow_trace_miss) {
         return Err(format!(
@@ -462,6 +508,73 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         ));
     }
     Ok((summary, results))
+}
+
+/// What [`plan`] found a run to be.
+pub struct Plan {
+    pub cycle: DriveCycle,
+    /// The run's end [s] (a whole number of steps) and its number of steps.
+    pub stop: f64,
+    pub steps: u64,
+    /// A row every so many steps.
+    pub every: u64,
+    /// What the user should know (the step coarser than the cycle or the controller's sample).
+    pub warnings: Vec<String>,
+}
+
+/// Checks everything `cfg` and `opts` give before any work ([`crate::check`]): the strategy
+/// against the vehicle, every `--set` against the vehicle's FMUs, the step, the stop time and
+/// the output interval, the number of steps; reads the cycle.
+pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
+    use crate::check;
+    check::strategy_fits(cfg.topology, &cfg.strategy)?;
+    let step = check::positive("--step", opts.step)?;
+    if let Some(s) = opts.stop_time {
+        check::positive("--stop", s)?;
+    }
+    let every = check::output_every(opts.output_interval, step)?;
+    let cycle = load_cycle(&opts.fmu_dir, &cfg.cycle)?;
+    let mut mds = std::collections::HashMap::new();
+    for c in cfg.system().components {
+        if !mds.contains_key(&c.source) {
+            let path = opts.fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default());
+            mds.insert(c.source.clone(), check::model_description_of(&path)?);
+        }
+    }
+    check::overrides(cfg, &mds)?;
+    let (end, what) = match opts.stop_time {
+        Some(s) if s < cycle.end_time() => (s, format!("--stop {s} s")),
+        _ => (cycle.end_time(), format!("the cycle's {} s", cycle.end_time())),
+    };
+    let steps = check::whole_steps(&what, end, step, "--step", opts.max_steps)?;
+    let mut warnings = Vec::new();
+    if step > cycle.resolution() {
+        warnings.push(format!("--step {step} s is coarser than the cycle's resolution of {} s: the demand is sampled, not followed", cycle.resolution()));
+    }
+    let policy = hev_physics::controller::Strategy::from_name(&cfg.strategy).is_ok_and(|s| s.uses_policy());
+    let split_period = cfg
+        .overrides
+        .iter()
+        .find(|(c, n, _)| c == "controller" && n == "split_period")
+        .and_then(|(_, _, v)| match v {
+            cosim::ssp::Value::Real(x) => Some(*x),
+            cosim::ssp::Value::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        })
+        .unwrap_or(1.0);
+    if policy && step > split_period {
+        warnings.push(format!("--step {step} s is coarser than the Controller's split_period of {split_period} s: the {} policy is evaluated once per step", cfg.strategy));
+    }
+    Ok(Plan { cycle, stop: steps as f64 * step, steps, every, warnings })
+}
+
+/// The plots a run writes, and every file besides results.csv (removed when a run leaves
+/// results without them, so that none describes other results).
+const PLOTS: [&str; 2] = ["traces.png", "operating_points.png"];
+const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
+
+fn partial_name(p: &Path) -> String {
+    format!("{}.partial", p.display())
 }
 
 /// The component whose energy outputs the audit reads.
@@ -533,6 +646,7 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
         stranding: watch.first,
         stranded_s: watch.stranded_s(),
         step_s: f64::NAN,
+        interrupted: None,
     })
 }
 
@@ -614,6 +728,7 @@ mod tests {
             stranding: None,
             stranded_s: 0.0,
             step_s: 1e-3,
+            interrupted: None,
             beyond: Beyond::NotAvailable,
         }
     }

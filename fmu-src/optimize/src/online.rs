@@ -155,7 +155,7 @@ pub fn policy_for(
             if name.is_empty() || !std::path::Path::new(name).is_absolute() {
                 return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
             }
-            let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read the split schedule {name}: {e}"))?;
+            let text = hev_physics::csvfile::read_text_file(std::path::Path::new(name), "the split schedule")?;
             Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time())?)
         }
         Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p)),
@@ -196,12 +196,21 @@ mod tests {
     }
 
     #[test]
-    fn mpc_first_element_balances_power_and_is_deterministic() {
+    fn mpc_first_element_balances_power_and_a_one_sample_window_keeps_the_charge() {
         let pol = OnlinePolicy::new(Kind::Mpc { horizon: 60 }, &cycle(), 0.6).unwrap();
         let a = pol.split(10.0, 0.6).unwrap();
-        let b = pol.split(10.0, 0.6).unwrap();
         assert!((a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0), "{a:?}");
-        assert!((a.p_em - b.p_em).abs() < 1e-9 && a.solve_seconds > 0.0);
+        assert!(a.solve_seconds > 0.0);
+        // A one-sample window from SOC_ref back to SOC_ref: the battery may not change its
+        // charge over the sample, so the EM gives nothing and the ICE all the demand (the
+        // closed-form solution of the window's program, whatever the fuel model).
+        let one = OnlinePolicy::new(Kind::Mpc { horizon: 1 }, &cycle(), 0.6).unwrap();
+        for t in [10.0, 30.0, 50.0] {
+            let s = one.split(t, 0.6).unwrap();
+            assert!(s.p_demand > 1e3, "{t}: {s:?}");
+            assert!(s.p_em.abs() < 1e-4 * s.p_demand, "{t}: {s:?}");
+            assert!((s.p_ice - s.p_demand).abs() < 1e-3 * s.p_demand, "{t}: {s:?}");
+        }
         // near the end: the window shrinks to the remaining samples, still solvable
         assert!(pol.split(118.5, 0.6).is_ok());
         assert!(OnlinePolicy::new(Kind::Mpc { horizon: 0 }, &cycle(), 0.6).is_err());
