@@ -125,8 +125,26 @@ struct Api {
     set_integer: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> c_int,
     get_boolean: unsafe extern "C" fn(Comp, *const u32, usize, *mut c_int) -> c_int,
     set_boolean: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> c_int,
+    get_string: unsafe extern "C" fn(Comp, *const u32, usize, *mut *const c_char) -> c_int,
     set_string: unsafe extern "C" fn(Comp, *const u32, usize, *const *const c_char) -> c_int,
     do_step: unsafe extern "C" fn(Comp, f64, f64, c_int) -> c_int,
+    get_boolean_status: unsafe extern "C" fn(Comp, c_int, *mut c_int) -> c_int,
+    get_real_status: unsafe extern "C" fn(Comp, c_int, *mut f64) -> c_int,
+}
+
+/// `fmi2StatusKind` values.
+const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
+const FMI2_TERMINATED: c_int = 3;
+
+/// How an `fmi2DoStep` ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Step {
+    /// The step was completed (`fmi2OK` or `fmi2Warning`).
+    Completed,
+    /// The FMU answered `fmi2Discard` and wants the simulation to end (`fmi2GetBooleanStatus(
+    /// fmi2Terminated)` true, or the FMU cannot tell): its values are valid up to the step's
+    /// start; `last_successful_time` is what `fmi2GetRealStatus(fmi2LastSuccessfulTime)` said.
+    Terminated { last_successful_time: Option<f64> },
 }
 
 /// Every function an FMI 2.0 Co-Simulation FMU must export.
@@ -160,7 +178,13 @@ impl Drop for Fmu {
 impl Fmu {
     /// Opens `path`: unzips it safely, checks the model description and loads the library.
     pub fn open(path: &Path) -> Result<Fmu, Error> {
-        let err = |message: String| Error::Load { fmu: path.to_path_buf(), message };
+        Fmu::open_as(path, path)
+    }
+
+    /// [`Fmu::open`], naming the FMU `name` in every message (e.g. `system.ssp/resources/X.fmu`
+    /// for an FMU that was extracted from an SSP into a temporary folder).
+    pub fn open_as(path: &Path, name: &Path) -> Result<Fmu, Error> {
+        let err = |message: String| Error::Load { fmu: name.to_path_buf(), message };
         let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
         let mut zip = zip::ZipArchive::new(file).map_err(|e| err(format!("not a valid FMU (zip) archive: {e}")))?;
         let dir = tempfile::Builder::new()
@@ -187,10 +211,18 @@ impl Fmu {
         if !md_path.is_file() {
             return Err(err("the archive has no modelDescription.xml".into()));
         }
-        let md = ModelDescription::read(&md_path).map_err(|e| err(e.to_string()))?;
-        if md.fmi_version != "2.0" {
-            return Err(err(format!("fmiVersion {} is not 2.0", md.fmi_version)));
+        let xml = std::fs::read_to_string(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
+        // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
+        match fmi_version(&xml) {
+            Some(v) if v == "2.0" => {}
+            Some(v) => {
+                let major = v.split('.').next().unwrap_or_default();
+                let shown = if major == "1" || major == "3" { format!("{major}.0") } else { v.clone() };
+                return Err(err(format!("FMI {shown} is not supported (fmiVersion={v}): this importer runs FMI 2.0 Co-Simulation FMUs")));
+            }
+            None => return Err(err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into())),
         }
+        let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
         let id = md
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
@@ -243,10 +275,13 @@ impl Fmu {
             set_integer: sym!("fmi2SetInteger"),
             get_boolean: sym!("fmi2GetBoolean"),
             set_boolean: sym!("fmi2SetBoolean"),
+            get_string: sym!("fmi2GetString"),
             set_string: sym!("fmi2SetString"),
             do_step: sym!("fmi2DoStep"),
+            get_boolean_status: sym!("fmi2GetBooleanStatus"),
+            get_real_status: sym!("fmi2GetRealStatus"),
         };
-        Ok(Fmu { path: path.to_path_buf(), dir, md, handle, api })
+        Ok(Fmu { path: name.to_path_buf(), dir, md, handle, api })
     }
 
     pub fn path(&self) -> &Path {
@@ -272,6 +307,27 @@ impl Fmu {
     /// The value reference and type of a variable, by name.
     pub fn variable(&self, name: &str) -> Option<(u32, VarType)> {
         self.md.variable(name).and_then(|v| v.var_type().map(|t| (v.value_reference, t)))
+    }
+}
+
+/// The `fmiVersion` attribute of the root element of a model description.
+fn fmi_version(xml: &str) -> Option<String> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    loop {
+        match reader.read_event().ok()? {
+            quick_xml::events::Event::Start(e) | quick_xml::events::Event::Empty(e) => {
+                if e.local_name().as_ref() != b"fmiModelDescription" {
+                    return None;
+                }
+                return e
+                    .attributes()
+                    .flatten()
+                    .find(|a| a.key.as_ref() == b"fmiVersion")
+                    .and_then(|a| a.unescape_value().ok().map(|v| v.trim().to_owned()));
+            }
+            quick_xml::events::Event::Eof => return None,
+            _ => {}
+        }
     }
 }
 
@@ -385,12 +441,42 @@ impl<'f> Slave<'f> {
         self.check("fmi2Reset", s).map(drop)
     }
 
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+    /// `fmi2DoStep` from `t` over `h`. `fmi2Discard` is the FMU's way to end the simulation
+    /// (Stair at its end, a model that reached a terminal condition): the standard has the master
+    /// ask `fmi2GetBooleanStatus(fmi2Terminated)`; when it says so (or the FMU cannot answer) the
+    /// result is [`Step::Terminated`], as in fmpy. A step discarded without termination would
+    /// have to be repeated with a smaller size, which a fixed-step master cannot do: an error.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
         // SAFETY: live instance.
         let s = unsafe { (self.fmu.api.do_step)(self.c, t, h, 1) };
+        if Status::from(s) == Status::Discard {
+            let mut terminated: c_int = 0;
+            // SAFETY: live instance, one output value.
+            let ts = Status::from(unsafe { (self.fmu.api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) });
+            if ts <= Status::Warning && terminated == 0 {
+                return Err(Error::Usage {
+                    instance: self.name.clone(),
+                    message: format!(
+                        "fmi2DoStep returned Discard at t = {t} s without fmi2Terminated: the step would have to be repeated with a smaller size, which this fixed-step master does not do"
+                    ),
+                });
+            }
+            let mut last = 0.0;
+            // SAFETY: live instance, one output value.
+            let ls = Status::from(unsafe { (self.fmu.api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) });
+            return Ok(Step::Terminated { last_successful_time: (ls <= Status::Warning && last.is_finite()).then_some(last) });
+        }
         self.check("fmi2DoStep", s)?;
         self.time = t + h;
-        Ok(())
+        Ok(Step::Completed)
+    }
+
+    pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
+        let mut p: *const c_char = std::ptr::null();
+        // SAFETY: one-element arrays; the FMU owns the string until its next call.
+        let s = unsafe { (self.fmu.api.get_string)(self.c, &vr, 1, &mut p) };
+        self.check("fmi2GetString", s)?;
+        Ok(c_text(p))
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {

@@ -8,7 +8,7 @@
 //! (an algebraic loop) that does not settle is an error naming the components.
 
 use crate::ssp::{System, Value};
-use crate::{Error, Fmu, Slave};
+use crate::{Error, Fmu, Slave, Step};
 use hev_model_description::{Causality, VarType};
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -63,6 +63,31 @@ pub trait Recorder {
     fn stop_requested(&self) -> bool {
         false
     }
+    /// A row where some recorded variables are Strings: `texts[i]` is the value of the i-th
+    /// recorded variable where it is a String (`values[i]` is NaN there). A recorder that cannot
+    /// keep text refuses (the default), so that no String is recorded as a number or dropped.
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        let _ = (time, values, texts);
+        Err(std::io::Error::other("this recorder cannot record String variables"))
+    }
+}
+
+/// A number as results.csv writes it: the shortest text that reads back as the same f64
+/// (Rust's `Display`), with an exponent below 1e-5 and from 1e16 on in magnitude (`1e-308`, not
+/// 326 digits); `NaN`, `inf`, `-inf` as pandas and numpy read them.
+pub fn csv_number(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A CSV field for text: quoted, with `"` doubled (RFC 4180), so that commas and newlines in a
+/// String value keep the columns.
+fn csv_text(s: &str) -> String {
+    format!("\"{}\"", s.replace('"', "\"\""))
 }
 
 /// CSV results (`time,<comp.var>...`), readable by pandas and fmpy's tools.
@@ -81,9 +106,19 @@ impl<W: std::io::Write> Recorder for CsvRecorder<W> {
         writeln!(self.out, "time,{}", names.join(","))
     }
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
-        write!(self.out, "{time}")?;
+        write!(self.out, "{}", csv_number(time))?;
         for v in values {
-            write!(self.out, ",{v}")?;
+            write!(self.out, ",{}", csv_number(*v))?;
+        }
+        writeln!(self.out)
+    }
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        write!(self.out, "{}", csv_number(time))?;
+        for (i, v) in values.iter().enumerate() {
+            match texts.get(i) {
+                Some(Some(t)) => write!(self.out, ",{}", csv_text(t))?,
+                _ => write!(self.out, ",{}", csv_number(*v))?,
+            }
         }
         writeln!(self.out)
     }
@@ -101,15 +136,20 @@ pub struct Loaded {
 impl Loaded {
     /// `fmu_paths[i]` is the FMU of `system.components[i]`.
     pub fn open(fmu_paths: &[PathBuf]) -> Result<Loaded, Error> {
+        Loaded::open_as(fmu_paths, fmu_paths)
+    }
+
+    /// [`Loaded::open`], each FMU named `names[i]` in messages (see [`Fmu::open_as`]).
+    pub fn open_as(fmu_paths: &[PathBuf], names: &[PathBuf]) -> Result<Loaded, Error> {
         let mut fmus: Vec<Fmu> = Vec::new();
         let mut seen: Vec<PathBuf> = Vec::new();
         let mut component_fmu = Vec::new();
-        for p in fmu_paths {
+        for (i, p) in fmu_paths.iter().enumerate() {
             let canon = p.canonicalize().unwrap_or_else(|_| p.clone());
             let idx = match seen.iter().position(|s| *s == canon) {
                 Some(i) => i,
                 None => {
-                    fmus.push(Fmu::open(p)?);
+                    fmus.push(Fmu::open_as(p, names.get(i).unwrap_or(p))?);
                     seen.push(canon);
                     fmus.len() - 1
                 }
@@ -168,6 +208,7 @@ fn read(slaves: &mut [Slave], p: Port) -> Result<f64, Error> {
         }
         VarType::Integer | VarType::Enumeration => f64::from(s.get_integer(p.vr)?),
         VarType::Boolean => f64::from(u8::from(s.get_boolean(p.vr)?)),
+        // Strings go through `TextLink`s and `read_text`, never as numbers.
         VarType::String => f64::NAN,
     })
 }
@@ -182,15 +223,49 @@ fn write(slaves: &mut [Slave], p: Port, v: f64) -> Result<(), Error> {
     }
 }
 
+/// A String connection (transferred as text, compared as text).
+struct TextLink {
+    from: Port,
+    to: Port,
+    last: Option<String>,
+    /// The index of the connection in the system.
+    connection: usize,
+}
+
+/// Which FMU ended the run early, and when.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EarlyEnd {
+    /// The component (instance) name.
+    pub instance: String,
+    /// The FMU file.
+    pub fmu: PathBuf,
+    /// The communication point the last step started from: every result up to it is complete.
+    pub time: f64,
+    /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, if it could.
+    pub last_successful_time: Option<f64>,
+}
+
+impl std::fmt::Display for EarlyEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}) ended the simulation at t = {} s (fmi2Discard)", self.instance, self.fmu.display(), self.time)
+    }
+}
+
 /// What a run reports besides the recorded values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunStats {
     pub steps: u64,
     pub end_time: f64,
+    /// Set when an FMU ended the simulation before the stop time (`fmi2Discard` from
+    /// `fmi2DoStep` with `fmi2Terminated`): the run is complete up to `end_time` only.
+    pub ended_early: Option<EarlyEnd>,
 }
 
 /// Sets up the instances, runs the system and records. On an FMU error the run stops with an
-/// error naming the FMU instance, the call and the time; the recorder is flushed first.
+/// error naming the FMU instance, the call and the time; the recorder is flushed first. An FMU
+/// that ends the simulation (`fmi2Discard`, [`Step::Terminated`]) ends the run there, as in
+/// fmpy: the instances are terminated, the results up to that time kept, and
+/// [`RunStats::ended_early`] says who and when.
 pub fn run(
     system: &System,
     loaded: &Loaded,
@@ -205,8 +280,39 @@ pub fn run(
     Ok(stats)
 }
 
+/// Every output of every component (`component.variable`, Strings included) and the system's
+/// output connectors (by their names): what `hev run` records.
+pub fn outputs(system: &System, loaded: &Loaded) -> Vec<String> {
+    let mut record = Vec::new();
+    for (i, c) in system.components.iter().enumerate() {
+        if let Some(fmu) = loaded.fmu(i) {
+            for v in fmu.model_description().variables() {
+                if v.causality == Causality::Output {
+                    record.push(format!("{}.{}", c.name, v.name));
+                }
+            }
+        }
+    }
+    record.extend(system.connectors.iter().filter(|k| k.kind == "output").map(|k| k.name.clone()));
+    record
+}
+
 fn usage(system: &System, message: String) -> Error {
     Error::Usage { instance: system.name.clone(), message }
+}
+
+/// Sets a parameter (or a held input) by the variable's declared type (an integer given for a
+/// Real is fine).
+fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Value) -> Result<(), Error> {
+    match (p.ty, value) {
+        (VarType::Real, Value::Real(x)) => slave.set_real(&[p.vr], &[*x]),
+        (VarType::Real, Value::Integer(x)) => slave.set_real(&[p.vr], &[f64::from(*x)]),
+        (VarType::Integer | VarType::Enumeration, Value::Integer(x)) => slave.set_integer(p.vr, *x),
+        (VarType::Boolean, Value::Boolean(x)) => slave.set_boolean(p.vr, *x),
+        (VarType::Boolean, Value::Integer(x)) => slave.set_boolean(p.vr, *x != 0),
+        (VarType::String, Value::String(x)) => slave.set_string(p.vr, x),
+        (ty, v) => Err(usage(system, format!("{what} is a {}, the value {v:?} does not fit", ty.name()))),
+    }
 }
 
 fn run_inner(
@@ -226,7 +332,8 @@ fn run_inner(
     }
     let mut slaves: Vec<Slave> = Vec::new();
     for (i, c) in system.components.iter().enumerate() {
-        slaves.push(Slave::new(&loaded.fmus[loaded.component_fmu[i]], &c.name, false)?);
+        let fmu = loaded.fmu(i).ok_or_else(|| usage(system, format!("component '{}' has no FMU loaded", c.name)))?;
+        slaves.push(Slave::new(fmu, &c.name, false)?);
     }
     let index = |name: &str| system.components.iter().position(|c| c.name == name);
     let port = |slaves: &[Slave], comp: usize, var: &str, want: &[Causality]| -> Result<Port, Error> {
@@ -241,79 +348,131 @@ fn run_inner(
         Ok(Port { slave: comp, vr: v.value_reference, ty })
     };
     let mut links = Vec::new();
-    for c in &system.connections {
-        let (Some(a), Some(b)) = (index(&c.start_element), index(&c.end_element)) else {
-            return Err(usage(system, format!("connection {}.{} -> {}.{}: unknown component", c.start_element, c.start_connector, c.end_element, c.end_connector)));
-        };
-        let from = port(&slaves, a, &c.start_connector, &[Causality::Output])?;
-        let to = port(&slaves, b, &c.end_connector, &[Causality::Input])?;
-        if from.ty != to.ty {
-            return Err(usage(system, format!("connection {}.{} ({:?}) -> {}.{} ({:?}): types differ", c.start_element, c.start_connector, from.ty, c.end_element, c.end_connector, to.ty)));
+    let mut text_links = Vec::new();
+    // Inputs fed by the system's own input connectors: (port, value) held from the start.
+    let mut held: Vec<(Port, String, Value)> = Vec::new();
+    // The system's output connectors: name -> the component output connected to it.
+    let mut system_outputs: Vec<(String, Port)> = Vec::new();
+    let mut link_connection = Vec::new();
+    for (ci, c) in system.connections.iter().enumerate() {
+        let name = format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+        if c.start_element.is_empty() {
+            // A system input: its value from the system's parameter binding, else the FMU
+            // input's own start value (SSP 1.0 connectors have no start value).
+            let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {name}: unknown component")))?;
+            let to = port(&slaves, b, &c.end_connector, &[Causality::Input, Causality::Parameter])?;
+            if let Some((_, v)) = system.parameters.iter().find(|(n, _)| *n == c.start_connector) {
+                held.push((to, format!("'{}.{}' (from the system's input '{}')", c.end_element, c.end_connector, c.start_connector), v.clone()));
+            }
+            continue;
         }
-        let dest = slaves[b].fmu().model_description().variable(&c.end_connector);
+        let a = index(&c.start_element).ok_or_else(|| usage(system, format!("connection {name}: unknown component")))?;
+        let from = port(&slaves, a, &c.start_connector, &[Causality::Output])?;
+        if c.end_element.is_empty() {
+            system_outputs.push((c.end_connector.clone(), from));
+            continue;
+        }
+        let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {name}: unknown component")))?;
+        let to = port(&slaves, b, &c.end_connector, &[Causality::Input])?;
+        let (src, dest) = (slaves[a].fmu().model_description().variable(&c.start_connector), slaves[b].fmu().model_description().variable(&c.end_connector));
+        // Enumerations and Integers travel alike (both are fmi2Integer).
+        let same = from.ty == to.ty || (matches!(from.ty, VarType::Integer | VarType::Enumeration) && matches!(to.ty, VarType::Integer | VarType::Enumeration));
+        if !same {
+            return Err(usage(system, format!("connection {name}: types differ ({} -> {})", from.ty.name(), to.ty.name())));
+        }
+        if let (Some(u), Some(w)) = (src.and_then(|v| v.unit()), dest.and_then(|v| v.unit()))
+            && u != w
+        {
+            return Err(usage(system, format!("connection {name}: units differ ('{u}' -> '{w}'); this master converts no units")));
+        }
+        if from.ty == VarType::String {
+            text_links.push(TextLink { from, to, last: None, connection: ci });
+            continue;
+        }
         let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
         links.push(Link { from, to, last: None, continuous, history: [None, None], range });
+        link_connection.push(ci);
+    }
+    for k in system.connectors.iter().filter(|k| k.kind == "output") {
+        if !system_outputs.iter().any(|(n, _)| *n == k.name) {
+            return Err(usage(system, format!("the system's output '{}' is connected to no component output", k.name)));
+        }
     }
     let mut recorded = Vec::new();
     for r in &opts.record {
-        let (comp, var) = r.split_once('.').ok_or_else(|| usage(system, format!("record '{r}': expected component.variable")))?;
+        if let Some((_, p)) = system_outputs.iter().find(|(n, _)| n == r) {
+            recorded.push(*p);
+            continue;
+        }
+        let (comp, var) = r.split_once('.').ok_or_else(|| usage(system, format!("record '{r}': expected component.variable or a system output")))?;
         let ci = index(comp).ok_or_else(|| usage(system, format!("record '{r}': unknown component '{comp}'")))?;
         recorded.push(port(&slaves, ci, var, &[])?);
     }
+    let any_text = recorded.iter().any(|p| p.ty == VarType::String);
 
     // Initialization: parameters, experiment, initial outputs exchanged in initialization mode.
     for (i, c) in system.components.iter().enumerate() {
         for (name, value) in &c.parameters {
             let p = port(&slaves, i, name, &[])?;
-            let s = &mut slaves[i];
-            // By the variable's declared type (an integer given for a Real is fine).
-            match (p.ty, value) {
-                (VarType::Real, Value::Real(x)) => s.set_real(&[p.vr], &[*x])?,
-                (VarType::Real, Value::Integer(x)) => s.set_real(&[p.vr], &[f64::from(*x)])?,
-                (VarType::Integer | VarType::Enumeration, Value::Integer(x)) => s.set_integer(p.vr, *x)?,
-                (VarType::Boolean, Value::Boolean(x)) => s.set_boolean(p.vr, *x)?,
-                (VarType::Boolean, Value::Integer(x)) => s.set_boolean(p.vr, *x != 0)?,
-                (VarType::String, Value::String(x)) => s.set_string(p.vr, x)?,
-                (ty, v) => {
-                    return Err(usage(system, format!("parameter '{}.{name}' is a {}, the value {v:?} does not fit", c.name, ty.name())));
-                }
-            }
+            set_value(system, &mut slaves[i], p, &format!("parameter '{}.{name}'", c.name), value)?;
+        }
+        for (p, what, value) in held.iter().filter(|h| h.0.slave == i) {
+            set_value(system, &mut slaves[i], *p, what, value)?;
         }
         slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         slaves[i].enter_initialization_mode()?;
     }
-    exchange(system, &mut slaves, &mut links)?;
+    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links, link_connection: &link_connection };
+    ex.run(&mut slaves)?;
     for s in &mut slaves {
         s.exit_initialization_mode()?;
     }
-    exchange(system, &mut slaves, &mut links)?;
+    ex.run(&mut slaves)?;
 
-    let order = gauss_seidel_order(system.components.len(), &links);
+    let order = gauss_seidel_order(system.components.len(), ex.links);
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
+    let mut texts: Vec<Option<String>> = vec![None; recorded.len()];
+    let last_row = std::cell::Cell::new(f64::NEG_INFINITY);
     let mut record = |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
-        for (v, p) in values.iter_mut().zip(&recorded) {
-            *v = read(slaves, *p)?;
+        for ((v, text), p) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded) {
+            if p.ty == VarType::String {
+                *v = f64::NAN;
+                *text = Some(slaves[p.slave].get_string(p.vr)?);
+            } else {
+                *v = read(slaves, *p)?;
+            }
         }
-        recorder.row(t, &values).map_err(|e| usage(system, format!("writing results: {e}")))
+        last_row.set(t);
+        let r = if any_text { recorder.row_text(t, &values, &texts) } else { recorder.row(t, &values) };
+        r.map_err(|e| usage(system, format!("writing results: {e}")))
     };
     record(&mut slaves, opts.start, recorder)?;
+    // Ends the run at t because slave `i` ended the simulation (the callers record the values
+    // at t first, if they were not and no instance has stepped past t yet).
+    let end_early = |slaves: &mut [Slave], i: usize, t: f64, k: u64, last: Option<f64>| -> Result<RunStats, Error> {
+        for s in slaves.iter_mut() {
+            s.terminate()?;
+        }
+        let fmu = slaves[i].fmu().path().to_path_buf();
+        Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last }) })
+    };
     for k in 0..n_steps {
         let t = opts.start + k as f64 * opts.step;
         match opts.ordering {
             Ordering::Jacobi => {
                 if opts.extrapolate {
                     // the inputs hold extrapolated values: set every one from its source again
-                    links.iter_mut().for_each(|l| l.last = None);
+                    ex.links.iter_mut().for_each(|l| l.last = None);
                 }
                 if k > 0 || opts.extrapolate {
-                    exchange(system, &mut slaves, &mut links)?;
+                    ex.run(&mut slaves)?;
                 }
                 if opts.extrapolate {
-                    for l in links.iter_mut() {
+                    for l in ex.links.iter_mut() {
                         let v = read(&mut slaves, l.from)?;
                         l.remember(v);
                         let x = l.extrapolated(v);
@@ -322,14 +481,19 @@ fn run_inner(
                         }
                     }
                 }
-                for s in &mut slaves {
-                    s.do_step(t, opts.step)?;
+                for i in 0..slaves.len() {
+                    if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if i == 0 && last_row.get() < t && !opts.extrapolate {
+                            record(&mut slaves, t, recorder)?;
+                        }
+                        return end_early(&mut slaves, i, t, k, last_successful_time);
+                    }
                 }
             }
             Ordering::GaussSeidel => {
                 let mut stepped = vec![false; slaves.len()];
-                for &i in &order {
-                    for l in links.iter_mut().filter(|l| l.to.slave == i) {
+                for (n, &i) in order.iter().enumerate() {
+                    for l in ex.links.iter_mut().filter(|l| l.to.slave == i) {
                         let v = read(&mut slaves, l.from)?;
                         let x = if opts.extrapolate && !stepped[l.from.slave] {
                             l.remember(v);
@@ -340,7 +504,17 @@ fn run_inner(
                         write(&mut slaves, l.to, x)?;
                         l.last = Some(x);
                     }
-                    slaves[i].do_step(t, opts.step)?;
+                    for l in ex.text_links.iter_mut().filter(|l| l.to.slave == i) {
+                        let v = slaves[l.from.slave].get_string(l.from.vr)?;
+                        slaves[i].set_string(l.to.vr, &v)?;
+                        l.last = Some(v);
+                    }
+                    if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if n == 0 && last_row.get() < t && !opts.extrapolate {
+                            record(&mut slaves, t, recorder)?;
+                        }
+                        return end_early(&mut slaves, i, t, k, last_successful_time);
+                    }
                     stepped[i] = true;
                 }
             }
@@ -348,13 +522,13 @@ fn run_inner(
         let done = k + 1;
         if done % opts.output_every.max(1) == 0 || done == n_steps {
             // Outputs at t + h with the inputs they were computed with: propagate first.
-            exchange(system, &mut slaves, &mut links)?;
+            ex.run(&mut slaves)?;
             record(&mut slaves, opts.start + done as f64 * opts.step, recorder)?;
             if recorder.stop_requested() {
                 for s in &mut slaves {
                     s.terminate()?;
                 }
-                return Ok(RunStats { steps: done, end_time: opts.start + done as f64 * opts.step });
+                return Ok(RunStats { steps: done, end_time: opts.start + done as f64 * opts.step, ended_early: None });
             }
         }
         progress(done, n_steps);
@@ -362,7 +536,7 @@ fn run_inner(
     for s in &mut slaves {
         s.terminate()?;
     }
-    Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step })
+    Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
 }
 
 /// Relative change below which a connected value counts as settled.
@@ -372,38 +546,57 @@ const SETTLED: f64 = 1e-10;
 /// converges slowly, so the bound is generous; it costs only where such a loop is active.
 const MAX_PASSES: usize = 500;
 
-/// Sets every connected input from its source, repeating until no value changes (more than
-/// [`SETTLED`]): direct feedthroughs settle in as many passes as the longest chain of them, and
-/// a contracting algebraic loop (e.g. battery voltage <-> a current-limited inverter's battery
-/// current) converges as a fixed-point iteration.
-fn exchange(system: &System, slaves: &mut [Slave], links: &mut [Link]) -> Result<(), Error> {
-    let mut moving = Vec::new();
-    for _ in 0..MAX_PASSES {
-        moving.clear();
-        for (i, l) in links.iter_mut().enumerate() {
-            let v = read(slaves, l.from)?;
-            let moved = match l.last {
-                None => true,
-                Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),
-            };
-            if moved {
-                moving.push((i, l.last, v));
-                write(slaves, l.to, v)?;
-                l.last = Some(v);
+/// The connections of a run, exchanged at a communication point.
+struct Exchange<'a> {
+    system: &'a System,
+    links: &'a mut Vec<Link>,
+    text_links: &'a mut Vec<TextLink>,
+    /// The connection index of each link (for messages).
+    link_connection: &'a [usize],
+}
+
+impl Exchange<'_> {
+    /// Sets every connected input from its source, repeating until no value changes (more than
+    /// [`SETTLED`]; a String when its text changes): direct feedthroughs settle in as many passes
+    /// as the longest chain of them, and a contracting algebraic loop (e.g. battery voltage <->
+    /// a current-limited inverter's battery current) converges as a fixed-point iteration.
+    fn run(&mut self, slaves: &mut [Slave]) -> Result<(), Error> {
+        let mut moving = Vec::new();
+        for _ in 0..MAX_PASSES {
+            moving.clear();
+            for (i, l) in self.links.iter_mut().enumerate() {
+                let v = read(slaves, l.from)?;
+                let moved = match l.last {
+                    None => true,
+                    Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),
+                };
+                if moved {
+                    moving.push((self.link_connection.get(i).copied().unwrap_or(0), l.last.map(|x| x.to_string()), v.to_string()));
+                    write(slaves, l.to, v)?;
+                    l.last = Some(v);
+                }
+            }
+            for l in self.text_links.iter_mut() {
+                let v = slaves[l.from.slave].get_string(l.from.vr)?;
+                if l.last.as_deref() != Some(v.as_str()) {
+                    slaves[l.to.slave].set_string(l.to.vr, &v)?;
+                    moving.push((l.connection, l.last.take(), v.clone()));
+                    l.last = Some(v);
+                }
+            }
+            if moving.is_empty() {
+                return Ok(());
             }
         }
-        if moving.is_empty() {
-            return Ok(());
-        }
+        let which: Vec<String> = moving
+            .iter()
+            .map(|(i, old, new)| {
+                let c = &self.system.connections[*i];
+                format!("{}.{} -> {}.{} ({} -> {new})", c.start_element, c.start_connector, c.end_element, c.end_connector, old.as_deref().unwrap_or("unset"))
+            })
+            .collect();
+        Err(usage(self.system, format!("the connected values do not settle after {MAX_PASSES} passes (a loop of direct feedthroughs); still moving: {}", which.join("; "))))
     }
-    let which: Vec<String> = moving
-        .iter()
-        .map(|(i, old, new)| {
-            let c = &system.connections[*i];
-            format!("{}.{} -> {}.{} ({} -> {new})", c.start_element, c.start_connector, c.end_element, c.end_connector, old.unwrap_or(f64::NAN))
-        })
-        .collect();
-    Err(usage(system, format!("the connected values do not settle after {MAX_PASSES} passes (a loop of direct feedthroughs); still moving: {}", which.join("; "))))
 }
 
 /// Components ordered sources-first along the connections (depth-first; feedback edges, which

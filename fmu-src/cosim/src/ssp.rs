@@ -39,17 +39,58 @@ pub struct Connection {
     pub end_connector: String,
 }
 
+/// A connector of the system itself (`ssd:System/ssd:Connectors`): an input feeds the
+/// components' inputs it is connected to, an output is recorded under its name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemConnector {
+    pub name: String,
+    /// "input", "output" or "parameter".
+    pub kind: String,
+    /// "Real", "Integer", "Boolean", "String" (empty when the SSD gives none).
+    pub type_name: String,
+}
+
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct System {
     pub name: String,
     pub components: Vec<Component>,
+    /// An empty element name in a connection means the system's own connector.
     pub connections: Vec<Connection>,
+    pub connectors: Vec<SystemConnector>,
+    /// The system's own parameter bindings: values of its input and parameter connectors.
+    pub parameters: Vec<(String, Value)>,
     pub start_time: f64,
     pub stop_time: Option<f64>,
 }
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// `<ssv:Parameters>` with one `<ssv:Parameter>` per value, indented by `pad`.
+fn write_parameters(x: &mut String, parameters: &[(String, Value)], pad: &str) {
+    let _ = writeln!(x, "{pad}<ssv:Parameters>");
+    for (name, v) in parameters {
+        let value = match v {
+            Value::Real(r) => format!(r#"<ssv:Real value="{r:?}"/>"#),
+            Value::Integer(i) => format!(r#"<ssv:Integer value="{i}"/>"#),
+            Value::Boolean(b) => format!(r#"<ssv:Boolean value="{b}"/>"#),
+            Value::String(s) => format!(r#"<ssv:String value="{}"/>"#, esc(s)),
+        };
+        let _ = writeln!(x, r#"{pad}  <ssv:Parameter name="{}">{value}</ssv:Parameter>"#, esc(name));
+    }
+    let _ = writeln!(x, "{pad}</ssv:Parameters>");
+}
+
+/// An `.ssv` file of `parameters` (for `ssd:ParameterBinding source="..."` and for tools that
+/// read parameter sets, e.g. fmpy.ssp's `parameter_set`).
+pub fn to_ssv(name: &str, parameters: &[(String, Value)]) -> String {
+    let mut x = String::new();
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(x, r#"<ssv:ParameterSet xmlns:ssv="{SSV_NS}" version="1.0" name="{}">"#, esc(name));
+    write_parameters(&mut x, parameters, "  ");
+    let _ = writeln!(x, "</ssv:ParameterSet>");
+    x
 }
 
 fn attr(e: &BytesStart, key: &str) -> Option<String> {
@@ -75,6 +116,20 @@ impl System {
             esc(&self.name)
         );
         let _ = writeln!(x, r#"  <ssd:System name="{}">"#, esc(&self.name));
+        if !self.connectors.is_empty() {
+            let _ = writeln!(x, "    <ssd:Connectors>");
+            for k in &self.connectors {
+                let ty = if k.type_name.is_empty() { String::new() } else { format!("<ssc:{}/>", k.type_name) };
+                let _ = writeln!(x, r#"      <ssd:Connector name="{}" kind="{}">{ty}</ssd:Connector>"#, esc(&k.name), esc(&k.kind));
+            }
+            let _ = writeln!(x, "    </ssd:Connectors>");
+        }
+        if !self.parameters.is_empty() {
+            let _ = writeln!(x, "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding>\n        <ssd:ParameterValues>");
+            let _ = writeln!(x, r#"          <ssv:ParameterSet version="1.0" name="{}">"#, esc(&self.name));
+            write_parameters(&mut x, &self.parameters, "            ");
+            let _ = writeln!(x, "          </ssv:ParameterSet>\n        </ssd:ParameterValues>\n      </ssd:ParameterBinding>\n    </ssd:ParameterBindings>");
+        }
         let _ = writeln!(x, "    <ssd:Elements>");
         for c in &self.components {
             let _ = writeln!(
@@ -94,17 +149,8 @@ impl System {
             if !c.parameters.is_empty() {
                 let _ = writeln!(x, "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>");
                 let _ = writeln!(x, r#"              <ssv:ParameterSet version="1.0" name="{}">"#, esc(&c.name));
-                let _ = writeln!(x, "                <ssv:Parameters>");
-                for (name, v) in &c.parameters {
-                    let value = match v {
-                        Value::Real(r) => format!(r#"<ssv:Real value="{r:?}"/>"#),
-                        Value::Integer(i) => format!(r#"<ssv:Integer value="{i}"/>"#),
-                        Value::Boolean(b) => format!(r#"<ssv:Boolean value="{b}"/>"#),
-                        Value::String(s) => format!(r#"<ssv:String value="{}"/>"#, esc(s)),
-                    };
-                    let _ = writeln!(x, r#"                  <ssv:Parameter name="{}">{value}</ssv:Parameter>"#, esc(name));
-                }
-                let _ = writeln!(x, "                </ssv:Parameters>\n              </ssv:ParameterSet>");
+                write_parameters(&mut x, &c.parameters, "                ");
+                let _ = writeln!(x, "              </ssv:ParameterSet>");
                 let _ = writeln!(x, "            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        </ssd:ParameterBindings>");
             }
             let _ = writeln!(x, "      </ssd:Component>");
@@ -113,12 +159,13 @@ impl System {
         if !self.connections.is_empty() {
             let _ = writeln!(x, "    <ssd:Connections>");
             for c in &self.connections {
+                let element = |k: &str, e: &str| if e.is_empty() { String::new() } else { format!(r#" {k}="{}""#, esc(e)) };
                 let _ = writeln!(
                     x,
-                    r#"      <ssd:Connection startElement="{}" startConnector="{}" endElement="{}" endConnector="{}"/>"#,
-                    esc(&c.start_element),
+                    r#"      <ssd:Connection{} startConnector="{}"{} endConnector="{}"/>"#,
+                    element("startElement", &c.start_element),
                     esc(&c.start_connector),
-                    esc(&c.end_element),
+                    element("endElement", &c.end_element),
                     esc(&c.end_connector)
                 );
             }
@@ -131,14 +178,32 @@ impl System {
         x
     }
 
-    /// Reads a `SystemStructure.ssd` (namespace prefixes are ignored: elements are matched by
-    /// their local names). `origin` names the file in errors.
+    /// Reads a `SystemStructure.ssd` that refers to no other file (namespace prefixes are
+    /// ignored: elements are matched by their local names). `origin` names the file in errors.
     pub fn from_ssd(xml: &str, origin: &str) -> Result<System, String> {
+        System::from_ssd_with(xml, origin, &|name| Err(format!("{name} cannot be read here (only inside an .ssp)")))
+    }
+
+    /// Reads a `SystemStructure.ssd`; `resource(path)` gives the text of a file of the archive
+    /// (an `.ssv` or `.ssm` named by a `source` attribute, relative to the archive's root).
+    ///
+    /// Supported (SSP 1.0): one system of FMU components; their parameter bindings, inline
+    /// (`ssv:ParameterSet` in `ssd:ParameterValues`) or by `source="resources/x.ssv"`, with a
+    /// parameter mapping (`ssm:ParameterMapping`, inline or by `source`) whose entries rename
+    /// (and, for Reals, scale by `ssc:LinearTransformation`); system-level connectors (connections
+    /// without an element), and the system's own parameter bindings (values of its input
+    /// connectors, or of `component.parameter`); `ssd:DefaultExperiment`. Refused by name, never
+    /// skipped: nested systems, components that are not FMUs or are Model Exchange only, a
+    /// binding's `prefix` or `sourceBase="component"`, other transformations, `ssv:Enumeration`
+    /// and `ssv:Binary` values, signal dictionaries, connections with a transformation.
+    pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, String> {
         let mut reader = Reader::from_str(xml);
         let mut sys = System::default();
         let mut component: Option<Component> = None;
-        let mut parameter: Option<String> = None;
+        let mut binding: Option<Binding> = None;
         let mut depth_system = 0usize;
+        let mut connector: Option<SystemConnector> = None;
+        let mut in_connection = false;
         loop {
             let ev = reader
                 .read_event()
@@ -159,6 +224,13 @@ impl System {
                         b"Component" => {
                             let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Component has no name"))?;
                             let source = attr(e, "source").ok_or_else(|| format!("{origin}: Component '{name}' has no source"))?;
+                            let ty = attr(e, "type").unwrap_or_else(|| "application/x-fmu-sharedlibrary".into());
+                            if ty != "application/x-fmu-sharedlibrary" {
+                                return Err(format!("{origin}: Component '{name}' is of type '{ty}': only FMUs (application/x-fmu-sharedlibrary) are supported"));
+                            }
+                            if attr(e, "implementation").is_some_and(|i| i == "ModelExchange") {
+                                return Err(format!("{origin}: Component '{name}': implementation=\"ModelExchange\" is not supported (Co-Simulation only)"));
+                            }
                             let c = Component { name, source, parameters: Vec::new() };
                             if empty {
                                 sys.components.push(c);
@@ -166,38 +238,102 @@ impl System {
                                 component = Some(c);
                             }
                         }
-                        b"Parameter" => parameter = attr(e, "name"),
-                        b"Real" | b"Integer" | b"Boolean" | b"String" if parameter.is_some() => {
-                            let (Some(p), Some(c)) = (parameter.clone(), component.as_mut()) else { continue };
-                            let raw = attr(e, "value").ok_or_else(|| format!("{origin}: parameter '{p}' has no value"))?;
-                            let bad = |_| format!("{origin}: parameter '{p}' of '{}': bad value '{raw}'", c.name);
-                            let v = match name.as_ref() {
-                                b"Real" => Value::Real(raw.parse().map_err(|e: std::num::ParseFloatError| bad(e.to_string()))?),
-                                b"Integer" => Value::Integer(raw.parse().map_err(|e: std::num::ParseIntError| bad(e.to_string()))?),
-                                b"Boolean" => Value::Boolean(matches!(raw.as_str(), "true" | "1")),
-                                _ => Value::String(raw.clone()),
+                        b"SignalDictionary" | b"SignalDictionaryReference" => {
+                            return Err(format!("{origin}: signal dictionaries are not supported"));
+                        }
+                        b"Connector" if component.is_none() && depth_system == 1 => {
+                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a system Connector has no name"))?;
+                            let kind = attr(e, "kind").ok_or_else(|| format!("{origin}: system connector '{name}' has no kind"))?;
+                            if !matches!(kind.as_str(), "input" | "output" | "parameter") {
+                                return Err(format!("{origin}: system connector '{name}' of kind '{kind}' is not supported (input, output or parameter)"));
+                            }
+                            let c = SystemConnector { name, kind, type_name: String::new() };
+                            if empty {
+                                sys.connectors.push(c);
+                            } else {
+                                connector = Some(c);
+                            }
+                        }
+                        b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" | b"Binary" if connector.is_some() && binding.is_none() => {
+                            if let Some(c) = connector.as_mut() {
+                                c.type_name = String::from_utf8_lossy(name.as_ref()).into_owned();
+                            }
+                        }
+                        b"ParameterBinding" => {
+                            if attr(e, "prefix").is_some_and(|p| !p.is_empty()) {
+                                return Err(format!("{origin}: a ParameterBinding with a prefix is not supported"));
+                            }
+                            if attr(e, "sourceBase").is_some_and(|b| b == "component") {
+                                return Err(format!("{origin}: a ParameterBinding with sourceBase=\"component\" is not supported"));
+                            }
+                            if let Some(t) = attr(e, "type")
+                                && t != "application/x-ssp-parameter-set"
+                            {
+                                return Err(format!("{origin}: a ParameterBinding of type '{t}' is not supported (application/x-ssp-parameter-set)"));
+                            }
+                            let mut b = Binding::default();
+                            if let Some(src) = attr(e, "source") {
+                                let text = resource(&src).map_err(|m| format!("{origin}: ParameterBinding source '{src}': {m}"))?;
+                                b.values = parse_ssv(&text, &src)?;
+                            }
+                            if empty {
+                                apply_binding(&mut sys, component.as_mut(), b, origin)?;
+                            } else {
+                                binding = Some(b);
+                            }
+                        }
+                        b"ParameterSet" if binding.is_some() => {
+                            // inline: read the element's whole text and parse it as an .ssv
+                            let text = element_text(&mut reader, e, empty, xml, origin)?;
+                            if let Some(b) = binding.as_mut() {
+                                b.values.extend(parse_ssv(&text, origin)?);
+                            }
+                        }
+                        b"ParameterMapping" if binding.is_some() => {
+                            let text = if let Some(src) = attr(e, "source") {
+                                if !empty {
+                                    reader.read_to_end(e.name()).map_err(|x| format!("{origin}: {x}"))?;
+                                }
+                                resource(&src).map_err(|m| format!("{origin}: ParameterMapping source '{src}': {m}"))?
+                            } else {
+                                element_text(&mut reader, e, empty, xml, origin)?
                             };
-                            c.parameters.push((p, v));
+                            if let Some(b) = binding.as_mut() {
+                                b.mapping.extend(parse_ssm(&text, origin)?);
+                            }
                         }
                         b"Connection" => {
                             let get = |k: &str| attr(e, k).ok_or_else(|| format!("{origin}: a Connection has no {k}"));
                             sys.connections.push(Connection {
-                                start_element: get("startElement")?,
+                                start_element: attr(e, "startElement").unwrap_or_default(),
                                 start_connector: get("startConnector")?,
-                                end_element: get("endElement")?,
+                                end_element: attr(e, "endElement").unwrap_or_default(),
                                 end_connector: get("endConnector")?,
                             });
+                            in_connection = !empty;
+                        }
+                        b"LinearTransformation" | b"BooleanMappingTransformation" | b"IntegerMappingTransformation" | b"EnumerationMappingTransformation" if in_connection => {
+                            return Err(format!("{origin}: connections with a transformation ({}) are not supported", String::from_utf8_lossy(name.as_ref())));
                         }
                         b"DefaultExperiment" => {
-                            sys.start_time = attr(e, "startTime").and_then(|s| s.parse().ok()).unwrap_or(0.0);
-                            sys.stop_time = attr(e, "stopTime").and_then(|s| s.parse().ok());
+                            let time = |k: &str| -> Result<Option<f64>, String> {
+                                attr(e, k).map(|s| s.trim().parse::<f64>().map_err(|_| format!("{origin}: DefaultExperiment {k}=\"{s}\" is not a number"))).transpose()
+                            };
+                            sys.start_time = time("startTime")?.unwrap_or(0.0);
+                            sys.stop_time = time("stopTime")?;
                         }
                         _ => {}
                     }
                 }
                 Event::End(ref e) => match e.local_name().as_ref() {
                     b"Component" => sys.components.extend(component.take()),
-                    b"Parameter" => parameter = None,
+                    b"Connector" => sys.connectors.extend(connector.take()),
+                    b"Connection" => in_connection = false,
+                    b"ParameterBinding" => {
+                        if let Some(b) = binding.take() {
+                            apply_binding(&mut sys, component.as_mut(), b, origin)?;
+                        }
+                    }
                     _ => {}
                 },
                 _ => {}
@@ -207,14 +343,191 @@ impl System {
             return Err(format!("{origin}: the system has no components"));
         }
         for c in &sys.connections {
-            for el in [&c.start_element, &c.end_element] {
-                if sys.component(el).is_none() {
+            for (el, conn, start) in [(&c.start_element, &c.start_connector, true), (&c.end_element, &c.end_connector, false)] {
+                if el.is_empty() {
+                    // the system's own connector: an input starts connections, an output ends them
+                    let want = if start { ["input", "parameter"].as_slice() } else { ["output"].as_slice() };
+                    match sys.connectors.iter().find(|k| k.name == *conn) {
+                        None => return Err(format!("{origin}: a connection names the system connector '{conn}', which the system does not declare")),
+                        Some(k) if !want.contains(&k.kind.as_str()) => {
+                            return Err(format!("{origin}: the system's {} connector '{conn}' cannot {} a connection", k.kind, if start { "start" } else { "end" }));
+                        }
+                        Some(_) => {}
+                    }
+                } else if sys.component(el).is_none() {
                     return Err(format!("{origin}: a connection names the unknown component '{el}'"));
                 }
             }
+            if c.start_element.is_empty() && c.end_element.is_empty() {
+                return Err(format!("{origin}: the connection {} -> {} joins two system connectors (a pass-through), which is not supported", c.start_connector, c.end_connector));
+            }
         }
+        // The system's bindings: a system connector's value, or `component.parameter` (applied
+        // after the component's own bindings: the system's value wins).
+        let mut own = Vec::new();
+        for (name, v) in std::mem::take(&mut sys.parameters) {
+            if sys.connectors.iter().any(|k| k.name == name && k.kind != "output") {
+                own.push((name, v));
+                continue;
+            }
+            let comp = name.split_once('.').and_then(|(c, p)| sys.components.iter_mut().find(|x| x.name == c).map(|x| (x, p.to_owned())));
+            match comp {
+                Some((c, p)) => c.parameters.push((p, v)),
+                None => {
+                    return Err(format!("{origin}: the system's parameter binding sets '{name}', which is neither an input or parameter connector of the system nor component.parameter"));
+                }
+            }
+        }
+        sys.parameters = own;
         Ok(sys)
     }
+}
+
+/// A parameter mapping entry: the name in the parameter set, the connector it sets, and a
+/// linear transformation (factor, offset) for Reals.
+type MappingEntry = (String, String, Option<(f64, f64)>);
+
+/// A parameter binding being read: its values and its mapping.
+#[derive(Default)]
+struct Binding {
+    values: Vec<(String, Value)>,
+    /// (source name in the set, target connector, linear (factor, offset)).
+    mapping: Vec<MappingEntry>,
+}
+
+/// Applies a binding to the component it is in, or else to the system (where a name
+/// `component.parameter` goes to that component, and any other name to a system connector).
+fn apply_binding(sys: &mut System, component: Option<&mut Component>, b: Binding, origin: &str) -> Result<(), String> {
+    let mut values = Vec::new();
+    for (name, v) in b.values {
+        match b.mapping.iter().find(|m| m.0 == name) {
+            None => values.push((name, v)),
+            Some((_, target, linear)) => {
+                let v = match (linear, v) {
+                    (None, v) => v,
+                    (Some((f, o)), Value::Real(x)) => Value::Real(x * f + o),
+                    (Some((f, o)), Value::Integer(x)) => Value::Real(f64::from(x) * f + o),
+                    (Some(_), v) => return Err(format!("{origin}: a LinearTransformation maps '{name}', whose value {v:?} is not a number")),
+                };
+                values.push((target.clone(), v));
+            }
+        }
+    }
+    match component {
+        Some(c) => c.parameters.extend(values),
+        // resolved when the whole system has been read (its bindings precede its elements)
+        None => sys.parameters.extend(values),
+    }
+    let _ = origin;
+    Ok(())
+}
+
+/// The text of the element `e` (whose start was just read) up to its end, as a document.
+fn element_text(reader: &mut Reader<&[u8]>, e: &BytesStart, empty: bool, xml: &str, origin: &str) -> Result<String, String> {
+    let tag = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+    let attrs = String::from_utf8_lossy(e.attributes_raw()).into_owned();
+    // the namespace declarations of the document's root go with the fragment
+    let ns = format!(r#" xmlns:ssv="{SSV_NS}" xmlns:ssm="{SSM_NS}" xmlns:ssc="{SSC_NS}""#);
+    if empty {
+        return Ok(format!("<{tag}{attrs}{ns}/>"));
+    }
+    let span = reader.read_to_end(e.name()).map_err(|x| format!("{origin}: {x}"))?;
+    let inner = xml.get(span.start as usize..span.end as usize).unwrap_or_default();
+    Ok(format!("<{tag}{attrs}{ns}>{inner}</{tag}>"))
+}
+
+const SSV_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+const SSM_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterMapping";
+const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+
+/// The parameters of an `ssv:ParameterSet` (a whole `.ssv` file or an inline set).
+pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut out = Vec::new();
+    let mut parameter: Option<String> = None;
+    let mut seen_set = false;
+    loop {
+        let ev = reader.read_event().map_err(|e| format!("{origin}: XML error at byte {}: {e}", reader.buffer_position()))?;
+        match ev {
+            Event::Eof => break,
+            Event::Start(ref e) | Event::Empty(ref e) => {
+                let name = e.local_name();
+                match name.as_ref() {
+                    b"ParameterSet" => seen_set = true,
+                    b"Parameter" => {
+                        parameter = Some(attr(e, "name").ok_or_else(|| format!("{origin}: a Parameter has no name"))?);
+                    }
+                    b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" | b"Binary" if parameter.is_some() => {
+                        let p = parameter.clone().unwrap_or_default();
+                        let ty = String::from_utf8_lossy(name.as_ref()).into_owned();
+                        if ty == "Enumeration" || ty == "Binary" {
+                            return Err(format!("{origin}: parameter '{p}': ssv:{ty} values are not supported"));
+                        }
+                        let raw = attr(e, "value").ok_or_else(|| format!("{origin}: parameter '{p}' has no value"))?;
+                        let bad = || format!("{origin}: parameter '{p}': '{raw}' is not a valid {ty}");
+                        let v = match ty.as_str() {
+                            "Real" => Value::Real(raw.trim().parse().map_err(|_| bad())?),
+                            "Integer" => Value::Integer(raw.trim().parse().map_err(|_| bad())?),
+                            "Boolean" => Value::Boolean(match raw.trim() {
+                                "true" | "1" => true,
+                                "false" | "0" => false,
+                                _ => return Err(bad()),
+                            }),
+                            _ => Value::String(raw.clone()),
+                        };
+                        if out.iter().any(|(n, _): &(String, Value)| *n == p) {
+                            return Err(format!("{origin}: parameter '{p}' is given twice"));
+                        }
+                        out.push((p, v));
+                    }
+                    _ => {}
+                }
+            }
+            Event::End(ref e) if e.local_name().as_ref() == b"Parameter" => parameter = None,
+            _ => {}
+        }
+    }
+    if !seen_set {
+        return Err(format!("{origin}: no ssv:ParameterSet"));
+    }
+    Ok(out)
+}
+
+/// The entries of an `ssm:ParameterMapping`: (source, target, linear (factor, offset)).
+fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut out: Vec<MappingEntry> = Vec::new();
+    let mut in_entry = false;
+    loop {
+        let ev = reader.read_event().map_err(|e| format!("{origin}: XML error at byte {}: {e}", reader.buffer_position()))?;
+        match ev {
+            Event::Eof => break,
+            Event::Start(ref e) | Event::Empty(ref e) => match e.local_name().as_ref() {
+                b"MappingEntry" => {
+                    let source = attr(e, "source").ok_or_else(|| format!("{origin}: a MappingEntry has no source"))?;
+                    let target = attr(e, "target").ok_or_else(|| format!("{origin}: a MappingEntry has no target"))?;
+                    out.push((source, target, None));
+                    in_entry = matches!(ev, Event::Start(_));
+                }
+                b"LinearTransformation" if in_entry => {
+                    let num = |k: &str, d: f64| -> Result<f64, String> {
+                        attr(e, k).map_or(Ok(d), |s| s.trim().parse().map_err(|_| format!("{origin}: LinearTransformation {k}=\"{s}\" is not a number")))
+                    };
+                    let lin = (num("factor", 1.0)?, num("offset", 0.0)?);
+                    if let Some(last) = out.last_mut() {
+                        last.2 = Some(lin);
+                    }
+                }
+                other @ (b"BooleanMappingTransformation" | b"IntegerMappingTransformation" | b"EnumerationMappingTransformation") => {
+                    return Err(format!("{origin}: parameter mappings with ssc:{} are not supported (only renaming and LinearTransformation)", String::from_utf8_lossy(other)));
+                }
+                _ => {}
+            },
+            Event::End(ref e) if e.local_name().as_ref() == b"MappingEntry" => in_entry = false,
+            _ => {}
+        }
+    }
+    Ok(out)
 }
 
 /// Writes `<dest>.ssp`: `SystemStructure.ssd` and the FMUs (`fmus`: archive path, file on disk).
@@ -255,7 +568,20 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
         .map_err(|_| format!("{origin}: no SystemStructure.ssd"))?
         .read_to_string(&mut ssd)
         .map_err(|e| format!("{origin}: SystemStructure.ssd: {e}"))?;
-    let sys = System::from_ssd(&ssd, &format!("{origin}/SystemStructure.ssd"))?;
+    let zip = std::cell::RefCell::new(zip);
+    let resource = |name: &str| -> Result<String, String> {
+        let rel = Path::new(name);
+        if rel.is_absolute() || rel.components().any(|p| matches!(p, std::path::Component::ParentDir)) {
+            return Err("outside the archive".into());
+        }
+        let mut zip = zip.try_borrow_mut().map_err(|e| e.to_string())?;
+        let mut entry = zip.by_name(name).map_err(|_| "not in the archive".to_string())?;
+        let mut text = String::new();
+        entry.read_to_string(&mut text).map_err(|e| e.to_string())?;
+        Ok(text)
+    };
+    let sys = System::from_ssd_with(&ssd, &format!("{origin}/SystemStructure.ssd"), &resource)?;
+    let mut zip = zip.into_inner();
     let mut paths = Vec::new();
     for c in &sys.components {
         let rel = Path::new(&c.source);
@@ -301,6 +627,7 @@ mod tests {
             }],
             start_time: 0.0,
             stop_time: Some(1180.0),
+            ..System::default()
         }
     }
 

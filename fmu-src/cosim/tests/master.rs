@@ -28,6 +28,7 @@ fn system() -> System {
         }],
         start_time: 0.0,
         stop_time: Some(100.0),
+        ..System::default()
     }
 }
 

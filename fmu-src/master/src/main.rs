@@ -247,22 +247,23 @@ fn run(cli: Cli) -> Result<(), String> {
             let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
             let StepArgs { step, ordering, output_interval, extrapolate, stop } = steps;
             let stop = stop.or(system.stop_time).ok_or("no --stop and no stopTime in the SSP's DefaultExperiment")?;
-            let loaded = Loaded::open(&fmus).map_err(|e| e.to_string())?;
-            let mut record = Vec::new();
-            for (c, f) in system.components.iter().zip(&fmus) {
-                let fmu = cosim::Fmu::open(f).map_err(|e| e.to_string())?;
-                for v in fmu.model_description().variables() {
-                    if v.causality == hev_model_description::Causality::Output && v.var_type() != Some(hev_model_description::VarType::String) {
-                        record.push(format!("{}.{}", c.name, v.name));
-                    }
-                }
-            }
+            // messages name the FMU inside the SSP, not the temporary folder it was extracted to
+            let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
+            let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
+            let record = master::outputs(&system, &loaded);
             let every = (output_interval / step).round().max(1.0) as u64;
             let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
             let file = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
             let mut rec = CsvRecorder::new(file);
             let stats = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p)).map_err(|e| e.to_string())?;
+            if let Some(end) = &stats.ended_early {
+                // An FMU's own end of the simulation (fmi2Discard with fmi2Terminated) is a
+                // result, as in fmpy: exit 0, but never passed off as a run to the stop time.
+                let msg = format!("{end}: the run ended before the stop time {stop} s; results up to t = {} s", stats.end_time);
+                eprintln!("hev: {msg}");
+                println!("ENDED EARLY: {msg}");
+            }
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }

@@ -398,14 +398,21 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     let csv_path = out.join("results.csv");
     let file = std::fs::File::create(&csv_path).map_err(|e| format!("{}: {e}", csv_path.display()))?;
     let mut tee = Tee { csv: CsvRecorder::new(file), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !opts.allow_trace_miss };
-    if let Err(e) = master::run(&system, &loaded, &options, &mut tee, progress) {
-        return Err(match tee.results.time.last() {
-            Some(t) => format!("{e} (the results up to t = {t} s are in {})", csv_path.display()),
-            None => {
-                let _ = std::fs::remove_file(&csv_path);
-                e.to_string()
-            }
-        });
+    match master::run(&system, &loaded, &options, &mut tee, progress) {
+        Err(e) => {
+            return Err(match tee.results.time.last() {
+                Some(t) => format!("{e} (the results up to t = {t} s are in {})", csv_path.display()),
+                None => {
+                    let _ = std::fs::remove_file(&csv_path);
+                    e.to_string()
+                }
+            });
+        }
+        // A vehicle that did not run to the end of its cycle has no summary to give.
+        Ok(master::RunStats { ended_early: Some(end), end_time, .. }) => {
+            return Err(format!("{end}, before the end of the cycle: no summary (the results up to t = {end_time} s are in {})", csv_path.display()));
+        }
+        Ok(_) => {}
     }
     if tee.speeds.is_none() {
         return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));

@@ -378,6 +378,7 @@ impl VehicleConfig {
             connections: c,
             start_time: 0.0,
             stop_time: None,
+            ..System::default()
         }
     }
 
