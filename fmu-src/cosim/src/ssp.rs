@@ -274,7 +274,9 @@ impl System {
                             let mut b = Binding::default();
                             if let Some(src) = attr(e, "source") {
                                 let text = resource(&src).map_err(|m| format!("{origin}: ParameterBinding source '{src}': {m}"))?;
-                                b.values = parse_ssv(&text, &src)?;
+                                // named as inside the archive: <file>.ssp/resources/x.ssv
+                                let base = origin.strip_suffix("SystemStructure.ssd").unwrap_or("");
+                                b.values = parse_ssv(&text, &format!("{base}{src}"))?;
                             }
                             if empty {
                                 apply_binding(&mut sys, component.as_mut(), b, origin)?;
@@ -294,12 +296,14 @@ impl System {
                                 if !empty {
                                     reader.read_to_end(e.name()).map_err(|x| format!("{origin}: {x}"))?;
                                 }
-                                resource(&src).map_err(|m| format!("{origin}: ParameterMapping source '{src}': {m}"))?
+                                let base = origin.strip_suffix("SystemStructure.ssd").unwrap_or("");
+                                let text = resource(&src).map_err(|m| format!("{origin}: ParameterMapping source '{src}': {m}"))?;
+                                (text, format!("{base}{src}"))
                             } else {
-                                element_text(&mut reader, e, empty, xml, origin)?
+                                (element_text(&mut reader, e, empty, xml, origin)?, origin.to_owned())
                             };
                             if let Some(b) = binding.as_mut() {
-                                b.mapping.extend(parse_ssm(&text, origin)?);
+                                b.mapping.extend(parse_ssm(&text.0, &text.1)?);
                             }
                         }
                         b"Connection" => {

@@ -1,0 +1,318 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! The importer, the master and SSP against Probe, a small FMU written for these tests in C
+//! (`tests/probe/`, compiled here with the system's C compiler): every variable type, String
+//! connections, an early end by fmi2Discard, parameters from .ssv files, system connectors, and
+//! the features refused by name.
+
+use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
+use cosim::ssp::{self, Component, Connection, System, Value};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Probe.fmu, built once per test run into cargo's temporary folder.
+fn probe() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("probe");
+        std::fs::create_dir_all(&dir).unwrap();
+        let so = dir.join("Probe.so");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let st = std::process::Command::new(&cc)
+            .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror", "-o"])
+            .arg(&so)
+            .arg(src.join("probe.c"))
+            .status()
+            .unwrap_or_else(|e| panic!("{cc}: {e}"));
+        assert!(st.success(), "compiling probe.c failed");
+        let fmu = dir.join("Probe.fmu");
+        let md = std::fs::read(src.join("modelDescription.xml")).unwrap();
+        zip_files(&fmu, &[("modelDescription.xml", md), ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap())]);
+        fmu
+    })
+    .clone()
+}
+
+fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {
+    let mut w = zip::ZipWriter::new(std::fs::File::create(dest).unwrap());
+    for (name, data) in files {
+        w.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+        w.write_all(data).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+fn comp(name: &str, parameters: Vec<(&str, Value)>) -> Component {
+    Component { name: name.into(), source: "resources/Probe.fmu".into(), parameters: parameters.into_iter().map(|(n, v)| (n.into(), v)).collect() }
+}
+
+fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
+    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
+}
+
+fn opts(stop: f64, step: f64, ordering: Ordering, record: &[&str]) -> Options {
+    Options { start: 0.0, stop, step, ordering, output_every: 1, record: record.iter().map(|s| s.to_string()).collect(), extrapolate: false }
+}
+
+/// Runs and returns the stats and the CSV text.
+fn run_csv(sys: &System, o: &Options) -> (master::RunStats, String) {
+    let paths = vec![probe(); sys.components.len()];
+    let loaded = Loaded::open(&paths).unwrap();
+    let mut buf = Vec::new();
+    let mut rec = CsvRecorder::new(&mut buf);
+    let stats = master::run(sys, &loaded, o, &mut rec, &mut |_, _| {}).unwrap();
+    drop(rec);
+    (stats, String::from_utf8(buf).unwrap())
+}
+
+fn column(csv: &str, name: &str) -> Vec<String> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let i = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    lines.map(|l| l.split(',').nth(i).unwrap().to_owned()).collect()
+}
+
+#[test]
+fn an_fmu_that_discards_ends_the_run_there_with_the_results_kept() {
+    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+        // the ending FMU stepped first, and after another one
+        for first in [true, false] {
+            let ender = comp("ender", vec![("stop_at", Value::Real(0.35))]);
+            let other = comp("other", vec![]);
+            let components = if first { vec![ender, other] } else { vec![other, ender] };
+            let sys = System { name: "early".into(), components, ..System::default() };
+            let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s", "other.steps", "ender.steps"]));
+            let end = stats.ended_early.clone().expect("the run ended early");
+            assert_eq!(end.instance, "ender");
+            assert!((end.time - 0.3).abs() < 1e-12 && stats.end_time == end.time, "{stats:?}");
+            assert_eq!(end.last_successful_time.map(|t| (t * 10.0).round()), Some(3.0));
+            assert!(end.to_string().contains("ender (") && end.to_string().contains("ended the simulation at t = 0.3"), "{end}");
+            assert_eq!(stats.steps, 3);
+            // every row up to 0.3 s, none after
+            assert_eq!(column(&csv, "time").len(), 4, "{ordering:?} {first}: {csv}");
+            assert_eq!(column(&csv, "ender.steps"), ["0", "1", "2", "3"]);
+        }
+    }
+}
+
+#[test]
+fn every_type_is_set_transferred_and_recorded() {
+    let sys = System {
+        name: "types".into(),
+        components: vec![
+            comp(
+                "a",
+                vec![
+                    ("label", Value::String("al,\"pha\"".into())),
+                    ("count", Value::Integer(5)),
+                    ("flag", Value::Boolean(true)),
+                    ("mode", Value::Integer(3)),
+                    ("gain", Value::Integer(2)),
+                ],
+            ),
+            comp("b", vec![("label", Value::String("beta".into()))]),
+        ],
+        connections: vec![conn("a", "s_out", "b", "s_in"), conn("a", "i_out", "b", "i_in"), conn("a", "b_out", "b", "b_in"), conn("a", "y", "b", "x")],
+        ..System::default()
+    };
+    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+        let (stats, csv) = run_csv(&sys, &opts(0.2, 0.1, ordering, &["a.s_out", "b.s_out", "b.i_out", "b.b_out", "a.e_out", "b.y"]));
+        assert!(stats.ended_early.is_none());
+        assert_eq!(csv.lines().next().unwrap(), "time,a.s_out,b.s_out,b.i_out,b.b_out,a.e_out,b.y");
+        let last = csv.lines().last().unwrap();
+        // Strings quoted (RFC 4180): the comma and the quotes of a's label survive
+        assert!(last.starts_with("0.2,\"al,\"\"pha\"\":\",\"beta:al,\"\"pha\"\":\",6,1,3,"), "{ordering:?}: {last}");
+        // b.y = b.gain * a.y + t = 1 * (2 * 0 + t) + t
+        let y: f64 = last.rsplit(',').next().unwrap().parse().unwrap();
+        assert!((y - 0.4).abs() < 1e-12 || (ordering == Ordering::Jacobi && (y - 0.3).abs() < 1e-12), "{ordering:?}: {y}");
+    }
+}
+
+#[test]
+fn results_csv_numbers_are_short_and_round_trip() {
+    assert_eq!(master::csv_number(2.2e-308), "2.2e-308");
+    assert_eq!(master::csv_number(1e-308), "1e-308");
+    assert_eq!(master::csv_number(5e-324), "5e-324");
+    assert_eq!(master::csv_number(1.5e300), "1.5e300");
+    assert_eq!(master::csv_number(0.1), "0.1");
+    assert_eq!(master::csv_number(-1234.5), "-1234.5");
+    assert_eq!(master::csv_number(0.0), "0");
+    assert_eq!(master::csv_number(f64::NAN), "NaN");
+    let mut x = 1.0e-320_f64;
+    while x < 1e300 {
+        for v in [x, -x, x * 1.234_567_890_123_456_7, std::f64::consts::PI * x] {
+            let s = master::csv_number(v);
+            assert!(s.len() <= 24, "{s}");
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+        }
+        x *= 7.3;
+    }
+}
+
+/// An .ssp of Probe components: `ssd` and extra files (`resources/x.ssv`, ...).
+fn ssp_with(dir: &Path, ssd: &str, extra: &[(&str, &str)]) -> PathBuf {
+    let dest = dir.join("probe.ssp");
+    let mut files = vec![("SystemStructure.ssd", ssd.as_bytes().to_vec()), ("resources/Probe.fmu", std::fs::read(probe()).unwrap())];
+    files.extend(extra.iter().map(|(n, t)| (*n, t.as_bytes().to_vec())));
+    zip_files(&dest, &files);
+    dest
+}
+
+const HEAD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0" name="probes">"#;
+
+fn ssd(system_body: &str) -> String {
+    format!("{HEAD}\n<ssd:System name=\"probes\">\n{system_body}\n</ssd:System>\n<ssd:DefaultExperiment startTime=\"0\" stopTime=\"0.5\"/>\n</ssd:SystemStructureDescription>\n")
+}
+
+const SSV: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="p">
+  <ssv:Parameters>
+    <ssv:Parameter name="gain"><ssv:Real value="3.5"/></ssv:Parameter>
+    <ssv:Parameter name="label"><ssv:String value="from ssv"/></ssv:Parameter>
+    <ssv:Parameter name="flag"><ssv:Boolean value="true"/></ssv:Parameter>
+    <ssv:Parameter name="scaled"><ssv:Real value="2"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>"#;
+
+#[test]
+fn parameters_from_ssv_files_inline_sets_mappings_and_system_connectors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let body = r#"<ssd:Connectors>
+  <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+  <ssd:Connector name="k" kind="input"><ssc:Integer/></ssd:Connector>
+  <ssd:Connector name="out" kind="output"><ssc:Real/></ssd:Connector>
+  <ssd:Connector name="text" kind="output"><ssc:String/></ssd:Connector>
+</ssd:Connectors>
+<ssd:ParameterBindings>
+  <ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="system">
+    <ssv:Parameters>
+      <ssv:Parameter name="u"><ssv:Real value="2.5"/></ssv:Parameter>
+      <ssv:Parameter name="q.count"><ssv:Integer value="40"/></ssv:Parameter>
+    </ssv:Parameters>
+  </ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>
+</ssd:ParameterBindings>
+<ssd:Elements>
+  <ssd:Component name="p" type="application/x-fmu-sharedlibrary" source="resources/Probe.fmu">
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding source="resources/p.ssv">
+        <ssd:ParameterMapping><ssm:ParameterMapping>
+          <ssm:MappingEntry source="scaled" target="stop_at"><ssc:LinearTransformation factor="0.1" offset="0.05"/></ssm:MappingEntry>
+        </ssm:ParameterMapping></ssd:ParameterMapping>
+      </ssd:ParameterBinding>
+    </ssd:ParameterBindings>
+  </ssd:Component>
+  <ssd:Component name="q" type="application/x-fmu-sharedlibrary" source="resources/Probe.fmu">
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="q">
+        <ssv:Parameters>
+          <ssv:Parameter name="count"><ssv:Integer value="7"/></ssv:Parameter>
+          <ssv:Parameter name="label"><ssv:String value="inline &amp; q"/></ssv:Parameter>
+        </ssv:Parameters>
+      </ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>
+    </ssd:ParameterBindings>
+  </ssd:Component>
+</ssd:Elements>
+<ssd:Connections>
+  <ssd:Connection startConnector="u" endElement="p" endConnector="x"/>
+  <ssd:Connection startConnector="k" endElement="q" endConnector="i_in"/>
+  <ssd:Connection startElement="p" startConnector="s_out" endElement="q" endConnector="s_in"/>
+  <ssd:Connection startElement="p" startConnector="y" endConnector="out"/>
+  <ssd:Connection startElement="q" startConnector="s_out" endConnector="text"/>
+</ssd:Connections>"#;
+    let path = ssp_with(tmp.path(), &ssd(body), &[("resources/p.ssv", SSV)]);
+    let (sys, fmus) = ssp::read_ssp(&path, &tmp.path().join("x")).unwrap();
+    let p = sys.component("p").unwrap();
+    assert_eq!(
+        p.parameters,
+        vec![
+            ("gain".to_owned(), Value::Real(3.5)),
+            ("label".to_owned(), Value::String("from ssv".into())),
+            ("flag".to_owned(), Value::Boolean(true)),
+            ("stop_at".to_owned(), Value::Real(0.25)),
+        ]
+    );
+    // q's own value, then the system's (which wins)
+    assert_eq!(sys.component("q").unwrap().parameters.last(), Some(&("count".to_owned(), Value::Integer(40))));
+    assert_eq!(sys.parameters, vec![("u".to_owned(), Value::Real(2.5))]);
+    let loaded = Loaded::open(&fmus).unwrap();
+    let record = master::outputs(&sys, &loaded);
+    assert!(record.contains(&"out".to_owned()) && record.contains(&"text".to_owned()) && record.contains(&"q.s_out".to_owned()));
+    let o = Options { stop: 0.5, ..opts(0.5, 0.1, Ordering::GaussSeidel, &["out", "text", "p.x", "q.i_out", "p.b_out"]) };
+    let mut buf = Vec::new();
+    let mut rec = CsvRecorder::new(&mut buf);
+    let stats = master::run(&sys, &loaded, &o, &mut rec, &mut |_, _| {}).unwrap();
+    drop(rec);
+    let csv = String::from_utf8(buf).unwrap();
+    // p ends the simulation by its stop_at from the mapping: 2 * 0.1 + 0.05 = 0.25 s
+    assert!((stats.end_time - 0.2).abs() < 1e-12, "{stats:?}");
+    let last = csv.lines().last().unwrap();
+    // out = 3.5 * 2.5 + 0.2; q.i_out = 40 + k (k unbound: the input's start value 0); b_out = flag
+    assert_eq!(last, "0.2,8.95,\"inline & q:from ssv:\",2.5,40,1", "{csv}");
+}
+
+#[test]
+fn unsupported_ssp_features_are_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let component = |binding: &str| {
+        format!(r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"><ssd:ParameterBindings>{binding}</ssd:ParameterBindings></ssd:Component></ssd:Elements>"#)
+    };
+    let enum_ssv = SSV.replace(r#"<ssv:Real value="3.5"/>"#, r#"<ssv:Enumeration value="high"/>"#);
+    // (the system's body, extra files in the archive, the expected message)
+    type Case<'a> = (String, Vec<(&'a str, &'a str)>, &'a str);
+    let cases: Vec<Case> = vec![
+        (component(r#"<ssd:ParameterBinding source="resources/missing.ssv"/>"#), vec![], "resources/missing.ssv': not in the archive"),
+        (component(r#"<ssd:ParameterBinding prefix="p." source="resources/p.ssv"/>"#), vec![("resources/p.ssv", SSV)], "with a prefix is not supported"),
+        (component(r#"<ssd:ParameterBinding sourceBase="component" source="resources/p.ssv"/>"#), vec![], "sourceBase=\"component\" is not supported"),
+        (component(r#"<ssd:ParameterBinding source="resources/p.ssv"/>"#), vec![("resources/p.ssv", enum_ssv.as_str())], "ssv:Enumeration values are not supported"),
+        (
+            component(r#"<ssd:ParameterBinding source="resources/p.ssv"><ssd:ParameterMapping><ssm:ParameterMapping><ssm:MappingEntry source="a" target="b"><ssc:BooleanMappingTransformation/></ssm:MappingEntry></ssm:ParameterMapping></ssd:ParameterMapping></ssd:ParameterBinding>"#),
+            vec![("resources/p.ssv", SSV)],
+            "BooleanMappingTransformation are not supported",
+        ),
+        (
+            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:System name="inner"/></ssd:Elements>"#.into(),
+            vec![],
+            "nested systems are not supported",
+        ),
+        (
+            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:Component name="q" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startElement="p" startConnector="y" endElement="q" endConnector="x"><ssc:LinearTransformation factor="2"/></ssd:Connection></ssd:Connections>"#.into(),
+            vec![],
+            "connections with a transformation (LinearTransformation) are not supported",
+        ),
+        (
+            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startConnector="nope" endElement="p" endConnector="x"/></ssd:Connections>"#.into(),
+            vec![],
+            "the system connector 'nope', which the system does not declare",
+        ),
+        (
+            r#"<ssd:Elements><ssd:Component name="p" type="application/x-ssp-package" source="resources/x.ssp"/></ssd:Elements>"#.into(),
+            vec![],
+            "only FMUs (application/x-fmu-sharedlibrary) are supported",
+        ),
+    ];
+    for (body, extra, expected) in cases {
+        let path = ssp_with(tmp.path(), &ssd(&body), &extra);
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        assert!(e.contains(expected) && e.contains("probe.ssp"), "expected '{expected}' in: {e}");
+    }
+}
+
+#[test]
+fn fmi_1_and_3_fmus_are_refused_by_version_naming_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut src = zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap();
+    let mut md = String::new();
+    src.by_name("modelDescription.xml").unwrap().read_to_string(&mut md).unwrap();
+    for (version, shown) in [("3.0", "3.0"), ("1.0", "1.0"), ("3.0-beta.2", "3.0")] {
+        // an FMI 3.0 description has no guid: instantiationToken instead
+        let text = md.replace(r#"fmiVersion="2.0""#, &format!(r#"fmiVersion="{version}""#)).replace(" guid=", " instantiationToken=");
+        let fmu = tmp.path().join(format!("v{version}.fmu"));
+        zip_files(&fmu, &[("modelDescription.xml", text.into_bytes())]);
+        let name = Path::new("system.ssp/resources/Probe.fmu");
+        let e = cosim::Fmu::open_as(&fmu, name).err().expect("refused").to_string();
+        assert!(e.starts_with("system.ssp/resources/Probe.fmu: FMI ") && e.contains(&format!("FMI {shown} is not supported (fmiVersion={version})")), "{e}");
+        assert!(!e.contains("guid") && !e.contains(tmp.path().to_str().unwrap()), "{e}");
+    }
+}
