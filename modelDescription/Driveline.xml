@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Driveline"
-  guid="{201981a0-61ac-4a43-b058-86b5bd4f3ed3}"
+  guid="{b4de2d8e-71b3-4754-bc00-10b5f9eaa801}"
   description="Driveline and vehicle of the thesis (sections 2.3.6-2.3.8, eqs. 2.18-2.27): parallel, series or conventional topology, a slipping friction clutch for the ICE and a dog clutch for the EM, CVT ratio or step gearbox, road load T_vehicle with brake, and an optional flexible drive shaft (eq. 3.1, section 3.5.1)"
   author="hev-fmu developers"
   version="0.1.0"
@@ -128,7 +128,7 @@
       description="Vehicle speed at the start (e.g. 27.78 m/s = 100 km/h for a coast-down); coupled engines start at the speeds their ratios give">
       <Real unit="m/s" start="0" min="-100" max="100"/></ScalarVariable>
     <!-- 25 --><ScalarVariable name="omega_ice_init" valueReference="24" causality="parameter" variability="fixed"
-      description="ICE speed at the start when the ICE is not coupled to the wheels (clutch open, neutral, or the series genset shaft)">
+      description="ICE speed at the start when the ICE is not coupled to the wheels (clutch open, neutral, or the series genset shaft). A non-zero value that differs from the speed a locked clutch would give (a car at rest with its engine idling) opens the clutch at the start whatever the inputs: the initial engine speed follows from the parameters alone, so a master that sets no input during initialization gets the same start">
       <Real unit="rad/s" start="0" min="0" max="2000"/></ScalarVariable>
     <!-- 26 --><ScalarVariable name="omega_em_init" valueReference="25" causality="parameter" variability="fixed"
       description="EM speed at the start when the EM clutch is open (parallel topology)">

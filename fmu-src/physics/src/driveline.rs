@@ -401,10 +401,22 @@ impl Driveline {
     }
 
     /// Sets the state from the parameters and the inputs at the start.
+    ///
+    /// The ICE starts at `omega_ice_init` when one is given (non-zero) that differs from the
+    /// speed a locked clutch would give it (a car at rest with its engine idling): its clutch is
+    /// then open at the start whatever the inputs say, and the clutch input closes it (slipping)
+    /// afterwards. So the initial engine speed follows from the parameters alone, and a master
+    /// that sets no input during initialization (fmpy.ssp) gets the same start as one that does.
     pub fn initialize(&mut self, u: &DrivelineInputs) -> Result<(), String> {
         self.p.check()?;
-        let c = self.initial_coupling(u);
+        let mut c = self.initial_coupling(u);
         let w = self.p.v_init / self.p.r_wheel;
+        if let Some(n) = c.n_ice
+            && self.p.omega_ice_init != 0.0
+            && (n * w - self.p.omega_ice_init).abs() > 1e-9 * self.p.omega_ice_init.abs()
+        {
+            c.n_ice = None;
+        }
         let mut s = DrivelineState { omega_wheel: w, omega_final: w, twist: self.p.twist_init, coupling: c, ..Default::default() };
         if self.p.flexible_shaft && self.j_final(&c) == 0.0 {
             s.omega_final = w - self.p.k_shaft * s.twist / self.p.c_shaft;
