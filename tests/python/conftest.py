@@ -87,6 +87,14 @@ class Slave:
     def vr(self, name):
         return self.vars[name].valueReference
 
+    @staticmethod
+    def item_value(v, name):
+        """The value of the item `name` of an Enumeration variable's type."""
+        for item in v.declaredType.items:
+            if item.name == name:
+                return int(item.value)
+        raise ValueError(f"{v.name}: '{name}' is none of {[i.name for i in v.declaredType.items]}")
+
     def init(self, start_values=None, start_time=0.0, stop_time=None):
         self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
         self.set(start_values or {})
@@ -98,6 +106,9 @@ class Slave:
             v = self.vars[name]
             if v.type == "Real":
                 self.fmu.setReal([v.valueReference], [float(value)])
+            elif v.type == "Enumeration" and isinstance(value, str):
+                # by the name of its item (the Controller's strategy: "series")
+                self.fmu.setInteger([v.valueReference], [self.item_value(v, value)])
             elif v.type in ("Integer", "Enumeration"):
                 self.fmu.setInteger([v.valueReference], [int(value)])
             elif v.type == "Boolean":
@@ -109,7 +120,11 @@ class Slave:
         v = self.vars[name]
         if v.type == "Real":
             return self.fmu.getReal([v.valueReference])[0]
-        if v.type in ("Integer", "Enumeration"):
+        if v.type == "Enumeration":
+            # the name of its item
+            value = self.fmu.getInteger([v.valueReference])[0]
+            return next((i.name for i in v.declaredType.items if int(i.value) == value), value)
+        if v.type == "Integer":
             return self.fmu.getInteger([v.valueReference])[0]
         if v.type == "Boolean":
             return bool(self.fmu.getBoolean([v.valueReference])[0])

@@ -67,8 +67,11 @@ def test_malformed_user_cycle_names_file_and_line(make_slave, log, tmp_path):
 
 
 def test_unknown_strategy_and_cycle_list_the_known_ones(make_slave, log):
-    text = init_error(make_slave, log, {"strategy": "plugin"})
-    assert "'plugin'" in text and "conventional, excluding, mixed, series" in text, text
+    # the strategy is an Enumeration: its items are the known strategies, a value outside is refused
+    s = make_slave("Controller", "items")
+    assert [i.name for i in s.vars["strategy"].declaredType.items][:4] == ["conventional", "excluding", "mixed", "series"]
+    text = init_error(make_slave, log, {"strategy": 99})
+    assert "strategy" in text and "99" in text, text
     text = init_error(make_slave, log, {"cycle": "Artemis"})
     assert "'Artemis'" in text and "NEDC, US06, UDDS, FTP75, HWFET, WLTC3b" in text, text
 

@@ -29,8 +29,11 @@ def test_online_strategy_names_are_accepted_and_give_a_split(make_slave, tmp_pat
 
 
 def test_unknown_strategy_lists_the_online_ones_too(make_slave, log):
-    text = init_error(make_slave, log, {"strategy": "dp"})
-    assert "'dp'" in text and "conventional, excluding, mixed, series, ecms, mpc" in text, text
+    s = make_slave("Controller", "items")
+    names = [i.name for i in s.vars["strategy"].declaredType.items]
+    assert names == ["conventional", "excluding", "mixed", "series", "ecms", "mpc", "replay"], names
+    text = init_error(make_slave, log, {"strategy": 0})
+    assert "strategy" in text, text
 
 
 @pytest.mark.parametrize("strategy", ["ecms", "mpc"])

@@ -20,7 +20,9 @@ pub const SHIPPED_CYCLES: [&str; 6] = ["NEDC", "US06", "UDDS", "FTP75", "HWFET",
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerFmu {
     p: ControllerParameters,
-    strategy: String,
+    /// The Enumeration `strategy`: the item value, 1-based in [`Strategy::NAMES`] (the items of
+    /// the type Strategy in the model description, in that order).
+    strategy: i32,
     cycle: String,
     /// Strategy replay: the path of the split schedule.
     split_schedule: String,
@@ -61,7 +63,8 @@ impl ControllerFmu {
     }
 
     fn build(&mut self) -> Result<(), String> {
-        let strategy = Strategy::from_name(&self.strategy)?;
+        let name = usize::try_from(self.strategy - 1).ok().and_then(|i| Strategy::NAMES.get(i)).copied().unwrap_or_default();
+        let strategy = Strategy::from_name(name)?;
         let (text, origin) = self.cycle_text()?;
         let key = (self.p.clone(), strategy, text);
         if self.built_for.as_ref() != Some(&key) {
@@ -97,7 +100,7 @@ impl Model for ControllerFmu {
     fn new(resources: Option<&Path>) -> Result<Self, String> {
         Ok(ControllerFmu {
             p: ControllerParameters::default(),
-            strategy: String::new(),
+            strategy: 0,
             cycle: String::new(),
             split_schedule: String::new(),
             resources: resources.map(Path::to_path_buf),
@@ -287,6 +290,7 @@ impl Model for ControllerFmu {
 
     fn get_integer(&self, r: u32) -> Option<i32> {
         match r {
+            vr::STRATEGY => Some(self.strategy),
             vr::GEAR => Some(self.out().gear),
             vr::MODE => Some(self.out().mode as i32),
             vr::CLUTCH_ICE_STATE => Some(self.m.clutch_ice_state),
@@ -297,6 +301,7 @@ impl Model for ControllerFmu {
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
         match r {
             vr::CLUTCH_ICE_STATE => self.m.clutch_ice_state = x,
+            vr::STRATEGY => self.strategy = x, // within [1, 7]: the glue checks min and max
             _ => return false,
         }
         true
@@ -331,7 +336,6 @@ impl Model for ControllerFmu {
 
     fn get_string(&self, r: u32) -> Option<&str> {
         match r {
-            vr::STRATEGY => Some(self.strategy.as_str()),
             vr::CYCLE => Some(self.cycle.as_str()),
             vr::SPLIT_SCHEDULE => Some(self.split_schedule.as_str()),
             _ => None,
@@ -340,7 +344,6 @@ impl Model for ControllerFmu {
 
     fn set_string(&mut self, r: u32, x: &str) -> bool {
         match r {
-            vr::STRATEGY => self.strategy = x.to_owned(),
             vr::CYCLE => self.cycle = x.to_owned(),
             vr::SPLIT_SCHEDULE => {
                 self.split_schedule = x.to_owned();
@@ -444,5 +447,15 @@ mod tests {
         assert_eq!(MODEL_INFO.variable_by_name("S_em").map(|v| v.vr), Some(vr::S_EM));
         assert_eq!(MODEL_INFO.variable_by_name("strategy").map(|v| v.vr), Some(vr::STRATEGY));
         assert_eq!(MODEL_INFO.model_identifier, "Controller");
+    }
+
+    #[test]
+    fn the_strategy_items_are_the_strategies_in_order() {
+        let xml = include_str!("../../../modelDescription/Controller.xml");
+        let md = hev_model_description::ModelDescription::parse(xml, "Controller.xml").unwrap();
+        let v = md.variable("strategy").unwrap();
+        let items: Vec<(&str, i32)> = md.enumeration_items(v).iter().map(|i| (i.name.as_str(), i.value)).collect();
+        let expected: Vec<(&str, i32)> = Strategy::NAMES.iter().zip(1..).map(|(n, i)| (*n, i)).collect();
+        assert_eq!(items, expected);
     }
 }

@@ -52,6 +52,8 @@ pub struct ModelDescription {
     pub model_exchange: Option<ModelExchange>,
     #[serde(rename = "UnitDefinitions")]
     pub unit_definitions: Option<UnitDefinitions>,
+    #[serde(rename = "TypeDefinitions")]
+    pub type_definitions: Option<TypeDefinitions>,
     #[serde(rename = "LogCategories")]
     pub log_categories: Option<LogCategories>,
     #[serde(rename = "DefaultExperiment")]
@@ -60,6 +62,38 @@ pub struct ModelDescription {
     pub model_variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
     pub model_structure: ModelStructure,
+}
+
+/// `TypeDefinitions`: the declared types (only Enumerations are read: their items).
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct TypeDefinitions {
+    #[serde(rename = "SimpleType", default)]
+    pub simple_types: Vec<SimpleType>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct SimpleType {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "Enumeration")]
+    pub enumeration: Option<EnumerationType>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct EnumerationType {
+    #[serde(rename = "Item", default)]
+    pub items: Vec<EnumerationItem>,
+}
+
+/// An item of an Enumeration type: its name and its (Integer) value.
+#[derive(Debug, Clone, Deserialize)]
+pub struct EnumerationItem {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "@value")]
+    pub value: i32,
+    #[serde(rename = "@description")]
+    pub description: Option<String>,
 }
 
 /// `CoSimulation` capabilities.
@@ -425,6 +459,18 @@ impl ModelDescription {
         self.variables().iter().find(|v| v.name == name)
     }
 
+    /// The items of an Enumeration variable's declared type (empty for other variables or an
+    /// undeclared type).
+    pub fn enumeration_items(&self, v: &ScalarVariable) -> &[EnumerationItem] {
+        let Some(ty) = v.enumeration.as_ref().and_then(|e| e.declared_type.as_deref()) else { return &[] };
+        self.type_definitions
+            .iter()
+            .flat_map(|t| &t.simple_types)
+            .find(|t| t.name == ty)
+            .and_then(|t| t.enumeration.as_ref())
+            .map_or(&[], |e| e.items.as_slice())
+    }
+
     pub fn model_identifier(&self) -> Option<&str> {
         self.co_simulation.as_ref().map(|cs| cs.model_identifier.as_str())
     }
@@ -468,6 +514,21 @@ impl ModelDescription {
         let mut vrs: HashMap<u32, &str> = HashMap::new();
         for v in self.variables() {
             let n = &v.name;
+            if let Some(e) = &v.enumeration {
+                // FMI 2.0: an Enumeration names its type, whose items its values are
+                let items = self.enumeration_items(v);
+                match &e.declared_type {
+                    None => p.push(format!("Enumeration variable '{n}' has no declaredType")),
+                    Some(t) if items.is_empty() => p.push(format!("Enumeration variable '{n}': declaredType '{t}' is no Enumeration in TypeDefinitions")),
+                    Some(_) => {
+                        if let Some(start) = e.start
+                            && !items.iter().any(|i| i.value == start)
+                        {
+                            p.push(format!("Enumeration variable '{n}': start {start} is no item of its type"));
+                        }
+                    }
+                }
+            }
             if !names.insert(n.as_str()) {
                 p.push(format!("variable name '{n}' is not unique"));
             }
