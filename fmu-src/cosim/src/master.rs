@@ -297,6 +297,68 @@ pub fn outputs(system: &System, loaded: &Loaded) -> Vec<String> {
     record
 }
 
+/// The value of every connected component input after this master's initialization (the
+/// parameters set, the connected values exchanged until they settle), as `component.input`:
+/// start values that give a master which exchanges nothing during initialization (fmpy.ssp)
+/// the same initial state. String inputs are left out.
+pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, Value)>, Error> {
+    struct FirstRow(Option<Vec<f64>>);
+    impl Recorder for FirstRow {
+        fn header(&mut self, _: &[String]) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn row(&mut self, _: f64, values: &[f64]) -> std::io::Result<()> {
+            if self.0.is_none() {
+                self.0 = Some(values.to_vec());
+            }
+            Ok(())
+        }
+        fn finish(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn stop_requested(&self) -> bool {
+            true
+        }
+    }
+    let mut inputs: Vec<(String, VarType)> = Vec::new();
+    for c in system.connections.iter().filter(|c| !c.end_element.is_empty()) {
+        let name = format!("{}.{}", c.end_element, c.end_connector);
+        let i = system.components.iter().position(|x| x.name == c.end_element);
+        let ty = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.variable(&c.end_connector)).map(|(_, t)| t);
+        if let Some(ty) = ty
+            && ty != VarType::String
+            && !inputs.iter().any(|(n, _)| *n == name)
+        {
+            inputs.push((name, ty));
+        }
+    }
+    let step = 1e-3;
+    let opts = Options {
+        start: system.start_time,
+        stop: system.start_time + step,
+        step,
+        ordering: Ordering::Jacobi,
+        output_every: 1,
+        record: inputs.iter().map(|(n, _)| n.clone()).collect(),
+        extrapolate: false,
+    };
+    let mut rec = FirstRow(None);
+    run(system, loaded, &opts, &mut rec, &mut |_, _| {})?;
+    let row = rec.0.unwrap_or_default();
+    Ok(inputs
+        .into_iter()
+        .zip(row)
+        .map(|((name, ty), v)| {
+            let value = match ty {
+                VarType::Integer | VarType::Enumeration => Value::Integer(v as i32),
+                VarType::Boolean => Value::Boolean(v != 0.0),
+                _ => Value::Real(v),
+            };
+            (name, value)
+        })
+        .collect())
+}
+
 fn usage(system: &System, message: String) -> Error {
     Error::Usage { instance: system.name.clone(), message }
 }
@@ -311,6 +373,23 @@ fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Va
         (VarType::Boolean, Value::Boolean(x)) => slave.set_boolean(p.vr, *x),
         (VarType::Boolean, Value::Integer(x)) => slave.set_boolean(p.vr, *x != 0),
         (VarType::String, Value::String(x)) => slave.set_string(p.vr, x),
+        // an Enumeration by the name of its item (`--set controller.strategy=series`)
+        (VarType::Enumeration, Value::String(x)) => {
+            let md = slave.fmu().model_description();
+            let items = md
+                .variables()
+                .iter()
+                .find(|v| v.value_reference == p.vr && v.var_type() == Some(VarType::Enumeration))
+                .map(|v| md.enumeration_items(v))
+                .unwrap_or_default();
+            match items.iter().find(|i| i.name == *x) {
+                Some(i) => slave.set_integer(p.vr, i.value),
+                None => {
+                    let names: Vec<&str> = items.iter().map(|i| i.name.as_str()).collect();
+                    Err(usage(system, format!("{what} is an Enumeration: '{x}' is none of its items ({})", names.join(", "))))
+                }
+            }
+        }
         (ty, v) => Err(usage(system, format!("{what} is a {}, the value {v:?} does not fit", ty.name()))),
     }
 }

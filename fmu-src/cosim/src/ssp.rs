@@ -9,7 +9,8 @@ use std::fmt::Write as _;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-/// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...).
+/// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...;
+/// "Enumeration:<declared type>" for an Enumeration).
 pub type ConnectorInfo = (String, String, String);
 
 /// A parameter value.
@@ -142,6 +143,11 @@ impl System {
             if !conns.is_empty() {
                 let _ = writeln!(x, "        <ssd:Connectors>");
                 for (name, kind, ty) in conns {
+                    // "Enumeration:<type>": ssc:Enumeration names its type
+                    let ty = match ty.split_once(':') {
+                        Some(("Enumeration", t)) => format!(r#"Enumeration name="{}""#, esc(t)),
+                        _ => ty,
+                    };
                     let _ = writeln!(x, r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:{ty}/></ssd:Connector>"#, esc(&name));
                 }
                 let _ = writeln!(x, "        </ssd:Connectors>");
@@ -534,9 +540,52 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
     Ok(out)
 }
 
+/// The components' parameters as one parameter set with `component.parameter` names, the form
+/// fmpy.ssp applies (`simulate_ssp(..., parameter_set=read_ssv(ssp, resource))`): only the values
+/// that differ from the FMU's start value, an Enumeration given by its item's name written as
+/// its Integer value (fmpy.ssp sets neither Strings nor Enumeration names; a String that differs
+/// from its start stays, for the importers that set Strings; a Boolean false is left out, since
+/// fmpy.ssp would set it true). `md(component)` is its FMU's model description.
+pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<hev_model_description::ModelDescription>) -> Vec<(String, Value)> {
+    use hev_model_description::Start;
+    let mut out = Vec::new();
+    for c in &system.components {
+        let md = md(c);
+        for (name, v) in &c.parameters {
+            let var = md.as_ref().and_then(|m| m.variable(name));
+            let v = match (var, v) {
+                (Some(var), Value::String(item)) if var.enumeration.is_some() => {
+                    let items = md.as_ref().map(|m| m.enumeration_items(var).to_vec()).unwrap_or_default();
+                    items.iter().find(|i| i.name == *item).map_or_else(|| v.clone(), |i| Value::Integer(i.value))
+                }
+                _ => v.clone(),
+            };
+            let same = match (var.and_then(|x| x.start()), &v) {
+                (Some(Start::Real(a)), Value::Real(b)) => a.to_bits() == b.to_bits(),
+                (Some(Start::Real(a)), Value::Integer(b)) => a == f64::from(*b),
+                (Some(Start::Integer(a)), Value::Integer(b)) => a == *b,
+                (Some(Start::Boolean(a)), Value::Boolean(b)) => a == *b,
+                (Some(Start::String(a)), Value::String(b)) => a == *b,
+                _ => false,
+            };
+            // fmpy.ssp sets a Boolean from an .ssv as `value != 0.0` on the text: always true
+            let false_boolean = v == Value::Boolean(false);
+            if !same && !false_boolean {
+                out.push((format!("{}.{name}", c.name), v));
+            }
+        }
+    }
+    out
+}
+
 /// Writes `<dest>.ssp`: `SystemStructure.ssd` and the FMUs (`fmus`: archive path, file on disk).
 /// Written to a temporary file and renamed, so a failure leaves no half-written archive.
 pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(), String> {
+    write_ssp_with(dest, ssd, fmus, &[])
+}
+
+/// [`write_ssp`] with text files besides (`texts`: archive path, content), e.g. `.ssv` files.
+pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), String> {
     let tmp = dest.with_extension("ssp.partial");
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
@@ -544,6 +593,10 @@ pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(
         let opts = zip::write::SimpleFileOptions::default();
         zip.start_file("SystemStructure.ssd", opts).map_err(|e| e.to_string())?;
         zip.write_all(ssd.as_bytes()).map_err(|e| e.to_string())?;
+        for (name, text) in texts {
+            zip.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
+            zip.write_all(text.as_bytes()).map_err(|e| e.to_string())?;
+        }
         for (name, path) in fmus {
             let data = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
             zip.start_file(name.as_str(), opts.compression_method(zip::CompressionMethod::Stored)).map_err(|e| e.to_string())?;

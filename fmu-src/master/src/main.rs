@@ -173,8 +173,33 @@ enum Command {
     },
 }
 
+/// The built FMUs when `--fmu-dir` is not given: `$HEV_FMU_DIR` if set; else `fmu/` beside the
+/// executable's folder (`target/release/hev` finds `target/fmu`, build-fmu's output) or inside
+/// it (an installed `bin/hev` with `bin/fmu/`); else `target/fmu` in the working directory.
+/// Never a path fixed at compile time.
 fn default_fmu_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+    if let Some(d) = std::env::var_os("HEV_FMU_DIR") {
+        return PathBuf::from(d);
+    }
+    let exe_dir = std::env::current_exe().ok().and_then(|e| e.canonicalize().ok()).and_then(|e| e.parent().map(Path::to_path_buf));
+    let mut candidates = Vec::new();
+    if let Some(d) = &exe_dir {
+        candidates.extend(d.parent().map(|p| p.join("fmu")));
+        candidates.push(d.join("fmu"));
+    }
+    candidates.push(PathBuf::from("target/fmu"));
+    candidates.iter().find(|d| d.join("Controller.fmu").is_file()).cloned().unwrap_or_else(|| candidates.remove(0))
+}
+
+/// A cycle as written into an exported SSP: a file path made absolute (the SSP is run from
+/// anywhere), a shipped cycle's name as it is.
+fn cycle_for_export(cycle: &str) -> Result<String, String> {
+    let p = Path::new(cycle);
+    if p.is_absolute() || cycle.contains('/') || cycle.ends_with(".csv") {
+        let abs = p.canonicalize().map_err(|e| format!("cycle {cycle}: {e}"))?;
+        return abs.to_str().map(str::to_owned).ok_or_else(|| format!("cycle {}: the path is not valid UTF-8", abs.display()));
+    }
+    Ok(cycle.to_owned())
 }
 
 fn progress_bar(label: &str) -> ProgressBar {
@@ -228,6 +253,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::ExportSsp { out, fmu_dir, cycle, machines } => {
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let cycle = cycle_for_export(&cycle)?;
             for t in Topology::ALL {
                 let mut cfg = VehicleConfig::new(t);
                 cfg.cycle = cycle.clone();
@@ -314,6 +340,20 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
             fmus.push((c.source.clone(), path));
         }
     }
+    // An Enumeration given by its item's name (controller.strategy) is written as its Integer
+    // value: every importer sets that (fmpy.ssp and fmpy's FMU2Slave set Enumerations by value).
+    let mut system = system.clone();
+    for c in &mut system.components {
+        let Some(md) = descriptions.get(&c.source) else { continue };
+        for (name, v) in &mut c.parameters {
+            if let (Some(var), ssp::Value::String(item)) = (md.variable(name), &*v)
+                && let Some(i) = md.enumeration_items(var).iter().find(|i| i.name == *item)
+            {
+                *v = ssp::Value::Integer(i.value);
+            }
+        }
+    }
+    let system = &system;
     let connectors = |c: &ssp::Component| -> Vec<ssp::ConnectorInfo> {
         use hev_model_description::Causality as C;
         descriptions
@@ -331,11 +371,37 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
                             C::Parameter => "parameter",
                             _ => return None,
                         };
-                        Some((v.name.clone(), kind.to_owned(), v.var_type()?.name().to_owned()))
+                        let ty = match (v.var_type()?, v.enumeration.as_ref().and_then(|e| e.declared_type.as_deref())) {
+                            (hev_model_description::VarType::Enumeration, Some(t)) => format!("Enumeration:{t}"),
+                            (t, _) => t.name().to_owned(),
+                        };
+                        Some((v.name.clone(), kind.to_owned(), ty))
                     })
                     .collect()
             })
             .unwrap_or_default()
     };
-    ssp::write_ssp(dest, &system.to_ssd(&connectors), &fmus)
+    // The same parameters as one set, for fmpy.ssp (which applies no binding of the SSD):
+    // `simulate_ssp(ssp, parameter_set=read_ssv(ssp, resource="resources/parameters.ssv"))`.
+    let mut set = ssp::flat_parameter_set(system, &|c| descriptions.get(&c.source).cloned());
+    // and the connected inputs' values after the initialization exchange (fmpy.ssp exchanges
+    // nothing then): the same initial state, e.g. the Engine's steady state at the idle speed
+    let paths: Vec<PathBuf> = system.components.iter().map(|c| fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default())).collect();
+    let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
+    let initial = master::initial_inputs(system, &loaded).map_err(|e| e.to_string())?;
+    let starts = ssp::System {
+        components: system
+            .components
+            .iter()
+            .map(|c| {
+                let prefix = format!("{}.", c.name);
+                let parameters = initial.iter().filter_map(|(n, v)| n.strip_prefix(&prefix).map(|p| (p.to_owned(), v.clone()))).collect();
+                ssp::Component { parameters, ..c.clone() }
+            })
+            .collect(),
+        ..ssp::System::default()
+    };
+    set.extend(ssp::flat_parameter_set(&starts, &|c| descriptions.get(&c.source).cloned()));
+    let ssv = ssp::to_ssv(&system.name, &set);
+    ssp::write_ssp_with(dest, &system.to_ssd(&connectors), &fmus, &[("resources/parameters.ssv".into(), ssv)])
 }
