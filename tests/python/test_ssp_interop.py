@@ -9,6 +9,7 @@
   parameters from an .ssv; results.csv numbers read back by pandas to the same float.
 - `hev export-ssp` with a relative cycle path and without --fmu-dir, from another folder.
 """
+import csv
 import subprocess
 import zipfile
 
@@ -140,9 +141,13 @@ def test_an_fmu_that_ends_early_ends_hev_run_as_it_ends_fmpy(probe_fmu, tmp_path
     assert df["tiny.y"][0] == 2.2e-308 and df["huge.y"][0] == 1.7e308
     # every number as pandas reads it is the float the text denotes (Python's float() rounds
     # correctly): the shortest round-trip form loses nothing
-    text = read_csv(out / "results.csv")
-    for name, col in text.items():
-        np.testing.assert_array_equal(df[name].to_numpy(dtype=float), col, err_msg=name)
+    with open(out / "results.csv") as f:
+        rows = list(csv.reader(f))
+    for i, name in enumerate(rows[0]):
+        if name.endswith("s_out"):
+            assert df[name].iloc[-1] == "probe:" and rows[-1][i] == "probe:"  # the String outputs, as text
+            continue
+        np.testing.assert_array_equal(df[name].to_numpy(dtype=float), [float(r[i]) for r in rows[1:]], err_msg=name)
 
 
 def test_export_with_a_relative_cycle_and_no_fmu_dir_runs_from_elsewhere(tmp_path):
