@@ -61,7 +61,7 @@ def test_fmpy_ssp_runs_each_exported_vehicle_as_hev_run(ssp_dir, tmp_path, vehic
         diff = np.abs(ours - theirs).max()
         print(f"{vehicle} {name}: max difference {diff:.3g} ({diff / scale:.3g} of the range)")
         assert diff <= 1e-3 * scale, (vehicle, name, diff, scale)
-    assert rust["driveline.distance"][-1] > 100.0  # the car drove (NEDC: 0.16 km by 60 s)
+    assert rust["driveline.distance"][-1] > 90.0  # the car drove (NEDC: 95.6 m by 60 s)
     if vehicle == "conventional":
         assert rust["engine.fuel_volume"][-1] > 0.0
 
