@@ -428,7 +428,6 @@ fn apply_binding(sys: &mut System, component: Option<&mut Component>, b: Binding
         // resolved when the whole system has been read (its bindings precede its elements)
         None => sys.parameters.extend(values),
     }
-    let _ = origin;
     Ok(())
 }
 

@@ -316,3 +316,14 @@ fn fmi_1_and_3_fmus_are_refused_by_version_naming_the_file() {
         assert!(!e.contains("guid") && !e.contains(tmp.path().to_str().unwrap()), "{e}");
     }
 }
+
+#[test]
+fn an_enumeration_is_set_by_the_name_of_its_item() {
+    let sys = System { name: "enum".into(), components: vec![comp("p", vec![("mode", Value::String("high".into()))])], ..System::default() };
+    let (_, csv) = run_csv(&sys, &opts(0.1, 0.1, Ordering::Jacobi, &["p.e_out"]));
+    assert_eq!(column(&csv, "p.e_out"), ["3", "3"]);
+    let sys = System { name: "enum".into(), components: vec![comp("p", vec![("mode", Value::String("max".into()))])], ..System::default() };
+    let loaded = Loaded::open(&[probe()]).unwrap();
+    let e = master::run(&sys, &loaded, &opts(0.1, 0.1, Ordering::Jacobi, &[]), &mut CsvRecorder::new(Vec::new()), &mut |_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("'p.mode'") && e.contains("'max' is none of its items (low, mid, high)"), "{e}");
+}
