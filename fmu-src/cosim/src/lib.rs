@@ -18,6 +18,89 @@ use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
+/// The largest `modelDescription.xml` or `SystemStructure.ssd` read [bytes].
+pub const MAX_MODEL_DESCRIPTION_BYTES: u64 = 16 << 20;
+/// The largest file an archive (FMU or SSP) may unpack [bytes] (the project's FMUs are below 1 MB).
+pub const MAX_ENTRY_BYTES: u64 = 256 << 20;
+/// The most an archive may unpack in all [bytes].
+pub const MAX_ARCHIVE_BYTES: u64 = 1 << 30;
+
+/// Opens the zip archive `path` (`kind`: "FMU", ".ssp") for reading: a regular file, complete
+/// (a truncated archive is reported as such, not read through an archive stored inside it).
+pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot open: {e}"))?;
+    if !meta.is_file() {
+        return Err("cannot open: not a regular file".into());
+    }
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
+    let zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
+    if zip.offset() != 0 {
+        return Err(format!(
+            "the {kind} archive is truncated or damaged: its own directory is missing ({} bytes precede the only zip directory found, an archive stored inside it)",
+            zip.offset()
+        ));
+    }
+    if let Some(total) = zip.decompressed_size()
+        && total > u128::from(MAX_ARCHIVE_BYTES)
+    {
+        return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"));
+    }
+    Ok(zip)
+}
+
+/// Copies a zip entry to `out`, at most [`MAX_ENTRY_BYTES`] and `budget` (what the archive
+/// may still unpack, decreased): an entry larger than its header says is caught too.
+pub fn copy_bounded(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::io::Write, budget: &mut u64) -> Result<(), String> {
+    let limit = MAX_ENTRY_BYTES.min(*budget);
+    let n = std::io::copy(&mut std::io::Read::take(entry, limit + 1), out).map_err(|e| format!("extracting '{name}': {e}"))?;
+    if n > limit {
+        return Err(if limit == MAX_ENTRY_BYTES {
+            format!("'{name}' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file")
+        } else {
+            format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at '{name}')")
+        });
+    }
+    *budget -= n;
+    Ok(())
+}
+
+/// A temporary folder `<kind>-<pid>-XXXXXX` (removed when dropped). The first call for a kind
+/// in a process also removes the folders of that kind that processes no longer running left
+/// behind (a run ended by SIGKILL cannot clean up after itself); only the user's own.
+pub fn private_tempdir(kind: &str) -> std::io::Result<tempfile::TempDir> {
+    static SWEPT: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    if let Ok(mut swept) = SWEPT.lock()
+        && !swept.iter().any(|k| k == kind)
+    {
+        swept.push(kind.to_owned());
+        sweep_abandoned(&std::env::temp_dir(), kind);
+    }
+    tempfile::Builder::new().prefix(&format!("{kind}-{}-", std::process::id())).tempdir()
+}
+
+/// Removes `dir/<kind>-<pid>-*` folders of processes that no longer exist, owned by this user.
+pub fn sweep_abandoned(dir: &Path, kind: &str) {
+    use std::os::unix::fs::MetadataExt as _;
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    // SAFETY: getuid has no preconditions.
+    let uid = unsafe { libc::getuid() };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(kind)).and_then(|n| n.strip_prefix('-')).and_then(|n| n.split_once('-')).and_then(|(p, _)| p.parse::<i32>().ok()) else {
+            continue;
+        };
+        if pid <= 0 || u32::try_from(pid).ok() == Some(std::process::id()) {
+            continue;
+        }
+        // SAFETY: signal 0 only asks whether the process exists.
+        let gone = unsafe { libc::kill(pid, 0) } != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH);
+        let ours = e.metadata().is_ok_and(|m| m.is_dir() && m.uid() == uid);
+        if gone && ours {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 /// The FMU's status codes (any other integer an FMU may return is `Invalid`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
@@ -175,6 +258,11 @@ impl Drop for Fmu {
     }
 }
 
+/// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL.
+pub fn plain_file_name(s: &str) -> bool {
+    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0']) && !s.starts_with('~')
+}
+
 impl Fmu {
     /// Opens `path`: unzips it safely, checks the model description and loads the library.
     pub fn open(path: &Path) -> Result<Fmu, Error> {
@@ -185,12 +273,9 @@ impl Fmu {
     /// for an FMU that was extracted from an SSP into a temporary folder).
     pub fn open_as(path: &Path, name: &Path) -> Result<Fmu, Error> {
         let err = |message: String| Error::Load { fmu: name.to_path_buf(), message };
-        let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|e| err(format!("not a valid FMU (zip) archive: {e}")))?;
-        let dir = tempfile::Builder::new()
-            .prefix("cosim-fmu-")
-            .tempdir()
-            .map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
+        let mut zip = open_archive(path, "FMU").map_err(err)?;
+        let mut budget = MAX_ARCHIVE_BYTES;
+        let dir = private_tempdir("cosim-fmu").map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
         for i in 0..zip.len() {
             let mut entry = zip.by_index(i).map_err(|e| err(format!("zip entry {i}: {e}")))?;
             let Some(rel) = entry.enclosed_name() else {
@@ -204,12 +289,19 @@ impl Fmu {
             if let Some(parent) = dest.parent() {
                 std::fs::create_dir_all(parent).map_err(|e| err(format!("{}: {e}", parent.display())))?;
             }
+            if entry.size() > MAX_ENTRY_BYTES {
+                return Err(err(format!("'{}' unpacks to {} bytes, more than the limit of {MAX_ENTRY_BYTES} bytes per file", entry.name(), entry.size())));
+            }
+            let name = entry.name().to_owned();
             let mut out = std::fs::File::create(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
-            std::io::copy(&mut entry, &mut out).map_err(|e| err(format!("extracting '{}': {e}", entry.name())))?;
+            copy_bounded(&mut entry, &name, &mut out, &mut budget).map_err(err)?;
         }
         let md_path = dir.path().join("modelDescription.xml");
         if !md_path.is_file() {
             return Err(err("the archive has no modelDescription.xml".into()));
+        }
+        if md_path.metadata().map_or(0, |m| m.len()) > MAX_MODEL_DESCRIPTION_BYTES {
+            return Err(err(format!("modelDescription.xml is more than the limit of {MAX_MODEL_DESCRIPTION_BYTES} bytes")));
         }
         let xml = std::fs::read_to_string(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
         // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
@@ -227,6 +319,9 @@ impl Fmu {
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
             .to_owned();
+        if !plain_file_name(&id) {
+            return Err(err(format!("the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own")));
+        }
         let lib = dir.path().join("binaries").join("linux64").join(format!("{id}.so"));
         if !lib.is_file() {
             return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));
@@ -538,5 +633,77 @@ impl<'f> Slave<'f> {
             instance: self.name.clone(),
             message: format!("{} has no variable '{name}'", self.fmu.path.display()),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn extraction_is_bounded_per_entry_and_in_all() {
+        let mut budget = 10;
+        let mut out = Vec::new();
+        copy_bounded(&mut &b"12345"[..], "a", &mut out, &mut budget).unwrap();
+        assert_eq!((out.len(), budget), (5, 5));
+        let e = copy_bounded(&mut &b"123456"[..], "b", &mut out, &mut budget).unwrap_err();
+        assert_eq!(e, format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at 'b')"));
+        // an entry larger than MAX_ENTRY_BYTES, whatever its header says, without allocating it
+        let mut budget = MAX_ARCHIVE_BYTES;
+        let e = copy_bounded(&mut std::io::Read::take(std::io::repeat(0), MAX_ENTRY_BYTES + 10), "big", &mut std::io::sink(), &mut budget).unwrap_err();
+        assert_eq!(e, format!("'big' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file"));
+    }
+
+    #[test]
+    fn a_model_identifier_is_a_plain_file_name() {
+        assert!(plain_file_name("Battery"));
+        for bad in ["", ".", "..", "../x", "/tmp/evil", "a\\b", "~x", "a\0b"] {
+            assert!(!plain_file_name(bad), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn only_complete_regular_archives_are_opened() {
+        assert_eq!(open_archive(Path::new("/dev/zero"), "FMU").err().unwrap(), "cannot open: not a regular file");
+        let dir = tempfile::tempdir().unwrap();
+        // an archive stored inside another, whose own directory was cut off
+        let inner = {
+            let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+            z.start_file("x", zip::write::SimpleFileOptions::default()).unwrap();
+            std::io::Write::write_all(&mut z, b"data").unwrap();
+            z.finish().unwrap().into_inner()
+        };
+        let mut outer = vec![b'P', b'K', 3, 4];
+        outer.extend_from_slice(&[0; 60]);
+        outer.extend_from_slice(&inner);
+        let p = dir.path().join("cut.ssp");
+        std::fs::write(&p, &outer).unwrap();
+        let e = open_archive(&p, ".ssp").err().unwrap();
+        assert!(e.starts_with("the .ssp archive is truncated or damaged: its own directory is missing (64 bytes precede"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod sweep_tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The folders of a process that is gone are removed; a live process's and other names stay.
+    #[test]
+    fn abandoned_folders_are_swept() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        for n in [format!("cosim-fmu-{dead}-abc"), format!("cosim-fmu-{}-abc", std::process::id()), "cosim-fmu-x-1".into(), format!("other-{dead}-a")] {
+            std::fs::create_dir(dir.path().join(n)).unwrap();
+        }
+        sweep_abandoned(dir.path(), "cosim-fmu");
+        let mut left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        left.sort();
+        let mut want = vec![format!("cosim-fmu-{}-abc", std::process::id()), "cosim-fmu-x-1".into(), format!("other-{dead}-a")];
+        want.sort();
+        assert_eq!(left, want);
     }
 }

@@ -57,9 +57,9 @@ pub trait Recorder {
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()>;
     /// Flushes; called on success and on failure, so what was computed stays readable.
     fn finish(&mut self) -> std::io::Result<()>;
-    /// Asked after each recorded row: `true` ends the run there (the instances terminated, the
-    /// run's [`RunStats::end_time`] that row's time), e.g. when the recorded values show that
-    /// going on is pointless.
+    /// Asked after each step: `true` ends the run there, with a row recorded at that step (the
+    /// instances terminated, the run's [`RunStats::end_time`] that row's time), e.g. when the
+    /// recorded values show that going on is pointless, or the user interrupted the run.
     fn stop_requested(&self) -> bool {
         false
     }
@@ -485,9 +485,17 @@ fn run_inner(
             recorded.push(*p);
             continue;
         }
-        let (comp, var) = r.split_once('.').ok_or_else(|| usage(system, format!("record '{r}': expected component.variable or a system output")))?;
-        let ci = index(comp).ok_or_else(|| usage(system, format!("record '{r}': unknown component '{comp}'")))?;
-        recorded.push(port(&slaves, ci, var, &[])?);
+        // component.variable, where either may contain dots (SSP allows them): the longest
+        // component name that prefixes it
+        let ci = system
+            .components
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| r.len() > c.name.len() + 1 && r.starts_with(c.name.as_str()) && r.as_bytes()[c.name.len()] == b'.')
+            .max_by_key(|(_, c)| c.name.len())
+            .map(|(i, _)| i)
+            .ok_or_else(|| usage(system, format!("record '{r}': expected component.variable of a component of the system, or a system output")))?;
+        recorded.push(port(&slaves, ci, &r[system.components[ci].name.len() + 1..], &[])?);
     }
     let any_text = recorded.iter().any(|p| p.ty == VarType::String);
 
@@ -599,7 +607,8 @@ fn run_inner(
             }
         }
         let done = k + 1;
-        if done % opts.output_every.max(1) == 0 || done == n_steps {
+        // a stop asked between rows (e.g. by a signal) ends the run at this step, recorded
+        if done % opts.output_every.max(1) == 0 || done == n_steps || recorder.stop_requested() {
             // Outputs at t + h with the inputs they were computed with: propagate first.
             ex.run(&mut slaves)?;
             record(&mut slaves, opts.start + done as f64 * opts.step, recorder)?;

@@ -282,7 +282,7 @@ impl System {
                                 let text = resource(&src).map_err(|m| format!("{origin}: ParameterBinding source '{src}': {m}"))?;
                                 // named as inside the archive: <file>.ssp/resources/x.ssv
                                 let base = origin.strip_suffix("SystemStructure.ssd").unwrap_or("");
-                                b.values = parse_ssv(&text, &format!("{base}{src}"))?;
+                                b.values = parse_ssv_of(&text, &format!("{base}{src}"), component.as_ref().map(|c| c.name.as_str()))?;
                             }
                             if empty {
                                 apply_binding(&mut sys, component.as_mut(), b, origin)?;
@@ -294,7 +294,7 @@ impl System {
                             // inline: read the element's whole text and parse it as an .ssv
                             let text = element_text(&mut reader, e, empty, xml, origin)?;
                             if let Some(b) = binding.as_mut() {
-                                b.values.extend(parse_ssv(&text, origin)?);
+                                b.values.extend(parse_ssv_of(&text, origin, component.as_ref().map(|c| c.name.as_str()))?);
                             }
                         }
                         b"ParameterMapping" if binding.is_some() => {
@@ -327,7 +327,13 @@ impl System {
                         }
                         b"DefaultExperiment" => {
                             let time = |k: &str| -> Result<Option<f64>, String> {
-                                attr(e, k).map(|s| s.trim().parse::<f64>().map_err(|_| format!("{origin}: DefaultExperiment {k}=\"{s}\" is not a number"))).transpose()
+                                match attr(e, k) {
+                                    None => Ok(None),
+                                    Some(s) => match s.trim().parse::<f64>() {
+                                        Ok(x) if x.is_finite() => Ok(Some(x)),
+                                        _ => Err(format!("{origin}: the DefaultExperiment's {k} '{s}' is not a finite number")),
+                                    },
+                                }
                             };
                             sys.start_time = time("startTime")?.unwrap_or(0.0);
                             sys.stop_time = time("stopTime")?;
@@ -351,6 +357,19 @@ impl System {
         }
         if sys.components.is_empty() {
             return Err(format!("{origin}: the system has no components"));
+        }
+        for (i, c) in sys.components.iter().enumerate() {
+            if sys.components[..i].iter().any(|d| d.name == c.name) {
+                return Err(format!("{origin}: two components are named '{}' (names must be unique)", c.name));
+            }
+        }
+        for (i, c) in sys.connections.iter().enumerate() {
+            if let Some(d) = sys.connections[..i].iter().find(|d| d.end_element == c.end_element && d.end_connector == c.end_connector) {
+                return Err(format!(
+                    "{origin}: the input {}.{} is connected twice (from {}.{} and from {}.{}); an input takes one source",
+                    c.end_element, c.end_connector, d.start_element, d.start_connector, c.start_element, c.start_connector
+                ));
+            }
         }
         for c in &sys.connections {
             for (el, conn, start) in [(&c.start_element, &c.start_connector, true), (&c.end_element, &c.end_connector, false)] {
@@ -451,6 +470,12 @@ const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 
 /// The parameters of an `ssv:ParameterSet` (a whole `.ssv` file or an inline set).
 pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, String> {
+    parse_ssv_of(xml, origin, None)
+}
+
+/// [`parse_ssv`] of a set bound to `component` (named in the messages).
+fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<(String, Value)>, String> {
+    let of = component.map(|c| format!(" of '{c}'")).unwrap_or_default();
     let mut reader = Reader::from_str(xml);
     let mut out = Vec::new();
     let mut parameter: Option<String> = None;
@@ -473,9 +498,9 @@ pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, String
                             return Err(format!("{origin}: parameter '{p}': ssv:{ty} values are not supported"));
                         }
                         let raw = attr(e, "value").ok_or_else(|| format!("{origin}: parameter '{p}' has no value"))?;
-                        let bad = || format!("{origin}: parameter '{p}': '{raw}' is not a valid {ty}");
+                        let bad = || format!("{origin}: parameter '{p}'{of}: bad value '{raw}'");
                         let v = match ty.as_str() {
-                            "Real" => Value::Real(raw.trim().parse().map_err(|_| bad())?),
+                            "Real" => Value::Real(raw.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad)?),
                             "Integer" => Value::Integer(raw.trim().parse().map_err(|_| bad())?),
                             "Boolean" => Value::Boolean(match raw.trim() {
                                 "true" | "1" => true,
@@ -617,13 +642,19 @@ pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts:
 /// system and, per component, the path of its FMU on disk.
 pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), String> {
     let origin = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|e| format!("{origin}: {e}"))?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{origin}: not a valid .ssp (zip) archive: {e}"))?;
-    let mut ssd = String::new();
+    let mut zip = crate::open_archive(path, ".ssp").map_err(|e| format!("{origin}: {e}"))?;
+    let mut ssd = Vec::new();
+    let limit = crate::MAX_MODEL_DESCRIPTION_BYTES;
     zip.by_name("SystemStructure.ssd")
         .map_err(|_| format!("{origin}: no SystemStructure.ssd"))?
-        .read_to_string(&mut ssd)
+        .take(limit + 1)
+        .read_to_end(&mut ssd)
         .map_err(|e| format!("{origin}: SystemStructure.ssd: {e}"))?;
+    if ssd.len() as u64 > limit {
+        return Err(format!("{origin}: SystemStructure.ssd is more than the limit of {limit} bytes"));
+    }
+    let ssd = String::from_utf8(ssd).map_err(|e| format!("{origin}: SystemStructure.ssd is not UTF-8: {e}"))?;
+    let mut budget = crate::MAX_ARCHIVE_BYTES;
     let zip = std::cell::RefCell::new(zip);
     let resource = |name: &str| -> Result<String, String> {
         let rel = Path::new(name);
@@ -631,10 +662,13 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
             return Err("outside the archive".into());
         }
         let mut zip = zip.try_borrow_mut().map_err(|e| e.to_string())?;
-        let mut entry = zip.by_name(name).map_err(|_| "not in the archive".to_string())?;
-        let mut text = String::new();
-        entry.read_to_string(&mut text).map_err(|e| e.to_string())?;
-        Ok(text)
+        let entry = zip.by_name(name).map_err(|_| "not in the archive".to_string())?;
+        let mut text = Vec::new();
+        entry.take(limit + 1).read_to_end(&mut text).map_err(|e| e.to_string())?;
+        if text.len() as u64 > limit {
+            return Err(format!("more than the limit of {limit} bytes"));
+        }
+        String::from_utf8(text).map_err(|e| format!("not UTF-8: {e}"))
     };
     let sys = System::from_ssd_with(&ssd, &format!("{origin}/SystemStructure.ssd"), &resource)?;
     let mut zip = zip.into_inner();
@@ -653,7 +687,7 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
                 std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
             }
             let mut out = std::fs::File::create(&dest).map_err(|e| format!("{}: {e}", dest.display()))?;
-            std::io::copy(&mut entry, &mut out).map_err(|e| format!("{}: {e}", dest.display()))?;
+            crate::copy_bounded(&mut entry, &c.source, &mut out, &mut budget).map_err(|e| format!("{origin}: {e}"))?;
         }
         paths.push(dest);
     }
@@ -693,6 +727,34 @@ mod tests {
         let xml = s.to_ssd(&|_| vec![("i_batt".into(), "input".into(), "Real".into())]);
         let back = System::from_ssd(&xml, "t.ssd").unwrap();
         assert_eq!(back, s);
+    }
+
+    /// Booleans as XML Schema's xs:boolean; names unique; an input driven once.
+    #[test]
+    fn booleans_are_strict_names_unique_inputs_driven_once() {
+        let with = |b: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Integer value="38"/>"#, &format!(r#"<ssv:Boolean value="{b}"/>"#));
+        for (raw, v) in [("true", true), ("1", true), ("false", false), ("0", false), (" true ", true)] {
+            let s = System::from_ssd(&with(raw), "t.ssd").unwrap();
+            assert_eq!(s.components[0].parameters[1].1, Value::Boolean(v), "{raw}");
+        }
+        let real = |r: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Real value="0.55"/>"#, &format!(r#"<ssv:Real value="{r}"/>"#));
+        assert!(System::from_ssd(&real("NaN"), "t.ssd").unwrap_err().contains("parameter 'SOC_init' of 'battery': bad value 'NaN'"));
+        let stop = sample().to_ssd(&|_| vec![]).replace(r#"stopTime="1180.0""#, r#"stopTime="soon""#);
+        assert_eq!(System::from_ssd(&stop, "t.ssd").unwrap_err(), "t.ssd: the DefaultExperiment's stopTime 'soon' is not a finite number");
+        for raw in ["maybe", "TRUE", "yes", ""] {
+            let e = System::from_ssd(&with(raw), "t.ssd").unwrap_err();
+            assert_eq!(e, format!("t.ssd: parameter 'n_modules' of 'battery': bad value '{raw}'"), "{raw}");
+        }
+        let mut s = sample();
+        s.components[1].name = "battery".into();
+        s.connections.clear();
+        assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(), "t.ssd: two components are named 'battery' (names must be unique)");
+        let mut s = sample();
+        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into() });
+        assert_eq!(
+            System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(),
+            "t.ssd: the input battery.i_batt is connected twice (from load.i and from battery.u); an input takes one source"
+        );
     }
 
     #[test]

@@ -40,6 +40,9 @@ struct StepArgs {
     /// Stop before the end of the cycle (or the system's stop time) [s].
     #[arg(long)]
     stop: Option<f64>,
+    /// The most communication steps a run may take.
+    #[arg(long, default_value_t = hev_master::check::MAX_STEPS)]
+    max_steps: u64,
 }
 
 /// Which vehicle, strategy and cycle (shared by `simulate` and `reference`).
@@ -95,6 +98,7 @@ impl SimArgs {
             stop_time: self.steps.stop,
             extrapolate: self.steps.extrapolate,
             allow_trace_miss: false,
+            max_steps: self.steps.max_steps,
         }
     }
 }
@@ -150,6 +154,9 @@ enum Command {
         dt: f64,
         #[arg(long)]
         stop: Option<f64>,
+        /// The most steps the run may take.
+        #[arg(long, default_value_t = hev_master::check::MAX_STEPS)]
+        max_steps: u64,
         /// Parameter overrides, controller.parameter=value (repeatable; v_em_limit,
         /// shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule).
         #[arg(long = "set", value_name = "C.P=V")]
@@ -232,11 +239,22 @@ fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
+        && let Err(e) = hev_master::outdir::install_signal_handlers()
+    {
+        eprintln!("hev: error: {e}");
+        return ExitCode::FAILURE;
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("hev: error: {e}");
-            ExitCode::FAILURE
+            // 128 + the signal, as a shell reports a process the signal ended
+            match hev_master::outdir::interrupted() {
+                Some(s) => ExitCode::from(u8::try_from(128 + s).unwrap_or(1)),
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }
@@ -272,21 +290,72 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Run { ssp: path, steps, out } => {
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+            use hev_master::check;
+            let StepArgs { step, ordering, output_interval, extrapolate, stop, max_steps } = steps;
+            check::positive("--step", step)?;
+            if let Some(s) = stop {
+                check::positive("--stop", s)?;
+            }
+            let every = check::output_every(output_interval, step)?;
+            let dir = cosim::private_tempdir("hev-ssp").map_err(|e| format!("cannot create a temporary folder: {e}"))?;
             let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
-            let StepArgs { step, ordering, output_interval, extrapolate, stop } = steps;
-            let stop = stop.or(system.stop_time).ok_or("no --stop and no stopTime in the SSP's DefaultExperiment")?;
+            if !system.start_time.is_finite() {
+                return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
+            }
+            let (stop, what) = match (stop, system.stop_time) {
+                (Some(s), _) => (s, format!("--stop {s} s")),
+                (None, Some(s)) => (s, format!("the SSP's stopTime {s} s")),
+                (None, None) => return Err("no --stop and no stopTime in the SSP's DefaultExperiment".into()),
+            };
+            if !(stop.is_finite() && stop > system.start_time) {
+                return Err(format!("{what} is not after the start time {} s", system.start_time));
+            }
+            check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
+            for c in &system.components {
+                // results.csv names its columns component.variable
+                if c.name.contains([',', '"', '\n', '\r']) || c.name.chars().any(char::is_control) {
+                    return Err(format!("{}: the component name {:?} cannot be a results.csv column (a comma, quote or control character)", path.display(), c.name));
+                }
+            }
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
             let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
             let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
+            // every output (Strings too) and the system's outputs
             let record = master::outputs(&system, &loaded);
-            let every = (output_interval / step).round().max(1.0) as u64;
+            let _lock = hev_master::outdir::lock(&out)?;
             let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
-            let file = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
-            let mut rec = CsvRecorder::new(file);
-            let stats = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p)).map_err(|e| e.to_string())?;
+            let (partial, file) = hev_master::outdir::Partial::create(csv.clone())?;
+            let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
+            let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
+            if let Some(e) = rec.write_error.take() {
+                partial.discard();
+                return Err(format!("writing {}.partial failed: {e}; nothing of this run is kept ({} is as before the run)", csv.display(), csv.display()));
+            }
+            let stats = match result {
+                Ok(s) => s,
+                Err(e) => {
+                    return Err(match rec.last_row {
+                        Some(t) => {
+                            partial.keep()?;
+                            format!("{e} (the results up to t = {} s are in {})", hev_master::outdir::secs(t), csv.display())
+                        }
+                        None => {
+                            partial.discard();
+                            e.to_string()
+                        }
+                    });
+                }
+            };
+            partial.keep()?;
+            if let Some(s) = hev_master::outdir::interrupted() {
+                return Err(format!(
+                    "interrupted by {} at t = {} s: {} has the complete rows up to there",
+                    hev_master::outdir::signal_name(s),
+                    hev_master::outdir::secs(stats.end_time),
+                    csv.display()
+                ));
+            }
             if let Some(end) = &stats.ended_early {
                 // An FMU's own end of the simulation (fmi2Discard with fmi2Terminated) is a
                 // result, as in fmpy: exit 0, but never passed off as a run to the stop time.
@@ -297,12 +366,19 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
-        Command::Reference { vehicle: va, dt, stop, set, fmu_dir } => {
+        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir } => {
+            use hev_master::check;
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config();
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
+            check::strategy_fits(vehicle, &cfg.strategy)?;
+            check::positive("--dt", dt)?;
+            if let Some(s) = stop {
+                check::positive("--stop", s)?;
+            }
             let c = study::load_cycle(&fmu_dir, &cycle)?;
-            let stop = stop.unwrap_or(c.end_time());
+            let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
+            check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
             let o = run_with_bar("monolithic reference", |p| hev_master::monolithic::run(&cfg, c, stop, dt, p))?;
             println!(
                 "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}",
@@ -325,7 +401,10 @@ fn run(cli: Cli) -> Result<(), String> {
                 "chapter3" => reproduce::chapter3(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "convergence" => reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f)),
-                "chapter4" => hev_master::chapter4::run(&o, &out, &cycles, &machines, &mut |label, f| run_with_bar(label, f)),
+                "chapter4" => cycles
+                    .iter()
+                    .try_for_each(|c| study::load_cycle(&o.fmu_dir, c).map(drop).map_err(|e| format!("--cycles: {e}")))
+                    .and_then(|()| hev_master::chapter4::run(&o, &out, &cycles, &machines, &mut |label, f| run_with_bar(label, f))),
                 other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
             }
         }
@@ -340,8 +419,8 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
         let file = Path::new(&c.source).file_name().unwrap_or_default().to_owned();
         let path = fmu_dir.join(&file);
         if !fmus.iter().any(|(s, _)| s == &c.source) {
-            let fmu = cosim::Fmu::open(&path).map_err(|e| e.to_string())?;
-            descriptions.insert(c.source.clone(), fmu.model_description().clone());
+            // read from the archive, nothing unpacked
+            descriptions.insert(c.source.clone(), hev_master::check::model_description_of(&path)?);
             fmus.push((c.source.clone(), path));
         }
     }
