@@ -136,6 +136,12 @@ impl<R: Recorder> Recorder for Guarded<R> {
         self.last_row = Some(time);
         Ok(())
     }
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        let r = self.inner.row_text(time, values, texts);
+        self.note(r)?;
+        self.last_row = Some(time);
+        Ok(())
+    }
     fn finish(&mut self) -> std::io::Result<()> {
         let r = self.inner.finish();
         self.note(r)
