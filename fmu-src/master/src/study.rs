@@ -459,6 +459,11 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         partial.discard();
         return Err(format!("writing {} failed: {e}; nothing of this run is kept ({} and the summary are as before the run)", partial_name(&csv_path), csv_path.display()));
     }
+    let run = run.and_then(|stats| match stats.ended_early {
+        // A vehicle that did not run to the end of its cycle has no summary to give.
+        Some(end) => Err(cosim::Error::Usage { instance: system.name.clone(), message: format!("{end}, before the end of the cycle") }),
+        None => Ok(stats),
+    });
     if let Err(e) = run {
         return Err(match tee.results.time.last() {
             Some(t) => {
