@@ -108,6 +108,17 @@ def test_simulate_fmu_runs_the_default_experiment(name):
         assert np.all(np.isfinite(result[field].astype(float))), field
 
 
+def fmpy_start_values(md, values):
+    """The start values as fmpy's simulate_fmu takes them: an Enumeration by its item's value."""
+    out = {}
+    for k, v in values.items():
+        var = next(x for x in md.modelVariables if x.name == k)
+        if var.type == "Enumeration" and isinstance(v, str):
+            v = next(int(i.value) for i in var.declaredType.items if i.name == v)
+        out[k] = v
+    return out
+
+
 def test_simulate_fmu_with_inputs_gives_the_trajectory_of_direct_calls(name, make_slave):
     """fmpy's own driver, the scenario's inputs given as a signal table, reproduces the outputs
     of the calls made here (to 1e-5: fmpy takes its step sizes as differences of times, and an integrator
@@ -123,7 +134,7 @@ def test_simulate_fmu_with_inputs_gives_the_trajectory_of_direct_calls(name, mak
                       dtype=[("time", np.float64)] + [(k, dtypes[types[k]]) for k in keys])
     result = simulate_fmu(str(fmu_path(name)), fmi_type="CoSimulation", start_time=sc.t0,
                           stop_time=times[-1], step_size=sc.step, output_interval=sc.step,
-                          start_values=sc.start_values, input=signal)
+                          start_values=fmpy_start_values(md, sc.start_values), input=signal)
     s = make_slave(name)
     # fmpy applies the inputs at the start time before initialization: so do we here
     s.init({**sc.start_values, **rows[0]}, start_time=sc.t0)

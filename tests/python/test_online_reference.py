@@ -24,7 +24,7 @@ def last_row(path):
 def schedule(tmp_path_factory):
     """The DP optimum of the first 150 s of NEDC, from reproduce chapter4's own DP."""
     d = tmp_path_factory.mktemp("schedule")
-    hev("reproduce", "chapter4", "--out", d, "--cycles", "NEDC", "--stop", STOP, "--step", 0.05, "--no-plots",
+    hev("reproduce", "chapter4", "--out", d, "--cycles", "NEDC", "--stop", STOP, "--step", 0.05, "--no-plots", "--machines", "sized",
         "--fmu-dir", FMU_DIR)
     return d / "NEDC" / "DP_optimum_DC_machine_split.csv", d / "NEDC" / f"NEDC_to_{STOP}s.csv"
 
