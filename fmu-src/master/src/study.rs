@@ -425,24 +425,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     }
     let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
     // The vehicle's variables, and every energy output the Driveline has (for the audit).
-    let mut record = cfg.record();
-    let driveline = system.components.iter().position(|c| c.name == DRIVELINE).and_then(|i| loaded.fmu(i));
-    let energy: Vec<String> = driveline
-        .map(|f| {
-            f.model_description()
-                .variables()
-                .iter()
-                .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
-                .map(|v| v.name.clone())
-                .collect()
-        })
-        .unwrap_or_default();
-    for e in &energy {
-        let name = format!("{DRIVELINE}.{e}");
-        if !record.contains(&name) {
-            record.push(name);
-        }
-    }
+    let (record, energy) = recorded_with_energy(cfg, &system, &loaded);
     let options = Options { start: 0.0, stop, step: opts.step, ordering: opts.ordering, output_every: every, record, extrapolate: opts.extrapolate };
     let csv_path = out.join("results.csv");
     let (partial, file) = crate::outdir::Partial::create(csv_path.clone())?;
@@ -580,6 +563,30 @@ const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating
 
 fn partial_name(p: &Path) -> String {
     format!("{}.partial", p.display())
+}
+
+/// The variables a run of `cfg` records: the vehicle's own, and every energy output of the
+/// Driveline (the audit's terms, also returned by name).
+pub fn recorded_with_energy(cfg: &VehicleConfig, system: &cosim::ssp::System, loaded: &Loaded) -> (Vec<String>, Vec<String>) {
+    let mut record = cfg.record();
+    let driveline = system.components.iter().position(|c| c.name == DRIVELINE).and_then(|i| loaded.fmu(i));
+    let energy: Vec<String> = driveline
+        .map(|f| {
+            f.model_description()
+                .variables()
+                .iter()
+                .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
+                .map(|v| v.name.clone())
+                .collect()
+        })
+        .unwrap_or_default();
+    for e in &energy {
+        let name = format!("{DRIVELINE}.{e}");
+        if !record.contains(&name) {
+            record.push(name);
+        }
+    }
+    (record, energy)
 }
 
 /// The component whose energy outputs the audit reads.

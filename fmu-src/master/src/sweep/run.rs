@@ -257,24 +257,7 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     let end = case.stop.map_or(cycle.end_time(), |t| t.min(cycle.end_time()));
     let stop = (end / case.step).floor() * case.step;
     let every = (case.output_interval / case.step).round().max(1.0) as u64;
-    let mut record = cfg.record();
-    let driveline = system.components.iter().position(|c| c.name == "driveline").and_then(|i| loaded.fmu(i));
-    let energy: Vec<String> = driveline
-        .map(|f| {
-            f.model_description()
-                .variables()
-                .iter()
-                .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
-                .map(|v| v.name.clone())
-                .collect()
-        })
-        .unwrap_or_default();
-    for e in &energy {
-        let name = format!("driveline.{e}");
-        if !record.contains(&name) {
-            record.push(name);
-        }
-    }
+    let (record, energy) = crate::study::recorded_with_energy(&cfg, &system, loaded);
     let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
     let csv = match results_dir {
         Some(d) => {
