@@ -49,10 +49,6 @@ impl DrivelineFmu {
 
 const GEAR_VRS: [u32; 5] = [vr::G_GEAR_1, vr::G_GEAR_2, vr::G_GEAR_3, vr::G_GEAR_4, vr::G_GEAR_5];
 
-/// The longest communication step one `fmi2DoStep` takes [s]: the integration's sub-steps
-/// are fixed by the dynamics, so a longer one is refused with `fmi2Discard` (the instance
-/// unchanged) rather than computed for hours.
-pub const MAX_COMMUNICATION_STEP: f64 = 100.0;
 
 impl Model for DrivelineFmu {
     const INFO: &'static ModelInfo = &MODEL_INFO;
@@ -185,14 +181,8 @@ impl Model for DrivelineFmu {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
-        if h > MAX_COMMUNICATION_STEP {
-            // bounded work per call: the internal sub-steps are fixed by the dynamics
-            return Err(ModelError::Discard(format!(
-                "t = {t} s: the step h = {h} s is longer than the {MAX_COMMUNICATION_STEP} s one call takes ({:.0} internal sub-steps of {} s); take shorter communication steps",
-                MAX_COMMUNICATION_STEP / hev_physics::driveline::SUBSTEP_MAX,
-                hev_physics::driveline::SUBSTEP_MAX
-            )));
-        }
+        // bounded work per call: the internal sub-steps are fixed by the dynamics
+        hev_fmi2::bounded_step(t, h, hev_physics::driveline::SUBSTEP_MAX)?;
         self.outputs = None;
         let mut next = self.driveline.clone();
         let mut rep = next.step(&self.inputs, h);
@@ -333,12 +323,6 @@ hev_fmi2::export_fmu!(DrivelineFmu);
 mod tests {
     use super::*;
 
-    struct NoLog;
-    impl Log for NoLog {
-        fn event(&mut self, _: &str) {}
-        fn warning(&mut self, _: &str) {}
-    }
-
     #[test]
     fn model_and_model_description_agree() {
         let problems = hev_fmi2::conformance::check_model::<DrivelineFmu>(None);
@@ -461,16 +445,6 @@ mod tests {
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.
     #[test]
     fn a_huge_step_is_discarded_at_once() {
-        let mut m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
-        m.initialize(0.0, &mut NoLog).unwrap();
-        let start = std::time::Instant::now();
-        for h in [1e4, 1e6, 1e9, f64::MAX] {
-            match m.do_step(0.0, h, &mut NoLog) {
-                Err(ModelError::Discard(msg)) => assert!(msg.contains("longer than the 100 s one call takes"), "{msg}"),
-                _ => panic!("h = {h} was not discarded"),
-            }
-        }
-        assert!(start.elapsed().as_secs_f64() < 1.0);
-        assert!(m.do_step(0.0, 1e-3, &mut NoLog).is_ok());
+        hev_fmi2::conformance::check_huge_steps_discarded::<DrivelineFmu>(None).unwrap();
     }
 }
