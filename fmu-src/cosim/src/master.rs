@@ -730,13 +730,17 @@ impl Exchange<'_> {
     /// (it was either written then, or within [`SETTLED`] of the value held). The passes that
     /// confirm that nothing moves cost no calls where no feedthrough is active.
     fn run(&mut self, slaves: &mut [Slave]) -> Result<(), Error> {
-        let mut moving = Vec::new();
+        // What moved in the last pass: a Real link's index and its values (formatted only for
+        // the error: this is the hot path of every step), a String link's connection and texts.
+        let mut moving: Vec<(usize, Option<f64>, f64)> = Vec::new();
+        let mut moving_text: Vec<(usize, Option<String>, String)> = Vec::new();
         // Sets into each component during this exchange, and the count each link's source had
         // when the link read it.
         let mut sets = vec![0u64; slaves.len()];
         let mut seen: Vec<Option<u64>> = vec![None; self.links.len()];
         for _ in 0..MAX_PASSES {
             moving.clear();
+            moving_text.clear();
             for (i, l) in self.links.iter_mut().enumerate() {
                 let generation = sets[l.from.slave];
                 if seen[i] == Some(generation) {
@@ -749,7 +753,7 @@ impl Exchange<'_> {
                     Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),
                 };
                 if moved {
-                    moving.push((self.link_connection.get(i).copied().unwrap_or(0), l.last.map(|x| x.to_string()), v.to_string()));
+                    moving.push((i, l.last, v));
                     write(slaves, l.to, v)?;
                     l.last = Some(v);
                     sets[l.to.slave] += 1;
@@ -759,19 +763,22 @@ impl Exchange<'_> {
                 let v = slaves[l.from.slave].get_string(l.from.vr)?;
                 if l.last.as_deref() != Some(v.as_str()) {
                     slaves[l.to.slave].set_string(l.to.vr, &v)?;
-                    moving.push((l.connection, l.last.take(), v.clone()));
+                    moving_text.push((l.connection, l.last.take(), v.clone()));
                     l.last = Some(v);
                     sets[l.to.slave] += 1;
                 }
             }
-            if moving.is_empty() {
+            if moving.is_empty() && moving_text.is_empty() {
                 return Ok(());
             }
         }
+        let link_connection = self.link_connection;
         let which: Vec<String> = moving
             .iter()
+            .map(|(i, old, new)| (link_connection.get(*i).copied().unwrap_or(0), old.map(|x| x.to_string()), new.to_string()))
+            .chain(moving_text)
             .map(|(i, old, new)| {
-                let c = &self.system.connections[*i];
+                let c = &self.system.connections[i];
                 format!("{}.{} -> {}.{} ({} -> {new})", c.start_element, c.start_connector, c.end_element, c.end_connector, old.as_deref().unwrap_or("unset"))
             })
             .collect();
