@@ -1,0 +1,41 @@
+"""Labelled regressions (issue 14): the whole-NEDC figures of every car and strategy, pinned.
+
+These are not independent references: they are this code's own figures, recorded at commit
+1bf680e (2026-12-16, 1 ms, Gauss-Seidel, the sized machines), so that a change in any of them
+is seen. A commit that moves one must update it here and say why in its message. The physics
+behind them is checked independently elsewhere (test_vehicle_accounts.py: fuel against the
+engine map, SOC against the current integral, the road load; test_trace_following.py).
+Tolerances: 0.5 % of the fuel (a change of the controller or the physics moves it by more;
+round-off across platforms by far less), 0.002 of the SOC.
+"""
+import csv
+
+import pytest
+
+from conftest import FMU_DIR
+from test_whole_vehicle import hev
+
+# vehicle, strategy: l/10 km over the distance driven, SOC at the end (None: no battery)
+PINNED = {
+    ("parallel", "excluding"): (0.41499, 0.63998),
+    ("parallel", "mixed"): (0.41499, 0.63998),
+    ("parallel", "ecms"): (0.38117, 0.60965),
+    ("parallel", "mpc"): (0.39618, 0.62670),
+    ("series", "series"): (0.41903, 0.48958),
+    ("conventional", "conventional"): (0.81751, None),
+}
+
+
+@pytest.mark.parametrize("vehicle,strategy", list(PINNED))
+def test_whole_nedc_figures_are_the_recorded_ones(tmp_path, vehicle, strategy):
+    hev("simulate", "--vehicle", vehicle, "--strategy", strategy, "--cycle", "NEDC", "--no-plots",
+        "--output-interval", 1.0, "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    with open(tmp_path / "summary.csv") as f:
+        s = next(csv.DictReader(f))
+    fuel, soc = PINNED[(vehicle, strategy)]
+    assert float(s["fuel_l_per_10km"]) == pytest.approx(fuel, rel=5e-3), s
+    if soc is None:
+        assert s["soc_end"] == ""
+    else:
+        assert float(s["soc_end"]) == pytest.approx(soc, abs=2e-3), s
+    assert s["followed_trace"] == "true"
