@@ -14,6 +14,13 @@ def run(*args):
     return subprocess.run([str(HEV), *map(str, args)], capture_output=True, text=True)
 
 
+def test_reproduce_with_no_jobs_is_refused_before_any_work(tmp_path):
+    r = run("reproduce", "chapter4", "--jobs", 0, "--cycles", "NEDC", "--stop", 5, "--out", tmp_path / "c4",
+            "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode != 0 and "--jobs" in r.stderr, r.stderr
+    assert not (tmp_path / "c4").exists()
+
+
 def test_unknown_strategy_is_named_with_the_known_ones(tmp_path):
     r = run("simulate", "--vehicle", "parallel", "--strategy", "teleport", "--stop", 1, "--out", tmp_path,
             "--fmu-dir", FMU_DIR, "--no-plots")

@@ -104,6 +104,27 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     assert "| NEDC | sized | **DP optimum (DC machine)** (quasi-static)" in (tmp_path / "strategies.md").read_text()
 
 
+def test_chapter4_on_two_threads_gives_the_tables_of_one(tmp_path):
+    # the independent pieces (DP references, Table 4.2, the co-simulated runs) on one thread and
+    # on two: the same files, the same rows in the order the cycles were given (the longer US06
+    # second here: the threads start on the longest cycle first) with the same figures; all but
+    # the wall-clock times (the LP's solve time, the MPC's step, the policy's time per call)
+    clocks = {"solve_seconds", "solve_time_ms", "MPC_mean_step_ms", "policy_median_ms", "policy_max_ms"}
+    out = {}
+    for jobs in (1, 2):
+        d = tmp_path / f"jobs_{jobs}"
+        hev("reproduce", "chapter4", "--out", d, "--cycles", "NEDC,US06", "--machines", "sized", "--stop", 30,
+            "--step", 0.01, "--no-plots", "--jobs", jobs, "--fmu-dir", FMU_DIR)
+        files = sorted(str(p.relative_to(d)) for p in d.rglob("*") if p.is_file())
+        tables = {f: [{k: v for k, v in x.items() if k not in clocks} for x in rows(d / f)]
+                  for f in ("strategies.csv", "validation.csv", "table_4_2.csv", "fig_4_3_mpc.csv")}
+        out[jobs] = files, tables
+    assert out[1] == out[2]
+    files, tables = out[2]
+    assert [x["cycle"] for x in tables["strategies.csv"]] == ["NEDC"] * 12 + ["US06"] * 11
+    assert "US06/replay_DP_optimum_DC_machine/results.csv" in files
+
+
 def test_shaft_experiment_reports_both_cases(tmp_path):
     hev("reproduce", "shaft", "--out", tmp_path, "--step", 0.002, "--fmu-dir", FMU_DIR)
     r = rows(tmp_path / "shaft.csv")

@@ -21,8 +21,6 @@ use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-pub use crate::reproduce::WithProgress;
-
 /// The cycles of the all-strategies table.
 pub const CYCLES: [&str; 4] = ["NEDC", "US06", "UDDS", "WLTC3b"];
 /// The MPC prediction horizons of the table [s].
@@ -146,8 +144,8 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel, machines: Machines) -> Resu
 /// Table 4.2 of the thesis (the predictive optimization on NEDC, the cycle split into intervals
 /// of PH seconds, SOC start = end = 0.6 in each), solved with `hev_optimize` at the full 1 s
 /// sample time, beside the thesis's numbers and the receding-horizon MPC with the same window
-/// (4.4.5); CSVs and plots of Fig. 4.3 and of the splits (Figs 4.4–4.8).
-pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
+/// (4.4.5); CSVs and plots of Fig. 4.3 and of the splits (Figs 4.4–4.8). Gives the table's text.
+pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<String, String> {
     use hev_optimize::linear::{THESIS_TABLE_4_2, table_4_2, write_table_csvs};
     use hev_optimize::mpc;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -190,7 +188,6 @@ pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
     }
     write_atomic(&out.join("table_4_2.md"), &t)?;
     write_atomic(&out.join("fig_4_3_mpc.csv"), &mpc_csv)?;
-    print!("{t}");
     if opts.plots {
         let pick = |f: fn(&hev_optimize::linear::HorizonRow) -> Option<f64>| rows.iter().filter_map(|r| f(r).map(|y| (f64::from(r.ph_label), y))).collect::<Vec<_>>();
         panels(
@@ -229,15 +226,25 @@ pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<(), String> {
             )?;
         }
     }
-    Ok(())
+    Ok(t)
 }
 
+/// Runs one labelled co-simulation with its progress display; called from several threads at
+/// once (`--jobs`).
+pub type Progress<'a> =
+    dyn Fn(&str, &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>) -> Result<(Summary, Results), String> + Sync + 'a;
+
 /// `hev reproduce chapter4`: Table 4.2, then every strategy on `cycles` in the co-simulation
-/// with the DP reference and the 4.4.4 validation.
-pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], progress: &mut WithProgress) -> Result<(), String> {
-    table_4_2(opts, out)?;
-    println!();
-    strategies(opts, out, cycles, machine_sets, progress)
+/// with the DP reference and the 4.4.4 validation; the pieces that do not depend on one another
+/// run on `jobs` threads (the files and tables are the same for any `jobs`).
+pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], jobs: usize, progress: &Progress) -> Result<(), String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let (table, rest) = strategies(opts, out, cycles, machine_sets, jobs, progress, true)?;
+    if let Some(t) = table {
+        println!("{t}");
+    }
+    print!("{rest}");
+    Ok(())
 }
 
 /// One co-simulated strategy.
@@ -445,20 +452,26 @@ fn median_max(v: &[f64]) -> Option<(f64, f64)> {
     Some((v[v.len() / 2], v[v.len() - 1]))
 }
 
-/// Every strategy on every cycle of `cycles` in the co-simulation, with the DP optimum as the
-/// reference, and the replayed optima validated (4.4.4). Writes strategies.csv/.md,
-/// validation.csv/.md, the splits, and per run its results in `out/<cycle>/<run>/`.
-pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], progress: &mut WithProgress) -> Result<(), String> {
-    let mut rows: Vec<StrategyRow> = Vec::new();
-    let mut references: Vec<(String, Machines, Vec<DpReference>)> = Vec::new();
-    let mut validations: Vec<Validation> = Vec::new();
+/// The cycles' part of `hev reproduce chapter4`: every strategy on every cycle of `cycles` in
+/// the co-simulation, with the DP optimum as the reference, and the replayed optima validated
+/// (4.4.4); with `with_table_4_2`, Table 4.2 besides. Writes strategies.csv/.md,
+/// validation.csv/.md, the splits, and per run its results in `out/<cycle>/<run>/`; gives the
+/// texts of Table 4.2 (when asked) and of the two tables.
+///
+/// The DP references, the thesis LP, Table 4.2 and the runs that do not replay a split are
+/// independent of one another: they run first, on `jobs` threads; then the replays of the
+/// splits they found. The rows come in the order of the loops over cycles, machine sets and
+/// strategies whatever the threads' order.
+fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], jobs: usize, progress: &Progress, with_table_4_2: bool) -> Result<(Option<String>, String), String> {
+    // The cycles as the runs see them.
+    let mut cases: Vec<CycleCase> = Vec::new();
     for name in cycles {
         let dir = out.join(name);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let full = study::load_cycle(&opts.fmu_dir, name)?;
         // A shortened cycle (--stop) is a cycle of its own: the DP, the policies' preview and
         // the driver all see the same one.
-        let (cycle, cycle_arg) = match opts.stop_time {
+        let (cycle, arg) = match opts.stop_time {
             Some(stop) if stop < full.end_time() => {
                 let path = std::path::absolute(dir.join(format!("{name}_to_{stop}s.csv"))).map_err(|e| format!("{}: {e}", dir.display()))?;
                 let text = truncated_csv(&full, stop);
@@ -467,61 +480,181 @@ pub fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets
             }
             _ => (full, name.clone()),
         };
-        let eta_em = dp_model()?.eta_em;
-        // The references and splits that do not depend on the machine set: the DP with the
-        // constant-efficiency EM and the thesis's own linear problem (4.4.4) on the NEDC.
-        let constant = dp_reference(&cycle, EmModel::ConstantEfficiency, Machines::Sized)?;
-        let mut shared_plans = vec![plan_of(&dir, &constant, format!("eta_em {eta_em}"))?];
-        if name == "NEDC" {
-            let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0)?;
-            let pb = LinearProblem::thesis(&demand);
-            let split = hev_optimize::linear::solve_interval(&pb, &demand.p_prop, SOC_REF, SOC_REF)?.split;
-            let schedule = std::path::absolute(dir.join("thesis_LP_optimum_split.csv")).map_err(|e| format!("{}: {e}", dir.display()))?;
-            write_split(&schedule, &split)?;
-            shared_plans.push(Plan { label: "thesis LP optimum".into(), schedule, split, distance_m: demand.distance, em_model: format!("eta_em {}", pb.eta_em) });
-        }
         for &machines in machine_sets {
             let mdir = if machine_sets.len() > 1 { dir.join(machines.name()) } else { dir.clone() };
             std::fs::create_dir_all(&mdir).map_err(|e| format!("{}: {e}", mdir.display()))?;
-            // The reference: the DP optimum with this set's DC machine, the model closest to
-            // the vehicle.
-            let reference = dp_reference(&cycle, EmModel::DcMachine, machines)?;
-            let mut plans = vec![plan_of(&mdir, &reference, "DC machine".into())?];
+        }
+        cases.push(CycleCase { name: name.clone(), dir, cycle, arg });
+    }
+    let mdir = |c: &CycleCase, machines: Machines| if machine_sets.len() > 1 { c.dir.join(machines.name()) } else { c.dir.clone() };
+    // The longest cycles first: the threads end together.
+    let mut by_length: Vec<usize> = (0..cases.len()).collect();
+    by_length.sort_by(|&a, &b| cases[b].cycle.end_time().total_cmp(&cases[a].cycle.end_time()));
+    let online = || {
+        let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
+        runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
+        runs
+    };
+    let mut first: Vec<Job> = Vec::new();
+    if with_table_4_2 {
+        first.push(Job::Table42);
+    }
+    for &c in &by_length {
+        // The references and splits that do not depend on the machine set: the DP with the
+        // constant-efficiency EM and the thesis's own linear problem (4.4.4) on the NEDC; and
+        // per set the reference: the DP optimum with the set's DC machine, the model closest to
+        // the vehicle.
+        first.push(Job::Dp { cycle: c, em: EmModel::ConstantEfficiency, machines: Machines::Sized });
+        if cases[c].name == "NEDC" {
+            first.push(Job::Lp { cycle: c });
+        }
+        first.extend(machine_sets.iter().map(|&machines| Job::Dp { cycle: c, em: EmModel::DcMachine, machines }));
+    }
+    for &c in &by_length {
+        for &machines in machine_sets {
+            first.extend(online().into_iter().map(|run| Job::Sim { cycle: c, machines, run }));
+        }
+    }
+    let simulate = |c: &CycleCase, machines: Machines, run: &Run| -> Result<SimDone, String> {
+        let cfg = run.config(&c.name, &c.arg, machines);
+        let o = SimOptions { stop_time: None, ..opts.clone() };
+        let rdir = mdir(c, machines).join(run.dir_name());
+        let label = if machine_sets.len() > 1 { format!("{} {} ({} machines)", c.name, run.label(), machines.name()) } else { format!("{} {}", c.name, run.label()) };
+        let (mut summary, r) = progress(&label, &mut |p| study::simulate(&cfg, &o, &rdir, p))?;
+        summary.cycle = c.name.clone();
+        let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
+        let validation = match run {
+            Run::Replay(plan) => {
+                if opts.plots {
+                    let title = format!("{}: the {} split replayed on the dynamic vehicle (thesis Fig. 4.9)", c.name, plan.label);
+                    plot_validation(&rdir.join("fig_4_9.png"), &title, &plan.split, &r)?;
+                }
+                Some(validate(&c.name, machines, plan, &summary, &r)?)
+            }
+            _ => None,
+        };
+        Ok(SimDone { summary, policy_seconds, validation })
+    };
+    let work = |jobs_list: &[Job]| {
+        let one = |i: usize| -> Result<Done, String> {
+            match jobs_list.get(i) {
+                Some(Job::Table42) => table_4_2(opts, out).map(Done::Table),
+                Some(Job::Dp { cycle, em, machines }) => dp_reference(&cases[*cycle].cycle, *em, *machines).map(Done::Dp),
+                Some(Job::Lp { cycle }) => {
+                    let demand = PowerDemand::from_cycle(&cases[*cycle].cycle, &Vehicle::default(), 1.0)?;
+                    let pb = LinearProblem::thesis(&demand);
+                    let split = hev_optimize::linear::solve_interval(&pb, &demand.p_prop, SOC_REF, SOC_REF)?.split;
+                    Ok(Done::Lp { split, distance_m: demand.distance, eta_em: pb.eta_em })
+                }
+                Some(Job::Sim { cycle, machines, run }) => simulate(&cases[*cycle], *machines, run).map(|d| Done::Sim(Box::new(d))),
+                None => Err(format!("no job {i}")),
+            }
+        };
+        crate::parallel::in_order(jobs_list.len(), jobs, &one)
+    };
+    let done_first = work(&first)?;
+    let find = |want: &dyn Fn(&Job) -> bool| first.iter().zip(&done_first).find(|(j, _)| want(j)).map(|(_, d)| d);
+    let dp_of = |c: usize, em: EmModel, m: Machines| -> Result<&DpReference, String> {
+        match find(&|j| matches!(j, Job::Dp { cycle, em: e, machines } if *cycle == c && *e == em && (em == EmModel::ConstantEfficiency || *machines == m))) {
+            Some(Done::Dp(r)) => Ok(r),
+            _ => Err(format!("no DP reference ({}) on {}", em.label(), cases[c].name)),
+        }
+    };
+    // The splits to replay, written beside the runs.
+    let eta_em = dp_model()?.eta_em;
+    let mut replays: Vec<Job> = Vec::new();
+    for &c in &by_length {
+        let case = &cases[c];
+        let mut shared_plans = vec![plan_of(&case.dir, dp_of(c, EmModel::ConstantEfficiency, Machines::Sized)?, format!("eta_em {eta_em}"))?];
+        if let Some(Done::Lp { split, distance_m, eta_em }) = find(&|j| matches!(j, Job::Lp { cycle } if *cycle == c)) {
+            let schedule = std::path::absolute(case.dir.join("thesis_LP_optimum_split.csv")).map_err(|e| format!("{}: {e}", case.dir.display()))?;
+            write_split(&schedule, split)?;
+            shared_plans.push(Plan { label: "thesis LP optimum".into(), schedule, split: split.clone(), distance_m: *distance_m, em_model: format!("eta_em {eta_em}") });
+        }
+        for &machines in machine_sets {
+            let mut plans = vec![plan_of(&mdir(case, machines), dp_of(c, EmModel::DcMachine, machines)?, "DC machine".into())?];
             plans.extend(shared_plans.iter().cloned());
-            let mut runs = vec![Run::Rule("excluding"), Run::Rule("mixed"), Run::Ecms];
-            runs.extend(MPC_HORIZONS_S.iter().map(|&n| Run::Mpc(n)));
-            runs.extend(plans.into_iter().map(|p| Run::Replay(Box::new(p))));
-            for run in runs {
-                let cfg = run.config(name, &cycle_arg, machines);
-                let o = SimOptions { stop_time: None, ..opts.clone() };
-                let rdir = mdir.join(run.dir_name());
-                let label = if machine_sets.len() > 1 { format!("{name} {} ({} machines)", run.label(), machines.name()) } else { format!("{name} {}", run.label()) };
-                let (mut summary, r) = progress(&label, &mut |p| study::simulate(&cfg, &o, &rdir, p))?;
-                summary.cycle = name.clone();
+            replays.extend(plans.into_iter().map(|p| Job::Sim { cycle: c, machines, run: Run::Replay(Box::new(p)) }));
+        }
+    }
+    let done_replays = work(&replays)?;
+    // The tables, in the order of the cycles, the machine sets and the strategies.
+    let mut rows: Vec<StrategyRow> = Vec::new();
+    let mut references: Vec<(String, Machines, Vec<DpReference>)> = Vec::new();
+    let mut validations: Vec<Validation> = Vec::new();
+    let sims = first.iter().zip(&done_first).chain(replays.iter().zip(&done_replays));
+    let sims: Vec<(usize, Machines, &Run, &SimDone)> = sims
+        .filter_map(|(j, d)| match (j, d) {
+            (Job::Sim { cycle, machines, run }, Done::Sim(s)) => Some((*cycle, *machines, run, &**s)),
+            _ => None,
+        })
+        .collect();
+    for (c, case) in cases.iter().enumerate() {
+        for &machines in machine_sets {
+            let reference = dp_of(c, EmModel::DcMachine, machines)?;
+            let mut order = online();
+            let planned = replays.iter().filter_map(|j| match j {
+                Job::Sim { cycle, machines: m, run } if *cycle == c && *m == machines => Some(run.clone()),
+                _ => None,
+            });
+            order.extend(planned);
+            for run in &order {
+                let Some((_, _, _, s)) = sims.iter().find(|(cc, m, r, _)| *cc == c && *m == machines && *r == run) else {
+                    return Err(format!("{} {}: the run is missing", case.name, run.label()));
+                };
+                let summary = s.summary.clone();
                 let (a, b) = (summary.soc_start.unwrap_or(SOC_REF), summary.soc_end.unwrap_or(SOC_REF));
                 let corrected = reference.soc_corrected_fuel(summary.fuel_l, a, b) / (summary.distance_km * 1e3) * 1e4;
-                let policy_seconds = r.column("controller.split_solve_time").and_then(|v| median_max(&v));
-                if let Run::Replay(plan) = &run {
-                    validations.push(validate(name, machines, plan, &summary, &r)?);
-                    if opts.plots {
-                        let title = format!("{name}: the {} split replayed on the dynamic vehicle (thesis Fig. 4.9)", plan.label);
-                        plot_validation(&rdir.join("fig_4_9.png"), &title, &plan.split, &r)?;
-                    }
-                }
-                rows.push(StrategyRow { cycle: name.clone(), machines, label: run.label(), summary, corrected_l_per_10km: corrected, policy_seconds });
+                validations.extend(s.validation.clone());
+                rows.push(StrategyRow { cycle: case.name.clone(), machines, label: run.label(), summary, corrected_l_per_10km: corrected, policy_seconds: s.policy_seconds });
             }
-            references.push((name.clone(), machines, vec![reference, constant.clone()]));
+            references.push((case.name.clone(), machines, vec![reference.clone(), dp_of(c, EmModel::ConstantEfficiency, machines)?.clone()]));
         }
     }
     let (csv, md) = strategies_table(&rows, &references);
     write_atomic(&out.join("strategies.csv"), &csv)?;
     write_atomic(&out.join("strategies.md"), &md)?;
-    print!("{md}");
-    let (csv, md) = validation_table(&validations);
-    write_atomic(&out.join("validation.csv"), &csv)?;
-    write_atomic(&out.join("validation.md"), &md)?;
-    print!("\n{md}");
-    Ok(())
+    let (vcsv, vmd) = validation_table(&validations);
+    write_atomic(&out.join("validation.csv"), &vcsv)?;
+    write_atomic(&out.join("validation.md"), &vmd)?;
+    let table = done_first.iter().find_map(|d| match d {
+        Done::Table(t) => Some(t.clone()),
+        _ => None,
+    });
+    Ok((table, format!("{md}\n{vmd}")))
+}
+
+/// A cycle of the all-strategies table as its runs see it: a shipped name, or the file of the
+/// cycle cut at `--stop`.
+struct CycleCase {
+    name: String,
+    dir: PathBuf,
+    cycle: DriveCycle,
+    arg: String,
+}
+
+/// A piece of `hev reproduce chapter4` that runs on its own (indices into the cycles).
+enum Job {
+    Table42,
+    Dp { cycle: usize, em: EmModel, machines: Machines },
+    Lp { cycle: usize },
+    Sim { cycle: usize, machines: Machines, run: Run },
+}
+
+/// What a [`Job`] gives.
+enum Done {
+    Table(String),
+    Dp(DpReference),
+    Lp { split: Split, distance_m: f64, eta_em: f64 },
+    Sim(Box<SimDone>),
+}
+
+/// What the tables need of a co-simulated run (not its recorded results: those of every run
+/// together would not fit in memory).
+struct SimDone {
+    summary: Summary,
+    policy_seconds: Option<(f64, f64)>,
+    validation: Option<Validation>,
 }
 
 /// The replay plan of a DP reference, its split written into `dir`.

@@ -9,6 +9,7 @@ pub mod chapter4;
 pub mod check;
 pub mod monolithic;
 pub mod outdir;
+pub mod parallel;
 pub mod plot;
 pub mod reproduce;
 pub mod study;

@@ -11,7 +11,7 @@ use hev_master::reproduce;
 use cosim::ssp;
 use hev_master::study::{self, SimOptions};
 use hev_master::vehicle::{Machines, Topology, VehicleConfig, parse_override};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -184,6 +184,11 @@ enum Command {
         /// comma-separated). chapter3 always runs both.
         #[arg(long, value_delimiter = ',', default_values_t = Machines::ALL.map(|m| m.name().to_owned()))]
         machines: Vec<String>,
+        /// chapter4: pieces run at once (threads: the DP references, Table 4.2 and the
+        /// co-simulated runs; the files and tables are the same for any number). Default: the
+        /// machine's available parallelism.
+        #[arg(long, default_value_t = hev_master::parallel::default_jobs())]
+        jobs: usize,
         #[command(flatten)]
         sim: SimArgs,
     },
@@ -240,6 +245,22 @@ fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -
         }
     });
     bar.finish_and_clear();
+    result
+}
+
+/// As [`run_with_bar`], the bar one of several shown at once (runs on several threads).
+fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -> T {
+    let bar = bars.add(progress_bar(label));
+    let result = f(&mut |done, total| {
+        if done == 1 {
+            bar.set_length(total);
+        }
+        if done % 100 == 0 || done == total {
+            bar.set_position(done);
+        }
+    });
+    bar.finish_and_clear();
+    bars.remove(&bar);
     result
 }
 
@@ -400,7 +421,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),
         Command::SweepCase(a) => hev_master::sweep::cli::case(&a),
-        Command::Reproduce { experiment, out, cycles, machines, sim } => {
+        Command::Reproduce { experiment, out, cycles, machines, jobs, sim } => {
             let machines = machines.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>()?;
             // A study goes on past a stranded run: its tables say which runs followed the trace.
             let o = SimOptions { allow_trace_miss: true, ..sim.options() };
@@ -411,7 +432,11 @@ fn run(cli: Cli) -> Result<(), String> {
                 "chapter4" => cycles
                     .iter()
                     .try_for_each(|c| study::load_cycle(&o.fmu_dir, c).map(drop).map_err(|e| format!("--cycles: {e}")))
-                    .and_then(|()| hev_master::chapter4::run(&o, &out, &cycles, &machines, &mut |label, f| run_with_bar(label, f))),
+                    .and_then(|()| if jobs == 0 { Err("--jobs: 0 runs at once: give 1 or more".to_owned()) } else { Ok(()) })
+                    .and_then(|()| {
+                        let bars = MultiProgress::new();
+                        hev_master::chapter4::run(&o, &out, &cycles, &machines, jobs, &|label, f| run_with_bars(&bars, label, f))
+                    }),
                 other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
             }
         }
