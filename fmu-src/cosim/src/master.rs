@@ -635,17 +635,23 @@ fn run_inner(
 }
 
 /// The inputs of one component in a Gauss-Seidel step, batched: one `fmi2GetReal` per source
-/// component for all its outputs this component reads, one `fmi2SetReal` for all its inputs.
-/// The same values as link by link: the sources are other instances, whose outputs do not
-/// depend on this component's inputs (a component fed by itself keeps the link-by-link path),
-/// and the inputs are set in the links' order.
+/// component for all its Real outputs this component reads, one `fmi2SetReal` for all its Real
+/// inputs between two links of another type (Integer, Boolean: a few flags, one call each). The
+/// same values as link by link: the sources are other instances, whose outputs do not depend on
+/// this component's inputs (a component fed by itself keeps the link-by-link path), and the
+/// inputs are set in the links' order (a model may act on a discrete input when it is set, with
+/// the Real inputs it holds then).
 struct InputPlan {
     /// (source component, its value references), in the links' order of first appearance.
     reads: Vec<(usize, Vec<u32>)>,
     /// The value references of this component's inputs, one per link in `links_in`.
     write_vrs: Vec<u32>,
-    /// The links into this component, in their order.
+    /// The Real-to-Real links into this component, in their order.
     links_in: Vec<usize>,
+    /// The calls that set the inputs, in the links' order: `Ok(a..b)` one `fmi2SetReal` of
+    /// `write_vrs[a..b]`, `Err(k)` link `k` of another type (Integer, Enumeration, Boolean at
+    /// either end) alone.
+    sets: Vec<Result<std::ops::Range<usize>, usize>>,
     /// The slot of each link of `links_in` in the read buffers: (read group, position).
     slots: Vec<(usize, usize)>,
     buffers: Vec<Vec<f64>>,
@@ -654,12 +660,27 @@ struct InputPlan {
 }
 
 impl InputPlan {
-    /// The plan of component `i`, if every link into it is a Real one from another component.
+    /// The plan of component `i`, if every link into it comes from another component.
     fn new(i: usize, links: &[Link]) -> Option<InputPlan> {
-        let links_in: Vec<usize> = (0..links.len()).filter(|&k| links[k].to.slave == i).collect();
-        if links_in.iter().any(|&k| links[k].from.slave == i || links[k].from.ty != VarType::Real || links[k].to.ty != VarType::Real) {
+        let all_in: Vec<usize> = (0..links.len()).filter(|&k| links[k].to.slave == i).collect();
+        if all_in.iter().any(|&k| links[k].from.slave == i) {
             return None;
         }
+        let real = |k: usize| links[k].from.ty == VarType::Real && links[k].to.ty == VarType::Real;
+        let mut sets: Vec<Result<std::ops::Range<usize>, usize>> = Vec::new();
+        let mut n_real = 0;
+        for &k in &all_in {
+            if !real(k) {
+                sets.push(Err(k));
+                continue;
+            }
+            match sets.last_mut() {
+                Some(Ok(r)) => r.end += 1,
+                _ => sets.push(Ok(n_real..n_real + 1)),
+            }
+            n_real += 1;
+        }
+        let links_in: Vec<usize> = all_in.into_iter().filter(|&k| real(k)).collect();
         let mut reads: Vec<(usize, Vec<u32>)> = Vec::new();
         let mut slots = Vec::new();
         for &k in &links_in {
@@ -677,7 +698,7 @@ impl InputPlan {
         let buffers = reads.iter().map(|r| vec![0.0; r.1.len()]).collect();
         let write_vrs = links_in.iter().map(|&k| links[k].to.vr).collect();
         let values = vec![0.0; links_in.len()];
-        Some(InputPlan { reads, write_vrs, links_in, slots, buffers, values, slave: i })
+        Some(InputPlan { reads, write_vrs, links_in, sets, slots, buffers, values, slave: i })
     }
 
     fn set_inputs(&mut self, slaves: &mut [Slave], links: &mut [Link], stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
@@ -695,10 +716,27 @@ impl InputPlan {
             };
             l.last = Some(*x);
         }
-        if self.write_vrs.is_empty() {
-            return Ok(());
+        for set in &self.sets {
+            let k = match set {
+                Ok(r) => {
+                    let (vrs, values) = (self.write_vrs.get(r.clone()).unwrap_or_default(), self.values.get(r.clone()).unwrap_or_default());
+                    slaves[self.slave].set_real(vrs, values)?;
+                    continue;
+                }
+                Err(k) => *k,
+            };
+            let l = &mut links[k];
+            let v = read(slaves, l.from)?;
+            let x = if extrapolate && !stepped[l.from.slave] {
+                l.remember(v);
+                l.extrapolated(v)
+            } else {
+                v
+            };
+            write(slaves, l.to, x)?;
+            l.last = Some(x);
         }
-        slaves[self.slave].set_real(&self.write_vrs, &self.values)
+        Ok(())
     }
 }
 
