@@ -9,10 +9,14 @@ side in this one run:
 2. the parallel car on NEDC at 1 ms: `hev simulate` (Gauss-Seidel and Jacobi) against the
    monolithic `hev reference --dt 0.001`, as medians of --pairs runs taken in turn;
 3. with --callgrind SECONDS: valgrind callgrind instruction counts (stable where wall time is
-   noisy) of `hev simulate` and `hev reference` over the first SECONDS of NEDC.
+   noisy) of `hev simulate` (both orderings) and `hev reference` over the first SECONDS of NEDC;
+4. with --chapter4: `hev reproduce chapter4` on its four cycles and both machine sets (--jobs:
+   the available parallelism by default): wall time, CPU time (user + sys; on a shared machine
+   CPU time / cores is the idle machine's wall time, if the pieces keep every core busy) and
+   peak RSS.
 
 usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmpy-steps 200000]
-           [--callgrind 200] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
+           [--callgrind 200] [--chapter4] [--jobs N] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
            [--integrator-dir DIR (a cargo release folder with libbench_integrator.so and examples/glue_overhead built
            at another commit, e.g. CARGO_TARGET_DIR=/tmp/base cargo build --release -p bench-integrator --lib --example glue_overhead)]
 """
@@ -93,6 +97,8 @@ def main():
     ap.add_argument("--steps", type=int, default=2_000_000)
     ap.add_argument("--fmpy-steps", type=int, default=200_000)
     ap.add_argument("--callgrind", type=float, default=0.0, help="seconds of NEDC under callgrind (0: skip)")
+    ap.add_argument("--chapter4", action="store_true", help="time `hev reproduce chapter4` (minutes)")
+    ap.add_argument("--jobs", type=int, default=0, help="chapter4's --jobs (0: its default)")
     ap.add_argument("--skip-vehicle", action="store_true")
     ap.add_argument("--skip-glue", action="store_true")
     ap.add_argument("--hev", default=str(ROOT / "target" / "release" / "hev"))
@@ -135,12 +141,33 @@ def main():
     if a.callgrind > 0:
         stop = str(a.callgrind)
         hev, fmus = a.hev, a.fmu_dir
-        ir_sim = callgrind([hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--stop", stop,
-                            "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / "cg_sim")], tmp, "simulate")
         ir_ref = callgrind([hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--stop", stop,
                             "--fmu-dir", fmus], tmp, "reference")
-        print(f"callgrind, first {stop} s of NEDC, 1 ms: hev simulate (Gauss-Seidel) {ir_sim:,} instructions, "
-              f"hev reference {ir_ref:,}: ratio {ir_sim / ir_ref:.2f} (files in {tmp})")
+        print(f"callgrind, first {stop} s of NEDC, 1 ms: hev reference {ir_ref:,} instructions")
+        for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.3)):
+            ir = callgrind([hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--stop", stop,
+                            "--ordering", o, "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / f"cg_sim_{o}")], tmp, o)
+            print(f"  hev simulate --ordering {o:<13} {ir:,} instructions: ratio {ir / ir_ref:.2f} (target <= {target})")
+        print(f"  (files in {tmp})")
+
+    if a.chapter4:
+        import os
+        import resource
+        cmd = [a.hev, "reproduce", "chapter4", "--out", str(tmp / "chapter4"), "--fmu-dir", a.fmu_dir]
+        if a.jobs > 0:
+            cmd += ["--jobs", str(a.jobs)]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        cores = os.cpu_count() or 1
+        # ru_maxrss: the largest child so far, in kB on Linux (the reproduce run is the largest,
+        # unless callgrind ran in this invocation: run --chapter4 with --skip-glue --skip-vehicle)
+        print(f"hev reproduce chapter4 (4 cycles, both machine sets, plots): wall {wall:.0f} s, CPU {cpu:.0f} s "
+              f"(CPU / {cores} cores = {cpu / cores:.0f} s; target <= 180 s), peak RSS {after.ru_maxrss / 1024:.0f} MB, "
+              f"load average at the end {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

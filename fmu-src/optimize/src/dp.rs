@@ -11,6 +11,10 @@
 use crate::model::Split;
 use crate::plant::Plant;
 
+/// Grid points whose best moves are searched together (independent scans, for the CPU's
+/// parallel lanes).
+const LANES: usize = 8;
+
 /// DP options.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DpGrid {
@@ -105,25 +109,49 @@ pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: D
         let mut next = vec![inf; g];
         // Fuel of each move at this sample (the same for every grid point).
         let moves = moves_at(k);
-        let costs: Vec<Option<f64>> = moves.iter().map(|&(_, p)| plant.step_at(k, p_prop[k], p).map(|s| s.2)).collect();
-        for (i, slot) in next.iter_mut().enumerate() {
+        // The feasible moves (j ascending) with their fuel; from grid point i the moves that stay
+        // on the grid (0 ≤ i + j < g) are a contiguous run of them, taken in the same ascending
+        // order (the first of equal values wins, as in a scan of every move).
+        let feasible: Vec<(i64, f64)> = moves.iter().filter_map(|&(j, p)| plant.step_at(k, p_prop[k], p).map(|s| (j, s.2))).collect();
+        let on_grid = |i: usize| (feasible.partition_point(|m| m.0 < -(i as i64)), feasible.partition_point(|m| m.0 < (g - i) as i64));
+        let mut i = 0;
+        while i < g {
+            let (a, b) = on_grid(i);
+            if i + LANES <= g && on_grid(i + LANES - 1) == (a, b) {
+                // LANES neighbouring points with the same moves: each its own scan, side by side
+                // (their values are contiguous at every move)
+                let mut best = [inf; LANES];
+                let mut arg = [0i16; LANES];
+                for &(j, c) in feasible.get(a..b).unwrap_or_default() {
+                    let t = (i as i64 + j) as usize;
+                    let w = &value[t..t + LANES];
+                    for l in 0..LANES {
+                        let v = c + w[l];
+                        if v < best[l] {
+                            best[l] = v;
+                            arg[l] = j as i16;
+                        }
+                    }
+                }
+                next[i..i + LANES].copy_from_slice(&best);
+                policy[k * g + i..k * g + i + LANES].copy_from_slice(&arg);
+                evaluated += (LANES * (b - a)) as u64;
+                i += LANES;
+                continue;
+            }
             let mut best = inf;
             let mut arg = 0i16;
-            for (&(j, _), c) in moves.iter().zip(&costs) {
-                let Some(c) = c else { continue };
-                let t = i as i64 + j;
-                if t < 0 || t as usize >= g {
-                    continue;
-                }
-                evaluated += 1;
-                let v = c + value[t as usize];
+            for &(j, c) in feasible.get(a..b).unwrap_or_default() {
+                let v = c + value[(i as i64 + j) as usize];
                 if v < best {
                     best = v;
                     arg = j as i16;
                 }
             }
-            *slot = best;
+            evaluated += b.saturating_sub(a) as u64;
+            next[i] = best;
             policy[k * g + i] = arg;
+            i += 1;
         }
         value = next;
     }
