@@ -10,6 +10,7 @@
 //! - [`master`]: the co-simulation algorithms (Jacobi, Gauss-Seidel, input extrapolation) and
 //!   the recording of results.
 
+pub mod csvout;
 pub mod master;
 pub mod ssp;
 

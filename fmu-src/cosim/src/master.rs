@@ -10,7 +10,6 @@
 use crate::ssp::{System, Value};
 use crate::{Error, Fmu, Slave, Step};
 use hev_model_description::{Causality, VarType};
-use std::io::Write as _;
 use std::path::PathBuf;
 
 /// How the components are stepped within one communication step.
@@ -72,60 +71,8 @@ pub trait Recorder {
     }
 }
 
-/// A number as results.csv writes it: the shortest text that reads back as the same f64
-/// (Rust's `Display`), with an exponent below 1e-5 and from 1e16 on in magnitude (`1e-308`, not
-/// 326 digits); `NaN`, `inf`, `-inf` as pandas and numpy read them.
-pub fn csv_number(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
-
-/// A CSV field for text: quoted, with `"` doubled (RFC 4180), so that commas and newlines in a
-/// String value keep the columns.
-fn csv_text(s: &str) -> String {
-    format!("\"{}\"", s.replace('"', "\"\""))
-}
-
-/// CSV results (`time,<comp.var>...`), readable by pandas and fmpy's tools.
-pub struct CsvRecorder<W: std::io::Write> {
-    out: std::io::BufWriter<W>,
-}
-
-impl<W: std::io::Write> CsvRecorder<W> {
-    pub fn new(w: W) -> Self {
-        CsvRecorder { out: std::io::BufWriter::new(w) }
-    }
-}
-
-impl<W: std::io::Write> Recorder for CsvRecorder<W> {
-    fn header(&mut self, names: &[String]) -> std::io::Result<()> {
-        writeln!(self.out, "time,{}", names.join(","))
-    }
-    fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
-        write!(self.out, "{}", csv_number(time))?;
-        for v in values {
-            write!(self.out, ",{}", csv_number(*v))?;
-        }
-        writeln!(self.out)
-    }
-    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
-        write!(self.out, "{}", csv_number(time))?;
-        for (i, v) in values.iter().enumerate() {
-            match texts.get(i) {
-                Some(Some(t)) => write!(self.out, ",{}", csv_text(t))?,
-                _ => write!(self.out, ",{}", csv_number(*v))?,
-            }
-        }
-        writeln!(self.out)
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        self.out.flush()
-    }
-}
+// results.csv (written through the `csv` crate, see [`crate::csvout`]).
+pub use crate::csvout::{CsvRecorder, csv_number};
 
 /// The opened FMUs of a system (each FMU file once, however many components use it).
 pub struct Loaded {

@@ -121,7 +121,8 @@ fn every_type_is_set_transferred_and_recorded() {
         assert!(stats.ended_early.is_none());
         assert_eq!(csv.lines().next().unwrap(), "time,a.s_out,b.s_out,b.i_out,b.b_out,a.e_out,b.y");
         let last = csv.lines().last().unwrap();
-        // Strings quoted (RFC 4180): the comma and the quotes of a's label survive
+        // Strings with a comma or a quote quoted (RFC 4180): the comma and the quotes of a's
+        // label survive
         assert!(last.starts_with("0.2,\"al,\"\"pha\"\":\",\"beta:al,\"\"pha\"\":\",6,1,3,"), "{ordering:?}: {last}");
         // b.y = b.gain * a.y + t = 1 * (2 * 0 + t) + t
         let y: f64 = last.rsplit(',').next().unwrap().parse().unwrap();
@@ -249,7 +250,8 @@ fn parameters_from_ssv_files_inline_sets_mappings_and_system_connectors() {
     assert!((stats.end_time - 0.2).abs() < 1e-12, "{stats:?}");
     let last = csv.lines().last().unwrap();
     // out = 3.5 * 2.5 + 0.2; q.i_out = 40 + k (k unbound: the input's start value 0); b_out = flag
-    assert_eq!(last, "0.2,8.95,\"inline & q:from ssv:\",2.5,40,1", "{csv}");
+    // (a String quoted only where RFC 4180 needs it: this one has no comma, quote or line break)
+    assert_eq!(last, "0.2,8.95,inline & q:from ssv:,2.5,40,1", "{csv}");
 }
 
 #[test]

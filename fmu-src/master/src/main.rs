@@ -163,6 +163,12 @@ enum Command {
         set: Vec<String>,
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
+        /// Write results.csv and summary.txt here (as `simulate` does: locked, atomic).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seconds between recorded rows of results.csv.
+        #[arg(long, default_value_t = 0.1)]
+        output_interval: f64,
     },
     /// A design-space sweep from a TOML spec: a grid, a table or a sample of vehicles,
     /// strategies, cycles and parameters, run in parallel into DIR/sweep.csv (resumable) with plots.
@@ -245,7 +251,11 @@ fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
+    if let Err(e) = hev_master::outdir::ignore_file_size_signal() {
+        eprintln!("hev: error: {e}");
+        return ExitCode::FAILURE;
+    }
+    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. } | Command::Reference { .. })
         && let Err(e) = hev_master::outdir::install_signal_handlers()
     {
         eprintln!("hev: error: {e}");
@@ -263,6 +273,10 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// The files of a reference run besides results.csv (removed when a run leaves results without
+/// them).
+const REFERENCE_STALE: [&str; 1] = ["summary.txt"];
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
@@ -316,12 +330,6 @@ fn run(cli: Cli) -> Result<(), String> {
                 return Err(format!("{what} is not after the start time {} s", system.start_time));
             }
             check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
-            for c in &system.components {
-                // results.csv names its columns component.variable
-                if c.name.contains([',', '"', '\n', '\r']) || c.name.chars().any(char::is_control) {
-                    return Err(format!("{}: the component name {:?} cannot be a results.csv column (a comma, quote or control character)", path.display(), c.name));
-                }
-            }
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
             let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
             let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
@@ -333,26 +341,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let (partial, file) = hev_master::outdir::Partial::create(csv.clone())?;
             let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
             let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
-            if let Some(e) = rec.write_error.take() {
-                partial.discard();
-                return Err(format!("writing {}.partial failed: {e}; nothing of this run is kept ({} is as before the run)", csv.display(), csv.display()));
-            }
-            let stats = match result {
-                Ok(s) => s,
-                Err(e) => {
-                    return Err(match rec.last_row {
-                        Some(t) => {
-                            partial.keep()?;
-                            format!("{e} (the results up to t = {} s are in {})", hev_master::outdir::secs(t), csv.display())
-                        }
-                        None => {
-                            partial.discard();
-                            e.to_string()
-                        }
-                    });
-                }
-            };
-            partial.keep()?;
+            let stats = partial.settle(&mut rec, result, "", None)?;
             if let Some(s) = hev_master::outdir::interrupted() {
                 return Err(format!(
                     "interrupted by {} at t = {} s: {} has the complete rows up to there",
@@ -371,8 +360,8 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
-        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir } => {
-            use hev_master::check;
+        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir, out, output_interval } => {
+            use hev_master::{check, monolithic, outdir};
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config();
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
@@ -381,21 +370,58 @@ fn run(cli: Cli) -> Result<(), String> {
             if let Some(s) = stop {
                 check::positive("--stop", s)?;
             }
+            let every = check::output_every(output_interval, dt)?;
             let c = study::load_cycle(&fmu_dir, &cycle)?;
             let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
             check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
-            let o = run_with_bar("monolithic reference", |p| hev_master::monolithic::run(&cfg, c, stop, dt, p))?;
-            println!(
-                "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}",
-                vehicle.name(),
-                cfg.strategy,
-                cycle,
-                o.end_time,
-                o.distance_m / 1e3,
-                o.fuel_l,
-                o.fuel_l / (o.distance_m / 1e4),
-                o.soc_end.map_or("-".into(), |s| format!("{s:.5}"))
-            );
+            let label = "monolithic reference";
+            let summary = |o: &monolithic::Outcome| {
+                let mut text = format!(
+                    "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}\n",
+                    vehicle.name(),
+                    cfg.strategy,
+                    cycle,
+                    outdir::secs(o.end_time),
+                    o.distance_m / 1e3,
+                    o.fuel_l,
+                    o.fuel_l / (o.distance_m / 1e4),
+                    o.soc_end.map_or("-".into(), |s| format!("{s:.5}"))
+                );
+                if let Some(s) = outdir::interrupted() {
+                    text.push_str(&outdir::interrupted_warning(&outdir::signal_name(s), o.end_time, stop));
+                    text.push('\n');
+                }
+                text
+            };
+            let Some(out) = out else {
+                let mut rec = outdir::Guarded::new(monolithic::NoResults);
+                let o = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, u64::MAX, &mut rec, p))?;
+                print!("{}", summary(&o));
+                return match outdir::interrupted() {
+                    Some(s) => Err(format!("interrupted by {} at t = {} s (no --out: nothing written)", outdir::signal_name(s), outdir::secs(o.end_time))),
+                    None => Ok(()),
+                };
+            };
+            let _lock = outdir::lock(&out)?;
+            let csv = out.join("results.csv");
+            let (partial, file) = outdir::Partial::create(csv.clone())?;
+            let mut rec = outdir::Guarded::new(CsvRecorder::new(file));
+            let result = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p));
+            let o = partial.settle(&mut rec, result, " and the summary", Some(&REFERENCE_STALE))?;
+            let text = summary(&o);
+            let summary_path = out.join("summary.txt");
+            study::write_atomic(&summary_path, &text)?;
+            print!("{text}");
+            if let Some(s) = outdir::interrupted() {
+                return Err(format!(
+                    "interrupted by {} at t = {} s: {} has the complete rows up to there, {} says so",
+                    outdir::signal_name(s),
+                    outdir::secs(o.end_time),
+                    csv.display(),
+                    summary_path.display()
+                ));
+            }
+            println!("results in {}", out.display());
             Ok(())
         }
         Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),

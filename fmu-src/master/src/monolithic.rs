@@ -20,6 +20,7 @@
 //! flexible shaft). Other overrides are not supported here.
 
 use crate::vehicle::{self, Topology, VehicleConfig};
+use cosim::master::Recorder;
 use hev_physics::battery::{Battery, BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use hev_physics::controller::{Controller, ControllerParameters, Measurements, Strategy};
 use hev_physics::cycle::DriveCycle;
@@ -81,8 +82,68 @@ impl Plant {
     }
 }
 
-/// Runs `cfg` on `cycle` to `stop` (at most the cycle's end) with the fixed step `dt`.
+/// Runs `cfg` on `cycle` to `stop` (at most the cycle's end) with the fixed step `dt`,
+/// recording nothing.
 pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress: &mut dyn FnMut(u64, u64)) -> Result<Outcome, String> {
+    run_recorded(cfg, cycle, stop, dt, u64::MAX, &mut NoResults, progress)
+}
+
+/// A recorder that keeps nothing (a reference run without results.csv).
+pub struct NoResults;
+
+impl Recorder for NoResults {
+    fn header(&mut self, _: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn row(&mut self, _: f64, _: &[f64]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The columns the reference records ([`run_recorded`]), named as the co-simulation records
+/// the same quantities ([`VehicleConfig::record`]), so that the two results.csv compare column
+/// by column.
+pub fn recorded(t: Topology) -> Vec<String> {
+    let mut r = vec!["controller.v_demand", "driveline.v_vehicle", "driveline.distance", "driveline.omega_ice", "engine.fuel_volume", "controller.S_ice"];
+    if t.has_battery() {
+        r.extend(["battery.SOC", "controller.S_em"]);
+    }
+    r.into_iter().map(str::to_owned).collect()
+}
+
+/// [`run`], recording [`recorded`] into `recorder` at t = 0, every `every` steps and at the end.
+/// The run ends early, with that step recorded, when the recorder asks to stop
+/// ([`Recorder::stop_requested`], e.g. after a signal): [`Outcome::end_time`] is then that
+/// step's time. A write error ends the run with the error.
+pub fn run_recorded(
+    cfg: &VehicleConfig,
+    cycle: DriveCycle,
+    stop: f64,
+    dt: f64,
+    every: u64,
+    recorder: &mut dyn Recorder,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Outcome, String> {
+    let result = run_inner(cfg, cycle, stop, dt, every, recorder, progress);
+    let flushed = recorder.finish().map_err(|e| format!("writing results: {e}"));
+    let outcome = result?;
+    flushed?;
+    Ok(outcome)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_inner(
+    cfg: &VehicleConfig,
+    cycle: DriveCycle,
+    stop: f64,
+    dt: f64,
+    every: u64,
+    recorder: &mut dyn Recorder,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Outcome, String> {
     let t = cfg.topology;
     // The machines and the Controller's settings as VehicleConfig::system has them.
     let traction = cfg.machines.traction(t);
@@ -252,6 +313,20 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
     // connections (clutch_ice, G_ice, clutch_em, clutch_ice_engagement, gear), the EM torque
     // set after them.
     let n = (end / dt).floor() as u64;
+    let has_battery = t.has_battery();
+    let mut values: Vec<f64> = Vec::with_capacity(8);
+    let mut record = |recorder: &mut dyn Recorder, time: f64, c: &hev_physics::controller::Commands, o: &hev_physics::driveline::DrivelineOutputs, engine: &Engine, battery: &Battery| {
+        values.clear();
+        // in the order of `recorded`
+        values.extend([c.v_demand, o.v_vehicle, o.distance, o.omega_ice, engine.x.fuel_mass / engine.p.rho_fuel * 1e3, c.s_ice]);
+        if has_battery {
+            values.extend([battery.soc, c.s_em]);
+        }
+        recorder.row(time, &values).map_err(|e| format!("writing results: {e}"))
+    };
+    recorder.header(&recorded(t)).map_err(|e| format!("writing results: {e}"))?;
+    record(recorder, 0.0, &ctl.out, &driveline.outputs(&du), &engine, &battery)?;
+    let mut end_step = n;
     for k in 0..n {
         let time = k as f64 * dt;
         let c = ctl.out;
@@ -305,14 +380,23 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
                 ctl.step(time, dt, &m);
             }
         }
-        progress(k + 1, n);
+        let done = k + 1;
+        let stopping = recorder.stop_requested();
+        if done % every.max(1) == 0 || done == n || stopping {
+            record(recorder, done as f64 * dt, &ctl.out, &o, &engine, &battery)?;
+        }
+        progress(done, n);
+        if stopping {
+            end_step = done;
+            break;
+        }
     }
     let o = driveline.outputs(&du);
     Ok(Outcome {
-        end_time: n as f64 * dt,
+        end_time: end_step as f64 * dt,
         distance_m: o.distance,
         fuel_l: engine.x.fuel_mass / engine.p.rho_fuel * 1e3,
         soc_end: t.has_battery().then_some(battery.soc),
-        steps: n,
+        steps: end_step,
     })
 }

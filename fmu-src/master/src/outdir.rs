@@ -24,6 +24,18 @@ pub fn install_signal_handlers() -> Result<(), String> {
     Ok(())
 }
 
+/// A write beyond the process's file-size limit (`ulimit -f`, RLIMIT_FSIZE) fails with EFBIG
+/// instead of ending the process by SIGXFSZ (POSIX `write`): the run's own error handling then
+/// says what is on disk, as for a full disk.
+pub fn ignore_file_size_signal() -> Result<(), String> {
+    // SAFETY: setting a signal's disposition to SIG_IGN installs no handler code.
+    let previous = unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) };
+    if previous == libc::SIG_ERR {
+        return Err(format!("cannot ignore SIGXFSZ: {}", std::io::Error::last_os_error()));
+    }
+    Ok(())
+}
+
 /// The signal received, if any (2 SIGINT, 15 SIGTERM).
 pub fn interrupted() -> Option<i32> {
     match SIGNAL.load(Ordering::SeqCst) {
@@ -44,6 +56,11 @@ pub fn signal_name(s: i32) -> String {
         15 => "SIGTERM".into(),
         s => format!("signal {s}"),
     }
+}
+
+/// The summary's line for a run that signal `sig` (its name) stopped at `end` of `planned` [s].
+pub fn interrupted_warning(sig: &str, end: f64, planned: f64) -> String {
+    format!("WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there", secs(end), secs(planned))
 }
 
 /// The exclusive lock on an output folder, held while the value lives.
@@ -92,6 +109,45 @@ impl Partial {
     /// Nothing of it is kept (`dest`, if any, is unchanged).
     pub fn discard(self) {
         let _ = std::fs::remove_file(&self.tmp);
+    }
+
+    /// Settles the file after the run that `rec` recorded (`result` its outcome), so that what
+    /// is on disk is what the message says:
+    /// - a write failed (a full disk, a file-size limit): the file may end anywhere, so none of
+    ///   it is kept; `dest` (and whatever `besides` names, e.g. " and the summary") is as
+    ///   before the run, and the error says so;
+    /// - the run failed after complete rows: they become `dest`, and the error names the last
+    ///   row's time; `stale` (the files of an earlier run that would describe other results) are
+    ///   removed and the error says there is no summary;
+    /// - the run failed before any row: nothing is kept, the error is the run's;
+    /// - the run ended (to its end, or stopped by a signal): the file becomes `dest`.
+    pub fn settle<R: Recorder, T, E: std::fmt::Display>(self, rec: &mut Guarded<R>, result: Result<T, E>, besides: &str, stale: Option<&[&str]>) -> Result<T, String> {
+        if let Some(e) = rec.write_error.take() {
+            let (tmp, dest) = (self.tmp.display().to_string(), self.dest.display().to_string());
+            self.discard();
+            let verb = if besides.is_empty() { "is" } else { "are" };
+            return Err(format!("writing {tmp} failed: {e}; nothing of this run is kept ({dest}{besides} {verb} as before the run)"));
+        }
+        match (result, rec.last_row) {
+            (Ok(v), _) => {
+                self.keep()?;
+                Ok(v)
+            }
+            (Err(e), Some(t)) => {
+                let dest = self.dest.clone();
+                self.keep()?;
+                let mut note = String::new();
+                if let (Some(stale), Some(out)) = (stale, dest.parent()) {
+                    remove_stale(out, stale);
+                    note.push_str("; no summary");
+                }
+                Err(format!("{e} (the results up to t = {} s are in {}{note})", secs(t), dest.display()))
+            }
+            (Err(e), None) => {
+                self.discard();
+                Err(e.to_string())
+            }
+        }
     }
 }
 

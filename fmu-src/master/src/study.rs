@@ -206,11 +206,7 @@ impl Summary {
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
         if let Some(sig) = &self.interrupted {
-            w.push(format!(
-                "WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there",
-                crate::outdir::secs(self.end_time_s),
-                crate::outdir::secs(self.planned_end_s)
-            ));
+            w.push(crate::outdir::interrupted_warning(sig, self.end_time_s, self.planned_end_s));
         }
         if self.step_s > VALIDATED_STEP {
             w.push(format!(
@@ -328,31 +324,31 @@ impl Summary {
          stranded_at_s,stranded_s,followed_trace,trace_miss,beyond_car_s,speed_error_max_within_car_kmh"
     }
 
-    pub fn csv_row(&self) -> String {
+    /// The row's cells, one per column of [`Summary::csv_header`], as text.
+    pub fn csv_cells(&self) -> Vec<String> {
         let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.vehicle,
-            self.strategy,
-            self.cycle,
-            self.distance_km,
-            self.fuel_l,
-            self.fuel_l_per_10km,
+        vec![
+            self.vehicle.clone(),
+            self.strategy.clone(),
+            self.cycle.clone(),
+            self.distance_km.to_string(),
+            self.fuel_l.to_string(),
+            self.fuel_l_per_10km.to_string(),
             o(self.soc_start),
             o(self.soc_end),
             o(self.fuel_l_per_10km_soc_corrected),
-            self.speed_error_rms_kmh,
-            self.speed_error_max_kmh,
-            self.cycle_distance_km,
-            100.0 * self.distance_difference(),
-            self.fuel_l_per_10km_cycle,
-            self.time_outside_band_s,
+            self.speed_error_rms_kmh.to_string(),
+            self.speed_error_max_kmh.to_string(),
+            self.cycle_distance_km.to_string(),
+            (100.0 * self.distance_difference()).to_string(),
+            self.fuel_l_per_10km_cycle.to_string(),
+            self.time_outside_band_s.to_string(),
             self.energy_audit.residual().map(|r| format!("{r:e}")).unwrap_or_default(),
-            self.end_time_s,
-            self.planned_end_s,
+            self.end_time_s.to_string(),
+            self.planned_end_s.to_string(),
             o(self.stranding.map(|s| s.at_s)),
-            self.stranded_s,
-            self.followed_trace(),
+            self.stranded_s.to_string(),
+            self.followed_trace().to_string(),
             self.trace_misses().join(";"),
             match &self.beyond {
                 Beyond::Computed { seconds, .. } => seconds.to_string(),
@@ -361,9 +357,24 @@ impl Summary {
             match &self.beyond {
                 Beyond::Computed { speed_error_max_kmh, .. } => speed_error_max_kmh.to_string(),
                 _ => String::new(),
-            }
-        )
+            },
+        ]
     }
+
+    /// The row as CSV (no line end), through the `csv` crate: a cycle file's path with a comma
+    /// or a quote is quoted (RFC 4180).
+    pub fn csv_row(&self) -> String {
+        csv_line(&self.csv_cells())
+    }
+}
+
+/// One CSV line (no line end) of `cells`, quoted where RFC 4180 needs it.
+pub fn csv_line<S: AsRef<[u8]>>(cells: &[S]) -> String {
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    // (writing into memory cannot fail)
+    let _ = w.write_record(cells);
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8_lossy(bytes.strip_suffix(b"\n").unwrap_or(&bytes)).into_owned()
 }
 
 /// Writes `text` to `path` through a temporary file, so `path` is either old or complete.
@@ -436,31 +447,12 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         speeds: None,
         stop_on_strand: !opts.allow_trace_miss,
     };
-    let run = master::run(&system, &loaded, &options, &mut tee, progress);
-    if let Some(e) = tee.csv.write_error.take() {
-        // The file may end anywhere: none of it is kept, the earlier run's files stay as they were.
-        partial.discard();
-        return Err(format!("writing {} failed: {e}; nothing of this run is kept ({} and the summary are as before the run)", partial_name(&csv_path), csv_path.display()));
-    }
-    let run = run.and_then(|stats| match stats.ended_early {
+    let run = master::run(&system, &loaded, &options, &mut tee, progress).and_then(|stats| match stats.ended_early {
         // A vehicle that did not run to the end of its cycle has no summary to give.
         Some(end) => Err(cosim::Error::Usage { instance: system.name.clone(), message: format!("{end}, before the end of the cycle") }),
         None => Ok(stats),
     });
-    if let Err(e) = run {
-        return Err(match tee.results.time.last() {
-            Some(t) => {
-                partial.keep()?;
-                crate::outdir::remove_stale(out, &STALE);
-                format!("{e} (the results up to t = {} s are in {}; no summary)", crate::outdir::secs(*t), csv_path.display())
-            }
-            None => {
-                partial.discard();
-                e.to_string()
-            }
-        });
-    }
-    partial.keep()?;
+    partial.settle(&mut tee.csv, run, " and the summary", Some(&STALE))?;
     if tee.speeds.is_none() {
         return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));
     }
@@ -560,10 +552,6 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
 /// results without them, so that none describes other results).
 const PLOTS: [&str; 2] = ["traces.png", "operating_points.png"];
 const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
-
-fn partial_name(p: &Path) -> String {
-    format!("{}.partial", p.display())
-}
 
 /// The variables a run of `cfg` records: the vehicle's own, and every energy output of the
 /// Driveline (the audit's terms, also returned by name).
@@ -800,5 +788,21 @@ mod tests {
         assert_eq!(at("trace_miss"), "stranded;speed");
         assert_eq!(at("stranded_at_s"), "45");
         assert_eq!(at("distance_difference_pct").parse::<f64>().unwrap(), 100.0 * (1.0005 / 1.0 - 1.0));
+    }
+
+    /// A cycle file's path with a comma and a quote: quoted in summary.csv (RFC 4180), read back
+    /// as it was by a CSV reader, every other cell in its column.
+    #[test]
+    fn a_cycle_path_with_a_comma_keeps_the_columns() {
+        let s = Summary { cycle: "/data/run 1,\"hot\".csv".into(), ..followed() };
+        let text = format!("{}\n{}\n", Summary::csv_header(), s.csv_row());
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let header = r.headers().unwrap().clone();
+        let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].len(), header.len());
+        let at = |name: &str| rows[0][header.iter().position(|h| h == name).unwrap()].to_owned();
+        assert_eq!(at("cycle"), "/data/run 1,\"hot\".csv");
+        assert_eq!(at("followed_trace"), "true");
     }
 }

@@ -217,15 +217,15 @@ pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir
     match outcome {
         Ok((s, stranded_early)) => {
             // the figures as `hev simulate`'s summary.csv has them, by its column names
-            let (header, cells) = (study::Summary::csv_header(), s.csv_row());
-            let (names, values): (Vec<&str>, Vec<&str>) = (header.split(',').collect(), cells.split(',').collect());
+            // (the header's names have no comma; a cell may: a cycle file's path)
+            let (names, values): (Vec<&str>, Vec<String>) = (study::Summary::csv_header().split(',').collect(), s.csv_cells());
             if names.len() != values.len() {
                 row.insert("status".into(), "error".into());
                 row.insert("error".into(), "the summary's CSV row does not fit its header".into());
             } else {
                 for (k, v) in names.into_iter().zip(values) {
                     if row.contains_key(k) {
-                        row.insert(k.into(), v.to_owned());
+                        row.insert(k.into(), v);
                     }
                 }
                 row.insert("status".into(), if stranded_early { "stranded" } else { "ok" }.to_owned());

@@ -1,0 +1,159 @@
+//! results.csv as the master writes it, through the `csv` crate (RFC 4180): a column name or a
+//! String value with a comma, a quote or a line break is quoted (quotes doubled) and reads back
+//! as it was, by pandas or any CSV reader; numbers in the shortest form that reads back as the
+//! same double.
+//!
+//! The recorder is called at every output interval: a row formats its numbers into one reused
+//! text buffer and the `csv` writer's own buffer, so that nothing is allocated per value.
+
+use crate::master::Recorder;
+use std::fmt::Write as _;
+
+/// Writes `v` into `out` (cleared first) as results.csv has it: the shortest text that reads back
+/// as the same f64 (Rust's `Display`), with an exponent below 1e-5 and from 1e16 on in magnitude
+/// (`1e-308`, not 326 digits); `NaN`, `inf`, `-inf` as pandas and numpy read them.
+pub fn write_number(out: &mut String, v: f64) {
+    out.clear();
+    let a = v.abs();
+    // (writing into a String cannot fail)
+    let _ = if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) { write!(out, "{v}") } else { write!(out, "{v:e}") };
+}
+
+/// A number as results.csv writes it ([`write_number`]), as a new String.
+pub fn csv_number(v: f64) -> String {
+    let mut s = String::new();
+    write_number(&mut s, v);
+    s
+}
+
+fn io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
+}
+
+/// CSV results (`time,<comp.var>...`), readable by pandas and fmpy's tools.
+pub struct CsvRecorder<W: std::io::Write> {
+    out: csv::Writer<W>,
+    /// The text of the number being written (reused: no allocation per value).
+    number: String,
+}
+
+impl<W: std::io::Write> CsvRecorder<W> {
+    pub fn new(w: W) -> Self {
+        // Quotes only where a field needs them; one "\n" per row (the csv crate's default is
+        // "\r\n"); a row of another length than the header is an error.
+        let out = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).quote_style(csv::QuoteStyle::Necessary).from_writer(w);
+        CsvRecorder { out, number: String::with_capacity(32) }
+    }
+
+    fn field_number(&mut self, v: f64) -> std::io::Result<()> {
+        write_number(&mut self.number, v);
+        self.out.write_field(&self.number).map_err(io)
+    }
+}
+
+impl<W: std::io::Write> Recorder for CsvRecorder<W> {
+    fn header(&mut self, names: &[String]) -> std::io::Result<()> {
+        self.out.write_field("time").map_err(io)?;
+        for n in names {
+            self.out.write_field(n).map_err(io)?;
+        }
+        self.out.write_record(None::<&[u8]>).map_err(io)
+    }
+    fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        self.field_number(time)?;
+        for v in values {
+            self.field_number(*v)?;
+        }
+        self.out.write_record(None::<&[u8]>).map_err(io)
+    }
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        self.field_number(time)?;
+        for (i, v) in values.iter().enumerate() {
+            match texts.get(i) {
+                Some(Some(t)) => self.out.write_field(t).map_err(io)?,
+                _ => self.field_number(*v)?,
+            }
+        }
+        self.out.write_record(None::<&[u8]>).map_err(io)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row: its time, its values and, where a value is a String, its text.
+    type Row<'a> = (f64, Vec<f64>, Vec<Option<&'a str>>);
+
+    fn written(names: &[&str], rows: &[Row]) -> String {
+        let mut buf = Vec::new();
+        {
+            let mut r = CsvRecorder::new(&mut buf);
+            r.header(&names.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+            for (t, v, texts) in rows {
+                let texts: Vec<Option<String>> = texts.iter().map(|t| t.map(str::to_owned)).collect();
+                if texts.iter().any(Option::is_some) { r.row_text(*t, v, &texts).unwrap() } else { r.row(*t, v).unwrap() }
+            }
+            r.finish().unwrap();
+        }
+        String::from_utf8(buf).unwrap()
+    }
+
+    /// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled;
+    /// any other field as it is.
+    #[test]
+    fn names_and_texts_that_need_quotes_are_quoted() {
+        let names = ["bat,1.SOC", "say \"hi\".x", "two\nlines.y", "plain.z"];
+        let csv = written(&names, &[(0.5, vec![1.0, f64::NAN, -2.5e-7, 3.0], vec![None, Some("a,\"b\""), None, None])]);
+        assert_eq!(csv, "time,\"bat,1.SOC\",\"say \"\"hi\"\".x\",\"two\nlines.y\",plain.z\n0.5,1,\"a,\"\"b\"\"\",-2.5e-7,3\n");
+    }
+
+    /// Read back by an independent RFC 4180 reader (the csv crate's reader, which shares no code
+    /// path with the writer's quoting decisions): every name and value as written.
+    #[test]
+    fn what_is_written_reads_back_the_same() {
+        let names = ["a,b.c", "\"q\".v", "cr\r.w", "tab\t.u"];
+        let values = [f64::MIN_POSITIVE, -0.0, 1e300, std::f64::consts::PI];
+        let csv = written(&names, &[(0.0, values.to_vec(), vec![]), (0.1, values.to_vec(), vec![None, Some("x\n,\"y\""), None, None])]);
+        let mut r = csv::Reader::from_reader(csv.as_bytes());
+        let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+        assert_eq!(header[0], "time");
+        assert_eq!(&header[1..], names);
+        let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 2);
+        for (i, v) in values.iter().enumerate() {
+            assert_eq!(rows[0][i + 1].parse::<f64>().unwrap().to_bits(), v.to_bits(), "{}", &rows[0][i + 1]);
+        }
+        assert_eq!(&rows[1][2], "x\n,\"y\"");
+    }
+
+    /// A row with fewer values than the header is an error.
+    #[test]
+    fn a_short_row_is_an_error() {
+        let mut buf = Vec::new();
+        let mut r = CsvRecorder::new(&mut buf);
+        r.header(&["a".to_owned(), "b".to_owned()]).unwrap();
+        assert!(r.row(0.0, &[1.0]).is_err());
+    }
+
+    #[test]
+    fn a_number_reuses_its_buffer() {
+        let mut s = String::with_capacity(32);
+        let p = s.as_ptr();
+        for v in [1.0, -1.234_567_890_123_456_7e-300, f64::MAX, f64::NAN, 0.1] {
+            write_number(&mut s, v);
+            if v.is_nan() {
+                assert_eq!(s, "NaN");
+            } else {
+                assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+            }
+        }
+        assert_eq!(s.as_ptr(), p, "the buffer was reallocated");
+    }
+}
