@@ -348,7 +348,6 @@ BAD_SSPS = [
     ("maybe", ssd([BATTERY], params=param("flag", "Boolean", "maybe")),
      "SystemStructure.ssd: parameter 'flag' of 'battery': bad value 'maybe'"),
     ("TRUE", ssd([BATTERY], params=param("flag", "Boolean", "TRUE")), "bad value 'TRUE'"),
-    ("comma", ssd([("bat,1", BATTERY[1])]), "the component name \"bat,1\" cannot be a results.csv column"),
 ]
 
 
@@ -358,6 +357,22 @@ def test_a_bad_system_is_refused(tmp_path, name, text, error):
     r = run("run", path, "--out", tmp_path / "out")
     assert r.returncode == 1 and error in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_component_name_with_a_comma_and_quotes_is_quoted_and_read_back_by_pandas(tmp_path):
+    import pandas as pd
+    # (in the XML attribute, &quot; is the quote)
+    path = write_ssp(tmp_path / "s.ssp", ssd([("bat,&quot;1&quot;", BATTERY[1]), ("plain", BATTERY[1])]))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "out" / "results.csv").read_text()
+    # RFC 4180: the field quoted, its quotes doubled; the plain component's columns unquoted
+    assert '"bat,""1"".SOC"' in text.splitlines()[0] and ",plain.SOC," in text.splitlines()[0] + ",", text.splitlines()[0]
+    df = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert 'bat,"1".SOC' in df.columns and "plain.SOC" in df.columns
+    # both components are the same battery: the same values, each under its own name
+    assert (df['bat,"1".SOC'] == df["plain.SOC"]).all() and df["time"].iloc[-1] == 1.0
+    assert df['bat,"1".SOC'].iloc[0] == 0.6
 
 
 def test_a_dotted_component_name_is_recorded(tmp_path):
@@ -486,3 +501,101 @@ def test_after_a_sigkill_the_old_results_stay_and_the_next_run_sweeps_the_unpack
     assert r.returncode == 0, r.stderr
     assert list(tmp.iterdir()) == []
     assert not (out / "results.csv.partial").exists()  # the next run's own, renamed
+
+
+# Issue 11: the monolithic reference keeps its outputs as simulate does (lock, results.csv
+# written as .partial and renamed, signals stop it with complete rows and a summary saying so).
+def start_reference(out, *extra):
+    return subprocess.Popen([str(HEV), "reference", "--dt", "1e-4", "--out", str(out), "--fmu-dir", str(FMU_DIR), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize("sig,code,name", [(2, 130, "SIGINT"), (15, 143, "SIGTERM")])
+def test_a_signal_stops_the_reference_and_keeps_complete_rows(tmp_path, sig, code, name):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.txt").write_text("an earlier run's")
+    p = start_reference(out)
+    wait_for_rows(out / "results.csv.partial", 20, p)
+    # the folder is locked while it runs
+    r = run("reference", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1
+    assert r.stderr.startswith(f"hev: error: another hev run is writing into {out} (it holds {out}/.hev.lock)"), r.stderr
+    p.send_signal(sig)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == code, stderr
+    header, body = results(out / "results.csv")
+    assert header[:3] == ["time", "controller.v_demand", "driveline.v_vehicle"] and "battery.SOC" in header
+    t_end = float(body[-1][0])
+    assert 2.0 <= t_end < 1180.0 and float(body[0][0]) == 0.0
+    assert f"hev: error: interrupted by {name} at t = {round(t_end, 9):g} s: {out}/results.csv has the complete rows" in stderr, stderr
+    text = (out / "summary.txt").read_text()
+    assert text.startswith(f"monolithic parallel excluding NEDC: t = {round(t_end, 9):g} s,"), text
+    assert f"WARNING: interrupted at t = {round(t_end, 9):g} s by {name}, of 1180 s planned" in text, text
+    assert text in stdout
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
+
+
+def test_a_reference_failing_before_its_first_row_keeps_the_earlier_results(tmp_path):
+    out = tmp_path / "out"
+    r = run("reference", "--stop", 2, "--dt", "1e-3", "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 0, r.stderr
+    header, body = results(out / "results.csv")
+    assert len(body) == 21 and float(body[-1][0]) == 2.0
+    # the results are the printed run's: the distance at the end, in metres and km
+    assert f"distance {float(body[-1][header.index('driveline.distance')]) / 1e3:.4f} km" in r.stdout
+    before = {n: (out / n).read_bytes() for n in ("results.csv", "summary.txt")}
+    r = run("reference", "--strategy", "replay", "--set", f"controller.split_schedule={tmp_path}/none.csv", "--stop", 2,
+            "--dt", "1e-3", "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1 and "none.csv" in r.stderr, r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
+
+
+# Issue 11: a full disk. A file-size limit (RLIMIT_FSIZE, no root needed) makes a write fail
+# mid-run with EFBIG (hev ignores SIGXFSZ): the run says nothing of it is kept, and nothing is.
+# The limit is above the largest FMU library unpacked (1.4 MB) and far below results.csv.
+FSIZE = 3 << 20
+
+
+def limited(limit):
+    import resource
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+
+def test_a_full_disk_keeps_nothing_of_the_run_and_says_so(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    r = run("simulate", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    before = {n: (out / n).read_bytes() for n in ("results.csv", "summary.txt", "summary.csv")}
+    # rows every 1 ms: about 0.5 MB per simulated second
+    r = subprocess.run([str(HEV), "simulate", "--stop", "60", "--output-interval", "0.001", "--out", str(out), "--fmu-dir",
+                        str(FMU_DIR), "--no-plots"], capture_output=True, text=True, env=env, preexec_fn=limited(FSIZE))
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.endswith(f"hev: error: writing {out}/results.csv.partial failed: File too large (os error 27); nothing of "
+                             f"this run is kept ({out}/results.csv and the summary are as before the run)\n"), r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.csv", "summary.txt"]
+    assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
+
+
+def test_a_full_disk_in_a_sweep_keeps_no_half_written_results(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 30.0\noutput_interval = 0.001\nresults = true\n\n'
+                    '[grid]\nstrategy = ["excluding", "mixed"]\n')
+    out = tmp_path / "out"
+    r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
+                       capture_output=True, text=True, preexec_fn=limited(FSIZE))
+    with open(out / "sweep.csv", newline="") as f:
+        import csv
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2
+    for row in rows:
+        d = out / "runs" / row["run_id"]
+        assert row["status"] == "error", row
+        assert row["error"] == (f"writing {d}/results.csv.partial failed: File too large (os error 27); nothing of this run is "
+                                f"kept ({d}/results.csv is as before the run)"), row["error"]
+        assert not d.exists() or list(d.iterdir()) == []
+    assert "2 runs (2 run now): 0 ok, 2 failed" in r.stdout, r.stdout + r.stderr

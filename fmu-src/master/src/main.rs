@@ -370,10 +370,11 @@ fn run(cli: Cli) -> Result<(), String> {
             if let Some(s) = stop {
                 check::positive("--stop", s)?;
             }
-            let every = check::output_every(output_interval, dt)?;
             let c = study::load_cycle(&fmu_dir, &cycle)?;
             let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
             check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
+            // (rows are recorded only into --out)
+            let every = if out.is_some() { check::output_every(output_interval, dt)? } else { u64::MAX };
             let label = "monolithic reference";
             let summary = |o: &monolithic::Outcome| {
                 let mut text = format!(
@@ -395,7 +396,7 @@ fn run(cli: Cli) -> Result<(), String> {
             };
             let Some(out) = out else {
                 let mut rec = outdir::Guarded::new(monolithic::NoResults);
-                let o = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, u64::MAX, &mut rec, p))?;
+                let o = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p))?;
                 print!("{}", summary(&o));
                 return match outdir::interrupted() {
                     Some(s) => Err(format!("interrupted by {} at t = {} s (no --out: nothing written)", outdir::signal_name(s), outdir::secs(o.end_time))),

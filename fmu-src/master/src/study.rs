@@ -377,10 +377,14 @@ pub fn csv_line<S: AsRef<[u8]>>(cells: &[S]) -> String {
     String::from_utf8_lossy(bytes.strip_suffix(b"\n").unwrap_or(&bytes)).into_owned()
 }
 
-/// Writes `text` to `path` through a temporary file, so `path` is either old or complete.
+/// Writes `text` to `path` through a temporary file, so `path` is either old or complete; a
+/// failed write (a full disk) removes the temporary file and says that `path` is unchanged.
 pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    if let Err(e) = std::fs::write(&tmp, text) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));
+    }
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 

@@ -175,7 +175,7 @@ impl Pool {
 /// Keeps the rows in memory (and writes results.csv when asked), watching for stranding, as
 /// `hev simulate` does.
 struct SweepRecorder {
-    csv: Option<CsvRecorder<std::fs::File>>,
+    csv: Option<crate::outdir::Guarded<CsvRecorder<std::fs::File>>>,
     results: Results,
     watch: StrandWatch,
     speeds: Option<(usize, usize)>,
@@ -259,16 +259,22 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     let every = (case.output_interval / case.step).round().max(1.0) as u64;
     let (record, energy) = crate::study::recorded_with_energy(&cfg, &system, loaded);
     let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
-    let csv = match results_dir {
+    // results.csv written as results.csv.partial and renamed when its rows are complete
+    // (crate::outdir::Partial::settle: a failed write keeps nothing, and says so)
+    let (partial, csv) = match results_dir {
         Some(d) => {
             std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
-            let p = d.join("results.csv");
-            Some(CsvRecorder::new(std::fs::File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?))
+            let (partial, file) = crate::outdir::Partial::create(d.join("results.csv"))?;
+            (Some(partial), Some(crate::outdir::Guarded::new(CsvRecorder::new(file))))
         }
-        None => None,
+        None => (None, None),
     };
     let mut rec = SweepRecorder { csv, results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !case.allow_trace_miss };
-    master::run(&system, loaded, &options, &mut rec, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let result = master::run(&system, loaded, &options, &mut rec, &mut |_, _| {});
+    match (partial, rec.csv.as_mut()) {
+        (Some(partial), Some(csv)) => partial.settle(csv, result, "", None).map(drop)?,
+        _ => result.map(drop).map_err(|e| e.to_string())?,
+    }
     if rec.speeds.is_none() {
         return Err("the results have no driveline.v_vehicle or controller.v_demand".into());
     }
