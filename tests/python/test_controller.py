@@ -66,6 +66,20 @@ def test_malformed_user_cycle_names_file_and_line(make_slave, log, tmp_path):
     assert str(path) in text and "line 4" in text and "'fast' is not a number" in text, text
 
 
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "fifo"])
+def test_a_cycle_on_a_device_or_fifo_is_refused_at_once(make_slave, log, tmp_path, device):
+    """Only regular files are read (a device never ends, a FIFO blocks the reader)."""
+    import os
+    import time
+    if device == "fifo":
+        device = str(tmp_path / "cycle.csv")
+        os.mkfifo(device)
+    started = time.time()
+    text = init_error(make_slave, log, {"cycle": device})
+    assert time.time() - started < 5.0
+    assert f"cannot read the drive cycle {device}: not a regular file" in text, text
+
+
 def test_unknown_strategy_and_cycle_list_the_known_ones(make_slave, log):
     # the strategy is an Enumeration: its items are the known strategies, a value outside is refused
     s = make_slave("Controller", "items")

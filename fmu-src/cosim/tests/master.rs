@@ -140,3 +140,22 @@ fn a_recorder_can_end_the_run_at_a_recorded_row() {
     assert_eq!(stats.steps, 40);
     assert_eq!(rec.rows.iter().map(|r| r.0).collect::<Vec<_>>(), [0.0, 10.0, 20.0]);
 }
+
+/// An FMU that several components use is unpacked once per run, not once per component: out
+/// of the SSP one file (the two paths are the same), and one opened, unpacked FMU shared by
+/// the components.
+#[test]
+fn an_fmu_used_by_several_components_is_unpacked_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ssp = tmp.path().join("two packs.ssp");
+    let sys = system();
+    cosim::ssp::write_ssp(&ssp, &sys.to_ssd(&|_| vec![]), &[("resources/Battery.fmu".into(), battery_fmu())]).unwrap();
+    let dir = tmp.path().join("x");
+    let (_, paths) = cosim::ssp::read_ssp(&ssp, &dir).unwrap();
+    assert_eq!(paths, [dir.join("resources/Battery.fmu"), dir.join("resources/Battery.fmu")]);
+    assert_eq!(std::fs::read_dir(dir.join("resources")).unwrap().count(), 1);
+    let loaded = Loaded::open(&paths).unwrap();
+    let (a, b) = (loaded.fmu(0).unwrap(), loaded.fmu(1).unwrap());
+    assert!(std::ptr::eq(a, b), "each component has its own unpacked copy");
+    assert_eq!(a.resource_uri(), b.resource_uri());
+}
