@@ -503,7 +503,7 @@ def test_after_a_sigkill_the_old_results_stay_and_the_next_run_sweeps_the_unpack
     assert not (out / "results.csv.partial").exists()  # the next run's own, renamed
 
 
-# Issue 11: the monolithic reference keeps its outputs as simulate does (lock, results.csv
+# The monolithic reference keeps its outputs as simulate does (lock, results.csv
 # written as .partial and renamed, signals stop it with complete rows and a summary saying so).
 def start_reference(out, *extra):
     return subprocess.Popen([str(HEV), "reference", "--dt", "1e-4", "--out", str(out), "--fmu-dir", str(FMU_DIR), *extra],
@@ -552,7 +552,7 @@ def test_a_reference_failing_before_its_first_row_keeps_the_earlier_results(tmp_
     assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
 
 
-# Issue 11: a full disk. A file-size limit (RLIMIT_FSIZE, no root needed) makes a write fail
+# A full disk. A file-size limit (RLIMIT_FSIZE, no root needed) makes a write fail
 # mid-run with EFBIG (hev ignores SIGXFSZ): the run says nothing of it is kept, and nothing is.
 # The limit is above the largest FMU library unpacked (1.4 MB) and far below results.csv.
 FSIZE = 3 << 20
