@@ -427,6 +427,29 @@ def test_a_zip_bomb_system_structure_is_refused(tmp_path):
     assert "SystemStructure.ssd is more than the limit of 16777216 bytes" in r.stderr, r.stderr
 
 
+def test_a_cycle_of_1e12_s_is_refused_before_any_work(tmp_path):
+    cycle = tmp_path / "long.csv"
+    cycle.write_text("time_s,speed_kmh\n0,0\n1e12,0\n")
+    r = run("simulate", "--cycle", cycle, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1
+    assert r.stderr == ("hev: error: the cycle's 1000000000000 s at --step 0.001 s is 1000000000000000 steps, more than the "
+                        "limit of 50000000 (--max-steps N raises it)\n"), r.stderr
+    assert not (tmp_path / "out").exists()
+    r = run("reference", "--cycle", cycle, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1
+    assert r.stderr == ("hev: error: 1000000000000 s at --dt 0.0001 s is 10000000000000000 steps, more than the limit of "
+                        "50000000 (--max-steps N raises it)\n"), r.stderr
+
+
+def test_an_ssp_stop_time_of_1e12_s_is_refused_before_any_work(tmp_path):
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]).replace('stopTime="1.0"', 'stopTime="1e12"'))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert ("hev: error: the SSP's stopTime 1000000000000 s from 0 s at --step 0.001 s is 1000000000000000 steps, more "
+            "than the limit of 50000000") in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("args,error", [
     (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
     (["--step", "0.3"], "hev: error: --output-interval 0.1 s is not a whole number of --step 0.3 s steps"),
