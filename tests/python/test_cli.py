@@ -575,6 +575,27 @@ def test_a_reference_failing_before_its_first_row_keeps_the_earlier_results(tmp_
     assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
 
 
+def test_the_references_results_are_the_cosimulations_columns_row_by_row(tmp_path):
+    """At the co-simulation's step (1 ms, Gauss-Seidel) the reference runs the FMUs' own order and
+    held inputs: its results.csv, under the co-simulation's names, agrees with simulate's row by
+    row (measured over NEDC's first 200 s: speed 1.3e-6 m/s, distance 4e-6 m, SOC 4e-8, fuel
+    1.6e-8 l; the ICE speed 0.11 rad/s in the engine's start transients; only the master's
+    exchange at each recorded row differs)."""
+    import pandas as pd
+    args = ["--stop", 200, "--fmu-dir", FMU_DIR]
+    assert run("simulate", *args, "--step", 1e-3, "--out", tmp_path / "co", "--no-plots").returncode == 0
+    assert run("reference", *args, "--dt", 1e-3, "--out", tmp_path / "ref").returncode == 0
+    co, ref = pd.read_csv(tmp_path / "co" / "results.csv"), pd.read_csv(tmp_path / "ref" / "results.csv")
+    assert set(ref.columns) <= set(co.columns), set(ref.columns) - set(co.columns)
+    assert len(ref) == len(co) == 2001 and (ref["time"] == co["time"]).all()
+    assert ref["engine.fuel_volume"].iloc[-1] > 0.01 and ref["driveline.omega_ice"].max() > 100  # the engine ran
+    tolerance = {"controller.v_demand": 0.0, "driveline.v_vehicle": 1e-5, "driveline.distance": 1e-4, "battery.SOC": 1e-6,
+                 "engine.fuel_volume": 1e-6, "driveline.omega_ice": 1.0, "controller.S_ice": 1e-4, "controller.S_em": 1e-4}
+    assert set(tolerance) == set(ref.columns) - {"time"}
+    for c, tol in tolerance.items():
+        assert (ref[c] - co[c]).abs().max() <= tol, (c, (ref[c] - co[c]).abs().max())
+
+
 # A full disk. A file-size limit (RLIMIT_FSIZE, no root needed) makes a write fail
 # mid-run with EFBIG (hev ignores SIGXFSZ): the run says nothing of it is kept, and nothing is.
 # The limit is above the largest FMU library unpacked (1.4 MB) and far below results.csv.
