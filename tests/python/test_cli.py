@@ -625,6 +625,31 @@ def test_a_full_disk_keeps_nothing_of_the_run_and_says_so(tmp_path):
     assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
 
 
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_a_full_disk_keeps_nothing_of_a_system_run_or_a_reference_run(tmp_path, command):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    if command == "run":
+        args = [command, write_ssp(tmp_path / "s.ssp", ssd([BATTERY])), "--out", out]
+        long = ["--stop", 3000, "--output-interval", 0.001]  # about 0.3 MB per simulated second
+        kept, unchanged = ["results.csv"], f"{out}/results.csv is as before the run"
+    else:
+        args = [command, "--dt", 1e-3, "--fmu-dir", FMU_DIR, "--out", out]
+        long = ["--output-interval", 0.001]  # about 0.1 MB per simulated second
+        kept, unchanged = ["results.csv", "summary.txt"], f"{out}/results.csv and the summary are as before the run"
+    r = run(*args, "--stop", 1)
+    assert r.returncode == 0, r.stderr
+    before = {n: (out / n).read_bytes() for n in kept}
+    r = subprocess.run([str(HEV), *map(str, args + long)], capture_output=True, text=True, env=env, preexec_fn=limited(FSIZE))
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.endswith(f"hev: error: writing {out}/results.csv.partial failed: File too large (os error 27); nothing of "
+                             f"this run is kept ({unchanged})\n"), r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert sorted(p.name for p in out.iterdir()) == sorted([".hev.lock", *kept])
+    assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
+
+
 def test_a_full_disk_in_a_sweep_keeps_no_half_written_results(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text('[base]\nvehicle = "parallel"\nstop = 30.0\noutput_interval = 0.001\nresults = true\n\n'
