@@ -559,6 +559,22 @@ def test_a_signal_stops_the_reference_and_keeps_complete_rows(tmp_path, sig, cod
     assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
 
 
+def test_a_signal_stops_a_reference_without_out_with_its_figures_so_far(tmp_path):
+    import time
+    p = subprocess.Popen([str(HEV), "reference", "--dt", "1e-4", "--fmu-dir", str(FMU_DIR)], cwd=tmp_path,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    assert p.poll() is None
+    p.send_signal(15)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 143, stderr
+    t_end = float(stdout.split("t = ")[1].split(" s,")[0])
+    assert 0.0 < t_end < 1180.0
+    assert f"WARNING: interrupted at t = {t_end:g} s by SIGTERM, of 1180 s planned" in stdout, stdout
+    assert stderr.endswith(f"hev: error: interrupted by SIGTERM at t = {t_end:g} s (no --out: nothing written)\n"), stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_reference_failing_before_its_first_row_keeps_the_earlier_results(tmp_path):
     out = tmp_path / "out"
     r = run("reference", "--stop", 2, "--dt", "1e-3", "--out", out, "--fmu-dir", FMU_DIR)
