@@ -375,6 +375,20 @@ def test_a_component_name_with_a_comma_and_quotes_is_quoted_and_read_back_by_pan
     assert df['bat,"1".SOC'].iloc[0] == 0.6
 
 
+@pytest.mark.parametrize("column", ["time", "battery.SOC"])
+def test_a_column_name_twice_is_refused(tmp_path, column):
+    connector = (f'<ssd:Connectors><ssd:Connector name="{column}" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>'
+                 '<ssd:Elements>')
+    text = ssd([BATTERY], f'<ssd:Connection startElement="battery" startConnector="SOC" endConnector="{column}"/>')
+    text = text.replace("<ssd:Elements>", connector, 1).replace(
+        'xmlns:ssv=', 'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssv=', 1)
+    path = write_ssp(tmp_path / "s.ssp", text)
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert r.stderr.startswith(f"hev: error: {path}: two results.csv columns would be named '{column}'"), r.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_dotted_component_name_is_recorded(tmp_path):
     path = write_ssp(tmp_path / "s.ssp", ssd([("pack.1", BATTERY[1])]))
     r = run("run", path, "--out", tmp_path / "out")

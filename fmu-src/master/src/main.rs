@@ -335,6 +335,16 @@ fn run(cli: Cli) -> Result<(), String> {
             let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
             // every output (Strings too) and the system's outputs
             let record = master::outputs(&system, &loaded);
+            // The one thing results.csv cannot represent: a column name twice (a reader such as
+            // pandas renames the second). Any other name is written, quoted where it needs it.
+            let mut columns = std::collections::HashSet::from(["time"]);
+            if let Some(n) = record.iter().find(|n| !columns.insert(n.as_str())) {
+                return Err(format!(
+                    "{}: two results.csv columns would be named '{n}' (a system output named as the time or as a component's \
+                     output, or a dot in a component's name joining it to another's): rename one",
+                    path.display()
+                ));
+            }
             let _lock = hev_master::outdir::lock(&out)?;
             let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
