@@ -4,6 +4,7 @@
 //!
 //! Equation numbers are the thesis's. Units: SI (W, J, s), fuel in litres, SOC as a fraction.
 
+pub mod accurate;
 pub mod dp;
 pub mod exact;
 pub mod linear;

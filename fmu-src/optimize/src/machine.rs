@@ -24,7 +24,7 @@
 //! better (10 A at 50 km/h: 0.96); and it cannot charge at standstill, which the constant-η
 //! model (and the thesis's linear problem) allow.
 
-use crate::convex::AccurateModel;
+use crate::accurate::AccurateModel;
 use crate::plant::Plant;
 use hev_physics::controller::ControllerParameters;
 use hev_physics::driveline::DrivelineParameters;
