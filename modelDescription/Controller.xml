@@ -150,8 +150,8 @@
       description="Series operating point speed (4000 rpm = 418.9 rad/s): the genset runs at this speed with the accelerator that gives P_series there (Engine steady state). 0 = the speed of the engine optimal operating line at P_series (Figs. 4.1-4.2): 12 kW there is 1260 rpm and 91 N.m, which a generator with the ElectricMachine defaults (k_em 0.44 N.m/A, 50 A: 22 N.m) cannot absorb, hence the default">
       <Real start="418.8790205" unit="rad/s" min="0" max="1000"/></ScalarVariable>
     <!-- 28 --><ScalarVariable name="alpha_gen" valueReference="30" causality="parameter" variability="fixed"
-      description="Generator duty that balances its back-EMF per genset speed, k_em / u_batt = 0.44 / 292.3 V (ElectricMachine k_em, Battery at SOC 0.5): S_gen = alpha_gen omega_gen + PI(omega_set - omega_gen)">
-      <Real start="0.001505302771" unit="s/rad" min="0" max="1"/></ScalarVariable>
+      description="Generator duty that balances its back-EMF per genset speed, k_gen / u_batt = 0.44 / 292.3 V (the thesis Appendix A generator k_em, the Battery open-circuit voltage at SOC 0.5, 38 x 7.691 V to 0.1 V): S_gen = alpha_gen omega_gen + PI(omega_set - omega_gen)">
+      <Real start="0.0015053027711255558" unit="s/rad" min="0" max="1"/></ScalarVariable>
     <!-- 29 --><ScalarVariable name="K_p_gen" valueReference="31" causality="parameter" variability="fixed"
       description="Proportional gain of the genset speed PI (series). 0.005 per rad/s: chosen (with u_batt / R_em k_em = 181 N.m per unit duty and 0.11 kg.m2 on the genset shaft, a bandwidth of about 8 rad/s)">
       <Real start="0.005" unit="s/rad" min="0" max="10"/></ScalarVariable>
@@ -273,7 +273,7 @@
       description="Battery current of the series generator (generator ElectricMachine i_batt, positive when it draws from the battery, negative when it charges): the traction EM may draw i_discharge_available - i_gen and regenerate i_charge_available + i_gen so that the battery's net current stays within its limits (thesis 3.4)">
       <Real start="0" unit="A"/></ScalarVariable>
     <!-- 76 --><ScalarVariable name="k_gen" valueReference="47" causality="parameter" variability="fixed"
-      description="Series strategy: torque constant of the generator (its ElectricMachine k_em), for the battery current of the genset start. 0.44 N.m/A: the ElectricMachine default (the series vehicle sets its generator's 1.6)">
+      description="Series strategy: torque constant of the generator (its ElectricMachine k_em), for the battery current of the genset start. 0.44 N.m/A: thesis Appendix A (the series vehicle sets its own generator's)">
       <Real start="0.44" unit="N.m/A" min="0" max="100"/></ScalarVariable>
     <!-- 77 --><ScalarVariable name="R_gen" valueReference="48" causality="parameter" variability="fixed"
       description="Series strategy: armature resistance of the generator (its ElectricMachine R_em). 0.705 Ohm: thesis Appendix A (the generator has the EM's equations, thesis 2.3.5)">

@@ -442,6 +442,28 @@ mod tests {
         assert!(problems.is_empty(), "{problems:#?}");
     }
 
+    /// The physics defaults are the model description's start values (the XML is the contract;
+    /// the monolithic reference and the optimizer use the defaults, which compute the values
+    /// that follow from other parameters: G_f, V_d, the generator's k, R and alpha_gen).
+    /// (Real start values to the 10 significant digits the model description writes them with.)
+    #[test]
+    fn physics_defaults_are_the_start_values() {
+        let defaults = ControllerFmu::new(Some(&resources())).unwrap();
+        let mut checked = 0;
+        for v in MODEL_INFO.variables.iter().filter(|v| v.causality == hev_fmi2::Causality::Parameter) {
+            match v.start {
+                hev_fmi2::StartValue::Real(s) => {
+                    let d = defaults.get_real(v.vr).unwrap();
+                    assert!((d - s).abs() <= 1e-9 * s.abs(), "{}: the default {d} is not the start value {s}", v.name);
+                    checked += 1;
+                }
+                hev_fmi2::StartValue::Boolean(s) => assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name),
+                _ => {}
+            }
+        }
+        assert!(checked > 40, "{checked} Real parameters");
+    }
+
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
         assert_eq!(MODEL_INFO.variable_by_name("S_em").map(|v| v.vr), Some(vr::S_EM));

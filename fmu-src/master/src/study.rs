@@ -6,6 +6,7 @@ use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, CATCH_UP_MARGIN};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
+use hev_physics::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
 use std::io::Read;
@@ -140,7 +141,7 @@ pub struct Summary {
     pub beyond: Beyond,
 }
 
-/// The largest communication step the vehicles are validated at [s] (issue 9): their
+/// The largest communication step the vehicles are validated at [s]: their
 /// controllers' loops (the genset speed loop at about 30 rad/s, the driver at 5.6 rad/s, the
 /// engine's launch speed) and the slipping clutch's lock-up are resolved at 1 ms and agree with
 /// the monolithic reference there (`hev reproduce convergence`); above 10 ms the fuel figures
@@ -594,6 +595,25 @@ const DRIVELINE: &str = "driveline";
 
 /// The summary of the recorded run `r`, planned to end at `planned_end` [s]; `energy` are the
 /// Driveline's energy outputs (recorded as `driveline.<name>`).
+/// The pack's charge capacity [C] and open-circuit voltage [V] at `soc` (eq. 2.16's source
+/// voltage: the module count times the Battery's module OCV curve, the built-in NiMH curve),
+/// from the Battery's defaults with the run's settings of `battery.Q_max` and
+/// `battery.n_modules`.
+fn pack_charge_and_ocv(cfg: &VehicleConfig, soc: f64) -> Result<(f64, f64), String> {
+    use cosim::ssp::Value;
+    let mut p = BatteryParameters::default();
+    for (c, name, v) in &cfg.overrides {
+        match (c.as_str(), name.as_str(), v) {
+            ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
+            ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
+            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
+            _ => {}
+        }
+    }
+    let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
+    Ok((p.capacity_ah * 3600.0, f64::from(p.n_modules) * ocv.eval(soc)))
+}
+
 pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
     let need = |n: &str| r.last(n).ok_or_else(|| format!("the results have no column {n}"));
     let distance_m = need("driveline.distance")?;
@@ -623,10 +643,10 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
     let corrected = if cfg.topology == Topology::Series {
         match (soc_start, soc_end, r.last("em.E_electric")) {
             (Some(a), Some(b), Some(e_em)) if e_em > 0.0 && distance_m > 0.0 => {
-                // Energy of the SOC difference at the pack's open-circuit voltage, driven at
-                // the cycle's electric consumption (J per m at the battery).
-                let q_c = 6.2 * 3600.0;
-                let u = 38.0 * 7.729; // pack OCV near SOC 0.6 (ADVISOR curve), V
+                // Energy of the SOC difference at the pack's open-circuit voltage at the start
+                // SOC of the shipped runs (0.6, the Battery's SOC_init), driven at the cycle's
+                // electric consumption (J per m at the battery).
+                let (q_c, u) = pack_charge_and_ocv(cfg, BatteryParameters::default().soc_init)?;
                 let surplus_j = (b - a) * q_c * u;
                 let extra_m = surplus_j / (e_em / distance_m);
                 Some(per10(fuel_l, distance_m + extra_m))

@@ -29,8 +29,9 @@ pub const CONVENTIONAL_OMEGA_ICE_INIT: f64 = 800.0 * std::f64::consts::PI / 30.0
 pub const HYBRID_T_CLUTCH_MAX: f64 = 150.0;
 
 /// Series traction gear (Driveline G_em): 131 km/h (WLTC3b) turns the sized traction motor at
-/// 615 rad/s, within its 6000 rpm speed rating (628 rad/s), with 400 N·m × 1.25 × 4.056 =
-/// 2030 N·m at the wheels (about 4 m/s² for the 1700 kg car).
+/// 615 rad/s, within its 6000 rpm speed rating (628 rad/s), with its 400 N·m × G_em × the
+/// Driveline's G_f = 2030 N·m at the wheels (about 4 m/s² for the 1700 kg car; checked in
+/// `series_gear_reaches_wltc_top_speed_within_the_motors_ratings`).
 pub const SERIES_G_EM: f64 = 1.25;
 
 /// Bandwidth of the series genset speed loop [rad/s]: K_p_gen × (k_gen u/R_gen) / J_genset, as
@@ -103,7 +104,8 @@ impl Machines {
 
     /// The genset speed PI gains (K_p_gen, K_i_gen) of a generator on a genset shaft of inertia
     /// `j` [kg·m²]: the loop bandwidth [`SERIES_GEN_BANDWIDTH`] with the generator's torque per
-    /// unit duty k u/R at 292.3 V, and K_i/K_p = 4 1/s as before.
+    /// unit duty k u/R at the nominal pack voltage (`hev_physics::controller::U_BATT_NOMINAL`),
+    /// and K_i/K_p = 4 1/s as before.
     pub fn generator_gains(g: &ElectricMachineParameters, j: f64) -> (f64, f64) {
         let gain = g.k * hev_physics::controller::U_BATT_NOMINAL / g.resistance;
         let k_p = SERIES_GEN_BANDWIDTH * j / gain;
@@ -536,6 +538,26 @@ mod tests {
         let thesis = Machines::Thesis.traction(Topology::Parallel);
         assert_eq!((thesis.resistance, thesis.k, thesis.t_max), (0.705, 0.44, 0.0));
         assert_eq!(Machines::Sized.traction(Topology::Parallel), ElectricMachineParameters::parallel_em());
+    }
+
+    /// The series traction gear turns the sized traction motor at WLTC3b's top speed within its
+    /// speed rating, and gives it about 2000 N·m at the wheels (the Driveline's G_f and wheel).
+    #[test]
+    fn series_gear_reaches_wltc_top_speed_within_the_motors_ratings() {
+        let d = hev_physics::driveline::DrivelineParameters::default();
+        let m = ElectricMachineParameters::series_traction();
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cycles/WLTC3b.csv")).unwrap();
+        let wltc = hev_physics::cycle::DriveCycle::from_csv(&text, "WLTC3b.csv").unwrap();
+        let omega = wltc.max_speed() / d.r_wheel * SERIES_G_EM * d.g_f;
+        assert!(omega < m.omega_max && omega > 0.95 * m.omega_max, "{omega} rad/s against {} rad/s", m.omega_max);
+        let t_wheels = m.t_max * SERIES_G_EM * d.g_f;
+        assert!((t_wheels - 2030.0).abs() < 5.0, "{t_wheels} N·m");
+    }
+
+    /// The reference car starts idling at the Controller's idle set point.
+    #[test]
+    fn the_reference_car_starts_at_the_controllers_idle_speed() {
+        assert_eq!(CONVENTIONAL_OMEGA_ICE_INIT, hev_physics::controller::ControllerParameters::default().omega_idle);
     }
 
     #[test]

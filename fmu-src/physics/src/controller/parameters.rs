@@ -2,8 +2,10 @@
 //! are in modelDescription/Controller.xml and the FMU's documentation.
 
 use super::kmh;
+use super::rules::U_BATT_NOMINAL;
+use crate::driveline::DrivelineParameters;
 use crate::electric_machine::ElectricMachineParameters;
-use crate::engine::rpm;
+use crate::engine::{EngineParameters, rpm};
 use serde::{Deserialize, Serialize};
 
 /// The parameters (SI units; defaults and their sources in the Controller FMU's model
@@ -110,6 +112,9 @@ pub struct ControllerParameters {
 
 impl Default for ControllerParameters {
     fn default() -> Self {
+        // The series generator's defaults are the thesis's Appendix A machine (the vehicles
+        // set their own generator's).
+        let generator = ElectricMachineParameters::appendix_a();
         ControllerParameters {
             k_p: 1.0,
             k_i: 0.3,
@@ -125,8 +130,8 @@ impl Default for ControllerParameters {
             g_ice_min: 0.56,
             g_ice_max: 3.5,
             tau_cvt: 1.0,
-            g_f: 4.056,
-            v_d: 1.15e-3,
+            g_f: DrivelineParameters::default().g_f,
+            v_d: EngineParameters::default().v_d,
             omega_idle: rpm(800.0),
             omega_launch: rpm(2000.0),
             omega_start: rpm(550.0),
@@ -140,11 +145,11 @@ impl Default for ControllerParameters {
             p_series: 8_000.0,
             omega_series: rpm(4000.0),
             p_series_max: 32_000.0,
-            alpha_gen: 0.44 / 292.3,
+            alpha_gen: generator.k / U_BATT_NOMINAL,
             em: ElectricMachineParameters::parallel_em(),
-            k_gen: 0.44,
-            r_gen: 0.705,
-            omega_base_gen: 0.0,
+            k_gen: generator.k,
+            r_gen: generator.resistance,
+            omega_base_gen: generator.omega_base,
             i_crank: 20.0,
             k_p_gen: 0.005,
             k_i_gen: 0.02,

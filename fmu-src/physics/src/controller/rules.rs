@@ -76,8 +76,11 @@ impl Controller {
     }
 }
 
-/// The Battery's terminal voltage at SOC 0.5 with no current (38 NiMH modules × 7.691 V,
-/// ADVISOR ESS_NIMH6) [V]: the EM laws' voltage when `u_batt` is not connected.
+/// The Battery's terminal voltage at SOC 0.5 with no current, to 0.1 V [V]: the default pack's
+/// module count times its module OCV (eq. 2.16's source voltage; 38 NiMH modules × 7.691 V,
+/// ADVISOR ESS_NIMH6, `crate::battery`), checked against them by
+/// `nominal_battery_voltage_is_the_default_packs_ocv_at_half_charge`. The EM laws' voltage
+/// when `u_batt` is not connected, and the generator's neutral duty per speed by default.
 pub const U_BATT_NOMINAL: f64 = 292.3;
 
 /// What the traction EM can do at its present speed: the ElectricMachine's field-weakened

@@ -839,3 +839,28 @@ fn the_parallel_clutch_closes_once_the_cvt_synchronizes_the_engine() {
     c.step(t + 0.001, 0.001, &locked);
     assert_eq!(c.x.launch, Launch::Driving);
 }
+
+/// The EM laws' fallback voltage is the default pack's open-circuit voltage at SOC 0.5 (the
+/// Battery's module count times its module OCV curve, eq. 2.16), to the 0.1 V it is declared
+/// with: a change of the pack or of its curve must change it too.
+#[test]
+fn nominal_battery_voltage_is_the_default_packs_ocv_at_half_charge() {
+    use crate::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
+    let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in").unwrap();
+    let u = f64::from(BatteryParameters::default().n_modules) * ocv.eval(0.5);
+    assert!((u - U_BATT_NOMINAL).abs() <= 0.05, "{u} V against {U_BATT_NOMINAL} V");
+    assert_eq!((u * 10.0).round() / 10.0, U_BATT_NOMINAL);
+}
+
+/// The Controller's copies of other FMUs' parameters are their defaults: the final drive
+/// (the Driveline's G_f), the displacement (the Engine's V_d) and the series generator (the
+/// thesis's Appendix A machine, its neutral duty k / U_BATT_NOMINAL).
+#[test]
+fn the_defaults_copied_from_other_fmus_are_theirs() {
+    let p = ControllerParameters::default();
+    let g = crate::electric_machine::ElectricMachineParameters::appendix_a();
+    assert_eq!(p.g_f, crate::driveline::DrivelineParameters::default().g_f);
+    assert_eq!(p.v_d, crate::engine::EngineParameters::default().v_d);
+    assert_eq!((p.k_gen, p.r_gen, p.omega_base_gen), (g.k, g.resistance, g.omega_base));
+    assert_eq!(p.alpha_gen, g.k / U_BATT_NOMINAL);
+}
