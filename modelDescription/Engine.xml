@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="Engine"
   guid="{8b1e2c47-5d3a-4f9e-a6c0-2e7d9f4b1c53}"
-  description="Spark-ignition engine of the thesis (section 2.3.2): mean value engine model with isothermal intake manifold (eqs. 2.4-2.5), isentropic throttle flow, fuel film and closed lambda loop (eqs. 2.6-2.7), and torque from indicated gross, pumping and friction work with the FMEP model (eqs. 2.8-2.13); a 12 V pinion starter for engine starts (an extension, issue 9)"
+  description="Spark-ignition engine of the thesis (section 2.3.2): mean value engine model with isothermal intake manifold (eqs. 2.4-2.5), isentropic throttle flow, fuel film and closed lambda loop (eqs. 2.6-2.7), and torque from indicated gross, pumping and friction work with the FMEP model (eqs. 2.8-2.13); a 12 V pinion starter for engine starts (an extension: the thesis has no engine start)"
   author="hev-fmu developers"
   version="0.1.0"
   license="BSD-2-Clause"
@@ -202,7 +202,7 @@
       description="Brake work delivered since the start, the integral of P_ice (without the starter's work E_starter)"><Real unit="J"/></ScalarVariable>
     <!-- 54 --><ScalarVariable name="running" valueReference="77" causality="output" variability="discrete"
       description="True when the engine burns fuel: engine_on and omega_ice at least N_min"><Boolean/></ScalarVariable>
-    <!-- The starter (issue 9): a 12 V pinion starter with its overrunning clutch -->
+    <!-- The starter (an extension: the thesis has no engine start): a 12 V pinion starter with its overrunning clutch -->
     <!-- 55 --><ScalarVariable name="T_starter_per_litre" valueReference="29" causality="parameter" variability="fixed"
       description="Stall torque of the starter at the crankshaft per litre of displacement: T_starter_stall = T_starter_per_litre V_d (the drag it must overcome scales with V_d). 20 N.m/L: 23 N.m at 1.15 L, 46 N.m at 2.3 L; with omega_starter_free a peak power T_stall omega_free / 4 of 0.84 kW and 1.69 kW, the class of 12 V starters for these engines (0.8-1.4 kW at 1.0-1.6 L, up to about 2 kW at 2-2.5 L); at N_min it exceeds the drag against a full manifold vacuum (see the documentation). 0 = no starter">
       <Real start="20" unit="N.m/L" min="0" max="200"/></ScalarVariable>

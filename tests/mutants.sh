@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Mutation testing of the library crates (issue 14), with cargo-mutants: each mutant (a changed
+# Mutation testing of the library crates, with cargo-mutants: each mutant (a changed
 # operator, a function body replaced by a default value, ...) is built and the workspace's Rust
 # tests run against it; a mutant the tests do not fail is "missed". A benchmark-like job, not CI:
 # at about 11 s per mutant here the whole of hev-physics alone (about 2,800 mutants) is 9 hours

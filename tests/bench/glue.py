@@ -1,4 +1,4 @@
-"""Benchmark (not a test) of issue 13's glue and vehicle targets. Prints, each measured side by
+"""Benchmark (not a test) of the FMI glue's cost and of the vehicles against the monolithic reference. Prints, each measured side by
 side in this one run:
 
 1. the glue's cost per FMU per step (fmi2SetReal + fmi2DoStep + fmi2GetReal) on a one-state

@@ -1,4 +1,4 @@
-"""Sweep throughput and memory (issue 12; a benchmark, not a test).
+"""Sweep throughput and memory (a benchmark, not a test).
 
 Runs one sweep of N runs (default 200: a Latin-hypercube sample of the excluding strategy's
 speed limit and the start SOC, each run the first 120 s of NEDC at 1 ms) three ways, each into a

@@ -51,7 +51,7 @@ def test_broken_ssp_is_refused(tmp_path):
     assert r.returncode != 0 and "broken.ssp" in r.stderr, r.stderr
 
 
-# Trace-miss reporting (issue 9, item 6). Short user cycles: a launch to 15 km/h, and a gentle
+# Trace-miss reporting (FASTSim's tolerances, SAE J2951). Short user cycles: a launch to 15 km/h, and a gentle
 # one (0 -> 10 km/h in 10 s) that the series car follows within every tolerance.
 LAUNCH = "time_s,speed_kmh\n0,0\n2,0\n6,15\n20,15\n25,0\n30,0\n"
 # (long enough at its cruise that the distance tolerance of 0.1 % is not a few centimetres)

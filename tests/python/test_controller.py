@@ -441,7 +441,7 @@ def test_conventional_car_follows_the_nedc(make_slave):
     engine held at omega_launch and drives through the locked clutch. At 20 ms (no battery: no
     EM-battery coupling to resolve) measured 0.160 km/h RMS, 1.055 km/h max (the Rust master
     at 1 ms: 0.17 / 1.09), 11013.6 m, 0.838 l/10 km. The bounds: RMS 0.2, max 1.3 km/h, well
-    inside issue 9's 1 / 3.6 km/h, the distance within FASTSim's 0.1 %; the old launch
+    inside 1 / 3.6 km/h, the distance within FASTSim's 0.1 %; the old launch
     work-around (the car waiting for 5 km/h demanded) gave 5.25 km/h."""
     r, fuel, dist = run_nedc(make_slave, "conventional", 0.02)
     rms, worst = tracking(r)

@@ -159,7 +159,7 @@ def test_energy_balance_closes(em, h):
     assert limited_seen == {True, False}
     residual, throughput = energy_residual(s)
     assert throughput > 5e3  # the run moved energy through the machine
-    assert abs(residual) < 1e-3 * throughput  # the 0.1 %
+    assert abs(residual) < 1e-3 * throughput  # 0.1 % of the throughput
     assert abs(residual) < 1e-10 * throughput  # the closed form is exact up to rounding
     print(f"h = {h}: energy-balance residual {residual:.3e} J of {throughput:.1f} J "
           f"({residual / throughput:.1e})")

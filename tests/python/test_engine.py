@@ -293,7 +293,7 @@ def test_large_communication_steps_agree_with_small_ones(make_slave):
         assert coarse[k] == pytest.approx(fine[k], rel=1e-4), k
 
 
-# --- The starter (issue 9) ---------------------------------------------------------------
+# --- The starter (an extension) ----------------------------------------------------------
 
 I_ICE = 0.1  # kg m^2, the thesis's ICE inertia (Appendix A): the Driveline integrates with it
 

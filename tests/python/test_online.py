@@ -1,4 +1,4 @@
-"""The online strategies of the Controller (issue 5): ecms and mpc. Through fmpy: the names are
+"""The online strategies of the Controller (thesis chapter 5): ecms and mpc. Through fmpy: the names are
 accepted, an unknown one still lists the known ones, the battery limits hold whatever the
 policy says; closed loop with the `hev` master on the parallel vehicle (300 s of NEDC at
 10 ms): the vehicle follows the cycle about as well as with the excluding strategy, the battery

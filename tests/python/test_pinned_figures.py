@@ -1,4 +1,4 @@
-"""Labelled regressions (issue 14): the whole-NEDC figures of every car and strategy, pinned.
+"""Labelled regressions: the whole-NEDC figures of every car and strategy, pinned.
 
 These are not independent references: they are this code's own figures, recorded at commit
 1bf680e (2026-12-16, 1 ms, Gauss-Seidel, the sized machines), so that a change in any of them

@@ -1,4 +1,4 @@
-"""The Controller's replay strategy (issue 5, thesis 4.4.4): a precomputed split applied open
+"""The Controller's replay strategy (thesis 4.4.4): a precomputed split applied open
 loop against time. Through fmpy: the held split is the schedule's sample at each second whatever
 the measured SOC; a missing, relative or malformed schedule is an error at initialization naming
 the parameter or the file and line; the schedule survives a serialized FMU state."""

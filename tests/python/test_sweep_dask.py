@@ -1,4 +1,4 @@
-"""The sweep on Dask (python/hev_sweep, issue 12): a LocalCluster of 2 workers gives the same
+"""The sweep on Dask (python/hev_sweep): a LocalCluster of 2 workers gives the same
 sweep.csv, figure for figure, as `hev sweep --jobs 2` (each run's wall_time_s aside), and
 resumes the same way (only the missing runs are submitted)."""
 import csv

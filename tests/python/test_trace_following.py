@@ -18,7 +18,7 @@ from test_whole_vehicle import HEV, hev, read_csv
 
 import subprocess
 
-# The issue's targets (FASTSim's speed tolerance 1 m/s, its distance tolerance 0.1 %).
+# The targets: FASTSim's speed tolerance 1 m/s (3.6 km/h), its distance tolerance 0.1 %.
 RMS_KMH, MAX_KMH, DISTANCE_PCT = 1.0, 3.6, 0.1
 
 
@@ -105,7 +105,7 @@ def test_the_series_traction_motor_is_efficient_over_the_nedc(tmp_path):
 def test_parallel_hybrids_follow_us06_wherever_the_car_can(tmp_path, strategy):
     """US06 asks more than the parallel car's ICE and EM together give in 13 of its seconds
     (listed by `hev_master::capability` from the demand: 89-93 s, 297-300 s at 115 km/h with the
-    EM beyond its 6000 rpm, 573-578 s, ...). The issue's targets: at most 2 km/h RMS, and 3.6 km/h
+    EM beyond its 6000 rpm, 573-578 s, ...). The targets: at most 2 km/h RMS, and 3.6 km/h
     at most outside those seconds (and 3 s after them, to catch up). Measured: mixed 0.84 RMS,
     3.27 outside; ECMS 0.69, 2.67; MPC 0.70, 2.65 km/h."""
     hev("simulate", "--vehicle", "parallel", "--strategy", strategy, "--cycle", "US06", "--no-plots",

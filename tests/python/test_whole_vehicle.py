@@ -89,7 +89,7 @@ def test_series_vehicle_feeds_the_em_from_battery_and_genset_within_the_battery_
     80 A discharge limit when the genset charges, yet the battery's BMS never clamps its net
     current (limit_active stays false, and its current is exactly the EM's plus the
     generator's: no energy goes missing); the genset runs at its point on the engine's optimal
-    line (12 kW at 1260 rpm); the car follows the demand (issue 9: 1 km/h RMS, 3.6 km/h)."""
+    line (12 kW at 1260 rpm); the car follows the demand (1 km/h RMS, 3.6 km/h at most)."""
     hev("simulate", "--vehicle", "series", "--cycle", "NEDC", "--stop", 300, "--no-plots",
         "--set", "battery.SOC_init=0.41", "--fmu-dir", FMU_DIR, "--out", tmp_path)
     r = read_csv(tmp_path / "results.csv")

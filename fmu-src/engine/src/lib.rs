@@ -1,6 +1,6 @@
 //! The Engine FMU: thesis section 2.3.2, the mean value engine model of eqs. 2.4–2.13
 //! (intake manifold, throttle, fuel film and λ loop, torque with the FMEP model), and a 12 V
-//! pinion starter (issue 9) whose torque is added to the brake torque in `T_ice`. The physics
+//! pinion starter (an extension: the thesis has no engine start) whose torque is added to the brake torque in `T_ice`. The physics
 //! is `hev_physics::engine`; this crate maps it onto the variables of
 //! `modelDescription/Engine.xml` (converting its units: L, rpm, cm² to SI).
 

@@ -270,7 +270,7 @@ fn communication_point_and_step_checks() {
 }
 
 /// A state whose checksum was recomputed after tampering is still refused when its contents
-/// are not physical: a non-finite value, a parameter outside its range (issue 11).
+/// are not physical: a non-finite value, a parameter outside its range (a state is input like any other).
 #[test]
 fn a_tampered_state_with_a_valid_checksum_is_refused() {
     let a = new_instance();

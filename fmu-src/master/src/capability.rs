@@ -1,8 +1,8 @@
 //! What a vehicle can give against what a cycle asks: the seconds of a drive cycle in which the
 //! power the cycle demands at the wheels exceeds the most the vehicle's engines together can
-//! deliver there (issue 9: "list those seconds from the demand, not from the run"). A car that
-//! misses the trace in those seconds meets a limit of its hardware; a miss anywhere else is its
-//! control's.
+//! deliver there, found from the demand alone, not from a run (so that no run's control can
+//! hide or cause them). A car that misses the trace in those seconds meets a limit of its
+//! hardware; a miss anywhere else is its control's.
 //!
 //! Both sides are bounds, so that a listed second is beyond the car for certain:
 //! - the demand is a lower bound: the road load of the Driveline (eqs. 2.18–2.27 on level road:

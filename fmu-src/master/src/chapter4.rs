@@ -1,4 +1,4 @@
-//! The experiments of thesis chapter 4 and of the extensions its chapter 5 asks for (issue 5):
+//! The experiments of thesis chapter 4 and of the extensions its chapter 5 asks for:
 //!
 //! - Table 4.2: the horizon study of the thesis's linear problem on the NEDC (hev-optimize).
 //! - The all-strategies table: the rule-based strategies of chapter 3, ECMS, MPC at several

@@ -1,4 +1,4 @@
-//! Everything a run is given, checked before any work (issue 11): the numbers (finite,
+//! Everything a run is given, checked before any work (bad input gets a clear error before any time is spent): the numbers (finite,
 //! positive, a whole number of steps, a bounded count of them), the `--set` overrides against
 //! the vehicle's components and their FMUs' model descriptions, the strategy against the
 //! vehicle, and one source for the cycle. Each error says what is wrong and where.

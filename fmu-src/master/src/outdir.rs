@@ -1,4 +1,4 @@
-//! A run's output folder (issue 11): one run at a time (an exclusive lock), `results.csv`
+//! A run's output folder: one run at a time (an exclusive lock), `results.csv`
 //! written to a temporary file and renamed only when it holds complete rows, and SIGINT/SIGTERM
 //! turned into a stop at the next recorded row (a second signal ends the process at once).
 

@@ -46,7 +46,8 @@ pub const SERIES_GEN_BANDWIDTH: f64 = 30.2;
 /// 3 km/h behind a UDDS acceleration (measured: 4.4 km/h at most with 1 km/h, 3.2 with this).
 pub const SERIES_V_BEHIND: f64 = 0.25 / 3.6;
 
-/// Which electric machines the hybrids carry (issue 9).
+/// Which electric machines the hybrids carry: sized from public data for the cars to follow
+/// the cycles, or the thesis's Appendix A machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Machines {
     /// Sized from public data on the thesis's 273.6 V pack (`hev_physics::electric_machine`):
@@ -427,7 +428,7 @@ impl VehicleConfig {
         if self.topology == Topology::Parallel {
             r.extend(["controller.G_ice", "controller.behind", "controller.em_saturated"].iter().map(|s| s.to_string()));
             if hev_physics::controller::Strategy::from_name(&self.strategy).is_ok_and(|s| s.uses_policy()) {
-                // the online policy's split and its solve time (issue 5)
+                // the online policy's split and its solve time (what the policy costs per call)
                 r.extend(["controller.P_demand", "controller.P_ice_split", "controller.P_em_split", "controller.split_solve_time"].iter().map(|s| s.to_string()));
             }
         }

@@ -1,4 +1,4 @@
-//! The online policies of the Controller FMU (issue 5): ECMS and receding-horizon MPC as
+//! The online policies of the Controller FMU (thesis chapter 5): ECMS and receding-horizon MPC as
 //! [`hev_physics::controller::PowerSplitPolicy`], on the accurate convex model
 //! ([`AccurateModel`], 1 s samples) and the quasi-static demand of the drive cycle (eq. 4.2,
 //! [`PowerDemand`], the Driveline's road load). The Controller's driver PI (eqs. 2.1–2.3)

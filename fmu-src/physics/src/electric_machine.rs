@@ -1038,7 +1038,7 @@ mod tests {
         // The operating points of NEDC (ECE-15 urban cycles and the EUDC): cruises and
         // accelerations [km/h, m/s2], as the series car's only traction machine drives them
         // through G_em 1.25 x G_f 4.056, with the Driveline's road load (1700 kg, C_rr 0.010,
-        // C_d 0.30, A 2.25 m2). The target is >= 80 % motoring efficiency.
+        // C_d 0.30, A 2.25 m2). The target: >= 80 % motoring efficiency.
         let d = crate::driveline::DrivelineParameters::default();
         let gear = 1.25 * d.g_f;
         let points = [

@@ -1,4 +1,4 @@
-//! Design-space sweeps (issue 12): many vehicles × strategies × cycles × parameters from one
+//! Design-space sweeps: many vehicles × strategies × cycles × parameters from one
 //! spec ([`spec`]), checked whole before the first run, run in parallel in one process
 //! ([`run`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
 //! plotted ([`plot`]). The same cases can be sent to a Dask cluster by the Python package

@@ -1,5 +1,6 @@
 //! The engine's start and its friction clutch, shared by the conventional car (3.2) and the
-//! parallel hybrids (3.3): issue 9's engine start and slipping-clutch launch.
+//! parallel hybrids (3.3): the engine's start by its starter and the launch on the slipping
+//! clutch, extensions of the thesis (which has neither) that let the cars drive off on the engine.
 //!
 //! - `Off`: engine off, clutch open (a hybrid driving on its EM).
 //! - `Cranking`: the Engine's starter turns the engine, clutch open, until it runs above

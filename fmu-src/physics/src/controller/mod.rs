@@ -75,10 +75,10 @@ pub enum Strategy {
     Mixed,
     /// Series one-point strategy (3.4).
     Series,
-    /// Parallel, online: the P_ice / P_em split of an ECMS with SOC feedback (issue 5), from a
+    /// Parallel, online: the P_ice / P_em split of an ECMS with SOC feedback (thesis chapter 5), from a
     /// [`PowerSplitPolicy`] plugged in by the caller.
     Ecms,
-    /// Parallel, online: receding-horizon MPC over the known cycle ahead (issue 5), from a
+    /// Parallel, online: receding-horizon MPC over the known cycle ahead (thesis chapter 5), from a
     /// [`PowerSplitPolicy`] plugged in by the caller.
     Mpc,
     /// Parallel, open loop: a precomputed P_ice / P_em split replayed against time (the

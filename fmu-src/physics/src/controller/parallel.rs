@@ -4,7 +4,7 @@
 //! start and clutch ([`super::coupling`]), and the commands of the EM, the ICE, the CVT and the
 //! brake.
 //!
-//! No strategy leaves the car behind (issue 9): when the source in use cannot deliver what the
+//! No strategy leaves the car behind (FASTSim's 1 m/s trace tolerance): when the source in use cannot deliver what the
 //! driver asks (the EM at its envelope or the battery's limit, the ICE at full throttle) and the
 //! car falls `v_behind` behind the cycle, the other source steps in for at least `t_behind_min`
 //! and until the car has caught up: "excluding" hands over to the ICE (one source at a time, as

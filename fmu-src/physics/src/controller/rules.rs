@@ -51,10 +51,11 @@ impl Controller {
         EmApplied { current, torque, regen_taken }
     }
 
-    /// The catch-up rule shared by the parallel and series strategies (issue 9): the car is
-    /// behind when it is `v_behind` behind the cycle (speed error `e1` at the end of the step),
-    /// the driver asks for traction (`u` > 0) and the source in use is at its limit; it stays
-    /// behind for at least `t_behind_min` and until it has caught up (`e1` ≤ 0) with the source
+    /// The catch-up rule shared by the parallel and series strategies (so that a car follows the
+    /// cycle within FASTSim's 1 m/s tolerance where its hardware can): the car is behind when
+    /// it is `v_behind` behind the cycle (speed error `e1` at the end of the step), the driver
+    /// asks for traction (`u` > 0) and the source in use is at its limit; it stays behind for
+    /// at least `t_behind_min` and until it has caught up (`e1` ≤ 0) with the source
     /// in use no longer at its limit (else the help would stop and the car fall behind again).
     pub(super) fn update_behind(&mut self, h: f64, e1: f64, u: f64, limited: bool) {
         self.x.behind = match self.x.behind {

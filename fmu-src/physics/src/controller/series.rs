@@ -34,7 +34,7 @@ impl Controller {
         } else if self.x.genset_on && m.soc > self.p.soc_off {
             self.x.genset_on = false;
         }
-        // Never leave the car behind (issue 9): when the traction EM cannot give what the driver
+        // Never leave the car behind (FASTSim's 1 m/s trace tolerance): when the traction EM cannot give what the driver
         // asks (the DC-bus budget) and the car falls behind, the genset runs at its boost point.
         let e1 = self.demand.speed(t1) - m.v_vehicle;
         self.update_behind(h, e1, u, self.out.em_saturated);
