@@ -77,21 +77,36 @@ fn distance(a: &str, b: &str) -> usize {
 
 /// The strategy fits the vehicle: the parallel car's strategies, `series`, `conventional`.
 pub fn strategy_fits(t: Topology, strategy: &str) -> Result<(), String> {
-    let s = hev_physics::controller::Strategy::from_name(strategy)?;
-    let fits = match t {
-        Topology::Parallel => s.is_parallel(),
-        Topology::Series => s == hev_physics::controller::Strategy::Series,
-        Topology::Conventional => s == hev_physics::controller::Strategy::Conventional,
-    };
-    if fits {
+    if fits(t, hev_physics::controller::Strategy::from_name(strategy)?) {
         return Ok(());
     }
-    let theirs = match t {
-        Topology::Parallel => "excluding, mixed, ecms, mpc or replay",
-        Topology::Series => "series",
-        Topology::Conventional => "conventional",
-    };
-    Err(format!("--strategy {strategy} does not fit the {} vehicle (it takes {theirs})", t.name()))
+    Err(format!("--strategy {strategy} does not fit the {} vehicle (it takes {})", t.name(), strategies_listed(t)))
+}
+
+/// The strategies that fit a vehicle, in the Controller's order ([`Strategy::NAMES`]).
+///
+/// [`Strategy::NAMES`]: hev_physics::controller::Strategy::NAMES
+pub fn strategies_of(t: Topology) -> Vec<&'static str> {
+    use hev_physics::controller::Strategy;
+    Strategy::NAMES.into_iter().filter(|name| Strategy::from_name(name).is_ok_and(|s| fits(t, s))).collect()
+}
+
+fn fits(t: Topology, s: hev_physics::controller::Strategy) -> bool {
+    use hev_physics::controller::Strategy;
+    match t {
+        Topology::Parallel => s.is_parallel(),
+        Topology::Series => s == Strategy::Series,
+        Topology::Conventional => s == Strategy::Conventional,
+    }
+}
+
+/// [`strategies_of`] as text: `a, b or c`.
+pub fn strategies_listed(t: Topology) -> String {
+    match strategies_of(t).split_last() {
+        Some((last, [])) => (*last).to_owned(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    }
 }
 
 /// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).

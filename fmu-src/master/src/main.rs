@@ -51,8 +51,7 @@ struct VehicleArgs {
     /// parallel, series or conventional.
     #[arg(long, default_value = "parallel")]
     vehicle: Topology,
-    /// excluding, mixed, ecms, mpc (parallel), series or conventional (default: the vehicle's own).
-    #[arg(long)]
+    #[arg(long, help = strategy_help())]
     strategy: Option<String>,
     /// A shipped cycle (NEDC, US06, UDDS, FTP75, HWFET, WLTC3b) or a time_s,speed_kmh CSV file.
     #[arg(long, default_value = "NEDC")]
@@ -120,6 +119,8 @@ enum Command {
         /// run ends there with an error (results so far kept).
         #[arg(long)]
         allow_trace_miss: bool,
+        /// Output folder: results.csv, summary.txt, summary.csv and the plots (locked while a
+        /// run writes into it).
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -127,10 +128,14 @@ enum Command {
     },
     /// Write the thesis's three vehicles as SSP 1.0 archives (FMUs included) to --out.
     ExportSsp {
+        /// Output folder: parallel.ssp, series.ssp and conventional.ssp.
         #[arg(long)]
         out: PathBuf,
+        /// Folder with the built FMUs (build-fmu's output), packed into each SSP.
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
+        /// The Controller's cycle: a shipped cycle's name, or a time_s,speed_kmh CSV file
+        /// (written by its absolute path).
         #[arg(long, default_value = "NEDC")]
         cycle: String,
         /// The hybrids' electric machines: sized or thesis (Appendix A).
@@ -139,9 +144,11 @@ enum Command {
     },
     /// Run any SSP 1.0 system of FMI 2.0 Co-Simulation FMUs; records every output.
     Run {
+        /// The SSP archive (.ssp) to run.
         ssp: PathBuf,
         #[command(flatten)]
         steps: StepArgs,
+        /// Output folder: results.csv (every component output and the system's outputs).
         #[arg(long)]
         out: PathBuf,
     },
@@ -152,6 +159,7 @@ enum Command {
         /// The fixed step [s].
         #[arg(long, default_value_t = 1e-4)]
         dt: f64,
+        /// Stop before the end of the cycle [s].
         #[arg(long)]
         stop: Option<f64>,
         /// The most steps the run may take.
@@ -161,6 +169,8 @@ enum Command {
         /// shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule).
         #[arg(long = "set", value_name = "C.P=V")]
         set: Vec<String>,
+        /// Folder with the built FMUs (build-fmu's output; a shipped cycle is read from its
+        /// Controller.fmu).
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
     },
@@ -175,6 +185,7 @@ enum Command {
         /// chapter3, chapter4 (Table 4.2, all strategies against the DP optimum, the 4.4.4
         /// validation), shaft or convergence (co-simulation vs the monolithic reference).
         experiment: String,
+        /// Output folder: the experiment's tables (.md, .csv), figures and each run's folder.
         #[arg(long)]
         out: PathBuf,
         /// chapter4: the cycles of the all-strategies table (shipped names, comma-separated).
@@ -187,6 +198,12 @@ enum Command {
         #[command(flatten)]
         sim: SimArgs,
     },
+}
+
+/// The `--strategy` help: the strategies the Controller knows, by the vehicle they fit.
+fn strategy_help() -> String {
+    let by_vehicle: Vec<String> = Topology::ALL.iter().map(|&t| format!("{}: {}", t.name(), hev_master::check::strategies_listed(t))).collect();
+    format!("The control strategy (default: the vehicle's own); {}", by_vehicle.join("; "))
 }
 
 /// The built FMUs when `--fmu-dir` is not given: `$HEV_FMU_DIR` if set; else `fmu/` beside the
@@ -495,4 +512,46 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     set.extend(ssp::flat_parameter_set(&starts, &|c| descriptions.get(&c.source).cloned()));
     let ssv = ssp::to_ssv(&system.name, &set);
     ssp::write_ssp_with(dest, &system.to_ssd(&connectors), &fmus, &[("resources/parameters.ssv".into(), ssv)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// `--strategy`'s help names every strategy the Controller accepts (its own list,
+    /// `Strategy::NAMES`, each checked to parse), in `simulate` and in `reference`.
+    #[test]
+    fn the_help_lists_every_strategy_the_code_accepts() {
+        use hev_physics::controller::Strategy;
+        for sub in ["simulate", "reference"] {
+            let mut cli = Cli::command();
+            let help = cli.find_subcommand_mut(sub).unwrap().render_help().to_string();
+            for name in Strategy::NAMES {
+                assert!(Strategy::from_name(name).is_ok(), "{name}");
+                assert!(help.split(|c: char| !c.is_ascii_alphanumeric()).any(|w| w == name), "hev {sub} --help does not list {name}:\n{help}");
+            }
+        }
+    }
+
+    /// Every subcommand, option and argument of `hev` has a help text.
+    #[test]
+    fn every_option_is_documented() {
+        fn walk(c: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            for a in c.get_arguments().filter(|a| !matches!(a.get_id().as_str(), "help" | "version")) {
+                if a.get_help().is_none() {
+                    missing.push(format!("{path} {}", a.get_long().map_or_else(|| a.get_id().to_string(), |l| format!("--{l}"))));
+                }
+            }
+            for s in c.get_subcommands().filter(|s| s.get_name() != "help") {
+                if s.get_about().is_none() {
+                    missing.push(format!("{path} {}", s.get_name()));
+                }
+                walk(s, &format!("{path} {}", s.get_name()), missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&Cli::command(), "hev", &mut missing);
+        assert!(missing.is_empty(), "undocumented: {missing:?}");
+    }
 }

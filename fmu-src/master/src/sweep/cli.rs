@@ -39,6 +39,7 @@ pub struct SweepArgs {
 pub struct CaseArgs {
     /// The case as JSON ({"run_id", "case"}: one entry of `hev sweep --plan`), or - for stdin.
     pub case: PathBuf,
+    /// Folder with the built FMUs (build-fmu's output).
     #[arg(long, default_value_os_t = default_fmu_dir())]
     pub fmu_dir: PathBuf,
     /// Also write the run's results.csv and summary.txt to this folder.
