@@ -126,15 +126,6 @@ pub fn is_cycle_file(cycle: &str) -> bool {
     Path::new(cycle).is_absolute() || cycle.contains('/') || cycle.ends_with(".csv")
 }
 
-/// The strategies each vehicle's Controller runs.
-fn strategies_of(t: Topology) -> &'static [&'static str] {
-    match t {
-        Topology::Parallel => &["excluding", "mixed", "ecms", "mpc", "replay"],
-        Topology::Series => &["series"],
-        Topology::Conventional => &["conventional"],
-    }
-}
-
 /// The FMU file names of a system's components, in order.
 pub fn fmu_files(cfg: &VehicleConfig) -> Vec<String> {
     cfg.system()
@@ -292,8 +283,8 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     };
     let strategy = match text(case, "strategy", errors) {
         Some((s, o)) => {
-            if !strategies_of(topology).contains(&s) {
-                errors.at(o, format!("the {} vehicle has no strategy '{s}' (it runs {})", topology.name(), strategies_of(topology).join(", ")));
+            if !crate::check::strategies_of(topology).contains(&s) {
+                errors.at(o, format!("the {} vehicle has no strategy '{s}' (it runs {})", topology.name(), crate::check::strategies_of(topology).join(", ")));
             }
             s.to_owned()
         }
