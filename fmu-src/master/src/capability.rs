@@ -54,7 +54,7 @@ pub struct Capability {
 
 impl Capability {
     pub fn new(cfg: &VehicleConfig) -> Result<Capability, String> {
-        let plant = Plant::of(cfg);
+        let plant = Plant::of(&VehicleConfig { overrides: Vec::new(), ..cfg.clone() })?;
         let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
         let battery = Battery::new(plant.battery.clone(), ocv)?;
         let i = plant.battery.i_discharge_max;

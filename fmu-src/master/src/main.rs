@@ -165,8 +165,10 @@ enum Command {
         /// The most steps the run may take.
         #[arg(long, default_value_t = hev_master::check::MAX_STEPS)]
         max_steps: u64,
-        /// Parameter overrides, controller.parameter=value (repeatable; v_em_limit,
-        /// shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule).
+        /// Parameter overrides, component.parameter=value (repeatable): the parameters the
+        /// vehicles set (the machines, the displacement, the series genset's) and the battery's,
+        /// controller.v_em_limit, shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule;
+        /// any other is refused by name.
         #[arg(long = "set", value_name = "C.P=V")]
         set: Vec<String>,
         /// Folder with the built FMUs (build-fmu's output; a shipped cycle is read from its

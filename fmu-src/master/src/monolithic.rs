@@ -15,11 +15,13 @@
 //! recorded point.
 //!
 //! The parameters are the physics' defaults (the same values as the FMUs' start values) with
-//! the vehicle's own settings of [`crate::vehicle::VehicleConfig::system`] (displacement,
-//! topology, series gear, generator magnetization, idling reference car, strategy, cycle,
-//! flexible shaft). Other overrides are not supported here.
+//! the component parameters of the co-simulated system, [`crate::vehicle::VehicleConfig::system`]
+//! (the vehicle's own settings and the run's overrides), applied by name as each FMU applies
+//! them ([`Plant::of`]): one vehicle configuration for both runs. A parameter this reference
+//! does not know is refused by name.
 
-use crate::vehicle::{self, Topology, VehicleConfig};
+use crate::vehicle::{Topology, VehicleConfig};
+use cosim::ssp::Value;
 use hev_physics::battery::{Battery, BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use hev_physics::controller::{Controller, ControllerParameters, Measurements, Strategy};
 use hev_physics::cycle::DriveCycle;
@@ -37,9 +39,9 @@ pub struct Outcome {
     pub steps: u64,
 }
 
-/// The plant's parameters of a vehicle (the physics' defaults, which are the FMUs' start
-/// values, with the vehicle's own settings of [`VehicleConfig::system`]); its overrides are not
-/// applied.
+/// A vehicle's parameters: the physics' defaults, which are the FMUs' start values, with the
+/// component parameters of [`VehicleConfig::system`] (the vehicle's settings and its
+/// overrides) applied by name as each FMU applies them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plant {
     pub engine: EngineParameters,
@@ -47,87 +49,155 @@ pub struct Plant {
     pub traction: hev_physics::electric_machine::ElectricMachineParameters,
     pub generator: hev_physics::electric_machine::ElectricMachineParameters,
     pub battery: BatteryParameters,
+    pub controller: ControllerParameters,
+    /// The Controller's `strategy` and `split_schedule`.
+    pub strategy: String,
+    pub split_schedule: String,
 }
 
 impl Plant {
-    pub fn of(cfg: &VehicleConfig) -> Plant {
-        let t = cfg.topology;
-        let traction = cfg.machines.traction(t);
-        let generator_p = cfg.machines.generator();
-        let ep = EngineParameters::with_displacement(t.displacement_l() * 1e-3);
-        let mut dp = DrivelineParameters {
-            topology: match t {
-                Topology::Parallel => 1,
-                Topology::Series => 2,
-                Topology::Conventional => 3,
-            },
-            flexible_shaft: cfg.flexible_shaft,
-            ..DrivelineParameters::default()
+    /// The parameters of `cfg`'s system; a parameter no FMU of this reference applies is an
+    /// error naming it.
+    pub fn of(cfg: &VehicleConfig) -> Result<Plant, String> {
+        let mut plant = Plant {
+            engine: EngineParameters::default(),
+            driveline: DrivelineParameters::default(),
+            traction: hev_physics::electric_machine::ElectricMachineParameters::default(),
+            generator: hev_physics::electric_machine::ElectricMachineParameters::default(),
+            battery: BatteryParameters::default(),
+            controller: ControllerParameters::default(),
+            strategy: cfg.strategy.clone(),
+            split_schedule: String::new(),
         };
-        if t.has_battery() {
-            dp.i_em = traction.inertia;
+        for c in cfg.system().components {
+            for (name, v) in &c.parameters {
+                plant.apply(&c.name, name, v).map_err(|e| format!("the monolithic reference does not support {}.{name}: {e}", c.name))?;
+            }
         }
-        if t == Topology::Series {
-            dp.g_em = vehicle::SERIES_G_EM;
-            dp.i_gen = generator_p.inertia;
+        Ok(plant)
+    }
+
+    /// One component parameter, converted as its FMU converts it (the model descriptions'
+    /// units: litres for V_d, SI otherwise).
+    fn apply(&mut self, component: &str, name: &str, v: &Value) -> Result<(), String> {
+        let real = match v {
+            Value::Real(x) => Some(*x),
+            Value::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        };
+        let unknown = || Err("not a parameter it applies".to_owned());
+        let machine = |m: &mut hev_physics::electric_machine::ElectricMachineParameters, x: f64| -> Result<(), String> {
+            match name {
+                "R_em" => m.resistance = x,
+                "L_em" => m.inductance = x,
+                "k_em" => m.k = x,
+                "J_em" => m.inertia = x,
+                "I_motor_max" => m.i_motor_max = x,
+                "I_generator_max" => m.i_generator_max = x,
+                "omega_base" => m.omega_base = x,
+                "T_max" => m.t_max = x,
+                "P_max" => m.p_max = x,
+                "omega_max" => m.omega_max = x,
+                _ => return unknown(),
+            }
+            Ok(())
+        };
+        match (component, real, v) {
+            ("controller", _, Value::String(x)) => match name {
+                "strategy" => self.strategy = x.clone(),
+                // the cycle: the caller's DriveCycle, loaded from the same name
+                "cycle" => {}
+                "split_schedule" => self.split_schedule = x.clone(),
+                _ => return unknown(),
+            },
+            ("controller", _, Value::Boolean(b)) => match name {
+                "shaft_damping" => self.controller.shaft_damping = *b,
+                _ => return unknown(),
+            },
+            ("controller", Some(x), _) => {
+                let p = &mut self.controller;
+                match name {
+                    "V_d" => p.v_d = x * 1e-3,
+                    "k_em" => p.em.k = x,
+                    "R_em" => p.em.resistance = x,
+                    "omega_base_em" => p.em.omega_base = x,
+                    "I_em_motor_max" => p.em.i_motor_max = x,
+                    "I_em_generator_max" => p.em.i_generator_max = x,
+                    "T_em_max" => p.em.t_max = x,
+                    "P_em_max" => p.em.p_max = x,
+                    "omega_em_max" => p.em.omega_max = x,
+                    "P_series" => p.p_series = x,
+                    "omega_series" => p.omega_series = x,
+                    "alpha_gen" => p.alpha_gen = x,
+                    "k_gen" => p.k_gen = x,
+                    "R_gen" => p.r_gen = x,
+                    "omega_base_gen" => p.omega_base_gen = x,
+                    "K_p_gen" => p.k_p_gen = x,
+                    "K_i_gen" => p.k_i_gen = x,
+                    "v_behind" => p.v_behind = x,
+                    "v_em_limit" => p.v_em_limit = x,
+                    "mpc_horizon" => p.mpc_horizon = x,
+                    "ecms_s0" => p.ecms_s0 = x,
+                    "ecms_k_p" => p.ecms_k_p = x,
+                    _ => return unknown(),
+                }
+            }
+            ("engine", Some(x), _) if name == "V_d" => self.engine.v_d = x * 1e-3,
+            ("driveline", _, Value::Integer(i)) if name == "topology" => self.driveline.topology = *i,
+            ("driveline", _, Value::Boolean(b)) if name == "flexible_shaft" => self.driveline.flexible_shaft = *b,
+            ("driveline", Some(x), _) => {
+                let d = &mut self.driveline;
+                match name {
+                    "I_em" => d.i_em = x,
+                    "G_em" => d.g_em = x,
+                    "I_gen" => d.i_gen = x,
+                    "T_clutch_max" => d.t_clutch_max = x,
+                    "omega_ice_init" => d.omega_ice_init = x,
+                    _ => return unknown(),
+                }
+            }
+            ("em", Some(x), _) => machine(&mut self.traction, x)?,
+            ("generator", Some(x), _) => machine(&mut self.generator, x)?,
+            ("battery", _, Value::Integer(n)) if name == "n_modules" => {
+                self.battery.n_modules = u32::try_from(*n).map_err(|_| format!("{n} is negative"))?;
+            }
+            ("battery", Some(x), _) => {
+                let b = &mut self.battery;
+                match name {
+                    "SOC_init" => b.soc_init = x,
+                    "Q_max" => b.capacity_ah = x,
+                    "R_module_discharge" => b.r_module_discharge = x,
+                    "R_module_charge" => b.r_module_charge = x,
+                    "I_discharge_max" => b.i_discharge_max = x,
+                    "I_charge_max" => b.i_charge_max = x,
+                    "SOC_min" => b.soc_min = x,
+                    "SOC_max" => b.soc_max = x,
+                    "eta_coulomb" => b.eta_coulomb = x,
+                    _ => return unknown(),
+                }
+            }
+            _ => return unknown(),
         }
-        if t == Topology::Parallel {
-            dp.t_clutch_max = vehicle::HYBRID_T_CLUTCH_MAX;
-        }
-        if t == Topology::Conventional {
-            dp.omega_ice_init = vehicle::CONVENTIONAL_OMEGA_ICE_INIT;
-        }
-        Plant { engine: ep, driveline: dp, traction, generator: generator_p, battery: BatteryParameters::default() }
+        Ok(())
     }
 }
 
 /// Runs `cfg` on `cycle` to `stop` (at most the cycle's end) with the fixed step `dt`.
 pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress: &mut dyn FnMut(u64, u64)) -> Result<Outcome, String> {
     let t = cfg.topology;
-    // The machines and the Controller's settings as VehicleConfig::system has them.
-    let traction = cfg.machines.traction(t);
-    let generator_p = cfg.machines.generator();
-    let mut cp = ControllerParameters { v_d: t.displacement_l() * 1e-3, em: traction.clone(), ..ControllerParameters::default() };
-    if t == Topology::Series {
-        cp.p_series = vehicle::SERIES_P;
-        cp.omega_series = 0.0;
-        cp.alpha_gen = generator_p.k / hev_physics::controller::U_BATT_NOMINAL;
-        cp.k_gen = generator_p.k;
-        cp.r_gen = generator_p.resistance;
-        cp.omega_base_gen = generator_p.omega_base;
-        cp.v_behind = vehicle::SERIES_V_BEHIND;
-        (cp.k_p_gen, cp.k_i_gen) = vehicle::Machines::generator_gains(&generator_p, DrivelineParameters::default().i_ice + generator_p.inertia);
-    }
-    let mut split_schedule = String::new();
-    for (c, name, v) in &cfg.overrides {
-        use cosim::ssp::Value;
-        let real = match v {
-            Value::Real(x) => Some(*x),
-            Value::Integer(i) => Some(f64::from(*i)),
-            _ => None,
-        };
-        match (c.as_str(), name.as_str(), real, v) {
-            ("controller", "v_em_limit", Some(x), _) => cp.v_em_limit = x,
-            ("controller", "mpc_horizon", Some(x), _) => cp.mpc_horizon = x,
-            ("controller", "ecms_s0", Some(x), _) => cp.ecms_s0 = x,
-            ("controller", "ecms_k_p", Some(x), _) => cp.ecms_k_p = x,
-            ("controller", "shaft_damping", _, Value::Boolean(b)) => cp.shaft_damping = *b,
-            ("controller", "split_schedule", _, Value::String(x)) => split_schedule = x.clone(),
-            _ => return Err(format!("the monolithic reference does not support the override {c}.{name}")),
-        }
-    }
-    let strategy = Strategy::from_name(&cfg.strategy)?;
+    // The vehicle as VehicleConfig::system has it: its FMUs' parameters.
+    let Plant { engine: ep, driveline: dp, traction, generator: generator_p, battery: bp, controller: cp, strategy, split_schedule } = Plant::of(cfg)?;
+    let strategy = Strategy::from_name(&strategy)?;
     let end = stop.min(cycle.end_time());
     // The online strategies' policy, built as the Controller FMU builds it.
     let policy = hev_optimize::online::policy_for(strategy, &cp, &cycle, &split_schedule)?;
     let mut ctl = Controller::new(cp, strategy, cycle)?;
 
-    let Plant { engine: ep, driveline: dp, .. } = Plant::of(cfg);
     let mut driveline = Driveline::new(dp);
     let mut em = ElectricMachine::new(traction)?;
     let mut generator = ElectricMachine::new(generator_p)?;
     let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
-    let mut battery = Battery::new(BatteryParameters::default(), ocv)?;
+    let mut battery = Battery::new(bp, ocv)?;
 
     // The FMUs' held inputs (as each instance holds them between calls). Unconnected inputs keep
     // the FMUs' own values: the Controller's battery measurements of the reference car, its
@@ -315,4 +385,54 @@ pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress:
         soc_end: t.has_battery().then_some(battery.soc),
         steps: n,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::Machines;
+
+    /// Every parameter the co-simulated system sets is applied to the physics, for every
+    /// vehicle and machine set, to the value the system gives it (as its FMU converts it).
+    #[test]
+    fn the_plant_is_the_systems_parameters() {
+        for t in Topology::ALL {
+            for machines in Machines::ALL {
+                let cfg = VehicleConfig { machines, ..VehicleConfig::new(t) };
+                let p = Plant::of(&cfg).unwrap();
+                let sys = cfg.system();
+                let real = |comp: &str, name: &str| match sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name)) {
+                    Some((_, Value::Real(x))) => Some(*x),
+                    _ => None,
+                };
+                assert_eq!(p.engine.v_d, real("engine", "V_d").unwrap() * 1e-3, "{t:?}");
+                assert_eq!(p.controller.v_d, p.engine.v_d);
+                assert_eq!(p.strategy, t.default_strategy());
+                if t.has_battery() {
+                    assert_eq!(p.traction, machines.traction(t), "{t:?} {machines:?}");
+                    assert_eq!((p.controller.em.k, p.controller.em.t_max), (p.traction.k, p.traction.t_max));
+                    assert_eq!(Some(p.driveline.i_em), real("driveline", "I_em"));
+                }
+                if t == Topology::Series {
+                    assert_eq!(p.generator, machines.generator());
+                    assert_eq!(Some(p.controller.k_gen), real("controller", "k_gen"));
+                    assert_eq!(Some(p.driveline.g_em), real("driveline", "G_em"));
+                }
+            }
+        }
+    }
+
+    /// The run's overrides reach the physics; one this reference cannot apply is refused by name.
+    #[test]
+    fn overrides_are_applied_or_refused_by_name() {
+        let mut cfg = VehicleConfig::new(Topology::Parallel);
+        cfg.overrides = vec![
+            ("battery".into(), "n_modules".into(), Value::Integer(30)),
+            ("controller".into(), "v_em_limit".into(), Value::Real(12.0)),
+        ];
+        let p = Plant::of(&cfg).unwrap();
+        assert_eq!((p.battery.n_modules, p.controller.v_em_limit), (30, 12.0));
+        cfg.overrides = vec![("engine".into(), "chi".into(), Value::Real(0.2))];
+        assert_eq!(Plant::of(&cfg).unwrap_err(), "the monolithic reference does not support engine.chi: not a parameter it applies");
+    }
 }
