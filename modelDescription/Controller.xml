@@ -192,7 +192,7 @@
       description="Vehicle speed (Driveline v_vehicle), v_actual of eqs. 2.1-2.3">
       <Real start="0" unit="m/s"/></ScalarVariable>
     <!-- 42 --><ScalarVariable name="SOC" valueReference="101" causality="input" variability="continuous"
-      description="Battery state of charge (Battery SOC)">
+      description="Battery state of charge (Battery SOC). The strategies use it as read while it moves by at most SOC_RATE_MAX h over a step h (SOC_RATE_MAX = 100/3600 1/s, a 100 C rate, twice the pulse rating of the highest-power Li-ion cells: by eq. 2.17 a traction battery's SOC moves slower); a reading that jumps farther (a master that sets the inputs to 0 before its first step) is followed at that rate">
       <Real start="0.6"/></ScalarVariable>
     <!-- 43 --><ScalarVariable name="omega_ice" valueReference="102" causality="input" variability="continuous"
       description="ICE speed (Driveline omega_ice): idle and launch PI of the conventional car">

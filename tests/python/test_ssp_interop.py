@@ -35,14 +35,7 @@ def test_fmpy_ssp_simulates_the_parallel_vehicle(ssp_dir):  # noqa: F811
     assert r["battery.SOC"][-1] < 0.6  # the EM drove it
 
 
-SERIES_IN_FMPY_SSP = ("fmpy.ssp 0.3.32 sets every connected input from its connector, 0 at the start, before the first "
-                      "step: the Controller sees SOC 0, latches its genset on (SOC below SOC_on) and keeps it on until "
-                      "SOC_off (measured: 66 ml of fuel and SOC 0.674 at 60 s against none and 0.586 in hev run; speed "
-                      "within 0.3 %)")
-
-
-@pytest.mark.parametrize("vehicle", ["parallel", pytest.param("series", marks=pytest.mark.xfail(run=False, reason=SERIES_IN_FMPY_SSP)),
-                                     "conventional"])
+@pytest.mark.parametrize("vehicle", ["parallel", "series", "conventional"])
 def test_fmpy_ssp_runs_each_exported_vehicle_as_hev_run(ssp_dir, tmp_path, vehicle):  # noqa: F811
     """60 s of NEDC at 1 ms: speed, SOC, fuel and distance within 1e-3 of their range."""
     stop, step = 60.0, 1e-3

@@ -53,6 +53,14 @@ use serde::{Deserialize, Serialize};
 /// ms, as a drive's control is.
 pub const U_BATT_FILTER: f64 = 0.05;
 
+/// The fastest the battery's state of charge can plausibly move [1/s]: a 100 C rate (full to
+/// empty in 36 s), twice the 10 s pulse rating of one of the highest-power Li-ion cells (A123
+/// ANR26650M1-B: 120 A on 2.5 A·h, 48 C; the Battery here is limited to 80 A on 6.2 A·h, 13 C).
+/// By eq. 2.17 (dSOC/dt = −i / Q_max) no reading of the SOC can move farther than this over a
+/// step; the strategies follow a reading that does at this rate only (see
+/// [`Controller::plausible_soc`]).
+pub const SOC_RATE_MAX: f64 = 100.0 / 3600.0;
+
 /// Below this speed with a zero demand the vehicle counts as standing still (`mode` 0) [m/s].
 pub const STANDSTILL_SPEED: f64 = 0.1;
 
@@ -284,6 +292,10 @@ pub struct ControllerState {
     /// The battery voltage the EM laws use: `u_batt` filtered over `U_BATT_FILTER` [V].
     #[serde(default)]
     pub u_filtered: f64,
+    /// The SOC the strategies use: the last reading, followed at most at `SOC_RATE_MAX`
+    /// ([`Controller::plausible_soc`]); `None` before the first reading.
+    #[serde(default)]
+    pub soc: Option<f64>,
 }
 
 /// The controller.
@@ -349,6 +361,7 @@ impl Controller {
             next_split: 0.0,
             behind: None,
             u_filtered: 0.0,
+            soc: None,
         };
         let series_boost = match &line {
             Some(l) if strategy == Strategy::Series => series_point(l, p.p_series_max.max(p.p_series).min(l.max_power())),
@@ -385,6 +398,7 @@ impl Controller {
         self.x.next_split = t0;
         self.x.behind = None;
         self.x.u_filtered = m.u_batt;
+        self.x.soc = Some(m.soc);
         let e = self.demand.speed(t0) - m.v_vehicle;
         let u = self.driver_pi().output(self.x.driver_integral, e);
         self.out = self.run_strategy(t0, None, u, m);
@@ -401,7 +415,7 @@ impl Controller {
     /// state changes: on `Err` the controller is unchanged), and its split held.
     pub fn step_with_policy(&mut self, t: f64, h: f64, m: &Measurements, policy: &dyn PowerSplitPolicy) -> Result<&Commands, String> {
         if self.strategy.uses_policy() && t >= self.x.next_split - 1e-9 {
-            let s = policy.split(t, m.soc)?;
+            let s = policy.split(t, self.plausible_soc(h, m.soc))?;
             if !(s.p_ice.is_finite() && s.p_em.is_finite() && s.p_demand.is_finite()) {
                 return Err(format!("the power-split policy returned a non-finite split at t = {t} s"));
             }
@@ -413,7 +427,29 @@ impl Controller {
         Ok(self.advance(t, h, m))
     }
 
+    /// The SOC the strategies use over a step of `h` from the reading `soc`: the reading itself
+    /// when it lies within `SOC_RATE_MAX · h` of the SOC used over the step before, as every
+    /// reading of a battery that obeys eq. 2.17 does; otherwise the SOC used moves towards the
+    /// reading by that much. A reading that jumps (a master that sets every input to 0 before
+    /// its first step, as fmpy's SSP master does, while the Battery's SOC is 0.6) is a faulty
+    /// signal: the BMS-style plausibility check of a real controller (a signal's rate of change
+    /// against what the physics allows) keeps the one-point strategy's hysteresis (3.4) from
+    /// latching on it, and a reading that stays is followed within some seconds. The thesis's
+    /// rules themselves are unchanged: they see every physically possible SOC as it is read.
+    pub fn plausible_soc(&self, h: f64, soc: f64) -> f64 {
+        match self.x.soc {
+            Some(used) if used.is_finite() && soc.is_finite() => {
+                let max_move = SOC_RATE_MAX * h;
+                if (soc - used).abs() <= max_move { soc } else { used + max_move.copysign(soc - used) }
+            }
+            _ => soc,
+        }
+    }
+
     fn advance(&mut self, t: f64, h: f64, m: &Measurements) -> &Commands {
+        let soc = self.plausible_soc(h, m.soc);
+        self.x.soc = Some(soc);
+        let m = &Measurements { soc, ..*m };
         let t1 = t + h;
         let v = m.v_vehicle;
         // Driver PI, eqs. 2.1–2.3: e = v_demand − v_actual, ∫e exact over the step.

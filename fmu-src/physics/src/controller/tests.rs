@@ -16,6 +16,14 @@ fn thesis_gains() -> ControllerParameters {
     ControllerParameters { k_p: 0.5, k_i: 0.05, ..ControllerParameters::default() }
 }
 
+/// The tests below jump the SOC from one step to the next to reach a rule's threshold; a
+/// battery's SOC moves there gradually, which this stands for (the Controller's plausibility
+/// check on the SOC is tested on its own: `a_soc_reading_that_jumps_*`).
+fn settled(mut c: Controller, soc: f64) -> Controller {
+    c.x.soc = Some(soc);
+    c
+}
+
 fn meas(v: f64, soc: f64) -> Measurements {
     Measurements {
         v_vehicle: v,
@@ -161,12 +169,15 @@ fn switch_has_hysteresis_and_low_soc_sends_the_ice() {
     c.step(0.02, 0.01, &pmeas(kmh(27.9), 0.6));
     assert_eq!(c.x.source, Source::Em);
     let low = pmeas(kmh(20.0), 0.25);
+    c = settled(c, low.soc);
     c.step(0.03, 0.01, &low);
     assert_eq!(c.x.source, Source::Ice, "below SOC_min_drive the EM does not propel");
     assert!(em_steady(&p, c.out.s_em, &low).1 <= 1e-9, "no discharge");
     // ... and not before the SOC is SOC_DRIVE_HYSTERESIS above SOC_min_drive again.
+    c = settled(c, p.soc_min_drive + 0.01);
     c.step(0.04, 0.01, &pmeas(kmh(20.0), p.soc_min_drive + 0.01));
     assert_eq!(c.x.source, Source::Ice);
+    c = settled(c, p.soc_min_drive + SOC_DRIVE_HYSTERESIS + 0.001);
     c.step(0.05, 0.01, &pmeas(kmh(20.0), p.soc_min_drive + SOC_DRIVE_HYSTERESIS + 0.001));
     assert_eq!(c.x.source, Source::Em);
 }
@@ -288,12 +299,66 @@ fn mixed_assists_at_strong_accelerations() {
 }
 
 #[test]
+fn a_soc_reading_that_jumps_for_one_step_does_not_latch_the_series_genset() {
+    // fmpy's SSP master sets every input to 0 before its first step: SOC 0 for one step of
+    // 1 ms, then the Battery's 0.6 again. The genset stays off; the SOC used moved by the
+    // plausible rate only, and is the reading again after it.
+    let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(0.0)).unwrap();
+    c.initialize(0.0, &meas(0.0, 0.6));
+    c.step(0.0, 1e-3, &Measurements::default());
+    assert!(!c.out.genset_on && !c.x.genset_on);
+    assert!((c.x.soc.unwrap() - (0.6 - SOC_RATE_MAX * 1e-3)).abs() < 1e-15);
+    for k in 1..100 {
+        c.step(k as f64 * 1e-3, 1e-3, &meas(0.0, 0.6));
+        assert!(!c.out.genset_on);
+    }
+    assert_eq!(c.x.soc, Some(0.6));
+}
+
+#[test]
+fn a_soc_reading_that_jumps_and_stays_is_followed_at_the_plausible_rate() {
+    // A reading of 0.3 after 0.6 that stays: the SOC used reaches SOC_on = 0.4 after
+    // (0.6 − 0.4) / SOC_RATE_MAX = 7.2 s and the hysteresis (3.4) starts the genset then.
+    let p = ControllerParameters::default();
+    let mut c = Controller::new(p.clone(), Strategy::Series, flat(0.0)).unwrap();
+    c.initialize(0.0, &meas(0.0, 0.6));
+    let h = 0.01;
+    let mut on_at = None;
+    for k in 0..1200 {
+        c.step(k as f64 * h, h, &meas(0.0, 0.3));
+        if c.x.genset_on && on_at.is_none() {
+            on_at = Some((k + 1) as f64 * h);
+        }
+    }
+    let expected = (0.6 - p.soc_on) / SOC_RATE_MAX;
+    assert!(on_at.is_some_and(|t| (t - expected).abs() <= 2.0 * h), "{on_at:?} s, expected {expected} s");
+    assert_eq!(c.x.soc, Some(0.3), "reached the reading");
+}
+
+#[test]
+fn every_soc_a_battery_can_reach_is_used_as_read() {
+    // The SOC of the Battery at its current limit (eq. 2.17: 80 A on 6.2 A·h), read every 1 ms
+    // and every 10 ms, reaches the strategies unchanged, bit for bit.
+    let rate = 80.0 / (6.2 * 3600.0);
+    for h in [1e-3, 1e-2] {
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(0.0)).unwrap();
+        c.initialize(0.0, &meas(0.0, 0.6));
+        for k in 0..2000 {
+            let soc = 0.6 - rate * (k + 1) as f64 * h;
+            c.step(k as f64 * h, h, &meas(0.0, soc));
+            assert_eq!(c.x.soc, Some(soc), "h = {h} s, step {k}");
+        }
+    }
+}
+
+#[test]
 fn series_genset_hysteresis_40_80() {
     let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(30.0)).unwrap();
     c.initialize(0.0, &meas(kmh(30.0), 0.6));
     let mut t = 0.0;
     let mut on_at = vec![];
     for soc in [0.6, 0.45, 0.41, 0.399, 0.5, 0.79, 0.801, 0.7, 0.41, 0.39] {
+        c = settled(c, soc);
         c.step(t, 0.1, &meas(kmh(30.0), soc));
         t += 0.1;
         on_at.push(c.out.genset_on);
