@@ -149,8 +149,8 @@
       description="Brake signal S_brake of 2.3.8, 0 = released, 1 = full (brake torque S_brake K_brake at the wheels, opposing the motion)">
       <Real start="0" min="0" max="1"/></ScalarVariable>
     <!-- 32 --><ScalarVariable name="clutch_ice" valueReference="104" causality="input" variability="discrete"
-      description="ICE clutch actuated (parallel and conventional): true = the actuator clamps the friction clutch with the capacity clutch_ice_engagement T_clutch_max; it then slips (eq. 2.18 with T_clutch = +-capacity, the slip power to E_clutch) until the speeds meet and locks; false = open, the ICE spins on its own inertia (eq. 2.18 with T_clutch = 0)">
-      <Boolean start="true"/></ScalarVariable>
+      description="ICE clutch actuated (parallel and conventional): true = the actuator clamps the friction clutch with the capacity clutch_ice_engagement T_clutch_max; it then slips (eq. 2.18 with T_clutch = +-capacity, the slip power to E_clutch) until the speeds meet and locks; false = open, the ICE spins on its own inertia (eq. 2.18 with T_clutch = 0). Start: false, as the Controller gives it at the start of every vehicle (a hybrid starts on its EM with the engine off, the conventional car with the engine idling and the clutch open)">
+      <Boolean start="false"/></ScalarVariable>
     <!-- 33 --><ScalarVariable name="clutch_em" valueReference="105" causality="input" variability="discrete"
       description="EM clutch closed (parallel topology; the thesis disengages the EM above 70 km/h). An ideal dog clutch: closing it couples the EM instantly (angular momentum conserved, the lost kinetic energy goes to E_clutch); open, the EM spins on its own inertia">
       <Boolean start="true"/></ScalarVariable>

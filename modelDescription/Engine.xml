@@ -158,11 +158,11 @@
       description="Effective throttle area at full opening, A_th_per_litre V_d">
       <Real unit="cm2"/></ScalarVariable>
     <!-- 34 --><ScalarVariable name="S_ice" valueReference="50" causality="input" variability="continuous"
-      description="Accelerator signal to the engine S_ice (eq. 2.1), 0 = throttle at its leakage area, 1 = fully open (effective throttle area linear in S_ice)">
-      <Real start="0.2" min="0" max="1"/></ScalarVariable>
+      description="Accelerator signal to the engine S_ice (eq. 2.1), 0 = throttle at its leakage area, 1 = fully open (effective throttle area linear in S_ice). Start: 0, as the Controller gives it at the start of the hybrids (the conventional car's SSP gives its idling value in its parameter set)">
+      <Real start="0" min="0" max="1"/></ScalarVariable>
     <!-- 35 --><ScalarVariable name="omega_ice" valueReference="51" causality="input" variability="continuous"
-      description="Engine (crankshaft) speed from the driveline; a negative speed is treated as 0 (a warning is logged). Start: 2000 rpm">
-      <Real start="209.43951023931953" unit="rad/s"/></ScalarVariable>
+      description="Engine (crankshaft) speed from the driveline; a negative speed is treated as 0 (a warning is logged). Start: 0, the engine at rest as the hybrids start (the conventional car's SSP gives its idle speed in its parameter set)">
+      <Real start="0" unit="rad/s"/></ScalarVariable>
     <!-- 36 --><ScalarVariable name="engine_on" valueReference="52" causality="input" variability="discrete"
       description="Engine switched on (injection and ignition enabled). Off: no fuel, throttle at its leakage area, only the drag torque">
       <Boolean start="true"/></ScalarVariable>

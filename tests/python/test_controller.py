@@ -208,8 +208,10 @@ def test_series_genset_hysteresis_40_80(make_slave, tmp_path):
     s = controller(make_slave, {"strategy": "series", "cycle": flat_cycle(tmp_path, 30), "SOC": 0.6})
     t = 0.0
     seen = []
+    # each reading held for 8 s: the Controller follows a SOC that jumps at its plausible rate
+    # (SOC_RATE_MAX, 100 C: 0.028 per s), and these are at most 0.19 apart
     for soc in [0.6, 0.5, 0.41, 0.399, 0.45, 0.6, 0.79, 0.8, 0.801, 0.79, 0.6, 0.41, 0.39]:
-        t = hold(s, {"SOC": soc, "v_vehicle": 30 * KMH}, t)
+        t = hold_n(s, {"SOC": soc, "v_vehicle": 30 * KMH}, t, n=80, h=0.1)
         seen.append((soc, s.get("genset_on"), s.get("engine_on")))
     assert [on for _, on, _ in seen] == [False, False, False, True, True, True, True, True, False, False, False, False, True]
     assert all(on == eng for _, on, eng in seen)

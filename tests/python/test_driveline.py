@@ -4,6 +4,8 @@ Every test compares with an independent reference: the closed-form coast-down of
 m dv/dt = -(F0 + F2 v^2), the two-inertia frequency and damping ratio of the flexible shaft,
 an energy balance computed in Python from the speed traces, the gear-ratio kinematics, and the
 friction clutch's slip under constant torques (linear speeds, lock-up time, slip energy).
+The tests that couple the ICE actuate its clutch (clutch_ice true): its start value is false,
+the Controller's command at the start of every vehicle.
 """
 import math
 
@@ -102,7 +104,7 @@ def zero_crossing_frequency(t, x):
 def test_flexible_shaft_free_oscillation_has_the_two_inertia_frequency_and_damping(make_slave, g_ice, step):
     s = make_slave(NAME)
     # no road load: the two inertias and the shaft alone
-    s.init({"flexible_shaft": True, "G_ice": g_ice, "C_rr": 0.0, "C_d": 0.0, "v_init": 10.0,
+    s.init({"clutch_ice": True, "flexible_shaft": True, "G_ice": g_ice, "C_rr": 0.0, "C_d": 0.0, "v_init": 10.0,
             "shaft_twist_init": 0.01})
     j1 = reflected_inertia(s, g_ice)
     j2 = R ** 2 * M
@@ -136,7 +138,7 @@ def test_large_communication_steps_are_stable_and_give_the_same_result(make_slav
     runs = {}
     for h in (0.01, 1.0):
         s = make_slave(NAME, f"h{h}")
-        s.init({"flexible_shaft": True, "G_ice": 1.5})
+        s.init({"clutch_ice": True, "flexible_shaft": True, "G_ice": 1.5})
         t = 0.0
         out = []
         for k in range(20):
@@ -161,7 +163,7 @@ def test_energy_balance_of_a_driven_run_computed_from_the_speed_traces(make_slav
     everything computed in Python from the traces (constant ratio, no clutch event)."""
     s = make_slave(NAME)
     g_ice = 1.8
-    s.init({"flexible_shaft": flexible, "G_ice": g_ice})
+    s.init({"clutch_ice": True, "flexible_shaft": flexible, "G_ice": g_ice})
     p = params(s)
     h = 0.001
     n = int(round(28.0 / h))  # ends braking, still moving
@@ -226,7 +228,7 @@ def test_energy_outputs_close_with_clutching_ratio_changes_and_large_steps(make_
     slipping, locking up and breaking away, the EM's inelastic coupling), ratio and gear changes
     with the clutch locked, and steps up to 1 s."""
     s = make_slave(NAME)
-    s.init({"topology": topology, "flexible_shaft": flexible, "G_ice": 1.2, "gear": 1})
+    s.init({"clutch_ice": True, "topology": topology, "flexible_shaft": flexible, "G_ice": 1.2, "gear": 1})
     e0 = s.get("E_kinetic") + s.get("E_shaft_potential")
     t = 0.0
     schedule = [  # (duration, step, inputs)
@@ -262,7 +264,7 @@ def test_energy_outputs_close_with_clutching_ratio_changes_and_large_steps(make_
 
 def test_stiff_parallel_speeds_obey_the_gear_ratios_exactly(make_slave):
     s = make_slave(NAME)
-    s.init({"T_ice": 90.0, "T_em": 30.0})
+    s.init({"clutch_ice": True, "T_ice": 90.0, "T_em": 30.0})
     p = params(s)
     t = 0.0
     for k in range(200):
@@ -279,7 +281,7 @@ def test_stiff_parallel_speeds_obey_the_gear_ratios_exactly(make_slave):
 
 def test_series_and_conventional_kinematics(make_slave):
     s = make_slave(NAME, "series")
-    s.init({"topology": 2, "T_em": 50.0, "T_ice": 30.0, "T_gen": -25.0, "omega_ice_init": 100.0})
+    s.init({"clutch_ice": True, "topology": 2, "T_em": 50.0, "T_ice": 30.0, "T_gen": -25.0, "omega_ice_init": 100.0})
     p = params(s)
     for k in range(50):
         s.fmu.doStep(0.1 * k, 0.1)
@@ -288,7 +290,7 @@ def test_series_and_conventional_kinematics(make_slave):
     assert s.get("omega_gen") == pytest.approx(100.0 + 5.0 / (p["I_ice"] + p["I_gen"]) * 5.0, rel=1e-12)
     assert s.get("omega_ice") == s.get("omega_gen")
     c = make_slave(NAME, "conventional")
-    c.init({"topology": 3, "T_ice": 120.0, "gear": 1})
+    c.init({"clutch_ice": True, "topology": 3, "T_ice": 120.0, "gear": 1})
     t = 0.0
     for gear in (1, 2, 3):
         c.set({"gear": gear})
@@ -356,7 +358,7 @@ def test_a_rolling_parallel_car_bump_starts_its_engine_through_the_slipping_clut
     s = make_slave(NAME)
     v0 = 30 / 3.6
     t_drag = -8.0
-    s.init({"v_init": v0, "C_d": 0.0, "clutch_ice_engagement": 0.0, "T_ice": t_drag})
+    s.init({"clutch_ice": True, "v_init": v0, "C_d": 0.0, "clutch_ice_engagement": 0.0, "T_ice": t_drag})
     p = params(s)
     e0 = s.get("E_kinetic")
     assert s.get("clutch_ice_state") == 0 and s.get("omega_ice") == 0.0
@@ -403,7 +405,7 @@ def test_the_conventional_car_launches_on_the_slipping_clutch(make_slave):
     T_clutch_ice clutch_ice_slip over the traces (1 ms steps, full road load)."""
     s = make_slave(NAME)
     w_start = 2000 * math.pi / 30
-    s.init({"topology": 3, "gear": 1, "omega_ice_init": w_start, "clutch_ice_engagement": 0.0, "T_ice": 100.0})
+    s.init({"clutch_ice": True, "topology": 3, "gear": 1, "omega_ice_init": w_start, "clutch_ice_engagement": 0.0, "T_ice": 100.0})
     e0 = s.get("E_kinetic")
     h, t = 0.001, 0.0
     rows = []
@@ -446,7 +448,7 @@ def test_the_conventional_car_launches_on_the_slipping_clutch(make_slave):
 @pytest.mark.parametrize("flexible", [False, True])
 def test_a_locked_clutch_breaks_away_above_its_capacity(make_slave, flexible):
     s = make_slave(NAME)
-    s.init({"v_init": 10.0, "G_ice": 1.5, "T_ice": 50.0, "flexible_shaft": flexible})
+    s.init({"clutch_ice": True, "v_init": 10.0, "G_ice": 1.5, "T_ice": 50.0, "flexible_shaft": flexible})
     p = params(s)
     cap = p["T_clutch_max"]
     e0 = s.get("E_kinetic")
@@ -480,7 +482,7 @@ def test_a_locked_clutch_breaks_away_above_its_capacity(make_slave, flexible):
 
 def test_the_vehicle_stops_and_stays_stopped(make_slave):
     s = make_slave(NAME)
-    s.init({"v_init": 5.0, "S_brake": 0.5, "flexible_shaft": True})
+    s.init({"clutch_ice": True, "v_init": 5.0, "S_brake": 0.5, "flexible_shaft": True})
     t = 0.0
     for _ in range(30):
         s.fmu.doStep(t, 0.1)
@@ -503,7 +505,7 @@ def test_configuration_inputs_act_on_the_outputs_at_once(make_slave):
     """The CVT ratio and the clutches change the kinematic outputs as soon as they are set
     (declared as direct dependencies in ModelStructure), before the next step."""
     s = make_slave(NAME)
-    s.init({"v_init": 15.0, "G_ice": 1.0})
+    s.init({"clutch_ice": True, "v_init": 15.0, "G_ice": 1.0})
     p = params(s)
     s.fmu.doStep(0.0, 0.1)
     w = s.get("omega_wheel")
@@ -593,7 +595,7 @@ def test_series_genset_inertia_is_the_sum_of_the_engine_and_generator_inertias(m
     """Series genset (eq. 2.18 with the generator on the same shaft): (I_ice + I_gen) dw/dt =
     T_ice + T_gen, both inertias moved."""
     s = make_slave(NAME)
-    s.init({"topology": 2, "I_ice": 0.21, "I_gen": 0.043, "omega_ice_init": 80.0,
+    s.init({"clutch_ice": True, "topology": 2, "I_ice": 0.21, "I_gen": 0.043, "omega_ice_init": 80.0,
             "T_ice": 40.0, "T_gen": -12.0})
     s.fmu.doStep(0.0, 2.0)
     assert s.get("omega_gen") == pytest.approx(80.0 + 28.0 / (0.21 + 0.043) * 2.0, rel=1e-12)

@@ -341,6 +341,7 @@ mod tests {
                 m.driveline.clutch_ice_engagement = 0.0;
                 m.driveline.p.omega_ice_init = 300.0;
             }
+            m.inputs.clutch_ice = true;
             m.inputs.t_ice = 50.0;
             m.inputs.t_em = 20.0;
             m.inputs.s_brake = 0.1;

@@ -251,7 +251,7 @@ impl Default for DrivelineInputs {
             t_em: 0.0,
             t_gen: 0.0,
             s_brake: 0.0,
-            clutch_ice: true,
+            clutch_ice: false,
             clutch_em: true,
             g_ice: 1.0,
             gear: 1,
@@ -888,7 +888,7 @@ mod tests {
     #[test]
     fn a_vehicle_stops_and_stays_stopped() {
         let p = DrivelineParameters { v_init: 2.0, ..Default::default() };
-        let u = DrivelineInputs { s_brake: 0.5, ..Default::default() };
+        let u = DrivelineInputs { s_brake: 0.5, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p);
         d.initialize(&u).unwrap();
         run(&mut d, &u, 2.0, 0.1);
@@ -903,7 +903,7 @@ mod tests {
     #[test]
     fn stiff_parallel_speeds_follow_the_gear_ratios() {
         let p = DrivelineParameters::default();
-        let u = DrivelineInputs { t_ice: 80.0, t_em: 40.0, g_ice: 1.7, ..Default::default() };
+        let u = DrivelineInputs { t_ice: 80.0, t_em: 40.0, g_ice: 1.7, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.initialize(&u).unwrap();
         run(&mut d, &u, 5.0, 0.1);
@@ -916,7 +916,7 @@ mod tests {
     #[test]
     fn energy_balance_closes_flexible_with_clutching() {
         let p = DrivelineParameters { flexible_shaft: true, ..Default::default() };
-        let mut u = DrivelineInputs { t_ice: 100.0, t_em: 30.0, g_ice: 2.0, ..Default::default() };
+        let mut u = DrivelineInputs { t_ice: 100.0, t_em: 30.0, g_ice: 2.0, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p);
         d.initialize(&u).unwrap();
         let (k0, p0) = (d.outputs(&u).e_kinetic, d.outputs(&u).e_shaft_potential);
@@ -946,7 +946,7 @@ mod tests {
     fn ratio_change_and_dog_clutch_energies_follow_their_defining_equations() {
         for flexible in [false, true] {
             let p = DrivelineParameters { flexible_shaft: flexible, v_init: 10.0, ..Default::default() };
-            let mut u = DrivelineInputs { t_ice: 20.0, t_em: 0.0, g_ice: 2.0, clutch_em: false, ..Default::default() };
+            let mut u = DrivelineInputs { t_ice: 20.0, t_em: 0.0, g_ice: 2.0, clutch_em: false, clutch_ice: true, ..Default::default() };
             let mut d = Driveline::new(p.clone());
             d.initialize(&u).unwrap();
             let (k0, p0) = (d.outputs(&u).e_kinetic, d.outputs(&u).e_shaft_potential);
@@ -986,7 +986,7 @@ mod tests {
     fn stiff_shaft_torque_is_the_quasi_static_limit_of_the_flexible_one() {
         // Constant drive: once the shaft mode has died out, the flexible shaft carries the torque
         // the stiff model computes (the analogue of eq. 2.22), and its twist is that torque / k.
-        let u = DrivelineInputs { t_ice: 80.0, t_em: 30.0, g_ice: 1.5, ..Default::default() };
+        let u = DrivelineInputs { t_ice: 80.0, t_em: 30.0, g_ice: 1.5, clutch_ice: true, ..Default::default() };
         let mut stiff = Driveline::new(DrivelineParameters { v_init: 10.0, ..Default::default() });
         let mut flex = Driveline::new(DrivelineParameters { v_init: 10.0, flexible_shaft: true, ..Default::default() });
         stiff.initialize(&u).unwrap();
@@ -1011,7 +1011,7 @@ mod tests {
     #[test]
     fn series_genset_and_conventional_gears() {
         let p = DrivelineParameters { topology: 2, ..Default::default() };
-        let u = DrivelineInputs { t_ice: 20.0, t_gen: -15.0, t_em: 60.0, ..Default::default() };
+        let u = DrivelineInputs { t_ice: 20.0, t_gen: -15.0, t_em: 60.0, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.initialize(&u).unwrap();
         run(&mut d, &u, 2.0, 0.01);
@@ -1019,7 +1019,7 @@ mod tests {
         assert!((o.omega_gen - 5.0 / (p.i_ice + p.i_gen) * 2.0).abs() < 1e-9);
         assert_eq!(o.omega_ice, o.omega_gen);
         let pc = DrivelineParameters { topology: 3, ..Default::default() };
-        let uc = DrivelineInputs { t_ice: 100.0, gear: 2, ..Default::default() };
+        let uc = DrivelineInputs { t_ice: 100.0, gear: 2, clutch_ice: true, ..Default::default() };
         let mut c = Driveline::new(pc.clone());
         c.initialize(&uc).unwrap();
         run(&mut c, &uc, 3.0, 0.01);

@@ -255,7 +255,7 @@ mod tests {
     #[test]
     fn a_rolling_car_spins_up_its_engine_through_the_slipping_clutch_and_locks_at_the_analytic_time() {
         let p = DrivelineParameters { v_init: 30.0 / 3.6, c_rr: 0.0, c_d: 0.0, ..Default::default() };
-        let mut u = DrivelineInputs { t_ice: -10.0, s_brake: 0.02, ..Default::default() };
+        let mut u = DrivelineInputs { t_ice: -10.0, s_brake: 0.02, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.clutch_ice_engagement = 0.0; // open at the start: the engine at omega_ice_init = 0
         d.initialize(&u).unwrap();
@@ -320,7 +320,7 @@ mod tests {
     #[test]
     fn two_inertias_lock_at_i_eq_slip0_over_t_c_and_dissipate_half_i_eq_slip0_squared() {
         let p = DrivelineParameters { v_init: 20.0, c_rr: 0.0, c_d: 0.0, omega_ice_init: 300.0, ..Default::default() };
-        let u = DrivelineInputs { clutch_em: false, g_ice: 0.7, ..Default::default() };
+        let u = DrivelineInputs { clutch_em: false, g_ice: 0.7, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.clutch_ice_engagement = 0.0;
         d.initialize(&u).unwrap();
@@ -362,7 +362,7 @@ mod tests {
             omega_ice_init: 2000.0 * std::f64::consts::PI / 30.0,
             ..Default::default()
         };
-        let u = DrivelineInputs { t_ice: 100.0, gear: 1, ..Default::default() };
+        let u = DrivelineInputs { t_ice: 100.0, gear: 1, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.clutch_ice_engagement = 0.0;
         d.initialize(&u).unwrap();
@@ -433,7 +433,7 @@ mod tests {
     fn a_locked_clutch_breaks_away_above_its_capacity_and_locks_again() {
         for flexible in [false, true] {
             let p = DrivelineParameters { v_init: 10.0, flexible_shaft: flexible, ..Default::default() };
-            let mut u = DrivelineInputs { t_ice: 50.0, g_ice: 1.5, ..Default::default() };
+            let mut u = DrivelineInputs { t_ice: 50.0, g_ice: 1.5, clutch_ice: true, ..Default::default() };
             let mut d = Driveline::new(p.clone());
             d.initialize(&u).unwrap();
             let e0 = energy0(&d, &u);
@@ -493,7 +493,7 @@ mod tests {
         for topology in [1, 2, 3] {
             for flexible in [false, true] {
                 let p = DrivelineParameters { topology, flexible_shaft: flexible, omega_ice_init: 150.0, ..Default::default() };
-                let mut u = DrivelineInputs { g_ice: 1.2, ..Default::default() };
+                let mut u = DrivelineInputs { g_ice: 1.2, clutch_ice: true, ..Default::default() };
                 let mut d = Driveline::new(p);
                 d.clutch_ice_engagement = 0.0;
                 d.initialize(&u).unwrap();
@@ -532,7 +532,7 @@ mod tests {
     fn lock_up_does_not_depend_on_the_communication_step() {
         let run = |h: f64| {
             let p = DrivelineParameters { topology: 3, omega_ice_init: 250.0, ..Default::default() };
-            let u = DrivelineInputs { t_ice: 90.0, gear: 1, ..Default::default() };
+            let u = DrivelineInputs { t_ice: 90.0, gear: 1, clutch_ice: true, ..Default::default() };
             let mut d = Driveline::new(p);
             d.clutch_ice_engagement = 0.0;
             d.initialize(&u).unwrap();
