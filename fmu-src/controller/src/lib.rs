@@ -419,7 +419,7 @@ impl Model for ControllerFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.p.check()?;
         let x = &self.ctl.x;
-        if ![x.driver_integral, x.gen_integral, x.idle_integral, x.p_request, x.shaft_integral, x.shaft_filter].iter().all(|v| v.is_finite()) {
+        if ![x.driver_integral, x.gen_integral, x.idle_integral, x.p_request, x.shaft_integral, x.shaft_filter, x.soc.unwrap_or(0.0)].iter().all(|v| v.is_finite()) {
             return Err("a controller state is not finite".into());
         }
         Ok(())
