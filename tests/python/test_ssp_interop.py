@@ -143,6 +143,42 @@ def test_an_fmu_that_ends_early_ends_hev_run_as_it_ends_fmpy(probe_fmu, tmp_path
         np.testing.assert_array_equal(df[name].to_numpy(dtype=float), [float(r[i]) for r in rows[1:]], err_msg=name)
 
 
+LONE_SSD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="lone">
+  <ssd:System name="lone">
+    <ssd:Elements>
+      <ssd:Component name="stair" source="resources/Probe.fmu">
+        <ssd:ParameterBindings><ssd:ParameterBinding source="resources/p.ssv"/></ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"""
+
+
+def test_a_lone_fmu_ending_inside_a_step_ends_hev_run_where_it_ends_fmpy(probe_fmu, tmp_path):
+    """Probe with `partial` computes up to stop_at = 0.35 s inside the step from 0.3 s and answers
+    fmi2Discard with fmi2LastSuccessfulTime 0.35 s (as the Reference-FMUs' Stair does): fmpy's
+    simulate_fmu records its outputs there, and so does `hev run`."""
+    ssp = tmp_path / "lone.ssp"
+    with zipfile.ZipFile(ssp, "w") as z:
+        z.writestr("SystemStructure.ssd", LONE_SSD)
+        z.write(probe_fmu, "resources/Probe.fmu")
+        z.writestr("resources/p.ssv", ssv(stop_at=0.35, x=1.0).replace("</ssv:Parameters>",
+                   '<ssv:Parameter name="partial"><ssv:Boolean value="true"/></ssv:Parameter></ssv:Parameters>'))
+    out = tmp_path / "out"
+    r = subprocess.run([str(HEV), "run", str(ssp), "--stop", "1", "--step", "0.1", "--output-interval", "0.1", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "ended the simulation at t = 0.35 s (fmi2Discard)" in r.stderr, r.stderr
+    ref = simulate_fmu(str(probe_fmu), stop_time=1.0, output_interval=0.1, start_values={"stop_at": 0.35, "x": 1.0, "partial": True},
+                       output=["y", "time_s"])
+    df = pd.read_csv(out / "results.csv")
+    assert df["time"].iloc[-1] == ref["time"][-1] == 0.35
+    np.testing.assert_array_equal(df["stair.y"].iloc[-1], ref["y"][-1])
+    np.testing.assert_allclose(df["stair.time_s"], np.unique(ref["time_s"]), rtol=0, atol=1e-15)
+
+
 def test_export_with_a_relative_cycle_and_no_fmu_dir_runs_from_elsewhere(tmp_path):
     """The SSPs name the cycle file by its absolute path, and `hev` finds the FMUs beside its
     executable (target/release/hev -> target/fmu) whatever the working directory."""

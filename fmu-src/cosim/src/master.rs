@@ -186,7 +186,9 @@ pub struct EarlyEnd {
     pub instance: String,
     /// The FMU file.
     pub fmu: PathBuf,
-    /// The communication point the last step started from: every result up to it is complete.
+    /// Where the run ended, every result up to it complete: the communication point the last
+    /// step started from, or, in a system of this one instance, its `fmi2LastSuccessfulTime`
+    /// inside that step (recorded there, as fmpy does).
     pub time: f64,
     /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, if it could.
     pub last_successful_time: Option<f64>,
@@ -519,6 +521,10 @@ fn run_inner(
                 }
                 for i in 0..slaves.len() {
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if let Some(ts) = partial_end(slaves.len(), t, opts.step, last_successful_time) {
+                            record(&mut slaves, ts, recorder)?;
+                            return end_early(&mut slaves, i, ts, k, last_successful_time);
+                        }
                         if i == 0 && last_row.get() < t && !opts.extrapolate {
                             record(&mut slaves, t, recorder)?;
                         }
@@ -551,6 +557,10 @@ fn run_inner(
                         l.last = Some(v);
                     }
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if let Some(ts) = partial_end(slaves.len(), t, opts.step, last_successful_time) {
+                            record(&mut slaves, ts, recorder)?;
+                            return end_early(&mut slaves, i, ts, k, last_successful_time);
+                        }
                         if n == 0 && last_row.get() < t && !opts.extrapolate {
                             record(&mut slaves, t, recorder)?;
                         }
@@ -579,6 +589,17 @@ fn run_inner(
         s.terminate()?;
     }
     Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
+}
+
+/// Where a run of `components` instances ends when one of them, stepping from `t` over `h`,
+/// ended the simulation inside the step: at its `fmi2LastSuccessfulTime` (FMI 2.0, 4.2.3: the
+/// time up to which the slave computed successfully; its outputs are valid there), when that
+/// lies after `t` and the instance is the system's only one, as fmpy's simulate_fmu records it.
+/// With other instances the system has no consistent state there (they are at `t` or `t + h`),
+/// so the run ends at `t`: `None`.
+fn partial_end(components: usize, t: f64, h: f64, last_successful_time: Option<f64>) -> Option<f64> {
+    let ts = last_successful_time?;
+    (components == 1 && ts > t && ts <= t + h * (1.0 + 1e-9)).then_some(ts)
 }
 
 /// The inputs of one component in a Gauss-Seidel step, batched: one `fmi2GetReal` per source

@@ -97,6 +97,28 @@ fn an_fmu_that_discards_ends_the_run_there_with_the_results_kept() {
 }
 
 #[test]
+fn a_lone_fmu_that_ends_inside_a_step_is_recorded_at_its_last_successful_time() {
+    // stop_at 0.35 s inside the step from 0.3 s; with `partial` Probe computes up to it and says
+    // so by fmi2LastSuccessfulTime, as the Reference-FMUs' Stair does at its last event
+    let partial = vec![("stop_at", Value::Real(0.35)), ("partial", Value::Boolean(true))];
+    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+        let sys = System { name: "alone".into(), components: vec![comp("ender", partial.clone())], ..System::default() };
+        let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s", "ender.y"]));
+        let end = stats.ended_early.clone().expect("the run ended early");
+        assert_eq!((end.time, stats.end_time, end.last_successful_time), (0.35, 0.35, Some(0.35)), "{ordering:?}");
+        assert_eq!(stats.steps, 3);
+        // the rows at 0, 0.1, 0.2, 0.3 s and the last one at 0.35 s, with the FMU's values there
+        let time = column(&csv, "time");
+        assert_eq!(time.len(), 5, "{ordering:?}: {csv}");
+        assert_eq!((time[4].as_str(), column(&csv, "ender.time_s")[4].as_str(), column(&csv, "ender.y")[4].as_str()), ("0.35", "0.35", "0.35"));
+        // beside another instance the system has no state at 0.35 s: it ends at 0.3 s
+        let sys = System { name: "two".into(), components: vec![comp("ender", partial.clone()), comp("other", vec![])], ..System::default() };
+        let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s"]));
+        assert!((stats.end_time - 0.3).abs() < 1e-12 && column(&csv, "time").len() == 4, "{ordering:?}: {stats:?} {csv}");
+    }
+}
+
+#[test]
 fn every_type_is_set_transferred_and_recorded() {
     let sys = System {
         name: "types".into(),

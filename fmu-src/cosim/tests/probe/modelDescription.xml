@@ -33,6 +33,7 @@
     <ScalarVariable name="label" valueReference="30" causality="parameter" variability="fixed" description="label"><String start="probe"/></ScalarVariable>
     <ScalarVariable name="s_in" valueReference="31" causality="input" variability="discrete" description="input"><String start=""/></ScalarVariable>
     <ScalarVariable name="s_out" valueReference="32" causality="output" variability="discrete" initial="calculated" description="label:s_in"><String/></ScalarVariable>
+    <ScalarVariable name="partial" valueReference="23" causality="parameter" variability="fixed" description="a discarded step ends at stop_at (fmi2LastSuccessfulTime) instead of its start"><Boolean start="false"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -7,8 +7,10 @@
  *   e_out  = mode                                    (Enumeration output, 1..3)
  *   s_out  = label + ":" + s_in                      (String output)
  *   steps  = completed steps                         (Integer output)
- * fmi2DoStep answers fmi2Discard (fmi2Terminated true, fmi2LastSuccessfulTime the step's start)
- * when the step would end after stop_at (a Real parameter, default 1e300: never). */
+ * fmi2DoStep answers fmi2Discard (fmi2Terminated true) when the step would end after stop_at (a
+ * Real parameter, default 1e300: never); fmi2LastSuccessfulTime is the step's start, or, with the
+ * Boolean parameter partial, stop_at itself: the FMU computed up to its end inside the step (as the
+ * Modelica Reference-FMUs' Stair does at its last event), its outputs valid there. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,7 +39,7 @@ typedef struct {
 
 enum { VR_X = 0, VR_Y = 1, VR_GAIN = 2, VR_STOP_AT = 3, VR_TIME = 4 };               /* Real */
 enum { VR_COUNT = 10, VR_I_IN = 11, VR_I_OUT = 12, VR_MODE = 13, VR_E_OUT = 14, VR_STEPS = 15 }; /* Integer, Enumeration */
-enum { VR_FLAG = 20, VR_B_IN = 21, VR_B_OUT = 22 };                                 /* Boolean */
+enum { VR_FLAG = 20, VR_B_IN = 21, VR_B_OUT = 22, VR_PARTIAL = 23 };                /* Boolean */
 enum { VR_LABEL = 30, VR_S_IN = 31, VR_S_OUT = 32 };                                /* String */
 
 typedef struct {
@@ -45,7 +47,7 @@ typedef struct {
     char name[128];
     double x, gain, stop_at, time;
     int count, i_in, mode, steps;
-    int flag, b_in;
+    int flag, b_in, partial;
     char label[256], s_in[256], s_out[520];
     int terminated;
 } Probe;
@@ -152,6 +154,7 @@ API fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], si
         case VR_FLAG: v[i] = p->flag; break;
         case VR_B_IN: v[i] = p->b_in; break;
         case VR_B_OUT: v[i] = (p->flag != 0) != (p->b_in != 0); break;
+        case VR_PARTIAL: v[i] = p->partial; break;
         default: return fail(p, "fmi2GetBoolean: unknown value reference");
     }
     return 0;
@@ -161,6 +164,7 @@ API fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], si
     for (size_t i = 0; i < n; i++) switch (vr[i]) {
         case VR_FLAG: p->flag = v[i] != 0; break;
         case VR_B_IN: p->b_in = v[i] != 0; break;
+        case VR_PARTIAL: p->partial = v[i] != 0; break;
         default: return fail(p, "fmi2SetBoolean: not settable");
     }
     return 0;
@@ -195,6 +199,7 @@ API fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean n
     (void)no_prior;
     if (t + h > p->stop_at + 1e-9) {
         p->terminated = 1;
+        if (p->partial && p->stop_at > t) p->time = p->stop_at; /* computed up to stop_at */
         return 2; /* fmi2Discard: this FMU ends the simulation here */
     }
     p->time = t + h;
