@@ -2,18 +2,23 @@
 
 The spec is read, checked and expanded by the ``hev`` binary itself (``hev sweep SPEC --out DIR
 --plan``: every case resolved, with its run key, and the runs still missing from DIR/sweep.csv),
-so a spec means the same here as in ``hev sweep``. Each missing case is one Dask task; the task
-runs ``hev sweep-case`` on the worker, on the FMUs the client ships to every worker once (kept
-in a per-worker cache folder named by their hash), and returns the run's row. The rows are
-appended to DIR/sweep.csv as they arrive (an interrupted sweep started again submits only what
-is missing), and at the end ``hev sweep SPEC --out DIR --no-run`` writes the file in the spec's
-order with the SOC-balanced figures, and draws the plots: the same file, figure for figure, as
-``hev sweep`` writes (``wall_time_s`` aside, each run's own).
+so a spec means the same here as in ``hev sweep``. Each missing case is one Dask task, so that
+the rows come back one by one, in any order, from any worker: a sweep interrupted, or a worker
+lost, keeps every row already returned. The client registers a worker plugin
+(:class:`HevWorker`) that carries the FMUs: on each worker (those that join later too) it
+writes them once to a cache folder named by their hash, and it keeps one long-lived
+``hev sweep-case --serve`` process that opens them once and runs the worker's cases one after
+another (a case in on its stdin, the row out on its stdout), as ``hev sweep``'s threads share
+one set of opened FMUs. The rows are appended to DIR/sweep.csv as they arrive (an interrupted
+sweep started again submits only what is missing), and at the end ``hev sweep SPEC --out DIR
+--no-run`` writes the file in the spec's order with the SOC-balanced figures, and draws the
+plots: the same file, figure for figure, as ``hev sweep`` writes (``wall_time_s`` aside, each
+run's own).
 
 What a worker needs: Python with this package's requirements (requirements.txt), this package,
 and the ``hev`` binary built for the worker's platform (``--worker-hev`` gives its path on the
 workers; by default the client's path, right for a LocalCluster or a shared file system). The
-FMUs travel with the tasks.
+FMUs travel with the plugin.
 """
 from __future__ import annotations
 
@@ -25,8 +30,11 @@ import pathlib
 import subprocess
 import sys
 import tempfile
+import threading
 
-__all__ = ["plan", "run_sweep", "run_case"]
+from distributed.diagnostics.plugin import WorkerPlugin
+
+__all__ = ["plan", "run_sweep", "run_case", "HevWorker"]
 
 
 def _hev(hev: str, *args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
@@ -60,16 +68,98 @@ def _fmu_cache(fmus: dict[str, bytes]) -> pathlib.Path:
     return d
 
 
-def run_case(entry: dict, fmus: dict[str, bytes], hev: str) -> dict:
-    """One case on this worker (a Dask task): its sweep.csv row, by column.
+class HevWorker(WorkerPlugin):
+    """A worker's ``hev sweep-case --serve`` on the FMUs shipped with the plugin.
 
-    A run that fails is a row with status "error" (as in ``hev sweep``); a worker that cannot
-    run the case at all (no hev binary, other FMUs than the client's: another run key) raises,
-    and the case stays missing.
+    The process starts at the worker's first case and lives until the plugin is removed (the
+    end of the sweep) or the worker closes; one that ended (killed, crashed) is started again
+    at the next case. A run that fails is a row with status "error" (as in ``hev sweep``); a
+    case the worker cannot run at all (no hev binary, other FMUs than the client's: another
+    run key, the process ending mid-case) raises, and the case stays missing.
     """
-    fmu_dir = _fmu_cache(fmus)
-    p = _hev(hev, "sweep-case", "-", "--fmu-dir", str(fmu_dir), stdin=json.dumps(entry))
-    return json.loads(p.stdout)["cells"]
+
+    idempotent = True
+
+    def __init__(self, fmus: dict[str, bytes], hev: str):
+        self.fmus = fmus
+        self.hev = hev
+        h = hashlib.sha256(hev.encode())
+        for name in sorted(fmus):
+            h.update(name.encode())
+            h.update(hashlib.sha256(fmus[name]).digest())
+        self.name = f"hev-sweep-{h.hexdigest()[:16]}"
+        self._proc = None
+        self._err = None
+        self._lock = threading.Lock()
+
+    def __getstate__(self):  # what travels: the FMUs and the binary's path
+        return {"fmus": self.fmus, "hev": self.hev, "name": self.name}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._proc, self._err, self._lock = None, None, threading.Lock()
+
+    def setup(self, worker=None):
+        self.fmu_dir = _fmu_cache(self.fmus)
+
+    def teardown(self, worker=None):
+        with self._lock:
+            self._stop()
+
+    def _stop(self):
+        p, self._proc = self._proc, None
+        if p is None:
+            return
+        try:
+            p.stdin.close()  # the process ends at the end of its input
+            p.wait(timeout=5)
+        except (OSError, subprocess.TimeoutExpired):
+            p.kill()
+            p.wait()
+        p.stdout.close()
+        if self._err is not None:
+            self._err.close()
+            self._err = None
+
+    def _start(self):
+        self._stop()
+        # its stderr in a file, not a pipe nobody reads (a full pipe would block the process)
+        self._err = tempfile.TemporaryFile(mode="w+")
+        cmd = [self.hev, "sweep-case", "--serve", "--fmu-dir", str(self.fmu_dir)]
+        try:
+            self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._err, text=True, bufsize=1)
+        except OSError as e:
+            raise RuntimeError(f"{' '.join(cmd)}: {e}") from e
+
+    def run(self, entry: dict) -> dict:
+        """The case's sweep.csv row, by column."""
+        with self._lock:
+            if self._proc is None or self._proc.poll() is not None:
+                self._start()
+            try:
+                self._proc.stdin.write(json.dumps(entry) + "\n")
+                self._proc.stdin.flush()
+                line = self._proc.stdout.readline()
+            except OSError:
+                line = ""
+            if not line:  # the process ended mid-case: say how, and start a new one next time
+                code = self._proc.wait()
+                self._err.seek(0)
+                tail = self._err.read()[-2000:].strip()
+                self._stop()
+                raise RuntimeError(f"{self.hev} sweep-case --serve ended (exit status {code}) during case {entry.get('run_id')}: {tail}")
+        reply = json.loads(line)
+        if "refused" in reply:
+            raise RuntimeError(f"{self.hev} sweep-case: {reply['refused']}")
+        return reply["cells"]
+
+
+def run_case(entry: dict, plugin: str) -> dict:
+    """One case on this worker (a Dask task): its row, from the worker's :class:`HevWorker`
+    named `plugin`."""
+    from dask.distributed import get_worker
+
+    return get_worker().plugins[plugin].run(entry)
 
 
 def _client(scheduler: str | None, n_workers: int):
@@ -121,12 +211,13 @@ def run_sweep(
         fmus = {f.name: f.read_bytes() for f in sorted(fmu_root.glob("*.fmu"))}
         if not fmus:
             raise RuntimeError(f"no FMUs in {fmu_root} (give fmu_dir)")
+        plugin = HevWorker(fmus, worker_hev or hev)
         client, cluster = _client(scheduler, n_workers)
         try:
             from dask.distributed import as_completed
 
-            shipped = client.scatter(fmus, broadcast=True)
-            futures = [client.submit(run_case, e, shipped, worker_hev or hev, key=f"hev-sweep-{e['run_id']}", pure=False) for e in todo]
+            client.register_plugin(plugin)
+            futures = [client.submit(run_case, e, plugin.name, key=f"hev-sweep-{e['run_id']}", pure=False) for e in todo]
             new_file = not csv_path.is_file() or csv_path.stat().st_size == 0
             with open(csv_path, "a", newline="") as f:
                 w = csv.DictWriter(f, fieldnames=columns, lineterminator="\n", extrasaction="ignore")
@@ -144,6 +235,10 @@ def run_sweep(
                     stats["ok" if row.get("status") == "ok" else "failed"] += 1
                     print(f"hev_sweep: {i}/{len(todo)} runs", file=log)
         finally:
+            try:
+                client.unregister_worker_plugin(plugin.name)  # each worker's hev process ends
+            except Exception as exc:  # a cluster already gone: its processes went with it
+                print(f"hev_sweep: removing the worker plugin: {exc}", file=log)
             client.close()
             if cluster is not None:
                 cluster.close()

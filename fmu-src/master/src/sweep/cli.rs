@@ -38,12 +38,18 @@ pub struct SweepArgs {
 #[derive(clap::Args, Clone)]
 pub struct CaseArgs {
     /// The case as JSON ({"run_id", "case"}: one entry of `hev sweep --plan`), or - for stdin.
-    pub case: PathBuf,
+    #[arg(required_unless_present = "serve", conflicts_with = "serve")]
+    pub case: Option<PathBuf>,
     #[arg(long, default_value_os_t = default_fmu_dir())]
     pub fmu_dir: PathBuf,
     /// Also write the run's results.csv and summary.txt to this folder.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "serve")]
     pub results: Option<PathBuf>,
+    /// Run case after case: one case (JSON, as above) per line on stdin, one line of JSON per
+    /// case on stdout (the row, or the reason the case was refused), until stdin ends; the FMUs
+    /// are opened once for all of them (a Dask worker's long-lived process).
+    #[arg(long)]
+    pub serve: bool,
 }
 
 pub fn default_fmu_dir() -> PathBuf {
@@ -141,18 +147,51 @@ fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> 
     super::plot::all(out, &spec.axes, rows, &spec.fixed.pareto).map(drop)
 }
 
-/// The row of one case, as JSON on stdout: {"run_id", "cells": {column: text}}.
+/// The row of one case, as JSON on stdout: {"run_id", "cells": {column: text}}; with `--serve`
+/// one such line per case read, or {"run_id", "refused": why} for a case this worker cannot run.
 pub fn case(a: &CaseArgs) -> Result<(), String> {
-    let mut text = String::new();
-    if a.case.as_os_str() == "-" {
-        std::io::stdin().read_to_string(&mut text).map_err(|e| format!("stdin: {e}"))?;
-    } else {
-        text = std::fs::read_to_string(&a.case).map_err(|e| format!("{}: {e}", a.case.display()))?;
+    let mut worker = run::Worker::new(&a.fmu_dir);
+    if a.serve {
+        return serve(&mut worker);
     }
+    let text = match a.case.as_deref() {
+        Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        _ => {
+            let mut text = String::new();
+            std::io::stdin().read_to_string(&mut text).map_err(|e| format!("stdin: {e}"))?;
+            text
+        }
+    };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
-    let row = run::one(&entry.run_id, &entry.case, &a.fmu_dir, a.results.as_deref())?;
+    let row = worker.run(&entry.run_id, &entry.case, a.results.as_deref())?;
+    println!("{}", row_json(&entry.run_id, &row));
+    Ok(())
+}
+
+fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
     let cells: std::collections::BTreeMap<&String, &String> = row.iter().collect();
-    println!("{}", serde_json::json!({"run_id": entry.run_id, "cells": cells}));
+    serde_json::json!({"run_id": run_id, "cells": cells})
+}
+
+/// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row
+/// as its run ends.
+fn serve(worker: &mut run::Worker) -> Result<(), String> {
+    use std::io::{BufRead as _, Write as _};
+    let mut out = std::io::stdout().lock();
+    for line in std::io::stdin().lock().lines() {
+        let line = line.map_err(|e| format!("stdin: {e}"))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let reply = match serde_json::from_str::<PlanEntry>(&line) {
+            Ok(entry) => match worker.run(&entry.run_id, &entry.case, None) {
+                Ok(row) => row_json(&entry.run_id, &row),
+                Err(e) => serde_json::json!({"run_id": entry.run_id, "refused": e}),
+            },
+            Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
+        };
+        writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))?;
+    }
     Ok(())
 }
 

@@ -2,7 +2,7 @@
 //! spec ([`spec`]), checked whole before the first run, run in parallel in one process
 //! ([`run`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
 //! plotted ([`plot`]). The same cases can be sent to a Dask cluster by the Python package
-//! `python/hev_sweep`, whose workers run one case each with `hev sweep-case`.
+//! `python/hev_sweep`, whose workers each keep one `hev sweep-case --serve` fed case after case.
 
 pub mod cli;
 pub mod plot;

@@ -394,26 +394,58 @@ fn error_row(e: &str) -> Row {
     row
 }
 
-/// One case alone (a Dask worker's `hev sweep-case`): checks the key against this machine's
-/// FMUs (a worker with other FMUs would compute other figures under the same key), runs it and
-/// gives its row.
-pub fn one(run_id: &str, case: &RunCase, fmu_dir: &Path, results_dir: Option<&Path>) -> Result<Row, String> {
-    let cfg = case.config()?;
-    let mut mds = Descriptions::new(fmu_dir);
-    let guids = mds.guids(&cfg)?;
-    let effective = mds.effective_parameters(&cfg)?;
-    let bytes = if super::is_cycle_file(&case.cycle) { std::fs::read(&case.cycle).ok() } else { None };
-    let key = case.key(&effective, &guids, bytes.as_deref());
-    if key != run_id {
-        return Err(format!("the case's key here is {key}, not {run_id}: this worker's FMUs ({}) or cycle differ from the client's", fmu_dir.display()));
+/// A Dask worker's runs (`hev sweep-case`): one case at a time, on FMUs opened once and kept
+/// for the next case (with the model descriptions, the archives' digests and the shipped
+/// cycles), as `hev sweep`'s threads share one [`Pool`]. Each run still creates, steps and
+/// frees its own FMU instances.
+pub struct Worker {
+    fmu_dir: PathBuf,
+    mds: Descriptions,
+    sets: Vec<(Vec<String>, Loaded)>,
+    cycles: HashMap<String, DriveCycle>,
+}
+
+impl Worker {
+    pub fn new(fmu_dir: &Path) -> Worker {
+        Worker { fmu_dir: fmu_dir.to_path_buf(), mds: Descriptions::new(fmu_dir), sets: Vec::new(), cycles: HashMap::new() }
     }
-    let cycle = study::load_cycle(fmu_dir, &case.cycle)?;
-    let paths: Vec<PathBuf> = fmu_files(&cfg).iter().map(|f| fmu_dir.join(f)).collect();
-    let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
-    let mut row = run_case(case, &loaded, &cycle, results_dir);
-    row.insert("run_id".into(), run_id.to_owned());
-    for (k, v) in &case.cells {
-        row.insert(k.clone(), v.clone());
+
+    /// Checks the key against this machine's FMUs (a worker with other FMUs would compute
+    /// other figures under the same key), runs the case and gives its row; an error is a case
+    /// this worker refuses (its row would not be the client's), a failed run is a row.
+    pub fn run(&mut self, run_id: &str, case: &RunCase, results_dir: Option<&Path>) -> Result<Row, String> {
+        let cfg = case.config()?;
+        let guids = self.mds.guids(&cfg)?;
+        let effective = self.mds.effective_parameters(&cfg)?;
+        let file = super::is_cycle_file(&case.cycle);
+        let bytes = if file { std::fs::read(&case.cycle).ok() } else { None };
+        let key = case.key(&effective, &guids, bytes.as_deref());
+        if key != run_id {
+            return Err(format!("the case's key here is {key}, not {run_id}: this worker's FMUs ({}) or cycle differ from the client's", self.fmu_dir.display()));
+        }
+        // a cycle file is read again for each case (its contents are in the key); a shipped
+        // cycle is in the FMUs, which do not change under a key
+        let cycle = match self.cycles.get(&case.cycle) {
+            Some(c) if !file => c.clone(),
+            _ => {
+                let c = study::load_cycle(&self.fmu_dir, &case.cycle)?;
+                if !file {
+                    self.cycles.insert(case.cycle.clone(), c.clone());
+                }
+                c
+            }
+        };
+        let files = fmu_files(&cfg);
+        if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
+            let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
+            self.sets.push((files.clone(), Loaded::open(&paths).map_err(|e| e.to_string())?));
+        }
+        let loaded = self.sets.iter().find(|(s, _)| s.starts_with(&files)).map(|(_, l)| l).ok_or("no opened FMUs for this vehicle")?;
+        let mut row = run_case(case, loaded, &cycle, results_dir);
+        row.insert("run_id".into(), run_id.to_owned());
+        for (k, v) in &case.cells {
+            row.insert(k.clone(), v.clone());
+        }
+        Ok(row)
     }
-    Ok(row)
 }
