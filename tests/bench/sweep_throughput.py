@@ -19,6 +19,7 @@ import json
 import os
 import pathlib
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -87,10 +88,9 @@ def dask_sweep(spec, out):
     start apart) and its CPU time by process kind."""
     import hev_sweep
     import psutil
-    from dask.distributed import LocalCluster
 
     t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = hev_sweep.local_cluster(2)  # as python -m hev_sweep starts it
     start = time.perf_counter() - t0
     workers = [p for p in psutil.Process().children() if p.name() != "hev"]
     peak = PeakRss(workers)
@@ -160,10 +160,15 @@ def main():
         )
     print(f"scaling 1 -> 2 jobs: x{wall1 / min(walls2):.2f} (best of {len(walls2)}); CPU per run with 2 jobs against 1: {100 * (min(cpus2) / cpu1 - 1):+.1f} %")
     if walls_d:
-        print(f"LocalCluster against --jobs 2, wall time: {100 * (min(walls_d) / min(walls2) - 1):+.1f} % (best of each), per round: "
-              + ", ".join(f"{100 * (d / j - 1):+.1f} %" for j, d in zip(walls2, walls_d)))
-        hev_c, tot_c = min(c[0] for c in cpus_d), min(c[1] for c in cpus_d)
-        print(f"LocalCluster against --jobs 2, CPU time: {100 * (tot_c / min(cpus2) - 1):+.1f} % in all, {100 * (hev_c / min(cpus2) - 1):+.1f} % in hev alone")
+        wall_r = [d / j - 1 for j, d in zip(walls2, walls_d)]
+        cpu_r = [d[1] / j - 1 for j, d in zip(cpus2, cpus_d)]
+        hev_r = [d[0] / j - 1 for j, d in zip(cpus2, cpus_d)]
+
+        def rounds(r):
+            return f"median {100 * statistics.median(r):+.1f} % (rounds: " + ", ".join(f"{100 * x:+.1f} %" for x in r) + ")"
+
+        print(f"LocalCluster against --jobs 2 in the same round, wall time: {rounds(wall_r)}; best of each {100 * (min(walls_d) / min(walls2) - 1):+.1f} %")
+        print(f"LocalCluster against --jobs 2 in the same round, CPU time: {rounds(cpu_r)}; in hev alone: {rounds(hev_r)}")
     print(f"memory per concurrent run: {rss2 - rss1:.1f} MB (peak RSS of hev sweep with 2 jobs less with 1)")
     print(f"one hev sweep-case: peak RSS {rss_case:.0f} MB")
     if worker_rss:
