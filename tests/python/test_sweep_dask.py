@@ -2,8 +2,8 @@
 figure for figure, as `hev sweep --jobs 2` (each run's wall_time_s aside), resumes the same way
 (only the missing runs are submitted), and loses no row when a worker dies; a worker's
 long-lived `hev sweep-case --serve` gives the same figures for a case however many runs it made
-before, refuses a case its FMUs give another key without ending, and is started again after it
-died."""
+before, gives a failed run as a row with its error, refuses a case its FMUs give another key
+without ending, and is started again after it died."""
 import csv
 import json
 import os
@@ -78,18 +78,25 @@ def test_a_served_case_gives_the_same_figures_after_other_runs_and_a_refused_cas
     plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
     c0, c1 = plan["cases"][0], plan["cases"][7]
     wrong = {"run_id": "0000000000000000", "case": c1["case"]}
-    lines = [json.dumps(c0), json.dumps(c1), json.dumps(wrong), "{not json", json.dumps(c0)]
+    # a run that fails: the replay strategy on a schedule file that does not exist
+    (tmp_path / "cases.csv").write_text("strategy,controller.split_schedule\nreplay,/nonexistent/schedule.csv\n")
+    (tmp_path / "failing.toml").write_text('[base]\nstop = 20.0\n[table]\nfile = "cases.csv"\n')
+    failing = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    lines = [json.dumps(c0), json.dumps(failing), json.dumps(c1), json.dumps(wrong), "{not json", json.dumps(c0)]
     p = subprocess.run([str(HEV), "sweep-case", "--serve", "--fmu-dir", plan["fmu_dir"]], input="\n".join(lines) + "\n", text=True, capture_output=True)
     assert p.returncode == 0, p.stderr
     replies = [json.loads(line) for line in p.stdout.splitlines()]
-    assert len(replies) == 5  # one line per case, the refused ones too
-    assert [r["run_id"] for r in replies] == [c0["run_id"], c1["run_id"], "0000000000000000", None, c0["run_id"]]
-    assert replies[0]["cells"]["status"] == "ok" and replies[1]["cells"]["status"] == "ok"
-    assert "differ from the client's" in replies[2]["refused"]
-    assert "the case" in replies[3]["refused"]
-    # the second run of c0 is on FMUs that ran three cases (another strategy among them):
+    assert len(replies) == 6  # one line per case, the refused ones too
+    assert [r["run_id"] for r in replies] == [c0["run_id"], failing["run_id"], c1["run_id"], "0000000000000000", None, c0["run_id"]]
+    assert replies[0]["cells"]["status"] == "ok" and replies[2]["cells"]["status"] == "ok"
+    # a failed run is a row with its error, no figure, and the next case runs
+    assert replies[1]["cells"]["status"] == "error" and "split schedule" in replies[1]["cells"]["error"]
+    assert replies[1]["cells"]["fuel_l_per_10km"] == ""
+    assert "differ from the client's" in replies[3]["refused"]
+    assert "the case" in replies[4]["refused"]
+    # the second run of c0 is on FMUs that ran four cases (other strategies among them):
     # instances keep nothing from one run to the next
-    assert cells_without_wall_time(replies[4]) == cells_without_wall_time(replies[0])
+    assert cells_without_wall_time(replies[5]) == cells_without_wall_time(replies[0])
     # and a fresh process gives the same
     one = subprocess.run([str(HEV), "sweep-case", "-", "--fmu-dir", plan["fmu_dir"]], input=json.dumps(c0), text=True, capture_output=True, check=True)
     assert cells_without_wall_time(json.loads(one.stdout)) == cells_without_wall_time(replies[0])

@@ -167,7 +167,8 @@ enum Command {
     /// A design-space sweep from a TOML spec: a grid, a table or a sample of vehicles,
     /// strategies, cycles and parameters, run in parallel into DIR/sweep.csv (resumable) with plots.
     Sweep(hev_master::sweep::cli::SweepArgs),
-    /// Run one case of a sweep plan (JSON) and print its sweep.csv row as JSON (Dask workers).
+    /// Run one case of a sweep plan (JSON) and print its sweep.csv row as JSON; with --serve,
+    /// case after case from stdin (a Dask worker's long-lived process).
     SweepCase(hev_master::sweep::cli::CaseArgs),
     /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures), chapter4
     /// (Table 4.2, all strategies, the 4.4.4 validation), shaft (Fig. 3.24) or convergence.
