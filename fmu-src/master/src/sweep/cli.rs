@@ -40,6 +40,7 @@ pub struct CaseArgs {
     /// The case as JSON ({"run_id", "case"}: one entry of `hev sweep --plan`), or - for stdin.
     #[arg(required_unless_present = "serve", conflicts_with = "serve")]
     pub case: Option<PathBuf>,
+    /// Folder with the built FMUs (build-fmu's output).
     #[arg(long, default_value_os_t = default_fmu_dir())]
     pub fmu_dir: PathBuf,
     /// Also write the run's results.csv and summary.txt to this folder.
