@@ -58,7 +58,7 @@ def test_broken_ssp_is_refused(tmp_path):
     assert r.returncode != 0 and "broken.ssp" in r.stderr, r.stderr
 
 
-# Trace-miss reporting (issue 9, item 6). Short user cycles: a launch to 15 km/h, and a gentle
+# Trace-miss reporting (FASTSim's tolerances, SAE J2951). Short user cycles: a launch to 15 km/h, and a gentle
 # one (0 -> 10 km/h in 10 s) that the series car follows within every tolerance.
 LAUNCH = "time_s,speed_kmh\n0,0\n2,0\n6,15\n20,15\n25,0\n30,0\n"
 # (long enough at its cruise that the distance tolerance of 0.1 % is not a few centimetres)
@@ -355,7 +355,6 @@ BAD_SSPS = [
     ("maybe", ssd([BATTERY], params=param("flag", "Boolean", "maybe")),
      "SystemStructure.ssd: parameter 'flag' of 'battery': bad value 'maybe'"),
     ("TRUE", ssd([BATTERY], params=param("flag", "Boolean", "TRUE")), "bad value 'TRUE'"),
-    ("comma", ssd([("bat,1", BATTERY[1])]), "the component name \"bat,1\" cannot be a results.csv column"),
 ]
 
 
@@ -364,6 +363,36 @@ def test_a_bad_system_is_refused(tmp_path, name, text, error):
     path = write_ssp(tmp_path / "s.ssp", text)
     r = run("run", path, "--out", tmp_path / "out")
     assert r.returncode == 1 and error in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_component_name_with_a_comma_and_quotes_is_quoted_and_read_back_by_pandas(tmp_path):
+    import pandas as pd
+    # (in the XML attribute, &quot; is the quote)
+    path = write_ssp(tmp_path / "s.ssp", ssd([("bat,&quot;1&quot;", BATTERY[1]), ("plain", BATTERY[1])]))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "out" / "results.csv").read_text()
+    # RFC 4180: the field quoted, its quotes doubled; the plain component's columns unquoted
+    assert '"bat,""1"".SOC"' in text.splitlines()[0] and ",plain.SOC," in text.splitlines()[0] + ",", text.splitlines()[0]
+    df = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert 'bat,"1".SOC' in df.columns and "plain.SOC" in df.columns
+    # both components are the same battery: the same values, each under its own name
+    assert (df['bat,"1".SOC'] == df["plain.SOC"]).all() and df["time"].iloc[-1] == 1.0
+    assert df['bat,"1".SOC'].iloc[0] == 0.6
+
+
+@pytest.mark.parametrize("column", ["time", "battery.SOC"])
+def test_a_column_name_twice_is_refused(tmp_path, column):
+    connector = (f'<ssd:Connectors><ssd:Connector name="{column}" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>'
+                 '<ssd:Elements>')
+    text = ssd([BATTERY], f'<ssd:Connection startElement="battery" startConnector="SOC" endConnector="{column}"/>')
+    text = text.replace("<ssd:Elements>", connector, 1).replace(
+        'xmlns:ssv=', 'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssv=', 1)
+    path = write_ssp(tmp_path / "s.ssp", text)
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert r.stderr.startswith(f"hev: error: {path}: two results.csv columns would be named '{column}'"), r.stderr
     assert not (tmp_path / "out").exists()
 
 
@@ -417,6 +446,29 @@ def test_a_zip_bomb_system_structure_is_refused(tmp_path):
     r = run("run", path, "--out", tmp_path / "out")
     assert r.returncode == 1
     assert "SystemStructure.ssd is more than the limit of 16777216 bytes" in r.stderr, r.stderr
+
+
+def test_a_cycle_of_1e12_s_is_refused_before_any_work(tmp_path):
+    cycle = tmp_path / "long.csv"
+    cycle.write_text("time_s,speed_kmh\n0,0\n1e12,0\n")
+    r = run("simulate", "--cycle", cycle, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1
+    assert r.stderr == ("hev: error: the cycle's 1000000000000 s at --step 0.001 s is 1000000000000000 steps, more than the "
+                        "limit of 50000000 (--max-steps N raises it)\n"), r.stderr
+    assert not (tmp_path / "out").exists()
+    r = run("reference", "--cycle", cycle, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1
+    assert r.stderr == ("hev: error: 1000000000000 s at --dt 0.0001 s is 10000000000000000 steps, more than the limit of "
+                        "50000000 (--max-steps N raises it)\n"), r.stderr
+
+
+def test_an_ssp_stop_time_of_1e12_s_is_refused_before_any_work(tmp_path):
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]).replace('stopTime="1.0"', 'stopTime="1e12"'))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert ("hev: error: the SSP's stopTime 1000000000000 s from 0 s at --step 0.001 s is 1000000000000000 steps, more "
+            "than the limit of 50000000") in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("args,error", [
@@ -493,3 +545,163 @@ def test_after_a_sigkill_the_old_results_stay_and_the_next_run_sweeps_the_unpack
     assert r.returncode == 0, r.stderr
     assert list(tmp.iterdir()) == []
     assert not (out / "results.csv.partial").exists()  # the next run's own, renamed
+
+
+# The monolithic reference keeps its outputs as simulate does (lock, results.csv
+# written as .partial and renamed, signals stop it with complete rows and a summary saying so).
+def start_reference(out, *extra):
+    return subprocess.Popen([str(HEV), "reference", "--dt", "1e-4", "--out", str(out), "--fmu-dir", str(FMU_DIR), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize("sig,code,name", [(2, 130, "SIGINT"), (15, 143, "SIGTERM")])
+def test_a_signal_stops_the_reference_and_keeps_complete_rows(tmp_path, sig, code, name):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.txt").write_text("an earlier run's")
+    p = start_reference(out)
+    wait_for_rows(out / "results.csv.partial", 20, p)
+    # the folder is locked while it runs
+    r = run("reference", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1
+    assert r.stderr.startswith(f"hev: error: another hev run is writing into {out} (it holds {out}/.hev.lock)"), r.stderr
+    p.send_signal(sig)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == code, stderr
+    header, body = results(out / "results.csv")
+    assert header[:3] == ["time", "controller.v_demand", "driveline.v_vehicle"] and "battery.SOC" in header
+    t_end = float(body[-1][0])
+    assert 2.0 <= t_end < 1180.0 and float(body[0][0]) == 0.0
+    assert f"hev: error: interrupted by {name} at t = {round(t_end, 9):g} s: {out}/results.csv has the complete rows" in stderr, stderr
+    text = (out / "summary.txt").read_text()
+    assert text.startswith(f"monolithic parallel excluding NEDC: t = {round(t_end, 9):g} s,"), text
+    assert f"WARNING: interrupted at t = {round(t_end, 9):g} s by {name}, of 1180 s planned" in text, text
+    assert text in stdout
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
+
+
+def test_a_signal_stops_a_reference_without_out_with_its_figures_so_far(tmp_path):
+    import time
+    p = subprocess.Popen([str(HEV), "reference", "--dt", "1e-4", "--fmu-dir", str(FMU_DIR)], cwd=tmp_path,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    assert p.poll() is None
+    p.send_signal(15)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 143, stderr
+    t_end = float(stdout.split("t = ")[1].split(" s,")[0])
+    assert 0.0 < t_end < 1180.0
+    assert f"WARNING: interrupted at t = {t_end:g} s by SIGTERM, of 1180 s planned" in stdout, stdout
+    assert stderr.endswith(f"hev: error: interrupted by SIGTERM at t = {t_end:g} s (no --out: nothing written)\n"), stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_reference_failing_before_its_first_row_keeps_the_earlier_results(tmp_path):
+    out = tmp_path / "out"
+    r = run("reference", "--stop", 2, "--dt", "1e-3", "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 0, r.stderr
+    header, body = results(out / "results.csv")
+    assert len(body) == 21 and float(body[-1][0]) == 2.0
+    # the results are the printed run's: the distance at the end, in metres and km
+    assert f"distance {float(body[-1][header.index('driveline.distance')]) / 1e3:.4f} km" in r.stdout
+    before = {n: (out / n).read_bytes() for n in ("results.csv", "summary.txt")}
+    r = run("reference", "--strategy", "replay", "--set", f"controller.split_schedule={tmp_path}/none.csv", "--stop", 2,
+            "--dt", "1e-3", "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 1 and "none.csv" in r.stderr, r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.txt"]
+
+
+def test_the_references_results_are_the_cosimulations_columns_row_by_row(tmp_path):
+    """At the co-simulation's step (1 ms, Gauss-Seidel) the reference runs the FMUs' own order and
+    held inputs: its results.csv, under the co-simulation's names, agrees with simulate's row by
+    row (measured over NEDC's first 200 s: speed 1.3e-6 m/s, distance 4e-6 m, SOC 4e-8, fuel
+    1.6e-8 l; the ICE speed 0.11 rad/s in the engine's start transients; only the master's
+    exchange at each recorded row differs)."""
+    import pandas as pd
+    args = ["--stop", 200, "--fmu-dir", FMU_DIR]
+    assert run("simulate", *args, "--step", 1e-3, "--out", tmp_path / "co", "--no-plots").returncode == 0
+    assert run("reference", *args, "--dt", 1e-3, "--out", tmp_path / "ref").returncode == 0
+    co, ref = pd.read_csv(tmp_path / "co" / "results.csv"), pd.read_csv(tmp_path / "ref" / "results.csv")
+    assert set(ref.columns) <= set(co.columns), set(ref.columns) - set(co.columns)
+    assert len(ref) == len(co) == 2001 and (ref["time"] == co["time"]).all()
+    assert ref["engine.fuel_volume"].iloc[-1] > 0.01 and ref["driveline.omega_ice"].max() > 100  # the engine ran
+    tolerance = {"controller.v_demand": 0.0, "driveline.v_vehicle": 1e-5, "driveline.distance": 1e-4, "battery.SOC": 1e-6,
+                 "engine.fuel_volume": 1e-6, "driveline.omega_ice": 1.0, "controller.S_ice": 1e-4, "controller.S_em": 1e-4}
+    assert set(tolerance) == set(ref.columns) - {"time"}
+    for c, tol in tolerance.items():
+        assert (ref[c] - co[c]).abs().max() <= tol, (c, (ref[c] - co[c]).abs().max())
+
+
+# A full disk. A file-size limit (RLIMIT_FSIZE, no root needed) makes a write fail
+# mid-run with EFBIG (hev ignores SIGXFSZ): the run says nothing of it is kept, and nothing is.
+# The limit is above the largest FMU library unpacked (1.4 MB) and far below results.csv.
+FSIZE = 3 << 20
+
+
+def limited(limit):
+    import resource
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+
+def test_a_full_disk_keeps_nothing_of_the_run_and_says_so(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    r = run("simulate", "--stop", 1, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    before = {n: (out / n).read_bytes() for n in ("results.csv", "summary.txt", "summary.csv")}
+    # rows every 1 ms: about 0.5 MB per simulated second
+    r = subprocess.run([str(HEV), "simulate", "--stop", "60", "--output-interval", "0.001", "--out", str(out), "--fmu-dir",
+                        str(FMU_DIR), "--no-plots"], capture_output=True, text=True, env=env, preexec_fn=limited(FSIZE))
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.endswith(f"hev: error: writing {out}/results.csv.partial failed: File too large (os error 27); nothing of "
+                             f"this run is kept ({out}/results.csv and the summary are as before the run)\n"), r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv", "summary.csv", "summary.txt"]
+    assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
+
+
+@pytest.mark.parametrize("command", ["run", "reference"])
+def test_a_full_disk_keeps_nothing_of_a_system_run_or_a_reference_run(tmp_path, command):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(os.environ, TMPDIR=str(tmp))
+    if command == "run":
+        args = [command, write_ssp(tmp_path / "s.ssp", ssd([BATTERY])), "--out", out]
+        long = ["--stop", 3000, "--output-interval", 0.001]  # about 0.3 MB per simulated second
+        kept, unchanged = ["results.csv"], f"{out}/results.csv is as before the run"
+    else:
+        args = [command, "--dt", 1e-3, "--fmu-dir", FMU_DIR, "--out", out]
+        long = ["--output-interval", 0.001]  # about 0.1 MB per simulated second
+        kept, unchanged = ["results.csv", "summary.txt"], f"{out}/results.csv and the summary are as before the run"
+    r = run(*args, "--stop", 1)
+    assert r.returncode == 0, r.stderr
+    before = {n: (out / n).read_bytes() for n in kept}
+    r = subprocess.run([str(HEV), *map(str, args + long)], capture_output=True, text=True, env=env, preexec_fn=limited(FSIZE))
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.endswith(f"hev: error: writing {out}/results.csv.partial failed: File too large (os error 27); nothing of "
+                             f"this run is kept ({unchanged})\n"), r.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    assert sorted(p.name for p in out.iterdir()) == sorted([".hev.lock", *kept])
+    assert list(tmp.iterdir()) == [], "unpacked FMUs left behind"
+
+
+def test_a_full_disk_in_a_sweep_keeps_no_half_written_results(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 30.0\noutput_interval = 0.001\nresults = true\n\n'
+                    '[grid]\nstrategy = ["excluding", "mixed"]\n')
+    out = tmp_path / "out"
+    r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
+                       capture_output=True, text=True, preexec_fn=limited(FSIZE))
+    with open(out / "sweep.csv", newline="") as f:
+        import csv
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2
+    for row in rows:
+        d = out / "runs" / row["run_id"]
+        assert row["status"] == "error", row
+        assert row["error"] == (f"writing {d}/results.csv.partial failed: File too large (os error 27); nothing of this run is "
+                                f"kept ({d}/results.csv is as before the run)"), row["error"]
+        assert not d.exists() or list(d.iterdir()) == []
+    assert "2 runs (2 run now): 0 ok, 2 failed" in r.stdout, r.stdout + r.stderr

@@ -66,6 +66,20 @@ def test_malformed_user_cycle_names_file_and_line(make_slave, log, tmp_path):
     assert str(path) in text and "line 4" in text and "'fast' is not a number" in text, text
 
 
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "fifo"])
+def test_a_cycle_on_a_device_or_fifo_is_refused_at_once(make_slave, log, tmp_path, device):
+    """Only regular files are read (a device never ends, a FIFO blocks the reader)."""
+    import os
+    import time
+    if device == "fifo":
+        device = str(tmp_path / "cycle.csv")
+        os.mkfifo(device)
+    started = time.time()
+    text = init_error(make_slave, log, {"cycle": device})
+    assert time.time() - started < 5.0
+    assert f"cannot read the drive cycle {device}: not a regular file" in text, text
+
+
 def test_unknown_strategy_and_cycle_list_the_known_ones(make_slave, log):
     # the strategy is an Enumeration: its items are the known strategies, a value outside is refused
     s = make_slave("Controller", "items")
@@ -208,8 +222,10 @@ def test_series_genset_hysteresis_40_80(make_slave, tmp_path):
     s = controller(make_slave, {"strategy": "series", "cycle": flat_cycle(tmp_path, 30), "SOC": 0.6})
     t = 0.0
     seen = []
+    # each reading held for 8 s: the Controller follows a SOC that jumps at its plausible rate
+    # (SOC_RATE_MAX, 100 C: 0.028 per s), and these are at most 0.19 apart
     for soc in [0.6, 0.5, 0.41, 0.399, 0.45, 0.6, 0.79, 0.8, 0.801, 0.79, 0.6, 0.41, 0.39]:
-        t = hold(s, {"SOC": soc, "v_vehicle": 30 * KMH}, t)
+        t = hold_n(s, {"SOC": soc, "v_vehicle": 30 * KMH}, t, n=80, h=0.1)
         seen.append((soc, s.get("genset_on"), s.get("engine_on")))
     assert [on for _, on, _ in seen] == [False, False, False, True, True, True, True, True, False, False, False, False, True]
     assert all(on == eng for _, on, eng in seen)
@@ -441,7 +457,7 @@ def test_conventional_car_follows_the_nedc(make_slave):
     engine held at omega_launch and drives through the locked clutch. At 20 ms (no battery: no
     EM-battery coupling to resolve) measured 0.160 km/h RMS, 1.055 km/h max (the Rust master
     at 1 ms: 0.17 / 1.09), 11013.6 m, 0.838 l/10 km. The bounds: RMS 0.2, max 1.3 km/h, well
-    inside issue 9's 1 / 3.6 km/h, the distance within FASTSim's 0.1 %; the old launch
+    inside 1 / 3.6 km/h, the distance within FASTSim's 0.1 %; the old launch
     work-around (the car waiting for 5 km/h demanded) gave 5.25 km/h."""
     r, fuel, dist = run_nedc(make_slave, "conventional", 0.02)
     rms, worst = tracking(r)

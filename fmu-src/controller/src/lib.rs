@@ -419,7 +419,7 @@ impl Model for ControllerFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.p.check()?;
         let x = &self.ctl.x;
-        if ![x.driver_integral, x.gen_integral, x.idle_integral, x.p_request, x.shaft_integral, x.shaft_filter].iter().all(|v| v.is_finite()) {
+        if ![x.driver_integral, x.gen_integral, x.idle_integral, x.p_request, x.shaft_integral, x.shaft_filter, x.soc.unwrap_or(0.0)].iter().all(|v| v.is_finite()) {
             return Err("a controller state is not finite".into());
         }
         Ok(())
@@ -440,6 +440,28 @@ mod tests {
     fn model_and_model_description_agree() {
         let problems = hev_fmi2::conformance::check_model::<ControllerFmu>(Some(&resources()));
         assert!(problems.is_empty(), "{problems:#?}");
+    }
+
+    /// The physics defaults are the model description's start values (the XML is the contract;
+    /// the monolithic reference and the optimizer use the defaults, which compute the values
+    /// that follow from other parameters: G_f, V_d, the generator's k, R and alpha_gen).
+    /// (Real start values to the 10 significant digits the model description writes them with.)
+    #[test]
+    fn physics_defaults_are_the_start_values() {
+        let defaults = ControllerFmu::new(Some(&resources())).unwrap();
+        let mut checked = 0;
+        for v in MODEL_INFO.variables.iter().filter(|v| v.causality == hev_fmi2::Causality::Parameter) {
+            match v.start {
+                hev_fmi2::StartValue::Real(s) => {
+                    let d = defaults.get_real(v.vr).unwrap();
+                    assert!((d - s).abs() <= 1e-9 * s.abs(), "{}: the default {d} is not the start value {s}", v.name);
+                    checked += 1;
+                }
+                hev_fmi2::StartValue::Boolean(s) => assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name),
+                _ => {}
+            }
+        }
+        assert!(checked > 40, "{checked} Real parameters");
     }
 
     #[test]

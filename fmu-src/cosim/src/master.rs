@@ -10,7 +10,6 @@
 use crate::ssp::{System, Value};
 use crate::{Error, Fmu, Slave, Step};
 use hev_model_description::{Causality, VarType};
-use std::io::Write as _;
 use std::path::PathBuf;
 
 /// How the components are stepped within one communication step.
@@ -72,60 +71,8 @@ pub trait Recorder {
     }
 }
 
-/// A number as results.csv writes it: the shortest text that reads back as the same f64
-/// (Rust's `Display`), with an exponent below 1e-5 and from 1e16 on in magnitude (`1e-308`, not
-/// 326 digits); `NaN`, `inf`, `-inf` as pandas and numpy read them.
-pub fn csv_number(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
-
-/// A CSV field for text: quoted, with `"` doubled (RFC 4180), so that commas and newlines in a
-/// String value keep the columns.
-fn csv_text(s: &str) -> String {
-    format!("\"{}\"", s.replace('"', "\"\""))
-}
-
-/// CSV results (`time,<comp.var>...`), readable by pandas and fmpy's tools.
-pub struct CsvRecorder<W: std::io::Write> {
-    out: std::io::BufWriter<W>,
-}
-
-impl<W: std::io::Write> CsvRecorder<W> {
-    pub fn new(w: W) -> Self {
-        CsvRecorder { out: std::io::BufWriter::new(w) }
-    }
-}
-
-impl<W: std::io::Write> Recorder for CsvRecorder<W> {
-    fn header(&mut self, names: &[String]) -> std::io::Result<()> {
-        writeln!(self.out, "time,{}", names.join(","))
-    }
-    fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
-        write!(self.out, "{}", csv_number(time))?;
-        for v in values {
-            write!(self.out, ",{}", csv_number(*v))?;
-        }
-        writeln!(self.out)
-    }
-    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
-        write!(self.out, "{}", csv_number(time))?;
-        for (i, v) in values.iter().enumerate() {
-            match texts.get(i) {
-                Some(Some(t)) => write!(self.out, ",{}", csv_text(t))?,
-                _ => write!(self.out, ",{}", csv_number(*v))?,
-            }
-        }
-        writeln!(self.out)
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        self.out.flush()
-    }
-}
+// results.csv (written through the `csv` crate, see [`crate::csvout`]).
+pub use crate::csvout::{CsvRecorder, csv_number};
 
 /// The opened FMUs of a system (each FMU file once, however many components use it).
 pub struct Loaded {
@@ -239,7 +186,9 @@ pub struct EarlyEnd {
     pub instance: String,
     /// The FMU file.
     pub fmu: PathBuf,
-    /// The communication point the last step started from: every result up to it is complete.
+    /// Where the run ended, every result up to it complete: the communication point the last
+    /// step started from, or, in a system of this one instance, its `fmi2LastSuccessfulTime`
+    /// inside that step (recorded there, as fmpy does).
     pub time: f64,
     /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, if it could.
     pub last_successful_time: Option<f64>,
@@ -572,6 +521,10 @@ fn run_inner(
                 }
                 for i in 0..slaves.len() {
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if let Some(ts) = partial_end(slaves.len(), t, opts.step, last_successful_time) {
+                            record(&mut slaves, ts, recorder)?;
+                            return end_early(&mut slaves, i, ts, k, last_successful_time);
+                        }
                         if i == 0 && last_row.get() < t && !opts.extrapolate {
                             record(&mut slaves, t, recorder)?;
                         }
@@ -604,6 +557,10 @@ fn run_inner(
                         l.last = Some(v);
                     }
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if let Some(ts) = partial_end(slaves.len(), t, opts.step, last_successful_time) {
+                            record(&mut slaves, ts, recorder)?;
+                            return end_early(&mut slaves, i, ts, k, last_successful_time);
+                        }
                         if n == 0 && last_row.get() < t && !opts.extrapolate {
                             record(&mut slaves, t, recorder)?;
                         }
@@ -632,6 +589,17 @@ fn run_inner(
         s.terminate()?;
     }
     Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
+}
+
+/// Where a run of `components` instances ends when one of them, stepping from `t` over `h`,
+/// ended the simulation inside the step: at its `fmi2LastSuccessfulTime` (FMI 2.0, 4.2.3: the
+/// time up to which the slave computed successfully; its outputs are valid there), when that
+/// lies after `t` and the instance is the system's only one, as fmpy's simulate_fmu records it.
+/// With other instances the system has no consistent state there (they are at `t` or `t + h`),
+/// so the run ends at `t`: `None`.
+fn partial_end(components: usize, t: f64, h: f64, last_successful_time: Option<f64>) -> Option<f64> {
+    let ts = last_successful_time?;
+    (components == 1 && ts > t && ts <= t + h * (1.0 + 1e-9)).then_some(ts)
 }
 
 /// The inputs of one component in a Gauss-Seidel step, batched: one `fmi2GetReal` per source

@@ -51,8 +51,7 @@ struct VehicleArgs {
     /// parallel, series or conventional.
     #[arg(long, default_value = "parallel")]
     vehicle: Topology,
-    /// excluding, mixed, ecms, mpc (parallel), series or conventional (default: the vehicle's own).
-    #[arg(long)]
+    #[arg(long, help = strategy_help())]
     strategy: Option<String>,
     /// A shipped cycle (NEDC, US06, UDDS, FTP75, HWFET, WLTC3b) or a time_s,speed_kmh CSV file.
     #[arg(long, default_value = "NEDC")]
@@ -120,6 +119,8 @@ enum Command {
         /// run ends there with an error (results so far kept).
         #[arg(long)]
         allow_trace_miss: bool,
+        /// Output folder: results.csv, summary.txt, summary.csv and the plots (locked while a
+        /// run writes into it).
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -127,10 +128,14 @@ enum Command {
     },
     /// Write the thesis's three vehicles as SSP 1.0 archives (FMUs included) to --out.
     ExportSsp {
+        /// Output folder: parallel.ssp, series.ssp and conventional.ssp.
         #[arg(long)]
         out: PathBuf,
+        /// Folder with the built FMUs (build-fmu's output), packed into each SSP.
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
+        /// The Controller's cycle: a shipped cycle's name, or a time_s,speed_kmh CSV file
+        /// (written by its absolute path).
         #[arg(long, default_value = "NEDC")]
         cycle: String,
         /// The hybrids' electric machines: sized or thesis (Appendix A).
@@ -139,9 +144,11 @@ enum Command {
     },
     /// Run any SSP 1.0 system of FMI 2.0 Co-Simulation FMUs; records every output.
     Run {
+        /// The SSP archive (.ssp) to run.
         ssp: PathBuf,
         #[command(flatten)]
         steps: StepArgs,
+        /// Output folder: results.csv (every component output and the system's outputs).
         #[arg(long)]
         out: PathBuf,
     },
@@ -152,22 +159,34 @@ enum Command {
         /// The fixed step [s].
         #[arg(long, default_value_t = 1e-4)]
         dt: f64,
+        /// Stop before the end of the cycle [s].
         #[arg(long)]
         stop: Option<f64>,
         /// The most steps the run may take.
         #[arg(long, default_value_t = hev_master::check::MAX_STEPS)]
         max_steps: u64,
-        /// Parameter overrides, controller.parameter=value (repeatable; v_em_limit,
-        /// shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule).
+        /// Parameter overrides, component.parameter=value (repeatable): the parameters the
+        /// vehicles set (the machines, the displacement, the series genset's) and the battery's,
+        /// controller.v_em_limit, shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule;
+        /// any other is refused by name.
         #[arg(long = "set", value_name = "C.P=V")]
         set: Vec<String>,
+        /// Folder with the built FMUs (build-fmu's output; a shipped cycle is read from its
+        /// Controller.fmu).
         #[arg(long, default_value_os_t = default_fmu_dir())]
         fmu_dir: PathBuf,
+        /// Write results.csv and summary.txt here (as `simulate` does: locked, atomic).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seconds between recorded rows of results.csv.
+        #[arg(long, default_value_t = 0.1)]
+        output_interval: f64,
     },
     /// A design-space sweep from a TOML spec: a grid, a table or a sample of vehicles,
     /// strategies, cycles and parameters, run in parallel into DIR/sweep.csv (resumable) with plots.
     Sweep(hev_master::sweep::cli::SweepArgs),
-    /// Run one case of a sweep plan (JSON) and print its sweep.csv row as JSON (Dask workers).
+    /// Run one case of a sweep plan (JSON) and print its sweep.csv row as JSON; with --serve,
+    /// case after case from stdin (a Dask worker's long-lived process).
     SweepCase(hev_master::sweep::cli::CaseArgs),
     /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures), chapter4
     /// (Table 4.2, all strategies, the 4.4.4 validation), shaft (Fig. 3.24) or convergence.
@@ -175,6 +194,7 @@ enum Command {
         /// chapter3, chapter4 (Table 4.2, all strategies against the DP optimum, the 4.4.4
         /// validation), shaft or convergence (co-simulation vs the monolithic reference).
         experiment: String,
+        /// Output folder: the experiment's tables (.md, .csv), figures and each run's folder.
         #[arg(long)]
         out: PathBuf,
         /// chapter4: the cycles of the all-strategies table (shipped names, comma-separated).
@@ -192,6 +212,12 @@ enum Command {
         #[command(flatten)]
         sim: SimArgs,
     },
+}
+
+/// The `--strategy` help: the strategies the Controller knows, by the vehicle they fit.
+fn strategy_help() -> String {
+    let by_vehicle: Vec<String> = Topology::ALL.iter().map(|&t| format!("{}: {}", t.name(), hev_master::check::strategies_listed(t))).collect();
+    format!("The control strategy (default: the vehicle's own); {}", by_vehicle.join("; "))
 }
 
 /// The built FMUs when `--fmu-dir` is not given: `$HEV_FMU_DIR` if set; else `fmu/` beside the
@@ -266,7 +292,11 @@ fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn F
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
+    if let Err(e) = hev_master::outdir::ignore_file_size_signal() {
+        eprintln!("hev: error: {e}");
+        return ExitCode::FAILURE;
+    }
+    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. } | Command::Reference { .. })
         && let Err(e) = hev_master::outdir::install_signal_handlers()
     {
         eprintln!("hev: error: {e}");
@@ -284,6 +314,10 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// The files of a reference run besides results.csv (removed when a run leaves results without
+/// them).
+const REFERENCE_STALE: [&str; 1] = ["summary.txt"];
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
@@ -337,43 +371,28 @@ fn run(cli: Cli) -> Result<(), String> {
                 return Err(format!("{what} is not after the start time {} s", system.start_time));
             }
             check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
-            for c in &system.components {
-                // results.csv names its columns component.variable
-                if c.name.contains([',', '"', '\n', '\r']) || c.name.chars().any(char::is_control) {
-                    return Err(format!("{}: the component name {:?} cannot be a results.csv column (a comma, quote or control character)", path.display(), c.name));
-                }
-            }
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
             let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
             let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
             // every output (Strings too) and the system's outputs
             let record = master::outputs(&system, &loaded);
+            // The one thing results.csv cannot represent: a column name twice (a reader such as
+            // pandas renames the second). Any other name is written, quoted where it needs it.
+            let mut columns = std::collections::HashSet::from(["time"]);
+            if let Some(n) = record.iter().find(|n| !columns.insert(n.as_str())) {
+                return Err(format!(
+                    "{}: two results.csv columns would be named '{n}' (a system output named as the time or as a component's \
+                     output, or a dot in a component's name joining it to another's): rename one",
+                    path.display()
+                ));
+            }
             let _lock = hev_master::outdir::lock(&out)?;
             let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
             let (partial, file) = hev_master::outdir::Partial::create(csv.clone())?;
             let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
             let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
-            if let Some(e) = rec.write_error.take() {
-                partial.discard();
-                return Err(format!("writing {}.partial failed: {e}; nothing of this run is kept ({} is as before the run)", csv.display(), csv.display()));
-            }
-            let stats = match result {
-                Ok(s) => s,
-                Err(e) => {
-                    return Err(match rec.last_row {
-                        Some(t) => {
-                            partial.keep()?;
-                            format!("{e} (the results up to t = {} s are in {})", hev_master::outdir::secs(t), csv.display())
-                        }
-                        None => {
-                            partial.discard();
-                            e.to_string()
-                        }
-                    });
-                }
-            };
-            partial.keep()?;
+            let stats = partial.settle(&mut rec, result, "", None)?;
             if let Some(s) = hev_master::outdir::interrupted() {
                 return Err(format!(
                     "interrupted by {} at t = {} s: {} has the complete rows up to there",
@@ -392,8 +411,8 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
-        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir } => {
-            use hev_master::check;
+        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir, out, output_interval } => {
+            use hev_master::{check, monolithic, outdir};
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config();
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
@@ -405,18 +424,56 @@ fn run(cli: Cli) -> Result<(), String> {
             let c = study::load_cycle(&fmu_dir, &cycle)?;
             let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
             check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
-            let o = run_with_bar("monolithic reference", |p| hev_master::monolithic::run(&cfg, c, stop, dt, p))?;
-            println!(
-                "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}",
-                vehicle.name(),
-                cfg.strategy,
-                cycle,
-                o.end_time,
-                o.distance_m / 1e3,
-                o.fuel_l,
-                o.fuel_l / (o.distance_m / 1e4),
-                o.soc_end.map_or("-".into(), |s| format!("{s:.5}"))
-            );
+            // (rows are recorded only into --out)
+            let every = if out.is_some() { check::output_every(output_interval, dt)? } else { u64::MAX };
+            let label = "monolithic reference";
+            let summary = |o: &monolithic::Outcome| {
+                let mut text = format!(
+                    "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}\n",
+                    vehicle.name(),
+                    cfg.strategy,
+                    cycle,
+                    outdir::secs(o.end_time),
+                    o.distance_m / 1e3,
+                    o.fuel_l,
+                    o.fuel_l / (o.distance_m / 1e4),
+                    o.soc_end.map_or("-".into(), |s| format!("{s:.5}"))
+                );
+                if let Some(s) = outdir::interrupted() {
+                    text.push_str(&outdir::interrupted_warning(&outdir::signal_name(s), o.end_time, stop));
+                    text.push('\n');
+                }
+                text
+            };
+            let Some(out) = out else {
+                let mut rec = outdir::Guarded::new(monolithic::NoResults);
+                let o = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p))?;
+                print!("{}", summary(&o));
+                return match outdir::interrupted() {
+                    Some(s) => Err(format!("interrupted by {} at t = {} s (no --out: nothing written)", outdir::signal_name(s), outdir::secs(o.end_time))),
+                    None => Ok(()),
+                };
+            };
+            let _lock = outdir::lock(&out)?;
+            let csv = out.join("results.csv");
+            let (partial, file) = outdir::Partial::create(csv.clone())?;
+            let mut rec = outdir::Guarded::new(CsvRecorder::new(file));
+            let result = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p));
+            let o = partial.settle(&mut rec, result, " and the summary", Some(&REFERENCE_STALE))?;
+            let text = summary(&o);
+            let summary_path = out.join("summary.txt");
+            study::write_atomic(&summary_path, &text)?;
+            print!("{text}");
+            if let Some(s) = outdir::interrupted() {
+                return Err(format!(
+                    "interrupted by {} at t = {} s: {} has the complete rows up to there, {} says so",
+                    outdir::signal_name(s),
+                    outdir::secs(o.end_time),
+                    csv.display(),
+                    summary_path.display()
+                ));
+            }
+            println!("results in {}", out.display());
             Ok(())
         }
         Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),
@@ -520,4 +577,46 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     set.extend(ssp::flat_parameter_set(&starts, &|c| descriptions.get(&c.source).cloned()));
     let ssv = ssp::to_ssv(&system.name, &set);
     ssp::write_ssp_with(dest, &system.to_ssd(&connectors), &fmus, &[("resources/parameters.ssv".into(), ssv)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// `--strategy`'s help names every strategy the Controller accepts (its own list,
+    /// `Strategy::NAMES`, each checked to parse), in `simulate` and in `reference`.
+    #[test]
+    fn the_help_lists_every_strategy_the_code_accepts() {
+        use hev_physics::controller::Strategy;
+        for sub in ["simulate", "reference"] {
+            let mut cli = Cli::command();
+            let help = cli.find_subcommand_mut(sub).unwrap().render_help().to_string();
+            for name in Strategy::NAMES {
+                assert!(Strategy::from_name(name).is_ok(), "{name}");
+                assert!(help.split(|c: char| !c.is_ascii_alphanumeric()).any(|w| w == name), "hev {sub} --help does not list {name}:\n{help}");
+            }
+        }
+    }
+
+    /// Every subcommand, option and argument of `hev` has a help text.
+    #[test]
+    fn every_option_is_documented() {
+        fn walk(c: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            for a in c.get_arguments().filter(|a| !matches!(a.get_id().as_str(), "help" | "version")) {
+                if a.get_help().is_none() {
+                    missing.push(format!("{path} {}", a.get_long().map_or_else(|| a.get_id().to_string(), |l| format!("--{l}"))));
+                }
+            }
+            for s in c.get_subcommands().filter(|s| s.get_name() != "help") {
+                if s.get_about().is_none() {
+                    missing.push(format!("{path} {}", s.get_name()));
+                }
+                walk(s, &format!("{path} {}", s.get_name()), missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&Cli::command(), "hev", &mut missing);
+        assert!(missing.is_empty(), "undocumented: {missing:?}");
+    }
 }

@@ -6,6 +6,7 @@ use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, CATCH_UP_MARGIN};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
+use hev_physics::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
 use std::io::Read;
@@ -140,7 +141,7 @@ pub struct Summary {
     pub beyond: Beyond,
 }
 
-/// The largest communication step the vehicles are validated at [s] (issue 9): their
+/// The largest communication step the vehicles are validated at [s]: their
 /// controllers' loops (the genset speed loop at about 30 rad/s, the driver at 5.6 rad/s, the
 /// engine's launch speed) and the slipping clutch's lock-up are resolved at 1 ms and agree with
 /// the monolithic reference there (`hev reproduce convergence`); above 10 ms the fuel figures
@@ -206,11 +207,7 @@ impl Summary {
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
         if let Some(sig) = &self.interrupted {
-            w.push(format!(
-                "WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there",
-                crate::outdir::secs(self.end_time_s),
-                crate::outdir::secs(self.planned_end_s)
-            ));
+            w.push(crate::outdir::interrupted_warning(sig, self.end_time_s, self.planned_end_s));
         }
         if self.step_s > VALIDATED_STEP {
             w.push(format!(
@@ -328,31 +325,31 @@ impl Summary {
          stranded_at_s,stranded_s,followed_trace,trace_miss,beyond_car_s,speed_error_max_within_car_kmh"
     }
 
-    pub fn csv_row(&self) -> String {
+    /// The row's cells, one per column of [`Summary::csv_header`], as text.
+    pub fn csv_cells(&self) -> Vec<String> {
         let o = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.vehicle,
-            self.strategy,
-            self.cycle,
-            self.distance_km,
-            self.fuel_l,
-            self.fuel_l_per_10km,
+        vec![
+            self.vehicle.clone(),
+            self.strategy.clone(),
+            self.cycle.clone(),
+            self.distance_km.to_string(),
+            self.fuel_l.to_string(),
+            self.fuel_l_per_10km.to_string(),
             o(self.soc_start),
             o(self.soc_end),
             o(self.fuel_l_per_10km_soc_corrected),
-            self.speed_error_rms_kmh,
-            self.speed_error_max_kmh,
-            self.cycle_distance_km,
-            100.0 * self.distance_difference(),
-            self.fuel_l_per_10km_cycle,
-            self.time_outside_band_s,
+            self.speed_error_rms_kmh.to_string(),
+            self.speed_error_max_kmh.to_string(),
+            self.cycle_distance_km.to_string(),
+            (100.0 * self.distance_difference()).to_string(),
+            self.fuel_l_per_10km_cycle.to_string(),
+            self.time_outside_band_s.to_string(),
             self.energy_audit.residual().map(|r| format!("{r:e}")).unwrap_or_default(),
-            self.end_time_s,
-            self.planned_end_s,
+            self.end_time_s.to_string(),
+            self.planned_end_s.to_string(),
             o(self.stranding.map(|s| s.at_s)),
-            self.stranded_s,
-            self.followed_trace(),
+            self.stranded_s.to_string(),
+            self.followed_trace().to_string(),
             self.trace_misses().join(";"),
             match &self.beyond {
                 Beyond::Computed { seconds, .. } => seconds.to_string(),
@@ -361,15 +358,34 @@ impl Summary {
             match &self.beyond {
                 Beyond::Computed { speed_error_max_kmh, .. } => speed_error_max_kmh.to_string(),
                 _ => String::new(),
-            }
-        )
+            },
+        ]
+    }
+
+    /// The row as CSV (no line end), through the `csv` crate: a cycle file's path with a comma
+    /// or a quote is quoted (RFC 4180).
+    pub fn csv_row(&self) -> String {
+        csv_line(&self.csv_cells())
     }
 }
 
-/// Writes `text` to `path` through a temporary file, so `path` is either old or complete.
+/// One CSV line (no line end) of `cells`, quoted where RFC 4180 needs it.
+pub fn csv_line<S: AsRef<[u8]>>(cells: &[S]) -> String {
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    // (writing into memory cannot fail)
+    let _ = w.write_record(cells);
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8_lossy(bytes.strip_suffix(b"\n").unwrap_or(&bytes)).into_owned()
+}
+
+/// Writes `text` to `path` through a temporary file, so `path` is either old or complete; a
+/// failed write (a full disk) removes the temporary file and says that `path` is unchanged.
 pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    if let Err(e) = std::fs::write(&tmp, text) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));
+    }
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -436,31 +452,12 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         speeds: None,
         stop_on_strand: !opts.allow_trace_miss,
     };
-    let run = master::run(&system, &loaded, &options, &mut tee, progress);
-    if let Some(e) = tee.csv.write_error.take() {
-        // The file may end anywhere: none of it is kept, the earlier run's files stay as they were.
-        partial.discard();
-        return Err(format!("writing {} failed: {e}; nothing of this run is kept ({} and the summary are as before the run)", partial_name(&csv_path), csv_path.display()));
-    }
-    let run = run.and_then(|stats| match stats.ended_early {
+    let run = master::run(&system, &loaded, &options, &mut tee, progress).and_then(|stats| match stats.ended_early {
         // A vehicle that did not run to the end of its cycle has no summary to give.
         Some(end) => Err(cosim::Error::Usage { instance: system.name.clone(), message: format!("{end}, before the end of the cycle") }),
         None => Ok(stats),
     });
-    if let Err(e) = run {
-        return Err(match tee.results.time.last() {
-            Some(t) => {
-                partial.keep()?;
-                crate::outdir::remove_stale(out, &STALE);
-                format!("{e} (the results up to t = {} s are in {}; no summary)", crate::outdir::secs(*t), csv_path.display())
-            }
-            None => {
-                partial.discard();
-                e.to_string()
-            }
-        });
-    }
-    partial.keep()?;
+    partial.settle(&mut tee.csv, run, " and the summary", Some(&STALE))?;
     if tee.speeds.is_none() {
         return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));
     }
@@ -561,10 +558,6 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
 const PLOTS: [&str; 2] = ["traces.png", "operating_points.png"];
 const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
 
-fn partial_name(p: &Path) -> String {
-    format!("{}.partial", p.display())
-}
-
 /// The variables a run of `cfg` records: the vehicle's own, and every energy output of the
 /// Driveline (the audit's terms, also returned by name).
 pub fn recorded_with_energy(cfg: &VehicleConfig, system: &cosim::ssp::System, loaded: &Loaded) -> (Vec<String>, Vec<String>) {
@@ -594,6 +587,25 @@ const DRIVELINE: &str = "driveline";
 
 /// The summary of the recorded run `r`, planned to end at `planned_end` [s]; `energy` are the
 /// Driveline's energy outputs (recorded as `driveline.<name>`).
+/// The pack's charge capacity [C] and open-circuit voltage [V] at `soc` (eq. 2.16's source
+/// voltage: the module count times the Battery's module OCV curve, the built-in NiMH curve),
+/// from the Battery's defaults with the run's settings of `battery.Q_max` and
+/// `battery.n_modules`.
+fn pack_charge_and_ocv(cfg: &VehicleConfig, soc: f64) -> Result<(f64, f64), String> {
+    use cosim::ssp::Value;
+    let mut p = BatteryParameters::default();
+    for (c, name, v) in &cfg.overrides {
+        match (c.as_str(), name.as_str(), v) {
+            ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
+            ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
+            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
+            _ => {}
+        }
+    }
+    let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
+    Ok((p.capacity_ah * 3600.0, f64::from(p.n_modules) * ocv.eval(soc)))
+}
+
 pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
     let need = |n: &str| r.last(n).ok_or_else(|| format!("the results have no column {n}"));
     let distance_m = need("driveline.distance")?;
@@ -623,10 +635,10 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
     let corrected = if cfg.topology == Topology::Series {
         match (soc_start, soc_end, r.last("em.E_electric")) {
             (Some(a), Some(b), Some(e_em)) if e_em > 0.0 && distance_m > 0.0 => {
-                // Energy of the SOC difference at the pack's open-circuit voltage, driven at
-                // the cycle's electric consumption (J per m at the battery).
-                let q_c = 6.2 * 3600.0;
-                let u = 38.0 * 7.729; // pack OCV near SOC 0.6 (ADVISOR curve), V
+                // Energy of the SOC difference at the pack's open-circuit voltage at the start
+                // SOC of the shipped runs (0.6, the Battery's SOC_init), driven at the cycle's
+                // electric consumption (J per m at the battery).
+                let (q_c, u) = pack_charge_and_ocv(cfg, BatteryParameters::default().soc_init)?;
                 let surplus_j = (b - a) * q_c * u;
                 let extra_m = surplus_j / (e_em / distance_m);
                 Some(per10(fuel_l, distance_m + extra_m))
@@ -800,5 +812,21 @@ mod tests {
         assert_eq!(at("trace_miss"), "stranded;speed");
         assert_eq!(at("stranded_at_s"), "45");
         assert_eq!(at("distance_difference_pct").parse::<f64>().unwrap(), 100.0 * (1.0005 / 1.0 - 1.0));
+    }
+
+    /// A cycle file's path with a comma and a quote: quoted in summary.csv (RFC 4180), read back
+    /// as it was by a CSV reader, every other cell in its column.
+    #[test]
+    fn a_cycle_path_with_a_comma_keeps_the_columns() {
+        let s = Summary { cycle: "/data/run 1,\"hot\".csv".into(), ..followed() };
+        let text = format!("{}\n{}\n", Summary::csv_header(), s.csv_row());
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let header = r.headers().unwrap().clone();
+        let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].len(), header.len());
+        let at = |name: &str| rows[0][header.iter().position(|h| h == name).unwrap()].to_owned();
+        assert_eq!(at("cycle"), "/data/run 1,\"hot\".csv");
+        assert_eq!(at("followed_trace"), "true");
     }
 }

@@ -51,10 +51,11 @@ impl Controller {
         EmApplied { current, torque, regen_taken }
     }
 
-    /// The catch-up rule shared by the parallel and series strategies (issue 9): the car is
-    /// behind when it is `v_behind` behind the cycle (speed error `e1` at the end of the step),
-    /// the driver asks for traction (`u` > 0) and the source in use is at its limit; it stays
-    /// behind for at least `t_behind_min` and until it has caught up (`e1` ≤ 0) with the source
+    /// The catch-up rule shared by the parallel and series strategies (so that a car follows the
+    /// cycle within FASTSim's 1 m/s tolerance where its hardware can): the car is behind when
+    /// it is `v_behind` behind the cycle (speed error `e1` at the end of the step), the driver
+    /// asks for traction (`u` > 0) and the source in use is at its limit; it stays behind for
+    /// at least `t_behind_min` and until it has caught up (`e1` ≤ 0) with the source
     /// in use no longer at its limit (else the help would stop and the car fall behind again).
     pub(super) fn update_behind(&mut self, h: f64, e1: f64, u: f64, limited: bool) {
         self.x.behind = match self.x.behind {
@@ -76,8 +77,11 @@ impl Controller {
     }
 }
 
-/// The Battery's terminal voltage at SOC 0.5 with no current (38 NiMH modules × 7.691 V,
-/// ADVISOR ESS_NIMH6) [V]: the EM laws' voltage when `u_batt` is not connected.
+/// The Battery's terminal voltage at SOC 0.5 with no current, to 0.1 V [V]: the default pack's
+/// module count times its module OCV (eq. 2.16's source voltage; 38 NiMH modules × 7.691 V,
+/// ADVISOR ESS_NIMH6, `crate::battery`), checked against them by
+/// `nominal_battery_voltage_is_the_default_packs_ocv_at_half_charge`. The EM laws' voltage
+/// when `u_batt` is not connected, and the generator's neutral duty per speed by default.
 pub const U_BATT_NOMINAL: f64 = 292.3;
 
 /// What the traction EM can do at its present speed: the ElectricMachine's field-weakened
