@@ -27,11 +27,10 @@ from test_whole_vehicle import hev, read_csv
 
 STOP, STEP = 200.0, 0.01
 CARS = [("parallel", "excluding"), ("parallel", "ecms"), ("series", "series"), ("conventional", "conventional")]
-# The series car with the Jacobi ordering: with Gauss-Seidel its battery steps on the
-# generator's current after the generator's step, which the rows recorded at the communication
-# points do not show (measured: the SOC 2.7e-4 off the integral of the recorded current after
-# 140 s, the fuel 1.7 % off the integral of the recorded flow); with Jacobi every FMU holds over
-# a step the inputs recorded at its start, so the recorded rows are the whole account.
+# The series car with the Jacobi ordering: with Jacobi every FMU holds over a step the inputs
+# recorded at its start, so the recorded rows are the whole account. With Gauss-Seidel they are
+# not (see test_gauss_seidel_soc_departs_from_the_recorded_current_by_a_first_order_term; the
+# fuel likewise, 1.7 % off the integral of the recorded flow at 10 ms).
 ORDERING = {"series": "jacobi"}
 # the engines the master puts in the cars (fmu-src/master/src/vehicle.rs: the conventional
 # reference car's 2.3 L, the hybrids' 1.15 L)
@@ -157,3 +156,42 @@ def test_road_load_and_wheel_work_are_the_cycles(runs, car):
     assert r["driveline.distance"][-1] == pytest.approx(distance, rel=2e-3)
     assert r["driveline.E_road"][-1] == pytest.approx(e_road, rel=5e-3)
     assert np.sum(np.maximum(p_wheel, 0.0) * dt) == pytest.approx(traction, rel=0.03)
+
+
+def soc_departure(dest):
+    """The largest |SOC(t) - (SOC_init - int i_actual dt / (3600 Q_max))| of a run, the current
+    integrated as recorded (each row's current held over the next step)."""
+    r = read_csv(dest / "results.csv")
+    p = start_values("Battery")
+    i, t = r["battery.i_actual"], r["time"]
+    charge = np.concatenate([[0.0], np.cumsum(i[:-1] * np.diff(t))])
+    return np.max(np.abs(r["battery.SOC"] - (p["SOC_init"] - charge / (3600.0 * p["Q_max"]))))
+
+
+def test_gauss_seidel_soc_departs_from_the_recorded_current_by_a_first_order_term(tmp_path):
+    """The series car under Gauss-Seidel: its SOC is not the integral of the recorded current
+    (2.7e-4 after 140 s at 10 ms), and should not be. In a Gauss-Seidel pass the Battery steps
+    on the machines' i_batt as they were when it was its turn: the generator's computed after
+    the generator's step, with the generator's other inputs (u_batt, r_source, S_gen) from
+    before the pass. The row recorded at t + h is taken after all the inputs are exchanged
+    again, so it holds different currents (e.g. at 143.05 s the generator's uncontrolled
+    rectification: the Battery held -50 A, its charge limit, the rows show +48 and -41 A). That
+    difference is a splitting error of the sequential coupling: per step the inputs the Battery
+    held lag the exchanged ones by one step, a difference O(h) where the inputs move smoothly and
+    O(1) on the O(1) steps where they jump (a start, a rectifier conducting), each held for h,
+    so over a fixed time the SOC departs by O(h): first order. Halving the step must about halve
+    it (measured: 5.8e-4, 2.7e-4, 1.0e-4 at 20, 10, 5 ms); a charge the Battery lost or counted
+    twice, or rows recorded a step late against the SOC, would not shrink so."""
+    departure = {}
+    for h in (0.01, 0.005):
+        dest = tmp_path / f"gs_{h}"
+        hev("simulate", "--vehicle", "series", "--strategy", "series", "--cycle", "NEDC", "--stop", STOP,
+            "--step", h, "--output-interval", h, "--ordering", "gauss-seidel", "--no-plots",
+            "--fmu-dir", FMU_DIR, "--out", dest)
+        departure[h] = soc_departure(dest)
+    print(f"\nGauss-Seidel SOC departure: {departure[0.01]:.3g} at 10 ms, {departure[0.005]:.3g} at 5 ms")
+    # the departure is there (the account is not the recorded rows') but small against the
+    # SOC's own swing over the run (0.03)
+    assert 1e-5 < departure[0.01] < 1e-3
+    # first order: at half the step at most 0.7 of it (0.37 measured; 0.5 is the asymptote)
+    assert departure[0.005] < 0.7 * departure[0.01]
