@@ -13,6 +13,36 @@ def rows(path):
         return list(csv.DictReader(f))
 
 
+# Labelled regressions, not references: this code's own chapter 3 table rows of the 40 s runs
+# below (10 ms, Gauss-Seidel), recorded at commit 8e63fdf on 2026-12-16, so that a change in any
+# number is seen. A commit that moves one updates it here and says why. (The physics behind
+# them is checked independently in test_vehicle_accounts.py.) vehicle, strategy, machines,
+# cycle: l/10 km over the distance driven, SOC at the end, the SOC-balanced l/10 km (None: no
+# battery). Tolerances: 0.5 % of the fuel (or 1e-6 l/10 km of a run that burns none: the
+# sized hybrids drive the first 40 s of NEDC electrically), 1e-4 of the SOC (the runs move it by
+# 2e-3 to 1.6e-2); round-off across platforms moves them by far less.
+CHAPTER3_PINNED = {
+    ("conventional", "conventional", "", "NEDC"): (2.7281, None, None),
+    ("conventional", "conventional", "", "US06"): (1.2057, None, None),
+    ("parallel", "excluding", "sized", "NEDC"): (0.0, 0.59813, 0.0),
+    ("parallel", "excluding", "sized", "US06"): (0.99375, 0.61554, 0.71721),
+    ("parallel", "excluding", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
+    ("parallel", "excluding", "thesis", "US06"): (1.0687, 0.60604, 0.93703),
+    ("parallel", "mixed", "sized", "NEDC"): (0.0, 0.59813, 0.0),
+    ("parallel", "mixed", "sized", "US06"): (0.85467, 0.60109, 0.8386),
+    ("parallel", "mixed", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
+    ("parallel", "mixed", "thesis", "US06"): (1.0029, 0.59686, 1.0584),
+    ("series", "series", "sized", "NEDC"): (0.0, 0.59782, 0.0),
+    ("series", "series", "sized", "US06"): (0.90882, 0.58878, 0.96624),
+    ("series", "series", "thesis", "NEDC"): (3.3591, 0.59998, 3.3656),
+    ("series", "series", "thesis", "US06"): (2.3156, 0.60063, 2.1768),
+}
+
+
+def pinned_fuel(got, pinned):
+    return float(got) == pytest.approx(pinned, rel=5e-3, abs=1e-6)
+
+
 def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
     hev("reproduce", "chapter3", "--out", tmp_path, "--stop", 40, "--step", 0.01, "--no-plots", "--fmu-dir", FMU_DIR)
     r = rows(tmp_path / "chapter3.csv")
@@ -36,8 +66,64 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
         assert float(x["distance_difference_pct"]) == pytest.approx(100 * (km / cycle_km - 1), abs=1e-6)
         # a SOC-balanced figure for every hybrid, none for the conventional car
         assert (x["soc_balanced_l_per_10km"] != "") == (x["vehicle"] != "conventional")
+    # the rows pinned (CHAPTER3_PINNED)
+    assert [(x["vehicle"], x["strategy"], x["machines"], x["cycle"]) for x in r] == list(CHAPTER3_PINNED)
+    for x in r:
+        fuel, soc, balanced = CHAPTER3_PINNED[(x["vehicle"], x["strategy"], x["machines"], x["cycle"])]
+        assert pinned_fuel(x["fuel_l_per_10km"], fuel), (x, fuel)
+        if soc is None:
+            assert x["soc_end"] == "" and x["soc_balanced_l_per_10km"] == "", x
+        else:
+            assert float(x["soc_end"]) == pytest.approx(soc, abs=1e-4), (x, soc)
+            assert pinned_fuel(x["soc_balanced_l_per_10km"], balanced), (x, balanced)
     md = (tmp_path / "chapter3.md").read_text()
     assert "| parallel | excluding | sized | NEDC |" in md and "| parallel | excluding | thesis | NEDC |" in md
+
+
+# Labelled regressions, not references: this code's own chapter 4 figures of the run below
+# (NEDC; table 4.2 is the whole cycle's DP; the strategies on its first 100 s at 10 ms),
+# recorded at commit 8e63fdf on 2026-12-16, so that a change in any number is seen. A commit
+# that moves one updates it here and says why. Table 4.2, per prediction horizon PH [s]: the
+# fuel l/10 km, 0.2 % (a changed grid, plant or cost moves the DP by more; it is deterministic),
+# and its improvement over PH 0 [%], 0.1 point. The strategies (machines, strategy): l/10 km,
+# 0.5 %, and the SOC change, 1e-4 (the runs move it by up to 1.1e-2).
+TABLE_4_2_PINNED = {
+    0: (0.5681, 0.00),
+    10: (0.5490, 3.35),
+    30: (0.4947, 12.92),
+    60: (0.4748, 16.41),
+    80: (0.4821, 15.12),
+    100: (0.4427, 22.07),
+    120: (0.4356, 23.32),
+    300: (0.4356, 23.32),
+    1200: (0.4356, 23.32),
+}
+STRATEGIES_PINNED = {
+    ("sized", "DP optimum (DC machine)"): (0.22302, 0),
+    ("sized", "DP optimum (eta_em 0.9)"): (0.27864, 0),
+    ("sized", "excluding"): (0.25745, -0.00293),
+    ("sized", "mixed"): (0.25745, -0.00293),
+    ("sized", "ecms"): (0.24326, -0.00214),
+    ("sized", "mpc 10 s"): (0.35084, 0.00557),
+    ("sized", "mpc 30 s"): (0.31787, -0.000528),
+    ("sized", "mpc 60 s"): (0.31682, -0.000528),
+    ("sized", "mpc 120 s"): (0.29118, -0.000531),
+    ("sized", "replay DP optimum (DC machine)"): (0.21122, -0.000793),
+    ("sized", "replay DP optimum (eta_em 0.9)"): (0.22658, 4.49e-05),
+    ("sized", "replay thesis LP optimum"): (0.27453, -0.00758),
+    ("thesis", "DP optimum (DC machine)"): (0.43907, 0),
+    ("thesis", "DP optimum (eta_em 0.9)"): (0.27864, 0),
+    ("thesis", "excluding"): (0.5774, -0.00283),
+    ("thesis", "mixed"): (0.56424, -0.00495),
+    ("thesis", "ecms"): (0.42389, -0.00729),
+    ("thesis", "mpc 10 s"): (0.5833, 9.63e-05),
+    ("thesis", "mpc 30 s"): (0.5827, -0.000378),
+    ("thesis", "mpc 60 s"): (0.5825, -0.000378),
+    ("thesis", "mpc 120 s"): (0.5825, -0.000378),
+    ("thesis", "replay DP optimum (DC machine)"): (0.56981, 0.000895),
+    ("thesis", "replay DP optimum (eta_em 0.9)"): (0.33486, -0.0109),
+    ("thesis", "replay thesis LP optimum"): (0.53006, -0.0111),
+}
 
 
 def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
@@ -51,7 +137,20 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     assert imp[0] == 0.0 and imp[-1] >= max(imp[:-1]) - 1e-9  # the whole cycle is the best
     assert 15.0 < imp[-1] < 30.0
 
+    # table 4.2 pinned (TABLE_4_2_PINNED)
+    assert [int(x["PH_s"]) for x in r] == list(TABLE_4_2_PINNED)
+    for x in r:
+        fc, i_pct = TABLE_4_2_PINNED[int(x["PH_s"])]
+        assert float(x["FC_l_per_10km"]) == pytest.approx(fc, rel=2e-3), (x, fc)
+        assert float(x["I_pct"]) == pytest.approx(i_pct, abs=0.1), (x, i_pct)
+
     both = rows(tmp_path / "strategies.csv")
+    # the strategies pinned (STRATEGIES_PINNED)
+    assert [(x["machines"], x["strategy"]) for x in both] == list(STRATEGIES_PINNED)
+    for x in both:
+        fuel, soc_change = STRATEGIES_PINNED[(x["machines"], x["strategy"])]
+        assert float(x["fuel_l_per_10km"]) == pytest.approx(fuel, rel=5e-3), (x, fuel)
+        assert float(x["soc_change"]) == pytest.approx(soc_change, abs=1e-4), (x, soc_change)
     dp_rows = ["DP optimum (DC machine)", "DP optimum (eta_em 0.9)"]
     names = dp_rows + ["excluding", "mixed", "ecms", "mpc 10 s", "mpc 30 s", "mpc 60 s", "mpc 120 s",
                        *("replay " + d for d in dp_rows), "replay thesis LP optimum"]
