@@ -21,7 +21,7 @@ TAU = L / R  # 12.908 ms
 U_BATT = 273.6
 I_MOT, I_GEN = 80.0, 50.0
 # The thesis's Appendix A machine as start values (ElectricMachineParameters::appendix_a()).
-APPENDIX_A = {"R_em": R, "L_em": L, "k_em": K, "J_em": 0.01, "I_motor_max": I_MOT, "I_generator_max": I_GEN,
+APPENDIX_A = {"R_em": R, "L_em": L, "k_em": K, "I_motor_max": I_MOT, "I_generator_max": I_GEN,
               "omega_base": 0.0, "T_max": 0.0, "P_max": 0.0, "omega_max": 0.0}
 
 # The defaults: the sized parallel EM (Prius NHW11 MG2 on the 273.6 V pack), from its data.
@@ -68,7 +68,7 @@ def free_current(i0, u, omega, t):
 
 def test_appendix_a_start_values_are_the_thesis_values(em):
     s = em()
-    assert s.get("R_em") == R and s.get("L_em") == L and s.get("J_em") == 0.01
+    assert s.get("R_em") == R and s.get("L_em") == L
     assert s.get("k_em") == K
     assert s.get("u_batt") == U_BATT
     # no field weakening, no ratings: the limits are the 80/50 A at every speed
@@ -81,9 +81,9 @@ def test_appendix_a_start_values_are_the_thesis_values(em):
 
 def test_defaults_are_the_sized_parallel_em(em):
     s = em(sized=True)
-    got = {n: s.get(n) for n in ("R_em", "L_em", "k_em", "J_em", "I_motor_max", "I_generator_max",
+    got = {n: s.get(n) for n in ("R_em", "L_em", "k_em", "I_motor_max", "I_generator_max",
                                  "omega_base", "T_max", "P_max", "omega_max", "i_em_init")}
-    assert got == {"R_em": R_SIZED, "L_em": 0.00099, "k_em": K_SIZED, "J_em": 0.01, "I_motor_max": 220.0,
+    assert got == {"R_em": R_SIZED, "L_em": 0.00099, "k_em": K_SIZED, "I_motor_max": 220.0,
                    "I_generator_max": 220.0, "omega_base": pytest.approx(W_BASE, rel=1e-15), "T_max": T_RATED,
                    "P_max": P_RATED, "omega_max": pytest.approx(W_MAX, rel=1e-15), "i_em_init": 0.0}
     # the rated point: 90 % efficient, and the full-torque voltage within the battery's lowest
@@ -433,7 +433,7 @@ def test_sized_series_generator_takes_the_genset_power(em):
     # The series generator set (ElectricMachineParameters::series_generator): 110 N.m to its
     # 25 kW corner, 36 kW (240 A) above, k 0.66, R 0.1 Ohm. At the genset's 12 kW point (1260 rpm, 91 N.m) it holds the
     # commanded current with the chopper, at the lowest battery voltage.
-    gen = {"R_em": 0.1, "L_em": 0.00129, "k_em": 0.66, "J_em": 0.0226, "I_motor_max": 240.0,
+    gen = {"R_em": 0.1, "L_em": 0.00129, "k_em": 0.66, "I_motor_max": 240.0,
            "I_generator_max": 240.0, "omega_base": 25e3 / 110, "T_max": 110.0, "P_max": 36e3,
            "omega_max": W_MAX}
     s = em(gen, instance_name="gen")

@@ -6,8 +6,9 @@
 //! `ElectricMachineParameters::appendix_a`. The physics is `hev_physics::electric_machine`; this
 //! crate maps it onto the variables of `modelDescription/ElectricMachine.xml`.
 //!
-//! The shaft speed is an input: the driveline integrates it (with `J_em`, which is a parameter
-//! here only so that the machine's data sit in one place).
+//! The shaft speed is an input: the Driveline integrates it (eqs. 2.21, 2.27), with the rotor's
+//! inertia as its own parameter (`I_em`, `I_gen`), so this FMU has none (an inertia here would
+//! be a second copy of the Driveline's that nothing reads).
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
 use hev_physics::electric_machine::{ElectricMachine, ElectricMachineParameters, MachineInputs};
@@ -59,7 +60,6 @@ impl Model for ElectricMachineFmu {
             vr::R_EM => p.resistance,
             vr::L_EM => p.inductance,
             vr::K_EM => p.k,
-            vr::J_EM => p.inertia,
             vr::I_MOTOR_MAX => p.i_motor_max,
             vr::I_GENERATOR_MAX => p.i_generator_max,
             vr::I_EM_INIT => p.i_init,
@@ -98,7 +98,6 @@ impl Model for ElectricMachineFmu {
             vr::R_EM => p.resistance = x,
             vr::L_EM => p.inductance = x,
             vr::K_EM => p.k = x,
-            vr::J_EM => p.inertia = x,
             vr::I_MOTOR_MAX => p.i_motor_max = x,
             vr::I_GENERATOR_MAX => p.i_generator_max = x,
             vr::I_EM_INIT => p.i_init = x,
@@ -234,7 +233,6 @@ mod tests {
         assert_eq!(start("R_em"), d.resistance);
         assert_eq!(start("L_em"), d.inductance);
         assert_eq!(start("k_em"), d.k);
-        assert_eq!(start("J_em"), d.inertia);
         assert_eq!(start("I_motor_max"), d.i_motor_max);
         assert_eq!(start("I_generator_max"), d.i_generator_max);
         assert_eq!(start("i_em_init"), d.i_init);

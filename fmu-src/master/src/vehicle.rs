@@ -118,7 +118,6 @@ pub fn machine_parameters(m: &ElectricMachineParameters) -> Vec<(&'static str, V
         ("R_em", Real(m.resistance)),
         ("L_em", Real(m.inductance)),
         ("k_em", Real(m.k)),
-        ("J_em", Real(m.inertia)),
         ("I_motor_max", Real(m.i_motor_max)),
         ("I_generator_max", Real(m.i_generator_max)),
         ("omega_base", Real(m.omega_base)),
@@ -536,6 +535,32 @@ mod tests {
         let thesis = Machines::Thesis.traction(Topology::Parallel);
         assert_eq!((thesis.resistance, thesis.k, thesis.t_max), (0.705, 0.44, 0.0));
         assert_eq!(Machines::Sized.traction(Topology::Parallel), ElectricMachineParameters::parallel_em());
+    }
+
+    /// The rotor inertias reach the physics through the Driveline, which integrates the
+    /// machines' speeds (eqs. 2.21, 2.27): I_em is the traction machine's, I_gen the series
+    /// generator's (0.0226 kg·m², not the Driveline's default 0.01), for both machine sets; the
+    /// ElectricMachine FMU has no inertia of its own.
+    #[test]
+    fn the_driveline_integrates_the_machines_with_their_own_inertias() {
+        let mds = descriptions();
+        assert!(mds["resources/ElectricMachine.fmu"].variables().iter().all(|v| !v.name.to_ascii_lowercase().contains("inertia") && !v.name.starts_with("J_")));
+        for machines in Machines::ALL {
+            for t in [Topology::Parallel, Topology::Series] {
+                let mut cfg = VehicleConfig::new(t);
+                cfg.machines = machines;
+                let sys = cfg.system();
+                let param = |comp: &str, name: &str| sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()));
+                assert_eq!(param("driveline", "I_em"), Some(Value::Real(machines.traction(t).inertia)), "{machines:?} {t:?}");
+                let i_gen = param("driveline", "I_gen");
+                if t == Topology::Series {
+                    assert_eq!(i_gen, Some(Value::Real(machines.generator().inertia)), "{machines:?}");
+                } else {
+                    assert_eq!(i_gen, None, "{machines:?} {t:?}: no generator");
+                }
+            }
+        }
+        assert_eq!(Machines::Sized.generator().inertia, 0.0226);
     }
 
     #[test]

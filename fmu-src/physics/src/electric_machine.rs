@@ -109,7 +109,8 @@ pub struct ElectricMachineParameters {
     pub inductance: f64,
     /// k_em [N·m/A = V·s/rad], the magnetization of eqs. 2.14–2.15 (below base speed).
     pub k: f64,
-    /// Rotor inertia [kg·m²] (Appendix A: 0.01). Not used here: the driveline integrates ω.
+    /// Rotor inertia [kg·m²] (Appendix A: 0.01). Not used here: the driveline integrates ω
+    /// (eqs. 2.21, 2.27); the master gives it to the Driveline as `I_em` or `I_gen`.
     pub inertia: f64,
     /// Inverter current rating while motoring [A], a positive number (the current may reach
     /// `+i_motor_max`).
@@ -273,7 +274,7 @@ impl ElectricMachineParameters {
             ("R_em", self.resistance),
             ("L_em", self.inductance),
             ("k_em", self.k),
-            ("J_em", self.inertia),
+            ("inertia", self.inertia),
             ("I_motor_max", self.i_motor_max),
             ("I_generator_max", self.i_generator_max),
             ("i_em_init", self.i_init),
@@ -297,7 +298,7 @@ impl ElectricMachineParameters {
             return Err(format!("k_em = {} N.m/A must be positive", self.k));
         }
         if self.inertia < 0.0 {
-            return Err(format!("J_em = {} kg.m2 must not be negative", self.inertia));
+            return Err(format!("the rotor inertia {} kg.m2 must not be negative", self.inertia));
         }
         if self.i_motor_max < 0.0 || self.i_generator_max < 0.0 {
             return Err(format!(
