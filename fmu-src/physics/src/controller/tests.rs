@@ -839,3 +839,39 @@ fn the_parallel_clutch_closes_once_the_cvt_synchronizes_the_engine() {
     c.step(t + 0.001, 0.001, &locked);
     assert_eq!(c.x.launch, Launch::Driving);
 }
+
+/// The EM laws set the chopper duty for the filtered battery voltage (U_BATT_FILTER): after a
+/// step of the measured voltage from 290 V to 250 V, the duty is the one a controller that has
+/// always seen the filter's value u_f = 290 + (250 - 290)(1 - e^(-h/tau)) (the exact first-order
+/// response over one step h) sets, not the one for 250 V. The demand the commands report is the
+/// trace's speed at the end of the step (a 1 m/s² ramp: 0.01 m/s at 0.01 s).
+#[test]
+fn the_em_duty_is_set_for_the_filtered_voltage_and_the_demand_is_the_traces() {
+    let p = ControllerParameters::default();
+    let ramp = || cycle("time_s,speed_kmh\n0,0\n10,36\n");
+    let h = 0.01;
+    let u_f = 290.0 + (250.0 - 290.0) * (1.0 - (-h / U_BATT_FILTER).exp());
+    let m = pmeas(kmh(5.0), 0.6);
+    let mut stepped = Controller::new(p.clone(), Strategy::Excluding, ramp()).unwrap();
+    stepped.initialize(0.0, &m);
+    let a = *stepped.step(0.0, h, &Measurements { u_batt: 250.0, ..m });
+    let mut steady = Controller::new(p.clone(), Strategy::Excluding, ramp()).unwrap();
+    let m_f = Measurements { u_batt: u_f, ..m };
+    steady.initialize(0.0, &m_f);
+    let b = *steady.step(0.0, h, &m_f);
+    assert!(a.s_em > 0.0 && a.t_em_request != 0.0, "{a:?}"); // the car ahead of the ramp: regenerating
+    assert!((a.s_em - b.s_em).abs() <= 1e-12 * b.s_em.abs(), "{} vs {}", a.s_em, b.s_em);
+    assert!((a.v_demand - 0.01).abs() < 1e-12 && a.v_demand == b.v_demand, "{}", a.v_demand);
+}
+
+/// The commands report the CVT's power request the engine is driven at: once the clutch has
+/// locked, the request the controller holds (positive, the driver asking for power).
+#[test]
+fn the_commands_report_the_cvt_power_request() {
+    let mut c = Controller::new(ControllerParameters::default(), Strategy::Excluding, flat(50.5)).unwrap();
+    let m = pmeas(kmh(50.0), 0.6);
+    c.initialize(0.0, &m);
+    c.step(0.0, 0.01, &m);
+    let o = lock_in(&mut c, &locked(kmh(50.0), 0.6));
+    assert!(o.p_ice_request > 0.0 && o.p_ice_request == c.x.p_request, "{o:?} {:?}", c.x.p_request);
+}
