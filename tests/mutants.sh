@@ -1,86 +1,92 @@
 #!/usr/bin/env bash
-# Mutation testing of the library crates (issue 14), with cargo-mutants: each mutant (a changed
-# operator, a function body replaced by a default value, ...) is built and the workspace's Rust
-# tests run against it; a mutant the tests do not fail is "missed". A benchmark-like job, not CI:
-# at about 11 s per mutant here the whole of hev-physics alone (about 2,800 mutants) is 9 hours
-# on one core, so the script samples (cargo-mutants' shards: --shard k/N runs every N-th mutant).
+# Mutation testing of the library crates, with cargo-mutants: each mutant (a changed operator, a
+# function body replaced by a default value, ...) is built and the Rust tests that can see it
+# are run against it; a mutant the tests do not fail is "missed". A benchmark-like job, not CI:
+# the whole set is about 6,500 mutants (hev-physics 3,460, hev-optimize 2,670, hev-fmi2 410,
+# cosim 490), so the script samples a stated number of mutants per file.
 #
-#   tests/mutants.sh                       1-in-20 sample of every crate below (shard 0/20)
-#   tests/mutants.sh --sample 1            everything (hours)
-#   tests/mutants.sh --shard 3 --sample 20 another 1-in-20 sample
-#   tests/mutants.sh --file fmu-src/physics/src/battery.rs --sample 1   one file, every mutant
-#   tests/mutants.sh --in-diff main        only the mutants in lines changed since the branch left main
-#   tests/mutants.sh --crates "hev-physics" --jobs 2
+#   tests/mutants.sh                          10 mutants per file of every crate below
+#   tests/mutants.sh --per-file 20 --offset 1 another 20 per file (a different spread)
+#   tests/mutants.sh --per-file all           everything (days on this machine)
+#   tests/mutants.sh --crates hev-fmi2 --file fmu-src/fmi2/src/state.rs --per-file all
+#   tests/mutants.sh --in-diff main           every mutant in the lines changed since main
+#   tests/mutants.sh --report                 only rebuild the report from what has run
 #
-# MUTANT_TIMEOUT (s, default 150): the test timeout per mutant; a shared machine needs room.
-# Needs cargo-mutants (`cargo install cargo-mutants --locked`) and the FMUs built
-# (`cargo run --release -p build-fmu`: the master's tests load them; they are not rebuilt per
-# mutant, so a mutant of the physics is seen by the Rust tests only, not by the fmpy suite).
-# Output: target/mutants/<crate>/mutants.out/ (cargo-mutants' own) and target/mutants/report.md,
-# the score per file: caught / (caught + missed + timeout); unviable mutants (that do not
-# build) are not counted. Keep every file at 95 % or more: a survivor is either killed by a new
-# test with an independent reference or listed in tests/mutants-equivalent.txt with why it is
-# equivalent (one `file:line: why` per line); the report marks those.
+# The sample is taken in rounds: round r tests the r-th sampled mutant of every file, so a run
+# stopped early has measured every file about equally. Outcomes accumulate in
+# target/mutants-run/outcomes.tsv (a mutant already decided is not run again; delete the file
+# to start over) and the score per file is written to target/mutants-run/report.md.
+#
+# What makes a mutant cheap (the test is not weakened):
+# - Only the packages that link the mutated crate run their tests (a package that does not
+#   depend on it cannot see the mutant; the FMUs the master's tests load are prebuilt in
+#   target/fmu and not rebuilt per mutant, so a physics mutant is seen by the Rust tests only,
+#   not by the fmpy suite). This is what --test-workspace=true ran, less the unrelated crates.
+# - The tests are built with the `mutants` profile (Cargo.toml: opt-level 1, dependencies at 3,
+#   no debug info): in a debug build the Clarabel cross-check of hev-optimize alone takes two
+#   minutes, so the mutants of four crates spent most of their time there.
+# - cargo-nextest runs the tests (one process per test, both cores).
+# - The mutants are applied in place in a copy of the tree (target/mutants-run/tree) whose
+#   target directory is kept between rounds, so each mutant is an incremental build (one mutant
+#   at a time: cargo-mutants' --in-place takes no --jobs).
+#
+# MUTANT_TIMEOUT (s, default 120): the test timeout per mutant; a shared machine needs room.
+# Needs cargo-mutants (`cargo install cargo-mutants --locked`), cargo-nextest, and the FMUs built
+# (`cargo run --release -p build-fmu`). Run it niced: `nice -n 19 tests/mutants.sh`.
+#
+# Score per file: caught / (caught + missed + timeout); unviable mutants (that do not build) are
+# not counted. Every survivor is either killed by a new test with an independent reference or
+# listed in tests/mutants-equivalent.txt with why it is equivalent (`file:line: why`, one a
+# line); the report marks those and does not count them as missed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ROOT=$(pwd)
 
 CRATES="hev-physics hev-fmi2 hev-optimize cosim"
-SHARD=0
-SAMPLE=20
-JOBS=1
+PER_FILE=10
+OFFSET=0
 FILES=()
 IN_DIFF=""
+REPORT_ONLY=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --crates) CRATES="$2"; shift 2 ;;
-        --shard) SHARD="$2"; shift 2 ;;
-        --sample) SAMPLE="$2"; shift 2 ;;
-        --jobs) JOBS="$2"; shift 2 ;;
-        --file) FILES+=("--file" "$2"); shift 2 ;;
+        --per-file) PER_FILE="$2"; shift 2 ;;
+        --offset) OFFSET="$2"; shift 2 ;;
+        --file) FILES+=("$2"); shift 2 ;;
         --in-diff) IN_DIFF="$2"; shift 2 ;;
+        --report) REPORT_ONLY=1; shift ;;
         *) echo "unknown option $1 (see the header of $0)" >&2; exit 2 ;;
     esac
 done
+case "$PER_FILE" in
+    all) ;;
+    ''|*[!0-9]*) echo "--per-file takes a positive number or 'all', not '$PER_FILE'" >&2; exit 2 ;;
+    0) echo "--per-file 0 would run nothing" >&2; exit 2 ;;
+esac
 
-if ! cargo mutants --version >/dev/null 2>&1; then
-    echo "cargo-mutants is missing: cargo install cargo-mutants --locked" >&2
-    exit 2
-fi
+# The packages whose tests can see a mutant of each crate (those that depend on it).
+test_packages() {
+    case "$1" in
+        hev-physics) echo "hev-physics battery-fmu electric-machine-fmu driveline-fmu engine-fmu controller-fmu hev-optimize hev-master" ;;
+        hev-fmi2) echo "hev-fmi2 battery-fmu electric-machine-fmu driveline-fmu engine-fmu controller-fmu bench-integrator" ;;
+        hev-optimize) echo "hev-optimize controller-fmu hev-master" ;;
+        cosim) echo "cosim hev-master bench-integrator" ;;
+        *) echo "no test packages known for crate $1 (add them to $0)" >&2; return 1 ;;
+    esac
+}
 
-# cargo-mutants builds a copy of the tree without target/: the master's tests find the FMUs here
-export HEV_FMU_DIR="${HEV_FMU_DIR:-$(pwd)/target/fmu}"
-OUT=target/mutants
+OUT=target/mutants-run
+TREE="$OUT/tree"
 mkdir -p "$OUT"
-DIFF_ARGS=()
-if [ -n "$IN_DIFF" ]; then
-    git diff "$(git merge-base "$IN_DIFF" HEAD)" > "$OUT/changes.diff"
-    DIFF_ARGS=(--in-diff "$OUT/changes.diff")
-fi
-SHARD_ARGS=()
-if [ "$SAMPLE" != 1 ]; then
-    SHARD_ARGS=(--shard "$SHARD/$SAMPLE")
-fi
+touch "$OUT/outcomes.tsv"
 
-for crate in $CRATES; do
-    echo "== $crate (shard ${SHARD}/${SAMPLE}${IN_DIFF:+, in the diff from $IN_DIFF})"
-    # exit codes: 0 all caught, 2 some missed, 3 some timed out; 1 and 4 are failures of the run
-    set +e
-    nice -n 10 cargo mutants --package "$crate" --test-workspace=true --jobs "$JOBS" \
-        --timeout "${MUTANT_TIMEOUT:-150}" --output "$OUT/$crate" "${SHARD_ARGS[@]}" "${DIFF_ARGS[@]}" "${FILES[@]}" \
-        --no-shuffle
-    rc=$?
-    set -e
-    if [ "$rc" = 1 ] || [ "$rc" = 4 ]; then
-        echo "cargo mutants failed on $crate (exit $rc)" >&2
-        exit "$rc"
-    fi
-done
+report() {
+    python3 - "$OUT" <<'EOF'
+"""The score per file from the accumulated outcomes (target/mutants-run/outcomes.tsv)."""
+import collections, pathlib, sys
 
-python3 - "$OUT" $CRATES <<'EOF'
-"""Score per file from cargo-mutants' caught/missed/timeout/unviable lists."""
-import collections, pathlib, re, sys
-
-out, crates = pathlib.Path(sys.argv[1]), sys.argv[2:]
+out = pathlib.Path(sys.argv[1])
 equivalent = {}
 eq_file = pathlib.Path("tests/mutants-equivalent.txt")
 if eq_file.is_file():
@@ -88,41 +94,197 @@ if eq_file.is_file():
         if line.strip() and not line.startswith("#"):
             where, _, why = line.partition(": ")
             equivalent[where.strip()] = why.strip()
+listed = {}
+for f in out.glob("list-*.txt"):
+    for name in f.read_text().splitlines():
+        listed.setdefault(name.split(":")[0], set()).add(name)
+outcomes = {}
+for line in (out / "outcomes.tsv").read_text().splitlines():
+    outcome, _, name = line.partition("\t")
+    outcomes[name] = outcome  # a later run of the same mutant wins
 counts = collections.defaultdict(collections.Counter)
 survivors = []
-for crate in crates:
-    d = out / crate / "mutants.out"
-    for outcome in ("caught", "missed", "timeout", "unviable"):
-        f = d / f"{outcome}.txt"
-        if not f.is_file():
-            continue
-        for line in f.read_text().splitlines():
-            m = re.match(r"([^:]+):(\d+):\d+: (.*)", line)
-            if not m:
-                continue
-            path, lineno, what = m.groups()
-            key = outcome
-            if outcome == "missed" and f"{path}:{lineno}" in equivalent:
-                key = "equivalent"
-            counts[path][key] += 1
-            if outcome in ("missed", "timeout"):
-                survivors.append((path, int(lineno), outcome, what, equivalent.get(f"{path}:{lineno}", "")))
-lines = ["# Mutation score (tests/mutants.sh)", "",
-         "caught / (caught + missed + timeout), missed mutants listed as equivalent not counted; unviable "
-         "mutants (that do not build) left out.", "",
-         "| file | caught | missed | timeout | equivalent | unviable | score |", "|---|---|---|---|---|---|---|"]
+for name, outcome in outcomes.items():
+    path, lineno = name.split(":")[:2]
+    key = outcome
+    if outcome == "missed" and f"{path}:{lineno}" in equivalent:
+        key = "equivalent"
+    counts[path][key] += 1
+    if outcome in ("missed", "timeout"):
+        survivors.append((path, int(lineno), outcome, name.split(": ", 1)[1], equivalent.get(f"{path}:{lineno}", "")))
+lines = ["| file | mutants | sampled | caught | missed | timeout | equivalent | unviable | score |",
+         "|---|---|---|---|---|---|---|---|---|"]
 total = collections.Counter()
-for path in sorted(counts):
+for path in sorted(set(counts) | set(listed)):
     c = counts[path]
     total.update(c)
+    total["mutants"] += len(listed.get(path, ()))
     n = c["caught"] + c["missed"] + c["timeout"]
-    score = f"{100 * c['caught'] / n:.1f} %" if n else "-"
-    lines.append(f"| {path} | {c['caught']} | {c['missed']} | {c['timeout']} | {c['equivalent']} | {c['unviable']} | {score} |")
+    score = f"{100 * c['caught'] / n:.0f} %" if n else "-"
+    lines.append(f"| {path} | {len(listed.get(path, ())) or '?'} | {sum(c.values())} | {c['caught']} | {c['missed']} | "
+                 f"{c['timeout']} | {c['equivalent']} | {c['unviable']} | {score} |")
 n = total["caught"] + total["missed"] + total["timeout"]
-lines.append(f"| **all** | {total['caught']} | {total['missed']} | {total['timeout']} | {total['equivalent']} | "
-             f"{total['unviable']} | {100 * total['caught'] / n:.1f} % |" if n else "| **all** | - | - | - | - | - | - |")
-lines += ["", "## Survivors", ""]
+lines.append(f"| **all** | {total['mutants']} | {sum(v for k, v in total.items() if k != 'mutants')} | {total['caught']} | "
+             f"{total['missed']} | {total['timeout']} | {total['equivalent']} | {total['unviable']} | "
+             + (f"{100 * total['caught'] / n:.1f} % |" if n else "- |"))
+lines += ["", "Survivors:", ""]
 lines += [f"- `{p}:{l}` ({o}): {w}" + (f" — equivalent: {e}" if e else "") for p, l, o, w, e in sorted(survivors)] or ["none"]
 (out / "report.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
 EOF
+}
+if [ -n "$REPORT_ONLY" ]; then
+    report
+    exit 0
+fi
+
+if ! cargo mutants --version >/dev/null 2>&1; then
+    echo "cargo-mutants is missing: cargo install cargo-mutants --locked" >&2
+    exit 2
+fi
+if ! cargo nextest --version >/dev/null 2>&1; then
+    echo "cargo-nextest is missing: cargo install cargo-nextest --locked" >&2
+    exit 2
+fi
+export HEV_FMU_DIR="${HEV_FMU_DIR:-$ROOT/target/fmu}"
+if ! [ -f "$HEV_FMU_DIR/Controller.fmu" ]; then
+    echo "no FMUs in $HEV_FMU_DIR: cargo run --release -p build-fmu" >&2
+    exit 2
+fi
+
+# The copy the mutants are applied to, refreshed from the working tree (its target/ is kept).
+mkdir -p "$TREE"
+# Only the files whose content differs are written (with the time of the copy, so that cargo
+# sees them changed: a copy keeping the working tree's times can be older than the last build).
+python3 - "$TREE" <<'SYNC'
+import os, pathlib, shutil, sys
+
+tree = pathlib.Path(sys.argv[1])
+skip = {".git", ".venv", "__pycache__"}
+wanted = set()
+for d, dirs, files in os.walk("."):
+    dirs[:] = [x for x in dirs if x not in skip and not (d == "." and x == "target")]
+    for f in files:
+        src = pathlib.Path(d, f)
+        if src.is_symlink():
+            continue
+        rel = src.relative_to(".")
+        wanted.add(rel)
+        dst = tree / rel
+        if not dst.is_file() or dst.read_bytes() != src.read_bytes():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, dst)
+            os.chmod(dst, os.stat(src).st_mode)
+for d, dirs, files in os.walk(tree):
+    dirs[:] = [x for x in dirs if not (pathlib.Path(d) == tree and x == "target")]
+    for f in files:
+        p = pathlib.Path(d, f)
+        if p.relative_to(tree) not in wanted:
+            p.unlink()
+SYNC
+export CARGO_TARGET_DIR="$ROOT/$TREE/target"
+# the FMUs the tests load, a snapshot for the run (the master's sweep tests read them from the
+# tree's target/fmu; a rebuild in the working tree meanwhile does not change the run)
+mkdir -p "$TREE/target/fmu"
+cp "$HEV_FMU_DIR"/*.fmu "$TREE/target/fmu/"
+export HEV_FMU_DIR="$ROOT/$TREE/target/fmu"
+
+# The baseline: the unmutated tree's tests, with the profile and tool the mutants use, must pass
+# (each round skips cargo-mutants' own baseline).
+all_packages=()
+for crate in $CRATES; do
+    for p in $(test_packages "$crate"); do all_packages+=(-p "$p"); done
+done
+echo "== baseline ($(date -u +%H:%M))"
+(cd "$TREE" && nice -n 19 cargo nextest run --cargo-profile mutants --no-fail-fast "${all_packages[@]}") > "$OUT/baseline.log" 2>&1 || {
+    echo "the unmutated tree's tests fail: see $OUT/baseline.log" >&2
+    exit 1
+}
+grep -E "Summary" "$OUT/baseline.log" || true
+
+DIFF_ARGS=()
+if [ -n "$IN_DIFF" ]; then
+    git diff "$(git merge-base "$IN_DIFF" HEAD)" > "$OUT/changes.diff"
+    DIFF_ARGS=(--in-diff "$ROOT/$OUT/changes.diff")
+fi
+FILE_ARGS=()
+for f in "${FILES[@]}"; do FILE_ARGS+=(--file "$f"); done
+
+# The sample: per file, PER_FILE mutants spread evenly over the file's list (deterministic;
+# --offset moves the spread), written as rounds of one mutant per file.
+for crate in $CRATES; do
+    (cd "$TREE" && cargo mutants --package "$crate" --list "${DIFF_ARGS[@]}" "${FILE_ARGS[@]}") > "$OUT/list-$crate.txt"
+done
+python3 - "$OUT" "$PER_FILE" "$OFFSET" $CRATES <<'EOF'
+import collections, pathlib, sys
+
+out, per_file, offset, crates = pathlib.Path(sys.argv[1]), sys.argv[2], int(sys.argv[3]), sys.argv[4:]
+done = {line.partition("\t")[2] for line in (out / "outcomes.tsv").read_text().splitlines()}
+for crate in crates:
+    by_file = collections.defaultdict(list)
+    for name in (out / f"list-{crate}.txt").read_text().splitlines():
+        by_file[name.split(":")[0]].append(name)
+    # cargo-mutants 27.1 applies neither -F nor -E to its struct-field deletions ("delete
+    # field x from struct S expression"): it tests them whenever their file is examined. So a
+    # file with any is examined in the first round only (all its sampled mutants there, its
+    # field deletions with them) and excluded from the later rounds, and from all once done.
+    rounds = collections.defaultdict(list)
+    excluded = collections.defaultdict(list)
+    for path, names in by_file.items():
+        fields = [n for n in names if ": delete field " in n]
+        names = [n for n in names if ": delete field " not in n] or names
+        k = len(names) if per_file == "all" else min(len(names), int(per_file))
+        # the i-th of k evenly spaced positions, shifted by offset (mod the file's length)
+        picked = [names[(int((i + 0.5) * len(names) / k) + offset) % len(names)] for i in range(k)]
+        todo = [n for n in picked if n not in done]
+        if fields:
+            excluded["later"].append(path)
+            if todo or any(n not in done for n in fields):
+                rounds[0] += todo
+            else:
+                excluded[0].append(path)
+        else:
+            for r, name in enumerate(todo):
+                rounds[r].append(name)
+    for f in list(out.glob(f"round-{crate}-*.txt")) + list(out.glob(f"round-{crate}-*.exclude")):
+        f.unlink()
+    for r, names in rounds.items():
+        (out / f"round-{crate}-{r:04d}.txt").write_text("".join(n + "\n" for n in names))
+        ex = excluded[0] if r == 0 else excluded["later"]
+        (out / f"round-{crate}-{r:04d}.exclude").write_text("".join(p + "\n" for p in ex))
+EOF
+
+regex_of() {
+    # the exact names, as one alternation (cargo-mutants matches -F against the listed names)
+    python3 -c 'import re, sys; print("^(" + "|".join(re.escape(l) for l in open(sys.argv[1]).read().splitlines()) + ")$")' "$1"
+}
+
+rounds=$(cd "$OUT" && ls round-*.txt 2>/dev/null | sed -E 's/.*-([0-9]{4})\.txt/\1/' | sort -u)
+for r in $rounds; do
+    for crate in $CRATES; do
+        list="$OUT/round-$crate-$r.txt"
+        [ -f "$list" ] || continue
+        echo "== $crate, round $((10#$r + 1)): $(wc -l < "$list") sampled mutants ($(date -u +%H:%M))"
+        tp=()
+        for p in $(test_packages "$crate"); do tp+=(--test-package "$p"); done
+        while read -r f; do [ -n "$f" ] && tp+=(--exclude "$f"); done < "$OUT/round-$crate-$r.exclude"
+        # exit codes: 0 all caught, 2 some missed, 3 some timed out; 1 and 4 are failures of the run
+        set +e
+        (cd "$TREE" && nice -n 19 cargo mutants --package "$crate" "${tp[@]}" --in-place --baseline skip \
+            --test-tool nextest --profile mutants \
+            --timeout "${MUTANT_TIMEOUT:-120}" --build-timeout 900 \
+            --output "$ROOT/$OUT/$crate" --no-shuffle -F "$(regex_of "$ROOT/$list")")
+        rc=$?
+        set -e
+        if [ "$rc" = 1 ] || [ "$rc" = 4 ]; then
+            echo "cargo mutants failed on $crate (exit $rc)" >&2
+            exit "$rc"
+        fi
+        for outcome in caught missed timeout unviable; do
+            f="$OUT/$crate/mutants.out/$outcome.txt"
+            [ -f "$f" ] && sed "s/^/$outcome\t/" "$f" >> "$OUT/outcomes.tsv"
+        done
+    done
+    report > /dev/null
+done
+report

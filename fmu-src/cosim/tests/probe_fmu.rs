@@ -10,12 +10,14 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// Probe.fmu, built once per test run into cargo's temporary folder.
+/// Probe.fmu, built once per test process into cargo's temporary folder (a folder per process:
+/// cargo-nextest runs each test in a process of its own, and they must not write over the
+/// library another is loading).
 fn probe() -> PathBuf {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
     FMU.get_or_init(|| {
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("probe");
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let so = dir.join("Probe.so");
         let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
