@@ -875,3 +875,16 @@ fn the_commands_report_the_cvt_power_request() {
     let o = lock_in(&mut c, &locked(kmh(50.0), 0.6));
     assert!(o.p_ice_request > 0.0 && o.p_ice_request == c.x.p_request, "{o:?} {:?}", c.x.p_request);
 }
+
+/// The conventional car's commanded gear is the shift schedule's (3.2: up at 15, 35, 50 and
+/// 70 km/h): the Driveline engages what the commands carry.
+#[test]
+fn the_conventional_car_commands_the_scheduled_gear() {
+    for (v_kmh, gear) in [(10.0, 1), (40.0, 3), (60.0, 4), (90.0, 5)] {
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Conventional, flat(v_kmh)).unwrap();
+        let m = Measurements { omega_ice: rpm(2000.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(v_kmh), 0.6) };
+        c.initialize(0.0, &m);
+        let o = *c.step(0.0, 0.01, &m);
+        assert_eq!(o.gear, gear, "{v_kmh} km/h: {o:?}");
+    }
+}
