@@ -200,3 +200,27 @@ fn table_4_2_on_the_nedc_and_its_csvs() {
     assert!(split.lines().last().unwrap().ends_with(",0.600000"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every solver's split carries what it was solved for: the plant's sample period (2 s here,
+/// the demand's) and the demand, with one SOC more than samples, starting at the start SOC;
+/// the causal strategies' SOC is the plant's eq. 4.3 applied to their EM powers.
+#[test]
+fn the_splits_carry_their_sample_period_demand_and_soc_trajectory() {
+    use hev_optimize::{ecms, mpc};
+    let p = synthetic(40, 7);
+    let d = PowerDemand { ts: 2.0, p_prop: p.clone(), v_mean: vec![1.0; p.len()], distance: 2.0 * p.len() as f64 };
+    let pb = LinearProblem::thesis(&d);
+    let dp_split = dp::solve(&pb, &p, 0.6, 0.6, DpGrid { delta: 1e-4, soc_lo: 0.0, soc_hi: 1.0 }).unwrap().split;
+    let ecms_split = ecms::simulate(&ecms::Ecms::new(pb.clone()), &p, 0.6);
+    let mpc_split = mpc::run(&pb, &p, 0.6, 5, |ahead, soc| mpc::mpc_step_linear(&pb, ahead, soc, 0.6)).unwrap().split;
+    for (name, s) in [("dp", &dp_split), ("ecms", &ecms_split), ("mpc", &mpc_split)] {
+        assert_eq!(s.ts, 2.0, "{name}");
+        assert_eq!(s.p_prop, p, "{name}");
+        assert_eq!(s.soc.len(), p.len() + 1, "{name}");
+        assert_eq!(s.soc[0], 0.6, "{name}");
+        for k in 0..p.len() {
+            let ds = s.soc[k + 1] - s.soc[k] - pb.dsoc(s.p_em[k]);
+            assert!(ds.abs() < 1e-7, "{name}: SOC dynamics at {k}: {ds}");
+        }
+    }
+}
