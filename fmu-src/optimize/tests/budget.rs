@@ -171,4 +171,6 @@ fn the_structured_soft_end_agrees_with_clarabel() {
     let Outcome::Solved(h) = budget::solve_machine(&mp, &p, 0.6, 0.6) else { panic!() };
     let Outcome::Solved(s) = budget::solve_machine_soft(&mp, &p, 0.6, 0.6, mpc::SOFT_END_PRICE_ML_PER_PCT) else { panic!() };
     assert!((h.split.fuel - s.split.fuel).abs() < 1e-9 * h.split.fuel);
+    // the splits carry the plant's sample period (1 s), as Clarabel's does
+    assert!(h.split.ts == 1.0 && s.split.ts == mp.ts() && c.split.ts == 1.0, "{} {} {}", h.split.ts, s.split.ts, c.split.ts);
 }
