@@ -332,3 +332,23 @@ fn mpc_with_a_full_window_reaches_the_optimum() {
     let run_a = mpc::run(&m, &p, 0.6, 30, |ahead, soc| mpc::mpc_step_accurate(&m, ahead, soc, 0.6, convex::BatteryForm::Tangents(24))).unwrap();
     assert!((run_a.split.fuel - opt_a).abs() < 2e-4 * opt_a, "MPC {} vs {opt_a}", run_a.split.fuel);
 }
+
+/// The quasi-static sample integrates rates over its period T_s: with a 2 s sample the accurate
+/// model (and the machine plant built on it) burns twice the fuel of a 1 s sample and moves the
+/// SOC twice as far (eq. 4.3: ΔSOC = −T_s P_batt / (Q U)), at the same powers.
+#[test]
+fn a_longer_sample_burns_and_charges_in_proportion() {
+    let one = AccurateModel::default_for(1.0).unwrap();
+    let two = AccurateModel::default_for(2.0).unwrap();
+    let v = [8.0, 12.0];
+    let (m1, m2) = (hev_optimize::machine::MachinePlant::new(one.clone(), &v), hev_optimize::machine::MachinePlant::new(two.clone(), &v));
+    let plants: [(&dyn Plant, &dyn Plant); 2] = [(&one, &two), (&m1, &m2)];
+    for (a, b) in plants {
+        assert_eq!((a.ts(), b.ts()), (1.0, 2.0));
+        for p_em in [-5e3, 3e3] {
+            let (sa, sb) = (a.step_at(1, 20e3, p_em).unwrap(), b.step_at(1, 20e3, p_em).unwrap());
+            assert!(sa.2 > 0.0 && (sb.2 - 2.0 * sa.2).abs() <= 1e-12 * sb.2, "{sa:?} {sb:?}");
+            assert!(a.dsoc(p_em) != 0.0 && (b.dsoc(p_em) - 2.0 * a.dsoc(p_em)).abs() <= 1e-12 * b.dsoc(p_em).abs());
+        }
+    }
+}
