@@ -187,8 +187,11 @@ mod tests {
                 assert!(s.p_em < 0.0 && s.p_ice == 0.0, "{s:?}");
             }
         }
-        // after the cycle: nothing
+        // after the cycle: nothing, from the end of its last sample on
         assert_eq!(pol.split(500.0, 0.6).unwrap(), PolicySplit::default());
+        let end = pol.t0 + pol.demand.p_prop.len() as f64 * pol.demand.ts;
+        assert!(pol.split(end - 0.5, 0.6).is_ok()); // the last sample
+        assert_eq!(pol.split(end, 0.6).unwrap(), PolicySplit::default());
         // a low SOC makes battery energy dearer: the EM gives less
         let lo = pol.split(50.0, 0.45).unwrap();
         let hi = pol.split(50.0, 0.75).unwrap();
