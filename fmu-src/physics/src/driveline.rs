@@ -913,6 +913,23 @@ mod tests {
         assert_eq!(o.omega_em, p.g_em * p.g_f * o.omega_wheel);
     }
 
+    /// A flexible shaft starts at its initial twist θ0: it stores ½ k θ0² (eq. 3.1's spring)
+    /// and, at rest with the clutches open, the spring's torque k θ0 unwinds it (the shaft's
+    /// ends move apart from the first step).
+    #[test]
+    fn a_flexible_shaft_starts_at_its_initial_twist() {
+        let theta0 = 0.02;
+        let p = DrivelineParameters { flexible_shaft: true, twist_init: theta0, ..Default::default() };
+        let u = DrivelineInputs { clutch_ice: false, clutch_em: false, ..Default::default() };
+        let mut d = Driveline::new(p.clone());
+        d.initialize(&u).unwrap();
+        assert_eq!(d.s.twist, theta0);
+        let e = d.outputs(&u).e_shaft_potential;
+        assert!((e - 0.5 * p.k_shaft * theta0 * theta0).abs() <= 1e-12 * e, "{e}");
+        d.step(&u, 0.001);
+        assert!(d.s.twist.abs() < theta0, "{}", d.s.twist);
+    }
+
     #[test]
     fn energy_balance_closes_flexible_with_clutching() {
         let p = DrivelineParameters { flexible_shaft: true, ..Default::default() };
