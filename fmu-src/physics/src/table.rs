@@ -84,6 +84,9 @@ mod tests {
         assert_eq!(t.eval(2.0), 2.5);
         assert_eq!(t.eval(5.0), 2.0);
         assert_eq!(t.slope(2.0), -0.5);
+        // the slope is the segment's from the first breakpoint on, and 0 outside
+        assert_eq!((t.slope(0.0), t.slope(0.5), t.slope(3.0)), (2.0, 2.0, -0.5));
+        assert_eq!((t.slope(-1e-9), t.slope(-1.0), t.slope(3.5)), (0.0, 0.0, 0.0));
     }
 
     #[test]

@@ -888,3 +888,25 @@ fn the_conventional_car_commands_the_scheduled_gear() {
         assert_eq!(o.gear, gear, "{v_kmh} km/h: {o:?}");
     }
 }
+
+/// The genset's hysteresis needs SOC_on below SOC_off: equal thresholds are refused.
+#[test]
+fn equal_genset_thresholds_are_refused() {
+    let p = ControllerParameters { soc_on: 0.6, soc_off: 0.6, ..ControllerParameters::default() };
+    assert!(p.check().unwrap_err().contains("SOC_on"), "{:?}", p.check());
+    assert!(ControllerParameters { soc_on: 0.59, soc_off: 0.6, ..ControllerParameters::default() }.check().is_ok());
+}
+
+/// The envelope's current limits by direction: with the Appendix A machine (80 A motoring,
+/// 50 A generating), driving forwards the motoring limit is 80 A; backwards the machine's
+/// positive current generates, so the roles swap.
+#[test]
+fn the_em_envelope_assigns_the_limits_by_the_direction_of_rotation() {
+    let p = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::appendix_a(), ..ControllerParameters::default() };
+    let fwd = em_envelope(&p, 100.0);
+    assert_eq!((fwd.i_motor, fwd.i_generator), (80.0, 50.0));
+    let back = em_envelope(&p, -100.0);
+    assert_eq!((back.i_motor, back.i_generator), (50.0, 80.0));
+    let rest = em_envelope(&p, 0.0);
+    assert_eq!((rest.i_motor, rest.i_generator), (80.0, 50.0));
+}
