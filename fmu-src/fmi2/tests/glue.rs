@@ -299,3 +299,28 @@ fn a_tampered_state_with_a_valid_checksum_is_refused() {
     }
     unsafe { x::free_instance::<Toy>(a) };
 }
+
+/// fmi2GetTypesPlatform and fmi2GetVersion return the standard's strings (FMI 2.0.x, section
+/// 2.1.4: "default" for the standard header types, and "2.0").
+#[test]
+fn the_types_platform_and_version_are_the_standards() {
+    let s = |p: *const std::ffi::c_char| {
+        assert!(!p.is_null());
+        unsafe { std::ffi::CStr::from_ptr(p) }.to_str().unwrap().to_owned()
+    };
+    assert_eq!(s(x::get_types_platform()), "default");
+    assert_eq!(s(x::get_version()), "2.0");
+}
+
+/// A call that sets an input together with a parameter (not the all-inputs fast path) stores
+/// the input's value as given: y = g u follows it.
+#[test]
+fn an_input_set_with_a_parameter_keeps_its_value() {
+    let c = new_instance();
+    let vrs = [G, U];
+    let vals = [3.0, 1.5];
+    assert_eq!(unsafe { x::set_real::<Toy>(c, vrs.as_ptr(), 2, vals.as_ptr()) }, Fmi2Status::OK);
+    init(c);
+    assert_eq!((get(c, G), get(c, U), get(c, Y)), (3.0, 1.5, 4.5));
+    unsafe { x::free_instance::<Toy>(c) };
+}
