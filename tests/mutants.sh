@@ -11,6 +11,8 @@
 #   tests/mutants.sh --crates hev-fmi2 --file fmu-src/fmi2/src/state.rs --per-file all
 #   tests/mutants.sh --in-diff main           every mutant in the lines changed since main
 #   tests/mutants.sh --report                 only rebuild the report from what has run
+#   tests/mutants.sh --retry-missed           run the sampled mutants missed or timed out again
+#                                             (after a test was added for them)
 #
 # The sample is taken in rounds: round r tests the r-th sampled mutant of every file, so a run
 # stopped early has measured every file about equally. Outcomes accumulate in
@@ -48,6 +50,7 @@ OFFSET=0
 FILES=()
 IN_DIFF=""
 REPORT_ONLY=""
+RETRY=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --crates) CRATES="$2"; shift 2 ;;
@@ -56,6 +59,7 @@ while [ $# -gt 0 ]; do
         --file) FILES+=("$2"); shift 2 ;;
         --in-diff) IN_DIFF="$2"; shift 2 ;;
         --report) REPORT_ONLY=1; shift ;;
+        --retry-missed) RETRY=1; shift ;;
         *) echo "unknown option $1 (see the header of $0)" >&2; exit 2 ;;
     esac
 done
@@ -80,6 +84,24 @@ OUT=target/mutants-run
 TREE="$OUT/tree"
 mkdir -p "$OUT"
 touch "$OUT/outcomes.tsv"
+if [ -n "$RETRY" ]; then
+    # forget the missed and timed-out mutants of the crates run now (their files' lists)
+    cp "$OUT/outcomes.tsv" "$OUT/outcomes.before-retry.tsv"
+    python3 - "$OUT" $CRATES <<'RETRY'
+import pathlib, sys
+
+out, crates = pathlib.Path(sys.argv[1]), sys.argv[2:]
+files = set()
+for crate in crates:
+    f = out / f"list-{crate}.txt"
+    if not f.is_file():
+        sys.exit(f"--retry-missed: no list of {crate}'s mutants yet (run the crate once first)")
+    files |= {name.split(":")[0] for name in f.read_text().splitlines()}
+keep = [line for line in (out / "outcomes.before-retry.tsv").read_text().splitlines()
+        if line.partition("\t")[0] not in ("missed", "timeout") or line.partition("\t")[2].split(":")[0] not in files]
+(out / "outcomes.tsv").write_text("".join(line + "\n" for line in keep))
+RETRY
+fi
 
 report() {
     python3 - "$OUT" <<'EOF'
