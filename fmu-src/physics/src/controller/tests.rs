@@ -929,3 +929,74 @@ fn the_defaults_copied_from_other_fmus_are_theirs() {
     assert_eq!((p.k_gen, p.r_gen, p.omega_base_gen), (g.k, g.resistance, g.omega_base));
     assert_eq!(p.alpha_gen, g.k / U_BATT_NOMINAL);
 }
+
+/// The EM laws set the chopper duty for the filtered battery voltage (U_BATT_FILTER): after a
+/// step of the measured voltage from 290 V to 250 V, the duty is the one a controller that has
+/// always seen the filter's value u_f = 290 + (250 - 290)(1 - e^(-h/tau)) (the exact first-order
+/// response over one step h) sets, not the one for 250 V. The demand the commands report is the
+/// trace's speed at the end of the step (a 1 m/s² ramp: 0.01 m/s at 0.01 s).
+#[test]
+fn the_em_duty_is_set_for_the_filtered_voltage_and_the_demand_is_the_traces() {
+    let p = ControllerParameters::default();
+    let ramp = || cycle("time_s,speed_kmh\n0,0\n10,36\n");
+    let h = 0.01;
+    let u_f = 290.0 + (250.0 - 290.0) * (1.0 - (-h / U_BATT_FILTER).exp());
+    let m = pmeas(kmh(5.0), 0.6);
+    let mut stepped = Controller::new(p.clone(), Strategy::Excluding, ramp()).unwrap();
+    stepped.initialize(0.0, &m);
+    let a = *stepped.step(0.0, h, &Measurements { u_batt: 250.0, ..m });
+    let mut steady = Controller::new(p.clone(), Strategy::Excluding, ramp()).unwrap();
+    let m_f = Measurements { u_batt: u_f, ..m };
+    steady.initialize(0.0, &m_f);
+    let b = *steady.step(0.0, h, &m_f);
+    assert!(a.s_em > 0.0 && a.t_em_request != 0.0, "{a:?}"); // the car ahead of the ramp: regenerating
+    assert!((a.s_em - b.s_em).abs() <= 1e-12 * b.s_em.abs(), "{} vs {}", a.s_em, b.s_em);
+    assert!((a.v_demand - 0.01).abs() < 1e-12 && a.v_demand == b.v_demand, "{}", a.v_demand);
+}
+
+/// The commands report the CVT's power request the engine is driven at: once the clutch has
+/// locked, the request the controller holds (positive, the driver asking for power).
+#[test]
+fn the_commands_report_the_cvt_power_request() {
+    let mut c = Controller::new(ControllerParameters::default(), Strategy::Excluding, flat(50.5)).unwrap();
+    let m = pmeas(kmh(50.0), 0.6);
+    c.initialize(0.0, &m);
+    c.step(0.0, 0.01, &m);
+    let o = lock_in(&mut c, &locked(kmh(50.0), 0.6));
+    assert!(o.p_ice_request > 0.0 && o.p_ice_request == c.x.p_request, "{o:?} {:?}", c.x.p_request);
+}
+
+/// The conventional car's commanded gear is the shift schedule's (3.2: up at 15, 35, 50 and
+/// 70 km/h): the Driveline engages what the commands carry.
+#[test]
+fn the_conventional_car_commands_the_scheduled_gear() {
+    for (v_kmh, gear) in [(10.0, 1), (40.0, 3), (60.0, 4), (90.0, 5)] {
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Conventional, flat(v_kmh)).unwrap();
+        let m = Measurements { omega_ice: rpm(2000.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(v_kmh), 0.6) };
+        c.initialize(0.0, &m);
+        let o = *c.step(0.0, 0.01, &m);
+        assert_eq!(o.gear, gear, "{v_kmh} km/h: {o:?}");
+    }
+}
+
+/// The genset's hysteresis needs SOC_on below SOC_off: equal thresholds are refused.
+#[test]
+fn equal_genset_thresholds_are_refused() {
+    let p = ControllerParameters { soc_on: 0.6, soc_off: 0.6, ..ControllerParameters::default() };
+    assert!(p.check().unwrap_err().contains("SOC_on"), "{:?}", p.check());
+    assert!(ControllerParameters { soc_on: 0.59, soc_off: 0.6, ..ControllerParameters::default() }.check().is_ok());
+}
+
+/// The envelope's current limits by direction: with the Appendix A machine (80 A motoring,
+/// 50 A generating), driving forwards the motoring limit is 80 A; backwards the machine's
+/// positive current generates, so the roles swap.
+#[test]
+fn the_em_envelope_assigns_the_limits_by_the_direction_of_rotation() {
+    let p = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::appendix_a(), ..ControllerParameters::default() };
+    let fwd = em_envelope(&p, 100.0);
+    assert_eq!((fwd.i_motor, fwd.i_generator), (80.0, 50.0));
+    let back = em_envelope(&p, -100.0);
+    assert_eq!((back.i_motor, back.i_generator), (50.0, 80.0));
+    let rest = em_envelope(&p, 0.0);
+    assert_eq!((rest.i_motor, rest.i_generator), (80.0, 50.0));
+}
