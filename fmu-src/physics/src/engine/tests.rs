@@ -388,6 +388,37 @@ fn closed_lambda_loop_returns_to_one() {
     assert!((e.x.lambda_reg - 1.0).abs() < 1e-2);
 }
 
+/// The fuel path and the λ loop (eqs. 2.6, 2.7) are integrated to second order (Heun's method,
+/// both stages at the predicted state): after a throttle step, the error of λ_reg and of the
+/// sensor's λ at 0.2 s against a 1/64 ms integration falls about fourfold each time the sub-step
+/// is halved (a first-order scheme, e.g. a predictor that leaves λ_reg or λ_meas at the
+/// sub-step's start, only halves it).
+#[test]
+fn the_lambda_loop_is_integrated_to_second_order() {
+    let p = p();
+    let omega = rpm(2000.0);
+    let inp = on(0.12, omega);
+    let at = |dt: f64| {
+        let mut e = Engine::new(p.clone(), on(0.05, omega)).unwrap();
+        let n = (0.2 / dt).round() as usize;
+        for _ in 0..n {
+            e.step(&inp, dt);
+        }
+        e.x
+    };
+    let fine = at(MAX_SUBSTEP / 64.0);
+    let err = |dt: f64| {
+        let x = at(dt);
+        ((x.lambda_reg - fine.lambda_reg).abs(), (x.lambda_meas - fine.lambda_meas).abs())
+    };
+    let (e1, e2, e3) = (err(MAX_SUBSTEP), err(MAX_SUBSTEP / 2.0), err(MAX_SUBSTEP / 4.0));
+    // the loop moved: the errors are not round-off
+    assert!((fine.lambda_reg - 1.0).abs() > 1e-3 && e1.0 > 1e-12 && e1.1 > 1e-12, "{fine:?} {e1:?}");
+    for (a, b) in [(e1, e2), (e2, e3)] {
+        assert!(a.0 / b.0 > 3.0 && a.1 / b.1 > 3.0, "error ratios {} (lambda_reg), {} (lambda_meas): {e1:?} {e2:?} {e3:?}", a.0 / b.0, a.1 / b.1);
+    }
+}
+
 #[test]
 fn engine_off_burns_no_fuel_and_drags_only_while_spinning() {
     let p = p();
