@@ -92,7 +92,6 @@ impl Plant {
                 "R_em" => m.resistance = x,
                 "L_em" => m.inductance = x,
                 "k_em" => m.k = x,
-                "J_em" => m.inertia = x,
                 "I_motor_max" => m.i_motor_max = x,
                 "I_generator_max" => m.i_generator_max = x,
                 "omega_base" => m.omega_base = x,
@@ -493,12 +492,18 @@ mod tests {
                 assert_eq!(p.controller.v_d, p.engine.v_d);
                 assert_eq!(p.strategy, t.default_strategy());
                 if t.has_battery() {
-                    assert_eq!(p.traction, machines.traction(t), "{t:?} {machines:?}");
+                    // the rotor inertias are the Driveline's parameters (eqs. 2.21, 2.27), not the
+                    // ElectricMachine's: compared there
+                    let traction = machines.traction(t);
+                    assert_eq!(hev_physics::electric_machine::ElectricMachineParameters { inertia: traction.inertia, ..p.traction.clone() }, traction, "{t:?} {machines:?}");
                     assert_eq!((p.controller.em.k, p.controller.em.t_max), (p.traction.k, p.traction.t_max));
                     assert_eq!(Some(p.driveline.i_em), real("driveline", "I_em"));
                 }
                 if t == Topology::Series {
-                    assert_eq!(p.generator, machines.generator());
+                    let generator = machines.generator();
+                    assert_eq!(hev_physics::electric_machine::ElectricMachineParameters { inertia: generator.inertia, ..p.generator.clone() }, generator);
+                    assert_eq!(Some(p.driveline.i_gen), real("driveline", "I_gen"));
+                    assert_eq!(p.driveline.i_gen, generator.inertia);
                     assert_eq!(Some(p.controller.k_gen), real("controller", "k_gen"));
                     assert_eq!(Some(p.driveline.g_em), real("driveline", "G_em"));
                 }
