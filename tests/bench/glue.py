@@ -10,13 +10,21 @@ side in this one run:
    monolithic `hev reference --dt 0.001`, as medians of --pairs runs taken in turn;
 3. with --callgrind SECONDS: valgrind callgrind instruction counts (stable where wall time is
    noisy) of `hev simulate` (both orderings) and `hev reference` over the first SECONDS of NEDC;
-4. with --chapter4: `hev reproduce chapter4` on its four cycles and both machine sets (--jobs:
+4. with --mpc: the parallel car on NEDC with the online MPC against ECMS (`hev simulate
+   --strategy mpc|ecms`, --pairs runs in turn): the run's wall time and the policy's time per
+   call (the median of the Controller's split_solve_time over the recorded rows);
+5. with --lp: the thesis LP over the whole NEDC (Table 4.1, 1180 samples): the banded
+   interior-point solver and Clarabel (the lp_check example, best of 5 each), and scipy's HiGHS
+   on the same LP (the example writes it as JSON; median of 5 linprog solves, the objective
+   compared; needs scipy in the venv: `.venv/bin/python -m pip install scipy`, not a test
+   requirement);
+6. with --chapter4: `hev reproduce chapter4` on its four cycles and both machine sets (--jobs:
    the available parallelism by default): wall time, CPU time (user + sys; on a shared machine
    CPU time / cores is the idle machine's wall time, if the pieces keep every core busy) and
    peak RSS.
 
 usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmpy-steps 200000]
-           [--callgrind 200] [--chapter4] [--jobs N] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
+           [--callgrind 200] [--mpc] [--lp] [--chapter4] [--jobs N] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
            [--integrator-dir DIR (a cargo release folder with libbench_integrator.so and examples/glue_overhead built
            at another commit, e.g. CARGO_TARGET_DIR=/tmp/base cargo build --release -p bench-integrator --lib --example glue_overhead)]
 """
@@ -97,6 +105,8 @@ def main():
     ap.add_argument("--steps", type=int, default=2_000_000)
     ap.add_argument("--fmpy-steps", type=int, default=200_000)
     ap.add_argument("--callgrind", type=float, default=0.0, help="seconds of NEDC under callgrind (0: skip)")
+    ap.add_argument("--mpc", action="store_true", help="NEDC with the online MPC against ECMS")
+    ap.add_argument("--lp", action="store_true", help="the thesis LP: banded solver, Clarabel, scipy's HiGHS")
     ap.add_argument("--chapter4", action="store_true", help="time `hev reproduce chapter4` (minutes)")
     ap.add_argument("--jobs", type=int, default=0, help="chapter4's --jobs (0: its default)")
     ap.add_argument("--skip-vehicle", action="store_true")
@@ -149,6 +159,67 @@ def main():
                             "--ordering", o, "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / f"cg_sim_{o}")], tmp, o)
             print(f"  hev simulate --ordering {o:<13} {ir:,} instructions: ratio {ir / ir_ref:.2f} (target <= {target})")
         print(f"  (files in {tmp})")
+
+    if a.mpc:
+        import csv
+        hev, fmus = a.hev, a.fmu_dir
+        runs = {"mpc": [], "ecms": []}
+        per_call = {}
+        for _ in range(a.pairs):
+            for strategy in ("ecms", "mpc"):
+                out = tmp / f"policy_{strategy}"
+                runs[strategy].append(timed([hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--strategy", strategy,
+                                             "--no-plots", "--fmu-dir", fmus, "--out", str(out)]))
+                with open(out / "results.csv") as f:
+                    col = [float(r["controller.split_solve_time"]) for r in csv.DictReader(f)]
+                per_call.setdefault(strategy, []).extend(x for x in col if x > 0)
+        med = {k: statistics.median(v) for k, v in runs.items()}
+        ratio = med["mpc"] / med["ecms"]
+        print(f"parallel car, NEDC, 1 ms, medians of {a.pairs} (runs in turn): ECMS {med['ecms']:.2f} s, MPC {med['mpc']:.2f} s: "
+              f"ratio {ratio:.2f} (target <= 1.5: {'met' if ratio <= 1.5 else 'missed'})")
+        for k in ("ecms", "mpc"):
+            v = per_call.get(k, [])
+            if v:
+                print(f"  {k} policy per call (split_solve_time at the recorded rows, n = {len(v)}): median {1e3 * statistics.median(v):.3f} ms, "
+                      f"max {1e3 * max(v):.3f} ms" + (" (target <= 2 ms median)" if k == "mpc" else ""))
+
+    if a.lp:
+        import json
+        lp_file = tmp / "thesis_lp.json"
+        r = subprocess.run(["cargo", "run", "--release", "-q", "-p", "hev-optimize", "--example", "lp_check", "--", "--json", str(lp_file)],
+                           cwd=ROOT, check=True, capture_output=True, text=True).stdout
+        line = next(l for l in r.splitlines() if l.startswith("h 1180:"))
+        m = re.search(r"banded ([\d.]+) ms .*Clarabel ([\d.]+) ms .*fuel ([\d.]+) vs ([\d.]+) l", line)
+        banded, clarabel, fuel_banded, fuel_clarabel = (float(g) for g in m.groups())
+        print(f"thesis LP, whole NEDC (1180 samples), best of 5: banded interior point {banded:.2f} ms (target <= 10 ms: "
+              f"{'met' if banded <= 10 else 'missed'}), Clarabel {clarabel:.2f} ms; fuel {fuel_banded:.9f} / {fuel_clarabel:.9f} l")
+        try:
+            import numpy as np
+            from scipy.optimize import linprog
+            from scipy.sparse import csr_matrix
+        except ImportError:
+            print("  scipy's HiGHS: skipped (scipy is not installed: .venv/bin/python -m pip install scipy)")
+        else:
+            d = json.loads(lp_file.read_text())
+            n = len(d["q"])
+
+            def matrix(rows):
+                i = [k for k, (a, _) in enumerate(rows) for _ in a]
+                j = [t[0] for a, _ in rows for t in a]
+                v = [t[1] for a, _ in rows for t in a]
+                return csr_matrix((v, (i, j)), shape=(len(rows), n)), np.array([b for _, b in rows])
+
+            a_eq, b_eq = matrix(d["eq"])
+            a_ub, b_ub = matrix(d["le"])
+            times, res = [], None
+            for _ in range(5):
+                t0 = time.perf_counter()
+                res = linprog(d["q"], A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(None, None), method="highs")
+                times.append(time.perf_counter() - t0)
+            # the objective is in ml (with its constant part): the fuel in litres
+            fuel = (res.fun + d["constant"]) * 1e-3
+            print(f"  scipy's HiGHS on the same LP ({n} variables, {len(d['eq'])} + {len(d['le'])} rows): median {1e3 * statistics.median(times):.2f} ms "
+                  f"(status {res.status}); fuel {fuel:.9f} l, {abs(fuel - fuel_clarabel) / fuel_clarabel:.1e} from Clarabel's")
 
     if a.chapter4:
         import os

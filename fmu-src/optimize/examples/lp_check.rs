@@ -1,5 +1,8 @@
 //! The thesis LP over the whole NEDC: the banded interior-point solver against Clarabel
-//! (fuel, split, certificate, time). `cargo run --release -p hev-optimize --example lp_check`.
+//! (fuel, split, certificate, time). `cargo run --release -p hev-optimize --example lp_check
+//! [-- --json FILE]`: with --json, the whole-cycle LP is also written to FILE (`q`, the constant,
+//! and the rows `[[index, coefficient], ...], rhs` of `eq` and `le`) for another solver to solve
+//! the same problem (tests/bench/glue.py --lp gives it to scipy's HiGHS).
 
 use hev_optimize::linear::{self, LpSolver};
 use hev_optimize::model::{LinearProblem, PowerDemand, Vehicle};
@@ -10,6 +13,12 @@ fn main() -> Result<(), String> {
     let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
     let d = PowerDemand::from_cycle(&DriveCycle::from_csv(&text, "NEDC.csv")?, &Vehicle::default(), 1.0)?;
     let pb = LinearProblem::thesis(&d);
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--json") {
+        let file = args.get(i + 1).ok_or("--json takes a file")?;
+        let it = linear::build(&pb, &d.p_prop, 0.6, 0.6);
+        std::fs::write(file, lp_json(&it.lp, it.constant_ml)).map_err(|e| format!("{file}: {e}"))?;
+    }
     for h in [10, 60, 300, 1180] {
         let p = &d.p_prop[..h];
         let mut best = [f64::INFINITY; 2];
@@ -33,4 +42,21 @@ fn main() -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// The LP as JSON: numbers in Rust's shortest round-trip form, which JSON parsers read back exactly.
+fn lp_json(lp: &hev_optimize::lp::Lp, constant: f64) -> String {
+    let num = |x: f64| format!("{x:?}");
+    let rows = |rows: &[hev_optimize::lp::Row]| {
+        let r: Vec<String> = rows
+            .iter()
+            .map(|(a, b)| {
+                let terms: Vec<String> = a.iter().map(|&(j, v)| format!("[{j},{}]", num(v))).collect();
+                format!("[[{}],{}]", terms.join(","), num(*b))
+            })
+            .collect();
+        format!("[{}]", r.join(","))
+    };
+    let q: Vec<String> = lp.q.iter().map(|&x| num(x)).collect();
+    format!("{{\"q\":[{}],\"constant\":{},\"eq\":{},\"le\":{}}}\n", q.join(","), num(constant), rows(lp.equalities()), rows(lp.inequalities()))
 }

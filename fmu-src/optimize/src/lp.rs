@@ -78,6 +78,16 @@ impl Lp {
         self.cones.push(rows);
     }
 
+    /// The equality rows `a·x = b`, in the order they were added.
+    pub fn equalities(&self) -> &[Row] {
+        &self.eq
+    }
+
+    /// The inequality rows `a·x ≤ b`, in the order they were added.
+    pub fn inequalities(&self) -> &[Row] {
+        &self.ineq
+    }
+
     fn rows(&self) -> impl Iterator<Item = &Row> {
         self.eq.iter().chain(self.ineq.iter()).chain(self.cones.iter().flat_map(|c| c.iter()))
     }
