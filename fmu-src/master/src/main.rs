@@ -260,8 +260,8 @@ fn progress_bar(label: &str) -> ProgressBar {
     bar
 }
 
-fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -> T {
-    let bar = progress_bar(label);
+/// Runs `f`, its progress (steps done, total) shown on `bar`, which is cleared at the end.
+fn drive_bar<T>(bar: &ProgressBar, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -> T {
     let result = f(&mut |done, total| {
         if done == 1 {
             bar.set_length(total);
@@ -274,18 +274,14 @@ fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -
     result
 }
 
+fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -> T {
+    drive_bar(&progress_bar(label), f)
+}
+
 /// As [`run_with_bar`], the bar one of several shown at once (runs on several threads).
 fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -> T {
     let bar = bars.add(progress_bar(label));
-    let result = f(&mut |done, total| {
-        if done == 1 {
-            bar.set_length(total);
-        }
-        if done % 100 == 0 || done == total {
-            bar.set_position(done);
-        }
-    });
-    bar.finish_and_clear();
+    let result = drive_bar(&bar, f);
     bars.remove(&bar);
     result
 }

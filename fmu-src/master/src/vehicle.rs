@@ -467,6 +467,11 @@ mod tests {
     use hev_model_description::{Causality, ModelDescription};
     use std::collections::HashMap;
 
+    /// The value `sys` binds to `comp.name`, if any.
+    fn parameter(sys: &cosim::ssp::System, comp: &str, name: &str) -> Option<Value> {
+        sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()))
+    }
+
     fn descriptions() -> HashMap<String, ModelDescription> {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription");
         ["Controller", "Engine", "ElectricMachine", "Battery", "Driveline"]
@@ -521,7 +526,7 @@ mod tests {
                 let mut cfg = VehicleConfig::new(t);
                 cfg.machines = machines;
                 let sys = cfg.system();
-                let param = |comp: &str, name: &str| sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()));
+                let param = |comp: &str, name: &str| parameter(&sys, comp, name);
                 for (c_name, em_name) in pairs {
                     let a = param("controller", c_name);
                     assert!(a.is_some(), "{machines:?} {t:?}: controller.{c_name} not set");
@@ -573,7 +578,7 @@ mod tests {
                 let mut cfg = VehicleConfig::new(t);
                 cfg.machines = machines;
                 let sys = cfg.system();
-                let param = |comp: &str, name: &str| sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()));
+                let param = |comp: &str, name: &str| parameter(&sys, comp, name);
                 assert_eq!(param("driveline", "I_em"), Some(Value::Real(machines.traction(t).inertia)), "{machines:?} {t:?}");
                 let i_gen = param("driveline", "I_gen");
                 if t == Topology::Series {
