@@ -302,6 +302,26 @@ mod tests {
         assert_eq!(b.accepted_current(10.0), 10.0);
     }
 
+    /// A negative resistance or current limit is refused, each one alone; zero is allowed (an
+    /// ideal source, or a pack that takes no current that way).
+    #[test]
+    fn negative_resistances_and_current_limits_are_refused() {
+        let d = BatteryParameters::default();
+        let each: [fn(&mut BatteryParameters, f64); 4] = [
+            |p, x| p.r_module_discharge = x,
+            |p, x| p.r_module_charge = x,
+            |p, x| p.i_discharge_max = x,
+            |p, x| p.i_charge_max = x,
+        ];
+        for (k, set) in each.iter().enumerate() {
+            let mut p = d.clone();
+            set(&mut p, -1e-3);
+            assert_eq!(p.check().unwrap_err(), "resistances and current limits must not be negative", "parameter {k}");
+            set(&mut p, 0.0);
+            assert!(p.check().is_ok(), "parameter {k}: zero is allowed");
+        }
+    }
+
     #[test]
     fn malformed_ocv_tables_are_rejected_with_the_line() {
         let e = read_ocv_csv("soc,ocv_module_V\n0,7\nx,8\n1,9\n", "f.csv").unwrap_err();
