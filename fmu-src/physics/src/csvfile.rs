@@ -106,6 +106,24 @@ mod tests {
         format!("t.csv, line {l}")
     }
 
+    /// A table of exactly MAX_TABLE_BYTES is read; one byte more is refused before it is read
+    /// (sparse files of NUL bytes, valid UTF-8: no disk space used).
+    #[test]
+    fn the_size_limit_is_inclusive() {
+        let dir = std::env::temp_dir().join(format!("hev-csvfile-limit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("big.csv");
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_len(MAX_TABLE_BYTES).unwrap();
+        let at_limit = read_text_file(&path, "the table").map(|t| t.len() as u64);
+        file.set_len(MAX_TABLE_BYTES + 1).unwrap();
+        let above = read_text_file(&path, "the table");
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(at_limit, Ok(MAX_TABLE_BYTES));
+        let e = above.unwrap_err();
+        assert!(e.ends_with(&format!("{} bytes, more than the limit of {MAX_TABLE_BYTES}", MAX_TABLE_BYTES + 1)), "{e}");
+    }
+
     #[test]
     fn bom_comments_quotes_and_field_counts() {
         let rows = read_rows("\u{feff}a,b\n# note\n\"1\", 2\n\n3,4\n", &["a", "b"], &at).unwrap();
