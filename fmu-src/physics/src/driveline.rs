@@ -930,6 +930,24 @@ mod tests {
         assert!(d.s.twist.abs() < theta0, "{}", d.s.twist);
     }
 
+    /// A parallel EM declutched at the start spins at `omega_em_init` (and stores its kinetic
+    /// energy); coupled, it turns with the final node (n_em ω_final, eq. 2.21).
+    #[test]
+    fn a_declutched_parallel_em_starts_at_its_initial_speed() {
+        let p = DrivelineParameters { omega_em_init: 150.0, v_init: 5.0, ..Default::default() };
+        let mut d = Driveline::new(p.clone());
+        let free = DrivelineInputs { clutch_ice: false, clutch_em: false, ..Default::default() };
+        d.initialize(&free).unwrap();
+        assert_eq!(d.s.omega_em_free, 150.0);
+        let e = d.kinetic_energy(&d.s);
+        let w = p.v_init / p.r_wheel;
+        let expected = 0.5 * p.i_vehicle() * w * w + 0.5 * p.i_em * 150.0 * 150.0;
+        assert!((e - expected).abs() <= 1e-12 * expected, "{e} J against {expected} J");
+        let coupled = DrivelineInputs { clutch_em: true, ..free };
+        d.initialize(&coupled).unwrap();
+        assert!(d.s.coupling.n_em.is_some() && d.s.omega_em_free == d.s.coupling.n_em.unwrap() * d.s.omega_final, "{:?}", d.s);
+    }
+
     #[test]
     fn energy_balance_closes_flexible_with_clutching() {
         let p = DrivelineParameters { flexible_shaft: true, ..Default::default() };
