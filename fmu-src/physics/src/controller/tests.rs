@@ -351,6 +351,25 @@ fn every_soc_a_battery_can_reach_is_used_as_read() {
     }
 }
 
+/// The hysteresis's thresholds are strict (3.4: on below SOC_on, off above SOC_off): at exactly
+/// SOC_on an idle genset stays off, at exactly SOC_off a running one stays on.
+#[test]
+fn series_genset_thresholds_are_strict() {
+    let p = ControllerParameters::default();
+    let mut c = Controller::new(p.clone(), Strategy::Series, flat(30.0)).unwrap();
+    c.initialize(0.0, &meas(kmh(30.0), p.soc_on));
+    c = settled(c, p.soc_on);
+    c.step(0.0, 0.1, &meas(kmh(30.0), p.soc_on));
+    assert!(!c.out.genset_on, "on at exactly SOC_on");
+    let below = p.soc_on - 1e-9;
+    c = settled(c, below);
+    c.step(0.1, 0.1, &meas(kmh(30.0), below));
+    assert!(c.out.genset_on, "off below SOC_on");
+    c = settled(c, p.soc_off);
+    c.step(0.2, 0.1, &meas(kmh(30.0), p.soc_off));
+    assert!(c.out.genset_on, "off at exactly SOC_off");
+}
+
 #[test]
 fn series_genset_hysteresis_40_80() {
     let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(30.0)).unwrap();
@@ -537,6 +556,15 @@ fn shift_schedule_up_and_down() {
         g = n;
     }
     assert_eq!(down, [(4, 64.5), (3, 44.5), (2, 29.5), (1, 9.5)]);
+    // strict thresholds (3.2: up above v_shift, down below v_shift − v_downshift)
+    for g in 1..5 {
+        let up_at = p.v_shift[g as usize - 1];
+        assert_eq!(scheduled_gear(g, up_at, &p.v_shift, p.v_downshift), g, "gear {g} at exactly its upshift speed");
+        assert_eq!(scheduled_gear(g, up_at * (1.0 + 1e-12), &p.v_shift, p.v_downshift), g + 1);
+        let down_at = p.v_shift[g as usize - 1] - p.v_downshift;
+        assert_eq!(scheduled_gear(g + 1, down_at, &p.v_shift, p.v_downshift), g + 1, "gear {} at exactly its downshift speed", g + 1);
+        assert_eq!(scheduled_gear(g + 1, down_at * (1.0 - 1e-12), &p.v_shift, p.v_downshift), g);
+    }
 }
 
 #[test]
