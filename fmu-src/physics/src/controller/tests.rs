@@ -370,6 +370,24 @@ fn series_genset_thresholds_are_strict() {
     assert!(c.out.genset_on, "off at exactly SOC_off");
 }
 
+/// Behind the cycle with the ICE in use, the mixed car counts its ICE as the limit only at full
+/// throttle: at half throttle closing the gap is the driver's, and no catch-up starts; at full
+/// throttle it starts.
+#[test]
+fn the_ice_in_use_is_the_limit_only_at_full_throttle() {
+    for (s_ice, limited) in [(0.5, false), (1.0, true)] {
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Mixed, flat(80.0)).unwrap();
+        let m = locked(kmh(60.0), 0.6);
+        c.initialize(0.0, &m);
+        c.x.source = Source::Ice;
+        c.x.launch = Launch::Driving;
+        c.out.s_ice = s_ice;
+        c.out.em_saturated = false;
+        c.step(0.0, 0.01, &m);
+        assert_eq!(c.x.behind.is_some(), limited, "s_ice {s_ice}: {:?}", c.x.behind);
+    }
+}
+
 #[test]
 fn series_genset_hysteresis_40_80() {
     let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(30.0)).unwrap();

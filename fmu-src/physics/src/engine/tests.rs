@@ -419,6 +419,18 @@ fn the_lambda_loop_is_integrated_to_second_order() {
     }
 }
 
+/// A standing engine is no candidate of the optimal line: a zero (or negative) speed among the
+/// candidates changes no point, for no power and for some.
+#[test]
+fn a_standing_engine_is_no_candidate_of_the_optimal_line() {
+    let p = p();
+    let powers = [0.0, 5e3, 20e3];
+    let speeds = [rpm(1500.0), rpm(3000.0)];
+    let with = optimal_operating_line(&p, &powers, &[0.0, -1.0, speeds[0], speeds[1]], 1.0);
+    assert_eq!(with, optimal_operating_line(&p, &powers, &speeds, 1.0));
+    assert_eq!(with.len(), 3);
+}
+
 #[test]
 fn engine_off_burns_no_fuel_and_drags_only_while_spinning() {
     let p = p();
