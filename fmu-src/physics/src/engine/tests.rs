@@ -419,6 +419,21 @@ fn the_lambda_loop_is_integrated_to_second_order() {
     }
 }
 
+/// The volumetric efficiency's parameters must keep eta_vol in (0, 1.2] over the whole speed
+/// range (eta_vol_max − 2.25 eta_vol_drop at its lowest): each violation alone is refused, the
+/// limits themselves (2.25 eta_vol_drop just below eta_vol_max, eta_vol_max = 1.2) accepted.
+#[test]
+fn volumetric_efficiency_parameters_are_checked_one_by_one() {
+    let d = p();
+    let refused = |q: EngineParameters| q.check().unwrap_err().contains("eta_vol_max");
+    assert!(refused(EngineParameters { eta_vol_drop: -0.01, ..d.clone() }));
+    assert!(refused(EngineParameters { eta_vol_drop: d.eta_vol_max / 2.25, ..d.clone() }));
+    assert!(refused(EngineParameters { eta_vol_max: 1.21, ..d.clone() }));
+    assert!(EngineParameters { eta_vol_max: 1.2, ..d.clone() }.check().is_ok());
+    assert!(EngineParameters { eta_vol_drop: 0.99 * d.eta_vol_max / 2.25, ..d.clone() }.check().is_ok());
+    assert!(EngineParameters { eta_vol_drop: 0.0, ..d }.check().is_ok());
+}
+
 /// A standing engine is no candidate of the optimal line: a zero (or negative) speed among the
 /// candidates changes no point, for no power and for some.
 #[test]
