@@ -434,6 +434,24 @@ fn volumetric_efficiency_parameters_are_checked_one_by_one() {
     assert!(EngineParameters { eta_vol_drop: 0.0, ..d }.check().is_ok());
 }
 
+/// The steady manifold pressure is the root of m_at(p) = c_ac p (eq. 2.5 at rest), checked by
+/// its residual against the flow through the throttle, over the whole throttle and speed range.
+#[test]
+fn the_steady_manifold_pressure_balances_the_flows_everywhere() {
+    let p = p();
+    let t = p.terms();
+    for s in [0.0, 1e-3, 0.01, 0.05, 0.2, 0.5, 0.9, 1.0] {
+        for n in [600.0, 1000.0, 2000.0, 4000.0, 6000.0] {
+            let (area, omega) = (p.throttle_area(s), rpm(n));
+            let y = steady_pressure(&p, area, omega);
+            let (m_at, _) = t.m_at(area, y);
+            let m_ac = p.c_ac(omega) * y;
+            assert!(y > 0.0 && y <= p.p_amb, "s {s}, {n} rpm: p_im {y}");
+            assert!((m_at - m_ac).abs() <= 1e-6 * m_ac.max(1e-9), "s {s}, {n} rpm: m_at {m_at} against m_ac {m_ac}");
+        }
+    }
+}
+
 /// A standing engine is no candidate of the optimal line: a zero (or negative) speed among the
 /// candidates changes no point, for no power and for some.
 #[test]
