@@ -324,3 +324,68 @@ fn an_input_set_with_a_parameter_keeps_its_value() {
     assert_eq!((get(c, G), get(c, U), get(c, Y)), (3.0, 1.5, 4.5));
     unsafe { x::free_instance::<Toy>(c) };
 }
+
+/// The Toy with a model description that leaves out y's dependency on u (ModelStructure says
+/// y depends on nothing, while y = g u).
+#[derive(Clone, Serialize, Deserialize)]
+struct Undeclared(Toy);
+
+static UNDECLARED_VARS: [VariableInfo; 6] = {
+    let mut v = VARS;
+    v[4].depends_on = Some(&[]);
+    v
+};
+
+static UNDECLARED_INFO: ModelInfo = ModelInfo { model_identifier: "Undeclared", guid: "{undeclared}", log_categories: &category::REQUIRED, variables: &UNDECLARED_VARS };
+
+impl Model for Undeclared {
+    const INFO: &'static ModelInfo = &UNDECLARED_INFO;
+    fn new(r: Option<&std::path::Path>) -> Result<Self, String> {
+        Toy::new(r).map(Undeclared)
+    }
+    fn get_real(&self, vr: u32) -> Option<f64> {
+        self.0.get_real(vr)
+    }
+    fn set_real(&mut self, vr: u32, v: f64) -> bool {
+        self.0.set_real(vr, v)
+    }
+    fn get_boolean(&self, vr: u32) -> Option<bool> {
+        self.0.get_boolean(vr)
+    }
+    fn initialize(&mut self, t: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.0.initialize(t, log)
+    }
+    fn update_outputs(&mut self) -> Result<(), ModelError> {
+        self.0.update_outputs()
+    }
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.0.do_step(t, h, log)
+    }
+}
+
+/// The conformance check finds a direct feedthrough that ModelStructure does not declare, by
+/// perturbing each input: the Toy as declared passes; with y's dependency on u left out it is
+/// reported, naming the output and the input.
+#[test]
+fn the_conformance_check_finds_an_undeclared_feedthrough() {
+    assert_eq!(conformance::check_model::<Toy>(None), Vec::<String>::new());
+    assert_eq!(
+        conformance::check_model::<Undeclared>(None),
+        ["output 'y' changes with input 'u' without a step, but ModelStructure does not list that dependency"]
+    );
+}
+
+/// Before and in Initialization Mode values are accepted for inputs and for variables that are
+/// not constants and have initial="exact" (Instantiated: "exact" or "approx"; FMI 2.0.x, 4.2.4):
+/// not for a calculated output, nor for an exact constant.
+#[test]
+fn instantiated_and_initialization_mode_set_inputs_and_exact_variables_only() {
+    let constant = VariableInfo { variability: Variability::Constant, ..VARS[K as usize] };
+    let approx = VariableInfo { initial: Some(Initial::Approx), ..VARS[K as usize] };
+    for phase in [Phase::Instantiated, Phase::InitializationMode] {
+        assert!(VARS[U as usize].settable_in(phase) && VARS[K as usize].settable_in(phase), "{phase:?}");
+        assert!(!VARS[Y as usize].settable_in(phase), "{phase:?}: a calculated output");
+        assert!(!constant.settable_in(phase), "{phase:?}: an exact constant");
+        assert_eq!(approx.settable_in(phase), phase == Phase::Instantiated, "{phase:?}: an approx parameter");
+    }
+}
