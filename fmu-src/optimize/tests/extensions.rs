@@ -291,6 +291,12 @@ fn ecms_sustains_charge_and_lies_between_the_bounds() {
     assert!(u.p_em < -5e3 && u.p_ice == 0.0, "{u:?}");
     let u = ecms_split(20e3, 0.6, &params);
     assert!((20e3 - u.p_ice - u.p_em - u.p_brake).abs() < 1e-9);
+    // Above the ICE's maximum with the EM's energy priced high, the cheapest feasible split is
+    // the ICE at its maximum and the EM the rest, exactly (a kink of the candidates).
+    let dear = Ecms { s0: 10.0, ..params.clone() };
+    let p_max = m.p_ice_max();
+    let u = ecms_split(p_max + 5e3, 0.6, &dear);
+    assert!((u.p_em - 5e3).abs() < 1e-6 && (u.p_ice - p_max).abs() < 1e-6, "{u:?} for {} W (ICE max {p_max} W)", p_max + 5e3);
     // Never NaN out, whatever comes in.
     for (p, soc) in [(f64::NAN, 0.6), (1e4, f64::NAN), (f64::INFINITY, 0.6)] {
         let u = ecms_split(p, soc, &params);
