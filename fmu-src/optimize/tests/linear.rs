@@ -65,6 +65,11 @@ fn lp_matches_the_exact_structural_solution_and_its_dual_certificate() {
         assert!((obj_l - sol.split.fuel).abs() < 1e-8);
         // And the EM really is used: the optimum beats the zero horizon.
         assert!(sol.split.fuel < linear::zero_horizon(&pb, &p).fuel - 1e-4);
+        // With nothing to recover (an EM that cannot generate, p_em_min = 0) nothing is stored
+        // or delivered: the EM idles, the ICE takes the demand, the brakes the braking.
+        assert!(p.iter().any(|&x| x < 0.0), "seed {seed}: the demand brakes somewhere");
+        let idle = exact::optimal_interval(&LinearProblem { p_em_min: 0.0, ..pb.clone() }, &p, 0.6).unwrap();
+        assert!(idle.p_em.iter().all(|&x| x == 0.0) && idle.fuel.is_finite(), "seed {seed}: {:?}", idle.p_em);
     }
 }
 
