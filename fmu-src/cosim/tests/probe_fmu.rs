@@ -317,6 +317,16 @@ fn unsupported_ssp_features_are_refused_by_name() {
             vec![],
             "only FMUs (application/x-fmu-sharedlibrary) are supported",
         ),
+        (
+            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements><ssd:SignalDictionaries><ssd:SignalDictionary name="d"/></ssd:SignalDictionaries>"#.into(),
+            vec![],
+            "signal dictionaries are not supported",
+        ),
+        (
+            r#"<ssd:Elements><ssd:SignalDictionaryReference name="r" dictionary="d"/><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements>"#.into(),
+            vec![],
+            "signal dictionaries are not supported",
+        ),
     ];
     for (body, extra, expected) in cases {
         let path = ssp_with(tmp.path(), &ssd(&body), &extra);
