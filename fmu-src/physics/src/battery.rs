@@ -270,6 +270,21 @@ mod tests {
         assert!((s.loss_energy - 38.0 * 0.03 * 1600.0 * 150.0).abs() < 1e-6);
     }
 
+    /// The mirror of the empty pack: charging from just below SOC_max the current stops when
+    /// the SOC reaches it, at τ = ΔSOC Q / (η_c |i|) (eq. 2.17), and the loss is R i² τ.
+    #[test]
+    fn full_pack_stops_the_charge_at_the_limit_time() {
+        let mut b = pack();
+        let (soc_max, q, eta) = (b.p.soc_max, b.capacity_c(), b.p.eta_coulomb);
+        b.soc = soc_max - 1e-4;
+        let s = b.step(-40.0, 10.0);
+        let tau = 1e-4 * q / (eta * 40.0);
+        assert!((s.cut_after.unwrap() - tau).abs() < 1e-9 * tau, "{:?} against {tau} s", s.cut_after);
+        assert_eq!(b.soc, soc_max);
+        let r = b.resistance(-40.0);
+        assert!((s.loss_energy - r * 1600.0 * tau).abs() < 1e-9 * s.loss_energy, "{} J", s.loss_energy);
+    }
+
     #[test]
     fn empty_pack_stops_the_current_and_soc_stays_at_the_limit() {
         let mut b = pack();
