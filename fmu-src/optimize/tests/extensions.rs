@@ -13,6 +13,22 @@ use hev_optimize::plant::Plant;
 mod common;
 use common::{nedc, synthetic};
 
+/// The receding intervals of a horizon cover the whole demand, each from and back to the start
+/// SOC (eq. 4.4 per interval): NEDC's first 250 samples in intervals of 60, the last one shorter.
+#[test]
+fn a_horizon_split_covers_the_demand_interval_by_interval() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let full = nedc();
+    let d = PowerDemand { p_prop: full.p_prop[..250].to_vec(), v_mean: full.v_mean[..250].to_vec(), ..full };
+    let s = convex::split_with_horizon(&m, &d, 60, convex::BatteryForm::Tangents(24)).unwrap();
+    assert_eq!((s.p_em.len(), s.p_ice.len()), (d.len(), d.len()));
+    assert!(s.p_em.iter().any(|&p| p != 0.0), "the EM is used");
+    for k in [60, 120, 180, 240] {
+        assert!((s.soc[k] - m.soc_start).abs() < 1e-6, "SOC at {k} s: {}", s.soc[k]);
+    }
+    assert!((s.soc[d.len()] - m.soc_start).abs() < 1e-6);
+}
+
 #[test]
 fn lower_convex_hull_is_below_the_points_and_convex() {
     let m = AccurateModel::default_for(1.0).unwrap();
