@@ -1025,6 +1025,19 @@ fn the_conventional_car_commands_the_scheduled_gear() {
     }
 }
 
+/// The conventional car reports its mode: braking when the driver brakes at speed, the ICE
+/// when it drives on its engine.
+#[test]
+fn the_conventional_car_reports_braking_and_driving() {
+    for (demand_kmh, mode) in [(20.0, Mode::Braking), (90.0, Mode::Ice)] {
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Conventional, flat(demand_kmh)).unwrap();
+        let m = Measurements { omega_ice: rpm(2000.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(60.0), 0.6) };
+        c.initialize(0.0, &m);
+        let o = *c.step(0.0, 0.01, &m);
+        assert_eq!(o.mode, mode, "demand {demand_kmh} km/h at 60 km/h: {o:?}");
+    }
+}
+
 /// The genset's hysteresis needs SOC_on below SOC_off: equal thresholds are refused.
 #[test]
 fn equal_genset_thresholds_are_refused() {
