@@ -467,6 +467,18 @@ mod tests {
     use hev_model_description::{Causality, ModelDescription};
     use std::collections::HashMap;
 
+    /// Each hybrid's system with each machine set.
+    fn hybrid_systems() -> Vec<(Machines, Topology, cosim::ssp::System)> {
+        let mut v = Vec::new();
+        for machines in Machines::ALL {
+            for t in [Topology::Parallel, Topology::Series] {
+                let cfg = VehicleConfig { machines, ..VehicleConfig::new(t) };
+                v.push((machines, t, cfg.system()));
+            }
+        }
+        v
+    }
+
     /// The value `sys` binds to `comp.name`, if any.
     fn parameter(sys: &cosim::ssp::System, comp: &str, name: &str) -> Option<Value> {
         sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()))
@@ -521,21 +533,16 @@ mod tests {
     #[test]
     fn the_controller_knows_the_machines_the_vehicle_carries() {
         let pairs = [("k_em", "k_em"), ("R_em", "R_em"), ("omega_base_em", "omega_base"), ("I_em_motor_max", "I_motor_max"), ("I_em_generator_max", "I_generator_max"), ("T_em_max", "T_max"), ("P_em_max", "P_max"), ("omega_em_max", "omega_max")];
-        for machines in Machines::ALL {
-            for t in [Topology::Parallel, Topology::Series] {
-                let mut cfg = VehicleConfig::new(t);
-                cfg.machines = machines;
-                let sys = cfg.system();
-                let param = |comp: &str, name: &str| parameter(&sys, comp, name);
-                for (c_name, em_name) in pairs {
-                    let a = param("controller", c_name);
-                    assert!(a.is_some(), "{machines:?} {t:?}: controller.{c_name} not set");
-                    assert_eq!(a, param("em", em_name), "{machines:?} {t:?}: controller.{c_name} vs em.{em_name}");
-                }
-                if t == Topology::Series {
-                    for (c_name, em_name) in [("k_gen", "k_em"), ("R_gen", "R_em"), ("omega_base_gen", "omega_base")] {
-                        assert_eq!(param("controller", c_name), param("generator", em_name), "{machines:?}: {c_name}");
-                    }
+        for (machines, t, sys) in hybrid_systems() {
+            let param = |comp: &str, name: &str| parameter(&sys, comp, name);
+            for (c_name, em_name) in pairs {
+                let a = param("controller", c_name);
+                assert!(a.is_some(), "{machines:?} {t:?}: controller.{c_name} not set");
+                assert_eq!(a, param("em", em_name), "{machines:?} {t:?}: controller.{c_name} vs em.{em_name}");
+            }
+            if t == Topology::Series {
+                for (c_name, em_name) in [("k_gen", "k_em"), ("R_gen", "R_em"), ("omega_base_gen", "omega_base")] {
+                    assert_eq!(param("controller", c_name), param("generator", em_name), "{machines:?}: {c_name}");
                 }
             }
         }
@@ -573,19 +580,14 @@ mod tests {
     fn the_driveline_integrates_the_machines_with_their_own_inertias() {
         let mds = descriptions();
         assert!(mds["resources/ElectricMachine.fmu"].variables().iter().all(|v| !v.name.to_ascii_lowercase().contains("inertia") && !v.name.starts_with("J_")));
-        for machines in Machines::ALL {
-            for t in [Topology::Parallel, Topology::Series] {
-                let mut cfg = VehicleConfig::new(t);
-                cfg.machines = machines;
-                let sys = cfg.system();
-                let param = |comp: &str, name: &str| parameter(&sys, comp, name);
-                assert_eq!(param("driveline", "I_em"), Some(Value::Real(machines.traction(t).inertia)), "{machines:?} {t:?}");
-                let i_gen = param("driveline", "I_gen");
-                if t == Topology::Series {
-                    assert_eq!(i_gen, Some(Value::Real(machines.generator().inertia)), "{machines:?}");
-                } else {
-                    assert_eq!(i_gen, None, "{machines:?} {t:?}: no generator");
-                }
+        for (machines, t, sys) in hybrid_systems() {
+            let param = |comp: &str, name: &str| parameter(&sys, comp, name);
+            assert_eq!(param("driveline", "I_em"), Some(Value::Real(machines.traction(t).inertia)), "{machines:?} {t:?}");
+            let i_gen = param("driveline", "I_gen");
+            if t == Topology::Series {
+                assert_eq!(i_gen, Some(Value::Real(machines.generator().inertia)), "{machines:?}");
+            } else {
+                assert_eq!(i_gen, None, "{machines:?} {t:?}: no generator");
             }
         }
         assert_eq!(Machines::Sized.generator().inertia, 0.0226);
