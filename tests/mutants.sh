@@ -2,8 +2,8 @@
 # Mutation testing of the library crates, with cargo-mutants: each mutant (a changed operator, a
 # function body replaced by a default value, ...) is built and the Rust tests that can see it
 # are run against it; a mutant the tests do not fail is "missed". A benchmark-like job, not CI:
-# the whole set is about 6,500 mutants (hev-physics 3,460, hev-optimize 2,670, hev-fmi2 410,
-# cosim 490), so the script samples a stated number of mutants per file.
+# the whole set is about 9,200 mutants (hev-physics 3,480, hev-optimize 2,720, hev-master 2,060,
+# cosim 510, hev-fmi2 410), so the script samples a stated number of mutants per file.
 #
 #   tests/mutants.sh                          10 mutants per file of every crate below
 #   tests/mutants.sh --per-file 20 --offset 1 another 20 per file (a different spread)
@@ -23,7 +23,8 @@
 # - Only the packages that link the mutated crate run their tests (a package that does not
 #   depend on it cannot see the mutant; the FMUs the master's tests load are prebuilt in
 #   target/fmu and not rebuilt per mutant, so a physics mutant is seen by the Rust tests only,
-#   not by the fmpy suite). This is what --test-workspace=true ran, less the unrelated crates.
+#   not by the fmpy suite; likewise a mutant of hev-master is seen by its Rust tests, not by
+#   tests/python/test_cli.py). This is what --test-workspace=true ran, less the unrelated crates.
 # - The tests are built with the `mutants` profile (Cargo.toml: opt-level 1, dependencies at 3,
 #   no debug info): in a debug build the Clarabel cross-check of hev-optimize alone takes two
 #   minutes, so the mutants of four crates spent most of their time there.
@@ -44,7 +45,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
-CRATES="hev-physics hev-fmi2 hev-optimize cosim"
+CRATES="hev-physics hev-fmi2 hev-optimize cosim hev-master"
 PER_FILE=10
 OFFSET=0
 FILES=()
@@ -76,6 +77,7 @@ test_packages() {
         hev-fmi2) echo "hev-fmi2 battery-fmu electric-machine-fmu driveline-fmu engine-fmu controller-fmu bench-integrator" ;;
         hev-optimize) echo "hev-optimize controller-fmu hev-master" ;;
         cosim) echo "cosim hev-master bench-integrator" ;;
+        hev-master) echo "hev-master" ;;
         *) echo "no test packages known for crate $1 (add them to $0)" >&2; return 1 ;;
     esac
 }

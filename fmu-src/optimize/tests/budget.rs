@@ -174,3 +174,28 @@ fn the_structured_soft_end_agrees_with_clarabel() {
     // the splits carry the plant's sample period (1 s), as Clarabel's does
     assert!(h.split.ts == 1.0 && s.split.ts == mp.ts() && c.split.ts == 1.0, "{} {} {}", h.split.ts, s.split.ts, c.split.ts);
 }
+
+#[test]
+fn a_machine_whose_charging_power_peaks_inside_its_current_range_is_solved() {
+    // A DC machine's charging power P_t = P + a P² is most negative at P = −1/(2a) (the
+    // current k ω / (2R)); the parallel car's machine with 5 or 20 times its 0.0766 Ω (0.38
+    // and 1.5 Ω, about the thesis's Appendix A machine's 0.705 Ω) reaches that point within
+    // its current limits at these speeds, where the ICE can charge through it. There
+    // the battery power's slope at the window's lower end is 0 and the multiplier has no
+    // finite upper bracket: the solver must still find Clarabel's optimum.
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let mut t = Tally::default();
+    for (factor, v0) in [(5.0, 8.0), (20.0, 3.0)] {
+        let v = [v0, v0 + 0.5, v0 + 1.0, v0 + 1.5];
+        let mut mp = MachinePlant::new(m.clone(), &v);
+        mp.em.resistance *= factor;
+        let peak = -0.5 / mp.loss_coefficient(0).unwrap();
+        let (lo, _) = mp.p_em_range_at(0);
+        assert!(peak > lo, "R × {factor}: the charging peak {peak} W must lie inside the range from {lo} W");
+        let p = [2e3, 8e3, 10e3, 12e3];
+        let ours = budget::solve_machine(&mp, &p, 0.6, 0.6);
+        let c = convex::solve_interval_socp_machine(&mp, &p, 0.6, 0.6);
+        check(&mut t, &mp, &p, 0.6, 0.6, ours, c, &format!("R × {factor} at {v0} m/s"));
+    }
+    assert_eq!(t.solved, 2, "{t:?}");
+}

@@ -215,6 +215,21 @@ fn dp_on_the_dc_machine_plant_is_the_brute_force_optimum() {
     assert!(best.is_finite());
     assert!((r.split.fuel - best).abs() < 1e-12, "DP {} vs brute force {best}", r.split.fuel);
     assert_eq!(r.split.p_em[2], 0.0); // standstill: no EM power
+    // the work the DP reports (the benchmark's throughput): one evaluation per sample, grid
+    // point and feasible move that stays on the grid, counted here move by move
+    assert_eq!(r.grid_points, 81);
+    let mut count = 0u64;
+    for (k, &pp) in p_prop.iter().enumerate() {
+        for i in 0..81i64 {
+            for &j in &js {
+                let p_em = m.em_for_battery_power_at(k, -(j as f64) * delta * cap / m.ts());
+                if (0..81).contains(&(i + j)) && p_em.and_then(|p| m.step_at(k, pp, p)).is_some() {
+                    count += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(r.transitions_evaluated, count);
 }
 
 #[test]

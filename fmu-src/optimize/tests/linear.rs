@@ -229,3 +229,42 @@ fn the_splits_carry_their_sample_period_demand_and_soc_trajectory() {
         }
     }
 }
+
+#[test]
+fn dp_evaluates_each_feasible_move_that_stays_on_the_grid_once() {
+    // A plant where one SOC grid step is one kW over the sample (1 s, 1 MJ, η_em = 1, grid
+    // 1e-3): from grid point i the move j means P_em = −j kW. The first sample's demand
+    // (28.5 kW, the ICE at most 10 kW) forces a discharge of 19 or 20 steps, so the lowest
+    // grid points have no move on the grid at all; the others are open from −20 to 9 or more.
+    let pb = LinearProblem {
+        ts: 1.0,
+        energy_capacity: 1e6,
+        eta_em: 1.0,
+        p_ice_max: 10e3,
+        p_em_max: 20e3,
+        p_em_min: -20e3,
+        soc_min: 0.0,
+        soc_max: 1.0,
+        soc_start: 0.6,
+        psi0: 1e-4,
+        psi1: 2e-8,
+    };
+    let p = [28.5e3, 0.5e3, 0.5e3, -4.5e3, 0.5e3];
+    let r = dp::solve(&pb, &p, 0.6, 0.6, DpGrid { delta: 1e-3, soc_lo: 0.5, soc_hi: 0.7 }).unwrap();
+    assert_eq!(r.grid_points, 201);
+    assert!(r.split.p_em[0] > 19e3 - 1e-6, "the forced discharge: {} W", r.split.p_em[0]);
+    // counted by hand: the EM within ±20 kW, the ICE's rest P_prop − P_em within [0, 10 kW]
+    // (below 0 the brakes take it), the next point on the grid
+    let mut count = 0u64;
+    for &pp in &p {
+        for i in 0..201i64 {
+            for j in -20..=20i64 {
+                let p_em = -1e3 * j as f64;
+                if pp - p_em <= 10e3 && (0..201).contains(&(i + j)) {
+                    count += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(r.transitions_evaluated, count);
+}
