@@ -698,16 +698,17 @@ fn zero_torque_switch_and_overlap_profiles() {
 
 #[test]
 fn shaft_damping_opposes_the_shaft_speed_difference() {
-    let p = ControllerParameters { shaft_damping: true, k_p_shaft: 0.05, ..ControllerParameters::default() };
+    let p = ControllerParameters { shaft_damping: true, k_p_shaft: 0.05, k_i_shaft: 0.3, ..ControllerParameters::default() };
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(20.0)).unwrap();
     let mut m = meas(kmh(19.0), 0.6);
     c.initialize(0.0, &m);
     let base = c.step(0.0, 0.01, &m).s_em;
     m.omega_final = m.omega_wheel + 2.0;
     let o = *c.step(0.01, 0.01, &m);
-    // P part −K_p Δω, D part −K_d (Δω − Δω_f)/τ on the filtered Δω (exact first-order filter).
+    // P part −K_p Δω, I part −K_i ∫Δω (2 rad/s over the second 10 ms step), D part
+    // −K_d (Δω − Δω_f)/τ on the filtered Δω (exact first-order filter).
     let filtered = 2.0 * (1.0 - (-0.01 / p.tau_d_shaft).exp());
-    let expected = -(p.k_p_shaft * 2.0 + p.k_d_shaft * (2.0 - filtered) / p.tau_d_shaft);
+    let expected = -(p.k_p_shaft * 2.0 + p.k_i_shaft * 2.0 * 0.01 + p.k_d_shaft * (2.0 - filtered) / p.tau_d_shaft);
     assert!((o.shaft_correction - expected).abs() < 1e-12, "{} {expected}", o.shaft_correction);
     assert!(o.s_em < base);
 }
@@ -811,6 +812,25 @@ mod policy_tests {
             o = *c.step_with_policy(k as f64 * 0.01, 0.01, &m0, &Fixed(15e3, -3e3)).unwrap();
         }
         assert!(super::em_steady(&p, o.s_em, &m0).1.abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_planned_ice_power_sets_the_cvt_request() {
+        // The policy plans 20 kW of ICE power while the engine, just locked in, gives none yet
+        // and the car is on its trace (the accelerator's share small): the CVT's request
+        // follows the plan through its first-order filter (τ_cvt, exact over each step).
+        let p = ControllerParameters::default();
+        let mut c = Controller::new(p.clone(), Strategy::Ecms, flat(45.0)).unwrap();
+        let m = Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(45.0), 0.6) };
+        c.initialize(0.0, &m);
+        let h = 0.01;
+        let mut o = Commands::default();
+        for k in 0..100 {
+            o = *c.step_with_policy(k as f64 * h, h, &m, &Fixed(20e3, 0.0)).unwrap();
+        }
+        // (the plan, taken at initialization, acts from the first step: 100 steps of the filter)
+        let expected = 20e3 * (1.0 - (-100.0 * h / p.tau_cvt).exp());
+        assert!((o.p_ice_request - expected).abs() < 1e-6, "{} W, the filtered plan {expected} W", o.p_ice_request);
     }
 
     #[test]
