@@ -48,7 +48,8 @@ pub struct CaseArgs {
     pub results: Option<PathBuf>,
     /// Run case after case: one case (JSON, as above) per line on stdin, one line of JSON per
     /// case on stdout (the row, or the reason the case was refused), until stdin ends; the FMUs
-    /// are opened once for all of them (a Dask worker's long-lived process).
+    /// are opened once for all of them (a Dask worker's long-lived process). A case with
+    /// `"results": true` has its run's files in its reply line (`"files"`: name to contents).
     #[arg(long)]
     pub serve: bool,
 }
@@ -57,12 +58,21 @@ pub fn default_fmu_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
 }
 
-/// One entry of the plan.
+/// One entry of the plan; as a case of `hev sweep-case`, `results` asks for the run's files.
 #[derive(Serialize, Deserialize)]
 pub struct PlanEntry {
     pub run_id: String,
     pub case: RunCase,
+    /// `hev sweep-case`: run the case with a results folder (a fresh temporary one, removed
+    /// after) and give the files it kept (results.csv, summary.txt) in the reply's `"files"`,
+    /// name to contents, so that they travel to a client on another machine. Absent (false) in
+    /// the plan's cases: the plan's `results` says it for the whole sweep.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub results: bool,
 }
+
+/// The files a run with a results folder may keep, in the order a reply lists them.
+pub const RUN_FILES: [&str; 2] = ["results.csv", "summary.txt"];
 
 #[derive(Serialize, Deserialize)]
 pub struct PlanJson {
@@ -98,7 +108,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         let pending = planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).map(|p| p.run_id.clone()).collect();
         let out = PlanJson {
             columns: run::header(&spec.keys),
-            cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone() }).collect(),
+            cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: false }).collect(),
             pending,
             results: spec.fixed.results,
             fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
@@ -148,12 +158,16 @@ fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> 
     super::plot::all(out, &spec.axes, rows, &spec.fixed.pareto).map(drop)
 }
 
-/// The row of one case, as JSON on stdout: {"run_id", "cells": {column: text}}; with `--serve`
-/// one such line per case read, or {"run_id", "refused": why} for a case this worker cannot run.
+/// The row of one case, as JSON on stdout: {"run_id", "cells": {column: text}} (and "files"
+/// for a case with `"results": true`, see [`reply`]); with `--serve` one such line per case
+/// read, or {"run_id", "refused": why} for a case this worker cannot run.
 pub fn case(a: &CaseArgs) -> Result<(), String> {
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        return serve(&mut worker);
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        serve(&mut worker, std::io::stdin().lock(), &mut out)?;
+        return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
         Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
@@ -164,8 +178,7 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         }
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
-    let row = worker.run(&entry.run_id, &entry.case, a.results.as_deref())?;
-    println!("{}", row_json(&entry.run_id, &row));
+    println!("{}", reply(&mut worker, &entry, a.results.as_deref())?);
     Ok(())
 }
 
@@ -174,21 +187,45 @@ fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
     serde_json::json!({"run_id": run_id, "cells": cells})
 }
 
+/// The reply to one case: its row; with `results_dir` the run's files are kept there; else,
+/// for a case that asks for them (`"results": true`), the run has a fresh temporary folder
+/// and the reply carries the files it kept, `"files": {name: contents}` (none for a run that
+/// failed before its first row; a run that failed later keeps its results.csv up to there, as
+/// `hev sweep` keeps it), and the folder is removed. An error is a case this worker refuses.
+pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&Path>) -> Result<serde_json::Value, String> {
+    if results_dir.is_some() || !entry.results {
+        return Ok(row_json(&entry.run_id, &worker.run(&entry.run_id, &entry.case, results_dir)?));
+    }
+    let tmp = tempfile::Builder::new().prefix("hev-sweep-case-").tempdir().map_err(|e| format!("a temporary folder for the run's files: {e}"))?;
+    let mut row = worker.run(&entry.run_id, &entry.case, Some(tmp.path()))?;
+    // an error that names the temporary folder names the client's folder of the run instead
+    if let Some(e) = row.get_mut("error") {
+        *e = e.replace(&tmp.path().display().to_string(), &format!("runs/{}", entry.run_id));
+    }
+    let mut files = serde_json::Map::new();
+    for name in RUN_FILES {
+        let path = tmp.path().join(name);
+        if path.is_file() {
+            let text = std::fs::read_to_string(&path).map_err(|e| format!("the run's {name}: {e}"))?;
+            files.insert(name.to_owned(), serde_json::Value::String(text));
+        }
+    }
+    tmp.close().map_err(|e| format!("removing the run's temporary folder: {e}"))?;
+    let mut v = row_json(&entry.run_id, &row);
+    v["files"] = serde_json::Value::Object(files);
+    Ok(v)
+}
+
 /// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row
 /// as its run ends.
-fn serve(worker: &mut run::Worker) -> Result<(), String> {
-    use std::io::{BufRead as _, Write as _};
-    let mut out = std::io::stdout().lock();
-    for line in std::io::stdin().lock().lines() {
+pub fn serve(worker: &mut run::Worker, input: impl std::io::BufRead, out: &mut impl std::io::Write) -> Result<(), String> {
+    for line in input.lines() {
         let line = line.map_err(|e| format!("stdin: {e}"))?;
         if line.trim().is_empty() {
             continue;
         }
         let reply = match serde_json::from_str::<PlanEntry>(&line) {
-            Ok(entry) => match worker.run(&entry.run_id, &entry.case, None) {
-                Ok(row) => row_json(&entry.run_id, &row),
-                Err(e) => serde_json::json!({"run_id": entry.run_id, "refused": e}),
-            },
+            Ok(entry) => reply(worker, &entry, None).unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
             Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
         };
         writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))?;
