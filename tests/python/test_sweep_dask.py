@@ -142,3 +142,103 @@ def test_a_worker_that_dies_loses_no_row(tmp_path):
     assert (tmp_path / "died").is_dir()
     assert (s["submitted"], s["ok"], s["not_run"]) == (8, 8, 0)
     assert figures(dask / "sweep.csv") == figures(local / "sweep.csv")
+
+
+# 4 runs of NEDC's first 30 s, each keeping its results.csv and summary.txt
+RESULTS_SPEC = """[base]
+vehicle = "parallel"
+stop = 30.0
+results = true
+
+[grid]
+"controller.v_em_limit" = [5.0, 10.0]
+strategy = ["excluding", "mixed"]
+"""
+
+
+def run_files(out):
+    """{run_id: {name: bytes}} of out/runs/, every file there (a stray .partial too)."""
+    runs = out / "runs"
+    return {d.name: {f.name: f.read_bytes() for f in d.iterdir()} for d in runs.iterdir()} if runs.is_dir() else {}
+
+
+def test_results_true_on_dask_keeps_each_runs_files_as_hev_sweep_does(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(RESULTS_SPEC)
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    subprocess.run([str(HEV), "sweep", str(spec), "--out", str(local), "--jobs", "2", "--no-plots"], check=True, capture_output=True)
+    s = hev_sweep.run_sweep(spec, dask, n_workers=2, hev=str(HEV), plots=False)
+    assert (s["total"], s["submitted"], s["ok"], s["not_run"]) == (4, 4, 4, 0)
+    want = run_files(local)
+    assert len(want) == 4 and all(sorted(f) == ["results.csv", "summary.txt"] for f in want.values())
+    got = run_files(dask)
+    # the same runs, each with exactly its two files (no temporary file left), byte for byte:
+    # neither file has a wall time (that is only sweep.csv's wall_time_s)
+    assert got.keys() == want.keys()
+    for run_id, files in want.items():
+        assert got[run_id] == files, run_id
+        assert files["results.csv"].startswith(b"time,controller.v_demand,") and len(files["results.csv"].splitlines()) == 302
+        assert b"simulated          0 to 30.0 s" in files["summary.txt"]
+    assert figures(dask / "sweep.csv") == figures(local / "sweep.csv")
+    # each row of sweep.csv has its folder
+    with open(dask / "sweep.csv", newline="") as f:
+        assert {r["run_id"] for r in csv.DictReader(f)} == set(got)
+
+
+def test_a_served_case_with_results_gives_its_files_in_the_reply(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(RESULTS_SPEC)
+    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
+    assert plan["results"] is True and all("results" not in c for c in plan["cases"])
+    c0 = plan["cases"][0]
+    (tmp_path / "cases.csv").write_text("strategy,controller.split_schedule\nreplay,/nonexistent/schedule.csv\n")
+    (tmp_path / "failing.toml").write_text('[base]\nstop = 20.0\nresults = true\n[table]\nfile = "cases.csv"\n')
+    failing = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    lines = [json.dumps({**c0, "results": True}), json.dumps({**failing, "results": True}), json.dumps(c0)]
+    # the worker's temporary folders in a folder of the test's: each is removed after its case
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    p = subprocess.run([str(HEV), "sweep-case", "--serve", "--fmu-dir", plan["fmu_dir"]], input="\n".join(lines) + "\n", text=True, capture_output=True, env=env)
+    assert p.returncode == 0, p.stderr
+    ok, failed, plain = [json.loads(line) for line in p.stdout.splitlines()]
+    assert list(tmp.iterdir()) == []
+    assert ok["cells"]["status"] == "ok" and sorted(ok["files"]) == ["results.csv", "summary.txt"]
+    rows = list(csv.reader(ok["files"]["results.csv"].splitlines()))
+    assert rows[0][0] == "time" and len(rows) == 302 and float(rows[-1][0]) == pytest.approx(30.0)
+    # a run that failed before its first row has no files; a case not asking has no "files"
+    assert failed["cells"]["status"] == "error" and failed["files"] == {}
+    assert "files" not in plain and cells_without_wall_time(plain) == cells_without_wall_time(ok)
+    # the files are those `hev sweep-case CASE --results DIR` writes
+    d = tmp_path / "one"
+    subprocess.run([str(HEV), "sweep-case", "-", "--fmu-dir", plan["fmu_dir"], "--results", str(d)], input=json.dumps(c0), text=True, capture_output=True, check=True)
+    assert {f.name: f.read_text() for f in d.iterdir()} == ok["files"]
+    # the client writes them where hev sweep would, refusing a run_id that is not one folder
+    hev_sweep.write_run_files(tmp_path / "client", c0["run_id"], ok["files"])
+    assert {f.name: f.read_text() for f in (tmp_path / "client" / "runs" / c0["run_id"]).iterdir()} == ok["files"]
+    for bad in ["../escape", "a/b", "..", "", "/abs"]:
+        with pytest.raises(ValueError, match="not a plain folder name"):
+            hev_sweep.write_run_files(tmp_path / "client", bad, ok["files"])
+    with pytest.raises(ValueError, match="unexpected files"):
+        hev_sweep.write_run_files(tmp_path / "client", c0["run_id"], {"../x": ""})
+    assert not (tmp_path / "escape").exists()
+
+
+def test_a_worker_hev_that_ignores_results_fails_the_case_instead_of_dropping_the_files(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(RESULTS_SPEC)
+    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
+    # a stand-in for an older hev, whose cases had no "results" (serde ignored it)
+    script = tmp_path / "hev-without-results"
+    script.write_text(f"""#!/bin/sh
+sed -u 's/, "results": true//' | exec "{HEV}" "$@"
+""")
+    script.chmod(0o755)
+    fmus = {f.name: f.read_bytes() for f in pathlib.Path(plan["fmu_dir"]).glob("*.fmu")}
+    w = hev_sweep.HevWorker(fmus, str(script))
+    w.setup()
+    try:
+        with pytest.raises(RuntimeError, match="sent no files"):
+            w.reply({**plan["cases"][0], "results": True})
+    finally:
+        w.teardown()

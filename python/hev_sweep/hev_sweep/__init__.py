@@ -15,6 +15,17 @@ sweep started again submits only what is missing), and at the end ``hev sweep SP
 plots: the same file, figure for figure, as ``hev sweep`` writes (``wall_time_s`` aside, each
 run's own).
 
+A spec with ``results = true`` keeps each run's files, as ``hev sweep`` does: the client asks for
+them with each case (``"results": true`` on its line), the worker's ``hev`` runs the case with a
+results folder in a fresh temporary directory and sends the files' contents back in its reply
+(``"files": {"results.csv": ..., "summary.txt": ...}``; the directory is then removed), so that
+workers on other machines need no shared file system. The client writes them to
+DIR/runs/<run_id>/ (each through a temporary file in that folder and ``os.replace``) before it
+appends the run's row to DIR/sweep.csv: a row there always has its files. A run that failed
+before its first row has none (its row says why); one that failed later has its results.csv up
+to there, as with ``hev sweep``. A worker whose ``hev`` sends no files when asked (an older
+binary) fails the case: it stays missing, with a message, rather than a row without its files.
+
 What a worker needs: Python with this package's requirements (requirements.txt), this package,
 and the ``hev`` binary built for the worker's platform (``--worker-hev`` gives its path on the
 workers; by default the client's path, right for a LocalCluster or a shared file system). The
@@ -27,6 +38,7 @@ import hashlib
 import json
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import tempfile
@@ -35,7 +47,10 @@ import uuid
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["plan", "run_sweep", "run_case", "HevWorker", "local_cluster", "QUIET_DASK"]
+__all__ = ["plan", "run_sweep", "run_case", "write_run_files", "HevWorker", "local_cluster", "QUIET_DASK", "RUN_FILES"]
+
+# the files a run with a results folder keeps (``hev sweep-case``'s RUN_FILES)
+RUN_FILES = ("results.csv", "summary.txt")
 
 
 def _hev(hev: str, *args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
@@ -129,6 +144,11 @@ class HevWorker(WorkerPlugin):
 
     def run(self, entry: dict) -> dict:
         """The case's sweep.csv row, by column."""
+        return self.reply(entry)["cells"]
+
+    def reply(self, entry: dict) -> dict:
+        """The worker's reply to the case: {"run_id", "cells": the row by column} and, for a
+        case with ``"results": true``, "files": {name: contents} (what the run kept)."""
         with self._lock:
             if self._proc is None or self._proc.poll() is not None:
                 self._start()
@@ -147,15 +167,51 @@ class HevWorker(WorkerPlugin):
         reply = json.loads(line)
         if "refused" in reply:
             raise RuntimeError(f"{self.hev} sweep-case: {reply['refused']}")
-        return reply["cells"]
+        if entry.get("results") and not isinstance(reply.get("files"), dict):
+            raise RuntimeError(f"{self.hev} sweep-case sent no files for case {entry.get('run_id')} with results = true (a hev binary older than this package?)")
+        return reply
 
 
 def run_case(entry: dict, plugin: str) -> dict:
-    """One case on this worker (a Dask task): its row, from the worker's :class:`HevWorker`
-    named `plugin`."""
+    """One case on this worker (a Dask task): the reply of the worker's :class:`HevWorker`
+    named `plugin`, {"run_id", "cells": the row, and "files" when the entry asks for them}."""
     from dask.distributed import get_worker
 
-    return get_worker().plugins[plugin].run(entry)
+    return get_worker().plugins[plugin].reply(entry)
+
+
+_SAFE_RUN_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+def write_run_files(out: str | os.PathLike, run_id: str, files: dict[str, str]) -> None:
+    """Writes a run's files (name to contents, from a worker's reply) to `out`/runs/`run_id`/,
+    each atomically (a temporary file in that folder, then ``os.replace``); no files, no
+    folder. `run_id` must be one plain path component and each name one of :data:`RUN_FILES`
+    (both come from the worker)."""
+    if not isinstance(run_id, str) or not _SAFE_RUN_ID.fullmatch(run_id):
+        raise ValueError(f"run_id {run_id!r} is not a plain folder name")
+    if not files:
+        return
+    unknown = sorted(set(files) - set(RUN_FILES))
+    if unknown:
+        raise ValueError(f"run {run_id}: unexpected files {unknown} (a run keeps {', '.join(RUN_FILES)})")
+    d = pathlib.Path(out) / "runs" / run_id
+    d.mkdir(parents=True, exist_ok=True)
+    for name in RUN_FILES:
+        if name not in files:
+            continue
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".partial", dir=d)
+        try:
+            # the bytes hev wrote: UTF-8, its own line ends
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+                f.write(files[name])
+            os.replace(tmp, d / name)
+        except BaseException:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+            raise
 
 
 # Dask's diagnostics that wake every process many times a second, for a dashboard the sweep's
@@ -203,7 +259,9 @@ def run_sweep(
 ) -> dict:
     """Runs the cases of `spec` missing from `out`/sweep.csv on a Dask cluster (`scheduler`
     tcp://host:8786, or a LocalCluster of `n_workers`), then finishes sweep.csv with ``hev``.
-    Returns {"total", "submitted", "ok", "failed", "not_run"}."""
+    Returns {"total", "submitted", "ok", "failed", "not_run"}. With the spec's ``results = true``
+    each run's results.csv and summary.txt come back with its row and are written to
+    `out`/runs/<run_id>/ before the row is appended to sweep.csv."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     p = plan(spec, out, hev, fmu_dir)
@@ -219,11 +277,12 @@ def run_sweep(
             # rows of another spec's columns: let hev rewrite them in this spec's
             _hev(hev, *finish, "--no-plots")
     pending = set(p["pending"])
+    results = bool(p.get("results"))
     todo, seen = [], set()
     for e in p["cases"]:
         if e["run_id"] in pending and e["run_id"] not in seen:
             seen.add(e["run_id"])
-            todo.append(e)
+            todo.append({**e, "results": True} if results else e)
     stats = {"total": len(p["cases"]), "submitted": len(todo), "ok": 0, "failed": 0, "not_run": 0}
     if todo:
         fmu_root = pathlib.Path(fmu_dir if fmu_dir is not None else p["fmu_dir"])
@@ -236,18 +295,28 @@ def run_sweep(
             from dask.distributed import as_completed
 
             client.register_plugin(plugin)
-            futures = [client.submit(run_case, e, plugin.name, key=f"hev-sweep-{e['run_id']}", pure=False) for e in todo]
+            futures = {client.submit(run_case, e, plugin.name, key=f"hev-sweep-{e['run_id']}", pure=False): e["run_id"] for e in todo}
             new_file = not csv_path.is_file() or csv_path.stat().st_size == 0
             with open(csv_path, "a", newline="") as f:
                 w = csv.DictWriter(f, fieldnames=columns, lineterminator="\n", extrasaction="ignore")
                 if new_file:
                     w.writeheader()
                 for i, fut in enumerate(as_completed(futures), 1):
+                    run_id = futures[fut]
                     try:
-                        row = fut.result()
+                        reply = fut.result()
+                        row = reply["cells"]
+                        if row.get("run_id") != run_id:
+                            raise RuntimeError(f"the worker's row is of run {row.get('run_id')!r}")
+                        if results:
+                            files = reply["files"]
+                            if row.get("status") in ("ok", "stranded") and sorted(files) != sorted(RUN_FILES):
+                                raise RuntimeError(f"the worker sent {sorted(files)} for a run that ended, not {list(RUN_FILES)}")
+                            # the files first: a row in sweep.csv always has its files
+                            write_run_files(out, run_id, files)
                     except Exception as exc:  # the worker could not run it: it stays missing
                         stats["not_run"] += 1
-                        print(f"hev_sweep: a case was not run: {exc}", file=log)
+                        print(f"hev_sweep: case {run_id} was not run: {exc}", file=log)
                         continue
                     w.writerow(row)
                     f.flush()
