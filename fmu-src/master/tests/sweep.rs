@@ -208,3 +208,35 @@ fn with_results_each_run_keeps_its_results_csv_and_summary() {
         assert!(std::fs::read_to_string(d.join("summary.txt")).unwrap().contains(&format!("strategy           {}", p.case.strategy)));
     }
 }
+
+#[test]
+fn a_served_case_with_results_replies_with_its_files() {
+    use hev_master::sweep::cli::{self, PlanEntry};
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "r.toml", "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\"]\n");
+    let (_, planned, _) = planned(&p).unwrap();
+    let entry = |results| serde_json::to_string(&PlanEntry { run_id: planned[0].run_id.clone(), case: planned[0].case.clone(), results }).unwrap();
+    // a plan's entry has no "results" (and still parses: serde's default)
+    assert!(!entry(false).contains("\"results\""));
+    let input = format!("{}\n{}\n", entry(true), entry(false));
+    let mut out = Vec::new();
+    cli::serve(&mut run::Worker::new(&fmu_dir()), input.as_bytes(), &mut out).unwrap();
+    let replies: Vec<serde_json::Value> = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(replies.len(), 2);
+    assert_eq!(replies[0]["cells"]["status"], "ok");
+    let csv = replies[0]["files"]["results.csv"].as_str().unwrap();
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    assert_eq!(&r.headers().unwrap()[0], "time");
+    let times: Vec<f64> = r.records().map(|rec| rec.unwrap()[0].parse().unwrap()).collect();
+    assert_eq!(times.len(), 201, "20 s recorded every 0.1 s, and t = 0");
+    assert!((times[200] - 20.0).abs() < 1e-9);
+    assert!(replies[0]["files"]["summary.txt"].as_str().unwrap().contains("strategy           excluding"));
+    // a case that does not ask has no files, and the same row (wall_time_s aside)
+    assert!(replies[1].get("files").is_none());
+    let without_wall = |v: &serde_json::Value| {
+        let mut c = v["cells"].as_object().unwrap().clone();
+        c.remove("wall_time_s");
+        c
+    };
+    assert_eq!(without_wall(&replies[1]), without_wall(&replies[0]));
+}

@@ -302,7 +302,9 @@ def run_sweep(
                 if new_file:
                     w.writeheader()
                 for i, fut in enumerate(as_completed(futures), 1):
-                    run_id = futures[fut]
+                    # dropped once handled: a result (with results = true a run's files, 6 MB
+                    # for a whole NEDC) is then released from its worker's memory
+                    run_id = futures.pop(fut)
                     try:
                         reply = fut.result()
                         row = reply["cells"]
