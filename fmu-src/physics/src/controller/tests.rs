@@ -834,6 +834,22 @@ mod policy_tests {
     }
 
     #[test]
+    fn the_policys_engine_keeps_running_until_the_cvt_reach_falls_ten_percent_short() {
+        // 20 kW planned: the CVT at G_ice_max reaches g_ice_max G_f ω_wheel; the EM launches
+        // while that is below the operating line's speed for 20 kW, and a running ICE stays
+        // until its reach is 10 % short of it (at 95 %: the EM if starting, the ICE if running).
+        let p = ControllerParameters::default();
+        let mut c = Controller::new(p.clone(), Strategy::Ecms, flat(30.0)).unwrap();
+        c.x.split.p_ice = 20e3;
+        let omega_req = c.line.as_ref().unwrap().omega.eval(20e3).max(p.omega_idle);
+        let at = |share: f64| Measurements { omega_wheel: share * omega_req / (p.g_ice_max * p.g_f), ..meas(kmh(20.0), 0.6) };
+        assert!(c.wants_em(kmh(20.0), Source::Em, &at(0.95)));
+        assert!(!c.wants_em(kmh(20.0), Source::Ice, &at(0.95)));
+        assert!(c.wants_em(kmh(20.0), Source::Ice, &at(0.9)));
+        assert!(!c.wants_em(kmh(20.0), Source::Em, &at(1.01)));
+    }
+
+    #[test]
     fn no_discharge_current_means_no_motoring_whatever_the_policy_says() {
         let mut c = Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(25.0)).unwrap();
         let m = Measurements { i_discharge_available: 0.0, ..meas(kmh(20.0), 0.6) };

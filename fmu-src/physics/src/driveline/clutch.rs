@@ -313,6 +313,27 @@ mod tests {
         assert!(!rep.ice_broke_away && d.outputs(&u).clutch_ice_state == ClutchState::Locked);
     }
 
+    /// An engine start speed given to 10 significant digits (as a parameter file prints it) is
+    /// the locked clutch's speed, to a part in 1e-9: the clutch starts locked; 1e-7 off it,
+    /// the engine starts free at its own speed.
+    #[test]
+    fn an_engine_start_speed_equal_to_the_locked_ones_to_ten_digits_starts_locked() {
+        let u = DrivelineInputs { clutch_em: false, g_ice: 0.7, clutch_ice: true, ..Default::default() };
+        let base = DrivelineParameters { v_init: 50.0 / 3.6, ..Default::default() };
+        let locked = 0.7 * base.g_f * base.v_init / base.r_wheel;
+        let ten_digits: f64 = format!("{locked:.9e}").parse().unwrap();
+        assert!(ten_digits != locked && (ten_digits - locked).abs() < 1e-9 * locked, "{ten_digits} vs {locked}");
+        for (omega, state) in [(ten_digits, ClutchState::Locked), (locked * (1.0 + 1e-7), ClutchState::Slipping)] {
+            let mut d = Driveline::new(DrivelineParameters { omega_ice_init: omega, ..base.clone() });
+            d.initialize(&u).unwrap();
+            let o = d.outputs(&u);
+            assert_eq!(o.clutch_ice_state, state, "omega_ice_init {omega} (locked {locked})");
+            if state == ClutchState::Slipping {
+                assert_eq!(o.omega_ice, omega);
+            }
+        }
+    }
+
     /// The textbook case: two inertias and the clutch alone (no road load, no engine torque,
     /// the EM uncoupled). Engine side, I_eq = 1 / (1/I_ice + n²/I_vehicle); the slip closes at
     /// T_c/I_eq, so they lock at t = I_eq |slip0| / T_c, and the clutch dissipates
