@@ -508,6 +508,56 @@ fn series_genset_start_draws_at_most_i_crank_reserved_from_the_em() {
 }
 
 #[test]
+fn above_its_base_speed_the_generator_sees_its_field_weakened_back_emf() {
+    // A generator with its base speed at half the genset's set point: above it the back-EMF
+    // is k_gen ω_base (k_eff = k_gen ω_base/ω). At the set point, the PI at rest, the duty is
+    // the neutral one, k_gen ω_base / u_batt; cranking at 70 % of the set point it draws
+    // i_crank through that back-EMF (s (s u − e) / r = i_crank).
+    let u = 290.0;
+    let mut p = ControllerParameters { k_gen: 1.6, p_series: 12e3, omega_series: 0.0, ..ControllerParameters::default() };
+    let w_set = Controller::new(p.clone(), Strategy::Series, flat(60.0)).unwrap().series_point.0;
+    p.omega_base_gen = 0.5 * w_set;
+    let e = p.k_gen * p.omega_base_gen;
+    for (share, cranking) in [(1.0, false), (0.7, true)] {
+        let mut c = Controller::new(p.clone(), Strategy::Series, flat(60.0)).unwrap();
+        let mut m = meas(kmh(60.0), 0.35);
+        m.omega_em = 300.0;
+        m.u_batt = u;
+        m.i_charge_available = 1e3; // no charge limit on the generator
+        m.omega_gen = share * w_set;
+        c.initialize(0.0, &m);
+        c.x.genset_on = true;
+        c.x.gen_integral = 0.0;
+        let o = *c.step(0.0, 0.01, &m);
+        assert!(o.genset_on);
+        if cranking {
+            let i_gen = o.s_gen * (o.s_gen * u - e) / p.r_gen;
+            assert!((i_gen - p.i_crank).abs() < 1e-9, "cranking: {i_gen} A");
+        } else {
+            assert!((o.s_gen - e / u).abs() < 1e-12, "neutral duty {} vs {}", o.s_gen, e / u);
+        }
+    }
+}
+
+#[test]
+fn the_series_car_reports_driving_braking_and_standstill() {
+    let p = ControllerParameters::default();
+    let mut c = Controller::new(p.clone(), Strategy::Series, flat(40.0)).unwrap();
+    let m = Measurements { omega_em: 300.0, u_batt: 260.0, ..meas(kmh(30.0), 0.6) };
+    c.initialize(0.0, &m);
+    let o = *c.step(0.0, 0.01, &m);
+    assert!(o.driver_signal > 0.0 && o.mode == Mode::Em, "{o:?}");
+    let mut c = Controller::new(p.clone(), Strategy::Series, flat(20.0)).unwrap();
+    c.initialize(0.0, &m);
+    let o = *c.step(0.0, 0.01, &m);
+    assert!(o.driver_signal < 0.0 && o.mode == Mode::Braking, "{o:?}");
+    let mut c = Controller::new(p, Strategy::Series, flat(0.0)).unwrap();
+    let still = meas(0.0, 0.6);
+    c.initialize(0.0, &still);
+    assert_eq!(c.step(0.0, 0.01, &still).mode, Mode::Standstill);
+}
+
+#[test]
 fn series_battery_share_fades_above_soc_min_drive() {
     let p = ControllerParameters::default();
     let (u, omega_em) = (280.0, 300.0);
