@@ -39,8 +39,10 @@
 #
 # Score per file: caught / (caught + missed + timeout); unviable mutants (that do not build) are
 # not counted. Every survivor is either killed by a new test with an independent reference or
-# listed in tests/mutants-equivalent.txt with why it is equivalent (`file:line: why`, one a
-# line); the report marks those and does not count them as missed.
+# listed in tests/mutants-equivalent.txt with why it is equivalent (`file:line:column: mutation:
+# why`, one a line, the mutation as cargo-mutants names it, e.g. `replace * with /`: one mutant,
+# not every mutant of the line); the report marks those and does not count them as missed, and
+# lists an entry that no recorded mutant matches any more (a line moved) as stale.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -116,8 +118,9 @@ eq_file = pathlib.Path("tests/mutants-equivalent.txt")
 if eq_file.is_file():
     for line in eq_file.read_text().splitlines():
         if line.strip() and not line.startswith("#"):
-            where, _, why = line.partition(": ")
-            equivalent[where.strip()] = why.strip()
+            where, _, rest = line.partition(": ")
+            mutation, _, why = rest.partition(": ")
+            equivalent[(where.strip(), mutation.strip())] = why.strip()
 listed = {}
 for f in out.glob("list-*.txt"):
     for name in f.read_text().splitlines():
@@ -126,16 +129,26 @@ outcomes = {}
 for line in (out / "outcomes.tsv").read_text().splitlines():
     outcome, _, name = line.partition("\t")
     outcomes[name] = outcome  # a later run of the same mutant wins
+
+
+def key(name):
+    """(file:line:column, the mutation without its function) of a mutant's name."""
+    where, _, rest = name.partition(": ")
+    return where, rest.rsplit(" in ", 1)[0]
+
+
 counts = collections.defaultdict(collections.Counter)
 survivors = []
+matched = set()
 for name, outcome in outcomes.items():
     path, lineno = name.split(":")[:2]
-    key = outcome
-    if outcome == "missed" and f"{path}:{lineno}" in equivalent:
-        key = "equivalent"
-    counts[path][key] += 1
+    k = outcome
+    if outcome == "missed" and key(name) in equivalent:
+        k = "equivalent"
+        matched.add(key(name))
+    counts[path][k] += 1
     if outcome in ("missed", "timeout"):
-        survivors.append((path, int(lineno), outcome, name.split(": ", 1)[1], equivalent.get(f"{path}:{lineno}", "")))
+        survivors.append((path, int(lineno), key(name)[0], outcome, name.split(": ", 1)[1], equivalent.get(key(name), "")))
 lines = ["| file | mutants | sampled | caught | missed | timeout | equivalent | unviable | score |",
          "|---|---|---|---|---|---|---|---|---|"]
 total = collections.Counter()
@@ -152,7 +165,11 @@ lines.append(f"| **all** | {total['mutants']} | {sum(v for k, v in total.items()
              f"{total['missed']} | {total['timeout']} | {total['equivalent']} | {total['unviable']} | "
              + (f"{100 * total['caught'] / n:.1f} % |" if n else "- |"))
 lines += ["", "Survivors:", ""]
-lines += [f"- `{p}:{l}` ({o}): {w}" + (f" — equivalent: {e}" if e else "") for p, l, o, w, e in sorted(survivors)] or ["none"]
+lines += [f"- `{at}` ({o}): {w}" + (f" — equivalent: {e}" if e else "") for _, _, at, o, w, e in sorted(survivors)] or ["none"]
+stale = sorted(set(equivalent) - matched)
+if stale:
+    lines += ["", "Stale entries of tests/mutants-equivalent.txt (no recorded survivor matches them):", ""]
+    lines += [f"- `{w}: {m}`" for w, m in stale]
 (out / "report.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
 EOF
