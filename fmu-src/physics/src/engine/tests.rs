@@ -434,6 +434,43 @@ fn volumetric_efficiency_parameters_are_checked_one_by_one() {
     assert!(EngineParameters { eta_vol_drop: 0.0, ..d }.check().is_ok());
 }
 
+/// Each bound of the check at its limit: just past it refused with the parameter's name, the
+/// limit itself accepted where the bound is closed.
+#[test]
+fn every_engine_parameter_bound_is_checked_at_its_limit() {
+    let d = p();
+    type Case = (&'static str, fn(&mut EngineParameters, f64), f64, Option<f64>);
+    let cases: [Case; 10] = [
+        // (the name in the message, the setter, a value just outside, the limit if accepted)
+        ("T_starter_per_litre", |q, x| q.t_starter_per_vd = x, -1e-6, Some(0.0)),
+        ("k_lambda", |q, x| q.k_lambda = x, -1e-9, Some(0.0)),
+        ("chi", |q, x| q.chi = x, 1.0, Some(0.0)),
+        ("chi", |q, x| q.chi = x, -1e-9, None),
+        ("A_leak_rel", |q, x| q.a_leak_rel = x, 1.0, Some(0.0)),
+        ("A_leak_rel", |q, x| q.a_leak_rel = x, -1e-9, None),
+        ("eta_ig_ch", |q, x| q.eta_ig_ch = x, 1.0 + 1e-9, Some(1.0)),
+        ("r_c", |q, x| q.r_c = x, 1.0, None),
+        ("gamma_cyl", |q, x| q.gamma_cyl = x, 2.0, None),
+        ("gamma_air", |q, x| q.gamma_air = x, 1.0, None),
+    ];
+    for (name, set, outside, limit) in cases {
+        let mut q = d.clone();
+        set(&mut q, outside);
+        let e = q.check().expect_err(name);
+        assert!(e.contains(name), "{name} = {outside}: {e}");
+        if let Some(x) = limit {
+            let mut q = d.clone();
+            set(&mut q, x);
+            assert!(q.check().is_ok(), "{name} = {x} must be accepted: {:?}", q.check());
+        }
+    }
+    // the drag ramp ends at the latest at the lowest running speed
+    let q = EngineParameters { omega_drag_ramp: d.omega_min, ..d.clone() };
+    assert!(q.check().is_ok());
+    let q = EngineParameters { omega_drag_ramp: d.omega_min * (1.0 + 1e-9), ..d };
+    assert!(q.check().unwrap_err().contains("N_drag_ramp"));
+}
+
 /// The steady manifold pressure is the root of m_at(p) = c_ac p (eq. 2.5 at rest), checked by
 /// its residual against the flow through the throttle, over the whole throttle and speed range.
 #[test]
