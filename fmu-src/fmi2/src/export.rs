@@ -726,3 +726,23 @@ macro_rules! export_fmu {
         }
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::panic_text;
+
+    /// The log's "internal error (panic): …" names what the model said: a literal, a formatted
+    /// message, or "unknown panic" for a payload that is no text.
+    #[test]
+    fn a_panic_is_logged_with_its_message() {
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {})); // these panics are expected: keep the output quiet
+        let literal = std::panic::catch_unwind(|| panic!("unlucky input")).unwrap_err();
+        let formatted = std::panic::catch_unwind(|| panic!("x = {} would pass {}", 101, 100)).unwrap_err();
+        let other = std::panic::catch_unwind(|| std::panic::panic_any(42_i32)).unwrap_err();
+        std::panic::set_hook(hook);
+        assert_eq!(panic_text(literal.as_ref()), "unlucky input");
+        assert_eq!(panic_text(formatted.as_ref()), "x = 101 would pass 100");
+        assert_eq!(panic_text(other.as_ref()), "unknown panic");
+    }
+}
