@@ -165,6 +165,20 @@ fn full_load_torque_is_plausible_for_a_1_15_litre_si_engine() {
     assert!(curve.iter().all(|o| o.torque > 0.8 * peak.torque));
 }
 
+/// BSFC and brake efficiency are one fact: bsfc [g/kWh] = 3.6e9 / (η_b q_HV [J/kg]); no
+/// BSFC where the engine gives no power.
+#[test]
+fn bsfc_is_the_inverse_of_the_brake_efficiency() {
+    let p = p();
+    for (n, s) in [(1500.0, 0.3), (2500.0, 1.0), (4000.0, 0.6)] {
+        let o = steady_state(&p, rpm(n), s);
+        assert!(o.power > 0.0 && o.eta_brake > 0.0);
+        let bsfc = o.bsfc_g_per_kwh();
+        assert!((bsfc * o.eta_brake * p.q_hv / 3.6e9 - 1.0).abs() < 1e-12, "{n} rpm, S {s}: {bsfc} g/kWh");
+    }
+    assert_eq!(steady_state(&p, rpm(3000.0), 0.0).bsfc_g_per_kwh(), f64::INFINITY);
+}
+
 #[test]
 fn peak_brake_efficiency_is_plausible_and_at_mid_speed_high_load() {
     let p = p();
