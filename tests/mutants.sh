@@ -37,8 +37,10 @@
 # Needs cargo-mutants (`cargo install cargo-mutants --locked`), cargo-nextest, and the FMUs built
 # (`cargo run --release -p build-fmu`). Run it niced: `nice -n 19 tests/mutants.sh`.
 #
-# Score per file: caught / (caught + missed + timeout); unviable mutants (that do not build) are
-# not counted. Every survivor is either killed by a new test with an independent reference or
+# Score per file: (caught + timeout) / (caught + missed + timeout), a timeout counting as detected
+# as in PIT (the tests do not pass: the mutant hangs them, e.g. a loop index that stops moving;
+# each is looked at, the report lists them); unviable mutants (that do not build) are not
+# counted. Every survivor is either killed by a new test with an independent reference or
 # listed in tests/mutants-equivalent.txt with why it is equivalent (`file:line:column: mutation:
 # why`, one a line, the mutation as cargo-mutants names it, e.g. `replace * with /`: one mutant,
 # not every mutant of the line); the report marks those and does not count them as missed, and
@@ -157,13 +159,13 @@ for path in sorted(set(counts) | set(listed)):
     total.update(c)
     total["mutants"] += len(listed.get(path, ()))
     n = c["caught"] + c["missed"] + c["timeout"]
-    score = f"{100 * c['caught'] / n:.0f} %" if n else "-"
+    score = f"{100 * (c['caught'] + c['timeout']) / n:.0f} %" if n else "-"
     lines.append(f"| {path} | {len(listed.get(path, ())) or '?'} | {sum(c.values())} | {c['caught']} | {c['missed']} | "
                  f"{c['timeout']} | {c['equivalent']} | {c['unviable']} | {score} |")
 n = total["caught"] + total["missed"] + total["timeout"]
 lines.append(f"| **all** | {total['mutants']} | {sum(v for k, v in total.items() if k != 'mutants')} | {total['caught']} | "
              f"{total['missed']} | {total['timeout']} | {total['equivalent']} | {total['unviable']} | "
-             + (f"{100 * total['caught'] / n:.1f} % |" if n else "- |"))
+             + (f"{100 * (total['caught'] + total['timeout']) / n:.1f} % |" if n else "- |"))
 lines += ["", "Survivors:", ""]
 lines += [f"- `{at}` ({o}): {w}" + (f" — equivalent: {e}" if e else "") for _, _, at, o, w, e in sorted(survivors)] or ["none"]
 stale = sorted(set(equivalent) - matched)
