@@ -268,3 +268,44 @@ fn dp_evaluates_each_feasible_move_that_stays_on_the_grid_once() {
     }
     assert_eq!(r.transitions_evaluated, count);
 }
+
+/// At a sample period other than 1 s the LP's SOC dynamics are eq. 4.3 with 4.9,
+/// SOC[k+1] − SOC[k] = −T_s P_em[k] / (η_em Q_max U), written out here; summed over the
+/// interval they are the energy balance Σ_k T_s P_em[k] = (SOC_0 − SOC_n) η_em Q_max U: a 1 %
+/// SOC drop over ten 2 s samples is 1 % of η_em Q_max U delivered by the EM.
+#[test]
+fn the_lp_soc_dynamics_scale_with_the_sample_period() {
+    let p: Vec<f64> = (0..10).map(|k| 8e3 + 1e3 * k as f64).collect();
+    let d = PowerDemand { ts: 2.0, p_prop: p.clone(), v_mean: vec![1.0; p.len()], distance: 20.0 };
+    let pb = LinearProblem::thesis(&d);
+    assert_eq!(pb.ts, 2.0);
+    let s = solve_interval(&pb, &p, 0.6, 0.59).unwrap().split;
+    let e_em: f64 = s.p_em.iter().map(|&x| 2.0 * x).sum();
+    let expected = 0.01 * pb.eta_em * pb.energy_capacity;
+    assert!((e_em - expected).abs() < 1e-6 * expected, "EM energy {e_em} J vs {expected} J");
+    for k in 0..p.len() {
+        let ds = s.soc[k + 1] - s.soc[k] + 2.0 * s.p_em[k] / (pb.eta_em * pb.energy_capacity);
+        assert!(ds.abs() < 1e-8, "SOC dynamics at {k}: {ds}");
+    }
+}
+
+/// Table 4.2's improvement column is I = 100 (1 − FC/FC_0), FC_0 the zero horizon's
+/// consumption, so the PH = 0 row is 0 exactly and, the distance being common, every row's I
+/// is 100 (1 − fuel/fuel_0). fuel_0 by hand: the ICE supplies every positive demand, the idle
+/// term at every sample (eqs. 4.7, 4.10): Σ T_s (ψ0 + ψ1 max(P_prop, 0)).
+#[test]
+fn the_improvement_column_is_relative_to_the_zero_horizon() {
+    let p = synthetic(40, 3);
+    let d = PowerDemand { ts: 1.0, p_prop: p.clone(), v_mean: vec![1.0; p.len()], distance: 400.0 };
+    let pb = LinearProblem::thesis(&d);
+    let rows = linear::table_4_2(&pb, &d).unwrap();
+    let fuel0: f64 = p.iter().map(|&x| pb.psi0 + pb.psi1 * x.max(0.0)).sum();
+    assert!((rows[0].fuel_l - fuel0).abs() < 1e-12 * fuel0);
+    assert!((rows[0].fc_l_per_10km - fuel0 / 0.04).abs() < 1e-12 * fuel0 / 0.04);
+    assert_eq!(rows[0].improvement_pct, 0.0);
+    for r in &rows {
+        let i = 100.0 * (1.0 - r.fuel_l / fuel0);
+        assert!((r.improvement_pct - i).abs() < 1e-9, "PH {}: {} vs {i}", r.ph_label, r.improvement_pct);
+    }
+    assert!(rows[8].improvement_pct > 1.0, "the whole interval saves fuel: {}", rows[8].improvement_pct);
+}
