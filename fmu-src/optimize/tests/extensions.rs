@@ -389,3 +389,35 @@ fn a_longer_sample_burns_and_charges_in_proportion() {
         }
     }
 }
+
+/// ECMS's split minimises the equivalent fuel rate H(P_em) = ψ(P_prop − P_em) + s λ_ref P_batt(P_em)
+/// over the EM's range (the thesis's §5.2 equivalent fuel; Paganelli et al. 2002), checked by
+/// brute force on a grid 300 times finer than the policy's 64 candidates: on the accurate model
+/// (P_batt strictly convex, ψ a hull of kinks) the minimiser is often between the kinks, where
+/// only the uniform candidates reach it, and never outside the EM's limits.
+#[test]
+fn ecms_minimises_the_equivalent_fuel_rate_over_the_em_range() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let (lo, hi) = m.p_em_range();
+    let mut worst: f64 = 0.0;
+    for s0 in [0.6, 0.8, 1.0, 1.3] {
+        let params = Ecms { s0, k_p: 0.0, ..Ecms::new(m.clone()) };
+        let lambda = s0 * params.lambda_ref;
+        let h = |p: f64, e: f64| m.fuel_rate((p - e).max(0.0)) + lambda * m.battery_power(e);
+        for p in [-12e3, -3e3, 2e3, 7e3, 15e3, 25e3, 40e3] {
+            let u = ecms_split(p, 0.6, &params);
+            assert!(u.p_em >= lo && u.p_em <= hi, "P_em {} W outside [{lo}, {hi}] W", u.p_em);
+            // the fine grid, feasible for the ICE, and H's Lipschitz constant L on it
+            let n = 20_000;
+            let fine: Vec<(f64, f64)> = (0..=n).map(|i| lo + (hi - lo) * i as f64 / n as f64).filter(|&e| p - e <= m.p_ice_max).map(|e| (e, h(p, e))).collect();
+            let best = fine.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+            let lip = fine.windows(2).map(|w| ((w[1].1 - w[0].1) / (w[1].0 - w[0].0)).abs()).fold(0.0, f64::max);
+            // a uniform grid of 64 points over [lo, hi] has one within Δ/2 of the minimiser
+            let bound = lip * 0.5 * (hi - lo) / 63.0;
+            let ours = h(p, u.p_em);
+            assert!(ours <= best + bound, "s0 {s0}, {p} W: H({}) = {ours} above the minimum {best} + {bound}", u.p_em);
+            worst = worst.max((ours - best) / bound);
+        }
+    }
+    eprintln!("worst {worst} of the bound");
+}
