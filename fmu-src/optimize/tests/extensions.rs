@@ -421,3 +421,26 @@ fn ecms_minimises_the_equivalent_fuel_rate_over_the_em_range() {
     }
     eprintln!("worst {worst} of the bound");
 }
+
+/// The SOC window of Table 4.1 (SOC_min ≤ SOC ≤ SOC_max) holds after every ECMS sample: just
+/// above SOC_min with battery energy priced at nothing (s0 = 0, no feedback) discharging is
+/// what H prefers, yet the next SOC, SOC + ΔSOC (eq. 4.3: −T_s P_batt / (Q_max U), written out
+/// here), stays at or above SOC_min, and a charge that would leave SOC_min behind is allowed.
+#[test]
+fn ecms_never_discharges_below_the_soc_window() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let free = Ecms { s0: 0.0, k_p: 0.0, ..Ecms::new(m.clone()) };
+    let cap = m.capacity_ah * 3600.0 * m.u;
+    for p in [5e3, 15e3, 30e3] {
+        // away from the bound the free battery is used
+        assert!(ecms_split(p, 0.6, &free).p_em > 1e3, "{p} W");
+        for soc in [m.soc_min, m.soc_min + 1e-5, m.soc_min + 1e-3] {
+            let u = ecms_split(p, soc, &free);
+            let next = soc - m.ts * m.battery_power(u.p_em) / cap;
+            assert!(next >= m.soc_min - 1e-15, "{p} W at SOC {soc}: P_em {} W leaves SOC {next}", u.p_em);
+        }
+    }
+    // below the window, charging (towards it) remains possible: priced high, it is chosen
+    let dear = Ecms { s0: 5.0, k_p: 0.0, ..Ecms::new(m.clone()) };
+    assert!(ecms_split(10e3, m.soc_min - 1e-3, &dear).p_em < 0.0);
+}
