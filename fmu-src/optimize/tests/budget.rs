@@ -199,3 +199,25 @@ fn a_machine_whose_charging_power_peaks_inside_its_current_range_is_solved() {
     }
     assert_eq!(t.solved, 2, "{t:?}");
 }
+
+/// A window that must spend more charge than it can use (μ* = 0, the budget above the useful
+/// spend) has many optima, but every one runs each sample at its fuel minimum P_em ≥ P_prop
+/// (the ICE idling at P_ice = 0, eq. 4.1) and within the EM's limit: here the first sample's
+/// demand lies a micro-watt below that limit, so its EM power is P_prop to rounding (the
+/// interval [P_prop, P_em,max] is 1e-6 W wide) and the structured solver must answer it, as
+/// Clarabel on the same SOCP does (the second solver as reference), not delegate it.
+#[test]
+fn a_wasting_window_whose_first_demand_is_at_the_em_limit_has_that_first_split() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let (_, hi) = m.em_range();
+    let p = [hi - 1e-6, 0.0, 0.0];
+    // twice the largest discharge power U I_max over one sample: more than the first sample
+    // can use (P_batt(hi) < U I_max), less than the three can burn (3 U I_max)
+    let spend = 2.0 * m.u * m.i_discharge_max;
+    let soc_end = 0.6 - m.ts * spend / m.energy_capacity_j();
+    let ours = budget::solve_accurate(&m, &p, 0.6, soc_end);
+    let Outcome::First { p_ice, p_em, p_brake } = ours else { panic!("not the first element: {ours:?}") };
+    assert!((p_em - p[0]).abs() < 1e-6 && p_ice == 0.0 && p_brake.abs() < 1e-6, "{p_ice} {p_em} {p_brake}");
+    let c = convex::solve_interval_socp(&m, &p, 0.6, soc_end).unwrap();
+    assert!((c.split.p_em[0] - p_em).abs() < 1.0 && c.split.p_ice[0] < 1.0, "Clarabel: P_em {} W, P_ice {} W", c.split.p_em[0], c.split.p_ice[0]);
+}
