@@ -444,3 +444,50 @@ fn ecms_never_discharges_below_the_soc_window() {
     let dear = Ecms { s0: 5.0, k_p: 0.0, ..Ecms::new(m.clone()) };
     assert!(ecms_split(10e3, m.soc_min - 1e-3, &dear).p_em < 0.0);
 }
+
+/// The MPC step on the tangent form plans on the tangent LP (the battery curve replaced by the
+/// maximum T of its tangents, an outer approximation), not on the exact cone. Reference: the
+/// two-sample LP by brute force. With the end SOC fixed (eq. 4.4) its one freedom is the first
+/// sample's battery power β (the second's is −β, eq. 4.3); for a battery power the cheapest EM
+/// power is the largest e with T(e) ≤ β (T increasing; bisection), the ICE supplies the rest
+/// within its limit, and the fuel is the hull's (eqs. 4.8/4.10). The step's first EM power,
+/// taken back to its battery power on the exact curve (as the split reports it), must reach
+/// the brute-force minimum over β. The second sample exceeds the ICE's limit, so the battery
+/// must be charged first.
+#[test]
+fn the_tangent_form_mpc_step_plans_on_the_tangent_lp() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let (lo, hi) = m.em_range();
+    let t = m.battery_tangents(1);
+    let tangent = |e: f64| max_affine(&t, e);
+    let em_for = |beta: f64| {
+        if tangent(lo) > beta {
+            return None;
+        }
+        let (mut a, mut b) = (lo, hi);
+        if tangent(hi) <= beta {
+            return Some(hi);
+        }
+        for _ in 0..100 {
+            let c = 0.5 * (a + b);
+            if tangent(c) <= beta { a = c } else { b = c }
+        }
+        Some(a)
+    };
+    let sample = |p: f64, beta: f64| -> f64 {
+        match em_for(beta) {
+            Some(e) if p - e <= m.p_ice_max => m.ts * max_affine(&m.hull, (p - e).max(0.0)),
+            _ => f64::INFINITY,
+        }
+    };
+    let (b_lo, b_hi) = (-m.u * m.i_charge_max, m.u * m.i_discharge_max);
+    for (p1, d) in [(5e3, 2e3), (15e3, 5e3), (30e3, 8e3)] {
+        let p = [p1, m.p_ice_max + d];
+        let fuel = |beta: f64| sample(p[0], beta) + sample(p[1], -beta);
+        let n = 200_000;
+        let best = (0..=n).map(|i| fuel(b_lo + (b_hi - b_lo) * i as f64 / n as f64)).fold(f64::INFINITY, f64::min);
+        let (u, _) = mpc::mpc_step_accurate(&m, &p, 0.6, 0.6, convex::BatteryForm::Tangents(1)).unwrap();
+        let ours = fuel(m.battery_power(u.p_em));
+        assert!(ours <= best * (1.0 + 1e-6), "{p1} W then {} W: P_em {} W, fuel {ours} l vs the minimum {best} l", p[1], u.p_em);
+    }
+}
