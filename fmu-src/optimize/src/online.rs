@@ -230,6 +230,31 @@ mod tests {
         assert!(pol.split(50.0, 0.5).unwrap().p_em <= pol.split(50.0, 0.7).unwrap().p_em);
     }
 
+    /// With the DC machine the planned demand is what the powertrain can deliver at each
+    /// sample, the ICE's limit plus the EM's (eq. 4.1 at both limits), less the margin of
+    /// 0.1 % (at least 50 W): a launch to 100 km/h in 8 s asks for more at its end, which
+    /// is clipped to that bound exactly; below it the demand is unchanged.
+    #[test]
+    fn the_dc_machine_demand_is_clipped_below_what_the_powertrain_delivers() {
+        use crate::plant::Plant;
+        let launch = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n8,100\n20,100\n", "launch").unwrap();
+        let raw = OnlinePolicy::new(Kind::Mpc { horizon: 5 }, &launch, 0.6).unwrap();
+        let pol = raw.clone().with_dc_machine(&ControllerParameters::default());
+        let mp = pol.machine.as_ref().unwrap();
+        let mut clipped = 0;
+        for (k, (&p, &p_raw)) in pol.demand.p_prop.iter().zip(&raw.demand.p_prop).enumerate() {
+            let deliverable: f64 = mp.p_ice_max_at(k) + mp.p_em_range_at(k).1;
+            let bound = (deliverable - (1e-3 * deliverable).max(50.0)).max(0.0);
+            if p_raw > bound {
+                clipped += 1;
+                assert!((p - bound).abs() <= 1e-9 * bound, "{k}: {p} W, the bound {bound} W");
+            } else {
+                assert_eq!(p, p_raw, "{k}");
+            }
+        }
+        assert!(clipped > 0, "the launch exceeds the bound somewhere");
+    }
+
     #[test]
     fn a_schedule_is_replayed_sample_by_sample_whatever_the_soc() {
         let text = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,5,0,5,0,0.6\n2,20,25,-5,0,0.59\n4,-8,0,-6,-2,0.6\n6,,,,,0.61\n";
