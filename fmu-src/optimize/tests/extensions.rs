@@ -389,3 +389,105 @@ fn a_longer_sample_burns_and_charges_in_proportion() {
         }
     }
 }
+
+/// ECMS's split minimises the equivalent fuel rate H(P_em) = ψ(P_prop − P_em) + s λ_ref P_batt(P_em)
+/// over the EM's range (the thesis's §5.2 equivalent fuel; Paganelli et al. 2002), checked by
+/// brute force on a grid 300 times finer than the policy's 64 candidates: on the accurate model
+/// (P_batt strictly convex, ψ a hull of kinks) the minimiser is often between the kinks, where
+/// only the uniform candidates reach it, and never outside the EM's limits.
+#[test]
+fn ecms_minimises_the_equivalent_fuel_rate_over_the_em_range() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let (lo, hi) = m.p_em_range();
+    let mut worst: f64 = 0.0;
+    for s0 in [0.6, 0.8, 1.0, 1.3] {
+        let params = Ecms { s0, k_p: 0.0, ..Ecms::new(m.clone()) };
+        let lambda = s0 * params.lambda_ref;
+        let h = |p: f64, e: f64| m.fuel_rate((p - e).max(0.0)) + lambda * m.battery_power(e);
+        for p in [-12e3, -3e3, 2e3, 7e3, 15e3, 25e3, 40e3] {
+            let u = ecms_split(p, 0.6, &params);
+            assert!(u.p_em >= lo && u.p_em <= hi, "P_em {} W outside [{lo}, {hi}] W", u.p_em);
+            // the fine grid, feasible for the ICE, and H's Lipschitz constant L on it
+            let n = 20_000;
+            let fine: Vec<(f64, f64)> = (0..=n).map(|i| lo + (hi - lo) * i as f64 / n as f64).filter(|&e| p - e <= m.p_ice_max).map(|e| (e, h(p, e))).collect();
+            let best = fine.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+            let lip = fine.windows(2).map(|w| ((w[1].1 - w[0].1) / (w[1].0 - w[0].0)).abs()).fold(0.0, f64::max);
+            // a uniform grid of 64 points over [lo, hi] has one within Δ/2 of the minimiser
+            let bound = lip * 0.5 * (hi - lo) / 63.0;
+            let ours = h(p, u.p_em);
+            assert!(ours <= best + bound, "s0 {s0}, {p} W: H({}) = {ours} above the minimum {best} + {bound}", u.p_em);
+            worst = worst.max((ours - best) / bound);
+        }
+    }
+    eprintln!("worst {worst} of the bound");
+}
+
+/// The SOC window of Table 4.1 (SOC_min ≤ SOC ≤ SOC_max) holds after every ECMS sample: just
+/// above SOC_min with battery energy priced at nothing (s0 = 0, no feedback) discharging is
+/// what H prefers, yet the next SOC, SOC + ΔSOC (eq. 4.3: −T_s P_batt / (Q_max U), written out
+/// here), stays at or above SOC_min, and a charge that would leave SOC_min behind is allowed.
+#[test]
+fn ecms_never_discharges_below_the_soc_window() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let free = Ecms { s0: 0.0, k_p: 0.0, ..Ecms::new(m.clone()) };
+    let cap = m.capacity_ah * 3600.0 * m.u;
+    for p in [5e3, 15e3, 30e3] {
+        // away from the bound the free battery is used
+        assert!(ecms_split(p, 0.6, &free).p_em > 1e3, "{p} W");
+        for soc in [m.soc_min, m.soc_min + 1e-5, m.soc_min + 1e-3] {
+            let u = ecms_split(p, soc, &free);
+            let next = soc - m.ts * m.battery_power(u.p_em) / cap;
+            assert!(next >= m.soc_min - 1e-15, "{p} W at SOC {soc}: P_em {} W leaves SOC {next}", u.p_em);
+        }
+    }
+    // below the window, charging (towards it) remains possible: priced high, it is chosen
+    let dear = Ecms { s0: 5.0, k_p: 0.0, ..Ecms::new(m.clone()) };
+    assert!(ecms_split(10e3, m.soc_min - 1e-3, &dear).p_em < 0.0);
+}
+
+/// The MPC step on the tangent form plans on the tangent LP (the battery curve replaced by the
+/// maximum T of its tangents, an outer approximation), not on the exact cone. Reference: the
+/// two-sample LP by brute force. With the end SOC fixed (eq. 4.4) its one freedom is the first
+/// sample's battery power β (the second's is −β, eq. 4.3); for a battery power the cheapest EM
+/// power is the largest e with T(e) ≤ β (T increasing; bisection), the ICE supplies the rest
+/// within its limit, and the fuel is the hull's (eqs. 4.8/4.10). The step's first EM power,
+/// taken back to its battery power on the exact curve (as the split reports it), must reach
+/// the brute-force minimum over β. The second sample exceeds the ICE's limit, so the battery
+/// must be charged first.
+#[test]
+fn the_tangent_form_mpc_step_plans_on_the_tangent_lp() {
+    let m = AccurateModel::default_for(1.0).unwrap();
+    let (lo, hi) = m.em_range();
+    let t = m.battery_tangents(1);
+    let tangent = |e: f64| max_affine(&t, e);
+    let em_for = |beta: f64| {
+        if tangent(lo) > beta {
+            return None;
+        }
+        let (mut a, mut b) = (lo, hi);
+        if tangent(hi) <= beta {
+            return Some(hi);
+        }
+        for _ in 0..100 {
+            let c = 0.5 * (a + b);
+            if tangent(c) <= beta { a = c } else { b = c }
+        }
+        Some(a)
+    };
+    let sample = |p: f64, beta: f64| -> f64 {
+        match em_for(beta) {
+            Some(e) if p - e <= m.p_ice_max => m.ts * max_affine(&m.hull, (p - e).max(0.0)),
+            _ => f64::INFINITY,
+        }
+    };
+    let (b_lo, b_hi) = (-m.u * m.i_charge_max, m.u * m.i_discharge_max);
+    for (p1, d) in [(5e3, 2e3), (15e3, 5e3), (30e3, 8e3)] {
+        let p = [p1, m.p_ice_max + d];
+        let fuel = |beta: f64| sample(p[0], beta) + sample(p[1], -beta);
+        let n = 200_000;
+        let best = (0..=n).map(|i| fuel(b_lo + (b_hi - b_lo) * i as f64 / n as f64)).fold(f64::INFINITY, f64::min);
+        let (u, _) = mpc::mpc_step_accurate(&m, &p, 0.6, 0.6, convex::BatteryForm::Tangents(1)).unwrap();
+        let ours = fuel(m.battery_power(u.p_em));
+        assert!(ours <= best * (1.0 + 1e-6), "{p1} W then {} W: P_em {} W, fuel {ours} l vs the minimum {best} l", p[1], u.p_em);
+    }
+}
