@@ -44,7 +44,11 @@
 # listed in tests/mutants-equivalent.txt with why it is equivalent (`file:line:column: mutation:
 # why`, one a line, the mutation as cargo-mutants names it, e.g. `replace * with /`: one mutant,
 # not every mutant of the line); the report marks those and does not count them as missed, and
-# lists an entry that no recorded mutant matches any more (a line moved) as stale.
+# lists an entry that no recorded mutant matches any more (a line moved) as stale. A mutant the
+# Rust tests miss but the fmpy/CLI suite catches (the FMUs and the hev binary here are prebuilt,
+# so pytest cannot see the mutants; each such mutant was applied by hand, the binary or FMUs
+# rebuilt and the named pytest test seen failing) is listed in tests/mutants-caught-by-pytest.txt
+# (`file:line:column: mutation: tests/python/…::test`) and counted as caught.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -123,6 +127,16 @@ if eq_file.is_file():
             where, _, rest = line.partition(": ")
             mutation, _, why = rest.partition(": ")
             equivalent[(where.strip(), mutation.strip())] = why.strip()
+# mutants the Rust tests miss and the fmpy/CLI suite catches (each seen failing a named pytest
+# test with the mutant applied and the binary or FMUs rebuilt): `file:line:column: mutation: test`
+elsewhere = {}
+ew_file = pathlib.Path("tests/mutants-caught-by-pytest.txt")
+if ew_file.is_file():
+    for line in ew_file.read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            where, _, rest = line.partition(": ")
+            mutation, _, test = rest.partition(": ")
+            elsewhere[(where.strip(), mutation.strip())] = test.strip()
 listed = {}
 for f in out.glob("list-*.txt"):
     for name in f.read_text().splitlines():
@@ -148,8 +162,11 @@ for name, outcome in outcomes.items():
     if outcome == "missed" and key(name) in equivalent:
         k = "equivalent"
         matched.add(key(name))
+    elif outcome == "missed" and key(name) in elsewhere:
+        k = "caught"  # by the pytest suite
+        matched.add(key(name))
     counts[path][k] += 1
-    if outcome in ("missed", "timeout"):
+    if outcome in ("missed", "timeout") and key(name) not in elsewhere:
         survivors.append((path, int(lineno), key(name)[0], outcome, name.split(": ", 1)[1], equivalent.get(key(name), "")))
 lines = ["| file | mutants | sampled | caught | missed | timeout | equivalent | unviable | score |",
          "|---|---|---|---|---|---|---|---|---|"]
@@ -168,9 +185,13 @@ lines.append(f"| **all** | {total['mutants']} | {sum(v for k, v in total.items()
              + (f"{100 * (total['caught'] + total['timeout']) / n:.1f} % |" if n else "- |"))
 lines += ["", "Survivors:", ""]
 lines += [f"- `{at}` ({o}): {w}" + (f" — equivalent: {e}" if e else "") for _, _, at, o, w, e in sorted(survivors)] or ["none"]
-stale = sorted(set(equivalent) - matched)
+caught_py = sorted((w, m, t) for (w, m), t in elsewhere.items() if (w, m) in matched)
+if caught_py:
+    lines += ["", "Missed by the Rust tests, caught by the pytest suite (counted as caught):", ""]
+    lines += [f"- `{w}`: {m} — {t}" for w, m, t in caught_py]
+stale = sorted(set(equivalent) - matched) + sorted(set(elsewhere) - matched)
 if stale:
-    lines += ["", "Stale entries of tests/mutants-equivalent.txt (no recorded survivor matches them):", ""]
+    lines += ["", "Stale entries of tests/mutants-equivalent.txt or tests/mutants-caught-by-pytest.txt (no recorded survivor matches them):", ""]
     lines += [f"- `{w}: {m}`" for w, m in stale]
 (out / "report.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
