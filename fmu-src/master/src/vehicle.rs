@@ -605,4 +605,78 @@ mod tests {
         // only true and false are Booleans: TRUE is text (refused for a Boolean parameter)
         assert_eq!(parse_override("controller.shaft_damping=TRUE").unwrap().2, Value::String("TRUE".into()));
     }
+
+    /// The thesis (3.2, 3.3): a 1.15 L engine in the hybrids, 2.3 L in the reference car; the
+    /// Engine and the Controller (its operating line) get the same displacement; each name
+    /// reads back as its topology, in any case.
+    #[test]
+    fn each_vehicle_has_the_thesis_displacement_and_its_name() {
+        for (t, litres, name) in [(Topology::Parallel, 1.15, "parallel"), (Topology::Series, 1.15, "series"), (Topology::Conventional, 2.3, "conventional")] {
+            let sys = VehicleConfig::new(t).system();
+            assert_eq!(parameter(&sys, "engine", "V_d"), Some(Value::Real(litres)), "{t:?}");
+            assert_eq!(parameter(&sys, "controller", "V_d"), Some(Value::Real(litres)), "{t:?}");
+            assert_eq!(sys.name, format!("{name}_{}", t.default_strategy()));
+            assert_eq!(name.parse::<Topology>(), Ok(t));
+            assert_eq!(name.to_ascii_uppercase().parse::<Topology>(), Ok(t));
+        }
+        assert!("hybrid".parse::<Topology>().unwrap_err().contains("use parallel, series or conventional"));
+    }
+
+    /// Only the parallel car has a CVT between its engine and the wheels and a clutch to its EM
+    /// (thesis 2.3.7, 2.3.8): the Controller drives G_ice and clutch_em there and nowhere else.
+    #[test]
+    fn only_the_parallel_car_drives_a_cvt_and_an_em_clutch() {
+        for t in Topology::ALL {
+            let sys = VehicleConfig::new(t).system();
+            for input in ["G_ice", "clutch_em"] {
+                let driven = sys.connections.iter().any(|c| c.start_element == "controller" && c.end_element == "driveline" && c.end_connector == input);
+                assert_eq!(driven, t == Topology::Parallel, "{t:?}: driveline.{input}");
+            }
+        }
+    }
+
+    /// The series car asks for the genset's boost at 0.25 km/h behind the cycle.
+    #[test]
+    fn the_series_car_calls_for_its_boost_a_quarter_km_h_behind() {
+        let sys = VehicleConfig::new(Topology::Series).system();
+        let Some(Value::Real(v)) = parameter(&sys, "controller", "v_behind") else { panic!("v_behind not set") };
+        assert!((v * 3.6 - 0.25).abs() < 1e-12, "{v} m/s");
+    }
+
+    /// The thesis's machine set: Appendix A's machine, with twice its 80 A as the series
+    /// traction inverter's short-time peak, and a generator of k 1.6 and 80 A whose torque,
+    /// 128 N·m, holds the engine at full load (the 1.15 L engine's most torque, from the
+    /// Engine's own steady state over its speed range).
+    #[test]
+    fn the_thesis_generator_holds_the_engine_at_full_load() {
+        let a = ElectricMachineParameters::appendix_a();
+        assert_eq!(Machines::Thesis.traction(Topology::Series).i_motor_max, 2.0 * a.i_motor_max);
+        assert_eq!(Machines::Thesis.traction(Topology::Parallel).i_motor_max, a.i_motor_max);
+        let g = Machines::Thesis.generator();
+        let torque = g.k * g.i_generator_max;
+        assert!((torque - 128.0).abs() < 1e-9, "{torque} N·m");
+        let engine = hev_physics::engine::EngineParameters { v_d: Topology::Series.displacement_l() * 1e-3, ..Default::default() };
+        let full_load = (1000..=6000).step_by(250).map(|n| hev_physics::engine::steady_state(&engine, f64::from(n) * std::f64::consts::PI / 30.0, 1.0).torque).fold(0.0, f64::max);
+        assert!(full_load > 60.0 && full_load < torque, "the engine's full-load torque {full_load} N·m");
+    }
+
+    /// The genset speed loop: the generator's torque per unit duty k U/R (U the nominal pack
+    /// voltage) on the genset shaft (the engine's and the generator's inertia) with the
+    /// proportional gain K_p crosses over at SERIES_GEN_BANDWIDTH; K_i = 4 K_p. For both sets,
+    /// as the series car's Controller gets them.
+    #[test]
+    fn the_genset_speed_loop_crosses_over_at_its_bandwidth() {
+        let u = hev_physics::controller::U_BATT_NOMINAL;
+        for machines in Machines::ALL {
+            let g = machines.generator();
+            let j = hev_physics::driveline::DrivelineParameters::default().i_ice + g.inertia;
+            let sys = VehicleConfig { machines, ..VehicleConfig::new(Topology::Series) }.system();
+            let (Some(Value::Real(k_p)), Some(Value::Real(k_i))) = (parameter(&sys, "controller", "K_p_gen"), parameter(&sys, "controller", "K_i_gen")) else {
+                panic!("{machines:?}: K_p_gen, K_i_gen not set")
+            };
+            let crossover = k_p * g.k * u / (g.resistance * j);
+            assert!((crossover - SERIES_GEN_BANDWIDTH).abs() < 1e-9 * SERIES_GEN_BANDWIDTH, "{machines:?}: {crossover} rad/s");
+            assert!((k_i - 4.0 * k_p).abs() < 1e-12 * k_i, "{machines:?}");
+        }
+    }
 }
