@@ -757,6 +757,20 @@ mod tests {
         }
     }
 
+    /// The summary's start and end values (SOC, the energy accounts) are the first and the
+    /// last recorded rows of their column; a column not recorded has none.
+    #[test]
+    fn the_first_and_last_values_are_the_first_and_last_rows() {
+        let r = Results {
+            names: vec!["battery.SOC".into(), "driveline.E_road".into()],
+            time: vec![0.0, 0.5, 1.0],
+            rows: vec![vec![0.6, 0.0], vec![0.59, 12.5], vec![0.585, 30.0]],
+        };
+        assert_eq!((r.first("battery.SOC"), r.last("battery.SOC")), (Some(0.6), Some(0.585)));
+        assert_eq!((r.first("driveline.E_road"), r.last("driveline.E_road")), (Some(0.0), Some(30.0)));
+        assert_eq!((r.first("engine.fuel_volume"), r.last("engine.fuel_volume")), (None, None));
+    }
+
     #[test]
     fn a_run_within_every_tolerance_has_no_warning() {
         let s = followed();
