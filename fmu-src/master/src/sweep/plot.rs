@@ -233,3 +233,19 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
     }
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::file_part;
+
+    /// A plot's file name keeps an axis's letters, digits, dots and dashes and turns anything
+    /// else into '_': no '/' or '..' separator can take a plot out of the sweep's folder.
+    #[test]
+    fn plot_file_names_keep_the_axis_and_stay_in_the_folder() {
+        assert_eq!(file_part("engine.V_d"), "engine.V_d");
+        assert_eq!(file_part("battery.n-modules"), "battery.n-modules");
+        assert_eq!(file_part("a/b c,d"), "a_b_c_d");
+        assert_eq!(file_part("../x"), ".._x");
+        assert_eq!(file_part("η_em"), "__em");
+    }
+}
