@@ -830,4 +830,145 @@ mod tests {
             }
         }
     }
+
+    /// A run's summary with the figures `validate` and the tables read; the rest plausible.
+    fn summary(fuel_l: f64, distance_km: f64, soc_end: f64) -> Summary {
+        Summary {
+            vehicle: "parallel".into(),
+            strategy: "replay".into(),
+            cycle: "c".into(),
+            distance_km,
+            cycle_distance_km: distance_km,
+            fuel_l,
+            fuel_l_per_10km: fuel_l / distance_km * 10.0,
+            fuel_l_per_10km_cycle: fuel_l / distance_km * 10.0,
+            soc_start: Some(SOC_REF),
+            soc_end: Some(soc_end),
+            fuel_l_per_10km_soc_corrected: None,
+            speed_error_rms_kmh: 0.5,
+            speed_error_max_kmh: 1.0,
+            time_outside_band_s: 0.0,
+            energy_audit: crate::trace::EnergyAudit::NotAvailable("test".into()),
+            end_time_s: 5.0,
+            planned_end_s: 5.0,
+            stranding: None,
+            stranded_s: 0.0,
+            step_s: 1e-3,
+            interrupted: None,
+            beyond: crate::capability::Beyond::NotAvailable,
+        }
+    }
+
+    #[test]
+    fn the_soc_correction_adds_the_deficit_at_the_price_of_charge() {
+        let r = DpReference {
+            em: EmModel::DcMachine,
+            split: Split { ts: 1.0, p_prop: vec![], p_ice: vec![], p_em: vec![], p_brake: vec![], soc: vec![], fuel: 0.0 },
+            distance_m: 1000.0,
+            fuel_l: 0.05,
+            fuel_per_soc: 2.0,
+            clipped_samples: 0,
+            clipped_energy_j: 0.0,
+            seconds: 0.0,
+        };
+        // 0.1 l burnt, SOC 0.6 -> 0.59: 0.01 of charge owed at 2 l per unit SOC = 0.02 l more
+        assert!((r.soc_corrected_fuel(0.1, 0.6, 0.59) - 0.12).abs() < 1e-12);
+        // a surplus is credited; no change, no correction
+        assert!((r.soc_corrected_fuel(0.1, 0.6, 0.62) - 0.06).abs() < 1e-12);
+        assert_eq!(r.soc_corrected_fuel(0.1, 0.6, 0.6), 0.1);
+    }
+
+    #[test]
+    fn the_dp_model_burns_along_the_operating_line_and_nothing_with_the_engine_stopped() {
+        let m = dp_model().unwrap();
+        // the Engine's steady states along its optimal operating line [kg/s], in litres
+        let e = hev_physics::engine::EngineParameters::default();
+        let line = hev_physics::engine::OperatingLine::default_for(&e).unwrap();
+        let (p, f) = (line.fuel.x(), line.fuel.y());
+        let mut off_hull = 0.0f64;
+        for (k, (&p, &f)) in p.iter().zip(f).enumerate() {
+            let want = f * 1e3 / e.rho_fuel;
+            assert!((m.fuel_rate(p) - want).abs() <= 1e-12 * want.max(1e-6), "point {k}: {p} W: {} vs {want} l/s", m.fuel_rate(p));
+            off_hull = off_hull.max(want - hev_optimize::accurate::max_affine(&m.hull, p));
+        }
+        // the line is not convex everywhere: a hull model would burn less somewhere
+        assert!(off_hull > 1e-6, "{off_hull}");
+        // the engine may stop: 30 s at standstill from SOC 0.6 back to 0.6 burn nothing
+        let s = dp::solve(&m, &[0.0; 30], SOC_REF, SOC_REF, DP_GRID).unwrap().split;
+        assert_eq!(s.fuel, 0.0, "{s:?}");
+    }
+
+    #[test]
+    fn the_thesis_machine_dp_stays_within_its_torque_limits() {
+        // The Appendix A DC machine: T = k·i with k = 0.44 V·s, i within +80 / -50 A: the shaft
+        // power at each sample within 35.2·ω motoring and -22·ω generating, ω = g_em·g_f/r·v
+        // (2 · 4.056 / 0.3 · v). The sized machine's 350 N·m would break it in every launch.
+        let c = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n15,50\n60,50\n75,0\n90,0\n105,35\n150,35\n165,0\n180,0\n", "c").unwrap();
+        let r = dp_reference(&c, EmModel::DcMachine, Machines::Thesis).unwrap();
+        let full = PowerDemand::from_cycle(&c, &Vehicle::default(), 1.0).unwrap();
+        let v_off = hev_physics::controller::ControllerParameters::default().v_em_disengage;
+        let mut top = 0.0f64;
+        for (k, (&v, &p)) in full.v_mean.iter().zip(&r.split.p_em).enumerate() {
+            let w = if v < v_off { 2.0 * 4.056 / 0.3 * v.max(0.0) } else { 0.0 };
+            assert!(p <= 0.44 * 80.0 * w * (1.0 + 1e-9) + 1e-9 && p >= -0.44 * 50.0 * w * (1.0 + 1e-9) - 1e-9, "sample {k}: {p} W at {w} rad/s");
+            if w > 0.0 {
+                top = top.max(p / (0.44 * 80.0 * w));
+            }
+        }
+        // the launches use the machine to its limit
+        assert!(top > 0.99, "{top}");
+    }
+
+    #[test]
+    fn a_replay_is_compared_with_its_split_sample_by_sample() {
+        // the split: 2 s samples, SOC 0.6, 0.59, 0.58; ICE 1 kW then 2 kW (6 kJ planned)
+        let split = Split { ts: 2.0, p_prop: vec![0.0; 2], p_ice: vec![1000.0, 2000.0], p_em: vec![0.0; 2], p_brake: vec![0.0; 2], soc: vec![0.6, 0.59, 0.58], fuel: 0.002 };
+        let plan = Plan { label: "DP".into(), schedule: PathBuf::from("s.csv"), split, distance_m: 50.0, em_model: "eta_em 0.9".into() };
+        let r = Results {
+            names: ["battery.SOC", "engine.P_ice", "em.p_electric", "em.p_mechanical"].map(String::from).to_vec(),
+            time: vec![0.0, 2.0, 4.0, 5.0],
+            rows: vec![vec![0.6, 0.0, 1000.0, 900.0], vec![0.592, 1000.0, -800.0, -1000.0], vec![0.577, 3000.0, -400.0, -500.0], vec![0.57, -500.0, 7.0, 7.0]],
+        };
+        let v = validate("c", Machines::Sized, &plan, &summary(0.0025, 0.05, 0.57), &r).unwrap();
+        assert!((v.predicted_l_per_10km - 0.4).abs() < 1e-12 && (v.simulated_l_per_10km - 0.5).abs() < 1e-12);
+        assert_eq!((v.predicted_soc_end, v.simulated_soc_end), (0.58, 0.57));
+        // SOC differences at 0, 2, 4 s: 0, +0.002, -0.003
+        assert!((v.soc_rms - (13e-6f64 / 3.0).sqrt()).abs() < 1e-12 && (v.soc_max - 0.003).abs() < 1e-12, "{v:?}");
+        // ICE work: trapezoids of max(P, 0): 1000·2/2 + (1000 + 3000)·2/2 + 3000·1/2 = 6500 J
+        assert!((v.ice_work_predicted_j - 6000.0).abs() < 1e-9 && (v.ice_work_simulated_j - 6500.0).abs() < 1e-9, "{v:?}");
+        // the EM by rectangles of the rows before each interval: motoring 1800 J out of 2000 J
+        // in; generating 1600 + 400 J out of 2000 + 500 J in
+        assert!((v.em_efficiency.0 - 0.9).abs() < 1e-12 && (v.em_efficiency.1 - 0.8).abs() < 1e-12, "{:?}", v.em_efficiency);
+    }
+
+    #[test]
+    fn the_validation_table_has_a_row_per_replay_in_both_forms() {
+        let v = Validation {
+            cycle: "NEDC".into(),
+            machines: Machines::Thesis,
+            label: "thesis LP optimum".into(),
+            predicted_l_per_10km: 0.5,
+            simulated_l_per_10km: 0.55,
+            predicted_soc_end: 0.6,
+            simulated_soc_end: 0.59,
+            soc_rms: 0.004,
+            soc_max: 0.01,
+            ice_work_predicted_j: 2.5e6,
+            ice_work_simulated_j: 2.75e6,
+            em_efficiency: (0.9, 0.8),
+            em_model: "eta_em 0.9".into(),
+        };
+        let (csv, md) = validation_table(&[v]);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 2, "{csv}");
+        let header: Vec<&str> = lines[0].split(',').collect();
+        let row: Vec<&str> = lines[1].split(',').collect();
+        assert_eq!(header.len(), row.len());
+        let cell = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+        assert_eq!((cell("cycle"), cell("machines"), cell("split"), cell("optimizer_em_model")), ("NEDC", "thesis", "thesis LP optimum", "eta_em 0.9"));
+        // 0.55 against 0.5 predicted: 10 % more
+        assert!((cell("fuel_difference_pct").parse::<f64>().unwrap() - 10.0).abs() < 1e-9);
+        assert_eq!((cell("ice_work_predicted_MJ"), cell("ice_work_simulated_MJ"), cell("em_efficiency_generating")), ("2.5", "2.75", "0.8"));
+        assert!(md.contains("| NEDC | thesis | thesis LP optimum | 0.5000 | 0.5500 | +10.0 % | 0.6000 / 0.5900 | 0.0040 / 0.0100 | 2.50 / 2.75 | 0.900 / 0.800 (eta_em 0.9) |"), "{md}");
+    }
 }
