@@ -971,4 +971,49 @@ mod tests {
         assert_eq!((cell("ice_work_predicted_MJ"), cell("ice_work_simulated_MJ"), cell("em_efficiency_generating")), ("2.5", "2.75", "0.8"));
         assert!(md.contains("| NEDC | thesis | thesis LP optimum | 0.5000 | 0.5500 | +10.0 % | 0.6000 / 0.5900 | 0.0040 / 0.0100 | 2.50 / 2.75 | 0.900 / 0.800 (eta_em 0.9) |"), "{md}");
     }
+
+    #[test]
+    fn a_stopped_cycle_is_a_cycle_of_its_own_and_every_run_is_priced_at_the_dps_charge() {
+        // US06 cut at 30 s (standstill to 6 s, the launch to 90 km/h): the DP, the runs and
+        // their replays on the same 30 s.
+        let dir = tempfile::tempdir().unwrap();
+        let opts = SimOptions {
+            fmu_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"),
+            step: 0.01,
+            ordering: cosim::master::Ordering::GaussSeidel,
+            output_interval: 0.1,
+            plots: false,
+            stop_time: Some(30.0),
+            extrapolate: false,
+            allow_trace_miss: true,
+            max_steps: crate::check::MAX_STEPS,
+        };
+        let progress = |_: &str, f: &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>| f(&mut |_, _| {});
+        strategies(&opts, dir.path(), &["US06".to_owned()], &[Machines::Sized], 2, &progress, false).unwrap();
+        // the cut cycle, written beside the runs: US06's points to 30 s
+        let full = study::load_cycle(&opts.fmu_dir, "US06").unwrap();
+        let cut = std::fs::read_to_string(dir.path().join("US06").join("US06_to_30s.csv")).unwrap();
+        let c = DriveCycle::from_csv(&cut, "cut").unwrap();
+        let p: Vec<(f64, f64)> = full.points().take_while(|(t, _)| *t <= 30.0).collect();
+        assert_eq!((c.points().collect::<Vec<_>>(), c.end_time()), (p.clone(), 30.0));
+        // the distance of the first 30 s by trapezoids of US06's 1 s speeds
+        let km: f64 = p.windows(2).map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0)).sum::<f64>() / 1e3;
+        let csv = std::fs::read_to_string(dir.path().join("strategies.csv")).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        let f = |r: &[&str], name: &str| r[col(name)].parse::<f64>().unwrap();
+        assert_eq!(rows.len(), 2 + 7 + 2, "{csv}");
+        assert!((f(&rows[0], "distance_km") - km).abs() < 0.02 * km, "{} vs {km} km", f(&rows[0], "distance_km"));
+        // the price of charge: the DP's own on the cut cycle
+        let price = dp_reference(&c, EmModel::DcMachine, Machines::Sized).unwrap().fuel_per_soc;
+        for r in &rows[2..] {
+            let d = f(r, "distance_km");
+            assert!((d - km).abs() < 0.1 * km, "{r:?}: {d} vs {km} km");
+            // corrected = (fuel + price (SOC start − end)) / distance, per 10 km
+            let want = f(r, "fuel_l_per_10km") + price * (f(r, "soc_start") - f(r, "soc_end")) / d * 10.0;
+            assert!((f(r, "fuel_l_per_10km_soc_corrected") - want).abs() < 1e-9 * want.abs().max(1e-3), "{r:?}: {want}");
+        }
+    }
 }
