@@ -988,8 +988,8 @@ mod tests {
             allow_trace_miss: true,
             max_steps: crate::check::MAX_STEPS,
         };
-        let progress = |_: &str, f: &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>| f(&mut |_, _| {});
-        strategies(&opts, dir.path(), &["US06".to_owned()], &[Machines::Sized], 2, &progress, false).unwrap();
+        let progress: &Progress = &|_, f| f(&mut |_, _| {});
+        strategies(&opts, dir.path(), &["US06".to_owned()], &[Machines::Sized], 2, progress, false).unwrap();
         // the cut cycle, written beside the runs: US06's points to 30 s
         let full = study::load_cycle(&opts.fmu_dir, "US06").unwrap();
         let cut = std::fs::read_to_string(dir.path().join("US06").join("US06_to_30s.csv")).unwrap();
