@@ -206,7 +206,7 @@ pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<String, String> {
         // Figs 4.4–4.8: the splits at PH 0, 30, 80, 120 and the whole cycle
         for r in rows.iter().filter(|r| [0, 30, 80, 120, 1200].contains(&r.ph_label)) {
             let s = &r.split;
-            let series = |v: &[f64]| v.iter().enumerate().map(|(k, p)| ((k as f64 + 0.5) * s.ts, p / 1e3)).collect::<Vec<_>>();
+            let series = |v: &[f64]| sample_midpoints_kw(s.ts, v);
             panels(
                 &out.join(format!("fig_split_PH{}.png", r.ph_label)),
                 &format!("Power split, prediction horizon {} s, NEDC (thesis Figs 4.4-4.8)", r.ph_label),
@@ -773,6 +773,11 @@ fn validation_table(v: &[Validation]) -> (String, String) {
     (csv, md)
 }
 
+/// Powers held over samples of `ts` [s] as points at the samples' midpoints, in kW.
+fn sample_midpoints_kw(ts: f64, p: &[f64]) -> Vec<(f64, f64)> {
+    p.iter().enumerate().map(|(k, p)| ((k as f64 + 0.5) * ts, p / 1e3)).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1015,5 +1020,11 @@ mod tests {
             let want = f(r, "fuel_l_per_10km") + price * (f(r, "soc_start") - f(r, "soc_end")) / d * 10.0;
             assert!((f(r, "fuel_l_per_10km_soc_corrected") - want).abs() < 1e-9 * want.abs().max(1e-3), "{r:?}: {want}");
         }
+    }
+
+    #[test]
+    fn a_power_held_over_a_sample_is_drawn_at_its_midpoint() {
+        // 2 s samples: [0, 2) at 1 s, [2, 4) at 3 s, [4, 6) at 5 s; W to kW
+        assert_eq!(sample_midpoints_kw(2.0, &[1500.0, -250.0, 0.0]), vec![(1.0, 1.5), (3.0, -0.25), (5.0, 0.0)]);
     }
 }
