@@ -238,6 +238,11 @@ pub type Progress<'a> =
 /// with the DP reference and the 4.4.4 validation; the pieces that do not depend on one another
 /// run on `jobs` threads (the files and tables are the same for any `jobs`).
 pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Machines], jobs: usize, progress: &Progress) -> Result<(), String> {
+    // a stop that is no time (inf, NaN, 0, negative) is refused before any work, as `simulate`
+    // refuses it (the cycles are cut at a finite stop)
+    if let Some(stop) = opts.stop_time {
+        crate::check::positive("--stop", stop)?;
+    }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let (table, rest) = strategies(opts, out, cycles, machine_sets, jobs, progress, true)?;
     if let Some(t) = table {
@@ -780,6 +785,30 @@ fn sample_midpoints_kw(ts: f64, p: &[f64]) -> Vec<(f64, f64)> {
 
 #[cfg(test)]
 mod tests {
+    /// A stop that is no time is refused before any work: no output folder, no run.
+    #[test]
+    fn a_stop_that_is_no_time_is_refused_before_any_work() {
+        let dir = tempfile::tempdir().unwrap();
+        for stop in [f64::INFINITY, f64::NAN, 0.0, -5.0] {
+            let out = dir.path().join("out");
+            let opts = SimOptions {
+                fmu_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"),
+                step: 0.01,
+                ordering: cosim::master::Ordering::GaussSeidel,
+                output_interval: 0.1,
+                plots: false,
+                stop_time: Some(stop),
+                extrapolate: false,
+                allow_trace_miss: false,
+                max_steps: crate::check::MAX_STEPS,
+            };
+            let progress: &Progress = &|_, f| f(&mut |_, _| {});
+            let e = super::run(&opts, &out, &["US06".to_owned()], &[Machines::Sized], 1, progress).unwrap_err();
+            assert!(e.starts_with("--stop") && e.contains("expected a finite number above 0"), "{stop}: {e}");
+            assert!(!out.exists(), "{stop}: the output folder was created");
+        }
+    }
+
     use super::*;
 
     #[test]
