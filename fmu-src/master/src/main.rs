@@ -595,6 +595,51 @@ mod tests {
         }
     }
 
+    /// `--no-plots` turns the plots off, and without it they are on (the flag's meaning).
+    #[test]
+    fn no_plots_turns_the_plots_off_and_they_are_on_without_it() {
+        let options = |extra: &[&str]| {
+            let args = ["hev", "simulate", "--out", "o"].into_iter().chain(extra.iter().copied());
+            let Command::Simulate { sim, .. } = Cli::try_parse_from(args).unwrap().command else { panic!("not simulate") };
+            sim.options()
+        };
+        assert!(options(&[]).plots);
+        assert!(!options(&["--no-plots"]).plots);
+    }
+
+    /// A shipped cycle's name is written as it is; a file by its absolute path (the repository's
+    /// cycles/ folder, two up from this crate's manifest), and a missing file is named.
+    #[test]
+    fn an_exported_cycle_is_a_name_as_given_or_a_file_by_its_absolute_path() {
+        assert_eq!(cycle_for_export("NEDC").unwrap(), "NEDC");
+        assert_eq!(cycle_for_export("US06").unwrap(), "US06");
+        // cargo runs the tests in the crate's folder, fmu-src/master
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().parent().unwrap();
+        assert_eq!(cycle_for_export("../../cycles/NEDC.csv").unwrap(), format!("{}/cycles/NEDC.csv", root.display()));
+        let e = cycle_for_export("no/such.csv").unwrap_err();
+        assert!(e.starts_with("cycle no/such.csv: "), "{e}");
+    }
+
+    /// The bar takes the run's total at its first step, then shows every 100th step and the
+    /// last one (250 steps: 0 until step 100, 100 until 200, 200 until 250, then 250).
+    #[test]
+    fn the_bar_takes_the_total_at_the_first_step_and_shows_every_100th_and_the_last() {
+        let bar = progress_bar("test");
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        let seen = bar.clone();
+        let mut log = vec![(seen.length(), seen.position())];
+        drive_bar(&bar, |p| {
+            for done in 1..=250 {
+                p(done, 250);
+                log.push((seen.length(), seen.position()));
+            }
+        });
+        assert_eq!(log[0], (Some(1), 0));
+        for (done, pos) in [(1, 0), (99, 0), (100, 100), (150, 100), (199, 100), (200, 200), (249, 200), (250, 250)] {
+            assert_eq!(log[done], (Some(250), pos), "after step {done}");
+        }
+    }
+
     /// Every subcommand, option and argument of `hev` has a help text.
     #[test]
     fn every_option_is_documented() {

@@ -211,6 +211,20 @@ impl<R: Recorder> Recorder for Guarded<R> {
 mod tests {
     use super::*;
 
+    /// After it, SIGXFSZ is ignored (its disposition asked of the kernel), so a write beyond
+    /// RLIMIT_FSIZE fails with EFBIG instead of ending the process.
+    #[test]
+    fn the_file_size_signal_is_ignored() {
+        // SAFETY: the default disposition, no handler code.
+        unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_DFL) };
+        ignore_file_size_signal().unwrap();
+        // SAFETY: a zeroed sigaction, filled by the query (no new action given).
+        let mut now: libc::sigaction = unsafe { std::mem::zeroed() };
+        // SAFETY: queries only.
+        assert_eq!(unsafe { libc::sigaction(libc::SIGXFSZ, std::ptr::null(), &mut now) }, 0);
+        assert_eq!(now.sa_sigaction, libc::SIG_IGN);
+    }
+
     #[test]
     fn a_second_lock_on_one_folder_is_refused() {
         let dir = tempfile::tempdir().unwrap();

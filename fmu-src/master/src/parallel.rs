@@ -64,6 +64,20 @@ pub fn in_order<T: Send>(n: usize, jobs: usize, work: &(dyn Fn(usize) -> Result<
 mod tests {
     use super::*;
 
+    /// At least one thread, and no more than the CPUs this process may run on (its affinity
+    /// mask, asked of the kernel).
+    #[test]
+    fn the_default_is_one_or_more_threads_and_no_more_than_the_usable_cpus() {
+        // SAFETY: a zeroed cpu_set_t is an empty set, filled by sched_getaffinity for this process.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: the size is the set's own.
+        assert_eq!(unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) }, 0);
+        // SAFETY: counts the bits of an initialized set.
+        let cpus = usize::try_from(unsafe { libc::CPU_COUNT(&set) }).unwrap();
+        let jobs = default_jobs();
+        assert!(jobs >= 1 && jobs <= cpus.max(1), "{jobs} jobs, {cpus} CPUs");
+    }
+
     #[test]
     fn the_results_come_in_index_order_on_any_number_of_threads() {
         let slow_first = |i: usize| -> Result<usize, String> {

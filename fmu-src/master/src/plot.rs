@@ -170,6 +170,22 @@ pub fn operating_points(
 mod tests {
     use super::*;
 
+    /// The axes span the finite points (x exactly; y padded by 5 % of its span), a single
+    /// point a 1e-9 wide box, and no finite point the unit square.
+    #[test]
+    fn the_axes_span_the_finite_points() {
+        let a = Series { name: "a", points: vec![(0.0, 0.0), (10.0, 2.0)] };
+        let b = Series { name: "b", points: vec![(5.0, -1.0), (f64::NAN, 100.0), (20.0, f64::INFINITY)] };
+        let (x0, x1, y0, y1) = range(&[a, b]);
+        // y from -1 to 2: 3 wide, padded by 0.15 on each side
+        assert_eq!((x0, x1), (0.0, 10.0));
+        assert!((y0 + 1.15).abs() < 1e-12 && (y1 - 2.15).abs() < 1e-12, "{y0} {y1}");
+        let (x0, x1, y0, y1) = range(&[Series { name: "p", points: vec![(3.0, 5.0)] }]);
+        assert!(x0 == 3.0 && x1 > 3.0 && x1 - 3.0 < 2e-9 && y0 < 5.0 && y1 > 5.0 && y1 - y0 < 3e-9, "{x0} {x1} {y0} {y1}");
+        assert_eq!(range(&[Series { name: "nan", points: vec![(f64::NAN, 1.0)] }]), (0.0, 1.0, 0.0, 1.0));
+        assert_eq!(range(&[]), (0.0, 1.0, 0.0, 1.0));
+    }
+
     #[test]
     fn panels_and_operating_points_render_pngs() {
         let dir = tempfile::tempdir().unwrap();
