@@ -404,6 +404,22 @@ def test_a_dotted_component_name_is_recorded(tmp_path):
     assert "pack.1.SOC" in header and float(body[-1][0]) == 1.0
 
 
+def test_the_step_limit_counts_the_steps_from_the_start_time(tmp_path):
+    """A system from t = 1 s to 3 s at 1 ms is (3 - 1) / 0.001 = 2000 steps: within
+    --max-steps 2000, over --max-steps 1999, and results.csv runs from 1 s to 3 s."""
+    text = ssd([BATTERY]).replace('startTime="0.0" stopTime="1.0"', 'startTime="1.0" stopTime="3.0"')
+    path = write_ssp(tmp_path / "s.ssp", text)
+    r = run("run", path, "--step", 0.001, "--max-steps", 2000, "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("2000 steps to t = 3 s;"), r.stdout
+    header, body = results(tmp_path / "out" / "results.csv")
+    assert float(body[0][0]) == 1.0 and float(body[-1][0]) == 3.0
+    r = run("run", path, "--step", 0.001, "--max-steps", 1999, "--out", tmp_path / "refused")
+    assert r.returncode == 1
+    assert "the SSP's stopTime 3 s from 1 s at --step 0.001 s is 2000 steps, more than the limit of 1999" in r.stderr, r.stderr
+    assert not (tmp_path / "refused").exists()
+
+
 def test_a_truncated_ssp_is_reported_as_truncated(tmp_path):
     import struct
     whole = write_ssp(tmp_path / "whole.ssp", ssd([BATTERY])).read_bytes()
