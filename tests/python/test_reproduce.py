@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import FMU_DIR, ROOT
-from test_whole_vehicle import hev
+from test_whole_vehicle import HEV, hev
 
 
 def rows(path):
@@ -41,6 +41,36 @@ CHAPTER3_PINNED = {
 
 def pinned_fuel(got, pinned):
     return float(got) == pytest.approx(pinned, rel=5e-3, abs=1e-6)
+
+
+def test_a_study_goes_on_past_a_stranded_run_and_its_table_says_so(tmp_path):
+    """`reproduce` goes on past a run whose car strands (as `simulate --allow-trace-miss` does):
+    with a battery of 1/100 of the voltage (its OCV table scaled in a copy of Battery.fmu) the
+    series car's traction motor cannot move it off the line. Chapter 3 completes (exit 0), every
+    series run goes on to the stop time and says it stranded, and every other row is there."""
+    import shutil
+    import subprocess
+    import zipfile
+    fmus = tmp_path / "fmu"
+    shutil.copytree(FMU_DIR, fmus)
+    with zipfile.ZipFile(FMU_DIR / "Battery.fmu") as src, zipfile.ZipFile(fmus / "Battery.fmu", "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "resources/ocv_nimh_module.csv":
+                head, *body = data.decode().splitlines()
+                data = "\n".join([head] + [f"{soc},{float(v) / 100}" for soc, v in (l.split(",") for l in body if l)]).encode()
+            dst.writestr(item, data)
+    out = tmp_path / "c3"
+    r = subprocess.run([str(HEV), "reproduce", "chapter3", "--out", str(out), "--stop", "40", "--step", "0.01", "--no-plots",
+                        "--fmu-dir", str(fmus)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    table = rows(out / "chapter3.csv")
+    assert len(table) == len(CHAPTER3_PINNED)
+    series = [row for row in table if row["vehicle"] == "series"]
+    assert len(series) == 4
+    for row in series:
+        assert "stranded" in row["trace_miss"].split(";") and row["followed_trace"] == "false", row
+        assert 0 < float(row["stranded_at_s"]) < 40 and float(row["end_time_s"]) == 40.0, row
 
 
 def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
