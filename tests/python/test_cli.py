@@ -1,7 +1,9 @@
 """The hev command with bad input: each gives a clear error saying what and where, exits
 non-zero, and leaves nothing half-written."""
+import json
 import os
 import pathlib
+import shutil
 import subprocess
 
 import pytest
@@ -721,3 +723,21 @@ def test_a_full_disk_in_a_sweep_keeps_no_half_written_results(tmp_path):
                                 f"kept ({d}/results.csv is as before the run)"), row["error"]
         assert not d.exists() or list(d.iterdir()) == []
     assert "2 runs (2 run now): 0 ok, 2 failed" in r.stdout, r.stdout + r.stderr
+
+
+def test_a_sweep_finds_its_fmus_as_every_command_does(tmp_path):
+    """Without --fmu-dir, `hev sweep` and `hev sweep-case` take the FMUs from $HEV_FMU_DIR (or
+    beside the executable), as `hev simulate` does, never from a path fixed at build time."""
+    fmus = tmp_path / "fmus"
+    shutil.copytree(FMU_DIR, fmus)
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 5.0\n\n[grid]\nstrategy = ["excluding", "mixed"]\n')
+    env = {**os.environ, "HEV_FMU_DIR": str(fmus)}
+    r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(tmp_path / "out"), "--plan"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert pathlib.Path(json.loads(r.stdout)["fmu_dir"]) == fmus.resolve()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(tmp_path / "out2"), "--plan"], capture_output=True, text=True,
+                       env={**os.environ, "HEV_FMU_DIR": str(empty)})
+    assert r.returncode != 0 and str(empty) in r.stderr, r.stderr

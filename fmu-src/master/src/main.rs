@@ -7,7 +7,7 @@
 
 use clap::{Parser, Subcommand};
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
-use hev_master::reproduce;
+use hev_master::{default_fmu_dir, reproduce};
 use cosim::ssp;
 use hev_master::study::{self, SimOptions};
 use hev_master::vehicle::{Machines, Topology, VehicleConfig, parse_override};
@@ -218,24 +218,6 @@ enum Command {
 fn strategy_help() -> String {
     let by_vehicle: Vec<String> = Topology::ALL.iter().map(|&t| format!("{}: {}", t.name(), hev_master::check::strategies_listed(t))).collect();
     format!("The control strategy (default: the vehicle's own); {}", by_vehicle.join("; "))
-}
-
-/// The built FMUs when `--fmu-dir` is not given: `$HEV_FMU_DIR` if set; else `fmu/` beside the
-/// executable's folder (`target/release/hev` finds `target/fmu`, build-fmu's output) or inside
-/// it (an installed `bin/hev` with `bin/fmu/`); else `target/fmu` in the working directory.
-/// Never a path fixed at compile time.
-fn default_fmu_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("HEV_FMU_DIR") {
-        return PathBuf::from(d);
-    }
-    let exe_dir = std::env::current_exe().ok().and_then(|e| e.canonicalize().ok()).and_then(|e| e.parent().map(Path::to_path_buf));
-    let mut candidates = Vec::new();
-    if let Some(d) = &exe_dir {
-        candidates.extend(d.parent().map(|p| p.join("fmu")));
-        candidates.push(d.join("fmu"));
-    }
-    candidates.push(PathBuf::from("target/fmu"));
-    candidates.iter().find(|d| d.join("Controller.fmu").is_file()).cloned().unwrap_or_else(|| candidates.remove(0))
 }
 
 /// A cycle as written into an exported SSP: a file path made absolute (the SSP is run from

@@ -2,6 +2,7 @@
 
 use super::run::{self, Row};
 use super::{Descriptions, Planned, RunCase, plan, spec};
+use crate::default_fmu_dir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -54,9 +55,6 @@ pub struct CaseArgs {
     pub serve: bool,
 }
 
-pub fn default_fmu_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
-}
 
 /// One entry of the plan; as a case of `hev sweep-case`, `results` asks for the run's files.
 #[derive(Serialize, Deserialize)]
