@@ -1132,6 +1132,25 @@ fn equal_genset_thresholds_are_refused() {
     assert!(ControllerParameters { soc_on: 0.59, soc_off: 0.6, ..ControllerParameters::default() }.check().is_ok());
 }
 
+/// The time constants and the generator's resistance divide: zero is refused for each, the
+/// smallest positive value accepted; the split period and the MPC horizon at their limits.
+#[test]
+fn the_controller_parameters_that_divide_must_be_positive() {
+    let d = ControllerParameters::default();
+    let set: [(&str, fn(&mut ControllerParameters, f64)); 3] =
+        [("tau_cvt", |p, x| p.tau_cvt = x), ("tau_d_shaft", |p, x| p.tau_d_shaft = x), ("R_gen", |p, x| p.r_gen = x)];
+    for (name, f) in set {
+        let mut p = d.clone();
+        f(&mut p, 0.0);
+        assert!(p.check().unwrap_err().contains(name), "{name} = 0: {:?}", p.check());
+        f(&mut p, f64::MIN_POSITIVE);
+        assert!(p.check().is_ok(), "{name} = MIN_POSITIVE: {:?}", p.check());
+    }
+    assert!(ControllerParameters { split_period: 0.0, ..d.clone() }.check().unwrap_err().contains("split_period"));
+    assert!(ControllerParameters { mpc_horizon: 0.999, ..d.clone() }.check().unwrap_err().contains("mpc_horizon"));
+    assert!(ControllerParameters { mpc_horizon: 1.0, ..d }.check().is_ok());
+}
+
 /// The envelope's current limits by direction: with the Appendix A machine (80 A motoring,
 /// 50 A generating), driving forwards the motoring limit is 80 A; backwards the machine's
 /// positive current generates, so the roles swap.
