@@ -178,6 +178,18 @@ fn set_rules_by_phase_and_variable() {
     unsafe { x::free_instance::<Toy>(c) };
 }
 
+/// fmi2SetupExperiment: a defined stopTime before startTime is an error, one equal to it (an
+/// experiment of no length) is accepted, an undefined one is not checked.
+#[test]
+fn a_stop_time_before_the_start_time_is_refused() {
+    for (stop, defined, ok) in [(0.5, 1, false), (1.0, 1, true), (2.0, 1, true), (0.5, 0, true)] {
+        let c = new_instance();
+        let status = unsafe { x::setup_experiment::<Toy>(c, 0, 0.0, 1.0, defined, stop) };
+        assert_eq!(status == Fmi2Status::OK, ok, "start 1, stop {stop} (defined {defined}): {status:?}");
+        unsafe { x::free_instance::<Toy>(c) };
+    }
+}
+
 #[test]
 fn a_panic_in_the_model_becomes_fatal_and_only_free_remains() {
     let c = new_instance();
