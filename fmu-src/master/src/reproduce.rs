@@ -270,4 +270,34 @@ mod tests {
         assert!(soc_balanced_fuel(&[(0.1, 0.5), (0.1, 0.6)]).is_none());
         assert!(soc_balanced_fuel(&[(0.1, 0.5)]).is_none());
     }
+
+    #[test]
+    fn soc_balanced_fuel_of_a_fuel_independent_of_the_soc_change_is_that_fuel() {
+        // When every run burns the same fuel whatever its SOC change, the regression line is
+        // flat and its value at zero SOC change is that fuel, exactly: also for SOC changes
+        // close together and far from zero (an extrapolation, the worst-conditioned case).
+        for (x0, d) in [(0.7, 1e-6), (0.5, 1e-6), (-0.3, 2e-6), (0.05, 1e-4)] {
+            for fuel in [0.5, 0.56, 0.75] {
+                let points = [(x0, fuel), (x0 + d, fuel), (x0 + 2.0 * d, fuel)];
+                let f = soc_balanced_fuel(&points).unwrap();
+                assert!((f - fuel).abs() < 1e-12 * fuel, "{points:?}: {f}");
+            }
+        }
+    }
+
+    #[test]
+    fn peak_to_peak_is_max_minus_min_inside_the_closed_window() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let v = [100.0, 3.0, -2.0, 5.5, 0.25, -100.0];
+        // [1, 4]: 3, -2, 5.5, 0.25 (the ends included): 5.5 - (-2)
+        assert_eq!(peak_to_peak(&t, &v, 1.0, 4.0), 7.5);
+        // [1.5, 3.5]: -2, 5.5
+        assert_eq!(peak_to_peak(&t, &v, 1.5, 3.5), 7.5);
+        // [3.5, 4.5]: one sample, no swing
+        assert_eq!(peak_to_peak(&t, &v, 3.5, 4.5), 0.0);
+        // the whole run: 100 - (-100)
+        assert_eq!(peak_to_peak(&t, &v, -1.0, 9.0), 200.0);
+        // no sample inside: 0
+        assert_eq!(peak_to_peak(&t, &v, 6.0, 7.0), 0.0);
+    }
 }
