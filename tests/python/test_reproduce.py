@@ -242,3 +242,26 @@ def test_shaft_experiment_reports_both_cases(tmp_path):
     assert float(on["speed_difference_rms_late_rad_s"]) < 0.98 * float(off["speed_difference_rms_late_rad_s"])
     assert float(on["speed_difference_pp_rad_s"]) < float(off["speed_difference_pp_rad_s"])
     assert (tmp_path / "damping_on" / "switch.png").is_file()
+    # the figures from their definitions, on each case's results.csv: recorded at every 2 ms step
+    # over the first ECE segment (to 90 s); the switch is the first step from a mode without the
+    # ICE to one with it (2, the ICE alone; 3, both); over the 2 s after it the peak-to-peak of
+    # the shaft torque and of the speed difference omega_final - omega_wheel, and the RMS about
+    # its mean of that difference from 0.3 s to 2 s after it
+    for x in r:
+        res = np.genfromtxt(tmp_path / f"damping_{x['case']}" / "results.csv", delimiter=",", names=True,
+                            deletechars="")
+        t = res["time"]
+        np.testing.assert_allclose(np.diff(t), 0.002, rtol=0, atol=1e-9)
+        assert t[0] == 0.0 and t[-1] == pytest.approx(90.0, abs=1e-9)
+        mode = res["controller.mode"]
+        ice = (mode == 2) | (mode == 3)
+        k = np.flatnonzero(~ice[:-1] & ice[1:])[0]
+        ts = t[k]
+        assert float(x["switch_time_s"]) == pytest.approx(ts, abs=1e-9), (x, ts)
+        diff = res["driveline.omega_final"] - res["driveline.omega_wheel"]
+        w = (t >= ts) & (t <= ts + 2.0)
+        torque = res["driveline.shaft_torque"]
+        assert float(x["shaft_torque_pp_Nm"]) == pytest.approx(np.ptp(torque[w]), rel=1e-9), x
+        assert float(x["speed_difference_pp_rad_s"]) == pytest.approx(np.ptp(diff[w]), rel=1e-9), x
+        late = diff[(t >= ts + 0.3) & (t <= ts + 2.0)]
+        assert float(x["speed_difference_rms_late_rad_s"]) == pytest.approx(np.std(late), rel=1e-6), x
