@@ -78,6 +78,41 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
             assert pinned_fuel(x["soc_balanced_l_per_10km"], balanced), (x, balanced)
     md = (tmp_path / "chapter3.md").read_text()
     assert "| parallel | excluding | sized | NEDC |" in md and "| parallel | excluding | thesis | NEDC |" in md
+    # the SOC-balanced figure from its definition: the least-squares line of l/10 km over the
+    # SOC change of the runs from SOC 0.45, 0.6 and 0.75 (their summary.csv files), at zero SOC
+    # change; an extrapolation (* in the table) when all three end below, or all above, their start
+    table = {tuple(c.strip() for c in line.split("|")[1:5]): line.split("|")[5].strip()
+             for line in md.splitlines() if line.startswith("| ") and line.split("|")[5].strip() not in ("–", "ours, SOC-balanced")}
+    marked = []
+    for x in r:
+        if x["vehicle"] == "conventional":
+            continue
+        d = tmp_path / f"{x['vehicle']}_{x['strategy']}_{x['machines']}_{x['cycle']}"
+        runs = [rows(p / "summary.csv")[0] for p in (d / "soc_init_0.45", d, d / "soc_init_0.75")]
+        assert [float(s["soc_start"]) for s in runs] == pytest.approx([0.45, 0.6, 0.75], abs=1e-12)
+        dsoc = np.array([float(s["soc_end"]) - float(s["soc_start"]) for s in runs])
+        fuel = np.array([10 * float(s["fuel_l"]) / float(s["distance_km"]) for s in runs])
+        intercept = np.polyfit(dsoc, fuel, 1)[1]
+        assert float(x["soc_balanced_l_per_10km"]) == pytest.approx(intercept, rel=1e-9, abs=1e-12), (x, intercept)
+        cell = table[(x["vehicle"], x["strategy"], x["machines"], x["cycle"])]
+        extrapolated = bool((dsoc < 0).all() or (dsoc > 0).all())
+        assert cell == f"{float(x['soc_balanced_l_per_10km']):.3f}" + ("*" if extrapolated else ""), (x, dsoc, cell)
+        marked.append((extrapolated, bool((dsoc > 0).all())))
+    # the runs here have both: unmarked rows, rows whose three runs all discharge, and all charge
+    assert {m for m in marked} == {(False, False), (True, False), (True, True)}, marked
+
+
+def test_chapter3_plots_the_runs_from_soc_0_6_alone(tmp_path):
+    # the extra runs from SOC 0.45 and 0.75 feed the SOC-balanced figure only: no plots of theirs
+    hev("reproduce", "chapter3", "--out", tmp_path, "--stop", 2, "--step", 0.01, "--fmu-dir", FMU_DIR)
+    cases = sorted(p for p in tmp_path.iterdir() if p.is_dir())
+    assert len(cases) == 14
+    for d in cases:
+        assert (d / "traces.png").is_file() and (d / "operating_points.png").is_file(), d
+        extra = sorted(p.name for p in d.iterdir() if p.is_dir())
+        assert extra == ([] if d.name.startswith("conventional") else ["soc_init_0.45", "soc_init_0.75"]), d
+        for e in extra:
+            assert (d / e / "summary.csv").is_file() and not list((d / e).glob("*.png")), d / e
 
 
 # Labelled regressions, not references: this code's own chapter 4 figures of the run below
