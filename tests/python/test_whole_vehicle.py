@@ -81,6 +81,17 @@ def test_cosimulation_converges_to_the_monolithic_reference(tmp_path):
     # the SOC errors of the coarse steps may cancel in part; the finest step is the closest
     assert soc_err[2] < min(soc_err[0], soc_err[1]), soc_err
     assert fuel_err[2] < 5e-4 and soc_err[2] < 1e-5
+    # the SOC error is the co-simulation's end SOC less the reference's (convergence.md gives it
+    # to 5 decimals)
+    md = (tmp_path / "convergence.md").read_text()
+    ref_soc = float(md.split("SOC end ")[1].split()[0])
+    np.testing.assert_allclose(rows["soc_error"], rows["soc_end"] - ref_soc, rtol=0, atol=6e-6)
+    # each co-simulation recorded once a second (its results.csv: the end state is what counts),
+    # to the --stop, and not plotted
+    for h in ("0.1", "0.01", "0.001"):
+        t = read_csv(tmp_path / f"h_{h}" / "results.csv")["time"]
+        np.testing.assert_allclose(t, np.arange(0.0, 151.0), rtol=0, atol=1e-9)
+        assert not list((tmp_path / f"h_{h}").glob("*.png")), h
 
 
 def test_series_vehicle_feeds_the_em_from_battery_and_genset_within_the_battery_limits(tmp_path):
