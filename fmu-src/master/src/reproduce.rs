@@ -202,7 +202,7 @@ pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
         let rms = (late.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / late.len().max(1) as f64).sqrt();
         let _ = writeln!(report, "| {label} | {ts:.2} s | {tpp:.1} | {dpp:.3} | {rms:.4} |");
         let _ = writeln!(csv, "{},{ts},{tpp},{dpp},{rms}", if damping { "on" } else { "off" });
-        let window: Vec<usize> = (0..r.time.len()).filter(|&i| r.time[i] >= ts - 1.0 && r.time[i] <= ts + 3.0).collect();
+        let window = switch_window(&r.time, ts);
         let pick = |v: &[f64], s: f64| window.iter().map(|&i| (r.time[i], v[i] * s)).collect::<Vec<_>>();
         let v = r.column("driveline.v_vehicle").unwrap_or_default();
         crate::plot::panels(
@@ -255,8 +255,22 @@ pub fn convergence(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -
     Ok(())
 }
 
+/// The rows the switch plot shows: from 1 s before the engine switch at `ts` to 3 s after it
+/// (the clutch shock and the ringing that follows).
+fn switch_window(time: &[f64], ts: f64) -> Vec<usize> {
+    (0..time.len()).filter(|&i| time[i] >= ts - 1.0 && time[i] <= ts + 3.0).collect()
+}
+
 #[cfg(test)]
 mod tests {
+    /// The switch plot runs from 1 s before the switch to 3 s after it, both ends included.
+    #[test]
+    fn the_switch_plot_shows_a_second_before_and_three_after() {
+        let time: Vec<f64> = (0..=100).map(|k| f64::from(k) * 0.1).collect();
+        let w = super::switch_window(&time, 5.0);
+        assert_eq!((w[0], *w.last().unwrap(), w.len()), (40, 80, 41), "{w:?}");
+    }
+
     use super::*;
 
     #[test]
