@@ -195,3 +195,23 @@ impl Lp {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Certificate;
+
+    /// A certificate holds when every measure is below the tolerance: one measure at the
+    /// tolerance itself is enough to fail it.
+    #[test]
+    fn a_certificate_holds_only_with_every_measure_below_the_tolerance() {
+        let below = Certificate { primal_residual: 0.9e-6, dual_residual: 0.9e-6, dual_sign_violation: 0.0, relative_gap: 0.9e-6 };
+        assert!(below.holds(1e-6));
+        let at: [fn(&mut Certificate); 4] =
+            [|c| c.primal_residual = 1e-6, |c| c.dual_residual = 1e-6, |c| c.dual_sign_violation = 1e-6, |c| c.relative_gap = 1e-6];
+        for (i, set) in at.iter().enumerate() {
+            let mut c = below;
+            set(&mut c);
+            assert!(!c.holds(1e-6), "measure {i} at the tolerance: {c:?}");
+        }
+    }
+}
