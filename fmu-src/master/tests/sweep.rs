@@ -240,3 +240,73 @@ fn a_served_case_with_results_replies_with_its_files() {
     };
     assert_eq!(without_wall(&replies[1]), without_wall(&replies[0]));
 }
+
+#[test]
+fn a_stop_between_two_steps_ends_at_the_last_whole_step_before_it() {
+    // steps of 0.1 s and a stop at 2.05 s: the last whole step not after the stop is step 20,
+    // t = 2.0 s (the run does not reach past what was asked)
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "s.toml", "[base]\nstep = 0.1\nstop = 2.05\n[grid]\nstrategy = [\"excluding\"]\n");
+    let out = dir.path().join("out");
+    sweep(&p, &out, 1);
+    let rows = run::read_rows(&out.join("sweep.csv"));
+    assert_eq!(rows.len(), 1);
+    for r in rows.values() {
+        for c in ["end_time_s", "planned_end_s"] {
+            let t: f64 = r[c].parse().unwrap_or(f64::NAN);
+            assert!((t - 2.0).abs() < 1e-9, "{c} = {:?}, not 2: {r:?}", r[c]);
+        }
+    }
+}
+
+#[test]
+fn each_row_of_sweep_csv_has_its_own_cases_axis_values() {
+    // the grid's cases in the spec's order (the first axis slowest), each row with its values
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [5.0, 10.0]\nstrategy = [\"excluding\", \"mixed\"]\n");
+    let out = dir.path().join("out");
+    sweep(&p, &out, 2);
+    let mut r = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let (v, s) = (col("controller.v_em_limit"), col("strategy"));
+    let got: Vec<(String, String)> = r.records().map(|rec| rec.unwrap()).map(|rec| (rec[v].to_owned(), rec[s].to_owned())).collect();
+    let want = [("5", "excluding"), ("5", "mixed"), ("10", "excluding"), ("10", "mixed")];
+    assert_eq!(got, want.map(|(a, b)| (a.to_owned(), b.to_owned())));
+}
+
+#[test]
+fn a_worker_keeps_a_shipped_cycle_for_its_next_cases() {
+    // the worker reads a shipped cycle from Controller.fmu once: with the archive gone after
+    // the first case (its FMUs already open), the same case runs again and gives the same row
+    let fmus = tempfile::tempdir().unwrap();
+    for e in std::fs::read_dir(fmu_dir()).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), fmus.path().join(e.file_name())).unwrap();
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let (_, planned, _) = planned(&p).unwrap();
+    let mut w = run::Worker::new(fmus.path());
+    let first = w.run(&planned[0].run_id, &planned[0].case, None).unwrap();
+    assert_eq!(first["status"], "ok", "{first:?}");
+    std::fs::remove_file(fmus.path().join("Controller.fmu")).unwrap();
+    let mut again = w.run(&planned[0].run_id, &planned[0].case, None).unwrap();
+    let mut first = first;
+    first.remove("wall_time_s");
+    again.remove("wall_time_s");
+    assert_eq!(again, first);
+}
+
+#[test]
+fn a_boolean_of_the_spec_is_a_boolean_value() {
+    // TOML's true and false, in [grid] and in [base]'s set: booleans, true/false in sweep.csv
+    let spec = "[base]\nset = { \"controller.flag_b\" = false }\n[grid]\n\"controller.shaft_damping\" = [true, false]\n";
+    let s = spec::parse(spec, Path::new("b.toml")).unwrap();
+    assert_eq!(s.cases.len(), 2);
+    for (c, want) in s.cases.iter().zip([true, false]) {
+        let (v, o) = c.get("controller.shaft_damping").unwrap();
+        assert_eq!((v, v.cell(), o.line), (&spec::Scalar::Bool(want), want.to_string(), 4));
+        assert_eq!(c.get("controller.flag_b").unwrap().0, spec::Scalar::Bool(false));
+    }
+}

@@ -455,3 +455,48 @@ impl Worker {
         Ok(row)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planned(id: &str, soc: &str, strategy: &str) -> Planned {
+        let case = RunCase {
+            vehicle: "parallel".into(),
+            strategy: strategy.into(),
+            cycle: "NEDC".into(),
+            machines: "sized".into(),
+            step: 1e-3,
+            stop: None,
+            output_interval: 0.1,
+            allow_trace_miss: false,
+            flexible_shaft: false,
+            parameters: Vec::new(),
+            cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
+        };
+        Planned { run_id: id.into(), case }
+    }
+
+    fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {
+        [("status", "ok"), ("soc_start", soc_start), ("soc_end", soc_end), ("fuel_l_per_10km", fuel)].into_iter().map(|(a, b)| (a.to_owned(), b.to_owned())).collect()
+    }
+
+    #[test]
+    fn the_soc_balanced_fuel_is_extrapolated_where_every_run_ended_on_one_side_of_its_start() {
+        // group "ecms": SOC changes -0.25 and -0.125 with 6 and 5 l/10 km, both below the
+        // start: the line through them, slope -1 / 0.125 = -8, is 5 - 8 * 0.125 = 4 at zero
+        // change, beyond both runs. Group "mixed": changes -0.25 and +0.25 with 6 and 4: 5
+        // at zero change, between them.
+        let keys: Vec<String> = ["strategy", SOC_INIT_KEY].map(String::from).to_vec();
+        let planned = [planned("a", "0.5", "ecms"), planned("b", "0.75", "ecms"), planned("c", "0.5", "mixed"), planned("d", "0.25", "mixed")];
+        let mut rows: HashMap<String, Row> =
+            [("a", row("0.5", "0.25", "6")), ("b", row("0.75", "0.625", "5")), ("c", row("0.5", "0.25", "6")), ("d", row("0.25", "0.5", "4"))]
+                .into_iter()
+                .map(|(id, r)| (id.to_owned(), r))
+                .collect();
+        balance(&keys, &planned, &mut rows);
+        for (id, fuel, extrapolated) in [("a", "4", "true"), ("b", "4", "true"), ("c", "5", "false"), ("d", "5", "false")] {
+            assert_eq!((rows[id]["fuel_l_per_10km_soc_balanced"].as_str(), rows[id]["soc_balanced_extrapolated"].as_str()), (fuel, extrapolated), "run {id}");
+        }
+    }
+}
