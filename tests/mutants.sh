@@ -11,8 +11,11 @@
 #   tests/mutants.sh --crates hev-fmi2 --file fmu-src/fmi2/src/state.rs --per-file all
 #   tests/mutants.sh --in-diff main           every mutant in the lines changed since main
 #   tests/mutants.sh --report                 only rebuild the report from what has run
-#   tests/mutants.sh --retry-missed           run the sampled mutants missed or timed out again
-#                                             (after a test was added for them)
+#   tests/mutants.sh --remap COMMIT           move the recorded names from COMMIT's line numbers to
+#                                             the working tree's (after edits; then --retry-missed)
+#   tests/mutants.sh --retry-missed           run exactly the mutants missed or timed out again
+#                                             (after a test was added for them); one whose line
+#                                             has changed since is recorded as gone
 #
 # The sample is taken in rounds: round r tests the r-th sampled mutant of every file, so a run
 # stopped early has measured every file about equally. Outcomes accumulate in
@@ -60,6 +63,7 @@ FILES=()
 IN_DIFF=""
 REPORT_ONLY=""
 RETRY=""
+REMAP=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --crates) CRATES="$2"; shift 2 ;;
@@ -69,6 +73,7 @@ while [ $# -gt 0 ]; do
         --in-diff) IN_DIFF="$2"; shift 2 ;;
         --report) REPORT_ONLY=1; shift ;;
         --retry-missed) RETRY=1; shift ;;
+        --remap) REMAP="$2"; shift 2 ;;
         *) echo "unknown option $1 (see the header of $0)" >&2; exit 2 ;;
     esac
 done
@@ -107,9 +112,18 @@ for crate in crates:
     if not f.is_file():
         sys.exit(f"--retry-missed: no list of {crate}'s mutants yet (run the crate once first)")
     files |= {name.split(":")[0] for name in f.read_text().splitlines()}
-keep = [line for line in (out / "outcomes.before-retry.tsv").read_text().splitlines()
-        if line.partition("\t")[0] not in ("missed", "timeout") or line.partition("\t")[2].split(":")[0] not in files]
+keep, again = [], []
+for line in (out / "outcomes.before-retry.tsv").read_text().splitlines():
+    outcome, _, name = line.partition("\t")
+    if outcome in ("missed", "timeout") and name.split(":")[0] in files:
+        again.append(name)
+    else:
+        keep.append(line)
+# a later outcome of the same mutant wins: one caught since is not run again
+decided = {line.partition("\t")[2]: line.partition("\t")[0] for line in keep}
+again = [n for n in dict.fromkeys(again) if n not in decided]
 (out / "outcomes.tsv").write_text("".join(line + "\n" for line in keep))
+(out / "retry.txt").write_text("".join(n + "\n" for n in again))
 RETRY
 fi
 
@@ -155,9 +169,13 @@ def key(name):
 
 counts = collections.defaultdict(collections.Counter)
 survivors = []
+gone = []
 matched = set()
 for name, outcome in outcomes.items():
     path, lineno = name.split(":")[:2]
+    if outcome == "gone":
+        gone.append(name)
+        continue
     k = outcome
     if outcome == "missed" and key(name) in equivalent:
         k = "equivalent"
@@ -189,6 +207,9 @@ caught_py = sorted((w, m, t) for (w, m), t in elsewhere.items() if (w, m) in mat
 if caught_py:
     lines += ["", "Missed by the Rust tests, caught by the pytest suite (counted as caught):", ""]
     lines += [f"- `{w}`: {m} — {t}" for w, m, t in caught_py]
+if gone:
+    lines += ["", "Survivors whose code has changed since (not counted; the line was rewritten or moved, e.g. into a tested helper):", ""]
+    lines += [f"- `{n.split(': ')[0]}`: {n.split(': ', 1)[1]}" for n in sorted(gone)]
 stale = sorted(set(equivalent) - matched) + sorted(set(elsewhere) - matched)
 if stale:
     lines += ["", "Stale entries of tests/mutants-equivalent.txt or tests/mutants-caught-by-pytest.txt (no recorded survivor matches them):", ""]
@@ -197,6 +218,61 @@ if stale:
 print("\n".join(lines))
 EOF
 }
+if [ -n "$REMAP" ]; then
+    # The outcomes and the two lists name mutants by file:line:column; after edits those drift.
+    # Each name is moved from the line it had in commit REMAP to the line that holds the same
+    # text in the working tree now (by a diff of the two); a line that was rewritten keeps its
+    # old number (its survivors then show as gone or stale).
+    python3 - "$OUT" "$REMAP" <<'REMAPPY'
+import difflib, pathlib, re, subprocess, sys
+
+out, commit = pathlib.Path(sys.argv[1]), sys.argv[2]
+maps = {}
+
+
+def line_map(path):
+    if path not in maps:
+        old = subprocess.run(["git", "show", f"{commit}:{path}"], capture_output=True, text=True)
+        new = pathlib.Path(path)
+        m = {}
+        if old.returncode == 0 and new.is_file():
+            a, b = old.stdout.splitlines(), new.read_text().splitlines()
+            for i, j, n in difflib.SequenceMatcher(None, a, b, autojunk=False).get_matching_blocks():
+                m.update({i + k + 1: j + k + 1 for k in range(n)})
+        maps[path] = m
+    return maps[path]
+
+
+name_re = re.compile(r"^(fmu-src/[^:\s]+):(\d+):(\d+):")
+
+
+def remap(text):
+    def one(mo):
+        path, line = mo.group(1), int(mo.group(2))
+        return f"{path}:{line_map(path).get(line, line)}:{mo.group(3)}:"
+    return "".join(name_re.sub(one, l) if l else l for l in text.splitlines(keepends=True))
+
+
+def remap_tsv(text):
+    rows = []
+    for l in text.splitlines():
+        outcome, _, name = l.partition("\t")
+        rows.append(f"{outcome}\t{remap(name)}")
+    return "".join(r + "\n" for r in rows)
+
+
+f = out / "outcomes.tsv"
+if f.is_file():
+    (out / "outcomes.before-remap.tsv").write_text(f.read_text())
+    f.write_text(remap_tsv(f.read_text()))
+for name in ["tests/mutants-equivalent.txt", "tests/mutants-caught-by-pytest.txt"]:
+    p = pathlib.Path(name)
+    if p.is_file():
+        p.write_text(remap(p.read_text()))
+print(f"remapped from {commit}: {sum(1 for m in maps.values() for k, v in m.items() if k != v)} moved lines in {len(maps)} files")
+REMAPPY
+    exit 0
+fi
 if [ -n "$REPORT_ONLY" ]; then
     report
     exit 0
@@ -279,15 +355,32 @@ for f in "${FILES[@]}"; do FILE_ARGS+=(--file "$f"); done
 for crate in $CRATES; do
     (cd "$TREE" && cargo mutants --package "$crate" --list "${DIFF_ARGS[@]}" "${FILE_ARGS[@]}") > "$OUT/list-$crate.txt"
 done
-python3 - "$OUT" "$PER_FILE" "$OFFSET" $CRATES <<'EOF'
+python3 - "$OUT" "$PER_FILE" "$OFFSET" "${RETRY:-0}" $CRATES <<'EOF'
 import collections, pathlib, sys
 
-out, per_file, offset, crates = pathlib.Path(sys.argv[1]), sys.argv[2], int(sys.argv[3]), sys.argv[4:]
+out, per_file, offset, retry, crates = pathlib.Path(sys.argv[1]), sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1", sys.argv[5:]
 done = {line.partition("\t")[2] for line in (out / "outcomes.tsv").read_text().splitlines()}
+again = (out / "retry.txt").read_text().splitlines() if retry else []
 for crate in crates:
     by_file = collections.defaultdict(list)
     for name in (out / f"list-{crate}.txt").read_text().splitlines():
         by_file[name.split(":")[0]].append(name)
+    if retry:
+        # exactly the survivors again, in one round; one no longer in the code (its line
+        # rewritten or moved since) is recorded as gone, not counted
+        listed = {n for names in by_file.values() for n in names}
+        mine = [n for n in again if n.split(":")[0] in by_file]
+        with open(out / "outcomes.tsv", "a") as f:
+            f.writelines(f"gone\t{n}\n" for n in mine if n not in listed)
+        todo = [n for n in mine if n in listed]
+        for f in list(out.glob(f"round-{crate}-*.txt")) + list(out.glob(f"round-{crate}-*.exclude")):
+            f.unlink()
+        if todo:
+            wanted = {n.split(":")[0] for n in todo}
+            with_fields = [p for p, names in by_file.items() if any(": delete field " in n for n in names) and p not in wanted]
+            (out / f"round-{crate}-0000.txt").write_text("".join(n + "\n" for n in todo))
+            (out / f"round-{crate}-0000.exclude").write_text("".join(p + "\n" for p in with_fields))
+        continue
     # cargo-mutants 27.1 applies neither -F nor -E to its struct-field deletions ("delete
     # field x from struct S expression"): it tests them whenever their file is examined. So a
     # file with any is examined in the first round only (all its sampled mutants there, its
