@@ -284,4 +284,21 @@ mod tests {
         let f = |x: f64| p.battery_power_at(2, x);
         assert!(f(0.5 * hi) > 0.5 * hi && f(hi) - f(0.5 * hi) > f(0.5 * hi) - f(0.0));
     }
+
+    /// The terminal power exists only within the machine's current range: at either limit it
+    /// is P_em + R i² (eq. 2.15 in steady state), a per cent past either none.
+    #[test]
+    fn the_terminal_power_is_defined_within_the_current_limits_only() {
+        let p = plant(&[5.0]);
+        let w = p.omega[0];
+        let (i_lo, i_hi) = p.current_range(0);
+        assert!(i_lo < 0.0 && i_hi > 0.0, "{i_lo} {i_hi}");
+        let k = p.em.k_eff(w);
+        for i in [i_lo, i_hi] {
+            let p_em = k * w * i;
+            let p_t = p.terminal_power_at(0, p_em).unwrap();
+            assert!((p_t - (p_em + p.em.resistance * i * i)).abs() < 1e-9 * p_em.abs(), "{i} A: {p_t} W");
+            assert_eq!(p.terminal_power_at(0, 1.01 * p_em), None, "{} A", 1.01 * i);
+        }
+    }
 }
