@@ -211,6 +211,16 @@ impl<R: Recorder> Recorder for Guarded<R> {
 mod tests {
     use super::*;
 
+    /// A time in a message is the time to the nanosecond, without the binary round-off of its
+    /// sum of steps.
+    #[test]
+    fn a_time_in_a_message_is_rounded_to_the_nanosecond() {
+        assert_eq!(secs(0.1 + 0.2), 0.3);
+        assert_eq!(secs(92.0 * 0.1), 9.2);
+        assert_eq!(secs(1.234_567_890_4), 1.234_567_89);
+        assert_eq!(secs(0.0), 0.0);
+    }
+
     /// After it, SIGXFSZ is ignored (its disposition asked of the kernel), so a write beyond
     /// RLIMIT_FSIZE fails with EFBIG instead of ending the process.
     #[test]
