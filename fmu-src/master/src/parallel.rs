@@ -64,18 +64,58 @@ pub fn in_order<T: Send>(n: usize, jobs: usize, work: &(dyn Fn(usize) -> Result<
 mod tests {
     use super::*;
 
-    /// At least one thread, and no more than the CPUs this process may run on (its affinity
-    /// mask, asked of the kernel).
+    /// The CFS quota of this process's cgroup in whole CPUs (at least 1), if it has one: cgroup v2's
+    /// `cpu.max` ("quota period", or "max" for none) or v1's `cpu.cfs_quota_us` (-1 for none) over
+    /// `cpu.cfs_period_us`, the smallest along the cgroup's path up to the root.
+    fn cgroup_cpus() -> Option<usize> {
+        let groups = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+        let mut best: Option<usize> = None;
+        let mut take = |quota: &str, period: &str| {
+            if let (Ok(q), Ok(p)) = (quota.trim().parse::<u64>(), period.trim().parse::<u64>())
+                && p > 0
+            {
+                let n = usize::try_from(q / p).unwrap().max(1);
+                best = Some(best.map_or(n, |b| b.min(n)));
+            }
+        };
+        for line in groups.lines() {
+            let mut f = line.splitn(3, ':');
+            let (Some(id), Some(controllers), Some(path)) = (f.next(), f.next(), f.next()) else { continue };
+            let v2 = id == "0" && controllers.is_empty();
+            let v1 = controllers.split(',').any(|c| c == "cpu");
+            let roots: Vec<&str> = if v2 { vec!["/sys/fs/cgroup", "/sys/fs/cgroup/unified"] } else if v1 { vec!["/sys/fs/cgroup/cpu", "/sys/fs/cgroup/cpu,cpuacct"] } else { continue };
+            for root in roots {
+                let mut dir = std::path::PathBuf::from(format!("{root}{path}"));
+                loop {
+                    if v2 {
+                        if let Ok(max) = std::fs::read_to_string(dir.join("cpu.max")) {
+                            let mut w = max.split_whitespace();
+                            take(w.next().unwrap_or("max"), w.next().unwrap_or("0"));
+                        }
+                    } else if let (Ok(q), Ok(p)) = (std::fs::read_to_string(dir.join("cpu.cfs_quota_us")), std::fs::read_to_string(dir.join("cpu.cfs_period_us"))) {
+                        take(&q, &p);
+                    }
+                    if dir.as_os_str().len() <= root.len() || !dir.pop() {
+                        break;
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The cores: the CPUs this process may run on (its affinity mask, asked of the kernel),
+    /// fewer if its cgroup's CPU quota allows fewer.
     #[test]
-    fn the_default_is_one_or_more_threads_and_no_more_than_the_usable_cpus() {
+    fn the_default_is_the_usable_cpus() {
         // SAFETY: a zeroed cpu_set_t is an empty set, filled by sched_getaffinity for this process.
         let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
         // SAFETY: the size is the set's own.
         assert_eq!(unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) }, 0);
         // SAFETY: counts the bits of an initialized set.
-        let cpus = usize::try_from(unsafe { libc::CPU_COUNT(&set) }).unwrap();
-        let jobs = default_jobs();
-        assert!(jobs >= 1 && jobs <= cpus.max(1), "{jobs} jobs, {cpus} CPUs");
+        let cpus = usize::try_from(unsafe { libc::CPU_COUNT(&set) }).unwrap().max(1);
+        let expected = cgroup_cpus().map_or(cpus, |q| q.min(cpus));
+        assert_eq!(default_jobs(), expected, "{cpus} CPUs, cgroup quota {:?}", cgroup_cpus());
     }
 
     #[test]
