@@ -211,6 +211,14 @@ impl<R: Recorder> Recorder for Guarded<R> {
 mod tests {
     use super::*;
 
+    /// No signal has reached this test process (it installs no handler): nothing is
+    /// interrupted, and a guarded recorder whose own recorder goes on asks no stop.
+    #[test]
+    fn without_a_signal_nothing_is_interrupted() {
+        assert_eq!(interrupted(), None);
+        assert!(!Guarded::new(cosim::master::CsvRecorder::new(Vec::new())).stop_requested());
+    }
+
     /// After it, SIGXFSZ is ignored (its disposition asked of the kernel), so a write beyond
     /// RLIMIT_FSIZE fails with EFBIG instead of ending the process.
     #[test]
