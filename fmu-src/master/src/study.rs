@@ -729,6 +729,23 @@ fn plots(cfg: &VehicleConfig, r: &Results, out: &Path) -> Result<(), String> {
 mod tests {
     use super::*;
 
+    /// A car standing still (0 m/s) while 10 m/s is demanded strands after 5 s of it
+    /// (trace.rs's definition): from that row the run is asked to stop, unless trace misses are
+    /// allowed (`stop_on_strand` false), and not before.
+    #[test]
+    fn a_stranded_car_stops_the_run_unless_trace_misses_are_allowed() {
+        for stop_on_strand in [true, false] {
+            let mut tee = Tee { csv: crate::outdir::Guarded::new(CsvRecorder::new(Vec::new())), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand };
+            tee.header(&[V_VEHICLE.to_owned(), V_DEMAND.to_owned()]).unwrap();
+            for t in 0..5 {
+                tee.row(f64::from(t), &[0.0, 10.0]).unwrap();
+                assert!(!tee.stop_requested(), "t = {t} s");
+            }
+            tee.row(5.0, &[0.0, 10.0]).unwrap();
+            assert_eq!(tee.stop_requested(), stop_on_strand);
+        }
+    }
+
     /// A run that followed the trace: 1 km of a 1 km cycle, speed error 3 km/h at most.
     fn followed() -> Summary {
         Summary {
