@@ -444,3 +444,19 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc })
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::is_cycle_file;
+
+    /// A path (absolute, with a folder, or a .csv name) is a file; a bare name is a shipped cycle.
+    #[test]
+    fn paths_and_csv_names_are_files_and_bare_names_shipped_cycles() {
+        for f in ["/data/city", "cycles/city", "./city", "city.csv", "/data/city.csv"] {
+            assert!(is_cycle_file(f), "{f}");
+        }
+        for c in ["nedc", "ftp75", "city"] {
+            assert!(!is_cycle_file(c), "{c}");
+        }
+    }
+}
