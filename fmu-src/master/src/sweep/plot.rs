@@ -236,7 +236,20 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
 
 #[cfg(test)]
 mod tests {
-    use super::file_part;
+    use super::{bounds, file_part};
+
+    /// The axes span the points padded by 5 % of the x span and 8 % of the y span; a single
+    /// point gets a pad of 1e-6 of its value (at least 1e-6), no point the unit square.
+    #[test]
+    fn the_axes_span_the_points_with_a_margin() {
+        let close = |a: (f64, f64, f64, f64), b: (f64, f64, f64, f64)| {
+            assert!([a.0 - b.0, a.1 - b.1, a.2 - b.2, a.3 - b.3].iter().all(|d| d.abs() < 1e-12), "{a:?} != {b:?}");
+        };
+        // x 0..10 padded by 0.5, y -1..4 (5 wide) by 0.4
+        close(bounds([(0.0, 4.0), (10.0, -1.0), (3.0, 2.0)].into_iter()), (-0.5, 10.5, -1.4, 4.4));
+        close(bounds(std::iter::once((100.0, 2.0))), (100.0 - 1e-4, 100.0 + 1e-4, 2.0 - 2e-6, 2.0 + 2e-6));
+        assert_eq!(bounds(std::iter::empty()), (0.0, 1.0, 0.0, 1.0));
+    }
 
     /// A plot's file name keeps an axis's letters, digits, dots and dashes and turns anything
     /// else into '_': no '/' or '..' separator can take a plot out of the sweep's folder.
