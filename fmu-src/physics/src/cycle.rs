@@ -112,6 +112,13 @@ impl DriveCycle {
 
 #[cfg(test)]
 mod tests {
+    /// A cycle that starts later than 0 (an excerpt) starts at its first point.
+    #[test]
+    fn a_cycle_starts_at_its_first_point() {
+        let c = DriveCycle::from_csv("time_s,speed_kmh\n5,0\n10,36\n", "excerpt").unwrap();
+        assert_eq!((c.start_time(), c.end_time()), (5.0, 10.0));
+    }
+
     use super::*;
 
     fn shipped(name: &str) -> DriveCycle {

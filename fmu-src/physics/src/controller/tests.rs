@@ -88,6 +88,19 @@ fn anti_windup_stops_the_integral_when_saturated() {
     assert!(y < 1.0);
 }
 
+/// The same at the lower limit (braking): the integral stops falling once the output is at lo,
+/// and the output leaves it as soon as the error turns.
+#[test]
+fn anti_windup_stops_the_integral_at_the_lower_limit_too() {
+    let pi = Pi { k_p: 1.0, k_i: 1.0, lo: -1.0, hi: 1.0 };
+    let mut x = 0.0;
+    for _ in 0..100 {
+        assert_eq!(pi.step(&mut x, -0.1 * 5.0, -5.0), -1.0);
+    }
+    assert!(x >= -0.5 - 1e-12, "{x}"); // fell only while unsaturated
+    assert!(pi.step(&mut x, 0.1 * 0.5, 0.5) > -1.0);
+}
+
 /// The parallel car's EM speed at a vehicle speed (Driveline G_em 2.0, G_f 4.056, r 0.3 m).
 fn omega_em_at(v: f64) -> f64 {
     v / 0.3 * 4.056 * 2.0
@@ -897,6 +910,21 @@ mod policy_tests {
         assert!(!c.wants_em(kmh(20.0), Source::Ice, &at(0.95)));
         assert!(c.wants_em(kmh(20.0), Source::Ice, &at(0.9)));
         assert!(!c.wants_em(kmh(20.0), Source::Em, &at(1.01)));
+    }
+
+    #[test]
+    fn both_engines_propel_in_the_ratio_of_the_policys_split() {
+        // 10 kW planned of the ICE and 5 kW of the EM, the engine running and coupled: the
+        // driver's demand is shared 2 : 1.
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(45.5)).unwrap();
+        let m = Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(45.0), 0.6) };
+        c.initialize(0.0, &m);
+        for k in 0..5 {
+            c.step_with_policy(k as f64 * 0.01, 0.01, &m, &Fixed(10e3, 5e3)).unwrap();
+        }
+        let plan = c.parallel_plan();
+        assert!(plan.ice_run, "{plan:?}");
+        assert!((plan.w_em - 1.0 / 3.0).abs() < 1e-12 && (plan.w_ice - 2.0 / 3.0).abs() < 1e-12, "{plan:?}");
     }
 
     #[test]
