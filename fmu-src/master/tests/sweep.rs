@@ -310,3 +310,36 @@ fn a_boolean_of_the_spec_is_a_boolean_value() {
         assert_eq!(c.get("controller.flag_b").unwrap().0, spec::Scalar::Bool(false));
     }
 }
+
+/// A run's key names the FMUs it ran on: the same case on an identical copy of the FMUs has
+/// the same key, on a copy whose Battery.fmu holds one more file (another build of an FMU
+/// with the same GUID) another key, so that a resumed sweep never mixes their figures.
+#[test]
+fn a_runs_key_changes_with_the_fmus_it_runs_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "k.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let spec = spec::read(&p).unwrap();
+    let key = |fmus: &Path| plan(&spec, &mut Descriptions::new(fmus), &mut HashMap::new()).unwrap()[0].run_id.clone();
+    let copy = |name: &str| {
+        let d = dir.path().join(name);
+        std::fs::create_dir(&d).unwrap();
+        for e in std::fs::read_dir(fmu_dir()).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), d.join(e.file_name())).unwrap();
+        }
+        d
+    };
+    let same = copy("same");
+    let other = copy("other");
+    // Battery.fmu again with one more entry (documentation/note.txt)
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(other.join("Battery.fmu")).unwrap());
+    for i in 0..src.len() {
+        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
+    }
+    out.start_file("documentation/note.txt", zip::write::SimpleFileOptions::default()).unwrap();
+    std::io::Write::write_all(&mut out, b"another build").unwrap();
+    out.finish().unwrap();
+    assert_eq!(key(&same), key(&fmu_dir()));
+    assert_ne!(key(&other), key(&fmu_dir()));
+}
