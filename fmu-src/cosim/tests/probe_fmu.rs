@@ -278,6 +278,30 @@ fn parameters_from_ssv_files_inline_sets_mappings_and_system_connectors() {
     assert_eq!(last, "0.2,8.95,inline & q:from ssv:,2.5,40,1", "{csv}");
 }
 
+/// A parameter mapping by `source` (an .ssm file, the element itself empty, as SSP 1.0 §5.3.3
+/// allows) maps its parameter, and the components after it are read as usual.
+#[test]
+fn a_parameter_mapping_from_an_ssm_file_maps_and_the_rest_is_read() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ssm = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssm:ParameterMapping xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" version="1.0">
+  <ssm:MappingEntry source="scaled" target="stop_at"><ssc:LinearTransformation factor="0.1" offset="0.05"/></ssm:MappingEntry>
+</ssm:ParameterMapping>"#;
+    let body = r#"<ssd:Elements>
+  <ssd:Component name="p" type="application/x-fmu-sharedlibrary" source="resources/Probe.fmu">
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding source="resources/p.ssv"><ssd:ParameterMapping source="resources/m.ssm"/></ssd:ParameterBinding>
+    </ssd:ParameterBindings>
+  </ssd:Component>
+  <ssd:Component name="q" type="application/x-fmu-sharedlibrary" source="resources/Probe.fmu"/>
+</ssd:Elements>"#;
+    let path = ssp_with(tmp.path(), &ssd(body), &[("resources/p.ssv", SSV), ("resources/m.ssm", ssm)]);
+    let (sys, _) = ssp::read_ssp(&path, &tmp.path().join("x")).unwrap();
+    // scaled = 2 in the .ssv: stop_at = 0.1 * 2 + 0.05
+    assert_eq!(sys.component("p").unwrap().parameters.last(), Some(&("stop_at".to_owned(), Value::Real(0.25))));
+    assert!(sys.component("q").is_some(), "the component after the mapping");
+}
+
 #[test]
 fn unsupported_ssp_features_are_refused_by_name() {
     let tmp = tempfile::tempdir().unwrap();

@@ -89,10 +89,6 @@ impl Logger {
             .fold(0, |m, k| m | k.bit());
     }
 
-    pub fn instance_name(&self) -> &str {
-        self.instance_name.to_str().unwrap_or("?")
-    }
-
     /// Is the category named `category` declared and enabled? (By name: for the glue's own
     /// categories [`Logger::enabled`] is the bit test.)
     pub fn is_enabled(&self, category: &str) -> bool {
