@@ -278,8 +278,8 @@ fn parameters_from_ssv_files_inline_sets_mappings_and_system_connectors() {
     assert_eq!(last, "0.2,8.95,inline & q:from ssv:,2.5,40,1", "{csv}");
 }
 
-/// A parameter mapping by `source` (an .ssm file, the element itself empty, as SSP 1.0 §5.3.3
-/// allows) maps its parameter, and the components after it are read as usual.
+/// A parameter mapping by `source` (an .ssm file; the ssd:ParameterMapping element itself
+/// empty) maps its parameter, and the components after it are read as usual.
 #[test]
 fn a_parameter_mapping_from_an_ssm_file_maps_and_the_rest_is_read() {
     let tmp = tempfile::tempdir().unwrap();
