@@ -788,6 +788,23 @@ mod tests {
         assert_eq!((r.first("engine.fuel_volume"), r.last("engine.fuel_volume")), (None, None));
     }
 
+    /// A stranded car's warning says the run ended at the stranding only where it did: a run
+    /// that went on to its planned end (allow_trace_miss) does not say so.
+    #[test]
+    fn the_stranding_warning_says_where_the_run_ended_only_if_it_ended_early() {
+        let stranded = |end: f64| Summary {
+            stranding: Some(crate::trace::Stranding { since_s: 40.0, at_s: 45.0, demand_kmh: 30.0 }),
+            stranded_s: 5.0,
+            end_time_s: end,
+            ..followed()
+        };
+        let text = |s: &Summary| s.warnings().into_iter().find(|w| w.contains("stranded")).unwrap();
+        let early = text(&stranded(45.0));
+        assert!(early.contains("the run ended there, at t = 45.0 s of 100.0 s"), "{early}");
+        let full = text(&stranded(100.0));
+        assert!(!full.contains("ended there"), "{full}");
+    }
+
     #[test]
     fn a_run_within_every_tolerance_has_no_warning() {
         let s = followed();
