@@ -292,6 +292,14 @@ mod tests {
     }
 
     #[test]
+    fn a_two_point_trace_outside_the_band_is_outside_all_along() {
+        // each point takes half of its neighbouring intervals: 0.5 + 0.5 s over [0, 1] s
+        let d = [10.0, 10.0];
+        assert!(close(time_outside_band(&[0.0, 1.0], &[0.0, 0.0], &d), 1.0));
+        assert!(close(time_outside_band(&[0.0], &[0.0], &d[..1]), 0.0), "one point spans no time");
+    }
+
+    #[test]
     fn band_catches_a_single_point_above_or_below() {
         let t: Vec<f64> = (0..=10).map(|k| f64::from(k) * 0.5).collect();
         let d = vec![10.0; t.len()];

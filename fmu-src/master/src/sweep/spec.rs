@@ -514,3 +514,18 @@ pub fn parameter_value(s: &Scalar) -> Value {
 pub fn kind(s: &Scalar) -> &'static str {
     s.kind()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Rng;
+
+    /// The sample's generator is SplitMix64 (Steele, Lea & Flood 2014; Vigna's reference
+    /// splitmix64.c): seeded with 0 it gives 0xe220a8397b1dcdaf, 0x6e789e6aa1b965f4,
+    /// 0x06c45d188009454f, so a seed means the same sample on every machine and in every
+    /// version.
+    #[test]
+    fn the_generator_is_splitmix64() {
+        let mut r = Rng(0);
+        assert_eq!([r.next_u64(), r.next_u64(), r.next_u64()], [0xe220_a839_7b1d_cdaf, 0x6e78_9e6a_a1b9_65f4, 0x06c4_5d18_8009_454f]);
+    }
+}
