@@ -741,3 +741,18 @@ def test_a_sweep_finds_its_fmus_as_every_command_does(tmp_path):
     r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(tmp_path / "out2"), "--plan"], capture_output=True, text=True,
                        env={**os.environ, "HEV_FMU_DIR": str(empty)})
     assert r.returncode != 0 and str(empty) in r.stderr, r.stderr
+
+
+def test_a_sweep_draws_its_plots_unless_told_not_to(tmp_path):
+    """`hev sweep` draws the fuel against each numeric axis (fuel_vs_<axis>.png); with
+    --no-plots it draws none."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 30.0\n\n[grid]\n"controller.v_em_limit" = [5.0, 10.0]\n')
+    for flags, drawn in [([], True), (["--no-plots"], False)]:
+        out = tmp_path / f"out{len(flags)}"
+        r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(out), "--fmu-dir", str(FMU_DIR), *flags], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        pngs = sorted(p.name for p in out.glob("*.png"))
+        assert ("fuel_vs_controller.v_em_limit.png" in pngs) == drawn, (flags, pngs)
+        if not drawn:
+            assert pngs == [], pngs
