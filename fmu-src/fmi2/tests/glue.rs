@@ -47,12 +47,15 @@ struct Toy {
     g: f64,
     u: f64,
     x: f64,
+    /// y = g u, computed when the glue brings the outputs up to date (as the FMUs' outputs
+    /// are), so that a get after a set shows whether the glue asked for it
+    y: f64,
 }
 
 impl Model for Toy {
     const INFO: &'static ModelInfo = &INFO;
     fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
-        Ok(Toy { k: f64::NAN, g: f64::NAN, u: f64::NAN, x: 0.0 })
+        Ok(Toy { k: f64::NAN, g: f64::NAN, u: f64::NAN, x: 0.0, y: f64::NAN })
     }
     fn get_real(&self, vr: u32) -> Option<f64> {
         Some(match vr {
@@ -60,7 +63,7 @@ impl Model for Toy {
             G => self.g,
             U => self.u,
             XS => self.x,
-            Y => self.g * self.u,
+            Y => self.y,
             _ => return None,
         })
     }
@@ -78,9 +81,11 @@ impl Model for Toy {
     }
     fn initialize(&mut self, _: f64, _: &mut dyn Log) -> Result<(), ModelError> {
         self.x = 0.0;
+        self.y = self.g * self.u;
         Ok(())
     }
     fn update_outputs(&mut self) -> Result<(), ModelError> {
+        self.y = self.g * self.u;
         Ok(())
     }
     #[allow(clippy::panic)]
@@ -144,8 +149,10 @@ fn start_values_come_from_the_table_and_steps_integrate() {
     assert_eq!(get(c, G), 2.0);
     assert_eq!(set(c, U, 3.0), Fmi2Status::OK);
     assert_eq!(get(c, Y), 6.0); // direct feedthrough, without a step
+    assert_eq!(set(c, U, 4.0), Fmi2Status::OK);
+    assert_eq!(get(c, Y), 8.0, "the output follows each set input");
     unsafe { assert_eq!(x::do_step::<Toy>(c, 0.0, 0.5, 1), Fmi2Status::OK) };
-    assert_eq!(get(c, XS), 1.5);
+    assert_eq!(get(c, XS), 2.0); // k u h = 1 · 4 · 0.5
     assert_eq!(phase(c), Phase::StepComplete);
     unsafe { x::free_instance::<Toy>(c) };
 }
