@@ -173,6 +173,24 @@ impl Call {
 mod tests {
     use super::*;
 
+    /// A failure's log line names the C function: fmi2 and the variant's name, as the
+    /// standard's header fmi2Functions.h spells them (fmi2GetFMUstate, fmi2DeSerializeFMUstate).
+    #[test]
+    fn each_call_is_named_as_its_c_function() {
+        use Call::*;
+        let all = [
+            SetDebugLogging, SetupExperiment, EnterInitializationMode, ExitInitializationMode, Terminate, Reset, GetReal,
+            GetInteger, GetBoolean, GetString, SetReal, SetInteger, SetBoolean, SetString, GetFMUstate, SetFMUstate,
+            FreeFMUstate, SerializedFMUstateSize, SerializeFMUstate, DeSerializeFMUstate, GetDirectionalDerivative,
+            SetRealInputDerivatives, GetRealOutputDerivatives, DoStep, CancelStep, GetStatus, GetRealStatus,
+            GetIntegerStatus, GetBooleanStatus, GetStringStatus,
+        ];
+        for c in all {
+            assert_eq!(c.name(), format!("fmi2{c:?}"));
+        }
+        assert_eq!(DeSerializeFMUstate.name(), "fmi2DeSerializeFMUstate");
+    }
+
     /// The table of FMI 2.0.x section 4.2.4 (Co-Simulation), written out independently of the
     /// masks above: for each function, the phases where it is allowed.
     #[test]
