@@ -198,7 +198,22 @@ impl Lp {
 
 #[cfg(test)]
 mod tests {
-    use super::Certificate;
+    use super::{Certificate, Lp};
+
+    /// The primal residual of a point that violates a row, relative to the row's scale
+    /// 1 + |b| + max |a_j x_j|: x = 3 against x ≤ 1 is 2 / 5, against x = 1 also 2 / 5, and a
+    /// point that keeps x ≤ 1 has none.
+    #[test]
+    fn the_primal_residual_is_each_rows_violation_over_its_scale() {
+        let mut le = Lp::new(1);
+        le.le(vec![(0, 1.0)], 1.0);
+        let mut eq = Lp::new(1);
+        eq.eq(vec![(0, 1.0)], 1.0);
+        for lp in [&le, &eq] {
+            assert!((lp.certificate(&[3.0], &[0.0]).primal_residual - 0.4).abs() < 1e-15);
+        }
+        assert_eq!(le.certificate(&[0.5], &[0.0]).primal_residual, 0.0);
+    }
 
     /// A certificate holds when every measure is below the tolerance: one measure at the
     /// tolerance itself is enough to fail it.

@@ -286,19 +286,26 @@ mod tests {
     }
 
     /// The terminal power exists only within the machine's current range: at either limit it
-    /// is P_em + R i² (eq. 2.15 in steady state), a per cent past either none.
+    /// is P_em + R i² (eq. 2.15 in steady state), a per cent past either none. At 10 m/s the
+    /// machine's charging power peaks beyond its generating limit (k ω / (2R) = 84 A > 50 A),
+    /// so both limits lie on the branch through 0 and the shaft power of their terminal power
+    /// is the limit's own.
     #[test]
     fn the_terminal_power_is_defined_within_the_current_limits_only() {
-        let p = plant(&[5.0]);
+        let p = plant(&[10.0]);
         let w = p.omega[0];
         let (i_lo, i_hi) = p.current_range(0);
         assert!(i_lo < 0.0 && i_hi > 0.0, "{i_lo} {i_hi}");
         let k = p.em.k_eff(w);
+        assert!(k * w / (2.0 * p.em.resistance) > -i_lo, "the charging peak {} A", k * w / (2.0 * p.em.resistance));
         for i in [i_lo, i_hi] {
             let p_em = k * w * i;
             let p_t = p.terminal_power_at(0, p_em).unwrap();
             assert!((p_t - (p_em + p.em.resistance * i * i)).abs() < 1e-9 * p_em.abs(), "{i} A: {p_t} W");
             assert_eq!(p.terminal_power_at(0, 1.01 * p_em), None, "{} A", 1.01 * i);
+            // and back: the shaft power of that terminal power is the limit's own
+            let back = p.shaft_power_for_terminal(0, p_t).unwrap();
+            assert!((back - p_em).abs() < 1e-9 * p_em.abs(), "{i} A: {back} W against {p_em} W");
         }
     }
 }
