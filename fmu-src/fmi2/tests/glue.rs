@@ -17,8 +17,9 @@ const U: u32 = 2;
 const XS: u32 = 3;
 const Y: u32 = 4;
 const POS: u32 = 5;
+const HOLD: u32 = 6;
 
-static VARS: [VariableInfo; 6] = [
+static VARS: [VariableInfo; 7] = [
     VariableInfo { name: "k", vr: K, ty: VarType::Real, causality: Causality::Parameter, variability: Variability::Fixed,
         initial: Some(Initial::Exact), start: StartValue::Real(1.0), min: Some(0.0), max: Some(10.0), depends_on: None },
     VariableInfo { name: "g", vr: G, ty: VarType::Real, causality: Causality::Parameter, variability: Variability::Tunable,
@@ -31,6 +32,8 @@ static VARS: [VariableInfo; 6] = [
         initial: Some(Initial::Calculated), start: StartValue::None, min: None, max: None, depends_on: Some(&[U]) },
     VariableInfo { name: "positive", vr: POS, ty: VarType::Boolean, causality: Causality::Output, variability: Variability::Discrete,
         initial: Some(Initial::Calculated), start: StartValue::None, min: None, max: None, depends_on: Some(&[]) },
+    VariableInfo { name: "hold", vr: HOLD, ty: VarType::Boolean, causality: Causality::Input, variability: Variability::Discrete,
+        initial: None, start: StartValue::Boolean(false), min: None, max: None, depends_on: None },
 ];
 
 static INFO: ModelInfo = ModelInfo {
@@ -50,12 +53,14 @@ struct Toy {
     /// y = g u, computed when the glue brings the outputs up to date (as the FMUs' outputs
     /// are), so that a get after a set shows whether the glue asked for it
     y: f64,
+    /// x does not integrate while held
+    hold: bool,
 }
 
 impl Model for Toy {
     const INFO: &'static ModelInfo = &INFO;
     fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
-        Ok(Toy { k: f64::NAN, g: f64::NAN, u: f64::NAN, x: 0.0, y: f64::NAN })
+        Ok(Toy { k: f64::NAN, g: f64::NAN, u: f64::NAN, x: 0.0, y: f64::NAN, hold: false })
     }
     fn get_real(&self, vr: u32) -> Option<f64> {
         Some(match vr {
@@ -77,7 +82,18 @@ impl Model for Toy {
         true
     }
     fn get_boolean(&self, vr: u32) -> Option<bool> {
-        (vr == POS).then_some(self.x > 0.0)
+        match vr {
+            POS => Some(self.x > 0.0),
+            HOLD => Some(self.hold),
+            _ => None,
+        }
+    }
+    fn set_boolean(&mut self, vr: u32, v: bool) -> bool {
+        if vr != HOLD {
+            return false;
+        }
+        self.hold = v;
+        true
     }
     fn initialize(&mut self, _: f64, _: &mut dyn Log) -> Result<(), ModelError> {
         self.x = 0.0;
@@ -96,7 +112,7 @@ impl Model for Toy {
         if self.u == -1.0 {
             return Err(ModelError::Discard("u = -1 is refused".into()));
         }
-        let next = self.x + self.k * self.u * h;
+        let next = if self.hold { self.x } else { self.x + self.k * self.u * h };
         if next > 100.0 {
             return Err(ModelError::Terminate("x would pass 100".into()));
         }
@@ -331,6 +347,27 @@ fn the_types_platform_and_version_are_the_standards() {
     assert_eq!(s(x::get_version()), "2.0");
 }
 
+/// A Boolean input set through fmi2SetBoolean reaches the model: held, x does not integrate;
+/// released, it does (dx/dt = k u).
+#[test]
+fn a_boolean_input_reaches_the_model() {
+    let c = new_instance();
+    init(c);
+    set(c, U, 2.0);
+    let on = FMI2_TRUE;
+    assert_eq!(unsafe { x::set_boolean::<Toy>(c, &HOLD, 1, &on) }, Fmi2Status::OK);
+    let mut held = FMI2_FALSE;
+    assert_eq!(unsafe { x::get_boolean::<Toy>(c, &HOLD, 1, &mut held) }, Fmi2Status::OK);
+    assert_eq!(held, FMI2_TRUE);
+    unsafe { assert_eq!(x::do_step::<Toy>(c, 0.0, 0.5, 1), Fmi2Status::OK) };
+    assert_eq!(get(c, XS), 0.0, "held");
+    let off = FMI2_FALSE;
+    assert_eq!(unsafe { x::set_boolean::<Toy>(c, &HOLD, 1, &off) }, Fmi2Status::OK);
+    unsafe { assert_eq!(x::do_step::<Toy>(c, 0.5, 0.5, 1), Fmi2Status::OK) };
+    assert_eq!(get(c, XS), 1.0, "k u h = 1 · 2 · 0.5");
+    unsafe { x::free_instance::<Toy>(c) };
+}
+
 /// A call that sets an input together with a parameter (not the all-inputs fast path) stores
 /// the input's value as given: y = g u follows it.
 #[test]
@@ -349,7 +386,7 @@ fn an_input_set_with_a_parameter_keeps_its_value() {
 #[derive(Clone, Serialize, Deserialize)]
 struct Undeclared(Toy);
 
-static UNDECLARED_VARS: [VariableInfo; 6] = {
+static UNDECLARED_VARS: [VariableInfo; 7] = {
     let mut v = VARS;
     v[4].depends_on = Some(&[]);
     v
@@ -370,6 +407,9 @@ impl Model for Undeclared {
     }
     fn get_boolean(&self, vr: u32) -> Option<bool> {
         self.0.get_boolean(vr)
+    }
+    fn set_boolean(&mut self, vr: u32, v: bool) -> bool {
+        self.0.set_boolean(vr, v)
     }
     fn initialize(&mut self, t: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         self.0.initialize(t, log)
