@@ -308,4 +308,16 @@ mod tests {
             assert!((back - p_em).abs() < 1e-9 * p_em.abs(), "{i} A: {back} W against {p_em} W");
         }
     }
+
+    /// The plant's EM range is the widest over its samples: from the lowest lower limit to
+    /// the highest upper one (at standstill the range is a point at 0).
+    #[test]
+    fn the_plants_em_range_is_the_widest_of_its_samples() {
+        let p = plant(&[0.0, 3.0, 10.0, 19.0]);
+        let ranges: Vec<(f64, f64)> = (0..4).map(|k| p.p_em_range_at(k)).collect();
+        let lo = ranges.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+        let hi = ranges.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
+        assert!(lo < -1e3 && hi > 1e3, "{ranges:?}");
+        assert_eq!(p.p_em_range(), (lo, hi));
+    }
 }

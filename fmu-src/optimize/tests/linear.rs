@@ -132,6 +132,16 @@ fn nedc_window_with_horizon_keeps_soc_and_power_balance() {
     assert!(s.fuel < z.fuel);
 }
 
+/// One speed sample is no interval: an empty demand; two are one sample.
+#[test]
+fn a_demand_has_one_sample_per_interval_between_speeds() {
+    let v = Vehicle::default();
+    let one = PowerDemand::from_speeds(&[5.0], &v, 1.0);
+    assert!(one.is_empty() && one.p_prop.is_empty());
+    let two = PowerDemand::from_speeds(&[5.0, 6.0], &v, 1.0);
+    assert!(!two.is_empty() && two.len() == 1);
+}
+
 #[test]
 fn quasi_static_power_of_eq_4_2() {
     let v = Vehicle::default();
