@@ -112,10 +112,25 @@ for crate in crates:
     if not f.is_file():
         sys.exit(f"--retry-missed: no list of {crate}'s mutants yet (run the crate once first)")
     files |= {name.split(":")[0] for name in f.read_text().splitlines()}
+# the survivors already accounted for (equivalent, or caught by pytest) are not run again
+listed = set()
+for lst in ("tests/mutants-equivalent.txt", "tests/mutants-caught-by-pytest.txt"):
+    f = pathlib.Path(lst)
+    for line in f.read_text().splitlines() if f.is_file() else []:
+        if line.strip() and not line.startswith("#"):
+            where, _, rest = line.partition(": ")
+            listed.add((where.strip(), rest.partition(": ")[0].strip()))
+
+
+def key(name):
+    where, _, rest = name.partition(": ")
+    return where, rest.rsplit(" in ", 1)[0]
+
+
 keep, again = [], []
 for line in (out / "outcomes.before-retry.tsv").read_text().splitlines():
     outcome, _, name = line.partition("\t")
-    if outcome in ("missed", "timeout") and name.split(":")[0] in files:
+    if outcome in ("missed", "timeout") and name.split(":")[0] in files and key(name) not in listed:
         again.append(name)
     else:
         keep.append(line)
