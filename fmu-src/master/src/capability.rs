@@ -268,6 +268,16 @@ mod tests {
         assert!(p < m.p_max && (p + m.resistance * i * i - s).abs() < 1e-6 * s, "p {p}");
     }
 
+    /// A power rating caps the shaft power: k i_max ω = 0.5 · 100 · 100 = 5 kW, P_max 3 kW
+    /// (no torque or speed rating, no field weakening, no copper loss).
+    #[test]
+    fn the_power_rating_caps_the_machine() {
+        let m = ElectricMachineParameters { resistance: 0.0, k: 0.5, i_motor_max: 100.0, omega_base: 0.0, t_max: 0.0, p_max: 3000.0, omega_max: 0.0, ..ElectricMachineParameters::default() };
+        assert!((Capability::machine_w(&m, 100.0, 1e12) - 3000.0).abs() < 1e-9);
+        // without the rating: 5 kW
+        assert!((Capability::machine_w(&ElectricMachineParameters { p_max: 0.0, ..m }, 100.0, 1e12) - 5000.0).abs() < 1e-9);
+    }
+
     #[test]
     fn a_gentle_cycle_is_within_every_car_and_a_200_kmh_one_beyond() {
         let gentle: Vec<(f64, f64)> = (0..=60).map(|k| (f64::from(k), (f64::from(k) * 0.5).min(15.0))).collect();
