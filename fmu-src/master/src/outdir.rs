@@ -221,6 +221,16 @@ mod tests {
         assert_eq!(secs(0.0), 0.0);
     }
 
+    /// The summary's line for an interrupted run names the signal, the time reached and the
+    /// time planned.
+    #[test]
+    fn the_interrupted_warning_names_the_signal_and_both_times() {
+        assert_eq!(
+            interrupted_warning("SIGINT", 0.1 + 0.2, 30.0),
+            "WARNING: interrupted at t = 0.3 s by SIGINT, of 30 s planned: the run is incomplete, every figure is up to there"
+        );
+    }
+
     /// No signal has reached this test process (it installs no handler): nothing is
     /// interrupted, and a guarded recorder whose own recorder goes on asks no stop.
     #[test]
