@@ -729,6 +729,17 @@ fn plots(cfg: &VehicleConfig, r: &Results, out: &Path) -> Result<(), String> {
 mod tests {
     use super::*;
 
+    /// A cycle given as a relative path with a '/' is read from that file, whatever its
+    /// extension: it is not looked up among the shipped cycles (here no FMU folder at all).
+    #[test]
+    fn a_relative_cycle_path_without_csv_is_read_as_a_file() {
+        let dir = tempfile::Builder::new().tempdir_in(".").unwrap();
+        let name = dir.path().file_name().unwrap().to_string_lossy().into_owned();
+        std::fs::write(dir.path().join("mine.txt"), "time_s,speed_kmh\n0,0\n10,36\n").unwrap();
+        let c = load_cycle(Path::new("/no/such/fmu/dir"), &format!("{name}/mine.txt")).unwrap();
+        assert_eq!((c.name.as_str(), c.end_time(), c.max_speed()), ("mine", 10.0, 10.0));
+    }
+
     /// A car standing still (0 m/s) while 10 m/s is demanded strands after 5 s of it
     /// (trace.rs's definition): from that row the run is asked to stop, unless trace misses are
     /// allowed (`stop_on_strand` false), and not before.
