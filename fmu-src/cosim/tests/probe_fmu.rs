@@ -75,6 +75,28 @@ fn column(csv: &str, name: &str) -> Vec<String> {
     lines.map(|l| l.split(',').nth(i).unwrap().to_owned()).collect()
 }
 
+/// Input extrapolation acts on continuous Real inputs only: a's output y = time (x = 0, gain 1)
+/// drives b's continuous x and its discrete x_d, and b integrates each as held over the steps.
+/// Jacobi at 0.1 s to 0.5 s: x_d holds y(t_k) over each step, ∫ = Σ t_k h = 0.1 (0 + 0.1 + 0.2 +
+/// 0.3 + 0.4) = 0.1; with extrapolation x holds y extrapolated to the middle of the step from
+/// the second step on, t_k + 0.05, ∫ = 0.1 + 4 · 0.05 · 0.1 = 0.12; without, x is held as x_d.
+#[test]
+fn extrapolation_leaves_a_discrete_real_input_at_its_exchanged_value() {
+    let sys = System {
+        name: "x".into(),
+        components: vec![comp("a", vec![]), comp("b", vec![])],
+        connections: vec![conn("a", "y", "b", "x"), conn("a", "y", "b", "x_d")],
+        ..System::default()
+    };
+    for (extrapolate, ix) in [(true, 0.12), (false, 0.1)] {
+        let o = Options { extrapolate, ..opts(0.5, 0.1, Ordering::Jacobi, &["b.ix", "b.ix_d"]) };
+        let (_, csv) = run_csv(&sys, &o);
+        let last = |c: &str| column(&csv, c).last().unwrap().parse::<f64>().unwrap();
+        assert!((last("b.ix_d") - 0.1).abs() < 1e-12, "extrapolate {extrapolate}: ∫x_d {}", last("b.ix_d"));
+        assert!((last("b.ix") - ix).abs() < 1e-12, "extrapolate {extrapolate}: ∫x {} against {ix}", last("b.ix"));
+    }
+}
+
 #[test]
 fn an_fmu_that_discards_ends_the_run_there_with_the_results_kept() {
     for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {

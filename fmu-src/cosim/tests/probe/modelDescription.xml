@@ -34,6 +34,9 @@
     <ScalarVariable name="s_in" valueReference="31" causality="input" variability="discrete" description="input"><String start=""/></ScalarVariable>
     <ScalarVariable name="s_out" valueReference="32" causality="output" variability="discrete" initial="calculated" description="label:s_in"><String/></ScalarVariable>
     <ScalarVariable name="partial" valueReference="23" causality="parameter" variability="fixed" description="a discarded step ends at stop_at (fmi2LastSuccessfulTime) instead of its start"><Boolean start="false"/></ScalarVariable>
+    <ScalarVariable name="x_d" valueReference="5" causality="input" variability="discrete" description="a discrete Real input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="ix" valueReference="6" causality="output" variability="continuous" initial="calculated" description="integral of x as held over each step"><Real/></ScalarVariable>
+    <ScalarVariable name="ix_d" valueReference="7" causality="output" variability="continuous" initial="calculated" description="integral of x_d as held over each step"><Real/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -44,6 +47,8 @@
       <Unknown index="11" dependencies=""/>
       <Unknown index="14" dependencies="13" dependenciesKind="dependent"/>
       <Unknown index="17" dependencies="16" dependenciesKind="dependent"/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="2"/>
@@ -53,6 +58,8 @@
       <Unknown index="11"/>
       <Unknown index="14"/>
       <Unknown index="17"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -7,6 +7,8 @@
  *   e_out  = mode                                    (Enumeration output, 1..3)
  *   s_out  = label + ":" + s_in                      (String output)
  *   steps  = completed steps                         (Integer output)
+ *   ix, ix_d = the integrals of x and x_d as held over each step (Real outputs; x_d a discrete
+ *            Real input)
  * fmi2DoStep answers fmi2Discard (fmi2Terminated true) when the step would end after stop_at (a
  * Real parameter, default 1e300: never); fmi2LastSuccessfulTime is the step's start, or, with the
  * Boolean parameter partial, stop_at itself: the FMU computed up to its end inside the step (as the
@@ -37,7 +39,7 @@ typedef struct {
 #define API __attribute__((visibility("default")))
 #define GUID "{6b1e0f3c-6d0a-4c39-9a57-probe0000001}"
 
-enum { VR_X = 0, VR_Y = 1, VR_GAIN = 2, VR_STOP_AT = 3, VR_TIME = 4 };               /* Real */
+enum { VR_X = 0, VR_Y = 1, VR_GAIN = 2, VR_STOP_AT = 3, VR_TIME = 4, VR_X_D = 5, VR_IX = 6, VR_IX_D = 7 }; /* Real */
 enum { VR_COUNT = 10, VR_I_IN = 11, VR_I_OUT = 12, VR_MODE = 13, VR_E_OUT = 14, VR_STEPS = 15 }; /* Integer, Enumeration */
 enum { VR_FLAG = 20, VR_B_IN = 21, VR_B_OUT = 22, VR_PARTIAL = 23 };                /* Boolean */
 enum { VR_LABEL = 30, VR_S_IN = 31, VR_S_OUT = 32 };                                /* String */
@@ -45,7 +47,7 @@ enum { VR_LABEL = 30, VR_S_IN = 31, VR_S_OUT = 32 };                            
 typedef struct {
     fmi2CallbackFunctions cb;
     char name[128];
-    double x, gain, stop_at, time;
+    double x, gain, stop_at, time, x_d, ix, ix_d;
     int count, i_in, mode, steps;
     int flag, b_in, partial;
     char label[256], s_in[256], s_out[520];
@@ -108,6 +110,9 @@ API fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_
         case VR_GAIN: v[i] = p->gain; break;
         case VR_STOP_AT: v[i] = p->stop_at; break;
         case VR_TIME: v[i] = p->time; break;
+        case VR_X_D: v[i] = p->x_d; break;
+        case VR_IX: v[i] = p->ix; break;
+        case VR_IX_D: v[i] = p->ix_d; break;
         default: return fail(p, "fmi2GetReal: unknown value reference");
     }
     return 0;
@@ -116,6 +121,7 @@ API fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_
     Probe *p = c;
     for (size_t i = 0; i < n; i++) switch (vr[i]) {
         case VR_X: p->x = v[i]; break;
+        case VR_X_D: p->x_d = v[i]; break;
         case VR_GAIN: p->gain = v[i]; break;
         case VR_STOP_AT: p->stop_at = v[i]; break;
         default: return fail(p, "fmi2SetReal: not settable");
@@ -204,6 +210,8 @@ API fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean n
     }
     p->time = t + h;
     p->steps++;
+    p->ix += p->x * h; /* the inputs as held over the step */
+    p->ix_d += p->x_d * h;
     return 0;
 }
 API fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return 3; }
