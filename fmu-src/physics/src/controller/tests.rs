@@ -1165,8 +1165,8 @@ fn equal_genset_thresholds_are_refused() {
 #[test]
 fn the_controller_parameters_that_divide_must_be_positive() {
     let d = ControllerParameters::default();
-    let set: [(&str, fn(&mut ControllerParameters, f64)); 3] =
-        [("tau_cvt", |p, x| p.tau_cvt = x), ("tau_d_shaft", |p, x| p.tau_d_shaft = x), ("R_gen", |p, x| p.r_gen = x)];
+    type Setter = fn(&mut ControllerParameters, f64);
+    let set: [(&str, Setter); 3] = [("tau_cvt", |p, x| p.tau_cvt = x), ("tau_d_shaft", |p, x| p.tau_d_shaft = x), ("R_gen", |p, x| p.r_gen = x)];
     for (name, f) in set {
         let mut p = d.clone();
         f(&mut p, 0.0);
