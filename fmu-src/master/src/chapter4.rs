@@ -785,23 +785,28 @@ fn sample_midpoints_kw(ts: f64, p: &[f64]) -> Vec<(f64, f64)> {
 
 #[cfg(test)]
 mod tests {
+    /// Options of the tests' short runs: 10 ms steps, rows every 0.1 s, no plots, to `stop`.
+    fn quick(stop: f64) -> SimOptions {
+        SimOptions {
+            fmu_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"),
+            step: 0.01,
+            ordering: cosim::master::Ordering::GaussSeidel,
+            output_interval: 0.1,
+            plots: false,
+            stop_time: Some(stop),
+            extrapolate: false,
+            allow_trace_miss: true,
+            max_steps: crate::check::MAX_STEPS,
+        }
+    }
+
     /// A stop that is no time is refused before any work: no output folder, no run.
     #[test]
     fn a_stop_that_is_no_time_is_refused_before_any_work() {
         let dir = tempfile::tempdir().unwrap();
         for stop in [f64::INFINITY, f64::NAN, 0.0, -5.0] {
             let out = dir.path().join("out");
-            let opts = SimOptions {
-                fmu_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"),
-                step: 0.01,
-                ordering: cosim::master::Ordering::GaussSeidel,
-                output_interval: 0.1,
-                plots: false,
-                stop_time: Some(stop),
-                extrapolate: false,
-                allow_trace_miss: false,
-                max_steps: crate::check::MAX_STEPS,
-            };
+            let opts = SimOptions { allow_trace_miss: false, ..quick(stop) };
             let progress: &Progress = &|_, f| f(&mut |_, _| {});
             let e = super::run(&opts, &out, &["US06".to_owned()], &[Machines::Sized], 1, progress).unwrap_err();
             assert!(e.starts_with("--stop") && e.contains("expected a finite number above 0"), "{stop}: {e}");
@@ -1011,17 +1016,7 @@ mod tests {
         // US06 cut at 30 s (standstill to 6 s, the launch to 90 km/h): the DP, the runs and
         // their replays on the same 30 s.
         let dir = tempfile::tempdir().unwrap();
-        let opts = SimOptions {
-            fmu_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"),
-            step: 0.01,
-            ordering: cosim::master::Ordering::GaussSeidel,
-            output_interval: 0.1,
-            plots: false,
-            stop_time: Some(30.0),
-            extrapolate: false,
-            allow_trace_miss: true,
-            max_steps: crate::check::MAX_STEPS,
-        };
+        let opts = quick(30.0);
         let progress: &Progress = &|_, f| f(&mut |_, _| {});
         strategies(&opts, dir.path(), &["US06".to_owned()], &[Machines::Sized], 2, progress, false).unwrap();
         // the cut cycle, written beside the runs: US06's points to 30 s
