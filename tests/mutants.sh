@@ -148,24 +148,22 @@ report() {
 import collections, pathlib, sys
 
 out = pathlib.Path(sys.argv[1])
-equivalent = {}
-eq_file = pathlib.Path("tests/mutants-equivalent.txt")
-if eq_file.is_file():
-    for line in eq_file.read_text().splitlines():
+def read_list(name):
+    """{(file:line:column, mutation): the rest} of a list file (`file:line:column: mutation: …`)."""
+    entries = {}
+    f = pathlib.Path(name)
+    for line in f.read_text().splitlines() if f.is_file() else []:
         if line.strip() and not line.startswith("#"):
             where, _, rest = line.partition(": ")
             mutation, _, why = rest.partition(": ")
-            equivalent[(where.strip(), mutation.strip())] = why.strip()
+            entries[(where.strip(), mutation.strip())] = why.strip()
+    return entries
+
+
+equivalent = read_list("tests/mutants-equivalent.txt")
 # mutants the Rust tests miss and the fmpy/CLI suite catches (each seen failing a named pytest
 # test with the mutant applied and the binary or FMUs rebuilt): `file:line:column: mutation: test`
-elsewhere = {}
-ew_file = pathlib.Path("tests/mutants-caught-by-pytest.txt")
-if ew_file.is_file():
-    for line in ew_file.read_text().splitlines():
-        if line.strip() and not line.startswith("#"):
-            where, _, rest = line.partition(": ")
-            mutation, _, test = rest.partition(": ")
-            elsewhere[(where.strip(), mutation.strip())] = test.strip()
+elsewhere = read_list("tests/mutants-caught-by-pytest.txt")
 listed = {}
 for f in out.glob("list-*.txt"):
     for name in f.read_text().splitlines():
