@@ -99,8 +99,8 @@
       description="Series one-point strategy: the genset stops when the SOC rises above this. 0.8: thesis 3.4">
       <Real start="0.8" min="0" max="1"/></ScalarVariable>
     <!-- 11 --><ScalarVariable name="S_assist" valueReference="13" causality="parameter" variability="fixed"
-      description="Mixed strategy: above this driver PI output the EM assists the ICE with the excess (thesis 3.3.2, EM peak power at accelerations). 0.6: chosen">
-      <Real start="0.6" min="0" max="1"/></ScalarVariable>
+      description="Mixed strategy, ICE propelling: the EM provides the part of the driver PI output above this (thesis 3.3.2: the EM provides peak power at accelerations and high speeds), at SOC_target; the threshold falls to 0 at SOC_target + 0.05 and rises to 1 (no assist) at SOC_target - 0.05. The driver signal asks that share of the engine's peak power on its optimal operating line (the CVT's power request): 0.18 = the best-efficiency point of the 1.15 L engine on its line, 9.5 kW (brake efficiency 0.337), over the line's peak 53.5 kW, so that the ICE is not pushed past its best point while the battery can help (hev-physics computes the ratio in a test)">
+      <Real start="0.18" min="0" max="1"/></ScalarVariable>
     <!-- 12 --><ScalarVariable name="G_ice_min" valueReference="14" causality="parameter" variability="fixed"
       description="Smallest CVT ratio G_ice (Driveline definition, 2.3.7). 0.56: 3.5 / 6.26, the ratio spread of the Toyota K311 CVT (2.480-0.396)">
       <Real start="0.56" min="0.25" max="4"/></ScalarVariable>
@@ -361,6 +361,9 @@
     <!-- 106 --><ScalarVariable name="omega_base_gen" valueReference="67" causality="parameter" variability="fixed"
       description="Series strategy: base speed of the generator field weakening (its ElectricMachine omega_base; 0: none): the generator neutral duty is its field-weakened back-EMF over u_batt. 0: the thesis Appendix A generator; the vehicles set the sized generator 227.3 rad/s">
       <Real start="0" unit="rad/s" min="0" max="10000"/></ScalarVariable>
+    <!-- 107 --><ScalarVariable name="G_em" valueReference="68" causality="parameter" variability="fixed"
+      description="Fixed EM gear ratio, the same as the Driveline G_em: the coupled traction EM turns at G_em G_f omega_wheel (eqs. 2.21-2.27); the mixed strategy keeps it coupled up to its speed rating omega_em_max. 2.0: Driveline default">
+      <Real start="2" min="0.01" max="100"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>

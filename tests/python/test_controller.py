@@ -173,7 +173,9 @@ def test_parallel_strategies_use_the_em_below_30_kmh_and_the_ice_above(make_slav
     """Thesis 3.3.1-3.3.2: the EM alone below v_em_limit 30 km/h (eq. 2.3 as a torque: driver x
     T_em_max), the ICE above (eq. 2.1: S_ice = driver signal, the clutch fully engaged), the EM
     clutch open above 70 km/h; mixed: the EM assists the ICE with the driver signal above
-    S_assist 0.6, (1 - 0.6) T_em_max. The car is far behind the 120 km/h cycle (driver signal 1),
+    S_assist (at SOC_target), (1 - S_assist) T_em_max, and stays coupled above 70 km/h up to 0.97
+    of its speed rating omega_em_max (the EM at 71 km/h turns at 533 rad/s, within 0.97 x 628.3;
+    at 100 km/h at 751 rad/s, beyond). The car is far behind the 120 km/h cycle (driver signal 1),
     so the catch-up rule is switched off (v_behind 100 m/s): only the speed thresholds decide."""
     s = controller(make_slave, {"strategy": strategy, "cycle": flat_cycle(tmp_path, 120), "v_behind": 100.0}, strategy)
     t = 0.0
@@ -182,17 +184,19 @@ def test_parallel_strategies_use_the_em_below_30_kmh_and_the_ice_above(make_slav
         t = hold_n(s, at_speed(v_kmh), t)
         rows.append((v_kmh, {k: s.get(k) for k in ["mode", "engine_on", "clutch_ice", "clutch_em", "S_ice", "driver_signal",
                                                  "T_em_request", "clutch_ice_engagement", "starter", "behind", "S_em"]}))
-    t_max, s_assist = s.get("T_em_max"), s.get("S_assist")
+    t_max, s_assist, omega_max = s.get("T_em_max"), s.get("S_assist"), s.get("omega_em_max")
+    assert s.get("SOC") == s.get("SOC_target")  # the assist threshold is S_assist itself
     for v_kmh, o in rows:
         ice = v_kmh > 30
         assert o["driver_signal"] == 1.0 and not o["behind"] and not o["starter"]
         assert o["engine_on"] == ice and o["clutch_ice"] == ice, (v_kmh, o)
         assert o["S_ice"] == (1.0 if ice else 0.0), (v_kmh, o)
         assert o["clutch_ice_engagement"] == (1.0 if ice else 0.0), (v_kmh, o)
-        assert o["clutch_em"] == (v_kmh < 70), (v_kmh, o)
+        coupled = v_kmh < 70 or (strategy == "mixed" and em_speed(v_kmh * KMH) < 0.97 * omega_max)
+        assert o["clutch_em"] == coupled, (v_kmh, o)
         if not ice:
             t_em = t_max
-        elif v_kmh < 70 and strategy == "mixed":
+        elif coupled and strategy == "mixed":
             t_em = (1 - s_assist) * t_max
         else:
             t_em = 0.0  # excluding: the ICE alone (SOC at SOC_target: no charging); EM declutched

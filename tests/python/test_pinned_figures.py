@@ -18,7 +18,9 @@ from test_whole_vehicle import hev
 # vehicle, strategy: l/10 km over the distance driven, SOC at the end (None: no battery)
 PINNED = {
     ("parallel", "excluding"): (0.41499, 0.63998),
-    ("parallel", "mixed"): (0.41499, 0.63998),
+    # mixed as thesis 3.3.2 describes it (EM assist above the engine's best point, coupled up to
+    # its speed rating, the ICE off while braking; 2026-12-23): was excluding's figure
+    ("parallel", "mixed"): (0.39842, 0.63013),
     ("parallel", "ecms"): (0.38117, 0.60965),
     ("parallel", "mpc"): (0.39618, 0.62670),
     ("series", "series"): (0.41903, 0.48958),

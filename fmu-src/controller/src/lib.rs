@@ -130,6 +130,7 @@ impl Model for ControllerFmu {
             vr::G_ICE_MAX => p.g_ice_max,
             vr::TAU_CVT => p.tau_cvt,
             vr::G_F => p.g_f,
+            vr::G_EM => p.g_em,
             vr::V_D => p.v_d * 1e3,
             vr::OMEGA_IDLE => p.omega_idle,
             vr::OMEGA_LAUNCH => p.omega_launch,
@@ -228,6 +229,7 @@ impl Model for ControllerFmu {
             vr::G_ICE_MAX => p.g_ice_max = x,
             vr::TAU_CVT => p.tau_cvt = x,
             vr::G_F => p.g_f = x,
+            vr::G_EM => p.g_em = x,
             vr::V_D => p.v_d = x * 1e-3,
             vr::OMEGA_IDLE => p.omega_idle = x,
             vr::OMEGA_LAUNCH => p.omega_launch = x,
@@ -444,7 +446,7 @@ mod tests {
 
     /// The physics defaults are the model description's start values (the XML is the contract;
     /// the monolithic reference and the optimizer use the defaults, which compute the values
-    /// that follow from other parameters: G_f, V_d, the generator's k, R and alpha_gen).
+    /// that follow from other parameters: G_f, G_em, V_d, the generator's k, R and alpha_gen).
     /// (Real start values to the 10 significant digits the model description writes them with.)
     #[test]
     fn physics_defaults_are_the_start_values() {

@@ -118,6 +118,7 @@ impl Plant {
                 let p = &mut self.controller;
                 match name {
                     "V_d" => p.v_d = x * 1e-3,
+                    "G_em" => p.g_em = x,
                     "k_em" => p.em.k = x,
                     "R_em" => p.em.resistance = x,
                     "omega_base_em" => p.em.omega_base = x,

@@ -374,6 +374,15 @@ impl VehicleConfig {
                 cmp.parameters.push((name.clone(), value.clone()));
             }
         }
+        // The Controller's G_em is the Driveline's (the series gear, or a --set driveline.G_em),
+        // unless the Controller's own is set.
+        let g_em = components.iter().find(|c| c.name == "driveline").and_then(|c| c.parameters.iter().find(|(n, _)| n == "G_em")).map(|(_, v)| v.clone());
+        if let Some(g_em) = g_em.filter(|_| !self.overrides.iter().any(|(c, n, _)| c == "controller" && n == "G_em"))
+            && let Some(cmp) = components.iter_mut().find(|c| c.name == "controller")
+        {
+            cmp.parameters.retain(|(n, _)| n != "G_em");
+            cmp.parameters.push(("G_em".into(), g_em));
+        }
         System {
             name: format!("{}_{}", t.name(), self.strategy),
             components,
@@ -620,6 +629,20 @@ mod tests {
             assert_eq!(name.to_ascii_uppercase().parse::<Topology>(), Ok(t));
         }
         assert!("hybrid".parse::<Topology>().unwrap_err().contains("use parallel, series or conventional"));
+    }
+
+    /// The Controller's G_em is the Driveline's: the series gear, a --set driveline.G_em, or the
+    /// Controller's own when that is set (the mixed strategy keeps the EM within its speed
+    /// rating from it).
+    #[test]
+    fn the_controller_has_the_drivelines_em_gear() {
+        assert_eq!(parameter(&VehicleConfig::new(Topology::Series).system(), "controller", "G_em"), Some(Value::Real(SERIES_G_EM)));
+        assert_eq!(parameter(&VehicleConfig::new(Topology::Parallel).system(), "controller", "G_em"), None); // both defaults 2.0
+        let mut v = VehicleConfig::new(Topology::Parallel);
+        v.overrides.push(("driveline".into(), "G_em".into(), Value::Real(1.5)));
+        assert_eq!(parameter(&v.system(), "controller", "G_em"), Some(Value::Real(1.5)));
+        v.overrides.push(("controller".into(), "G_em".into(), Value::Real(1.7)));
+        assert_eq!(parameter(&v.system(), "controller", "G_em"), Some(Value::Real(1.7)));
     }
 
     /// Only the parallel car has a CVT between its engine and the wheels and a clutch to its EM

@@ -35,7 +35,7 @@ mod tests;
 
 pub use conventional::scheduled_gear;
 pub use driver::{Demand, Pi};
-pub use parallel::SOC_DRIVE_HYSTERESIS;
+pub use parallel::{EM_SPEED_MARGIN, ICE_REST_BRAKE, SOC_DRIVE_HYSTERESIS, SOC_FADE};
 pub use parameters::ControllerParameters;
 pub use rules::{EmEnvelope, U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_battery_current, em_duty_for_torque, em_envelope};
 pub use series::{CRANK_SPEED_FRACTION, SERIES_CURRENT_MARGIN, SERIES_SOC_FADE, series_point};

@@ -11,6 +11,16 @@
 //! its name says; its speed limit stays the normal switching point), "mixed" and the online
 //! policies add the ICE to the EM. While the ICE starts and its clutch slips, the EM keeps its
 //! full share. Below `SOC_min_drive` the ICE drives and charges.
+//!
+//! Mixed (3.3.2): "the excluding strategy is used for low speeds, and the electric machine
+//! provides peak power at accelerations and high speeds", with "the EM power increased at the
+//! end of the cycle". Above `v_em_limit` the ICE propels and the EM gives the part of the
+//! driver's signal above `S_assist` ([`Controller::assist_threshold`]: the engine's
+//! best-efficiency share of its line's peak power at `SOC_target`, lower when the SOC is above
+//! it, no assist when it is well below), and the EM stays coupled up to its own speed rating
+//! rather than the 70 km/h at which excluding lets it go (the thesis declutches it there "since
+//! it is unnecessary to have the battery engaged when it is already full", 3.3.1): it assists
+//! and recovers braking energy at high speeds too.
 
 use super::coupling::CouplingRequest;
 use super::rules::{cvt_ratio, em_duty_for_torque};
@@ -33,6 +43,15 @@ pub const HARD_ACCELERATION: f64 = 2.0;
 /// A coupled EM kept in above `v_em_disengage` while the car is behind is let go at this
 /// fraction of its speed rating `omega_max` (before the ElectricMachine reports over-speed).
 pub const EM_SPEED_MARGIN: f64 = 0.97;
+
+/// The SOC band over which the parallel strategies' charging (`P_charge`) and the mixed
+/// strategy's assist fade in and out around `SOC_target`.
+pub const SOC_FADE: f64 = 0.05;
+
+/// Mixed: the driver's braking signal beyond which the ICE is stopped (then until the driver
+/// asks for traction again): a brake the driver applies, not the PI's ripple around zero at a
+/// steady speed.
+pub const ICE_REST_BRAKE: f64 = 0.05;
 
 /// The propulsion weights of the EM and the ICE and whether the ICE is to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,8 +80,64 @@ impl Controller {
             let reach = self.p.g_ice_max * self.p.g_f * m.omega_wheel.max(0.0) * if current == Source::Ice { 1.1 } else { 1.0 };
             return (self.x.split.p_ice <= P_ICE_PLANNED_MIN || reach < omega_req) && self.em_available(m);
         }
-        let limit = if current == Source::Em { self.p.v_em_limit } else { self.p.v_em_limit - self.p.v_hysteresis };
+        let v_limit = self.em_speed_limit(m.soc);
+        let limit = if current == Source::Em { v_limit } else { v_limit - self.p.v_hysteresis };
         v < limit && self.em_available(m)
+    }
+
+    /// The mixed strategy's assist threshold on the driver's signal at the SOC `soc`: `S_assist`
+    /// at `SOC_target`; above it the threshold falls linearly to 0 at `SOC_target + SOC_FADE`
+    /// (a fuller battery gives more: charge sustaining, and regenerated energy used rather than
+    /// refused at `SOC_max`), below it rises to 1 (no assist) at `SOC_target − SOC_FADE`, where
+    /// the ICE charges with `P_charge` instead.
+    pub(super) fn assist_threshold(&self, soc: f64) -> f64 {
+        let s = self.p.s_assist;
+        s + (1.0 - s) * ((self.p.soc_target - soc) / SOC_FADE).clamp(0.0, 1.0)
+    }
+
+    /// The speed below which the EM propels alone: `v_em_limit`; in the mixed strategy it rises
+    /// with the SOC above `SOC_target`, to `v_em_disengage` at `SOC_target + SOC_FADE`.
+    pub(super) fn em_speed_limit(&self, soc: f64) -> f64 {
+        if self.strategy != Strategy::Mixed {
+            return self.p.v_em_limit;
+        }
+        let x = ((soc - self.p.soc_target) / SOC_FADE).clamp(0.0, 1.0);
+        self.p.v_em_limit + (self.p.v_em_disengage - self.p.v_em_limit) * x
+    }
+
+    /// May the traction EM stay coupled (`coupled`: its clutch is closed now) at the measured
+    /// speeds? Below `v_em_disengage` (hysteresis `v_hysteresis`) for every parallel strategy;
+    /// the mixed one, and any while the car is behind, keep it up to `EM_SPEED_MARGIN` of its
+    /// speed rating: its speed when coupled, G_em G_f ω_wheel (eqs. 2.21–2.23), measured at the
+    /// wheel so that a declutched machine (spinning on its own) re-engages at the same point
+    /// less the speed hysteresis.
+    pub(super) fn em_coupling_allowed(&self, coupled: bool, m: &Measurements) -> bool {
+        let v = m.v_vehicle.max(0.0);
+        let hyst = if coupled { 0.0 } else { self.p.v_hysteresis };
+        if v < self.p.v_em_disengage - hyst {
+            return true;
+        }
+        let beyond = self.strategy == Strategy::Mixed || (coupled && self.x.behind.is_some() && self.strategy != Strategy::Excluding);
+        if !beyond {
+            return false;
+        }
+        if self.p.em.omega_max <= 0.0 {
+            return true; // no speed rating (the thesis's Appendix A machine)
+        }
+        // The vehicle speed at the margin of the rating, from the measured wheel speed.
+        let omega_coupled = self.p.g_em * self.p.g_f * m.omega_wheel.max(0.0);
+        let v_rated = if omega_coupled > 0.0 { EM_SPEED_MARGIN * self.p.em.omega_max * v / omega_coupled } else { f64::INFINITY };
+        v < v_rated - hyst
+    }
+
+    /// Mixed: is the ICE "turned off when not used" (3.3.2)? While the driver brakes (the PI
+    /// output below `-ICE_REST_BRAKE`, then until it asks for traction again) and the EM is
+    /// coupled to regenerate and can carry the car while the ICE starts again. Excluding keeps its
+    /// ICE running above `v_em_limit`: its EM may not propel there (one source at a time) and so
+    /// could not cover the restart.
+    pub(super) fn ice_rests(&self, u: f64, m: &Measurements) -> bool {
+        let braking = if self.x.source == Source::Em { u <= 0.0 } else { u < -ICE_REST_BRAKE };
+        self.strategy == Strategy::Mixed && braking && self.x.behind.is_none() && self.em_coupling_allowed(self.out.clutch_em, m) && self.em_available(m)
     }
 
     pub(super) fn switch_duration(&self) -> f64 {
@@ -103,7 +178,7 @@ impl Controller {
             self.x.behind = Some(0.0);
         }
         if self.x.switching_from.is_none() {
-            let em = self.wants_em(v, self.x.source, m) && !(self.strategy == Strategy::Excluding && self.x.behind.is_some());
+            let em = (self.wants_em(v, self.x.source, m) || self.ice_rests(u, m)) && !(self.strategy == Strategy::Excluding && self.x.behind.is_some());
             let want = if em { Source::Em } else { Source::Ice };
             if want != self.x.source {
                 let from = self.x.source;
@@ -175,16 +250,11 @@ impl Controller {
         let Plan { mut w_em, mut w_ice, ice_run } = self.parallel_plan();
         let policy = self.strategy.uses_policy();
         c.behind = self.x.behind.is_some();
-        // The EM clutch: closed below v_em_disengage (hysteresis). While the car is behind, a
-        // coupled EM stays in above v_em_disengage up to its own speed rating: the thesis
-        // disengages it at 70 km/h only because the battery is full by then (3.3.1), not
-        // because the machine cannot.
-        let em_rated = self.p.em.omega_max <= 0.0 || m.omega_em.abs() < EM_SPEED_MARGIN * self.p.em.omega_max;
-        let em_speed_ok = if self.out.clutch_em {
-            v < self.p.v_em_disengage || (self.x.behind.is_some() && self.strategy != Strategy::Excluding && em_rated)
-        } else {
-            v < self.p.v_em_disengage - self.p.v_hysteresis
-        };
+        // The EM clutch: closed below v_em_disengage (hysteresis). While the car is behind, and
+        // always in the mixed strategy, a coupled EM stays in above v_em_disengage up to its own
+        // speed rating: the thesis disengages it at 70 km/h only because the battery is full by
+        // then (3.3.1), not because the machine cannot.
+        let em_speed_ok = self.em_coupling_allowed(self.out.clutch_em, m);
         let em_drive_possible = self.em_available(m);
         if ice_run && !(em_speed_ok && em_drive_possible) {
             w_ice = 1.0; // the EM cannot take its share: the ICE takes the whole demand
@@ -209,14 +279,14 @@ impl Controller {
         // braking first (eq. 2.2: the friction brake takes the rest), and charging while the
         // ICE drives below SOC_target (or as the policy's split says).
         let t_scale = self.em_torque_scale();
-        let assist = if self.strategy == Strategy::Mixed { (drive - self.p.s_assist).max(0.0) * (1.0 - w_em) } else { 0.0 };
+        let assist = if self.strategy == Strategy::Mixed { (drive - self.assist_threshold(m.soc)).max(0.0) * (1.0 - w_em) } else { 0.0 };
         let t_drive = if em_drive_possible { (w_em * drive + assist).min(1.0) * t_scale } else { 0.0 };
         let p_chg = if !(ice_on && drive > 0.0) {
             0.0
         } else if policy && em_drive_possible {
             (-self.x.split.p_em).max(0.0)
         } else if (w_em == 0.0 || !em_drive_possible) && assist == 0.0 {
-            self.p.p_charge * ((self.p.soc_target - m.soc) / 0.05).clamp(0.0, 1.0)
+            self.p.p_charge * ((self.p.soc_target - m.soc) / SOC_FADE).clamp(0.0, 1.0)
         } else {
             0.0
         };

@@ -26,7 +26,8 @@ pub struct ControllerParameters {
     /// Series genset on below / off above.
     pub soc_on: f64,
     pub soc_off: f64,
-    /// Mixed strategy: the EM assists with the driver PI output above this.
+    /// Mixed strategy, ICE propelling: the EM provides the part of the driver's signal above
+    /// this (at `SOC_target`; the threshold follows the SOC, `parallel::assist_threshold`).
     pub s_assist: f64,
     /// Parallel strategies, ICE propelling: the EM takes this power from the shaft to charge,
     /// fully when the SOC is 0.05 or more below `soc_target`, fading to 0 at it [W].
@@ -38,6 +39,10 @@ pub struct ControllerParameters {
     pub tau_cvt: f64,
     /// Final drive ratio (the Driveline's G_f).
     pub g_f: f64,
+    /// Fixed EM gear ratio (the Driveline's G_em): the coupled traction EM turns at
+    /// G_em G_f ω_wheel (eqs. 2.21–2.27), which the mixed strategy keeps within its speed rating.
+    #[serde(default = "default_g_em")]
+    pub g_em: f64,
     /// Engine displacement [m³] for the optimal operating line (the Engine's V_d).
     pub v_d: f64,
     /// Idle speed [rad/s], and the engine speed held while the clutch slips at a launch
@@ -124,13 +129,14 @@ impl Default for ControllerParameters {
             soc_min_drive: 0.3,
             soc_on: 0.4,
             soc_off: 0.8,
-            s_assist: 0.6,
+            s_assist: 0.18,
             p_charge: 6_000.0,
             soc_target: 0.6,
             g_ice_min: 0.56,
             g_ice_max: 3.5,
             tau_cvt: 1.0,
             g_f: DrivelineParameters::default().g_f,
+            g_em: default_g_em(),
             v_d: EngineParameters::default().v_d,
             omega_idle: rpm(800.0),
             omega_launch: rpm(2000.0),
@@ -168,6 +174,12 @@ impl Default for ControllerParameters {
             mpc_horizon: 60.0,
         }
     }
+}
+
+/// The Driveline's default G_em (a saved Controller state from before G_em was a parameter
+/// restores with it).
+fn default_g_em() -> f64 {
+    DrivelineParameters::default().g_em
 }
 
 impl ControllerParameters {
@@ -239,6 +251,12 @@ impl ControllerParameters {
         }
         if !(self.g_f.is_finite() && self.g_f > 0.0) {
             return Err(format!("G_f = {} must be positive", self.g_f));
+        }
+        if !(self.g_em.is_finite() && self.g_em > 0.0) {
+            return Err(format!("G_em = {} must be positive", self.g_em));
+        }
+        if self.s_assist > 1.0 {
+            return Err(format!("S_assist = {} must lie in [0, 1]", self.s_assist));
         }
         if !(self.v_d.is_finite() && self.v_d > 0.0) {
             return Err(format!("V_d = {} m3 must be positive", self.v_d));

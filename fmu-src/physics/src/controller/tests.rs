@@ -311,6 +311,120 @@ fn mixed_assists_at_strong_accelerations() {
     assert_eq!(o.mode, Mode::Ice);
 }
 
+/// S_assist's default is the 1.15 L engine's best-efficiency power on its optimal operating
+/// line over the line's peak power (the driver's signal asks that share of the peak: the CVT's
+/// power request), computed here from the engine model itself.
+#[test]
+fn the_assist_threshold_is_the_engines_best_efficiency_share_and_follows_the_soc() {
+    use crate::engine::{EngineParameters, OperatingLine};
+    let p = ControllerParameters::default();
+    let ep = EngineParameters::with_displacement(p.v_d);
+    let line = OperatingLine::default_for(&ep).unwrap();
+    let eta = |w: f64| w / (line.fuel.eval(w) * ep.q_hv);
+    let best = line.fuel.x().iter().copied().filter(|&w| w > 0.0).max_by(|a, b| eta(*a).total_cmp(&eta(*b))).unwrap();
+    assert!((9_000.0..=10_000.0).contains(&best) && (0.33..0.34).contains(&eta(best)), "{best} W at {}", eta(best));
+    let share = best / line.max_power();
+    assert!((p.s_assist - share).abs() < 0.005, "S_assist {} against {best} W / {} W = {share}", p.s_assist, line.max_power());
+    // At SOC_target the threshold is S_assist; it rises linearly to 1 (no assist) 0.05 below.
+    let c = Controller::new(p.clone(), Strategy::Mixed, flat(50.0)).unwrap();
+    let s = p.s_assist;
+    for (soc, expected) in [(0.7, s), (0.6, s), (0.575, s + 0.5 * (1.0 - s)), (0.55, 1.0), (0.4, 1.0)] {
+        assert!((c.assist_threshold(soc) - expected).abs() < 1e-12, "{soc}: {} against {expected}", c.assist_threshold(soc));
+    }
+}
+
+#[test]
+fn mixed_uses_the_em_alone_up_to_a_higher_speed_when_the_soc_is_high() {
+    let p = ControllerParameters::default();
+    let mixed = Controller::new(p.clone(), Strategy::Mixed, flat(50.0)).unwrap();
+    let excluding = Controller::new(p.clone(), Strategy::Excluding, flat(50.0)).unwrap();
+    let mid = 0.5 * (p.v_em_limit + p.v_em_disengage);
+    for (soc, v) in [(0.5, p.v_em_limit), (0.6, p.v_em_limit), (0.625, mid), (0.65, p.v_em_disengage), (0.8, p.v_em_disengage)] {
+        assert!((mixed.em_speed_limit(soc) - v).abs() < 1e-12, "{soc}");
+        assert_eq!(excluding.em_speed_limit(soc), p.v_em_limit, "{soc}");
+    }
+    // At 50 km/h with the SOC 0.65: the mixed car's EM alone, the excluding car's ICE.
+    for (strategy, em) in [(Strategy::Mixed, true), (Strategy::Excluding, false)] {
+        let mut c = settled(Controller::new(p.clone(), strategy, flat(50.5)).unwrap(), 0.65);
+        let m = pmeas(kmh(50.0), 0.65);
+        c.initialize(0.0, &m);
+        let o = *c.step(0.0, 0.01, &m);
+        assert_eq!(!o.engine_on && o.mode == Mode::Em, em, "{strategy:?}: {o:?}");
+    }
+}
+
+/// The coupled EM's speed limit of the mixed strategy: 0.97 of its 6000 rpm rating, at
+/// 0.97 · 628.3 rad/s · 0.3 m / (2.0 · 4.056) = 22.54 m/s (81.1 km/h) with the default gears,
+/// re-engaged `v_hysteresis` (2 km/h) below; excluding lets it go at `v_em_disengage` 70 km/h.
+#[test]
+fn mixed_keeps_the_em_coupled_up_to_its_speed_rating() {
+    let p = ControllerParameters::default();
+    let v_rated = EM_SPEED_MARGIN * p.em.omega_max * 0.3 / (p.g_em * p.g_f);
+    assert!((v_rated - 22.54).abs() < 0.01, "{v_rated}");
+    let mixed = Controller::new(p.clone(), Strategy::Mixed, flat(50.0)).unwrap();
+    let excluding = Controller::new(p.clone(), Strategy::Excluding, flat(50.0)).unwrap();
+    for (v_kmh, coupled_mixed, open_mixed, coupled_excluding) in
+        [(60.0, true, true, true), (69.9, true, true, true), (75.0, true, true, false), (79.5, true, false, false), (81.5, false, false, false), (100.0, false, false, false)]
+    {
+        let m = pmeas(kmh(v_kmh), 0.6);
+        assert_eq!(mixed.em_coupling_allowed(true, &m), coupled_mixed, "mixed, coupled, {v_kmh}");
+        assert_eq!(mixed.em_coupling_allowed(false, &m), open_mixed, "mixed, declutched, {v_kmh}");
+        assert_eq!(excluding.em_coupling_allowed(true, &m), coupled_excluding, "excluding, {v_kmh}");
+    }
+    // The thesis's machine has no speed rating: coupled at any speed.
+    let thesis = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::appendix_a(), ..p.clone() };
+    assert_eq!(thesis.em.omega_max, 0.0);
+    let c = Controller::new(thesis, Strategy::Mixed, flat(50.0)).unwrap();
+    assert!(c.em_coupling_allowed(false, &pmeas(kmh(150.0), 0.6)));
+}
+
+/// "It is assumed that the ICE is turned off when not used" (3.3.2): the mixed car stops its
+/// engine while the driver brakes with the EM coupled, and starts it again when the driver
+/// asks for traction; excluding keeps its ICE running above v_em_limit.
+#[test]
+fn mixed_turns_the_ice_off_while_the_driver_brakes() {
+    let p = ControllerParameters::default();
+    for strategy in [Strategy::Mixed, Strategy::Excluding] {
+        // 50 km/h, the demand 50.5 km/h: the ICE drives (locked in)
+        let mut c = Controller::new(p.clone(), strategy, cycle("time_s,speed_kmh
+0,50.5
+1,50.5
+2,40
+100,40
+")).unwrap();
+        let m = locked(kmh(50.0), 0.6);
+        c.initialize(0.0, &m);
+        let o = lock_in(&mut c, &m);
+        assert!(o.engine_on && o.mode == Mode::Ice, "{strategy:?}: {o:?}");
+        // the demand falls to 40 km/h: the driver brakes (u = -1)
+        let mut t = 0.05;
+        let mut o = o;
+        while t < 2.5 {
+            o = *c.step(t, 0.01, &m);
+            t += 0.01;
+        }
+        assert!(o.driver_signal < -ICE_REST_BRAKE && o.mode == Mode::Braking, "{strategy:?}: {o:?}");
+        assert_eq!(o.engine_on, strategy == Strategy::Excluding, "{strategy:?}: {o:?}");
+        assert!(o.clutch_em && o.s_brake < 1.0, "the EM regenerates: {o:?}");
+    }
+    // With the car at 40 km/h and the demand back above it, the mixed car starts its engine.
+    let mut c = Controller::new(p.clone(), Strategy::Mixed, cycle("time_s,speed_kmh
+0,30
+1,30
+2,45
+100,45
+")).unwrap();
+    let m = locked(kmh(40.0), 0.6);
+    c.initialize(0.0, &m);
+    let o = *c.step(0.0, 0.01, &m);
+    assert!(!o.engine_on && o.driver_signal < 0.0, "{o:?}");
+    let mut o = o;
+    for k in 1..200 {
+        o = *c.step(k as f64 * 0.01, 0.01, &m);
+    }
+    assert!(o.engine_on && o.driver_signal > 0.0, "{o:?}");
+}
+
 #[test]
 fn a_soc_reading_that_jumps_for_one_step_does_not_latch_the_series_genset() {
     // fmpy's SSP master sets every input to 0 before its first step: SOC 0 for one step of
