@@ -29,9 +29,11 @@ CHAPTER3_PINNED = {
     ("parallel", "excluding", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
     ("parallel", "excluding", "thesis", "US06"): (1.0687, 0.60604, 0.93703),
     ("parallel", "mixed", "sized", "NEDC"): (0.0, 0.59813, 0.0),
-    ("parallel", "mixed", "sized", "US06"): (0.85467, 0.60109, 0.8386),
+    # mixed as thesis 3.3.2 describes it (2026-12-23: assist above the engine's best point, the EM
+    # coupled up to its speed rating, the ICE off while braking)
+    ("parallel", "mixed", "sized", "US06"): (0.82391, 0.60282, 0.81796),
     ("parallel", "mixed", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
-    ("parallel", "mixed", "thesis", "US06"): (1.0029, 0.59686, 1.0584),
+    ("parallel", "mixed", "thesis", "US06"): (0.97225, 0.59750, 1.0315),
     ("series", "series", "sized", "NEDC"): (0.0, 0.59782, 0.0),
     ("series", "series", "sized", "US06"): (0.90882, 0.58878, 0.96624),
     ("series", "series", "thesis", "NEDC"): (3.3591, 0.59998, 3.3656),
@@ -167,7 +169,7 @@ STRATEGIES_PINNED = {
     ("sized", "DP optimum (DC machine)"): (0.22302, 0),
     ("sized", "DP optimum (eta_em 0.9)"): (0.27864, 0),
     ("sized", "excluding"): (0.25745, -0.00293),
-    ("sized", "mixed"): (0.25745, -0.00293),
+    ("sized", "mixed"): (0.25126, -0.00305),  # mixed as 3.3.2 describes it (2026-12-23)
     ("sized", "ecms"): (0.24326, -0.00214),
     ("sized", "mpc 10 s"): (0.35084, 0.00557),
     ("sized", "mpc 30 s"): (0.31787, -0.000528),
@@ -179,7 +181,7 @@ STRATEGIES_PINNED = {
     ("thesis", "DP optimum (DC machine)"): (0.43907, 0),
     ("thesis", "DP optimum (eta_em 0.9)"): (0.27864, 0),
     ("thesis", "excluding"): (0.5774, -0.00283),
-    ("thesis", "mixed"): (0.56424, -0.00495),
+    ("thesis", "mixed"): (0.55908, -0.00495),  # (2026-12-23, as above)
     ("thesis", "ecms"): (0.42389, -0.00729),
     ("thesis", "mpc 10 s"): (0.5833, 9.63e-05),
     ("thesis", "mpc 30 s"): (0.5827, -0.000378),
