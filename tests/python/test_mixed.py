@@ -7,8 +7,8 @@ extra-urban part, after 800 s), and the fuel is lower. The fuel figures compared
 as SAE J1711 does it: the least-squares line of fuel over SOC change through three runs started
 at SOC 0.45, 0.6 and 0.75, read at zero change (computed here with numpy, independently of
 `hev reproduce`). Measured (main, 2026-12-23): NEDC 0.381 mixed against 0.394 excluding l/10 km,
-WLTC3b 0.446 against 0.450; US06 mixed within 3.27 km/h of the trace outside the seconds beyond
-the car, as before the change.
+WLTC3b 0.446 against 0.452. (US06: test_trace_following.py, mixed within 3.27 km/h of the trace
+outside the seconds beyond the car, as before the change.)
 """
 import csv
 from concurrent.futures import ThreadPoolExecutor
@@ -23,11 +23,9 @@ from test_whole_vehicle import hev
 SOC_INIT = (0.45, 0.6, 0.75)
 
 
-def simulate(out, strategy, cycle, soc=None, interval=1.0):
-    """(Without --set the summary also says which seconds of the cycle are beyond the car.)"""
-    extra = [] if soc is None else ["--set", f"battery.SOC_init={soc}"]
+def simulate(out, strategy, cycle, soc, interval):
     hev("simulate", "--vehicle", "parallel", "--strategy", strategy, "--cycle", cycle, "--no-plots",
-        "--output-interval", interval, "--fmu-dir", FMU_DIR, "--out", out, *extra)
+        "--output-interval", interval, "--fmu-dir", FMU_DIR, "--out", out, "--set", f"battery.SOC_init={soc}")
     with open(out / "summary.csv") as f:
         return next(csv.DictReader(f))
 
@@ -88,12 +86,3 @@ def test_mixed_uses_less_fuel_than_excluding_soc_balanced(runs, cycle):
         for st in ("mixed", "excluding"):
             s = runs[(st, cycle, soc)][1]
             assert s["followed_trace"] == "true", (st, cycle, soc, s)
-
-
-def test_mixed_still_drives_us06_within_the_cars_limits(tmp_path):
-    """US06 asks more than the car can give in 13 s (the sized machines); outside them (and 3 s
-    after) the mixed car stays within FASTSim's 1 m/s, as before the change (3.27 km/h)."""
-    s = simulate(tmp_path, "mixed", "US06", interval=0.1)
-    assert float(s["beyond_car_s"]) <= 13.0, s
-    assert float(s["speed_error_max_within_car_kmh"]) <= 3.6, s
-    assert abs(float(s["soc_end"]) - float(s["soc_start"])) < 0.05, s

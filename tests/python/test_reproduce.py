@@ -25,9 +25,10 @@ CHAPTER3_PINNED = {
     ("conventional", "conventional", "", "NEDC"): (2.7281, None, None),
     ("conventional", "conventional", "", "US06"): (1.2057, None, None),
     ("parallel", "excluding", "sized", "NEDC"): (0.0, 0.59813, 0.0),
-    ("parallel", "excluding", "sized", "US06"): (0.99375, 0.61554, 0.71721),
+    # excluding's catch-up adds the ICE to the EM (2026-12-23; it handed over to the ICE alone)
+    ("parallel", "excluding", "sized", "US06"): (0.89944, 0.60365, 0.83117),
     ("parallel", "excluding", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
-    ("parallel", "excluding", "thesis", "US06"): (1.0687, 0.60604, 0.93703),
+    ("parallel", "excluding", "thesis", "US06"): (1.01237, 0.59737, 1.0619),
     ("parallel", "mixed", "sized", "NEDC"): (0.0, 0.59813, 0.0),
     # mixed as thesis 3.3.2 describes it (2026-12-23: assist above the engine's best point, the EM
     # coupled up to its speed rating, the ICE off while braking)
@@ -180,7 +181,7 @@ STRATEGIES_PINNED = {
     ("sized", "replay thesis LP optimum"): (0.27453, -0.00758),
     ("thesis", "DP optimum (DC machine)"): (0.43907, 0),
     ("thesis", "DP optimum (eta_em 0.9)"): (0.27864, 0),
-    ("thesis", "excluding"): (0.5774, -0.00283),
+    ("thesis", "excluding"): (0.56424, -0.00495),  # its catch-up adds the ICE to the EM (2026-12-23)
     ("thesis", "mixed"): (0.55908, -0.00495),  # (2026-12-23, as above)
     ("thesis", "ecms"): (0.42389, -0.00729),
     ("thesis", "mpc 10 s"): (0.5833, 9.63e-05),

@@ -101,13 +101,14 @@ def test_the_series_traction_motor_is_efficient_over_the_nedc(tmp_path):
     assert t["em.p_mechanical"][m].sum() / t["em.p_electric"][m].sum() < 0.7
 
 
-@pytest.mark.parametrize("strategy", ["mixed", "ecms", "mpc"])
+@pytest.mark.parametrize("strategy", ["excluding", "mixed", "ecms", "mpc"])
 def test_parallel_hybrids_follow_us06_wherever_the_car_can(tmp_path, strategy):
     """US06 asks more than the parallel car's ICE and EM together give in 13 of its seconds
     (listed by `hev_master::capability` from the demand: 89-93 s, 297-300 s at 115 km/h with the
     EM beyond its 6000 rpm, 573-578 s, ...). The targets: at most 2 km/h RMS, and 3.6 km/h
-    at most outside those seconds (and 3 s after them, to catch up). Measured: mixed 0.84 RMS,
-    3.27 outside; ECMS 0.69, 2.67; MPC 0.70, 2.65 km/h."""
+    at most outside those seconds (and 3 s after them, to catch up). Measured: excluding 0.86
+    RMS, 3.27 outside (11.07 when it handed a launch the EM could not manage over to the ICE
+    alone); mixed 0.84, 3.27; ECMS 0.69, 2.67; MPC 0.70, 2.65 km/h."""
     hev("simulate", "--vehicle", "parallel", "--strategy", strategy, "--cycle", "US06", "--no-plots",
         "--output-interval", 0.1, "--fmu-dir", FMU_DIR, "--out", tmp_path)
     s = summary(tmp_path)

@@ -7,20 +7,25 @@
 //! No strategy leaves the car behind (FASTSim's 1 m/s trace tolerance): when the source in use cannot deliver what the
 //! driver asks (the EM at its envelope or the battery's limit, the ICE at full throttle) and the
 //! car falls `v_behind` behind the cycle, the other source steps in for at least `t_behind_min`
-//! and until the car has caught up: "excluding" hands over to the ICE (one source at a time, as
-//! its name says; its speed limit stays the normal switching point), "mixed" and the online
-//! policies add the ICE to the EM. While the ICE starts and its clutch slips, the EM keeps its
+//! and until the car has caught up: the ICE joins the EM (or the EM the ICE) in every parallel
+//! strategy. Excluding too: its "one source at a time" is the thesis's rule for the power split,
+//! and handing a launch that the EM cannot manage over to the weaker ICE alone left its car
+//! 11 km/h behind US06 where both together follow it within 1 m/s. While the ICE starts and its clutch slips, the EM keeps its
 //! full share. Below `SOC_min_drive` the ICE drives and charges.
 //!
 //! Mixed (3.3.2): "the excluding strategy is used for low speeds, and the electric machine
 //! provides peak power at accelerations and high speeds", with "the EM power increased at the
-//! end of the cycle". Above `v_em_limit` the ICE propels and the EM gives the part of the
-//! driver's signal above `S_assist` ([`Controller::assist_threshold`]: the engine's
-//! best-efficiency share of its line's peak power at `SOC_target`, lower when the SOC is above
-//! it, no assist when it is well below), and the EM stays coupled up to its own speed rating
-//! rather than the 70 km/h at which excluding lets it go (the thesis declutches it there "since
-//! it is unnecessary to have the battery engaged when it is already full", 3.3.1): it assists
-//! and recovers braking energy at high speeds too.
+//! end of the cycle". Above the EM's speed limit the ICE propels and the EM gives the part of
+//! the driver's signal above `S_assist` ([`Controller::assist_threshold`]: the engine's
+//! best-efficiency share of its line's peak power, from `SOC_target` up; no assist when the SOC
+//! is well below it, where the ICE charges), and the EM stays coupled up to its own speed
+//! rating rather than the 70 km/h at which excluding lets it go (the thesis declutches it there
+//! "since it is unnecessary to have the battery engaged when it is already full", 3.3.1): it
+//! assists and recovers braking energy at high speeds too. The ICE is "turned off when not
+//! used" (3.3.2) while the driver brakes ([`Controller::ice_rests`]), and the speed below which
+//! the EM propels alone rises with the SOC above its target ([`Controller::em_speed_limit`]: the
+//! thesis raised it by hand, to 52 km/h on US06, "if the SOC is going to start and stop at the
+//! same level").
 
 use super::coupling::CouplingRequest;
 use super::rules::{cvt_ratio, em_duty_for_torque};
@@ -117,7 +122,7 @@ impl Controller {
         if v < self.p.v_em_disengage - hyst {
             return true;
         }
-        let beyond = self.strategy == Strategy::Mixed || (coupled && self.x.behind.is_some() && self.strategy != Strategy::Excluding);
+        let beyond = self.strategy == Strategy::Mixed || (coupled && self.x.behind.is_some());
         if !beyond {
             return false;
         }
@@ -161,11 +166,7 @@ impl Controller {
         let limited = match self.x.source {
             Source::Em => self.out.em_saturated || !self.em_available(m),
             // (an online policy shares the demand: its EM at its limit leaves the ICE short)
-            Source::Ice => {
-                self.strategy != Strategy::Excluding
-                    && self.x.launch == Launch::Driving
-                    && (self.out.s_ice >= 0.99 || (self.strategy.uses_policy() && self.out.em_saturated))
-            }
+            Source::Ice => self.x.launch == Launch::Driving && (self.out.s_ice >= 0.99 || (self.strategy.uses_policy() && self.out.em_saturated)),
         };
         self.update_behind(h, e1, u, limited);
         // The driver sees the trace ahead (as a chassis-dynamometer driver's aid shows it): a
@@ -174,11 +175,11 @@ impl Controller {
         // power request rather than on a speed error (the engine needs ~0.5 s to start and its
         // clutch as long to slip in).
         let a_ahead = self.demand.speed(t1 + 1.0) - self.demand.speed(t1);
-        if self.x.behind.is_none() && self.strategy != Strategy::Excluding && a_ahead > HARD_ACCELERATION && self.em_available(m) {
+        if self.x.behind.is_none() && a_ahead > HARD_ACCELERATION && self.em_available(m) {
             self.x.behind = Some(0.0);
         }
         if self.x.switching_from.is_none() {
-            let em = (self.wants_em(v, self.x.source, m) || self.ice_rests(u, m)) && !(self.strategy == Strategy::Excluding && self.x.behind.is_some());
+            let em = self.wants_em(v, self.x.source, m) || self.ice_rests(u, m);
             let want = if em { Source::Em } else { Source::Ice };
             if want != self.x.source {
                 let from = self.x.source;
@@ -211,7 +212,7 @@ impl Controller {
             w_em = if p_ice + p_em > 0.0 { p_em / (p_ice + p_em) } else { 0.0 };
             w_ice = 1.0 - w_em;
         }
-        if self.x.behind.is_some() && self.strategy != Strategy::Excluding {
+        if self.x.behind.is_some() {
             (w_em, w_ice, ice_run) = (1.0, 1.0, true);
         }
         Plan { w_em, w_ice, ice_run }

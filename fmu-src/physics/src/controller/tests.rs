@@ -1071,19 +1071,20 @@ fn hold(c: &mut Controller, m: &Measurements, t0: f64, h: f64, n: usize) -> Comm
 }
 
 #[test]
-fn excluding_hands_over_to_the_ice_when_the_em_cannot_keep_up() {
+fn excluding_adds_the_ice_to_the_em_when_the_em_cannot_keep_up() {
     let p = ControllerParameters::default();
     // 20 km/h, the cycle at 24 km/h: the EM (below the 30 km/h limit) is at the battery's
-    // 80 A and the car is 4 km/h behind: the ICE takes over, alone (one source at a time).
+    // 80 A and the car is 4 km/h behind: the ICE is started and joins the EM (the ICE alone,
+    // weaker than the EM at a launch, would leave the car further behind).
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(24.0)).unwrap();
     let m = pmeas(kmh(20.0), 0.6);
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
-    assert!(o.em_saturated && o.behind, "{o:?}");
-    assert_eq!(c.x.source, Source::Ice);
+    assert!(o.em_saturated && o.behind && o.engine_on && o.starter, "{o:?}");
+    assert_eq!(c.x.source, Source::Em);
     let o = lock_in(&mut c, &locked(kmh(20.0), 0.6));
-    assert!(o.behind && o.mode == Mode::Ice, "{o:?}");
-    assert!(em_steady(&p, o.s_em, &locked(kmh(20.0), 0.6)).0.abs() < 1e-9, "the EM gives nothing");
+    assert!(o.behind && o.mode == Mode::Both && o.s_ice > 0.0, "{o:?}");
+    assert!(em_steady(&p, o.s_em, &locked(kmh(20.0), 0.6)).0 > 0.0, "the EM keeps propelling");
     // Caught up (and the ICE not at its limit): after t_behind_min the EM drives again.
     let on_demand = Measurements { v_vehicle: kmh(24.0), omega_wheel: kmh(24.0) / 0.3, omega_final: kmh(24.0) / 0.3, omega_em: omega_em_at(kmh(24.0)), ..locked(kmh(24.0), 0.6) };
     let o = hold(&mut c, &on_demand, 0.1, 0.01, 100);
