@@ -25,6 +25,8 @@ pub const MAX_MODEL_DESCRIPTION_BYTES: u64 = 16 << 20;
 pub const MAX_ENTRY_BYTES: u64 = 256 << 20;
 /// The most an archive may unpack in all [bytes].
 pub const MAX_ARCHIVE_BYTES: u64 = 1 << 30;
+/// The most entries an archive (FMU or SSP) may have (the project's have fewer than 20).
+pub const MAX_ARCHIVE_ENTRIES: usize = 10_000;
 
 /// Opens the zip archive `path` (`kind`: "FMU", ".ssp") for reading: a regular file, complete
 /// (a truncated archive is reported as such, not read through an archive stored inside it).
@@ -34,19 +36,77 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
         return Err("cannot open: not a regular file".into());
     }
     let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
-    let zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
+    let names_of = file.try_clone().map_err(|e| format!("cannot open: {e}"))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
     if zip.offset() != 0 {
         return Err(format!(
             "the {kind} archive is truncated or damaged: its own directory is missing ({} bytes precede the only zip directory found, an archive stored inside it)",
             zip.offset()
         ));
     }
+    if zip.len() > MAX_ARCHIVE_ENTRIES {
+        return Err(format!("the {kind} archive has {} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}", zip.len()));
+    }
     if let Some(total) = zip.decompressed_size()
         && total > u128::from(MAX_ARCHIVE_BYTES)
     {
         return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"));
     }
+    check_entries(&mut zip, &names_of)?;
     Ok(zip)
+}
+
+/// The entries a zip can hold and a folder cannot, each named as such before anything is
+/// unpacked: a symbolic link (an FMU's or SSP's files are files: a link would be followed out
+/// of the unpacked folder, or written as a file holding its target's name), a name twice (which
+/// one would be used? the zip reader keeps the last one silently), a name with backslashes
+/// (APPNOTE 4.4.17: the separator is '/'; in a zip made on Windows with '\\' nothing is in a
+/// folder). The names are read from the central directory itself, where a duplicate is still
+/// there.
+fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    for name in central_names(file, zip.central_directory_start())? {
+        if name.contains('\\') {
+            return Err(format!("entry '{name}' uses backslashes (a zip made on Windows?): zip entries are separated by '/'"));
+        }
+        if !names.insert(name.trim_end_matches('/').to_owned()) {
+            return Err(format!("entry '{name}' appears twice in the archive"));
+        }
+    }
+    for i in 0..zip.len() {
+        let entry = zip.by_index_raw(i).map_err(|e| format!("zip entry {i}: {e}"))?;
+        if !entry.is_symlink() {
+            continue;
+        }
+        let name = entry.name().to_owned();
+        drop(entry);
+        // the link's target is its content (a path, short): read at most 4 KB of it
+        let mut target = Vec::new();
+        if let Ok(e) = zip.by_index(i) {
+            let _ = std::io::Read::read_to_end(&mut std::io::Read::take(e, 4096), &mut target);
+        }
+        return Err(format!("entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders", String::from_utf8_lossy(&target).escape_default()));
+    }
+    Ok(())
+}
+
+/// The names of the central directory's file headers (APPNOTE 4.3.12), from `start`, at most
+/// [`MAX_ARCHIVE_ENTRIES`] + 1 of them.
+fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String> {
+    use std::io::{Read as _, Seek as _};
+    let mut r = std::io::BufReader::new(file);
+    r.seek(std::io::SeekFrom::Start(start)).map_err(|e| format!("reading the zip directory: {e}"))?;
+    let mut names = Vec::new();
+    let mut header = [0u8; 46];
+    while names.len() <= MAX_ARCHIVE_ENTRIES && r.read_exact(&mut header).is_ok() && header[..4] == [0x50, 0x4b, 0x01, 0x02] {
+        let field = |at: usize| u64::from(u16::from_le_bytes([header[at], header[at + 1]]));
+        let (name_len, rest) = (field(28), field(30) + field(32));
+        let mut name = Vec::new();
+        (&mut r).take(name_len).read_to_end(&mut name).map_err(|e| format!("reading the zip directory: {e}"))?;
+        r.seek_relative(i64::try_from(rest).unwrap_or(0)).map_err(|e| format!("reading the zip directory: {e}"))?;
+        names.push(String::from_utf8_lossy(&name).into_owned());
+    }
+    Ok(names)
 }
 
 /// Copies a zip entry to `out`, at most [`MAX_ENTRY_BYTES`] and `budget` (what the archive
@@ -316,6 +376,10 @@ impl Fmu {
             None => return Err(err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into())),
         }
         let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
+        let problems = md.check_import();
+        if !problems.is_empty() {
+            return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
+        }
         let id = md
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?

@@ -94,6 +94,14 @@ pub fn to_ssv(name: &str, parameters: &[(String, Value)]) -> String {
     x
 }
 
+/// The well-formedness checks of every XML file read ([`hev_model_description::xml`]): an
+/// undefined entity or a character XML does not allow is named with its line and column.
+fn check_xml(xml: &str, origin: &str) -> Result<(), String> {
+    hev_model_description::xml::check_document(xml).map_err(|m| format!("{origin}: {m}"))
+}
+
+/// An attribute's value (the document was checked by [`check_xml`] first: its references
+/// resolve).
 fn attr(e: &BytesStart, key: &str) -> Option<String> {
     e.attributes()
         .flatten()
@@ -203,6 +211,7 @@ impl System {
     /// binding's `prefix` or `sourceBase="component"`, other transformations, `ssv:Enumeration`
     /// and `ssv:Binary` values, signal dictionaries, connections with a transformation.
     pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, String> {
+        check_xml(xml, origin)?;
         let mut reader = Reader::from_str(xml);
         let mut sys = System::default();
         let mut component: Option<Component> = None;
@@ -211,6 +220,12 @@ impl System {
         let mut connector: Option<SystemConnector> = None;
         let mut in_connection = false;
         loop {
+            let at = reader.buffer_position() as usize;
+            // where the element just read begins, for messages
+            let place = || {
+                let (l, c) = hev_model_description::xml::line_col(xml, at);
+                format!("at line {l}:{c}")
+            };
             let ev = reader
                 .read_event()
                 .map_err(|e| format!("{origin}: XML error at byte {}: {e}", reader.buffer_position()))?;
@@ -228,7 +243,10 @@ impl System {
                             sys.name = attr(e, "name").unwrap_or_default();
                         }
                         b"Component" => {
-                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Component has no name"))?;
+                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Component has no name ({})", place()))?;
+                            if name.trim().is_empty() {
+                                return Err(format!("{origin}: a Component has an empty name ({})", place()));
+                            }
                             let source = attr(e, "source").ok_or_else(|| format!("{origin}: Component '{name}' has no source"))?;
                             let ty = attr(e, "type").unwrap_or_else(|| "application/x-fmu-sharedlibrary".into());
                             if ty != "application/x-fmu-sharedlibrary" {
@@ -248,7 +266,10 @@ impl System {
                             return Err(format!("{origin}: signal dictionaries are not supported"));
                         }
                         b"Connector" if component.is_none() && depth_system == 1 => {
-                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a system Connector has no name"))?;
+                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a system Connector has no name ({})", place()))?;
+                            if name.trim().is_empty() {
+                                return Err(format!("{origin}: a system Connector has an empty name ({})", place()));
+                            }
                             let kind = attr(e, "kind").ok_or_else(|| format!("{origin}: system connector '{name}' has no kind"))?;
                             if !matches!(kind.as_str(), "input" | "output" | "parameter") {
                                 return Err(format!("{origin}: system connector '{name}' of kind '{kind}' is not supported (input, output or parameter)"));
@@ -476,6 +497,7 @@ pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, String
 /// [`parse_ssv`] of a set bound to `component` (named in the messages).
 fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<(String, Value)>, String> {
     let of = component.map(|c| format!(" of '{c}'")).unwrap_or_default();
+    check_xml(xml, origin)?;
     let mut reader = Reader::from_str(xml);
     let mut out = Vec::new();
     let mut parameter: Option<String> = None;
@@ -489,7 +511,11 @@ fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<
                 match name.as_ref() {
                     b"ParameterSet" => seen_set = true,
                     b"Parameter" => {
-                        parameter = Some(attr(e, "name").ok_or_else(|| format!("{origin}: a Parameter has no name"))?);
+                        let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Parameter has no name"))?;
+                        if name.trim().is_empty() {
+                            return Err(format!("{origin}: a Parameter has an empty name"));
+                        }
+                        parameter = Some(name);
                     }
                     b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" | b"Binary" if parameter.is_some() => {
                         let p = parameter.clone().unwrap_or_default();
@@ -529,6 +555,7 @@ fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<
 
 /// The entries of an `ssm:ParameterMapping`: (source, target, linear (factor, offset)).
 fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
+    check_xml(xml, origin)?;
     let mut reader = Reader::from_str(xml);
     let mut out: Vec<MappingEntry> = Vec::new();
     let mut in_entry = false;
@@ -678,11 +705,17 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
         if rel.is_absolute() || rel.components().any(|p| matches!(p, std::path::Component::ParentDir)) {
             return Err(format!("{origin}: component '{}' has the source '{}' outside the archive", c.name, c.source));
         }
+        if c.source.ends_with('/') || rel.file_name().is_none() {
+            return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));
+        }
         let dest = dir.join(rel);
         if !dest.is_file() {
             let mut entry = zip
                 .by_name(&c.source)
                 .map_err(|_| format!("{origin}: component '{}': {} is not in the archive", c.name, c.source))?;
+            if entry.is_dir() {
+                return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));
+            }
             if let Some(parent) = dest.parent() {
                 std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
             }

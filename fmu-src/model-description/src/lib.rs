@@ -9,6 +9,7 @@
 //! - by the co-simulation master, which reads the descriptions of the FMUs it loads.
 
 pub mod codegen;
+pub mod xml;
 
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap, HashSet};
@@ -19,6 +20,8 @@ use std::path::Path;
 pub enum Error {
     #[error("cannot read {path}: {source}")]
     Io { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Text { path: String, message: String },
     #[error("{path}: not a valid FMI 2.0 model description: {source}")]
     Xml { path: String, source: quick_xml::DeError },
     #[error("{path}: {count} problem(s):\n  - {list}", count = problems.len(), list = problems.join("\n  - "))]
@@ -424,6 +427,7 @@ impl Unknown {
 impl ModelDescription {
     /// Parses a model description from its text. `origin` names the source in messages.
     pub fn parse(xml: &str, origin: &str) -> Result<Self, Error> {
+        xml::check_document(xml).map_err(|message| Error::Text { path: origin.to_owned(), message })?;
         quick_xml::de::from_str(xml).map_err(|source| Error::Xml { path: origin.to_owned(), source })
     }
 
@@ -510,7 +514,7 @@ impl ModelDescription {
             .as_ref()
             .map(|u| u.units.iter().map(|u| u.name.as_str()).collect())
             .unwrap_or_default();
-        let mut names = HashSet::new();
+        p.extend(self.check_import());
         let mut vrs: HashMap<u32, &str> = HashMap::new();
         for v in self.variables() {
             let n = &v.name;
@@ -529,19 +533,14 @@ impl ModelDescription {
                     }
                 }
             }
-            if !names.insert(n.as_str()) {
-                p.push(format!("variable name '{n}' is not unique"));
-            }
             if let Some(other) = vrs.insert(v.value_reference, n) {
                 p.push(format!(
                     "project rule: value reference {} of '{n}' is also used by '{other}' (value references are unique across types here)",
                     v.value_reference
                 ));
             }
-            let Some(ty) = v.var_type() else {
-                p.push(format!("variable '{n}' must have exactly one type element"));
-                continue;
-            };
+            // (no type element, or two: reported by check_import)
+            let Some(ty) = v.var_type() else { continue };
             if ty != VarType::Real && v.variability() == Variability::Continuous {
                 p.push(format!("variable '{n}' of type {} cannot be continuous", ty.name()));
             }
@@ -590,6 +589,72 @@ impl ModelDescription {
             }
         }
         p.extend(self.check_model_structure());
+        p
+    }
+
+    /// The rules of FMI 2.0 that an importer relies on to address the variables of any FMU
+    /// (section 2.2.7), each problem a sentence naming the variables: names unique; exactly one
+    /// type element; a value reference identifies one value per base type (Real, Integer and
+    /// Enumeration, Boolean, String), so that variables of one base type sharing it are
+    /// aliases, which hold one value: at most one of them has a start value, at most one can
+    /// be set (a parameter or an input), and they are declared in one unit (a value cannot be
+    /// in volts and dimensionless at once).
+    pub fn check_import(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let mut names: HashSet<&str> = HashSet::new();
+        // (base type, value reference) -> the variables sharing it so far
+        let mut aliases: HashMap<(u8, u32), Vec<&ScalarVariable>> = HashMap::new();
+        for v in self.variables() {
+            let n = &v.name;
+            if !names.insert(n.as_str()) {
+                p.push(format!("two variables are named '{n}'"));
+            }
+            let types: Vec<&str> = [
+                (v.real.is_some(), "Real"),
+                (v.integer.is_some(), "Integer"),
+                (v.boolean.is_some(), "Boolean"),
+                (v.string.is_some(), "String"),
+                (v.enumeration.is_some(), "Enumeration"),
+            ]
+            .into_iter()
+            .filter_map(|(present, t)| present.then_some(t))
+            .collect();
+            let Some(ty) = v.var_type() else {
+                p.push(if types.is_empty() {
+                    format!("variable '{n}' has no type element (Real, Integer, Boolean, String or Enumeration)")
+                } else {
+                    format!("variable '{n}' has {} type elements ({}), one is allowed", if types.len() == 2 { "two".into() } else { types.len().to_string() }, types.join(" and "))
+                });
+                continue;
+            };
+            let base = match ty {
+                VarType::Real => 0,
+                VarType::Integer | VarType::Enumeration => 1,
+                VarType::Boolean => 2,
+                VarType::String => 3,
+            };
+            let set = aliases.entry((base, v.value_reference)).or_default();
+            let settable = |x: &ScalarVariable| matches!(x.causality, Causality::Parameter | Causality::Input);
+            let unit = |x: &ScalarVariable| x.unit().map_or("none".to_owned(), |u| format!("'{u}'"));
+            for other in set.iter() {
+                let why = if v.start().is_some() && other.start().is_some() && v.variability() != Variability::Constant {
+                    "and both have a start value".to_owned()
+                } else if settable(v) && settable(other) {
+                    "and both can be set (parameters or inputs)".to_owned()
+                } else if v.unit() != other.unit() {
+                    format!("but declared in different units ({} and {})", unit(v), unit(other))
+                } else {
+                    continue;
+                };
+                p.push(format!(
+                    "value reference {} of the {} '{n}' is also that of '{}': aliases of one value, {why}",
+                    v.value_reference,
+                    ty.name(),
+                    other.name
+                ));
+            }
+            set.push(v);
+        }
         p
     }
 

@@ -1,0 +1,59 @@
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! What the integration tests share: Probe.fmu (a small FMU in C, `tests/probe/`), zip and SSP
+//! writing.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Probe.fmu, built once per test process into cargo's temporary folder (a folder per process:
+/// cargo-nextest runs each test in a process of its own, and they must not write over the
+/// library another is loading).
+pub fn probe() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let so = dir.join("Probe.so");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let st = std::process::Command::new(&cc)
+            .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror", "-o"])
+            .arg(&so)
+            .arg(src.join("probe.c"))
+            .status()
+            .unwrap_or_else(|e| panic!("{cc}: {e}"));
+        assert!(st.success(), "compiling probe.c failed");
+        let fmu = dir.join("Probe.fmu");
+        let md = std::fs::read(src.join("modelDescription.xml")).unwrap();
+        zip_files(&fmu, &[("modelDescription.xml", md), ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap())]);
+        fmu
+    })
+    .clone()
+}
+
+pub fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {
+    let mut w = zip::ZipWriter::new(std::fs::File::create(dest).unwrap());
+    for (name, data) in files {
+        w.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+        w.write_all(data).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// An .ssp of Probe components: `ssd` and extra files (`resources/x.ssv`, ...).
+pub fn ssp_with(dir: &Path, ssd: &str, extra: &[(&str, &str)]) -> PathBuf {
+    let dest = dir.join("probe.ssp");
+    let mut files = vec![("SystemStructure.ssd", ssd.as_bytes().to_vec()), ("resources/Probe.fmu", std::fs::read(probe()).unwrap())];
+    files.extend(extra.iter().map(|(n, t)| (*n, t.as_bytes().to_vec())));
+    zip_files(&dest, &files);
+    dest
+}
+
+pub const HEAD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0" name="probes">"#;
+
+pub fn ssd(system_body: &str) -> String {
+    format!("{HEAD}\n<ssd:System name=\"probes\">\n{system_body}\n</ssd:System>\n<ssd:DefaultExperiment startTime=\"0\" stopTime=\"0.5\"/>\n</ssd:SystemStructureDescription>\n")
+}
+
