@@ -205,6 +205,9 @@ pub enum Error {
     Call { instance: String, call: &'static str, status: Status, time: f64, log: String },
     #[error("FMU instance '{instance}': {message}")]
     Usage { instance: String, message: String },
+    /// A value of an instance that cannot be used (e.g. an output that is not a finite number).
+    #[error("component '{instance}' ({}): {message}", fmu.display())]
+    Value { instance: String, fmu: PathBuf, message: String },
 }
 
 type Comp = *mut c_void;

@@ -10,6 +10,7 @@
 use crate::ssp::{System, Value};
 use crate::{Error, Fmu, Slave, Step};
 use hev_model_description::{Causality, VarType};
+use std::collections::HashMap;
 use std::path::PathBuf;
 
 /// How the components are stepped within one communication step.
@@ -69,6 +70,19 @@ pub trait Recorder {
         let _ = (time, values, texts);
         Err(std::io::Error::other("this recorder cannot record String variables"))
     }
+    /// Whether the caller computes a summary figure from the `column`-th recorded variable: a
+    /// value there that is not a finite number is an error naming the FMU, the variable and the
+    /// time (no figure computed from it could be right); elsewhere it is recorded, with a
+    /// [`warning`](Recorder::warn).
+    fn feeds_summary(&self, column: usize) -> bool {
+        let _ = column;
+        false
+    }
+    /// Something the user should know about the results (e.g. a recorded value that is not a
+    /// finite number): written to stderr unless the recorder keeps it elsewhere.
+    fn warn(&mut self, message: &str) {
+        eprintln!("warning: {message}");
+    }
 }
 
 // results.csv (written through the `csv` crate, see [`crate::csvout`]).
@@ -89,15 +103,15 @@ impl Loaded {
     /// [`Loaded::open`], each FMU named `names[i]` in messages (see [`Fmu::open_as`]).
     pub fn open_as(fmu_paths: &[PathBuf], names: &[PathBuf]) -> Result<Loaded, Error> {
         let mut fmus: Vec<Fmu> = Vec::new();
-        let mut seen: Vec<PathBuf> = Vec::new();
+        let mut seen: HashMap<PathBuf, usize> = HashMap::new();
         let mut component_fmu = Vec::new();
         for (i, p) in fmu_paths.iter().enumerate() {
             let canon = p.canonicalize().unwrap_or_else(|_| p.clone());
-            let idx = match seen.iter().position(|s| *s == canon) {
-                Some(i) => i,
+            let idx = match seen.get(&canon) {
+                Some(&i) => i,
                 None => {
                     fmus.push(Fmu::open_as(p, names.get(i).unwrap_or(p))?);
-                    seen.push(canon);
+                    seen.insert(canon, fmus.len() - 1);
                     fmus.len() - 1
                 }
             };
@@ -129,6 +143,33 @@ struct Link {
     history: [Option<f64>; 2],
     /// The destination's declared range: an extrapolated value is kept inside it.
     range: (f64, f64),
+    /// The index of the connection in the system.
+    connection: usize,
+}
+
+impl Link {
+    /// `v`, read from the link's source, or the error that a value which is not a finite number
+    /// would feed the destination (the FMU computing with it would give no right result).
+    #[inline(always)]
+    fn finite(&self, v: f64, system: &System, slaves: &[Slave]) -> Result<f64, Error> {
+        if v.is_finite() { Ok(v) } else { Err(self.not_finite(v, system, slaves)) }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_finite(&self, v: f64, system: &System, slaves: &[Slave]) -> Error {
+        let c = &system.connections[self.connection];
+        let s = &slaves[self.from.slave];
+        not_finite(s, &c.start_connector, v, s.time, &format!(", and it feeds {}.{}", c.end_element, c.end_connector))
+    }
+}
+
+/// The error (or warning) that instance `s`'s output `var` is `v`, not a finite number, at its
+/// present time; `consequence` says what it would feed.
+#[cold]
+#[inline(never)]
+fn not_finite(s: &Slave, var: &str, v: f64, time: f64, consequence: &str) -> Error {
+    Error::Value { instance: s.name().to_owned(), fmu: s.fmu().path().to_path_buf(), message: format!("its output '{var}' is {v} at t = {time} s{consequence}") }
 }
 
 impl Link {
@@ -269,14 +310,16 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
             true
         }
     }
+    let by_name: HashMap<&str, usize> = system.components.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
     let mut inputs: Vec<(String, VarType)> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for c in system.connections.iter().filter(|c| !c.end_element.is_empty()) {
         let name = format!("{}.{}", c.end_element, c.end_connector);
-        let i = system.components.iter().position(|x| x.name == c.end_element);
+        let i = by_name.get(c.end_element.as_str()).copied();
         let ty = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.variable(&c.end_connector)).map(|(_, t)| t);
         if let Some(ty) = ty
             && ty != VarType::String
-            && !inputs.iter().any(|(n, _)| *n == name)
+            && seen.insert(name.clone())
         {
             inputs.push((name, ty));
         }
@@ -343,6 +386,31 @@ fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Va
     }
 }
 
+/// The spacing of doubles at `x` (its unit in the last place).
+fn ulp(x: f64) -> f64 {
+    let x = x.abs();
+    f64::from_bits(x.to_bits() + 1) - x
+}
+
+/// The communication points start + k h must be told apart and land on their times: near 1e17 s
+/// doubles are 16 s apart, and steps of 1 s there repeat time stamps and end short of the stop.
+/// Refused where the spacing of the times exceeds a millionth of the step (the tolerance of
+/// the whole-number-of-steps check).
+fn check_time_resolution(system: &System, opts: &Options) -> Result<(), Error> {
+    let far = opts.start.abs().max(opts.stop.abs());
+    let spacing = ulp(far);
+    if spacing > 1e-6 * opts.step {
+        return Err(usage(
+            system,
+            format!(
+                "the times near {far:e} s are {spacing} s apart: a step of {} s cannot advance them exactly (the step must be a million times the spacing; start nearer 0 s or take a longer step)",
+                opts.step
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn run_inner(
     system: &System,
     loaded: &Loaded,
@@ -358,60 +426,66 @@ fn run_inner(
     if (span - n_steps as f64).abs() > 1e-6 {
         return Err(usage(system, format!("the interval {}..{} s is not a whole number of {} s steps", opts.start, opts.stop, opts.step)));
     }
-    let mut slaves: Vec<Slave> = Vec::new();
-    for (i, c) in system.components.iter().enumerate() {
-        let fmu = loaded.fmu(i).ok_or_else(|| usage(system, format!("component '{}' has no FMU loaded", c.name)))?;
-        slaves.push(Slave::new(fmu, &c.name, false)?);
-    }
-    let index = |name: &str| system.components.iter().position(|c| c.name == name);
-    let port = |slaves: &[Slave], comp: usize, var: &str, want: &[Causality]| -> Result<Port, Error> {
-        let md = slaves[comp].fmu().model_description();
+    check_time_resolution(system, opts)?;
+    // The wiring is checked in full before any instance exists, each look-up hashed: a system
+    // of 40 000 components and 80 000 connections is checked in a fraction of a second.
+    let fmus: Vec<&Fmu> = system
+        .components
+        .iter()
+        .enumerate()
+        .map(|(i, c)| loaded.fmu(i).ok_or_else(|| usage(system, format!("component '{}' has no FMU loaded", c.name))))
+        .collect::<Result<_, _>>()?;
+    let by_name: HashMap<&str, usize> = system.components.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
+    let index = |name: &str| by_name.get(name).copied();
+    let port = |comp: usize, var: &str, want: &[Causality]| -> Result<Port, Error> {
+        let md = fmus[comp].model_description();
         let v = md.variable(var).ok_or_else(|| {
-            usage(system, format!("component '{}' ({}) has no variable '{var}'", system.components[comp].name, slaves[comp].fmu().path().display()))
+            usage(system, format!("component '{}' ({}) has no variable '{var}'", system.components[comp].name, fmus[comp].path().display()))
         })?;
         if !want.is_empty() && !want.contains(&v.causality) {
             return Err(usage(system, format!("'{}.{var}' is a {:?}, expected {:?}", system.components[comp].name, v.causality, want)));
         }
-        let ty = v.var_type().ok_or_else(|| usage(system, format!("'{var}' has no type")))?;
+        // (the importer refused a variable with no type element or two)
+        let ty = v.var_type().ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;
         Ok(Port { slave: comp, vr: v.value_reference, ty })
     };
+    let system_values: HashMap<&str, &Value> = system.parameters.iter().map(|(n, v)| (n.as_str(), v)).collect();
     let mut links = Vec::new();
     let mut text_links = Vec::new();
     // Inputs fed by the system's own input connectors: (port, value) held from the start.
     let mut held: Vec<(Port, String, Value)> = Vec::new();
     // The system's output connectors: name -> the component output connected to it.
-    let mut system_outputs: Vec<(String, Port)> = Vec::new();
-    let mut link_connection = Vec::new();
+    let mut system_outputs: HashMap<&str, (Port, &str)> = HashMap::new();
     for (ci, c) in system.connections.iter().enumerate() {
-        let name = format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+        let name = || format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
         if c.start_element.is_empty() {
             // A system input: its value from the system's parameter binding, else the FMU
             // input's own start value (SSP 1.0 connectors have no start value).
-            let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {name}: unknown component")))?;
-            let to = port(&slaves, b, &c.end_connector, &[Causality::Input, Causality::Parameter])?;
-            if let Some((_, v)) = system.parameters.iter().find(|(n, _)| *n == c.start_connector) {
-                held.push((to, format!("'{}.{}' (from the system's input '{}')", c.end_element, c.end_connector, c.start_connector), v.clone()));
+            let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
+            let to = port(b, &c.end_connector, &[Causality::Input, Causality::Parameter])?;
+            if let Some(v) = system_values.get(c.start_connector.as_str()) {
+                held.push((to, format!("'{}.{}' (from the system's input '{}')", c.end_element, c.end_connector, c.start_connector), (*v).clone()));
             }
             continue;
         }
-        let a = index(&c.start_element).ok_or_else(|| usage(system, format!("connection {name}: unknown component")))?;
-        let from = port(&slaves, a, &c.start_connector, &[Causality::Output])?;
+        let a = index(&c.start_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
+        let from = port(a, &c.start_connector, &[Causality::Output])?;
         if c.end_element.is_empty() {
-            system_outputs.push((c.end_connector.clone(), from));
+            system_outputs.insert(c.end_connector.as_str(), (from, c.start_connector.as_str()));
             continue;
         }
-        let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {name}: unknown component")))?;
-        let to = port(&slaves, b, &c.end_connector, &[Causality::Input])?;
-        let (src, dest) = (slaves[a].fmu().model_description().variable(&c.start_connector), slaves[b].fmu().model_description().variable(&c.end_connector));
+        let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
+        let to = port(b, &c.end_connector, &[Causality::Input])?;
+        let (src, dest) = (fmus[a].model_description().variable(&c.start_connector), fmus[b].model_description().variable(&c.end_connector));
         // Enumerations and Integers travel alike (both are fmi2Integer).
         let same = from.ty == to.ty || (matches!(from.ty, VarType::Integer | VarType::Enumeration) && matches!(to.ty, VarType::Integer | VarType::Enumeration));
         if !same {
-            return Err(usage(system, format!("connection {name}: types differ ({} -> {})", from.ty.name(), to.ty.name())));
+            return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.ty.name(), to.ty.name())));
         }
         if let (Some(u), Some(w)) = (src.and_then(|v| v.unit()), dest.and_then(|v| v.unit()))
             && u != w
         {
-            return Err(usage(system, format!("connection {name}: units differ ('{u}' -> '{w}'); this master converts no units")));
+            return Err(usage(system, format!("connection {}: units differ ('{u}' -> '{w}'); this master converts no units", name())));
         }
         if from.ty == VarType::String {
             text_links.push(TextLink { from, to, last: None, connection: ci });
@@ -420,47 +494,67 @@ fn run_inner(
         let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
-        links.push(Link { from, to, last: None, continuous, history: [None, None], range });
-        link_connection.push(ci);
+        links.push(Link { from, to, last: None, continuous, history: [None, None], range, connection: ci });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
-        if !system_outputs.iter().any(|(n, _)| *n == k.name) {
+        if !system_outputs.contains_key(k.name.as_str()) {
             return Err(usage(system, format!("the system's output '{}' is connected to no component output", k.name)));
         }
     }
     let mut recorded = Vec::new();
+    // the variable of each recorded port (for messages)
+    let mut recorded_vars: Vec<&str> = Vec::new();
     for r in &opts.record {
-        if let Some((_, p)) = system_outputs.iter().find(|(n, _)| n == r) {
+        if let Some((p, var)) = system_outputs.get(r.as_str()) {
             recorded.push(*p);
+            recorded_vars.push(var);
             continue;
         }
         // component.variable, where either may contain dots (SSP allows them): the longest
         // component name that prefixes it
-        let ci = system
-            .components
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| r.len() > c.name.len() + 1 && r.starts_with(c.name.as_str()) && r.as_bytes()[c.name.len()] == b'.')
-            .max_by_key(|(_, c)| c.name.len())
-            .map(|(i, _)| i)
+        let ci = r
+            .match_indices('.')
+            .filter_map(|(dot, _)| (dot + 1 < r.len()).then(|| index(&r[..dot])).flatten())
+            .max_by_key(|&i| system.components[i].name.len())
             .ok_or_else(|| usage(system, format!("record '{r}': expected component.variable of a component of the system, or a system output")))?;
-        recorded.push(port(&slaves, ci, &r[system.components[ci].name.len() + 1..], &[])?);
+        let var = &r[system.components[ci].name.len() + 1..];
+        recorded.push(port(ci, var, &[])?);
+        recorded_vars.push(var);
     }
     let any_text = recorded.iter().any(|p| p.ty == VarType::String);
-
-    // Initialization: parameters, experiment, initial outputs exchanged in initialization mode.
+    // The parameters of each component, and the values its inputs hold from the system.
+    let mut settings: Vec<Vec<(Port, String, &Value)>> = vec![Vec::new(); system.components.len()];
     for (i, c) in system.components.iter().enumerate() {
         for (name, value) in &c.parameters {
-            let p = port(&slaves, i, name, &[])?;
-            set_value(system, &mut slaves[i], p, &format!("parameter '{}.{name}'", c.name), value)?;
+            let what = format!("parameter '{}.{name}'", c.name);
+            settings[i].push((port(i, name, &[])?, what, value));
         }
-        for (p, what, value) in held.iter().filter(|h| h.0.slave == i) {
+    }
+    for (p, what, value) in &held {
+        settings[p.slave].push((*p, what.clone(), value));
+    }
+    // a value the run would compute with, as an .ssv's is refused
+    for (_, what, value) in settings.iter().flatten() {
+        if let Value::Real(x) = value
+            && !x.is_finite()
+        {
+            return Err(usage(system, format!("{what}: {x} is not a finite number")));
+        }
+    }
+
+    let mut slaves: Vec<Slave> = Vec::with_capacity(fmus.len());
+    for (c, fmu) in system.components.iter().zip(&fmus) {
+        slaves.push(Slave::new(fmu, &c.name, false)?);
+    }
+    // Initialization: parameters, experiment, initial outputs exchanged in initialization mode.
+    for (i, set) in settings.iter().enumerate() {
+        for (p, what, value) in set {
             set_value(system, &mut slaves[i], *p, what, value)?;
         }
         slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         slaves[i].enter_initialization_mode()?;
     }
-    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links, link_connection: &link_connection };
+    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links };
     ex.run(&mut slaves)?;
     for s in &mut slaves {
         s.exit_initialization_mode()?;
@@ -468,13 +562,21 @@ fn run_inner(
     ex.run(&mut slaves)?;
 
     let order = gauss_seidel_order(system.components.len(), ex.links);
-    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links)).collect();
+    // the links into each component, in their order
+    let mut into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
+    for (k, l) in ex.links.iter().enumerate() {
+        if let Some(v) = into.get_mut(l.to.slave) {
+            v.push(k);
+        }
+    }
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get_mut(i).map(std::mem::take).unwrap_or_default())).collect();
     let mut stepped = vec![false; slaves.len()];
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
     let mut texts: Vec<Option<String>> = vec![None; recorded.len()];
     let last_row = std::cell::Cell::new(f64::NEG_INFINITY);
+    let mut warned = vec![false; recorded.len()];
     let mut record = |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
         for ((v, text), p) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded) {
             if p.ty == VarType::String {
@@ -482,6 +584,22 @@ fn run_inner(
                 *text = Some(slaves[p.slave].get_string(p.vr)?);
             } else {
                 *v = read(slaves, *p)?;
+            }
+        }
+        // A value that is not a finite number: an error where the caller computes a summary
+        // from it, else a warning (once per variable) and recorded as it is. (One that feeds an
+        // input stopped the exchange before.)
+        for (j, v) in values.iter().enumerate() {
+            if v.is_finite() || recorded[j].ty == VarType::String {
+                continue;
+            }
+            let s = &slaves[recorded[j].slave];
+            if recorder.feeds_summary(j) {
+                return Err(not_finite(s, recorded_vars[j], *v, t, ", and the results' summary is computed from it"));
+            }
+            if !warned[j] {
+                warned[j] = true;
+                recorder.warn(&not_finite(s, recorded_vars[j], *v, t, " (recorded as it is; it feeds no input)").to_string());
             }
         }
         last_row.set(t);
@@ -511,7 +629,7 @@ fn run_inner(
                 }
                 if opts.extrapolate {
                     for l in ex.links.iter_mut() {
-                        let v = read(&mut slaves, l.from)?;
+                        let v = l.finite(read(&mut slaves, l.from)?, system, &slaves)?;
                         l.remember(v);
                         let x = l.extrapolated(v);
                         if x != v {
@@ -536,10 +654,10 @@ fn run_inner(
                 stepped.iter_mut().for_each(|s| *s = false);
                 for (n, (&i, plan)) in order.iter().zip(&mut plans).enumerate() {
                     match plan {
-                        Some(plan) => plan.set_inputs(&mut slaves, ex.links, &stepped, opts.extrapolate)?,
+                        Some(plan) => plan.set_inputs(system, &mut slaves, ex.links, &stepped, opts.extrapolate)?,
                         None => {
                             for l in ex.links.iter_mut().filter(|l| l.to.slave == i) {
-                                let v = read(&mut slaves, l.from)?;
+                                let v = l.finite(read(&mut slaves, l.from)?, system, &slaves)?;
                                 let x = if opts.extrapolate && !stepped[l.from.slave] {
                                     l.remember(v);
                                     l.extrapolated(v)
@@ -628,9 +746,9 @@ struct InputPlan {
 }
 
 impl InputPlan {
-    /// The plan of component `i`, if every link into it comes from another component.
-    fn new(i: usize, links: &[Link]) -> Option<InputPlan> {
-        let all_in: Vec<usize> = (0..links.len()).filter(|&k| links[k].to.slave == i).collect();
+    /// The plan of component `i`, whose links are `all_in` (indices into `links`, in their
+    /// order), if every one of them comes from another component.
+    fn new(i: usize, links: &[Link], all_in: Vec<usize>) -> Option<InputPlan> {
         if all_in.iter().any(|&k| links[k].from.slave == i) {
             return None;
         }
@@ -669,13 +787,13 @@ impl InputPlan {
         Some(InputPlan { reads, write_vrs, links_in, sets, slots, buffers, values, slave: i })
     }
 
-    fn set_inputs(&mut self, slaves: &mut [Slave], links: &mut [Link], stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
+    fn set_inputs(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
         for ((src, vrs), buf) in self.reads.iter().zip(self.buffers.iter_mut()) {
             slaves[*src].get_real(vrs, buf)?;
         }
         for ((&k, &(g, j)), x) in self.links_in.iter().zip(&self.slots).zip(self.values.iter_mut()) {
             let l = &mut links[k];
-            let v = self.buffers[g][j];
+            let v = l.finite(self.buffers[g][j], system, slaves)?;
             *x = if extrapolate && !stepped[l.from.slave] {
                 l.remember(v);
                 l.extrapolated(v)
@@ -694,7 +812,7 @@ impl InputPlan {
                 Err(k) => *k,
             };
             let l = &mut links[k];
-            let v = read(slaves, l.from)?;
+            let v = l.finite(read(slaves, l.from)?, system, slaves)?;
             let x = if extrapolate && !stepped[l.from.slave] {
                 l.remember(v);
                 l.extrapolated(v)
@@ -720,8 +838,6 @@ struct Exchange<'a> {
     system: &'a System,
     links: &'a mut Vec<Link>,
     text_links: &'a mut Vec<TextLink>,
-    /// The connection index of each link (for messages).
-    link_connection: &'a [usize],
 }
 
 impl Exchange<'_> {
@@ -753,7 +869,7 @@ impl Exchange<'_> {
                     continue;
                 }
                 seen[i] = Some(generation);
-                let v = read(slaves, l.from)?;
+                let v = l.finite(read(slaves, l.from)?, self.system, slaves)?;
                 let moved = match l.last {
                     None => true,
                     Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),
@@ -778,10 +894,10 @@ impl Exchange<'_> {
                 return Ok(());
             }
         }
-        let link_connection = self.link_connection;
+        let links = &*self.links;
         let which: Vec<String> = moving
             .iter()
-            .map(|(i, old, new)| (link_connection.get(*i).copied().unwrap_or(0), old.map(|x| x.to_string()), new.to_string()))
+            .map(|(i, old, new)| (links.get(*i).map_or(0, |l| l.connection), old.map(|x| x.to_string()), new.to_string()))
             .chain(moving_text)
             .map(|(i, old, new)| {
                 let c = &self.system.connections[i];
@@ -795,21 +911,41 @@ impl Exchange<'_> {
 /// Components ordered sources-first along the connections (depth-first; feedback edges, which
 /// every closed-loop system has, are cut where the depth-first search meets them).
 fn gauss_seidel_order(n: usize, links: &[Link]) -> Vec<usize> {
+    // the sources of each component, in the links' order
+    let mut sources: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for l in links {
+        if let Some(s) = sources.get_mut(l.to.slave) {
+            s.push(l.from.slave);
+        }
+    }
     let mut order = Vec::with_capacity(n);
     let mut state = vec![0u8; n]; // 0 new, 1 on stack, 2 done
-    fn visit(i: usize, links: &[Link], state: &mut [u8], order: &mut Vec<usize>) {
-        if state[i] != 0 {
-            return;
+    // depth-first without recursion (a chain of 40 000 components would overflow the stack):
+    // (component, how many of its sources were visited)
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in 0..n {
+        if state[root] != 0 {
+            continue;
         }
-        state[i] = 1;
-        for l in links.iter().filter(|l| l.to.slave == i) {
-            visit(l.from.slave, links, state, order);
+        state[root] = 1;
+        stack.push((root, 0));
+        while let Some(top) = stack.last_mut() {
+            let (i, next) = *top;
+            match sources[i].get(next) {
+                Some(&src) => {
+                    top.1 += 1;
+                    if state.get(src) == Some(&0) {
+                        state[src] = 1;
+                        stack.push((src, 0));
+                    }
+                }
+                None => {
+                    state[i] = 2;
+                    order.push(i);
+                    stack.pop();
+                }
+            }
         }
-        state[i] = 2;
-        order.push(i);
-    }
-    for i in 0..n {
-        visit(i, links, &mut state, &mut order);
     }
     order
 }

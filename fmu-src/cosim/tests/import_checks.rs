@@ -216,3 +216,41 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
         assert!(e.contains(&format!("has {n} entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
     }
 }
+
+/// A system of `n` Probe components in a chain, two connections from each to the next, and
+/// `last` appended to the connections.
+fn chain_ssd(n: usize, last: &str) -> String {
+    use std::fmt::Write as _;
+    let mut body = String::from("<ssd:Elements>\n");
+    for i in 0..n {
+        let _ = writeln!(body, r#"<ssd:Component name="p{i}" source="resources/Probe.fmu"/>"#);
+    }
+    body.push_str("</ssd:Elements>\n<ssd:Connections>\n");
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let _ = writeln!(body, r#"<ssd:Connection startElement="p{i}" startConnector="y" endElement="p{j}" endConnector="x"/>"#);
+        let _ = writeln!(body, r#"<ssd:Connection startElement="p{i}" startConnector="i_out" endElement="p{j}" endConnector="i_in"/>"#);
+    }
+    body.push_str(last);
+    body.push_str("</ssd:Connections>");
+    ssd(&body)
+}
+
+/// 40 000 components and 80 000 connections (59 s and more than 120 s before the first check
+/// with the checks comparing every pair): the checks of the whole system are linear. The error
+/// is in the last connection, so every check before it has run over the whole system.
+#[test]
+fn a_large_system_reaches_its_checks() {
+    let n = 40_000;
+    let twice = chain_ssd(n, r#"<ssd:Connection startElement="p7" startConnector="y" endElement="p0" endConnector="x"/>"#);
+    let t = std::time::Instant::now();
+    let e = ssp::System::from_ssd(&twice, "big.ssd").unwrap_err();
+    eprintln!("{n} components, {} connections: from_ssd {:.3} s", 2 * n + 1, t.elapsed().as_secs_f64());
+    assert_eq!(e, format!("big.ssd: the input p0.x is connected twice (from p{}.y and from p7.y); an input takes one source", n - 1));
+    let unknown = chain_ssd(n, r#"<ssd:Connection startElement="p7" startConnector="y" endElement="nobody" endConnector="x"/>"#);
+    let e = ssp::System::from_ssd(&unknown, "big.ssd").unwrap_err();
+    assert_eq!(e, "big.ssd: a connection names the unknown component 'nobody'");
+    let duplicate = chain_ssd(n, "").replace(r#"<ssd:Component name="p39999""#, r#"<ssd:Component name="p3""#);
+    let e = ssp::System::from_ssd(&duplicate, "big.ssd").unwrap_err();
+    assert_eq!(e, "big.ssd: two components are named 'p3' (names must be unique)");
+}

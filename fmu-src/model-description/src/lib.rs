@@ -65,6 +65,10 @@ pub struct ModelDescription {
     pub model_variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
     pub model_structure: ModelStructure,
+    /// The index of each variable by name (the first of a name), built on first use: a system
+    /// of many connections looks its variables up in constant time.
+    #[serde(skip)]
+    by_name: std::sync::OnceLock<HashMap<String, usize>>,
 }
 
 /// `TypeDefinitions`: the declared types (only Enumerations are read: their items).
@@ -460,7 +464,14 @@ impl ModelDescription {
 
     /// A variable by name.
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
-        self.variables().iter().find(|v| v.name == name)
+        let index = self.by_name.get_or_init(|| {
+            let mut map = HashMap::with_capacity(self.variables().len());
+            for (i, v) in self.variables().iter().enumerate() {
+                map.entry(v.name.clone()).or_insert(i);
+            }
+            map
+        });
+        index.get(name).and_then(|&i| self.variables().get(i))
     }
 
     /// The items of an Enumeration variable's declared type (empty for other variables or an
