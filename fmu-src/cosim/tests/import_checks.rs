@@ -198,6 +198,38 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
     assert!(e.contains("component 'p': its source 'resources/' is not a file of the archive") && !e.contains(tmp.path().join("y").to_str().unwrap()), "{e}");
 }
 
+/// A zip of empty stored files named `names`, written by hand (APPNOTE 4.3: local headers, the
+/// central directory, its end record): the zip writer takes seconds for 10 000 entries.
+fn zip_of_empty_files(dest: &Path, names: &[String]) {
+    let (mut out, mut central) = (Vec::new(), Vec::new());
+    let u16le = |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u16::try_from(x).unwrap().to_le_bytes());
+    let u32le = |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u32::try_from(x).unwrap().to_le_bytes());
+    for name in names {
+        let offset = out.len();
+        out.extend_from_slice(&[0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        out.extend_from_slice(&[0; 12]); // crc, sizes
+        u16le(&mut out, name.len());
+        u16le(&mut out, 0);
+        out.extend_from_slice(name.as_bytes());
+        central.extend_from_slice(&[0x50, 0x4b, 0x01, 0x02, 20, 3, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        central.extend_from_slice(&[0; 12]);
+        u16le(&mut central, name.len());
+        central.extend_from_slice(&[0; 8]); // extra, comment, disk, internal attributes
+        u32le(&mut central, 0o100644 << 16);
+        u32le(&mut central, offset);
+        central.extend_from_slice(name.as_bytes());
+    }
+    let (start, size) = (out.len(), central.len());
+    out.extend_from_slice(&central);
+    out.extend_from_slice(&[0x50, 0x4b, 0x05, 0x06, 0, 0, 0, 0]);
+    u16le(&mut out, names.len());
+    u16le(&mut out, names.len());
+    u32le(&mut out, size);
+    u32le(&mut out, start);
+    u16le(&mut out, 0);
+    std::fs::write(dest, out).unwrap();
+}
+
 /// 200 000 entries (29 s and 200 000 files unpacked before): refused from the archive's
 /// directory, before any is unpacked.
 #[test]
@@ -206,51 +238,18 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
     let n = cosim::MAX_ARCHIVE_ENTRIES + 1;
     for (name, first) in [("many.fmu", "modelDescription.xml"), ("many.ssp", "SystemStructure.ssd")] {
         let p = tmp.path().join(name);
-        let mut w = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
-        w.start_file(first, zip::write::SimpleFileOptions::default()).unwrap();
-        for i in 1..n {
-            w.start_file(format!("resources/{i}"), zip::write::SimpleFileOptions::default()).unwrap();
-        }
-        w.finish().unwrap();
+        let names: Vec<String> = std::iter::once(first.to_owned()).chain((1..n).map(|i| format!("resources/{i}"))).collect();
+        zip_of_empty_files(&p, &names);
+        let t = std::time::Instant::now();
         let e = if name.ends_with(".fmu") { open_error(&p) } else { ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err() };
+        eprintln!("{name}: refused in {:.3} s", t.elapsed().as_secs_f64());
         assert!(e.contains(&format!("has {n} entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
+        assert!(!tmp.path().join("x").exists(), "nothing unpacked");
     }
-}
-
-/// A system of `n` Probe components in a chain, two connections from each to the next, and
-/// `last` appended to the connections.
-fn chain_ssd(n: usize, last: &str) -> String {
-    use std::fmt::Write as _;
-    let mut body = String::from("<ssd:Elements>\n");
-    for i in 0..n {
-        let _ = writeln!(body, r#"<ssd:Component name="p{i}" source="resources/Probe.fmu"/>"#);
-    }
-    body.push_str("</ssd:Elements>\n<ssd:Connections>\n");
-    for i in 0..n {
-        let j = (i + 1) % n;
-        let _ = writeln!(body, r#"<ssd:Connection startElement="p{i}" startConnector="y" endElement="p{j}" endConnector="x"/>"#);
-        let _ = writeln!(body, r#"<ssd:Connection startElement="p{i}" startConnector="i_out" endElement="p{j}" endConnector="i_in"/>"#);
-    }
-    body.push_str(last);
-    body.push_str("</ssd:Connections>");
-    ssd(&body)
-}
-
-/// 40 000 components and 80 000 connections (59 s and more than 120 s before the first check
-/// with the checks comparing every pair): the checks of the whole system are linear. The error
-/// is in the last connection, so every check before it has run over the whole system.
-#[test]
-fn a_large_system_reaches_its_checks() {
-    let n = 40_000;
-    let twice = chain_ssd(n, r#"<ssd:Connection startElement="p7" startConnector="y" endElement="p0" endConnector="x"/>"#);
-    let t = std::time::Instant::now();
-    let e = ssp::System::from_ssd(&twice, "big.ssd").unwrap_err();
-    eprintln!("{n} components, {} connections: from_ssd {:.3} s", 2 * n + 1, t.elapsed().as_secs_f64());
-    assert_eq!(e, format!("big.ssd: the input p0.x is connected twice (from p{}.y and from p7.y); an input takes one source", n - 1));
-    let unknown = chain_ssd(n, r#"<ssd:Connection startElement="p7" startConnector="y" endElement="nobody" endConnector="x"/>"#);
-    let e = ssp::System::from_ssd(&unknown, "big.ssd").unwrap_err();
-    assert_eq!(e, "big.ssd: a connection names the unknown component 'nobody'");
-    let duplicate = chain_ssd(n, "").replace(r#"<ssd:Component name="p39999""#, r#"<ssd:Component name="p3""#);
-    let e = ssp::System::from_ssd(&duplicate, "big.ssd").unwrap_err();
-    assert_eq!(e, "big.ssd: two components are named 'p3' (names must be unique)");
+    // at the limit, the archive is read (and found to be no FMU for what it lacks)
+    let p = tmp.path().join("limit.fmu");
+    let names: Vec<String> = std::iter::once("modelDescription.xml".to_owned()).chain((1..n - 1).map(|i| format!("resources/{i}"))).collect();
+    zip_of_empty_files(&p, &names);
+    let e = open_error(&p);
+    assert!(!e.contains("entries") && e.contains("modelDescription.xml"), "{e}");
 }

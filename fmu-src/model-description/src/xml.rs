@@ -78,9 +78,15 @@ fn offset_in(doc: &str, part: &[u8]) -> usize {
 /// Checks that `doc` is well-formed XML in UTF-8 whose every character and reference is one
 /// XML allows; the first problem, with its line and column.
 pub fn check_document(doc: &str) -> Result<(), String> {
-    if let Some((pos, c)) = doc.char_indices().find(|&(_, c)| !xml_char(c)) {
-        let (l, col) = line_col(doc, pos);
-        return Err(format!("the character U+{:04X} is not allowed in XML, at line {l}:{col}", u32::from(c)));
+    // In UTF-8 text the characters XML does not allow are the C0 controls but tab, line feed
+    // and carriage return, and U+FFFE, U+FFFF (EF BF BE, EF BF BF): found byte by byte.
+    let bytes = doc.as_bytes();
+    let bad = bytes.iter().enumerate().position(|(i, &b)| {
+        (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')) || (b == 0xEF && bytes.get(i + 1) == Some(&0xBF) && matches!(bytes.get(i + 2), Some(0xBE | 0xBF)))
+    });
+    if let Some(c) = bad.and_then(|pos| doc.get(pos..).and_then(|t| t.chars().next()).map(|c| (pos, c))).filter(|&(_, c)| !xml_char(c)) {
+        let (l, col) = line_col(doc, c.0);
+        return Err(format!("the character U+{:04X} is not allowed in XML, at line {l}:{col}", u32::from(c.1)));
     }
     let mut reader = Reader::from_str(doc);
     loop {
@@ -138,5 +144,7 @@ mod tests {
         assert!(check_document("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?><a/>").unwrap_err().contains("'ISO-8859-1'"));
         assert!(check_document("<a x=\"1\" x=\"2\"/>").unwrap_err().starts_with("XML error in the element at line 1:1"));
         assert_eq!(line_col("ab\ncdé\nf", 7), (2, 4));
+        assert_eq!(check_document("<a>\u{FFFF}</a>").unwrap_err(), "the character U+FFFF is not allowed in XML, at line 1:4");
+        assert_eq!(check_document("<a>\u{FFFD}\u{85}\t</a>"), Ok(()));
     }
 }
