@@ -104,8 +104,14 @@ impl Loaded {
     pub fn open_as(fmu_paths: &[PathBuf], names: &[PathBuf]) -> Result<Loaded, Error> {
         let mut fmus: Vec<Fmu> = Vec::new();
         let mut seen: HashMap<PathBuf, usize> = HashMap::new();
+        // the same path given again needs no canonicalization (40 000 components of one FMU)
+        let mut given: HashMap<&PathBuf, usize> = HashMap::new();
         let mut component_fmu = Vec::new();
         for (i, p) in fmu_paths.iter().enumerate() {
+            if let Some(&idx) = given.get(p) {
+                component_fmu.push(idx);
+                continue;
+            }
             let canon = p.canonicalize().unwrap_or_else(|_| p.clone());
             let idx = match seen.get(&canon) {
                 Some(&i) => i,
@@ -115,6 +121,7 @@ impl Loaded {
                     fmus.len() - 1
                 }
             };
+            given.insert(p, idx);
             component_fmu.push(idx);
         }
         Ok(Loaded { fmus, component_fmu })
@@ -895,7 +902,10 @@ impl Exchange<'_> {
             }
         }
         let links = &*self.links;
-        let which: Vec<String> = moving
+        // the first few by name (a loop through 40 000 components would be a message of megabytes)
+        const SHOWN: usize = 8;
+        let more = (moving.len() + moving_text.len()).saturating_sub(SHOWN);
+        let mut which: Vec<String> = moving
             .iter()
             .map(|(i, old, new)| (links.get(*i).map_or(0, |l| l.connection), old.map(|x| x.to_string()), new.to_string()))
             .chain(moving_text)
@@ -903,7 +913,11 @@ impl Exchange<'_> {
                 let c = &self.system.connections[i];
                 format!("{}.{} -> {}.{} ({} -> {new})", c.start_element, c.start_connector, c.end_element, c.end_connector, old.as_deref().unwrap_or("unset"))
             })
+            .take(SHOWN)
             .collect();
+        if more > 0 {
+            which.push(format!("and {more} more"));
+        }
         Err(usage(self.system, format!("the connected values do not settle after {MAX_PASSES} passes (a loop of direct feedthroughs); still moving: {}", which.join("; "))))
     }
 }

@@ -56,3 +56,16 @@ fn a_large_system_reaches_its_checks() {
     eprintln!("open and wire: {:.3} s", t.elapsed().as_secs_f64());
     assert!(e.contains(&format!("component 'p{}' (", n - 1)) && e.ends_with("Probe.fmu) has no variable 'nope'"), "{e}");
 }
+
+/// A ring of Integer feedthroughs (i_out = count + i_in) never settles: the error names the
+/// first few connections still moving and counts the rest (a ring of 40 000 components gave a
+/// message of 2 MB).
+#[test]
+fn an_algebraic_loop_names_a_bounded_number_of_connections() {
+    let sys = ssp::System::from_ssd(&chain_ssd(20, ""), "ring.ssd").unwrap();
+    let loaded = Loaded::open(&vec![probe(); 20]).unwrap();
+    let opts = Options { start: 0.0, stop: 1.0, step: 0.5, ordering: Ordering::Jacobi, output_every: 1, record: vec![], extrapolate: false };
+    let e = master::run(&sys, &loaded, &opts, &mut CsvRecorder::new(std::io::sink()), &mut |_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("do not settle after 500 passes") && e.contains("p0.i_out -> p1.i_in (") && e.ends_with("; and 12 more"), "{e}");
+    assert_eq!(e.matches(".i_in (").count(), 8, "{e}");
+}
