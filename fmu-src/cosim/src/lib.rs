@@ -656,7 +656,24 @@ impl<'f> Slave<'f> {
         // SAFETY: one-element arrays; the FMU owns the string until its next call.
         let s = unsafe { (self.fmu.api.get_string)(self.c, &vr, 1, &mut p) };
         self.check("fmi2GetString", s)?;
-        Ok(c_text(p))
+        if p.is_null() {
+            return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
+        }
+        // SAFETY: a non-NULL fmi2String is NUL-terminated, the FMU's until its next call.
+        let bytes = unsafe { CStr::from_ptr(p) }.to_bytes();
+        match std::str::from_utf8(bytes) {
+            Ok(text) => Ok(text.to_owned()),
+            Err(_) => Err(self.bad_string(vr, format!("bytes that are not UTF-8 ({} of them, from {})", bytes.len(), bytes.iter().take(16).flat_map(|b| std::ascii::escape_default(*b)).map(char::from).collect::<String>()))),
+        }
+    }
+
+    /// A String the FMU gave that cannot be used (recorded as "" or with U+FFFD it would be a
+    /// wrong result), naming the variable and the time.
+    #[cold]
+    #[inline(never)]
+    fn bad_string(&self, vr: u32, what: String) -> Error {
+        let var = self.fmu.md.variables().iter().find(|v| v.value_reference == vr && v.var_type() == Some(VarType::String)).map_or_else(|| format!("value reference {vr}"), |v| format!("'{}'", v.name));
+        Error::Usage { instance: self.name.clone(), message: format!("fmi2GetString gave {what} for {var} at t = {} s", self.time) }
     }
 
     #[inline]

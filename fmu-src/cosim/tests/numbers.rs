@@ -144,3 +144,16 @@ fn a_start_time_where_the_step_cannot_advance_the_time_is_refused() {
     let times: Vec<f64> = rec.rows.iter().map(|r| r.1[0]).collect();
     assert_eq!(times, [1e9, 1e9 + 0.5, 1e9 + 1.0, 1e9 + 1.5, 1e9 + 2.0]);
 }
+
+/// fmi2GetString giving a NULL pointer or bytes that are not UTF-8 was recorded as "" or U+FFFD:
+/// an error naming the instance, the variable and the time.
+#[test]
+fn a_string_output_that_is_null_or_not_utf8_is_an_error() {
+    for (label, expected) in [("NULL", "fmi2GetString gave no string (a NULL pointer) for 's_out' at t = 0 s"), ("bad-utf8", "fmi2GetString gave bytes that are not UTF-8 (2 of them, from \\xff\\xfe) for 's_out' at t = 0 s")] {
+        let sys = System { name: "s".into(), components: vec![comp("a", vec![("label", Value::String(label.into()))])], ..System::default() };
+        let loaded = Loaded::open(&[probe()]).unwrap();
+        let opts = Options { start: 0.0, stop: 1.0, step: 0.5, ordering: Ordering::Jacobi, output_every: 1, record: vec!["a.s_out".into()], extrapolate: false };
+        let e = master::run(&sys, &loaded, &opts, &mut master::CsvRecorder::new(Vec::new()), &mut |_, _| {}).unwrap_err().to_string();
+        assert!(e.starts_with("FMU instance 'a': ") && e.contains(expected), "expected '{expected}' in: {e}");
+    }
+}

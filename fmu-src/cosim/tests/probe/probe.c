@@ -5,7 +5,8 @@
  *   i_out  = count + i_in                            (Integer output)
  *   b_out  = flag != b_in                            (Boolean output)
  *   e_out  = mode                                    (Enumeration output, 1..3)
- *   s_out  = label + ":" + s_in                      (String output)
+ *   s_out  = label + ":" + s_in                      (String output; with label "NULL" a NULL
+ *            pointer, with label "bad-utf8" bytes that are not UTF-8: a hostile FMU's answers)
  *   steps  = completed steps                         (Integer output)
  *   ix, ix_d = the integrals of x and x_d as held over each step (Real outputs; x_d a discrete
  *            Real input)
@@ -181,7 +182,8 @@ API fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], siz
     for (size_t i = 0; i < n; i++) switch (vr[i]) {
         case VR_LABEL: v[i] = p->label; break;
         case VR_S_IN: v[i] = p->s_in; break;
-        case VR_S_OUT: v[i] = p->s_out; break;
+        /* a hostile FMU's answers, on demand: no string, or bytes that are not UTF-8 */
+        case VR_S_OUT: v[i] = !strcmp(p->label, "NULL") ? NULL : !strcmp(p->label, "bad-utf8") ? "\xff\xfe" : p->s_out; break;
         default: return fail(p, "fmi2GetString: unknown value reference");
     }
     return 0;
