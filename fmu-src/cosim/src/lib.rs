@@ -37,6 +37,12 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
     }
     let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
     let names_of = file.try_clone().map_err(|e| format!("cannot open: {e}"))?;
+    // the count the archive declares, before the zip reader parses (and allocates for) every entry
+    if let Some(n) = declared_entries(&names_of, meta.len())
+        && n > MAX_ARCHIVE_ENTRIES
+    {
+        return Err(format!("the {kind} archive has {n} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}"));
+    }
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
     if zip.offset() != 0 {
         return Err(format!(
@@ -88,6 +94,37 @@ fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File)
         return Err(format!("entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders", String::from_utf8_lossy(&target).escape_default()));
     }
     Ok(())
+}
+
+/// The number of entries the end of central directory record declares (APPNOTE 4.3.16: the
+/// last 22 bytes of the archive, or before a comment of up to 65 535 bytes; where it says
+/// 0xFFFF, the zip64 end record's count, 4.3.14-15); `None` where neither is found (the zip
+/// reader's own count is checked then).
+fn declared_entries(file: &std::fs::File, len: u64) -> Option<usize> {
+    use std::io::{Read as _, Seek as _};
+    let mut r = file;
+    let mut read_at = |offset: u64, n: u64| -> Option<Vec<u8>> {
+        r.seek(std::io::SeekFrom::Start(offset)).ok()?;
+        let mut buf = Vec::new();
+        (&mut r).take(n).read_to_end(&mut buf).ok()?;
+        Some(buf)
+    };
+    let tail = len.min(22 + 65_535);
+    let buf = read_at(len - tail, tail)?;
+    let at = buf.len().checked_sub(22)?;
+    let eocd = (0..=at).rev().find(|&i| buf[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])?;
+    let n = u16::from_le_bytes([buf[eocd + 10], buf[eocd + 11]]);
+    let count = if n != u16::MAX {
+        Some(usize::from(n))
+    } else {
+        // the zip64 locator: 20 bytes before, with the zip64 end record's offset
+        let loc = buf.get(eocd.checked_sub(20)?..eocd)?;
+        let offset = (loc[..4] == [0x50, 0x4b, 0x06, 0x07]).then(|| u64::from_le_bytes(loc[8..16].try_into().unwrap_or_default()))?;
+        let rec = read_at(offset, 56)?;
+        (rec.len() == 56 && rec[..4] == [0x50, 0x4b, 0x06, 0x06]).then(|| u64::from_le_bytes(rec[32..40].try_into().unwrap_or_default())).map(|n| usize::try_from(n).unwrap_or(usize::MAX))
+    };
+    r.seek(std::io::SeekFrom::Start(0)).ok()?;
+    count
 }
 
 /// The names of the central directory's file headers (APPNOTE 4.3.12), from `start`, at most

@@ -199,8 +199,9 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
 }
 
 /// A zip of empty stored files named `names`, written by hand (APPNOTE 4.3: local headers, the
-/// central directory, its end record): the zip writer takes seconds for 10 000 entries.
-fn zip_of_empty_files(dest: &Path, names: &[String]) {
+/// central directory, its end record): the zip writer takes seconds for 10 000 entries. With
+/// `zip64`, the count is given as a zip64 end record (4.3.14) declares it: `zip64` entries.
+fn zip_of_empty_files(dest: &Path, names: &[String], zip64: Option<u64>) {
     let (mut out, mut central) = (Vec::new(), Vec::new());
     let u16le = |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u16::try_from(x).unwrap().to_le_bytes());
     let u32le = |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u32::try_from(x).unwrap().to_le_bytes());
@@ -221,9 +222,23 @@ fn zip_of_empty_files(dest: &Path, names: &[String]) {
     }
     let (start, size) = (out.len(), central.len());
     out.extend_from_slice(&central);
+    let mut count = names.len();
+    if let Some(n) = zip64 {
+        let record = out.len() as u64;
+        out.extend_from_slice(&[0x50, 0x4b, 0x06, 0x06]);
+        out.extend_from_slice(&44u64.to_le_bytes());
+        out.extend_from_slice(&[45, 3, 45, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        for x in [n, n, size as u64, start as u64] {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out.extend_from_slice(&[0x50, 0x4b, 0x06, 0x07, 0, 0, 0, 0]);
+        out.extend_from_slice(&record.to_le_bytes());
+        out.extend_from_slice(&1u32.to_le_bytes());
+        count = 0xFFFF;
+    }
     out.extend_from_slice(&[0x50, 0x4b, 0x05, 0x06, 0, 0, 0, 0]);
-    u16le(&mut out, names.len());
-    u16le(&mut out, names.len());
+    u16le(&mut out, count);
+    u16le(&mut out, count);
     u32le(&mut out, size);
     u32le(&mut out, start);
     u16le(&mut out, 0);
@@ -239,7 +254,7 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
     for (name, first) in [("many.fmu", "modelDescription.xml"), ("many.ssp", "SystemStructure.ssd")] {
         let p = tmp.path().join(name);
         let names: Vec<String> = std::iter::once(first.to_owned()).chain((1..n).map(|i| format!("resources/{i}"))).collect();
-        zip_of_empty_files(&p, &names);
+        zip_of_empty_files(&p, &names, None);
         let t = std::time::Instant::now();
         let e = if name.ends_with(".fmu") { open_error(&p) } else { ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err() };
         eprintln!("{name}: refused in {:.3} s", t.elapsed().as_secs_f64());
@@ -249,7 +264,13 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
     // at the limit, the archive is read (and found to be no FMU for what it lacks)
     let p = tmp.path().join("limit.fmu");
     let names: Vec<String> = std::iter::once("modelDescription.xml".to_owned()).chain((1..n - 1).map(|i| format!("resources/{i}"))).collect();
-    zip_of_empty_files(&p, &names);
+    zip_of_empty_files(&p, &names, None);
     let e = open_error(&p);
     assert!(!e.contains("entries") && e.contains("modelDescription.xml"), "{e}");
+    // 200 001 entries declared the zip64 way (more than a 16-bit count holds): refused by the
+    // count, without reading the directory
+    let p = tmp.path().join("zip64.fmu");
+    zip_of_empty_files(&p, &["modelDescription.xml".to_owned()], Some(200_001));
+    let e = open_error(&p);
+    assert!(e.contains(&format!("the FMU archive has 200001 entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
 }
