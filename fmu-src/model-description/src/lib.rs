@@ -607,9 +607,11 @@ impl ModelDescription {
     /// (section 2.2.7), each problem a sentence naming the variables: names unique; exactly one
     /// type element; a value reference identifies one value per base type (Real, Integer and
     /// Enumeration, Boolean, String), so that variables of one base type sharing it are
-    /// aliases, which hold one value: at most one of them has a start value, at most one can
-    /// be set (a parameter or an input), and they are declared in one unit (a value cannot be
-    /// in volts and dimensionless at once).
+    /// aliases, which hold one value: at most one of them has a start value (the standard's
+    /// rule), at most one can be set, a parameter or an input (as the INTO-CPS VDMCheck reads
+    /// it), and, this importer's rule, they are declared in one unit: one value cannot be in
+    /// volts and dimensionless at once, and an output given another's value reference by
+    /// mistake shows so.
     pub fn check_import(&self) -> Vec<String> {
         let mut p = Vec::new();
         let mut names: HashSet<&str> = HashSet::new();
