@@ -49,7 +49,8 @@ fn model_descriptions_with_clashing_value_references_or_names_are_refused() {
         (md.replace(r#"name="stop_at" valueReference="3""#, r#"name="stop_at" valueReference="2""#), "value reference 2 of the Real 'stop_at' is also that of 'gain': aliases of one value, and both have a start value"),
         (md.replace(time_s, r#"<ScalarVariable name="y" valueReference="4""#), "two variables are named 'y'"),
         (md.replace(r#"description="input"><Real start="0"/></ScalarVariable>"#, r#"description="input"></ScalarVariable>"#), "variable 'x' has no type element (Real, Integer, Boolean, String or Enumeration)"),
-        (md.replace(r#"description="gain"><Real start="1"/>"#, r#"description="gain"><Real start="1"/><Integer start="1"/>"#), "variable 'gain' has two type elements"),
+        (md.replace(r#"description="gain"><Real start="1"/>"#, r#"description="gain"><Real start="1"/><Integer start="1"/>"#), "variable 'gain' has 2 type elements (Real and Integer), one is allowed"),
+        (md.replace(r#"description="gain"><Real start="1"/>"#, r#"description="gain"><Real start="1"/><Real start="2"/>"#), "modelDescription.xml: variable 'gain' (line 21) has 2 type elements (Real and Real), one is allowed"),
     ];
     for (text, expected) in cases {
         let e = open_error(&probe_with_md(tmp.path(), &text));

@@ -432,7 +432,11 @@ impl ModelDescription {
     /// Parses a model description from its text. `origin` names the source in messages.
     pub fn parse(xml: &str, origin: &str) -> Result<Self, Error> {
         xml::check_document(xml).map_err(|message| Error::Text { path: origin.to_owned(), message })?;
-        quick_xml::de::from_str(xml).map_err(|source| Error::Xml { path: origin.to_owned(), source })
+        quick_xml::de::from_str(xml).map_err(|source| match two_type_elements(xml) {
+            // the deserializer says "duplicate field `Real`": say which variable
+            Some(message) => Error::Text { path: origin.to_owned(), message },
+            None => Error::Xml { path: origin.to_owned(), source },
+        })
     }
 
     /// Reads and parses a file.
@@ -636,7 +640,7 @@ impl ModelDescription {
                 p.push(if types.is_empty() {
                     format!("variable '{n}' has no type element (Real, Integer, Boolean, String or Enumeration)")
                 } else {
-                    format!("variable '{n}' has {} type elements ({}), one is allowed", if types.len() == 2 { "two".into() } else { types.len().to_string() }, types.join(" and "))
+                    format!("variable '{n}' has {} type elements ({}), one is allowed", types.len(), types.join(" and "))
                 });
                 continue;
             };
@@ -739,6 +743,37 @@ impl ModelDescription {
             ));
         }
         p
+    }
+}
+
+/// The first `ScalarVariable` with more than one type element (two `Real`s, which the typed
+/// reading cannot hold), as a sentence naming it, with its line.
+fn two_type_elements(text: &str) -> Option<String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    // (the variable's name, its line, the type elements seen) while inside a ScalarVariable
+    let mut current: Option<(String, usize, Vec<String>)> = None;
+    loop {
+        let at = reader.buffer_position() as usize;
+        match reader.read_event().ok()? {
+            Event::Eof => return None,
+            Event::Start(e) | Event::Empty(e) => {
+                let tag = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+                if tag == "ScalarVariable" {
+                    let name = e.attributes().flatten().find(|a| a.key.as_ref() == b"name").map(|a| String::from_utf8_lossy(&a.value).into_owned()).unwrap_or_default();
+                    current = Some((name, xml::line_col(text, at).0, Vec::new()));
+                } else if let Some((name, line, types)) = current.as_mut()
+                    && matches!(tag.as_str(), "Real" | "Integer" | "Boolean" | "String" | "Enumeration")
+                {
+                    types.push(tag);
+                    if types.len() > 1 {
+                        return Some(format!("variable '{name}' (line {line}) has {} type elements ({}), one is allowed", types.len(), types.join(" and ")));
+                    }
+                }
+            }
+            Event::End(e) if e.local_name().as_ref() == b"ScalarVariable" => current = None,
+            _ => {}
+        }
     }
 }
 
