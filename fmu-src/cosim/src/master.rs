@@ -576,7 +576,13 @@ fn run_inner(
             v.push(k);
         }
     }
-    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get_mut(i).map(std::mem::take).unwrap_or_default())).collect();
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get(i).cloned().unwrap_or_default())).collect();
+    let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
+    for (k, l) in ex.text_links.iter().enumerate() {
+        if let Some(v) = text_into.get_mut(l.to.slave) {
+            v.push(k);
+        }
+    }
     let mut stepped = vec![false; slaves.len()];
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
@@ -663,7 +669,8 @@ fn run_inner(
                     match plan {
                         Some(plan) => plan.set_inputs(system, &mut slaves, ex.links, &stepped, opts.extrapolate)?,
                         None => {
-                            for l in ex.links.iter_mut().filter(|l| l.to.slave == i) {
+                            for &k in into.get(i).map_or(&[][..], Vec::as_slice) {
+                                let l = &mut ex.links[k];
                                 let v = l.finite(read(&mut slaves, l.from)?, system, &slaves)?;
                                 let x = if opts.extrapolate && !stepped[l.from.slave] {
                                     l.remember(v);
@@ -676,7 +683,8 @@ fn run_inner(
                             }
                         }
                     }
-                    for l in ex.text_links.iter_mut().filter(|l| l.to.slave == i) {
+                    for &k in text_into.get(i).map_or(&[][..], Vec::as_slice) {
+                        let l = &mut ex.text_links[k];
                         let v = slaves[l.from.slave].get_string(l.from.vr)?;
                         slaves[i].set_string(l.to.vr, &v)?;
                         l.last = Some(v);

@@ -360,3 +360,20 @@ fn an_enumeration_is_set_by_the_name_of_its_item() {
     let e = master::run(&sys, &loaded, &opts(0.1, 0.1, Ordering::Jacobi, &[]), &mut CsvRecorder::new(Vec::new()), &mut |_, _| {}).unwrap_err().to_string();
     assert!(e.contains("'p.mode'") && e.contains("'max' is none of its items (low, mid, high)"), "{e}");
 }
+
+/// A component fed by itself (y = gain x + time into its own x, gain 0.5: the fixed point
+/// x = y = 2 t) takes its inputs link by link in Gauss-Seidel, and the exchange settles it at
+/// every recorded point, as in Jacobi.
+#[test]
+fn a_component_fed_by_itself_settles_at_its_fixed_point() {
+    let sys = System { name: "self".into(), components: vec![comp("a", vec![("gain", Value::Real(0.5))]), comp("b", vec![])], connections: vec![conn("a", "y", "a", "x"), conn("a", "y", "b", "x")], ..System::default() };
+    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+        let (_, csv) = run_csv(&sys, &opts(0.5, 0.1, ordering, &["a.y", "b.x"]));
+        for (name, col) in [("a.y", column(&csv, "a.y")), ("b.x", column(&csv, "b.x"))] {
+            for (k, v) in col.iter().enumerate() {
+                let (v, want): (f64, f64) = (v.parse().unwrap(), 2.0 * 0.1 * k as f64);
+                assert!((v - want).abs() < 1e-9, "{ordering:?} {name} row {k}: {v} against {want}");
+            }
+        }
+    }
+}
