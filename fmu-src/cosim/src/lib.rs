@@ -25,6 +25,8 @@ pub const MAX_MODEL_DESCRIPTION_BYTES: u64 = 16 << 20;
 pub const MAX_ENTRY_BYTES: u64 = 256 << 20;
 /// The most an archive may unpack in all [bytes].
 pub const MAX_ARCHIVE_BYTES: u64 = 1 << 30;
+/// The most entries an archive (FMU or SSP) may have (the project's have fewer than 20).
+pub const MAX_ARCHIVE_ENTRIES: usize = 10_000;
 
 /// Opens the zip archive `path` (`kind`: "FMU", ".ssp") for reading: a regular file, complete
 /// (a truncated archive is reported as such, not read through an archive stored inside it).
@@ -34,19 +36,114 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
         return Err("cannot open: not a regular file".into());
     }
     let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
-    let zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
+    let names_of = file.try_clone().map_err(|e| format!("cannot open: {e}"))?;
+    // the count the archive declares, before the zip reader parses (and allocates for) every entry
+    if let Some(n) = declared_entries(&names_of, meta.len())
+        && n > MAX_ARCHIVE_ENTRIES
+    {
+        return Err(format!("the {kind} archive has {n} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}"));
+    }
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
     if zip.offset() != 0 {
         return Err(format!(
             "the {kind} archive is truncated or damaged: its own directory is missing ({} bytes precede the only zip directory found, an archive stored inside it)",
             zip.offset()
         ));
     }
+    if zip.len() > MAX_ARCHIVE_ENTRIES {
+        return Err(format!("the {kind} archive has {} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}", zip.len()));
+    }
     if let Some(total) = zip.decompressed_size()
         && total > u128::from(MAX_ARCHIVE_BYTES)
     {
         return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"));
     }
+    check_entries(&mut zip, &names_of)?;
     Ok(zip)
+}
+
+/// The entries a zip can hold and a folder cannot, each named as such before anything is
+/// unpacked: a symbolic link (an FMU's or SSP's files are files: a link would be followed out
+/// of the unpacked folder, or written as a file holding its target's name), a name twice (which
+/// one would be used? the zip reader keeps the last one silently), a name with backslashes
+/// (APPNOTE 4.4.17: the separator is '/'; in a zip made on Windows with '\\' nothing is in a
+/// folder). The names are read from the central directory itself, where a duplicate is still
+/// there.
+fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    for name in central_names(file, zip.central_directory_start())? {
+        if name.contains('\\') {
+            return Err(format!("entry '{name}' uses backslashes (a zip made on Windows?): zip entries are separated by '/'"));
+        }
+        if !names.insert(name.trim_end_matches('/').to_owned()) {
+            return Err(format!("entry '{name}' appears twice in the archive"));
+        }
+    }
+    for i in 0..zip.len() {
+        let entry = zip.by_index_raw(i).map_err(|e| format!("zip entry {i}: {e}"))?;
+        if !entry.is_symlink() {
+            continue;
+        }
+        let name = entry.name().to_owned();
+        drop(entry);
+        // the link's target is its content (a path, short): read at most 4 KB of it
+        let mut target = Vec::new();
+        if let Ok(e) = zip.by_index(i) {
+            let _ = std::io::Read::read_to_end(&mut std::io::Read::take(e, 4096), &mut target);
+        }
+        return Err(format!("entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders", String::from_utf8_lossy(&target).escape_default()));
+    }
+    Ok(())
+}
+
+/// The number of entries the end of central directory record declares (APPNOTE 4.3.16: the
+/// last 22 bytes of the archive, or before a comment of up to 65 535 bytes; where it says
+/// 0xFFFF, the zip64 end record's count, 4.3.14-15); `None` where neither is found (the zip
+/// reader's own count is checked then).
+fn declared_entries(file: &std::fs::File, len: u64) -> Option<usize> {
+    use std::io::{Read as _, Seek as _};
+    let mut r = file;
+    let mut read_at = |offset: u64, n: u64| -> Option<Vec<u8>> {
+        r.seek(std::io::SeekFrom::Start(offset)).ok()?;
+        let mut buf = Vec::new();
+        (&mut r).take(n).read_to_end(&mut buf).ok()?;
+        Some(buf)
+    };
+    let tail = len.min(22 + 65_535);
+    let buf = read_at(len - tail, tail)?;
+    let at = buf.len().checked_sub(22)?;
+    let eocd = (0..=at).rev().find(|&i| buf[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])?;
+    let n = u16::from_le_bytes([buf[eocd + 10], buf[eocd + 11]]);
+    let count = if n != u16::MAX {
+        Some(usize::from(n))
+    } else {
+        // the zip64 locator: 20 bytes before, with the zip64 end record's offset
+        let loc = buf.get(eocd.checked_sub(20)?..eocd)?;
+        let offset = (loc[..4] == [0x50, 0x4b, 0x06, 0x07]).then(|| u64::from_le_bytes(loc[8..16].try_into().unwrap_or_default()))?;
+        let rec = read_at(offset, 56)?;
+        (rec.len() == 56 && rec[..4] == [0x50, 0x4b, 0x06, 0x06]).then(|| u64::from_le_bytes(rec[32..40].try_into().unwrap_or_default())).map(|n| usize::try_from(n).unwrap_or(usize::MAX))
+    };
+    r.seek(std::io::SeekFrom::Start(0)).ok()?;
+    count
+}
+
+/// The names of the central directory's file headers (APPNOTE 4.3.12), from `start`, at most
+/// [`MAX_ARCHIVE_ENTRIES`] + 1 of them.
+fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String> {
+    use std::io::{Read as _, Seek as _};
+    let mut r = std::io::BufReader::new(file);
+    r.seek(std::io::SeekFrom::Start(start)).map_err(|e| format!("reading the zip directory: {e}"))?;
+    let mut names = Vec::new();
+    let mut header = [0u8; 46];
+    while names.len() <= MAX_ARCHIVE_ENTRIES && r.read_exact(&mut header).is_ok() && header[..4] == [0x50, 0x4b, 0x01, 0x02] {
+        let field = |at: usize| u64::from(u16::from_le_bytes([header[at], header[at + 1]]));
+        let (name_len, rest) = (field(28), field(30) + field(32));
+        let mut name = Vec::new();
+        (&mut r).take(name_len).read_to_end(&mut name).map_err(|e| format!("reading the zip directory: {e}"))?;
+        r.seek_relative(i64::try_from(rest).unwrap_or(0)).map_err(|e| format!("reading the zip directory: {e}"))?;
+        names.push(String::from_utf8_lossy(&name).into_owned());
+    }
+    Ok(names)
 }
 
 /// Copies a zip entry to `out`, at most [`MAX_ENTRY_BYTES`] and `budget` (what the archive
@@ -145,6 +242,9 @@ pub enum Error {
     Call { instance: String, call: &'static str, status: Status, time: f64, log: String },
     #[error("FMU instance '{instance}': {message}")]
     Usage { instance: String, message: String },
+    /// A value of an instance that cannot be used (e.g. an output that is not a finite number).
+    #[error("component '{instance}' ({}): {message}", fmu.display())]
+    Value { instance: String, fmu: PathBuf, message: String },
 }
 
 type Comp = *mut c_void;
@@ -316,6 +416,10 @@ impl Fmu {
             None => return Err(err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into())),
         }
         let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
+        let problems = md.check_import();
+        if !problems.is_empty() {
+            return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
+        }
         let id = md
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
@@ -589,7 +693,24 @@ impl<'f> Slave<'f> {
         // SAFETY: one-element arrays; the FMU owns the string until its next call.
         let s = unsafe { (self.fmu.api.get_string)(self.c, &vr, 1, &mut p) };
         self.check("fmi2GetString", s)?;
-        Ok(c_text(p))
+        if p.is_null() {
+            return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
+        }
+        // SAFETY: a non-NULL fmi2String is NUL-terminated, the FMU's until its next call.
+        let bytes = unsafe { CStr::from_ptr(p) }.to_bytes();
+        match std::str::from_utf8(bytes) {
+            Ok(text) => Ok(text.to_owned()),
+            Err(_) => Err(self.bad_string(vr, format!("bytes that are not UTF-8 ({} of them, from {})", bytes.len(), bytes.iter().take(16).flat_map(|b| std::ascii::escape_default(*b)).map(char::from).collect::<String>()))),
+        }
+    }
+
+    /// A String the FMU gave that cannot be used (recorded as "" or with U+FFFD it would be a
+    /// wrong result), naming the variable and the time.
+    #[cold]
+    #[inline(never)]
+    fn bad_string(&self, vr: u32, what: String) -> Error {
+        let var = self.fmu.md.variables().iter().find(|v| v.value_reference == vr && v.var_type() == Some(VarType::String)).map_or_else(|| format!("value reference {vr}"), |v| format!("'{}'", v.name));
+        Error::Usage { instance: self.name.clone(), message: format!("fmi2GetString gave {what} for {var} at t = {} s", self.time) }
     }
 
     #[inline]

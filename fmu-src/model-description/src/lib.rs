@@ -9,6 +9,7 @@
 //! - by the co-simulation master, which reads the descriptions of the FMUs it loads.
 
 pub mod codegen;
+pub mod xml;
 
 use serde::Deserialize;
 use std::collections::{BTreeSet, HashMap, HashSet};
@@ -19,6 +20,8 @@ use std::path::Path;
 pub enum Error {
     #[error("cannot read {path}: {source}")]
     Io { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Text { path: String, message: String },
     #[error("{path}: not a valid FMI 2.0 model description: {source}")]
     Xml { path: String, source: quick_xml::DeError },
     #[error("{path}: {count} problem(s):\n  - {list}", count = problems.len(), list = problems.join("\n  - "))]
@@ -62,6 +65,10 @@ pub struct ModelDescription {
     pub model_variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
     pub model_structure: ModelStructure,
+    /// The index of each variable by name (the first of a name), built on first use: a system
+    /// of many connections looks its variables up in constant time.
+    #[serde(skip)]
+    by_name: std::sync::OnceLock<HashMap<String, usize>>,
 }
 
 /// `TypeDefinitions`: the declared types (only Enumerations are read: their items).
@@ -424,7 +431,12 @@ impl Unknown {
 impl ModelDescription {
     /// Parses a model description from its text. `origin` names the source in messages.
     pub fn parse(xml: &str, origin: &str) -> Result<Self, Error> {
-        quick_xml::de::from_str(xml).map_err(|source| Error::Xml { path: origin.to_owned(), source })
+        xml::check_document(xml).map_err(|message| Error::Text { path: origin.to_owned(), message })?;
+        quick_xml::de::from_str(xml).map_err(|source| match two_type_elements(xml) {
+            // the deserializer says "duplicate field `Real`": say which variable
+            Some(message) => Error::Text { path: origin.to_owned(), message },
+            None => Error::Xml { path: origin.to_owned(), source },
+        })
     }
 
     /// Reads and parses a file.
@@ -456,7 +468,14 @@ impl ModelDescription {
 
     /// A variable by name.
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
-        self.variables().iter().find(|v| v.name == name)
+        let index = self.by_name.get_or_init(|| {
+            let mut map = HashMap::with_capacity(self.variables().len());
+            for (i, v) in self.variables().iter().enumerate() {
+                map.entry(v.name.clone()).or_insert(i);
+            }
+            map
+        });
+        index.get(name).and_then(|&i| self.variables().get(i))
     }
 
     /// The items of an Enumeration variable's declared type (empty for other variables or an
@@ -510,7 +529,7 @@ impl ModelDescription {
             .as_ref()
             .map(|u| u.units.iter().map(|u| u.name.as_str()).collect())
             .unwrap_or_default();
-        let mut names = HashSet::new();
+        p.extend(self.check_import());
         let mut vrs: HashMap<u32, &str> = HashMap::new();
         for v in self.variables() {
             let n = &v.name;
@@ -529,19 +548,14 @@ impl ModelDescription {
                     }
                 }
             }
-            if !names.insert(n.as_str()) {
-                p.push(format!("variable name '{n}' is not unique"));
-            }
             if let Some(other) = vrs.insert(v.value_reference, n) {
                 p.push(format!(
                     "project rule: value reference {} of '{n}' is also used by '{other}' (value references are unique across types here)",
                     v.value_reference
                 ));
             }
-            let Some(ty) = v.var_type() else {
-                p.push(format!("variable '{n}' must have exactly one type element"));
-                continue;
-            };
+            // (no type element, or two: reported by check_import)
+            let Some(ty) = v.var_type() else { continue };
             if ty != VarType::Real && v.variability() == Variability::Continuous {
                 p.push(format!("variable '{n}' of type {} cannot be continuous", ty.name()));
             }
@@ -590,6 +604,74 @@ impl ModelDescription {
             }
         }
         p.extend(self.check_model_structure());
+        p
+    }
+
+    /// The rules of FMI 2.0 that an importer relies on to address the variables of any FMU
+    /// (section 2.2.7), each problem a sentence naming the variables: names unique; exactly one
+    /// type element; a value reference identifies one value per base type (Real, Integer and
+    /// Enumeration, Boolean, String), so that variables of one base type sharing it are
+    /// aliases, which hold one value: at most one of them has a start value (the standard's
+    /// rule), at most one can be set, a parameter or an input (as the INTO-CPS VDMCheck reads
+    /// it), and, this importer's rule, they are declared in one unit: one value cannot be in
+    /// volts and dimensionless at once, and an output given another's value reference by
+    /// mistake shows so.
+    pub fn check_import(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let mut names: HashSet<&str> = HashSet::new();
+        // (base type, value reference) -> the variables sharing it so far
+        let mut aliases: HashMap<(u8, u32), Vec<&ScalarVariable>> = HashMap::new();
+        for v in self.variables() {
+            let n = &v.name;
+            if !names.insert(n.as_str()) {
+                p.push(format!("two variables are named '{n}'"));
+            }
+            let types: Vec<&str> = [
+                (v.real.is_some(), "Real"),
+                (v.integer.is_some(), "Integer"),
+                (v.boolean.is_some(), "Boolean"),
+                (v.string.is_some(), "String"),
+                (v.enumeration.is_some(), "Enumeration"),
+            ]
+            .into_iter()
+            .filter_map(|(present, t)| present.then_some(t))
+            .collect();
+            let Some(ty) = v.var_type() else {
+                p.push(if types.is_empty() {
+                    format!("variable '{n}' has no type element (Real, Integer, Boolean, String or Enumeration)")
+                } else {
+                    format!("variable '{n}' has {} type elements ({}), one is allowed", types.len(), types.join(" and "))
+                });
+                continue;
+            };
+            let base = match ty {
+                VarType::Real => 0,
+                VarType::Integer | VarType::Enumeration => 1,
+                VarType::Boolean => 2,
+                VarType::String => 3,
+            };
+            let set = aliases.entry((base, v.value_reference)).or_default();
+            let settable = |x: &ScalarVariable| matches!(x.causality, Causality::Parameter | Causality::Input);
+            let unit = |x: &ScalarVariable| x.unit().map_or("none".to_owned(), |u| format!("'{u}'"));
+            for other in set.iter() {
+                let why = if v.start().is_some() && other.start().is_some() && v.variability() != Variability::Constant {
+                    "and both have a start value".to_owned()
+                } else if settable(v) && settable(other) {
+                    "and both can be set (parameters or inputs)".to_owned()
+                } else if v.unit() != other.unit() {
+                    format!("but declared in different units ({} and {})", unit(v), unit(other))
+                } else {
+                    continue;
+                };
+                p.push(format!(
+                    "value reference {} of the {} '{n}' is also that of '{}': aliases of one value, {why}",
+                    v.value_reference,
+                    ty.name(),
+                    other.name
+                ));
+            }
+            set.push(v);
+        }
         p
     }
 
@@ -661,6 +743,37 @@ impl ModelDescription {
             ));
         }
         p
+    }
+}
+
+/// The first `ScalarVariable` with more than one type element (two `Real`s, which the typed
+/// reading cannot hold), as a sentence naming it, with its line.
+fn two_type_elements(text: &str) -> Option<String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    // (the variable's name, its line, the type elements seen) while inside a ScalarVariable
+    let mut current: Option<(String, usize, Vec<String>)> = None;
+    loop {
+        let at = reader.buffer_position() as usize;
+        match reader.read_event().ok()? {
+            Event::Eof => return None,
+            Event::Start(e) | Event::Empty(e) => {
+                let tag = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+                if tag == "ScalarVariable" {
+                    let name = e.attributes().flatten().find(|a| a.key.as_ref() == b"name").map(|a| String::from_utf8_lossy(&a.value).into_owned()).unwrap_or_default();
+                    current = Some((name, xml::line_col(text, at).0, Vec::new()));
+                } else if let Some((name, line, types)) = current.as_mut()
+                    && matches!(tag.as_str(), "Real" | "Integer" | "Boolean" | "String" | "Enumeration")
+                {
+                    types.push(tag);
+                    if types.len() > 1 {
+                        return Some(format!("variable '{name}' (line {line}) has {} type elements ({}), one is allowed", types.len(), types.join(" and ")));
+                    }
+                }
+            }
+            Event::End(e) if e.local_name().as_ref() == b"ScalarVariable" => current = None,
+            _ => {}
+        }
     }
 }
 
