@@ -36,7 +36,8 @@ def test_malformed_cycle_file_names_file_and_line(tmp_path):
     bad.write_text("time_s,speed_kmh\n0,0\n1,10\n2,fast\n")
     r = run("simulate", "--cycle", bad, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR, "--no-plots")
     assert r.returncode != 0
-    assert "my cycle.csv, line 4" in r.stderr and "fast" in r.stderr, r.stderr
+    # located by line and column; the cell itself is not shown (a file's bytes are not for a message)
+    assert "my cycle.csv, line 4, column 2: speed_kmh is not a number" in r.stderr and "fast" not in r.stderr, r.stderr
 
 
 def test_unknown_shipped_cycle_lists_the_shipped_ones(tmp_path):
@@ -202,7 +203,7 @@ def test_bad_input_is_refused_before_any_work(tmp_path, args, error):
     ("time_s,speed_kmh\n0,0\n10,1e300\n", "c.csv, line 3: speed 1e300 km/h is above 250 km/h, beyond any drive cycle"),
     ("time_s,speed_kmh\n0,0\n10000,100000\n", "c.csv, line 3: speed 100000 km/h is above 250 km/h"),
     ("time_s,speed_kmh\n0,0\n1,100\n", "c.csv, line 3: 27.8 m/s² from the previous point (0 km/h at 0 s to 100 km/h at 1 s)"),
-    ("time_s,speed_kmh\n0,0\n1,nan\n", "c.csv, line 3: speed_kmh 'nan' is not finite"),
+    ("time_s,speed_kmh\n0,0\n1,nan\n", "c.csv, line 3, column 2: speed_kmh NaN is not finite"),
 ])
 def test_implausible_cycles_are_refused_with_the_line(tmp_path, text, error):
     cycle = tmp_path / "c.csv"

@@ -61,7 +61,7 @@ def test_a_malformed_schedule_names_file_and_line(make_slave, log, tmp_path):
     path = tmp_path / "bad split.csv"
     path.write_text(HEADER + "0,5,0,5,0,0.6\n1,5,x,5,0,0.6\n")
     text = init_error(make_slave, log, {"strategy": "replay", "cycle": flat_cycle(tmp_path, 40), "split_schedule": str(path)})
-    assert f"{path}:3" in text and "P_ice_kW 'x' is not a number" in text, text
+    assert f"{path}:3" in text and f"{path}:3, column 3: P_ice_kW is not a number" in text, text
     missing = tmp_path / "nowhere.csv"
     text = init_error(make_slave, log, {"strategy": "replay", "cycle": flat_cycle(tmp_path, 40), "split_schedule": str(missing)})
     assert str(missing) in text, text

@@ -43,7 +43,9 @@ impl BatteryFmu {
             return Ok(p.to_path_buf());
         }
         match &self.resources {
-            Some(dir) => Ok(dir.join(p)),
+            Some(dir) => hev_fmi2::resource::inside_resources(dir, &self.ocv_table).map_err(|how| {
+                format!("ocv_table '{}' leaves the FMU's resources folder {how}: give a file inside it, or an absolute path", self.ocv_table)
+            }),
             None => Err(format!(
                 "ocv_table '{}' is relative to the resources folder, but the importer gave no fmuResourceLocation",
                 self.ocv_table

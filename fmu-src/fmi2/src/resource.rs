@@ -28,6 +28,24 @@ pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
     Ok(PathBuf::from(OsString::from_vec(bytes)))
 }
 
+/// The file `relative` inside the FMU's `resources` folder, if it stays there: no `..` (nor a
+/// root), and, if the file exists, no symbolic link leading out of the folder (both resolved).
+/// The error says how it leaves: "('..')" or "(through a symbolic link)".
+pub fn inside_resources(resources: &std::path::Path, relative: &str) -> Result<PathBuf, String> {
+    use std::path::Component;
+    let rel = std::path::Path::new(relative);
+    if rel.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
+        return Err("('..')".into());
+    }
+    let path = resources.join(rel);
+    if let (Ok(real), Ok(root)) = (path.canonicalize(), resources.canonicalize())
+        && !real.starts_with(&root)
+    {
+        return Err("(through a symbolic link)".into());
+    }
+    Ok(path)
+}
+
 fn percent_decode(s: &str) -> Option<Vec<u8>> {
     let bytes = s.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
@@ -49,6 +67,27 @@ fn percent_decode(s: &str) -> Option<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A relative resource stays inside: `..` is refused (whether or not it would come back), a
+    /// link out of the folder is refused, a file or a link inside is the joined path.
+    #[test]
+    fn a_relative_resource_stays_inside_the_resources_folder() {
+        let dir = std::env::temp_dir().join(format!("hev-fmi2-resources-{}", std::process::id()));
+        let res = dir.join("resources");
+        std::fs::create_dir_all(res.join("sub")).unwrap();
+        std::fs::write(res.join("t.csv"), "x").unwrap();
+        std::os::unix::fs::symlink("/etc/passwd", res.join("out.csv")).unwrap();
+        std::os::unix::fs::symlink("t.csv", res.join("in.csv")).unwrap();
+        let r = |p: &str| inside_resources(&res, p);
+        let got = (r("t.csv"), r("./sub/../t.csv"), r("../../../../etc/passwd"), r("out.csv"), r("in.csv"), r("missing.csv"));
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(got.0, Ok(res.join("t.csv")));
+        assert_eq!(got.1, Err("('..')".into()));
+        assert_eq!(got.2, Err("('..')".into()));
+        assert_eq!(got.3, Err("(through a symbolic link)".into()));
+        assert_eq!(got.4, Ok(res.join("in.csv")));
+        assert_eq!(got.5, Ok(res.join("missing.csv")));
+    }
 
     #[test]
     fn accepted_forms() {

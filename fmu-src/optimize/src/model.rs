@@ -242,15 +242,11 @@ impl Split {
         let mut times = Vec::new();
         let mut ended = false;
         for row in &rows {
-            let at = at(row.line);
             if ended {
-                return Err(format!("{at}: a row after the final SOC-only row"));
+                return Err(format!("{}: a row after the final SOC-only row", at(row.line)));
             }
             let cells = &row.cells;
-            let num = |j: usize| -> Result<f64, String> {
-                let x: f64 = cells[j].parse().map_err(|_| format!("{at}: {} '{}' is not a number", HEADER[j], cells[j]))?;
-                if x.is_finite() { Ok(x) } else { Err(format!("{at}: {} '{}' is not finite", HEADER[j], cells[j])) }
-            };
+            let num = |j: usize| hev_physics::csvfile::number(row, j, HEADER[j], &at);
             times.push(num(0)?);
             split.soc.push(num(5)?);
             if cells[1..5].iter().all(|c| c.is_empty()) {

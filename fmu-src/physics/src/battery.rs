@@ -343,8 +343,8 @@ mod tests {
         assert!(e.contains("f.csv, line 3"), "{e}");
         assert!(read_ocv_csv("soc,ocv_module_V\n0.1,7\n1,8\n", "f").is_err());
         assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,-1\n1,8\n", "f").unwrap_err(), "f, line 3: open-circuit voltage -1 V is not positive");
-        assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,NaN\n1,8\n", "f").unwrap_err(), "f, line 3: ocv_module_V 'NaN' is not finite");
-        assert_eq!(read_ocv_csv("soc,ocv\n0,7\n1,8\n", "f").unwrap_err(), "f, line 1: the header must be 'soc,ocv_module_V', found 'soc,ocv'");
+        assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,NaN\n1,8\n", "f").unwrap_err(), "f, line 3, column 2: ocv_module_V NaN is not finite");
+        assert_eq!(read_ocv_csv("soc,ocv\n0,7\n1,8\n", "f").unwrap_err(), "f, line 1, column 2: expected the header soc,ocv_module_V");
         assert!(read_ocv_csv(&format!("\u{feff}{NIMH_MODULE_OCV_CSV}"), "f").is_ok());
     }
 }

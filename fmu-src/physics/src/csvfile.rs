@@ -8,19 +8,55 @@ use std::path::Path;
 /// The largest table read [bytes]: a 1 Hz cycle of a whole day is about 1 MB.
 pub const MAX_TABLE_BYTES: u64 = 64 << 20;
 
-/// Reads `path` as UTF-8 text: a regular file (a FIFO, a device or a folder is refused before it
-/// is opened, so nothing blocks) of at most [`MAX_TABLE_BYTES`]. `what` names it in errors
-/// ("the drive cycle").
+/// What a path that is not a regular file is, for messages: "a named pipe", "a folder".
+pub fn kind_of(t: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt as _;
+    if t.is_dir() {
+        "a folder"
+    } else if t.is_fifo() {
+        "a named pipe"
+    } else if t.is_char_device() {
+        "a character device"
+    } else if t.is_block_device() {
+        "a block device"
+    } else if t.is_socket() {
+        "a socket"
+    } else if t.is_symlink() {
+        "a symbolic link"
+    } else {
+        "not a file"
+    }
+}
+
+/// Opens `path` for reading if it is a regular file, with its size. A FIFO, a device or a folder
+/// is refused before it is opened (opening a FIFO waits for a writer, opening a device may act
+/// on it), and again on the open descriptor: the open does not block (`O_NONBLOCK`, which
+/// changes nothing for a regular file's reads), so a FIFO put there in between is refused too.
+/// The error reads "not a regular file (a named pipe)".
+pub fn open_regular(path: &Path) -> Result<(std::fs::File, u64), String> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let refuse = |t: std::fs::FileType| format!("not a regular file ({})", kind_of(t));
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err(refuse(meta.file_type()));
+    }
+    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(|e| e.to_string())?;
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err(refuse(meta.file_type()));
+    }
+    Ok((file, meta.len()))
+}
+
+/// Reads `path` as UTF-8 text: a regular file ([`open_regular`]: a FIFO, a device or a folder is
+/// refused before it is opened, so nothing blocks) of at most [`MAX_TABLE_BYTES`]. `what` names
+/// it in errors ("the drive cycle").
 pub fn read_text_file(path: &Path, what: &str) -> Result<String, String> {
     let shown = path.display();
-    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
-    if !meta.is_file() {
-        return Err(format!("cannot read {what} {shown}: not a regular file"));
+    let (file, len) = open_regular(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    if len > MAX_TABLE_BYTES {
+        return Err(format!("cannot read {what} {shown}: {len} bytes, more than the limit of {MAX_TABLE_BYTES}"));
     }
-    if meta.len() > MAX_TABLE_BYTES {
-        return Err(format!("cannot read {what} {shown}: {} bytes, more than the limit of {MAX_TABLE_BYTES}", meta.len()));
-    }
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
     let mut bytes = Vec::new();
     file.take(MAX_TABLE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
     if bytes.len() as u64 > MAX_TABLE_BYTES {
@@ -74,9 +110,9 @@ pub fn read_rows(text: &str, header: &[&str], at: &dyn Fn(u64) -> String) -> Res
     let first = records.next().ok_or_else(|| format!("{}: the file is empty, expected the header {}", at(1), header.join(",")))?;
     let first = first.map_err(csv_error)?;
     let line0 = line_of(first.position());
-    let found: Vec<&str> = first.iter().collect();
-    if found != header {
-        return Err(format!("{}: the header must be '{}', found '{}'", at(line0), header.join(","), found.join(",")));
+    // (what was found is not shown: the file may be anything, its bytes are not for a message)
+    if let Some(j) = (0..header.len().max(first.len())).find(|&j| first.get(j) != header.get(j).copied()) {
+        return Err(format!("{}, column {}: expected the header {}", at(line0), j + 1, header.join(",")));
     }
     let mut rows = Vec::new();
     for r in records {
@@ -91,11 +127,12 @@ pub fn read_rows(text: &str, header: &[&str], at: &dyn Fn(u64) -> String) -> Res
     Ok(rows)
 }
 
-/// The cell `j` of `row` as a finite number; `name` is the column's in errors.
+/// The cell `j` of `row` as a finite number; `name` is the column's in errors, which give the
+/// line and column but not a cell that is not a number (it may be anything).
 pub fn number(row: &Row, j: usize, name: &str, at: &dyn Fn(u64) -> String) -> Result<f64, String> {
     let s = row.cells.get(j).map_or("", String::as_str);
-    let x: f64 = s.parse().map_err(|_| format!("{}: {name} '{s}' is not a number", at(row.line)))?;
-    if x.is_finite() { Ok(x) } else { Err(format!("{}: {name} '{s}' is not finite", at(row.line))) }
+    let x: f64 = s.parse().map_err(|_| format!("{}, column {}: {name} is not a number", at(row.line), j + 1))?;
+    if x.is_finite() { Ok(x) } else { Err(format!("{}, column {}: {name} {x} is not finite", at(row.line), j + 1)) }
 }
 
 #[cfg(test)]
@@ -135,15 +172,43 @@ mod tests {
         let e = read_rows("a,b\n1\n", &["a", "b"], &at).unwrap_err();
         assert_eq!(e, "t.csv, line 2: 1 fields, expected 2 (a,b)");
         let e = read_rows("a;b\n1;2\n", &["a", "b"], &at).unwrap_err();
-        assert_eq!(e, "t.csv, line 1: the header must be 'a,b', found 'a;b'");
+        assert_eq!(e, "t.csv, line 1, column 1: expected the header a,b");
+        let e = read_rows("a,c,secret\n1,2\n", &["a", "b"], &at).unwrap_err();
+        assert_eq!(e, "t.csv, line 1, column 2: expected the header a,b");
+        let e = read_rows("a,b,secret\n1,2\n", &["a", "b"], &at).unwrap_err();
+        assert_eq!(e, "t.csv, line 1, column 3: expected the header a,b");
+        let e = read_rows("a\n1\n", &["a", "b"], &at).unwrap_err();
+        assert_eq!(e, "t.csv, line 1, column 2: expected the header a,b");
+    }
+
+    /// A FIFO is refused without blocking (no writer ever opens it: an open() would wait).
+    #[test]
+    fn a_fifo_is_refused_before_it_is_opened() {
+        let dir = std::env::temp_dir().join(format!("hev-csvfile-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fifo = dir.join("c.csv");
+        let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+        // SAFETY: a valid C string.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let e = read_text_file(&fifo, "the drive cycle");
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(e.unwrap_err(), format!("cannot read the drive cycle {}: not a regular file (a named pipe)", fifo.display()));
+    }
+
+    /// A cell that is not a number is located, not shown (the file may be anything).
+    #[test]
+    fn a_cell_that_is_not_a_number_is_located_not_shown() {
+        let rows = read_rows("a,b\n1,root:x:0:0\n", &["a", "b"], &at).unwrap();
+        assert_eq!(number(&rows[0], 0, "a", &at), Ok(1.0));
+        assert_eq!(number(&rows[0], 1, "b", &at).unwrap_err(), "t.csv, line 2, column 2: b is not a number");
     }
 
     #[test]
     fn only_bounded_regular_files_are_read() {
         let e = read_text_file(Path::new("/dev/zero"), "the table").unwrap_err();
-        assert_eq!(e, "cannot read the table /dev/zero: not a regular file");
+        assert_eq!(e, "cannot read the table /dev/zero: not a regular file (a character device)");
         let e = read_text_file(Path::new("/"), "the table").unwrap_err();
-        assert!(e.ends_with("not a regular file"), "{e}");
+        assert_eq!(e, "cannot read the table /: not a regular file (a folder)");
         let e = text_of(b"a,b\n1,2\n3,\xff\n".to_vec(), "t.csv").unwrap_err();
         assert_eq!(e, "t.csv, line 3: not UTF-8 text (byte 10); save the file as UTF-8");
     }

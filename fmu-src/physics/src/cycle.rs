@@ -167,8 +167,8 @@ mod tests {
     fn malformed_files_are_rejected_with_file_and_line() {
         let cases = [
             ("", "line 1: the file is empty"),
-            ("t,v\n0,0\n1,1\n", "line 1: the header"),
-            ("time_s,speed_kmh\n0,0\n1,abc\n", "line 3: speed_kmh 'abc' is not a number"),
+            ("t,v\n0,0\n1,1\n", "line 1, column 1: expected the header time_s,speed_kmh"),
+            ("time_s,speed_kmh\n0,0\n1,abc\n", "line 3, column 2: speed_kmh is not a number"),
             ("time_s,speed_kmh\n0,0\n0,5\n", "line 3: time 0 s does not increase"),
             ("time_s,speed_kmh\n0,0\n1,-2\n", "line 3: negative speed"),
             ("time_s,speed_kmh\n0,0\n1\n", "line 3: 1 fields, expected 2"),
@@ -177,8 +177,8 @@ mod tests {
             ("time_s,speed_kmh\n0,0\n1,1e300\n", "line 3: speed 1e300 km/h is above 250 km/h"),
             ("time_s,speed_kmh\n0,0\n1,100000\n", "line 3: speed 100000 km/h is above 250 km/h"),
             ("time_s,speed_kmh\n0,0\n1,50\n", "line 3: 13.9 m/s² from the previous point"),
-            ("time_s,speed_kmh\n0,0\n1,nan\n", "line 3: speed_kmh 'nan' is not finite"),
-            ("time_s,speed_kmh\n0,0\n1,inf\n", "line 3: speed_kmh 'inf' is not finite"),
+            ("time_s,speed_kmh\n0,0\n1,nan\n", "line 3, column 2: speed_kmh NaN is not finite"),
+            ("time_s,speed_kmh\n0,0\n1,inf\n", "line 3, column 2: speed_kmh inf is not finite"),
             ("time_s,speed_kmh\n0,0\n", "at least two points"),
         ];
         for (text, expected) in cases {
