@@ -29,11 +29,17 @@ pub const MAX_ARCHIVE_BYTES: u64 = 1 << 30;
 /// Opens the zip archive `path` (`kind`: "FMU", ".ssp") for reading: a regular file, complete
 /// (a truncated archive is reported as such, not read through an archive stored inside it).
 pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, String> {
+    use std::os::unix::fs::OpenOptionsExt as _;
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot open: {e}"))?;
     if !meta.is_file() {
         return Err("cannot open: not a regular file".into());
     }
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
+    // Without blocking, and checked again on the descriptor: a FIFO put there since is refused
+    // instead of waiting for a writer (O_NONBLOCK changes nothing for a regular file's reads).
+    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(|e| format!("cannot open: {e}"))?;
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Err("cannot open: not a regular file".into());
+    }
     let zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
     if zip.offset() != 0 {
         return Err(format!(
@@ -65,10 +71,28 @@ pub fn copy_bounded(entry: &mut impl std::io::Read, name: &str, out: &mut dyn st
     Ok(())
 }
 
-/// A temporary folder `<kind>-<pid>-XXXXXX` (removed when dropped). The first call for a kind
-/// in a process also removes the folders of that kind that processes no longer running left
-/// behind (a run ended by SIGKILL cannot clean up after itself); only the user's own.
-pub fn private_tempdir(kind: &str) -> std::io::Result<tempfile::TempDir> {
+/// The lock file of a [`PrivateDir`]: held (`flock`) by the process that made the folder, for
+/// as long as the folder is in use.
+pub const LOCK_FILE: &str = ".lock";
+
+/// A private temporary folder, removed when dropped, that its process holds locked (an
+/// exclusive `flock` on [`LOCK_FILE`] inside it) while it lives: the lock, not a process id,
+/// tells a live folder from an abandoned one, whichever PID namespace the process runs in.
+pub struct PrivateDir {
+    dir: tempfile::TempDir,
+    _lock: std::fs::File,
+}
+
+impl PrivateDir {
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
+/// A temporary folder `<kind>-<pid>-XXXXXX` (removed when dropped), locked while it lives. The
+/// first call for a kind in a process also removes the folders of that kind that were
+/// abandoned (a run ended by SIGKILL cannot clean up after itself): see [`sweep_abandoned`].
+pub fn private_tempdir(kind: &str) -> std::io::Result<PrivateDir> {
     static SWEPT: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
     if let Ok(mut swept) = SWEPT.lock()
         && !swept.iter().any(|k| k == kind)
@@ -76,27 +100,41 @@ pub fn private_tempdir(kind: &str) -> std::io::Result<tempfile::TempDir> {
         swept.push(kind.to_owned());
         sweep_abandoned(&std::env::temp_dir(), kind);
     }
-    tempfile::Builder::new().prefix(&format!("{kind}-{}-", std::process::id())).tempdir()
+    let dir = tempfile::Builder::new().prefix(&format!("{kind}-{}-", std::process::id())).tempdir()?;
+    // Locked under another name, then renamed: a LOCK_FILE that exists is one that is (or was)
+    // held, so a cleaner never takes the lock of a folder being made.
+    let fresh = dir.path().join(".lock.new");
+    let lock = std::fs::OpenOptions::new().write(true).create_new(true).open(&fresh)?;
+    flock(&lock, libc::LOCK_EX)?;
+    std::fs::rename(&fresh, dir.path().join(LOCK_FILE))?;
+    Ok(PrivateDir { dir, _lock: lock })
 }
 
-/// Removes `dir/<kind>-<pid>-*` folders of processes that no longer exist, owned by this user.
+fn flock(file: &std::fs::File, op: c_int) -> std::io::Result<()> {
+    use std::os::fd::AsRawFd as _;
+    // SAFETY: flock on a descriptor the file owns.
+    if unsafe { libc::flock(file.as_raw_fd(), op) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+}
+
+/// Removes the abandoned `dir/<kind>-<pid>-*` folders of this user: those whose [`LOCK_FILE`]
+/// no process holds (taken here, without waiting, and held while the folder is removed). A
+/// folder whose lock is held is in use, whatever its recorded pid; one with no lock file is
+/// being made (or was made by a version that kept none) and is left alone.
 pub fn sweep_abandoned(dir: &Path, kind: &str) {
-    use std::os::unix::fs::MetadataExt as _;
+    use std::os::unix::fs::{MetadataExt as _, OpenOptionsExt as _};
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     // SAFETY: getuid has no preconditions.
     let uid = unsafe { libc::getuid() };
     for e in entries.flatten() {
         let name = e.file_name();
-        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(kind)).and_then(|n| n.strip_prefix('-')).and_then(|n| n.split_once('-')).and_then(|(p, _)| p.parse::<i32>().ok()) else {
-            continue;
-        };
-        if pid <= 0 || u32::try_from(pid).ok() == Some(std::process::id()) {
+        let ours_by_name = name.to_str().and_then(|n| n.strip_prefix(kind)).and_then(|n| n.strip_prefix('-')).and_then(|n| n.split_once('-')).is_some_and(|(p, _)| p.parse::<u32>().is_ok());
+        // (the entry's own metadata: a symbolic link is not followed)
+        if !ours_by_name || !e.metadata().is_ok_and(|m| m.is_dir() && m.uid() == uid) {
             continue;
         }
-        // SAFETY: signal 0 only asks whether the process exists.
-        let gone = unsafe { libc::kill(pid, 0) } != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH);
-        let ours = e.metadata().is_ok_and(|m| m.is_dir() && m.uid() == uid);
-        if gone && ours {
+        let lock = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK).open(e.path().join(LOCK_FILE));
+        let Ok(lock) = lock else { continue };
+        if lock.metadata().is_ok_and(|m| m.is_file()) && flock(&lock, libc::LOCK_EX | libc::LOCK_NB).is_ok() {
             let _ = std::fs::remove_dir_all(e.path());
         }
     }
@@ -246,7 +284,7 @@ pub const REQUIRED_SYMBOLS: [&str; 34] = [
 /// An opened FMU: its extracted folder, model description and loaded library.
 pub struct Fmu {
     path: PathBuf,
-    dir: tempfile::TempDir,
+    dir: PrivateDir,
     md: ModelDescription,
     handle: *mut c_void,
     api: Api,
@@ -713,21 +751,57 @@ mod sweep_tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
-    /// The folders of a process that is gone are removed; a live process's and other names stay.
+    /// A folder whose lock no process holds is removed, whatever its recorded pid; one whose
+    /// lock another process holds stays though its recorded pid is gone (a run in another PID
+    /// namespace); so do one without a lock file, other names, and this process's own.
     #[test]
-    fn abandoned_folders_are_swept() {
+    fn abandoned_folders_are_swept_by_their_lock() {
         let dir = tempfile::tempdir().unwrap();
         let mut child = std::process::Command::new("true").spawn().unwrap();
         let dead = child.id();
         child.wait().unwrap();
-        for n in [format!("cosim-fmu-{dead}-abc"), format!("cosim-fmu-{}-abc", std::process::id()), "cosim-fmu-x-1".into(), format!("other-{dead}-a")] {
+        let (live, gone, unlocked_alive) = (format!("cosim-fmu-{dead}-live"), format!("cosim-fmu-{dead}-gone"), format!("cosim-fmu-{}-mine", std::process::id()));
+        for n in [&live, &gone, &unlocked_alive] {
+            std::fs::create_dir(dir.path().join(n)).unwrap();
+            std::fs::write(dir.path().join(n).join(LOCK_FILE), "").unwrap();
+        }
+        for n in [format!("cosim-fmu-{dead}-nolock"), "cosim-fmu-x-1".into(), format!("other-{dead}-a")] {
             std::fs::create_dir(dir.path().join(n)).unwrap();
         }
+        // another process holds the live folder's lock: flock(1) of util-linux, then a sleep
+        let held = dir.path().join(&live).join(LOCK_FILE);
+        let mut holder = std::process::Command::new("flock")
+            .args(["--nonblock", "--no-fork"])
+            .arg(&held)
+            .args(["sh", "-c", "echo locked; exec sleep 600"])
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        std::io::BufRead::read_line(&mut std::io::BufReader::new(holder.stdout.take().unwrap()), &mut line).unwrap();
+        assert_eq!(line.trim(), "locked");
         sweep_abandoned(dir.path(), "cosim-fmu");
+        holder.kill().unwrap();
+        holder.wait().unwrap();
         let mut left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
         left.sort();
-        let mut want = vec![format!("cosim-fmu-{}-abc", std::process::id()), "cosim-fmu-x-1".into(), format!("other-{dead}-a")];
+        let mut want = vec![live, format!("cosim-fmu-{dead}-nolock"), "cosim-fmu-x-1".into(), format!("other-{dead}-a")];
         want.sort();
+        // (this process's own unlocked folder is not a live one: its lock is free, so it goes)
         assert_eq!(left, want);
+    }
+
+    /// A folder made by [`private_tempdir`] is held locked while it lives: a cleanup (here, in
+    /// the same process, through another descriptor) leaves it; it is gone when dropped.
+    #[test]
+    fn a_private_folder_is_locked_while_it_lives() {
+        let d = private_tempdir("cosim-locktest").unwrap();
+        let parent = d.path().parent().unwrap().to_path_buf();
+        assert!(d.path().join(LOCK_FILE).is_file() && !d.path().join(".lock.new").exists());
+        sweep_abandoned(&parent, "cosim-locktest");
+        assert!(d.path().is_dir());
+        let path = d.path().to_path_buf();
+        drop(d);
+        assert!(!path.exists());
     }
 }
