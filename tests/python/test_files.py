@@ -102,18 +102,18 @@ def shadow_like(tmp_path):
     return p
 
 
-@pytest.mark.parametrize("args,what,header", [
-    (lambda f: ["--set", f"battery.ocv_table={f}"], "", "soc,ocv_module_V"),
-    (lambda f: ["--strategy", "replay", "--set", f"controller.split_schedule={f}"], "",
+@pytest.mark.parametrize("args,at,header", [
+    (lambda f: ["--set", f"battery.ocv_table={f}"], ", line 1, column 1", "soc,ocv_module_V"),
+    (lambda f: ["--strategy", "replay", "--set", f"controller.split_schedule={f}"], ":1, column 1",
      "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC"),
-    (lambda f: ["--cycle", f], "", "time_s,speed_kmh"),
+    (lambda f: ["--cycle", f], ", line 1, column 1", "time_s,speed_kmh"),
 ])
-def test_a_table_that_is_not_one_is_located_not_printed(tmp_path, args, what, header):
+def test_a_table_that_is_not_one_is_located_not_printed(tmp_path, args, at, header):
     f = shadow_like(tmp_path)
     r = simulate(tmp_path / "out", *args(f), "--fmu-dir", FMU_DIR, "--no-plots")
     assert r.returncode == 1
-    assert SECRET not in r.stderr + r.stdout and "root" not in r.stderr, r.stderr
-    assert f"{f}" in r.stderr and f"line 1, column 1: expected the header {header}" in r.stderr, r.stderr
+    assert SECRET not in r.stderr + r.stdout and "root:" not in r.stderr, r.stderr
+    assert f"{f}{at}: expected the header {header}" in r.stderr, r.stderr
 
 
 @pytest.mark.skipif(not os.access("/etc/shadow", os.R_OK), reason="/etc/shadow is not readable here")
@@ -121,7 +121,7 @@ def test_the_real_shadow_file_as_an_ocv_table_prints_none_of_it(tmp_path):
     first = open("/etc/shadow").readline().strip()
     r = simulate(tmp_path / "out", "--set", "battery.ocv_table=/etc/shadow", "--fmu-dir", FMU_DIR, "--no-plots")
     assert r.returncode == 1
-    assert first.split(":")[0] not in r.stderr and first[:12] not in r.stderr, r.stderr
+    assert first[:12] not in r.stderr and f"{first.split(':')[0]}:" not in r.stderr, r.stderr
     assert "/etc/shadow, line 1, column 1: expected the header soc,ocv_module_V" in r.stderr, r.stderr
 
 

@@ -112,7 +112,10 @@ pub fn strategies_listed(t: Topology) -> String {
 /// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).
 pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
     let shown = fmu.display();
-    let file = std::fs::File::open(fmu).map_err(|e| format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"))?;
+    let (file, _) = hev_physics::csvfile::open_regular(fmu).map_err(|e| match std::fs::symlink_metadata(fmu) {
+        Ok(_) => format!("{shown}: {e}"),
+        Err(_) => format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"),
+    })?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{shown}: not a valid FMU (zip) archive: {e}"))?;
     let mut xml = Vec::new();
     zip.by_name("modelDescription.xml")

@@ -63,14 +63,14 @@ struct VehicleArgs {
 }
 
 impl VehicleArgs {
-    fn config(&self) -> VehicleConfig {
+    fn config(&self) -> Result<VehicleConfig, String> {
         let mut cfg = VehicleConfig::new(self.vehicle);
         cfg.machines = self.machines;
         if let Some(s) = &self.strategy {
             cfg.strategy = s.clone();
         }
-        cfg.cycle = self.cycle.clone();
-        cfg
+        cfg.cycle = study::cycle_for_fmu(&self.cycle)?;
+        Ok(cfg)
     }
 }
 
@@ -221,14 +221,17 @@ fn strategy_help() -> String {
 }
 
 /// A cycle as written into an exported SSP: a file path made absolute (the SSP is run from
-/// anywhere), a shipped cycle's name as it is.
+/// anywhere), a shipped cycle's name as it is. A path with a line break or another control
+/// character is refused: an XML reader normalizes it in an attribute (a newline reads as a
+/// space, XML 1.0 section 3.3.3), so the SSP would name another file.
 fn cycle_for_export(cycle: &str) -> Result<String, String> {
-    let p = Path::new(cycle);
-    if p.is_absolute() || cycle.contains('/') || cycle.ends_with(".csv") {
-        let abs = p.canonicalize().map_err(|e| format!("cycle {cycle}: {e}"))?;
-        return abs.to_str().map(str::to_owned).ok_or_else(|| format!("cycle {}: the path is not valid UTF-8", abs.display()));
+    let Some(p) = study::cycle_file(cycle) else { return Ok(cycle.to_owned()) };
+    let abs = p.canonicalize().map_err(|e| format!("cycle {cycle}: {e}"))?;
+    let abs = abs.to_str().ok_or_else(|| format!("cycle {}: the path is not valid UTF-8", abs.display()))?;
+    if abs.chars().any(char::is_control) {
+        return Err(format!("cycle {abs:?}: the path has a line break or another control character, which an SSP (XML) cannot carry: rename the file or a folder"));
     }
-    Ok(cycle.to_owned())
+    Ok(abs.to_owned())
 }
 
 fn progress_bar(label: &str) -> ProgressBar {
@@ -301,7 +304,7 @@ fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Simulate { vehicle: va, flexible_shaft, set, allow_trace_miss, out, sim } => {
             let vehicle = va.vehicle;
-            let mut cfg = va.config();
+            let mut cfg = va.config()?;
             cfg.flexible_shaft = flexible_shaft;
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
             let label = format!("{} {} {}", vehicle.name(), cfg.strategy, cfg.cycle);
@@ -312,8 +315,8 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::ExportSsp { out, fmu_dir, cycle, machines } => {
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let cycle = cycle_for_export(&cycle)?;
+            hev_master::outdir::ensure_folder(&out, "--out")?;
             for t in Topology::ALL {
                 let mut cfg = VehicleConfig::new(t);
                 cfg.cycle = cycle.clone();
@@ -392,7 +395,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir, out, output_interval } => {
             use hev_master::{check, monolithic, outdir};
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
-            let mut cfg = va.config();
+            let mut cfg = va.config()?;
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
             check::strategy_fits(vehicle, &cfg.strategy)?;
             check::positive("--dt", dt)?;
@@ -600,6 +603,11 @@ mod tests {
         assert_eq!(cycle_for_export("../../cycles/NEDC.csv").unwrap(), format!("{}/cycles/NEDC.csv", root.display()));
         let e = cycle_for_export("no/such.csv").unwrap_err();
         assert!(e.starts_with("cycle no/such.csv: "), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("a\nb")).unwrap();
+        std::fs::write(dir.path().join("a\nb/c.csv"), "").unwrap();
+        let e = cycle_for_export(dir.path().join("a\nb/c.csv").to_str().unwrap()).unwrap_err();
+        assert!(e.ends_with("the path has a line break or another control character, which an SSP (XML) cannot carry: rename the file or a folder"), "{e}");
     }
 
     /// The bar takes the run's total at its first step, then shows every 100th step and the

@@ -1,6 +1,11 @@
 //! A run's output folder: one run at a time (an exclusive lock), `results.csv`
 //! written to a temporary file and renamed only when it holds complete rows, and SIGINT/SIGTERM
 //! turned into a stop at the next recorded row (a second signal ends the process at once).
+//!
+//! Every entry `hev` makes in a folder it manages is a fresh file (`O_CREAT|O_EXCL|O_NOFOLLOW`:
+//! whatever was at the name, a link planted there included, is removed first, never followed)
+//! renamed over its destination (a rename replaces a link, it does not write through it); the
+//! folder itself may be a link (a user's own `--out`), which is followed.
 
 use cosim::master::Recorder;
 use std::fs::File;
@@ -68,13 +73,90 @@ pub struct OutLock {
     _file: File,
 }
 
-/// Creates `out` and takes its lock (`out/.hev.lock`, `flock`): a second run into the same
-/// folder is refused while the first one holds it.
+/// `dir` as a folder to write into: created (with its parents) if missing, followed if it is a
+/// link to a folder; anything else is refused before any work, naming it: "--out /dev/null is
+/// not a folder (a character device)". `what` names it ("--out").
+pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
+    use hev_physics::csvfile::kind_of;
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) => Err(format!("{what} {} is not a folder ({})", dir.display(), kind_of(m.file_type()))),
+        Err(_) if std::fs::symlink_metadata(dir).is_ok() => Err(format!("{what} {} is a symbolic link to nothing: not a folder", dir.display())),
+        Err(_) => std::fs::create_dir_all(dir).map_err(|e| {
+            // a file where a parent folder should be
+            let blocked = dir.ancestors().skip(1).find(|a| std::fs::metadata(a).is_ok_and(|m| !m.is_dir()));
+            match blocked {
+                Some(a) => format!("{what} {}: {} is not a folder", dir.display(), a.display()),
+                None => format!("{what} {}: {e}", dir.display()),
+            }
+        }),
+    }
+}
+
+/// A fresh file `dir/name` for writing: whatever is at the name (a stale file of a killed run,
+/// a planted symbolic link, a FIFO) is removed first, never opened, and the file is created
+/// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
+pub fn create_fresh(path: &Path) -> Result<File, String> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let shown = path.display();
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: hev writes a file of that name (move the folder away)")),
+        Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
+        Err(_) => {}
+    }
+    std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            format!("{shown} appeared again while hev replaced it (another process writes into its folder): refused")
+        } else {
+            format!("{shown}: {e}")
+        }
+    })
+}
+
+/// Writes `data` to `path` through a fresh temporary file (`name.partial`, [`create_fresh`])
+/// renamed over it, so `path` is either old or complete and never written through a link; a
+/// failed write (a full disk) removes the temporary file and says that `path` is unchanged.
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+    write_atomic_bytes(path, text.as_bytes())
+}
+
+/// [`write_atomic`] for bytes (a PNG).
+pub fn write_atomic_bytes(path: &Path, data: &[u8]) -> Result<(), String> {
+    use std::io::Write as _;
+    let tmp = path.with_extension("partial");
+    let written = create_fresh(&tmp).and_then(|mut f| f.write_all(data).map_err(|e| e.to_string()));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Creates `out` ([`ensure_folder`]) and takes its lock (`out/.hev.lock`, `flock`): a second
+/// run into the same folder is refused while the first one holds it. The lock file is kept
+/// from run to run, so it is opened, not replaced: a symbolic link at its name is refused
+/// (`O_NOFOLLOW`) and so is anything but a regular file (opened without blocking).
 pub fn lock(out: &Path) -> Result<OutLock, String> {
     use std::os::fd::AsRawFd as _;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    use std::os::unix::fs::OpenOptionsExt as _;
+    ensure_folder(out, "--out")?;
     let path = out.join(".hev.lock");
-    let file = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+        .open(&path)
+        .map_err(|e| match e.raw_os_error() {
+            Some(libc::ELOOP) => format!("{} is a symbolic link: refused (hev's lock is a file of its own; remove the link)", path.display()),
+            _ => format!("{}: {e}", path.display()),
+        })?;
+    match file.metadata() {
+        Ok(m) if m.is_file() => {}
+        Ok(m) => return Err(format!("{} is not a regular file ({}): remove it", path.display(), hev_physics::csvfile::kind_of(m.file_type()))),
+        Err(e) => return Err(format!("{}: {e}", path.display())),
+    }
     // SAFETY: flock on a file descriptor this function owns.
     let r = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
     if r != 0 {
@@ -99,7 +181,7 @@ impl Partial {
         let mut tmp = dest.clone().into_os_string();
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
-        let file = File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let file = create_fresh(&tmp)?;
         Ok((Partial { tmp, dest }, file))
     }
     /// The file is complete (up to where the run ended): it becomes `dest`.
@@ -273,6 +355,69 @@ mod tests {
         assert!(r.is_err());
         assert_eq!(g.write_error.as_deref(), Some("No space left on device (os error 28)"));
         assert!(g.last_row.is_none() || g.finish().is_err());
+    }
+
+    /// A link planted at any name hev writes is replaced, never written through: the partial
+    /// results, a text written atomically, the destination itself; a folder in the way is named.
+    #[test]
+    fn a_planted_link_is_replaced_never_written_through() {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim");
+        std::fs::write(&victim, "precious").unwrap();
+        let out = dir.path().join("out");
+        std::fs::create_dir(&out).unwrap();
+        for n in ["results.csv.partial", "summary.partial", "summary.txt", "traces.png"] {
+            std::os::unix::fs::symlink(&victim, out.join(n)).unwrap();
+        }
+        let (p, f) = Partial::create(out.join("results.csv")).unwrap();
+        std::io::Write::write_all(&mut &f, b"rows").unwrap();
+        p.keep().unwrap();
+        write_atomic(&out.join("summary.txt"), "summary").unwrap();
+        write_atomic_bytes(&out.join("traces.png"), b"png").unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+        for (n, text) in [("results.csv", "rows"), ("summary.txt", "summary"), ("traces.png", "png")] {
+            assert!(!out.join(n).is_symlink(), "{n}");
+            assert_eq!(std::fs::read_to_string(out.join(n)).unwrap(), text);
+        }
+        std::fs::create_dir(out.join("x.partial")).unwrap();
+        let e = write_atomic(&out.join("x.csv"), "x").unwrap_err();
+        assert!(e.contains(&format!("{} is a folder", out.join("x.partial").display())), "{e}");
+    }
+
+    /// A link planted as the lock file is refused, naming it, and nothing is created where it
+    /// points; an --out that is itself a link to a folder is followed.
+    #[test]
+    fn a_planted_lock_link_is_refused_and_a_linked_out_is_followed() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        std::fs::create_dir(&out).unwrap();
+        let target = dir.path().join("created");
+        std::os::unix::fs::symlink(&target, out.join(".hev.lock")).unwrap();
+        let e = lock(&out).err().unwrap();
+        assert!(e.starts_with(&format!("{} is a symbolic link: refused", out.join(".hev.lock").display())), "{e}");
+        assert!(!target.exists());
+        let real = dir.path().join("real");
+        std::fs::create_dir(&real).unwrap();
+        std::os::unix::fs::symlink(&real, dir.path().join("link")).unwrap();
+        let held = lock(&dir.path().join("link")).unwrap();
+        assert!(real.join(".hev.lock").is_file());
+        drop(held);
+    }
+
+    /// An output folder that is a file, a device or a dangling link is named as not a folder.
+    #[test]
+    fn an_out_that_is_not_a_folder_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("f");
+        std::fs::write(&file, "x").unwrap();
+        assert_eq!(ensure_folder(&file, "--out").unwrap_err(), format!("--out {} is not a folder (a regular file)", file.display()));
+        assert_eq!(ensure_folder(Path::new("/dev/null"), "--out").unwrap_err(), "--out /dev/null is not a folder (a character device)");
+        let e = ensure_folder(&file.join("sub"), "the run's folder").unwrap_err();
+        assert_eq!(e, format!("the run's folder {}: {} is not a folder", file.join("sub").display(), file.display()));
+        std::os::unix::fs::symlink(dir.path().join("nothing"), dir.path().join("dangling")).unwrap();
+        assert!(ensure_folder(&dir.path().join("dangling"), "--out").unwrap_err().ends_with("is a symbolic link to nothing: not a folder"));
+        ensure_folder(&dir.path().join("a/b"), "--out").unwrap();
+        assert!(dir.path().join("a/b").is_dir());
     }
 
     #[test]

@@ -31,6 +31,25 @@ fn err(path: &Path, e: impl std::fmt::Display) -> String {
     format!("{}: {e}", path.display())
 }
 
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// Draws a `size` picture in memory and writes it to `path` as a PNG through a fresh file
+/// renamed over it ([`crate::outdir::write_atomic_bytes`]): never through a link planted at
+/// `path`, and `path` is either as before or the complete picture.
+fn render(path: &Path, size: (u32, u32), draw: impl FnOnce(&Area) -> Result<(), String>) -> Result<(), String> {
+    use image::ImageEncoder as _;
+    ensure_font()?;
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|e| err(path, e))?;
+    }
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png).write_image(&rgb, size.0, size.1, image::ColorType::Rgb8).map_err(|e| err(path, e))?;
+    crate::outdir::write_atomic_bytes(path, &png)
+}
+
 /// A named series of (x, y) points.
 pub struct Series<'a> {
     pub name: &'a str,
@@ -55,9 +74,11 @@ fn range(series: &[Series]) -> (f64, f64, f64, f64) {
 
 /// Stacked panels sharing the x axis (time), one per `(y label, series)`.
 pub fn panels(path: &Path, title: &str, x_label: &str, panels: &[(&str, Vec<Series>)]) -> Result<(), String> {
-    ensure_font()?;
     let height = 260 * panels.len() as u32 + 40;
-    let root = BitMapBackend::new(path, (1100, height)).into_drawing_area();
+    render(path, (1100, height), |root| draw_panels(path, root, title, x_label, panels))
+}
+
+fn draw_panels(path: &Path, root: &Area, title: &str, x_label: &str, panels: &[(&str, Vec<Series>)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(|e| err(path, e))?;
     let areas = root.split_evenly((panels.len(), 1));
@@ -95,7 +116,7 @@ pub fn panels(path: &Path, title: &str, x_label: &str, panels: &[(&str, Vec<Seri
                 .map_err(|e| err(path, e))?;
         }
     }
-    root.present().map_err(|e| err(path, e))
+    Ok(())
 }
 
 /// Engine operating points (speed [rpm], torque [N.m]) over a map of brake efficiency, with the
@@ -107,12 +128,14 @@ pub fn operating_points(
     full_load: &[(f64, f64)],
     points: &[(f64, f64)],
 ) -> Result<(), String> {
-    ensure_font()?;
-    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    render(path, (1000, 700), |root| draw_operating_points(path, root, title, map, full_load, points))
+}
+
+fn draw_operating_points(path: &Path, root: &Area, title: &str, map: &[(f64, f64, f64)], full_load: &[(f64, f64)], points: &[(f64, f64)]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let x1 = map.iter().map(|p| p.0).fold(1000.0, f64::max);
     let y1 = full_load.iter().map(|p| p.1).fold(10.0, f64::max) * 1.1;
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
@@ -163,7 +186,7 @@ pub fn operating_points(
         .label_font(("sans-serif", 14))
         .draw()
         .map_err(|e| err(path, e))?;
-    root.present().map_err(|e| err(path, e))
+    Ok(())
 }
 
 #[cfg(test)]

@@ -378,27 +378,39 @@ pub fn csv_line<S: AsRef<[u8]>>(cells: &[S]) -> String {
     String::from_utf8_lossy(bytes.strip_suffix(b"\n").unwrap_or(&bytes)).into_owned()
 }
 
-/// Writes `text` to `path` through a temporary file, so `path` is either old or complete; a
-/// failed write (a full disk) removes the temporary file and says that `path` is unchanged.
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
-    let tmp = path.with_extension("partial");
-    if let Err(e) = std::fs::write(&tmp, text) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));
+pub use crate::outdir::write_atomic;
+
+/// The file a `--cycle` names, if it names one (an absolute path, a path with a folder, or a
+/// `.csv`); otherwise it is a shipped cycle's name.
+pub fn cycle_file(cycle: &str) -> Option<&Path> {
+    let p = Path::new(cycle);
+    (p.is_absolute() || cycle.contains('/') || cycle.ends_with(".csv")).then_some(p)
+}
+
+/// A `--cycle` as the Controller FMU takes it: a file relative to the current folder made
+/// absolute (the FMU reads a shipped name or an absolute path), anything else as it is.
+pub fn cycle_for_fmu(cycle: &str) -> Result<String, String> {
+    match cycle_file(cycle) {
+        Some(p) if p.is_relative() => {
+            let abs = std::env::current_dir().map_err(|e| format!("--cycle {cycle}: the current folder: {e}"))?.join(p);
+            abs.to_str().map(str::to_owned).ok_or_else(|| format!("--cycle {}: the path is not valid UTF-8", abs.display()))
+        }
+        _ => Ok(cycle.to_owned()),
     }
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The drive cycle, read from the Controller FMU's own resources (shipped names) or the user's
 /// file: the same data the Controller uses.
 pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
-    let p = Path::new(cycle);
-    if p.is_absolute() || cycle.contains('/') || cycle.ends_with(".csv") {
+    if let Some(p) = cycle_file(cycle) {
         let text = hev_physics::csvfile::read_text_file(p, "the drive cycle")?;
         return DriveCycle::from_csv(&text, &p.display().to_string());
     }
     let fmu = fmu_dir.join("Controller.fmu");
-    let file = std::fs::File::open(&fmu).map_err(|e| format!("{}: {e} (run build-fmu first)", fmu.display()))?;
+    let (file, _) = hev_physics::csvfile::open_regular(&fmu).map_err(|e| match std::fs::symlink_metadata(&fmu) {
+        Ok(_) => format!("{}: {e}", fmu.display()),
+        Err(_) => format!("{}: {e} (run build-fmu first)", fmu.display()),
+    })?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let entry = format!("resources/{cycle}.csv");
     let mut bytes = Vec::new();

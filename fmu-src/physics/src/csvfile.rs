@@ -8,10 +8,12 @@ use std::path::Path;
 /// The largest table read [bytes]: a 1 Hz cycle of a whole day is about 1 MB.
 pub const MAX_TABLE_BYTES: u64 = 64 << 20;
 
-/// What a path that is not a regular file is, for messages: "a named pipe", "a folder".
+/// What a path is, for messages: "a regular file", "a named pipe", "a folder".
 pub fn kind_of(t: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt as _;
-    if t.is_dir() {
+    if t.is_file() {
+        "a regular file"
+    } else if t.is_dir() {
         "a folder"
     } else if t.is_fifo() {
         "a named pipe"
@@ -24,7 +26,7 @@ pub fn kind_of(t: std::fs::FileType) -> &'static str {
     } else if t.is_symlink() {
         "a symbolic link"
     } else {
-        "not a file"
+        "not a file of a known kind"
     }
 }
 
