@@ -83,6 +83,20 @@ def test_a_link_planted_in_a_reference_out_is_not_written_through(tmp_path):
     assert (out / "results.csv").is_file() and not (out / "results.csv").is_symlink()
 
 
+def test_a_link_planted_as_the_sweeps_partial_file_is_not_written_through(tmp_path):
+    """A sweep writes sweep.csv through the same fresh-file-then-rename as simulate."""
+    out, victim = tmp_path / "out", tmp_path / "victim"
+    out.mkdir()
+    victim.write_text(PRECIOUS)
+    (out / "sweep.partial").symlink_to(victim)
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 2.0\n\n[grid]\nstrategy = ["excluding"]\n')
+    r = hev("sweep", spec, "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+    assert victim.read_text() == PRECIOUS
+    assert (out / "sweep.csv").is_file() and not (out / "sweep.csv").is_symlink()
+
+
 # --- 2. no byte of a file that failed to parse ------------------------------------------------
 
 SECRET = "s3cr3t-Q7xK"

@@ -93,6 +93,26 @@ pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
     }
 }
 
+/// `dir` as a folder that hev makes itself inside one it manages (a sweep's `runs/` and
+/// `runs/<id>`): created if missing (its parent must exist), kept if it is a folder; a
+/// symbolic link there is refused (a planted link would take the writes out of the folder), and
+/// so is anything else, naming what it is.
+pub fn ensure_own_folder(dir: &Path, what: &str) -> Result<(), String> {
+    use hev_physics::csvfile::kind_of;
+    let shown = dir.display();
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) if m.file_type().is_symlink() => Err(format!("{what} {shown} is a symbolic link: refused (hev makes this folder itself; remove the link)")),
+        Ok(m) => Err(format!("{what} {shown} is not a folder ({}): move it away", kind_of(m.file_type()))),
+        Err(_) => match std::fs::create_dir(dir) {
+            Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => Err(format!("{what} {shown}: {e}")),
+            // (made by another process meanwhile: checked again, once)
+            Err(_) if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) => Err(format!("{what} {shown} appeared as something else than a folder: refused")),
+            _ => Ok(()),
+        },
+    }
+}
+
 /// A fresh file `dir/name` for writing: whatever is at the name (a stale file of a killed run,
 /// a planted symbolic link, a FIFO) is removed first, never opened, and the file is created
 /// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
@@ -418,6 +438,26 @@ mod tests {
         assert!(ensure_folder(&dir.path().join("dangling"), "--out").unwrap_err().ends_with("is a symbolic link to nothing: not a folder"));
         ensure_folder(&dir.path().join("a/b"), "--out").unwrap();
         assert!(dir.path().join("a/b").is_dir());
+    }
+
+    /// A folder hev makes inside one it manages is made, or kept if it is one; a link or a
+    /// file at its name is refused, naming it, and nothing is made through the link.
+    #[test]
+    fn an_own_folder_is_a_folder_never_a_link() {
+        let dir = tempfile::tempdir().unwrap();
+        let runs = dir.path().join("runs");
+        ensure_own_folder(&runs, "the runs folder").unwrap();
+        ensure_own_folder(&runs, "the runs folder").unwrap();
+        assert!(runs.is_dir());
+        let elsewhere = dir.path().join("elsewhere");
+        std::fs::create_dir(&elsewhere).unwrap();
+        std::os::unix::fs::symlink(&elsewhere, runs.join("linked")).unwrap();
+        let e = ensure_own_folder(&runs.join("linked"), "the run's folder").unwrap_err();
+        assert_eq!(e, format!("the run's folder {} is a symbolic link: refused (hev makes this folder itself; remove the link)", runs.join("linked").display()));
+        std::fs::write(runs.join("abc"), "x").unwrap();
+        let e = ensure_own_folder(&runs.join("abc"), "the run's folder").unwrap_err();
+        assert_eq!(e, format!("the run's folder {} is not a folder (a regular file): move it away", runs.join("abc").display()));
+        assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
     }
 
     #[test]
