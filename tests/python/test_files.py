@@ -208,6 +208,15 @@ def test_an_out_that_is_not_a_folder_says_so(tmp_path, command, kind):
         assert out.read_text() == PRECIOUS
 
 
+def test_a_folder_where_results_csv_goes_is_refused_before_the_run(tmp_path):
+    out = tmp_path / "out"
+    (out / "results.csv").mkdir(parents=True)
+    r = simulate(out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1
+    assert f"{out / 'results.csv'} is a folder: hev writes a file of that name" in r.stderr, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == [".hev.lock", "results.csv"]
+
+
 # --- 4. a relative cycle, as documented -------------------------------------------------------
 
 def test_a_relative_cycle_is_read_from_the_current_folder(tmp_path):

@@ -197,7 +197,12 @@ pub struct Partial {
 }
 
 impl Partial {
+    /// Starts `dest`'s partial file (fresh, [`create_fresh`]); a folder at `dest`, which the
+    /// rename at the end could not replace, is refused now, before any work.
     pub fn create(dest: PathBuf) -> Result<(Partial, File), String> {
+        if std::fs::symlink_metadata(&dest).is_ok_and(|m| m.is_dir()) {
+            return Err(format!("{} is a folder: hev writes a file of that name (move the folder away)", dest.display()));
+        }
         let mut tmp = dest.clone().into_os_string();
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
@@ -399,6 +404,10 @@ mod tests {
             assert!(!out.join(n).is_symlink(), "{n}");
             assert_eq!(std::fs::read_to_string(out.join(n)).unwrap(), text);
         }
+        std::fs::create_dir(out.join("a.csv")).unwrap();
+        let e = Partial::create(out.join("a.csv")).err().unwrap();
+        assert_eq!(e, format!("{} is a folder: hev writes a file of that name (move the folder away)", out.join("a.csv").display()));
+        assert!(!out.join("a.csv.partial").exists());
         std::fs::create_dir(out.join("x.partial")).unwrap();
         let e = write_atomic(&out.join("x.csv"), "x").unwrap_err();
         assert!(e.contains(&format!("{} is a folder", out.join("x.partial").display())), "{e}");
