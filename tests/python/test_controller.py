@@ -63,7 +63,8 @@ def test_malformed_user_cycle_names_file_and_line(make_slave, log, tmp_path):
     path = tmp_path / "broken.csv"
     path.write_text("time_s,speed_kmh\n0,0\n1,5\n2,fast\n")
     text = init_error(make_slave, log, {"cycle": str(path)})
-    assert str(path) in text and "line 4" in text and "'fast' is not a number" in text, text
+    # located by line and column; the cell itself is not shown (a file's bytes are not for a message)
+    assert f"{path}, line 4, column 2: speed_kmh is not a number" in text and "fast" not in text, text
 
 
 @pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom", "fifo"])
