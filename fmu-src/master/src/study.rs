@@ -752,6 +752,17 @@ mod tests {
         assert_eq!((c.name.as_str(), c.end_time(), c.max_speed()), ("mine", 10.0, 10.0));
     }
 
+    /// The Controller gets a relative cycle file as an absolute path (from the current folder),
+    /// a shipped name and an absolute path as they are.
+    #[test]
+    fn a_relative_cycle_file_reaches_the_controller_as_an_absolute_path() {
+        let cwd = std::env::current_dir().unwrap();
+        assert_eq!(cycle_for_fmu("NEDC").unwrap(), "NEDC");
+        assert_eq!(cycle_for_fmu("/abs/c.csv").unwrap(), "/abs/c.csv");
+        assert_eq!(cycle_for_fmu("cyc/short.csv").unwrap(), cwd.join("cyc/short.csv").to_str().unwrap());
+        assert_eq!(cycle_for_fmu("mine.csv").unwrap(), cwd.join("mine.csv").to_str().unwrap());
+    }
+
     /// A car standing still (0 m/s) while 10 m/s is demanded strands after 5 s of it
     /// (trace.rs's definition): from that row the run is asked to stop, unless trace misses are
     /// allowed (`stop_on_strand` false), and not before.
