@@ -312,6 +312,12 @@ impl<R: Recorder> Recorder for Guarded<R> {
     fn stop_requested(&self) -> bool {
         interrupted().is_some() || self.inner.stop_requested()
     }
+    fn feeds_summary(&self, column: usize) -> bool {
+        self.inner.feeds_summary(column)
+    }
+    fn warn(&mut self, message: &str) {
+        self.inner.warn(message)
+    }
 }
 
 #[cfg(test)]

@@ -91,6 +91,15 @@ impl<W: std::io::Write> Recorder for Tee<W> {
     fn stop_requested(&self) -> bool {
         self.csv.stop_requested() || (self.stop_on_strand && self.watch.first.is_some())
     }
+    /// Every column a vehicle records is there for its summary or its plots
+    /// ([`crate::vehicle::VehicleConfig::record`]): a value that is not a finite number ends the
+    /// run with an error naming it, rather than a figure computed from it.
+    fn feeds_summary(&self, _column: usize) -> bool {
+        true
+    }
+    fn warn(&mut self, message: &str) {
+        self.csv.warn(message)
+    }
 }
 
 /// The recorded columns of the vehicle's speed and of the demand [m/s].
