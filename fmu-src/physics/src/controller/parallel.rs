@@ -28,7 +28,7 @@
 //! same level").
 
 use super::coupling::CouplingRequest;
-use super::rules::{cvt_ratio, em_duty_for_torque};
+use super::rules::{U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_torque, em_envelope};
 use super::{Commands, Controller, DriverSignals, Launch, Measurements, Mode, STANDSTILL_SPEED, Source, Strategy};
 
 /// The EM propels again once the SOC is this far above `SOC_min_drive` (hysteresis of the
@@ -113,9 +113,12 @@ impl Controller {
     /// May the traction EM stay coupled (`coupled`: its clutch is closed now) at the measured
     /// speeds? Below `v_em_disengage` (hysteresis `v_hysteresis`) for every parallel strategy;
     /// the mixed one, and any while the car is behind, keep it up to `EM_SPEED_MARGIN` of its
-    /// speed rating: its speed when coupled, G_em G_f ω_wheel (eqs. 2.21–2.23), measured at the
-    /// wheel so that a declutched machine (spinning on its own) re-engages at the same point
-    /// less the speed hysteresis.
+    /// speed rating and of the speed where its back-EMF reaches the battery's voltage (beyond
+    /// it the chopper cannot hold the machine at zero current, even at full duty: a machine
+    /// without field weakening, such as the thesis's, would brake the car and charge the battery
+    /// uncommanded). Its speed when coupled, G_em G_f ω_wheel (eqs. 2.21–2.23), is measured at
+    /// the wheel, so that a declutched machine (spinning on its own) re-engages at the same
+    /// point less the speed hysteresis.
     pub(super) fn em_coupling_allowed(&self, coupled: bool, m: &Measurements) -> bool {
         let v = m.v_vehicle.max(0.0);
         let hyst = if coupled { 0.0 } else { self.p.v_hysteresis };
@@ -123,16 +126,14 @@ impl Controller {
             return true;
         }
         let beyond = self.strategy == Strategy::Mixed || (coupled && self.x.behind.is_some());
-        if !beyond {
+        if !beyond || v <= 0.0 {
             return false;
         }
-        if self.p.em.omega_max <= 0.0 {
-            return true; // no speed rating (the thesis's Appendix A machine)
-        }
-        // The vehicle speed at the margin of the rating, from the measured wheel speed.
-        let omega_coupled = self.p.g_em * self.p.g_f * m.omega_wheel.max(0.0);
-        let v_rated = if omega_coupled > 0.0 { EM_SPEED_MARGIN * self.p.em.omega_max * v / omega_coupled } else { f64::INFINITY };
-        v < v_rated - hyst
+        // The machine's speed if coupled, at the vehicle speed plus the hysteresis.
+        let omega = self.p.g_em * self.p.g_f * m.omega_wheel.max(0.0) * (v + hyst) / v;
+        let rated = self.p.em.omega_max <= 0.0 || omega < EM_SPEED_MARGIN * self.p.em.omega_max;
+        let u = if m.u_batt > U_BATT_CONNECTED { m.u_batt } else { U_BATT_NOMINAL };
+        rated && em_envelope(&self.p, omega).emf < EM_SPEED_MARGIN * u
     }
 
     /// Mixed: is the ICE "turned off when not used" (3.3.2)? While the driver brakes (the PI

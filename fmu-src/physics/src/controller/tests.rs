@@ -371,11 +371,17 @@ fn mixed_keeps_the_em_coupled_up_to_its_speed_rating() {
         assert_eq!(mixed.em_coupling_allowed(false, &m), open_mixed, "mixed, declutched, {v_kmh}");
         assert_eq!(excluding.em_coupling_allowed(true, &m), coupled_excluding, "excluding, {v_kmh}");
     }
-    // The thesis's machine has no speed rating: coupled at any speed.
+    // The thesis's machine has no speed rating and no field weakening: its back-EMF k ω reaches
+    // the battery's 290 V at 290 / 0.44 = 659 rad/s (87.8 km/h), beyond which the chopper could
+    // not hold it at zero current: coupled up to 0.97 of that (85.2 km/h).
     let thesis = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::appendix_a(), ..p.clone() };
-    assert_eq!(thesis.em.omega_max, 0.0);
+    assert_eq!((thesis.em.omega_max, thesis.em.omega_base, thesis.em.k), (0.0, 0.0, 0.44));
+    let v_emf = EM_SPEED_MARGIN * 290.0 / 0.44 * 0.3 / (p.g_em * p.g_f);
     let c = Controller::new(thesis, Strategy::Mixed, flat(50.0)).unwrap();
-    assert!(c.em_coupling_allowed(false, &pmeas(kmh(150.0), 0.6)));
+    assert!(c.em_coupling_allowed(true, &pmeas(v_emf - 0.05, 0.6)));
+    assert!(!c.em_coupling_allowed(true, &pmeas(v_emf + 0.05, 0.6)));
+    assert!(!c.em_coupling_allowed(false, &pmeas(v_emf - kmh(1.0), 0.6)));
+    assert!(c.em_coupling_allowed(false, &pmeas(v_emf - kmh(2.5), 0.6)));
 }
 
 /// "It is assumed that the ICE is turned off when not used" (3.3.2): the mixed car stops its
