@@ -513,11 +513,7 @@ pub struct Plan {
 pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
     use crate::check;
     check::strategy_fits(cfg.topology, &cfg.strategy)?;
-    let step = check::positive("--step", opts.step)?;
-    if let Some(s) = opts.stop_time {
-        check::positive("--stop", s)?;
-    }
-    let every = check::output_every(opts.output_interval, step)?;
+    numbers(opts)?;
     let cycle = load_cycle(&opts.fmu_dir, &cfg.cycle)?;
     let mut mds = std::collections::HashMap::new();
     for c in cfg.system().components {
@@ -527,11 +523,45 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
         }
     }
     check::overrides(cfg, &mds)?;
+    let Timing { stop, steps, every, warnings } = timing(cfg, opts, &cycle)?;
+    Ok(Plan { cycle, stop, steps, every, warnings })
+}
+
+/// The step, the stop time and the output interval each on its own: finite and positive, the
+/// interval a whole number of steps; gives the step and a row every so many steps.
+fn numbers(opts: &SimOptions) -> Result<(f64, u64), String> {
+    use crate::check;
+    let step = check::positive("--step", opts.step)?;
+    if let Some(s) = opts.stop_time {
+        check::positive("--stop", s)?;
+    }
+    Ok((step, check::output_every(opts.output_interval, step)?))
+}
+
+/// What [`timing`] found a run's time axis to be.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timing {
+    /// The run's end [s] (a whole number of steps) and its number of steps.
+    pub stop: f64,
+    pub steps: u64,
+    /// A row every so many steps.
+    pub every: u64,
+    /// What the user should know (the step coarser than the cycle or the controller's sample).
+    pub warnings: Vec<String>,
+}
+
+/// The time axis of a run of `cfg` on `cycle` with `opts`' step, stop time, output interval and
+/// most steps, checked as [`plan`] checks it (every way of running a vehicle calls this: `hev
+/// simulate`, `hev sweep`, `hev sweep-case`): the numbers ([`crate::check`]), the run's end a
+/// whole number of steps, at most `opts.max_steps` of them; and the warnings of a step coarser
+/// than the cycle's resolution or the Controller's split period.
+pub fn timing(cfg: &VehicleConfig, opts: &SimOptions, cycle: &DriveCycle) -> Result<Timing, String> {
+    let (step, every) = numbers(opts)?;
     let (end, what) = match opts.stop_time {
         Some(s) if s < cycle.end_time() => (s, format!("--stop {s} s")),
         _ => (cycle.end_time(), format!("the cycle's {} s", cycle.end_time())),
     };
-    let steps = check::whole_steps(&what, end, step, "--step", opts.max_steps)?;
+    let steps = crate::check::whole_steps(&what, end, step, "--step", opts.max_steps)?;
     let mut warnings = Vec::new();
     if step > cycle.resolution() {
         warnings.push(format!("--step {step} s is coarser than the cycle's resolution of {} s: the demand is sampled, not followed", cycle.resolution()));
@@ -550,7 +580,7 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
     if policy && step > split_period {
         warnings.push(format!("--step {step} s is coarser than the Controller's split_period of {split_period} s: the {} policy is evaluated once per step", cfg.strategy));
     }
-    Ok(Plan { cycle, stop: steps as f64 * step, steps, every, warnings })
+    Ok(Timing { stop: steps as f64 * step, steps, every, warnings })
 }
 
 /// The plots a run writes, and every file besides results.csv (removed when a run leaves
