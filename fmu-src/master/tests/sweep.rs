@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap (the helpers too)
 
 use hev_master::sweep::run::{self, ExecOptions};
-use hev_master::sweep::{Descriptions, Planned, plan, spec};
+use hev_master::sweep::{Descriptions, Planned, plan, resume, spec};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -23,16 +23,32 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 type Plan = (spec::Spec, Vec<Planned>, HashMap<String, hev_physics::cycle::DriveCycle>);
 
 fn planned(path: &Path) -> Result<Plan, String> {
-    let s = spec::read(path)?;
+    let s = spec::read(path, spec::MAX_CASES)?;
     let mut cycles = HashMap::new();
     let p = plan(&s, &mut Descriptions::new(&fmu_dir()), &mut cycles)?;
     Ok((s, p, cycles))
 }
 
 fn sweep(path: &Path, out: &Path, jobs: usize) -> run::Report {
+    try_sweep(path, out, jobs, false).unwrap()
+}
+
+/// As `hev sweep` resumes: the rows of out/sweep.csv read strictly, then the missing runs.
+fn try_sweep(path: &Path, out: &Path, jobs: usize, drop_other_rows: bool) -> Result<run::Report, String> {
     let (s, p, cycles) = planned(path).unwrap();
+    let rows = resume::read(&out.join("sweep.csv"), &s.keys, &p, path, drop_other_rows)?.rows;
     let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.to_path_buf(), jobs, keep_results: false };
-    run::execute(&p, &s.keys, &cycles, &opts, &mut |_, _| {}).unwrap()
+    run::execute(&p, &s.keys, &cycles, &opts, rows, &mut |_, _| {})
+}
+
+/// sweep.csv's rows by run_id, as written.
+fn read_rows(path: &Path) -> HashMap<String, run::Row> {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let h = r.headers().unwrap().clone();
+    r.records().map(|rec| rec.unwrap()).map(|rec| {
+        let row: run::Row = h.iter().zip(rec.iter()).map(|(a, b)| (a.to_owned(), b.to_owned())).collect();
+        (row["run_id"].clone(), row)
+    }).collect()
 }
 
 /// sweep.csv without its last column (wall_time_s, the one that differs between two sweeps).
@@ -54,7 +70,7 @@ strategy = ["excluding", "mixed"]
 fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_with_it() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "s.toml", "[base]\nstop = 20.0\n[grid]\n\"engine.V_d\" = [1.0, 1.15, 1.5]\n\"battery.n_modules\" = [30, 38]\ncycle = [\"NEDC\", \"US06\"]\n");
-    let s = spec::read(&p).unwrap();
+    let s = spec::read(&p, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 12);
     // the first axis varies slowest
     let v: Vec<String> = s.cases.iter().map(|c| c.get("engine.V_d").unwrap().0.cell()).collect();
@@ -63,13 +79,13 @@ fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_
     // a table of 3 cases × a grid of 2
     write(dir.path(), "cases.csv", "strategy,controller.v_em_limit\nexcluding,5\nmixed,\necms,8\n");
     let t = write(dir.path(), "t.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n[grid]\n\"battery.SOC_init\" = [0.5, 0.7]\n");
-    let s = spec::read(&t).unwrap();
+    let s = spec::read(&t, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 6);
     assert!(s.cases[2].get("controller.v_em_limit").is_none(), "an empty cell leaves the base's value");
     assert_eq!(s.cases[2].get("strategy").unwrap().1.line, 3, "a table's case names its CSV line");
     // a Latin hypercube: each of n strata of each range once; the same seed the same points
     let l = write(dir.path(), "l.toml", "[sample]\nmethod = \"lhs\"\nn = 10\nseed = 7\nranges = { \"controller.v_em_limit\" = [0.0, 10.0], \"battery.n_modules\" = [30, 39] }\n");
-    let s = spec::read(&l).unwrap();
+    let s = spec::read(&l, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 10);
     let mut strata: Vec<usize> = s.cases.iter().map(|c| c.get("controller.v_em_limit").unwrap().0.as_f64().unwrap() as usize).collect();
     strata.sort();
@@ -77,7 +93,7 @@ fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_
     let mut modules: Vec<i64> = s.cases.iter().map(|c| c.get("battery.n_modules").unwrap().0.as_f64().unwrap() as i64).collect();
     modules.sort();
     assert_eq!(modules, (30..40).collect::<Vec<_>>(), "integer ranges give integers, each stratum once");
-    let again = spec::read(&l).unwrap();
+    let again = spec::read(&l, spec::MAX_CASES).unwrap();
     assert_eq!(format!("{:?}", again.cases), format!("{:?}", s.cases));
 }
 
@@ -134,9 +150,14 @@ fn a_sweep_resumes_with_only_what_is_missing() {
     let same = write(dir.path(), "same.toml", &SMALL.replace("stop = 20.0", "stop = 20.0\nset = { \"battery.SOC_init\" = 0.6, \"battery.n_modules\" = 38 }"));
     let r = sweep(&same, &out, 2);
     assert_eq!((r.total, r.ran), (4, 0));
-    // a changed value is another run; the others are kept
+    // a changed value is another run: the rows of the runs no longer in the spec are not
+    // dropped without a word (refused, sweep.csv as it was), only when asked to
     let changed = write(dir.path(), "s.toml", &SMALL.replace("[5.0, 10.0]", "[5.0, 12.0]"));
-    let r = sweep(&changed, &out, 2);
+    let before = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let e = try_sweep(&changed, &out, 2, false).unwrap_err();
+    assert!(e.contains("holds 2 rows of runs that are not a case of") && e.contains("--drop-other-rows"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), before);
+    let r = try_sweep(&changed, &out, 2, true).unwrap();
     assert_eq!((r.total, r.ran), (4, 2));
 }
 
@@ -148,7 +169,7 @@ fn a_failing_run_is_an_error_row_and_the_sweep_goes_on() {
     let out = dir.path().join("out");
     let r = sweep(&p, &out, 2);
     assert_eq!((r.total, r.ok, r.failed), (3, 2, 1));
-    let rows = run::read_rows(&out.join("sweep.csv"));
+    let rows = read_rows(&out.join("sweep.csv"));
     let failed: Vec<_> = rows.values().filter(|r| r["status"] == "error").collect();
     assert_eq!(failed.len(), 1);
     assert!(failed[0]["error"].contains("split schedule"), "{:?}", failed[0]["error"]);
@@ -167,7 +188,7 @@ fn one_and_two_threads_give_the_same_sweep_csv() {
     assert_eq!(figures(&a), figures(&b));
     // the figures are those of `hev simulate`'s summary: a short excerpt misses the distance
     // tolerance and says so
-    let rows = run::read_rows(&a.join("sweep.csv"));
+    let rows = read_rows(&a.join("sweep.csv"));
     assert!(rows.values().all(|r| r["status"] == "ok" && r["end_time_s"] == "20" && !r["speed_error_rms_kmh"].is_empty()));
     assert!(rows.values().all(|r| r["followed_trace"] == "false" && r["trace_miss"].contains("distance")), "{rows:?}");
 }
@@ -178,7 +199,7 @@ fn runs_that_differ_only_in_their_start_soc_give_the_soc_balanced_fuel() {
     let p = write(dir.path(), "b.toml", "[base]\nstrategy = \"ecms\"\nstop = 60.0\n[grid]\n\"battery.SOC_init\" = [0.5, 0.6, 0.7]\n");
     let out = dir.path().join("out");
     sweep(&p, &out, 2);
-    let rows = run::read_rows(&out.join("sweep.csv"));
+    let rows = read_rows(&out.join("sweep.csv"));
     let mut rows: Vec<_> = rows.into_values().collect();
     rows.sort_by(|a, b| a["battery.SOC_init"].cmp(&b["battery.SOC_init"]));
     let b: Vec<&String> = rows.iter().map(|r| &r["fuel_l_per_10km_soc_balanced"]).collect();
@@ -200,7 +221,7 @@ fn with_results_each_run_keeps_its_results_csv_and_summary() {
     assert!(s.fixed.results);
     let out = dir.path().join("out");
     let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: s.fixed.results };
-    run::execute(&planned, &s.keys, &cycles, &opts, &mut |_, _| {}).unwrap();
+    run::execute(&planned, &s.keys, &cycles, &opts, HashMap::new(), &mut |_, _| {}).unwrap();
     for p in &planned {
         let d = out.join("runs").join(&p.run_id);
         let csv = std::fs::read_to_string(d.join("results.csv")).unwrap();
@@ -242,19 +263,36 @@ fn a_served_case_with_results_replies_with_its_files() {
 }
 
 #[test]
-fn a_stop_between_two_steps_ends_at_the_last_whole_step_before_it() {
-    // steps of 0.1 s and a stop at 2.05 s: the last whole step not after the stop is step 20,
-    // t = 2.0 s (the run does not reach past what was asked)
+fn a_stop_between_two_steps_is_refused_as_simulate_refuses_it() {
+    // steps of 0.1 s and a stop at 2.05 s: not a whole number of steps; `hev simulate` refuses
+    // it and names the stop that is (2 s), and so does the sweep, at the step's line
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "s.toml", "[base]\nstep = 0.1\nstop = 2.05\n[grid]\nstrategy = [\"excluding\"]\n");
-    let out = dir.path().join("out");
-    sweep(&p, &out, 1);
-    let rows = run::read_rows(&out.join("sweep.csv"));
-    assert_eq!(rows.len(), 1);
-    for r in rows.values() {
-        for c in ["end_time_s", "planned_end_s"] {
-            let t: f64 = r[c].parse().unwrap_or(f64::NAN);
-            assert!((t - 2.0).abs() < 1e-9, "{c} = {:?}, not 2: {r:?}", r[c]);
+    let e = planned(&p).unwrap_err();
+    assert!(e.contains("s.toml:2: stop 2.05 s is not a whole number of step 0.1 s steps (20.5000 steps): choose a step that divides it, or stop 2"), "{e}");
+}
+
+/// `hev sweep-case` (a Dask worker) checks a case's step, stop and output interval as `hev
+/// simulate` does: a case with a key of its own (made by another client) that `simulate`
+/// would refuse is refused, not run.
+#[test]
+fn a_worker_refuses_a_case_simulate_would_refuse() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let (_, planned, _) = planned(&p).unwrap();
+    let mut mds = Descriptions::new(&fmu_dir());
+    let mut w = run::Worker::new(&fmu_dir());
+    for (step, stop, interval, want) in [
+        (0.3, 10.0, 0.3, "stop 10 s is not a whole number of step 0.3 s steps"),
+        (0.1, 2.0, 0.15, "output_interval 0.15 s is not a whole number of step 0.1 s steps"),
+    ] {
+        let mut case = planned[0].case.clone();
+        (case.step, case.stop, case.output_interval) = (step, Some(stop), interval);
+        let cfg = case.config().unwrap();
+        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
+        match w.run(&key, &case, None) {
+            Err(e) => assert!(e.contains(want), "{e}"),
+            Ok(row) => panic!("step {step}, stop {stop}, interval {interval}: run, not refused: {row:?}"),
         }
     }
 }
@@ -302,7 +340,7 @@ fn a_worker_keeps_a_shipped_cycle_for_its_next_cases() {
 fn a_boolean_of_the_spec_is_a_boolean_value() {
     // TOML's true and false, in [grid] and in [base]'s set: booleans, true/false in sweep.csv
     let spec = "[base]\nset = { \"controller.flag_b\" = false }\n[grid]\n\"controller.shaft_damping\" = [true, false]\n";
-    let s = spec::parse(spec, Path::new("b.toml")).unwrap();
+    let s = spec::parse(spec, Path::new("b.toml"), spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 2);
     for (c, want) in s.cases.iter().zip([true, false]) {
         let (v, o) = c.get("controller.shaft_damping").unwrap();
@@ -318,7 +356,7 @@ fn a_boolean_of_the_spec_is_a_boolean_value() {
 fn a_runs_key_changes_with_the_fmus_it_runs_on() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "k.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
-    let spec = spec::read(&p).unwrap();
+    let spec = spec::read(&p, spec::MAX_CASES).unwrap();
     let key = |fmus: &Path| plan(&spec, &mut Descriptions::new(fmus), &mut HashMap::new()).unwrap()[0].run_id.clone();
     let copy = |name: &str| {
         let d = dir.path().join(name);

@@ -1,7 +1,7 @@
 //! `hev sweep` and `hev sweep-case` (the Dask workers' command).
 
 use super::run::{self, Row};
-use super::{Descriptions, Planned, RunCase, plan, spec};
+use super::{Descriptions, Planned, RunCase, plan, resume, spec};
 use crate::default_fmu_dir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -34,6 +34,18 @@ pub struct SweepArgs {
     /// SOC-balanced figures) and draw the plots (after Dask workers added rows).
     #[arg(long)]
     pub no_run: bool,
+    /// The most cases the spec may expand to (its grid, table and sample are counted before
+    /// any case is made).
+    #[arg(long, default_value_t = spec::MAX_CASES)]
+    pub max_cases: u64,
+    /// The most communication steps a run may take (as `hev simulate --max-steps`).
+    #[arg(long, default_value_t = crate::check::MAX_STEPS)]
+    pub max_steps: u64,
+    /// Drop the rows of --out's sweep.csv whose runs are not cases of this spec (another
+    /// spec's, this one's before a change, runs on other FMUs); without it such rows are a
+    /// refusal, not dropped.
+    #[arg(long)]
+    pub drop_other_rows: bool,
 }
 
 #[derive(clap::Args, Clone)]
@@ -94,16 +106,39 @@ fn bar(total: usize) -> ProgressBar {
     bar
 }
 
+/// Writes `text` and a line end to stdout; a reader that has gone (`hev sweep --plan | head`)
+/// ends the output quietly, as Unix tools do.
+fn print_line(text: &str) -> Result<(), String> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
+        _ => Ok(()),
+    }
+}
+
 pub fn sweep(a: &SweepArgs) -> Result<(), String> {
-    let spec = spec::read(&a.spec)?;
+    let mut spec = spec::read(&a.spec, a.max_cases)?;
+    spec.fixed.max_steps = a.max_steps;
     let mut mds = Descriptions::new(&a.fmu_dir);
     let mut cycles = HashMap::new();
     let planned = plan(&spec, &mut mds, &mut cycles)?;
+    let mut warned = std::collections::HashSet::new();
+    for w in planned.iter().flat_map(|p| &p.warnings) {
+        if warned.insert(w) {
+            eprintln!("{w}");
+        }
+    }
     let csv_path = a.out.join("sweep.csv");
+    // the plan only reads; a run and --no-run write, under simulate's lock of --out
+    let _lock = if a.plan { None } else { Some(crate::outdir::lock(&a.out)?) };
+    let resume = resume::read(&csv_path, &spec.keys, &planned, &a.spec, a.drop_other_rows)?;
+    for n in &resume.notes {
+        eprintln!("hev: {n}");
+    }
     if a.plan {
-        let rows = run::read_rows(&csv_path);
         let mut seen = std::collections::HashSet::new();
-        let pending = planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).map(|p| p.run_id.clone()).collect();
+        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).map(|p| p.run_id.clone()).collect();
         let out = PlanJson {
             columns: run::header(&spec.keys),
             cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: false }).collect(),
@@ -111,12 +146,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             results: spec.fixed.results,
             fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
         };
-        println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
-        return Ok(());
+        return print_line(&serde_json::to_string(&out).map_err(|e| e.to_string())?);
     }
     let report = if a.no_run {
-        std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-        let mut rows = run::read_rows(&csv_path);
+        let mut rows = resume.rows;
         run::write_rows(&csv_path, &spec.keys, &planned, &mut rows)?;
         None
     } else {
@@ -124,7 +157,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
         let b = bar(0);
         let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results };
-        let r = run::execute(&planned, &spec.keys, &cycles, &opts, &mut |done, total| {
+        let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);
         });
@@ -132,12 +165,12 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         Some(r?)
     };
     if !a.no_plots {
-        let rows = run::read_rows(&csv_path);
+        let rows = resume::read(&csv_path, &spec.keys, &planned, &a.spec, false)?.rows;
         let ordered: Vec<Row> = planned.iter().filter_map(|p| rows.get(&p.run_id).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
-    if let Some(r) = report {
-        println!(
+    match report {
+        Some(r) => print_line(&format!(
             "{} runs ({} run now): {} ok, {} failed, {} missed the trace; {}",
             r.total,
             r.ran,
@@ -145,11 +178,9 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             r.failed,
             r.missed_trace,
             csv_path.display()
-        );
-    } else {
-        println!("{}", csv_path.display());
+        )),
+        None => print_line(&csv_path.display().to_string()),
     }
-    Ok(())
 }
 
 fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> {
@@ -233,7 +264,7 @@ pub fn serve(worker: &mut run::Worker, input: impl std::io::BufRead, out: &mut i
 
 /// The planned cases of a spec (for tests and tools).
 pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
-    let spec = spec::read(spec_path)?;
+    let spec = spec::read(spec_path, spec::MAX_CASES)?;
     let mut mds = Descriptions::new(fmu_dir);
     let planned = plan(&spec, &mut mds, &mut HashMap::new())?;
     Ok((spec, planned))

@@ -6,6 +6,7 @@
 
 pub mod cli;
 pub mod plot;
+pub mod resume;
 pub mod run;
 pub mod spec;
 
@@ -37,6 +38,14 @@ pub struct RunCase {
     pub parameters: Vec<(String, ParamValue)>,
     /// The parameter columns' cells of sweep.csv (the case's keys; the run's own).
     pub cells: Vec<(String, String)>,
+    /// The most communication steps the run may take (not in the key: it decides only whether
+    /// the run is refused). A case without it (an older client's) has `simulate`'s default.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+}
+
+fn default_max_steps() -> u64 {
+    crate::check::MAX_STEPS
 }
 
 /// A parameter value as it travels in JSON.
@@ -93,6 +102,31 @@ impl RunCase {
             cfg.overrides.push((c.to_owned(), p.to_owned(), v.value()));
         }
         Ok(cfg)
+    }
+
+    /// How `hev simulate` would be told to run this case.
+    pub fn sim_options(&self, fmu_dir: &Path) -> study::SimOptions {
+        study::SimOptions {
+            fmu_dir: fmu_dir.to_path_buf(),
+            step: self.step,
+            ordering: cosim::master::Ordering::GaussSeidel,
+            output_interval: self.output_interval,
+            plots: false,
+            stop_time: self.stop,
+            extrapolate: false,
+            allow_trace_miss: self.allow_trace_miss,
+            max_steps: self.max_steps,
+        }
+    }
+
+    /// The run's time axis, checked by the function `hev simulate` checks its own with
+    /// ([`study::timing`]); its messages name the spec's keys (`step`, `stop`,
+    /// `output_interval`) where simulate's name its options.
+    pub fn timing(&self, cfg: &VehicleConfig, cycle: &DriveCycle) -> Result<study::Timing, String> {
+        let keys = |m: String| m.replace("--step", "step").replace("--stop", "stop").replace("--output-interval", "output_interval");
+        let mut t = study::timing(cfg, &self.sim_options(Path::new("")), cycle).map_err(keys)?;
+        t.warnings = t.warnings.into_iter().map(keys).collect();
+        Ok(t)
     }
 
     /// The run's key: a hash of everything that decides its result — the vehicle, strategy,
@@ -241,6 +275,8 @@ impl Descriptions {
 pub struct Planned {
     pub run_id: String,
     pub case: RunCase,
+    /// What `hev simulate` would warn of for this case, at the spec's line.
+    pub warnings: Vec<String>,
 }
 
 /// Checks every case of the spec against the vehicles and their FMUs (every parameter
@@ -313,11 +349,13 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
             }
         }
     }
+    // (its range is checked with the stop and the output interval, as simulate checks them)
     let mut step = 1e-3;
+    let step_origin = case.get("step").map(|(_, o)| o.clone()).unwrap_or_else(|| vo.clone());
     if let Some((v, o)) = case.get("step") {
         match v.as_f64() {
-            Some(x) if x > 0.0 && x <= 1.0 => step = x,
-            _ => errors.at(o, format!("step must be a number of seconds in (0, 1], not {}", v.cell())),
+            Some(x) => step = x,
+            None => errors.at(o, format!("step must be a number of seconds, not {}", spec::kind(v))),
         }
     }
     let mut cfg = VehicleConfig::new(topology);
@@ -425,11 +463,23 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         flexible_shaft: fixed.flexible_shaft,
         parameters,
         cells,
+        max_steps: fixed.max_steps,
     };
     let cfg = match rc.config() {
         Ok(c) => c,
         Err(e) => {
             errors.at(vo, e);
+            return None;
+        }
+    };
+    let Some(dc) = cycles.get(&cycle) else {
+        errors.at(vo, format!("cycle '{cycle}' not loaded"));
+        return None;
+    };
+    let warnings = match rc.timing(&cfg, dc) {
+        Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
+        Err(e) => {
+            errors.at(&step_origin, e);
             return None;
         }
     };
@@ -441,7 +491,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         }
     };
     let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
-    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc })
+    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings })
 }
 
 

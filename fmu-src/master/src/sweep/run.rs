@@ -54,27 +54,6 @@ pub fn header(keys: &[String]) -> Vec<String> {
     std::iter::once("run_id".to_owned()).chain(keys.iter().cloned()).chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string())).collect()
 }
 
-/// The rows of an existing sweep.csv by run_id (rows that cannot be read whole are left out:
-/// their runs run again).
-pub fn read_rows(path: &Path) -> HashMap<String, Row> {
-    let mut rows = HashMap::new();
-    let Ok(mut r) = csv::ReaderBuilder::new().flexible(true).from_path(path) else { return rows };
-    let Ok(h) = r.headers().cloned() else { return rows };
-    for rec in r.records().flatten() {
-        if rec.len() != h.len() {
-            continue;
-        }
-        let row: Row = h.iter().zip(rec.iter()).map(|(a, b)| (a.to_owned(), b.to_owned())).collect();
-        let complete = row.get("run_id").is_some_and(|s| !s.is_empty())
-            && row.get("status").is_some_and(|s| ["ok", "error", "stranded"].contains(&s.as_str()))
-            && row.contains_key("wall_time_s");
-        if complete && let Some(id) = row.get("run_id").cloned() {
-            rows.insert(id, row);
-        }
-    }
-    rows
-}
-
 /// Fills `fuel_l_per_10km_soc_balanced`: for the runs that differ only in the start SOC
 /// ([`SOC_INIT_KEY`]), the fuel at zero SOC change from the least-squares line of l/10 km over
 /// the SOC change (SAE J1711's regression, as `hev reproduce chapter3`); empty where fewer than
@@ -254,9 +233,7 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
             return Err(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name));
         }
     }
-    let end = case.stop.map_or(cycle.end_time(), |t| t.min(cycle.end_time()));
-    let stop = (end / case.step).floor() * case.step;
-    let every = (case.output_interval / case.step).round().max(1.0) as u64;
+    let study::Timing { stop, every, .. } = case.timing(&cfg, cycle)?;
     let (record, energy) = crate::study::recorded_with_energy(&cfg, &system, loaded);
     let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
     // results.csv written as results.csv.partial and renamed when its rows are complete
@@ -309,11 +286,19 @@ pub struct ExecOptions {
     pub keep_results: bool,
 }
 
-pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, DriveCycle>, opts: &ExecOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
+/// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
+pub fn execute(
+    planned: &[Planned],
+    keys: &[String],
+    cycles: &HashMap<String, DriveCycle>,
+    opts: &ExecOptions,
+    rows: HashMap<String, Row>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let csv_path = out.join("sweep.csv");
-    let mut rows = read_rows(&csv_path);
+    let mut rows = rows;
     let pending: Vec<&Planned> = {
         let mut seen = std::collections::HashSet::new();
         planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).collect()
@@ -441,6 +426,8 @@ impl Worker {
                 c
             }
         };
+        // a case `hev simulate` would refuse is refused here too (a client's plan refuses it)
+        case.timing(&cfg, &cycle)?;
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
@@ -473,8 +460,9 @@ mod tests {
             flexible_shaft: false,
             parameters: Vec::new(),
             cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
+            max_steps: crate::check::MAX_STEPS,
         };
-        Planned { run_id: id.into(), case }
+        Planned { run_id: id.into(), case, warnings: Vec::new() }
     }
 
     fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {

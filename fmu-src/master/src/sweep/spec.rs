@@ -121,6 +121,11 @@ impl Scalar {
     }
 }
 
+/// The most cases a sweep expands to unless told otherwise (`hev sweep --max-cases`): a
+/// sweep's size is checked against it before any case is made, so that a grid, table or
+/// sample too large to hold gives an error at once instead of taking the machine's memory.
+pub const MAX_CASES: u64 = 1_000_000;
+
 /// The keys that are not parameters.
 pub const SETTINGS: [&str; 5] = ["vehicle", "strategy", "cycle", "machines", "step"];
 
@@ -147,6 +152,8 @@ pub struct Fixed {
     pub results: bool,
     /// The second objective of the Pareto front (a sweep.csv column).
     pub pareto: String,
+    /// The most communication steps a run may take (`hev sweep --max-steps`, as `simulate`'s).
+    pub max_steps: u64,
 }
 
 /// The spec, expanded: every case, in order.
@@ -285,13 +292,19 @@ pub fn unit_sample(method_lhs: bool, n: usize, dims: usize, seed: u64) -> Vec<Ve
 
 /// Reads and expands the spec at `path` (syntax and structure only; [`super::validate`]
 /// checks the values against the vehicles and their FMUs).
-pub fn read(path: &Path) -> Result<Spec, String> {
+/// A spec of more than `max_cases` cases is refused before it is expanded.
+pub fn read(path: &Path, max_cases: u64) -> Result<Spec, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse(&text, path)
+    parse(&text, path, max_cases)
+}
+
+/// The error of a sweep of `what` (its size, as text), more than `max` cases.
+fn too_many(what: &str, max: u64) -> String {
+    format!("{what}, more than the limit of {max} cases (--max-cases N raises it)")
 }
 
 /// As [`read`], from the spec's text; `path` names it in errors and anchors relative files.
-pub fn parse(text: &str, path: &Path) -> Result<Spec, String> {
+pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
     let file = path.display().to_string();
     let raw: RawSpec = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| format!(":{}", line_of(text, s.start))).unwrap_or_default();
@@ -354,6 +367,26 @@ pub fn parse(text: &str, path: &Path) -> Result<Spec, String> {
             None => errors.at(&at(v.span()), format!("{}: a value must be a number, a boolean or text", k.get_ref())),
         }
     }
+    // The grid first: its size bounds the table's rows and the sample's points.
+    let mut grid_axes = Vec::new();
+    let mut grid: Vec<(String, Vec<(Scalar, Origin)>)> = Vec::new();
+    for (k, vs) in raw.grid.iter().flatten() {
+        let mut values = Vec::new();
+        for v in vs.get_ref() {
+            match Scalar::from_toml(v.get_ref()) {
+                Some(s) => values.push((s, at(v.span()))),
+                None => errors.at(&at(v.span()), format!("{}: a value must be a number, a boolean or text", k.get_ref())),
+            }
+        }
+        if values.is_empty() {
+            errors.at(&at(vs.span()), format!("grid axis {} has no values", k.get_ref()));
+        }
+        grid_axes.push(k.get_ref().clone());
+        grid.push((k.get_ref().clone(), values));
+    }
+    let grid_cases: u128 = grid.iter().fold(1u128, |a, (_, v)| a.saturating_mul(v.len().max(1) as u128));
+    let grid_what = if grid.is_empty() { String::new() } else { format!(" × {grid_cases} cases of the grid") };
+    let grid_origin = raw.grid.iter().flatten().next().map_or(Origin { file: file.clone(), line: 1 }, |(k, _)| at(k.span()));
     let mut axes = Vec::new();
     // The rows (table or sample) each combined with the grid.
     let mut rows: Vec<Vec<(String, Scalar, Origin)>> = vec![Vec::new()];
@@ -369,7 +402,12 @@ pub fn parse(text: &str, path: &Path) -> Result<Spec, String> {
                 let header: Vec<String> = r.headers().map(|h| h.iter().map(str::to_owned).collect()).unwrap_or_default();
                 axes.extend(header.iter().cloned());
                 rows.clear();
+                let max_rows = u128::from(max_cases) / grid_cases;
                 for rec in r.records() {
+                    if rows.len() as u128 >= max_rows {
+                        errors.at(&at(t.file.span()), too_many(&format!("the table {csv_name} has more than {max_rows} rows{grid_what}"), max_cases));
+                        break;
+                    }
                     match rec {
                         Err(e) => errors.at(&Origin { file: csv_name.clone(), line: e.position().map_or(0, |p| p.line() as usize) }, e),
                         Ok(rec) => {
@@ -405,6 +443,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Spec, String> {
         if n < 1 {
             errors.at(&at(s.n.span()), "sample n must be at least 1");
         }
+        let cases = (n.max(0) as u128).saturating_mul(grid_cases);
+        let n = if cases > u128::from(max_cases) {
+            errors.at(&at(s.n.span()), too_many(&format!("sample n = {n}{grid_what}: {cases} cases"), max_cases));
+            0
+        } else {
+            n
+        };
         let mut ranges = Vec::new();
         for (k, v) in &s.ranges {
             let o = at(k.span());
@@ -442,20 +487,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Spec, String> {
             })
             .collect();
     }
-    let mut grid: Vec<(String, Vec<(Scalar, Origin)>)> = Vec::new();
-    for (k, vs) in raw.grid.iter().flatten() {
-        let mut values = Vec::new();
-        for v in vs.get_ref() {
-            match Scalar::from_toml(v.get_ref()) {
-                Some(s) => values.push((s, at(v.span()))),
-                None => errors.at(&at(v.span()), format!("{}: a value must be a number, a boolean or text", k.get_ref())),
-            }
-        }
-        if values.is_empty() {
-            errors.at(&at(vs.span()), format!("grid axis {} has no values", k.get_ref()));
-        }
-        axes.push(k.get_ref().clone());
-        grid.push((k.get_ref().clone(), values));
+    axes.extend(grid_axes);
+    if raw.table.is_none() && raw.sample.is_none() && grid_cases > u128::from(max_cases) {
+        let sizes: Vec<String> = grid.iter().map(|(_, v)| v.len().to_string()).collect();
+        errors.at(&grid_origin, too_many(&format!("the grid's {} = {grid_cases} cases", sizes.join(" × ")), max_cases));
     }
     errors.into_result()?;
     let mut cases = Vec::new();
@@ -496,6 +531,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Spec, String> {
         flexible_shaft: b.flexible_shaft.unwrap_or(false),
         results: b.results.unwrap_or(false),
         pareto: raw.plots.and_then(|p| p.pareto).unwrap_or_else(|| "speed_error_rms_kmh".into()),
+        max_steps: crate::check::MAX_STEPS,
     };
     Ok(Spec { path: path.to_path_buf(), fixed, cases, axes, keys })
 }

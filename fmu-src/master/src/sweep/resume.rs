@@ -1,0 +1,256 @@
+//! Reading the `sweep.csv` a sweep resumes from, strictly: hev rewrites the whole file from
+//! what it read, so anything it could not read back whole would be lost without a word. The
+//! file is either read completely — every row of a run of this spec, in this spec's columns,
+//! each cell what hev writes there — or refused before any work with its line, its column and
+//! what was expected there (never the bytes found: the file may not be what it claims to be).
+//! The one thing handled rather than refused is a last line an interrupted write cut short (no
+//! line end, and not a whole row): it is left out and its run runs again, and the notes say so.
+
+use super::Planned;
+use super::run::{Row, SUMMARY_COLUMNS, header};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// The figures an `ok` or `stranded` row always has (study::Summary::csv_cells writes them
+/// from plain numbers), and those it may leave empty (an SOC the conventional car has not, the
+/// series car's correction, the SOC-balanced fit of fewer than two runs, …).
+const NUMBERS: [&str; 11] = [
+    "fuel_l_per_10km",
+    "fuel_l",
+    "fuel_l_per_10km_cycle",
+    "distance_km",
+    "cycle_distance_km",
+    "distance_difference_pct",
+    "speed_error_rms_kmh",
+    "speed_error_max_kmh",
+    "time_outside_band_s",
+    "end_time_s",
+    "planned_end_s",
+];
+const OPTIONAL_NUMBERS: [&str; 7] = [
+    "fuel_l_per_10km_soc_balanced",
+    "fuel_l_per_10km_soc_corrected",
+    "soc_start",
+    "soc_end",
+    "beyond_car_s",
+    "speed_error_max_within_car_kmh",
+    "energy_audit_residual",
+];
+
+/// The statuses of a row, as `run::run_case` writes them.
+const STATUSES: [&str; 3] = ["ok", "stranded", "error"];
+
+/// What a sweep resumes from.
+#[derive(Debug, Default)]
+pub struct Resume {
+    /// The rows of this spec's runs, by run_id, in this spec's columns.
+    pub rows: HashMap<String, Row>,
+    /// What the user should know (a last line cut off, rows dropped when asked to).
+    pub notes: Vec<String>,
+}
+
+/// Reads `path` (an existing sweep.csv, or none) for the runs `planned` of the spec at
+/// `spec_path`, whose parameter columns are `keys`. Rows of runs that are not planned (another
+/// spec's, this spec's before a change, runs on other FMUs) are refused unless `drop_other`.
+pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
+    let shown = path.display().to_string();
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Resume::default()),
+        Err(e) => return Err(format!("{shown}: {e}")),
+    };
+    let expected = header(keys);
+    let mut resume = Resume::default();
+    // the byte where a last line without its line end begins (none: the file ends with one)
+    let open_from = if bytes.is_empty() || bytes.ends_with(b"\n") { usize::MAX } else { bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1) };
+    let cut = |line: u64, why: &str| format!("{shown}:{line}: the last line is cut short ({why}, and no line end: an interrupted write); it is left out and its run runs again");
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
+    let mut records = reader.records();
+    let Some(first) = records.next() else { return Ok(resume) };
+    let head = first.map_err(|e| at_error(&shown, &e))?;
+    let head: Vec<String> = head.iter().map(str::to_owned).collect();
+    if head.first().map(String::as_str) == Some("\u{feff}run_id") {
+        return Err(format!("{shown}:1: the file begins with a byte-order mark: hev writes sweep.csv without one; remove it, or give another --out"));
+    }
+    let open_header = head != expected && head.len() <= expected.len() && expected.join(",").starts_with(&head.join(",")) && open_from == 0;
+    if open_header {
+        resume.notes.push(cut(1, "a part of the header"));
+        return Ok(resume);
+    }
+    let other_spec = head != expected && check_header(&shown, &head, &expected)?;
+    let by_id: HashMap<&str, Vec<&Planned>> = planned.iter().fold(HashMap::new(), |mut m, p| {
+        m.entry(p.run_id.as_str()).or_default().push(p);
+        m
+    });
+    let mut first_line: HashMap<String, u64> = HashMap::new();
+    // the lines of rows of runs that are not planned; the rows of planned runs under another
+    // spec's header with a cell in a column this spec has not (kept with --drop-other-rows,
+    // without that cell: their figures are this spec's runs')
+    let mut other: Vec<u64> = Vec::new();
+    let mut foreign = (0, 0);
+    for rec in records {
+        let rec = rec.map_err(|e| at_error(&shown, &e))?;
+        let (line, byte) = rec.position().map_or((0, 0), |p| (p.line(), p.byte() as usize));
+        let open = byte >= open_from;
+        if rec.len() != head.len() {
+            if open {
+                resume.notes.push(cut(line, &format!("{} of its {} cells", rec.len(), head.len())));
+                continue;
+            }
+            return Err(format!("{shown}:{line}: {} cells, the header has {}: hev writes every row whole; mend or delete the row (a deleted row runs again)", rec.len(), head.len()));
+        }
+        let row: Row = head.iter().cloned().zip(rec.iter().map(str::to_owned)).collect();
+        if let Err(e) = check_row(&head, &row) {
+            if open {
+                resume.notes.push(cut(line, "not a whole row"));
+                continue;
+            }
+            return Err(format!("{shown}:{line}: {e}; mend or delete the row (a deleted row runs again)"));
+        }
+        let id = row.get("run_id").cloned().unwrap_or_default();
+        if let Some(l) = first_line.get(&id) {
+            // hev writes one run's row once for each case of it: the same cells
+            if resume.rows.get(&id).is_some_and(|r| same_cells(&head, r, &row)) || other.contains(l) {
+                continue;
+            }
+            let c = head.iter().position(|h| resume.rows.get(&id).and_then(|r| r.get(h)) != row.get(h)).unwrap_or(0);
+            return Err(format!(
+                "{shown}:{line}: the run_id of line {l} again, with another {} (column {}): keep one of the two rows, or delete both to run it again",
+                head[c],
+                c + 1
+            ));
+        }
+        first_line.insert(id.clone(), line);
+        let Some(cases) = by_id.get(id.as_str()) else {
+            other.push(line);
+            continue;
+        };
+        // under another spec's header: a cell in a column this spec has not would be lost
+        if other_spec && head.iter().zip(rec.iter()).any(|(h, c)| !c.is_empty() && !expected.contains(h)) {
+            foreign = (foreign.0 + 1, if foreign.0 == 0 { line } else { foreign.1 });
+        }
+        // the row's key cells are its case's (hev writes the first case's for each)
+        let fits = |p: &&&Planned| p.case.cells.iter().all(|(k, v)| row.get(k).is_none_or(|c| c == v));
+        let Some(case) = cases.iter().find(fits) else {
+            let p = cases[0];
+            let (k, v) = p.case.cells.iter().find(|(k, v)| row.get(k).is_some_and(|c| c != v)).cloned().unwrap_or_default();
+            let c = head.iter().position(|h| *h == k).map_or(0, |c| c + 1);
+            return Err(format!("{shown}:{line}: column {c} ({k}) is not the value of its run's case, {v}: the row's figures would be taken for another case; mend or delete the row (a deleted row runs again)"));
+        };
+        let mut row = row;
+        for (k, v) in &case.case.cells {
+            row.insert(k.clone(), v.clone());
+        }
+        resume.rows.insert(id, row);
+    }
+    if !other.is_empty() || foreign.0 > 0 {
+        let spec = spec_path.display();
+        let rows = |n: usize, what: &str| if n == 1 { format!("1 row {what}") } else { format!("{n} rows {what}") };
+        let mut parts = Vec::new();
+        if let Some(l) = other.first() {
+            let runs = if other.len() == 1 { "of a run that is" } else { "of runs that are" };
+            parts.push(format!("{} not a case of {spec} (the first at line {l}: another spec's, this spec's before a change, or runs on other FMUs)", rows(other.len(), runs)));
+        }
+        if foreign.0 > 0 {
+            parts.push(format!("{} with cells in columns {spec} has not (the first at line {})", rows(foreign.0, "of its runs"), foreign.1));
+        }
+        let columns = if other_spec { " under another spec's columns" } else { "" };
+        if !drop_other {
+            return Err(format!(
+                "{shown} holds {}{columns}. Writing this sweep there would drop them: give another --out, or --drop-other-rows to drop them",
+                parts.join(", and ")
+            ));
+        }
+        resume.notes.push(format!("{shown}: dropped {} (--drop-other-rows)", parts.join(", and the cells of ")));
+    }
+    Ok(resume)
+}
+
+/// A header other than `expected`: Ok(true) when it is a sweep.csv of another spec (the
+/// settings and the summary's columns around other parameter columns); else the error that
+/// names the first column that is not what this spec's sweep.csv has.
+fn check_header(shown: &str, head: &[String], expected: &[String]) -> Result<bool, String> {
+    let ours = "restore it, or give another --out (hev rewrites the file in its own columns and would drop what it cannot place)";
+    if head.len() == 1 && head[0].contains(';') {
+        return Err(format!("{shown}:1: the cells are separated by ';': a sweep.csv is comma-separated (RFC 4180); {ours}"));
+    }
+    let fixed = 1 + super::spec::SETTINGS.len();
+    let params = |h: &[String]| h.get(fixed..h.len().saturating_sub(SUMMARY_COLUMNS.len())).map(<[String]>::to_vec).unwrap_or_default();
+    let frame = head.len() >= expected.len() - params(expected).len()
+        && head[..fixed] == expected[..fixed]
+        && head[head.len() - SUMMARY_COLUMNS.len()..].iter().zip(SUMMARY_COLUMNS).all(|(a, b)| a == b)
+        && params(head).iter().all(|k| k.contains('.') && !k.starts_with('.') && !k.ends_with('.'));
+    if frame {
+        return Ok(true);
+    }
+    let c = head.iter().zip(expected).position(|(a, b)| a != b).unwrap_or(head.len().min(expected.len()));
+    Err(match expected.get(c) {
+        Some(want) => format!("{shown}:1: column {} of the header is not `{want}`, which this spec's sweep.csv has there; {ours}", c + 1),
+        None => format!("{shown}:1: column {} of the header is not one of this spec's sweep.csv, which has {} columns; {ours}", c + 1, expected.len()),
+    })
+}
+
+/// A row is what hev writes: a run's key, a known status, numbers where the figures are.
+fn check_row(head: &[String], row: &Row) -> Result<(), String> {
+    let col = |name: &str| head.iter().position(|h| h == name).map_or(0, |i| i + 1);
+    let cell = |name: &str| row.get(name).map_or("", String::as_str);
+    let id = cell("run_id");
+    if id.len() != 16 || !id.bytes().all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase()) {
+        return Err(format!("column {} (run_id) is not a run's key (16 hexadecimal digits)", col("run_id")));
+    }
+    let status = cell("status");
+    if !STATUSES.contains(&status) {
+        return Err(format!("column {} (status) is not ok, stranded or error", col("status")));
+    }
+    let ended = status != "error";
+    let number = |name: &str, required: bool| -> Result<(), String> {
+        let c = cell(name);
+        match (c.is_empty(), c.parse::<f64>()) {
+            (true, _) if !required => Ok(()),
+            (true, _) => Err(format!("column {} ({name}) is empty in a row marked {status}, where hev writes a number", col(name))),
+            (false, Ok(_)) => Ok(()),
+            (false, Err(_)) => Err(format!("column {} ({name}) is not a number", col(name))),
+        }
+    };
+    for n in NUMBERS {
+        number(n, ended)?;
+    }
+    for n in OPTIONAL_NUMBERS {
+        number(n, false)?;
+    }
+    number("wall_time_s", true)?;
+    for (name, required) in [("followed_trace", ended), ("soc_balanced_extrapolated", false)] {
+        let c = cell(name);
+        if !(["true", "false"].contains(&c) || (c.is_empty() && !required)) {
+            return Err(format!("column {} ({name}) is not true or false", col(name)));
+        }
+    }
+    Ok(())
+}
+
+fn same_cells(head: &[String], a: &Row, b: &Row) -> bool {
+    head.iter().all(|h| a.get(h) == b.get(h))
+}
+
+/// A CSV error with its line (the csv crate's: a cell that is not UTF-8 text).
+fn at_error(shown: &str, e: &csv::Error) -> String {
+    let line = e.position().map_or(0, csv::Position::line);
+    let what = match e.kind() {
+        csv::ErrorKind::Utf8 { .. } => "not UTF-8 text".to_owned(),
+        _ => "not CSV that hev wrote".to_owned(),
+    };
+    format!("{shown}:{line}: {what}; mend or delete the line, or give another --out")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every column the checks name is a column of sweep.csv.
+    #[test]
+    fn the_checked_columns_are_sweep_csvs() {
+        for c in NUMBERS.iter().chain(&OPTIONAL_NUMBERS).chain(&["wall_time_s", "followed_trace", "soc_balanced_extrapolated", "status"]) {
+            assert!(SUMMARY_COLUMNS.contains(c), "{c}");
+        }
+    }
+}

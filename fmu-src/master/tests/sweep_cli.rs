@@ -1,0 +1,291 @@
+//! `hev sweep` as a user runs it, on what can go wrong around a sweep: a second writer into
+//! its `--out` (the lock `simulate` takes), another spec's rows there, a `sweep.csv` edited by
+//! hand or cut short, a spec too large to expand, a reader that closes the pipe, and the checks
+//! of `simulate` on the step, stop and output interval. Each case is a clear refusal before any
+//! work, with the file and line, and the user's file left as it was; or it is handled and the
+//! output says how. Needs the FMUs built (`cargo run --release -p build-fmu`).
+
+#![allow(clippy::unwrap_used)] // tests may unwrap (the helpers too)
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn fmu_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// `hev sweep SPEC --out OUT --no-plots --fmu-dir … EXTRA…`.
+fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hev"))
+        .arg("sweep")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .arg("--no-plots")
+        .arg("--fmu-dir")
+        .arg(fmu_dir())
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Two runs of NEDC's first 2 s.
+const SPEC: &str = "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n";
+
+/// A folder with SPEC swept into `out`: (spec, out, sweep.csv's text).
+fn swept(dir: &Path) -> (PathBuf, PathBuf, String) {
+    let spec = write(dir, "s.toml", SPEC);
+    let out = dir.join("out");
+    let o = sweep(&spec, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(text.lines().count(), 3, "{text}");
+    (spec, out, text)
+}
+
+/// A refusal: the command failed, said `what` (each fragment), and left sweep.csv as `before`.
+fn refused(o: &Output, out: &Path, before: &str, what: &[&str]) {
+    let e = stderr(o);
+    assert!(!o.status.success(), "not refused: {e}\n{}", stdout(o));
+    for w in what {
+        assert!(e.contains(w), "{w:?} not in: {e}");
+    }
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), before, "sweep.csv changed");
+}
+
+/// The rows without their last cell (wall_time_s, each run's own).
+fn figures(text: &str) -> Vec<String> {
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_owned()).collect()
+}
+
+#[test]
+fn a_sweep_into_an_out_another_hev_holds_is_refused_with_simulates_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let out = dir.path().join("out");
+    // the lock `hev simulate` takes (outdir::lock), held here as a running simulate holds it
+    let held = hev_master::outdir::lock(&out).unwrap();
+    for extra in [&[][..], &["--no-run"][..]] {
+        let o = sweep(&spec, &out, extra);
+        let e = stderr(&o);
+        assert!(!o.status.success(), "{extra:?}: {e}");
+        assert!(
+            e.contains(&format!("another hev run is writing into {} (it holds {}): wait for it to end, or choose another --out", out.display(), out.join(".hev.lock").display())),
+            "{extra:?}: {e}"
+        );
+        assert!(!out.join("sweep.csv").exists(), "{extra:?}");
+    }
+    drop(held);
+    let o = sweep(&spec, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn another_specs_rows_in_the_out_are_refused_not_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, out, before) = swept(dir.path());
+    // the same columns, one run in common (excluding) and one other (ecms for mixed)
+    let b = write(dir.path(), "b.toml", &SPEC.replace("\"mixed\"", "\"ecms\""));
+    for extra in [&[][..], &["--plan"][..], &["--no-run"][..]] {
+        let o = sweep(&b, &out, extra);
+        refused(&o, &out, &before, &["1 row of", "not a case of", "line 3", "another --out", "--drop-other-rows"]);
+    }
+    // other columns: every row is another spec's
+    let c = write(dir.path(), "c.toml", &format!("{SPEC}\"controller.v_em_limit\" = [5.0]\n"));
+    refused(&sweep(&c, &out, &[]), &out, &before, &["2 rows of", "under another spec's columns", "--drop-other-rows"]);
+    // asked for: the other row is dropped, and the output says so; the common run is kept
+    let o = sweep(&b, &out, &["--drop-other-rows"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("dropped 1 row"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 runs (1 run now)"), "{}", stdout(&o));
+    let after = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(after.lines().nth(1), before.lines().nth(1), "the common run's row kept as it was");
+    assert!(after.lines().nth(2).unwrap().contains(",ecms,"), "{after}");
+}
+
+/// Each hand edit of sweep.csv that would lose or trust something is refused with its line
+/// and what was expected, and the file is left as it was.
+#[test]
+fn a_hand_edited_sweep_csv_is_refused_with_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spec, out, before) = swept(dir.path());
+    let lines: Vec<&str> = before.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let with_cell = |line: &str, i: usize, v: &str| {
+        let mut cells: Vec<&str> = line.split(',').collect();
+        cells[i] = v;
+        cells.join(",")
+    };
+    let file = |ls: &[String]| ls.iter().map(|l| format!("{l}\n")).collect::<String>();
+    let own = |ls: &[&str]| ls.iter().map(|l| (*l).to_owned()).collect::<Vec<String>>();
+    let mut cases: Vec<(&str, String, Vec<String>)> = Vec::new();
+    cases.push(("a renamed column", before.replacen("status", "state", 1), vec!["sweep.csv:1:".into(), format!("column {} ", col("status") + 1), "`status`".into()]));
+    cases.push(("';' separators", before.replace(',', ";"), vec!["sweep.csv:1:".into(), "';'".into()]));
+    let mut extra = own(&lines);
+    extra[0].push_str(",my_note");
+    extra[1].push_str(",keep me");
+    extra[2].push_str(",me too");
+    cases.push(("an extra column of the user's", file(&extra), vec!["sweep.csv:1:".into(), format!("column {}", header.len() + 1)]));
+    let mut dup = own(&lines);
+    dup.push(with_cell(lines[1], col("fuel_l_per_10km"), "0.5"));
+    cases.push(("a duplicate run_id with other figures", file(&dup), vec!["sweep.csv:4:".into(), "line 2".into(), "fuel_l_per_10km".into()]));
+    for (what, v) in [("garbage", "abc"), ("nothing", "")] {
+        let mut bad = own(&lines);
+        bad[1] = with_cell(lines[1], col("fuel_l_per_10km"), v);
+        cases.push((what, file(&bad), vec!["sweep.csv:2:".into(), format!("column {} (fuel_l_per_10km)", col("fuel_l_per_10km") + 1)]));
+    }
+    let mut status = own(&lines);
+    status[2] = with_cell(lines[2], col("status"), "okay");
+    cases.push(("an unknown status", file(&status), vec!["sweep.csv:3:".into(), "ok, stranded or error".into()]));
+    let mut short = own(&lines);
+    short[1] = lines[1].rsplit_once(',').unwrap().0.to_owned();
+    cases.push(("a row with a cell less", file(&short), vec!["sweep.csv:2:".into(), format!("{} cells", header.len() - 1)]));
+    for (what, text, want) in cases {
+        std::fs::write(out.join("sweep.csv"), &text).unwrap();
+        let want: Vec<&str> = want.iter().map(String::as_str).collect();
+        for extra in [&[][..], &["--plan"][..]] {
+            let o = sweep(&spec, &out, extra);
+            let e = stderr(&o);
+            assert!(!o.status.success(), "{what} {extra:?}: not refused: {e}");
+            for w in &want {
+                assert!(e.contains(w), "{what} {extra:?}: {w:?} not in: {e}");
+            }
+            assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), text, "{what}: sweep.csv changed");
+        }
+    }
+    // the same row twice, as hev writes it for two cases of one run: the same, no refusal
+    std::fs::write(out.join("sweep.csv"), file(&[own(&lines), vec![lines[1].to_owned()]].concat())).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(o.status.success() && stdout(&o).contains("(0 run now)"), "{}", stderr(&o));
+}
+
+/// A last line cut short (an interrupted write, no line end) is cut off and its run runs
+/// again, and the output says so; a last line that only lacks its line end is kept.
+#[test]
+fn a_truncated_last_line_is_cut_off_and_its_run_runs_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spec, out, before) = swept(dir.path());
+    let cut = &before[..before.len() - before.lines().nth(2).unwrap().len() / 2];
+    std::fs::write(out.join("sweep.csv"), cut).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sweep.csv:3: ") && stderr(&o).contains("runs again"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("(1 run now)"), "{}", stdout(&o));
+    let after = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(figures(&after), figures(&before));
+    // only the line end missing: the row is whole, nothing runs, nothing is lost
+    std::fs::write(out.join("sweep.csv"), after.trim_end_matches('\n')).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(o.status.success() && stdout(&o).contains("(0 run now)"), "{}\n{}", stderr(&o), stdout(&o));
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), after);
+}
+
+/// `sh -c 'ulimit -v 3 GB; exec hev sweep SPEC --out OUT --plan EXTRA'`: a sweep expanded
+/// without a limit would end in an allocation failure here, not take the machine's memory.
+fn plan_bounded(spec: &Path, out: &Path, extra: &str) -> Output {
+    let cmd = format!("ulimit -v 3000000; exec \"$0\" sweep \"$1\" --out \"$2\" --plan --fmu-dir \"$3\" {extra}");
+    Command::new("sh").arg("-c").arg(cmd).arg(env!("CARGO_BIN_EXE_hev")).arg(spec).arg(out).arg(fmu_dir()).output().unwrap()
+}
+
+#[test]
+fn a_sweep_too_large_to_expand_is_refused_before_it_is_expanded() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let axes: String = (1..=9).map(|i| format!("\"controller.x{i}\" = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n")).collect();
+    let grid = write(dir.path(), "grid.toml", &format!("[grid]\n{axes}"));
+    let sample = |n: &str| format!("[sample]\nmethod = \"random\"\nn = {n}\nranges = {{ \"controller.v_em_limit\" = [3.0, 19.0] }}\n");
+    let big = write(dir.path(), "big.toml", &sample("1000000000000"));
+    let max = write(dir.path(), "max.toml", &sample(&i64::MAX.to_string()));
+    let mut table = String::from("strategy\n");
+    table.push_str(&"excluding\n".repeat(1_000_001));
+    write(dir.path(), "cases.csv", &table);
+    let rows = write(dir.path(), "table.toml", "[table]\nfile = \"cases.csv\"\n");
+    for (spec, n) in [(&grid, "1000000000"), (&big, "1000000000000"), (&max, &i64::MAX.to_string()[..]), (&rows, "more than 1000000")] {
+        let o = plan_bounded(spec, &out, "");
+        let e = stderr(&o);
+        assert!(!o.status.success() && o.status.code() == Some(1), "{}: {:?} {e}", spec.display(), o.status);
+        assert!(e.contains(n) && e.contains("more than the limit of 1000000 cases (--max-cases N raises it)"), "{}: {e}", spec.display());
+        assert!(!e.contains("panicked") && !e.contains("memory allocation"), "{e}");
+        assert!(!out.exists());
+    }
+    // the limit is the flag's: 4 cases over a limit of 3, then within one of 4
+    let four = write(dir.path(), "four.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n\"controller.v_em_limit\" = [5.0, 10.0]\n");
+    let o = plan_bounded(&four, &out, "--max-cases 3");
+    assert!(!o.status.success() && stderr(&o).contains("4 cases") && stderr(&o).contains("the limit of 3 cases"), "{}", stderr(&o));
+    let o = plan_bounded(&four, &out, "--max-cases 4");
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn the_plan_into_a_closed_pipe_ends_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .arg("sweep")
+        .arg(&spec)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .arg("--plan")
+        .arg("--fmu-dir")
+        .arg(fmu_dir())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the reader goes away before the plan is written (`| head -c 0`)
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let e = stderr(&o);
+    assert!(!e.contains("panicked") && !e.contains("Broken pipe"), "{e}");
+    assert!(o.status.success(), "{:?}: {e}", o.status);
+}
+
+/// The sweep checks each case's step, stop and output interval with the function `hev
+/// simulate` uses (study::timing): the same refusals and warnings, at the spec's line.
+#[test]
+fn a_sweep_applies_simulates_checks_of_step_stop_and_output_interval() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (name, base, want) in [
+        ("interval", "step = 0.1\noutput_interval = 0.15\nstop = 10.0", "output_interval 0.15 s is not a whole number of step 0.1 s steps"),
+        ("stop", "step = 0.3\noutput_interval = 0.3\nstop = 10.0", "stop 10 s is not a whole number of step 0.3 s steps (33.3333 steps): choose a step that divides it, or stop 9.9"),
+        ("tiny", "step = 1e-9", "is 1180000000000 steps, more than the limit of 50000000 (--max-steps N raises it)"),
+    ] {
+        let spec = write(dir.path(), &format!("{name}.toml"), &format!("[base]\n{base}\n[grid]\nstrategy = [\"excluding\"]\n"));
+        // (the plan first: a run of 1e-9 s steps that was not refused would take hours)
+        for extra in [&["--plan"][..], &[][..]] {
+            let o = sweep(&spec, &out, extra);
+            let e = stderr(&o);
+            assert!(!o.status.success(), "{name} {extra:?}: {e}");
+            assert!(e.contains(&format!("{name}.toml:2: ")) && e.contains(want), "{name} {extra:?}: {e}");
+            assert!(!out.exists(), "{name}: nothing written");
+        }
+    }
+    // a step of 1 s with rows every 0.1 s: refused as simulate refuses it
+    let spec = write(dir.path(), "one.toml", "[base]\nstep = 1.0\nstop = 4.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let o = sweep(&spec, &out, &["--plan"]);
+    assert!(!o.status.success() && stderr(&o).contains("one.toml:2: output_interval 0.1 s is not a whole number of step 1 s steps"), "{}", stderr(&o));
+    // a step of 2 s runs, with simulate's warning at the step's line
+    let spec = write(dir.path(), "coarse.toml", "[base]\nstep = 2.0\noutput_interval = 2.0\nstop = 4.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let o = sweep(&spec, &out, &["--plan"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert_eq!(e.matches("warning").count(), 1, "{e}");
+    assert!(e.contains("coarse.toml:2: warning: step 2 s is coarser than the cycle's resolution of 1 s: the demand is sampled, not followed"), "{e}");
+}
