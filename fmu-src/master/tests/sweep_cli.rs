@@ -289,3 +289,51 @@ fn a_sweep_applies_simulates_checks_of_step_stop_and_output_interval() {
     assert_eq!(e.matches("warning").count(), 1, "{e}");
     assert!(e.contains("coarse.toml:2: warning: step 2 s is coarser than the cycle's resolution of 1 s: the demand is sampled, not followed"), "{e}");
 }
+
+/// `hev sweep-case` with its stdout closed (`>&-`) would lose every reply: refused.
+#[test]
+fn sweep_case_with_its_stdout_closed_is_refused() {
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("echo '{not json' | exec \"$0\" sweep-case --serve --fmu-dir \"$1\" >&-")
+        .arg(env!("CARGO_BIN_EXE_hev"))
+        .arg(fmu_dir())
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && stderr(&o).contains("stdout is closed"), "{:?} {}", o.status, stderr(&o));
+}
+
+/// A line far longer than any case (1.2 GB, under a 1 GB memory limit) is refused without being
+/// held, and the worker goes on to the next line.
+#[test]
+fn sweep_case_refuses_a_line_longer_than_any_case_and_goes_on() {
+    use std::io::Write as _;
+    let cmd = "ulimit -v 1000000; exec \"$0\" sweep-case --serve --fmu-dir \"$1\"";
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(cmd)
+        .arg(env!("CARGO_BIN_EXE_hev"))
+        .arg(fmu_dir())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut input = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || {
+        let chunk = vec![b'x'; 1 << 20];
+        for _ in 0..1200 {
+            if input.write_all(&chunk).is_err() {
+                return;
+            }
+        }
+        let _ = input.write_all(b"\n{not json\n");
+    });
+    let o = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    let replies: Vec<serde_json::Value> = stdout(&o).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert!(o.status.success(), "{:?} {}", o.status, stderr(&o));
+    assert_eq!(replies.len(), 2, "{replies:?}");
+    assert!(replies[0]["refused"].as_str().unwrap().contains("a line of 1258291200 bytes, longer than"), "{replies:?}");
+    assert!(replies[1]["refused"].as_str().unwrap().starts_with("the case: "), "{replies:?}");
+}

@@ -34,6 +34,7 @@ FMUs travel with the plugin.
 from __future__ import annotations
 
 import csv
+import fcntl
 import hashlib
 import json
 import os
@@ -47,25 +48,98 @@ import uuid
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["plan", "run_sweep", "run_case", "write_run_files", "HevWorker", "local_cluster", "QUIET_DASK", "RUN_FILES"]
+__all__ = ["plan", "run_sweep", "OutLock", "run_case", "write_run_files", "HevWorker", "local_cluster", "QUIET_DASK", "RUN_FILES"]
 
 # the files a run with a results folder keeps (``hev sweep-case``'s RUN_FILES)
 RUN_FILES = ("results.csv", "summary.txt")
 
 
-def _hev(hev: str, *args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
+def _hev(hev: str, *args: str, stdin: str | None = None, log=None) -> subprocess.CompletedProcess:
     p = subprocess.run([hev, *args], input=stdin, capture_output=True, text=True)
     if p.returncode != 0:
         raise RuntimeError(f"{hev} {' '.join(args)}: {p.stderr.strip() or p.stdout.strip()}")
+    if log is not None and p.stderr.strip():
+        # what hev tells the user (its warnings, a cut-off line of sweep.csv) reaches them
+        print(p.stderr.strip(), file=log)
     return p
 
 
-def plan(spec: str | os.PathLike, out: str | os.PathLike, hev: str = "hev", fmu_dir: str | os.PathLike | None = None) -> dict:
-    """The spec checked and expanded by ``hev sweep --plan``: {"columns", "cases", "pending"}."""
-    args = ["sweep", str(spec), "--out", str(out), "--plan"]
+def _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows) -> list[str]:
+    """``hev sweep``'s arguments that every call of one sweep shares."""
+    args = ["sweep", str(spec), "--out", str(out)]
     if fmu_dir is not None:
         args += ["--fmu-dir", str(fmu_dir)]
-    return json.loads(_hev(hev, *args).stdout)
+    if max_cases is not None:
+        args += ["--max-cases", str(max_cases)]
+    if max_steps is not None:
+        args += ["--max-steps", str(max_steps)]
+    if drop_other_rows:
+        args.append("--drop-other-rows")
+    return args
+
+
+def plan(
+    spec: str | os.PathLike,
+    out: str | os.PathLike,
+    hev: str = "hev",
+    fmu_dir: str | os.PathLike | None = None,
+    max_cases: int | None = None,
+    max_steps: int | None = None,
+    drop_other_rows: bool = False,
+    log=None,
+) -> dict:
+    """The spec checked and expanded by ``hev sweep --plan`` (every check of ``hev sweep``:
+    the spec's size, each case's step, stop and output interval as ``hev simulate`` checks
+    them, DIR/sweep.csv read strictly): {"columns", "cases", "pending", ...}."""
+    args = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows) + ["--plan"]
+    return json.loads(_hev(hev, *args, log=log).stdout)
+
+
+class OutLock:
+    """The lock ``hev simulate`` and ``hev sweep`` take on an output folder (an exclusive
+    ``flock`` of DIR/.hev.lock), held while the client writes DIR/sweep.csv: a ``hev`` or
+    another client writing into DIR at the same time is refused, and so is this one while
+    another holds it. ``with OutLock(out): ...``, or :meth:`acquire` and :meth:`release`."""
+
+    def __init__(self, out: str | os.PathLike):
+        self.out = pathlib.Path(out)
+        self.path = self.out / ".hev.lock"
+        self._fd = None
+
+    def acquire(self):
+        fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise RuntimeError(f"another hev run is writing into {self.out} (it holds {self.path}): wait for it to end, or choose another --out") from None
+        self._fd = fd
+
+    def release(self):
+        fd, self._fd = self._fd, None
+        if fd is not None:
+            os.close(fd)
+
+    def __enter__(self):
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+def _needs_rewrite(csv_path: pathlib.Path, columns: list[str]) -> bool:
+    """Whether hev must rewrite sweep.csv before rows are appended to it: its last line has no
+    line end (an interrupted write, which hev leaves out; a row appended onto it would be lost
+    with it) or its header is not this spec's (rows hev was asked to drop)."""
+    if not csv_path.is_file() or csv_path.stat().st_size == 0:
+        return False
+    with open(csv_path, "rb") as f:
+        f.seek(-1, os.SEEK_END)
+        if f.read(1) != b"\n":
+            return True
+    with open(csv_path, newline="") as f:
+        return next(csv.reader(f), None) != columns
 
 
 def _fmu_cache(fmus: dict[str, bytes]) -> pathlib.Path:
@@ -256,26 +330,48 @@ def run_sweep(
     fmu_dir: str | os.PathLike | None = None,
     plots: bool = True,
     log=sys.stderr,
+    max_cases: int | None = None,
+    max_steps: int | None = None,
+    drop_other_rows: bool = False,
 ) -> dict:
     """Runs the cases of `spec` missing from `out`/sweep.csv on a Dask cluster (`scheduler`
     tcp://host:8786, or a LocalCluster of `n_workers`), then finishes sweep.csv with ``hev``.
     Returns {"total", "submitted", "ok", "failed", "not_run"}. With the spec's ``results = true``
     each run's results.csv and summary.txt come back with its row and are written to
-    `out`/runs/<run_id>/ before the row is appended to sweep.csv."""
+    `out`/runs/<run_id>/ before the row is appended to sweep.csv.
+
+    The client holds `out`'s lock (:class:`OutLock`, the one ``hev`` takes) from its plan to its
+    last appended row, and ``hev sweep --no-run`` takes it for the end; the plan refuses what
+    ``hev sweep`` refuses (`max_cases`, `max_steps` and `drop_other_rows` are its
+    ``--max-cases``, ``--max-steps`` and ``--drop-other-rows``)."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    p = plan(spec, out, hev, fmu_dir)
-    columns = p["columns"]
+    shared = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows)
+    finish = shared + ["--no-run"]
     csv_path = out / "sweep.csv"
-    finish = ["sweep", str(spec), "--out", str(out), "--no-run"]
-    if fmu_dir is not None:
-        finish += ["--fmu-dir", str(fmu_dir)]
-    if csv_path.is_file():
-        with open(csv_path, newline="") as f:
-            header = next(csv.reader(f), None)
-        if header != columns:
-            # rows of another spec's columns: let hev rewrite them in this spec's
-            _hev(hev, *finish, "--no-plots")
+    lock = OutLock(out)
+    lock.acquire()
+    try:
+        stats = _run_locked(spec, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared, finish, csv_path, lock)
+    finally:
+        lock.release()
+    _hev(hev, *finish, *([] if plots else ["--no-plots"]), log=log)
+    return stats
+
+
+def _run_locked(spec, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared, finish, csv_path, lock) -> dict:
+    """:func:`run_sweep` under `out`'s lock, up to the last appended row."""
+    p = json.loads(_hev(hev, *shared, "--plan", log=log).stdout)
+    columns = p["columns"]
+    if _needs_rewrite(csv_path, columns):
+        # hev rewrites the file (a cut-off last line left out, rows it was asked to drop) under
+        # its own lock; then the plan again, under this client's
+        lock.release()
+        _hev(hev, *finish, "--no-plots", log=log)
+        lock.acquire()
+        p = json.loads(_hev(hev, *shared, "--plan").stdout)
+        if _needs_rewrite(csv_path, columns):
+            raise RuntimeError(f"{csv_path} changed while hev rewrote it: another writer? start the sweep again")
     pending = set(p["pending"])
     results = bool(p.get("results"))
     todo, seen = [], set()
@@ -332,5 +428,4 @@ def run_sweep(
             client.close()
             if cluster is not None:
                 cluster.close()
-    _hev(hev, *finish, *([] if plots else ["--no-plots"]))
     return stats

@@ -16,9 +16,15 @@ def main(argv=None) -> int:
     a.add_argument("--worker-hev", help="the hev binary's path on the workers (default: --hev)")
     a.add_argument("--fmu-dir", help="the FMUs to ship to the workers (default: the hev binary's own)")
     a.add_argument("--no-plots", action="store_true")
+    a.add_argument("--max-cases", type=int, help="hev sweep --max-cases: the most cases the spec may expand to")
+    a.add_argument("--max-steps", type=int, help="hev sweep --max-steps: the most communication steps a run may take")
+    a.add_argument("--drop-other-rows", action="store_true", help="hev sweep --drop-other-rows: drop the rows of DIR/sweep.csv that are not this spec's runs")
     args = a.parse_args(argv)
     try:
-        s = run_sweep(args.spec, args.out, args.scheduler, args.workers, args.hev, args.worker_hev, args.fmu_dir, not args.no_plots)
+        s = run_sweep(
+            args.spec, args.out, args.scheduler, args.workers, args.hev, args.worker_hev, args.fmu_dir, not args.no_plots,
+            max_cases=args.max_cases, max_steps=args.max_steps, drop_other_rows=args.drop_other_rows,
+        )
     except RuntimeError as e:
         print(f"hev_sweep: error: {e}", file=sys.stderr)
         return 1

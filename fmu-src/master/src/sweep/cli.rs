@@ -191,6 +191,9 @@ fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> 
 /// for a case with `"results": true`, see [`reply`]); with `--serve` one such line per case
 /// read, or {"run_id", "refused": why} for a case this worker cannot run.
 pub fn case(a: &CaseArgs) -> Result<(), String> {
+    if a.results.is_none() && stdout_goes_nowhere() {
+        return Err("stdout is closed (or /dev/null): the replies, each run's row, would be lost; give hev sweep-case a stdout that is read".into());
+    }
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
         use std::io::Write as _;
@@ -201,9 +204,12 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let text = match a.case.as_deref() {
         Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
         _ => {
-            let mut text = String::new();
-            std::io::stdin().read_to_string(&mut text).map_err(|e| format!("stdin: {e}"))?;
-            text
+            let mut bytes = Vec::new();
+            std::io::stdin().take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("stdin: {e}"))?;
+            if bytes.len() > MAX_CASE_BYTES {
+                return Err(format!("the case on stdin is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
+            }
+            String::from_utf8(bytes).map_err(|_| "the case on stdin is not UTF-8 text".to_owned())?
         }
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
@@ -245,17 +251,62 @@ pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&P
     Ok(v)
 }
 
+/// The longest case `hev sweep-case` reads (a case of a plan is a few kB; a table's case with
+/// many parameters some more): a longer line is refused without being held.
+pub const MAX_CASE_BYTES: usize = 16 << 20;
+
+/// The next line of `input` (without its line end), or None at its end; a line longer than
+/// `max` bytes is read to its end without being kept and given as Err (why), as is one that
+/// is not UTF-8.
+fn next_line(input: &mut impl std::io::BufRead, max: usize) -> std::io::Result<Option<Result<String, String>>> {
+    let (mut line, mut len, mut any) = (Vec::new(), 0usize, false);
+    loop {
+        let chunk = input.fill_buf()?;
+        if chunk.is_empty() {
+            break;
+        }
+        any = true;
+        let (take, end) = chunk.iter().position(|b| *b == b'\n').map_or((chunk.len(), false), |i| (i, true));
+        if len + take <= max {
+            line.extend_from_slice(&chunk[..take]);
+        }
+        len += take;
+        input.consume(take + usize::from(end));
+        if end {
+            break;
+        }
+    }
+    if !any {
+        return Ok(None);
+    }
+    if len > max {
+        return Ok(Some(Err(format!("a line of {len} bytes, longer than the {max} bytes of any case: not read"))));
+    }
+    Ok(Some(String::from_utf8(line).map_err(|_| "the line is not UTF-8 text".to_owned())))
+}
+
+/// Whether stdout goes nowhere: closed when hev started (Rust then opens /dev/null in its place,
+/// and a write to a closed descriptor would be taken as done anyway) or /dev/null, so that
+/// every reply would be lost without a word.
+fn stdout_goes_nowhere() -> bool {
+    use std::os::fd::AsFd as _;
+    use std::os::unix::fs::{FileTypeExt as _, MetadataExt as _};
+    let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() else { return true };
+    let (Ok(out), Ok(null)) = (std::fs::File::from(fd).metadata(), std::fs::metadata("/dev/null")) else { return false };
+    out.file_type().is_char_device() && out.rdev() == null.rdev()
+}
+
 /// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row
 /// as its run ends.
-pub fn serve(worker: &mut run::Worker, input: impl std::io::BufRead, out: &mut impl std::io::Write) -> Result<(), String> {
-    for line in input.lines() {
-        let line = line.map_err(|e| format!("stdin: {e}"))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let reply = match serde_json::from_str::<PlanEntry>(&line) {
-            Ok(entry) => reply(worker, &entry, None).unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
-            Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
+pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &mut impl std::io::Write) -> Result<(), String> {
+    while let Some(line) = next_line(&mut input, MAX_CASE_BYTES).map_err(|e| format!("stdin: {e}"))? {
+        let reply = match line {
+            Ok(line) if line.trim().is_empty() => continue,
+            Ok(line) => match serde_json::from_str::<PlanEntry>(&line) {
+                Ok(entry) => reply(worker, &entry, None).unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
+                Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
+            },
+            Err(why) => serde_json::json!({"run_id": null, "refused": format!("the case: {why}")}),
         };
         writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))?;
     }

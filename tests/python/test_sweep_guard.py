@@ -1,0 +1,101 @@
+"""The Dask sweep (python/hev_sweep) loses nothing and refuses what `hev sweep` refuses: it takes
+the lock `hev` takes on its output folder, a resume after a last line of sweep.csv cut short
+(an interrupted write) runs that run again instead of appending onto the cut line, another
+spec's rows are refused unless asked to drop them, and a case `hev simulate` would refuse is
+refused before anything is submitted."""
+import csv
+import fcntl
+import io
+import os
+import subprocess
+
+import pytest
+
+from test_whole_vehicle import HEV
+
+hev_sweep = pytest.importorskip("hev_sweep", reason="pip install -r python/hev_sweep/requirements.txt ./python/hev_sweep")
+
+# 2 runs of NEDC's first 2 s
+SPEC = """[base]
+stop = 2.0
+
+[grid]
+strategy = ["excluding", "mixed"]
+"""
+
+
+def figures(path):
+    """sweep.csv's rows without wall_time_s (each run's own)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    i = rows[0].index("wall_time_s")
+    return [r[:i] + r[i + 1:] for r in rows]
+
+
+def dask_sweep(spec, out, **kw):
+    return hev_sweep.run_sweep(spec, out, n_workers=1, hev=str(HEV), plots=False, **kw)
+
+
+def test_a_dask_resume_after_a_cut_short_last_line_runs_that_run_again(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "out"
+    assert dask_sweep(spec, out)["ok"] == 2
+    want = figures(out / "sweep.csv")
+    text = (out / "sweep.csv").read_text()
+    last = text.splitlines()[2]
+    # an interrupted write: half of the last row, no line end
+    (out / "sweep.csv").write_text(text[: len(text) - 1 - len(last) // 2])
+    log = io.StringIO()
+    s = dask_sweep(spec, out, log=log)
+    assert (s["submitted"], s["ok"], s["not_run"]) == (1, 1, 0), log.getvalue()
+    assert "sweep.csv:3: the last line is cut short" in log.getvalue() and "runs again" in log.getvalue(), log.getvalue()
+    assert figures(out / "sweep.csv") == want
+
+
+def test_a_dask_sweep_takes_the_lock_hev_takes(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "out"
+    out.mkdir()
+    # another writer holds the folder's lock (as a running `hev simulate` or `hev sweep` does)
+    fd = os.open(out / ".hev.lock", os.O_WRONLY | os.O_CREAT)
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    try:
+        with pytest.raises(RuntimeError, match=r"another hev run is writing into .* wait for it to end, or choose another --out"):
+            dask_sweep(spec, out)
+    finally:
+        os.close(fd)
+    assert not (out / "sweep.csv").exists()
+    # and while the client holds it, `hev sweep` into the folder is refused with the same words
+    with hev_sweep.OutLock(out):
+        p = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(out), "--no-plots"], capture_output=True, text=True)
+    assert p.returncode != 0 and f"another hev run is writing into {out}" in p.stderr, p.stderr
+    assert not (out / "sweep.csv").exists()
+
+
+def test_a_dask_sweep_refuses_a_case_simulate_would_refuse_before_submitting(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text("[base]\nstep = 0.3\noutput_interval = 0.3\nstop = 10.0\n[grid]\nstrategy = [\"excluding\"]\n")
+    with pytest.raises(RuntimeError, match=r"spec.toml:2: stop 10 s is not a whole number of step 0.3 s steps"):
+        dask_sweep(spec, tmp_path / "out")
+    assert not (tmp_path / "out" / "sweep.csv").exists()
+
+
+def test_another_specs_rows_in_a_dask_out_are_refused_unless_asked_to_drop(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "out"
+    dask_sweep(spec, out)
+    before = (out / "sweep.csv").read_text()
+    other = tmp_path / "other.toml"
+    other.write_text(SPEC.replace('"mixed"', '"ecms"'))
+    with pytest.raises(RuntimeError, match=r"1 row of a run that is not a case of .*--drop-other-rows"):
+        dask_sweep(other, out)
+    assert (out / "sweep.csv").read_text() == before
+    log = io.StringIO()
+    s = dask_sweep(other, out, drop_other_rows=True, log=log)
+    assert (s["submitted"], s["ok"]) == (1, 1)
+    assert "dropped 1 row" in log.getvalue(), log.getvalue()
+    after = (out / "sweep.csv").read_text().splitlines()
+    assert after[1] == before.splitlines()[1] and ",ecms," in after[2]
