@@ -337,3 +337,39 @@ fn sweep_case_refuses_a_line_longer_than_any_case_and_goes_on() {
     assert!(replies[0]["refused"].as_str().unwrap().contains("a line of 1258291200 bytes, longer than"), "{replies:?}");
     assert!(replies[1]["refused"].as_str().unwrap().starts_with("the case: "), "{replies:?}");
 }
+
+/// A run whose worker process ends mid-case (an FMU that segfaults or calls `exit(0)` in
+/// fmi2DoStep ends the process it runs in) is an error row that says how the worker ended; a
+/// new worker takes the next case and the sweep goes on to write every row. The stand-in for
+/// the workers' hev: the first worker started kills itself with SIGSEGV at its first case, the
+/// second exits with status 0 at its first; every later one is hev.
+#[test]
+fn a_run_that_ends_its_worker_is_an_error_row_and_the_sweep_goes_on() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().display();
+    let script = write(
+        dir.path(),
+        "hev-crashes",
+        &format!(
+            "#!/bin/sh\nif mkdir \"{d}/segv\" 2>/dev/null; then read line; kill -SEGV $$; fi\nif mkdir \"{d}/exit\" 2>/dev/null; then read line; exit 0; fi\nexec \"{}\" \"$@\"\n",
+            env!("CARGO_BIN_EXE_hev")
+        ),
+    );
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\", \"ecms\"]\n\"controller.v_em_limit\" = [5.0, 10.0]\n");
+    let out = dir.path().join("out");
+    let o = sweep(&spec, &out, &["--jobs", "2", "--worker-hev", script.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("6 runs (6 run now): 4 ok, 2 failed"), "{}", stdout(&o));
+    let mut r = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let (status, error) = (h.iter().position(|c| c == "status").unwrap(), h.iter().position(|c| c == "error").unwrap());
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 6);
+    let errors: Vec<&str> = rows.iter().filter(|r| &r[status] == "error").map(|r| &r[error]).collect();
+    assert_eq!(errors.len(), 2, "{errors:?}");
+    assert!(errors.iter().any(|e| e.contains("the run ended its worker process, which was killed by signal 11 (SIGSEGV)")), "{errors:?}");
+    assert!(errors.iter().any(|e| e.contains("the run ended its worker process, which exited with status 0")), "{errors:?}");
+    assert_eq!(rows.iter().filter(|r| &r[status] == "ok").count(), 4);
+}

@@ -41,6 +41,14 @@ pub struct SweepArgs {
     /// The most communication steps a run may take (as `hev simulate --max-steps`).
     #[arg(long, default_value_t = crate::check::MAX_STEPS)]
     pub max_steps: u64,
+    /// Run the cases on threads of this process instead of in worker processes (one `hev
+    /// sweep-case --serve` per job, where a run whose FMU crashes or exits is an error row and
+    /// the sweep goes on).
+    #[arg(long)]
+    pub in_process: bool,
+    /// The hev binary the worker processes run (default: this one).
+    #[arg(long)]
+    pub worker_hev: Option<PathBuf>,
     /// Drop the rows of --out's sweep.csv whose runs are not cases of this spec (another
     /// spec's, this one's before a change, runs on other FMUs); without it such rows are a
     /// refusal, not dropped.
@@ -156,7 +164,12 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         let distinct: std::collections::HashSet<&str> = planned.iter().map(|p| p.run_id.as_str()).collect();
         eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
         let b = bar(0);
-        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results };
+        let workers = match (&a.worker_hev, a.in_process) {
+            (_, true) => None,
+            (Some(w), false) => Some(w.clone()),
+            (None, false) => Some(std::env::current_exe().map_err(|e| format!("the hev binary for the worker processes: {e} (--in-process runs without them)"))?),
+        };
+        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers };
         let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);

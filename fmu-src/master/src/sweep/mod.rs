@@ -9,6 +9,7 @@ pub mod plot;
 pub mod resume;
 pub mod run;
 pub mod spec;
+pub mod workers;
 
 use crate::study;
 use crate::vehicle::{Machines, Topology, VehicleConfig};

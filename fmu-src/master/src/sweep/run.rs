@@ -284,6 +284,10 @@ pub struct ExecOptions {
     pub jobs: usize,
     /// Keep each run's results.csv under `out/runs/<run_id>/`.
     pub keep_results: bool,
+    /// Run each job's cases in a worker process of this `hev` binary (`hev sweep-case
+    /// --serve`, [`super::workers`]), so that a run whose FMU crashes or exits is an error row
+    /// and the sweep goes on; None: on threads of this process.
+    pub workers: Option<PathBuf>,
 }
 
 /// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
@@ -310,7 +314,8 @@ pub fn execute(
             lists.push(l);
         }
     }
-    let pool = Pool::open(fmu_dir, &lists)?;
+    // (worker processes open their own FMUs)
+    let pool = if opts.workers.is_some() { Pool { sets: Vec::new() } } else { Pool::open(fmu_dir, &lists)? };
     let total = pending.len();
     let next = AtomicUsize::new(0);
     let mut report = Report { total: planned.len(), ran: total, ..Report::default() };
@@ -320,11 +325,16 @@ pub fn execute(
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
+                        _ if worker.is_some() => {
+                            let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
+                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, dir.as_deref()))
+                        }
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
@@ -377,7 +387,7 @@ pub fn execute(
     Ok(report)
 }
 
-fn error_row(e: &str) -> Row {
+pub(super) fn error_row(e: &str) -> Row {
     let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
     row.insert("status".into(), "error".into());
     row.insert("error".into(), e.replace(['\n', '\r'], " "));

@@ -1,0 +1,161 @@
+//! A sweep's runs in worker processes: each of `hev sweep`'s `--jobs` keeps one `hev sweep-case
+//! --serve` (the Dask workers' process: the FMUs opened once, one case in on its stdin, its row
+//! out on its stdout), so that an FMU that crashes, aborts or calls `exit()` ends only that
+//! worker: its run becomes an error row that says how the worker ended, a new worker takes the
+//! next case, and the sweep goes on.
+
+use super::Planned;
+use super::cli::PlanEntry;
+use super::run::{Row, error_row};
+use std::io::{BufRead as _, BufReader, Read as _, Seek as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+
+/// One worker process while it runs.
+struct Running {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    stdout: BufReader<ChildStdout>,
+    /// Its stderr (a file, not a pipe nobody reads: a full pipe would block it).
+    err: std::fs::File,
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        // the worker ends at the end of its input; one that does not is ended
+        drop(self.stdin.take());
+        if !matches!(self.child.try_wait(), Ok(Some(_))) {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            if !matches!(self.child.try_wait(), Ok(Some(_))) {
+                let _ = self.child.kill();
+            }
+        }
+        let _ = self.child.wait();
+    }
+}
+
+/// A worker of one of the sweep's jobs, started at its first case and again after one ended.
+pub struct WorkerProcess {
+    exe: PathBuf,
+    fmu_dir: PathBuf,
+    running: Option<Running>,
+}
+
+impl WorkerProcess {
+    /// `exe`: the `hev` binary the workers run.
+    pub fn new(exe: &Path, fmu_dir: &Path) -> Self {
+        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), running: None }
+    }
+
+    fn start(&self) -> Result<Running, String> {
+        let err = tempfile::tempfile().map_err(|e| format!("a file for a worker's stderr: {e}"))?;
+        let err_out = err.try_clone().map_err(|e| format!("a worker's stderr: {e}"))?;
+        let mut child = Command::new(&self.exe)
+            .arg("sweep-case")
+            .arg("--serve")
+            .arg("--fmu-dir")
+            .arg(&self.fmu_dir)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(err_out)
+            .spawn()
+            .map_err(|e| format!("{} sweep-case --serve: {e}", self.exe.display()))?;
+        let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else {
+            let _ = child.kill();
+            return Err("a worker without its pipes".into());
+        };
+        Ok(Running { child, stdin: Some(stdin), stdout: BufReader::new(stdout), err })
+    }
+
+    /// The row of planned case `p`, run in this worker (with `results_dir`, the run's files
+    /// are written there); never fails: a worker that ends mid-case or refuses the case gives
+    /// an error row that says so.
+    pub fn run(&mut self, p: &Planned, results_dir: Option<&Path>) -> Row {
+        if self.running.is_none() {
+            match self.start() {
+                Ok(r) => self.running = Some(r),
+                Err(e) => return error_row(&e),
+            }
+        }
+        let Some(w) = self.running.as_mut() else { return error_row("no worker") };
+        let entry = PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: results_dir.is_some() };
+        let line = match serde_json::to_string(&entry) {
+            Ok(l) => l,
+            Err(e) => return error_row(&format!("the case as JSON: {e}")),
+        };
+        let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
+        let mut reply = String::new();
+        let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
+        if !matches!(got, Ok(n) if n > 0) {
+            return self.ended(&p.run_id);
+        }
+        row_of(&reply, results_dir)
+    }
+
+    /// The error row of a run whose worker ended without its reply; the worker is replaced at
+    /// the next case.
+    fn ended(&mut self, run_id: &str) -> Row {
+        let Some(mut w) = self.running.take() else { return error_row("no worker") };
+        drop(w.stdin.take());
+        let how = match w.child.wait() {
+            Ok(status) => describe(status),
+            Err(e) => format!("could not be waited for: {e}"),
+        };
+        let mut tail = String::new();
+        if w.err.rewind().is_ok() {
+            let _ = (&w.err).take(1 << 20).read_to_string(&mut tail);
+        }
+        let last = tail.lines().rev().find(|l| !l.trim().is_empty()).map(|l| format!("; its last message: {}", l.chars().take(300).collect::<String>())).unwrap_or_default();
+        error_row(&format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"))
+    }
+}
+
+/// How a worker process ended: its exit status or the signal that ended it.
+fn describe(status: std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt as _;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exited with status {c}"),
+        (None, Some(s)) => format!("was killed by signal {s}{}", signal_name(s).map(|n| format!(" ({n})")).unwrap_or_default()),
+        _ => "ended".to_owned(),
+    }
+}
+
+fn signal_name(s: i32) -> Option<&'static str> {
+    Some(match s {
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGILL => "SIGILL",
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGTERM => "SIGTERM",
+        _ => return None,
+    })
+}
+
+/// A worker's reply as a row: its cells, or an error row with why it refused the case; the
+/// run's files written to `results_dir`.
+fn row_of(reply: &str, results_dir: Option<&Path>) -> Row {
+    let v: serde_json::Value = match serde_json::from_str(reply) {
+        Ok(v) => v,
+        Err(e) => return error_row(&format!("the worker's reply is not JSON: {e}")),
+    };
+    if let Some(why) = v.get("refused") {
+        return error_row(&format!("the worker refused the case: {}", why.as_str().unwrap_or_default()));
+    }
+    let Some(cells) = v.get("cells").and_then(|c| c.as_object()) else { return error_row("the worker's reply has no cells") };
+    let mut row: Row = cells.iter().map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned())).collect();
+    if let (Some(dir), Some(files)) = (results_dir, v.get("files").and_then(|f| f.as_object())) {
+        let written = std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display())).and_then(|()| {
+            super::cli::RUN_FILES
+                .iter()
+                .filter_map(|name| files.get(*name).map(|t| (name, t.as_str().unwrap_or_default())))
+                .try_for_each(|(name, text)| crate::study::write_atomic(&dir.join(name), text))
+        });
+        if let Err(e) = written {
+            row.insert("status".into(), "error".into());
+            row.insert("error".into(), format!("the run's files: {e}"));
+        }
+    }
+    row
+}
