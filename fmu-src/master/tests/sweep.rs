@@ -241,7 +241,7 @@ fn a_served_case_with_results_replies_with_its_files() {
     assert!(!entry(false).contains("\"results\""));
     let input = format!("{}\n{}\n", entry(true), entry(false));
     let mut out = Vec::new();
-    cli::serve(&mut run::Worker::new(&fmu_dir()), input.as_bytes(), &mut out).unwrap();
+    cli::serve(&mut run::Worker::new(&fmu_dir()), input.as_bytes(), &mut out, None).unwrap();
     let replies: Vec<serde_json::Value> = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(replies.len(), 2);
     assert_eq!(replies[0]["cells"]["status"], "ok");

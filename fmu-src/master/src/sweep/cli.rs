@@ -73,6 +73,11 @@ pub struct CaseArgs {
     /// `"results": true` has its run's files in its reply line (`"files"`: name to contents).
     #[arg(long)]
     pub serve: bool,
+    /// With --serve: a case with `"results": true` keeps its run's files in
+    /// DIR/runs/<run_id>/, as `hev sweep` does, instead of sending them in its reply (the
+    /// worker processes of `hev sweep`, which share the machine's folders).
+    #[arg(long, requires = "serve")]
+    pub results_root: Option<PathBuf>,
 }
 
 
@@ -211,7 +216,7 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     if a.serve {
         use std::io::Write as _;
         let mut out = std::io::stdout().lock();
-        serve(&mut worker, std::io::stdin().lock(), &mut out)?;
+        serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
@@ -298,6 +303,18 @@ fn next_line(input: &mut impl std::io::BufRead, max: usize) -> std::io::Result<O
     Ok(Some(String::from_utf8(line).map_err(|_| "the line is not UTF-8 text".to_owned())))
 }
 
+/// The folder a served case keeps its files in: `root/runs/<run_id>/` for a case that asks for
+/// them when the worker has a root, the run_id a run's key (one plain folder name); None: the
+/// files, if asked for, travel in the reply.
+fn kept_in(root: Option<&Path>, entry: &PlanEntry) -> Result<Option<PathBuf>, String> {
+    let (Some(root), true) = (root, entry.results) else { return Ok(None) };
+    let id = &entry.run_id;
+    if id.len() != 16 || !id.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+        return Err("the case's run_id is not a run's key (16 hexadecimal digits)".into());
+    }
+    Ok(Some(root.join("runs").join(id)))
+}
+
 /// Whether stdout goes nowhere: closed when hev started (Rust then opens /dev/null in its place,
 /// and a write to a closed descriptor would be taken as done anyway) or /dev/null, so that
 /// every reply would be lost without a word.
@@ -311,12 +328,15 @@ fn stdout_goes_nowhere() -> bool {
 
 /// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row
 /// as its run ends.
-pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &mut impl std::io::Write) -> Result<(), String> {
+/// With `results_root`, a case that asks for its files keeps them in `results_root/runs/<run_id>/`.
+pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &mut impl std::io::Write, results_root: Option<&Path>) -> Result<(), String> {
     while let Some(line) = next_line(&mut input, MAX_CASE_BYTES).map_err(|e| format!("stdin: {e}"))? {
         let reply = match line {
             Ok(line) if line.trim().is_empty() => continue,
             Ok(line) => match serde_json::from_str::<PlanEntry>(&line) {
-                Ok(entry) => reply(worker, &entry, None).unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
+                Ok(entry) => kept_in(results_root, &entry)
+                    .and_then(|dir| reply(worker, &entry, dir.as_deref()))
+                    .unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
                 Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
             },
             Err(why) => serde_json::json!({"run_id": null, "refused": format!("the case: {why}")}),

@@ -325,16 +325,13 @@ pub fn execute(
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
-            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir));
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
-                        _ if worker.is_some() => {
-                            let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
-                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, dir.as_deref()))
-                        }
+                        _ if worker.is_some() => worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results)),
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));

@@ -38,13 +38,15 @@ impl Drop for Running {
 pub struct WorkerProcess {
     exe: PathBuf,
     fmu_dir: PathBuf,
+    /// The sweep's --out, where a run that keeps its files writes them (runs/<run_id>/).
+    out: PathBuf,
     running: Option<Running>,
 }
 
 impl WorkerProcess {
     /// `exe`: the `hev` binary the workers run.
-    pub fn new(exe: &Path, fmu_dir: &Path) -> Self {
-        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), running: None }
+    pub fn new(exe: &Path, fmu_dir: &Path, out: &Path) -> Self {
+        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), running: None }
     }
 
     fn start(&self) -> Result<Running, String> {
@@ -55,6 +57,8 @@ impl WorkerProcess {
             .arg("--serve")
             .arg("--fmu-dir")
             .arg(&self.fmu_dir)
+            .arg("--results-root")
+            .arg(&self.out)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(err_out)
@@ -67,10 +71,10 @@ impl WorkerProcess {
         Ok(Running { child, stdin: Some(stdin), stdout: BufReader::new(stdout), err })
     }
 
-    /// The row of planned case `p`, run in this worker (with `results_dir`, the run's files
-    /// are written there); never fails: a worker that ends mid-case or refuses the case gives
+    /// The row of planned case `p`, run in this worker (with `keep_results`, the run's files
+    /// are in out/runs/<run_id>/); never fails: a worker that ends mid-case or refuses the case gives
     /// an error row that says so.
-    pub fn run(&mut self, p: &Planned, results_dir: Option<&Path>) -> Row {
+    pub fn run(&mut self, p: &Planned, keep_results: bool) -> Row {
         if self.running.is_none() {
             match self.start() {
                 Ok(r) => self.running = Some(r),
@@ -78,7 +82,7 @@ impl WorkerProcess {
             }
         }
         let Some(w) = self.running.as_mut() else { return error_row("no worker") };
-        let entry = PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: results_dir.is_some() };
+        let entry = PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: keep_results };
         let line = match serde_json::to_string(&entry) {
             Ok(l) => l,
             Err(e) => return error_row(&format!("the case as JSON: {e}")),
@@ -89,7 +93,7 @@ impl WorkerProcess {
         if !matches!(got, Ok(n) if n > 0) {
             return self.ended(&p.run_id);
         }
-        row_of(&reply, results_dir)
+        row_of(&reply)
     }
 
     /// The error row of a run whose worker ended without its reply; the worker is replaced at
@@ -133,9 +137,8 @@ fn signal_name(s: i32) -> Option<&'static str> {
     })
 }
 
-/// A worker's reply as a row: its cells, or an error row with why it refused the case; the
-/// run's files written to `results_dir`.
-fn row_of(reply: &str, results_dir: Option<&Path>) -> Row {
+/// A worker's reply as a row: its cells, or an error row with why it refused the case.
+fn row_of(reply: &str) -> Row {
     let v: serde_json::Value = match serde_json::from_str(reply) {
         Ok(v) => v,
         Err(e) => return error_row(&format!("the worker's reply is not JSON: {e}")),
@@ -144,18 +147,5 @@ fn row_of(reply: &str, results_dir: Option<&Path>) -> Row {
         return error_row(&format!("the worker refused the case: {}", why.as_str().unwrap_or_default()));
     }
     let Some(cells) = v.get("cells").and_then(|c| c.as_object()) else { return error_row("the worker's reply has no cells") };
-    let mut row: Row = cells.iter().map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned())).collect();
-    if let (Some(dir), Some(files)) = (results_dir, v.get("files").and_then(|f| f.as_object())) {
-        let written = std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display())).and_then(|()| {
-            super::cli::RUN_FILES
-                .iter()
-                .filter_map(|name| files.get(*name).map(|t| (name, t.as_str().unwrap_or_default())))
-                .try_for_each(|(name, text)| crate::study::write_atomic(&dir.join(name), text))
-        });
-        if let Err(e) = written {
-            row.insert("status".into(), "error".into());
-            row.insert("error".into(), format!("the run's files: {e}"));
-        }
-    }
-    row
+    cells.iter().map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned())).collect()
 }
