@@ -17,7 +17,8 @@ pub struct SweepArgs {
     /// Output folder: sweep.csv, the plots, runs/<run_id>/ (with `results = true`).
     #[arg(long)]
     pub out: PathBuf,
-    /// Runs at once (threads; each run its own FMU instances).
+    /// Runs at once (worker processes, or threads with --in-process; each run its own FMU
+    /// instances).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
     /// Folder with the built FMUs (build-fmu's output).

@@ -1,6 +1,7 @@
 //! Design-space sweeps: many vehicles × strategies × cycles × parameters from one
-//! spec ([`spec`]), checked whole before the first run, run in parallel in one process
-//! ([`run`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
+//! spec ([`spec`]), checked whole before the first run, run in parallel in worker processes
+//! ([`workers`]) or on threads of one process ([`run`]), resumed strictly from what
+//! `sweep.csv` holds ([`resume`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
 //! plotted ([`plot`]). The same cases can be sent to a Dask cluster by the Python package
 //! `python/hev_sweep`, whose workers each keep one `hev sweep-case --serve` fed case after case.
 

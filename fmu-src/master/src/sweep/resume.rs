@@ -87,6 +87,7 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
     // spec's header with a cell in a column this spec has not (kept with --drop-other-rows,
     // without that cell: their figures are this spec's runs')
     let mut other: Vec<u64> = Vec::new();
+    let mut other_ids = std::collections::HashSet::new();
     let mut foreign = (0, 0);
     for rec in records {
         let rec = rec.map_err(|e| at_error(&shown, &e))?;
@@ -110,7 +111,7 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
         let id = row.get("run_id").cloned().unwrap_or_default();
         if let Some(l) = first_line.get(&id) {
             // hev writes one run's row once for each case of it: the same cells
-            if resume.rows.get(&id).is_some_and(|r| same_cells(&head, r, &row)) || other.contains(l) {
+            if resume.rows.get(&id).is_some_and(|r| same_cells(&head, r, &row)) || other_ids.contains(&id) {
                 continue;
             }
             let c = head.iter().position(|h| resume.rows.get(&id).and_then(|r| r.get(h)) != row.get(h)).unwrap_or(0);
@@ -123,6 +124,7 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
         first_line.insert(id.clone(), line);
         let Some(cases) = by_id.get(id.as_str()) else {
             other.push(line);
+            other_ids.insert(id);
             continue;
         };
         // under another spec's header: a cell in a column this spec has not would be lost

@@ -1,5 +1,6 @@
 //! Running a sweep: the cases still missing from `DIR/sweep.csv` run on `jobs` threads in this
-//! process, each run with its own FMU instances of FMUs unpacked once for the whole sweep; each
+//! process, each run with its own FMU instances of FMUs unpacked once for the whole sweep, or
+//! each thread feeding its cases to a worker process ([`super::workers`]); each
 //! finished run becomes a row (a failed run a row with its error); `sweep.csv` is rewritten
 //! (atomically) as rows come in, in the spec's order, so that an interrupted sweep started
 //! again runs only what is missing.
