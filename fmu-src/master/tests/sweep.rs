@@ -37,7 +37,7 @@ fn sweep(path: &Path, out: &Path, jobs: usize) -> run::Report {
 fn try_sweep(path: &Path, out: &Path, jobs: usize, drop_other_rows: bool) -> Result<run::Report, String> {
     let (s, p, cycles) = planned(path).unwrap();
     let rows = resume::read(&out.join("sweep.csv"), &s.keys, &p, path, drop_other_rows)?.rows;
-    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.to_path_buf(), jobs, keep_results: false, workers: None };
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.to_path_buf(), jobs, keep_results: false, workers: None, case_timeout: None };
     run::execute(&p, &s.keys, &cycles, &opts, rows, &mut |_, _| {})
 }
 
@@ -220,7 +220,7 @@ fn with_results_each_run_keeps_its_results_csv_and_summary() {
     let (s, planned, cycles) = planned(&p).unwrap();
     assert!(s.fixed.results);
     let out = dir.path().join("out");
-    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: s.fixed.results, workers: None };
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: s.fixed.results, workers: None, case_timeout: None };
     run::execute(&planned, &s.keys, &cycles, &opts, HashMap::new(), &mut |_, _| {}).unwrap();
     for p in &planned {
         let d = out.join("runs").join(&p.run_id);

@@ -373,3 +373,23 @@ fn a_run_that_ends_its_worker_is_an_error_row_and_the_sweep_goes_on() {
     assert!(errors.iter().any(|e| e.contains("the run ended its worker process, which exited with status 0")), "{errors:?}");
     assert_eq!(rows.iter().filter(|r| &r[status] == "ok").count(), 4);
 }
+
+/// A case that takes longer than `--case-timeout` (an FMU that never returns from fmi2DoStep)
+/// ends its worker and is an error row that says so; the sweep goes on. The stand-in for the
+/// workers' hev: the first worker started hangs at its first case; every later one is hev.
+#[test]
+fn a_case_past_its_time_limit_is_an_error_row_and_the_sweep_goes_on() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().display();
+    let script = write(dir.path(), "hev-hangs", &format!("#!/bin/sh\nif mkdir \"{d}/hung\" 2>/dev/null; then read line; exec sleep 600; fi\nexec \"{}\" \"$@\"\n", env!("CARGO_BIN_EXE_hev")));
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let out = dir.path().join("out");
+    let o = sweep(&spec, &out, &["--jobs", "1", "--case-timeout", "15", "--worker-hev", script.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 runs (2 run now): 1 ok, 1 failed"), "{}", stdout(&o));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert!(text.contains("the run took longer than the limit of 15 s a case (--case-timeout), and its worker was ended"), "{text}");
+    assert!(text.contains("was killed by signal 9 (SIGKILL)"), "{text}");
+}

@@ -47,6 +47,10 @@ pub struct SweepArgs {
     /// the sweep goes on).
     #[arg(long)]
     pub in_process: bool,
+    /// In worker processes: the longest a case may take [s]; a case that takes longer (an FMU
+    /// that hangs) ends its worker and is an error row that says so, and the sweep goes on.
+    #[arg(long, conflicts_with = "in_process")]
+    pub case_timeout: Option<f64>,
     /// The hev binary the worker processes run (default: this one).
     #[arg(long)]
     pub worker_hev: Option<PathBuf>,
@@ -175,7 +179,11 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             (Some(w), false) => Some(w.clone()),
             (None, false) => Some(std::env::current_exe().map_err(|e| format!("the hev binary for the worker processes: {e} (--in-process runs without them)"))?),
         };
-        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers };
+        let case_timeout = match a.case_timeout {
+            Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
+            None => None,
+        };
+        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
         let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);

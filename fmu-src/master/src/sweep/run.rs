@@ -289,6 +289,9 @@ pub struct ExecOptions {
     /// --serve`, [`super::workers`]), so that a run whose FMU crashes or exits is an error row
     /// and the sweep goes on; None: on threads of this process.
     pub workers: Option<PathBuf>,
+    /// In worker processes: the longest a case may take before its worker is ended and the
+    /// case is an error row (None: no limit).
+    pub case_timeout: Option<Duration>,
 }
 
 /// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
@@ -326,7 +329,7 @@ pub fn execute(
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
-            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out));
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out, opts.case_timeout));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);

@@ -40,13 +40,15 @@ pub struct WorkerProcess {
     fmu_dir: PathBuf,
     /// The sweep's --out, where a run that keeps its files writes them (runs/<run_id>/).
     out: PathBuf,
+    /// The longest a case may take before its worker is ended (None: no limit).
+    limit: Option<std::time::Duration>,
     running: Option<Running>,
 }
 
 impl WorkerProcess {
     /// `exe`: the `hev` binary the workers run.
-    pub fn new(exe: &Path, fmu_dir: &Path, out: &Path) -> Self {
-        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), running: None }
+    pub fn new(exe: &Path, fmu_dir: &Path, out: &Path, limit: Option<std::time::Duration>) -> Self {
+        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), limit, running: None }
     }
 
     fn start(&self) -> Result<Running, String> {
@@ -88,6 +90,13 @@ impl WorkerProcess {
             Err(e) => return error_row(&format!("the case as JSON: {e}")),
         };
         let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
+        if let (Ok(()), Some(limit)) = (&sent, self.limit)
+            && !reply_within(&w.stdout, limit)
+        {
+            let _ = w.child.kill();
+            let row = self.ended(&p.run_id);
+            return error_row(&format!("the run took longer than the limit of {} s a case (--case-timeout), and its worker was ended; {}", limit.as_secs_f64(), row.get("error").map_or("", String::as_str)));
+        }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
         if !matches!(got, Ok(n) if n > 0) {
@@ -111,6 +120,25 @@ impl WorkerProcess {
         }
         let last = tail.lines().rev().find(|l| !l.trim().is_empty()).map(|l| format!("; its last message: {}", l.chars().take(300).collect::<String>())).unwrap_or_default();
         error_row(&format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"))
+    }
+}
+
+/// Whether the worker's reply (or its end) comes within `limit`: a reply already read into the
+/// buffer has, else the pipe is polled.
+fn reply_within(stdout: &BufReader<ChildStdout>, limit: std::time::Duration) -> bool {
+    use std::os::fd::AsRawFd as _;
+    if !stdout.buffer().is_empty() {
+        return true;
+    }
+    let mut fd = libc::pollfd { fd: stdout.get_ref().as_raw_fd(), events: libc::POLLIN, revents: 0 };
+    let ms = i32::try_from(limit.as_millis()).unwrap_or(i32::MAX);
+    loop {
+        // SAFETY: poll on one pollfd this function owns, for a descriptor the reader holds open.
+        let r = unsafe { libc::poll(&mut fd, 1, ms) };
+        if r >= 0 || std::io::Error::last_os_error().kind() != std::io::ErrorKind::Interrupted {
+            // (an error other than EINTR: the read that follows reports it)
+            return r != 0;
+        }
     }
 }
 
