@@ -114,6 +114,23 @@ pub struct PlanJson {
     pub fmu_dir: PathBuf,
 }
 
+/// [`PlanJson`] as `--plan` writes it: the cases borrowed, not copied, and streamed to stdout
+/// (a plan of a million cases is some 500 MB of JSON).
+#[derive(Serialize)]
+struct PlanOut<'a> {
+    columns: Vec<String>,
+    cases: Vec<EntryOut<'a>>,
+    pending: Vec<&'a str>,
+    results: bool,
+    fmu_dir: PathBuf,
+}
+
+#[derive(Serialize)]
+struct EntryOut<'a> {
+    run_id: &'a str,
+    case: &'a RunCase,
+}
+
 fn bar(total: usize) -> ProgressBar {
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
@@ -141,6 +158,8 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     let mut mds = Descriptions::new(&a.fmu_dir);
     let mut cycles = HashMap::new();
     let planned = plan(&spec, &mut mds, &mut cycles)?;
+    // (the expanded cases are all in `planned` now)
+    spec.cases = Vec::new();
     let mut warned = std::collections::HashSet::new();
     for w in planned.iter().flat_map(|p| &p.warnings) {
         if warned.insert(w) {
@@ -156,15 +175,21 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
     if a.plan {
         let mut seen = std::collections::HashSet::new();
-        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).map(|p| p.run_id.clone()).collect();
-        let out = PlanJson {
+        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
+        let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: false }).collect(),
+            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case }).collect(),
             pending,
             results: spec.fixed.results,
             fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
         };
-        return print_line(&serde_json::to_string(&out).map_err(|e| e.to_string())?);
+        use std::io::Write as _;
+        let mut w = std::io::BufWriter::new(std::io::stdout().lock());
+        // a reader that has gone (`--plan | head`) ends the output quietly, as Unix tools do
+        return match serde_json::to_writer(&mut w, &out).map_err(std::io::Error::from).and_then(|()| writeln!(w)).and_then(|()| w.flush()) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
+            _ => Ok(()),
+        };
     }
     let report = if a.no_run {
         let mut rows = resume.rows;

@@ -49,7 +49,8 @@ use toml::Spanned;
 /// Where a value came from: a file and a line (1-based).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Origin {
-    pub file: String,
+    /// (shared by every value from one file: a sweep of a million cases holds millions)
+    pub file: std::sync::Arc<str>,
     pub line: usize,
 }
 
@@ -305,7 +306,7 @@ fn too_many(what: &str, max: u64) -> String {
 
 /// As [`read`], from the spec's text; `path` names it in errors and anchors relative files.
 pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
-    let file = path.display().to_string();
+    let file: std::sync::Arc<str> = path.display().to_string().into();
     let raw: RawSpec = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| format!(":{}", line_of(text, s.start))).unwrap_or_default();
         format!("{file}{line}: {}", e.message())
@@ -395,7 +396,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
     }
     if let Some(t) = &raw.table {
         let csv_path = dir.join(t.file.get_ref());
-        let csv_name = csv_path.display().to_string();
+        let csv_name: std::sync::Arc<str> = csv_path.display().to_string().into();
         match csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(&csv_path) {
             Err(e) => errors.at(&at(t.file.span()), format!("cannot read the table {csv_name}: {e}")),
             Ok(mut r) => {
