@@ -393,3 +393,23 @@ fn a_case_past_its_time_limit_is_an_error_row_and_the_sweep_goes_on() {
     assert!(text.contains("the run took longer than the limit of 15 s a case (--case-timeout), and its worker was ended"), "{text}");
     assert!(text.contains("was killed by signal 9 (SIGKILL)"), "{text}");
 }
+
+/// A cycle file relative to the spec (as the README allows), the spec itself given by a
+/// relative path: the runs drive it (the Controller is given its absolute path).
+#[test]
+fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("cyc")).unwrap();
+    write(&dir.path().join("cyc"), "short.csv", "time_s,speed_kmh\n0,0\n5,10\n10,20\n15,0\n20,0\n");
+    write(dir.path(), "s.toml", "[base]\ncycle = \"cyc/short.csv\"\n[grid]\nstrategy = [\"excluding\"]\n");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .current_dir(dir.path())
+        .args(["sweep", "s.toml", "--out", "out", "--no-plots", "--fmu-dir"])
+        .arg(fmu_dir())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("1 runs (1 run now): 1 ok, 0 failed"), "{}", stdout(&o));
+    let text = std::fs::read_to_string(dir.path().join("out/sweep.csv")).unwrap();
+    assert!(text.lines().nth(1).unwrap().contains(",cyc/short.csv,"), "the spec's text in sweep.csv: {text}");
+}

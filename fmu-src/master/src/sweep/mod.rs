@@ -340,8 +340,13 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     };
     let mut cycle = "NEDC".to_owned();
     if let Some((c, o)) = text(case, "cycle", errors) {
-        // a cycle file is relative to the spec
-        cycle = if is_cycle_file(c) && !Path::new(c).is_absolute() { spec_dir.join(c).display().to_string() } else { c.to_owned() };
+        // a cycle file is relative to the spec, and given to the Controller (which takes a
+        // shipped name or an absolute path) by its absolute path
+        cycle = if is_cycle_file(c) && !Path::new(c).is_absolute() {
+            std::path::absolute(spec_dir.join(c)).map_or_else(|_| spec_dir.join(c).display().to_string(), |p| p.display().to_string())
+        } else {
+            c.to_owned()
+        };
         if !cycles.contains_key(&cycle) {
             match study::load_cycle(&mds.fmu_dir, &cycle) {
                 Ok(dc) => {
