@@ -413,3 +413,104 @@ fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
     let text = std::fs::read_to_string(dir.path().join("out/sweep.csv")).unwrap();
     assert!(text.lines().nth(1).unwrap().contains(",cyc/short.csv,"), "the spec's text in sweep.csv: {text}");
 }
+
+/// A Battery.fmu whose fmi2DoStep prints a line on stdout, then steps the real Battery (a
+/// wrapper library, compiled here with gcc, that needs the real one and exports only
+/// fmi2DoStep; every other function is the real library's): in `dir`/fmus with the other FMUs.
+fn talking_fmus(dir: &Path) -> PathBuf {
+    use std::io::{Read as _, Write as _};
+    let fmus = dir.join("fmus");
+    std::fs::create_dir(&fmus).unwrap();
+    for e in std::fs::read_dir(fmu_dir()).unwrap() {
+        let e = e.unwrap();
+        if e.file_name() != "Battery.fmu" {
+            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
+        }
+    }
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut real = Vec::new();
+    src.by_name("binaries/linux64/Battery.so").unwrap().read_to_end(&mut real).unwrap();
+    let lib = dir.join("lib");
+    std::fs::create_dir(&lib).unwrap();
+    std::fs::write(lib.join("Battery_real.so"), &real).unwrap();
+    let c = write(
+        dir,
+        "talk.c",
+        r#"#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdio.h>
+#include <string.h>
+typedef int (*step_t)(void *, double, double, int);
+static step_t real_step;
+int fmi2DoStep(void *c, double t, double h, int no_set) {
+    if (!real_step) {
+        Dl_info i;
+        char p[4096];
+        dladdr((void *)fmi2DoStep, &i);
+        snprintf(p, sizeof p - 32, "%s", i.dli_fname);
+        strcpy(strrchr(p, '/') + 1, "Battery_real.so");
+        real_step = (step_t)dlsym(dlopen(p, RTLD_NOW | RTLD_LOCAL), "fmi2DoStep");
+    }
+    printf("the FMU talks on stdout at t = %g\n", t);
+    return real_step(c, t, h, no_set);
+}
+"#,
+    );
+    let so = dir.join("Battery.so");
+    let o = Command::new("gcc")
+        .args(["-shared", "-fPIC", "-o"])
+        .arg(&so)
+        .arg(&c)
+        .arg(format!("-L{}", lib.display()))
+        .args(["-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "gcc: {}", stderr(&o));
+    let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
+    for i in 0..src.len() {
+        let e = src.by_index(i).unwrap();
+        if e.name() != "binaries/linux64/Battery.so" {
+            out.raw_copy_file(e).unwrap();
+        }
+    }
+    for (name, bytes) in [("binaries/linux64/Battery_real.so", real), ("binaries/linux64/Battery.so", std::fs::read(&so).unwrap())] {
+        out.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        out.write_all(&bytes).unwrap();
+    }
+    out.finish().unwrap();
+    fmus
+}
+
+/// An FMU that prints on stdout corrupts no reply of `hev sweep-case --serve`: what it prints
+/// goes to the worker's stderr, and every run of the sweep is a row.
+#[test]
+fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = talking_fmus(dir.path());
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 runs (2 run now): 2 ok, 0 failed"), "{}\n{}", stdout(&o), std::fs::read_to_string(out.join("sweep.csv")).unwrap_or_default());
+    // the served replies themselves: each line of stdout one reply, the FMU's lines on stderr
+    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o2")).args(["--plan", "--fmu-dir"]).arg(&fmus).output().unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let input: String = plan["cases"].as_array().unwrap().iter().map(|c| format!("{c}\n")).collect();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .args(["sweep-case", "--serve", "--fmu-dir"])
+        .arg(&fmus)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::io::Write::write_all(&mut child.stdin.take().unwrap(), input.as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    let lines: Vec<&str> = std::str::from_utf8(&o.stdout).unwrap().lines().collect();
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    for l in lines {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        assert_eq!(v["cells"]["status"], "ok", "{v}");
+    }
+    assert!(stderr(&o).contains("the FMU talks on stdout at t = "), "{}", stderr(&o));
+}

@@ -246,10 +246,10 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     if a.results.is_none() && stdout_goes_nowhere() {
         return Err("stdout is closed (or /dev/null): the replies, each run's row, would be lost; give hev sweep-case a stdout that is read".into());
     }
+    use std::io::Write as _;
+    let mut out = std::io::LineWriter::new(replies_stream()?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
         serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
@@ -265,8 +265,8 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         }
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
-    println!("{}", reply(&mut worker, &entry, a.results.as_deref())?);
-    Ok(())
+    let reply = reply(&mut worker, &entry, a.results.as_deref())?;
+    writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
 }
 
 fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
@@ -347,6 +347,21 @@ fn kept_in(root: Option<&Path>, entry: &PlanEntry) -> Result<Option<PathBuf>, St
         return Err("the case's run_id is not a run's key (16 hexadecimal digits)".into());
     }
     Ok(Some(root.join("runs").join(id)))
+}
+
+/// The replies' own copy of stdout, with stdout itself (descriptor 1) pointed at stderr: what
+/// an FMU prints (a `printf` in fmi2DoStep) goes to the worker's log, never into the replies
+/// its reader parses.
+fn replies_stream() -> Result<std::fs::File, String> {
+    use std::os::fd::AsFd as _;
+    let replies = std::io::stdout().as_fd().try_clone_to_owned().map_err(|e| format!("stdout: {e}"))?;
+    // SAFETY: dup2 of this process's own stderr onto its descriptor 1; the replies keep the
+    // copy just made, and nothing holds descriptor 1 apart from Rust's stdout, which then
+    // writes to stderr.
+    if unsafe { libc::dup2(2, 1) } < 0 {
+        return Err(format!("stdout: {}", std::io::Error::last_os_error()));
+    }
+    Ok(std::fs::File::from(replies))
 }
 
 /// Whether stdout goes nowhere: closed when hev started (Rust then opens /dev/null in its place,
