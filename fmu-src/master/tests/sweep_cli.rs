@@ -414,10 +414,10 @@ fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
     assert!(text.lines().nth(1).unwrap().contains(",cyc/short.csv,"), "the spec's text in sweep.csv: {text}");
 }
 
-/// A Battery.fmu whose fmi2DoStep prints a line on stdout, then steps the real Battery (a
-/// wrapper library, compiled here with gcc, that needs the real one and exports only
-/// fmi2DoStep; every other function is the real library's): in `dir`/fmus with the other FMUs.
-fn talking_fmus(dir: &Path) -> PathBuf {
+/// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
+/// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep;
+/// every other function is the real library's): in `dir`/fmus with the other FMUs.
+fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
     use std::io::{Read as _, Write as _};
     let fmus = dir.join("fmus");
     std::fs::create_dir(&fmus).unwrap();
@@ -436,9 +436,10 @@ fn talking_fmus(dir: &Path) -> PathBuf {
     let c = write(
         dir,
         "talk.c",
-        r#"#define _GNU_SOURCE
+        &r#"#define _GNU_SOURCE
 #include <dlfcn.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 typedef int (*step_t)(void *, double, double, int);
 static step_t real_step;
@@ -451,10 +452,11 @@ int fmi2DoStep(void *c, double t, double h, int no_set) {
         strcpy(strrchr(p, '/') + 1, "Battery_real.so");
         real_step = (step_t)dlsym(dlopen(p, RTLD_NOW | RTLD_LOCAL), "fmi2DoStep");
     }
-    printf("the FMU talks on stdout at t = %g\n", t);
+    ACT;
     return real_step(c, t, h, no_set);
 }
-"#,
+"#
+        .replace("ACT", act),
     );
     let so = dir.join("Battery.so");
     let o = Command::new("gcc")
@@ -486,7 +488,7 @@ int fmi2DoStep(void *c, double t, double h, int no_set) {
 #[test]
 fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
     let dir = tempfile::tempdir().unwrap();
-    let fmus = talking_fmus(dir.path());
+    let fmus = hostile_fmus(dir.path(), r#"printf("the FMU talks on stdout at t = %g\n", t)"#);
     let spec = write(dir.path(), "s.toml", SPEC);
     let out = dir.path().join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
@@ -513,4 +515,22 @@ fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
         assert_eq!(v["cells"]["status"], "ok", "{v}");
     }
     assert!(stderr(&o).contains("the FMU talks on stdout at t = "), "{}", stderr(&o));
+}
+
+/// An FMU that segfaults or calls exit(0) in fmi2DoStep (at t = 1 s of every run) ends only the
+/// worker process of its run: each run is an error row that says how its worker ended, and
+/// the sweep writes every row and ends.
+#[test]
+fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
+    for (act, how) in [("if (t >= 1.0) *(volatile int *)0 = 0", "was killed by signal 11 (SIGSEGV)"), ("if (t >= 1.0) exit(0)", "exited with status 0")] {
+        let dir = tempfile::tempdir().unwrap();
+        let fmus = hostile_fmus(dir.path(), act);
+        let spec = write(dir.path(), "s.toml", SPEC);
+        let out = dir.path().join("out");
+        let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--jobs", "2", "--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
+        assert!(o.status.success(), "{act}: {}", stderr(&o));
+        assert!(stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"), "{act}: {}", stdout(&o));
+        let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        assert_eq!(text.matches(&format!("the run ended its worker process, which {how}")).count(), 2, "{act}: {text}");
+    }
 }
