@@ -381,3 +381,19 @@ fn a_runs_key_changes_with_the_fmus_it_runs_on() {
     assert_eq!(key(&same), key(&fmu_dir()));
     assert_ne!(key(&other), key(&fmu_dir()));
 }
+
+/// A case edited after its plan (another value under the same run_id) is refused by a worker
+/// without the key the edited case has there, which would let it be sent again as that.
+#[test]
+fn a_worker_refuses_an_edited_case_without_telling_its_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let (_, planned, _) = planned(&p).unwrap();
+    let mut edited = planned[0].case.clone();
+    edited.stop = Some(1.0);
+    let mut mds = Descriptions::new(&fmu_dir());
+    let cfg = edited.config().unwrap();
+    let key = edited.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
+    let e = run::Worker::new(&fmu_dir()).run(&planned[0].run_id, &edited, None).unwrap_err();
+    assert!(e.contains("differ from the client's") && !e.contains(&key), "{e}");
+}

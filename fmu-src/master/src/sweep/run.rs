@@ -423,7 +423,11 @@ impl Worker {
         let bytes = if file { std::fs::read(&case.cycle).ok() } else { None };
         let key = case.key(&effective, &guids, bytes.as_deref());
         if key != run_id {
-            return Err(format!("the case's key here is {key}, not {run_id}: this worker's FMUs ({}) or cycle differ from the client's", self.fmu_dir.display()));
+            // (the key it has here is not told: it would let an edited case be sent again as it)
+            return Err(format!(
+                "the case's run_id {run_id} is not its key here: this worker's FMUs ({}) or cycle differ from the client's, or the case was edited",
+                self.fmu_dir.display()
+            ));
         }
         // a cycle file is read again for each case (its contents are in the key); a shipped
         // cycle is in the FMUs, which do not change under a key
