@@ -352,14 +352,14 @@ def run_sweep(
     lock = OutLock(out)
     lock.acquire()
     try:
-        stats = _run_locked(spec, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared, finish, csv_path, lock)
+        stats = _run_locked(out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared, finish, csv_path, lock)
     finally:
         lock.release()
     _hev(hev, *finish, *([] if plots else ["--no-plots"]), log=log)
     return stats
 
 
-def _run_locked(spec, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared, finish, csv_path, lock) -> dict:
+def _run_locked(out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared, finish, csv_path, lock) -> dict:
     """:func:`run_sweep` under `out`'s lock, up to the last appended row."""
     p = json.loads(_hev(hev, *shared, "--plan", log=log).stdout)
     columns = p["columns"]
