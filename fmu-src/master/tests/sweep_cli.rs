@@ -534,3 +534,36 @@ fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
         assert_eq!(text.matches(&format!("the run ended its worker process, which {how}")).count(), 2, "{act}: {text}");
     }
 }
+
+/// An FMU with an entry of 300 MB (stored, as a zip bomb's would unpack): the plan hashes the
+/// archives as they are unpacked, entry by entry within the unpacking's limit (256 MB a file),
+/// so it is refused with that limit under a 400 MB memory limit, never read whole to hash it.
+#[test]
+fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = dir.path().join("fmus");
+    std::fs::create_dir(&fmus).unwrap();
+    for e in std::fs::read_dir(fmu_dir()).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
+    }
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
+    for i in 0..src.len() {
+        out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
+    }
+    let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored).large_file(true);
+    out.start_file("documentation/big.bin", stored).unwrap();
+    let chunk = vec![0u8; 1 << 20];
+    for _ in 0..300 {
+        out.write_all(&chunk).unwrap();
+    }
+    out.finish().unwrap();
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let cmd = "ulimit -v 400000; exec \"$0\" sweep \"$1\" --out \"$2\" --plan --fmu-dir \"$3\"";
+    let o = Command::new("sh").arg("-c").arg(cmd).arg(env!("CARGO_BIN_EXE_hev")).arg(&spec).arg(dir.path().join("out")).arg(&fmus).output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("Battery.fmu: 'documentation/big.bin' unpacks to more than the limit of 268435456 bytes per file"), "{e}");
+}

@@ -185,13 +185,8 @@ impl Descriptions {
 
     pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
         if !self.mds.contains_key(file) {
-            let path = self.fmu_dir.join(file);
-            let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e} (run `cargo run --release -p build-fmu` first)", path.display()))?;
-            let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
-            let mut text = String::new();
-            std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").map_err(|e| format!("{}: {e}", path.display()))?, &mut text)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            let md = ModelDescription::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
+            // (read from the archive, bounded, as every command reads it)
+            let md = crate::check::model_description_of(&self.fmu_dir.join(file))?;
             self.mds.insert(file.to_owned(), md);
         }
         self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
@@ -252,19 +247,25 @@ impl Descriptions {
             return Ok(d.clone());
         }
         let path = self.fmu_dir.join(file);
-        let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
+        let at = |e: String| format!("{}: {e}", path.display());
+        // opened and read as an FMU is unpacked: every entry streamed into the hash, each at
+        // most cosim::MAX_ENTRY_BYTES and all at most cosim::MAX_ARCHIVE_BYTES
+        let mut zip = cosim::open_archive(&path, "FMU").map_err(at)?;
         let mut names: Vec<String> = zip.file_names().map(str::to_owned).collect();
         names.sort();
         let mut h = Sha256::new();
+        let mut budget = cosim::MAX_ARCHIVE_BYTES;
         for n in names {
-            let mut e = zip.by_name(&n).map_err(|e| format!("{}: {n}: {e}", path.display()))?;
-            let mut bytes = Vec::new();
-            std::io::Read::read_to_end(&mut e, &mut bytes).map_err(|e| format!("{}: {n}: {e}", path.display()))?;
+            let mut e = zip.by_name(&n).map_err(|e| at(format!("{n}: {e}")))?;
+            let size = e.size();
             h.update((n.len() as u64).to_le_bytes());
             h.update(n.as_bytes());
-            h.update((bytes.len() as u64).to_le_bytes());
-            h.update(&bytes);
+            h.update(size.to_le_bytes());
+            let before = budget;
+            cosim::copy_bounded(&mut e, &n, &mut h, &mut budget).map_err(at)?;
+            if before - budget != size {
+                return Err(at(format!("'{n}' unpacks to {} bytes, not the {size} its header says", before - budget)));
+            }
         }
         let d = format!("{:x}", h.finalize());
         self.digests.insert(file.to_owned(), d.clone());
