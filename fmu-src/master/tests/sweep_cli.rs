@@ -567,3 +567,42 @@ fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("Battery.fmu: 'documentation/big.bin' unpacks to more than the limit of 268435456 bytes per file"), "{e}");
 }
+
+/// A FIFO named Battery.fmu in the FMU folder is refused by the plan (not a regular file),
+/// not opened and waited on.
+#[test]
+fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = dir.path().join("fmus");
+    std::fs::create_dir(&fmus).unwrap();
+    for e in std::fs::read_dir(fmu_dir()).unwrap() {
+        let e = e.unwrap();
+        if e.file_name() != "Battery.fmu" {
+            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
+        }
+    }
+    assert!(Command::new("mkfifo").arg(fmus.join("Battery.fmu")).status().unwrap().success());
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .arg("sweep")
+        .arg(&spec)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .args(["--plan", "--fmu-dir"])
+        .arg(&fmus)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() && started.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    if child.try_wait().unwrap().is_none() {
+        child.kill().unwrap();
+        panic!("hev sweep --plan still waits on the FIFO after 60 s");
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("Battery.fmu: cannot open: not a regular file"), "{}", stderr(&o));
+}

@@ -185,8 +185,14 @@ impl Descriptions {
 
     pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
         if !self.mds.contains_key(file) {
-            // (read from the archive, bounded, as every command reads it)
-            let md = crate::check::model_description_of(&self.fmu_dir.join(file))?;
+            let path = self.fmu_dir.join(file);
+            // the archive opened as an FMU is (a regular file: a FIFO or a device is refused
+            // before it is opened, where reading it could block) and hashed, then its model
+            // description read from it, bounded, as every command reads it
+            if path.exists() {
+                self.digest(file)?;
+            }
+            let md = crate::check::model_description_of(&path)?;
             self.mds.insert(file.to_owned(), md);
         }
         self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
