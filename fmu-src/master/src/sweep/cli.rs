@@ -1,7 +1,7 @@
 //! `hev sweep` and `hev sweep-case` (the Dask workers' command).
 
 use super::run::{self, Row};
-use super::{Descriptions, Planned, RunCase, plan, spec};
+use super::{Descriptions, Planned, RunCase, plan, resume, spec};
 use crate::default_fmu_dir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,8 @@ pub struct SweepArgs {
     /// Output folder: sweep.csv, the plots, runs/<run_id>/ (with `results = true`).
     #[arg(long)]
     pub out: PathBuf,
-    /// Runs at once (threads; each run its own FMU instances).
+    /// Runs at once (worker processes, or threads with --in-process; each run its own FMU
+    /// instances).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
     /// Folder with the built FMUs (build-fmu's output).
@@ -34,6 +35,30 @@ pub struct SweepArgs {
     /// SOC-balanced figures) and draw the plots (after Dask workers added rows).
     #[arg(long)]
     pub no_run: bool,
+    /// The most cases the spec may expand to (its grid, table and sample are counted before
+    /// any case is made).
+    #[arg(long, default_value_t = spec::MAX_CASES)]
+    pub max_cases: u64,
+    /// The most communication steps a run may take (as `hev simulate --max-steps`).
+    #[arg(long, default_value_t = crate::check::MAX_STEPS)]
+    pub max_steps: u64,
+    /// Run the cases on threads of this process instead of in worker processes (one `hev
+    /// sweep-case --serve` per job, where a run whose FMU crashes or exits is an error row and
+    /// the sweep goes on).
+    #[arg(long)]
+    pub in_process: bool,
+    /// In worker processes: the longest a case may take [s]; a case that takes longer (an FMU
+    /// that hangs) ends its worker and is an error row that says so, and the sweep goes on.
+    #[arg(long, conflicts_with = "in_process")]
+    pub case_timeout: Option<f64>,
+    /// The hev binary the worker processes run (default: this one).
+    #[arg(long)]
+    pub worker_hev: Option<PathBuf>,
+    /// Drop the rows of --out's sweep.csv whose runs are not cases of this spec (another
+    /// spec's, this one's before a change, runs on other FMUs); without it such rows are a
+    /// refusal, not dropped.
+    #[arg(long)]
+    pub drop_other_rows: bool,
 }
 
 #[derive(clap::Args, Clone)]
@@ -53,6 +78,11 @@ pub struct CaseArgs {
     /// `"results": true` has its run's files in its reply line (`"files"`: name to contents).
     #[arg(long)]
     pub serve: bool,
+    /// With --serve: a case with `"results": true` keeps its run's files in
+    /// DIR/runs/<run_id>/, as `hev sweep` does, instead of sending them in its reply (the
+    /// worker processes of `hev sweep`, which share the machine's folders).
+    #[arg(long, requires = "serve")]
+    pub results_root: Option<PathBuf>,
 }
 
 
@@ -84,6 +114,23 @@ pub struct PlanJson {
     pub fmu_dir: PathBuf,
 }
 
+/// [`PlanJson`] as `--plan` writes it: the cases borrowed, not copied, and streamed to stdout
+/// (a plan of a million cases is some 500 MB of JSON).
+#[derive(Serialize)]
+struct PlanOut<'a> {
+    columns: Vec<String>,
+    cases: Vec<EntryOut<'a>>,
+    pending: Vec<&'a str>,
+    results: bool,
+    fmu_dir: PathBuf,
+}
+
+#[derive(Serialize)]
+struct EntryOut<'a> {
+    run_id: &'a str,
+    case: &'a RunCase,
+}
+
 fn bar(total: usize) -> ProgressBar {
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
@@ -94,37 +141,75 @@ fn bar(total: usize) -> ProgressBar {
     bar
 }
 
+/// Writes `text` and a line end to stdout; a reader that has gone (`hev sweep --plan | head`)
+/// ends the output quietly, as Unix tools do.
+fn print_line(text: &str) -> Result<(), String> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
+        _ => Ok(()),
+    }
+}
+
 pub fn sweep(a: &SweepArgs) -> Result<(), String> {
-    let spec = spec::read(&a.spec)?;
+    let mut spec = spec::read(&a.spec, a.max_cases)?;
+    spec.fixed.max_steps = a.max_steps;
     let mut mds = Descriptions::new(&a.fmu_dir);
     let mut cycles = HashMap::new();
     let planned = plan(&spec, &mut mds, &mut cycles)?;
+    // (the expanded cases are all in `planned` now)
+    spec.cases = Vec::new();
+    let mut warned = std::collections::HashSet::new();
+    for w in planned.iter().flat_map(|p| &p.warnings) {
+        if warned.insert(w) {
+            eprintln!("{w}");
+        }
+    }
     let csv_path = a.out.join("sweep.csv");
+    // the plan only reads; a run and --no-run write, under simulate's lock of --out
+    let _lock = if a.plan { None } else { Some(crate::outdir::lock(&a.out)?) };
+    let resume = resume::read(&csv_path, &spec.keys, &planned, &a.spec, a.drop_other_rows)?;
+    for n in &resume.notes {
+        eprintln!("hev: {n}");
+    }
     if a.plan {
-        let rows = run::read_rows(&csv_path);
         let mut seen = std::collections::HashSet::new();
-        let pending = planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).map(|p| p.run_id.clone()).collect();
-        let out = PlanJson {
+        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
+        let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned.iter().map(|p| PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: false }).collect(),
+            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case }).collect(),
             pending,
             results: spec.fixed.results,
             fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
         };
-        println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
-        return Ok(());
+        use std::io::Write as _;
+        let mut w = std::io::BufWriter::new(std::io::stdout().lock());
+        // a reader that has gone (`--plan | head`) ends the output quietly, as Unix tools do
+        return match serde_json::to_writer(&mut w, &out).map_err(std::io::Error::from).and_then(|()| writeln!(w)).and_then(|()| w.flush()) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
+            _ => Ok(()),
+        };
     }
     let report = if a.no_run {
-        std::fs::create_dir_all(&a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
-        let mut rows = run::read_rows(&csv_path);
+        let mut rows = resume.rows;
         run::write_rows(&csv_path, &spec.keys, &planned, &mut rows)?;
         None
     } else {
         let distinct: std::collections::HashSet<&str> = planned.iter().map(|p| p.run_id.as_str()).collect();
         eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
         let b = bar(0);
-        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results };
-        let r = run::execute(&planned, &spec.keys, &cycles, &opts, &mut |done, total| {
+        let workers = match (&a.worker_hev, a.in_process) {
+            (_, true) => None,
+            (Some(w), false) => Some(w.clone()),
+            (None, false) => Some(std::env::current_exe().map_err(|e| format!("the hev binary for the worker processes: {e} (--in-process runs without them)"))?),
+        };
+        let case_timeout = match a.case_timeout {
+            Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
+            None => None,
+        };
+        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
+        let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);
         });
@@ -132,12 +217,12 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         Some(r?)
     };
     if !a.no_plots {
-        let rows = run::read_rows(&csv_path);
+        let rows = resume::read(&csv_path, &spec.keys, &planned, &a.spec, false)?.rows;
         let ordered: Vec<Row> = planned.iter().filter_map(|p| rows.get(&p.run_id).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
-    if let Some(r) = report {
-        println!(
+    match report {
+        Some(r) => print_line(&format!(
             "{} runs ({} run now): {} ok, {} failed, {} missed the trace; {}",
             r.total,
             r.ran,
@@ -145,11 +230,9 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             r.failed,
             r.missed_trace,
             csv_path.display()
-        );
-    } else {
-        println!("{}", csv_path.display());
+        )),
+        None => print_line(&csv_path.display().to_string()),
     }
-    Ok(())
 }
 
 fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> {
@@ -160,24 +243,30 @@ fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> 
 /// for a case with `"results": true`, see [`reply`]); with `--serve` one such line per case
 /// read, or {"run_id", "refused": why} for a case this worker cannot run.
 pub fn case(a: &CaseArgs) -> Result<(), String> {
+    if a.results.is_none() && stdout_goes_nowhere() {
+        return Err("stdout is closed (or /dev/null): the replies, each run's row, would be lost; give hev sweep-case a stdout that is read".into());
+    }
+    use std::io::Write as _;
+    let mut out = std::io::LineWriter::new(replies_stream()?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
-        serve(&mut worker, std::io::stdin().lock(), &mut out)?;
+        serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
         Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
         _ => {
-            let mut text = String::new();
-            std::io::stdin().read_to_string(&mut text).map_err(|e| format!("stdin: {e}"))?;
-            text
+            let mut bytes = Vec::new();
+            std::io::stdin().take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("stdin: {e}"))?;
+            if bytes.len() > MAX_CASE_BYTES {
+                return Err(format!("the case on stdin is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
+            }
+            String::from_utf8(bytes).map_err(|_| "the case on stdin is not UTF-8 text".to_owned())?
         }
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
-    println!("{}", reply(&mut worker, &entry, a.results.as_deref())?);
-    Ok(())
+    let reply = reply(&mut worker, &entry, a.results.as_deref())?;
+    writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
 }
 
 fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
@@ -214,17 +303,92 @@ pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&P
     Ok(v)
 }
 
+/// The longest case `hev sweep-case` reads (a case of a plan is a few kB; a table's case with
+/// many parameters some more): a longer line is refused without being held.
+pub const MAX_CASE_BYTES: usize = 16 << 20;
+
+/// The next line of `input` (without its line end), or None at its end; a line longer than
+/// `max` bytes is read to its end without being kept and given as Err (why), as is one that
+/// is not UTF-8.
+fn next_line(input: &mut impl std::io::BufRead, max: usize) -> std::io::Result<Option<Result<String, String>>> {
+    let (mut line, mut len, mut any) = (Vec::new(), 0usize, false);
+    loop {
+        let chunk = input.fill_buf()?;
+        if chunk.is_empty() {
+            break;
+        }
+        any = true;
+        let (take, end) = chunk.iter().position(|b| *b == b'\n').map_or((chunk.len(), false), |i| (i, true));
+        if len + take <= max {
+            line.extend_from_slice(&chunk[..take]);
+        }
+        len += take;
+        input.consume(take + usize::from(end));
+        if end {
+            break;
+        }
+    }
+    if !any {
+        return Ok(None);
+    }
+    if len > max {
+        return Ok(Some(Err(format!("a line of {len} bytes, longer than the {max} bytes of any case: not read"))));
+    }
+    Ok(Some(String::from_utf8(line).map_err(|_| "the line is not UTF-8 text".to_owned())))
+}
+
+/// The folder a served case keeps its files in: `root/runs/<run_id>/` for a case that asks for
+/// them when the worker has a root, the run_id a run's key (one plain folder name); None: the
+/// files, if asked for, travel in the reply.
+fn kept_in(root: Option<&Path>, entry: &PlanEntry) -> Result<Option<PathBuf>, String> {
+    let (Some(root), true) = (root, entry.results) else { return Ok(None) };
+    let id = &entry.run_id;
+    if id.len() != 16 || !id.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+        return Err("the case's run_id is not a run's key (16 hexadecimal digits)".into());
+    }
+    Ok(Some(root.join("runs").join(id)))
+}
+
+/// The replies' own copy of stdout, with stdout itself (descriptor 1) pointed at stderr: what
+/// an FMU prints (a `printf` in fmi2DoStep) goes to the worker's log, never into the replies
+/// its reader parses.
+fn replies_stream() -> Result<std::fs::File, String> {
+    use std::os::fd::AsFd as _;
+    let replies = std::io::stdout().as_fd().try_clone_to_owned().map_err(|e| format!("stdout: {e}"))?;
+    // SAFETY: dup2 of this process's own stderr onto its descriptor 1; the replies keep the
+    // copy just made, and nothing holds descriptor 1 apart from Rust's stdout, which then
+    // writes to stderr.
+    if unsafe { libc::dup2(2, 1) } < 0 {
+        return Err(format!("stdout: {}", std::io::Error::last_os_error()));
+    }
+    Ok(std::fs::File::from(replies))
+}
+
+/// Whether stdout goes nowhere: closed when hev started (Rust then opens /dev/null in its place,
+/// and a write to a closed descriptor would be taken as done anyway) or /dev/null, so that
+/// every reply would be lost without a word.
+fn stdout_goes_nowhere() -> bool {
+    use std::os::fd::AsFd as _;
+    use std::os::unix::fs::{FileTypeExt as _, MetadataExt as _};
+    let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() else { return true };
+    let (Ok(out), Ok(null)) = (std::fs::File::from(fd).metadata(), std::fs::metadata("/dev/null")) else { return false };
+    out.file_type().is_char_device() && out.rdev() == null.rdev()
+}
+
 /// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row
 /// as its run ends.
-pub fn serve(worker: &mut run::Worker, input: impl std::io::BufRead, out: &mut impl std::io::Write) -> Result<(), String> {
-    for line in input.lines() {
-        let line = line.map_err(|e| format!("stdin: {e}"))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let reply = match serde_json::from_str::<PlanEntry>(&line) {
-            Ok(entry) => reply(worker, &entry, None).unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
-            Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
+/// With `results_root`, a case that asks for its files keeps them in `results_root/runs/<run_id>/`.
+pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &mut impl std::io::Write, results_root: Option<&Path>) -> Result<(), String> {
+    while let Some(line) = next_line(&mut input, MAX_CASE_BYTES).map_err(|e| format!("stdin: {e}"))? {
+        let reply = match line {
+            Ok(line) if line.trim().is_empty() => continue,
+            Ok(line) => match serde_json::from_str::<PlanEntry>(&line) {
+                Ok(entry) => kept_in(results_root, &entry)
+                    .and_then(|dir| reply(worker, &entry, dir.as_deref()))
+                    .unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
+                Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
+            },
+            Err(why) => serde_json::json!({"run_id": null, "refused": format!("the case: {why}")}),
         };
         writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))?;
     }
@@ -233,7 +397,7 @@ pub fn serve(worker: &mut run::Worker, input: impl std::io::BufRead, out: &mut i
 
 /// The planned cases of a spec (for tests and tools).
 pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
-    let spec = spec::read(spec_path)?;
+    let spec = spec::read(spec_path, spec::MAX_CASES)?;
     let mut mds = Descriptions::new(fmu_dir);
     let planned = plan(&spec, &mut mds, &mut HashMap::new())?;
     Ok((spec, planned))

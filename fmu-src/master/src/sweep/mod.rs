@@ -1,13 +1,16 @@
 //! Design-space sweeps: many vehicles × strategies × cycles × parameters from one
-//! spec ([`spec`]), checked whole before the first run, run in parallel in one process
-//! ([`run`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
+//! spec ([`spec`]), checked whole before the first run, run in parallel in worker processes
+//! ([`workers`]) or on threads of one process ([`run`]), resumed strictly from what
+//! `sweep.csv` holds ([`resume`]), gathered into `sweep.csv` (one row per run, resumable by each run's key) and
 //! plotted ([`plot`]). The same cases can be sent to a Dask cluster by the Python package
 //! `python/hev_sweep`, whose workers each keep one `hev sweep-case --serve` fed case after case.
 
 pub mod cli;
 pub mod plot;
+pub mod resume;
 pub mod run;
 pub mod spec;
+pub mod workers;
 
 use crate::study;
 use crate::vehicle::{Machines, Topology, VehicleConfig};
@@ -37,6 +40,14 @@ pub struct RunCase {
     pub parameters: Vec<(String, ParamValue)>,
     /// The parameter columns' cells of sweep.csv (the case's keys; the run's own).
     pub cells: Vec<(String, String)>,
+    /// The most communication steps the run may take (not in the key: it decides only whether
+    /// the run is refused). A case without it (an older client's) has `simulate`'s default.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+}
+
+fn default_max_steps() -> u64 {
+    crate::check::MAX_STEPS
 }
 
 /// A parameter value as it travels in JSON.
@@ -95,6 +106,31 @@ impl RunCase {
         Ok(cfg)
     }
 
+    /// How `hev simulate` would be told to run this case.
+    pub fn sim_options(&self, fmu_dir: &Path) -> study::SimOptions {
+        study::SimOptions {
+            fmu_dir: fmu_dir.to_path_buf(),
+            step: self.step,
+            ordering: cosim::master::Ordering::GaussSeidel,
+            output_interval: self.output_interval,
+            plots: false,
+            stop_time: self.stop,
+            extrapolate: false,
+            allow_trace_miss: self.allow_trace_miss,
+            max_steps: self.max_steps,
+        }
+    }
+
+    /// The run's time axis, checked by the function `hev simulate` checks its own with
+    /// ([`study::timing`]); its messages name the spec's keys (`step`, `stop`,
+    /// `output_interval`) where simulate's name its options.
+    pub fn timing(&self, cfg: &VehicleConfig, cycle: &DriveCycle) -> Result<study::Timing, String> {
+        let keys = |m: String| m.replace("--step", "step").replace("--stop", "stop").replace("--output-interval", "output_interval");
+        let mut t = study::timing(cfg, &self.sim_options(Path::new("")), cycle).map_err(keys)?;
+        t.warnings = t.warnings.into_iter().map(keys).collect();
+        Ok(t)
+    }
+
     /// The run's key: a hash of everything that decides its result — the vehicle, strategy,
     /// cycle (a file's contents too), machines, step, stop, recording, the parameters every
     /// component gets (`effective`: [`Descriptions::effective_parameters`], so that a value
@@ -150,12 +186,13 @@ impl Descriptions {
     pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
         if !self.mds.contains_key(file) {
             let path = self.fmu_dir.join(file);
-            let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e} (run `cargo run --release -p build-fmu` first)", path.display()))?;
-            let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
-            let mut text = String::new();
-            std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").map_err(|e| format!("{}: {e}", path.display()))?, &mut text)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            let md = ModelDescription::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
+            // the archive opened as an FMU is (a regular file: a FIFO or a device is refused
+            // before it is opened, where reading it could block) and hashed, then its model
+            // description read from it, bounded, as every command reads it
+            if path.exists() {
+                self.digest(file)?;
+            }
+            let md = crate::check::model_description_of(&path)?;
             self.mds.insert(file.to_owned(), md);
         }
         self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
@@ -216,19 +253,25 @@ impl Descriptions {
             return Ok(d.clone());
         }
         let path = self.fmu_dir.join(file);
-        let f = std::fs::File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("{}: {e}", path.display()))?;
+        let at = |e: String| format!("{}: {e}", path.display());
+        // opened and read as an FMU is unpacked: every entry streamed into the hash, each at
+        // most cosim::MAX_ENTRY_BYTES and all at most cosim::MAX_ARCHIVE_BYTES
+        let mut zip = cosim::open_archive(&path, "FMU").map_err(at)?;
         let mut names: Vec<String> = zip.file_names().map(str::to_owned).collect();
         names.sort();
         let mut h = Sha256::new();
+        let mut budget = cosim::MAX_ARCHIVE_BYTES;
         for n in names {
-            let mut e = zip.by_name(&n).map_err(|e| format!("{}: {n}: {e}", path.display()))?;
-            let mut bytes = Vec::new();
-            std::io::Read::read_to_end(&mut e, &mut bytes).map_err(|e| format!("{}: {n}: {e}", path.display()))?;
+            let mut e = zip.by_name(&n).map_err(|e| at(format!("{n}: {e}")))?;
+            let size = e.size();
             h.update((n.len() as u64).to_le_bytes());
             h.update(n.as_bytes());
-            h.update((bytes.len() as u64).to_le_bytes());
-            h.update(&bytes);
+            h.update(size.to_le_bytes());
+            let before = budget;
+            cosim::copy_bounded(&mut e, &n, &mut h, &mut budget).map_err(at)?;
+            if before - budget != size {
+                return Err(at(format!("'{n}' unpacks to {} bytes, not the {size} its header says", before - budget)));
+            }
         }
         let d = format!("{:x}", h.finalize());
         self.digests.insert(file.to_owned(), d.clone());
@@ -241,6 +284,8 @@ impl Descriptions {
 pub struct Planned {
     pub run_id: String,
     pub case: RunCase,
+    /// What `hev simulate` would warn of for this case, at the spec's line.
+    pub warnings: Vec<String>,
 }
 
 /// Checks every case of the spec against the vehicles and their FMUs (every parameter
@@ -302,8 +347,13 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     };
     let mut cycle = "NEDC".to_owned();
     if let Some((c, o)) = text(case, "cycle", errors) {
-        // a cycle file is relative to the spec
-        cycle = if is_cycle_file(c) && !Path::new(c).is_absolute() { spec_dir.join(c).display().to_string() } else { c.to_owned() };
+        // a cycle file is relative to the spec, and given to the Controller (which takes a
+        // shipped name or an absolute path) by its absolute path
+        cycle = if is_cycle_file(c) && !Path::new(c).is_absolute() {
+            std::path::absolute(spec_dir.join(c)).map_or_else(|_| spec_dir.join(c).display().to_string(), |p| p.display().to_string())
+        } else {
+            c.to_owned()
+        };
         if !cycles.contains_key(&cycle) {
             match study::load_cycle(&mds.fmu_dir, &cycle) {
                 Ok(dc) => {
@@ -313,11 +363,13 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
             }
         }
     }
+    // (its range is checked with the stop and the output interval, as simulate checks them)
     let mut step = 1e-3;
+    let step_origin = case.get("step").map(|(_, o)| o.clone()).unwrap_or_else(|| vo.clone());
     if let Some((v, o)) = case.get("step") {
         match v.as_f64() {
-            Some(x) if x > 0.0 && x <= 1.0 => step = x,
-            _ => errors.at(o, format!("step must be a number of seconds in (0, 1], not {}", v.cell())),
+            Some(x) => step = x,
+            None => errors.at(o, format!("step must be a number of seconds, not {}", spec::kind(v))),
         }
     }
     let mut cfg = VehicleConfig::new(topology);
@@ -425,11 +477,23 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         flexible_shaft: fixed.flexible_shaft,
         parameters,
         cells,
+        max_steps: fixed.max_steps,
     };
     let cfg = match rc.config() {
         Ok(c) => c,
         Err(e) => {
             errors.at(vo, e);
+            return None;
+        }
+    };
+    let Some(dc) = cycles.get(&cycle) else {
+        errors.at(vo, format!("cycle '{cycle}' not loaded"));
+        return None;
+    };
+    let warnings = match rc.timing(&cfg, dc) {
+        Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
+        Err(e) => {
+            errors.at(&step_origin, e);
             return None;
         }
     };
@@ -441,7 +505,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         }
     };
     let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
-    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc })
+    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings })
 }
 
 

@@ -1,5 +1,6 @@
 //! Running a sweep: the cases still missing from `DIR/sweep.csv` run on `jobs` threads in this
-//! process, each run with its own FMU instances of FMUs unpacked once for the whole sweep; each
+//! process, each run with its own FMU instances of FMUs unpacked once for the whole sweep, or
+//! each thread feeding its cases to a worker process ([`super::workers`]); each
 //! finished run becomes a row (a failed run a row with its error); `sweep.csv` is rewritten
 //! (atomically) as rows come in, in the spec's order, so that an interrupted sweep started
 //! again runs only what is missing.
@@ -52,27 +53,6 @@ pub type Row = HashMap<String, String>;
 /// The header of sweep.csv for a spec with these parameter columns.
 pub fn header(keys: &[String]) -> Vec<String> {
     std::iter::once("run_id".to_owned()).chain(keys.iter().cloned()).chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string())).collect()
-}
-
-/// The rows of an existing sweep.csv by run_id (rows that cannot be read whole are left out:
-/// their runs run again).
-pub fn read_rows(path: &Path) -> HashMap<String, Row> {
-    let mut rows = HashMap::new();
-    let Ok(mut r) = csv::ReaderBuilder::new().flexible(true).from_path(path) else { return rows };
-    let Ok(h) = r.headers().cloned() else { return rows };
-    for rec in r.records().flatten() {
-        if rec.len() != h.len() {
-            continue;
-        }
-        let row: Row = h.iter().zip(rec.iter()).map(|(a, b)| (a.to_owned(), b.to_owned())).collect();
-        let complete = row.get("run_id").is_some_and(|s| !s.is_empty())
-            && row.get("status").is_some_and(|s| ["ok", "error", "stranded"].contains(&s.as_str()))
-            && row.contains_key("wall_time_s");
-        if complete && let Some(id) = row.get("run_id").cloned() {
-            rows.insert(id, row);
-        }
-    }
-    rows
 }
 
 /// Fills `fuel_l_per_10km_soc_balanced`: for the runs that differ only in the start SOC
@@ -254,9 +234,7 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
             return Err(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name));
         }
     }
-    let end = case.stop.map_or(cycle.end_time(), |t| t.min(cycle.end_time()));
-    let stop = (end / case.step).floor() * case.step;
-    let every = (case.output_interval / case.step).round().max(1.0) as u64;
+    let study::Timing { stop, every, .. } = case.timing(&cfg, cycle)?;
     let (record, energy) = crate::study::recorded_with_energy(&cfg, &system, loaded);
     let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
     // results.csv written as results.csv.partial and renamed when its rows are complete
@@ -307,13 +285,28 @@ pub struct ExecOptions {
     pub jobs: usize,
     /// Keep each run's results.csv under `out/runs/<run_id>/`.
     pub keep_results: bool,
+    /// Run each job's cases in a worker process of this `hev` binary (`hev sweep-case
+    /// --serve`, [`super::workers`]), so that a run whose FMU crashes or exits is an error row
+    /// and the sweep goes on; None: on threads of this process.
+    pub workers: Option<PathBuf>,
+    /// In worker processes: the longest a case may take before its worker is ended and the
+    /// case is an error row (None: no limit).
+    pub case_timeout: Option<Duration>,
 }
 
-pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, DriveCycle>, opts: &ExecOptions, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
+/// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
+pub fn execute(
+    planned: &[Planned],
+    keys: &[String],
+    cycles: &HashMap<String, DriveCycle>,
+    opts: &ExecOptions,
+    rows: HashMap<String, Row>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let csv_path = out.join("sweep.csv");
-    let mut rows = read_rows(&csv_path);
+    let mut rows = rows;
     let pending: Vec<&Planned> = {
         let mut seen = std::collections::HashSet::new();
         planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).collect()
@@ -325,7 +318,8 @@ pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, Dr
             lists.push(l);
         }
     }
-    let pool = Pool::open(fmu_dir, &lists)?;
+    // (worker processes open their own FMUs)
+    let pool = if opts.workers.is_some() { Pool { sets: Vec::new() } } else { Pool::open(fmu_dir, &lists)? };
     let total = pending.len();
     let next = AtomicUsize::new(0);
     let mut report = Report { total: planned.len(), ran: total, ..Report::default() };
@@ -335,11 +329,13 @@ pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, Dr
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out, opts.case_timeout));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
+                        _ if worker.is_some() => worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results)),
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
@@ -392,7 +388,7 @@ pub fn execute(planned: &[Planned], keys: &[String], cycles: &HashMap<String, Dr
     Ok(report)
 }
 
-fn error_row(e: &str) -> Row {
+pub(super) fn error_row(e: &str) -> Row {
     let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
     row.insert("status".into(), "error".into());
     row.insert("error".into(), e.replace(['\n', '\r'], " "));
@@ -427,7 +423,11 @@ impl Worker {
         let bytes = if file { std::fs::read(&case.cycle).ok() } else { None };
         let key = case.key(&effective, &guids, bytes.as_deref());
         if key != run_id {
-            return Err(format!("the case's key here is {key}, not {run_id}: this worker's FMUs ({}) or cycle differ from the client's", self.fmu_dir.display()));
+            // (the key it has here is not told: it would let an edited case be sent again as it)
+            return Err(format!(
+                "the case's run_id {run_id} is not its key here: this worker's FMUs ({}) or cycle differ from the client's, or the case was edited",
+                self.fmu_dir.display()
+            ));
         }
         // a cycle file is read again for each case (its contents are in the key); a shipped
         // cycle is in the FMUs, which do not change under a key
@@ -441,6 +441,8 @@ impl Worker {
                 c
             }
         };
+        // a case `hev simulate` would refuse is refused here too (a client's plan refuses it)
+        case.timing(&cfg, &cycle)?;
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
@@ -473,8 +475,9 @@ mod tests {
             flexible_shaft: false,
             parameters: Vec::new(),
             cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
+            max_steps: crate::check::MAX_STEPS,
         };
-        Planned { run_id: id.into(), case }
+        Planned { run_id: id.into(), case, warnings: Vec::new() }
     }
 
     fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {
