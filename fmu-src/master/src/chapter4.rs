@@ -148,7 +148,7 @@ pub fn dp_reference(cycle: &DriveCycle, em: EmModel, machines: Machines) -> Resu
 pub fn table_4_2(opts: &SimOptions, out: &Path) -> Result<String, String> {
     use hev_optimize::linear::{THESIS_TABLE_4_2, table_4_2, write_table_csvs};
     use hev_optimize::mpc;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::outdir::ensure_folder(out, "--out")?;
     let cycle = study::load_cycle(&opts.fmu_dir, "NEDC")?;
     let vehicle = Vehicle::default();
     let demand = PowerDemand::from_cycle(&cycle, &vehicle, 1.0)?;
@@ -243,7 +243,7 @@ pub fn run(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[Mac
     if let Some(stop) = opts.stop_time {
         crate::check::positive("--stop", stop)?;
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::outdir::ensure_folder(out, "--out")?;
     let (table, rest) = strategies(opts, out, cycles, machine_sets, jobs, progress, true)?;
     if let Some(t) = table {
         println!("{t}");

@@ -57,7 +57,7 @@ pub struct Chapter3Row {
 }
 
 pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::outdir::ensure_folder(out, "--out")?;
     let mut rows = Vec::new();
     let mut csv = format!("{},machines,thesis_l_per_10km,soc_balanced_l_per_10km\n", Summary::csv_header());
     let cases = THESIS_CHAPTER3.iter().flat_map(|&(t, strategy, nedc, us06)| {
@@ -171,7 +171,7 @@ fn peak_to_peak(time: &[f64], values: &[f64], t0: f64, t1: f64) -> f64 {
 }
 
 pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::outdir::ensure_folder(out, "--out")?;
     let mut report = String::from("Drive-shaft oscillations at the engine switch (thesis 3.5, Fig. 3.24), parallel vehicle, excluding strategy, NEDC\n\n");
     let _ = writeln!(report, "| damping | switch at | shaft torque p-p, 2 s after [N.m] | shaft speed difference p-p [rad/s] | speed difference RMS 0.3-2 s after [rad/s] |");
     let _ = writeln!(report, "|---|---|---|---|---|");
@@ -225,7 +225,7 @@ pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
 /// The co-simulation's fuel and SOC at communication steps of 100, 10 and 1 ms against the
 /// monolithic reference at 0.1 ms (parallel vehicle, excluding strategy, NEDC).
 pub fn convergence(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::outdir::ensure_folder(out, "--out")?;
     let cfg = VehicleConfig::new(Topology::Parallel);
     let cycle = study::load_cycle(&opts.fmu_dir, &cfg.cycle)?;
     let stop = opts.stop_time.unwrap_or(cycle.end_time());

@@ -606,3 +606,23 @@ fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("Battery.fmu: cannot open: not a regular file"), "{}", stderr(&o));
 }
+
+/// A sweep that keeps each run's files makes `runs/` and `runs/<run_id>/` itself: a link planted
+/// as `runs/` is refused by name in every row and nothing is written through it.
+#[test]
+fn a_link_planted_as_the_runs_folder_is_refused_not_written_through() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
+    let out = dir.path().join("out");
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.join("runs")).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(text.lines().count(), 3, "{text}\n{}", stderr(&o));
+    for row in text.lines().skip(1) {
+        assert!(row.contains("is a symbolic link: refused"), "{row}");
+    }
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "written through the link");
+}

@@ -241,7 +241,11 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     // (crate::outdir::Partial::settle: a failed write keeps nothing, and says so)
     let (partial, csv) = match results_dir {
         Some(d) => {
-            std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+            // runs/ and runs/<run_id>/ are hev's own folders: a link or a file there is refused
+            if let Some(runs) = d.parent() {
+                crate::outdir::ensure_own_folder(runs, "the sweep's runs folder")?;
+            }
+            crate::outdir::ensure_own_folder(d, "the run's folder")?;
             let (partial, file) = crate::outdir::Partial::create(d.join("results.csv"))?;
             (Some(partial), Some(crate::outdir::Guarded::new(CsvRecorder::new(file))))
         }
@@ -304,7 +308,7 @@ pub fn execute(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::outdir::ensure_folder(out, "--out")?;
     let csv_path = out.join("sweep.csv");
     let mut rows = rows;
     let pending: Vec<&Planned> = {
