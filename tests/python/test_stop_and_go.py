@@ -1,0 +1,70 @@
+"""Steep stop-and-go driving: a synthetic cycle (made here, not shipped) of eight launches at
+1.8-2.5 m/s² to 30-60 km/h, braking at 2 m/s² to a 5 s stop, a stop every 17-45 s: harder
+than every shipped cycle but US06 (NEDC 1.04, WLTC3b 1.67 m/s²). Every parallel strategy
+follows it within FASTSim's 1 m/s, excluding too (its early engine start before a hard
+acceleration, and its ICE joining the EM when the EM is at its limit: it fell 6.4 km/h behind
+these launches when it handed over to the ICE alone). Measured (RMS / max km/h): excluding
+and mixed 0.74 / 3.10, ECMS 0.68 / 2.28, MPC 0.69 / 2.34. The series car (3.94 km/h outside the 7 s
+beyond its traction supply) and the conventional car (5.0 km/h: its step gearbox holds a gear
+where the engine's full throttle does not reach the 60 kW the launch asks, a kickdown would)
+still miss: their summaries must say so."""
+import csv
+import math
+
+import pytest
+
+from conftest import FMU_DIR
+from test_whole_vehicle import hev
+
+LAUNCHES = [(2.5, 40, 4), (2.0, 50, 10), (2.3, 30, 2), (2.5, 60, 20), (1.8, 45, 8), (2.5, 35, 3), (2.2, 55, 25), (2.5, 50, 6)]
+
+
+def stop_and_go():
+    """(time_s, speed_kmh) at 1 s: per launch 5 s standing, the acceleration a [m/s²] to v
+    [km/h], `cruise` s at v, braking at 2 m/s²."""
+    t, rows = 0, [(0, 0.0)]
+    for a, v, cruise in LAUNCHES:
+        t += 5
+        rows.append((t, 0.0))
+        target = v / 3.6
+        for i in range(1, math.ceil(target / a) + 1):
+            t += 1
+            rows.append((t, min(a * i, target) * 3.6))
+        t += cruise
+        rows.append((t, v))
+        for i in range(1, math.ceil(target / 2.0) + 1):
+            t += 1
+            rows.append((t, max(target - 2.0 * i, 0.0) * 3.6))
+    rows.append((t + 5, 0.0))
+    return rows
+
+
+@pytest.fixture(scope="module")
+def cycle(tmp_path_factory):
+    path = tmp_path_factory.mktemp("stopgo") / "stop_and_go.csv"
+    rows = stop_and_go()
+    accelerations = [(b[1] - a[1]) / 3.6 / (b[0] - a[0]) for a, b in zip(rows, rows[1:])]
+    assert max(accelerations) == pytest.approx(2.5) and min(accelerations) == pytest.approx(-2.0)
+    path.write_text("time_s,speed_kmh\n" + "".join(f"{t},{v:.6f}\n" for t, v in rows))
+    return path
+
+
+def run(tmp_path, cycle, vehicle, strategy):
+    hev("simulate", "--vehicle", vehicle, "--strategy", strategy, "--cycle", cycle, "--no-plots",
+        "--output-interval", 0.1, "--fmu-dir", FMU_DIR, "--out", tmp_path, "--allow-trace-miss")
+    with open(tmp_path / "summary.csv") as f:
+        return next(csv.DictReader(f))
+
+
+@pytest.mark.parametrize("strategy", ["excluding", "mixed", "ecms", "mpc"])
+def test_every_parallel_strategy_follows_steep_stop_and_go(tmp_path, cycle, strategy):
+    s = run(tmp_path, cycle, "parallel", strategy)
+    assert s["followed_trace"] == "true" and float(s["beyond_car_s"]) == 0.0, s
+    assert float(s["speed_error_max_kmh"]) <= 3.6, s
+
+
+@pytest.mark.parametrize("vehicle,strategy", [("series", "series"), ("conventional", "conventional")])
+def test_the_cars_that_still_miss_steep_stop_and_go_say_so(tmp_path, cycle, vehicle, strategy):
+    s = run(tmp_path, cycle, vehicle, strategy)
+    assert float(s["speed_error_max_within_car_kmh"]) > 3.6, s
+    assert s["followed_trace"] == "false" and "speed" in s["trace_miss"].split(";"), s
