@@ -157,10 +157,22 @@ pub struct Summary {
 /// move by tens of per cent.
 pub const VALIDATED_STEP: f64 = 0.01;
 
+/// A car that has moved less than this [km] (1 mm) has not moved: the distance a cycle that
+/// stands still asks.
+pub const STANDSTILL_DISTANCE_KM: f64 = 1e-6;
+
 impl Summary {
     /// The distance driven against the cycle's, relative ((driven − cycle) / cycle).
+    /// Up to a standstill the cycle covers no distance: the car has followed it if it has
+    /// not moved either (0, within), and missed it without measure if it has (+∞).
     pub fn distance_difference(&self) -> f64 {
-        if self.cycle_distance_km > 0.0 { self.distance_km / self.cycle_distance_km - 1.0 } else { f64::NAN }
+        if self.cycle_distance_km > 0.0 {
+            self.distance_km / self.cycle_distance_km - 1.0
+        } else if self.distance_km.abs() <= STANDSTILL_DISTANCE_KM {
+            0.0
+        } else {
+            f64::INFINITY
+        }
     }
 
     fn speed_missed(&self) -> bool {
@@ -252,7 +264,13 @@ impl Summary {
                 trace::SPEED_TOLERANCE
             ));
         }
-        if self.distance_missed() {
+        if self.distance_missed() && self.cycle_distance_km <= 0.0 {
+            w.push(format!(
+                "WARNING: the car drove {:.4} km where the cycle covers none up to t = {} s",
+                self.distance_km,
+                crate::outdir::secs(self.end_time_s)
+            ));
+        } else if self.distance_missed() {
             w.push(format!(
                 "WARNING: the distance driven, {:.4} km, is {:+.2} % off the cycle's {:.4} km (tolerance {} %): the fuel per km is not the cycle's",
                 self.distance_km,
@@ -285,7 +303,11 @@ impl Summary {
             if self.end_time_s < self.planned_end_s - 1e-9 { format!(" of {:.1} s (ended early)", self.planned_end_s) } else { String::new() }
         );
         let _ = writeln!(s, "distance, cycle    {:.4} km", self.cycle_distance_km);
-        let _ = writeln!(s, "distance, driven   {:.4} km ({:+.3} % of the cycle's)", self.distance_km, 100.0 * self.distance_difference());
+        if self.cycle_distance_km > 0.0 {
+            let _ = writeln!(s, "distance, driven   {:.4} km ({:+.3} % of the cycle's)", self.distance_km, 100.0 * self.distance_difference());
+        } else {
+            let _ = writeln!(s, "distance, driven   {:.4} km (the cycle covers none up to here)", self.distance_km);
+        }
         let _ = writeln!(s, "fuel               {:.4} l", self.fuel_l);
         let per = |x: f64| if x.is_finite() { format!("{x:.3} l/10 km") } else { "not defined (no distance)".to_owned() };
         let _ = writeln!(
@@ -912,9 +934,14 @@ mod tests {
         assert_eq!(s.followed_trace_label(), "no (stranded)");
         assert!(s.warnings()[0].contains("t = 40.0 s") && s.warnings()[0].contains("ended there"), "{:?}", s.warnings());
         assert!(s.text().contains("of 100.0 s (ended early)"));
-        // a NaN is never within a tolerance
+        // a cycle that stands still (hev simulate --stop 5 on NEDC): a car that has not moved
+        // followed it (no "NaN % off"); one that moved missed it, and the warning says so
+        let s = Summary { cycle_distance_km: 0.0, distance_km: 0.0, ..followed() };
+        assert!(s.trace_misses().is_empty() && s.followed_trace(), "{:?}", s.trace_misses());
+        assert!(s.text().contains("the cycle covers none up to here") && !s.text().contains("NaN"), "{}", s.text());
         let s = Summary { cycle_distance_km: 0.0, ..followed() };
         assert_eq!(s.trace_misses(), ["distance"]);
+        assert!(s.warnings()[0].contains("drove 1.0005 km where the cycle covers none up to t = 100 s"), "{:?}", s.warnings());
     }
 
     #[test]
