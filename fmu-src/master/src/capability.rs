@@ -194,7 +194,14 @@ impl Beyond {
             Err(e) => return Beyond::NotComputed(e),
         };
         let points: Vec<(f64, f64)> = points.iter().copied().filter(|p| p.0 <= end + 1e-9).collect();
-        let s = cap.shortfalls(&points);
+        let mut s = cap.shortfalls(&points);
+        // A cycle that starts faster than the car (a user's cycle cut from a longer drive): the
+        // step at the start is an acceleration no car gives; its first second counts as beyond.
+        if let (Some(&t0), Some(&v0), Some(&vd0)) = (t.first(), v.first(), vd.first())
+            && vd0 - v0 > crate::trace::SPEED_TOLERANCE
+        {
+            s.insert(0, Shortfall { t0, t1: t0 + 1.0, demand_w: f64::INFINITY, available_w: cap.available_w(vd0) });
+        }
         let max = t
             .iter()
             .zip(v.iter().zip(vd))
@@ -288,6 +295,31 @@ mod tests {
             let s = c.shortfalls(&fast);
             assert_eq!(s.len(), 1, "{t:?}");
             assert!(s[0].demand_w > s[0].available_w);
+        }
+    }
+
+    /// A cycle that starts at 36 km/h with the car standing: the first second is beyond the
+    /// car (its miss there is no control's), the speed error after it (and the catch-up margin)
+    /// is what the run's control makes of the rest.
+    #[test]
+    fn a_cycle_that_starts_faster_than_the_car_is_beyond_it_at_the_start() {
+        let cfg = VehicleConfig::new(Topology::Parallel);
+        let points = [(0.0, 10.0), (60.0, 10.0)];
+        let t: Vec<f64> = (0..=60).map(f64::from).collect();
+        let v: Vec<f64> = t.iter().map(|&t| if t < 3.0 { t * 3.0 } else { 10.0 + if t == 30.0 { 0.5 } else { 0.0 } }).collect();
+        let vd = vec![10.0; t.len()];
+        match Beyond::of_run(&cfg, &points, 60.0, &t, &v, &vd) {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+                assert_eq!((ranges.as_str(), seconds), ("0–1", 1.0));
+                assert!((speed_error_max_kmh - 1.8).abs() < 1e-9, "{speed_error_max_kmh}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // starting with the cycle: nothing beyond the car, the start's error counts
+        let v0: Vec<f64> = vec![10.0; t.len()];
+        match Beyond::of_run(&cfg, &points, 60.0, &t, &v0, &vd) {
+            Beyond::Computed { seconds, .. } => assert_eq!(seconds, 0.0),
+            other => panic!("{other:?}"),
         }
     }
 
