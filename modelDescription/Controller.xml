@@ -255,11 +255,11 @@
     <!-- 68 --><ScalarVariable name="cycle_distance" valueReference="301" causality="calculatedParameter" variability="fixed" initial="calculated"
       description="Distance of the drive cycle"><Real unit="m"/></ScalarVariable>
     <!-- 69 --><ScalarVariable name="omega_gen_set" valueReference="302" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Series genset speed set point (operating point of P_series)"><Real unit="rad/s"/></ScalarVariable>
+      description="Series genset speed set point (operating point of P_series); 0 in the other strategies"><Real unit="rad/s"/></ScalarVariable>
     <!-- 70 --><ScalarVariable name="S_ice_series" valueReference="303" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Series accelerator signal at the operating point"><Real/></ScalarVariable>
+      description="Series accelerator signal at the operating point; 0 in the other strategies"><Real/></ScalarVariable>
     <!-- 71 --><ScalarVariable name="T_series" valueReference="304" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Series engine torque at the operating point"><Real unit="N.m"/></ScalarVariable>
+      description="Series engine torque at the operating point; 0 in the other strategies"><Real unit="N.m"/></ScalarVariable>
     <!-- 72 --><ScalarVariable name="k_em" valueReference="45" causality="parameter" variability="fixed"
       description="Torque constant of the traction EM below its base speed: must equal the ElectricMachine k_em (the vehicles set both from one machine set, hev_physics::electric_machine). The EM laws invert the machine steady state S_em = (k_eff omega_em + R_em i)/u_batt for a torque request. 1.6 N.m/A: the sized parallel EM (ElectricMachine default, Prius NHW11 MG2 class); thesis Appendix A machine 0.44">
       <Real start="1.6" unit="N.m/A" min="1e-06" max="100"/></ScalarVariable>

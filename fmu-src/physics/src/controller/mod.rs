@@ -330,7 +330,10 @@ impl Controller {
                     p.v_d * 1e3
                 ));
             }
-            let sp = if p.omega_series > 0.0 {
+            let sp = if strategy != Strategy::Series {
+                // (only the series strategy runs a genset at a set point)
+                (0.0, 0.0, 0.0)
+            } else if p.omega_series > 0.0 {
                 let op = steady_state_for_torque(&ep, p.omega_series, p.p_series / p.omega_series, 1.0).ok_or_else(|| {
                     format!(
                         "the engine ({} L) cannot deliver P_series = {} W at omega_series = {} rad/s",

@@ -1313,3 +1313,17 @@ fn the_em_envelope_assigns_the_limits_by_the_direction_of_rotation() {
     let rest = em_envelope(&p, 0.0);
     assert_eq!((rest.i_motor, rest.i_generator), (80.0, 50.0));
 }
+
+/// Only the series strategy runs its genset at a set point: a parallel controller of a 50 cm³
+/// engine is built (its line is short, the car will say what it misses), while the series one
+/// is refused because that engine cannot give P_series at omega_series.
+#[test]
+fn only_the_series_strategy_needs_its_operating_point() {
+    let p = ControllerParameters { v_d: 0.05e-3, ..ControllerParameters::default() };
+    for strategy in [Strategy::Excluding, Strategy::Mixed] {
+        let c = Controller::new(p.clone(), strategy, flat(30.0)).unwrap();
+        assert_eq!(c.series_point, (0.0, 0.0, 0.0), "{strategy:?}");
+    }
+    let e = Controller::new(p, Strategy::Series, flat(30.0)).unwrap_err();
+    assert!(e.contains("P_series"), "{e}");
+}
