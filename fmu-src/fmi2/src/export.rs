@@ -40,11 +40,15 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>
 
 #[cold]
 fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
-    let phase = inst.phase;
-    inst.fail(call, crate::instance::Failure {
-        status: Fmi2Status::Error,
-        message: format!("illegal call sequence: not allowed in phase {phase:?}"),
-    })
+    let message = match (&inst.error_cause, inst.phase) {
+        // (the phase Terminated also stands for the standard's error state: say which)
+        (Some(cause), Phase::Terminated) => format!(
+            "illegal call sequence: the instance is in error since an earlier call: {cause} (only the getters, \
+             fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance remain)"
+        ),
+        (_, phase) => format!("illegal call sequence: not allowed in phase {phase:?}"),
+    };
+    inst.fail(call, crate::instance::Failure { status: Fmi2Status::Error, message })
 }
 
 /// Runs `body` for the instance behind `c` as the FMI function `call`.
@@ -628,6 +632,16 @@ pub unsafe fn get_string_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKin
 pub unsafe fn phase_of<M: Model>(c: Fmi2Component) -> Option<Phase> {
     // SAFETY: forwarded contract.
     unsafe { instance::<M>(c) }.map(|i| i.phase)
+}
+
+/// Why an instance is in the standard's error state: the message of the call that put it
+/// there (for tests of the glue).
+///
+/// # Safety
+/// `c` must be NULL or a live instance of `M`.
+pub unsafe fn error_cause_of<M: Model>(c: Fmi2Component) -> Option<String> {
+    // SAFETY: forwarded contract.
+    unsafe { instance::<M>(c) }.and_then(|i| i.error_cause.clone())
 }
 
 /// Defines every FMI 2.0 common and Co-Simulation function of a cdylib for `$model`, with the

@@ -34,6 +34,10 @@ fn discard<T>(message: impl Into<String>) -> CallResult<T> {
 /// Relative tolerance when comparing the master's communication point with the instance's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
+/// The largest relative difference between a step h and the step t + h − t it makes in
+/// floating point: a master stepping 1 ms at t = 1e5 s is off by 2e-8.
+const STEP_ROUNDING: f64 = 1e-6;
+
 /// An FMU instance of model `M`.
 pub struct Instance<M: Model> {
     pub(crate) magic: u64,
@@ -53,6 +57,9 @@ pub struct Instance<M: Model> {
     pub(crate) fmu_states: std::collections::HashSet<usize>,
     /// Backing store of the strings returned by the last fmi2GetString.
     strings: Vec<CString>,
+    /// The failure ("fmi2SetReal: …") that put the instance in the standard's error state, so
+    /// that a later call refused there says why instead of naming the phase that stands for it.
+    pub(crate) error_cause: Option<String>,
 }
 
 impl<M: Model> Instance<M> {
@@ -74,6 +81,7 @@ impl<M: Model> Instance<M> {
             index,
             fmu_states: Default::default(),
             strings: Vec::new(),
+            error_cause: None,
         })
     }
 
@@ -102,8 +110,11 @@ impl<M: Model> Instance<M> {
         self.time
     }
 
-    /// Logs a failure, moves the instance on as FMI says (error: Terminated, fatal:
-    /// StartAndEnd) and returns the status.
+    /// Logs a failure, moves the instance on as FMI says and returns the status. After
+    /// fmi2Error "the simulation cannot be continued with this FMU instance" (FMI 2.0.2, 2.1.3):
+    /// only a restore of an earlier FMU state, fmi2Reset or fmi2FreeInstance go on, which is
+    /// the phase Terminated here; the first such failure is kept as the cause. Fatal:
+    /// StartAndEnd.
     #[cold]
     pub(crate) fn fail(&mut self, call: Call, failure: Failure) -> Fmi2Status {
         let (status, category) = match failure.status {
@@ -112,11 +123,15 @@ impl<M: Model> Instance<M> {
             Fmi2Status::Fatal => (Fmi2Status::Fatal, Known::Fatal),
             _ => (Fmi2Status::Error, Known::Error),
         };
+        let text = format!("{}: {}", call.name(), failure.message);
         if self.logger.enabled(category) {
-            self.logger.log_known(status, category, &format!("{}: {}", call.name(), failure.message));
+            self.logger.log_known(status, category, &text);
         }
         match failure.status {
-            Fmi2Status::Error if self.phase != Phase::StartAndEnd => self.phase = Phase::Terminated,
+            Fmi2Status::Error if self.phase != Phase::StartAndEnd => {
+                self.phase = Phase::Terminated;
+                self.error_cause.get_or_insert(text);
+            }
             Fmi2Status::Fatal => self.phase = Phase::StartAndEnd,
             _ => {}
         }
@@ -197,6 +212,7 @@ impl<M: Model> Instance<M> {
         self.stop_time = None;
         self.dirty = true;
         self.terminated = false;
+        self.error_cause = None;
         Ok(Fmi2Status::OK)
     }
 
@@ -244,13 +260,30 @@ impl<M: Model> Instance<M> {
 
     #[cold]
     fn not_settable(&self, v: &VariableInfo) -> Failure {
-        Failure {
-            status: Fmi2Status::Error,
-            message: format!(
-                "variable '{}' ({:?}, {:?}) cannot be set in {:?}",
-                v.name, v.causality, v.variability, self.phase
-            ),
-        }
+        use crate::{Causality as C, Variability as V};
+        let what = match (v.causality, v.variability) {
+            (_, V::Constant) => "a constant",
+            (C::Parameter, V::Fixed) => "a fixed parameter",
+            (C::Parameter, _) => "a tunable parameter",
+            (C::CalculatedParameter, _) => "a calculated parameter",
+            (C::Output, _) => "an output",
+            (C::Input, _) => "an input",
+            (C::Local, _) => "a local variable",
+            (C::Independent, _) => "the independent variable",
+        };
+        let when = match self.phase {
+            Phase::Instantiated => "before initialization",
+            Phase::InitializationMode => "in initialization mode",
+            _ => "after initialization",
+        };
+        // (before initialization only a start value may be set: initial exact or approx;
+        // in initialization mode only an exact one)
+        let why = match (self.phase, v.initial) {
+            (Phase::Instantiated | Phase::InitializationMode, Some(crate::Initial::Calculated) | None) => " (it has no start value to set: initial=\"calculated\")",
+            (Phase::InitializationMode, Some(crate::Initial::Approx)) => " (its start value is an approximation, settable only before initialization)",
+            _ => "",
+        };
+        Failure { status: Fmi2Status::Error, message: format!("'{}' is {what}: it cannot be set {when}{why}", v.name) }
     }
 
     #[inline]
@@ -478,6 +511,7 @@ impl<M: Model> Instance<M> {
         if h <= 0.0 {
             return error(format!("communication step size {h} is not positive"));
         }
+        Self::check_step_advances(t, h)?;
         let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
         if (t - self.time).abs() > tol {
             return error(format!(
@@ -505,6 +539,26 @@ impl<M: Model> Instance<M> {
                 Err(failure)
             }
         }
+    }
+
+    /// A step whose end t + h is not finite, is t itself (h below the spacing of doubles at t),
+    /// or is off from t by more than `STEP_ROUNDING` h, cannot advance the time by h: it would
+    /// repeat a time stamp or integrate over another step than the master's.
+    fn check_step_advances(t: f64, h: f64) -> CallResult<()> {
+        let end = t + h;
+        if !end.is_finite() {
+            return error(format!("the step from t = {t} s by h = {h} s ends at {end}, not a finite time"));
+        }
+        let advanced = end - t;
+        if advanced == 0.0 {
+            return error(format!("the step h = {h} s cannot advance the time t = {t} s: t + h == t in double precision"));
+        }
+        if (advanced - h).abs() > STEP_ROUNDING * h {
+            return error(format!(
+                "the step h = {h} s cannot advance the time t = {t} s by h: in double precision t + h - t = {advanced} s"
+            ));
+        }
+        Ok(())
     }
 
     pub(crate) fn last_successful_time(&self) -> f64 {
@@ -537,6 +591,7 @@ impl<M: Model> Instance<M> {
         self.dirty = s.dirty;
         self.terminated = s.terminated;
         self.model = s.model.clone();
+        self.error_cause = None;
     }
 
     pub(crate) fn serialize(&self, s: &Snapshot<M>) -> CallResult<Vec<u8>> {

@@ -448,3 +448,79 @@ fn instantiated_and_initialization_mode_set_inputs_and_exact_variables_only() {
         assert_eq!(approx.settable_in(phase), phase == Phase::Instantiated, "{phase:?}: an approx parameter");
     }
 }
+
+fn cause(c: Fmi2Component) -> String {
+    unsafe { x::error_cause_of::<Toy>(c) }.unwrap_or_default()
+}
+
+/// A step that cannot advance the time is an error, whatever the model: t + h == t (h below
+/// the spacing of doubles at t: 1e300 + 1 == 1e300), t + h not finite, or t + h − t off from h
+/// (at t = 1e16 the doubles are 2 apart: a step of 3 would make one of 4). The time stays.
+#[test]
+fn a_step_that_cannot_advance_the_time_is_an_error() {
+    for (t0, h, why) in [
+        (1e300, 1.0, "t + h == t"),
+        (1.5e308, 1e308, "not a finite time"),
+        (1e16, 3.0, "t + h - t = 4"),
+    ] {
+        let c = new_instance();
+        unsafe {
+            assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, t0, 0, 0.0), Fmi2Status::OK);
+            assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
+            assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
+            assert_eq!(x::do_step::<Toy>(c, t0, h, 1), Fmi2Status::Error, "t = {t0}, h = {h}");
+            let mut last = f64::NAN;
+            x::get_real_status::<Toy>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut last);
+            assert_eq!(last, t0);
+        }
+        let text = cause(c);
+        assert!(text.contains("fmi2DoStep") && text.contains("cannot advance") || text.contains("not a finite time"), "{text}");
+        assert!(text.contains(why), "{text}");
+        unsafe { x::free_instance::<Toy>(c) };
+    }
+    // an ordinary step far from 0 still goes (1 ms at 1e5 s: off by 2e-8 of h)
+    let c = new_instance();
+    unsafe {
+        assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, 1e5, 0, 0.0), Fmi2Status::OK);
+        assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
+        assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
+        assert_eq!(x::do_step::<Toy>(c, 1e5, 1e-3, 1), Fmi2Status::OK);
+        assert_eq!(x::do_step::<Toy>(c, 1e5 + 1e-3, 1e-3, 1), Fmi2Status::OK);
+        x::free_instance::<Toy>(c);
+    }
+    // a start or stop time that is not finite is refused when it is given
+    for (start, stop_def, stop) in [(f64::INFINITY, 0, 0.0), (f64::NAN, 0, 0.0), (0.0, 1, f64::INFINITY), (0.0, 1, f64::NAN)] {
+        let c = new_instance();
+        assert_eq!(unsafe { x::setup_experiment::<Toy>(c, 0, 0.0, start, stop_def, stop) }, Fmi2Status::Error);
+        assert!(cause(c).contains("fmi2SetupExperiment") && cause(c).contains("finite"), "{}", cause(c));
+        unsafe { x::free_instance::<Toy>(c) };
+    }
+}
+
+/// Setting a fixed parameter after initialization is an error that says what was illegal;
+/// the instance is then in the standard's error state (FMI 2.0.2, 2.1.3: "the simulation cannot
+/// be continued with this FMU instance"), and every call refused there gives that first cause,
+/// not a phase it never went through. Reset clears it.
+#[test]
+fn an_illegal_set_says_what_was_illegal_and_later_calls_say_why_they_are_refused() {
+    let c = new_instance();
+    init(c);
+    assert_eq!(set(c, K, 2.0), Fmi2Status::Error);
+    let first = cause(c);
+    assert_eq!(first, "fmi2SetReal: 'k' is a fixed parameter: it cannot be set after initialization");
+    unsafe {
+        assert_eq!(x::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Error);
+        assert_eq!(x::terminate::<Toy>(c), Fmi2Status::Error);
+    }
+    assert_eq!(set(c, U, 1.0), Fmi2Status::Error);
+    assert_eq!(cause(c), first, "the first cause stays");
+    // the getters remain for a diagnosis
+    assert_eq!(get(c, K), 1.0);
+    unsafe { assert_eq!(x::reset::<Toy>(c), Fmi2Status::OK) };
+    assert_eq!(cause(c), "");
+    // an output: it is never set; an exact parameter before initialization is
+    assert_eq!(set(c, K, 3.0), Fmi2Status::OK);
+    assert_eq!(set(c, XS, 1.0), Fmi2Status::Error);
+    assert!(cause(c).starts_with("fmi2SetReal: 'x' is an output: it cannot be set before initialization"), "{}", cause(c));
+    unsafe { x::free_instance::<Toy>(c) };
+}
