@@ -67,6 +67,20 @@ def test_a_malformed_schedule_names_file_and_line(make_slave, log, tmp_path):
     assert str(missing) in text, text
 
 
+@pytest.mark.parametrize("row,column,expected", [
+    ("1,1e305,1e305,0,0,0.6", 2, "P_prop_kW = 1e305 is outside"),
+    ("1,0,0,-1e6,0,0.6", 4, "P_em_kW = -1e6 is outside [-66.0, 66.0] kW"),
+    ("1,5,0,5,0,7", 6, "SOC 7 is outside [0, 1]"),
+])
+def test_a_schedule_beyond_the_cars_ratings_is_refused_at_initialization(make_slave, log, tmp_path, row, column, expected):
+    """(these ran as an all-zero schedule) The range is the parallel car's: twice its EM's
+    33 kW rating; the error gives the file, line and column, never the file's text."""
+    path = tmp_path / "split.csv"
+    path.write_text(HEADER + "0,5,0,5,0,0.6\n" + row + "\n")
+    text = init_error(make_slave, log, {"strategy": "replay", "cycle": flat_cycle(tmp_path, 40), "split_schedule": str(path)})
+    assert f"{path}:3, column {column}: {expected}" in text, text
+
+
 def test_serialized_state_continues_exactly_with_the_schedule_reread(make_slave, tmp_path):
     a = replay(make_slave, tmp_path, "a")
     inputs = {"v_vehicle": 40 * KMH, "omega_wheel": 40 * KMH / 0.3, "SOC": 0.6,

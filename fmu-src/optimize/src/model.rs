@@ -179,6 +179,41 @@ impl LinearProblem {
     }
 }
 
+/// The powers a split schedule may hold, from the ratings of the car that replays it [W]. A
+/// plan may ask more than the machines give (the replay saturates as the car would: on US06
+/// the thesis's demand reaches 90 kW of an 86.5 kW powertrain), but not more than
+/// [`SplitBounds::MARGIN`] times their ratings: such a schedule was not made for this car, or
+/// its numbers are not kW (W for kW is 1000 times).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitBounds {
+    /// The engine's maximum power on its optimal operating line.
+    pub p_ice_max: f64,
+    /// The traction EM's power rating, both directions.
+    pub p_em_max: f64,
+}
+
+impl SplitBounds {
+    pub const MARGIN: f64 = 2.0;
+    /// No ratings known: only the signs of P_ice and P_brake and the SOC in [0, 1] are checked.
+    pub const UNRATED: SplitBounds = SplitBounds { p_ice_max: f64::INFINITY, p_em_max: f64::INFINITY };
+
+    /// The allowed range of column `j` of a schedule (1: P_prop, 2: P_ice, 3: P_em, 4: P_brake)
+    /// [W], and where it comes from, for messages. The engine gives no negative power and the
+    /// brakes take power only (1 W of slack: a solver's round-off).
+    fn range(&self, j: usize) -> (f64, f64, String) {
+        let m = Self::MARGIN;
+        let (ice, em) = (self.p_ice_max / 1e3, self.p_em_max / 1e3);
+        let both = m * (self.p_ice_max + self.p_em_max);
+        let total = format!("{m} × (the engine's line maximum {ice:.1} kW + the traction EM's rating {em:.1} kW)");
+        match j {
+            1 => (-both, both, total),
+            2 => (-1.0, m * self.p_ice_max, format!("the engine gives no negative power; {m} × its line maximum {ice:.1} kW")),
+            3 => (-m * self.p_em_max, m * self.p_em_max, format!("{m} × the traction EM's rating {em:.1} kW")),
+            _ => (-both, 1.0, format!("the brakes take power only; {total}")),
+        }
+    }
+}
+
 /// A power split over a run of samples (the quantities of Figs. 4.4–4.8).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Split {
@@ -232,9 +267,10 @@ impl Split {
 
     /// Reads what [`Split::write_csv`] writes (a split schedule, e.g. for the Controller's
     /// `replay` strategy). The rows must start at time 0 and be equally spaced; the last row may
-    /// hold the final SOC only. The fuel is not in the file: it is 0. Errors name
-    /// `origin:line`.
-    pub fn from_csv(text: &str, origin: &str) -> Result<Split, String> {
+    /// hold the final SOC only. The fuel is not in the file: it is 0. Every SOC lies in [0, 1] and
+    /// every power within `bounds`. Errors name `origin:line, column` and what was expected,
+    /// never the file's text.
+    pub fn from_csv(text: &str, origin: &str, bounds: &SplitBounds) -> Result<Split, String> {
         const HEADER: [&str; 6] = ["time_s", "P_prop_kW", "P_ice_kW", "P_em_kW", "P_brake_kW", "SOC"];
         let at = |line: u64| format!("{origin}:{line}");
         let rows = hev_physics::csvfile::read_rows(text, &HEADER, &at)?;
@@ -248,15 +284,31 @@ impl Split {
             let cells = &row.cells;
             let num = |j: usize| hev_physics::csvfile::number(row, j, HEADER[j], &at);
             times.push(num(0)?);
-            split.soc.push(num(5)?);
+            let soc = num(5)?;
+            if !(0.0..=1.0).contains(&soc) {
+                return Err(format!("{}, column 6: SOC {soc} is outside [0, 1]", at(row.line)));
+            }
+            split.soc.push(soc);
             if cells[1..5].iter().all(|c| c.is_empty()) {
                 ended = true;
                 continue;
             }
-            split.p_prop.push(num(1)? * 1e3);
-            split.p_ice.push(num(2)? * 1e3);
-            split.p_em.push(num(3)? * 1e3);
-            split.p_brake.push(num(4)? * 1e3);
+            let power = |j: usize| -> Result<f64, String> {
+                let p = num(j)? * 1e3;
+                let (lo, hi, expected) = bounds.range(j);
+                if (lo..=hi).contains(&p) {
+                    Ok(p)
+                } else {
+                    let kw = |x: f64| format!("{:.1}", x / 1e3);
+                    // (a huge number in exponent form: 1e305, not its 306 digits)
+                    let shown = if (p / 1e3).abs() >= 1e6 { format!("{:e}", p / 1e3) } else { (p / 1e3).to_string() };
+                    Err(format!("{}, column {}: {} = {shown} is outside [{}, {}] kW ({expected})", at(row.line), j + 1, HEADER[j], kw(lo), kw(hi)))
+                }
+            };
+            split.p_prop.push(power(1)?);
+            split.p_ice.push(power(2)?);
+            split.p_em.push(power(3)?);
+            split.p_brake.push(power(4)?);
         }
         if split.p_prop.is_empty() {
             return Err(format!("{origin}: no split rows"));
@@ -312,7 +364,7 @@ mod tests {
         let s = sample();
         let mut buf = Vec::new();
         s.write_csv(&mut buf).unwrap();
-        let r = Split::from_csv(std::str::from_utf8(&buf).unwrap(), "s.csv").unwrap();
+        let r = Split::from_csv(std::str::from_utf8(&buf).unwrap(), "s.csv", &SplitBounds::UNRATED).unwrap();
         assert_eq!(r, s);
     }
 
@@ -322,18 +374,18 @@ mod tests {
         sample().write_csv(&mut buf).unwrap();
         let good = String::from_utf8(buf).unwrap();
         let bad_number = good.replacen("-4.0000", "-4.0x00", 1);
-        let e = Split::from_csv(&bad_number, "s.csv").unwrap_err();
+        let e = Split::from_csv(&bad_number, "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("s.csv:3") && e.contains("P_prop_kW"), "{e}");
-        let e = Split::from_csv(&good.replacen("P_em_kW", "P_x", 1), "s.csv").unwrap_err();
+        let e = Split::from_csv(&good.replacen("P_em_kW", "P_x", 1), "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("s.csv:1"), "{e}");
         let gap = good.replacen("\n2,", "\n2.5,", 1);
-        let e = Split::from_csv(&gap, "s.csv").unwrap_err();
+        let e = Split::from_csv(&gap, "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("row 3"), "{e}");
-        let e = Split::from_csv(&good.replacen("\n1,", "\n1,1,", 1), "s.csv").unwrap_err();
+        let e = Split::from_csv(&good.replacen("\n1,", "\n1,1,", 1), "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("s.csv:3") && e.contains("fields"), "{e}");
-        assert!(Split::from_csv("", "s.csv").is_err());
-        assert!(Split::from_csv("time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n", "s.csv").is_err());
+        assert!(Split::from_csv("", "s.csv", &SplitBounds::UNRATED).is_err());
+        assert!(Split::from_csv("time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n", "s.csv", &SplitBounds::UNRATED).is_err());
         let nan = good.replacen("12.0000", "NaN", 1);
-        assert!(Split::from_csv(&nan, "s.csv").unwrap_err().contains("not finite"));
+        assert!(Split::from_csv(&nan, "s.csv", &SplitBounds::UNRATED).unwrap_err().contains("not finite"));
     }
 }

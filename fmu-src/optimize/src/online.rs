@@ -9,7 +9,7 @@
 
 use crate::convex::{AccurateModel, BatteryForm};
 use crate::ecms::{ecms_split, Ecms};
-use crate::model::{PowerDemand, Split, Vehicle};
+use crate::model::{PowerDemand, Split, SplitBounds, Vehicle};
 use crate::machine::MachinePlant;
 use crate::mpc::{mpc_step_accurate, mpc_step_machine};
 use hev_physics::controller::{ControllerParameters, PolicySplit, PowerSplitPolicy, Strategy};
@@ -122,10 +122,23 @@ pub struct SchedulePolicy {
 }
 
 impl SchedulePolicy {
-    /// The schedule of a [`Split::write_csv`] file; `origin` names it in errors.
-    pub fn from_csv(text: &str, origin: &str, t0: f64) -> Result<Self, String> {
-        Ok(SchedulePolicy { schedule: Split::from_csv(text, origin)?, t0 })
+    /// The schedule of a [`Split::write_csv`] file, its powers within `bounds`; `origin` names
+    /// it in errors.
+    pub fn from_csv(text: &str, origin: &str, t0: f64, bounds: &SplitBounds) -> Result<Self, String> {
+        Ok(SchedulePolicy { schedule: Split::from_csv(text, origin, bounds)?, t0 })
     }
+}
+
+/// The powers a schedule replayed by the Controller with parameters `p` may hold: from its
+/// engine's maximum on the optimal operating line (a `V_d` engine, as the Controller plans
+/// it) and its traction EM's power rating (a machine without one: what its inverter's
+/// current rating passes at the battery's nominal voltage).
+pub fn schedule_bounds(p: &ControllerParameters) -> Result<SplitBounds, String> {
+    use hev_physics::engine::{EngineParameters, OperatingLine};
+    let line = OperatingLine::default_for(&EngineParameters::with_displacement(p.v_d))?;
+    let em = &p.em;
+    let p_em_max = if em.p_max > 0.0 { em.p_max } else { em.i_motor_max.max(em.i_generator_max) * hev_physics::controller::U_BATT_NOMINAL };
+    Ok(SplitBounds { p_ice_max: line.max_power(), p_em_max })
 }
 
 impl PowerSplitPolicy for SchedulePolicy {
@@ -156,7 +169,7 @@ pub fn policy_for(
                 return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
             }
             let text = hev_physics::csvfile::read_text_file(std::path::Path::new(name), "the split schedule")?;
-            Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time())?)
+            Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time(), &schedule_bounds(p)?)?)
         }
         Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p)),
         Strategy::Ecms => Arc::new(OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, cycle, p.soc_target)?),
@@ -258,7 +271,7 @@ mod tests {
     #[test]
     fn a_schedule_is_replayed_sample_by_sample_whatever_the_soc() {
         let text = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,5,0,5,0,0.6\n2,20,25,-5,0,0.59\n4,-8,0,-6,-2,0.6\n6,,,,,0.61\n";
-        let pol = SchedulePolicy::from_csv(text, "s.csv", 10.0).unwrap();
+        let pol = SchedulePolicy::from_csv(text, "s.csv", 10.0, &schedule_bounds(&ControllerParameters::default()).unwrap()).unwrap();
         let at = |t: f64, soc: f64| pol.split(t, soc).unwrap();
         assert_eq!(at(10.0, 0.6), PolicySplit { p_demand: 5e3, p_ice: 0.0, p_em: 5e3, solve_seconds: 0.0 });
         assert_eq!(at(11.99, 0.3), at(10.0, 0.9));
@@ -267,6 +280,52 @@ mod tests {
         // before the start: the first sample; after the end: nothing
         assert_eq!(at(0.0, 0.6).p_em, 5e3);
         assert_eq!(at(16.0, 0.6), PolicySplit::default());
-        assert!(SchedulePolicy::from_csv("time_s,speed_kmh\n0,0\n", "bad.csv", 0.0).unwrap_err().contains("bad.csv:1"));
+        assert!(SchedulePolicy::from_csv("time_s,speed_kmh\n0,0\n", "bad.csv", 0.0, &SplitBounds::UNRATED).unwrap_err().contains("bad.csv:1"));
+    }
+
+    /// A schedule is checked against the replaying car's ratings when it is read: 1e305 kW, a
+    /// P_em of -1e6 kW, an SOC of 7 are refused with the file, line and column and the expected
+    /// range (they used to run as an all-zero schedule). The bounds are the parallel car's:
+    /// its 1 L engine's line maximum, 53.5 kW, and its EM's 33 kW rating, each twice.
+    #[test]
+    fn a_schedule_beyond_the_cars_ratings_is_refused_where_it_is() {
+        let p = ControllerParameters::default();
+        let b = schedule_bounds(&p).unwrap();
+        assert!((b.p_ice_max - 53.5e3).abs() < 1e3 && b.p_em_max == 33e3, "{b:?}");
+        let head = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,5,0,5,0,0.6\n";
+        for (row, column, what) in [
+            ("1,1e305,1e305,0,0,0.6", 2, "P_prop_kW = 1e305 is outside [-173.0, 173.0] kW"),
+            ("1,10,1e305,0,0,0.6", 3, "P_ice_kW = 1e305 is outside [-0.0, 107.0] kW"),
+            ("1,-1e6,0,-1e6,0,0.6", 2, "P_prop_kW"),
+            ("1,0,0,-1e6,0,0.6", 4, "P_em_kW = -1e6 is outside [-66.0, 66.0] kW (2 × the traction EM's rating 33.0 kW)"),
+            ("1,0,0,70,-70,0.6", 4, "P_em_kW = 70 is outside"),
+            ("1,0,-5,5,0,0.6", 3, "the engine gives no negative power"),
+            ("1,0,0,0,5,0.6", 5, "the brakes take power only"),
+            ("1,5,0,5,0,7", 6, "SOC 7 is outside [0, 1]"),
+            ("1,,,,,-0.1", 6, "SOC -0.1 is outside [0, 1]"),
+        ] {
+            let e = SchedulePolicy::from_csv(&format!("{head}{row}\n"), "s.csv", 0.0, &b).unwrap_err();
+            assert!(e.starts_with(&format!("s.csv:3, column {column}: ")) && e.contains(what), "{row}: {e}");
+        }
+        // the SOC is a fraction whatever the ratings
+        assert!(SchedulePolicy::from_csv(&format!("{head}1,5,0,5,0,7\n"), "s.csv", 0.0, &SplitBounds::UNRATED).is_err());
+    }
+
+    /// What the project's own planner writes passes the check: the thesis's LP optimum on
+    /// US06, whose demand (90 kW) exceeds the parallel car's powertrain, written as
+    /// `hev reproduce chapter4` writes it and read back under the Controller's bounds.
+    #[test]
+    fn the_thesis_lp_optimum_on_us06_passes_the_check() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cycles/US06.csv")).unwrap();
+        let cycle = DriveCycle::from_csv(&text, "US06").unwrap();
+        let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0).unwrap();
+        let pb = crate::model::LinearProblem::thesis(&demand);
+        let split = crate::linear::solve_interval(&pb, &demand.p_prop, 0.6, 0.6).unwrap().split;
+        assert!(split.p_ice.iter().copied().fold(0.0, f64::max) > 60e3, "the plan asks more than the engine's line gives");
+        let mut buf = Vec::new();
+        split.write_csv(&mut buf).unwrap();
+        let b = schedule_bounds(&ControllerParameters::default()).unwrap();
+        let read = SchedulePolicy::from_csv(std::str::from_utf8(&buf).unwrap(), "US06_split.csv", 0.0, &b).unwrap();
+        assert_eq!(read.schedule.p_ice.len(), split.p_ice.len());
     }
 }
