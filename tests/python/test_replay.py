@@ -97,3 +97,18 @@ def test_serialized_state_continues_exactly_with_the_schedule_reread(make_slave,
         hold(b, inputs, t)
         assert [a.get(n) for n in names] == [b.get(n) for n in names], t
         t = t_a
+
+
+@pytest.mark.parametrize("command", ["simulate", "reference"])
+def test_hev_refuses_a_schedule_beyond_the_cars_ratings_before_running(tmp_path, command):
+    """`hev simulate` (the Controller FMU) and `hev reference` (the monolithic model, the same
+    policy) both end with an error naming the file, line and column; nothing is written."""
+    from conftest import FMU_DIR
+    from test_cli import run
+    path = tmp_path / "split.csv"
+    path.write_text(HEADER + "0,5,0,5,0,0.6\n1,1e305,1e305,0,0,0.6\n2,,,,,0.6\n")
+    out = tmp_path / "out"
+    r = run(command, "--strategy", "replay", "--set", f"controller.split_schedule={path}", "--stop", 2,
+            "--out", out, "--fmu-dir", FMU_DIR, *(["--no-plots"] if command == "simulate" else []))
+    assert r.returncode == 1 and f"{path}:3, column 2: P_prop_kW = 1e305 is outside" in r.stderr, r.stderr
+    assert not (out / "results.csv").exists()
