@@ -318,14 +318,78 @@ fn c_text(s: *const c_char) -> String {
     unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
 }
 
+/// The most messages kept from the start of an instance's log, and from its end: an FMU that
+/// logs at every step would otherwise grow the master's memory without limit. With the
+/// shim's 8 KB per message, at most about 1 MB an instance.
+pub const LOG_KEPT_FIRST: usize = 50;
+pub const LOG_KEPT_LAST: usize = 50;
+/// The longest instance name or category kept from a message [bytes].
+const LOG_MAX_LABEL: usize = 256;
+
+/// The messages of one instance: the first [`LOG_KEPT_FIRST`], the last [`LOG_KEPT_LAST`] and
+/// how many were left out between them.
+#[derive(Debug, Default)]
+struct LogBuffer {
+    first: Vec<LogMessage>,
+    last: std::collections::VecDeque<LogMessage>,
+    left_out: u64,
+}
+
+impl LogBuffer {
+    fn push(&mut self, m: LogMessage) {
+        if self.first.len() < LOG_KEPT_FIRST {
+            self.first.push(m);
+            return;
+        }
+        if self.last.len() == LOG_KEPT_LAST {
+            self.last.pop_front();
+            self.left_out += 1;
+        }
+        self.last.push_back(m);
+    }
+
+    /// How many messages the FMU logged (kept or not).
+    fn count(&self) -> u64 {
+        (self.first.len() + self.last.len()) as u64 + self.left_out
+    }
+
+    /// The texts kept, in order, with a line saying how many were left out where they were.
+    fn texts(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.first.iter().map(|m| m.message.clone()).collect();
+        if self.left_out > 0 {
+            out.push(format!("… {} messages left out …", self.left_out));
+        }
+        out.extend(self.last.iter().map(|m| m.message.clone()));
+        out
+    }
+
+    /// The last `n` texts kept.
+    fn last_texts(&self, n: usize) -> Vec<String> {
+        let all: Vec<&LogMessage> = self.first.iter().chain(self.last.iter()).collect();
+        all[all.len().saturating_sub(n)..].iter().map(|m| m.message.clone()).collect()
+    }
+}
+
+/// At most `max` bytes of `s`, cut at a character boundary.
+fn truncated(mut s: String, max: usize) -> String {
+    if s.len() > max {
+        let mut end = max;
+        while !s.is_char_boundary(end) {
+            end -= 1;
+        }
+        s.truncate(end);
+    }
+    s
+}
+
 extern "C" fn sink(user: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
     // SAFETY: user is the slave's boxed log, alive while the instance exists.
-    let log = unsafe { &*(user as *const RefCell<Vec<LogMessage>>) };
+    let log = unsafe { &*(user as *const RefCell<LogBuffer>) };
     if let Ok(mut log) = log.try_borrow_mut() {
         log.push(LogMessage {
-            instance: c_text(instance),
+            instance: truncated(c_text(instance), LOG_MAX_LABEL),
             status: Status::from(status),
-            category: c_text(category),
+            category: truncated(c_text(category), LOG_MAX_LABEL),
             message: c_text(message),
         });
     }
@@ -576,7 +640,7 @@ pub struct Slave<'f> {
     name: String,
     time: f64,
     // Boxed so that their addresses, handed to the FMU, never move.
-    log: Box<RefCell<Vec<LogMessage>>>,
+    log: Box<RefCell<LogBuffer>>,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
@@ -592,8 +656,8 @@ impl<'f> Slave<'f> {
     /// `fmi2Instantiate` as Co-Simulation, with the resources folder and a logger that keeps the
     /// messages.
     pub fn new(fmu: &'f Fmu, name: &str, logging_on: bool) -> Result<Self, Error> {
-        let log: Box<RefCell<Vec<LogMessage>>> = Box::default();
-        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<Vec<LogMessage>> as *mut c_void });
+        let log: Box<RefCell<LogBuffer>> = Box::default();
+        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<LogBuffer> as *mut c_void });
         let callbacks = Box::new(Callbacks {
             logger: Some(hev_fmi2_logger),
             allocate_memory: Some(libc::calloc),
@@ -610,7 +674,7 @@ impl<'f> Slave<'f> {
             (fmu.api.instantiate)(c_name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on))
         };
         if c.is_null() {
-            let msgs: Vec<String> = log.borrow().iter().map(|m| m.message.clone()).collect();
+            let msgs = log.borrow().texts();
             return Err(Error::Load {
                 fmu: fmu.path.clone(),
                 message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
@@ -627,9 +691,12 @@ impl<'f> Slave<'f> {
         self.fmu
     }
 
-    /// The messages logged so far (and clears them).
-    pub fn take_messages(&self) -> Vec<LogMessage> {
-        std::mem::take(&mut *self.log.borrow_mut())
+    /// The messages kept of those logged so far (the first and last ones), how many were left
+    /// out between them, and clears them.
+    pub fn take_messages(&self) -> (Vec<LogMessage>, u64) {
+        let LogBuffer { mut first, last, left_out } = std::mem::take(&mut *self.log.borrow_mut());
+        first.extend(last);
+        (first, left_out)
     }
 
     /// The status of a call: OK and Warning pass (one compare, inlined into every call), anything
@@ -648,11 +715,10 @@ impl<'f> Slave<'f> {
     fn failed(&self, call: &'static str, status: c_int) -> Error {
         let status = Status::from(status);
         let msgs = self.log.borrow();
-        let log = if msgs.is_empty() {
-            String::new()
-        } else {
-            let last: Vec<String> = msgs.iter().rev().take(5).rev().map(|m| m.message.clone()).collect();
-            format!(": {}", last.join("; "))
+        let log = match msgs.count() {
+            0 => String::new(),
+            n @ 1..=5 => format!(": {}", msgs.last_texts(n as usize).join("; ")),
+            n => format!(" (the last 5 of the {n} messages it logged): {}", msgs.last_texts(5).join("; ")),
         };
         Error::Call { instance: self.name.clone(), call, status, time: self.time, log }
     }
@@ -836,6 +902,25 @@ mod tests {
         let mut budget = MAX_ARCHIVE_BYTES;
         let e = copy_bounded(&mut std::io::Read::take(std::io::repeat(0), MAX_ENTRY_BYTES + 10), "big", &mut std::io::sink(), &mut budget).unwrap_err();
         assert_eq!(e, format!("'big' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file"));
+    }
+
+    #[test]
+    fn the_log_keeps_its_first_and_last_messages_and_counts_the_rest() {
+        let mut log = LogBuffer::default();
+        let n = 100_000;
+        for i in 0..n {
+            log.push(LogMessage { instance: "b".into(), status: Status::Ok, category: "c".into(), message: format!("m{i}") });
+        }
+        assert_eq!(log.count(), n as u64);
+        assert_eq!((log.first.len(), log.last.len()), (LOG_KEPT_FIRST, LOG_KEPT_LAST));
+        let texts = log.texts();
+        assert_eq!(texts.len(), LOG_KEPT_FIRST + 1 + LOG_KEPT_LAST);
+        assert_eq!((texts[0].as_str(), texts[LOG_KEPT_FIRST - 1].as_str()), ("m0", "m49"));
+        assert_eq!(texts[LOG_KEPT_FIRST], format!("… {} messages left out …", n - LOG_KEPT_FIRST - LOG_KEPT_LAST));
+        assert_eq!(texts.last().unwrap(), &format!("m{}", n - 1));
+        assert_eq!(log.last_texts(2), vec![format!("m{}", n - 2), format!("m{}", n - 1)]);
+        assert_eq!(truncated("aé".repeat(200), 255).len(), 255);
+        assert_eq!(truncated("é".repeat(200), 255).len(), 254);
     }
 
     #[test]

@@ -7,12 +7,11 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap (the helpers too)
 
+mod common;
+
+use common::{fmu_dir, hostile_fmus};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-
-fn fmu_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
-}
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -412,75 +411,6 @@ fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
     assert!(stdout(&o).contains("1 runs (1 run now): 1 ok, 0 failed"), "{}", stdout(&o));
     let text = std::fs::read_to_string(dir.path().join("out/sweep.csv")).unwrap();
     assert!(text.lines().nth(1).unwrap().contains(",cyc/short.csv,"), "the spec's text in sweep.csv: {text}");
-}
-
-/// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
-/// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep;
-/// every other function is the real library's): in `dir`/fmus with the other FMUs.
-fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
-    use std::io::{Read as _, Write as _};
-    let fmus = dir.join("fmus");
-    std::fs::create_dir(&fmus).unwrap();
-    for e in std::fs::read_dir(fmu_dir()).unwrap() {
-        let e = e.unwrap();
-        if e.file_name() != "Battery.fmu" {
-            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
-        }
-    }
-    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
-    let mut real = Vec::new();
-    src.by_name("binaries/linux64/Battery.so").unwrap().read_to_end(&mut real).unwrap();
-    let lib = dir.join("lib");
-    std::fs::create_dir(&lib).unwrap();
-    std::fs::write(lib.join("Battery_real.so"), &real).unwrap();
-    let c = write(
-        dir,
-        "talk.c",
-        &r#"#define _GNU_SOURCE
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-typedef int (*step_t)(void *, double, double, int);
-static step_t real_step;
-int fmi2DoStep(void *c, double t, double h, int no_set) {
-    if (!real_step) {
-        Dl_info i;
-        char p[4096];
-        dladdr((void *)fmi2DoStep, &i);
-        snprintf(p, sizeof p - 32, "%s", i.dli_fname);
-        strcpy(strrchr(p, '/') + 1, "Battery_real.so");
-        real_step = (step_t)dlsym(dlopen(p, RTLD_NOW | RTLD_LOCAL), "fmi2DoStep");
-    }
-    ACT;
-    return real_step(c, t, h, no_set);
-}
-"#
-        .replace("ACT", act),
-    );
-    let so = dir.join("Battery.so");
-    let o = Command::new("gcc")
-        .args(["-shared", "-fPIC", "-o"])
-        .arg(&so)
-        .arg(&c)
-        .arg(format!("-L{}", lib.display()))
-        .args(["-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "gcc: {}", stderr(&o));
-    let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
-    for i in 0..src.len() {
-        let e = src.by_index(i).unwrap();
-        if e.name() != "binaries/linux64/Battery.so" {
-            out.raw_copy_file(e).unwrap();
-        }
-    }
-    for (name, bytes) in [("binaries/linux64/Battery_real.so", real), ("binaries/linux64/Battery.so", std::fs::read(&so).unwrap())] {
-        out.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
-        out.write_all(&bytes).unwrap();
-    }
-    out.finish().unwrap();
-    fmus
 }
 
 /// An FMU that prints on stdout corrupts no reply of `hev sweep-case --serve`: what it prints

@@ -1,0 +1,109 @@
+//! Test helpers shared by the CLI tests: hostile FMUs built with gcc.
+
+#![allow(clippy::unwrap_used, dead_code)] // tests may unwrap; each test file uses some helpers
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The FMUs built by build-fmu.
+pub fn fmu_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+}
+
+/// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
+/// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep and
+/// fmi2Instantiate; every other function is the real library's): in `dir`/fmus with the other
+/// FMUs. See [`hostile_fmus_at`].
+pub fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
+    hostile_fmus_at(dir, "", act)
+}
+
+/// [`hostile_fmus`] whose fmi2Instantiate also does `instantiate_act` (C) before the real
+/// one. Both acts may use `cb`, the `const struct callbacks *` the master instantiated with
+/// (`cb->logger(cb->env, …)` logs), and fmi2DoStep's `t` and `h`.
+pub fn hostile_fmus_at(dir: &Path, instantiate_act: &str, act: &str) -> PathBuf {
+    use std::io::{Read as _, Write as _};
+    let fmus = dir.join("fmus");
+    std::fs::create_dir(&fmus).unwrap();
+    for e in std::fs::read_dir(fmu_dir()).unwrap() {
+        let e = e.unwrap();
+        if e.file_name() != "Battery.fmu" {
+            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
+        }
+    }
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut real = Vec::new();
+    src.by_name("binaries/linux64/Battery.so").unwrap().read_to_end(&mut real).unwrap();
+    let lib = dir.join("lib");
+    std::fs::create_dir(&lib).unwrap();
+    std::fs::write(lib.join("Battery_real.so"), &real).unwrap();
+    let c = dir.join("talk.c");
+    std::fs::write(
+        &c,
+        r#"#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+struct callbacks {
+    void (*logger)(void *, const char *, int, const char *, const char *, ...);
+    void *(*alloc)(size_t, size_t);
+    void (*free)(void *);
+    void (*step_finished)(void *, int);
+    void *env;
+};
+typedef int (*step_t)(void *, double, double, int);
+typedef void *(*inst_t)(const char *, int, const char *, const char *, const struct callbacks *, int, int);
+static step_t real_step;
+static inst_t real_inst;
+static const struct callbacks *cb;
+static void *real(const char *name) {
+    Dl_info i;
+    char p[4096];
+    dladdr((void *)real, &i);
+    snprintf(p, sizeof p - 32, "%s", i.dli_fname);
+    strcpy(strrchr(p, '/') + 1, "Battery_real.so");
+    return dlsym(dlopen(p, RTLD_NOW | RTLD_LOCAL), name);
+}
+void *fmi2Instantiate(const char *n, int k, const char *g, const char *r, const struct callbacks *f, int v, int l) {
+    if (!real_inst) real_inst = (inst_t)real("fmi2Instantiate");
+    cb = f;
+    INSTANTIATE_ACT;
+    return real_inst(n, k, g, r, f, v, l);
+}
+int fmi2DoStep(void *c, double t, double h, int no_set) {
+    if (!real_step) real_step = (step_t)real("fmi2DoStep");
+    ACT;
+    return real_step(c, t, h, no_set);
+}
+"#
+        .replace("INSTANTIATE_ACT", instantiate_act)
+        .replace("ACT", act),
+    )
+    .unwrap();
+    let so = dir.join("Battery.so");
+    let o = Command::new("gcc")
+        .args(["-shared", "-fPIC", "-o"])
+        .arg(&so)
+        .arg(&c)
+        .arg(format!("-L{}", lib.display()))
+        .args(["-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "gcc: {}", String::from_utf8_lossy(&o.stderr));
+    let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
+    for i in 0..src.len() {
+        let e = src.by_index(i).unwrap();
+        if e.name() != "binaries/linux64/Battery.so" {
+            out.raw_copy_file(e).unwrap();
+        }
+    }
+    for (name, bytes) in [("binaries/linux64/Battery_real.so", real), ("binaries/linux64/Battery.so", std::fs::read(&so).unwrap())] {
+        out.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        out.write_all(&bytes).unwrap();
+    }
+    out.finish().unwrap();
+    fmus
+}
