@@ -11,6 +11,7 @@
 //!   the recording of results.
 
 pub mod csvout;
+pub mod guard;
 pub mod master;
 pub mod ssp;
 
@@ -534,8 +535,12 @@ impl Fmu {
             return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));
         }
         let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
+        guard::install();
+        let label = guard::Label::new(format!("FMU {}", name.display()));
+        let in_call = guard::enter(&label, "dlopen (its library's initializers)", 0.0);
         // SAFETY: loading a library runs its initializers: that is what importing an FMU means.
         let handle = unsafe { libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        drop(in_call);
         if handle.is_null() {
             // SAFETY: dlerror returns a message or NULL.
             let why = c_text(unsafe { libc::dlerror() });
@@ -641,12 +646,15 @@ pub struct Slave<'f> {
     time: f64,
     // Boxed so that their addresses, handed to the FMU, never move.
     log: Box<RefCell<LogBuffer>>,
+    /// How crash and exit messages name it.
+    label: guard::Label,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
 
 impl Drop for Slave<'_> {
     fn drop(&mut self) {
+        let _in = guard::enter(&self.label, "fmi2FreeInstance", self.time);
         // SAFETY: c is a live instance of this FMU.
         unsafe { (self.fmu.api.free_instance)(self.c) };
     }
@@ -669,10 +677,14 @@ impl<'f> Slave<'f> {
         let c_name = CString::new(name).map_err(|e| usage(e.to_string()))?;
         let guid = CString::new(fmu.md.guid.as_str()).map_err(|e| usage(e.to_string()))?;
         let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
+        guard::install();
+        let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
+        let in_call = guard::enter(&label, "fmi2Instantiate", 0.0);
         // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
         let c = unsafe {
             (fmu.api.instantiate)(c_name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on))
         };
+        drop(in_call);
         if c.is_null() {
             let msgs = log.borrow().texts();
             return Err(Error::Load {
@@ -680,7 +692,7 @@ impl<'f> Slave<'f> {
                 message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
             });
         }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, _env: env, _callbacks: callbacks })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, label, _env: env, _callbacks: callbacks })
     }
 
     pub fn name(&self) -> &str {
@@ -710,6 +722,13 @@ impl<'f> Slave<'f> {
         }
     }
 
+    /// An FMU call `name` at `time`, recorded while it runs (see [`guard`]).
+    #[inline(always)]
+    fn call<R>(&self, name: &'static str, time: f64, f: impl FnOnce(&Api) -> R) -> R {
+        let _in = guard::enter(&self.label, name, time);
+        f(&self.fmu.api)
+    }
+
     #[cold]
     #[inline(never)]
     fn failed(&self, call: &'static str, status: c_int) -> Error {
@@ -732,31 +751,31 @@ impl<'f> Slave<'f> {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
         self.time = start;
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) };
+        let s = self.call("fmi2SetupExperiment", self.time, |api| unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
         self.check("fmi2SetupExperiment", s).map(drop)
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.enter_initialization_mode)(self.c) };
+        let s = self.call("fmi2EnterInitializationMode", self.time, |api| unsafe { (api.enter_initialization_mode)(self.c) });
         self.check("fmi2EnterInitializationMode", s).map(drop)
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.exit_initialization_mode)(self.c) };
+        let s = self.call("fmi2ExitInitializationMode", self.time, |api| unsafe { (api.exit_initialization_mode)(self.c) });
         self.check("fmi2ExitInitializationMode", s).map(drop)
     }
 
     pub fn terminate(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.terminate)(self.c) };
+        let s = self.call("fmi2Terminate", self.time, |api| unsafe { (api.terminate)(self.c) });
         self.check("fmi2Terminate", s).map(drop)
     }
 
     pub fn reset(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.reset)(self.c) };
+        let s = self.call("fmi2Reset", self.time, |api| unsafe { (api.reset)(self.c) });
         self.time = 0.0;
         self.check("fmi2Reset", s).map(drop)
     }
@@ -769,11 +788,11 @@ impl<'f> Slave<'f> {
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.do_step)(self.c, t, h, 1) };
+        let s = self.call("fmi2DoStep", t, |api| unsafe { (api.do_step)(self.c, t, h, 1) });
         if Status::from(s) == Status::Discard {
             let mut terminated: c_int = 0;
             // SAFETY: live instance, one output value.
-            let ts = Status::from(unsafe { (self.fmu.api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) });
+            let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, |api| unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
             if ts <= Status::Warning && terminated == 0 {
                 return Err(Error::Usage {
                     instance: self.name.clone(),
@@ -784,7 +803,7 @@ impl<'f> Slave<'f> {
             }
             let mut last = 0.0;
             // SAFETY: live instance, one output value.
-            let ls = Status::from(unsafe { (self.fmu.api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) });
+            let ls = Status::from(self.call("fmi2GetRealStatus", self.time, |api| unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
             return Ok(Step::Terminated { last_successful_time: (ls <= Status::Warning && last.is_finite()).then_some(last) });
         }
         self.check("fmi2DoStep", s)?;
@@ -795,7 +814,7 @@ impl<'f> Slave<'f> {
     pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
         let mut p: *const c_char = std::ptr::null();
         // SAFETY: one-element arrays; the FMU owns the string until its next call.
-        let s = unsafe { (self.fmu.api.get_string)(self.c, &vr, 1, &mut p) };
+        let s = self.call("fmi2GetString", self.time, |api| unsafe { (api.get_string)(self.c, &vr, 1, &mut p) });
         self.check("fmi2GetString", s)?;
         if p.is_null() {
             return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
@@ -823,7 +842,7 @@ impl<'f> Slave<'f> {
             return Err(self.lengths_differ("get_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
-        let s = unsafe { (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let s = self.call("fmi2GetReal", self.time, |api| unsafe { (api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) });
         self.check("fmi2GetReal", s).map(drop)
     }
 
@@ -833,7 +852,7 @@ impl<'f> Slave<'f> {
             return Err(self.lengths_differ("set_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
-        let s = unsafe { (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s = self.call("fmi2SetReal", self.time, |api| unsafe { (api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) });
         self.check("fmi2SetReal", s).map(drop)
     }
 
@@ -841,14 +860,14 @@ impl<'f> Slave<'f> {
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.get_integer)(self.c, &vr, 1, &mut v) };
+        let s = self.call("fmi2GetInteger", self.time, |api| unsafe { (api.get_integer)(self.c, &vr, 1, &mut v) });
         self.check("fmi2GetInteger", s).map(|_| v)
     }
 
     #[inline]
     pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.set_integer)(self.c, &vr, 1, &value) };
+        let s = self.call("fmi2SetInteger", self.time, |api| unsafe { (api.set_integer)(self.c, &vr, 1, &value) });
         self.check("fmi2SetInteger", s).map(drop)
     }
 
@@ -856,7 +875,7 @@ impl<'f> Slave<'f> {
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.get_boolean)(self.c, &vr, 1, &mut v) };
+        let s = self.call("fmi2GetBoolean", self.time, |api| unsafe { (api.get_boolean)(self.c, &vr, 1, &mut v) });
         self.check("fmi2GetBoolean", s).map(|_| v != 0)
     }
 
@@ -864,7 +883,7 @@ impl<'f> Slave<'f> {
     pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
         let v = c_int::from(value);
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.set_boolean)(self.c, &vr, 1, &v) };
+        let s = self.call("fmi2SetBoolean", self.time, |api| unsafe { (api.set_boolean)(self.c, &vr, 1, &v) });
         self.check("fmi2SetBoolean", s).map(drop)
     }
 
@@ -872,7 +891,7 @@ impl<'f> Slave<'f> {
         let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
         let p = v.as_ptr();
         // SAFETY: one-element arrays; v lives across the call.
-        let s = unsafe { (self.fmu.api.set_string)(self.c, &vr, 1, &p) };
+        let s = self.call("fmi2SetString", self.time, |api| unsafe { (api.set_string)(self.c, &vr, 1, &p) });
         self.check("fmi2SetString", s).map(drop)
     }
 

@@ -194,6 +194,8 @@ pub fn lock(out: &Path) -> Result<OutLock, String> {
 pub struct Partial {
     pub tmp: PathBuf,
     pub dest: PathBuf,
+    /// What an FMU that ends the process while the file is written leaves on disk.
+    _note: cosim::guard::Note,
 }
 
 impl Partial {
@@ -207,7 +209,8 @@ impl Partial {
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
         let file = create_fresh(&tmp)?;
-        Ok((Partial { tmp, dest }, file))
+        let note = cosim::guard::Note::set(format!("{} is as before the run; {} holds the rows written to disk so far", dest.display(), tmp.display()));
+        Ok((Partial { tmp, dest, _note: note }, file))
     }
     /// The file is complete (up to where the run ended): it becomes `dest`.
     pub fn keep(self) -> Result<(), String> {

@@ -448,11 +448,15 @@ fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
 }
 
 /// An FMU that segfaults or calls exit(0) in fmi2DoStep (at t = 1 s of every run) ends only the
-/// worker process of its run: each run is an error row that says how its worker ended, and
-/// the sweep writes every row and ends.
+/// worker process of its run: each run is an error row that says how its worker ended and
+/// what the worker said (the component, the call and the time), and the sweep writes every
+/// row and ends.
 #[test]
 fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
-    for (act, how) in [("if (t >= 1.0) *(volatile int *)0 = 0", "was killed by signal 11 (SIGSEGV)"), ("if (t >= 1.0) exit(0)", "exited with status 0")] {
+    for (act, how) in [
+        ("if (t >= 1.0) *(volatile int *)0 = 0", "was killed by signal 11 (SIGSEGV)"),
+        ("if (t >= 1.0) exit(0)", "exited with status 1"),
+    ] {
         let dir = tempfile::tempdir().unwrap();
         let fmus = hostile_fmus(dir.path(), act);
         let spec = write(dir.path(), "s.toml", SPEC);
@@ -462,6 +466,9 @@ fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
         assert!(stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"), "{act}: {}", stdout(&o));
         let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
         assert_eq!(text.matches(&format!("the run ended its worker process, which {how}")).count(), 2, "{act}: {text}");
+        let said = if how.contains("SIGSEGV") { "crashed with SIGSEGV" } else { "called exit()" };
+        let said = format!("its last message: hev: error: component 'battery' ({}) {said} in fmi2DoStep at t = 1 s", fmus.join("Battery.fmu").display());
+        assert_eq!(text.matches(&said).count(), 2, "{act}: {text}");
     }
 }
 
