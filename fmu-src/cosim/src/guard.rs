@@ -12,7 +12,8 @@
 //! can be per thread (runs on several threads at once each have their own).
 
 use std::cell::Cell;
-use std::sync::Once;
+use std::sync::atomic::{AtomicI32, AtomicU64, AtomicU8, Ordering};
+use std::sync::{Mutex, Once};
 
 /// The status the process ends with when an FMU called `exit()` inside a call (whatever
 /// status it asked for: the run did not end, the FMU ended it).
@@ -60,6 +61,10 @@ thread_local! {
     static CALL: Cell<&'static str> = const { Cell::new("") };
     static TIME: Cell<f64> = const { Cell::new(0.0) };
     static NOTE: Cell<*const str> = const { Cell::new(EMPTY) };
+    /// How many calls this thread has entered, and that count when [`end_hung_calls`] marked
+    /// it inside a call (`u64::MAX`: not marked).
+    static SERIAL: Cell<u64> = const { Cell::new(0) };
+    static MARKED: Cell<u64> = const { Cell::new(u64::MAX) };
 }
 
 /// Inside an FMU call while the value lives.
@@ -78,6 +83,7 @@ impl Drop for InCall {
 pub fn enter(who: &Label, call: &'static str, time: f64) -> InCall {
     CALL.with(|c| c.set(call));
     TIME.with(|t| t.set(time));
+    SERIAL.with(|n| n.set(n.get().wrapping_add(1)));
     WHO.with(|w| w.set(&*who.0 as *const str));
     InCall(())
 }
@@ -106,6 +112,11 @@ pub fn install() {
                 let previous = &raw mut PREVIOUS;
                 libc::sigaction(*sig, &action, (*previous)[i].as_mut_ptr());
             }
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = on_wake as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            action.sa_flags = libc::SA_ONSTACK | libc::SA_RESTART;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(WAKE, &action, std::ptr::null_mut());
         }
     });
 }
@@ -125,10 +136,10 @@ impl std::fmt::Write for Buf {
     }
 }
 
-/// Writes "hev: error: WHO WHAT in CALL at t = T s: the run is cut short; NOTE" to stderr if
-/// this thread is inside an FMU call (WHAT: `what` then `signal`); whether it was. Small on the
-/// stack: it may run on the alternate signal stack.
-fn tell(what: &str, signal: &str) -> bool {
+/// Writes "hev: error: WHO `what` CALL at t = T s`then`: the run is cut short; NOTE" to stderr
+/// if this thread is inside an FMU call; whether it was. Small on the stack: it may run on the
+/// alternate signal stack; `format_args!` allocates nothing.
+fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     use std::fmt::Write as _;
     let who = WHO.with(Cell::get);
     if who.cast::<u8>().is_null() {
@@ -137,7 +148,7 @@ fn tell(what: &str, signal: &str) -> bool {
     // SAFETY: WHO points at a live label while it is not null; NOTE at a live note or "".
     let (who, note) = unsafe { (&*who, &*NOTE.with(Cell::get)) };
     let mut buf = Buf { bytes: [0; 1024], len: 0 };
-    let _ = write!(buf, "hev: error: {who} {what}{signal} in {} at t = {} s: the run is cut short", CALL.with(Cell::get), TIME.with(Cell::get));
+    let _ = write!(buf, "hev: error: {who} {what} {} at t = {} s{then}: the run is cut short", CALL.with(Cell::get), TIME.with(Cell::get));
     if !note.is_empty() {
         let _ = write!(buf, "; {note}");
     }
@@ -148,7 +159,7 @@ fn tell(what: &str, signal: &str) -> bool {
 }
 
 extern "C" fn at_exit() {
-    if tell("called exit()", "") {
+    if tell(format_args!("called exit() in"), format_args!("")) {
         // SAFETY: ends the process without running the other handlers, which would run the
         // master's own shutdown from inside the FMU's call.
         unsafe { libc::_exit(EXIT_IN_FMU) };
@@ -157,12 +168,104 @@ extern "C" fn at_exit() {
 
 extern "C" fn on_crash(sig: libc::c_int) {
     let Some(i) = SIGNALS.iter().position(|(s, _)| *s == sig) else { return };
-    tell("crashed with ", SIGNALS[i].1);
+    tell(format_args!("crashed with {} in", SIGNALS[i].1), format_args!(""));
     // SAFETY: restoring the action saved at install, then raising the signal again: it is
     // delivered to that handler (or the default action) when this one returns.
     unsafe {
         let previous = &raw const PREVIOUS;
         libc::sigaction(sig, (*previous)[i].as_ptr(), std::ptr::null_mut());
         libc::raise(sig);
+    }
+}
+
+/// The threads with live instances (the ones that may be inside a call), with how many each.
+static THREADS: Mutex<Vec<(libc::pthread_t, usize)>> = Mutex::new(Vec::new());
+
+/// The signal sent to those threads by [`end_hung_calls`]: SIGURG, whose default action is to
+/// be ignored, so a thread that gets it outside a call (or before the handler is installed)
+/// goes on.
+const WAKE: libc::c_int = libc::SIGURG;
+/// The signal that asked the run to stop, and the grace it was given [ms].
+static STOP_SIGNAL: AtomicI32 = AtomicI32::new(0);
+static GRACE_MS: AtomicU64 = AtomicU64::new(0);
+
+/// This thread has a live instance while the value lives (an instance is used and dropped on
+/// the thread that made it).
+pub struct OnThisThread(());
+
+impl OnThisThread {
+    pub fn register() -> OnThisThread {
+        // SAFETY: pthread_self always succeeds.
+        let me = unsafe { libc::pthread_self() };
+        let mut threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        match threads.iter_mut().find(|(t, _)| *t == me) {
+            Some((_, n)) => *n += 1,
+            None => threads.push((me, 1)),
+        }
+        OnThisThread(())
+    }
+}
+
+impl Drop for OnThisThread {
+    fn drop(&mut self) {
+        // SAFETY: pthread_self always succeeds.
+        let me = unsafe { libc::pthread_self() };
+        let mut threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(i) = threads.iter().position(|(t, _)| *t == me) {
+            threads[i].1 -= 1;
+            if threads[i].1 == 0 {
+                threads.swap_remove(i);
+            }
+        }
+    }
+}
+
+/// For a run that `signal` (SIGINT, SIGTERM) has just asked to stop: waits `grace`, then every
+/// thread that is still inside the FMU call it was in when the signal came (the same call, not
+/// a later one: a call that does not return, an FMU that hangs) says so and ends the process
+/// with status 128 + `signal`, as the signal would. Threads outside a call, or in a later one,
+/// go on.
+pub fn end_hung_calls(signal: libc::c_int, grace: std::time::Duration) {
+    STOP_SIGNAL.store(signal, Ordering::SeqCst);
+    GRACE_MS.store(u64::try_from(grace.as_millis()).unwrap_or(u64::MAX), Ordering::SeqCst);
+    wake_all(PHASE_MARK);
+    std::thread::sleep(grace);
+    wake_all(PHASE_CHECK);
+}
+
+/// What a [`WAKE`] asks: note the call this thread is in, or end the process if it is still in it.
+const PHASE_MARK: u8 = 1;
+const PHASE_CHECK: u8 = 2;
+static PHASE: AtomicU8 = AtomicU8::new(0);
+
+fn wake_all(phase: u8) {
+    PHASE.store(phase, Ordering::SeqCst);
+    // Held while signalling: a listed thread cannot drop its last instance and end meanwhile.
+    let threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    for (t, _) in threads.iter() {
+        // SAFETY: a listed thread is alive (it holds an instance, see above).
+        unsafe { libc::pthread_kill(*t, WAKE) };
+    }
+}
+
+extern "C" fn on_wake(_: libc::c_int) {
+    let in_call = !WHO.with(Cell::get).cast::<u8>().is_null();
+    let serial = SERIAL.with(Cell::get);
+    match PHASE.load(Ordering::SeqCst) {
+        PHASE_MARK => MARKED.with(|m| m.set(if in_call { serial } else { u64::MAX })),
+        PHASE_CHECK if in_call && MARKED.with(Cell::get) == serial => {
+            let sig = STOP_SIGNAL.load(Ordering::SeqCst);
+            let name = match sig {
+                libc::SIGINT => "SIGINT",
+                libc::SIGTERM => "SIGTERM",
+                _ => "the signal to stop",
+            };
+            let grace = GRACE_MS.load(Ordering::SeqCst) as f64 / 1000.0;
+            tell(format_args!("did not return from"), format_args!(" within {grace} s of {name}"));
+            // SAFETY: ends the process as the signal would have, without the master's shutdown
+            // (its thread is inside the FMU).
+            unsafe { libc::_exit(128 + sig) };
+        }
+        _ => {}
     }
 }

@@ -648,6 +648,7 @@ pub struct Slave<'f> {
     log: Box<RefCell<LogBuffer>>,
     /// How crash and exit messages name it.
     label: guard::Label,
+    _thread: guard::OnThisThread,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
@@ -679,6 +680,7 @@ impl<'f> Slave<'f> {
         let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
         guard::install();
         let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
+        let thread = guard::OnThisThread::register();
         let in_call = guard::enter(&label, "fmi2Instantiate", 0.0);
         // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
         let c = unsafe {
@@ -692,7 +694,7 @@ impl<'f> Slave<'f> {
                 message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
             });
         }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, label, _env: env, _callbacks: callbacks })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, label, _thread: thread, _env: env, _callbacks: callbacks })
     }
 
     pub fn name(&self) -> &str {

@@ -17,7 +17,8 @@ static SIGNAL: AtomicUsize = AtomicUsize::new(0);
 static SEEN: AtomicBool = AtomicBool::new(false);
 
 /// SIGINT and SIGTERM stop the run at the next recorded row ([`interrupted`]); a second one
-/// takes the default action (the process ends).
+/// takes the default action (the process ends); a run still inside an FMU call
+/// [`HUNG_CALL_GRACE`] after the first ends with a message naming the call.
 pub fn install_signal_handlers() -> Result<(), String> {
     use signal_hook::consts::{SIGINT, SIGTERM};
     for s in [SIGINT, SIGTERM] {
@@ -26,8 +27,22 @@ pub fn install_signal_handlers() -> Result<(), String> {
         signal_hook::flag::register(s, &SEEN).map_err(e)?;
         signal_hook::flag::register_usize(s, &SIGNAL, s as usize).map_err(e)?;
     }
+    // A run inside an FMU call that does not return never reaches its next row: after a grace,
+    // such a call is named and ends the process (the thread waits on a pipe, costing nothing).
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]).map_err(|e| format!("cannot watch SIGINT and SIGTERM: {e}"))?;
+    std::thread::Builder::new()
+        .name("hung-call watch".into())
+        .spawn(move || {
+            if let Some(s) = signals.forever().next() {
+                cosim::guard::end_hung_calls(s, HUNG_CALL_GRACE);
+            }
+        })
+        .map_err(|e| format!("cannot start the thread that watches for hung FMU calls: {e}"))?;
     Ok(())
 }
+
+/// How long after SIGINT or SIGTERM an FMU call that has not returned is taken as hung.
+pub const HUNG_CALL_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// A write beyond the process's file-size limit (`ulimit -f`, RLIMIT_FSIZE) fails with EFBIG
 /// instead of ending the process by SIGXFSZ (POSIX `write`): the run's own error handling then

@@ -4,7 +4,7 @@
 //! what the FMU logs cannot grow hev's memory without limit. Needs the FMUs built
 //! (`cargo run --release -p build-fmu`).
 
-#![allow(clippy::unwrap_used)] // tests may unwrap
+#![allow(clippy::unwrap_used, clippy::panic)] // tests may unwrap and panic
 
 mod common;
 
@@ -73,4 +73,74 @@ fn an_fmu_that_exits_or_crashes_inside_a_call_is_named_with_the_call_and_time() 
         assert!(e.contains(&format!("; {} is as before the run; {}.partial holds the rows written to disk so far", csv.display(), csv.display())), "{inst} {step}: {e}");
         assert!(!csv.exists(), "{inst} {step}");
     }
+}
+
+/// Runs `hev simulate --stop 5` with the FMUs `fmus`, whose Battery creates the file
+/// $HEV_TEST_HUNG when the test is to send `sig`, sends `sig` then, and
+/// gives the status, stderr and the output folder (bounded waits: a broken build fails the
+/// test instead of hanging it).
+fn signalled(dir: &Path, fmus: &Path, sig: i32) -> (std::process::ExitStatus, String, std::path::PathBuf) {
+    let mark = dir.join("hung");
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .args(["simulate", "--stop", "5", "--out"])
+        .arg(&out)
+        .arg("--fmu-dir")
+        .arg(fmus)
+        .env("HEV_TEST_HUNG", &mark)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut waited = 0;
+    while !mark.exists() && waited < 600 {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        waited += 1;
+    }
+    assert!(mark.exists(), "the FMU never reached t = 1 s");
+    // SAFETY: a signal to the child we started.
+    unsafe { libc::kill(child.id() as i32, sig) };
+    for _ in 0..300 {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut e = String::new();
+            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut e).unwrap();
+            return (status, e, out);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    child.kill().unwrap();
+    panic!("signal {sig}: hev still runs 30 s after it");
+}
+
+/// An FMU whose fmi2DoStep never returns (from t = 1 s): the first SIGINT or SIGTERM, which
+/// would stop the run at its next row, cannot; after the grace (2 s) hev names the call that
+/// did not return and ends with 128 + the signal, as the signal would.
+#[test]
+fn a_call_that_never_returns_is_ended_by_the_first_signal_with_a_message() {
+    for (sig, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
+        let dir = tempfile::tempdir().unwrap();
+        let act = r#"if (t >= 1.0) { fclose(fopen(getenv("HEV_TEST_HUNG"), "w")); for (;;) sleep(1); }"#;
+        let (status, e, _) = signalled(dir.path(), &hostile_fmus(dir.path(), act), sig);
+        assert_eq!(status.code(), Some(128 + sig), "{name}: {e}");
+        let fmu = dir.path().join("fmus/Battery.fmu");
+        let said = format!("hev: error: component 'battery' ({}) did not return from fmi2DoStep at t = 1 s within 2 s of {name}: the run is cut short", fmu.display());
+        assert!(e.contains(&said), "{name}: {e}");
+        assert!(e.contains("results.csv.partial holds the rows written to disk so far"), "{name}: {e}");
+    }
+}
+
+/// A slow FMU is not a hung one: a SIGINT comes inside an fmi2DoStep that takes 1.9 s, the
+/// run stops after that step, and its fmi2Terminate takes 4 s: when the grace (2 s) ends, hev
+/// is inside a call, but a later one than the signal came in, and goes on to end as any
+/// interrupted run (status 130, the results kept, the summary's warning).
+#[test]
+fn a_slow_fmu_inside_a_later_call_after_the_grace_is_not_taken_as_hung() {
+    let dir = tempfile::tempdir().unwrap();
+    let step = r#"if (t >= 1.0) { fclose(fopen(getenv("HEV_TEST_HUNG"), "w")); struct timespec ts = {1, 900000000}; while (nanosleep(&ts, &ts)); }"#;
+    let terminate = r#"if (access(getenv("HEV_TEST_HUNG"), F_OK) == 0) { struct timespec ts = {4, 0}; while (nanosleep(&ts, &ts)); }"#;
+    let fmus = common::hostile_fmus_all(dir.path(), "", step, terminate);
+    let (status, e, out) = signalled(dir.path(), &fmus, libc::SIGINT);
+    assert!(!e.contains("did not return"), "{e}");
+    assert_eq!(status.code(), Some(130), "{e}");
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    assert!(summary.contains("WARNING: interrupted at t = 1.001 s by SIGINT"), "{e}\n{summary}");
 }

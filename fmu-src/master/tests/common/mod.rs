@@ -11,8 +11,8 @@ pub fn fmu_dir() -> PathBuf {
 }
 
 /// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
-/// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep and
-/// fmi2Instantiate; every other function is the real library's): in `dir`/fmus with the other
+/// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep,
+/// fmi2Instantiate and fmi2Terminate; every other function is the real library's): in `dir`/fmus with the other
 /// FMUs. See [`hostile_fmus_at`].
 pub fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
     hostile_fmus_at(dir, "", act)
@@ -22,6 +22,11 @@ pub fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
 /// one. Both acts may use `cb`, the `const struct callbacks *` the master instantiated with
 /// (`cb->logger(cb->env, …)` logs), and fmi2DoStep's `t` and `h`.
 pub fn hostile_fmus_at(dir: &Path, instantiate_act: &str, act: &str) -> PathBuf {
+    hostile_fmus_all(dir, instantiate_act, act, "")
+}
+
+/// [`hostile_fmus_at`] whose fmi2Terminate also does `terminate_act` (C) before the real one.
+pub fn hostile_fmus_all(dir: &Path, instantiate_act: &str, act: &str, terminate_act: &str) -> PathBuf {
     use std::io::{Read as _, Write as _};
     let fmus = dir.join("fmus");
     std::fs::create_dir(&fmus).unwrap();
@@ -46,6 +51,7 @@ pub fn hostile_fmus_at(dir: &Path, instantiate_act: &str, act: &str) -> PathBuf 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 struct callbacks {
     void (*logger)(void *, const char *, int, const char *, const char *, ...);
@@ -55,6 +61,8 @@ struct callbacks {
     void *env;
 };
 typedef int (*step_t)(void *, double, double, int);
+typedef int (*term_t)(void *);
+static term_t real_term;
 typedef void *(*inst_t)(const char *, int, const char *, const char *, const struct callbacks *, int, int);
 static step_t real_step;
 static inst_t real_inst;
@@ -73,6 +81,11 @@ void *fmi2Instantiate(const char *n, int k, const char *g, const char *r, const 
     INSTANTIATE_ACT;
     return real_inst(n, k, g, r, f, v, l);
 }
+int fmi2Terminate(void *c) {
+    if (!real_term) real_term = (term_t)real("fmi2Terminate");
+    TERMINATE_ACT;
+    return real_term(c);
+}
 int fmi2DoStep(void *c, double t, double h, int no_set) {
     if (!real_step) real_step = (step_t)real("fmi2DoStep");
     ACT;
@@ -80,6 +93,7 @@ int fmi2DoStep(void *c, double t, double h, int no_set) {
 }
 "#
         .replace("INSTANTIATE_ACT", instantiate_act)
+        .replace("TERMINATE_ACT", terminate_act)
         .replace("ACT", act),
     )
     .unwrap();
