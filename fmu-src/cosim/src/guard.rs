@@ -77,8 +77,8 @@ impl Drop for InCall {
     }
 }
 
-/// Records that this thread calls `call` of `who` at `time` until the value is dropped. `who`
-/// must outlive the value (the instance's label, alive while the instance is).
+/// Records that this thread calls `call` of `who` at `time` (NaN: none, e.g. loading the library)
+/// until the value is dropped. `who` must outlive the value (the instance's label, alive while the instance is).
 #[inline(always)]
 pub fn enter(who: &Label, call: &'static str, time: f64) -> InCall {
     CALL.with(|c| c.set(call));
@@ -148,7 +148,13 @@ fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     // SAFETY: WHO points at a live label while it is not null; NOTE at a live note or "".
     let (who, note) = unsafe { (&*who, &*NOTE.with(Cell::get)) };
     let mut buf = Buf { bytes: [0; 1024], len: 0 };
-    let _ = write!(buf, "hev: error: {who} {what} {} at t = {} s{then}: the run is cut short", CALL.with(Cell::get), TIME.with(Cell::get));
+    let _ = write!(buf, "hev: error: {who} {what} {}", CALL.with(Cell::get));
+    // NaN: a call outside the simulated time (loading the library)
+    let time = TIME.with(Cell::get);
+    if !time.is_nan() {
+        let _ = write!(buf, " at t = {time} s");
+    }
+    let _ = write!(buf, "{then}: the run is cut short");
     if !note.is_empty() {
         let _ = write!(buf, "; {note}");
     }

@@ -75,6 +75,19 @@ fn an_fmu_that_exits_or_crashes_inside_a_call_is_named_with_the_call_and_time() 
     }
 }
 
+/// An FMU whose library initializer calls exit(7) (run by dlopen, before any FMI call): hev
+/// names the FMU and that it was loading its library, and ends with status 1.
+#[test]
+fn an_fmu_whose_initializer_exits_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "5", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus).env("HEV_TEST_CTOR_EXIT", "7").output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    let said = format!("hev: error: FMU {} called exit() in loading its library (dlopen runs its initializers): the run is cut short", fmus.join("Battery.fmu").display());
+    assert!(e.contains(&said), "{e}");
+}
+
 /// Runs `hev simulate --stop 5` with the FMUs `fmus`, whose Battery creates the file
 /// $HEV_TEST_HUNG when the test is to send `sig`, sends `sig` then, and
 /// gives the status, stderr and the output folder (bounded waits: a broken build fails the

@@ -12,7 +12,8 @@ pub fn fmu_dir() -> PathBuf {
 
 /// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
 /// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep,
-/// fmi2Instantiate and fmi2Terminate; every other function is the real library's): in `dir`/fmus with the other
+/// fmi2Instantiate and fmi2Terminate; every other function is the real library's; its
+/// initializer calls exit($HEV_TEST_CTOR_EXIT) if that is set): in `dir`/fmus with the other
 /// FMUs. See [`hostile_fmus_at`].
 pub fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
     hostile_fmus_at(dir, "", act)
@@ -67,6 +68,11 @@ typedef void *(*inst_t)(const char *, int, const char *, const char *, const str
 static step_t real_step;
 static inst_t real_inst;
 static const struct callbacks *cb;
+/* a library initializer that ends the process when the test asks (dlopen runs it) */
+__attribute__((constructor)) static void ctor(void) {
+    const char *e = getenv("HEV_TEST_CTOR_EXIT");
+    if (e) exit(atoi(e));
+}
 static void *real(const char *name) {
     Dl_info i;
     char p[4096];
