@@ -75,6 +75,24 @@ fn an_fmu_that_exits_or_crashes_inside_a_call_is_named_with_the_call_and_time() 
     }
 }
 
+/// `hev run` of an SSP whose Battery calls exit(0) in fmi2DoStep at t = 1 s: the same message,
+/// naming the FMU inside the archive, and status 1, not 0.
+#[test]
+fn hev_run_names_an_fmu_that_exits_inside_a_call() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) exit(0)");
+    let ssps = dir.path().join("ssp");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["export-ssp", "--out"]).arg(&ssps).arg("--fmu-dir").arg(&fmus).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("run").arg(ssps.join("parallel.ssp")).args(["--stop", "5", "--out"]).arg(&out).output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    let said = format!("hev: error: component 'battery' ({}/resources/Battery.fmu) called exit() in fmi2DoStep at t = 1 s: the run is cut short", ssps.join("parallel.ssp").display());
+    assert!(e.contains(&said), "{e}");
+    assert!(e.contains("results.csv.partial holds the rows written to disk so far"), "{e}");
+}
+
 /// An FMU whose library initializer calls exit(7) (run by dlopen, before any FMI call): hev
 /// names the FMU and that it was loading its library, and ends with status 1.
 #[test]
