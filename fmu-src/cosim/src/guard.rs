@@ -105,9 +105,9 @@ pub fn install() {
             libc::atexit(at_exit);
             for (i, (sig, _)) in SIGNALS.iter().enumerate() {
                 let mut action: libc::sigaction = std::mem::zeroed();
-                action.sa_sigaction = on_crash as extern "C" fn(libc::c_int) as libc::sighandler_t;
+                action.sa_sigaction = on_crash as extern "C" fn(libc::c_int, *mut libc::siginfo_t, *mut libc::c_void) as libc::sighandler_t;
                 // on the alternate stack (the Rust runtime's), so an FMU's stack overflow is told too
-                action.sa_flags = libc::SA_ONSTACK;
+                action.sa_flags = libc::SA_ONSTACK | libc::SA_SIGINFO;
                 libc::sigemptyset(&mut action.sa_mask);
                 let previous = &raw mut PREVIOUS;
                 libc::sigaction(*sig, &action, (*previous)[i].as_mut_ptr());
@@ -161,6 +161,9 @@ fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     let _ = buf.write_str("\n");
     // SAFETY: write(2) of an initialized buffer.
     unsafe { libc::write(libc::STDERR_FILENO, buf.bytes.as_ptr().cast(), buf.len) };
+    // told once: a handler that runs after this one (the Rust runtime's stack-overflow handler
+    // aborts) says nothing more in our name
+    WHO.with(|w| w.set(NONE));
     true
 }
 
@@ -172,15 +175,19 @@ extern "C" fn at_exit() {
     }
 }
 
-extern "C" fn on_crash(sig: libc::c_int) {
+extern "C" fn on_crash(sig: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc::c_void) {
     let Some(i) = SIGNALS.iter().position(|(s, _)| *s == sig) else { return };
     tell(format_args!("crashed with {} in", SIGNALS[i].1), format_args!(""));
-    // SAFETY: restoring the action saved at install, then raising the signal again: it is
-    // delivered to that handler (or the default action) when this one returns.
+    // SAFETY: restoring the action saved at install (the Rust runtime's stack-overflow handler,
+    // or the default). A fault the kernel raised happens again when this handler returns, and
+    // reaches that action with its own details (the faulting address); a signal a process sent
+    // (abort's raise, a kill) is raised again, delivered to it when this one returns.
     unsafe {
         let previous = &raw const PREVIOUS;
         libc::sigaction(sig, (*previous)[i].as_ptr(), std::ptr::null_mut());
-        libc::raise(sig);
+        if info.is_null() || (*info).si_code <= 0 {
+            libc::raise(sig);
+        }
     }
 }
 

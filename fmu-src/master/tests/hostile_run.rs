@@ -75,6 +75,26 @@ fn an_fmu_that_exits_or_crashes_inside_a_call_is_named_with_the_call_and_time() 
     }
 }
 
+/// An FMU whose fmi2DoStep recurses without end (from t = 1 s): the stack overflows, the
+/// crash is told once, from the alternate signal stack, and the process ends by a signal
+/// (SIGSEGV, or SIGABRT if the Rust runtime's handler, which runs next, takes the fault as a
+/// stack overflow).
+#[test]
+fn an_fmu_that_overflows_the_stack_is_named_once() {
+    use std::os::unix::process::ExitStatusExt as _;
+    for frame in [64, 4096] {
+        let dir = tempfile::tempdir().unwrap();
+        let act = format!("if (t >= 1.0) {{ volatile char frame[{frame}]; frame[0] = 0; fmi2DoStep(c, t + frame[0], h, no_set); }}");
+        let fmus = hostile_fmus(dir.path(), &act);
+        let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "5", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus).output().unwrap();
+        let e = stderr(&o);
+        assert!(matches!(o.status.signal(), Some(11 | 6)), "{frame}: {:?} {e}", o.status);
+        assert_eq!(e.matches("hev: error: ").count(), 1, "{frame}: {e}");
+        let said = format!("hev: error: component 'battery' ({}) crashed with SIGSEGV in fmi2DoStep at t = 1 s: the run is cut short", fmus.join("Battery.fmu").display());
+        assert!(e.contains(&said), "{frame}: {e}");
+    }
+}
+
 /// `hev run` of an SSP whose Battery calls exit(0) in fmi2DoStep at t = 1 s: the same message,
 /// naming the FMU inside the archive, and status 1, not 0.
 #[test]
