@@ -11,6 +11,7 @@
 //!   the recording of results.
 
 pub mod csvout;
+pub mod guard;
 pub mod master;
 pub mod ssp;
 
@@ -318,14 +319,78 @@ fn c_text(s: *const c_char) -> String {
     unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
 }
 
+/// The most messages kept from the start of an instance's log, and from its end: an FMU that
+/// logs at every step would otherwise grow the master's memory without limit. With the
+/// shim's 8 KB per message, at most about 1 MB an instance.
+pub const LOG_KEPT_FIRST: usize = 50;
+pub const LOG_KEPT_LAST: usize = 50;
+/// The longest instance name or category kept from a message [bytes].
+const LOG_MAX_LABEL: usize = 256;
+
+/// The messages of one instance: the first [`LOG_KEPT_FIRST`], the last [`LOG_KEPT_LAST`] and
+/// how many were left out between them.
+#[derive(Debug, Default)]
+struct LogBuffer {
+    first: Vec<LogMessage>,
+    last: std::collections::VecDeque<LogMessage>,
+    left_out: u64,
+}
+
+impl LogBuffer {
+    fn push(&mut self, m: LogMessage) {
+        if self.first.len() < LOG_KEPT_FIRST {
+            self.first.push(m);
+            return;
+        }
+        if self.last.len() == LOG_KEPT_LAST {
+            self.last.pop_front();
+            self.left_out += 1;
+        }
+        self.last.push_back(m);
+    }
+
+    /// How many messages the FMU logged (kept or not).
+    fn count(&self) -> u64 {
+        (self.first.len() + self.last.len()) as u64 + self.left_out
+    }
+
+    /// The texts kept, in order, with a line saying how many were left out where they were.
+    fn texts(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.first.iter().map(|m| m.message.clone()).collect();
+        if self.left_out > 0 {
+            out.push(format!("… {} messages left out …", self.left_out));
+        }
+        out.extend(self.last.iter().map(|m| m.message.clone()));
+        out
+    }
+
+    /// The last `n` texts kept.
+    fn last_texts(&self, n: usize) -> Vec<String> {
+        let all: Vec<&LogMessage> = self.first.iter().chain(self.last.iter()).collect();
+        all[all.len().saturating_sub(n)..].iter().map(|m| m.message.clone()).collect()
+    }
+}
+
+/// At most `max` bytes of `s`, cut at a character boundary.
+fn truncated(mut s: String, max: usize) -> String {
+    if s.len() > max {
+        let mut end = max;
+        while !s.is_char_boundary(end) {
+            end -= 1;
+        }
+        s.truncate(end);
+    }
+    s
+}
+
 extern "C" fn sink(user: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
     // SAFETY: user is the slave's boxed log, alive while the instance exists.
-    let log = unsafe { &*(user as *const RefCell<Vec<LogMessage>>) };
+    let log = unsafe { &*(user as *const RefCell<LogBuffer>) };
     if let Ok(mut log) = log.try_borrow_mut() {
         log.push(LogMessage {
-            instance: c_text(instance),
+            instance: truncated(c_text(instance), LOG_MAX_LABEL),
             status: Status::from(status),
-            category: c_text(category),
+            category: truncated(c_text(category), LOG_MAX_LABEL),
             message: c_text(message),
         });
     }
@@ -470,8 +535,12 @@ impl Fmu {
             return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));
         }
         let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
+        guard::install();
+        let label = guard::Label::new(format!("FMU {}", name.display()));
+        let in_call = guard::enter(&label, "loading its library (dlopen runs its initializers)", f64::NAN);
         // SAFETY: loading a library runs its initializers: that is what importing an FMU means.
         let handle = unsafe { libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        drop(in_call);
         if handle.is_null() {
             // SAFETY: dlerror returns a message or NULL.
             let why = c_text(unsafe { libc::dlerror() });
@@ -576,13 +645,17 @@ pub struct Slave<'f> {
     name: String,
     time: f64,
     // Boxed so that their addresses, handed to the FMU, never move.
-    log: Box<RefCell<Vec<LogMessage>>>,
+    log: Box<RefCell<LogBuffer>>,
+    /// How crash and exit messages name it.
+    label: guard::Label,
+    _thread: guard::OnThisThread,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
 
 impl Drop for Slave<'_> {
     fn drop(&mut self) {
+        let _in = guard::enter(&self.label, "fmi2FreeInstance", self.time);
         // SAFETY: c is a live instance of this FMU.
         unsafe { (self.fmu.api.free_instance)(self.c) };
     }
@@ -592,8 +665,8 @@ impl<'f> Slave<'f> {
     /// `fmi2Instantiate` as Co-Simulation, with the resources folder and a logger that keeps the
     /// messages.
     pub fn new(fmu: &'f Fmu, name: &str, logging_on: bool) -> Result<Self, Error> {
-        let log: Box<RefCell<Vec<LogMessage>>> = Box::default();
-        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<Vec<LogMessage>> as *mut c_void });
+        let log: Box<RefCell<LogBuffer>> = Box::default();
+        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<LogBuffer> as *mut c_void });
         let callbacks = Box::new(Callbacks {
             logger: Some(hev_fmi2_logger),
             allocate_memory: Some(libc::calloc),
@@ -605,18 +678,23 @@ impl<'f> Slave<'f> {
         let c_name = CString::new(name).map_err(|e| usage(e.to_string()))?;
         let guid = CString::new(fmu.md.guid.as_str()).map_err(|e| usage(e.to_string()))?;
         let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
+        guard::install();
+        let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
+        let thread = guard::OnThisThread::register();
+        let in_call = guard::enter(&label, "fmi2Instantiate", 0.0);
         // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
         let c = unsafe {
             (fmu.api.instantiate)(c_name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on))
         };
+        drop(in_call);
         if c.is_null() {
-            let msgs: Vec<String> = log.borrow().iter().map(|m| m.message.clone()).collect();
+            let msgs = log.borrow().texts();
             return Err(Error::Load {
                 fmu: fmu.path.clone(),
                 message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
             });
         }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, _env: env, _callbacks: callbacks })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, label, _thread: thread, _env: env, _callbacks: callbacks })
     }
 
     pub fn name(&self) -> &str {
@@ -627,9 +705,12 @@ impl<'f> Slave<'f> {
         self.fmu
     }
 
-    /// The messages logged so far (and clears them).
-    pub fn take_messages(&self) -> Vec<LogMessage> {
-        std::mem::take(&mut *self.log.borrow_mut())
+    /// The messages kept of those logged so far (the first and last ones), how many were left
+    /// out between them, and clears them.
+    pub fn take_messages(&self) -> (Vec<LogMessage>, u64) {
+        let LogBuffer { mut first, last, left_out } = std::mem::take(&mut *self.log.borrow_mut());
+        first.extend(last);
+        (first, left_out)
     }
 
     /// The status of a call: OK and Warning pass (one compare, inlined into every call), anything
@@ -643,16 +724,22 @@ impl<'f> Slave<'f> {
         }
     }
 
+    /// An FMU call `name` at `time`, recorded while it runs (see [`guard`]).
+    #[inline(always)]
+    fn call<R>(&self, name: &'static str, time: f64, f: impl FnOnce(&Api) -> R) -> R {
+        let _in = guard::enter(&self.label, name, time);
+        f(&self.fmu.api)
+    }
+
     #[cold]
     #[inline(never)]
     fn failed(&self, call: &'static str, status: c_int) -> Error {
         let status = Status::from(status);
         let msgs = self.log.borrow();
-        let log = if msgs.is_empty() {
-            String::new()
-        } else {
-            let last: Vec<String> = msgs.iter().rev().take(5).rev().map(|m| m.message.clone()).collect();
-            format!(": {}", last.join("; "))
+        let log = match msgs.count() {
+            0 => String::new(),
+            n @ 1..=5 => format!(": {}", msgs.last_texts(n as usize).join("; ")),
+            n => format!(" (the last 5 of the {n} messages it logged): {}", msgs.last_texts(5).join("; ")),
         };
         Error::Call { instance: self.name.clone(), call, status, time: self.time, log }
     }
@@ -666,31 +753,31 @@ impl<'f> Slave<'f> {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
         self.time = start;
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) };
+        let s = self.call("fmi2SetupExperiment", self.time, |api| unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
         self.check("fmi2SetupExperiment", s).map(drop)
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.enter_initialization_mode)(self.c) };
+        let s = self.call("fmi2EnterInitializationMode", self.time, |api| unsafe { (api.enter_initialization_mode)(self.c) });
         self.check("fmi2EnterInitializationMode", s).map(drop)
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.exit_initialization_mode)(self.c) };
+        let s = self.call("fmi2ExitInitializationMode", self.time, |api| unsafe { (api.exit_initialization_mode)(self.c) });
         self.check("fmi2ExitInitializationMode", s).map(drop)
     }
 
     pub fn terminate(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.terminate)(self.c) };
+        let s = self.call("fmi2Terminate", self.time, |api| unsafe { (api.terminate)(self.c) });
         self.check("fmi2Terminate", s).map(drop)
     }
 
     pub fn reset(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.reset)(self.c) };
+        let s = self.call("fmi2Reset", self.time, |api| unsafe { (api.reset)(self.c) });
         self.time = 0.0;
         self.check("fmi2Reset", s).map(drop)
     }
@@ -703,11 +790,11 @@ impl<'f> Slave<'f> {
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
         // SAFETY: live instance.
-        let s = unsafe { (self.fmu.api.do_step)(self.c, t, h, 1) };
+        let s = self.call("fmi2DoStep", t, |api| unsafe { (api.do_step)(self.c, t, h, 1) });
         if Status::from(s) == Status::Discard {
             let mut terminated: c_int = 0;
             // SAFETY: live instance, one output value.
-            let ts = Status::from(unsafe { (self.fmu.api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) });
+            let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, |api| unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
             if ts <= Status::Warning && terminated == 0 {
                 return Err(Error::Usage {
                     instance: self.name.clone(),
@@ -718,7 +805,7 @@ impl<'f> Slave<'f> {
             }
             let mut last = 0.0;
             // SAFETY: live instance, one output value.
-            let ls = Status::from(unsafe { (self.fmu.api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) });
+            let ls = Status::from(self.call("fmi2GetRealStatus", self.time, |api| unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
             return Ok(Step::Terminated { last_successful_time: (ls <= Status::Warning && last.is_finite()).then_some(last) });
         }
         self.check("fmi2DoStep", s)?;
@@ -729,7 +816,7 @@ impl<'f> Slave<'f> {
     pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
         let mut p: *const c_char = std::ptr::null();
         // SAFETY: one-element arrays; the FMU owns the string until its next call.
-        let s = unsafe { (self.fmu.api.get_string)(self.c, &vr, 1, &mut p) };
+        let s = self.call("fmi2GetString", self.time, |api| unsafe { (api.get_string)(self.c, &vr, 1, &mut p) });
         self.check("fmi2GetString", s)?;
         if p.is_null() {
             return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
@@ -757,7 +844,7 @@ impl<'f> Slave<'f> {
             return Err(self.lengths_differ("get_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
-        let s = unsafe { (self.fmu.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let s = self.call("fmi2GetReal", self.time, |api| unsafe { (api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) });
         self.check("fmi2GetReal", s).map(drop)
     }
 
@@ -767,7 +854,7 @@ impl<'f> Slave<'f> {
             return Err(self.lengths_differ("set_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
-        let s = unsafe { (self.fmu.api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s = self.call("fmi2SetReal", self.time, |api| unsafe { (api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) });
         self.check("fmi2SetReal", s).map(drop)
     }
 
@@ -775,14 +862,14 @@ impl<'f> Slave<'f> {
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.get_integer)(self.c, &vr, 1, &mut v) };
+        let s = self.call("fmi2GetInteger", self.time, |api| unsafe { (api.get_integer)(self.c, &vr, 1, &mut v) });
         self.check("fmi2GetInteger", s).map(|_| v)
     }
 
     #[inline]
     pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.set_integer)(self.c, &vr, 1, &value) };
+        let s = self.call("fmi2SetInteger", self.time, |api| unsafe { (api.set_integer)(self.c, &vr, 1, &value) });
         self.check("fmi2SetInteger", s).map(drop)
     }
 
@@ -790,7 +877,7 @@ impl<'f> Slave<'f> {
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.get_boolean)(self.c, &vr, 1, &mut v) };
+        let s = self.call("fmi2GetBoolean", self.time, |api| unsafe { (api.get_boolean)(self.c, &vr, 1, &mut v) });
         self.check("fmi2GetBoolean", s).map(|_| v != 0)
     }
 
@@ -798,7 +885,7 @@ impl<'f> Slave<'f> {
     pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
         let v = c_int::from(value);
         // SAFETY: one-element arrays.
-        let s = unsafe { (self.fmu.api.set_boolean)(self.c, &vr, 1, &v) };
+        let s = self.call("fmi2SetBoolean", self.time, |api| unsafe { (api.set_boolean)(self.c, &vr, 1, &v) });
         self.check("fmi2SetBoolean", s).map(drop)
     }
 
@@ -806,7 +893,7 @@ impl<'f> Slave<'f> {
         let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
         let p = v.as_ptr();
         // SAFETY: one-element arrays; v lives across the call.
-        let s = unsafe { (self.fmu.api.set_string)(self.c, &vr, 1, &p) };
+        let s = self.call("fmi2SetString", self.time, |api| unsafe { (api.set_string)(self.c, &vr, 1, &p) });
         self.check("fmi2SetString", s).map(drop)
     }
 
@@ -836,6 +923,25 @@ mod tests {
         let mut budget = MAX_ARCHIVE_BYTES;
         let e = copy_bounded(&mut std::io::Read::take(std::io::repeat(0), MAX_ENTRY_BYTES + 10), "big", &mut std::io::sink(), &mut budget).unwrap_err();
         assert_eq!(e, format!("'big' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file"));
+    }
+
+    #[test]
+    fn the_log_keeps_its_first_and_last_messages_and_counts_the_rest() {
+        let mut log = LogBuffer::default();
+        let n = 100_000;
+        for i in 0..n {
+            log.push(LogMessage { instance: "b".into(), status: Status::Ok, category: "c".into(), message: format!("m{i}") });
+        }
+        assert_eq!(log.count(), n as u64);
+        assert_eq!((log.first.len(), log.last.len()), (LOG_KEPT_FIRST, LOG_KEPT_LAST));
+        let texts = log.texts();
+        assert_eq!(texts.len(), LOG_KEPT_FIRST + 1 + LOG_KEPT_LAST);
+        assert_eq!((texts[0].as_str(), texts[LOG_KEPT_FIRST - 1].as_str()), ("m0", "m49"));
+        assert_eq!(texts[LOG_KEPT_FIRST], format!("… {} messages left out …", n - LOG_KEPT_FIRST - LOG_KEPT_LAST));
+        assert_eq!(texts.last().unwrap(), &format!("m{}", n - 1));
+        assert_eq!(log.last_texts(2), vec![format!("m{}", n - 2), format!("m{}", n - 1)]);
+        assert_eq!(truncated("aé".repeat(200), 255).len(), 255);
+        assert_eq!(truncated("é".repeat(200), 255).len(), 254);
     }
 
     #[test]

@@ -7,12 +7,11 @@
 
 #![allow(clippy::unwrap_used)] // tests may unwrap (the helpers too)
 
+mod common;
+
+use common::{fmu_dir, hostile_fmus};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-
-fn fmu_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
-}
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -414,75 +413,6 @@ fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
     assert!(text.lines().nth(1).unwrap().contains(",cyc/short.csv,"), "the spec's text in sweep.csv: {text}");
 }
 
-/// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
-/// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep;
-/// every other function is the real library's): in `dir`/fmus with the other FMUs.
-fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
-    use std::io::{Read as _, Write as _};
-    let fmus = dir.join("fmus");
-    std::fs::create_dir(&fmus).unwrap();
-    for e in std::fs::read_dir(fmu_dir()).unwrap() {
-        let e = e.unwrap();
-        if e.file_name() != "Battery.fmu" {
-            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
-        }
-    }
-    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
-    let mut real = Vec::new();
-    src.by_name("binaries/linux64/Battery.so").unwrap().read_to_end(&mut real).unwrap();
-    let lib = dir.join("lib");
-    std::fs::create_dir(&lib).unwrap();
-    std::fs::write(lib.join("Battery_real.so"), &real).unwrap();
-    let c = write(
-        dir,
-        "talk.c",
-        &r#"#define _GNU_SOURCE
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-typedef int (*step_t)(void *, double, double, int);
-static step_t real_step;
-int fmi2DoStep(void *c, double t, double h, int no_set) {
-    if (!real_step) {
-        Dl_info i;
-        char p[4096];
-        dladdr((void *)fmi2DoStep, &i);
-        snprintf(p, sizeof p - 32, "%s", i.dli_fname);
-        strcpy(strrchr(p, '/') + 1, "Battery_real.so");
-        real_step = (step_t)dlsym(dlopen(p, RTLD_NOW | RTLD_LOCAL), "fmi2DoStep");
-    }
-    ACT;
-    return real_step(c, t, h, no_set);
-}
-"#
-        .replace("ACT", act),
-    );
-    let so = dir.join("Battery.so");
-    let o = Command::new("gcc")
-        .args(["-shared", "-fPIC", "-o"])
-        .arg(&so)
-        .arg(&c)
-        .arg(format!("-L{}", lib.display()))
-        .args(["-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "gcc: {}", stderr(&o));
-    let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
-    for i in 0..src.len() {
-        let e = src.by_index(i).unwrap();
-        if e.name() != "binaries/linux64/Battery.so" {
-            out.raw_copy_file(e).unwrap();
-        }
-    }
-    for (name, bytes) in [("binaries/linux64/Battery_real.so", real), ("binaries/linux64/Battery.so", std::fs::read(&so).unwrap())] {
-        out.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
-        out.write_all(&bytes).unwrap();
-    }
-    out.finish().unwrap();
-    fmus
-}
-
 /// An FMU that prints on stdout corrupts no reply of `hev sweep-case --serve`: what it prints
 /// goes to the worker's stderr, and every run of the sweep is a row.
 #[test]
@@ -518,11 +448,15 @@ fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
 }
 
 /// An FMU that segfaults or calls exit(0) in fmi2DoStep (at t = 1 s of every run) ends only the
-/// worker process of its run: each run is an error row that says how its worker ended, and
-/// the sweep writes every row and ends.
+/// worker process of its run: each run is an error row that says how its worker ended and
+/// what the worker said (the component, the call and the time), and the sweep writes every
+/// row and ends.
 #[test]
 fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
-    for (act, how) in [("if (t >= 1.0) *(volatile int *)0 = 0", "was killed by signal 11 (SIGSEGV)"), ("if (t >= 1.0) exit(0)", "exited with status 0")] {
+    for (act, how) in [
+        ("if (t >= 1.0) *(volatile int *)0 = 0", "was killed by signal 11 (SIGSEGV)"),
+        ("if (t >= 1.0) exit(0)", "exited with status 1"),
+    ] {
         let dir = tempfile::tempdir().unwrap();
         let fmus = hostile_fmus(dir.path(), act);
         let spec = write(dir.path(), "s.toml", SPEC);
@@ -532,6 +466,9 @@ fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
         assert!(stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"), "{act}: {}", stdout(&o));
         let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
         assert_eq!(text.matches(&format!("the run ended its worker process, which {how}")).count(), 2, "{act}: {text}");
+        let said = if how.contains("SIGSEGV") { "crashed with SIGSEGV" } else { "called exit()" };
+        let said = format!("its last message: hev: error: component 'battery' ({}) {said} in fmi2DoStep at t = 1 s", fmus.join("Battery.fmu").display());
+        assert_eq!(text.matches(&said).count(), 2, "{act}: {text}");
     }
 }
 
