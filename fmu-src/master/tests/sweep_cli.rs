@@ -34,6 +34,19 @@ fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `dir/fmus` with a copy of every built FMU but `except` (a file name, or "" for none).
+fn copy_of_the_fmus(dir: &Path, except: &str) -> PathBuf {
+    let fmus = dir.join("fmus");
+    std::fs::create_dir(&fmus).unwrap();
+    for e in std::fs::read_dir(fmu_dir()).unwrap() {
+        let e = e.unwrap();
+        if e.file_name() != except {
+            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
+        }
+    }
+    fmus
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -479,12 +492,7 @@ fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
 fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
     use std::io::Write as _;
     let dir = tempfile::tempdir().unwrap();
-    let fmus = dir.path().join("fmus");
-    std::fs::create_dir(&fmus).unwrap();
-    for e in std::fs::read_dir(fmu_dir()).unwrap() {
-        let e = e.unwrap();
-        std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
-    }
+    let fmus = copy_of_the_fmus(dir.path(), "");
     let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
     let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
     for i in 0..src.len() {
@@ -510,14 +518,7 @@ fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
 #[test]
 fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     let dir = tempfile::tempdir().unwrap();
-    let fmus = dir.path().join("fmus");
-    std::fs::create_dir(&fmus).unwrap();
-    for e in std::fs::read_dir(fmu_dir()).unwrap() {
-        let e = e.unwrap();
-        if e.file_name() != "Battery.fmu" {
-            std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
-        }
-    }
+    let fmus = copy_of_the_fmus(dir.path(), "Battery.fmu");
     assert!(Command::new("mkfifo").arg(fmus.join("Battery.fmu")).status().unwrap().success());
     let spec = write(dir.path(), "s.toml", SPEC);
     let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))

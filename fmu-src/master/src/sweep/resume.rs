@@ -7,35 +7,9 @@
 //! line end, and not a whole row): it is left out and its run runs again, and the notes say so.
 
 use super::Planned;
-use super::run::{Row, SUMMARY_COLUMNS, header};
+use super::run::{Cell, Row, SUMMARY_COLUMNS, header};
 use std::collections::HashMap;
 use std::path::Path;
-
-/// The figures an `ok` or `stranded` row always has (study::Summary::csv_cells writes them
-/// from plain numbers), and those it may leave empty (an SOC the conventional car has not, the
-/// series car's correction, the SOC-balanced fit of fewer than two runs, …).
-const NUMBERS: [&str; 11] = [
-    "fuel_l_per_10km",
-    "fuel_l",
-    "fuel_l_per_10km_cycle",
-    "distance_km",
-    "cycle_distance_km",
-    "distance_difference_pct",
-    "speed_error_rms_kmh",
-    "speed_error_max_kmh",
-    "time_outside_band_s",
-    "end_time_s",
-    "planned_end_s",
-];
-const OPTIONAL_NUMBERS: [&str; 7] = [
-    "fuel_l_per_10km_soc_balanced",
-    "fuel_l_per_10km_soc_corrected",
-    "soc_start",
-    "soc_end",
-    "beyond_car_s",
-    "speed_error_max_within_car_kmh",
-    "energy_audit_residual",
-];
 
 /// The statuses of a row, as `run::run_case` writes them.
 const STATUSES: [&str; 3] = ["ok", "stranded", "error"];
@@ -180,7 +154,7 @@ fn check_header(shown: &str, head: &[String], expected: &[String]) -> Result<boo
     let params = |h: &[String]| h.get(fixed..h.len().saturating_sub(SUMMARY_COLUMNS.len())).map(<[String]>::to_vec).unwrap_or_default();
     let frame = head.len() >= expected.len() - params(expected).len()
         && head[..fixed] == expected[..fixed]
-        && head[head.len() - SUMMARY_COLUMNS.len()..].iter().zip(SUMMARY_COLUMNS).all(|(a, b)| a == b)
+        && head[head.len() - SUMMARY_COLUMNS.len()..].iter().zip(SUMMARY_COLUMNS).all(|(a, (b, _))| a == b)
         && params(head).iter().all(|k| k.contains('.') && !k.starts_with('.') && !k.ends_with('.'));
     if frame {
         return Ok(true);
@@ -214,17 +188,22 @@ fn check_row(head: &[String], row: &Row) -> Result<(), String> {
             (false, Err(_)) => Err(format!("column {} ({name}) is not a number", col(name))),
         }
     };
-    for n in NUMBERS {
-        number(n, ended)?;
-    }
-    for n in OPTIONAL_NUMBERS {
-        number(n, false)?;
-    }
-    number("wall_time_s", true)?;
-    for (name, required) in [("followed_trace", ended), ("soc_balanced_extrapolated", false)] {
+    let flag = |name: &str, required: bool| -> Result<(), String> {
         let c = cell(name);
-        if !(["true", "false"].contains(&c) || (c.is_empty() && !required)) {
-            return Err(format!("column {} ({name}) is not true or false", col(name)));
+        if ["true", "false"].contains(&c) || (c.is_empty() && !required) {
+            Ok(())
+        } else {
+            Err(format!("column {} ({name}) is not true or false", col(name)))
+        }
+    };
+    for (name, kind) in SUMMARY_COLUMNS {
+        match kind {
+            Cell::Number => number(name, ended)?,
+            Cell::OptionalNumber => number(name, false)?,
+            Cell::WallTime => number(name, true)?,
+            Cell::Flag => flag(name, ended)?,
+            Cell::OptionalFlag => flag(name, false)?,
+            Cell::Text | Cell::Status => {}
         }
     }
     Ok(())
@@ -242,17 +221,4 @@ fn at_error(shown: &str, e: &csv::Error) -> String {
         _ => "not CSV that hev wrote".to_owned(),
     };
     format!("{shown}:{line}: {what}; mend or delete the line, or give another --out")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every column the checks name is a column of sweep.csv.
-    #[test]
-    fn the_checked_columns_are_sweep_csvs() {
-        for c in NUMBERS.iter().chain(&OPTIONAL_NUMBERS).chain(&["wall_time_s", "followed_trace", "soc_balanced_extrapolated", "status"]) {
-            assert!(SUMMARY_COLUMNS.contains(c), "{c}");
-        }
-    }
 }

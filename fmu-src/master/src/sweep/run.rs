@@ -17,31 +17,51 @@ use std::time::{Duration, Instant};
 
 /// The columns after the parameters, in order. `wall_time_s` is last: the only column that
 /// differs between two sweeps of the same spec.
-pub const SUMMARY_COLUMNS: [&str; 24] = [
-    "fuel_l_per_10km",
-    "fuel_l_per_10km_soc_balanced",
-    "soc_balanced_extrapolated",
-    "fuel_l_per_10km_soc_corrected",
-    "fuel_l",
-    "fuel_l_per_10km_cycle",
-    "soc_start",
-    "soc_end",
-    "distance_km",
-    "cycle_distance_km",
-    "distance_difference_pct",
-    "speed_error_rms_kmh",
-    "speed_error_max_kmh",
-    "time_outside_band_s",
-    "beyond_car_s",
-    "speed_error_max_within_car_kmh",
-    "energy_audit_residual",
-    "end_time_s",
-    "planned_end_s",
-    "followed_trace",
-    "trace_miss",
-    "status",
-    "error",
-    "wall_time_s",
+/// What a summary column of sweep.csv holds, as [`run_case`] writes it: a resumed sweep reads
+/// each cell back by it (`super::resume`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cell {
+    /// A number in every row of a run that ended (ok, stranded); empty in an error row.
+    Number,
+    /// A number, or empty (an SOC the conventional car has not, the series car's correction, …).
+    OptionalNumber,
+    /// true or false in every row of a run that ended.
+    Flag,
+    /// true, false or empty.
+    OptionalFlag,
+    /// Free text (a trace miss's codes, an error).
+    Text,
+    /// ok, stranded or error.
+    Status,
+    /// The run's wall time: a number in every row.
+    WallTime,
+}
+
+pub const SUMMARY_COLUMNS: [(&str, Cell); 24] = [
+    ("fuel_l_per_10km", Cell::Number),
+    ("fuel_l_per_10km_soc_balanced", Cell::OptionalNumber),
+    ("soc_balanced_extrapolated", Cell::OptionalFlag),
+    ("fuel_l_per_10km_soc_corrected", Cell::OptionalNumber),
+    ("fuel_l", Cell::Number),
+    ("fuel_l_per_10km_cycle", Cell::Number),
+    ("soc_start", Cell::OptionalNumber),
+    ("soc_end", Cell::OptionalNumber),
+    ("distance_km", Cell::Number),
+    ("cycle_distance_km", Cell::Number),
+    ("distance_difference_pct", Cell::Number),
+    ("speed_error_rms_kmh", Cell::Number),
+    ("speed_error_max_kmh", Cell::Number),
+    ("time_outside_band_s", Cell::Number),
+    ("beyond_car_s", Cell::OptionalNumber),
+    ("speed_error_max_within_car_kmh", Cell::OptionalNumber),
+    ("energy_audit_residual", Cell::OptionalNumber),
+    ("end_time_s", Cell::Number),
+    ("planned_end_s", Cell::Number),
+    ("followed_trace", Cell::Flag),
+    ("trace_miss", Cell::Text),
+    ("status", Cell::Status),
+    ("error", Cell::Text),
+    ("wall_time_s", Cell::WallTime),
 ];
 
 /// The key on which the SOC-balanced figure regresses (the runs that differ only in it).
@@ -52,7 +72,7 @@ pub type Row = HashMap<String, String>;
 
 /// The header of sweep.csv for a spec with these parameter columns.
 pub fn header(keys: &[String]) -> Vec<String> {
-    std::iter::once("run_id".to_owned()).chain(keys.iter().cloned()).chain(SUMMARY_COLUMNS.iter().map(|s| s.to_string())).collect()
+    std::iter::once("run_id".to_owned()).chain(keys.iter().cloned()).chain(SUMMARY_COLUMNS.iter().map(|(s, _)| s.to_string())).collect()
 }
 
 /// Fills `fuel_l_per_10km_soc_balanced`: for the runs that differ only in the start SOC
@@ -193,7 +213,7 @@ pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir
     let started = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(case, loaded, cycle, results_dir)))
         .unwrap_or_else(|_| Err("the run panicked".into()));
-    let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
+    let mut row: Row = SUMMARY_COLUMNS.iter().map(|(c, _)| (c.to_string(), String::new())).collect();
     match outcome {
         Ok((s, stranded_early)) => {
             // the figures as `hev simulate`'s summary.csv has them, by its column names
@@ -393,7 +413,7 @@ pub fn execute(
 }
 
 pub(super) fn error_row(e: &str) -> Row {
-    let mut row: Row = SUMMARY_COLUMNS.iter().map(|c| (c.to_string(), String::new())).collect();
+    let mut row: Row = SUMMARY_COLUMNS.iter().map(|(c, _)| (c.to_string(), String::new())).collect();
     row.insert("status".into(), "error".into());
     row.insert("error".into(), e.replace(['\n', '\r'], " "));
     row.insert("wall_time_s".into(), "0.000".into());
