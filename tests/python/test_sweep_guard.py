@@ -3,7 +3,6 @@ the lock `hev` takes on its output folder, a resume after a last line of sweep.c
 (an interrupted write) runs that run again instead of appending onto the cut line, another
 spec's rows are refused unless asked to drop them, and a case `hev simulate` would refuse is
 refused before anything is submitted."""
-import csv
 import fcntl
 import io
 import os
@@ -11,6 +10,7 @@ import subprocess
 
 import pytest
 
+from test_sweep_dask import figures
 from test_whole_vehicle import HEV
 
 hev_sweep = pytest.importorskip("hev_sweep", reason="pip install -r python/hev_sweep/requirements.txt ./python/hev_sweep")
@@ -22,14 +22,6 @@ stop = 2.0
 [grid]
 strategy = ["excluding", "mixed"]
 """
-
-
-def figures(path):
-    """sweep.csv's rows without wall_time_s (each run's own)."""
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    i = rows[0].index("wall_time_s")
-    return [r[:i] + r[i + 1:] for r in rows]
 
 
 def dask_sweep(spec, out, **kw):

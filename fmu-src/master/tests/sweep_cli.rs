@@ -47,6 +47,22 @@ fn copy_of_the_fmus(dir: &Path, except: &str) -> PathBuf {
     fmus
 }
 
+/// `hev sweep SPEC --out OUT --plan --fmu-dir FMUS` started, its stdout to `stdout`, its
+/// stderr piped.
+fn spawn_plan(spec: &Path, out: &Path, fmus: &Path, stdout: Stdio) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_hev"))
+        .arg("sweep")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .args(["--plan", "--fmu-dir"])
+        .arg(fmus)
+        .stdout(stdout)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -248,18 +264,7 @@ fn a_sweep_too_large_to_expand_is_refused_before_it_is_expanded() {
 fn the_plan_into_a_closed_pipe_ends_quietly() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write(dir.path(), "s.toml", SPEC);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(dir.path().join("out"))
-        .arg("--plan")
-        .arg("--fmu-dir")
-        .arg(fmu_dir())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_plan(&spec, &dir.path().join("out"), &fmu_dir(), Stdio::piped());
     // the reader goes away before the plan is written (`| head -c 0`)
     drop(child.stdout.take());
     let o = child.wait_with_output().unwrap();
@@ -521,17 +526,7 @@ fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     let fmus = copy_of_the_fmus(dir.path(), "Battery.fmu");
     assert!(Command::new("mkfifo").arg(fmus.join("Battery.fmu")).status().unwrap().success());
     let spec = write(dir.path(), "s.toml", SPEC);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(dir.path().join("out"))
-        .args(["--plan", "--fmu-dir"])
-        .arg(&fmus)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_plan(&spec, &dir.path().join("out"), &fmus, Stdio::null());
     let started = std::time::Instant::now();
     while child.try_wait().unwrap().is_none() && started.elapsed() < std::time::Duration::from_secs(60) {
         std::thread::sleep(std::time::Duration::from_millis(50));

@@ -392,12 +392,7 @@ fn mixed_turns_the_ice_off_while_the_driver_brakes() {
     let p = ControllerParameters::default();
     for strategy in [Strategy::Mixed, Strategy::Excluding] {
         // 50 km/h, the demand 50.5 km/h: the ICE drives (locked in)
-        let mut c = Controller::new(p.clone(), strategy, cycle("time_s,speed_kmh
-0,50.5
-1,50.5
-2,40
-100,40
-")).unwrap();
+        let mut c = Controller::new(p.clone(), strategy, cycle("time_s,speed_kmh\n0,50.5\n1,50.5\n2,40\n100,40\n")).unwrap();
         let m = locked(kmh(50.0), 0.6);
         c.initialize(0.0, &m);
         let o = lock_in(&mut c, &m);
@@ -414,12 +409,7 @@ fn mixed_turns_the_ice_off_while_the_driver_brakes() {
         assert!(o.clutch_em && o.s_brake < 1.0, "the EM regenerates: {o:?}");
     }
     // With the car at 40 km/h and the demand back above it, the mixed car starts its engine.
-    let mut c = Controller::new(p.clone(), Strategy::Mixed, cycle("time_s,speed_kmh
-0,30
-1,30
-2,45
-100,45
-")).unwrap();
+    let mut c = Controller::new(p.clone(), Strategy::Mixed, cycle("time_s,speed_kmh\n0,30\n1,30\n2,45\n100,45\n")).unwrap();
     let m = locked(kmh(40.0), 0.6);
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
