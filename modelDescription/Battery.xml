@@ -2,12 +2,12 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Battery"
-  guid="{9c3e51a0-2d7b-4f86-b1e4-70a5c8d2f613}"
+  guid="{042db77c-161f-35f2-eb2d-4b4dd1f72cf6}"
   description="NiMH traction battery of the thesis (section 2.3.4): SOC by coulomb counting (eq. 2.17), terminal voltage from an open-circuit-voltage curve f(SOC) (eq. 2.16) and an internal resistance, with BMS current and SOC limits"
   author="hev-fmu developers"
   version="0.1.0"
   license="BSD-2-Clause"
-  generationTool="hev-fmu (hand-written model description, Rust FMI 2.0 glue)"
+  generationTool="hev-fmi2 0.1.0 (from the model's Rust declaration)"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 
@@ -24,10 +24,10 @@
     providesDirectionalDerivative="false"/>
 
   <UnitDefinitions>
-    <Unit name="A"><BaseUnit A="1"/></Unit>
-    <Unit name="A.h"><BaseUnit A="1" s="1" factor="3600"/></Unit>
-    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="A.h"><BaseUnit s="1" A="1" factor="3600"/></Unit>
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+    <Unit name="A"><BaseUnit A="1"/></Unit>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
   </UnitDefinitions>
@@ -84,27 +84,38 @@
       description="A second demanded current, added to i_batt (positive = discharge): e.g. the series generator's, so that two machines can share the pack without a summing block">
       <Real start="0" unit="A"/></ScalarVariable>
     <!-- 14 --><ScalarVariable name="SOC" valueReference="30" causality="output" variability="continuous"
-      description="State of charge (eq. 2.17)"><Real/></ScalarVariable>
+      description="State of charge (eq. 2.17)">
+      <Real/></ScalarVariable>
     <!-- 15 --><ScalarVariable name="u_terminal" valueReference="31" causality="output" variability="continuous"
-      description="Terminal voltage of the pack: n_modules (f(SOC) - R i)"><Real unit="V"/></ScalarVariable>
+      description="Terminal voltage of the pack: n_modules (f(SOC) - R i)">
+      <Real unit="V"/></ScalarVariable>
     <!-- 16 --><ScalarVariable name="u_ocv" valueReference="32" causality="output" variability="continuous"
-      description="Open-circuit voltage of the pack: n_modules f(SOC)"><Real unit="V"/></ScalarVariable>
+      description="Open-circuit voltage of the pack: n_modules f(SOC)">
+      <Real unit="V"/></ScalarVariable>
     <!-- 17 --><ScalarVariable name="i_actual" valueReference="33" causality="output" variability="continuous"
-      description="Current the pack lets flow after the BMS limits, positive = discharge"><Real unit="A"/></ScalarVariable>
+      description="Current the pack lets flow after the BMS limits, positive = discharge">
+      <Real unit="A"/></ScalarVariable>
     <!-- 18 --><ScalarVariable name="p_terminal" valueReference="34" causality="output" variability="continuous"
-      description="Electrical power at the terminals, u_terminal i_actual, positive = delivered"><Real unit="W"/></ScalarVariable>
+      description="Electrical power at the terminals, u_terminal i_actual, positive = delivered">
+      <Real unit="W"/></ScalarVariable>
     <!-- 19 --><ScalarVariable name="p_loss" valueReference="35" causality="output" variability="continuous"
-      description="Power dissipated in the internal resistance"><Real unit="W"/></ScalarVariable>
+      description="Power dissipated in the internal resistance">
+      <Real unit="W"/></ScalarVariable>
     <!-- 20 --><ScalarVariable name="i_discharge_available" valueReference="36" causality="output" variability="continuous"
-      description="Discharge current the BMS allows now (0 at SOC_min)"><Real unit="A"/></ScalarVariable>
+      description="Discharge current the BMS allows now (0 at SOC_min)">
+      <Real unit="A"/></ScalarVariable>
     <!-- 21 --><ScalarVariable name="i_charge_available" valueReference="37" causality="output" variability="continuous"
-      description="Charge current the BMS allows now, a positive number (0 at SOC_max)"><Real unit="A"/></ScalarVariable>
+      description="Charge current the BMS allows now, a positive number (0 at SOC_max)">
+      <Real unit="A"/></ScalarVariable>
     <!-- 22 --><ScalarVariable name="limit_active" valueReference="38" causality="output" variability="discrete"
-      description="True when the current that flows differs from the demanded one (a current or SOC limit of the BMS)"><Boolean/></ScalarVariable>
+      description="True when the current that flows differs from the demanded one (a current or SOC limit of the BMS)">
+      <Boolean/></ScalarVariable>
     <!-- 23 --><ScalarVariable name="E_terminal" valueReference="39" causality="output" variability="continuous"
-      description="Energy delivered at the terminals since the start, negative when net charged"><Real unit="J"/></ScalarVariable>
+      description="Energy delivered at the terminals since the start, negative when net charged">
+      <Real unit="J"/></ScalarVariable>
     <!-- 24 --><ScalarVariable name="E_loss" valueReference="40" causality="output" variability="continuous"
-      description="Energy dissipated in the internal resistance since the start"><Real unit="J"/></ScalarVariable>
+      description="Energy dissipated in the internal resistance since the start">
+      <Real unit="J"/></ScalarVariable>
     <!-- 25 --><ScalarVariable name="r_internal" valueReference="41" causality="output" variability="continuous"
       description="Pack internal resistance for the present current (discharge or charge modules): the slope of u_terminal against the current, for a machine behind the pack to treat the pack as a Thevenin source over a step (ElectricMachine r_source)">
       <Real unit="Ohm"/></ScalarVariable>

@@ -8,7 +8,8 @@ use hev_physics::battery::{Battery, BatteryParameters, NIMH_MODULE_OCV_CSV, read
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+mod variables;
+pub use variables::{MODEL, MODEL_INFO, vr};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BatteryFmu {
@@ -77,28 +78,28 @@ impl Model for BatteryFmu {
         let b = &self.battery;
         let p = &b.p;
         Some(match r {
-            vr::SOC_INIT => p.soc_init,
-            vr::Q_MAX => p.capacity_ah,
-            vr::R_MODULE_DISCHARGE => p.r_module_discharge,
-            vr::R_MODULE_CHARGE => p.r_module_charge,
-            vr::I_DISCHARGE_MAX => p.i_discharge_max,
-            vr::I_CHARGE_MAX => p.i_charge_max,
-            vr::SOC_MIN => p.soc_min,
-            vr::SOC_MAX => p.soc_max,
-            vr::ETA_COULOMB => p.eta_coulomb,
-            vr::I_BATT => self.i_batt,
-            vr::I_AUX => self.i_aux,
+            vr::SOC_init => p.soc_init,
+            vr::Q_max => p.capacity_ah,
+            vr::R_module_discharge => p.r_module_discharge,
+            vr::R_module_charge => p.r_module_charge,
+            vr::I_discharge_max => p.i_discharge_max,
+            vr::I_charge_max => p.i_charge_max,
+            vr::SOC_min => p.soc_min,
+            vr::SOC_max => p.soc_max,
+            vr::eta_coulomb => p.eta_coulomb,
+            vr::i_batt => self.i_batt,
+            vr::i_aux => self.i_aux,
             vr::SOC => b.soc,
-            vr::U_TERMINAL => b.terminal_voltage(self.i_actual()),
-            vr::U_OCV => b.ocv(),
-            vr::I_ACTUAL => self.i_actual(),
-            vr::P_TERMINAL => b.terminal_voltage(self.i_actual()) * self.i_actual(),
-            vr::P_LOSS => b.resistance(self.i_actual()) * self.i_actual().powi(2),
-            vr::R_INTERNAL => b.resistance(self.i_actual()),
-            vr::I_DISCHARGE_AVAILABLE => b.discharge_available(),
-            vr::I_CHARGE_AVAILABLE => b.charge_available(),
-            vr::E_TERMINAL => self.e_terminal,
-            vr::E_LOSS => self.e_loss,
+            vr::u_terminal => b.terminal_voltage(self.i_actual()),
+            vr::u_ocv => b.ocv(),
+            vr::i_actual => self.i_actual(),
+            vr::p_terminal => b.terminal_voltage(self.i_actual()) * self.i_actual(),
+            vr::p_loss => b.resistance(self.i_actual()) * self.i_actual().powi(2),
+            vr::r_internal => b.resistance(self.i_actual()),
+            vr::i_discharge_available => b.discharge_available(),
+            vr::i_charge_available => b.charge_available(),
+            vr::E_terminal => self.e_terminal,
+            vr::E_loss => self.e_loss,
             _ => return None,
         })
     }
@@ -106,29 +107,29 @@ impl Model for BatteryFmu {
     fn set_real(&mut self, r: u32, x: f64) -> bool {
         let p = &mut self.battery.p;
         match r {
-            vr::SOC_INIT => p.soc_init = x,
-            vr::Q_MAX => p.capacity_ah = x,
-            vr::R_MODULE_DISCHARGE => p.r_module_discharge = x,
-            vr::R_MODULE_CHARGE => p.r_module_charge = x,
-            vr::I_DISCHARGE_MAX => p.i_discharge_max = x,
-            vr::I_CHARGE_MAX => p.i_charge_max = x,
-            vr::SOC_MIN => p.soc_min = x,
-            vr::SOC_MAX => p.soc_max = x,
-            vr::ETA_COULOMB => p.eta_coulomb = x,
-            vr::I_BATT => self.i_batt = x,
-            vr::I_AUX => self.i_aux = x,
+            vr::SOC_init => p.soc_init = x,
+            vr::Q_max => p.capacity_ah = x,
+            vr::R_module_discharge => p.r_module_discharge = x,
+            vr::R_module_charge => p.r_module_charge = x,
+            vr::I_discharge_max => p.i_discharge_max = x,
+            vr::I_charge_max => p.i_charge_max = x,
+            vr::SOC_min => p.soc_min = x,
+            vr::SOC_max => p.soc_max = x,
+            vr::eta_coulomb => p.eta_coulomb = x,
+            vr::i_batt => self.i_batt = x,
+            vr::i_aux => self.i_aux = x,
             _ => return false,
         }
         true
     }
 
     fn get_integer(&self, r: u32) -> Option<i32> {
-        (r == vr::N_MODULES).then(|| i32::try_from(self.battery.p.n_modules).unwrap_or(i32::MAX))
+        (r == vr::n_modules).then(|| i32::try_from(self.battery.p.n_modules).unwrap_or(i32::MAX))
     }
 
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
         match (r, u32::try_from(x)) {
-            (vr::N_MODULES, Ok(n)) => {
+            (vr::n_modules, Ok(n)) => {
                 self.battery.p.n_modules = n;
                 true
             }
@@ -137,15 +138,15 @@ impl Model for BatteryFmu {
     }
 
     fn get_boolean(&self, r: u32) -> Option<bool> {
-        (r == vr::LIMIT_ACTIVE).then(|| self.limit_active())
+        (r == vr::limit_active).then(|| self.limit_active())
     }
 
     fn get_string(&self, r: u32) -> Option<&str> {
-        (r == vr::OCV_TABLE).then_some(self.ocv_table.as_str())
+        (r == vr::ocv_table).then_some(self.ocv_table.as_str())
     }
 
     fn set_string(&mut self, r: u32, x: &str) -> bool {
-        if r != vr::OCV_TABLE {
+        if r != vr::ocv_table {
             return false;
         }
         self.ocv_table = x.to_owned();
@@ -154,7 +155,8 @@ impl Model for BatteryFmu {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         let path = self.ocv_path().map_err(ModelError::Error)?;
-        let text = hev_physics::csvfile::read_text_file(&path, "the OCV table").map_err(ModelError::Error)?;
+        let text = hev_physics::csvfile::read_text_file(&path, "the OCV table")
+            .map_err(ModelError::Error)?;
         let ocv = read_ocv_csv(&text, &path.display().to_string()).map_err(ModelError::Error)?;
         self.battery = Battery::new(self.battery.p.clone(), ocv).map_err(ModelError::Error)?;
         self.e_terminal = 0.0;
@@ -197,7 +199,10 @@ impl Model for BatteryFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.battery.p.check()?;
         if !(0.0..=1.0).contains(&self.battery.soc) || !self.demanded().is_finite() {
-            return Err(format!("SOC {} or current {} is not physical", self.battery.soc, self.i_batt));
+            return Err(format!(
+                "SOC {} or current {} is not physical",
+                self.battery.soc, self.i_batt
+            ));
         }
         Ok(())
     }
@@ -221,8 +226,14 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(MODEL_INFO.variable_by_name("SOC").map(|v| v.vr), Some(vr::SOC));
-        assert_eq!(MODEL_INFO.variable_by_name("i_batt").map(|v| v.vr), Some(vr::I_BATT));
+        assert_eq!(
+            MODEL_INFO.variable_by_name("SOC").map(|v| v.vr),
+            Some(vr::SOC)
+        );
+        assert_eq!(
+            MODEL_INFO.variable_by_name("i_batt").map(|v| v.vr),
+            Some(vr::i_batt)
+        );
         assert_eq!(MODEL_INFO.model_identifier, "Battery");
     }
 
@@ -231,6 +242,9 @@ mod tests {
     #[test]
     fn physics_defaults_are_the_start_values() {
         let m = hev_fmi2::conformance::with_start_values::<BatteryFmu>(Some(&resources())).unwrap();
-        assert_eq!(m.battery.p, hev_physics::battery::BatteryParameters::default());
+        assert_eq!(
+            m.battery.p,
+            hev_physics::battery::BatteryParameters::default()
+        );
     }
 }

@@ -12,6 +12,8 @@
 //! its data, so any number of instances may live in one process.
 
 pub mod conformance;
+pub mod decl;
+pub mod describe;
 pub mod export;
 pub mod ffi;
 mod instance;
@@ -54,6 +56,12 @@ pub struct VariableInfo {
     /// For outputs: the value references of the inputs the output depends on directly
     /// (ModelStructure/Outputs); `None` if not declared (depends on all).
     pub depends_on: Option<&'static [u32]>,
+    /// What the variable is (doc-comment lines; see [`decl::doc_text`]).
+    pub description: &'static str,
+    /// The unit of a Real (a [`decl::UNITS`] name or one of [`ModelInfo::units`]).
+    pub unit: Option<&'static str>,
+    /// The type of an Enumeration.
+    pub declared_type: Option<&'static decl::EnumType>,
 }
 
 impl VariableInfo {
@@ -67,19 +75,41 @@ impl VariableInfo {
             Instantiated => input || (not_constant && exact_or_approx),
             InitializationMode => input || (not_constant && self.initial == Some(Initial::Exact)),
             StepComplete => {
-                input || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+                input
+                    || (self.causality == Causality::Parameter
+                        && self.variability == Variability::Tunable)
             }
             _ => false,
         }
     }
 }
 
-/// What the glue knows of an FMU: generated from its model description.
+/// An FMU's declaration ([`model!`]): what the glue checks every call against and what its
+/// model description ([`describe`]) states.
 #[derive(Debug)]
 pub struct ModelInfo {
+    /// The model's name, its `modelIdentifier` and the name of its binary.
     pub model_identifier: &'static str,
+    /// A hash of the declaration ([`decl::guid`]): the FMI 2.0 `guid`, the FMI 3.0
+    /// `instantiationToken`.
     pub guid: &'static str,
+    /// What the model is (doc-comment lines).
+    pub description: &'static str,
+    /// The crate's version, authors and license (from its Cargo.toml).
+    pub version: &'static str,
+    /// See [`ModelInfo::version`].
+    pub author: &'static str,
+    /// See [`ModelInfo::version`].
+    pub license: &'static str,
+    /// What the model reports in the category `logEvents`.
+    pub events: &'static str,
+    /// The start, stop and step an importer uses when the user gives none.
+    pub default_experiment: Option<decl::Experiment>,
+    /// Units the model declares beyond [`decl::UNITS`].
+    pub units: &'static [decl::Unit],
+    /// The log categories (the glue's own, [`category::REQUIRED`]).
     pub log_categories: &'static [&'static str],
+    /// The variables, in declaration order.
     pub variables: &'static [VariableInfo],
 }
 
@@ -132,7 +162,11 @@ impl VrTable {
                 VrLookup::Dense(slots.into_boxed_slice())
             }
             _ => {
-                let mut pairs: Vec<(u32, u32)> = vars.iter().enumerate().map(|(i, v)| (v.vr, i as u32)).collect();
+                let mut pairs: Vec<(u32, u32)> = vars
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| (v.vr, i as u32))
+                    .collect();
                 pairs.sort_by_key(|&(vr, i)| (vr, i));
                 pairs.dedup_by_key(|p| p.0);
                 VrLookup::Sorted(pairs.into_boxed_slice())
@@ -141,11 +175,19 @@ impl VrTable {
         let real_inputs = vars
             .iter()
             .map(|v| {
-                (v.ty == VarType::Real && v.causality == Causality::Input)
-                    .then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
+                (v.ty == VarType::Real && v.causality == Causality::Input).then(|| {
+                    (
+                        v.min.unwrap_or(f64::NEG_INFINITY),
+                        v.max.unwrap_or(f64::INFINITY),
+                    )
+                })
             })
             .collect();
-        VrTable { vars, lookup, real_inputs }
+        VrTable {
+            vars,
+            lookup,
+            real_inputs,
+        }
     }
 
     #[inline]
@@ -292,6 +334,25 @@ mod tests {
             min: None,
             max: None,
             depends_on: None,
+            description: "",
+            unit: None,
+            declared_type: None,
+        }
+    }
+
+    fn test_info() -> ModelInfo {
+        ModelInfo {
+            model_identifier: "t",
+            guid: "g",
+            description: "",
+            version: "",
+            author: "",
+            license: "",
+            events: "",
+            default_experiment: None,
+            units: &[],
+            log_categories: &[],
+            variables: &[],
         }
     }
 
@@ -299,15 +360,34 @@ mod tests {
     /// dense or sparse, for every value reference declared and for ones that are not.
     #[test]
     fn vr_table_agrees_with_the_linear_search() {
-        let dense: &'static [VariableInfo] = Box::leak(Box::new([var(0, "a"), var(3, "b"), var(20, "c"), var(3, "dup")]));
-        let sparse: &'static [VariableInfo] =
-            Box::leak(Box::new([var(7, "a"), var(4_000_000_000, "b"), var(1 << 20, "c"), var(7, "dup")]));
+        let dense: &'static [VariableInfo] = Box::leak(Box::new([
+            var(0, "a"),
+            var(3, "b"),
+            var(20, "c"),
+            var(3, "dup"),
+        ]));
+        let sparse: &'static [VariableInfo] = Box::leak(Box::new([
+            var(7, "a"),
+            var(4_000_000_000, "b"),
+            var(1 << 20, "c"),
+            var(7, "dup"),
+        ]));
         for vars in [dense, sparse] {
-            let info = ModelInfo { model_identifier: "t", guid: "g", log_categories: &[], variables: vars };
+            let info = ModelInfo {
+                variables: vars,
+                ..test_info()
+            };
             let table = VrTable::new(vars);
-            let probes = vars.iter().map(|v| v.vr).chain([1, 2, 21, 99, 1 << 19, u32::MAX]);
+            let probes = vars
+                .iter()
+                .map(|v| v.vr)
+                .chain([1, 2, 21, 99, 1 << 19, u32::MAX]);
             for vr in probes {
-                assert_eq!(table.get(vr).map(|v| v.name), info.variable(vr).map(|v| v.name), "vr {vr}");
+                assert_eq!(
+                    table.get(vr).map(|v| v.name),
+                    info.variable(vr).map(|v| v.name),
+                    "vr {vr}"
+                );
                 assert_eq!(table.real_input_range(vr), None, "vr {vr}: no input here");
             }
         }
@@ -315,14 +395,35 @@ mod tests {
         assert!(matches!(VrTable::new(sparse).lookup, VrLookup::Sorted(_)));
         assert!(VrTable::new(&[]).get(0).is_none());
         let inputs: &'static [VariableInfo] = Box::leak(Box::new([
-            VariableInfo { causality: Causality::Input, min: Some(-1.0), ..var(2, "u") },
-            VariableInfo { causality: Causality::Input, ..var(5, "w") },
-            VariableInfo { causality: Causality::Input, ty: VarType::Integer, ..var(6, "n") },
+            VariableInfo {
+                causality: Causality::Input,
+                min: Some(-1.0),
+                ..var(2, "u")
+            },
+            VariableInfo {
+                causality: Causality::Input,
+                ..var(5, "w")
+            },
+            VariableInfo {
+                causality: Causality::Input,
+                ty: VarType::Integer,
+                ..var(6, "n")
+            },
             var(7, "y"),
         ]));
         let t = VrTable::new(inputs);
         assert_eq!(t.real_input_range(2), Some((-1.0, f64::INFINITY)));
-        assert_eq!(t.real_input_range(5), Some((f64::NEG_INFINITY, f64::INFINITY)));
-        assert_eq!((t.real_input_range(6), t.real_input_range(7), t.real_input_range(3)), (None, None, None));
+        assert_eq!(
+            t.real_input_range(5),
+            Some((f64::NEG_INFINITY, f64::INFINITY))
+        );
+        assert_eq!(
+            (
+                t.real_input_range(6),
+                t.real_input_range(7),
+                t.real_input_range(3)
+            ),
+            (None, None, None)
+        );
     }
 }

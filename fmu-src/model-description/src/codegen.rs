@@ -92,6 +92,7 @@ pub fn rust_source(md: &ModelDescription, origin: &str) -> Result<String, Vec<St
             Some(Start::Boolean(b)) => format!("::hev_fmi2::StartValue::Boolean({b})"),
             Some(Start::String(s)) => format!("::hev_fmi2::StartValue::String({s:?})"),
         };
+        let unit = v.unit().map_or("None".to_owned(), |u| format!("Some({u:?})"));
         let (min, max) = v.range();
         let opt = |x: Option<f64>| x.map_or("None".to_owned(), |x| format!("Some({})", float(x)));
         // Direct dependencies of an output on inputs, from ModelStructure/Outputs.
@@ -117,7 +118,8 @@ pub fn rust_source(md: &ModelDescription, origin: &str) -> Result<String, Vec<St
             table,
             "        ::hev_fmi2::VariableInfo {{ name: {:?}, vr: {}, ty: ::hev_fmi2::VarType::{ty}, \
              causality: ::hev_fmi2::Causality::{}, variability: ::hev_fmi2::Variability::{}, \
-             initial: {}, start: {start}, min: {}, max: {}, depends_on: {deps} }},",
+             initial: {}, start: {start}, min: {}, max: {}, depends_on: {deps}, \
+             description: {desc:?}, unit: {unit}, declared_type: None }},",
             v.name,
             v.value_reference,
             causality(v.causality),
@@ -136,6 +138,8 @@ pub fn rust_source(md: &ModelDescription, origin: &str) -> Result<String, Vec<St
         "/// The variables of {origin}, as the FMI glue checks and initialises them.\n\
          pub static MODEL_INFO: ::hev_fmi2::ModelInfo = ::hev_fmi2::ModelInfo {{\n    \
          model_identifier: {model_identifier:?},\n    guid: {:?},\n    \
+         description: \"\", version: \"\", author: \"\", license: \"\", events: \"\",\n    \
+         default_experiment: None, units: &[],\n    \
          log_categories: &[{}],\n    variables: &[\n{table}    ],\n}};",
         md.guid,
         cats.join(", "),

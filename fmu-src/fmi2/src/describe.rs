@@ -1,0 +1,388 @@
+//! The model description, written from an FMU's declaration ([`crate::decl`]).
+//!
+//! What the glue itself provides (the capability flags, the six log categories) is stated
+//! here once; what the model declares (variables, units, types, the default experiment) comes
+//! from its [`ModelInfo`]. The indices of `ModelStructure` are computed (1-based positions in
+//! `ModelVariables`), as are the unit definitions (only the units the variables use).
+
+use crate::decl::{BASE_UNITS, EnumType, Unit, doc_text, find_unit};
+use crate::{
+    Causality, Initial, ModelInfo, StartValue, VarType, Variability, VariableInfo, category,
+};
+use std::fmt::Write;
+
+/// The text of an attribute value, escaped.
+fn esc(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\n' => out.push_str("&#10;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A number as the shortest text that reads back to the same f64 (exponent form for very
+/// large and very small magnitudes).
+pub fn number(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || (1e-5..1e15).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// What each log category of the glue holds, `logEvents` aside (the model says what it reports).
+pub fn category_description(name: &str, fmi: &str) -> String {
+    match name {
+        category::WARNING => format!("Messages of calls that return {fmi}Warning"),
+        category::DISCARD => format!("Messages of calls that return {fmi}Discard"),
+        category::ERROR => format!("Messages of calls that return {fmi}Error (on by default)"),
+        category::FATAL => format!("Messages of calls that return {fmi}Fatal (on by default)"),
+        category::CALLS => "A trace of every FMI call".to_owned(),
+        _ => String::new(),
+    }
+}
+
+/// The units the variables name, each once, in order of first use.
+pub fn used_units(info: &ModelInfo) -> Vec<Unit> {
+    let mut out: Vec<Unit> = Vec::new();
+    for v in info.variables {
+        if let Some(u) = v.unit.and_then(|name| find_unit(name, info.units))
+            && !out.iter().any(|w| w.name == u.name)
+        {
+            out.push(u);
+        }
+    }
+    out
+}
+
+/// The enumeration types the variables use, each once, in order of first use.
+pub fn used_types(info: &ModelInfo) -> Vec<&'static EnumType> {
+    let mut out: Vec<&'static EnumType> = Vec::new();
+    for t in info.variables.iter().filter_map(|v| v.declared_type) {
+        if !out.iter().any(|w| w.name == t.name) {
+            out.push(t);
+        }
+    }
+    out
+}
+
+/// The `BaseUnit` attributes of a unit (without the element).
+pub fn base_unit_attributes(u: &Unit) -> String {
+    let mut s = String::new();
+    for (name, e) in BASE_UNITS.iter().zip(u.exponents) {
+        if e != 0 {
+            let _ = write!(s, " {name}=\"{e}\"");
+        }
+    }
+    if u.factor != 1.0 {
+        let _ = write!(s, " factor=\"{}\"", number(u.factor));
+    }
+    if u.offset != 0.0 {
+        let _ = write!(s, " offset=\"{}\"", number(u.offset));
+    }
+    s
+}
+
+fn causality(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+fn variability(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+/// The `initial` the standard gives a variable that states none (FMI 2.0 table of section
+/// 2.2.7; the same in FMI 3.0).
+pub fn default_initial(c: Causality, v: Variability) -> Option<Initial> {
+    match (c, v) {
+        (Causality::Input | Causality::Independent, _) => None,
+        (Causality::Parameter, _) | (_, Variability::Constant) => Some(Initial::Exact),
+        _ => Some(Initial::Calculated),
+    }
+}
+
+fn initial(i: Initial) -> &'static str {
+    match i {
+        Initial::Exact => "exact",
+        Initial::Approx => "approx",
+        Initial::Calculated => "calculated",
+    }
+}
+
+/// The `start`, `min`, `max` (and for a Real `unit`) attributes of a variable.
+fn value_attributes(v: &VariableInfo, integer_range: bool) -> String {
+    let mut s = String::new();
+    if let Some(t) = v.declared_type {
+        let _ = write!(s, " declaredType=\"{}\"", esc(t.name));
+    }
+    match v.start {
+        StartValue::None => {}
+        StartValue::Real(x) => {
+            let _ = write!(s, " start=\"{}\"", number(x));
+        }
+        StartValue::Integer(k) => {
+            let _ = write!(s, " start=\"{k}\"");
+        }
+        StartValue::Boolean(b) => {
+            let _ = write!(s, " start=\"{b}\"");
+        }
+        StartValue::String(t) => {
+            let _ = write!(s, " start=\"{}\"", esc(t));
+        }
+    }
+    if let Some(u) = v.unit {
+        let _ = write!(s, " unit=\"{}\"", esc(u));
+    }
+    for (name, x) in [("min", v.min), ("max", v.max)] {
+        if let Some(x) = x {
+            // An Integer's range is an i32 (the declaration takes it so)
+            let text = if integer_range {
+                format!("{}", x as i64)
+            } else {
+                number(x)
+            };
+            let _ = write!(s, " {name}=\"{text}\"");
+        }
+    }
+    s
+}
+
+/// The 1-based index of each variable in `ModelVariables`, by value reference.
+fn index_of(info: &ModelInfo, vr: u32) -> Option<usize> {
+    info.variables
+        .iter()
+        .position(|v| v.vr == vr)
+        .map(|i| i + 1)
+}
+
+/// The FMI 2.0 Co-Simulation `modelDescription.xml` of `info`.
+pub fn fmi2(info: &ModelInfo) -> String {
+    let mut x = String::new();
+    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(x, "<fmiModelDescription");
+    let _ = writeln!(x, "  fmiVersion=\"2.0\"");
+    let _ = writeln!(x, "  modelName=\"{}\"", esc(info.model_identifier));
+    let _ = writeln!(x, "  guid=\"{}\"", esc(info.guid));
+    let description = doc_text(info.description);
+    if !description.is_empty() {
+        let _ = writeln!(x, "  description=\"{}\"", esc(&description));
+    }
+    for (name, value) in [
+        ("author", info.author),
+        ("version", info.version),
+        ("license", info.license),
+    ] {
+        if !value.is_empty() {
+            let _ = writeln!(x, "  {name}=\"{}\"", esc(value));
+        }
+    }
+    let _ = writeln!(
+        x,
+        "  generationTool=\"hev-fmi2 {} (from the model's Rust declaration)\"",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(x, "  variableNamingConvention=\"flat\"");
+    let _ = writeln!(x, "  numberOfEventIndicators=\"0\">\n");
+    // The glue's capabilities: any step size, no interpolation, FMU state get/set/serialize.
+    let _ = writeln!(
+        x,
+        "  <CoSimulation\n    modelIdentifier=\"{}\"\n    canHandleVariableCommunicationStepSize=\"true\"\n    \
+         canInterpolateInputs=\"false\"\n    maxOutputDerivativeOrder=\"0\"\n    canRunAsynchronuously=\"false\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
+         canGetAndSetFMUstate=\"true\"\n    canSerializeFMUstate=\"true\"\n    providesDirectionalDerivative=\"false\"/>\n",
+        esc(info.model_identifier)
+    );
+    let units = used_units(info);
+    if !units.is_empty() {
+        let _ = writeln!(x, "  <UnitDefinitions>");
+        for u in &units {
+            let _ = writeln!(
+                x,
+                "    <Unit name=\"{}\"><BaseUnit{}/></Unit>",
+                esc(u.name),
+                base_unit_attributes(u)
+            );
+        }
+        let _ = writeln!(x, "  </UnitDefinitions>\n");
+    }
+    let types = used_types(info);
+    if !types.is_empty() {
+        let _ = writeln!(x, "  <TypeDefinitions>");
+        for t in types {
+            let _ = writeln!(
+                x,
+                "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
+                esc(t.name),
+                esc(t.description)
+            );
+            for (name, value, what) in t.items {
+                let _ = writeln!(
+                    x,
+                    "        <Item name=\"{}\" value=\"{value}\" description=\"{}\"/>",
+                    esc(name),
+                    esc(what)
+                );
+            }
+            let _ = writeln!(x, "      </Enumeration>\n    </SimpleType>");
+        }
+        let _ = writeln!(x, "  </TypeDefinitions>\n");
+    }
+    let _ = writeln!(x, "  <LogCategories>");
+    for c in info.log_categories {
+        let what = if *c == category::EVENTS {
+            info.events.to_owned()
+        } else {
+            category_description(c, "fmi2")
+        };
+        let _ = writeln!(
+            x,
+            "    <Category name=\"{}\" description=\"{}\"/>",
+            esc(c),
+            esc(&what)
+        );
+    }
+    let _ = writeln!(x, "  </LogCategories>\n");
+    if let Some(e) = info.default_experiment {
+        let _ = writeln!(
+            x,
+            "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>\n",
+            number(e.start),
+            number(e.stop),
+            number(e.step)
+        );
+    }
+    let _ = writeln!(x, "  <ModelVariables>");
+    for (i, v) in info.variables.iter().enumerate() {
+        let _ = write!(
+            x,
+            "    <!-- {} --><ScalarVariable name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"",
+            i + 1,
+            esc(v.name),
+            v.vr,
+            causality(v.causality),
+            variability(v.variability)
+        );
+        if let Some(init) = v.initial
+            && Some(init) != default_initial(v.causality, v.variability)
+        {
+            let _ = write!(x, " initial=\"{}\"", initial(init));
+        }
+        let description = doc_text(v.description);
+        if !description.is_empty() {
+            let _ = write!(x, "\n      description=\"{}\"", esc(&description));
+        }
+        let (element, integer_range) = match v.ty {
+            VarType::Real => ("Real", false),
+            VarType::Integer => ("Integer", true),
+            VarType::Boolean => ("Boolean", false),
+            VarType::String => ("String", false),
+            VarType::Enumeration => ("Enumeration", true),
+        };
+        let _ = writeln!(
+            x,
+            ">\n      <{element}{}/></ScalarVariable>",
+            value_attributes(v, integer_range)
+        );
+    }
+    let _ = writeln!(x, "  </ModelVariables>\n");
+    let _ = writeln!(x, "  <ModelStructure>");
+    let outputs: Vec<(usize, &VariableInfo)> = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| (i + 1, v))
+        .collect();
+    if !outputs.is_empty() {
+        let _ = writeln!(x, "    <Outputs>");
+        for (index, v) in &outputs {
+            match v.depends_on {
+                None => {
+                    let _ = writeln!(x, "      <Unknown index=\"{index}\"/>");
+                }
+                Some(deps) => {
+                    let mut list: Vec<usize> =
+                        deps.iter().filter_map(|d| index_of(info, *d)).collect();
+                    list.sort_unstable();
+                    let list: Vec<String> = list.iter().map(usize::to_string).collect();
+                    let _ = writeln!(
+                        x,
+                        "      <Unknown index=\"{index}\" dependencies=\"{}\"/>",
+                        list.join(" ")
+                    );
+                }
+            }
+        }
+        let _ = writeln!(x, "    </Outputs>");
+    }
+    // FMI 2.0 section 2.2.8: the outputs and calculated parameters (no continuous states here).
+    let initial: Vec<usize> = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            (v.causality == Causality::Output
+                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .map(|(i, _)| i + 1)
+        .collect();
+    if !initial.is_empty() {
+        let _ = writeln!(x, "    <InitialUnknowns>");
+        for index in initial {
+            let _ = writeln!(x, "      <Unknown index=\"{index}\"/>");
+        }
+        let _ = writeln!(x, "    </InitialUnknowns>");
+    }
+    let _ = writeln!(x, "  </ModelStructure>\n</fmiModelDescription>");
+    x
+}
+
+/// Whether the model description committed at `path` is the one `info` generates; with the
+/// environment variable `FMI_BLESS=1` it is (re)written instead. For a crate that keeps its
+/// generated description in version control, in a test:
+/// `assert_eq!(hev_fmi2::describe::committed_is_current(&MODEL_INFO, path), Ok(()))`.
+pub fn committed_is_current(info: &ModelInfo, path: &str) -> Result<(), String> {
+    let generated = fmi2(info);
+    if std::env::var_os("FMI_BLESS").is_some_and(|v| v == "1") {
+        return std::fs::write(path, &generated).map_err(|e| format!("{path}: {e}"));
+    }
+    let committed = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    if committed == generated {
+        return Ok(());
+    }
+    let line = committed
+        .lines()
+        .zip(generated.lines())
+        .position(|(a, b)| a != b)
+        .map_or_else(
+            || committed.lines().count().min(generated.lines().count()) + 1,
+            |i| i + 1,
+        );
+    Err(format!(
+        "{path} is not what the declaration of {} generates (first difference at line {line}); \
+         regenerate it with FMI_BLESS=1 cargo test",
+        info.model_identifier
+    ))
+}
