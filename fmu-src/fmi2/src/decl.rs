@@ -418,7 +418,9 @@ pub const fn find_unit(name: &str, own: &[Unit]) -> Option<Unit> {
 
 const MESSAGE: usize = 200;
 
-/// Stops compilation with "variable 'NAME': WHAT".
+/// Stops compilation with "variable 'NAME': WHAT". [`model!`](crate::model) evaluates the
+/// checks in a `const` item only, so this panic is a compile error, never a run-time one.
+#[allow(clippy::panic)]
 const fn fail(name: &str, what: &str) -> ! {
     let mut buf = [b' '; MESSAGE];
     let mut n = 0;
@@ -446,7 +448,8 @@ const fn fail(name: &str, what: &str) -> ! {
 }
 
 /// The FMI rules a declaration can break without the model's code; `const`, so that
-/// [`model!`](crate::model) makes each a compile error naming the variable.
+/// [`model!`](crate::model) makes each a compile error naming the variable. Evaluate it in a
+/// `const` item only (at run time a broken rule would panic).
 pub const fn check(variables: &[VariableInfo], units: &[Unit]) {
     let mut i = 0;
     while i < variables.len() {
@@ -459,7 +462,7 @@ pub const fn check(variables: &[VariableInfo], units: &[Unit]) {
             j += 1;
         }
         if let (Some(lo), Some(hi)) = (v.min, v.max)
-            && !(lo <= hi)
+            && (lo > hi || lo.is_nan() || hi.is_nan())
         {
             fail(v.name, "min is greater than max (or not a number)");
         }
