@@ -11,106 +11,36 @@ use serde::{Deserialize, Serialize};
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-const K: u32 = 0;
-const G: u32 = 1;
-const U: u32 = 2;
-const XS: u32 = 3;
-const Y: u32 = 4;
-const POS: u32 = 5;
-const HOLD: u32 = 6;
+hev_fmi2::model! {
+    /// A toy model for the glue's tests.
+    Toy { events: "none", experiment: (0.0, 1.0, 0.1) }
+    /// gain of the integrator
+    k: decl::Real::parameter(1.0).range(0.0, 10.0);
+    /// gain of the feedthrough
+    g: decl::Real::parameter(2.0).tunable();
+    /// input
+    u: decl::Real::input(0.0);
+    /// integral of k u
+    x: decl::Real::output().depends(&[]);
+    /// g u
+    y: decl::Real::output().depends(&[u]);
+    /// x > 0
+    positive: decl::Boolean::output().depends(&[]);
+    /// x does not integrate while true
+    hold: decl::Boolean::input(false);
+}
 
-static VARS: [VariableInfo; 7] = [
-    VariableInfo {
-        name: "k",
-        vr: K,
-        ty: VarType::Real,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        start: StartValue::Real(1.0),
-        min: Some(0.0),
-        max: Some(10.0),
-        depends_on: None,
-    },
-    VariableInfo {
-        name: "g",
-        vr: G,
-        ty: VarType::Real,
-        causality: Causality::Parameter,
-        variability: Variability::Tunable,
-        initial: Some(Initial::Exact),
-        start: StartValue::Real(2.0),
-        min: None,
-        max: None,
-        depends_on: None,
-    },
-    VariableInfo {
-        name: "u",
-        vr: U,
-        ty: VarType::Real,
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        initial: None,
-        start: StartValue::Real(0.0),
-        min: None,
-        max: None,
-        depends_on: None,
-    },
-    VariableInfo {
-        name: "x",
-        vr: XS,
-        ty: VarType::Real,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        initial: Some(Initial::Calculated),
-        start: StartValue::None,
-        min: None,
-        max: None,
-        depends_on: Some(&[]),
-    },
-    VariableInfo {
-        name: "y",
-        vr: Y,
-        ty: VarType::Real,
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        initial: Some(Initial::Calculated),
-        start: StartValue::None,
-        min: None,
-        max: None,
-        depends_on: Some(&[U]),
-    },
-    VariableInfo {
-        name: "positive",
-        vr: POS,
-        ty: VarType::Boolean,
-        causality: Causality::Output,
-        variability: Variability::Discrete,
-        initial: Some(Initial::Calculated),
-        start: StartValue::None,
-        min: None,
-        max: None,
-        depends_on: Some(&[]),
-    },
-    VariableInfo {
-        name: "hold",
-        vr: HOLD,
-        ty: VarType::Boolean,
-        causality: Causality::Input,
-        variability: Variability::Discrete,
-        initial: None,
-        start: StartValue::Boolean(false),
-        min: None,
-        max: None,
-        depends_on: None,
-    },
-];
-
-static INFO: ModelInfo = ModelInfo {
-    model_identifier: "Toy",
-    guid: "{toy}",
-    log_categories: &category::REQUIRED,
-    variables: &VARS,
+const K: u32 = vr::k;
+const G: u32 = vr::g;
+const U: u32 = vr::u;
+const XS: u32 = vr::x;
+const Y: u32 = vr::y;
+const POS: u32 = vr::positive;
+const HOLD: u32 = vr::hold;
+static INFO: &ModelInfo = &MODEL_INFO;
+const VARS: &[VariableInfo; 7] = match MODEL.variables.as_array() {
+    Some(a) => a,
+    None => panic!("seven variables"),
 };
 
 /// dx/dt = k u, y = g u. u = 13 panics, u = -1 discards, x > 100 terminates.
@@ -128,7 +58,7 @@ struct Toy {
 }
 
 impl Model for Toy {
-    const INFO: &'static ModelInfo = &INFO;
+    const INFO: &'static ModelInfo = INFO;
     fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
         Ok(Toy {
             k: f64::NAN,
@@ -216,7 +146,7 @@ fn no_callbacks() -> Fmi2CallbackFunctions {
 fn new_instance() -> Fmi2Component {
     let callbacks = no_callbacks();
     let name = CString::new("toy").unwrap();
-    let guid = CString::new("{toy}").unwrap();
+    let guid = CString::new(INFO.guid).unwrap();
     let c = unsafe {
         x::instantiate::<Toy>(
             name.as_ptr(),
@@ -423,7 +353,7 @@ fn fmu_states_are_owned_by_their_instance() {
 fn instantiation_is_refused_for_bad_arguments() {
     let callbacks = no_callbacks();
     let name = CString::new("toy").unwrap();
-    let guid = CString::new("{toy}").unwrap();
+    let guid = CString::new(INFO.guid).unwrap();
     let wrong = CString::new("{other}").unwrap();
     let bad_uri = CString::new("http://example.com/res").unwrap();
     unsafe {
@@ -625,7 +555,7 @@ fn an_input_set_with_a_parameter_keeps_its_value() {
 struct Undeclared(Toy);
 
 static UNDECLARED_VARS: [VariableInfo; 7] = {
-    let mut v = VARS;
+    let mut v = *VARS;
     v[4].depends_on = Some(&[]);
     v
 };
@@ -633,8 +563,8 @@ static UNDECLARED_VARS: [VariableInfo; 7] = {
 static UNDECLARED_INFO: ModelInfo = ModelInfo {
     model_identifier: "Undeclared",
     guid: "{undeclared}",
-    log_categories: &category::REQUIRED,
     variables: &UNDECLARED_VARS,
+    ..MODEL
 };
 
 impl Model for Undeclared {
