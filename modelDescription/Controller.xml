@@ -2,12 +2,12 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Controller"
-  guid="{44de6944-0204-4845-8d3d-ec3167000de8}"
+  guid="{9b41da2a-5462-e085-51ef-311507d1207f}"
   description="Vehicle controller of the thesis: driver PI (2.3.1, eqs. 2.1-2.3) on a drive cycle, the CVT ratio from the engine optimal operating line (2.3.7), the control strategies of chapter 3 (conventional 3.2, parallel excluding 3.3.1 and mixed 3.3.2, series one-point 3.4) and the drive-shaft oscillation regulation of 3.5.2 (eq. 3.2). A sampled controller: no direct feedthrough"
   author="hev-fmu developers"
   version="0.1.0"
   license="BSD-2-Clause"
-  generationTool="hev-fmu (hand-written model description, Rust FMI 2.0 glue)"
+  generationTool="hev-fmi2 0.1.0 (from the model's Rust declaration)"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 
@@ -27,19 +27,19 @@
     <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
     <Unit name="s/m"><BaseUnit m="-1" s="1"/></Unit>
     <Unit name="1/m"><BaseUnit m="-1"/></Unit>
-    <Unit name="A"><BaseUnit A="1"/></Unit>
-    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
-    <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
-    <Unit name="N.m/A"><BaseUnit kg="1" m="2" s="-2" A="-1"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="L"><BaseUnit m="3" factor="0.001"/></Unit>
-    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
+    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
     <Unit name="s/rad"><BaseUnit s="1" rad="-1"/></Unit>
     <Unit name="1/rad"><BaseUnit rad="-1"/></Unit>
-    <Unit name="s2/rad"><BaseUnit s="2" rad="-1"/></Unit>
     <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
+    <Unit name="s2/rad"><BaseUnit s="2" rad="-1"/></Unit>
+    <Unit name="A"><BaseUnit A="1"/></Unit>
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/A"><BaseUnit kg="1" m="2" s="-2" A="-1"/></Unit>
+    <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
   </UnitDefinitions>
 
   <TypeDefinitions>
@@ -172,7 +172,7 @@
       <Real start="0.001" unit="s2/rad" min="0" max="10"/></ScalarVariable>
     <!-- 35 --><ScalarVariable name="tau_d_shaft" valueReference="37" causality="parameter" variability="fixed"
       description="Time constant of the derivative filter of the eq. 3.2 PID. 10 ms: chosen, faster than the 4-13 Hz shaft mode of the Driveline">
-      <Real start="0.01" unit="s" min="1e-06" max="10"/></ScalarVariable>
+      <Real start="0.01" unit="s" min="1e-6" max="10"/></ScalarVariable>
     <!-- 36 --><ScalarVariable name="signal_overlap" valueReference="38" causality="parameter" variability="fixed"
       description="Overlap of the control signals at an engine switch (3.5.2): both clutches closed for overlap_time while the outgoing signal ramps down and the incoming one up">
       <Boolean start="false"/></ScalarVariable>
@@ -219,53 +219,74 @@
       description="ICE power (Engine P_ice): the power request of the CVT ratio (parallel strategies)">
       <Real start="0" unit="W"/></ScalarVariable>
     <!-- 51 --><ScalarVariable name="v_demand" valueReference="200" causality="output" variability="continuous"
-      description="Demanded speed of the drive cycle at the present time (v_demand of eqs. 2.1-2.3)"><Real unit="m/s"/></ScalarVariable>
+      description="Demanded speed of the drive cycle at the present time (v_demand of eqs. 2.1-2.3)">
+      <Real unit="m/s"/></ScalarVariable>
     <!-- 52 --><ScalarVariable name="S_ice" valueReference="201" causality="output" variability="continuous"
-      description="Accelerator signal of the ICE (Engine S_ice): eq. 2.1 weighted by the strategy, the idle/launch PI of the conventional car, the operating point of the series genset"><Real min="0" max="1"/></ScalarVariable>
+      description="Accelerator signal of the ICE (Engine S_ice): eq. 2.1 weighted by the strategy, the idle/launch PI of the conventional car, the operating point of the series genset">
+      <Real min="0" max="1"/></ScalarVariable>
     <!-- 53 --><ScalarVariable name="engine_on" valueReference="202" causality="output" variability="discrete"
-      description="ICE switched on (Engine engine_on): false when the strategy does not need it"><Boolean/></ScalarVariable>
+      description="ICE switched on (Engine engine_on): false when the strategy does not need it">
+      <Boolean/></ScalarVariable>
     <!-- 54 --><ScalarVariable name="S_em" valueReference="203" causality="output" variability="continuous"
-      description="EM chopper duty (ElectricMachine S_em): eq. 2.3 as a torque request T_em_request inverted through the machine steady state, S_em = (k_eff omega_em + R_em i)/u_batt with i = T/k_eff within the machine envelope, the battery available currents and S_em &gt;= 0 (never plugging the machine); S_em = back-EMF/u_batt draws no current"><Real min="-1" max="1"/></ScalarVariable>
+      description="EM chopper duty (ElectricMachine S_em): eq. 2.3 as a torque request T_em_request inverted through the machine steady state, S_em = (k_eff omega_em + R_em i)/u_batt with i = T/k_eff within the machine envelope, the battery available currents and S_em &gt;= 0 (never plugging the machine); S_em = back-EMF/u_batt draws no current">
+      <Real min="-1" max="1"/></ScalarVariable>
     <!-- 55 --><ScalarVariable name="S_gen" valueReference="204" causality="output" variability="continuous"
-      description="Generator chopper duty on the series genset shaft (the generator ElectricMachine S_em): alpha_gen omega_gen + PI on the genset speed (above the neutral duty it motors, below it generates); 0 when the genset is off"><Real min="-1" max="1"/></ScalarVariable>
+      description="Generator chopper duty on the series genset shaft (the generator ElectricMachine S_em): alpha_gen omega_gen + PI on the genset speed (above the neutral duty it motors, below it generates); 0 when the genset is off">
+      <Real min="-1" max="1"/></ScalarVariable>
     <!-- 56 --><ScalarVariable name="S_brake" valueReference="205" causality="output" variability="continuous"
-      description="Friction brake signal (Driveline S_brake): eq. 2.2 less what regenerative braking takes"><Real min="0" max="1"/></ScalarVariable>
+      description="Friction brake signal (Driveline S_brake): eq. 2.2 less what regenerative braking takes">
+      <Real min="0" max="1"/></ScalarVariable>
     <!-- 57 --><ScalarVariable name="clutch_ice" valueReference="206" causality="output" variability="discrete"
-      description="ICE clutch closed (Driveline clutch_ice)"><Boolean/></ScalarVariable>
+      description="ICE clutch closed (Driveline clutch_ice)">
+      <Boolean/></ScalarVariable>
     <!-- 58 --><ScalarVariable name="clutch_em" valueReference="207" causality="output" variability="discrete"
-      description="EM clutch closed (Driveline clutch_em, parallel topology)"><Boolean/></ScalarVariable>
+      description="EM clutch closed (Driveline clutch_em, parallel topology)">
+      <Boolean/></ScalarVariable>
     <!-- 59 --><ScalarVariable name="G_ice" valueReference="208" causality="output" variability="continuous"
-      description="CVT ratio (Driveline G_ice, omega_ice = G_ice G_f omega_final) from the optimal operating line (2.3.7); 1 in the other strategies"><Real/></ScalarVariable>
+      description="CVT ratio (Driveline G_ice, omega_ice = G_ice G_f omega_final) from the optimal operating line (2.3.7); 1 in the other strategies">
+      <Real/></ScalarVariable>
     <!-- 60 --><ScalarVariable name="gear" valueReference="209" causality="output" variability="discrete"
-      description="Selected gear 1-5 of the step gearbox (Driveline gear, conventional car)"><Integer/></ScalarVariable>
+      description="Selected gear 1-5 of the step gearbox (Driveline gear, conventional car)">
+      <Integer/></ScalarVariable>
     <!-- 61 --><ScalarVariable name="mode" valueReference="210" causality="output" variability="discrete"
-      description="What propels: 0 standstill or nothing, 1 EM, 2 ICE, 3 both (assist or overlap), 4 braking"><Integer/></ScalarVariable>
+      description="What propels: 0 standstill or nothing, 1 EM, 2 ICE, 3 both (assist or overlap), 4 braking">
+      <Integer/></ScalarVariable>
     <!-- 62 --><ScalarVariable name="driver_signal" valueReference="211" causality="output" variability="continuous"
-      description="Driver PI output PI(v_demand, v_actual) of eqs. 2.1-2.3"><Real min="-1" max="1"/></ScalarVariable>
+      description="Driver PI output PI(v_demand, v_actual) of eqs. 2.1-2.3">
+      <Real min="-1" max="1"/></ScalarVariable>
     <!-- 63 --><ScalarVariable name="P_ice_request" valueReference="212" causality="output" variability="continuous"
-      description="Filtered ICE power the CVT ratio is chosen for"><Real unit="W"/></ScalarVariable>
+      description="Filtered ICE power the CVT ratio is chosen for">
+      <Real unit="W"/></ScalarVariable>
     <!-- 64 --><ScalarVariable name="omega_ice_request" valueReference="213" causality="output" variability="continuous"
-      description="ICE speed the CVT ratio (or the series genset) aims at, from the optimal operating line"><Real unit="rad/s"/></ScalarVariable>
+      description="ICE speed the CVT ratio (or the series genset) aims at, from the optimal operating line">
+      <Real unit="rad/s"/></ScalarVariable>
     <!-- 65 --><ScalarVariable name="genset_on" valueReference="214" causality="output" variability="discrete"
-      description="Series genset running (one-point strategy hysteresis SOC_on/SOC_off)"><Boolean/></ScalarVariable>
+      description="Series genset running (one-point strategy hysteresis SOC_on/SOC_off)">
+      <Boolean/></ScalarVariable>
     <!-- 66 --><ScalarVariable name="shaft_correction" valueReference="215" causality="output" variability="continuous"
-      description="Correction of eq. 3.2 added to the coupled engines signals (0 unless shaft_damping)"><Real/></ScalarVariable>
-    <!-- 67 --><ScalarVariable name="cycle_end_time" valueReference="300" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="End time of the drive cycle"><Real unit="s"/></ScalarVariable>
-    <!-- 68 --><ScalarVariable name="cycle_distance" valueReference="301" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Distance of the drive cycle"><Real unit="m"/></ScalarVariable>
-    <!-- 69 --><ScalarVariable name="omega_gen_set" valueReference="302" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Series genset speed set point (operating point of P_series); 0 in the other strategies"><Real unit="rad/s"/></ScalarVariable>
-    <!-- 70 --><ScalarVariable name="S_ice_series" valueReference="303" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Series accelerator signal at the operating point; 0 in the other strategies"><Real/></ScalarVariable>
-    <!-- 71 --><ScalarVariable name="T_series" valueReference="304" causality="calculatedParameter" variability="fixed" initial="calculated"
-      description="Series engine torque at the operating point; 0 in the other strategies"><Real unit="N.m"/></ScalarVariable>
+      description="Correction of eq. 3.2 added to the coupled engines signals (0 unless shaft_damping)">
+      <Real/></ScalarVariable>
+    <!-- 67 --><ScalarVariable name="cycle_end_time" valueReference="300" causality="calculatedParameter" variability="fixed"
+      description="End time of the drive cycle">
+      <Real unit="s"/></ScalarVariable>
+    <!-- 68 --><ScalarVariable name="cycle_distance" valueReference="301" causality="calculatedParameter" variability="fixed"
+      description="Distance of the drive cycle">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 69 --><ScalarVariable name="omega_gen_set" valueReference="302" causality="calculatedParameter" variability="fixed"
+      description="Series genset speed set point (operating point of P_series); 0 in the other strategies">
+      <Real unit="rad/s"/></ScalarVariable>
+    <!-- 70 --><ScalarVariable name="S_ice_series" valueReference="303" causality="calculatedParameter" variability="fixed"
+      description="Series accelerator signal at the operating point; 0 in the other strategies">
+      <Real/></ScalarVariable>
+    <!-- 71 --><ScalarVariable name="T_series" valueReference="304" causality="calculatedParameter" variability="fixed"
+      description="Series engine torque at the operating point; 0 in the other strategies">
+      <Real unit="N.m"/></ScalarVariable>
     <!-- 72 --><ScalarVariable name="k_em" valueReference="45" causality="parameter" variability="fixed"
       description="Torque constant of the traction EM below its base speed: must equal the ElectricMachine k_em (the vehicles set both from one machine set, hev_physics::electric_machine). The EM laws invert the machine steady state S_em = (k_eff omega_em + R_em i)/u_batt for a torque request. 1.6 N.m/A: the sized parallel EM (ElectricMachine default, Prius NHW11 MG2 class); thesis Appendix A machine 0.44">
-      <Real start="1.6" unit="N.m/A" min="1e-06" max="100"/></ScalarVariable>
+      <Real start="1.6" unit="N.m/A" min="1e-6" max="100"/></ScalarVariable>
     <!-- 73 --><ScalarVariable name="R_em" valueReference="46" causality="parameter" variability="fixed"
       description="Armature resistance of the traction EM: must equal the ElectricMachine R_em. 0.0766 Ohm: the sized parallel EM (ElectricMachine default); thesis Appendix A 0.705">
-      <Real start="0.0766" unit="Ohm" min="1e-06" max="100"/></ScalarVariable>
+      <Real start="0.0766" unit="Ohm" min="1e-6" max="100"/></ScalarVariable>
     <!-- 74 --><ScalarVariable name="u_batt" valueReference="110" causality="input" variability="continuous"
       description="Battery terminal voltage (Battery u_terminal): the EM laws (duty for a torque request) and the series DC-bus current limit. At or below 1 V (unconnected) the laws use 292.3 V (38 NiMH modules at SOC 0.5) and the series strategy the battery available currents alone">
       <Real start="0" unit="V"/></ScalarVariable>
@@ -277,7 +298,7 @@
       <Real start="0.44" unit="N.m/A" min="0" max="100"/></ScalarVariable>
     <!-- 77 --><ScalarVariable name="R_gen" valueReference="48" causality="parameter" variability="fixed"
       description="Series strategy: armature resistance of the generator (its ElectricMachine R_em). 0.705 Ohm: thesis Appendix A (the generator has the EM's equations, thesis 2.3.5)">
-      <Real start="0.705" unit="Ohm" min="1e-06" max="100"/></ScalarVariable>
+      <Real start="0.705" unit="Ohm" min="1e-6" max="100"/></ScalarVariable>
     <!-- 78 --><ScalarVariable name="I_crank" valueReference="49" causality="parameter" variability="fixed"
       description="Series strategy with u_batt connected: the battery current the genset start may draw while the genset is below 0.9 times its set speed (the generator motoring it), reserved from the EM's share of the DC bus. 20 A: chosen, 5.8 kW at 290 V, brings the genset (0.11 kg.m2) to 1260 rpm in well under a second">
       <Real start="20" unit="A" min="0" max="1000"/></ScalarVariable>
@@ -294,13 +315,17 @@
       description="MPC prediction horizon over the known cycle ahead (1 s samples, SOC back to SOC_target at its end, first element applied). 60 s: the receding horizon that reaches the whole-cycle optimum of the thesis model on the NEDC (hev-optimize README, thesis 4.4.5)">
       <Real start="60" unit="s" min="1" max="10000"/></ScalarVariable>
     <!-- 83 --><ScalarVariable name="P_demand" valueReference="216" causality="output" variability="discrete"
-      description="Online strategies: the demanded propulsion power the held split was made for, the quasi-static P_prop of the cycle sample (eq. 4.2); 0 in the other strategies"><Real unit="W"/></ScalarVariable>
+      description="Online strategies: the demanded propulsion power the held split was made for, the quasi-static P_prop of the cycle sample (eq. 4.2); 0 in the other strategies">
+      <Real unit="W"/></ScalarVariable>
     <!-- 84 --><ScalarVariable name="P_ice_split" valueReference="217" causality="output" variability="discrete"
-      description="Online strategies: the ICE power of the held split (eq. 4.1)"><Real unit="W"/></ScalarVariable>
+      description="Online strategies: the ICE power of the held split (eq. 4.1)">
+      <Real unit="W"/></ScalarVariable>
     <!-- 85 --><ScalarVariable name="P_em_split" valueReference="218" causality="output" variability="discrete"
-      description="Online strategies: the EM power of the held split (eq. 4.1; negative: charging or regenerating)"><Real unit="W"/></ScalarVariable>
+      description="Online strategies: the EM power of the held split (eq. 4.1; negative: charging or regenerating)">
+      <Real unit="W"/></ScalarVariable>
     <!-- 86 --><ScalarVariable name="split_solve_time" valueReference="219" causality="output" variability="discrete"
-      description="Online strategies: wall-clock time of the last policy evaluation (MPC: the solve time of the convex program)"><Real unit="s"/></ScalarVariable>
+      description="Online strategies: wall-clock time of the last policy evaluation (MPC: the solve time of the convex program)">
+      <Real unit="s"/></ScalarVariable>
     <!-- 87 --><ScalarVariable name="split_schedule" valueReference="54" causality="parameter" variability="fixed"
       description="Strategy replay: the absolute path of a power-split schedule CSV (time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC, equally spaced from 0, as hev-optimize writes its optimal splits), replayed open loop against time from the cycle's start as in thesis 4.4.4 (the ICE delivers the scheduled power, the EM its share of the driver's demand). Unused by the other strategies; a missing or malformed file is an error at initialization naming the file and the line">
       <String start=""/></ScalarVariable>
@@ -318,7 +343,7 @@
       <Real start="350" unit="N.m" min="0" max="100000"/></ScalarVariable>
     <!-- 92 --><ScalarVariable name="P_em_max" valueReference="59" causality="parameter" variability="fixed"
       description="Power rating of the traction EM: must equal the ElectricMachine P_max (0: none). 33 kW: Prius NHW11 MG2">
-      <Real start="33000" unit="W" min="0" max="1e7"/></ScalarVariable>
+      <Real start="33000" unit="W" min="0" max="10000000"/></ScalarVariable>
     <!-- 93 --><ScalarVariable name="omega_em_max" valueReference="60" causality="parameter" variability="fixed"
       description="Speed rating of the traction EM: must equal the ElectricMachine omega_max (0: none); above it the EM does not motor. 628.3 rad/s = 6000 rpm: Prius MG2">
       <Real start="628.3185307179587" unit="rad/s" min="0" max="100000"/></ScalarVariable>
@@ -357,7 +382,7 @@
       <Boolean/></ScalarVariable>
     <!-- 105 --><ScalarVariable name="P_series_max" valueReference="66" causality="parameter" variability="fixed"
       description="Series strategy: the genset power on the engine optimal line while the car is behind the cycle (the traction EM at its DC-bus budget and v_behind behind): the genset then runs at this point whatever the SOC, for at least t_behind_min and until the car has caught up. 32 kW: the power the series car must sustain at the top of WLTC class 3b (131 km/h: about 26 kW at the wheels) with its battery at SOC_min_drive, at 3170 rpm on the 1.15 L engine line, within the sized generator 36 kW rating (ElectricMachine series_generator)">
-      <Real start="32000" unit="W" min="0" max="1e6"/></ScalarVariable>
+      <Real start="32000" unit="W" min="0" max="1000000"/></ScalarVariable>
     <!-- 106 --><ScalarVariable name="omega_base_gen" valueReference="67" causality="parameter" variability="fixed"
       description="Series strategy: base speed of the generator field weakening (its ElectricMachine omega_base; 0: none): the generator neutral duty is its field-weakened back-EMF over u_batt. 0: the thesis Appendix A generator; the vehicles set the sized generator 227.3 rad/s">
       <Real start="0" unit="rad/s" min="0" max="10000"/></ScalarVariable>

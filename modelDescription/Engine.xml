@@ -2,12 +2,12 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Engine"
-  guid="{8b1e2c47-5d3a-4f9e-a6c0-2e7d9f4b1c53}"
+  guid="{d511f5a3-12be-b674-1f54-d3ba58d3ac67}"
   description="Spark-ignition engine of the thesis (section 2.3.2): mean value engine model with isothermal intake manifold (eqs. 2.4-2.5), isentropic throttle flow, fuel film and closed lambda loop (eqs. 2.6-2.7), and torque from indicated gross, pumping and friction work with the FMEP model (eqs. 2.8-2.13); a 12 V pinion starter for engine starts (an extension: the thesis has no engine start)"
   author="hev-fmu developers"
   version="0.1.0"
   license="BSD-2-Clause"
-  generationTool="hev-fmu (hand-written model description, Rust FMI 2.0 glue)"
+  generationTool="hev-fmi2 0.1.0 (from the model's Rust declaration)"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 
@@ -25,25 +25,25 @@
 
   <UnitDefinitions>
     <Unit name="L"><BaseUnit m="3" factor="0.001"/></Unit>
-    <Unit name="m"><BaseUnit m="1"/></Unit>
-    <Unit name="cm2"><BaseUnit m="2" factor="0.0001"/></Unit>
-    <Unit name="cm2/L"><BaseUnit m="-1" factor="0.1"/></Unit>
-    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/></Unit>
-    <Unit name="K"><BaseUnit K="1"/></Unit>
     <Unit name="J/kg"><BaseUnit m="2" s="-2"/></Unit>
-    <Unit name="J/(kg.K)"><BaseUnit m="2" s="-2" K="-1"/></Unit>
     <Unit name="kg/L"><BaseUnit kg="1" m="-3" factor="1000"/></Unit>
-    <Unit name="kg"><BaseUnit kg="1"/></Unit>
-    <Unit name="kg/s"><BaseUnit kg="1" s="-1"/></Unit>
-    <Unit name="L/s"><BaseUnit m="3" s="-1" factor="0.001"/></Unit>
+    <Unit name="K"><BaseUnit K="1"/></Unit>
+    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/></Unit>
+    <Unit name="J/(kg.K)"><BaseUnit m="2" s="-2" K="-1"/></Unit>
+    <Unit name="cm2/L"><BaseUnit m="-1" factor="0.1"/></Unit>
+    <Unit name="rpm"><BaseUnit s="-1" rad="1" factor="0.10471975511965977"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
     <Unit name="1/s"><BaseUnit s="-1"/></Unit>
-    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
-    <Unit name="rpm"><BaseUnit rad="1" s="-1" factor="0.10471975511965977"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="cm2"><BaseUnit m="2" factor="0.0001"/></Unit>
+    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
-    <Unit name="N.m/L"><BaseUnit kg="1" m="-1" s="-2" factor="1000"/></Unit>
     <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
+    <Unit name="kg/s"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="L/s"><BaseUnit m="3" s="-1" factor="0.001"/></Unit>
+    <Unit name="kg"><BaseUnit kg="1"/></Unit>
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/L"><BaseUnit kg="1" m="-1" s="-2" factor="1000"/></Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -78,7 +78,7 @@
       <Real start="1.3" min="1.1" max="1.5"/></ScalarVariable>
     <!-- 7 --><ScalarVariable name="q_HV" valueReference="6" causality="parameter" variability="fixed"
       description="Fuel heating value q_HV (eq. 2.10). 44 MJ/kg: gasoline, textbook value">
-      <Real start="44e6" unit="J/kg" min="1e7" max="1.5e8"/></ScalarVariable>
+      <Real start="44000000" unit="J/kg" min="10000000" max="150000000"/></ScalarVariable>
     <!-- 8 --><ScalarVariable name="AF_s" valueReference="7" causality="parameter" variability="fixed"
       description="Stoichiometric air/fuel ratio AF_s (eq. 2.7). 14.7: gasoline, textbook value">
       <Real start="14.7" min="5" max="40"/></ScalarVariable>
@@ -167,42 +167,59 @@
       description="Engine switched on (injection and ignition enabled). Off: no fuel, throttle at its leakage area, only the drag torque">
       <Boolean start="true"/></ScalarVariable>
     <!-- 37 --><ScalarVariable name="T_ice" valueReference="60" causality="output" variability="continuous"
-      description="Torque the engine delivers to the driveline: the brake torque (eqs. 2.8-2.13; negative = drag: closed throttle, engine off) plus the starter's torque T_starter while it cranks"><Real unit="N.m"/></ScalarVariable>
+      description="Torque the engine delivers to the driveline: the brake torque (eqs. 2.8-2.13; negative = drag: closed throttle, engine off) plus the starter's torque T_starter while it cranks">
+      <Real unit="N.m"/></ScalarVariable>
     <!-- 38 --><ScalarVariable name="P_ice" valueReference="61" causality="output" variability="continuous"
-      description="Brake power of the engine, (T_ice - T_starter) omega_ice: without the starter's power P_starter"><Real unit="W"/></ScalarVariable>
+      description="Brake power of the engine, (T_ice - T_starter) omega_ice: without the starter's power P_starter">
+      <Real unit="W"/></ScalarVariable>
     <!-- 39 --><ScalarVariable name="m_dot_fuel" valueReference="62" causality="output" variability="continuous"
-      description="Injected fuel flow m_fi (eq. 2.7): the flow out of the fuel tank; 0 unless running; never negative"><Real unit="kg/s"/></ScalarVariable>
+      description="Injected fuel flow m_fi (eq. 2.7): the flow out of the fuel tank; 0 unless running; never negative">
+      <Real unit="kg/s"/></ScalarVariable>
     <!-- 40 --><ScalarVariable name="m_dot_fc" valueReference="63" causality="output" variability="continuous"
-      description="Fuel flow into the cylinders m_fc (eq. 2.6): direct part plus evaporation from the puddle"><Real unit="kg/s"/></ScalarVariable>
+      description="Fuel flow into the cylinders m_fc (eq. 2.6): direct part plus evaporation from the puddle">
+      <Real unit="kg/s"/></ScalarVariable>
     <!-- 41 --><ScalarVariable name="fuel_volume_flow" valueReference="64" causality="output" variability="continuous"
-      description="Injected fuel volume flow, m_dot_fuel / rho_fuel (the psi of eq. 4.7, litres per second)"><Real unit="L/s"/></ScalarVariable>
+      description="Injected fuel volume flow, m_dot_fuel / rho_fuel (the psi of eq. 4.7, litres per second)">
+      <Real unit="L/s"/></ScalarVariable>
     <!-- 42 --><ScalarVariable name="fuel_mass" valueReference="65" causality="output" variability="continuous"
-      description="Fuel consumed (injected) since the start, the integral of m_dot_fuel"><Real unit="kg"/></ScalarVariable>
+      description="Fuel consumed (injected) since the start, the integral of m_dot_fuel">
+      <Real unit="kg"/></ScalarVariable>
     <!-- 43 --><ScalarVariable name="fuel_volume" valueReference="66" causality="output" variability="continuous"
-      description="Fuel consumed since the start, fuel_mass / rho_fuel (the Psi of eq. 4.5)"><Real unit="L"/></ScalarVariable>
+      description="Fuel consumed since the start, fuel_mass / rho_fuel (the Psi of eq. 4.5)">
+      <Real unit="L"/></ScalarVariable>
     <!-- 44 --><ScalarVariable name="lambda" valueReference="67" causality="output" variability="continuous"
-      description="In-cylinder air/fuel equivalence ratio lambda = m_ac / (AF_s m_fc); reported as at most 10 (also when no fuel reaches the cylinders)"><Real/></ScalarVariable>
+      description="In-cylinder air/fuel equivalence ratio lambda = m_ac / (AF_s m_fc); reported as at most 10 (also when no fuel reaches the cylinders)">
+      <Real/></ScalarVariable>
     <!-- 45 --><ScalarVariable name="lambda_reg" valueReference="68" causality="output" variability="continuous"
-      description="Correction factor lambda_reg of the injection (eq. 2.7), the state of the integral lambda controller; held while not running"><Real/></ScalarVariable>
+      description="Correction factor lambda_reg of the injection (eq. 2.7), the state of the integral lambda controller; held while not running">
+      <Real/></ScalarVariable>
     <!-- 46 --><ScalarVariable name="lambda_measured" valueReference="69" causality="output" variability="continuous"
-      description="Lambda sensor reading (first-order lag of lambda); held while not running"><Real/></ScalarVariable>
+      description="Lambda sensor reading (first-order lag of lambda); held while not running">
+      <Real/></ScalarVariable>
     <!-- 47 --><ScalarVariable name="p_im" valueReference="70" causality="output" variability="continuous"
-      description="Intake manifold pressure p_im (eq. 2.5)"><Real unit="Pa"/></ScalarVariable>
+      description="Intake manifold pressure p_im (eq. 2.5)">
+      <Real unit="Pa"/></ScalarVariable>
     <!-- 48 --><ScalarVariable name="m_dot_at" valueReference="71" causality="output" variability="continuous"
-      description="Air flow past the throttle m_at (isentropic restriction flow)"><Real unit="kg/s"/></ScalarVariable>
+      description="Air flow past the throttle m_at (isentropic restriction flow)">
+      <Real unit="kg/s"/></ScalarVariable>
     <!-- 49 --><ScalarVariable name="m_dot_ac" valueReference="72" causality="output" variability="continuous"
-      description="Air flow into the cylinders m_ac (eq. 2.4)"><Real unit="kg/s"/></ScalarVariable>
+      description="Air flow into the cylinders m_ac (eq. 2.4)">
+      <Real unit="kg/s"/></ScalarVariable>
     <!-- 50 --><ScalarVariable name="m_fp" valueReference="73" causality="output" variability="continuous"
-      description="Fuel puddle mass m_fp (eq. 2.6)"><Real unit="kg"/></ScalarVariable>
+      description="Fuel puddle mass m_fp (eq. 2.6)">
+      <Real unit="kg"/></ScalarVariable>
     <!-- 51 --><ScalarVariable name="BMEP" valueReference="74" causality="output" variability="continuous"
-      description="Brake mean effective pressure (eqs. 2.12, 2.13), solved in closed form"><Real unit="Pa"/></ScalarVariable>
+      description="Brake mean effective pressure (eqs. 2.12, 2.13), solved in closed form">
+      <Real unit="Pa"/></ScalarVariable>
     <!-- 52 --><ScalarVariable name="eta_brake" valueReference="75" causality="output" variability="continuous"
-      description="Brake efficiency P_ice / (m_dot_fc q_HV) while running and delivering power, else 0 (the starter's power is not counted)"><Real/></ScalarVariable>
+      description="Brake efficiency P_ice / (m_dot_fc q_HV) while running and delivering power, else 0 (the starter's power is not counted)">
+      <Real/></ScalarVariable>
     <!-- 53 --><ScalarVariable name="E_ice" valueReference="76" causality="output" variability="continuous"
-      description="Brake work delivered since the start, the integral of P_ice (without the starter's work E_starter)"><Real unit="J"/></ScalarVariable>
+      description="Brake work delivered since the start, the integral of P_ice (without the starter's work E_starter)">
+      <Real unit="J"/></ScalarVariable>
     <!-- 54 --><ScalarVariable name="running" valueReference="77" causality="output" variability="discrete"
-      description="True when the engine burns fuel: engine_on and omega_ice at least N_min"><Boolean/></ScalarVariable>
-    <!-- The starter (an extension: the thesis has no engine start): a 12 V pinion starter with its overrunning clutch -->
+      description="True when the engine burns fuel: engine_on and omega_ice at least N_min">
+      <Boolean/></ScalarVariable>
     <!-- 55 --><ScalarVariable name="T_starter_per_litre" valueReference="29" causality="parameter" variability="fixed"
       description="Stall torque of the starter at the crankshaft per litre of displacement: T_starter_stall = T_starter_per_litre V_d (the drag it must overcome scales with V_d). 20 N.m/L: 23 N.m at 1.15 L, 46 N.m at 2.3 L; with omega_starter_free a peak power T_stall omega_free / 4 of 0.84 kW and 1.69 kW, the class of 12 V starters for these engines (0.8-1.4 kW at 1.0-1.6 L, up to about 2 kW at 2-2.5 L); at N_min it exceeds the drag against a full manifold vacuum (see the documentation). 0 = no starter">
       <Real start="20" unit="N.m/L" min="0" max="200"/></ScalarVariable>
@@ -216,13 +233,17 @@
       description="Starter switched on (its solenoid engaged). It cranks while omega_ice is below omega_starter_free; fuel and combustion still need engine_on and omega_ice at least N_min">
       <Boolean start="false"/></ScalarVariable>
     <!-- 59 --><ScalarVariable name="T_starter" valueReference="78" causality="output" variability="continuous"
-      description="Starter torque at the crankshaft: T_starter_stall (1 - omega_ice / omega_starter_free) while cranking, else 0 (never negative); included in T_ice"><Real unit="N.m"/></ScalarVariable>
+      description="Starter torque at the crankshaft: T_starter_stall (1 - omega_ice / omega_starter_free) while cranking, else 0 (never negative); included in T_ice">
+      <Real unit="N.m"/></ScalarVariable>
     <!-- 60 --><ScalarVariable name="P_starter" valueReference="79" causality="output" variability="continuous"
-      description="Starter mechanical power at the crankshaft, T_starter omega_ice (its 12 V battery is outside the model)"><Real unit="W"/></ScalarVariable>
+      description="Starter mechanical power at the crankshaft, T_starter omega_ice (its 12 V battery is outside the model)">
+      <Real unit="W"/></ScalarVariable>
     <!-- 61 --><ScalarVariable name="E_starter" valueReference="80" causality="output" variability="continuous"
-      description="Starter mechanical work at the crankshaft since the start, the integral of P_starter (not engine work: not in E_ice)"><Real unit="J"/></ScalarVariable>
+      description="Starter mechanical work at the crankshaft since the start, the integral of P_starter (not engine work: not in E_ice)">
+      <Real unit="J"/></ScalarVariable>
     <!-- 62 --><ScalarVariable name="cranking" valueReference="81" causality="output" variability="discrete"
-      description="True while the starter is engaged and drives: starter on and omega_ice below omega_starter_free"><Boolean/></ScalarVariable>
+      description="True while the starter is engaged and drives: starter on and omega_ice below omega_starter_free">
+      <Boolean/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>

@@ -6,13 +6,16 @@
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
 use hev_optimize::online::policy_for;
-use hev_physics::controller::{Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy};
-use std::sync::Arc;
+use hev_physics::controller::{
+    Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy,
+};
 use hev_physics::cycle::DriveCycle;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+mod variables;
+pub use variables::{MODEL, MODEL_INFO, vr};
 
 /// The drive cycles shipped in the FMU's resources folder (the project's `cycles/`).
 pub const SHIPPED_CYCLES: [&str; 6] = ["NEDC", "US06", "UDDS", "FTP75", "HWFET", "WLTC3b"];
@@ -63,7 +66,11 @@ impl ControllerFmu {
     }
 
     fn build(&mut self) -> Result<(), String> {
-        let name = usize::try_from(self.strategy - 1).ok().and_then(|i| Strategy::NAMES.get(i)).copied().unwrap_or_default();
+        let name = usize::try_from(self.strategy - 1)
+            .ok()
+            .and_then(|i| Strategy::NAMES.get(i))
+            .copied()
+            .unwrap_or_default();
         let strategy = Strategy::from_name(name)?;
         let (text, origin) = self.cycle_text()?;
         let key = (self.p.clone(), strategy, text);
@@ -79,7 +86,12 @@ impl ControllerFmu {
     /// Builds the online policy if the strategy needs one and it is missing.
     fn ensure_policy(&mut self) -> Result<(), String> {
         if self.ctl.strategy.uses_policy() && self.policy.is_none() {
-            self.policy = policy_for(self.ctl.strategy, &self.p, &self.ctl.demand.cycle, &self.split_schedule)?;
+            self.policy = policy_for(
+                self.ctl.strategy,
+                &self.p,
+                &self.ctl.demand.cycle,
+                &self.split_schedule,
+            )?;
         }
         Ok(())
     }
@@ -91,7 +103,11 @@ impl ControllerFmu {
 
 fn placeholder() -> Result<Controller, String> {
     let cycle = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n1,0\n", "placeholder")?;
-    Controller::new(ControllerParameters::default(), Strategy::Conventional, cycle)
+    Controller::new(
+        ControllerParameters::default(),
+        Strategy::Conventional,
+        cycle,
+    )
 }
 
 impl Model for ControllerFmu {
@@ -116,97 +132,97 @@ impl Model for ControllerFmu {
         let m = &self.m;
         let o = self.out();
         Some(match r {
-            vr::V_EM_LIMIT => p.v_em_limit,
-            vr::V_EM_DISENGAGE => p.v_em_disengage,
-            vr::V_HYSTERESIS => p.v_hysteresis,
-            vr::K_P => p.k_p,
-            vr::K_I => p.k_i,
-            vr::SOC_MIN_DRIVE => p.soc_min_drive,
-            vr::SOC_ON => p.soc_on,
-            vr::SOC_OFF => p.soc_off,
-            vr::S_ASSIST => p.s_assist,
-            vr::SOC_TARGET => p.soc_target,
-            vr::G_ICE_MIN => p.g_ice_min,
-            vr::G_ICE_MAX => p.g_ice_max,
-            vr::TAU_CVT => p.tau_cvt,
-            vr::G_F => p.g_f,
-            vr::G_EM => p.g_em,
-            vr::V_D => p.v_d * 1e3,
-            vr::OMEGA_IDLE => p.omega_idle,
-            vr::OMEGA_LAUNCH => p.omega_launch,
-            vr::K_P_IDLE => p.k_p_idle,
-            vr::K_I_IDLE => p.k_i_idle,
-            vr::V_SHIFT_12 => p.v_shift[0],
-            vr::V_SHIFT_23 => p.v_shift[1],
-            vr::V_SHIFT_34 => p.v_shift[2],
-            vr::V_SHIFT_45 => p.v_shift[3],
-            vr::V_DOWNSHIFT => p.v_downshift,
-            vr::P_SERIES => p.p_series,
-            vr::OMEGA_SERIES => p.omega_series,
-            vr::P_SERIES_MAX => p.p_series_max,
-            vr::ALPHA_GEN => p.alpha_gen,
-            vr::K_P_GEN => p.k_p_gen,
-            vr::K_I_GEN => p.k_i_gen,
-            vr::K_P_SHAFT => p.k_p_shaft,
-            vr::K_I_SHAFT => p.k_i_shaft,
-            vr::K_D_SHAFT => p.k_d_shaft,
-            vr::TAU_D_SHAFT => p.tau_d_shaft,
-            vr::OVERLAP_TIME => p.overlap_time,
-            vr::ZERO_TORQUE_TIME => p.zero_torque_time,
-            vr::V_VEHICLE => m.v_vehicle,
+            vr::v_em_limit => p.v_em_limit,
+            vr::v_em_disengage => p.v_em_disengage,
+            vr::v_hysteresis => p.v_hysteresis,
+            vr::K_p => p.k_p,
+            vr::K_i => p.k_i,
+            vr::SOC_min_drive => p.soc_min_drive,
+            vr::SOC_on => p.soc_on,
+            vr::SOC_off => p.soc_off,
+            vr::S_assist => p.s_assist,
+            vr::SOC_target => p.soc_target,
+            vr::G_ice_min => p.g_ice_min,
+            vr::G_ice_max => p.g_ice_max,
+            vr::tau_cvt => p.tau_cvt,
+            vr::G_f => p.g_f,
+            vr::G_em => p.g_em,
+            vr::V_d => p.v_d * 1e3,
+            vr::omega_idle => p.omega_idle,
+            vr::omega_launch => p.omega_launch,
+            vr::K_p_idle => p.k_p_idle,
+            vr::K_i_idle => p.k_i_idle,
+            vr::v_shift_12 => p.v_shift[0],
+            vr::v_shift_23 => p.v_shift[1],
+            vr::v_shift_34 => p.v_shift[2],
+            vr::v_shift_45 => p.v_shift[3],
+            vr::v_downshift => p.v_downshift,
+            vr::P_series => p.p_series,
+            vr::omega_series => p.omega_series,
+            vr::P_series_max => p.p_series_max,
+            vr::alpha_gen => p.alpha_gen,
+            vr::K_p_gen => p.k_p_gen,
+            vr::K_i_gen => p.k_i_gen,
+            vr::K_p_shaft => p.k_p_shaft,
+            vr::K_i_shaft => p.k_i_shaft,
+            vr::K_d_shaft => p.k_d_shaft,
+            vr::tau_d_shaft => p.tau_d_shaft,
+            vr::overlap_time => p.overlap_time,
+            vr::zero_torque_time => p.zero_torque_time,
+            vr::v_vehicle => m.v_vehicle,
             vr::SOC => m.soc,
-            vr::OMEGA_ICE => m.omega_ice,
-            vr::OMEGA_EM => m.omega_em,
-            vr::OMEGA_GEN => m.omega_gen,
-            vr::OMEGA_WHEEL => m.omega_wheel,
-            vr::OMEGA_FINAL => m.omega_final,
-            vr::I_DISCHARGE_AVAILABLE => m.i_discharge_available,
-            vr::I_CHARGE_AVAILABLE => m.i_charge_available,
-            vr::P_ICE => m.p_ice,
-            vr::U_BATT => m.u_batt,
-            vr::I_GEN => m.i_gen,
-            vr::K_EM => p.em.k,
-            vr::R_EM => p.em.resistance,
-            vr::OMEGA_BASE_EM => p.em.omega_base,
-            vr::I_EM_MOTOR_MAX => p.em.i_motor_max,
-            vr::I_EM_GENERATOR_MAX => p.em.i_generator_max,
-            vr::T_EM_MAX => p.em.t_max,
-            vr::P_EM_MAX => p.em.p_max,
-            vr::OMEGA_EM_MAX => p.em.omega_max,
-            vr::P_CHARGE => p.p_charge,
-            vr::OMEGA_START => p.omega_start,
-            vr::CLUTCH_LAUNCH_ENGAGEMENT => p.clutch_launch_engagement,
-            vr::V_BEHIND => p.v_behind,
-            vr::T_BEHIND_MIN => p.t_behind_min,
-            vr::CLUTCH_ICE_ENGAGEMENT => o.clutch_ice_engagement,
-            vr::T_EM_REQUEST => o.t_em_request,
-            vr::K_GEN => p.k_gen,
-            vr::R_GEN => p.r_gen,
-            vr::OMEGA_BASE_GEN => p.omega_base_gen,
-            vr::I_CRANK => p.i_crank,
-            vr::V_DEMAND => o.v_demand,
-            vr::S_ICE => o.s_ice,
-            vr::S_EM => o.s_em,
-            vr::S_GEN => o.s_gen,
-            vr::S_BRAKE => o.s_brake,
-            vr::G_ICE => o.g_ice,
-            vr::DRIVER_SIGNAL => o.driver_signal,
-            vr::P_ICE_REQUEST => o.p_ice_request,
-            vr::OMEGA_ICE_REQUEST => o.omega_ice_request,
-            vr::SHAFT_CORRECTION => o.shaft_correction,
-            vr::CYCLE_END_TIME => self.ctl.demand.cycle.end_time(),
-            vr::CYCLE_DISTANCE => self.ctl.demand.cycle.distance(),
-            vr::OMEGA_GEN_SET => self.ctl.series_point.0,
-            vr::S_ICE_SERIES => self.ctl.series_point.1,
-            vr::T_SERIES => self.ctl.series_point.2,
-            vr::SPLIT_PERIOD => p.split_period,
-            vr::ECMS_S0 => p.ecms_s0,
-            vr::ECMS_K_P => p.ecms_k_p,
-            vr::MPC_HORIZON => p.mpc_horizon,
-            vr::P_DEMAND => self.ctl.x.split.p_demand,
-            vr::P_ICE_SPLIT => self.ctl.x.split.p_ice,
-            vr::P_EM_SPLIT => self.ctl.x.split.p_em,
-            vr::SPLIT_SOLVE_TIME => self.ctl.x.split.solve_seconds,
+            vr::omega_ice => m.omega_ice,
+            vr::omega_em => m.omega_em,
+            vr::omega_gen => m.omega_gen,
+            vr::omega_wheel => m.omega_wheel,
+            vr::omega_final => m.omega_final,
+            vr::i_discharge_available => m.i_discharge_available,
+            vr::i_charge_available => m.i_charge_available,
+            vr::P_ice => m.p_ice,
+            vr::u_batt => m.u_batt,
+            vr::i_gen => m.i_gen,
+            vr::k_em => p.em.k,
+            vr::R_em => p.em.resistance,
+            vr::omega_base_em => p.em.omega_base,
+            vr::I_em_motor_max => p.em.i_motor_max,
+            vr::I_em_generator_max => p.em.i_generator_max,
+            vr::T_em_max => p.em.t_max,
+            vr::P_em_max => p.em.p_max,
+            vr::omega_em_max => p.em.omega_max,
+            vr::P_charge => p.p_charge,
+            vr::omega_start => p.omega_start,
+            vr::clutch_launch_engagement => p.clutch_launch_engagement,
+            vr::v_behind => p.v_behind,
+            vr::t_behind_min => p.t_behind_min,
+            vr::clutch_ice_engagement => o.clutch_ice_engagement,
+            vr::T_em_request => o.t_em_request,
+            vr::k_gen => p.k_gen,
+            vr::R_gen => p.r_gen,
+            vr::omega_base_gen => p.omega_base_gen,
+            vr::I_crank => p.i_crank,
+            vr::v_demand => o.v_demand,
+            vr::S_ice => o.s_ice,
+            vr::S_em => o.s_em,
+            vr::S_gen => o.s_gen,
+            vr::S_brake => o.s_brake,
+            vr::G_ice => o.g_ice,
+            vr::driver_signal => o.driver_signal,
+            vr::P_ice_request => o.p_ice_request,
+            vr::omega_ice_request => o.omega_ice_request,
+            vr::shaft_correction => o.shaft_correction,
+            vr::cycle_end_time => self.ctl.demand.cycle.end_time(),
+            vr::cycle_distance => self.ctl.demand.cycle.distance(),
+            vr::omega_gen_set => self.ctl.series_point.0,
+            vr::S_ice_series => self.ctl.series_point.1,
+            vr::T_series => self.ctl.series_point.2,
+            vr::split_period => p.split_period,
+            vr::ecms_s0 => p.ecms_s0,
+            vr::ecms_k_p => p.ecms_k_p,
+            vr::mpc_horizon => p.mpc_horizon,
+            vr::P_demand => self.ctl.x.split.p_demand,
+            vr::P_ice_split => self.ctl.x.split.p_ice,
+            vr::P_em_split => self.ctl.x.split.p_em,
+            vr::split_solve_time => self.ctl.x.split.solve_seconds,
             _ => return None,
         })
     }
@@ -215,76 +231,76 @@ impl Model for ControllerFmu {
         let p = &mut self.p;
         let m = &mut self.m;
         match r {
-            vr::V_EM_LIMIT => p.v_em_limit = x,
-            vr::V_EM_DISENGAGE => p.v_em_disengage = x,
-            vr::V_HYSTERESIS => p.v_hysteresis = x,
-            vr::K_P => p.k_p = x,
-            vr::K_I => p.k_i = x,
-            vr::SOC_MIN_DRIVE => p.soc_min_drive = x,
-            vr::SOC_ON => p.soc_on = x,
-            vr::SOC_OFF => p.soc_off = x,
-            vr::S_ASSIST => p.s_assist = x,
-            vr::SOC_TARGET => p.soc_target = x,
-            vr::G_ICE_MIN => p.g_ice_min = x,
-            vr::G_ICE_MAX => p.g_ice_max = x,
-            vr::TAU_CVT => p.tau_cvt = x,
-            vr::G_F => p.g_f = x,
-            vr::G_EM => p.g_em = x,
-            vr::V_D => p.v_d = x * 1e-3,
-            vr::OMEGA_IDLE => p.omega_idle = x,
-            vr::OMEGA_LAUNCH => p.omega_launch = x,
-            vr::K_P_IDLE => p.k_p_idle = x,
-            vr::K_I_IDLE => p.k_i_idle = x,
-            vr::V_SHIFT_12 => p.v_shift[0] = x,
-            vr::V_SHIFT_23 => p.v_shift[1] = x,
-            vr::V_SHIFT_34 => p.v_shift[2] = x,
-            vr::V_SHIFT_45 => p.v_shift[3] = x,
-            vr::V_DOWNSHIFT => p.v_downshift = x,
-            vr::P_SERIES => p.p_series = x,
-            vr::OMEGA_SERIES => p.omega_series = x,
-            vr::P_SERIES_MAX => p.p_series_max = x,
-            vr::ALPHA_GEN => p.alpha_gen = x,
-            vr::K_P_GEN => p.k_p_gen = x,
-            vr::K_I_GEN => p.k_i_gen = x,
-            vr::K_P_SHAFT => p.k_p_shaft = x,
-            vr::K_I_SHAFT => p.k_i_shaft = x,
-            vr::K_D_SHAFT => p.k_d_shaft = x,
-            vr::TAU_D_SHAFT => p.tau_d_shaft = x,
-            vr::OVERLAP_TIME => p.overlap_time = x,
-            vr::ZERO_TORQUE_TIME => p.zero_torque_time = x,
-            vr::V_VEHICLE => m.v_vehicle = x,
+            vr::v_em_limit => p.v_em_limit = x,
+            vr::v_em_disengage => p.v_em_disengage = x,
+            vr::v_hysteresis => p.v_hysteresis = x,
+            vr::K_p => p.k_p = x,
+            vr::K_i => p.k_i = x,
+            vr::SOC_min_drive => p.soc_min_drive = x,
+            vr::SOC_on => p.soc_on = x,
+            vr::SOC_off => p.soc_off = x,
+            vr::S_assist => p.s_assist = x,
+            vr::SOC_target => p.soc_target = x,
+            vr::G_ice_min => p.g_ice_min = x,
+            vr::G_ice_max => p.g_ice_max = x,
+            vr::tau_cvt => p.tau_cvt = x,
+            vr::G_f => p.g_f = x,
+            vr::G_em => p.g_em = x,
+            vr::V_d => p.v_d = x * 1e-3,
+            vr::omega_idle => p.omega_idle = x,
+            vr::omega_launch => p.omega_launch = x,
+            vr::K_p_idle => p.k_p_idle = x,
+            vr::K_i_idle => p.k_i_idle = x,
+            vr::v_shift_12 => p.v_shift[0] = x,
+            vr::v_shift_23 => p.v_shift[1] = x,
+            vr::v_shift_34 => p.v_shift[2] = x,
+            vr::v_shift_45 => p.v_shift[3] = x,
+            vr::v_downshift => p.v_downshift = x,
+            vr::P_series => p.p_series = x,
+            vr::omega_series => p.omega_series = x,
+            vr::P_series_max => p.p_series_max = x,
+            vr::alpha_gen => p.alpha_gen = x,
+            vr::K_p_gen => p.k_p_gen = x,
+            vr::K_i_gen => p.k_i_gen = x,
+            vr::K_p_shaft => p.k_p_shaft = x,
+            vr::K_i_shaft => p.k_i_shaft = x,
+            vr::K_d_shaft => p.k_d_shaft = x,
+            vr::tau_d_shaft => p.tau_d_shaft = x,
+            vr::overlap_time => p.overlap_time = x,
+            vr::zero_torque_time => p.zero_torque_time = x,
+            vr::v_vehicle => m.v_vehicle = x,
             vr::SOC => m.soc = x,
-            vr::OMEGA_ICE => m.omega_ice = x,
-            vr::OMEGA_EM => m.omega_em = x,
-            vr::OMEGA_GEN => m.omega_gen = x,
-            vr::OMEGA_WHEEL => m.omega_wheel = x,
-            vr::OMEGA_FINAL => m.omega_final = x,
-            vr::I_DISCHARGE_AVAILABLE => m.i_discharge_available = x,
-            vr::I_CHARGE_AVAILABLE => m.i_charge_available = x,
-            vr::P_ICE => m.p_ice = x,
-            vr::U_BATT => m.u_batt = x,
-            vr::I_GEN => m.i_gen = x,
-            vr::K_EM => p.em.k = x,
-            vr::R_EM => p.em.resistance = x,
-            vr::OMEGA_BASE_EM => p.em.omega_base = x,
-            vr::I_EM_MOTOR_MAX => p.em.i_motor_max = x,
-            vr::I_EM_GENERATOR_MAX => p.em.i_generator_max = x,
-            vr::T_EM_MAX => p.em.t_max = x,
-            vr::P_EM_MAX => p.em.p_max = x,
-            vr::OMEGA_EM_MAX => p.em.omega_max = x,
-            vr::P_CHARGE => p.p_charge = x,
-            vr::OMEGA_START => p.omega_start = x,
-            vr::CLUTCH_LAUNCH_ENGAGEMENT => p.clutch_launch_engagement = x,
-            vr::V_BEHIND => p.v_behind = x,
-            vr::T_BEHIND_MIN => p.t_behind_min = x,
-            vr::K_GEN => p.k_gen = x,
-            vr::R_GEN => p.r_gen = x,
-            vr::OMEGA_BASE_GEN => p.omega_base_gen = x,
-            vr::I_CRANK => p.i_crank = x,
-            vr::SPLIT_PERIOD => p.split_period = x,
-            vr::ECMS_S0 => p.ecms_s0 = x,
-            vr::ECMS_K_P => p.ecms_k_p = x,
-            vr::MPC_HORIZON => p.mpc_horizon = x,
+            vr::omega_ice => m.omega_ice = x,
+            vr::omega_em => m.omega_em = x,
+            vr::omega_gen => m.omega_gen = x,
+            vr::omega_wheel => m.omega_wheel = x,
+            vr::omega_final => m.omega_final = x,
+            vr::i_discharge_available => m.i_discharge_available = x,
+            vr::i_charge_available => m.i_charge_available = x,
+            vr::P_ice => m.p_ice = x,
+            vr::u_batt => m.u_batt = x,
+            vr::i_gen => m.i_gen = x,
+            vr::k_em => p.em.k = x,
+            vr::R_em => p.em.resistance = x,
+            vr::omega_base_em => p.em.omega_base = x,
+            vr::I_em_motor_max => p.em.i_motor_max = x,
+            vr::I_em_generator_max => p.em.i_generator_max = x,
+            vr::T_em_max => p.em.t_max = x,
+            vr::P_em_max => p.em.p_max = x,
+            vr::omega_em_max => p.em.omega_max = x,
+            vr::P_charge => p.p_charge = x,
+            vr::omega_start => p.omega_start = x,
+            vr::clutch_launch_engagement => p.clutch_launch_engagement = x,
+            vr::v_behind => p.v_behind = x,
+            vr::t_behind_min => p.t_behind_min = x,
+            vr::k_gen => p.k_gen = x,
+            vr::R_gen => p.r_gen = x,
+            vr::omega_base_gen => p.omega_base_gen = x,
+            vr::I_crank => p.i_crank = x,
+            vr::split_period => p.split_period = x,
+            vr::ecms_s0 => p.ecms_s0 = x,
+            vr::ecms_k_p => p.ecms_k_p = x,
+            vr::mpc_horizon => p.mpc_horizon = x,
             _ => return false,
         }
         true
@@ -292,18 +308,18 @@ impl Model for ControllerFmu {
 
     fn get_integer(&self, r: u32) -> Option<i32> {
         match r {
-            vr::STRATEGY => Some(self.strategy),
-            vr::GEAR => Some(self.out().gear),
-            vr::MODE => Some(self.out().mode as i32),
-            vr::CLUTCH_ICE_STATE => Some(self.m.clutch_ice_state),
+            vr::strategy => Some(self.strategy),
+            vr::gear => Some(self.out().gear),
+            vr::mode => Some(self.out().mode as i32),
+            vr::clutch_ice_state => Some(self.m.clutch_ice_state),
             _ => None,
         }
     }
 
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
         match r {
-            vr::CLUTCH_ICE_STATE => self.m.clutch_ice_state = x,
-            vr::STRATEGY => self.strategy = x, // within [1, 7]: the glue checks min and max
+            vr::clutch_ice_state => self.m.clutch_ice_state = x,
+            vr::strategy => self.strategy = x, // within [1, 7]: the glue checks min and max
             _ => return false,
         }
         true
@@ -312,25 +328,25 @@ impl Model for ControllerFmu {
     fn get_boolean(&self, r: u32) -> Option<bool> {
         let o = self.out();
         Some(match r {
-            vr::SHAFT_DAMPING => self.p.shaft_damping,
-            vr::SIGNAL_OVERLAP => self.p.signal_overlap,
-            vr::ZERO_TORQUE_SWITCH => self.p.zero_torque_switch,
-            vr::ENGINE_ON => o.engine_on,
-            vr::CLUTCH_ICE => o.clutch_ice,
-            vr::CLUTCH_EM => o.clutch_em,
-            vr::GENSET_ON => o.genset_on,
-            vr::STARTER => o.starter,
-            vr::EM_SATURATED => o.em_saturated,
-            vr::BEHIND => o.behind,
+            vr::shaft_damping => self.p.shaft_damping,
+            vr::signal_overlap => self.p.signal_overlap,
+            vr::zero_torque_switch => self.p.zero_torque_switch,
+            vr::engine_on => o.engine_on,
+            vr::clutch_ice => o.clutch_ice,
+            vr::clutch_em => o.clutch_em,
+            vr::genset_on => o.genset_on,
+            vr::starter => o.starter,
+            vr::em_saturated => o.em_saturated,
+            vr::behind => o.behind,
             _ => return None,
         })
     }
 
     fn set_boolean(&mut self, r: u32, x: bool) -> bool {
         match r {
-            vr::SHAFT_DAMPING => self.p.shaft_damping = x,
-            vr::SIGNAL_OVERLAP => self.p.signal_overlap = x,
-            vr::ZERO_TORQUE_SWITCH => self.p.zero_torque_switch = x,
+            vr::shaft_damping => self.p.shaft_damping = x,
+            vr::signal_overlap => self.p.signal_overlap = x,
+            vr::zero_torque_switch => self.p.zero_torque_switch = x,
             _ => return false,
         }
         true
@@ -338,16 +354,16 @@ impl Model for ControllerFmu {
 
     fn get_string(&self, r: u32) -> Option<&str> {
         match r {
-            vr::CYCLE => Some(self.cycle.as_str()),
-            vr::SPLIT_SCHEDULE => Some(self.split_schedule.as_str()),
+            vr::cycle => Some(self.cycle.as_str()),
+            vr::split_schedule => Some(self.split_schedule.as_str()),
             _ => None,
         }
     }
 
     fn set_string(&mut self, r: u32, x: &str) -> bool {
         match r {
-            vr::CYCLE => self.cycle = x.to_owned(),
-            vr::SPLIT_SCHEDULE => {
+            vr::cycle => self.cycle = x.to_owned(),
+            vr::split_schedule => {
                 self.split_schedule = x.to_owned();
                 self.policy = None; // read again at initialization
             }
@@ -372,8 +388,15 @@ impl Model for ControllerFmu {
         let after = if self.ctl.strategy.uses_policy() {
             self.ensure_policy().map_err(ModelError::Error)?;
             match self.policy.as_deref() {
-                Some(policy) => *self.ctl.step_with_policy(t, h, &self.m, policy).map_err(ModelError::Error)?,
-                None => return Err(ModelError::Error("the online power-split policy is missing".into())),
+                Some(policy) => *self
+                    .ctl
+                    .step_with_policy(t, h, &self.m, policy)
+                    .map_err(ModelError::Error)?,
+                None => {
+                    return Err(ModelError::Error(
+                        "the online power-split policy is missing".into(),
+                    ));
+                }
             }
         } else {
             *self.ctl.step(t, h, &self.m)
@@ -395,12 +418,20 @@ impl Model for ControllerFmu {
             ));
         }
         if after.starter != before.starter {
-            log.event(&format!("t = {t1:.6} s: starter {} (omega_ice = {:.1} rad/s)", if after.starter { "on" } else { "off" }, self.m.omega_ice));
+            log.event(&format!(
+                "t = {t1:.6} s: starter {} (omega_ice = {:.1} rad/s)",
+                if after.starter { "on" } else { "off" },
+                self.m.omega_ice
+            ));
         }
         if after.behind != before.behind {
             log.event(&format!(
                 "t = {t1:.6} s: {} (v = {:.2} km/h, demand {:.2} km/h)",
-                if after.behind { "the car fell behind: the other source steps in" } else { "caught up with the cycle" },
+                if after.behind {
+                    "the car fell behind: the other source steps in"
+                } else {
+                    "caught up with the cycle"
+                },
                 self.m.v_vehicle * 3.6,
                 after.v_demand * 3.6
             ));
@@ -408,12 +439,21 @@ impl Model for ControllerFmu {
         if self.ctl.x.genset_on != genset_before {
             log.event(&format!(
                 "t = {t1:.6} s: genset {} at SOC {:.4}",
-                if self.ctl.x.genset_on { "starts" } else { "stops" },
+                if self.ctl.x.genset_on {
+                    "starts"
+                } else {
+                    "stops"
+                },
                 self.m.soc
             ));
         }
         if after.gear != before.gear && self.ctl.strategy == Strategy::Conventional {
-            log.event(&format!("t = {t1:.6} s: gear {} -> {} at {:.2} km/h", before.gear, after.gear, self.m.v_vehicle * 3.6));
+            log.event(&format!(
+                "t = {t1:.6} s: gear {} -> {} at {:.2} km/h",
+                before.gear,
+                after.gear,
+                self.m.v_vehicle * 3.6
+            ));
         }
         Ok(())
     }
@@ -421,7 +461,18 @@ impl Model for ControllerFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.p.check()?;
         let x = &self.ctl.x;
-        if ![x.driver_integral, x.gen_integral, x.idle_integral, x.p_request, x.shaft_integral, x.shaft_filter, x.soc.unwrap_or(0.0)].iter().all(|v| v.is_finite()) {
+        if ![
+            x.driver_integral,
+            x.gen_integral,
+            x.idle_integral,
+            x.p_request,
+            x.shaft_integral,
+            x.shaft_filter,
+            x.soc.unwrap_or(0.0),
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+        {
             return Err("a controller state is not finite".into());
         }
         Ok(())
@@ -452,14 +503,24 @@ mod tests {
     fn physics_defaults_are_the_start_values() {
         let defaults = ControllerFmu::new(Some(&resources())).unwrap();
         let mut checked = 0;
-        for v in MODEL_INFO.variables.iter().filter(|v| v.causality == hev_fmi2::Causality::Parameter) {
+        for v in MODEL_INFO
+            .variables
+            .iter()
+            .filter(|v| v.causality == hev_fmi2::Causality::Parameter)
+        {
             match v.start {
                 hev_fmi2::StartValue::Real(s) => {
                     let d = defaults.get_real(v.vr).unwrap();
-                    assert!((d - s).abs() <= 1e-9 * s.abs(), "{}: the default {d} is not the start value {s}", v.name);
+                    assert!(
+                        (d - s).abs() <= 1e-9 * s.abs(),
+                        "{}: the default {d} is not the start value {s}",
+                        v.name
+                    );
                     checked += 1;
                 }
-                hev_fmi2::StartValue::Boolean(s) => assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name),
+                hev_fmi2::StartValue::Boolean(s) => {
+                    assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name)
+                }
                 _ => {}
             }
         }
@@ -468,8 +529,14 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(MODEL_INFO.variable_by_name("S_em").map(|v| v.vr), Some(vr::S_EM));
-        assert_eq!(MODEL_INFO.variable_by_name("strategy").map(|v| v.vr), Some(vr::STRATEGY));
+        assert_eq!(
+            MODEL_INFO.variable_by_name("S_em").map(|v| v.vr),
+            Some(vr::S_em)
+        );
+        assert_eq!(
+            MODEL_INFO.variable_by_name("strategy").map(|v| v.vr),
+            Some(vr::strategy)
+        );
         assert_eq!(MODEL_INFO.model_identifier, "Controller");
     }
 
@@ -478,8 +545,16 @@ mod tests {
         let xml = include_str!("../../../modelDescription/Controller.xml");
         let md = hev_model_description::ModelDescription::parse(xml, "Controller.xml").unwrap();
         let v = md.variable("strategy").unwrap();
-        let items: Vec<(&str, i32)> = md.enumeration_items(v).iter().map(|i| (i.name.as_str(), i.value)).collect();
-        let expected: Vec<(&str, i32)> = Strategy::NAMES.iter().zip(1..).map(|(n, i)| (*n, i)).collect();
+        let items: Vec<(&str, i32)> = md
+            .enumeration_items(v)
+            .iter()
+            .map(|i| (i.name.as_str(), i.value))
+            .collect();
+        let expected: Vec<(&str, i32)> = Strategy::NAMES
+            .iter()
+            .zip(1..)
+            .map(|(n, i)| (*n, i))
+            .collect();
         assert_eq!(items, expected);
     }
 }

@@ -4,11 +4,14 @@
 //! `modelDescription/Driveline.xml`.
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
-use hev_physics::driveline::{Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParameters, TransitionReport};
+use hev_physics::driveline::{
+    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParameters, TransitionReport,
+};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+mod variables;
+pub use variables::{MODEL, MODEL_INFO, vr};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DrivelineFmu {
@@ -47,8 +50,13 @@ impl DrivelineFmu {
     }
 }
 
-const GEAR_VRS: [u32; 5] = [vr::G_GEAR_1, vr::G_GEAR_2, vr::G_GEAR_3, vr::G_GEAR_4, vr::G_GEAR_5];
-
+const GEAR_VRS: [u32; 5] = [
+    vr::G_gear_1,
+    vr::G_gear_2,
+    vr::G_gear_3,
+    vr::G_gear_4,
+    vr::G_gear_5,
+];
 
 impl Model for DrivelineFmu {
     const INFO: &'static ModelInfo = &MODEL_INFO;
@@ -70,38 +78,38 @@ impl Model for DrivelineFmu {
             return p.gear_ratios.get(i).copied();
         }
         let parameter_or_input = match r {
-            vr::M_VEHICLE => Some(p.mass),
-            vr::R_WHEEL => Some(p.r_wheel),
-            vr::I_ICE => Some(p.i_ice),
-            vr::I_EM => Some(p.i_em),
-            vr::I_GEN => Some(p.i_gen),
-            vr::G_F => Some(p.g_f),
-            vr::G_EM => Some(p.g_em),
-            vr::C_D => Some(p.c_d),
-            vr::A_FRONT => Some(p.area),
-            vr::C_RR => Some(p.c_rr),
-            vr::F1_LINEAR => Some(p.f1),
-            vr::RHO_AIR => Some(p.rho_air),
-            vr::G_GRAVITY => Some(p.g),
-            vr::K_BRAKE => Some(p.k_brake),
-            vr::K_SHAFT => Some(p.k_shaft),
-            vr::C_SHAFT => Some(p.c_shaft),
-            vr::T_CLUTCH_MAX => Some(p.t_clutch_max),
-            vr::V_INIT => Some(p.v_init),
-            vr::OMEGA_ICE_INIT => Some(p.omega_ice_init),
-            vr::OMEGA_EM_INIT => Some(p.omega_em_init),
-            vr::SHAFT_TWIST_INIT => Some(p.twist_init),
-            vr::I_VEHICLE => Some(p.i_vehicle()),
-            vr::A0 => Some(p.a0()),
-            vr::A1 => Some(p.a1()),
-            vr::A2 => Some(p.a2()),
-            vr::T_ICE => Some(u.t_ice),
-            vr::T_EM => Some(u.t_em),
-            vr::T_GEN => Some(u.t_gen),
-            vr::S_BRAKE => Some(u.s_brake),
-            vr::G_ICE => Some(u.g_ice),
-            vr::ROAD_GRADE => Some(u.grade),
-            vr::CLUTCH_ICE_ENGAGEMENT => Some(self.driveline.clutch_ice_engagement),
+            vr::m_vehicle => Some(p.mass),
+            vr::r_wheel => Some(p.r_wheel),
+            vr::I_ice => Some(p.i_ice),
+            vr::I_em => Some(p.i_em),
+            vr::I_gen => Some(p.i_gen),
+            vr::G_f => Some(p.g_f),
+            vr::G_em => Some(p.g_em),
+            vr::C_d => Some(p.c_d),
+            vr::A_front => Some(p.area),
+            vr::C_rr => Some(p.c_rr),
+            vr::F1_linear => Some(p.f1),
+            vr::rho_air => Some(p.rho_air),
+            vr::g_gravity => Some(p.g),
+            vr::K_brake => Some(p.k_brake),
+            vr::k_shaft => Some(p.k_shaft),
+            vr::c_shaft => Some(p.c_shaft),
+            vr::T_clutch_max => Some(p.t_clutch_max),
+            vr::v_init => Some(p.v_init),
+            vr::omega_ice_init => Some(p.omega_ice_init),
+            vr::omega_em_init => Some(p.omega_em_init),
+            vr::shaft_twist_init => Some(p.twist_init),
+            vr::I_vehicle => Some(p.i_vehicle()),
+            vr::a0 => Some(p.a0()),
+            vr::a1 => Some(p.a1()),
+            vr::a2 => Some(p.a2()),
+            vr::T_ice => Some(u.t_ice),
+            vr::T_em => Some(u.t_em),
+            vr::T_gen => Some(u.t_gen),
+            vr::S_brake => Some(u.s_brake),
+            vr::G_ice => Some(u.g_ice),
+            vr::road_grade => Some(u.grade),
+            vr::clutch_ice_engagement => Some(self.driveline.clutch_ice_engagement),
             _ => None,
         };
         if parameter_or_input.is_some() {
@@ -117,9 +125,9 @@ impl Model for DrivelineFmu {
 
     fn get_integer(&self, r: u32) -> Option<i32> {
         match r {
-            vr::TOPOLOGY => Some(self.driveline.p.topology),
-            vr::GEAR => Some(self.inputs.gear),
-            vr::CLUTCH_ICE_STATE => Some(self.with_outputs(|o| o.clutch_ice_state.as_i32())),
+            vr::topology => Some(self.driveline.p.topology),
+            vr::gear => Some(self.inputs.gear),
+            vr::clutch_ice_state => Some(self.with_outputs(|o| o.clutch_ice_state.as_i32())),
             _ => None,
         }
     }
@@ -127,8 +135,8 @@ impl Model for DrivelineFmu {
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
         self.outputs = None;
         match r {
-            vr::TOPOLOGY => self.driveline.p.topology = x,
-            vr::GEAR => {
+            vr::topology => self.driveline.p.topology = x,
+            vr::gear => {
                 self.inputs.gear = x;
                 self.configuration_changed();
             }
@@ -139,10 +147,10 @@ impl Model for DrivelineFmu {
 
     fn get_boolean(&self, r: u32) -> Option<bool> {
         match r {
-            vr::FLEXIBLE_SHAFT => Some(self.driveline.p.flexible_shaft),
-            vr::CLUTCH_ICE => Some(self.inputs.clutch_ice),
-            vr::CLUTCH_EM => Some(self.inputs.clutch_em),
-            vr::STANDSTILL => Some(self.with_outputs(|o| o.standstill)),
+            vr::flexible_shaft => Some(self.driveline.p.flexible_shaft),
+            vr::clutch_ice => Some(self.inputs.clutch_ice),
+            vr::clutch_em => Some(self.inputs.clutch_em),
+            vr::standstill => Some(self.with_outputs(|o| o.standstill)),
             _ => None,
         }
     }
@@ -150,12 +158,12 @@ impl Model for DrivelineFmu {
     fn set_boolean(&mut self, r: u32, x: bool) -> bool {
         self.outputs = None;
         match r {
-            vr::FLEXIBLE_SHAFT => self.driveline.p.flexible_shaft = x,
-            vr::CLUTCH_ICE => {
+            vr::flexible_shaft => self.driveline.p.flexible_shaft = x,
+            vr::clutch_ice => {
                 self.inputs.clutch_ice = x;
                 self.configuration_changed();
             }
-            vr::CLUTCH_EM => {
+            vr::clutch_em => {
                 self.inputs.clutch_em = x;
                 self.configuration_changed();
             }
@@ -166,7 +174,9 @@ impl Model for DrivelineFmu {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         self.outputs = None;
-        self.driveline.initialize(&self.inputs).map_err(ModelError::Error)?;
+        self.driveline
+            .initialize(&self.inputs)
+            .map_err(ModelError::Error)?;
         self.pending = TransitionReport::default();
         let o = self.driveline.outputs(&self.inputs);
         self.was_standstill = o.standstill;
@@ -192,27 +202,48 @@ impl Model for DrivelineFmu {
         rep.ice_locked |= self.pending.ice_locked;
         rep.ice_broke_away |= self.pending.ice_broke_away;
         let o = next.outputs(&self.inputs);
-        let finite = [o.omega_ice, o.omega_em, o.omega_gen, o.omega_wheel, o.omega_final, o.shaft_twist, o.distance];
+        let finite = [
+            o.omega_ice,
+            o.omega_em,
+            o.omega_gen,
+            o.omega_wheel,
+            o.omega_final,
+            o.shaft_twist,
+            o.distance,
+        ];
         if finite.iter().any(|x| !x.is_finite()) {
-            return Err(ModelError::Error(format!("t = {t} s: the driveline state is no longer finite")));
+            return Err(ModelError::Error(format!(
+                "t = {t} s: the driveline state is no longer finite"
+            )));
         }
         if rep.engaged {
-            log.event(&format!("t = {t:.6} s: clutch engaged, {:.3} J of kinetic energy lost", rep.clutch_loss));
+            log.event(&format!(
+                "t = {t:.6} s: clutch engaged, {:.3} J of kinetic energy lost",
+                rep.clutch_loss
+            ));
         }
         if rep.disengaged {
             log.event(&format!("t = {t:.6} s: clutch disengaged"));
         }
         if rep.ice_locked {
-            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch locked up (slip reached zero)"));
+            log.event(&format!(
+                "t = {t:.6} s + {h} s: the ICE clutch locked up (slip reached zero)"
+            ));
         }
         if rep.ice_broke_away {
-            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch broke away (torque above its capacity)"));
+            log.event(&format!(
+                "t = {t:.6} s + {h} s: the ICE clutch broke away (torque above its capacity)"
+            ));
         }
         if o.standstill != self.was_standstill {
             log.event(&format!(
                 "t = {:.6} s: the vehicle {}",
                 t + h,
-                if o.standstill { "has stopped (held by brake and rolling resistance)" } else { "moves" }
+                if o.standstill {
+                    "has stopped (held by brake and rolling resistance)"
+                } else {
+                    "moves"
+                }
             ));
         }
         self.was_standstill = o.standstill;
@@ -225,12 +256,23 @@ impl Model for DrivelineFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.driveline.p.check()?;
         let s = &self.driveline.s;
-        let values = [s.omega_wheel, s.omega_final, s.twist, s.omega_ice_free, s.omega_em_free, s.omega_gen, s.distance];
+        let values = [
+            s.omega_wheel,
+            s.omega_final,
+            s.twist,
+            s.omega_ice_free,
+            s.omega_em_free,
+            s.omega_gen,
+            s.distance,
+        ];
         if values.iter().any(|x| !x.is_finite()) {
             return Err("a driveline state is not finite".into());
         }
         if !(0.0..=1.0).contains(&self.driveline.clutch_ice_engagement) {
-            return Err(format!("clutch_ice_engagement = {} is outside [0, 1]", self.driveline.clutch_ice_engagement));
+            return Err(format!(
+                "clutch_ice_engagement = {} is outside [0, 1]",
+                self.driveline.clutch_ice_engagement
+            ));
         }
         Ok(())
     }
@@ -241,29 +283,29 @@ impl DrivelineFmu {
     fn output(o: &DrivelineOutputs, r: u32) -> Option<f64> {
         let e = &o.energies;
         Some(match r {
-            vr::OMEGA_ICE => o.omega_ice,
-            vr::OMEGA_EM => o.omega_em,
-            vr::OMEGA_GEN => o.omega_gen,
-            vr::OMEGA_WHEEL => o.omega_wheel,
-            vr::OMEGA_FINAL => o.omega_final,
-            vr::V_VEHICLE => o.v_vehicle,
-            vr::DISTANCE => o.distance,
-            vr::SHAFT_TORQUE => o.shaft_torque,
-            vr::SHAFT_TWIST => o.shaft_twist,
-            vr::P_TRACTIVE => o.p_tractive,
-            vr::E_ICE => e.ice,
-            vr::E_EM => e.em,
-            vr::E_GEN => e.gen_,
-            vr::E_BRAKE => e.brake,
-            vr::E_ROAD => e.road,
-            vr::E_GRADE => e.grade,
-            vr::E_SHAFT_DAMPING => e.damping,
-            vr::E_CLUTCH => e.clutch,
-            vr::E_RATIO => e.ratio,
-            vr::E_KINETIC => o.e_kinetic,
-            vr::E_SHAFT_POTENTIAL => o.e_shaft_potential,
-            vr::CLUTCH_ICE_SLIP => o.clutch_ice_slip,
-            vr::T_CLUTCH_ICE => o.t_clutch_ice,
+            vr::omega_ice => o.omega_ice,
+            vr::omega_em => o.omega_em,
+            vr::omega_gen => o.omega_gen,
+            vr::omega_wheel => o.omega_wheel,
+            vr::omega_final => o.omega_final,
+            vr::v_vehicle => o.v_vehicle,
+            vr::distance => o.distance,
+            vr::shaft_torque => o.shaft_torque,
+            vr::shaft_twist => o.shaft_twist,
+            vr::P_tractive => o.p_tractive,
+            vr::E_ice => e.ice,
+            vr::E_em => e.em,
+            vr::E_gen => e.gen_,
+            vr::E_brake => e.brake,
+            vr::E_road => e.road,
+            vr::E_grade => e.grade,
+            vr::E_shaft_damping => e.damping,
+            vr::E_clutch => e.clutch,
+            vr::E_ratio => e.ratio,
+            vr::E_kinetic => o.e_kinetic,
+            vr::E_shaft_potential => o.e_shaft_potential,
+            vr::clutch_ice_slip => o.clutch_ice_slip,
+            vr::T_clutch_ice => o.t_clutch_ice,
             _ => return None,
         })
     }
@@ -271,42 +313,46 @@ impl DrivelineFmu {
     fn set_real_value(&mut self, r: u32, x: f64) -> bool {
         let p = &mut self.driveline.p;
         let u = &mut self.inputs;
-        if let Some(g) = GEAR_VRS.iter().position(|&g| g == r).and_then(|i| p.gear_ratios.get_mut(i)) {
+        if let Some(g) = GEAR_VRS
+            .iter()
+            .position(|&g| g == r)
+            .and_then(|i| p.gear_ratios.get_mut(i))
+        {
             *g = x;
             return true;
         }
         match r {
-            vr::M_VEHICLE => p.mass = x,
-            vr::R_WHEEL => p.r_wheel = x,
-            vr::I_ICE => p.i_ice = x,
-            vr::I_EM => p.i_em = x,
-            vr::I_GEN => p.i_gen = x,
-            vr::G_F => p.g_f = x,
-            vr::G_EM => p.g_em = x,
-            vr::C_D => p.c_d = x,
-            vr::A_FRONT => p.area = x,
-            vr::C_RR => p.c_rr = x,
-            vr::F1_LINEAR => p.f1 = x,
-            vr::RHO_AIR => p.rho_air = x,
-            vr::G_GRAVITY => p.g = x,
-            vr::K_BRAKE => p.k_brake = x,
-            vr::K_SHAFT => p.k_shaft = x,
-            vr::C_SHAFT => p.c_shaft = x,
-            vr::T_CLUTCH_MAX => p.t_clutch_max = x,
-            vr::V_INIT => p.v_init = x,
-            vr::OMEGA_ICE_INIT => p.omega_ice_init = x,
-            vr::OMEGA_EM_INIT => p.omega_em_init = x,
-            vr::SHAFT_TWIST_INIT => p.twist_init = x,
-            vr::T_ICE => u.t_ice = x,
-            vr::T_EM => u.t_em = x,
-            vr::T_GEN => u.t_gen = x,
-            vr::S_BRAKE => u.s_brake = x,
-            vr::G_ICE => {
+            vr::m_vehicle => p.mass = x,
+            vr::r_wheel => p.r_wheel = x,
+            vr::I_ice => p.i_ice = x,
+            vr::I_em => p.i_em = x,
+            vr::I_gen => p.i_gen = x,
+            vr::G_f => p.g_f = x,
+            vr::G_em => p.g_em = x,
+            vr::C_d => p.c_d = x,
+            vr::A_front => p.area = x,
+            vr::C_rr => p.c_rr = x,
+            vr::F1_linear => p.f1 = x,
+            vr::rho_air => p.rho_air = x,
+            vr::g_gravity => p.g = x,
+            vr::K_brake => p.k_brake = x,
+            vr::k_shaft => p.k_shaft = x,
+            vr::c_shaft => p.c_shaft = x,
+            vr::T_clutch_max => p.t_clutch_max = x,
+            vr::v_init => p.v_init = x,
+            vr::omega_ice_init => p.omega_ice_init = x,
+            vr::omega_em_init => p.omega_em_init = x,
+            vr::shaft_twist_init => p.twist_init = x,
+            vr::T_ice => u.t_ice = x,
+            vr::T_em => u.t_em = x,
+            vr::T_gen => u.t_gen = x,
+            vr::S_brake => u.s_brake = x,
+            vr::G_ice => {
                 u.g_ice = x;
                 self.configuration_changed();
             }
-            vr::ROAD_GRADE => u.grade = x,
-            vr::CLUTCH_ICE_ENGAGEMENT => {
+            vr::road_grade => u.grade = x,
+            vr::clutch_ice_engagement => {
                 self.driveline.clutch_ice_engagement = x;
                 self.configuration_changed();
             }
@@ -314,7 +360,6 @@ impl DrivelineFmu {
         }
         true
     }
-
 }
 
 hev_fmi2::export_fmu!(DrivelineFmu);
@@ -349,10 +394,10 @@ mod tests {
             let mut log = NullLog;
             m.initialize(0.0, &mut log).unwrap();
             if slipping {
-                assert!(m.set_real(vr::CLUTCH_ICE_ENGAGEMENT, 0.5));
+                assert!(m.set_real(vr::clutch_ice_engagement, 0.5));
             }
             m.do_step(0.0, 0.01, &mut log).unwrap();
-            let state = m.get_integer(vr::CLUTCH_ICE_STATE).unwrap();
+            let state = m.get_integer(vr::clutch_ice_state).unwrap();
             assert_eq!(state, if slipping { 1 } else { 2 });
             // Real and Integer outputs (the Integer as a Real for the comparison)
             let real_outputs = |m: &DrivelineFmu| -> Vec<(u32, f64)> {
@@ -362,7 +407,9 @@ mod tests {
                     .filter(|v| v.causality == hev_fmi2::Causality::Output)
                     .filter_map(|v| match v.ty {
                         hev_fmi2::VarType::Real => m.get_real(v.vr).map(|x| (v.vr, x)),
-                        hev_fmi2::VarType::Integer => m.get_integer(v.vr).map(|x| (v.vr, f64::from(x))),
+                        hev_fmi2::VarType::Integer => {
+                            m.get_integer(v.vr).map(|x| (v.vr, f64::from(x)))
+                        }
                         _ => None,
                     })
                     .collect()
@@ -370,16 +417,19 @@ mod tests {
             let before = real_outputs(&m);
             type Change = Box<dyn Fn(&mut DrivelineFmu)>;
             let perturb: [(u32, Change); 10] = [
-                (vr::T_ICE, Box::new(|m| m.inputs.t_ice += 1.0)),
-                (vr::T_EM, Box::new(|m| m.inputs.t_em += 1.0)),
-                (vr::T_GEN, Box::new(|m| m.inputs.t_gen += 1.0)),
-                (vr::S_BRAKE, Box::new(|m| m.inputs.s_brake += 0.1)),
-                (vr::G_ICE, Box::new(|m| m.inputs.g_ice += 0.1)),
-                (vr::ROAD_GRADE, Box::new(|m| m.inputs.grade += 0.01)),
-                (vr::CLUTCH_ICE, Box::new(|m| m.inputs.clutch_ice = false)),
-                (vr::CLUTCH_EM, Box::new(|m| m.inputs.clutch_em = false)),
-                (vr::GEAR, Box::new(|m| m.inputs.gear = 2)),
-                (vr::CLUTCH_ICE_ENGAGEMENT, Box::new(|m| m.driveline.clutch_ice_engagement = 1e-4)),
+                (vr::T_ice, Box::new(|m| m.inputs.t_ice += 1.0)),
+                (vr::T_em, Box::new(|m| m.inputs.t_em += 1.0)),
+                (vr::T_gen, Box::new(|m| m.inputs.t_gen += 1.0)),
+                (vr::S_brake, Box::new(|m| m.inputs.s_brake += 0.1)),
+                (vr::G_ice, Box::new(|m| m.inputs.g_ice += 0.1)),
+                (vr::road_grade, Box::new(|m| m.inputs.grade += 0.01)),
+                (vr::clutch_ice, Box::new(|m| m.inputs.clutch_ice = false)),
+                (vr::clutch_em, Box::new(|m| m.inputs.clutch_em = false)),
+                (vr::gear, Box::new(|m| m.inputs.gear = 2)),
+                (
+                    vr::clutch_ice_engagement,
+                    Box::new(|m| m.driveline.clutch_ice_engagement = 1e-4),
+                ),
             ];
             for (input, change) in perturb.iter() {
                 let mut q = m.clone();
@@ -387,7 +437,10 @@ mod tests {
                 for ((o, y0), (_, y1)) in before.iter().zip(real_outputs(&q)) {
                     if *y0 != y1 {
                         let deps = MODEL_INFO.variable(*o).and_then(|v| v.depends_on).unwrap();
-                        assert!(deps.contains(input), "output vr {o} depends on input vr {input} (flexible {flexible}, slipping {slipping})");
+                        assert!(
+                            deps.contains(input),
+                            "output vr {o} depends on input vr {input} (flexible {flexible}, slipping {slipping})"
+                        );
                     }
                 }
             }
@@ -406,20 +459,35 @@ mod tests {
     fn kept_outputs_are_the_computed_ones() {
         let mut m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
         m.initialize(0.0, &mut NullLog).unwrap();
-        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
+        let reals: Vec<u32> = MODEL_INFO
+            .variables
+            .iter()
+            .filter(|v| v.ty == hev_fmi2::VarType::Real)
+            .map(|v| v.vr)
+            .collect();
         let compare = |m: &DrivelineFmu| {
             assert!(m.outputs.is_some());
             let mut fresh = m.clone();
             fresh.outputs = None;
             for &r in &reals {
-                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
+                assert_eq!(
+                    m.get_real(r).map(f64::to_bits),
+                    fresh.get_real(r).map(f64::to_bits),
+                    "vr {r}"
+                );
             }
-            assert_eq!(m.get_boolean(vr::STANDSTILL), fresh.get_boolean(vr::STANDSTILL));
-            assert_eq!(m.get_integer(vr::CLUTCH_ICE_STATE), fresh.get_integer(vr::CLUTCH_ICE_STATE));
+            assert_eq!(
+                m.get_boolean(vr::standstill),
+                fresh.get_boolean(vr::standstill)
+            );
+            assert_eq!(
+                m.get_integer(vr::clutch_ice_state),
+                fresh.get_integer(vr::clutch_ice_state)
+            );
         };
         compare(&m);
         for k in 0..2000 {
-            assert!(m.set_real(vr::T_EM, 80.0 * (f64::from(k) * 0.01).sin()));
+            assert!(m.set_real(vr::T_em, 80.0 * (f64::from(k) * 0.01).sin()));
             assert!(m.outputs.is_none());
             m.update_outputs().unwrap();
             compare(&m);
@@ -430,8 +498,14 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(MODEL_INFO.variable_by_name("omega_wheel").map(|v| v.vr), Some(vr::OMEGA_WHEEL));
-        assert_eq!(MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr), Some(vr::T_ICE));
+        assert_eq!(
+            MODEL_INFO.variable_by_name("omega_wheel").map(|v| v.vr),
+            Some(vr::omega_wheel)
+        );
+        assert_eq!(
+            MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr),
+            Some(vr::T_ice)
+        );
         assert_eq!(MODEL_INFO.model_identifier, "Driveline");
     }
 
@@ -440,7 +514,10 @@ mod tests {
     #[test]
     fn physics_defaults_are_the_start_values() {
         let m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
-        assert_eq!(m.driveline.p, hev_physics::driveline::DrivelineParameters::default());
+        assert_eq!(
+            m.driveline.p,
+            hev_physics::driveline::DrivelineParameters::default()
+        );
     }
 
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.

@@ -15,7 +15,8 @@ use hev_physics::electric_machine::{ElectricMachine, ElectricMachineParameters, 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+mod variables;
+pub use variables::{MODEL, MODEL_INFO, vr};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ElectricMachineFmu {
@@ -57,36 +58,36 @@ impl Model for ElectricMachineFmu {
         let p = &m.p;
         let u = &self.inputs;
         Some(match r {
-            vr::R_EM => p.resistance,
-            vr::L_EM => p.inductance,
-            vr::K_EM => p.k,
-            vr::I_MOTOR_MAX => p.i_motor_max,
-            vr::I_GENERATOR_MAX => p.i_generator_max,
-            vr::I_EM_INIT => p.i_init,
-            vr::S_EM => u.s,
-            vr::U_BATT => u.u_batt,
-            vr::R_SOURCE => u.r_source,
-            vr::OMEGA_EM => u.omega,
-            vr::T_EM => m.torque_at(u.omega),
-            vr::I_EM => m.current,
-            vr::I_BATT => m.battery_current(u),
-            vr::U_EM => self.u_em(),
-            vr::P_ELECTRIC => self.u_em() * m.current,
-            vr::P_MECHANICAL => m.mechanical_power(u.omega),
-            vr::P_LOSS => m.loss_power(),
-            vr::EFFICIENCY => m.efficiency(u.omega),
-            vr::BACK_EMF => m.back_emf(u.omega),
-            vr::E_ELECTRIC => self.e_electric,
-            vr::E_MECHANICAL => self.e_mechanical,
-            vr::E_LOSS => self.e_loss,
-            vr::E_MAGNETIC => m.magnetic_energy(),
-            vr::OMEGA_BASE => p.omega_base,
-            vr::T_MAX => p.t_max,
-            vr::P_MAX => p.p_max,
-            vr::OMEGA_MAX => p.omega_max,
-            vr::K_EFF => p.k_eff(u.omega),
-            vr::I_LIMIT_MOTOR => p.current_limits(u.omega).positive,
-            vr::I_LIMIT_GENERATOR => p.current_limits(u.omega).negative,
+            vr::R_em => p.resistance,
+            vr::L_em => p.inductance,
+            vr::k_em => p.k,
+            vr::I_motor_max => p.i_motor_max,
+            vr::I_generator_max => p.i_generator_max,
+            vr::i_em_init => p.i_init,
+            vr::S_em => u.s,
+            vr::u_batt => u.u_batt,
+            vr::r_source => u.r_source,
+            vr::omega_em => u.omega,
+            vr::T_em => m.torque_at(u.omega),
+            vr::i_em => m.current,
+            vr::i_batt => m.battery_current(u),
+            vr::u_em => self.u_em(),
+            vr::p_electric => self.u_em() * m.current,
+            vr::p_mechanical => m.mechanical_power(u.omega),
+            vr::p_loss => m.loss_power(),
+            vr::efficiency => m.efficiency(u.omega),
+            vr::back_emf => m.back_emf(u.omega),
+            vr::E_electric => self.e_electric,
+            vr::E_mechanical => self.e_mechanical,
+            vr::E_loss => self.e_loss,
+            vr::E_magnetic => m.magnetic_energy(),
+            vr::omega_base => p.omega_base,
+            vr::T_max => p.t_max,
+            vr::P_max => p.p_max,
+            vr::omega_max => p.omega_max,
+            vr::k_eff => p.k_eff(u.omega),
+            vr::i_limit_motor => p.current_limits(u.omega).positive,
+            vr::i_limit_generator => p.current_limits(u.omega).negative,
             _ => return None,
         })
     }
@@ -95,20 +96,20 @@ impl Model for ElectricMachineFmu {
         let p = &mut self.machine.p;
         let u = &mut self.inputs;
         match r {
-            vr::R_EM => p.resistance = x,
-            vr::L_EM => p.inductance = x,
-            vr::K_EM => p.k = x,
-            vr::I_MOTOR_MAX => p.i_motor_max = x,
-            vr::I_GENERATOR_MAX => p.i_generator_max = x,
-            vr::I_EM_INIT => p.i_init = x,
-            vr::OMEGA_BASE => p.omega_base = x,
-            vr::T_MAX => p.t_max = x,
-            vr::P_MAX => p.p_max = x,
-            vr::OMEGA_MAX => p.omega_max = x,
-            vr::S_EM => u.s = x,
-            vr::U_BATT => u.u_batt = x,
-            vr::R_SOURCE => u.r_source = x,
-            vr::OMEGA_EM => u.omega = x,
+            vr::R_em => p.resistance = x,
+            vr::L_em => p.inductance = x,
+            vr::k_em => p.k = x,
+            vr::I_motor_max => p.i_motor_max = x,
+            vr::I_generator_max => p.i_generator_max = x,
+            vr::i_em_init => p.i_init = x,
+            vr::omega_base => p.omega_base = x,
+            vr::T_max => p.t_max = x,
+            vr::P_max => p.p_max = x,
+            vr::omega_max => p.omega_max = x,
+            vr::S_em => u.s = x,
+            vr::u_batt => u.u_batt = x,
+            vr::r_source => u.r_source = x,
+            vr::omega_em => u.omega = x,
             _ => return false,
         }
         true
@@ -116,8 +117,8 @@ impl Model for ElectricMachineFmu {
 
     fn get_boolean(&self, r: u32) -> Option<bool> {
         match r {
-            vr::CURRENT_LIMITED => Some(self.machine.applied(&self.inputs).limited),
-            vr::OVER_SPEED => Some(self.machine.p.over_speed(self.inputs.omega)),
+            vr::current_limited => Some(self.machine.applied(&self.inputs).limited),
+            vr::over_speed => Some(self.machine.p.over_speed(self.inputs.omega)),
             _ => None,
         }
     }
@@ -171,7 +172,11 @@ impl Model for ElectricMachineFmu {
                 if over_speed { "engaged" } else { "released" },
                 self.inputs.omega.abs(),
                 self.machine.p.omega_max,
-                if over_speed { "; the machine does not motor" } else { "" }
+                if over_speed {
+                    "; the machine does not motor"
+                } else {
+                    ""
+                }
             ));
             self.over_speed_was = over_speed;
         }
@@ -192,8 +197,20 @@ impl Model for ElectricMachineFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.machine.p.check()?;
         let u = &self.inputs;
-        let values = [self.machine.current, u.s, u.u_batt, u.omega, self.e_electric, self.e_mechanical, self.e_loss];
-        if values.iter().any(|x| !x.is_finite()) || !(-1.0..=1.0).contains(&u.s) || u.u_batt < 0.0 || self.e_loss < 0.0 {
+        let values = [
+            self.machine.current,
+            u.s,
+            u.u_batt,
+            u.omega,
+            self.e_electric,
+            self.e_mechanical,
+            self.e_loss,
+        ];
+        if values.iter().any(|x| !x.is_finite())
+            || !(-1.0..=1.0).contains(&u.s)
+            || u.u_batt < 0.0
+            || self.e_loss < 0.0
+        {
             return Err(format!(
                 "current {} A, inputs {u:?} or energies are not physical",
                 self.machine.current
@@ -217,8 +234,14 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(MODEL_INFO.variable_by_name("T_em").map(|v| v.vr), Some(vr::T_EM));
-        assert_eq!(MODEL_INFO.variable_by_name("S_em").map(|v| v.vr), Some(vr::S_EM));
+        assert_eq!(
+            MODEL_INFO.variable_by_name("T_em").map(|v| v.vr),
+            Some(vr::T_em)
+        );
+        assert_eq!(
+            MODEL_INFO.variable_by_name("S_em").map(|v| v.vr),
+            Some(vr::S_em)
+        );
         assert_eq!(MODEL_INFO.model_identifier, "ElectricMachine");
     }
 
@@ -252,9 +275,11 @@ mod tests {
         let outputs: Vec<_> = MODEL_INFO
             .variables
             .iter()
-            .filter(|v| v.causality == hev_fmi2::Causality::Output && v.ty == hev_fmi2::VarType::Real)
+            .filter(|v| {
+                v.causality == hev_fmi2::Causality::Output && v.ty == hev_fmi2::VarType::Real
+            })
             .collect();
-        let inputs = [vr::S_EM, vr::U_BATT, vr::OMEGA_EM];
+        let inputs = [vr::S_em, vr::u_batt, vr::omega_em];
         // Points below and above the base speed (94.3 rad/s), at the torque and power limits, and
         // above the speed rating (628.3 rad/s) with a motoring current.
         let points = [
@@ -268,24 +293,41 @@ mod tests {
         ];
         for (s, omega, current) in points {
             let mut m = ElectricMachineFmu::new(None).unwrap();
-            m.set_real(vr::S_EM, s);
-            m.set_real(vr::U_BATT, 273.6);
-            m.set_real(vr::OMEGA_EM, omega);
+            m.set_real(vr::S_em, s);
+            m.set_real(vr::u_batt, 273.6);
+            m.set_real(vr::omega_em, omega);
             m.machine.current = current;
             for input in inputs {
                 let mut p = m.clone();
                 let x = p.get_real(input).unwrap();
-                p.set_real(input, if input == vr::S_EM && x > 0.9 { x - 0.01 } else { x + 0.01 });
+                p.set_real(
+                    input,
+                    if input == vr::S_em && x > 0.9 {
+                        x - 0.01
+                    } else {
+                        x + 0.01
+                    },
+                );
                 for v in &outputs {
                     if p.get_real(v.vr) != m.get_real(v.vr) {
                         let deps = v.depends_on.unwrap_or(&[]);
-                        assert!(deps.contains(&input), "{} moves with input vr {input} at S {s}, omega {omega}, i {current}", v.name);
+                        assert!(
+                            deps.contains(&input),
+                            "{} moves with input vr {input} at S {s}, omega {omega}, i {current}",
+                            v.name
+                        );
                     }
                 }
-                for b in [vr::CURRENT_LIMITED, vr::OVER_SPEED] {
+                for b in [vr::current_limited, vr::over_speed] {
                     if p.get_boolean(b) != m.get_boolean(b) {
-                        let deps = MODEL_INFO.variable(b).and_then(|v| v.depends_on).unwrap_or(&[]);
-                        assert!(deps.contains(&input), "Boolean vr {b} moves with input vr {input}");
+                        let deps = MODEL_INFO
+                            .variable(b)
+                            .and_then(|v| v.depends_on)
+                            .unwrap_or(&[]);
+                        assert!(
+                            deps.contains(&input),
+                            "Boolean vr {b} moves with input vr {input}"
+                        );
                     }
                 }
             }
@@ -297,9 +339,9 @@ mod tests {
         // i_batt = (u_em/u_batt) i_em moves with S_em at once (a declared direct dependency).
         let mut m = ElectricMachineFmu::new(None).unwrap();
         m.machine.current = 10.0;
-        let before = m.get_real(vr::I_BATT).unwrap();
-        m.set_real(vr::S_EM, 0.5);
-        assert_ne!(m.get_real(vr::I_BATT).unwrap(), before);
+        let before = m.get_real(vr::i_batt).unwrap();
+        m.set_real(vr::S_em, 0.5);
+        assert_ne!(m.get_real(vr::i_batt).unwrap(), before);
     }
 
     /// The physics defaults are the model description's start values (the XML is the source;
@@ -307,6 +349,9 @@ mod tests {
     #[test]
     fn physics_defaults_are_the_start_values() {
         let m = hev_fmi2::conformance::with_start_values::<ElectricMachineFmu>(None).unwrap();
-        assert_eq!(m.machine.p, hev_physics::electric_machine::ElectricMachineParameters::default());
+        assert_eq!(
+            m.machine.p,
+            hev_physics::electric_machine::ElectricMachineParameters::default()
+        );
     }
 }

@@ -9,7 +9,8 @@ use hev_physics::engine::{Engine, EngineInputs, EngineOutputs, EngineParameters,
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+mod variables;
+pub use variables::{MODEL, MODEL_INFO, vr};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EngineFmu {
@@ -39,7 +40,9 @@ impl EngineFmu {
     }
 
     fn cranking(&self) -> bool {
-        self.engine.p.starter_cranking(self.inputs.omega, self.starter)
+        self.engine
+            .p
+            .starter_cranking(self.inputs.omega, self.starter)
     }
 
     fn starter_torque(&self) -> f64 {
@@ -47,12 +50,15 @@ impl EngineFmu {
     }
 }
 
-
 impl Model for EngineFmu {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
     fn new(_resources: Option<&Path>) -> Result<Self, String> {
-        let inputs = EngineInputs { s_ice: 0.0, omega: 0.0, on: false };
+        let inputs = EngineInputs {
+            s_ice: 0.0,
+            omega: 0.0,
+            on: false,
+        };
         Ok(EngineFmu {
             engine: Engine::new(EngineParameters::default(), inputs)?,
             inputs,
@@ -70,63 +76,63 @@ impl Model for EngineFmu {
         let x = &e.x;
         let o = || self.outputs.unwrap_or_else(|| e.outputs(&self.inputs));
         Some(match r {
-            vr::V_D => p.v_d * 1e3,
-            vr::BORE_STROKE_RATIO => p.bore_stroke_ratio,
-            vr::R_C => p.r_c,
-            vr::ETA_IG_CH => p.eta_ig_ch,
-            vr::GAMMA_CYL => p.gamma_cyl,
-            vr::Q_HV => p.q_hv,
-            vr::AF_S => p.af_s,
-            vr::RHO_FUEL => p.rho_fuel * 1e-3,
-            vr::V_I_REL => p.v_i_rel,
-            vr::T_IM => p.t_im,
-            vr::P_AMB => p.p_amb,
-            vr::T_AMB => p.t_amb,
-            vr::P_EM => p.p_em,
-            vr::R_AIR => p.r_air,
-            vr::GAMMA_AIR => p.gamma_air,
-            vr::A_TH_PER_LITRE => p.a_th_per_vd * 10.0,
-            vr::A_LEAK_REL => p.a_leak_rel,
-            vr::ETA_VOL_MAX => p.eta_vol_max,
-            vr::N_VOL_PEAK => to_rpm(p.omega_vol_peak),
-            vr::ETA_VOL_DROP => p.eta_vol_drop,
-            vr::CHI => p.chi,
-            vr::TAU_FP => p.tau_fp,
-            vr::K_LAMBDA => p.k_lambda,
-            vr::TAU_LAMBDA_SENSOR => p.tau_lambda_sensor,
-            vr::XI_AUX => p.xi_aux,
-            vr::PI_BL => p.pi_bl,
-            vr::N_MIN => to_rpm(p.omega_min),
-            vr::N_DRAG_RAMP => to_rpm(p.omega_drag_ramp),
-            vr::T_STARTER_PER_LITRE => p.t_starter_per_vd * 1e-3,
-            vr::OMEGA_STARTER_FREE => p.omega_starter_free,
-            vr::T_STARTER_STALL => p.starter_stall_torque(),
-            vr::BORE => p.bore(),
-            vr::STROKE => p.stroke(),
-            vr::V_I => p.v_i() * 1e3,
-            vr::A_TH_MAX => p.a_th_max() * 1e4,
-            vr::S_ICE => self.inputs.s_ice,
-            vr::OMEGA_ICE => self.inputs.omega,
-            vr::T_ICE => o().torque + self.starter_torque(),
-            vr::P_ICE => o().power,
-            vr::M_DOT_FUEL => o().m_fi,
-            vr::M_DOT_FC => o().m_fc,
-            vr::FUEL_VOLUME_FLOW => o().m_fi / p.rho_fuel * 1e3,
-            vr::FUEL_MASS => x.fuel_mass,
-            vr::FUEL_VOLUME => x.fuel_mass / p.rho_fuel * 1e3,
-            vr::LAMBDA => o().lambda,
-            vr::LAMBDA_REG => x.lambda_reg,
-            vr::LAMBDA_MEASURED => x.lambda_meas,
-            vr::P_IM => x.p_im,
-            vr::M_DOT_AT => o().m_at,
-            vr::M_DOT_AC => o().m_ac,
-            vr::M_FP => x.m_fp,
+            vr::V_d => p.v_d * 1e3,
+            vr::bore_stroke_ratio => p.bore_stroke_ratio,
+            vr::r_c => p.r_c,
+            vr::eta_ig_ch => p.eta_ig_ch,
+            vr::gamma_cyl => p.gamma_cyl,
+            vr::q_HV => p.q_hv,
+            vr::AF_s => p.af_s,
+            vr::rho_fuel => p.rho_fuel * 1e-3,
+            vr::V_i_rel => p.v_i_rel,
+            vr::T_im => p.t_im,
+            vr::p_amb => p.p_amb,
+            vr::T_amb => p.t_amb,
+            vr::p_em => p.p_em,
+            vr::R_air => p.r_air,
+            vr::gamma_air => p.gamma_air,
+            vr::A_th_per_litre => p.a_th_per_vd * 10.0,
+            vr::A_leak_rel => p.a_leak_rel,
+            vr::eta_vol_max => p.eta_vol_max,
+            vr::N_vol_peak => to_rpm(p.omega_vol_peak),
+            vr::eta_vol_drop => p.eta_vol_drop,
+            vr::chi => p.chi,
+            vr::tau_fp => p.tau_fp,
+            vr::k_lambda => p.k_lambda,
+            vr::tau_lambda_sensor => p.tau_lambda_sensor,
+            vr::xi_aux => p.xi_aux,
+            vr::Pi_bl => p.pi_bl,
+            vr::N_min => to_rpm(p.omega_min),
+            vr::N_drag_ramp => to_rpm(p.omega_drag_ramp),
+            vr::T_starter_per_litre => p.t_starter_per_vd * 1e-3,
+            vr::omega_starter_free => p.omega_starter_free,
+            vr::T_starter_stall => p.starter_stall_torque(),
+            vr::bore => p.bore(),
+            vr::stroke => p.stroke(),
+            vr::V_i => p.v_i() * 1e3,
+            vr::A_th_max => p.a_th_max() * 1e4,
+            vr::S_ice => self.inputs.s_ice,
+            vr::omega_ice => self.inputs.omega,
+            vr::T_ice => o().torque + self.starter_torque(),
+            vr::P_ice => o().power,
+            vr::m_dot_fuel => o().m_fi,
+            vr::m_dot_fc => o().m_fc,
+            vr::fuel_volume_flow => o().m_fi / p.rho_fuel * 1e3,
+            vr::fuel_mass => x.fuel_mass,
+            vr::fuel_volume => x.fuel_mass / p.rho_fuel * 1e3,
+            vr::lambda => o().lambda,
+            vr::lambda_reg => x.lambda_reg,
+            vr::lambda_measured => x.lambda_meas,
+            vr::p_im => x.p_im,
+            vr::m_dot_at => o().m_at,
+            vr::m_dot_ac => o().m_ac,
+            vr::m_fp => x.m_fp,
             vr::BMEP => o().bmep,
-            vr::ETA_BRAKE => o().eta_brake,
-            vr::E_ICE => x.work,
-            vr::T_STARTER => self.starter_torque(),
-            vr::P_STARTER => self.starter_torque() * self.inputs.omega.max(0.0),
-            vr::E_STARTER => x.starter_work,
+            vr::eta_brake => o().eta_brake,
+            vr::E_ice => x.work,
+            vr::T_starter => self.starter_torque(),
+            vr::P_starter => self.starter_torque() * self.inputs.omega.max(0.0),
+            vr::E_starter => x.starter_work,
             _ => return None,
         })
     }
@@ -135,51 +141,51 @@ impl Model for EngineFmu {
         self.outputs = None;
         let p = &mut self.engine.p;
         match r {
-            vr::V_D => p.v_d = v * 1e-3,
-            vr::BORE_STROKE_RATIO => p.bore_stroke_ratio = v,
-            vr::R_C => p.r_c = v,
-            vr::ETA_IG_CH => p.eta_ig_ch = v,
-            vr::GAMMA_CYL => p.gamma_cyl = v,
-            vr::Q_HV => p.q_hv = v,
-            vr::AF_S => p.af_s = v,
-            vr::RHO_FUEL => p.rho_fuel = v * 1e3,
-            vr::V_I_REL => p.v_i_rel = v,
-            vr::T_IM => p.t_im = v,
-            vr::P_AMB => p.p_amb = v,
-            vr::T_AMB => p.t_amb = v,
-            vr::P_EM => p.p_em = v,
-            vr::R_AIR => p.r_air = v,
-            vr::GAMMA_AIR => p.gamma_air = v,
-            vr::A_TH_PER_LITRE => p.a_th_per_vd = v * 0.1,
-            vr::A_LEAK_REL => p.a_leak_rel = v,
-            vr::ETA_VOL_MAX => p.eta_vol_max = v,
-            vr::N_VOL_PEAK => p.omega_vol_peak = rpm(v),
-            vr::ETA_VOL_DROP => p.eta_vol_drop = v,
-            vr::CHI => p.chi = v,
-            vr::TAU_FP => p.tau_fp = v,
-            vr::K_LAMBDA => p.k_lambda = v,
-            vr::TAU_LAMBDA_SENSOR => p.tau_lambda_sensor = v,
-            vr::XI_AUX => p.xi_aux = v,
-            vr::PI_BL => p.pi_bl = v,
-            vr::N_MIN => p.omega_min = rpm(v),
-            vr::N_DRAG_RAMP => p.omega_drag_ramp = rpm(v),
-            vr::T_STARTER_PER_LITRE => p.t_starter_per_vd = v * 1e3,
-            vr::OMEGA_STARTER_FREE => p.omega_starter_free = v,
-            vr::S_ICE => self.inputs.s_ice = v,
-            vr::OMEGA_ICE => self.inputs.omega = v,
+            vr::V_d => p.v_d = v * 1e-3,
+            vr::bore_stroke_ratio => p.bore_stroke_ratio = v,
+            vr::r_c => p.r_c = v,
+            vr::eta_ig_ch => p.eta_ig_ch = v,
+            vr::gamma_cyl => p.gamma_cyl = v,
+            vr::q_HV => p.q_hv = v,
+            vr::AF_s => p.af_s = v,
+            vr::rho_fuel => p.rho_fuel = v * 1e3,
+            vr::V_i_rel => p.v_i_rel = v,
+            vr::T_im => p.t_im = v,
+            vr::p_amb => p.p_amb = v,
+            vr::T_amb => p.t_amb = v,
+            vr::p_em => p.p_em = v,
+            vr::R_air => p.r_air = v,
+            vr::gamma_air => p.gamma_air = v,
+            vr::A_th_per_litre => p.a_th_per_vd = v * 0.1,
+            vr::A_leak_rel => p.a_leak_rel = v,
+            vr::eta_vol_max => p.eta_vol_max = v,
+            vr::N_vol_peak => p.omega_vol_peak = rpm(v),
+            vr::eta_vol_drop => p.eta_vol_drop = v,
+            vr::chi => p.chi = v,
+            vr::tau_fp => p.tau_fp = v,
+            vr::k_lambda => p.k_lambda = v,
+            vr::tau_lambda_sensor => p.tau_lambda_sensor = v,
+            vr::xi_aux => p.xi_aux = v,
+            vr::Pi_bl => p.pi_bl = v,
+            vr::N_min => p.omega_min = rpm(v),
+            vr::N_drag_ramp => p.omega_drag_ramp = rpm(v),
+            vr::T_starter_per_litre => p.t_starter_per_vd = v * 1e3,
+            vr::omega_starter_free => p.omega_starter_free = v,
+            vr::S_ice => self.inputs.s_ice = v,
+            vr::omega_ice => self.inputs.omega = v,
             _ => return false,
         }
         true
     }
 
     fn get_integer(&self, r: u32) -> Option<i32> {
-        (r == vr::N_CYL).then(|| i32::try_from(self.engine.p.n_cyl).unwrap_or(i32::MAX))
+        (r == vr::n_cyl).then(|| i32::try_from(self.engine.p.n_cyl).unwrap_or(i32::MAX))
     }
 
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
         self.outputs = None;
         match (r, u32::try_from(x)) {
-            (vr::N_CYL, Ok(n)) => {
+            (vr::n_cyl, Ok(n)) => {
                 self.engine.p.n_cyl = n;
                 true
             }
@@ -189,10 +195,10 @@ impl Model for EngineFmu {
 
     fn get_boolean(&self, r: u32) -> Option<bool> {
         match r {
-            vr::ENGINE_ON => Some(self.inputs.on),
-            vr::RUNNING => Some(self.engine.running(&self.inputs)),
-            vr::STARTER => Some(self.starter),
-            vr::CRANKING => Some(self.cranking()),
+            vr::engine_on => Some(self.inputs.on),
+            vr::running => Some(self.engine.running(&self.inputs)),
+            vr::starter => Some(self.starter),
+            vr::cranking => Some(self.cranking()),
             _ => None,
         }
     }
@@ -200,8 +206,8 @@ impl Model for EngineFmu {
     fn set_boolean(&mut self, r: u32, x: bool) -> bool {
         self.outputs = None;
         match r {
-            vr::ENGINE_ON => self.inputs.on = x,
-            vr::STARTER => self.starter = x,
+            vr::engine_on => self.inputs.on = x,
+            vr::starter => self.starter = x,
             _ => return false,
         }
         true
@@ -251,9 +257,20 @@ impl Model for EngineFmu {
             } else if !self.inputs.on {
                 "switched off".to_owned()
             } else {
-                format!("speed {} below N_min = {:.0} rpm", self.speed_text(), to_rpm(self.engine.p.omega_min))
+                format!(
+                    "speed {} below N_min = {:.0} rpm",
+                    self.speed_text(),
+                    to_rpm(self.engine.p.omega_min)
+                )
             };
-            log.event(&format!("t = {t:.6} s: the engine {} ({why})", if running { "starts running" } else { "stops running" }));
+            log.event(&format!(
+                "t = {t:.6} s: the engine {} ({why})",
+                if running {
+                    "starts running"
+                } else {
+                    "stops running"
+                }
+            ));
             self.was_running = running;
         }
         let cranking = self.cranking();
@@ -262,7 +279,11 @@ impl Model for EngineFmu {
             let why = if !self.starter {
                 "switched off".to_owned()
             } else {
-                format!("{} {} omega_starter_free", self.speed_text(), if cranking { "below" } else { "at or above" })
+                format!(
+                    "{} {} omega_starter_free",
+                    self.speed_text(),
+                    if cranking { "below" } else { "at or above" }
+                )
             };
             log.event(&format!("t = {t:.6} s: the starter {what} ({why})"));
             self.was_cranking = cranking;
@@ -270,9 +291,19 @@ impl Model for EngineFmu {
         let mut next = self.engine.clone();
         next.step_with_starter(&self.inputs, self.starter, h);
         let x = &next.x;
-        let finite = [x.p_im, x.m_fp, x.lambda_reg, x.lambda_meas, x.fuel_mass, x.work, x.starter_work];
+        let finite = [
+            x.p_im,
+            x.m_fp,
+            x.lambda_reg,
+            x.lambda_meas,
+            x.fuel_mass,
+            x.work,
+            x.starter_work,
+        ];
         if finite.iter().any(|v| !v.is_finite()) {
-            return Err(ModelError::Error(format!("t = {t} s: the engine states are not finite: {x:?}")));
+            return Err(ModelError::Error(format!(
+                "t = {t} s: the engine states are not finite: {x:?}"
+            )));
         }
         self.engine = next;
         self.outputs = Some(self.engine.outputs(&self.inputs));
@@ -282,9 +313,23 @@ impl Model for EngineFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.engine.p.check()?;
         let x = &self.engine.x;
-        let finite =
-            [x.p_im, x.m_fp, x.lambda_reg, x.lambda_meas, x.fuel_mass, x.work, x.starter_work, self.inputs.s_ice, self.inputs.omega];
-        if finite.iter().any(|v| !v.is_finite()) || x.p_im < 0.0 || x.m_fp < 0.0 || x.fuel_mass < 0.0 || x.starter_work < 0.0 {
+        let finite = [
+            x.p_im,
+            x.m_fp,
+            x.lambda_reg,
+            x.lambda_meas,
+            x.fuel_mass,
+            x.work,
+            x.starter_work,
+            self.inputs.s_ice,
+            self.inputs.omega,
+        ];
+        if finite.iter().any(|v| !v.is_finite())
+            || x.p_im < 0.0
+            || x.m_fp < 0.0
+            || x.fuel_mass < 0.0
+            || x.starter_work < 0.0
+        {
             return Err(format!("engine state {x:?} is not physical"));
         }
         Ok(())
@@ -307,21 +352,30 @@ mod tests {
             fn warning(&mut self, _: &str) {}
         }
         let mut m = hev_fmi2::conformance::with_start_values::<EngineFmu>(None).unwrap();
-        assert!(m.set_boolean(vr::ENGINE_ON, true));
-        assert!(m.set_real(vr::OMEGA_ICE, 200.0));
+        assert!(m.set_boolean(vr::engine_on, true));
+        assert!(m.set_real(vr::omega_ice, 200.0));
         m.initialize(0.0, &mut Quiet).unwrap();
-        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
+        let reals: Vec<u32> = MODEL_INFO
+            .variables
+            .iter()
+            .filter(|v| v.ty == hev_fmi2::VarType::Real)
+            .map(|v| v.vr)
+            .collect();
         let compare = |m: &EngineFmu| {
             assert!(m.outputs.is_some());
             let mut fresh = m.clone();
             fresh.outputs = None;
             for &r in &reals {
-                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
+                assert_eq!(
+                    m.get_real(r).map(f64::to_bits),
+                    fresh.get_real(r).map(f64::to_bits),
+                    "vr {r}"
+                );
             }
         };
         compare(&m);
         for k in 0..500 {
-            assert!(m.set_real(vr::S_ICE, 0.5 + 0.5 * (f64::from(k) * 0.02).sin()));
+            assert!(m.set_real(vr::S_ice, 0.5 + 0.5 * (f64::from(k) * 0.02).sin()));
             assert!(m.outputs.is_none());
             m.update_outputs().unwrap();
             compare(&m);
@@ -338,22 +392,34 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr), Some(vr::T_ICE));
-        assert_eq!(MODEL_INFO.variable_by_name("S_ice").map(|v| v.vr), Some(vr::S_ICE));
+        assert_eq!(
+            MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr),
+            Some(vr::T_ice)
+        );
+        assert_eq!(
+            MODEL_INFO.variable_by_name("S_ice").map(|v| v.vr),
+            Some(vr::S_ice)
+        );
         assert_eq!(MODEL_INFO.model_identifier, "Engine");
     }
 
     #[test]
     fn parameter_units_round_trip_to_si() {
         let mut m = EngineFmu::new(None).unwrap();
-        for (r, x) in [(vr::V_D, 2.3), (vr::RHO_FUEL, 0.745), (vr::A_TH_PER_LITRE, 7.5), (vr::N_MIN, 600.0), (vr::T_STARTER_PER_LITRE, 25.0)] {
+        for (r, x) in [
+            (vr::V_d, 2.3),
+            (vr::rho_fuel, 0.745),
+            (vr::A_th_per_litre, 7.5),
+            (vr::N_min, 600.0),
+            (vr::T_starter_per_litre, 25.0),
+        ] {
             assert!(m.set_real(r, x));
             assert!((m.get_real(r).unwrap() - x).abs() < 1e-12 * x);
         }
         assert!((m.engine.p.v_d - 2.3e-3).abs() < 1e-15);
         assert!((m.engine.p.omega_min - 600.0 * std::f64::consts::PI / 30.0).abs() < 1e-12);
         // the stall torque follows the displacement: 25 N.m/L at 2.3 L
-        assert!((m.get_real(vr::T_STARTER_STALL).unwrap() - 57.5).abs() < 1e-9);
+        assert!((m.get_real(vr::T_starter_stall).unwrap() - 57.5).abs() < 1e-9);
     }
 
     /// T_ice is the brake torque plus the starter's while it cranks; the starter's own
@@ -362,27 +428,27 @@ mod tests {
     fn t_ice_includes_the_starter_and_p_ice_does_not() {
         let mut m = hev_fmi2::conformance::with_start_values::<EngineFmu>(None).unwrap();
         let omega = 300.0 * std::f64::consts::PI / 30.0;
-        assert!(m.set_real(vr::OMEGA_ICE, omega) && m.set_real(vr::S_ICE, 0.0));
+        assert!(m.set_real(vr::omega_ice, omega) && m.set_real(vr::S_ice, 0.0));
         m.initialize(0.0, &mut NoLog).unwrap();
-        let brake = m.get_real(vr::T_ICE).unwrap();
-        assert_eq!(m.get_real(vr::T_STARTER), Some(0.0));
-        assert_eq!(m.get_boolean(vr::CRANKING), Some(false));
-        assert!(m.set_boolean(vr::STARTER, true));
+        let brake = m.get_real(vr::T_ice).unwrap();
+        assert_eq!(m.get_real(vr::T_starter), Some(0.0));
+        assert_eq!(m.get_boolean(vr::cranking), Some(false));
+        assert!(m.set_boolean(vr::starter, true));
         // 20 N.m/L x 1.15 L x (1 - 300/1400)
         let expected = 23.0 * (1.0 - 300.0 / 1400.0);
-        let ts = m.get_real(vr::T_STARTER).unwrap();
+        let ts = m.get_real(vr::T_starter).unwrap();
         assert!((ts - expected).abs() < 1e-9, "{ts}");
-        assert_eq!(m.get_boolean(vr::CRANKING), Some(true));
-        assert!((m.get_real(vr::T_ICE).unwrap() - (brake + ts)).abs() < 1e-12);
-        assert!((m.get_real(vr::P_ICE).unwrap() - brake * omega).abs() < 1e-9);
-        assert!((m.get_real(vr::P_STARTER).unwrap() - ts * omega).abs() < 1e-9);
+        assert_eq!(m.get_boolean(vr::cranking), Some(true));
+        assert!((m.get_real(vr::T_ice).unwrap() - (brake + ts)).abs() < 1e-12);
+        assert!((m.get_real(vr::P_ice).unwrap() - brake * omega).abs() < 1e-9);
+        assert!((m.get_real(vr::P_starter).unwrap() - ts * omega).abs() < 1e-9);
         m.do_step(0.0, 0.1, &mut NoLog).unwrap();
-        assert!((m.get_real(vr::E_STARTER).unwrap() - ts * omega * 0.1).abs() < 1e-9);
-        assert!(m.get_real(vr::E_ICE).unwrap() < 0.0); // drag only: the starter's work is not in it
+        assert!((m.get_real(vr::E_starter).unwrap() - ts * omega * 0.1).abs() < 1e-9);
+        assert!(m.get_real(vr::E_ice).unwrap() < 0.0); // drag only: the starter's work is not in it
         // above the free speed the overrunning clutch disengages
-        assert!(m.set_real(vr::OMEGA_ICE, 1500.0 * std::f64::consts::PI / 30.0));
-        assert_eq!(m.get_real(vr::T_STARTER), Some(0.0));
-        assert_eq!(m.get_boolean(vr::CRANKING), Some(false));
+        assert!(m.set_real(vr::omega_ice, 1500.0 * std::f64::consts::PI / 30.0));
+        assert_eq!(m.get_real(vr::T_starter), Some(0.0));
+        assert_eq!(m.get_boolean(vr::cranking), Some(false));
     }
 
     struct NoLog;

@@ -2,12 +2,12 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Integrator"
-  guid="{5b1f0e2a-8c3d-4e7f-9a61-0d2b4c6e8f10}"
+  guid="{48907320-d417-8b75-6897-12100972da01}"
   description="Benchmark only (not packaged by build-fmu): a one-state integrator dx/dt = u on the project's FMI glue, to measure the glue's cost per FMU per step"
   author="hev-fmu developers"
   version="0.1.0"
   license="BSD-2-Clause"
-  generationTool="hev-fmu (hand-written model description, Rust FMI 2.0 glue)"
+  generationTool="hev-fmi2 0.1.0 (from the model's Rust declaration)"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 
@@ -22,10 +22,6 @@
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
     providesDirectionalDerivative="false"/>
-
-  <UnitDefinitions>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
-  </UnitDefinitions>
 
   <LogCategories>
     <Category name="logEvents" description="Events of the model (none)"/>
@@ -45,7 +41,7 @@
     <!-- 2 --><ScalarVariable name="u" valueReference="1" causality="input" variability="continuous"
       description="The rate of change of x, held over a step">
       <Real start="0"/></ScalarVariable>
-    <!-- 3 --><ScalarVariable name="x" valueReference="2" causality="output" variability="continuous" initial="calculated"
+    <!-- 3 --><ScalarVariable name="x" valueReference="2" causality="output" variability="continuous"
       description="The state, x(t) = x0 + integral of u (exact for u held over each step)">
       <Real/></ScalarVariable>
   </ModelVariables>
@@ -55,7 +51,7 @@
       <Unknown index="3" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="3" dependencies="1"/>
+      <Unknown index="3"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

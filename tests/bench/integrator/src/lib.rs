@@ -7,7 +7,8 @@ use hev_fmi2::{Log, Model, ModelError, ModelInfo};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+mod variables;
+pub use variables::{MODEL, MODEL_INFO, vr};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Integrator {
@@ -28,22 +29,26 @@ impl Model for Integrator {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
     fn new(_resources: Option<&Path>) -> Result<Self, String> {
-        Ok(Integrator { x0: 0.0, u: 0.0, x: 0.0 })
+        Ok(Integrator {
+            x0: 0.0,
+            u: 0.0,
+            x: 0.0,
+        })
     }
 
     fn get_real(&self, r: u32) -> Option<f64> {
         Some(match r {
-            vr::X0 => self.x0,
-            vr::U => self.u,
-            vr::X => self.x,
+            vr::x0 => self.x0,
+            vr::u => self.u,
+            vr::x => self.x,
             _ => return None,
         })
     }
 
     fn set_real(&mut self, r: u32, v: f64) -> bool {
         match r {
-            vr::X0 => self.x0 = v,
-            vr::U => self.u = v,
+            vr::x0 => self.x0 = v,
+            vr::u => self.u = v,
             _ => return false,
         }
         true
@@ -72,13 +77,20 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        assert_eq!(hev_fmi2::conformance::check_model::<Integrator>(None), Vec::<String>::new());
+        assert_eq!(
+            hev_fmi2::conformance::check_model::<Integrator>(None),
+            Vec::<String>::new()
+        );
     }
 
     /// x(t) = x0 + u t for u held: the exact solution, to rounding.
     #[test]
     fn integrates_a_constant_rate_exactly() {
-        let mut m = Integrator { x0: 2.0, u: 0.5, x: 2.0 };
+        let mut m = Integrator {
+            x0: 2.0,
+            u: 0.5,
+            x: 2.0,
+        };
         for _ in 0..1000 {
             m.step(0.001);
         }

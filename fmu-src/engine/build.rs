@@ -1,6 +1,0 @@
-fn main() {
-    if let Err(e) = hev_model_description::codegen::build_script("Engine") {
-        println!("cargo:warning={e}");
-        std::process::exit(1);
-    }
-}
