@@ -155,8 +155,7 @@ impl Model for BatteryFmu {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         let path = self.ocv_path().map_err(ModelError::Error)?;
-        let text = hev_physics::csvfile::read_text_file(&path, "the OCV table")
-            .map_err(ModelError::Error)?;
+        let text = hev_physics::csvfile::read_text_file(&path, "the OCV table").map_err(ModelError::Error)?;
         let ocv = read_ocv_csv(&text, &path.display().to_string()).map_err(ModelError::Error)?;
         self.battery = Battery::new(self.battery.p.clone(), ocv).map_err(ModelError::Error)?;
         self.e_terminal = 0.0;
@@ -199,10 +198,7 @@ impl Model for BatteryFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.battery.p.check()?;
         if !(0.0..=1.0).contains(&self.battery.soc) || !self.demanded().is_finite() {
-            return Err(format!(
-                "SOC {} or current {} is not physical",
-                self.battery.soc, self.i_batt
-            ));
+            return Err(format!("SOC {} or current {} is not physical", self.battery.soc, self.i_batt));
         }
         Ok(())
     }
@@ -226,14 +222,8 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(
-            MODEL_INFO.variable_by_name("SOC").map(|v| v.vr),
-            Some(vr::SOC)
-        );
-        assert_eq!(
-            MODEL_INFO.variable_by_name("i_batt").map(|v| v.vr),
-            Some(vr::i_batt)
-        );
+        assert_eq!(MODEL_INFO.variable_by_name("SOC").map(|v| v.vr), Some(vr::SOC));
+        assert_eq!(MODEL_INFO.variable_by_name("i_batt").map(|v| v.vr), Some(vr::i_batt));
         assert_eq!(MODEL_INFO.model_identifier, "Battery");
     }
 
@@ -242,9 +232,6 @@ mod tests {
     #[test]
     fn physics_defaults_are_the_start_values() {
         let m = hev_fmi2::conformance::with_start_values::<BatteryFmu>(Some(&resources())).unwrap();
-        assert_eq!(
-            m.battery.p,
-            hev_physics::battery::BatteryParameters::default()
-        );
+        assert_eq!(m.battery.p, hev_physics::battery::BatteryParameters::default());
     }
 }

@@ -6,13 +6,11 @@
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
 use hev_optimize::online::policy_for;
-use hev_physics::controller::{
-    Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy,
-};
+use hev_physics::controller::{Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy};
+use std::sync::Arc;
 use hev_physics::cycle::DriveCycle;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 mod variables;
 pub use variables::{MODEL, MODEL_INFO, vr};
@@ -66,11 +64,7 @@ impl ControllerFmu {
     }
 
     fn build(&mut self) -> Result<(), String> {
-        let name = usize::try_from(self.strategy - 1)
-            .ok()
-            .and_then(|i| Strategy::NAMES.get(i))
-            .copied()
-            .unwrap_or_default();
+        let name = usize::try_from(self.strategy - 1).ok().and_then(|i| Strategy::NAMES.get(i)).copied().unwrap_or_default();
         let strategy = Strategy::from_name(name)?;
         let (text, origin) = self.cycle_text()?;
         let key = (self.p.clone(), strategy, text);
@@ -86,12 +80,7 @@ impl ControllerFmu {
     /// Builds the online policy if the strategy needs one and it is missing.
     fn ensure_policy(&mut self) -> Result<(), String> {
         if self.ctl.strategy.uses_policy() && self.policy.is_none() {
-            self.policy = policy_for(
-                self.ctl.strategy,
-                &self.p,
-                &self.ctl.demand.cycle,
-                &self.split_schedule,
-            )?;
+            self.policy = policy_for(self.ctl.strategy, &self.p, &self.ctl.demand.cycle, &self.split_schedule)?;
         }
         Ok(())
     }
@@ -103,11 +92,7 @@ impl ControllerFmu {
 
 fn placeholder() -> Result<Controller, String> {
     let cycle = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n1,0\n", "placeholder")?;
-    Controller::new(
-        ControllerParameters::default(),
-        Strategy::Conventional,
-        cycle,
-    )
+    Controller::new(ControllerParameters::default(), Strategy::Conventional, cycle)
 }
 
 impl Model for ControllerFmu {
@@ -388,15 +373,8 @@ impl Model for ControllerFmu {
         let after = if self.ctl.strategy.uses_policy() {
             self.ensure_policy().map_err(ModelError::Error)?;
             match self.policy.as_deref() {
-                Some(policy) => *self
-                    .ctl
-                    .step_with_policy(t, h, &self.m, policy)
-                    .map_err(ModelError::Error)?,
-                None => {
-                    return Err(ModelError::Error(
-                        "the online power-split policy is missing".into(),
-                    ));
-                }
+                Some(policy) => *self.ctl.step_with_policy(t, h, &self.m, policy).map_err(ModelError::Error)?,
+                None => return Err(ModelError::Error("the online power-split policy is missing".into())),
             }
         } else {
             *self.ctl.step(t, h, &self.m)
@@ -418,20 +396,12 @@ impl Model for ControllerFmu {
             ));
         }
         if after.starter != before.starter {
-            log.event(&format!(
-                "t = {t1:.6} s: starter {} (omega_ice = {:.1} rad/s)",
-                if after.starter { "on" } else { "off" },
-                self.m.omega_ice
-            ));
+            log.event(&format!("t = {t1:.6} s: starter {} (omega_ice = {:.1} rad/s)", if after.starter { "on" } else { "off" }, self.m.omega_ice));
         }
         if after.behind != before.behind {
             log.event(&format!(
                 "t = {t1:.6} s: {} (v = {:.2} km/h, demand {:.2} km/h)",
-                if after.behind {
-                    "the car fell behind: the other source steps in"
-                } else {
-                    "caught up with the cycle"
-                },
+                if after.behind { "the car fell behind: the other source steps in" } else { "caught up with the cycle" },
                 self.m.v_vehicle * 3.6,
                 after.v_demand * 3.6
             ));
@@ -439,21 +409,12 @@ impl Model for ControllerFmu {
         if self.ctl.x.genset_on != genset_before {
             log.event(&format!(
                 "t = {t1:.6} s: genset {} at SOC {:.4}",
-                if self.ctl.x.genset_on {
-                    "starts"
-                } else {
-                    "stops"
-                },
+                if self.ctl.x.genset_on { "starts" } else { "stops" },
                 self.m.soc
             ));
         }
         if after.gear != before.gear && self.ctl.strategy == Strategy::Conventional {
-            log.event(&format!(
-                "t = {t1:.6} s: gear {} -> {} at {:.2} km/h",
-                before.gear,
-                after.gear,
-                self.m.v_vehicle * 3.6
-            ));
+            log.event(&format!("t = {t1:.6} s: gear {} -> {} at {:.2} km/h", before.gear, after.gear, self.m.v_vehicle * 3.6));
         }
         Ok(())
     }
@@ -461,18 +422,7 @@ impl Model for ControllerFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.p.check()?;
         let x = &self.ctl.x;
-        if ![
-            x.driver_integral,
-            x.gen_integral,
-            x.idle_integral,
-            x.p_request,
-            x.shaft_integral,
-            x.shaft_filter,
-            x.soc.unwrap_or(0.0),
-        ]
-        .iter()
-        .all(|v| v.is_finite())
-        {
+        if ![x.driver_integral, x.gen_integral, x.idle_integral, x.p_request, x.shaft_integral, x.shaft_filter, x.soc.unwrap_or(0.0)].iter().all(|v| v.is_finite()) {
             return Err("a controller state is not finite".into());
         }
         Ok(())
@@ -503,24 +453,14 @@ mod tests {
     fn physics_defaults_are_the_start_values() {
         let defaults = ControllerFmu::new(Some(&resources())).unwrap();
         let mut checked = 0;
-        for v in MODEL_INFO
-            .variables
-            .iter()
-            .filter(|v| v.causality == hev_fmi2::Causality::Parameter)
-        {
+        for v in MODEL_INFO.variables.iter().filter(|v| v.causality == hev_fmi2::Causality::Parameter) {
             match v.start {
                 hev_fmi2::StartValue::Real(s) => {
                     let d = defaults.get_real(v.vr).unwrap();
-                    assert!(
-                        (d - s).abs() <= 1e-9 * s.abs(),
-                        "{}: the default {d} is not the start value {s}",
-                        v.name
-                    );
+                    assert!((d - s).abs() <= 1e-9 * s.abs(), "{}: the default {d} is not the start value {s}", v.name);
                     checked += 1;
                 }
-                hev_fmi2::StartValue::Boolean(s) => {
-                    assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name)
-                }
+                hev_fmi2::StartValue::Boolean(s) => assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name),
                 _ => {}
             }
         }
@@ -529,14 +469,8 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(
-            MODEL_INFO.variable_by_name("S_em").map(|v| v.vr),
-            Some(vr::S_em)
-        );
-        assert_eq!(
-            MODEL_INFO.variable_by_name("strategy").map(|v| v.vr),
-            Some(vr::strategy)
-        );
+        assert_eq!(MODEL_INFO.variable_by_name("S_em").map(|v| v.vr), Some(vr::S_em));
+        assert_eq!(MODEL_INFO.variable_by_name("strategy").map(|v| v.vr), Some(vr::strategy));
         assert_eq!(MODEL_INFO.model_identifier, "Controller");
     }
 
@@ -545,16 +479,8 @@ mod tests {
         let xml = include_str!("../../../modelDescription/Controller.xml");
         let md = hev_model_description::ModelDescription::parse(xml, "Controller.xml").unwrap();
         let v = md.variable("strategy").unwrap();
-        let items: Vec<(&str, i32)> = md
-            .enumeration_items(v)
-            .iter()
-            .map(|i| (i.name.as_str(), i.value))
-            .collect();
-        let expected: Vec<(&str, i32)> = Strategy::NAMES
-            .iter()
-            .zip(1..)
-            .map(|(n, i)| (*n, i))
-            .collect();
+        let items: Vec<(&str, i32)> = md.enumeration_items(v).iter().map(|i| (i.name.as_str(), i.value)).collect();
+        let expected: Vec<(&str, i32)> = Strategy::NAMES.iter().zip(1..).map(|(n, i)| (*n, i)).collect();
         assert_eq!(items, expected);
     }
 }

@@ -16,11 +16,7 @@ pub fn write_number(out: &mut String, v: f64) {
     out.clear();
     let a = v.abs();
     // (writing into a String cannot fail)
-    let _ = if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) {
-        write!(out, "{v}")
-    } else {
-        write!(out, "{v:e}")
-    };
+    let _ = if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) { write!(out, "{v}") } else { write!(out, "{v:e}") };
 }
 
 /// A number as results.csv writes it ([`write_number`]), as a new String.
@@ -48,14 +44,8 @@ impl<W: std::io::Write> CsvRecorder<W> {
     pub fn new(w: W) -> Self {
         // Quotes only where a field needs them; one "\n" per row (the csv crate's default is
         // "\r\n"); a row of another length than the header is an error.
-        let out = csv::WriterBuilder::new()
-            .terminator(csv::Terminator::Any(b'\n'))
-            .quote_style(csv::QuoteStyle::Necessary)
-            .from_writer(w);
-        CsvRecorder {
-            out,
-            number: String::with_capacity(32),
-        }
+        let out = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).quote_style(csv::QuoteStyle::Necessary).from_writer(w);
+        CsvRecorder { out, number: String::with_capacity(32) }
     }
 
     fn field_number(&mut self, v: f64) -> std::io::Result<()> {
@@ -79,12 +69,7 @@ impl<W: std::io::Write> Recorder for CsvRecorder<W> {
         }
         self.out.write_record(None::<&[u8]>).map_err(io)
     }
-    fn row_text(
-        &mut self,
-        time: f64,
-        values: &[f64],
-        texts: &[Option<String>],
-    ) -> std::io::Result<()> {
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
         self.field_number(time)?;
         for (i, v) in values.iter().enumerate() {
             match texts.get(i) {
@@ -110,16 +95,10 @@ mod tests {
         let mut buf = Vec::new();
         {
             let mut r = CsvRecorder::new(&mut buf);
-            r.header(&names.iter().map(|s| s.to_string()).collect::<Vec<_>>())
-                .unwrap();
+            r.header(&names.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
             for (t, v, texts) in rows {
-                let texts: Vec<Option<String>> =
-                    texts.iter().map(|t| t.map(str::to_owned)).collect();
-                if texts.iter().any(Option::is_some) {
-                    r.row_text(*t, v, &texts).unwrap()
-                } else {
-                    r.row(*t, v).unwrap()
-                }
+                let texts: Vec<Option<String>> = texts.iter().map(|t| t.map(str::to_owned)).collect();
+                if texts.iter().any(Option::is_some) { r.row_text(*t, v, &texts).unwrap() } else { r.row(*t, v).unwrap() }
             }
             r.finish().unwrap();
         }
@@ -131,18 +110,8 @@ mod tests {
     #[test]
     fn names_and_texts_that_need_quotes_are_quoted() {
         let names = ["bat,1.SOC", "say \"hi\".x", "two\nlines.y", "plain.z"];
-        let csv = written(
-            &names,
-            &[(
-                0.5,
-                vec![1.0, f64::NAN, -2.5e-7, 3.0],
-                vec![None, Some("a,\"b\""), None, None],
-            )],
-        );
-        assert_eq!(
-            csv,
-            "time,\"bat,1.SOC\",\"say \"\"hi\"\".x\",\"two\nlines.y\",plain.z\n0.5,1,\"a,\"\"b\"\"\",-2.5e-7,3\n"
-        );
+        let csv = written(&names, &[(0.5, vec![1.0, f64::NAN, -2.5e-7, 3.0], vec![None, Some("a,\"b\""), None, None])]);
+        assert_eq!(csv, "time,\"bat,1.SOC\",\"say \"\"hi\"\".x\",\"two\nlines.y\",plain.z\n0.5,1,\"a,\"\"b\"\"\",-2.5e-7,3\n");
     }
 
     /// Read back by an independent RFC 4180 reader (the csv crate's reader, which shares no code
@@ -151,17 +120,7 @@ mod tests {
     fn what_is_written_reads_back_the_same() {
         let names = ["a,b.c", "\"q\".v", "cr\r.w", "tab\t.u"];
         let values = [f64::MIN_POSITIVE, -0.0, 1e300, std::f64::consts::PI];
-        let csv = written(
-            &names,
-            &[
-                (0.0, values.to_vec(), vec![]),
-                (
-                    0.1,
-                    values.to_vec(),
-                    vec![None, Some("x\n,\"y\""), None, None],
-                ),
-            ],
-        );
+        let csv = written(&names, &[(0.0, values.to_vec(), vec![]), (0.1, values.to_vec(), vec![None, Some("x\n,\"y\""), None, None])]);
         let mut r = csv::Reader::from_reader(csv.as_bytes());
         let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
         assert_eq!(header[0], "time");
@@ -169,12 +128,7 @@ mod tests {
         let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
         assert_eq!(rows.len(), 2);
         for (i, v) in values.iter().enumerate() {
-            assert_eq!(
-                rows[0][i + 1].parse::<f64>().unwrap().to_bits(),
-                v.to_bits(),
-                "{}",
-                &rows[0][i + 1]
-            );
+            assert_eq!(rows[0][i + 1].parse::<f64>().unwrap().to_bits(), v.to_bits(), "{}", &rows[0][i + 1]);
         }
         assert_eq!(&rows[1][2], "x\n,\"y\"");
     }

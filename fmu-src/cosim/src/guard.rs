@@ -12,7 +12,7 @@
 //! can be per thread (runs on several threads at once each have their own).
 
 use std::cell::Cell;
-use std::sync::atomic::{AtomicI32, AtomicU8, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicI32, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Mutex, Once};
 
 /// The status the process ends with when an FMU called `exit()` inside a call (whatever
@@ -90,15 +90,9 @@ pub fn enter(who: &Label, call: &'static str, time: f64) -> InCall {
 
 /// The crash signals reported, and the handlers they had before (restored before the signal is
 /// raised again).
-const SIGNALS: [(libc::c_int, &str); 5] = [
-    (libc::SIGSEGV, "SIGSEGV"),
-    (libc::SIGBUS, "SIGBUS"),
-    (libc::SIGABRT, "SIGABRT"),
-    (libc::SIGFPE, "SIGFPE"),
-    (libc::SIGILL, "SIGILL"),
-];
-static mut PREVIOUS: [std::mem::MaybeUninit<libc::sigaction>; 5] =
-    [const { std::mem::MaybeUninit::uninit() }; 5];
+const SIGNALS: [(libc::c_int, &str); 5] =
+    [(libc::SIGSEGV, "SIGSEGV"), (libc::SIGBUS, "SIGBUS"), (libc::SIGABRT, "SIGABRT"), (libc::SIGFPE, "SIGFPE"), (libc::SIGILL, "SIGILL")];
+static mut PREVIOUS: [std::mem::MaybeUninit<libc::sigaction>; 5] = [const { std::mem::MaybeUninit::uninit() }; 5];
 
 static INSTALL: Once = Once::new();
 
@@ -111,9 +105,7 @@ pub fn install() {
             libc::atexit(at_exit);
             for (i, (sig, _)) in SIGNALS.iter().enumerate() {
                 let mut action: libc::sigaction = std::mem::zeroed();
-                action.sa_sigaction = on_crash
-                    as extern "C" fn(libc::c_int, *mut libc::siginfo_t, *mut libc::c_void)
-                    as libc::sighandler_t;
+                action.sa_sigaction = on_crash as extern "C" fn(libc::c_int, *mut libc::siginfo_t, *mut libc::c_void) as libc::sighandler_t;
                 // on the alternate stack (the Rust runtime's), so an FMU's stack overflow is told too
                 action.sa_flags = libc::SA_ONSTACK | libc::SA_SIGINFO;
                 libc::sigemptyset(&mut action.sa_mask);
@@ -155,10 +147,7 @@ fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     }
     // SAFETY: WHO points at a live label while it is not null; NOTE at a live note or "".
     let (who, note) = unsafe { (&*who, &*NOTE.with(Cell::get)) };
-    let mut buf = Buf {
-        bytes: [0; 1024],
-        len: 0,
-    };
+    let mut buf = Buf { bytes: [0; 1024], len: 0 };
     let _ = write!(buf, "hev: error: {who} {what} {}", CALL.with(Cell::get));
     // NaN: a call outside the simulated time (loading the library)
     let time = TIME.with(Cell::get);
@@ -187,13 +176,8 @@ extern "C" fn at_exit() {
 }
 
 extern "C" fn on_crash(sig: libc::c_int, info: *mut libc::siginfo_t, _: *mut libc::c_void) {
-    let Some(i) = SIGNALS.iter().position(|(s, _)| *s == sig) else {
-        return;
-    };
-    tell(
-        format_args!("crashed with {} in", SIGNALS[i].1),
-        format_args!(""),
-    );
+    let Some(i) = SIGNALS.iter().position(|(s, _)| *s == sig) else { return };
+    tell(format_args!("crashed with {} in", SIGNALS[i].1), format_args!(""));
     // SAFETY: restoring the action saved at install (the Rust runtime's stack-overflow handler,
     // or the default). A fault the kernel raised happens again when this handler returns, and
     // reaches that action with its own details (the faulting address); a signal a process sent
@@ -226,9 +210,7 @@ impl OnThisThread {
     pub fn register() -> OnThisThread {
         // SAFETY: pthread_self always succeeds.
         let me = unsafe { libc::pthread_self() };
-        let mut threads = THREADS
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         match threads.iter_mut().find(|(t, _)| *t == me) {
             Some((_, n)) => *n += 1,
             None => threads.push((me, 1)),
@@ -241,9 +223,7 @@ impl Drop for OnThisThread {
     fn drop(&mut self) {
         // SAFETY: pthread_self always succeeds.
         let me = unsafe { libc::pthread_self() };
-        let mut threads = THREADS
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if let Some(i) = threads.iter().position(|(t, _)| *t == me) {
             threads[i].1 -= 1;
             if threads[i].1 == 0 {
@@ -260,10 +240,7 @@ impl Drop for OnThisThread {
 /// go on.
 pub fn end_hung_calls(signal: libc::c_int, grace: std::time::Duration) {
     STOP_SIGNAL.store(signal, Ordering::SeqCst);
-    GRACE_MS.store(
-        u64::try_from(grace.as_millis()).unwrap_or(u64::MAX),
-        Ordering::SeqCst,
-    );
+    GRACE_MS.store(u64::try_from(grace.as_millis()).unwrap_or(u64::MAX), Ordering::SeqCst);
     wake_all(PHASE_MARK);
     std::thread::sleep(grace);
     wake_all(PHASE_CHECK);
@@ -277,9 +254,7 @@ static PHASE: AtomicU8 = AtomicU8::new(0);
 fn wake_all(phase: u8) {
     PHASE.store(phase, Ordering::SeqCst);
     // Held while signalling: a listed thread cannot drop its last instance and end meanwhile.
-    let threads = THREADS
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     for (t, _) in threads.iter() {
         // SAFETY: a listed thread is alive (it holds an instance, see above).
         unsafe { libc::pthread_kill(*t, WAKE) };
@@ -299,10 +274,7 @@ extern "C" fn on_wake(_: libc::c_int) {
                 _ => "the signal to stop",
             };
             let grace = GRACE_MS.load(Ordering::SeqCst) as f64 / 1000.0;
-            tell(
-                format_args!("did not return from"),
-                format_args!(" within {grace} s of {name}"),
-            );
+            tell(format_args!("did not return from"), format_args!(" within {grace} s of {name}"));
             // SAFETY: ends the process as the signal would have, without the master's shutdown
             // (its thread is inside the FMU).
             unsafe { libc::_exit(128 + sig) };

@@ -39,11 +39,7 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
     }
     // Without blocking, and checked again on the descriptor: a FIFO put there since is refused
     // instead of waiting for a writer (O_NONBLOCK changes nothing for a regular file's reads).
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NONBLOCK)
-        .open(path)
-        .map_err(|e| format!("cannot open: {e}"))?;
+    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(|e| format!("cannot open: {e}"))?;
     if !file.metadata().is_ok_and(|m| m.is_file()) {
         return Err("cannot open: not a regular file".into());
     }
@@ -52,12 +48,9 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
     if let Some(n) = declared_entries(&names_of, meta.len())
         && n > MAX_ARCHIVE_ENTRIES
     {
-        return Err(format!(
-            "the {kind} archive has {n} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}"
-        ));
+        return Err(format!("the {kind} archive has {n} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}"));
     }
-    let mut zip = zip::ZipArchive::new(file)
-        .map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
     if zip.offset() != 0 {
         return Err(format!(
             "the {kind} archive is truncated or damaged: its own directory is missing ({} bytes precede the only zip directory found, an archive stored inside it)",
@@ -65,17 +58,12 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
         ));
     }
     if zip.len() > MAX_ARCHIVE_ENTRIES {
-        return Err(format!(
-            "the {kind} archive has {} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}",
-            zip.len()
-        ));
+        return Err(format!("the {kind} archive has {} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}", zip.len()));
     }
     if let Some(total) = zip.decompressed_size()
         && total > u128::from(MAX_ARCHIVE_BYTES)
     {
-        return Err(format!(
-            "the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"
-        ));
+        return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"));
     }
     check_entries(&mut zip, &names_of)?;
     Ok(zip)
@@ -88,25 +76,18 @@ pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::
 /// (APPNOTE 4.4.17: the separator is '/'; in a zip made on Windows with '\\' nothing is in a
 /// folder). The names are read from the central directory itself, where a duplicate is still
 /// there.
-fn check_entries(
-    zip: &mut zip::ZipArchive<std::fs::File>,
-    file: &std::fs::File,
-) -> Result<(), String> {
+fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File) -> Result<(), String> {
     let mut names = std::collections::HashSet::new();
     for name in central_names(file, zip.central_directory_start())? {
         if name.contains('\\') {
-            return Err(format!(
-                "entry '{name}' uses backslashes (a zip made on Windows?): zip entries are separated by '/'"
-            ));
+            return Err(format!("entry '{name}' uses backslashes (a zip made on Windows?): zip entries are separated by '/'"));
         }
         if !names.insert(name.trim_end_matches('/').to_owned()) {
             return Err(format!("entry '{name}' appears twice in the archive"));
         }
     }
     for i in 0..zip.len() {
-        let entry = zip
-            .by_index_raw(i)
-            .map_err(|e| format!("zip entry {i}: {e}"))?;
+        let entry = zip.by_index_raw(i).map_err(|e| format!("zip entry {i}: {e}"))?;
         if !entry.is_symlink() {
             continue;
         }
@@ -117,10 +98,7 @@ fn check_entries(
         if let Ok(e) = zip.by_index(i) {
             let _ = std::io::Read::read_to_end(&mut std::io::Read::take(e, 4096), &mut target);
         }
-        return Err(format!(
-            "entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders",
-            String::from_utf8_lossy(&target).escape_default()
-        ));
+        return Err(format!("entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders", String::from_utf8_lossy(&target).escape_default()));
     }
     Ok(())
 }
@@ -141,21 +119,16 @@ fn declared_entries(file: &std::fs::File, len: u64) -> Option<usize> {
     let tail = len.min(22 + 65_535);
     let buf = read_at(len - tail, tail)?;
     let at = buf.len().checked_sub(22)?;
-    let eocd = (0..=at)
-        .rev()
-        .find(|&i| buf[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])?;
+    let eocd = (0..=at).rev().find(|&i| buf[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])?;
     let n = u16::from_le_bytes([buf[eocd + 10], buf[eocd + 11]]);
     let count = if n != u16::MAX {
         Some(usize::from(n))
     } else {
         // the zip64 locator: 20 bytes before, with the zip64 end record's offset
         let loc = buf.get(eocd.checked_sub(20)?..eocd)?;
-        let offset = (loc[..4] == [0x50, 0x4b, 0x06, 0x07])
-            .then(|| u64::from_le_bytes(loc[8..16].try_into().unwrap_or_default()))?;
+        let offset = (loc[..4] == [0x50, 0x4b, 0x06, 0x07]).then(|| u64::from_le_bytes(loc[8..16].try_into().unwrap_or_default()))?;
         let rec = read_at(offset, 56)?;
-        (rec.len() == 56 && rec[..4] == [0x50, 0x4b, 0x06, 0x06])
-            .then(|| u64::from_le_bytes(rec[32..40].try_into().unwrap_or_default()))
-            .map(|n| usize::try_from(n).unwrap_or(usize::MAX))
+        (rec.len() == 56 && rec[..4] == [0x50, 0x4b, 0x06, 0x06]).then(|| u64::from_le_bytes(rec[32..40].try_into().unwrap_or_default())).map(|n| usize::try_from(n).unwrap_or(usize::MAX))
     };
     r.seek(std::io::SeekFrom::Start(0)).ok()?;
     count
@@ -166,23 +139,15 @@ fn declared_entries(file: &std::fs::File, len: u64) -> Option<usize> {
 fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String> {
     use std::io::{Read as _, Seek as _};
     let mut r = std::io::BufReader::new(file);
-    r.seek(std::io::SeekFrom::Start(start))
-        .map_err(|e| format!("reading the zip directory: {e}"))?;
+    r.seek(std::io::SeekFrom::Start(start)).map_err(|e| format!("reading the zip directory: {e}"))?;
     let mut names = Vec::new();
     let mut header = [0u8; 46];
-    while names.len() <= MAX_ARCHIVE_ENTRIES
-        && r.read_exact(&mut header).is_ok()
-        && header[..4] == [0x50, 0x4b, 0x01, 0x02]
-    {
+    while names.len() <= MAX_ARCHIVE_ENTRIES && r.read_exact(&mut header).is_ok() && header[..4] == [0x50, 0x4b, 0x01, 0x02] {
         let field = |at: usize| u64::from(u16::from_le_bytes([header[at], header[at + 1]]));
         let (name_len, rest) = (field(28), field(30) + field(32));
         let mut name = Vec::new();
-        (&mut r)
-            .take(name_len)
-            .read_to_end(&mut name)
-            .map_err(|e| format!("reading the zip directory: {e}"))?;
-        r.seek_relative(i64::try_from(rest).unwrap_or(0))
-            .map_err(|e| format!("reading the zip directory: {e}"))?;
+        (&mut r).take(name_len).read_to_end(&mut name).map_err(|e| format!("reading the zip directory: {e}"))?;
+        r.seek_relative(i64::try_from(rest).unwrap_or(0)).map_err(|e| format!("reading the zip directory: {e}"))?;
         names.push(String::from_utf8_lossy(&name).into_owned());
     }
     Ok(names)
@@ -190,22 +155,14 @@ fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String
 
 /// Copies a zip entry to `out`, at most [`MAX_ENTRY_BYTES`] and `budget` (what the archive
 /// may still unpack, decreased): an entry larger than its header says is caught too.
-pub fn copy_bounded(
-    entry: &mut impl std::io::Read,
-    name: &str,
-    out: &mut dyn std::io::Write,
-    budget: &mut u64,
-) -> Result<(), String> {
+pub fn copy_bounded(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::io::Write, budget: &mut u64) -> Result<(), String> {
     let limit = MAX_ENTRY_BYTES.min(*budget);
-    let n = std::io::copy(&mut std::io::Read::take(entry, limit + 1), out)
-        .map_err(|e| format!("extracting '{name}': {e}"))?;
+    let n = std::io::copy(&mut std::io::Read::take(entry, limit + 1), out).map_err(|e| format!("extracting '{name}': {e}"))?;
     if n > limit {
         return Err(if limit == MAX_ENTRY_BYTES {
             format!("'{name}' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file")
         } else {
-            format!(
-                "the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at '{name}')"
-            )
+            format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at '{name}')")
         });
     }
     *budget -= n;
@@ -241,16 +198,11 @@ pub fn private_tempdir(kind: &str) -> std::io::Result<PrivateDir> {
         swept.push(kind.to_owned());
         sweep_abandoned(&std::env::temp_dir(), kind);
     }
-    let dir = tempfile::Builder::new()
-        .prefix(&format!("{kind}-{}-", std::process::id()))
-        .tempdir()?;
+    let dir = tempfile::Builder::new().prefix(&format!("{kind}-{}-", std::process::id())).tempdir()?;
     // Locked under another name, then renamed: a LOCK_FILE that exists is one that is (or was)
     // held, so a cleaner never takes the lock of a folder being made.
     let fresh = dir.path().join(".lock.new");
-    let lock = std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&fresh)?;
+    let lock = std::fs::OpenOptions::new().write(true).create_new(true).open(&fresh)?;
     flock(&lock, libc::LOCK_EX)?;
     std::fs::rename(&fresh, dir.path().join(LOCK_FILE))?;
     Ok(PrivateDir { dir, _lock: lock })
@@ -259,11 +211,7 @@ pub fn private_tempdir(kind: &str) -> std::io::Result<PrivateDir> {
 fn flock(file: &std::fs::File, op: c_int) -> std::io::Result<()> {
     use std::os::fd::AsRawFd as _;
     // SAFETY: flock on a descriptor the file owns.
-    if unsafe { libc::flock(file.as_raw_fd(), op) } == 0 {
-        Ok(())
-    } else {
-        Err(std::io::Error::last_os_error())
-    }
+    if unsafe { libc::flock(file.as_raw_fd(), op) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
 }
 
 /// Removes the abandoned `dir/<kind>-<pid>-*` folders of this user: those whose [`LOCK_FILE`]
@@ -272,31 +220,19 @@ fn flock(file: &std::fs::File, op: c_int) -> std::io::Result<()> {
 /// being made (or was made by a version that kept none) and is left alone.
 pub fn sweep_abandoned(dir: &Path, kind: &str) {
     use std::os::unix::fs::{MetadataExt as _, OpenOptionsExt as _};
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
     // SAFETY: getuid has no preconditions.
     let uid = unsafe { libc::getuid() };
     for e in entries.flatten() {
         let name = e.file_name();
-        let ours_by_name = name
-            .to_str()
-            .and_then(|n| n.strip_prefix(kind))
-            .and_then(|n| n.strip_prefix('-'))
-            .and_then(|n| n.split_once('-'))
-            .is_some_and(|(p, _)| p.parse::<u32>().is_ok());
+        let ours_by_name = name.to_str().and_then(|n| n.strip_prefix(kind)).and_then(|n| n.strip_prefix('-')).and_then(|n| n.split_once('-')).is_some_and(|(p, _)| p.parse::<u32>().is_ok());
         // (the entry's own metadata: a symbolic link is not followed)
         if !ours_by_name || !e.metadata().is_ok_and(|m| m.is_dir() && m.uid() == uid) {
             continue;
         }
-        let lock = std::fs::OpenOptions::new()
-            .read(true)
-            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-            .open(e.path().join(LOCK_FILE));
+        let lock = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK).open(e.path().join(LOCK_FILE));
         let Ok(lock) = lock else { continue };
-        if lock.metadata().is_ok_and(|m| m.is_file())
-            && flock(&lock, libc::LOCK_EX | libc::LOCK_NB).is_ok()
-        {
+        if lock.metadata().is_ok_and(|m| m.is_file()) && flock(&lock, libc::LOCK_EX | libc::LOCK_NB).is_ok() {
             let _ = std::fs::remove_dir_all(e.path());
         }
     }
@@ -342,27 +278,16 @@ pub enum Error {
     #[error("{fmu}: {message}")]
     Load { fmu: PathBuf, message: String },
     #[error("FMU instance '{instance}': {call} returned {status:?} at t = {time} s{log}")]
-    Call {
-        instance: String,
-        call: &'static str,
-        status: Status,
-        time: f64,
-        log: String,
-    },
+    Call { instance: String, call: &'static str, status: Status, time: f64, log: String },
     #[error("FMU instance '{instance}': {message}")]
     Usage { instance: String, message: String },
     /// A value of an instance that cannot be used (e.g. an output that is not a finite number).
     #[error("component '{instance}' ({}): {message}", fmu.display())]
-    Value {
-        instance: String,
-        fmu: PathBuf,
-        message: String,
-    },
+    Value { instance: String, fmu: PathBuf, message: String },
 }
 
 type Comp = *mut c_void;
-type Logger =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
 
 #[repr(C)]
 struct Callbacks {
@@ -374,14 +299,7 @@ struct Callbacks {
 }
 
 unsafe extern "C" {
-    fn hev_fmi2_logger(
-        env: *mut c_void,
-        instance: *const c_char,
-        status: c_int,
-        category: *const c_char,
-        message: *const c_char,
-        ...
-    );
+    fn hev_fmi2_logger(env: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char, ...);
 }
 
 type SinkFn = extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
@@ -449,10 +367,7 @@ impl LogBuffer {
     /// The last `n` texts kept.
     fn last_texts(&self, n: usize) -> Vec<String> {
         let all: Vec<&LogMessage> = self.first.iter().chain(self.last.iter()).collect();
-        all[all.len().saturating_sub(n)..]
-            .iter()
-            .map(|m| m.message.clone())
-            .collect()
+        all[all.len().saturating_sub(n)..].iter().map(|m| m.message.clone()).collect()
     }
 }
 
@@ -468,13 +383,7 @@ fn truncated(mut s: String, max: usize) -> String {
     s
 }
 
-extern "C" fn sink(
-    user: *mut c_void,
-    instance: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    message: *const c_char,
-) {
+extern "C" fn sink(user: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
     // SAFETY: user is the slave's boxed log, alive while the instance exists.
     let log = unsafe { &*(user as *const RefCell<LogBuffer>) };
     if let Ok(mut log) = log.try_borrow_mut() {
@@ -490,15 +399,7 @@ extern "C" fn sink(
 /// The FMI 2.0 functions the master calls, resolved from the shared library.
 #[allow(clippy::type_complexity)]
 struct Api {
-    instantiate: unsafe extern "C" fn(
-        *const c_char,
-        c_int,
-        *const c_char,
-        *const c_char,
-        *const Callbacks,
-        c_int,
-        c_int,
-    ) -> Comp,
+    instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp,
     free_instance: unsafe extern "C" fn(Comp),
     setup_experiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> c_int,
     enter_initialization_mode: unsafe extern "C" fn(Comp) -> c_int,
@@ -535,40 +436,14 @@ pub enum Step {
 
 /// Every function an FMI 2.0 Co-Simulation FMU must export.
 pub const REQUIRED_SYMBOLS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
+    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
+    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate",
+    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 ];
 
 /// An opened FMU: its extracted folder, model description and loaded library.
@@ -601,44 +476,28 @@ impl Fmu {
     /// [`Fmu::open`], naming the FMU `name` in every message (e.g. `system.ssp/resources/X.fmu`
     /// for an FMU that was extracted from an SSP into a temporary folder).
     pub fn open_as(path: &Path, name: &Path) -> Result<Fmu, Error> {
-        let err = |message: String| Error::Load {
-            fmu: name.to_path_buf(),
-            message,
-        };
+        let err = |message: String| Error::Load { fmu: name.to_path_buf(), message };
         let mut zip = open_archive(path, "FMU").map_err(err)?;
         let mut budget = MAX_ARCHIVE_BYTES;
-        let dir = private_tempdir("cosim-fmu")
-            .map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
+        let dir = private_tempdir("cosim-fmu").map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
         for i in 0..zip.len() {
-            let mut entry = zip
-                .by_index(i)
-                .map_err(|e| err(format!("zip entry {i}: {e}")))?;
+            let mut entry = zip.by_index(i).map_err(|e| err(format!("zip entry {i}: {e}")))?;
             let Some(rel) = entry.enclosed_name() else {
-                return Err(err(format!(
-                    "zip entry '{}' would be written outside the FMU's folder",
-                    entry.name()
-                )));
+                return Err(err(format!("zip entry '{}' would be written outside the FMU's folder", entry.name())));
             };
             let dest = dir.path().join(rel);
             if entry.is_dir() {
-                std::fs::create_dir_all(&dest)
-                    .map_err(|e| err(format!("{}: {e}", dest.display())))?;
+                std::fs::create_dir_all(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
                 continue;
             }
             if let Some(parent) = dest.parent() {
-                std::fs::create_dir_all(parent)
-                    .map_err(|e| err(format!("{}: {e}", parent.display())))?;
+                std::fs::create_dir_all(parent).map_err(|e| err(format!("{}: {e}", parent.display())))?;
             }
             if entry.size() > MAX_ENTRY_BYTES {
-                return Err(err(format!(
-                    "'{}' unpacks to {} bytes, more than the limit of {MAX_ENTRY_BYTES} bytes per file",
-                    entry.name(),
-                    entry.size()
-                )));
+                return Err(err(format!("'{}' unpacks to {} bytes, more than the limit of {MAX_ENTRY_BYTES} bytes per file", entry.name(), entry.size())));
             }
             let name = entry.name().to_owned();
-            let mut out = std::fs::File::create(&dest)
-                .map_err(|e| err(format!("{}: {e}", dest.display())))?;
+            let mut out = std::fs::File::create(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
             copy_bounded(&mut entry, &name, &mut out, &mut budget).map_err(err)?;
         }
         let md_path = dir.path().join("modelDescription.xml");
@@ -646,72 +505,39 @@ impl Fmu {
             return Err(err("the archive has no modelDescription.xml".into()));
         }
         if md_path.metadata().map_or(0, |m| m.len()) > MAX_MODEL_DESCRIPTION_BYTES {
-            return Err(err(format!(
-                "modelDescription.xml is more than the limit of {MAX_MODEL_DESCRIPTION_BYTES} bytes"
-            )));
+            return Err(err(format!("modelDescription.xml is more than the limit of {MAX_MODEL_DESCRIPTION_BYTES} bytes")));
         }
-        let xml = std::fs::read_to_string(&md_path)
-            .map_err(|e| err(format!("modelDescription.xml: {e}")))?;
+        let xml = std::fs::read_to_string(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
         // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
         match fmi_version(&xml) {
             Some(v) if v == "2.0" => {}
             Some(v) => {
                 let major = v.split('.').next().unwrap_or_default();
-                let shown = if major == "1" || major == "3" {
-                    format!("{major}.0")
-                } else {
-                    v.clone()
-                };
-                return Err(err(format!(
-                    "FMI {shown} is not supported (fmiVersion={v}): this importer runs FMI 2.0 Co-Simulation FMUs"
-                )));
+                let shown = if major == "1" || major == "3" { format!("{major}.0") } else { v.clone() };
+                return Err(err(format!("FMI {shown} is not supported (fmiVersion={v}): this importer runs FMI 2.0 Co-Simulation FMUs")));
             }
-            None => {
-                return Err(err(
-                    "modelDescription.xml has no fmiModelDescription element with an fmiVersion"
-                        .into(),
-                ));
-            }
+            None => return Err(err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into())),
         }
-        let md = ModelDescription::parse(&xml, "modelDescription.xml")
-            .map_err(|e| err(e.to_string()))?;
+        let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
         let problems = md.check_import();
         if !problems.is_empty() {
-            return Err(err(format!(
-                "modelDescription.xml: {}",
-                problems.join("; ")
-            )));
+            return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
         }
         let id = md
             .model_identifier()
-            .ok_or_else(|| {
-                err("the FMU does not support Co-Simulation (no CoSimulation element)".into())
-            })?
+            .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
             .to_owned();
         if !plain_file_name(&id) {
-            return Err(err(format!(
-                "the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own"
-            )));
+            return Err(err(format!("the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own")));
         }
-        let lib = dir
-            .path()
-            .join("binaries")
-            .join("linux64")
-            .join(format!("{id}.so"));
+        let lib = dir.path().join("binaries").join("linux64").join(format!("{id}.so"));
         if !lib.is_file() {
-            return Err(err(format!(
-                "no binary for this platform: binaries/linux64/{id}.so is missing"
-            )));
+            return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));
         }
-        let c_lib =
-            CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
+        let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
         guard::install();
         let label = guard::Label::new(format!("FMU {}", name.display()));
-        let in_call = guard::enter(
-            &label,
-            "loading its library (dlopen runs its initializers)",
-            f64::NAN,
-        );
+        let in_call = guard::enter(&label, "loading its library (dlopen runs its initializers)", f64::NAN);
         // SAFETY: loading a library runs its initializers: that is what importing an FMU means.
         let handle = unsafe { libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
         drop(in_call);
@@ -732,22 +558,14 @@ impl Fmu {
         if !missing.is_empty() {
             // SAFETY: handle is live and unused.
             unsafe { libc::dlclose(handle) };
-            return Err(err(format!(
-                "binaries/linux64/{id}.so does not export {}",
-                missing.join(", ")
-            )));
+            return Err(err(format!("binaries/linux64/{id}.so does not export {}", missing.join(", "))));
         }
         macro_rules! sym {
             ($name:literal) => {{
                 // SAFETY: the symbol exists (checked above) and has the standard's signature
                 // (the target type is the Api field it is assigned to).
                 #[allow(clippy::missing_transmute_annotations)]
-                unsafe {
-                    std::mem::transmute::<*mut c_void, _>(libc::dlsym(
-                        handle,
-                        concat!($name, "\0").as_ptr().cast(),
-                    ))
-                }
+                unsafe { std::mem::transmute::<*mut c_void, _>(libc::dlsym(handle, concat!($name, "\0").as_ptr().cast())) }
             }};
         }
         let api = Api {
@@ -770,13 +588,7 @@ impl Fmu {
             get_boolean_status: sym!("fmi2GetBooleanStatus"),
             get_real_status: sym!("fmi2GetRealStatus"),
         };
-        Ok(Fmu {
-            path: name.to_path_buf(),
-            dir,
-            md,
-            handle,
-            api,
-        })
+        Ok(Fmu { path: name.to_path_buf(), dir, md, handle, api })
     }
 
     pub fn path(&self) -> &Path {
@@ -790,17 +602,9 @@ impl Fmu {
     /// The `file:` URI of the extracted `resources` folder.
     pub fn resource_uri(&self) -> String {
         let mut uri = String::from("file://");
-        for b in self
-            .dir
-            .path()
-            .join("resources")
-            .as_os_str()
-            .as_encoded_bytes()
-        {
+        for b in self.dir.path().join("resources").as_os_str().as_encoded_bytes() {
             match *b {
-                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => {
-                    uri.push(*b as char)
-                }
+                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => uri.push(*b as char),
                 other => uri.push_str(&format!("%{other:02X}")),
             }
         }
@@ -809,9 +613,7 @@ impl Fmu {
 
     /// The value reference and type of a variable, by name.
     pub fn variable(&self, name: &str) -> Option<(u32, VarType)> {
-        self.md
-            .variable(name)
-            .and_then(|v| v.var_type().map(|t| (v.value_reference, t)))
+        self.md.variable(name).and_then(|v| v.var_type().map(|t| (v.value_reference, t)))
     }
 }
 
@@ -864,10 +666,7 @@ impl<'f> Slave<'f> {
     /// messages.
     pub fn new(fmu: &'f Fmu, name: &str, logging_on: bool) -> Result<Self, Error> {
         let log: Box<RefCell<LogBuffer>> = Box::default();
-        let env = Box::new(LogEnv {
-            sink,
-            user: &*log as *const RefCell<LogBuffer> as *mut c_void,
-        });
+        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<LogBuffer> as *mut c_void });
         let callbacks = Box::new(Callbacks {
             logger: Some(hev_fmi2_logger),
             allocate_memory: Some(libc::calloc),
@@ -875,10 +674,7 @@ impl<'f> Slave<'f> {
             step_finished: None,
             component_environment: &*env as *const LogEnv as *mut c_void,
         });
-        let usage = |message: String| Error::Usage {
-            instance: name.to_owned(),
-            message,
-        };
+        let usage = |message: String| Error::Usage { instance: name.to_owned(), message };
         let c_name = CString::new(name).map_err(|e| usage(e.to_string()))?;
         let guid = CString::new(fmu.md.guid.as_str()).map_err(|e| usage(e.to_string()))?;
         let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
@@ -888,15 +684,7 @@ impl<'f> Slave<'f> {
         let in_call = guard::enter(&label, "fmi2Instantiate", 0.0);
         // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
         let c = unsafe {
-            (fmu.api.instantiate)(
-                c_name.as_ptr(),
-                1,
-                guid.as_ptr(),
-                uri.as_ptr(),
-                &*callbacks,
-                0,
-                c_int::from(logging_on),
-            )
+            (fmu.api.instantiate)(c_name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on))
         };
         drop(in_call);
         if c.is_null() {
@@ -906,17 +694,7 @@ impl<'f> Slave<'f> {
                 message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
             });
         }
-        Ok(Slave {
-            fmu,
-            c,
-            name: name.to_owned(),
-            time: 0.0,
-            log,
-            label,
-            _thread: thread,
-            _env: env,
-            _callbacks: callbacks,
-        })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, label, _thread: thread, _env: env, _callbacks: callbacks })
     }
 
     pub fn name(&self) -> &str {
@@ -930,11 +708,7 @@ impl<'f> Slave<'f> {
     /// The messages kept of those logged so far (the first and last ones), how many were left
     /// out between them, and clears them.
     pub fn take_messages(&self) -> (Vec<LogMessage>, u64) {
-        let LogBuffer {
-            mut first,
-            last,
-            left_out,
-        } = std::mem::take(&mut *self.log.borrow_mut());
+        let LogBuffer { mut first, last, left_out } = std::mem::take(&mut *self.log.borrow_mut());
         first.extend(last);
         (first, left_out)
     }
@@ -965,66 +739,39 @@ impl<'f> Slave<'f> {
         let log = match msgs.count() {
             0 => String::new(),
             n @ 1..=5 => format!(": {}", msgs.last_texts(n as usize).join("; ")),
-            n => format!(
-                " (the last 5 of the {n} messages it logged): {}",
-                msgs.last_texts(5).join("; ")
-            ),
+            n => format!(" (the last 5 of the {n} messages it logged): {}", msgs.last_texts(5).join("; ")),
         };
-        Error::Call {
-            instance: self.name.clone(),
-            call,
-            status,
-            time: self.time,
-            log,
-        }
+        Error::Call { instance: self.name.clone(), call, status, time: self.time, log }
     }
 
     #[cold]
     #[inline(never)]
     fn lengths_differ(&self, call: &str) -> Error {
-        Error::Usage {
-            instance: self.name.clone(),
-            message: format!("{call}: lengths differ"),
-        }
+        Error::Usage { instance: self.name.clone(), message: format!("{call}: lengths differ") }
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
         self.time = start;
         // SAFETY: live instance.
-        let s = self.call("fmi2SetupExperiment", self.time, |api| unsafe {
-            (api.setup_experiment)(
-                self.c,
-                0,
-                0.0,
-                start,
-                c_int::from(stop.is_some()),
-                stop.unwrap_or(0.0),
-            )
-        });
+        let s = self.call("fmi2SetupExperiment", self.time, |api| unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
         self.check("fmi2SetupExperiment", s).map(drop)
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = self.call("fmi2EnterInitializationMode", self.time, |api| unsafe {
-            (api.enter_initialization_mode)(self.c)
-        });
+        let s = self.call("fmi2EnterInitializationMode", self.time, |api| unsafe { (api.enter_initialization_mode)(self.c) });
         self.check("fmi2EnterInitializationMode", s).map(drop)
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = self.call("fmi2ExitInitializationMode", self.time, |api| unsafe {
-            (api.exit_initialization_mode)(self.c)
-        });
+        let s = self.call("fmi2ExitInitializationMode", self.time, |api| unsafe { (api.exit_initialization_mode)(self.c) });
         self.check("fmi2ExitInitializationMode", s).map(drop)
     }
 
     pub fn terminate(&mut self) -> Result<(), Error> {
         // SAFETY: live instance.
-        let s = self.call("fmi2Terminate", self.time, |api| unsafe {
-            (api.terminate)(self.c)
-        });
+        let s = self.call("fmi2Terminate", self.time, |api| unsafe { (api.terminate)(self.c) });
         self.check("fmi2Terminate", s).map(drop)
     }
 
@@ -1043,15 +790,11 @@ impl<'f> Slave<'f> {
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
         // SAFETY: live instance.
-        let s = self.call("fmi2DoStep", t, |api| unsafe {
-            (api.do_step)(self.c, t, h, 1)
-        });
+        let s = self.call("fmi2DoStep", t, |api| unsafe { (api.do_step)(self.c, t, h, 1) });
         if Status::from(s) == Status::Discard {
             let mut terminated: c_int = 0;
             // SAFETY: live instance, one output value.
-            let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, |api| unsafe {
-                (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated)
-            }));
+            let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, |api| unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
             if ts <= Status::Warning && terminated == 0 {
                 return Err(Error::Usage {
                     instance: self.name.clone(),
@@ -1062,12 +805,8 @@ impl<'f> Slave<'f> {
             }
             let mut last = 0.0;
             // SAFETY: live instance, one output value.
-            let ls = Status::from(self.call("fmi2GetRealStatus", self.time, |api| unsafe {
-                (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last)
-            }));
-            return Ok(Step::Terminated {
-                last_successful_time: (ls <= Status::Warning && last.is_finite()).then_some(last),
-            });
+            let ls = Status::from(self.call("fmi2GetRealStatus", self.time, |api| unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
+            return Ok(Step::Terminated { last_successful_time: (ls <= Status::Warning && last.is_finite()).then_some(last) });
         }
         self.check("fmi2DoStep", s)?;
         self.time = t + h;
@@ -1077,9 +816,7 @@ impl<'f> Slave<'f> {
     pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
         let mut p: *const c_char = std::ptr::null();
         // SAFETY: one-element arrays; the FMU owns the string until its next call.
-        let s = self.call("fmi2GetString", self.time, |api| unsafe {
-            (api.get_string)(self.c, &vr, 1, &mut p)
-        });
+        let s = self.call("fmi2GetString", self.time, |api| unsafe { (api.get_string)(self.c, &vr, 1, &mut p) });
         self.check("fmi2GetString", s)?;
         if p.is_null() {
             return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
@@ -1088,19 +825,7 @@ impl<'f> Slave<'f> {
         let bytes = unsafe { CStr::from_ptr(p) }.to_bytes();
         match std::str::from_utf8(bytes) {
             Ok(text) => Ok(text.to_owned()),
-            Err(_) => Err(self.bad_string(
-                vr,
-                format!(
-                    "bytes that are not UTF-8 ({} of them, from {})",
-                    bytes.len(),
-                    bytes
-                        .iter()
-                        .take(16)
-                        .flat_map(|b| std::ascii::escape_default(*b))
-                        .map(char::from)
-                        .collect::<String>()
-                ),
-            )),
+            Err(_) => Err(self.bad_string(vr, format!("bytes that are not UTF-8 ({} of them, from {})", bytes.len(), bytes.iter().take(16).flat_map(|b| std::ascii::escape_default(*b)).map(char::from).collect::<String>()))),
         }
     }
 
@@ -1109,20 +834,8 @@ impl<'f> Slave<'f> {
     #[cold]
     #[inline(never)]
     fn bad_string(&self, vr: u32, what: String) -> Error {
-        let var = self
-            .fmu
-            .md
-            .variables()
-            .iter()
-            .find(|v| v.value_reference == vr && v.var_type() == Some(VarType::String))
-            .map_or_else(
-                || format!("value reference {vr}"),
-                |v| format!("'{}'", v.name),
-            );
-        Error::Usage {
-            instance: self.name.clone(),
-            message: format!("fmi2GetString gave {what} for {var} at t = {} s", self.time),
-        }
+        let var = self.fmu.md.variables().iter().find(|v| v.value_reference == vr && v.var_type() == Some(VarType::String)).map_or_else(|| format!("value reference {vr}"), |v| format!("'{}'", v.name));
+        Error::Usage { instance: self.name.clone(), message: format!("fmi2GetString gave {what} for {var} at t = {} s", self.time) }
     }
 
     #[inline]
@@ -1131,9 +844,7 @@ impl<'f> Slave<'f> {
             return Err(self.lengths_differ("get_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
-        let s = self.call("fmi2GetReal", self.time, |api| unsafe {
-            (api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        });
+        let s = self.call("fmi2GetReal", self.time, |api| unsafe { (api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) });
         self.check("fmi2GetReal", s).map(drop)
     }
 
@@ -1143,9 +854,7 @@ impl<'f> Slave<'f> {
             return Err(self.lengths_differ("set_real"));
         }
         // SAFETY: arrays of vrs.len() elements.
-        let s = self.call("fmi2SetReal", self.time, |api| unsafe {
-            (api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        });
+        let s = self.call("fmi2SetReal", self.time, |api| unsafe { (api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) });
         self.check("fmi2SetReal", s).map(drop)
     }
 
@@ -1153,18 +862,14 @@ impl<'f> Slave<'f> {
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
-        let s = self.call("fmi2GetInteger", self.time, |api| unsafe {
-            (api.get_integer)(self.c, &vr, 1, &mut v)
-        });
+        let s = self.call("fmi2GetInteger", self.time, |api| unsafe { (api.get_integer)(self.c, &vr, 1, &mut v) });
         self.check("fmi2GetInteger", s).map(|_| v)
     }
 
     #[inline]
     pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
         // SAFETY: one-element arrays.
-        let s = self.call("fmi2SetInteger", self.time, |api| unsafe {
-            (api.set_integer)(self.c, &vr, 1, &value)
-        });
+        let s = self.call("fmi2SetInteger", self.time, |api| unsafe { (api.set_integer)(self.c, &vr, 1, &value) });
         self.check("fmi2SetInteger", s).map(drop)
     }
 
@@ -1172,9 +877,7 @@ impl<'f> Slave<'f> {
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
         let mut v = 0;
         // SAFETY: one-element arrays.
-        let s = self.call("fmi2GetBoolean", self.time, |api| unsafe {
-            (api.get_boolean)(self.c, &vr, 1, &mut v)
-        });
+        let s = self.call("fmi2GetBoolean", self.time, |api| unsafe { (api.get_boolean)(self.c, &vr, 1, &mut v) });
         self.check("fmi2GetBoolean", s).map(|_| v != 0)
     }
 
@@ -1182,34 +885,24 @@ impl<'f> Slave<'f> {
     pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
         let v = c_int::from(value);
         // SAFETY: one-element arrays.
-        let s = self.call("fmi2SetBoolean", self.time, |api| unsafe {
-            (api.set_boolean)(self.c, &vr, 1, &v)
-        });
+        let s = self.call("fmi2SetBoolean", self.time, |api| unsafe { (api.set_boolean)(self.c, &vr, 1, &v) });
         self.check("fmi2SetBoolean", s).map(drop)
     }
 
     pub fn set_string(&mut self, vr: u32, value: &str) -> Result<(), Error> {
-        let v = CString::new(value).map_err(|e| Error::Usage {
-            instance: self.name.clone(),
-            message: e.to_string(),
-        })?;
+        let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
         let p = v.as_ptr();
         // SAFETY: one-element arrays; v lives across the call.
-        let s = self.call("fmi2SetString", self.time, |api| unsafe {
-            (api.set_string)(self.c, &vr, 1, &p)
-        });
+        let s = self.call("fmi2SetString", self.time, |api| unsafe { (api.set_string)(self.c, &vr, 1, &p) });
         self.check("fmi2SetString", s).map(drop)
     }
 
     /// The value reference of a variable, or an error naming it.
     pub fn vr(&self, name: &str) -> Result<u32, Error> {
-        self.fmu
-            .variable(name)
-            .map(|(vr, _)| vr)
-            .ok_or_else(|| Error::Usage {
-                instance: self.name.clone(),
-                message: format!("{} has no variable '{name}'", self.fmu.path.display()),
-            })
+        self.fmu.variable(name).map(|(vr, _)| vr).ok_or_else(|| Error::Usage {
+            instance: self.name.clone(),
+            message: format!("{} has no variable '{name}'", self.fmu.path.display()),
+        })
     }
 }
 
@@ -1225,25 +918,11 @@ mod tests {
         copy_bounded(&mut &b"12345"[..], "a", &mut out, &mut budget).unwrap();
         assert_eq!((out.len(), budget), (5, 5));
         let e = copy_bounded(&mut &b"123456"[..], "b", &mut out, &mut budget).unwrap_err();
-        assert_eq!(
-            e,
-            format!(
-                "the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at 'b')"
-            )
-        );
+        assert_eq!(e, format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at 'b')"));
         // an entry larger than MAX_ENTRY_BYTES, whatever its header says, without allocating it
         let mut budget = MAX_ARCHIVE_BYTES;
-        let e = copy_bounded(
-            &mut std::io::Read::take(std::io::repeat(0), MAX_ENTRY_BYTES + 10),
-            "big",
-            &mut std::io::sink(),
-            &mut budget,
-        )
-        .unwrap_err();
-        assert_eq!(
-            e,
-            format!("'big' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file")
-        );
+        let e = copy_bounded(&mut std::io::Read::take(std::io::repeat(0), MAX_ENTRY_BYTES + 10), "big", &mut std::io::sink(), &mut budget).unwrap_err();
+        assert_eq!(e, format!("'big' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file"));
     }
 
     #[test]
@@ -1251,36 +930,16 @@ mod tests {
         let mut log = LogBuffer::default();
         let n = 100_000;
         for i in 0..n {
-            log.push(LogMessage {
-                instance: "b".into(),
-                status: Status::Ok,
-                category: "c".into(),
-                message: format!("m{i}"),
-            });
+            log.push(LogMessage { instance: "b".into(), status: Status::Ok, category: "c".into(), message: format!("m{i}") });
         }
         assert_eq!(log.count(), n as u64);
-        assert_eq!(
-            (log.first.len(), log.last.len()),
-            (LOG_KEPT_FIRST, LOG_KEPT_LAST)
-        );
+        assert_eq!((log.first.len(), log.last.len()), (LOG_KEPT_FIRST, LOG_KEPT_LAST));
         let texts = log.texts();
         assert_eq!(texts.len(), LOG_KEPT_FIRST + 1 + LOG_KEPT_LAST);
-        assert_eq!(
-            (texts[0].as_str(), texts[LOG_KEPT_FIRST - 1].as_str()),
-            ("m0", "m49")
-        );
-        assert_eq!(
-            texts[LOG_KEPT_FIRST],
-            format!(
-                "… {} messages left out …",
-                n - LOG_KEPT_FIRST - LOG_KEPT_LAST
-            )
-        );
+        assert_eq!((texts[0].as_str(), texts[LOG_KEPT_FIRST - 1].as_str()), ("m0", "m49"));
+        assert_eq!(texts[LOG_KEPT_FIRST], format!("… {} messages left out …", n - LOG_KEPT_FIRST - LOG_KEPT_LAST));
         assert_eq!(texts.last().unwrap(), &format!("m{}", n - 1));
-        assert_eq!(
-            log.last_texts(2),
-            vec![format!("m{}", n - 2), format!("m{}", n - 1)]
-        );
+        assert_eq!(log.last_texts(2), vec![format!("m{}", n - 2), format!("m{}", n - 1)]);
         assert_eq!(truncated("aé".repeat(200), 255).len(), 255);
         assert_eq!(truncated("é".repeat(200), 255).len(), 254);
     }
@@ -1295,16 +954,12 @@ mod tests {
 
     #[test]
     fn only_complete_regular_archives_are_opened() {
-        assert_eq!(
-            open_archive(Path::new("/dev/zero"), "FMU").err().unwrap(),
-            "cannot open: not a regular file"
-        );
+        assert_eq!(open_archive(Path::new("/dev/zero"), "FMU").err().unwrap(), "cannot open: not a regular file");
         let dir = tempfile::tempdir().unwrap();
         // an archive stored inside another, whose own directory was cut off
         let inner = {
             let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-            z.start_file("x", zip::write::SimpleFileOptions::default())
-                .unwrap();
+            z.start_file("x", zip::write::SimpleFileOptions::default()).unwrap();
             std::io::Write::write_all(&mut z, b"data").unwrap();
             z.finish().unwrap().into_inner()
         };
@@ -1332,20 +987,12 @@ mod sweep_tests {
         let mut child = std::process::Command::new("true").spawn().unwrap();
         let dead = child.id();
         child.wait().unwrap();
-        let (live, gone, unlocked_alive) = (
-            format!("cosim-fmu-{dead}-live"),
-            format!("cosim-fmu-{dead}-gone"),
-            format!("cosim-fmu-{}-mine", std::process::id()),
-        );
+        let (live, gone, unlocked_alive) = (format!("cosim-fmu-{dead}-live"), format!("cosim-fmu-{dead}-gone"), format!("cosim-fmu-{}-mine", std::process::id()));
         for n in [&live, &gone, &unlocked_alive] {
             std::fs::create_dir(dir.path().join(n)).unwrap();
             std::fs::write(dir.path().join(n).join(LOCK_FILE), "").unwrap();
         }
-        for n in [
-            format!("cosim-fmu-{dead}-nolock"),
-            "cosim-fmu-x-1".into(),
-            format!("other-{dead}-a"),
-        ] {
+        for n in [format!("cosim-fmu-{dead}-nolock"), "cosim-fmu-x-1".into(), format!("other-{dead}-a")] {
             std::fs::create_dir(dir.path().join(n)).unwrap();
         }
         // another process holds the live folder's lock: flock(1) of util-linux, then a sleep
@@ -1358,26 +1005,14 @@ mod sweep_tests {
             .spawn()
             .unwrap();
         let mut line = String::new();
-        std::io::BufRead::read_line(
-            &mut std::io::BufReader::new(holder.stdout.take().unwrap()),
-            &mut line,
-        )
-        .unwrap();
+        std::io::BufRead::read_line(&mut std::io::BufReader::new(holder.stdout.take().unwrap()), &mut line).unwrap();
         assert_eq!(line.trim(), "locked");
         sweep_abandoned(dir.path(), "cosim-fmu");
         holder.kill().unwrap();
         holder.wait().unwrap();
-        let mut left: Vec<String> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name().into_string().unwrap())
-            .collect();
+        let mut left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
         left.sort();
-        let mut want = vec![
-            live,
-            format!("cosim-fmu-{dead}-nolock"),
-            "cosim-fmu-x-1".into(),
-            format!("other-{dead}-a"),
-        ];
+        let mut want = vec![live, format!("cosim-fmu-{dead}-nolock"), "cosim-fmu-x-1".into(), format!("other-{dead}-a")];
         want.sort();
         // (this process's own unlocked folder is not a live one: its lock is free, so it goes)
         assert_eq!(left, want);

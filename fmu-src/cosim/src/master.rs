@@ -29,9 +29,7 @@ impl std::str::FromStr for Ordering {
         match s.to_ascii_lowercase().as_str() {
             "jacobi" => Ok(Ordering::Jacobi),
             "gauss-seidel" | "gaussseidel" | "gs" => Ok(Ordering::GaussSeidel),
-            _ => Err(format!(
-                "unknown ordering '{s}' (use jacobi or gauss-seidel)"
-            )),
+            _ => Err(format!("unknown ordering '{s}' (use jacobi or gauss-seidel)")),
         }
     }
 }
@@ -68,16 +66,9 @@ pub trait Recorder {
     /// A row where some recorded variables are Strings: `texts[i]` is the value of the i-th
     /// recorded variable where it is a String (`values[i]` is NaN there). A recorder that cannot
     /// keep text refuses (the default), so that no String is recorded as a number or dropped.
-    fn row_text(
-        &mut self,
-        time: f64,
-        values: &[f64],
-        texts: &[Option<String>],
-    ) -> std::io::Result<()> {
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
         let _ = (time, values, texts);
-        Err(std::io::Error::other(
-            "this recorder cannot record String variables",
-        ))
+        Err(std::io::Error::other("this recorder cannot record String variables"))
     }
     /// Whether the caller computes a summary figure from the `column`-th recorded variable: a
     /// value there that is not a finite number is an error naming the FMU, the variable and the
@@ -133,10 +124,7 @@ impl Loaded {
             given.insert(p, idx);
             component_fmu.push(idx);
         }
-        Ok(Loaded {
-            fmus,
-            component_fmu,
-        })
+        Ok(Loaded { fmus, component_fmu })
     }
 
     /// The FMU of component `i`.
@@ -171,11 +159,7 @@ impl Link {
     /// would feed the destination (the FMU computing with it would give no right result).
     #[inline(always)]
     fn finite(&self, v: f64, system: &System, slaves: &[Slave]) -> Result<f64, Error> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.not_finite(v, system, slaves))
-        }
+        if v.is_finite() { Ok(v) } else { Err(self.not_finite(v, system, slaves)) }
     }
 
     #[cold]
@@ -183,13 +167,7 @@ impl Link {
     fn not_finite(&self, v: f64, system: &System, slaves: &[Slave]) -> Error {
         let c = &system.connections[self.connection];
         let s = &slaves[self.from.slave];
-        not_finite(
-            s,
-            &c.start_connector,
-            v,
-            s.time,
-            &format!(", and it feeds {}.{}", c.end_element, c.end_connector),
-        )
+        not_finite(s, &c.start_connector, v, s.time, &format!(", and it feeds {}.{}", c.end_element, c.end_connector))
     }
 }
 
@@ -198,11 +176,7 @@ impl Link {
 #[cold]
 #[inline(never)]
 fn not_finite(s: &Slave, var: &str, v: f64, time: f64, consequence: &str) -> Error {
-    Error::Value {
-        instance: s.name().to_owned(),
-        fmu: s.fmu().path().to_path_buf(),
-        message: format!("its output '{var}' is {v} at t = {time} s{consequence}"),
-    }
+    Error::Value { instance: s.name().to_owned(), fmu: s.fmu().path().to_path_buf(), message: format!("its output '{var}' is {v} at t = {time} s{consequence}") }
 }
 
 impl Link {
@@ -213,9 +187,7 @@ impl Link {
     /// The value to hold over the next step: extrapolated to its middle where enabled.
     fn extrapolated(&self, v: f64) -> f64 {
         match self.history {
-            [Some(prev), Some(_)] if self.continuous => {
-                (v + 0.5 * (v - prev)).clamp(self.range.0, self.range.1)
-            }
+            [Some(prev), Some(_)] if self.continuous => (v + 0.5 * (v - prev)).clamp(self.range.0, self.range.1),
             _ => v,
         }
     }
@@ -272,13 +244,7 @@ pub struct EarlyEnd {
 
 impl std::fmt::Display for EarlyEnd {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} ({}) ended the simulation at t = {} s (fmi2Discard)",
-            self.instance,
-            self.fmu.display(),
-            self.time
-        )
+        write!(f, "{} ({}) ended the simulation at t = {} s (fmi2Discard)", self.instance, self.fmu.display(), self.time)
     }
 }
 
@@ -307,10 +273,7 @@ pub fn run(
     let result = run_inner(system, loaded, opts, recorder, progress);
     let flushed = recorder.finish();
     let stats = result?;
-    flushed.map_err(|e| Error::Usage {
-        instance: system.name.clone(),
-        message: format!("writing results: {e}"),
-    })?;
+    flushed.map_err(|e| Error::Usage { instance: system.name.clone(), message: format!("writing results: {e}") })?;
     Ok(stats)
 }
 
@@ -327,13 +290,7 @@ pub fn outputs(system: &System, loaded: &Loaded) -> Vec<String> {
             }
         }
     }
-    record.extend(
-        system
-            .connectors
-            .iter()
-            .filter(|k| k.kind == "output")
-            .map(|k| k.name.clone()),
-    );
+    record.extend(system.connectors.iter().filter(|k| k.kind == "output").map(|k| k.name.clone()));
     record
 }
 
@@ -360,25 +317,13 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
             true
         }
     }
-    let by_name: HashMap<&str, usize> = system
-        .components
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (c.name.as_str(), i))
-        .collect();
+    let by_name: HashMap<&str, usize> = system.components.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
     let mut inputs: Vec<(String, VarType)> = Vec::new();
     let mut seen = std::collections::HashSet::new();
-    for c in system
-        .connections
-        .iter()
-        .filter(|c| !c.end_element.is_empty())
-    {
+    for c in system.connections.iter().filter(|c| !c.end_element.is_empty()) {
         let name = format!("{}.{}", c.end_element, c.end_connector);
         let i = by_name.get(c.end_element.as_str()).copied();
-        let ty = i
-            .and_then(|i| loaded.fmu(i))
-            .and_then(|f| f.variable(&c.end_connector))
-            .map(|(_, t)| t);
+        let ty = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.variable(&c.end_connector)).map(|(_, t)| t);
         if let Some(ty) = ty
             && ty != VarType::String
             && seen.insert(name.clone())
@@ -414,21 +359,12 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
 }
 
 fn usage(system: &System, message: String) -> Error {
-    Error::Usage {
-        instance: system.name.clone(),
-        message,
-    }
+    Error::Usage { instance: system.name.clone(), message }
 }
 
 /// Sets a parameter (or a held input) by the variable's declared type (an integer given for a
 /// Real is fine).
-fn set_value(
-    system: &System,
-    slave: &mut Slave,
-    p: Port,
-    what: &str,
-    value: &Value,
-) -> Result<(), Error> {
+fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Value) -> Result<(), Error> {
     match (p.ty, value) {
         (VarType::Real, Value::Real(x)) => slave.set_real(&[p.vr], &[*x]),
         (VarType::Real, Value::Integer(x)) => slave.set_real(&[p.vr], &[f64::from(*x)]),
@@ -449,20 +385,11 @@ fn set_value(
                 Some(i) => slave.set_integer(p.vr, i.value),
                 None => {
                     let names: Vec<&str> = items.iter().map(|i| i.name.as_str()).collect();
-                    Err(usage(
-                        system,
-                        format!(
-                            "{what} is an Enumeration: '{x}' is none of its items ({})",
-                            names.join(", ")
-                        ),
-                    ))
+                    Err(usage(system, format!("{what} is an Enumeration: '{x}' is none of its items ({})", names.join(", "))))
                 }
             }
         }
-        (ty, v) => Err(usage(
-            system,
-            format!("{what} is a {}, the value {v:?} does not fit", ty.name()),
-        )),
+        (ty, v) => Err(usage(system, format!("{what} is a {}, the value {v:?} does not fit", ty.name()))),
     }
 }
 
@@ -499,24 +426,12 @@ fn run_inner(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RunStats, Error> {
     if !(opts.step > 0.0 && opts.step.is_finite() && opts.stop > opts.start) {
-        return Err(usage(
-            system,
-            format!(
-                "need step > 0 and stop > start (step {}, {}..{})",
-                opts.step, opts.start, opts.stop
-            ),
-        ));
+        return Err(usage(system, format!("need step > 0 and stop > start (step {}, {}..{})", opts.step, opts.start, opts.stop)));
     }
     let span = (opts.stop - opts.start) / opts.step;
     let n_steps = span.round() as u64;
     if (span - n_steps as f64).abs() > 1e-6 {
-        return Err(usage(
-            system,
-            format!(
-                "the interval {}..{} s is not a whole number of {} s steps",
-                opts.start, opts.stop, opts.step
-            ),
-        ));
+        return Err(usage(system, format!("the interval {}..{} s is not a whole number of {} s steps", opts.start, opts.stop, opts.step)));
     }
     check_time_resolution(system, opts)?;
     // The wiring is checked in full before any instance exists, each look-up hashed: a system
@@ -525,62 +440,23 @@ fn run_inner(
         .components
         .iter()
         .enumerate()
-        .map(|(i, c)| {
-            loaded
-                .fmu(i)
-                .ok_or_else(|| usage(system, format!("component '{}' has no FMU loaded", c.name)))
-        })
+        .map(|(i, c)| loaded.fmu(i).ok_or_else(|| usage(system, format!("component '{}' has no FMU loaded", c.name))))
         .collect::<Result<_, _>>()?;
-    let by_name: HashMap<&str, usize> = system
-        .components
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (c.name.as_str(), i))
-        .collect();
+    let by_name: HashMap<&str, usize> = system.components.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
     let index = |name: &str| by_name.get(name).copied();
     let port = |comp: usize, var: &str, want: &[Causality]| -> Result<Port, Error> {
         let md = fmus[comp].model_description();
         let v = md.variable(var).ok_or_else(|| {
-            usage(
-                system,
-                format!(
-                    "component '{}' ({}) has no variable '{var}'",
-                    system.components[comp].name,
-                    fmus[comp].path().display()
-                ),
-            )
+            usage(system, format!("component '{}' ({}) has no variable '{var}'", system.components[comp].name, fmus[comp].path().display()))
         })?;
         if !want.is_empty() && !want.contains(&v.causality) {
-            return Err(usage(
-                system,
-                format!(
-                    "'{}.{var}' is a {:?}, expected {:?}",
-                    system.components[comp].name, v.causality, want
-                ),
-            ));
+            return Err(usage(system, format!("'{}.{var}' is a {:?}, expected {:?}", system.components[comp].name, v.causality, want)));
         }
         // (the importer refused a variable with no type element or two)
-        let ty = v.var_type().ok_or_else(|| {
-            usage(
-                system,
-                format!(
-                    "'{}.{var}' ({}) has no type",
-                    system.components[comp].name,
-                    fmus[comp].path().display()
-                ),
-            )
-        })?;
-        Ok(Port {
-            slave: comp,
-            vr: v.value_reference,
-            ty,
-        })
+        let ty = v.var_type().ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;
+        Ok(Port { slave: comp, vr: v.value_reference, ty })
     };
-    let system_values: HashMap<&str, &Value> = system
-        .parameters
-        .iter()
-        .map(|(n, v)| (n.as_str(), v))
-        .collect();
+    let system_values: HashMap<&str, &Value> = system.parameters.iter().map(|(n, v)| (n.as_str(), v)).collect();
     let mut links = Vec::new();
     let mut text_links = Vec::new();
     // Inputs fed by the system's own input connectors: (port, value) held from the start.
@@ -588,109 +464,48 @@ fn run_inner(
     // The system's output connectors: name -> the component output connected to it.
     let mut system_outputs: HashMap<&str, (Port, &str)> = HashMap::new();
     for (ci, c) in system.connections.iter().enumerate() {
-        let name = || {
-            format!(
-                "{}.{} -> {}.{}",
-                c.start_element, c.start_connector, c.end_element, c.end_connector
-            )
-        };
+        let name = || format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
         if c.start_element.is_empty() {
             // A system input: its value from the system's parameter binding, else the FMU
             // input's own start value (SSP 1.0 connectors have no start value).
-            let b = index(&c.end_element).ok_or_else(|| {
-                usage(system, format!("connection {}: unknown component", name()))
-            })?;
-            let to = port(
-                b,
-                &c.end_connector,
-                &[Causality::Input, Causality::Parameter],
-            )?;
+            let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
+            let to = port(b, &c.end_connector, &[Causality::Input, Causality::Parameter])?;
             if let Some(v) = system_values.get(c.start_connector.as_str()) {
-                held.push((
-                    to,
-                    format!(
-                        "'{}.{}' (from the system's input '{}')",
-                        c.end_element, c.end_connector, c.start_connector
-                    ),
-                    (*v).clone(),
-                ));
+                held.push((to, format!("'{}.{}' (from the system's input '{}')", c.end_element, c.end_connector, c.start_connector), (*v).clone()));
             }
             continue;
         }
-        let a = index(&c.start_element)
-            .ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
+        let a = index(&c.start_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
         let from = port(a, &c.start_connector, &[Causality::Output])?;
         if c.end_element.is_empty() {
             system_outputs.insert(c.end_connector.as_str(), (from, c.start_connector.as_str()));
             continue;
         }
-        let b = index(&c.end_element)
-            .ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
+        let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
         let to = port(b, &c.end_connector, &[Causality::Input])?;
-        let (src, dest) = (
-            fmus[a].model_description().variable(&c.start_connector),
-            fmus[b].model_description().variable(&c.end_connector),
-        );
+        let (src, dest) = (fmus[a].model_description().variable(&c.start_connector), fmus[b].model_description().variable(&c.end_connector));
         // Enumerations and Integers travel alike (both are fmi2Integer).
-        let same = from.ty == to.ty
-            || (matches!(from.ty, VarType::Integer | VarType::Enumeration)
-                && matches!(to.ty, VarType::Integer | VarType::Enumeration));
+        let same = from.ty == to.ty || (matches!(from.ty, VarType::Integer | VarType::Enumeration) && matches!(to.ty, VarType::Integer | VarType::Enumeration));
         if !same {
-            return Err(usage(
-                system,
-                format!(
-                    "connection {}: types differ ({} -> {})",
-                    name(),
-                    from.ty.name(),
-                    to.ty.name()
-                ),
-            ));
+            return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.ty.name(), to.ty.name())));
         }
         if let (Some(u), Some(w)) = (src.and_then(|v| v.unit()), dest.and_then(|v| v.unit()))
             && u != w
         {
-            return Err(usage(
-                system,
-                format!(
-                    "connection {}: units differ ('{u}' -> '{w}'); this master converts no units",
-                    name()
-                ),
-            ));
+            return Err(usage(system, format!("connection {}: units differ ('{u}' -> '{w}'); this master converts no units", name())));
         }
         if from.ty == VarType::String {
-            text_links.push(TextLink {
-                from,
-                to,
-                last: None,
-                connection: ci,
-            });
+            text_links.push(TextLink { from, to, last: None, connection: ci });
             continue;
         }
-        let continuous = dest.is_some_and(|v| {
-            v.variability() == hev_model_description::Variability::Continuous
-                && from.ty == VarType::Real
-        });
+        let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
-        links.push(Link {
-            from,
-            to,
-            last: None,
-            continuous,
-            history: [None, None],
-            range,
-            connection: ci,
-        });
+        links.push(Link { from, to, last: None, continuous, history: [None, None], range, connection: ci });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
         if !system_outputs.contains_key(k.name.as_str()) {
-            return Err(usage(
-                system,
-                format!(
-                    "the system's output '{}' is connected to no component output",
-                    k.name
-                ),
-            ));
+            return Err(usage(system, format!("the system's output '{}' is connected to no component output", k.name)));
         }
     }
     let mut recorded = Vec::new();
@@ -746,11 +561,7 @@ fn run_inner(
         slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         slaves[i].enter_initialization_mode()?;
     }
-    let mut ex = Exchange {
-        system,
-        links: &mut links,
-        text_links: &mut text_links,
-    };
+    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links };
     ex.run(&mut slaves)?;
     for s in &mut slaves {
         s.exit_initialization_mode()?;
@@ -765,10 +576,7 @@ fn run_inner(
             v.push(k);
         }
     }
-    let mut plans: Vec<Option<InputPlan>> = order
-        .iter()
-        .map(|&i| InputPlan::new(i, ex.links, into.get(i).cloned().unwrap_or_default()))
-        .collect();
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get(i).cloned().unwrap_or_default())).collect();
     let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
     for (k, l) in ex.text_links.iter().enumerate() {
         if let Some(v) = text_into.get_mut(l.to.slave) {
@@ -777,85 +585,49 @@ fn run_inner(
     }
     let mut stepped = vec![false; slaves.len()];
     let names = opts.record.clone();
-    recorder
-        .header(&names)
-        .map_err(|e| usage(system, format!("writing results: {e}")))?;
+    recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
     let mut texts: Vec<Option<String>> = vec![None; recorded.len()];
     let last_row = std::cell::Cell::new(f64::NEG_INFINITY);
     let mut warned = vec![false; recorded.len()];
-    let mut record =
-        |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
-            for ((v, text), p) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded) {
-                if p.ty == VarType::String {
-                    *v = f64::NAN;
-                    *text = Some(slaves[p.slave].get_string(p.vr)?);
-                } else {
-                    *v = read(slaves, *p)?;
-                }
-            }
-            // A value that is not a finite number: an error where the caller computes a summary
-            // from it, else a warning (once per variable) and recorded as it is. (One that feeds an
-            // input stopped the exchange before.)
-            for (j, v) in values.iter().enumerate() {
-                if v.is_finite() || recorded[j].ty == VarType::String {
-                    continue;
-                }
-                let s = &slaves[recorded[j].slave];
-                if recorder.feeds_summary(j) {
-                    return Err(not_finite(
-                        s,
-                        recorded_vars[j],
-                        *v,
-                        t,
-                        ", and the results' summary is computed from it",
-                    ));
-                }
-                if !warned[j] {
-                    warned[j] = true;
-                    recorder.warn(
-                        &not_finite(
-                            s,
-                            recorded_vars[j],
-                            *v,
-                            t,
-                            " (recorded as it is; it feeds no input)",
-                        )
-                        .to_string(),
-                    );
-                }
-            }
-            last_row.set(t);
-            let r = if any_text {
-                recorder.row_text(t, &values, &texts)
+    let mut record = |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
+        for ((v, text), p) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded) {
+            if p.ty == VarType::String {
+                *v = f64::NAN;
+                *text = Some(slaves[p.slave].get_string(p.vr)?);
             } else {
-                recorder.row(t, &values)
-            };
-            r.map_err(|e| usage(system, format!("writing results: {e}")))
-        };
+                *v = read(slaves, *p)?;
+            }
+        }
+        // A value that is not a finite number: an error where the caller computes a summary
+        // from it, else a warning (once per variable) and recorded as it is. (One that feeds an
+        // input stopped the exchange before.)
+        for (j, v) in values.iter().enumerate() {
+            if v.is_finite() || recorded[j].ty == VarType::String {
+                continue;
+            }
+            let s = &slaves[recorded[j].slave];
+            if recorder.feeds_summary(j) {
+                return Err(not_finite(s, recorded_vars[j], *v, t, ", and the results' summary is computed from it"));
+            }
+            if !warned[j] {
+                warned[j] = true;
+                recorder.warn(&not_finite(s, recorded_vars[j], *v, t, " (recorded as it is; it feeds no input)").to_string());
+            }
+        }
+        last_row.set(t);
+        let r = if any_text { recorder.row_text(t, &values, &texts) } else { recorder.row(t, &values) };
+        r.map_err(|e| usage(system, format!("writing results: {e}")))
+    };
     record(&mut slaves, opts.start, recorder)?;
     // Ends the run at t because slave `i` ended the simulation (the callers record the values
     // at t first, if they were not and no instance has stepped past t yet).
-    let end_early = |slaves: &mut [Slave],
-                     i: usize,
-                     t: f64,
-                     k: u64,
-                     last: Option<f64>|
-     -> Result<RunStats, Error> {
+    let end_early = |slaves: &mut [Slave], i: usize, t: f64, k: u64, last: Option<f64>| -> Result<RunStats, Error> {
         for s in slaves.iter_mut() {
             s.terminate()?;
         }
         let fmu = slaves[i].fmu().path().to_path_buf();
-        Ok(RunStats {
-            steps: k,
-            end_time: t,
-            ended_early: Some(EarlyEnd {
-                instance: slaves[i].name().to_owned(),
-                fmu,
-                time: t,
-                last_successful_time: last,
-            }),
-        })
+        Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last }) })
     };
     for k in 0..n_steps {
         let t = opts.start + k as f64 * opts.step;
@@ -879,13 +651,8 @@ fn run_inner(
                     }
                 }
                 for i in 0..slaves.len() {
-                    if let Step::Terminated {
-                        last_successful_time,
-                    } = slaves[i].do_step(t, opts.step)?
-                    {
-                        if let Some(ts) =
-                            partial_end(slaves.len(), t, opts.step, last_successful_time)
-                        {
+                    if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if let Some(ts) = partial_end(slaves.len(), t, opts.step, last_successful_time) {
                             record(&mut slaves, ts, recorder)?;
                             return end_early(&mut slaves, i, ts, k, last_successful_time);
                         }
@@ -900,13 +667,7 @@ fn run_inner(
                 stepped.iter_mut().for_each(|s| *s = false);
                 for (n, (&i, plan)) in order.iter().zip(&mut plans).enumerate() {
                     match plan {
-                        Some(plan) => plan.set_inputs(
-                            system,
-                            &mut slaves,
-                            ex.links,
-                            &stepped,
-                            opts.extrapolate,
-                        )?,
+                        Some(plan) => plan.set_inputs(system, &mut slaves, ex.links, &stepped, opts.extrapolate)?,
                         None => {
                             for &k in into.get(i).map_or(&[][..], Vec::as_slice) {
                                 let l = &mut ex.links[k];
@@ -928,13 +689,8 @@ fn run_inner(
                         slaves[i].set_string(l.to.vr, &v)?;
                         l.last = Some(v);
                     }
-                    if let Step::Terminated {
-                        last_successful_time,
-                    } = slaves[i].do_step(t, opts.step)?
-                    {
-                        if let Some(ts) =
-                            partial_end(slaves.len(), t, opts.step, last_successful_time)
-                        {
+                    if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
+                        if let Some(ts) = partial_end(slaves.len(), t, opts.step, last_successful_time) {
                             record(&mut slaves, ts, recorder)?;
                             return end_early(&mut slaves, i, ts, k, last_successful_time);
                         }
@@ -957,11 +713,7 @@ fn run_inner(
                 for s in &mut slaves {
                     s.terminate()?;
                 }
-                return Ok(RunStats {
-                    steps: done,
-                    end_time: opts.start + done as f64 * opts.step,
-                    ended_early: None,
-                });
+                return Ok(RunStats { steps: done, end_time: opts.start + done as f64 * opts.step, ended_early: None });
             }
         }
         progress(done, n_steps);
@@ -969,11 +721,7 @@ fn run_inner(
     for s in &mut slaves {
         s.terminate()?;
     }
-    Ok(RunStats {
-        steps: n_steps,
-        end_time: opts.start + n_steps as f64 * opts.step,
-        ended_early: None,
-    })
+    Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
 }
 
 /// Where a run of `components` instances ends when one of them, stepping from `t` over `h`,
@@ -982,12 +730,7 @@ fn run_inner(
 /// lies after `t` and the instance is the system's only one, as fmpy's simulate_fmu records it.
 /// With other instances the system has no consistent state there (they are at `t` or `t + h`),
 /// so the run ends at `t`: `None`.
-fn partial_end(
-    components: usize,
-    t: f64,
-    h: f64,
-    last_successful_time: Option<f64>,
-) -> Option<f64> {
+fn partial_end(components: usize, t: f64, h: f64, last_successful_time: Option<f64>) -> Option<f64> {
     let ts = last_successful_time?;
     (components == 1 && ts > t && ts <= t + h * (1.0 + 1e-9)).then_some(ts)
 }
@@ -1056,35 +799,14 @@ impl InputPlan {
         let buffers = reads.iter().map(|r| vec![0.0; r.1.len()]).collect();
         let write_vrs = links_in.iter().map(|&k| links[k].to.vr).collect();
         let values = vec![0.0; links_in.len()];
-        Some(InputPlan {
-            reads,
-            write_vrs,
-            links_in,
-            sets,
-            slots,
-            buffers,
-            values,
-            slave: i,
-        })
+        Some(InputPlan { reads, write_vrs, links_in, sets, slots, buffers, values, slave: i })
     }
 
-    fn set_inputs(
-        &mut self,
-        system: &System,
-        slaves: &mut [Slave],
-        links: &mut [Link],
-        stepped: &[bool],
-        extrapolate: bool,
-    ) -> Result<(), Error> {
+    fn set_inputs(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
         for ((src, vrs), buf) in self.reads.iter().zip(self.buffers.iter_mut()) {
             slaves[*src].get_real(vrs, buf)?;
         }
-        for ((&k, &(g, j)), x) in self
-            .links_in
-            .iter()
-            .zip(&self.slots)
-            .zip(self.values.iter_mut())
-        {
+        for ((&k, &(g, j)), x) in self.links_in.iter().zip(&self.slots).zip(self.values.iter_mut()) {
             let l = &mut links[k];
             let v = l.finite(self.buffers[g][j], system, slaves)?;
             *x = if extrapolate && !stepped[l.from.slave] {
@@ -1098,10 +820,7 @@ impl InputPlan {
         for set in &self.sets {
             let k = match set {
                 Ok(r) => {
-                    let (vrs, values) = (
-                        self.write_vrs.get(r.clone()).unwrap_or_default(),
-                        self.values.get(r.clone()).unwrap_or_default(),
-                    );
+                    let (vrs, values) = (self.write_vrs.get(r.clone()).unwrap_or_default(), self.values.get(r.clone()).unwrap_or_default());
                     slaves[self.slave].set_real(vrs, values)?;
                     continue;
                 }
@@ -1168,10 +887,7 @@ impl Exchange<'_> {
                 let v = l.finite(read(slaves, l.from)?, self.system, slaves)?;
                 let moved = match l.last {
                     None => true,
-                    Some(old) => {
-                        (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0)
-                            || (v.is_nan() != old.is_nan())
-                    }
+                    Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),
                 };
                 if moved {
                     moving.push((i, l.last, v));
@@ -1199,37 +915,18 @@ impl Exchange<'_> {
         let more = (moving.len() + moving_text.len()).saturating_sub(SHOWN);
         let mut which: Vec<String> = moving
             .iter()
-            .map(|(i, old, new)| {
-                (
-                    links.get(*i).map_or(0, |l| l.connection),
-                    old.map(|x| x.to_string()),
-                    new.to_string(),
-                )
-            })
+            .map(|(i, old, new)| (links.get(*i).map_or(0, |l| l.connection), old.map(|x| x.to_string()), new.to_string()))
             .chain(moving_text)
             .map(|(i, old, new)| {
                 let c = &self.system.connections[i];
-                format!(
-                    "{}.{} -> {}.{} ({} -> {new})",
-                    c.start_element,
-                    c.start_connector,
-                    c.end_element,
-                    c.end_connector,
-                    old.as_deref().unwrap_or("unset")
-                )
+                format!("{}.{} -> {}.{} ({} -> {new})", c.start_element, c.start_connector, c.end_element, c.end_connector, old.as_deref().unwrap_or("unset"))
             })
             .take(SHOWN)
             .collect();
         if more > 0 {
             which.push(format!("and {more} more"));
         }
-        Err(usage(
-            self.system,
-            format!(
-                "the connected values do not settle after {MAX_PASSES} passes (a loop of direct feedthroughs); still moving: {}",
-                which.join("; ")
-            ),
-        ))
+        Err(usage(self.system, format!("the connected values do not settle after {MAX_PASSES} passes (a loop of direct feedthroughs); still moving: {}", which.join("; "))))
     }
 }
 

@@ -66,10 +66,7 @@ pub struct System {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 /// `<ssv:Parameters>` with one `<ssv:Parameter>` per value, indented by `pad`.
@@ -82,11 +79,7 @@ fn write_parameters(x: &mut String, parameters: &[(String, Value)], pad: &str) {
             Value::Boolean(b) => format!(r#"<ssv:Boolean value="{b}"/>"#),
             Value::String(s) => format!(r#"<ssv:String value="{}"/>"#, esc(s)),
         };
-        let _ = writeln!(
-            x,
-            r#"{pad}  <ssv:Parameter name="{}">{value}</ssv:Parameter>"#,
-            esc(name)
-        );
+        let _ = writeln!(x, r#"{pad}  <ssv:Parameter name="{}">{value}</ssv:Parameter>"#, esc(name));
     }
     let _ = writeln!(x, "{pad}</ssv:Parameters>");
 }
@@ -96,11 +89,7 @@ fn write_parameters(x: &mut String, parameters: &[(String, Value)], pad: &str) {
 pub fn to_ssv(name: &str, parameters: &[(String, Value)]) -> String {
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    let _ = writeln!(
-        x,
-        r#"<ssv:ParameterSet xmlns:ssv="{SSV_NS}" version="1.0" name="{}">"#,
-        esc(name)
-    );
+    let _ = writeln!(x, r#"<ssv:ParameterSet xmlns:ssv="{SSV_NS}" version="1.0" name="{}">"#, esc(name));
     write_parameters(&mut x, parameters, "  ");
     let _ = writeln!(x, "</ssv:ParameterSet>");
     x
@@ -140,35 +129,16 @@ impl System {
         if !self.connectors.is_empty() {
             let _ = writeln!(x, "    <ssd:Connectors>");
             for k in &self.connectors {
-                let ty = if k.type_name.is_empty() {
-                    String::new()
-                } else {
-                    format!("<ssc:{}/>", k.type_name)
-                };
-                let _ = writeln!(
-                    x,
-                    r#"      <ssd:Connector name="{}" kind="{}">{ty}</ssd:Connector>"#,
-                    esc(&k.name),
-                    esc(&k.kind)
-                );
+                let ty = if k.type_name.is_empty() { String::new() } else { format!("<ssc:{}/>", k.type_name) };
+                let _ = writeln!(x, r#"      <ssd:Connector name="{}" kind="{}">{ty}</ssd:Connector>"#, esc(&k.name), esc(&k.kind));
             }
             let _ = writeln!(x, "    </ssd:Connectors>");
         }
         if !self.parameters.is_empty() {
-            let _ = writeln!(
-                x,
-                "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding>\n        <ssd:ParameterValues>"
-            );
-            let _ = writeln!(
-                x,
-                r#"          <ssv:ParameterSet version="1.0" name="{}">"#,
-                esc(&self.name)
-            );
+            let _ = writeln!(x, "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding>\n        <ssd:ParameterValues>");
+            let _ = writeln!(x, r#"          <ssv:ParameterSet version="1.0" name="{}">"#, esc(&self.name));
             write_parameters(&mut x, &self.parameters, "            ");
-            let _ = writeln!(
-                x,
-                "          </ssv:ParameterSet>\n        </ssd:ParameterValues>\n      </ssd:ParameterBinding>\n    </ssd:ParameterBindings>"
-            );
+            let _ = writeln!(x, "          </ssv:ParameterSet>\n        </ssd:ParameterValues>\n      </ssd:ParameterBinding>\n    </ssd:ParameterBindings>");
         }
         let _ = writeln!(x, "    <ssd:Elements>");
         for c in &self.components {
@@ -187,30 +157,16 @@ impl System {
                         Some(("Enumeration", t)) => format!(r#"Enumeration name="{}""#, esc(t)),
                         _ => ty,
                     };
-                    let _ = writeln!(
-                        x,
-                        r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:{ty}/></ssd:Connector>"#,
-                        esc(&name)
-                    );
+                    let _ = writeln!(x, r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:{ty}/></ssd:Connector>"#, esc(&name));
                 }
                 let _ = writeln!(x, "        </ssd:Connectors>");
             }
             if !c.parameters.is_empty() {
-                let _ = writeln!(
-                    x,
-                    "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>"
-                );
-                let _ = writeln!(
-                    x,
-                    r#"              <ssv:ParameterSet version="1.0" name="{}">"#,
-                    esc(&c.name)
-                );
+                let _ = writeln!(x, "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>");
+                let _ = writeln!(x, r#"              <ssv:ParameterSet version="1.0" name="{}">"#, esc(&c.name));
                 write_parameters(&mut x, &c.parameters, "                ");
                 let _ = writeln!(x, "              </ssv:ParameterSet>");
-                let _ = writeln!(
-                    x,
-                    "            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        </ssd:ParameterBindings>"
-                );
+                let _ = writeln!(x, "            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        </ssd:ParameterBindings>");
             }
             let _ = writeln!(x, "      </ssd:Component>");
         }
@@ -218,13 +174,7 @@ impl System {
         if !self.connections.is_empty() {
             let _ = writeln!(x, "    <ssd:Connections>");
             for c in &self.connections {
-                let element = |k: &str, e: &str| {
-                    if e.is_empty() {
-                        String::new()
-                    } else {
-                        format!(r#" {k}="{}""#, esc(e))
-                    }
-                };
+                let element = |k: &str, e: &str| if e.is_empty() { String::new() } else { format!(r#" {k}="{}""#, esc(e)) };
                 let _ = writeln!(
                     x,
                     r#"      <ssd:Connection{} startConnector="{}"{} endConnector="{}"/>"#,
@@ -237,15 +187,8 @@ impl System {
             let _ = writeln!(x, "    </ssd:Connections>");
         }
         let _ = writeln!(x, "  </ssd:System>");
-        let stop = self
-            .stop_time
-            .map(|s| format!(r#" stopTime="{s:?}""#))
-            .unwrap_or_default();
-        let _ = writeln!(
-            x,
-            r#"  <ssd:DefaultExperiment startTime="{:?}"{stop}/>"#,
-            self.start_time
-        );
+        let stop = self.stop_time.map(|s| format!(r#" stopTime="{s:?}""#)).unwrap_or_default();
+        let _ = writeln!(x, r#"  <ssd:DefaultExperiment startTime="{:?}"{stop}/>"#, self.start_time);
         let _ = writeln!(x, "</ssd:SystemStructureDescription>");
         x
     }
@@ -253,9 +196,7 @@ impl System {
     /// Reads a `SystemStructure.ssd` that refers to no other file (namespace prefixes are
     /// ignored: elements are matched by their local names). `origin` names the file in errors.
     pub fn from_ssd(xml: &str, origin: &str) -> Result<System, String> {
-        System::from_ssd_with(xml, origin, &|name| {
-            Err(format!("{name} cannot be read here (only inside an .ssp)"))
-        })
+        System::from_ssd_with(xml, origin, &|name| Err(format!("{name} cannot be read here (only inside an .ssp)")))
     }
 
     /// Reads a `SystemStructure.ssd`; `resource(path)` gives the text of a file of the archive
@@ -270,11 +211,7 @@ impl System {
     /// skipped: nested systems, components that are not FMUs or are Model Exchange only, a
     /// binding's `prefix` or `sourceBase="component"`, other transformations, `ssv:Enumeration`
     /// and `ssv:Binary` values, signal dictionaries, connections with a transformation.
-    pub fn from_ssd_with(
-        xml: &str,
-        origin: &str,
-        resource: &dyn Fn(&str) -> Result<String, String>,
-    ) -> Result<System, String> {
+    pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, String> {
         check_xml(xml, origin)?;
         let mut reader = Reader::from_str(xml);
         let mut sys = System::default();
@@ -290,12 +227,9 @@ impl System {
                 let (l, c) = hev_model_description::xml::line_col(xml, at);
                 format!("at line {l}:{c}")
             };
-            let ev = reader.read_event().map_err(|e| {
-                format!(
-                    "{origin}: XML error at byte {}: {e}",
-                    reader.buffer_position()
-                )
-            })?;
+            let ev = reader
+                .read_event()
+                .map_err(|e| format!("{origin}: XML error at byte {}: {e}", reader.buffer_position()))?;
             match ev {
                 Event::Eof => break,
                 Event::Start(ref e) | Event::Empty(ref e) => {
@@ -310,35 +244,19 @@ impl System {
                             sys.name = attr(e, "name").unwrap_or_default();
                         }
                         b"Component" => {
-                            let name = attr(e, "name").ok_or_else(|| {
-                                format!("{origin}: a Component has no name ({})", place())
-                            })?;
+                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Component has no name ({})", place()))?;
                             if name.trim().is_empty() {
-                                return Err(format!(
-                                    "{origin}: a Component has an empty name ({})",
-                                    place()
-                                ));
+                                return Err(format!("{origin}: a Component has an empty name ({})", place()));
                             }
-                            let source = attr(e, "source").ok_or_else(|| {
-                                format!("{origin}: Component '{name}' has no source")
-                            })?;
-                            let ty = attr(e, "type")
-                                .unwrap_or_else(|| "application/x-fmu-sharedlibrary".into());
+                            let source = attr(e, "source").ok_or_else(|| format!("{origin}: Component '{name}' has no source"))?;
+                            let ty = attr(e, "type").unwrap_or_else(|| "application/x-fmu-sharedlibrary".into());
                             if ty != "application/x-fmu-sharedlibrary" {
-                                return Err(format!(
-                                    "{origin}: Component '{name}' is of type '{ty}': only FMUs (application/x-fmu-sharedlibrary) are supported"
-                                ));
+                                return Err(format!("{origin}: Component '{name}' is of type '{ty}': only FMUs (application/x-fmu-sharedlibrary) are supported"));
                             }
                             if attr(e, "implementation").is_some_and(|i| i == "ModelExchange") {
-                                return Err(format!(
-                                    "{origin}: Component '{name}': implementation=\"ModelExchange\" is not supported (Co-Simulation only)"
-                                ));
+                                return Err(format!("{origin}: Component '{name}': implementation=\"ModelExchange\" is not supported (Co-Simulation only)"));
                             }
-                            let c = Component {
-                                name,
-                                source,
-                                parameters: Vec::new(),
-                            };
+                            let c = Component { name, source, parameters: Vec::new() };
                             if empty {
                                 sys.components.push(c);
                             } else {
@@ -349,72 +267,44 @@ impl System {
                             return Err(format!("{origin}: signal dictionaries are not supported"));
                         }
                         b"Connector" if component.is_none() && depth_system == 1 => {
-                            let name = attr(e, "name").ok_or_else(|| {
-                                format!("{origin}: a system Connector has no name ({})", place())
-                            })?;
+                            let name = attr(e, "name").ok_or_else(|| format!("{origin}: a system Connector has no name ({})", place()))?;
                             if name.trim().is_empty() {
-                                return Err(format!(
-                                    "{origin}: a system Connector has an empty name ({})",
-                                    place()
-                                ));
+                                return Err(format!("{origin}: a system Connector has an empty name ({})", place()));
                             }
-                            let kind = attr(e, "kind").ok_or_else(|| {
-                                format!("{origin}: system connector '{name}' has no kind")
-                            })?;
+                            let kind = attr(e, "kind").ok_or_else(|| format!("{origin}: system connector '{name}' has no kind"))?;
                             if !matches!(kind.as_str(), "input" | "output" | "parameter") {
-                                return Err(format!(
-                                    "{origin}: system connector '{name}' of kind '{kind}' is not supported (input, output or parameter)"
-                                ));
+                                return Err(format!("{origin}: system connector '{name}' of kind '{kind}' is not supported (input, output or parameter)"));
                             }
-                            let c = SystemConnector {
-                                name,
-                                kind,
-                                type_name: String::new(),
-                            };
+                            let c = SystemConnector { name, kind, type_name: String::new() };
                             if empty {
                                 sys.connectors.push(c);
                             } else {
                                 connector = Some(c);
                             }
                         }
-                        b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration"
-                        | b"Binary"
-                            if connector.is_some() && binding.is_none() =>
-                        {
+                        b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" | b"Binary" if connector.is_some() && binding.is_none() => {
                             if let Some(c) = connector.as_mut() {
                                 c.type_name = String::from_utf8_lossy(name.as_ref()).into_owned();
                             }
                         }
                         b"ParameterBinding" => {
                             if attr(e, "prefix").is_some_and(|p| !p.is_empty()) {
-                                return Err(format!(
-                                    "{origin}: a ParameterBinding with a prefix is not supported"
-                                ));
+                                return Err(format!("{origin}: a ParameterBinding with a prefix is not supported"));
                             }
                             if attr(e, "sourceBase").is_some_and(|b| b == "component") {
-                                return Err(format!(
-                                    "{origin}: a ParameterBinding with sourceBase=\"component\" is not supported"
-                                ));
+                                return Err(format!("{origin}: a ParameterBinding with sourceBase=\"component\" is not supported"));
                             }
                             if let Some(t) = attr(e, "type")
                                 && t != "application/x-ssp-parameter-set"
                             {
-                                return Err(format!(
-                                    "{origin}: a ParameterBinding of type '{t}' is not supported (application/x-ssp-parameter-set)"
-                                ));
+                                return Err(format!("{origin}: a ParameterBinding of type '{t}' is not supported (application/x-ssp-parameter-set)"));
                             }
                             let mut b = Binding::default();
                             if let Some(src) = attr(e, "source") {
-                                let text = resource(&src).map_err(|m| {
-                                    format!("{origin}: ParameterBinding source '{src}': {m}")
-                                })?;
+                                let text = resource(&src).map_err(|m| format!("{origin}: ParameterBinding source '{src}': {m}"))?;
                                 // named as inside the archive: <file>.ssp/resources/x.ssv
                                 let base = origin.strip_suffix("SystemStructure.ssd").unwrap_or("");
-                                b.values = parse_ssv_of(
-                                    &text,
-                                    &format!("{base}{src}"),
-                                    component.as_ref().map(|c| c.name.as_str()),
-                                )?;
+                                b.values = parse_ssv_of(&text, &format!("{base}{src}"), component.as_ref().map(|c| c.name.as_str()))?;
                             }
                             if empty {
                                 apply_binding(&mut sys, component.as_mut(), b, origin)?;
@@ -426,40 +316,26 @@ impl System {
                             // inline: read the element's whole text and parse it as an .ssv
                             let text = element_text(&mut reader, e, empty, xml, origin)?;
                             if let Some(b) = binding.as_mut() {
-                                b.values.extend(parse_ssv_of(
-                                    &text,
-                                    origin,
-                                    component.as_ref().map(|c| c.name.as_str()),
-                                )?);
+                                b.values.extend(parse_ssv_of(&text, origin, component.as_ref().map(|c| c.name.as_str()))?);
                             }
                         }
                         b"ParameterMapping" if binding.is_some() => {
                             let text = if let Some(src) = attr(e, "source") {
                                 if !empty {
-                                    reader
-                                        .read_to_end(e.name())
-                                        .map_err(|x| format!("{origin}: {x}"))?;
+                                    reader.read_to_end(e.name()).map_err(|x| format!("{origin}: {x}"))?;
                                 }
                                 let base = origin.strip_suffix("SystemStructure.ssd").unwrap_or("");
-                                let text = resource(&src).map_err(|m| {
-                                    format!("{origin}: ParameterMapping source '{src}': {m}")
-                                })?;
+                                let text = resource(&src).map_err(|m| format!("{origin}: ParameterMapping source '{src}': {m}"))?;
                                 (text, format!("{base}{src}"))
                             } else {
-                                (
-                                    element_text(&mut reader, e, empty, xml, origin)?,
-                                    origin.to_owned(),
-                                )
+                                (element_text(&mut reader, e, empty, xml, origin)?, origin.to_owned())
                             };
                             if let Some(b) = binding.as_mut() {
                                 b.mapping.extend(parse_ssm(&text.0, &text.1)?);
                             }
                         }
                         b"Connection" => {
-                            let get = |k: &str| {
-                                attr(e, k)
-                                    .ok_or_else(|| format!("{origin}: a Connection has no {k}"))
-                            };
+                            let get = |k: &str| attr(e, k).ok_or_else(|| format!("{origin}: a Connection has no {k}"));
                             sys.connections.push(Connection {
                                 start_element: attr(e, "startElement").unwrap_or_default(),
                                 start_connector: get("startConnector")?,
@@ -468,16 +344,8 @@ impl System {
                             });
                             in_connection = !empty;
                         }
-                        b"LinearTransformation"
-                        | b"BooleanMappingTransformation"
-                        | b"IntegerMappingTransformation"
-                        | b"EnumerationMappingTransformation"
-                            if in_connection =>
-                        {
-                            return Err(format!(
-                                "{origin}: connections with a transformation ({}) are not supported",
-                                String::from_utf8_lossy(name.as_ref())
-                            ));
+                        b"LinearTransformation" | b"BooleanMappingTransformation" | b"IntegerMappingTransformation" | b"EnumerationMappingTransformation" if in_connection => {
+                            return Err(format!("{origin}: connections with a transformation ({}) are not supported", String::from_utf8_lossy(name.as_ref())));
                         }
                         b"DefaultExperiment" => {
                             let time = |k: &str| -> Result<Option<f64>, String> {
@@ -485,9 +353,7 @@ impl System {
                                     None => Ok(None),
                                     Some(s) => match s.trim().parse::<f64>() {
                                         Ok(x) if x.is_finite() => Ok(Some(x)),
-                                        _ => Err(format!(
-                                            "{origin}: the DefaultExperiment's {k} '{s}' is not a finite number"
-                                        )),
+                                        _ => Err(format!("{origin}: the DefaultExperiment's {k} '{s}' is not a finite number")),
                                     },
                                 }
                             };
@@ -519,99 +385,54 @@ impl System {
         let mut components: HashMap<&str, usize> = HashMap::with_capacity(sys.components.len());
         for (i, c) in sys.components.iter().enumerate() {
             if components.insert(c.name.as_str(), i).is_some() {
-                return Err(format!(
-                    "{origin}: two components are named '{}' (names must be unique)",
-                    c.name
-                ));
+                return Err(format!("{origin}: two components are named '{}' (names must be unique)", c.name));
             }
         }
-        let mut inputs: HashMap<(&str, &str), &Connection> =
-            HashMap::with_capacity(sys.connections.len());
+        let mut inputs: HashMap<(&str, &str), &Connection> = HashMap::with_capacity(sys.connections.len());
         for c in &sys.connections {
             if let Some(d) = inputs.insert((c.end_element.as_str(), c.end_connector.as_str()), c) {
                 return Err(format!(
                     "{origin}: the input {}.{} is connected twice (from {}.{} and from {}.{}); an input takes one source",
-                    c.end_element,
-                    c.end_connector,
-                    d.start_element,
-                    d.start_connector,
-                    c.start_element,
-                    c.start_connector
+                    c.end_element, c.end_connector, d.start_element, d.start_connector, c.start_element, c.start_connector
                 ));
             }
         }
-        let connectors: HashMap<&str, &SystemConnector> = sys
-            .connectors
-            .iter()
-            .map(|k| (k.name.as_str(), k))
-            .collect();
+        let connectors: HashMap<&str, &SystemConnector> = sys.connectors.iter().map(|k| (k.name.as_str(), k)).collect();
         for c in &sys.connections {
-            for (el, conn, start) in [
-                (&c.start_element, &c.start_connector, true),
-                (&c.end_element, &c.end_connector, false),
-            ] {
+            for (el, conn, start) in [(&c.start_element, &c.start_connector, true), (&c.end_element, &c.end_connector, false)] {
                 if el.is_empty() {
                     // the system's own connector: an input starts connections, an output ends them
-                    let want = if start {
-                        ["input", "parameter"].as_slice()
-                    } else {
-                        ["output"].as_slice()
-                    };
+                    let want = if start { ["input", "parameter"].as_slice() } else { ["output"].as_slice() };
                     match connectors.get(conn.as_str()) {
-                        None => {
-                            return Err(format!(
-                                "{origin}: a connection names the system connector '{conn}', which the system does not declare"
-                            ));
-                        }
+                        None => return Err(format!("{origin}: a connection names the system connector '{conn}', which the system does not declare")),
                         Some(k) if !want.contains(&k.kind.as_str()) => {
-                            return Err(format!(
-                                "{origin}: the system's {} connector '{conn}' cannot {} a connection",
-                                k.kind,
-                                if start { "start" } else { "end" }
-                            ));
+                            return Err(format!("{origin}: the system's {} connector '{conn}' cannot {} a connection", k.kind, if start { "start" } else { "end" }));
                         }
                         Some(_) => {}
                     }
                 } else if !components.contains_key(el.as_str()) {
-                    return Err(format!(
-                        "{origin}: a connection names the unknown component '{el}'"
-                    ));
+                    return Err(format!("{origin}: a connection names the unknown component '{el}'"));
                 }
             }
             if c.start_element.is_empty() && c.end_element.is_empty() {
-                return Err(format!(
-                    "{origin}: the connection {} -> {} joins two system connectors (a pass-through), which is not supported",
-                    c.start_connector, c.end_connector
-                ));
+                return Err(format!("{origin}: the connection {} -> {} joins two system connectors (a pass-through), which is not supported", c.start_connector, c.end_connector));
             }
         }
         // The system's bindings: a system connector's value, or `component.parameter` (applied
         // after the component's own bindings: the system's value wins).
-        let settable: HashSet<String> = sys
-            .connectors
-            .iter()
-            .filter(|k| k.kind != "output")
-            .map(|k| k.name.clone())
-            .collect();
-        let components: HashMap<String, usize> = components
-            .into_iter()
-            .map(|(k, i)| (k.to_owned(), i))
-            .collect();
+        let settable: HashSet<String> = sys.connectors.iter().filter(|k| k.kind != "output").map(|k| k.name.clone()).collect();
+        let components: HashMap<String, usize> = components.into_iter().map(|(k, i)| (k.to_owned(), i)).collect();
         let mut own = Vec::new();
         for (name, v) in std::mem::take(&mut sys.parameters) {
             if settable.contains(&name) {
                 own.push((name, v));
                 continue;
             }
-            let comp = name
-                .split_once('.')
-                .and_then(|(c, p)| components.get(c).map(|&i| (i, p.to_owned())));
+            let comp = name.split_once('.').and_then(|(c, p)| components.get(c).map(|&i| (i, p.to_owned())));
             match comp.and_then(|(i, p)| sys.components.get_mut(i).map(|c| (c, p))) {
                 Some((c, p)) => c.parameters.push((p, v)),
                 None => {
-                    return Err(format!(
-                        "{origin}: the system's parameter binding sets '{name}', which is neither an input or parameter connector of the system nor component.parameter"
-                    ));
+                    return Err(format!("{origin}: the system's parameter binding sets '{name}', which is neither an input or parameter connector of the system nor component.parameter"));
                 }
             }
         }
@@ -634,12 +455,7 @@ struct Binding {
 
 /// Applies a binding to the component it is in, or else to the system (where a name
 /// `component.parameter` goes to that component, and any other name to a system connector).
-fn apply_binding(
-    sys: &mut System,
-    component: Option<&mut Component>,
-    b: Binding,
-    origin: &str,
-) -> Result<(), String> {
+fn apply_binding(sys: &mut System, component: Option<&mut Component>, b: Binding, origin: &str) -> Result<(), String> {
     let mut values = Vec::new();
     // the first entry of a name maps it
     let mut mapping: HashMap<&str, &MappingEntry> = HashMap::with_capacity(b.mapping.len());
@@ -666,11 +482,7 @@ fn apply_binding(
                         }
                         Value::Real(y)
                     }
-                    (Some(_), v) => {
-                        return Err(format!(
-                            "{origin}: a LinearTransformation maps '{name}', whose value {v:?} is not a number"
-                        ));
-                    }
+                    (Some(_), v) => return Err(format!("{origin}: a LinearTransformation maps '{name}', whose value {v:?} is not a number")),
                 };
                 values.push((target.clone(), v));
             }
@@ -685,13 +497,7 @@ fn apply_binding(
 }
 
 /// The text of the element `e` (whose start was just read) up to its end, as a document.
-fn element_text(
-    reader: &mut Reader<&[u8]>,
-    e: &BytesStart,
-    empty: bool,
-    xml: &str,
-    origin: &str,
-) -> Result<String, String> {
+fn element_text(reader: &mut Reader<&[u8]>, e: &BytesStart, empty: bool, xml: &str, origin: &str) -> Result<String, String> {
     let tag = String::from_utf8_lossy(e.name().as_ref()).into_owned();
     let attrs = String::from_utf8_lossy(e.attributes_raw()).into_owned();
     // the namespace declarations of the document's root go with the fragment
@@ -699,12 +505,8 @@ fn element_text(
     if empty {
         return Ok(format!("<{tag}{attrs}{ns}/>"));
     }
-    let span = reader
-        .read_to_end(e.name())
-        .map_err(|x| format!("{origin}: {x}"))?;
-    let inner = xml
-        .get(span.start as usize..span.end as usize)
-        .unwrap_or_default();
+    let span = reader.read_to_end(e.name()).map_err(|x| format!("{origin}: {x}"))?;
+    let inner = xml.get(span.start as usize..span.end as usize).unwrap_or_default();
     Ok(format!("<{tag}{attrs}{ns}>{inner}</{tag}>"))
 }
 
@@ -718,11 +520,7 @@ pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, String
 }
 
 /// [`parse_ssv`] of a set bound to `component` (named in the messages).
-fn parse_ssv_of(
-    xml: &str,
-    origin: &str,
-    component: Option<&str>,
-) -> Result<Vec<(String, Value)>, String> {
+fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<(String, Value)>, String> {
     let of = component.map(|c| format!(" of '{c}'")).unwrap_or_default();
     check_xml(xml, origin)?;
     let mut reader = Reader::from_str(xml);
@@ -731,12 +529,7 @@ fn parse_ssv_of(
     let mut seen_set = false;
     let mut seen: HashSet<String> = HashSet::new();
     loop {
-        let ev = reader.read_event().map_err(|e| {
-            format!(
-                "{origin}: XML error at byte {}: {e}",
-                reader.buffer_position()
-            )
-        })?;
+        let ev = reader.read_event().map_err(|e| format!("{origin}: XML error at byte {}: {e}", reader.buffer_position()))?;
         match ev {
             Event::Eof => break,
             Event::Start(ref e) | Event::Empty(ref e) => {
@@ -744,34 +537,22 @@ fn parse_ssv_of(
                 match name.as_ref() {
                     b"ParameterSet" => seen_set = true,
                     b"Parameter" => {
-                        let name = attr(e, "name")
-                            .ok_or_else(|| format!("{origin}: a Parameter has no name"))?;
+                        let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Parameter has no name"))?;
                         if name.trim().is_empty() {
                             return Err(format!("{origin}: a Parameter has an empty name"));
                         }
                         parameter = Some(name);
                     }
-                    b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" | b"Binary"
-                        if parameter.is_some() =>
-                    {
+                    b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" | b"Binary" if parameter.is_some() => {
                         let p = parameter.clone().unwrap_or_default();
                         let ty = String::from_utf8_lossy(name.as_ref()).into_owned();
                         if ty == "Enumeration" || ty == "Binary" {
-                            return Err(format!(
-                                "{origin}: parameter '{p}': ssv:{ty} values are not supported"
-                            ));
+                            return Err(format!("{origin}: parameter '{p}': ssv:{ty} values are not supported"));
                         }
-                        let raw = attr(e, "value")
-                            .ok_or_else(|| format!("{origin}: parameter '{p}' has no value"))?;
+                        let raw = attr(e, "value").ok_or_else(|| format!("{origin}: parameter '{p}' has no value"))?;
                         let bad = || format!("{origin}: parameter '{p}'{of}: bad value '{raw}'");
                         let v = match ty.as_str() {
-                            "Real" => Value::Real(
-                                raw.trim()
-                                    .parse::<f64>()
-                                    .ok()
-                                    .filter(|x| x.is_finite())
-                                    .ok_or_else(bad)?,
-                            ),
+                            "Real" => Value::Real(raw.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad)?),
                             "Integer" => Value::Integer(raw.trim().parse().map_err(|_| bad())?),
                             "Boolean" => Value::Boolean(match raw.trim() {
                                 "true" | "1" => true,
@@ -805,20 +586,13 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
     let mut out: Vec<MappingEntry> = Vec::new();
     let mut in_entry = false;
     loop {
-        let ev = reader.read_event().map_err(|e| {
-            format!(
-                "{origin}: XML error at byte {}: {e}",
-                reader.buffer_position()
-            )
-        })?;
+        let ev = reader.read_event().map_err(|e| format!("{origin}: XML error at byte {}: {e}", reader.buffer_position()))?;
         match ev {
             Event::Eof => break,
             Event::Start(ref e) | Event::Empty(ref e) => match e.local_name().as_ref() {
                 b"MappingEntry" => {
-                    let source = attr(e, "source")
-                        .ok_or_else(|| format!("{origin}: a MappingEntry has no source"))?;
-                    let target = attr(e, "target")
-                        .ok_or_else(|| format!("{origin}: a MappingEntry has no target"))?;
+                    let source = attr(e, "source").ok_or_else(|| format!("{origin}: a MappingEntry has no source"))?;
+                    let target = attr(e, "target").ok_or_else(|| format!("{origin}: a MappingEntry has no target"))?;
                     out.push((source, target, None));
                     in_entry = matches!(ev, Event::Start(_));
                 }
@@ -833,13 +607,8 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
                         last.2 = Some(lin);
                     }
                 }
-                other @ (b"BooleanMappingTransformation"
-                | b"IntegerMappingTransformation"
-                | b"EnumerationMappingTransformation") => {
-                    return Err(format!(
-                        "{origin}: parameter mappings with ssc:{} are not supported (only renaming and LinearTransformation)",
-                        String::from_utf8_lossy(other)
-                    ));
+                other @ (b"BooleanMappingTransformation" | b"IntegerMappingTransformation" | b"EnumerationMappingTransformation") => {
+                    return Err(format!("{origin}: parameter mappings with ssc:{} are not supported (only renaming and LinearTransformation)", String::from_utf8_lossy(other)));
                 }
                 _ => {}
             },
@@ -856,10 +625,7 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
 /// its Integer value (fmpy.ssp sets neither Strings nor Enumeration names; a String that differs
 /// from its start stays, for the importers that set Strings; a Boolean false is left out, since
 /// fmpy.ssp would set it true). `md(component)` is its FMU's model description.
-pub fn flat_parameter_set(
-    system: &System,
-    md: &dyn Fn(&Component) -> Option<hev_model_description::ModelDescription>,
-) -> Vec<(String, Value)> {
+pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<hev_model_description::ModelDescription>) -> Vec<(String, Value)> {
     use hev_model_description::Start;
     let mut out = Vec::new();
     for c in &system.components {
@@ -868,14 +634,8 @@ pub fn flat_parameter_set(
             let var = md.as_ref().and_then(|m| m.variable(name));
             let v = match (var, v) {
                 (Some(var), Value::String(item)) if var.enumeration.is_some() => {
-                    let items = md
-                        .as_ref()
-                        .map(|m| m.enumeration_items(var).to_vec())
-                        .unwrap_or_default();
-                    items
-                        .iter()
-                        .find(|i| i.name == *item)
-                        .map_or_else(|| v.clone(), |i| Value::Integer(i.value))
+                    let items = md.as_ref().map(|m| m.enumeration_items(var).to_vec()).unwrap_or_default();
+                    items.iter().find(|i| i.name == *item).map_or_else(|| v.clone(), |i| Value::Integer(i.value))
                 }
                 _ => v.clone(),
             };
@@ -904,32 +664,21 @@ pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(
 }
 
 /// [`write_ssp`] with text files besides (`texts`: archive path, content), e.g. `.ssv` files.
-pub fn write_ssp_with(
-    dest: &Path,
-    ssd: &str,
-    fmus: &[(String, PathBuf)],
-    texts: &[(String, String)],
-) -> Result<(), String> {
+pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), String> {
     let tmp = dest.with_extension("ssp.partial");
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
         let mut zip = zip::ZipWriter::new(file);
         let opts = zip::write::SimpleFileOptions::default();
-        zip.start_file("SystemStructure.ssd", opts)
-            .map_err(|e| e.to_string())?;
+        zip.start_file("SystemStructure.ssd", opts).map_err(|e| e.to_string())?;
         zip.write_all(ssd.as_bytes()).map_err(|e| e.to_string())?;
         for (name, text) in texts {
-            zip.start_file(name.as_str(), opts)
-                .map_err(|e| e.to_string())?;
+            zip.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
             zip.write_all(text.as_bytes()).map_err(|e| e.to_string())?;
         }
         for (name, path) in fmus {
             let data = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            zip.start_file(
-                name.as_str(),
-                opts.compression_method(zip::CompressionMethod::Stored),
-            )
-            .map_err(|e| e.to_string())?;
+            zip.start_file(name.as_str(), opts.compression_method(zip::CompressionMethod::Stored)).map_err(|e| e.to_string())?;
             zip.write_all(&data).map_err(|e| e.to_string())?;
         }
         zip.finish().map_err(|e| e.to_string())?;
@@ -957,32 +706,20 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
         .read_to_end(&mut ssd)
         .map_err(|e| format!("{origin}: SystemStructure.ssd: {e}"))?;
     if ssd.len() as u64 > limit {
-        return Err(format!(
-            "{origin}: SystemStructure.ssd is more than the limit of {limit} bytes"
-        ));
+        return Err(format!("{origin}: SystemStructure.ssd is more than the limit of {limit} bytes"));
     }
-    let ssd = String::from_utf8(ssd)
-        .map_err(|e| format!("{origin}: SystemStructure.ssd is not UTF-8: {e}"))?;
+    let ssd = String::from_utf8(ssd).map_err(|e| format!("{origin}: SystemStructure.ssd is not UTF-8: {e}"))?;
     let mut budget = crate::MAX_ARCHIVE_BYTES;
     let zip = std::cell::RefCell::new(zip);
     let resource = |name: &str| -> Result<String, String> {
         let rel = Path::new(name);
-        if rel.is_absolute()
-            || rel
-                .components()
-                .any(|p| matches!(p, std::path::Component::ParentDir))
-        {
+        if rel.is_absolute() || rel.components().any(|p| matches!(p, std::path::Component::ParentDir)) {
             return Err("outside the archive".into());
         }
         let mut zip = zip.try_borrow_mut().map_err(|e| e.to_string())?;
-        let entry = zip
-            .by_name(name)
-            .map_err(|_| "not in the archive".to_string())?;
+        let entry = zip.by_name(name).map_err(|_| "not in the archive".to_string())?;
         let mut text = Vec::new();
-        entry
-            .take(limit + 1)
-            .read_to_end(&mut text)
-            .map_err(|e| e.to_string())?;
+        entry.take(limit + 1).read_to_end(&mut text).map_err(|e| e.to_string())?;
         if text.len() as u64 > limit {
             return Err(format!("more than the limit of {limit} bytes"));
         }
@@ -993,44 +730,25 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
     let mut paths = Vec::new();
     for c in &sys.components {
         let rel = Path::new(&c.source);
-        if rel.is_absolute()
-            || rel
-                .components()
-                .any(|p| matches!(p, std::path::Component::ParentDir))
-        {
-            return Err(format!(
-                "{origin}: component '{}' has the source '{}' outside the archive",
-                c.name, c.source
-            ));
+        if rel.is_absolute() || rel.components().any(|p| matches!(p, std::path::Component::ParentDir)) {
+            return Err(format!("{origin}: component '{}' has the source '{}' outside the archive", c.name, c.source));
         }
         if c.source.ends_with('/') || rel.file_name().is_none() {
-            return Err(format!(
-                "{origin}: component '{}': its source '{}' is not a file of the archive (a folder)",
-                c.name, c.source
-            ));
+            return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));
         }
         let dest = dir.join(rel);
         if !dest.is_file() {
-            let mut entry = zip.by_name(&c.source).map_err(|_| {
-                format!(
-                    "{origin}: component '{}': {} is not in the archive",
-                    c.name, c.source
-                )
-            })?;
+            let mut entry = zip
+                .by_name(&c.source)
+                .map_err(|_| format!("{origin}: component '{}': {} is not in the archive", c.name, c.source))?;
             if entry.is_dir() {
-                return Err(format!(
-                    "{origin}: component '{}': its source '{}' is not a file of the archive (a folder)",
-                    c.name, c.source
-                ));
+                return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));
             }
             if let Some(parent) = dest.parent() {
-                std::fs::create_dir_all(parent)
-                    .map_err(|e| format!("{}: {e}", parent.display()))?;
+                std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
             }
-            let mut out =
-                std::fs::File::create(&dest).map_err(|e| format!("{}: {e}", dest.display()))?;
-            crate::copy_bounded(&mut entry, &c.source, &mut out, &mut budget)
-                .map_err(|e| format!("{origin}: {e}"))?;
+            let mut out = std::fs::File::create(&dest).map_err(|e| format!("{}: {e}", dest.display()))?;
+            crate::copy_bounded(&mut entry, &c.source, &mut out, &mut budget).map_err(|e| format!("{origin}: {e}"))?;
         }
         paths.push(dest);
     }
@@ -1048,17 +766,9 @@ mod tests {
                 Component {
                     name: "battery".into(),
                     source: "resources/Battery.fmu".into(),
-                    parameters: vec![
-                        ("SOC_init".into(), Value::Real(0.55)),
-                        ("n_modules".into(), Value::Integer(38)),
-                        ("ocv_table".into(), Value::String("a<b>.csv".into())),
-                    ],
+                    parameters: vec![("SOC_init".into(), Value::Real(0.55)), ("n_modules".into(), Value::Integer(38)), ("ocv_table".into(), Value::String("a<b>.csv".into()))],
                 },
-                Component {
-                    name: "load".into(),
-                    source: "resources/Load.fmu".into(),
-                    parameters: vec![],
-                },
+                Component { name: "load".into(), source: "resources/Load.fmu".into(), parameters: vec![] },
             ],
             connections: vec![Connection {
                 start_element: "load".into(),
@@ -1083,62 +793,25 @@ mod tests {
     /// Booleans as XML Schema's xs:boolean; names unique; an input driven once.
     #[test]
     fn booleans_are_strict_names_unique_inputs_driven_once() {
-        let with = |b: &str| {
-            sample().to_ssd(&|_| vec![]).replace(
-                r#"<ssv:Integer value="38"/>"#,
-                &format!(r#"<ssv:Boolean value="{b}"/>"#),
-            )
-        };
-        for (raw, v) in [
-            ("true", true),
-            ("1", true),
-            ("false", false),
-            ("0", false),
-            (" true ", true),
-        ] {
+        let with = |b: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Integer value="38"/>"#, &format!(r#"<ssv:Boolean value="{b}"/>"#));
+        for (raw, v) in [("true", true), ("1", true), ("false", false), ("0", false), (" true ", true)] {
             let s = System::from_ssd(&with(raw), "t.ssd").unwrap();
             assert_eq!(s.components[0].parameters[1].1, Value::Boolean(v), "{raw}");
         }
-        let real = |r: &str| {
-            sample().to_ssd(&|_| vec![]).replace(
-                r#"<ssv:Real value="0.55"/>"#,
-                &format!(r#"<ssv:Real value="{r}"/>"#),
-            )
-        };
-        assert!(
-            System::from_ssd(&real("NaN"), "t.ssd")
-                .unwrap_err()
-                .contains("parameter 'SOC_init' of 'battery': bad value 'NaN'")
-        );
-        let stop = sample()
-            .to_ssd(&|_| vec![])
-            .replace(r#"stopTime="1180.0""#, r#"stopTime="soon""#);
-        assert_eq!(
-            System::from_ssd(&stop, "t.ssd").unwrap_err(),
-            "t.ssd: the DefaultExperiment's stopTime 'soon' is not a finite number"
-        );
+        let real = |r: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Real value="0.55"/>"#, &format!(r#"<ssv:Real value="{r}"/>"#));
+        assert!(System::from_ssd(&real("NaN"), "t.ssd").unwrap_err().contains("parameter 'SOC_init' of 'battery': bad value 'NaN'"));
+        let stop = sample().to_ssd(&|_| vec![]).replace(r#"stopTime="1180.0""#, r#"stopTime="soon""#);
+        assert_eq!(System::from_ssd(&stop, "t.ssd").unwrap_err(), "t.ssd: the DefaultExperiment's stopTime 'soon' is not a finite number");
         for raw in ["maybe", "TRUE", "yes", ""] {
             let e = System::from_ssd(&with(raw), "t.ssd").unwrap_err();
-            assert_eq!(
-                e,
-                format!("t.ssd: parameter 'n_modules' of 'battery': bad value '{raw}'"),
-                "{raw}"
-            );
+            assert_eq!(e, format!("t.ssd: parameter 'n_modules' of 'battery': bad value '{raw}'"), "{raw}");
         }
         let mut s = sample();
         s.components[1].name = "battery".into();
         s.connections.clear();
-        assert_eq!(
-            System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(),
-            "t.ssd: two components are named 'battery' (names must be unique)"
-        );
+        assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(), "t.ssd: two components are named 'battery' (names must be unique)");
         let mut s = sample();
-        s.connections.push(Connection {
-            start_element: "battery".into(),
-            start_connector: "u".into(),
-            end_element: "battery".into(),
-            end_connector: "i_batt".into(),
-        });
+        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into() });
         assert_eq!(
             System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(),
             "t.ssd: the input battery.i_batt is connected twice (from load.i and from battery.u); an input takes one source"
@@ -1150,10 +823,6 @@ mod tests {
         let mut s = sample();
         s.connections[0].end_element = "nobody".into();
         let xml = s.to_ssd(&|_| vec![]);
-        assert!(
-            System::from_ssd(&xml, "t.ssd")
-                .unwrap_err()
-                .contains("unknown component 'nobody'")
-        );
+        assert!(System::from_ssd(&xml, "t.ssd").unwrap_err().contains("unknown component 'nobody'"));
     }
 }

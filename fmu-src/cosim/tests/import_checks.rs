@@ -14,32 +14,16 @@ use common::{probe, ssd, ssp_with, zip_files};
 /// Probe's model description, as shipped.
 fn probe_md() -> String {
     let mut s = String::new();
-    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap())
-        .unwrap()
-        .by_name("modelDescription.xml")
-        .unwrap()
-        .read_to_string(&mut s)
-        .unwrap();
+    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap().by_name("modelDescription.xml").unwrap().read_to_string(&mut s).unwrap();
     s
 }
 
 /// Probe.fmu with its model description replaced.
 fn probe_with_md(dir: &Path, md: &str) -> PathBuf {
     let mut so = Vec::new();
-    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap())
-        .unwrap()
-        .by_name("binaries/linux64/Probe.so")
-        .unwrap()
-        .read_to_end(&mut so)
-        .unwrap();
+    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap().by_name("binaries/linux64/Probe.so").unwrap().read_to_end(&mut so).unwrap();
     let p = dir.join("Edited.fmu");
-    zip_files(
-        &p,
-        &[
-            ("modelDescription.xml", md.as_bytes().to_vec()),
-            ("binaries/linux64/Probe.so", so),
-        ],
-    );
+    zip_files(&p, &[("modelDescription.xml", md.as_bytes().to_vec()), ("binaries/linux64/Probe.so", so)]);
     p
 }
 
@@ -60,53 +44,17 @@ fn model_descriptions_with_clashing_value_references_or_names_are_refused() {
     let time_s = r#"<ScalarVariable name="time_s" valueReference="4""#;
     let cases: Vec<(String, &str)> = vec![
         // an output with another output's value reference and another unit: the time as y
-        (
-            md.replace(
-                time_s,
-                r#"<ScalarVariable name="time_s" valueReference="1""#,
-            ),
-            "value reference 1 of the Real 'time_s' is also that of 'y': aliases of one value, but declared in different units ('s' and none)",
-        ),
+        (md.replace(time_s, r#"<ScalarVariable name="time_s" valueReference="1""#), "value reference 1 of the Real 'time_s' is also that of 'y': aliases of one value, but declared in different units ('s' and none)"),
         // two parameters of one value reference, both with start values
-        (
-            md.replace(
-                r#"name="stop_at" valueReference="3""#,
-                r#"name="stop_at" valueReference="2""#,
-            ),
-            "value reference 2 of the Real 'stop_at' is also that of 'gain': aliases of one value, and both have a start value",
-        ),
-        (
-            md.replace(time_s, r#"<ScalarVariable name="y" valueReference="4""#),
-            "two variables are named 'y'",
-        ),
-        (
-            md.replace(
-                r#"description="input"><Real start="0"/></ScalarVariable>"#,
-                r#"description="input"></ScalarVariable>"#,
-            ),
-            "variable 'x' has no type element (Real, Integer, Boolean, String or Enumeration)",
-        ),
-        (
-            md.replace(
-                r#"description="gain"><Real start="1"/>"#,
-                r#"description="gain"><Real start="1"/><Integer start="1"/>"#,
-            ),
-            "variable 'gain' has 2 type elements (Real and Integer), one is allowed",
-        ),
-        (
-            md.replace(
-                r#"description="gain"><Real start="1"/>"#,
-                r#"description="gain"><Real start="1"/><Real start="2"/>"#,
-            ),
-            "modelDescription.xml: variable 'gain' (line 21) has 2 type elements (Real and Real), one is allowed",
-        ),
+        (md.replace(r#"name="stop_at" valueReference="3""#, r#"name="stop_at" valueReference="2""#), "value reference 2 of the Real 'stop_at' is also that of 'gain': aliases of one value, and both have a start value"),
+        (md.replace(time_s, r#"<ScalarVariable name="y" valueReference="4""#), "two variables are named 'y'"),
+        (md.replace(r#"description="input"><Real start="0"/></ScalarVariable>"#, r#"description="input"></ScalarVariable>"#), "variable 'x' has no type element (Real, Integer, Boolean, String or Enumeration)"),
+        (md.replace(r#"description="gain"><Real start="1"/>"#, r#"description="gain"><Real start="1"/><Integer start="1"/>"#), "variable 'gain' has 2 type elements (Real and Integer), one is allowed"),
+        (md.replace(r#"description="gain"><Real start="1"/>"#, r#"description="gain"><Real start="1"/><Real start="2"/>"#), "modelDescription.xml: variable 'gain' (line 21) has 2 type elements (Real and Real), one is allowed"),
     ];
     for (text, expected) in cases {
         let e = open_error(&probe_with_md(tmp.path(), &text));
-        assert!(
-            e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(expected),
-            "expected '{expected}' in: {e}"
-        );
+        assert!(e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(expected), "expected '{expected}' in: {e}");
     }
     // Legal: the same value reference for different base types, and a Real alias without units
     // and with one start value.
@@ -129,111 +77,42 @@ fn undefined_xml_entities_are_named_with_their_place() {
         )
     };
     let ssm = "<?xml version=\"1.0\"?>\n<ssm:ParameterMapping xmlns:ssm=\"http://ssp-standard.org/SSP1/SystemStructureParameterMapping\" version=\"1.0\">\n  <ssm:MappingEntry source=\"gain\" target=\"&xxe;\"/>\n</ssm:ParameterMapping>";
-    let component = |name: &str, source: &str| {
-        format!("<ssd:Elements><ssd:Component name=\"{name}\" source=\"{source}\"/></ssd:Elements>")
-    };
+    let component = |name: &str, source: &str| format!("<ssd:Elements><ssd:Component name=\"{name}\" source=\"{source}\"/></ssd:Elements>");
     let bound = r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"><ssd:ParameterBindings><ssd:ParameterBinding source="resources/p.ssv"><ssd:ParameterMapping source="resources/m.ssm"/></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component></ssd:Elements>"#;
     let good_ssv = ssv("gain", "2");
     // (ssd, the .ssv, the expected message: file and entity, place)
     let cases: Vec<(String, String, &str, &str)> = vec![
-        (
-            ssd(&component("&lol9;", "resources/Probe.fmu")),
-            good_ssv.clone(),
-            "SystemStructure.ssd: undefined XML entity '&lol9;'",
-            "at line 4:36",
-        ),
-        (
-            ssd(&component("p", "resources/&xxe;")),
-            good_ssv.clone(),
-            "SystemStructure.ssd: undefined XML entity '&xxe;'",
-            "at line 4:57",
-        ),
-        (
-            ssd(&component("p", "resources/Probe.fmu"))
-                .replace(r#"stopTime="0.5""#, r#"stopTime="&#0;""#),
-            good_ssv.clone(),
-            "SystemStructure.ssd: the character reference '&#0;' is not a character XML allows",
-            "at line 6:48",
-        ),
-        (
-            ssd(bound),
-            ssv("&lol9;", "2"),
-            "resources/p.ssv: undefined XML entity '&lol9;'",
-            "at line 4:22",
-        ),
-        (
-            ssd(bound),
-            ssv("gain", "&xxe;"),
-            "resources/p.ssv: undefined XML entity '&xxe;'",
-            "at line 4:45",
-        ),
-        (
-            ssd(bound),
-            good_ssv.clone(),
-            "resources/m.ssm: undefined XML entity '&xxe;'",
-            "at line 3:43",
-        ),
+        (ssd(&component("&lol9;", "resources/Probe.fmu")), good_ssv.clone(), "SystemStructure.ssd: undefined XML entity '&lol9;'", "at line 4:36"),
+        (ssd(&component("p", "resources/&xxe;")), good_ssv.clone(), "SystemStructure.ssd: undefined XML entity '&xxe;'", "at line 4:57"),
+        (ssd(&component("p", "resources/Probe.fmu")).replace(r#"stopTime="0.5""#, r#"stopTime="&#0;""#), good_ssv.clone(), "SystemStructure.ssd: the character reference '&#0;' is not a character XML allows", "at line 6:48"),
+        (ssd(bound), ssv("&lol9;", "2"), "resources/p.ssv: undefined XML entity '&lol9;'", "at line 4:22"),
+        (ssd(bound), ssv("gain", "&xxe;"), "resources/p.ssv: undefined XML entity '&xxe;'", "at line 4:45"),
+        (ssd(bound), good_ssv.clone(), "resources/m.ssm: undefined XML entity '&xxe;'", "at line 3:43"),
     ];
     for (text, ssv, expected, place) in cases {
-        let path = ssp_with(
-            tmp.path(),
-            &text,
-            &[("resources/p.ssv", &ssv), ("resources/m.ssm", ssm)],
-        );
-        let e = ssp::read_ssp(&path, &tmp.path().join("x"))
-            .map(|_| ())
-            .unwrap_err();
-        assert!(
-            e.contains(expected) && e.ends_with(place),
-            "expected '{expected}' {place} in: {e}"
-        );
+        let path = ssp_with(tmp.path(), &text, &[("resources/p.ssv", &ssv), ("resources/m.ssm", ssm)]);
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        assert!(e.contains(expected) && e.ends_with(place), "expected '{expected}' {place} in: {e}");
     }
     // an encoding other than UTF-8, named
-    let latin = ssd(&component("p", "resources/Probe.fmu"))
-        .replace(r#"encoding="UTF-8""#, r#"encoding="ISO-8859-1""#);
+    let latin = ssd(&component("p", "resources/Probe.fmu")).replace(r#"encoding="UTF-8""#, r#"encoding="ISO-8859-1""#);
     let e = ssp::System::from_ssd(&latin, "t.ssd").unwrap_err();
-    assert_eq!(
-        e,
-        "t.ssd: the document declares the encoding 'ISO-8859-1' at line 1:1; only UTF-8 is read"
-    );
+    assert_eq!(e, "t.ssd: the document declares the encoding 'ISO-8859-1' at line 1:1; only UTF-8 is read");
     // the model description of an FMU too
-    let md = probe_md().replace(
-        r#"name="gain" valueReference"#,
-        r#"name="&lol9;" valueReference"#,
-    );
+    let md = probe_md().replace(r#"name="gain" valueReference"#, r#"name="&lol9;" valueReference"#);
     let e = open_error(&probe_with_md(tmp.path(), &md));
-    assert!(
-        e.starts_with(
-            "sys.ssp/resources/Probe.fmu: modelDescription.xml: undefined XML entity '&lol9;'"
-        ) && e.contains("at line 21:27"),
-        "{e}"
-    );
+    assert!(e.starts_with("sys.ssp/resources/Probe.fmu: modelDescription.xml: undefined XML entity '&lol9;'") && e.contains("at line 21:27"), "{e}");
 }
 
 /// An empty component name would give results columns `.y`: refused, as an empty name of a
 /// parameter or a system connector.
 #[test]
 fn empty_names_are_refused() {
-    let component = |name: &str| {
-        ssd(&format!(
-            "<ssd:Elements><ssd:Component name=\"{name}\" source=\"resources/Probe.fmu\"/></ssd:Elements>"
-        ))
-    };
-    assert_eq!(
-        ssp::System::from_ssd(&component(""), "t.ssd").unwrap_err(),
-        "t.ssd: a Component has an empty name (at line 4:15)"
-    );
-    assert_eq!(
-        ssp::System::from_ssd(&component("  "), "t.ssd").unwrap_err(),
-        "t.ssd: a Component has an empty name (at line 4:15)"
-    );
-    let connector = ssd(
-        "<ssd:Connectors><ssd:Connector name=\"\" kind=\"input\"/></ssd:Connectors><ssd:Elements><ssd:Component name=\"p\" source=\"resources/Probe.fmu\"/></ssd:Elements>",
-    );
-    assert_eq!(
-        ssp::System::from_ssd(&connector, "t.ssd").unwrap_err(),
-        "t.ssd: a system Connector has an empty name (at line 4:17)"
-    );
+    let component = |name: &str| ssd(&format!("<ssd:Elements><ssd:Component name=\"{name}\" source=\"resources/Probe.fmu\"/></ssd:Elements>"));
+    assert_eq!(ssp::System::from_ssd(&component(""), "t.ssd").unwrap_err(), "t.ssd: a Component has an empty name (at line 4:15)");
+    assert_eq!(ssp::System::from_ssd(&component("  "), "t.ssd").unwrap_err(), "t.ssd: a Component has an empty name (at line 4:15)");
+    let connector = ssd("<ssd:Connectors><ssd:Connector name=\"\" kind=\"input\"/></ssd:Connectors><ssd:Elements><ssd:Component name=\"p\" source=\"resources/Probe.fmu\"/></ssd:Elements>");
+    assert_eq!(ssp::System::from_ssd(&connector, "t.ssd").unwrap_err(), "t.ssd: a system Connector has an empty name (at line 4:17)");
 }
 
 /// An archive's entries: (name, data, unix mode).
@@ -256,18 +135,9 @@ fn zip_raw(dest: &Path, entries: &[(&str, &[u8], u32)]) {
         };
         let name = name.as_str();
         if mode & 0o170000 == 0o120000 {
-            w.add_symlink(
-                name,
-                std::str::from_utf8(data).unwrap(),
-                zip::write::SimpleFileOptions::default(),
-            )
-            .unwrap();
+            w.add_symlink(name, std::str::from_utf8(data).unwrap(), zip::write::SimpleFileOptions::default()).unwrap();
         } else {
-            w.start_file(
-                name,
-                zip::write::SimpleFileOptions::default().unix_permissions(*mode),
-            )
-            .unwrap();
+            w.start_file(name, zip::write::SimpleFileOptions::default().unix_permissions(*mode)).unwrap();
             w.write_all(data).unwrap();
         }
     }
@@ -292,117 +162,41 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let md = probe_md();
     let mut so = Vec::new();
-    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap())
-        .unwrap()
-        .by_name("binaries/linux64/Probe.so")
-        .unwrap()
-        .read_to_end(&mut so)
-        .unwrap();
+    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap().by_name("binaries/linux64/Probe.so").unwrap().read_to_end(&mut so).unwrap();
     let (md, so) = (md.as_bytes(), so.as_slice());
     let lib = "binaries/linux64/Probe.so";
     let cases: Vec<(Entries, String)> = vec![
-        (
-            vec![
-                ("modelDescription.xml", md, 0o644),
-                (lib, b"/usr/lib/x86_64-linux-gnu/libc.so.6", 0o120777),
-            ],
-            format!("entry '{lib}' is a symbolic link (to '/usr/lib/x86_64-linux-gnu/libc.so.6')"),
-        ),
-        (
-            vec![
-                ("modelDescription.xml", b"/etc/passwd", 0o120777),
-                (lib, so, 0o755),
-            ],
-            "entry 'modelDescription.xml' is a symbolic link".into(),
-        ),
-        (
-            vec![
-                ("modelDescription.xml", md, 0o644),
-                ("resources", b"/", 0o120777),
-                (lib, so, 0o755),
-            ],
-            "entry 'resources' is a symbolic link".into(),
-        ),
-        (
-            vec![
-                ("modelDescription.xml", md, 0o644),
-                (lib, so, 0o755),
-                (lib, b"garbage", 0o755),
-            ],
-            format!("entry '{lib}' appears twice"),
-        ),
-        (
-            vec![
-                ("modelDescription.xml", md, 0o644),
-                ("binaries\\linux64\\Probe.so", so, 0o755),
-            ],
-            "entry 'binaries\\linux64\\Probe.so' uses backslashes (a zip made on Windows?)".into(),
-        ),
+        (vec![("modelDescription.xml", md, 0o644), (lib, b"/usr/lib/x86_64-linux-gnu/libc.so.6", 0o120777)], format!("entry '{lib}' is a symbolic link (to '/usr/lib/x86_64-linux-gnu/libc.so.6')")),
+        (vec![("modelDescription.xml", b"/etc/passwd", 0o120777), (lib, so, 0o755)], "entry 'modelDescription.xml' is a symbolic link".into()),
+        (vec![("modelDescription.xml", md, 0o644), ("resources", b"/", 0o120777), (lib, so, 0o755)], "entry 'resources' is a symbolic link".into()),
+        (vec![("modelDescription.xml", md, 0o644), (lib, so, 0o755), (lib, b"garbage", 0o755)], format!("entry '{lib}' appears twice")),
+        (vec![("modelDescription.xml", md, 0o644), ("binaries\\linux64\\Probe.so", so, 0o755)], "entry 'binaries\\linux64\\Probe.so' uses backslashes (a zip made on Windows?)".into()),
     ];
     for (entries, expected) in cases {
         let p = tmp.path().join("bad.fmu");
         zip_raw(&p, &entries);
         let e = open_error(&p);
-        assert!(
-            e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(&expected),
-            "expected '{expected}' in: {e}"
-        );
+        assert!(e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(&expected), "expected '{expected}' in: {e}");
     }
     // an SSP: its SSD as a link, its FMU twice, its FMU as a link
-    let text = ssd(
-        r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements>"#,
-    );
+    let text = ssd(r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements>"#);
     let fmu = std::fs::read(probe()).unwrap();
     let fmu = fmu.as_slice();
     let cases: Vec<(Entries, &str)> = vec![
-        (
-            vec![
-                ("SystemStructure.ssd", b"/etc/passwd", 0o120777),
-                ("resources/Probe.fmu", fmu, 0o644),
-            ],
-            "entry 'SystemStructure.ssd' is a symbolic link (to '/etc/passwd')",
-        ),
-        (
-            vec![
-                ("SystemStructure.ssd", text.as_bytes(), 0o644),
-                ("resources/Probe.fmu", fmu, 0o644),
-                ("resources/Probe.fmu", b"PK garbage", 0o644),
-            ],
-            "entry 'resources/Probe.fmu' appears twice",
-        ),
-        (
-            vec![
-                ("SystemStructure.ssd", text.as_bytes(), 0o644),
-                ("resources/Probe.fmu", b"/tmp/x.fmu", 0o120777),
-            ],
-            "entry 'resources/Probe.fmu' is a symbolic link (to '/tmp/x.fmu')",
-        ),
+        (vec![("SystemStructure.ssd", b"/etc/passwd", 0o120777), ("resources/Probe.fmu", fmu, 0o644)], "entry 'SystemStructure.ssd' is a symbolic link (to '/etc/passwd')"),
+        (vec![("SystemStructure.ssd", text.as_bytes(), 0o644), ("resources/Probe.fmu", fmu, 0o644), ("resources/Probe.fmu", b"PK garbage", 0o644)], "entry 'resources/Probe.fmu' appears twice"),
+        (vec![("SystemStructure.ssd", text.as_bytes(), 0o644), ("resources/Probe.fmu", b"/tmp/x.fmu", 0o120777)], "entry 'resources/Probe.fmu' is a symbolic link (to '/tmp/x.fmu')"),
     ];
     for (entries, expected) in cases {
         let p = tmp.path().join("bad.ssp");
         zip_raw(&p, &entries);
-        let e = ssp::read_ssp(&p, &tmp.path().join("x"))
-            .map(|_| ())
-            .unwrap_err();
-        assert!(
-            e.starts_with(&format!("{}: ", p.display())) && e.contains(expected),
-            "expected '{expected}' in: {e}"
-        );
+        let e = ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        assert!(e.starts_with(&format!("{}: ", p.display())) && e.contains(expected), "expected '{expected}' in: {e}");
     }
     // a source naming a folder of the archive, not an FMU file
-    let p = ssp_with(
-        tmp.path(),
-        &ssd(r#"<ssd:Elements><ssd:Component name="p" source="resources/"/></ssd:Elements>"#),
-        &[],
-    );
-    let e = ssp::read_ssp(&p, &tmp.path().join("y"))
-        .map(|_| ())
-        .unwrap_err();
-    assert!(
-        e.contains("component 'p': its source 'resources/' is not a file of the archive")
-            && !e.contains(tmp.path().join("y").to_str().unwrap()),
-        "{e}"
-    );
+    let p = ssp_with(tmp.path(), &ssd(r#"<ssd:Elements><ssd:Component name="p" source="resources/"/></ssd:Elements>"#), &[]);
+    let e = ssp::read_ssp(&p, &tmp.path().join("y")).map(|_| ()).unwrap_err();
+    assert!(e.contains("component 'p': its source 'resources/' is not a file of the archive") && !e.contains(tmp.path().join("y").to_str().unwrap()), "{e}");
 }
 
 /// A zip of empty stored files named `names`, written by hand (APPNOTE 4.3: local headers, the
@@ -410,10 +204,8 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
 /// `zip64`, the count is given as a zip64 end record (4.3.14) declares it: `zip64` entries.
 fn zip_of_empty_files(dest: &Path, names: &[String], zip64: Option<u64>) {
     let (mut out, mut central) = (Vec::new(), Vec::new());
-    let u16le =
-        |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u16::try_from(x).unwrap().to_le_bytes());
-    let u32le =
-        |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u32::try_from(x).unwrap().to_le_bytes());
+    let u16le = |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u16::try_from(x).unwrap().to_le_bytes());
+    let u32le = |v: &mut Vec<u8>, x: usize| v.extend_from_slice(&u32::try_from(x).unwrap().to_le_bytes());
     for name in names {
         let offset = out.len();
         out.extend_from_slice(&[0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
@@ -460,54 +252,26 @@ fn zip_of_empty_files(dest: &Path, names: &[String], zip64: Option<u64>) {
 fn the_number_of_entries_is_bounded_before_unpacking() {
     let tmp = tempfile::tempdir().unwrap();
     let n = cosim::MAX_ARCHIVE_ENTRIES + 1;
-    for (name, first) in [
-        ("many.fmu", "modelDescription.xml"),
-        ("many.ssp", "SystemStructure.ssd"),
-    ] {
+    for (name, first) in [("many.fmu", "modelDescription.xml"), ("many.ssp", "SystemStructure.ssd")] {
         let p = tmp.path().join(name);
-        let names: Vec<String> = std::iter::once(first.to_owned())
-            .chain((1..n).map(|i| format!("resources/{i}")))
-            .collect();
+        let names: Vec<String> = std::iter::once(first.to_owned()).chain((1..n).map(|i| format!("resources/{i}"))).collect();
         zip_of_empty_files(&p, &names, None);
         let t = std::time::Instant::now();
-        let e = if name.ends_with(".fmu") {
-            open_error(&p)
-        } else {
-            ssp::read_ssp(&p, &tmp.path().join("x"))
-                .map(|_| ())
-                .unwrap_err()
-        };
+        let e = if name.ends_with(".fmu") { open_error(&p) } else { ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err() };
         eprintln!("{name}: refused in {:.3} s", t.elapsed().as_secs_f64());
-        assert!(
-            e.contains(&format!(
-                "has {n} entries, more than the limit of {}",
-                cosim::MAX_ARCHIVE_ENTRIES
-            )),
-            "{e}"
-        );
+        assert!(e.contains(&format!("has {n} entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
         assert!(!tmp.path().join("x").exists(), "nothing unpacked");
     }
     // at the limit, the archive is read (and found to be no FMU for what it lacks)
     let p = tmp.path().join("limit.fmu");
-    let names: Vec<String> = std::iter::once("modelDescription.xml".to_owned())
-        .chain((1..n - 1).map(|i| format!("resources/{i}")))
-        .collect();
+    let names: Vec<String> = std::iter::once("modelDescription.xml".to_owned()).chain((1..n - 1).map(|i| format!("resources/{i}"))).collect();
     zip_of_empty_files(&p, &names, None);
     let e = open_error(&p);
-    assert!(
-        !e.contains("entries") && e.contains("modelDescription.xml"),
-        "{e}"
-    );
+    assert!(!e.contains("entries") && e.contains("modelDescription.xml"), "{e}");
     // 200 001 entries declared the zip64 way (more than a 16-bit count holds): refused by the
     // count, without reading the directory
     let p = tmp.path().join("zip64.fmu");
     zip_of_empty_files(&p, &["modelDescription.xml".to_owned()], Some(200_001));
     let e = open_error(&p);
-    assert!(
-        e.contains(&format!(
-            "the FMU archive has 200001 entries, more than the limit of {}",
-            cosim::MAX_ARCHIVE_ENTRIES
-        )),
-        "{e}"
-    );
+    assert!(e.contains(&format!("the FMU archive has 200001 entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
 }

@@ -11,21 +11,13 @@ fn battery_fmu() -> PathBuf {
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
     let p = dir.join("Battery.fmu");
-    assert!(
-        p.is_file(),
-        "{} is missing: run `cargo run --release -p build-fmu` first",
-        p.display()
-    );
+    assert!(p.is_file(), "{} is missing: run `cargo run --release -p build-fmu` first", p.display());
     p
 }
 
 /// A copy of Battery.fmu with entries changed: `edit(name, data)` returns the new (name, data)
 /// or None to drop the entry; `extra` entries are appended.
-fn rewritten(
-    dir: &Path,
-    edit: impl Fn(&str, Vec<u8>) -> Option<(String, Vec<u8>)>,
-    extra: &[(&str, &[u8])],
-) -> PathBuf {
+fn rewritten(dir: &Path, edit: impl Fn(&str, Vec<u8>) -> Option<(String, Vec<u8>)>, extra: &[(&str, &[u8])]) -> PathBuf {
     let mut src = zip::ZipArchive::new(std::fs::File::open(battery_fmu()).unwrap()).unwrap();
     let out = dir.join("edited.fmu");
     let mut w = zip::ZipWriter::new(std::fs::File::create(&out).unwrap());
@@ -87,13 +79,7 @@ fn an_fmu_error_names_the_instance_call_time_and_cause() {
     s.do_step(0.0, 2.0).unwrap();
     let i = s.vr("i_batt").unwrap();
     let e = s.set_real(&[i], &[f64::NAN]).unwrap_err().to_string();
-    assert!(
-        e.contains("battery_1")
-            && e.contains("fmi2SetReal")
-            && e.contains("t = 2")
-            && e.contains("not a finite number"),
-        "{e}"
-    );
+    assert!(e.contains("battery_1") && e.contains("fmi2SetReal") && e.contains("t = 2") && e.contains("not a finite number"), "{e}");
 }
 
 #[test]
@@ -103,38 +89,14 @@ fn broken_archives_are_refused_with_the_file_and_the_reason() {
     std::fs::write(&garbage, b"not a zip").unwrap();
     assert!(load_error(&garbage).contains("garbage.fmu: not a valid FMU"));
 
-    let slip = rewritten(
-        tmp.path(),
-        |n, d| Some((n.to_owned(), d)),
-        &[("../../escaped.txt", b"x")],
-    );
+    let slip = rewritten(tmp.path(), |n, d| Some((n.to_owned(), d)), &[("../../escaped.txt", b"x")]);
     let e = load_error(&slip);
-    assert!(
-        e.contains("edited.fmu") && e.contains("outside the FMU's folder"),
-        "{e}"
-    );
+    assert!(e.contains("edited.fmu") && e.contains("outside the FMU's folder"), "{e}");
 
-    let no_binary = rewritten(
-        tmp.path(),
-        |n, d| (!n.ends_with(".so")).then(|| (n.to_owned(), d)),
-        &[],
-    );
+    let no_binary = rewritten(tmp.path(), |n, d| (!n.ends_with(".so")).then(|| (n.to_owned(), d)), &[]);
     assert!(load_error(&no_binary).contains("binaries/linux64/Battery.so is missing"));
 
-    let not_a_library = rewritten(
-        tmp.path(),
-        |n, d| {
-            Some((
-                n.to_owned(),
-                if n.ends_with(".so") {
-                    b"junk".to_vec()
-                } else {
-                    d
-                },
-            ))
-        },
-        &[],
-    );
+    let not_a_library = rewritten(tmp.path(), |n, d| Some((n.to_owned(), if n.ends_with(".so") { b"junk".to_vec() } else { d })), &[]);
     assert!(load_error(&not_a_library).contains("cannot load binaries/linux64/Battery.so"));
 
     let wrong_guid = rewritten(
@@ -142,11 +104,7 @@ fn broken_archives_are_refused_with_the_file_and_the_reason() {
         |n, d| {
             let d = if n == "modelDescription.xml" {
                 // one character of the GUID changed (whatever the GUID is)
-                let i = String::from_utf8(d.clone())
-                    .unwrap()
-                    .find("guid=\"{")
-                    .unwrap()
-                    + 7;
+                let i = String::from_utf8(d.clone()).unwrap().find("guid=\"{").unwrap() + 7;
                 let mut d = d;
                 d[i] = if d[i] == b'0' { b'1' } else { b'0' };
                 d
@@ -158,9 +116,6 @@ fn broken_archives_are_refused_with_the_file_and_the_reason() {
         &[],
     );
     let fmu = Fmu::open(&wrong_guid).unwrap();
-    let e = Slave::new(&fmu, "g", false)
-        .err()
-        .expect("a GUID mismatch must fail")
-        .to_string();
+    let e = Slave::new(&fmu, "g", false).err().expect("a GUID mismatch must fail").to_string();
     assert!(e.contains("edited.fmu") && e.contains("fmuGUID"), "{e}");
 }

@@ -12,20 +12,11 @@ mod common;
 use common::{probe, ssd, ssp_with};
 
 fn comp(name: &str, parameters: Vec<(&str, Value)>) -> Component {
-    Component {
-        name: name.into(),
-        source: "resources/Probe.fmu".into(),
-        parameters: parameters.into_iter().map(|(n, v)| (n.into(), v)).collect(),
-    }
+    Component { name: name.into(), source: "resources/Probe.fmu".into(), parameters: parameters.into_iter().map(|(n, v)| (n.into(), v)).collect() }
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection {
-        start_element: a.into(),
-        start_connector: ac.into(),
-        end_element: b.into(),
-        end_connector: bc.into(),
-    }
+    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
 }
 
 /// Keeps the rows and the warnings; `summary` lists the columns a summary is computed from.
@@ -55,24 +46,9 @@ impl Recorder for Rows {
     }
 }
 
-fn run(
-    sys: &System,
-    start: f64,
-    stop: f64,
-    step: f64,
-    record: &[&str],
-    rec: &mut Rows,
-) -> Result<master::RunStats, String> {
+fn run(sys: &System, start: f64, stop: f64, step: f64, record: &[&str], rec: &mut Rows) -> Result<master::RunStats, String> {
     let loaded = Loaded::open(&vec![probe(); sys.components.len()]).unwrap();
-    let opts = Options {
-        start,
-        stop,
-        step,
-        ordering: Ordering::GaussSeidel,
-        output_every: 1,
-        record: record.iter().map(|s| s.to_string()).collect(),
-        extrapolate: false,
-    };
+    let opts = Options { start, stop, step, ordering: Ordering::GaussSeidel, output_every: 1, record: record.iter().map(|s| s.to_string()).collect(), extrapolate: false };
     master::run(sys, &loaded, &opts, rec, &mut |_, _| {}).map_err(|e| e.to_string())
 }
 
@@ -82,26 +58,14 @@ fn run(
 fn a_non_finite_output_that_feeds_an_input_is_an_error() {
     let sys = System {
         name: "overflow".into(),
-        components: vec![
-            comp("c", vec![]),
-            comp("a", vec![("gain", Value::Real(1e308))]),
-            comp("b", vec![]),
-        ],
+        components: vec![comp("c", vec![]), comp("a", vec![("gain", Value::Real(1e308))]), comp("b", vec![])],
         connections: vec![conn("c", "y", "a", "x"), conn("a", "y", "b", "x")],
         ..System::default()
     };
     let mut rec = Rows::default();
     let e = run(&sys, 0.0, 3.0, 0.5, &["c.y"], &mut rec).unwrap_err();
-    assert!(
-        e.contains("component 'a' (")
-            && e.contains("Probe.fmu): its output 'y' is inf at t = 2 s, and it feeds b.x"),
-        "{e}"
-    );
-    assert_eq!(
-        rec.rows.last().map(|r| r.0),
-        Some(1.5),
-        "the rows up to 1.5 s are kept"
-    );
+    assert!(e.contains("component 'a' (") && e.contains("Probe.fmu): its output 'y' is inf at t = 2 s, and it feeds b.x"), "{e}");
+    assert_eq!(rec.rows.last().map(|r| r.0), Some(1.5), "the rows up to 1.5 s are kept");
 }
 
 /// a.y = 1e308 · 1e308 = inf from the start, recorded, feeding nothing: a warning, once, and
@@ -111,17 +75,8 @@ fn a_non_finite_output_that_feeds_nothing_is_a_warning_and_in_a_summary_an_error
     let sys = System {
         name: "recorded".into(),
         components: vec![comp("a", vec![("gain", Value::Real(1e308))])],
-        connections: vec![Connection {
-            start_element: String::new(),
-            start_connector: "u".into(),
-            end_element: "a".into(),
-            end_connector: "x".into(),
-        }],
-        connectors: vec![SystemConnector {
-            name: "u".into(),
-            kind: "input".into(),
-            type_name: "Real".into(),
-        }],
+        connections: vec![Connection { start_element: String::new(), start_connector: "u".into(), end_element: "a".into(), end_connector: "x".into() }],
+        connectors: vec![SystemConnector { name: "u".into(), kind: "input".into(), type_name: "Real".into() }],
         parameters: vec![("u".into(), Value::Real(1e308))],
         ..System::default()
     };
@@ -132,10 +87,7 @@ fn a_non_finite_output_that_feeds_nothing_is_a_warning_and_in_a_summary_an_error
     assert_eq!(rec.warnings.len(), 1, "{:?}", rec.warnings);
     let w = &rec.warnings[0];
     assert!(w.contains("component 'a' (") && w.contains("Probe.fmu): its output 'y' is inf at t = 0 s (recorded as it is; it feeds no input)"), "{w}");
-    let mut rec = Rows {
-        summary: vec![1],
-        ..Rows::default()
-    };
+    let mut rec = Rows { summary: vec![1], ..Rows::default() };
     let e = run(&sys, 0.0, 1.0, 0.5, &["a.time_s", "a.y"], &mut rec).unwrap_err();
     assert!(e.contains("Probe.fmu): its output 'y' is inf at t = 0 s, and the results' summary is computed from it"), "{e}");
 }
@@ -144,16 +96,9 @@ fn a_non_finite_output_that_feeds_nothing_is_a_warning_and_in_a_summary_an_error
 /// .ssv): the run would compute with it.
 #[test]
 fn a_non_finite_parameter_is_refused() {
-    let sys = System {
-        name: "p".into(),
-        components: vec![comp("a", vec![("gain", Value::Real(f64::NAN))])],
-        ..System::default()
-    };
+    let sys = System { name: "p".into(), components: vec![comp("a", vec![("gain", Value::Real(f64::NAN))])], ..System::default() };
     let e = run(&sys, 0.0, 1.0, 0.5, &[], &mut Rows::default()).unwrap_err();
-    assert!(
-        e.contains("parameter 'a.gain': NaN is not a finite number"),
-        "{e}"
-    );
+    assert!(e.contains("parameter 'a.gain': NaN is not a finite number"), "{e}");
 }
 
 /// An .ssm LinearTransformation with factor NaN (fed NaN into a run that exited 0) and factor
@@ -177,27 +122,12 @@ fn transformations_with_non_finite_factors_or_results_are_refused() {
 <ssd:ParameterBinding source="resources/p.ssv"><ssd:ParameterMapping source="resources/m.ssm"/></ssd:ParameterBinding>
 </ssd:ParameterBindings></ssd:Component></ssd:Elements>"#;
     for (lin, expected) in [
-        (
-            r#"factor="NaN""#,
-            r#"resources/m.ssm: LinearTransformation factor="NaN" is not a finite number"#,
-        ),
-        (
-            r#"factor="1" offset="-inf""#,
-            r#"resources/m.ssm: LinearTransformation offset="-inf" is not a finite number"#,
-        ),
-        (
-            r#"factor="1e308" offset="1e308""#,
-            "the LinearTransformation of 'scaled' (factor 1e308, offset 1e308) gives inf for its value 2.0: not a finite number",
-        ),
+        (r#"factor="NaN""#, r#"resources/m.ssm: LinearTransformation factor="NaN" is not a finite number"#),
+        (r#"factor="1" offset="-inf""#, r#"resources/m.ssm: LinearTransformation offset="-inf" is not a finite number"#),
+        (r#"factor="1e308" offset="1e308""#, "the LinearTransformation of 'scaled' (factor 1e308, offset 1e308) gives inf for its value 2.0: not a finite number"),
     ] {
-        let path = ssp_with(
-            tmp.path(),
-            &ssd(body),
-            &[("resources/p.ssv", ssv), ("resources/m.ssm", &ssm(lin))],
-        );
-        let e = ssp::read_ssp(&path, &tmp.path().join("x"))
-            .map(|_| ())
-            .unwrap_err();
+        let path = ssp_with(tmp.path(), &ssd(body), &[("resources/p.ssv", ssv), ("resources/m.ssm", &ssm(lin))]);
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
         assert!(e.contains(expected), "expected '{expected}' in: {e}");
     }
 }
@@ -206,20 +136,8 @@ fn transformations_with_non_finite_factors_or_results_are_refused() {
 /// and ended at …060 instead of …064. Refused, saying why; a step the times can resolve runs.
 #[test]
 fn a_start_time_where_the_step_cannot_advance_the_time_is_refused() {
-    let sys = System {
-        name: "late".into(),
-        components: vec![comp("a", vec![])],
-        ..System::default()
-    };
-    let e = run(
-        &sys,
-        1e17,
-        1e17 + 64.0,
-        1.0,
-        &["a.time_s"],
-        &mut Rows::default(),
-    )
-    .unwrap_err();
+    let sys = System { name: "late".into(), components: vec![comp("a", vec![])], ..System::default() };
+    let e = run(&sys, 1e17, 1e17 + 64.0, 1.0, &["a.time_s"], &mut Rows::default()).unwrap_err();
     assert!(e.contains("the times near 1.0000000000000006e17 s are 16 s apart: a step of 1 s cannot advance them exactly"), "{e}");
     let mut rec = Rows::default();
     run(&sys, 1e9, 1e9 + 2.0, 0.5, &["a.time_s"], &mut rec).unwrap();
@@ -231,43 +149,11 @@ fn a_start_time_where_the_step_cannot_advance_the_time_is_refused() {
 /// an error naming the instance, the variable and the time.
 #[test]
 fn a_string_output_that_is_null_or_not_utf8_is_an_error() {
-    for (label, expected) in [
-        (
-            "NULL",
-            "fmi2GetString gave no string (a NULL pointer) for 's_out' at t = 0 s",
-        ),
-        (
-            "bad-utf8",
-            "fmi2GetString gave bytes that are not UTF-8 (2 of them, from \\xff\\xfe) for 's_out' at t = 0 s",
-        ),
-    ] {
-        let sys = System {
-            name: "s".into(),
-            components: vec![comp("a", vec![("label", Value::String(label.into()))])],
-            ..System::default()
-        };
+    for (label, expected) in [("NULL", "fmi2GetString gave no string (a NULL pointer) for 's_out' at t = 0 s"), ("bad-utf8", "fmi2GetString gave bytes that are not UTF-8 (2 of them, from \\xff\\xfe) for 's_out' at t = 0 s")] {
+        let sys = System { name: "s".into(), components: vec![comp("a", vec![("label", Value::String(label.into()))])], ..System::default() };
         let loaded = Loaded::open(&[probe()]).unwrap();
-        let opts = Options {
-            start: 0.0,
-            stop: 1.0,
-            step: 0.5,
-            ordering: Ordering::Jacobi,
-            output_every: 1,
-            record: vec!["a.s_out".into()],
-            extrapolate: false,
-        };
-        let e = master::run(
-            &sys,
-            &loaded,
-            &opts,
-            &mut master::CsvRecorder::new(Vec::new()),
-            &mut |_, _| {},
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(
-            e.starts_with("FMU instance 'a': ") && e.contains(expected),
-            "expected '{expected}' in: {e}"
-        );
+        let opts = Options { start: 0.0, stop: 1.0, step: 0.5, ordering: Ordering::Jacobi, output_every: 1, record: vec!["a.s_out".into()], extrapolate: false };
+        let e = master::run(&sys, &loaded, &opts, &mut master::CsvRecorder::new(Vec::new()), &mut |_, _| {}).unwrap_err().to_string();
+        assert!(e.starts_with("FMU instance 'a': ") && e.contains(expected), "expected '{expected}' in: {e}");
     }
 }

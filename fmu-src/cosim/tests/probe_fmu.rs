@@ -13,32 +13,15 @@ mod common;
 use common::{probe, ssd, ssp_with, zip_files};
 
 fn comp(name: &str, parameters: Vec<(&str, Value)>) -> Component {
-    Component {
-        name: name.into(),
-        source: "resources/Probe.fmu".into(),
-        parameters: parameters.into_iter().map(|(n, v)| (n.into(), v)).collect(),
-    }
+    Component { name: name.into(), source: "resources/Probe.fmu".into(), parameters: parameters.into_iter().map(|(n, v)| (n.into(), v)).collect() }
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection {
-        start_element: a.into(),
-        start_connector: ac.into(),
-        end_element: b.into(),
-        end_connector: bc.into(),
-    }
+    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
 }
 
 fn opts(stop: f64, step: f64, ordering: Ordering, record: &[&str]) -> Options {
-    Options {
-        start: 0.0,
-        stop,
-        step,
-        ordering,
-        output_every: 1,
-        record: record.iter().map(|s| s.to_string()).collect(),
-        extrapolate: false,
-    }
+    Options { start: 0.0, stop, step, ordering, output_every: 1, record: record.iter().map(|s| s.to_string()).collect(), extrapolate: false }
 }
 
 /// Runs and returns the stats and the CSV text.
@@ -55,13 +38,8 @@ fn run_csv(sys: &System, o: &Options) -> (master::RunStats, String) {
 fn column(csv: &str, name: &str) -> Vec<String> {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let i = header
-        .iter()
-        .position(|h| *h == name)
-        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
-    lines
-        .map(|l| l.split(',').nth(i).unwrap().to_owned())
-        .collect()
+    let i = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    lines.map(|l| l.split(',').nth(i).unwrap().to_owned()).collect()
 }
 
 /// Input extrapolation acts on continuous Real inputs only: a's output y = time (x = 0, gain 1)
@@ -78,22 +56,11 @@ fn extrapolation_leaves_a_discrete_real_input_at_its_exchanged_value() {
         ..System::default()
     };
     for (extrapolate, ix) in [(true, 0.12), (false, 0.1)] {
-        let o = Options {
-            extrapolate,
-            ..opts(0.5, 0.1, Ordering::Jacobi, &["b.ix", "b.ix_d"])
-        };
+        let o = Options { extrapolate, ..opts(0.5, 0.1, Ordering::Jacobi, &["b.ix", "b.ix_d"]) };
         let (_, csv) = run_csv(&sys, &o);
         let last = |c: &str| column(&csv, c).last().unwrap().parse::<f64>().unwrap();
-        assert!(
-            (last("b.ix_d") - 0.1).abs() < 1e-12,
-            "extrapolate {extrapolate}: ∫x_d {}",
-            last("b.ix_d")
-        );
-        assert!(
-            (last("b.ix") - ix).abs() < 1e-12,
-            "extrapolate {extrapolate}: ∫x {} against {ix}",
-            last("b.ix")
-        );
+        assert!((last("b.ix_d") - 0.1).abs() < 1e-12, "extrapolate {extrapolate}: ∫x_d {}", last("b.ix_d"));
+        assert!((last("b.ix") - ix).abs() < 1e-12, "extrapolate {extrapolate}: ∫x {} against {ix}", last("b.ix"));
     }
 }
 
@@ -104,40 +71,14 @@ fn an_fmu_that_discards_ends_the_run_there_with_the_results_kept() {
         for first in [true, false] {
             let ender = comp("ender", vec![("stop_at", Value::Real(0.35))]);
             let other = comp("other", vec![]);
-            let components = if first {
-                vec![ender, other]
-            } else {
-                vec![other, ender]
-            };
-            let sys = System {
-                name: "early".into(),
-                components,
-                ..System::default()
-            };
-            let (stats, csv) = run_csv(
-                &sys,
-                &opts(
-                    1.0,
-                    0.1,
-                    ordering,
-                    &["ender.time_s", "other.steps", "ender.steps"],
-                ),
-            );
+            let components = if first { vec![ender, other] } else { vec![other, ender] };
+            let sys = System { name: "early".into(), components, ..System::default() };
+            let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s", "other.steps", "ender.steps"]));
             let end = stats.ended_early.clone().expect("the run ended early");
             assert_eq!(end.instance, "ender");
-            assert!(
-                (end.time - 0.3).abs() < 1e-12 && stats.end_time == end.time,
-                "{stats:?}"
-            );
-            assert_eq!(
-                end.last_successful_time.map(|t| (t * 10.0).round()),
-                Some(3.0)
-            );
-            assert!(
-                end.to_string().contains("ender (")
-                    && end.to_string().contains("ended the simulation at t = 0.3"),
-                "{end}"
-            );
+            assert!((end.time - 0.3).abs() < 1e-12 && stats.end_time == end.time, "{stats:?}");
+            assert_eq!(end.last_successful_time.map(|t| (t * 10.0).round()), Some(3.0));
+            assert!(end.to_string().contains("ender (") && end.to_string().contains("ended the simulation at t = 0.3"), "{end}");
             assert_eq!(stats.steps, 3);
             // every row up to 0.3 s, none after
             assert_eq!(column(&csv, "time").len(), 4, "{ordering:?} {first}: {csv}");
@@ -150,49 +91,21 @@ fn an_fmu_that_discards_ends_the_run_there_with_the_results_kept() {
 fn a_lone_fmu_that_ends_inside_a_step_is_recorded_at_its_last_successful_time() {
     // stop_at 0.35 s inside the step from 0.3 s; with `partial` Probe computes up to it and says
     // so by fmi2LastSuccessfulTime, as the Reference-FMUs' Stair does at its last event
-    let partial = vec![
-        ("stop_at", Value::Real(0.35)),
-        ("partial", Value::Boolean(true)),
-    ];
+    let partial = vec![("stop_at", Value::Real(0.35)), ("partial", Value::Boolean(true))];
     for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
-        let sys = System {
-            name: "alone".into(),
-            components: vec![comp("ender", partial.clone())],
-            ..System::default()
-        };
-        let (stats, csv) = run_csv(
-            &sys,
-            &opts(1.0, 0.1, ordering, &["ender.time_s", "ender.y"]),
-        );
+        let sys = System { name: "alone".into(), components: vec![comp("ender", partial.clone())], ..System::default() };
+        let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s", "ender.y"]));
         let end = stats.ended_early.clone().expect("the run ended early");
-        assert_eq!(
-            (end.time, stats.end_time, end.last_successful_time),
-            (0.35, 0.35, Some(0.35)),
-            "{ordering:?}"
-        );
+        assert_eq!((end.time, stats.end_time, end.last_successful_time), (0.35, 0.35, Some(0.35)), "{ordering:?}");
         assert_eq!(stats.steps, 3);
         // the rows at 0, 0.1, 0.2, 0.3 s and the last one at 0.35 s, with the FMU's values there
         let time = column(&csv, "time");
         assert_eq!(time.len(), 5, "{ordering:?}: {csv}");
-        assert_eq!(
-            (
-                time[4].as_str(),
-                column(&csv, "ender.time_s")[4].as_str(),
-                column(&csv, "ender.y")[4].as_str()
-            ),
-            ("0.35", "0.35", "0.35")
-        );
+        assert_eq!((time[4].as_str(), column(&csv, "ender.time_s")[4].as_str(), column(&csv, "ender.y")[4].as_str()), ("0.35", "0.35", "0.35"));
         // beside another instance the system has no state at 0.35 s: it ends at 0.3 s
-        let sys = System {
-            name: "two".into(),
-            components: vec![comp("ender", partial.clone()), comp("other", vec![])],
-            ..System::default()
-        };
+        let sys = System { name: "two".into(), components: vec![comp("ender", partial.clone()), comp("other", vec![])], ..System::default() };
         let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s"]));
-        assert!(
-            (stats.end_time - 0.3).abs() < 1e-12 && column(&csv, "time").len() == 4,
-            "{ordering:?}: {stats:?} {csv}"
-        );
+        assert!((stats.end_time - 0.3).abs() < 1e-12 && column(&csv, "time").len() == 4, "{ordering:?}: {stats:?} {csv}");
     }
 }
 
@@ -213,42 +126,20 @@ fn every_type_is_set_transferred_and_recorded() {
             ),
             comp("b", vec![("label", Value::String("beta".into()))]),
         ],
-        connections: vec![
-            conn("a", "s_out", "b", "s_in"),
-            conn("a", "i_out", "b", "i_in"),
-            conn("a", "b_out", "b", "b_in"),
-            conn("a", "y", "b", "x"),
-        ],
+        connections: vec![conn("a", "s_out", "b", "s_in"), conn("a", "i_out", "b", "i_in"), conn("a", "b_out", "b", "b_in"), conn("a", "y", "b", "x")],
         ..System::default()
     };
     for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
-        let (stats, csv) = run_csv(
-            &sys,
-            &opts(
-                0.2,
-                0.1,
-                ordering,
-                &["a.s_out", "b.s_out", "b.i_out", "b.b_out", "a.e_out", "b.y"],
-            ),
-        );
+        let (stats, csv) = run_csv(&sys, &opts(0.2, 0.1, ordering, &["a.s_out", "b.s_out", "b.i_out", "b.b_out", "a.e_out", "b.y"]));
         assert!(stats.ended_early.is_none());
-        assert_eq!(
-            csv.lines().next().unwrap(),
-            "time,a.s_out,b.s_out,b.i_out,b.b_out,a.e_out,b.y"
-        );
+        assert_eq!(csv.lines().next().unwrap(), "time,a.s_out,b.s_out,b.i_out,b.b_out,a.e_out,b.y");
         let last = csv.lines().last().unwrap();
         // Strings with a comma or a quote quoted (RFC 4180): the comma and the quotes of a's
         // label survive
-        assert!(
-            last.starts_with("0.2,\"al,\"\"pha\"\":\",\"beta:al,\"\"pha\"\":\",6,1,3,"),
-            "{ordering:?}: {last}"
-        );
+        assert!(last.starts_with("0.2,\"al,\"\"pha\"\":\",\"beta:al,\"\"pha\"\":\",6,1,3,"), "{ordering:?}: {last}");
         // b.y = b.gain * a.y + t = 1 * (2 * 0 + t) + t
         let y: f64 = last.rsplit(',').next().unwrap().parse().unwrap();
-        assert!(
-            (y - 0.4).abs() < 1e-12 || (ordering == Ordering::Jacobi && (y - 0.3).abs() < 1e-12),
-            "{ordering:?}: {y}"
-        );
+        assert!((y - 0.4).abs() < 1e-12 || (ordering == Ordering::Jacobi && (y - 0.3).abs() < 1e-12), "{ordering:?}: {y}");
     }
 }
 
@@ -341,27 +232,12 @@ fn parameters_from_ssv_files_inline_sets_mappings_and_system_connectors() {
         ]
     );
     // q's own value, then the system's (which wins)
-    assert_eq!(
-        sys.component("q").unwrap().parameters.last(),
-        Some(&("count".to_owned(), Value::Integer(40)))
-    );
+    assert_eq!(sys.component("q").unwrap().parameters.last(), Some(&("count".to_owned(), Value::Integer(40))));
     assert_eq!(sys.parameters, vec![("u".to_owned(), Value::Real(2.5))]);
     let loaded = Loaded::open(&fmus).unwrap();
     let record = master::outputs(&sys, &loaded);
-    assert!(
-        record.contains(&"out".to_owned())
-            && record.contains(&"text".to_owned())
-            && record.contains(&"q.s_out".to_owned())
-    );
-    let o = Options {
-        stop: 0.5,
-        ..opts(
-            0.5,
-            0.1,
-            Ordering::GaussSeidel,
-            &["out", "text", "p.x", "q.i_out", "p.b_out"],
-        )
-    };
+    assert!(record.contains(&"out".to_owned()) && record.contains(&"text".to_owned()) && record.contains(&"q.s_out".to_owned()));
+    let o = Options { stop: 0.5, ..opts(0.5, 0.1, Ordering::GaussSeidel, &["out", "text", "p.x", "q.i_out", "p.b_out"]) };
     let mut buf = Vec::new();
     let mut rec = CsvRecorder::new(&mut buf);
     let stats = master::run(&sys, &loaded, &o, &mut rec, &mut |_, _| {}).unwrap();
@@ -392,35 +268,20 @@ fn a_parameter_mapping_from_an_ssm_file_maps_and_the_rest_is_read() {
   </ssd:Component>
   <ssd:Component name="q" type="application/x-fmu-sharedlibrary" source="resources/Probe.fmu"/>
 </ssd:Elements>"#;
-    let path = ssp_with(
-        tmp.path(),
-        &ssd(body),
-        &[("resources/p.ssv", SSV), ("resources/m.ssm", ssm)],
-    );
+    let path = ssp_with(tmp.path(), &ssd(body), &[("resources/p.ssv", SSV), ("resources/m.ssm", ssm)]);
     let (sys, _) = ssp::read_ssp(&path, &tmp.path().join("x")).unwrap();
     // scaled = 2 in the .ssv: stop_at = 0.1 * 2 + 0.05
-    assert_eq!(
-        sys.component("p").unwrap().parameters.last(),
-        Some(&("stop_at".to_owned(), Value::Real(0.25)))
-    );
-    assert!(
-        sys.component("q").is_some(),
-        "the component after the mapping"
-    );
+    assert_eq!(sys.component("p").unwrap().parameters.last(), Some(&("stop_at".to_owned(), Value::Real(0.25))));
+    assert!(sys.component("q").is_some(), "the component after the mapping");
 }
 
 #[test]
 fn unsupported_ssp_features_are_refused_by_name() {
     let tmp = tempfile::tempdir().unwrap();
     let component = |binding: &str| {
-        format!(
-            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"><ssd:ParameterBindings>{binding}</ssd:ParameterBindings></ssd:Component></ssd:Elements>"#
-        )
+        format!(r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"><ssd:ParameterBindings>{binding}</ssd:ParameterBindings></ssd:Component></ssd:Elements>"#)
     };
-    let enum_ssv = SSV.replace(
-        r#"<ssv:Real value="3.5"/>"#,
-        r#"<ssv:Enumeration value="high"/>"#,
-    );
+    let enum_ssv = SSV.replace(r#"<ssv:Real value="3.5"/>"#, r#"<ssv:Enumeration value="high"/>"#);
     // (the system's body, extra files in the archive, the expected message)
     type Case<'a> = (String, Vec<(&'a str, &'a str)>, &'a str);
     let cases: Vec<Case> = vec![
@@ -466,13 +327,8 @@ fn unsupported_ssp_features_are_refused_by_name() {
     ];
     for (body, extra, expected) in cases {
         let path = ssp_with(tmp.path(), &ssd(&body), &extra);
-        let e = ssp::read_ssp(&path, &tmp.path().join("x"))
-            .map(|_| ())
-            .unwrap_err();
-        assert!(
-            e.contains(expected) && e.contains("probe.ssp"),
-            "expected '{expected}' in: {e}"
-        );
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        assert!(e.contains(expected) && e.contains("probe.ssp"), "expected '{expected}' in: {e}");
     }
 }
 
@@ -481,64 +337,28 @@ fn fmi_1_and_3_fmus_are_refused_by_version_naming_the_file() {
     let tmp = tempfile::tempdir().unwrap();
     let mut src = zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap();
     let mut md = String::new();
-    src.by_name("modelDescription.xml")
-        .unwrap()
-        .read_to_string(&mut md)
-        .unwrap();
+    src.by_name("modelDescription.xml").unwrap().read_to_string(&mut md).unwrap();
     for (version, shown) in [("3.0", "3.0"), ("1.0", "1.0"), ("3.0-beta.2", "3.0")] {
         // an FMI 3.0 description has no guid: instantiationToken instead
-        let text = md
-            .replace(r#"fmiVersion="2.0""#, &format!(r#"fmiVersion="{version}""#))
-            .replace(" guid=", " instantiationToken=");
+        let text = md.replace(r#"fmiVersion="2.0""#, &format!(r#"fmiVersion="{version}""#)).replace(" guid=", " instantiationToken=");
         let fmu = tmp.path().join(format!("v{version}.fmu"));
         zip_files(&fmu, &[("modelDescription.xml", text.into_bytes())]);
         let name = Path::new("system.ssp/resources/Probe.fmu");
-        let e = cosim::Fmu::open_as(&fmu, name)
-            .err()
-            .expect("refused")
-            .to_string();
-        assert!(
-            e.starts_with("system.ssp/resources/Probe.fmu: FMI ")
-                && e.contains(&format!(
-                    "FMI {shown} is not supported (fmiVersion={version})"
-                )),
-            "{e}"
-        );
-        assert!(
-            !e.contains("guid") && !e.contains(tmp.path().to_str().unwrap()),
-            "{e}"
-        );
+        let e = cosim::Fmu::open_as(&fmu, name).err().expect("refused").to_string();
+        assert!(e.starts_with("system.ssp/resources/Probe.fmu: FMI ") && e.contains(&format!("FMI {shown} is not supported (fmiVersion={version})")), "{e}");
+        assert!(!e.contains("guid") && !e.contains(tmp.path().to_str().unwrap()), "{e}");
     }
 }
 
 #[test]
 fn an_enumeration_is_set_by_the_name_of_its_item() {
-    let sys = System {
-        name: "enum".into(),
-        components: vec![comp("p", vec![("mode", Value::String("high".into()))])],
-        ..System::default()
-    };
+    let sys = System { name: "enum".into(), components: vec![comp("p", vec![("mode", Value::String("high".into()))])], ..System::default() };
     let (_, csv) = run_csv(&sys, &opts(0.1, 0.1, Ordering::Jacobi, &["p.e_out"]));
     assert_eq!(column(&csv, "p.e_out"), ["3", "3"]);
-    let sys = System {
-        name: "enum".into(),
-        components: vec![comp("p", vec![("mode", Value::String("max".into()))])],
-        ..System::default()
-    };
+    let sys = System { name: "enum".into(), components: vec![comp("p", vec![("mode", Value::String("max".into()))])], ..System::default() };
     let loaded = Loaded::open(&[probe()]).unwrap();
-    let e = master::run(
-        &sys,
-        &loaded,
-        &opts(0.1, 0.1, Ordering::Jacobi, &[]),
-        &mut CsvRecorder::new(Vec::new()),
-        &mut |_, _| {},
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        e.contains("'p.mode'") && e.contains("'max' is none of its items (low, mid, high)"),
-        "{e}"
-    );
+    let e = master::run(&sys, &loaded, &opts(0.1, 0.1, Ordering::Jacobi, &[]), &mut CsvRecorder::new(Vec::new()), &mut |_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("'p.mode'") && e.contains("'max' is none of its items (low, mid, high)"), "{e}");
 }
 
 /// A component fed by itself (y = gain x + time into its own x, gain 0.5: the fixed point
@@ -546,24 +366,13 @@ fn an_enumeration_is_set_by_the_name_of_its_item() {
 /// every recorded point, as in Jacobi.
 #[test]
 fn a_component_fed_by_itself_settles_at_its_fixed_point() {
-    let sys = System {
-        name: "self".into(),
-        components: vec![
-            comp("a", vec![("gain", Value::Real(0.5))]),
-            comp("b", vec![]),
-        ],
-        connections: vec![conn("a", "y", "a", "x"), conn("a", "y", "b", "x")],
-        ..System::default()
-    };
+    let sys = System { name: "self".into(), components: vec![comp("a", vec![("gain", Value::Real(0.5))]), comp("b", vec![])], connections: vec![conn("a", "y", "a", "x"), conn("a", "y", "b", "x")], ..System::default() };
     for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
         let (_, csv) = run_csv(&sys, &opts(0.5, 0.1, ordering, &["a.y", "b.x"]));
         for (name, col) in [("a.y", column(&csv, "a.y")), ("b.x", column(&csv, "b.x"))] {
             for (k, v) in col.iter().enumerate() {
                 let (v, want): (f64, f64) = (v.parse().unwrap(), 2.0 * 0.1 * k as f64);
-                assert!(
-                    (v - want).abs() < 1e-9,
-                    "{ordering:?} {name} row {k}: {v} against {want}"
-                );
+                assert!((v - want).abs() < 1e-9, "{ordering:?} {name} row {k}: {v} against {want}");
             }
         }
     }

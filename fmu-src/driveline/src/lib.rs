@@ -4,9 +4,7 @@
 //! `modelDescription/Driveline.xml`.
 
 use hev_fmi2::{Log, Model, ModelError, ModelInfo};
-use hev_physics::driveline::{
-    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParameters, TransitionReport,
-};
+use hev_physics::driveline::{Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParameters, TransitionReport};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -50,13 +48,8 @@ impl DrivelineFmu {
     }
 }
 
-const GEAR_VRS: [u32; 5] = [
-    vr::G_gear_1,
-    vr::G_gear_2,
-    vr::G_gear_3,
-    vr::G_gear_4,
-    vr::G_gear_5,
-];
+const GEAR_VRS: [u32; 5] = [vr::G_gear_1, vr::G_gear_2, vr::G_gear_3, vr::G_gear_4, vr::G_gear_5];
+
 
 impl Model for DrivelineFmu {
     const INFO: &'static ModelInfo = &MODEL_INFO;
@@ -174,9 +167,7 @@ impl Model for DrivelineFmu {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         self.outputs = None;
-        self.driveline
-            .initialize(&self.inputs)
-            .map_err(ModelError::Error)?;
+        self.driveline.initialize(&self.inputs).map_err(ModelError::Error)?;
         self.pending = TransitionReport::default();
         let o = self.driveline.outputs(&self.inputs);
         self.was_standstill = o.standstill;
@@ -202,48 +193,27 @@ impl Model for DrivelineFmu {
         rep.ice_locked |= self.pending.ice_locked;
         rep.ice_broke_away |= self.pending.ice_broke_away;
         let o = next.outputs(&self.inputs);
-        let finite = [
-            o.omega_ice,
-            o.omega_em,
-            o.omega_gen,
-            o.omega_wheel,
-            o.omega_final,
-            o.shaft_twist,
-            o.distance,
-        ];
+        let finite = [o.omega_ice, o.omega_em, o.omega_gen, o.omega_wheel, o.omega_final, o.shaft_twist, o.distance];
         if finite.iter().any(|x| !x.is_finite()) {
-            return Err(ModelError::Error(format!(
-                "t = {t} s: the driveline state is no longer finite"
-            )));
+            return Err(ModelError::Error(format!("t = {t} s: the driveline state is no longer finite")));
         }
         if rep.engaged {
-            log.event(&format!(
-                "t = {t:.6} s: clutch engaged, {:.3} J of kinetic energy lost",
-                rep.clutch_loss
-            ));
+            log.event(&format!("t = {t:.6} s: clutch engaged, {:.3} J of kinetic energy lost", rep.clutch_loss));
         }
         if rep.disengaged {
             log.event(&format!("t = {t:.6} s: clutch disengaged"));
         }
         if rep.ice_locked {
-            log.event(&format!(
-                "t = {t:.6} s + {h} s: the ICE clutch locked up (slip reached zero)"
-            ));
+            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch locked up (slip reached zero)"));
         }
         if rep.ice_broke_away {
-            log.event(&format!(
-                "t = {t:.6} s + {h} s: the ICE clutch broke away (torque above its capacity)"
-            ));
+            log.event(&format!("t = {t:.6} s + {h} s: the ICE clutch broke away (torque above its capacity)"));
         }
         if o.standstill != self.was_standstill {
             log.event(&format!(
                 "t = {:.6} s: the vehicle {}",
                 t + h,
-                if o.standstill {
-                    "has stopped (held by brake and rolling resistance)"
-                } else {
-                    "moves"
-                }
+                if o.standstill { "has stopped (held by brake and rolling resistance)" } else { "moves" }
             ));
         }
         self.was_standstill = o.standstill;
@@ -256,23 +226,12 @@ impl Model for DrivelineFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.driveline.p.check()?;
         let s = &self.driveline.s;
-        let values = [
-            s.omega_wheel,
-            s.omega_final,
-            s.twist,
-            s.omega_ice_free,
-            s.omega_em_free,
-            s.omega_gen,
-            s.distance,
-        ];
+        let values = [s.omega_wheel, s.omega_final, s.twist, s.omega_ice_free, s.omega_em_free, s.omega_gen, s.distance];
         if values.iter().any(|x| !x.is_finite()) {
             return Err("a driveline state is not finite".into());
         }
         if !(0.0..=1.0).contains(&self.driveline.clutch_ice_engagement) {
-            return Err(format!(
-                "clutch_ice_engagement = {} is outside [0, 1]",
-                self.driveline.clutch_ice_engagement
-            ));
+            return Err(format!("clutch_ice_engagement = {} is outside [0, 1]", self.driveline.clutch_ice_engagement));
         }
         Ok(())
     }
@@ -313,11 +272,7 @@ impl DrivelineFmu {
     fn set_real_value(&mut self, r: u32, x: f64) -> bool {
         let p = &mut self.driveline.p;
         let u = &mut self.inputs;
-        if let Some(g) = GEAR_VRS
-            .iter()
-            .position(|&g| g == r)
-            .and_then(|i| p.gear_ratios.get_mut(i))
-        {
+        if let Some(g) = GEAR_VRS.iter().position(|&g| g == r).and_then(|i| p.gear_ratios.get_mut(i)) {
             *g = x;
             return true;
         }
@@ -360,6 +315,7 @@ impl DrivelineFmu {
         }
         true
     }
+
 }
 
 hev_fmi2::export_fmu!(DrivelineFmu);
@@ -407,9 +363,7 @@ mod tests {
                     .filter(|v| v.causality == hev_fmi2::Causality::Output)
                     .filter_map(|v| match v.ty {
                         hev_fmi2::VarType::Real => m.get_real(v.vr).map(|x| (v.vr, x)),
-                        hev_fmi2::VarType::Integer => {
-                            m.get_integer(v.vr).map(|x| (v.vr, f64::from(x)))
-                        }
+                        hev_fmi2::VarType::Integer => m.get_integer(v.vr).map(|x| (v.vr, f64::from(x))),
                         _ => None,
                     })
                     .collect()
@@ -426,10 +380,7 @@ mod tests {
                 (vr::clutch_ice, Box::new(|m| m.inputs.clutch_ice = false)),
                 (vr::clutch_em, Box::new(|m| m.inputs.clutch_em = false)),
                 (vr::gear, Box::new(|m| m.inputs.gear = 2)),
-                (
-                    vr::clutch_ice_engagement,
-                    Box::new(|m| m.driveline.clutch_ice_engagement = 1e-4),
-                ),
+                (vr::clutch_ice_engagement, Box::new(|m| m.driveline.clutch_ice_engagement = 1e-4)),
             ];
             for (input, change) in perturb.iter() {
                 let mut q = m.clone();
@@ -437,10 +388,7 @@ mod tests {
                 for ((o, y0), (_, y1)) in before.iter().zip(real_outputs(&q)) {
                     if *y0 != y1 {
                         let deps = MODEL_INFO.variable(*o).and_then(|v| v.depends_on).unwrap();
-                        assert!(
-                            deps.contains(input),
-                            "output vr {o} depends on input vr {input} (flexible {flexible}, slipping {slipping})"
-                        );
+                        assert!(deps.contains(input), "output vr {o} depends on input vr {input} (flexible {flexible}, slipping {slipping})");
                     }
                 }
             }
@@ -459,31 +407,16 @@ mod tests {
     fn kept_outputs_are_the_computed_ones() {
         let mut m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
         m.initialize(0.0, &mut NullLog).unwrap();
-        let reals: Vec<u32> = MODEL_INFO
-            .variables
-            .iter()
-            .filter(|v| v.ty == hev_fmi2::VarType::Real)
-            .map(|v| v.vr)
-            .collect();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
         let compare = |m: &DrivelineFmu| {
             assert!(m.outputs.is_some());
             let mut fresh = m.clone();
             fresh.outputs = None;
             for &r in &reals {
-                assert_eq!(
-                    m.get_real(r).map(f64::to_bits),
-                    fresh.get_real(r).map(f64::to_bits),
-                    "vr {r}"
-                );
+                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
             }
-            assert_eq!(
-                m.get_boolean(vr::standstill),
-                fresh.get_boolean(vr::standstill)
-            );
-            assert_eq!(
-                m.get_integer(vr::clutch_ice_state),
-                fresh.get_integer(vr::clutch_ice_state)
-            );
+            assert_eq!(m.get_boolean(vr::standstill), fresh.get_boolean(vr::standstill));
+            assert_eq!(m.get_integer(vr::clutch_ice_state), fresh.get_integer(vr::clutch_ice_state));
         };
         compare(&m);
         for k in 0..2000 {
@@ -498,14 +431,8 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(
-            MODEL_INFO.variable_by_name("omega_wheel").map(|v| v.vr),
-            Some(vr::omega_wheel)
-        );
-        assert_eq!(
-            MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr),
-            Some(vr::T_ice)
-        );
+        assert_eq!(MODEL_INFO.variable_by_name("omega_wheel").map(|v| v.vr), Some(vr::omega_wheel));
+        assert_eq!(MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr), Some(vr::T_ice));
         assert_eq!(MODEL_INFO.model_identifier, "Driveline");
     }
 
@@ -514,10 +441,7 @@ mod tests {
     #[test]
     fn physics_defaults_are_the_start_values() {
         let m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
-        assert_eq!(
-            m.driveline.p,
-            hev_physics::driveline::DrivelineParameters::default()
-        );
+        assert_eq!(m.driveline.p, hev_physics::driveline::DrivelineParameters::default());
     }
 
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.

@@ -172,11 +172,7 @@ impl Model for ElectricMachineFmu {
                 if over_speed { "engaged" } else { "released" },
                 self.inputs.omega.abs(),
                 self.machine.p.omega_max,
-                if over_speed {
-                    "; the machine does not motor"
-                } else {
-                    ""
-                }
+                if over_speed { "; the machine does not motor" } else { "" }
             ));
             self.over_speed_was = over_speed;
         }
@@ -197,20 +193,8 @@ impl Model for ElectricMachineFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.machine.p.check()?;
         let u = &self.inputs;
-        let values = [
-            self.machine.current,
-            u.s,
-            u.u_batt,
-            u.omega,
-            self.e_electric,
-            self.e_mechanical,
-            self.e_loss,
-        ];
-        if values.iter().any(|x| !x.is_finite())
-            || !(-1.0..=1.0).contains(&u.s)
-            || u.u_batt < 0.0
-            || self.e_loss < 0.0
-        {
+        let values = [self.machine.current, u.s, u.u_batt, u.omega, self.e_electric, self.e_mechanical, self.e_loss];
+        if values.iter().any(|x| !x.is_finite()) || !(-1.0..=1.0).contains(&u.s) || u.u_batt < 0.0 || self.e_loss < 0.0 {
             return Err(format!(
                 "current {} A, inputs {u:?} or energies are not physical",
                 self.machine.current
@@ -234,14 +218,8 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(
-            MODEL_INFO.variable_by_name("T_em").map(|v| v.vr),
-            Some(vr::T_em)
-        );
-        assert_eq!(
-            MODEL_INFO.variable_by_name("S_em").map(|v| v.vr),
-            Some(vr::S_em)
-        );
+        assert_eq!(MODEL_INFO.variable_by_name("T_em").map(|v| v.vr), Some(vr::T_em));
+        assert_eq!(MODEL_INFO.variable_by_name("S_em").map(|v| v.vr), Some(vr::S_em));
         assert_eq!(MODEL_INFO.model_identifier, "ElectricMachine");
     }
 
@@ -275,9 +253,7 @@ mod tests {
         let outputs: Vec<_> = MODEL_INFO
             .variables
             .iter()
-            .filter(|v| {
-                v.causality == hev_fmi2::Causality::Output && v.ty == hev_fmi2::VarType::Real
-            })
+            .filter(|v| v.causality == hev_fmi2::Causality::Output && v.ty == hev_fmi2::VarType::Real)
             .collect();
         let inputs = [vr::S_em, vr::u_batt, vr::omega_em];
         // Points below and above the base speed (94.3 rad/s), at the torque and power limits, and
@@ -300,34 +276,17 @@ mod tests {
             for input in inputs {
                 let mut p = m.clone();
                 let x = p.get_real(input).unwrap();
-                p.set_real(
-                    input,
-                    if input == vr::S_em && x > 0.9 {
-                        x - 0.01
-                    } else {
-                        x + 0.01
-                    },
-                );
+                p.set_real(input, if input == vr::S_em && x > 0.9 { x - 0.01 } else { x + 0.01 });
                 for v in &outputs {
                     if p.get_real(v.vr) != m.get_real(v.vr) {
                         let deps = v.depends_on.unwrap_or(&[]);
-                        assert!(
-                            deps.contains(&input),
-                            "{} moves with input vr {input} at S {s}, omega {omega}, i {current}",
-                            v.name
-                        );
+                        assert!(deps.contains(&input), "{} moves with input vr {input} at S {s}, omega {omega}, i {current}", v.name);
                     }
                 }
                 for b in [vr::current_limited, vr::over_speed] {
                     if p.get_boolean(b) != m.get_boolean(b) {
-                        let deps = MODEL_INFO
-                            .variable(b)
-                            .and_then(|v| v.depends_on)
-                            .unwrap_or(&[]);
-                        assert!(
-                            deps.contains(&input),
-                            "Boolean vr {b} moves with input vr {input}"
-                        );
+                        let deps = MODEL_INFO.variable(b).and_then(|v| v.depends_on).unwrap_or(&[]);
+                        assert!(deps.contains(&input), "Boolean vr {b} moves with input vr {input}");
                     }
                 }
             }
@@ -349,9 +308,6 @@ mod tests {
     #[test]
     fn physics_defaults_are_the_start_values() {
         let m = hev_fmi2::conformance::with_start_values::<ElectricMachineFmu>(None).unwrap();
-        assert_eq!(
-            m.machine.p,
-            hev_physics::electric_machine::ElectricMachineParameters::default()
-        );
+        assert_eq!(m.machine.p, hev_physics::electric_machine::ElectricMachineParameters::default());
     }
 }

@@ -40,9 +40,7 @@ impl EngineFmu {
     }
 
     fn cranking(&self) -> bool {
-        self.engine
-            .p
-            .starter_cranking(self.inputs.omega, self.starter)
+        self.engine.p.starter_cranking(self.inputs.omega, self.starter)
     }
 
     fn starter_torque(&self) -> f64 {
@@ -50,15 +48,12 @@ impl EngineFmu {
     }
 }
 
+
 impl Model for EngineFmu {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
     fn new(_resources: Option<&Path>) -> Result<Self, String> {
-        let inputs = EngineInputs {
-            s_ice: 0.0,
-            omega: 0.0,
-            on: false,
-        };
+        let inputs = EngineInputs { s_ice: 0.0, omega: 0.0, on: false };
         Ok(EngineFmu {
             engine: Engine::new(EngineParameters::default(), inputs)?,
             inputs,
@@ -257,20 +252,9 @@ impl Model for EngineFmu {
             } else if !self.inputs.on {
                 "switched off".to_owned()
             } else {
-                format!(
-                    "speed {} below N_min = {:.0} rpm",
-                    self.speed_text(),
-                    to_rpm(self.engine.p.omega_min)
-                )
+                format!("speed {} below N_min = {:.0} rpm", self.speed_text(), to_rpm(self.engine.p.omega_min))
             };
-            log.event(&format!(
-                "t = {t:.6} s: the engine {} ({why})",
-                if running {
-                    "starts running"
-                } else {
-                    "stops running"
-                }
-            ));
+            log.event(&format!("t = {t:.6} s: the engine {} ({why})", if running { "starts running" } else { "stops running" }));
             self.was_running = running;
         }
         let cranking = self.cranking();
@@ -279,11 +263,7 @@ impl Model for EngineFmu {
             let why = if !self.starter {
                 "switched off".to_owned()
             } else {
-                format!(
-                    "{} {} omega_starter_free",
-                    self.speed_text(),
-                    if cranking { "below" } else { "at or above" }
-                )
+                format!("{} {} omega_starter_free", self.speed_text(), if cranking { "below" } else { "at or above" })
             };
             log.event(&format!("t = {t:.6} s: the starter {what} ({why})"));
             self.was_cranking = cranking;
@@ -291,19 +271,9 @@ impl Model for EngineFmu {
         let mut next = self.engine.clone();
         next.step_with_starter(&self.inputs, self.starter, h);
         let x = &next.x;
-        let finite = [
-            x.p_im,
-            x.m_fp,
-            x.lambda_reg,
-            x.lambda_meas,
-            x.fuel_mass,
-            x.work,
-            x.starter_work,
-        ];
+        let finite = [x.p_im, x.m_fp, x.lambda_reg, x.lambda_meas, x.fuel_mass, x.work, x.starter_work];
         if finite.iter().any(|v| !v.is_finite()) {
-            return Err(ModelError::Error(format!(
-                "t = {t} s: the engine states are not finite: {x:?}"
-            )));
+            return Err(ModelError::Error(format!("t = {t} s: the engine states are not finite: {x:?}")));
         }
         self.engine = next;
         self.outputs = Some(self.engine.outputs(&self.inputs));
@@ -313,23 +283,9 @@ impl Model for EngineFmu {
     fn validate_restored(&self) -> Result<(), String> {
         self.engine.p.check()?;
         let x = &self.engine.x;
-        let finite = [
-            x.p_im,
-            x.m_fp,
-            x.lambda_reg,
-            x.lambda_meas,
-            x.fuel_mass,
-            x.work,
-            x.starter_work,
-            self.inputs.s_ice,
-            self.inputs.omega,
-        ];
-        if finite.iter().any(|v| !v.is_finite())
-            || x.p_im < 0.0
-            || x.m_fp < 0.0
-            || x.fuel_mass < 0.0
-            || x.starter_work < 0.0
-        {
+        let finite =
+            [x.p_im, x.m_fp, x.lambda_reg, x.lambda_meas, x.fuel_mass, x.work, x.starter_work, self.inputs.s_ice, self.inputs.omega];
+        if finite.iter().any(|v| !v.is_finite()) || x.p_im < 0.0 || x.m_fp < 0.0 || x.fuel_mass < 0.0 || x.starter_work < 0.0 {
             return Err(format!("engine state {x:?} is not physical"));
         }
         Ok(())
@@ -355,22 +311,13 @@ mod tests {
         assert!(m.set_boolean(vr::engine_on, true));
         assert!(m.set_real(vr::omega_ice, 200.0));
         m.initialize(0.0, &mut Quiet).unwrap();
-        let reals: Vec<u32> = MODEL_INFO
-            .variables
-            .iter()
-            .filter(|v| v.ty == hev_fmi2::VarType::Real)
-            .map(|v| v.vr)
-            .collect();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
         let compare = |m: &EngineFmu| {
             assert!(m.outputs.is_some());
             let mut fresh = m.clone();
             fresh.outputs = None;
             for &r in &reals {
-                assert_eq!(
-                    m.get_real(r).map(f64::to_bits),
-                    fresh.get_real(r).map(f64::to_bits),
-                    "vr {r}"
-                );
+                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
             }
         };
         compare(&m);
@@ -392,27 +339,15 @@ mod tests {
 
     #[test]
     fn every_variable_has_a_constant_with_its_value_reference() {
-        assert_eq!(
-            MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr),
-            Some(vr::T_ice)
-        );
-        assert_eq!(
-            MODEL_INFO.variable_by_name("S_ice").map(|v| v.vr),
-            Some(vr::S_ice)
-        );
+        assert_eq!(MODEL_INFO.variable_by_name("T_ice").map(|v| v.vr), Some(vr::T_ice));
+        assert_eq!(MODEL_INFO.variable_by_name("S_ice").map(|v| v.vr), Some(vr::S_ice));
         assert_eq!(MODEL_INFO.model_identifier, "Engine");
     }
 
     #[test]
     fn parameter_units_round_trip_to_si() {
         let mut m = EngineFmu::new(None).unwrap();
-        for (r, x) in [
-            (vr::V_d, 2.3),
-            (vr::rho_fuel, 0.745),
-            (vr::A_th_per_litre, 7.5),
-            (vr::N_min, 600.0),
-            (vr::T_starter_per_litre, 25.0),
-        ] {
+        for (r, x) in [(vr::V_d, 2.3), (vr::rho_fuel, 0.745), (vr::A_th_per_litre, 7.5), (vr::N_min, 600.0), (vr::T_starter_per_litre, 25.0)] {
             assert!(m.set_real(r, x));
             assert!((m.get_real(r).unwrap() - x).abs() < 1e-12 * x);
         }

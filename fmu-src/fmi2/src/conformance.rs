@@ -26,10 +26,7 @@ fn apply_starts<M: Model>(model: &mut M, problems: &mut Vec<String>) {
             StartValue::String(s) => model.set_string(v.vr, s),
         };
         if !accepted && matches!(v.causality, Causality::Parameter | Causality::Input) {
-            problems.push(format!(
-                "'{}': the model does not accept its start value",
-                v.name
-            ));
+            problems.push(format!("'{}': the model does not accept its start value", v.name));
         }
     }
 }
@@ -48,9 +45,7 @@ pub fn check_model<M: Model>(resources: Option<&Path>) -> Vec<String> {
     let mut problems = Vec::new();
     for c in category::REQUIRED {
         if !M::INFO.log_categories.contains(&c) {
-            problems.push(format!(
-                "log category '{c}' is not declared in the model description"
-            ));
+            problems.push(format!("log category '{c}' is not declared in the model description"));
         }
     }
     let mut model = match M::new(resources) {
@@ -70,22 +65,13 @@ pub fn check_model<M: Model>(resources: Option<&Path>) -> Vec<String> {
             VarType::String => model.get_string(v.vr).is_some(),
         };
         if !handled {
-            problems.push(format!(
-                "'{}' (vr {}, {}) is not handled by the model's getter",
-                v.name,
-                v.vr,
-                v.ty.name()
-            ));
+            problems.push(format!("'{}' (vr {}, {}) is not handled by the model's getter", v.name, v.vr, v.ty.name()));
         }
         if v.ty == VarType::Real
             && let Some(x) = model.get_real(v.vr)
-            && !x.is_finite()
-        {
-            problems.push(format!(
-                "'{}' is {x} after initialization with the start values",
-                v.name
-            ));
-        }
+                && !x.is_finite() {
+                    problems.push(format!("'{}' is {x} after initialization with the start values", v.name));
+                }
     }
     // Direct feedthrough: perturb each Real input and see which outputs move without a step.
     if let Err(e) = model.update_outputs() {
@@ -93,27 +79,14 @@ pub fn check_model<M: Model>(resources: Option<&Path>) -> Vec<String> {
         return problems;
     }
     let before = real_outputs(&model);
-    for input in M::INFO
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Input && v.ty == VarType::Real)
-    {
-        let StartValue::Real(s) = input.start else {
-            continue;
-        };
+    for input in M::INFO.variables.iter().filter(|v| v.causality == Causality::Input && v.ty == VarType::Real) {
+        let StartValue::Real(s) = input.start else { continue };
         let delta = 1e-3 * s.abs().max(1.0);
-        let x = if input.max.is_some_and(|hi| s + delta > hi) {
-            s - delta
-        } else {
-            s + delta
-        };
+        let x = if input.max.is_some_and(|hi| s + delta > hi) { s - delta } else { s + delta };
         let mut perturbed = model.clone();
         perturbed.set_real(input.vr, x);
         if let Err(e) = perturbed.update_outputs() {
-            problems.push(format!(
-                "update_outputs fails after perturbing '{}': {e:?}",
-                input.name
-            ));
+            problems.push(format!("update_outputs fails after perturbing '{}': {e:?}", input.name));
             continue;
         }
         for ((vr, name, y0), (_, _, y1)) in before.iter().zip(real_outputs(&perturbed)) {
@@ -137,11 +110,7 @@ pub fn with_start_values<M: Model>(resources: Option<&Path>) -> Result<M, String
     let mut model = M::new(resources)?;
     let mut problems = Vec::new();
     apply_starts(&mut model, &mut problems);
-    if problems.is_empty() {
-        Ok(model)
-    } else {
-        Err(problems.join("; "))
-    }
+    if problems.is_empty() { Ok(model) } else { Err(problems.join("; ")) }
 }
 
 /// Checks that steps of 1e4 s up to `f64::MAX` are refused at once with `fmi2Discard` (the
@@ -153,8 +122,7 @@ pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>) -> Result<
         fn warning(&mut self, _message: &str) {}
     }
     let mut m = with_start_values::<M>(resources)?;
-    m.initialize(0.0, &mut Quiet)
-        .map_err(|e| format!("{e:?}"))?;
+    m.initialize(0.0, &mut Quiet).map_err(|e| format!("{e:?}"))?;
     let start = std::time::Instant::now();
     for h in [1e4, 1e6, 1e9, f64::MAX] {
         match m.do_step(0.0, h, &mut Quiet) {
@@ -163,11 +131,7 @@ pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>) -> Result<
         }
     }
     if start.elapsed().as_secs_f64() > 1.0 {
-        return Err(format!(
-            "refusing the huge steps took {:?}",
-            start.elapsed()
-        ));
+        return Err(format!("refusing the huge steps took {:?}", start.elapsed()));
     }
-    m.do_step(0.0, 1e-3, &mut Quiet)
-        .map_err(|e| format!("a 1 ms step after them: {e:?}"))
+    m.do_step(0.0, 1e-3, &mut Quiet).map_err(|e| format!("a 1 ms step after them: {e:?}"))
 }

@@ -48,13 +48,7 @@ fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
         ),
         (_, phase) => format!("illegal call sequence: not allowed in phase {phase:?}"),
     };
-    inst.fail(
-        call,
-        crate::instance::Failure {
-            status: Fmi2Status::Error,
-            message,
-        },
-    )
+    inst.fail(call, crate::instance::Failure { status: Fmi2Status::Error, message })
 }
 
 /// Runs `body` for the instance behind `c` as the FMI function `call`.
@@ -74,21 +68,17 @@ unsafe fn with_instance<M: Model>(
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return Fmi2Status::Error;
     };
-    inst.logger
-        .log_known(Fmi2Status::OK, Known::Calls, call.name());
+    inst.logger.log_known(Fmi2Status::OK, Known::Calls, call.name());
     if !call.allowed_in(inst.phase) {
         return illegal_call(inst, call);
     }
     match catch_unwind(AssertUnwindSafe(|| body(&mut *inst))) {
         Ok(Ok(status)) => status,
         Ok(Err(failure)) => inst.fail(call, failure),
-        Err(payload) => inst.fail(
-            call,
-            crate::instance::Failure {
-                status: Fmi2Status::Fatal,
-                message: format!("internal error (panic): {}", panic_text(payload.as_ref())),
-            },
-        ),
+        Err(payload) => inst.fail(call, crate::instance::Failure {
+            status: Fmi2Status::Fatal,
+            message: format!("internal error (panic): {}", panic_text(payload.as_ref())),
+        }),
     }
 }
 
@@ -135,9 +125,7 @@ unsafe fn string(s: Fmi2String, what: &str) -> CallResult<String> {
     }
     // SAFETY: contract above.
     let c = unsafe { CStr::from_ptr(s) };
-    c.to_str()
-        .map(str::to_owned)
-        .or_else(|_| error(format!("{what} is not valid UTF-8")))
+    c.to_str().map(str::to_owned).or_else(|_| error(format!("{what} is not valid UTF-8")))
 }
 
 pub fn get_types_platform() -> *const c_char {
@@ -171,17 +159,12 @@ pub unsafe fn instantiate<M: Model>(
             None
         } else {
             // SAFETY: NUL-terminated per FMI.
-            unsafe { CStr::from_ptr(instance_name) }
-                .to_str()
-                .ok()
-                .map(str::to_owned)
+            unsafe { CStr::from_ptr(instance_name) }.to_str().ok().map(str::to_owned)
         };
         let logger = Logger::new(
             functions.logger,
             functions.component_environment,
-            name.as_deref()
-                .filter(|n| !n.is_empty())
-                .unwrap_or(M::INFO.model_identifier),
+            name.as_deref().filter(|n| !n.is_empty()).unwrap_or(M::INFO.model_identifier),
             M::INFO.log_categories,
             logging_on != FMI2_FALSE,
         );
@@ -293,11 +276,7 @@ pub unsafe fn setup_experiment<M: Model>(
 ) -> Fmi2Status {
     let stop = (stop_time_defined != FMI2_FALSE).then_some(stop_time);
     // SAFETY: forwarded contract.
-    unsafe {
-        with_instance::<M>(c, Call::SetupExperiment, |inst| {
-            inst.setup_experiment(start_time, stop)
-        })
-    }
+    unsafe { with_instance::<M>(c, Call::SetupExperiment, |inst| inst.setup_experiment(start_time, stop)) }
 }
 
 macro_rules! simple_call {
@@ -312,27 +291,14 @@ macro_rules! simple_call {
     };
 }
 
-simple_call!(
-    enter_initialization_mode,
-    EnterInitializationMode,
-    enter_initialization_mode
-);
-simple_call!(
-    exit_initialization_mode,
-    ExitInitializationMode,
-    exit_initialization_mode
-);
+simple_call!(enter_initialization_mode, EnterInitializationMode, enter_initialization_mode);
+simple_call!(exit_initialization_mode, ExitInitializationMode, exit_initialization_mode);
 simple_call!(terminate, Terminate, terminate);
 simple_call!(reset, Reset, reset);
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn get_real<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut f64,
-) -> Fmi2Status {
+pub unsafe fn get_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut f64) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetReal, |inst| {
@@ -345,12 +311,7 @@ pub unsafe fn get_real<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn get_integer<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut Fmi2Integer,
-) -> Fmi2Status {
+pub unsafe fn get_integer<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2Integer) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetInteger, |inst| {
@@ -363,12 +324,7 @@ pub unsafe fn get_integer<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn get_boolean<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut Fmi2Boolean,
-) -> Fmi2Status {
+pub unsafe fn get_boolean<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetBoolean, |inst| {
@@ -381,12 +337,7 @@ pub unsafe fn get_boolean<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn get_string<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut Fmi2String,
-) -> Fmi2Status {
+pub unsafe fn get_string<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2String) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetString, |inst| {
@@ -401,12 +352,7 @@ pub unsafe fn get_string<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn set_real<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const f64,
-) -> Fmi2Status {
+pub unsafe fn set_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const f64) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetReal, |inst| {
@@ -419,12 +365,7 @@ pub unsafe fn set_real<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn set_integer<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const Fmi2Integer,
-) -> Fmi2Status {
+pub unsafe fn set_integer<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2Integer) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetInteger, |inst| {
@@ -437,12 +378,7 @@ pub unsafe fn set_integer<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn set_boolean<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const Fmi2Boolean,
-) -> Fmi2Status {
+pub unsafe fn set_boolean<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetBoolean, |inst| {
@@ -455,12 +391,7 @@ pub unsafe fn set_boolean<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
-pub unsafe fn set_string<M: Model>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const Fmi2String,
-) -> Fmi2Status {
+pub unsafe fn set_string<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2String) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetString, |inst| {
@@ -486,11 +417,7 @@ fn own_state<M: Model>(inst: &Instance<M>, state: Fmi2FMUstate) -> CallResult<*m
 }
 
 /// Stores `snapshot` in `*state`: into the existing state if it is ours, else in a new one.
-fn store_state<M: Model>(
-    inst: &mut Instance<M>,
-    state: &mut Fmi2FMUstate,
-    snapshot: Snapshot<M>,
-) -> CallResult {
+fn store_state<M: Model>(inst: &mut Instance<M>, state: &mut Fmi2FMUstate, snapshot: Snapshot<M>) -> CallResult {
     if state.is_null() {
         let ptr = Box::into_raw(Box::new(snapshot));
         inst.fmu_states.insert(ptr as usize);
@@ -509,10 +436,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstate
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::GetFMUstate, |inst| {
-            let slot = state
-                .as_mut()
-                .ok_or(())
-                .or_else(|_| error("FMUstate* is NULL"))?;
+            let slot = state.as_mut().ok_or(()).or_else(|_| error("FMUstate* is NULL"))?;
             let snapshot = inst.snapshot();
             store_state(inst, slot, snapshot)
         })
@@ -540,9 +464,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstat
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::FreeFMUstate, |inst| {
-            let Some(slot) = state.as_mut() else {
-                return Ok(Fmi2Status::OK);
-            };
+            let Some(slot) = state.as_mut() else { return Ok(Fmi2Status::OK) };
             if slot.is_null() {
                 return Ok(Fmi2Status::OK);
             }
@@ -557,11 +479,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstat
 
 /// # Safety
 /// See [`with_instance`]; `size` must be NULL or writable.
-pub unsafe fn serialized_fmu_state_size<M: Model>(
-    c: Fmi2Component,
-    state: Fmi2FMUstate,
-    size: *mut usize,
-) -> Fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2FMUstate, size: *mut usize) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::SerializedFMUstateSize, |inst| {
@@ -575,22 +493,14 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; `bytes` must hold `size` writable bytes if non-NULL.
-pub unsafe fn serialize_fmu_state<M: Model>(
-    c: Fmi2Component,
-    state: Fmi2FMUstate,
-    bytes: *mut Fmi2Byte,
-    size: usize,
-) -> Fmi2Status {
+pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FMUstate, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::SerializeFMUstate, |inst| {
             let ptr = own_state(inst, state)?;
             let data = inst.serialize(&*ptr)?;
             if size < data.len() {
-                return error(format!(
-                    "the buffer has {size} bytes, the state needs {}",
-                    data.len()
-                ));
+                return error(format!("the buffer has {size} bytes, the state needs {}", data.len()));
             }
             let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
             out.copy_from_slice(&data);
@@ -602,20 +512,12 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 /// # Safety
 /// See [`with_instance`]; `bytes` must hold `size` readable bytes if non-NULL; `state` must be
 /// NULL or point to an `fmi2FMUstate`.
-pub unsafe fn deserialize_fmu_state<M: Model>(
-    c: Fmi2Component,
-    bytes: *const Fmi2Byte,
-    size: usize,
-    state: *mut Fmi2FMUstate,
-) -> Fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FMUstate) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::DeSerializeFMUstate, |inst| {
             let data = slice(bytes as *const u8, size, "serializedState")?;
-            let slot = state
-                .as_mut()
-                .ok_or(())
-                .or_else(|_| error("FMUstate* is NULL"))?;
+            let slot = state.as_mut().ok_or(()).or_else(|_| error("FMUstate* is NULL"))?;
             let snapshot = inst.deserialize(data)?;
             store_state(inst, slot, snapshot)
         })
@@ -647,12 +549,7 @@ unsupported!(get_real_output_derivatives, GetRealOutputDerivatives,
 
 /// # Safety
 /// See [`with_instance`].
-pub unsafe fn do_step<M: Model>(
-    c: Fmi2Component,
-    t: f64,
-    h: f64,
-    _no_set_fmu_state_prior: Fmi2Boolean,
-) -> Fmi2Status {
+pub unsafe fn do_step<M: Model>(c: Fmi2Component, t: f64, h: f64, _no_set_fmu_state_prior: Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::DoStep, |inst| inst.do_step(t, h)) }
 }
@@ -669,11 +566,7 @@ pub unsafe fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
 ///
 /// # Safety
 /// See [`with_instance`]; `value` must be NULL or writable.
-pub unsafe fn get_status<M: Model>(
-    c: Fmi2Component,
-    _kind: Fmi2StatusKind,
-    _value: *mut Fmi2Status,
-) -> Fmi2Status {
+pub unsafe fn get_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _value: *mut Fmi2Status) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::GetStatus, |inst| {
@@ -686,18 +579,11 @@ pub unsafe fn get_status<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; `value` must be NULL or writable.
-pub unsafe fn get_real_status<M: Model>(
-    c: Fmi2Component,
-    kind: Fmi2StatusKind,
-    value: *mut f64,
-) -> Fmi2Status {
+pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut f64) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::GetRealStatus, |inst| {
-            let out = value
-                .as_mut()
-                .ok_or(())
-                .or_else(|_| error("value is NULL"))?;
+            let out = value.as_mut().ok_or(()).or_else(|_| error("value is NULL"))?;
             if kind == FMI2_LAST_SUCCESSFUL_TIME {
                 *out = inst.last_successful_time();
                 Ok(Fmi2Status::OK)
@@ -710,35 +596,20 @@ pub unsafe fn get_real_status<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; `value` must be NULL or writable.
-pub unsafe fn get_integer_status<M: Model>(
-    c: Fmi2Component,
-    _kind: Fmi2StatusKind,
-    _value: *mut Fmi2Integer,
-) -> Fmi2Status {
+pub unsafe fn get_integer_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _value: *mut Fmi2Integer) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::GetIntegerStatus, |_| Ok(Fmi2Status::Discard)) }
 }
 
 /// # Safety
 /// See [`with_instance`]; `value` must be NULL or writable.
-pub unsafe fn get_boolean_status<M: Model>(
-    c: Fmi2Component,
-    kind: Fmi2StatusKind,
-    value: *mut Fmi2Boolean,
-) -> Fmi2Status {
+pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         with_instance::<M>(c, Call::GetBooleanStatus, |inst| {
-            let out = value
-                .as_mut()
-                .ok_or(())
-                .or_else(|_| error("value is NULL"))?;
+            let out = value.as_mut().ok_or(()).or_else(|_| error("value is NULL"))?;
             if kind == FMI2_TERMINATED {
-                *out = if inst.terminated() {
-                    FMI2_TRUE
-                } else {
-                    FMI2_FALSE
-                };
+                *out = if inst.terminated() { FMI2_TRUE } else { FMI2_FALSE };
                 Ok(Fmi2Status::OK)
             } else {
                 Ok(Fmi2Status::Discard)
@@ -749,11 +620,7 @@ pub unsafe fn get_boolean_status<M: Model>(
 
 /// # Safety
 /// See [`with_instance`]; `value` must be NULL or writable.
-pub unsafe fn get_string_status<M: Model>(
-    c: Fmi2Component,
-    _kind: Fmi2StatusKind,
-    _value: *mut Fmi2String,
-) -> Fmi2Status {
+pub unsafe fn get_string_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _value: *mut Fmi2String) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::GetStringStatus, |_| Ok(Fmi2Status::Discard)) }
 }
@@ -790,269 +657,86 @@ macro_rules! export_fmu {
             type M = $model;
 
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char {
-                x::get_types_platform()
-            }
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char { x::get_types_platform() }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char {
-                x::get_version()
-            }
+            pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char { x::get_version() }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: Fmi2Component,
-                on: Fmi2Boolean,
-                n: usize,
-                cats: *const Fmi2String,
-            ) -> Fmi2Status {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: Fmi2Component, on: Fmi2Boolean, n: usize, cats: *const Fmi2String) -> Fmi2Status {
                 unsafe { x::set_debug_logging::<M>(c, on, n, cats) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: Fmi2String,
-                ty: Fmi2Type,
-                guid: Fmi2String,
-                res: Fmi2String,
-                f: *const Fmi2CallbackFunctions,
-                visible: Fmi2Boolean,
-                logging_on: Fmi2Boolean,
-            ) -> Fmi2Component {
+            pub unsafe extern "C" fn fmi2Instantiate(name: Fmi2String, ty: Fmi2Type, guid: Fmi2String, res: Fmi2String,
+                f: *const Fmi2CallbackFunctions, visible: Fmi2Boolean, logging_on: Fmi2Boolean) -> Fmi2Component {
                 unsafe { x::instantiate::<M>(name, ty, guid, res, f, visible, logging_on) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
-                unsafe { x::free_instance::<M>(c) }
-            }
+            pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) { unsafe { x::free_instance::<M>(c) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: Fmi2Component,
-                tol_def: Fmi2Boolean,
-                tol: f64,
-                start: f64,
-                stop_def: Fmi2Boolean,
-                stop: f64,
-            ) -> Fmi2Status {
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: Fmi2Component, tol_def: Fmi2Boolean, tol: f64, start: f64, stop_def: Fmi2Boolean, stop: f64) -> Fmi2Status {
                 unsafe { x::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-                unsafe { x::enter_initialization_mode::<M>(c) }
-            }
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status { unsafe { x::enter_initialization_mode::<M>(c) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-                unsafe { x::exit_initialization_mode::<M>(c) }
-            }
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status { unsafe { x::exit_initialization_mode::<M>(c) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
-                unsafe { x::terminate::<M>(c) }
-            }
+            pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status { unsafe { x::terminate::<M>(c) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
-                unsafe { x::reset::<M>(c) }
-            }
+            pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status { unsafe { x::reset::<M>(c) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2Real,
-            ) -> Fmi2Status {
-                unsafe { x::get_real::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetReal(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut Fmi2Real) -> Fmi2Status { unsafe { x::get_real::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2Integer,
-            ) -> Fmi2Status {
-                unsafe { x::get_integer::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetInteger(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut Fmi2Integer) -> Fmi2Status { unsafe { x::get_integer::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2Boolean,
-            ) -> Fmi2Status {
-                unsafe { x::get_boolean::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetBoolean(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut Fmi2Boolean) -> Fmi2Status { unsafe { x::get_boolean::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *mut Fmi2String,
-            ) -> Fmi2Status {
-                unsafe { x::get_string::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetString(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *mut Fmi2String) -> Fmi2Status { unsafe { x::get_string::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2Real,
-            ) -> Fmi2Status {
-                unsafe { x::set_real::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetReal(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2Real) -> Fmi2Status { unsafe { x::set_real::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2Integer,
-            ) -> Fmi2Status {
-                unsafe { x::set_integer::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2Integer) -> Fmi2Status { unsafe { x::set_integer::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2Boolean,
-            ) -> Fmi2Status {
-                unsafe { x::set_boolean::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetBoolean(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2Boolean) -> Fmi2Status { unsafe { x::set_boolean::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                v: *const Fmi2String,
-            ) -> Fmi2Status {
-                unsafe { x::set_string::<M>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetString(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, v: *const Fmi2String) -> Fmi2Status { unsafe { x::set_string::<M>(c, vr, n, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: Fmi2Component,
-                s: *mut Fmi2FMUstate,
-            ) -> Fmi2Status {
-                unsafe { x::get_fmu_state::<M>(c, s) }
-            }
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, s: *mut Fmi2FMUstate) -> Fmi2Status { unsafe { x::get_fmu_state::<M>(c, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(
-                c: Fmi2Component,
-                s: Fmi2FMUstate,
-            ) -> Fmi2Status {
-                unsafe { x::set_fmu_state::<M>(c, s) }
-            }
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, s: Fmi2FMUstate) -> Fmi2Status { unsafe { x::set_fmu_state::<M>(c, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: Fmi2Component,
-                s: *mut Fmi2FMUstate,
-            ) -> Fmi2Status {
-                unsafe { x::free_fmu_state::<M>(c, s) }
-            }
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, s: *mut Fmi2FMUstate) -> Fmi2Status { unsafe { x::free_fmu_state::<M>(c, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: Fmi2Component,
-                s: Fmi2FMUstate,
-                size: *mut usize,
-            ) -> Fmi2Status {
-                unsafe { x::serialized_fmu_state_size::<M>(c, s, size) }
-            }
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, s: Fmi2FMUstate, size: *mut usize) -> Fmi2Status { unsafe { x::serialized_fmu_state_size::<M>(c, s, size) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: Fmi2Component,
-                s: Fmi2FMUstate,
-                b: *mut Fmi2Byte,
-                size: usize,
-            ) -> Fmi2Status {
-                unsafe { x::serialize_fmu_state::<M>(c, s, b, size) }
-            }
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, s: Fmi2FMUstate, b: *mut Fmi2Byte, size: usize) -> Fmi2Status { unsafe { x::serialize_fmu_state::<M>(c, s, b, size) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: Fmi2Component,
-                b: *const Fmi2Byte,
-                size: usize,
-                s: *mut Fmi2FMUstate,
-            ) -> Fmi2Status {
-                unsafe { x::deserialize_fmu_state::<M>(c, b, size, s) }
-            }
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Fmi2Component, b: *const Fmi2Byte, size: usize, s: *mut Fmi2FMUstate) -> Fmi2Status { unsafe { x::deserialize_fmu_state::<M>(c, b, size, s) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: Fmi2Component,
-                u: *const Fmi2ValueReference,
-                nu: usize,
-                z: *const Fmi2ValueReference,
-                nz: usize,
-                dv: *const Fmi2Real,
-                dz: *mut Fmi2Real,
-            ) -> Fmi2Status {
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: Fmi2Component, u: *const Fmi2ValueReference, nu: usize, z: *const Fmi2ValueReference, nz: usize, dv: *const Fmi2Real, dz: *mut Fmi2Real) -> Fmi2Status {
                 unsafe { x::get_directional_derivative::<M>(c, u, nu, z, nz, dv, dz) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                order: *const Fmi2Integer,
-                v: *const Fmi2Real,
-            ) -> Fmi2Status {
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, order: *const Fmi2Integer, v: *const Fmi2Real) -> Fmi2Status {
                 unsafe { x::set_real_input_derivatives::<M>(c, vr, n, order, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: Fmi2Component,
-                vr: *const Fmi2ValueReference,
-                n: usize,
-                order: *const Fmi2Integer,
-                v: *mut Fmi2Real,
-            ) -> Fmi2Status {
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: Fmi2Component, vr: *const Fmi2ValueReference, n: usize, order: *const Fmi2Integer, v: *mut Fmi2Real) -> Fmi2Status {
                 unsafe { x::get_real_output_derivatives::<M>(c, vr, n, order, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: Fmi2Component,
-                t: Fmi2Real,
-                h: Fmi2Real,
-                no_prior: Fmi2Boolean,
-            ) -> Fmi2Status {
-                unsafe { x::do_step::<M>(c, t, h, no_prior) }
-            }
+            pub unsafe extern "C" fn fmi2DoStep(c: Fmi2Component, t: Fmi2Real, h: Fmi2Real, no_prior: Fmi2Boolean) -> Fmi2Status { unsafe { x::do_step::<M>(c, t, h, no_prior) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
-                unsafe { x::cancel_step::<M>(c) }
-            }
+            pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status { unsafe { x::cancel_step::<M>(c) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: Fmi2Component,
-                k: Fmi2StatusKind,
-                v: *mut Fmi2Status,
-            ) -> Fmi2Status {
-                unsafe { x::get_status::<M>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Status) -> Fmi2Status { unsafe { x::get_status::<M>(c, k, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: Fmi2Component,
-                k: Fmi2StatusKind,
-                v: *mut Fmi2Real,
-            ) -> Fmi2Status {
-                unsafe { x::get_real_status::<M>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Real) -> Fmi2Status { unsafe { x::get_real_status::<M>(c, k, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: Fmi2Component,
-                k: Fmi2StatusKind,
-                v: *mut Fmi2Integer,
-            ) -> Fmi2Status {
-                unsafe { x::get_integer_status::<M>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Integer) -> Fmi2Status { unsafe { x::get_integer_status::<M>(c, k, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: Fmi2Component,
-                k: Fmi2StatusKind,
-                v: *mut Fmi2Boolean,
-            ) -> Fmi2Status {
-                unsafe { x::get_boolean_status::<M>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Boolean) -> Fmi2Status { unsafe { x::get_boolean_status::<M>(c, k, v) } }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: Fmi2Component,
-                k: Fmi2StatusKind,
-                v: *mut Fmi2String,
-            ) -> Fmi2Status {
-                unsafe { x::get_string_status::<M>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2String) -> Fmi2Status { unsafe { x::get_string_status::<M>(c, k, v) } }
         }
     };
 }
@@ -1068,8 +752,7 @@ mod tests {
         let hook = std::panic::take_hook();
         std::panic::set_hook(Box::new(|_| {})); // these panics are expected: keep the output quiet
         let literal = std::panic::catch_unwind(|| panic!("unlucky input")).unwrap_err();
-        let formatted =
-            std::panic::catch_unwind(|| panic!("x = {} would pass {}", 101, 100)).unwrap_err();
+        let formatted = std::panic::catch_unwind(|| panic!("x = {} would pass {}", 101, 100)).unwrap_err();
         let other = std::panic::catch_unwind(|| std::panic::panic_any(42_i32)).unwrap_err();
         std::panic::set_hook(hook);
         assert_eq!(panic_text(literal.as_ref()), "unlucky input");

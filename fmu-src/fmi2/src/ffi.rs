@@ -54,11 +54,9 @@ pub type Fmi2CallbackLogger = Option<
         ...
     ),
 >;
-pub type Fmi2CallbackAllocateMemory =
-    Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
+pub type Fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
 pub type Fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
-pub type Fmi2StepFinished =
-    Option<unsafe extern "C" fn(env: Fmi2ComponentEnvironment, status: Fmi2Status)>;
+pub type Fmi2StepFinished = Option<unsafe extern "C" fn(env: Fmi2ComponentEnvironment, status: Fmi2Status)>;
 
 /// `fmi2CallbackFunctions`.
 #[repr(C)]

@@ -3,10 +3,10 @@
 //! methods here, which check the arguments and drive the [`Model`].
 
 use crate::ffi::Fmi2Status;
-use crate::logger::Known;
 use crate::logger::{Logger, ModelLog};
 use crate::snapshot::{self, Snapshot};
 use crate::state::{Call, Phase};
+use crate::logger::Known;
 use crate::{Model, ModelError, StartValue, VarType, VariableInfo, VrTable};
 use std::ffi::CString;
 use std::path::PathBuf;
@@ -24,17 +24,11 @@ pub(crate) struct Failure {
 pub(crate) type CallResult<T = Fmi2Status> = Result<T, Failure>;
 
 pub(crate) fn error<T>(message: impl Into<String>) -> CallResult<T> {
-    Err(Failure {
-        status: Fmi2Status::Error,
-        message: message.into(),
-    })
+    Err(Failure { status: Fmi2Status::Error, message: message.into() })
 }
 
 fn discard<T>(message: impl Into<String>) -> CallResult<T> {
-    Err(Failure {
-        status: Fmi2Status::Discard,
-        message: message.into(),
-    })
+    Err(Failure { status: Fmi2Status::Discard, message: message.into() })
 }
 
 /// Relative tolerance when comparing the master's communication point with the instance's time.
@@ -102,10 +96,7 @@ impl<M: Model> Instance<M> {
                 StartValue::String(s) => model.set_string(v.vr, s),
             };
             if !ok && v.causality != crate::Causality::Output {
-                return Err(format!(
-                    "internal error: the model does not accept the start value of '{}'",
-                    v.name
-                ));
+                return Err(format!("internal error: the model does not accept the start value of '{}'", v.name));
             }
         }
         Ok(model)
@@ -149,21 +140,12 @@ impl<M: Model> Instance<M> {
 
     fn model_failure(&mut self, e: ModelError) -> Failure {
         match e {
-            ModelError::Discard(m) => Failure {
-                status: Fmi2Status::Discard,
-                message: m,
-            },
+            ModelError::Discard(m) => Failure { status: Fmi2Status::Discard, message: m },
             ModelError::Terminate(m) => {
                 self.terminated = true;
-                Failure {
-                    status: Fmi2Status::Discard,
-                    message: format!("the model ends the simulation: {m}"),
-                }
+                Failure { status: Fmi2Status::Discard, message: format!("the model ends the simulation: {m}") }
             }
-            ModelError::Error(m) => Failure {
-                status: Fmi2Status::Error,
-                message: m,
-            },
+            ModelError::Error(m) => Failure { status: Fmi2Status::Error, message: m },
         }
     }
 
@@ -174,12 +156,9 @@ impl<M: Model> Instance<M> {
             return error(format!("startTime {start} is not finite"));
         }
         if let Some(stop) = stop
-            && (!stop.is_finite() || stop < start)
-        {
-            return error(format!(
-                "stopTime {stop} is not a finite time after startTime {start}"
-            ));
-        }
+            && (!stop.is_finite() || stop < start) {
+                return error(format!("stopTime {stop} is not a finite time after startTime {start}"));
+            }
         self.start_time = start;
         self.time = start;
         self.stop_time = stop;
@@ -265,17 +244,9 @@ impl<M: Model> Instance<M> {
     fn lookup_failure(vr: u32, ty: VarType, found: Option<&VariableInfo>) -> Failure {
         let message = match found {
             None => format!("unknown value reference {vr}"),
-            Some(v) => format!(
-                "value reference {vr} is the {} variable '{}', not a {}",
-                v.ty.name(),
-                v.name,
-                ty.name()
-            ),
+            Some(v) => format!("value reference {vr} is the {} variable '{}', not a {}", v.ty.name(), v.name, ty.name()),
         };
-        Failure {
-            status: Fmi2Status::Error,
-            message,
-        }
+        Failure { status: Fmi2Status::Error, message }
     }
 
     #[inline]
@@ -308,19 +279,11 @@ impl<M: Model> Instance<M> {
         // (before initialization only a start value may be set: initial exact or approx;
         // in initialization mode only an exact one)
         let why = match (self.phase, v.initial) {
-            (
-                Phase::Instantiated | Phase::InitializationMode,
-                Some(crate::Initial::Calculated) | None,
-            ) => " (it has no start value to set: initial=\"calculated\")",
-            (Phase::InitializationMode, Some(crate::Initial::Approx)) => {
-                " (its start value is an approximation, settable only before initialization)"
-            }
+            (Phase::Instantiated | Phase::InitializationMode, Some(crate::Initial::Calculated) | None) => " (it has no start value to set: initial=\"calculated\")",
+            (Phase::InitializationMode, Some(crate::Initial::Approx)) => " (its start value is an approximation, settable only before initialization)",
             _ => "",
         };
-        Failure {
-            status: Fmi2Status::Error,
-            message: format!("'{}' is {what}: it cannot be set {when}{why}", v.name),
-        }
+        Failure { status: Fmi2Status::Error, message: format!("'{}' is {what}: it cannot be set {when}{why}", v.name) }
     }
 
     #[inline]
@@ -345,19 +308,14 @@ impl<M: Model> Instance<M> {
         let name = M::INFO.variable(vr).map_or("?", |v| v.name);
         Failure {
             status: Fmi2Status::Error,
-            message: format!(
-                "internal error: the model does not handle variable '{name}' (vr {vr})"
-            ),
+            message: format!("internal error: the model does not handle variable '{name}' (vr {vr})"),
         }
     }
 
     fn model_lacks(v: &VariableInfo) -> Failure {
         Failure {
             status: Fmi2Status::Error,
-            message: format!(
-                "internal error: the model does not handle variable '{}'",
-                v.name
-            ),
+            message: format!("internal error: the model does not handle variable '{}'", v.name),
         }
     }
 
@@ -369,65 +327,41 @@ impl<M: Model> Instance<M> {
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = self
-                .model
-                .get_real(vr)
-                .ok_or_else(|| Self::model_lacks_vr(vr))?;
+            *slot = self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
         }
         Ok(Fmi2Status::OK)
     }
 
     pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         for &vr in vrs {
-            self.lookup(vr, VarType::Integer)
-                .or_else(|_| self.lookup(vr, VarType::Enumeration))?;
+            self.lookup(vr, VarType::Integer).or_else(|_| self.lookup(vr, VarType::Enumeration))?;
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = self
-                .model
-                .get_integer(vr)
-                .ok_or_else(|| Self::model_lacks_vr(vr))?;
+            *slot = self.model.get_integer(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
         }
         Ok(Fmi2Status::OK)
     }
 
-    pub(crate) fn get_boolean(
-        &mut self,
-        vrs: &[u32],
-        out: &mut [crate::ffi::Fmi2Boolean],
-    ) -> CallResult {
+    pub(crate) fn get_boolean(&mut self, vrs: &[u32], out: &mut [crate::ffi::Fmi2Boolean]) -> CallResult {
         for &vr in vrs {
             self.lookup(vr, VarType::Boolean)?;
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            let b = self
-                .model
-                .get_boolean(vr)
-                .ok_or_else(|| Self::model_lacks_vr(vr))?;
-            *slot = if b {
-                crate::ffi::FMI2_TRUE
-            } else {
-                crate::ffi::FMI2_FALSE
-            };
+            let b = self.model.get_boolean(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
+            *slot = if b { crate::ffi::FMI2_TRUE } else { crate::ffi::FMI2_FALSE };
         }
         Ok(Fmi2Status::OK)
     }
 
     /// Returns pointers valid until the next `fmi2GetString` on this instance.
     pub(crate) fn get_string(&mut self, vrs: &[u32]) -> CallResult<Vec<*const std::ffi::c_char>> {
-        let vars = vrs
-            .iter()
-            .map(|&vr| self.lookup(vr, VarType::String))
-            .collect::<CallResult<Vec<_>>>()?;
+        let vars = vrs.iter().map(|&vr| self.lookup(vr, VarType::String)).collect::<CallResult<Vec<_>>>()?;
         self.bring_up_to_date()?;
         let mut strings = Vec::with_capacity(vars.len());
         for v in &vars {
-            let s = self
-                .model
-                .get_string(v.vr)
-                .ok_or_else(|| Self::model_lacks(v))?;
+            let s = self.model.get_string(v.vr).ok_or_else(|| Self::model_lacks(v))?;
             strings.push(CString::new(s.replace('\0', "")).unwrap_or_default());
         }
         self.strings = strings;
@@ -439,16 +373,10 @@ impl<M: Model> Instance<M> {
         // in every phase that allows fmi2SetReal at all (the state machine checked it), and
         // are clamped into their range, not refused: so these are all the checks there are.
         let index = &self.index;
-        if vrs
-            .iter()
-            .zip(values)
-            .all(|(&vr, x)| x.is_finite() && index.real_input_range(vr).is_some())
-        {
+        if vrs.iter().zip(values).all(|(&vr, x)| x.is_finite() && index.real_input_range(vr).is_some()) {
             let mut status = Fmi2Status::OK;
             for (&vr, &x) in vrs.iter().zip(values) {
-                let Some((lo, hi)) = self.index.real_input_range(vr) else {
-                    return Err(Self::model_refuses(vr));
-                };
+                let Some((lo, hi)) = self.index.real_input_range(vr) else { return Err(Self::model_refuses(vr)) };
                 let c = x.clamp(lo, hi);
                 if c != x {
                     if let Some(v) = self.index.get(vr) {
@@ -503,16 +431,11 @@ impl<M: Model> Instance<M> {
     /// with a value it is not designed for.
     #[inline]
     fn clamp_input(&self, vr: u32, x: f64, call: Call, status: &mut Fmi2Status) -> f64 {
-        let Some(v) = self.index.get(vr) else {
-            return x;
-        };
+        let Some(v) = self.index.get(vr) else { return x };
         if v.causality != crate::Causality::Input {
             return x;
         }
-        let (lo, hi) = (
-            v.min.unwrap_or(f64::NEG_INFINITY),
-            v.max.unwrap_or(f64::INFINITY),
-        );
+        let (lo, hi) = (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY));
         let c = x.clamp(lo, hi);
         if c != x {
             self.clamped(v, call, x, c);
@@ -524,18 +447,11 @@ impl<M: Model> Instance<M> {
     #[cold]
     fn clamped(&self, v: &VariableInfo, call: Call, x: f64, c: f64) {
         if self.logger.enabled(Known::Warning) {
-            let (lo, hi) = (
-                v.min.unwrap_or(f64::NEG_INFINITY),
-                v.max.unwrap_or(f64::INFINITY),
-            );
+            let (lo, hi) = (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY));
             self.logger.log_known(
                 Fmi2Status::Warning,
                 Known::Warning,
-                &format!(
-                    "{}: value {x} for input '{}' is outside its range [{lo}, {hi}]: {c} is used",
-                    call.name(),
-                    v.name
-                ),
+                &format!("{}: value {x} for input '{}' is outside its range [{lo}, {hi}]: {c} is used", call.name(), v.name),
             );
         }
     }
@@ -553,28 +469,20 @@ impl<M: Model> Instance<M> {
         for (&vr, &x) in vrs.iter().zip(values) {
             let x = self.clamp_input(vr, f64::from(x), Call::SetInteger, &mut status) as i32;
             if !self.model.set_integer(vr, x) {
-                return error(format!(
-                    "internal error: the model does not accept value reference {vr}"
-                ));
+                return error(format!("internal error: the model does not accept value reference {vr}"));
             }
         }
         self.dirty |= !vrs.is_empty();
         Ok(status)
     }
 
-    pub(crate) fn set_boolean(
-        &mut self,
-        vrs: &[u32],
-        values: &[crate::ffi::Fmi2Boolean],
-    ) -> CallResult {
+    pub(crate) fn set_boolean(&mut self, vrs: &[u32], values: &[crate::ffi::Fmi2Boolean]) -> CallResult {
         for &vr in vrs {
             self.check_settable(vr, VarType::Boolean)?;
         }
         for (&vr, &x) in vrs.iter().zip(values) {
             if !self.model.set_boolean(vr, x != crate::ffi::FMI2_FALSE) {
-                return error(format!(
-                    "internal error: the model does not accept value reference {vr}"
-                ));
+                return error(format!("internal error: the model does not accept value reference {vr}"));
             }
         }
         self.dirty |= !vrs.is_empty();
@@ -587,9 +495,7 @@ impl<M: Model> Instance<M> {
         }
         for (&vr, x) in vrs.iter().zip(values) {
             if !self.model.set_string(vr, x) {
-                return discard(format!(
-                    "value '{x}' for value reference {vr} is not accepted by the model"
-                ));
+                return discard(format!("value '{x}' for value reference {vr} is not accepted by the model"));
             }
         }
         self.dirty |= !vrs.is_empty();
@@ -600,9 +506,7 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         if !t.is_finite() || !h.is_finite() {
-            return error(format!(
-                "non-finite communication point {t} or step size {h}"
-            ));
+            return error(format!("non-finite communication point {t} or step size {h}"));
         }
         if h <= 0.0 {
             return error(format!("communication step size {h} is not positive"));
@@ -616,13 +520,9 @@ impl<M: Model> Instance<M> {
             ));
         }
         if let Some(stop) = self.stop_time
-            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0)
-        {
-            return error(format!(
-                "the step to {} goes past the stop time {stop}",
-                t + h
-            ));
-        }
+            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return error(format!("the step to {} goes past the stop time {stop}", t + h));
+            }
         let mut log = ModelLog(&self.logger);
         match self.model.do_step(t, h, &mut log) {
             Ok(()) => {
@@ -647,15 +547,11 @@ impl<M: Model> Instance<M> {
     fn check_step_advances(t: f64, h: f64) -> CallResult<()> {
         let end = t + h;
         if !end.is_finite() {
-            return error(format!(
-                "the step from t = {t} s by h = {h} s ends at {end}, not a finite time"
-            ));
+            return error(format!("the step from t = {t} s by h = {h} s ends at {end}, not a finite time"));
         }
         let advanced = end - t;
         if advanced == 0.0 {
-            return error(format!(
-                "the step h = {h} s cannot advance the time t = {t} s: t + h == t in double precision"
-            ));
+            return error(format!("the step h = {h} s cannot advance the time t = {t} s: t + h == t in double precision"));
         }
         if (advanced - h).abs() > STEP_ROUNDING * h {
             return error(format!(
@@ -705,23 +601,12 @@ impl<M: Model> Instance<M> {
     pub(crate) fn deserialize(&self, bytes: &[u8]) -> CallResult<Snapshot<M>> {
         let s: Snapshot<M> = snapshot::decode(M::INFO.guid, bytes).or_else(error)?;
         if s.phase == Phase::StartAndEnd || s.phase == Phase::StepInProgress {
-            return error(format!(
-                "serialized FMU state is in phase {:?}, which cannot be restored",
-                s.phase
-            ));
+            return error(format!("serialized FMU state is in phase {:?}, which cannot be restored", s.phase));
         }
-        if s.stop_time
-            .is_some_and(|t| !t.is_finite() || t < s.start_time)
-            || s.time < s.start_time
-        {
-            return error(format!(
-                "serialized FMU state is invalid: time {} s outside its experiment (start {} s, stop {:?})",
-                s.time, s.start_time, s.stop_time
-            ));
+        if s.stop_time.is_some_and(|t| !t.is_finite() || t < s.start_time) || s.time < s.start_time {
+            return error(format!("serialized FMU state is invalid: time {} s outside its experiment (start {} s, stop {:?})", s.time, s.start_time, s.stop_time));
         }
-        s.model
-            .validate_restored()
-            .or_else(|e| error(format!("serialized FMU state is invalid: {e}")))?;
+        s.model.validate_restored().or_else(|e| error(format!("serialized FMU state is invalid: {e}")))?;
         // Whatever the model checks itself: every Real it reports is finite, every parameter
         // within its declared range (as fmi2Set* would have required); once initialized (before,
         // the outputs are not computed yet).
@@ -729,24 +614,16 @@ impl<M: Model> Instance<M> {
         for v in M::INFO.variables.iter().filter(|_| computed) {
             let x = match v.ty {
                 crate::VarType::Real => s.model.get_real(v.vr),
-                crate::VarType::Integer | crate::VarType::Enumeration => {
-                    s.model.get_integer(v.vr).map(f64::from)
-                }
+                crate::VarType::Integer | crate::VarType::Enumeration => s.model.get_integer(v.vr).map(f64::from),
                 _ => None,
             };
             let Some(x) = x else { continue };
             if !x.is_finite() {
-                return error(format!(
-                    "serialized FMU state is invalid: {} = {x} is not finite",
-                    v.name
-                ));
+                return error(format!("serialized FMU state is invalid: {} = {x} is not finite", v.name));
             }
             let out_of_range = v.min.is_some_and(|lo| x < lo) || v.max.is_some_and(|hi| x > hi);
             if v.causality == crate::Causality::Parameter && out_of_range {
-                return error(format!(
-                    "serialized FMU state is invalid: parameter {} = {x} is outside [{:?}, {:?}]",
-                    v.name, v.min, v.max
-                ));
+                return error(format!("serialized FMU state is invalid: parameter {} = {x} is outside [{:?}, {:?}]", v.name, v.min, v.max));
             }
         }
         Ok(s)

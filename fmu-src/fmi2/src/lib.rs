@@ -3,9 +3,10 @@
 //! A subsystem FMU is a crate that implements [`Model`] (its equations, its variables by value
 //! reference) and calls [`export_fmu!`]. Everything FMI is here: the exported C functions, the
 //! state machine ([`state`]), the checks of every argument, logging, the resource location, and
-//! the FMU state (get/set/serialize). The variable table [`ModelInfo`] is generated from the
-//! FMU's `modelDescription/<Name>.xml` by `hev-model-description`, so the XML is the one
-//! source of truth for value references, types, causalities, ranges and start values.
+//! the FMU state (get/set/serialize). The variable table [`ModelInfo`] is the FMU's
+//! declaration ([`model!`], [`decl`]), from which its model description is generated
+//! ([`describe`]): one source of truth for value references, types, causalities, ranges,
+//! units, start values and descriptions.
 //!
 //! Safety at the boundary: every entry point catches unwinding (a panic becomes `fmi2Fatal` and
 //! a logged message), checks its pointers, and keeps no global mutable state: each instance owns
@@ -75,9 +76,7 @@ impl VariableInfo {
             Instantiated => input || (not_constant && exact_or_approx),
             InitializationMode => input || (not_constant && self.initial == Some(Initial::Exact)),
             StepComplete => {
-                input
-                    || (self.causality == Causality::Parameter
-                        && self.variability == Variability::Tunable)
+                input || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
             }
             _ => false,
         }
@@ -125,7 +124,7 @@ impl ModelInfo {
 }
 
 /// The variables of a model by value reference, resolved by index: value references are
-/// small integers known when the FMU is built (generated from its model description), so the
+/// small integers known when the FMU is built (from its declaration), so the
 /// table is a vector indexed by the value reference, built once per instance. No hashing per
 /// call. (For value references too sparse for a vector, a sorted table and binary search.)
 #[derive(Debug, Clone)]
@@ -162,11 +161,7 @@ impl VrTable {
                 VrLookup::Dense(slots.into_boxed_slice())
             }
             _ => {
-                let mut pairs: Vec<(u32, u32)> = vars
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| (v.vr, i as u32))
-                    .collect();
+                let mut pairs: Vec<(u32, u32)> = vars.iter().enumerate().map(|(i, v)| (v.vr, i as u32)).collect();
                 pairs.sort_by_key(|&(vr, i)| (vr, i));
                 pairs.dedup_by_key(|p| p.0);
                 VrLookup::Sorted(pairs.into_boxed_slice())
@@ -175,19 +170,11 @@ impl VrTable {
         let real_inputs = vars
             .iter()
             .map(|v| {
-                (v.ty == VarType::Real && v.causality == Causality::Input).then(|| {
-                    (
-                        v.min.unwrap_or(f64::NEG_INFINITY),
-                        v.max.unwrap_or(f64::INFINITY),
-                    )
-                })
+                (v.ty == VarType::Real && v.causality == Causality::Input)
+                    .then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
             })
             .collect();
-        VrTable {
-            vars,
-            lookup,
-            real_inputs,
-        }
+        VrTable { vars, lookup, real_inputs }
     }
 
     #[inline]
@@ -269,7 +256,7 @@ pub trait Log {
 /// values come from the model description (the glue applies them after [`Model::new`]), the
 /// model gets and sets its variables by value reference and computes.
 pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
-    /// The variable table, generated from the model description.
+    /// The declaration ([`model!`]): the variable table and what the model description states.
     const INFO: &'static ModelInfo;
 
     /// A new model. `resources` is the FMU's `resources` folder, if the importer gave one.
@@ -360,34 +347,15 @@ mod tests {
     /// dense or sparse, for every value reference declared and for ones that are not.
     #[test]
     fn vr_table_agrees_with_the_linear_search() {
-        let dense: &'static [VariableInfo] = Box::leak(Box::new([
-            var(0, "a"),
-            var(3, "b"),
-            var(20, "c"),
-            var(3, "dup"),
-        ]));
-        let sparse: &'static [VariableInfo] = Box::leak(Box::new([
-            var(7, "a"),
-            var(4_000_000_000, "b"),
-            var(1 << 20, "c"),
-            var(7, "dup"),
-        ]));
+        let dense: &'static [VariableInfo] = Box::leak(Box::new([var(0, "a"), var(3, "b"), var(20, "c"), var(3, "dup")]));
+        let sparse: &'static [VariableInfo] =
+            Box::leak(Box::new([var(7, "a"), var(4_000_000_000, "b"), var(1 << 20, "c"), var(7, "dup")]));
         for vars in [dense, sparse] {
-            let info = ModelInfo {
-                variables: vars,
-                ..test_info()
-            };
+            let info = ModelInfo { variables: vars, ..test_info() };
             let table = VrTable::new(vars);
-            let probes = vars
-                .iter()
-                .map(|v| v.vr)
-                .chain([1, 2, 21, 99, 1 << 19, u32::MAX]);
+            let probes = vars.iter().map(|v| v.vr).chain([1, 2, 21, 99, 1 << 19, u32::MAX]);
             for vr in probes {
-                assert_eq!(
-                    table.get(vr).map(|v| v.name),
-                    info.variable(vr).map(|v| v.name),
-                    "vr {vr}"
-                );
+                assert_eq!(table.get(vr).map(|v| v.name), info.variable(vr).map(|v| v.name), "vr {vr}");
                 assert_eq!(table.real_input_range(vr), None, "vr {vr}: no input here");
             }
         }
@@ -395,35 +363,14 @@ mod tests {
         assert!(matches!(VrTable::new(sparse).lookup, VrLookup::Sorted(_)));
         assert!(VrTable::new(&[]).get(0).is_none());
         let inputs: &'static [VariableInfo] = Box::leak(Box::new([
-            VariableInfo {
-                causality: Causality::Input,
-                min: Some(-1.0),
-                ..var(2, "u")
-            },
-            VariableInfo {
-                causality: Causality::Input,
-                ..var(5, "w")
-            },
-            VariableInfo {
-                causality: Causality::Input,
-                ty: VarType::Integer,
-                ..var(6, "n")
-            },
+            VariableInfo { causality: Causality::Input, min: Some(-1.0), ..var(2, "u") },
+            VariableInfo { causality: Causality::Input, ..var(5, "w") },
+            VariableInfo { causality: Causality::Input, ty: VarType::Integer, ..var(6, "n") },
             var(7, "y"),
         ]));
         let t = VrTable::new(inputs);
         assert_eq!(t.real_input_range(2), Some((-1.0, f64::INFINITY)));
-        assert_eq!(
-            t.real_input_range(5),
-            Some((f64::NEG_INFINITY, f64::INFINITY))
-        );
-        assert_eq!(
-            (
-                t.real_input_range(6),
-                t.real_input_range(7),
-                t.real_input_range(3)
-            ),
-            (None, None, None)
-        );
+        assert_eq!(t.real_input_range(5), Some((f64::NEG_INFINITY, f64::INFINITY)));
+        assert_eq!((t.real_input_range(6), t.real_input_range(7), t.real_input_range(3)), (None, None, None));
     }
 }

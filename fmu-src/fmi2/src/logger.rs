@@ -18,14 +18,7 @@ pub enum Known {
 }
 
 impl Known {
-    pub const ALL: [Known; 6] = [
-        Known::Events,
-        Known::Warning,
-        Known::Discard,
-        Known::Error,
-        Known::Fatal,
-        Known::Calls,
-    ];
+    pub const ALL: [Known; 6] = [Known::Events, Known::Warning, Known::Discard, Known::Error, Known::Fatal, Known::Calls];
 
     /// The category's name in the model description.
     pub fn name(self) -> &'static str {
@@ -83,14 +76,8 @@ impl Logger {
             .iter()
             .map(|c| logging_on || *c == category::ERROR || *c == category::FATAL)
             .collect();
-        let mut logger = Logger {
-            callback,
-            environment,
-            instance_name: c_string(instance_name),
-            categories,
-            enabled,
-            known_on: 0,
-        };
+        let mut logger =
+            Logger { callback, environment, instance_name: c_string(instance_name), categories, enabled, known_on: 0 };
         logger.update_known();
         logger
     }
@@ -105,10 +92,7 @@ impl Logger {
     /// Is the category named `category` declared and enabled? (By name: for the glue's own
     /// categories [`Logger::enabled`] is the bit test.)
     pub fn is_enabled(&self, category: &str) -> bool {
-        self.categories
-            .iter()
-            .zip(&self.enabled)
-            .any(|(c, on)| *c == category && *on)
+        self.categories.iter().zip(&self.enabled).any(|(c, on)| *c == category && *on)
     }
 
     /// Is one of the glue's own categories declared and enabled: one bit test.
@@ -125,11 +109,8 @@ impl Logger {
             self.update_known();
             return Ok(());
         }
-        let unknown: Vec<String> = names
-            .iter()
-            .filter(|n| !self.categories.contains(&n.as_str()))
-            .cloned()
-            .collect();
+        let unknown: Vec<String> =
+            names.iter().filter(|n| !self.categories.contains(&n.as_str())).cloned().collect();
         if !unknown.is_empty() {
             return Err(unknown);
         }
@@ -160,9 +141,7 @@ impl Logger {
 
     #[cold]
     fn send(&self, status: Fmi2Status, category: &CStr, message: &str) {
-        let Some(callback) = self.callback else {
-            return;
-        };
+        let Some(callback) = self.callback else { return };
         let message = c_string(message);
         // SAFETY: the callback was given by the importer for this purpose; every string passed
         // is NUL-terminated and lives until the call returns; "%s" consumes exactly one
@@ -192,8 +171,7 @@ impl crate::Log for ModelLog<'_> {
         self.0.log_known(Fmi2Status::OK, Known::Events, message);
     }
     fn warning(&mut self, message: &str) {
-        self.0
-            .log_known(Fmi2Status::Warning, Known::Warning, message);
+        self.0.log_known(Fmi2Status::Warning, Known::Warning, message);
     }
 }
 
@@ -217,12 +195,7 @@ mod tests {
         // A category the model description does not declare is never on.
         let partial: &'static [&'static str] = &["logEvents", "logStatusError"];
         let l = Logger::new(None, std::ptr::null_mut(), "x", partial, true);
-        assert!(
-            l.enabled(Known::Events)
-                && l.enabled(Known::Error)
-                && !l.enabled(Known::Calls)
-                && !l.enabled(Known::Fatal)
-        );
+        assert!(l.enabled(Known::Events) && l.enabled(Known::Error) && !l.enabled(Known::Calls) && !l.enabled(Known::Fatal));
         for k in Known::ALL {
             assert_eq!(k.c_name().to_str().unwrap(), k.name());
         }

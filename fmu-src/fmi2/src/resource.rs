@@ -13,25 +13,18 @@ pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
         .ok_or_else(|| format!("resource location '{uri}' is not a file: URI"))?;
     let path = if let Some(after) = rest.strip_prefix("//") {
         // authority: empty or "localhost"
-        let slash = after
-            .find('/')
-            .ok_or_else(|| format!("resource location '{uri}' has no path"))?;
+        let slash = after.find('/').ok_or_else(|| format!("resource location '{uri}' has no path"))?;
         let host = &after[..slash];
         if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
-            return Err(format!(
-                "resource location '{uri}' names the host '{host}': only local files are supported"
-            ));
+            return Err(format!("resource location '{uri}' names the host '{host}': only local files are supported"));
         }
         &after[slash..]
     } else if rest.starts_with('/') {
         rest
     } else {
-        return Err(format!(
-            "resource location '{uri}' is not an absolute file: URI"
-        ));
+        return Err(format!("resource location '{uri}' is not an absolute file: URI"));
     };
-    let bytes = percent_decode(path)
-        .ok_or_else(|| format!("resource location '{uri}' has a malformed %-escape"))?;
+    let bytes = percent_decode(path).ok_or_else(|| format!("resource location '{uri}' has a malformed %-escape"))?;
     Ok(PathBuf::from(OsString::from_vec(bytes)))
 }
 
@@ -41,10 +34,7 @@ pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
 pub fn inside_resources(resources: &std::path::Path, relative: &str) -> Result<PathBuf, String> {
     use std::path::Component;
     let rel = std::path::Path::new(relative);
-    if rel
-        .components()
-        .any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
-    {
+    if rel.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
         return Err("('..')".into());
     }
     let path = resources.join(rel);
@@ -89,14 +79,7 @@ mod tests {
         std::os::unix::fs::symlink("/etc/passwd", res.join("out.csv")).unwrap();
         std::os::unix::fs::symlink("t.csv", res.join("in.csv")).unwrap();
         let r = |p: &str| inside_resources(&res, p);
-        let got = (
-            r("t.csv"),
-            r("./sub/../t.csv"),
-            r("../../../../etc/passwd"),
-            r("out.csv"),
-            r("in.csv"),
-            r("missing.csv"),
-        );
+        let got = (r("t.csv"), r("./sub/../t.csv"), r("../../../../etc/passwd"), r("out.csv"), r("in.csv"), r("missing.csv"));
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(got.0, Ok(res.join("t.csv")));
         assert_eq!(got.1, Err("('..')".into()));
@@ -108,38 +91,16 @@ mod tests {
 
     #[test]
     fn accepted_forms() {
-        assert_eq!(
-            uri_to_path("file:///tmp/a b/res").unwrap(),
-            PathBuf::from("/tmp/a b/res")
-        );
-        assert_eq!(
-            uri_to_path("file:///tmp/a%20b/resources/").unwrap(),
-            PathBuf::from("/tmp/a b/resources/")
-        );
-        assert_eq!(
-            uri_to_path("file:/tmp/x%2Fy").unwrap(),
-            PathBuf::from("/tmp/x/y")
-        );
-        assert_eq!(
-            uri_to_path("file://localhost/tmp/r").unwrap(),
-            PathBuf::from("/tmp/r")
-        );
-        assert_eq!(
-            uri_to_path("file:///tmp/%C3%A9t%C3%A9").unwrap(),
-            PathBuf::from("/tmp/été")
-        );
+        assert_eq!(uri_to_path("file:///tmp/a b/res").unwrap(), PathBuf::from("/tmp/a b/res"));
+        assert_eq!(uri_to_path("file:///tmp/a%20b/resources/").unwrap(), PathBuf::from("/tmp/a b/resources/"));
+        assert_eq!(uri_to_path("file:/tmp/x%2Fy").unwrap(), PathBuf::from("/tmp/x/y"));
+        assert_eq!(uri_to_path("file://localhost/tmp/r").unwrap(), PathBuf::from("/tmp/r"));
+        assert_eq!(uri_to_path("file:///tmp/%C3%A9t%C3%A9").unwrap(), PathBuf::from("/tmp/été"));
     }
 
     #[test]
     fn rejected_forms() {
-        for bad in [
-            "/tmp/x",
-            "http://h/x",
-            "file://server/share",
-            "file:rel/x",
-            "file:///a%2",
-            "file:///a%zz",
-        ] {
+        for bad in ["/tmp/x", "http://h/x", "file://server/share", "file:rel/x", "file:///a%2", "file:///a%zz"] {
             assert!(uri_to_path(bad).is_err(), "{bad}");
         }
     }

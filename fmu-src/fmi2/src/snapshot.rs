@@ -24,8 +24,7 @@ pub(crate) struct Snapshot<M> {
 }
 
 pub(crate) fn encode<M: Serialize>(guid: &str, snapshot: &Snapshot<M>) -> Result<Vec<u8>, String> {
-    let payload = postcard::to_stdvec(snapshot)
-        .map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
+    let payload = postcard::to_stdvec(snapshot).map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
     let mut out = Vec::with_capacity(8 + 4 + guid.len() + 8 + 4 + payload.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&(guid.len() as u32).to_le_bytes());
@@ -51,10 +50,7 @@ fn array<const N: usize>(slice: &[u8]) -> [u8; N] {
     a
 }
 
-pub(crate) fn decode<M: DeserializeOwned>(
-    guid: &str,
-    mut bytes: &[u8],
-) -> Result<Snapshot<M>, String> {
+pub(crate) fn decode<M: DeserializeOwned>(guid: &str, mut bytes: &[u8]) -> Result<Snapshot<M>, String> {
     let magic = take(&mut bytes, 8, "header")?;
     if magic != MAGIC {
         return Err("the byte vector is not an FMU state serialized by this FMU (wrong magic number or format version)".into());
@@ -78,8 +74,8 @@ pub(crate) fn decode<M: DeserializeOwned>(
     if crc32fast::hash(bytes) != crc {
         return Err("serialized FMU state is corrupted (checksum mismatch)".into());
     }
-    let snapshot: Snapshot<M> = postcard::from_bytes(bytes)
-        .map_err(|e| format!("serialized FMU state cannot be decoded: {e}"))?;
+    let snapshot: Snapshot<M> =
+        postcard::from_bytes(bytes).map_err(|e| format!("serialized FMU state cannot be decoded: {e}"))?;
     if !snapshot.time.is_finite() || !snapshot.start_time.is_finite() {
         return Err("serialized FMU state has a non-finite time".into());
     }
@@ -117,10 +113,7 @@ mod tests {
             let mut bad = bytes.clone();
             bad[i] ^= 0x5a;
             assert!(decode::<Vec<f64>>("{g}", &bad).is_err(), "flip at {i}");
-            assert!(
-                decode::<Vec<f64>>("{g}", &bytes[..i]).is_err(),
-                "truncated at {i}"
-            );
+            assert!(decode::<Vec<f64>>("{g}", &bytes[..i]).is_err(), "truncated at {i}");
         }
         let mut longer = bytes.clone();
         longer.push(0);

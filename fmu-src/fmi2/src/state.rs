@@ -60,22 +60,10 @@ const ALIVE: u16 = mask(&[
     StepCanceled,
     Terminated,
 ]);
-const GETTERS: u16 = mask(&[
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-]);
+const GETTERS: u16 = mask(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated]);
 const SETTERS: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
-const FMU_STATE: u16 = mask(&[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-]);
+const FMU_STATE: u16 =
+    mask(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated]);
 
 /// The FMI functions that take an instance (fmi2FreeInstance is allowed in every phase).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -162,11 +150,7 @@ impl Call {
             Reset => FMU_STATE,
             GetReal | GetInteger | GetBoolean | GetString => GETTERS,
             SetReal | SetInteger | SetBoolean | SetString => SETTERS,
-            GetFMUstate
-            | SetFMUstate
-            | FreeFMUstate
-            | SerializedFMUstateSize
-            | SerializeFMUstate
+            GetFMUstate | SetFMUstate | FreeFMUstate | SerializedFMUstateSize | SerializeFMUstate
             | DeSerializeFMUstate => FMU_STATE,
             GetDirectionalDerivative => GETTERS,
             SetRealInputDerivatives => SETTERS,
@@ -195,36 +179,11 @@ mod tests {
     fn each_call_is_named_as_its_c_function() {
         use Call::*;
         let all = [
-            SetDebugLogging,
-            SetupExperiment,
-            EnterInitializationMode,
-            ExitInitializationMode,
-            Terminate,
-            Reset,
-            GetReal,
-            GetInteger,
-            GetBoolean,
-            GetString,
-            SetReal,
-            SetInteger,
-            SetBoolean,
-            SetString,
-            GetFMUstate,
-            SetFMUstate,
-            FreeFMUstate,
-            SerializedFMUstateSize,
-            SerializeFMUstate,
-            DeSerializeFMUstate,
-            GetDirectionalDerivative,
-            SetRealInputDerivatives,
-            GetRealOutputDerivatives,
-            DoStep,
-            CancelStep,
-            GetStatus,
-            GetRealStatus,
-            GetIntegerStatus,
-            GetBooleanStatus,
-            GetStringStatus,
+            SetDebugLogging, SetupExperiment, EnterInitializationMode, ExitInitializationMode, Terminate, Reset, GetReal,
+            GetInteger, GetBoolean, GetString, SetReal, SetInteger, SetBoolean, SetString, GetFMUstate, SetFMUstate,
+            FreeFMUstate, SerializedFMUstateSize, SerializeFMUstate, DeSerializeFMUstate, GetDirectionalDerivative,
+            SetRealInputDerivatives, GetRealOutputDerivatives, DoStep, CancelStep, GetStatus, GetRealStatus,
+            GetIntegerStatus, GetBooleanStatus, GetStringStatus,
         ];
         for c in all {
             assert_eq!(c.name(), format!("fmi2{c:?}"));
@@ -237,59 +196,26 @@ mod tests {
     #[test]
     fn masks_match_the_standard_table() {
         use Call::*;
-        let t = |c: Call| {
-            Phase::ALL
-                .iter()
-                .filter(|p| c.allowed_in(**p))
-                .copied()
-                .collect::<Vec<_>>()
-        };
+        let t = |c: Call| Phase::ALL.iter().filter(|p| c.allowed_in(**p)).copied().collect::<Vec<_>>();
         assert_eq!(t(SetupExperiment), vec![Instantiated]);
         assert_eq!(t(EnterInitializationMode), vec![Instantiated]);
         assert_eq!(t(ExitInitializationMode), vec![InitializationMode]);
         assert_eq!(t(DoStep), vec![StepComplete]);
         assert_eq!(t(CancelStep), vec![StepInProgress]);
         assert_eq!(t(Terminate), vec![StepComplete, StepFailed]);
-        assert_eq!(
-            t(SetReal),
-            vec![Instantiated, InitializationMode, StepComplete]
-        );
+        assert_eq!(t(SetReal), vec![Instantiated, InitializationMode, StepComplete]);
         assert_eq!(
             t(GetReal),
-            vec![
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                StepCanceled,
-                Terminated
-            ]
+            vec![InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated]
         );
         assert_eq!(
             t(GetFMUstate),
-            vec![
-                Instantiated,
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                StepCanceled,
-                Terminated
-            ]
+            vec![Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated]
         );
         assert_eq!(t(Reset), t(GetFMUstate));
-        assert_eq!(
-            t(GetRealStatus),
-            vec![StepComplete, StepInProgress, StepFailed, Terminated]
-        );
+        assert_eq!(t(GetRealStatus), vec![StepComplete, StepInProgress, StepFailed, Terminated]);
         // After a fatal error nothing but fmi2FreeInstance (not in this table) is allowed.
-        for c in [
-            SetDebugLogging,
-            Reset,
-            GetReal,
-            SetReal,
-            DoStep,
-            GetFMUstate,
-            Terminate,
-        ] {
+        for c in [SetDebugLogging, Reset, GetReal, SetReal, DoStep, GetFMUstate, Terminate] {
             assert!(!c.allowed_in(StartAndEnd), "{c:?} in StartAndEnd");
         }
     }

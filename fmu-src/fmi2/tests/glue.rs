@@ -60,14 +60,7 @@ struct Toy {
 impl Model for Toy {
     const INFO: &'static ModelInfo = INFO;
     fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
-        Ok(Toy {
-            k: f64::NAN,
-            g: f64::NAN,
-            u: f64::NAN,
-            x: 0.0,
-            y: f64::NAN,
-            hold: false,
-        })
+        Ok(Toy { k: f64::NAN, g: f64::NAN, u: f64::NAN, x: 0.0, y: f64::NAN, hold: false })
     }
     fn get_real(&self, vr: u32) -> Option<f64> {
         Some(match vr {
@@ -119,11 +112,7 @@ impl Model for Toy {
         if self.u == -1.0 {
             return Err(ModelError::Discard("u = -1 is refused".into()));
         }
-        let next = if self.hold {
-            self.x
-        } else {
-            self.x + self.k * self.u * h
-        };
+        let next = if self.hold { self.x } else { self.x + self.k * self.u * h };
         if next > 100.0 {
             return Err(ModelError::Terminate("x would pass 100".into()));
         }
@@ -134,40 +123,21 @@ impl Model for Toy {
 
 /// Callbacks without a logger: these tests read statuses and phases, not messages.
 fn no_callbacks() -> Fmi2CallbackFunctions {
-    Fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: null_mut(),
-    }
+    Fmi2CallbackFunctions { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: null_mut() }
 }
 
 fn new_instance() -> Fmi2Component {
     let callbacks = no_callbacks();
     let name = CString::new("toy").unwrap();
     let guid = CString::new(INFO.guid).unwrap();
-    let c = unsafe {
-        x::instantiate::<Toy>(
-            name.as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            null(),
-            &callbacks,
-            0,
-            0,
-        )
-    };
+    let c = unsafe { x::instantiate::<Toy>(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), null(), &callbacks, 0, 0) };
     assert!(!c.is_null());
     c
 }
 
 fn init(c: Fmi2Component) {
     unsafe {
-        assert_eq!(
-            x::setup_experiment::<Toy>(c, 0, 0.0, 0.0, 0, 0.0),
-            Fmi2Status::OK
-        );
+        assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::OK);
         assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
         assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
     }
@@ -179,10 +149,7 @@ fn set(c: Fmi2Component, vr: u32, v: f64) -> Fmi2Status {
 
 fn get(c: Fmi2Component, vr: u32) -> f64 {
     let mut v = f64::NAN;
-    assert_eq!(
-        unsafe { x::get_real::<Toy>(c, &vr, 1, &mut v) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_real::<Toy>(c, &vr, 1, &mut v) }, Fmi2Status::OK);
     v
 }
 
@@ -229,10 +196,7 @@ fn set_rules_by_phase_and_variable() {
     // a refused multi-value call changes nothing
     let vrs = [U, 99];
     let vals = [7.0, 1.0];
-    assert_eq!(
-        unsafe { x::set_real::<Toy>(c, vrs.as_ptr(), 2, vals.as_ptr()) },
-        Fmi2Status::Error
-    );
+    assert_eq!(unsafe { x::set_real::<Toy>(c, vrs.as_ptr(), 2, vals.as_ptr()) }, Fmi2Status::Error);
     assert_eq!(get(c, U), 0.0);
     unsafe { x::free_instance::<Toy>(c) };
 }
@@ -241,19 +205,10 @@ fn set_rules_by_phase_and_variable() {
 /// experiment of no length) is accepted, an undefined one is not checked.
 #[test]
 fn a_stop_time_before_the_start_time_is_refused() {
-    for (stop, defined, ok) in [
-        (0.5, 1, false),
-        (1.0, 1, true),
-        (2.0, 1, true),
-        (0.5, 0, true),
-    ] {
+    for (stop, defined, ok) in [(0.5, 1, false), (1.0, 1, true), (2.0, 1, true), (0.5, 0, true)] {
         let c = new_instance();
         let status = unsafe { x::setup_experiment::<Toy>(c, 0, 0.0, 1.0, defined, stop) };
-        assert_eq!(
-            status == Fmi2Status::OK,
-            ok,
-            "start 1, stop {stop} (defined {defined}): {status:?}"
-        );
+        assert_eq!(status == Fmi2Status::OK, ok, "start 1, stop {stop} (defined {defined}): {status:?}");
         unsafe { x::free_instance::<Toy>(c) };
     }
 }
@@ -263,17 +218,11 @@ fn a_panic_in_the_model_becomes_fatal_and_only_free_remains() {
     let c = new_instance();
     init(c);
     set(c, U, 13.0);
-    assert_eq!(
-        unsafe { x::do_step::<Toy>(c, 0.0, 1.0, 1) },
-        Fmi2Status::Fatal
-    );
+    assert_eq!(unsafe { x::do_step::<Toy>(c, 0.0, 1.0, 1) }, Fmi2Status::Fatal);
     assert_eq!(phase(c), Phase::StartAndEnd);
     assert_eq!(unsafe { x::reset::<Toy>(c) }, Fmi2Status::Error);
     let mut v = 0.0;
-    assert_eq!(
-        unsafe { x::get_real::<Toy>(c, &XS, 1, &mut v) },
-        Fmi2Status::Error
-    );
+    assert_eq!(unsafe { x::get_real::<Toy>(c, &XS, 1, &mut v) }, Fmi2Status::Error);
     unsafe { x::free_instance::<Toy>(c) };
 }
 
@@ -284,30 +233,18 @@ fn discard_leaves_the_model_and_terminate_is_reported() {
     set(c, U, 10.0);
     unsafe { x::do_step::<Toy>(c, 0.0, 1.0, 1) };
     set(c, U, -1.0);
-    assert_eq!(
-        unsafe { x::do_step::<Toy>(c, 1.0, 1.0, 1) },
-        Fmi2Status::Discard
-    );
+    assert_eq!(unsafe { x::do_step::<Toy>(c, 1.0, 1.0, 1) }, Fmi2Status::Discard);
     assert_eq!(phase(c), Phase::StepFailed);
     let mut t = 0.0;
-    assert_eq!(
-        unsafe { x::get_real_status::<Toy>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_real_status::<Toy>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) }, Fmi2Status::OK);
     assert_eq!(t, 1.0);
     assert_eq!(get(c, XS), 10.0);
     unsafe { assert_eq!(x::reset::<Toy>(c), Fmi2Status::OK) };
     init(c);
     set(c, U, 100.0);
-    assert_eq!(
-        unsafe { x::do_step::<Toy>(c, 0.0, 2.0, 1) },
-        Fmi2Status::Discard
-    );
+    assert_eq!(unsafe { x::do_step::<Toy>(c, 0.0, 2.0, 1) }, Fmi2Status::Discard);
     let mut terminated = 0;
-    assert_eq!(
-        unsafe { x::get_boolean_status::<Toy>(c, FMI2_TERMINATED, &mut terminated) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_boolean_status::<Toy>(c, FMI2_TERMINATED, &mut terminated) }, Fmi2Status::OK);
     assert_eq!(terminated, FMI2_TRUE);
     assert_eq!(unsafe { x::terminate::<Toy>(c) }, Fmi2Status::OK);
     unsafe { x::free_instance::<Toy>(c) };
@@ -320,28 +257,16 @@ fn fmu_states_are_owned_by_their_instance() {
     init(a);
     init(b);
     let mut s: Fmi2FMUstate = null_mut();
-    assert_eq!(
-        unsafe { x::get_fmu_state::<Toy>(a, &mut s) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_fmu_state::<Toy>(a, &mut s) }, Fmi2Status::OK);
     // b did not create s: refused without touching it
     assert_eq!(unsafe { x::set_fmu_state::<Toy>(b, s) }, Fmi2Status::Error);
     // a freed state cannot be used again
-    assert_eq!(
-        unsafe { x::free_fmu_state::<Toy>(a, &mut s) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::free_fmu_state::<Toy>(a, &mut s) }, Fmi2Status::OK);
     assert!(s.is_null());
     let mut s2: Fmi2FMUstate = null_mut();
-    assert_eq!(
-        unsafe { x::get_fmu_state::<Toy>(a, &mut s2) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_fmu_state::<Toy>(a, &mut s2) }, Fmi2Status::OK);
     let stale = 0x1000 as Fmi2FMUstate;
-    assert_eq!(
-        unsafe { x::set_fmu_state::<Toy>(a, stale) },
-        Fmi2Status::Error
-    );
+    assert_eq!(unsafe { x::set_fmu_state::<Toy>(a, stale) }, Fmi2Status::Error);
     // states still held are released with the instance (no leak under valgrind/ASan)
     unsafe {
         x::free_instance::<Toy>(a);
@@ -357,70 +282,12 @@ fn instantiation_is_refused_for_bad_arguments() {
     let wrong = CString::new("{other}").unwrap();
     let bad_uri = CString::new("http://example.com/res").unwrap();
     unsafe {
-        assert!(
-            x::instantiate::<Toy>(
-                name.as_ptr(),
-                FMI2_CO_SIMULATION,
-                wrong.as_ptr(),
-                null(),
-                &callbacks,
-                0,
-                0
-            )
-            .is_null()
-        );
-        assert!(
-            x::instantiate::<Toy>(
-                name.as_ptr(),
-                FMI2_MODEL_EXCHANGE,
-                guid.as_ptr(),
-                null(),
-                &callbacks,
-                0,
-                0
-            )
-            .is_null()
-        );
-        assert!(
-            x::instantiate::<Toy>(
-                null(),
-                FMI2_CO_SIMULATION,
-                guid.as_ptr(),
-                null(),
-                &callbacks,
-                0,
-                0
-            )
-            .is_null()
-        );
-        assert!(
-            x::instantiate::<Toy>(
-                name.as_ptr(),
-                FMI2_CO_SIMULATION,
-                guid.as_ptr(),
-                bad_uri.as_ptr(),
-                &callbacks,
-                0,
-                0
-            )
-            .is_null()
-        );
-        assert!(
-            x::instantiate::<Toy>(
-                name.as_ptr(),
-                FMI2_CO_SIMULATION,
-                guid.as_ptr(),
-                null(),
-                null(),
-                0,
-                0
-            )
-            .is_null()
-        );
-        assert_eq!(
-            x::do_step::<Toy>(null_mut(), 0.0, 1.0, 1),
-            Fmi2Status::Error
-        );
+        assert!(x::instantiate::<Toy>(name.as_ptr(), FMI2_CO_SIMULATION, wrong.as_ptr(), null(), &callbacks, 0, 0).is_null());
+        assert!(x::instantiate::<Toy>(name.as_ptr(), FMI2_MODEL_EXCHANGE, guid.as_ptr(), null(), &callbacks, 0, 0).is_null());
+        assert!(x::instantiate::<Toy>(null(), FMI2_CO_SIMULATION, guid.as_ptr(), null(), &callbacks, 0, 0).is_null());
+        assert!(x::instantiate::<Toy>(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), bad_uri.as_ptr(), &callbacks, 0, 0).is_null());
+        assert!(x::instantiate::<Toy>(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), null(), null(), 0, 0).is_null());
+        assert_eq!(x::do_step::<Toy>(null_mut(), 0.0, 1.0, 1), Fmi2Status::Error);
     }
 }
 
@@ -444,40 +311,20 @@ fn a_tampered_state_with_a_valid_checksum_is_refused() {
     let a = new_instance();
     init(a);
     let mut s: Fmi2FMUstate = null_mut();
-    assert_eq!(
-        unsafe { x::get_fmu_state::<Toy>(a, &mut s) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_fmu_state::<Toy>(a, &mut s) }, Fmi2Status::OK);
     let mut size = 0usize;
-    assert_eq!(
-        unsafe { x::serialized_fmu_state_size::<Toy>(a, s, &mut size) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::serialized_fmu_state_size::<Toy>(a, s, &mut size) }, Fmi2Status::OK);
     let mut bytes = vec![0u8; size];
-    assert_eq!(
-        unsafe { x::serialize_fmu_state::<Toy>(a, s, bytes.as_mut_ptr() as *mut Fmi2Byte, size) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::serialize_fmu_state::<Toy>(a, s, bytes.as_mut_ptr() as *mut Fmi2Byte, size) }, Fmi2Status::OK);
     let restore = |bytes: &[u8]| {
         let mut t: Fmi2FMUstate = null_mut();
-        unsafe {
-            x::deserialize_fmu_state::<Toy>(
-                a,
-                bytes.as_ptr() as *const Fmi2Byte,
-                bytes.len(),
-                &mut t,
-            )
-        }
+        unsafe { x::deserialize_fmu_state::<Toy>(a, bytes.as_ptr() as *const Fmi2Byte, bytes.len(), &mut t) }
     };
     assert_eq!(restore(&bytes), Fmi2Status::OK);
     // the payload follows magic (8), GUID length (4), GUID, payload length (8), CRC (4)
     let start = 8 + 4 + INFO.guid.len() + 8 + 4;
     let k = get(a, K);
-    let at = bytes[start..]
-        .windows(8)
-        .position(|w| w == k.to_le_bytes())
-        .unwrap()
-        + start;
+    let at = bytes[start..].windows(8).position(|w| w == k.to_le_bytes()).unwrap() + start;
     for bad in [f64::NAN, 11.0] {
         let mut t = bytes.clone();
         t[at..at + 8].copy_from_slice(&bad.to_le_bytes());
@@ -494,10 +341,7 @@ fn a_tampered_state_with_a_valid_checksum_is_refused() {
 fn the_types_platform_and_version_are_the_standards() {
     let s = |p: *const std::ffi::c_char| {
         assert!(!p.is_null());
-        unsafe { std::ffi::CStr::from_ptr(p) }
-            .to_str()
-            .unwrap()
-            .to_owned()
+        unsafe { std::ffi::CStr::from_ptr(p) }.to_str().unwrap().to_owned()
     };
     assert_eq!(s(x::get_types_platform()), "default");
     assert_eq!(s(x::get_version()), "2.0");
@@ -511,23 +355,14 @@ fn a_boolean_input_reaches_the_model() {
     init(c);
     set(c, U, 2.0);
     let on = FMI2_TRUE;
-    assert_eq!(
-        unsafe { x::set_boolean::<Toy>(c, &HOLD, 1, &on) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::set_boolean::<Toy>(c, &HOLD, 1, &on) }, Fmi2Status::OK);
     let mut held = FMI2_FALSE;
-    assert_eq!(
-        unsafe { x::get_boolean::<Toy>(c, &HOLD, 1, &mut held) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::get_boolean::<Toy>(c, &HOLD, 1, &mut held) }, Fmi2Status::OK);
     assert_eq!(held, FMI2_TRUE);
     unsafe { assert_eq!(x::do_step::<Toy>(c, 0.0, 0.5, 1), Fmi2Status::OK) };
     assert_eq!(get(c, XS), 0.0, "held");
     let off = FMI2_FALSE;
-    assert_eq!(
-        unsafe { x::set_boolean::<Toy>(c, &HOLD, 1, &off) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::set_boolean::<Toy>(c, &HOLD, 1, &off) }, Fmi2Status::OK);
     unsafe { assert_eq!(x::do_step::<Toy>(c, 0.5, 0.5, 1), Fmi2Status::OK) };
     assert_eq!(get(c, XS), 1.0, "k u h = 1 · 2 · 0.5");
     unsafe { x::free_instance::<Toy>(c) };
@@ -540,10 +375,7 @@ fn an_input_set_with_a_parameter_keeps_its_value() {
     let c = new_instance();
     let vrs = [G, U];
     let vals = [3.0, 1.5];
-    assert_eq!(
-        unsafe { x::set_real::<Toy>(c, vrs.as_ptr(), 2, vals.as_ptr()) },
-        Fmi2Status::OK
-    );
+    assert_eq!(unsafe { x::set_real::<Toy>(c, vrs.as_ptr(), 2, vals.as_ptr()) }, Fmi2Status::OK);
     init(c);
     assert_eq!((get(c, G), get(c, U), get(c, Y)), (3.0, 1.5, 4.5));
     unsafe { x::free_instance::<Toy>(c) };
@@ -560,12 +392,7 @@ static UNDECLARED_VARS: [VariableInfo; 7] = {
     v
 };
 
-static UNDECLARED_INFO: ModelInfo = ModelInfo {
-    model_identifier: "Undeclared",
-    guid: "{undeclared}",
-    variables: &UNDECLARED_VARS,
-    ..MODEL
-};
+static UNDECLARED_INFO: ModelInfo = ModelInfo { model_identifier: "Undeclared", guid: "{undeclared}", variables: &UNDECLARED_VARS, ..MODEL };
 
 impl Model for Undeclared {
     const INFO: &'static ModelInfo = &UNDECLARED_INFO;
@@ -603,9 +430,7 @@ fn the_conformance_check_finds_an_undeclared_feedthrough() {
     assert_eq!(conformance::check_model::<Toy>(None), Vec::<String>::new());
     assert_eq!(
         conformance::check_model::<Undeclared>(None),
-        [
-            "output 'y' changes with input 'u' without a step, but ModelStructure does not list that dependency"
-        ]
+        ["output 'y' changes with input 'u' without a step, but ModelStructure does not list that dependency"]
     );
 }
 
@@ -614,29 +439,13 @@ fn the_conformance_check_finds_an_undeclared_feedthrough() {
 /// not for a calculated output, nor for an exact constant.
 #[test]
 fn instantiated_and_initialization_mode_set_inputs_and_exact_variables_only() {
-    let constant = VariableInfo {
-        variability: Variability::Constant,
-        ..VARS[K as usize]
-    };
-    let approx = VariableInfo {
-        initial: Some(Initial::Approx),
-        ..VARS[K as usize]
-    };
+    let constant = VariableInfo { variability: Variability::Constant, ..VARS[K as usize] };
+    let approx = VariableInfo { initial: Some(Initial::Approx), ..VARS[K as usize] };
     for phase in [Phase::Instantiated, Phase::InitializationMode] {
-        assert!(
-            VARS[U as usize].settable_in(phase) && VARS[K as usize].settable_in(phase),
-            "{phase:?}"
-        );
-        assert!(
-            !VARS[Y as usize].settable_in(phase),
-            "{phase:?}: a calculated output"
-        );
+        assert!(VARS[U as usize].settable_in(phase) && VARS[K as usize].settable_in(phase), "{phase:?}");
+        assert!(!VARS[Y as usize].settable_in(phase), "{phase:?}: a calculated output");
         assert!(!constant.settable_in(phase), "{phase:?}: an exact constant");
-        assert_eq!(
-            approx.settable_in(phase),
-            phase == Phase::Instantiated,
-            "{phase:?}: an approx parameter"
-        );
+        assert_eq!(approx.settable_in(phase), phase == Phase::Instantiated, "{phase:?}: an approx parameter");
     }
 }
 
@@ -656,37 +465,23 @@ fn a_step_that_cannot_advance_the_time_is_an_error() {
     ] {
         let c = new_instance();
         unsafe {
-            assert_eq!(
-                x::setup_experiment::<Toy>(c, 0, 0.0, t0, 0, 0.0),
-                Fmi2Status::OK
-            );
+            assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, t0, 0, 0.0), Fmi2Status::OK);
             assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
             assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
-            assert_eq!(
-                x::do_step::<Toy>(c, t0, h, 1),
-                Fmi2Status::Error,
-                "t = {t0}, h = {h}"
-            );
+            assert_eq!(x::do_step::<Toy>(c, t0, h, 1), Fmi2Status::Error, "t = {t0}, h = {h}");
             let mut last = f64::NAN;
             x::get_real_status::<Toy>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut last);
             assert_eq!(last, t0);
         }
         let text = cause(c);
-        assert!(
-            text.contains("fmi2DoStep") && text.contains("cannot advance")
-                || text.contains("not a finite time"),
-            "{text}"
-        );
+        assert!(text.contains("fmi2DoStep") && text.contains("cannot advance") || text.contains("not a finite time"), "{text}");
         assert!(text.contains(why), "{text}");
         unsafe { x::free_instance::<Toy>(c) };
     }
     // an ordinary step far from 0 still goes (1 ms at 1e5 s: off by 2e-8 of h)
     let c = new_instance();
     unsafe {
-        assert_eq!(
-            x::setup_experiment::<Toy>(c, 0, 0.0, 1e5, 0, 0.0),
-            Fmi2Status::OK
-        );
+        assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, 1e5, 0, 0.0), Fmi2Status::OK);
         assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
         assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
         assert_eq!(x::do_step::<Toy>(c, 1e5, 1e-3, 1), Fmi2Status::OK);
@@ -694,22 +489,10 @@ fn a_step_that_cannot_advance_the_time_is_an_error() {
         x::free_instance::<Toy>(c);
     }
     // a start or stop time that is not finite is refused when it is given
-    for (start, stop_def, stop) in [
-        (f64::INFINITY, 0, 0.0),
-        (f64::NAN, 0, 0.0),
-        (0.0, 1, f64::INFINITY),
-        (0.0, 1, f64::NAN),
-    ] {
+    for (start, stop_def, stop) in [(f64::INFINITY, 0, 0.0), (f64::NAN, 0, 0.0), (0.0, 1, f64::INFINITY), (0.0, 1, f64::NAN)] {
         let c = new_instance();
-        assert_eq!(
-            unsafe { x::setup_experiment::<Toy>(c, 0, 0.0, start, stop_def, stop) },
-            Fmi2Status::Error
-        );
-        assert!(
-            cause(c).contains("fmi2SetupExperiment") && cause(c).contains("finite"),
-            "{}",
-            cause(c)
-        );
+        assert_eq!(unsafe { x::setup_experiment::<Toy>(c, 0, 0.0, start, stop_def, stop) }, Fmi2Status::Error);
+        assert!(cause(c).contains("fmi2SetupExperiment") && cause(c).contains("finite"), "{}", cause(c));
         unsafe { x::free_instance::<Toy>(c) };
     }
 }
@@ -724,10 +507,7 @@ fn an_illegal_set_says_what_was_illegal_and_later_calls_say_why_they_are_refused
     init(c);
     assert_eq!(set(c, K, 2.0), Fmi2Status::Error);
     let first = cause(c);
-    assert_eq!(
-        first,
-        "fmi2SetReal: 'k' is a fixed parameter: it cannot be set after initialization"
-    );
+    assert_eq!(first, "fmi2SetReal: 'k' is a fixed parameter: it cannot be set after initialization");
     unsafe {
         assert_eq!(x::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Error);
         assert_eq!(x::terminate::<Toy>(c), Fmi2Status::Error);
@@ -741,11 +521,6 @@ fn an_illegal_set_says_what_was_illegal_and_later_calls_say_why_they_are_refused
     // an output: it is never set; an exact parameter before initialization is
     assert_eq!(set(c, K, 3.0), Fmi2Status::OK);
     assert_eq!(set(c, XS, 1.0), Fmi2Status::Error);
-    assert!(
-        cause(c)
-            .starts_with("fmi2SetReal: 'x' is an output: it cannot be set before initialization"),
-        "{}",
-        cause(c)
-    );
+    assert!(cause(c).starts_with("fmi2SetReal: 'x' is an output: it cannot be set before initialization"), "{}", cause(c));
     unsafe { x::free_instance::<Toy>(c) };
 }

@@ -54,23 +54,12 @@ pub struct Capability {
 
 impl Capability {
     pub fn new(cfg: &VehicleConfig) -> Result<Capability, String> {
-        let plant = Plant::of(&VehicleConfig {
-            overrides: Vec::new(),
-            ..cfg.clone()
-        })?;
+        let plant = Plant::of(&VehicleConfig { overrides: Vec::new(), ..cfg.clone() })?;
         let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
         let battery = Battery::new(plant.battery.clone(), ocv)?;
         let i = plant.battery.i_discharge_max;
-        let battery_w = if cfg.topology.has_battery() {
-            (battery.ocv() - battery.resistance(i) * i) * i
-        } else {
-            0.0
-        };
-        Ok(Capability {
-            topology: cfg.topology,
-            plant,
-            battery_w: battery_w.max(0.0),
-        })
+        let battery_w = if cfg.topology.has_battery() { (battery.ocv() - battery.resistance(i) * i) * i } else { 0.0 };
+        Ok(Capability { topology: cfg.topology, plant, battery_w: battery_w.max(0.0) })
     }
 
     /// The least force the cycle asks at the wheels at speed `v` [m/s] with acceleration `a`
@@ -115,11 +104,7 @@ impl Capability {
         if omega <= 0.0 || (m.omega_max > 0.0 && omega > m.omega_max) {
             return 0.0;
         }
-        let k_eff = if m.omega_base > 0.0 {
-            m.k * (m.omega_base / omega).min(1.0)
-        } else {
-            m.k
-        };
+        let k_eff = if m.omega_base > 0.0 { m.k * (m.omega_base / omega).min(1.0) } else { m.k };
         let mut p = k_eff * m.i_motor_max * omega;
         if m.t_max > 0.0 {
             p = p.min(m.t_max * omega);
@@ -129,11 +114,7 @@ impl Capability {
         }
         // The supply feeds the shaft power and the copper loss: R (P / (k_eff ω))² + P = supply.
         let c = m.resistance / (k_eff * omega).powi(2);
-        let from_supply = if c > 0.0 {
-            ((1.0 + 4.0 * c * supply_w).sqrt() - 1.0) / (2.0 * c)
-        } else {
-            supply_w
-        };
+        let from_supply = if c > 0.0 { ((1.0 + 4.0 * c * supply_w).sqrt() - 1.0) / (2.0 * c) } else { supply_w };
         p.min(from_supply.max(0.0))
     }
 
@@ -149,30 +130,13 @@ impl Capability {
             Topology::Parallel => {
                 // the CVT's range, G_ice from the Controller's limits (its defaults)
                 let c = hev_physics::controller::ControllerParameters::default();
-                let ratios: Vec<f64> = (0..=50)
-                    .map(|k| {
-                        (c.g_ice_min + (c.g_ice_max - c.g_ice_min) * f64::from(k) / 50.0) * d.g_f
-                    })
-                    .collect();
-                self.engine_w(v, &ratios)
-                    + Self::machine_w(
-                        &self.plant.traction,
-                        d.g_em * d.g_f * omega_wheel,
-                        self.battery_w,
-                    )
+                let ratios: Vec<f64> = (0..=50).map(|k| (c.g_ice_min + (c.g_ice_max - c.g_ice_min) * f64::from(k) / 50.0) * d.g_f).collect();
+                self.engine_w(v, &ratios) + Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w)
             }
             Topology::Series => {
                 let g = &self.plant.generator;
-                let generator_w = if g.p_max > 0.0 {
-                    g.p_max
-                } else {
-                    g.k * g.i_generator_max * g.omega_max
-                };
-                Self::machine_w(
-                    &self.plant.traction,
-                    d.g_em * d.g_f * omega_wheel,
-                    self.battery_w + generator_w,
-                )
+                let generator_w = if g.p_max > 0.0 { g.p_max } else { g.k * g.i_generator_max * g.omega_max };
+                Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w + generator_w)
             }
         }
     }
@@ -192,12 +156,7 @@ impl Capability {
                     .map(|v| (self.demand_force(v, a) * v, self.available_w(v)))
                     .filter(|(demand, available)| demand > available)
                     .max_by(|x, y| (x.0 - x.1).total_cmp(&(y.0 - y.1)))
-                    .map(|(demand_w, available_w)| Shortfall {
-                        t0,
-                        t1,
-                        demand_w,
-                        available_w,
-                    })
+                    .map(|(demand_w, available_w)| Shortfall { t0, t1, demand_w, available_w })
             })
             .collect()
     }
@@ -217,11 +176,7 @@ pub enum Beyond {
     NotComputed(String),
     /// The seconds of the simulated cycle beyond the car, as ranges ("" for none) and in all
     /// [s], and the largest speed error outside them (and `CATCH_UP_MARGIN` after) [km/h].
-    Computed {
-        ranges: String,
-        seconds: f64,
-        speed_error_max_kmh: f64,
-    },
+    Computed { ranges: String, seconds: f64, speed_error_max_kmh: f64 },
     #[default]
     NotAvailable,
 }
@@ -230,45 +185,22 @@ impl Beyond {
     /// The seconds of the cycle `points` (to `end` [s]) beyond the vehicle `cfg`, and the
     /// largest speed error of the recorded run (times `t`, speed `v`, demand `vd`, [m/s])
     /// outside them.
-    pub fn of_run(
-        cfg: &VehicleConfig,
-        points: &[(f64, f64)],
-        end: f64,
-        t: &[f64],
-        v: &[f64],
-        vd: &[f64],
-    ) -> Beyond {
-        if let Some((c, n, _)) = cfg
-            .overrides
-            .iter()
-            .find(|(c, _, _)| PLANT.contains(&c.as_str()))
-        {
+    pub fn of_run(cfg: &VehicleConfig, points: &[(f64, f64)], end: f64, t: &[f64], v: &[f64], vd: &[f64]) -> Beyond {
+        if let Some((c, n, _)) = cfg.overrides.iter().find(|(c, _, _)| PLANT.contains(&c.as_str())) {
             return Beyond::NotComputed(format!("the plant is overridden ({c}.{n})"));
         }
         let cap = match Capability::new(cfg) {
             Ok(c) => c,
             Err(e) => return Beyond::NotComputed(e),
         };
-        let points: Vec<(f64, f64)> = points
-            .iter()
-            .copied()
-            .filter(|p| p.0 <= end + 1e-9)
-            .collect();
+        let points: Vec<(f64, f64)> = points.iter().copied().filter(|p| p.0 <= end + 1e-9).collect();
         let mut s = cap.shortfalls(&points);
         // A cycle that starts faster than the car (a user's cycle cut from a longer drive): the
         // step at the start is an acceleration no car gives; its first second counts as beyond.
         if let (Some(&t0), Some(&v0), Some(&vd0)) = (t.first(), v.first(), vd.first())
             && vd0 - v0 > crate::trace::SPEED_TOLERANCE
         {
-            s.insert(
-                0,
-                Shortfall {
-                    t0,
-                    t1: t0 + 1.0,
-                    demand_w: f64::INFINITY,
-                    available_w: cap.available_w(vd0),
-                },
-            );
+            s.insert(0, Shortfall { t0, t1: t0 + 1.0, demand_w: f64::INFINITY, available_w: cap.available_w(vd0) });
         }
         let max = t
             .iter()
@@ -276,11 +208,7 @@ impl Beyond {
             .filter(|(t, _)| !near_shortfall(&s, **t, CATCH_UP_MARGIN))
             .map(|(_, (v, vd))| ((v - vd) * 3.6).abs())
             .fold(0.0, f64::max);
-        Beyond::Computed {
-            ranges: ranges(&s),
-            seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0,
-            speed_error_max_kmh: max,
-        }
+        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0, speed_error_max_kmh: max }
     }
 }
 
@@ -298,10 +226,7 @@ pub fn ranges(shortfalls: &[Shortfall]) -> String {
             _ => out.push((s.t0, s.t1)),
         }
     }
-    out.iter()
-        .map(|(a, b)| format!("{a:.0}–{b:.0}"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    out.iter().map(|(a, b)| format!("{a:.0}–{b:.0}")).collect::<Vec<_>>().join(", ")
 }
 
 #[cfg(test)]
@@ -311,11 +236,7 @@ mod tests {
     use crate::vehicle::Machines;
 
     fn car(t: Topology) -> Capability {
-        Capability::new(&VehicleConfig {
-            machines: Machines::Sized,
-            ..VehicleConfig::new(t)
-        })
-        .unwrap()
+        Capability::new(&VehicleConfig { machines: Machines::Sized, ..VehicleConfig::new(t) }).unwrap()
     }
 
     #[test]
@@ -351,49 +272,26 @@ mod tests {
         let p = Capability::machine_w(&m, w, s);
         let k_eff = m.k * (m.omega_base / w).min(1.0);
         let i = p / (k_eff * w);
-        assert!(
-            p < m.p_max && (p + m.resistance * i * i - s).abs() < 1e-6 * s,
-            "p {p}"
-        );
+        assert!(p < m.p_max && (p + m.resistance * i * i - s).abs() < 1e-6 * s, "p {p}");
     }
 
     /// A power rating caps the shaft power: k i_max ω = 0.5 · 100 · 100 = 5 kW, P_max 3 kW
     /// (no torque or speed rating, no field weakening, no copper loss).
     #[test]
     fn the_power_rating_caps_the_machine() {
-        let m = ElectricMachineParameters {
-            resistance: 0.0,
-            k: 0.5,
-            i_motor_max: 100.0,
-            omega_base: 0.0,
-            t_max: 0.0,
-            p_max: 3000.0,
-            omega_max: 0.0,
-            ..ElectricMachineParameters::default()
-        };
+        let m = ElectricMachineParameters { resistance: 0.0, k: 0.5, i_motor_max: 100.0, omega_base: 0.0, t_max: 0.0, p_max: 3000.0, omega_max: 0.0, ..ElectricMachineParameters::default() };
         assert!((Capability::machine_w(&m, 100.0, 1e12) - 3000.0).abs() < 1e-9);
         // without the rating: 5 kW
-        assert!(
-            (Capability::machine_w(&ElectricMachineParameters { p_max: 0.0, ..m }, 100.0, 1e12)
-                - 5000.0)
-                .abs()
-                < 1e-9
-        );
+        assert!((Capability::machine_w(&ElectricMachineParameters { p_max: 0.0, ..m }, 100.0, 1e12) - 5000.0).abs() < 1e-9);
     }
 
     #[test]
     fn a_gentle_cycle_is_within_every_car_and_a_200_kmh_one_beyond() {
-        let gentle: Vec<(f64, f64)> = (0..=60)
-            .map(|k| (f64::from(k), (f64::from(k) * 0.5).min(15.0)))
-            .collect();
+        let gentle: Vec<(f64, f64)> = (0..=60).map(|k| (f64::from(k), (f64::from(k) * 0.5).min(15.0))).collect();
         let fast = [(0.0, 200.0 / 3.6), (1.0, 200.0 / 3.6)];
         for t in [Topology::Parallel, Topology::Series, Topology::Conventional] {
             let c = car(t);
-            assert!(
-                c.shortfalls(&gentle).is_empty(),
-                "{t:?}: {:?}",
-                c.shortfalls(&gentle)
-            );
+            assert!(c.shortfalls(&gentle).is_empty(), "{t:?}: {:?}", c.shortfalls(&gentle));
             let s = c.shortfalls(&fast);
             assert_eq!(s.len(), 1, "{t:?}");
             assert!(s[0].demand_w > s[0].available_w);
@@ -408,28 +306,12 @@ mod tests {
         let cfg = VehicleConfig::new(Topology::Parallel);
         let points = [(0.0, 10.0), (60.0, 10.0)];
         let t: Vec<f64> = (0..=60).map(f64::from).collect();
-        let v: Vec<f64> = t
-            .iter()
-            .map(|&t| {
-                if t < 3.0 {
-                    t * 3.0
-                } else {
-                    10.0 + if t == 30.0 { 0.5 } else { 0.0 }
-                }
-            })
-            .collect();
+        let v: Vec<f64> = t.iter().map(|&t| if t < 3.0 { t * 3.0 } else { 10.0 + if t == 30.0 { 0.5 } else { 0.0 } }).collect();
         let vd = vec![10.0; t.len()];
         match Beyond::of_run(&cfg, &points, 60.0, &t, &v, &vd) {
-            Beyond::Computed {
-                ranges,
-                seconds,
-                speed_error_max_kmh,
-            } => {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
                 assert_eq!((ranges.as_str(), seconds), ("0–1", 1.0));
-                assert!(
-                    (speed_error_max_kmh - 1.8).abs() < 1e-9,
-                    "{speed_error_max_kmh}"
-                );
+                assert!((speed_error_max_kmh - 1.8).abs() < 1e-9, "{speed_error_max_kmh}");
             }
             other => panic!("{other:?}"),
         }
@@ -445,30 +327,17 @@ mod tests {
     fn the_parallel_car_gives_more_than_its_engine_alone_below_the_ems_speed_limit() {
         let p = car(Topology::Parallel);
         let v = 10.0;
-        let em = Capability::machine_w(
-            &p.plant.traction,
-            p.plant.driveline.g_em * p.plant.driveline.g_f * v / p.plant.driveline.r_wheel,
-            p.battery_w,
-        );
+        let em = Capability::machine_w(&p.plant.traction, p.plant.driveline.g_em * p.plant.driveline.g_f * v / p.plant.driveline.r_wheel, p.battery_w);
         let engine = p.engine_w(v, &[p.plant.driveline.g_f * 3.5]);
         assert!(em > 10_000.0 && engine > 10_000.0, "{em} {engine}");
         assert!(p.available_w(v) >= em + engine - 1e-6);
         // the battery at its discharge limit: OCV 38 modules at SOC 0.6 less the drop, ~21 kW
-        assert!(
-            (15_000.0..30_000.0).contains(&p.battery_w),
-            "{}",
-            p.battery_w
-        );
+        assert!((15_000.0..30_000.0).contains(&p.battery_w), "{}", p.battery_w);
     }
 
     #[test]
     fn ranges_merge_touching_seconds() {
-        let s = |t0: f64| Shortfall {
-            t0,
-            t1: t0 + 1.0,
-            demand_w: 1.0,
-            available_w: 0.0,
-        };
+        let s = |t0: f64| Shortfall { t0, t1: t0 + 1.0, demand_w: 1.0, available_w: 0.0 };
         assert_eq!(ranges(&[s(3.0), s(4.0), s(9.0)]), "3–5, 9–10");
         assert!(near_shortfall(&[s(3.0)], 5.5, 2.0) && !near_shortfall(&[s(3.0)], 6.5, 2.0));
     }

@@ -16,22 +16,12 @@ pub const MAX_STEPS: u64 = 50_000_000;
 
 /// `x` (given as `what`, e.g. "--step") is a finite number above zero.
 pub fn positive(what: &str, x: f64) -> Result<f64, String> {
-    if x.is_finite() && x > 0.0 {
-        Ok(x)
-    } else {
-        Err(format!("{what} {x}: expected a finite number above 0"))
-    }
+    if x.is_finite() && x > 0.0 { Ok(x) } else { Err(format!("{what} {x}: expected a finite number above 0")) }
 }
 
 /// The number of `step`s in `span` [s]: a whole number (to 1e-9 of a step) of at most
 /// `max_steps`. `what` names the span in errors ("the cycle's 10 s").
-pub fn whole_steps(
-    what: &str,
-    span: f64,
-    step: f64,
-    step_flag: &str,
-    max_steps: u64,
-) -> Result<u64, String> {
+pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps: u64) -> Result<u64, String> {
     let n = span / step;
     let whole = n.round();
     if (n - whole).abs() > 1e-9 * n.max(1.0) || whole < 1.0 {
@@ -54,9 +44,7 @@ pub fn output_every(interval: f64, step: f64) -> Result<u64, String> {
     let n = interval / step;
     let whole = n.round();
     if whole < 1.0 || (n - whole).abs() > 1e-9 * n.max(1.0) {
-        return Err(format!(
-            "--output-interval {interval} s is not a whole number of --step {step} s steps ({n:.4})"
-        ));
+        return Err(format!("--output-interval {interval} s is not a whole number of --step {step} s steps ({n:.4})"));
     }
     Ok(whole as u64)
 }
@@ -92,11 +80,7 @@ pub fn strategy_fits(t: Topology, strategy: &str) -> Result<(), String> {
     if fits(t, hev_physics::controller::Strategy::from_name(strategy)?) {
         return Ok(());
     }
-    Err(format!(
-        "--strategy {strategy} does not fit the {} vehicle (it takes {})",
-        t.name(),
-        strategies_listed(t)
-    ))
+    Err(format!("--strategy {strategy} does not fit the {} vehicle (it takes {})", t.name(), strategies_listed(t)))
 }
 
 /// The strategies that fit a vehicle, in the Controller's order ([`Strategy::NAMES`]).
@@ -104,10 +88,7 @@ pub fn strategy_fits(t: Topology, strategy: &str) -> Result<(), String> {
 /// [`Strategy::NAMES`]: hev_physics::controller::Strategy::NAMES
 pub fn strategies_of(t: Topology) -> Vec<&'static str> {
     use hev_physics::controller::Strategy;
-    Strategy::NAMES
-        .into_iter()
-        .filter(|name| Strategy::from_name(name).is_ok_and(|s| fits(t, s)))
-        .collect()
+    Strategy::NAMES.into_iter().filter(|name| Strategy::from_name(name).is_ok_and(|s| fits(t, s))).collect()
 }
 
 fn fits(t: Topology, s: hev_physics::controller::Strategy) -> bool {
@@ -131,14 +112,11 @@ pub fn strategies_listed(t: Topology) -> String {
 /// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).
 pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
     let shown = fmu.display();
-    let (file, _) = hev_physics::csvfile::open_regular(fmu).map_err(|e| {
-        match std::fs::symlink_metadata(fmu) {
-            Ok(_) => format!("{shown}: {e}"),
-            Err(_) => format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"),
-        }
+    let (file, _) = hev_physics::csvfile::open_regular(fmu).map_err(|e| match std::fs::symlink_metadata(fmu) {
+        Ok(_) => format!("{shown}: {e}"),
+        Err(_) => format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"),
     })?;
-    let mut zip = zip::ZipArchive::new(file)
-        .map_err(|e| format!("{shown}: not a valid FMU (zip) archive: {e}"))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{shown}: not a valid FMU (zip) archive: {e}"))?;
     let mut xml = Vec::new();
     zip.by_name("modelDescription.xml")
         .map_err(|e| format!("{shown}: no modelDescription.xml: {e}"))?
@@ -146,84 +124,45 @@ pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
         .read_to_end(&mut xml)
         .map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
     let xml = String::from_utf8(xml).map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
-    ModelDescription::parse(&xml, &format!("{shown}/modelDescription.xml"))
-        .map_err(|e| e.to_string())
+    ModelDescription::parse(&xml, &format!("{shown}/modelDescription.xml")).map_err(|e| e.to_string())
 }
 
 /// The `--set` overrides of `cfg`: each names a component of the vehicle exactly and a
 /// parameter of its FMU (`mds`: by the component's source), with a value of the parameter's
 /// type; the overrides that would contradict the command line (the cycle, the strategy, the
 /// Driveline's topology) are refused with the option to use instead.
-pub fn overrides(
-    cfg: &VehicleConfig,
-    mds: &HashMap<String, ModelDescription>,
-) -> Result<(), String> {
+pub fn overrides(cfg: &VehicleConfig, mds: &HashMap<String, ModelDescription>) -> Result<(), String> {
     let system = cfg.system();
     let names: Vec<&str> = system.components.iter().map(|c| c.name.as_str()).collect();
     for (component, name, value) in &cfg.overrides {
         let set = format!("--set {component}.{name}");
         let Some(c) = system.component(component) else {
-            let hint = did_you_mean(component, names.iter().copied())
-                .map(|n| format!(" (did you mean '{n}'?)"))
-                .unwrap_or_default();
-            return Err(format!(
-                "{set}: the {} vehicle has no component '{component}'{hint}; its components are {}",
-                cfg.topology.name(),
-                names.join(", ")
-            ));
+            let hint = did_you_mean(component, names.iter().copied()).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default();
+            return Err(format!("{set}: the {} vehicle has no component '{component}'{hint}; its components are {}", cfg.topology.name(), names.join(", ")));
         };
         match (component.as_str(), name.as_str()) {
-            ("controller", "cycle") => {
-                return Err(format!(
-                    "{set}: the cycle is --cycle's (the Controller's and the summary's one source)"
-                ));
-            }
-            ("controller", "strategy") => {
-                return Err(format!("{set}: the strategy is --strategy's"));
-            }
-            ("driveline", "topology") => {
-                return Err(format!("{set}: the Driveline's topology is --vehicle's"));
-            }
+            ("controller", "cycle") => return Err(format!("{set}: the cycle is --cycle's (the Controller's and the summary's one source)")),
+            ("controller", "strategy") => return Err(format!("{set}: the strategy is --strategy's")),
+            ("driveline", "topology") => return Err(format!("{set}: the Driveline's topology is --vehicle's")),
             _ => {}
         }
-        let md = mds
-            .get(&c.source)
-            .ok_or_else(|| format!("{set}: no model description for {}", c.source))?;
-        let params: Vec<&str> = md
-            .variables()
-            .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-            .map(|v| v.name.as_str())
-            .collect();
-        let Some(v) = md
-            .variable(name)
-            .filter(|v| v.causality == Causality::Parameter)
-        else {
-            let hint = did_you_mean(name, params.iter().copied())
-                .map(|n| format!(" (did you mean '{n}'?)"))
-                .unwrap_or_default();
-            return Err(format!(
-                "{set}: '{component}' ({}) has no parameter '{name}'{hint}",
-                c.source
-            ));
+        let md = mds.get(&c.source).ok_or_else(|| format!("{set}: no model description for {}", c.source))?;
+        let params: Vec<&str> = md.variables().iter().filter(|v| v.causality == Causality::Parameter).map(|v| v.name.as_str()).collect();
+        let Some(v) = md.variable(name).filter(|v| v.causality == Causality::Parameter) else {
+            let hint = did_you_mean(name, params.iter().copied()).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default();
+            return Err(format!("{set}: '{component}' ({}) has no parameter '{name}'{hint}", c.source));
         };
         let ty = v.var_type();
         let fits = matches!(
             (ty, value),
             (Some(VarType::Real), Value::Real(_) | Value::Integer(_))
-                | (
-                    Some(VarType::Integer | VarType::Enumeration),
-                    Value::Integer(_)
-                )
+                | (Some(VarType::Integer | VarType::Enumeration), Value::Integer(_))
                 | (Some(VarType::Boolean), Value::Boolean(_))
                 | (Some(VarType::String), Value::String(_))
         );
         if !fits {
             let want = ty.map_or("?", |t| t.name());
-            return Err(format!(
-                "{set}: the parameter is a {want}, the value {} is not (a Boolean takes true or false)",
-                shown(value)
-            ));
+            return Err(format!("{set}: the parameter is a {want}, the value {} is not (a Boolean takes true or false)", shown(value)));
         }
         let x = match value {
             Value::Real(x) => Some(*x),
@@ -233,11 +172,7 @@ pub fn overrides(
         if let Some(x) = x {
             let (lo, hi) = v.range();
             if lo.is_some_and(|lo| x < lo) || hi.is_some_and(|hi| x > hi) {
-                return Err(format!(
-                    "{set}={x}: outside the parameter's range [{}, {}]",
-                    lo.unwrap_or(f64::NEG_INFINITY),
-                    hi.unwrap_or(f64::INFINITY)
-                ));
+                return Err(format!("{set}={x}: outside the parameter's range [{}, {}]", lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY)));
             }
         }
     }
@@ -259,74 +194,34 @@ mod tests {
 
     #[test]
     fn numbers_and_steps() {
-        assert_eq!(
-            positive("--step", f64::NAN).unwrap_err(),
-            "--step NaN: expected a finite number above 0"
-        );
-        assert!(
-            positive("--dt", 0.0).is_err()
-                && positive("--dt", -1.0).is_err()
-                && positive("--dt", f64::INFINITY).is_err()
-        );
-        assert_eq!(
-            whole_steps("the cycle's 1180 s", 1180.0, 1e-3, "--step", MAX_STEPS),
-            Ok(1_180_000)
-        );
+        assert_eq!(positive("--step", f64::NAN).unwrap_err(), "--step NaN: expected a finite number above 0");
+        assert!(positive("--dt", 0.0).is_err() && positive("--dt", -1.0).is_err() && positive("--dt", f64::INFINITY).is_err());
+        assert_eq!(whole_steps("the cycle's 1180 s", 1180.0, 1e-3, "--step", MAX_STEPS), Ok(1_180_000));
         assert_eq!(
             whole_steps("the cycle's 10 s", 10.0, 0.3, "--step", MAX_STEPS).unwrap_err(),
             "the cycle's 10 s is not a whole number of --step 0.3 s steps (33.3333 steps): choose a step that divides it, or --stop 9.9"
         );
-        assert!(
-            whole_steps("1e12 s", 1e12, 1e-3, "--step", MAX_STEPS)
-                .unwrap_err()
-                .contains("more than the limit of 50000000 (--max-steps N raises it)")
-        );
-        assert!(
-            whole_steps("1 s", 1.0, 1e-12, "--step", MAX_STEPS)
-                .unwrap_err()
-                .contains("more than the limit")
-        );
+        assert!(whole_steps("1e12 s", 1e12, 1e-3, "--step", MAX_STEPS).unwrap_err().contains("more than the limit of 50000000 (--max-steps N raises it)"));
+        assert!(whole_steps("1 s", 1.0, 1e-12, "--step", MAX_STEPS).unwrap_err().contains("more than the limit"));
         assert_eq!(output_every(0.1, 1e-3), Ok(100));
         for bad in [0.0, -1.0, f64::NAN] {
-            assert!(
-                output_every(bad, 1e-3)
-                    .unwrap_err()
-                    .starts_with("--output-interval"),
-                "{bad}"
-            );
+            assert!(output_every(bad, 1e-3).unwrap_err().starts_with("--output-interval"), "{bad}");
         }
-        assert!(
-            output_every(0.15, 0.1)
-                .unwrap_err()
-                .contains("not a whole number")
-        );
+        assert!(output_every(0.15, 0.1).unwrap_err().contains("not a whole number"));
     }
 
     #[test]
     fn suggestions() {
-        assert_eq!(
-            did_you_mean("Controller", ["controller", "engine"]),
-            Some("controller")
-        );
-        assert_eq!(
-            did_you_mean("v_em_limt", ["v_em_limit", "K_p"]),
-            Some("v_em_limit")
-        );
+        assert_eq!(did_you_mean("Controller", ["controller", "engine"]), Some("controller"));
+        assert_eq!(did_you_mean("v_em_limt", ["v_em_limit", "K_p"]), Some("v_em_limit"));
         assert_eq!(did_you_mean("zzz", ["controller", "engine"]), None);
     }
 
     #[test]
     fn strategies_fit_their_vehicles() {
         assert!(strategy_fits(Topology::Parallel, "mpc").is_ok());
-        assert_eq!(
-            strategy_fits(Topology::Parallel, "conventional").unwrap_err(),
-            "--strategy conventional does not fit the parallel vehicle (it takes excluding, mixed, ecms, mpc or replay)"
-        );
+        assert_eq!(strategy_fits(Topology::Parallel, "conventional").unwrap_err(), "--strategy conventional does not fit the parallel vehicle (it takes excluding, mixed, ecms, mpc or replay)");
         assert!(strategy_fits(Topology::Conventional, "excluding").is_err());
-        assert!(
-            strategy_fits(Topology::Series, "teleport")
-                .unwrap_err()
-                .contains("unknown")
-        );
+        assert!(strategy_fits(Topology::Series, "teleport").unwrap_err().contains("unknown"));
     }
 }

@@ -25,19 +25,12 @@ pub fn default_fmu_dir() -> std::path::PathBuf {
     if let Some(d) = std::env::var_os("HEV_FMU_DIR") {
         return std::path::PathBuf::from(d);
     }
-    let exe_dir = std::env::current_exe()
-        .ok()
-        .and_then(|e| e.canonicalize().ok())
-        .and_then(|e| e.parent().map(std::path::Path::to_path_buf));
+    let exe_dir = std::env::current_exe().ok().and_then(|e| e.canonicalize().ok()).and_then(|e| e.parent().map(std::path::Path::to_path_buf));
     let mut candidates = Vec::new();
     if let Some(d) = &exe_dir {
         candidates.extend(d.parent().map(|p| p.join("fmu")));
         candidates.push(d.join("fmu"));
     }
     candidates.push(std::path::PathBuf::from("target/fmu"));
-    candidates
-        .iter()
-        .find(|d| d.join("Controller.fmu").is_file())
-        .cloned()
-        .unwrap_or_else(|| candidates.remove(0))
+    candidates.iter().find(|d| d.join("Controller.fmu").is_file()).cloned().unwrap_or_else(|| candidates.remove(0))
 }

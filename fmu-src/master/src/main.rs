@@ -7,20 +7,16 @@
 
 use clap::{Parser, Subcommand};
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
+use hev_master::{default_fmu_dir, reproduce};
 use cosim::ssp;
 use hev_master::study::{self, SimOptions};
 use hev_master::vehicle::{Machines, Topology, VehicleConfig, parse_override};
-use hev_master::{default_fmu_dir, reproduce};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "hev",
-    version,
-    about = "Co-simulate the HEV FMUs of 'Optimal control of hybrid electric vehicles'"
-)]
+#[command(name = "hev", version, about = "Co-simulate the HEV FMUs of 'Optimal control of hybrid electric vehicles'")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -220,14 +216,8 @@ enum Command {
 
 /// The `--strategy` help: the strategies the Controller knows, by the vehicle they fit.
 fn strategy_help() -> String {
-    let by_vehicle: Vec<String> = Topology::ALL
-        .iter()
-        .map(|&t| format!("{}: {}", t.name(), hev_master::check::strategies_listed(t)))
-        .collect();
-    format!(
-        "The control strategy (default: the vehicle's own); {}",
-        by_vehicle.join("; ")
-    )
+    let by_vehicle: Vec<String> = Topology::ALL.iter().map(|&t| format!("{}: {}", t.name(), hev_master::check::strategies_listed(t))).collect();
+    format!("The control strategy (default: the vehicle's own); {}", by_vehicle.join("; "))
 }
 
 /// A cycle as written into an exported SSP: a file path made absolute (the SSP is run from
@@ -235,19 +225,11 @@ fn strategy_help() -> String {
 /// character is refused: an XML reader normalizes it in an attribute (a newline reads as a
 /// space, XML 1.0 section 3.3.3), so the SSP would name another file.
 fn cycle_for_export(cycle: &str) -> Result<String, String> {
-    let Some(p) = study::cycle_file(cycle) else {
-        return Ok(cycle.to_owned());
-    };
-    let abs = p
-        .canonicalize()
-        .map_err(|e| format!("cycle {cycle}: {e}"))?;
-    let abs = abs
-        .to_str()
-        .ok_or_else(|| format!("cycle {}: the path is not valid UTF-8", abs.display()))?;
+    let Some(p) = study::cycle_file(cycle) else { return Ok(cycle.to_owned()) };
+    let abs = p.canonicalize().map_err(|e| format!("cycle {cycle}: {e}"))?;
+    let abs = abs.to_str().ok_or_else(|| format!("cycle {}: the path is not valid UTF-8", abs.display()))?;
     if abs.chars().any(char::is_control) {
-        return Err(format!(
-            "cycle {abs:?}: the path has a line break or another control character, which an SSP (XML) cannot carry: rename the file or a folder"
-        ));
+        return Err(format!("cycle {abs:?}: the path has a line break or another control character, which an SSP (XML) cannot carry: rename the file or a folder"));
     }
     Ok(abs.to_owned())
 }
@@ -255,11 +237,9 @@ fn cycle_for_export(cycle: &str) -> Result<String, String> {
 fn progress_bar(label: &str) -> ProgressBar {
     let bar = ProgressBar::new(1);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix:>28} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{prefix:>28} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
     );
     bar.set_prefix(label.to_owned());
     bar
@@ -284,11 +264,7 @@ fn run_with_bar<T>(label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -
 }
 
 /// As [`run_with_bar`], the bar one of several shown at once (runs on several threads).
-fn run_with_bars<T>(
-    bars: &MultiProgress,
-    label: &str,
-    f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T,
-) -> T {
+fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn FnMut(u64, u64)) -> T) -> T {
     let bar = bars.add(progress_bar(label));
     let result = drive_bar(&bar, f);
     bars.remove(&bar);
@@ -301,13 +277,8 @@ fn main() -> ExitCode {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;
     }
-    if matches!(
-        cli.command,
-        Command::Simulate { .. }
-            | Command::Run { .. }
-            | Command::Reproduce { .. }
-            | Command::Reference { .. }
-    ) && let Err(e) = hev_master::outdir::install_signal_handlers()
+    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. } | Command::Reference { .. })
+        && let Err(e) = hev_master::outdir::install_signal_handlers()
     {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;
@@ -331,37 +302,19 @@ const REFERENCE_STALE: [&str; 1] = ["summary.txt"];
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
-        Command::Simulate {
-            vehicle: va,
-            flexible_shaft,
-            set,
-            allow_trace_miss,
-            out,
-            sim,
-        } => {
+        Command::Simulate { vehicle: va, flexible_shaft, set, allow_trace_miss, out, sim } => {
             let vehicle = va.vehicle;
             let mut cfg = va.config()?;
             cfg.flexible_shaft = flexible_shaft;
-            cfg.overrides = set
-                .iter()
-                .map(|s| parse_override(s))
-                .collect::<Result<_, _>>()?;
+            cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
             let label = format!("{} {} {}", vehicle.name(), cfg.strategy, cfg.cycle);
-            let options = SimOptions {
-                allow_trace_miss,
-                ..sim.options()
-            };
+            let options = SimOptions { allow_trace_miss, ..sim.options() };
             let (summary, _) = run_with_bar(&label, |p| study::simulate(&cfg, &options, &out, p))?;
             print!("{}", summary.text());
             println!("results in {}", out.display());
             Ok(())
         }
-        Command::ExportSsp {
-            out,
-            fmu_dir,
-            cycle,
-            machines,
-        } => {
+        Command::ExportSsp { out, fmu_dir, cycle, machines } => {
             let cycle = cycle_for_export(&cycle)?;
             hev_master::outdir::ensure_folder(&out, "--out")?;
             for t in Topology::ALL {
@@ -377,61 +330,30 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Run {
-            ssp: path,
-            steps,
-            out,
-        } => {
+        Command::Run { ssp: path, steps, out } => {
             use hev_master::check;
-            let StepArgs {
-                step,
-                ordering,
-                output_interval,
-                extrapolate,
-                stop,
-                max_steps,
-            } = steps;
+            let StepArgs { step, ordering, output_interval, extrapolate, stop, max_steps } = steps;
             check::positive("--step", step)?;
             if let Some(s) = stop {
                 check::positive("--stop", s)?;
             }
             let every = check::output_every(output_interval, step)?;
-            let dir = cosim::private_tempdir("hev-ssp")
-                .map_err(|e| format!("cannot create a temporary folder: {e}"))?;
+            let dir = cosim::private_tempdir("hev-ssp").map_err(|e| format!("cannot create a temporary folder: {e}"))?;
             let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
             if !system.start_time.is_finite() {
-                return Err(format!(
-                    "{}: the DefaultExperiment's startTime {} is not a finite number",
-                    path.display(),
-                    system.start_time
-                ));
+                return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
             }
             let (stop, what) = match (stop, system.stop_time) {
                 (Some(s), _) => (s, format!("--stop {s} s")),
                 (None, Some(s)) => (s, format!("the SSP's stopTime {s} s")),
-                (None, None) => {
-                    return Err("no --stop and no stopTime in the SSP's DefaultExperiment".into());
-                }
+                (None, None) => return Err("no --stop and no stopTime in the SSP's DefaultExperiment".into()),
             };
             if !(stop.is_finite() && stop > system.start_time) {
-                return Err(format!(
-                    "{what} is not after the start time {} s",
-                    system.start_time
-                ));
+                return Err(format!("{what} is not after the start time {} s", system.start_time));
             }
-            check::whole_steps(
-                &format!("{what} from {} s", system.start_time),
-                stop - system.start_time,
-                step,
-                "--step",
-                max_steps,
-            )?;
+            check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
-            let names: Vec<PathBuf> = system
-                .components
-                .iter()
-                .map(|c| path.join(&c.source))
-                .collect();
+            let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
             let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
             // every output (Strings too) and the system's outputs
             let record = master::outputs(&system, &loaded);
@@ -446,21 +368,11 @@ fn run(cli: Cli) -> Result<(), String> {
                 ));
             }
             let _lock = hev_master::outdir::lock(&out)?;
-            let opts = Options {
-                start: system.start_time,
-                stop,
-                step,
-                ordering,
-                output_every: every,
-                record,
-                extrapolate,
-            };
+            let opts = Options { start: system.start_time, stop, step, ordering, output_every: every, record, extrapolate };
             let csv = out.join("results.csv");
             let (partial, file) = hev_master::outdir::Partial::create(csv.clone())?;
             let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
-            let result = run_with_bar(&system.name, |p| {
-                master::run(&system, &loaded, &opts, &mut rec, p)
-            });
+            let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
             let stats = partial.settle(&mut rec, result, "", None)?;
             if let Some(s) = hev_master::outdir::interrupted() {
                 return Err(format!(
@@ -473,38 +385,18 @@ fn run(cli: Cli) -> Result<(), String> {
             if let Some(end) = &stats.ended_early {
                 // An FMU's own end of the simulation (fmi2Discard with fmi2Terminated) is a
                 // result, as in fmpy: exit 0, but never passed off as a run to the stop time.
-                let msg = format!(
-                    "{end}: the run ended before the stop time {stop} s; results up to t = {} s",
-                    stats.end_time
-                );
+                let msg = format!("{end}: the run ended before the stop time {stop} s; results up to t = {} s", stats.end_time);
                 eprintln!("hev: {msg}");
                 println!("ENDED EARLY: {msg}");
             }
-            println!(
-                "{} steps to t = {} s; results in {}",
-                stats.steps,
-                stats.end_time,
-                csv.display()
-            );
+            println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
             Ok(())
         }
-        Command::Reference {
-            vehicle: va,
-            dt,
-            stop,
-            max_steps,
-            set,
-            fmu_dir,
-            out,
-            output_interval,
-        } => {
+        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir, out, output_interval } => {
             use hev_master::{check, monolithic, outdir};
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config()?;
-            cfg.overrides = set
-                .iter()
-                .map(|s| parse_override(s))
-                .collect::<Result<_, _>>()?;
+            cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
             check::strategy_fits(vehicle, &cfg.strategy)?;
             check::positive("--dt", dt)?;
             if let Some(s) = stop {
@@ -514,11 +406,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
             check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
             // (rows are recorded only into --out)
-            let every = if out.is_some() {
-                check::output_every(output_interval, dt)?
-            } else {
-                u64::MAX
-            };
+            let every = if out.is_some() { check::output_every(output_interval, dt)? } else { u64::MAX };
             let label = "monolithic reference";
             let summary = |o: &monolithic::Outcome| {
                 let mut text = format!(
@@ -533,27 +421,17 @@ fn run(cli: Cli) -> Result<(), String> {
                     o.soc_end.map_or("-".into(), |s| format!("{s:.5}"))
                 );
                 if let Some(s) = outdir::interrupted() {
-                    text.push_str(&outdir::interrupted_warning(
-                        &outdir::signal_name(s),
-                        o.end_time,
-                        stop,
-                    ));
+                    text.push_str(&outdir::interrupted_warning(&outdir::signal_name(s), o.end_time, stop));
                     text.push('\n');
                 }
                 text
             };
             let Some(out) = out else {
                 let mut rec = outdir::Guarded::new(monolithic::NoResults);
-                let o = run_with_bar(label, |p| {
-                    monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p)
-                })?;
+                let o = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p))?;
                 print!("{}", summary(&o));
                 return match outdir::interrupted() {
-                    Some(s) => Err(format!(
-                        "interrupted by {} at t = {} s (no --out: nothing written)",
-                        outdir::signal_name(s),
-                        outdir::secs(o.end_time)
-                    )),
+                    Some(s) => Err(format!("interrupted by {} at t = {} s (no --out: nothing written)", outdir::signal_name(s), outdir::secs(o.end_time))),
                     None => Ok(()),
                 };
             };
@@ -561,9 +439,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let csv = out.join("results.csv");
             let (partial, file) = outdir::Partial::create(csv.clone())?;
             let mut rec = outdir::Guarded::new(CsvRecorder::new(file));
-            let result = run_with_bar(label, |p| {
-                monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p)
-            });
+            let result = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p));
             let o = partial.settle(&mut rec, result, " and the summary", Some(&REFERENCE_STALE))?;
             let text = summary(&o);
             let summary_path = out.join("summary.txt");
@@ -583,57 +459,23 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),
         Command::SweepCase(a) => hev_master::sweep::cli::case(&a),
-        Command::Reproduce {
-            experiment,
-            out,
-            cycles,
-            machines,
-            jobs,
-            sim,
-        } => {
-            let machines = machines
-                .iter()
-                .map(|m| m.parse::<Machines>())
-                .collect::<Result<Vec<_>, _>>()?;
+        Command::Reproduce { experiment, out, cycles, machines, jobs, sim } => {
+            let machines = machines.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>()?;
             // A study goes on past a stranded run: its tables say which runs followed the trace.
-            let o = SimOptions {
-                allow_trace_miss: true,
-                ..sim.options()
-            };
+            let o = SimOptions { allow_trace_miss: true, ..sim.options() };
             match experiment.as_str() {
                 "chapter3" => reproduce::chapter3(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
-                "convergence" => {
-                    reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f))
-                }
+                "convergence" => reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "chapter4" => cycles
                     .iter()
-                    .try_for_each(|c| {
-                        study::load_cycle(&o.fmu_dir, c)
-                            .map(drop)
-                            .map_err(|e| format!("--cycles: {e}"))
-                    })
-                    .and_then(|()| {
-                        if jobs == 0 {
-                            Err("--jobs: 0 runs at once: give 1 or more".to_owned())
-                        } else {
-                            Ok(())
-                        }
-                    })
+                    .try_for_each(|c| study::load_cycle(&o.fmu_dir, c).map(drop).map_err(|e| format!("--cycles: {e}")))
+                    .and_then(|()| if jobs == 0 { Err("--jobs: 0 runs at once: give 1 or more".to_owned()) } else { Ok(()) })
                     .and_then(|()| {
                         let bars = MultiProgress::new();
-                        hev_master::chapter4::run(
-                            &o,
-                            &out,
-                            &cycles,
-                            &machines,
-                            jobs,
-                            &|label, f| run_with_bars(&bars, label, f),
-                        )
+                        hev_master::chapter4::run(&o, &out, &cycles, &machines, jobs, &|label, f| run_with_bars(&bars, label, f))
                     }),
-                other => Err(format!(
-                    "unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)"
-                )),
+                other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
             }
         }
     }
@@ -644,17 +486,11 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     let mut fmus: Vec<(String, PathBuf)> = Vec::new();
     let mut descriptions = std::collections::HashMap::new();
     for c in &system.components {
-        let file = Path::new(&c.source)
-            .file_name()
-            .unwrap_or_default()
-            .to_owned();
+        let file = Path::new(&c.source).file_name().unwrap_or_default().to_owned();
         let path = fmu_dir.join(&file);
         if !fmus.iter().any(|(s, _)| s == &c.source) {
             // read from the archive, nothing unpacked
-            descriptions.insert(
-                c.source.clone(),
-                hev_master::check::model_description_of(&path)?,
-            );
+            descriptions.insert(c.source.clone(), hev_master::check::model_description_of(&path)?);
             fmus.push((c.source.clone(), path));
         }
     }
@@ -662,9 +498,7 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     // value: every importer sets that (fmpy.ssp and fmpy's FMU2Slave set Enumerations by value).
     let mut system = system.clone();
     for c in &mut system.components {
-        let Some(md) = descriptions.get(&c.source) else {
-            continue;
-        };
+        let Some(md) = descriptions.get(&c.source) else { continue };
         for (name, v) in &mut c.parameters {
             if let (Some(var), ssp::Value::String(item)) = (md.variable(name), &*v)
                 && let Some(i) = md.enumeration_items(var).iter().find(|i| i.name == *item)
@@ -685,27 +519,14 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
                         let kind = match v.causality {
                             // Only connected inputs are declared: an unconnected one keeps its
                             // FMU start value (fmpy.ssp wires every declared input connector).
-                            C::Input
-                                if !system.connections.iter().any(|k| {
-                                    k.end_element == c.name && k.end_connector == v.name
-                                }) =>
-                            {
-                                return None;
-                            }
+                            C::Input if !system.connections.iter().any(|k| k.end_element == c.name && k.end_connector == v.name) => return None,
                             C::Input => "input",
                             C::Output => "output",
                             C::Parameter => "parameter",
                             _ => return None,
                         };
-                        let ty = match (
-                            v.var_type()?,
-                            v.enumeration
-                                .as_ref()
-                                .and_then(|e| e.declared_type.as_deref()),
-                        ) {
-                            (hev_model_description::VarType::Enumeration, Some(t)) => {
-                                format!("Enumeration:{t}")
-                            }
+                        let ty = match (v.var_type()?, v.enumeration.as_ref().and_then(|e| e.declared_type.as_deref())) {
+                            (hev_model_description::VarType::Enumeration, Some(t)) => format!("Enumeration:{t}"),
                             (t, _) => t.name().to_owned(),
                         };
                         Some((v.name.clone(), kind.to_owned(), ty))
@@ -719,11 +540,7 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     let mut set = ssp::flat_parameter_set(system, &|c| descriptions.get(&c.source).cloned());
     // and the connected inputs' values after the initialization exchange (fmpy.ssp exchanges
     // nothing then): the same initial state, e.g. the Engine's steady state at the idle speed
-    let paths: Vec<PathBuf> = system
-        .components
-        .iter()
-        .map(|c| fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default()))
-        .collect();
+    let paths: Vec<PathBuf> = system.components.iter().map(|c| fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default())).collect();
     let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
     let initial = master::initial_inputs(system, &loaded).map_err(|e| e.to_string())?;
     let starts = ssp::System {
@@ -732,28 +549,15 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
             .iter()
             .map(|c| {
                 let prefix = format!("{}.", c.name);
-                let parameters = initial
-                    .iter()
-                    .filter_map(|(n, v)| n.strip_prefix(&prefix).map(|p| (p.to_owned(), v.clone())))
-                    .collect();
-                ssp::Component {
-                    parameters,
-                    ..c.clone()
-                }
+                let parameters = initial.iter().filter_map(|(n, v)| n.strip_prefix(&prefix).map(|p| (p.to_owned(), v.clone()))).collect();
+                ssp::Component { parameters, ..c.clone() }
             })
             .collect(),
         ..ssp::System::default()
     };
-    set.extend(ssp::flat_parameter_set(&starts, &|c| {
-        descriptions.get(&c.source).cloned()
-    }));
+    set.extend(ssp::flat_parameter_set(&starts, &|c| descriptions.get(&c.source).cloned()));
     let ssv = ssp::to_ssv(&system.name, &set);
-    ssp::write_ssp_with(
-        dest,
-        &system.to_ssd(&connectors),
-        &fmus,
-        &[("resources/parameters.ssv".into(), ssv)],
-    )
+    ssp::write_ssp_with(dest, &system.to_ssd(&connectors), &fmus, &[("resources/parameters.ssv".into(), ssv)])
 }
 
 #[cfg(test)]
@@ -768,18 +572,10 @@ mod tests {
         use hev_physics::controller::Strategy;
         for sub in ["simulate", "reference"] {
             let mut cli = Cli::command();
-            let help = cli
-                .find_subcommand_mut(sub)
-                .unwrap()
-                .render_help()
-                .to_string();
+            let help = cli.find_subcommand_mut(sub).unwrap().render_help().to_string();
             for name in Strategy::NAMES {
                 assert!(Strategy::from_name(name).is_ok(), "{name}");
-                assert!(
-                    help.split(|c: char| !c.is_ascii_alphanumeric())
-                        .any(|w| w == name),
-                    "hev {sub} --help does not list {name}:\n{help}"
-                );
+                assert!(help.split(|c: char| !c.is_ascii_alphanumeric()).any(|w| w == name), "hev {sub} --help does not list {name}:\n{help}");
             }
         }
     }
@@ -788,12 +584,8 @@ mod tests {
     #[test]
     fn no_plots_turns_the_plots_off_and_they_are_on_without_it() {
         let options = |extra: &[&str]| {
-            let args = ["hev", "simulate", "--out", "o"]
-                .into_iter()
-                .chain(extra.iter().copied());
-            let Command::Simulate { sim, .. } = Cli::try_parse_from(args).unwrap().command else {
-                panic!("not simulate")
-            };
+            let args = ["hev", "simulate", "--out", "o"].into_iter().chain(extra.iter().copied());
+            let Command::Simulate { sim, .. } = Cli::try_parse_from(args).unwrap().command else { panic!("not simulate") };
             sim.options()
         };
         assert!(options(&[]).plots);
@@ -807,15 +599,8 @@ mod tests {
         assert_eq!(cycle_for_export("NEDC").unwrap(), "NEDC");
         assert_eq!(cycle_for_export("US06").unwrap(), "US06");
         // cargo runs the tests in the crate's folder, fmu-src/master
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .parent()
-            .unwrap()
-            .parent()
-            .unwrap();
-        assert_eq!(
-            cycle_for_export("../../cycles/NEDC.csv").unwrap(),
-            format!("{}/cycles/NEDC.csv", root.display())
-        );
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().parent().unwrap();
+        assert_eq!(cycle_for_export("../../cycles/NEDC.csv").unwrap(), format!("{}/cycles/NEDC.csv", root.display()));
         let e = cycle_for_export("no/such.csv").unwrap_err();
         assert!(e.starts_with("cycle no/such.csv: "), "{e}");
         let dir = tempfile::tempdir().unwrap();
@@ -840,16 +625,7 @@ mod tests {
             }
         });
         assert_eq!(log[0], (Some(1), 0));
-        for (done, pos) in [
-            (1, 0),
-            (99, 0),
-            (100, 100),
-            (150, 100),
-            (199, 100),
-            (200, 200),
-            (249, 200),
-            (250, 250),
-        ] {
+        for (done, pos) in [(1, 0), (99, 0), (100, 100), (150, 100), (199, 100), (200, 200), (249, 200), (250, 250)] {
             assert_eq!(log[done], (Some(250), pos), "after step {done}");
         }
     }
@@ -858,16 +634,9 @@ mod tests {
     #[test]
     fn every_option_is_documented() {
         fn walk(c: &clap::Command, path: &str, missing: &mut Vec<String>) {
-            for a in c
-                .get_arguments()
-                .filter(|a| !matches!(a.get_id().as_str(), "help" | "version"))
-            {
+            for a in c.get_arguments().filter(|a| !matches!(a.get_id().as_str(), "help" | "version")) {
                 if a.get_help().is_none() {
-                    missing.push(format!(
-                        "{path} {}",
-                        a.get_long()
-                            .map_or_else(|| a.get_id().to_string(), |l| format!("--{l}"))
-                    ));
+                    missing.push(format!("{path} {}", a.get_long().map_or_else(|| a.get_id().to_string(), |l| format!("--{l}"))));
                 }
             }
             for s in c.get_subcommands().filter(|s| s.get_name() != "help") {

@@ -72,12 +72,7 @@ impl Plant {
         };
         for c in cfg.system().components {
             for (name, v) in &c.parameters {
-                plant.apply(&c.name, name, v).map_err(|e| {
-                    format!(
-                        "the monolithic reference does not support {}.{name}: {e}",
-                        c.name
-                    )
-                })?;
+                plant.apply(&c.name, name, v).map_err(|e| format!("the monolithic reference does not support {}.{name}: {e}", c.name))?;
             }
         }
         Ok(plant)
@@ -92,9 +87,7 @@ impl Plant {
             _ => None,
         };
         let unknown = || Err("not a parameter it applies".to_owned());
-        let machine = |m: &mut hev_physics::electric_machine::ElectricMachineParameters,
-                       x: f64|
-         -> Result<(), String> {
+        let machine = |m: &mut hev_physics::electric_machine::ElectricMachineParameters, x: f64| -> Result<(), String> {
             match name {
                 "R_em" => m.resistance = x,
                 "L_em" => m.inductance = x,
@@ -151,12 +144,8 @@ impl Plant {
                 }
             }
             ("engine", Some(x), _) if name == "V_d" => self.engine.v_d = x * 1e-3,
-            ("driveline", _, Value::Integer(i)) if name == "topology" => {
-                self.driveline.topology = *i
-            }
-            ("driveline", _, Value::Boolean(b)) if name == "flexible_shaft" => {
-                self.driveline.flexible_shaft = *b
-            }
+            ("driveline", _, Value::Integer(i)) if name == "topology" => self.driveline.topology = *i,
+            ("driveline", _, Value::Boolean(b)) if name == "flexible_shaft" => self.driveline.flexible_shaft = *b,
             ("driveline", Some(x), _) => {
                 let d = &mut self.driveline;
                 match name {
@@ -171,8 +160,7 @@ impl Plant {
             ("em", Some(x), _) => machine(&mut self.traction, x)?,
             ("generator", Some(x), _) => machine(&mut self.generator, x)?,
             ("battery", _, Value::Integer(n)) if name == "n_modules" => {
-                self.battery.n_modules =
-                    u32::try_from(*n).map_err(|_| format!("{n} is negative"))?;
+                self.battery.n_modules = u32::try_from(*n).map_err(|_| format!("{n} is negative"))?;
             }
             ("battery", Some(x), _) => {
                 let b = &mut self.battery;
@@ -197,13 +185,7 @@ impl Plant {
 
 /// Runs `cfg` on `cycle` to `stop` (at most the cycle's end) with the fixed step `dt`,
 /// recording nothing.
-pub fn run(
-    cfg: &VehicleConfig,
-    cycle: DriveCycle,
-    stop: f64,
-    dt: f64,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<Outcome, String> {
+pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress: &mut dyn FnMut(u64, u64)) -> Result<Outcome, String> {
     run_recorded(cfg, cycle, stop, dt, u64::MAX, &mut NoResults, progress)
 }
 
@@ -226,14 +208,7 @@ impl Recorder for NoResults {
 /// the same quantities ([`VehicleConfig::record`]), so that the two results.csv compare column
 /// by column.
 pub fn recorded(t: Topology) -> Vec<String> {
-    let mut r = vec![
-        "controller.v_demand",
-        "driveline.v_vehicle",
-        "driveline.distance",
-        "driveline.omega_ice",
-        "engine.fuel_volume",
-        "controller.S_ice",
-    ];
+    let mut r = vec!["controller.v_demand", "driveline.v_vehicle", "driveline.distance", "driveline.omega_ice", "engine.fuel_volume", "controller.S_ice"];
     if t.has_battery() {
         r.extend(["battery.SOC", "controller.S_em"]);
     }
@@ -254,9 +229,7 @@ pub fn run_recorded(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Outcome, String> {
     let result = run_inner(cfg, cycle, stop, dt, every, recorder, progress);
-    let flushed = recorder
-        .finish()
-        .map_err(|e| format!("writing results: {e}"));
+    let flushed = recorder.finish().map_err(|e| format!("writing results: {e}"));
     let outcome = result?;
     flushed?;
     Ok(outcome)
@@ -274,16 +247,7 @@ fn run_inner(
 ) -> Result<Outcome, String> {
     let t = cfg.topology;
     // The vehicle as VehicleConfig::system has it: its FMUs' parameters.
-    let Plant {
-        engine: ep,
-        driveline: dp,
-        traction,
-        generator: generator_p,
-        battery: bp,
-        controller: cp,
-        strategy,
-        split_schedule,
-    } = Plant::of(cfg)?;
+    let Plant { engine: ep, driveline: dp, traction, generator: generator_p, battery: bp, controller: cp, strategy, split_schedule } = Plant::of(cfg)?;
     let strategy = Strategy::from_name(&strategy)?;
     let end = stop.min(cycle.end_time());
     // The online strategies' policy, built as the Controller FMU builds it.
@@ -300,15 +264,9 @@ fn run_inner(
     // the FMUs' own values: the Controller's battery measurements of the reference car, its
     // generator current and speed of the parallel car, its clutch state of the series car.
     let series = t == Topology::Series;
-    let engine_speed = |o: &hev_physics::driveline::DrivelineOutputs| {
-        if series { o.omega_gen } else { o.omega_ice }
-    };
+    let engine_speed = |o: &hev_physics::driveline::DrivelineOutputs| if series { o.omega_gen } else { o.omega_ice };
     let mut du = DrivelineInputs::default();
-    let mut ei = EngineInputs {
-        s_ice: 0.0,
-        omega: 0.0,
-        on: false,
-    };
+    let mut ei = EngineInputs { s_ice: 0.0, omega: 0.0, on: false };
     let mut starter = false;
     let mut mi = MachineInputs::default();
     let mut gi = MachineInputs::default();
@@ -316,12 +274,7 @@ fn run_inner(
     let mut m = Measurements::default();
     let mut engine = Engine::new(ep.clone(), ei)?;
     // What the Controller measures, from the plant's outputs with the inputs each holds.
-    let measure = |m: &mut Measurements,
-                   o: &hev_physics::driveline::DrivelineOutputs,
-                   b: &Battery,
-                   p_ice: f64,
-                   u_batt: f64,
-                   i_gen: f64| {
+    let measure = |m: &mut Measurements, o: &hev_physics::driveline::DrivelineOutputs, b: &Battery, p_ice: f64, u_batt: f64, i_gen: f64| {
         m.v_vehicle = o.v_vehicle;
         m.omega_ice = o.omega_ice;
         m.omega_wheel = o.omega_wheel;
@@ -342,11 +295,7 @@ fn run_inner(
         }
     };
     // The Controller's commands into the Engine's and the machines' held inputs.
-    let command = |c: &hev_physics::controller::Commands,
-                   ei: &mut EngineInputs,
-                   starter: &mut bool,
-                   mi: &mut MachineInputs,
-                   gi: &mut MachineInputs| {
+    let command = |c: &hev_physics::controller::Commands, ei: &mut EngineInputs, starter: &mut bool, mi: &mut MachineInputs, gi: &mut MachineInputs| {
         ei.s_ice = c.s_ice;
         ei.on = c.engine_on;
         if !series {
@@ -358,10 +307,7 @@ fn run_inner(
     // The Driveline's inputs from the Controller, in the order of the connections (the
     // reference car has no G_ice or clutch_em connection, the series car no clutch engagement
     // or gear); `commit` after each configuration input (the FMU applies it when set).
-    let drive_commands = |c: &hev_physics::controller::Commands,
-                          d: &mut Driveline,
-                          du: &mut DrivelineInputs,
-                          commit: bool| {
+    let drive_commands = |c: &hev_physics::controller::Commands, d: &mut Driveline, du: &mut DrivelineInputs, commit: bool| {
         let set = |d: &mut Driveline, du: &DrivelineInputs| {
             if commit {
                 d.apply_configuration(du);
@@ -394,17 +340,7 @@ fn run_inner(
     for _ in 0..50 {
         ctl.initialize(0.0, &m);
         let c = ctl.out;
-        let before = (
-            du.clone(),
-            ei,
-            starter,
-            mi,
-            gi,
-            i_batt,
-            i_aux,
-            m,
-            driveline.clutch_ice_engagement,
-        );
+        let before = (du.clone(), ei, starter, mi, gi, i_batt, i_aux, m, driveline.clutch_ice_engagement);
         command(&c, &mut ei, &mut starter, &mut mi, &mut gi);
         drive_commands(&c, &mut driveline, &mut du, false);
         driveline.initialize(&du)?;
@@ -428,27 +364,8 @@ fn run_inner(
             i_aux = generator.battery_current(&gi);
         }
         let u_batt = battery.terminal_voltage(battery.accepted_current(i_batt + i_aux));
-        measure(
-            &mut m,
-            &o,
-            &battery,
-            engine.outputs(&ei).power,
-            u_batt,
-            generator.battery_current(&gi),
-        );
-        if before
-            == (
-                du.clone(),
-                ei,
-                starter,
-                mi,
-                gi,
-                i_batt,
-                i_aux,
-                m,
-                driveline.clutch_ice_engagement,
-            )
-        {
+        measure(&mut m, &o, &battery, engine.outputs(&ei).power, u_batt, generator.battery_current(&gi));
+        if before == (du.clone(), ei, starter, mi, gi, i_batt, i_aux, m, driveline.clutch_ice_engagement) {
             settled = true;
             break;
         }
@@ -468,40 +385,17 @@ fn run_inner(
     let n = (end / dt).floor() as u64;
     let has_battery = t.has_battery();
     let mut values: Vec<f64> = Vec::with_capacity(8);
-    let mut record = |recorder: &mut dyn Recorder,
-                      time: f64,
-                      c: &hev_physics::controller::Commands,
-                      o: &hev_physics::driveline::DrivelineOutputs,
-                      engine: &Engine,
-                      battery: &Battery| {
+    let mut record = |recorder: &mut dyn Recorder, time: f64, c: &hev_physics::controller::Commands, o: &hev_physics::driveline::DrivelineOutputs, engine: &Engine, battery: &Battery| {
         values.clear();
         // in the order of `recorded`
-        values.extend([
-            c.v_demand,
-            o.v_vehicle,
-            o.distance,
-            o.omega_ice,
-            engine.x.fuel_mass / engine.p.rho_fuel * 1e3,
-            c.s_ice,
-        ]);
+        values.extend([c.v_demand, o.v_vehicle, o.distance, o.omega_ice, engine.x.fuel_mass / engine.p.rho_fuel * 1e3, c.s_ice]);
         if has_battery {
             values.extend([battery.soc, c.s_em]);
         }
-        recorder
-            .row(time, &values)
-            .map_err(|e| format!("writing results: {e}"))
+        recorder.row(time, &values).map_err(|e| format!("writing results: {e}"))
     };
-    recorder
-        .header(&recorded(t))
-        .map_err(|e| format!("writing results: {e}"))?;
-    record(
-        recorder,
-        0.0,
-        &ctl.out,
-        &driveline.outputs(&du),
-        &engine,
-        &battery,
-    )?;
+    recorder.header(&recorded(t)).map_err(|e| format!("writing results: {e}"))?;
+    record(recorder, 0.0, &ctl.out, &driveline.outputs(&du), &engine, &battery)?;
     let mut end_step = n;
     for k in 0..n {
         let time = k as f64 * dt;
@@ -547,18 +441,10 @@ fn run_inner(
         // Controller
         let o = driveline.outputs(&du);
         let u_batt = battery.terminal_voltage(battery.accepted_current(i_batt + i_aux));
-        measure(
-            &mut m,
-            &o,
-            &battery,
-            engine.outputs(&ei).power,
-            u_batt,
-            generator.battery_current(&gi),
-        );
+        measure(&mut m, &o, &battery, engine.outputs(&ei).power, u_batt, generator.battery_current(&gi));
         match &policy {
             Some(p) => {
-                ctl.step_with_policy(time, dt, &m, p.as_ref())
-                    .map_err(|e| format!("controller at t = {time} s: {e}"))?;
+                ctl.step_with_policy(time, dt, &m, p.as_ref()).map_err(|e| format!("controller at t = {time} s: {e}"))?;
             }
             None => {
                 ctl.step(time, dt, &m);
@@ -596,16 +482,10 @@ mod tests {
     fn the_plant_is_the_systems_parameters() {
         for t in Topology::ALL {
             for machines in Machines::ALL {
-                let cfg = VehicleConfig {
-                    machines,
-                    ..VehicleConfig::new(t)
-                };
+                let cfg = VehicleConfig { machines, ..VehicleConfig::new(t) };
                 let p = Plant::of(&cfg).unwrap();
                 let sys = cfg.system();
-                let real = |comp: &str, name: &str| match sys
-                    .component(comp)
-                    .and_then(|c| c.parameters.iter().find(|(n, _)| n == name))
-                {
+                let real = |comp: &str, name: &str| match sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name)) {
                     Some((_, Value::Real(x))) => Some(*x),
                     _ => None,
                 };
@@ -616,29 +496,13 @@ mod tests {
                     // the rotor inertias are the Driveline's parameters (eqs. 2.21, 2.27), not the
                     // ElectricMachine's: compared there
                     let traction = machines.traction(t);
-                    assert_eq!(
-                        hev_physics::electric_machine::ElectricMachineParameters {
-                            inertia: traction.inertia,
-                            ..p.traction.clone()
-                        },
-                        traction,
-                        "{t:?} {machines:?}"
-                    );
-                    assert_eq!(
-                        (p.controller.em.k, p.controller.em.t_max),
-                        (p.traction.k, p.traction.t_max)
-                    );
+                    assert_eq!(hev_physics::electric_machine::ElectricMachineParameters { inertia: traction.inertia, ..p.traction.clone() }, traction, "{t:?} {machines:?}");
+                    assert_eq!((p.controller.em.k, p.controller.em.t_max), (p.traction.k, p.traction.t_max));
                     assert_eq!(Some(p.driveline.i_em), real("driveline", "I_em"));
                 }
                 if t == Topology::Series {
                     let generator = machines.generator();
-                    assert_eq!(
-                        hev_physics::electric_machine::ElectricMachineParameters {
-                            inertia: generator.inertia,
-                            ..p.generator.clone()
-                        },
-                        generator
-                    );
+                    assert_eq!(hev_physics::electric_machine::ElectricMachineParameters { inertia: generator.inertia, ..p.generator.clone() }, generator);
                     assert_eq!(Some(p.driveline.i_gen), real("driveline", "I_gen"));
                     assert_eq!(p.driveline.i_gen, generator.inertia);
                     assert_eq!(Some(p.controller.k_gen), real("controller", "k_gen"));
@@ -659,9 +523,6 @@ mod tests {
         let p = Plant::of(&cfg).unwrap();
         assert_eq!((p.battery.n_modules, p.controller.v_em_limit), (30, 12.0));
         cfg.overrides = vec![("engine".into(), "chi".into(), Value::Real(0.2))];
-        assert_eq!(
-            Plant::of(&cfg).unwrap_err(),
-            "the monolithic reference does not support engine.chi: not a parameter it applies"
-        );
+        assert_eq!(Plant::of(&cfg).unwrap_err(), "the monolithic reference does not support engine.chi: not a parameter it applies");
     }
 }

@@ -29,8 +29,7 @@ pub fn install_signal_handlers() -> Result<(), String> {
     }
     // A run inside an FMU call that does not return never reaches its next row: after a grace,
     // such a call is named and ends the process (the thread waits on a pipe, costing nothing).
-    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])
-        .map_err(|e| format!("cannot watch SIGINT and SIGTERM: {e}"))?;
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]).map_err(|e| format!("cannot watch SIGINT and SIGTERM: {e}"))?;
     std::thread::Builder::new()
         .name("hung-call watch".into())
         .spawn(move || {
@@ -52,10 +51,7 @@ pub fn ignore_file_size_signal() -> Result<(), String> {
     // SAFETY: setting a signal's disposition to SIG_IGN installs no handler code.
     let previous = unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) };
     if previous == libc::SIG_ERR {
-        return Err(format!(
-            "cannot ignore SIGXFSZ: {}",
-            std::io::Error::last_os_error()
-        ));
+        return Err(format!("cannot ignore SIGXFSZ: {}", std::io::Error::last_os_error()));
     }
     Ok(())
 }
@@ -84,11 +80,7 @@ pub fn signal_name(s: i32) -> String {
 
 /// The summary's line for a run that signal `sig` (its name) stopped at `end` of `planned` [s].
 pub fn interrupted_warning(sig: &str, end: f64, planned: f64) -> String {
-    format!(
-        "WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there",
-        secs(end),
-        secs(planned)
-    )
+    format!("WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there", secs(end), secs(planned))
 }
 
 /// The exclusive lock on an output folder, held while the value lives.
@@ -103,21 +95,11 @@ pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
     use hev_physics::csvfile::kind_of;
     match std::fs::metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
-        Ok(m) => Err(format!(
-            "{what} {} is not a folder ({})",
-            dir.display(),
-            kind_of(m.file_type())
-        )),
-        Err(_) if std::fs::symlink_metadata(dir).is_ok() => Err(format!(
-            "{what} {} is a symbolic link to nothing: not a folder",
-            dir.display()
-        )),
+        Ok(m) => Err(format!("{what} {} is not a folder ({})", dir.display(), kind_of(m.file_type()))),
+        Err(_) if std::fs::symlink_metadata(dir).is_ok() => Err(format!("{what} {} is a symbolic link to nothing: not a folder", dir.display())),
         Err(_) => std::fs::create_dir_all(dir).map_err(|e| {
             // a file where a parent folder should be
-            let blocked = dir
-                .ancestors()
-                .skip(1)
-                .find(|a| std::fs::metadata(a).is_ok_and(|m| !m.is_dir()));
+            let blocked = dir.ancestors().skip(1).find(|a| std::fs::metadata(a).is_ok_and(|m| !m.is_dir()));
             match blocked {
                 Some(a) => format!("{what} {}: {} is not a folder", dir.display(), a.display()),
                 None => format!("{what} {}: {e}", dir.display()),
@@ -135,21 +117,12 @@ pub fn ensure_own_folder(dir: &Path, what: &str) -> Result<(), String> {
     let shown = dir.display();
     match std::fs::symlink_metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
-        Ok(m) if m.file_type().is_symlink() => Err(format!(
-            "{what} {shown} is a symbolic link: refused (hev makes this folder itself; remove the link)"
-        )),
-        Ok(m) => Err(format!(
-            "{what} {shown} is not a folder ({}): move it away",
-            kind_of(m.file_type())
-        )),
+        Ok(m) if m.file_type().is_symlink() => Err(format!("{what} {shown} is a symbolic link: refused (hev makes this folder itself; remove the link)")),
+        Ok(m) => Err(format!("{what} {shown} is not a folder ({}): move it away", kind_of(m.file_type()))),
         Err(_) => match std::fs::create_dir(dir) {
-            Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => {
-                Err(format!("{what} {shown}: {e}"))
-            }
+            Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => Err(format!("{what} {shown}: {e}")),
             // (made by another process meanwhile: checked again, once)
-            Err(_) if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) => Err(format!(
-                "{what} {shown} appeared as something else than a folder: refused"
-            )),
+            Err(_) if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) => Err(format!("{what} {shown} appeared as something else than a folder: refused")),
             _ => Ok(()),
         },
     }
@@ -162,14 +135,8 @@ pub fn create_fresh(path: &Path) -> Result<File, String> {
     use std::os::unix::fs::OpenOptionsExt as _;
     let shown = path.display();
     match std::fs::symlink_metadata(path) {
-        Ok(m) if m.is_dir() => {
-            return Err(format!(
-                "{shown} is a folder: hev writes a file of that name (move the folder away)"
-            ));
-        }
-        Ok(_) => {
-            std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?
-        }
+        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: hev writes a file of that name (move the folder away)")),
+        Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
         Err(_) => {}
     }
     std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path).map_err(|e| {
@@ -195,11 +162,7 @@ pub fn write_atomic_bytes(path: &Path, data: &[u8]) -> Result<(), String> {
     let written = create_fresh(&tmp).and_then(|mut f| f.write_all(data).map_err(|e| e.to_string()));
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
-        return Err(format!(
-            "writing {} failed: {e}; {} is as before",
-            tmp.display(),
-            path.display()
-        ));
+        return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));
     }
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -221,21 +184,12 @@ pub fn lock(out: &Path) -> Result<OutLock, String> {
         .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
         .open(&path)
         .map_err(|e| match e.raw_os_error() {
-            Some(libc::ELOOP) => format!(
-                "{} is a symbolic link: refused (hev's lock is a file of its own; remove the link)",
-                path.display()
-            ),
+            Some(libc::ELOOP) => format!("{} is a symbolic link: refused (hev's lock is a file of its own; remove the link)", path.display()),
             _ => format!("{}: {e}", path.display()),
         })?;
     match file.metadata() {
         Ok(m) if m.is_file() => {}
-        Ok(m) => {
-            return Err(format!(
-                "{} is not a regular file ({}): remove it",
-                path.display(),
-                hev_physics::csvfile::kind_of(m.file_type())
-            ));
-        }
+        Ok(m) => return Err(format!("{} is not a regular file ({}): remove it", path.display(), hev_physics::csvfile::kind_of(m.file_type()))),
         Err(e) => return Err(format!("{}: {e}", path.display())),
     }
     // SAFETY: flock on a file descriptor this function owns.
@@ -243,11 +197,7 @@ pub fn lock(out: &Path) -> Result<OutLock, String> {
     if r != 0 {
         let e = std::io::Error::last_os_error();
         return Err(if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
-            format!(
-                "another hev run is writing into {} (it holds {}): wait for it to end, or choose another --out",
-                out.display(),
-                path.display()
-            )
+            format!("another hev run is writing into {} (it holds {}): wait for it to end, or choose another --out", out.display(), path.display())
         } else {
             format!("cannot lock {}: {e}", path.display())
         });
@@ -268,28 +218,14 @@ impl Partial {
     /// rename at the end could not replace, is refused now, before any work.
     pub fn create(dest: PathBuf) -> Result<(Partial, File), String> {
         if std::fs::symlink_metadata(&dest).is_ok_and(|m| m.is_dir()) {
-            return Err(format!(
-                "{} is a folder: hev writes a file of that name (move the folder away)",
-                dest.display()
-            ));
+            return Err(format!("{} is a folder: hev writes a file of that name (move the folder away)", dest.display()));
         }
         let mut tmp = dest.clone().into_os_string();
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
         let file = create_fresh(&tmp)?;
-        let note = cosim::guard::Note::set(format!(
-            "{} is as before the run; {} holds the rows written to disk so far",
-            dest.display(),
-            tmp.display()
-        ));
-        Ok((
-            Partial {
-                tmp,
-                dest,
-                _note: note,
-            },
-            file,
-        ))
+        let note = cosim::guard::Note::set(format!("{} is as before the run; {} holds the rows written to disk so far", dest.display(), tmp.display()));
+        Ok((Partial { tmp, dest, _note: note }, file))
     }
     /// The file is complete (up to where the run ended): it becomes `dest`.
     pub fn keep(self) -> Result<(), String> {
@@ -310,23 +246,12 @@ impl Partial {
     ///   removed and the error says there is no summary;
     /// - the run failed before any row: nothing is kept, the error is the run's;
     /// - the run ended (to its end, or stopped by a signal): the file becomes `dest`.
-    pub fn settle<R: Recorder, T, E: std::fmt::Display>(
-        self,
-        rec: &mut Guarded<R>,
-        result: Result<T, E>,
-        besides: &str,
-        stale: Option<&[&str]>,
-    ) -> Result<T, String> {
+    pub fn settle<R: Recorder, T, E: std::fmt::Display>(self, rec: &mut Guarded<R>, result: Result<T, E>, besides: &str, stale: Option<&[&str]>) -> Result<T, String> {
         if let Some(e) = rec.write_error.take() {
-            let (tmp, dest) = (
-                self.tmp.display().to_string(),
-                self.dest.display().to_string(),
-            );
+            let (tmp, dest) = (self.tmp.display().to_string(), self.dest.display().to_string());
             self.discard();
             let verb = if besides.is_empty() { "is" } else { "are" };
-            return Err(format!(
-                "writing {tmp} failed: {e}; nothing of this run is kept ({dest}{besides} {verb} as before the run)"
-            ));
+            return Err(format!("writing {tmp} failed: {e}; nothing of this run is kept ({dest}{besides} {verb} as before the run)"));
         }
         match (result, rec.last_row) {
             (Ok(v), _) => {
@@ -341,11 +266,7 @@ impl Partial {
                     remove_stale(out, stale);
                     note.push_str("; no summary");
                 }
-                Err(format!(
-                    "{e} (the results up to t = {} s are in {}{note})",
-                    secs(t),
-                    dest.display()
-                ))
+                Err(format!("{e} (the results up to t = {} s are in {}{note})", secs(t), dest.display()))
             }
             (Err(e), None) => {
                 self.discard();
@@ -373,11 +294,7 @@ pub struct Guarded<R: Recorder> {
 
 impl<R: Recorder> Guarded<R> {
     pub fn new(inner: R) -> Self {
-        Guarded {
-            inner,
-            write_error: None,
-            last_row: None,
-        }
+        Guarded { inner, write_error: None, last_row: None }
     }
     fn note<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
         if let Err(e) = &r
@@ -400,12 +317,7 @@ impl<R: Recorder> Recorder for Guarded<R> {
         self.last_row = Some(time);
         Ok(())
     }
-    fn row_text(
-        &mut self,
-        time: f64,
-        values: &[f64],
-        texts: &[Option<String>],
-    ) -> std::io::Result<()> {
+    fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
         let r = self.inner.row_text(time, values, texts);
         self.note(r)?;
         self.last_row = Some(time);
@@ -468,10 +380,7 @@ mod tests {
         // SAFETY: a zeroed sigaction, filled by the query (no new action given).
         let mut now: libc::sigaction = unsafe { std::mem::zeroed() };
         // SAFETY: queries only.
-        assert_eq!(
-            unsafe { libc::sigaction(libc::SIGXFSZ, std::ptr::null(), &mut now) },
-            0
-        );
+        assert_eq!(unsafe { libc::sigaction(libc::SIGXFSZ, std::ptr::null(), &mut now) }, 0);
         assert_eq!(now.sa_sigaction, libc::SIG_IGN);
     }
 
@@ -480,13 +389,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let first = lock(dir.path()).unwrap();
         let e = lock(dir.path()).err().unwrap();
-        assert!(
-            e.starts_with(&format!(
-                "another hev run is writing into {}",
-                dir.path().display()
-            )),
-            "{e}"
-        );
+        assert!(e.starts_with(&format!("another hev run is writing into {}", dir.path().display())), "{e}");
         drop(first);
         assert!(lock(dir.path()).is_ok());
     }
@@ -495,22 +398,11 @@ mod tests {
     /// says so), and the row that failed is not counted as written.
     #[test]
     fn a_write_failure_is_remembered() {
-        let mut g = Guarded::new(cosim::master::CsvRecorder::new(
-            std::fs::OpenOptions::new()
-                .write(true)
-                .open("/dev/full")
-                .unwrap(),
-        ));
+        let mut g = Guarded::new(cosim::master::CsvRecorder::new(std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap()));
         let names = vec!["x".to_owned()];
-        let r = g
-            .header(&names)
-            .and_then(|()| g.row(0.0, &[1.0]))
-            .and_then(|()| g.finish());
+        let r = g.header(&names).and_then(|()| g.row(0.0, &[1.0])).and_then(|()| g.finish());
         assert!(r.is_err());
-        assert_eq!(
-            g.write_error.as_deref(),
-            Some("No space left on device (os error 28)")
-        );
+        assert_eq!(g.write_error.as_deref(), Some("No space left on device (os error 28)"));
         assert!(g.last_row.is_none() || g.finish().is_err());
     }
 
@@ -523,12 +415,7 @@ mod tests {
         std::fs::write(&victim, "precious").unwrap();
         let out = dir.path().join("out");
         std::fs::create_dir(&out).unwrap();
-        for n in [
-            "results.csv.partial",
-            "summary.partial",
-            "summary.txt",
-            "traces.png",
-        ] {
+        for n in ["results.csv.partial", "summary.partial", "summary.txt", "traces.png"] {
             std::os::unix::fs::symlink(&victim, out.join(n)).unwrap();
         }
         let (p, f) = Partial::create(out.join("results.csv")).unwrap();
@@ -537,30 +424,17 @@ mod tests {
         write_atomic(&out.join("summary.txt"), "summary").unwrap();
         write_atomic_bytes(&out.join("traces.png"), b"png").unwrap();
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
-        for (n, text) in [
-            ("results.csv", "rows"),
-            ("summary.txt", "summary"),
-            ("traces.png", "png"),
-        ] {
+        for (n, text) in [("results.csv", "rows"), ("summary.txt", "summary"), ("traces.png", "png")] {
             assert!(!out.join(n).is_symlink(), "{n}");
             assert_eq!(std::fs::read_to_string(out.join(n)).unwrap(), text);
         }
         std::fs::create_dir(out.join("a.csv")).unwrap();
         let e = Partial::create(out.join("a.csv")).err().unwrap();
-        assert_eq!(
-            e,
-            format!(
-                "{} is a folder: hev writes a file of that name (move the folder away)",
-                out.join("a.csv").display()
-            )
-        );
+        assert_eq!(e, format!("{} is a folder: hev writes a file of that name (move the folder away)", out.join("a.csv").display()));
         assert!(!out.join("a.csv.partial").exists());
         std::fs::create_dir(out.join("x.partial")).unwrap();
         let e = write_atomic(&out.join("x.csv"), "x").unwrap_err();
-        assert!(
-            e.contains(&format!("{} is a folder", out.join("x.partial").display())),
-            "{e}"
-        );
+        assert!(e.contains(&format!("{} is a folder", out.join("x.partial").display())), "{e}");
     }
 
     /// A link planted as the lock file is refused, naming it, and nothing is created where it
@@ -573,13 +447,7 @@ mod tests {
         let target = dir.path().join("created");
         std::os::unix::fs::symlink(&target, out.join(".hev.lock")).unwrap();
         let e = lock(&out).err().unwrap();
-        assert!(
-            e.starts_with(&format!(
-                "{} is a symbolic link: refused",
-                out.join(".hev.lock").display()
-            )),
-            "{e}"
-        );
+        assert!(e.starts_with(&format!("{} is a symbolic link: refused", out.join(".hev.lock").display())), "{e}");
         assert!(!target.exists());
         let real = dir.path().join("real");
         std::fs::create_dir(&real).unwrap();
@@ -595,30 +463,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("f");
         std::fs::write(&file, "x").unwrap();
-        assert_eq!(
-            ensure_folder(&file, "--out").unwrap_err(),
-            format!("--out {} is not a folder (a regular file)", file.display())
-        );
-        assert_eq!(
-            ensure_folder(Path::new("/dev/null"), "--out").unwrap_err(),
-            "--out /dev/null is not a folder (a character device)"
-        );
+        assert_eq!(ensure_folder(&file, "--out").unwrap_err(), format!("--out {} is not a folder (a regular file)", file.display()));
+        assert_eq!(ensure_folder(Path::new("/dev/null"), "--out").unwrap_err(), "--out /dev/null is not a folder (a character device)");
         let e = ensure_folder(&file.join("sub"), "the run's folder").unwrap_err();
-        assert_eq!(
-            e,
-            format!(
-                "the run's folder {}: {} is not a folder",
-                file.join("sub").display(),
-                file.display()
-            )
-        );
-        std::os::unix::fs::symlink(dir.path().join("nothing"), dir.path().join("dangling"))
-            .unwrap();
-        assert!(
-            ensure_folder(&dir.path().join("dangling"), "--out")
-                .unwrap_err()
-                .ends_with("is a symbolic link to nothing: not a folder")
-        );
+        assert_eq!(e, format!("the run's folder {}: {} is not a folder", file.join("sub").display(), file.display()));
+        std::os::unix::fs::symlink(dir.path().join("nothing"), dir.path().join("dangling")).unwrap();
+        assert!(ensure_folder(&dir.path().join("dangling"), "--out").unwrap_err().ends_with("is a symbolic link to nothing: not a folder"));
         ensure_folder(&dir.path().join("a/b"), "--out").unwrap();
         assert!(dir.path().join("a/b").is_dir());
     }
@@ -636,22 +486,10 @@ mod tests {
         std::fs::create_dir(&elsewhere).unwrap();
         std::os::unix::fs::symlink(&elsewhere, runs.join("linked")).unwrap();
         let e = ensure_own_folder(&runs.join("linked"), "the run's folder").unwrap_err();
-        assert_eq!(
-            e,
-            format!(
-                "the run's folder {} is a symbolic link: refused (hev makes this folder itself; remove the link)",
-                runs.join("linked").display()
-            )
-        );
+        assert_eq!(e, format!("the run's folder {} is a symbolic link: refused (hev makes this folder itself; remove the link)", runs.join("linked").display()));
         std::fs::write(runs.join("abc"), "x").unwrap();
         let e = ensure_own_folder(&runs.join("abc"), "the run's folder").unwrap_err();
-        assert_eq!(
-            e,
-            format!(
-                "the run's folder {} is not a folder (a regular file): move it away",
-                runs.join("abc").display()
-            )
-        );
+        assert_eq!(e, format!("the run's folder {} is not a folder (a regular file): move it away", runs.join("abc").display()));
         assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
     }
 

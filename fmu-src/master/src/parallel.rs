@@ -13,11 +13,7 @@ pub fn default_jobs() -> usize {
 /// when it is free) and gives the results in index order. After an error no thread starts new
 /// work; the error returned is the one of the lowest index among those that ran, as the
 /// sequential loop (`jobs` = 1) would have stopped at it. A panicking piece is an error.
-pub fn in_order<T: Send>(
-    n: usize,
-    jobs: usize,
-    work: &(dyn Fn(usize) -> Result<T, String> + Sync),
-) -> Result<Vec<T>, String> {
+pub fn in_order<T: Send>(n: usize, jobs: usize, work: &(dyn Fn(usize) -> Result<T, String> + Sync)) -> Result<Vec<T>, String> {
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let mut slots: Vec<Option<Result<T, String>>> = (0..n).map(|_| None).collect();
@@ -32,8 +28,7 @@ pub fn in_order<T: Send>(
                         if i >= n {
                             break;
                         }
-                        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(i)))
-                            .unwrap_or_else(|_| Err(format!("piece {i} of the work panicked")));
+                        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(i))).unwrap_or_else(|_| Err(format!("piece {i} of the work panicked")));
                         if r.is_err() {
                             failed.store(true, Ordering::SeqCst);
                         }
@@ -43,10 +38,7 @@ pub fn in_order<T: Send>(
                 })
             })
             .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_default())
-            .collect()
+        handles.into_iter().map(|h| h.join().unwrap_or_default()).collect()
     });
     for (i, r) in finished.into_iter().flatten() {
         if let Some(slot) = slots.get_mut(i) {
@@ -61,9 +53,7 @@ pub fn in_order<T: Send>(
             // not started, after an error: pieces start in index order, so a failed one (which
             // comes first in this loop) always precedes the pieces that never started
             None => {
-                return Err(format!(
-                    "piece {i} of the work did not run after an error elsewhere"
-                ));
+                return Err(format!("piece {i} of the work did not run after an error elsewhere"));
             }
         }
     }
@@ -81,10 +71,7 @@ mod tests {
         // SAFETY: a zeroed cpu_set_t is an empty set, filled by sched_getaffinity for this process.
         let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
         // SAFETY: the size is the set's own.
-        assert_eq!(
-            unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) },
-            0
-        );
+        assert_eq!(unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) }, 0);
         // SAFETY: counts the bits of an initialized set.
         let cpus = usize::try_from(unsafe { libc::CPU_COUNT(&set) }).unwrap();
         let jobs = default_jobs();
@@ -108,24 +95,13 @@ mod tests {
 
     #[test]
     fn an_error_is_the_lowest_failed_index_and_a_panic_is_an_error() {
-        let work = |i: usize| -> Result<usize, String> {
-            if i == 3 || i == 5 {
-                Err(format!("bad {i}"))
-            } else {
-                Ok(i)
-            }
-        };
+        let work = |i: usize| -> Result<usize, String> { if i == 3 || i == 5 { Err(format!("bad {i}")) } else { Ok(i) } };
         assert_eq!(in_order(8, 1, &work).unwrap_err(), "bad 3");
         // pieces start in index order: whichever fails first, 3 has started and ends with its error
         for jobs in [2, 4, 8] {
-            assert_eq!(
-                in_order(8, jobs, &work).unwrap_err(),
-                "bad 3",
-                "{jobs} jobs"
-            );
+            assert_eq!(in_order(8, jobs, &work).unwrap_err(), "bad 3", "{jobs} jobs");
         }
-        let panics =
-            |i: usize| -> Result<usize, String> { if i == 2 { panic!("boom") } else { Ok(i) } };
+        let panics = |i: usize| -> Result<usize, String> { if i == 2 { panic!("boom") } else { Ok(i) } };
         assert!(in_order(4, 2, &panics).unwrap_err().contains("panicked"));
     }
 }

@@ -6,18 +6,15 @@
 //! - `shaft`: the engine switch of the parallel vehicle with the flexible drive shaft (3.5),
 //!   without and with the oscillation damping (Fig. 3.24).
 
+use cosim::ssp::Value;
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
 use crate::vehicle::{Machines, Topology, VehicleConfig};
-use cosim::ssp::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Runs `f` with a progress callback, labelled.
-pub type WithProgress<'a> = dyn FnMut(
-        &str,
-        &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>,
-    ) -> Result<(Summary, Results), String>
-    + 'a;
+pub type WithProgress<'a> =
+    dyn FnMut(&str, &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>) -> Result<(Summary, Results), String> + 'a;
 
 /// The thesis's chapter 3 figures, l/10 km: (vehicle, strategy, NEDC, US06).
 pub const THESIS_CHAPTER3: [(Topology, &str, f64, f64); 4] = [
@@ -40,9 +37,7 @@ const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
 /// `None` with fewer than two distinct SOC changes.
 pub fn soc_balanced_fuel(points: &[(f64, f64)]) -> Option<f64> {
     let n = points.len() as f64;
-    let (mx, my) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+    let (mx, my) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
     let sxx: f64 = points.iter().map(|(x, _)| (x - mx).powi(2)).sum();
     if points.len() < 2 || sxx < 1e-12 {
         return None;
@@ -64,23 +59,11 @@ pub struct Chapter3Row {
 pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
     let mut rows = Vec::new();
-    let mut csv = format!(
-        "{},machines,thesis_l_per_10km,soc_balanced_l_per_10km\n",
-        Summary::csv_header()
-    );
-    let cases = THESIS_CHAPTER3
-        .iter()
-        .flat_map(|&(t, strategy, nedc, us06)| {
-            let sets: Vec<Option<Machines>> = if t.has_battery() {
-                Machines::ALL.iter().map(|&m| Some(m)).collect()
-            } else {
-                vec![None]
-            };
-            sets.into_iter().flat_map(move |m| {
-                [("NEDC", nedc), ("US06", us06)]
-                    .map(|(cycle, thesis)| (t, strategy, m, cycle, thesis))
-            })
-        });
+    let mut csv = format!("{},machines,thesis_l_per_10km,soc_balanced_l_per_10km\n", Summary::csv_header());
+    let cases = THESIS_CHAPTER3.iter().flat_map(|&(t, strategy, nedc, us06)| {
+        let sets: Vec<Option<Machines>> = if t.has_battery() { Machines::ALL.iter().map(|&m| Some(m)).collect() } else { vec![None] };
+        sets.into_iter().flat_map(move |m| [("NEDC", nedc), ("US06", us06)].map(|(cycle, thesis)| (t, strategy, m, cycle, thesis)))
+    });
     for (topology, strategy, machines, cycle, thesis) in cases {
         {
             let mut cfg = VehicleConfig::new(topology);
@@ -90,19 +73,11 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
                 cfg.machines = m;
             }
             if topology == Topology::Parallel {
-                cfg.overrides.push((
-                    "controller".into(),
-                    "v_em_limit".into(),
-                    Value::Real(em_limit_kmh(cycle) / 3.6),
-                ));
+                cfg.overrides.push(("controller".into(), "v_em_limit".into(), Value::Real(em_limit_kmh(cycle) / 3.6)));
             }
             let set = machines.map_or(String::new(), |m| format!("_{}", m.name()));
             let dir = out.join(format!("{}_{}{set}_{}", topology.name(), strategy, cycle));
-            let label = format!(
-                "{} {strategy}{} {cycle}",
-                topology.name(),
-                set.replace('_', " ")
-            );
+            let label = format!("{} {strategy}{} {cycle}", topology.name(), set.replace('_', " "));
             let (summary, _) = progress(&label, &mut |p| study::simulate(&cfg, opts, &dir, p))?;
             let balanced = if topology.has_battery() {
                 let mut points = Vec::new();
@@ -111,24 +86,16 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
                         summary.clone()
                     } else {
                         let mut c = cfg.clone();
-                        c.overrides
-                            .push(("battery".into(), "SOC_init".into(), Value::Real(soc)));
-                        let o = SimOptions {
-                            plots: false,
-                            ..opts.clone()
-                        };
+                        c.overrides.push(("battery".into(), "SOC_init".into(), Value::Real(soc)));
+                        let o = SimOptions { plots: false, ..opts.clone() };
                         let d = dir.join(format!("soc_init_{soc}"));
-                        progress(&format!("{label} SOC_init {soc}"), &mut |p| {
-                            study::simulate(&c, &o, &d, p)
-                        })?
-                        .0
+                        progress(&format!("{label} SOC_init {soc}"), &mut |p| study::simulate(&c, &o, &d, p))?.0
                     };
                     if let (Some(a), Some(b)) = (s.soc_start, s.soc_end) {
                         points.push((b - a, s.fuel_l / s.distance_km * 10.0));
                     }
                 }
-                let all_same_side =
-                    points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
+                let all_same_side = points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
                 soc_balanced_fuel(&points).map(|f| (f, all_same_side))
             } else {
                 None
@@ -140,12 +107,7 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
                 machines.map_or("", Machines::name),
                 balanced.map_or(String::new(), |b| b.0.to_string())
             );
-            rows.push(Chapter3Row {
-                summary,
-                machines,
-                thesis,
-                balanced,
-            });
+            rows.push(Chapter3Row { summary, machines, thesis, balanced });
         }
     }
     write_atomic(&out.join("chapter3.csv"), &csv)?;
@@ -165,25 +127,16 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
          - raw: the run from SOC 0.6; thesis-corrected: the series vehicle corrected as the thesis does (3.4).\n\
          - savings are the SOC-balanced figures against the conventional car.\n"
     );
-    let _ = writeln!(
-        t,
-        "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, thesis-corrected | thesis | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |"
-    );
+    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, thesis-corrected | thesis | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let reference = |cycle: &str| {
-        rows.iter()
-            .find(|r| r.summary.vehicle == "conventional" && r.summary.cycle == cycle)
-    };
+    let reference = |cycle: &str| rows.iter().find(|r| r.summary.vehicle == "conventional" && r.summary.cycle == cycle);
     for r in rows {
         let s = &r.summary;
         let ours = r.balanced.map_or(s.fuel_l_per_10km, |b| b.0);
         let (saving, saving_thesis) = match reference(&s.cycle) {
             Some(c) if s.vehicle != "conventional" => {
                 let base = c.summary.fuel_l_per_10km;
-                (
-                    format!("{:.0} %", 100.0 * (1.0 - ours / base)),
-                    format!("{:.0} %", 100.0 * (1.0 - r.thesis / c.thesis)),
-                )
+                (format!("{:.0} %", 100.0 * (1.0 - ours / base)), format!("{:.0} %", 100.0 * (1.0 - r.thesis / c.thesis)))
             }
             _ => ("–".into(), "–".into()),
         };
@@ -191,12 +144,8 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
             (Some(a), Some(b)) => format!("{a:.3} → {b:.3}"),
             _ => "–".into(),
         };
-        let balanced = r.balanced.map_or("–".into(), |(f, x)| {
-            format!("{f:.3}{}", if x { "*" } else { "" })
-        });
-        let corrected = s
-            .fuel_l_per_10km_soc_corrected
-            .map_or("–".into(), |c| format!("{c:.3}"));
+        let balanced = r.balanced.map_or("–".into(), |(f, x)| format!("{f:.3}{}", if x { "*" } else { "" }));
+        let corrected = s.fuel_l_per_10km_soc_corrected.map_or("–".into(), |c| format!("{c:.3}"));
         let _ = writeln!(
             t,
             "| {} | {} | {} | {} | {balanced} | {:.3} | {corrected} | {:.2} | {saving} | {saving_thesis} | {soc} | {:.2} / {:.1} | {} |",
@@ -216,59 +165,28 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
 
 /// Peak-to-peak of `values` over `time` in [t0, t1].
 fn peak_to_peak(time: &[f64], values: &[f64], t0: f64, t1: f64) -> f64 {
-    let w: Vec<f64> = time
-        .iter()
-        .zip(values)
-        .filter(|(t, _)| **t >= t0 && **t <= t1)
-        .map(|(_, v)| *v)
-        .collect();
-    let (lo, hi) = w
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
+    let w: Vec<f64> = time.iter().zip(values).filter(|(t, _)| **t >= t0 && **t <= t1).map(|(_, v)| *v).collect();
+    let (lo, hi) = w.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     if w.is_empty() { 0.0 } else { hi - lo }
 }
 
 pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
-    let mut report = String::from(
-        "Drive-shaft oscillations at the engine switch (thesis 3.5, Fig. 3.24), parallel vehicle, excluding strategy, NEDC\n\n",
-    );
-    let _ = writeln!(
-        report,
-        "| damping | switch at | shaft torque p-p, 2 s after [N.m] | shaft speed difference p-p [rad/s] | speed difference RMS 0.3-2 s after [rad/s] |"
-    );
+    let mut report = String::from("Drive-shaft oscillations at the engine switch (thesis 3.5, Fig. 3.24), parallel vehicle, excluding strategy, NEDC\n\n");
+    let _ = writeln!(report, "| damping | switch at | shaft torque p-p, 2 s after [N.m] | shaft speed difference p-p [rad/s] | speed difference RMS 0.3-2 s after [rad/s] |");
     let _ = writeln!(report, "|---|---|---|---|---|");
-    let mut csv = String::from(
-        "case,switch_time_s,shaft_torque_pp_Nm,speed_difference_pp_rad_s,speed_difference_rms_late_rad_s\n",
-    );
+    let mut csv = String::from("case,switch_time_s,shaft_torque_pp_Nm,speed_difference_pp_rad_s,speed_difference_rms_late_rad_s\n");
     for (label, damping) in [("off", false), ("on (PID, eq. 3.2)", true)] {
         let mut cfg = VehicleConfig::new(Topology::Parallel);
         cfg.flexible_shaft = true;
-        cfg.overrides.push((
-            "controller".into(),
-            "shaft_damping".into(),
-            Value::Boolean(damping),
-        ));
+        cfg.overrides.push(("controller".into(), "shaft_damping".into(), Value::Boolean(damping)));
         let dir = out.join(if damping { "damping_on" } else { "damping_off" });
         // The first ECE segment: the excluding strategy hands over to the ICE at 30 km/h (~60 s).
-        let o = SimOptions {
-            output_interval: opts.step.max(1e-3),
-            stop_time: Some(90.0),
-            ..opts.clone()
-        };
-        let (_, r) = progress(&format!("shaft damping {label}"), &mut |p| {
-            study::simulate(&cfg, &o, &dir, p)
-        })?;
+        let o = SimOptions { output_interval: opts.step.max(1e-3), stop_time: Some(90.0), ..opts.clone() };
+        let (_, r) = progress(&format!("shaft damping {label}"), &mut |p| study::simulate(&cfg, &o, &dir, p))?;
         let mode = r.column("controller.mode").unwrap_or_default();
         // The first switch from the EM to the ICE.
-        let switch = r
-            .time
-            .iter()
-            .zip(mode.windows(2))
-            .find(|(_, m)| m[0] != 2.0 && m[0] != 3.0 && (m[1] == 2.0 || m[1] == 3.0))
-            .map(|(t, _)| *t);
+        let switch = r.time.iter().zip(mode.windows(2)).find(|(_, m)| m[0] != 2.0 && m[0] != 3.0 && (m[1] == 2.0 || m[1] == 3.0)).map(|(t, _)| *t);
         let Some(ts) = switch else {
             return Err("no switch from EM to ICE drive found in the run".into());
         };
@@ -279,59 +197,22 @@ pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
         let tpp = peak_to_peak(&r.time, &torque, ts, ts + 2.0);
         let dpp = peak_to_peak(&r.time, &diff, ts, ts + 2.0);
         // After the clutch shock (the first 0.3 s), what the damping acts on: the residual ringing.
-        let late: Vec<f64> = r
-            .time
-            .iter()
-            .zip(&diff)
-            .filter(|(t, _)| **t >= ts + 0.3 && **t <= ts + 2.0)
-            .map(|(_, d)| *d)
-            .collect();
+        let late: Vec<f64> = r.time.iter().zip(&diff).filter(|(t, _)| **t >= ts + 0.3 && **t <= ts + 2.0).map(|(_, d)| *d).collect();
         let mean = late.iter().sum::<f64>() / late.len().max(1) as f64;
-        let rms = (late.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / late.len().max(1) as f64)
-            .sqrt();
-        let _ = writeln!(
-            report,
-            "| {label} | {ts:.2} s | {tpp:.1} | {dpp:.3} | {rms:.4} |"
-        );
-        let _ = writeln!(
-            csv,
-            "{},{ts},{tpp},{dpp},{rms}",
-            if damping { "on" } else { "off" }
-        );
+        let rms = (late.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / late.len().max(1) as f64).sqrt();
+        let _ = writeln!(report, "| {label} | {ts:.2} s | {tpp:.1} | {dpp:.3} | {rms:.4} |");
+        let _ = writeln!(csv, "{},{ts},{tpp},{dpp},{rms}", if damping { "on" } else { "off" });
         let window = switch_window(&r.time, ts);
-        let pick = |v: &[f64], s: f64| {
-            window
-                .iter()
-                .map(|&i| (r.time[i], v[i] * s))
-                .collect::<Vec<_>>()
-        };
+        let pick = |v: &[f64], s: f64| window.iter().map(|&i| (r.time[i], v[i] * s)).collect::<Vec<_>>();
         let v = r.column("driveline.v_vehicle").unwrap_or_default();
         crate::plot::panels(
             &dir.join("switch.png"),
             &format!("engine switch, flexible shaft, damping {label}"),
             "time [s]",
             &[
-                (
-                    "shaft torque [N.m]",
-                    vec![crate::plot::Series {
-                        name: "shaft",
-                        points: pick(&torque, 1.0),
-                    }],
-                ),
-                (
-                    "shaft speed difference [rad/s]",
-                    vec![crate::plot::Series {
-                        name: "final - wheel",
-                        points: pick(&diff, 1.0),
-                    }],
-                ),
-                (
-                    "vehicle speed [km/h]",
-                    vec![crate::plot::Series {
-                        name: "vehicle",
-                        points: pick(&v, 3.6),
-                    }],
-                ),
+                ("shaft torque [N.m]", vec![crate::plot::Series { name: "shaft", points: pick(&torque, 1.0) }]),
+                ("shaft speed difference [rad/s]", vec![crate::plot::Series { name: "final - wheel", points: pick(&diff, 1.0) }]),
+                ("vehicle speed [km/h]", vec![crate::plot::Series { name: "vehicle", points: pick(&v, 3.6) }]),
             ],
         )?;
     }
@@ -343,11 +224,7 @@ pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
 
 /// The co-simulation's fuel and SOC at communication steps of 100, 10 and 1 ms against the
 /// monolithic reference at 0.1 ms (parallel vehicle, excluding strategy, NEDC).
-pub fn convergence(
-    opts: &SimOptions,
-    out: &Path,
-    progress: &mut WithProgress,
-) -> Result<(), String> {
+pub fn convergence(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
     let cfg = VehicleConfig::new(Topology::Parallel);
     let cycle = study::load_cycle(&opts.fmu_dir, &cfg.cycle)?;
@@ -364,32 +241,13 @@ pub fn convergence(
     );
     let mut csv = String::from("step_s,fuel_l,fuel_rel_error,soc_end,soc_error,distance_error_m\n");
     for h in [0.1, 0.01, 0.001] {
-        let o = SimOptions {
-            step: h,
-            output_interval: 1.0,
-            plots: false,
-            stop_time: Some(stop),
-            ..opts.clone()
-        };
-        let (s, _) = progress(&format!("co-simulation h = {h} s"), &mut |p| {
-            study::simulate(&cfg, &o, &out.join(format!("h_{h}")), p)
-        })?;
+        let o = SimOptions { step: h, output_interval: 1.0, plots: false, stop_time: Some(stop), ..opts.clone() };
+        let (s, _) = progress(&format!("co-simulation h = {h} s"), &mut |p| study::simulate(&cfg, &o, &out.join(format!("h_{h}")), p))?;
         let fe = s.fuel_l / reference.fuel_l - 1.0;
         let se = s.soc_end.unwrap_or(f64::NAN) - reference.soc_end.unwrap_or(f64::NAN);
         let de = s.distance_km * 1e3 - reference.distance_m;
-        let _ = writeln!(
-            report,
-            "| {h} s | {:.6} | {:+.3e} | {:.5} | {se:+.2e} | {de:+.3} |",
-            s.fuel_l,
-            fe,
-            s.soc_end.unwrap_or(f64::NAN)
-        );
-        let _ = writeln!(
-            csv,
-            "{h},{},{fe},{},{se},{de}",
-            s.fuel_l,
-            s.soc_end.unwrap_or(f64::NAN)
-        );
+        let _ = writeln!(report, "| {h} s | {:.6} | {:+.3e} | {:.5} | {se:+.2e} | {de:+.3} |", s.fuel_l, fe, s.soc_end.unwrap_or(f64::NAN));
+        let _ = writeln!(csv, "{h},{},{fe},{},{se},{de}", s.fuel_l, s.soc_end.unwrap_or(f64::NAN));
     }
     write_atomic(&out.join("convergence.csv"), &csv)?;
     write_atomic(&out.join("convergence.md"), &report)?;
@@ -400,9 +258,7 @@ pub fn convergence(
 /// The rows the switch plot shows: from 1 s before the engine switch at `ts` to 3 s after it
 /// (the clutch shock and the ringing that follows).
 fn switch_window(time: &[f64], ts: f64) -> Vec<usize> {
-    (0..time.len())
-        .filter(|&i| time[i] >= ts - 1.0 && time[i] <= ts + 3.0)
-        .collect()
+    (0..time.len()).filter(|&i| time[i] >= ts - 1.0 && time[i] <= ts + 3.0).collect()
 }
 
 #[cfg(test)]

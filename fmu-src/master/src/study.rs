@@ -2,10 +2,10 @@
 //! (fuel in l/10 km, distance, SOC, whether the car followed the trace: [`crate::trace`]) and the
 //! plots.
 
+use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, CATCH_UP_MARGIN};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
-use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use hev_physics::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
@@ -52,15 +52,7 @@ impl Results {
         self.column(name).and_then(|c| c.first().copied())
     }
     fn series(&self, name: &str, scale: f64) -> Vec<(f64, f64)> {
-        self.column(name)
-            .map(|c| {
-                self.time
-                    .iter()
-                    .copied()
-                    .zip(c.into_iter().map(|v| v * scale))
-                    .collect()
-            })
-            .unwrap_or_default()
+        self.column(name).map(|c| self.time.iter().copied().zip(c.into_iter().map(|v| v * scale)).collect()).unwrap_or_default()
     }
 }
 
@@ -192,9 +184,7 @@ impl Summary {
     }
 
     fn audit_failed(&self) -> bool {
-        self.energy_audit
-            .residual()
-            .is_none_or(|r| !trace::within(r, trace::ENERGY_AUDIT_TOLERANCE))
+        self.energy_audit.residual().is_none_or(|r| !trace::within(r, trace::ENERGY_AUDIT_TOLERANCE))
     }
 
     /// The tolerances the run exceeded, as short codes: `stranded`, `speed`, `distance`,
@@ -222,10 +212,7 @@ impl Summary {
     /// The car drove the cycle: it never stranded, and its speed and distance are within
     /// FASTSim's tolerances.
     pub fn followed_trace(&self) -> bool {
-        self.interrupted.is_none()
-            && self.stranding.is_none()
-            && !self.speed_missed()
-            && !self.distance_missed()
+        self.interrupted.is_none() && self.stranding.is_none() && !self.speed_missed() && !self.distance_missed()
     }
 
     /// For a table's "followed the trace" column: `yes`, or `no (` the missed tolerances `)`.
@@ -233,11 +220,7 @@ impl Summary {
         if self.followed_trace() {
             return "yes".into();
         }
-        let missed: Vec<&str> = self
-            .trace_misses()
-            .into_iter()
-            .filter(|m| *m != "energy_audit")
-            .collect();
+        let missed: Vec<&str> = self.trace_misses().into_iter().filter(|m| *m != "energy_audit").collect();
         format!("no ({})", missed.join(", "))
     }
 
@@ -245,11 +228,7 @@ impl Summary {
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
         if let Some(sig) = &self.interrupted {
-            w.push(crate::outdir::interrupted_warning(
-                sig,
-                self.end_time_s,
-                self.planned_end_s,
-            ));
+            w.push(crate::outdir::interrupted_warning(sig, self.end_time_s, self.planned_end_s));
         }
         if self.step_s > VALIDATED_STEP {
             w.push(format!(
@@ -259,10 +238,7 @@ impl Summary {
         }
         if let Some(s) = &self.stranding {
             let ended = if self.end_time_s < self.planned_end_s - 1e-9 {
-                format!(
-                    "; the run ended there, at t = {:.1} s of {:.1} s, and every figure is up to there",
-                    self.end_time_s, self.planned_end_s
-                )
+                format!("; the run ended there, at t = {:.1} s of {:.1} s, and every figure is up to there", self.end_time_s, self.planned_end_s)
             } else {
                 String::new()
             };
@@ -324,35 +300,16 @@ impl Summary {
             s,
             "simulated          0 to {:.1} s{}",
             self.end_time_s,
-            if self.end_time_s < self.planned_end_s - 1e-9 {
-                format!(" of {:.1} s (ended early)", self.planned_end_s)
-            } else {
-                String::new()
-            }
+            if self.end_time_s < self.planned_end_s - 1e-9 { format!(" of {:.1} s (ended early)", self.planned_end_s) } else { String::new() }
         );
         let _ = writeln!(s, "distance, cycle    {:.4} km", self.cycle_distance_km);
         if self.cycle_distance_km > 0.0 {
-            let _ = writeln!(
-                s,
-                "distance, driven   {:.4} km ({:+.3} % of the cycle's)",
-                self.distance_km,
-                100.0 * self.distance_difference()
-            );
+            let _ = writeln!(s, "distance, driven   {:.4} km ({:+.3} % of the cycle's)", self.distance_km, 100.0 * self.distance_difference());
         } else {
-            let _ = writeln!(
-                s,
-                "distance, driven   {:.4} km (the cycle covers none up to here)",
-                self.distance_km
-            );
+            let _ = writeln!(s, "distance, driven   {:.4} km (the cycle covers none up to here)", self.distance_km);
         }
         let _ = writeln!(s, "fuel               {:.4} l", self.fuel_l);
-        let per = |x: f64| {
-            if x.is_finite() {
-                format!("{x:.3} l/10 km")
-            } else {
-                "not defined (no distance)".to_owned()
-            }
-        };
+        let per = |x: f64| if x.is_finite() { format!("{x:.3} l/10 km") } else { "not defined (no distance)".to_owned() };
         let _ = writeln!(
             s,
             "fuel consumption   {} over the distance driven, {} over the cycle's",
@@ -360,44 +317,17 @@ impl Summary {
             per(self.fuel_l_per_10km_cycle)
         );
         if let (Some(a), Some(b)) = (self.soc_start, self.soc_end) {
-            let _ = writeln!(
-                s,
-                "SOC start / end    {a:.4} / {b:.4} (difference {:+.4})",
-                b - a
-            );
+            let _ = writeln!(s, "SOC start / end    {a:.4} / {b:.4} (difference {:+.4})", b - a);
         }
         if let Some(c) = self.fuel_l_per_10km_soc_corrected {
-            let _ = writeln!(
-                s,
-                "fuel, SOC-corrected {} (thesis 3.4: the SOC difference driven electrically)",
-                per(c)
-            );
+            let _ = writeln!(s, "fuel, SOC-corrected {} (thesis 3.4: the SOC difference driven electrically)", per(c));
         }
-        let _ = writeln!(
-            s,
-            "speed error        {:.3} km/h RMS, {:.3} km/h max",
-            self.speed_error_rms_kmh, self.speed_error_max_kmh
-        );
-        let _ = writeln!(
-            s,
-            "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)",
-            self.time_outside_band_s
-        );
+        let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
+        let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
         match &self.beyond {
-            Beyond::Computed {
-                ranges,
-                seconds,
-                speed_error_max_kmh,
-            } => {
-                let at = if ranges.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (t = {ranges} s)")
-                };
-                let _ = writeln!(
-                    s,
-                    "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them {speed_error_max_kmh:.3} km/h max"
-                );
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+                let at = if ranges.is_empty() { String::new() } else { format!(" (t = {ranges} s)") };
+                let _ = writeln!(s, "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them {speed_error_max_kmh:.3} km/h max");
             }
             Beyond::NotComputed(why) => {
                 let _ = writeln!(s, "beyond the car     not computed: {why}");
@@ -405,25 +335,14 @@ impl Summary {
             Beyond::NotAvailable => {}
         }
         match &self.energy_audit {
-            EnergyAudit::Residual {
-                relative,
-                work_in_j,
-            } => {
-                let _ = writeln!(
-                    s,
-                    "energy audit       {relative:.2e} of the Driveline's {:.3} MJ work in unaccounted",
-                    work_in_j / 1e6
-                );
+            EnergyAudit::Residual { relative, work_in_j } => {
+                let _ = writeln!(s, "energy audit       {relative:.2e} of the Driveline's {:.3} MJ work in unaccounted", work_in_j / 1e6);
             }
             EnergyAudit::NotAvailable(_) => {
                 let _ = writeln!(s, "energy audit       not available");
             }
         }
-        let _ = writeln!(
-            s,
-            "followed the trace {}",
-            if self.followed_trace() { "yes" } else { "no" }
-        );
+        let _ = writeln!(s, "followed the trace {}", if self.followed_trace() { "yes" } else { "no" });
         for w in self.warnings() {
             let _ = writeln!(s, "{w}");
         }
@@ -456,10 +375,7 @@ impl Summary {
             (100.0 * self.distance_difference()).to_string(),
             self.fuel_l_per_10km_cycle.to_string(),
             self.time_outside_band_s.to_string(),
-            self.energy_audit
-                .residual()
-                .map(|r| format!("{r:e}"))
-                .unwrap_or_default(),
+            self.energy_audit.residual().map(|r| format!("{r:e}")).unwrap_or_default(),
             self.end_time_s.to_string(),
             self.planned_end_s.to_string(),
             o(self.stranding.map(|s| s.at_s)),
@@ -471,10 +387,7 @@ impl Summary {
                 _ => String::new(),
             },
             match &self.beyond {
-                Beyond::Computed {
-                    speed_error_max_kmh,
-                    ..
-                } => speed_error_max_kmh.to_string(),
+                Beyond::Computed { speed_error_max_kmh, .. } => speed_error_max_kmh.to_string(),
                 _ => String::new(),
             },
         ]
@@ -489,9 +402,7 @@ impl Summary {
 
 /// One CSV line (no line end) of `cells`, quoted where RFC 4180 needs it.
 pub fn csv_line<S: AsRef<[u8]>>(cells: &[S]) -> String {
-    let mut w = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::new());
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     // (writing into memory cannot fail)
     let _ = w.write_record(cells);
     let bytes = w.into_inner().unwrap_or_default();
@@ -512,12 +423,8 @@ pub fn cycle_file(cycle: &str) -> Option<&Path> {
 pub fn cycle_for_fmu(cycle: &str) -> Result<String, String> {
     match cycle_file(cycle) {
         Some(p) if p.is_relative() => {
-            let abs = std::env::current_dir()
-                .map_err(|e| format!("--cycle {cycle}: the current folder: {e}"))?
-                .join(p);
-            abs.to_str()
-                .map(str::to_owned)
-                .ok_or_else(|| format!("--cycle {}: the path is not valid UTF-8", abs.display()))
+            let abs = std::env::current_dir().map_err(|e| format!("--cycle {cycle}: the current folder: {e}"))?.join(p);
+            abs.to_str().map(str::to_owned).ok_or_else(|| format!("--cycle {}: the path is not valid UTF-8", abs.display()))
         }
         _ => Ok(cycle.to_owned()),
     }
@@ -531,22 +438,16 @@ pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
         return DriveCycle::from_csv(&text, &p.display().to_string());
     }
     let fmu = fmu_dir.join("Controller.fmu");
-    let (file, _) = hev_physics::csvfile::open_regular(&fmu).map_err(|e| {
-        match std::fs::symlink_metadata(&fmu) {
-            Ok(_) => format!("{}: {e}", fmu.display()),
-            Err(_) => format!("{}: {e} (run build-fmu first)", fmu.display()),
-        }
+    let (file, _) = hev_physics::csvfile::open_regular(&fmu).map_err(|e| match std::fs::symlink_metadata(&fmu) {
+        Ok(_) => format!("{}: {e}", fmu.display()),
+        Err(_) => format!("{}: {e} (run build-fmu first)", fmu.display()),
     })?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let entry = format!("resources/{cycle}.csv");
     let mut bytes = Vec::new();
     let known: Vec<String> = zip
         .file_names()
-        .filter_map(|n| {
-            n.strip_prefix("resources/")
-                .and_then(|n| n.strip_suffix(".csv"))
-                .map(str::to_owned)
-        })
+        .filter_map(|n| n.strip_prefix("resources/").and_then(|n| n.strip_suffix(".csv")).map(str::to_owned))
         .collect();
     zip.by_name(&entry)
         .map_err(|_| format!("unknown cycle '{cycle}': shipped cycles are {}; or give a path to a time_s,speed_kmh CSV", known.join(", ")))?
@@ -563,49 +464,28 @@ pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
 /// time, after `results.csv` (complete up to that row), the summary (with the stranding) and the
 /// plots are written; with [`SimOptions::allow_trace_miss`] the run goes on and the summary
 /// carries the warning.
-pub fn simulate(
-    cfg: &VehicleConfig,
-    opts: &SimOptions,
-    out: &Path,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<(Summary, Results), String> {
+pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String> {
     let plan = plan(cfg, opts)?;
     for w in &plan.warnings {
         eprintln!("hev: warning: {w}");
     }
-    let Plan {
-        cycle, stop, every, ..
-    } = plan;
+    let Plan { cycle, stop, every, .. } = plan;
     let _lock = crate::outdir::lock(out)?;
     let system = cfg.system();
     let paths: Vec<PathBuf> = system
         .components
         .iter()
-        .map(|c| {
-            opts.fmu_dir
-                .join(Path::new(&c.source).file_name().unwrap_or_default())
-        })
+        .map(|c| opts.fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default()))
         .collect();
     for p in &paths {
         if !p.is_file() {
-            return Err(format!(
-                "{} is missing: run `cargo run --release -p build-fmu` first",
-                p.display()
-            ));
+            return Err(format!("{} is missing: run `cargo run --release -p build-fmu` first", p.display()));
         }
     }
     let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
     // The vehicle's variables, and every energy output the Driveline has (for the audit).
     let (record, energy) = recorded_with_energy(cfg, &system, &loaded);
-    let options = Options {
-        start: 0.0,
-        stop,
-        step: opts.step,
-        ordering: opts.ordering,
-        output_every: every,
-        record,
-        extrapolate: opts.extrapolate,
-    };
+    let options = Options { start: 0.0, stop, step: opts.step, ordering: opts.ordering, output_every: every, record, extrapolate: opts.extrapolate };
     let csv_path = out.join("results.csv");
     let (partial, file) = crate::outdir::Partial::create(csv_path.clone())?;
     let mut tee = Tee {
@@ -615,31 +495,21 @@ pub fn simulate(
         speeds: None,
         stop_on_strand: !opts.allow_trace_miss,
     };
-    let run = master::run(&system, &loaded, &options, &mut tee, progress).and_then(|stats| {
-        match stats.ended_early {
-            // A vehicle that did not run to the end of its cycle has no summary to give.
-            Some(end) => Err(cosim::Error::Usage {
-                instance: system.name.clone(),
-                message: format!("{end}, before the end of the cycle"),
-            }),
-            None => Ok(stats),
-        }
+    let run = master::run(&system, &loaded, &options, &mut tee, progress).and_then(|stats| match stats.ended_early {
+        // A vehicle that did not run to the end of its cycle has no summary to give.
+        Some(end) => Err(cosim::Error::Usage { instance: system.name.clone(), message: format!("{end}, before the end of the cycle") }),
+        None => Ok(stats),
     });
     partial.settle(&mut tee.csv, run, " and the summary", Some(&STALE))?;
     if tee.speeds.is_none() {
-        return Err(format!(
-            "the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"
-        ));
+        return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));
     }
     let (results, watch) = (tee.results, tee.watch);
     let mut summary = summarize(cfg, &cycle, &results, &watch, stop, &energy)?;
     summary.step_s = opts.step;
     summary.interrupted = crate::outdir::interrupted().map(crate::outdir::signal_name);
     write_atomic(&out.join("summary.txt"), &summary.text())?;
-    write_atomic(
-        &out.join("summary.csv"),
-        &format!("{}\n{}\n", Summary::csv_header(), summary.csv_row()),
-    )?;
+    write_atomic(&out.join("summary.csv"), &format!("{}\n{}\n", Summary::csv_header(), summary.csv_row()))?;
     if opts.plots && summary.interrupted.is_none() {
         plots(cfg, &results, out)?;
     } else {
@@ -691,26 +561,13 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
     let mut mds = std::collections::HashMap::new();
     for c in cfg.system().components {
         if !mds.contains_key(&c.source) {
-            let path = opts
-                .fmu_dir
-                .join(Path::new(&c.source).file_name().unwrap_or_default());
+            let path = opts.fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default());
             mds.insert(c.source.clone(), check::model_description_of(&path)?);
         }
     }
     check::overrides(cfg, &mds)?;
-    let Timing {
-        stop,
-        steps,
-        every,
-        warnings,
-    } = timing(cfg, opts, &cycle)?;
-    Ok(Plan {
-        cycle,
-        stop,
-        steps,
-        every,
-        warnings,
-    })
+    let Timing { stop, steps, every, warnings } = timing(cfg, opts, &cycle)?;
+    Ok(Plan { cycle, stop, steps, every, warnings })
 }
 
 /// The step, the stop time and the output interval each on its own: finite and positive, the
@@ -741,26 +598,18 @@ pub struct Timing {
 /// simulate`, `hev sweep`, `hev sweep-case`): the numbers ([`crate::check`]), the run's end a
 /// whole number of steps, at most `opts.max_steps` of them; and the warnings of a step coarser
 /// than the cycle's resolution or the Controller's split period.
-pub fn timing(
-    cfg: &VehicleConfig,
-    opts: &SimOptions,
-    cycle: &DriveCycle,
-) -> Result<Timing, String> {
+pub fn timing(cfg: &VehicleConfig, opts: &SimOptions, cycle: &DriveCycle) -> Result<Timing, String> {
     let (step, every) = numbers(opts)?;
     let (end, what) = match opts.stop_time {
         Some(s) if s < cycle.end_time() => (s, format!("--stop {s} s")),
-        _ => (
-            cycle.end_time(),
-            format!("the cycle's {} s", cycle.end_time()),
-        ),
+        _ => (cycle.end_time(), format!("the cycle's {} s", cycle.end_time())),
     };
     let steps = crate::check::whole_steps(&what, end, step, "--step", opts.max_steps)?;
     let mut warnings = Vec::new();
     if step > cycle.resolution() {
         warnings.push(format!("--step {step} s is coarser than the cycle's resolution of {} s: the demand is sampled, not followed", cycle.resolution()));
     }
-    let policy =
-        hev_physics::controller::Strategy::from_name(&cfg.strategy).is_ok_and(|s| s.uses_policy());
+    let policy = hev_physics::controller::Strategy::from_name(&cfg.strategy).is_ok_and(|s| s.uses_policy());
     let split_period = cfg
         .overrides
         .iter()
@@ -774,46 +623,25 @@ pub fn timing(
     if policy && step > split_period {
         warnings.push(format!("--step {step} s is coarser than the Controller's split_period of {split_period} s: the {} policy is evaluated once per step", cfg.strategy));
     }
-    Ok(Timing {
-        stop: steps as f64 * step,
-        steps,
-        every,
-        warnings,
-    })
+    Ok(Timing { stop: steps as f64 * step, steps, every, warnings })
 }
 
 /// The plots a run writes, and every file besides results.csv (removed when a run leaves
 /// results without them, so that none describes other results).
 const PLOTS: [&str; 2] = ["traces.png", "operating_points.png"];
-const STALE: [&str; 4] = [
-    "summary.txt",
-    "summary.csv",
-    "traces.png",
-    "operating_points.png",
-];
+const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
 
 /// The variables a run of `cfg` records: the vehicle's own, and every energy output of the
 /// Driveline (the audit's terms, also returned by name).
-pub fn recorded_with_energy(
-    cfg: &VehicleConfig,
-    system: &cosim::ssp::System,
-    loaded: &Loaded,
-) -> (Vec<String>, Vec<String>) {
+pub fn recorded_with_energy(cfg: &VehicleConfig, system: &cosim::ssp::System, loaded: &Loaded) -> (Vec<String>, Vec<String>) {
     let mut record = cfg.record();
-    let driveline = system
-        .components
-        .iter()
-        .position(|c| c.name == DRIVELINE)
-        .and_then(|i| loaded.fmu(i));
+    let driveline = system.components.iter().position(|c| c.name == DRIVELINE).and_then(|i| loaded.fmu(i));
     let energy: Vec<String> = driveline
         .map(|f| {
             f.model_description()
                 .variables()
                 .iter()
-                .filter(|v| {
-                    v.causality == hev_model_description::Causality::Output
-                        && v.name.starts_with("E_")
-                })
+                .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
                 .map(|v| v.name.clone())
                 .collect()
         })
@@ -843,40 +671,20 @@ fn pack_charge_and_ocv(cfg: &VehicleConfig, soc: f64) -> Result<(f64, f64), Stri
         match (c.as_str(), name.as_str(), v) {
             ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
             ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
-            ("battery", "n_modules", Value::Integer(n)) => {
-                p.n_modules =
-                    u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?
-            }
+            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
             _ => {}
         }
     }
     let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
-    Ok((
-        p.capacity_ah * 3600.0,
-        f64::from(p.n_modules) * ocv.eval(soc),
-    ))
+    Ok((p.capacity_ah * 3600.0, f64::from(p.n_modules) * ocv.eval(soc)))
 }
 
-pub fn summarize(
-    cfg: &VehicleConfig,
-    cycle: &DriveCycle,
-    r: &Results,
-    watch: &StrandWatch,
-    planned_end: f64,
-    energy: &[String],
-) -> Result<Summary, String> {
-    let need = |n: &str| {
-        r.last(n)
-            .ok_or_else(|| format!("the results have no column {n}"))
-    };
+pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
+    let need = |n: &str| r.last(n).ok_or_else(|| format!("the results have no column {n}"));
     let distance_m = need("driveline.distance")?;
     let fuel_l = need("engine.fuel_volume")?;
-    let v = r
-        .column(V_VEHICLE)
-        .ok_or_else(|| format!("the results have no column {V_VEHICLE}"))?;
-    let vd = r
-        .column(V_DEMAND)
-        .ok_or_else(|| format!("the results have no column {V_DEMAND}"))?;
+    let v = r.column(V_VEHICLE).ok_or_else(|| format!("the results have no column {V_VEHICLE}"))?;
+    let vd = r.column(V_DEMAND).ok_or_else(|| format!("the results have no column {V_DEMAND}"))?;
     let (rms, max) = trace::speed_error(&v, &vd);
     let end_time = r.time.last().copied().unwrap_or(0.0);
     let cycle_distance_m = trace::distance_until(cycle.points(), end_time);
@@ -888,9 +696,7 @@ pub fn summarize(
         }
     }
     let energy_audit = if energy.is_empty() {
-        EnergyAudit::NotAvailable(format!(
-            "the system has no component '{DRIVELINE}' with energy outputs"
-        ))
+        EnergyAudit::NotAvailable(format!("the system has no component '{DRIVELINE}' with energy outputs"))
     } else {
         trace::energy_audit(&terms)
     };
@@ -930,14 +736,7 @@ pub fn summarize(
         speed_error_rms_kmh: rms * 3.6,
         speed_error_max_kmh: max * 3.6,
         time_outside_band_s: trace::time_outside_band(&r.time, &v, &vd),
-        beyond: Beyond::of_run(
-            cfg,
-            &cycle.points().collect::<Vec<_>>(),
-            end_time,
-            &r.time,
-            &v,
-            &vd,
-        ),
+        beyond: Beyond::of_run(cfg, &cycle.points().collect::<Vec<_>>(), end_time, &r.time, &v, &vd),
         energy_audit,
         end_time_s: end_time,
         planned_end_s: planned_end,
@@ -954,82 +753,41 @@ fn plots(cfg: &VehicleConfig, r: &Results, out: &Path) -> Result<(), String> {
     let mut p = vec![(
         "speed [km/h]",
         vec![
-            Series {
-                name: "demanded",
-                points: r.series("controller.v_demand", 3.6),
-            },
-            Series {
-                name: "vehicle",
-                points: r.series("driveline.v_vehicle", 3.6),
-            },
+            Series { name: "demanded", points: r.series("controller.v_demand", 3.6) },
+            Series { name: "vehicle", points: r.series("driveline.v_vehicle", 3.6) },
         ],
     )];
     if cfg.topology.has_battery() {
-        p.push((
-            "SOC [-]",
-            vec![Series {
-                name: "SOC",
-                points: r.series("battery.SOC", 1.0),
-            }],
-        ));
+        p.push(("SOC [-]", vec![Series { name: "SOC", points: r.series("battery.SOC", 1.0) }]));
     }
-    p.push((
-        "ICE power [kW]",
-        vec![Series {
-            name: "ICE",
-            points: r.series("engine.P_ice", 1e-3),
-        }],
-    ));
+    p.push(("ICE power [kW]", vec![Series { name: "ICE", points: r.series("engine.P_ice", 1e-3) }]));
     if cfg.topology.has_battery() {
-        let mut em = vec![Series {
-            name: "EM (mechanical)",
-            points: r.series("em.p_mechanical", 1e-3),
-        }];
+        let mut em = vec![Series { name: "EM (mechanical)", points: r.series("em.p_mechanical", 1e-3) }];
         if cfg.topology == Topology::Series {
-            em.push(Series {
-                name: "generator (electrical)",
-                points: r.series("generator.p_electric", 1e-3),
-            });
+            em.push(Series { name: "generator (electrical)", points: r.series("generator.p_electric", 1e-3) });
         }
         p.push(("EM power [kW]", em));
     }
     panels(&out.join("traces.png"), &title, "time [s]", &p)?;
 
     // Operating points over the engine's map (thesis Figs 3.3, 3.11).
-    let engine = hev_physics::engine::EngineParameters::with_displacement(
-        cfg.topology.displacement_l() * 1e-3,
-    );
+    let engine = hev_physics::engine::EngineParameters::with_displacement(cfg.topology.displacement_l() * 1e-3);
     let speeds = hev_physics::engine::linspace(800.0, 6000.0, 27);
-    let full: Vec<(f64, f64)> = hev_physics::engine::full_load_curve(
-        &engine,
-        &speeds
-            .iter()
-            .map(|n| n * std::f64::consts::PI / 30.0)
-            .collect::<Vec<_>>(),
-    )
-    .iter()
-    .map(|p| (p.omega * 30.0 / std::f64::consts::PI, p.torque))
-    .collect();
+    let full: Vec<(f64, f64)> = hev_physics::engine::full_load_curve(&engine, &speeds.iter().map(|n| n * std::f64::consts::PI / 30.0).collect::<Vec<_>>())
+        .iter()
+        .map(|p| (p.omega * 30.0 / std::f64::consts::PI, p.torque))
+        .collect();
     let mut map = Vec::new();
     let t_max = full.iter().map(|p| p.1).fold(0.0, f64::max);
     for &n in &speeds {
         for k in 1..=24 {
             let torque = t_max * k as f64 / 24.0;
-            if let Some(op) = hev_physics::engine::steady_state_for_torque(
-                &engine,
-                n * std::f64::consts::PI / 30.0,
-                torque,
-                1.0,
-            ) {
+            if let Some(op) = hev_physics::engine::steady_state_for_torque(&engine, n * std::f64::consts::PI / 30.0, torque, 1.0) {
                 map.push((n, torque, op.eta_brake));
             }
         }
     }
-    let (w, t, on) = (
-        r.column("driveline.omega_ice").unwrap_or_default(),
-        r.column("engine.T_ice").unwrap_or_default(),
-        r.column("engine.running").unwrap_or_default(),
-    );
+    let (w, t, on) = (r.column("driveline.omega_ice").unwrap_or_default(), r.column("engine.T_ice").unwrap_or_default(), r.column("engine.running").unwrap_or_default());
     let points: Vec<(f64, f64)> = w
         .iter()
         .zip(&t)
@@ -1037,13 +795,7 @@ fn plots(cfg: &VehicleConfig, r: &Results, out: &Path) -> Result<(), String> {
         .filter(|((_, t), on)| **on > 0.5 && **t > 0.0)
         .map(|((w, t), _)| (w * 30.0 / std::f64::consts::PI, *t))
         .collect();
-    operating_points(
-        &out.join("operating_points.png"),
-        &format!("{title}: ICE operating points"),
-        &map,
-        &full,
-        &points,
-    )
+    operating_points(&out.join("operating_points.png"), &format!("{title}: ICE operating points"), &map, &full, &points)
 }
 
 #[cfg(test)]
@@ -1055,22 +807,10 @@ mod tests {
     #[test]
     fn a_relative_cycle_path_without_csv_is_read_as_a_file() {
         let dir = tempfile::Builder::new().tempdir_in(".").unwrap();
-        let name = dir
-            .path()
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .into_owned();
-        std::fs::write(
-            dir.path().join("mine.txt"),
-            "time_s,speed_kmh\n0,0\n10,36\n",
-        )
-        .unwrap();
+        let name = dir.path().file_name().unwrap().to_string_lossy().into_owned();
+        std::fs::write(dir.path().join("mine.txt"), "time_s,speed_kmh\n0,0\n10,36\n").unwrap();
         let c = load_cycle(Path::new("/no/such/fmu/dir"), &format!("{name}/mine.txt")).unwrap();
-        assert_eq!(
-            (c.name.as_str(), c.end_time(), c.max_speed()),
-            ("mine", 10.0, 10.0)
-        );
+        assert_eq!((c.name.as_str(), c.end_time(), c.max_speed()), ("mine", 10.0, 10.0));
     }
 
     /// The Controller gets a relative cycle file as an absolute path (from the current folder),
@@ -1080,14 +820,8 @@ mod tests {
         let cwd = std::env::current_dir().unwrap();
         assert_eq!(cycle_for_fmu("NEDC").unwrap(), "NEDC");
         assert_eq!(cycle_for_fmu("/abs/c.csv").unwrap(), "/abs/c.csv");
-        assert_eq!(
-            cycle_for_fmu("cyc/short.csv").unwrap(),
-            cwd.join("cyc/short.csv").to_str().unwrap()
-        );
-        assert_eq!(
-            cycle_for_fmu("mine.csv").unwrap(),
-            cwd.join("mine.csv").to_str().unwrap()
-        );
+        assert_eq!(cycle_for_fmu("cyc/short.csv").unwrap(), cwd.join("cyc/short.csv").to_str().unwrap());
+        assert_eq!(cycle_for_fmu("mine.csv").unwrap(), cwd.join("mine.csv").to_str().unwrap());
     }
 
     /// A car standing still (0 m/s) while 10 m/s is demanded strands after 5 s of it
@@ -1096,15 +830,8 @@ mod tests {
     #[test]
     fn a_stranded_car_stops_the_run_unless_trace_misses_are_allowed() {
         for stop_on_strand in [true, false] {
-            let mut tee = Tee {
-                csv: crate::outdir::Guarded::new(CsvRecorder::new(Vec::new())),
-                results: Results::default(),
-                watch: StrandWatch::default(),
-                speeds: None,
-                stop_on_strand,
-            };
-            tee.header(&[V_VEHICLE.to_owned(), V_DEMAND.to_owned()])
-                .unwrap();
+            let mut tee = Tee { csv: crate::outdir::Guarded::new(CsvRecorder::new(Vec::new())), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand };
+            tee.header(&[V_VEHICLE.to_owned(), V_DEMAND.to_owned()]).unwrap();
             for t in 0..5 {
                 tee.row(f64::from(t), &[0.0, 10.0]).unwrap();
                 assert!(!tee.stop_requested(), "t = {t} s");
@@ -1131,10 +858,7 @@ mod tests {
             speed_error_rms_kmh: 1.0,
             speed_error_max_kmh: 3.0,
             time_outside_band_s: 0.0,
-            energy_audit: EnergyAudit::Residual {
-                relative: 1e-12,
-                work_in_j: 1e6,
-            },
+            energy_audit: EnergyAudit::Residual { relative: 1e-12, work_in_j: 1e6 },
             end_time_s: 100.0,
             planned_end_s: 100.0,
             stranding: None,
@@ -1154,18 +878,9 @@ mod tests {
             time: vec![0.0, 0.5, 1.0],
             rows: vec![vec![0.6, 0.0], vec![0.59, 12.5], vec![0.585, 30.0]],
         };
-        assert_eq!(
-            (r.first("battery.SOC"), r.last("battery.SOC")),
-            (Some(0.6), Some(0.585))
-        );
-        assert_eq!(
-            (r.first("driveline.E_road"), r.last("driveline.E_road")),
-            (Some(0.0), Some(30.0))
-        );
-        assert_eq!(
-            (r.first("engine.fuel_volume"), r.last("engine.fuel_volume")),
-            (None, None)
-        );
+        assert_eq!((r.first("battery.SOC"), r.last("battery.SOC")), (Some(0.6), Some(0.585)));
+        assert_eq!((r.first("driveline.E_road"), r.last("driveline.E_road")), (Some(0.0), Some(30.0)));
+        assert_eq!((r.first("engine.fuel_volume"), r.last("engine.fuel_volume")), (None, None));
     }
 
     /// A stranded car's warning says the run ended at the stranding only where it did: a run
@@ -1173,26 +888,14 @@ mod tests {
     #[test]
     fn the_stranding_warning_says_where_the_run_ended_only_if_it_ended_early() {
         let stranded = |end: f64| Summary {
-            stranding: Some(crate::trace::Stranding {
-                since_s: 40.0,
-                at_s: 45.0,
-                demand_kmh: 30.0,
-            }),
+            stranding: Some(crate::trace::Stranding { since_s: 40.0, at_s: 45.0, demand_kmh: 30.0 }),
             stranded_s: 5.0,
             end_time_s: end,
             ..followed()
         };
-        let text = |s: &Summary| {
-            s.warnings()
-                .into_iter()
-                .find(|w| w.contains("stranded"))
-                .unwrap()
-        };
+        let text = |s: &Summary| s.warnings().into_iter().find(|w| w.contains("stranded")).unwrap();
         let early = text(&stranded(45.0));
-        assert!(
-            early.contains("the run ended there, at t = 45.0 s of 100.0 s"),
-            "{early}"
-        );
+        assert!(early.contains("the run ended there, at t = 45.0 s of 100.0 s"), "{early}");
         let full = text(&stranded(100.0));
         assert!(!full.contains("ended there"), "{full}");
     }
@@ -1200,11 +903,7 @@ mod tests {
     #[test]
     fn a_run_within_every_tolerance_has_no_warning() {
         let s = followed();
-        assert!(
-            s.followed_trace() && s.warnings().is_empty(),
-            "{:?}",
-            s.warnings()
-        );
+        assert!(s.followed_trace() && s.warnings().is_empty(), "{:?}", s.warnings());
         assert!(!s.text().contains("WARNING"));
         assert!(s.text().contains("followed the trace yes"));
         assert_eq!(s.followed_trace_label(), "yes");
@@ -1213,91 +912,36 @@ mod tests {
     #[test]
     fn each_exceeded_tolerance_gives_one_warning() {
         // the speed error just above 1 m/s
-        let s = Summary {
-            speed_error_max_kmh: 3.61,
-            ..followed()
-        };
+        let s = Summary { speed_error_max_kmh: 3.61, ..followed() };
         assert_eq!(s.warnings().len(), 1);
-        assert!(
-            s.warnings()[0].starts_with("WARNING: the speed error reaches 3.61 km/h"),
-            "{:?}",
-            s.warnings()
-        );
+        assert!(s.warnings()[0].starts_with("WARNING: the speed error reaches 3.61 km/h"), "{:?}", s.warnings());
         assert_eq!(s.trace_misses(), ["speed"]);
         assert!(!s.followed_trace());
         // the distance 0.11 % short
-        let s = Summary {
-            distance_km: 0.9989,
-            ..followed()
-        };
+        let s = Summary { distance_km: 0.9989, ..followed() };
         assert_eq!(s.trace_misses(), ["distance"]);
         assert!(s.warnings()[0].contains("-0.11 %"), "{:?}", s.warnings());
         // the energy audit: exceeded, or not available; neither is a trace miss
-        let s = Summary {
-            energy_audit: EnergyAudit::Residual {
-                relative: -0.0021,
-                work_in_j: 1e6,
-            },
-            ..followed()
-        };
+        let s = Summary { energy_audit: EnergyAudit::Residual { relative: -0.0021, work_in_j: 1e6 }, ..followed() };
         assert_eq!(s.trace_misses(), ["energy_audit"]);
-        assert!(
-            s.followed_trace() && s.warnings()[0].contains("-0.210 %"),
-            "{:?}",
-            s.warnings()
-        );
-        let s = Summary {
-            energy_audit: EnergyAudit::NotAvailable("because".into()),
-            ..followed()
-        };
+        assert!(s.followed_trace() && s.warnings()[0].contains("-0.210 %"), "{:?}", s.warnings());
+        let s = Summary { energy_audit: EnergyAudit::NotAvailable("because".into()), ..followed() };
         assert_eq!(s.warnings(), ["WARNING: no energy audit: because"]);
         // stranded, and the run ended there
-        let st = Stranding {
-            since_s: 40.0,
-            at_s: 45.0,
-            demand_kmh: 32.0,
-        };
-        let s = Summary {
-            stranding: Some(st),
-            stranded_s: 5.0,
-            end_time_s: 45.0,
-            ..followed()
-        };
+        let st = Stranding { since_s: 40.0, at_s: 45.0, demand_kmh: 32.0 };
+        let s = Summary { stranding: Some(st), stranded_s: 5.0, end_time_s: 45.0, ..followed() };
         assert_eq!(s.trace_misses(), ["stranded"]);
         assert_eq!(s.followed_trace_label(), "no (stranded)");
-        assert!(
-            s.warnings()[0].contains("t = 40.0 s") && s.warnings()[0].contains("ended there"),
-            "{:?}",
-            s.warnings()
-        );
+        assert!(s.warnings()[0].contains("t = 40.0 s") && s.warnings()[0].contains("ended there"), "{:?}", s.warnings());
         assert!(s.text().contains("of 100.0 s (ended early)"));
         // a cycle that stands still (hev simulate --stop 5 on NEDC): a car that has not moved
         // followed it (no "NaN % off"); one that moved missed it, and the warning says so
-        let s = Summary {
-            cycle_distance_km: 0.0,
-            distance_km: 0.0,
-            ..followed()
-        };
-        assert!(
-            s.trace_misses().is_empty() && s.followed_trace(),
-            "{:?}",
-            s.trace_misses()
-        );
-        assert!(
-            s.text().contains("the cycle covers none up to here") && !s.text().contains("NaN"),
-            "{}",
-            s.text()
-        );
-        let s = Summary {
-            cycle_distance_km: 0.0,
-            ..followed()
-        };
+        let s = Summary { cycle_distance_km: 0.0, distance_km: 0.0, ..followed() };
+        assert!(s.trace_misses().is_empty() && s.followed_trace(), "{:?}", s.trace_misses());
+        assert!(s.text().contains("the cycle covers none up to here") && !s.text().contains("NaN"), "{}", s.text());
+        let s = Summary { cycle_distance_km: 0.0, ..followed() };
         assert_eq!(s.trace_misses(), ["distance"]);
-        assert!(
-            s.warnings()[0].contains("drove 1.0005 km where the cycle covers none up to t = 100 s"),
-            "{:?}",
-            s.warnings()
-        );
+        assert!(s.warnings()[0].contains("drove 1.0005 km where the cycle covers none up to t = 100 s"), "{:?}", s.warnings());
     }
 
     #[test]
@@ -1305,22 +949,9 @@ mod tests {
         let old = "vehicle,strategy,cycle,distance_km,fuel_l,fuel_l_per_10km,soc_start,soc_end,fuel_l_per_10km_soc_corrected,speed_error_rms_kmh,speed_error_max_kmh";
         assert!(Summary::csv_header().starts_with(&format!("{old},")));
         let header: Vec<&str> = Summary::csv_header().split(',').collect();
-        assert!(
-            header
-                .iter()
-                .all(|h| !h.is_empty() && !h.contains(char::is_whitespace)),
-            "{header:?}"
-        );
-        let st = Stranding {
-            since_s: 40.0,
-            at_s: 45.0,
-            demand_kmh: 32.0,
-        };
-        let s = Summary {
-            stranding: Some(st),
-            speed_error_max_kmh: 20.0,
-            ..followed()
-        };
+        assert!(header.iter().all(|h| !h.is_empty() && !h.contains(char::is_whitespace)), "{header:?}");
+        let st = Stranding { since_s: 40.0, at_s: 45.0, demand_kmh: 32.0 };
+        let s = Summary { stranding: Some(st), speed_error_max_kmh: 20.0, ..followed() };
         let row = s.csv_row();
         let cells: Vec<&str> = row.split(',').collect();
         assert_eq!(cells.len(), header.len(), "{row}");
@@ -1328,20 +959,14 @@ mod tests {
         assert_eq!(at("followed_trace"), "false");
         assert_eq!(at("trace_miss"), "stranded;speed");
         assert_eq!(at("stranded_at_s"), "45");
-        assert_eq!(
-            at("distance_difference_pct").parse::<f64>().unwrap(),
-            100.0 * (1.0005 / 1.0 - 1.0)
-        );
+        assert_eq!(at("distance_difference_pct").parse::<f64>().unwrap(), 100.0 * (1.0005 / 1.0 - 1.0));
     }
 
     /// A cycle file's path with a comma and a quote: quoted in summary.csv (RFC 4180), read back
     /// as it was by a CSV reader, every other cell in its column.
     #[test]
     fn a_cycle_path_with_a_comma_keeps_the_columns() {
-        let s = Summary {
-            cycle: "/data/run 1,\"hot\".csv".into(),
-            ..followed()
-        };
+        let s = Summary { cycle: "/data/run 1,\"hot\".csv".into(), ..followed() };
         let text = format!("{}\n{}\n", Summary::csv_header(), s.csv_row());
         let mut r = csv::Reader::from_reader(text.as_bytes());
         let header = r.headers().unwrap().clone();

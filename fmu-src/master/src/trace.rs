@@ -79,10 +79,7 @@ pub const ENERGY_TERMS: &[(&str, EnergyRole)] = &[
 
 /// The role of the Driveline output `name` in the audit, if it is one of [`ENERGY_TERMS`].
 pub fn energy_role(name: &str) -> Option<EnergyRole> {
-    ENERGY_TERMS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, r)| *r)
+    ENERGY_TERMS.iter().find(|(n, _)| *n == name).map(|(_, r)| *r)
 }
 
 /// The speed error [m/s] of a trace: (RMS, maximum magnitude).
@@ -91,12 +88,7 @@ pub fn speed_error(v: &[f64], v_demand: &[f64]) -> (f64, f64) {
     if n == 0 {
         return (f64::NAN, f64::NAN);
     }
-    let (sq, max) = v
-        .iter()
-        .zip(v_demand)
-        .fold((0.0, 0.0f64), |(s, m), (a, b)| {
-            (s + (a - b) * (a - b), m.max((a - b).abs()))
-        });
+    let (sq, max) = v.iter().zip(v_demand).fold((0.0, 0.0f64), |(s, m), (a, b)| (s + (a - b) * (a - b), m.max((a - b).abs())));
     ((sq / n as f64).sqrt(), max)
 }
 
@@ -145,9 +137,7 @@ pub fn time_outside_band(t: &[f64], v: &[f64], v_demand: &[f64]) -> f64 {
     let band = window_min_max(&t[..n], &v_demand[..n], EPA_BAND_TIME);
     (0..n)
         .filter(|&i| v[i] < band[i].0 - EPA_BAND_SPEED || v[i] > band[i].1 + EPA_BAND_SPEED)
-        .fold(0.0, |sum, i| {
-            sum + 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)])
-        })
+        .fold(0.0, |sum, i| sum + 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]))
 }
 
 /// The distance [m] of a piecewise-linear trace of `(time, speed)` points from its first point
@@ -195,11 +185,7 @@ impl EnergyAudit {
 /// The audit from the Driveline's energy outputs: `terms` are `(name, value at the start, value
 /// at the end)` of every `E_*` output the Driveline provides.
 pub fn energy_audit(terms: &[(String, f64, f64)]) -> EnergyAudit {
-    let unknown: Vec<&str> = terms
-        .iter()
-        .filter(|(n, _, _)| energy_role(n).is_none())
-        .map(|(n, _, _)| n.as_str())
-        .collect();
+    let unknown: Vec<&str> = terms.iter().filter(|(n, _, _)| energy_role(n).is_none()).map(|(n, _, _)| n.as_str()).collect();
     if !unknown.is_empty() {
         return EnergyAudit::NotAvailable(format!(
             "the Driveline's energy output(s) {} are not classified in the audit's list (trace.rs ENERGY_TERMS)",
@@ -208,9 +194,7 @@ pub fn energy_audit(terms: &[(String, f64, f64)]) -> EnergyAudit {
     }
     let has = |role: EnergyRole| terms.iter().any(|(n, _, _)| energy_role(n) == Some(role));
     if !(has(EnergyRole::WorkIn) && has(EnergyRole::Stored)) {
-        return EnergyAudit::NotAvailable(
-            "the Driveline provides no work or no stored-energy output".into(),
-        );
+        return EnergyAudit::NotAvailable("the Driveline provides no work or no stored-energy output".into());
     }
     let (mut work_in, mut stored, mut absorbed) = (0.0, 0.0, 0.0);
     for (name, start, end) in terms {
@@ -224,10 +208,7 @@ pub fn energy_audit(terms: &[(String, f64, f64)]) -> EnergyAudit {
     if work_in == 0.0 || !work_in.is_finite() {
         return EnergyAudit::NotAvailable(format!("no work done on the driveline ({work_in} J)"));
     }
-    EnergyAudit::Residual {
-        relative: (work_in - stored - absorbed) / work_in,
-        work_in_j: work_in,
-    }
+    EnergyAudit::Residual { relative: (work_in - stored - absorbed) / work_in, work_in_j: work_in }
 }
 
 /// A stranding: the car stood still from `since` while the cycle demanded motion, and still did
@@ -258,11 +239,7 @@ impl StrandWatch {
         if v < STANDSTILL_SPEED && v_demand > MOTION_DEMAND {
             let since = *self.spell.get_or_insert(t);
             if self.first.is_none() && t - since >= STRAND_SECONDS - 1e-9 {
-                self.first = Some(Stranding {
-                    since_s: since,
-                    at_s: t,
-                    demand_kmh: v_demand * 3.6,
-                });
+                self.first = Some(Stranding { since_s: since, at_s: t, demand_kmh: v_demand * 3.6 });
             }
         } else if let Some(since) = self.spell.take() {
             self.close(since, self.last_t);
@@ -279,13 +256,7 @@ impl StrandWatch {
     /// Total time [s] spent in strandings (spells of at least [`STRAND_SECONDS`]), up to the
     /// last point observed.
     pub fn stranded_s(&self) -> f64 {
-        let open = self.spell.map_or(0.0, |since| {
-            if self.last_t - since >= STRAND_SECONDS - 1e-9 {
-                self.last_t - since
-            } else {
-                0.0
-            }
-        });
+        let open = self.spell.map_or(0.0, |since| if self.last_t - since >= STRAND_SECONDS - 1e-9 { self.last_t - since } else { 0.0 });
         self.closed_s + open
     }
 }
@@ -325,10 +296,7 @@ mod tests {
         // each point takes half of its neighbouring intervals: 0.5 + 0.5 s over [0, 1] s
         let d = [10.0, 10.0];
         assert!(close(time_outside_band(&[0.0, 1.0], &[0.0, 0.0], &d), 1.0));
-        assert!(
-            close(time_outside_band(&[0.0], &[0.0], &d[..1]), 0.0),
-            "one point spans no time"
-        );
+        assert!(close(time_outside_band(&[0.0], &[0.0], &d[..1]), 0.0), "one point spans no time");
     }
 
     #[test]
@@ -346,10 +314,7 @@ mod tests {
     fn window_extremes_over_a_step() {
         // demand steps from 0 to 10 at t = 3 (0.5 s samples): the window of t = 2 reaches 3
         let t: Vec<f64> = (0..=12).map(|k| f64::from(k) * 0.5).collect();
-        let x: Vec<f64> = t
-            .iter()
-            .map(|&s| if s >= 3.0 { 10.0 } else { 0.0 })
-            .collect();
+        let x: Vec<f64> = t.iter().map(|&s| if s >= 3.0 { 10.0 } else { 0.0 }).collect();
         let w = window_min_max(&t, &x, 1.0);
         assert_eq!(w[3], (0.0, 0.0)); // t = 1.5: window 0.5..2.5
         assert_eq!(w[4], (0.0, 10.0)); // t = 2: window 1..3
@@ -370,9 +335,7 @@ mod tests {
     }
 
     fn terms(list: &[(&str, f64, f64)]) -> Vec<(String, f64, f64)> {
-        list.iter()
-            .map(|(n, a, b)| (n.to_string(), *a, *b))
-            .collect()
+        list.iter().map(|(n, a, b)| (n.to_string(), *a, *b)).collect()
     }
 
     #[test]
@@ -390,10 +353,7 @@ mod tests {
             ("E_grade", 0.0, 100.0),
         ]);
         match energy_audit(&t) {
-            EnergyAudit::Residual {
-                relative,
-                work_in_j,
-            } => {
+            EnergyAudit::Residual { relative, work_in_j } => {
                 assert!(close(work_in_j, 910.0));
                 assert!(close(relative, 4.0 / 910.0), "{relative}");
             }
@@ -403,33 +363,22 @@ mod tests {
 
     #[test]
     fn energy_audit_refuses_an_unknown_term() {
-        let t = terms(&[
-            ("E_ice", 0.0, 1000.0),
-            ("E_kinetic", 0.0, 1000.0),
-            ("E_mystery", 0.0, 5.0),
-        ]);
+        let t = terms(&[("E_ice", 0.0, 1000.0), ("E_kinetic", 0.0, 1000.0), ("E_mystery", 0.0, 5.0)]);
         match energy_audit(&t) {
             EnergyAudit::NotAvailable(why) => assert!(why.contains("E_mystery"), "{why}"),
             other => panic!("{other:?}"),
         }
-        assert!(
-            energy_audit(&terms(&[("E_road", 0.0, 5.0)]))
-                .residual()
-                .is_none()
-        );
+        assert!(energy_audit(&terms(&[("E_road", 0.0, 5.0)])).residual().is_none());
     }
 
     #[test]
     fn every_energy_output_of_the_driveline_is_classified() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../modelDescription/Driveline.xml");
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription/Driveline.xml");
         let md = hev_model_description::ModelDescription::read(&path).unwrap();
         let outputs: Vec<&str> = md
             .variables()
             .iter()
-            .filter(|v| {
-                v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_")
-            })
+            .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
             .map(|v| v.name.as_str())
             .collect();
         assert!(outputs.len() >= 11, "{outputs:?}");
@@ -462,12 +411,7 @@ mod tests {
     #[test]
     fn a_slow_launch_or_a_stop_is_not_stranding() {
         // the car launches 4.9 s after the demand passes 1 m/s
-        let w = watch(20, |t| {
-            (
-                if t >= 5.9 { 0.5 } else { 0.0 },
-                if t >= 1.0 { 2.0 } else { 0.0 },
-            )
-        });
+        let w = watch(20, |t| (if t >= 5.9 { 0.5 } else { 0.0 }, if t >= 1.0 { 2.0 } else { 0.0 }));
         assert!(w.first.is_none());
         assert!(close(w.stranded_s(), 0.0));
         // standing still while the cycle stands still, or creeps below 1 m/s
@@ -478,12 +422,7 @@ mod tests {
     #[test]
     fn two_strandings_add_up() {
         // stands still 2..9 s (7 s) and 12..20 s (8 s), moves in between
-        let w = watch(20, |t| {
-            (
-                if (9.0..12.0).contains(&t) { 3.0 } else { 0.0 },
-                if t >= 2.0 { 3.0 } else { 0.0 },
-            )
-        });
+        let w = watch(20, |t| (if (9.0..12.0).contains(&t) { 3.0 } else { 0.0 }, if t >= 2.0 { 3.0 } else { 0.0 }));
         assert!(close(w.first.unwrap().at_s, 7.0));
         assert!(close(w.stranded_s(), 6.9 + 8.0), "{}", w.stranded_s());
     }

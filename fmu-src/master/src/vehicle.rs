@@ -88,10 +88,7 @@ impl Machines {
             (Machines::Sized, _) => ElectricMachineParameters::parallel_em(),
             // Twice the 80 A continuous rating as a short-time peak for the series traction
             // inverter (PM traction drives are rated 2–3× for seconds; no thermal model).
-            (Machines::Thesis, Topology::Series) => ElectricMachineParameters {
-                i_motor_max: 160.0,
-                ..ElectricMachineParameters::appendix_a()
-            },
+            (Machines::Thesis, Topology::Series) => ElectricMachineParameters { i_motor_max: 160.0, ..ElectricMachineParameters::appendix_a() },
             (Machines::Thesis, _) => ElectricMachineParameters::appendix_a(),
         }
     }
@@ -102,11 +99,7 @@ impl Machines {
             Machines::Sized => ElectricMachineParameters::series_generator(),
             // k 1.6: back-EMF 211 V at the 12 kW set point, below the battery's voltage; 80 A
             // gives 128 N·m, above the engine's full-load torque.
-            Machines::Thesis => ElectricMachineParameters {
-                k: 1.6,
-                i_generator_max: 80.0,
-                ..ElectricMachineParameters::appendix_a()
-            },
+            Machines::Thesis => ElectricMachineParameters { k: 1.6, i_generator_max: 80.0, ..ElectricMachineParameters::appendix_a() },
         }
     }
 
@@ -167,9 +160,7 @@ impl std::str::FromStr for Topology {
             "parallel" => Ok(Topology::Parallel),
             "series" => Ok(Topology::Series),
             "conventional" => Ok(Topology::Conventional),
-            _ => Err(format!(
-                "unknown vehicle '{s}' (use parallel, series or conventional)"
-            )),
+            _ => Err(format!("unknown vehicle '{s}' (use parallel, series or conventional)")),
         }
     }
 }
@@ -231,12 +222,7 @@ pub struct VehicleConfig {
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection {
-        start_element: a.into(),
-        start_connector: ac.into(),
-        end_element: b.into(),
-        end_connector: bc.into(),
-    }
+    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
 }
 
 /// The genset shaft's inertia of the series car: the ICE's and the generator's [kg·m²].
@@ -248,10 +234,7 @@ fn comp(name: &str, fmu: &str, parameters: Vec<(&str, Value)>) -> Component {
     Component {
         name: name.into(),
         source: format!("resources/{fmu}.fmu"),
-        parameters: parameters
-            .into_iter()
-            .map(|(n, v)| (n.to_owned(), v))
-            .collect(),
+        parameters: parameters.into_iter().map(|(n, v)| (n.to_owned(), v)).collect(),
     }
 }
 
@@ -282,16 +265,12 @@ impl VehicleConfig {
             controller.extend(controller_machine_parameters(&traction));
         }
         if t == Topology::Series {
-            let (k_p_gen, k_i_gen) =
-                Machines::generator_gains(&generator, genset_inertia(&generator));
+            let (k_p_gen, k_i_gen) = Machines::generator_gains(&generator, genset_inertia(&generator));
             controller.extend([
                 ("P_series", Real(SERIES_P)),
                 ("omega_series", Real(0.0)),
                 // the generator's neutral duty per speed: k_gen / u_batt at SOC 0.5
-                (
-                    "alpha_gen",
-                    Real(generator.k / hev_physics::controller::U_BATT_NOMINAL),
-                ),
+                ("alpha_gen", Real(generator.k / hev_physics::controller::U_BATT_NOMINAL)),
                 ("k_gen", Real(generator.k)),
                 ("R_gen", Real(generator.resistance)),
                 ("omega_base_gen", Real(generator.omega_base)),
@@ -304,10 +283,7 @@ impl VehicleConfig {
             comp("controller", "Controller", controller),
             comp("engine", "Engine", vec![("V_d", Real(t.displacement_l()))]),
             comp("driveline", "Driveline", {
-                let mut p = vec![
-                    ("topology", Integer(t.driveline_topology())),
-                    ("flexible_shaft", Boolean(self.flexible_shaft)),
-                ];
+                let mut p = vec![("topology", Integer(t.driveline_topology())), ("flexible_shaft", Boolean(self.flexible_shaft))];
                 if t.has_battery() {
                     p.push(("I_em", Real(traction.inertia)));
                 }
@@ -351,18 +327,8 @@ impl VehicleConfig {
             // The engine's start and its friction clutch (the series genset is started by its
             // generator and has no clutch to the wheels).
             c.push(conn("controller", "starter", "engine", "starter"));
-            c.push(conn(
-                "controller",
-                "clutch_ice_engagement",
-                "driveline",
-                "clutch_ice_engagement",
-            ));
-            c.push(conn(
-                "driveline",
-                "clutch_ice_state",
-                "controller",
-                "clutch_ice_state",
-            ));
+            c.push(conn("controller", "clutch_ice_engagement", "driveline", "clutch_ice_engagement"));
+            c.push(conn("driveline", "clutch_ice_state", "controller", "clutch_ice_state"));
         }
         if t == Topology::Conventional {
             c.push(conn("controller", "gear", "driveline", "gear"));
@@ -382,29 +348,15 @@ impl VehicleConfig {
                 conn("em", "T_em", "driveline", "T_em"),
                 conn("em", "i_batt", "battery", "i_batt"),
                 conn("battery", "SOC", "controller", "SOC"),
-                conn(
-                    "battery",
-                    "i_discharge_available",
-                    "controller",
-                    "i_discharge_available",
-                ),
-                conn(
-                    "battery",
-                    "i_charge_available",
-                    "controller",
-                    "i_charge_available",
-                ),
+                conn("battery", "i_discharge_available", "controller", "i_discharge_available"),
+                conn("battery", "i_charge_available", "controller", "i_charge_available"),
                 conn("driveline", "omega_em", "controller", "omega_em"),
                 conn("battery", "u_terminal", "controller", "u_batt"),
             ]);
         }
         if t == Topology::Series {
             // The generator: the EM's equations with the ICE torque as load (thesis 2.3.5).
-            components.push(comp(
-                "generator",
-                "ElectricMachine",
-                machine_parameters(&generator),
-            ));
+            components.push(comp("generator", "ElectricMachine", machine_parameters(&generator)));
             c.extend([
                 conn("controller", "S_gen", "generator", "S_em"),
                 conn("battery", "u_terminal", "generator", "u_batt"),
@@ -424,17 +376,9 @@ impl VehicleConfig {
         }
         // The Controller's G_em is the Driveline's (the series gear, or a --set driveline.G_em),
         // unless the Controller's own is set.
-        let g_em = components
-            .iter()
-            .find(|c| c.name == "driveline")
-            .and_then(|c| c.parameters.iter().find(|(n, _)| n == "G_em"))
-            .map(|(_, v)| v.clone());
-        if let Some(g_em) = g_em.filter(|_| {
-            !self
-                .overrides
-                .iter()
-                .any(|(c, n, _)| c == "controller" && n == "G_em")
-        }) && let Some(cmp) = components.iter_mut().find(|c| c.name == "controller")
+        let g_em = components.iter().find(|c| c.name == "driveline").and_then(|c| c.parameters.iter().find(|(n, _)| n == "G_em")).map(|(_, v)| v.clone());
+        if let Some(g_em) = g_em.filter(|_| !self.overrides.iter().any(|(c, n, _)| c == "controller" && n == "G_em"))
+            && let Some(cmp) = components.iter_mut().find(|c| c.name == "controller")
         {
             cmp.parameters.retain(|(n, _)| n != "G_em");
             cmp.parameters.push(("G_em".into(), g_em));
@@ -473,71 +417,27 @@ impl VehicleConfig {
         .collect();
         if self.topology.has_battery() {
             r.extend(
-                [
-                    "battery.SOC",
-                    "battery.i_actual",
-                    "battery.u_terminal",
-                    "em.T_em",
-                    "em.p_mechanical",
-                    "em.p_electric",
-                    "em.E_electric",
-                    "controller.S_em",
-                ]
-                .iter()
-                .map(|s| s.to_string()),
+                ["battery.SOC", "battery.i_actual", "battery.u_terminal", "em.T_em", "em.p_mechanical", "em.p_electric", "em.E_electric", "controller.S_em"]
+                    .iter()
+                    .map(|s| s.to_string()),
             );
         }
         if self.topology == Topology::Series {
             r.extend(
-                [
-                    "generator.p_electric",
-                    "generator.T_em",
-                    "generator.i_batt",
-                    "em.i_batt",
-                    "driveline.omega_gen",
-                    "controller.S_gen",
-                    "battery.limit_active",
-                ]
-                .iter()
-                .map(|s| s.to_string()),
+                ["generator.p_electric", "generator.T_em", "generator.i_batt", "em.i_batt", "driveline.omega_gen", "controller.S_gen", "battery.limit_active"]
+                    .iter()
+                    .map(|s| s.to_string()),
             );
         }
         if self.topology != Topology::Series {
             // the engine's start and its clutch
-            r.extend(
-                [
-                    "controller.starter",
-                    "driveline.clutch_ice_state",
-                    "controller.clutch_ice_engagement",
-                ]
-                .iter()
-                .map(|s| s.to_string()),
-            );
+            r.extend(["controller.starter", "driveline.clutch_ice_state", "controller.clutch_ice_engagement"].iter().map(|s| s.to_string()));
         }
         if self.topology == Topology::Parallel {
-            r.extend(
-                [
-                    "controller.G_ice",
-                    "controller.behind",
-                    "controller.em_saturated",
-                ]
-                .iter()
-                .map(|s| s.to_string()),
-            );
-            if hev_physics::controller::Strategy::from_name(&self.strategy)
-                .is_ok_and(|s| s.uses_policy())
-            {
+            r.extend(["controller.G_ice", "controller.behind", "controller.em_saturated"].iter().map(|s| s.to_string()));
+            if hev_physics::controller::Strategy::from_name(&self.strategy).is_ok_and(|s| s.uses_policy()) {
                 // the online policy's split and its solve time (what the policy costs per call)
-                r.extend(
-                    [
-                        "controller.P_demand",
-                        "controller.P_ice_split",
-                        "controller.P_em_split",
-                        "controller.split_solve_time",
-                    ]
-                    .iter()
-                    .map(|s| s.to_string()),
-                );
+                r.extend(["controller.P_demand", "controller.P_ice_split", "controller.P_em_split", "controller.split_solve_time"].iter().map(|s| s.to_string()));
             }
         }
         if self.topology == Topology::Conventional {
@@ -549,12 +449,8 @@ impl VehicleConfig {
 
 /// Parses `component.parameter=value` (value: a number, true/false, or text).
 pub fn parse_override(s: &str) -> Result<(String, String, Value), String> {
-    let (lhs, value) = s
-        .split_once('=')
-        .ok_or_else(|| format!("'{s}': expected component.parameter=value"))?;
-    let (component, name) = lhs
-        .split_once('.')
-        .ok_or_else(|| format!("'{s}': expected component.parameter=value"))?;
+    let (lhs, value) = s.split_once('=').ok_or_else(|| format!("'{s}': expected component.parameter=value"))?;
+    let (component, name) = lhs.split_once('.').ok_or_else(|| format!("'{s}': expected component.parameter=value"))?;
     if component.is_empty() || name.is_empty() {
         return Err(format!("'{s}': expected component.parameter=value"));
     }
@@ -585,10 +481,7 @@ mod tests {
         let mut v = Vec::new();
         for machines in Machines::ALL {
             for t in [Topology::Parallel, Topology::Series] {
-                let cfg = VehicleConfig {
-                    machines,
-                    ..VehicleConfig::new(t)
-                };
+                let cfg = VehicleConfig { machines, ..VehicleConfig::new(t) };
                 v.push((machines, t, cfg.system()));
             }
         }
@@ -597,31 +490,15 @@ mod tests {
 
     /// The value `sys` binds to `comp.name`, if any.
     fn parameter(sys: &cosim::ssp::System, comp: &str, name: &str) -> Option<Value> {
-        sys.component(comp).and_then(|c| {
-            c.parameters
-                .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, v)| v.clone())
-        })
+        sys.component(comp).and_then(|c| c.parameters.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()))
     }
 
     fn descriptions() -> HashMap<String, ModelDescription> {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription");
-        [
-            "Controller",
-            "Engine",
-            "ElectricMachine",
-            "Battery",
-            "Driveline",
-        ]
-        .iter()
-        .map(|n| {
-            (
-                format!("resources/{n}.fmu"),
-                ModelDescription::read(&dir.join(format!("{n}.xml"))).unwrap(),
-            )
-        })
-        .collect()
+        ["Controller", "Engine", "ElectricMachine", "Battery", "Driveline"]
+            .iter()
+            .map(|n| (format!("resources/{n}.fmu"), ModelDescription::read(&dir.join(format!("{n}.xml"))).unwrap()))
+            .collect()
     }
 
     /// Every connection, parameter and recorded variable of the three vehicles names a variable
@@ -632,60 +509,24 @@ mod tests {
         for t in Topology::ALL {
             let cfg = VehicleConfig::new(t);
             let sys = cfg.system();
-            let md_of = |comp: &str| {
-                &mds[&sys
-                    .component(comp)
-                    .unwrap_or_else(|| panic!("{comp}"))
-                    .source]
-            };
+            let md_of = |comp: &str| &mds[&sys.component(comp).unwrap_or_else(|| panic!("{comp}")).source];
             for c in &sys.connections {
-                let from = md_of(&c.start_element)
-                    .variable(&c.start_connector)
-                    .unwrap_or_else(|| panic!("{t:?}: {}.{}", c.start_element, c.start_connector));
-                let to = md_of(&c.end_element)
-                    .variable(&c.end_connector)
-                    .unwrap_or_else(|| panic!("{t:?}: {}.{}", c.end_element, c.end_connector));
-                assert_eq!(
-                    from.causality,
-                    Causality::Output,
-                    "{t:?}: {}.{}",
-                    c.start_element,
-                    c.start_connector
-                );
-                assert_eq!(
-                    to.causality,
-                    Causality::Input,
-                    "{t:?}: {}.{}",
-                    c.end_element,
-                    c.end_connector
-                );
+                let from = md_of(&c.start_element).variable(&c.start_connector).unwrap_or_else(|| panic!("{t:?}: {}.{}", c.start_element, c.start_connector));
+                let to = md_of(&c.end_element).variable(&c.end_connector).unwrap_or_else(|| panic!("{t:?}: {}.{}", c.end_element, c.end_connector));
+                assert_eq!(from.causality, Causality::Output, "{t:?}: {}.{}", c.start_element, c.start_connector);
+                assert_eq!(to.causality, Causality::Input, "{t:?}: {}.{}", c.end_element, c.end_connector);
                 assert_eq!(from.var_type(), to.var_type(), "{t:?}: {c:?}");
             }
             // every input of every component is driven by exactly one connection, except the
             // ones a topology does not use (which keep their start values)
             for comp in &sys.components {
                 for (name, _) in &comp.parameters {
-                    let v = mds[&comp.source]
-                        .variable(name)
-                        .unwrap_or_else(|| panic!("{t:?}: {}.{name}", comp.name));
-                    assert_eq!(
-                        v.causality,
-                        Causality::Parameter,
-                        "{t:?}: {}.{name}",
-                        comp.name
-                    );
+                    let v = mds[&comp.source].variable(name).unwrap_or_else(|| panic!("{t:?}: {}.{name}", comp.name));
+                    assert_eq!(v.causality, Causality::Parameter, "{t:?}: {}.{name}", comp.name);
                 }
                 let md = &mds[&comp.source];
-                for v in md
-                    .variables()
-                    .iter()
-                    .filter(|v| v.causality == Causality::Input)
-                {
-                    let n = sys
-                        .connections
-                        .iter()
-                        .filter(|c| c.end_element == comp.name && c.end_connector == v.name)
-                        .count();
+                for v in md.variables().iter().filter(|v| v.causality == Causality::Input) {
+                    let n = sys.connections.iter().filter(|c| c.end_element == comp.name && c.end_connector == v.name).count();
                     assert!(n <= 1, "{t:?}: {}.{} has {n} sources", comp.name, v.name);
                 }
             }
@@ -700,54 +541,24 @@ mod tests {
     /// ElectricMachine component carries, for both machine sets; the generator's too.
     #[test]
     fn the_controller_knows_the_machines_the_vehicle_carries() {
-        let pairs = [
-            ("k_em", "k_em"),
-            ("R_em", "R_em"),
-            ("omega_base_em", "omega_base"),
-            ("I_em_motor_max", "I_motor_max"),
-            ("I_em_generator_max", "I_generator_max"),
-            ("T_em_max", "T_max"),
-            ("P_em_max", "P_max"),
-            ("omega_em_max", "omega_max"),
-        ];
+        let pairs = [("k_em", "k_em"), ("R_em", "R_em"), ("omega_base_em", "omega_base"), ("I_em_motor_max", "I_motor_max"), ("I_em_generator_max", "I_generator_max"), ("T_em_max", "T_max"), ("P_em_max", "P_max"), ("omega_em_max", "omega_max")];
         for (machines, t, sys) in hybrid_systems() {
             let param = |comp: &str, name: &str| parameter(&sys, comp, name);
             for (c_name, em_name) in pairs {
                 let a = param("controller", c_name);
-                assert!(
-                    a.is_some(),
-                    "{machines:?} {t:?}: controller.{c_name} not set"
-                );
-                assert_eq!(
-                    a,
-                    param("em", em_name),
-                    "{machines:?} {t:?}: controller.{c_name} vs em.{em_name}"
-                );
+                assert!(a.is_some(), "{machines:?} {t:?}: controller.{c_name} not set");
+                assert_eq!(a, param("em", em_name), "{machines:?} {t:?}: controller.{c_name} vs em.{em_name}");
             }
             if t == Topology::Series {
-                for (c_name, em_name) in [
-                    ("k_gen", "k_em"),
-                    ("R_gen", "R_em"),
-                    ("omega_base_gen", "omega_base"),
-                ] {
-                    assert_eq!(
-                        param("controller", c_name),
-                        param("generator", em_name),
-                        "{machines:?}: {c_name}"
-                    );
+                for (c_name, em_name) in [("k_gen", "k_em"), ("R_gen", "R_em"), ("omega_base_gen", "omega_base")] {
+                    assert_eq!(param("controller", c_name), param("generator", em_name), "{machines:?}: {c_name}");
                 }
             }
         }
         // the sets differ where they should: the thesis's machine is Appendix A's
         let thesis = Machines::Thesis.traction(Topology::Parallel);
-        assert_eq!(
-            (thesis.resistance, thesis.k, thesis.t_max),
-            (0.705, 0.44, 0.0)
-        );
-        assert_eq!(
-            Machines::Sized.traction(Topology::Parallel),
-            ElectricMachineParameters::parallel_em()
-        );
+        assert_eq!((thesis.resistance, thesis.k, thesis.t_max), (0.705, 0.44, 0.0));
+        assert_eq!(Machines::Sized.traction(Topology::Parallel), ElectricMachineParameters::parallel_em());
     }
 
     /// The series traction gear turns the sized traction motor at WLTC3b's top speed within its
@@ -756,18 +567,10 @@ mod tests {
     fn series_gear_reaches_wltc_top_speed_within_the_motors_ratings() {
         let d = hev_physics::driveline::DrivelineParameters::default();
         let m = ElectricMachineParameters::series_traction();
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../cycles/WLTC3b.csv"
-        ))
-        .unwrap();
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cycles/WLTC3b.csv")).unwrap();
         let wltc = hev_physics::cycle::DriveCycle::from_csv(&text, "WLTC3b.csv").unwrap();
         let omega = wltc.max_speed() / d.r_wheel * SERIES_G_EM * d.g_f;
-        assert!(
-            omega < m.omega_max && omega > 0.95 * m.omega_max,
-            "{omega} rad/s against {} rad/s",
-            m.omega_max
-        );
+        assert!(omega < m.omega_max && omega > 0.95 * m.omega_max, "{omega} rad/s against {} rad/s", m.omega_max);
         let t_wheels = m.t_max * SERIES_G_EM * d.g_f;
         assert!((t_wheels - 2030.0).abs() < 5.0, "{t_wheels} N·m");
     }
@@ -775,10 +578,7 @@ mod tests {
     /// The reference car starts idling at the Controller's idle set point.
     #[test]
     fn the_reference_car_starts_at_the_controllers_idle_speed() {
-        assert_eq!(
-            CONVENTIONAL_OMEGA_ICE_INIT,
-            hev_physics::controller::ControllerParameters::default().omega_idle
-        );
+        assert_eq!(CONVENTIONAL_OMEGA_ICE_INIT, hev_physics::controller::ControllerParameters::default().omega_idle);
     }
 
     /// The rotor inertias reach the physics through the Driveline, which integrates the
@@ -788,27 +588,13 @@ mod tests {
     #[test]
     fn the_driveline_integrates_the_machines_with_their_own_inertias() {
         let mds = descriptions();
-        assert!(
-            mds["resources/ElectricMachine.fmu"]
-                .variables()
-                .iter()
-                .all(|v| !v.name.to_ascii_lowercase().contains("inertia")
-                    && !v.name.starts_with("J_"))
-        );
+        assert!(mds["resources/ElectricMachine.fmu"].variables().iter().all(|v| !v.name.to_ascii_lowercase().contains("inertia") && !v.name.starts_with("J_")));
         for (machines, t, sys) in hybrid_systems() {
             let param = |comp: &str, name: &str| parameter(&sys, comp, name);
-            assert_eq!(
-                param("driveline", "I_em"),
-                Some(Value::Real(machines.traction(t).inertia)),
-                "{machines:?} {t:?}"
-            );
+            assert_eq!(param("driveline", "I_em"), Some(Value::Real(machines.traction(t).inertia)), "{machines:?} {t:?}");
             let i_gen = param("driveline", "I_gen");
             if t == Topology::Series {
-                assert_eq!(
-                    i_gen,
-                    Some(Value::Real(machines.generator().inertia)),
-                    "{machines:?}"
-                );
+                assert_eq!(i_gen, Some(Value::Real(machines.generator().inertia)), "{machines:?}");
             } else {
                 assert_eq!(i_gen, None, "{machines:?} {t:?}: no generator");
             }
@@ -818,36 +604,15 @@ mod tests {
 
     #[test]
     fn overrides_parse_by_kind() {
-        assert_eq!(
-            parse_override("controller.v_em_limit=14.44").unwrap().2,
-            Value::Real(14.44)
-        );
-        assert_eq!(
-            parse_override("driveline.topology=2").unwrap().2,
-            Value::Integer(2)
-        );
-        assert_eq!(
-            parse_override("controller.shaft_damping=true").unwrap().2,
-            Value::Boolean(true)
-        );
-        assert_eq!(
-            parse_override("controller.cycle=US06").unwrap().2,
-            Value::String("US06".into())
-        );
+        assert_eq!(parse_override("controller.v_em_limit=14.44").unwrap().2, Value::Real(14.44));
+        assert_eq!(parse_override("driveline.topology=2").unwrap().2, Value::Integer(2));
+        assert_eq!(parse_override("controller.shaft_damping=true").unwrap().2, Value::Boolean(true));
+        assert_eq!(parse_override("controller.cycle=US06").unwrap().2, Value::String("US06".into()));
         assert!(parse_override("nonsense").is_err());
-        assert_eq!(
-            parse_override("controller.v_em_limit=nan").unwrap_err(),
-            "'controller.v_em_limit=nan': the value nan is not a finite number"
-        );
-        assert!(
-            parse_override("controller.v_em_limit=1e999").is_err()
-                && parse_override("controller.x=-inf").is_err()
-        );
+        assert_eq!(parse_override("controller.v_em_limit=nan").unwrap_err(), "'controller.v_em_limit=nan': the value nan is not a finite number");
+        assert!(parse_override("controller.v_em_limit=1e999").is_err() && parse_override("controller.x=-inf").is_err());
         // only true and false are Booleans: TRUE is text (refused for a Boolean parameter)
-        assert_eq!(
-            parse_override("controller.shaft_damping=TRUE").unwrap().2,
-            Value::String("TRUE".into())
-        );
+        assert_eq!(parse_override("controller.shaft_damping=TRUE").unwrap().2, Value::String("TRUE".into()));
     }
 
     /// The thesis (3.2, 3.3): a 1.15 L engine in the hybrids, 2.3 L in the reference car; the
@@ -855,32 +620,15 @@ mod tests {
     /// reads back as its topology, in any case.
     #[test]
     fn each_vehicle_has_the_thesis_displacement_and_its_name() {
-        for (t, litres, name) in [
-            (Topology::Parallel, 1.15, "parallel"),
-            (Topology::Series, 1.15, "series"),
-            (Topology::Conventional, 2.3, "conventional"),
-        ] {
+        for (t, litres, name) in [(Topology::Parallel, 1.15, "parallel"), (Topology::Series, 1.15, "series"), (Topology::Conventional, 2.3, "conventional")] {
             let sys = VehicleConfig::new(t).system();
-            assert_eq!(
-                parameter(&sys, "engine", "V_d"),
-                Some(Value::Real(litres)),
-                "{t:?}"
-            );
-            assert_eq!(
-                parameter(&sys, "controller", "V_d"),
-                Some(Value::Real(litres)),
-                "{t:?}"
-            );
+            assert_eq!(parameter(&sys, "engine", "V_d"), Some(Value::Real(litres)), "{t:?}");
+            assert_eq!(parameter(&sys, "controller", "V_d"), Some(Value::Real(litres)), "{t:?}");
             assert_eq!(sys.name, format!("{name}_{}", t.default_strategy()));
             assert_eq!(name.parse::<Topology>(), Ok(t));
             assert_eq!(name.to_ascii_uppercase().parse::<Topology>(), Ok(t));
         }
-        assert!(
-            "hybrid"
-                .parse::<Topology>()
-                .unwrap_err()
-                .contains("use parallel, series or conventional")
-        );
+        assert!("hybrid".parse::<Topology>().unwrap_err().contains("use parallel, series or conventional"));
     }
 
     /// The Controller's G_em is the Driveline's: the series gear, a --set driveline.G_em, or the
@@ -888,35 +636,13 @@ mod tests {
     /// rating from it).
     #[test]
     fn the_controller_has_the_drivelines_em_gear() {
-        assert_eq!(
-            parameter(
-                &VehicleConfig::new(Topology::Series).system(),
-                "controller",
-                "G_em"
-            ),
-            Some(Value::Real(SERIES_G_EM))
-        );
-        assert_eq!(
-            parameter(
-                &VehicleConfig::new(Topology::Parallel).system(),
-                "controller",
-                "G_em"
-            ),
-            None
-        ); // both defaults 2.0
+        assert_eq!(parameter(&VehicleConfig::new(Topology::Series).system(), "controller", "G_em"), Some(Value::Real(SERIES_G_EM)));
+        assert_eq!(parameter(&VehicleConfig::new(Topology::Parallel).system(), "controller", "G_em"), None); // both defaults 2.0
         let mut v = VehicleConfig::new(Topology::Parallel);
-        v.overrides
-            .push(("driveline".into(), "G_em".into(), Value::Real(1.5)));
-        assert_eq!(
-            parameter(&v.system(), "controller", "G_em"),
-            Some(Value::Real(1.5))
-        );
-        v.overrides
-            .push(("controller".into(), "G_em".into(), Value::Real(1.7)));
-        assert_eq!(
-            parameter(&v.system(), "controller", "G_em"),
-            Some(Value::Real(1.7))
-        );
+        v.overrides.push(("driveline".into(), "G_em".into(), Value::Real(1.5)));
+        assert_eq!(parameter(&v.system(), "controller", "G_em"), Some(Value::Real(1.5)));
+        v.overrides.push(("controller".into(), "G_em".into(), Value::Real(1.7)));
+        assert_eq!(parameter(&v.system(), "controller", "G_em"), Some(Value::Real(1.7)));
     }
 
     /// Only the parallel car has a CVT between its engine and the wheels and a clutch to its EM
@@ -926,11 +652,7 @@ mod tests {
         for t in Topology::ALL {
             let sys = VehicleConfig::new(t).system();
             for input in ["G_ice", "clutch_em"] {
-                let driven = sys.connections.iter().any(|c| {
-                    c.start_element == "controller"
-                        && c.end_element == "driveline"
-                        && c.end_connector == input
-                });
+                let driven = sys.connections.iter().any(|c| c.start_element == "controller" && c.end_element == "driveline" && c.end_connector == input);
                 assert_eq!(driven, t == Topology::Parallel, "{t:?}: driveline.{input}");
             }
         }
@@ -940,9 +662,7 @@ mod tests {
     #[test]
     fn the_series_car_calls_for_its_boost_a_quarter_km_h_behind() {
         let sys = VehicleConfig::new(Topology::Series).system();
-        let Some(Value::Real(v)) = parameter(&sys, "controller", "v_behind") else {
-            panic!("v_behind not set")
-        };
+        let Some(Value::Real(v)) = parameter(&sys, "controller", "v_behind") else { panic!("v_behind not set") };
         assert!((v * 3.6 - 0.25).abs() < 1e-12, "{v} m/s");
     }
 
@@ -953,36 +673,14 @@ mod tests {
     #[test]
     fn the_thesis_generator_holds_the_engine_at_full_load() {
         let a = ElectricMachineParameters::appendix_a();
-        assert_eq!(
-            Machines::Thesis.traction(Topology::Series).i_motor_max,
-            2.0 * a.i_motor_max
-        );
-        assert_eq!(
-            Machines::Thesis.traction(Topology::Parallel).i_motor_max,
-            a.i_motor_max
-        );
+        assert_eq!(Machines::Thesis.traction(Topology::Series).i_motor_max, 2.0 * a.i_motor_max);
+        assert_eq!(Machines::Thesis.traction(Topology::Parallel).i_motor_max, a.i_motor_max);
         let g = Machines::Thesis.generator();
         let torque = g.k * g.i_generator_max;
         assert!((torque - 128.0).abs() < 1e-9, "{torque} N·m");
-        let engine = hev_physics::engine::EngineParameters {
-            v_d: Topology::Series.displacement_l() * 1e-3,
-            ..Default::default()
-        };
-        let full_load = (1000..=6000)
-            .step_by(250)
-            .map(|n| {
-                hev_physics::engine::steady_state(
-                    &engine,
-                    f64::from(n) * std::f64::consts::PI / 30.0,
-                    1.0,
-                )
-                .torque
-            })
-            .fold(0.0, f64::max);
-        assert!(
-            full_load > 60.0 && full_load < torque,
-            "the engine's full-load torque {full_load} N·m"
-        );
+        let engine = hev_physics::engine::EngineParameters { v_d: Topology::Series.displacement_l() * 1e-3, ..Default::default() };
+        let full_load = (1000..=6000).step_by(250).map(|n| hev_physics::engine::steady_state(&engine, f64::from(n) * std::f64::consts::PI / 30.0, 1.0).torque).fold(0.0, f64::max);
+        assert!(full_load > 60.0 && full_load < torque, "the engine's full-load torque {full_load} N·m");
     }
 
     /// The genset speed loop: the generator's torque per unit duty k U/R (U the nominal pack
@@ -995,22 +693,12 @@ mod tests {
         for machines in Machines::ALL {
             let g = machines.generator();
             let j = hev_physics::driveline::DrivelineParameters::default().i_ice + g.inertia;
-            let sys = VehicleConfig {
-                machines,
-                ..VehicleConfig::new(Topology::Series)
-            }
-            .system();
-            let (Some(Value::Real(k_p)), Some(Value::Real(k_i))) = (
-                parameter(&sys, "controller", "K_p_gen"),
-                parameter(&sys, "controller", "K_i_gen"),
-            ) else {
+            let sys = VehicleConfig { machines, ..VehicleConfig::new(Topology::Series) }.system();
+            let (Some(Value::Real(k_p)), Some(Value::Real(k_i))) = (parameter(&sys, "controller", "K_p_gen"), parameter(&sys, "controller", "K_i_gen")) else {
                 panic!("{machines:?}: K_p_gen, K_i_gen not set")
             };
             let crossover = k_p * g.k * u / (g.resistance * j);
-            assert!(
-                (crossover - SERIES_GEN_BANDWIDTH).abs() < 1e-9 * SERIES_GEN_BANDWIDTH,
-                "{machines:?}: {crossover} rad/s"
-            );
+            assert!((crossover - SERIES_GEN_BANDWIDTH).abs() < 1e-9 * SERIES_GEN_BANDWIDTH, "{machines:?}: {crossover} rad/s");
             assert!((k_i - 4.0 * k_p).abs() < 1e-12 * k_i, "{machines:?}");
         }
     }

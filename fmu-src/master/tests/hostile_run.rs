@@ -18,17 +18,8 @@ fn stderr(o: &Output) -> String {
 
 /// `hev simulate --stop STOP --fmu-dir FMUS --out OUT` under a limit of `kb` of virtual memory.
 fn simulate_limited(fmus: &Path, out: &Path, stop: &str, kb: u32) -> Output {
-    let cmd =
-        format!("ulimit -v {kb}; exec \"$0\" simulate --stop \"$1\" --out \"$2\" --fmu-dir \"$3\"");
-    Command::new("sh")
-        .arg("-c")
-        .arg(cmd)
-        .arg(env!("CARGO_BIN_EXE_hev"))
-        .arg(stop)
-        .arg(out)
-        .arg(fmus)
-        .output()
-        .unwrap()
+    let cmd = format!("ulimit -v {kb}; exec \"$0\" simulate --stop \"$1\" --out \"$2\" --fmu-dir \"$3\"");
+    Command::new("sh").arg("-c").arg(cmd).arg(env!("CARGO_BIN_EXE_hev")).arg(stop).arg(out).arg(fmus).output().unwrap()
 }
 
 /// An FMU that logs an 8 KB message at every step of 1 ms, then fails at 99.9 s: 100k messages
@@ -47,16 +38,8 @@ fn a_flood_of_log_messages_is_bounded_and_the_last_ones_are_told() {
     let o = simulate_limited(&fmus, &dir.path().join("out"), "100", 400_000);
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{}", &e[..e.len().min(2000)]);
-    assert!(
-        e.contains("fmi2DoStep returned Error at t = 99.9"),
-        "{}",
-        &e[..e.len().min(2000)]
-    );
-    assert!(
-        e.contains("the last word at t = 99.9"),
-        "{}",
-        &e[..e.len().min(2000)]
-    );
+    assert!(e.contains("fmi2DoStep returned Error at t = 99.9"), "{}", &e[..e.len().min(2000)]);
+    assert!(e.contains("the last word at t = 99.9"), "{}", &e[..e.len().min(2000)]);
 }
 
 /// An FMU that calls exit() (with 0, as a success, or 3) or crashes (a segfault, abort())
@@ -70,80 +53,24 @@ fn an_fmu_that_exits_or_crashes_inside_a_call_is_named_with_the_call_and_time() 
     // (fmi2Instantiate's act, fmi2DoStep's, what hev says, exit status, signal)
     type Case<'a> = (&'a str, &'a str, &'a str, Option<i32>, Option<i32>);
     let cases: [Case; 6] = [
-        (
-            "",
-            "if (t >= 1.0) exit(0)",
-            "called exit() in fmi2DoStep at t = 1 s",
-            Some(1),
-            None,
-        ),
-        (
-            "",
-            "if (t >= 1.0) exit(3)",
-            "called exit() in fmi2DoStep at t = 1 s",
-            Some(1),
-            None,
-        ),
-        (
-            "exit(0)",
-            "",
-            "called exit() in fmi2Instantiate at t = 0 s",
-            Some(1),
-            None,
-        ),
-        (
-            "",
-            &format!("if (t >= 1.0) {segv}"),
-            "crashed with SIGSEGV in fmi2DoStep at t = 1 s",
-            None,
-            Some(11),
-        ),
-        (
-            "",
-            "if (t >= 1.0) abort()",
-            "crashed with SIGABRT in fmi2DoStep at t = 1 s",
-            None,
-            Some(6),
-        ),
-        (
-            segv,
-            "",
-            "crashed with SIGSEGV in fmi2Instantiate at t = 0 s",
-            None,
-            Some(11),
-        ),
+        ("", "if (t >= 1.0) exit(0)", "called exit() in fmi2DoStep at t = 1 s", Some(1), None),
+        ("", "if (t >= 1.0) exit(3)", "called exit() in fmi2DoStep at t = 1 s", Some(1), None),
+        ("exit(0)", "", "called exit() in fmi2Instantiate at t = 0 s", Some(1), None),
+        ("", &format!("if (t >= 1.0) {segv}"), "crashed with SIGSEGV in fmi2DoStep at t = 1 s", None, Some(11)),
+        ("", "if (t >= 1.0) abort()", "crashed with SIGABRT in fmi2DoStep at t = 1 s", None, Some(6)),
+        (segv, "", "crashed with SIGSEGV in fmi2Instantiate at t = 0 s", None, Some(11)),
     ];
     for (inst, step, said, code, signal) in cases {
         let dir = tempfile::tempdir().unwrap();
         let fmus = common::hostile_fmus_at(dir.path(), inst, step);
         let out = dir.path().join("out");
-        let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-            .args(["simulate", "--stop", "5", "--out"])
-            .arg(&out)
-            .arg("--fmu-dir")
-            .arg(&fmus)
-            .output()
-            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "5", "--out"]).arg(&out).arg("--fmu-dir").arg(&fmus).output().unwrap();
         let e = stderr(&o);
-        assert_eq!(
-            (o.status.code(), o.status.signal()),
-            (code, signal),
-            "{inst} {step}: {e}"
-        );
-        let battery = format!(
-            "hev: error: component 'battery' ({}) {said}",
-            fmus.join("Battery.fmu").display()
-        );
+        assert_eq!((o.status.code(), o.status.signal()), (code, signal), "{inst} {step}: {e}");
+        let battery = format!("hev: error: component 'battery' ({}) {said}", fmus.join("Battery.fmu").display());
         assert!(e.contains(&battery), "{inst} {step}: {e}");
         let csv = out.join("results.csv");
-        assert!(
-            e.contains(&format!(
-                "; {} is as before the run; {}.partial holds the rows written to disk so far",
-                csv.display(),
-                csv.display()
-            )),
-            "{inst} {step}: {e}"
-        );
+        assert!(e.contains(&format!("; {} is as before the run; {}.partial holds the rows written to disk so far", csv.display(), csv.display())), "{inst} {step}: {e}");
         assert!(!csv.exists(), "{inst} {step}");
     }
 }
@@ -157,28 +84,13 @@ fn an_fmu_that_overflows_the_stack_is_named_once() {
     use std::os::unix::process::ExitStatusExt as _;
     for frame in [64, 4096] {
         let dir = tempfile::tempdir().unwrap();
-        let act = format!(
-            "if (t >= 1.0) {{ volatile char frame[{frame}]; frame[0] = 0; fmi2DoStep(c, t + frame[0], h, no_set); }}"
-        );
+        let act = format!("if (t >= 1.0) {{ volatile char frame[{frame}]; frame[0] = 0; fmi2DoStep(c, t + frame[0], h, no_set); }}");
         let fmus = hostile_fmus(dir.path(), &act);
-        let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-            .args(["simulate", "--stop", "5", "--out"])
-            .arg(dir.path().join("out"))
-            .arg("--fmu-dir")
-            .arg(&fmus)
-            .output()
-            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "5", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus).output().unwrap();
         let e = stderr(&o);
-        assert!(
-            matches!(o.status.signal(), Some(11 | 6)),
-            "{frame}: {:?} {e}",
-            o.status
-        );
+        assert!(matches!(o.status.signal(), Some(11 | 6)), "{frame}: {:?} {e}", o.status);
         assert_eq!(e.matches("hev: error: ").count(), 1, "{frame}: {e}");
-        let said = format!(
-            "hev: error: component 'battery' ({}) crashed with SIGSEGV in fmi2DoStep at t = 1 s: the run is cut short",
-            fmus.join("Battery.fmu").display()
-        );
+        let said = format!("hev: error: component 'battery' ({}) crashed with SIGSEGV in fmi2DoStep at t = 1 s: the run is cut short", fmus.join("Battery.fmu").display());
         assert!(e.contains(&said), "{frame}: {e}");
     }
 }
@@ -190,33 +102,15 @@ fn hev_run_names_an_fmu_that_exits_inside_a_call() {
     let dir = tempfile::tempdir().unwrap();
     let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) exit(0)");
     let ssps = dir.path().join("ssp");
-    let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .args(["export-ssp", "--out"])
-        .arg(&ssps)
-        .arg("--fmu-dir")
-        .arg(&fmus)
-        .output()
-        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["export-ssp", "--out"]).arg(&ssps).arg("--fmu-dir").arg(&fmus).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .arg("run")
-        .arg(ssps.join("parallel.ssp"))
-        .args(["--stop", "5", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("run").arg(ssps.join("parallel.ssp")).args(["--stop", "5", "--out"]).arg(&out).output().unwrap();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    let said = format!(
-        "hev: error: component 'battery' ({}/resources/Battery.fmu) called exit() in fmi2DoStep at t = 1 s: the run is cut short",
-        ssps.join("parallel.ssp").display()
-    );
+    let said = format!("hev: error: component 'battery' ({}/resources/Battery.fmu) called exit() in fmi2DoStep at t = 1 s: the run is cut short", ssps.join("parallel.ssp").display());
     assert!(e.contains(&said), "{e}");
-    assert!(
-        e.contains("results.csv.partial holds the rows written to disk so far"),
-        "{e}"
-    );
+    assert!(e.contains("results.csv.partial holds the rows written to disk so far"), "{e}");
 }
 
 /// An FMU whose library initializer calls exit(7) (run by dlopen, before any FMI call): hev
@@ -225,20 +119,10 @@ fn hev_run_names_an_fmu_that_exits_inside_a_call() {
 fn an_fmu_whose_initializer_exits_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let fmus = hostile_fmus(dir.path(), "");
-    let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .args(["simulate", "--stop", "5", "--out"])
-        .arg(dir.path().join("out"))
-        .arg("--fmu-dir")
-        .arg(&fmus)
-        .env("HEV_TEST_CTOR_EXIT", "7")
-        .output()
-        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "5", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus).env("HEV_TEST_CTOR_EXIT", "7").output().unwrap();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    let said = format!(
-        "hev: error: FMU {} called exit() in loading its library (dlopen runs its initializers): the run is cut short",
-        fmus.join("Battery.fmu").display()
-    );
+    let said = format!("hev: error: FMU {} called exit() in loading its library (dlopen runs its initializers): the run is cut short", fmus.join("Battery.fmu").display());
     assert!(e.contains(&said), "{e}");
 }
 
@@ -246,11 +130,7 @@ fn an_fmu_whose_initializer_exits_is_named() {
 /// $HEV_TEST_HUNG when the test is to send `sig`, sends `sig` then, and
 /// gives the status, stderr and the output folder (bounded waits: a broken build fails the
 /// test instead of hanging it).
-fn signalled(
-    dir: &Path,
-    fmus: &Path,
-    sig: i32,
-) -> (std::process::ExitStatus, String, std::path::PathBuf) {
+fn signalled(dir: &Path, fmus: &Path, sig: i32) -> (std::process::ExitStatus, String, std::path::PathBuf) {
     let mark = dir.join("hung");
     let out = dir.join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
@@ -289,20 +169,13 @@ fn signalled(
 fn a_call_that_never_returns_is_ended_by_the_first_signal_with_a_message() {
     for (sig, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
         let dir = tempfile::tempdir().unwrap();
-        let act =
-            r#"if (t >= 1.0) { fclose(fopen(getenv("HEV_TEST_HUNG"), "w")); for (;;) sleep(1); }"#;
+        let act = r#"if (t >= 1.0) { fclose(fopen(getenv("HEV_TEST_HUNG"), "w")); for (;;) sleep(1); }"#;
         let (status, e, _) = signalled(dir.path(), &hostile_fmus(dir.path(), act), sig);
         assert_eq!(status.code(), Some(128 + sig), "{name}: {e}");
         let fmu = dir.path().join("fmus/Battery.fmu");
-        let said = format!(
-            "hev: error: component 'battery' ({}) did not return from fmi2DoStep at t = 1 s within 2 s of {name}: the run is cut short",
-            fmu.display()
-        );
+        let said = format!("hev: error: component 'battery' ({}) did not return from fmi2DoStep at t = 1 s within 2 s of {name}: the run is cut short", fmu.display());
         assert!(e.contains(&said), "{name}: {e}");
-        assert!(
-            e.contains("results.csv.partial holds the rows written to disk so far"),
-            "{name}: {e}"
-        );
+        assert!(e.contains("results.csv.partial holds the rows written to disk so far"), "{name}: {e}");
     }
 }
 
@@ -320,8 +193,5 @@ fn a_slow_fmu_inside_a_later_call_after_the_grace_is_not_taken_as_hung() {
     assert!(!e.contains("did not return"), "{e}");
     assert_eq!(status.code(), Some(130), "{e}");
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
-    assert!(
-        summary.contains("WARNING: interrupted at t = 1.001 s by SIGINT"),
-        "{e}\n{summary}"
-    );
+    assert!(summary.contains("WARNING: interrupted at t = 1.001 s by SIGINT"), "{e}\n{summary}");
 }

@@ -20,11 +20,7 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-type Plan = (
-    spec::Spec,
-    Vec<Planned>,
-    HashMap<String, hev_physics::cycle::DriveCycle>,
-);
+type Plan = (spec::Spec, Vec<Planned>, HashMap<String, hev_physics::cycle::DriveCycle>);
 
 fn planned(path: &Path) -> Result<Plan, String> {
     let s = spec::read(path, spec::MAX_CASES)?;
@@ -38,22 +34,10 @@ fn sweep(path: &Path, out: &Path, jobs: usize) -> run::Report {
 }
 
 /// As `hev sweep` resumes: the rows of out/sweep.csv read strictly, then the missing runs.
-fn try_sweep(
-    path: &Path,
-    out: &Path,
-    jobs: usize,
-    drop_other_rows: bool,
-) -> Result<run::Report, String> {
+fn try_sweep(path: &Path, out: &Path, jobs: usize, drop_other_rows: bool) -> Result<run::Report, String> {
     let (s, p, cycles) = planned(path).unwrap();
     let rows = resume::read(&out.join("sweep.csv"), &s.keys, &p, path, drop_other_rows)?.rows;
-    let opts = ExecOptions {
-        fmu_dir: fmu_dir(),
-        out: out.to_path_buf(),
-        jobs,
-        keep_results: false,
-        workers: None,
-        case_timeout: None,
-    };
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.to_path_buf(), jobs, keep_results: false, workers: None, case_timeout: None };
     run::execute(&p, &s.keys, &cycles, &opts, rows, &mut |_, _| {})
 }
 
@@ -61,25 +45,16 @@ fn try_sweep(
 fn read_rows(path: &Path) -> HashMap<String, run::Row> {
     let mut r = csv::Reader::from_path(path).unwrap();
     let h = r.headers().unwrap().clone();
-    r.records()
-        .map(|rec| rec.unwrap())
-        .map(|rec| {
-            let row: run::Row = h
-                .iter()
-                .zip(rec.iter())
-                .map(|(a, b)| (a.to_owned(), b.to_owned()))
-                .collect();
-            (row["run_id"].clone(), row)
-        })
-        .collect()
+    r.records().map(|rec| rec.unwrap()).map(|rec| {
+        let row: run::Row = h.iter().zip(rec.iter()).map(|(a, b)| (a.to_owned(), b.to_owned())).collect();
+        (row["run_id"].clone(), row)
+    }).collect()
 }
 
 /// sweep.csv without its last column (wall_time_s, the one that differs between two sweeps).
 fn figures(out: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    text.lines()
-        .map(|l| l.rsplit_once(',').unwrap().0.to_owned())
-        .collect()
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_owned()).collect()
 }
 
 const SMALL: &str = r#"[base]
@@ -94,69 +69,30 @@ strategy = ["excluding", "mixed"]
 #[test]
 fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_with_it() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "s.toml",
-        "[base]\nstop = 20.0\n[grid]\n\"engine.V_d\" = [1.0, 1.15, 1.5]\n\"battery.n_modules\" = [30, 38]\ncycle = [\"NEDC\", \"US06\"]\n",
-    );
+    let p = write(dir.path(), "s.toml", "[base]\nstop = 20.0\n[grid]\n\"engine.V_d\" = [1.0, 1.15, 1.5]\n\"battery.n_modules\" = [30, 38]\ncycle = [\"NEDC\", \"US06\"]\n");
     let s = spec::read(&p, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 12);
     // the first axis varies slowest
-    let v: Vec<String> = s
-        .cases
-        .iter()
-        .map(|c| c.get("engine.V_d").unwrap().0.cell())
-        .collect();
+    let v: Vec<String> = s.cases.iter().map(|c| c.get("engine.V_d").unwrap().0.cell()).collect();
     assert_eq!(v[..4], ["1", "1", "1", "1"]);
     assert_eq!(s.cases[1].get("cycle").unwrap().0.cell(), "US06");
     // a table of 3 cases × a grid of 2
-    write(
-        dir.path(),
-        "cases.csv",
-        "strategy,controller.v_em_limit\nexcluding,5\nmixed,\necms,8\n",
-    );
-    let t = write(
-        dir.path(),
-        "t.toml",
-        "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n[grid]\n\"battery.SOC_init\" = [0.5, 0.7]\n",
-    );
+    write(dir.path(), "cases.csv", "strategy,controller.v_em_limit\nexcluding,5\nmixed,\necms,8\n");
+    let t = write(dir.path(), "t.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n[grid]\n\"battery.SOC_init\" = [0.5, 0.7]\n");
     let s = spec::read(&t, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 6);
-    assert!(
-        s.cases[2].get("controller.v_em_limit").is_none(),
-        "an empty cell leaves the base's value"
-    );
-    assert_eq!(
-        s.cases[2].get("strategy").unwrap().1.line,
-        3,
-        "a table's case names its CSV line"
-    );
+    assert!(s.cases[2].get("controller.v_em_limit").is_none(), "an empty cell leaves the base's value");
+    assert_eq!(s.cases[2].get("strategy").unwrap().1.line, 3, "a table's case names its CSV line");
     // a Latin hypercube: each of n strata of each range once; the same seed the same points
-    let l = write(
-        dir.path(),
-        "l.toml",
-        "[sample]\nmethod = \"lhs\"\nn = 10\nseed = 7\nranges = { \"controller.v_em_limit\" = [0.0, 10.0], \"battery.n_modules\" = [30, 39] }\n",
-    );
+    let l = write(dir.path(), "l.toml", "[sample]\nmethod = \"lhs\"\nn = 10\nseed = 7\nranges = { \"controller.v_em_limit\" = [0.0, 10.0], \"battery.n_modules\" = [30, 39] }\n");
     let s = spec::read(&l, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 10);
-    let mut strata: Vec<usize> = s
-        .cases
-        .iter()
-        .map(|c| c.get("controller.v_em_limit").unwrap().0.as_f64().unwrap() as usize)
-        .collect();
+    let mut strata: Vec<usize> = s.cases.iter().map(|c| c.get("controller.v_em_limit").unwrap().0.as_f64().unwrap() as usize).collect();
     strata.sort();
     assert_eq!(strata, (0..10).collect::<Vec<_>>());
-    let mut modules: Vec<i64> = s
-        .cases
-        .iter()
-        .map(|c| c.get("battery.n_modules").unwrap().0.as_f64().unwrap() as i64)
-        .collect();
+    let mut modules: Vec<i64> = s.cases.iter().map(|c| c.get("battery.n_modules").unwrap().0.as_f64().unwrap() as i64).collect();
     modules.sort();
-    assert_eq!(
-        modules,
-        (30..40).collect::<Vec<_>>(),
-        "integer ranges give integers, each stratum once"
-    );
+    assert_eq!(modules, (30..40).collect::<Vec<_>>(), "integer ranges give integers, each stratum once");
     let again = spec::read(&l, spec::MAX_CASES).unwrap();
     assert_eq!(format!("{:?}", again.cases), format!("{:?}", s.cases));
 }
@@ -172,36 +108,20 @@ fn the_whole_spec_is_checked_before_any_run_with_each_error_at_its_line() {
     let e = planned(&p).unwrap_err();
     for (line, what) in [
         (4, "Controller.fmu has no variable 'no_such'"),
-        (
-            7,
-            "battery.n_modules = 2000 is above the parameter's maximum 1000",
-        ),
+        (7, "battery.n_modules = 2000 is above the parameter's maximum 1000"),
         (8, "no strategy 'warp'"),
         (9, "the value high is text"),
         (10, "not a parameter"),
     ] {
-        assert!(
-            e.contains(&format!("bad.toml:{line}: ")) && e.contains(what),
-            "line {line}, {what}: {e}"
-        );
+        assert!(e.contains(&format!("bad.toml:{line}: ")) && e.contains(what), "line {line}, {what}: {e}");
     }
     // a syntax error, a component the vehicle lacks, a missing table
     let p = write(dir.path(), "b2.toml", "[base]\nstep = \"x\"\n");
     assert!(planned(&p).unwrap_err().contains("b2.toml:2:"));
-    let p = write(
-        dir.path(),
-        "b3.toml",
-        "[base]\nvehicle = \"conventional\"\n[grid]\n\"battery.n_modules\" = [30]\n",
-    );
-    assert!(planned(&p).unwrap_err().contains(
-        "b3.toml:4: battery.n_modules: the conventional vehicle has no component 'battery'"
-    ));
+    let p = write(dir.path(), "b3.toml", "[base]\nvehicle = \"conventional\"\n[grid]\n\"battery.n_modules\" = [30]\n");
+    assert!(planned(&p).unwrap_err().contains("b3.toml:4: battery.n_modules: the conventional vehicle has no component 'battery'"));
     let p = write(dir.path(), "b4.toml", "[table]\nfile = \"missing.csv\"\n");
-    assert!(
-        planned(&p)
-            .unwrap_err()
-            .contains("b4.toml:2: cannot read the table")
-    );
+    assert!(planned(&p).unwrap_err().contains("b4.toml:2: cannot read the table"));
     // nothing ran
     assert!(!dir.path().join("out").exists());
 }
@@ -222,43 +142,21 @@ fn a_sweep_resumes_with_only_what_is_missing() {
     // one row deleted: that one runs again, with the same figures
     let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    std::fs::write(
-        out.join("sweep.csv"),
-        format!("{}\n{}\n{}\n{}\n", lines[0], lines[1], lines[3], lines[4]),
-    )
-    .unwrap();
+    std::fs::write(out.join("sweep.csv"), format!("{}\n{}\n{}\n{}\n", lines[0], lines[1], lines[3], lines[4])).unwrap();
     let r = sweep(&p, &out, 2);
     assert_eq!(r.ran, 1);
     assert_eq!(figures(&out), first);
     // a value set to what the FMU has anyway is the same run
-    let same = write(
-        dir.path(),
-        "same.toml",
-        &SMALL.replace(
-            "stop = 20.0",
-            "stop = 20.0\nset = { \"battery.SOC_init\" = 0.6, \"battery.n_modules\" = 38 }",
-        ),
-    );
+    let same = write(dir.path(), "same.toml", &SMALL.replace("stop = 20.0", "stop = 20.0\nset = { \"battery.SOC_init\" = 0.6, \"battery.n_modules\" = 38 }"));
     let r = sweep(&same, &out, 2);
     assert_eq!((r.total, r.ran), (4, 0));
     // a changed value is another run: the rows of the runs no longer in the spec are not
     // dropped without a word (refused, sweep.csv as it was), only when asked to
-    let changed = write(
-        dir.path(),
-        "s.toml",
-        &SMALL.replace("[5.0, 10.0]", "[5.0, 12.0]"),
-    );
+    let changed = write(dir.path(), "s.toml", &SMALL.replace("[5.0, 10.0]", "[5.0, 12.0]"));
     let before = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let e = try_sweep(&changed, &out, 2, false).unwrap_err();
-    assert!(
-        e.contains("holds 2 rows of runs that are not a case of")
-            && e.contains("--drop-other-rows"),
-        "{e}"
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
-        before
-    );
+    assert!(e.contains("holds 2 rows of runs that are not a case of") && e.contains("--drop-other-rows"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), before);
     let r = try_sweep(&changed, &out, 2, true).unwrap();
     assert_eq!((r.total, r.ran), (4, 2));
 }
@@ -266,31 +164,16 @@ fn a_sweep_resumes_with_only_what_is_missing() {
 #[test]
 fn a_failing_run_is_an_error_row_and_the_sweep_goes_on() {
     let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "cases.csv",
-        "strategy,controller.split_schedule,controller.v_em_limit\nexcluding,,6\nreplay,/nonexistent/schedule.csv,\nmixed,,6\n",
-    );
-    let p = write(
-        dir.path(),
-        "f.toml",
-        "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n",
-    );
+    write(dir.path(), "cases.csv", "strategy,controller.split_schedule,controller.v_em_limit\nexcluding,,6\nreplay,/nonexistent/schedule.csv,\nmixed,,6\n");
+    let p = write(dir.path(), "f.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
     let out = dir.path().join("out");
     let r = sweep(&p, &out, 2);
     assert_eq!((r.total, r.ok, r.failed), (3, 2, 1));
     let rows = read_rows(&out.join("sweep.csv"));
     let failed: Vec<_> = rows.values().filter(|r| r["status"] == "error").collect();
     assert_eq!(failed.len(), 1);
-    assert!(
-        failed[0]["error"].contains("split schedule"),
-        "{:?}",
-        failed[0]["error"]
-    );
-    assert_eq!(
-        failed[0]["fuel_l_per_10km"], "",
-        "no figure for a failed run"
-    );
+    assert!(failed[0]["error"].contains("split schedule"), "{:?}", failed[0]["error"]);
+    assert_eq!(failed[0]["fuel_l_per_10km"], "", "no figure for a failed run");
     // a failed run is a row: it does not run again
     assert_eq!(sweep(&p, &out, 2).ran, 0);
 }
@@ -306,97 +189,44 @@ fn one_and_two_threads_give_the_same_sweep_csv() {
     // the figures are those of `hev simulate`'s summary: a short excerpt misses the distance
     // tolerance and says so
     let rows = read_rows(&a.join("sweep.csv"));
-    assert!(rows.values().all(|r| r["status"] == "ok"
-        && r["end_time_s"] == "20"
-        && !r["speed_error_rms_kmh"].is_empty()));
-    assert!(
-        rows.values()
-            .all(|r| r["followed_trace"] == "false" && r["trace_miss"].contains("distance")),
-        "{rows:?}"
-    );
+    assert!(rows.values().all(|r| r["status"] == "ok" && r["end_time_s"] == "20" && !r["speed_error_rms_kmh"].is_empty()));
+    assert!(rows.values().all(|r| r["followed_trace"] == "false" && r["trace_miss"].contains("distance")), "{rows:?}");
 }
 
 #[test]
 fn runs_that_differ_only_in_their_start_soc_give_the_soc_balanced_fuel() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "b.toml",
-        "[base]\nstrategy = \"ecms\"\nstop = 60.0\n[grid]\n\"battery.SOC_init\" = [0.5, 0.6, 0.7]\n",
-    );
+    let p = write(dir.path(), "b.toml", "[base]\nstrategy = \"ecms\"\nstop = 60.0\n[grid]\n\"battery.SOC_init\" = [0.5, 0.6, 0.7]\n");
     let out = dir.path().join("out");
     sweep(&p, &out, 2);
     let rows = read_rows(&out.join("sweep.csv"));
     let mut rows: Vec<_> = rows.into_values().collect();
     rows.sort_by(|a, b| a["battery.SOC_init"].cmp(&b["battery.SOC_init"]));
-    let b: Vec<&String> = rows
-        .iter()
-        .map(|r| &r["fuel_l_per_10km_soc_balanced"])
-        .collect();
+    let b: Vec<&String> = rows.iter().map(|r| &r["fuel_l_per_10km_soc_balanced"]).collect();
     assert!(!b[0].is_empty() && b.iter().all(|x| *x == b[0]), "{b:?}");
     let points: Vec<(f64, f64)> = rows
         .iter()
-        .map(|r| {
-            (
-                r["soc_end"].parse::<f64>().unwrap() - r["soc_start"].parse::<f64>().unwrap(),
-                r["fuel_l_per_10km"].parse::<f64>().unwrap(),
-            )
-        })
+        .map(|r| (r["soc_end"].parse::<f64>().unwrap() - r["soc_start"].parse::<f64>().unwrap(), r["fuel_l_per_10km"].parse::<f64>().unwrap()))
         .collect();
-    assert_eq!(
-        hev_master::reproduce::soc_balanced_fuel(&points)
-            .unwrap()
-            .to_string(),
-        *b[0]
-    );
+    assert_eq!(hev_master::reproduce::soc_balanced_fuel(&points).unwrap().to_string(), *b[0]);
     let one_side = points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
-    assert!(
-        rows.iter()
-            .all(|r| r["soc_balanced_extrapolated"] == one_side.to_string())
-    );
+    assert!(rows.iter().all(|r| r["soc_balanced_extrapolated"] == one_side.to_string()));
 }
 
 #[test]
 fn with_results_each_run_keeps_its_results_csv_and_summary() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "r.toml",
-        "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n",
-    );
+    let p = write(dir.path(), "r.toml", "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
     let (s, planned, cycles) = planned(&p).unwrap();
     assert!(s.fixed.results);
     let out = dir.path().join("out");
-    let opts = ExecOptions {
-        fmu_dir: fmu_dir(),
-        out: out.clone(),
-        jobs: 2,
-        keep_results: s.fixed.results,
-        workers: None,
-        case_timeout: None,
-    };
-    run::execute(
-        &planned,
-        &s.keys,
-        &cycles,
-        &opts,
-        HashMap::new(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: s.fixed.results, workers: None, case_timeout: None };
+    run::execute(&planned, &s.keys, &cycles, &opts, HashMap::new(), &mut |_, _| {}).unwrap();
     for p in &planned {
         let d = out.join("runs").join(&p.run_id);
         let csv = std::fs::read_to_string(d.join("results.csv")).unwrap();
-        assert!(
-            csv.starts_with("time,controller.v_demand,") && csv.lines().count() == 202,
-            "{} rows",
-            csv.lines().count()
-        );
-        assert!(
-            std::fs::read_to_string(d.join("summary.txt"))
-                .unwrap()
-                .contains(&format!("strategy           {}", p.case.strategy))
-        );
+        assert!(csv.starts_with("time,controller.v_demand,") && csv.lines().count() == 202, "{} rows", csv.lines().count());
+        assert!(std::fs::read_to_string(d.join("summary.txt")).unwrap().contains(&format!("strategy           {}", p.case.strategy)));
     }
 }
 
@@ -404,53 +234,24 @@ fn with_results_each_run_keeps_its_results_csv_and_summary() {
 fn a_served_case_with_results_replies_with_its_files() {
     use hev_master::sweep::cli::{self, PlanEntry};
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "r.toml",
-        "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let p = write(dir.path(), "r.toml", "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\"]\n");
     let (_, planned, _) = planned(&p).unwrap();
-    let entry = |results| {
-        serde_json::to_string(&PlanEntry {
-            run_id: planned[0].run_id.clone(),
-            case: planned[0].case.clone(),
-            results,
-        })
-        .unwrap()
-    };
+    let entry = |results| serde_json::to_string(&PlanEntry { run_id: planned[0].run_id.clone(), case: planned[0].case.clone(), results }).unwrap();
     // a plan's entry has no "results" (and still parses: serde's default)
     assert!(!entry(false).contains("\"results\""));
     let input = format!("{}\n{}\n", entry(true), entry(false));
     let mut out = Vec::new();
-    cli::serve(
-        &mut run::Worker::new(&fmu_dir()),
-        input.as_bytes(),
-        &mut out,
-        None,
-    )
-    .unwrap();
-    let replies: Vec<serde_json::Value> = String::from_utf8(out)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    cli::serve(&mut run::Worker::new(&fmu_dir()), input.as_bytes(), &mut out, None).unwrap();
+    let replies: Vec<serde_json::Value> = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(replies.len(), 2);
     assert_eq!(replies[0]["cells"]["status"], "ok");
     let csv = replies[0]["files"]["results.csv"].as_str().unwrap();
     let mut r = csv::Reader::from_reader(csv.as_bytes());
     assert_eq!(&r.headers().unwrap()[0], "time");
-    let times: Vec<f64> = r
-        .records()
-        .map(|rec| rec.unwrap()[0].parse().unwrap())
-        .collect();
+    let times: Vec<f64> = r.records().map(|rec| rec.unwrap()[0].parse().unwrap()).collect();
     assert_eq!(times.len(), 201, "20 s recorded every 0.1 s, and t = 0");
     assert!((times[200] - 20.0).abs() < 1e-9);
-    assert!(
-        replies[0]["files"]["summary.txt"]
-            .as_str()
-            .unwrap()
-            .contains("strategy           excluding")
-    );
+    assert!(replies[0]["files"]["summary.txt"].as_str().unwrap().contains("strategy           excluding"));
     // a case that does not ask has no files, and the same row (wall_time_s aside)
     assert!(replies[1].get("files").is_none());
     let without_wall = |v: &serde_json::Value| {
@@ -466,11 +267,7 @@ fn a_stop_between_two_steps_is_refused_as_simulate_refuses_it() {
     // steps of 0.1 s and a stop at 2.05 s: not a whole number of steps; `hev simulate` refuses
     // it and names the stop that is (2 s), and so does the sweep, at the step's line
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "s.toml",
-        "[base]\nstep = 0.1\nstop = 2.05\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let p = write(dir.path(), "s.toml", "[base]\nstep = 0.1\nstop = 2.05\n[grid]\nstrategy = [\"excluding\"]\n");
     let e = planned(&p).unwrap_err();
     assert!(e.contains("s.toml:2: stop 2.05 s is not a whole number of step 0.1 s steps (20.5000 steps): choose a step that divides it, or stop 2"), "{e}");
 }
@@ -481,41 +278,21 @@ fn a_stop_between_two_steps_is_refused_as_simulate_refuses_it() {
 #[test]
 fn a_worker_refuses_a_case_simulate_would_refuse() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "w.toml",
-        "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let (_, planned, _) = planned(&p).unwrap();
     let mut mds = Descriptions::new(&fmu_dir());
     let mut w = run::Worker::new(&fmu_dir());
     for (step, stop, interval, want) in [
-        (
-            0.3,
-            10.0,
-            0.3,
-            "stop 10 s is not a whole number of step 0.3 s steps",
-        ),
-        (
-            0.1,
-            2.0,
-            0.15,
-            "output_interval 0.15 s is not a whole number of step 0.1 s steps",
-        ),
+        (0.3, 10.0, 0.3, "stop 10 s is not a whole number of step 0.3 s steps"),
+        (0.1, 2.0, 0.15, "output_interval 0.15 s is not a whole number of step 0.1 s steps"),
     ] {
         let mut case = planned[0].case.clone();
         (case.step, case.stop, case.output_interval) = (step, Some(stop), interval);
         let cfg = case.config().unwrap();
-        let key = case.key(
-            &mds.effective_parameters(&cfg).unwrap(),
-            &mds.guids(&cfg).unwrap(),
-            None,
-        );
+        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
         match w.run(&key, &case, None) {
             Err(e) => assert!(e.contains(want), "{e}"),
-            Ok(row) => {
-                panic!("step {step}, stop {stop}, interval {interval}: run, not refused: {row:?}")
-            }
+            Ok(row) => panic!("step {step}, stop {stop}, interval {interval}: run, not refused: {row:?}"),
         }
     }
 }
@@ -524,28 +301,15 @@ fn a_worker_refuses_a_case_simulate_would_refuse() {
 fn each_row_of_sweep_csv_has_its_own_cases_axis_values() {
     // the grid's cases in the spec's order (the first axis slowest), each row with its values
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "s.toml",
-        "[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [5.0, 10.0]\nstrategy = [\"excluding\", \"mixed\"]\n",
-    );
+    let p = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [5.0, 10.0]\nstrategy = [\"excluding\", \"mixed\"]\n");
     let out = dir.path().join("out");
     sweep(&p, &out, 2);
     let mut r = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
     let h = r.headers().unwrap().clone();
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     let (v, s) = (col("controller.v_em_limit"), col("strategy"));
-    let got: Vec<(String, String)> = r
-        .records()
-        .map(|rec| rec.unwrap())
-        .map(|rec| (rec[v].to_owned(), rec[s].to_owned()))
-        .collect();
-    let want = [
-        ("5", "excluding"),
-        ("5", "mixed"),
-        ("10", "excluding"),
-        ("10", "mixed"),
-    ];
+    let got: Vec<(String, String)> = r.records().map(|rec| rec.unwrap()).map(|rec| (rec[v].to_owned(), rec[s].to_owned())).collect();
+    let want = [("5", "excluding"), ("5", "mixed"), ("10", "excluding"), ("10", "mixed")];
     assert_eq!(got, want.map(|(a, b)| (a.to_owned(), b.to_owned())));
 }
 
@@ -559,11 +323,7 @@ fn a_worker_keeps_a_shipped_cycle_for_its_next_cases() {
         std::fs::copy(e.path(), fmus.path().join(e.file_name())).unwrap();
     }
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "w.toml",
-        "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let (_, planned, _) = planned(&p).unwrap();
     let mut w = run::Worker::new(fmus.path());
     let first = w.run(&planned[0].run_id, &planned[0].case, None).unwrap();
@@ -584,14 +344,8 @@ fn a_boolean_of_the_spec_is_a_boolean_value() {
     assert_eq!(s.cases.len(), 2);
     for (c, want) in s.cases.iter().zip([true, false]) {
         let (v, o) = c.get("controller.shaft_damping").unwrap();
-        assert_eq!(
-            (v, v.cell(), o.line),
-            (&spec::Scalar::Bool(want), want.to_string(), 4)
-        );
-        assert_eq!(
-            c.get("controller.flag_b").unwrap().0,
-            spec::Scalar::Bool(false)
-        );
+        assert_eq!((v, v.cell(), o.line), (&spec::Scalar::Bool(want), want.to_string(), 4));
+        assert_eq!(c.get("controller.flag_b").unwrap().0, spec::Scalar::Bool(false));
     }
 }
 
@@ -601,17 +355,9 @@ fn a_boolean_of_the_spec_is_a_boolean_value() {
 #[test]
 fn a_runs_key_changes_with_the_fmus_it_runs_on() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "k.toml",
-        "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let p = write(dir.path(), "k.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let spec = spec::read(&p, spec::MAX_CASES).unwrap();
-    let key = |fmus: &Path| {
-        plan(&spec, &mut Descriptions::new(fmus), &mut HashMap::new()).unwrap()[0]
-            .run_id
-            .clone()
-    };
+    let key = |fmus: &Path| plan(&spec, &mut Descriptions::new(fmus), &mut HashMap::new()).unwrap()[0].run_id.clone();
     let copy = |name: &str| {
         let d = dir.path().join(name);
         std::fs::create_dir(&d).unwrap();
@@ -624,17 +370,12 @@ fn a_runs_key_changes_with_the_fmus_it_runs_on() {
     let same = copy("same");
     let other = copy("other");
     // Battery.fmu again with one more entry (documentation/note.txt)
-    let mut src =
-        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
     let mut out = zip::ZipWriter::new(std::fs::File::create(other.join("Battery.fmu")).unwrap());
     for i in 0..src.len() {
         out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
     }
-    out.start_file(
-        "documentation/note.txt",
-        zip::write::SimpleFileOptions::default(),
-    )
-    .unwrap();
+    out.start_file("documentation/note.txt", zip::write::SimpleFileOptions::default()).unwrap();
     std::io::Write::write_all(&mut out, b"another build").unwrap();
     out.finish().unwrap();
     assert_eq!(key(&same), key(&fmu_dir()));
@@ -646,26 +387,13 @@ fn a_runs_key_changes_with_the_fmus_it_runs_on() {
 #[test]
 fn a_worker_refuses_an_edited_case_without_telling_its_key() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "w.toml",
-        "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let (_, planned, _) = planned(&p).unwrap();
     let mut edited = planned[0].case.clone();
     edited.stop = Some(1.0);
     let mut mds = Descriptions::new(&fmu_dir());
     let cfg = edited.config().unwrap();
-    let key = edited.key(
-        &mds.effective_parameters(&cfg).unwrap(),
-        &mds.guids(&cfg).unwrap(),
-        None,
-    );
-    let e = run::Worker::new(&fmu_dir())
-        .run(&planned[0].run_id, &edited, None)
-        .unwrap_err();
-    assert!(
-        e.contains("differ from the client's") && !e.contains(&key),
-        "{e}"
-    );
+    let key = edited.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
+    let e = run::Worker::new(&fmu_dir()).run(&planned[0].run_id, &edited, None).unwrap_err();
+    assert!(e.contains("differ from the client's") && !e.contains(&key), "{e}");
 }

@@ -93,18 +93,12 @@ fn refused(o: &Output, out: &Path, before: &str, what: &[&str]) {
         assert!(e.contains(w), "{w:?} not in: {e}");
     }
     assert!(!e.contains("panicked"), "{e}");
-    assert_eq!(
-        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
-        before,
-        "sweep.csv changed"
-    );
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), before, "sweep.csv changed");
 }
 
 /// The rows without their last cell (wall_time_s, each run's own).
 fn figures(text: &str) -> Vec<String> {
-    text.lines()
-        .map(|l| l.rsplit_once(',').unwrap().0.to_owned())
-        .collect()
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_owned()).collect()
 }
 
 #[test]
@@ -137,46 +131,18 @@ fn another_specs_rows_in_the_out_are_refused_not_dropped() {
     let b = write(dir.path(), "b.toml", &SPEC.replace("\"mixed\"", "\"ecms\""));
     for extra in [&[][..], &["--plan"][..], &["--no-run"][..]] {
         let o = sweep(&b, &out, extra);
-        refused(
-            &o,
-            &out,
-            &before,
-            &[
-                "1 row of",
-                "not a case of",
-                "line 3",
-                "another --out",
-                "--drop-other-rows",
-            ],
-        );
+        refused(&o, &out, &before, &["1 row of", "not a case of", "line 3", "another --out", "--drop-other-rows"]);
     }
     // other columns: every row is another spec's
-    let c = write(
-        dir.path(),
-        "c.toml",
-        &format!("{SPEC}\"controller.v_em_limit\" = [5.0]\n"),
-    );
-    refused(
-        &sweep(&c, &out, &[]),
-        &out,
-        &before,
-        &[
-            "2 rows of",
-            "under another spec's columns",
-            "--drop-other-rows",
-        ],
-    );
+    let c = write(dir.path(), "c.toml", &format!("{SPEC}\"controller.v_em_limit\" = [5.0]\n"));
+    refused(&sweep(&c, &out, &[]), &out, &before, &["2 rows of", "under another spec's columns", "--drop-other-rows"]);
     // asked for: the other row is dropped, and the output says so; the common run is kept
     let o = sweep(&b, &out, &["--drop-other-rows"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("dropped 1 row"), "{}", stderr(&o));
     assert!(stdout(&o).contains("2 runs (1 run now)"), "{}", stdout(&o));
     let after = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    assert_eq!(
-        after.lines().nth(1),
-        before.lines().nth(1),
-        "the common run's row kept as it was"
-    );
+    assert_eq!(after.lines().nth(1), before.lines().nth(1), "the common run's row kept as it was");
     assert!(after.lines().nth(2).unwrap().contains(",ecms,"), "{after}");
 }
 
@@ -197,69 +163,27 @@ fn a_hand_edited_sweep_csv_is_refused_with_its_line() {
     let file = |ls: &[String]| ls.iter().map(|l| format!("{l}\n")).collect::<String>();
     let own = |ls: &[&str]| ls.iter().map(|l| (*l).to_owned()).collect::<Vec<String>>();
     let mut cases: Vec<(&str, String, Vec<String>)> = Vec::new();
-    cases.push((
-        "a renamed column",
-        before.replacen("status", "state", 1),
-        vec![
-            "sweep.csv:1:".into(),
-            format!("column {} ", col("status") + 1),
-            "`status`".into(),
-        ],
-    ));
-    cases.push((
-        "';' separators",
-        before.replace(',', ";"),
-        vec!["sweep.csv:1:".into(), "';'".into()],
-    ));
+    cases.push(("a renamed column", before.replacen("status", "state", 1), vec!["sweep.csv:1:".into(), format!("column {} ", col("status") + 1), "`status`".into()]));
+    cases.push(("';' separators", before.replace(',', ";"), vec!["sweep.csv:1:".into(), "';'".into()]));
     let mut extra = own(&lines);
     extra[0].push_str(",my_note");
     extra[1].push_str(",keep me");
     extra[2].push_str(",me too");
-    cases.push((
-        "an extra column of the user's",
-        file(&extra),
-        vec![
-            "sweep.csv:1:".into(),
-            format!("column {}", header.len() + 1),
-        ],
-    ));
+    cases.push(("an extra column of the user's", file(&extra), vec!["sweep.csv:1:".into(), format!("column {}", header.len() + 1)]));
     let mut dup = own(&lines);
     dup.push(with_cell(lines[1], col("fuel_l_per_10km"), "0.5"));
-    cases.push((
-        "a duplicate run_id with other figures",
-        file(&dup),
-        vec![
-            "sweep.csv:4:".into(),
-            "line 2".into(),
-            "fuel_l_per_10km".into(),
-        ],
-    ));
+    cases.push(("a duplicate run_id with other figures", file(&dup), vec!["sweep.csv:4:".into(), "line 2".into(), "fuel_l_per_10km".into()]));
     for (what, v) in [("garbage", "abc"), ("nothing", "")] {
         let mut bad = own(&lines);
         bad[1] = with_cell(lines[1], col("fuel_l_per_10km"), v);
-        cases.push((
-            what,
-            file(&bad),
-            vec![
-                "sweep.csv:2:".into(),
-                format!("column {} (fuel_l_per_10km)", col("fuel_l_per_10km") + 1),
-            ],
-        ));
+        cases.push((what, file(&bad), vec!["sweep.csv:2:".into(), format!("column {} (fuel_l_per_10km)", col("fuel_l_per_10km") + 1)]));
     }
     let mut status = own(&lines);
     status[2] = with_cell(lines[2], col("status"), "okay");
-    cases.push((
-        "an unknown status",
-        file(&status),
-        vec!["sweep.csv:3:".into(), "ok, stranded or error".into()],
-    ));
+    cases.push(("an unknown status", file(&status), vec!["sweep.csv:3:".into(), "ok, stranded or error".into()]));
     let mut short = own(&lines);
     short[1] = lines[1].rsplit_once(',').unwrap().0.to_owned();
-    cases.push((
-        "a row with a cell less",
-        file(&short),
-        vec!["sweep.csv:2:".into(), format!("{} cells", header.len() - 1)],
-    ));
+    cases.push(("a row with a cell less", file(&short), vec!["sweep.csv:2:".into(), format!("{} cells", header.len() - 1)]));
     for (what, text, want) in cases {
         std::fs::write(out.join("sweep.csv"), &text).unwrap();
         let want: Vec<&str> = want.iter().map(String::as_str).collect();
@@ -270,25 +194,13 @@ fn a_hand_edited_sweep_csv_is_refused_with_its_line() {
             for w in &want {
                 assert!(e.contains(w), "{what} {extra:?}: {w:?} not in: {e}");
             }
-            assert_eq!(
-                std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
-                text,
-                "{what}: sweep.csv changed"
-            );
+            assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), text, "{what}: sweep.csv changed");
         }
     }
     // the same row twice, as hev writes it for two cases of one run: the same, no refusal
-    std::fs::write(
-        out.join("sweep.csv"),
-        file(&[own(&lines), vec![lines[1].to_owned()]].concat()),
-    )
-    .unwrap();
+    std::fs::write(out.join("sweep.csv"), file(&[own(&lines), vec![lines[1].to_owned()]].concat())).unwrap();
     let o = sweep(&spec, &out, &[]);
-    assert!(
-        o.status.success() && stdout(&o).contains("(0 run now)"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(o.status.success() && stdout(&o).contains("(0 run now)"), "{}", stderr(&o));
 }
 
 /// A last line cut short (an interrupted write, no line end) is cut off and its run runs
@@ -301,105 +213,49 @@ fn a_truncated_last_line_is_cut_off_and_its_run_runs_again() {
     std::fs::write(out.join("sweep.csv"), cut).unwrap();
     let o = sweep(&spec, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("sweep.csv:3: ") && stderr(&o).contains("runs again"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("sweep.csv:3: ") && stderr(&o).contains("runs again"), "{}", stderr(&o));
     assert!(stdout(&o).contains("(1 run now)"), "{}", stdout(&o));
     let after = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert_eq!(figures(&after), figures(&before));
     // only the line end missing: the row is whole, nothing runs, nothing is lost
     std::fs::write(out.join("sweep.csv"), after.trim_end_matches('\n')).unwrap();
     let o = sweep(&spec, &out, &[]);
-    assert!(
-        o.status.success() && stdout(&o).contains("(0 run now)"),
-        "{}\n{}",
-        stderr(&o),
-        stdout(&o)
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
-        after
-    );
+    assert!(o.status.success() && stdout(&o).contains("(0 run now)"), "{}\n{}", stderr(&o), stdout(&o));
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), after);
 }
 
 /// `sh -c 'ulimit -v 3 GB; exec hev sweep SPEC --out OUT --plan EXTRA'`: a sweep expanded
 /// without a limit would end in an allocation failure here, not take the machine's memory.
 fn plan_bounded(spec: &Path, out: &Path, extra: &str) -> Output {
-    let cmd = format!(
-        "ulimit -v 3000000; exec \"$0\" sweep \"$1\" --out \"$2\" --plan --fmu-dir \"$3\" {extra}"
-    );
-    Command::new("sh")
-        .arg("-c")
-        .arg(cmd)
-        .arg(env!("CARGO_BIN_EXE_hev"))
-        .arg(spec)
-        .arg(out)
-        .arg(fmu_dir())
-        .output()
-        .unwrap()
+    let cmd = format!("ulimit -v 3000000; exec \"$0\" sweep \"$1\" --out \"$2\" --plan --fmu-dir \"$3\" {extra}");
+    Command::new("sh").arg("-c").arg(cmd).arg(env!("CARGO_BIN_EXE_hev")).arg(spec).arg(out).arg(fmu_dir()).output().unwrap()
 }
 
 #[test]
 fn a_sweep_too_large_to_expand_is_refused_before_it_is_expanded() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let axes: String = (1..=9)
-        .map(|i| format!("\"controller.x{i}\" = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n"))
-        .collect();
+    let axes: String = (1..=9).map(|i| format!("\"controller.x{i}\" = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n")).collect();
     let grid = write(dir.path(), "grid.toml", &format!("[grid]\n{axes}"));
-    let sample = |n: &str| {
-        format!(
-            "[sample]\nmethod = \"random\"\nn = {n}\nranges = {{ \"controller.v_em_limit\" = [3.0, 19.0] }}\n"
-        )
-    };
+    let sample = |n: &str| format!("[sample]\nmethod = \"random\"\nn = {n}\nranges = {{ \"controller.v_em_limit\" = [3.0, 19.0] }}\n");
     let big = write(dir.path(), "big.toml", &sample("1000000000000"));
     let max = write(dir.path(), "max.toml", &sample(&i64::MAX.to_string()));
     let mut table = String::from("strategy\n");
     table.push_str(&"excluding\n".repeat(1_000_001));
     write(dir.path(), "cases.csv", &table);
     let rows = write(dir.path(), "table.toml", "[table]\nfile = \"cases.csv\"\n");
-    for (spec, n) in [
-        (&grid, "1000000000"),
-        (&big, "1000000000000"),
-        (&max, &i64::MAX.to_string()[..]),
-        (&rows, "more than 1000000"),
-    ] {
+    for (spec, n) in [(&grid, "1000000000"), (&big, "1000000000000"), (&max, &i64::MAX.to_string()[..]), (&rows, "more than 1000000")] {
         let o = plan_bounded(spec, &out, "");
         let e = stderr(&o);
-        assert!(
-            !o.status.success() && o.status.code() == Some(1),
-            "{}: {:?} {e}",
-            spec.display(),
-            o.status
-        );
-        assert!(
-            e.contains(n)
-                && e.contains("more than the limit of 1000000 cases (--max-cases N raises it)"),
-            "{}: {e}",
-            spec.display()
-        );
-        assert!(
-            !e.contains("panicked") && !e.contains("memory allocation"),
-            "{e}"
-        );
+        assert!(!o.status.success() && o.status.code() == Some(1), "{}: {:?} {e}", spec.display(), o.status);
+        assert!(e.contains(n) && e.contains("more than the limit of 1000000 cases (--max-cases N raises it)"), "{}: {e}", spec.display());
+        assert!(!e.contains("panicked") && !e.contains("memory allocation"), "{e}");
         assert!(!out.exists());
     }
     // the limit is the flag's: 4 cases over a limit of 3, then within one of 4
-    let four = write(
-        dir.path(),
-        "four.toml",
-        "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n\"controller.v_em_limit\" = [5.0, 10.0]\n",
-    );
+    let four = write(dir.path(), "four.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n\"controller.v_em_limit\" = [5.0, 10.0]\n");
     let o = plan_bounded(&four, &out, "--max-cases 3");
-    assert!(
-        !o.status.success()
-            && stderr(&o).contains("4 cases")
-            && stderr(&o).contains("the limit of 3 cases"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(!o.status.success() && stderr(&o).contains("4 cases") && stderr(&o).contains("the limit of 3 cases"), "{}", stderr(&o));
     let o = plan_bounded(&four, &out, "--max-cases 4");
     assert!(o.status.success(), "{}", stderr(&o));
 }
@@ -424,60 +280,26 @@ fn a_sweep_applies_simulates_checks_of_step_stop_and_output_interval() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     for (name, base, want) in [
-        (
-            "interval",
-            "step = 0.1\noutput_interval = 0.15\nstop = 10.0",
-            "output_interval 0.15 s is not a whole number of step 0.1 s steps",
-        ),
-        (
-            "stop",
-            "step = 0.3\noutput_interval = 0.3\nstop = 10.0",
-            "stop 10 s is not a whole number of step 0.3 s steps (33.3333 steps): choose a step that divides it, or stop 9.9",
-        ),
-        (
-            "tiny",
-            "step = 1e-9",
-            "is 1180000000000 steps, more than the limit of 50000000 (--max-steps N raises it)",
-        ),
+        ("interval", "step = 0.1\noutput_interval = 0.15\nstop = 10.0", "output_interval 0.15 s is not a whole number of step 0.1 s steps"),
+        ("stop", "step = 0.3\noutput_interval = 0.3\nstop = 10.0", "stop 10 s is not a whole number of step 0.3 s steps (33.3333 steps): choose a step that divides it, or stop 9.9"),
+        ("tiny", "step = 1e-9", "is 1180000000000 steps, more than the limit of 50000000 (--max-steps N raises it)"),
     ] {
-        let spec = write(
-            dir.path(),
-            &format!("{name}.toml"),
-            &format!("[base]\n{base}\n[grid]\nstrategy = [\"excluding\"]\n"),
-        );
+        let spec = write(dir.path(), &format!("{name}.toml"), &format!("[base]\n{base}\n[grid]\nstrategy = [\"excluding\"]\n"));
         // (the plan first: a run of 1e-9 s steps that was not refused would take hours)
         for extra in [&["--plan"][..], &[][..]] {
             let o = sweep(&spec, &out, extra);
             let e = stderr(&o);
             assert!(!o.status.success(), "{name} {extra:?}: {e}");
-            assert!(
-                e.contains(&format!("{name}.toml:2: ")) && e.contains(want),
-                "{name} {extra:?}: {e}"
-            );
+            assert!(e.contains(&format!("{name}.toml:2: ")) && e.contains(want), "{name} {extra:?}: {e}");
             assert!(!out.exists(), "{name}: nothing written");
         }
     }
     // a step of 1 s with rows every 0.1 s: refused as simulate refuses it
-    let spec = write(
-        dir.path(),
-        "one.toml",
-        "[base]\nstep = 1.0\nstop = 4.0\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let spec = write(dir.path(), "one.toml", "[base]\nstep = 1.0\nstop = 4.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let o = sweep(&spec, &out, &["--plan"]);
-    assert!(
-        !o.status.success()
-            && stderr(&o).contains(
-                "one.toml:2: output_interval 0.1 s is not a whole number of step 1 s steps"
-            ),
-        "{}",
-        stderr(&o)
-    );
+    assert!(!o.status.success() && stderr(&o).contains("one.toml:2: output_interval 0.1 s is not a whole number of step 1 s steps"), "{}", stderr(&o));
     // a step of 2 s runs, with simulate's warning at the step's line
-    let spec = write(
-        dir.path(),
-        "coarse.toml",
-        "[base]\nstep = 2.0\noutput_interval = 2.0\nstop = 4.0\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    let spec = write(dir.path(), "coarse.toml", "[base]\nstep = 2.0\noutput_interval = 2.0\nstop = 4.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let o = sweep(&spec, &out, &["--plan"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
@@ -495,12 +317,7 @@ fn sweep_case_with_its_stdout_closed_is_refused() {
         .arg(fmu_dir())
         .output()
         .unwrap();
-    assert!(
-        !o.status.success() && stderr(&o).contains("stdout is closed"),
-        "{:?} {}",
-        o.status,
-        stderr(&o)
-    );
+    assert!(!o.status.success() && stderr(&o).contains("stdout is closed"), "{:?} {}", o.status, stderr(&o));
 }
 
 /// A line far longer than any case (1.2 GB, under a 1 GB memory limit) is refused without being
@@ -531,26 +348,11 @@ fn sweep_case_refuses_a_line_longer_than_any_case_and_goes_on() {
     });
     let o = child.wait_with_output().unwrap();
     writer.join().unwrap();
-    let replies: Vec<serde_json::Value> = stdout(&o)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let replies: Vec<serde_json::Value> = stdout(&o).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert!(o.status.success(), "{:?} {}", o.status, stderr(&o));
     assert_eq!(replies.len(), 2, "{replies:?}");
-    assert!(
-        replies[0]["refused"]
-            .as_str()
-            .unwrap()
-            .contains("a line of 1258291200 bytes, longer than"),
-        "{replies:?}"
-    );
-    assert!(
-        replies[1]["refused"]
-            .as_str()
-            .unwrap()
-            .starts_with("the case: "),
-        "{replies:?}"
-    );
+    assert!(replies[0]["refused"].as_str().unwrap().contains("a line of 1258291200 bytes, longer than"), "{replies:?}");
+    assert!(replies[1]["refused"].as_str().unwrap().starts_with("the case: "), "{replies:?}");
 }
 
 /// A run whose worker process ends mid-case (an FMU that segfaults or calls `exit(0)` in
@@ -572,48 +374,20 @@ fn a_run_that_ends_its_worker_is_an_error_row_and_the_sweep_goes_on() {
         ),
     );
     std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
-    let spec = write(
-        dir.path(),
-        "s.toml",
-        "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\", \"ecms\"]\n\"controller.v_em_limit\" = [5.0, 10.0]\n",
-    );
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\", \"ecms\"]\n\"controller.v_em_limit\" = [5.0, 10.0]\n");
     let out = dir.path().join("out");
-    let o = sweep(
-        &spec,
-        &out,
-        &["--jobs", "2", "--worker-hev", script.to_str().unwrap()],
-    );
+    let o = sweep(&spec, &out, &["--jobs", "2", "--worker-hev", script.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stdout(&o).contains("6 runs (6 run now): 4 ok, 2 failed"),
-        "{}",
-        stdout(&o)
-    );
+    assert!(stdout(&o).contains("6 runs (6 run now): 4 ok, 2 failed"), "{}", stdout(&o));
     let mut r = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
     let h = r.headers().unwrap().clone();
-    let (status, error) = (
-        h.iter().position(|c| c == "status").unwrap(),
-        h.iter().position(|c| c == "error").unwrap(),
-    );
+    let (status, error) = (h.iter().position(|c| c == "status").unwrap(), h.iter().position(|c| c == "error").unwrap());
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 6);
-    let errors: Vec<&str> = rows
-        .iter()
-        .filter(|r| &r[status] == "error")
-        .map(|r| &r[error])
-        .collect();
+    let errors: Vec<&str> = rows.iter().filter(|r| &r[status] == "error").map(|r| &r[error]).collect();
     assert_eq!(errors.len(), 2, "{errors:?}");
-    assert!(
-        errors.iter().any(|e| e
-            .contains("the run ended its worker process, which was killed by signal 11 (SIGSEGV)")),
-        "{errors:?}"
-    );
-    assert!(
-        errors
-            .iter()
-            .any(|e| e.contains("the run ended its worker process, which exited with status 0")),
-        "{errors:?}"
-    );
+    assert!(errors.iter().any(|e| e.contains("the run ended its worker process, which was killed by signal 11 (SIGSEGV)")), "{errors:?}");
+    assert!(errors.iter().any(|e| e.contains("the run ended its worker process, which exited with status 0")), "{errors:?}");
     assert_eq!(rows.iter().filter(|r| &r[status] == "ok").count(), 4);
 }
 
@@ -625,35 +399,13 @@ fn a_case_past_its_time_limit_is_an_error_row_and_the_sweep_goes_on() {
     use std::os::unix::fs::PermissionsExt as _;
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().display();
-    let script = write(
-        dir.path(),
-        "hev-hangs",
-        &format!(
-            "#!/bin/sh\nif mkdir \"{d}/hung\" 2>/dev/null; then read line; exec sleep 600; fi\nexec \"{}\" \"$@\"\n",
-            env!("CARGO_BIN_EXE_hev")
-        ),
-    );
+    let script = write(dir.path(), "hev-hangs", &format!("#!/bin/sh\nif mkdir \"{d}/hung\" 2>/dev/null; then read line; exec sleep 600; fi\nexec \"{}\" \"$@\"\n", env!("CARGO_BIN_EXE_hev")));
     std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
     let spec = write(dir.path(), "s.toml", SPEC);
     let out = dir.path().join("out");
-    let o = sweep(
-        &spec,
-        &out,
-        &[
-            "--jobs",
-            "1",
-            "--case-timeout",
-            "15",
-            "--worker-hev",
-            script.to_str().unwrap(),
-        ],
-    );
+    let o = sweep(&spec, &out, &["--jobs", "1", "--case-timeout", "15", "--worker-hev", script.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stdout(&o).contains("2 runs (2 run now): 1 ok, 1 failed"),
-        "{}",
-        stdout(&o)
-    );
+    assert!(stdout(&o).contains("2 runs (2 run now): 1 ok, 1 failed"), "{}", stdout(&o));
     let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert!(text.contains("the run took longer than the limit of 15 s a case (--case-timeout), and its worker was ended"), "{text}");
     assert!(text.contains("was killed by signal 9 (SIGKILL)"), "{text}");
@@ -665,16 +417,8 @@ fn a_case_past_its_time_limit_is_an_error_row_and_the_sweep_goes_on() {
 fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("cyc")).unwrap();
-    write(
-        &dir.path().join("cyc"),
-        "short.csv",
-        "time_s,speed_kmh\n0,0\n5,10\n10,20\n15,0\n20,0\n",
-    );
-    write(
-        dir.path(),
-        "s.toml",
-        "[base]\ncycle = \"cyc/short.csv\"\n[grid]\nstrategy = [\"excluding\"]\n",
-    );
+    write(&dir.path().join("cyc"), "short.csv", "time_s,speed_kmh\n0,0\n5,10\n10,20\n15,0\n20,0\n");
+    write(dir.path(), "s.toml", "[base]\ncycle = \"cyc/short.csv\"\n[grid]\nstrategy = [\"excluding\"]\n");
     let o = Command::new(env!("CARGO_BIN_EXE_hev"))
         .current_dir(dir.path())
         .args(["sweep", "s.toml", "--out", "out", "--no-plots", "--fmu-dir"])
@@ -682,16 +426,9 @@ fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stdout(&o).contains("1 runs (1 run now): 1 ok, 0 failed"),
-        "{}",
-        stdout(&o)
-    );
+    assert!(stdout(&o).contains("1 runs (1 run now): 1 ok, 0 failed"), "{}", stdout(&o));
     let text = std::fs::read_to_string(dir.path().join("out/sweep.csv")).unwrap();
-    assert!(
-        text.lines().nth(1).unwrap().contains(",cyc/short.csv,"),
-        "the spec's text in sweep.csv: {text}"
-    );
+    assert!(text.lines().nth(1).unwrap().contains(",cyc/short.csv,"), "the spec's text in sweep.csv: {text}");
 }
 
 /// An FMU that prints on stdout corrupts no reply of `hev sweep-case --serve`: what it prints
@@ -699,45 +436,16 @@ fn a_cycle_file_relative_to_a_relative_spec_is_driven() {
 #[test]
 fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
     let dir = tempfile::tempdir().unwrap();
-    let fmus = hostile_fmus(
-        dir.path(),
-        r#"printf("the FMU talks on stdout at t = %g\n", t)"#,
-    );
+    let fmus = hostile_fmus(dir.path(), r#"printf("the FMU talks on stdout at t = %g\n", t)"#);
     let spec = write(dir.path(), "s.toml", SPEC);
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(&out)
-        .args(["--no-plots", "--fmu-dir"])
-        .arg(&fmus)
-        .output()
-        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stdout(&o).contains("2 runs (2 run now): 2 ok, 0 failed"),
-        "{}\n{}",
-        stdout(&o),
-        std::fs::read_to_string(out.join("sweep.csv")).unwrap_or_default()
-    );
+    assert!(stdout(&o).contains("2 runs (2 run now): 2 ok, 0 failed"), "{}\n{}", stdout(&o), std::fs::read_to_string(out.join("sweep.csv")).unwrap_or_default());
     // the served replies themselves: each line of stdout one reply, the FMU's lines on stderr
-    let plan = Command::new(env!("CARGO_BIN_EXE_hev"))
-        .arg("sweep")
-        .arg(&spec)
-        .arg("--out")
-        .arg(dir.path().join("o2"))
-        .args(["--plan", "--fmu-dir"])
-        .arg(&fmus)
-        .output()
-        .unwrap();
+    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o2")).args(["--plan", "--fmu-dir"]).arg(&fmus).output().unwrap();
     let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
-    let input: String = plan["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| format!("{c}\n"))
-        .collect();
+    let input: String = plan["cases"].as_array().unwrap().iter().map(|c| format!("{c}\n")).collect();
     let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
         .args(["sweep-case", "--serve", "--fmu-dir"])
         .arg(&fmus)
@@ -754,11 +462,7 @@ fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
         assert_eq!(v["cells"]["status"], "ok", "{v}");
     }
-    assert!(
-        stderr(&o).contains("the FMU talks on stdout at t = "),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("the FMU talks on stdout at t = "), "{}", stderr(&o));
 }
 
 /// An FMU that segfaults or calls exit(0) in fmi2DoStep (at t = 1 s of every run) ends only the
@@ -768,47 +472,20 @@ fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
 #[test]
 fn an_fmu_that_crashes_or_exits_ends_only_its_runs_worker() {
     for (act, how) in [
-        (
-            "if (t >= 1.0) *(volatile int *)0 = 0",
-            "was killed by signal 11 (SIGSEGV)",
-        ),
+        ("if (t >= 1.0) *(volatile int *)0 = 0", "was killed by signal 11 (SIGSEGV)"),
         ("if (t >= 1.0) exit(0)", "exited with status 1"),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let fmus = hostile_fmus(dir.path(), act);
         let spec = write(dir.path(), "s.toml", SPEC);
         let out = dir.path().join("out");
-        let o = Command::new(env!("CARGO_BIN_EXE_hev"))
-            .arg("sweep")
-            .arg(&spec)
-            .arg("--out")
-            .arg(&out)
-            .args(["--jobs", "2", "--no-plots", "--fmu-dir"])
-            .arg(&fmus)
-            .output()
-            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--jobs", "2", "--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
         assert!(o.status.success(), "{act}: {}", stderr(&o));
-        assert!(
-            stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"),
-            "{act}: {}",
-            stdout(&o)
-        );
+        assert!(stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"), "{act}: {}", stdout(&o));
         let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-        assert_eq!(
-            text.matches(&format!("the run ended its worker process, which {how}"))
-                .count(),
-            2,
-            "{act}: {text}"
-        );
-        let said = if how.contains("SIGSEGV") {
-            "crashed with SIGSEGV"
-        } else {
-            "called exit()"
-        };
-        let said = format!(
-            "its last message: hev: error: component 'battery' ({}) {said} in fmi2DoStep at t = 1 s",
-            fmus.join("Battery.fmu").display()
-        );
+        assert_eq!(text.matches(&format!("the run ended its worker process, which {how}")).count(), 2, "{act}: {text}");
+        let said = if how.contains("SIGSEGV") { "crashed with SIGSEGV" } else { "called exit()" };
+        let said = format!("its last message: hev: error: component 'battery' ({}) {said} in fmi2DoStep at t = 1 s", fmus.join("Battery.fmu").display());
         assert_eq!(text.matches(&said).count(), 2, "{act}: {text}");
     }
 }
@@ -821,15 +498,12 @@ fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
     use std::io::Write as _;
     let dir = tempfile::tempdir().unwrap();
     let fmus = copy_of_the_fmus(dir.path(), "");
-    let mut src =
-        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
     let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
     for i in 0..src.len() {
         out.raw_copy_file(src.by_index(i).unwrap()).unwrap();
     }
-    let stored = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Stored)
-        .large_file(true);
+    let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored).large_file(true);
     out.start_file("documentation/big.bin", stored).unwrap();
     let chunk = vec![0u8; 1 << 20];
     for _ in 0..300 {
@@ -838,15 +512,7 @@ fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
     out.finish().unwrap();
     let spec = write(dir.path(), "s.toml", SPEC);
     let cmd = "ulimit -v 400000; exec \"$0\" sweep \"$1\" --out \"$2\" --plan --fmu-dir \"$3\"";
-    let o = Command::new("sh")
-        .arg("-c")
-        .arg(cmd)
-        .arg(env!("CARGO_BIN_EXE_hev"))
-        .arg(&spec)
-        .arg(dir.path().join("out"))
-        .arg(&fmus)
-        .output()
-        .unwrap();
+    let o = Command::new("sh").arg("-c").arg(cmd).arg(env!("CARGO_BIN_EXE_hev")).arg(&spec).arg(dir.path().join("out")).arg(&fmus).output().unwrap();
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("Battery.fmu: 'documentation/big.bin' unpacks to more than the limit of 268435456 bytes per file"), "{e}");
@@ -858,19 +524,11 @@ fn a_huge_entry_in_an_fmu_is_refused_by_the_plan_without_being_read_whole() {
 fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     let dir = tempfile::tempdir().unwrap();
     let fmus = copy_of_the_fmus(dir.path(), "Battery.fmu");
-    assert!(
-        Command::new("mkfifo")
-            .arg(fmus.join("Battery.fmu"))
-            .status()
-            .unwrap()
-            .success()
-    );
+    assert!(Command::new("mkfifo").arg(fmus.join("Battery.fmu")).status().unwrap().success());
     let spec = write(dir.path(), "s.toml", SPEC);
     let mut child = spawn_plan(&spec, &dir.path().join("out"), &fmus, Stdio::null());
     let started = std::time::Instant::now();
-    while child.try_wait().unwrap().is_none()
-        && started.elapsed() < std::time::Duration::from_secs(60)
-    {
+    while child.try_wait().unwrap().is_none() && started.elapsed() < std::time::Duration::from_secs(60) {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     if child.try_wait().unwrap().is_none() {
@@ -879,11 +537,7 @@ fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     }
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("Battery.fmu: cannot open: not a regular file"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("Battery.fmu: cannot open: not a regular file"), "{}", stderr(&o));
 }
 
 /// A sweep that keeps each run's files makes `runs/` and `runs/<run_id>/` itself: a link planted
@@ -891,11 +545,7 @@ fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
 #[test]
 fn a_link_planted_as_the_runs_folder_is_refused_not_written_through() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = write(
-        dir.path(),
-        "s.toml",
-        "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n",
-    );
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
     let out = dir.path().join("out");
     let elsewhere = dir.path().join("elsewhere");
     std::fs::create_dir_all(&out).unwrap();
@@ -907,9 +557,5 @@ fn a_link_planted_as_the_runs_folder_is_refused_not_written_through() {
     for row in text.lines().skip(1) {
         assert!(row.contains("is a symbolic link: refused"), "{row}");
     }
-    assert_eq!(
-        std::fs::read_dir(&elsewhere).unwrap().count(),
-        0,
-        "written through the link"
-    );
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "written through the link");
 }

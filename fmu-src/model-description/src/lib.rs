@@ -16,17 +16,11 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error("cannot read {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path}: {message}")]
     Text { path: String, message: String },
     #[error("{path}: not a valid FMI 2.0 model description: {source}")]
-    Xml {
-        path: String,
-        source: quick_xml::DeError,
-    },
+    Xml { path: String, source: quick_xml::DeError },
     #[error("{path}: {count} problem(s):\n  - {list}", count = problems.len(), list = problems.join("\n  - "))]
     Invalid { path: String, problems: Vec<String> },
 }
@@ -370,9 +364,7 @@ impl ScalarVariable {
         if let Some(b) = &self.boolean {
             return b.start.map(Start::Boolean);
         }
-        self.string
-            .as_ref()
-            .and_then(|s| s.start.clone().map(Start::String))
+        self.string.as_ref().and_then(|s| s.start.clone().map(Start::String))
     }
 
     /// Declared `min`, `max` as f64 (for Real, Integer and Enumeration).
@@ -426,10 +418,7 @@ impl Unknown {
             None => Ok(None),
             Some(text) => text
                 .split_whitespace()
-                .map(|t| {
-                    t.parse::<usize>()
-                        .map_err(|_| format!("dependency '{t}' is not an index"))
-                })
+                .map(|t| t.parse::<usize>().map_err(|_| format!("dependency '{t}' is not an index")))
                 .collect::<Result<Vec<_>, _>>()
                 .map(Some),
         }
@@ -439,29 +428,18 @@ impl Unknown {
 impl ModelDescription {
     /// Parses a model description from its text. `origin` names the source in messages.
     pub fn parse(xml: &str, origin: &str) -> Result<Self, Error> {
-        xml::check_document(xml).map_err(|message| Error::Text {
-            path: origin.to_owned(),
-            message,
-        })?;
+        xml::check_document(xml).map_err(|message| Error::Text { path: origin.to_owned(), message })?;
         quick_xml::de::from_str(xml).map_err(|source| match two_type_elements(xml) {
             // the deserializer says "duplicate field `Real`": say which variable
-            Some(message) => Error::Text {
-                path: origin.to_owned(),
-                message,
-            },
-            None => Error::Xml {
-                path: origin.to_owned(),
-                source,
-            },
+            Some(message) => Error::Text { path: origin.to_owned(), message },
+            None => Error::Xml { path: origin.to_owned(), source },
         })
     }
 
     /// Reads and parses a file.
     pub fn read(path: &Path) -> Result<Self, Error> {
-        let xml = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let xml = std::fs::read_to_string(path)
+            .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
         Self::parse(&xml, &path.display().to_string())
     }
 
@@ -472,10 +450,7 @@ impl ModelDescription {
         if problems.is_empty() {
             Ok(md)
         } else {
-            Err(Error::Invalid {
-                path: path.display().to_string(),
-                problems,
-            })
+            Err(Error::Invalid { path: path.display().to_string(), problems })
         }
     }
 
@@ -503,13 +478,7 @@ impl ModelDescription {
     /// The items of an Enumeration variable's declared type (empty for other variables or an
     /// undeclared type).
     pub fn enumeration_items(&self, v: &ScalarVariable) -> &[EnumerationItem] {
-        let Some(ty) = v
-            .enumeration
-            .as_ref()
-            .and_then(|e| e.declared_type.as_deref())
-        else {
-            return &[];
-        };
+        let Some(ty) = v.enumeration.as_ref().and_then(|e| e.declared_type.as_deref()) else { return &[] };
         self.type_definitions
             .iter()
             .flat_map(|t| &t.simple_types)
@@ -519,9 +488,7 @@ impl ModelDescription {
     }
 
     pub fn model_identifier(&self) -> Option<&str> {
-        self.co_simulation
-            .as_ref()
-            .map(|cs| cs.model_identifier.as_str())
+        self.co_simulation.as_ref().map(|cs| cs.model_identifier.as_str())
     }
 
     pub fn log_category_names(&self) -> Vec<&str> {
@@ -537,10 +504,7 @@ impl ModelDescription {
     pub fn check(&self) -> Vec<String> {
         let mut p = Vec::new();
         if self.fmi_version != "2.0" {
-            p.push(format!(
-                "fmiVersion is '{}', expected '2.0'",
-                self.fmi_version
-            ));
+            p.push(format!("fmiVersion is '{}', expected '2.0'", self.fmi_version));
         }
         if self.guid.trim().is_empty() {
             p.push("the guid is empty".into());
@@ -550,14 +514,10 @@ impl ModelDescription {
             Some(cs) => {
                 let id = &cs.model_identifier;
                 if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                    p.push(format!(
-                        "modelIdentifier '{id}' is not a valid C identifier"
-                    ));
+                    p.push(format!("modelIdentifier '{id}' is not a valid C identifier"));
                 }
                 if cs.can_be_instantiated_only_once_per_process {
-                    p.push(
-                        "project rule: canBeInstantiatedOnlyOncePerProcess must be false".into(),
-                    );
+                    p.push("project rule: canBeInstantiatedOnlyOncePerProcess must be false".into());
                 }
             }
         }
@@ -594,10 +554,7 @@ impl ModelDescription {
             // (no type element, or two: reported by check_import)
             let Some(ty) = v.var_type() else { continue };
             if ty != VarType::Real && v.variability() == Variability::Continuous {
-                p.push(format!(
-                    "variable '{n}' of type {} cannot be continuous",
-                    ty.name()
-                ));
+                p.push(format!("variable '{n}' of type {} cannot be continuous", ty.name()));
             }
             p.extend(check_combination(v));
             let start = v.start();
@@ -608,24 +565,20 @@ impl ModelDescription {
                 p.push(format!("variable '{n}' needs a start value"));
             }
             if matches!(initial, Some(Initial::Calculated)) && start.is_some() {
-                p.push(format!(
-                    "variable '{n}' has initial=\"calculated\" and must not have a start value"
-                ));
+                p.push(format!("variable '{n}' has initial=\"calculated\" and must not have a start value"));
             }
             if v.causality == Causality::Input && v.initial.is_some() {
                 p.push(format!("input '{n}' must not have an initial attribute"));
             }
             if let Some(unit) = v.unit()
-                && !units.contains(unit)
-            {
-                p.push(format!("unit '{unit}' of '{n}' is not in UnitDefinitions"));
-            }
+                && !units.contains(unit) {
+                    p.push(format!("unit '{unit}' of '{n}' is not in UnitDefinitions"));
+                }
             let (min, max) = v.range();
             if let (Some(lo), Some(hi)) = (min, max)
-                && lo > hi
-            {
-                p.push(format!("'{n}': min {lo} > max {hi}"));
-            }
+                && lo > hi {
+                    p.push(format!("'{n}': min {lo} > max {hi}"));
+                }
             match start {
                 Some(Start::Real(x)) => {
                     if !x.is_finite() {
@@ -695,24 +648,15 @@ impl ModelDescription {
                 VarType::String => 3,
             };
             let set = aliases.entry((base, v.value_reference)).or_default();
-            let settable =
-                |x: &ScalarVariable| matches!(x.causality, Causality::Parameter | Causality::Input);
-            let unit =
-                |x: &ScalarVariable| x.unit().map_or("none".to_owned(), |u| format!("'{u}'"));
+            let settable = |x: &ScalarVariable| matches!(x.causality, Causality::Parameter | Causality::Input);
+            let unit = |x: &ScalarVariable| x.unit().map_or("none".to_owned(), |u| format!("'{u}'"));
             for other in set.iter() {
-                let why = if v.start().is_some()
-                    && other.start().is_some()
-                    && v.variability() != Variability::Constant
-                {
+                let why = if v.start().is_some() && other.start().is_some() && v.variability() != Variability::Constant {
                     "and both have a start value".to_owned()
                 } else if settable(v) && settable(other) {
                     "and both can be set (parameters or inputs)".to_owned()
                 } else if v.unit() != other.unit() {
-                    format!(
-                        "but declared in different units ({} and {})",
-                        unit(v),
-                        unit(other)
-                    )
+                    format!("but declared in different units ({} and {})", unit(v), unit(other))
                 } else {
                     continue;
                 };
@@ -732,23 +676,12 @@ impl ModelDescription {
         let mut p = Vec::new();
         let n_vars = self.variables().len();
         let ms = &self.model_structure;
-        let outputs = ms
-            .outputs
-            .as_ref()
-            .map(|u| u.unknowns.as_slice())
-            .unwrap_or_default();
-        let initial = ms
-            .initial_unknowns
-            .as_ref()
-            .map(|u| u.unknowns.as_slice())
-            .unwrap_or_default();
+        let outputs = ms.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
+        let initial = ms.initial_unknowns.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
         for (section, list) in [("Outputs", outputs), ("InitialUnknowns", initial)] {
             for u in list {
                 if u.index == 0 || u.index > n_vars {
-                    p.push(format!(
-                        "ModelStructure/{section}: index {} out of range 1..={n_vars}",
-                        u.index
-                    ));
+                    p.push(format!("ModelStructure/{section}: index {} out of range 1..={n_vars}", u.index));
                 }
                 match u.dependency_indices() {
                     Err(e) => p.push(format!("ModelStructure/{section} index {}: {e}", u.index)),
@@ -824,26 +757,14 @@ fn two_type_elements(text: &str) -> Option<String> {
             Event::Start(e) | Event::Empty(e) => {
                 let tag = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
                 if tag == "ScalarVariable" {
-                    let name = e
-                        .attributes()
-                        .flatten()
-                        .find(|a| a.key.as_ref() == b"name")
-                        .map(|a| String::from_utf8_lossy(&a.value).into_owned())
-                        .unwrap_or_default();
+                    let name = e.attributes().flatten().find(|a| a.key.as_ref() == b"name").map(|a| String::from_utf8_lossy(&a.value).into_owned()).unwrap_or_default();
                     current = Some((name, xml::line_col(text, at).0, Vec::new()));
                 } else if let Some((name, line, types)) = current.as_mut()
-                    && matches!(
-                        tag.as_str(),
-                        "Real" | "Integer" | "Boolean" | "String" | "Enumeration"
-                    )
+                    && matches!(tag.as_str(), "Real" | "Integer" | "Boolean" | "String" | "Enumeration")
                 {
                     types.push(tag);
                     if types.len() > 1 {
-                        return Some(format!(
-                            "variable '{name}' (line {line}) has {} type elements ({}), one is allowed",
-                            types.len(),
-                            types.join(" and ")
-                        ));
+                        return Some(format!("variable '{name}' (line {line}) has {} type elements ({}), one is allowed", types.len(), types.join(" and ")));
                     }
                 }
             }
@@ -881,12 +802,7 @@ fn check_combination(v: &ScalarVariable) -> Option<String> {
         (C::Local, Some(i)) if matches!(var, V::Fixed | V::Tunable) => i != Initial::Exact,
         _ => true,
     };
-    (!ok_initial).then(|| {
-        format!(
-            "variable '{}': initial {:?} not allowed here",
-            v.name, v.initial
-        )
-    })
+    (!ok_initial).then(|| format!("variable '{}': initial {:?} not allowed here", v.name, v.initial))
 }
 
 #[cfg(test)]
@@ -916,46 +832,26 @@ mod tests {
         assert_eq!(md.model_identifier(), Some("M"));
         assert!(md.co_simulation.as_ref().unwrap().can_get_and_set_fmu_state);
         assert_eq!(md.variable("k").unwrap().start(), Some(Start::Real(2.0)));
-        assert_eq!(
-            md.variable("y").unwrap().initial(),
-            Some(Initial::Calculated)
-        );
+        assert_eq!(md.variable("y").unwrap().initial(), Some(Initial::Calculated));
         assert_eq!(md.check(), Vec::<String>::new());
     }
 
     #[test]
     fn finds_an_output_missing_from_model_structure() {
-        let xml = MINIMAL.replace(
-            r#"<Outputs><Unknown index="3" dependencies="2"/></Outputs>"#,
-            "",
-        );
+        let xml = MINIMAL.replace(r#"<Outputs><Unknown index="3" dependencies="2"/></Outputs>"#, "");
         let md = ModelDescription::parse(&xml, "t").unwrap();
         let problems = md.check();
-        assert!(
-            problems
-                .iter()
-                .any(|p| p.contains("ModelStructure/Outputs")),
-            "{problems:?}"
-        );
+        assert!(problems.iter().any(|p| p.contains("ModelStructure/Outputs")), "{problems:?}");
     }
 
     #[test]
     fn finds_undefined_unit_missing_start_and_duplicate_vr() {
         let xml = MINIMAL
-            .replace(
-                r#"unit="V"/></ScalarVariable>
-    <ScalarVariable name="y""#,
-                r#"unit="mV"/></ScalarVariable>
-    <ScalarVariable name="y""#,
-            )
-            .replace(
-                r#"<Real start="2" min="0" max="10"/>"#,
-                r#"<Real min="0" max="10"/>"#,
-            )
-            .replace(
-                r#"name="y" valueReference="2""#,
-                r#"name="y" valueReference="1""#,
-            );
+            .replace(r#"unit="V"/></ScalarVariable>
+    <ScalarVariable name="y""#, r#"unit="mV"/></ScalarVariable>
+    <ScalarVariable name="y""#)
+            .replace(r#"<Real start="2" min="0" max="10"/>"#, r#"<Real min="0" max="10"/>"#)
+            .replace(r#"name="y" valueReference="2""#, r#"name="y" valueReference="1""#);
         let md = ModelDescription::parse(&xml, "t").unwrap();
         let problems = md.check().join("\n");
         assert!(problems.contains("unit 'mV'"), "{problems}");

@@ -36,24 +36,16 @@ fn check_reference(name: &str) -> Result<(), String> {
         return Ok(());
     }
     let Some(num) = name.strip_prefix('#') else {
-        return Err(format!(
-            "undefined XML entity '&{name};' (only &lt; &gt; &amp; &apos; &quot; and character references are read; entities declared in a DOCTYPE are not expanded)"
-        ));
+        return Err(format!("undefined XML entity '&{name};' (only &lt; &gt; &amp; &apos; &quot; and character references are read; entities declared in a DOCTYPE are not expanded)"));
     };
     let code = match num.strip_prefix('x') {
-        Some(hex) if !hex.is_empty() && hex.bytes().all(|b| b.is_ascii_hexdigit()) => {
-            u32::from_str_radix(hex, 16).ok()
-        }
-        None if !num.is_empty() && num.bytes().all(|b| b.is_ascii_digit()) => {
-            num.parse::<u32>().ok()
-        }
+        Some(hex) if !hex.is_empty() && hex.bytes().all(|b| b.is_ascii_hexdigit()) => u32::from_str_radix(hex, 16).ok(),
+        None if !num.is_empty() && num.bytes().all(|b| b.is_ascii_digit()) => num.parse::<u32>().ok(),
         _ => None,
     };
     match code.and_then(char::from_u32) {
         Some(c) if xml_char(c) => Ok(()),
-        Some(_) | None => Err(format!(
-            "the character reference '&{name};' is not a character XML allows"
-        )),
+        Some(_) | None => Err(format!("the character reference '&{name};' is not a character XML allows")),
     }
 }
 
@@ -68,9 +60,7 @@ fn check_references(doc: &str, raw: &[u8], at: usize) -> Result<(), String> {
             format!("{m} at line {l}:{c}")
         };
         let Some(len) = raw[start + 1..].iter().position(|&b| b == b';') else {
-            return Err(here(
-                "an '&' that begins no reference (write it as &amp;)".into(),
-            ));
+            return Err(here("an '&' that begins no reference (write it as &amp;)".into()));
         };
         let name = String::from_utf8_lossy(&raw[start + 1..start + 1 + len]);
         check_reference(&name).map_err(here)?;
@@ -82,11 +72,7 @@ fn check_references(doc: &str, raw: &[u8], at: usize) -> Result<(), String> {
 /// The byte offset of `part` in `doc`, where `part` is a slice of it (else 0).
 fn offset_in(doc: &str, part: &[u8]) -> usize {
     let (d, p) = (doc.as_ptr() as usize, part.as_ptr() as usize);
-    if p >= d && p <= d + doc.len() {
-        p - d
-    } else {
-        0
-    }
+    if p >= d && p <= d + doc.len() { p - d } else { 0 }
 }
 
 /// Checks that `doc` is well-formed XML in UTF-8 whose every character and reference is one
@@ -96,24 +82,11 @@ pub fn check_document(doc: &str) -> Result<(), String> {
     // and carriage return, and U+FFFE, U+FFFF (EF BF BE, EF BF BF): found byte by byte.
     let bytes = doc.as_bytes();
     let bad = bytes.iter().enumerate().position(|(i, &b)| {
-        (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r'))
-            || (b == 0xEF
-                && bytes.get(i + 1) == Some(&0xBF)
-                && matches!(bytes.get(i + 2), Some(0xBE | 0xBF)))
+        (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')) || (b == 0xEF && bytes.get(i + 1) == Some(&0xBF) && matches!(bytes.get(i + 2), Some(0xBE | 0xBF)))
     });
-    if let Some(c) = bad
-        .and_then(|pos| {
-            doc.get(pos..)
-                .and_then(|t| t.chars().next())
-                .map(|c| (pos, c))
-        })
-        .filter(|&(_, c)| !xml_char(c))
-    {
+    if let Some(c) = bad.and_then(|pos| doc.get(pos..).and_then(|t| t.chars().next()).map(|c| (pos, c))).filter(|&(_, c)| !xml_char(c)) {
         let (l, col) = line_col(doc, c.0);
-        return Err(format!(
-            "the character U+{:04X} is not allowed in XML, at line {l}:{col}",
-            u32::from(c.1)
-        ));
+        return Err(format!("the character U+{:04X} is not allowed in XML, at line {l}:{col}", u32::from(c.1)));
     }
     let mut reader = Reader::from_str(doc);
     loop {
@@ -129,9 +102,7 @@ pub fn check_document(doc: &str) -> Result<(), String> {
                     let enc = String::from_utf8_lossy(&enc).into_owned();
                     if !enc.eq_ignore_ascii_case("utf-8") {
                         let (l, c) = line_col(doc, before);
-                        return Err(format!(
-                            "the document declares the encoding '{enc}' at line {l}:{c}; only UTF-8 is read"
-                        ));
+                        return Err(format!("the document declares the encoding '{enc}' at line {l}:{c}; only UTF-8 is read"));
                     }
                 }
             }
@@ -163,43 +134,17 @@ mod tests {
 
     #[test]
     fn references_are_named_with_their_place() {
-        assert_eq!(
-            check_document("<a x=\"&lt;&#x41;&#65;\">&amp;&#10;</a>"),
-            Ok(())
-        );
+        assert_eq!(check_document("<a x=\"&lt;&#x41;&#65;\">&amp;&#10;</a>"), Ok(()));
         let e = check_document("<a>\n  <b name=\"x&lol9;\"/></a>").unwrap_err();
-        assert!(
-            e.starts_with("undefined XML entity '&lol9;'") && e.ends_with("at line 2:13"),
-            "{e}"
-        );
+        assert!(e.starts_with("undefined XML entity '&lol9;'") && e.ends_with("at line 2:13"), "{e}");
         let e = check_document("<a>\n<b>&xxe;</b></a>").unwrap_err();
-        assert!(
-            e.starts_with("undefined XML entity '&xxe;'") && e.ends_with("at line 2:4"),
-            "{e}"
-        );
-        assert_eq!(
-            check_document("<a n=\"&#0;\"/>").unwrap_err(),
-            "the character reference '&#0;' is not a character XML allows at line 1:7"
-        );
-        assert_eq!(
-            check_document("<a n=\"\u{1}\"/>").unwrap_err(),
-            "the character U+0001 is not allowed in XML, at line 1:7"
-        );
-        assert!(
-            check_document("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?><a/>")
-                .unwrap_err()
-                .contains("'ISO-8859-1'")
-        );
-        assert!(
-            check_document("<a x=\"1\" x=\"2\"/>")
-                .unwrap_err()
-                .starts_with("XML error in the element at line 1:1")
-        );
+        assert!(e.starts_with("undefined XML entity '&xxe;'") && e.ends_with("at line 2:4"), "{e}");
+        assert_eq!(check_document("<a n=\"&#0;\"/>").unwrap_err(), "the character reference '&#0;' is not a character XML allows at line 1:7");
+        assert_eq!(check_document("<a n=\"\u{1}\"/>").unwrap_err(), "the character U+0001 is not allowed in XML, at line 1:7");
+        assert!(check_document("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?><a/>").unwrap_err().contains("'ISO-8859-1'"));
+        assert!(check_document("<a x=\"1\" x=\"2\"/>").unwrap_err().starts_with("XML error in the element at line 1:1"));
         assert_eq!(line_col("ab\ncdé\nf", 7), (2, 4));
-        assert_eq!(
-            check_document("<a>\u{FFFF}</a>").unwrap_err(),
-            "the character U+FFFF is not allowed in XML, at line 1:4"
-        );
+        assert_eq!(check_document("<a>\u{FFFF}</a>").unwrap_err(), "the character U+FFFF is not allowed in XML, at line 1:4");
         assert_eq!(check_document("<a>\u{FFFD}\u{85}\t</a>"), Ok(()));
     }
 }

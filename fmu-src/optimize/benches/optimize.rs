@@ -19,9 +19,7 @@
 //! (without `--list` the timing follows).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use criterion::{
-    BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
-};
+use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use hev_optimize::convex::{self, AccurateModel, BatteryForm, FuelCurve};
 use hev_optimize::dp::{self, DpGrid};
 use hev_optimize::ecms::{Ecms, PowerSplit, ecms_split};
@@ -55,38 +53,16 @@ fn setup() -> Setup {
 fn thesis_lp_vs_horizon(c: &mut Criterion) {
     let s = setup();
     let mut g = c.benchmark_group("thesis_lp_vs_horizon");
-    g.sampling_mode(SamplingMode::Flat)
-        .sample_size(20)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     for h in HORIZONS {
         let p = &s.demand.p_prop[..h];
         let r = linear::solve_interval(&s.pb, p, 0.6, 0.6).unwrap();
-        eprintln!(
-            "thesis LP, horizon {h} s: {} variables, {} iterations",
-            r.lp.lp.n(),
-            r.solution.iterations
-        );
+        eprintln!("thesis LP, horizon {h} s: {} variables, {} iterations", r.lp.lp.n(), r.solution.iterations);
         g.throughput(Throughput::Elements(h as u64));
         let r = linear::solve_interval_with(&s.pb, p, 0.6, 0.6, LpSolver::Banded).unwrap();
-        eprintln!(
-            "  banded interior point: {} iterations, fuel {:.9} l (Clarabel {:.9} l)",
-            r.solution.iterations,
-            r.split.fuel,
-            linear::solve_interval(&s.pb, p, 0.6, 0.6)
-                .unwrap()
-                .split
-                .fuel
-        );
-        for (name, solver) in [
-            ("clarabel", LpSolver::Clarabel),
-            ("banded", LpSolver::Banded),
-        ] {
-            g.bench_with_input(BenchmarkId::new(name, h), p, |b, p| {
-                b.iter(|| {
-                    linear::solve_interval_with(&s.pb, black_box(p), 0.6, 0.6, solver).unwrap()
-                })
-            });
+        eprintln!("  banded interior point: {} iterations, fuel {:.9} l (Clarabel {:.9} l)", r.solution.iterations, r.split.fuel, linear::solve_interval(&s.pb, p, 0.6, 0.6).unwrap().split.fuel);
+        for (name, solver) in [("clarabel", LpSolver::Clarabel), ("banded", LpSolver::Banded)] {
+            g.bench_with_input(BenchmarkId::new(name, h), p, |b, p| b.iter(|| linear::solve_interval_with(&s.pb, black_box(p), 0.6, 0.6, solver).unwrap()));
         }
     }
     g.finish();
@@ -95,26 +71,14 @@ fn thesis_lp_vs_horizon(c: &mut Criterion) {
 fn accurate_vs_horizon(c: &mut Criterion) {
     let s = setup();
     let mut g = c.benchmark_group("accurate_vs_horizon");
-    g.sampling_mode(SamplingMode::Flat)
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
-    for (name, form) in [
-        ("cone", BatteryForm::Cone),
-        ("tangents24", BatteryForm::Tangents(24)),
-    ] {
+    g.sampling_mode(SamplingMode::Flat).sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    for (name, form) in [("cone", BatteryForm::Cone), ("tangents24", BatteryForm::Tangents(24))] {
         for h in ACCURATE_HORIZONS {
             let p = &s.demand.p_prop[..h];
             let r = convex::solve(&s.acc, p, 0.6, 0.6, form).unwrap();
-            eprintln!(
-                "accurate {name}, horizon {h} s: {} variables, {} iterations",
-                r.lp.lp.n(),
-                r.solution.iterations
-            );
+            eprintln!("accurate {name}, horizon {h} s: {} variables, {} iterations", r.lp.lp.n(), r.solution.iterations);
             g.throughput(Throughput::Elements(h as u64));
-            g.bench_with_input(BenchmarkId::new(name, h), p, |b, p| {
-                b.iter(|| convex::solve(&s.acc, black_box(p), 0.6, 0.6, form).unwrap())
-            });
+            g.bench_with_input(BenchmarkId::new(name, h), p, |b, p| b.iter(|| convex::solve(&s.acc, black_box(p), 0.6, 0.6, form).unwrap()));
         }
     }
     g.finish();
@@ -126,19 +90,11 @@ fn dp_vs_grid(c: &mut Criterion) {
     stop.fuel_curve = FuelCurve::Line;
     stop.engine_can_stop = true;
     let mut g = c.benchmark_group("dp_vs_grid");
-    g.sampling_mode(SamplingMode::Flat)
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
-    let plants: [(&str, &dyn hev_optimize::plant::Plant); 2] =
-        [("thesis", &s.pb), ("accurate_engine_stop", &stop)];
+    g.sampling_mode(SamplingMode::Flat).sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    let plants: [(&str, &dyn hev_optimize::plant::Plant); 2] = [("thesis", &s.pb), ("accurate_engine_stop", &stop)];
     for (name, plant) in plants {
         for delta in DP_DELTAS {
-            let grid = DpGrid {
-                delta,
-                soc_lo: 0.45,
-                soc_hi: 0.75,
-            };
+            let grid = DpGrid { delta, soc_lo: 0.45, soc_hi: 0.75 };
             let r = dp::solve(plant, &s.demand.p_prop, 0.6, 0.6, grid).unwrap();
             eprintln!(
                 "DP {name}, delta {delta:e}: {} grid points, {} transitions, fuel {:.6} l",
@@ -178,11 +134,7 @@ fn find_worst(s: &Setup) {
             // (work, k, soc, iterations)
             let mut worst = (0u64, 0usize, 0.0f64, 0u32);
             let mut k = 0usize;
-            let first = |sp: &hev_optimize::model::Split| PowerSplit {
-                p_ice: sp.p_ice[0],
-                p_em: sp.p_em[0],
-                p_brake: sp.p_brake[0],
-            };
+            let first = |sp: &hev_optimize::model::Split| PowerSplit { p_ice: sp.p_ice[0], p_em: sp.p_em[0], p_brake: sp.p_brake[0] };
             let mut step = |ahead: &[f64], soc: f64| -> Result<(PowerSplit, f64), String> {
                 // as mpc::mpc_step_linear / mpc_step_accurate, counting iterations
                 let (u, it) = if model == "thesis" {
@@ -192,13 +144,9 @@ fn find_worst(s: &Setup) {
                     };
                     (first(&r.split), r.solution.iterations + extra)
                 } else {
-                    let (r, extra) = match convex::solve(&s.acc, ahead, soc, 0.6, BatteryForm::Cone)
-                    {
+                    let (r, extra) = match convex::solve(&s.acc, ahead, soc, 0.6, BatteryForm::Cone) {
                         Ok(r) => (r, 0),
-                        Err(_) => (
-                            convex::solve(&s.acc, ahead, soc, soc, BatteryForm::Cone)?,
-                            1000,
-                        ),
+                        Err(_) => (convex::solve(&s.acc, ahead, soc, soc, BatteryForm::Cone)?, 1000),
                     };
                     (first(&r.split), r.solution.iterations + extra)
                 };
@@ -214,10 +162,7 @@ fn find_worst(s: &Setup) {
             } else {
                 mpc::run(&s.acc, &s.demand.p_prop, 0.6, n, &mut step).unwrap();
             }
-            println!(
-                "    (\"{model}\", {n}, {}, {:?}, {}),",
-                worst.1, worst.2, worst.3
-            );
+            println!("    (\"{model}\", {n}, {}, {:?}, {}),", worst.1, worst.2, worst.3);
         }
     }
 }
@@ -230,10 +175,7 @@ fn mpc_step(c: &mut Criterion) {
     let p = &s.demand.p_prop;
     let window = |k: usize, n: usize| &p[k..(k + n).min(p.len())];
     let mut g = c.benchmark_group("mpc_step");
-    g.sampling_mode(SamplingMode::Flat)
-        .sample_size(20)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     for &(model, n, k_worst, soc_worst, it_worst) in &WORST {
         for (at, k, soc) in [("t100", 100, 0.6), ("worst", k_worst, soc_worst)] {
             let ahead = window(k, n);
@@ -241,34 +183,15 @@ fn mpc_step(c: &mut Criterion) {
             let iterations = if model == "thesis" {
                 linear::solve_interval(&s.pb, ahead, soc, 0.6).map(|r| r.solution.iterations)
             } else {
-                convex::solve(&s.acc, ahead, soc, 0.6, BatteryForm::Cone)
-                    .map(|r| r.solution.iterations)
+                convex::solve(&s.acc, ahead, soc, 0.6, BatteryForm::Cone).map(|r| r.solution.iterations)
             };
-            let found = if at == "worst" {
-                format!(" (closed loop: {it_worst})")
-            } else {
-                String::new()
-            };
-            eprintln!(
-                "MPC {model} N = {n} at t = {k} s, SOC {soc}: window {} samples, iterations {iterations:?}{found}",
-                ahead.len()
-            );
+            let found = if at == "worst" { format!(" (closed loop: {it_worst})") } else { String::new() };
+            eprintln!("MPC {model} N = {n} at t = {k} s, SOC {soc}: window {} samples, iterations {iterations:?}{found}", ahead.len());
             if model == "thesis" {
-                g.bench_with_input(id, ahead, |b, ahead| {
-                    b.iter(|| mpc::mpc_step_linear(&s.pb, black_box(ahead), soc, 0.6).unwrap())
-                });
+                g.bench_with_input(id, ahead, |b, ahead| b.iter(|| mpc::mpc_step_linear(&s.pb, black_box(ahead), soc, 0.6).unwrap()));
             } else {
                 g.bench_with_input(id, ahead, |b, ahead| {
-                    b.iter(|| {
-                        mpc::mpc_step_accurate(
-                            &s.acc,
-                            black_box(ahead),
-                            soc,
-                            0.6,
-                            BatteryForm::Cone,
-                        )
-                        .unwrap()
-                    })
+                    b.iter(|| mpc::mpc_step_accurate(&s.acc, black_box(ahead), soc, 0.6, BatteryForm::Cone).unwrap())
                 });
             }
         }
@@ -285,52 +208,26 @@ fn mpc_machine(c: &mut Criterion) {
     use hev_optimize::machine::MachinePlant;
     use hev_physics::controller::ControllerParameters;
     let s = setup();
-    let (d, _, _) = s
-        .demand
-        .clipped(s.acc.max_propulsion_power() * (1.0 - 1e-3));
-    let mp =
-        MachinePlant::for_controller(s.acc.clone(), &d.v_mean, &ControllerParameters::default());
-    let d = d
-        .clipped_by(|k| {
-            let max = mp.max_propulsion_at(k);
-            (max - (1e-3 * max).max(50.0)).max(0.0)
-        })
-        .0;
+    let (d, _, _) = s.demand.clipped(s.acc.max_propulsion_power() * (1.0 - 1e-3));
+    let mp = MachinePlant::for_controller(s.acc.clone(), &d.v_mean, &ControllerParameters::default());
+    let d = d.clipped_by(|k| {
+        let max = mp.max_propulsion_at(k);
+        (max - (1e-3 * max).max(50.0)).max(0.0)
+    }).0;
     let mut g = c.benchmark_group("mpc_machine");
-    g.sampling_mode(SamplingMode::Flat)
-        .sample_size(20)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
+    g.sampling_mode(SamplingMode::Flat).sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     let n = 60;
-    for (at, k, soc) in [
-        ("t100", 100, 0.6),
-        ("t839", 839, 0.5915984083651924),
-        ("t1145", 1145, 0.6000000003418006),
-    ] {
+    for (at, k, soc) in [("t100", 100, 0.6), ("t839", 839, 0.5915984083651924), ("t1145", 1145, 0.6000000003418006)] {
         let ahead = &d.p_prop[k..(k + n).min(d.len())];
         let w = mp.window(k, k + ahead.len());
-        eprintln!(
-            "MPC machine N = {n} at t = {k} s, SOC {soc}: structured {:?}",
-            match hev_optimize::budget::solve_machine(&w, ahead, soc, 0.6) {
-                hev_optimize::budget::Outcome::Solved(r) =>
-                    format!("solved ({} root-find iterations)", r.iterations),
-                other => format!("{other:?}"),
-            }
-        );
-        for (name, solver) in [
-            ("structured", mpc::Solver::Structured),
-            ("clarabel", mpc::Solver::Clarabel),
-        ] {
-            g.bench_with_input(
-                BenchmarkId::new(format!("{name}_{at}"), n),
-                ahead,
-                |b, ahead| {
-                    b.iter(|| {
-                        mpc::mpc_step_machine_with(&mp, k, black_box(ahead), soc, 0.6, solver)
-                            .unwrap()
-                    })
-                },
-            );
+        eprintln!("MPC machine N = {n} at t = {k} s, SOC {soc}: structured {:?}", match hev_optimize::budget::solve_machine(&w, ahead, soc, 0.6) {
+            hev_optimize::budget::Outcome::Solved(r) => format!("solved ({} root-find iterations)", r.iterations),
+            other => format!("{other:?}"),
+        });
+        for (name, solver) in [("structured", mpc::Solver::Structured), ("clarabel", mpc::Solver::Clarabel)] {
+            g.bench_with_input(BenchmarkId::new(format!("{name}_{at}"), n), ahead, |b, ahead| {
+                b.iter(|| mpc::mpc_step_machine_with(&mp, k, black_box(ahead), soc, 0.6, solver).unwrap())
+            });
         }
     }
     g.finish();
@@ -340,12 +237,9 @@ fn ecms_call(c: &mut Criterion) {
     let s = setup();
     let e = Ecms::new(s.acc.clone());
     let mut g = c.benchmark_group("ecms_call");
-    g.warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
+    g.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     for (name, p_prop) in [("drive_15kW", 15e3), ("brake_-8kW", -8e3)] {
-        g.bench_function(name, |b| {
-            b.iter(|| ecms_split(black_box(p_prop), black_box(0.6), &e))
-        });
+        g.bench_function(name, |b| b.iter(|| ecms_split(black_box(p_prop), black_box(0.6), &e)));
     }
     g.throughput(Throughput::Elements(s.demand.len() as u64));
     g.bench_function("nedc_sweep", |b| {
@@ -360,13 +254,5 @@ fn ecms_call(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(
-    benches,
-    thesis_lp_vs_horizon,
-    accurate_vs_horizon,
-    dp_vs_grid,
-    mpc_step,
-    mpc_machine,
-    ecms_call
-);
+criterion_group!(benches, thesis_lp_vs_horizon, accurate_vs_horizon, dp_vs_grid, mpc_step, mpc_machine, ecms_call);
 criterion_main!(benches);

@@ -15,11 +15,8 @@ use std::time::Instant;
 
 fn save(dir: &Path, name: &str, s: &Split) -> Result<(), String> {
     let path = dir.join(format!("{name}.csv"));
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?,
-    );
-    s.write_csv(&mut f)
-        .map_err(|e| format!("{}: {e}", path.display()))
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?);
+    s.write_csv(&mut f).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// ECMS on the NEDC: s0 tuned on the NEDC itself (non-causal reference), and s0 calibrated
@@ -42,21 +39,9 @@ fn report_ecms<P: hev_optimize::plant::Plant + Clone>(
         tuned.fuel * per10,
         tuned.soc[tuned.soc.len() - 1]
     );
-    save(
-        out,
-        &format!("ecms_{}_tuned", name.replace(' ', "_")),
-        &tuned,
-    )?;
+    save(out, &format!("ecms_{}_tuned", name.replace(' ', "_")), &tuned)?;
     for k_p in [0.0, 2.0, 10.0] {
-        let run = ecms::simulate(
-            &Ecms {
-                s0: s0u,
-                k_p,
-                ..e.clone()
-            },
-            &d.p_prop,
-            0.6,
-        );
+        let run = ecms::simulate(&Ecms { s0: s0u, k_p, ..e.clone() }, &d.p_prop, 0.6);
         println!(
             "      s0 from the UDDS ({s0u:.4}), SOC feedback k_p = {k_p}: {:.4} (end SOC {:.4}, SOC range {:.3} .. {:.3})",
             run.fuel * per10,
@@ -64,11 +49,7 @@ fn report_ecms<P: hev_optimize::plant::Plant + Clone>(
             run.soc.iter().copied().fold(f64::MAX, f64::min),
             run.soc.iter().copied().fold(f64::MIN, f64::max)
         );
-        save(
-            out,
-            &format!("ecms_{}_udds_kp{k_p}", name.replace(' ', "_")),
-            &run,
-        )?;
+        save(out, &format!("ecms_{}_udds_kp{k_p}", name.replace(' ', "_")), &run)?;
     }
     Ok(())
 }
@@ -97,9 +78,7 @@ fn main() -> Result<(), String> {
         hi / 1e3
     );
 
-    println!(
-        "\nHorizon study on the accurate convex model (battery as second-order cones, exact), l/10 km:"
-    );
+    println!("\nHorizon study on the accurate convex model (battery as second-order cones, exact), l/10 km:");
     println!(" PH[s] | accurate FC | I[%]  | thesis model FC | thesis's own FC");
     let thesis_rows = linear::table_4_2(&pb, &d)?;
     let mut base = f64::NAN;
@@ -109,14 +88,7 @@ fn main() -> Result<(), String> {
         if r.ph_label == 0 {
             base = fc;
         }
-        println!(
-            " {:>5} | {:>11.4} | {:>5.2} | {:>15.4} | {:>6.3}",
-            r.ph_label,
-            fc,
-            100.0 * (1.0 - fc / base),
-            r.fc_l_per_10km,
-            th.1
-        );
+        println!(" {:>5} | {:>11.4} | {:>5.2} | {:>15.4} | {:>6.3}", r.ph_label, fc, 100.0 * (1.0 - fc / base), r.fc_l_per_10km, th.1);
         save(&out, &format!("accurate_PH{}", r.ph_label), &s)?;
     }
     let acc_opt = convex::solve(&m, &d.p_prop, 0.6, 0.6, BatteryForm::Cone)?;
@@ -124,50 +96,20 @@ fn main() -> Result<(), String> {
     let c = acc_opt.certificate();
     println!(
         "accurate SOCP whole cycle: objective {acc_lp_value:.6} l, split on the exact curves {:.6} l; certificate: primal {:.1e}, dual {:.1e}, cone/sign {:.1e}, gap {:.1e}",
-        acc_opt.split.fuel,
-        c.primal_residual,
-        c.dual_residual,
-        c.dual_sign_violation,
-        c.relative_gap
+        acc_opt.split.fuel, c.primal_residual, c.dual_residual, c.dual_sign_violation, c.relative_gap
     );
     let tang = convex::solve(&m, &d.p_prop, 0.6, 0.6, BatteryForm::Tangents(24))?;
-    println!(
-        "  the same with 24 tangents per side (LP, a lower bound): objective {:.6} l",
-        tang.solution.objective / 1e3
-    );
+    println!("  the same with 24 tangents per side (LP, a lower bound): objective {:.6} l", tang.solution.objective / 1e3);
 
     println!("\nDP over the whole NEDC (SOC grid on [0.45, 0.75]):");
-    for (name, curve, stop) in [
-        ("hull fuel, idling", FuelCurve::Hull, false),
-        ("line fuel, idling", FuelCurve::Line, false),
-        ("line fuel, engine may stop", FuelCurve::Line, true),
-    ] {
-        let mm = AccurateModel {
-            fuel_curve: curve,
-            engine_can_stop: stop,
-            ..m.clone()
-        };
+    for (name, curve, stop) in
+        [("hull fuel, idling", FuelCurve::Hull, false), ("line fuel, idling", FuelCurve::Line, false), ("line fuel, engine may stop", FuelCurve::Line, true)]
+    {
+        let mm = AccurateModel { fuel_curve: curve, engine_can_stop: stop, ..m.clone() };
         for delta in [1e-4, 5e-5, 2.5e-5] {
             let t = Instant::now();
-            let r = dp::solve(
-                &mm,
-                &d.p_prop,
-                0.6,
-                0.6,
-                DpGrid {
-                    delta,
-                    soc_lo: 0.45,
-                    soc_hi: 0.75,
-                },
-            )?;
-            let extra = if curve == FuelCurve::Hull {
-                format!(
-                    ", {:+.2e} vs the SOCP optimum",
-                    r.split.fuel / acc_lp_value - 1.0
-                )
-            } else {
-                String::new()
-            };
+            let r = dp::solve(&mm, &d.p_prop, 0.6, 0.6, DpGrid { delta, soc_lo: 0.45, soc_hi: 0.75 })?;
+            let extra = if curve == FuelCurve::Hull { format!(", {:+.2e} vs the SOCP optimum", r.split.fuel / acc_lp_value - 1.0) } else { String::new() };
             println!(
                 "  {name:<27} delta {delta:<7e} ({:>5} points, {:>5.1} s): {:.4} l/10km{extra}",
                 r.grid_points,
@@ -175,11 +117,7 @@ fn main() -> Result<(), String> {
                 r.split.fuel * per10
             );
             if delta == 2.5e-5 {
-                save(
-                    &out,
-                    &format!("dp_{}", name.replace([' ', ','], "_")),
-                    &r.split,
-                )?;
+                save(&out, &format!("dp_{}", name.replace([' ', ','], "_")), &r.split)?;
             }
         }
     }
@@ -188,38 +126,14 @@ fn main() -> Result<(), String> {
     // s0 calibrated on another cycle (UDDS), then applied with SOC feedback on the NEDC: causal.
     let upath = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cycles/UDDS.csv");
     let utext = std::fs::read_to_string(&upath).map_err(|e| format!("{}: {e}", upath.display()))?;
-    let udds = PowerDemand::from_cycle(
-        &DriveCycle::from_csv(&utext, "UDDS.csv")?,
-        &Vehicle::default(),
-        1.0,
-    )?;
+    let udds = PowerDemand::from_cycle(&DriveCycle::from_csv(&utext, "UDDS.csv")?, &Vehicle::default(), 1.0)?;
     let thesis_opt = linear::solve_interval(&pb, &d.p_prop, 0.6, 0.6)?.split.fuel;
-    report_ecms(
-        "thesis model",
-        &Ecms::new(pb.clone()),
-        &Ecms::new(LinearProblem::thesis(&udds)),
-        thesis_opt,
-        &d,
-        &udds,
-        &out,
-    )?;
-    report_ecms(
-        "accurate model",
-        &Ecms::new(m.clone()),
-        &Ecms::new(m.clone()),
-        acc_opt.split.fuel,
-        &d,
-        &udds,
-        &out,
-    )?;
+    report_ecms("thesis model", &Ecms::new(pb.clone()), &Ecms::new(LinearProblem::thesis(&udds)), thesis_opt, &d, &udds, &out)?;
+    report_ecms("accurate model", &Ecms::new(m.clone()), &Ecms::new(m.clone()), acc_opt.split.fuel, &d, &udds, &out)?;
 
-    println!(
-        "\nMPC (receding horizon, SOC back to 0.6 at each window's end, first element applied):"
-    );
+    println!("\nMPC (receding horizon, SOC back to 0.6 at each window's end, first element applied):");
     for n in [10usize, 30, 60, 120] {
-        let run = mpc::run(&pb, &d.p_prop, 0.6, n, |a, soc| {
-            mpc::mpc_step_linear(&pb, a, soc, 0.6)
-        })?;
+        let run = mpc::run(&pb, &d.p_prop, 0.6, n, |a, soc| mpc::mpc_step_linear(&pb, a, soc, 0.6))?;
         let mean = run.solve_times.iter().sum::<f64>() / run.solve_times.len() as f64;
         println!(
             "  thesis model   N = {n:>3}: {:.4} l/10km (optimum {:.4}), end SOC {:.4}, {:.2} ms per step",
@@ -231,9 +145,7 @@ fn main() -> Result<(), String> {
         save(&out, &format!("mpc_thesis_N{n}"), &run.split)?;
     }
     for n in [10usize, 30, 60] {
-        let run = mpc::run(&m, &d.p_prop, 0.6, n, |a, soc| {
-            mpc::mpc_step_accurate(&m, a, soc, 0.6, BatteryForm::Cone)
-        })?;
+        let run = mpc::run(&m, &d.p_prop, 0.6, n, |a, soc| mpc::mpc_step_accurate(&m, a, soc, 0.6, BatteryForm::Cone))?;
         let mean = run.solve_times.iter().sum::<f64>() / run.solve_times.len() as f64;
         println!(
             "  accurate model N = {n:>3} (cones): {:.4} l/10km (optimum {:.4}), end SOC {:.4}, {:.2} ms per step",

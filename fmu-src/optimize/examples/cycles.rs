@@ -21,13 +21,8 @@ fn main() -> Result<(), String> {
     println!("   (improvement [%] over PH = 0; the last column is the whole cycle)");
     for name in ["NEDC", "UDDS", "FTP75", "HWFET", "US06", "WLTC3b"] {
         let path = dir.join(format!("{name}.csv"));
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let d = PowerDemand::from_cycle(
-            &DriveCycle::from_csv(&text, &path.display().to_string())?,
-            &Vehicle::default(),
-            1.0,
-        )?;
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let d = PowerDemand::from_cycle(&DriveCycle::from_csv(&text, &path.display().to_string())?, &Vehicle::default(), 1.0)?;
         let per10 = 10_000.0 / d.distance;
         let pb = LinearProblem::thesis(&d);
         let mut acc = AccurateModel::default_for(1.0)?;
@@ -58,9 +53,7 @@ fn main() -> Result<(), String> {
     if let Some(out) = out {
         std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
         let p = out.join("horizon_study_cycles.csv");
-        std::fs::File::create(&p)
-            .and_then(|mut f| f.write_all(csv.as_bytes()))
-            .map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::File::create(&p).and_then(|mut f| f.write_all(csv.as_bytes())).map_err(|e| format!("{}: {e}", p.display()))?;
         println!("wrote {}", p.display());
     }
     Ok(())

@@ -22,6 +22,7 @@ use hev_physics::battery::BatteryParameters;
 use hev_physics::engine::{EngineParameters, OperatingLine};
 use hev_physics::table::Table1D;
 
+
 /// An affine piece a + b x.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Affine {
@@ -74,9 +75,7 @@ pub fn simplified_convex_hull(x: &[f64], y: &[f64], tol: f64) -> Vec<Affine> {
         let mut j = i + 1;
         while j + 1 < v.len() {
             let (a, b) = (v[i], v[j + 1]);
-            let ok = v[i + 1..=j]
-                .iter()
-                .all(|&(px, py)| a.1 + (b.1 - a.1) * (px - a.0) / (b.0 - a.0) - py <= tol);
+            let ok = v[i + 1..=j].iter().all(|&(px, py)| a.1 + (b.1 - a.1) * (px - a.0) / (b.0 - a.0) - py <= tol);
             if !ok {
                 break;
             }
@@ -88,10 +87,7 @@ pub fn simplified_convex_hull(x: &[f64], y: &[f64], tol: f64) -> Vec<Affine> {
     kept.windows(2)
         .map(|w| {
             let b = (w[1].1 - w[0].1) / (w[1].0 - w[0].0);
-            Affine {
-                a: w[0].1 - b * w[0].0,
-                b,
-            }
+            Affine { a: w[0].1 - b * w[0].0, b }
         })
         .collect()
 }
@@ -101,10 +97,7 @@ pub const HULL_TOL_L_PER_S: f64 = 1e-6;
 
 /// Max of affine pieces.
 pub fn max_affine(pieces: &[Affine], x: f64) -> f64 {
-    pieces
-        .iter()
-        .map(|p| p.eval(x))
-        .fold(f64::NEG_INFINITY, f64::max)
+    pieces.iter().map(|p| p.eval(x)).fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Which fuel curve a [`Plant`] evaluation uses.
@@ -152,10 +145,7 @@ impl AccurateModel {
         let e = EngineParameters::default();
         let line = OperatingLine::default_for(&e)?;
         let to_l = 1e3 / e.rho_fuel;
-        let fuel = Table1D::new(
-            line.fuel.x().to_vec(),
-            line.fuel.y().iter().map(|m| m * to_l).collect(),
-        )?;
+        let fuel = Table1D::new(line.fuel.x().to_vec(), line.fuel.y().iter().map(|m| m * to_l).collect())?;
         let hull = simplified_convex_hull(fuel.x(), fuel.y(), HULL_TOL_L_PER_S);
         let b = BatteryParameters::default();
         let n = f64::from(b.n_modules);
@@ -182,20 +172,12 @@ impl AccurateModel {
 
     /// Terminal power for an EM power.
     pub fn terminal_power(&self, p_em: f64) -> f64 {
-        if p_em >= 0.0 {
-            p_em / self.eta_em
-        } else {
-            p_em * self.eta_em
-        }
+        if p_em >= 0.0 { p_em / self.eta_em } else { p_em * self.eta_em }
     }
 
     /// Battery current for a terminal power: U I − R I² = P_t (the smaller root).
     pub fn current(&self, p_t: f64) -> Option<f64> {
-        let r = if p_t >= 0.0 {
-            self.r_discharge
-        } else {
-            self.r_charge
-        };
+        let r = if p_t >= 0.0 { self.r_discharge } else { self.r_charge };
         if r <= 0.0 {
             return Some(p_t / self.u);
         }
@@ -205,8 +187,7 @@ impl AccurateModel {
 
     /// P_batt = U I(P_t(P_em)): convex and increasing.
     pub fn battery_power_exact(&self, p_em: f64) -> f64 {
-        self.current(self.terminal_power(p_em))
-            .map_or(f64::INFINITY, |i| self.u * i)
+        self.current(self.terminal_power(p_em)).map_or(f64::INFINITY, |i| self.u * i)
     }
 
     /// The most ICE power on the operating line at an engine speed of at most `omega` [W]
@@ -234,8 +215,7 @@ impl AccurateModel {
 
     /// The EM power range the current limits allow.
     pub fn em_range(&self) -> (f64, f64) {
-        let pt_max =
-            self.u * self.i_discharge_max - self.r_discharge * self.i_discharge_max.powi(2);
+        let pt_max = self.u * self.i_discharge_max - self.r_discharge * self.i_discharge_max.powi(2);
         let pt_min = -(self.u * self.i_charge_max + self.r_charge * self.i_charge_max.powi(2));
         (pt_min / self.eta_em, pt_max * self.eta_em)
     }
@@ -255,14 +235,10 @@ impl AccurateModel {
                 let d = if k == 0 {
                     (self.battery_power_exact(s * h) - self.battery_power_exact(0.0)) / (s * h)
                 } else {
-                    (self.battery_power_exact(x0 + h) - self.battery_power_exact(x0 - h))
-                        / (2.0 * h)
+                    (self.battery_power_exact(x0 + h) - self.battery_power_exact(x0 - h)) / (2.0 * h)
                 };
                 let y = self.battery_power_exact(x0);
-                t.push(Affine {
-                    a: y - d * x0,
-                    b: d,
-                });
+                t.push(Affine { a: y - d * x0, b: d });
             }
         }
         t
@@ -297,17 +273,9 @@ impl Plant for AccurateModel {
         if i > self.i_discharge_max * (1.0 + 1e-12) || i < -self.i_charge_max * (1.0 + 1e-12) {
             return None;
         }
-        let r = if i >= 0.0 {
-            self.r_discharge
-        } else {
-            self.r_charge
-        };
+        let r = if i >= 0.0 { self.r_discharge } else { self.r_charge };
         let p_t = self.u * i - r * i * i;
-        Some(if p_t >= 0.0 {
-            p_t * self.eta_em
-        } else {
-            p_t / self.eta_em
-        })
+        Some(if p_t >= 0.0 { p_t * self.eta_em } else { p_t / self.eta_em })
     }
     fn fuel_rate(&self, p_ice: f64) -> f64 {
         match self.fuel_curve {

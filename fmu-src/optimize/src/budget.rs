@@ -84,11 +84,7 @@ pub enum Outcome {
     Delegate(&'static str),
     /// The window must spend more charge than it can use (μ* = 0): its optimum is not unique
     /// (where the surplus is burnt), but its first element is (see [`waste`]).
-    First {
-        p_ice: f64,
-        p_em: f64,
-        p_brake: f64,
-    },
+    First { p_ice: f64, p_em: f64, p_brake: f64 },
 }
 
 /// μ* = 0: every optimum has each sample at its fuel minimum P_em ≥ right_k (otherwise more EM
@@ -107,17 +103,11 @@ fn waste(w: &Window, b: f64) -> Outcome {
     }
     let s0 = &w.samples[0];
     if s0.hi - s0.right > 1e-9 * (1.0 + s0.hi.abs()) {
-        return Outcome::Delegate(
-            "the window must waste charge (multiplier 0) and its first element is not unique",
-        );
+        return Outcome::Delegate("the window must waste charge (multiplier 0) and its first element is not unique");
     }
     let p_em = s0.right;
     let p_ice = (s0.p_prop - p_em).max(0.0);
-    Outcome::First {
-        p_ice,
-        p_em,
-        p_brake: (s0.p_prop - p_ice - p_em).min(0.0),
-    }
+    Outcome::First { p_ice, p_em, p_brake: (s0.p_prop - p_ice - p_em).min(0.0) }
 }
 
 /// A solution with its multiplier.
@@ -136,11 +126,7 @@ pub struct BudgetSolution {
 
 impl Battery {
     fn r(&self, p: f64) -> f64 {
-        if p >= 0.0 {
-            self.r_discharge
-        } else {
-            self.r_charge
-        }
+        if p >= 0.0 { self.r_discharge } else { self.r_charge }
     }
 }
 
@@ -164,11 +150,7 @@ impl Sample {
     /// g′(P) = U (e + 2 a P) / √(U² − 4 R P_t); at P = 0 the left (`left`) or right derivative.
     fn slope(&self, b: &Battery, p: f64, left: bool) -> f64 {
         let pos = p > 0.0 || (p == 0.0 && !left);
-        let (e, r) = if pos {
-            (self.e_pos, b.r_discharge)
-        } else {
-            (self.e_neg, b.r_charge)
-        };
+        let (e, r) = if pos { (self.e_pos, b.r_discharge) } else { (self.e_neg, b.r_charge) };
         let pt = e * p + self.a * p * p;
         let disc = (b.u * b.u - 4.0 * r * pt).max(0.0);
         b.u * (e + 2.0 * self.a * p) / disc.sqrt()
@@ -187,15 +169,9 @@ impl Sample {
         let k = self.a * b.u * b.u + r * d * d;
         let num = b.u * b.u * (d * d - e * e);
         if k <= 0.0 {
-            return if num > 0.0 {
-                f64::INFINITY
-            } else {
-                f64::NEG_INFINITY
-            };
+            return if num > 0.0 { f64::INFINITY } else { f64::NEG_INFINITY };
         }
-        let root = (e * e + self.a * b.u * b.u * (d * d - e * e) / k)
-            .max(0.0)
-            .sqrt();
+        let root = (e * e + self.a * b.u * b.u * (d * d - e * e) / k).max(0.0).sqrt();
         num / (2.0 * k * (e + root))
     }
 }
@@ -204,11 +180,7 @@ impl Sample {
 /// slopes increasing (the hull of `convex::simplified_convex_hull` already is one; this also
 /// drops pieces that are never the maximum).
 fn envelope(pieces: &[Affine]) -> Vec<(f64, f64, f64)> {
-    let mut p: Vec<Affine> = pieces
-        .iter()
-        .copied()
-        .filter(|a| a.a.is_finite() && a.b.is_finite())
-        .collect();
+    let mut p: Vec<Affine> = pieces.iter().copied().filter(|a| a.a.is_finite() && a.b.is_finite()).collect();
     p.sort_by(|x, y| x.b.total_cmp(&y.b).then(x.a.total_cmp(&y.a)));
     // equal slopes: keep the highest
     let mut q: Vec<Affine> = Vec::with_capacity(p.len());
@@ -265,10 +237,7 @@ struct Window {
 
 impl Window {
     fn fuel_rate(&self, p_ice: f64) -> f64 {
-        self.psi
-            .iter()
-            .map(|&(s, a, _)| a + s * p_ice)
-            .fold(f64::NEG_INFINITY, f64::max)
+        self.psi.iter().map(|&(s, a, _)| a + s * p_ice).fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// P*_k(μ) for μ > 0.
@@ -285,9 +254,7 @@ impl Window {
 
     /// Σ_k g_k(P*_k(μ)) [W].
     fn spent(&self, mu: f64) -> f64 {
-        (0..self.samples.len())
-            .map(|k| self.samples[k].battery_power(&self.battery, self.p_star(k, mu)))
-            .sum()
+        (0..self.samples.len()).map(|k| self.samples[k].battery_power(&self.battery, self.p_star(k, mu))).sum()
     }
 }
 
@@ -298,11 +265,7 @@ fn prepare(
     p_prop: &[f64],
     ranges: impl Iterator<Item = (f64, f64, f64, f64, f64, f64)>,
 ) -> Result<Window, Box<Outcome>> {
-    let battery = Battery {
-        u: m.u,
-        r_discharge: m.r_discharge,
-        r_charge: m.r_charge,
-    };
+    let battery = Battery { u: m.u, r_discharge: m.r_discharge, r_charge: m.r_charge };
     let psi = envelope(&m.hull);
     if psi.is_empty() {
         return Err(Box::new(Outcome::Delegate("no fuel curve")));
@@ -321,36 +284,20 @@ fn prepare(
             return Err(Box::new(Outcome::Infeasible));
         }
         if l > hi - tol && hi > lo + tol {
-            return Err(Box::new(Outcome::Delegate(
-                "a sample at the edge of its feasible set",
-            )));
+            return Err(Box::new(Outcome::Delegate("a sample at the edge of its feasible set")));
         }
         let l = l.min(hi);
         // fuel falls as P_em grows only while the ICE runs: P_em ≤ P_prop
         let right = if pp >= l { hi.min(pp) } else { l };
         let first = segs.len();
-        let sm = Sample {
-            p_prop: pp,
-            lo: l,
-            right,
-            hi,
-            e_pos,
-            e_neg,
-            a,
-            first,
-            end: first,
-        };
+        let sm = Sample { p_prop: pp, lo: l, right, hi, e_pos, e_neg, a, first, end: first };
         // ψ's pieces over P_ice ∈ [P_prop − right, P_prop − l], in increasing P_em
         if right > l {
             let (ice_lo, ice_hi) = (pp - right, pp - l);
             let mut x_hi = ice_hi;
             for i in (0..psi.len()).rev() {
                 let s = psi[i].0;
-                let x_left = if i == 0 {
-                    f64::NEG_INFINITY
-                } else {
-                    psi[i - 1].2
-                };
+                let x_left = if i == 0 { f64::NEG_INFINITY } else { psi[i - 1].2 };
                 // this piece covers P_ice ∈ [x_left, x_right]
                 if x_left >= x_hi {
                     continue;
@@ -360,12 +307,7 @@ fn prepare(
                 if pr > pl {
                     let g = sm.slope(&battery, pr, true);
                     let threshold = if g > 0.0 { s / g } else { f64::INFINITY };
-                    segs.push(Seg {
-                        s,
-                        l: pl,
-                        r: pr,
-                        threshold,
-                    });
+                    segs.push(Seg { s, l: pl, r: pr, threshold });
                 }
                 x_hi = seg_ice_lo;
                 if x_hi <= ice_lo {
@@ -373,22 +315,9 @@ fn prepare(
                 }
             }
         }
-        samples.push(Sample {
-            end: segs.len(),
-            ..sm
-        });
+        samples.push(Sample { end: segs.len(), ..sm });
     }
-    Ok(Window {
-        battery,
-        samples,
-        segs,
-        psi,
-        ts: m.ts,
-        capacity_j: m.energy_capacity_j(),
-        soc_min: m.soc_min,
-        soc_max: m.soc_max,
-        i_discharge_max: m.i_discharge_max,
-    })
+    Ok(Window { battery, samples, segs, psi, ts: m.ts, capacity_j: m.energy_capacity_j(), soc_min: m.soc_min, soc_max: m.soc_max, i_discharge_max: m.i_discharge_max })
 }
 
 /// The end condition.
@@ -396,29 +325,18 @@ fn prepare(
 enum End {
     Exact(f64),
     /// SOC_end ∈ [soc_min, target], each % short of target costing `price_ml_per_pct` ml.
-    Soft {
-        target: f64,
-        price_ml_per_pct: f64,
-    },
+    Soft { target: f64, price_ml_per_pct: f64 },
 }
 
 fn solve(w: &Window, soc0: f64, end: End) -> Outcome {
     match solve_window(w, soc0, end) {
         // where the first sample's EM power has a single feasible value (at rest, declutched,
         // or pinned by the ICE's limit) every optimum starts with it, whatever the rest
-        Outcome::Delegate(_)
-            if w.samples
-                .first()
-                .is_some_and(|s0| s0.hi - s0.lo <= 1e-9 * (1.0 + s0.hi.abs())) =>
-        {
+        Outcome::Delegate(_) if w.samples.first().is_some_and(|s0| s0.hi - s0.lo <= 1e-9 * (1.0 + s0.hi.abs())) => {
             let s0 = &w.samples[0];
             let p_em = s0.lo;
             let p_ice = (s0.p_prop - p_em).max(0.0);
-            Outcome::First {
-                p_ice,
-                p_em,
-                p_brake: (s0.p_prop - p_ice - p_em).min(0.0),
-            }
+            Outcome::First { p_ice, p_em, p_brake: (s0.p_prop - p_ice - p_em).min(0.0) }
         }
         o => o,
     }
@@ -430,21 +348,9 @@ fn solve_window(w: &Window, soc0: f64, end: End) -> Outcome {
         return Outcome::Infeasible;
     }
     let to_soc = w.ts / w.capacity_j;
-    let spend_lo: f64 = w
-        .samples
-        .iter()
-        .map(|s| s.battery_power(&w.battery, s.lo))
-        .sum();
-    let spend_useful: f64 = w
-        .samples
-        .iter()
-        .map(|s| s.battery_power(&w.battery, s.right))
-        .sum();
-    let spend_hi: f64 = w
-        .samples
-        .iter()
-        .map(|s| s.battery_power(&w.battery, s.hi))
-        .sum();
+    let spend_lo: f64 = w.samples.iter().map(|s| s.battery_power(&w.battery, s.lo)).sum();
+    let spend_useful: f64 = w.samples.iter().map(|s| s.battery_power(&w.battery, s.right)).sum();
+    let spend_hi: f64 = w.samples.iter().map(|s| s.battery_power(&w.battery, s.hi)).sum();
     let scale = 1.0 + (spend_hi - spend_lo).abs() + spend_lo.abs();
     let tol = 1e-9 * scale;
     // the multiplier's bracket: at or below mu_lo every sample sits at its right end, at or
@@ -469,9 +375,7 @@ fn solve_window(w: &Window, soc0: f64, end: End) -> Outcome {
                 return Outcome::Infeasible;
             }
             if b < spend_lo + tol {
-                return Outcome::Delegate(
-                    "the budget at the edge of the feasible set (all charging)",
-                );
+                return Outcome::Delegate("the budget at the edge of the feasible set (all charging)");
             }
             if b > spend_useful + tol {
                 return waste(w, b);
@@ -481,10 +385,7 @@ fn solve_window(w: &Window, soc0: f64, end: End) -> Outcome {
                 None => return Outcome::Delegate("no bracket for the multiplier"),
             }
         }
-        End::Soft {
-            target,
-            price_ml_per_pct,
-        } => {
+        End::Soft { target, price_ml_per_pct } => {
             // −price·SOC_end [ml, SOC in %] = price·100·T_s/(Q U)·Σ P_batt + const: in l/J
             let mu_p = price_ml_per_pct * 100.0 / (1e3 * w.capacity_j);
             let soc_end = soc0 - to_soc * w.spent(mu_p);
@@ -501,11 +402,7 @@ fn solve_window(w: &Window, soc0: f64, end: End) -> Outcome {
         }
     };
     let (mu, iterations) = mu;
-    let mut split = Split {
-        ts: w.ts,
-        soc: vec![soc0],
-        ..Default::default()
-    };
+    let mut split = Split { ts: w.ts, soc: vec![soc0], ..Default::default() };
     let mut p_batt = Vec::with_capacity(n);
     let mut soc = soc0;
     let mut lagrangian = 0.0;
@@ -534,13 +431,7 @@ fn solve_window(w: &Window, soc0: f64, end: End) -> Outcome {
         End::Soft { .. } => (soc0 - soc) / to_soc,
     };
     let dual = lagrangian - mu * w.ts * budget;
-    Outcome::Solved(BudgetSolution {
-        split,
-        p_batt,
-        mu,
-        dual,
-        iterations,
-    })
+    Outcome::Solved(BudgetSolution { split, p_batt, mu, dual, iterations })
 }
 
 /// μ > 0 with Σ g_k(P*_k(μ)) = b (non-increasing in μ): bracketing, then the Illinois variant
@@ -550,14 +441,7 @@ fn root(w: &Window, b: f64, mu_lo: f64, mu_hi: f64, tol: f64) -> Option<(f64, u3
     if !(mu_lo.is_finite() && mu_lo > 0.0) {
         return None;
     }
-    let (mut x0, mut x1) = (
-        mu_lo.ln(),
-        if mu_hi.is_finite() && mu_hi > mu_lo {
-            mu_hi.ln()
-        } else {
-            mu_lo.ln() + 1.0
-        },
-    );
+    let (mut x0, mut x1) = (mu_lo.ln(), if mu_hi.is_finite() && mu_hi > mu_lo { mu_hi.ln() } else { mu_lo.ln() + 1.0 });
     let mut f0 = f(x0.exp());
     if f0 <= tol {
         return Some((mu_lo, 1)); // every sample at its right end: the useful spend, met
@@ -614,18 +498,12 @@ fn root(w: &Window, b: f64, mu_lo: f64, mu_hi: f64, tol: f64) -> Option<(f64, u3
 
 fn accurate_window(m: &AccurateModel, p_prop: &[f64]) -> Result<Window, Box<Outcome>> {
     let (lo, hi) = m.em_range();
-    prepare(
-        m,
-        p_prop,
-        std::iter::repeat((lo, hi, m.p_ice_max, 0.0, 1.0 / m.eta_em, m.eta_em)),
-    )
+    prepare(m, p_prop, std::iter::repeat((lo, hi, m.p_ice_max, 0.0, 1.0 / m.eta_em, m.eta_em)))
 }
 
 fn machine_window(mp: &MachinePlant, p_prop: &[f64]) -> Result<Window, Box<Outcome>> {
     if mp.omega.len() < p_prop.len() {
-        return Err(Box::new(Outcome::Delegate(
-            "the machine plant is shorter than the demand",
-        )));
+        return Err(Box::new(Outcome::Delegate("the machine plant is shorter than the demand")));
     }
     prepare(
         &mp.base,
@@ -656,22 +534,9 @@ pub fn solve_machine(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_end: f64)
 }
 
 /// `convex::solve_interval_socp_machine_soft` by the structure.
-pub fn solve_machine_soft(
-    mp: &MachinePlant,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_target: f64,
-    price_ml_per_pct: f64,
-) -> Outcome {
+pub fn solve_machine_soft(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_target: f64, price_ml_per_pct: f64) -> Outcome {
     match machine_window(mp, p_prop) {
-        Ok(w) => solve(
-            &w,
-            soc0,
-            End::Soft {
-                target: soc_target,
-                price_ml_per_pct,
-            },
-        ),
+        Ok(w) => solve(&w, soc0, End::Soft { target: soc_target, price_ml_per_pct }),
         Err(o) => *o,
     }
 }

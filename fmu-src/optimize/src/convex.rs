@@ -9,8 +9,7 @@
 //! lower bound).
 
 pub use crate::accurate::{
-    AccurateModel, Affine, FuelCurve, HULL_TOL_L_PER_S, lower_convex_hull, max_affine,
-    simplified_convex_hull,
+    AccurateModel, Affine, FuelCurve, HULL_TOL_L_PER_S, lower_convex_hull, max_affine, simplified_convex_hull,
 };
 use crate::lp::{Certificate, Lp, LpSolution};
 use crate::machine::MachinePlant;
@@ -42,24 +41,12 @@ impl AccurateSolution {
 /// Solves the accurate convex problem on `p_prop` [W] from `soc0` to `soc_end`, with
 /// `n_tangents` tangents per side for the battery curve. The split's fuel is the hull fuel of
 /// its P_ice, its SOC the LP's (P_batt from the LP).
-pub fn solve_interval(
-    m: &AccurateModel,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-    n_tangents: usize,
-) -> Result<AccurateSolution, String> {
+pub fn solve_interval(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64, n_tangents: usize) -> Result<AccurateSolution, String> {
     let n = p_prop.len();
     if n == 0 {
         return Err("an optimization interval needs at least one sample".into());
     }
-    let (ice, em, psi, bat, soc) = (
-        |k| k,
-        |k| n + k,
-        |k| 2 * n + k,
-        |k| 3 * n + k,
-        |k| 4 * n + k,
-    );
+    let (ice, em, psi, bat, soc) = (|k| k, |k| n + k, |k| 2 * n + k, |k| 3 * n + k, |k| 4 * n + k);
     let mut lp = Lp::new(5 * n + 1);
     for k in 0..n {
         lp.q[psi(k)] = m.ts; // ψ in ml/s
@@ -112,21 +99,8 @@ pub fn solve_interval(
     }
     let soc: Vec<f64> = (0..=n).map(|k| x[soc(k)] / 100.0).collect();
     let fuel = p_ice.iter().map(|&p| m.ts * max_affine(&m.hull, p)).sum();
-    let split = Split {
-        ts: m.ts,
-        p_prop: p_prop.to_vec(),
-        p_ice,
-        p_em,
-        p_brake,
-        soc,
-        fuel,
-    };
-    Ok(AccurateSolution {
-        split,
-        lp: AccurateLp { lp, n },
-        solution,
-        p_batt,
-    })
+    let split = Split { ts: m.ts, p_prop: p_prop.to_vec(), p_ice, p_em, p_brake, soc, fuel };
+    Ok(AccurateSolution { split, lp: AccurateLp { lp, n }, solution, p_batt })
 }
 
 /// How the convex battery curve enters the optimization.
@@ -139,13 +113,7 @@ pub enum BatteryForm {
 }
 
 /// Solves one interval of the accurate problem in the given form.
-pub fn solve(
-    m: &AccurateModel,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-    form: BatteryForm,
-) -> Result<AccurateSolution, String> {
+pub fn solve(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64, form: BatteryForm) -> Result<AccurateSolution, String> {
     match form {
         BatteryForm::Tangents(n) => solve_interval(m, p_prop, soc0, soc_end, n),
         BatteryForm::Cone => solve_interval_socp(m, p_prop, soc0, soc_end),
@@ -153,12 +121,7 @@ pub fn solve(
 }
 
 /// The horizon study on the accurate model (as [`crate::linear::split_with_horizon`]).
-pub fn split_with_horizon(
-    m: &AccurateModel,
-    demand: &PowerDemand,
-    horizon: usize,
-    form: BatteryForm,
-) -> Result<Split, String> {
+pub fn split_with_horizon(m: &AccurateModel, demand: &PowerDemand, horizon: usize, form: BatteryForm) -> Result<Split, String> {
     if horizon <= 1 {
         let p_ice: Vec<f64> = demand.p_prop.iter().map(|&p| p.max(0.0)).collect();
         let fuel = p_ice.iter().map(|&p| m.ts * max_affine(&m.hull, p)).sum();
@@ -187,30 +150,16 @@ pub fn split_with_horizon(
 /// P_batt = U (I⁺ − I⁻), the losses L_d ≥ R_d I⁺², L_c ≥ R_c I⁻² (each a rotated cone),
 /// P_batt − P_t ≥ L_d + L_c, P_t ≥ P_em/η_em and P_t ≥ η_em P_em. As for the tangent LP, the
 /// relaxation is exact in value and the split is made exact on the true curve.
-pub fn solve_interval_socp(
-    m: &AccurateModel,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-) -> Result<AccurateSolution, String> {
+pub fn solve_interval_socp(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
     socp(m, None, p_prop, soc0, EndSoc::Exact(soc_end))
 }
 
 /// The same SOCP with the ElectricMachine's DC machine instead of the constant η_em
 /// ([`MachinePlant`], its samples those of `p_prop`): per sample the EM's own power range, and
 /// P_t − P_em ≥ a_k P_em² with a_k = R / (k ω_k)² (one more rotated cone), P_em = 0 at standstill.
-pub fn solve_interval_socp_machine(
-    mp: &MachinePlant,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-) -> Result<AccurateSolution, String> {
+pub fn solve_interval_socp_machine(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<AccurateSolution, String> {
     if mp.omega.len() < p_prop.len() {
-        return Err(format!(
-            "the machine plant has {} samples, the demand {}",
-            mp.omega.len(),
-            p_prop.len()
-        ));
+        return Err(format!("the machine plant has {} samples, the demand {}", mp.omega.len(), p_prop.len()));
     }
     socp(&mp.base, Some(mp), p_prop, soc0, EndSoc::Exact(soc_end))
 }
@@ -219,30 +168,11 @@ pub fn solve_interval_socp_machine(
 /// short of it costs `price_ml_per_pct` ml of fuel in the objective. For windows that cannot
 /// bring the SOC back (a launch at full power: the DC machine can hardly charge at low speed);
 /// with a price above the hard constraint's multiplier it reaches the target whenever it can.
-pub fn solve_interval_socp_machine_soft(
-    mp: &MachinePlant,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_target: f64,
-    price_ml_per_pct: f64,
-) -> Result<AccurateSolution, String> {
+pub fn solve_interval_socp_machine_soft(mp: &MachinePlant, p_prop: &[f64], soc0: f64, soc_target: f64, price_ml_per_pct: f64) -> Result<AccurateSolution, String> {
     if mp.omega.len() < p_prop.len() {
-        return Err(format!(
-            "the machine plant has {} samples, the demand {}",
-            mp.omega.len(),
-            p_prop.len()
-        ));
+        return Err(format!("the machine plant has {} samples, the demand {}", mp.omega.len(), p_prop.len()));
     }
-    socp(
-        &mp.base,
-        Some(mp),
-        p_prop,
-        soc0,
-        EndSoc::AtMost {
-            target: soc_target,
-            price_ml_per_pct,
-        },
-    )
+    socp(&mp.base, Some(mp), p_prop, soc0, EndSoc::AtMost { target: soc_target, price_ml_per_pct })
 }
 
 /// The end condition of a SOCP interval.
@@ -252,13 +182,7 @@ enum EndSoc {
     AtMost { target: f64, price_ml_per_pct: f64 },
 }
 
-fn socp(
-    m: &AccurateModel,
-    machine: Option<&MachinePlant>,
-    p_prop: &[f64],
-    soc0: f64,
-    end: EndSoc,
-) -> Result<AccurateSolution, String> {
+fn socp(m: &AccurateModel, machine: Option<&MachinePlant>, p_prop: &[f64], soc0: f64, end: EndSoc) -> Result<AccurateSolution, String> {
     let n = p_prop.len();
     if n == 0 {
         return Err("an optimization interval needs at least one sample".into());
@@ -275,10 +199,7 @@ fn socp(
     lp.eq(vec![(soc(0), 1.0)], 100.0 * soc0);
     match end {
         EndSoc::Exact(soc_end) => lp.eq(vec![(soc(n), 1.0)], 100.0 * soc_end),
-        EndSoc::AtMost {
-            target,
-            price_ml_per_pct,
-        } => {
+        EndSoc::AtMost { target, price_ml_per_pct } => {
             lp.le(vec![(soc(n), 1.0)], 100.0 * target);
             lp.le(vec![(soc(n), -1.0)], -100.0 * m.soc_min);
             lp.q[soc(n)] = -price_ml_per_pct;
@@ -287,19 +208,9 @@ fn socp(
     for (k, &pp) in p_prop.iter().enumerate() {
         let (em_lo, em_hi) = machine.map_or_else(|| m.em_range(), |mp| mp.p_em_range_at(k));
         lp.eq(vec![(soc(k + 1), 1.0), (soc(k), -1.0), (v(k, bat), c)], 0.0);
-        lp.eq(
-            vec![
-                (v(k, bat), 1.0),
-                (v(k, ip), -m.u / 1e3),
-                (v(k, im), m.u / 1e3),
-            ],
-            0.0,
-        );
+        lp.eq(vec![(v(k, bat), 1.0), (v(k, ip), -m.u / 1e3), (v(k, im), m.u / 1e3)], 0.0);
         lp.le(vec![(v(k, ice), -1.0)], 0.0);
-        lp.le(
-            vec![(v(k, ice), 1.0)],
-            machine.map_or(m.p_ice_max, |mp| mp.p_ice_max_at(k)) / 1e3,
-        );
+        lp.le(vec![(v(k, ice), 1.0)], machine.map_or(m.p_ice_max, |mp| mp.p_ice_max_at(k)) / 1e3);
         lp.le(vec![(v(k, em), 1.0)], em_hi / 1e3);
         lp.le(vec![(v(k, em), -1.0)], -em_lo / 1e3);
         lp.le(vec![(v(k, ice), -1.0), (v(k, em), -1.0)], -pp / 1e3);
@@ -310,11 +221,7 @@ fn socp(
             // P_t − P_em ≥ a P_em² [kW: a 1e3]  ⇔  (q + 1, 2 √(1e3 a) P_em, q − 1) ∈ Q³, q = P_t − P_em
             Some(Some(a)) => {
                 let q = vec![(v(k, pt), -1.0), (v(k, em), 1.0)];
-                lp.cone([
-                    (q.clone(), 1.0),
-                    (vec![(v(k, em), -2.0 * (1e3 * a).sqrt())], 0.0),
-                    (q, -1.0),
-                ]);
+                lp.cone([(q.clone(), 1.0), (vec![(v(k, em), -2.0 * (1e3 * a).sqrt())], 0.0), (q, -1.0)]);
             }
             Some(None) => lp.le(vec![(v(k, em), 1.0), (v(k, pt), -1.0)], 0.0), // at rest: P_em = 0 ≤ P_t
             None => {
@@ -322,15 +229,7 @@ fn socp(
                 lp.le(vec![(v(k, em), m.eta_em), (v(k, pt), -1.0)], 0.0);
             }
         }
-        lp.le(
-            vec![
-                (v(k, pt), 1.0),
-                (v(k, ld), 1.0),
-                (v(k, lc), 1.0),
-                (v(k, bat), -1.0),
-            ],
-            0.0,
-        );
+        lp.le(vec![(v(k, pt), 1.0), (v(k, ld), 1.0), (v(k, lc), 1.0), (v(k, bat), -1.0)], 0.0);
         for (i, cap) in [(ip, m.i_discharge_max), (im, m.i_charge_max)] {
             lp.le(vec![(v(k, i), -1.0)], 0.0);
             lp.le(vec![(v(k, i), 1.0)], cap);
@@ -338,11 +237,7 @@ fn socp(
         // L ≥ (R/1000) I²  ⇔  (L + 1, 2 √(R/1000) I, L − 1) ∈ Q³
         for (i, l, r) in [(ip, ld, m.r_discharge), (im, lc, m.r_charge)] {
             let s = 2.0 * (r / 1e3).sqrt();
-            lp.cone([
-                (vec![(v(k, l), -1.0)], 1.0),
-                (vec![(v(k, i), -s)], 0.0),
-                (vec![(v(k, l), -1.0)], -1.0),
-            ]);
+            lp.cone([(vec![(v(k, l), -1.0)], 1.0), (vec![(v(k, i), -s)], 0.0), (vec![(v(k, l), -1.0)], -1.0)]);
         }
     }
     for k in 1..n {
@@ -360,13 +255,9 @@ fn socp(
             // within the sample's range (solver round-off: exactly 0 at standstill)
             Some(mp) => {
                 let (lo, hi) = mp.p_em_range_at(k);
-                mp.em_for_battery_power_at(k, p_batt[k])
-                    .unwrap_or(x[v(k, em)] * 1e3)
-                    .clamp(lo, hi)
+                mp.em_for_battery_power_at(k, p_batt[k]).unwrap_or(x[v(k, em)] * 1e3).clamp(lo, hi)
             }
-            None => m
-                .em_for_battery_power(p_batt[k])
-                .unwrap_or(x[v(k, em)] * 1e3),
+            None => m.em_for_battery_power(p_batt[k]).unwrap_or(x[v(k, em)] * 1e3),
         };
         let rest = p_prop[k] - p_ice[k] - e;
         if rest > 0.0 {
@@ -377,19 +268,6 @@ fn socp(
     }
     let soc_v: Vec<f64> = (0..=n).map(|k| x[soc(k)] / 100.0).collect();
     let fuel = p_ice.iter().map(|&p| m.ts * max_affine(&m.hull, p)).sum();
-    let split = Split {
-        ts: m.ts,
-        p_prop: p_prop.to_vec(),
-        p_ice,
-        p_em,
-        p_brake,
-        soc: soc_v,
-        fuel,
-    };
-    Ok(AccurateSolution {
-        split,
-        lp: AccurateLp { lp, n },
-        solution,
-        p_batt,
-    })
+    let split = Split { ts: m.ts, p_prop: p_prop.to_vec(), p_ice, p_em, p_brake, soc: soc_v, fuel };
+    Ok(AccurateSolution { split, lp: AccurateLp { lp, n }, solution, p_batt })
 }

@@ -50,13 +50,7 @@ pub fn max_em_power_on_grid_at(plant: &dyn Plant, k: usize, delta: f64) -> Optio
 
 /// Solves min Σ fuel over `p_prop` [W] from `soc0` back to `soc_end` (both put on the grid
 /// as the nearest point to `soc0` + m δ).
-pub fn solve(
-    plant: &dyn Plant,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-    grid: DpGrid,
-) -> Result<DpResult, String> {
+pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: DpGrid) -> Result<DpResult, String> {
     let n = p_prop.len();
     if !(grid.delta.is_finite() && grid.delta > 0.0) {
         return Err(format!("grid spacing {} must be positive", grid.delta));
@@ -64,9 +58,7 @@ pub fn solve(
     let (pl_lo, pl_hi) = plant.soc_range();
     let (lo, hi) = (grid.soc_lo.max(pl_lo), grid.soc_hi.min(pl_hi));
     if !(lo <= soc0 && soc0 <= hi && lo <= soc_end && soc_end <= hi) {
-        return Err(format!(
-            "SOC {soc0} → {soc_end} is outside the grid window [{lo}, {hi}]"
-        ));
+        return Err(format!("SOC {soc0} → {soc_end} is outside the grid window [{lo}, {hi}]"));
     }
     let below = ((soc0 - lo) / grid.delta + 1e-9).floor() as i64;
     let above = ((hi - soc0) / grid.delta + 1e-9).floor() as i64;
@@ -81,21 +73,14 @@ pub fn solve(
     // Reachable SOC steps per sample from the EM range.
     let (em_lo, em_hi) = plant.p_em_range();
     // (over every sample's own range, for plants whose EM range depends on the sample)
-    let dsoc_at =
-        |k: usize, p: f64| -plant.ts() * plant.battery_power_at(k, p) / plant.energy_capacity();
-    let (mut d_min, mut d_max) = (
-        plant.dsoc(em_lo).min(plant.dsoc(em_hi)),
-        plant.dsoc(em_lo).max(plant.dsoc(em_hi)),
-    );
+    let dsoc_at = |k: usize, p: f64| -plant.ts() * plant.battery_power_at(k, p) / plant.energy_capacity();
+    let (mut d_min, mut d_max) = (plant.dsoc(em_lo).min(plant.dsoc(em_hi)), plant.dsoc(em_lo).max(plant.dsoc(em_hi)));
     if !(d_min.is_finite() && d_max.is_finite()) {
         (d_min, d_max) = (0.0, 0.0);
     }
     for k in 0..n {
         let (lo, hi) = plant.p_em_range_at(k);
-        for d in [dsoc_at(k, lo), dsoc_at(k, hi)]
-            .into_iter()
-            .filter(|d| d.is_finite())
-        {
+        for d in [dsoc_at(k, lo), dsoc_at(k, hi)].into_iter().filter(|d| d.is_finite()) {
             d_min = d_min.min(d);
             d_max = d_max.max(d);
         }
@@ -103,11 +88,7 @@ pub fn solve(
     let j_up = (d_max / grid.delta + 1e-9).floor() as i64;
     let j_dn = (d_min / grid.delta - 1e-9).ceil() as i64;
     if j_up > i64::from(i16::MAX) || j_dn < i64::from(i16::MIN) {
-        return Err(format!(
-            "grid spacing {} is too fine: one sample spans more than {} grid steps",
-            grid.delta,
-            i16::MAX
-        ));
+        return Err(format!("grid spacing {} is too fine: one sample spans more than {} grid steps", grid.delta, i16::MAX));
     }
     // The EM power of each step offset at sample k (the same for every grid point).
     let cap = plant.energy_capacity();
@@ -131,16 +112,8 @@ pub fn solve(
         // The feasible moves (j ascending) with their fuel; from grid point i the moves that stay
         // on the grid (0 ≤ i + j < g) are a contiguous run of them, taken in the same ascending
         // order (the first of equal values wins, as in a scan of every move).
-        let feasible: Vec<(i64, f64)> = moves
-            .iter()
-            .filter_map(|&(j, p)| plant.step_at(k, p_prop[k], p).map(|s| (j, s.2)))
-            .collect();
-        let on_grid = |i: usize| {
-            (
-                feasible.partition_point(|m| m.0 < -(i as i64)),
-                feasible.partition_point(|m| m.0 < (g - i) as i64),
-            )
-        };
+        let feasible: Vec<(i64, f64)> = moves.iter().filter_map(|&(j, p)| plant.step_at(k, p_prop[k], p).map(|s| (j, s.2))).collect();
+        let on_grid = |i: usize| (feasible.partition_point(|m| m.0 < -(i as i64)), feasible.partition_point(|m| m.0 < (g - i) as i64));
         let mut i = 0;
         while i < g {
             let (a, b) = on_grid(i);
@@ -186,20 +159,12 @@ pub fn solve(
         return Err("no feasible path on the SOC grid".into());
     }
     // Forward pass.
-    let mut split = Split {
-        ts: plant.ts(),
-        p_prop: p_prop.to_vec(),
-        ..Default::default()
-    };
+    let mut split = Split { ts: plant.ts(), p_prop: p_prop.to_vec(), ..Default::default() };
     let mut i = i_start;
     split.soc.push(soc_of(i));
     for (k, &pp) in p_prop.iter().enumerate() {
         let j = policy[k * g + i];
-        let p_em = moves_at(k)
-            .iter()
-            .find(|m| m.0 == i64::from(j))
-            .map(|m| m.1)
-            .unwrap_or(0.0);
+        let p_em = moves_at(k).iter().find(|m| m.0 == i64::from(j)).map(|m| m.1).unwrap_or(0.0);
         let (p_ice, p_brake, fuel) = plant.step_at(k, pp, p_em).ok_or("DP path is infeasible")?;
         split.p_ice.push(p_ice);
         split.p_em.push(p_em);
@@ -208,9 +173,5 @@ pub fn solve(
         i = (i as i64 + i64::from(j)) as usize;
         split.soc.push(soc_of(i));
     }
-    Ok(DpResult {
-        split,
-        grid_points: g,
-        transitions_evaluated: evaluated,
-    })
+    Ok(DpResult { split, grid_points: g, transitions_evaluated: evaluated })
 }

@@ -34,14 +34,7 @@ impl<P: Plant> Ecms<P> {
     /// λ_ref from the plant's fuel curve between 10 and 20 kW, s0 = 1, k_p = 2, SOC_ref 0.6.
     pub fn new(plant: P) -> Self {
         let lambda_ref = (plant.fuel_rate(20e3) - plant.fuel_rate(10e3)) / 10e3;
-        Ecms {
-            plant,
-            s0: 1.0,
-            k_p: 2.0,
-            soc_ref: 0.6,
-            lambda_ref,
-            n_candidates: 64,
-        }
+        Ecms { plant, s0: 1.0, k_p: 2.0, soc_ref: 0.6, lambda_ref, n_candidates: 64 }
     }
 }
 
@@ -69,41 +62,19 @@ pub fn ecms_split<P: Plant>(p_prop: f64, soc: f64, params: &Ecms<P>) -> PowerSpl
     let (soc_lo, soc_hi) = pl.soc_range();
     let s = params.s0 + params.k_p * (params.soc_ref - soc);
     let lambda = s * params.lambda_ref;
-    let mut best = (
-        f64::INFINITY,
-        PowerSplit {
-            p_ice: p_prop.max(0.0),
-            p_em: 0.0,
-            p_brake: p_prop.min(0.0),
-        },
-    );
+    let mut best = (f64::INFINITY, PowerSplit { p_ice: p_prop.max(0.0), p_em: 0.0, p_brake: p_prop.min(0.0) });
     let n = params.n_candidates.max(2);
-    let kinks = [
-        0.0,
-        lo,
-        hi,
-        p_prop.clamp(lo, hi),
-        (p_prop - pl.p_ice_max()).clamp(lo, hi),
-    ];
+    let kinks = [0.0, lo, hi, p_prop.clamp(lo, hi), (p_prop - pl.p_ice_max()).clamp(lo, hi)];
     let grid = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64);
     for p_em in kinks.into_iter().chain(grid) {
         let next = soc + pl.dsoc(p_em);
         if (next < soc_lo && p_em > 0.0) || (next > soc_hi && p_em < 0.0) {
             continue;
         }
-        let Some((p_ice, p_brake, fuel)) = pl.step(p_prop, p_em) else {
-            continue;
-        };
+        let Some((p_ice, p_brake, fuel)) = pl.step(p_prop, p_em) else { continue };
         let h = fuel / pl.ts() + lambda * pl.battery_power(p_em);
         if h < best.0 - 1e-15 {
-            best = (
-                h,
-                PowerSplit {
-                    p_ice,
-                    p_em,
-                    p_brake,
-                },
-            );
+            best = (h, PowerSplit { p_ice, p_em, p_brake });
         }
     }
     best.1
@@ -112,12 +83,7 @@ pub fn ecms_split<P: Plant>(p_prop: f64, soc: f64, params: &Ecms<P>) -> PowerSpl
 /// Runs ECMS over a demand from `soc0` on the plant (the quasi-static simulation).
 pub fn simulate<P: Plant>(params: &Ecms<P>, p_prop: &[f64], soc0: f64) -> Split {
     let pl = &params.plant;
-    let mut split = Split {
-        ts: pl.ts(),
-        p_prop: p_prop.to_vec(),
-        soc: vec![soc0],
-        ..Default::default()
-    };
+    let mut split = Split { ts: pl.ts(), p_prop: p_prop.to_vec(), soc: vec![soc0], ..Default::default() };
     let mut soc = soc0;
     for &p in p_prop {
         let u = ecms_split(p, soc, params);
@@ -134,16 +100,7 @@ pub fn simulate<P: Plant>(params: &Ecms<P>, p_prop: &[f64], soc0: f64) -> Split 
 /// Tunes s0 by bisection so that the final SOC equals the start (charge sustaining on this
 /// cycle: the non-causal best ECMS, a reference for the causal one). Returns s0 and the run.
 pub fn tune_s0<P: Plant + Clone>(params: &Ecms<P>, p_prop: &[f64], soc0: f64) -> (f64, Split) {
-    let run = |s0: f64| {
-        simulate(
-            &Ecms {
-                s0,
-                ..params.clone()
-            },
-            p_prop,
-            soc0,
-        )
-    };
+    let run = |s0: f64| simulate(&Ecms { s0, ..params.clone() }, p_prop, soc0);
     let (mut a, mut b) = (0.0, 5.0);
     for _ in 0..60 {
         let m = 0.5 * (a + b);

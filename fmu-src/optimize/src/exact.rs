@@ -15,41 +15,17 @@ use crate::model::{LinearProblem, Split};
 /// The optimal fuel [l] of one interval and an optimal split, assuming the SOC bounds do not
 /// bind; `None` if they do on the split constructed here (then the formula is only a bound).
 pub fn optimal_interval(pb: &LinearProblem, p_prop: &[f64], soc0: f64) -> Option<Split> {
-    let recoverable: f64 = p_prop
-        .iter()
-        .map(|&p| (-p).max(0.0).min(-pb.p_em_min))
-        .sum();
+    let recoverable: f64 = p_prop.iter().map(|&p| (-p).max(0.0).min(-pb.p_em_min)).sum();
     let usable: f64 = p_prop.iter().map(|&p| p.max(0.0).min(pb.p_em_max)).sum();
     let e = recoverable.min(usable);
     // Charge e at braking samples and deliver e at driving samples, each proportionally.
-    let (fr, fu) = (
-        if recoverable > 0.0 {
-            e / recoverable
-        } else {
-            0.0
-        },
-        if usable > 0.0 { e / usable } else { 0.0 },
-    );
+    let (fr, fu) = (if recoverable > 0.0 { e / recoverable } else { 0.0 }, if usable > 0.0 { e / usable } else { 0.0 });
     let p_em: Vec<f64> = p_prop
         .iter()
-        .map(|&p| {
-            if p < 0.0 {
-                -fr * (-p).min(-pb.p_em_min)
-            } else {
-                fu * p.min(pb.p_em_max)
-            }
-        })
+        .map(|&p| if p < 0.0 { -fr * (-p).min(-pb.p_em_min) } else { fu * p.min(pb.p_em_max) })
         .collect();
-    let p_ice: Vec<f64> = p_prop
-        .iter()
-        .zip(&p_em)
-        .map(|(&p, &m)| (p - m).max(0.0))
-        .collect();
-    let p_brake: Vec<f64> = p_prop
-        .iter()
-        .zip(&p_em)
-        .map(|(&p, &m)| (p - m).min(0.0))
-        .collect();
+    let p_ice: Vec<f64> = p_prop.iter().zip(&p_em).map(|(&p, &m)| (p - m).max(0.0)).collect();
+    let p_brake: Vec<f64> = p_prop.iter().zip(&p_em).map(|(&p, &m)| (p - m).min(0.0)).collect();
     let mut soc = vec![soc0];
     for &m in &p_em {
         let next = soc[soc.len() - 1] + pb.dsoc(m);
@@ -59,13 +35,5 @@ pub fn optimal_interval(pb: &LinearProblem, p_prop: &[f64], soc0: f64) -> Option
         return None;
     }
     let fuel = p_ice.iter().map(|&p| pb.fuel(p)).sum();
-    Some(Split {
-        ts: pb.ts,
-        p_prop: p_prop.to_vec(),
-        p_ice,
-        p_em,
-        p_brake,
-        soc,
-        fuel,
-    })
+    Some(Split { ts: pb.ts, p_prop: p_prop.to_vec(), p_ice, p_em, p_brake, soc, fuel })
 }

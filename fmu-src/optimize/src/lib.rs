@@ -5,16 +5,16 @@
 //! Equation numbers are the thesis's. Units: SI (W, J, s), fuel in litres, SOC as a fraction.
 
 pub mod accurate;
-pub mod budget;
-pub mod convex;
 pub mod dp;
-pub mod ecms;
 pub mod exact;
 pub mod linear;
 pub mod lp;
 pub mod lp_banded;
 pub mod machine;
 pub mod model;
+pub mod plant;
+pub mod convex;
+pub mod ecms;
+pub mod budget;
 pub mod mpc;
 pub mod online;
-pub mod plant;

@@ -35,11 +35,7 @@ impl IntervalLp {
 pub fn build(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> IntervalLp {
     let n = p_prop.len();
     let mut lp = Lp::new(3 * n + 1);
-    let it = IntervalLp {
-        lp: Lp::default(),
-        n,
-        constant_ml: n as f64 * pb.ts * pb.psi0 * 1e3,
-    };
+    let it = IntervalLp { lp: Lp::default(), n, constant_ml: n as f64 * pb.ts * pb.psi0 * 1e3 };
     let (ice, em, soc) = (|k| it.ice(k), |k| it.em(k), |k| it.soc(k));
     // fuel [ml] per kW of P_ice over one sample
     for k in 0..n {
@@ -98,24 +94,13 @@ pub enum LpSolver {
 /// among the optimal ones (up to ~3 kW apart on the whole NEDC), and the splits of record
 /// (Figs. 4.4–4.8, the replay of 4.4.4) are Clarabel's. [`LpSolver::Banded`] solves the
 /// whole cycle several times faster ([`solve_interval_with`]).
-pub fn solve_interval(
-    pb: &LinearProblem,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-) -> Result<IntervalSolution, String> {
+pub fn solve_interval(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<IntervalSolution, String> {
     solve_interval_with(pb, p_prop, soc0, soc_end, LpSolver::Clarabel)
 }
 
 /// [`solve_interval`] with a chosen solver (both return the LP's solution and duals in the
 /// layout of [`build`], checked by [`IntervalSolution::certificate`]).
-pub fn solve_interval_with(
-    pb: &LinearProblem,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-    solver: LpSolver,
-) -> Result<IntervalSolution, String> {
+pub fn solve_interval_with(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64, solver: LpSolver) -> Result<IntervalSolution, String> {
     let n = p_prop.len();
     if n == 0 {
         return Err("an optimization interval needs at least one sample".into());
@@ -128,25 +113,11 @@ pub fn solve_interval_with(
     let x = &solution.x;
     let p_ice: Vec<f64> = (0..n).map(|k| (x[lp.ice(k)] * 1e3).max(0.0)).collect();
     let p_em: Vec<f64> = (0..n).map(|k| x[lp.em(k)] * 1e3).collect();
-    let p_brake: Vec<f64> = (0..n)
-        .map(|k| (p_prop[k] - p_ice[k] - p_em[k]).min(0.0))
-        .collect();
+    let p_brake: Vec<f64> = (0..n).map(|k| (p_prop[k] - p_ice[k] - p_em[k]).min(0.0)).collect();
     let soc: Vec<f64> = (0..=n).map(|k| x[lp.soc(k)] / 100.0).collect();
     let fuel = p_ice.iter().map(|&p| pb.fuel(p)).sum();
-    let split = Split {
-        ts: pb.ts,
-        p_prop: p_prop.to_vec(),
-        p_ice,
-        p_em,
-        p_brake,
-        soc,
-        fuel,
-    };
-    Ok(IntervalSolution {
-        split,
-        lp,
-        solution,
-    })
+    let split = Split { ts: pb.ts, p_prop: p_prop.to_vec(), p_ice, p_em, p_brake, soc, fuel };
+    Ok(IntervalSolution { split, lp, solution })
 }
 
 /// The split of a zero prediction horizon (§4.4.1): no EM, all positive power from the ICE,
@@ -168,11 +139,7 @@ pub fn zero_horizon(pb: &LinearProblem, p_prop: &[f64]) -> Split {
 /// The horizon study (§4.4.2): the cycle cut into consecutive intervals of `horizon` samples
 /// (the last one shorter), each optimized with SOC start = end = SOC_start (4.4).
 /// `horizon` 0 (or 1, which leaves the EM no freedom) is the zero-horizon reference.
-pub fn split_with_horizon(
-    pb: &LinearProblem,
-    demand: &PowerDemand,
-    horizon: usize,
-) -> Result<Split, String> {
+pub fn split_with_horizon(pb: &LinearProblem, demand: &PowerDemand, horizon: usize) -> Result<Split, String> {
     if horizon <= 1 {
         return Ok(zero_horizon(pb, &demand.p_prop));
     }
@@ -243,26 +210,15 @@ pub fn write_table_csvs(rows: &[HorizonRow], dir: &std::path::Path) -> std::io::
     use std::io::Write;
     std::fs::create_dir_all(dir)?;
     let mut t = std::io::BufWriter::new(std::fs::File::create(dir.join("table_4_2.csv"))?);
-    writeln!(
-        t,
-        "PH_s,horizon_samples,FC_l_per_10km,I_pct,thesis_FC_l_per_10km,thesis_I_pct,fuel_l"
-    )?;
+    writeln!(t, "PH_s,horizon_samples,FC_l_per_10km,I_pct,thesis_FC_l_per_10km,thesis_I_pct,fuel_l")?;
     let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("fig_4_3.csv"))?);
     writeln!(f, "PH_s,I_pct,thesis_I_pct")?;
     for r in rows {
         let th = THESIS_TABLE_4_2.iter().find(|x| x.0 == r.ph_label);
-        let (tf, ti) = th.map_or((String::new(), String::new()), |x| {
-            (x.1.to_string(), x.2.to_string())
-        });
-        writeln!(
-            t,
-            "{},{},{:.4},{:.2},{},{},{:.5}",
-            r.ph_label, r.horizon, r.fc_l_per_10km, r.improvement_pct, tf, ti, r.fuel_l
-        )?;
+        let (tf, ti) = th.map_or((String::new(), String::new()), |x| (x.1.to_string(), x.2.to_string()));
+        writeln!(t, "{},{},{:.4},{:.2},{},{},{:.5}", r.ph_label, r.horizon, r.fc_l_per_10km, r.improvement_pct, tf, ti, r.fuel_l)?;
         writeln!(f, "{},{:.3},{}", r.ph_label, r.improvement_pct, ti)?;
-        let mut s = std::io::BufWriter::new(std::fs::File::create(
-            dir.join(format!("split_PH{}.csv", r.ph_label)),
-        )?);
+        let mut s = std::io::BufWriter::new(std::fs::File::create(dir.join(format!("split_PH{}.csv", r.ph_label)))?);
         r.split.write_csv(&mut s)?;
     }
     Ok(())

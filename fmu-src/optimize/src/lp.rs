@@ -8,9 +8,7 @@
 //! (self-dual), z_eq free. (With no cones it is an LP.)
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// A sparse row `a·x` and its right-hand side b.
 pub type Row = (Vec<(usize, f64)>, f64);
@@ -52,19 +50,13 @@ pub struct Certificate {
 impl Certificate {
     /// Whether all measures are below `tol`.
     pub fn holds(&self, tol: f64) -> bool {
-        self.primal_residual < tol
-            && self.dual_residual < tol
-            && self.dual_sign_violation < tol
-            && self.relative_gap < tol
+        self.primal_residual < tol && self.dual_residual < tol && self.dual_sign_violation < tol && self.relative_gap < tol
     }
 }
 
 impl Lp {
     pub fn new(n: usize) -> Self {
-        Lp {
-            q: vec![0.0; n],
-            ..Default::default()
-        }
+        Lp { q: vec![0.0; n], ..Default::default() }
     }
 
     pub fn n(&self) -> usize {
@@ -97,10 +89,7 @@ impl Lp {
     }
 
     fn rows(&self) -> impl Iterator<Item = &Row> {
-        self.eq
-            .iter()
-            .chain(self.ineq.iter())
-            .chain(self.cones.iter().flat_map(|c| c.iter()))
+        self.eq.iter().chain(self.ineq.iter()).chain(self.cones.iter().flat_map(|c| c.iter()))
     }
 
     fn n_rows(&self) -> usize {
@@ -145,8 +134,8 @@ impl Lp {
             .max_iter(400)
             .build()
             .map_err(|e| format!("clarabel settings: {e:?}"))?;
-        let mut solver = DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings)
-            .map_err(|e| format!("clarabel setup: {e:?}"))?;
+        let mut solver =
+            DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings).map_err(|e| format!("clarabel setup: {e:?}"))?;
         solver.solve();
         let s = &solver.solution;
         match s.status {
@@ -165,9 +154,7 @@ impl Lp {
     /// primal feasibility, dual feasibility Aᵀz + q = 0 with z_in ≥ 0, and the duality gap
     /// qᵀx + bᵀz = 0 (weak duality makes qᵀx then optimal to within the gap).
     pub fn certificate(&self, x: &[f64], z: &[f64]) -> Certificate {
-        let scale = |a: &[(usize, f64)], b: f64| {
-            1.0 + b.abs() + a.iter().map(|&(j, v)| (v * x[j]).abs()).fold(0.0, f64::max)
-        };
+        let scale = |a: &[(usize, f64)], b: f64| 1.0 + b.abs() + a.iter().map(|&(j, v)| (v * x[j]).abs()).fold(0.0, f64::max);
         let mut primal: f64 = 0.0;
         for (a, b) in &self.eq {
             let ax: f64 = a.iter().map(|&(j, v)| v * x[j]).sum();
@@ -179,9 +166,7 @@ impl Lp {
         }
         let norm = |v: [f64; 3]| (v[1] * v[1] + v[2] * v[2]).sqrt() - v[0];
         for c in &self.cones {
-            let sv = c
-                .clone()
-                .map(|(a, b)| b - a.iter().map(|&(j, v)| v * x[j]).sum::<f64>());
+            let sv = c.clone().map(|(a, b)| b - a.iter().map(|&(j, v)| v * x[j]).sum::<f64>());
             let sc = 1.0 + sv.iter().map(|v| v.abs()).fold(0.0, f64::max);
             primal = primal.max(norm(sv).max(0.0) / sc);
         }
@@ -196,11 +181,7 @@ impl Lp {
         let qscale = 1.0 + self.q.iter().map(|v| v.abs()).fold(0.0, f64::max);
         let dual = atz.iter().map(|v| v.abs()).fold(0.0, f64::max) / qscale;
         let n_lin = self.eq.len() + self.ineq.len();
-        let mut sign = z[self.eq.len()..n_lin]
-            .iter()
-            .map(|&v| (-v).max(0.0))
-            .fold(0.0, f64::max)
-            / qscale;
+        let mut sign = z[self.eq.len()..n_lin].iter().map(|&v| (-v).max(0.0)).fold(0.0, f64::max) / qscale;
         for c in 0..self.cones.len() {
             let r = n_lin + 3 * c;
             sign = sign.max(norm([z[r], z[r + 1], z[r + 2]]).max(0.0) / qscale);
@@ -238,19 +219,10 @@ mod tests {
     /// tolerance itself is enough to fail it.
     #[test]
     fn a_certificate_holds_only_with_every_measure_below_the_tolerance() {
-        let below = Certificate {
-            primal_residual: 0.9e-6,
-            dual_residual: 0.9e-6,
-            dual_sign_violation: 0.0,
-            relative_gap: 0.9e-6,
-        };
+        let below = Certificate { primal_residual: 0.9e-6, dual_residual: 0.9e-6, dual_sign_violation: 0.0, relative_gap: 0.9e-6 };
         assert!(below.holds(1e-6));
-        let at: [fn(&mut Certificate); 4] = [
-            |c| c.primal_residual = 1e-6,
-            |c| c.dual_residual = 1e-6,
-            |c| c.dual_sign_violation = 1e-6,
-            |c| c.relative_gap = 1e-6,
-        ];
+        let at: [fn(&mut Certificate); 4] =
+            [|c| c.primal_residual = 1e-6, |c| c.dual_residual = 1e-6, |c| c.dual_sign_violation = 1e-6, |c| c.relative_gap = 1e-6];
         for (i, set) in at.iter().enumerate() {
             let mut c = below;
             set(&mut c);

@@ -111,15 +111,7 @@ impl Problem {
     }
 
     /// q_ice 1 + A_eqᵀ y + A_inᵀ λ (q_ice = 0: the transposed constraint matrix alone).
-    fn dual_op(
-        &self,
-        q_ice: f64,
-        y: &[f64],
-        lam: &[f64],
-        rx: &mut [f64],
-        re: &mut [f64],
-        rs: &mut [f64],
-    ) {
+    fn dual_op(&self, q_ice: f64, y: &[f64], lam: &[f64], rx: &mut [f64], re: &mut [f64], rs: &mut [f64]) {
         let n = self.n;
         for k in 0..n {
             let l = &lam[5 * k..5 * k + 5];
@@ -169,14 +161,7 @@ struct Dir {
 
 impl Dir {
     fn new(n: usize, m: usize) -> Self {
-        Dir {
-            x: vec![0.0; n],
-            e: vec![0.0; n],
-            s: vec![0.0; n.saturating_sub(1)],
-            y: vec![0.0; n],
-            sig: vec![0.0; m],
-            lam: vec![0.0; m],
-        }
+        Dir { x: vec![0.0; n], e: vec![0.0; n], s: vec![0.0; n.saturating_sub(1)], y: vec![0.0; n], sig: vec![0.0; m], lam: vec![0.0; m] }
     }
 }
 
@@ -236,21 +221,13 @@ impl Newton {
         let mut r_prev = f64::INFINITY;
         for j in 0..n - 1 {
             let g = self.ginv[j];
-            let t = if r_prev.is_infinite() {
-                g
-            } else {
-                g * r_prev / (g + r_prev)
-            };
+            let t = if r_prev.is_infinite() { g } else { g * r_prev / (g + r_prev) };
             let r = self.hs[j] + t;
             self.diag[j] = self.ginv[j + 1] + r;
             self.off[j] = -self.ginv[j + 1] / self.diag[j];
             r_prev = r;
         }
-        if self.diag[..n - 1]
-            .iter()
-            .chain(&self.ginv)
-            .any(|d| !(d.is_finite() && *d > 0.0))
-        {
+        if self.diag[..n - 1].iter().chain(&self.ginv).any(|d| !(d.is_finite() && *d > 0.0)) {
             return Err("structured LP: the Newton system is singular".into());
         }
         Ok(())
@@ -258,19 +235,7 @@ impl Newton {
 
     /// Solves for a direction. `rd*` dual residuals, `rp` equality residual, `ri`, `rc`.
     #[allow(clippy::too_many_arguments)]
-    fn solve(
-        &mut self,
-        pb: &Problem,
-        sig: &[f64],
-        lam: &[f64],
-        rdx: &[f64],
-        rde: &[f64],
-        rds: &[f64],
-        rp: &[f64],
-        ri: &[f64],
-        rc: &[f64],
-        d: &mut Dir,
-    ) {
+    fn solve(&mut self, pb: &Problem, sig: &[f64], lam: &[f64], rdx: &[f64], rde: &[f64], rds: &[f64], rp: &[f64], ri: &[f64], rc: &[f64], d: &mut Dir) {
         let n = pb.n;
         // u = W r_i − r_c/σ, then g = −r_d − A_inᵀ u
         let m = self.w.len();
@@ -293,9 +258,7 @@ impl Newton {
         // v_k = c (H⁻¹ g)_e,k + r_p,k; M Δs = g_s − A_sᵀ G⁻¹ v; Δy = G⁻¹ (A_s Δs + v)
         for k in 0..n {
             let det = self.det[k];
-            let he = (self.hxx[k] * (self.ge[k] + self.g4[k])
-                + self.hxe[k] * (self.ge[k] - self.gx[k]))
-                / det;
+            let he = (self.hxx[k] * (self.ge[k] + self.g4[k]) + self.hxe[k] * (self.ge[k] - self.gx[k])) / det;
             self.rhs[k] = pb.c * he + rp[k];
         }
         for j in 0..n - 1 {
@@ -354,14 +317,7 @@ struct Refine {
 
 impl Refine {
     fn new(n: usize, m: usize) -> Self {
-        Refine {
-            ex: vec![0.0; n],
-            ee: vec![0.0; n],
-            es: vec![0.0; n.saturating_sub(1)],
-            ep: vec![0.0; n],
-            zero: vec![0.0; m],
-            corr: Dir::new(n, m),
-        }
+        Refine { ex: vec![0.0; n], ee: vec![0.0; n], es: vec![0.0; n.saturating_sub(1)], ep: vec![0.0; n], zero: vec![0.0; m], corr: Dir::new(n, m) }
     }
 
     /// The direction with two steps of iterative refinement (Golub & Van Loan, *Matrix
@@ -369,20 +325,7 @@ impl Refine {
     /// dual A_eqᵀΔy + A_inᵀΔλ = −r_d and the dynamics A_eq Δv = −r_p (the other two hold by
     /// construction).
     #[allow(clippy::too_many_arguments)]
-    fn solve(
-        &mut self,
-        nt: &mut Newton,
-        pb: &Problem,
-        sig: &[f64],
-        lam: &[f64],
-        rdx: &[f64],
-        rde: &[f64],
-        rds: &[f64],
-        rp: &[f64],
-        ri: &[f64],
-        rc: &[f64],
-        d: &mut Dir,
-    ) {
+    fn solve(&mut self, nt: &mut Newton, pb: &Problem, sig: &[f64], lam: &[f64], rdx: &[f64], rde: &[f64], rds: &[f64], rp: &[f64], ri: &[f64], rc: &[f64], d: &mut Dir) {
         nt.solve(pb, sig, lam, rdx, rde, rds, rp, ri, rc, d);
         for _ in 0..2 {
             pb.dual_op(0.0, &d.y, &d.lam, &mut self.ex, &mut self.ee, &mut self.es);
@@ -401,48 +344,16 @@ impl Refine {
             }
             // refine while rounding leaves more than 1e-10 of the right-hand side
             let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            let scale = inf(rdx)
-                .max(inf(rde))
-                .max(inf(rds))
-                .max(inf(rp))
-                .max(inf(ri))
-                .max(1e-300);
-            if inf(&self.ex)
-                .max(inf(&self.ee))
-                .max(inf(&self.es))
-                .max(inf(&self.ep))
-                <= 1e-10 * scale
-            {
+            let scale = inf(rdx).max(inf(rde)).max(inf(rds)).max(inf(rp)).max(inf(ri)).max(1e-300);
+            if inf(&self.ex).max(inf(&self.ee)).max(inf(&self.es)).max(inf(&self.ep)) <= 1e-10 * scale {
                 break;
             }
-            nt.solve(
-                pb,
-                sig,
-                lam,
-                &self.ex,
-                &self.ee,
-                &self.es,
-                &self.ep,
-                &self.zero,
-                &self.zero,
-                &mut self.corr,
-            );
+            nt.solve(pb, sig, lam, &self.ex, &self.ee, &self.es, &self.ep, &self.zero, &self.zero, &mut self.corr);
             let c = &self.corr;
-            for (a, b) in
-                d.x.iter_mut()
-                    .zip(&c.x)
-                    .chain(d.e.iter_mut().zip(&c.e))
-                    .chain(d.s.iter_mut().zip(&c.s))
-                    .chain(d.y.iter_mut().zip(&c.y))
-            {
+            for (a, b) in d.x.iter_mut().zip(&c.x).chain(d.e.iter_mut().zip(&c.e)).chain(d.s.iter_mut().zip(&c.s)).chain(d.y.iter_mut().zip(&c.y)) {
                 *a += b;
             }
-            for (a, b) in d
-                .sig
-                .iter_mut()
-                .zip(&c.sig)
-                .chain(d.lam.iter_mut().zip(&c.lam))
-            {
+            for (a, b) in d.sig.iter_mut().zip(&c.sig).chain(d.lam.iter_mut().zip(&c.lam)) {
                 *a += b;
             }
         }
@@ -451,19 +362,12 @@ impl Refine {
 
 /// The largest step in [0, 1] that keeps v + α Δv ≥ 0.
 fn max_step(v: &[f64], dv: &[f64]) -> f64 {
-    v.iter()
-        .zip(dv)
-        .fold(1.0, |a, (&x, &d)| if d < 0.0 { a.min(-x / d) } else { a })
+    v.iter().zip(dv).fold(1.0, |a, (&x, &d)| if d < 0.0 { a.min(-x / d) } else { a })
 }
 
 /// Solves the LP of `linear::build(pb, p_prop, soc0, soc_end)`; the solution in that LP's
 /// variable and row layout (x: P_ice, P_em [kW], SOC [%]; z: its rows' duals).
-pub fn solve(
-    pb: &LinearProblem,
-    p_prop: &[f64],
-    soc0: f64,
-    soc_end: f64,
-) -> Result<LpSolution, String> {
+pub fn solve(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<LpSolution, String> {
     let start = std::time::Instant::now();
     let n = p_prop.len();
     if n == 0 {
@@ -486,10 +390,7 @@ pub fn solve(
     // serve, or an end SOC out of the EM's reach (eq. 4.3 summed over the interval).
     let em_lo: Vec<f64> = prop_lo(&prob);
     if em_lo.iter().any(|&l| l > prob.em_max) {
-        return Err(
-            "structured LP: PrimalInfeasible (a sample needs more than the ICE and the EM give)"
-                .into(),
-        );
+        return Err("structured LP: PrimalInfeasible (a sample needs more than the ICE and the EM give)".into());
     }
     let need = (prob.soc0 - prob.soc_end) / prob.c; // Σ e_k [kW·samples]
     let (sum_lo, sum_hi) = (em_lo.iter().sum::<f64>(), n as f64 * prob.em_max);
@@ -520,14 +421,7 @@ pub fn solve(
     let (mut rdx, mut rde, mut rds) = (vec![0.0; n], vec![0.0; n], vec![0.0; n - 1]);
     let (mut rp, mut ri, mut rc) = (vec![0.0; n], vec![0.0; m], vec![0.0; m]);
     let mut slack = vec![0.0; m];
-    let bscale = 1.0
-        + prob.p.iter().fold(
-            prob.ice_max
-                .max(prob.em_max)
-                .max(-prob.em_min)
-                .max(prob.soc_max),
-            |a, v| a.max(v.abs()),
-        );
+    let bscale = 1.0 + prob.p.iter().fold(prob.ice_max.max(prob.em_max).max(-prob.em_min).max(prob.soc_max), |a, v| a.max(v.abs()));
     let qscale = 1.0 + prob.q_ice;
     let mut iterations = 0;
     loop {
@@ -548,9 +442,7 @@ pub fn solve(
             break;
         }
         if iterations >= 100 {
-            return Err(format!(
-                "structured LP: Infeasible or not converged after {iterations} iterations (primal {primal:e}, dual {dual:e}, gap {gap:e})"
-            ));
+            return Err(format!("structured LP: Infeasible or not converged after {iterations} iterations (primal {primal:e}, dual {dual:e}, gap {gap:e})"));
         }
         iterations += 1;
         nt.factor(&prob, &st.sig, &st.lam)?;
@@ -558,27 +450,16 @@ pub fn solve(
         for i in 0..m {
             rc[i] = st.sig[i] * st.lam[i];
         }
-        rf.solve(
-            &mut nt, &prob, &st.sig, &st.lam, &rdx, &rde, &rds, &rp, &ri, &rc, &mut d_aff,
-        );
+        rf.solve(&mut nt, &prob, &st.sig, &st.lam, &rdx, &rde, &rds, &rp, &ri, &rc, &mut d_aff);
         let ap = max_step(&st.sig, &d_aff.sig);
         let ad = max_step(&st.lam, &d_aff.lam);
-        let mu_aff = st
-            .sig
-            .iter()
-            .zip(&d_aff.sig)
-            .zip(st.lam.iter().zip(&d_aff.lam))
-            .map(|((s, ds), (l, dl))| (s + ap * ds) * (l + ad * dl))
-            .sum::<f64>()
-            / m as f64;
+        let mu_aff = st.sig.iter().zip(&d_aff.sig).zip(st.lam.iter().zip(&d_aff.lam)).map(|((s, ds), (l, dl))| (s + ap * ds) * (l + ad * dl)).sum::<f64>() / m as f64;
         let tau = (mu_aff / mu).powi(3) * mu;
         // corrector: σλ + Δσ_aff Δλ_aff − τ
         for i in 0..m {
             rc[i] = st.sig[i] * st.lam[i] + d_aff.sig[i] * d_aff.lam[i] - tau;
         }
-        rf.solve(
-            &mut nt, &prob, &st.sig, &st.lam, &rdx, &rde, &rds, &rp, &ri, &rc, &mut d,
-        );
+        rf.solve(&mut nt, &prob, &st.sig, &st.lam, &rdx, &rde, &rds, &rp, &ri, &rc, &mut d);
         let eta = 0.99;
         let ap = (eta * max_step(&st.sig, &d.sig)).min(1.0);
         let ad = (eta * max_step(&st.lam, &d.lam)).min(1.0);
@@ -609,16 +490,11 @@ pub fn solve(
     z.extend_from_slice(&st.y);
     z.extend_from_slice(&st.lam);
     let objective = st.x.iter().map(|v| prob.q_ice * v).sum();
-    Ok(LpSolution {
-        x,
-        z,
-        objective,
-        iterations,
-        solve_time: start.elapsed().as_secs_f64(),
-    })
+    Ok(LpSolution { x, z, objective, iterations, solve_time: start.elapsed().as_secs_f64() })
 }
 
 /// The least EM power each sample allows: P_em ≥ max(P_em,min, P_prop − P_ice,max) [kW].
 fn prop_lo(p: &Problem) -> Vec<f64> {
     p.p.iter().map(|&pk| p.em_min.max(pk - p.ice_max)).collect()
 }
+

@@ -63,20 +63,8 @@ impl MachinePlant {
         let gear = d.g_em * d.g_f / d.r_wheel;
         MachinePlant {
             em: p.em.clone(),
-            omega: v_mean
-                .iter()
-                .map(|&v| {
-                    if v < p.v_em_disengage {
-                        gear * v.max(0.0)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect(),
-            p_ice_max: v_mean
-                .iter()
-                .map(|&v| base.line_power_at_speed(p.g_ice_max * p.g_f * v.max(0.0) / d.r_wheel))
-                .collect(),
+            omega: v_mean.iter().map(|&v| if v < p.v_em_disengage { gear * v.max(0.0) } else { 0.0 }).collect(),
+            p_ice_max: v_mean.iter().map(|&v| base.line_power_at_speed(p.g_ice_max * p.g_f * v.max(0.0) / d.r_wheel)).collect(),
             base,
         }
     }
@@ -117,10 +105,7 @@ impl MachinePlant {
             return (0.0, 0.0);
         }
         let lim = self.em.current_limits(w);
-        let hi = lim
-            .positive
-            .min((self.base.u - self.em.back_emf(w)) / self.em.resistance)
-            .max(0.0);
+        let hi = lim.positive.min((self.base.u - self.em.back_emf(w)) / self.em.resistance).max(0.0);
         (-lim.negative, hi)
     }
 
@@ -132,8 +117,7 @@ impl MachinePlant {
             return (p_em.abs() <= 1e-9).then_some(0.0);
         }
         let i = p_em / (self.em.k_eff(w) * w);
-        (i >= lo * (1.0 + 1e-12) - 1e-12 && i <= hi * (1.0 + 1e-12) + 1e-12)
-            .then_some(p_em + self.em.resistance * i * i)
+        (i >= lo * (1.0 + 1e-12) - 1e-12 && i <= hi * (1.0 + 1e-12) + 1e-12).then_some(p_em + self.em.resistance * i * i)
     }
 
     /// The shaft power whose terminal power is `p_t` (the root of P_em + a P_em² = P_t on the
@@ -164,11 +148,7 @@ impl Plant for MachinePlant {
     }
     /// The widest range over the samples (the battery's); per sample see `p_em_range_at`.
     fn p_em_range(&self) -> (f64, f64) {
-        (0..self.omega.len())
-            .map(|k| self.p_em_range_at(k))
-            .fold((0.0, 0.0), |(a, b), (c, d)| {
-                (f64::min(a, c), f64::max(b, d))
-            })
+        (0..self.omega.len()).map(|k| self.p_em_range_at(k)).fold((0.0, 0.0), |(a, b), (c, d)| (f64::min(a, c), f64::max(b, d)))
     }
     fn p_ice_max(&self) -> f64 {
         self.base.p_ice_max
@@ -190,10 +170,7 @@ impl Plant for MachinePlant {
     }
 
     fn p_ice_max_at(&self, k: usize) -> f64 {
-        self.p_ice_max
-            .get(k)
-            .copied()
-            .unwrap_or(self.base.p_ice_max)
+        self.p_ice_max.get(k).copied().unwrap_or(self.base.p_ice_max)
     }
     fn p_em_range_at(&self, k: usize) -> (f64, f64) {
         let w = self.omega_at(k);
@@ -203,20 +180,13 @@ impl Plant for MachinePlant {
         let shaft = |i: f64, bound: f64| {
             let p = self.em.back_emf(w) * i;
             let pt = p + self.em.resistance * i * i;
-            if (pt > bound && bound >= 0.0) || (pt < bound && bound < 0.0) {
-                self.shaft_power_for_terminal(k, bound).unwrap_or(0.0)
-            } else {
-                p
-            }
+            if (pt > bound && bound >= 0.0) || (pt < bound && bound < 0.0) { self.shaft_power_for_terminal(k, bound).unwrap_or(0.0) } else { p }
         };
         (shaft(lo, b_lo), shaft(hi, b_hi))
     }
     fn battery_power_at(&self, k: usize, p_em: f64) -> f64 {
         match self.terminal_power_at(k, p_em) {
-            Some(p_t) => self
-                .base
-                .current(p_t)
-                .map_or(f64::INFINITY, |i| self.base.u * i),
+            Some(p_t) => self.base.current(p_t).map_or(f64::INFINITY, |i| self.base.u * i),
             None => f64::INFINITY,
         }
     }
@@ -233,10 +203,7 @@ impl Plant for MachinePlant {
 
 /// The terminal power range the battery's current limits allow [W] (U I − R I² at the limits).
 fn battery_terminal_range(b: &AccurateModel) -> (f64, f64) {
-    (
-        -(b.u * b.i_charge_max + b.r_charge * b.i_charge_max.powi(2)),
-        b.u * b.i_discharge_max - b.r_discharge * b.i_discharge_max.powi(2),
-    )
+    (-(b.u * b.i_charge_max + b.r_charge * b.i_charge_max.powi(2)), b.u * b.i_discharge_max - b.r_discharge * b.i_discharge_max.powi(2))
 }
 
 #[cfg(test)]
@@ -246,10 +213,7 @@ mod tests {
 
     fn plant(v: &[f64]) -> MachinePlant {
         // the thesis's Appendix A machine (the numbers of these tests are its own)
-        let c = ControllerParameters {
-            em: ElectricMachineParameters::appendix_a(),
-            ..ControllerParameters::default()
-        };
+        let c = ControllerParameters { em: ElectricMachineParameters::appendix_a(), ..ControllerParameters::default() };
         MachinePlant::for_controller(AccurateModel::default_for(1.0).unwrap(), v, &c)
     }
 
@@ -261,22 +225,14 @@ mod tests {
         let w = p.omega[0];
         for s in [0.45, 0.6, 0.75] {
             let mut em = ElectricMachine::new(ElectricMachineParameters::appendix_a()).unwrap();
-            let u = MachineInputs {
-                s,
-                u_batt: 273.6,
-                omega: w,
-                r_source: 0.0,
-            };
+            let u = MachineInputs { s, u_batt: 273.6, omega: w, r_source: 0.0 };
             for _ in 0..2000 {
                 em.step(&u, 1e-3);
             }
             let p_mech = em.mechanical_power(w);
             let p_el = em.applied(&u).voltage * em.current;
             let p_t = p.terminal_power_at(0, p_mech).unwrap();
-            assert!(
-                (p_t - p_el).abs() < 1e-6 * p_el.abs().max(1.0),
-                "S {s}: {p_t} vs {p_el}"
-            );
+            assert!((p_t - p_el).abs() < 1e-6 * p_el.abs().max(1.0), "S {s}: {p_t} vs {p_el}");
             let back = p.shaft_power_for_terminal(0, p_t).unwrap();
             assert!((back - p_mech).abs() < 1e-6 * p_mech.abs().max(1.0));
         }
@@ -295,11 +251,7 @@ mod tests {
             let pk = p.p_ice_max_at(k);
             assert!(pk > 0.0 && pk < p.base.p_ice_max, "{k}: {pk}");
             let line_speed = p.base.line_omega.eval(pk);
-            assert!(
-                line_speed <= reach(v) + 1e-6,
-                "{line_speed} vs {}",
-                reach(v)
-            );
+            assert!(line_speed <= reach(v) + 1e-6, "{line_speed} vs {}", reach(v));
         }
         assert!(p.p_ice_max_at(2) > p.p_ice_max_at(1));
         // 25 m/s: the whole line
@@ -321,10 +273,7 @@ mod tests {
         let i_hi = hi / (q.em.k * q.omega[0]);
         let b = &q.base;
         let terminal_max = b.u * b.i_discharge_max - b.r_discharge * b.i_discharge_max.powi(2);
-        assert!(
-            lo < -10e3 && hi > 0.0 && i_hi <= (273.6 - q.em.k * q.omega[0]) / q.em.resistance,
-            "{lo} {hi} {i_hi}"
-        );
+        assert!(lo < -10e3 && hi > 0.0 && i_hi <= (273.6 - q.em.k * q.omega[0]) / q.em.resistance, "{lo} {hi} {i_hi}");
         assert!((q.terminal_power_at(0, hi).unwrap() - terminal_max).abs() < 1e-6 * terminal_max);
         // 5 m/s (18 km/h): the current limits bound it, both ways, and the machine is lossy
         let (lo, hi) = p.p_em_range_at(2);
@@ -348,25 +297,15 @@ mod tests {
         let (i_lo, i_hi) = p.current_range(0);
         assert!(i_lo < 0.0 && i_hi > 0.0, "{i_lo} {i_hi}");
         let k = p.em.k_eff(w);
-        assert!(
-            k * w / (2.0 * p.em.resistance) > -i_lo,
-            "the charging peak {} A",
-            k * w / (2.0 * p.em.resistance)
-        );
+        assert!(k * w / (2.0 * p.em.resistance) > -i_lo, "the charging peak {} A", k * w / (2.0 * p.em.resistance));
         for i in [i_lo, i_hi] {
             let p_em = k * w * i;
             let p_t = p.terminal_power_at(0, p_em).unwrap();
-            assert!(
-                (p_t - (p_em + p.em.resistance * i * i)).abs() < 1e-9 * p_em.abs(),
-                "{i} A: {p_t} W"
-            );
+            assert!((p_t - (p_em + p.em.resistance * i * i)).abs() < 1e-9 * p_em.abs(), "{i} A: {p_t} W");
             assert_eq!(p.terminal_power_at(0, 1.01 * p_em), None, "{} A", 1.01 * i);
             // and back: the shaft power of that terminal power is the limit's own
             let back = p.shaft_power_for_terminal(0, p_t).unwrap();
-            assert!(
-                (back - p_em).abs() < 1e-9 * p_em.abs(),
-                "{i} A: {back} W against {p_em} W"
-            );
+            assert!((back - p_em).abs() < 1e-9 * p_em.abs(), "{i} A: {back} W against {p_em} W");
         }
     }
 

@@ -31,15 +31,7 @@ pub struct Vehicle {
 impl Default for Vehicle {
     fn default() -> Self {
         let d = DrivelineParameters::default();
-        Vehicle {
-            mass: d.mass,
-            c_d: d.c_d,
-            area: d.area,
-            c_rr: d.c_rr,
-            f1: d.f1,
-            rho_air: d.rho_air,
-            g: d.g,
-        }
+        Vehicle { mass: d.mass, c_d: d.c_d, area: d.area, c_rr: d.c_rr, f1: d.f1, rho_air: d.rho_air, g: d.g }
     }
 }
 
@@ -77,33 +69,19 @@ impl PowerDemand {
         for w in v.windows(2) {
             let vm = 0.5 * (w[0] + w[1]);
             let acc = (w[1] - w[0]) / ts;
-            let moving = if vm > 0.0 {
-                vehicle.mass * vehicle.g * vehicle.c_rr + vehicle.f1 * vm
-            } else {
-                0.0
-            };
+            let moving = if vm > 0.0 { vehicle.mass * vehicle.g * vehicle.c_rr + vehicle.f1 * vm } else { 0.0 };
             let f_air = 0.5 * vehicle.rho_air * vehicle.c_d * vehicle.area * vm * vm;
             p_prop.push(vm * (vehicle.mass * acc + f_air + moving));
             v_mean.push(vm);
         }
         let distance = v_mean.iter().sum::<f64>() * ts;
-        PowerDemand {
-            ts,
-            p_prop,
-            v_mean,
-            distance,
-        }
+        PowerDemand { ts, p_prop, v_mean, distance }
     }
 
     /// A slice of samples `[a, b)` as its own demand (distance of that slice).
     pub fn slice(&self, a: usize, b: usize) -> PowerDemand {
         let v_mean = self.v_mean[a..b].to_vec();
-        PowerDemand {
-            ts: self.ts,
-            p_prop: self.p_prop[a..b].to_vec(),
-            distance: v_mean.iter().sum::<f64>() * self.ts,
-            v_mean,
-        }
+        PowerDemand { ts: self.ts, p_prop: self.p_prop[a..b].to_vec(), distance: v_mean.iter().sum::<f64>() * self.ts, v_mean }
     }
 
     /// The demand limited to `p_max` [W], the most the powertrain can deliver (US06 asks more
@@ -217,10 +195,7 @@ pub struct SplitBounds {
 impl SplitBounds {
     pub const MARGIN: f64 = 2.0;
     /// No ratings known: only the signs of P_ice and P_brake and the SOC in [0, 1] are checked.
-    pub const UNRATED: SplitBounds = SplitBounds {
-        p_ice_max: f64::INFINITY,
-        p_em_max: f64::INFINITY,
-    };
+    pub const UNRATED: SplitBounds = SplitBounds { p_ice_max: f64::INFINITY, p_em_max: f64::INFINITY };
 
     /// The allowed range of column `j` of a schedule (1: P_prop, 2: P_ice, 3: P_em, 4: P_brake)
     /// [W], and where it comes from, for messages. The engine gives no negative power and the
@@ -229,21 +204,11 @@ impl SplitBounds {
         let m = Self::MARGIN;
         let (ice, em) = (self.p_ice_max / 1e3, self.p_em_max / 1e3);
         let both = m * (self.p_ice_max + self.p_em_max);
-        let total = format!(
-            "{m} × (the engine's line maximum {ice:.1} kW + the traction EM's rating {em:.1} kW)"
-        );
+        let total = format!("{m} × (the engine's line maximum {ice:.1} kW + the traction EM's rating {em:.1} kW)");
         match j {
             1 => (-both, both, total),
-            2 => (
-                -1.0,
-                m * self.p_ice_max,
-                format!("the engine gives no negative power; {m} × its line maximum {ice:.1} kW"),
-            ),
-            3 => (
-                -m * self.p_em_max,
-                m * self.p_em_max,
-                format!("{m} × the traction EM's rating {em:.1} kW"),
-            ),
+            2 => (-1.0, m * self.p_ice_max, format!("the engine gives no negative power; {m} × its line maximum {ice:.1} kW")),
+            3 => (-m * self.p_em_max, m * self.p_em_max, format!("{m} × the traction EM's rating {em:.1} kW")),
             _ => (-both, 1.0, format!("the brakes take power only; {total}")),
         }
     }
@@ -306,14 +271,7 @@ impl Split {
     /// every power within `bounds`. Errors name `origin:line, column` and what was expected,
     /// never the file's text.
     pub fn from_csv(text: &str, origin: &str, bounds: &SplitBounds) -> Result<Split, String> {
-        const HEADER: [&str; 6] = [
-            "time_s",
-            "P_prop_kW",
-            "P_ice_kW",
-            "P_em_kW",
-            "P_brake_kW",
-            "SOC",
-        ];
+        const HEADER: [&str; 6] = ["time_s", "P_prop_kW", "P_ice_kW", "P_em_kW", "P_brake_kW", "SOC"];
         let at = |line: u64| format!("{origin}:{line}");
         let rows = hev_physics::csvfile::read_rows(text, &HEADER, &at)?;
         let mut split = Split::default();
@@ -321,20 +279,14 @@ impl Split {
         let mut ended = false;
         for row in &rows {
             if ended {
-                return Err(format!(
-                    "{}: a row after the final SOC-only row",
-                    at(row.line)
-                ));
+                return Err(format!("{}: a row after the final SOC-only row", at(row.line)));
             }
             let cells = &row.cells;
             let num = |j: usize| hev_physics::csvfile::number(row, j, HEADER[j], &at);
             times.push(num(0)?);
             let soc = num(5)?;
             if !(0.0..=1.0).contains(&soc) {
-                return Err(format!(
-                    "{}, column 6: SOC {soc} is outside [0, 1]",
-                    at(row.line)
-                ));
+                return Err(format!("{}, column 6: SOC {soc} is outside [0, 1]", at(row.line)));
             }
             split.soc.push(soc);
             if cells[1..5].iter().all(|c| c.is_empty()) {
@@ -349,19 +301,8 @@ impl Split {
                 } else {
                     let kw = |x: f64| format!("{:.1}", x / 1e3);
                     // (a huge number in exponent form: 1e305, not its 306 digits)
-                    let shown = if (p / 1e3).abs() >= 1e6 {
-                        format!("{:e}", p / 1e3)
-                    } else {
-                        (p / 1e3).to_string()
-                    };
-                    Err(format!(
-                        "{}, column {}: {} = {shown} is outside [{}, {}] kW ({expected})",
-                        at(row.line),
-                        j + 1,
-                        HEADER[j],
-                        kw(lo),
-                        kw(hi)
-                    ))
+                    let shown = if (p / 1e3).abs() >= 1e6 { format!("{:e}", p / 1e3) } else { (p / 1e3).to_string() };
+                    Err(format!("{}, column {}: {} = {shown} is outside [{}, {}] kW ({expected})", at(row.line), j + 1, HEADER[j], kw(lo), kw(hi)))
                 }
             };
             split.p_prop.push(power(1)?);
@@ -373,30 +314,14 @@ impl Split {
             return Err(format!("{origin}: no split rows"));
         }
         if times[0] != 0.0 {
-            return Err(format!(
-                "{origin}: the first row is at {} s, expected 0",
-                times[0]
-            ));
+            return Err(format!("{origin}: the first row is at {} s, expected 0", times[0]));
         }
-        let ts = if times.len() > 1 {
-            times[1] - times[0]
-        } else {
-            1.0
-        };
+        let ts = if times.len() > 1 { times[1] - times[0] } else { 1.0 };
         if ts.is_nan() || ts <= 0.0 {
             return Err(format!("{origin}: the rows are not in increasing time"));
         }
-        if let Some(k) = times
-            .iter()
-            .enumerate()
-            .position(|(k, t)| (t - k as f64 * ts).abs() > 1e-6 * ts.max(1.0) + 1e-9 * t.abs())
-        {
-            return Err(format!(
-                "{origin}: row {} is at {} s, expected {} s (equally spaced by {ts} s)",
-                k + 1,
-                times[k],
-                k as f64 * ts
-            ));
+        if let Some(k) = times.iter().enumerate().position(|(k, t)| (t - k as f64 * ts).abs() > 1e-6 * ts.max(1.0) + 1e-9 * t.abs()) {
+            return Err(format!("{origin}: row {} is at {} s, expected {} s (equally spaced by {ts} s)", k + 1, times[k], k as f64 * ts));
         }
         if !ended {
             // no final SOC row: the SOC after the last sample is unknown; repeat the last one
@@ -427,12 +352,7 @@ mod tests {
 
     #[test]
     fn clipping_limits_the_demand_and_counts_what_is_lost() {
-        let d = PowerDemand {
-            ts: 2.0,
-            p_prop: vec![10e3, 60e3, -20e3, 75e3],
-            v_mean: vec![1.0; 4],
-            distance: 8.0,
-        };
+        let d = PowerDemand { ts: 2.0, p_prop: vec![10e3, 60e3, -20e3, 75e3], v_mean: vec![1.0; 4], distance: 8.0 };
         let (c, n, e) = d.clipped(50e3);
         assert_eq!(c.p_prop, vec![10e3, 50e3, -20e3, 50e3]);
         assert_eq!((n, e), (2, 2.0 * 10e3 + 2.0 * 25e3));
@@ -444,12 +364,7 @@ mod tests {
         let s = sample();
         let mut buf = Vec::new();
         s.write_csv(&mut buf).unwrap();
-        let r = Split::from_csv(
-            std::str::from_utf8(&buf).unwrap(),
-            "s.csv",
-            &SplitBounds::UNRATED,
-        )
-        .unwrap();
+        let r = Split::from_csv(std::str::from_utf8(&buf).unwrap(), "s.csv", &SplitBounds::UNRATED).unwrap();
         assert_eq!(r, s);
     }
 
@@ -461,37 +376,16 @@ mod tests {
         let bad_number = good.replacen("-4.0000", "-4.0x00", 1);
         let e = Split::from_csv(&bad_number, "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("s.csv:3") && e.contains("P_prop_kW"), "{e}");
-        let e = Split::from_csv(
-            &good.replacen("P_em_kW", "P_x", 1),
-            "s.csv",
-            &SplitBounds::UNRATED,
-        )
-        .unwrap_err();
+        let e = Split::from_csv(&good.replacen("P_em_kW", "P_x", 1), "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("s.csv:1"), "{e}");
         let gap = good.replacen("\n2,", "\n2.5,", 1);
         let e = Split::from_csv(&gap, "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("row 3"), "{e}");
-        let e = Split::from_csv(
-            &good.replacen("\n1,", "\n1,1,", 1),
-            "s.csv",
-            &SplitBounds::UNRATED,
-        )
-        .unwrap_err();
+        let e = Split::from_csv(&good.replacen("\n1,", "\n1,1,", 1), "s.csv", &SplitBounds::UNRATED).unwrap_err();
         assert!(e.contains("s.csv:3") && e.contains("fields"), "{e}");
         assert!(Split::from_csv("", "s.csv", &SplitBounds::UNRATED).is_err());
-        assert!(
-            Split::from_csv(
-                "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n",
-                "s.csv",
-                &SplitBounds::UNRATED
-            )
-            .is_err()
-        );
+        assert!(Split::from_csv("time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n", "s.csv", &SplitBounds::UNRATED).is_err());
         let nan = good.replacen("12.0000", "NaN", 1);
-        assert!(
-            Split::from_csv(&nan, "s.csv", &SplitBounds::UNRATED)
-                .unwrap_err()
-                .contains("not finite")
-        );
+        assert!(Split::from_csv(&nan, "s.csv", &SplitBounds::UNRATED).unwrap_err().contains("not finite"));
     }
 }

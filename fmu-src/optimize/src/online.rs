@@ -8,9 +8,9 @@
 //! the cycle and the parameters.
 
 use crate::convex::{AccurateModel, BatteryForm};
-use crate::ecms::{Ecms, ecms_split};
-use crate::machine::MachinePlant;
+use crate::ecms::{ecms_split, Ecms};
 use crate::model::{PowerDemand, Split, SplitBounds, Vehicle};
+use crate::machine::MachinePlant;
 use crate::mpc::{mpc_step_accurate, mpc_step_machine};
 use hev_physics::controller::{ControllerParameters, PolicySplit, PowerSplitPolicy, Strategy};
 use hev_physics::cycle::DriveCycle;
@@ -44,8 +44,7 @@ impl OnlinePolicy {
         let plant = AccurateModel::default_for(1.0)?;
         // What the powertrain cannot deliver is not planned for (the driver PI falls behind).
         // (0.1 % below the bound, see `with_dc_machine`)
-        let (demand, _, _) = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?
-            .clipped(plant.max_propulsion_power() * (1.0 - 1e-3));
+        let (demand, _, _) = PowerDemand::from_cycle(cycle, &Vehicle::default(), 1.0)?.clipped(plant.max_propulsion_power() * (1.0 - 1e-3));
         let mut ecms = Ecms::new(plant);
         ecms.soc_ref = soc_ref;
         if let Kind::Ecms { s0, k_p } = kind {
@@ -55,14 +54,7 @@ impl OnlinePolicy {
         if kind == (Kind::Mpc { horizon: 0 }) {
             return Err("the MPC horizon must be at least one sample".into());
         }
-        Ok(OnlinePolicy {
-            kind,
-            demand,
-            t0: cycle.start_time(),
-            soc_ref,
-            ecms,
-            machine: None,
-        })
+        Ok(OnlinePolicy { kind, demand, t0: cycle.start_time(), soc_ref, ecms, machine: None })
     }
 
     /// The MPC on the DC machine as the Controller with parameters `p` runs it
@@ -73,13 +65,10 @@ impl OnlinePolicy {
         // 0.1 % (at least 50 W) below the bound: a demand exactly at it leaves the convex
         // program a feasible set without interior (one point), which the interior-point
         // solver may call infeasible
-        self.demand = self
-            .demand
-            .clipped_by(|k| {
-                let max = mp.max_propulsion_at(k);
-                (max - (1e-3 * max).max(50.0)).max(0.0)
-            })
-            .0;
+        self.demand = self.demand.clipped_by(|k| {
+            let max = mp.max_propulsion_at(k);
+            (max - (1e-3 * max).max(50.0)).max(0.0)
+        }).0;
         self.machine = Some(mp);
         self
     }
@@ -105,12 +94,7 @@ impl PowerSplitPolicy for OnlinePolicy {
             Kind::Ecms { .. } => {
                 let start = std::time::Instant::now();
                 let u = ecms_split(p, soc, &self.ecms);
-                Ok(PolicySplit {
-                    p_demand: p,
-                    p_ice: u.p_ice,
-                    p_em: u.p_em,
-                    solve_seconds: start.elapsed().as_secs_f64(),
-                })
+                Ok(PolicySplit { p_demand: p, p_ice: u.p_ice, p_em: u.p_em, solve_seconds: start.elapsed().as_secs_f64() })
             }
             Kind::Mpc { horizon } => {
                 let end = (k + horizon).min(self.demand.p_prop.len());
@@ -118,21 +102,10 @@ impl PowerSplitPolicy for OnlinePolicy {
                 let ahead = &self.demand.p_prop[k..end];
                 let (u, seconds) = match &self.machine {
                     Some(mp) => mpc_step_machine(mp, k, ahead, soc_m, self.soc_ref),
-                    None => mpc_step_accurate(
-                        &self.ecms.plant,
-                        ahead,
-                        soc_m,
-                        self.soc_ref,
-                        BatteryForm::Cone,
-                    ),
+                    None => mpc_step_accurate(&self.ecms.plant, ahead, soc_m, self.soc_ref, BatteryForm::Cone),
                 }
                 .map_err(|e| format!("MPC at t = {t} s (SOC {soc:.4}): {e}"))?;
-                Ok(PolicySplit {
-                    p_demand: p,
-                    p_ice: u.p_ice,
-                    p_em: u.p_em,
-                    solve_seconds: seconds,
-                })
+                Ok(PolicySplit { p_demand: p, p_ice: u.p_ice, p_em: u.p_em, solve_seconds: seconds })
             }
         }
     }
@@ -151,16 +124,8 @@ pub struct SchedulePolicy {
 impl SchedulePolicy {
     /// The schedule of a [`Split::write_csv`] file, its powers within `bounds`; `origin` names
     /// it in errors.
-    pub fn from_csv(
-        text: &str,
-        origin: &str,
-        t0: f64,
-        bounds: &SplitBounds,
-    ) -> Result<Self, String> {
-        Ok(SchedulePolicy {
-            schedule: Split::from_csv(text, origin, bounds)?,
-            t0,
-        })
+    pub fn from_csv(text: &str, origin: &str, t0: f64, bounds: &SplitBounds) -> Result<Self, String> {
+        Ok(SchedulePolicy { schedule: Split::from_csv(text, origin, bounds)?, t0 })
     }
 }
 
@@ -172,15 +137,8 @@ pub fn schedule_bounds(p: &ControllerParameters) -> Result<SplitBounds, String> 
     use hev_physics::engine::{EngineParameters, OperatingLine};
     let line = OperatingLine::default_for(&EngineParameters::with_displacement(p.v_d))?;
     let em = &p.em;
-    let p_em_max = if em.p_max > 0.0 {
-        em.p_max
-    } else {
-        em.i_motor_max.max(em.i_generator_max) * hev_physics::controller::U_BATT_NOMINAL
-    };
-    Ok(SplitBounds {
-        p_ice_max: line.max_power(),
-        p_em_max,
-    })
+    let p_em_max = if em.p_max > 0.0 { em.p_max } else { em.i_motor_max.max(em.i_generator_max) * hev_physics::controller::U_BATT_NOMINAL };
+    Ok(SplitBounds { p_ice_max: line.max_power(), p_em_max })
 }
 
 impl PowerSplitPolicy for SchedulePolicy {
@@ -188,12 +146,7 @@ impl PowerSplitPolicy for SchedulePolicy {
         let k = ((t - self.t0) / self.schedule.ts + 1e-9).floor().max(0.0) as usize;
         let s = &self.schedule;
         Ok(match (s.p_prop.get(k), s.p_ice.get(k), s.p_em.get(k)) {
-            (Some(&p_demand), Some(&p_ice), Some(&p_em)) => PolicySplit {
-                p_demand,
-                p_ice,
-                p_em,
-                solve_seconds: 0.0,
-            },
+            (Some(&p_demand), Some(&p_ice), Some(&p_em)) => PolicySplit { p_demand, p_ice, p_em, solve_seconds: 0.0 },
             _ => PolicySplit::default(),
         })
     }
@@ -213,39 +166,13 @@ pub fn policy_for(
         Strategy::Replay => {
             let name = split_schedule.trim();
             if name.is_empty() || !std::path::Path::new(name).is_absolute() {
-                return Err(format!(
-                    "strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"
-                ));
+                return Err(format!("strategy replay needs split_schedule, the absolute path of a split schedule CSV (got '{name}')"));
             }
-            let text = hev_physics::csvfile::read_text_file(
-                std::path::Path::new(name),
-                "the split schedule",
-            )?;
-            Arc::new(SchedulePolicy::from_csv(
-                &text,
-                name,
-                cycle.start_time(),
-                &schedule_bounds(p)?,
-            )?)
+            let text = hev_physics::csvfile::read_text_file(std::path::Path::new(name), "the split schedule")?;
+            Arc::new(SchedulePolicy::from_csv(&text, name, cycle.start_time(), &schedule_bounds(p)?)?)
         }
-        Strategy::Mpc => Arc::new(
-            OnlinePolicy::new(
-                Kind::Mpc {
-                    horizon: (p.mpc_horizon.round() as usize).max(1),
-                },
-                cycle,
-                p.soc_target,
-            )?
-            .with_dc_machine(p),
-        ),
-        Strategy::Ecms => Arc::new(OnlinePolicy::new(
-            Kind::Ecms {
-                s0: p.ecms_s0,
-                k_p: p.ecms_k_p,
-            },
-            cycle,
-            p.soc_target,
-        )?),
+        Strategy::Mpc => Arc::new(OnlinePolicy::new(Kind::Mpc { horizon: (p.mpc_horizon.round() as usize).max(1) }, cycle, p.soc_target)?.with_dc_machine(p)),
+        Strategy::Ecms => Arc::new(OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, cycle, p.soc_target)?),
         _ => return Ok(None),
     }))
 }
@@ -255,26 +182,14 @@ mod tests {
     use super::*;
 
     fn cycle() -> DriveCycle {
-        DriveCycle::from_csv(
-            "time_s,speed_kmh\n0,0\n20,50\n80,50\n100,0\n120,0\n",
-            "test",
-        )
-        .unwrap()
+        DriveCycle::from_csv("time_s,speed_kmh\n0,0\n20,50\n80,50\n100,0\n120,0\n", "test").unwrap()
     }
 
     #[test]
     fn ecms_splits_the_demand_and_regenerates_when_braking() {
         // the Controller's defaults (calibrated in the co-simulation, Controller.xml)
         let p = hev_physics::controller::ControllerParameters::default();
-        let pol = OnlinePolicy::new(
-            Kind::Ecms {
-                s0: p.ecms_s0,
-                k_p: p.ecms_k_p,
-            },
-            &cycle(),
-            p.soc_target,
-        )
-        .unwrap();
+        let pol = OnlinePolicy::new(Kind::Ecms { s0: p.ecms_s0, k_p: p.ecms_k_p }, &cycle(), p.soc_target).unwrap();
         for t in [5.5, 50.0, 90.0] {
             let s = pol.split(t, 0.6).unwrap();
             let k = t.floor() as usize;
@@ -300,10 +215,7 @@ mod tests {
     fn mpc_first_element_balances_power_and_a_one_sample_window_keeps_the_charge() {
         let pol = OnlinePolicy::new(Kind::Mpc { horizon: 60 }, &cycle(), 0.6).unwrap();
         let a = pol.split(10.0, 0.6).unwrap();
-        assert!(
-            (a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0),
-            "{a:?}"
-        );
+        assert!((a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0), "{a:?}");
         assert!(a.solve_seconds > 0.0);
         // A one-sample window from SOC_ref back to SOC_ref: the battery may not change its
         // charge over the sample, so the EM gives nothing and the ICE all the demand (the
@@ -313,10 +225,7 @@ mod tests {
             let s = one.split(t, 0.6).unwrap();
             assert!(s.p_demand > 1e3, "{t}: {s:?}");
             assert!(s.p_em.abs() < 1e-4 * s.p_demand, "{t}: {s:?}");
-            assert!(
-                (s.p_ice - s.p_demand).abs() < 1e-3 * s.p_demand,
-                "{t}: {s:?}"
-            );
+            assert!((s.p_ice - s.p_demand).abs() < 1e-3 * s.p_demand, "{t}: {s:?}");
         }
         // near the end: the window shrinks to the remaining samples, still solvable
         assert!(pol.split(118.5, 0.6).is_ok());
@@ -325,16 +234,11 @@ mod tests {
 
     #[test]
     fn the_dc_machine_mpc_plans_no_em_power_at_rest_and_balances_power() {
-        let pol = OnlinePolicy::new(Kind::Mpc { horizon: 30 }, &cycle(), 0.6)
-            .unwrap()
-            .with_dc_machine(&ControllerParameters::default());
+        let pol = OnlinePolicy::new(Kind::Mpc { horizon: 30 }, &cycle(), 0.6).unwrap().with_dc_machine(&ControllerParameters::default());
         // 110 s: standing still at the end of the cycle
         assert_eq!(pol.split(110.0, 0.6).unwrap().p_em, 0.0);
         let a = pol.split(50.0, 0.6).unwrap();
-        assert!(
-            (a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0),
-            "{a:?}"
-        );
+        assert!((a.p_ice + a.p_em - a.p_demand).abs() < 1e-3 * a.p_demand.abs().max(1.0), "{a:?}");
         // a low SOC: the EM gives less (or charges more) than at a high one
         assert!(pol.split(50.0, 0.5).unwrap().p_em <= pol.split(50.0, 0.7).unwrap().p_em);
     }
@@ -346,12 +250,9 @@ mod tests {
     #[test]
     fn the_dc_machine_demand_is_clipped_below_what_the_powertrain_delivers() {
         use crate::plant::Plant;
-        let launch =
-            DriveCycle::from_csv("time_s,speed_kmh\n0,0\n8,100\n20,100\n", "launch").unwrap();
+        let launch = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n8,100\n20,100\n", "launch").unwrap();
         let raw = OnlinePolicy::new(Kind::Mpc { horizon: 5 }, &launch, 0.6).unwrap();
-        let pol = raw
-            .clone()
-            .with_dc_machine(&ControllerParameters::default());
+        let pol = raw.clone().with_dc_machine(&ControllerParameters::default());
         let mp = pol.machine.as_ref().unwrap();
         let mut clipped = 0;
         for (k, (&p, &p_raw)) in pol.demand.p_prop.iter().zip(&raw.demand.p_prop).enumerate() {
@@ -359,10 +260,7 @@ mod tests {
             let bound = (deliverable - (1e-3 * deliverable).max(50.0)).max(0.0);
             if p_raw > bound {
                 clipped += 1;
-                assert!(
-                    (p - bound).abs() <= 1e-9 * bound,
-                    "{k}: {p} W, the bound {bound} W"
-                );
+                assert!((p - bound).abs() <= 1e-9 * bound, "{k}: {p} W, the bound {bound} W");
             } else {
                 assert_eq!(p, p_raw, "{k}");
             }
@@ -373,39 +271,16 @@ mod tests {
     #[test]
     fn a_schedule_is_replayed_sample_by_sample_whatever_the_soc() {
         let text = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,5,0,5,0,0.6\n2,20,25,-5,0,0.59\n4,-8,0,-6,-2,0.6\n6,,,,,0.61\n";
-        let pol = SchedulePolicy::from_csv(
-            text,
-            "s.csv",
-            10.0,
-            &schedule_bounds(&ControllerParameters::default()).unwrap(),
-        )
-        .unwrap();
+        let pol = SchedulePolicy::from_csv(text, "s.csv", 10.0, &schedule_bounds(&ControllerParameters::default()).unwrap()).unwrap();
         let at = |t: f64, soc: f64| pol.split(t, soc).unwrap();
-        assert_eq!(
-            at(10.0, 0.6),
-            PolicySplit {
-                p_demand: 5e3,
-                p_ice: 0.0,
-                p_em: 5e3,
-                solve_seconds: 0.0
-            }
-        );
+        assert_eq!(at(10.0, 0.6), PolicySplit { p_demand: 5e3, p_ice: 0.0, p_em: 5e3, solve_seconds: 0.0 });
         assert_eq!(at(11.99, 0.3), at(10.0, 0.9));
         assert_eq!(at(12.0, 0.6).p_ice, 25e3);
         assert_eq!(at(15.5, 0.6).p_em, -6e3);
         // before the start: the first sample; after the end: nothing
         assert_eq!(at(0.0, 0.6).p_em, 5e3);
         assert_eq!(at(16.0, 0.6), PolicySplit::default());
-        assert!(
-            SchedulePolicy::from_csv(
-                "time_s,speed_kmh\n0,0\n",
-                "bad.csv",
-                0.0,
-                &SplitBounds::UNRATED
-            )
-            .unwrap_err()
-            .contains("bad.csv:1")
-        );
+        assert!(SchedulePolicy::from_csv("time_s,speed_kmh\n0,0\n", "bad.csv", 0.0, &SplitBounds::UNRATED).unwrap_err().contains("bad.csv:1"));
     }
 
     /// A schedule is checked against the replaying car's ratings when it is read: 1e305 kW, a
@@ -416,51 +291,24 @@ mod tests {
     fn a_schedule_beyond_the_cars_ratings_is_refused_where_it_is() {
         let p = ControllerParameters::default();
         let b = schedule_bounds(&p).unwrap();
-        assert!(
-            (b.p_ice_max - 53.5e3).abs() < 1e3 && b.p_em_max == 33e3,
-            "{b:?}"
-        );
+        assert!((b.p_ice_max - 53.5e3).abs() < 1e3 && b.p_em_max == 33e3, "{b:?}");
         let head = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,5,0,5,0,0.6\n";
         for (row, column, what) in [
-            (
-                "1,1e305,1e305,0,0,0.6",
-                2,
-                "P_prop_kW = 1e305 is outside [-173.0, 173.0] kW",
-            ),
-            (
-                "1,10,1e305,0,0,0.6",
-                3,
-                "P_ice_kW = 1e305 is outside [-0.0, 107.0] kW",
-            ),
+            ("1,1e305,1e305,0,0,0.6", 2, "P_prop_kW = 1e305 is outside [-173.0, 173.0] kW"),
+            ("1,10,1e305,0,0,0.6", 3, "P_ice_kW = 1e305 is outside [-0.0, 107.0] kW"),
             ("1,-1e6,0,-1e6,0,0.6", 2, "P_prop_kW"),
-            (
-                "1,0,0,-1e6,0,0.6",
-                4,
-                "P_em_kW = -1e6 is outside [-66.0, 66.0] kW (2 × the traction EM's rating 33.0 kW)",
-            ),
+            ("1,0,0,-1e6,0,0.6", 4, "P_em_kW = -1e6 is outside [-66.0, 66.0] kW (2 × the traction EM's rating 33.0 kW)"),
             ("1,0,0,70,-70,0.6", 4, "P_em_kW = 70 is outside"),
             ("1,0,-5,5,0,0.6", 3, "the engine gives no negative power"),
             ("1,0,0,0,5,0.6", 5, "the brakes take power only"),
             ("1,5,0,5,0,7", 6, "SOC 7 is outside [0, 1]"),
             ("1,,,,,-0.1", 6, "SOC -0.1 is outside [0, 1]"),
         ] {
-            let e =
-                SchedulePolicy::from_csv(&format!("{head}{row}\n"), "s.csv", 0.0, &b).unwrap_err();
-            assert!(
-                e.starts_with(&format!("s.csv:3, column {column}: ")) && e.contains(what),
-                "{row}: {e}"
-            );
+            let e = SchedulePolicy::from_csv(&format!("{head}{row}\n"), "s.csv", 0.0, &b).unwrap_err();
+            assert!(e.starts_with(&format!("s.csv:3, column {column}: ")) && e.contains(what), "{row}: {e}");
         }
         // the SOC is a fraction whatever the ratings
-        assert!(
-            SchedulePolicy::from_csv(
-                &format!("{head}1,5,0,5,0,7\n"),
-                "s.csv",
-                0.0,
-                &SplitBounds::UNRATED
-            )
-            .is_err()
-        );
+        assert!(SchedulePolicy::from_csv(&format!("{head}1,5,0,5,0,7\n"), "s.csv", 0.0, &SplitBounds::UNRATED).is_err());
     }
 
     /// What the project's own planner writes passes the check: the thesis's LP optimum on
@@ -468,31 +316,16 @@ mod tests {
     /// `hev reproduce chapter4` writes it and read back under the Controller's bounds.
     #[test]
     fn the_thesis_lp_optimum_on_us06_passes_the_check() {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../cycles/US06.csv"
-        ))
-        .unwrap();
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cycles/US06.csv")).unwrap();
         let cycle = DriveCycle::from_csv(&text, "US06").unwrap();
         let demand = PowerDemand::from_cycle(&cycle, &Vehicle::default(), 1.0).unwrap();
         let pb = crate::model::LinearProblem::thesis(&demand);
-        let split = crate::linear::solve_interval(&pb, &demand.p_prop, 0.6, 0.6)
-            .unwrap()
-            .split;
-        assert!(
-            split.p_ice.iter().copied().fold(0.0, f64::max) > 60e3,
-            "the plan asks more than the engine's line gives"
-        );
+        let split = crate::linear::solve_interval(&pb, &demand.p_prop, 0.6, 0.6).unwrap().split;
+        assert!(split.p_ice.iter().copied().fold(0.0, f64::max) > 60e3, "the plan asks more than the engine's line gives");
         let mut buf = Vec::new();
         split.write_csv(&mut buf).unwrap();
         let b = schedule_bounds(&ControllerParameters::default()).unwrap();
-        let read = SchedulePolicy::from_csv(
-            std::str::from_utf8(&buf).unwrap(),
-            "US06_split.csv",
-            0.0,
-            &b,
-        )
-        .unwrap();
+        let read = SchedulePolicy::from_csv(std::str::from_utf8(&buf).unwrap(), "US06_split.csv", 0.0, &b).unwrap();
         assert_eq!(read.schedule.p_ice.len(), split.p_ice.len());
     }
 }

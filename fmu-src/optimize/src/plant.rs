@@ -59,11 +59,7 @@ pub trait Plant {
         if p_ice > self.p_ice_max_at(k) * (1.0 + 1e-12) + 1e-9 {
             return None;
         }
-        let fuel = if p_ice <= 0.0 && self.engine_can_stop() {
-            0.0
-        } else {
-            self.ts() * self.fuel_rate(p_ice)
-        };
+        let fuel = if p_ice <= 0.0 && self.engine_can_stop() { 0.0 } else { self.ts() * self.fuel_rate(p_ice) };
         Some((p_ice, rest.min(0.0), fuel))
     }
 }
@@ -91,8 +87,7 @@ impl Plant for LinearProblem {
     fn em_for_battery_power(&self, p_batt: f64) -> Option<f64> {
         let p = p_batt * self.eta_em;
         let tol = 1e-9 * (self.p_em_max - self.p_em_min);
-        (p >= self.p_em_min - tol && p <= self.p_em_max + tol)
-            .then_some(p.clamp(self.p_em_min, self.p_em_max))
+        (p >= self.p_em_min - tol && p <= self.p_em_max + tol).then_some(p.clamp(self.p_em_min, self.p_em_max))
     }
     fn fuel_rate(&self, p_ice: f64) -> f64 {
         self.psi0 + self.psi1 * p_ice

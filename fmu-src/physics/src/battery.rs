@@ -32,10 +32,7 @@ pub fn read_ocv_csv(text: &str, origin: &str) -> Result<Table1D, String> {
         soc.push(number(r, 0, "soc", &at)?);
         let v = number(r, 1, "ocv_module_V", &at)?;
         if v <= 0.0 {
-            return Err(format!(
-                "{}: open-circuit voltage {v} V is not positive",
-                at(r.line)
-            ));
+            return Err(format!("{}: open-circuit voltage {v} V is not positive", at(r.line)));
         }
         ocv.push(v);
     }
@@ -104,26 +101,16 @@ impl BatteryParameters {
             return Err(format!("SOC_init {} is outside [0, 1]", self.soc_init));
         }
         if !(0.0 <= self.soc_min && self.soc_min < self.soc_max && self.soc_max <= 1.0) {
-            return Err(format!(
-                "the SOC window [{}, {}] must satisfy 0 <= SOC_min < SOC_max <= 1",
-                self.soc_min, self.soc_max
-            ));
+            return Err(format!("the SOC window [{}, {}] must satisfy 0 <= SOC_min < SOC_max <= 1", self.soc_min, self.soc_max));
         }
         if self.capacity_ah <= 0.0 || self.n_modules == 0 {
             return Err("capacity and module count must be positive".into());
         }
-        if self.r_module_discharge < 0.0
-            || self.r_module_charge < 0.0
-            || self.i_discharge_max < 0.0
-            || self.i_charge_max < 0.0
-        {
+        if self.r_module_discharge < 0.0 || self.r_module_charge < 0.0 || self.i_discharge_max < 0.0 || self.i_charge_max < 0.0 {
             return Err("resistances and current limits must not be negative".into());
         }
         if !(self.eta_coulomb > 0.0 && self.eta_coulomb <= 1.0) {
-            return Err(format!(
-                "eta_coulomb {} is outside (0, 1]",
-                self.eta_coulomb
-            ));
+            return Err(format!("eta_coulomb {} is outside (0, 1]", self.eta_coulomb));
         }
         Ok(())
     }
@@ -175,30 +162,17 @@ impl Battery {
 
     /// Pack internal resistance for a current [Ω].
     pub fn resistance(&self, current: f64) -> f64 {
-        self.n()
-            * if current >= 0.0 {
-                self.p.r_module_discharge
-            } else {
-                self.p.r_module_charge
-            }
+        self.n() * if current >= 0.0 { self.p.r_module_discharge } else { self.p.r_module_charge }
     }
 
     /// The discharge current the BMS allows now [A] (0 at or below SOC_min).
     pub fn discharge_available(&self) -> f64 {
-        if self.soc <= self.p.soc_min {
-            0.0
-        } else {
-            self.p.i_discharge_max
-        }
+        if self.soc <= self.p.soc_min { 0.0 } else { self.p.i_discharge_max }
     }
 
     /// The charge current the BMS allows now [A], as a positive number (0 at or above SOC_max).
     pub fn charge_available(&self) -> f64 {
-        if self.soc >= self.p.soc_max {
-            0.0
-        } else {
-            self.p.i_charge_max
-        }
+        if self.soc >= self.p.soc_max { 0.0 } else { self.p.i_charge_max }
     }
 
     /// The current the pack lets flow for a demanded one.
@@ -213,11 +187,7 @@ impl Battery {
 
     /// dSOC/dt for a current [1/s] (eq. 2.17).
     fn soc_rate(&self, current: f64) -> f64 {
-        let eta = if current < 0.0 {
-            self.p.eta_coulomb
-        } else {
-            1.0
-        };
+        let eta = if current < 0.0 { self.p.eta_coulomb } else { 1.0 };
         -eta * current / self.capacity_c()
     }
 
@@ -247,12 +217,7 @@ impl Battery {
         let loss_energy = self.resistance(current) * current * current * duration;
         let terminal_energy = current * ocv_time_integral - loss_energy;
         self.soc = soc1;
-        BatteryStep {
-            current,
-            cut_after,
-            terminal_energy,
-            loss_energy,
-        }
+        BatteryStep { current, cut_after, terminal_energy, loss_energy }
     }
 }
 
@@ -301,11 +266,7 @@ mod tests {
             let soc = soc0 - 40.0 * (k as f64 + 0.5) * dt / (6.2 * 3600.0);
             e += 38.0 * b.ocv_module.eval(soc) * 40.0 * dt;
         }
-        assert!(
-            (s.terminal_energy + s.loss_energy - e).abs() / e < 1e-9,
-            "{} vs {e}",
-            s.terminal_energy + s.loss_energy
-        );
+        assert!((s.terminal_energy + s.loss_energy - e).abs() / e < 1e-9, "{} vs {e}", s.terminal_energy + s.loss_energy);
         assert!((s.loss_energy - 38.0 * 0.03 * 1600.0 * 150.0).abs() < 1e-6);
     }
 
@@ -318,18 +279,10 @@ mod tests {
         b.soc = soc_max - 1e-4;
         let s = b.step(-40.0, 10.0);
         let tau = 1e-4 * q / (eta * 40.0);
-        assert!(
-            (s.cut_after.unwrap() - tau).abs() < 1e-9 * tau,
-            "{:?} against {tau} s",
-            s.cut_after
-        );
+        assert!((s.cut_after.unwrap() - tau).abs() < 1e-9 * tau, "{:?} against {tau} s", s.cut_after);
         assert_eq!(b.soc, soc_max);
         let r = b.resistance(-40.0);
-        assert!(
-            (s.loss_energy - r * 1600.0 * tau).abs() < 1e-9 * s.loss_energy,
-            "{} J",
-            s.loss_energy
-        );
+        assert!((s.loss_energy - r * 1600.0 * tau).abs() < 1e-9 * s.loss_energy, "{} J", s.loss_energy);
     }
 
     #[test]
@@ -378,11 +331,7 @@ mod tests {
         for (k, set) in each.iter().enumerate() {
             let mut p = d.clone();
             set(&mut p, -1e-3);
-            assert_eq!(
-                p.check().unwrap_err(),
-                "resistances and current limits must not be negative",
-                "parameter {k}"
-            );
+            assert_eq!(p.check().unwrap_err(), "resistances and current limits must not be negative", "parameter {k}");
             set(&mut p, 0.0);
             assert!(p.check().is_ok(), "parameter {k}: zero is allowed");
         }
@@ -393,18 +342,9 @@ mod tests {
         let e = read_ocv_csv("soc,ocv_module_V\n0,7\nx,8\n1,9\n", "f.csv").unwrap_err();
         assert!(e.contains("f.csv, line 3"), "{e}");
         assert!(read_ocv_csv("soc,ocv_module_V\n0.1,7\n1,8\n", "f").is_err());
-        assert_eq!(
-            read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,-1\n1,8\n", "f").unwrap_err(),
-            "f, line 3: open-circuit voltage -1 V is not positive"
-        );
-        assert_eq!(
-            read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,NaN\n1,8\n", "f").unwrap_err(),
-            "f, line 3, column 2: ocv_module_V NaN is not finite"
-        );
-        assert_eq!(
-            read_ocv_csv("soc,ocv\n0,7\n1,8\n", "f").unwrap_err(),
-            "f, line 1, column 2: expected the header soc,ocv_module_V"
-        );
+        assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,-1\n1,8\n", "f").unwrap_err(), "f, line 3: open-circuit voltage -1 V is not positive");
+        assert_eq!(read_ocv_csv("soc,ocv_module_V\n0,7\n0.5,NaN\n1,8\n", "f").unwrap_err(), "f, line 3, column 2: ocv_module_V NaN is not finite");
+        assert_eq!(read_ocv_csv("soc,ocv\n0,7\n1,8\n", "f").unwrap_err(), "f, line 1, column 2: expected the header soc,ocv_module_V");
         assert!(read_ocv_csv(&format!("\u{feff}{NIMH_MODULE_OCV_CSV}"), "f").is_ok());
     }
 }

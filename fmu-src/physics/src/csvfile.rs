@@ -42,11 +42,7 @@ pub fn open_regular(path: &Path) -> Result<(std::fs::File, u64), String> {
     if !meta.is_file() {
         return Err(refuse(meta.file_type()));
     }
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NONBLOCK)
-        .open(path)
-        .map_err(|e| e.to_string())?;
+    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(|e| e.to_string())?;
     let meta = file.metadata().map_err(|e| e.to_string())?;
     if !meta.is_file() {
         return Err(refuse(meta.file_type()));
@@ -61,18 +57,12 @@ pub fn read_text_file(path: &Path, what: &str) -> Result<String, String> {
     let shown = path.display();
     let (file, len) = open_regular(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
     if len > MAX_TABLE_BYTES {
-        return Err(format!(
-            "cannot read {what} {shown}: {len} bytes, more than the limit of {MAX_TABLE_BYTES}"
-        ));
+        return Err(format!("cannot read {what} {shown}: {len} bytes, more than the limit of {MAX_TABLE_BYTES}"));
     }
     let mut bytes = Vec::new();
-    file.take(MAX_TABLE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    file.take(MAX_TABLE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
     if bytes.len() as u64 > MAX_TABLE_BYTES {
-        return Err(format!(
-            "cannot read {what} {shown}: more than the limit of {MAX_TABLE_BYTES} bytes"
-        ));
+        return Err(format!("cannot read {what} {shown}: more than the limit of {MAX_TABLE_BYTES} bytes"));
     }
     text_of(bytes, &shown.to_string())
 }
@@ -96,35 +86,16 @@ pub struct Row {
 /// Reads CSV `text` whose header is exactly `header` (a UTF-8 BOM and `#` comment lines are
 /// skipped, cells trimmed, quoted cells allowed). Every row must have as many fields as the
 /// header. `at(line)` formats a location for the errors ("file, line 3").
-pub fn read_rows(
-    text: &str,
-    header: &[&str],
-    at: &dyn Fn(u64) -> String,
-) -> Result<Vec<Row>, String> {
+pub fn read_rows(text: &str, header: &[&str], at: &dyn Fn(u64) -> String) -> Result<Vec<Row>, String> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     // Comment lines blanked rather than skipped by the reader, whose line count omits them.
     let text: String = text
         .split_inclusive('\n')
-        .map(|l| {
-            if l.trim_start().starts_with('#') {
-                if l.ends_with('\n') { "\n" } else { "" }
-            } else {
-                l
-            }
-        })
+        .map(|l| if l.trim_start().starts_with('#') { if l.ends_with('\n') { "\n" } else { "" } } else { l })
         .collect();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(text.as_bytes());
     // The line of a record from its byte offset (the reader's own line count skips blank lines).
-    let newlines: Vec<usize> = text
-        .bytes()
-        .enumerate()
-        .filter(|(_, b)| *b == b'\n')
-        .map(|(i, _)| i)
-        .collect();
+    let newlines: Vec<usize> = text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i).collect();
     // (a record's offset may point at the blank lines before it: they are skipped)
     let bytes = text.as_bytes();
     let line_of = |p: Option<&csv::Position>| {
@@ -138,48 +109,22 @@ pub fn read_rows(
     };
     let csv_error = |e: csv::Error| format!("{}: {e}", at(line_of(e.position())));
     let mut records = reader.records();
-    let first = records.next().ok_or_else(|| {
-        format!(
-            "{}: the file is empty, expected the header {}",
-            at(1),
-            header.join(",")
-        )
-    })?;
+    let first = records.next().ok_or_else(|| format!("{}: the file is empty, expected the header {}", at(1), header.join(",")))?;
     let first = first.map_err(csv_error)?;
     let line0 = line_of(first.position());
     // (what was found is not shown: the file may be anything, its bytes are not for a message)
-    if let Some(j) =
-        (0..header.len().max(first.len())).find(|&j| first.get(j) != header.get(j).copied())
-    {
-        return Err(format!(
-            "{}, column {}: expected the header {}",
-            at(line0),
-            j + 1,
-            header.join(",")
-        ));
+    if let Some(j) = (0..header.len().max(first.len())).find(|&j| first.get(j) != header.get(j).copied()) {
+        return Err(format!("{}, column {}: expected the header {}", at(line0), j + 1, header.join(",")));
     }
     let mut rows = Vec::new();
     for r in records {
         let r = r.map_err(csv_error)?;
         let line = line_of(r.position());
         if r.len() != header.len() {
-            let hint = if r.len() > header.len() {
-                "; a decimal comma? numbers take a decimal point"
-            } else {
-                ""
-            };
-            return Err(format!(
-                "{}: {} fields, expected {} ({}){hint}",
-                at(line),
-                r.len(),
-                header.len(),
-                header.join(",")
-            ));
+            let hint = if r.len() > header.len() { "; a decimal comma? numbers take a decimal point" } else { "" };
+            return Err(format!("{}: {} fields, expected {} ({}){hint}", at(line), r.len(), header.len(), header.join(",")));
         }
-        rows.push(Row {
-            line,
-            cells: r.iter().map(str::to_owned).collect(),
-        });
+        rows.push(Row { line, cells: r.iter().map(str::to_owned).collect() });
     }
     Ok(rows)
 }
@@ -188,18 +133,8 @@ pub fn read_rows(
 /// line and column but not a cell that is not a number (it may be anything).
 pub fn number(row: &Row, j: usize, name: &str, at: &dyn Fn(u64) -> String) -> Result<f64, String> {
     let s = row.cells.get(j).map_or("", String::as_str);
-    let x: f64 = s
-        .parse()
-        .map_err(|_| format!("{}, column {}: {name} is not a number", at(row.line), j + 1))?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(format!(
-            "{}, column {}: {name} {x} is not finite",
-            at(row.line),
-            j + 1
-        ))
-    }
+    let x: f64 = s.parse().map_err(|_| format!("{}, column {}: {name} is not a number", at(row.line), j + 1))?;
+    if x.is_finite() { Ok(x) } else { Err(format!("{}, column {}: {name} {x} is not finite", at(row.line), j + 1)) }
 }
 
 #[cfg(test)]
@@ -225,29 +160,17 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(at_limit, Ok(MAX_TABLE_BYTES));
         let e = above.unwrap_err();
-        assert!(
-            e.ends_with(&format!(
-                "{} bytes, more than the limit of {MAX_TABLE_BYTES}",
-                MAX_TABLE_BYTES + 1
-            )),
-            "{e}"
-        );
+        assert!(e.ends_with(&format!("{} bytes, more than the limit of {MAX_TABLE_BYTES}", MAX_TABLE_BYTES + 1)), "{e}");
     }
 
     #[test]
     fn bom_comments_quotes_and_field_counts() {
         let rows = read_rows("\u{feff}a,b\n# note\n\"1\", 2\n\n3,4\n", &["a", "b"], &at).unwrap();
         assert_eq!(rows.len(), 2);
-        assert_eq!(
-            (rows[0].line, rows[0].cells.clone()),
-            (3, vec!["1".to_owned(), "2".to_owned()])
-        );
+        assert_eq!((rows[0].line, rows[0].cells.clone()), (3, vec!["1".to_owned(), "2".to_owned()]));
         assert_eq!(rows[1].line, 5);
         let e = read_rows("a,b\n0,0\n1,5,3\n", &["a", "b"], &at).unwrap_err();
-        assert_eq!(
-            e,
-            "t.csv, line 3: 3 fields, expected 2 (a,b); a decimal comma? numbers take a decimal point"
-        );
+        assert_eq!(e, "t.csv, line 3: 3 fields, expected 2 (a,b); a decimal comma? numbers take a decimal point");
         let e = read_rows("a,b\n1\n", &["a", "b"], &at).unwrap_err();
         assert_eq!(e, "t.csv, line 2: 1 fields, expected 2 (a,b)");
         let e = read_rows("a;b\n1;2\n", &["a", "b"], &at).unwrap_err();
@@ -271,13 +194,7 @@ mod tests {
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
         let e = read_text_file(&fifo, "the drive cycle");
         std::fs::remove_dir_all(&dir).unwrap();
-        assert_eq!(
-            e.unwrap_err(),
-            format!(
-                "cannot read the drive cycle {}: not a regular file (a named pipe)",
-                fifo.display()
-            )
-        );
+        assert_eq!(e.unwrap_err(), format!("cannot read the drive cycle {}: not a regular file (a named pipe)", fifo.display()));
     }
 
     /// A cell that is not a number is located, not shown (the file may be anything).
@@ -285,25 +202,16 @@ mod tests {
     fn a_cell_that_is_not_a_number_is_located_not_shown() {
         let rows = read_rows("a,b\n1,root:x:0:0\n", &["a", "b"], &at).unwrap();
         assert_eq!(number(&rows[0], 0, "a", &at), Ok(1.0));
-        assert_eq!(
-            number(&rows[0], 1, "b", &at).unwrap_err(),
-            "t.csv, line 2, column 2: b is not a number"
-        );
+        assert_eq!(number(&rows[0], 1, "b", &at).unwrap_err(), "t.csv, line 2, column 2: b is not a number");
     }
 
     #[test]
     fn only_bounded_regular_files_are_read() {
         let e = read_text_file(Path::new("/dev/zero"), "the table").unwrap_err();
-        assert_eq!(
-            e,
-            "cannot read the table /dev/zero: not a regular file (a character device)"
-        );
+        assert_eq!(e, "cannot read the table /dev/zero: not a regular file (a character device)");
         let e = read_text_file(Path::new("/"), "the table").unwrap_err();
         assert_eq!(e, "cannot read the table /: not a regular file (a folder)");
         let e = text_of(b"a,b\n1,2\n3,\xff\n".to_vec(), "t.csv").unwrap_err();
-        assert_eq!(
-            e,
-            "t.csv, line 3: not UTF-8 text (byte 10); save the file as UTF-8"
-        );
+        assert_eq!(e, "t.csv, line 3: not UTF-8 text (byte 10); save the file as UTF-8");
     }
 }

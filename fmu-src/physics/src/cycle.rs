@@ -34,27 +34,17 @@ impl DriveCycle {
             let t = number(r, 0, "time_s", &at)?;
             let v = number(r, 1, "speed_kmh", &at)?;
             if t < 0.0 {
-                return Err(format!(
-                    "{}: negative time {t} s (a cycle starts at 0 s or later)",
-                    at(r.line)
-                ));
+                return Err(format!("{}: negative time {t} s (a cycle starts at 0 s or later)", at(r.line)));
             }
             if v < 0.0 {
                 return Err(format!("{}: negative speed {v} km/h", at(r.line)));
             }
             if v > MAX_SPEED_KMH {
-                return Err(format!(
-                    "{}: speed {} km/h is above {MAX_SPEED_KMH} km/h, beyond any drive cycle",
-                    at(r.line),
-                    r.cells[1]
-                ));
+                return Err(format!("{}: speed {} km/h is above {MAX_SPEED_KMH} km/h, beyond any drive cycle", at(r.line), r.cells[1]));
             }
             if let (Some(&prev), Some(&v_prev)) = (time.last(), speed.last()) {
                 if t <= prev {
-                    return Err(format!(
-                        "{}: time {t} s does not increase (previous {prev} s)",
-                        at(r.line)
-                    ));
+                    return Err(format!("{}: time {t} s does not increase (previous {prev} s)", at(r.line)));
                 }
                 let a = (v / 3.6 - v_prev) / (t - prev);
                 if a.abs() > MAX_ACCELERATION {
@@ -81,10 +71,7 @@ impl DriveCycle {
 
     /// The shortest interval between two points [s] (the cycle's resolution).
     pub fn resolution(&self) -> f64 {
-        self.time
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .fold(f64::INFINITY, f64::min)
+        self.time.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min)
     }
 
     pub fn start_time(&self) -> f64 {
@@ -115,11 +102,7 @@ impl DriveCycle {
 
     /// Distance of the whole cycle [m] (exact for the piecewise-linear trace).
     pub fn distance(&self) -> f64 {
-        self.time
-            .windows(2)
-            .zip(self.speed.windows(2))
-            .map(|(t, v)| 0.5 * (v[0] + v[1]) * (t[1] - t[0]))
-            .sum()
+        self.time.windows(2).zip(self.speed.windows(2)).map(|(t, v)| 0.5 * (v[0] + v[1]) * (t[1] - t[0])).sum()
     }
 
     pub fn max_speed(&self) -> f64 {
@@ -139,9 +122,7 @@ mod tests {
     use super::*;
 
     fn shipped(name: &str) -> DriveCycle {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../cycles")
-            .join(format!("{name}.csv"));
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cycles").join(format!("{name}.csv"));
         let text = std::fs::read_to_string(&path).unwrap();
         DriveCycle::from_csv(&text, &path.display().to_string()).unwrap()
     }
@@ -159,11 +140,7 @@ mod tests {
         ] {
             let c = shipped(name);
             assert_eq!(c.end_time(), t_end, "{name}");
-            assert!(
-                (c.distance() / 1000.0 - km).abs() < 5e-4,
-                "{name}: {} km",
-                c.distance() / 1000.0
-            );
+            assert!((c.distance() / 1000.0 - km).abs() < 5e-4, "{name}: {} km", c.distance() / 1000.0);
             assert!((c.max_speed() * 3.6 - vmax).abs() < 0.01, "{name}");
         }
     }
@@ -181,11 +158,7 @@ mod tests {
     /// Excel's "CSV UTF-8" starts with a BOM, and may quote cells and end lines with CRLF.
     #[test]
     fn a_bom_quotes_and_crlf_are_read() {
-        let c = DriveCycle::from_csv(
-            "\u{feff}time_s,speed_kmh\r\n0,0\r\n\"10\",\"36\"\r\n",
-            "x.csv",
-        )
-        .unwrap();
+        let c = DriveCycle::from_csv("\u{feff}time_s,speed_kmh\r\n0,0\r\n\"10\",\"36\"\r\n", "x.csv").unwrap();
         assert_eq!(c.speed(10.0), 10.0);
         assert_eq!(c.resolution(), 10.0);
     }
@@ -194,48 +167,18 @@ mod tests {
     fn malformed_files_are_rejected_with_file_and_line() {
         let cases = [
             ("", "line 1: the file is empty"),
-            (
-                "t,v\n0,0\n1,1\n",
-                "line 1, column 1: expected the header time_s,speed_kmh",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n1,abc\n",
-                "line 3, column 2: speed_kmh is not a number",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n0,5\n",
-                "line 3: time 0 s does not increase",
-            ),
+            ("t,v\n0,0\n1,1\n", "line 1, column 1: expected the header time_s,speed_kmh"),
+            ("time_s,speed_kmh\n0,0\n1,abc\n", "line 3, column 2: speed_kmh is not a number"),
+            ("time_s,speed_kmh\n0,0\n0,5\n", "line 3: time 0 s does not increase"),
             ("time_s,speed_kmh\n0,0\n1,-2\n", "line 3: negative speed"),
             ("time_s,speed_kmh\n0,0\n1\n", "line 3: 1 fields, expected 2"),
-            (
-                "time_s,speed_kmh\n0,0\n1,5,3\n",
-                "line 3: 3 fields, expected 2 (time_s,speed_kmh); a decimal comma?",
-            ),
-            (
-                "time_s,speed_kmh\n-5,0\n1,5\n",
-                "line 2: negative time -5 s",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n1,1e300\n",
-                "line 3: speed 1e300 km/h is above 250 km/h",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n1,100000\n",
-                "line 3: speed 100000 km/h is above 250 km/h",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n1,50\n",
-                "line 3: 13.9 m/s² from the previous point",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n1,nan\n",
-                "line 3, column 2: speed_kmh NaN is not finite",
-            ),
-            (
-                "time_s,speed_kmh\n0,0\n1,inf\n",
-                "line 3, column 2: speed_kmh inf is not finite",
-            ),
+            ("time_s,speed_kmh\n0,0\n1,5,3\n", "line 3: 3 fields, expected 2 (time_s,speed_kmh); a decimal comma?"),
+            ("time_s,speed_kmh\n-5,0\n1,5\n", "line 2: negative time -5 s"),
+            ("time_s,speed_kmh\n0,0\n1,1e300\n", "line 3: speed 1e300 km/h is above 250 km/h"),
+            ("time_s,speed_kmh\n0,0\n1,100000\n", "line 3: speed 100000 km/h is above 250 km/h"),
+            ("time_s,speed_kmh\n0,0\n1,50\n", "line 3: 13.9 m/s² from the previous point"),
+            ("time_s,speed_kmh\n0,0\n1,nan\n", "line 3, column 2: speed_kmh NaN is not finite"),
+            ("time_s,speed_kmh\n0,0\n1,inf\n", "line 3, column 2: speed_kmh inf is not finite"),
             ("time_s,speed_kmh\n0,0\n", "at least two points"),
         ];
         for (text, expected) in cases {

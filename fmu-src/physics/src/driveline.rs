@@ -151,12 +151,8 @@ impl Default for DrivelineParameters {
 
 impl DrivelineParameters {
     pub fn topology(&self) -> Result<Topology, String> {
-        Topology::from_i32(self.topology).ok_or_else(|| {
-            format!(
-                "topology {} is not 1 (parallel), 2 (series) or 3 (conventional)",
-                self.topology
-            )
-        })
+        Topology::from_i32(self.topology)
+            .ok_or_else(|| format!("topology {} is not 1 (parallel), 2 (series) or 3 (conventional)", self.topology))
     }
 
     pub fn check(&self) -> Result<(), String> {
@@ -195,17 +191,10 @@ impl DrivelineParameters {
         }
         for (i, x) in self.gear_ratios.iter().enumerate() {
             if !(x.is_finite() && *x > 0.0) {
-                return Err(format!(
-                    "parameter G_gear_{} = {x} must be a positive number",
-                    i + 1
-                ));
+                return Err(format!("parameter G_gear_{} = {x} must be a positive number", i + 1));
             }
         }
-        for (n, x) in [
-            ("v_init", self.v_init),
-            ("omega_em_init", self.omega_em_init),
-            ("shaft_twist_init", self.twist_init),
-        ] {
+        for (n, x) in [("v_init", self.v_init), ("omega_em_init", self.omega_em_init), ("shaft_twist_init", self.twist_init)] {
             if !x.is_finite() {
                 return Err(format!("parameter {n} = {x} is not finite"));
             }
@@ -383,12 +372,7 @@ fn sgn(x: f64) -> f64 {
 impl Driveline {
     /// A driveline at rest with the default parameters (call [`Driveline::initialize`]).
     pub fn new(p: DrivelineParameters) -> Driveline {
-        Driveline {
-            p,
-            s: DrivelineState::default(),
-            e: Energies::default(),
-            clutch_ice_engagement: 1.0,
-        }
+        Driveline { p, s: DrivelineState::default(), e: Energies::default(), clutch_ice_engagement: 1.0 }
     }
 
     /// Total ratio of the EM while its (dog) clutch is closed (parallel), always coupled
@@ -404,10 +388,7 @@ impl Driveline {
 
     /// The coupling at the start: the ICE locked wherever its clutch has capacity.
     fn initial_coupling(&self, u: &DrivelineInputs) -> Coupling {
-        Coupling {
-            n_ice: self.ice_link(u).map(|(n, _)| n),
-            n_em: self.em_ratio(u),
-        }
+        Coupling { n_ice: self.ice_link(u).map(|(n, _)| n), n_em: self.em_ratio(u) }
     }
 
     fn topology(&self) -> Topology {
@@ -436,13 +417,7 @@ impl Driveline {
         {
             c.n_ice = None;
         }
-        let mut s = DrivelineState {
-            omega_wheel: w,
-            omega_final: w,
-            twist: self.p.twist_init,
-            coupling: c,
-            ..Default::default()
-        };
+        let mut s = DrivelineState { omega_wheel: w, omega_final: w, twist: self.p.twist_init, coupling: c, ..Default::default() };
         if self.p.flexible_shaft && self.j_final(&c) == 0.0 {
             s.omega_final = w - self.p.k_shaft * s.twist / self.p.c_shaft;
         }
@@ -455,11 +430,7 @@ impl Driveline {
             None if self.topology() == Topology::Parallel => self.p.omega_em_init,
             None => 0.0,
         };
-        s.omega_gen = if self.topology() == Topology::Series {
-            self.p.omega_ice_init
-        } else {
-            0.0
-        };
+        s.omega_gen = if self.topology() == Topology::Series { self.p.omega_ice_init } else { 0.0 };
         self.s = s;
         self.e = Energies::default();
         Ok(())
@@ -469,8 +440,7 @@ impl Driveline {
     pub fn kinetic_energy(&self, s: &DrivelineState) -> f64 {
         let p = &self.p;
         let c = &s.coupling;
-        let mut e = 0.5 * p.i_vehicle() * s.omega_wheel.powi(2)
-            + 0.5 * self.j_final(c) * s.omega_final.powi(2);
+        let mut e = 0.5 * p.i_vehicle() * s.omega_wheel.powi(2) + 0.5 * self.j_final(c) * s.omega_final.powi(2);
         match self.topology() {
             Topology::Parallel => {
                 if c.n_ice.is_none() {
@@ -491,11 +461,7 @@ impl Driveline {
     }
 
     pub fn shaft_potential_energy(&self, s: &DrivelineState) -> f64 {
-        if self.p.flexible_shaft {
-            0.5 * self.p.k_shaft * s.twist * s.twist
-        } else {
-            0.0
-        }
+        if self.p.flexible_shaft { 0.5 * self.p.k_shaft * s.twist * s.twist } else { 0.0 }
     }
 
     /// The state after the coupling changes to `new` (pure: `self` is not changed).
@@ -560,10 +526,7 @@ impl Driveline {
             // mean motion). Computed from the speeds, not as the kinetic energy's leftover, so
             // that the energy balance checks the coupling.
             let w = momentum / inertia;
-            rep.clutch_loss = bodies
-                .iter()
-                .map(|(j, wk)| 0.5 * j * (wk - w).powi(2))
-                .sum();
+            rep.clutch_loss = bodies.iter().map(|(j, wk)| 0.5 * j * (wk - w).powi(2)).sum();
             s.omega_final = w;
             if !p.flexible_shaft {
                 s.omega_wheel = w;
@@ -675,11 +638,7 @@ impl Driveline {
         DrivelineOutputs {
             omega_ice,
             omega_em,
-            omega_gen: if topo == Topology::Series {
-                s.omega_gen
-            } else {
-                0.0
-            },
+            omega_gen: if topo == Topology::Series { s.omega_gen } else { 0.0 },
             omega_wheel: s.omega_wheel,
             omega_final: s.omega_final,
             v_vehicle: s.omega_wheel * p.r_wheel,
@@ -732,8 +691,7 @@ impl Driveline {
         }
         match self.topology() {
             Topology::Series => {
-                let (w, work) =
-                    no_reverse(self.s.omega_gen, u.t_ice + u.t_gen, p.i_ice + p.i_gen, h);
+                let (w, work) = no_reverse(self.s.omega_gen, u.t_ice + u.t_gen, p.i_ice + p.i_gen, h);
                 // Split the work between the two torques in proportion (same speed).
                 let total = u.t_ice + u.t_gen;
                 if total != 0.0 {
@@ -765,14 +723,7 @@ impl Driveline {
 
     /// The midpoint solution of one sub-step for a given aerodynamic speed estimate, with the
     /// Coulomb torque either given (`Some`) or unknown and the wheel held (`None`).
-    fn solve(
-        &self,
-        u: &DrivelineInputs,
-        dt: f64,
-        w2_est: f64,
-        coulomb: Option<f64>,
-        t_extra: f64,
-    ) -> Mid {
+    fn solve(&self, u: &DrivelineInputs, dt: f64, w2_est: f64, coulomb: Option<f64>, t_extra: f64) -> Mid {
         let p = &self.p;
         let s = &self.s;
         let c = &s.coupling;
@@ -797,26 +748,14 @@ impl Driveline {
                     let det = a11 * a22 - kp * kp;
                     let w1 = (rhs1 * a22 + kp * rhs2) / det;
                     let w2 = (a11 * rhs2 + kp * rhs1) / det;
-                    Mid {
-                        w1,
-                        w2,
-                        coulomb: tc,
-                        lin,
-                    }
+                    Mid { w1, w2, coulomb: tc, lin }
                 }
                 None => {
                     let w2 = s.omega_wheel / 2.0;
                     let lin = lin_of(w2);
                     let w1 = (rhs1 + kp * w2) / a11;
-                    let tc = p.k_shaft * s.twist - t_grade + m2 * s.omega_wheel
-                        - (m2 + kp + lin) * w2
-                        + kp * w1;
-                    Mid {
-                        w1,
-                        w2,
-                        coulomb: tc,
-                        lin,
-                    }
+                    let tc = p.k_shaft * s.twist - t_grade + m2 * s.omega_wheel - (m2 + kp + lin) * w2 + kp * w1;
+                    Mid { w1, w2, coulomb: tc, lin }
                 }
             }
         } else {
@@ -825,36 +764,20 @@ impl Driveline {
                 Some(tc) => {
                     let lin = lin_of(w2_est);
                     let w = (t1 - t_grade - tc + m * s.omega_wheel) / (m + lin);
-                    Mid {
-                        w1: w,
-                        w2: w,
-                        coulomb: tc,
-                        lin,
-                    }
+                    Mid { w1: w, w2: w, coulomb: tc, lin }
                 }
                 None => {
                     let w = s.omega_wheel / 2.0;
                     let lin = lin_of(w);
                     let tc = t1 - t_grade + m * s.omega_wheel - (m + lin) * w;
-                    Mid {
-                        w1: w,
-                        w2: w,
-                        coulomb: tc,
-                        lin,
-                    }
+                    Mid { w1: w, w2: w, coulomb: tc, lin }
                 }
             }
         }
     }
 
     /// Sliding or sticking: the Coulomb logic of one sub-step for a given speed estimate.
-    fn solve_friction(
-        &self,
-        u: &DrivelineInputs,
-        dt: f64,
-        w2_est: f64,
-        t_extra: f64,
-    ) -> (Mid, bool) {
+    fn solve_friction(&self, u: &DrivelineInputs, dt: f64, w2_est: f64, t_extra: f64) -> (Mid, bool) {
         let (brake, rolling, _) = self.wheel_resistances(u);
         let ts = brake + rolling;
         let w0 = self.s.omega_wheel;
@@ -871,10 +794,7 @@ impl Driveline {
         if hold.coulomb.abs() <= ts {
             return (hold, true);
         }
-        (
-            self.solve(u, dt, w2_est, Some(sgn(hold.coulomb) * ts), t_extra),
-            false,
-        )
+        (self.solve(u, dt, w2_est, Some(sgn(hold.coulomb) * ts), t_extra), false)
     }
 
     /// One midpoint sub-step of the final node and the wheels, with `t_extra` added at the
@@ -903,11 +823,7 @@ impl Driveline {
         self.e.road += m.lin * m.w2 * m.w2 * dt;
         self.e.grade += t_grade * m.w2 * dt;
         self.s.distance += p.r_wheel * m.w2 * dt;
-        let w2_end = if stuck {
-            0.0
-        } else {
-            2.0 * m.w2 - self.s.omega_wheel
-        };
+        let w2_end = if stuck { 0.0 } else { 2.0 * m.w2 - self.s.omega_wheel };
         if p.flexible_shaft {
             let rel = m.w1 - m.w2;
             self.e.damping += p.c_shaft * rel * rel * dt;
@@ -957,37 +873,22 @@ mod tests {
     #[test]
     fn coast_down_matches_the_analytic_solution() {
         // m dv/dt = -(F0 + F2 v^2): v(t) = sqrt(F0/F2) tan(atan(v0 sqrt(F2/F0)) - t sqrt(F0 F2)/m)
-        let p = DrivelineParameters {
-            v_init: 100.0 / 3.6,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { v_init: 100.0 / 3.6, ..Default::default() };
         let (f0, f2) = (p.mass * p.g * p.c_rr, 0.5 * p.rho_air * p.c_d * p.area);
-        let u = DrivelineInputs {
-            clutch_ice: false,
-            clutch_em: false,
-            ..Default::default()
-        };
+        let u = DrivelineInputs { clutch_ice: false, clutch_em: false, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.initialize(&u).unwrap();
         run(&mut d, &u, 30.0, 0.01);
         let v = d.outputs(&u).v_vehicle;
         let j = p.i_vehicle() / (p.r_wheel * p.r_wheel); // = m: no engine coupled
-        let v_ref = (f0 / f2).sqrt()
-            * ((p.v_init * (f2 / f0).sqrt()).atan() - 30.0 * (f0 * f2).sqrt() / j).tan();
+        let v_ref = (f0 / f2).sqrt() * ((p.v_init * (f2 / f0).sqrt()).atan() - 30.0 * (f0 * f2).sqrt() / j).tan();
         assert!((v - v_ref).abs() < 1e-5 * v_ref, "{v} vs {v_ref}");
     }
 
     #[test]
     fn a_vehicle_stops_and_stays_stopped() {
-        let p = DrivelineParameters {
-            v_init: 2.0,
-            ..Default::default()
-        };
-        let u = DrivelineInputs {
-            s_brake: 0.5,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { v_init: 2.0, ..Default::default() };
+        let u = DrivelineInputs { s_brake: 0.5, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p);
         d.initialize(&u).unwrap();
         run(&mut d, &u, 2.0, 0.1);
@@ -1002,13 +903,7 @@ mod tests {
     #[test]
     fn stiff_parallel_speeds_follow_the_gear_ratios() {
         let p = DrivelineParameters::default();
-        let u = DrivelineInputs {
-            t_ice: 80.0,
-            t_em: 40.0,
-            g_ice: 1.7,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let u = DrivelineInputs { t_ice: 80.0, t_em: 40.0, g_ice: 1.7, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.initialize(&u).unwrap();
         run(&mut d, &u, 5.0, 0.1);
@@ -1024,24 +919,13 @@ mod tests {
     #[test]
     fn a_flexible_shaft_starts_at_its_initial_twist() {
         let theta0 = 0.02;
-        let p = DrivelineParameters {
-            flexible_shaft: true,
-            twist_init: theta0,
-            ..Default::default()
-        };
-        let u = DrivelineInputs {
-            clutch_ice: false,
-            clutch_em: false,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { flexible_shaft: true, twist_init: theta0, ..Default::default() };
+        let u = DrivelineInputs { clutch_ice: false, clutch_em: false, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.initialize(&u).unwrap();
         assert_eq!(d.s.twist, theta0);
         let e = d.outputs(&u).e_shaft_potential;
-        assert!(
-            (e - 0.5 * p.k_shaft * theta0 * theta0).abs() <= 1e-12 * e,
-            "{e}"
-        );
+        assert!((e - 0.5 * p.k_shaft * theta0 * theta0).abs() <= 1e-12 * e, "{e}");
         d.step(&u, 0.001);
         assert!(d.s.twist.abs() < theta0, "{}", d.s.twist);
     }
@@ -1050,52 +934,24 @@ mod tests {
     /// energy); coupled, it turns with the final node (n_em ω_final, eq. 2.21).
     #[test]
     fn a_declutched_parallel_em_starts_at_its_initial_speed() {
-        let p = DrivelineParameters {
-            omega_em_init: 150.0,
-            v_init: 5.0,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { omega_em_init: 150.0, v_init: 5.0, ..Default::default() };
         let mut d = Driveline::new(p.clone());
-        let free = DrivelineInputs {
-            clutch_ice: false,
-            clutch_em: false,
-            ..Default::default()
-        };
+        let free = DrivelineInputs { clutch_ice: false, clutch_em: false, ..Default::default() };
         d.initialize(&free).unwrap();
         assert_eq!(d.s.omega_em_free, 150.0);
         let e = d.kinetic_energy(&d.s);
         let w = p.v_init / p.r_wheel;
         let expected = 0.5 * p.i_vehicle() * w * w + 0.5 * p.i_em * 150.0 * 150.0;
-        assert!(
-            (e - expected).abs() <= 1e-12 * expected,
-            "{e} J against {expected} J"
-        );
-        let coupled = DrivelineInputs {
-            clutch_em: true,
-            ..free
-        };
+        assert!((e - expected).abs() <= 1e-12 * expected, "{e} J against {expected} J");
+        let coupled = DrivelineInputs { clutch_em: true, ..free };
         d.initialize(&coupled).unwrap();
-        assert!(
-            d.s.coupling.n_em.is_some()
-                && d.s.omega_em_free == d.s.coupling.n_em.unwrap() * d.s.omega_final,
-            "{:?}",
-            d.s
-        );
+        assert!(d.s.coupling.n_em.is_some() && d.s.omega_em_free == d.s.coupling.n_em.unwrap() * d.s.omega_final, "{:?}", d.s);
     }
 
     #[test]
     fn energy_balance_closes_flexible_with_clutching() {
-        let p = DrivelineParameters {
-            flexible_shaft: true,
-            ..Default::default()
-        };
-        let mut u = DrivelineInputs {
-            t_ice: 100.0,
-            t_em: 30.0,
-            g_ice: 2.0,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { flexible_shaft: true, ..Default::default() };
+        let mut u = DrivelineInputs { t_ice: 100.0, t_em: 30.0, g_ice: 2.0, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p);
         d.initialize(&u).unwrap();
         let (k0, p0) = (d.outputs(&u).e_kinetic, d.outputs(&u).e_shaft_potential);
@@ -1124,19 +980,8 @@ mod tests {
     #[test]
     fn ratio_change_and_dog_clutch_energies_follow_their_defining_equations() {
         for flexible in [false, true] {
-            let p = DrivelineParameters {
-                flexible_shaft: flexible,
-                v_init: 10.0,
-                ..Default::default()
-            };
-            let mut u = DrivelineInputs {
-                t_ice: 20.0,
-                t_em: 0.0,
-                g_ice: 2.0,
-                clutch_em: false,
-                clutch_ice: true,
-                ..Default::default()
-            };
+            let p = DrivelineParameters { flexible_shaft: flexible, v_init: 10.0, ..Default::default() };
+            let mut u = DrivelineInputs { t_ice: 20.0, t_em: 0.0, g_ice: 2.0, clutch_em: false, clutch_ice: true, ..Default::default() };
             let mut d = Driveline::new(p.clone());
             d.initialize(&u).unwrap();
             let (k0, p0) = (d.outputs(&u).e_kinetic, d.outputs(&u).e_shaft_potential);
@@ -1151,11 +996,7 @@ mod tests {
             let (n_old, n_new) = (2.0 * p.g_f, 1.4 * p.g_f);
             let expected = 0.5 * p.i_ice * (n_new * n_new - n_old * n_old) * w_final * w_final;
             assert!(expected < -1.0);
-            assert!(
-                (d.e.ratio - e_ratio0 - expected).abs() < 1e-12 * expected.abs(),
-                "{} vs {expected}",
-                d.e.ratio - e_ratio0
-            );
+            assert!((d.e.ratio - e_ratio0 - expected).abs() < 1e-12 * expected.abs(), "{} vs {expected}", d.e.ratio - e_ratio0);
             assert_eq!(d.e.clutch, e_clutch0);
             assert_eq!(d.s.omega_final, w_final);
             // 2. the dog clutch closes: EM at omega_em_free onto the node
@@ -1169,17 +1010,10 @@ mod tests {
             u.clutch_em = true;
             d.apply_configuration(&u);
             assert!((d.s.omega_final - w).abs() < 1e-12 * w);
-            assert!(
-                (d.e.clutch - e_clutch0 - loss).abs() < 1e-9 * loss,
-                "{} vs {loss}",
-                d.e.clutch - e_clutch0
-            );
+            assert!((d.e.clutch - e_clutch0 - loss).abs() < 1e-9 * loss, "{} vs {loss}", d.e.clutch - e_clutch0);
             run(&mut d, &u, 1.0, 0.01);
             let (a, b) = balance(&d, &u, k0, p0);
-            assert!(
-                (a - b).abs() < 1e-9 * a.abs(),
-                "flexible {flexible}: {a} vs {b}"
-            );
+            assert!((a - b).abs() < 1e-9 * a.abs(), "flexible {flexible}: {a} vs {b}");
         }
     }
 
@@ -1187,33 +1021,15 @@ mod tests {
     fn stiff_shaft_torque_is_the_quasi_static_limit_of_the_flexible_one() {
         // Constant drive: once the shaft mode has died out, the flexible shaft carries the torque
         // the stiff model computes (the analogue of eq. 2.22), and its twist is that torque / k.
-        let u = DrivelineInputs {
-            t_ice: 80.0,
-            t_em: 30.0,
-            g_ice: 1.5,
-            clutch_ice: true,
-            ..Default::default()
-        };
-        let mut stiff = Driveline::new(DrivelineParameters {
-            v_init: 10.0,
-            ..Default::default()
-        });
-        let mut flex = Driveline::new(DrivelineParameters {
-            v_init: 10.0,
-            flexible_shaft: true,
-            ..Default::default()
-        });
+        let u = DrivelineInputs { t_ice: 80.0, t_em: 30.0, g_ice: 1.5, clutch_ice: true, ..Default::default() };
+        let mut stiff = Driveline::new(DrivelineParameters { v_init: 10.0, ..Default::default() });
+        let mut flex = Driveline::new(DrivelineParameters { v_init: 10.0, flexible_shaft: true, ..Default::default() });
         stiff.initialize(&u).unwrap();
         flex.initialize(&u).unwrap();
         run(&mut stiff, &u, 3.0, 0.01);
         run(&mut flex, &u, 3.0, 0.01);
         let (a, b) = (stiff.outputs(&u), flex.outputs(&u));
-        assert!(
-            (a.shaft_torque - b.shaft_torque).abs() < 1e-3 * a.shaft_torque.abs(),
-            "{} vs {}",
-            a.shaft_torque,
-            b.shaft_torque
-        );
+        assert!((a.shaft_torque - b.shaft_torque).abs() < 1e-3 * a.shaft_torque.abs(), "{} vs {}", a.shaft_torque, b.shaft_torque);
         assert!((b.shaft_twist - b.shaft_torque / 15000.0).abs() < 1e-3 * b.shaft_twist.abs());
         assert!((a.v_vehicle - b.v_vehicle).abs() < 1e-4 * a.v_vehicle);
         // the stiff shaft torque is T1 - J1 dω/dt with dω/dt = (T1 - T_vehicle) / (J1 + J2)
@@ -1229,33 +1045,16 @@ mod tests {
 
     #[test]
     fn series_genset_and_conventional_gears() {
-        let p = DrivelineParameters {
-            topology: 2,
-            ..Default::default()
-        };
-        let u = DrivelineInputs {
-            t_ice: 20.0,
-            t_gen: -15.0,
-            t_em: 60.0,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { topology: 2, ..Default::default() };
+        let u = DrivelineInputs { t_ice: 20.0, t_gen: -15.0, t_em: 60.0, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.initialize(&u).unwrap();
         run(&mut d, &u, 2.0, 0.01);
         let o = d.outputs(&u);
         assert!((o.omega_gen - 5.0 / (p.i_ice + p.i_gen) * 2.0).abs() < 1e-9);
         assert_eq!(o.omega_ice, o.omega_gen);
-        let pc = DrivelineParameters {
-            topology: 3,
-            ..Default::default()
-        };
-        let uc = DrivelineInputs {
-            t_ice: 100.0,
-            gear: 2,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let pc = DrivelineParameters { topology: 3, ..Default::default() };
+        let uc = DrivelineInputs { t_ice: 100.0, gear: 2, clutch_ice: true, ..Default::default() };
         let mut c = Driveline::new(pc.clone());
         c.initialize(&uc).unwrap();
         run(&mut c, &uc, 3.0, 0.01);

@@ -255,12 +255,7 @@ impl ElectricMachineParameters {
     }
 
     /// The names of the machine sets, for command lines and SSP parameter sets.
-    pub const SET_NAMES: [&'static str; 4] = [
-        "appendix_a",
-        "parallel_em",
-        "series_traction",
-        "series_generator",
-    ];
+    pub const SET_NAMES: [&'static str; 4] = ["appendix_a", "parallel_em", "series_traction", "series_generator"];
 
     /// A machine set by its name in [`ElectricMachineParameters::SET_NAMES`] (`-` may stand
     /// for `_`), `None` for another name.
@@ -294,25 +289,16 @@ impl ElectricMachineParameters {
         // R > 0 and L > 0: the electrical time constant L/R must exist and be positive. The
         // lower bounds keep R/L representable (no overflow in the exponent).
         if self.resistance < 1e-6 {
-            return Err(format!(
-                "R_em = {} Ohm must be at least 1e-6 Ohm (a DC machine has a winding resistance)",
-                self.resistance
-            ));
+            return Err(format!("R_em = {} Ohm must be at least 1e-6 Ohm (a DC machine has a winding resistance)", self.resistance));
         }
         if self.inductance < 1e-9 {
-            return Err(format!(
-                "L_em = {} H must be at least 1e-9 H",
-                self.inductance
-            ));
+            return Err(format!("L_em = {} H must be at least 1e-9 H", self.inductance));
         }
         if self.k <= 0.0 {
             return Err(format!("k_em = {} N.m/A must be positive", self.k));
         }
         if self.inertia < 0.0 {
-            return Err(format!(
-                "the rotor inertia {} kg.m2 must not be negative",
-                self.inertia
-            ));
+            return Err(format!("the rotor inertia {} kg.m2 must not be negative", self.inertia));
         }
         if self.i_motor_max < 0.0 || self.i_generator_max < 0.0 {
             return Err(format!(
@@ -320,12 +306,7 @@ impl ElectricMachineParameters {
                 self.i_motor_max, self.i_generator_max
             ));
         }
-        let ratings = [
-            ("omega_base", self.omega_base),
-            ("T_max", self.t_max),
-            ("P_max", self.p_max),
-            ("omega_max", self.omega_max),
-        ];
+        let ratings = [("omega_base", self.omega_base), ("T_max", self.t_max), ("P_max", self.p_max), ("omega_max", self.omega_max)];
         if let Some((name, x)) = ratings.iter().find(|(_, x)| *x < 0.0) {
             return Err(format!("{name} = {x} must not be negative (0 means: none)"));
         }
@@ -347,11 +328,7 @@ impl ElectricMachineParameters {
     /// `k_em · min(1, ω_base/|ω|)` (`k_em` when `ω_base = 0`).
     pub fn k_eff(&self, omega: f64) -> f64 {
         let w = omega.abs();
-        if self.omega_base > 0.0 && w > self.omega_base {
-            self.k * (self.omega_base / w)
-        } else {
-            self.k
-        }
+        if self.omega_base > 0.0 && w > self.omega_base { self.k * (self.omega_base / w) } else { self.k }
     }
 
     /// Back-EMF k_eff(ω)·ω [V] (eq. 2.15); constant `±k_em·ω_base` above base speed.
@@ -370,21 +347,10 @@ impl ElectricMachineParameters {
     pub fn current_limits(&self, omega: f64) -> CurrentLimits {
         let k_eff = self.k_eff(omega);
         let w = omega.abs();
-        let torque = if self.t_max > 0.0 {
-            self.t_max / k_eff
-        } else {
-            f64::INFINITY
-        };
-        let power = if self.p_max > 0.0 && w > 0.0 {
-            self.p_max / (k_eff * w)
-        } else {
-            f64::INFINITY
-        };
+        let torque = if self.t_max > 0.0 { self.t_max / k_eff } else { f64::INFINITY };
+        let power = if self.p_max > 0.0 && w > 0.0 { self.p_max / (k_eff * w) } else { f64::INFINITY };
         let rating = torque.min(power);
-        let mut lim = CurrentLimits {
-            positive: self.i_motor_max.min(rating),
-            negative: self.i_generator_max.min(rating),
-        };
+        let mut lim = CurrentLimits { positive: self.i_motor_max.min(rating), negative: self.i_generator_max.min(rating) };
         if self.over_speed(omega) {
             if omega > 0.0 {
                 lim.positive = 0.0;
@@ -544,10 +510,7 @@ impl ElectricMachine {
 
     fn hold_voltages(&self, omega: f64, lim: &CurrentLimits) -> (f64, f64) {
         let emf = self.back_emf(omega);
-        (
-            self.p.resistance * lim.positive + emf,
-            -self.p.resistance * lim.negative + emf,
-        )
+        (self.p.resistance * lim.positive + emf, -self.p.resistance * lim.negative + emf)
     }
 
     /// The inverter's control law at the present current (see the module documentation).
@@ -556,33 +519,17 @@ impl ElectricMachine {
         let lim = self.current_limits(u.omega);
         let (u_hi, u_lo) = self.hold_voltages(u.omega, &lim);
         if self.current >= lim.positive && u_cmd > u_hi {
-            Applied {
-                voltage: u_hi.max(-u.u_batt),
-                limited: true,
-                uncontrolled: u_hi < -u.u_batt,
-            }
+            Applied { voltage: u_hi.max(-u.u_batt), limited: true, uncontrolled: u_hi < -u.u_batt }
         } else if self.current <= -lim.negative && u_cmd < u_lo {
-            Applied {
-                voltage: u_lo.min(u.u_batt),
-                limited: true,
-                uncontrolled: u_lo > u.u_batt,
-            }
+            Applied { voltage: u_lo.min(u.u_batt), limited: true, uncontrolled: u_lo > u.u_batt }
         } else {
-            Applied {
-                voltage: u_cmd,
-                limited: false,
-                uncontrolled: false,
-            }
+            Applied { voltage: u_cmd, limited: false, uncontrolled: false }
         }
     }
 
     /// The applied chopper duty d = U_em / u_batt (S_em when the battery voltage is 0).
     pub fn duty(&self, u: &MachineInputs) -> f64 {
-        if u.u_batt > 0.0 {
-            self.applied(u).voltage / u.u_batt
-        } else {
-            u.s
-        }
+        if u.u_batt > 0.0 { self.applied(u).voltage / u.u_batt } else { u.s }
     }
 
     /// The battery current [A], positive = discharge: i_batt = d · i_em, so that
@@ -611,13 +558,7 @@ impl ElectricMachine {
         let u_free = u_cmd + r_s * self.current;
         let a_free = (p.resistance + r_s) / p.inductance;
         // Each stretch: (source voltage, its resistance, steady-state current, rate, duration).
-        let run = |report: &mut StepReport,
-                   i: &mut f64,
-                   voltage: f64,
-                   r_src: f64,
-                   i_ss: f64,
-                   rate: f64,
-                   d: f64| {
+        let run = |report: &mut StepReport, i: &mut f64, voltage: f64, r_src: f64, i_ss: f64, rate: f64, d: f64| {
             let (i1, int_i, int_i2) = exponential_segment(*i, i_ss, rate, d);
             report.e_electric += voltage * int_i - r_src * int_i2;
             report.e_mechanical += emf * int_i;
@@ -629,19 +570,11 @@ impl ElectricMachine {
         // the chopper can make, steady state under it, uncontrolled?).
         let towards = if free_ss > lim.positive {
             let v = u_hi.max(-u.u_batt);
-            let ss = if v == u_hi {
-                lim.positive
-            } else {
-                (v - emf) / p.resistance
-            };
+            let ss = if v == u_hi { lim.positive } else { (v - emf) / p.resistance };
             Some((lim.positive, v, ss, u_hi < -u.u_batt, 1.0))
         } else if free_ss < -lim.negative {
             let v = u_lo.min(u.u_batt);
-            let ss = if v == u_lo {
-                -lim.negative
-            } else {
-                (v - emf) / p.resistance
-            };
+            let ss = if v == u_lo { -lim.negative } else { (v - emf) / p.resistance };
             Some((-lim.negative, v, ss, u_lo > u.u_batt, -1.0))
         } else {
             None
@@ -657,11 +590,7 @@ impl ElectricMachine {
                     // rounding when the command is within an ulp of the hold voltage: then the
                     // limit is never reached.
                     let beyond = sign * (free_ss - limit);
-                    let t_c = if beyond > 0.0 {
-                        (gap / beyond).ln_1p() / a_free
-                    } else {
-                        f64::INFINITY
-                    };
+                    let t_c = if beyond > 0.0 { (gap / beyond).ln_1p() / a_free } else { f64::INFINITY };
                     if t_c >= h {
                         run(&mut report, &mut i, u_free, r_s, free_ss, a_free, h);
                     } else {
@@ -695,22 +624,13 @@ mod tests {
     }
 
     fn inputs(s: f64, omega: f64) -> MachineInputs {
-        MachineInputs {
-            s,
-            u_batt: 273.6,
-            omega,
-            r_source: 0.0,
-        }
+        MachineInputs { s, u_batt: 273.6, omega, r_source: 0.0 }
     }
 
     /// k_em min(1, ω_base/|ω|), written here from the definition (no field weakening when
     /// ω_base = 0).
     fn k_eff_reference(p: &ElectricMachineParameters, omega: f64) -> f64 {
-        if p.omega_base == 0.0 || omega.abs() <= p.omega_base {
-            p.k
-        } else {
-            p.k * p.omega_base / omega.abs()
-        }
+        if p.omega_base == 0.0 || omega.abs() <= p.omega_base { p.k } else { p.k * p.omega_base / omega.abs() }
     }
 
     /// Fine RK4 of eq. 2.15 with the inverter law, as an independent reference.
@@ -720,8 +640,7 @@ mod tests {
         let f = |x: &ElectricMachine, i: f64| {
             let mut y = x.clone();
             y.current = i;
-            (y.applied(u).voltage - x.p.resistance * i - k_eff_reference(&x.p, u.omega) * u.omega)
-                / x.p.inductance
+            (y.applied(u).voltage - x.p.resistance * i - k_eff_reference(&x.p, u.omega) * u.omega) / x.p.inductance
         };
         for _ in 0..n {
             let i = x.current;
@@ -740,11 +659,7 @@ mod tests {
         let u = inputs(0.6, 300.0);
         m.step(&u, 1.0); // 77 time constants
         let expected = 0.44 * (0.6 * 273.6 - 0.44 * 300.0) / 0.7050;
-        assert!(
-            (m.torque() - expected).abs() < 1e-9,
-            "{} vs {expected}",
-            m.torque()
-        );
+        assert!((m.torque() - expected).abs() < 1e-9, "{} vs {expected}", m.torque());
     }
 
     #[test]
@@ -773,24 +688,13 @@ mod tests {
 
     #[test]
     fn energy_balance_closes_with_and_without_limiting() {
-        for (s, omega) in [
-            (0.5, 200.0),
-            (1.0, 0.0),
-            (0.0, 500.0),
-            (-1.0, 100.0),
-            (0.0, 800.0),
-            (1.0, -800.0),
-        ] {
+        for (s, omega) in [(0.5, 200.0), (1.0, 0.0), (0.0, 500.0), (-1.0, 100.0), (0.0, 800.0), (1.0, -800.0)] {
             let mut m = machine();
             let u = inputs(s, omega);
             let e_mag0 = m.magnetic_energy();
             let r = m.step(&u, 0.05);
-            let residual =
-                r.e_electric - r.e_mechanical - r.e_loss - (m.magnetic_energy() - e_mag0);
-            assert!(
-                residual.abs() < 1e-10 * r.e_electric.abs().max(1.0),
-                "S {s}, omega {omega}: {residual}"
-            );
+            let residual = r.e_electric - r.e_mechanical - r.e_loss - (m.magnetic_energy() - e_mag0);
+            assert!(residual.abs() < 1e-10 * r.e_electric.abs().max(1.0), "S {s}, omega {omega}: {residual}");
         }
     }
 
@@ -836,16 +740,7 @@ mod tests {
 
     #[test]
     fn matches_a_fine_rk4_including_limits() {
-        let seq = [
-            (0.3, 0.0),
-            (1.0, 50.0),
-            (1.0, 150.0),
-            (-0.2, 300.0),
-            (0.0, 600.0),
-            (0.7, 400.0),
-            (0.0, 800.0),
-            (0.5, 300.0),
-        ];
+        let seq = [(0.3, 0.0), (1.0, 50.0), (1.0, 150.0), (-0.2, 300.0), (0.0, 600.0), (0.7, 400.0), (0.0, 800.0), (0.5, 300.0)];
         let mut m = machine();
         for (s, omega) in seq {
             let u = inputs(s, omega);
@@ -853,11 +748,7 @@ mod tests {
             m.step(&u, 0.02);
             // RK4 chatters around a held limit by about dt·di/dt (the inverter law switches
             // there, ~1e-4 A at dt = 1e-7 s); 1e-3 A covers that (a wrong crossing is ~1 A off).
-            assert!(
-                (m.current - reference).abs() < 1e-3,
-                "S {s}, omega {omega}: {} vs {reference}",
-                m.current
-            );
+            assert!((m.current - reference).abs() < 1e-3, "S {s}, omega {omega}: {} vs {reference}", m.current);
         }
     }
 
@@ -877,10 +768,7 @@ mod tests {
                 let mut m = machine();
                 m.current = 80.0 - 1e-3;
                 let r = m.step(&inputs(s, omega), 0.01);
-                assert!(
-                    m.current.is_finite() && r.e_electric.is_finite() && r.e_loss.is_finite(),
-                    "S {s}"
-                );
+                assert!(m.current.is_finite() && r.e_electric.is_finite() && r.e_loss.is_finite(), "S {s}");
                 assert!(m.current <= 80.0 + 1e-9, "S {s}: {}", m.current);
             }
         }
@@ -901,55 +789,19 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_refused_by_name() {
-        let p = ElectricMachineParameters {
-            resistance: 0.0,
-            ..ElectricMachineParameters::appendix_a()
-        };
+        let p = ElectricMachineParameters { resistance: 0.0, ..ElectricMachineParameters::appendix_a() };
         assert!(ElectricMachine::new(p).unwrap_err().contains("R_em"));
-        let p = ElectricMachineParameters {
-            inductance: 0.0,
-            ..ElectricMachineParameters::appendix_a()
-        };
+        let p = ElectricMachineParameters { inductance: 0.0, ..ElectricMachineParameters::appendix_a() };
         assert!(ElectricMachine::new(p).unwrap_err().contains("L_em"));
-        let p = ElectricMachineParameters {
-            i_init: 100.0,
-            ..ElectricMachineParameters::appendix_a()
-        };
+        let p = ElectricMachineParameters { i_init: 100.0, ..ElectricMachineParameters::appendix_a() };
         assert!(ElectricMachine::new(p).unwrap_err().contains("i_em_init"));
         for (name, p) in [
-            (
-                "omega_base",
-                ElectricMachineParameters {
-                    omega_base: -1.0,
-                    ..ElectricMachineParameters::parallel_em()
-                },
-            ),
-            (
-                "T_max",
-                ElectricMachineParameters {
-                    t_max: -1.0,
-                    ..ElectricMachineParameters::parallel_em()
-                },
-            ),
-            (
-                "P_max",
-                ElectricMachineParameters {
-                    p_max: f64::NAN,
-                    ..ElectricMachineParameters::parallel_em()
-                },
-            ),
-            (
-                "omega_max",
-                ElectricMachineParameters {
-                    omega_max: -5.0,
-                    ..ElectricMachineParameters::parallel_em()
-                },
-            ),
+            ("omega_base", ElectricMachineParameters { omega_base: -1.0, ..ElectricMachineParameters::parallel_em() }),
+            ("T_max", ElectricMachineParameters { t_max: -1.0, ..ElectricMachineParameters::parallel_em() }),
+            ("P_max", ElectricMachineParameters { p_max: f64::NAN, ..ElectricMachineParameters::parallel_em() }),
+            ("omega_max", ElectricMachineParameters { omega_max: -5.0, ..ElectricMachineParameters::parallel_em() }),
         ] {
-            assert!(
-                ElectricMachine::new(p).unwrap_err().contains(name),
-                "{name}"
-            );
+            assert!(ElectricMachine::new(p).unwrap_err().contains(name), "{name}");
         }
     }
 
@@ -962,11 +814,8 @@ mod tests {
     /// The lowest battery voltage, from the Battery model's own defaults (not from `sizing`):
     /// SOC 0.3 at the 80 A discharge limit.
     fn battery_min_voltage() -> f64 {
-        use crate::battery::{Battery, BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
-        let p = BatteryParameters {
-            soc_init: 0.3,
-            ..BatteryParameters::default()
-        };
+        use crate::battery::{read_ocv_csv, Battery, BatteryParameters, NIMH_MODULE_OCV_CSV};
+        let p = BatteryParameters { soc_init: 0.3, ..BatteryParameters::default() };
         let i = p.i_discharge_max;
         let b = Battery::new(p, read_ocv_csv(NIMH_MODULE_OCV_CSV, "test").unwrap()).unwrap();
         b.terminal_voltage(i)
@@ -977,15 +826,9 @@ mod tests {
         for name in ElectricMachineParameters::SET_NAMES {
             let p = ElectricMachineParameters::named(name).unwrap();
             p.check().unwrap();
-            assert_eq!(
-                ElectricMachineParameters::named(&name.replace('_', "-")),
-                Some(p)
-            );
+            assert_eq!(ElectricMachineParameters::named(&name.replace('_', "-")), Some(p));
         }
-        assert_eq!(
-            ElectricMachineParameters::named("appendix_a"),
-            Some(ElectricMachineParameters::appendix_a())
-        );
+        assert_eq!(ElectricMachineParameters::named("appendix_a"), Some(ElectricMachineParameters::appendix_a()));
         assert!(ElectricMachineParameters::named("prius").is_none());
     }
 
@@ -994,19 +837,10 @@ mod tests {
         let p = ElectricMachineParameters::appendix_a();
         for omega in [0.0, 100.0, 622.0, 1000.0, -1000.0] {
             assert_eq!(p.k_eff(omega), 0.44);
-            assert_eq!(
-                p.current_limits(omega),
-                CurrentLimits {
-                    positive: 80.0,
-                    negative: 50.0
-                }
-            );
+            assert_eq!(p.current_limits(omega), CurrentLimits { positive: 80.0, negative: 50.0 });
             assert!(!p.over_speed(omega));
         }
-        assert_eq!(
-            (p.resistance, p.inductance, p.inertia),
-            (0.7050, 0.0091, 0.01)
-        );
+        assert_eq!((p.resistance, p.inductance, p.inertia), (0.7050, 0.0091, 0.01));
     }
 
     #[test]
@@ -1016,9 +850,7 @@ mod tests {
         // mirror image generating (S = -1), which stays allowed above 6000 rpm.
         let u_batt = battery_min_voltage();
         let omega_base = 33_000.0 / 350.0;
-        for omega in [
-            0.0, 20.0, 60.0, 94.0, 120.0, 200.0, 350.0, 525.8, 620.0, 640.0, 700.0,
-        ] {
+        for omega in [0.0, 20.0, 60.0, 94.0, 120.0, 200.0, 350.0, 525.8, 620.0, 640.0, 700.0] {
             let expected: f64 = if omega > 6000.0 * std::f64::consts::PI / 30.0 {
                 0.0
             } else if omega <= omega_base {
@@ -1027,60 +859,17 @@ mod tests {
                 33_000.0 / omega
             };
             let mut m = sized(ElectricMachineParameters::parallel_em());
-            m.step(
-                &MachineInputs {
-                    s: 1.0,
-                    u_batt,
-                    omega,
-                    r_source: 0.0,
-                },
-                1.0,
-            );
-            assert!(
-                (m.torque_at(omega) - expected).abs() < 1e-9 * 350.0,
-                "omega {omega}: {} vs {expected}",
-                m.torque_at(omega)
-            );
-            assert!(
-                m.applied(&MachineInputs {
-                    s: 1.0,
-                    u_batt,
-                    omega,
-                    r_source: 0.0
-                })
-                .limited
-            );
+            m.step(&MachineInputs { s: 1.0, u_batt, omega, r_source: 0.0 }, 1.0);
+            assert!((m.torque_at(omega) - expected).abs() < 1e-9 * 350.0, "omega {omega}: {} vs {expected}", m.torque_at(omega));
+            assert!(m.applied(&MachineInputs { s: 1.0, u_batt, omega, r_source: 0.0 }).limited);
             let (t_lo, t_hi) = m.p.steady_state_torque_range(omega, u_batt);
-            assert!(
-                (t_hi - expected).abs() < 1e-9 * 350.0,
-                "range at {omega}: {t_hi}"
-            );
-            let generating: f64 = if omega <= omega_base {
-                -350.0
-            } else {
-                -33_000.0 / omega
-            };
+            assert!((t_hi - expected).abs() < 1e-9 * 350.0, "range at {omega}: {t_hi}");
+            let generating: f64 = if omega <= omega_base { -350.0 } else { -33_000.0 / omega };
             let mut g = sized(ElectricMachineParameters::parallel_em());
-            g.step(
-                &MachineInputs {
-                    s: -1.0,
-                    u_batt,
-                    omega,
-                    r_source: 0.0,
-                },
-                1.0,
-            );
-            assert!(
-                (g.torque_at(omega) - generating).abs() < 1e-9 * 350.0,
-                "omega {omega}: {} vs {generating}",
-                g.torque_at(omega)
-            );
+            g.step(&MachineInputs { s: -1.0, u_batt, omega, r_source: 0.0 }, 1.0);
+            assert!((g.torque_at(omega) - generating).abs() < 1e-9 * 350.0, "omega {omega}: {} vs {generating}", g.torque_at(omega));
             assert!((t_lo - generating).abs() < 1e-9 * 350.0);
-            println!(
-                "omega {omega:6.1} rad/s: motoring {:7.2} N.m, generating {:7.2} N.m",
-                m.torque_at(omega),
-                g.torque_at(omega)
-            );
+            println!("omega {omega:6.1} rad/s: motoring {:7.2} N.m, generating {:7.2} N.m", m.torque_at(omega), g.torque_at(omega));
         }
     }
 
@@ -1099,20 +888,8 @@ mod tests {
         let s = (k_wb + 0.0766 * 100.0) / u_batt;
         for omega in [150.0, 300.0, 600.0] {
             let mut m = sized(p.clone());
-            m.step(
-                &MachineInputs {
-                    s,
-                    u_batt,
-                    omega,
-                    r_source: 0.0,
-                },
-                1.0,
-            );
-            assert!(
-                (m.current - 100.0).abs() < 1e-9,
-                "omega {omega}: {}",
-                m.current
-            );
+            m.step(&MachineInputs { s, u_batt, omega, r_source: 0.0 }, 1.0);
+            assert!((m.current - 100.0).abs() < 1e-9, "omega {omega}: {}", m.current);
             // and the torque k_eff i falls as 1/omega: constant power
             assert!((m.torque_at(omega) * omega - k_wb * 100.0).abs() < 1e-6);
         }
@@ -1135,31 +912,18 @@ mod tests {
 
     #[test]
     fn energy_closes_with_field_weakening_and_ratings() {
-        for p in [
-            ElectricMachineParameters::parallel_em(),
-            ElectricMachineParameters::series_traction(),
-            ElectricMachineParameters::series_generator(),
-        ] {
+        for p in [ElectricMachineParameters::parallel_em(), ElectricMachineParameters::series_traction(), ElectricMachineParameters::series_generator()] {
             let mut m = sized(p);
             m.current = 150.0; // start with a motoring current (within every set's limits)
             for h in [1e-3, 0.05] {
                 for (s, omega) in SIZED_SEQUENCE {
-                    let u = MachineInputs {
-                        s,
-                        u_batt: 250.0,
-                        omega,
-                        r_source: 0.0,
-                    };
+                    let u = MachineInputs { s, u_batt: 250.0, omega, r_source: 0.0 };
                     let e_mag0 = m.magnetic_energy();
                     let i0 = m.current;
                     let r = m.step(&u, h);
-                    let residual =
-                        r.e_electric - r.e_mechanical - r.e_loss - (m.magnetic_energy() - e_mag0);
+                    let residual = r.e_electric - r.e_mechanical - r.e_loss - (m.magnetic_energy() - e_mag0);
                     let scale = r.e_electric.abs() + r.e_mechanical.abs() + r.e_loss;
-                    assert!(
-                        residual.abs() < 1e-10 * scale.max(1.0),
-                        "S {s}, omega {omega}, i0 {i0}: {residual}"
-                    );
+                    assert!(residual.abs() < 1e-10 * scale.max(1.0), "S {s}, omega {omega}, i0 {i0}: {residual}");
                     // the mechanical energy is the torque k_eff i times omega, integrated
                     assert!(r.e_mechanical.is_finite() && r.e_loss >= 0.0);
                 }
@@ -1172,22 +936,13 @@ mod tests {
         let mut m = sized(ElectricMachineParameters::parallel_em());
         m.current = 150.0;
         for (s, omega) in SIZED_SEQUENCE {
-            let u = MachineInputs {
-                s,
-                u_batt: 250.0,
-                omega,
-                r_source: 0.0,
-            };
+            let u = MachineInputs { s, u_batt: 250.0, omega, r_source: 0.0 };
             let reference = rk4(&m, &u, 0.01, 200_000);
             m.step(&u, 0.01);
             // RK4 chatters around a held limit by up to dt di/dt (dt = 5e-8 s, di/dt up to
             // 400 V / 0.99 mH: 0.02 A; 1e-2 A covers it, a wrong crossing time or limit is
             // amperes off).
-            assert!(
-                (m.current - reference).abs() < 1e-2,
-                "S {s}, omega {omega}: {} vs {reference}",
-                m.current
-            );
+            assert!((m.current - reference).abs() < 1e-2, "S {s}, omega {omega}: {} vs {reference}", m.current);
         }
     }
 
@@ -1197,22 +952,10 @@ mod tests {
         for omega in [700.0f64, -700.0] {
             let mut m = sized(p.clone());
             m.current = omega.signum() * 150.0; // motoring in the direction of rotation
-            let u = MachineInputs {
-                s: omega.signum(),
-                u_batt: 273.6,
-                omega,
-                r_source: 0.0,
-            };
+            let u = MachineInputs { s: omega.signum(), u_batt: 273.6, omega, r_source: 0.0 };
             assert!(p.over_speed(omega));
             let lim = p.current_limits(omega);
-            assert_eq!(
-                if omega > 0.0 {
-                    lim.positive
-                } else {
-                    lim.negative
-                },
-                0.0
-            );
+            assert_eq!(if omega > 0.0 { lim.positive } else { lim.negative }, 0.0);
             m.step(&u, 1.0); // the current decays with L/R = 12.9 ms to 0
             assert!(m.current.abs() < 1e-9, "{omega}: {}", m.current);
             assert!(m.applied(&u).limited);
@@ -1230,15 +973,7 @@ mod tests {
         assert!((t_hi - 0.44 * i_v).abs() < 1e-9);
         assert!((t_lo + 0.44 * 50.0).abs() < 1e-12);
         let mut m = machine();
-        m.step(
-            &MachineInputs {
-                s: 1.0,
-                u_batt: 273.6,
-                omega: 500.0,
-                r_source: 0.0,
-            },
-            1.0,
-        );
+        m.step(&MachineInputs { s: 1.0, u_batt: 273.6, omega: 500.0, r_source: 0.0 }, 1.0);
         assert!((m.torque() - t_hi).abs() < 1e-9);
         // above the no-load speed it cannot motor at all
         assert_eq!(p.steady_state_torque_range(700.0, 273.6).1, 0.0);
@@ -1254,104 +989,49 @@ mod tests {
         let kmh = |v: f64| v / 3.6;
         let em_speed = |g_em: f64, v_kmh: f64| kmh(v_kmh) / 0.3 * g_em * 4.056;
         let sets = [
-            (
-                "parallel EM (NHW11 MG2)",
-                ElectricMachineParameters::parallel_em(),
-                350.0,
-                33_000.0,
-                em_speed(2.0, 70.0),
-            ),
-            (
-                "series traction (NHW20 MG2)",
-                ElectricMachineParameters::series_traction(),
-                400.0,
-                50_000.0,
-                em_speed(1.25, 131.3),
-            ),
-            (
-                "series generator",
-                ElectricMachineParameters::series_generator(),
-                110.0,
-                25_000.0,
-                2500.0 * std::f64::consts::PI / 30.0,
-            ),
+            ("parallel EM (NHW11 MG2)", ElectricMachineParameters::parallel_em(), 350.0, 33_000.0, em_speed(2.0, 70.0)),
+            ("series traction (NHW20 MG2)", ElectricMachineParameters::series_traction(), 400.0, 50_000.0, em_speed(1.25, 131.3)),
+            ("series generator", ElectricMachineParameters::series_generator(), 110.0, 25_000.0, 2500.0 * std::f64::consts::PI / 30.0),
         ];
         for (name, p, t_max, p_max, omega_needed) in sets {
             // the corner power T_max ω_base (the generator is rated above it: see below)
             assert_eq!(p.t_max, t_max, "{name}");
-            assert!(
-                (p.omega_base - p_max / t_max).abs() < 1e-12,
-                "{name}: omega_base = P/T"
-            );
+            assert!((p.omega_base - p_max / t_max).abs() < 1e-12, "{name}: omega_base = P/T");
             let i_t = t_max / p.k;
             let v_full = p.k * p.omega_base + p.resistance * i_t;
-            assert!(
-                v_full < 0.86 * u_min,
-                "{name}: {v_full} V at full torque and base speed vs {u_min} V"
-            );
+            assert!(v_full < 0.86 * u_min, "{name}: {v_full} V at full torque and base speed vs {u_min} V");
             let eta = p_max / (p_max + p.resistance * i_t * i_t);
             assert!((eta - 0.90).abs() < 0.005, "{name}: rated efficiency {eta}");
-            assert!(
-                (p.time_constant() / (0.0091 / 0.7050) - 1.0).abs() < 0.01,
-                "{name}: L/R {}",
-                p.time_constant()
-            );
+            assert!((p.time_constant() / (0.0091 / 0.7050) - 1.0).abs() < 0.01, "{name}: L/R {}", p.time_constant());
             if name == "series generator" {
                 // rated above its corner: the inverter's current gives P_max at the field-weakened
                 // back-EMF k ω_base (150 V), the genset's sustained road power
-                assert!(
-                    (p.p_max - p.k * p.omega_base * p.i_generator_max).abs() < 1e-6
-                        && p.p_max >= 32e3,
-                    "{name}: {}",
-                    p.p_max
-                );
+                assert!((p.p_max - p.k * p.omega_base * p.i_generator_max).abs() < 1e-6 && p.p_max >= 32e3, "{name}: {}", p.p_max);
             } else {
                 assert_eq!(p.p_max, p_max, "{name}");
-                assert!(
-                    p.i_motor_max >= i_t && p.i_motor_max <= 1.03 * i_t,
-                    "{name}: inverter rating {} vs T/k {i_t}",
-                    p.i_motor_max
-                );
+                assert!(p.i_motor_max >= i_t && p.i_motor_max <= 1.03 * i_t, "{name}: inverter rating {} vs T/k {i_t}", p.i_motor_max);
             }
-            assert!(
-                p.omega_max >= omega_needed,
-                "{name}: {} < {omega_needed}",
-                p.omega_max
-            );
+            assert!(p.omega_max >= omega_needed, "{name}: {} < {omega_needed}", p.omega_max);
             // the back-EMF stays below the lowest battery voltage at every speed
             for omega in [0.0, p.omega_base, p.omega_max, 2.0 * p.omega_max] {
-                assert!(
-                    p.back_emf(omega) < 0.8 * u_min,
-                    "{name}: back-EMF {} V at {omega}",
-                    p.back_emf(omega)
-                );
+                assert!(p.back_emf(omega) < 0.8 * u_min, "{name}: back-EMF {} V at {omega}", p.back_emf(omega));
             }
             // the full-torque envelope is reachable at the lowest voltage: range = ratings
             let (_, t_hi) = p.steady_state_torque_range(p.omega_base, u_min);
             assert!((t_hi - t_max).abs() < 1e-9 * t_max, "{name}: {t_hi}");
-            println!(
-                "{name}: k {} N.m/A, R {} Ohm, L {} H, I_T {i_t:.1} A, {v_full:.1} V of {u_min:.1} V, eta_rated {eta:.4}",
-                p.k, p.resistance, p.inductance
-            );
+            println!("{name}: k {} N.m/A, R {} Ohm, L {} H, I_T {i_t:.1} A, {v_full:.1} V of {u_min:.1} V, eta_rated {eta:.4}", p.k, p.resistance, p.inductance);
         }
     }
 
     /// Steady-state motoring efficiency from eqs. 2.14-2.15 with di/dt = 0, written here:
     /// i = T/k_eff, P_el = T w + R i^2. `None` where the machine cannot give the torque at
     /// `u_batt` (its ratings or the voltage k_eff w + R i <= u_batt).
-    fn steady_efficiency(
-        p: &ElectricMachineParameters,
-        omega: f64,
-        torque: f64,
-        u_batt: f64,
-        i_limit: f64,
-    ) -> Option<f64> {
+    fn steady_efficiency(p: &ElectricMachineParameters, omega: f64, torque: f64, u_batt: f64, i_limit: f64) -> Option<f64> {
         let k_eff = k_eff_reference(p, omega);
         let i = torque / k_eff;
         let p_mech = torque * omega;
         let rated = (p.t_max == 0.0 || torque <= p.t_max) && (p.p_max == 0.0 || p_mech <= p.p_max);
-        (rated && i <= i_limit && k_eff * omega + p.resistance * i <= u_batt)
-            .then(|| p_mech / (p_mech + p.resistance * i * i))
+        (rated && i <= i_limit && k_eff * omega + p.resistance * i <= u_batt).then(|| p_mech / (p_mech + p.resistance * i * i))
     }
 
     #[test]
@@ -1363,25 +1043,12 @@ mod tests {
         let d = crate::driveline::DrivelineParameters::default();
         let gear = 1.25 * d.g_f;
         let points = [
-            (5.0, 1.04),
-            (10.0, 1.04),
-            (15.0, 0.0),
-            (20.0, 0.69),
-            (32.0, 0.0),
-            (35.0, 0.0),
-            (40.0, 0.52),
-            (50.0, 0.0),
-            (60.0, 0.5),
-            (70.0, 0.0),
-            (85.0, 0.43),
-            (100.0, 0.0),
-            (110.0, 0.28),
-            (120.0, 0.0),
+            (5.0, 1.04), (10.0, 1.04), (15.0, 0.0), (20.0, 0.69), (32.0, 0.0), (35.0, 0.0), (40.0, 0.52),
+            (50.0, 0.0), (60.0, 0.5), (70.0, 0.0), (85.0, 0.43), (100.0, 0.0), (110.0, 0.28), (120.0, 0.0),
         ];
         let demand = |v_kmh: f64, a: f64| {
             let v = v_kmh / 3.6;
-            let force =
-                d.mass * a + d.mass * 9.81 * d.c_rr + 0.5 * d.rho_air * d.c_d * d.area * v * v;
+            let force = d.mass * a + d.mass * 9.81 * d.c_rr + 0.5 * d.rho_air * d.c_d * d.area * v * v;
             (v / d.r_wheel * gear, force * d.r_wheel / gear) // (EM speed, EM torque)
         };
         let u_batt = battery_min_voltage();
@@ -1390,15 +1057,11 @@ mod tests {
         for (v, a) in points {
             let (omega, torque) = demand(v, a);
             let eta = steady_efficiency(&sized_p, omega, torque, u_batt, sized_p.i_motor_max);
-            let eta = eta.unwrap_or_else(|| {
-                panic!("{v} km/h, {a} m/s2: {torque:.1} N.m at {omega:.0} rad/s is out of range")
-            });
+            let eta = eta.unwrap_or_else(|| panic!("{v} km/h, {a} m/s2: {torque:.1} N.m at {omega:.0} rad/s is out of range"));
             assert!(eta >= 0.80, "{v} km/h, {a} m/s2: {eta}");
             e_mech += torque * omega;
             e_el += torque * omega / eta;
-            println!(
-                "{v:5.1} km/h {a:4.2} m/s2: {torque:6.1} N.m at {omega:5.1} rad/s, efficiency {eta:.3}"
-            );
+            println!("{v:5.1} km/h {a:4.2} m/s2: {torque:6.1} N.m at {omega:5.1} rad/s, efficiency {eta:.3}");
         }
         println!("power-weighted: {:.3}", e_mech / e_el);
         assert!(e_mech / e_el > 0.90);
@@ -1408,26 +1071,14 @@ mod tests {
             let mut m = sized(sized_p.clone());
             let i = torque / k_eff_reference(&sized_p, omega);
             let s = (k_eff_reference(&sized_p, omega) * omega + sized_p.resistance * i) / u_batt;
-            m.step(
-                &MachineInputs {
-                    s,
-                    u_batt,
-                    omega,
-                    r_source: 0.0,
-                },
-                1.0,
-            );
+            m.step(&MachineInputs { s, u_batt, omega, r_source: 0.0 }, 1.0);
             assert!((m.torque_at(omega) - torque).abs() < 1e-9 * torque.max(1.0));
-            let eta =
-                steady_efficiency(&sized_p, omega, torque, u_batt, sized_p.i_motor_max).unwrap();
+            let eta = steady_efficiency(&sized_p, omega, torque, u_batt, sized_p.i_motor_max).unwrap();
             assert!((m.efficiency(omega) - eta).abs() < 1e-9);
         }
         // The thesis's Appendix A machine (with the series car's 160 A) fails the same test:
         // it cannot give the launch torque, and at 32 km/h it converts less than 80 %.
-        let a = ElectricMachineParameters {
-            i_motor_max: 160.0,
-            ..ElectricMachineParameters::appendix_a()
-        };
+        let a = ElectricMachineParameters { i_motor_max: 160.0, ..ElectricMachineParameters::appendix_a() };
         let (omega, torque) = demand(10.0, 1.04);
         assert!(steady_efficiency(&a, omega, torque, u_batt, 160.0).is_none());
         let (omega, torque) = demand(32.0, 0.0);
@@ -1452,10 +1103,7 @@ mod tests {
             let eta = (power - p.resistance * i * i) / power;
             let u_em = k_eff * omega - p.resistance * i;
             assert!(u_em > 0.0 && u_em < u_min);
-            println!(
-                "generator at {n} rpm, {:.1} kW: {torque:.1} N.m, {i:.1} A, efficiency {eta:.3}",
-                power / 1e3
-            );
+            println!("generator at {n} rpm, {:.1} kW: {torque:.1} N.m, {i:.1} A, efficiency {eta:.3}", power / 1e3);
             assert!(eta > 0.8);
         }
     }
@@ -1471,16 +1119,10 @@ mod tests {
         let mut m = ElectricMachine::new(p.clone()).unwrap();
         m.current = 40.0;
         let u0 = 280.0;
-        let u = MachineInputs {
-            s: s_duty,
-            u_batt: u0,
-            omega,
-            r_source: r_b,
-        };
+        let u = MachineInputs { s: s_duty, u_batt: u0, omega, r_source: r_b };
         let e_src = u0 + r_b * s_duty * m.current;
         let emf = p.back_emf(omega);
-        let f =
-            |i: f64| (s_duty * (e_src - r_b * s_duty * i) - p.resistance * i - emf) / p.inductance;
+        let f = |i: f64| (s_duty * (e_src - r_b * s_duty * i) - p.resistance * i - emf) / p.inductance;
         let (mut i, n) = (m.current, 20_000);
         let dt = 0.01 / n as f64;
         for _ in 0..n {
@@ -1504,20 +1146,11 @@ mod tests {
         for (r_source, settles) in [(r_b, true), (0.0, false)] {
             let mut m = ElectricMachine::new(p.clone()).unwrap();
             for _ in 0..100 {
-                let u = MachineInputs {
-                    s: s_duty,
-                    u_batt: pack(m.current).max(0.0),
-                    omega,
-                    r_source,
-                };
+                let u = MachineInputs { s: s_duty, u_batt: pack(m.current).max(0.0), omega, r_source };
                 m.step(&u, 0.01);
             }
             let settled = (m.current - i_ss).abs() < 1e-6 * i_ss.abs();
-            assert_eq!(
-                settled, settles,
-                "r_source {r_source}: {} vs {i_ss}",
-                m.current
-            );
+            assert_eq!(settled, settles, "r_source {r_source}: {} vs {i_ss}", m.current);
         }
     }
 }

@@ -6,7 +6,7 @@ pub mod battery;
 pub mod controller;
 pub mod csvfile;
 pub mod cycle;
-pub mod driveline;
 pub mod electric_machine;
+pub mod driveline;
 pub mod engine;
 pub mod table;

@@ -12,20 +12,13 @@ impl Table1D {
     /// A table from breakpoints; `x` strictly increasing, all values finite, at least 2 points.
     pub fn new(x: Vec<f64>, y: Vec<f64>) -> Result<Self, String> {
         if x.len() != y.len() || x.len() < 2 {
-            return Err(format!(
-                "a table needs at least 2 points and as many x as y (got {} and {})",
-                x.len(),
-                y.len()
-            ));
+            return Err(format!("a table needs at least 2 points and as many x as y (got {} and {})", x.len(), y.len()));
         }
         if x.iter().chain(&y).any(|v| !v.is_finite()) {
             return Err("a table value is not finite".into());
         }
         if let Some(w) = x.windows(2).find(|w| w[1] <= w[0]) {
-            return Err(format!(
-                "table x values must increase strictly ({} is followed by {})",
-                w[0], w[1]
-            ));
+            return Err(format!("table x values must increase strictly ({} is followed by {})", w[0], w[1]));
         }
         Ok(Table1D { x, y })
     }
@@ -75,10 +68,7 @@ impl Table1D {
         let mut points = vec![a];
         points.extend(self.x.iter().copied().filter(|&x| x > a && x < b));
         points.push(b);
-        points
-            .windows(2)
-            .map(|w| 0.5 * (self.eval(w[0]) + self.eval(w[1])) * (w[1] - w[0]))
-            .sum()
+        points.windows(2).map(|w| 0.5 * (self.eval(w[0]) + self.eval(w[1])) * (w[1] - w[0])).sum()
     }
 }
 
@@ -96,10 +86,7 @@ mod tests {
         assert_eq!(t.slope(2.0), -0.5);
         // the slope is the segment's from the first breakpoint on, and 0 outside
         assert_eq!((t.slope(0.0), t.slope(0.5), t.slope(3.0)), (2.0, 2.0, -0.5));
-        assert_eq!(
-            (t.slope(-1e-9), t.slope(-1.0), t.slope(3.5)),
-            (0.0, 0.0, 0.0)
-        );
+        assert_eq!((t.slope(-1e-9), t.slope(-1.0), t.slope(3.5)), (0.0, 0.0, 0.0));
     }
 
     #[test]

@@ -13,22 +13,12 @@ pub fn probe() -> PathBuf {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
     FMU.get_or_init(|| {
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
-        let dir =
-            Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe-{}", std::process::id()));
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let so = dir.join("Probe.so");
         let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
         let st = std::process::Command::new(&cc)
-            .args([
-                "-shared",
-                "-fPIC",
-                "-fvisibility=hidden",
-                "-O1",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-o",
-            ])
+            .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror", "-o"])
             .arg(&so)
             .arg(src.join("probe.c"))
             .status()
@@ -36,13 +26,7 @@ pub fn probe() -> PathBuf {
         assert!(st.success(), "compiling probe.c failed");
         let fmu = dir.join("Probe.fmu");
         let md = std::fs::read(src.join("modelDescription.xml")).unwrap();
-        zip_files(
-            &fmu,
-            &[
-                ("modelDescription.xml", md),
-                ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap()),
-            ],
-        );
+        zip_files(&fmu, &[("modelDescription.xml", md), ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap())]);
         fmu
     })
     .clone()
@@ -51,8 +35,7 @@ pub fn probe() -> PathBuf {
 pub fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {
     let mut w = zip::ZipWriter::new(std::fs::File::create(dest).unwrap());
     for (name, data) in files {
-        w.start_file(*name, zip::write::SimpleFileOptions::default())
-            .unwrap();
+        w.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
         w.write_all(data).unwrap();
     }
     w.finish().unwrap();
@@ -61,10 +44,7 @@ pub fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {
 /// An .ssp of Probe components: `ssd` and extra files (`resources/x.ssv`, ...).
 pub fn ssp_with(dir: &Path, ssd: &str, extra: &[(&str, &str)]) -> PathBuf {
     let dest = dir.join("probe.ssp");
-    let mut files = vec![
-        ("SystemStructure.ssd", ssd.as_bytes().to_vec()),
-        ("resources/Probe.fmu", std::fs::read(probe()).unwrap()),
-    ];
+    let mut files = vec![("SystemStructure.ssd", ssd.as_bytes().to_vec()), ("resources/Probe.fmu", std::fs::read(probe()).unwrap())];
     files.extend(extra.iter().map(|(n, t)| (*n, t.as_bytes().to_vec())));
     zip_files(&dest, &files);
     dest
@@ -74,7 +54,6 @@ pub const HEAD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0" name="probes">"#;
 
 pub fn ssd(system_body: &str) -> String {
-    format!(
-        "{HEAD}\n<ssd:System name=\"probes\">\n{system_body}\n</ssd:System>\n<ssd:DefaultExperiment startTime=\"0\" stopTime=\"0.5\"/>\n</ssd:SystemStructureDescription>\n"
-    )
+    format!("{HEAD}\n<ssd:System name=\"probes\">\n{system_body}\n</ssd:System>\n<ssd:DefaultExperiment startTime=\"0\" stopTime=\"0.5\"/>\n</ssd:SystemStructureDescription>\n")
 }
+

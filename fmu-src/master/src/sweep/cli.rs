@@ -85,6 +85,7 @@ pub struct CaseArgs {
     pub results_root: Option<PathBuf>,
 }
 
+
 /// One entry of the plan; as a case of `hev sweep-case`, `results` asks for the run's files.
 #[derive(Serialize, Deserialize)]
 pub struct PlanEntry {
@@ -133,11 +134,9 @@ struct EntryOut<'a> {
 fn bar(total: usize) -> ProgressBar {
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
-        ProgressStyle::with_template(
-            "sweep [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+        ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
     );
     bar
 }
@@ -169,46 +168,25 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
     let csv_path = a.out.join("sweep.csv");
     // the plan only reads; a run and --no-run write, under simulate's lock of --out
-    let _lock = if a.plan {
-        None
-    } else {
-        Some(crate::outdir::lock(&a.out)?)
-    };
+    let _lock = if a.plan { None } else { Some(crate::outdir::lock(&a.out)?) };
     let resume = resume::read(&csv_path, &spec.keys, &planned, &a.spec, a.drop_other_rows)?;
     for n in &resume.notes {
         eprintln!("hev: {n}");
     }
     if a.plan {
         let mut seen = std::collections::HashSet::new();
-        let pending = planned
-            .iter()
-            .filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str()))
-            .map(|p| p.run_id.as_str())
-            .collect();
+        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
         let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned
-                .iter()
-                .map(|p| EntryOut {
-                    run_id: &p.run_id,
-                    case: &p.case,
-                })
-                .collect(),
+            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case }).collect(),
             pending,
             results: spec.fixed.results,
-            fmu_dir: a
-                .fmu_dir
-                .canonicalize()
-                .unwrap_or_else(|_| a.fmu_dir.clone()),
+            fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
         };
         use std::io::Write as _;
         let mut w = std::io::BufWriter::new(std::io::stdout().lock());
         // a reader that has gone (`--plan | head`) ends the output quietly, as Unix tools do
-        return match serde_json::to_writer(&mut w, &out)
-            .map_err(std::io::Error::from)
-            .and_then(|()| writeln!(w))
-            .and_then(|()| w.flush())
-        {
+        return match serde_json::to_writer(&mut w, &out).map_err(std::io::Error::from).and_then(|()| writeln!(w)).and_then(|()| w.flush()) {
             Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
             _ => Ok(()),
         };
@@ -218,62 +196,29 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         run::write_rows(&csv_path, &spec.keys, &planned, &mut rows)?;
         None
     } else {
-        let distinct: std::collections::HashSet<&str> =
-            planned.iter().map(|p| p.run_id.as_str()).collect();
-        eprintln!(
-            "{}: {} cases ({} distinct runs), checked",
-            a.spec.display(),
-            planned.len(),
-            distinct.len()
-        );
+        let distinct: std::collections::HashSet<&str> = planned.iter().map(|p| p.run_id.as_str()).collect();
+        eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
         let b = bar(0);
         let workers = match (&a.worker_hev, a.in_process) {
             (_, true) => None,
             (Some(w), false) => Some(w.clone()),
-            (None, false) => Some(std::env::current_exe().map_err(|e| {
-                format!(
-                    "the hev binary for the worker processes: {e} (--in-process runs without them)"
-                )
-            })?),
+            (None, false) => Some(std::env::current_exe().map_err(|e| format!("the hev binary for the worker processes: {e} (--in-process runs without them)"))?),
         };
         let case_timeout = match a.case_timeout {
-            Some(t) => Some(
-                std::time::Duration::try_from_secs_f64(crate::check::positive(
-                    "--case-timeout",
-                    t,
-                )?)
-                .map_err(|e| format!("--case-timeout {t}: {e}"))?,
-            ),
+            Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
             None => None,
         };
-        let opts = run::ExecOptions {
-            fmu_dir: a.fmu_dir.clone(),
-            out: a.out.clone(),
-            jobs: a.jobs,
-            keep_results: spec.fixed.results,
-            workers,
-            case_timeout,
-        };
-        let r = run::execute(
-            &planned,
-            &spec.keys,
-            &cycles,
-            &opts,
-            resume.rows,
-            &mut |done, total| {
-                b.set_length(total as u64);
-                b.set_position(done as u64);
-            },
-        );
+        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
+        let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+        });
         b.finish_and_clear();
         Some(r?)
     };
     if !a.no_plots {
         let rows = resume::read(&csv_path, &spec.keys, &planned, &a.spec, false)?.rows;
-        let ordered: Vec<Row> = planned
-            .iter()
-            .filter_map(|p| rows.get(&p.run_id).cloned())
-            .collect();
+        let ordered: Vec<Row> = planned.iter().filter_map(|p| rows.get(&p.run_id).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
     match report {
@@ -305,38 +250,23 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let mut out = std::io::LineWriter::new(replies_stream()?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        serve(
-            &mut worker,
-            std::io::stdin().lock(),
-            &mut out,
-            a.results_root.as_deref(),
-        )?;
+        serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
-        Some(p) if p.as_os_str() != "-" => {
-            std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?
-        }
+        Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
         _ => {
             let mut bytes = Vec::new();
-            std::io::stdin()
-                .take(MAX_CASE_BYTES as u64 + 1)
-                .read_to_end(&mut bytes)
-                .map_err(|e| format!("stdin: {e}"))?;
+            std::io::stdin().take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("stdin: {e}"))?;
             if bytes.len() > MAX_CASE_BYTES {
-                return Err(format!(
-                    "the case on stdin is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"
-                ));
+                return Err(format!("the case on stdin is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
             }
-            String::from_utf8(bytes)
-                .map_err(|_| "the case on stdin is not UTF-8 text".to_owned())?
+            String::from_utf8(bytes).map_err(|_| "the case on stdin is not UTF-8 text".to_owned())?
         }
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
     let reply = reply(&mut worker, &entry, a.results.as_deref())?;
-    writeln!(out, "{reply}")
-        .and_then(|()| out.flush())
-        .map_err(|e| format!("stdout: {e}"))
+    writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
 }
 
 fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
@@ -349,40 +279,25 @@ fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
 /// and the reply carries the files it kept, `"files": {name: contents}` (none for a run that
 /// failed before its first row; a run that failed later keeps its results.csv up to there, as
 /// `hev sweep` keeps it), and the folder is removed. An error is a case this worker refuses.
-pub fn reply(
-    worker: &mut run::Worker,
-    entry: &PlanEntry,
-    results_dir: Option<&Path>,
-) -> Result<serde_json::Value, String> {
+pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&Path>) -> Result<serde_json::Value, String> {
     if results_dir.is_some() || !entry.results {
-        return Ok(row_json(
-            &entry.run_id,
-            &worker.run(&entry.run_id, &entry.case, results_dir)?,
-        ));
+        return Ok(row_json(&entry.run_id, &worker.run(&entry.run_id, &entry.case, results_dir)?));
     }
-    let tmp = tempfile::Builder::new()
-        .prefix("hev-sweep-case-")
-        .tempdir()
-        .map_err(|e| format!("a temporary folder for the run's files: {e}"))?;
+    let tmp = tempfile::Builder::new().prefix("hev-sweep-case-").tempdir().map_err(|e| format!("a temporary folder for the run's files: {e}"))?;
     let mut row = worker.run(&entry.run_id, &entry.case, Some(tmp.path()))?;
     // an error that names the temporary folder names the client's folder of the run instead
     if let Some(e) = row.get_mut("error") {
-        *e = e.replace(
-            &tmp.path().display().to_string(),
-            &format!("runs/{}", entry.run_id),
-        );
+        *e = e.replace(&tmp.path().display().to_string(), &format!("runs/{}", entry.run_id));
     }
     let mut files = serde_json::Map::new();
     for name in RUN_FILES {
         let path = tmp.path().join(name);
         if path.is_file() {
-            let text =
-                std::fs::read_to_string(&path).map_err(|e| format!("the run's {name}: {e}"))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| format!("the run's {name}: {e}"))?;
             files.insert(name.to_owned(), serde_json::Value::String(text));
         }
     }
-    tmp.close()
-        .map_err(|e| format!("removing the run's temporary folder: {e}"))?;
+    tmp.close().map_err(|e| format!("removing the run's temporary folder: {e}"))?;
     let mut v = row_json(&entry.run_id, &row);
     v["files"] = serde_json::Value::Object(files);
     Ok(v)
@@ -395,10 +310,7 @@ pub const MAX_CASE_BYTES: usize = 16 << 20;
 /// The next line of `input` (without its line end), or None at its end; a line longer than
 /// `max` bytes is read to its end without being kept and given as Err (why), as is one that
 /// is not UTF-8.
-fn next_line(
-    input: &mut impl std::io::BufRead,
-    max: usize,
-) -> std::io::Result<Option<Result<String, String>>> {
+fn next_line(input: &mut impl std::io::BufRead, max: usize) -> std::io::Result<Option<Result<String, String>>> {
     let (mut line, mut len, mut any) = (Vec::new(), 0usize, false);
     loop {
         let chunk = input.fill_buf()?;
@@ -406,10 +318,7 @@ fn next_line(
             break;
         }
         any = true;
-        let (take, end) = chunk
-            .iter()
-            .position(|b| *b == b'\n')
-            .map_or((chunk.len(), false), |i| (i, true));
+        let (take, end) = chunk.iter().position(|b| *b == b'\n').map_or((chunk.len(), false), |i| (i, true));
         if len + take <= max {
             line.extend_from_slice(&chunk[..take]);
         }
@@ -423,28 +332,18 @@ fn next_line(
         return Ok(None);
     }
     if len > max {
-        return Ok(Some(Err(format!(
-            "a line of {len} bytes, longer than the {max} bytes of any case: not read"
-        ))));
+        return Ok(Some(Err(format!("a line of {len} bytes, longer than the {max} bytes of any case: not read"))));
     }
-    Ok(Some(
-        String::from_utf8(line).map_err(|_| "the line is not UTF-8 text".to_owned()),
-    ))
+    Ok(Some(String::from_utf8(line).map_err(|_| "the line is not UTF-8 text".to_owned())))
 }
 
 /// The folder a served case keeps its files in: `root/runs/<run_id>/` for a case that asks for
 /// them when the worker has a root, the run_id a run's key (one plain folder name); None: the
 /// files, if asked for, travel in the reply.
 fn kept_in(root: Option<&Path>, entry: &PlanEntry) -> Result<Option<PathBuf>, String> {
-    let (Some(root), true) = (root, entry.results) else {
-        return Ok(None);
-    };
+    let (Some(root), true) = (root, entry.results) else { return Ok(None) };
     let id = &entry.run_id;
-    if id.len() != 16
-        || !id
-            .bytes()
-            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
-    {
+    if id.len() != 16 || !id.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
         return Err("the case's run_id is not a run's key (16 hexadecimal digits)".into());
     }
     Ok(Some(root.join("runs").join(id)))
@@ -455,10 +354,7 @@ fn kept_in(root: Option<&Path>, entry: &PlanEntry) -> Result<Option<PathBuf>, St
 /// its reader parses.
 fn replies_stream() -> Result<std::fs::File, String> {
     use std::os::fd::AsFd as _;
-    let replies = std::io::stdout()
-        .as_fd()
-        .try_clone_to_owned()
-        .map_err(|e| format!("stdout: {e}"))?;
+    let replies = std::io::stdout().as_fd().try_clone_to_owned().map_err(|e| format!("stdout: {e}"))?;
     // SAFETY: dup2 of this process's own stderr onto its descriptor 1; the replies keep the
     // copy just made, and nothing holds descriptor 1 apart from Rust's stdout, which then
     // writes to stderr.
@@ -474,30 +370,16 @@ fn replies_stream() -> Result<std::fs::File, String> {
 fn stdout_goes_nowhere() -> bool {
     use std::os::fd::AsFd as _;
     use std::os::unix::fs::{FileTypeExt as _, MetadataExt as _};
-    let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() else {
-        return true;
-    };
-    let (Ok(out), Ok(null)) = (
-        std::fs::File::from(fd).metadata(),
-        std::fs::metadata("/dev/null"),
-    ) else {
-        return false;
-    };
+    let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() else { return true };
+    let (Ok(out), Ok(null)) = (std::fs::File::from(fd).metadata(), std::fs::metadata("/dev/null")) else { return false };
     out.file_type().is_char_device() && out.rdev() == null.rdev()
 }
 
 /// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row
 /// as its run ends.
 /// With `results_root`, a case that asks for its files keeps them in `results_root/runs/<run_id>/`.
-pub fn serve(
-    worker: &mut run::Worker,
-    mut input: impl std::io::BufRead,
-    out: &mut impl std::io::Write,
-    results_root: Option<&Path>,
-) -> Result<(), String> {
-    while let Some(line) =
-        next_line(&mut input, MAX_CASE_BYTES).map_err(|e| format!("stdin: {e}"))?
-    {
+pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &mut impl std::io::Write, results_root: Option<&Path>) -> Result<(), String> {
+    while let Some(line) = next_line(&mut input, MAX_CASE_BYTES).map_err(|e| format!("stdin: {e}"))? {
         let reply = match line {
             Ok(line) if line.trim().is_empty() => continue,
             Ok(line) => match serde_json::from_str::<PlanEntry>(&line) {
@@ -508,9 +390,7 @@ pub fn serve(
             },
             Err(why) => serde_json::json!({"run_id": null, "refused": format!("the case: {why}")}),
         };
-        writeln!(out, "{reply}")
-            .and_then(|()| out.flush())
-            .map_err(|e| format!("stdout: {e}"))?;
+        writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))?;
     }
     Ok(())
 }

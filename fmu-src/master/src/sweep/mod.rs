@@ -100,9 +100,7 @@ impl RunCase {
         cfg.machines = self.machines.parse::<Machines>()?;
         cfg.flexible_shaft = self.flexible_shaft;
         for (name, v) in &self.parameters {
-            let (c, p) = name
-                .split_once('.')
-                .ok_or_else(|| format!("'{name}': expected component.parameter"))?;
+            let (c, p) = name.split_once('.').ok_or_else(|| format!("'{name}': expected component.parameter"))?;
             cfg.overrides.push((c.to_owned(), p.to_owned(), v.value()));
         }
         Ok(cfg)
@@ -127,11 +125,7 @@ impl RunCase {
     /// ([`study::timing`]); its messages name the spec's keys (`step`, `stop`,
     /// `output_interval`) where simulate's name its options.
     pub fn timing(&self, cfg: &VehicleConfig, cycle: &DriveCycle) -> Result<study::Timing, String> {
-        let keys = |m: String| {
-            m.replace("--step", "step")
-                .replace("--stop", "stop")
-                .replace("--output-interval", "output_interval")
-        };
+        let keys = |m: String| m.replace("--step", "step").replace("--stop", "stop").replace("--output-interval", "output_interval");
         let mut t = study::timing(cfg, &self.sim_options(Path::new("")), cycle).map_err(keys)?;
         t.warnings = t.warnings.into_iter().map(keys).collect();
         Ok(t)
@@ -142,17 +136,9 @@ impl RunCase {
     /// component gets (`effective`: [`Descriptions::effective_parameters`], so that a value
     /// set to what the vehicle or the FMU has anyway is the same run), and the FMUs it runs
     /// (`guids`: FMU file name, GUID and content digest).
-    pub fn key(
-        &self,
-        effective: &[String],
-        guids: &[(String, String)],
-        cycle_file: Option<&[u8]>,
-    ) -> String {
+    pub fn key(&self, effective: &[String], guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
         let mut t = String::from("hev-sweep run v1\n");
-        t.push_str(&format!(
-            "vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n",
-            self.vehicle, self.strategy, self.cycle, self.machines
-        ));
+        t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
         if let Some(bytes) = cycle_file {
             t.push_str(&format!("cycle_sha256={:x}\n", Sha256::digest(bytes)));
         }
@@ -181,12 +167,7 @@ pub fn fmu_files(cfg: &VehicleConfig) -> Vec<String> {
     cfg.system()
         .components
         .iter()
-        .map(|c| {
-            Path::new(&c.source)
-                .file_name()
-                .map(|f| f.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        })
+        .map(|c| Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default())
         .collect()
 }
 
@@ -199,11 +180,7 @@ pub struct Descriptions {
 
 impl Descriptions {
     pub fn new(fmu_dir: &Path) -> Self {
-        Descriptions {
-            fmu_dir: fmu_dir.to_path_buf(),
-            mds: HashMap::new(),
-            digests: HashMap::new(),
-        }
+        Descriptions { fmu_dir: fmu_dir.to_path_buf(), mds: HashMap::new(), digests: HashMap::new() }
     }
 
     pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
@@ -218,9 +195,7 @@ impl Descriptions {
             let md = crate::check::model_description_of(&path)?;
             self.mds.insert(file.to_owned(), md);
         }
-        self.mds
-            .get(file)
-            .ok_or_else(|| format!("{file}: not read"))
+        self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
     }
 
     /// The (file name, GUID and content digest) of each FMU of the vehicle, sorted and once
@@ -247,10 +222,7 @@ impl Descriptions {
         use hev_model_description::Start;
         let mut lines = Vec::new();
         for c in cfg.system().components {
-            let file = Path::new(&c.source)
-                .file_name()
-                .map(|f| f.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            let file = Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
             let md = self.get(&file)?;
             for (name, v) in &c.parameters {
                 let var = md.variable(name);
@@ -298,10 +270,7 @@ impl Descriptions {
             let before = budget;
             cosim::copy_bounded(&mut e, &n, &mut h, &mut budget).map_err(at)?;
             if before - budget != size {
-                return Err(at(format!(
-                    "'{n}' unpacks to {} bytes, not the {size} its header says",
-                    before - budget
-                )));
+                return Err(at(format!("'{n}' unpacks to {} bytes, not the {size} its header says", before - budget)));
             }
         }
         let d = format!("{:x}", h.finalize());
@@ -323,18 +292,10 @@ pub struct Planned {
 /// exists in its component's FMU as a parameter, its value has the type and lies within the
 /// declared range; the vehicle, strategy, machines and cycle exist), all errors at once with
 /// the line each value came from; then resolves each case and computes its key.
-pub fn plan(
-    spec: &Spec,
-    mds: &mut Descriptions,
-    cycles: &mut HashMap<String, DriveCycle>,
-) -> Result<Vec<Planned>, String> {
+pub fn plan(spec: &Spec, mds: &mut Descriptions, cycles: &mut HashMap<String, DriveCycle>) -> Result<Vec<Planned>, String> {
     let mut errors = Errors::default();
     let mut planned = Vec::new();
-    let spec_dir = spec
-        .path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    let spec_dir = spec.path.parent().map(Path::to_path_buf).unwrap_or_default();
     for case in &spec.cases {
         if let Some(p) = resolve(case, &spec.fixed, &spec_dir, mds, cycles, &mut errors) {
             planned.push(p);
@@ -355,14 +316,7 @@ fn text<'a>(case: &'a Case, key: &str, errors: &mut Errors) -> Option<(&'a str, 
     }
 }
 
-fn resolve(
-    case: &Case,
-    fixed: &Fixed,
-    spec_dir: &Path,
-    mds: &mut Descriptions,
-    cycles: &mut HashMap<String, DriveCycle>,
-    errors: &mut Errors,
-) -> Option<Planned> {
+fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, cycles: &mut HashMap<String, DriveCycle>, errors: &mut Errors) -> Option<Planned> {
     let n_errors = errors.0.len();
     let (vehicle, vo) = text(case, "vehicle", errors)?;
     let topology: Topology = match vehicle.parse() {
@@ -375,14 +329,7 @@ fn resolve(
     let strategy = match text(case, "strategy", errors) {
         Some((s, o)) => {
             if !crate::check::strategies_of(topology).contains(&s) {
-                errors.at(
-                    o,
-                    format!(
-                        "the {} vehicle has no strategy '{s}' (it runs {})",
-                        topology.name(),
-                        crate::check::strategies_of(topology).join(", ")
-                    ),
-                );
+                errors.at(o, format!("the {} vehicle has no strategy '{s}' (it runs {})", topology.name(), crate::check::strategies_of(topology).join(", ")));
             }
             s.to_owned()
         }
@@ -403,10 +350,7 @@ fn resolve(
         // a cycle file is relative to the spec, and given to the Controller (which takes a
         // shipped name or an absolute path) by its absolute path
         cycle = if is_cycle_file(c) && !Path::new(c).is_absolute() {
-            std::path::absolute(spec_dir.join(c)).map_or_else(
-                |_| spec_dir.join(c).display().to_string(),
-                |p| p.display().to_string(),
-            )
+            std::path::absolute(spec_dir.join(c)).map_or_else(|_| spec_dir.join(c).display().to_string(), |p| p.display().to_string())
         } else {
             c.to_owned()
         };
@@ -421,17 +365,11 @@ fn resolve(
     }
     // (its range is checked with the stop and the output interval, as simulate checks them)
     let mut step = 1e-3;
-    let step_origin = case
-        .get("step")
-        .map(|(_, o)| o.clone())
-        .unwrap_or_else(|| vo.clone());
+    let step_origin = case.get("step").map(|(_, o)| o.clone()).unwrap_or_else(|| vo.clone());
     if let Some((v, o)) = case.get("step") {
         match v.as_f64() {
             Some(x) => step = x,
-            None => errors.at(
-                o,
-                format!("step must be a number of seconds, not {}", spec::kind(v)),
-            ),
+            None => errors.at(o, format!("step must be a number of seconds, not {}", spec::kind(v))),
         }
     }
     let mut cfg = VehicleConfig::new(topology);
@@ -443,31 +381,15 @@ fn resolve(
             continue;
         }
         let Some((comp, name)) = key.split_once('.') else {
-            errors.at(
-                o,
-                format!(
-                    "'{key}' is neither a setting ({}) nor a parameter component.parameter",
-                    spec::SETTINGS.join(", ")
-                ),
-            );
+            errors.at(o, format!("'{key}' is neither a setting ({}) nor a parameter component.parameter", spec::SETTINGS.join(", ")));
             continue;
         };
         let Some(c) = system.component(comp) else {
             let names: Vec<&str> = system.components.iter().map(|c| c.name.as_str()).collect();
-            errors.at(
-                o,
-                format!(
-                    "{key}: the {} vehicle has no component '{comp}' (it has {})",
-                    topology.name(),
-                    names.join(", ")
-                ),
-            );
+            errors.at(o, format!("{key}: the {} vehicle has no component '{comp}' (it has {})", topology.name(), names.join(", ")));
             continue;
         };
-        let file = Path::new(&c.source)
-            .file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let file = Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
         let md = match mds.get(&file) {
             Ok(md) => md,
             Err(e) => {
@@ -480,65 +402,36 @@ fn resolve(
             continue;
         };
         if var.causality != Causality::Parameter {
-            errors.at(
-                o,
-                format!(
-                    "{key}: '{name}' of {file} is a {:?}, not a parameter",
-                    var.causality
-                ),
-            );
+            errors.at(o, format!("{key}: '{name}' of {file} is a {:?}, not a parameter", var.causality));
             continue;
         }
         let value = match (var.var_type(), v) {
-            (Some(VarType::Real), Scalar::Int(_) | Scalar::Float(_)) => {
-                Value::Real(v.as_f64().unwrap_or(f64::NAN))
-            }
-            (Some(VarType::Integer | VarType::Enumeration), Scalar::Int(i)) => {
-                match i32::try_from(*i) {
-                    Ok(i) => Value::Integer(i),
-                    Err(_) => {
-                        errors.at(o, format!("{key} = {i} does not fit an Integer"));
-                        continue;
-                    }
+            (Some(VarType::Real), Scalar::Int(_) | Scalar::Float(_)) => Value::Real(v.as_f64().unwrap_or(f64::NAN)),
+            (Some(VarType::Integer | VarType::Enumeration), Scalar::Int(i)) => match i32::try_from(*i) {
+                Ok(i) => Value::Integer(i),
+                Err(_) => {
+                    errors.at(o, format!("{key} = {i} does not fit an Integer"));
+                    continue;
                 }
-            }
+            },
             (Some(VarType::Boolean), Scalar::Bool(b)) => Value::Boolean(*b),
             (Some(VarType::String), Scalar::Text(s)) => Value::String(s.clone()),
             (ty, v) => {
-                errors.at(
-                    o,
-                    format!(
-                        "{key} is a {} parameter, the value {} is {}",
-                        ty.map_or("untyped", |t| t.name()),
-                        v.cell(),
-                        spec::kind(v)
-                    ),
-                );
+                errors.at(o, format!("{key} is a {} parameter, the value {} is {}", ty.map_or("untyped", |t| t.name()), v.cell(), spec::kind(v)));
                 continue;
             }
         };
         if let Some(x) = v.as_f64() {
             let (lo, hi) = var.range();
-            let unit = var
-                .real
-                .as_ref()
-                .and_then(|r| r.unit.clone())
-                .map(|u| format!(" {u}"))
-                .unwrap_or_default();
+            let unit = var.real.as_ref().and_then(|r| r.unit.clone()).map(|u| format!(" {u}")).unwrap_or_default();
             if !x.is_finite() {
                 errors.at(o, format!("{key} = {x} is not a finite number"));
             }
             if let Some(lo) = lo.filter(|lo| x < *lo) {
-                errors.at(
-                    o,
-                    format!("{key} = {x} is below the parameter's minimum {lo}{unit} ({file})"),
-                );
+                errors.at(o, format!("{key} = {x} is below the parameter's minimum {lo}{unit} ({file})"));
             }
             if let Some(hi) = hi.filter(|hi| x > *hi) {
-                errors.at(
-                    o,
-                    format!("{key} = {x} is above the parameter's maximum {hi}{unit} ({file})"),
-                );
+                errors.at(o, format!("{key} = {x} is above the parameter's maximum {hi}{unit} ({file})"));
             }
         }
         parameters.push((key.clone(), ParamValue::from_value(&value)));
@@ -598,11 +491,7 @@ fn resolve(
         return None;
     };
     let warnings = match rc.timing(&cfg, dc) {
-        Ok(t) => t
-            .warnings
-            .iter()
-            .map(|w| format!("{step_origin}: warning: {w}"))
-            .collect(),
+        Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
         Err(e) => {
             errors.at(&step_origin, e);
             return None;
@@ -615,17 +504,10 @@ fn resolve(
             return None;
         }
     };
-    let bytes = if is_cycle_file(&cycle) {
-        std::fs::read(&cycle).ok()
-    } else {
-        None
-    };
-    Some(Planned {
-        run_id: rc.key(&effective, &guids, bytes.as_deref()),
-        case: rc,
-        warnings,
-    })
+    let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
+    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings })
 }
+
 
 #[cfg(test)]
 mod tests {
@@ -634,13 +516,7 @@ mod tests {
     /// A path (absolute, with a folder, or a .csv name) is a file; a bare name is a shipped cycle.
     #[test]
     fn paths_and_csv_names_are_files_and_bare_names_shipped_cycles() {
-        for f in [
-            "/data/city",
-            "cycles/city",
-            "./city",
-            "city.csv",
-            "/data/city.csv",
-        ] {
+        for f in ["/data/city", "cycles/city", "./city", "city.csv", "/data/city.csv"] {
             assert!(is_cycle_file(f), "{f}");
         }
         for c in ["nedc", "ftp75", "city"] {

@@ -17,9 +17,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> String {
 }
 
 fn num(r: &Row, c: &str) -> Option<f64> {
-    r.get(c)
-        .and_then(|s| s.parse::<f64>().ok())
-        .filter(|x| x.is_finite())
+    r.get(c).and_then(|s| s.parse::<f64>().ok()).filter(|x| x.is_finite())
 }
 
 fn followed(r: &Row) -> bool {
@@ -27,24 +25,11 @@ fn followed(r: &Row) -> bool {
 }
 
 fn file_part(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect()
 }
 
 fn bounds(points: impl Iterator<Item = (f64, f64)>) -> (f64, f64, f64, f64) {
-    let mut r = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let mut r = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for (x, y) in points {
         r = (r.0.min(x), r.1.max(x), r.2.min(y), r.3.max(y));
     }
@@ -56,28 +41,12 @@ fn bounds(points: impl Iterator<Item = (f64, f64)>) -> (f64, f64, f64, f64) {
     (r.0 - px, r.1 + px, r.2 - py, r.3 + py)
 }
 
-const COLORS: [RGBColor; 8] = [
-    BLUE,
-    RED,
-    RGBColor(0, 140, 0),
-    MAGENTA,
-    BLACK,
-    CYAN,
-    RGBColor(230, 140, 0),
-    RGBColor(120, 60, 160),
-];
+const COLORS: [RGBColor; 8] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, BLACK, CYAN, RGBColor(230, 140, 0), RGBColor(120, 60, 160)];
 
 /// The points of a scatter plot by series: (x, y, followed the trace).
 type Groups = BTreeMap<String, Vec<(f64, f64, bool)>>;
 
-fn scatter(
-    path: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    groups: &Groups,
-    front: &[(f64, f64)],
-) -> Result<(), String> {
+fn scatter(path: &Path, title: &str, x_label: &str, y_label: &str, groups: &Groups, front: &[(f64, f64)]) -> Result<(), String> {
     crate::plot::ensure_font()?;
     let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
@@ -90,57 +59,33 @@ fn scatter(
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| err(path, e))?;
+    chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw().map_err(|e| err(path, e))?;
     for (i, (name, pts)) in groups.iter().enumerate() {
         let color = COLORS[i % COLORS.len()];
         // the line through the mean at each x (the other axes vary there)
         let mut by_x: BTreeMap<String, (f64, f64, usize)> = BTreeMap::new();
         for p in pts.iter().filter(|p| p.2) {
-            let e = by_x
-                .entry(format!("{:020.9}", p.0))
-                .or_insert((p.0, 0.0, 0));
+            let e = by_x.entry(format!("{:020.9}", p.0)).or_insert((p.0, 0.0, 0));
             e.1 += p.1;
             e.2 += 1;
         }
-        let mut line: Vec<(f64, f64)> = by_x
-            .values()
-            .map(|(x, sum, n)| (*x, sum / *n as f64))
-            .collect();
+        let mut line: Vec<(f64, f64)> = by_x.values().map(|(x, sum, n)| (*x, sum / *n as f64)).collect();
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         if front.is_empty() {
-            chart
-                .draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(1)))
-                .map_err(|e| err(path, e))?;
+            chart.draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(1))).map_err(|e| err(path, e))?;
         }
         chart
-            .draw_series(
-                pts.iter()
-                    .filter(|p| p.2)
-                    .map(|p| Circle::new((p.0, p.1), 4, color.filled())),
-            )
+            .draw_series(pts.iter().filter(|p| p.2).map(|p| Circle::new((p.0, p.1), 4, color.filled())))
             .map_err(|e| err(path, e))?
             .label(name.as_str())
             .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
         chart
-            .draw_series(
-                pts.iter()
-                    .filter(|p| !p.2)
-                    .map(|p| Cross::new((p.0, p.1), 5, color.stroke_width(2))),
-            )
+            .draw_series(pts.iter().filter(|p| !p.2).map(|p| Cross::new((p.0, p.1), 5, color.stroke_width(2))))
             .map_err(|e| err(path, e))?;
     }
     if !front.is_empty() {
         chart
-            .draw_series(LineSeries::new(
-                front.iter().copied(),
-                BLACK.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(front.iter().copied(), BLACK.stroke_width(2)))
             .map_err(|e| err(path, e))?
             .label("Pareto front")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
@@ -188,16 +133,10 @@ fn heat_map(path: &Path, title: &str, ax: &str, ay: &str, cells: &Cells) -> Resu
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(
-            (0..nx.saturating_sub(1).max(1)).into_segmented(),
-            (0..ny.saturating_sub(1).max(1)).into_segmented(),
-        )
+        .build_cartesian_2d((0..nx.saturating_sub(1).max(1)).into_segmented(), (0..ny.saturating_sub(1).max(1)).into_segmented())
         .map_err(|e| err(path, e))?;
     let label = |values: &[f64], v: &SegmentValue<u32>| match v {
-        SegmentValue::CenterOf(i) => values
-            .get(*i as usize)
-            .map(|x| format!("{x}"))
-            .unwrap_or_default(),
+        SegmentValue::CenterOf(i) => values.get(*i as usize).map(|x| format!("{x}")).unwrap_or_default(),
         _ => String::new(),
     };
     let (xl, yl) = (xs.clone(), ys.clone());
@@ -213,88 +152,38 @@ fn heat_map(path: &Path, title: &str, ax: &str, ay: &str, cells: &Cells) -> Resu
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| err(path, e))?;
-    let (lo, hi) = cells
-        .values()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
-            (a.min(c.2), b.max(c.2))
-        });
+    let (lo, hi) = cells.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.2), b.max(c.2)));
     let span = (hi - lo).max(1e-12);
     for c in cells.values() {
-        let (Some(i), Some(j)) = (
-            xs.iter().position(|x| *x == c.0),
-            ys.iter().position(|y| *y == c.1),
-        ) else {
-            continue;
-        };
+        let (Some(i), Some(j)) = (xs.iter().position(|x| *x == c.0), ys.iter().position(|y| *y == c.1)) else { continue };
         let shade = (c.2 - lo) / span;
         let color = HSLColor(0.6 - 0.6 * shade, 0.8, 0.75 - 0.35 * shade);
         let (i, j) = (i as u32, j as u32);
         chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [
-                    (SegmentValue::Exact(i), SegmentValue::Exact(j)),
-                    (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
-                ],
-                color.filled(),
-            )))
+            .draw_series(std::iter::once(Rectangle::new([(SegmentValue::Exact(i), SegmentValue::Exact(j)), (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1))], color.filled())))
             .map_err(|e| err(path, e))?;
         let text = format!("{:.3}{}", c.2, if c.3 { "" } else { " †" });
-        let style = ("sans-serif", 16).into_font().color(&BLACK).pos(
-            plotters::style::text_anchor::Pos::new(
-                plotters::style::text_anchor::HPos::Center,
-                plotters::style::text_anchor::VPos::Center,
-            ),
-        );
+        let style = ("sans-serif", 16).into_font().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(plotters::style::text_anchor::HPos::Center, plotters::style::text_anchor::VPos::Center));
         chart
-            .draw_series(std::iter::once(Text::new(
-                text,
-                (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
-                style,
-            )))
+            .draw_series(std::iter::once(Text::new(text, (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)), style)))
             .map_err(|e| err(path, e))?;
     }
     root.present().map_err(|e| err(path, e))
 }
 
 /// Every plot of a sweep into `out`; returns the files written.
-pub fn all(
-    out: &Path,
-    axes: &[String],
-    rows: &[Row],
-    pareto: &str,
-) -> Result<Vec<PathBuf>, String> {
-    let ok: Vec<&Row> = rows
-        .iter()
-        .filter(|r| r.get("status").is_some_and(|s| s == "ok") && num(r, FUEL_RAW).is_some())
-        .collect();
+pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Vec<PathBuf>, String> {
+    let ok: Vec<&Row> = rows.iter().filter(|r| r.get("status").is_some_and(|s| s == "ok") && num(r, FUEL_RAW).is_some()).collect();
     // the SOC-balanced fuel where every run has it (a start SOC axis), else the raw figure
     let balanced = !ok.is_empty() && ok.iter().all(|r| num(r, FUEL_BALANCED).is_some());
-    let (fuel, fuel_label) = if balanced {
-        (FUEL_BALANCED, "fuel, SOC-balanced [l/10 km]")
-    } else {
-        (FUEL_RAW, "fuel [l/10 km]")
-    };
-    let axes: Vec<String> = axes
-        .iter()
-        .filter(|a| !(balanced && a.as_str() == super::run::SOC_INIT_KEY))
-        .cloned()
-        .collect();
+    let (fuel, fuel_label) = if balanced { (FUEL_BALANCED, "fuel, SOC-balanced [l/10 km]") } else { (FUEL_RAW, "fuel [l/10 km]") };
+    let axes: Vec<String> = axes.iter().filter(|a| !(balanced && a.as_str() == super::run::SOC_INIT_KEY)).cloned().collect();
     let mut written = Vec::new();
     if ok.is_empty() {
         return Ok(written);
     }
-    let series = |r: &Row| {
-        format!(
-            "{} {} {}",
-            r.get("vehicle").map_or("", String::as_str),
-            r.get("strategy").map_or("", String::as_str),
-            r.get("cycle").map_or("", String::as_str)
-        )
-    };
-    let numeric: Vec<&String> = axes
-        .iter()
-        .filter(|a| ok.iter().all(|r| num(r, a).is_some()))
-        .collect();
+    let series = |r: &Row| format!("{} {} {}", r.get("vehicle").map_or("", String::as_str), r.get("strategy").map_or("", String::as_str), r.get("cycle").map_or("", String::as_str));
+    let numeric: Vec<&String> = axes.iter().filter(|a| ok.iter().all(|r| num(r, a).is_some())).collect();
     for a in &numeric {
         let mut g = Groups::new();
         for r in &ok {
@@ -303,14 +192,7 @@ pub fn all(
             }
         }
         let p = out.join(format!("fuel_vs_{}.png", file_part(a)));
-        scatter(
-            &p,
-            &format!("{fuel_label} against {a} (crosses: missed the trace)"),
-            a,
-            fuel_label,
-            &g,
-            &[],
-        )?;
+        scatter(&p, &format!("{fuel_label} against {a} (crosses: missed the trace)"), a, fuel_label, &g, &[])?;
         written.push(p);
     }
     if numeric.len() >= 2 {
@@ -318,14 +200,10 @@ pub fn all(
         let mut maps: BTreeMap<String, Cells> = BTreeMap::new();
         let mut counts: BTreeMap<(String, String, String), usize> = BTreeMap::new();
         for r in &ok {
-            let (Some(x), Some(y), Some(f)) = (num(r, ax), num(r, ay), num(r, fuel)) else {
-                continue;
-            };
+            let (Some(x), Some(y), Some(f)) = (num(r, ax), num(r, ay), num(r, fuel)) else { continue };
             let key = (x.to_string(), y.to_string());
             let m = maps.entry(series(r)).or_default();
-            let n = counts
-                .entry((series(r), key.0.clone(), key.1.clone()))
-                .or_insert(0);
+            let n = counts.entry((series(r), key.0.clone(), key.1.clone())).or_insert(0);
             let e = m.entry(key).or_insert((x, y, 0.0, true));
             // the mean over the other axes
             e.2 = (e.2 * *n as f64 + f) / (*n + 1) as f64;
@@ -333,19 +211,8 @@ pub fn all(
             *n += 1;
         }
         for (s, cells) in &maps {
-            let p = out.join(format!(
-                "heatmap_{}_{}_{}.png",
-                file_part(ax),
-                file_part(ay),
-                file_part(s.trim())
-            ));
-            heat_map(
-                &p,
-                &format!("{s}: {fuel_label} (mean over other axes; † missed the trace)"),
-                ax,
-                ay,
-                cells,
-            )?;
+            let p = out.join(format!("heatmap_{}_{}_{}.png", file_part(ax), file_part(ay), file_part(s.trim())));
+            heat_map(&p, &format!("{s}: {fuel_label} (mean over other axes; † missed the trace)"), ax, ay, cells)?;
             written.push(p);
         }
     }
@@ -361,14 +228,7 @@ pub fn all(
             }
         }
         let p = out.join("pareto.png");
-        scatter(
-            &p,
-            &format!("fuel against {pareto}: the Pareto front of the runs that followed the trace"),
-            pareto,
-            fuel_label,
-            &g,
-            &pareto_front(&candidates),
-        )?;
+        scatter(&p, &format!("fuel against {pareto}: the Pareto front of the runs that followed the trace"), pareto, fuel_label, &g, &pareto_front(&candidates))?;
         written.push(p);
     }
     Ok(written)
@@ -383,22 +243,11 @@ mod tests {
     #[test]
     fn the_axes_span_the_points_with_a_margin() {
         let close = |a: (f64, f64, f64, f64), b: (f64, f64, f64, f64)| {
-            assert!(
-                [a.0 - b.0, a.1 - b.1, a.2 - b.2, a.3 - b.3]
-                    .iter()
-                    .all(|d| d.abs() < 1e-12),
-                "{a:?} != {b:?}"
-            );
+            assert!([a.0 - b.0, a.1 - b.1, a.2 - b.2, a.3 - b.3].iter().all(|d| d.abs() < 1e-12), "{a:?} != {b:?}");
         };
         // x 0..10 padded by 0.5, y -1..4 (5 wide) by 0.4
-        close(
-            bounds([(0.0, 4.0), (10.0, -1.0), (3.0, 2.0)].into_iter()),
-            (-0.5, 10.5, -1.4, 4.4),
-        );
-        close(
-            bounds(std::iter::once((100.0, 2.0))),
-            (100.0 - 1e-4, 100.0 + 1e-4, 2.0 - 2e-6, 2.0 + 2e-6),
-        );
+        close(bounds([(0.0, 4.0), (10.0, -1.0), (3.0, 2.0)].into_iter()), (-0.5, 10.5, -1.4, 4.4));
+        close(bounds(std::iter::once((100.0, 2.0))), (100.0 - 1e-4, 100.0 + 1e-4, 2.0 - 2e-6, 2.0 + 2e-6));
         assert_eq!(bounds(std::iter::empty()), (0.0, 1.0, 0.0, 1.0));
     }
 

@@ -26,13 +26,7 @@ pub struct Resume {
 /// Reads `path` (an existing sweep.csv, or none) for the runs `planned` of the spec at
 /// `spec_path`, whose parameter columns are `keys`. Rows of runs that are not planned (another
 /// spec's, this spec's before a change, runs on other FMUs) are refused unless `drop_other`.
-pub fn read(
-    path: &Path,
-    keys: &[String],
-    planned: &[Planned],
-    spec_path: &Path,
-    drop_other: bool,
-) -> Result<Resume, String> {
+pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
     let shown = path.display().to_string();
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
@@ -42,35 +36,17 @@ pub fn read(
     let expected = header(keys);
     let mut resume = Resume::default();
     // the byte where a last line without its line end begins (none: the file ends with one)
-    let open_from = if bytes.is_empty() || bytes.ends_with(b"\n") {
-        usize::MAX
-    } else {
-        bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1)
-    };
-    let cut = |line: u64, why: &str| {
-        format!(
-            "{shown}:{line}: the last line is cut short ({why}, and no line end: an interrupted write); it is left out and its run runs again"
-        )
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(bytes.as_slice());
+    let open_from = if bytes.is_empty() || bytes.ends_with(b"\n") { usize::MAX } else { bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1) };
+    let cut = |line: u64, why: &str| format!("{shown}:{line}: the last line is cut short ({why}, and no line end: an interrupted write); it is left out and its run runs again");
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
     let mut records = reader.records();
-    let Some(first) = records.next() else {
-        return Ok(resume);
-    };
+    let Some(first) = records.next() else { return Ok(resume) };
     let head = first.map_err(|e| at_error(&shown, &e))?;
     let head: Vec<String> = head.iter().map(str::to_owned).collect();
     if head.first().map(String::as_str) == Some("\u{feff}run_id") {
-        return Err(format!(
-            "{shown}:1: the file begins with a byte-order mark: hev writes sweep.csv without one; remove it, or give another --out"
-        ));
+        return Err(format!("{shown}:1: the file begins with a byte-order mark: hev writes sweep.csv without one; remove it, or give another --out"));
     }
-    let open_header = head != expected
-        && head.len() <= expected.len()
-        && expected.join(",").starts_with(&head.join(","))
-        && open_from == 0;
+    let open_header = head != expected && head.len() <= expected.len() && expected.join(",").starts_with(&head.join(",")) && open_from == 0;
     if open_header {
         resume.notes.push(cut(1, "a part of the header"));
         return Ok(resume);
@@ -89,53 +65,30 @@ pub fn read(
     let mut foreign = (0, 0);
     for rec in records {
         let rec = rec.map_err(|e| at_error(&shown, &e))?;
-        let (line, byte) = rec
-            .position()
-            .map_or((0, 0), |p| (p.line(), p.byte() as usize));
+        let (line, byte) = rec.position().map_or((0, 0), |p| (p.line(), p.byte() as usize));
         let open = byte >= open_from;
         if rec.len() != head.len() {
             if open {
-                resume.notes.push(cut(
-                    line,
-                    &format!("{} of its {} cells", rec.len(), head.len()),
-                ));
+                resume.notes.push(cut(line, &format!("{} of its {} cells", rec.len(), head.len())));
                 continue;
             }
-            return Err(format!(
-                "{shown}:{line}: {} cells, the header has {}: hev writes every row whole; mend or delete the row (a deleted row runs again)",
-                rec.len(),
-                head.len()
-            ));
+            return Err(format!("{shown}:{line}: {} cells, the header has {}: hev writes every row whole; mend or delete the row (a deleted row runs again)", rec.len(), head.len()));
         }
-        let row: Row = head
-            .iter()
-            .cloned()
-            .zip(rec.iter().map(str::to_owned))
-            .collect();
+        let row: Row = head.iter().cloned().zip(rec.iter().map(str::to_owned)).collect();
         if let Err(e) = check_row(&head, &row) {
             if open {
                 resume.notes.push(cut(line, "not a whole row"));
                 continue;
             }
-            return Err(format!(
-                "{shown}:{line}: {e}; mend or delete the row (a deleted row runs again)"
-            ));
+            return Err(format!("{shown}:{line}: {e}; mend or delete the row (a deleted row runs again)"));
         }
         let id = row.get("run_id").cloned().unwrap_or_default();
         if let Some(l) = first_line.get(&id) {
             // hev writes one run's row once for each case of it: the same cells
-            if resume
-                .rows
-                .get(&id)
-                .is_some_and(|r| same_cells(&head, r, &row))
-                || other_ids.contains(&id)
-            {
+            if resume.rows.get(&id).is_some_and(|r| same_cells(&head, r, &row)) || other_ids.contains(&id) {
                 continue;
             }
-            let c = head
-                .iter()
-                .position(|h| resume.rows.get(&id).and_then(|r| r.get(h)) != row.get(h))
-                .unwrap_or(0);
+            let c = head.iter().position(|h| resume.rows.get(&id).and_then(|r| r.get(h)) != row.get(h)).unwrap_or(0);
             return Err(format!(
                 "{shown}:{line}: the run_id of line {l} again, with another {} (column {}): keep one of the two rows, or delete both to run it again",
                 head[c],
@@ -149,34 +102,16 @@ pub fn read(
             continue;
         };
         // under another spec's header: a cell in a column this spec has not would be lost
-        if other_spec
-            && head
-                .iter()
-                .zip(rec.iter())
-                .any(|(h, c)| !c.is_empty() && !expected.contains(h))
-        {
+        if other_spec && head.iter().zip(rec.iter()).any(|(h, c)| !c.is_empty() && !expected.contains(h)) {
             foreign = (foreign.0 + 1, if foreign.0 == 0 { line } else { foreign.1 });
         }
         // the row's key cells are its case's (hev writes the first case's for each)
-        let fits = |p: &&&Planned| {
-            p.case
-                .cells
-                .iter()
-                .all(|(k, v)| row.get(k).is_none_or(|c| c == v))
-        };
+        let fits = |p: &&&Planned| p.case.cells.iter().all(|(k, v)| row.get(k).is_none_or(|c| c == v));
         let Some(case) = cases.iter().find(fits) else {
             let p = cases[0];
-            let (k, v) = p
-                .case
-                .cells
-                .iter()
-                .find(|(k, v)| row.get(k).is_some_and(|c| c != v))
-                .cloned()
-                .unwrap_or_default();
+            let (k, v) = p.case.cells.iter().find(|(k, v)| row.get(k).is_some_and(|c| c != v)).cloned().unwrap_or_default();
             let c = head.iter().position(|h| *h == k).map_or(0, |c| c + 1);
-            return Err(format!(
-                "{shown}:{line}: column {c} ({k}) is not the value of its run's case, {v}: the row's figures would be taken for another case; mend or delete the row (a deleted row runs again)"
-            ));
+            return Err(format!("{shown}:{line}: column {c} ({k}) is not the value of its run's case, {v}: the row's figures would be taken for another case; mend or delete the row (a deleted row runs again)"));
         };
         let mut row = row;
         for (k, v) in &case.case.cells {
@@ -186,44 +121,23 @@ pub fn read(
     }
     if !other.is_empty() || foreign.0 > 0 {
         let spec = spec_path.display();
-        let rows = |n: usize, what: &str| {
-            if n == 1 {
-                format!("1 row {what}")
-            } else {
-                format!("{n} rows {what}")
-            }
-        };
+        let rows = |n: usize, what: &str| if n == 1 { format!("1 row {what}") } else { format!("{n} rows {what}") };
         let mut parts = Vec::new();
         if let Some(l) = other.first() {
-            let runs = if other.len() == 1 {
-                "of a run that is"
-            } else {
-                "of runs that are"
-            };
+            let runs = if other.len() == 1 { "of a run that is" } else { "of runs that are" };
             parts.push(format!("{} not a case of {spec} (the first at line {l}: another spec's, this spec's before a change, or runs on other FMUs)", rows(other.len(), runs)));
         }
         if foreign.0 > 0 {
-            parts.push(format!(
-                "{} with cells in columns {spec} has not (the first at line {})",
-                rows(foreign.0, "of its runs"),
-                foreign.1
-            ));
+            parts.push(format!("{} with cells in columns {spec} has not (the first at line {})", rows(foreign.0, "of its runs"), foreign.1));
         }
-        let columns = if other_spec {
-            " under another spec's columns"
-        } else {
-            ""
-        };
+        let columns = if other_spec { " under another spec's columns" } else { "" };
         if !drop_other {
             return Err(format!(
                 "{shown} holds {}{columns}. Writing this sweep there would drop them: give another --out, or --drop-other-rows to drop them",
                 parts.join(", and ")
             ));
         }
-        resume.notes.push(format!(
-            "{shown}: dropped {} (--drop-other-rows)",
-            parts.join(", and the cells of ")
-        ));
+        resume.notes.push(format!("{shown}: dropped {} (--drop-other-rows)", parts.join(", and the cells of ")));
     }
     Ok(resume)
 }
@@ -234,43 +148,21 @@ pub fn read(
 fn check_header(shown: &str, head: &[String], expected: &[String]) -> Result<bool, String> {
     let ours = "restore it, or give another --out (hev rewrites the file in its own columns and would drop what it cannot place)";
     if head.len() == 1 && head[0].contains(';') {
-        return Err(format!(
-            "{shown}:1: the cells are separated by ';': a sweep.csv is comma-separated (RFC 4180); {ours}"
-        ));
+        return Err(format!("{shown}:1: the cells are separated by ';': a sweep.csv is comma-separated (RFC 4180); {ours}"));
     }
     let fixed = 1 + super::spec::SETTINGS.len();
-    let params = |h: &[String]| {
-        h.get(fixed..h.len().saturating_sub(SUMMARY_COLUMNS.len()))
-            .map(<[String]>::to_vec)
-            .unwrap_or_default()
-    };
+    let params = |h: &[String]| h.get(fixed..h.len().saturating_sub(SUMMARY_COLUMNS.len())).map(<[String]>::to_vec).unwrap_or_default();
     let frame = head.len() >= expected.len() - params(expected).len()
         && head[..fixed] == expected[..fixed]
-        && head[head.len() - SUMMARY_COLUMNS.len()..]
-            .iter()
-            .zip(SUMMARY_COLUMNS)
-            .all(|(a, (b, _))| a == b)
-        && params(head)
-            .iter()
-            .all(|k| k.contains('.') && !k.starts_with('.') && !k.ends_with('.'));
+        && head[head.len() - SUMMARY_COLUMNS.len()..].iter().zip(SUMMARY_COLUMNS).all(|(a, (b, _))| a == b)
+        && params(head).iter().all(|k| k.contains('.') && !k.starts_with('.') && !k.ends_with('.'));
     if frame {
         return Ok(true);
     }
-    let c = head
-        .iter()
-        .zip(expected)
-        .position(|(a, b)| a != b)
-        .unwrap_or(head.len().min(expected.len()));
+    let c = head.iter().zip(expected).position(|(a, b)| a != b).unwrap_or(head.len().min(expected.len()));
     Err(match expected.get(c) {
-        Some(want) => format!(
-            "{shown}:1: column {} of the header is not `{want}`, which this spec's sweep.csv has there; {ours}",
-            c + 1
-        ),
-        None => format!(
-            "{shown}:1: column {} of the header is not one of this spec's sweep.csv, which has {} columns; {ours}",
-            c + 1,
-            expected.len()
-        ),
+        Some(want) => format!("{shown}:1: column {} of the header is not `{want}`, which this spec's sweep.csv has there; {ours}", c + 1),
+        None => format!("{shown}:1: column {} of the header is not one of this spec's sweep.csv, which has {} columns; {ours}", c + 1, expected.len()),
     })
 }
 
@@ -279,32 +171,19 @@ fn check_row(head: &[String], row: &Row) -> Result<(), String> {
     let col = |name: &str| head.iter().position(|h| h == name).map_or(0, |i| i + 1);
     let cell = |name: &str| row.get(name).map_or("", String::as_str);
     let id = cell("run_id");
-    if id.len() != 16
-        || !id
-            .bytes()
-            .all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase())
-    {
-        return Err(format!(
-            "column {} (run_id) is not a run's key (16 hexadecimal digits)",
-            col("run_id")
-        ));
+    if id.len() != 16 || !id.bytes().all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase()) {
+        return Err(format!("column {} (run_id) is not a run's key (16 hexadecimal digits)", col("run_id")));
     }
     let status = cell("status");
     if !STATUSES.contains(&status) {
-        return Err(format!(
-            "column {} (status) is not ok, stranded or error",
-            col("status")
-        ));
+        return Err(format!("column {} (status) is not ok, stranded or error", col("status")));
     }
     let ended = status != "error";
     let number = |name: &str, required: bool| -> Result<(), String> {
         let c = cell(name);
         match (c.is_empty(), c.parse::<f64>()) {
             (true, _) if !required => Ok(()),
-            (true, _) => Err(format!(
-                "column {} ({name}) is empty in a row marked {status}, where hev writes a number",
-                col(name)
-            )),
+            (true, _) => Err(format!("column {} ({name}) is empty in a row marked {status}, where hev writes a number", col(name))),
             (false, Ok(_)) => Ok(()),
             (false, Err(_)) => Err(format!("column {} ({name}) is not a number", col(name))),
         }
@@ -314,10 +193,7 @@ fn check_row(head: &[String], row: &Row) -> Result<(), String> {
         if ["true", "false"].contains(&c) || (c.is_empty() && !required) {
             Ok(())
         } else {
-            Err(format!(
-                "column {} ({name}) is not true or false",
-                col(name)
-            ))
+            Err(format!("column {} ({name}) is not true or false", col(name)))
         }
     };
     for (name, kind) in SUMMARY_COLUMNS {

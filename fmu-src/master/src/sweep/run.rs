@@ -72,10 +72,7 @@ pub type Row = HashMap<String, String>;
 
 /// The header of sweep.csv for a spec with these parameter columns.
 pub fn header(keys: &[String]) -> Vec<String> {
-    std::iter::once("run_id".to_owned())
-        .chain(keys.iter().cloned())
-        .chain(SUMMARY_COLUMNS.iter().map(|(s, _)| s.to_string()))
-        .collect()
+    std::iter::once("run_id".to_owned()).chain(keys.iter().cloned()).chain(SUMMARY_COLUMNS.iter().map(|(s, _)| s.to_string())).collect()
 }
 
 /// Fills `fuel_l_per_10km_soc_balanced`: for the runs that differ only in the start SOC
@@ -86,13 +83,7 @@ fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>
     let group_key = |p: &Planned| -> String {
         keys.iter()
             .filter(|k| k.as_str() != SOC_INIT_KEY)
-            .map(|k| {
-                p.case
-                    .cells
-                    .iter()
-                    .find(|(c, _)| c == k)
-                    .map_or("", |(_, v)| v.as_str())
-            })
+            .map(|k| p.case.cells.iter().find(|(c, _)| c == k).map_or("", |(_, v)| v.as_str()))
             .collect::<Vec<_>>()
             .join("\u{1f}")
     };
@@ -106,12 +97,7 @@ fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>
             .iter()
             .filter_map(|id| rows.get(*id))
             .filter(|r| r.get("status").is_some_and(|s| s == "ok"))
-            .filter_map(|r| {
-                Some((
-                    num(r, "soc_end")? - num(r, "soc_start")?,
-                    num(r, "fuel_l_per_10km")?,
-                ))
-            })
+            .filter_map(|r| Some((num(r, "soc_end")? - num(r, "soc_start")?, num(r, "fuel_l_per_10km")?)))
             .filter(|(a, b)| a.is_finite() && b.is_finite())
             .collect();
         let fuel = crate::reproduce::soc_balanced_fuel(&points);
@@ -129,22 +115,14 @@ fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>
 }
 
 /// Writes sweep.csv: the planned runs that have a row, in the spec's order.
-pub fn write_rows(
-    path: &Path,
-    keys: &[String],
-    planned: &[Planned],
-    rows: &mut HashMap<String, Row>,
-) -> Result<(), String> {
+pub fn write_rows(path: &Path, keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>) -> Result<(), String> {
     balance(keys, planned, rows);
     let header = header(keys);
-    let mut w = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::new());
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     w.write_record(&header).map_err(|e| e.to_string())?;
     for p in planned {
         if let Some(r) = rows.get(&p.run_id) {
-            w.write_record(header.iter().map(|h| r.get(h).map_or("", String::as_str)))
-                .map_err(|e| e.to_string())?;
+            w.write_record(header.iter().map(|h| r.get(h).map_or("", String::as_str))).map_err(|e| e.to_string())?;
         }
     }
     let bytes = w.into_inner().map_err(|e| e.to_string())?;
@@ -179,15 +157,9 @@ impl Pool {
             let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
             for i in 0..l.len() {
                 if let Some(f) = loaded.fmu(i)
-                    && f.model_description()
-                        .co_simulation
-                        .as_ref()
-                        .is_some_and(|c| c.can_be_instantiated_only_once_per_process)
+                    && f.model_description().co_simulation.as_ref().is_some_and(|c| c.can_be_instantiated_only_once_per_process)
                 {
-                    return Err(format!(
-                        "{}: canBeInstantiatedOnlyOncePerProcess: its runs cannot run side by side in one process",
-                        f.path().display()
-                    ));
+                    return Err(format!("{}: canBeInstantiatedOnlyOncePerProcess: its runs cannot run side by side in one process", f.path().display()));
                 }
             }
             sets.push((l, loaded));
@@ -196,10 +168,7 @@ impl Pool {
     }
 
     fn get(&self, files: &[String]) -> Option<&Loaded> {
-        self.sets
-            .iter()
-            .find(|(s, _)| s.starts_with(files))
-            .map(|(_, l)| l)
+        self.sets.iter().find(|(s, _)| s.starts_with(files)).map(|(_, l)| l)
     }
 }
 
@@ -240,45 +209,26 @@ impl Recorder for SweepRecorder {
 
 /// Runs one case on `loaded` (whose components are the case's vehicle's, or begin with them)
 /// and gives its row's summary cells; never fails: an error is the row's status and message.
-pub fn run_case(
-    case: &RunCase,
-    loaded: &Loaded,
-    cycle: &DriveCycle,
-    results_dir: Option<&Path>,
-) -> Row {
+pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>) -> Row {
     let started = Instant::now();
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        simulate(case, loaded, cycle, results_dir)
-    }))
-    .unwrap_or_else(|_| Err("the run panicked".into()));
-    let mut row: Row = SUMMARY_COLUMNS
-        .iter()
-        .map(|(c, _)| (c.to_string(), String::new()))
-        .collect();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(case, loaded, cycle, results_dir)))
+        .unwrap_or_else(|_| Err("the run panicked".into()));
+    let mut row: Row = SUMMARY_COLUMNS.iter().map(|(c, _)| (c.to_string(), String::new())).collect();
     match outcome {
         Ok((s, stranded_early)) => {
             // the figures as `hev simulate`'s summary.csv has them, by its column names
             // (the header's names have no comma; a cell may: a cycle file's path)
-            let (names, values): (Vec<&str>, Vec<String>) = (
-                study::Summary::csv_header().split(',').collect(),
-                s.csv_cells(),
-            );
+            let (names, values): (Vec<&str>, Vec<String>) = (study::Summary::csv_header().split(',').collect(), s.csv_cells());
             if names.len() != values.len() {
                 row.insert("status".into(), "error".into());
-                row.insert(
-                    "error".into(),
-                    "the summary's CSV row does not fit its header".into(),
-                );
+                row.insert("error".into(), "the summary's CSV row does not fit its header".into());
             } else {
                 for (k, v) in names.into_iter().zip(values) {
                     if row.contains_key(k) {
                         row.insert(k.into(), v);
                     }
                 }
-                row.insert(
-                    "status".into(),
-                    if stranded_early { "stranded" } else { "ok" }.to_owned(),
-                );
+                row.insert("status".into(), if stranded_early { "stranded" } else { "ok" }.to_owned());
             }
             if stranded_early {
                 row.insert("error".into(), "the car stranded; the run ended there and every figure is up to end_time_s (allow_trace_miss = true lets it go on)".into());
@@ -290,50 +240,23 @@ pub fn run_case(
             row.insert("error".into(), e.replace(['\n', '\r'], " "));
         }
     }
-    row.insert(
-        "wall_time_s".into(),
-        format!("{:.3}", started.elapsed().as_secs_f64()),
-    );
+    row.insert("wall_time_s".into(), format!("{:.3}", started.elapsed().as_secs_f64()));
     row
 }
 
 /// The run itself: as `study::simulate`, without plots, results.csv only when asked.
-fn simulate(
-    case: &RunCase,
-    loaded: &Loaded,
-    cycle: &DriveCycle,
-    results_dir: Option<&Path>,
-) -> Result<(study::Summary, bool), String> {
+fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>) -> Result<(study::Summary, bool), String> {
     let cfg = case.config()?;
     let system = cfg.system();
     for (i, c) in system.components.iter().enumerate() {
-        let want = Path::new(&c.source)
-            .file_name()
-            .map(|f| f.to_os_string())
-            .unwrap_or_default();
-        if loaded
-            .fmu(i)
-            .and_then(|f| f.path().file_name())
-            .map(|f| f.to_os_string())
-            != Some(want)
-        {
-            return Err(format!(
-                "component '{}': the sweep's opened FMUs do not fit this vehicle",
-                c.name
-            ));
+        let want = Path::new(&c.source).file_name().map(|f| f.to_os_string()).unwrap_or_default();
+        if loaded.fmu(i).and_then(|f| f.path().file_name()).map(|f| f.to_os_string()) != Some(want) {
+            return Err(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name));
         }
     }
     let study::Timing { stop, every, .. } = case.timing(&cfg, cycle)?;
     let (record, energy) = crate::study::recorded_with_energy(&cfg, &system, loaded);
-    let options = Options {
-        start: 0.0,
-        stop,
-        step: case.step,
-        ordering: Ordering::GaussSeidel,
-        output_every: every,
-        record,
-        extrapolate: false,
-    };
+    let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
     // results.csv written as results.csv.partial and renamed when its rows are complete
     // (crate::outdir::Partial::settle: a failed write keeps nothing, and says so)
     let (partial, csv) = match results_dir {
@@ -344,20 +267,11 @@ fn simulate(
             }
             crate::outdir::ensure_own_folder(d, "the run's folder")?;
             let (partial, file) = crate::outdir::Partial::create(d.join("results.csv"))?;
-            (
-                Some(partial),
-                Some(crate::outdir::Guarded::new(CsvRecorder::new(file))),
-            )
+            (Some(partial), Some(crate::outdir::Guarded::new(CsvRecorder::new(file))))
         }
         None => (None, None),
     };
-    let mut rec = SweepRecorder {
-        csv,
-        results: Results::default(),
-        watch: StrandWatch::default(),
-        speeds: None,
-        stop_on_strand: !case.allow_trace_miss,
-    };
+    let mut rec = SweepRecorder { csv, results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !case.allow_trace_miss };
     let result = master::run(&system, loaded, &options, &mut rec, &mut |_, _| {});
     match (partial, rec.csv.as_mut()) {
         (Some(partial), Some(csv)) => partial.settle(csv, result, "", None).map(drop)?,
@@ -413,21 +327,13 @@ pub fn execute(
     rows: HashMap<String, Row>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Report, String> {
-    let (fmu_dir, out, jobs, keep_results) = (
-        opts.fmu_dir.as_path(),
-        opts.out.as_path(),
-        opts.jobs,
-        opts.keep_results,
-    );
+    let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     crate::outdir::ensure_folder(out, "--out")?;
     let csv_path = out.join("sweep.csv");
     let mut rows = rows;
     let pending: Vec<&Planned> = {
         let mut seen = std::collections::HashSet::new();
-        planned
-            .iter()
-            .filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone()))
-            .collect()
+        planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).collect()
     };
     let mut lists: Vec<Vec<String>> = Vec::new();
     for p in &pending {
@@ -437,35 +343,23 @@ pub fn execute(
         }
     }
     // (worker processes open their own FMUs)
-    let pool = if opts.workers.is_some() {
-        Pool { sets: Vec::new() }
-    } else {
-        Pool::open(fmu_dir, &lists)?
-    };
+    let pool = if opts.workers.is_some() { Pool { sets: Vec::new() } } else { Pool::open(fmu_dir, &lists)? };
     let total = pending.len();
     let next = AtomicUsize::new(0);
-    let mut report = Report {
-        total: planned.len(),
-        ran: total,
-        ..Report::default()
-    };
+    let mut report = Report { total: planned.len(), ran: total, ..Report::default() };
     progress(0, total);
     let (tx, rx) = std::sync::mpsc::channel::<(String, Row)>();
     let result = std::thread::scope(|s| -> Result<(), String> {
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
-            let mut worker = opts.workers.as_deref().map(|exe| {
-                super::workers::WorkerProcess::new(exe, fmu_dir, out, opts.case_timeout)
-            });
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out, opts.case_timeout));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
-                        _ if worker.is_some() => worker
-                            .as_mut()
-                            .map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results)),
+                        _ if worker.is_some() => worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results)),
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
@@ -519,10 +413,7 @@ pub fn execute(
 }
 
 pub(super) fn error_row(e: &str) -> Row {
-    let mut row: Row = SUMMARY_COLUMNS
-        .iter()
-        .map(|(c, _)| (c.to_string(), String::new()))
-        .collect();
+    let mut row: Row = SUMMARY_COLUMNS.iter().map(|(c, _)| (c.to_string(), String::new())).collect();
     row.insert("status".into(), "error".into());
     row.insert("error".into(), e.replace(['\n', '\r'], " "));
     row.insert("wall_time_s".into(), "0.000".into());
@@ -542,32 +433,18 @@ pub struct Worker {
 
 impl Worker {
     pub fn new(fmu_dir: &Path) -> Worker {
-        Worker {
-            fmu_dir: fmu_dir.to_path_buf(),
-            mds: Descriptions::new(fmu_dir),
-            sets: Vec::new(),
-            cycles: HashMap::new(),
-        }
+        Worker { fmu_dir: fmu_dir.to_path_buf(), mds: Descriptions::new(fmu_dir), sets: Vec::new(), cycles: HashMap::new() }
     }
 
     /// Checks the key against this machine's FMUs (a worker with other FMUs would compute
     /// other figures under the same key), runs the case and gives its row; an error is a case
     /// this worker refuses (its row would not be the client's), a failed run is a row.
-    pub fn run(
-        &mut self,
-        run_id: &str,
-        case: &RunCase,
-        results_dir: Option<&Path>,
-    ) -> Result<Row, String> {
+    pub fn run(&mut self, run_id: &str, case: &RunCase, results_dir: Option<&Path>) -> Result<Row, String> {
         let cfg = case.config()?;
         let guids = self.mds.guids(&cfg)?;
         let effective = self.mds.effective_parameters(&cfg)?;
         let file = super::is_cycle_file(&case.cycle);
-        let bytes = if file {
-            std::fs::read(&case.cycle).ok()
-        } else {
-            None
-        };
+        let bytes = if file { std::fs::read(&case.cycle).ok() } else { None };
         let key = case.key(&effective, &guids, bytes.as_deref());
         if key != run_id {
             // (the key it has here is not told: it would let an edited case be sent again as it)
@@ -593,17 +470,9 @@ impl Worker {
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
-            self.sets.push((
-                files.clone(),
-                Loaded::open(&paths).map_err(|e| e.to_string())?,
-            ));
+            self.sets.push((files.clone(), Loaded::open(&paths).map_err(|e| e.to_string())?));
         }
-        let loaded = self
-            .sets
-            .iter()
-            .find(|(s, _)| s.starts_with(&files))
-            .map(|(_, l)| l)
-            .ok_or("no opened FMUs for this vehicle")?;
+        let loaded = self.sets.iter().find(|(s, _)| s.starts_with(&files)).map(|(_, l)| l).ok_or("no opened FMUs for this vehicle")?;
         let mut row = run_case(case, loaded, &cycle, results_dir);
         row.insert("run_id".into(), run_id.to_owned());
         for (k, v) in &case.cells {
@@ -629,29 +498,14 @@ mod tests {
             allow_trace_miss: false,
             flexible_shaft: false,
             parameters: Vec::new(),
-            cells: vec![
-                ("strategy".into(), strategy.into()),
-                (SOC_INIT_KEY.into(), soc.into()),
-            ],
+            cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
             max_steps: crate::check::MAX_STEPS,
         };
-        Planned {
-            run_id: id.into(),
-            case,
-            warnings: Vec::new(),
-        }
+        Planned { run_id: id.into(), case, warnings: Vec::new() }
     }
 
     fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {
-        [
-            ("status", "ok"),
-            ("soc_start", soc_start),
-            ("soc_end", soc_end),
-            ("fuel_l_per_10km", fuel),
-        ]
-        .into_iter()
-        .map(|(a, b)| (a.to_owned(), b.to_owned()))
-        .collect()
+        [("status", "ok"), ("soc_start", soc_start), ("soc_end", soc_end), ("fuel_l_per_10km", fuel)].into_iter().map(|(a, b)| (a.to_owned(), b.to_owned())).collect()
     }
 
     #[test]
@@ -661,36 +515,15 @@ mod tests {
         // change, beyond both runs. Group "mixed": changes -0.25 and +0.25 with 6 and 4: 5
         // at zero change, between them.
         let keys: Vec<String> = ["strategy", SOC_INIT_KEY].map(String::from).to_vec();
-        let planned = [
-            planned("a", "0.5", "ecms"),
-            planned("b", "0.75", "ecms"),
-            planned("c", "0.5", "mixed"),
-            planned("d", "0.25", "mixed"),
-        ];
-        let mut rows: HashMap<String, Row> = [
-            ("a", row("0.5", "0.25", "6")),
-            ("b", row("0.75", "0.625", "5")),
-            ("c", row("0.5", "0.25", "6")),
-            ("d", row("0.25", "0.5", "4")),
-        ]
-        .into_iter()
-        .map(|(id, r)| (id.to_owned(), r))
-        .collect();
+        let planned = [planned("a", "0.5", "ecms"), planned("b", "0.75", "ecms"), planned("c", "0.5", "mixed"), planned("d", "0.25", "mixed")];
+        let mut rows: HashMap<String, Row> =
+            [("a", row("0.5", "0.25", "6")), ("b", row("0.75", "0.625", "5")), ("c", row("0.5", "0.25", "6")), ("d", row("0.25", "0.5", "4"))]
+                .into_iter()
+                .map(|(id, r)| (id.to_owned(), r))
+                .collect();
         balance(&keys, &planned, &mut rows);
-        for (id, fuel, extrapolated) in [
-            ("a", "4", "true"),
-            ("b", "4", "true"),
-            ("c", "5", "false"),
-            ("d", "5", "false"),
-        ] {
-            assert_eq!(
-                (
-                    rows[id]["fuel_l_per_10km_soc_balanced"].as_str(),
-                    rows[id]["soc_balanced_extrapolated"].as_str()
-                ),
-                (fuel, extrapolated),
-                "run {id}"
-            );
+        for (id, fuel, extrapolated) in [("a", "4", "true"), ("b", "4", "true"), ("c", "5", "false"), ("d", "5", "false")] {
+            assert_eq!((rows[id]["fuel_l_per_10km_soc_balanced"].as_str(), rows[id]["soc_balanced_extrapolated"].as_str()), (fuel, extrapolated), "run {id}");
         }
     }
 }

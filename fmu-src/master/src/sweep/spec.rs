@@ -222,12 +222,7 @@ struct RawPlots {
 
 /// The 1-based line of byte `offset` in `text`.
 pub fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()
-        .iter()
-        .take(offset)
-        .filter(|b| **b == b'\n')
-        .count()
-        + 1
+    text.as_bytes().iter().take(offset).filter(|b| **b == b'\n').count() + 1
 }
 
 /// Errors collected while reading: all are reported at once.
@@ -249,15 +244,7 @@ impl Errors {
             (file, parts.next().and_then(|l| l.parse().ok()).unwrap_or(0))
         };
         self.0.sort_by_key(|m| line(m));
-        if self.0.is_empty() {
-            Ok(())
-        } else {
-            Err(format!(
-                "the sweep spec has {} error(s):\n  {}",
-                self.0.len(),
-                self.0.join("\n  ")
-            ))
-        }
+        if self.0.is_empty() { Ok(()) } else { Err(format!("the sweep spec has {} error(s):\n  {}", self.0.len(), self.0.join("\n  "))) }
     }
 }
 
@@ -321,16 +308,10 @@ fn too_many(what: &str, max: u64) -> String {
 pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
     let file: std::sync::Arc<str> = path.display().to_string().into();
     let raw: RawSpec = toml::from_str(text).map_err(|e| {
-        let line = e
-            .span()
-            .map(|s| format!(":{}", line_of(text, s.start)))
-            .unwrap_or_default();
+        let line = e.span().map(|s| format!(":{}", line_of(text, s.start))).unwrap_or_default();
         format!("{file}{line}: {}", e.message())
     })?;
-    let at = |span: std::ops::Range<usize>| Origin {
-        file: file.clone(),
-        line: line_of(text, span.start),
-    };
+    let at = |span: std::ops::Range<usize>| Origin { file: file.clone(), line: line_of(text, span.start) };
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut errors = Errors::default();
     let mut base = Case::default();
@@ -349,93 +330,42 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
     });
     let text_setting = |base: &mut Case, key: &str, v: &Option<Spanned<String>>| {
         if let Some(v) = v {
-            base.values.insert(
-                key.into(),
-                (Scalar::Text(v.get_ref().clone()), at(v.span())),
-            );
+            base.values.insert(key.into(), (Scalar::Text(v.get_ref().clone()), at(v.span())));
         }
     };
     text_setting(&mut base, "vehicle", &b.vehicle);
     if !base.values.contains_key("vehicle") {
-        base.values.insert(
-            "vehicle".into(),
-            (
-                Scalar::Text("parallel".into()),
-                Origin {
-                    file: file.clone(),
-                    line: 1,
-                },
-            ),
-        );
+        base.values.insert("vehicle".into(), (Scalar::Text("parallel".into()), Origin { file: file.clone(), line: 1 }));
     }
     text_setting(&mut base, "strategy", &b.strategy);
     text_setting(&mut base, "cycle", &b.cycle);
     if !base.values.contains_key("cycle") {
-        base.values.insert(
-            "cycle".into(),
-            (
-                Scalar::Text("NEDC".into()),
-                Origin {
-                    file: file.clone(),
-                    line: 1,
-                },
-            ),
-        );
+        base.values.insert("cycle".into(), (Scalar::Text("NEDC".into()), Origin { file: file.clone(), line: 1 }));
     }
     text_setting(&mut base, "machines", &b.machines);
     if !base.values.contains_key("machines") {
-        base.values.insert(
-            "machines".into(),
-            (
-                Scalar::Text("sized".into()),
-                Origin {
-                    file: file.clone(),
-                    line: 1,
-                },
-            ),
-        );
+        base.values.insert("machines".into(), (Scalar::Text("sized".into()), Origin { file: file.clone(), line: 1 }));
     }
     match &b.step {
-        Some(s) => base
-            .values
-            .insert("step".into(), (Scalar::Float(*s.get_ref()), at(s.span()))),
-        None => base.values.insert(
-            "step".into(),
-            (
-                Scalar::Float(1e-3),
-                Origin {
-                    file: file.clone(),
-                    line: 1,
-                },
-            ),
-        ),
+        Some(s) => base.values.insert("step".into(), (Scalar::Float(*s.get_ref()), at(s.span()))),
+        None => base.values.insert("step".into(), (Scalar::Float(1e-3), Origin { file: file.clone(), line: 1 })),
     };
     let positive = |errors: &mut Errors, v: &Option<Spanned<f64>>, what: &str| -> Option<f64> {
         let v = v.as_ref()?;
         let x = *v.get_ref();
         if !(x.is_finite() && x > 0.0) {
-            errors.at(
-                &at(v.span()),
-                format!("{what} must be a positive number of seconds, not {x}"),
-            );
+            errors.at(&at(v.span()), format!("{what} must be a positive number of seconds, not {x}"));
         }
         Some(x)
     };
     let stop = positive(&mut errors, &b.stop, "stop");
-    let output_interval =
-        positive(&mut errors, &b.output_interval, "output_interval").unwrap_or(0.1);
+    let output_interval = positive(&mut errors, &b.output_interval, "output_interval").unwrap_or(0.1);
     for (k, v) in b.set.iter().flatten() {
         match Scalar::from_toml(v.get_ref()) {
             Some(s) => {
                 base.values.insert(k.get_ref().clone(), (s, at(k.span())));
             }
-            None => errors.at(
-                &at(v.span()),
-                format!(
-                    "{}: a value must be a number, a boolean or text",
-                    k.get_ref()
-                ),
-            ),
+            None => errors.at(&at(v.span()), format!("{}: a value must be a number, a boolean or text", k.get_ref())),
         }
     }
     // The grid first: its size bounds the table's rows and the sample's points.
@@ -446,97 +376,44 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         for v in vs.get_ref() {
             match Scalar::from_toml(v.get_ref()) {
                 Some(s) => values.push((s, at(v.span()))),
-                None => errors.at(
-                    &at(v.span()),
-                    format!(
-                        "{}: a value must be a number, a boolean or text",
-                        k.get_ref()
-                    ),
-                ),
+                None => errors.at(&at(v.span()), format!("{}: a value must be a number, a boolean or text", k.get_ref())),
             }
         }
         if values.is_empty() {
-            errors.at(
-                &at(vs.span()),
-                format!("grid axis {} has no values", k.get_ref()),
-            );
+            errors.at(&at(vs.span()), format!("grid axis {} has no values", k.get_ref()));
         }
         grid_axes.push(k.get_ref().clone());
         grid.push((k.get_ref().clone(), values));
     }
-    let grid_cases: u128 = grid
-        .iter()
-        .fold(1u128, |a, (_, v)| a.saturating_mul(v.len().max(1) as u128));
-    let grid_what = if grid.is_empty() {
-        String::new()
-    } else {
-        format!(" × {grid_cases} cases of the grid")
-    };
-    let grid_origin = raw.grid.iter().flatten().next().map_or(
-        Origin {
-            file: file.clone(),
-            line: 1,
-        },
-        |(k, _)| at(k.span()),
-    );
+    let grid_cases: u128 = grid.iter().fold(1u128, |a, (_, v)| a.saturating_mul(v.len().max(1) as u128));
+    let grid_what = if grid.is_empty() { String::new() } else { format!(" × {grid_cases} cases of the grid") };
+    let grid_origin = raw.grid.iter().flatten().next().map_or(Origin { file: file.clone(), line: 1 }, |(k, _)| at(k.span()));
     let mut axes = Vec::new();
     // The rows (table or sample) each combined with the grid.
     let mut rows: Vec<Vec<(String, Scalar, Origin)>> = vec![Vec::new()];
     if raw.table.is_some() && raw.sample.is_some() {
-        errors.at(
-            &Origin {
-                file: file.clone(),
-                line: 1,
-            },
-            "give [table] or [sample], not both (each is combined with [grid])",
-        );
+        errors.at(&Origin { file: file.clone(), line: 1 }, "give [table] or [sample], not both (each is combined with [grid])");
     }
     if let Some(t) = &raw.table {
         let csv_path = dir.join(t.file.get_ref());
         let csv_name: std::sync::Arc<str> = csv_path.display().to_string().into();
-        match csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_path(&csv_path)
-        {
-            Err(e) => errors.at(
-                &at(t.file.span()),
-                format!("cannot read the table {csv_name}: {e}"),
-            ),
+        match csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(&csv_path) {
+            Err(e) => errors.at(&at(t.file.span()), format!("cannot read the table {csv_name}: {e}")),
             Ok(mut r) => {
-                let header: Vec<String> = r
-                    .headers()
-                    .map(|h| h.iter().map(str::to_owned).collect())
-                    .unwrap_or_default();
+                let header: Vec<String> = r.headers().map(|h| h.iter().map(str::to_owned).collect()).unwrap_or_default();
                 axes.extend(header.iter().cloned());
                 rows.clear();
                 let max_rows = u128::from(max_cases) / grid_cases;
                 for rec in r.records() {
                     if rows.len() as u128 >= max_rows {
-                        errors.at(
-                            &at(t.file.span()),
-                            too_many(
-                                &format!(
-                                    "the table {csv_name} has more than {max_rows} rows{grid_what}"
-                                ),
-                                max_cases,
-                            ),
-                        );
+                        errors.at(&at(t.file.span()), too_many(&format!("the table {csv_name} has more than {max_rows} rows{grid_what}"), max_cases));
                         break;
                     }
                     match rec {
-                        Err(e) => errors.at(
-                            &Origin {
-                                file: csv_name.clone(),
-                                line: e.position().map_or(0, |p| p.line() as usize),
-                            },
-                            e,
-                        ),
+                        Err(e) => errors.at(&Origin { file: csv_name.clone(), line: e.position().map_or(0, |p| p.line() as usize) }, e),
                         Ok(rec) => {
                             let line = rec.position().map_or(0, |p| p.line() as usize);
-                            let o = Origin {
-                                file: csv_name.clone(),
-                                line,
-                            };
+                            let o = Origin { file: csv_name.clone(), line };
                             rows.push(
                                 header
                                     .iter()
@@ -549,10 +426,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
                     }
                 }
                 if rows.is_empty() {
-                    errors.at(
-                        &at(t.file.span()),
-                        format!("the table {csv_name} has no cases"),
-                    );
+                    errors.at(&at(t.file.span()), format!("the table {csv_name} has no cases"));
                 }
             }
         }
@@ -562,10 +436,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
             "lhs" | "latin-hypercube" => true,
             "random" => false,
             other => {
-                errors.at(
-                    &at(s.method.span()),
-                    format!("sample method '{other}' is unknown (use lhs or random)"),
-                );
+                errors.at(&at(s.method.span()), format!("sample method '{other}' is unknown (use lhs or random)"));
                 true
             }
         };
@@ -575,13 +446,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         }
         let cases = (n.max(0) as u128).saturating_mul(grid_cases);
         let n = if cases > u128::from(max_cases) {
-            errors.at(
-                &at(s.n.span()),
-                too_many(
-                    &format!("sample n = {n}{grid_what}: {cases} cases"),
-                    max_cases,
-                ),
-            );
+            errors.at(&at(s.n.span()), too_many(&format!("sample n = {n}{grid_what}: {cases} cases"), max_cases));
             0
         } else {
             n
@@ -589,30 +454,17 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         let mut ranges = Vec::new();
         for (k, v) in &s.ranges {
             let o = at(k.span());
-            let vals: Vec<Scalar> = v
-                .get_ref()
-                .iter()
-                .filter_map(|x| Scalar::from_toml(x.get_ref()))
-                .collect();
+            let vals: Vec<Scalar> = v.get_ref().iter().filter_map(|x| Scalar::from_toml(x.get_ref())).collect();
             match vals.as_slice() {
                 [lo, hi] if lo.as_f64().is_some() && hi.as_f64().is_some() => {
                     let integer = matches!((lo, hi), (Scalar::Int(_), Scalar::Int(_)));
                     let (a, b) = (lo.as_f64().unwrap_or(0.0), hi.as_f64().unwrap_or(0.0));
                     if a > b {
-                        errors.at(
-                            &o,
-                            format!(
-                                "{}: the range's low end {a} is above its high end {b}",
-                                k.get_ref()
-                            ),
-                        );
+                        errors.at(&o, format!("{}: the range's low end {a} is above its high end {b}", k.get_ref()));
                     }
                     ranges.push((k.get_ref().clone(), a, b, integer, o));
                 }
-                _ => errors.at(
-                    &o,
-                    format!("{}: a range is [low, high] with two numbers", k.get_ref()),
-                ),
+                _ => errors.at(&o, format!("{}: a range is [low, high] with two numbers", k.get_ref())),
             }
             axes.push(k.get_ref().clone());
         }
@@ -639,13 +491,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
     axes.extend(grid_axes);
     if raw.table.is_none() && raw.sample.is_none() && grid_cases > u128::from(max_cases) {
         let sizes: Vec<String> = grid.iter().map(|(_, v)| v.len().to_string()).collect();
-        errors.at(
-            &grid_origin,
-            too_many(
-                &format!("the grid's {} = {grid_cases} cases", sizes.join(" × ")),
-                max_cases,
-            ),
-        );
+        errors.at(&grid_origin, too_many(&format!("the grid's {} = {grid_cases} cases", sizes.join(" × ")), max_cases));
     }
     errors.into_result()?;
     let mut cases = Vec::new();
@@ -685,19 +531,10 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         allow_trace_miss: b.allow_trace_miss.unwrap_or(false),
         flexible_shaft: b.flexible_shaft.unwrap_or(false),
         results: b.results.unwrap_or(false),
-        pareto: raw
-            .plots
-            .and_then(|p| p.pareto)
-            .unwrap_or_else(|| "speed_error_rms_kmh".into()),
+        pareto: raw.plots.and_then(|p| p.pareto).unwrap_or_else(|| "speed_error_rms_kmh".into()),
         max_steps: crate::check::MAX_STEPS,
     };
-    Ok(Spec {
-        path: path.to_path_buf(),
-        fixed,
-        cases,
-        axes,
-        keys,
-    })
+    Ok(Spec { path: path.to_path_buf(), fixed, cases, axes, keys })
 }
 
 /// The kind of a key's value: `Value` of the FMU's parameter from a spec's scalar.
@@ -726,13 +563,6 @@ mod tests {
     #[test]
     fn the_generator_is_splitmix64() {
         let mut r = Rng(0);
-        assert_eq!(
-            [r.next_u64(), r.next_u64(), r.next_u64()],
-            [
-                0xe220_a839_7b1d_cdaf,
-                0x6e78_9e6a_a1b9_65f4,
-                0x06c4_5d18_8009_454f
-            ]
-        );
+        assert_eq!([r.next_u64(), r.next_u64(), r.next_u64()], [0xe220_a839_7b1d_cdaf, 0x6e78_9e6a_a1b9_65f4, 0x06c4_5d18_8009_454f]);
     }
 }

@@ -48,20 +48,12 @@ pub struct WorkerProcess {
 impl WorkerProcess {
     /// `exe`: the `hev` binary the workers run.
     pub fn new(exe: &Path, fmu_dir: &Path, out: &Path, limit: Option<std::time::Duration>) -> Self {
-        WorkerProcess {
-            exe: exe.to_path_buf(),
-            fmu_dir: fmu_dir.to_path_buf(),
-            out: out.to_path_buf(),
-            limit,
-            running: None,
-        }
+        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), limit, running: None }
     }
 
     fn start(&self) -> Result<Running, String> {
         let err = tempfile::tempfile().map_err(|e| format!("a file for a worker's stderr: {e}"))?;
-        let err_out = err
-            .try_clone()
-            .map_err(|e| format!("a worker's stderr: {e}"))?;
+        let err_out = err.try_clone().map_err(|e| format!("a worker's stderr: {e}"))?;
         let mut child = Command::new(&self.exe)
             .arg("sweep-case")
             .arg("--serve")
@@ -78,12 +70,7 @@ impl WorkerProcess {
             let _ = child.kill();
             return Err("a worker without its pipes".into());
         };
-        Ok(Running {
-            child,
-            stdin: Some(stdin),
-            stdout: BufReader::new(stdout),
-            err,
-        })
+        Ok(Running { child, stdin: Some(stdin), stdout: BufReader::new(stdout), err })
     }
 
     /// The row of planned case `p`, run in this worker (with `keep_results`, the run's files
@@ -96,32 +83,19 @@ impl WorkerProcess {
                 Err(e) => return error_row(&e),
             }
         }
-        let Some(w) = self.running.as_mut() else {
-            return error_row("no worker");
-        };
-        let entry = PlanEntry {
-            run_id: p.run_id.clone(),
-            case: p.case.clone(),
-            results: keep_results,
-        };
+        let Some(w) = self.running.as_mut() else { return error_row("no worker") };
+        let entry = PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: keep_results };
         let line = match serde_json::to_string(&entry) {
             Ok(l) => l,
             Err(e) => return error_row(&format!("the case as JSON: {e}")),
         };
-        let sent = w
-            .stdin
-            .as_mut()
-            .map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
+        let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
         if let (Ok(()), Some(limit)) = (&sent, self.limit)
             && !reply_within(&w.stdout, limit)
         {
             let _ = w.child.kill();
             let row = self.ended(&p.run_id);
-            return error_row(&format!(
-                "the run took longer than the limit of {} s a case (--case-timeout), and its worker was ended; {}",
-                limit.as_secs_f64(),
-                row.get("error").map_or("", String::as_str)
-            ));
+            return error_row(&format!("the run took longer than the limit of {} s a case (--case-timeout), and its worker was ended; {}", limit.as_secs_f64(), row.get("error").map_or("", String::as_str)));
         }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
@@ -134,9 +108,7 @@ impl WorkerProcess {
     /// The error row of a run whose worker ended without its reply; the worker is replaced at
     /// the next case.
     fn ended(&mut self, run_id: &str) -> Row {
-        let Some(mut w) = self.running.take() else {
-            return error_row("no worker");
-        };
+        let Some(mut w) = self.running.take() else { return error_row("no worker") };
         drop(w.stdin.take());
         let how = match w.child.wait() {
             Ok(status) => describe(status),
@@ -146,20 +118,8 @@ impl WorkerProcess {
         if w.err.rewind().is_ok() {
             let _ = (&w.err).take(1 << 20).read_to_string(&mut tail);
         }
-        let last = tail
-            .lines()
-            .rev()
-            .find(|l| !l.trim().is_empty())
-            .map(|l| {
-                format!(
-                    "; its last message: {}",
-                    l.chars().take(300).collect::<String>()
-                )
-            })
-            .unwrap_or_default();
-        error_row(&format!(
-            "the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"
-        ))
+        let last = tail.lines().rev().find(|l| !l.trim().is_empty()).map(|l| format!("; its last message: {}", l.chars().take(300).collect::<String>())).unwrap_or_default();
+        error_row(&format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"))
     }
 }
 
@@ -170,11 +130,7 @@ fn reply_within(stdout: &BufReader<ChildStdout>, limit: std::time::Duration) -> 
     if !stdout.buffer().is_empty() {
         return true;
     }
-    let mut fd = libc::pollfd {
-        fd: stdout.get_ref().as_raw_fd(),
-        events: libc::POLLIN,
-        revents: 0,
-    };
+    let mut fd = libc::pollfd { fd: stdout.get_ref().as_raw_fd(), events: libc::POLLIN, revents: 0 };
     let ms = i32::try_from(limit.as_millis()).unwrap_or(i32::MAX);
     loop {
         // SAFETY: poll on one pollfd this function owns, for a descriptor the reader holds open.
@@ -191,12 +147,7 @@ fn describe(status: std::process::ExitStatus) -> String {
     use std::os::unix::process::ExitStatusExt as _;
     match (status.code(), status.signal()) {
         (Some(c), _) => format!("exited with status {c}"),
-        (None, Some(s)) => format!(
-            "was killed by signal {s}{}",
-            signal_name(s)
-                .map(|n| format!(" ({n})"))
-                .unwrap_or_default()
-        ),
+        (None, Some(s)) => format!("was killed by signal {s}{}", signal_name(s).map(|n| format!(" ({n})")).unwrap_or_default()),
         _ => "ended".to_owned(),
     }
 }
@@ -221,16 +172,8 @@ fn row_of(reply: &str) -> Row {
         Err(e) => return error_row(&format!("the worker's reply is not JSON: {e}")),
     };
     if let Some(why) = v.get("refused") {
-        return error_row(&format!(
-            "the worker refused the case: {}",
-            why.as_str().unwrap_or_default()
-        ));
+        return error_row(&format!("the worker refused the case: {}", why.as_str().unwrap_or_default()));
     }
-    let Some(cells) = v.get("cells").and_then(|c| c.as_object()) else {
-        return error_row("the worker's reply has no cells");
-    };
-    cells
-        .iter()
-        .map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned()))
-        .collect()
+    let Some(cells) = v.get("cells").and_then(|c| c.as_object()) else { return error_row("the worker's reply has no cells") };
+    cells.iter().map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned())).collect()
 }

@@ -27,12 +27,7 @@ pub fn hostile_fmus_at(dir: &Path, instantiate_act: &str, act: &str) -> PathBuf 
 }
 
 /// [`hostile_fmus_at`] whose fmi2Terminate also does `terminate_act` (C) before the real one.
-pub fn hostile_fmus_all(
-    dir: &Path,
-    instantiate_act: &str,
-    act: &str,
-    terminate_act: &str,
-) -> PathBuf {
+pub fn hostile_fmus_all(dir: &Path, instantiate_act: &str, act: &str, terminate_act: &str) -> PathBuf {
     use std::io::{Read as _, Write as _};
     let fmus = dir.join("fmus");
     std::fs::create_dir(&fmus).unwrap();
@@ -42,13 +37,9 @@ pub fn hostile_fmus_all(
             std::fs::copy(e.path(), fmus.join(e.file_name())).unwrap();
         }
     }
-    let mut src =
-        zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
+    let mut src = zip::ZipArchive::new(std::fs::File::open(fmu_dir().join("Battery.fmu")).unwrap()).unwrap();
     let mut real = Vec::new();
-    src.by_name("binaries/linux64/Battery.so")
-        .unwrap()
-        .read_to_end(&mut real)
-        .unwrap();
+    src.by_name("binaries/linux64/Battery.so").unwrap().read_to_end(&mut real).unwrap();
     let lib = dir.join("lib");
     std::fs::create_dir(&lib).unwrap();
     std::fs::write(lib.join("Battery_real.so"), &real).unwrap();
@@ -118,19 +109,10 @@ int fmi2DoStep(void *c, double t, double h, int no_set) {
         .arg(&so)
         .arg(&c)
         .arg(format!("-L{}", lib.display()))
-        .args([
-            "-Wl,--no-as-needed",
-            "-l:Battery_real.so",
-            "-Wl,-rpath,$ORIGIN",
-            "-ldl",
-        ])
+        .args(["-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"])
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "gcc: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "gcc: {}", String::from_utf8_lossy(&o.stderr));
     let mut out = zip::ZipWriter::new(std::fs::File::create(fmus.join("Battery.fmu")).unwrap());
     for i in 0..src.len() {
         let e = src.by_index(i).unwrap();
@@ -138,12 +120,8 @@ int fmi2DoStep(void *c, double t, double h, int no_set) {
             out.raw_copy_file(e).unwrap();
         }
     }
-    for (name, bytes) in [
-        ("binaries/linux64/Battery_real.so", real),
-        ("binaries/linux64/Battery.so", std::fs::read(&so).unwrap()),
-    ] {
-        out.start_file(name, zip::write::SimpleFileOptions::default())
-            .unwrap();
+    for (name, bytes) in [("binaries/linux64/Battery_real.so", real), ("binaries/linux64/Battery.so", std::fs::read(&so).unwrap())] {
+        out.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
         out.write_all(&bytes).unwrap();
     }
     out.finish().unwrap();

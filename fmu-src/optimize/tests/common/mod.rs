@@ -16,9 +16,7 @@ pub fn synthetic(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed;
     (0..n)
         .map(|k| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let r = (s >> 33) as f64 / (1u64 << 31) as f64; // [0, 1)
             12e3 * (k as f64 * 0.37).sin() + 16e3 * (r - 0.5)
         })

@@ -20,12 +20,7 @@ pub fn scheduled_gear(gear: i32, v: f64, v_shift: &[f64; 4], v_downshift: f64) -
 
 impl Controller {
     pub(super) fn advance_conventional(&mut self, h: f64, t1: f64, u: f64, m: &Measurements) {
-        self.x.gear = scheduled_gear(
-            self.x.gear,
-            m.v_vehicle.max(0.0),
-            &self.p.v_shift,
-            self.p.v_downshift,
-        );
+        self.x.gear = scheduled_gear(self.x.gear, m.v_vehicle.max(0.0), &self.p.v_shift, self.p.v_downshift);
         let v_d = self.demand.speed(t1);
         let req = CouplingRequest {
             run: true,
@@ -43,12 +38,7 @@ impl Controller {
 
     /// The commands of the conventional car: eq. 2.1 on the engine (through the coupling: the
     /// start, the slipping launch), eq. 2.2 on the brake.
-    pub(super) fn conventional_commands(
-        &self,
-        c: &mut Commands,
-        d: &DriverSignals,
-        m: &Measurements,
-    ) {
+    pub(super) fn conventional_commands(&self, c: &mut Commands, d: &DriverSignals, m: &Measurements) {
         c.g_ice = 1.0;
         c.clutch_em = false;
         self.coupling_commands(c, d.drive, m);

@@ -42,12 +42,7 @@ pub struct CouplingRequest {
 impl Controller {
     /// The engine-speed PI on the accelerator (idle, launch): [1/(rad/s)] and [1/rad].
     pub(super) fn idle_pi(&self) -> Pi {
-        Pi {
-            k_p: self.p.k_p_idle,
-            k_i: self.p.k_i_idle,
-            lo: 0.0,
-            hi: 1.0,
-        }
+        Pi { k_p: self.p.k_p_idle, k_i: self.p.k_i_idle, lo: 0.0, hi: 1.0 }
     }
 
     /// Advances the coupling's state and its speed PI over `h` with the measurements held.
@@ -93,9 +88,7 @@ impl Controller {
         c.starter = launch == Launch::Cranking;
         c.clutch_ice = matches!(launch, Launch::Slipping | Launch::Driving);
         c.s_ice = match self.speed_target() {
-            Some(target) => self
-                .idle_pi()
-                .output(self.x.idle_integral, target - m.omega_ice),
+            Some(target) => self.idle_pi().output(self.x.idle_integral, target - m.omega_ice),
             None if launch == Launch::Driving => (drive + c.shaft_correction).clamp(0.0, 1.0), // eq. 2.1
             None => 0.0,
         };

@@ -37,10 +37,7 @@ pub use conventional::scheduled_gear;
 pub use driver::{Demand, Pi};
 pub use parallel::{EM_SPEED_MARGIN, ICE_REST_BRAKE, SOC_DRIVE_HYSTERESIS, SOC_FADE};
 pub use parameters::ControllerParameters;
-pub use rules::{
-    EmEnvelope, U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_battery_current,
-    em_duty_for_torque, em_envelope,
-};
+pub use rules::{EmEnvelope, U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_battery_current, em_duty_for_torque, em_envelope};
 pub use series::{CRANK_SPEED_FRACTION, SERIES_CURRENT_MARGIN, SERIES_SOC_FADE, series_point};
 
 use crate::cycle::DriveCycle;
@@ -99,15 +96,7 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    pub const NAMES: [&'static str; 7] = [
-        "conventional",
-        "excluding",
-        "mixed",
-        "series",
-        "ecms",
-        "mpc",
-        "replay",
-    ];
+    pub const NAMES: [&'static str; 7] = ["conventional", "excluding", "mixed", "series", "ecms", "mpc", "replay"];
 
     pub fn from_name(name: &str) -> Result<Self, String> {
         match name.trim().to_ascii_lowercase().as_str() {
@@ -118,22 +107,12 @@ impl Strategy {
             "ecms" => Ok(Strategy::Ecms),
             "mpc" => Ok(Strategy::Mpc),
             "replay" => Ok(Strategy::Replay),
-            _ => Err(format!(
-                "strategy '{name}' is unknown; the known strategies are {}",
-                Strategy::NAMES.join(", ")
-            )),
+            _ => Err(format!("strategy '{name}' is unknown; the known strategies are {}", Strategy::NAMES.join(", "))),
         }
     }
 
     pub fn is_parallel(self) -> bool {
-        matches!(
-            self,
-            Strategy::Excluding
-                | Strategy::Mixed
-                | Strategy::Ecms
-                | Strategy::Mpc
-                | Strategy::Replay
-        )
+        matches!(self, Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc | Strategy::Replay)
     }
 
     /// Does the strategy take its power split from a [`PowerSplitPolicy`]?
@@ -163,6 +142,7 @@ pub struct PolicySplit {
 pub trait PowerSplitPolicy: std::fmt::Debug + Send + Sync {
     fn split(&self, t: f64, soc: f64) -> Result<PolicySplit, String>;
 }
+
 
 /// What propels the vehicle (the `mode` output).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -335,19 +315,14 @@ pub struct Controller {
 }
 
 impl Controller {
-    pub fn new(
-        p: ControllerParameters,
-        strategy: Strategy,
-        cycle: DriveCycle,
-    ) -> Result<Self, String> {
+    pub fn new(p: ControllerParameters, strategy: Strategy, cycle: DriveCycle) -> Result<Self, String> {
         p.check()?;
         let (line, series) = if strategy == Strategy::Conventional {
             (None, (0.0, 0.0, 0.0))
         } else {
             let ep = EngineParameters::with_displacement(p.v_d);
             let line = OperatingLine::default_for(&ep)?;
-            if strategy == Strategy::Series && !(p.p_series > 0.0 && p.p_series <= line.max_power())
-            {
+            if strategy == Strategy::Series && !(p.p_series > 0.0 && p.p_series <= line.max_power()) {
                 return Err(format!(
                     "P_series = {} W must lie in (0, {:.0}] W, the power range of the optimal operating line of a {} L engine",
                     p.p_series,
@@ -392,41 +367,21 @@ impl Controller {
             soc: None,
         };
         let series_boost = match &line {
-            Some(l) if strategy == Strategy::Series => {
-                series_point(l, p.p_series_max.max(p.p_series).min(l.max_power()))
-            }
+            Some(l) if strategy == Strategy::Series => series_point(l, p.p_series_max.max(p.p_series).min(l.max_power())),
             _ => series,
         };
-        Ok(Controller {
-            p,
-            strategy,
-            demand: Demand::new(cycle),
-            line,
-            series_point: series,
-            series_boost,
-            x,
-            out: Commands::default(),
-        })
+        Ok(Controller { p, strategy, demand: Demand::new(cycle), line, series_point: series, series_boost, x, out: Commands::default() })
     }
 
     fn driver_pi(&self) -> Pi {
-        Pi {
-            k_p: self.p.k_p,
-            k_i: self.p.k_i,
-            lo: -1.0,
-            hi: 1.0,
-        }
+        Pi { k_p: self.p.k_p, k_i: self.p.k_i, lo: -1.0, hi: 1.0 }
     }
 
     /// Sets the states for a start at `t0` and computes the commands there.
     pub fn initialize(&mut self, t0: f64, m: &Measurements) {
         let v = m.v_vehicle.max(0.0);
         self.x.driver_integral = 0.0;
-        self.x.source = if self.wants_em(v, Source::Em, m) {
-            Source::Em
-        } else {
-            Source::Ice
-        };
+        self.x.source = if self.wants_em(v, Source::Em, m) { Source::Em } else { Source::Ice };
         self.x.switching_from = None;
         self.x.genset_on = self.strategy == Strategy::Series && m.soc < self.p.soc_on;
         self.x.gen_integral = 0.0;
@@ -438,9 +393,7 @@ impl Controller {
             // The hybrids start with the engine off; it is started when needed.
             _ => Launch::Off,
         };
-        self.x.gear = (1..=5).fold(1, |g, _| {
-            scheduled_gear(g, v, &self.p.v_shift, self.p.v_downshift)
-        });
+        self.x.gear = (1..=5).fold(1, |g, _| scheduled_gear(g, v, &self.p.v_shift, self.p.v_downshift));
         self.x.p_request = m.p_ice.max(0.0);
         self.x.shaft_integral = 0.0;
         self.x.shaft_filter = m.omega_final - m.omega_wheel;
@@ -463,19 +416,11 @@ impl Controller {
     /// [`Controller::step`] with an online power-split policy (strategies ecms and mpc): the
     /// policy is evaluated at t from the measured SOC when its period is due (before any
     /// state changes: on `Err` the controller is unchanged), and its split held.
-    pub fn step_with_policy(
-        &mut self,
-        t: f64,
-        h: f64,
-        m: &Measurements,
-        policy: &dyn PowerSplitPolicy,
-    ) -> Result<&Commands, String> {
+    pub fn step_with_policy(&mut self, t: f64, h: f64, m: &Measurements, policy: &dyn PowerSplitPolicy) -> Result<&Commands, String> {
         if self.strategy.uses_policy() && t >= self.x.next_split - 1e-9 {
             let s = policy.split(t, self.plausible_soc(h, m.soc))?;
             if !(s.p_ice.is_finite() && s.p_em.is_finite() && s.p_demand.is_finite()) {
-                return Err(format!(
-                    "the power-split policy returned a non-finite split at t = {t} s"
-                ));
+                return Err(format!("the power-split policy returned a non-finite split at t = {t} s"));
             }
             self.x.split = s;
             // next evaluation on the grid of split_period
@@ -498,11 +443,7 @@ impl Controller {
         match self.x.soc {
             Some(used) if used.is_finite() && soc.is_finite() => {
                 let max_move = SOC_RATE_MAX * h;
-                if (soc - used).abs() <= max_move {
-                    soc
-                } else {
-                    used + max_move.copysign(soc - used)
-                }
+                if (soc - used).abs() <= max_move { soc } else { used + max_move.copysign(soc - used) }
             }
             _ => soc,
         }
@@ -517,20 +458,14 @@ impl Controller {
         // Driver PI, eqs. 2.1–2.3: e = v_demand − v_actual, ∫e exact over the step.
         let e_int = self.demand.integral(t, t1) - v * h;
         let e1 = self.demand.speed(t1) - v;
-        let u = self
-            .driver_pi()
-            .step(&mut self.x.driver_integral, e_int, e1);
+        let u = self.driver_pi().step(&mut self.x.driver_integral, e_int, e1);
         // Power request of the CVT: first-order filter, exact over the step, of the larger of
         // the measured ICE power and the accelerator's share of the line's maximum power (so
         // that a saturated accelerator moves the engine up its line towards more power).
         let a = 1.0 - (-h / self.p.tau_cvt).exp();
         let p_max = self.line.as_ref().map_or(0.0, OperatingLine::max_power);
         // (The accelerator counts only while it drives the car: not while idling or slipping.)
-        let throttle = if self.x.launch == Launch::Driving {
-            self.out.s_ice
-        } else {
-            0.0
-        };
+        let throttle = if self.x.launch == Launch::Driving { self.out.s_ice } else { 0.0 };
         let mut target = m.p_ice.max(0.0).max(throttle * p_max);
         if self.strategy.uses_policy() && self.x.split.p_ice > parallel::P_ICE_PLANNED_MIN {
             // the planned ICE power plus what it charges (P_em < 0) sets the operating point
@@ -547,10 +482,7 @@ impl Controller {
             self.x.u_filtered = m.u_batt;
         }
         self.x.u_filtered += (m.u_batt - self.x.u_filtered) * (1.0 - (-h / U_BATT_FILTER).exp());
-        let m = &Measurements {
-            u_batt: self.x.u_filtered,
-            ..*m
-        };
+        let m = &Measurements { u_batt: self.x.u_filtered, ..*m };
         let before = self.x.launch;
         self.out = self.run_strategy(t1, Some(h), u, m);
         if before != Launch::Driving && self.x.launch == Launch::Driving && self.line.is_some() {
@@ -582,11 +514,7 @@ impl Controller {
                 self.series_commands(&mut c, &d, m);
                 c
             }
-            Strategy::Excluding
-            | Strategy::Mixed
-            | Strategy::Ecms
-            | Strategy::Mpc
-            | Strategy::Replay => {
+            Strategy::Excluding | Strategy::Mixed | Strategy::Ecms | Strategy::Mpc | Strategy::Replay => {
                 if let Some(h) = h {
                     self.advance_parallel(h, t1, u, m);
                 }
@@ -610,13 +538,7 @@ impl Controller {
             shaft_correction: self.shaft_correction(m),
             ..Commands::default()
         };
-        (
-            c,
-            DriverSignals {
-                drive: u.max(0.0),
-                brake: (-u).max(0.0),
-            },
-        )
+        (c, DriverSignals { drive: u.max(0.0), brake: (-u).max(0.0) })
     }
 }
 

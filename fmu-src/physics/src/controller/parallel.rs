@@ -29,10 +29,7 @@
 
 use super::coupling::CouplingRequest;
 use super::rules::{U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_torque, em_envelope};
-use super::{
-    Commands, Controller, DriverSignals, Launch, Measurements, Mode, STANDSTILL_SPEED, Source,
-    Strategy,
-};
+use super::{Commands, Controller, DriverSignals, Launch, Measurements, Mode, STANDSTILL_SPEED, Source, Strategy};
 
 /// The EM propels again once the SOC is this far above `SOC_min_drive` (hysteresis of the
 /// charge-sustaining fallback).
@@ -73,11 +70,7 @@ impl Controller {
     /// May the EM propel (parallel strategies)? With hysteresis: once below `SOC_min_drive`, not
     /// before the SOC is `SOC_DRIVE_HYSTERESIS` above it again.
     pub(super) fn em_available(&self, m: &Measurements) -> bool {
-        let soc_min = if self.x.source == Source::Em {
-            self.p.soc_min_drive
-        } else {
-            self.p.soc_min_drive + SOC_DRIVE_HYSTERESIS
-        };
+        let soc_min = if self.x.source == Source::Em { self.p.soc_min_drive } else { self.p.soc_min_drive + SOC_DRIVE_HYSTERESIS };
         m.soc >= soc_min && m.i_discharge_available > 0.0
     }
 
@@ -88,24 +81,12 @@ impl Controller {
             // is absent leaves the split at zero: EM only, the ICE when the battery cannot).
             // The quasi-static split knows no clutch: at low speed the CVT cannot bring the
             // ICE up to its operating-line speed for the planned power, so the EM launches.
-            let omega_req = self
-                .line
-                .as_ref()
-                .map_or(self.p.omega_idle, |l| l.omega.eval(self.x.split.p_ice))
-                .max(self.p.omega_idle);
-            let reach = self.p.g_ice_max
-                * self.p.g_f
-                * m.omega_wheel.max(0.0)
-                * if current == Source::Ice { 1.1 } else { 1.0 };
-            return (self.x.split.p_ice <= P_ICE_PLANNED_MIN || reach < omega_req)
-                && self.em_available(m);
+            let omega_req = self.line.as_ref().map_or(self.p.omega_idle, |l| l.omega.eval(self.x.split.p_ice)).max(self.p.omega_idle);
+            let reach = self.p.g_ice_max * self.p.g_f * m.omega_wheel.max(0.0) * if current == Source::Ice { 1.1 } else { 1.0 };
+            return (self.x.split.p_ice <= P_ICE_PLANNED_MIN || reach < omega_req) && self.em_available(m);
         }
         let v_limit = self.em_speed_limit(m.soc);
-        let limit = if current == Source::Em {
-            v_limit
-        } else {
-            v_limit - self.p.v_hysteresis
-        };
+        let limit = if current == Source::Em { v_limit } else { v_limit - self.p.v_hysteresis };
         v < limit && self.em_available(m)
     }
 
@@ -151,11 +132,7 @@ impl Controller {
         // The machine's speed if coupled, at the vehicle speed plus the hysteresis.
         let omega = self.p.g_em * self.p.g_f * m.omega_wheel.max(0.0) * (v + hyst) / v;
         let rated = self.p.em.omega_max <= 0.0 || omega < EM_SPEED_MARGIN * self.p.em.omega_max;
-        let u = if m.u_batt > U_BATT_CONNECTED {
-            m.u_batt
-        } else {
-            U_BATT_NOMINAL
-        };
+        let u = if m.u_batt > U_BATT_CONNECTED { m.u_batt } else { U_BATT_NOMINAL };
         rated && em_envelope(&self.p, omega).emf < EM_SPEED_MARGIN * u
     }
 
@@ -165,16 +142,8 @@ impl Controller {
     /// ICE running above `v_em_limit`: its EM may not propel there (one source at a time) and so
     /// could not cover the restart.
     pub(super) fn ice_rests(&self, u: f64, m: &Measurements) -> bool {
-        let braking = if self.x.source == Source::Em {
-            u <= 0.0
-        } else {
-            u < -ICE_REST_BRAKE
-        };
-        self.strategy == Strategy::Mixed
-            && braking
-            && self.x.behind.is_none()
-            && self.em_coupling_allowed(self.out.clutch_em, m)
-            && self.em_available(m)
+        let braking = if self.x.source == Source::Em { u <= 0.0 } else { u < -ICE_REST_BRAKE };
+        self.strategy == Strategy::Mixed && braking && self.x.behind.is_none() && self.em_coupling_allowed(self.out.clutch_em, m) && self.em_available(m)
     }
 
     pub(super) fn switch_duration(&self) -> f64 {
@@ -191,22 +160,14 @@ impl Controller {
         let v = m.v_vehicle.max(0.0);
         if let Some((from, elapsed)) = self.x.switching_from {
             let elapsed = elapsed + h;
-            self.x.switching_from = if elapsed >= self.switch_duration() {
-                None
-            } else {
-                Some((from, elapsed))
-            };
+            self.x.switching_from = if elapsed >= self.switch_duration() { None } else { Some((from, elapsed)) };
         }
         // Behind the cycle with the source in use at its limit (seen in the last commands)?
         let e1 = self.demand.speed(t1) - m.v_vehicle;
         let limited = match self.x.source {
             Source::Em => self.out.em_saturated || !self.em_available(m),
             // (an online policy shares the demand: its EM at its limit leaves the ICE short)
-            Source::Ice => {
-                self.x.launch == Launch::Driving
-                    && (self.out.s_ice >= 0.99
-                        || (self.strategy.uses_policy() && self.out.em_saturated))
-            }
+            Source::Ice => self.x.launch == Launch::Driving && (self.out.s_ice >= 0.99 || (self.strategy.uses_policy() && self.out.em_saturated)),
         };
         self.update_behind(h, e1, u, limited);
         // The driver sees the trace ahead (as a chassis-dynamometer driver's aid shows it): a
@@ -236,8 +197,7 @@ impl Controller {
             stop: m.omega_ice < self.p.omega_idle && u <= 0.0,
             synchronized: {
                 let node = self.p.g_f * m.omega_final.max(0.0);
-                node > 0.0
-                    && (self.p.g_ice_min * node..=self.p.g_ice_max * node).contains(&m.omega_ice)
+                node > 0.0 && (self.p.g_ice_min * node..=self.p.g_ice_max * node).contains(&m.omega_ice)
             },
         };
         self.advance_coupling(h, req, m);
@@ -250,21 +210,13 @@ impl Controller {
         if self.strategy.uses_policy() && ice_run && self.x.switching_from.is_none() {
             // Both propel in the ratio of the policy's split (the driver PI's demand shared).
             let (p_ice, p_em) = (self.x.split.p_ice.max(0.0), self.x.split.p_em.max(0.0));
-            w_em = if p_ice + p_em > 0.0 {
-                p_em / (p_ice + p_em)
-            } else {
-                0.0
-            };
+            w_em = if p_ice + p_em > 0.0 { p_em / (p_ice + p_em) } else { 0.0 };
             w_ice = 1.0 - w_em;
         }
         if self.x.behind.is_some() {
             (w_em, w_ice, ice_run) = (1.0, 1.0, true);
         }
-        Plan {
-            w_em,
-            w_ice,
-            ice_run,
-        }
+        Plan { w_em, w_ice, ice_run }
     }
 
     /// Propulsion weights of the EM and the ICE, and whether the ICE clutch is closed, for the
@@ -280,11 +232,7 @@ impl Controller {
         let to = self.x.source;
         let (w_from, w_to, to_engaged, from_engaged) = if self.p.zero_torque_switch {
             let x = elapsed / self.p.zero_torque_time.max(f64::MIN_POSITIVE);
-            if x < 1.0 {
-                (1.0 - x, 0.0, false, true)
-            } else {
-                (0.0, (x - 1.0).min(1.0), true, false)
-            }
+            if x < 1.0 { (1.0 - x, 0.0, false, true) } else { (0.0, (x - 1.0).min(1.0), true, false) }
         } else {
             let x = (elapsed / self.p.overlap_time.max(f64::MIN_POSITIVE)).min(1.0);
             (1.0 - x, x, true, true)
@@ -294,22 +242,14 @@ impl Controller {
             (_, Source::Ice) => to_engaged,
             _ => false,
         };
-        let (w_em, w_ice) = if to == Source::Ice {
-            (w_from, w_to)
-        } else {
-            (w_to, w_from)
-        };
+        let (w_em, w_ice) = if to == Source::Ice { (w_from, w_to) } else { (w_to, w_from) };
         (w_em, w_ice, ice_engaged)
     }
 
     pub(super) fn parallel_commands(&self, c: &mut Commands, d: &DriverSignals, m: &Measurements) {
         let DriverSignals { drive, brake } = *d;
         let v = m.v_vehicle.max(0.0);
-        let Plan {
-            mut w_em,
-            mut w_ice,
-            ice_run,
-        } = self.parallel_plan();
+        let Plan { mut w_em, mut w_ice, ice_run } = self.parallel_plan();
         let policy = self.strategy.uses_policy();
         c.behind = self.x.behind.is_some();
         // The EM clutch: closed below v_em_disengage (hysteresis). While the car is behind, and
@@ -329,44 +269,20 @@ impl Controller {
         }
         // CVT ratio from the optimal operating line (2.3.7); while the clutch slips, the ratio
         // that brings the final node to the engine's speed (the clutch then locks).
-        let omega_req = self
-            .line
-            .as_ref()
-            .map_or(self.p.omega_idle, |l| l.omega.eval(self.x.p_request))
-            .max(self.p.omega_idle);
+        let omega_req = self.line.as_ref().map_or(self.p.omega_idle, |l| l.omega.eval(self.x.p_request)).max(self.p.omega_idle);
         c.omega_ice_request = omega_req;
         c.g_ice = if self.x.launch == Launch::Slipping {
-            cvt_ratio(
-                m.omega_ice,
-                m.omega_final,
-                self.p.g_f,
-                self.p.g_ice_min,
-                self.p.g_ice_max,
-            )
+            cvt_ratio(m.omega_ice, m.omega_final, self.p.g_f, self.p.g_ice_min, self.p.g_ice_max)
         } else {
-            cvt_ratio(
-                omega_req,
-                m.omega_wheel,
-                self.p.g_f,
-                self.p.g_ice_min,
-                self.p.g_ice_max,
-            )
+            cvt_ratio(omega_req, m.omega_wheel, self.p.g_f, self.p.g_ice_min, self.p.g_ice_max)
         };
         // The EM's torque request (eq. 2.3 as a torque: the driver's signal times the machine's
         // torque rating): its propelling share, the mixed strategy's assist, regenerative
         // braking first (eq. 2.2: the friction brake takes the rest), and charging while the
         // ICE drives below SOC_target (or as the policy's split says).
         let t_scale = self.em_torque_scale();
-        let assist = if self.strategy == Strategy::Mixed {
-            (drive - self.assist_threshold(m.soc)).max(0.0) * (1.0 - w_em)
-        } else {
-            0.0
-        };
-        let t_drive = if em_drive_possible {
-            (w_em * drive + assist).min(1.0) * t_scale
-        } else {
-            0.0
-        };
+        let assist = if self.strategy == Strategy::Mixed { (drive - self.assist_threshold(m.soc)).max(0.0) * (1.0 - w_em) } else { 0.0 };
+        let t_drive = if em_drive_possible { (w_em * drive + assist).min(1.0) * t_scale } else { 0.0 };
         let p_chg = if !(ice_on && drive > 0.0) {
             0.0
         } else if policy && em_drive_possible {
@@ -379,19 +295,14 @@ impl Controller {
         let t_charge = p_chg / m.omega_em.abs().max(1.0);
         let t_regen = brake * t_scale;
         // The EM clutch is open when the EM may neither propel, charge nor regenerate.
-        c.clutch_em = em_speed_ok
-            && (em_drive_possible || t_charge > 0.0 || (brake > 0.0 && m.i_charge_available > 0.0));
+        c.clutch_em = em_speed_ok && (em_drive_possible || t_charge > 0.0 || (brake > 0.0 && m.i_charge_available > 0.0));
         let mut regen_taken = 0.0;
         if c.clutch_em {
             let t_req = t_drive - t_regen - t_charge + c.shaft_correction * t_scale;
             let em = self.command_em(c, t_req, w_em * drive + assist, brake, m);
             regen_taken = em.regen_taken;
             if t_drive > 0.0 && em.torque > 0.0 {
-                c.mode = if ice_on && w_ice * drive > 0.0 {
-                    Mode::Both
-                } else {
-                    Mode::Em
-                };
+                c.mode = if ice_on && w_ice * drive > 0.0 { Mode::Both } else { Mode::Em };
             }
         } else {
             // Declutched, the machine spins on its own: the chopper holds it at zero current
@@ -414,11 +325,6 @@ impl Controller {
     /// The EM torque per unit of the driver's signal [N·m]: its torque rating (or, without
     /// one, its current rating times k_em).
     pub(super) fn em_torque_scale(&self) -> f64 {
-        if self.p.em.t_max > 0.0 {
-            self.p.em.t_max
-        } else {
-            self.p.em.k * self.p.em.i_motor_max
-        }
-        .max(f64::MIN_POSITIVE)
+        if self.p.em.t_max > 0.0 { self.p.em.t_max } else { self.p.em.k * self.p.em.i_motor_max }.max(f64::MIN_POSITIVE)
     }
 }

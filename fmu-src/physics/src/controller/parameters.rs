@@ -222,39 +222,23 @@ impl ControllerParameters {
             ("ecms_k_p", self.ecms_k_p),
         ];
         if let Some((name, x)) = reals.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
-            return Err(format!(
-                "{name} = {x} must be a finite, non-negative number"
-            ));
+            return Err(format!("{name} = {x} must be a finite, non-negative number"));
         }
         if !(self.tau_cvt > 0.0 && self.tau_d_shaft > 0.0 && self.r_gen > 0.0) {
             return Err("tau_cvt, tau_d_shaft and R_gen must be positive".into());
         }
-        self.em
-            .check()
-            .map_err(|e| format!("the traction EM: {e}"))?;
+        self.em.check().map_err(|e| format!("the traction EM: {e}"))?;
         if !(self.split_period.is_finite() && self.split_period > 0.0) {
-            return Err(format!(
-                "split_period = {} s must be positive",
-                self.split_period
-            ));
+            return Err(format!("split_period = {} s must be positive", self.split_period));
         }
         if !(self.mpc_horizon.is_finite() && self.mpc_horizon >= 1.0) {
-            return Err(format!(
-                "mpc_horizon = {} s must be at least 1 s",
-                self.mpc_horizon
-            ));
+            return Err(format!("mpc_horizon = {} s must be at least 1 s", self.mpc_horizon));
         }
         if !(0.0..=1.0).contains(&self.soc_min_drive) {
-            return Err(format!(
-                "SOC_min_drive = {} must lie in [0, 1]",
-                self.soc_min_drive
-            ));
+            return Err(format!("SOC_min_drive = {} must lie in [0, 1]", self.soc_min_drive));
         }
         if !(0.0 <= self.soc_on && self.soc_on < self.soc_off && self.soc_off <= 1.0) {
-            return Err(format!(
-                "SOC_on = {} must be below SOC_off = {} (both in [0, 1])",
-                self.soc_on, self.soc_off
-            ));
+            return Err(format!("SOC_on = {} must be below SOC_off = {} (both in [0, 1])", self.soc_on, self.soc_off));
         }
         if self.v_em_limit > self.v_em_disengage {
             return Err(format!(
@@ -262,12 +246,8 @@ impl ControllerParameters {
                 self.v_em_limit, self.v_em_disengage
             ));
         }
-        if !(self.g_ice_min > 0.0 && self.g_ice_min <= self.g_ice_max && self.g_ice_max.is_finite())
-        {
-            return Err(format!(
-                "the CVT limits G_ice_min = {} and G_ice_max = {} must satisfy 0 < min <= max",
-                self.g_ice_min, self.g_ice_max
-            ));
+        if !(self.g_ice_min > 0.0 && self.g_ice_min <= self.g_ice_max && self.g_ice_max.is_finite()) {
+            return Err(format!("the CVT limits G_ice_min = {} and G_ice_max = {} must satisfy 0 < min <= max", self.g_ice_min, self.g_ice_max));
         }
         if !(self.g_f.is_finite() && self.g_f > 0.0) {
             return Err(format!("G_f = {} must be positive", self.g_f));
@@ -288,16 +268,10 @@ impl ControllerParameters {
             ));
         }
         if self.clutch_launch_engagement > 1.0 {
-            return Err(format!(
-                "clutch_launch_engagement = {} must lie in [0, 1]",
-                self.clutch_launch_engagement
-            ));
+            return Err(format!("clutch_launch_engagement = {} must lie in [0, 1]", self.clutch_launch_engagement));
         }
         if self.omega_launch < self.omega_idle {
-            return Err(format!(
-                "omega_launch = {} rad/s must not be below omega_idle = {} rad/s",
-                self.omega_launch, self.omega_idle
-            ));
+            return Err(format!("omega_launch = {} rad/s must not be below omega_idle = {} rad/s", self.omega_launch, self.omega_idle));
         }
         Ok(())
     }

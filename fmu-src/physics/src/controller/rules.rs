@@ -16,22 +16,14 @@ pub const U_BATT_CONNECTED: f64 = 1.0;
 /// with more than |i_batt| (the largest charge current, at S = e/(2u), is e²/(4 u r)).
 pub fn em_duty_for_battery_current(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
     let d = e * e + 4.0 * u * r * i_batt;
-    if d <= 0.0 {
-        0.0
-    } else {
-        ((e + d.sqrt()) / (2.0 * u)).max(0.0)
-    }
+    if d <= 0.0 { 0.0 } else { ((e + d.sqrt()) / (2.0 * u)).max(0.0) }
 }
 
 /// The CVT ratio for an ICE speed request at a wheel speed (2.3.7, G_ice = ω_ice,req /
 /// ω_prop,req with the Driveline's ω_ice = G_ice G_f ω_final), within the CVT limits.
 pub fn cvt_ratio(omega_ice_req: f64, omega_wheel: f64, g_f: f64, g_min: f64, g_max: f64) -> f64 {
     let prop = g_f * omega_wheel.max(0.0);
-    if prop <= 0.0 {
-        g_max
-    } else {
-        (omega_ice_req / prop).clamp(g_min, g_max)
-    }
+    if prop <= 0.0 { g_max } else { (omega_ice_req / prop).clamp(g_min, g_max) }
 }
 
 /// What the traction EM gives for a torque request ([`Controller::command_em`]).
@@ -50,28 +42,13 @@ impl Controller {
     /// `m` allows), the request itself and whether the EM is at its limit: the envelope or the
     /// battery cut the request, or the driver already asks all it has (`asked`, the driver's
     /// share of the EM's rating, at 1).
-    pub(super) fn command_em(
-        &self,
-        c: &mut Commands,
-        t_req: f64,
-        asked: f64,
-        brake: f64,
-        m: &Measurements,
-    ) -> EmApplied {
+    pub(super) fn command_em(&self, c: &mut Commands, t_req: f64, asked: f64, brake: f64, m: &Measurements) -> EmApplied {
         let (s, current, torque) = em_duty_for_torque(&self.p, t_req, m);
         c.s_em = s;
         c.t_em_request = t_req;
         c.em_saturated = t_req > 0.0 && (torque < 0.98 * t_req || asked >= 0.999);
-        let regen_taken = if brake > 0.0 {
-            ((-torque).max(0.0) / self.em_torque_scale()).min(brake)
-        } else {
-            0.0
-        };
-        EmApplied {
-            current,
-            torque,
-            regen_taken,
-        }
+        let regen_taken = if brake > 0.0 { ((-torque).max(0.0) / self.em_torque_scale()).min(brake) } else { 0.0 };
+        EmApplied { current, torque, regen_taken }
     }
 
     /// The catch-up rule shared by the parallel and series strategies (so that a car follows the
@@ -127,17 +104,8 @@ pub fn em_envelope(p: &super::ControllerParameters, omega: f64) -> EmEnvelope {
     let k_eff = p.em.k_eff(omega);
     let lim = p.em.current_limits(omega);
     // ω ≥ 0 in a vehicle driving forwards: the positive limit motors, the negative generates.
-    let (i_motor, i_generator) = if omega >= 0.0 {
-        (lim.positive, lim.negative)
-    } else {
-        (lim.negative, lim.positive)
-    };
-    EmEnvelope {
-        k_eff,
-        emf: k_eff * omega,
-        i_motor,
-        i_generator,
-    }
+    let (i_motor, i_generator) = if omega >= 0.0 { (lim.positive, lim.negative) } else { (lim.negative, lim.positive) };
+    EmEnvelope { k_eff, emf: k_eff * omega, i_motor, i_generator }
 }
 
 /// The largest motoring current of a machine with back-EMF `e` and resistance `r` whose battery
@@ -155,38 +123,19 @@ pub fn em_current_for_discharge(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
 pub fn em_current_for_charge(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
     let e = e.max(0.0);
     let d = e * e - 4.0 * r * u * i_batt.max(0.0);
-    if d <= 0.0 {
-        e / r
-    } else {
-        ((e - d.sqrt()) / (2.0 * r)).max(0.0)
-    }
+    if d <= 0.0 { e / r } else { ((e - d.sqrt()) / (2.0 * r)).max(0.0) }
 }
 
 /// The EM's duty for a torque request (eq. 2.3 with the machine's inverse steady state, eq. 2.15
 /// at di/dt = 0: S = (k_eff ω + R i)/u with i = T/k_eff), within the machine's envelope, the
 /// battery's available currents and S ∈ [0, 1] (a negative duty would plug the machine). Returns
 /// the duty, the steady current it gives and that current's torque.
-pub fn em_duty_for_torque(
-    p: &super::ControllerParameters,
-    torque: f64,
-    m: &Measurements,
-) -> (f64, f64, f64) {
-    let u = if m.u_batt > U_BATT_CONNECTED {
-        m.u_batt
-    } else {
-        U_BATT_NOMINAL
-    };
+pub fn em_duty_for_torque(p: &super::ControllerParameters, torque: f64, m: &Measurements) -> (f64, f64, f64) {
+    let u = if m.u_batt > U_BATT_CONNECTED { m.u_batt } else { U_BATT_NOMINAL };
     let env = em_envelope(p, m.omega_em);
     let r = p.em.resistance;
-    let hi = env.i_motor.min(em_current_for_discharge(
-        env.emf,
-        r,
-        u,
-        m.i_discharge_available,
-    ));
-    let lo = -env
-        .i_generator
-        .min(em_current_for_charge(env.emf, r, u, m.i_charge_available));
+    let hi = env.i_motor.min(em_current_for_discharge(env.emf, r, u, m.i_discharge_available));
+    let lo = -env.i_generator.min(em_current_for_charge(env.emf, r, u, m.i_charge_available));
     let i = (torque / env.k_eff).clamp(lo.min(0.0), hi.max(0.0));
     let s = ((env.emf + r * i) / u).clamp(0.0, 1.0);
     // the current that duty gives in steady state (less than asked where the voltage binds:

@@ -23,11 +23,7 @@ pub const SERIES_SOC_FADE: f64 = 0.05;
 /// The series operating point of a displacement: the optimal line's speed, accelerator signal and
 /// torque at the power `p_series`.
 pub fn series_point(line: &OperatingLine, p_series: f64) -> (f64, f64, f64) {
-    (
-        line.omega.eval(p_series),
-        line.s_ice.eval(p_series),
-        line.torque.eval(p_series),
-    )
+    (line.omega.eval(p_series), line.s_ice.eval(p_series), line.torque.eval(p_series))
 }
 
 impl Controller {
@@ -62,20 +58,11 @@ impl Controller {
     /// The genset's operating point (speed, accelerator, torque): the one point of 3.4, or the
     /// boost point `P_series_max` while the car is behind.
     pub(super) fn genset_set_point(&self) -> (f64, f64, f64) {
-        if self.x.behind.is_some() {
-            self.series_boost
-        } else {
-            self.series_point
-        }
+        if self.x.behind.is_some() { self.series_boost } else { self.series_point }
     }
 
     pub(super) fn gen_pi(&self) -> Pi {
-        Pi {
-            k_p: self.p.k_p_gen,
-            k_i: self.p.k_i_gen,
-            lo: -1.0,
-            hi: 1.0,
-        }
+        Pi { k_p: self.p.k_p_gen, k_i: self.p.k_i_gen, lo: -1.0, hi: 1.0 }
     }
 
     /// The battery currents the traction EM may draw and give [A] (discharge, charge): with
@@ -86,16 +73,9 @@ impl Controller {
     /// the battery's available currents.
     pub(super) fn series_battery_budget(&self, m: &Measurements) -> (f64, f64) {
         if m.u_batt.is_nan() || m.u_batt <= U_BATT_CONNECTED {
-            return (
-                m.i_discharge_available.max(0.0),
-                m.i_charge_available.max(0.0),
-            );
+            return (m.i_discharge_available.max(0.0), m.i_charge_available.max(0.0));
         }
-        let i_gen = if self.series_cranking(m) {
-            m.i_gen.max(self.p.i_crank)
-        } else {
-            m.i_gen
-        };
+        let i_gen = if self.series_cranking(m) { m.i_gen.max(self.p.i_crank) } else { m.i_gen };
         let i_dis = (self.series_battery_share(m) - i_gen - SERIES_CURRENT_MARGIN).max(0.0);
         let i_chg = (m.i_charge_available + m.i_gen - SERIES_CURRENT_MARGIN).max(0.0);
         (i_dis, i_chg)
@@ -104,8 +84,7 @@ impl Controller {
     /// Series: the discharge current the EM may take from the battery itself [A]:
     /// i_discharge_available, fading to 0 over `SERIES_SOC_FADE` above `soc_min_drive`.
     pub(super) fn series_battery_share(&self, m: &Measurements) -> f64 {
-        m.i_discharge_available.max(0.0)
-            * ((m.soc - self.p.soc_min_drive) / SERIES_SOC_FADE).clamp(0.0, 1.0)
+        m.i_discharge_available.max(0.0) * ((m.soc - self.p.soc_min_drive) / SERIES_SOC_FADE).clamp(0.0, 1.0)
     }
 
     /// Series: the genset is on and below `CRANK_SPEED_FRACTION` of its set speed.
@@ -123,11 +102,7 @@ impl Controller {
         // rating), regenerating first when braking (eq. 2.2: the friction brake takes the
         // rest), within its envelope and the DC-bus budget.
         let (i_dis, i_chg) = self.series_battery_budget(m);
-        let budget = Measurements {
-            i_discharge_available: i_dis,
-            i_charge_available: i_chg,
-            ..*m
-        };
+        let budget = Measurements { i_discharge_available: i_dis, i_charge_available: i_chg, ..*m };
         let t_scale = self.em_torque_scale();
         let t_req = (drive - brake + c.shaft_correction) * t_scale;
         let em = self.command_em(c, t_req, drive, brake, &budget);
@@ -140,33 +115,15 @@ impl Controller {
             c.engine_on = true;
             // Overspeed protection: no accelerator above 1.2 times the set point (a
             // generator that cannot absorb the engine torque lets the genset run away).
-            c.s_ice = if m.omega_gen > OVERSPEED * omega_set {
-                0.0
-            } else {
-                s_ice.clamp(0.0, 1.0)
-            };
-            let pi = self
-                .gen_pi()
-                .output(self.x.gen_integral, omega_set - m.omega_gen);
+            c.s_ice = if m.omega_gen > OVERSPEED * omega_set { 0.0 } else { s_ice.clamp(0.0, 1.0) };
+            let pi = self.gen_pi().output(self.x.gen_integral, omega_set - m.omega_gen);
             // The generator's neutral duty: its back-EMF over the battery voltage, field-weakened
             // above its base speed (with u_batt not connected, alpha_gen per unit of that speed).
             let w_gen = m.omega_gen.max(0.0);
-            let fw = if self.p.omega_base_gen > 0.0 && w_gen > self.p.omega_base_gen {
-                self.p.omega_base_gen / w_gen
-            } else {
-                1.0
-            };
-            let neutral_gen = if m.u_batt > U_BATT_CONNECTED {
-                self.p.k_gen * fw * w_gen / m.u_batt
-            } else {
-                self.p.alpha_gen * fw * w_gen
-            };
+            let fw = if self.p.omega_base_gen > 0.0 && w_gen > self.p.omega_base_gen { self.p.omega_base_gen / w_gen } else { 1.0 };
+            let neutral_gen = if m.u_batt > U_BATT_CONNECTED { self.p.k_gen * fw * w_gen / m.u_batt } else { self.p.alpha_gen * fw * w_gen };
             // Motoring the genset (start-up) draws from the battery: not when empty.
-            let pi = if pi > 0.0 && m.i_discharge_available <= 0.0 {
-                0.0
-            } else {
-                pi
-            };
+            let pi = if pi > 0.0 && m.i_discharge_available <= 0.0 { 0.0 } else { pi };
             // Never a negative duty: it would plug the generator (reverse voltage), braking the
             // engine with the battery's energy; zero duty already brakes with the whole back-EMF.
             c.s_gen = (neutral_gen + pi).clamp(0.0, 1.0);
@@ -175,12 +132,7 @@ impl Controller {
             if m.u_batt > U_BATT_CONNECTED && self.series_cranking(m) {
                 let budget = self.p.i_crank.min(m.i_discharge_available.max(0.0));
                 let e_gen = self.p.k_gen * fw * w_gen;
-                c.s_gen = c.s_gen.min(em_duty_for_battery_current(
-                    e_gen,
-                    self.p.r_gen,
-                    m.u_batt,
-                    budget,
-                ));
+                c.s_gen = c.s_gen.min(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, budget));
             } else if m.u_batt > U_BATT_CONNECTED {
                 // The DC-bus limit of the generator: it charges at most what the battery may
                 // take plus what the traction EM draws (its duty times the current it aims at),
@@ -189,12 +141,7 @@ impl Controller {
                 let e_gen = self.p.k_gen * fw * w_gen;
                 let i_em_batt = (c.s_em * em.current).max(0.0);
                 let charge = (m.i_charge_available + i_em_batt - SERIES_CURRENT_MARGIN).max(0.0);
-                c.s_gen = c.s_gen.max(em_duty_for_battery_current(
-                    e_gen,
-                    self.p.r_gen,
-                    m.u_batt,
-                    -charge,
-                ));
+                c.s_gen = c.s_gen.max(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, -charge));
             }
             c.omega_ice_request = omega_set;
         }

@@ -13,11 +13,7 @@ fn flat(v_kmh: f64) -> DriveCycle {
 
 /// The driver gains the numbers of the PI tests are worked out for.
 fn thesis_gains() -> ControllerParameters {
-    ControllerParameters {
-        k_p: 0.5,
-        k_i: 0.05,
-        ..ControllerParameters::default()
-    }
+    ControllerParameters { k_p: 0.5, k_i: 0.05, ..ControllerParameters::default() }
 }
 
 /// The tests below jump the SOC from one step to the next to reach a rule's threshold; a
@@ -52,28 +48,15 @@ fn demand_integral_is_exact_for_the_piecewise_linear_trace() {
 
 #[test]
 fn pi_integrates_exactly_and_is_step_size_independent() {
-    let pi = Pi {
-        k_p: 0.5,
-        k_i: 0.05,
-        lo: -1.0,
-        hi: 1.0,
-    };
+    let pi = Pi { k_p: 0.5, k_i: 0.05, lo: -1.0, hi: 1.0 };
     let (mut a, mut b) = (0.0, 0.0);
     pi.step(&mut a, 0.2 * 1.0, 0.2);
     for _ in 0..100 {
         pi.step(&mut b, 0.2 * 0.01, 0.2);
     }
-    assert!(
-        (a - 0.01).abs() < 1e-15 && (b - 0.01).abs() < 1e-15,
-        "{a} {b}"
-    );
+    assert!((a - 0.01).abs() < 1e-15 && (b - 0.01).abs() < 1e-15, "{a} {b}");
     // The driver PI with a ramp demand: the integral is the exact area.
-    let mut c = Controller::new(
-        thesis_gains(),
-        Strategy::Excluding,
-        cycle("time_s,speed_kmh\n0,0\n10,36\n"),
-    )
-    .unwrap();
+    let mut c = Controller::new(thesis_gains(), Strategy::Excluding, cycle("time_s,speed_kmh\n0,0\n10,36\n")).unwrap();
     let m = meas(0.0, 0.6);
     c.initialize(0.0, &m);
     for k in 0..40 {
@@ -82,12 +65,7 @@ fn pi_integrates_exactly_and_is_step_size_independent() {
     // ∫0^4 t dt = 8 (m/s·s): integral 0.05·8 = 0.4, output 0.5·4 + 0.4 saturates at 1.
     // The integral stops growing once the output saturates (anti-windup).
     assert!(c.x.driver_integral < 0.4 && c.out.driver_signal == 1.0);
-    let mut d = Controller::new(
-        thesis_gains(),
-        Strategy::Excluding,
-        cycle("time_s,speed_kmh\n0,0\n10,3.6\n"),
-    )
-    .unwrap();
+    let mut d = Controller::new(thesis_gains(), Strategy::Excluding, cycle("time_s,speed_kmh\n0,0\n10,3.6\n")).unwrap();
     d.initialize(0.0, &m);
     for k in 0..4 {
         d.step(k as f64 * 0.5, 0.5, &m);
@@ -99,12 +77,7 @@ fn pi_integrates_exactly_and_is_step_size_independent() {
 
 #[test]
 fn anti_windup_stops_the_integral_when_saturated() {
-    let pi = Pi {
-        k_p: 1.0,
-        k_i: 1.0,
-        lo: -1.0,
-        hi: 1.0,
-    };
+    let pi = Pi { k_p: 1.0, k_i: 1.0, lo: -1.0, hi: 1.0 };
     let mut x = 0.0;
     for _ in 0..100 {
         assert_eq!(pi.step(&mut x, 0.1 * 5.0, 5.0), 1.0);
@@ -119,12 +92,7 @@ fn anti_windup_stops_the_integral_when_saturated() {
 /// and the output leaves it as soon as the error turns.
 #[test]
 fn anti_windup_stops_the_integral_at_the_lower_limit_too() {
-    let pi = Pi {
-        k_p: 1.0,
-        k_i: 1.0,
-        lo: -1.0,
-        hi: 1.0,
-    };
+    let pi = Pi { k_p: 1.0, k_i: 1.0, lo: -1.0, hi: 1.0 };
     let mut x = 0.0;
     for _ in 0..100 {
         assert_eq!(pi.step(&mut x, -0.1 * 5.0, -5.0), -1.0);
@@ -140,20 +108,12 @@ fn omega_em_at(v: f64) -> f64 {
 
 /// Measurements of a parallel car with its EM on the shaft and the battery connected.
 fn pmeas(v: f64, soc: f64) -> Measurements {
-    Measurements {
-        omega_em: omega_em_at(v),
-        u_batt: 290.0,
-        ..meas(v, soc)
-    }
+    Measurements { omega_em: omega_em_at(v), u_batt: 290.0, ..meas(v, soc) }
 }
 
 /// The same with the engine running and its clutch locked at the CVT's speed.
 fn locked(v: f64, soc: f64) -> Measurements {
-    Measurements {
-        omega_ice: rpm(2500.0),
-        clutch_ice_state: coupling::CLUTCH_LOCKED,
-        ..pmeas(v, soc)
-    }
+    Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..pmeas(v, soc) }
 }
 
 /// The steady state of a DC machine with field weakening above ω_base (eqs. 2.14–2.16, stated
@@ -161,11 +121,7 @@ fn locked(v: f64, soc: f64) -> Measurements {
 /// of the duty `s` at the measured speed and voltage.
 fn em_steady(p: &ControllerParameters, s: f64, m: &Measurements) -> (f64, f64) {
     let w = m.omega_em;
-    let k = if w > p.em.omega_base {
-        p.em.k * p.em.omega_base / w
-    } else {
-        p.em.k
-    };
+    let k = if w > p.em.omega_base { p.em.k * p.em.omega_base / w } else { p.em.k };
     let i = (s * m.u_batt - k * w) / p.em.resistance;
     (k * i, s * i)
 }
@@ -185,13 +141,7 @@ fn lock_in(c: &mut Controller, m: &Measurements) -> Commands {
 #[test]
 fn excluding_uses_the_em_below_30_kmh_and_the_ice_above() {
     let p = ControllerParameters::default();
-    for (v_kmh, em) in [
-        (10.0, true),
-        (29.0, true),
-        (31.0, false),
-        (50.0, false),
-        (80.0, false),
-    ] {
+    for (v_kmh, em) in [(10.0, true), (29.0, true), (31.0, false), (50.0, false), (80.0, false)] {
         // the car close to the demand: not behind it
         let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(v_kmh + 0.5)).unwrap();
         let m = pmeas(kmh(v_kmh), 0.6);
@@ -200,24 +150,13 @@ fn excluding_uses_the_em_below_30_kmh_and_the_ice_above() {
         assert!(o.driver_signal > 0.0);
         assert_eq!(o.clutch_em, v_kmh < 70.0, "{v_kmh}");
         if em {
-            assert!(
-                !o.engine_on && !o.clutch_ice && o.s_ice == 0.0 && o.mode == Mode::Em,
-                "{v_kmh}: {o:?}"
-            );
+            assert!(!o.engine_on && !o.clutch_ice && o.s_ice == 0.0 && o.mode == Mode::Em, "{v_kmh}: {o:?}");
             let (torque, _) = em_steady(&p, o.s_em, &m);
             assert!(torque > 0.0, "{v_kmh}: {torque}");
         } else {
             // The engine is started first (the starter, clutch open) while the EM keeps driving.
             assert!(o.engine_on && o.starter && !o.clutch_ice, "{v_kmh}: {o:?}");
-            assert_eq!(
-                o.mode,
-                if v_kmh < 70.0 {
-                    Mode::Em
-                } else {
-                    Mode::Standstill
-                },
-                "{v_kmh}"
-            );
+            assert_eq!(o.mode, if v_kmh < 70.0 { Mode::Em } else { Mode::Standstill }, "{v_kmh}");
             let o = lock_in(&mut c, &locked(kmh(v_kmh), 0.6));
             assert!(o.clutch_ice && o.clutch_ice_engagement == 1.0 && o.s_ice > 0.0 && !o.starter);
             assert_eq!(o.mode, Mode::Ice, "{v_kmh}");
@@ -233,10 +172,7 @@ fn excluding_uses_the_em_below_30_kmh_and_the_ice_above() {
 #[test]
 fn switch_has_hysteresis_and_low_soc_sends_the_ice() {
     // (far behind the demand on purpose: the catch-up rule switched off)
-    let p = ControllerParameters {
-        v_behind: 100.0,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { v_behind: 100.0, ..ControllerParameters::default() };
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(40.0)).unwrap();
     c.initialize(0.0, &pmeas(kmh(20.0), 0.6));
     c.step(0.0, 0.01, &pmeas(kmh(31.0), 0.6));
@@ -248,22 +184,14 @@ fn switch_has_hysteresis_and_low_soc_sends_the_ice() {
     let low = pmeas(kmh(20.0), 0.25);
     c = settled(c, low.soc);
     c.step(0.03, 0.01, &low);
-    assert_eq!(
-        c.x.source,
-        Source::Ice,
-        "below SOC_min_drive the EM does not propel"
-    );
+    assert_eq!(c.x.source, Source::Ice, "below SOC_min_drive the EM does not propel");
     assert!(em_steady(&p, c.out.s_em, &low).1 <= 1e-9, "no discharge");
     // ... and not before the SOC is SOC_DRIVE_HYSTERESIS above SOC_min_drive again.
     c = settled(c, p.soc_min_drive + 0.01);
     c.step(0.04, 0.01, &pmeas(kmh(20.0), p.soc_min_drive + 0.01));
     assert_eq!(c.x.source, Source::Ice);
     c = settled(c, p.soc_min_drive + SOC_DRIVE_HYSTERESIS + 0.001);
-    c.step(
-        0.05,
-        0.01,
-        &pmeas(kmh(20.0), p.soc_min_drive + SOC_DRIVE_HYSTERESIS + 0.001),
-    );
+    c.step(0.05, 0.01, &pmeas(kmh(20.0), p.soc_min_drive + SOC_DRIVE_HYSTERESIS + 0.001));
     assert_eq!(c.x.source, Source::Em);
 }
 
@@ -278,17 +206,9 @@ fn regenerative_braking_first_within_the_battery_limit_then_the_friction_brake()
     let brake = -o.driver_signal;
     assert!(brake > 0.0 && o.mode == Mode::Braking);
     let (torque, i_batt) = em_steady(&p, o.s_em, &m);
-    assert!(
-        (torque + brake * p.em.t_max).abs() < 1e-6,
-        "{torque} vs {}",
-        -brake * p.em.t_max
-    );
+    assert!((torque + brake * p.em.t_max).abs() < 1e-6, "{torque} vs {}", -brake * p.em.t_max);
     assert!(i_batt < 0.0 && i_batt > -50.0);
-    assert!(
-        o.s_brake.abs() < 1e-12,
-        "the friction brake is not needed: {}",
-        o.s_brake
-    );
+    assert!(o.s_brake.abs() < 1e-12, "the friction brake is not needed: {}", o.s_brake);
     // Much too fast: the charge limit (50 A into the battery) cuts the EM; the friction brake
     // takes the rest of the driver's signal.
     let m = pmeas(kmh(30.0), 0.6);
@@ -297,20 +217,10 @@ fn regenerative_braking_first_within_the_battery_limit_then_the_friction_brake()
     let o = *c.step(0.0, 0.01, &m);
     let brake = -o.driver_signal;
     let (torque, i_batt) = em_steady(&p, o.s_em, &m);
-    assert!(
-        (i_batt + 50.0).abs() < 1e-6,
-        "at the charge limit: {i_batt} A"
-    );
-    assert!(
-        (o.s_brake - (brake + torque / p.em.t_max)).abs() < 1e-9,
-        "{} {brake} {torque}",
-        o.s_brake
-    );
+    assert!((i_batt + 50.0).abs() < 1e-6, "at the charge limit: {i_batt} A");
+    assert!((o.s_brake - (brake + torque / p.em.t_max)).abs() < 1e-9, "{} {brake} {torque}", o.s_brake);
     // A full battery takes no charge: the friction brake takes it all.
-    let full = Measurements {
-        i_charge_available: 0.0,
-        ..pmeas(kmh(25.0), 0.95)
-    };
+    let full = Measurements { i_charge_available: 0.0, ..pmeas(kmh(25.0), 0.95) };
     let o = *c.step(0.01, 0.01, &full);
     assert!((o.s_brake + o.driver_signal).abs() < 1e-12);
 }
@@ -320,10 +230,7 @@ fn no_discharge_current_means_no_motoring() {
     let p = ControllerParameters::default();
     for strategy in [Strategy::Excluding, Strategy::Mixed, Strategy::Series] {
         let mut c = Controller::new(p.clone(), strategy, flat(25.0)).unwrap();
-        let m = Measurements {
-            i_discharge_available: 0.0,
-            ..pmeas(kmh(20.0), 0.6)
-        };
+        let m = Measurements { i_discharge_available: 0.0, ..pmeas(kmh(20.0), 0.6) };
         c.initialize(0.0, &m);
         let o = *c.step(0.0, 0.01, &m);
         assert!(o.driver_signal > 0.0);
@@ -344,47 +251,27 @@ fn the_em_torque_follows_the_driver_within_the_machine_envelope_and_the_battery(
         let asked = o.driver_signal * p.em.t_max;
         // Either the torque asked, or the battery's 80 A, or the machine's ratings.
         let w = m.omega_em;
-        let k = if w > p.em.omega_base {
-            p.em.k * p.em.omega_base / w
-        } else {
-            p.em.k
-        };
+        let k = if w > p.em.omega_base { p.em.k * p.em.omega_base / w } else { p.em.k };
         let rating = (p.em.i_motor_max * k).min(p.em.t_max).min(p.em.p_max / w);
         let at_battery = (i_batt - 80.0).abs() < 1e-6;
         let at_rating = (torque - rating).abs() < 1e-6;
-        assert!(
-            (torque - asked).abs() < 1e-6 || at_battery || at_rating,
-            "{v_kmh} km/h: {torque} of {asked} N.m, {i_batt} A"
-        );
+        assert!((torque - asked).abs() < 1e-6 || at_battery || at_rating, "{v_kmh} km/h: {torque} of {asked} N.m, {i_batt} A");
         assert!(i_batt <= 80.0 + 1e-6 && torque <= rating + 1e-6);
-        assert_eq!(
-            o.em_saturated,
-            (torque - asked).abs() > 0.02 * asked,
-            "{v_kmh}"
-        );
+        assert_eq!(o.em_saturated, (torque - asked).abs() > 0.02 * asked, "{v_kmh}");
     }
 }
 
 #[test]
 fn the_ice_charges_the_battery_through_the_em_below_soc_target() {
     let p = ControllerParameters::default();
-    for (soc, charge) in [
-        (0.5, p.p_charge),
-        (0.575, 0.5 * p.p_charge),
-        (0.6, 0.0),
-        (0.7, 0.0),
-    ] {
+    for (soc, charge) in [(0.5, p.p_charge), (0.575, 0.5 * p.p_charge), (0.6, 0.0), (0.7, 0.0)] {
         let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(52.0)).unwrap();
         let m = locked(kmh(50.0), soc);
         c.initialize(0.0, &m);
         let o = lock_in(&mut c, &m);
         assert_eq!(o.mode, Mode::Ice);
         let (torque, _) = em_steady(&p, o.s_em, &m);
-        assert!(
-            (torque * m.omega_em + charge).abs() < 1e-6,
-            "SOC {soc}: {} W",
-            torque * m.omega_em
-        );
+        assert!((torque * m.omega_em + charge).abs() < 1e-6, "SOC {soc}: {} W", torque * m.omega_em);
     }
 }
 
@@ -399,10 +286,7 @@ fn regeneration_never_plugs_the_machine() {
         c.initialize(0.0, &m);
         let o = *c.step(0.0, 0.01, &m);
         assert!(o.driver_signal < 0.0);
-        assert!(
-            o.s_em >= 0.0 && em_steady(&p, o.s_em, &m).1 <= 1e-9,
-            "{v}: {o:?}"
-        );
+        assert!(o.s_em >= 0.0 && em_steady(&p, o.s_em, &m).1 <= 1e-9, "{v}: {o:?}");
         assert_eq!(o.mode, Mode::Standstill);
     }
 }
@@ -418,10 +302,7 @@ fn mixed_assists_at_strong_accelerations() {
     assert_eq!(o.mode, Mode::Both);
     let (torque, i_batt) = em_steady(&p, o.s_em, &m);
     let asked = (1.0 - p.s_assist) * p.em.t_max;
-    assert!(
-        (torque - asked).abs() < 1e-6 || (i_batt - 80.0).abs() < 1e-6,
-        "{torque} of {asked}, {i_batt} A"
-    );
+    assert!((torque - asked).abs() < 1e-6 || (i_batt - 80.0).abs() < 1e-6, "{torque} of {asked}, {i_batt} A");
     // A gentle demand: the ICE alone.
     let mut c = Controller::new(p.clone(), Strategy::Mixed, flat(40.2)).unwrap();
     c.initialize(0.0, &m);
@@ -440,41 +321,15 @@ fn the_assist_threshold_is_the_engines_best_efficiency_share_and_follows_the_soc
     let ep = EngineParameters::with_displacement(p.v_d);
     let line = OperatingLine::default_for(&ep).unwrap();
     let eta = |w: f64| w / (line.fuel.eval(w) * ep.q_hv);
-    let best = line
-        .fuel
-        .x()
-        .iter()
-        .copied()
-        .filter(|&w| w > 0.0)
-        .max_by(|a, b| eta(*a).total_cmp(&eta(*b)))
-        .unwrap();
-    assert!(
-        (9_000.0..=10_000.0).contains(&best) && (0.33..0.34).contains(&eta(best)),
-        "{best} W at {}",
-        eta(best)
-    );
+    let best = line.fuel.x().iter().copied().filter(|&w| w > 0.0).max_by(|a, b| eta(*a).total_cmp(&eta(*b))).unwrap();
+    assert!((9_000.0..=10_000.0).contains(&best) && (0.33..0.34).contains(&eta(best)), "{best} W at {}", eta(best));
     let share = best / line.max_power();
-    assert!(
-        (p.s_assist - share).abs() < 0.005,
-        "S_assist {} against {best} W / {} W = {share}",
-        p.s_assist,
-        line.max_power()
-    );
+    assert!((p.s_assist - share).abs() < 0.005, "S_assist {} against {best} W / {} W = {share}", p.s_assist, line.max_power());
     // At SOC_target the threshold is S_assist; it rises linearly to 1 (no assist) 0.05 below.
     let c = Controller::new(p.clone(), Strategy::Mixed, flat(50.0)).unwrap();
     let s = p.s_assist;
-    for (soc, expected) in [
-        (0.7, s),
-        (0.6, s),
-        (0.575, s + 0.5 * (1.0 - s)),
-        (0.55, 1.0),
-        (0.4, 1.0),
-    ] {
-        assert!(
-            (c.assist_threshold(soc) - expected).abs() < 1e-12,
-            "{soc}: {} against {expected}",
-            c.assist_threshold(soc)
-        );
+    for (soc, expected) in [(0.7, s), (0.6, s), (0.575, s + 0.5 * (1.0 - s)), (0.55, 1.0), (0.4, 1.0)] {
+        assert!((c.assist_threshold(soc) - expected).abs() < 1e-12, "{soc}: {} against {expected}", c.assist_threshold(soc));
     }
 }
 
@@ -484,30 +339,17 @@ fn mixed_uses_the_em_alone_up_to_a_higher_speed_when_the_soc_is_high() {
     let mixed = Controller::new(p.clone(), Strategy::Mixed, flat(50.0)).unwrap();
     let excluding = Controller::new(p.clone(), Strategy::Excluding, flat(50.0)).unwrap();
     let mid = 0.5 * (p.v_em_limit + p.v_em_disengage);
-    for (soc, v) in [
-        (0.5, p.v_em_limit),
-        (0.6, p.v_em_limit),
-        (0.625, mid),
-        (0.65, p.v_em_disengage),
-        (0.8, p.v_em_disengage),
-    ] {
+    for (soc, v) in [(0.5, p.v_em_limit), (0.6, p.v_em_limit), (0.625, mid), (0.65, p.v_em_disengage), (0.8, p.v_em_disengage)] {
         assert!((mixed.em_speed_limit(soc) - v).abs() < 1e-12, "{soc}");
         assert_eq!(excluding.em_speed_limit(soc), p.v_em_limit, "{soc}");
     }
     // At 50 km/h with the SOC 0.65: the mixed car's EM alone, the excluding car's ICE.
     for (strategy, em) in [(Strategy::Mixed, true), (Strategy::Excluding, false)] {
-        let mut c = settled(
-            Controller::new(p.clone(), strategy, flat(50.5)).unwrap(),
-            0.65,
-        );
+        let mut c = settled(Controller::new(p.clone(), strategy, flat(50.5)).unwrap(), 0.65);
         let m = pmeas(kmh(50.0), 0.65);
         c.initialize(0.0, &m);
         let o = *c.step(0.0, 0.01, &m);
-        assert_eq!(
-            !o.engine_on && o.mode == Mode::Em,
-            em,
-            "{strategy:?}: {o:?}"
-        );
+        assert_eq!(!o.engine_on && o.mode == Mode::Em, em, "{strategy:?}: {o:?}");
     }
 }
 
@@ -521,42 +363,19 @@ fn mixed_keeps_the_em_coupled_up_to_its_speed_rating() {
     assert!((v_rated - 22.54).abs() < 0.01, "{v_rated}");
     let mixed = Controller::new(p.clone(), Strategy::Mixed, flat(50.0)).unwrap();
     let excluding = Controller::new(p.clone(), Strategy::Excluding, flat(50.0)).unwrap();
-    for (v_kmh, coupled_mixed, open_mixed, coupled_excluding) in [
-        (60.0, true, true, true),
-        (69.9, true, true, true),
-        (75.0, true, true, false),
-        (79.5, true, false, false),
-        (81.5, false, false, false),
-        (100.0, false, false, false),
-    ] {
+    for (v_kmh, coupled_mixed, open_mixed, coupled_excluding) in
+        [(60.0, true, true, true), (69.9, true, true, true), (75.0, true, true, false), (79.5, true, false, false), (81.5, false, false, false), (100.0, false, false, false)]
+    {
         let m = pmeas(kmh(v_kmh), 0.6);
-        assert_eq!(
-            mixed.em_coupling_allowed(true, &m),
-            coupled_mixed,
-            "mixed, coupled, {v_kmh}"
-        );
-        assert_eq!(
-            mixed.em_coupling_allowed(false, &m),
-            open_mixed,
-            "mixed, declutched, {v_kmh}"
-        );
-        assert_eq!(
-            excluding.em_coupling_allowed(true, &m),
-            coupled_excluding,
-            "excluding, {v_kmh}"
-        );
+        assert_eq!(mixed.em_coupling_allowed(true, &m), coupled_mixed, "mixed, coupled, {v_kmh}");
+        assert_eq!(mixed.em_coupling_allowed(false, &m), open_mixed, "mixed, declutched, {v_kmh}");
+        assert_eq!(excluding.em_coupling_allowed(true, &m), coupled_excluding, "excluding, {v_kmh}");
     }
     // The thesis's machine has no speed rating and no field weakening: its back-EMF k ω reaches
     // the battery's 290 V at 290 / 0.44 = 659 rad/s (87.8 km/h), beyond which the chopper could
     // not hold it at zero current: coupled up to 0.97 of that (85.2 km/h).
-    let thesis = ControllerParameters {
-        em: crate::electric_machine::ElectricMachineParameters::appendix_a(),
-        ..p.clone()
-    };
-    assert_eq!(
-        (thesis.em.omega_max, thesis.em.omega_base, thesis.em.k),
-        (0.0, 0.0, 0.44)
-    );
+    let thesis = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::appendix_a(), ..p.clone() };
+    assert_eq!((thesis.em.omega_max, thesis.em.omega_base, thesis.em.k), (0.0, 0.0, 0.44));
     let v_emf = EM_SPEED_MARGIN * 290.0 / 0.44 * 0.3 / (p.g_em * p.g_f);
     let c = Controller::new(thesis, Strategy::Mixed, flat(50.0)).unwrap();
     assert!(c.em_coupling_allowed(true, &pmeas(v_emf - 0.05, 0.6)));
@@ -573,12 +392,7 @@ fn mixed_turns_the_ice_off_while_the_driver_brakes() {
     let p = ControllerParameters::default();
     for strategy in [Strategy::Mixed, Strategy::Excluding] {
         // 50 km/h, the demand 50.5 km/h: the ICE drives (locked in)
-        let mut c = Controller::new(
-            p.clone(),
-            strategy,
-            cycle("time_s,speed_kmh\n0,50.5\n1,50.5\n2,40\n100,40\n"),
-        )
-        .unwrap();
+        let mut c = Controller::new(p.clone(), strategy, cycle("time_s,speed_kmh\n0,50.5\n1,50.5\n2,40\n100,40\n")).unwrap();
         let m = locked(kmh(50.0), 0.6);
         c.initialize(0.0, &m);
         let o = lock_in(&mut c, &m);
@@ -590,24 +404,12 @@ fn mixed_turns_the_ice_off_while_the_driver_brakes() {
             o = *c.step(t, 0.01, &m);
             t += 0.01;
         }
-        assert!(
-            o.driver_signal < -ICE_REST_BRAKE && o.mode == Mode::Braking,
-            "{strategy:?}: {o:?}"
-        );
-        assert_eq!(
-            o.engine_on,
-            strategy == Strategy::Excluding,
-            "{strategy:?}: {o:?}"
-        );
+        assert!(o.driver_signal < -ICE_REST_BRAKE && o.mode == Mode::Braking, "{strategy:?}: {o:?}");
+        assert_eq!(o.engine_on, strategy == Strategy::Excluding, "{strategy:?}: {o:?}");
         assert!(o.clutch_em && o.s_brake < 1.0, "the EM regenerates: {o:?}");
     }
     // With the car at 40 km/h and the demand back above it, the mixed car starts its engine.
-    let mut c = Controller::new(
-        p.clone(),
-        Strategy::Mixed,
-        cycle("time_s,speed_kmh\n0,30\n1,30\n2,45\n100,45\n"),
-    )
-    .unwrap();
+    let mut c = Controller::new(p.clone(), Strategy::Mixed, cycle("time_s,speed_kmh\n0,30\n1,30\n2,45\n100,45\n")).unwrap();
     let m = locked(kmh(40.0), 0.6);
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
@@ -624,8 +426,7 @@ fn a_soc_reading_that_jumps_for_one_step_does_not_latch_the_series_genset() {
     // fmpy's SSP master sets every input to 0 before its first step: SOC 0 for one step of
     // 1 ms, then the Battery's 0.6 again. The genset stays off; the SOC used moved by the
     // plausible rate only, and is the reading again after it.
-    let mut c =
-        Controller::new(ControllerParameters::default(), Strategy::Series, flat(0.0)).unwrap();
+    let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(0.0)).unwrap();
     c.initialize(0.0, &meas(0.0, 0.6));
     c.step(0.0, 1e-3, &Measurements::default());
     assert!(!c.out.genset_on && !c.x.genset_on);
@@ -653,10 +454,7 @@ fn a_soc_reading_that_jumps_and_stays_is_followed_at_the_plausible_rate() {
         }
     }
     let expected = (0.6 - p.soc_on) / SOC_RATE_MAX;
-    assert!(
-        on_at.is_some_and(|t| (t - expected).abs() <= 2.0 * h),
-        "{on_at:?} s, expected {expected} s"
-    );
+    assert!(on_at.is_some_and(|t| (t - expected).abs() <= 2.0 * h), "{on_at:?} s, expected {expected} s");
     assert_eq!(c.x.soc, Some(0.3), "reached the reading");
 }
 
@@ -666,8 +464,7 @@ fn every_soc_a_battery_can_reach_is_used_as_read() {
     // and every 10 ms, reaches the strategies unchanged, bit for bit.
     let rate = 80.0 / (6.2 * 3600.0);
     for h in [1e-3, 1e-2] {
-        let mut c =
-            Controller::new(ControllerParameters::default(), Strategy::Series, flat(0.0)).unwrap();
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(0.0)).unwrap();
         c.initialize(0.0, &meas(0.0, 0.6));
         for k in 0..2000 {
             let soc = 0.6 - rate * (k + 1) as f64 * h;
@@ -702,8 +499,7 @@ fn series_genset_thresholds_are_strict() {
 #[test]
 fn the_ice_in_use_is_the_limit_only_at_full_throttle() {
     for (s_ice, limited) in [(0.5, false), (1.0, true)] {
-        let mut c =
-            Controller::new(ControllerParameters::default(), Strategy::Mixed, flat(80.0)).unwrap();
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Mixed, flat(80.0)).unwrap();
         let m = locked(kmh(60.0), 0.6);
         c.initialize(0.0, &m);
         c.x.source = Source::Ice;
@@ -711,23 +507,13 @@ fn the_ice_in_use_is_the_limit_only_at_full_throttle() {
         c.out.s_ice = s_ice;
         c.out.em_saturated = false;
         c.step(0.0, 0.01, &m);
-        assert_eq!(
-            c.x.behind.is_some(),
-            limited,
-            "s_ice {s_ice}: {:?}",
-            c.x.behind
-        );
+        assert_eq!(c.x.behind.is_some(), limited, "s_ice {s_ice}: {:?}", c.x.behind);
     }
 }
 
 #[test]
 fn series_genset_hysteresis_40_80() {
-    let mut c = Controller::new(
-        ControllerParameters::default(),
-        Strategy::Series,
-        flat(30.0),
-    )
-    .unwrap();
+    let mut c = Controller::new(ControllerParameters::default(), Strategy::Series, flat(30.0)).unwrap();
     c.initialize(0.0, &meas(kmh(30.0), 0.6));
     let mut t = 0.0;
     let mut on_at = vec![];
@@ -738,28 +524,15 @@ fn series_genset_hysteresis_40_80() {
         on_at.push(c.out.genset_on);
         assert_eq!(c.out.engine_on, c.out.genset_on);
     }
-    assert_eq!(
-        on_at,
-        [
-            false, false, false, true, true, true, false, false, false, true
-        ]
-    );
+    assert_eq!(on_at, [false, false, false, true, true, true, false, false, false, true]);
 }
 
 #[test]
 fn series_point_lies_on_the_optimal_line_and_generator_holds_speed() {
-    let p = ControllerParameters {
-        p_series: 12e3,
-        omega_series: 0.0,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { p_series: 12e3, omega_series: 0.0, ..ControllerParameters::default() };
     let c = Controller::new(p.clone(), Strategy::Series, flat(30.0)).unwrap();
     let (w, s, torque) = c.series_point;
-    assert!(
-        (w * torque - p.p_series).abs() / p.p_series < 0.02,
-        "{} rpm, {torque} N.m",
-        to_rpm(w)
-    );
+    assert!((w * torque - p.p_series).abs() / p.p_series < 0.02, "{} rpm, {torque} N.m", to_rpm(w));
     assert!(s > 0.0 && s <= 1.0);
     // Below the set point the generator motors the genset (duty above its neutral), above it
     // it brakes (generates).
@@ -784,10 +557,7 @@ fn em_duty_for_battery_current_solves_the_steady_state_chopper_equation() {
     for e in [0.0, 50.0, 150.0, 250.0] {
         for i in [0.0, 10.0, 77.0, 120.0] {
             let s = em_duty_for_battery_current(e, r, u, i);
-            assert!(
-                (battery_current(e, s) - i).abs() < 1e-9,
-                "e {e} i {i}: S {s}"
-            );
+            assert!((battery_current(e, s) - i).abs() < 1e-9, "e {e} i {i}: S {s}");
             assert!(s >= e / u - 1e-12, "motoring duty above neutral");
         }
         // Charging: the duty closest to neutral that gives the charge current, or 0 when
@@ -795,11 +565,7 @@ fn em_duty_for_battery_current_solves_the_steady_state_chopper_equation() {
         for i in [5.0, 20.0, 45.0] {
             let s = em_duty_for_battery_current(e, r, u, -i);
             if e * e / (4.0 * u * r) >= i {
-                assert!(
-                    (battery_current(e, s) + i).abs() < 1e-9
-                        && s <= e / u
-                        && s >= e / (2.0 * u) - 1e-12
-                );
+                assert!((battery_current(e, s) + i).abs() < 1e-9 && s <= e / u && s >= e / (2.0 * u) - 1e-12);
             } else {
                 assert_eq!(s, 0.0);
             }
@@ -810,17 +576,9 @@ fn em_duty_for_battery_current_solves_the_steady_state_chopper_equation() {
 #[test]
 fn series_em_draws_at_most_the_battery_limit_plus_the_generator_current() {
     // (far behind on purpose: the catch-up rule, which would start the genset, switched off)
-    let p = ControllerParameters {
-        v_behind: 100.0,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { v_behind: 100.0, ..ControllerParameters::default() };
     let (u, omega_em) = (280.0, 300.0);
-    let at = |i_gen: f64| Measurements {
-        omega_em,
-        u_batt: u,
-        i_gen,
-        ..meas(kmh(60.0), 0.5)
-    };
+    let at = |i_gen: f64| Measurements { omega_em, u_batt: u, i_gen, ..meas(kmh(60.0), 0.5) };
     let battery_current = |s: f64, m: &Measurements| em_steady(&p, s, m).1;
     // Full accelerator: the EM is limited by the DC bus, more when the genset charges.
     let mut hi = vec![];
@@ -831,10 +589,7 @@ fn series_em_draws_at_most_the_battery_limit_plus_the_generator_current() {
         let o = *c.step(0.0, 0.01, &m);
         assert_eq!(o.driver_signal, 1.0);
         let i = battery_current(o.s_em, &m);
-        assert!(
-            (i - (80.0 - i_gen - SERIES_CURRENT_MARGIN)).abs() < 1e-9,
-            "i_gen {i_gen}: EM battery current {i}"
-        );
+        assert!((i - (80.0 - i_gen - SERIES_CURRENT_MARGIN)).abs() < 1e-9, "i_gen {i_gen}: EM battery current {i}");
         hi.push(o.s_em);
     }
     assert!(hi[1] > hi[0]);
@@ -846,20 +601,10 @@ fn series_em_draws_at_most_the_battery_limit_plus_the_generator_current() {
     let o = *c.step(0.0, 0.01, &m);
     let brake = -o.driver_signal;
     let (torque, i) = em_steady(&p, o.s_em, &m);
-    assert!(
-        (i + (50.0 - 45.0 - SERIES_CURRENT_MARGIN)).abs() < 1e-9,
-        "{i}"
-    );
-    assert!(
-        (o.s_brake - (brake + torque / p.em.t_max)).abs() < 1e-9,
-        "{} {brake} {torque}",
-        o.s_brake
-    );
+    assert!((i + (50.0 - 45.0 - SERIES_CURRENT_MARGIN)).abs() < 1e-9, "{i}");
+    assert!((o.s_brake - (brake + torque / p.em.t_max)).abs() < 1e-9, "{} {brake} {torque}", o.s_brake);
     // An empty battery and no generator: no battery current at all.
-    let m = Measurements {
-        i_discharge_available: 0.0,
-        ..at(0.0)
-    };
+    let m = Measurements { i_discharge_available: 0.0, ..at(0.0) };
     let mut c = Controller::new(p.clone(), Strategy::Series, flat(100.0)).unwrap();
     c.initialize(0.0, &m);
     let s = c.step(0.0, 0.01, &m).s_em;
@@ -868,12 +613,7 @@ fn series_em_draws_at_most_the_battery_limit_plus_the_generator_current() {
 
 #[test]
 fn series_genset_start_draws_at_most_i_crank_reserved_from_the_em() {
-    let p = ControllerParameters {
-        k_gen: 1.6,
-        p_series: 12e3,
-        omega_series: 0.0,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { k_gen: 1.6, p_series: 12e3, omega_series: 0.0, ..ControllerParameters::default() };
     let (u, omega_em, omega_gen) = (290.0, 300.0, 50.0);
     let mut c = Controller::new(p.clone(), Strategy::Series, flat(100.0)).unwrap();
     let mut m = meas(kmh(60.0), 0.35); // below SOC_on: the genset starts
@@ -887,10 +627,7 @@ fn series_genset_start_draws_at_most_i_crank_reserved_from_the_em() {
     let i_gen = steady(p.k_gen, p.r_gen, omega_gen, o.s_gen);
     let i_em = em_steady(&p, o.s_em, &m).1;
     assert!((i_gen - p.i_crank).abs() < 1e-9, "generator {i_gen} A");
-    assert!(
-        (i_em - (80.0 - p.i_crank - SERIES_CURRENT_MARGIN)).abs() < 1e-9,
-        "EM {i_em} A"
-    );
+    assert!((i_em - (80.0 - p.i_crank - SERIES_CURRENT_MARGIN)).abs() < 1e-9, "EM {i_em} A");
 }
 
 #[test]
@@ -900,16 +637,8 @@ fn above_its_base_speed_the_generator_sees_its_field_weakened_back_emf() {
     // the neutral one, k_gen ω_base / u_batt; cranking at 70 % of the set point it draws
     // i_crank through that back-EMF (s (s u − e) / r = i_crank).
     let u = 290.0;
-    let mut p = ControllerParameters {
-        k_gen: 1.6,
-        p_series: 12e3,
-        omega_series: 0.0,
-        ..ControllerParameters::default()
-    };
-    let w_set = Controller::new(p.clone(), Strategy::Series, flat(60.0))
-        .unwrap()
-        .series_point
-        .0;
+    let mut p = ControllerParameters { k_gen: 1.6, p_series: 12e3, omega_series: 0.0, ..ControllerParameters::default() };
+    let w_set = Controller::new(p.clone(), Strategy::Series, flat(60.0)).unwrap().series_point.0;
     p.omega_base_gen = 0.5 * w_set;
     let e = p.k_gen * p.omega_base_gen;
     for (share, cranking) in [(1.0, false), (0.7, true)] {
@@ -928,12 +657,7 @@ fn above_its_base_speed_the_generator_sees_its_field_weakened_back_emf() {
             let i_gen = o.s_gen * (o.s_gen * u - e) / p.r_gen;
             assert!((i_gen - p.i_crank).abs() < 1e-9, "cranking: {i_gen} A");
         } else {
-            assert!(
-                (o.s_gen - e / u).abs() < 1e-12,
-                "neutral duty {} vs {}",
-                o.s_gen,
-                e / u
-            );
+            assert!((o.s_gen - e / u).abs() < 1e-12, "neutral duty {} vs {}", o.s_gen, e / u);
         }
     }
 }
@@ -942,11 +666,7 @@ fn above_its_base_speed_the_generator_sees_its_field_weakened_back_emf() {
 fn the_series_car_reports_driving_braking_and_standstill() {
     let p = ControllerParameters::default();
     let mut c = Controller::new(p.clone(), Strategy::Series, flat(40.0)).unwrap();
-    let m = Measurements {
-        omega_em: 300.0,
-        u_batt: 260.0,
-        ..meas(kmh(30.0), 0.6)
-    };
+    let m = Measurements { omega_em: 300.0, u_batt: 260.0, ..meas(kmh(30.0), 0.6) };
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
     assert!(o.driver_signal > 0.0 && o.mode == Mode::Em, "{o:?}");
@@ -964,13 +684,7 @@ fn the_series_car_reports_driving_braking_and_standstill() {
 fn series_battery_share_fades_above_soc_min_drive() {
     let p = ControllerParameters::default();
     let (u, omega_em) = (280.0, 300.0);
-    for (soc, share) in [
-        (0.5, 80.0),
-        (0.35, 80.0),
-        (0.325, 40.0),
-        (0.3, 0.0),
-        (0.2, 0.0),
-    ] {
+    for (soc, share) in [(0.5, 80.0), (0.35, 80.0), (0.325, 40.0), (0.3, 0.0), (0.2, 0.0)] {
         let mut c = Controller::new(p.clone(), Strategy::Series, flat(100.0)).unwrap();
         let mut m = meas(kmh(60.0), soc);
         m.omega_em = omega_em;
@@ -982,10 +696,7 @@ fn series_battery_share_fades_above_soc_min_drive() {
         m.omega_gen = c.series_point.0; // running, not starting
         let o = *c.step(0.0, 0.01, &m);
         let i = em_steady(&p, o.s_em, &m).1;
-        assert!(
-            (i - (share + 30.0 - SERIES_CURRENT_MARGIN)).abs() < 1e-9,
-            "SOC {soc}: {i} A"
-        );
+        assert!((i - (share + 30.0 - SERIES_CURRENT_MARGIN)).abs() < 1e-9, "SOC {soc}: {i} A");
     }
 }
 
@@ -996,35 +707,20 @@ fn the_genset_is_not_cranked_from_an_empty_battery() {
     let mut m = meas(kmh(30.0), 0.3);
     m.omega_gen = 100.0;
     c.initialize(0.0, &m);
-    assert!(
-        c.step(0.0, 0.01, &m).s_gen > p.alpha_gen * m.omega_gen,
-        "cranks with current available"
-    );
+    assert!(c.step(0.0, 0.01, &m).s_gen > p.alpha_gen * m.omega_gen, "cranks with current available");
     m.i_discharge_available = 0.0;
     let o = *c.step(0.01, 0.01, &m);
-    assert!(
-        o.genset_on && (o.s_gen - p.alpha_gen * m.omega_gen).abs() < 1e-12,
-        "{}",
-        o.s_gen
-    );
+    assert!(o.genset_on && (o.s_gen - p.alpha_gen * m.omega_gen).abs() < 1e-12, "{}", o.s_gen);
 }
 
 #[test]
 fn series_point_at_a_chosen_speed() {
-    let p = ControllerParameters {
-        p_series: 10e3,
-        omega_series: rpm(4500.0),
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { p_series: 10e3, omega_series: rpm(4500.0), ..ControllerParameters::default() };
     let c = Controller::new(p, Strategy::Series, flat(30.0)).unwrap();
     let (w, s, torque) = c.series_point;
     assert_eq!(w, rpm(4500.0));
     assert!((w * torque - 10e3).abs() < 1e-6 && s > 0.0 && s < 1.0);
-    let p = ControllerParameters {
-        p_series: 40e3,
-        omega_series: rpm(1000.0),
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { p_series: 40e3, omega_series: rpm(1000.0), ..ControllerParameters::default() };
     let e = Controller::new(p, Strategy::Series, flat(30.0)).unwrap_err();
     assert!(e.contains("cannot deliver"), "{e}");
 }
@@ -1054,26 +750,11 @@ fn shift_schedule_up_and_down() {
     // strict thresholds (3.2: up above v_shift, down below v_shift − v_downshift)
     for g in 1..5 {
         let up_at = p.v_shift[g as usize - 1];
-        assert_eq!(
-            scheduled_gear(g, up_at, &p.v_shift, p.v_downshift),
-            g,
-            "gear {g} at exactly its upshift speed"
-        );
-        assert_eq!(
-            scheduled_gear(g, up_at * (1.0 + 1e-12), &p.v_shift, p.v_downshift),
-            g + 1
-        );
+        assert_eq!(scheduled_gear(g, up_at, &p.v_shift, p.v_downshift), g, "gear {g} at exactly its upshift speed");
+        assert_eq!(scheduled_gear(g, up_at * (1.0 + 1e-12), &p.v_shift, p.v_downshift), g + 1);
         let down_at = p.v_shift[g as usize - 1] - p.v_downshift;
-        assert_eq!(
-            scheduled_gear(g + 1, down_at, &p.v_shift, p.v_downshift),
-            g + 1,
-            "gear {} at exactly its downshift speed",
-            g + 1
-        );
-        assert_eq!(
-            scheduled_gear(g + 1, down_at * (1.0 - 1e-12), &p.v_shift, p.v_downshift),
-            g
-        );
+        assert_eq!(scheduled_gear(g + 1, down_at, &p.v_shift, p.v_downshift), g + 1, "gear {} at exactly its downshift speed", g + 1);
+        assert_eq!(scheduled_gear(g + 1, down_at * (1.0 - 1e-12), &p.v_shift, p.v_downshift), g);
     }
 }
 
@@ -1083,18 +764,9 @@ fn cvt_ratio_puts_the_engine_on_its_optimal_line() {
     let line = OperatingLine::default_for(&EngineParameters::with_displacement(p.v_d)).unwrap();
     for (power, v_kmh) in [(5e3, 40.0), (15e3, 60.0), (25e3, 100.0)] {
         let w_wheel = kmh(v_kmh) / 0.3;
-        let g = cvt_ratio(
-            line.omega.eval(power),
-            w_wheel,
-            p.g_f,
-            p.g_ice_min,
-            p.g_ice_max,
-        );
+        let g = cvt_ratio(line.omega.eval(power), w_wheel, p.g_f, p.g_ice_min, p.g_ice_max);
         let omega_ice = g * p.g_f * w_wheel;
-        assert!(
-            (omega_ice - line.omega.eval(power)).abs() < 1e-9,
-            "{power} W at {v_kmh} km/h: G {g}"
-        );
+        assert!((omega_ice - line.omega.eval(power)).abs() < 1e-9, "{power} W at {v_kmh} km/h: G {g}");
     }
     assert_eq!(cvt_ratio(300.0, 0.0, 4.056, 0.56, 3.5), 3.5);
     assert_eq!(cvt_ratio(100.0, 200.0, 4.056, 0.56, 3.5), 0.56);
@@ -1107,22 +779,13 @@ fn cvt_ratio_puts_the_engine_on_its_optimal_line() {
         c.step(k as f64 * 0.01, 0.01, &m);
     }
     let omega = c.out.g_ice * p.g_f * m.omega_wheel;
-    assert!(
-        (omega - line.omega.eval(15e3)).abs() < 1.0,
-        "{} rpm",
-        to_rpm(omega)
-    );
+    assert!((omega - line.omega.eval(15e3)).abs() < 1.0, "{} rpm", to_rpm(omega));
 }
 
 #[test]
 fn conventional_idles_then_launches_on_the_slipping_clutch_and_drives() {
     let p = ControllerParameters::default();
-    let mut c = Controller::new(
-        p.clone(),
-        Strategy::Conventional,
-        cycle("time_s,speed_kmh\n0,0\n10,0\n20,20\n"),
-    )
-    .unwrap();
+    let mut c = Controller::new(p.clone(), Strategy::Conventional, cycle("time_s,speed_kmh\n0,0\n10,0\n20,20\n")).unwrap();
     let mut m = meas(0.0, 0.6);
     m.omega_ice = rpm(700.0);
     c.initialize(0.0, &m);
@@ -1146,11 +809,7 @@ fn conventional_idles_then_launches_on_the_slipping_clutch_and_drives() {
     assert_eq!(c.x.launch, Launch::Slipping);
     let fade = (m.omega_ice - p.omega_idle) / (p.omega_launch - p.omega_idle);
     let want = c.out.driver_signal * p.clutch_launch_engagement * fade;
-    assert!(
-        c.out.clutch_ice && (c.out.clutch_ice_engagement - want).abs() < 1e-12 && c.out.gear == 1,
-        "{:?}",
-        c.out
-    );
+    assert!(c.out.clutch_ice && (c.out.clutch_ice_engagement - want).abs() < 1e-12 && c.out.gear == 1, "{:?}", c.out);
     m.omega_ice = p.omega_launch;
     let o = *c.step(10.01, 0.01, &m);
     assert!((o.clutch_ice_engagement - o.driver_signal * p.clutch_launch_engagement).abs() < 1e-12);
@@ -1164,9 +823,7 @@ fn conventional_idles_then_launches_on_the_slipping_clutch_and_drives() {
     c.step(10.03, 0.01, &m);
     let o = *c.step(10.04, 0.01, &m);
     assert_eq!(c.x.launch, Launch::Driving);
-    assert!(
-        o.clutch_ice && o.clutch_ice_engagement == 1.0 && (o.s_ice - o.driver_signal).abs() < 1e-12
-    );
+    assert!(o.clutch_ice && o.clutch_ice_engagement == 1.0 && (o.s_ice - o.driver_signal).abs() < 1e-12);
 }
 
 #[test]
@@ -1177,10 +834,7 @@ fn a_stalled_engine_is_cranked_by_the_starter_with_the_clutch_open() {
     m.omega_ice = 0.0;
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
-    assert!(
-        o.starter && o.engine_on && !o.clutch_ice && o.clutch_ice_engagement == 0.0,
-        "{o:?}"
-    );
+    assert!(o.starter && o.engine_on && !o.clutch_ice && o.clutch_ice_engagement == 0.0, "{o:?}");
     m.omega_ice = p.omega_start + 1.0;
     let o = *c.step(0.01, 0.01, &m);
     assert!(!o.starter);
@@ -1188,11 +842,7 @@ fn a_stalled_engine_is_cranked_by_the_starter_with_the_clutch_open() {
 
 #[test]
 fn zero_torque_switch_and_overlap_profiles() {
-    let mut p = ControllerParameters {
-        zero_torque_switch: true,
-        v_behind: 100.0,
-        ..ControllerParameters::default()
-    };
+    let mut p = ControllerParameters { zero_torque_switch: true, v_behind: 100.0, ..ControllerParameters::default() };
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(60.0)).unwrap();
     c.initialize(0.0, &meas(kmh(20.0), 0.6));
     let m = locked(kmh(31.0), 0.6);
@@ -1215,21 +865,13 @@ fn zero_torque_switch_and_overlap_profiles() {
     c.step(0.12, 0.38, &m);
     let (w_em, w_ice, engaged) = c.weights();
     // The switch began at the end of the first step: 0.4 s of the 1 s overlap have passed.
-    assert!(
-        engaged && (w_em - 0.6).abs() < 1e-12 && (w_ice - 0.4).abs() < 1e-12,
-        "{w_em} {w_ice}"
-    );
+    assert!(engaged && (w_em - 0.6).abs() < 1e-12 && (w_ice - 0.4).abs() < 1e-12, "{w_em} {w_ice}");
     assert_eq!(c.out.mode, Mode::Both);
 }
 
 #[test]
 fn shaft_damping_opposes_the_shaft_speed_difference() {
-    let p = ControllerParameters {
-        shaft_damping: true,
-        k_p_shaft: 0.05,
-        k_i_shaft: 0.3,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { shaft_damping: true, k_p_shaft: 0.05, k_i_shaft: 0.3, ..ControllerParameters::default() };
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(20.0)).unwrap();
     let mut m = meas(kmh(19.0), 0.6);
     c.initialize(0.0, &m);
@@ -1239,24 +881,15 @@ fn shaft_damping_opposes_the_shaft_speed_difference() {
     // P part −K_p Δω, I part −K_i ∫Δω (2 rad/s over the second 10 ms step), D part
     // −K_d (Δω − Δω_f)/τ on the filtered Δω (exact first-order filter).
     let filtered = 2.0 * (1.0 - (-0.01 / p.tau_d_shaft).exp());
-    let expected = -(p.k_p_shaft * 2.0
-        + p.k_i_shaft * 2.0 * 0.01
-        + p.k_d_shaft * (2.0 - filtered) / p.tau_d_shaft);
-    assert!(
-        (o.shaft_correction - expected).abs() < 1e-12,
-        "{} {expected}",
-        o.shaft_correction
-    );
+    let expected = -(p.k_p_shaft * 2.0 + p.k_i_shaft * 2.0 * 0.01 + p.k_d_shaft * (2.0 - filtered) / p.tau_d_shaft);
+    assert!((o.shaft_correction - expected).abs() < 1e-12, "{} {expected}", o.shaft_correction);
     assert!(o.s_em < base);
 }
 
 #[test]
 fn unknown_strategy_lists_the_known_ones() {
     let e = Strategy::from_name("hybrid").unwrap_err();
-    assert!(
-        e.contains("'hybrid'") && e.contains("conventional, excluding, mixed, series"),
-        "{e}"
-    );
+    assert!(e.contains("'hybrid'") && e.contains("conventional, excluding, mixed, series"), "{e}");
 }
 
 mod policy_tests {
@@ -1268,12 +901,7 @@ mod policy_tests {
     struct Fixed(f64, f64);
     impl PowerSplitPolicy for Fixed {
         fn split(&self, _t: f64, _soc: f64) -> Result<PolicySplit, String> {
-            Ok(PolicySplit {
-                p_demand: self.0 + self.1,
-                p_ice: self.0,
-                p_em: self.1,
-                solve_seconds: 0.0,
-            })
+            Ok(PolicySplit { p_demand: self.0 + self.1, p_ice: self.0, p_em: self.1, solve_seconds: 0.0 })
         }
     }
     #[derive(Debug)]
@@ -1285,11 +913,7 @@ mod policy_tests {
     }
 
     fn flat(v_kmh: f64) -> DriveCycle {
-        DriveCycle::from_csv(
-            &format!("time_s,speed_kmh\n0,{v_kmh}\n2000,{v_kmh}\n"),
-            "flat",
-        )
-        .unwrap()
+        DriveCycle::from_csv(&format!("time_s,speed_kmh\n0,{v_kmh}\n2000,{v_kmh}\n"), "flat").unwrap()
     }
 
     fn meas(v: f64, soc: f64) -> Measurements {
@@ -1317,32 +941,16 @@ mod policy_tests {
 
     #[test]
     fn the_split_chooses_the_engine_and_is_held_over_the_period() {
-        let mut c =
-            Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(45.5)).unwrap();
-        let m = Measurements {
-            omega_ice: rpm(2500.0),
-            clutch_ice_state: coupling::CLUTCH_LOCKED,
-            ..meas(kmh(45.0), 0.6)
-        };
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(45.5)).unwrap();
+        let m = Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(45.0), 0.6) };
         c.initialize(0.0, &m);
         // ICE only: the engine runs and its clutch locks (it is running here)
-        let _ = c
-            .step_with_policy(0.0, 0.01, &m, &Fixed(10e3, 0.0))
-            .unwrap();
-        let o = *c
-            .step_with_policy(0.01, 0.01, &m, &Fixed(10e3, 0.0))
-            .unwrap();
-        let o = if o.clutch_ice_engagement < 1.0 {
-            *c.step_with_policy(0.01, 0.005, &m, &Fixed(10e3, 0.0))
-                .unwrap()
-        } else {
-            o
-        };
+        let _ = c.step_with_policy(0.0, 0.01, &m, &Fixed(10e3, 0.0)).unwrap();
+        let o = *c.step_with_policy(0.01, 0.01, &m, &Fixed(10e3, 0.0)).unwrap();
+        let o = if o.clutch_ice_engagement < 1.0 { *c.step_with_policy(0.01, 0.005, &m, &Fixed(10e3, 0.0)).unwrap() } else { o };
         assert!(o.clutch_ice && o.engine_on && o.s_ice > 0.0, "{o:?}");
         // within the period the held split stays, whatever the policy now says
-        let _ = c
-            .step_with_policy(0.02, 0.01, &m, &Fixed(0.0, 5e3))
-            .unwrap();
+        let _ = c.step_with_policy(0.02, 0.01, &m, &Fixed(0.0, 5e3)).unwrap();
         assert_eq!(c.x.split.p_ice, 10e3);
         // at the next period: EM only, the ICE clutch opens
         let mut t = 0.03;
@@ -1359,37 +967,22 @@ mod policy_tests {
     fn a_negative_em_power_charges_while_the_ice_drives_within_the_charge_limit() {
         let p = ControllerParameters::default();
         let mut c = Controller::new(p.clone(), Strategy::Mpc, flat(45.5)).unwrap();
-        let m = Measurements {
-            omega_ice: rpm(2500.0),
-            clutch_ice_state: coupling::CLUTCH_LOCKED,
-            ..meas(kmh(45.0), 0.6)
-        };
+        let m = Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(45.0), 0.6) };
         c.initialize(0.0, &m);
         let mut o = Commands::default();
         for k in 0..4 {
-            o = *c
-                .step_with_policy(k as f64 * 0.01, 0.01, &m, &Fixed(15e3, -3e3))
-                .unwrap();
+            o = *c.step_with_policy(k as f64 * 0.01, 0.01, &m, &Fixed(15e3, -3e3)).unwrap();
         }
         assert!(o.clutch_ice && o.clutch_ice_engagement == 1.0, "{o:?}");
         // The EM takes the split's 3 kW from the shaft (the machine's steady state).
         let (torque, _) = super::em_steady(&p, o.s_em, &m);
-        assert!(
-            (torque * m.omega_em + 3e3).abs() < 1e-6,
-            "{} W",
-            torque * m.omega_em
-        );
+        assert!((torque * m.omega_em + 3e3).abs() < 1e-6, "{} W", torque * m.omega_em);
         // no charge current available: no charging
         let mut c = Controller::new(p.clone(), Strategy::Mpc, flat(45.5)).unwrap();
-        let m0 = Measurements {
-            i_charge_available: 0.0,
-            ..m
-        };
+        let m0 = Measurements { i_charge_available: 0.0, ..m };
         c.initialize(0.0, &m0);
         for k in 0..4 {
-            o = *c
-                .step_with_policy(k as f64 * 0.01, 0.01, &m0, &Fixed(15e3, -3e3))
-                .unwrap();
+            o = *c.step_with_policy(k as f64 * 0.01, 0.01, &m0, &Fixed(15e3, -3e3)).unwrap();
         }
         assert!(super::em_steady(&p, o.s_em, &m0).1.abs() < 1e-9);
     }
@@ -1401,26 +994,16 @@ mod policy_tests {
         // follows the plan through its first-order filter (τ_cvt, exact over each step).
         let p = ControllerParameters::default();
         let mut c = Controller::new(p.clone(), Strategy::Ecms, flat(45.0)).unwrap();
-        let m = Measurements {
-            omega_ice: rpm(2500.0),
-            clutch_ice_state: coupling::CLUTCH_LOCKED,
-            ..meas(kmh(45.0), 0.6)
-        };
+        let m = Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(45.0), 0.6) };
         c.initialize(0.0, &m);
         let h = 0.01;
         let mut o = Commands::default();
         for k in 0..100 {
-            o = *c
-                .step_with_policy(k as f64 * h, h, &m, &Fixed(20e3, 0.0))
-                .unwrap();
+            o = *c.step_with_policy(k as f64 * h, h, &m, &Fixed(20e3, 0.0)).unwrap();
         }
         // (the plan, taken at initialization, acts from the first step: 100 steps of the filter)
         let expected = 20e3 * (1.0 - (-100.0 * h / p.tau_cvt).exp());
-        assert!(
-            (o.p_ice_request - expected).abs() < 1e-6,
-            "{} W, the filtered plan {expected} W",
-            o.p_ice_request
-        );
+        assert!((o.p_ice_request - expected).abs() < 1e-6, "{} W, the filtered plan {expected} W", o.p_ice_request);
     }
 
     #[test]
@@ -1432,10 +1015,7 @@ mod policy_tests {
         let mut c = Controller::new(p.clone(), Strategy::Ecms, flat(30.0)).unwrap();
         c.x.split.p_ice = 20e3;
         let omega_req = c.line.as_ref().unwrap().omega.eval(20e3).max(p.omega_idle);
-        let at = |share: f64| Measurements {
-            omega_wheel: share * omega_req / (p.g_ice_max * p.g_f),
-            ..meas(kmh(20.0), 0.6)
-        };
+        let at = |share: f64| Measurements { omega_wheel: share * omega_req / (p.g_ice_max * p.g_f), ..meas(kmh(20.0), 0.6) };
         assert!(c.wants_em(kmh(20.0), Source::Em, &at(0.95)));
         assert!(!c.wants_em(kmh(20.0), Source::Ice, &at(0.95)));
         assert!(c.wants_em(kmh(20.0), Source::Ice, &at(0.9)));
@@ -1446,46 +1026,29 @@ mod policy_tests {
     fn both_engines_propel_in_the_ratio_of_the_policys_split() {
         // 10 kW planned of the ICE and 5 kW of the EM, the engine running and coupled: the
         // driver's demand is shared 2 : 1.
-        let mut c =
-            Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(45.5)).unwrap();
-        let m = Measurements {
-            omega_ice: rpm(2500.0),
-            clutch_ice_state: coupling::CLUTCH_LOCKED,
-            ..meas(kmh(45.0), 0.6)
-        };
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(45.5)).unwrap();
+        let m = Measurements { omega_ice: rpm(2500.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(45.0), 0.6) };
         c.initialize(0.0, &m);
         for k in 0..5 {
-            c.step_with_policy(k as f64 * 0.01, 0.01, &m, &Fixed(10e3, 5e3))
-                .unwrap();
+            c.step_with_policy(k as f64 * 0.01, 0.01, &m, &Fixed(10e3, 5e3)).unwrap();
         }
         let plan = c.parallel_plan();
         assert!(plan.ice_run, "{plan:?}");
-        assert!(
-            (plan.w_em - 1.0 / 3.0).abs() < 1e-12 && (plan.w_ice - 2.0 / 3.0).abs() < 1e-12,
-            "{plan:?}"
-        );
+        assert!((plan.w_em - 1.0 / 3.0).abs() < 1e-12 && (plan.w_ice - 2.0 / 3.0).abs() < 1e-12, "{plan:?}");
     }
 
     #[test]
     fn no_discharge_current_means_no_motoring_whatever_the_policy_says() {
-        let mut c =
-            Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(25.0)).unwrap();
-        let m = Measurements {
-            i_discharge_available: 0.0,
-            ..meas(kmh(20.0), 0.6)
-        };
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(25.0)).unwrap();
+        let m = Measurements { i_discharge_available: 0.0, ..meas(kmh(20.0), 0.6) };
         c.initialize(0.0, &m);
         let o = *c.step_with_policy(0.0, 0.01, &m, &Fixed(0.0, 8e3)).unwrap();
-        assert!(
-            super::em_steady(&ControllerParameters::default(), o.s_em, &m).1 <= 1e-9 && o.engine_on,
-            "{o:?}"
-        );
+        assert!(super::em_steady(&ControllerParameters::default(), o.s_em, &m).1 <= 1e-9 && o.engine_on, "{o:?}");
     }
 
     #[test]
     fn a_failing_policy_leaves_the_controller_unchanged() {
-        let mut c =
-            Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(25.0)).unwrap();
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Ecms, flat(25.0)).unwrap();
         let m = meas(kmh(20.0), 0.6);
         c.initialize(0.0, &m);
         let before = c.clone();
@@ -1493,6 +1056,7 @@ mod policy_tests {
         assert_eq!(c, before);
     }
 }
+
 
 /// Steps a controller at fixed measurements for `n` steps of `h` from `t0`.
 fn hold(c: &mut Controller, m: &Measurements, t0: f64, h: f64, n: usize) -> Commands {
@@ -1512,39 +1076,19 @@ fn excluding_adds_the_ice_to_the_em_when_the_em_cannot_keep_up() {
     let m = pmeas(kmh(20.0), 0.6);
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
-    assert!(
-        o.em_saturated && o.behind && o.engine_on && o.starter,
-        "{o:?}"
-    );
+    assert!(o.em_saturated && o.behind && o.engine_on && o.starter, "{o:?}");
     assert_eq!(c.x.source, Source::Em);
     let o = lock_in(&mut c, &locked(kmh(20.0), 0.6));
     assert!(o.behind && o.mode == Mode::Both && o.s_ice > 0.0, "{o:?}");
-    assert!(
-        em_steady(&p, o.s_em, &locked(kmh(20.0), 0.6)).0 > 0.0,
-        "the EM keeps propelling"
-    );
+    assert!(em_steady(&p, o.s_em, &locked(kmh(20.0), 0.6)).0 > 0.0, "the EM keeps propelling");
     // Caught up (and the ICE not at its limit): after t_behind_min the EM drives again.
-    let on_demand = Measurements {
-        v_vehicle: kmh(24.0),
-        omega_wheel: kmh(24.0) / 0.3,
-        omega_final: kmh(24.0) / 0.3,
-        omega_em: omega_em_at(kmh(24.0)),
-        ..locked(kmh(24.0), 0.6)
-    };
+    let on_demand = Measurements { v_vehicle: kmh(24.0), omega_wheel: kmh(24.0) / 0.3, omega_final: kmh(24.0) / 0.3, omega_em: omega_em_at(kmh(24.0)), ..locked(kmh(24.0), 0.6) };
     let o = hold(&mut c, &on_demand, 0.1, 0.01, 100);
     assert!(o.behind, "held for t_behind_min");
     let o = hold(&mut c, &on_demand, 1.1, 0.01, 120);
     assert!(!o.behind && c.x.source == Source::Em, "{o:?}");
     // Without the rule (v_behind out of reach) the EM would stay alone at its limit.
-    let mut c = Controller::new(
-        ControllerParameters {
-            v_behind: 100.0,
-            ..p
-        },
-        Strategy::Excluding,
-        flat(24.0),
-    )
-    .unwrap();
+    let mut c = Controller::new(ControllerParameters { v_behind: 100.0, ..p }, Strategy::Excluding, flat(24.0)).unwrap();
     c.initialize(0.0, &m);
     let o = hold(&mut c, &m, 0.0, 0.01, 10);
     assert!(!o.behind && c.x.source == Source::Em && o.em_saturated);
@@ -1557,10 +1101,7 @@ fn mixed_and_the_online_policies_add_the_ice_to_the_em_when_behind() {
     let mut c = Controller::new(p.clone(), Strategy::Mixed, flat(24.0)).unwrap();
     c.initialize(0.0, &m);
     let o = *c.step(0.0, 0.01, &m);
-    assert!(
-        o.behind && o.engine_on && o.starter,
-        "the engine is started: {o:?}"
-    );
+    assert!(o.behind && o.engine_on && o.starter, "the engine is started: {o:?}");
     // while it starts, the EM keeps its whole share
     let (t_em, _) = em_steady(&p, o.s_em, &m);
     assert!(t_em > 0.0);
@@ -1572,16 +1113,9 @@ fn mixed_and_the_online_policies_add_the_ice_to_the_em_when_behind() {
 
 #[test]
 fn the_series_genset_boosts_when_the_car_falls_behind_whatever_the_soc() {
-    let p = ControllerParameters {
-        em: crate::electric_machine::ElectricMachineParameters::series_traction(),
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::series_traction(), ..ControllerParameters::default() };
     // SOC 0.6, above SOC_on: the one-point strategy keeps the genset off ...
-    let m = Measurements {
-        omega_em: 300.0,
-        u_batt: 260.0,
-        ..meas(kmh(60.0), 0.6)
-    };
+    let m = Measurements { omega_em: 300.0, u_batt: 260.0, ..meas(kmh(60.0), 0.6) };
     let mut c = Controller::new(p.clone(), Strategy::Series, flat(60.2)).unwrap();
     c.initialize(0.0, &m);
     let o = hold(&mut c, &m, 0.0, 0.01, 5);
@@ -1593,10 +1127,7 @@ fn the_series_genset_boosts_when_the_car_falls_behind_whatever_the_soc() {
     assert!(o.behind && o.genset_on && o.em_saturated, "{o:?}");
     let (w_boost, s_boost, t_boost) = c.series_boost;
     assert_eq!(o.omega_ice_request, w_boost);
-    assert!(
-        (w_boost * t_boost - p.p_series_max).abs() / p.p_series_max < 0.02
-            && s_boost > c.series_point.1
-    );
+    assert!((w_boost * t_boost - p.p_series_max).abs() / p.p_series_max < 0.02 && s_boost > c.series_point.1);
 }
 
 /// Issue 9's slipping launch on the parallel car's CVT: while the clutch slips, the ratio brings
@@ -1621,45 +1152,26 @@ fn the_parallel_clutch_closes_once_the_cvt_synchronizes_the_engine() {
     };
     // 40 km/h on the ICE, the engine running at 1500 rpm, the clutch slipping (not locked).
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(40.5)).unwrap();
-    let m = Measurements {
-        omega_ice: rpm(1500.0),
-        clutch_ice_state: 1,
-        ..pmeas(kmh(40.0), 0.6)
-    };
+    let m = Measurements { omega_ice: rpm(1500.0), clutch_ice_state: 1, ..pmeas(kmh(40.0), 0.6) };
     c.initialize(0.0, &m);
     let t = step_until_slipping(&mut c, &m);
     // the ratio that synchronizes: within the CVT's range
     let g = c.out.g_ice;
-    assert!(
-        g > p.g_ice_min
-            && g < p.g_ice_max
-            && (g * p.g_f * m.omega_final - m.omega_ice).abs() < 1e-9,
-        "{g}"
-    );
+    assert!(g > p.g_ice_min && g < p.g_ice_max && (g * p.g_f * m.omega_final - m.omega_ice).abs() < 1e-9, "{g}");
     let o = *c.step(t, 0.001, &m);
     assert_eq!(c.x.launch, Launch::Driving);
     assert!(o.clutch_ice && o.clutch_ice_engagement == 1.0, "{o:?}");
     // 5 km/h: the largest ratio turns the final node below the engine's speed; the clutch slips
     // on (the engine driving the car through it) until the Driveline reports it locked.
     let mut c = Controller::new(p.clone(), Strategy::Excluding, flat(5.5)).unwrap();
-    let m = Measurements {
-        omega_ice: p.omega_launch,
-        clutch_ice_state: 1,
-        ..pmeas(kmh(5.0), 0.2)
-    };
+    let m = Measurements { omega_ice: p.omega_launch, clutch_ice_state: 1, ..pmeas(kmh(5.0), 0.2) };
     assert!(p.g_ice_max * p.g_f * m.omega_final < m.omega_ice);
     c.initialize(0.0, &m);
     let t = step_until_slipping(&mut c, &m);
     let o = *c.step(t, 0.001, &m);
     assert_eq!(c.x.launch, Launch::Slipping);
-    assert!(
-        o.clutch_ice && o.clutch_ice_engagement < 1.0 && o.g_ice == p.g_ice_max,
-        "{o:?}"
-    );
-    let locked = Measurements {
-        clutch_ice_state: coupling::CLUTCH_LOCKED,
-        ..m
-    };
+    assert!(o.clutch_ice && o.clutch_ice_engagement < 1.0 && o.g_ice == p.g_ice_max, "{o:?}");
+    let locked = Measurements { clutch_ice_state: coupling::CLUTCH_LOCKED, ..m };
     c.step(t + 0.001, 0.001, &locked);
     assert_eq!(c.x.launch, Launch::Driving);
 }
@@ -1672,10 +1184,7 @@ fn nominal_battery_voltage_is_the_default_packs_ocv_at_half_charge() {
     use crate::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
     let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in").unwrap();
     let u = f64::from(BatteryParameters::default().n_modules) * ocv.eval(0.5);
-    assert!(
-        (u - U_BATT_NOMINAL).abs() <= 0.05,
-        "{u} V against {U_BATT_NOMINAL} V"
-    );
+    assert!((u - U_BATT_NOMINAL).abs() <= 0.05, "{u} V against {U_BATT_NOMINAL} V");
     assert_eq!((u * 10.0).round() / 10.0, U_BATT_NOMINAL);
 }
 
@@ -1688,10 +1197,7 @@ fn the_defaults_copied_from_other_fmus_are_theirs() {
     let g = crate::electric_machine::ElectricMachineParameters::appendix_a();
     assert_eq!(p.g_f, crate::driveline::DrivelineParameters::default().g_f);
     assert_eq!(p.v_d, crate::engine::EngineParameters::default().v_d);
-    assert_eq!(
-        (p.k_gen, p.r_gen, p.omega_base_gen),
-        (g.k, g.resistance, g.omega_base)
-    );
+    assert_eq!((p.k_gen, p.r_gen, p.omega_base_gen), (g.k, g.resistance, g.omega_base));
     assert_eq!(p.alpha_gen, g.k / U_BATT_NOMINAL);
 }
 
@@ -1715,38 +1221,20 @@ fn the_em_duty_is_set_for_the_filtered_voltage_and_the_demand_is_the_traces() {
     steady.initialize(0.0, &m_f);
     let b = *steady.step(0.0, h, &m_f);
     assert!(a.s_em > 0.0 && a.t_em_request != 0.0, "{a:?}"); // the car ahead of the ramp: regenerating
-    assert!(
-        (a.s_em - b.s_em).abs() <= 1e-12 * b.s_em.abs(),
-        "{} vs {}",
-        a.s_em,
-        b.s_em
-    );
-    assert!(
-        (a.v_demand - 0.01).abs() < 1e-12 && a.v_demand == b.v_demand,
-        "{}",
-        a.v_demand
-    );
+    assert!((a.s_em - b.s_em).abs() <= 1e-12 * b.s_em.abs(), "{} vs {}", a.s_em, b.s_em);
+    assert!((a.v_demand - 0.01).abs() < 1e-12 && a.v_demand == b.v_demand, "{}", a.v_demand);
 }
 
 /// The commands report the CVT's power request the engine is driven at: once the clutch has
 /// locked, the request the controller holds (positive, the driver asking for power).
 #[test]
 fn the_commands_report_the_cvt_power_request() {
-    let mut c = Controller::new(
-        ControllerParameters::default(),
-        Strategy::Excluding,
-        flat(50.5),
-    )
-    .unwrap();
+    let mut c = Controller::new(ControllerParameters::default(), Strategy::Excluding, flat(50.5)).unwrap();
     let m = pmeas(kmh(50.0), 0.6);
     c.initialize(0.0, &m);
     c.step(0.0, 0.01, &m);
     let o = lock_in(&mut c, &locked(kmh(50.0), 0.6));
-    assert!(
-        o.p_ice_request > 0.0 && o.p_ice_request == c.x.p_request,
-        "{o:?} {:?}",
-        c.x.p_request
-    );
+    assert!(o.p_ice_request > 0.0 && o.p_ice_request == c.x.p_request, "{o:?} {:?}", c.x.p_request);
 }
 
 /// The conventional car's commanded gear is the shift schedule's (3.2: up at 15, 35, 50 and
@@ -1754,17 +1242,8 @@ fn the_commands_report_the_cvt_power_request() {
 #[test]
 fn the_conventional_car_commands_the_scheduled_gear() {
     for (v_kmh, gear) in [(10.0, 1), (40.0, 3), (60.0, 4), (90.0, 5)] {
-        let mut c = Controller::new(
-            ControllerParameters::default(),
-            Strategy::Conventional,
-            flat(v_kmh),
-        )
-        .unwrap();
-        let m = Measurements {
-            omega_ice: rpm(2000.0),
-            clutch_ice_state: coupling::CLUTCH_LOCKED,
-            ..meas(kmh(v_kmh), 0.6)
-        };
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Conventional, flat(v_kmh)).unwrap();
+        let m = Measurements { omega_ice: rpm(2000.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(v_kmh), 0.6) };
         c.initialize(0.0, &m);
         let o = *c.step(0.0, 0.01, &m);
         assert_eq!(o.gear, gear, "{v_kmh} km/h: {o:?}");
@@ -1776,17 +1255,8 @@ fn the_conventional_car_commands_the_scheduled_gear() {
 #[test]
 fn the_conventional_car_reports_braking_and_driving() {
     for (demand_kmh, mode) in [(20.0, Mode::Braking), (90.0, Mode::Ice)] {
-        let mut c = Controller::new(
-            ControllerParameters::default(),
-            Strategy::Conventional,
-            flat(demand_kmh),
-        )
-        .unwrap();
-        let m = Measurements {
-            omega_ice: rpm(2000.0),
-            clutch_ice_state: coupling::CLUTCH_LOCKED,
-            ..meas(kmh(60.0), 0.6)
-        };
+        let mut c = Controller::new(ControllerParameters::default(), Strategy::Conventional, flat(demand_kmh)).unwrap();
+        let m = Measurements { omega_ice: rpm(2000.0), clutch_ice_state: coupling::CLUTCH_LOCKED, ..meas(kmh(60.0), 0.6) };
         c.initialize(0.0, &m);
         let o = *c.step(0.0, 0.01, &m);
         assert_eq!(o.mode, mode, "demand {demand_kmh} km/h at 60 km/h: {o:?}");
@@ -1796,21 +1266,9 @@ fn the_conventional_car_reports_braking_and_driving() {
 /// The genset's hysteresis needs SOC_on below SOC_off: equal thresholds are refused.
 #[test]
 fn equal_genset_thresholds_are_refused() {
-    let p = ControllerParameters {
-        soc_on: 0.6,
-        soc_off: 0.6,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { soc_on: 0.6, soc_off: 0.6, ..ControllerParameters::default() };
     assert!(p.check().unwrap_err().contains("SOC_on"), "{:?}", p.check());
-    assert!(
-        ControllerParameters {
-            soc_on: 0.59,
-            soc_off: 0.6,
-            ..ControllerParameters::default()
-        }
-        .check()
-        .is_ok()
-    );
+    assert!(ControllerParameters { soc_on: 0.59, soc_off: 0.6, ..ControllerParameters::default() }.check().is_ok());
 }
 
 /// The time constants and the generator's resistance divide: zero is refused for each, the
@@ -1819,48 +1277,17 @@ fn equal_genset_thresholds_are_refused() {
 fn the_controller_parameters_that_divide_must_be_positive() {
     let d = ControllerParameters::default();
     type Setter = fn(&mut ControllerParameters, f64);
-    let set: [(&str, Setter); 3] = [
-        ("tau_cvt", |p, x| p.tau_cvt = x),
-        ("tau_d_shaft", |p, x| p.tau_d_shaft = x),
-        ("R_gen", |p, x| p.r_gen = x),
-    ];
+    let set: [(&str, Setter); 3] = [("tau_cvt", |p, x| p.tau_cvt = x), ("tau_d_shaft", |p, x| p.tau_d_shaft = x), ("R_gen", |p, x| p.r_gen = x)];
     for (name, f) in set {
         let mut p = d.clone();
         f(&mut p, 0.0);
-        assert!(
-            p.check().unwrap_err().contains(name),
-            "{name} = 0: {:?}",
-            p.check()
-        );
+        assert!(p.check().unwrap_err().contains(name), "{name} = 0: {:?}", p.check());
         f(&mut p, f64::MIN_POSITIVE);
         assert!(p.check().is_ok(), "{name} = MIN_POSITIVE: {:?}", p.check());
     }
-    assert!(
-        ControllerParameters {
-            split_period: 0.0,
-            ..d.clone()
-        }
-        .check()
-        .unwrap_err()
-        .contains("split_period")
-    );
-    assert!(
-        ControllerParameters {
-            mpc_horizon: 0.999,
-            ..d.clone()
-        }
-        .check()
-        .unwrap_err()
-        .contains("mpc_horizon")
-    );
-    assert!(
-        ControllerParameters {
-            mpc_horizon: 1.0,
-            ..d
-        }
-        .check()
-        .is_ok()
-    );
+    assert!(ControllerParameters { split_period: 0.0, ..d.clone() }.check().unwrap_err().contains("split_period"));
+    assert!(ControllerParameters { mpc_horizon: 0.999, ..d.clone() }.check().unwrap_err().contains("mpc_horizon"));
+    assert!(ControllerParameters { mpc_horizon: 1.0, ..d }.check().is_ok());
 }
 
 /// The envelope's current limits by direction: with the Appendix A machine (80 A motoring,
@@ -1868,10 +1295,7 @@ fn the_controller_parameters_that_divide_must_be_positive() {
 /// positive current generates, so the roles swap.
 #[test]
 fn the_em_envelope_assigns_the_limits_by_the_direction_of_rotation() {
-    let p = ControllerParameters {
-        em: crate::electric_machine::ElectricMachineParameters::appendix_a(),
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::appendix_a(), ..ControllerParameters::default() };
     let fwd = em_envelope(&p, 100.0);
     assert_eq!((fwd.i_motor, fwd.i_generator), (80.0, 50.0));
     let back = em_envelope(&p, -100.0);
@@ -1885,10 +1309,7 @@ fn the_em_envelope_assigns_the_limits_by_the_direction_of_rotation() {
 /// is refused because that engine cannot give P_series at omega_series.
 #[test]
 fn only_the_series_strategy_needs_its_operating_point() {
-    let p = ControllerParameters {
-        v_d: 0.05e-3,
-        ..ControllerParameters::default()
-    };
+    let p = ControllerParameters { v_d: 0.05e-3, ..ControllerParameters::default() };
     for strategy in [Strategy::Excluding, Strategy::Mixed] {
         let c = Controller::new(p.clone(), strategy, flat(30.0)).unwrap();
         assert_eq!(c.series_point, (0.0, 0.0, 0.0), "{strategy:?}");

@@ -36,9 +36,7 @@
 //! Not modelled: the engine's "no reverse" rule of a free engine does not apply while the clutch
 //! carries torque (a car rolling back in gear turns its engine backwards, as a real one does).
 
-use super::{
-    Coupling, Driveline, DrivelineInputs, DrivelineState, Topology, TransitionReport, sgn,
-};
+use super::{sgn, Coupling, Driveline, DrivelineInputs, DrivelineState, Topology, TransitionReport};
 use serde::{Deserialize, Serialize};
 
 /// State of the ICE clutch (Integer output `clutch_ice_state`).
@@ -139,10 +137,7 @@ impl Driveline {
             let s = &self.s;
             let locked = s.coupling.n_ice.is_some();
             if locked || s.omega_ice_free == n * s.omega_final {
-                let (st, rep) = self.transitioned(Coupling {
-                    n_ice: Some(n),
-                    n_em,
-                });
+                let (st, rep) = self.transitioned(Coupling { n_ice: Some(n), n_em });
                 if self.locked_clutch_torque(&st, u).abs() <= cap {
                     return (st, rep);
                 }
@@ -158,10 +153,7 @@ impl Driveline {
     /// Locks the ICE at ratio `n`: an angular-momentum-conserving synchronisation, its loss in
     /// `E_clutch`.
     fn lock_ice(&mut self, n: f64) {
-        let (s, rep) = self.transitioned(Coupling {
-            n_ice: Some(n),
-            n_em: self.s.coupling.n_em,
-        });
+        let (s, rep) = self.transitioned(Coupling { n_ice: Some(n), n_em: self.s.coupling.n_em });
         self.s = s;
         self.e.clutch += rep.clutch_loss;
         self.e.ratio += rep.ratio_energy;
@@ -182,28 +174,15 @@ impl Driveline {
 
     /// One sub-step while the clutch can carry torque (ratio `n`, capacity `cap`). `split`:
     /// cut the sub-step at a lock-up (false for the rest of a sub-step already cut once).
-    pub(super) fn substep_clutch(
-        &mut self,
-        u: &DrivelineInputs,
-        dt: f64,
-        n: f64,
-        cap: f64,
-        rep: &mut TransitionReport,
-        split: bool,
-    ) {
+    pub(super) fn substep_clutch(&mut self, u: &DrivelineInputs, dt: f64, n: f64, cap: f64, rep: &mut TransitionReport, split: bool) {
         let locked = self.s.coupling.n_ice.is_some();
-        let slip0 = if locked {
-            0.0
-        } else {
-            self.s.omega_ice_free - n * self.s.omega_final
-        };
+        let slip0 = if locked { 0.0 } else { self.s.omega_ice_free - n * self.s.omega_final };
         let dir = if locked || slip0 == 0.0 {
             // Locked (or at zero slip): the locked sub-step, if the clutch can carry its torque.
             let mut trial = self.clone();
             trial.s.coupling.n_ice = Some(n);
             trial.substep_mechanics(u, dt, 0.0);
-            let t_trans =
-                u.t_ice - self.p.i_ice * n * (trial.s.omega_final - self.s.omega_final) / dt;
+            let t_trans = u.t_ice - self.p.i_ice * n * (trial.s.omega_final - self.s.omega_final) / dt;
             if t_trans.abs() <= cap {
                 rep.ice_locked |= !locked;
                 *self = trial;
@@ -229,11 +208,7 @@ impl Driveline {
         }
         // Lock-up within the sub-step: the slip is linear in time over it, zero at tau.
         rep.ice_locked = true;
-        let tau = if slip0 != 0.0 {
-            dt * slip0 / (slip0 - slip1)
-        } else {
-            0.0
-        };
+        let tau = if slip0 != 0.0 { dt * slip0 / (slip0 - slip1) } else { 0.0 };
         if split && tau > 0.0 && tau < dt {
             self.slip_mechanics(u, tau, n, t_c);
             self.lock_ice(n);
@@ -262,12 +237,7 @@ mod tests {
         let o = d.outputs(u);
         let e = &o.energies;
         let input = e.ice + e.em + e.gen_ + e.ratio;
-        let out = o.e_kinetic + o.e_shaft_potential - e0
-            + e.brake
-            + e.road
-            + e.grade
-            + e.damping
-            + e.clutch;
+        let out = o.e_kinetic + o.e_shaft_potential - e0 + e.brake + e.road + e.grade + e.damping + e.clutch;
         (input - out) / input.abs().max(e0).max(1e-300)
     }
 
@@ -283,20 +253,9 @@ mod tests {
     /// (n T_c − T_brake)/J, the slip closes linearly, and they lock at
     /// t_lock = −slip0 / (ω̇_ice − n ω̇_wheel); the slip energy is T_c,max |slip0| t_lock / 2.
     #[test]
-    fn a_rolling_car_spins_up_its_engine_through_the_slipping_clutch_and_locks_at_the_analytic_time()
-     {
-        let p = DrivelineParameters {
-            v_init: 30.0 / 3.6,
-            c_rr: 0.0,
-            c_d: 0.0,
-            ..Default::default()
-        };
-        let mut u = DrivelineInputs {
-            t_ice: -10.0,
-            s_brake: 0.02,
-            clutch_ice: true,
-            ..Default::default()
-        };
+    fn a_rolling_car_spins_up_its_engine_through_the_slipping_clutch_and_locks_at_the_analytic_time() {
+        let p = DrivelineParameters { v_init: 30.0 / 3.6, c_rr: 0.0, c_d: 0.0, ..Default::default() };
+        let mut u = DrivelineInputs { t_ice: -10.0, s_brake: 0.02, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.clutch_ice_engagement = 0.0; // open at the start: the engine at omega_ice_init = 0
         d.initialize(&u).unwrap();
@@ -324,12 +283,7 @@ mod tests {
             t += h;
             let o = d.outputs(&u);
             assert_eq!(o.clutch_ice_state, ClutchState::Slipping, "t = {t}");
-            assert!(
-                (o.omega_ice - a_ice * t).abs() < 1e-9 * a_ice * t,
-                "{} vs {}",
-                o.omega_ice,
-                a_ice * t
-            );
+            assert!((o.omega_ice - a_ice * t).abs() < 1e-9 * a_ice * t, "{} vs {}", o.omega_ice, a_ice * t);
             assert!((o.omega_wheel - (w0 + a_wheel * t)).abs() < 1e-12 * w0);
             assert!((o.t_clutch_ice + cap).abs() < 1e-12);
         }
@@ -347,16 +301,8 @@ mod tests {
             o.energies.clutch,
             residual(&d, &u, e0)
         );
-        assert!(
-            (o.omega_wheel - w_ref).abs() < 1e-9 * w_ref,
-            "{} vs {w_ref}",
-            o.omega_wheel
-        );
-        assert!(
-            (o.energies.clutch - e_slip).abs() < 1e-9 * e_slip,
-            "{} vs {e_slip}",
-            o.energies.clutch
-        );
+        assert!((o.omega_wheel - w_ref).abs() < 1e-9 * w_ref, "{} vs {w_ref}", o.omega_wheel);
+        assert!((o.energies.clutch - e_slip).abs() < 1e-9 * e_slip, "{} vs {e_slip}", o.energies.clutch);
         assert!(residual(&d, &u, e0).abs() < 1e-12);
         // locked, the clutch carries eq. 2.22's torque: T_ice − I_ice n ω̇_final
         assert!((o.t_clutch_ice - (u.t_ice - p.i_ice * n * a_locked)).abs() < 1e-9);
@@ -372,36 +318,16 @@ mod tests {
     /// the engine starts free at its own speed.
     #[test]
     fn an_engine_start_speed_equal_to_the_locked_ones_to_ten_digits_starts_locked() {
-        let u = DrivelineInputs {
-            clutch_em: false,
-            g_ice: 0.7,
-            clutch_ice: true,
-            ..Default::default()
-        };
-        let base = DrivelineParameters {
-            v_init: 50.0 / 3.6,
-            ..Default::default()
-        };
+        let u = DrivelineInputs { clutch_em: false, g_ice: 0.7, clutch_ice: true, ..Default::default() };
+        let base = DrivelineParameters { v_init: 50.0 / 3.6, ..Default::default() };
         let locked = 0.7 * base.g_f * base.v_init / base.r_wheel;
         let ten_digits: f64 = format!("{locked:.9e}").parse().unwrap();
-        assert!(
-            ten_digits != locked && (ten_digits - locked).abs() < 1e-9 * locked,
-            "{ten_digits} vs {locked}"
-        );
-        for (omega, state) in [
-            (ten_digits, ClutchState::Locked),
-            (locked * (1.0 + 1e-7), ClutchState::Slipping),
-        ] {
-            let mut d = Driveline::new(DrivelineParameters {
-                omega_ice_init: omega,
-                ..base.clone()
-            });
+        assert!(ten_digits != locked && (ten_digits - locked).abs() < 1e-9 * locked, "{ten_digits} vs {locked}");
+        for (omega, state) in [(ten_digits, ClutchState::Locked), (locked * (1.0 + 1e-7), ClutchState::Slipping)] {
+            let mut d = Driveline::new(DrivelineParameters { omega_ice_init: omega, ..base.clone() });
             d.initialize(&u).unwrap();
             let o = d.outputs(&u);
-            assert_eq!(
-                o.clutch_ice_state, state,
-                "omega_ice_init {omega} (locked {locked})"
-            );
+            assert_eq!(o.clutch_ice_state, state, "omega_ice_init {omega} (locked {locked})");
             if state == ClutchState::Slipping {
                 assert_eq!(o.omega_ice, omega);
             }
@@ -414,19 +340,8 @@ mod tests {
     /// ΔE = T_c ∫|slip| dt = ½ I_eq slip0², the kinetic energy of the relative motion.
     #[test]
     fn two_inertias_lock_at_i_eq_slip0_over_t_c_and_dissipate_half_i_eq_slip0_squared() {
-        let p = DrivelineParameters {
-            v_init: 20.0,
-            c_rr: 0.0,
-            c_d: 0.0,
-            omega_ice_init: 300.0,
-            ..Default::default()
-        };
-        let u = DrivelineInputs {
-            clutch_em: false,
-            g_ice: 0.7,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let p = DrivelineParameters { v_init: 20.0, c_rr: 0.0, c_d: 0.0, omega_ice_init: 300.0, ..Default::default() };
+        let u = DrivelineInputs { clutch_em: false, g_ice: 0.7, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.clutch_ice_engagement = 0.0;
         d.initialize(&u).unwrap();
@@ -447,19 +362,11 @@ mod tests {
             t += h;
         }
         let locked_at = locked_at.unwrap();
-        println!(
-            "two inertias: lock in the step ending at {locked_at:.5} s, analytic {t_lock:.6} s; E_clutch {:.6} J vs {e_ref:.6} J",
-            d.e.clutch
-        );
+        println!("two inertias: lock in the step ending at {locked_at:.5} s, analytic {t_lock:.6} s; E_clutch {:.6} J vs {e_ref:.6} J", d.e.clutch);
         assert!(locked_at >= t_lock && locked_at - t_lock < h);
-        assert!(
-            (d.e.clutch - e_ref).abs() < 1e-9 * e_ref,
-            "{} vs {e_ref}",
-            d.e.clutch
-        );
+        assert!((d.e.clutch - e_ref).abs() < 1e-9 * e_ref, "{} vs {e_ref}", d.e.clutch);
         // the common speed: momentum conserved
-        let w = (p.i_vehicle() * p.v_init / p.r_wheel + n * p.i_ice * 300.0)
-            / (p.i_vehicle() + n * n * p.i_ice);
+        let w = (p.i_vehicle() * p.v_init / p.r_wheel + n * p.i_ice * 300.0) / (p.i_vehicle() + n * n * p.i_ice);
         assert!((d.outputs(&u).omega_wheel - w).abs() < 1e-12 * w);
     }
 
@@ -476,12 +383,7 @@ mod tests {
             omega_ice_init: 2000.0 * std::f64::consts::PI / 30.0,
             ..Default::default()
         };
-        let u = DrivelineInputs {
-            t_ice: 100.0,
-            gear: 1,
-            clutch_ice: true,
-            ..Default::default()
-        };
+        let u = DrivelineInputs { t_ice: 100.0, gear: 1, clutch_ice: true, ..Default::default() };
         let mut d = Driveline::new(p.clone());
         d.clutch_ice_engagement = 0.0;
         d.initialize(&u).unwrap();
@@ -502,11 +404,7 @@ mod tests {
             d.step(&u, h);
             if t_lock.is_none() {
                 let tc = engagement(t) * p.t_clutch_max;
-                let a_w = if ww == 0.0 && n * tc <= a0 {
-                    0.0
-                } else {
-                    (n * tc - a0) / j
-                };
+                let a_w = if ww == 0.0 && n * tc <= a0 { 0.0 } else { (n * tc - a0) / j };
                 let a_i = (u.t_ice - tc) / i;
                 let s0 = wi - n * ww;
                 let s1 = s0 + (a_i - n * a_w) * h;
@@ -526,21 +424,9 @@ mod tests {
                 wi = n * ww;
             }
             let o = d.outputs(&u);
-            assert!(
-                (o.omega_wheel - ww).abs() < 1e-9 * ww.max(1.0),
-                "t = {t}: {} vs {ww}",
-                o.omega_wheel
-            );
-            assert!(
-                (o.omega_ice - wi).abs() < 1e-9 * wi.abs().max(1.0),
-                "t = {t}: {} vs {wi}",
-                o.omega_ice
-            );
-            assert_eq!(
-                o.clutch_ice_state == ClutchState::Locked,
-                t_lock.is_some(),
-                "t = {t}"
-            );
+            assert!((o.omega_wheel - ww).abs() < 1e-9 * ww.max(1.0), "t = {t}: {} vs {ww}", o.omega_wheel);
+            assert!((o.omega_ice - wi).abs() < 1e-9 * wi.abs().max(1.0), "t = {t}: {} vs {wi}", o.omega_ice);
+            assert_eq!(o.clutch_ice_state == ClutchState::Locked, t_lock.is_some(), "t = {t}");
             if o.clutch_ice_state == ClutchState::Slipping {
                 slipped_while_moving |= o.v_vehicle > 1.0;
                 rpm_min = rpm_min.min(o.omega_ice * 30.0 / std::f64::consts::PI);
@@ -557,11 +443,7 @@ mod tests {
         );
         assert!(slipped_while_moving && t_lock > 0.5 && t_lock < 2.9);
         assert!(rpm_min > 1800.0 && rpm_max < 2600.0, "{rpm_min} {rpm_max}");
-        assert!(
-            (o.energies.clutch - e_ref).abs() < 1e-9 * e_ref,
-            "{} vs {e_ref}",
-            o.energies.clutch
-        );
+        assert!((o.energies.clutch - e_ref).abs() < 1e-9 * e_ref, "{} vs {e_ref}", o.energies.clutch);
         assert!(residual(&d, &u, e0).abs() < 1e-12);
     }
 
@@ -571,17 +453,8 @@ mod tests {
     #[test]
     fn a_locked_clutch_breaks_away_above_its_capacity_and_locks_again() {
         for flexible in [false, true] {
-            let p = DrivelineParameters {
-                v_init: 10.0,
-                flexible_shaft: flexible,
-                ..Default::default()
-            };
-            let mut u = DrivelineInputs {
-                t_ice: 50.0,
-                g_ice: 1.5,
-                clutch_ice: true,
-                ..Default::default()
-            };
+            let p = DrivelineParameters { v_init: 10.0, flexible_shaft: flexible, ..Default::default() };
+            let mut u = DrivelineInputs { t_ice: 50.0, g_ice: 1.5, clutch_ice: true, ..Default::default() };
             let mut d = Driveline::new(p.clone());
             d.initialize(&u).unwrap();
             let e0 = energy0(&d, &u);
@@ -603,10 +476,7 @@ mod tests {
             let w_ice = o.omega_ice;
             d.step(&u, 0.01);
             let a = (d.outputs(&u).omega_ice - w_ice) / 0.01;
-            assert!(
-                (a - (350.0 - p.t_clutch_max) / p.i_ice).abs() < 1e-9 * a,
-                "{a}"
-            );
+            assert!((a - (350.0 - p.t_clutch_max) / p.i_ice).abs() < 1e-9 * a, "{a}");
             // the torque falls: the slip closes and the clutch locks
             u.t_ice = 0.0;
             let mut locked = false;
@@ -631,10 +501,7 @@ mod tests {
             assert_eq!(d.outputs(&u).t_clutch_ice, 0.0);
             d.step(&u, 0.2);
             let r = residual(&d, &u, e0);
-            println!(
-                "break-away (flexible {flexible}): E_clutch {:.3} J, residual {r:.1e}",
-                d.e.clutch
-            );
+            println!("break-away (flexible {flexible}): E_clutch {:.3} J, residual {r:.1e}", d.e.clutch);
             assert!(r.abs() < 1e-9);
         }
     }
@@ -646,17 +513,8 @@ mod tests {
     fn energy_closes_through_slip_lock_up_break_away_and_ratio_changes() {
         for topology in [1, 2, 3] {
             for flexible in [false, true] {
-                let p = DrivelineParameters {
-                    topology,
-                    flexible_shaft: flexible,
-                    omega_ice_init: 150.0,
-                    ..Default::default()
-                };
-                let mut u = DrivelineInputs {
-                    g_ice: 1.2,
-                    clutch_ice: true,
-                    ..Default::default()
-                };
+                let p = DrivelineParameters { topology, flexible_shaft: flexible, omega_ice_init: 150.0, ..Default::default() };
+                let mut u = DrivelineInputs { g_ice: 1.2, clutch_ice: true, ..Default::default() };
                 let mut d = Driveline::new(p);
                 d.clutch_ice_engagement = 0.0;
                 d.initialize(&u).unwrap();
@@ -673,28 +531,15 @@ mod tests {
                 ];
                 for (dur, h, eng, t_ice, t_em, gear, g_ice) in schedule {
                     d.clutch_ice_engagement = eng;
-                    u = DrivelineInputs {
-                        t_ice,
-                        t_em,
-                        gear,
-                        g_ice,
-                        t_gen: -0.5 * t_ice,
-                        ..u
-                    };
+                    u = DrivelineInputs { t_ice, t_em, gear, g_ice, t_gen: -0.5 * t_ice, ..u };
                     d.apply_configuration(&u);
                     for _ in 0..(dur / h).round() as usize {
                         d.step(&u, h);
                     }
                 }
                 let r = residual(&d, &u, e0);
-                println!(
-                    "topology {topology} flexible {flexible}: E_clutch {:.2} J, E_ratio {:.2} J, residual {r:.1e}",
-                    d.e.clutch, d.e.ratio
-                );
-                assert!(
-                    r.abs() < 1e-9,
-                    "topology {topology} flexible {flexible}: {r}"
-                );
+                println!("topology {topology} flexible {flexible}: E_clutch {:.2} J, E_ratio {:.2} J, residual {r:.1e}", d.e.clutch, d.e.ratio);
+                assert!(r.abs() < 1e-9, "topology {topology} flexible {flexible}: {r}");
                 if topology != 2 {
                     assert!(d.e.clutch > 10.0);
                 }
@@ -707,17 +552,8 @@ mod tests {
     #[test]
     fn lock_up_does_not_depend_on_the_communication_step() {
         let run = |h: f64| {
-            let p = DrivelineParameters {
-                topology: 3,
-                omega_ice_init: 250.0,
-                ..Default::default()
-            };
-            let u = DrivelineInputs {
-                t_ice: 90.0,
-                gear: 1,
-                clutch_ice: true,
-                ..Default::default()
-            };
+            let p = DrivelineParameters { topology: 3, omega_ice_init: 250.0, ..Default::default() };
+            let u = DrivelineInputs { t_ice: 90.0, gear: 1, clutch_ice: true, ..Default::default() };
             let mut d = Driveline::new(p);
             d.clutch_ice_engagement = 0.0;
             d.initialize(&u).unwrap();
@@ -729,12 +565,7 @@ mod tests {
         };
         let (a, b) = (run(1.0), run(SUBSTEP_MAX));
         assert_eq!(a.clutch_ice_state, ClutchState::Locked);
-        assert!(
-            (a.omega_wheel - b.omega_wheel).abs() < 1e-9 * a.omega_wheel,
-            "{} vs {}",
-            a.omega_wheel,
-            b.omega_wheel
-        );
+        assert!((a.omega_wheel - b.omega_wheel).abs() < 1e-9 * a.omega_wheel, "{} vs {}", a.omega_wheel, b.omega_wheel);
         assert!((a.energies.clutch - b.energies.clutch).abs() < 1e-9 * a.energies.clutch);
     }
 }

@@ -95,15 +95,7 @@ impl Engine {
     /// An engine at the steady state of `inputs` (see [`Engine::reset_to_steady_state`]).
     pub fn new(p: EngineParameters, inputs: EngineInputs) -> Result<Self, String> {
         p.check()?;
-        let x = EngineState {
-            p_im: p.p_amb,
-            m_fp: 0.0,
-            lambda_reg: 1.0,
-            lambda_meas: 1.0,
-            fuel_mass: 0.0,
-            work: 0.0,
-            starter_work: 0.0,
-        };
+        let x = EngineState { p_im: p.p_amb, m_fp: 0.0, lambda_reg: 1.0, lambda_meas: 1.0, fuel_mass: 0.0, work: 0.0, starter_work: 0.0 };
         let mut e = Engine { p, x };
         e.reset_to_steady_state(inputs);
         Ok(e)
@@ -115,11 +107,7 @@ impl Engine {
         let running = self.running(&inputs);
         let area = self.throttle_area(&inputs);
         let p_im = steady_pressure(&self.p, area, inputs.omega());
-        let m_fi = if running {
-            self.p.m_ac(inputs.omega(), p_im) / self.p.af_s
-        } else {
-            0.0
-        };
+        let m_fi = if running { self.p.m_ac(inputs.omega(), p_im) / self.p.af_s } else { 0.0 };
         self.x = EngineState {
             p_im,
             m_fp: self.p.chi * self.p.tau_fp * m_fi,
@@ -138,8 +126,7 @@ impl Engine {
 
     /// The throttle area: the accelerator's while on, the leakage area while off.
     fn throttle_area(&self, inputs: &EngineInputs) -> f64 {
-        self.p
-            .throttle_area(if inputs.on { inputs.s_ice } else { 0.0 })
+        self.p.throttle_area(if inputs.on { inputs.s_ice } else { 0.0 })
     }
 
     /// The outputs for states `x` and inputs.
@@ -148,12 +135,7 @@ impl Engine {
     }
 
     /// [`Engine::outputs_at`] with the parameter terms computed beforehand.
-    fn outputs_with(
-        &self,
-        t: &EngineTerms,
-        x: &EngineState,
-        inputs: &EngineInputs,
-    ) -> EngineOutputs {
+    fn outputs_with(&self, t: &EngineTerms, x: &EngineState, inputs: &EngineInputs) -> EngineOutputs {
         let p = &self.p;
         let omega = inputs.omega();
         let running = self.running(inputs);
@@ -162,48 +144,21 @@ impl Engine {
         let (m_at, _) = t.m_at(area, p_im);
         let m_ac = p.m_ac(omega, p_im);
         // Eq. 2.7: injection proportional to the air flow, corrected by λ_reg; none unless running.
-        let m_fi = if running {
-            m_ac * x.lambda_reg / p.af_s
-        } else {
-            0.0
-        };
+        let m_fi = if running { m_ac * x.lambda_reg / p.af_s } else { 0.0 };
         // Eq. 2.6: the direct part and the evaporation from the puddle.
         let m_fc = (1.0 - p.chi) * m_fi + x.m_fp.max(0.0) / p.tau_fp;
-        let lambda = if m_fc * LAMBDA_REPORT_MAX * p.af_s > m_ac {
-            m_ac / (p.af_s * m_fc)
-        } else {
-            LAMBDA_REPORT_MAX
-        };
+        let lambda = if m_fc * LAMBDA_REPORT_MAX * p.af_s > m_ac { m_ac / (p.af_s * m_fc) } else { LAMBDA_REPORT_MAX };
         let n = omega / (2.0 * PI);
         // Eq. 2.10 with m_f = m_fc n_r / N, the fuel per cycle; no combustion unless running.
-        let w_ig = if running && n > 0.0 {
-            m_fc * N_R / n * p.q_hv * t.eta_ig * lambda.min(1.0)
-        } else {
-            0.0
-        };
+        let w_ig = if running && n > 0.0 { m_fc * N_R / n * p.q_hv * t.eta_ig * lambda.min(1.0) } else { 0.0 };
         let b = bmep_with(p, t, w_ig, p_im, omega);
         // A stopped engine has no drag: fade it in over the first N_drag_ramp (only ever
         // reached while not running, since N_drag_ramp <= N_min).
         let fade = (omega / p.omega_drag_ramp).min(1.0);
         let torque = p.torque_from_bmep(b) * fade;
         let power = torque * omega;
-        let eta_brake = if running && power > 0.0 && m_fc > 0.0 {
-            power / (m_fc * p.q_hv)
-        } else {
-            0.0
-        };
-        EngineOutputs {
-            running,
-            torque,
-            power,
-            bmep: b * fade,
-            m_at,
-            m_ac,
-            m_fi,
-            m_fc,
-            lambda,
-            eta_brake,
-        }
+        let eta_brake = if running && power > 0.0 && m_fc > 0.0 { power / (m_fc * p.q_hv) } else { 0.0 };
+        EngineOutputs { running, torque, power, bmep: b * fade, m_at, m_ac, m_fi, m_fc, lambda, eta_brake }
     }
 
     /// The outputs now.
@@ -219,20 +174,13 @@ impl Engine {
         let k = p.r_air * p.t_im / p.v_i();
         let g = |y: f64| {
             let (m_at, dm_at) = t.m_at(area, y);
-            (
-                y - c - a * k * (m_at - c_ac * y),
-                1.0 - a * k * (dm_at - c_ac),
-            )
+            (y - c - a * k * (m_at - c_ac * y), 1.0 - a * k * (dm_at - c_ac))
         };
         let (g0, _) = g(y0);
         if g0 == 0.0 {
             return y0;
         }
-        let (mut lo, mut hi) = if g0 < 0.0 {
-            (y0, y0 - g0)
-        } else {
-            (y0 - g0, y0)
-        };
+        let (mut lo, mut hi) = if g0 < 0.0 { (y0, y0 - g0) } else { (y0 - g0, y0) };
         let mut y = y0;
         let tol = 1e-10 * p.p_amb;
         for _ in 0..100 {
@@ -272,10 +220,7 @@ impl Engine {
         let o = self.outputs_with(t, x, inputs);
         let (lambda_meas, lambda_reg) = if o.running {
             // The sensor reads λ; the controller integrates its error (eq. 2.7's λ_reg).
-            (
-                (o.lambda - x.lambda_meas) / p.tau_lambda_sensor,
-                p.k_lambda * (x.lambda_meas - 1.0),
-            )
+            ((o.lambda - x.lambda_meas) / p.tau_lambda_sensor, p.k_lambda * (x.lambda_meas - 1.0))
         } else {
             (0.0, 0.0) // closed loop held while not running
         };

@@ -40,19 +40,16 @@ pub mod steady;
 #[cfg(test)]
 mod tests;
 
-pub use dynamic::{
-    Engine, EngineInputs, EngineOutputs, EngineState, LAMBDA_REG_MAX, LAMBDA_REG_MIN,
-    LAMBDA_REPORT_MAX, MAX_SUBSTEP,
-};
+pub use dynamic::{Engine, EngineInputs, EngineOutputs, EngineState, LAMBDA_REG_MAX, LAMBDA_REG_MIN, LAMBDA_REPORT_MAX, MAX_SUBSTEP};
 pub use operating_line::{
-    OperatingLine, OptimalPoint, default_line_speeds, optimal_operating_line,
-    thesis_linear_fuel_l_per_s, write_optimal_line_csv,
+    OperatingLine, OptimalPoint, default_line_speeds, optimal_operating_line, thesis_linear_fuel_l_per_s,
+    write_optimal_line_csv,
 };
 pub use parameters::{EngineParameters, EngineTerms, PI_LI, bmep, bmep_with};
 pub use starter::{STARTER_FREE_SPEED, STARTER_TORQUE_PER_LITRE};
 pub use steady::{
-    OperatingPoint, default_map_speeds, engine_map, full_load_curve, linspace, steady_pressure,
-    steady_state, steady_state_for_torque, write_map_csv,
+    OperatingPoint, default_map_speeds, engine_map, full_load_curve, linspace, steady_pressure, steady_state,
+    steady_state_for_torque, write_map_csv,
 };
 
 use std::f64::consts::PI;

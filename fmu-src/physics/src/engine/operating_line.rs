@@ -4,9 +4,7 @@
 
 use super::parameters::EngineParameters;
 use super::rpm;
-use super::steady::{
-    OperatingPoint, POINT_HEADER, linspace, steady_state, steady_state_for_torque, write_point,
-};
+use super::steady::{OperatingPoint, POINT_HEADER, linspace, steady_state, steady_state_for_torque, write_point};
 use crate::table::Table1D;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -23,12 +21,7 @@ pub struct OptimalPoint {
 /// least fuel flow among the candidate speeds `omegas` [rad/s] with an accelerator signal in
 /// [0, `s_max`] (a power no candidate speed reaches is left out). This is what the CVT and the
 /// optimization of thesis chapter 4 use (Figs. 4.1–4.2): the best speed for a demanded power.
-pub fn optimal_operating_line(
-    p: &EngineParameters,
-    powers: &[f64],
-    omegas: &[f64],
-    s_max: f64,
-) -> Vec<OptimalPoint> {
+pub fn optimal_operating_line(p: &EngineParameters, powers: &[f64], omegas: &[f64], s_max: f64) -> Vec<OptimalPoint> {
     powers
         .iter()
         .filter_map(|&power| {
@@ -60,21 +53,13 @@ pub struct OperatingLine {
 impl OperatingLine {
     /// The line from 0 W to the largest multiple of `power_step` [W] that a candidate speed
     /// reaches with an accelerator signal up to `s_max`.
-    pub fn new(
-        p: &EngineParameters,
-        power_step: f64,
-        omegas: &[f64],
-        s_max: f64,
-    ) -> Result<Self, String> {
+    pub fn new(p: &EngineParameters, power_step: f64, omegas: &[f64], s_max: f64) -> Result<Self, String> {
         p.check()?;
         if !(power_step.is_finite() && power_step > 0.0) {
             return Err(format!("power step {power_step} W must be positive"));
         }
         let s_top = s_max.clamp(0.0, 1.0);
-        let p_max = omegas
-            .iter()
-            .map(|&w| steady_state(p, w, s_top).power)
-            .fold(0.0, f64::max);
+        let p_max = omegas.iter().map(|&w| steady_state(p, w, s_top).power).fold(0.0, f64::max);
         let n = (p_max / power_step).floor() as usize;
         let powers: Vec<f64> = (0..=n).map(|k| k as f64 * power_step).collect();
         let line = optimal_operating_line(p, &powers, omegas, s_top);
@@ -82,9 +67,7 @@ impl OperatingLine {
             return Err("the optimal operating line has fewer than 2 points".into());
         }
         let pw: Vec<f64> = line.iter().map(|o| o.power).collect();
-        let table = |f: fn(&OperatingPoint) -> f64| {
-            Table1D::new(pw.clone(), line.iter().map(|o| f(&o.point)).collect())
-        };
+        let table = |f: fn(&OperatingPoint) -> f64| Table1D::new(pw.clone(), line.iter().map(|o| f(&o.point)).collect());
         Ok(OperatingLine {
             omega: table(|o| o.omega)?,
             torque: table(|o| o.torque)?,

@@ -122,10 +122,7 @@ impl EngineParameters {
     /// The defaults with another displacement (e.g. 2.3e-3 m³ for the conventional reference
     /// car): bore, stroke, manifold volume and throttle area scale with it by their rules.
     pub fn with_displacement(v_d: f64) -> Self {
-        EngineParameters {
-            v_d,
-            ..EngineParameters::default()
-        }
+        EngineParameters { v_d, ..EngineParameters::default() }
     }
 
     /// Bore B [m]: V_d / n_cyl = π B² S / 4 with S = B / (bore/stroke).
@@ -176,9 +173,7 @@ impl EngineParameters {
         ];
         for (name, x) in positive {
             if !(x.is_finite() && x > 0.0) {
-                return Err(format!(
-                    "parameter {name} = {x} must be a positive finite number"
-                ));
+                return Err(format!("parameter {name} = {x} must be a positive finite number"));
             }
         }
         let others = [
@@ -200,32 +195,19 @@ impl EngineParameters {
             return Err("parameter n_cyl must be at least 1".into());
         }
         if self.r_c <= 1.0 {
-            return Err(format!(
-                "parameter r_c = {} must be greater than 1",
-                self.r_c
-            ));
+            return Err(format!("parameter r_c = {} must be greater than 1", self.r_c));
         }
-        if self.gamma_cyl <= 1.0
-            || self.gamma_cyl >= 2.0
-            || self.gamma_air <= 1.0
-            || self.gamma_air >= 2.0
-        {
+        if self.gamma_cyl <= 1.0 || self.gamma_cyl >= 2.0 || self.gamma_air <= 1.0 || self.gamma_air >= 2.0 {
             return Err(format!(
                 "parameters gamma_cyl = {} and gamma_air = {} must lie in (1, 2)",
                 self.gamma_cyl, self.gamma_air
             ));
         }
         if self.eta_ig_ch > 1.0 {
-            return Err(format!(
-                "parameter eta_ig_ch = {} must not exceed 1",
-                self.eta_ig_ch
-            ));
+            return Err(format!("parameter eta_ig_ch = {} must not exceed 1", self.eta_ig_ch));
         }
         if !(0.0..1.0).contains(&self.a_leak_rel) {
-            return Err(format!(
-                "parameter A_leak_rel = {} must lie in [0, 1)",
-                self.a_leak_rel
-            ));
+            return Err(format!("parameter A_leak_rel = {} must lie in [0, 1)", self.a_leak_rel));
         }
         if !(0.0..1.0).contains(&self.chi) {
             return Err(format!("parameter chi = {} must lie in [0, 1)", self.chi));
@@ -237,16 +219,10 @@ impl EngineParameters {
             ));
         }
         if self.k_lambda < 0.0 {
-            return Err(format!(
-                "parameter k_lambda = {} must not be negative",
-                self.k_lambda
-            ));
+            return Err(format!("parameter k_lambda = {} must not be negative", self.k_lambda));
         }
         // eta_vol stays positive over its whole range (down to eta_vol_max − 2.25 eta_vol_drop)
-        if self.eta_vol_drop < 0.0
-            || 2.25 * self.eta_vol_drop >= self.eta_vol_max
-            || self.eta_vol_max > 1.2
-        {
+        if self.eta_vol_drop < 0.0 || 2.25 * self.eta_vol_drop >= self.eta_vol_max || self.eta_vol_max > 1.2 {
             return Err(format!(
                 "parameters eta_vol_max = {} and eta_vol_drop = {} must satisfy 0 <= 2.25 eta_vol_drop < eta_vol_max <= 1.2",
                 self.eta_vol_max, self.eta_vol_drop
@@ -393,11 +369,7 @@ impl EngineTerms {
         } else if pi <= PI_LI {
             let psi = self.psi_isentropic(pi);
             let dv = self.a * pi.powf(self.a1) - self.b * pi.powf(self.b1);
-            let dpsi = if psi > 0.0 {
-                self.dpsi_factor * dv / psi
-            } else {
-                0.0
-            };
+            let dpsi = if psi > 0.0 { self.dpsi_factor * dv / psi } else { 0.0 };
             (psi, dpsi)
         } else {
             (self.slope_linear * (pi - 1.0), self.slope_linear)
@@ -418,10 +390,7 @@ impl EngineTerms {
         let n = omega.max(0.0) / (2.0 * PI);
         let mps = 2.0 * self.stroke * n; // mean piston speed [m/s]
         let k = self.fmep_k;
-        (
-            k * (0.464 + 0.0072 * mps.powf(1.8)) * self.pi_bl * 1e5,
-            k * 0.0215,
-        )
+        (k * (0.464 + 0.0072 * mps.powf(1.8)) * self.pi_bl * 1e5, k * 0.0215)
     }
 }
 

@@ -62,30 +62,17 @@ pub struct OperatingPoint {
 impl OperatingPoint {
     /// Brake specific fuel consumption [g/kWh] (infinite where P <= 0).
     pub fn bsfc_g_per_kwh(&self) -> f64 {
-        if self.power > 0.0 {
-            self.fuel / self.power * 3.6e9
-        } else {
-            f64::INFINITY
-        }
+        if self.power > 0.0 { self.fuel / self.power * 3.6e9 } else { f64::INFINITY }
     }
 }
 
 /// The steady operating point at a speed [rad/s] and manifold pressure, with the accelerator
 /// signal that holds it (NaN if none in [0, 1] does). Explicit: no iteration.
-fn point_at_pressure(
-    p: &EngineParameters,
-    t: &EngineTerms,
-    omega: f64,
-    p_im: f64,
-) -> OperatingPoint {
+fn point_at_pressure(p: &EngineParameters, t: &EngineTerms, omega: f64, p_im: f64) -> OperatingPoint {
     let m_air = p.m_ac(omega, p_im);
     let fuel = m_air / p.af_s;
     let n = omega / (2.0 * PI);
-    let w_ig = if n > 0.0 {
-        fuel * N_R / n * p.q_hv * t.eta_ig
-    } else {
-        0.0
-    };
+    let w_ig = if n > 0.0 { fuel * N_R / n * p.q_hv * t.eta_ig } else { 0.0 };
     let b = bmep_with(p, t, w_ig, p_im, omega);
     let torque = p.torque_from_bmep(b);
     let power = torque * omega;
@@ -94,11 +81,7 @@ fn point_at_pressure(
     let c = p.p_amb / (p.r_air * p.t_amb).sqrt();
     let a_max = p.a_th_max();
     let leak = p.a_leak_rel * a_max;
-    let s_ice = if psi > 0.0 {
-        (m_air / (c * psi) - leak) / (a_max - leak)
-    } else {
-        f64::NAN
-    };
+    let s_ice = if psi > 0.0 { (m_air / (c * psi) - leak) / (a_max - leak) } else { f64::NAN };
     OperatingPoint {
         omega,
         s_ice,
@@ -109,11 +92,7 @@ fn point_at_pressure(
         bmep: b,
         fuel,
         fuel_volume: fuel / p.rho_fuel,
-        eta_brake: if power > 0.0 && fuel > 0.0 {
-            power / (fuel * p.q_hv)
-        } else {
-            0.0
-        },
+        eta_brake: if power > 0.0 && fuel > 0.0 { power / (fuel * p.q_hv) } else { 0.0 },
     }
 }
 
@@ -121,22 +100,14 @@ fn point_at_pressure(
 pub fn steady_state(p: &EngineParameters, omega: f64, s_ice: f64) -> OperatingPoint {
     let s = s_ice.clamp(0.0, 1.0);
     let p_im = steady_pressure(p, p.throttle_area(s), omega);
-    OperatingPoint {
-        s_ice: s,
-        ..point_at_pressure(p, &p.terms(), omega, p_im)
-    }
+    OperatingPoint { s_ice: s, ..point_at_pressure(p, &p.terms(), omega, p_im) }
 }
 
 /// The steady operating point delivering `torque` at `omega` (running, λ = 1), if an
 /// accelerator signal in [0, `s_max`] reaches it. Closed form: at a fixed speed the torque is
 /// affine in p_im (eqs. 2.4, 2.8–2.13 with m_fc = m_ac / AF_s), and the throttle area follows
 /// from m_at = m_ac.
-pub fn steady_state_for_torque(
-    p: &EngineParameters,
-    omega: f64,
-    torque: f64,
-    s_max: f64,
-) -> Option<OperatingPoint> {
+pub fn steady_state_for_torque(p: &EngineParameters, omega: f64, torque: f64, s_max: f64) -> Option<OperatingPoint> {
     if omega.is_nan() || omega <= 0.0 {
         return None;
     }
@@ -157,10 +128,7 @@ pub fn steady_state_for_torque(
 /// The steady-state map over a grid of speeds [rad/s] × accelerator signals (row-major:
 /// all accelerator values of the first speed, then the next speed).
 pub fn engine_map(p: &EngineParameters, omegas: &[f64], s_values: &[f64]) -> Vec<OperatingPoint> {
-    omegas
-        .iter()
-        .flat_map(|&w| s_values.iter().map(move |&s| steady_state(p, w, s)))
-        .collect()
+    omegas.iter().flat_map(|&w| s_values.iter().map(move |&s| steady_state(p, w, s))).collect()
 }
 
 /// The full-load (S_ice = 1) torque curve at the given speeds.
@@ -173,9 +141,7 @@ pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     match n {
         0 => Vec::new(),
         1 => vec![a],
-        _ => (0..n)
-            .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
-            .collect(),
+        _ => (0..n).map(|k| a + (b - a) * k as f64 / (n - 1) as f64).collect(),
     }
 }
 /// The speed grid of the default map: 1000 … 6000 rpm in 250 rpm steps.
@@ -183,15 +149,12 @@ pub fn default_map_speeds() -> Vec<f64> {
     linspace(1000.0, 6000.0, 21).into_iter().map(rpm).collect()
 }
 
-pub(super) const POINT_HEADER: &str = "speed_rpm,omega_rad_s,S_ice,p_im_Pa,m_air_kg_s,torque_Nm,power_W,bmep_Pa,fuel_kg_s,fuel_l_s,bsfc_g_kWh,eta_brake";
+pub(super) const POINT_HEADER: &str =
+    "speed_rpm,omega_rad_s,S_ice,p_im_Pa,m_air_kg_s,torque_Nm,power_W,bmep_Pa,fuel_kg_s,fuel_l_s,bsfc_g_kWh,eta_brake";
 
 pub(super) fn write_point(w: &mut dyn Write, op: &OperatingPoint) -> std::io::Result<()> {
     let bsfc = op.bsfc_g_per_kwh();
-    let bsfc = if bsfc.is_finite() {
-        format!("{bsfc:.3}")
-    } else {
-        String::new()
-    };
+    let bsfc = if bsfc.is_finite() { format!("{bsfc:.3}") } else { String::new() };
     write!(
         w,
         "{:.3},{:.6},{:.6},{:.3},{:.6e},{:.6},{:.3},{:.3},{:.6e},{:.6e},{},{:.6}",

@@ -8,11 +8,7 @@ fn p() -> EngineParameters {
 }
 
 fn on(s_ice: f64, omega: f64) -> EngineInputs {
-    EngineInputs {
-        s_ice,
-        omega,
-        on: true,
-    }
+    EngineInputs { s_ice, omega, on: true }
 }
 
 /// The engine's equations as they were written before [`EngineTerms`] (verbatim), to show
@@ -37,11 +33,7 @@ mod former {
             let (a, b) = (2.0 / g, (g + 1.0) / g);
             let psi = psi_isentropic(p, pi);
             let dv = a * pi.powf(a - 1.0) - b * pi.powf(b - 1.0);
-            let dpsi = if psi > 0.0 {
-                g / (g - 1.0) * dv / psi
-            } else {
-                0.0
-            };
+            let dpsi = if psi > 0.0 { g / (g - 1.0) * dv / psi } else { 0.0 };
             (psi, dpsi)
         } else {
             let slope = -psi_isentropic(p, PI_LI) / (1.0 - PI_LI);
@@ -60,10 +52,7 @@ mod former {
         let n = omega.max(0.0) / (2.0 * PI);
         let mps = 2.0 * p.stroke() * n;
         let k = p.xi_aux * (0.075 / p.bore()).sqrt();
-        (
-            k * (0.464 + 0.0072 * mps.powf(1.8)) * p.pi_bl * 1e5,
-            k * 0.0215,
-        )
+        (k * (0.464 + 0.0072 * mps.powf(1.8)) * p.pi_bl * 1e5, k * 0.0215)
     }
     pub fn bmep(p: &EngineParameters, w_ig: f64, p_im: f64, omega: f64) -> f64 {
         let (f0, f1) = fmep_coefficients(p, omega);
@@ -79,14 +68,7 @@ fn terms_are_bit_identical_to_the_former_formulas() {
     let sets = [
         p(),
         EngineParameters::with_displacement(2.3e-3),
-        EngineParameters {
-            gamma_air: 1.33,
-            gamma_cyl: 1.25,
-            r_c: 9.5,
-            xi_aux: 1.3,
-            pi_bl: 0.8,
-            ..p()
-        },
+        EngineParameters { gamma_air: 1.33, gamma_cyl: 1.25, r_c: 9.5, xi_aux: 1.3, pi_bl: 0.8, ..p() },
     ];
     let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
     for q in &sets {
@@ -95,10 +77,7 @@ fn terms_are_bit_identical_to_the_former_formulas() {
         for k in 0..=20_000 {
             let pi = -0.05 + 1.15 * f64::from(k) / 20_000.0;
             let (a, b) = (t.psi(pi), former::psi(q, pi));
-            assert!(
-                same(a.0, b.0) && same(a.1, b.1),
-                "psi({pi}): {a:?} vs {b:?}"
-            );
+            assert!(same(a.0, b.0) && same(a.1, b.1), "psi({pi}): {a:?} vs {b:?}");
             assert_eq!(q.psi(pi), t.psi(pi));
             let p_im = pi * q.p_amb;
             for area in [0.0, 1e-6, 3.3e-4] {
@@ -108,20 +87,11 @@ fn terms_are_bit_identical_to_the_former_formulas() {
         }
         for k in 0..=5_000 {
             let omega = -10.0 + 800.0 * f64::from(k) / 5_000.0;
-            let (a, b) = (
-                t.fmep_coefficients(omega),
-                former::fmep_coefficients(q, omega),
-            );
+            let (a, b) = (t.fmep_coefficients(omega), former::fmep_coefficients(q, omega));
             assert!(same(a.0, b.0) && same(a.1, b.1), "fmep({omega})");
             for (w_ig, p_im) in [(0.0, 3e4), (150.0, 6e4), (900.0, 1e5)] {
-                assert!(same(
-                    bmep_with(q, &t, w_ig, p_im, omega),
-                    former::bmep(q, w_ig, p_im, omega)
-                ));
-                assert!(same(
-                    bmep(q, w_ig, p_im, omega),
-                    former::bmep(q, w_ig, p_im, omega)
-                ));
+                assert!(same(bmep_with(q, &t, w_ig, p_im, omega), former::bmep(q, w_ig, p_im, omega)));
+                assert!(same(bmep(q, w_ig, p_im, omega), former::bmep(q, w_ig, p_im, omega)));
             }
         }
     }
@@ -140,24 +110,15 @@ fn geometry_of_the_default_engine() {
 #[test]
 fn bmep_solves_the_linear_relation_of_eqs_2_8_to_2_13() {
     let p = p();
-    for &(w_ig, p_im, omega) in &[
-        (300.0, 0.9e5, rpm(3000.0)),
-        (50.0, 0.3e5, rpm(1500.0)),
-        (0.0, 0.2e5, rpm(5000.0)),
-    ] {
+    for &(w_ig, p_im, omega) in &[(300.0, 0.9e5, rpm(3000.0)), (50.0, 0.3e5, rpm(1500.0)), (0.0, 0.2e5, rpm(5000.0))] {
         let b = bmep(&p, w_ig, p_im, omega);
         let torque = p.torque_from_bmep(b);
         // eq. 2.12 with this BMEP, then eq. 2.8 must give the same torque
         let n = omega / (2.0 * PI);
         let mps = 2.0 * p.stroke() * n;
-        let fmep = p.xi_aux
-            * (0.075 / p.bore()).sqrt()
-            * ((0.464 + 0.0072 * mps.powf(1.8)) * p.pi_bl * 1e5 + 0.0215 * b);
+        let fmep = p.xi_aux * (0.075 / p.bore()).sqrt() * ((0.464 + 0.0072 * mps.powf(1.8)) * p.pi_bl * 1e5 + 0.0215 * b);
         let t28 = (w_ig - p.v_d * (p.p_em - p_im) - p.v_d * fmep) / (4.0 * PI);
-        assert!(
-            (torque - t28).abs() < 1e-9 * (1.0 + torque.abs()),
-            "{torque} vs {t28}"
-        );
+        assert!((torque - t28).abs() < 1e-9 * (1.0 + torque.abs()), "{torque} vs {t28}");
     }
 }
 
@@ -184,18 +145,8 @@ fn throttle_flow_function_is_continuous_and_decreasing() {
 #[test]
 fn full_load_torque_is_plausible_for_a_1_15_litre_si_engine() {
     let p = p();
-    let curve = full_load_curve(
-        &p,
-        &linspace(1000.0, 6000.0, 51)
-            .into_iter()
-            .map(rpm)
-            .collect::<Vec<_>>(),
-    );
-    let (peak_i, peak) = curve
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.torque.total_cmp(&b.1.torque))
-        .unwrap();
+    let curve = full_load_curve(&p, &linspace(1000.0, 6000.0, 51).into_iter().map(rpm).collect::<Vec<_>>());
+    let (peak_i, peak) = curve.iter().enumerate().max_by(|a, b| a.1.torque.total_cmp(&b.1.torque)).unwrap();
     let pmax = curve.iter().map(|o| o.power).fold(0.0, f64::max);
     eprintln!(
         "full load: peak {:.1} N.m at {:.0} rpm, {:.1} N.m at 1000 rpm, {:.1} N.m at 6000 rpm, peak power {:.1} kW",
@@ -206,11 +157,7 @@ fn full_load_torque_is_plausible_for_a_1_15_litre_si_engine() {
         pmax / 1e3
     );
     // 80–100 N.m per litre is the range of naturally aspirated SI engines
-    assert!(
-        peak.torque / 1.15 > 80.0 && peak.torque / 1.15 < 105.0,
-        "{}",
-        peak.torque
-    );
+    assert!(peak.torque / 1.15 > 80.0 && peak.torque / 1.15 < 105.0, "{}", peak.torque);
     let n_peak = to_rpm(peak.omega);
     assert!((2500.0..=4500.0).contains(&n_peak), "{n_peak}");
     assert!(pmax > 40e3 && pmax < 60e3, "{pmax}");
@@ -227,25 +174,16 @@ fn bsfc_is_the_inverse_of_the_brake_efficiency() {
         let o = steady_state(&p, rpm(n), s);
         assert!(o.power > 0.0 && o.eta_brake > 0.0);
         let bsfc = o.bsfc_g_per_kwh();
-        assert!(
-            (bsfc * o.eta_brake * p.q_hv / 3.6e9 - 1.0).abs() < 1e-12,
-            "{n} rpm, S {s}: {bsfc} g/kWh"
-        );
+        assert!((bsfc * o.eta_brake * p.q_hv / 3.6e9 - 1.0).abs() < 1e-12, "{n} rpm, S {s}: {bsfc} g/kWh");
     }
-    assert_eq!(
-        steady_state(&p, rpm(3000.0), 0.0).bsfc_g_per_kwh(),
-        f64::INFINITY
-    );
+    assert_eq!(steady_state(&p, rpm(3000.0), 0.0).bsfc_g_per_kwh(), f64::INFINITY);
 }
 
 #[test]
 fn peak_brake_efficiency_is_plausible_and_at_mid_speed_high_load() {
     let p = p();
     let map = engine_map(&p, &default_map_speeds(), &linspace(0.0, 1.0, 101));
-    let best = map
-        .iter()
-        .max_by(|a, b| a.eta_brake.total_cmp(&b.eta_brake))
-        .unwrap();
+    let best = map.iter().max_by(|a, b| a.eta_brake.total_cmp(&b.eta_brake)).unwrap();
     let full = steady_state(&p, best.omega, 1.0);
     eprintln!(
         "peak brake efficiency {:.4} ({:.0} g/kWh) at {:.0} rpm, {:.1} N.m (full load {:.1} N.m), S_ice {:.2}",
@@ -256,11 +194,7 @@ fn peak_brake_efficiency_is_plausible_and_at_mid_speed_high_load() {
         full.torque,
         best.s_ice
     );
-    assert!(
-        best.eta_brake > 0.30 && best.eta_brake < 0.37,
-        "{}",
-        best.eta_brake
-    );
+    assert!(best.eta_brake > 0.30 && best.eta_brake < 0.37, "{}", best.eta_brake);
     // At high load. Eq. 2.10 has no speed dependence of the indicated efficiency (no heat
     // transfer), so the friction (eq. 2.12, growing with the piston speed) alone decides
     // along the full-load curve: the best point is at its low-speed end, with a flat
@@ -275,15 +209,8 @@ fn peak_brake_efficiency_is_plausible_and_at_mid_speed_high_load() {
     let part = steady_state_for_torque(&p, best.omega, 0.25 * full.torque, 1.0).unwrap();
     assert!(part.eta_brake < 0.8 * best.eta_brake, "{}", part.eta_brake);
     // and at fixed speed the efficiency grows with the load (Fig. 4.1: most efficient at high torque)
-    let at_speed: Vec<_> = map
-        .iter()
-        .filter(|o| o.omega == best.omega && o.power > 0.0)
-        .collect();
-    assert!(
-        at_speed
-            .windows(2)
-            .all(|w| w[1].eta_brake >= w[0].eta_brake - 1e-9)
-    );
+    let at_speed: Vec<_> = map.iter().filter(|o| o.omega == best.omega && o.power > 0.0).collect();
+    assert!(at_speed.windows(2).all(|w| w[1].eta_brake >= w[0].eta_brake - 1e-9));
 }
 
 #[test]
@@ -305,12 +232,7 @@ fn optimal_line_is_monotone_and_beats_every_other_speed() {
     let line = optimal_operating_line(&p, &powers, &default_line_speeds(), 1.0);
     assert!(line.len() >= 40, "{}", line.len());
     for w in line.windows(2) {
-        assert!(
-            w[1].point.omega >= w[0].point.omega,
-            "speed falls from {} to {} W",
-            w[0].power,
-            w[1].power
-        );
+        assert!(w[1].point.omega >= w[0].point.omega, "speed falls from {} to {} W", w[0].power, w[1].power);
         assert!(w[1].point.fuel > w[0].point.fuel);
     }
     for o in &line {
@@ -412,11 +334,7 @@ fn one_second_step_is_as_accurate_as_fine_steps() {
 fn operating_line_tables_follow_the_line() {
     let p = p();
     let line = OperatingLine::default_for(&p).unwrap();
-    assert!(
-        line.max_power() > 50e3 && line.max_power() < 54e3,
-        "{}",
-        line.max_power()
-    );
+    assert!(line.max_power() > 50e3 && line.max_power() < 54e3, "{}", line.max_power());
     let direct = optimal_operating_line(&p, &[20e3], &default_line_speeds(), 1.0);
     assert!((line.omega.eval(20e3) - direct[0].point.omega).abs() < 1e-9);
     assert!((line.fuel.eval(20e3) - direct[0].point.fuel).abs() < 1e-15);
@@ -431,19 +349,9 @@ fn fuel_mass_balance_and_no_negative_fuel() {
     let mut e = Engine::new(p.clone(), on(0.1, rpm(2000.0))).unwrap();
     let m_fp0 = e.x.m_fp;
     let mut burnt = 0.0;
-    let seq = [
-        (0.9, 2000.0, true),
-        (0.0, 4000.0, true),
-        (0.5, 400.0, true),
-        (1.0, 3000.0, false),
-        (0.3, 2500.0, true),
-    ];
+    let seq = [(0.9, 2000.0, true), (0.0, 4000.0, true), (0.5, 400.0, true), (1.0, 3000.0, false), (0.3, 2500.0, true)];
     for &(s, n, on_) in &seq {
-        let inp = EngineInputs {
-            s_ice: s,
-            omega: rpm(n),
-            on: on_,
-        };
+        let inp = EngineInputs { s_ice: s, omega: rpm(n), on: on_ };
         for _ in 0..2000 {
             let x0 = e.x;
             let o0 = e.outputs(&inp);
@@ -459,21 +367,14 @@ fn fuel_mass_balance_and_no_negative_fuel() {
         }
     }
     let balance = e.x.fuel_mass - (burnt + e.x.m_fp - m_fp0);
-    assert!(
-        balance.abs() < 1e-5 * e.x.fuel_mass,
-        "{balance} of {}",
-        e.x.fuel_mass
-    );
+    assert!(balance.abs() < 1e-5 * e.x.fuel_mass, "{balance} of {}", e.x.fuel_mass);
 }
 
 #[test]
 fn lambda_excursion_decays_with_the_film_time_constant_in_open_loop() {
     // K_λ = 0: after the manifold has settled, 1/λ − 1 = (m_fc − m_fi)/m_fi decays as
     // exp(−t/τ_fp) (eq. 2.6 with a constant m_fi).
-    let p = EngineParameters {
-        k_lambda: 0.0,
-        ..p()
-    };
+    let p = EngineParameters { k_lambda: 0.0, ..p() };
     let omega = rpm(2000.0);
     let mut e = Engine::new(p.clone(), on(0.05, omega)).unwrap();
     let inp = on(0.3, omega);
@@ -522,28 +423,13 @@ fn the_lambda_loop_is_integrated_to_second_order() {
     let fine = at(MAX_SUBSTEP / 64.0);
     let err = |dt: f64| {
         let x = at(dt);
-        (
-            (x.lambda_reg - fine.lambda_reg).abs(),
-            (x.lambda_meas - fine.lambda_meas).abs(),
-        )
+        ((x.lambda_reg - fine.lambda_reg).abs(), (x.lambda_meas - fine.lambda_meas).abs())
     };
-    let (e1, e2, e3) = (
-        err(MAX_SUBSTEP),
-        err(MAX_SUBSTEP / 2.0),
-        err(MAX_SUBSTEP / 4.0),
-    );
+    let (e1, e2, e3) = (err(MAX_SUBSTEP), err(MAX_SUBSTEP / 2.0), err(MAX_SUBSTEP / 4.0));
     // the loop moved: the errors are not round-off
-    assert!(
-        (fine.lambda_reg - 1.0).abs() > 1e-3 && e1.0 > 1e-12 && e1.1 > 1e-12,
-        "{fine:?} {e1:?}"
-    );
+    assert!((fine.lambda_reg - 1.0).abs() > 1e-3 && e1.0 > 1e-12 && e1.1 > 1e-12, "{fine:?} {e1:?}");
     for (a, b) in [(e1, e2), (e2, e3)] {
-        assert!(
-            a.0 / b.0 > 3.0 && a.1 / b.1 > 3.0,
-            "error ratios {} (lambda_reg), {} (lambda_meas): {e1:?} {e2:?} {e3:?}",
-            a.0 / b.0,
-            a.1 / b.1
-        );
+        assert!(a.0 / b.0 > 3.0 && a.1 / b.1 > 3.0, "error ratios {} (lambda_reg), {} (lambda_meas): {e1:?} {e2:?} {e3:?}", a.0 / b.0, a.1 / b.1);
     }
 }
 
@@ -554,42 +440,12 @@ fn the_lambda_loop_is_integrated_to_second_order() {
 fn volumetric_efficiency_parameters_are_checked_one_by_one() {
     let d = p();
     let refused = |q: EngineParameters| q.check().unwrap_err().contains("eta_vol_max");
-    assert!(refused(EngineParameters {
-        eta_vol_drop: -0.01,
-        ..d.clone()
-    }));
-    assert!(refused(EngineParameters {
-        eta_vol_drop: d.eta_vol_max / 2.25,
-        ..d.clone()
-    }));
-    assert!(refused(EngineParameters {
-        eta_vol_max: 1.21,
-        ..d.clone()
-    }));
-    assert!(
-        EngineParameters {
-            eta_vol_max: 1.2,
-            ..d.clone()
-        }
-        .check()
-        .is_ok()
-    );
-    assert!(
-        EngineParameters {
-            eta_vol_drop: 0.99 * d.eta_vol_max / 2.25,
-            ..d.clone()
-        }
-        .check()
-        .is_ok()
-    );
-    assert!(
-        EngineParameters {
-            eta_vol_drop: 0.0,
-            ..d
-        }
-        .check()
-        .is_ok()
-    );
+    assert!(refused(EngineParameters { eta_vol_drop: -0.01, ..d.clone() }));
+    assert!(refused(EngineParameters { eta_vol_drop: d.eta_vol_max / 2.25, ..d.clone() }));
+    assert!(refused(EngineParameters { eta_vol_max: 1.21, ..d.clone() }));
+    assert!(EngineParameters { eta_vol_max: 1.2, ..d.clone() }.check().is_ok());
+    assert!(EngineParameters { eta_vol_drop: 0.99 * d.eta_vol_max / 2.25, ..d.clone() }.check().is_ok());
+    assert!(EngineParameters { eta_vol_drop: 0.0, ..d }.check().is_ok());
 }
 
 /// Each bound of the check at its limit: just past it refused with the parameter's name, the
@@ -597,20 +453,10 @@ fn volumetric_efficiency_parameters_are_checked_one_by_one() {
 #[test]
 fn every_engine_parameter_bound_is_checked_at_its_limit() {
     let d = p();
-    type Case = (
-        &'static str,
-        fn(&mut EngineParameters, f64),
-        f64,
-        Option<f64>,
-    );
+    type Case = (&'static str, fn(&mut EngineParameters, f64), f64, Option<f64>);
     let cases: [Case; 10] = [
         // (the name in the message, the setter, a value just outside, the limit if accepted)
-        (
-            "T_starter_per_litre",
-            |q, x| q.t_starter_per_vd = x,
-            -1e-6,
-            Some(0.0),
-        ),
+        ("T_starter_per_litre", |q, x| q.t_starter_per_vd = x, -1e-6, Some(0.0)),
         ("k_lambda", |q, x| q.k_lambda = x, -1e-9, Some(0.0)),
         ("chi", |q, x| q.chi = x, 1.0, Some(0.0)),
         ("chi", |q, x| q.chi = x, -1e-9, None),
@@ -629,23 +475,13 @@ fn every_engine_parameter_bound_is_checked_at_its_limit() {
         if let Some(x) = limit {
             let mut q = d.clone();
             set(&mut q, x);
-            assert!(
-                q.check().is_ok(),
-                "{name} = {x} must be accepted: {:?}",
-                q.check()
-            );
+            assert!(q.check().is_ok(), "{name} = {x} must be accepted: {:?}", q.check());
         }
     }
     // the drag ramp ends at the latest at the lowest running speed
-    let q = EngineParameters {
-        omega_drag_ramp: d.omega_min,
-        ..d.clone()
-    };
+    let q = EngineParameters { omega_drag_ramp: d.omega_min, ..d.clone() };
     assert!(q.check().is_ok());
-    let q = EngineParameters {
-        omega_drag_ramp: d.omega_min * (1.0 + 1e-9),
-        ..d
-    };
+    let q = EngineParameters { omega_drag_ramp: d.omega_min * (1.0 + 1e-9), ..d };
     assert!(q.check().unwrap_err().contains("N_drag_ramp"));
 }
 
@@ -662,10 +498,7 @@ fn the_steady_manifold_pressure_balances_the_flows_everywhere() {
             let (m_at, _) = t.m_at(area, y);
             let m_ac = p.c_ac(omega) * y;
             assert!(y > 0.0 && y <= p.p_amb, "s {s}, {n} rpm: p_im {y}");
-            assert!(
-                (m_at - m_ac).abs() <= 1e-6 * m_ac.max(1e-9),
-                "s {s}, {n} rpm: m_at {m_at} against m_ac {m_ac}"
-            );
+            assert!((m_at - m_ac).abs() <= 1e-6 * m_ac.max(1e-9), "s {s}, {n} rpm: m_at {m_at} against m_ac {m_ac}");
         }
     }
 }
@@ -686,11 +519,7 @@ fn a_standing_engine_is_no_candidate_of_the_optimal_line() {
 fn engine_off_burns_no_fuel_and_drags_only_while_spinning() {
     let p = p();
     let mut e = Engine::new(p, on(0.3, rpm(2000.0))).unwrap();
-    let off = EngineInputs {
-        s_ice: 0.8,
-        omega: rpm(2000.0),
-        on: false,
-    };
+    let off = EngineInputs { s_ice: 0.8, omega: rpm(2000.0), on: false };
     e.step(&off, 3.0);
     let o = e.outputs(&off);
     assert!(!o.running && o.m_fi == 0.0 && o.torque < 0.0 && o.eta_brake == 0.0);
@@ -699,10 +528,7 @@ fn engine_off_burns_no_fuel_and_drags_only_while_spinning() {
     assert_eq!(e.x.fuel_mass, fuel);
     let stopped = EngineInputs { omega: 0.0, ..off };
     assert_eq!(e.outputs(&stopped).torque, 0.0);
-    let backwards = EngineInputs {
-        omega: -10.0,
-        ..off
-    };
+    let backwards = EngineInputs { omega: -10.0, ..off };
     assert_eq!(e.outputs(&backwards).torque, 0.0);
     // on, but below the minimum speed: no combustion
     let slow = on(1.0, rpm(450.0));
@@ -720,12 +546,7 @@ const FREE_RPM: f64 = 1400.0;
 /// A start from standstill as the Driveline integrates it: `I_ice dω/dt = T_shaft`
 /// (explicit Euler over steps `h`, the engine stepped with the speed held), starter on.
 /// Rows: (t, ω, starter torque, shaft torque, injected fuel flow, running).
-fn start(
-    p: &EngineParameters,
-    s_ice: f64,
-    h: f64,
-    t_end: f64,
-) -> Vec<(f64, f64, f64, f64, f64, bool)> {
+fn start(p: &EngineParameters, s_ice: f64, h: f64, t_end: f64) -> Vec<(f64, f64, f64, f64, f64, bool)> {
     let mut inp = on(s_ice, 0.0);
     let mut e = Engine::new(p.clone(), inp).unwrap();
     let mut rows = Vec::new();
@@ -768,11 +589,7 @@ fn start_time_bound(p: &EngineParameters, omega_end: f64, d: impl Fn(f64) -> f64
         .map(|k| {
             let w = (f64::from(k) + 0.5) * dw;
             let net = stall * (1.0 - w / rpm(FREE_RPM)) - d(w);
-            if net > 0.0 {
-                I_ICE * dw / net
-            } else {
-                f64::INFINITY
-            }
+            if net > 0.0 { I_ICE * dw / net } else { f64::INFINITY }
         })
         .sum()
 }
@@ -786,10 +603,7 @@ fn starter_torque_falls_linearly_from_stall_to_zero_at_the_free_speed() {
         assert!((p.starter_stall_torque() - stall).abs() < 1e-9);
         for n in [0.0, 100.0, 300.0, 500.0, 900.0, 1399.0] {
             let t = p.starter_torque(rpm(n), true);
-            assert!(
-                (t - stall * (1.0 - n / FREE_RPM)).abs() < 1e-9,
-                "{n} rpm: {t}"
-            );
+            assert!((t - stall * (1.0 - n / FREE_RPM)).abs() < 1e-9, "{n} rpm: {t}");
             assert!(p.starter_cranking(rpm(n), true) && !p.starter_cranking(rpm(n), false));
             assert_eq!(p.starter_torque(rpm(n), false), 0.0);
         }
@@ -804,10 +618,7 @@ fn starter_torque_falls_linearly_from_stall_to_zero_at_the_free_speed() {
         // class of 12 V starters for these displacements (0.84 and 1.69 kW)
         let p_max = p.starter_torque(rpm(FREE_RPM / 2.0), true) * rpm(FREE_RPM / 2.0);
         assert!((p_max - stall * rpm(FREE_RPM) / 4.0).abs() < 1e-9);
-        eprintln!(
-            "starter for {litres} L: stall {stall:.1} N.m, peak power {:.2} kW",
-            p_max / 1e3
-        );
+        eprintln!("starter for {litres} L: stall {stall:.1} N.m, peak power {:.2} kW", p_max / 1e3);
         assert!(p_max > 0.7e3 * litres && p_max < 0.75e3 * litres);
     }
 }
@@ -823,20 +634,13 @@ fn drag_torque_of_the_cranked_engine_at_low_speed() {
             let (lo, hi) = drag_bounds(&p, rpm(n));
             let mut row = Vec::new();
             for s in [0.0, 1.0] {
-                let inp = EngineInputs {
-                    s_ice: s,
-                    omega: rpm(n),
-                    on: true,
-                };
+                let inp = EngineInputs { s_ice: s, omega: rpm(n), on: true };
                 let mut e = Engine::new(p.clone(), inp).unwrap();
                 // not running below N_min: the state of a cranked engine (no fuel)
                 let crank = inp;
                 e.step(&crank, 5.0);
                 let drag = -e.outputs(&crank).torque;
-                assert!(
-                    drag >= lo - 1e-9 && drag <= hi + 1e-9,
-                    "{litres} L {n} rpm S {s}: {drag} not in [{lo}, {hi}]"
-                );
+                assert!(drag >= lo - 1e-9 && drag <= hi + 1e-9, "{litres} L {n} rpm S {s}: {drag} not in [{lo}, {hi}]");
                 row.push(drag);
             }
             eprintln!(
@@ -870,27 +674,17 @@ fn the_starter_brings_the_engine_to_n_min_within_the_time_its_torque_curve_predi
             );
             // within the bounds of the starter curve minus the least and the most drag
             // (the explicit speed integration may lag by a step)
-            assert!(
-                t_run >= lo_bound - h && t_run <= hi_bound + 2.0 * h,
-                "{t_run}"
-            );
+            assert!(t_run >= lo_bound - h && t_run <= hi_bound + 2.0 * h, "{t_run}");
             // a realistic start time (the 2.3 L engine is faster: the thesis's one I_ice
             // for both displacements)
             assert!(t_run > 0.15 && t_run < 1.0, "{t_run}");
             // no fuel until N_min, then the engine runs
-            assert!(
-                rows[..i]
-                    .iter()
-                    .all(|r| r.4 == 0.0 && !r.5 && r.1 < p.omega_min)
-            );
+            assert!(rows[..i].iter().all(|r| r.4 == 0.0 && !r.5 && r.1 < p.omega_min));
             assert!(rows[i].4 > 0.0);
             // the starter torque follows its curve while cranking, and is 0 above the free speed
             for r in &rows {
-                let expected = if r.1 < rpm(FREE_RPM) {
-                    STALL_PER_LITRE * litres * (1.0 - r.1 / rpm(FREE_RPM))
-                } else {
-                    0.0
-                };
+                let expected =
+                    if r.1 < rpm(FREE_RPM) { STALL_PER_LITRE * litres * (1.0 - r.1 / rpm(FREE_RPM)) } else { 0.0 };
                 assert!((r.2 - expected).abs() < 1e-9 && r.2 >= 0.0);
             }
         }

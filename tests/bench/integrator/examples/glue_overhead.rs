@@ -27,11 +27,7 @@ fn feedback(x: f64) -> f64 {
 }
 
 fn direct(steps: u64) -> f64 {
-    let mut m = black_box(Integrator {
-        x0: 0.0,
-        u: 0.0,
-        x: 0.0,
-    });
+    let mut m = black_box(Integrator { x0: 0.0, u: 0.0, x: 0.0 });
     let mut x = 0.0;
     for _ in 0..steps {
         m.u = black_box(feedback(x));
@@ -73,24 +69,10 @@ fn glue(steps: u64) -> f64 {
     let guid = std::ffi::CString::new(MODEL_INFO.guid).unwrap();
     // SAFETY: valid arguments per FMI; the instance is freed below.
     unsafe {
-        let c = e::instantiate::<Integrator>(
-            c"bench".as_ptr(),
-            FMI2_CO_SIMULATION,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &callbacks,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        );
+        let c = e::instantiate::<Integrator>(c"bench".as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &callbacks, FMI2_FALSE, FMI2_FALSE);
         assert!(!c.is_null());
-        assert_eq!(
-            e::setup_experiment::<Integrator>(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
-            Fmi2Status::OK
-        );
-        assert_eq!(
-            e::enter_initialization_mode::<Integrator>(c),
-            Fmi2Status::OK
-        );
+        assert_eq!(e::setup_experiment::<Integrator>(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0), Fmi2Status::OK);
+        assert_eq!(e::enter_initialization_mode::<Integrator>(c), Fmi2Status::OK);
         assert_eq!(e::exit_initialization_mode::<Integrator>(c), Fmi2Status::OK);
         let (u, xr) = (vr::u, vr::x);
         let mut x = 0.0;
@@ -149,27 +131,17 @@ fn main() {
             _ => fmu_path = Some(std::path::PathBuf::from(a)),
         }
     }
-    let fmu =
-        cosim::Fmu::open(&fmu_path.expect("usage: glue_overhead FMU [--steps N] [--repeat R]"))
-            .unwrap();
+    let fmu = cosim::Fmu::open(&fmu_path.expect("usage: glue_overhead FMU [--steps N] [--repeat R]")).unwrap();
     let (d, xd) = median_ns(repeat, steps, direct);
     let (m, xm) = median_ns(repeat, steps, model_trait);
     let (g, xg) = median_ns(repeat, steps, glue);
     let (s, xs) = median_ns(repeat, steps, |n| master(&fmu, n));
     // Every way computes the same trajectory.
     assert!(xd == xm && xd == xg && xd == xs, "{xd} {xm} {xg} {xs}");
-    println!(
-        "steps per run {steps}, median of {repeat} runs, ns per FMU per step (SetReal + DoStep + GetReal):"
-    );
+    println!("steps per run {steps}, median of {repeat} runs, ns per FMU per step (SetReal + DoStep + GetReal):");
     println!("  direct (the model's Rust step)           {d:8.1}");
     println!("  the Model trait by value reference       {m:8.1}");
-    println!(
-        "  glue in-process (hev_fmi2::export)       {g:8.1}   overhead {:6.1}",
-        g - d
-    );
-    println!(
-        "  master importer (cosim::Slave, .fmu)     {s:8.1}   overhead {:6.1}",
-        s - d
-    );
+    println!("  glue in-process (hev_fmi2::export)       {g:8.1}   overhead {:6.1}", g - d);
+    println!("  master importer (cosim::Slave, .fmu)     {s:8.1}   overhead {:6.1}", s - d);
     println!("RESULT direct_ns={d:.2} trait_ns={m:.2} glue_ns={g:.2} master_ns={s:.2}");
 }

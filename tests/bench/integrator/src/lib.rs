@@ -29,11 +29,7 @@ impl Model for Integrator {
     const INFO: &'static ModelInfo = &MODEL_INFO;
 
     fn new(_resources: Option<&Path>) -> Result<Self, String> {
-        Ok(Integrator {
-            x0: 0.0,
-            u: 0.0,
-            x: 0.0,
-        })
+        Ok(Integrator { x0: 0.0, u: 0.0, x: 0.0 })
     }
 
     fn get_real(&self, r: u32) -> Option<f64> {
@@ -77,20 +73,13 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        assert_eq!(
-            hev_fmi2::conformance::check_model::<Integrator>(None),
-            Vec::<String>::new()
-        );
+        assert_eq!(hev_fmi2::conformance::check_model::<Integrator>(None), Vec::<String>::new());
     }
 
     /// x(t) = x0 + u t for u held: the exact solution, to rounding.
     #[test]
     fn integrates_a_constant_rate_exactly() {
-        let mut m = Integrator {
-            x0: 2.0,
-            u: 0.5,
-            x: 2.0,
-        };
+        let mut m = Integrator { x0: 2.0, u: 0.5, x: 2.0 };
         for _ in 0..1000 {
             m.step(0.001);
         }
