@@ -1,15 +1,21 @@
 /*
  * The ABI check: compiled against the standard's fmi2Functions.h (the copy fmpy ships), this
- * program loads an extracted FMU's shared library with dlopen, resolves every FMI 2.0 common
- * and Co-Simulation function through the standard's function *types*, and runs one instance
- * through its whole life cycle. A signature that differs from the standard's is then caught by
- * the C compiler's types and by the run, not only by ctypes.
+ * program loads an extracted FMU's shared library with dlopen, resolves every function the
+ * header declares (Model Exchange ones too: importers that load them all refuse a library that
+ * lacks one) through the standard's function *types*, and runs one instance through its whole
+ * life cycle. A signature that differs from the standard's is then caught by the C compiler's
+ * types and by the run, not only by ctypes. The Model Exchange functions, called on this
+ * Co-Simulation instance, must answer fmi2Error with a message from the instance.
+ *
+ * The list of functions, fmi2_functions.inc (one FMI_FUNCTION(name) per function), is generated
+ * from the header by tests/python/fmi_header.py; tests/c/check.sh builds and runs this program.
  *
  * usage: fmi2_lifecycle <extracted FMU folder> <modelIdentifier> <guid>
  * With modelIdentifier "Battery", the SOC is also checked against eq. 2.17.
  */
 #include <dlfcn.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +25,8 @@
 
 static int failures = 0, checks = 0;
 static int errors_logged = 0;
+/* The last fmi2Error message and the instance name it came with. */
+static char last_error[4096], last_error_instance[256];
 
 #define CHECK(cond, ...)                                                  \
     do {                                                                  \
@@ -39,14 +47,45 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     va_start(args, message);
     vsnprintf(buf, sizeof buf, message, args);
     va_end(args);
-    if (status == fmi2Error) errors_logged++;
+    if (status == fmi2Error) {
+        errors_logged++;
+        snprintf(last_error, sizeof last_error, "%s", buf);
+        snprintf(last_error_instance, sizeof last_error_instance, "%s", name ? name : "(NULL)");
+    }
     printf("  [%s] %s (status %d): %s\n", name, category, (int)status, buf);
 }
 
-#define RESOLVE(T, var, symbol)                                           \
-    T *var = (T *)dlsym(lib, symbol);                                     \
-    CHECK(var != NULL, "symbol %s is not exported", symbol);             \
-    if (!var) return 1;
+/* One field per function of the header, of the header's own type fmi2<Name>TYPE. (The name
+ * f is a macro of the header, fmi2FullName(f), that gives f itself; # and ## take it as written.) */
+struct fmi2_api {
+#define FMI_FUNCTION(f) f##TYPE *f;
+#include "fmi2_functions.inc"
+#undef FMI_FUNCTION
+};
+
+static const struct {
+    const char *name;
+    size_t offset;
+} api_table[] = {
+#define FMI_FUNCTION(f) {#f, offsetof(struct fmi2_api, f)},
+#include "fmi2_functions.inc"
+#undef FMI_FUNCTION
+};
+
+/* dlsym returns a data pointer; POSIX guarantees a function's address fits in it. */
+typedef char function_pointer_fits_void_pointer[sizeof(void (*)(void)) == sizeof(void *) ? 1 : -1];
+
+/* Resolves every function of the header; the number found, or -1 if one is missing. */
+static int resolve_all(void *lib, struct fmi2_api *api) {
+    int n = (int)(sizeof api_table / sizeof api_table[0]), missing = 0;
+    for (int i = 0; i < n; i++) {
+        void *sym = dlsym(lib, api_table[i].name);
+        CHECK(sym != NULL, "symbol %s of fmi2Functions.h is not exported", api_table[i].name);
+        if (!sym) missing++;
+        memcpy((char *)api + api_table[i].offset, &sym, sizeof sym);
+    }
+    return missing ? -1 : n;
+}
 
 int main(int argc, char **argv) {
     if (argc != 4) {
@@ -68,40 +107,47 @@ int main(int argc, char **argv) {
         return 1;
     }
 
-    RESOLVE(fmi2GetTypesPlatformTYPE, getTypesPlatform, "fmi2GetTypesPlatform");
-    RESOLVE(fmi2GetVersionTYPE, getVersion, "fmi2GetVersion");
-    RESOLVE(fmi2SetDebugLoggingTYPE, setDebugLogging, "fmi2SetDebugLogging");
-    RESOLVE(fmi2InstantiateTYPE, instantiate, "fmi2Instantiate");
-    RESOLVE(fmi2FreeInstanceTYPE, freeInstance, "fmi2FreeInstance");
-    RESOLVE(fmi2SetupExperimentTYPE, setupExperiment, "fmi2SetupExperiment");
-    RESOLVE(fmi2EnterInitializationModeTYPE, enterInit, "fmi2EnterInitializationMode");
-    RESOLVE(fmi2ExitInitializationModeTYPE, exitInit, "fmi2ExitInitializationMode");
-    RESOLVE(fmi2TerminateTYPE, terminate, "fmi2Terminate");
-    RESOLVE(fmi2ResetTYPE, reset, "fmi2Reset");
-    RESOLVE(fmi2GetRealTYPE, getReal, "fmi2GetReal");
-    RESOLVE(fmi2GetIntegerTYPE, getInteger, "fmi2GetInteger");
-    RESOLVE(fmi2GetBooleanTYPE, getBoolean, "fmi2GetBoolean");
-    RESOLVE(fmi2GetStringTYPE, getString, "fmi2GetString");
-    RESOLVE(fmi2SetRealTYPE, setReal, "fmi2SetReal");
-    RESOLVE(fmi2SetIntegerTYPE, setInteger, "fmi2SetInteger");
-    RESOLVE(fmi2SetBooleanTYPE, setBoolean, "fmi2SetBoolean");
-    RESOLVE(fmi2SetStringTYPE, setString, "fmi2SetString");
-    RESOLVE(fmi2GetFMUstateTYPE, getFMUstate, "fmi2GetFMUstate");
-    RESOLVE(fmi2SetFMUstateTYPE, setFMUstate, "fmi2SetFMUstate");
-    RESOLVE(fmi2FreeFMUstateTYPE, freeFMUstate, "fmi2FreeFMUstate");
-    RESOLVE(fmi2SerializedFMUstateSizeTYPE, serializedSize, "fmi2SerializedFMUstateSize");
-    RESOLVE(fmi2SerializeFMUstateTYPE, serialize, "fmi2SerializeFMUstate");
-    RESOLVE(fmi2DeSerializeFMUstateTYPE, deserialize, "fmi2DeSerializeFMUstate");
-    RESOLVE(fmi2GetDirectionalDerivativeTYPE, getDirDer, "fmi2GetDirectionalDerivative");
-    RESOLVE(fmi2SetRealInputDerivativesTYPE, setInDer, "fmi2SetRealInputDerivatives");
-    RESOLVE(fmi2GetRealOutputDerivativesTYPE, getOutDer, "fmi2GetRealOutputDerivatives");
-    RESOLVE(fmi2DoStepTYPE, doStep, "fmi2DoStep");
-    RESOLVE(fmi2CancelStepTYPE, cancelStep, "fmi2CancelStep");
-    RESOLVE(fmi2GetStatusTYPE, getStatus, "fmi2GetStatus");
-    RESOLVE(fmi2GetRealStatusTYPE, getRealStatus, "fmi2GetRealStatus");
-    RESOLVE(fmi2GetIntegerStatusTYPE, getIntegerStatus, "fmi2GetIntegerStatus");
-    RESOLVE(fmi2GetBooleanStatusTYPE, getBooleanStatus, "fmi2GetBooleanStatus");
-    RESOLVE(fmi2GetStringStatusTYPE, getStringStatus, "fmi2GetStringStatus");
+    struct fmi2_api api;
+    int resolved = resolve_all(lib, &api);
+    if (resolved < 0) {
+        dlclose(lib);
+        return 1;
+    }
+    printf("resolved the %d functions of fmi2Functions.h\n", resolved);
+    fmi2GetTypesPlatformTYPE *getTypesPlatform = api.fmi2GetTypesPlatform;
+    fmi2GetVersionTYPE *getVersion = api.fmi2GetVersion;
+    fmi2SetDebugLoggingTYPE *setDebugLogging = api.fmi2SetDebugLogging;
+    fmi2InstantiateTYPE *instantiate = api.fmi2Instantiate;
+    fmi2FreeInstanceTYPE *freeInstance = api.fmi2FreeInstance;
+    fmi2SetupExperimentTYPE *setupExperiment = api.fmi2SetupExperiment;
+    fmi2EnterInitializationModeTYPE *enterInit = api.fmi2EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *exitInit = api.fmi2ExitInitializationMode;
+    fmi2TerminateTYPE *terminate = api.fmi2Terminate;
+    fmi2ResetTYPE *reset = api.fmi2Reset;
+    fmi2GetRealTYPE *getReal = api.fmi2GetReal;
+    fmi2GetIntegerTYPE *getInteger = api.fmi2GetInteger;
+    fmi2GetBooleanTYPE *getBoolean = api.fmi2GetBoolean;
+    fmi2GetStringTYPE *getString = api.fmi2GetString;
+    fmi2SetRealTYPE *setReal = api.fmi2SetReal;
+    fmi2SetIntegerTYPE *setInteger = api.fmi2SetInteger;
+    fmi2SetBooleanTYPE *setBoolean = api.fmi2SetBoolean;
+    fmi2SetStringTYPE *setString = api.fmi2SetString;
+    fmi2GetFMUstateTYPE *getFMUstate = api.fmi2GetFMUstate;
+    fmi2SetFMUstateTYPE *setFMUstate = api.fmi2SetFMUstate;
+    fmi2FreeFMUstateTYPE *freeFMUstate = api.fmi2FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *serializedSize = api.fmi2SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *serialize = api.fmi2SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *deserialize = api.fmi2DeSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *getDirDer = api.fmi2GetDirectionalDerivative;
+    fmi2SetRealInputDerivativesTYPE *setInDer = api.fmi2SetRealInputDerivatives;
+    fmi2GetRealOutputDerivativesTYPE *getOutDer = api.fmi2GetRealOutputDerivatives;
+    fmi2DoStepTYPE *doStep = api.fmi2DoStep;
+    fmi2CancelStepTYPE *cancelStep = api.fmi2CancelStep;
+    fmi2GetStatusTYPE *getStatus = api.fmi2GetStatus;
+    fmi2GetRealStatusTYPE *getRealStatus = api.fmi2GetRealStatus;
+    fmi2GetIntegerStatusTYPE *getIntegerStatus = api.fmi2GetIntegerStatus;
+    fmi2GetBooleanStatusTYPE *getBooleanStatus = api.fmi2GetBooleanStatus;
+    fmi2GetStringStatusTYPE *getStringStatus = api.fmi2GetStringStatus;
 
     CHECK(strcmp(getTypesPlatform(), fmi2TypesPlatform) == 0, "types platform %s", getTypesPlatform());
     CHECK(strcmp(getVersion(), fmi2Version) == 0, "version %s", getVersion());
@@ -201,6 +247,56 @@ int main(int argc, char **argv) {
     CHECK(getOutDer(c, &vr_soc, 1, &order, &dz) == fmi2Error, "getRealOutputDerivatives");
     CHECK(cancelStep(c) == fmi2Error, "cancelStep");
     CHECK(reset(c) == fmi2OK, "reset 5");
+
+    /* The Model Exchange functions on this Co-Simulation instance, each after a step: fmi2Error,
+     * and one error message from this instance naming the function and saying why. An error
+     * ends the instance's simulation (FMI 2.0.2, 2.1.3); fmi2Reset takes it back. With a NULL
+     * instance, the same functions answer fmi2Error (and do not crash). */
+    fmi2EventInfo event_info;
+    memset(&event_info, 0, sizeof event_info);
+    fmi2Boolean enter_event = fmi2False, terminate_sim = fmi2False;
+    fmi2Real x[1] = {0.0};
+    const size_t nx = 1;
+#define EXPECT_CS_ONLY(fn, call_c, call_null)                                                              \
+    do {                                                                                               \
+        CHECK(setupExperiment(c, fmi2False, 0, 0, fmi2False, 0) == fmi2OK && enterInit(c) == fmi2OK && \
+                  exitInit(c) == fmi2OK && doStep(c, 0.0, 1.0, fmi2True) == fmi2OK,                    \
+              "a step before %s", fn);                                                                 \
+        before = errors_logged;                                                                        \
+        last_error[0] = last_error_instance[0] = '\0';                                                 \
+        CHECK((call_c) == fmi2Error, "%s on a Co-Simulation instance must be fmi2Error", fn);           \
+        CHECK(errors_logged == before + 1 && strcmp(last_error_instance, "c_abi") == 0 &&             \
+                  strstr(last_error, fn) && strstr(last_error, id) &&                                  \
+                  strstr(last_error, "Co-Simulation-only"),                                            \
+              "%s: %d messages, the last from [%s]: '%s'", fn, errors_logged - before,                 \
+              last_error_instance, last_error);                                                        \
+        CHECK(doStep(c, 1.0, 1.0, fmi2True) == fmi2Error, "a step after %s's error", fn);              \
+        CHECK(reset(c) == fmi2OK, "reset after %s", fn);                                               \
+        CHECK((call_null) == fmi2Error, "%s with a NULL instance must be fmi2Error", fn);              \
+    } while (0)
+    EXPECT_CS_ONLY("fmi2EnterEventMode", api.fmi2EnterEventMode(c), api.fmi2EnterEventMode(NULL));
+    EXPECT_CS_ONLY("fmi2NewDiscreteStates", api.fmi2NewDiscreteStates(c, &event_info),
+                   api.fmi2NewDiscreteStates(NULL, &event_info));
+    EXPECT_CS_ONLY("fmi2EnterContinuousTimeMode", api.fmi2EnterContinuousTimeMode(c),
+                   api.fmi2EnterContinuousTimeMode(NULL));
+    EXPECT_CS_ONLY("fmi2CompletedIntegratorStep",
+                   api.fmi2CompletedIntegratorStep(c, fmi2True, &enter_event, &terminate_sim),
+                   api.fmi2CompletedIntegratorStep(NULL, fmi2True, &enter_event, &terminate_sim));
+    EXPECT_CS_ONLY("fmi2SetTime", api.fmi2SetTime(c, 1.0), api.fmi2SetTime(NULL, 1.0));
+    EXPECT_CS_ONLY("fmi2SetContinuousStates", api.fmi2SetContinuousStates(c, x, nx),
+                   api.fmi2SetContinuousStates(NULL, x, nx));
+    EXPECT_CS_ONLY("fmi2GetDerivatives", api.fmi2GetDerivatives(c, x, nx), api.fmi2GetDerivatives(NULL, x, nx));
+    EXPECT_CS_ONLY("fmi2GetEventIndicators", api.fmi2GetEventIndicators(c, x, nx),
+                   api.fmi2GetEventIndicators(NULL, x, nx));
+    EXPECT_CS_ONLY("fmi2GetContinuousStates", api.fmi2GetContinuousStates(c, x, nx),
+                   api.fmi2GetContinuousStates(NULL, x, nx));
+    EXPECT_CS_ONLY("fmi2GetNominalsOfContinuousStates", api.fmi2GetNominalsOfContinuousStates(c, x, nx),
+                   api.fmi2GetNominalsOfContinuousStates(NULL, x, nx));
+#undef EXPECT_CS_ONLY
+    /* Nothing was written through the output arguments. */
+    CHECK(x[0] == 0.0 && enter_event == fmi2False && terminate_sim == fmi2False &&
+              event_info.newDiscreteStatesNeeded == fmi2False,
+          "an unsupported function wrote to its arguments");
 
     /* NULL arguments are errors, not crashes. */
     CHECK(getReal(NULL, &vr_soc, 1, &dz) == fmi2Error, "NULL instance");

@@ -15,6 +15,7 @@ from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated, fmi2DoStepStatus
 from fmpy.validation import validate_fmu
 
 from conftest import FMU_NAMES, ROOT, fmu_path
+from fmi_header import exported_functions
 from scenarios import SCENARIOS
 
 ERROR, DISCARD = 3, 2
@@ -432,26 +433,16 @@ def test_debug_logging_categories(name, make_slave, log):
     assert "noSuchCategory" in log.text()
 
 
-FMI2_CS_FUNCTIONS = {
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
-    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
-    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
-    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate",
-    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
-}
-
-
 def test_only_the_fmi2_functions_are_exported(name, extracted):
-    """The shared library exports exactly the FMI 2.0 common and Co-Simulation functions."""
+    """The shared library exports exactly the functions of the standard's fmi2Functions.h: the
+    Model Exchange ones too (they answer fmi2Error), since importers that resolve them all refuse
+    a library that lacks one."""
     import subprocess
     md = read_model_description(str(extracted(name)))
     so = extracted(name) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
     out = subprocess.run(["nm", "-D", "--defined-only", str(so)], check=True, capture_output=True, text=True).stdout
     exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
-    assert exported == FMI2_CS_FUNCTIONS
+    assert exported == set(exported_functions("fmi2Functions.h"))
 
 
 def test_an_input_outside_its_range_is_clamped_with_a_warning(name, make_slave, log):
