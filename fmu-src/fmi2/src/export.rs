@@ -524,8 +524,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fm
     }
 }
 
+/// A function these FMUs do not provide: `fmi2Error` with the message `$why` (an expression
+/// that may name the model `M`), through the same checks and failure path as every call.
 macro_rules! unsupported {
-    ($fn:ident, $call:ident, $why:literal, ($($arg:ident : $ty:ty),*)) => {
+    ($fn:ident, $call:ident, $why:expr, ($($arg:ident : $ty:ty),*)) => {
         /// Not provided by this project's FMUs (see the model description's capability flags).
         ///
         /// # Safety
@@ -546,6 +548,30 @@ unsupported!(set_real_input_derivatives, SetRealInputDerivatives,
 unsupported!(get_real_output_derivatives, GetRealOutputDerivatives,
     "not supported: maxOutputDerivativeOrder is 0",
     (a: *const u32, b: usize, d: *const Fmi2Integer, e: *mut f64));
+
+/// Why a Model Exchange function is refused: the model description declares Co-Simulation only
+/// (and fmi2Instantiate refuses fmi2ModelExchange), so no instance is ever in a Model Exchange
+/// mode.
+#[cold]
+fn co_simulation_only<M: Model>() -> String {
+    format!(
+        "not supported: {} is a Co-Simulation-only FMU (its model description has no ModelExchange element)",
+        M::INFO.model_identifier
+    )
+}
+
+unsupported!(enter_event_mode, EnterEventMode, co_simulation_only::<M>(), ());
+unsupported!(new_discrete_states, NewDiscreteStates, co_simulation_only::<M>(), (a: *mut Fmi2EventInfo));
+unsupported!(enter_continuous_time_mode, EnterContinuousTimeMode, co_simulation_only::<M>(), ());
+unsupported!(completed_integrator_step, CompletedIntegratorStep, co_simulation_only::<M>(),
+    (a: Fmi2Boolean, b: *mut Fmi2Boolean, d: *mut Fmi2Boolean));
+unsupported!(set_time, SetTime, co_simulation_only::<M>(), (a: f64));
+unsupported!(set_continuous_states, SetContinuousStates, co_simulation_only::<M>(), (a: *const f64, b: usize));
+unsupported!(get_derivatives, GetDerivatives, co_simulation_only::<M>(), (a: *mut f64, b: usize));
+unsupported!(get_event_indicators, GetEventIndicators, co_simulation_only::<M>(), (a: *mut f64, b: usize));
+unsupported!(get_continuous_states, GetContinuousStates, co_simulation_only::<M>(), (a: *mut f64, b: usize));
+unsupported!(get_nominals_of_continuous_states, GetNominalsOfContinuousStates, co_simulation_only::<M>(),
+    (a: *mut f64, b: usize));
 
 /// # Safety
 /// See [`with_instance`].
@@ -644,8 +670,10 @@ pub unsafe fn error_cause_of<M: Model>(c: Fmi2Component) -> Option<String> {
     unsafe { instance::<M>(c) }.and_then(|i| i.error_cause.clone())
 }
 
-/// Defines every FMI 2.0 common and Co-Simulation function of a cdylib for `$model`, with the
-/// exact C names and signatures of `fmi2Functions.h`.
+/// Defines every function of `fmi2Functions.h` in a cdylib for `$model`, with the exact C names
+/// and signatures of the header: the common and Co-Simulation ones, and the Model Exchange ones,
+/// which answer `fmi2Error` (the FMUs are Co-Simulation only) but let an importer that resolves
+/// every function of the header load the library.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
@@ -735,6 +763,30 @@ macro_rules! export_fmu {
             pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Integer) -> Fmi2Status { unsafe { x::get_integer_status::<M>(c, k, v) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2Boolean) -> Fmi2Status { unsafe { x::get_boolean_status::<M>(c, k, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status { unsafe { x::enter_event_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut Fmi2EventInfo) -> Fmi2Status { unsafe { x::new_discrete_states::<M>(c, info) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status { unsafe { x::enter_continuous_time_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: Fmi2Component, no_prior: Fmi2Boolean, enter_event_mode: *mut Fmi2Boolean, terminate: *mut Fmi2Boolean) -> Fmi2Status {
+                unsafe { x::completed_integrator_step::<M>(c, no_prior, enter_event_mode, terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2Status { unsafe { x::set_time::<M>(c, t) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, xs: *const Fmi2Real, nx: usize) -> Fmi2Status { unsafe { x::set_continuous_states::<M>(c, xs, nx) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(c: Fmi2Component, dx: *mut Fmi2Real, nx: usize) -> Fmi2Status { unsafe { x::get_derivatives::<M>(c, dx, nx) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(c: Fmi2Component, z: *mut Fmi2Real, ni: usize) -> Fmi2Status { unsafe { x::get_event_indicators::<M>(c, z, ni) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(c: Fmi2Component, xs: *mut Fmi2Real, nx: usize) -> Fmi2Status { unsafe { x::get_continuous_states::<M>(c, xs, nx) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Fmi2Component, nominal: *mut Fmi2Real, nx: usize) -> Fmi2Status {
+                unsafe { x::get_nominals_of_continuous_states::<M>(c, nominal, nx) }
+            }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2String) -> Fmi2Status { unsafe { x::get_string_status::<M>(c, k, v) } }
         }

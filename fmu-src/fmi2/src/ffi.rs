@@ -68,3 +68,16 @@ pub struct Fmi2CallbackFunctions {
     pub step_finished: Fmi2StepFinished,
     pub component_environment: Fmi2ComponentEnvironment,
 }
+
+/// `fmi2EventInfo` (Model Exchange): only passed through by these Co-Simulation FMUs, which
+/// never write it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct Fmi2EventInfo {
+    pub new_discrete_states_needed: Fmi2Boolean,
+    pub terminate_simulation: Fmi2Boolean,
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    pub next_event_time_defined: Fmi2Boolean,
+    pub next_event_time: Fmi2Real,
+}

@@ -65,7 +65,9 @@ const SETTERS: u16 = mask(&[Instantiated, InitializationMode, StepComplete]);
 const FMU_STATE: u16 =
     mask(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated]);
 
-/// The FMI functions that take an instance (fmi2FreeInstance is allowed in every phase).
+/// The FMI functions that take an instance (fmi2FreeInstance is allowed in every phase). The
+/// Model Exchange ones are exported too, so that an importer that resolves every function of
+/// fmi2Functions.h loads the library; on these Co-Simulation FMUs they answer fmi2Error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Call {
     SetDebugLogging,
@@ -98,6 +100,16 @@ pub enum Call {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
 }
 
 impl Call {
@@ -135,6 +147,16 @@ impl Call {
             GetIntegerStatus => "fmi2GetIntegerStatus",
             GetBooleanStatus => "fmi2GetBooleanStatus",
             GetStringStatus => "fmi2GetStringStatus",
+            EnterEventMode => "fmi2EnterEventMode",
+            NewDiscreteStates => "fmi2NewDiscreteStates",
+            EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            SetTime => "fmi2SetTime",
+            SetContinuousStates => "fmi2SetContinuousStates",
+            GetDerivatives => "fmi2GetDerivatives",
+            GetEventIndicators => "fmi2GetEventIndicators",
+            GetContinuousStates => "fmi2GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
         }
     }
 
@@ -160,6 +182,11 @@ impl Call {
             GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
                 mask(&[StepComplete, StepInProgress, StepFailed, Terminated])
             }
+            // Never supported here: let every phase of a live instance reach the reply that
+            // says why, rather than "illegal call sequence".
+            EnterEventMode | NewDiscreteStates | EnterContinuousTimeMode | CompletedIntegratorStep | SetTime
+            | SetContinuousStates | GetDerivatives | GetEventIndicators | GetContinuousStates
+            | GetNominalsOfContinuousStates => ALIVE,
         }
     }
 
@@ -183,7 +210,9 @@ mod tests {
             GetInteger, GetBoolean, GetString, SetReal, SetInteger, SetBoolean, SetString, GetFMUstate, SetFMUstate,
             FreeFMUstate, SerializedFMUstateSize, SerializeFMUstate, DeSerializeFMUstate, GetDirectionalDerivative,
             SetRealInputDerivatives, GetRealOutputDerivatives, DoStep, CancelStep, GetStatus, GetRealStatus,
-            GetIntegerStatus, GetBooleanStatus, GetStringStatus,
+            GetIntegerStatus, GetBooleanStatus, GetStringStatus, EnterEventMode, NewDiscreteStates,
+            EnterContinuousTimeMode, CompletedIntegratorStep, SetTime, SetContinuousStates, GetDerivatives,
+            GetEventIndicators, GetContinuousStates, GetNominalsOfContinuousStates,
         ];
         for c in all {
             assert_eq!(c.name(), format!("fmi2{c:?}"));
@@ -214,8 +243,13 @@ mod tests {
         );
         assert_eq!(t(Reset), t(GetFMUstate));
         assert_eq!(t(GetRealStatus), vec![StepComplete, StepInProgress, StepFailed, Terminated]);
+        // The Model Exchange functions reach their "Co-Simulation only" reply in every phase
+        // of a live instance (the standard's ME table does not apply to a CS-only FMU).
+        let alive: Vec<Phase> = Phase::ALL.iter().copied().filter(|p| *p != StartAndEnd).collect();
+        assert_eq!(t(EnterEventMode), alive);
+        assert_eq!(t(GetNominalsOfContinuousStates), alive);
         // After a fatal error nothing but fmi2FreeInstance (not in this table) is allowed.
-        for c in [SetDebugLogging, Reset, GetReal, SetReal, DoStep, GetFMUstate, Terminate] {
+        for c in [SetDebugLogging, Reset, GetReal, SetReal, DoStep, GetFMUstate, Terminate, EnterEventMode] {
             assert!(!c.allowed_in(StartAndEnd), "{c:?} in StartAndEnd");
         }
     }

@@ -524,3 +524,65 @@ fn an_illegal_set_says_what_was_illegal_and_later_calls_say_why_they_are_refused
     assert!(cause(c).starts_with("fmi2SetReal: 'x' is an output: it cannot be set before initialization"), "{}", cause(c));
     unsafe { x::free_instance::<Toy>(c) };
 }
+
+/// Each Model Exchange function of fmi2Functions.h, called on a Co-Simulation instance in
+/// every live phase, is fmi2Error with a cause that names it and says the FMU is for
+/// Co-Simulation only (not an "illegal call sequence"), and writes nothing through its
+/// arguments; with a NULL instance it is fmi2Error too. Reset brings the instance back.
+#[test]
+fn the_model_exchange_functions_say_the_fmu_is_co_simulation_only() {
+    let mut xs = [7.0_f64];
+    let mut flag: Fmi2Boolean = 5;
+    let mut info = Fmi2EventInfo {
+        new_discrete_states_needed: 5, terminate_simulation: 5, nominals_of_continuous_states_changed: 5,
+        values_of_continuous_states_changed: 5, next_event_time_defined: 5, next_event_time: 7.0,
+    };
+    let (xp, fp, ip) = (xs.as_mut_ptr(), std::ptr::addr_of_mut!(flag), std::ptr::addr_of_mut!(info));
+    type Me<'a> = Box<dyn Fn(Fmi2Component) -> Fmi2Status + 'a>;
+    let calls: [(&str, Me); 10] = unsafe {
+        [
+            ("fmi2EnterEventMode", Box::new(|c| x::enter_event_mode::<Toy>(c))),
+            ("fmi2NewDiscreteStates", Box::new(|c| x::new_discrete_states::<Toy>(c, ip))),
+            ("fmi2EnterContinuousTimeMode", Box::new(|c| x::enter_continuous_time_mode::<Toy>(c))),
+            ("fmi2CompletedIntegratorStep", Box::new(|c| x::completed_integrator_step::<Toy>(c, 1, fp, fp))),
+            ("fmi2SetTime", Box::new(|c| x::set_time::<Toy>(c, 1.0))),
+            ("fmi2SetContinuousStates", Box::new(|c| x::set_continuous_states::<Toy>(c, xp, 1))),
+            ("fmi2GetDerivatives", Box::new(|c| x::get_derivatives::<Toy>(c, xp, 1))),
+            ("fmi2GetEventIndicators", Box::new(|c| x::get_event_indicators::<Toy>(c, xp, 1))),
+            ("fmi2GetContinuousStates", Box::new(|c| x::get_continuous_states::<Toy>(c, xp, 1))),
+            ("fmi2GetNominalsOfContinuousStates", Box::new(|c| x::get_nominals_of_continuous_states::<Toy>(c, xp, 1))),
+        ]
+    };
+    let expected = |name: &str| {
+        format!("{name}: not supported: Toy is a Co-Simulation-only FMU (its model description has no ModelExchange element)")
+    };
+    let c = new_instance();
+    for (name, call) in &calls {
+        // in Instantiated, InitializationMode and StepComplete
+        for setup in 0..3 {
+            unsafe {
+                if setup >= 1 {
+                    assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::OK);
+                    assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
+                }
+                if setup == 2 {
+                    assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
+                }
+            }
+            let before = phase(c);
+            assert_eq!(call(c), Fmi2Status::Error, "{name} in {before:?}");
+            assert_eq!(cause(c), expected(name), "{name} in {before:?}");
+            assert_eq!(phase(c), Phase::Terminated, "{name}: the standard's error state");
+            // in the error state it still answers fmi2Error, and the first cause stays
+            assert_eq!(call(c), Fmi2Status::Error);
+            assert_eq!(cause(c), expected(name));
+            assert_eq!(unsafe { x::reset::<Toy>(c) }, Fmi2Status::OK);
+        }
+        assert_eq!(call(null_mut()), Fmi2Status::Error, "{name} with a NULL instance");
+    }
+    drop(calls);
+    assert_eq!(xs, [7.0], "nothing written to the state vector");
+    assert_eq!(flag, 5);
+    assert_eq!((info.new_discrete_states_needed, info.next_event_time), (5, 7.0));
+    unsafe { x::free_instance::<Toy>(c) };
+}
