@@ -32,5 +32,5 @@ for fmu in "${fmus[@]}"; do
         exit 1
     fi
     tail -n 1 "target/c/$name.log"
-    grep -hE "ERROR SUMMARY|definitely lost|no leaks are possible" "target/c/$name.valgrind" | sed 's/^==[0-9]*== /   valgrind: /'
+    grep -hE "ERROR SUMMARY|definitely lost|no leaks are possible" "target/c/$name.valgrind" | sed 's/^==[0-9]*== /   valgrind: /' || true
 done
