@@ -528,7 +528,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fm
 /// that may name the model `M`), through the same checks and failure path as every call.
 macro_rules! unsupported {
     ($fn:ident, $call:ident, $why:expr, ($($arg:ident : $ty:ty),*)) => {
-        /// Not provided by this project's FMUs (see the model description's capability flags).
+        /// Not provided by this project's FMUs: `fmi2Error`, with the reason logged.
         ///
         /// # Safety
         /// See [`with_instance`].
