@@ -136,6 +136,31 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
+/// The name of the function every FMU of this glue exports beside the FMI ones, for a packager
+/// to read the model description from the binary (see [`model_description`]).
+pub const DESCRIPTION_SYMBOL: &str = "hev_fmi_model_description";
+
+/// The model description of `M` for FMI version `fmi_version` (2), generated from its
+/// declaration: copies at most `capacity` bytes of the UTF-8 text into `buffer` (which may be
+/// NULL when `capacity` is 0) and returns the text's length, 0 for a version not provided. A
+/// packager calls it twice: for the length, then for the text.
+///
+/// # Safety
+/// `buffer` must be NULL or valid for `capacity` bytes of writes.
+pub unsafe fn model_description<M: Model>(fmi_version: u32, buffer: *mut u8, capacity: usize) -> usize {
+    let text = std::panic::catch_unwind(|| match fmi_version {
+        2 => Some(crate::describe::fmi2(M::INFO)),
+        _ => None,
+    });
+    let Ok(Some(text)) = text else { return 0 };
+    if !buffer.is_null() {
+        let n = text.len().min(capacity);
+        // SAFETY: the caller gives `capacity` writable bytes at `buffer`; n <= capacity.
+        unsafe { std::ptr::copy_nonoverlapping(text.as_ptr(), buffer, n) };
+    }
+    text.len()
+}
+
 /// `fmi2Instantiate`.
 ///
 /// # Safety
@@ -686,6 +711,11 @@ macro_rules! export_fmu {
 
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char { x::get_types_platform() }
+            /// The model description, generated from the declaration (see `export::model_description`).
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn hev_fmi_model_description(fmi_version: u32, buffer: *mut u8, capacity: usize) -> usize {
+                unsafe { x::model_description::<M>(fmi_version, buffer, capacity) }
+            }
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char { x::get_version() }
             #[unsafe(no_mangle)]
