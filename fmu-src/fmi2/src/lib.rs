@@ -291,8 +291,11 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), ModelError>;
 
     /// After an input changed between steps: recompute the outputs that depend on inputs
-    /// directly, without advancing time.
-    fn update_outputs(&mut self) -> Result<(), ModelError>;
+    /// directly, without advancing time. The default does nothing: for a model that computes
+    /// its outputs when they are read.
+    fn update_outputs(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
 
     /// Advance from `time` by `step` (> 0) with the inputs held constant, then compute the
     /// outputs at `time + step`. On `Discard`/`Terminate` the model must be left unchanged.

@@ -1,0 +1,78 @@
+//! The model description, read from the FMU's own binary: every FMU of this glue exports
+//! `hev_fmi_model_description` (`hev_fmi2::export::model_description`), which writes the
+//! description its declaration generates. The library is loaded here, on the machine that
+//! built it, to ask.
+
+use crate::Error;
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::path::Path;
+
+type Describe = unsafe extern "C" fn(u32, *mut u8, usize) -> usize;
+
+struct Library(*mut c_void);
+
+impl Drop for Library {
+    fn drop(&mut self) {
+        // SAFETY: the handle came from dlopen and nothing of the library outlives it.
+        unsafe { libc::dlclose(self.0) };
+    }
+}
+
+fn dl_error() -> String {
+    // SAFETY: dlerror returns NULL or a message valid until the next dl call.
+    let p: *const c_char = unsafe { libc::dlerror() };
+    if p.is_null() {
+        return "unknown error".into();
+    }
+    // SAFETY: non-NULL, NUL-terminated.
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
+
+/// The model description for each FMI version in `versions` (`None` for a version the binary
+/// does not provide).
+pub fn descriptions(lib: &Path, versions: &[u32]) -> Result<Vec<Option<String>>, Error> {
+    let c_path = CString::new(lib.as_os_str().as_encoded_bytes())
+        .map_err(|_| Error::Message(format!("{}: a path with a NUL byte", lib.display())))?;
+    // SAFETY: loading the library this build produced runs its initializers (a Rust cdylib of
+    // this glue has none of its own).
+    let handle = unsafe { libc::dlopen(c_path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+    if handle.is_null() {
+        return Err(Error::Message(format!("cannot load {}: {}", lib.display(), dl_error())));
+    }
+    let library = Library(handle);
+    let symbol = CString::new(hev_fmi2_symbol()).map_err(|_| Error::Message("symbol name".into()))?;
+    // SAFETY: handle is live; the name is NUL-terminated.
+    let f = unsafe { libc::dlsym(library.0, symbol.as_ptr()) };
+    if f.is_null() {
+        return Err(Error::Message(format!(
+            "{} exports no {}: is it an FMU of the hev-fmi2 glue (hev_fmi2::model! and export_fmu!)?",
+            lib.display(),
+            hev_fmi2_symbol()
+        )));
+    }
+    // SAFETY: the glue defines the symbol with exactly this signature.
+    let describe: Describe = unsafe { std::mem::transmute::<*mut c_void, Describe>(f) };
+    versions
+        .iter()
+        .map(|&v| {
+            // SAFETY: NULL with capacity 0 asks for the length only.
+            let n = unsafe { describe(v, std::ptr::null_mut(), 0) };
+            if n == 0 {
+                return Ok(None);
+            }
+            let mut buf = vec![0u8; n];
+            // SAFETY: buf has n writable bytes.
+            let m = unsafe { describe(v, buf.as_mut_ptr(), n) };
+            if m != n {
+                return Err(Error::Message(format!("{}: the FMI {v} description changed length between two calls", lib.display())));
+            }
+            String::from_utf8(buf)
+                .map(Some)
+                .map_err(|_| Error::Message(format!("{}: the FMI {v} description is not UTF-8", lib.display())))
+        })
+        .collect()
+}
+
+fn hev_fmi2_symbol() -> &'static str {
+    hev_fmi2::export::DESCRIPTION_SYMBOL
+}

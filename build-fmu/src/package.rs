@@ -1,0 +1,144 @@
+//! The `.fmu` archive: the model description, the binary, `documentation/index.html` (the
+//! crate's fragment and the variable tables generated from the description) and `resources/`.
+//! Each archive is written beside its destination and renamed into place only when complete,
+//! so an interrupted or failed run never leaves a half-written `.fmu`.
+
+use crate::{Error, io};
+use hev_model_description::{Causality, ModelDescription};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// `documentation/index.html`: the hand-written fragment (equations, sources) and the
+/// variable tables generated from the model description, so they cannot disagree with it.
+pub fn documentation(md: &ModelDescription, fragment: &str) -> String {
+    let mut html = String::new();
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{name}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.45}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:.2em .5em;vertical-align:top}}\
+         th{{background:#eee}}code{{background:#f4f4f4}}</style></head><body>\n\
+         <h1>{name}</h1>\n<p>{desc}</p>\n<p>FMI Co-Simulation, GUID <code>{guid}</code>, version {version}.</p>\n",
+        name = escape(&md.model_name),
+        desc = escape(md.description.as_deref().unwrap_or("")),
+        guid = escape(&md.guid),
+        version = escape(md.version.as_deref().unwrap_or("")),
+    );
+    html.push_str(fragment);
+    let sections = [
+        ("Parameters", Causality::Parameter),
+        ("Inputs", Causality::Input),
+        ("Outputs", Causality::Output),
+        ("Calculated parameters", Causality::CalculatedParameter),
+        ("Local variables", Causality::Local),
+    ];
+    for (title, causality) in sections {
+        let vars: Vec<_> = md.variables().iter().filter(|v| v.causality == causality).collect();
+        if vars.is_empty() {
+            continue;
+        }
+        let _ = write!(
+            html,
+            "\n<h2>{title}</h2>\n<table><tr><th>name</th><th>vr</th><th>type</th><th>unit</th>\
+             <th>start</th><th>min</th><th>max</th><th>description and source</th></tr>\n"
+        );
+        for v in vars {
+            let (min, max) = v.range();
+            let num = |x: Option<f64>| x.map(|x| x.to_string()).unwrap_or_default();
+            let start = match v.start() {
+                None => String::new(),
+                Some(hev_model_description::Start::Real(x)) => x.to_string(),
+                Some(hev_model_description::Start::Integer(i)) => i.to_string(),
+                Some(hev_model_description::Start::Boolean(b)) => b.to_string(),
+                Some(hev_model_description::Start::String(s)) => format!("\"{s}\""),
+            };
+            let _ = writeln!(
+                html,
+                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                escape(&v.name),
+                v.value_reference,
+                v.var_type().map(|t| t.name()).unwrap_or("?"),
+                escape(v.unit().unwrap_or("")),
+                escape(&start),
+                num(min),
+                num(max),
+                escape(v.description.as_deref().unwrap_or("")),
+            );
+        }
+        html.push_str("</table>\n");
+    }
+    html.push_str("</body></html>\n");
+    html
+}
+
+/// The FMI version of an archive and where its binary goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Version {
+    Fmi2,
+    Fmi3,
+}
+
+impl Version {
+    pub fn number(self) -> u32 {
+        match self {
+            Version::Fmi2 => 2,
+            Version::Fmi3 => 3,
+        }
+    }
+    /// The platform folder of `binaries/` (FMI 2.0 section 2.1; FMI 3.0 section 2.5.1.4).
+    fn platform(self) -> &'static str {
+        match self {
+            Version::Fmi2 => "linux64",
+            Version::Fmi3 => "x86_64-linux",
+        }
+    }
+}
+
+/// One archive to write.
+pub struct Archive<'a> {
+    pub model_identifier: &'a str,
+    pub version: Version,
+    pub description: &'a str,
+    pub binary: &'a [u8],
+    pub documentation: &'a str,
+    /// (name in `resources/`, file)
+    pub resources: &'a [(String, PathBuf)],
+}
+
+/// Writes `archive` as `<out>/<modelIdentifier>.fmu`.
+pub fn write(archive: &Archive, out: &Path) -> Result<PathBuf, Error> {
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let id = archive.model_identifier;
+    let dest = out.join(format!("{id}.fmu"));
+    let tmp = out.join(format!(".{id}.fmu.partial"));
+    let zip_err = |source| Error::Zip { path: tmp.clone(), source };
+    {
+        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        let mut zip = zip::ZipWriter::new(file);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        let so = format!("binaries/{}/{id}.so", archive.version.platform());
+        let mut entries: Vec<(String, Vec<u8>)> = vec![
+            ("modelDescription.xml".into(), archive.description.as_bytes().to_vec()),
+            (so, archive.binary.to_vec()),
+            ("documentation/index.html".into(), archive.documentation.as_bytes().to_vec()),
+        ];
+        for (name, path) in archive.resources {
+            entries.push((format!("resources/{name}"), std::fs::read(path).map_err(io(path))?));
+        }
+        for (name, data) in entries {
+            let opts = if name.ends_with(".so") { opts.unix_permissions(0o755) } else { opts };
+            zip.start_file(name, opts).map_err(zip_err)?;
+            zip.write_all(&data).map_err(io(&tmp))?;
+        }
+        zip.finish().map_err(zip_err)?;
+    }
+    std::fs::rename(&tmp, &dest).map_err(io(&dest))?;
+    Ok(dest)
+}
