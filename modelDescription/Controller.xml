@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Controller"
-  guid="{9b41da2a-5462-e085-51ef-311507d1207f}"
+  guid="{4e9733ae-e23f-714b-dd88-3a9a9dbdd49a}"
   description="Vehicle controller of the thesis: driver PI (2.3.1, eqs. 2.1-2.3) on a drive cycle, the CVT ratio from the engine optimal operating line (2.3.7), the control strategies of chapter 3 (conventional 3.2, parallel excluding 3.3.1 and mixed 3.3.2, series one-point 3.4) and the drive-shaft oscillation regulation of 3.5.2 (eq. 3.2). A sampled controller: no direct feedthrough"
   author="hev-fmu developers"
   version="0.1.0"
@@ -389,6 +389,24 @@
     <!-- 107 --><ScalarVariable name="G_em" valueReference="68" causality="parameter" variability="fixed"
       description="Fixed EM gear ratio, the same as the Driveline G_em: the coupled traction EM turns at G_em G_f omega_wheel (eqs. 2.21-2.27); the mixed strategy keeps it coupled up to its speed rating omega_em_max. 2.0: Driveline default">
       <Real start="2" min="0.01" max="100"/></ScalarVariable>
+    <!-- 108 --><ScalarVariable name="omega_kickdown" valueReference="69" causality="parameter" variability="fixed"
+      description="Conventional car: while the driver's demand is saturated (kickdown), the gear is held until the engine reaches this speed. 5000 rpm = 523.6 rad/s: chosen, where the 2.3 L engine gives 94 kW of its 104 kW peak at full load (Engine map, peak at the map's 6000 rpm end)">
+      <Real start="523.5987756" unit="rad/s" min="0" max="2000"/></ScalarVariable>
+    <!-- 109 --><ScalarVariable name="G_gear_1" valueReference="70" causality="parameter" variability="fixed"
+      description="Conventional car: the step gearbox's ratio of gear 1, the Driveline G_gear_1 (the vehicle sets it): the engine speed a kickdown downshift gives. 3.462: Driveline default">
+      <Real start="3.462" min="0.1" max="20"/></ScalarVariable>
+    <!-- 110 --><ScalarVariable name="G_gear_2" valueReference="71" causality="parameter" variability="fixed"
+      description="Conventional car: gear 2's ratio, the Driveline G_gear_2. 2.053: Driveline default">
+      <Real start="2.053" min="0.1" max="20"/></ScalarVariable>
+    <!-- 111 --><ScalarVariable name="G_gear_3" valueReference="72" causality="parameter" variability="fixed"
+      description="Conventional car: gear 3's ratio, the Driveline G_gear_3. 1.393: Driveline default">
+      <Real start="1.393" min="0.1" max="20"/></ScalarVariable>
+    <!-- 112 --><ScalarVariable name="G_gear_4" valueReference="73" causality="parameter" variability="fixed"
+      description="Conventional car: gear 4's ratio, the Driveline G_gear_4. 1.061: Driveline default">
+      <Real start="1.061" min="0.1" max="20"/></ScalarVariable>
+    <!-- 113 --><ScalarVariable name="G_gear_5" valueReference="74" causality="parameter" variability="fixed"
+      description="Conventional car: gear 5's ratio, the Driveline G_gear_5. 0.837: Driveline default">
+      <Real start="0.837" min="0.1" max="20"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>

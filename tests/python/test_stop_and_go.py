@@ -4,10 +4,10 @@ than every shipped cycle but US06 (NEDC 1.04, WLTC3b 1.67 m/s²). Every parallel
 follows it within FASTSim's 1 m/s, excluding too (its early engine start before a hard
 acceleration, and its ICE joining the EM when the EM is at its limit: it fell 6.4 km/h behind
 these launches when it handed over to the ICE alone). Measured (RMS / max km/h): excluding
-and mixed 0.74 / 3.10, ECMS 0.68 / 2.28, MPC 0.69 / 2.34. The series car (3.94 km/h outside the 7 s
-beyond its traction supply) and the conventional car (5.0 km/h: its step gearbox holds a gear
-where the engine's full throttle does not reach the 60 kW the launch asks, a kickdown would)
-still miss: their summaries must say so."""
+and mixed 0.74 / 3.10, ECMS 0.68 / 2.28, MPC 0.69 / 2.34. The conventional car follows it with
+its kickdown (0.72 / 2.46; 5.0 km/h behind without: the NEDC shift points put it in third at
+36 km/h, where full throttle gives 45 kW of the 60 kW the launch asks). The series car (3.94
+km/h outside the 7 s beyond its traction supply) still misses: its summary must say so."""
 import csv
 import math
 
@@ -56,15 +56,15 @@ def run(tmp_path, cycle, vehicle, strategy):
         return next(csv.DictReader(f))
 
 
-@pytest.mark.parametrize("strategy", ["excluding", "mixed", "ecms", "mpc"])
-def test_every_parallel_strategy_follows_steep_stop_and_go(tmp_path, cycle, strategy):
-    s = run(tmp_path, cycle, "parallel", strategy)
+@pytest.mark.parametrize("vehicle,strategy", [("parallel", "excluding"), ("parallel", "mixed"), ("parallel", "ecms"),
+                                              ("parallel", "mpc"), ("conventional", "conventional")])
+def test_every_parallel_strategy_and_the_conventional_car_follow_steep_stop_and_go(tmp_path, cycle, vehicle, strategy):
+    s = run(tmp_path, cycle, vehicle, strategy)
     assert s["followed_trace"] == "true" and float(s["beyond_car_s"]) == 0.0, s
     assert float(s["speed_error_max_kmh"]) <= 3.6, s
 
 
-@pytest.mark.parametrize("vehicle,strategy", [("series", "series"), ("conventional", "conventional")])
-def test_the_cars_that_still_miss_steep_stop_and_go_say_so(tmp_path, cycle, vehicle, strategy):
-    s = run(tmp_path, cycle, vehicle, strategy)
+def test_the_series_car_still_misses_steep_stop_and_go_and_says_so(tmp_path, cycle):
+    s = run(tmp_path, cycle, "series", "series")
     assert float(s["speed_error_max_within_car_kmh"]) > 3.6, s
     assert s["followed_trace"] == "false" and "speed" in s["trace_miss"].split(";"), s

@@ -423,6 +423,21 @@ hev_fmi2::model! {
     /// G_f omega_wheel (eqs. 2.21-2.27); the mixed strategy keeps it coupled up to its speed rating
     /// omega_em_max. 2.0: Driveline default
     G_em: Real::parameter(2.0).range(0.01, 100.0);
+    /// Conventional car: while the driver's demand is saturated (kickdown), the gear is held until
+    /// the engine reaches this speed. 5000 rpm = 523.6 rad/s: chosen, where the 2.3 L engine gives
+    /// 94 kW of its 104 kW peak at full load (Engine map, peak at the map's 6000 rpm end)
+    omega_kickdown: Real::parameter(523.5987756).unit("rad/s").range(0.0, 2000.0);
+    /// Conventional car: the step gearbox's ratio of gear 1, the Driveline G_gear_1 (the vehicle
+    /// sets it): the engine speed a kickdown downshift gives. 3.462: Driveline default
+    G_gear_1: Real::parameter(3.462).range(0.1, 20.0);
+    /// Conventional car: gear 2's ratio, the Driveline G_gear_2. 2.053: Driveline default
+    G_gear_2: Real::parameter(2.053).range(0.1, 20.0);
+    /// Conventional car: gear 3's ratio, the Driveline G_gear_3. 1.393: Driveline default
+    G_gear_3: Real::parameter(1.393).range(0.1, 20.0);
+    /// Conventional car: gear 4's ratio, the Driveline G_gear_4. 1.061: Driveline default
+    G_gear_4: Real::parameter(1.061).range(0.1, 20.0);
+    /// Conventional car: gear 5's ratio, the Driveline G_gear_5. 0.837: Driveline default
+    G_gear_5: Real::parameter(0.837).range(0.1, 20.0);
 }
 
 #[cfg(test)]

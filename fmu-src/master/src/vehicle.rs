@@ -34,6 +34,11 @@ pub const HYBRID_T_CLUTCH_MAX: f64 = 150.0;
 /// `series_gear_reaches_wltc_top_speed_within_the_motors_ratings`).
 pub const SERIES_G_EM: f64 = 1.25;
 
+/// The Driveline's ratios the Controller also holds (its strategies need them: the mixed
+/// strategy's EM speed, the conventional car's kickdown): a vehicle or `--set` value of the
+/// Driveline's is given to the Controller too.
+const DRIVELINE_RATIOS_THE_CONTROLLER_USES: [&str; 6] = ["G_em", "G_gear_1", "G_gear_2", "G_gear_3", "G_gear_4", "G_gear_5"];
+
 /// Bandwidth of the series genset speed loop [rad/s]: K_p_gen × (k_gen u/R_gen) / J_genset, as
 /// the project's generator had it before the machines were sized (K_p_gen 0.005 per rad/s, k
 /// 1.6 N·m/A, R 0.705 Ω, 292.3 V, I_ice + I_gen = 0.11 kg·m²: 30 rad/s). The gains of each
@@ -374,14 +379,16 @@ impl VehicleConfig {
                 cmp.parameters.push((name.clone(), value.clone()));
             }
         }
-        // The Controller's G_em is the Driveline's (the series gear, or a --set driveline.G_em),
-        // unless the Controller's own is set.
-        let g_em = components.iter().find(|c| c.name == "driveline").and_then(|c| c.parameters.iter().find(|(n, _)| n == "G_em")).map(|(_, v)| v.clone());
-        if let Some(g_em) = g_em.filter(|_| !self.overrides.iter().any(|(c, n, _)| c == "controller" && n == "G_em"))
-            && let Some(cmp) = components.iter_mut().find(|c| c.name == "controller")
-        {
-            cmp.parameters.retain(|(n, _)| n != "G_em");
-            cmp.parameters.push(("G_em".into(), g_em));
+        // The Controller's gear ratios are the Driveline's (the series gear, or a --set
+        // driveline.G_em), unless the Controller's own is set.
+        for name in DRIVELINE_RATIOS_THE_CONTROLLER_USES {
+            let value = components.iter().find(|c| c.name == "driveline").and_then(|c| c.parameters.iter().find(|(n, _)| n == name)).map(|(_, v)| v.clone());
+            if let Some(value) = value.filter(|_| !self.overrides.iter().any(|(c, n, _)| c == "controller" && n == name))
+                && let Some(cmp) = components.iter_mut().find(|c| c.name == "controller")
+            {
+                cmp.parameters.retain(|(n, _)| n != name);
+                cmp.parameters.push((name.to_string(), value));
+            }
         }
         System {
             name: format!("{}_{}", t.name(), self.strategy),

@@ -393,7 +393,7 @@ impl Controller {
             // The hybrids start with the engine off; it is started when needed.
             _ => Launch::Off,
         };
-        self.x.gear = (1..=5).fold(1, |g, _| scheduled_gear(g, v, &self.p.v_shift, self.p.v_downshift));
+        self.x.gear = (1..=5).fold(1, |g, _| scheduled_gear(g, v, &self.p.v_shift, self.p.v_downshift, false));
         self.x.p_request = m.p_ice.max(0.0);
         self.x.shaft_integral = 0.0;
         self.x.shaft_filter = m.omega_final - m.omega_wheel;

@@ -66,6 +66,15 @@ pub struct ControllerParameters {
     /// Conventional: upshift speeds 1→2, 2→3, 3→4, 4→5 [m/s]; downshift at these − v_downshift.
     pub v_shift: [f64; 4],
     pub v_downshift: f64,
+    /// Conventional: while the driver's demand is at its limit, the gear is held (no upshift)
+    /// until the engine reaches this speed [rad/s] (a kickdown, as automatic and performance
+    /// shift schedules hold gears under full load).
+    #[serde(default = "default_omega_kickdown")]
+    pub omega_kickdown: f64,
+    /// Conventional: the step gearbox's ratios (the Driveline's G_gear_1…5), for the engine
+    /// speed a kickdown downshift would give.
+    #[serde(default = "default_gear_ratios")]
+    pub gear_ratios: [f64; 5],
     /// Series operating point: the genset power [W], on the optimal operating line, or at the
     /// speed `omega_series` [rad/s] if that is positive (0 = on the line).
     pub p_series: f64,
@@ -148,6 +157,8 @@ impl Default for ControllerParameters {
             k_i_idle: 0.005,
             v_shift: [kmh(15.0), kmh(35.0), kmh(50.0), kmh(70.0)],
             v_downshift: kmh(5.0),
+            omega_kickdown: default_omega_kickdown(),
+            gear_ratios: default_gear_ratios(),
             p_series: 8_000.0,
             omega_series: rpm(4000.0),
             p_series_max: 32_000.0,
@@ -180,6 +191,16 @@ impl Default for ControllerParameters {
 /// restores with it).
 fn default_g_em() -> f64 {
     DrivelineParameters::default().g_em
+}
+
+/// 5000 rpm: where the 2.3 L engine gives 94 kW of its 104 kW peak at full load (Engine map).
+fn default_omega_kickdown() -> f64 {
+    rpm(5000.0)
+}
+
+/// The Driveline's default gearbox.
+fn default_gear_ratios() -> [f64; 5] {
+    DrivelineParameters::default().gear_ratios
 }
 
 impl ControllerParameters {

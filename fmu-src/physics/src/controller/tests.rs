@@ -725,13 +725,26 @@ fn series_point_at_a_chosen_speed() {
     assert!(e.contains("cannot deliver"), "{e}");
 }
 
+/// A kickdown holds the gear: no upshift past the upshift speed, the downshift as scheduled.
+#[test]
+fn a_kickdown_holds_the_gear() {
+    let p = ControllerParameters::default();
+    for g in 1..5 {
+        let above = p.v_shift[g as usize - 1] * 1.5;
+        assert_eq!(scheduled_gear(g, above, &p.v_shift, p.v_downshift, true), g, "gear {g} held at {above} m/s");
+        assert_eq!(scheduled_gear(g, above, &p.v_shift, p.v_downshift, false), g + 1);
+        let below = (p.v_shift[g as usize - 1] - p.v_downshift) * 0.9;
+        assert_eq!(scheduled_gear(g + 1, below, &p.v_shift, p.v_downshift, true), g, "gear {} still downshifts", g + 1);
+    }
+}
+
 #[test]
 fn shift_schedule_up_and_down() {
     let p = ControllerParameters::default();
     let mut g = 1;
     let mut up = vec![];
     for v in (0..130).map(|k| kmh(k as f64 + 0.5)) {
-        let n = scheduled_gear(g, v, &p.v_shift, p.v_downshift);
+        let n = scheduled_gear(g, v, &p.v_shift, p.v_downshift, false);
         if n != g {
             up.push((n, (v * 36.0).round() / 10.0));
         }
@@ -740,7 +753,7 @@ fn shift_schedule_up_and_down() {
     assert_eq!(up, [(2, 15.5), (3, 35.5), (4, 50.5), (5, 70.5)]);
     let mut down = vec![];
     for v in (0..130).rev().map(|k| kmh(k as f64 + 0.5)) {
-        let n = scheduled_gear(g, v, &p.v_shift, p.v_downshift);
+        let n = scheduled_gear(g, v, &p.v_shift, p.v_downshift, false);
         if n != g {
             down.push((n, (v * 36.0).round() / 10.0));
         }
@@ -750,11 +763,11 @@ fn shift_schedule_up_and_down() {
     // strict thresholds (3.2: up above v_shift, down below v_shift − v_downshift)
     for g in 1..5 {
         let up_at = p.v_shift[g as usize - 1];
-        assert_eq!(scheduled_gear(g, up_at, &p.v_shift, p.v_downshift), g, "gear {g} at exactly its upshift speed");
-        assert_eq!(scheduled_gear(g, up_at * (1.0 + 1e-12), &p.v_shift, p.v_downshift), g + 1);
+        assert_eq!(scheduled_gear(g, up_at, &p.v_shift, p.v_downshift, false), g, "gear {g} at exactly its upshift speed");
+        assert_eq!(scheduled_gear(g, up_at * (1.0 + 1e-12), &p.v_shift, p.v_downshift, false), g + 1);
         let down_at = p.v_shift[g as usize - 1] - p.v_downshift;
-        assert_eq!(scheduled_gear(g + 1, down_at, &p.v_shift, p.v_downshift), g + 1, "gear {} at exactly its downshift speed", g + 1);
-        assert_eq!(scheduled_gear(g + 1, down_at * (1.0 - 1e-12), &p.v_shift, p.v_downshift), g);
+        assert_eq!(scheduled_gear(g + 1, down_at, &p.v_shift, p.v_downshift, false), g + 1, "gear {} at exactly its downshift speed", g + 1);
+        assert_eq!(scheduled_gear(g + 1, down_at * (1.0 - 1e-12), &p.v_shift, p.v_downshift, false), g);
     }
 }
 
