@@ -6,7 +6,8 @@ fmpy), instantiates every component with fmpy, applies the parameter bindings, a
 communication step with the Jacobi scheme: at each communication point every connected input is
 set from its source, repeated until nothing changes (direct feedthrough), then every component
 steps. Jacobi results do not depend on the order of the components, so they must agree with the
-Rust master's Jacobi run.
+Rust master's `jacobi-iterated` run (its `jacobi` is fmpy.ssp's single pass, which sets no input
+again within a step).
 """
 import os
 import tempfile

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from fmpy import simulate_fmu
+import fmpy.ssp.simulation as fmpy_ssp
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssv
 
@@ -35,25 +36,51 @@ def test_fmpy_ssp_simulates_the_parallel_vehicle(ssp_dir):  # noqa: F811
     assert r["battery.SOC"][-1] < 0.6  # the EM drove it
 
 
-@pytest.mark.parametrize("vehicle", ["parallel", "series", "conventional"])
-def test_fmpy_ssp_runs_each_exported_vehicle_as_hev_run(ssp_dir, tmp_path, vehicle):  # noqa: F811
-    """60 s of NEDC at 1 ms: speed, SOC, fuel and distance within 1e-3 of their range."""
-    stop, step = 60.0, 1e-3
+# A step that doubles hold exactly (1/128 s): fmpy.ssp's time, a sum of steps, is then the same
+# k h as ours. With 10 ms its times drift by ~1e-13 s from 11 s on, where the cycle's speed ramps:
+# 1e-13 of the range in the hybrids' speed, and in the conventional car a clutch decision that
+# flips at 56.2 s.
+PEER_STOP, PEER_STEP = 60.0, 2.0**-7
+
+
+@pytest.mark.parametrize("vehicle,at_start_values", [("parallel", False), ("series", False), ("conventional", True)])
+def test_hev_run_jacobi_is_fmpy_ssp_jacobi_on_each_exported_vehicle(ssp_dir, tmp_path, monkeypatch, vehicle, at_start_values):  # noqa: F811
+    """60 s of NEDC at 1/128 s, `--ordering jacobi` against fmpy.ssp (one pass per step: every output
+    read at t, every input set, every FMU steps): speed, SOC, fuel and distance agree to 1e-9 of
+    their range at every step. fmpy.ssp labels the values after the step from t with t: its row k
+    is ours at t_(k+1).
+
+    fmpy.ssp sets every connected input to 0 for its first step. The hybrids start at rest, where
+    that step changes nothing: fmpy.ssp runs as it is. The conventional car starts idling, and 0 for
+    the Engine's inputs (speed, throttle, on) stops it for that step, then cranks it: there fmpy.ssp's
+    connectors start at the values its FMUs' inputs hold after its own initialization (the start
+    values of the SSP's parameter set), the one change to its loop, made by wrapping its
+    instantiate_fmu."""
+    if at_start_values:
+        original = fmpy_ssp.instantiate_fmu
+
+        def instantiate_at_start_values(component, *args, **kwargs):
+            original(component, *args, **kwargs)
+            for c in component.connectors:
+                if c.kind == "input":
+                    c.value = fmpy_ssp.get_value(component, c.name)
+
+        monkeypatch.setattr(fmpy_ssp, "instantiate_fmu", instantiate_at_start_values)
     ssp = str(ssp_dir / f"{vehicle}.ssp")
-    r = simulate_ssp(ssp, stop_time=stop, step_size=step, parameter_set=read_ssv(ssp, resource="resources/parameters.ssv"))
-    hev("run", ssp, "--stop", stop, "--step", step, "--ordering", "jacobi", "--output-interval", 1.0, "--out", tmp_path)
+    r = fmpy_ssp.simulate_ssp(ssp, stop_time=PEER_STOP, step_size=PEER_STEP, parameter_set=read_ssv(ssp, resource="resources/parameters.ssv"))
+    hev("run", ssp, "--stop", PEER_STOP, "--step", PEER_STEP, "--ordering", "jacobi", "--output-interval", PEER_STEP, "--out", tmp_path)
     rust = read_csv(tmp_path / "results.csv")
-    t = rust["time"][1:]
-    # fmpy.ssp labels the values after the step from t with t
-    fmpy_time = r["time"] + step
+    n = round(PEER_STOP / PEER_STEP)
+    assert len(rust["time"]) == n + 1
+    assert len(r) == n
+    np.testing.assert_array_equal(r["time"] + PEER_STEP, rust["time"][1:])
     names = ["driveline.v_vehicle", "driveline.distance", "engine.fuel_volume"] + (["battery.SOC"] if vehicle != "conventional" else [])
     for name in names:
-        ours = rust[name][1:]
-        theirs = np.interp(t, fmpy_time, r[name])
-        scale = max(np.abs(ours).max(), 1e-9)
+        ours, theirs = rust[name][1:], r[name][:n]
+        scale = max(ours.max() - ours.min(), 1e-300)
         diff = np.abs(ours - theirs).max()
         print(f"{vehicle} {name}: max difference {diff:.3g} ({diff / scale:.3g} of the range)")
-        assert diff <= 1e-3 * scale, (vehicle, name, diff, scale)
+        assert diff <= 1e-9 * scale, (vehicle, name, diff, scale)
     assert rust["driveline.distance"][-1] > 90.0  # the car drove (NEDC: 95.6 m by 60 s)
     if vehicle == "conventional":
         assert rust["engine.fuel_volume"][-1] > 0.0

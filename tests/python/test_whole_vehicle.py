@@ -1,5 +1,6 @@
 """Whole vehicles: the project's .ssp files read by fmpy.ssp, and the Rust master (`hev run`)
-against a Python master on fmpy's FMU2Slave (fmpy_master.py), both with the Jacobi scheme,
+against a Python master on fmpy's FMU2Slave (fmpy_master.py), both with the Jacobi scheme iterated
+to a fixed point at each communication point (`--ordering jacobi-iterated`),
 which does not depend on the order of the components.
 """
 import csv
@@ -53,10 +54,12 @@ RECORD = ["driveline.v_vehicle", "driveline.distance", "engine.fuel_volume", "ba
 
 
 def test_rust_master_agrees_with_an_fmpy_master(ssp_dir, tmp_path):
-    """60 s of NEDC (EM drive up to 30 km/h, then the switch to the ICE) at 10 ms, Jacobi."""
+    """60 s of NEDC (EM drive up to 30 km/h, then the switch to the ICE) at 10 ms, Jacobi with the
+    values exchanged to a fixed point at each communication point (fmpy_master's scheme, the
+    master's `jacobi-iterated`)."""
     stop, step = 70.0, 0.01
     out = tmp_path / "rust"
-    hev("run", ssp_dir / "parallel.ssp", "--stop", stop, "--step", step, "--ordering", "jacobi",
+    hev("run", ssp_dir / "parallel.ssp", "--stop", stop, "--step", step, "--ordering", "jacobi-iterated",
         "--output-interval", 1.0, "--out", out)
     rust = read_csv(out / "results.csv")
     t, py = fmpy_master.run_ssp(str(ssp_dir / "parallel.ssp"), stop, step, RECORD, output_every=100)

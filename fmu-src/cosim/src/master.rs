@@ -1,11 +1,17 @@
 //! The co-simulation algorithm: a fixed communication step, time kept as an integer count of
-//! steps, Jacobi or Gauss-Seidel ordering (the order derived from the connections), initial
-//! outputs exchanged during initialization, and results recorded at an output interval.
+//! steps, three orderings (see [`Ordering`]), initial values exchanged during initialization,
+//! and results recorded at an output interval.
 //!
-//! Values are exchanged at a communication point by repeated passes over the connections until
-//! nothing changes, so that direct feedthrough (an output that depends on an input without a
-//! step) is propagated whatever the order of the connections; a loop of direct feedthroughs
-//! (an algebraic loop) that does not settle is an error naming the components.
+//! Initialization, whatever the ordering: every instance is instantiated, given the
+//! experiment (`fmi2SetupExperiment`), then its parameters and the values its inputs hold from
+//! the system, then enters initialization mode (the order of fmpy and libcosim: an FMU may reset
+//! in `fmi2SetupExperiment` what was set before it). In initialization mode the connected values
+//! are exchanged by repeated passes over the connections until nothing changes, so that direct
+//! feedthrough (an output that depends on an input without a step) is propagated whatever the
+//! order of the connections, as libcosim's initialization does with its passes; a loop of direct
+//! feedthroughs (an algebraic loop) that does not settle is an error naming the connections.
+//! The same exchange follows `fmi2ExitInitializationMode`. (fmpy.ssp exchanges nothing before its
+//! first step: its inputs hold 0 there.)
 
 use crate::ssp::{System, Value};
 use crate::{Error, Fmu, Slave, Step};
@@ -16,10 +22,27 @@ use std::path::PathBuf;
 /// How the components are stepped within one communication step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Ordering {
-    /// All inputs from the outputs at t, then every component steps.
+    /// Jacobi as fmpy.ssp, libcosim and ecos run it: one pass per communication step, every
+    /// connected output read at t (before any input is set), then every input set, then every
+    /// component steps; the outputs are recorded as they are after the step. An output with
+    /// direct feedthrough reaches its destination one step late (the value its source had with
+    /// the inputs of the previous step), and so does every value around an algebraic loop: the
+    /// loop is not solved, nor refused.
     Jacobi,
-    /// Components step one after the other (sources first); each takes its inputs from the
-    /// components already stepped (their outputs at t + h).
+    /// Jacobi with the values exchanged to a fixed point at each communication point: the
+    /// inputs set from the outputs at t, the outputs read again, until no value moves (relative
+    /// 1e-10), so that direct feedthrough is propagated within the step; then every component
+    /// steps, and before a row is recorded the exchange is run again. An algebraic loop converges
+    /// as a fixed-point iteration, or, if it does not settle in 500 passes, stops the run with an
+    /// error naming the connections still moving.
+    JacobiIterated,
+    /// Components step one after the other, sources first (the order a depth-first search along
+    /// the connections gives; the feedback connections, which every closed-loop system has, are
+    /// cut where the search meets them). Each component's inputs are set just before its step,
+    /// from its sources as they are then: the outputs at t + h of the components already stepped
+    /// (direct feedthrough included), at t of the others (the feedback connections: an algebraic
+    /// loop is broken there, its value one step late). Before a row is recorded the values are
+    /// exchanged to a fixed point as in [`Ordering::JacobiIterated`].
     GaussSeidel,
 }
 
@@ -28,8 +51,9 @@ impl std::str::FromStr for Ordering {
     fn from_str(s: &str) -> Result<Self, String> {
         match s.to_ascii_lowercase().as_str() {
             "jacobi" => Ok(Ordering::Jacobi),
+            "jacobi-iterated" => Ok(Ordering::JacobiIterated),
             "gauss-seidel" | "gaussseidel" | "gs" => Ok(Ordering::GaussSeidel),
-            _ => Err(format!("unknown ordering '{s}' (use jacobi or gauss-seidel)")),
+            _ => Err(format!("unknown ordering '{s}' (use jacobi, jacobi-iterated or gauss-seidel)")),
         }
     }
 }
@@ -553,12 +577,13 @@ fn run_inner(
     for (c, fmu) in system.components.iter().zip(&fmus) {
         slaves.push(Slave::new(fmu, &c.name, false)?);
     }
-    // Initialization: parameters, experiment, initial outputs exchanged in initialization mode.
+    // Initialization: experiment, then parameters (an FMU may reset in fmi2SetupExperiment what
+    // was set before it), initial outputs exchanged in initialization mode.
     for (i, set) in settings.iter().enumerate() {
+        slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         for (p, what, value) in set {
             set_value(system, &mut slaves[i], *p, what, value)?;
         }
-        slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         slaves[i].enter_initialization_mode()?;
     }
     let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links };
@@ -584,6 +609,7 @@ fn run_inner(
         }
     }
     let mut stepped = vec![false; slaves.len()];
+    let (mut sampled, mut sampled_text) = (vec![0.0; ex.links.len()], vec![String::new(); ex.text_links.len()]);
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
@@ -632,23 +658,11 @@ fn run_inner(
     for k in 0..n_steps {
         let t = opts.start + k as f64 * opts.step;
         match opts.ordering {
-            Ordering::Jacobi => {
-                if opts.extrapolate {
-                    // the inputs hold extrapolated values: set every one from its source again
-                    ex.links.iter_mut().for_each(|l| l.last = None);
-                }
-                if k > 0 || opts.extrapolate {
-                    ex.run(&mut slaves)?;
-                }
-                if opts.extrapolate {
-                    for l in ex.links.iter_mut() {
-                        let v = l.finite(read(&mut slaves, l.from)?, system, &slaves)?;
-                        l.remember(v);
-                        let x = l.extrapolated(v);
-                        if x != v {
-                            write(&mut slaves, l.to, x)?;
-                        }
-                    }
+            Ordering::Jacobi | Ordering::JacobiIterated => {
+                if opts.ordering == Ordering::Jacobi {
+                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut sampled, &mut sampled_text, opts.extrapolate)?;
+                } else {
+                    ex.iterated(&mut slaves, k == 0, opts.extrapolate)?;
                 }
                 for i in 0..slaves.len() {
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
@@ -706,8 +720,11 @@ fn run_inner(
         let done = k + 1;
         // a stop asked between rows (e.g. by a signal) ends the run at this step, recorded
         if done % opts.output_every.max(1) == 0 || done == n_steps || recorder.stop_requested() {
-            // Outputs at t + h with the inputs they were computed with: propagate first.
-            ex.run(&mut slaves)?;
+            // Outputs at t + h with the inputs they were computed with: propagate first (Jacobi
+            // records them as they are after the step, as its peers do).
+            if opts.ordering != Ordering::Jacobi {
+                ex.run(&mut slaves)?;
+            }
             record(&mut slaves, opts.start + done as f64 * opts.step, recorder)?;
             if recorder.stop_requested() {
                 for s in &mut slaves {
@@ -722,6 +739,42 @@ fn run_inner(
         s.terminate()?;
     }
     Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
+}
+
+/// One Jacobi pass at a communication point: every link's source read first (`sampled`, the
+/// outputs at t with the inputs of the previous step), then every destination set, so that no
+/// value read depends on the order of the connections or on a value set in this pass.
+fn one_pass(
+    system: &System,
+    slaves: &mut [Slave],
+    links: &mut [Link],
+    text_links: &mut [TextLink],
+    sampled: &mut [f64],
+    sampled_text: &mut [String],
+    extrapolate: bool,
+) -> Result<(), Error> {
+    for (l, v) in links.iter().zip(sampled.iter_mut()) {
+        let x = read(slaves, l.from)?;
+        *v = l.finite(x, system, slaves)?;
+    }
+    for (l, v) in text_links.iter().zip(sampled_text.iter_mut()) {
+        *v = slaves[l.from.slave].get_string(l.from.vr)?;
+    }
+    for (l, &v) in links.iter_mut().zip(sampled.iter()) {
+        let x = if extrapolate {
+            l.remember(v);
+            l.extrapolated(v)
+        } else {
+            v
+        };
+        write(slaves, l.to, x)?;
+        l.last = Some(x);
+    }
+    for (l, v) in text_links.iter_mut().zip(sampled_text.iter()) {
+        slaves[l.to.slave].set_string(l.to.vr, v)?;
+        l.last = Some(v.clone());
+    }
+    Ok(())
 }
 
 /// Where a run of `components` instances ends when one of them, stepping from `t` over `h`,
@@ -856,6 +909,30 @@ struct Exchange<'a> {
 }
 
 impl Exchange<'_> {
+    /// The exchange of [`Ordering::JacobiIterated`] before the step from a communication point
+    /// (at the first one the values are those of the initialization's exchange), with the
+    /// continuous inputs then extrapolated over the step where asked.
+    fn iterated(&mut self, slaves: &mut [Slave], first: bool, extrapolate: bool) -> Result<(), Error> {
+        if extrapolate {
+            // the inputs hold extrapolated values: set every one from its source again
+            self.links.iter_mut().for_each(|l| l.last = None);
+        }
+        if !first || extrapolate {
+            self.run(slaves)?;
+        }
+        if extrapolate {
+            for l in self.links.iter_mut() {
+                let v = l.finite(read(slaves, l.from)?, self.system, slaves)?;
+                l.remember(v);
+                let x = l.extrapolated(v);
+                if x != v {
+                    write(slaves, l.to, x)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Sets every connected input from its source, repeating until no value changes (more than
     /// [`SETTLED`]; a String when its text changes): direct feedthroughs settle in as many passes
     /// as the longest chain of them, and a contracting algebraic loop (e.g. battery voltage <->

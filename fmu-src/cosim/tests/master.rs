@@ -49,8 +49,8 @@ fn run(ordering: Ordering) -> Vec<Vec<f64>> {
 }
 
 #[test]
-fn both_orderings_follow_eq_2_17_and_the_connection() {
-    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+fn every_ordering_follows_eq_2_17_and_the_connection() {
+    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated, Ordering::GaussSeidel] {
         let rows = run(ordering);
         assert_eq!(rows.len(), 11); // t = 0, 10, ..., 100
         for r in &rows {

@@ -55,18 +55,20 @@ fn extrapolation_leaves_a_discrete_real_input_at_its_exchanged_value() {
         connections: vec![conn("a", "y", "b", "x"), conn("a", "y", "b", "x_d")],
         ..System::default()
     };
-    for (extrapolate, ix) in [(true, 0.12), (false, 0.1)] {
-        let o = Options { extrapolate, ..opts(0.5, 0.1, Ordering::Jacobi, &["b.ix", "b.ix_d"]) };
-        let (_, csv) = run_csv(&sys, &o);
-        let last = |c: &str| column(&csv, c).last().unwrap().parse::<f64>().unwrap();
-        assert!((last("b.ix_d") - 0.1).abs() < 1e-12, "extrapolate {extrapolate}: ∫x_d {}", last("b.ix_d"));
-        assert!((last("b.ix") - ix).abs() < 1e-12, "extrapolate {extrapolate}: ∫x {} against {ix}", last("b.ix"));
+    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated] {
+        for (extrapolate, ix) in [(true, 0.12), (false, 0.1)] {
+            let o = Options { extrapolate, ..opts(0.5, 0.1, ordering, &["b.ix", "b.ix_d"]) };
+            let (_, csv) = run_csv(&sys, &o);
+            let last = |c: &str| column(&csv, c).last().unwrap().parse::<f64>().unwrap();
+            assert!((last("b.ix_d") - 0.1).abs() < 1e-12, "{ordering:?} extrapolate {extrapolate}: ∫x_d {}", last("b.ix_d"));
+            assert!((last("b.ix") - ix).abs() < 1e-12, "{ordering:?} extrapolate {extrapolate}: ∫x {} against {ix}", last("b.ix"));
+        }
     }
 }
 
 #[test]
 fn an_fmu_that_discards_ends_the_run_there_with_the_results_kept() {
-    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated, Ordering::GaussSeidel] {
         // the ending FMU stepped first, and after another one
         for first in [true, false] {
             let ender = comp("ender", vec![("stop_at", Value::Real(0.35))]);
@@ -92,7 +94,7 @@ fn a_lone_fmu_that_ends_inside_a_step_is_recorded_at_its_last_successful_time() 
     // stop_at 0.35 s inside the step from 0.3 s; with `partial` Probe computes up to it and says
     // so by fmi2LastSuccessfulTime, as the Reference-FMUs' Stair does at its last event
     let partial = vec![("stop_at", Value::Real(0.35)), ("partial", Value::Boolean(true))];
-    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated, Ordering::GaussSeidel] {
         let sys = System { name: "alone".into(), components: vec![comp("ender", partial.clone())], ..System::default() };
         let (stats, csv) = run_csv(&sys, &opts(1.0, 0.1, ordering, &["ender.time_s", "ender.y"]));
         let end = stats.ended_early.clone().expect("the run ended early");
@@ -129,7 +131,7 @@ fn every_type_is_set_transferred_and_recorded() {
         connections: vec![conn("a", "s_out", "b", "s_in"), conn("a", "i_out", "b", "i_in"), conn("a", "b_out", "b", "b_in"), conn("a", "y", "b", "x")],
         ..System::default()
     };
-    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated, Ordering::GaussSeidel] {
         let (stats, csv) = run_csv(&sys, &opts(0.2, 0.1, ordering, &["a.s_out", "b.s_out", "b.i_out", "b.b_out", "a.e_out", "b.y"]));
         assert!(stats.ended_early.is_none());
         assert_eq!(csv.lines().next().unwrap(), "time,a.s_out,b.s_out,b.i_out,b.b_out,a.e_out,b.y");
@@ -137,9 +139,12 @@ fn every_type_is_set_transferred_and_recorded() {
         // Strings with a comma or a quote quoted (RFC 4180): the comma and the quotes of a's
         // label survive
         assert!(last.starts_with("0.2,\"al,\"\"pha\"\":\",\"beta:al,\"\"pha\"\":\",6,1,3,"), "{ordering:?}: {last}");
-        // b.y = b.gain * a.y + t = 1 * (2 * 0 + t) + t
+        // b.y = b.gain * b.x + t with b.x = a.y = 2 * 0 + t: at 0.2 s a.y(0.2) + 0.2 where the
+        // exchange settles b before the row is recorded, in Jacobi the value b.x held over the
+        // step, a.y(0.1)
         let y: f64 = last.rsplit(',').next().unwrap().parse().unwrap();
-        assert!((y - 0.4).abs() < 1e-12 || (ordering == Ordering::Jacobi && (y - 0.3).abs() < 1e-12), "{ordering:?}: {y}");
+        let want = if ordering == Ordering::Jacobi { 0.3 } else { 0.4 };
+        assert!((y - want).abs() < 1e-12, "{ordering:?}: {y} against {want}");
     }
 }
 
@@ -363,11 +368,13 @@ fn an_enumeration_is_set_by_the_name_of_its_item() {
 
 /// A component fed by itself (y = gain x + time into its own x, gain 0.5: the fixed point
 /// x = y = 2 t) takes its inputs link by link in Gauss-Seidel, and the exchange settles it at
-/// every recorded point, as in Jacobi.
+/// every recorded point, as in iterated Jacobi. Jacobi, one pass per step as its peers run it,
+/// solves no loop: x holds over the step from t_(k-1) the y recorded there, so the recorded
+/// y_k = 0.5 y_(k-1) + t_k (y_0 = 0, settled in the initialization), and b.x_k = y_(k-1).
 #[test]
-fn a_component_fed_by_itself_settles_at_its_fixed_point() {
+fn a_component_fed_by_itself_settles_at_its_fixed_point_or_lags_a_step_in_jacobi() {
     let sys = System { name: "self".into(), components: vec![comp("a", vec![("gain", Value::Real(0.5))]), comp("b", vec![])], connections: vec![conn("a", "y", "a", "x"), conn("a", "y", "b", "x")], ..System::default() };
-    for ordering in [Ordering::Jacobi, Ordering::GaussSeidel] {
+    for ordering in [Ordering::JacobiIterated, Ordering::GaussSeidel] {
         let (_, csv) = run_csv(&sys, &opts(0.5, 0.1, ordering, &["a.y", "b.x"]));
         for (name, col) in [("a.y", column(&csv, "a.y")), ("b.x", column(&csv, "b.x"))] {
             for (k, v) in col.iter().enumerate() {
@@ -375,5 +382,15 @@ fn a_component_fed_by_itself_settles_at_its_fixed_point() {
                 assert!((v - want).abs() < 1e-9, "{ordering:?} {name} row {k}: {v} against {want}");
             }
         }
+    }
+    let (_, csv) = run_csv(&sys, &opts(0.5, 0.1, Ordering::Jacobi, &["a.y", "b.x"]));
+    let (y, bx) = (column(&csv, "a.y"), column(&csv, "b.x"));
+    assert_eq!(y.len(), 6);
+    let mut prev = 0.0;
+    for (k, (y, bx)) in y.iter().zip(&bx).enumerate() {
+        let (y, bx): (f64, f64) = (y.parse().unwrap(), bx.parse().unwrap());
+        let want = if k == 0 { 0.0 } else { 0.5 * prev + 0.1 * k as f64 };
+        assert!((y - want).abs() < 1e-12 && (bx - prev).abs() < 1e-12, "Jacobi row {k}: y {y} against {want}, b.x {bx} against {prev}");
+        prev = want;
     }
 }

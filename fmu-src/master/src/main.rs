@@ -28,7 +28,11 @@ struct StepArgs {
     /// Communication step [s].
     #[arg(long, default_value_t = 1e-3)]
     step: f64,
-    /// jacobi or gauss-seidel.
+    /// jacobi (one pass per step, as fmpy.ssp, libcosim and ecos: every output read at t, every
+    /// input set, every FMU steps; direct feedthrough and algebraic loops one step late),
+    /// jacobi-iterated (the values exchanged to a fixed point at each step; a loop that does not
+    /// settle is an error) or gauss-seidel (sources first, each FMU fed by those stepped before
+    /// it). See cosim::master::Ordering.
     #[arg(long, default_value = "gauss-seidel")]
     ordering: Ordering,
     /// Seconds between recorded rows of results.csv.
