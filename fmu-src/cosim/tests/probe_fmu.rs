@@ -10,7 +10,7 @@ use std::io::Read;
 use std::path::Path;
 
 mod common;
-use common::{probe, ssd, ssp_with, zip_files};
+use common::{forgetful_probe, probe, ssd, ssp_with, zip_files};
 
 fn comp(name: &str, parameters: Vec<(&str, Value)>) -> Component {
     Component { name: name.into(), source: "resources/Probe.fmu".into(), parameters: parameters.into_iter().map(|(n, v)| (n.into(), v)).collect() }
@@ -392,5 +392,60 @@ fn a_component_fed_by_itself_settles_at_its_fixed_point_or_lags_a_step_in_jacobi
         let want = if k == 0 { 0.0 } else { 0.5 * prev + 0.1 * k as f64 };
         assert!((y - want).abs() < 1e-12 && (bx - prev).abs() < 1e-12, "Jacobi row {k}: y {y} against {want}, b.x {bx} against {prev}");
         prev = want;
+    }
+}
+
+/// The call order of fmpy and libcosim: instantiate, fmi2SetupExperiment, then the parameters and
+/// the inputs' values, then initialization. Probe compiled to forget in fmi2SetupExperiment
+/// every value set before it (as 20-sim's FMUs do) first shows that it forgets (gain 3 and
+/// x 2.5 set before: y = 1 * 0 + 0 after the initialization); run by the master, every value it
+/// is given is kept: each type's parameter, and x from the system's input connector (y = 3 * 2.5
+/// + t, i_out = count, e_out = mode, b_out = flag, s_out = label + ":").
+#[test]
+fn no_value_is_lost_by_an_fmu_that_resets_in_setup_experiment() {
+    let fmu = cosim::Fmu::open(&forgetful_probe()).unwrap();
+    let mut s = cosim::Slave::new(&fmu, "early", false).unwrap();
+    let (x, gain, y) = (s.vr("x").unwrap(), s.vr("gain").unwrap(), s.vr("y").unwrap());
+    s.set_real(&[gain, x], &[3.0, 2.5]).unwrap();
+    s.setup_experiment(0.0, Some(1.0)).unwrap();
+    s.enter_initialization_mode().unwrap();
+    s.exit_initialization_mode().unwrap();
+    let mut v = [f64::NAN];
+    s.get_real(&[y], &mut v).unwrap();
+    assert_eq!(v[0], 0.0, "the test FMU does not forget what was set before fmi2SetupExperiment");
+    drop(s);
+
+    let parameters = vec![
+        ("gain", Value::Real(3.0)),
+        ("count", Value::Integer(5)),
+        ("mode", Value::String("high".into())),
+        ("flag", Value::Boolean(true)),
+        ("label", Value::String("kept".into())),
+    ];
+    let sys = System {
+        name: "forgetful".into(),
+        components: vec![comp("p", parameters)],
+        connections: vec![Connection { start_element: String::new(), start_connector: "u".into(), end_element: "p".into(), end_connector: "x".into() }],
+        connectors: vec![ssp::SystemConnector { name: "u".into(), kind: "input".into(), type_name: "Real".into() }],
+        parameters: vec![("u".into(), Value::Real(2.5))],
+        ..System::default()
+    };
+    let loaded = Loaded::open(&[forgetful_probe()]).unwrap();
+    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated, Ordering::GaussSeidel] {
+        let mut buf = Vec::new();
+        let mut rec = CsvRecorder::new(&mut buf);
+        let o = opts(0.2, 0.1, ordering, &["p.y", "p.i_out", "p.e_out", "p.b_out", "p.s_out"]);
+        master::run(&sys, &loaded, &o, &mut rec, &mut |_, _| {}).unwrap();
+        drop(rec);
+        let csv = String::from_utf8(buf).unwrap();
+        let y: Vec<f64> = column(&csv, "p.y").iter().map(|v| v.parse().unwrap()).collect();
+        assert_eq!(y.len(), 3, "{csv}");
+        for (k, y) in y.iter().enumerate() {
+            assert!((y - (7.5 + 0.1 * k as f64)).abs() < 1e-12, "{ordering:?} row {k}: y {y}");
+        }
+        assert_eq!(column(&csv, "p.i_out"), ["5"; 3], "{ordering:?}");
+        assert_eq!(column(&csv, "p.e_out"), ["3"; 3], "{ordering:?}");
+        assert_eq!(column(&csv, "p.b_out"), ["1"; 3], "{ordering:?}");
+        assert_eq!(column(&csv, "p.s_out"), ["kept:"; 3], "{ordering:?}");
     }
 }

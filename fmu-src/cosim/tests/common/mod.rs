@@ -11,25 +11,35 @@ use std::sync::OnceLock;
 /// library another is loading).
 pub fn probe() -> PathBuf {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let so = dir.join("Probe.so");
-        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-        let st = std::process::Command::new(&cc)
-            .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror", "-o"])
-            .arg(&so)
-            .arg(src.join("probe.c"))
-            .status()
-            .unwrap_or_else(|e| panic!("{cc}: {e}"));
-        assert!(st.success(), "compiling probe.c failed");
-        let fmu = dir.join("Probe.fmu");
-        let md = std::fs::read(src.join("modelDescription.xml")).unwrap();
-        zip_files(&fmu, &[("modelDescription.xml", md), ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap())]);
-        fmu
-    })
-    .clone()
+    FMU.get_or_init(|| build_probe("probe", &[])).clone()
+}
+
+/// Probe.fmu compiled with -DPROBE_FORGETS_EARLY_VALUES: its fmi2SetupExperiment resets every
+/// value set before it (see probe.c).
+pub fn forgetful_probe() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| build_probe("forgetful", &["-DPROBE_FORGETS_EARLY_VALUES"])).clone()
+}
+
+fn build_probe(tag: &str, defines: &[&str]) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let so = dir.join("Probe.so");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let st = std::process::Command::new(&cc)
+        .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror"])
+        .args(defines)
+        .arg("-o")
+        .arg(&so)
+        .arg(src.join("probe.c"))
+        .status()
+        .unwrap_or_else(|e| panic!("{cc}: {e}"));
+    assert!(st.success(), "compiling probe.c failed");
+    let fmu = dir.join("Probe.fmu");
+    let md = std::fs::read(src.join("modelDescription.xml")).unwrap();
+    zip_files(&fmu, &[("modelDescription.xml", md), ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap())]);
+    fmu
 }
 
 pub fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {

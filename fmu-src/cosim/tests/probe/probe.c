@@ -13,7 +13,11 @@
  * fmi2DoStep answers fmi2Discard (fmi2Terminated true) when the step would end after stop_at (a
  * Real parameter, default 1e300: never); fmi2LastSuccessfulTime is the step's start, or, with the
  * Boolean parameter partial, stop_at itself: the FMU computed up to its end inside the step (as the
- * Modelica Reference-FMUs' Stair does at its last event), its outputs valid there. */
+ * Modelica Reference-FMUs' Stair does at its last event), its outputs valid there.
+ * Compiled with -DPROBE_FORGETS_EARLY_VALUES, fmi2SetupExperiment resets every value to its start
+ * value, as a real FMU does (20-sim's, in libcosim's demo.ssp): a value set before it is lost. The
+ * standard allows setting values then (FMI 2.0, 4.2.4: from instantiated on); fmpy and libcosim
+ * set them after fmi2SetupExperiment, and so must a master that loses nothing with such FMUs. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -81,8 +85,12 @@ API fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String gui
     return p;
 }
 API void fmi2FreeInstance(fmi2Component c) { free(c); }
+API fmi2Status fmi2Reset(fmi2Component c);
 API fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tol_on, fmi2Real tol, fmi2Real start, fmi2Boolean stop_on, fmi2Real stop) {
     (void)tol_on; (void)tol; (void)stop_on; (void)stop;
+#ifdef PROBE_FORGETS_EARLY_VALUES
+    fmi2Reset(c);
+#endif
     ((Probe *)c)->time = start;
     return 0;
 }
