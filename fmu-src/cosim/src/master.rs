@@ -71,7 +71,12 @@ pub struct Options {
     /// First-order input extrapolation: a continuous Real input gets, for the step from t_k,
     /// the value of its source extrapolated linearly from t_(k-1) and t_k to the middle of the
     /// step, u_k + (u_k - u_(k-1))/2, instead of u_k held (only where the source has not
-    /// stepped yet: all links with Jacobi, the feedback links with Gauss-Seidel).
+    /// stepped yet: all links with the iterated Jacobi, the feedback links with Gauss-Seidel).
+    /// [`Ordering::Jacobi`] extrapolates only the outputs that depend on no input of their FMU
+    /// (by its ModelStructure): the others are a step late already, around an algebraic loop
+    /// too, and extrapolating them was measured wrong (the parallel car over 150 s of NEDC at
+    /// 5 ms: fuel 84 % off the monolithic reference with them extrapolated, 0.23 % held, 0.19 %
+    /// with only the others extrapolated).
     pub extrapolate: bool,
 }
 
@@ -170,6 +175,8 @@ struct Link {
     last: Option<f64>,
     /// The destination is a continuous Real input (a candidate for extrapolation).
     continuous: bool,
+    /// The source output depends directly on an input of its FMU (see [`direct_feedthrough`]).
+    feedthrough: bool,
     /// The source's value at the previous and the current communication point.
     history: [Option<f64>; 2],
     /// The destination's declared range: an extrapolated value is kept inside it.
@@ -214,6 +221,18 @@ impl Link {
             [Some(prev), Some(_)] if self.continuous => (v + 0.5 * (v - prev)).clamp(self.range.0, self.range.1),
             _ => v,
         }
+    }
+}
+
+/// Whether output `name` depends directly on an input of its FMU, by its ModelStructure
+/// (FMI 2.0, 2.2.8: an output without `dependencies` depends on every input).
+fn direct_feedthrough(md: &hev_model_description::ModelDescription, name: &str) -> bool {
+    let vars = md.variables();
+    let Some(index) = vars.iter().position(|v| v.name == name).map(|i| i + 1) else { return true };
+    let unknowns = md.model_structure.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
+    match unknowns.iter().find(|u| u.index == index).map(|u| u.dependency_indices()) {
+        Some(Ok(Some(deps))) => deps.iter().any(|&d| d == 0 || vars.get(d - 1).is_none_or(|v| v.causality == Causality::Input)),
+        _ => true,
     }
 }
 
@@ -525,7 +544,8 @@ fn run_inner(
         let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
-        links.push(Link { from, to, last: None, continuous, history: [None, None], range, connection: ci });
+        let feedthrough = direct_feedthrough(fmus[a].model_description(), &c.start_connector);
+        links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
         if !system_outputs.contains_key(k.name.as_str()) {
@@ -761,7 +781,7 @@ fn one_pass(
         *v = slaves[l.from.slave].get_string(l.from.vr)?;
     }
     for (l, &v) in links.iter_mut().zip(sampled.iter()) {
-        let x = if extrapolate {
+        let x = if extrapolate && !l.feedthrough {
             l.remember(v);
             l.extrapolated(v)
         } else {

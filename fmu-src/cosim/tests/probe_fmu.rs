@@ -42,26 +42,31 @@ fn column(csv: &str, name: &str) -> Vec<String> {
     lines.map(|l| l.split(',').nth(i).unwrap().to_owned()).collect()
 }
 
-/// Input extrapolation acts on continuous Real inputs only: a's output y = time (x = 0, gain 1)
-/// drives b's continuous x and its discrete x_d, and b integrates each as held over the steps.
-/// Jacobi at 0.1 s to 0.5 s: x_d holds y(t_k) over each step, ∫ = Σ t_k h = 0.1 (0 + 0.1 + 0.2 +
-/// 0.3 + 0.4) = 0.1; with extrapolation x holds y extrapolated to the middle of the step from
-/// the second step on, t_k + 0.05, ∫ = 0.1 + 4 · 0.05 · 0.1 = 0.12; without, x is held as x_d.
+/// Input extrapolation acts on continuous Real inputs only: a's output time_s = time (no input
+/// feeds it) or y = time (x = 0, gain 1; y depends on x by the ModelStructure) drives b's
+/// continuous x and its discrete x_d, and b integrates each as held over the steps, at 0.1 s to
+/// 0.5 s: x_d holds the source at t_k over each step, ∫ = Σ t_k h = 0.1 (0 + 0.1 + 0.2 + 0.3 +
+/// 0.4) = 0.1; with extrapolation x holds it extrapolated to the middle of the step from the
+/// second step on, t_k + 0.05, ∫ = 0.1 + 4 · 0.05 · 0.1 = 0.12; without, x is held as x_d. Jacobi
+/// extrapolates no output with direct feedthrough (y): ∫ 0.1 there.
 #[test]
 fn extrapolation_leaves_a_discrete_real_input_at_its_exchanged_value() {
-    let sys = System {
-        name: "x".into(),
-        components: vec![comp("a", vec![]), comp("b", vec![])],
-        connections: vec![conn("a", "y", "b", "x"), conn("a", "y", "b", "x_d")],
-        ..System::default()
-    };
-    for ordering in [Ordering::Jacobi, Ordering::JacobiIterated] {
-        for (extrapolate, ix) in [(true, 0.12), (false, 0.1)] {
-            let o = Options { extrapolate, ..opts(0.5, 0.1, ordering, &["b.ix", "b.ix_d"]) };
-            let (_, csv) = run_csv(&sys, &o);
-            let last = |c: &str| column(&csv, c).last().unwrap().parse::<f64>().unwrap();
-            assert!((last("b.ix_d") - 0.1).abs() < 1e-12, "{ordering:?} extrapolate {extrapolate}: ∫x_d {}", last("b.ix_d"));
-            assert!((last("b.ix") - ix).abs() < 1e-12, "{ordering:?} extrapolate {extrapolate}: ∫x {} against {ix}", last("b.ix"));
+    for source in ["time_s", "y"] {
+        let sys = System {
+            name: "x".into(),
+            components: vec![comp("a", vec![]), comp("b", vec![])],
+            connections: vec![conn("a", source, "b", "x"), conn("a", source, "b", "x_d")],
+            ..System::default()
+        };
+        for ordering in [Ordering::Jacobi, Ordering::JacobiIterated] {
+            let extrapolated = if ordering == Ordering::Jacobi && source == "y" { 0.1 } else { 0.12 };
+            for (extrapolate, ix) in [(true, extrapolated), (false, 0.1)] {
+                let o = Options { extrapolate, ..opts(0.5, 0.1, ordering, &["b.ix", "b.ix_d"]) };
+                let (_, csv) = run_csv(&sys, &o);
+                let last = |c: &str| column(&csv, c).last().unwrap().parse::<f64>().unwrap();
+                assert!((last("b.ix_d") - 0.1).abs() < 1e-12, "{source} {ordering:?} extrapolate {extrapolate}: ∫x_d {}", last("b.ix_d"));
+                assert!((last("b.ix") - ix).abs() < 1e-12, "{source} {ordering:?} extrapolate {extrapolate}: ∫x {} against {ix}", last("b.ix"));
+            }
         }
     }
 }
