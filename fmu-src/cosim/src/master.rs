@@ -42,7 +42,9 @@ pub enum Ordering {
     /// from its sources as they are then: the outputs at t + h of the components already stepped
     /// (direct feedthrough included), at t of the others (the feedback connections: an algebraic
     /// loop is broken there, its value one step late). Before a row is recorded the values are
-    /// exchanged to a fixed point as in [`Ordering::JacobiIterated`].
+    /// exchanged to a fixed point as in [`Ordering::JacobiIterated`]; the sources not stepped yet
+    /// in the next step are read with the inputs that exchange set, so the results depend on the
+    /// output interval (measured in the README).
     GaussSeidel,
 }
 
