@@ -32,13 +32,14 @@ struct StepArgs {
     /// input set, every FMU steps; direct feedthrough and algebraic loops one step late),
     /// jacobi-iterated (the values exchanged to a fixed point at each step; a loop that does not
     /// settle is an error) or gauss-seidel (sources first, each FMU fed by those stepped before
-    /// it). See cosim::master::Ordering.
+    /// it; the README's "orderings" says more).
     #[arg(long, default_value = "gauss-seidel")]
     ordering: Ordering,
     /// Seconds between recorded rows of results.csv.
     #[arg(long, default_value_t = 0.1)]
     output_interval: f64,
-    /// Extrapolate continuous inputs linearly over each step (first order).
+    /// Extrapolate continuous inputs linearly over each step (first order; with jacobi only
+    /// those fed by an output that depends on no input).
     #[arg(long)]
     extrapolate: bool,
     /// Stop before the end of the cycle (or the system's stop time) [s].
