@@ -177,7 +177,8 @@ struct Link {
     last: Option<f64>,
     /// The destination is a continuous Real input (a candidate for extrapolation).
     continuous: bool,
-    /// The source output depends directly on an input of its FMU (see [`direct_feedthrough`]).
+    /// The source output depends directly on an input of its FMU (see
+    /// [`outputs_without_feedthrough`]).
     feedthrough: bool,
     /// The source's value at the previous and the current communication point.
     history: [Option<f64>; 2],
@@ -226,16 +227,18 @@ impl Link {
     }
 }
 
-/// Whether output `name` depends directly on an input of its FMU, by its ModelStructure
-/// (FMI 2.0, 2.2.8: an output without `dependencies` depends on every input).
-fn direct_feedthrough(md: &hev_model_description::ModelDescription, name: &str) -> bool {
-    let vars = md.variables();
-    let Some(index) = vars.iter().position(|v| v.name == name).map(|i| i + 1) else { return true };
+/// The outputs of an FMU that depend on none of its inputs, by its ModelStructure (FMI 2.0,
+/// 2.2.8: an output listed without `dependencies`, or not listed, depends on every input).
+fn outputs_without_feedthrough(md: &hev_model_description::ModelDescription) -> std::collections::HashSet<&str> {
     let unknowns = md.model_structure.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
-    match unknowns.iter().find(|u| u.index == index).map(|u| u.dependency_indices()) {
-        Some(Ok(Some(deps))) => deps.iter().any(|&d| d == 0 || vars.get(d - 1).is_none_or(|v| v.causality == Causality::Input)),
-        _ => true,
-    }
+    unknowns
+        .iter()
+        .filter(|u| match u.dependency_indices() {
+            Ok(Some(deps)) => deps.iter().all(|&d| md.variable_at(d).is_some_and(|v| v.causality != Causality::Input)),
+            _ => false,
+        })
+        .filter_map(|u| md.variable_at(u.index).map(|v| v.name.as_str()))
+        .collect()
 }
 
 fn read(slaves: &mut [Slave], p: Port) -> Result<f64, Error> {
@@ -504,6 +507,8 @@ fn run_inner(
     let system_values: HashMap<&str, &Value> = system.parameters.iter().map(|(n, v)| (n.as_str(), v)).collect();
     let mut links = Vec::new();
     let mut text_links = Vec::new();
+    // each FMU's outputs without direct feedthrough, looked up once per FMU
+    let mut no_feedthrough: HashMap<*const Fmu, std::collections::HashSet<&str>> = HashMap::new();
     // Inputs fed by the system's own input connectors: (port, value) held from the start.
     let mut held: Vec<(Port, String, Value)> = Vec::new();
     // The system's output connectors: name -> the component output connected to it.
@@ -546,7 +551,8 @@ fn run_inner(
         let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
-        let feedthrough = direct_feedthrough(fmus[a].model_description(), &c.start_connector);
+        let free = no_feedthrough.entry(std::ptr::from_ref(fmus[a])).or_insert_with(|| outputs_without_feedthrough(fmus[a].model_description()));
+        let feedthrough = !free.contains(c.start_connector.as_str());
         links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
