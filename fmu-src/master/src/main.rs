@@ -28,13 +28,18 @@ struct StepArgs {
     /// Communication step [s].
     #[arg(long, default_value_t = 1e-3)]
     step: f64,
-    /// jacobi or gauss-seidel.
+    /// jacobi (one pass per step, as fmpy.ssp, libcosim and ecos: every output read at t, every
+    /// input set, every FMU steps; direct feedthrough and algebraic loops one step late),
+    /// jacobi-iterated (the values exchanged to a fixed point at each step; a loop that does not
+    /// settle is an error) or gauss-seidel (sources first, each FMU fed by those stepped before
+    /// it; the README's "orderings" says more).
     #[arg(long, default_value = "gauss-seidel")]
     ordering: Ordering,
     /// Seconds between recorded rows of results.csv.
     #[arg(long, default_value_t = 0.1)]
     output_interval: f64,
-    /// Extrapolate continuous inputs linearly over each step (first order).
+    /// Extrapolate continuous inputs linearly over each step (first order; with jacobi only
+    /// those fed by an output that depends on no input).
     #[arg(long)]
     extrapolate: bool,
     /// Stop before the end of the cycle (or the system's stop time) [s].
