@@ -12,6 +12,7 @@ pub mod outdir;
 pub mod parallel;
 pub mod plot;
 pub mod reproduce;
+pub mod soc_correction;
 pub mod study;
 pub mod sweep;
 pub mod trace;

@@ -6,7 +6,6 @@ use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, CATCH_UP_MARGIN};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
-use hev_physics::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
 use std::io::Read;
@@ -123,9 +122,9 @@ pub struct Summary {
     pub fuel_l_per_10km_cycle: f64,
     pub soc_start: Option<f64>,
     pub soc_end: Option<f64>,
-    /// Fuel with the SOC difference compensated as in thesis 3.4 (series): the surplus (or
-    /// deficit) of battery energy is driven electrically, at the cycle's own electric
-    /// consumption per km, and that distance is added to the cycle's.
+    /// Fuel with the SOC difference compensated (thesis 3.4, series): the pack energy from the
+    /// end SOC back to the start costed at the genset's fuel per electrical joule at its
+    /// operating point, measured in the run ([`crate::soc_correction`]), per the distance driven.
     pub fuel_l_per_10km_soc_corrected: Option<f64>,
     /// Speed error v_vehicle − v_demand over the recorded points: RMS (SAE J2951's RMSSE) and
     /// maximum magnitude [km/h].
@@ -320,7 +319,7 @@ impl Summary {
             let _ = writeln!(s, "SOC start / end    {a:.4} / {b:.4} (difference {:+.4})", b - a);
         }
         if let Some(c) = self.fuel_l_per_10km_soc_corrected {
-            let _ = writeln!(s, "fuel, SOC-corrected {} (thesis 3.4: the SOC difference driven electrically)", per(c));
+            let _ = writeln!(s, "fuel, SOC-corrected {} (thesis 3.4: the SOC difference costed at the genset's measured fuel per kWh at its operating point)", per(c));
         }
         let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
         let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
@@ -660,25 +659,6 @@ const DRIVELINE: &str = "driveline";
 
 /// The summary of the recorded run `r`, planned to end at `planned_end` [s]; `energy` are the
 /// Driveline's energy outputs (recorded as `driveline.<name>`).
-/// The pack's charge capacity [C] and open-circuit voltage [V] at `soc` (eq. 2.16's source
-/// voltage: the module count times the Battery's module OCV curve, the built-in NiMH curve),
-/// from the Battery's defaults with the run's settings of `battery.Q_max` and
-/// `battery.n_modules`.
-fn pack_charge_and_ocv(cfg: &VehicleConfig, soc: f64) -> Result<(f64, f64), String> {
-    use cosim::ssp::Value;
-    let mut p = BatteryParameters::default();
-    for (c, name, v) in &cfg.overrides {
-        match (c.as_str(), name.as_str(), v) {
-            ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
-            ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
-            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
-            _ => {}
-        }
-    }
-    let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
-    Ok((p.capacity_ah * 3600.0, f64::from(p.n_modules) * ocv.eval(soc)))
-}
-
 pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
     let need = |n: &str| r.last(n).ok_or_else(|| format!("the results have no column {n}"));
     let distance_m = need("driveline.distance")?;
@@ -702,24 +682,12 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
     };
     let (soc_start, soc_end) = (r.first("battery.SOC"), r.last("battery.SOC"));
     let per10 = |fuel: f64, d: f64| if d > 0.0 { fuel / (d / 1e4) } else { f64::NAN };
-    // As the thesis (3.4): the series vehicle's figure is corrected. (For the parallel hybrids,
-    // whose EM mostly recovers what it spends, the electric consumption per km is no basis for
-    // it: their SOC difference is reported beside the fuel instead.)
-    let corrected = if cfg.topology == Topology::Series {
-        match (soc_start, soc_end, r.last("em.E_electric")) {
-            (Some(a), Some(b), Some(e_em)) if e_em > 0.0 && distance_m > 0.0 => {
-                // Energy of the SOC difference at the pack's open-circuit voltage at the start
-                // SOC of the shipped runs (0.6, the Battery's SOC_init), driven at the cycle's
-                // electric consumption (J per m at the battery).
-                let (q_c, u) = pack_charge_and_ocv(cfg, BatteryParameters::default().soc_init)?;
-                let surplus_j = (b - a) * q_c * u;
-                let extra_m = surplus_j / (e_em / distance_m);
-                Some(per10(fuel_l, distance_m + extra_m))
-            }
-            _ => None,
-        }
-    } else {
-        None
+    // As the thesis (3.4): the series vehicle's figure is corrected to its start SOC. (For the
+    // parallel hybrids, whose ICE also drives, the genset's cost is no basis for it: their SOC
+    // difference is reported beside the fuel, and SAE J1711's regression balances them.)
+    let corrected = match (cfg.topology, soc_start, soc_end) {
+        (Topology::Series, Some(a), Some(b)) if distance_m > 0.0 => crate::soc_correction::corrected_fuel(cfg, r, fuel_l, a, b)?.map(|f| per10(f, distance_m)),
+        _ => None,
     };
     Ok(Summary {
         vehicle: cfg.topology.name().into(),

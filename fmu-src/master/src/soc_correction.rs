@@ -1,0 +1,140 @@
+//! The series car's SOC correction (thesis 3.4: the start and end SOC made equal before the fuel
+//! is counted) as the genset's cost of the SOC difference: the pack's energy between the end and
+//! the start SOC (its open-circuit voltage integrated over the charge, eq. 2.16's source
+//! voltage) times the genset's fuel per joule of electrical output at the one operating point it
+//! ran at, measured in the same run. A deficit adds that fuel, a surplus takes it off.
+//!
+//! Why not the thesis's own wording, the surplus "driven electrically" at the cycle's electric
+//! consumption: that values a unit of SOC at the run's average fuel per metre, which moves with
+//! the SOC the run ended at (the run that charged has spent fuel on the battery too), and it has
+//! no meaning for a deficit. Measured on NEDC from SOC_init 0.45 / 0.6 / 0.75 it gave 0.477 /
+//! 0.505 / 0.587 l/10 km; this correction gives 0.498 / 0.490 / 0.506 (SAE J1711's regression
+//! over the three: 0.496). What remains is the runs' own difference, not the correction's: the
+//! run from 0.6 charges through the EUDC's final braking, where the generator's current takes the
+//! pack's charge limit and the traction EM friction-brakes 0.59 MJ (0.30 MJ from 0.45), and the
+//! run from 0.75 needs its genset's boost point on the EUDC's acceleration.
+
+use crate::study::Results;
+use crate::vehicle::{SERIES_P, VehicleConfig};
+use hev_physics::battery::{BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
+
+/// The band around the series operating power `P_series` within which the engine counts as at
+/// its operating point (relative): the genset's speed loop holds it within 0.1 % in steady
+/// running (12.00 ± 0.01 kW recorded on NEDC); starts, the boost point and the overspeed cut lie
+/// well outside.
+pub const POINT_BAND: f64 = 0.03;
+
+/// The recorded columns the correction reads.
+pub const FUEL: &str = "engine.fuel_volume";
+pub const P_ICE: &str = "engine.P_ice";
+pub const P_GENERATOR: &str = "generator.p_electric";
+
+/// The genset's fuel per electrical energy at its operating point, measured in a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GensetCost {
+    /// Fuel per joule of the generator's electrical output [l/J].
+    pub litres_per_joule: f64,
+    /// The time the genset ran at its operating point [s].
+    pub seconds: f64,
+}
+
+/// The genset's cost over the recorded intervals whose both ends have the engine's power within
+/// [`POINT_BAND`] of `p_set` [W]: their fuel [l, cumulative `fuel`] over the generator's
+/// electrical output (trapezoidal, `p_generator` < 0 when generating [W]). None when the genset
+/// never ran at its point or delivered nothing there.
+pub fn genset_cost(time: &[f64], fuel: &[f64], p_ice: &[f64], p_generator: &[f64], p_set: f64) -> Option<GensetCost> {
+    let at_point = |p: f64| (p - p_set).abs() <= POINT_BAND * p_set;
+    let (mut litres, mut joules, mut seconds) = (0.0, 0.0, 0.0);
+    let n = time.len().min(fuel.len()).min(p_ice.len()).min(p_generator.len());
+    for i in 1..n {
+        if at_point(p_ice[i - 1]) && at_point(p_ice[i]) {
+            let dt = time[i] - time[i - 1];
+            litres += fuel[i] - fuel[i - 1];
+            joules += -0.5 * (p_generator[i - 1] + p_generator[i]) * dt;
+            seconds += dt;
+        }
+    }
+    (joules > 0.0 && litres.is_finite()).then_some(GensetCost { litres_per_joule: litres / joules, seconds })
+}
+
+/// The series operating power of `cfg` [W]: its `controller.P_series` setting, or the vehicle's.
+pub fn series_power(cfg: &VehicleConfig) -> f64 {
+    use cosim::ssp::Value;
+    cfg.overrides
+        .iter()
+        .rev()
+        .find_map(|(c, n, v)| match (c.as_str(), n.as_str(), v) {
+            ("controller", "P_series", Value::Real(x)) => Some(*x),
+            ("controller", "P_series", Value::Integer(i)) => Some(f64::from(*i)),
+            _ => None,
+        })
+        .unwrap_or(SERIES_P)
+}
+
+/// The pack's energy between SOC `from` and `to` [J] (positive when `to` > `from`): its charge
+/// capacity times the module count times the module OCV integrated over SOC (the built-in NiMH
+/// curve; eq. 2.16's source voltage), from the Battery's defaults with the run's settings of
+/// `battery.Q_max` and `battery.n_modules`.
+pub fn pack_energy(cfg: &VehicleConfig, from: f64, to: f64) -> Result<f64, String> {
+    use cosim::ssp::Value;
+    let mut p = BatteryParameters::default();
+    for (c, name, v) in &cfg.overrides {
+        match (c.as_str(), name.as_str(), v) {
+            ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
+            ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
+            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
+            _ => {}
+        }
+    }
+    let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
+    // Midpoint rule on the piecewise-linear curve (knots every 0.1 of SOC): exact but for the
+    // pieces that hold a knot, far below the recorded SOC's own resolution.
+    const PIECES: usize = 200;
+    let h = (to - from) / PIECES as f64;
+    let integral: f64 = (0..PIECES).map(|k| ocv.eval(from + (k as f64 + 0.5) * h)).sum::<f64>() * h;
+    Ok(p.capacity_ah * 3600.0 * f64::from(p.n_modules) * integral)
+}
+
+/// The fuel [l] of a series run corrected to its start SOC: `fuel_l` plus the genset's cost of
+/// the pack energy from `soc_end` back to `soc_start`. None when the results lack a column it
+/// reads or the genset never ran at its operating point (no measured cost).
+pub fn corrected_fuel(cfg: &VehicleConfig, r: &Results, fuel_l: f64, soc_start: f64, soc_end: f64) -> Result<Option<f64>, String> {
+    let (Some(fuel), Some(p_ice), Some(p_gen)) = (r.column(FUEL), r.column(P_ICE), r.column(P_GENERATOR)) else {
+        return Ok(None);
+    };
+    let Some(cost) = genset_cost(&r.time, &fuel, &p_ice, &p_gen, series_power(cfg)) else {
+        return Ok(None);
+    };
+    Ok(Some(fuel_l + cost.litres_per_joule * pack_energy(cfg, soc_end, soc_start)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::Topology;
+
+    #[test]
+    fn the_cost_counts_only_the_intervals_at_the_operating_point() {
+        // 0–1 s at 12 kW (generator −10 kW, 1e-3 l), 1–2 s starting (5 kW, 1e-3 l), 2–3 s at the
+        // point again (generator −11 kW, 1.1e-3 l): 2.1e-3 l over 21 kJ.
+        let time = [0.0, 1.0, 2.0, 2.0, 3.0];
+        let fuel = [0.0, 1e-3, 2e-3, 2e-3, 3.1e-3];
+        let p_ice = [12e3, 12e3, 5e3, 12e3, 12e3];
+        let p_gen = [-10e3, -10e3, -4e3, -11e3, -11e3];
+        let c = genset_cost(&time, &fuel, &p_ice, &p_gen, 12e3).unwrap();
+        assert!((c.litres_per_joule - 2.1e-3 / 21e3).abs() < 1e-15, "{c:?}");
+        assert!((c.seconds - 2.0).abs() < 1e-12);
+        assert_eq!(genset_cost(&time, &fuel, &[0.0; 5], &p_gen, 12e3), None);
+    }
+
+    #[test]
+    fn the_pack_energy_is_the_ocv_integrated_over_the_charge() {
+        let cfg = VehicleConfig::new(Topology::Series);
+        // 6.2 A·h × 38 modules; between 0.5 and 0.6 the module OCV runs linearly from 7.691 to
+        // 7.729 V: mean 7.710 V.
+        let want = 6.2 * 3600.0 * 38.0 * 0.1 * 7.710;
+        let e = pack_energy(&cfg, 0.5, 0.6).unwrap();
+        assert!((e - want).abs() < 1e-6 * want, "{e} {want}");
+        assert!((pack_energy(&cfg, 0.6, 0.5).unwrap() + e).abs() < 1e-6 * want);
+    }
+}
