@@ -124,10 +124,10 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         t,
         "Fuel consumption, l/10 km (thesis chapter 3).\n\
          - SOC-balanced: the fuel at zero SOC change, from the least-squares line of fuel over SOC change of three runs started at SOC 0.45, 0.6 and 0.75 (the regression of SAE J1711); * marks an extrapolation (all three runs end below, or all above, their start).\n\
-         - raw: the run from SOC 0.6; thesis-corrected: the series vehicle corrected as the thesis does (3.4).\n\
+         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run.\n\
          - savings are the SOC-balanced figures against the conventional car.\n"
     );
-    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, thesis-corrected | thesis | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
+    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, genset-corrected | thesis | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let reference = |cycle: &str| rows.iter().find(|r| r.summary.vehicle == "conventional" && r.summary.cycle == cycle);
     for r in rows {
