@@ -56,3 +56,15 @@ def test_the_series_soc_correction_gives_one_figure_from_every_start(runs):
     assert spread <= SPREAD, f"corrected {corrected} l/10 km: spread {100 * spread:.1f} %"
     off = np.abs(corrected / j1711 - 1.0)
     assert off.max() <= TO_J1711, f"corrected {corrected} against J1711's {j1711:.4f} l/10 km"
+
+
+def test_a_series_run_whose_genset_never_ran_says_its_correction_is_not_computed(tmp_path):
+    """The first 30 s of NEDC from SOC 0.6 are driven on the battery alone: the genset's cost is
+    not measured, and the summary says so instead of giving a figure."""
+    hev("simulate", "--vehicle", "series", "--cycle", "NEDC", "--stop", 30, "--no-plots", "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    with open(tmp_path / "summary.csv") as f:
+        s = next(csv.DictReader(f))
+    assert float(s["fuel_l"]) == 0.0 and float(s["soc_end"]) < float(s["soc_start"]), s
+    assert s["fuel_l_per_10km_soc_corrected"] == "", s
+    text = (tmp_path / "summary.txt").read_text()
+    assert "fuel, SOC-corrected not computed: no distance driven, or the genset never ran at its operating point" in text, text

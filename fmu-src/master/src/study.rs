@@ -318,8 +318,14 @@ impl Summary {
         if let (Some(a), Some(b)) = (self.soc_start, self.soc_end) {
             let _ = writeln!(s, "SOC start / end    {a:.4} / {b:.4} (difference {:+.4})", b - a);
         }
-        if let Some(c) = self.fuel_l_per_10km_soc_corrected {
-            let _ = writeln!(s, "fuel, SOC-corrected {} (thesis 3.4: the SOC difference costed at the genset's measured fuel per kWh at its operating point)", per(c));
+        match self.fuel_l_per_10km_soc_corrected {
+            Some(c) => {
+                let _ = writeln!(s, "fuel, SOC-corrected {} (thesis 3.4: the SOC difference costed at the genset's measured fuel per kWh at its operating point)", per(c));
+            }
+            None if self.vehicle == Topology::Series.name() => {
+                let _ = writeln!(s, "fuel, SOC-corrected not computed: no distance driven, or the genset never ran at its operating point (no measured cost)");
+            }
+            None => {}
         }
         let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
         let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
