@@ -54,12 +54,15 @@ pub struct Chapter3Row {
     pub thesis: f64,
     /// l/10 km at zero SOC change (hybrids), and whether it is an extrapolation.
     pub balanced: Option<(f64, bool)>,
+    /// The SOC-corrected l/10 km of the runs from each of `SOC_INITS` (series), in that order,
+    /// where every one of them has it: a correction that does its job gives one figure.
+    pub corrected_by_start: Option<[f64; 3]>,
 }
 
 pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
     let mut rows = Vec::new();
-    let mut csv = format!("{},machines,thesis_l_per_10km,soc_balanced_l_per_10km\n", Summary::csv_header());
+    let mut csv = format!("{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km\n", Summary::csv_header());
     let cases = THESIS_CHAPTER3.iter().flat_map(|&(t, strategy, nedc, us06)| {
         let sets: Vec<Option<Machines>> = if t.has_battery() { Machines::ALL.iter().map(|&m| Some(m)).collect() } else { vec![None] };
         sets.into_iter().flat_map(move |m| [("NEDC", nedc), ("US06", us06)].map(|(cycle, thesis)| (t, strategy, m, cycle, thesis)))
@@ -79,6 +82,7 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
             let dir = out.join(format!("{}_{}{set}_{}", topology.name(), strategy, cycle));
             let label = format!("{} {strategy}{} {cycle}", topology.name(), set.replace('_', " "));
             let (summary, _) = progress(&label, &mut |p| study::simulate(&cfg, opts, &dir, p))?;
+            let mut corrected = Vec::new();
             let balanced = if topology.has_battery() {
                 let mut points = Vec::new();
                 for soc in SOC_INITS {
@@ -94,20 +98,26 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
                     if let (Some(a), Some(b)) = (s.soc_start, s.soc_end) {
                         points.push((b - a, s.fuel_l / s.distance_km * 10.0));
                     }
+                    corrected.extend(s.fuel_l_per_10km_soc_corrected);
                 }
                 let all_same_side = points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
                 soc_balanced_fuel(&points).map(|f| (f, all_same_side))
             } else {
                 None
             };
+            let corrected_by_start: Option<[f64; 3]> = corrected.try_into().ok();
+            let (lo, hi) = corrected_by_start.map_or((String::new(), String::new()), |c| {
+                let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                (lo.to_string(), hi.to_string())
+            });
             let _ = writeln!(
                 csv,
-                "{},{},{thesis},{}",
+                "{},{},{thesis},{},{lo},{hi}",
                 summary.csv_row(),
                 machines.map_or("", Machines::name),
                 balanced.map_or(String::new(), |b| b.0.to_string())
             );
-            rows.push(Chapter3Row { summary, machines, thesis, balanced });
+            rows.push(Chapter3Row { summary, machines, thesis, balanced, corrected_by_start });
         }
     }
     write_atomic(&out.join("chapter3.csv"), &csv)?;
@@ -124,7 +134,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         t,
         "Fuel consumption, l/10 km (thesis chapter 3).\n\
          - SOC-balanced: the fuel at zero SOC change, from the least-squares line of fuel over SOC change of three runs started at SOC 0.45, 0.6 and 0.75 (the regression of SAE J1711); * marks an extrapolation (all three runs end below, or all above, their start).\n\
-         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run.\n\
+         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run; the run from SOC 0.6, in brackets the runs from 0.45 / 0.6 / 0.75 and their spread (what is left is the runs' own difference, not the SOC's).\n\
          - savings are the SOC-balanced figures against the conventional car.\n"
     );
     let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, genset-corrected | thesis | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
@@ -145,7 +155,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
             _ => "–".into(),
         };
         let balanced = r.balanced.map_or("–".into(), |(f, x)| format!("{f:.3}{}", if x { "*" } else { "" }));
-        let corrected = s.fuel_l_per_10km_soc_corrected.map_or("–".into(), |c| format!("{c:.3}"));
+        let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start);
         let _ = writeln!(
             t,
             "| {} | {} | {} | {} | {balanced} | {:.3} | {corrected} | {:.2} | {saving} | {saving_thesis} | {soc} | {:.2} / {:.1} | {} |",
@@ -161,6 +171,20 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         );
     }
     t
+}
+
+/// The genset-corrected cell: the run's figure, and those of the three starts with their spread
+/// (max − min over their mean).
+fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>) -> String {
+    let Some(c) = run else { return "–".into() };
+    match by_start {
+        Some(b) => {
+            let (lo, hi) = b.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), &x| (a.min(x), z.max(x)));
+            let mean = b.iter().sum::<f64>() / 3.0;
+            format!("{c:.3} ({:.3} / {:.3} / {:.3}, spread {:.1} %)", b[0], b[1], b[2], 100.0 * (hi - lo) / mean)
+        }
+        None => format!("{c:.3}"),
+    }
 }
 
 /// Peak-to-peak of `values` over `time` in [t0, t1].
@@ -297,6 +321,14 @@ mod tests {
                 assert!((f - fuel).abs() < 1e-12 * fuel, "{points:?}: {f}");
             }
         }
+    }
+
+    #[test]
+    fn the_corrected_cell_gives_the_three_starts_and_their_spread() {
+        // spread (0.506 − 0.490) / 0.4977 = 3.2 %
+        assert_eq!(corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506])), "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %)");
+        assert_eq!(corrected_cell(Some(0.49), None), "0.490");
+        assert_eq!(corrected_cell(None, Some([0.497, 0.49, 0.506])), "–");
     }
 
     #[test]
