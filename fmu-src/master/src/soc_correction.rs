@@ -8,7 +8,7 @@
 //! consumption: that values a unit of SOC at the run's average fuel per metre, which moves with
 //! the SOC the run ended at (the run that charged has spent fuel on the battery too), and it has
 //! no meaning for a deficit. Measured on NEDC from SOC_init 0.45 / 0.6 / 0.75 it gave 0.477 /
-//! 0.505 / 0.587 l/10 km; this correction gives 0.498 / 0.490 / 0.506 (SAE J1711's regression
+//! 0.505 / 0.587 l/10 km; this correction gives 0.497 / 0.490 / 0.506 (SAE J1711's regression
 //! over the three: 0.496). What remains is the runs' own difference, not the correction's: the
 //! run from 0.6 charges through the EUDC's final braking, where the generator's current takes the
 //! pack's charge limit and the traction EM friction-brakes 0.59 MJ (0.30 MJ from 0.45), and the
