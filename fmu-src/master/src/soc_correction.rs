@@ -13,6 +13,12 @@
 //! run from 0.6 charges through the EUDC's final braking, where the generator's current takes the
 //! pack's charge limit and the traction EM friction-brakes 0.59 MJ (0.30 MJ from 0.45), and the
 //! run from 0.75 needs its genset's boost point on the EUDC's acceleration.
+//!
+//! Why not the literal rule, the run continued (the cycle repeated) until the SOC is back at its
+//! start: it costs up to three more cycles per run and spreads as much (NEDC 0.485 / 0.492 /
+//! 0.503, WLTC3b 0.625 / 0.609 / 0.589 l/10 km at the first return), its stop falling anywhere in
+//! the cycle. This correction, over NEDC repeated four times, gives 0.493 / 0.495 / 0.500: the
+//! start's own difference fades with the length of the run.
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
