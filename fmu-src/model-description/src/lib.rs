@@ -9,6 +9,7 @@
 //! - by the co-simulation master, which reads the descriptions of the FMUs it loads.
 
 pub mod codegen;
+pub mod fmi3;
 pub mod xml;
 
 use serde::Deserialize;
@@ -206,6 +207,10 @@ pub struct ScalarVariable {
     pub string: Option<StringAttributes>,
     #[serde(rename = "Enumeration")]
     pub enumeration: Option<IntegerAttributes>,
+    /// The type an FMI 3.0 description declares (its element's name); `None` in FMI 2.0, where
+    /// the type element above is the type.
+    #[serde(skip)]
+    pub fmi3_type: Option<ValueType>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -309,6 +314,120 @@ impl VarType {
     }
 }
 
+/// A variable's type as its FMU declares it: FMI 2.0's Real and Integer are FMI 3.0's Float64 and
+/// Int32; FMI 3.0 adds the sized numbers and Binary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ValueType {
+    Float32,
+    Float64,
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Int64,
+    UInt64,
+    Boolean,
+    String,
+    Enumeration,
+    Binary,
+}
+
+impl ValueType {
+    /// Every type, each with the name of its FMI 3.0 element.
+    pub const ALL: [ValueType; 14] = [
+        ValueType::Float32,
+        ValueType::Float64,
+        ValueType::Int8,
+        ValueType::UInt8,
+        ValueType::Int16,
+        ValueType::UInt16,
+        ValueType::Int32,
+        ValueType::UInt32,
+        ValueType::Int64,
+        ValueType::UInt64,
+        ValueType::Boolean,
+        ValueType::String,
+        ValueType::Enumeration,
+        ValueType::Binary,
+    ];
+
+    /// The FMI 3.0 element name (`Float64`, `UInt8`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            ValueType::Float32 => "Float32",
+            ValueType::Float64 => "Float64",
+            ValueType::Int8 => "Int8",
+            ValueType::UInt8 => "UInt8",
+            ValueType::Int16 => "Int16",
+            ValueType::UInt16 => "UInt16",
+            ValueType::Int32 => "Int32",
+            ValueType::UInt32 => "UInt32",
+            ValueType::Int64 => "Int64",
+            ValueType::UInt64 => "UInt64",
+            ValueType::Boolean => "Boolean",
+            ValueType::String => "String",
+            ValueType::Enumeration => "Enumeration",
+            ValueType::Binary => "Binary",
+        }
+    }
+
+    /// The type of its FMI 3.0 element name.
+    pub fn from_name(name: &str) -> Option<ValueType> {
+        ValueType::ALL.into_iter().find(|t| t.name() == name)
+    }
+
+    /// The FMI 2.0 type a master handles it as: the numbers as Real or Integer, Binary as a
+    /// String (its value is text to the master: hexadecimal).
+    pub fn base(self) -> VarType {
+        match self {
+            ValueType::Float32 | ValueType::Float64 => VarType::Real,
+            ValueType::Int8 | ValueType::UInt8 | ValueType::Int16 | ValueType::UInt16 | ValueType::Int32 | ValueType::UInt32 | ValueType::Int64 | ValueType::UInt64 => VarType::Integer,
+            ValueType::Boolean => VarType::Boolean,
+            ValueType::String | ValueType::Binary => VarType::String,
+            ValueType::Enumeration => VarType::Enumeration,
+        }
+    }
+
+    /// Its SSP 1.0 connector type (SystemStructureCommon: Real, Integer, Boolean, String,
+    /// Enumeration, Binary).
+    pub fn ssp_type(self) -> &'static str {
+        match self {
+            ValueType::Binary => "Binary",
+            other => other.base().name(),
+        }
+    }
+
+    /// The range of an integer type (`None` for the others).
+    pub fn integer_range(self) -> Option<(i128, i128)> {
+        Some(match self {
+            ValueType::Int8 => (i8::MIN.into(), i8::MAX.into()),
+            ValueType::UInt8 => (0, u8::MAX.into()),
+            ValueType::Int16 => (i16::MIN.into(), i16::MAX.into()),
+            ValueType::UInt16 => (0, u16::MAX.into()),
+            ValueType::Int32 => (i32::MIN.into(), i32::MAX.into()),
+            ValueType::UInt32 => (0, u32::MAX.into()),
+            ValueType::Int64 | ValueType::Enumeration => (i64::MIN.into(), i64::MAX.into()),
+            ValueType::UInt64 => (0, u64::MAX.into()),
+            _ => return None,
+        })
+    }
+
+    /// Whether a master keeps its values as text rather than as a double: a String, a Binary
+    /// (hexadecimal) and the 64-bit integers, whose values a double cannot all hold.
+    pub fn is_text(self) -> bool {
+        matches!(self, ValueType::String | ValueType::Binary | ValueType::Int64 | ValueType::UInt64)
+    }
+
+    /// Whether an output of type `self` may feed an input of type `to`: the same SSP connector
+    /// type, or Integer and Enumeration (both integers to the FMU).
+    pub fn connects_to(self, to: ValueType) -> bool {
+        let integral = |t: ValueType| matches!(t.base(), VarType::Integer | VarType::Enumeration);
+        self.ssp_type() == to.ssp_type() || (integral(self) && integral(to))
+    }
+}
+
 /// A start value of any type.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
@@ -321,6 +440,9 @@ pub enum Start {
 impl ScalarVariable {
     /// The variable's type, or `None` if it has no (or more than one) type element.
     pub fn var_type(&self) -> Option<VarType> {
+        if let Some(t) = self.fmi3_type {
+            return Some(t.base());
+        }
         let present = [
             self.real.is_some().then_some(VarType::Real),
             self.integer.is_some().then_some(VarType::Integer),
@@ -333,6 +455,20 @@ impl ScalarVariable {
             (Some(t), None) => Some(t),
             _ => None,
         }
+    }
+
+    /// The type as the FMU declares it (an FMI 2.0 Real is a Float64, an Integer an Int32).
+    pub fn value_type(&self) -> Option<ValueType> {
+        if self.fmi3_type.is_some() {
+            return self.fmi3_type;
+        }
+        Some(match self.var_type()? {
+            VarType::Real => ValueType::Float64,
+            VarType::Integer => ValueType::Int32,
+            VarType::Boolean => ValueType::Boolean,
+            VarType::String => ValueType::String,
+            VarType::Enumeration => ValueType::Enumeration,
+        })
     }
 
     /// Variability with the FMI default (`continuous`).
