@@ -1,19 +1,24 @@
-//! A general FMI 2.0 Co-Simulation master, as a library. It knows nothing of the vehicles
-//! it is used for: any SSP of FMI 2.0 Co-Simulation FMUs runs on it.
+//! A general FMI 2.0 and 3.0 Co-Simulation master, as a library. It knows nothing of the
+//! vehicles it is used for: any SSP of FMI 2.0 or 3.0 Co-Simulation FMUs (mixed too) runs on it.
 //!
 //! - The importer (this module): opens an `.fmu` (safely unzipped into a private temporary
-//!   folder), reads its model description, loads its shared library with `dlopen`, resolves
-//!   every FMI 2.0 common and Co-Simulation function, and drives instances through a safe API
-//!   ([`Slave`]). Every failure is an [`Error`] naming the FMU file (or the instance), the call
+//!   folder), reads its model description (FMI 2.0, or 3.0: [`hev_model_description::fmi3`]),
+//!   loads its shared library with `dlopen`, resolves every common and Co-Simulation function
+//!   of its version (FMI 3.0's: [`fmi3`]), and drives instances through one safe API
+//!   ([`Slave`], which dispatches on the version). Every failure is an [`Error`] naming the FMU file (or the instance), the call
 //!   and the simulation time, with the messages the FMU logged.
 //! - [`ssp`]: SSP 1.0 archives (the system structure, read and written).
 //! - [`master`]: the co-simulation algorithms (Jacobi, Gauss-Seidel, input extrapolation) and
 //!   the recording of results.
 
 pub mod csvout;
+pub mod fmi3;
 pub mod guard;
 pub mod master;
+mod slave;
 pub mod ssp;
+
+pub use slave::Slave;
 
 use hev_model_description::{ModelDescription, VarType};
 use std::cell::RefCell;
@@ -396,7 +401,7 @@ extern "C" fn sink(user: *mut c_void, instance: *const c_char, status: c_int, ca
     }
 }
 
-/// The FMI 2.0 functions the master calls, resolved from the shared library.
+/// The FMI 2.0 functions the master calls, resolved from the shared library (FMI 3.0's: [`fmi3::Api`]).
 #[allow(clippy::type_complexity)]
 struct Api {
     instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp,
@@ -420,8 +425,8 @@ struct Api {
 }
 
 /// `fmi2StatusKind` values.
-const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
-const FMI2_TERMINATED: c_int = 3;
+pub(crate) const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
+pub(crate) const FMI2_TERMINATED: c_int = 3;
 
 /// How an `fmi2DoStep` ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -446,13 +451,19 @@ pub const REQUIRED_SYMBOLS: [&str; 34] = [
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 ];
 
+/// The functions of an FMU, of its FMI version.
+enum Binding {
+    Fmi2(Api),
+    Fmi3(fmi3::Api),
+}
+
 /// An opened FMU: its extracted folder, model description and loaded library.
 pub struct Fmu {
     path: PathBuf,
     dir: PrivateDir,
     md: ModelDescription,
     handle: *mut c_void,
-    api: Api,
+    api: Binding,
 }
 
 impl Drop for Fmu {
@@ -509,20 +520,21 @@ impl Fmu {
         }
         let xml = std::fs::read_to_string(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
         // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
-        match fmi_version(&xml) {
-            Some(v) if v == "2.0" => {}
-            Some(v) => {
-                let major = v.split('.').next().unwrap_or_default();
-                let shown = if major == "1" || major == "3" { format!("{major}.0") } else { v.clone() };
-                return Err(err(format!("FMI {shown} is not supported (fmiVersion={v}): this importer runs FMI 2.0 Co-Simulation FMUs")));
+        let version = fmi_version(&xml).ok_or_else(|| err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into()))?;
+        let fmi3 = version == "3.0";
+        let md = if fmi3 {
+            hev_model_description::fmi3::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?
+        } else if version == "2.0" {
+            let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
+            let problems = md.check_import();
+            if !problems.is_empty() {
+                return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
             }
-            None => return Err(err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into())),
-        }
-        let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
-        let problems = md.check_import();
-        if !problems.is_empty() {
-            return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
-        }
+            md
+        } else {
+            let shown = if version.starts_with("1.") { "1.0" } else { version.as_str() };
+            return Err(err(format!("FMI {shown} is not supported (fmiVersion={version}): this importer runs FMI 2.0 and 3.0 Co-Simulation FMUs")));
+        };
         let id = md
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
@@ -546,7 +558,8 @@ impl Fmu {
             let why = c_text(unsafe { libc::dlerror() });
             return Err(err(format!("cannot load binaries/linux64/{id}.so: {why}")));
         }
-        let missing: Vec<&str> = REQUIRED_SYMBOLS
+        let required: &[&str] = if fmi3 { &fmi3::REQUIRED_SYMBOLS } else { &REQUIRED_SYMBOLS };
+        let missing: Vec<&str> = required
             .iter()
             .copied()
             .filter(|s| {
@@ -568,7 +581,11 @@ impl Fmu {
                 unsafe { std::mem::transmute::<*mut c_void, _>(libc::dlsym(handle, concat!($name, "\0").as_ptr().cast())) }
             }};
         }
-        let api = Api {
+        let api = if fmi3 {
+            // SAFETY: handle is live and exports every required symbol (checked above).
+            Binding::Fmi3(unsafe { fmi3::Api::resolve(handle) })
+        } else {
+            Binding::Fmi2(Api {
             instantiate: sym!("fmi2Instantiate"),
             free_instance: sym!("fmi2FreeInstance"),
             setup_experiment: sym!("fmi2SetupExperiment"),
@@ -587,6 +604,7 @@ impl Fmu {
             do_step: sym!("fmi2DoStep"),
             get_boolean_status: sym!("fmi2GetBooleanStatus"),
             get_real_status: sym!("fmi2GetRealStatus"),
+        })
         };
         Ok(Fmu { path: name.to_path_buf(), dir, md, handle, api })
     }
@@ -635,274 +653,6 @@ fn fmi_version(xml: &str) -> Option<String> {
             quick_xml::events::Event::Eof => return None,
             _ => {}
         }
-    }
-}
-
-/// One instance of an FMU, driven through the FMI 2.0 Co-Simulation calls.
-pub struct Slave<'f> {
-    fmu: &'f Fmu,
-    c: Comp,
-    name: String,
-    time: f64,
-    // Boxed so that their addresses, handed to the FMU, never move.
-    log: Box<RefCell<LogBuffer>>,
-    /// How crash and exit messages name it.
-    label: guard::Label,
-    _thread: guard::OnThisThread,
-    _env: Box<LogEnv>,
-    _callbacks: Box<Callbacks>,
-}
-
-impl Drop for Slave<'_> {
-    fn drop(&mut self) {
-        let _in = guard::enter(&self.label, "fmi2FreeInstance", self.time);
-        // SAFETY: c is a live instance of this FMU.
-        unsafe { (self.fmu.api.free_instance)(self.c) };
-    }
-}
-
-impl<'f> Slave<'f> {
-    /// `fmi2Instantiate` as Co-Simulation, with the resources folder and a logger that keeps the
-    /// messages.
-    pub fn new(fmu: &'f Fmu, name: &str, logging_on: bool) -> Result<Self, Error> {
-        let log: Box<RefCell<LogBuffer>> = Box::default();
-        let env = Box::new(LogEnv { sink, user: &*log as *const RefCell<LogBuffer> as *mut c_void });
-        let callbacks = Box::new(Callbacks {
-            logger: Some(hev_fmi2_logger),
-            allocate_memory: Some(libc::calloc),
-            free_memory: Some(libc::free),
-            step_finished: None,
-            component_environment: &*env as *const LogEnv as *mut c_void,
-        });
-        let usage = |message: String| Error::Usage { instance: name.to_owned(), message };
-        let c_name = CString::new(name).map_err(|e| usage(e.to_string()))?;
-        let guid = CString::new(fmu.md.guid.as_str()).map_err(|e| usage(e.to_string()))?;
-        let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
-        guard::install();
-        let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
-        let thread = guard::OnThisThread::register();
-        let in_call = guard::enter(&label, "fmi2Instantiate", 0.0);
-        // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
-        let c = unsafe {
-            (fmu.api.instantiate)(c_name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on))
-        };
-        drop(in_call);
-        if c.is_null() {
-            let msgs = log.borrow().texts();
-            return Err(Error::Load {
-                fmu: fmu.path.clone(),
-                message: format!("fmi2Instantiate of '{name}' failed: {}", msgs.join("; ")),
-            });
-        }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, log, label, _thread: thread, _env: env, _callbacks: callbacks })
-    }
-
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    pub fn fmu(&self) -> &Fmu {
-        self.fmu
-    }
-
-    /// The messages kept of those logged so far (the first and last ones), how many were left
-    /// out between them, and clears them.
-    pub fn take_messages(&self) -> (Vec<LogMessage>, u64) {
-        let LogBuffer { mut first, last, left_out } = std::mem::take(&mut *self.log.borrow_mut());
-        first.extend(last);
-        (first, left_out)
-    }
-
-    /// The status of a call: OK and Warning pass (one compare, inlined into every call), anything
-    /// else is an error with the messages the FMU logged.
-    #[inline(always)]
-    fn check(&self, call: &'static str, status: c_int) -> Result<Status, Error> {
-        match status {
-            0 => Ok(Status::Ok),
-            1 => Ok(Status::Warning),
-            _ => Err(self.failed(call, status)),
-        }
-    }
-
-    /// An FMU call `name` at `time`, recorded while it runs (see [`guard`]).
-    #[inline(always)]
-    fn call<R>(&self, name: &'static str, time: f64, f: impl FnOnce(&Api) -> R) -> R {
-        let _in = guard::enter(&self.label, name, time);
-        f(&self.fmu.api)
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn failed(&self, call: &'static str, status: c_int) -> Error {
-        let status = Status::from(status);
-        let msgs = self.log.borrow();
-        let log = match msgs.count() {
-            0 => String::new(),
-            n @ 1..=5 => format!(": {}", msgs.last_texts(n as usize).join("; ")),
-            n => format!(" (the last 5 of the {n} messages it logged): {}", msgs.last_texts(5).join("; ")),
-        };
-        Error::Call { instance: self.name.clone(), call, status, time: self.time, log }
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn lengths_differ(&self, call: &str) -> Error {
-        Error::Usage { instance: self.name.clone(), message: format!("{call}: lengths differ") }
-    }
-
-    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
-        self.time = start;
-        // SAFETY: live instance.
-        let s = self.call("fmi2SetupExperiment", self.time, |api| unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
-        self.check("fmi2SetupExperiment", s).map(drop)
-    }
-
-    pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
-        // SAFETY: live instance.
-        let s = self.call("fmi2EnterInitializationMode", self.time, |api| unsafe { (api.enter_initialization_mode)(self.c) });
-        self.check("fmi2EnterInitializationMode", s).map(drop)
-    }
-
-    pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
-        // SAFETY: live instance.
-        let s = self.call("fmi2ExitInitializationMode", self.time, |api| unsafe { (api.exit_initialization_mode)(self.c) });
-        self.check("fmi2ExitInitializationMode", s).map(drop)
-    }
-
-    pub fn terminate(&mut self) -> Result<(), Error> {
-        // SAFETY: live instance.
-        let s = self.call("fmi2Terminate", self.time, |api| unsafe { (api.terminate)(self.c) });
-        self.check("fmi2Terminate", s).map(drop)
-    }
-
-    pub fn reset(&mut self) -> Result<(), Error> {
-        // SAFETY: live instance.
-        let s = self.call("fmi2Reset", self.time, |api| unsafe { (api.reset)(self.c) });
-        self.time = 0.0;
-        self.check("fmi2Reset", s).map(drop)
-    }
-
-    /// `fmi2DoStep` from `t` over `h`. `fmi2Discard` is the FMU's way to end the simulation
-    /// (Stair at its end, a model that reached a terminal condition): the standard has the master
-    /// ask `fmi2GetBooleanStatus(fmi2Terminated)`; when it says so (or the FMU cannot answer) the
-    /// result is [`Step::Terminated`], as in fmpy. A step discarded without termination would
-    /// have to be repeated with a smaller size, which a fixed-step master cannot do: an error.
-    #[inline]
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
-        // SAFETY: live instance.
-        let s = self.call("fmi2DoStep", t, |api| unsafe { (api.do_step)(self.c, t, h, 1) });
-        if Status::from(s) == Status::Discard {
-            let mut terminated: c_int = 0;
-            // SAFETY: live instance, one output value.
-            let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, |api| unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
-            if ts <= Status::Warning && terminated == 0 {
-                return Err(Error::Usage {
-                    instance: self.name.clone(),
-                    message: format!(
-                        "fmi2DoStep returned Discard at t = {t} s without fmi2Terminated: the step would have to be repeated with a smaller size, which this fixed-step master does not do"
-                    ),
-                });
-            }
-            let mut last = 0.0;
-            // SAFETY: live instance, one output value.
-            let ls = Status::from(self.call("fmi2GetRealStatus", self.time, |api| unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
-            return Ok(Step::Terminated { last_successful_time: (ls <= Status::Warning && last.is_finite()).then_some(last) });
-        }
-        self.check("fmi2DoStep", s)?;
-        self.time = t + h;
-        Ok(Step::Completed)
-    }
-
-    pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
-        let mut p: *const c_char = std::ptr::null();
-        // SAFETY: one-element arrays; the FMU owns the string until its next call.
-        let s = self.call("fmi2GetString", self.time, |api| unsafe { (api.get_string)(self.c, &vr, 1, &mut p) });
-        self.check("fmi2GetString", s)?;
-        if p.is_null() {
-            return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
-        }
-        // SAFETY: a non-NULL fmi2String is NUL-terminated, the FMU's until its next call.
-        let bytes = unsafe { CStr::from_ptr(p) }.to_bytes();
-        match std::str::from_utf8(bytes) {
-            Ok(text) => Ok(text.to_owned()),
-            Err(_) => Err(self.bad_string(vr, format!("bytes that are not UTF-8 ({} of them, from {})", bytes.len(), bytes.iter().take(16).flat_map(|b| std::ascii::escape_default(*b)).map(char::from).collect::<String>()))),
-        }
-    }
-
-    /// A String the FMU gave that cannot be used (recorded as "" or with U+FFFD it would be a
-    /// wrong result), naming the variable and the time.
-    #[cold]
-    #[inline(never)]
-    fn bad_string(&self, vr: u32, what: String) -> Error {
-        let var = self.fmu.md.variables().iter().find(|v| v.value_reference == vr && v.var_type() == Some(VarType::String)).map_or_else(|| format!("value reference {vr}"), |v| format!("'{}'", v.name));
-        Error::Usage { instance: self.name.clone(), message: format!("fmi2GetString gave {what} for {var} at t = {} s", self.time) }
-    }
-
-    #[inline]
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
-        if vrs.len() != out.len() {
-            return Err(self.lengths_differ("get_real"));
-        }
-        // SAFETY: arrays of vrs.len() elements.
-        let s = self.call("fmi2GetReal", self.time, |api| unsafe { (api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) });
-        self.check("fmi2GetReal", s).map(drop)
-    }
-
-    #[inline]
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
-        if vrs.len() != values.len() {
-            return Err(self.lengths_differ("set_real"));
-        }
-        // SAFETY: arrays of vrs.len() elements.
-        let s = self.call("fmi2SetReal", self.time, |api| unsafe { (api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) });
-        self.check("fmi2SetReal", s).map(drop)
-    }
-
-    #[inline]
-    pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
-        let mut v = 0;
-        // SAFETY: one-element arrays.
-        let s = self.call("fmi2GetInteger", self.time, |api| unsafe { (api.get_integer)(self.c, &vr, 1, &mut v) });
-        self.check("fmi2GetInteger", s).map(|_| v)
-    }
-
-    #[inline]
-    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
-        // SAFETY: one-element arrays.
-        let s = self.call("fmi2SetInteger", self.time, |api| unsafe { (api.set_integer)(self.c, &vr, 1, &value) });
-        self.check("fmi2SetInteger", s).map(drop)
-    }
-
-    #[inline]
-    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
-        let mut v = 0;
-        // SAFETY: one-element arrays.
-        let s = self.call("fmi2GetBoolean", self.time, |api| unsafe { (api.get_boolean)(self.c, &vr, 1, &mut v) });
-        self.check("fmi2GetBoolean", s).map(|_| v != 0)
-    }
-
-    #[inline]
-    pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
-        let v = c_int::from(value);
-        // SAFETY: one-element arrays.
-        let s = self.call("fmi2SetBoolean", self.time, |api| unsafe { (api.set_boolean)(self.c, &vr, 1, &v) });
-        self.check("fmi2SetBoolean", s).map(drop)
-    }
-
-    pub fn set_string(&mut self, vr: u32, value: &str) -> Result<(), Error> {
-        let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
-        let p = v.as_ptr();
-        // SAFETY: one-element arrays; v lives across the call.
-        let s = self.call("fmi2SetString", self.time, |api| unsafe { (api.set_string)(self.c, &vr, 1, &p) });
-        self.check("fmi2SetString", s).map(drop)
-    }
-
-    /// The value reference of a variable, or an error naming it.
-    pub fn vr(&self, name: &str) -> Result<u32, Error> {
-        self.fmu.variable(name).map(|(vr, _)| vr).ok_or_else(|| Error::Usage {
-            instance: self.name.clone(),
-            message: format!("{} has no variable '{name}'", self.fmu.path.display()),
-        })
     }
 }
 

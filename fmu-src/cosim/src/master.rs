@@ -9,7 +9,7 @@
 
 use crate::ssp::{System, Value};
 use crate::{Error, Fmu, Slave, Step};
-use hev_model_description::{Causality, VarType};
+use hev_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
@@ -138,6 +138,8 @@ struct Port {
     slave: usize,
     vr: u32,
     ty: VarType,
+    /// The type as the FMU declares it (FMI 3.0's sizes), by which the instance is called.
+    kind: ValueType,
 }
 
 struct Link {
@@ -194,31 +196,16 @@ impl Link {
 }
 
 fn read(slaves: &mut [Slave], p: Port) -> Result<f64, Error> {
-    let s = &mut slaves[p.slave];
-    Ok(match p.ty {
-        VarType::Real => {
-            let mut v = [0.0];
-            s.get_real(&[p.vr], &mut v)?;
-            v[0]
-        }
-        VarType::Integer | VarType::Enumeration => f64::from(s.get_integer(p.vr)?),
-        VarType::Boolean => f64::from(u8::from(s.get_boolean(p.vr)?)),
-        // Strings go through `TextLink`s and `read_text`, never as numbers.
-        VarType::String => f64::NAN,
-    })
+    // Texts (Strings, Binaries, 64-bit integers) go through `TextLink`s, never as numbers.
+    if p.kind.is_text() { Ok(f64::NAN) } else { slaves[p.slave].get_number(p.vr, p.kind) }
 }
 
 fn write(slaves: &mut [Slave], p: Port, v: f64) -> Result<(), Error> {
-    let s = &mut slaves[p.slave];
-    match p.ty {
-        VarType::Real => s.set_real(&[p.vr], &[v]),
-        VarType::Integer | VarType::Enumeration => s.set_integer(p.vr, v as i32),
-        VarType::Boolean => s.set_boolean(p.vr, v != 0.0),
-        VarType::String => Ok(()),
-    }
+    if p.kind.is_text() { Ok(()) } else { slaves[p.slave].set_number(p.vr, p.kind, v) }
 }
 
-/// A String connection (transferred as text, compared as text).
+/// A connection of texts (Strings, Binaries, 64-bit integers: transferred as text, compared as
+/// text).
 struct TextLink {
     from: Port,
     to: Port,
@@ -238,13 +225,16 @@ pub struct EarlyEnd {
     /// step started from, or, in a system of this one instance, its `fmi2LastSuccessfulTime`
     /// inside that step (recorded there, as fmpy does).
     pub time: f64,
-    /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, if it could.
+    /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)` (FMI 3.0: `fmi3DoStep`'s
+    /// `lastSuccessfulTime`), if it could.
     pub last_successful_time: Option<f64>,
+    /// How it said so: `fmi2Discard`, or FMI 3.0's `terminateSimulation`.
+    pub signal: &'static str,
 }
 
 impl std::fmt::Display for EarlyEnd {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({}) ended the simulation at t = {} s (fmi2Discard)", self.instance, self.fmu.display(), self.time)
+        write!(f, "{} ({}) ended the simulation at t = {} s ({})", self.instance, self.fmu.display(), self.time, self.signal)
     }
 }
 
@@ -366,12 +356,12 @@ fn usage(system: &System, message: String) -> Error {
 /// Real is fine).
 fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Value) -> Result<(), Error> {
     match (p.ty, value) {
-        (VarType::Real, Value::Real(x)) => slave.set_real(&[p.vr], &[*x]),
-        (VarType::Real, Value::Integer(x)) => slave.set_real(&[p.vr], &[f64::from(*x)]),
-        (VarType::Integer | VarType::Enumeration, Value::Integer(x)) => slave.set_integer(p.vr, *x),
+        (VarType::Real, Value::Real(x)) => slave.set_number(p.vr, p.kind, *x),
+        (VarType::Real | VarType::Integer | VarType::Enumeration, Value::Integer(x)) => slave.set_number(p.vr, p.kind, f64::from(*x)),
         (VarType::Boolean, Value::Boolean(x)) => slave.set_boolean(p.vr, *x),
         (VarType::Boolean, Value::Integer(x)) => slave.set_boolean(p.vr, *x != 0),
-        (VarType::String, Value::String(x)) => slave.set_string(p.vr, x),
+        // (a Binary in hexadecimal)
+        (VarType::String, Value::String(x)) => slave.set_text(p.vr, p.kind, x),
         // an Enumeration by the name of its item (`--set controller.strategy=series`)
         (VarType::Enumeration, Value::String(x)) => {
             let md = slave.fmu().model_description();
@@ -382,7 +372,7 @@ fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Va
                 .map(|v| md.enumeration_items(v))
                 .unwrap_or_default();
             match items.iter().find(|i| i.name == *x) {
-                Some(i) => slave.set_integer(p.vr, i.value),
+                Some(i) => slave.set_number(p.vr, p.kind, f64::from(i.value)),
                 None => {
                     let names: Vec<&str> = items.iter().map(|i| i.name.as_str()).collect();
                     Err(usage(system, format!("{what} is an Enumeration: '{x}' is none of its items ({})", names.join(", "))))
@@ -453,8 +443,8 @@ fn run_inner(
             return Err(usage(system, format!("'{}.{var}' is a {:?}, expected {:?}", system.components[comp].name, v.causality, want)));
         }
         // (the importer refused a variable with no type element or two)
-        let ty = v.var_type().ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;
-        Ok(Port { slave: comp, vr: v.value_reference, ty })
+        let (ty, kind) = v.var_type().zip(v.value_type()).ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;
+        Ok(Port { slave: comp, vr: v.value_reference, ty, kind })
     };
     let system_values: HashMap<&str, &Value> = system.parameters.iter().map(|(n, v)| (n.as_str(), v)).collect();
     let mut links = Vec::new();
@@ -484,17 +474,16 @@ fn run_inner(
         let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
         let to = port(b, &c.end_connector, &[Causality::Input])?;
         let (src, dest) = (fmus[a].model_description().variable(&c.start_connector), fmus[b].model_description().variable(&c.end_connector));
-        // Enumerations and Integers travel alike (both are fmi2Integer).
-        let same = from.ty == to.ty || (matches!(from.ty, VarType::Integer | VarType::Enumeration) && matches!(to.ty, VarType::Integer | VarType::Enumeration));
-        if !same {
-            return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.ty.name(), to.ty.name())));
+        // The same SSP connector type, or Enumerations and Integers (integers to the FMU).
+        if !from.kind.connects_to(to.kind) {
+            return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.kind.ssp_type(), to.kind.ssp_type())));
         }
         if let (Some(u), Some(w)) = (src.and_then(|v| v.unit()), dest.and_then(|v| v.unit()))
             && u != w
         {
             return Err(usage(system, format!("connection {}: units differ ('{u}' -> '{w}'); this master converts no units", name())));
         }
-        if from.ty == VarType::String {
+        if from.kind.is_text() || to.kind.is_text() {
             text_links.push(TextLink { from, to, last: None, connection: ci });
             continue;
         }
@@ -528,7 +517,7 @@ fn run_inner(
         recorded.push(port(ci, var, &[])?);
         recorded_vars.push(var);
     }
-    let any_text = recorded.iter().any(|p| p.ty == VarType::String);
+    let any_text = recorded.iter().any(|p| p.kind.is_text());
     // The parameters of each component, and the values its inputs hold from the system.
     let mut settings: Vec<Vec<(Port, String, &Value)>> = vec![Vec::new(); system.components.len()];
     for (i, c) in system.components.iter().enumerate() {
@@ -592,9 +581,9 @@ fn run_inner(
     let mut warned = vec![false; recorded.len()];
     let mut record = |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
         for ((v, text), p) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded) {
-            if p.ty == VarType::String {
+            if p.kind.is_text() {
                 *v = f64::NAN;
-                *text = Some(slaves[p.slave].get_string(p.vr)?);
+                *text = Some(slaves[p.slave].get_text(p.vr, p.kind)?);
             } else {
                 *v = read(slaves, *p)?;
             }
@@ -603,7 +592,7 @@ fn run_inner(
         // from it, else a warning (once per variable) and recorded as it is. (One that feeds an
         // input stopped the exchange before.)
         for (j, v) in values.iter().enumerate() {
-            if v.is_finite() || recorded[j].ty == VarType::String {
+            if v.is_finite() || recorded[j].kind.is_text() {
                 continue;
             }
             let s = &slaves[recorded[j].slave];
@@ -627,7 +616,7 @@ fn run_inner(
             s.terminate()?;
         }
         let fmu = slaves[i].fmu().path().to_path_buf();
-        Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last }) })
+        Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last, signal: slaves[i].termination_signal() }) })
     };
     for k in 0..n_steps {
         let t = opts.start + k as f64 * opts.step;
@@ -685,8 +674,8 @@ fn run_inner(
                     }
                     for &k in text_into.get(i).map_or(&[][..], Vec::as_slice) {
                         let l = &mut ex.text_links[k];
-                        let v = slaves[l.from.slave].get_string(l.from.vr)?;
-                        slaves[i].set_string(l.to.vr, &v)?;
+                        let v = slaves[l.from.slave].get_text(l.from.vr, l.from.kind)?;
+                        slaves[i].set_text(l.to.vr, l.to.kind, &v)?;
                         l.last = Some(v);
                     }
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
@@ -767,7 +756,7 @@ impl InputPlan {
         if all_in.iter().any(|&k| links[k].from.slave == i) {
             return None;
         }
-        let real = |k: usize| links[k].from.ty == VarType::Real && links[k].to.ty == VarType::Real;
+        let real = |k: usize| links[k].from.kind == ValueType::Float64 && links[k].to.kind == ValueType::Float64;
         let mut sets: Vec<Result<std::ops::Range<usize>, usize>> = Vec::new();
         let mut n_real = 0;
         for &k in &all_in {
@@ -897,9 +886,9 @@ impl Exchange<'_> {
                 }
             }
             for l in self.text_links.iter_mut() {
-                let v = slaves[l.from.slave].get_string(l.from.vr)?;
+                let v = slaves[l.from.slave].get_text(l.from.vr, l.from.kind)?;
                 if l.last.as_deref() != Some(v.as_str()) {
-                    slaves[l.to.slave].set_string(l.to.vr, &v)?;
+                    slaves[l.to.slave].set_text(l.to.vr, l.to.kind, &v)?;
                     moving_text.push((l.connection, l.last.take(), v.clone()));
                     l.last = Some(v);
                     sets[l.to.slave] += 1;

@@ -332,20 +332,26 @@ fn unsupported_ssp_features_are_refused_by_name() {
     }
 }
 
+/// FMI 1.0 and a pre-release of 3.0 are refused by their version; an FMI 3.0 description is
+/// read as such (Probe's FMI 2.0 variables named as what FMI 3.0 has not).
 #[test]
-fn fmi_1_and_3_fmus_are_refused_by_version_naming_the_file() {
+fn fmi_1_and_pre_release_3_fmus_are_refused_by_version_naming_the_file() {
     let tmp = tempfile::tempdir().unwrap();
     let mut src = zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap();
     let mut md = String::new();
     src.by_name("modelDescription.xml").unwrap().read_to_string(&mut md).unwrap();
-    for (version, shown) in [("3.0", "3.0"), ("1.0", "1.0"), ("3.0-beta.2", "3.0")] {
+    for (version, shown) in [("1.0", "1.0"), ("1.0.1", "1.0"), ("3.0-beta.2", "3.0-beta.2"), ("3.0", "")] {
         // an FMI 3.0 description has no guid: instantiationToken instead
         let text = md.replace(r#"fmiVersion="2.0""#, &format!(r#"fmiVersion="{version}""#)).replace(" guid=", " instantiationToken=");
         let fmu = tmp.path().join(format!("v{version}.fmu"));
         zip_files(&fmu, &[("modelDescription.xml", text.into_bytes())]);
         let name = Path::new("system.ssp/resources/Probe.fmu");
         let e = cosim::Fmu::open_as(&fmu, name).err().expect("refused").to_string();
-        assert!(e.starts_with("system.ssp/resources/Probe.fmu: FMI ") && e.contains(&format!("FMI {shown} is not supported (fmiVersion={version})")), "{e}");
+        if version == "3.0" {
+            assert!(e.starts_with("system.ssp/resources/Probe.fmu: modelDescription.xml: ") && e.contains("variable 'x' (line 19): 'ScalarVariable' is no FMI 3.0 variable type"), "{e}");
+        } else {
+            assert!(e.starts_with("system.ssp/resources/Probe.fmu: FMI ") && e.contains(&format!("FMI {shown} is not supported (fmiVersion={version})")), "{e}");
+        }
         assert!(!e.contains("guid") && !e.contains(tmp.path().to_str().unwrap()), "{e}");
     }
 }

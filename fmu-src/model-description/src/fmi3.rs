@@ -344,7 +344,7 @@ fn variable(p: &Pending, type_units: &HashMap<String, String>) -> Result<Option<
             let start = p.start_child.clone();
             if p.ty == ValueType::Binary
                 && let Some(s) = &start
-                && (s.len() % 2 != 0 || !s.bytes().all(|b| b.is_ascii_hexdigit()))
+                && (!s.len().is_multiple_of(2) || !s.bytes().all(|b| b.is_ascii_hexdigit()))
             {
                 return Err(format!("start '{s}' is not hexadecimal bytes"));
             }

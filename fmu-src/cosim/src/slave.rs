@@ -1,0 +1,605 @@
+//! One instance of an FMU ([`Slave`]), driven through the Co-Simulation calls of its FMI
+//! version: every method dispatches on the FMU's [`Binding`], so that the master's algorithms,
+//! recording and checks are one for FMI 2.0 and 3.0.
+//!
+//! Values cross as the master's two kinds: a number (an `f64`, which holds every Float32,
+//! Float64, Boolean and integer of up to 32 bits exactly) or a text (a String, a Binary as
+//! hexadecimal, a 64-bit integer in decimal: exact, where a double is not above 2^53).
+
+use crate::fmi3;
+use crate::{Binding, Callbacks, Comp, Error, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, Fmu, LogBuffer, LogEnv, LogMessage, Status, Step, guard, hev_fmi2_logger, sink};
+use hev_model_description::{ValueType, VarType};
+use std::cell::RefCell;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+
+/// One instance of an FMU, driven through the FMI 2.0 or 3.0 Co-Simulation calls.
+pub struct Slave<'f> {
+    fmu: &'f Fmu,
+    c: Comp,
+    name: String,
+    pub(crate) time: f64,
+    /// The experiment's start and stop time (FMI 3.0 takes them when initialization begins).
+    start: f64,
+    stop: Option<f64>,
+    // Boxed so that their addresses, handed to the FMU, never move.
+    log: Box<RefCell<LogBuffer>>,
+    /// How crash and exit messages name it.
+    label: guard::Label,
+    _thread: guard::OnThisThread,
+    _env: Box<LogEnv>,
+    _callbacks: Box<Callbacks>,
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        let _in = guard::enter(&self.label, self.named("fmi2FreeInstance", "fmi3FreeInstance"), self.time);
+        // SAFETY: c is a live instance of this FMU.
+        match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.free_instance)(self.c) },
+            Binding::Fmi3(api) => unsafe { (api.free_instance)(self.c) },
+        }
+    }
+}
+
+/// `fmi3LogMessageCallback`: the instance environment is the slave's boxed log.
+extern "C" fn log3(env: *mut c_void, status: c_int, category: *const c_char, message: *const c_char) {
+    sink(env, std::ptr::null(), status, category, message);
+}
+
+/// `$value` as `$t`, or the error that it does not fit (a value out of range, or a fraction,
+/// set into an integer): never wrapped or rounded silently.
+macro_rules! exact {
+    ($slave:expr, $value:expr, $t:ty, $kind:expr, $vr:expr) => {{
+        let v: f64 = $value;
+        // (through i128, which every integral double of these types' ranges converts to exactly)
+        let i = v as i128;
+        if v.fract() != 0.0 || i < <$t>::MIN as i128 || i > <$t>::MAX as i128 {
+            return Err($slave.unfit($kind, $vr, &v.to_string()));
+        }
+        i as $t
+    }};
+}
+
+/// One value of one variable through the FMI 3.0 getter `$get` of element type `$t`.
+macro_rules! get3 {
+    ($slave:expr, $api:expr, $get:ident, $name:literal, $vr:expr, $t:ty) => {{
+        let mut v: [$t; 1] = Default::default();
+        // SAFETY: one value reference, one value.
+        let s = $slave.call($name, $slave.time, || unsafe { ($api.$get)($slave.c, &$vr, 1, v.as_mut_ptr(), 1) });
+        $slave.check($name, s)?;
+        v[0]
+    }};
+}
+
+macro_rules! set3 {
+    ($slave:expr, $api:expr, $set:ident, $name:literal, $vr:expr, $v:expr) => {{
+        let v = [$v];
+        // SAFETY: one value reference, one value.
+        let s = $slave.call($name, $slave.time, || unsafe { ($api.$set)($slave.c, &$vr, 1, v.as_ptr(), 1) });
+        $slave.check($name, s).map(drop)
+    }};
+}
+
+impl<'f> Slave<'f> {
+    /// Instantiates for Co-Simulation (`fmi2Instantiate`, or `fmi3InstantiateCoSimulation`
+    /// without event mode and without early return), with the resources folder and a logger
+    /// that keeps the messages.
+    pub fn new(fmu: &'f Fmu, name: &str, logging_on: bool) -> Result<Self, Error> {
+        let log: Box<RefCell<LogBuffer>> = Box::default();
+        let user = &*log as *const RefCell<LogBuffer> as *mut c_void;
+        let env = Box::new(LogEnv { sink, user });
+        let callbacks = Box::new(Callbacks {
+            logger: Some(hev_fmi2_logger),
+            allocate_memory: Some(libc::calloc),
+            free_memory: Some(libc::free),
+            step_finished: None,
+            component_environment: &*env as *const LogEnv as *mut c_void,
+        });
+        let usage = |message: String| Error::Usage { instance: name.to_owned(), message };
+        let c_name = CString::new(name).map_err(|e| usage(e.to_string()))?;
+        let token = CString::new(fmu.md.guid.as_str()).map_err(|e| usage(e.to_string()))?;
+        guard::install();
+        let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
+        let thread = guard::OnThisThread::register();
+        let (call, c) = match &fmu.api {
+            Binding::Fmi2(api) => {
+                let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
+                let _in = guard::enter(&label, "fmi2Instantiate", 0.0);
+                // SAFETY: all pointers are valid for the call; callbacks and env outlive the instance.
+                ("fmi2Instantiate", unsafe { (api.instantiate)(c_name.as_ptr(), 1, token.as_ptr(), uri.as_ptr(), &*callbacks, 0, c_int::from(logging_on)) })
+            }
+            Binding::Fmi3(api) => {
+                // FMI 3.0, 2.3.1: the resources folder as a native path ending with a separator
+                let mut path = fmu.dir.path().join("resources").into_os_string();
+                path.push("/");
+                let path = CString::new(path.into_encoded_bytes()).map_err(|e| usage(e.to_string()))?;
+                let _in = guard::enter(&label, "fmi3InstantiateCoSimulation", 0.0);
+                // SAFETY: all pointers are valid for the call; the log outlives the instance;
+                // no intermediate variables, no intermediate update callback.
+                let c = unsafe {
+                    (api.instantiate)(c_name.as_ptr(), token.as_ptr(), path.as_ptr(), false, logging_on, false, false, std::ptr::null(), 0, user, Some(log3), std::ptr::null())
+                };
+                ("fmi3InstantiateCoSimulation", c)
+            }
+        };
+        if c.is_null() {
+            let msgs = log.borrow().texts();
+            return Err(Error::Load { fmu: fmu.path.clone(), message: format!("{call} of '{name}' failed: {}", msgs.join("; ")) });
+        }
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, _env: env, _callbacks: callbacks })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn fmu(&self) -> &Fmu {
+        self.fmu
+    }
+
+    /// The name of a call in the FMU's FMI version.
+    #[inline(always)]
+    fn named(&self, fmi2: &'static str, fmi3: &'static str) -> &'static str {
+        match self.fmu.api {
+            Binding::Fmi2(_) => fmi2,
+            Binding::Fmi3(_) => fmi3,
+        }
+    }
+
+    /// How this instance ends a simulation early, as its FMI version says it.
+    pub fn termination_signal(&self) -> &'static str {
+        self.named("fmi2Discard", "fmi3DoStep's terminateSimulation")
+    }
+
+    /// The messages kept of those logged so far (the first and last ones), how many were left
+    /// out between them, and clears them.
+    pub fn take_messages(&self) -> (Vec<LogMessage>, u64) {
+        let LogBuffer { mut first, last, left_out } = std::mem::take(&mut *self.log.borrow_mut());
+        first.extend(last);
+        (first, left_out)
+    }
+
+    /// The status of a call: OK and Warning pass (one compare, inlined into every call), anything
+    /// else is an error with the messages the FMU logged.
+    #[inline(always)]
+    fn check(&self, call: &'static str, status: c_int) -> Result<Status, Error> {
+        match status {
+            0 => Ok(Status::Ok),
+            1 => Ok(Status::Warning),
+            _ => Err(self.failed(call, status)),
+        }
+    }
+
+    /// An FMU call `name` at `time`, recorded while it runs (see [`guard`]).
+    #[inline(always)]
+    fn call<R>(&self, name: &'static str, time: f64, f: impl FnOnce() -> R) -> R {
+        let _in = guard::enter(&self.label, name, time);
+        f()
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, call: &'static str, status: c_int) -> Error {
+        let status = Status::from(status);
+        let msgs = self.log.borrow();
+        let log = match msgs.count() {
+            0 => String::new(),
+            n @ 1..=5 => format!(": {}", msgs.last_texts(n as usize).join("; ")),
+            n => format!(" (the last 5 of the {n} messages it logged): {}", msgs.last_texts(5).join("; ")),
+        };
+        Error::Call { instance: self.name.clone(), call, status, time: self.time, log }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn lengths_differ(&self, call: &str) -> Error {
+        Error::Usage { instance: self.name.clone(), message: format!("{call}: lengths differ") }
+    }
+
+    /// The variable of value reference `vr` and type `kind`, for messages.
+    fn var_name(&self, kind: ValueType, vr: u32) -> String {
+        self.fmu.md.variables().iter().find(|v| v.value_reference == vr && v.value_type() == Some(kind)).map_or_else(|| format!("value reference {vr}"), |v| format!("'{}'", v.name))
+    }
+
+    /// The error that `value` does not fit the variable's type.
+    #[cold]
+    #[inline(never)]
+    fn unfit(&self, kind: ValueType, vr: u32, value: &str) -> Error {
+        Error::Usage { instance: self.name.clone(), message: format!("{value} cannot be set into the {} {} at t = {} s: it is not a value of that type", kind.name(), self.var_name(kind, vr), self.time) }
+    }
+
+    /// A value of a type this FMU's FMI version has not, or one asked of the wrong kind (a text
+    /// as a number): the master's own mistake, said as such.
+    #[cold]
+    #[inline(never)]
+    fn no_such(&self, kind: ValueType, vr: u32, what: &str) -> Error {
+        Error::Usage { instance: self.name.clone(), message: format!("the {} {} cannot be {what}", kind.name(), self.var_name(kind, vr)) }
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
+        self.time = start;
+        (self.start, self.stop) = (start, stop);
+        match &self.fmu.api {
+            Binding::Fmi2(api) => {
+                // SAFETY: live instance.
+                let s = self.call("fmi2SetupExperiment", self.time, || unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
+                self.check("fmi2SetupExperiment", s).map(drop)
+            }
+            // (FMI 3.0 has no such call: the times go with fmi3EnterInitializationMode)
+            Binding::Fmi3(_) => Ok(()),
+        }
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
+        let (start, stop) = (self.start, self.stop);
+        let (name, s) = match &self.fmu.api {
+            // SAFETY: live instance.
+            Binding::Fmi2(api) => ("fmi2EnterInitializationMode", self.call("fmi2EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c) })),
+            Binding::Fmi3(api) => (
+                "fmi3EnterInitializationMode",
+                // SAFETY: live instance; no tolerance.
+                self.call("fmi3EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)) }),
+            ),
+        };
+        self.check(name, s).map(drop)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
+        let name = self.named("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
+        // SAFETY: live instance.
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.exit_initialization_mode)(self.c) },
+            Binding::Fmi3(api) => unsafe { (api.exit_initialization_mode)(self.c) },
+        });
+        self.check(name, s).map(drop)
+    }
+
+    pub fn terminate(&mut self) -> Result<(), Error> {
+        let name = self.named("fmi2Terminate", "fmi3Terminate");
+        // SAFETY: live instance.
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.terminate)(self.c) },
+            Binding::Fmi3(api) => unsafe { (api.terminate)(self.c) },
+        });
+        self.check(name, s).map(drop)
+    }
+
+    pub fn reset(&mut self) -> Result<(), Error> {
+        let name = self.named("fmi2Reset", "fmi3Reset");
+        // SAFETY: live instance.
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.reset)(self.c) },
+            Binding::Fmi3(api) => unsafe { (api.reset)(self.c) },
+        });
+        self.time = 0.0;
+        self.check(name, s).map(drop)
+    }
+
+    /// A communication step from `t` over `h`.
+    ///
+    /// FMI 2.0: `fmi2Discard` is the FMU's way to end the simulation (Stair at its end, a model
+    /// that reached a terminal condition): the standard has the master ask
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`; when it says so (or the FMU cannot answer) the
+    /// result is [`Step::Terminated`], as in fmpy. FMI 3.0: `fmi3DoStep` says so itself
+    /// (`terminateSimulation`, with `lastSuccessfulTime`), whatever its status but an error.
+    /// A step discarded without termination would have to be repeated with a smaller size,
+    /// which a fixed-step master cannot do: an error.
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
+        let (name, terminated, last) = match &self.fmu.api {
+            Binding::Fmi2(api) => {
+                // SAFETY: live instance.
+                let s = self.call("fmi2DoStep", t, || unsafe { (api.do_step)(self.c, t, h, 1) });
+                if Status::from(s) != Status::Discard {
+                    self.check("fmi2DoStep", s)?;
+                    self.time = t + h;
+                    return Ok(Step::Completed);
+                }
+                let mut terminated: c_int = 0;
+                // SAFETY: live instance, one output value.
+                let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, || unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
+                let mut last = 0.0;
+                // SAFETY: live instance, one output value.
+                let ls = Status::from(self.call("fmi2GetRealStatus", self.time, || unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
+                ("fmi2DoStep", !(ts <= Status::Warning && terminated == 0), (ls <= Status::Warning).then_some(last))
+            }
+            Binding::Fmi3(api) => {
+                let (mut event, mut terminate, mut early, mut last) = (false, false, false, f64::NAN);
+                // SAFETY: live instance; four output values. (No state is ever set back.)
+                let s = self.call("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
+                if Status::from(s) != Status::Discard {
+                    self.check("fmi3DoStep", s)?;
+                    if !terminate {
+                        self.time = t + h;
+                        return Ok(Step::Completed);
+                    }
+                }
+                ("fmi3DoStep", terminate, Some(last))
+            }
+        };
+        if !terminated {
+            return Err(Error::Usage {
+                instance: self.name.clone(),
+                message: format!(
+                    "{name} returned Discard at t = {t} s without ending the simulation: the step would have to be repeated with a smaller size, which this fixed-step master does not do"
+                ),
+            });
+        }
+        Ok(Step::Terminated { last_successful_time: last.filter(|x| x.is_finite()) })
+    }
+
+    pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
+        let mut p: *const c_char = std::ptr::null();
+        let name = self.named("fmi2GetString", "fmi3GetString");
+        // SAFETY: one-element arrays; the FMU owns the string until its next call.
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.get_string)(self.c, &vr, 1, &mut p) },
+            Binding::Fmi3(api) => unsafe { (api.get_string)(self.c, &vr, 1, &mut p, 1) },
+        });
+        self.check(name, s)?;
+        if p.is_null() {
+            return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
+        }
+        // SAFETY: a non-NULL string is NUL-terminated, the FMU's until its next call.
+        let bytes = unsafe { CStr::from_ptr(p) }.to_bytes();
+        match std::str::from_utf8(bytes) {
+            Ok(text) => Ok(text.to_owned()),
+            Err(_) => Err(self.bad_string(vr, format!("bytes that are not UTF-8 ({} of them, from {})", bytes.len(), bytes.iter().take(16).flat_map(|b| std::ascii::escape_default(*b)).map(char::from).collect::<String>()))),
+        }
+    }
+
+    /// A String the FMU gave that cannot be used (recorded as "" or with U+FFFD it would be a
+    /// wrong result), naming the variable and the time.
+    #[cold]
+    #[inline(never)]
+    fn bad_string(&self, vr: u32, what: String) -> Error {
+        let var = self.fmu.md.variables().iter().find(|v| v.value_reference == vr && v.var_type() == Some(VarType::String)).map_or_else(|| format!("value reference {vr}"), |v| format!("'{}'", v.name));
+        Error::Usage { instance: self.name.clone(), message: format!("{} gave {what} for {var} at t = {} s", self.named("fmi2GetString", "fmi3GetString"), self.time) }
+    }
+
+    /// Real (FMI 2.0) or Float64 (FMI 3.0) values.
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        if vrs.len() != out.len() {
+            return Err(self.lengths_differ("get_real"));
+        }
+        let name = self.named("fmi2GetReal", "fmi3GetFloat64");
+        // SAFETY: arrays of vrs.len() elements (scalar variables: one value each).
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
+            Binding::Fmi3(api) => unsafe { (api.get_float64)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len()) },
+        });
+        self.check(name, s).map(drop)
+    }
+
+    /// Real (FMI 2.0) or Float64 (FMI 3.0) values.
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(self.lengths_differ("set_real"));
+        }
+        let name = self.named("fmi2SetReal", "fmi3SetFloat64");
+        // SAFETY: arrays of vrs.len() elements.
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) },
+            Binding::Fmi3(api) => unsafe { (api.set_float64)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len()) },
+        });
+        self.check(name, s).map(drop)
+    }
+
+    /// An Integer (FMI 2.0) or Int32 (FMI 3.0).
+    #[inline]
+    pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
+        match &self.fmu.api {
+            Binding::Fmi2(api) => {
+                let mut v = 0;
+                // SAFETY: one-element arrays.
+                let s = self.call("fmi2GetInteger", self.time, || unsafe { (api.get_integer)(self.c, &vr, 1, &mut v) });
+                self.check("fmi2GetInteger", s).map(|_| v)
+            }
+            Binding::Fmi3(api) => Ok(get3!(self, api, get_int32, "fmi3GetInt32", vr, i32)),
+        }
+    }
+
+    /// An Integer (FMI 2.0) or Int32 (FMI 3.0).
+    #[inline]
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Error> {
+        match &self.fmu.api {
+            Binding::Fmi2(api) => {
+                // SAFETY: one-element arrays.
+                let s = self.call("fmi2SetInteger", self.time, || unsafe { (api.set_integer)(self.c, &vr, 1, &value) });
+                self.check("fmi2SetInteger", s).map(drop)
+            }
+            Binding::Fmi3(api) => set3!(self, api, set_int32, "fmi3SetInt32", vr, value),
+        }
+    }
+
+    #[inline]
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
+        match &self.fmu.api {
+            Binding::Fmi2(api) => {
+                let mut v = 0;
+                // SAFETY: one-element arrays.
+                let s = self.call("fmi2GetBoolean", self.time, || unsafe { (api.get_boolean)(self.c, &vr, 1, &mut v) });
+                self.check("fmi2GetBoolean", s).map(|_| v != 0)
+            }
+            Binding::Fmi3(api) => {
+                // (read as a byte: a C bool the FMU wrote as another value than 0 or 1 is
+                // true, as in C, and never an invalid Rust bool)
+                let mut v = [0u8];
+                // SAFETY: one value reference, one value of the size of C's bool.
+                let s = self.call("fmi3GetBoolean", self.time, || unsafe { (api.get_boolean)(self.c, &vr, 1, v.as_mut_ptr().cast(), 1) });
+                self.check("fmi3GetBoolean", s).map(|_| v[0] != 0)
+            }
+        }
+    }
+
+    #[inline]
+    pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
+        match &self.fmu.api {
+            Binding::Fmi2(api) => {
+                let v = c_int::from(value);
+                // SAFETY: one-element arrays.
+                let s = self.call("fmi2SetBoolean", self.time, || unsafe { (api.set_boolean)(self.c, &vr, 1, &v) });
+                self.check("fmi2SetBoolean", s).map(drop)
+            }
+            Binding::Fmi3(api) => set3!(self, api, set_boolean, "fmi3SetBoolean", vr, value),
+        }
+    }
+
+    pub fn set_string(&mut self, vr: u32, value: &str) -> Result<(), Error> {
+        let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
+        let p = v.as_ptr();
+        let name = self.named("fmi2SetString", "fmi3SetString");
+        // SAFETY: one-element arrays; v lives across the call.
+        let s = self.call(name, self.time, || match &self.fmu.api {
+            Binding::Fmi2(api) => unsafe { (api.set_string)(self.c, &vr, 1, &p) },
+            Binding::Fmi3(api) => unsafe { (api.set_string)(self.c, &vr, 1, &p, 1) },
+        });
+        self.check(name, s).map(drop)
+    }
+
+    /// A Binary's bytes (FMI 3.0).
+    pub fn get_binary(&mut self, vr: u32) -> Result<Vec<u8>, Error> {
+        let Binding::Fmi3(api) = &self.fmu.api else { return Err(self.no_such(ValueType::Binary, vr, "read in FMI 2.0")) };
+        let (mut size, mut p): (usize, *const u8) = (0, std::ptr::null());
+        // SAFETY: one value reference, one size and one pointer out.
+        let s = self.call("fmi3GetBinary", self.time, || unsafe { (api.get_binary)(self.c, &vr, 1, &mut size, &mut p, 1) });
+        self.check("fmi3GetBinary", s)?;
+        if p.is_null() {
+            return if size == 0 { Ok(Vec::new()) } else { Err(self.no_such(ValueType::Binary, vr, &format!("read: fmi3GetBinary gave {size} bytes at a NULL pointer"))) };
+        }
+        // SAFETY: the FMU gave `size` bytes at p, its own until its next call.
+        Ok(unsafe { std::slice::from_raw_parts(p, size) }.to_vec())
+    }
+
+    /// Sets a Binary's bytes (FMI 3.0).
+    pub fn set_binary(&mut self, vr: u32, bytes: &[u8]) -> Result<(), Error> {
+        let Binding::Fmi3(api) = &self.fmu.api else { return Err(self.no_such(ValueType::Binary, vr, "set in FMI 2.0")) };
+        let (size, p) = (bytes.len(), bytes.as_ptr());
+        // SAFETY: one value reference, one size and one pointer to `size` bytes alive across the call.
+        let s = self.call("fmi3SetBinary", self.time, || unsafe { (api.set_binary)(self.c, &vr, 1, &size, &p, 1) });
+        self.check("fmi3SetBinary", s).map(drop)
+    }
+
+    /// The value of a variable of a numeric `kind` (a float, an integer, a Boolean as 0 or 1,
+    /// an Enumeration's integer) as a double: exact for every kind but the 64-bit integers,
+    /// which are an error where a double cannot hold them (they are read as text, see
+    /// [`Slave::get_text`]).
+    #[inline]
+    pub fn get_number(&mut self, vr: u32, kind: ValueType) -> Result<f64, Error> {
+        use ValueType as T;
+        let api = match &self.fmu.api {
+            Binding::Fmi2(_) => {
+                return match kind {
+                    T::Float64 => {
+                        let mut v = [0.0];
+                        self.get_real(&[vr], &mut v)?;
+                        Ok(v[0])
+                    }
+                    T::Int32 | T::Enumeration => Ok(f64::from(self.get_integer(vr)?)),
+                    T::Boolean => Ok(f64::from(u8::from(self.get_boolean(vr)?))),
+                    other => Err(self.no_such(other, vr, "read as a number in FMI 2.0")),
+                };
+            }
+            Binding::Fmi3(api) => api,
+        };
+        let wide = |slave: &Self, v: i128| -> Result<f64, Error> {
+            // within ±2^53 a double holds every integer
+            if v.unsigned_abs() <= 1 << 53 { Ok(v as f64) } else { Err(slave.no_such(kind, vr, &format!("read as a double (its value {v} is not one)"))) }
+        };
+        Ok(match kind {
+            T::Float32 => f64::from(get3!(self, api, get_float32, "fmi3GetFloat32", vr, f32)),
+            T::Float64 => get3!(self, api, get_float64, "fmi3GetFloat64", vr, f64),
+            T::Int8 => f64::from(get3!(self, api, get_int8, "fmi3GetInt8", vr, i8)),
+            T::UInt8 => f64::from(get3!(self, api, get_uint8, "fmi3GetUInt8", vr, u8)),
+            T::Int16 => f64::from(get3!(self, api, get_int16, "fmi3GetInt16", vr, i16)),
+            T::UInt16 => f64::from(get3!(self, api, get_uint16, "fmi3GetUInt16", vr, u16)),
+            T::Int32 => f64::from(get3!(self, api, get_int32, "fmi3GetInt32", vr, i32)),
+            T::UInt32 => f64::from(get3!(self, api, get_uint32, "fmi3GetUInt32", vr, u32)),
+            // FMI 3.0: an Enumeration is an Int64
+            T::Int64 | T::Enumeration => wide(self, i128::from(get3!(self, api, get_int64, "fmi3GetInt64", vr, i64)))?,
+            T::UInt64 => wide(self, i128::from(get3!(self, api, get_uint64, "fmi3GetUInt64", vr, u64)))?,
+            T::Boolean => f64::from(u8::from(self.get_boolean(vr)?)),
+            T::String | T::Binary => return Err(self.no_such(kind, vr, "read as a number")),
+        })
+    }
+
+    /// Sets a variable of a numeric `kind` from a double: a Float32 takes the nearest float; an
+    /// integer (FMI 3.0) must be one of its type (else an error naming the variable); a Boolean
+    /// is true where `v` is not 0. FMI 2.0 Integers take `v` as C converts it, as always.
+    #[inline]
+    pub fn set_number(&mut self, vr: u32, kind: ValueType, v: f64) -> Result<(), Error> {
+        use ValueType as T;
+        let api = match &self.fmu.api {
+            Binding::Fmi2(_) => {
+                return match kind {
+                    T::Float64 => self.set_real(&[vr], &[v]),
+                    T::Int32 | T::Enumeration => self.set_integer(vr, v as i32),
+                    T::Boolean => self.set_boolean(vr, v != 0.0),
+                    other => Err(self.no_such(other, vr, "set as a number in FMI 2.0")),
+                };
+            }
+            Binding::Fmi3(api) => api,
+        };
+        match kind {
+            T::Float32 => set3!(self, api, set_float32, "fmi3SetFloat32", vr, v as f32),
+            T::Float64 => set3!(self, api, set_float64, "fmi3SetFloat64", vr, v),
+            T::Int8 => set3!(self, api, set_int8, "fmi3SetInt8", vr, exact!(self, v, i8, kind, vr)),
+            T::UInt8 => set3!(self, api, set_uint8, "fmi3SetUInt8", vr, exact!(self, v, u8, kind, vr)),
+            T::Int16 => set3!(self, api, set_int16, "fmi3SetInt16", vr, exact!(self, v, i16, kind, vr)),
+            T::UInt16 => set3!(self, api, set_uint16, "fmi3SetUInt16", vr, exact!(self, v, u16, kind, vr)),
+            T::Int32 => set3!(self, api, set_int32, "fmi3SetInt32", vr, exact!(self, v, i32, kind, vr)),
+            T::UInt32 => set3!(self, api, set_uint32, "fmi3SetUInt32", vr, exact!(self, v, u32, kind, vr)),
+            T::Int64 | T::Enumeration => set3!(self, api, set_int64, "fmi3SetInt64", vr, exact!(self, v, i64, kind, vr)),
+            T::UInt64 => set3!(self, api, set_uint64, "fmi3SetUInt64", vr, exact!(self, v, u64, kind, vr)),
+            T::Boolean => self.set_boolean(vr, v != 0.0),
+            T::String | T::Binary => Err(self.no_such(kind, vr, "set as a number")),
+        }
+    }
+
+    /// The value of a variable as text, exact for every kind: a String as it is, a Binary in
+    /// hexadecimal, an integer in decimal (a 64-bit one read as such, never through a
+    /// double), another number as results.csv writes it.
+    pub fn get_text(&mut self, vr: u32, kind: ValueType) -> Result<String, Error> {
+        use ValueType as T;
+        match (kind, &self.fmu.api) {
+            (T::String, _) => self.get_string(vr),
+            (T::Binary, _) => Ok(fmi3::hex(&self.get_binary(vr)?)),
+            (T::Int64, Binding::Fmi3(api)) => Ok(get3!(self, api, get_int64, "fmi3GetInt64", vr, i64).to_string()),
+            (T::UInt64, Binding::Fmi3(api)) => Ok(get3!(self, api, get_uint64, "fmi3GetUInt64", vr, u64).to_string()),
+            (T::Enumeration, Binding::Fmi3(api)) => Ok(get3!(self, api, get_int64, "fmi3GetInt64", vr, i64).to_string()),
+            _ => Ok(crate::csvout::csv_number(self.get_number(vr, kind)?)),
+        }
+    }
+
+    /// Sets a variable from text as [`Slave::get_text`] writes it: a String as it is, a Binary
+    /// from hexadecimal, an integer from decimal (checked against its type's range).
+    pub fn set_text(&mut self, vr: u32, kind: ValueType, text: &str) -> Result<(), Error> {
+        use ValueType as T;
+        match kind {
+            T::String => return self.set_string(vr, text),
+            T::Binary => {
+                let bytes = fmi3::unhex(text).map_err(|m| self.unfit(kind, vr, &m))?;
+                return self.set_binary(vr, &bytes);
+            }
+            _ => {}
+        }
+        let Some((lo, hi)) = kind.integer_range() else { return Err(self.no_such(kind, vr, "set from text")) };
+        let v = text.trim().parse::<i128>().ok().filter(|v| (lo..=hi).contains(v)).ok_or_else(|| self.unfit(kind, vr, &format!("'{text}'")))?;
+        match (kind, &self.fmu.api) {
+            (T::Int64 | T::Enumeration, Binding::Fmi3(api)) => set3!(self, api, set_int64, "fmi3SetInt64", vr, v as i64),
+            (T::UInt64, Binding::Fmi3(api)) => set3!(self, api, set_uint64, "fmi3SetUInt64", vr, v as u64),
+            // (every other integer is exact as a double)
+            _ => self.set_number(vr, kind, v as f64),
+        }
+    }
+
+    /// The value reference of a variable, or an error naming it.
+    pub fn vr(&self, name: &str) -> Result<u32, Error> {
+        self.fmu.variable(name).map(|(vr, _)| vr).ok_or_else(|| Error::Usage {
+            instance: self.name.clone(),
+            message: format!("{} has no variable '{name}'", self.fmu.path.display()),
+        })
+    }
+}
