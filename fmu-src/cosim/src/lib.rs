@@ -542,9 +542,12 @@ impl Fmu {
         if !plain_file_name(&id) {
             return Err(err(format!("the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own")));
         }
-        let lib = dir.path().join("binaries").join("linux64").join(format!("{id}.so"));
+        // the platform folder: FMI 2.0's name, or FMI 3.0's tuple (FMI 3.0, 2.5.1.1)
+        let platform = if fmi3 { format!("{}-linux", std::env::consts::ARCH) } else { "linux64".to_owned() };
+        let so = format!("binaries/{platform}/{id}.so");
+        let lib = dir.path().join(&so);
         if !lib.is_file() {
-            return Err(err(format!("no binary for this platform: binaries/linux64/{id}.so is missing")));
+            return Err(err(format!("no binary for this platform: {so} is missing")));
         }
         let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
         guard::install();
@@ -556,7 +559,7 @@ impl Fmu {
         if handle.is_null() {
             // SAFETY: dlerror returns a message or NULL.
             let why = c_text(unsafe { libc::dlerror() });
-            return Err(err(format!("cannot load binaries/linux64/{id}.so: {why}")));
+            return Err(err(format!("cannot load {so}: {why}")));
         }
         let required: &[&str] = if fmi3 { &fmi3::REQUIRED_SYMBOLS } else { &REQUIRED_SYMBOLS };
         let missing: Vec<&str> = required
@@ -571,7 +574,7 @@ impl Fmu {
         if !missing.is_empty() {
             // SAFETY: handle is live and unused.
             unsafe { libc::dlclose(handle) };
-            return Err(err(format!("binaries/linux64/{id}.so does not export {}", missing.join(", "))));
+            return Err(err(format!("{so} does not export {}", missing.join(", "))));
         }
         macro_rules! sym {
             ($name:literal) => {{

@@ -65,6 +65,23 @@ pub struct System {
     pub stop_time: Option<f64>,
 }
 
+impl System {
+    /// A system of the one FMU `file` (described by `md`), run alone: one component named by
+    /// its model identifier, nothing connected, its inputs at their start values (as fmpy's
+    /// `simulate_fmu` runs an FMU), over its `DefaultExperiment` where it has one.
+    pub fn of_fmu(md: &hev_model_description::ModelDescription, file: &std::path::Path) -> System {
+        let name = md.model_identifier().unwrap_or(md.model_name.as_str()).to_owned();
+        let de = md.default_experiment.clone().unwrap_or_default();
+        System {
+            name: name.clone(),
+            components: vec![Component { name, source: file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(), parameters: Vec::new() }],
+            start_time: de.start_time.unwrap_or(0.0),
+            stop_time: de.stop_time,
+            ..System::default()
+        }
+    }
+}
+
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }

@@ -2,7 +2,8 @@
 //!
 //! - `hev simulate --vehicle parallel --strategy mixed --cycle NEDC --out DIR`
 //! - `hev export-ssp --out DIR`: the thesis's vehicles as SSP 1.0 archives (for any SSP tool)
-//! - `hev run SYSTEM.ssp --stop T --out DIR`: any SSP system of FMI 2.0 Co-Simulation FMUs
+//! - `hev run SYSTEM.ssp --stop T --out DIR`: any SSP system of FMI 2.0 and 3.0 Co-Simulation
+//!   FMUs, or one `.fmu` alone
 //! - `hev reproduce chapter3 --out DIR`: the thesis's chapter 3 table and figures
 
 use clap::{Parser, Subcommand};
@@ -142,9 +143,11 @@ enum Command {
         #[arg(long, default_value = "sized")]
         machines: Machines,
     },
-    /// Run any SSP 1.0 system of FMI 2.0 Co-Simulation FMUs; records every output.
+    /// Run any SSP 1.0 system of FMI 2.0 and 3.0 Co-Simulation FMUs, or one FMU alone (its
+    /// inputs at their start values, over its DefaultExperiment, as fmpy's simulate_fmu);
+    /// records every output.
     Run {
-        /// The SSP archive (.ssp) to run.
+        /// The SSP archive (.ssp) to run, or an FMU (.fmu).
         ssp: PathBuf,
         #[command(flatten)]
         steps: StepArgs,
@@ -339,22 +342,37 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let every = check::output_every(output_interval, step)?;
             let dir = cosim::private_tempdir("hev-ssp").map_err(|e| format!("cannot create a temporary folder: {e}"))?;
-            let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
+            // one FMU alone is opened first: its description gives the system's times
+            let single = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
+            let (system, fmus, opened) = if single {
+                let loaded = Loaded::open(std::slice::from_ref(&path)).map_err(|e| e.to_string())?;
+                let md = loaded.fmu(0).map(|f| f.model_description()).ok_or("the FMU did not open")?;
+                (ssp::System::of_fmu(md, &path), vec![path.clone()], Some(loaded))
+            } else {
+                let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
+                (system, fmus, None)
+            };
+            let kind = if single { "FMU" } else { "SSP" };
             if !system.start_time.is_finite() {
                 return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
             }
             let (stop, what) = match (stop, system.stop_time) {
                 (Some(s), _) => (s, format!("--stop {s} s")),
-                (None, Some(s)) => (s, format!("the SSP's stopTime {s} s")),
-                (None, None) => return Err("no --stop and no stopTime in the SSP's DefaultExperiment".into()),
+                (None, Some(s)) => (s, format!("the {kind}'s stopTime {s} s")),
+                (None, None) => return Err(format!("no --stop and no stopTime in the {kind}'s DefaultExperiment")),
             };
             if !(stop.is_finite() && stop > system.start_time) {
                 return Err(format!("{what} is not after the start time {} s", system.start_time));
             }
             check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
-            let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
-            let loaded = Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?;
+            let loaded = match opened {
+                Some(loaded) => loaded,
+                None => {
+                    let names: Vec<PathBuf> = system.components.iter().map(|c| path.join(&c.source)).collect();
+                    Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?
+                }
+            };
             // every output (Strings too) and the system's outputs
             let record = master::outputs(&system, &loaded);
             // The one thing results.csv cannot represent: a column name twice (a reader such as
@@ -383,8 +401,9 @@ fn run(cli: Cli) -> Result<(), String> {
                 ));
             }
             if let Some(end) = &stats.ended_early {
-                // An FMU's own end of the simulation (fmi2Discard with fmi2Terminated) is a
-                // result, as in fmpy: exit 0, but never passed off as a run to the stop time.
+                // An FMU's own end of the simulation (fmi2Discard with fmi2Terminated, FMI 3.0's
+                // terminateSimulation) is a result, as in fmpy: exit 0, but never passed off as
+                // a run to the stop time.
                 let msg = format!("{end}: the run ended before the stop time {stop} s; results up to t = {} s", stats.end_time);
                 eprintln!("hev: {msg}");
                 println!("ENDED EARLY: {msg}");
