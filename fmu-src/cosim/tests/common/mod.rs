@@ -1,6 +1,6 @@
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-//! What the integration tests share: Probe.fmu (a small FMU in C, `tests/probe/`), zip and SSP
-//! writing.
+//! What the integration tests share: Probe.fmu and Probe3.fmu (small FMI 2.0 and 3.0 FMUs in C,
+//! `tests/probe/`, `tests/probe3/`), zip and SSP writing.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,6 +30,36 @@ pub fn probe() -> PathBuf {
         fmu
     })
     .clone()
+}
+
+/// Probe3.fmu, the FMI 3.0 test FMU (`tests/probe3/`, compiled against the standard's headers
+/// there), built once per test process like [`probe`].
+pub fn probe3() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| build_probe3("Probe3", &|md| md.to_owned())).clone()
+}
+
+/// Probe3 built as `file`.fmu with its description edited by `md` (e.g. another start value).
+pub fn build_probe3(file: &str, md: &dyn Fn(&str) -> String) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe3");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe3-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let so = dir.join(format!("{file}.so"));
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let st = std::process::Command::new(&cc)
+        .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(&src)
+        .arg("-o")
+        .arg(&so)
+        .arg(src.join("probe3.c"))
+        .status()
+        .unwrap_or_else(|e| panic!("{cc}: {e}"));
+    assert!(st.success(), "compiling probe3.c failed");
+    let fmu = dir.join(format!("{file}.fmu"));
+    let text = md(&std::fs::read_to_string(src.join("modelDescription.xml")).unwrap());
+    let lib = format!("binaries/{}-linux/Probe3.so", std::env::consts::ARCH);
+    zip_files(&fmu, &[("modelDescription.xml", text.into_bytes()), (lib.as_str(), std::fs::read(&so).unwrap())]);
+    fmu
 }
 
 pub fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {
