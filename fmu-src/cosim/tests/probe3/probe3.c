@@ -13,6 +13,12 @@
 #include <string.h>
 #include "fmi3Functions.h"
 
+/* stop_at's start value (modelDescription.xml has the same): another for a variant that ends
+ * early under a master which sets no start value, as fmpy's simulate_fmu */
+#ifndef PROBE3_STOP_AT
+#define PROBE3_STOP_AT 1e9
+#endif
+
 enum { CREATED, INIT, STEP, TERMINATED };
 
 typedef struct {
@@ -56,7 +62,7 @@ static void set_defaults(Probe *p) {
     p->state = CREATED;
     p->time = 0;
     p->gain = 2;
-    p->stop_at = 1e9;
+    p->stop_at = PROBE3_STOP_AT;
     p->f32_in = 0.25f;
     p->f64_in = 1.5;
     p->i8_in = -100;

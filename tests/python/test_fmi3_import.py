@@ -1,0 +1,100 @@
+"""`hev run` on one FMI 3.0 Co-Simulation FMU against fmpy's simulate_fmu (fmpy 0.3.32).
+
+Probe3, the FMI 3.0 C test FMU of cosim's tests (fmu-src/cosim/tests/probe3, compiled here
+against the standard's headers there): every scalar type, each output its input moved by the
+steps taken. Both masters run it alone at the same step, its inputs at their start values:
+every value fmpy records (the numbers and Booleans, Int64 and UInt64 as numpy's 64-bit
+integers) is identical in results.csv, row by row, and so are the String and Binary outputs
+(which simulate_fmu does not record) read through fmpy's FMU3Slave. A variant whose
+`stop_at` is 0.35 s ends both runs with the step that reaches it (terminateSimulation).
+"""
+import csv
+import platform
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from conftest import ROOT
+from test_whole_vehicle import hev
+
+PROBE3 = ROOT / "fmu-src" / "cosim" / "tests" / "probe3"
+
+
+def build(tmp, name, stop_at=None):
+    """Probe3 as tmp/name.fmu; `stop_at` its start value in the C code and the description."""
+    so = tmp / f"{name}.so"
+    defines = [f"-DPROBE3_STOP_AT={stop_at}"] if stop_at is not None else []
+    subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Werror", *defines,
+                    "-I", str(PROBE3), "-o", str(so), str(PROBE3 / "probe3.c")], check=True)
+    md = (PROBE3 / "modelDescription.xml").read_text()
+    if stop_at is not None:
+        md = md.replace('name="stop_at" valueReference="30" causality="parameter" variability="fixed" start="1e9"',
+                        f'name="stop_at" valueReference="30" causality="parameter" variability="fixed" start="{stop_at}"')
+    fmu = tmp / f"{name}.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", md)
+        z.write(so, f"binaries/{platform.machine()}-linux/Probe3.so")
+    return fmu
+
+
+def hev_rows(fmu, out, step, stop):
+    stdout = hev("run", fmu, "--step", step, "--output-interval", step, "--stop", stop, "--out", out)
+    with open(out / "results.csv") as f:
+        rows = list(csv.reader(f))
+    return stdout, rows[0], rows[1:]
+
+
+def same_value(text, value):
+    """A results.csv field is exactly fmpy's value (an integer as the integer, a float as the
+    same double, a Boolean as 0 or 1)."""
+    if isinstance(value, (np.bool_, bool)):
+        return text == ("1" if value else "0")
+    if isinstance(value, np.integer):
+        return int(text) == int(value)
+    return float(text) == float(value)
+
+
+@pytest.mark.parametrize("stop_at", [None, 0.35])
+def test_hev_run_of_an_fmi3_fmu_is_fmpys_simulate_fmu(tmp_path, stop_at):
+    fmu = build(tmp_path, "Probe3", stop_at)
+    assert validate_fmu(str(fmu)) == []
+    step, stop = 0.1, 1.0
+    ref = simulate_fmu(str(fmu), stop_time=stop, output_interval=step)
+    stdout, header, rows = hev_rows(fmu, tmp_path / "out", step, stop)
+    # fmpy records the step to 0.4 s that ended it, and stops: so does hev run
+    assert len(rows) == len(ref) == (5 if stop_at else 11), (len(rows), len(ref))
+    if stop_at:
+        assert "ENDED EARLY" in stdout and "(fmi3DoStep's terminateSimulation)" in stdout, stdout
+    columns = {h: i for i, h in enumerate(header)}
+    names = ref.dtype.names
+    assert len(names) == 14  # time and the 13 outputs fmpy records (not the String, the Binary)
+    for name in names:
+        col = columns["time" if name == "time" else f"Probe3.{name}"]
+        for k, (row, r) in enumerate(zip(rows, ref)):
+            assert same_value(row[col], r[name]), (name, k, row[col], r[name])
+    # the texts, by fmpy's FMI 3.0 slave stepped alike
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU3Slave(guid=md.guid, unzipDirectory=str(extract(fmu, tmp_path / "x")), modelIdentifier="Probe3", instanceName="p")
+    slave.instantiate()
+    slave.enterInitializationMode(startTime=0.0, stopTime=stop)
+    slave.exitInitializationMode()
+    texts = []
+    for k in range(len(rows)):
+        texts.append((slave.getString([vr["s_out"]])[0], slave.getBinary([vr["bin_out"]])[0].hex()))
+        if k + 1 < len(rows):
+            slave.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
+    slave.terminate()
+    slave.freeInstance()
+    assert [(row[columns["Probe3.s_out"]], row[columns["Probe3.bin_out"]]) for row in rows] == texts
+
+
+def extract(fmu, dest):
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(dest)
+    return dest
