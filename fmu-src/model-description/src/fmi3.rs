@@ -48,6 +48,8 @@ struct Pending {
     attrs: Attrs,
     line: usize,
     start_child: Option<String>,
+    /// Its `Alias` children: other names of the same variable (name, description).
+    aliases: Vec<(String, Option<String>)>,
 }
 
 /// Everything read, before it is put together.
@@ -63,6 +65,8 @@ struct Read {
     categories: Vec<Category>,
     default_experiment: Option<Attrs>,
     variables: Vec<ScalarVariable>,
+    /// The names that are aliases (they share their variable's value reference).
+    aliases: HashSet<String>,
     /// Sentences naming what this master does not run.
     refused: Vec<String>,
     problems: Vec<String>,
@@ -112,7 +116,7 @@ pub fn parse(text: &str, origin: &str) -> Result<ModelDescription, Error> {
             ([_, "ModelVariables"], t) => {
                 let name = attrs.get("name").unwrap_or("").to_owned();
                 match ValueType::from_name(t) {
-                    Some(ty) => pending = Some(Pending { ty, attrs, line, start_child: None }),
+                    Some(ty) => pending = Some(Pending { ty, attrs, line, start_child: None, aliases: Vec::new() }),
                     None if t == "Clock" => r.refused.push(format!("variable '{name}' is a Clock: clocks are not supported by this master")),
                     None => r.problems.push(format!("variable '{name}' (line {line}): '{t}' is no FMI 3.0 variable type")),
                 }
@@ -124,6 +128,11 @@ pub fn parse(text: &str, origin: &str) -> Result<ModelDescription, Error> {
                 if let Some(p) = pending.take() {
                     let name = p.attrs.get("name").unwrap_or("");
                     r.refused.push(format!("variable '{name}' is an array (it has a Dimension): arrays are not supported by this master"));
+                }
+            }
+            ([_, "ModelVariables", _], "Alias") => {
+                if let Some(p) = pending.as_mut() {
+                    p.aliases.push((attrs.owned("name").unwrap_or_default(), attrs.owned("description")));
                 }
             }
             ([_, "ModelVariables", _], "Start") => {
@@ -168,7 +177,15 @@ impl Read {
     fn finish_variable(&mut self, p: Option<Pending>) {
         let Some(p) = p else { return };
         match variable(&p, &self.type_units) {
-            Ok(Some(v)) => self.variables.push(v),
+            Ok(Some(v)) => {
+                // FMI 3.0, 2.4.7.5: an alias is the variable under another name (its
+                // displayUnit, a presentation, is not read)
+                for (name, description) in &p.aliases {
+                    self.aliases.insert(name.clone());
+                    self.variables.push(ScalarVariable { name: name.clone(), description: description.clone(), ..v.clone() });
+                }
+                self.variables.push(v);
+            }
             Ok(None) => {
                 let name = p.attrs.get("name").unwrap_or("");
                 self.refused.push(format!("variable '{name}' is a structural parameter: structural parameters are not supported by this master"));
@@ -217,7 +234,9 @@ impl Read {
                 problems.push(format!("two variables are named '{}'", v.name));
             }
             // FMI 3.0, 2.4.7: a value reference identifies one variable (aliases are Alias elements)
-            if let Some(other) = vrs.insert(v.value_reference, &v.name) {
+            if !self.aliases.contains(&v.name)
+                && let Some(other) = vrs.insert(v.value_reference, &v.name)
+            {
                 problems.push(format!("value reference {} of '{}' is also that of '{other}' (FMI 3.0 value references are unique)", v.value_reference, v.name));
             }
         }
@@ -382,7 +401,7 @@ mod tests {
   <ModelVariables>
     <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
     <Float32 name="x" valueReference="1" causality="input" start="0.5"/>
-    <Float64 name="len" valueReference="2" causality="output" declaredType="Length"/>
+    <Float64 name="len" valueReference="2" causality="output" declaredType="Length"><Alias name="len_ft" displayUnit="ft"/></Float64>
     <UInt64 name="big" valueReference="3" causality="output" start="18446744073709551615" initial="exact" variability="discrete"/>
     <Int8 name="i8" valueReference="4" causality="parameter" variability="fixed" start="-128"/>
     <Boolean name="b" valueReference="5" causality="input" start="true"/>
@@ -403,6 +422,8 @@ mod tests {
         let types: Vec<&str> = names.iter().map(|n| ty(n).name()).collect();
         assert_eq!(types, ["Float64", "Float32", "Float64", "UInt64", "Int8", "Boolean", "String", "Binary", "Enumeration"]);
         assert_eq!(md.variable("len").unwrap().unit(), Some("m"), "the unit of its declared type");
+        let alias = md.variable("len_ft").unwrap();
+        assert_eq!((alias.value_reference, alias.causality, alias.value_type()), (2, Causality::Output, Some(ValueType::Float64)), "an Alias is its variable");
         assert_eq!(md.variable("x").unwrap().start(), Some(crate::Start::Real(0.5)));
         assert_eq!(md.variable("s").unwrap().start(), Some(crate::Start::String("hi".into())));
         assert_eq!(md.variable("bin").unwrap().start(), Some(crate::Start::String("666f6f".into())));
