@@ -165,3 +165,42 @@ fn what_fmi_3_has_and_this_master_does_not_run_is_refused_by_name() {
     let e = cosim::Fmu::open(&clock).err().unwrap().to_string();
     assert!(e.contains("variable 'tick' is a Clock: clocks are not supported"), "{e}");
 }
+
+/// An SSP archive holding an FMI 2.0 and an FMI 3.0 FMU, as a user's tool writes it: its
+/// components bound by ssv parameters of either version (Probe3's Int16 input 1234 from an
+/// `ssv:Integer`, Probe's label), connected through the SSD, run to its DefaultExperiment's stop.
+#[test]
+fn an_ssp_mixes_fmi_2_and_3_fmus() {
+    let tmp = tempfile::tempdir().unwrap();
+    let body = r#"<ssd:Elements>
+  <ssd:Component name="three" type="application/x-fmu-sharedlibrary" source="resources/Probe3.fmu">
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="three"><ssv:Parameters>
+      <ssv:Parameter name="i16_in"><ssv:Integer value="1234"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+  </ssd:Component>
+  <ssd:Component name="two" type="application/x-fmu-sharedlibrary" source="resources/Probe.fmu">
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="two"><ssv:Parameters>
+      <ssv:Parameter name="label"><ssv:String value="v2"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+  </ssd:Component>
+</ssd:Elements>
+<ssd:Connections>
+  <ssd:Connection startElement="three" startConnector="i16_out" endElement="two" endConnector="i_in"/>
+  <ssd:Connection startElement="two" startConnector="s_out" endElement="three" endConnector="s_in"/>
+</ssd:Connections>"#;
+    let path = tmp.path().join("mixed.ssp");
+    common::zip_files(
+        &path,
+        &[
+            ("SystemStructure.ssd", common::ssd(body).into_bytes()),
+            ("resources/Probe.fmu", std::fs::read(probe()).unwrap()),
+            ("resources/Probe3.fmu", std::fs::read(probe3()).unwrap()),
+        ],
+    );
+    let (sys, fmus) = cosim::ssp::read_ssp(&path, &tmp.path().join("x")).unwrap();
+    let o = Options { stop: sys.stop_time.unwrap(), ..opts(0.0, Ordering::GaussSeidel, &["two.i_out", "three.s_out"]) };
+    let (stats, csv) = run(&sys, &fmus, &o).unwrap();
+    assert_eq!(stats.steps, 5);
+    // Probe: i_out = count (1) + i_in = three.i16_out = 1234 + 5 steps; three.s_out "v2:" + ":5"
+    assert_eq!(rows(&csv).last().unwrap()[1..], ["1240".to_owned(), "v2::5".to_owned()]);
+}

@@ -1,4 +1,4 @@
-"""`hev run` on one FMI 3.0 Co-Simulation FMU against fmpy's simulate_fmu (fmpy 0.3.32).
+"""`hev run` on one FMU (FMI 3.0 or 2.0) against fmpy's simulate_fmu (fmpy 0.3.32).
 
 Probe3, the FMI 3.0 C test FMU of cosim's tests (fmu-src/cosim/tests/probe3, compiled here
 against the standard's headers there): every scalar type, each output its input moved by the
@@ -7,6 +7,12 @@ every value fmpy records (the numbers and Booleans, Int64 and UInt64 as numpy's 
 integers) is identical in results.csv, row by row, and so are the String and Binary outputs
 (which simulate_fmu does not record) read through fmpy's FMU3Slave. A variant whose
 `stop_at` is 0.35 s ends both runs with the step that reaches it (terminateSimulation).
+The FMI 2.0 Probe (fmu-src/cosim/tests/probe) alone: the same columns as fmpy's, the same values.
+
+The step is 0.125 s, a binary fraction: fmpy steps from t_k by t_(k+1) - t_k, `hev run` by the
+step itself, and an FMU that adds the step to its time (Probe's y = gain x + time) differs in
+the last bit with 0.1 s steps (0.5 + 0.1 is 0.6, fmpy's 0.6000000000000001 - 0.5 added to 0.5
+is 0.6000000000000001); with 0.125 s both are the same sums, so both must agree exactly.
 """
 import csv
 import platform
@@ -20,6 +26,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from conftest import ROOT
+from test_ssp_interop import probe_fmu  # noqa: F401  (the module-scoped fixture)
 from test_whole_vehicle import hev
 
 PROBE3 = ROOT / "fmu-src" / "cosim" / "tests" / "probe3"
@@ -63,11 +70,11 @@ def same_value(text, value):
 def test_hev_run_of_an_fmi3_fmu_is_fmpys_simulate_fmu(tmp_path, stop_at):
     fmu = build(tmp_path, "Probe3", stop_at)
     assert validate_fmu(str(fmu)) == []
-    step, stop = 0.1, 1.0
+    step, stop = 0.125, 1.0
     ref = simulate_fmu(str(fmu), stop_time=stop, output_interval=step)
     stdout, header, rows = hev_rows(fmu, tmp_path / "out", step, stop)
-    # fmpy records the step to 0.4 s that ended it, and stops: so does hev run
-    assert len(rows) == len(ref) == (5 if stop_at else 11), (len(rows), len(ref))
+    # fmpy records the step to 0.375 s that ended it, and stops: so does hev run
+    assert len(rows) == len(ref) == (4 if stop_at else 9), (len(rows), len(ref))
     if stop_at:
         assert "ENDED EARLY" in stdout and "(fmi3DoStep's terminateSimulation)" in stdout, stdout
     columns = {h: i for i, h in enumerate(header)}
@@ -98,3 +105,16 @@ def extract(fmu, dest):
     with zipfile.ZipFile(fmu) as z:
         z.extractall(dest)
     return dest
+
+
+def test_hev_run_of_an_fmi2_fmu_is_fmpys_simulate_fmu(probe_fmu, tmp_path):  # noqa: F811
+    step, stop = 0.125, 1.0
+    ref = simulate_fmu(str(probe_fmu), stop_time=stop, output_interval=step)
+    _, header, rows = hev_rows(probe_fmu, tmp_path / "out", step, stop)
+    assert len(rows) == len(ref) == 9
+    columns = {h: i for i, h in enumerate(header)}
+    assert len(ref.dtype.names) > 5  # time, Reals, Integers, Booleans
+    for name in ref.dtype.names:
+        col = columns["time" if name == "time" else f"Probe.{name}"]
+        for k, (row, r) in enumerate(zip(rows, ref)):
+            assert same_value(row[col], r[name]), (name, k, row[col], r[name])
