@@ -287,7 +287,8 @@ pub fn outputs(system: &System, loaded: &Loaded) -> Vec<String> {
 /// The value of every connected component input after this master's initialization (the
 /// parameters set, the connected values exchanged until they settle), as `component.input`:
 /// start values that give a master which exchanges nothing during initialization (fmpy.ssp)
-/// the same initial state. String inputs are left out.
+/// the same initial state. String, Binary and 64-bit integer inputs are left out, and so is an
+/// integer an SSP Integer (32 bits) cannot hold.
 pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, Value)>, Error> {
     struct FirstRow(Option<Vec<f64>>);
     impl Recorder for FirstRow {
@@ -313,9 +314,10 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
     for c in system.connections.iter().filter(|c| !c.end_element.is_empty()) {
         let name = format!("{}.{}", c.end_element, c.end_connector);
         let i = by_name.get(c.end_element.as_str()).copied();
-        let ty = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.variable(&c.end_connector)).map(|(_, t)| t);
-        if let Some(ty) = ty
-            && ty != VarType::String
+        let var = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.model_description().variable(&c.end_connector));
+        // (texts, 64-bit integers among them, have no Value an .ssv holds exactly)
+        if let Some((ty, kind)) = var.and_then(|v| v.var_type().zip(v.value_type()))
+            && !kind.is_text()
             && seen.insert(name.clone())
         {
             inputs.push((name, ty));
@@ -337,13 +339,14 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
     Ok(inputs
         .into_iter()
         .zip(row)
-        .map(|((name, ty), v)| {
+        .filter_map(|((name, ty), v)| {
             let value = match ty {
-                VarType::Integer | VarType::Enumeration => Value::Integer(v as i32),
+                // (an SSP Integer is 32 bits: a UInt32 above it is left out, never wrapped)
+                VarType::Integer | VarType::Enumeration => Value::Integer(i32::try_from(v as i64).ok().filter(|&i| f64::from(i) == v)?),
                 VarType::Boolean => Value::Boolean(v != 0.0),
                 _ => Value::Real(v),
             };
-            (name, value)
+            Some((name, value))
         })
         .collect())
 }
