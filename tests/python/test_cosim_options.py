@@ -36,3 +36,26 @@ def test_input_extrapolation_reduces_the_jacobi_error(tmp_path):
         print(ordering, errors)
         assert errors[True][0] < errors[False][0], (ordering, errors)
         assert errors[True][1] < errors[False][1], (ordering, errors)
+
+
+def rows_at(path, times):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {round(float(r["time"]), 9): r for r in rows if round(float(r["time"]), 9) in times}
+
+
+def test_no_ordering_moves_with_the_output_interval(tmp_path):
+    """The output interval chooses which rows are written, not the numbers: 20 s of NEDC at 1 ms
+    recorded every step and every 2 s give the same values at every whole 2 s, bit for bit, with
+    every ordering (Gauss-Seidel moved by 2.7e-4 of the SOC's range in 60 s while it exchanged
+    values before each row)."""
+    times = {float(t) for t in range(2, 21, 2)}
+    for ordering in ("gauss-seidel", "jacobi", "jacobi-iterated"):
+        got = {}
+        for interval in (0.001, 2):
+            out = tmp_path / ordering / str(interval)
+            hev("simulate", "--vehicle", "parallel", "--stop", 20, "--ordering", ordering, "--output-interval", interval,
+                "--no-plots", "--out", out, "--fmu-dir", FMU_DIR)
+            got[interval] = rows_at(out / "results.csv", times)
+        assert set(got[0.001]) == set(got[2]) == times
+        assert got[0.001] == got[2], ordering

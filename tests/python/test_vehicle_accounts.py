@@ -27,13 +27,14 @@ from test_whole_vehicle import hev, read_csv
 
 STOP, STEP = 200.0, 0.01
 CARS = [("parallel", "excluding"), ("parallel", "ecms"), ("series", "series"), ("conventional", "conventional")]
-# The series car with the iterated Jacobi ordering: there every FMU holds over a step the inputs
+# The cars with the iterated Jacobi ordering: there every FMU holds over a step the inputs
 # recorded at its start (exchanged to a fixed point before the row), so the recorded rows are the
-# whole account. With Gauss-Seidel they are not (see
+# whole account. With Gauss-Seidel they are not, for any car, since its rows no longer leak into
+# its steps (the exchange before a row is set back after it; see
 # test_gauss_seidel_soc_departs_from_the_recorded_current_by_a_first_order_term; the fuel
 # likewise, 1.7 % off the integral of the recorded flow at 10 ms), nor with the one-pass `jacobi`,
 # whose rows hold the outputs computed with the previous step's inputs.
-ORDERING = {"series": "jacobi-iterated"}
+ORDERING = {"parallel": "jacobi-iterated", "series": "jacobi-iterated", "conventional": "jacobi-iterated"}
 # the engines the master puts in the cars (fmu-src/master/src/vehicle.rs: the conventional
 # reference car's 2.3 L, the hybrids' 1.15 L)
 DISPLACEMENT_L = {"parallel": 1.15, "series": 1.15, "conventional": 2.3}

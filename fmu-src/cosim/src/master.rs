@@ -42,9 +42,9 @@ pub enum Ordering {
     /// from its sources as they are then: the outputs at t + h of the components already stepped
     /// (direct feedthrough included), at t of the others (the feedback connections: an algebraic
     /// loop is broken there, its value one step late). Before a row is recorded the values are
-    /// exchanged to a fixed point as in [`Ordering::JacobiIterated`]; the sources not stepped yet
-    /// in the next step are read with the inputs that exchange set, so the results depend on the
-    /// output interval (measured in the README).
+    /// exchanged to a fixed point as in [`Ordering::JacobiIterated`], so that a row shows the
+    /// outputs with the inputs they are computed with; the inputs are set back after the row, so
+    /// that the results do not depend on the output interval.
     GaussSeidel,
 }
 
@@ -740,12 +740,27 @@ fn run_inner(
         let done = k + 1;
         // a stop asked between rows (e.g. by a signal) ends the run at this step, recorded
         if done % opts.output_every.max(1) == 0 || done == n_steps || recorder.stop_requested() {
-            // Outputs at t + h with the inputs they were computed with: propagate first (Jacobi
-            // records them as they are after the step, as its peers do).
-            if opts.ordering != Ordering::Jacobi {
-                ex.run(&mut slaves)?;
-            }
+            // Outputs at t + h with the inputs they were computed with: the exchange propagates
+            // first (Jacobi records the values as they are after the step, as its peers do).
+            // Jacobi-iterated starts its next step from its own fixed point; Gauss-Seidel's next
+            // step must start from the inputs it set, not from the exchange's, or the results
+            // would move with the output interval: they are set back after the row.
+            let restore = match opts.ordering {
+                Ordering::Jacobi => None,
+                Ordering::JacobiIterated => {
+                    ex.run(&mut slaves)?;
+                    None
+                }
+                Ordering::GaussSeidel => {
+                    let before = ex.destinations();
+                    ex.run(&mut slaves)?;
+                    Some(before)
+                }
+            };
             record(&mut slaves, opts.start + done as f64 * opts.step, recorder)?;
+            if let Some(before) = restore {
+                ex.set_destinations(&mut slaves, before)?;
+            }
             if recorder.stop_requested() {
                 for s in &mut slaves {
                     s.terminate()?;
@@ -929,6 +944,32 @@ struct Exchange<'a> {
 }
 
 impl Exchange<'_> {
+    /// The values last set into each connection's destination.
+    fn destinations(&self) -> (Vec<Option<f64>>, Vec<Option<String>>) {
+        (self.links.iter().map(|l| l.last).collect(), self.text_links.iter().map(|l| l.last.clone()).collect())
+    }
+
+    /// Sets every destination whose value moved since [`Exchange::destinations`] back to it.
+    fn set_destinations(&mut self, slaves: &mut [Slave], (reals, texts): (Vec<Option<f64>>, Vec<Option<String>>)) -> Result<(), Error> {
+        for (l, before) in self.links.iter_mut().zip(reals) {
+            if let Some(v) = before
+                && l.last.is_none_or(|now| now.to_bits() != v.to_bits())
+            {
+                write(slaves, l.to, v)?;
+                l.last = Some(v);
+            }
+        }
+        for (l, before) in self.text_links.iter_mut().zip(texts) {
+            if let Some(v) = before
+                && l.last.as_ref() != Some(&v)
+            {
+                slaves[l.to.slave].set_string(l.to.vr, &v)?;
+                l.last = Some(v);
+            }
+        }
+        Ok(())
+    }
+
     /// The exchange of [`Ordering::JacobiIterated`] before the step from a communication point
     /// (at the first one the values are those of the initialization's exchange), with the
     /// continuous inputs then extrapolated over the step where asked.
