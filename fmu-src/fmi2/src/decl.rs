@@ -263,6 +263,16 @@ macro_rules! constructors {
                     StartValue::None,
                 )
             }
+            /// A variable the model computes that is neither an input nor an output (an
+            /// internal state an importer may show or record, but not connect).
+            pub const fn local() -> Var<$marker> {
+                var(
+                    VarType::$vt,
+                    Causality::Local,
+                    Variability::$moving,
+                    StartValue::None,
+                )
+            }
         }
     };
 }
