@@ -9,7 +9,8 @@ use std::path::Path;
 
 type Describe = unsafe extern "C" fn(u32, *mut u8, usize) -> usize;
 
-struct Library(*mut c_void);
+/// A shared library loaded with `dlopen`, closed when dropped.
+pub struct Library(*mut c_void);
 
 impl Drop for Library {
     fn drop(&mut self) {
@@ -28,28 +29,39 @@ fn dl_error() -> String {
     unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
 }
 
+impl Library {
+    /// Loads `lib` (running its initializers: a Rust cdylib of this glue has none of its own).
+    pub fn open(lib: &Path) -> Result<Library, Error> {
+        let c_path = CString::new(lib.as_os_str().as_encoded_bytes())
+            .map_err(|_| Error::Message(format!("{}: a path with a NUL byte", lib.display())))?;
+        // SAFETY: see above; the path is NUL-terminated.
+        let handle = unsafe { libc::dlopen(c_path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        if handle.is_null() {
+            return Err(Error::Message(format!("cannot load {}: {}", lib.display(), dl_error())));
+        }
+        Ok(Library(handle))
+    }
+
+    /// The address of `name`, or `None` if the library does not export it.
+    pub fn symbol(&self, name: &str) -> Option<*mut c_void> {
+        let symbol = CString::new(name).ok()?;
+        // SAFETY: the handle is live; the name is NUL-terminated.
+        let f = unsafe { libc::dlsym(self.0, symbol.as_ptr()) };
+        (!f.is_null()).then_some(f)
+    }
+}
+
 /// The model description for each FMI version in `versions` (`None` for a version the binary
 /// does not provide).
 pub fn descriptions(lib: &Path, versions: &[u32]) -> Result<Vec<Option<String>>, Error> {
-    let c_path = CString::new(lib.as_os_str().as_encoded_bytes())
-        .map_err(|_| Error::Message(format!("{}: a path with a NUL byte", lib.display())))?;
-    // SAFETY: loading the library this build produced runs its initializers (a Rust cdylib of
-    // this glue has none of its own).
-    let handle = unsafe { libc::dlopen(c_path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-    if handle.is_null() {
-        return Err(Error::Message(format!("cannot load {}: {}", lib.display(), dl_error())));
-    }
-    let library = Library(handle);
-    let symbol = CString::new(hev_fmi2_symbol()).map_err(|_| Error::Message("symbol name".into()))?;
-    // SAFETY: handle is live; the name is NUL-terminated.
-    let f = unsafe { libc::dlsym(library.0, symbol.as_ptr()) };
-    if f.is_null() {
+    let library = Library::open(lib)?;
+    let Some(f) = library.symbol(hev_fmi2_symbol()) else {
         return Err(Error::Message(format!(
             "{} exports no {}: is it an FMU of the hev-fmi2 glue (hev_fmi2::model! and export_fmu!)?",
             lib.display(),
             hev_fmi2_symbol()
         )));
-    }
+    };
     // SAFETY: the glue defines the symbol with exactly this signature.
     let describe: Describe = unsafe { std::mem::transmute::<*mut c_void, Describe>(f) };
     versions

@@ -9,6 +9,7 @@
 
 mod binary;
 mod cargo;
+mod checks;
 mod package;
 
 use clap::{Parser, ValueEnum};
@@ -57,6 +58,10 @@ struct Args {
     /// Parallel jobs of the cargo build.
     #[arg(short = 'j', long)]
     jobs: Option<u32>,
+    /// Skip the generic FMI checks (start values, FMU state round trip, reset, call sequence,
+    /// bad arguments) run on each FMU before it is packaged.
+    #[arg(long)]
+    no_check: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -140,6 +145,50 @@ fn check(md: &ModelDescription, c: &cargo::Crate, documentation: &str) -> Result
     }
 }
 
+/// The generic FMI checks ([`checks`]) on the built library, its resources staged in a
+/// temporary folder as the archive will hold them; an error names each check that failed.
+fn run_checks(lib: &Path, md: &ModelDescription, resources: &[(String, PathBuf)], c: &cargo::Crate) -> Result<(), Error> {
+    let staged = tempfile::Builder::new().prefix("build-fmu-check-").tempdir().map_err(io(&std::env::temp_dir()))?;
+    let dir = staged.path().join("resources");
+    for (name, file) in resources {
+        let dest = dir.join(name);
+        if let Some(parent) = dest.parent() {
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+        }
+        std::fs::copy(file, &dest).map_err(io(file))?;
+    }
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let uri = format!("file://{}", percent_encoded(&dir));
+    let library = binary::Library::open(lib)?;
+    let api = checks::Api::load(&library).map_err(|e| Error::Message(format!("{}: {e}", lib.display())))?;
+    let failures = checks::run(&api, md, Some(&uri)).map_err(|e| Error::Message(format!("{}: {e}", c.package)))?;
+    if failures.is_empty() {
+        return Ok(());
+    }
+    let list: Vec<String> = failures.iter().map(|f| format!("{}: {}", f.check, f.what)).collect();
+    Err(Error::Message(format!(
+        "{} ({}): {} of the {} generic FMI checks failed (--no-check skips them):\n  - {}",
+        c.package,
+        lib.display(),
+        failures.len(),
+        checks::CHECKS.len(),
+        list.join("\n  - ")
+    )))
+}
+
+/// A path as the path of a `file:` URI (RFC 3986: unreserved characters and `/` as they are).
+fn percent_encoded(p: &Path) -> String {
+    let mut out = String::new();
+    for &b in p.as_os_str().as_encoded_bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
 fn run() -> Result<(), Error> {
     let args = Args::parse();
     let manifest = args.manifest_path.as_deref().map(absolute).transpose()?;
@@ -177,6 +226,9 @@ fn run() -> Result<(), Error> {
         check(&md, c, &documentation)?;
         let binary = std::fs::read(lib).map_err(io(lib))?;
         let resources = resources(c)?;
+        if !args.no_check {
+            run_checks(lib, &md, &resources, c)?;
+        }
         for v in &versions {
             let (xml, out) = match v {
                 Version::Fmi2 => (Some(fmi2_xml.clone()), &out2),
