@@ -11,7 +11,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from test_export_any_crate import ROOT, build_fmu
+from test_export_any_crate import ROOT, build_fmu, user_copy
 
 
 @pytest.fixture(scope="module")
@@ -164,3 +164,21 @@ def test_the_pi_controller_follows_its_discrete_law(packaged):
     assert np.all(res["u"][held] == res["u"][held][0]) and np.ptp(res["I"][held]) == 0.0
     windup_free = integral.max()
     assert windup_free < U_MAX, "without the anti-windup I would grow past u_max"
+
+
+def test_an_fmu_whose_state_loses_a_variable_is_not_packaged(tmp_path):
+    """The generic FMI checks build-fmu runs on every FMU it packages: the PI controller with
+    its mode left out of the serialized FMU state (one serde attribute) builds but is refused,
+    the error naming the check, the calls and the variable; nothing is written. With
+    --no-check it is packaged."""
+    manifest = user_copy(tmp_path, ("    mode: i32,", "    #[serde(skip)]\n    mode: i32,"),
+                         example=ROOT / "examples" / "pi-controller")
+    r = build_fmu(manifest, tmp_path / "out")
+    assert r.returncode != 0
+    assert "1 of the 5 generic FMI checks failed" in r.stderr, r.stderr[-3000:]
+    assert ("state round trip: after fmi2SerializeFMUstate, fmi2DeSerializeFMUstate and fmi2SetFMUstate "
+            "into another instance, 'mode' is 0 instead of 2") in r.stderr, r.stderr[-3000:]
+    assert not (tmp_path / "out").exists()
+    r = build_fmu(manifest, tmp_path / "out", "--no-check")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (tmp_path / "out" / "PiController.fmu").is_file()

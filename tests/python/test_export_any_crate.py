@@ -19,21 +19,21 @@ EXAMPLE = ROOT / "examples" / "thermal-mass"
 TARGET = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 
 
-def build_fmu(manifest, out):
+def build_fmu(manifest, out, *options):
     """build-fmu as a user runs it, with this workspace's target folder so that the shared
     dependencies are not compiled again."""
     exe = TARGET / "release" / "build-fmu"
     if not exe.is_file():
         pytest.fail(f"{exe} is missing: run `cargo run --release -p build-fmu` first")
     env = dict(os.environ, CARGO_TARGET_DIR=str(TARGET))
-    return subprocess.run([str(exe), "--manifest-path", str(manifest), "--out", str(out)],
+    return subprocess.run([str(exe), "--manifest-path", str(manifest), "--out", str(out), *options],
                           capture_output=True, text=True, env=env, timeout=900)
 
 
-def user_copy(tmp_path, edit=None):
+def user_copy(tmp_path, edit=None, example=EXAMPLE):
     """The example copied outside the repository, its path dependency made absolute."""
-    crate = tmp_path / "thermal-mass"
-    shutil.copytree(EXAMPLE, crate, ignore=shutil.ignore_patterns("target", "Cargo.lock"))
+    crate = tmp_path / example.name
+    shutil.copytree(example, crate, ignore=shutil.ignore_patterns("target", "Cargo.lock"))
     toml = crate / "Cargo.toml"
     toml.write_text(toml.read_text().replace('path = "../../fmu-src/fmi2"', f'path = "{ROOT / "fmu-src" / "fmi2"}"'))
     if edit:
@@ -98,3 +98,4 @@ def test_a_declaration_that_breaks_an_fmi_rule_does_not_compile(tmp_path, edit, 
     assert r.returncode != 0
     assert message in r.stderr, r.stderr[-3000:]
     assert not (tmp_path / "out").exists()
+
