@@ -173,6 +173,8 @@ def test_an_fmu_whose_state_loses_a_variable_is_not_packaged(tmp_path):
     --no-check it is packaged."""
     manifest = user_copy(tmp_path, ("    mode: i32,", "    #[serde(skip)]\n    mode: i32,"),
                          example=ROOT / "examples" / "pi-controller")
+    # another package name: two packages of one name in one target folder share one library file
+    manifest.write_text(manifest.read_text().replace('name = "pi-controller"', 'name = "pi-controller-broken"'))
     r = build_fmu(manifest, tmp_path / "out")
     assert r.returncode != 0
     assert "1 of the 5 generic FMI checks failed" in r.stderr, r.stderr[-3000:]
