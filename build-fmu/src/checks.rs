@@ -559,8 +559,9 @@ fn bad_arguments(f: &Fmu) -> Result<(), String> {
 type Check = fn(&Fmu) -> Result<(), String>;
 
 /// Runs every check on the FMU whose functions are `api` and whose description is `md`;
-/// `resources` is the `file:` URI of its resources folder. Returns the checks that failed.
-pub fn run(api: &Api, md: &ModelDescription, resources: Option<&str>) -> Result<Vec<Failure>, String> {
+/// `resources` is the `file:` URI of its resources folder; `starting` is told each check's
+/// name before it runs. Returns the checks that failed.
+pub fn run(api: &Api, md: &ModelDescription, resources: Option<&str>, starting: &mut dyn FnMut(&str)) -> Result<Vec<Failure>, String> {
     let de = md.default_experiment.as_ref();
     let start = de.and_then(|d| d.start_time).unwrap_or(0.0);
     let step = de
@@ -587,7 +588,10 @@ pub fn run(api: &Api, md: &ModelDescription, resources: Option<&str>) -> Result<
     Ok(CHECKS
         .iter()
         .zip(checks)
-        .filter_map(|(&check, f)| f(&fmu).err().map(|what| Failure { check, what }))
+        .filter_map(|(&check, f)| {
+            starting(check);
+            f(&fmu).err().map(|what| Failure { check, what })
+        })
         .collect())
 }
 
@@ -689,7 +693,7 @@ mod tests {
 
     fn failures(api: Api) -> Vec<(&'static str, String)> {
         let md = ModelDescription::parse(&hev_fmi2::describe::fmi2(&MODEL_INFO), "toy").unwrap();
-        run(&api, &md, None).unwrap().into_iter().map(|f| (f.check, f.what)).collect()
+        run(&api, &md, None, &mut |_| {}).unwrap().into_iter().map(|f| (f.check, f.what)).collect()
     }
 
     #[test]

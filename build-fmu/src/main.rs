@@ -11,6 +11,7 @@ mod binary;
 mod cargo;
 mod checks;
 mod package;
+mod sandbox;
 
 use clap::{Parser, ValueEnum};
 use hev_model_description::ModelDescription;
@@ -62,6 +63,16 @@ struct Args {
     /// bad arguments) run on each FMU before it is packaged.
     #[arg(long)]
     no_check: bool,
+    /// The longest the checks of one FMU may take; an FMU still busy then is an error.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    check_timeout: f64,
+    /// (internal) Run the checks on this library in this process, reporting on stdout: how
+    /// build-fmu runs them in a child process of its own.
+    #[arg(long, hide = true, value_name = "LIB")]
+    check_binary: Option<PathBuf>,
+    /// (internal) The resource URI for --check-binary.
+    #[arg(long, hide = true, value_name = "URI")]
+    check_resources: Option<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -145,52 +156,14 @@ fn check(md: &ModelDescription, c: &cargo::Crate, documentation: &str) -> Result
     }
 }
 
-/// The generic FMI checks ([`checks`]) on the built library, its resources staged in a
-/// temporary folder as the archive will hold them; an error names each check that failed.
-fn run_checks(lib: &Path, md: &ModelDescription, resources: &[(String, PathBuf)], c: &cargo::Crate) -> Result<(), Error> {
-    let staged = tempfile::Builder::new().prefix("build-fmu-check-").tempdir().map_err(io(&std::env::temp_dir()))?;
-    let dir = staged.path().join("resources");
-    for (name, file) in resources {
-        let dest = dir.join(name);
-        if let Some(parent) = dest.parent() {
-            std::fs::create_dir_all(parent).map_err(io(parent))?;
-        }
-        std::fs::copy(file, &dest).map_err(io(file))?;
-    }
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let uri = format!("file://{}", percent_encoded(&dir));
-    let library = binary::Library::open(lib)?;
-    let api = checks::Api::load(&library).map_err(|e| Error::Message(format!("{}: {e}", lib.display())))?;
-    let failures = checks::run(&api, md, Some(&uri)).map_err(|e| Error::Message(format!("{}: {e}", c.package)))?;
-    if failures.is_empty() {
-        return Ok(());
-    }
-    let list: Vec<String> = failures.iter().map(|f| format!("{}: {}", f.check, f.what)).collect();
-    Err(Error::Message(format!(
-        "{} ({}): {} of the {} generic FMI checks failed (--no-check skips them):\n  - {}",
-        c.package,
-        lib.display(),
-        failures.len(),
-        checks::CHECKS.len(),
-        list.join("\n  - ")
-    )))
-}
-
-/// A path as the path of a `file:` URI (RFC 3986: unreserved characters and `/` as they are).
-fn percent_encoded(p: &Path) -> String {
-    let mut out = String::new();
-    for &b in p.as_os_str().as_encoded_bytes() {
-        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
-            out.push(b as char);
-        } else {
-            out.push_str(&format!("%{b:02X}"));
-        }
-    }
-    out
-}
-
 fn run() -> Result<(), Error> {
     let args = Args::parse();
+    if let Some(lib) = &args.check_binary {
+        return sandbox::child(lib, args.check_resources.as_deref());
+    }
+    if !(args.check_timeout.is_finite() && args.check_timeout > 0.0) {
+        return Err(Error::Message(format!("--check-timeout {}: give a positive number of seconds", args.check_timeout)));
+    }
     let manifest = args.manifest_path.as_deref().map(absolute).transpose()?;
     let (crates, target) = cargo::select(manifest.as_deref(), &args.packages)?;
     let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
@@ -227,7 +200,7 @@ fn run() -> Result<(), Error> {
         let binary = std::fs::read(lib).map_err(io(lib))?;
         let resources = resources(c)?;
         if !args.no_check {
-            run_checks(lib, &md, &resources, c)?;
+            sandbox::check(lib, &resources, &c.package, args.check_timeout)?;
         }
         for v in &versions {
             let (xml, out) = match v {

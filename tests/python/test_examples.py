@@ -184,3 +184,20 @@ def test_an_fmu_whose_state_loses_a_variable_is_not_packaged(tmp_path):
     r = build_fmu(manifest, tmp_path / "out", "--no-check")
     assert r.returncode == 0, r.stderr[-3000:]
     assert (tmp_path / "out" / "PiController.fmu").is_file()
+
+
+@pytest.mark.parametrize("body, options, message", [
+    ("std::process::abort();", [], "the FMU crashed in the check 'state round trip' (signal 6)"),
+    ("loop { std::hint::spin_loop() }", ["--check-timeout", "2"],
+     "the check 'state round trip' did not finish within 2 s (--check-timeout)"),
+], ids=["abort", "hang"])
+def test_an_fmu_that_crashes_or_hangs_in_a_check_is_an_error_naming_it(tmp_path, body, options, message):
+    """The checks run in a child process: a do_step that aborts the process or never returns
+    (the first check that steps is the state round trip) is an error naming the check, and
+    build-fmu itself returns, without writing the FMU."""
+    manifest = user_copy(tmp_path, ("let [c, g, t_amb, q, t] = self.0;", f"let [c, g, t_amb, q, t] = self.0; {body}"))
+    manifest.write_text(manifest.read_text().replace('name = "thermal-mass"', 'name = "thermal-mass-broken"'))
+    r = build_fmu(manifest, tmp_path / "out", *options)
+    assert r.returncode != 0
+    assert message in r.stderr, r.stderr[-3000:]
+    assert not (tmp_path / "out").exists()
