@@ -106,6 +106,18 @@ def test_the_mass_spring_damper_is_the_exact_zero_order_hold_discretization(pack
     assert np.max(np.abs(r["v"] - ref[:, 1])) <= 1e-9
 
 
+def test_the_pi_controller_declares_its_interface(packaged):
+    """An Integer mode with its range, a Boolean enable, u depending on every input, and the
+    integral as a local (hev_fmi2::decl's local(), added for it)."""
+    md = read_model_description(str(pi(packaged)))
+    v = {x.name: x for x in md.modelVariables}
+    assert (v["mode"].type, v["mode"].causality, v["mode"].min, v["mode"].max, v["mode"].start) == ("Integer", "input", "0", "2", "2")
+    assert (v["enable"].type, v["enable"].causality, v["enable"].start) == ("Boolean", "input", "true")
+    assert (v["I"].causality, v["I"].variability, v["I"].initial) == ("local", "discrete", "calculated")
+    deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
+    assert deps == {"u": ["enable", "mode", "r", "y"]}
+
+
 KP, KI, U_MIN, U_MAX, H = 0.5, 1.0, -1.0, 1.0, 0.1
 
 
