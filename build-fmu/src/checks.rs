@@ -181,7 +181,6 @@ impl<'a> Fmu<'a> {
             .filter_map(|v| {
                 let s = match v.start()? {
                     Start::Real(x) => Start::Real(nudged(x, v.range())),
-                    Start::Boolean(b) => Start::Boolean(b),
                     other => other,
                 };
                 Some((v.value_reference, v.name.clone(), s))
@@ -223,21 +222,16 @@ impl Instance<'_, '_> {
     }
 
     fn values(&self) -> Result<Values, String> {
-        let md = self.fmu.md;
-        let get = |t: VarType| {
-            let vars = of_type(md, t);
-            let vrs: Vec<Vr> = vars.iter().map(|v| v.0).collect();
-            (vars, vrs)
-        };
-        let (_, vr) = get(VarType::Real);
+        let vrs = |t| of_type(self.fmu.md, t).into_iter().map(|v| v.0).collect::<Vec<Vr>>();
+        let vr = vrs(VarType::Real);
         let mut real = vec![0.0; vr.len()];
         // SAFETY: buffers of the lengths given.
         status("fmi2GetReal of every Real", unsafe { (self.api().get_real)(self.c, vr.as_ptr(), vr.len(), real.as_mut_ptr()) })?;
-        let (_, vi) = get(VarType::Integer);
+        let vi = vrs(VarType::Integer);
         let mut integer = vec![0; vi.len()];
         // SAFETY: as above.
         status("fmi2GetInteger of every Integer", unsafe { (self.api().get_integer)(self.c, vi.as_ptr(), vi.len(), integer.as_mut_ptr()) })?;
-        let (_, vb) = get(VarType::Boolean);
+        let vb = vrs(VarType::Boolean);
         let mut boolean = vec![0; vb.len()];
         // SAFETY: as above.
         status("fmi2GetBoolean of every Boolean", unsafe { (self.api().get_boolean)(self.c, vb.as_ptr(), vb.len(), boolean.as_mut_ptr()) })?;
