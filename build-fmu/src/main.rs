@@ -5,7 +5,8 @@
 //! read from the built binary (generated from the crate's declaration, `hev_fmi2::model!`) and
 //! checked; `documentation/index.html` is generated from it around the crate's `doc.html`;
 //! `resources/` holds the crate's `resources/` folder or the files its
-//! `[package.metadata.fmu]` names.
+//! `[package.metadata.fmu]` names. Before an FMU is written, the generic FMI checks
+//! ([`checks`]) run on its binary in a child process ([`sandbox`]), unless `--no-check`.
 
 mod binary;
 mod cargo;
