@@ -5,11 +5,14 @@
 //! read from the built binary (generated from the crate's declaration, `hev_fmi2::model!`) and
 //! checked; `documentation/index.html` is generated from it around the crate's `doc.html`;
 //! `resources/` holds the crate's `resources/` folder or the files its
-//! `[package.metadata.fmu]` names.
+//! `[package.metadata.fmu]` names. Before an FMU is written, the generic FMI checks
+//! ([`checks`]) run on its binary in a child process ([`sandbox`]), unless `--no-check`.
 
 mod binary;
 mod cargo;
+mod checks;
 mod package;
+mod sandbox;
 
 use clap::{Parser, ValueEnum};
 use hev_model_description::ModelDescription;
@@ -57,6 +60,20 @@ struct Args {
     /// Parallel jobs of the cargo build.
     #[arg(short = 'j', long)]
     jobs: Option<u32>,
+    /// Skip the generic FMI checks (start values, FMU state round trip, reset, call sequence,
+    /// bad arguments) run on each FMU before it is packaged.
+    #[arg(long)]
+    no_check: bool,
+    /// The longest the checks of one FMU may take; an FMU still busy then is an error.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    check_timeout: f64,
+    /// (internal) Run the checks on this library in this process, reporting on stdout: how
+    /// build-fmu runs them in a child process of its own.
+    #[arg(long, hide = true, value_name = "LIB")]
+    check_binary: Option<PathBuf>,
+    /// (internal) The resource URI for --check-binary.
+    #[arg(long, hide = true, value_name = "URI")]
+    check_resources: Option<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -142,6 +159,12 @@ fn check(md: &ModelDescription, c: &cargo::Crate, documentation: &str) -> Result
 
 fn run() -> Result<(), Error> {
     let args = Args::parse();
+    if let Some(lib) = &args.check_binary {
+        return sandbox::child(lib, args.check_resources.as_deref());
+    }
+    if !(args.check_timeout.is_finite() && args.check_timeout > 0.0) {
+        return Err(Error::Message(format!("--check-timeout {}: give a positive number of seconds", args.check_timeout)));
+    }
     let manifest = args.manifest_path.as_deref().map(absolute).transpose()?;
     let (crates, target) = cargo::select(manifest.as_deref(), &args.packages)?;
     let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
@@ -177,6 +200,9 @@ fn run() -> Result<(), Error> {
         check(&md, c, &documentation)?;
         let binary = std::fs::read(lib).map_err(io(lib))?;
         let resources = resources(c)?;
+        if !args.no_check {
+            sandbox::check(lib, &resources, &c.package, args.check_timeout)?;
+        }
         for v in &versions {
             let (xml, out) = match v {
                 Version::Fmi2 => (Some(fmi2_xml.clone()), &out2),
