@@ -20,10 +20,12 @@ def rows(path):
 # cycle: l/10 km over the distance driven, SOC at the end, the SOC-balanced l/10 km (None: no
 # battery). Tolerances: 0.5 % of the fuel (or 1e-6 l/10 km of a run that burns none: the
 # sized hybrids drive the first 40 s of NEDC electrically), 1e-4 of the SOC (the runs move it by
-# 2e-3 to 1.6e-2); round-off across platforms moves them by far less.
+# 2e-3 to 1.6e-2); round-off across platforms moves them by far less. Moved since: the
+# conventional car on US06, 1.2057 -> 1.2161 with its kickdown (held gears, the engine faster
+# under full demand; 2026-12-24).
 CHAPTER3_PINNED = {
     ("conventional", "conventional", "", "NEDC"): (2.7281, None, None),
-    ("conventional", "conventional", "", "US06"): (1.2057, None, None),
+    ("conventional", "conventional", "", "US06"): (1.2161, None, None),
     ("parallel", "excluding", "sized", "NEDC"): (0.0, 0.59813, 0.0),
     # excluding's catch-up adds the ICE to the EM (2026-12-23; it handed over to the ICE alone)
     ("parallel", "excluding", "sized", "US06"): (0.89944, 0.60365, 0.83117),
