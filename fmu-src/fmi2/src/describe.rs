@@ -176,14 +176,14 @@ fn index_of(info: &ModelInfo, vr: u32) -> Option<usize> {
         .map(|i| i + 1)
 }
 
-/// The FMI 2.0 Co-Simulation `modelDescription.xml` of `info`.
-pub fn fmi2(info: &ModelInfo) -> String {
-    let mut x = String::new();
+/// The opening of `fmiModelDescription`, the same in both versions but for the version and
+/// the name of the GUID attribute (FMI 3.0: `instantiationToken`); up to `generationTool`.
+fn header(x: &mut String, info: &ModelInfo, fmi_version: &str, token: &str) {
     let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(x, "<fmiModelDescription");
-    let _ = writeln!(x, "  fmiVersion=\"2.0\"");
+    let _ = writeln!(x, "  fmiVersion=\"{fmi_version}\"");
     let _ = writeln!(x, "  modelName=\"{}\"", esc(info.model_identifier));
-    let _ = writeln!(x, "  guid=\"{}\"", esc(info.guid));
+    let _ = writeln!(x, "  {token}=\"{}\"", esc(info.guid));
     let description = doc_text(info.description);
     if !description.is_empty() {
         let _ = writeln!(x, "  description=\"{}\"", esc(&description));
@@ -202,17 +202,11 @@ pub fn fmi2(info: &ModelInfo) -> String {
         "  generationTool=\"hev-fmi2 {} (from the model's Rust declaration)\"",
         env!("CARGO_PKG_VERSION")
     );
-    let _ = writeln!(x, "  variableNamingConvention=\"flat\"");
-    let _ = writeln!(x, "  numberOfEventIndicators=\"0\">\n");
-    // The glue's capabilities: any step size, no interpolation, FMU state get/set/serialize.
-    let _ = writeln!(
-        x,
-        "  <CoSimulation\n    modelIdentifier=\"{}\"\n    canHandleVariableCommunicationStepSize=\"true\"\n    \
-         canInterpolateInputs=\"false\"\n    maxOutputDerivativeOrder=\"0\"\n    canRunAsynchronuously=\"false\"\n    \
-         canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
-         canGetAndSetFMUstate=\"true\"\n    canSerializeFMUstate=\"true\"\n    providesDirectionalDerivative=\"false\"/>\n",
-        esc(info.model_identifier)
-    );
+    let _ = write!(x, "  variableNamingConvention=\"flat\"");
+}
+
+/// `UnitDefinitions`: the units the variables use (the same element in both versions).
+fn unit_definitions(x: &mut String, info: &ModelInfo) {
     let units = used_units(info);
     if !units.is_empty() {
         let _ = writeln!(x, "  <UnitDefinitions>");
@@ -226,34 +220,29 @@ pub fn fmi2(info: &ModelInfo) -> String {
         }
         let _ = writeln!(x, "  </UnitDefinitions>\n");
     }
-    let types = used_types(info);
-    if !types.is_empty() {
-        let _ = writeln!(x, "  <TypeDefinitions>");
-        for t in types {
-            let _ = writeln!(
-                x,
-                "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
-                esc(t.name),
-                esc(t.description)
-            );
-            for (name, value, what) in t.items {
-                let _ = writeln!(
-                    x,
-                    "        <Item name=\"{}\" value=\"{value}\" description=\"{}\"/>",
-                    esc(name),
-                    esc(what)
-                );
-            }
-            let _ = writeln!(x, "      </Enumeration>\n    </SimpleType>");
-        }
-        let _ = writeln!(x, "  </TypeDefinitions>\n");
+}
+
+/// The items of an enumeration type, each on a line at `indent`.
+fn enumeration_items(x: &mut String, t: &EnumType, indent: &str) {
+    for (name, value, what) in t.items {
+        let _ = writeln!(
+            x,
+            "{indent}<Item name=\"{}\" value=\"{value}\" description=\"{}\"/>",
+            esc(name),
+            esc(what)
+        );
     }
+}
+
+/// `LogCategories` (the status names of version `fmi`, "fmi2" or "fmi3") and the
+/// `DefaultExperiment`: the same elements in both versions.
+fn log_categories_and_experiment(x: &mut String, info: &ModelInfo, fmi: &str) {
     let _ = writeln!(x, "  <LogCategories>");
     for c in info.log_categories {
         let what = if *c == category::EVENTS {
             info.events.to_owned()
         } else {
-            category_description(c, "fmi2")
+            category_description(c, fmi)
         };
         let _ = writeln!(
             x,
@@ -272,6 +261,49 @@ pub fn fmi2(info: &ModelInfo) -> String {
             number(e.step)
         );
     }
+}
+
+/// The variables listed in `ModelStructure` as initial unknowns (FMI 2.0 section 2.2.8, FMI
+/// 3.0 section 2.4.8): the outputs with initial approx or calculated and the calculated
+/// parameters (no continuous states here).
+fn initial_unknowns(info: &ModelInfo) -> impl Iterator<Item = (usize, &'static VariableInfo)> {
+    info.variables.iter().enumerate().filter(|(_, v)| {
+        (v.causality == Causality::Output && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+            || v.causality == Causality::CalculatedParameter
+    })
+}
+
+/// The FMI 2.0 Co-Simulation `modelDescription.xml` of `info`.
+pub fn fmi2(info: &ModelInfo) -> String {
+    let mut x = String::new();
+    header(&mut x, info, "2.0", "guid");
+    let _ = writeln!(x, "\n  numberOfEventIndicators=\"0\">\n");
+    // The glue's capabilities: any step size, no interpolation, FMU state get/set/serialize.
+    let _ = writeln!(
+        x,
+        "  <CoSimulation\n    modelIdentifier=\"{}\"\n    canHandleVariableCommunicationStepSize=\"true\"\n    \
+         canInterpolateInputs=\"false\"\n    maxOutputDerivativeOrder=\"0\"\n    canRunAsynchronuously=\"false\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
+         canGetAndSetFMUstate=\"true\"\n    canSerializeFMUstate=\"true\"\n    providesDirectionalDerivative=\"false\"/>\n",
+        esc(info.model_identifier)
+    );
+    unit_definitions(&mut x, info);
+    let types = used_types(info);
+    if !types.is_empty() {
+        let _ = writeln!(x, "  <TypeDefinitions>");
+        for t in types {
+            let _ = writeln!(
+                x,
+                "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
+                esc(t.name),
+                esc(t.description)
+            );
+            enumeration_items(&mut x, t, "        ");
+            let _ = writeln!(x, "      </Enumeration>\n    </SimpleType>");
+        }
+        let _ = writeln!(x, "  </TypeDefinitions>\n");
+    }
+    log_categories_and_experiment(&mut x, info, "fmi2");
     let _ = writeln!(x, "  <ModelVariables>");
     for (i, v) in info.variables.iter().enumerate() {
         let _ = write!(
@@ -336,24 +368,170 @@ pub fn fmi2(info: &ModelInfo) -> String {
         }
         let _ = writeln!(x, "    </Outputs>");
     }
-    // FMI 2.0 section 2.2.8: the outputs and calculated parameters (no continuous states here).
-    let initial: Vec<usize> = info
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| {
-            (v.causality == Causality::Output
-                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
-                || v.causality == Causality::CalculatedParameter
-        })
-        .map(|(i, _)| i + 1)
-        .collect();
+    let initial: Vec<usize> = initial_unknowns(info).map(|(i, _)| i + 1).collect();
     if !initial.is_empty() {
         let _ = writeln!(x, "    <InitialUnknowns>");
         for index in initial {
             let _ = writeln!(x, "      <Unknown index=\"{index}\"/>");
         }
         let _ = writeln!(x, "    </InitialUnknowns>");
+    }
+    let _ = writeln!(x, "  </ModelStructure>\n</fmiModelDescription>");
+    x
+}
+
+/// The value reference of the independent variable `time` that the FMI 3.0 description adds
+/// (FMI 3.0 section 2.4.7: exactly one independent variable), or `None` if the model declares
+/// its own independent variable. The first value reference after the largest declared (the
+/// first free one from 0 if that is `u32::MAX`), so that it is derived, never chosen twice.
+pub fn time_vr(info: &ModelInfo) -> Option<u32> {
+    if info.variables.iter().any(|v| v.causality == Causality::Independent) {
+        return None;
+    }
+    let used = |vr: u32| info.variables.iter().any(|v| v.vr == vr);
+    match info.variables.iter().map(|v| v.vr).max() {
+        None => Some(0),
+        Some(max) => max.checked_add(1).or_else(|| (0..u32::MAX).find(|&vr| !used(vr))),
+    }
+}
+
+/// The element name of a variable type in FMI 3.0.
+fn element3(ty: VarType) -> &'static str {
+    match ty {
+        VarType::Real => "Float64",
+        VarType::Integer => "Int32",
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+        VarType::Enumeration => "Enumeration",
+    }
+}
+
+/// A sorted, space-separated list of value references.
+fn vr_list(mut vrs: Vec<u32>) -> String {
+    vrs.sort_unstable();
+    vrs.dedup();
+    vrs.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")
+}
+
+/// The FMI 3.0 Co-Simulation `modelDescription.xml` of `info`, from the same declaration as
+/// [`fmi2`]: Float64 for Real, Int32 for Integer; the String start as a `Start` element; the
+/// enumeration types as `EnumerationType`; `ModelStructure` by value reference; the
+/// independent variable `time` added ([`time_vr`]).
+///
+/// The dependencies of an initial unknown are every known of initialization mode (FMI 3.0
+/// section 2.4.8: the inputs, the variables with initial="exact", the independent variable):
+/// the declaration states an output's direct dependence on inputs in Step Mode, not which
+/// parameters and start values its initial value is computed from.
+pub fn fmi3(info: &ModelInfo) -> String {
+    let mut x = String::new();
+    header(&mut x, info, "3.0", "instantiationToken");
+    let _ = writeln!(x, ">\n");
+    // The glue's capabilities: any step size, FMU state get/set/serialize, no event mode, no
+    // early return, no intermediate update, no derivatives.
+    let _ = writeln!(
+        x,
+        "  <CoSimulation\n    modelIdentifier=\"{}\"\n    canHandleVariableCommunicationStepSize=\"true\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canGetAndSetFMUState=\"true\"\n    \
+         canSerializeFMUState=\"true\"\n    providesDirectionalDerivatives=\"false\"\n    \
+         providesAdjointDerivatives=\"false\"\n    providesPerElementDependencies=\"false\"\n    \
+         maxOutputDerivativeOrder=\"0\"\n    providesIntermediateUpdate=\"false\"\n    \
+         mightReturnEarlyFromDoStep=\"false\"\n    canReturnEarlyAfterIntermediateUpdate=\"false\"\n    \
+         hasEventMode=\"false\"\n    providesEvaluateDiscreteStates=\"false\"/>\n",
+        esc(info.model_identifier)
+    );
+    unit_definitions(&mut x, info);
+    let types = used_types(info);
+    if !types.is_empty() {
+        let _ = writeln!(x, "  <TypeDefinitions>");
+        for t in types {
+            let _ = writeln!(
+                x,
+                "    <EnumerationType name=\"{}\" description=\"{}\">",
+                esc(t.name),
+                esc(t.description)
+            );
+            enumeration_items(&mut x, t, "      ");
+            let _ = writeln!(x, "    </EnumerationType>");
+        }
+        let _ = writeln!(x, "  </TypeDefinitions>\n");
+    }
+    log_categories_and_experiment(&mut x, info, "fmi3");
+    let _ = writeln!(x, "  <ModelVariables>");
+    let time = time_vr(info);
+    if let Some(vr) = time {
+        let _ = writeln!(
+            x,
+            "    <Float64 name=\"time\" valueReference=\"{vr}\" causality=\"independent\" variability=\"continuous\" unit=\"s\"\n      description=\"Simulation time\"/>"
+        );
+    }
+    for v in info.variables {
+        let _ = write!(
+            x,
+            "    <{} name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"",
+            element3(v.ty),
+            esc(v.name),
+            v.vr,
+            causality(v.causality),
+            variability(v.variability)
+        );
+        if let Some(init) = v.initial
+            && Some(init) != default_initial(v.causality, v.variability)
+        {
+            let _ = write!(x, " initial=\"{}\"", initial(init));
+        }
+        let description = doc_text(v.description);
+        if !description.is_empty() {
+            let _ = write!(x, "\n      description=\"{}\"", esc(&description));
+        }
+        let integer_range = matches!(v.ty, VarType::Integer | VarType::Enumeration);
+        match v.start {
+            // FMI 3.0: a String's start values are child elements.
+            StartValue::String(start) => {
+                let rest = VariableInfo { start: StartValue::None, ..*v };
+                let _ = writeln!(
+                    x,
+                    "{}>\n      <Start value=\"{}\"/></String>",
+                    value_attributes(&rest, integer_range),
+                    esc(start)
+                );
+            }
+            _ => {
+                let _ = writeln!(x, "{}/>", value_attributes(v, integer_range));
+            }
+        }
+    }
+    let _ = writeln!(x, "  </ModelVariables>\n");
+    let _ = writeln!(x, "  <ModelStructure>");
+    for v in info.variables.iter().filter(|v| v.causality == Causality::Output) {
+        match v.depends_on {
+            None => {
+                let _ = writeln!(x, "    <Output valueReference=\"{}\"/>", v.vr);
+            }
+            Some(deps) => {
+                let _ = writeln!(
+                    x,
+                    "    <Output valueReference=\"{}\" dependencies=\"{}\"/>",
+                    v.vr,
+                    vr_list(deps.to_vec())
+                );
+            }
+        }
+    }
+    let knowns: Vec<u32> = info
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Input || v.initial == Some(Initial::Exact))
+        .map(|v| v.vr)
+        .chain(time)
+        .collect();
+    for (_, v) in initial_unknowns(info) {
+        let deps: Vec<u32> = knowns.iter().copied().filter(|&k| k != v.vr).collect();
+        let _ = writeln!(
+            x,
+            "    <InitialUnknown valueReference=\"{}\" dependencies=\"{}\"/>",
+            v.vr,
+            vr_list(deps)
+        );
     }
     let _ = writeln!(x, "  </ModelStructure>\n</fmiModelDescription>");
     x

@@ -16,7 +16,7 @@ use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// The text of a panic payload.
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| (*s).to_owned())
@@ -29,7 +29,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// # Safety
 /// `c` must be NULL or a pointer returned by `fmi2Instantiate` of this model and not yet freed.
 #[inline(always)]
-unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>> {
+pub(crate) unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>> {
     if c.is_null() {
         return None;
     }
@@ -42,10 +42,16 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>
 fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
     let message = match (&inst.error_cause, inst.phase) {
         // (the phase Terminated also stands for the standard's error state: say which)
-        (Some(cause), Phase::Terminated) => format!(
-            "illegal call sequence: the instance is in error since an earlier call: {cause} (only the getters, \
-             fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance remain)"
-        ),
+        (Some(cause), Phase::Terminated) => {
+            let fmi = inst.logger.fmi();
+            let free = if fmi == crate::Fmi::V2 { "fmi2FreeInstance" } else { "fmi3FreeInstance" };
+            format!(
+                "illegal call sequence: the instance is in error since an earlier call: {cause} (only the getters, \
+                 {}, {} and {free} remain)",
+                Call::SetFMUstate.name_in(fmi),
+                Call::Reset.name_in(fmi)
+            )
+        }
         (_, phase) => format!("illegal call sequence: not allowed in phase {phase:?}"),
     };
     inst.fail(call, crate::instance::Failure { status: Fmi2Status::Error, message })
@@ -59,7 +65,7 @@ fn illegal_call<M: Model>(inst: &mut Instance<M>, call: Call) -> Fmi2Status {
 /// Inlined into every entry point, so that `call` is a constant there: the state check is one
 /// AND with a constant mask.
 #[inline(always)]
-unsafe fn with_instance<M: Model>(
+pub(crate) unsafe fn with_instance<M: Model>(
     c: Fmi2Component,
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> CallResult,
@@ -68,7 +74,7 @@ unsafe fn with_instance<M: Model>(
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return Fmi2Status::Error;
     };
-    inst.logger.log_known(Fmi2Status::OK, Known::Calls, call.name());
+    inst.logger.log_known(Fmi2Status::OK, Known::Calls, call.name_in(inst.logger.fmi()));
     if !call.allowed_in(inst.phase) {
         return illegal_call(inst, call);
     }
@@ -92,7 +98,7 @@ fn null_array<T>(what: &str, n: usize) -> CallResult<T> {
 /// # Safety
 /// A non-NULL `ptr` must point to `n` readable elements.
 #[inline(always)]
-unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -106,7 +112,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T
 /// # Safety
 /// A non-NULL `ptr` must point to `n` writable elements.
 #[inline(always)]
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -119,7 +125,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a 
 
 /// # Safety
 /// A non-NULL `s` must be a NUL-terminated string.
-unsafe fn string(s: Fmi2String, what: &str) -> CallResult<String> {
+pub(crate) unsafe fn string(s: Fmi2String, what: &str) -> CallResult<String> {
     if s.is_null() {
         return error(format!("{what} is NULL"));
     }
@@ -140,7 +146,7 @@ pub fn get_version() -> *const c_char {
 /// to read the model description from the binary (see [`model_description`]).
 pub const DESCRIPTION_SYMBOL: &str = "hev_fmi_model_description";
 
-/// The model description of `M` for FMI version `fmi_version` (2), generated from its
+/// The model description of `M` for FMI version `fmi_version` (2 or 3), generated from its
 /// declaration: copies at most `capacity` bytes of the UTF-8 text into `buffer` (which may be
 /// NULL when `capacity` is 0) and returns the text's length, 0 for a version not provided. A
 /// packager calls it twice: for the length, then for the text.
@@ -150,6 +156,7 @@ pub const DESCRIPTION_SYMBOL: &str = "hev_fmi_model_description";
 pub unsafe fn model_description<M: Model>(fmi_version: u32, buffer: *mut u8, capacity: usize) -> usize {
     let text = std::panic::catch_unwind(|| match fmi_version {
         2 => Some(crate::describe::fmi2(M::INFO)),
+        3 => Some(crate::describe::fmi3(M::INFO)),
         _ => None,
     });
     let Ok(Some(text)) = text else { return 0 };
@@ -180,74 +187,95 @@ pub unsafe fn instantiate<M: Model>(
         }
         // SAFETY: non-NULL, points to the importer's callback struct (copied here).
         let functions = unsafe { *functions };
-        let name = if instance_name.is_null() {
-            None
-        } else {
+        let logger = |name: &str, on: bool| {
+            Logger::new(functions.logger, functions.component_environment, name, M::INFO.log_categories, on)
+        };
+        let refusal = (fmu_type != FMI2_CO_SIMULATION).then(|| {
+            format!("fmuType {fmu_type} requested; {} is a Co-Simulation FMU only", M::INFO.model_identifier)
+        });
+        let resources = || {
+            if resource_location.is_null() {
+                return Ok(None);
+            }
             // SAFETY: NUL-terminated per FMI.
-            unsafe { CStr::from_ptr(instance_name) }.to_str().ok().map(str::to_owned)
+            let uri = unsafe { string(resource_location, "fmuResourceLocation") }.map_err(|f| f.message)?;
+            crate::resource::uri_to_path(&uri).map(Some)
         };
-        let logger = Logger::new(
-            functions.logger,
-            functions.component_environment,
-            name.as_deref().filter(|n| !n.is_empty()).unwrap_or(M::INFO.model_identifier),
-            M::INFO.log_categories,
-            logging_on != FMI2_FALSE,
-        );
-        let fail = |message: String| {
-            logger.error(&format!("fmi2Instantiate: {message}"));
-            std::ptr::null_mut()
-        };
-        match name.as_deref() {
-            None => return fail("instanceName is NULL or not UTF-8".into()),
-            Some("") => return fail("instanceName is empty".into()),
-            Some(_) => {}
-        }
-        if fmu_type != FMI2_CO_SIMULATION {
-            return fail(format!(
-                "fmuType {fmu_type} requested; {} is a Co-Simulation FMU only",
-                M::INFO.model_identifier
-            ));
-        }
-        // SAFETY: NUL-terminated per FMI.
-        match unsafe { string(guid, "fmuGUID") } {
-            Err(f) => return fail(f.message),
-            Ok(g) if g != M::INFO.guid => {
-                return fail(format!(
-                    "fmuGUID '{g}' does not match this FMU's '{}': the model description and the binary do not belong together",
-                    M::INFO.guid
-                ));
-            }
-            Ok(_) => {}
-        }
-        let resources = if resource_location.is_null() {
-            None
-        } else {
-            // SAFETY: NUL-terminated per FMI.
-            match unsafe { string(resource_location, "fmuResourceLocation") } {
-                Err(f) => return fail(f.message),
-                Ok(uri) => match crate::resource::uri_to_path(&uri) {
-                    Ok(p) => Some(p),
-                    Err(e) => return fail(e),
-                },
-            }
-        };
-        match Instance::<M>::new(logger, resources) {
-            Ok(inst) => Box::into_raw(Box::new(inst)) as Fmi2Component,
-            Err(e) => {
-                // The logger moved into the failed attempt: make a new one to report.
-                let logger = Logger::new(
-                    functions.logger,
-                    functions.component_environment,
-                    name.as_deref().unwrap_or_default(),
-                    M::INFO.log_categories,
-                    true,
-                );
-                logger.error(&format!("fmi2Instantiate: {e}"));
-                std::ptr::null_mut()
-            }
+        // SAFETY: forwarded contract.
+        unsafe {
+            create_instance::<M>(
+                "fmi2Instantiate",
+                instance_name,
+                logger,
+                logging_on != FMI2_FALSE,
+                refusal,
+                (guid, "fmuGUID"),
+                resources,
+            )
         }
     }));
     result.unwrap_or(std::ptr::null_mut())
+}
+
+/// What `fmi2Instantiate` and `fmi3InstantiateCoSimulation` have in common: the instance name
+/// (NULL or empty refused), a refusal particular to the version, the GUID or instantiation
+/// token (`token`: the pointer and its name in the standard), the resources folder; each
+/// failure logged through `logger(instance name, logging on)` with the function's name.
+///
+/// # Safety
+/// `instance_name` and `token.0` must be NULL or NUL-terminated strings.
+pub(crate) unsafe fn create_instance<M: Model>(
+    function: &str,
+    instance_name: Fmi2String,
+    logger: impl Fn(&str, bool) -> Logger,
+    logging_on: bool,
+    refusal: Option<String>,
+    token: (Fmi2String, &str),
+    resources: impl FnOnce() -> Result<Option<std::path::PathBuf>, String>,
+) -> Fmi2Component {
+    let name = if instance_name.is_null() {
+        None
+    } else {
+        // SAFETY: NUL-terminated per FMI.
+        unsafe { CStr::from_ptr(instance_name) }.to_str().ok().map(str::to_owned)
+    };
+    let log = logger(name.as_deref().filter(|n| !n.is_empty()).unwrap_or(M::INFO.model_identifier), logging_on);
+    let fail = |message: String| {
+        log.error(&format!("{function}: {message}"));
+        std::ptr::null_mut()
+    };
+    match name.as_deref() {
+        None => return fail("instanceName is NULL or not UTF-8".into()),
+        Some("") => return fail("instanceName is empty".into()),
+        Some(_) => {}
+    }
+    if let Some(why) = refusal {
+        return fail(why);
+    }
+    let (token, what) = token;
+    // SAFETY: NUL-terminated per FMI.
+    match unsafe { string(token, what) } {
+        Err(f) => return fail(f.message),
+        Ok(g) if g != M::INFO.guid => {
+            return fail(format!(
+                "{what} '{g}' does not match this FMU's '{}': the model description and the binary do not belong together",
+                M::INFO.guid
+            ));
+        }
+        Ok(_) => {}
+    }
+    let resources = match resources() {
+        Ok(r) => r,
+        Err(e) => return fail(e),
+    };
+    match Instance::<M>::new(log, resources) {
+        Ok(inst) => Box::into_raw(Box::new(inst)) as Fmi2Component,
+        Err(e) => {
+            // The logger moved into the failed attempt: make a new one to report.
+            logger(name.as_deref().unwrap_or_default(), true).error(&format!("{function}: {e}"));
+            std::ptr::null_mut()
+        }
+    }
 }
 
 /// `fmi2FreeInstance`: allowed in every phase; also frees the FMU states still held.
@@ -431,7 +459,7 @@ pub unsafe fn set_string<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize,
 }
 
 /// Resolves an FMU state pointer handed out by this instance.
-fn own_state<M: Model>(inst: &Instance<M>, state: Fmi2FMUstate) -> CallResult<*mut Snapshot<M>> {
+pub(crate) fn own_state<M: Model>(inst: &Instance<M>, state: Fmi2FMUstate) -> CallResult<*mut Snapshot<M>> {
     if state.is_null() {
         return error("FMUstate is NULL");
     }
@@ -698,7 +726,8 @@ pub unsafe fn error_cause_of<M: Model>(c: Fmi2Component) -> Option<String> {
 /// Defines every function of `fmi2Functions.h` in a cdylib for `$model`, with the exact C names
 /// and signatures of the header: the common and Co-Simulation ones, and the Model Exchange ones,
 /// which answer `fmi2Error` (the FMUs are Co-Simulation only) but let an importer that resolves
-/// every function of the header load the library.
+/// every function of the header load the library. Beside them, every function of
+/// `fmi3Functions.h` ([`crate::export3`]): one binary is both the FMI 2.0 and the FMI 3.0 FMU.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
@@ -820,6 +849,7 @@ macro_rules! export_fmu {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, k: Fmi2StatusKind, v: *mut Fmi2String) -> Fmi2Status { unsafe { x::get_string_status::<M>(c, k, v) } }
         }
+        $crate::export_fmi3!($model);
     };
 }
 

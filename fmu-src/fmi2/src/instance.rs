@@ -31,6 +31,40 @@ fn discard<T>(message: impl Into<String>) -> CallResult<T> {
     Err(Failure { status: Fmi2Status::Discard, message: message.into() })
 }
 
+/// A C boolean: `fmi2Boolean` (an int) or `fmi3Boolean` (C's one-byte bool, read as a byte).
+pub(crate) trait CBool: Copy {
+    fn from_bool(b: bool) -> Self;
+    /// Any value other than false is true (as C reads it).
+    fn is_true(self) -> bool;
+}
+
+impl CBool for crate::ffi::Fmi2Boolean {
+    fn from_bool(b: bool) -> Self {
+        if b { crate::ffi::FMI2_TRUE } else { crate::ffi::FMI2_FALSE }
+    }
+    fn is_true(self) -> bool {
+        self != crate::ffi::FMI2_FALSE
+    }
+}
+
+impl CBool for crate::ffi3::Fmi3Boolean {
+    fn from_bool(b: bool) -> Self {
+        if b { crate::ffi3::FMI3_TRUE } else { crate::ffi3::FMI3_FALSE }
+    }
+    fn is_true(self) -> bool {
+        self != crate::ffi3::FMI3_FALSE
+    }
+}
+
+/// The name of a variable type in the version `fmi` of the standard (FMI 3.0: Float64, Int32).
+pub(crate) fn type_name(ty: VarType, fmi: crate::Fmi) -> &'static str {
+    match (ty, fmi) {
+        (VarType::Real, crate::Fmi::V3) => "Float64",
+        (VarType::Integer, crate::Fmi::V3) => "Int32",
+        _ => ty.name(),
+    }
+}
+
 /// Relative tolerance when comparing the master's communication point with the instance's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
@@ -60,6 +94,9 @@ pub struct Instance<M: Model> {
     /// The failure ("fmi2SetReal: …") that put the instance in the standard's error state, so
     /// that a later call refused there says why instead of naming the phase that stands for it.
     pub(crate) error_cause: Option<String>,
+    /// The value reference of the independent variable `time` of the FMI 3.0 model
+    /// description, if the glue adds it ([`crate::describe::time_vr`]).
+    pub(crate) time_vr: Option<u32>,
 }
 
 impl<M: Model> Instance<M> {
@@ -82,6 +119,7 @@ impl<M: Model> Instance<M> {
             fmu_states: Default::default(),
             strings: Vec::new(),
             error_cause: None,
+            time_vr: crate::describe::time_vr(M::INFO),
         })
     }
 
@@ -123,7 +161,7 @@ impl<M: Model> Instance<M> {
             Fmi2Status::Fatal => (Fmi2Status::Fatal, Known::Fatal),
             _ => (Fmi2Status::Error, Known::Error),
         };
-        let text = format!("{}: {}", call.name(), failure.message);
+        let text = format!("{}: {}", call.name_in(self.logger.fmi()), failure.message);
         if self.logger.enabled(category) {
             self.logger.log_known(status, category, &text);
         }
@@ -236,15 +274,20 @@ impl<M: Model> Instance<M> {
     fn lookup(&self, vr: u32, ty: VarType) -> CallResult<&'static VariableInfo> {
         match self.index.get(vr) {
             Some(v) if v.ty == ty => Ok(v),
-            found => Err(Self::lookup_failure(vr, ty, found)),
+            found => Err(Self::lookup_failure(vr, ty, found, self.logger.fmi())),
         }
     }
 
     #[cold]
-    fn lookup_failure(vr: u32, ty: VarType, found: Option<&VariableInfo>) -> Failure {
+    fn lookup_failure(vr: u32, ty: VarType, found: Option<&VariableInfo>, fmi: crate::Fmi) -> Failure {
         let message = match found {
             None => format!("unknown value reference {vr}"),
-            Some(v) => format!("value reference {vr} is the {} variable '{}', not a {}", v.ty.name(), v.name, ty.name()),
+            Some(v) => format!(
+                "value reference {vr} is the {} variable '{}', not a {}",
+                type_name(v.ty, fmi),
+                v.name,
+                type_name(ty, fmi)
+            ),
         };
         Failure { status: Fmi2Status::Error, message }
     }
@@ -343,14 +386,14 @@ impl<M: Model> Instance<M> {
         Ok(Fmi2Status::OK)
     }
 
-    pub(crate) fn get_boolean(&mut self, vrs: &[u32], out: &mut [crate::ffi::Fmi2Boolean]) -> CallResult {
+    pub(crate) fn get_boolean<B: CBool>(&mut self, vrs: &[u32], out: &mut [B]) -> CallResult {
         for &vr in vrs {
             self.lookup(vr, VarType::Boolean)?;
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             let b = self.model.get_boolean(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
-            *slot = if b { crate::ffi::FMI2_TRUE } else { crate::ffi::FMI2_FALSE };
+            *slot = B::from_bool(b);
         }
         Ok(Fmi2Status::OK)
     }
@@ -451,7 +494,11 @@ impl<M: Model> Instance<M> {
             self.logger.log_known(
                 Fmi2Status::Warning,
                 Known::Warning,
-                &format!("{}: value {x} for input '{}' is outside its range [{lo}, {hi}]: {c} is used", call.name(), v.name),
+                &format!(
+                    "{}: value {x} for input '{}' is outside its range [{lo}, {hi}]: {c} is used",
+                    call.name_in(self.logger.fmi()),
+                    v.name
+                ),
             );
         }
     }
@@ -476,12 +523,12 @@ impl<M: Model> Instance<M> {
         Ok(status)
     }
 
-    pub(crate) fn set_boolean(&mut self, vrs: &[u32], values: &[crate::ffi::Fmi2Boolean]) -> CallResult {
+    pub(crate) fn set_boolean<B: CBool>(&mut self, vrs: &[u32], values: &[B]) -> CallResult {
         for &vr in vrs {
             self.check_settable(vr, VarType::Boolean)?;
         }
         for (&vr, &x) in vrs.iter().zip(values) {
-            if !self.model.set_boolean(vr, x != crate::ffi::FMI2_FALSE) {
+            if !self.model.set_boolean(vr, x.is_true()) {
                 return error(format!("internal error: the model does not accept value reference {vr}"));
             }
         }

@@ -17,6 +17,8 @@ pub mod decl;
 pub mod describe;
 pub mod export;
 pub mod ffi;
+pub mod ffi3;
+pub mod export3;
 mod instance;
 mod logger;
 pub mod resource;
@@ -25,7 +27,7 @@ pub mod state;
 
 pub use hev_model_description::{Causality, Initial, VarType, Variability};
 pub use instance::Instance;
-pub use logger::{Known, Logger};
+pub use logger::{Fmi, Known, Logger};
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;

@@ -2,7 +2,24 @@
 
 use crate::category;
 use crate::ffi::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
+use crate::ffi3::Fmi3LogMessageCallback;
 use std::ffi::{CStr, CString};
+
+/// The version of the standard an instance was created through (`fmi2Instantiate` or
+/// `fmi3InstantiateCoSimulation`): it names the functions and types in messages and chooses
+/// the logger's callback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fmi {
+    V2,
+    V3,
+}
+
+/// The importer's logging function, as the version's header declares it.
+#[derive(Debug, Clone, Copy)]
+enum Callback {
+    Fmi2(Fmi2CallbackLogger),
+    Fmi3(Fmi3LogMessageCallback),
+}
 
 /// The categories the glue itself writes to (every model description declares them, see
 /// [`category::REQUIRED`]). Each is one bit of [`Logger`]'s mask, so that the check before a
@@ -49,7 +66,7 @@ impl Known {
 /// Reference-FMUs); the other categories follow `loggingOn` and `fmi2SetDebugLogging`.
 #[derive(Debug)]
 pub struct Logger {
-    callback: Fmi2CallbackLogger,
+    callback: Callback,
     environment: Fmi2ComponentEnvironment,
     instance_name: CString,
     categories: &'static [&'static str],
@@ -72,6 +89,28 @@ impl Logger {
         categories: &'static [&'static str],
         logging_on: bool,
     ) -> Self {
+        Self::with(Callback::Fmi2(callback), environment, instance_name, categories, logging_on)
+    }
+
+    /// The logger of an FMI 3.0 instance: `fmi3LogMessageCallback` has no instance name, so
+    /// every message starts with it ("[name] ...").
+    pub fn fmi3(
+        callback: Fmi3LogMessageCallback,
+        environment: Fmi2ComponentEnvironment,
+        instance_name: &str,
+        categories: &'static [&'static str],
+        logging_on: bool,
+    ) -> Self {
+        Self::with(Callback::Fmi3(callback), environment, instance_name, categories, logging_on)
+    }
+
+    fn with(
+        callback: Callback,
+        environment: Fmi2ComponentEnvironment,
+        instance_name: &str,
+        categories: &'static [&'static str],
+        logging_on: bool,
+    ) -> Self {
         let enabled = categories
             .iter()
             .map(|c| logging_on || *c == category::ERROR || *c == category::FATAL)
@@ -80,6 +119,22 @@ impl Logger {
             Logger { callback, environment, instance_name: c_string(instance_name), categories, enabled, known_on: 0 };
         logger.update_known();
         logger
+    }
+
+    /// The version of the standard this logger's instance was created through.
+    #[inline]
+    pub fn fmi(&self) -> Fmi {
+        match self.callback {
+            Callback::Fmi2(_) => Fmi::V2,
+            Callback::Fmi3(_) => Fmi::V3,
+        }
+    }
+
+    fn has_callback(&self) -> bool {
+        match self.callback {
+            Callback::Fmi2(f) => f.is_some(),
+            Callback::Fmi3(f) => f.is_some(),
+        }
     }
 
     fn update_known(&mut self) {
@@ -125,7 +180,7 @@ impl Logger {
 
     /// Sends `message` if the category named `category` is enabled.
     pub fn log(&self, status: Fmi2Status, category: &str, message: &str) {
-        if self.callback.is_none() || !self.is_enabled(category) {
+        if !self.has_callback() || !self.is_enabled(category) {
             return;
         }
         self.send(status, &c_string(category), message);
@@ -141,20 +196,29 @@ impl Logger {
 
     #[cold]
     fn send(&self, status: Fmi2Status, category: &CStr, message: &str) {
-        let Some(callback) = self.callback else { return };
-        let message = c_string(message);
-        // SAFETY: the callback was given by the importer for this purpose; every string passed
-        // is NUL-terminated and lives until the call returns; "%s" consumes exactly one
-        // `const char*` argument.
-        unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            );
+        match self.callback {
+            Callback::Fmi2(Some(callback)) => {
+                let message = c_string(message);
+                // SAFETY: the callback was given by the importer for this purpose; every string
+                // passed is NUL-terminated and lives until the call returns; "%s" consumes
+                // exactly one `const char*` argument.
+                unsafe {
+                    callback(
+                        self.environment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        c"%s".as_ptr(),
+                        message.as_ptr(),
+                    );
+                }
+            }
+            Callback::Fmi3(Some(callback)) => {
+                let message = c_string(&format!("[{}] {message}", self.instance_name.to_string_lossy()));
+                // SAFETY: as above; the FMI 3.0 callback takes the message as it is (no format).
+                unsafe { callback(self.environment, status, category.as_ptr(), message.as_ptr()) };
+            }
+            Callback::Fmi2(None) | Callback::Fmi3(None) => {}
         }
     }
 

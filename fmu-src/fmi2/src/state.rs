@@ -110,6 +110,9 @@ pub enum Call {
     GetEventIndicators,
     GetContinuousStates,
     GetNominalsOfContinuousStates,
+    /// A function of FMI 3.0 that has no FMI 2.0 counterpart and that these FMUs do not
+    /// support (its C name): it answers an error in every phase of a live instance.
+    Other(&'static str),
 }
 
 impl Call {
@@ -157,6 +160,56 @@ impl Call {
             GetEventIndicators => "fmi2GetEventIndicators",
             GetContinuousStates => "fmi2GetContinuousStates",
             GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
+            Other(name) => name,
+        }
+    }
+
+    /// The C name of the function in the version `fmi` of the standard: FMI 3.0 renamed some
+    /// (fmi3GetFloat64 for fmi2GetReal, fmi3GetFMUState, fmi3DeserializeFMUState) and folded
+    /// fmi2SetupExperiment into fmi3EnterInitializationMode.
+    #[inline]
+    pub fn name_in(self, fmi: crate::Fmi) -> &'static str {
+        use Call::*;
+        if fmi == crate::Fmi::V2 {
+            return self.name();
+        }
+        match self {
+            SetDebugLogging => "fmi3SetDebugLogging",
+            SetupExperiment | EnterInitializationMode => "fmi3EnterInitializationMode",
+            ExitInitializationMode => "fmi3ExitInitializationMode",
+            Terminate => "fmi3Terminate",
+            Reset => "fmi3Reset",
+            GetReal => "fmi3GetFloat64",
+            GetInteger => "fmi3GetInt32",
+            GetBoolean => "fmi3GetBoolean",
+            GetString => "fmi3GetString",
+            SetReal => "fmi3SetFloat64",
+            SetInteger => "fmi3SetInt32",
+            SetBoolean => "fmi3SetBoolean",
+            SetString => "fmi3SetString",
+            GetFMUstate => "fmi3GetFMUState",
+            SetFMUstate => "fmi3SetFMUState",
+            FreeFMUstate => "fmi3FreeFMUState",
+            SerializedFMUstateSize => "fmi3SerializedFMUStateSize",
+            SerializeFMUstate => "fmi3SerializeFMUState",
+            DeSerializeFMUstate => "fmi3DeserializeFMUState",
+            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
+            GetRealOutputDerivatives => "fmi3GetOutputDerivatives",
+            DoStep => "fmi3DoStep",
+            EnterEventMode => "fmi3EnterEventMode",
+            NewDiscreteStates => "fmi3UpdateDiscreteStates",
+            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
+            SetTime => "fmi3SetTime",
+            SetContinuousStates => "fmi3SetContinuousStates",
+            GetDerivatives => "fmi3GetContinuousStateDerivatives",
+            GetEventIndicators => "fmi3GetEventIndicators",
+            GetContinuousStates => "fmi3GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
+            // FMI 2.0 only (never called through an FMI 3.0 entry point)
+            SetRealInputDerivatives | CancelStep | GetStatus | GetRealStatus | GetIntegerStatus
+            | GetBooleanStatus | GetStringStatus => self.name(),
+            Other(name) => name,
         }
     }
 
@@ -186,7 +239,7 @@ impl Call {
             // says why, rather than "illegal call sequence".
             EnterEventMode | NewDiscreteStates | EnterContinuousTimeMode | CompletedIntegratorStep | SetTime
             | SetContinuousStates | GetDerivatives | GetEventIndicators | GetContinuousStates
-            | GetNominalsOfContinuousStates => ALIVE,
+            | GetNominalsOfContinuousStates | Other(_) => ALIVE,
         }
     }
 

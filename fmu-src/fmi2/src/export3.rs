@@ -1,0 +1,734 @@
+//! The FMI 3.0 Co-Simulation entry points, generic over the model: what differs from FMI 2.0,
+//! on the same [`Instance`] and state machine ([`crate::state`]). [`export_fmu!`](crate::export_fmu)
+//! defines the `fmi3*` symbols beside the `fmi2*` ones in the same library.
+//!
+//! The differences (FMI 3.0, chapters 2 and 4): instantiation by kind (only Co-Simulation
+//! here, without event mode), a resources *path*; `fmi3EnterInitializationMode` takes the
+//! experiment (no `fmi3SetupExperiment`); typed get/set with a count of values (`nValues`,
+//! equal to the count of value references since every variable is a scalar); `fmi3DoStep`
+//! reports through its output arguments; after `fmi3Discard` without a termination request
+//! the instance stays in Step Mode (FMI 3.0 has no "step failed" state); the independent
+//! variable `time` is in the model description. The calls FMI 2.0 has too (terminate, reset,
+//! FMU state, logging) are [`crate::export`]'s, unchanged.
+
+use crate::Model;
+use crate::export::{self as x, create_instance, slice, slice_mut, string, with_instance};
+use crate::ffi::Fmi2Status;
+use crate::ffi3::*;
+use crate::instance::{CallResult, Failure, Instance, error, type_name};
+use crate::logger::Logger;
+use crate::state::{Call, Phase};
+use std::ffi::c_char;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+pub fn get_version() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+/// # Safety
+/// See [`crate::export::set_debug_logging`].
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Fmi3Instance,
+    logging_on: Fmi3Boolean,
+    n: usize,
+    categories: *const Fmi3String,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { x::set_debug_logging::<M>(c, i32::from(logging_on != FMI3_FALSE), n, categories) }
+}
+
+/// Reports through `log` (if any) why an instantiate function of another interface type is
+/// refused, and returns NULL.
+fn refuse_kind<M: Model>(
+    function: &str,
+    name: Fmi3String,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+    kind: &str,
+) -> Fmi3Instance {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let name = if name.is_null() {
+            M::INFO.model_identifier.to_owned()
+        } else {
+            // SAFETY: NUL-terminated per FMI.
+            unsafe { std::ffi::CStr::from_ptr(name) }.to_string_lossy().into_owned()
+        };
+        Logger::fmi3(log, environment, &name, M::INFO.log_categories, true).error(&format!(
+            "{function}: not supported: {} is a Co-Simulation FMU only (its model description has no {kind} element)",
+            M::INFO.model_identifier
+        ));
+    }));
+    std::ptr::null_mut()
+}
+
+/// `fmi3InstantiateModelExchange`: refused (NULL), with the reason logged.
+///
+/// # Safety
+/// `name` must be NULL or NUL-terminated; `log` a valid callback or NULL.
+pub unsafe fn instantiate_model_exchange<M: Model>(
+    name: Fmi3String,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+) -> Fmi3Instance {
+    refuse_kind::<M>("fmi3InstantiateModelExchange", name, environment, log, "ModelExchange")
+}
+
+/// `fmi3InstantiateScheduledExecution`: refused (NULL), with the reason logged.
+///
+/// # Safety
+/// As [`instantiate_model_exchange`].
+pub unsafe fn instantiate_scheduled_execution<M: Model>(
+    name: Fmi3String,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+) -> Fmi3Instance {
+    refuse_kind::<M>("fmi3InstantiateScheduledExecution", name, environment, log, "ScheduledExecution")
+}
+
+/// `fmi3InstantiateCoSimulation`. Event mode is refused (`hasEventMode` is false), as are
+/// intermediate variables (`providesIntermediateUpdate` is false); `earlyReturnAllowed` is
+/// ignored: these FMUs never return early (`canReturnEarlyAfterIntermediateUpdate` is false).
+///
+/// # Safety
+/// Pointer arguments must be NULL or valid as the FMI standard requires.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate_co_simulation<M: Model>(
+    instance_name: Fmi3String,
+    instantiation_token: Fmi3String,
+    resource_path: Fmi3String,
+    _visible: Fmi3Boolean,
+    logging_on: Fmi3Boolean,
+    event_mode_used: Fmi3Boolean,
+    _early_return_allowed: Fmi3Boolean,
+    _required_intermediate_variables: *const Fmi3ValueReference,
+    n_required_intermediate_variables: usize,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+    _intermediate_update: Fmi3IntermediateUpdateCallback,
+) -> Fmi3Instance {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let logger =
+            |name: &str, on: bool| Logger::fmi3(log, environment, name, M::INFO.log_categories, on);
+        let refusal = if event_mode_used != FMI3_FALSE {
+            Some("eventModeUsed is true, but this FMU has no event mode (hasEventMode=\"false\")".to_owned())
+        } else if n_required_intermediate_variables > 0 {
+            Some(format!(
+                "{n_required_intermediate_variables} required intermediate variables: this FMU provides no intermediate update"
+            ))
+        } else {
+            None
+        };
+        // FMI 3.0 passes a file system path (with a trailing separator), not a URI; NULL or
+        // empty when there is no resources folder.
+        let resources = || {
+            if resource_path.is_null() {
+                return Ok(None);
+            }
+            // SAFETY: NUL-terminated per FMI.
+            let path = unsafe { string(resource_path, "resourcePath") }.map_err(|f| f.message)?;
+            Ok((!path.is_empty()).then(|| std::path::PathBuf::from(path)))
+        };
+        // SAFETY: forwarded contract.
+        unsafe {
+            create_instance::<M>(
+                "fmi3InstantiateCoSimulation",
+                instance_name,
+                logger,
+                logging_on != FMI3_FALSE,
+                refusal,
+                (instantiation_token, "instantiationToken"),
+                resources,
+            )
+        }
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi3EnterInitializationMode`: the experiment (`fmi2SetupExperiment`'s checks) and the
+/// entry into initialization mode, in one call.
+///
+/// # Safety
+/// See [`crate::export::with_instance`].
+pub unsafe fn enter_initialization_mode<M: Model>(
+    c: Fmi3Instance,
+    _tolerance_defined: Fmi3Boolean,
+    _tolerance: f64,
+    start_time: f64,
+    stop_time_defined: Fmi3Boolean,
+    stop_time: f64,
+) -> Fmi3Status {
+    let stop = (stop_time_defined != FMI3_FALSE).then_some(stop_time);
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_instance::<M>(c, Call::EnterInitializationMode, |inst| {
+            inst.setup_experiment(start_time, stop)?;
+            inst.enter_initialization_mode()
+        })
+    }
+}
+
+/// Every variable here is a scalar: `nValues` must equal `nValueReferences`.
+#[inline(always)]
+fn scalars(nvr: usize, n_values: usize) -> CallResult<()> {
+    if nvr != n_values {
+        return mismatch(nvr, n_values);
+    }
+    Ok(())
+}
+
+#[cold]
+fn mismatch(nvr: usize, n_values: usize) -> CallResult<()> {
+    error(format!(
+        "nValues = {n_values} for nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
+    ))
+}
+
+#[cold]
+fn time_is_not_settable() -> Failure {
+    Failure { status: Fmi2Status::Error, message: "'time' is the independent variable: it cannot be set".into() }
+}
+
+/// `fmi3GetFloat64`: the Real variables and the independent variable `time`.
+///
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut f64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetReal, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            match inst.time_vr {
+                Some(t) if vrs.contains(&t) => get_with_time(inst, t, vrs, out),
+                _ => inst.get_real(vrs, out),
+            }
+        })
+    }
+}
+
+/// A get that includes `time` (vr `t`): the others through the instance, all checked first.
+#[cold]
+fn get_with_time<M: Model>(inst: &mut Instance<M>, t: u32, vrs: &[u32], out: &mut [f64]) -> CallResult {
+    let others: Vec<u32> = vrs.iter().copied().filter(|&v| v != t).collect();
+    let mut values = vec![0.0; others.len()];
+    let status = inst.get_real(&others, &mut values)?;
+    let mut rest = values.into_iter();
+    for (&v, slot) in vrs.iter().zip(out.iter_mut()) {
+        *slot = if v == t { inst.time() } else { rest.next().unwrap_or(f64::NAN) };
+    }
+    Ok(status)
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut i32, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetInteger, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            inst.get_integer(vrs, out)
+        })
+    }
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_boolean<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut Fmi3Boolean, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetBoolean, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            inst.get_boolean(vrs, out)
+        })
+    }
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut Fmi3String, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetString, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            let ptrs = inst.get_string(vrs)?;
+            out.copy_from_slice(&ptrs);
+            Ok(Fmi2Status::OK)
+        })
+    }
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const f64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetReal, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            if let Some(t) = inst.time_vr
+                && vrs.contains(&t)
+            {
+                return Err(time_is_not_settable());
+            }
+            inst.set_real(vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const i32, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetInteger, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            inst.set_integer(vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_boolean<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const Fmi3Boolean, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetBoolean, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            inst.set_boolean(vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const Fmi3String, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetString, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?
+                .iter()
+                .map(|&s| string(s, "a string value"))
+                .collect::<CallResult<Vec<_>>>()?;
+            inst.set_string(vrs, &values)
+        })
+    }
+}
+
+/// A get or set of a type this FMU declares no variable of (Float32, Int8 … UInt64, Binary,
+/// Clock): with no value reference it does nothing; every value reference is refused by
+/// what it is ("unknown value reference 7", "value reference 3 is the Float64 variable 'u',
+/// not a Float32").
+///
+/// # Safety
+/// See [`crate::export::with_instance`]; `vr` must hold `nvr` elements if non-NULL.
+pub unsafe fn no_variable_of_type<M: Model>(
+    c: Fmi3Instance,
+    function: &'static str,
+    ty: &'static str,
+    vr: *const u32,
+    nvr: usize,
+    n_values: Option<usize>,
+) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::Other(function), |inst| {
+            if let Some(n) = n_values {
+                scalars(nvr, n)?;
+            }
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            match vrs.first() {
+                None => Ok(Fmi2Status::OK),
+                Some(&v) => {
+                    let fmi = inst.logger.fmi();
+                    match M::INFO.variable(v) {
+                        Some(var) => error(format!(
+                            "value reference {v} is the {} variable '{}', not a {ty}",
+                            type_name(var.ty, fmi),
+                            var.name
+                        )),
+                        None if inst.time_vr == Some(v) => {
+                            error(format!("value reference {v} is the Float64 variable 'time', not a {ty}"))
+                        }
+                        None => error(format!("unknown value reference {v} (this FMU has no {ty} variable)")),
+                    }
+                }
+            }
+        })
+    }
+}
+
+/// `fmi3DoStep`. Writes its output arguments on every return that gets past the argument
+/// checks: `eventHandlingNeeded` and `earlyReturn` false (no event mode, no early return),
+/// `terminateSimulation` true when the model ends the simulation, `lastSuccessfulTime` the
+/// instance's time (t + h after a complete step; t after a discard, since the model is left
+/// as it was). After `fmi3Discard` without termination the instance stays in Step Mode, so
+/// that the importer may retry with a shorter step.
+///
+/// # Safety
+/// See [`crate::export::with_instance`]; the output pointers must be NULL or writable.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn do_step<M: Model>(
+    c: Fmi3Instance,
+    t: f64,
+    h: f64,
+    _no_set_fmu_state_prior: Fmi3Boolean,
+    event_handling_needed: *mut Fmi3Boolean,
+    terminate_simulation: *mut Fmi3Boolean,
+    early_return: *mut Fmi3Boolean,
+    last_successful_time: *mut f64,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract; each output pointer is checked for NULL before any write.
+    unsafe {
+        with_instance::<M>(c, Call::DoStep, |inst| {
+            let (Some(event), Some(terminate), Some(early), Some(last)) = (
+                event_handling_needed.as_mut(),
+                terminate_simulation.as_mut(),
+                early_return.as_mut(),
+                last_successful_time.as_mut(),
+            ) else {
+                return null_output(event_handling_needed, terminate_simulation, early_return, last_successful_time);
+            };
+            let result = inst.do_step(t, h);
+            *event = FMI3_FALSE;
+            *early = FMI3_FALSE;
+            *terminate = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
+            *last = inst.last_successful_time();
+            if matches!(&result, Err(f) if f.status == Fmi2Status::Discard) && !inst.terminated() {
+                inst.phase = Phase::StepComplete;
+            }
+            result
+        })
+    }
+}
+
+#[cold]
+fn null_output(event: *mut u8, terminate: *mut u8, early: *mut u8, last: *mut f64) -> CallResult {
+    let names = [
+        (event.is_null(), "eventHandlingNeeded"),
+        (terminate.is_null(), "terminateSimulation"),
+        (early.is_null(), "earlyReturn"),
+        (last.is_null(), "lastSuccessfulTime"),
+    ];
+    let null: Vec<&str> = names.iter().filter(|(n, _)| *n).map(|(_, s)| *s).collect();
+    error(format!("the output argument{} {} NULL", if null.len() == 1 { " is" } else { "s are" }, null.join(", ")))
+}
+
+/// A function these FMUs do not provide: `fmi3Error` with the reason `$why` (an expression
+/// that may name the model `M`), logged with the instance's name, through the same checks as
+/// every call.
+macro_rules! unsupported {
+    ($fn:ident, $call:expr, $why:expr, ($($ty:ty),*)) => {
+        /// Not provided by this project's FMUs: `fmi3Error`, with the reason logged.
+        ///
+        /// # Safety
+        /// See [`crate::export::with_instance`].
+        #[allow(clippy::too_many_arguments)]
+        pub unsafe fn $fn<M: Model>(c: Fmi3Instance, $(_: $ty),*) -> Fmi3Status {
+            // SAFETY: forwarded contract.
+            unsafe { with_instance::<M>(c, $call, |_| error($why)) }
+        }
+    };
+}
+
+#[cold]
+fn co_simulation_only<M: Model>() -> String {
+    format!(
+        "not supported: {} is a Co-Simulation-only FMU (its model description has no ModelExchange element)",
+        M::INFO.model_identifier
+    )
+}
+
+const NO_EVENT_MODE: &str = "not supported: event mode is not used (hasEventMode is false): the instance is in Step Mode from fmi3ExitInitializationMode on";
+const NO_CLOCKS: &str = "not supported: this FMU has no clocks";
+const NO_STRUCTURAL_PARAMETERS: &str = "not supported: this FMU has no structural parameters (no configuration mode)";
+
+unsupported!(enter_event_mode, Call::EnterEventMode, NO_EVENT_MODE, ());
+unsupported!(enter_step_mode, Call::Other("fmi3EnterStepMode"), NO_EVENT_MODE, ());
+unsupported!(evaluate_discrete_states, Call::Other("fmi3EvaluateDiscreteStates"), NO_EVENT_MODE, ());
+unsupported!(update_discrete_states, Call::NewDiscreteStates, NO_EVENT_MODE,
+    (*mut Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean, *mut f64));
+unsupported!(get_number_of_variable_dependencies, Call::Other("fmi3GetNumberOfVariableDependencies"),
+    "not supported: providesPerElementDependencies is false (the dependencies are in the model description's ModelStructure)",
+    (u32, *mut usize));
+unsupported!(get_variable_dependencies, Call::Other("fmi3GetVariableDependencies"),
+    "not supported: providesPerElementDependencies is false (the dependencies are in the model description's ModelStructure)",
+    (u32, *mut usize, *mut u32, *mut usize, *mut Fmi3Enum, usize));
+unsupported!(get_directional_derivative, Call::GetDirectionalDerivative,
+    "not supported: providesDirectionalDerivatives is false",
+    (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize));
+unsupported!(get_adjoint_derivative, Call::Other("fmi3GetAdjointDerivative"),
+    "not supported: providesAdjointDerivatives is false",
+    (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize));
+unsupported!(enter_configuration_mode, Call::Other("fmi3EnterConfigurationMode"), NO_STRUCTURAL_PARAMETERS, ());
+unsupported!(exit_configuration_mode, Call::Other("fmi3ExitConfigurationMode"), NO_STRUCTURAL_PARAMETERS, ());
+unsupported!(get_interval_decimal, Call::Other("fmi3GetIntervalDecimal"), NO_CLOCKS,
+    (*const u32, usize, *mut f64, *mut Fmi3Enum));
+unsupported!(get_interval_fraction, Call::Other("fmi3GetIntervalFraction"), NO_CLOCKS,
+    (*const u32, usize, *mut u64, *mut u64, *mut Fmi3Enum));
+unsupported!(get_shift_decimal, Call::Other("fmi3GetShiftDecimal"), NO_CLOCKS, (*const u32, usize, *mut f64));
+unsupported!(get_shift_fraction, Call::Other("fmi3GetShiftFraction"), NO_CLOCKS,
+    (*const u32, usize, *mut u64, *mut u64));
+unsupported!(set_interval_decimal, Call::Other("fmi3SetIntervalDecimal"), NO_CLOCKS, (*const u32, usize, *const f64));
+unsupported!(set_interval_fraction, Call::Other("fmi3SetIntervalFraction"), NO_CLOCKS,
+    (*const u32, usize, *const u64, *const u64));
+unsupported!(set_shift_decimal, Call::Other("fmi3SetShiftDecimal"), NO_CLOCKS, (*const u32, usize, *const f64));
+unsupported!(set_shift_fraction, Call::Other("fmi3SetShiftFraction"), NO_CLOCKS,
+    (*const u32, usize, *const u64, *const u64));
+unsupported!(activate_model_partition, Call::Other("fmi3ActivateModelPartition"),
+    "not supported: this FMU is Co-Simulation only (no Scheduled Execution)", (u32, f64));
+unsupported!(get_output_derivatives, Call::GetRealOutputDerivatives,
+    "not supported: maxOutputDerivativeOrder is 0",
+    (*const u32, usize, *const i32, *mut f64, usize));
+unsupported!(enter_continuous_time_mode, Call::EnterContinuousTimeMode, co_simulation_only::<M>(), ());
+unsupported!(completed_integrator_step, Call::CompletedIntegratorStep, co_simulation_only::<M>(),
+    (Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean));
+unsupported!(set_time, Call::SetTime, co_simulation_only::<M>(), (f64));
+unsupported!(set_continuous_states, Call::SetContinuousStates, co_simulation_only::<M>(), (*const f64, usize));
+unsupported!(get_continuous_state_derivatives, Call::GetDerivatives, co_simulation_only::<M>(), (*mut f64, usize));
+unsupported!(get_event_indicators, Call::GetEventIndicators, co_simulation_only::<M>(), (*mut f64, usize));
+unsupported!(get_continuous_states, Call::GetContinuousStates, co_simulation_only::<M>(), (*mut f64, usize));
+unsupported!(get_nominals_of_continuous_states, Call::GetNominalsOfContinuousStates, co_simulation_only::<M>(),
+    (*mut f64, usize));
+unsupported!(get_number_of_event_indicators, Call::Other("fmi3GetNumberOfEventIndicators"), co_simulation_only::<M>(),
+    (*mut usize));
+unsupported!(get_number_of_continuous_states, Call::Other("fmi3GetNumberOfContinuousStates"), co_simulation_only::<M>(),
+    (*mut usize));
+
+/// Defines the `fmi3*` functions of `fmi3Functions.h` for `$model` (called by
+/// [`export_fmu!`](crate::export_fmu), beside the FMI 2.0 ones): exact C names and signatures.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! export_fmi3 {
+    ($model:ty) => {
+        mod fmi3_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
+            use super::*;
+            use $crate::export as x2;
+            use $crate::export3 as x;
+            use $crate::ffi3::*;
+            type M = $model;
+            type VR = Fmi3ValueReference;
+            type I = Fmi3Instance;
+            type S = Fmi3Status;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi3GetVersion() -> *const ::std::ffi::c_char { x::get_version() }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetDebugLogging(c: I, on: Fmi3Boolean, n: usize, cats: *const Fmi3String) -> S {
+                unsafe { x::set_debug_logging::<M>(c, on, n, cats) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateModelExchange(name: Fmi3String, _token: Fmi3String, _res: Fmi3String,
+                _visible: Fmi3Boolean, _logging_on: Fmi3Boolean, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback) -> I {
+                unsafe { x::instantiate_model_exchange::<M>(name, env, log) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateCoSimulation(name: Fmi3String, token: Fmi3String, res: Fmi3String,
+                visible: Fmi3Boolean, logging_on: Fmi3Boolean, event_mode_used: Fmi3Boolean, early_return_allowed: Fmi3Boolean,
+                required: *const VR, n_required: usize, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback,
+                intermediate: Fmi3IntermediateUpdateCallback) -> I {
+                unsafe { x::instantiate_co_simulation::<M>(name, token, res, visible, logging_on, event_mode_used,
+                    early_return_allowed, required, n_required, env, log, intermediate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(name: Fmi3String, _token: Fmi3String, _res: Fmi3String,
+                _visible: Fmi3Boolean, _logging_on: Fmi3Boolean, env: Fmi3InstanceEnvironment, log: Fmi3LogMessageCallback,
+                _clock: Fmi3ClockUpdateCallback, _lock: Fmi3PreemptionCallback, _unlock: Fmi3PreemptionCallback) -> I {
+                unsafe { x::instantiate_scheduled_execution::<M>(name, env, log) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3FreeInstance(c: I) { unsafe { x2::free_instance::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterInitializationMode(c: I, tol_def: Fmi3Boolean, tol: f64, start: f64, stop_def: Fmi3Boolean, stop: f64) -> S {
+                unsafe { x::enter_initialization_mode::<M>(c, tol_def, tol, start, stop_def, stop) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ExitInitializationMode(c: I) -> S { unsafe { x2::exit_initialization_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterEventMode(c: I) -> S { unsafe { x::enter_event_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3Terminate(c: I) -> S { unsafe { x2::terminate::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3Reset(c: I) -> S { unsafe { x2::reset::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFloat64(c: I, vr: *const VR, nvr: usize, v: *mut f64, nv: usize) -> S { unsafe { x::get_float64::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: *const VR, nvr: usize, v: *mut i32, nv: usize) -> S { unsafe { x::get_int32::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: *const VR, nvr: usize, v: *mut Fmi3Boolean, nv: usize) -> S { unsafe { x::get_boolean::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetString(c: I, vr: *const VR, nvr: usize, v: *mut Fmi3String, nv: usize) -> S { unsafe { x::get_string::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFloat64(c: I, vr: *const VR, nvr: usize, v: *const f64, nv: usize) -> S { unsafe { x::set_float64::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt32(c: I, vr: *const VR, nvr: usize, v: *const i32, nv: usize) -> S { unsafe { x::set_int32::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetBoolean(c: I, vr: *const VR, nvr: usize, v: *const Fmi3Boolean, nv: usize) -> S { unsafe { x::set_boolean::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetString(c: I, vr: *const VR, nvr: usize, v: *const Fmi3String, nv: usize) -> S { unsafe { x::set_string::<M>(c, vr, nvr, v, nv) } }
+
+            // The types of FMI 3.0 this FMU declares no variable of.
+            $crate::export_fmi3!(@none M, fmi3GetFloat32, fmi3SetFloat32, f32, "Float32");
+            $crate::export_fmi3!(@none M, fmi3GetInt8, fmi3SetInt8, i8, "Int8");
+            $crate::export_fmi3!(@none M, fmi3GetUInt8, fmi3SetUInt8, u8, "UInt8");
+            $crate::export_fmi3!(@none M, fmi3GetInt16, fmi3SetInt16, i16, "Int16");
+            $crate::export_fmi3!(@none M, fmi3GetUInt16, fmi3SetUInt16, u16, "UInt16");
+            $crate::export_fmi3!(@none M, fmi3GetUInt32, fmi3SetUInt32, u32, "UInt32");
+            $crate::export_fmi3!(@none M, fmi3GetInt64, fmi3SetInt64, i64, "Int64");
+            $crate::export_fmi3!(@none M, fmi3GetUInt64, fmi3SetUInt64, u64, "UInt64");
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetBinary(c: I, vr: *const VR, nvr: usize, _sizes: *mut usize, _v: *mut Fmi3Binary, nv: usize) -> S {
+                unsafe { x::no_variable_of_type::<M>(c, "fmi3GetBinary", "Binary", vr, nvr, Some(nv)) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetBinary(c: I, vr: *const VR, nvr: usize, _sizes: *const usize, _v: *const Fmi3Binary, nv: usize) -> S {
+                unsafe { x::no_variable_of_type::<M>(c, "fmi3SetBinary", "Binary", vr, nvr, Some(nv)) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetClock(c: I, vr: *const VR, nvr: usize, _v: *mut Fmi3Clock) -> S {
+                unsafe { x::no_variable_of_type::<M>(c, "fmi3GetClock", "Clock", vr, nvr, None) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetClock(c: I, vr: *const VR, nvr: usize, _v: *const Fmi3Clock) -> S {
+                unsafe { x::no_variable_of_type::<M>(c, "fmi3SetClock", "Clock", vr, nvr, None) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(c: I, vr: VR, n: *mut usize) -> S {
+                unsafe { x::get_number_of_variable_dependencies::<M>(c, vr, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetVariableDependencies(c: I, dependent: VR, e1: *mut usize, independents: *mut VR,
+                e2: *mut usize, kinds: *mut Fmi3Enum, n: usize) -> S {
+                unsafe { x::get_variable_dependencies::<M>(c, dependent, e1, independents, e2, kinds, n) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetFMUState(c: I, s: *mut Fmi3FMUState) -> S { unsafe { x2::get_fmu_state::<M>(c, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetFMUState(c: I, s: Fmi3FMUState) -> S { unsafe { x2::set_fmu_state::<M>(c, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3FreeFMUState(c: I, s: *mut Fmi3FMUState) -> S { unsafe { x2::free_fmu_state::<M>(c, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: I, s: Fmi3FMUState, size: *mut usize) -> S { unsafe { x2::serialized_fmu_state_size::<M>(c, s, size) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SerializeFMUState(c: I, s: Fmi3FMUState, b: *mut Fmi3Byte, size: usize) -> S {
+                unsafe { x2::serialize_fmu_state::<M>(c, s, b as *mut _, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3DeserializeFMUState(c: I, b: *const Fmi3Byte, size: usize, s: *mut Fmi3FMUState) -> S {
+                unsafe { x2::deserialize_fmu_state::<M>(c, b as *const _, size, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: I, u: *const VR, nu: usize, k: *const VR, nk: usize,
+                seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) -> S {
+                unsafe { x::get_directional_derivative::<M>(c, u, nu, k, nk, seed, ns, sens, nsens) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetAdjointDerivative(c: I, u: *const VR, nu: usize, k: *const VR, nk: usize,
+                seed: *const f64, ns: usize, sens: *mut f64, nsens: usize) -> S {
+                unsafe { x::get_adjoint_derivative::<M>(c, u, nu, k, nk, seed, ns, sens, nsens) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: I) -> S { unsafe { x::enter_configuration_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: I) -> S { unsafe { x::exit_configuration_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalDecimal(c: I, vr: *const VR, n: usize, i: *mut f64, q: *mut Fmi3Enum) -> S {
+                unsafe { x::get_interval_decimal::<M>(c, vr, n, i, q) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetIntervalFraction(c: I, vr: *const VR, n: usize, k: *mut u64, r: *mut u64, q: *mut Fmi3Enum) -> S {
+                unsafe { x::get_interval_fraction::<M>(c, vr, n, k, r, q) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftDecimal(c: I, vr: *const VR, n: usize, s: *mut f64) -> S {
+                unsafe { x::get_shift_decimal::<M>(c, vr, n, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetShiftFraction(c: I, vr: *const VR, n: usize, k: *mut u64, r: *mut u64) -> S {
+                unsafe { x::get_shift_fraction::<M>(c, vr, n, k, r) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetIntervalDecimal(c: I, vr: *const VR, n: usize, i: *const f64) -> S {
+                unsafe { x::set_interval_decimal::<M>(c, vr, n, i) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetIntervalFraction(c: I, vr: *const VR, n: usize, k: *const u64, r: *const u64) -> S {
+                unsafe { x::set_interval_fraction::<M>(c, vr, n, k, r) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetShiftDecimal(c: I, vr: *const VR, n: usize, s: *const f64) -> S {
+                unsafe { x::set_shift_decimal::<M>(c, vr, n, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetShiftFraction(c: I, vr: *const VR, n: usize, k: *const u64, r: *const u64) -> S {
+                unsafe { x::set_shift_fraction::<M>(c, vr, n, k, r) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: I) -> S { unsafe { x::evaluate_discrete_states::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(c: I, a: *mut Fmi3Boolean, b: *mut Fmi3Boolean, d: *mut Fmi3Boolean,
+                e: *mut Fmi3Boolean, f: *mut Fmi3Boolean, g: *mut f64) -> S {
+                unsafe { x::update_discrete_states::<M>(c, a, b, d, e, f, g) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: I) -> S { unsafe { x::enter_continuous_time_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(c: I, no_prior: Fmi3Boolean, a: *mut Fmi3Boolean, b: *mut Fmi3Boolean) -> S {
+                unsafe { x::completed_integrator_step::<M>(c, no_prior, a, b) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetTime(c: I, t: f64) -> S { unsafe { x::set_time::<M>(c, t) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetContinuousStates(c: I, v: *const f64, n: usize) -> S { unsafe { x::set_continuous_states::<M>(c, v, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: I, v: *mut f64, n: usize) -> S { unsafe { x::get_continuous_state_derivatives::<M>(c, v, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetEventIndicators(c: I, v: *mut f64, n: usize) -> S { unsafe { x::get_event_indicators::<M>(c, v, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetContinuousStates(c: I, v: *mut f64, n: usize) -> S { unsafe { x::get_continuous_states::<M>(c, v, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: I, v: *mut f64, n: usize) -> S { unsafe { x::get_nominals_of_continuous_states::<M>(c, v, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: I, n: *mut usize) -> S { unsafe { x::get_number_of_event_indicators::<M>(c, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: I, n: *mut usize) -> S { unsafe { x::get_number_of_continuous_states::<M>(c, n) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3EnterStepMode(c: I) -> S { unsafe { x::enter_step_mode::<M>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: I, vr: *const VR, nvr: usize, orders: *const i32, v: *mut f64, nv: usize) -> S {
+                unsafe { x::get_output_derivatives::<M>(c, vr, nvr, orders, v, nv) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3DoStep(c: I, t: f64, h: f64, no_prior: Fmi3Boolean, event: *mut Fmi3Boolean,
+                terminate: *mut Fmi3Boolean, early: *mut Fmi3Boolean, last: *mut f64) -> S {
+                unsafe { x::do_step::<M>(c, t, h, no_prior, event, terminate, early, last) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3ActivateModelPartition(c: I, clock: VR, t: f64) -> S { unsafe { x::activate_model_partition::<M>(c, clock, t) } }
+        }
+    };
+    (@none $m:ty, $get:ident, $set:ident, $t:ty, $name:literal) => {
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $get(c: Fmi3Instance, vr: *const Fmi3ValueReference, nvr: usize, _v: *mut $t, nv: usize) -> Fmi3Status {
+            unsafe { $crate::export3::no_variable_of_type::<$m>(c, stringify!($get), $name, vr, nvr, Some(nv)) }
+        }
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $set(c: Fmi3Instance, vr: *const Fmi3ValueReference, nvr: usize, _v: *const $t, nv: usize) -> Fmi3Status {
+            unsafe { $crate::export3::no_variable_of_type::<$m>(c, stringify!($set), $name, vr, nvr, Some(nv)) }
+        }
+    };
+}
