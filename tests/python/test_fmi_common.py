@@ -433,17 +433,20 @@ def test_debug_logging_categories(name, make_slave, log):
     assert "noSuchCategory" in log.text()
 
 
-def test_only_the_fmi2_functions_are_exported(name, extracted):
-    """The shared library exports exactly the functions of the standard's fmi2Functions.h: the
-    Model Exchange ones too (they answer fmi2Error), since importers that resolve them all refuse
-    a library that lacks one; beside them only the one function a packager reads the model
-    description from (its name is outside the fmi2 prefix the standard reserves)."""
+def test_only_the_fmi_functions_are_exported(name, extracted):
+    """The shared library exports exactly the functions of the standard's fmi2Functions.h and
+    fmi3Functions.h (one binary is the FMI 2.0 and the FMI 3.0 FMU): the Model Exchange ones
+    too (they answer an error), since importers that resolve them all refuse a library that
+    lacks one; beside them only the one function a packager reads the model description from
+    (its name is outside the fmi2/fmi3 prefixes the standard reserves)."""
     import subprocess
     md = read_model_description(str(extracted(name)))
     so = extracted(name) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
     out = subprocess.run(["nm", "-D", "--defined-only", str(so)], check=True, capture_output=True, text=True).stdout
     exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
-    assert exported == set(exported_functions("fmi2Functions.h")) | {"hev_fmi_model_description"}
+    fmi3 = set(exported_functions("fmi3Functions.h"))
+    assert len(fmi3) == 75
+    assert exported == set(exported_functions("fmi2Functions.h")) | fmi3 | {"hev_fmi_model_description"}
 
 
 def test_an_input_outside_its_range_is_clamped_with_a_warning(name, make_slave, log):

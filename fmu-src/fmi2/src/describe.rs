@@ -461,7 +461,7 @@ pub fn fmi3(info: &ModelInfo) -> String {
     if let Some(vr) = time {
         let _ = writeln!(
             x,
-            "    <Float64 name=\"time\" valueReference=\"{vr}\" causality=\"independent\" variability=\"continuous\" unit=\"s\"\n      description=\"Simulation time\"/>"
+            "    <Float64 name=\"time\" valueReference=\"{vr}\" causality=\"independent\" variability=\"continuous\"\n      description=\"Simulation time [s]\"/>"
         );
     }
     for v in info.variables {

@@ -11,7 +11,7 @@
 //! variable `time` is in the model description. The calls FMI 2.0 has too (terminate, reset,
 //! FMU state, logging) are [`crate::export`]'s, unchanged.
 
-use crate::Model;
+use crate::{Model, VarType};
 use crate::export::{self as x, create_instance, slice, slice_mut, string, with_instance};
 use crate::ffi::Fmi2Status;
 use crate::ffi3::*;
@@ -229,7 +229,56 @@ pub unsafe fn get_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
             scalars(nvr, n_values)?;
             let vrs = slice(vr, nvr, "valueReferences")?;
             let out = slice_mut(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Integer)?;
             inst.get_integer(vrs, out)
+        })
+    }
+}
+
+/// `fmi3GetInt64`: the Enumeration variables (FMI 3.0 section 2.4.7.6: an Enumeration is
+/// read and written as an Int64).
+///
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut i64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::Other("fmi3GetInt64"), |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Enumeration)?;
+            let mut values = vec![0; nvr];
+            let status = inst.get_integer(vrs, &mut values)?;
+            for (slot, v) in out.iter_mut().zip(values) {
+                *slot = i64::from(v);
+            }
+            Ok(status)
+        })
+    }
+}
+
+/// `fmi3SetInt64`: the Enumeration variables (see [`get_int64`]); a value outside the items'
+/// Int32 range is refused.
+///
+/// # Safety
+/// See [`crate::export::with_instance`]; arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const i64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::Other("fmi3SetInt64"), |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Enumeration)?;
+            let narrow = values
+                .iter()
+                .zip(vrs)
+                .map(|(&v, vr)| {
+                    i32::try_from(v).or_else(|_| error(format!("value {v} for value reference {vr} is no item of its enumeration")))
+                })
+                .collect::<CallResult<Vec<i32>>>()?;
+            inst.set_integer(vrs, &narrow)
         })
     }
 }
@@ -292,6 +341,7 @@ pub unsafe fn set_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
             scalars(nvr, n_values)?;
             let vrs = slice(vr, nvr, "valueReferences")?;
             let values = slice(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Integer)?;
             inst.set_integer(vrs, values)
         })
     }
@@ -328,8 +378,8 @@ pub unsafe fn set_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, 
     }
 }
 
-/// A get or set of a type this FMU declares no variable of (Float32, Int8 … UInt64, Binary,
-/// Clock): with no value reference it does nothing; every value reference is refused by
+/// A get or set of a type this FMU declares no variable of (Float32, Int8 … UInt32, UInt64,
+/// Binary, Clock): with no value reference it does nothing; every value reference is refused by
 /// what it is ("unknown value reference 7", "value reference 3 is the Float64 variable 'u',
 /// not a Float32").
 ///
@@ -424,7 +474,8 @@ fn null_output(event: *mut u8, terminate: *mut u8, early: *mut u8, last: *mut f6
         (last.is_null(), "lastSuccessfulTime"),
     ];
     let null: Vec<&str> = names.iter().filter(|(n, _)| *n).map(|(_, s)| *s).collect();
-    error(format!("the output argument{} {} NULL", if null.len() == 1 { " is" } else { "s are" }, null.join(", ")))
+    let (s, are) = if null.len() == 1 { ("", "is") } else { ("s", "are") };
+    error(format!("the output argument{s} {} {are} NULL", null.join(", ")))
 }
 
 /// A function these FMUs do not provide: `fmi3Error` with the reason `$why` (an expression
@@ -467,7 +518,7 @@ unsupported!(get_number_of_variable_dependencies, Call::Other("fmi3GetNumberOfVa
 unsupported!(get_variable_dependencies, Call::Other("fmi3GetVariableDependencies"),
     "not supported: providesPerElementDependencies is false (the dependencies are in the model description's ModelStructure)",
     (u32, *mut usize, *mut u32, *mut usize, *mut Fmi3Enum, usize));
-unsupported!(get_directional_derivative, Call::GetDirectionalDerivative,
+unsupported!(get_directional_derivative, Call::Other("fmi3GetDirectionalDerivative"),
     "not supported: providesDirectionalDerivatives is false",
     (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize));
 unsupported!(get_adjoint_derivative, Call::Other("fmi3GetAdjointDerivative"),
@@ -490,7 +541,7 @@ unsupported!(set_shift_fraction, Call::Other("fmi3SetShiftFraction"), NO_CLOCKS,
     (*const u32, usize, *const u64, *const u64));
 unsupported!(activate_model_partition, Call::Other("fmi3ActivateModelPartition"),
     "not supported: this FMU is Co-Simulation only (no Scheduled Execution)", (u32, f64));
-unsupported!(get_output_derivatives, Call::GetRealOutputDerivatives,
+unsupported!(get_output_derivatives, Call::Other("fmi3GetOutputDerivatives"),
     "not supported: maxOutputDerivativeOrder is 0",
     (*const u32, usize, *const i32, *mut f64, usize));
 unsupported!(enter_continuous_time_mode, Call::EnterContinuousTimeMode, co_simulation_only::<M>(), ());
@@ -569,6 +620,10 @@ macro_rules! export_fmi3 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetInt32(c: I, vr: *const VR, nvr: usize, v: *mut i32, nv: usize) -> S { unsafe { x::get_int32::<M>(c, vr, nvr, v, nv) } }
             #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3GetInt64(c: I, vr: *const VR, nvr: usize, v: *mut i64, nv: usize) -> S { unsafe { x::get_int64::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi3SetInt64(c: I, vr: *const VR, nvr: usize, v: *const i64, nv: usize) -> S { unsafe { x::set_int64::<M>(c, vr, nvr, v, nv) } }
+            #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetBoolean(c: I, vr: *const VR, nvr: usize, v: *mut Fmi3Boolean, nv: usize) -> S { unsafe { x::get_boolean::<M>(c, vr, nvr, v, nv) } }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetString(c: I, vr: *const VR, nvr: usize, v: *mut Fmi3String, nv: usize) -> S { unsafe { x::get_string::<M>(c, vr, nvr, v, nv) } }
@@ -588,7 +643,6 @@ macro_rules! export_fmi3 {
             $crate::export_fmi3!(@none M, fmi3GetInt16, fmi3SetInt16, i16, "Int16");
             $crate::export_fmi3!(@none M, fmi3GetUInt16, fmi3SetUInt16, u16, "UInt16");
             $crate::export_fmi3!(@none M, fmi3GetUInt32, fmi3SetUInt32, u32, "UInt32");
-            $crate::export_fmi3!(@none M, fmi3GetInt64, fmi3SetInt64, i64, "Int64");
             $crate::export_fmi3!(@none M, fmi3GetUInt64, fmi3SetUInt64, u64, "UInt64");
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3GetBinary(c: I, vr: *const VR, nvr: usize, _sizes: *mut usize, _v: *mut Fmi3Binary, nv: usize) -> S {

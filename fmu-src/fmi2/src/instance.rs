@@ -292,6 +292,15 @@ impl<M: Model> Instance<M> {
         Failure { status: Fmi2Status::Error, message }
     }
 
+    /// Checks that every value reference is a variable of type `ty` (FMI 3.0 serves each type
+    /// by its own functions: Int32 and Enumeration apart).
+    pub(crate) fn check_type(&self, vrs: &[u32], ty: VarType) -> CallResult<()> {
+        for &vr in vrs {
+            self.lookup(vr, ty)?;
+        }
+        Ok(())
+    }
+
     #[inline]
     fn check_settable(&self, vr: u32, ty: VarType) -> CallResult<&'static VariableInfo> {
         let v = self.lookup(vr, ty)?;

@@ -1,0 +1,182 @@
+"""The FMI 3.0 FMUs, for the tests: packaged here from the FMI 2.0 ones (the same binary, which
+exports both versions' functions), with the FMI 3.0 model description the binary generates
+from its declaration (`hev_fmi_model_description(3, ...)`); and an fmpy FMU3Slave with the
+name-based access of conftest's Slave.
+
+A folder of FMI 3.0 FMUs packaged otherwise (`build-fmu --fmi 3`) is taken instead when
+$HEV_FMU3_DIR names it.
+"""
+import ctypes
+import os
+import pathlib
+import zipfile
+
+from fmpy import read_model_description
+from fmpy.fmi2 import fmi2LastSuccessfulTime
+from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
+
+from conftest import fmu_path
+
+
+def description_from_binary(so: pathlib.Path, fmi_version: int) -> bytes:
+    """The model description the binary `so` generates for `fmi_version` (2 or 3)."""
+    lib = ctypes.CDLL(str(so))
+    f = lib.hev_fmi_model_description
+    f.restype = ctypes.c_size_t
+    f.argtypes = [ctypes.c_uint32, ctypes.c_void_p, ctypes.c_size_t]
+    n = f(fmi_version, None, 0)
+    if n == 0:
+        raise ValueError(f"{so}: no FMI {fmi_version} model description")
+    buf = ctypes.create_string_buffer(n)
+    assert f(fmi_version, buf, n) == n
+    return buf.raw[:n]
+
+
+def fmi3_name(path: str) -> str:
+    """Where a file of the FMI 2.0 archive goes in the FMI 3.0 one: the binaries folder of
+    Linux on x86-64 is `x86_64-linux` in FMI 3.0 (section 2.5.1), `linux64` in FMI 2.0."""
+    return path.replace("binaries/linux64/", "binaries/x86_64-linux/", 1)
+
+
+def package_fmi3(name: str, dest: pathlib.Path) -> pathlib.Path:
+    """`dest`/<name>.fmu: the FMI 2.0 archive of `name` with the FMI 3.0 model description in
+    place of the FMI 2.0 one (binary, documentation and resources are the same files, the
+    binary in FMI 3.0's folder)."""
+    if os.environ.get("HEV_FMU3_DIR"):
+        path = pathlib.Path(os.environ["HEV_FMU3_DIR"]) / f"{name}.fmu"
+        assert path.is_file(), f"{path} is missing"
+        return path
+    src = fmu_path(name)
+    dest.mkdir(parents=True, exist_ok=True)
+    so = dest / f"{name}.so"
+    with zipfile.ZipFile(src) as z:
+        so.write_bytes(z.read(f"binaries/linux64/{name}.so"))
+    xml = description_from_binary(so, 3)
+    out = dest / f"{name}.fmu"
+    tmp = dest / f"{name}.fmu.part"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = xml if info.filename == "modelDescription.xml" else zin.read(info.filename)
+            zout.writestr(fmi3_name(info.filename), data, compress_type=zipfile.ZIP_DEFLATED)
+    tmp.rename(out)
+    return out
+
+
+class LogCapture3:
+    """An fmi3LogMessageCallback that keeps the messages. FMI 3.0 passes no instance name: the
+    glue starts every message with "[name] ", read back here as the first field."""
+
+    def __init__(self):
+        self.messages = []  # (instance name, status, category, message)
+        self.callback = fmi3LogMessageCallback(self._log)
+
+    def _log(self, env, status, category, message):
+        text = message.decode()
+        name = text[1:text.index("]")] if text.startswith("[") and "]" in text else ""
+        self.messages.append((name, status, category.decode(), text))
+
+    def text(self):
+        return "\n".join(f"{s} {c}: {m}" for _, s, c, m in self.messages)
+
+
+class Fmu3AsFmu2:
+    """fmpy's FMU3Slave under the FMU2Slave method names the generic tests of test_fmi_common
+    call, so that they run unchanged on FMI 3.0: doStep keeps fmi3DoStep's output arguments,
+    and getRealStatus(fmi2LastSuccessfulTime) answers the last one's lastSuccessfulTime."""
+
+    def __init__(self, fmu: FMU3Slave):
+        self.fmu3 = fmu
+        self.last_step = None
+
+    def doStep(self, t, h):
+        self.last_step = self.fmu3.doStep(t, h)
+        event, terminate, early, _ = self.last_step
+        assert (event, terminate, early) == (False, False, False), self.last_step
+        return 0
+
+    def getRealStatus(self, kind):
+        assert kind == fmi2LastSuccessfulTime and self.last_step is not None
+        return self.last_step[3]
+
+    def terminate(self):
+        return self.fmu3.terminate()
+
+    def reset(self):
+        return self.fmu3.reset()
+
+    def getFMUstate(self):
+        return self.fmu3.getFMUState()
+
+    def setFMUstate(self, state):
+        return self.fmu3.setFMUState(state)
+
+    def freeFMUstate(self, state):
+        return self.fmu3.freeFMUState(state)
+
+    def serializeFMUstate(self, state):
+        return self.fmu3.serializeFMUState(state)
+
+    def deSerializeFMUstate(self, blob):
+        return self.fmu3.deserializeFMUState(blob)
+
+
+class Slave3:
+    """An FMI 3.0 instance with the interface of conftest's Slave. The variables are looked up
+    in the FMI 2.0 description of the same FMU (`md2`: the same declaration, so the same names
+    and value references, test_fmi3 checks it), so that the generic tests' type names (Real,
+    Integer) apply unchanged."""
+
+    def __init__(self, unzipdir, md2, instance_name, log, logging_on=False):
+        self.md = md2
+        self.md3 = read_model_description(str(unzipdir))
+        self.vars = {v.name: v for v in md2.modelVariables}
+        self.fmu3 = FMU3Slave(guid=self.md3.guid, unzipDirectory=str(unzipdir),
+                              modelIdentifier=self.md3.coSimulation.modelIdentifier,
+                              instanceName=instance_name)
+        self.fmu = Fmu3AsFmu2(self.fmu3)
+        self.log = log
+        self.fmu3.instantiate(loggingOn=logging_on, logMessage=log._log)
+
+    def vr(self, name):
+        return self.vars[name].valueReference
+
+    def init(self, start_values=None, start_time=0.0, stop_time=None):
+        self.set(start_values or {})
+        self.fmu3.enterInitializationMode(startTime=start_time, stopTime=stop_time)
+        self.fmu3.exitInitializationMode()
+
+    def set(self, values):
+        for name, value in values.items():
+            v = self.vars[name]
+            vr = [v.valueReference]
+            if v.type == "Real":
+                self.fmu3.setFloat64(vr, [float(value)])
+            elif v.type == "Enumeration" and isinstance(value, str):
+                item = next(int(i.value) for i in v.declaredType.items if i.name == value)
+                self.fmu3.setInt64(vr, [item])  # FMI 3.0: an Enumeration is an Int64
+            elif v.type == "Enumeration":
+                self.fmu3.setInt64(vr, [int(value)])
+            elif v.type == "Integer":
+                self.fmu3.setInt32(vr, [int(value)])
+            elif v.type == "Boolean":
+                self.fmu3.setBoolean(vr, [bool(value)])
+            else:
+                self.fmu3.setString(vr, [str(value)])
+
+    def get(self, name):
+        v = self.vars[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return self.fmu3.getFloat64(vr)[0]
+        if v.type == "Enumeration":
+            value = self.fmu3.getInt64(vr)[0]
+            return next((i.name for i in v.declaredType.items if int(i.value) == value), value)
+        if v.type == "Integer":
+            return self.fmu3.getInt32(vr)[0]
+        if v.type == "Boolean":
+            return bool(self.fmu3.getBoolean(vr)[0])
+        value = self.fmu3.getString(vr)[0]
+        return value.decode() if isinstance(value, bytes) else value
+
+    def free(self):
+        self.fmu3.freeInstance()
