@@ -1,4 +1,9 @@
-//! The FMI 2.0 Co-Simulation glue of this project, written once.
+//! The FMI 2.0 and FMI 3.0 Co-Simulation glue of this project, written once.
+//!
+//! One binary is both FMUs: [`export_fmu!`] defines the functions of `fmi2Functions.h`
+//! ([`export`]) and of `fmi3Functions.h` ([`export3`], the FMI 3.0 differences only) on the
+//! same [`Instance`] and state machine, and the model description of either version is
+//! generated from the one declaration ([`describe::fmi2`], [`describe::fmi3`]).
 //!
 //! A subsystem FMU is a crate that implements [`Model`] (its equations, its variables by value
 //! reference) and calls [`export_fmu!`]. Everything FMI is here: the exported C functions, the
