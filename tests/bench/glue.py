@@ -3,9 +3,10 @@ side in this one run:
 
 1. the glue's cost per FMU per step (fmi2SetReal + fmi2DoStep + fmi2GetReal) on a one-state
    integrator FMU built only for this benchmark (tests/bench/integrator, not packaged by
-   build-fmu): the model's Rust step called directly, the glue's entry points in-process, the
-   master's importer (cosim::Slave on the .fmu), and fmpy's loop (FMU2Slave) on the same
-   .fmu;
+   build-fmu): the model's Rust step called directly, the glue's entry points in-process (FMI
+   2.0 and FMI 3.0), the master's importer (cosim::Slave on the .fmu), and fmpy's loop
+   (FMU2Slave) on the same .fmu; with --callgrind, also the instructions per step of the FMI
+   2.0 and the FMI 3.0 glue;
 2. the parallel car on NEDC at 1 ms: `hev simulate` (Gauss-Seidel and Jacobi) against the
    monolithic `hev reference --dt 0.001`, as medians of --pairs runs taken in turn;
 3. with --callgrind SECONDS: valgrind callgrind instruction counts (stable where wall time is
@@ -128,6 +129,16 @@ def main():
         over = float(got["master_ns"]) - direct
         print(f"glue target: <= 100 ns overhead per FMU per step through the master: {over:.1f} ns "
               f"({'met' if over <= 100 else f'missed by {over - 100:.1f} ns'}); fmpy {f / float(got['master_ns']):.0f}x the master")
+        if a.callgrind > 0:
+            # instructions per step of each way (one run of 100000 steps, minus a run of none:
+            # the set-up), the glue's cost the difference to the direct step
+            n = 100_000
+            ir = {way: (callgrind([str(exe), str(fmu), "--steps", str(n), "--repeat", "1", "--only", way], tmp, way)
+                        - callgrind([str(exe), str(fmu), "--steps", "0", "--repeat", "1", "--only", way], tmp, way + "0")) / n
+                  for way in ("direct", "glue", "glue3")}
+            g2, g3 = ir["glue"] - ir["direct"], ir["glue3"] - ir["direct"]
+            print(f"callgrind, instructions per step: direct {ir['direct']:.1f}, the glue's cost FMI 2.0 {g2:.1f}, "
+                  f"FMI 3.0 {g3:.1f} ({100 * (g3 / g2 - 1):+.1f} %; target within 10 %: {'met' if g3 <= 1.1 * g2 else 'missed'})")
 
     if not a.skip_vehicle:
         hev, fmus = a.hev, a.fmu_dir

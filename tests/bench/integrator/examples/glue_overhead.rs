@@ -6,13 +6,18 @@
 //!   reference does);
 //! - glue: the glue's C entry points called in-process (`hev_fmi2::export`, no dlopen): the
 //!   glue's checks, state machine, look-ups and panic guard;
+//! - glue3: the same through the FMI 3.0 entry points (`hev_fmi2::export3`: fmi3SetFloat64 +
+//!   fmi3DoStep with its output arguments + fmi3GetFloat64);
 //! - master: the `.fmu` opened by the master's importer (`cosim::Fmu`, dlopen) and driven
 //!   through its `Slave` API, as the co-simulation does.
 //!
 //! The input is fed back from the output (u = 1 − x/1000) so that every step depends on the
 //! previous one. Prints the median of `--repeat` runs of `--steps` steps, in ns per step.
 //!
-//! usage: cargo run --release -p bench-integrator --example glue_overhead -- FMU [--steps N] [--repeat R]
+//! With `--only WAY` (direct, trait, glue, glue3, master) only that way runs, e.g. under
+//! valgrind's callgrind to count its instructions.
+//!
+//! usage: cargo run --release -p bench-integrator --example glue_overhead -- FMU [--steps N] [--repeat R] [--only WAY]
 
 use bench_integrator::{Integrator, MODEL_INFO, vr};
 use hev_fmi2::Model;
@@ -90,6 +95,34 @@ fn glue(steps: u64) -> f64 {
     }
 }
 
+fn glue3(steps: u64) -> f64 {
+    use hev_fmi2::{export as e2, export3 as e};
+    let guid = std::ffi::CString::new(MODEL_INFO.guid).unwrap();
+    // SAFETY: valid arguments per FMI 3.0; the instance is freed below.
+    unsafe {
+        let c = e::instantiate_co_simulation::<Integrator>(c"bench".as_ptr(), guid.as_ptr(), std::ptr::null(), 0, 0, 0, 0, std::ptr::null(), 0,
+            std::ptr::null_mut(), None, None);
+        assert!(!c.is_null());
+        assert_eq!(e::enter_initialization_mode::<Integrator>(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::OK);
+        assert_eq!(e2::exit_initialization_mode::<Integrator>(c), Fmi2Status::OK);
+        let (u, xr) = (vr::u, vr::x);
+        let (mut event, mut terminate, mut early, mut last) = (0u8, 0u8, 0u8, 0.0);
+        let mut x = 0.0;
+        let mut t = 0.0;
+        for _ in 0..steps {
+            let v = feedback(x);
+            assert_eq!(e::set_float64::<Integrator>(c, &u, 1, &v, 1), Fmi2Status::OK);
+            let status = e::do_step::<Integrator>(c, t, H, 1, &mut event, &mut terminate, &mut early, &mut last);
+            assert_eq!(status, Fmi2Status::OK);
+            t += H;
+            assert_eq!(e::get_float64::<Integrator>(c, &xr, 1, &mut x, 1), Fmi2Status::OK);
+            x = black_box(x);
+        }
+        e2::free_instance::<Integrator>(c);
+        x
+    }
+}
+
 fn master(fmu: &cosim::Fmu, steps: u64) -> f64 {
     let mut s = cosim::Slave::new(fmu, "bench", false).unwrap();
     s.setup_experiment(0.0, None).unwrap();
@@ -124,24 +157,40 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let mut fmu_path = None;
     let (mut steps, mut repeat) = (2_000_000u64, 7usize);
+    let mut only = None;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--steps" => steps = args.next().unwrap().parse().unwrap(),
             "--repeat" => repeat = args.next().unwrap().parse().unwrap(),
+            "--only" => only = args.next(),
             _ => fmu_path = Some(std::path::PathBuf::from(a)),
         }
     }
-    let fmu = cosim::Fmu::open(&fmu_path.expect("usage: glue_overhead FMU [--steps N] [--repeat R]")).unwrap();
+    let fmu = cosim::Fmu::open(&fmu_path.expect("usage: glue_overhead FMU [--steps N] [--repeat R] [--only WAY]")).unwrap();
+    if let Some(way) = only {
+        let (ns, x) = match way.as_str() {
+            "direct" => median_ns(repeat, steps, direct),
+            "trait" => median_ns(repeat, steps, model_trait),
+            "glue" => median_ns(repeat, steps, glue),
+            "glue3" => median_ns(repeat, steps, glue3),
+            "master" => median_ns(repeat, steps, |n| master(&fmu, n)),
+            other => panic!("--only {other}: one of direct, trait, glue, glue3, master"),
+        };
+        println!("RESULT {way}_ns={ns:.2} x={x}");
+        return;
+    }
     let (d, xd) = median_ns(repeat, steps, direct);
     let (m, xm) = median_ns(repeat, steps, model_trait);
     let (g, xg) = median_ns(repeat, steps, glue);
+    let (g3, xg3) = median_ns(repeat, steps, glue3);
     let (s, xs) = median_ns(repeat, steps, |n| master(&fmu, n));
     // Every way computes the same trajectory.
-    assert!(xd == xm && xd == xg && xd == xs, "{xd} {xm} {xg} {xs}");
+    assert!(xd == xm && xd == xg && xd == xg3 && xd == xs, "{xd} {xm} {xg} {xg3} {xs}");
     println!("steps per run {steps}, median of {repeat} runs, ns per FMU per step (SetReal + DoStep + GetReal):");
     println!("  direct (the model's Rust step)           {d:8.1}");
     println!("  the Model trait by value reference       {m:8.1}");
     println!("  glue in-process (hev_fmi2::export)       {g:8.1}   overhead {:6.1}", g - d);
+    println!("  FMI 3.0 glue in-process (export3)        {g3:8.1}   overhead {:6.1}", g3 - d);
     println!("  master importer (cosim::Slave, .fmu)     {s:8.1}   overhead {:6.1}", s - d);
-    println!("RESULT direct_ns={d:.2} trait_ns={m:.2} glue_ns={g:.2} master_ns={s:.2}");
+    println!("RESULT direct_ns={d:.2} trait_ns={m:.2} glue_ns={g:.2} glue3_ns={g3:.2} master_ns={s:.2}");
 }
