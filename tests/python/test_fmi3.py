@@ -18,8 +18,8 @@ from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3ClockUpdateCallback, fmi3Floa
                         fmi3LockPreemptionCallback, fmi3UnlockPreemptionCallback)
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES, fmu_path
-from fmi3_fmus import LogCapture3, Slave3, fmi3_name, package_fmi3
+from conftest import FMU_NAMES, ROOT, fmu_path
+from fmi3_fmus import LogCapture3, Slave3, description_from_binary, fmi3_name, package_fmi3
 from scenarios import SCENARIOS
 from test_fmi_common import (  # noqa: F401  (collected here, on FMI 3.0)
     fmpy_start_values,
@@ -146,6 +146,17 @@ def test_fmi3_description_states_the_fmi2_declaration(name, fmu3):
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.canHandleVariableCommunicationStepSize
     assert not cs.hasEventMode and not cs.canReturnEarlyAfterIntermediateUpdate
     assert md3.modelExchange is None and md3.scheduledExecution is None
+
+
+def test_the_binary_describes_versions_2_and_3_only(name, extracted3):
+    """hev_fmi_model_description: the FMI 2.0 text is the committed modelDescription/<name>.xml,
+    the FMI 3.0 text the packaged one; any other version has none (length 0)."""
+    so = extracted3(name) / "binaries" / "x86_64-linux" / f"{name}.so"
+    assert description_from_binary(so, 2) == (ROOT / "modelDescription" / f"{name}.xml").read_bytes()
+    assert description_from_binary(so, 3) == (extracted3(name) / "modelDescription.xml").read_bytes()
+    for other in (0, 1, 4):
+        with pytest.raises(ValueError, match=f"no FMI {other} model description"):
+            description_from_binary(so, other)
 
 
 def test_fmi3_archive_ships_the_fmi2_binary_documentation_and_resources(name, fmu3):
