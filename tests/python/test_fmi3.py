@@ -366,3 +366,32 @@ def test_fmi3_debug_logging_categories(name, make_slave, log):
     assert [m[3] for m in calls[-2:]] == ["[dbg] fmi3EnterInitializationMode", "[dbg] fmi3ExitInitializationMode"]
     expect_error(lambda: s.fmu3.setDebugLogging(True, ["noSuchCategory"]))
     assert "noSuchCategory" in log.text()
+
+
+def test_fmi3_ranges_a_parameter_refused_an_input_clamped_with_a_warning(name, make_slave, log):
+    """The FMI 2.0 range rules through the FMI 3.0 setters: a parameter outside [min, max] is
+    fmi3Error, an input outside is clamped with fmi3Warning; each message names fmi3SetFloat64
+    (or fmi3SetInt32) and the instance."""
+    s = make_slave(name, "clamp", logging_on=True)
+    ranged = [v for v in s.md.modelVariables if v.causality == "parameter" and v.type == "Real" and v.max is not None]
+    if ranged:
+        v = ranged[0]
+        expect_error(lambda: s.fmu3.setFloat64([v.valueReference], [float(v.max) * 2 + 1]))
+        assert "[clamp] fmi3SetFloat64: value" in log.text() and f"for '{v.name}' is outside its range" in log.text()
+        s.fmu3.reset()
+    s.init()
+    inputs = [v for v in s.md.modelVariables if v.causality == "input" and v.type in ("Real", "Integer")
+              and v.max is not None]
+    for v in inputs:
+        hi = float(v.max)
+        vr = (ctypes.c_uint32 * 1)(v.valueReference)
+        if v.type == "Real":
+            status = s.fmu3.dll.fmi3SetFloat64(s.fmu3.component, vr, 1, (ctypes.c_double * 1)(hi + abs(hi) + 1), 1)
+            function = "fmi3SetFloat64"
+        else:
+            status = s.fmu3.dll.fmi3SetInt32(s.fmu3.component, vr, 1, (ctypes.c_int32 * 1)(int(hi + abs(hi) + 1)), 1)
+            function = "fmi3SetInt32"
+        assert status == WARNING, f"{v.name}: status {status}"
+        assert float(s.get(v.name)) == pytest.approx(hi)
+        assert f"[clamp] {function}: value" in log.text() and f"input '{v.name}' is outside its range" in log.text()
+    assert ranged or inputs
