@@ -606,7 +606,7 @@ unsupported!(get_real_output_derivatives, GetRealOutputDerivatives,
 /// (and fmi2Instantiate refuses fmi2ModelExchange), so no instance is ever in a Model Exchange
 /// mode.
 #[cold]
-fn co_simulation_only<M: Model>() -> String {
+pub(crate) fn co_simulation_only<M: Model>() -> String {
     format!(
         "not supported: {} is a Co-Simulation-only FMU (its model description has no ModelExchange element)",
         M::INFO.model_identifier

@@ -12,7 +12,7 @@
 //! FMU state, logging) are [`crate::export`]'s, unchanged.
 
 use crate::{Model, VarType};
-use crate::export::{self as x, create_instance, slice, slice_mut, string, with_instance};
+use crate::export::{self as x, co_simulation_only, create_instance, slice, slice_mut, string, with_instance};
 use crate::ffi::Fmi2Status;
 use crate::ffi3::*;
 use crate::instance::{CallResult, Failure, Instance, error, type_name};
@@ -493,14 +493,6 @@ macro_rules! unsupported {
             unsafe { with_instance::<M>(c, $call, |_| error($why)) }
         }
     };
-}
-
-#[cold]
-fn co_simulation_only<M: Model>() -> String {
-    format!(
-        "not supported: {} is a Co-Simulation-only FMU (its model description has no ModelExchange element)",
-        M::INFO.model_identifier
-    )
 }
 
 const NO_EVENT_MODE: &str = "not supported: event mode is not used (hasEventMode is false): the instance is in Step Mode from fmi3ExitInitializationMode on";
