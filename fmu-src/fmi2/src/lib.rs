@@ -24,6 +24,7 @@ pub mod export;
 pub mod ffi;
 pub mod ffi3;
 pub mod export3;
+mod symbols3;
 mod instance;
 mod logger;
 pub mod resource;

@@ -93,7 +93,7 @@ impl Logger {
     }
 
     /// The logger of an FMI 3.0 instance: `fmi3LogMessageCallback` has no instance name, so
-    /// every message starts with it ("[name] ...").
+    /// every message starts with it (`[name] ...`).
     pub fn fmi3(
         callback: Fmi3LogMessageCallback,
         environment: Fmi2ComponentEnvironment,
