@@ -1,25 +1,50 @@
 //! The co-simulation algorithm: a fixed communication step, time kept as an integer count of
-//! steps, Jacobi or Gauss-Seidel ordering (the order derived from the connections), initial
-//! outputs exchanged during initialization, and results recorded at an output interval.
+//! steps, three orderings (see [`Ordering`]), initial values exchanged during initialization,
+//! and results recorded at an output interval.
 //!
-//! Values are exchanged at a communication point by repeated passes over the connections until
-//! nothing changes, so that direct feedthrough (an output that depends on an input without a
-//! step) is propagated whatever the order of the connections; a loop of direct feedthroughs
-//! (an algebraic loop) that does not settle is an error naming the components.
+//! Initialization, whatever the ordering: every instance is instantiated, given the
+//! experiment (`fmi2SetupExperiment`), then its parameters and the values its inputs hold from
+//! the system, then enters initialization mode (the order of fmpy and libcosim: an FMU may reset
+//! in `fmi2SetupExperiment` what was set before it). In initialization mode the connected values
+//! are exchanged by repeated passes over the connections until nothing changes, so that direct
+//! feedthrough (an output that depends on an input without a step) is propagated whatever the
+//! order of the connections, as libcosim's initialization does with its passes; a loop of direct
+//! feedthroughs (an algebraic loop) that does not settle is an error naming the connections.
+//! The same exchange follows `fmi2ExitInitializationMode`. (fmpy.ssp exchanges nothing before its
+//! first step: its inputs hold 0 there.)
 
 use crate::ssp::{System, Value};
 use crate::{Error, Fmu, Slave, Step};
-use hev_model_description::{Causality, VarType};
+use hev_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
 /// How the components are stepped within one communication step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Ordering {
-    /// All inputs from the outputs at t, then every component steps.
+    /// Jacobi as fmpy.ssp, libcosim and ecos run it: one pass per communication step, every
+    /// connected output read at t (before any input is set), then every input set, then every
+    /// component steps; the outputs are recorded as they are after the step. An output with
+    /// direct feedthrough reaches its destination one step late (the value its source had with
+    /// the inputs of the previous step), and so does every value around an algebraic loop: the
+    /// loop is not solved, nor refused.
     Jacobi,
-    /// Components step one after the other (sources first); each takes its inputs from the
-    /// components already stepped (their outputs at t + h).
+    /// Jacobi with the values exchanged to a fixed point at each communication point: the
+    /// inputs set from the outputs at t, the outputs read again, until no value moves (relative
+    /// 1e-10), so that direct feedthrough is propagated within the step; then every component
+    /// steps, and before a row is recorded the exchange is run again. An algebraic loop converges
+    /// as a fixed-point iteration, or, if it does not settle in 500 passes, stops the run with an
+    /// error naming the connections still moving.
+    JacobiIterated,
+    /// Components step one after the other, sources first (the order a depth-first search along
+    /// the connections gives; the feedback connections, which every closed-loop system has, are
+    /// cut where the search meets them). Each component's inputs are set just before its step,
+    /// from its sources as they are then: the outputs at t + h of the components already stepped
+    /// (direct feedthrough included), at t of the others (the feedback connections: an algebraic
+    /// loop is broken there, its value one step late). Before a row is recorded the values are
+    /// exchanged to a fixed point as in [`Ordering::JacobiIterated`], so that a row shows the
+    /// outputs with the inputs they are computed with; the inputs are set back after the row, so
+    /// that the results do not depend on the output interval.
     GaussSeidel,
 }
 
@@ -28,8 +53,9 @@ impl std::str::FromStr for Ordering {
     fn from_str(s: &str) -> Result<Self, String> {
         match s.to_ascii_lowercase().as_str() {
             "jacobi" => Ok(Ordering::Jacobi),
+            "jacobi-iterated" => Ok(Ordering::JacobiIterated),
             "gauss-seidel" | "gaussseidel" | "gs" => Ok(Ordering::GaussSeidel),
-            _ => Err(format!("unknown ordering '{s}' (use jacobi or gauss-seidel)")),
+            _ => Err(format!("unknown ordering '{s}' (use jacobi, jacobi-iterated or gauss-seidel)")),
         }
     }
 }
@@ -47,7 +73,12 @@ pub struct Options {
     /// First-order input extrapolation: a continuous Real input gets, for the step from t_k,
     /// the value of its source extrapolated linearly from t_(k-1) and t_k to the middle of the
     /// step, u_k + (u_k - u_(k-1))/2, instead of u_k held (only where the source has not
-    /// stepped yet: all links with Jacobi, the feedback links with Gauss-Seidel).
+    /// stepped yet: all links with the iterated Jacobi, the feedback links with Gauss-Seidel).
+    /// [`Ordering::Jacobi`] extrapolates only the outputs that depend on no input of their FMU
+    /// (by its ModelStructure): the others are a step late already, around an algebraic loop
+    /// too, and extrapolating them was measured wrong (the parallel car over 150 s of NEDC at
+    /// 5 ms: fuel 84 % off the monolithic reference with them extrapolated, 0.23 % held, 0.19 %
+    /// with only the others extrapolated).
     pub extrapolate: bool,
 }
 
@@ -138,6 +169,8 @@ struct Port {
     slave: usize,
     vr: u32,
     ty: VarType,
+    /// The type as the FMU declares it (FMI 3.0's sizes), by which the instance is called.
+    kind: ValueType,
 }
 
 struct Link {
@@ -146,6 +179,9 @@ struct Link {
     last: Option<f64>,
     /// The destination is a continuous Real input (a candidate for extrapolation).
     continuous: bool,
+    /// The source output depends directly on an input of its FMU (see
+    /// [`outputs_without_feedthrough`]).
+    feedthrough: bool,
     /// The source's value at the previous and the current communication point.
     history: [Option<f64>; 2],
     /// The destination's declared range: an extrapolated value is kept inside it.
@@ -193,32 +229,31 @@ impl Link {
     }
 }
 
+/// The outputs of an FMU that depend on none of its inputs, by its ModelStructure (FMI 2.0,
+/// 2.2.8: an output listed without `dependencies`, or not listed, depends on every input).
+fn outputs_without_feedthrough(md: &hev_model_description::ModelDescription) -> std::collections::HashSet<&str> {
+    let unknowns = md.model_structure.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
+    unknowns
+        .iter()
+        .filter(|u| match u.dependency_indices() {
+            Ok(Some(deps)) => deps.iter().all(|&d| md.variable_at(d).is_some_and(|v| v.causality != Causality::Input)),
+            _ => false,
+        })
+        .filter_map(|u| md.variable_at(u.index).map(|v| v.name.as_str()))
+        .collect()
+}
+
 fn read(slaves: &mut [Slave], p: Port) -> Result<f64, Error> {
-    let s = &mut slaves[p.slave];
-    Ok(match p.ty {
-        VarType::Real => {
-            let mut v = [0.0];
-            s.get_real(&[p.vr], &mut v)?;
-            v[0]
-        }
-        VarType::Integer | VarType::Enumeration => f64::from(s.get_integer(p.vr)?),
-        VarType::Boolean => f64::from(u8::from(s.get_boolean(p.vr)?)),
-        // Strings go through `TextLink`s and `read_text`, never as numbers.
-        VarType::String => f64::NAN,
-    })
+    // Texts (Strings, Binaries, 64-bit integers) go through `TextLink`s, never as numbers.
+    if p.kind.is_text() { Ok(f64::NAN) } else { slaves[p.slave].get_number(p.vr, p.kind) }
 }
 
 fn write(slaves: &mut [Slave], p: Port, v: f64) -> Result<(), Error> {
-    let s = &mut slaves[p.slave];
-    match p.ty {
-        VarType::Real => s.set_real(&[p.vr], &[v]),
-        VarType::Integer | VarType::Enumeration => s.set_integer(p.vr, v as i32),
-        VarType::Boolean => s.set_boolean(p.vr, v != 0.0),
-        VarType::String => Ok(()),
-    }
+    if p.kind.is_text() { Ok(()) } else { slaves[p.slave].set_number(p.vr, p.kind, v) }
 }
 
-/// A String connection (transferred as text, compared as text).
+/// A connection of texts (Strings, Binaries, 64-bit integers: transferred as text, compared as
+/// text).
 struct TextLink {
     from: Port,
     to: Port,
@@ -238,13 +273,16 @@ pub struct EarlyEnd {
     /// step started from, or, in a system of this one instance, its `fmi2LastSuccessfulTime`
     /// inside that step (recorded there, as fmpy does).
     pub time: f64,
-    /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, if it could.
+    /// What the FMU said by `fmi2GetRealStatus(fmi2LastSuccessfulTime)` (FMI 3.0: `fmi3DoStep`'s
+    /// `lastSuccessfulTime`), if it could.
     pub last_successful_time: Option<f64>,
+    /// How it said so: `fmi2Discard`, or FMI 3.0's `terminateSimulation`.
+    pub signal: &'static str,
 }
 
 impl std::fmt::Display for EarlyEnd {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({}) ended the simulation at t = {} s (fmi2Discard)", self.instance, self.fmu.display(), self.time)
+        write!(f, "{} ({}) ended the simulation at t = {} s ({})", self.instance, self.fmu.display(), self.time, self.signal)
     }
 }
 
@@ -297,7 +335,8 @@ pub fn outputs(system: &System, loaded: &Loaded) -> Vec<String> {
 /// The value of every connected component input after this master's initialization (the
 /// parameters set, the connected values exchanged until they settle), as `component.input`:
 /// start values that give a master which exchanges nothing during initialization (fmpy.ssp)
-/// the same initial state. String inputs are left out.
+/// the same initial state. String, Binary and 64-bit integer inputs are left out, and so is an
+/// integer an SSP Integer (32 bits) cannot hold.
 pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, Value)>, Error> {
     struct FirstRow(Option<Vec<f64>>);
     impl Recorder for FirstRow {
@@ -323,9 +362,10 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
     for c in system.connections.iter().filter(|c| !c.end_element.is_empty()) {
         let name = format!("{}.{}", c.end_element, c.end_connector);
         let i = by_name.get(c.end_element.as_str()).copied();
-        let ty = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.variable(&c.end_connector)).map(|(_, t)| t);
-        if let Some(ty) = ty
-            && ty != VarType::String
+        let var = i.and_then(|i| loaded.fmu(i)).and_then(|f| f.model_description().variable(&c.end_connector));
+        // (texts, 64-bit integers among them, have no Value an .ssv holds exactly)
+        if let Some((ty, kind)) = var.and_then(|v| v.var_type().zip(v.value_type()))
+            && !kind.is_text()
             && seen.insert(name.clone())
         {
             inputs.push((name, ty));
@@ -347,13 +387,14 @@ pub fn initial_inputs(system: &System, loaded: &Loaded) -> Result<Vec<(String, V
     Ok(inputs
         .into_iter()
         .zip(row)
-        .map(|((name, ty), v)| {
+        .filter_map(|((name, ty), v)| {
             let value = match ty {
-                VarType::Integer | VarType::Enumeration => Value::Integer(v as i32),
+                // (an SSP Integer is 32 bits: a UInt32 above it is left out, never wrapped)
+                VarType::Integer | VarType::Enumeration => Value::Integer(i32::try_from(v as i64).ok().filter(|&i| f64::from(i) == v)?),
                 VarType::Boolean => Value::Boolean(v != 0.0),
                 _ => Value::Real(v),
             };
-            (name, value)
+            Some((name, value))
         })
         .collect())
 }
@@ -366,12 +407,12 @@ fn usage(system: &System, message: String) -> Error {
 /// Real is fine).
 fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Value) -> Result<(), Error> {
     match (p.ty, value) {
-        (VarType::Real, Value::Real(x)) => slave.set_real(&[p.vr], &[*x]),
-        (VarType::Real, Value::Integer(x)) => slave.set_real(&[p.vr], &[f64::from(*x)]),
-        (VarType::Integer | VarType::Enumeration, Value::Integer(x)) => slave.set_integer(p.vr, *x),
+        (VarType::Real, Value::Real(x)) => slave.set_number(p.vr, p.kind, *x),
+        (VarType::Real | VarType::Integer | VarType::Enumeration, Value::Integer(x)) => slave.set_number(p.vr, p.kind, f64::from(*x)),
         (VarType::Boolean, Value::Boolean(x)) => slave.set_boolean(p.vr, *x),
         (VarType::Boolean, Value::Integer(x)) => slave.set_boolean(p.vr, *x != 0),
-        (VarType::String, Value::String(x)) => slave.set_string(p.vr, x),
+        // (a Binary in hexadecimal)
+        (VarType::String, Value::String(x)) => slave.set_text(p.vr, p.kind, x),
         // an Enumeration by the name of its item (`--set controller.strategy=series`)
         (VarType::Enumeration, Value::String(x)) => {
             let md = slave.fmu().model_description();
@@ -382,7 +423,7 @@ fn set_value(system: &System, slave: &mut Slave, p: Port, what: &str, value: &Va
                 .map(|v| md.enumeration_items(v))
                 .unwrap_or_default();
             match items.iter().find(|i| i.name == *x) {
-                Some(i) => slave.set_integer(p.vr, i.value),
+                Some(i) => slave.set_number(p.vr, p.kind, f64::from(i.value)),
                 None => {
                     let names: Vec<&str> = items.iter().map(|i| i.name.as_str()).collect();
                     Err(usage(system, format!("{what} is an Enumeration: '{x}' is none of its items ({})", names.join(", "))))
@@ -453,12 +494,14 @@ fn run_inner(
             return Err(usage(system, format!("'{}.{var}' is a {:?}, expected {:?}", system.components[comp].name, v.causality, want)));
         }
         // (the importer refused a variable with no type element or two)
-        let ty = v.var_type().ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;
-        Ok(Port { slave: comp, vr: v.value_reference, ty })
+        let (ty, kind) = v.var_type().zip(v.value_type()).ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;
+        Ok(Port { slave: comp, vr: v.value_reference, ty, kind })
     };
     let system_values: HashMap<&str, &Value> = system.parameters.iter().map(|(n, v)| (n.as_str(), v)).collect();
     let mut links = Vec::new();
     let mut text_links = Vec::new();
+    // each FMU's outputs without direct feedthrough, looked up once per FMU
+    let mut no_feedthrough: HashMap<*const Fmu, std::collections::HashSet<&str>> = HashMap::new();
     // Inputs fed by the system's own input connectors: (port, value) held from the start.
     let mut held: Vec<(Port, String, Value)> = Vec::new();
     // The system's output connectors: name -> the component output connected to it.
@@ -484,24 +527,25 @@ fn run_inner(
         let b = index(&c.end_element).ok_or_else(|| usage(system, format!("connection {}: unknown component", name())))?;
         let to = port(b, &c.end_connector, &[Causality::Input])?;
         let (src, dest) = (fmus[a].model_description().variable(&c.start_connector), fmus[b].model_description().variable(&c.end_connector));
-        // Enumerations and Integers travel alike (both are fmi2Integer).
-        let same = from.ty == to.ty || (matches!(from.ty, VarType::Integer | VarType::Enumeration) && matches!(to.ty, VarType::Integer | VarType::Enumeration));
-        if !same {
-            return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.ty.name(), to.ty.name())));
+        // The same SSP connector type, or Enumerations and Integers (integers to the FMU).
+        if !from.kind.connects_to(to.kind) {
+            return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.kind.ssp_type(), to.kind.ssp_type())));
         }
         if let (Some(u), Some(w)) = (src.and_then(|v| v.unit()), dest.and_then(|v| v.unit()))
             && u != w
         {
             return Err(usage(system, format!("connection {}: units differ ('{u}' -> '{w}'); this master converts no units", name())));
         }
-        if from.ty == VarType::String {
+        if from.kind.is_text() || to.kind.is_text() {
             text_links.push(TextLink { from, to, last: None, connection: ci });
             continue;
         }
         let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
-        links.push(Link { from, to, last: None, continuous, history: [None, None], range, connection: ci });
+        let free = no_feedthrough.entry(std::ptr::from_ref(fmus[a])).or_insert_with(|| outputs_without_feedthrough(fmus[a].model_description()));
+        let feedthrough = !free.contains(c.start_connector.as_str());
+        links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
         if !system_outputs.contains_key(k.name.as_str()) {
@@ -528,7 +572,7 @@ fn run_inner(
         recorded.push(port(ci, var, &[])?);
         recorded_vars.push(var);
     }
-    let any_text = recorded.iter().any(|p| p.ty == VarType::String);
+    let any_text = recorded.iter().any(|p| p.kind.is_text());
     // The parameters of each component, and the values its inputs hold from the system.
     let mut settings: Vec<Vec<(Port, String, &Value)>> = vec![Vec::new(); system.components.len()];
     for (i, c) in system.components.iter().enumerate() {
@@ -553,12 +597,13 @@ fn run_inner(
     for (c, fmu) in system.components.iter().zip(&fmus) {
         slaves.push(Slave::new(fmu, &c.name, false)?);
     }
-    // Initialization: parameters, experiment, initial outputs exchanged in initialization mode.
+    // Initialization: experiment, then parameters (an FMU may reset in fmi2SetupExperiment what
+    // was set before it), initial outputs exchanged in initialization mode.
     for (i, set) in settings.iter().enumerate() {
+        slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         for (p, what, value) in set {
             set_value(system, &mut slaves[i], *p, what, value)?;
         }
-        slaves[i].setup_experiment(opts.start, Some(opts.stop))?;
         slaves[i].enter_initialization_mode()?;
     }
     let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links };
@@ -584,6 +629,7 @@ fn run_inner(
         }
     }
     let mut stepped = vec![false; slaves.len()];
+    let (mut sampled, mut sampled_text) = (vec![0.0; ex.links.len()], vec![String::new(); ex.text_links.len()]);
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
@@ -592,9 +638,9 @@ fn run_inner(
     let mut warned = vec![false; recorded.len()];
     let mut record = |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
         for ((v, text), p) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded) {
-            if p.ty == VarType::String {
+            if p.kind.is_text() {
                 *v = f64::NAN;
-                *text = Some(slaves[p.slave].get_string(p.vr)?);
+                *text = Some(slaves[p.slave].get_text(p.vr, p.kind)?);
             } else {
                 *v = read(slaves, *p)?;
             }
@@ -603,7 +649,7 @@ fn run_inner(
         // from it, else a warning (once per variable) and recorded as it is. (One that feeds an
         // input stopped the exchange before.)
         for (j, v) in values.iter().enumerate() {
-            if v.is_finite() || recorded[j].ty == VarType::String {
+            if v.is_finite() || recorded[j].kind.is_text() {
                 continue;
             }
             let s = &slaves[recorded[j].slave];
@@ -627,28 +673,16 @@ fn run_inner(
             s.terminate()?;
         }
         let fmu = slaves[i].fmu().path().to_path_buf();
-        Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last }) })
+        Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last, signal: slaves[i].termination_signal() }) })
     };
     for k in 0..n_steps {
         let t = opts.start + k as f64 * opts.step;
         match opts.ordering {
-            Ordering::Jacobi => {
-                if opts.extrapolate {
-                    // the inputs hold extrapolated values: set every one from its source again
-                    ex.links.iter_mut().for_each(|l| l.last = None);
-                }
-                if k > 0 || opts.extrapolate {
-                    ex.run(&mut slaves)?;
-                }
-                if opts.extrapolate {
-                    for l in ex.links.iter_mut() {
-                        let v = l.finite(read(&mut slaves, l.from)?, system, &slaves)?;
-                        l.remember(v);
-                        let x = l.extrapolated(v);
-                        if x != v {
-                            write(&mut slaves, l.to, x)?;
-                        }
-                    }
+            Ordering::Jacobi | Ordering::JacobiIterated => {
+                if opts.ordering == Ordering::Jacobi {
+                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut sampled, &mut sampled_text, opts.extrapolate)?;
+                } else {
+                    ex.iterated(&mut slaves, k == 0, opts.extrapolate)?;
                 }
                 for i in 0..slaves.len() {
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
@@ -685,8 +719,8 @@ fn run_inner(
                     }
                     for &k in text_into.get(i).map_or(&[][..], Vec::as_slice) {
                         let l = &mut ex.text_links[k];
-                        let v = slaves[l.from.slave].get_string(l.from.vr)?;
-                        slaves[i].set_string(l.to.vr, &v)?;
+                        let v = slaves[l.from.slave].get_text(l.from.vr, l.from.kind)?;
+                        slaves[i].set_text(l.to.vr, l.to.kind, &v)?;
                         l.last = Some(v);
                     }
                     if let Step::Terminated { last_successful_time } = slaves[i].do_step(t, opts.step)? {
@@ -706,9 +740,27 @@ fn run_inner(
         let done = k + 1;
         // a stop asked between rows (e.g. by a signal) ends the run at this step, recorded
         if done % opts.output_every.max(1) == 0 || done == n_steps || recorder.stop_requested() {
-            // Outputs at t + h with the inputs they were computed with: propagate first.
-            ex.run(&mut slaves)?;
+            // Outputs at t + h with the inputs they were computed with: the exchange propagates
+            // first (Jacobi records the values as they are after the step, as its peers do).
+            // Jacobi-iterated starts its next step from its own fixed point; Gauss-Seidel's next
+            // step must start from the inputs it set, not from the exchange's, or the results
+            // would move with the output interval: they are set back after the row.
+            let restore = match opts.ordering {
+                Ordering::Jacobi => None,
+                Ordering::JacobiIterated => {
+                    ex.run(&mut slaves)?;
+                    None
+                }
+                Ordering::GaussSeidel => {
+                    let before = ex.destinations();
+                    ex.run(&mut slaves)?;
+                    Some(before)
+                }
+            };
             record(&mut slaves, opts.start + done as f64 * opts.step, recorder)?;
+            if let Some(before) = restore {
+                ex.set_destinations(&mut slaves, before)?;
+            }
             if recorder.stop_requested() {
                 for s in &mut slaves {
                     s.terminate()?;
@@ -722,6 +774,42 @@ fn run_inner(
         s.terminate()?;
     }
     Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
+}
+
+/// One Jacobi pass at a communication point: every link's source read first (`sampled`, the
+/// outputs at t with the inputs of the previous step), then every destination set, so that no
+/// value read depends on the order of the connections or on a value set in this pass.
+fn one_pass(
+    system: &System,
+    slaves: &mut [Slave],
+    links: &mut [Link],
+    text_links: &mut [TextLink],
+    sampled: &mut [f64],
+    sampled_text: &mut [String],
+    extrapolate: bool,
+) -> Result<(), Error> {
+    for (l, v) in links.iter().zip(sampled.iter_mut()) {
+        let x = read(slaves, l.from)?;
+        *v = l.finite(x, system, slaves)?;
+    }
+    for (l, v) in text_links.iter().zip(sampled_text.iter_mut()) {
+        *v = slaves[l.from.slave].get_string(l.from.vr)?;
+    }
+    for (l, &v) in links.iter_mut().zip(sampled.iter()) {
+        let x = if extrapolate && !l.feedthrough {
+            l.remember(v);
+            l.extrapolated(v)
+        } else {
+            v
+        };
+        write(slaves, l.to, x)?;
+        l.last = Some(x);
+    }
+    for (l, v) in text_links.iter_mut().zip(sampled_text.iter()) {
+        slaves[l.to.slave].set_string(l.to.vr, v)?;
+        l.last = Some(v.clone());
+    }
+    Ok(())
 }
 
 /// Where a run of `components` instances ends when one of them, stepping from `t` over `h`,
@@ -767,7 +855,7 @@ impl InputPlan {
         if all_in.iter().any(|&k| links[k].from.slave == i) {
             return None;
         }
-        let real = |k: usize| links[k].from.ty == VarType::Real && links[k].to.ty == VarType::Real;
+        let real = |k: usize| links[k].from.kind == ValueType::Float64 && links[k].to.kind == ValueType::Float64;
         let mut sets: Vec<Result<std::ops::Range<usize>, usize>> = Vec::new();
         let mut n_real = 0;
         for &k in &all_in {
@@ -856,6 +944,56 @@ struct Exchange<'a> {
 }
 
 impl Exchange<'_> {
+    /// The values last set into each connection's destination.
+    fn destinations(&self) -> (Vec<Option<f64>>, Vec<Option<String>>) {
+        (self.links.iter().map(|l| l.last).collect(), self.text_links.iter().map(|l| l.last.clone()).collect())
+    }
+
+    /// Sets every destination whose value moved since [`Exchange::destinations`] back to it.
+    fn set_destinations(&mut self, slaves: &mut [Slave], (reals, texts): (Vec<Option<f64>>, Vec<Option<String>>)) -> Result<(), Error> {
+        for (l, before) in self.links.iter_mut().zip(reals) {
+            if let Some(v) = before
+                && l.last.is_none_or(|now| now.to_bits() != v.to_bits())
+            {
+                write(slaves, l.to, v)?;
+                l.last = Some(v);
+            }
+        }
+        for (l, before) in self.text_links.iter_mut().zip(texts) {
+            if let Some(v) = before
+                && l.last.as_ref() != Some(&v)
+            {
+                slaves[l.to.slave].set_string(l.to.vr, &v)?;
+                l.last = Some(v);
+            }
+        }
+        Ok(())
+    }
+
+    /// The exchange of [`Ordering::JacobiIterated`] before the step from a communication point
+    /// (at the first one the values are those of the initialization's exchange), with the
+    /// continuous inputs then extrapolated over the step where asked.
+    fn iterated(&mut self, slaves: &mut [Slave], first: bool, extrapolate: bool) -> Result<(), Error> {
+        if extrapolate {
+            // the inputs hold extrapolated values: set every one from its source again
+            self.links.iter_mut().for_each(|l| l.last = None);
+        }
+        if !first || extrapolate {
+            self.run(slaves)?;
+        }
+        if extrapolate {
+            for l in self.links.iter_mut() {
+                let v = l.finite(read(slaves, l.from)?, self.system, slaves)?;
+                l.remember(v);
+                let x = l.extrapolated(v);
+                if x != v {
+                    write(slaves, l.to, x)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Sets every connected input from its source, repeating until no value changes (more than
     /// [`SETTLED`]; a String when its text changes): direct feedthroughs settle in as many passes
     /// as the longest chain of them, and a contracting algebraic loop (e.g. battery voltage <->
@@ -897,9 +1035,9 @@ impl Exchange<'_> {
                 }
             }
             for l in self.text_links.iter_mut() {
-                let v = slaves[l.from.slave].get_string(l.from.vr)?;
+                let v = slaves[l.from.slave].get_text(l.from.vr, l.from.kind)?;
                 if l.last.as_deref() != Some(v.as_str()) {
-                    slaves[l.to.slave].set_string(l.to.vr, &v)?;
+                    slaves[l.to.slave].set_text(l.to.vr, l.to.kind, &v)?;
                     moving_text.push((l.connection, l.last.take(), v.clone()));
                     l.last = Some(v);
                     sets[l.to.slave] += 1;
