@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it (and as README.md tells a new user to run it):
-#   1. every FMU built in release mode and packaged by build-fmu (into target/fmu),
+#   1. every FMU built in release mode and packaged by build-fmu, FMI 2.0 and 3.0 (into
+#      target/fmu and target/fmu3),
 #   2. Rust: lints (clippy; the deny-level lints forbid panics in library code) and tests (the
 #      master's importer tests load the FMUs built in 1),
 #   3. the Python venv (.venv) from the pinned tests/requirements.txt, with fmpy, and the Dask
@@ -12,7 +13,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 echo "== 1. build-fmu: all FMUs in release mode, and the hev master"
-cargo run --release --quiet -p build-fmu
+cargo run --release --quiet -p build-fmu -- --fmi both
 cargo build --release --quiet -p hev-master
 
 echo "== 2. Rust: clippy and tests"

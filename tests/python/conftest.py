@@ -18,6 +18,8 @@ from fmpy.logging import addLoggerProxy
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMU_DIR = pathlib.Path(os.environ.get("HEV_FMU_DIR", ROOT / "target" / "fmu"))
+# the FMI 3.0 FMUs (build-fmu --fmi 3)
+FMU3_DIR = pathlib.Path(os.environ.get("HEV_FMU3_DIR", ROOT / "target" / "fmu3"))
 FMU_NAMES = sorted(p.stem for p in (ROOT / "modelDescription").glob("*.xml"))
 
 

@@ -1,10 +1,8 @@
-"""The FMI 3.0 FMUs, for the tests: packaged here from the FMI 2.0 ones (the same binary, which
-exports both versions' functions), with the FMI 3.0 model description the binary generates
-from its declaration (`hev_fmi_model_description(3, ...)`); and an fmpy FMU3Slave with the
-name-based access of conftest's Slave.
+"""The FMI 3.0 FMUs, for the tests: build-fmu's (`--fmi 3`: the same binary as the FMI 2.0
+one, which exports both versions' functions, with the FMI 3.0 model description the binary
+generates from its declaration, `hev_fmi_model_description(3, ...)`); and an fmpy FMU3Slave
+with the name-based access of conftest's Slave.
 
-A folder of FMI 3.0 FMUs packaged otherwise (`build-fmu --fmi 3`) is taken instead when
-$HEV_FMU3_DIR names it.
 """
 import ctypes
 import os
@@ -15,7 +13,9 @@ from fmpy import read_model_description
 from fmpy.fmi2 import fmi2LastSuccessfulTime
 from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
-from conftest import fmu_path
+import pytest
+
+from conftest import FMU3_DIR, fmu_path
 
 
 def description_from_binary(so: pathlib.Path, fmi_version: int) -> bytes:
@@ -38,28 +38,14 @@ def fmi3_name(path: str) -> str:
     return path.replace("binaries/linux64/", "binaries/x86_64-linux/", 1)
 
 
-def package_fmi3(name: str, dest: pathlib.Path) -> pathlib.Path:
-    """`dest`/<name>.fmu: the FMI 2.0 archive of `name` with the FMI 3.0 model description in
-    place of the FMI 2.0 one (binary, documentation and resources are the same files, the
-    binary in FMI 3.0's folder)."""
-    if os.environ.get("HEV_FMU3_DIR"):
-        path = pathlib.Path(os.environ["HEV_FMU3_DIR"]) / f"{name}.fmu"
-        assert path.is_file(), f"{path} is missing"
-        return path
-    src = fmu_path(name)
-    dest.mkdir(parents=True, exist_ok=True)
-    so = dest / f"{name}.so"
-    with zipfile.ZipFile(src) as z:
-        so.write_bytes(z.read(f"binaries/linux64/{name}.so"))
-    xml = description_from_binary(so, 3)
-    out = dest / f"{name}.fmu"
-    tmp = dest / f"{name}.fmu.part"
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
-        for info in zin.infolist():
-            data = xml if info.filename == "modelDescription.xml" else zin.read(info.filename)
-            zout.writestr(fmi3_name(info.filename), data, compress_type=zipfile.ZIP_DEFLATED)
-    tmp.rename(out)
-    return out
+def package_fmi3(name: str, dest: pathlib.Path = None) -> pathlib.Path:
+    """The FMI 3.0 FMU `name` as build-fmu packaged it (`--fmi 3`, into target/fmu3 or
+    $HEV_FMU3_DIR): the FMI 2.0 archive's binary, documentation and resources, with the FMI 3.0
+    model description the binary generates. (`dest` is not used: kept for the callers.)"""
+    path = FMU3_DIR / f"{name}.fmu"
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run `cargo run --release -p build-fmu -- --fmi both` first")
+    return path
 
 
 class LogCapture3:

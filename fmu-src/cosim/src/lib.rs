@@ -638,6 +638,16 @@ impl Fmu {
     }
 }
 
+/// A model description of FMI 2.0 or 3.0 (by its `fmiVersion`), read into the one typed form;
+/// `origin` names it in messages. (Nothing is checked beyond what reading needs: see
+/// [`Fmu::open`] for an importer's checks.)
+pub fn parse_model_description(xml: &str, origin: &str) -> Result<ModelDescription, String> {
+    match fmi_version(xml).as_deref() {
+        Some("3.0") => hev_model_description::fmi3::parse(xml, origin).map_err(|e| e.to_string()),
+        _ => ModelDescription::parse(xml, origin).map_err(|e| e.to_string()),
+    }
+}
+
 /// The `fmiVersion` attribute of the root element of a model description.
 fn fmi_version(xml: &str) -> Option<String> {
     let mut reader = quick_xml::Reader::from_str(xml);
