@@ -1,0 +1,552 @@
+//! The FMI 3.0 Co-Simulation entry points, generic over the model: what differs from FMI 2.0,
+//! on the same [`Instance`] and state machine ([`crate::state`]). [`export_fmu!`](crate::export_fmu)
+//! defines the `fmi3*` symbols beside the `fmi2*` ones in the same library.
+//!
+//! The differences (FMI 3.0, chapters 2 and 4): instantiation by kind (only Co-Simulation
+//! here, without event mode), a resources *path*; `fmi3EnterInitializationMode` takes the
+//! experiment (no `fmi3SetupExperiment`); typed get/set with a count of values (`nValues`,
+//! equal to the count of value references since every variable is a scalar); `fmi3DoStep`
+//! reports through its output arguments; after `fmi3Discard` without a termination request
+//! the instance stays in Step Mode (FMI 3.0 has no "step failed" state); the independent
+//! variable `time` is in the model description. The calls FMI 2.0 has too (terminate, reset,
+//! FMU state, logging) are [`crate::export`]'s, unchanged.
+
+use crate::{Model, VarType};
+use crate::export::{self as x, co_simulation_only, create_instance, slice, slice_mut, string, with_instance};
+use crate::ffi::Fmi2Status;
+use crate::ffi3::*;
+use crate::instance::{CallResult, Failure, Instance, error, type_name};
+use crate::logger::Logger;
+use crate::state::{Call, Phase};
+use std::ffi::c_char;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+pub fn get_version() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+/// # Safety
+/// See [`crate::export::set_debug_logging`].
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Fmi3Instance,
+    logging_on: Fmi3Boolean,
+    n: usize,
+    categories: *const Fmi3String,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { x::set_debug_logging::<M>(c, i32::from(logging_on != FMI3_FALSE), n, categories) }
+}
+
+/// Reports through `log` (if any) why an instantiate function of another interface type is
+/// refused, and returns NULL.
+fn refuse_kind<M: Model>(
+    function: &str,
+    name: Fmi3String,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+    kind: &str,
+) -> Fmi3Instance {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let name = if name.is_null() {
+            M::INFO.model_identifier.to_owned()
+        } else {
+            // SAFETY: NUL-terminated per FMI.
+            unsafe { std::ffi::CStr::from_ptr(name) }.to_string_lossy().into_owned()
+        };
+        Logger::fmi3(log, environment, &name, M::INFO.log_categories, true).error(&format!(
+            "{function}: not supported: {} is a Co-Simulation FMU only (its model description has no {kind} element)",
+            M::INFO.model_identifier
+        ));
+    }));
+    std::ptr::null_mut()
+}
+
+/// `fmi3InstantiateModelExchange`: refused (NULL), with the reason logged.
+///
+/// # Safety
+/// `name` must be NULL or NUL-terminated; `log` a valid callback or NULL.
+pub unsafe fn instantiate_model_exchange<M: Model>(
+    name: Fmi3String,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+) -> Fmi3Instance {
+    refuse_kind::<M>("fmi3InstantiateModelExchange", name, environment, log, "ModelExchange")
+}
+
+/// `fmi3InstantiateScheduledExecution`: refused (NULL), with the reason logged.
+///
+/// # Safety
+/// As [`instantiate_model_exchange`].
+pub unsafe fn instantiate_scheduled_execution<M: Model>(
+    name: Fmi3String,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+) -> Fmi3Instance {
+    refuse_kind::<M>("fmi3InstantiateScheduledExecution", name, environment, log, "ScheduledExecution")
+}
+
+/// `fmi3InstantiateCoSimulation`. Event mode is refused (`hasEventMode` is false), as are
+/// intermediate variables (`providesIntermediateUpdate` is false); `earlyReturnAllowed` is
+/// ignored: these FMUs never return early (`canReturnEarlyAfterIntermediateUpdate` is false).
+///
+/// # Safety
+/// Pointer arguments must be NULL or valid as the FMI standard requires.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate_co_simulation<M: Model>(
+    instance_name: Fmi3String,
+    instantiation_token: Fmi3String,
+    resource_path: Fmi3String,
+    _visible: Fmi3Boolean,
+    logging_on: Fmi3Boolean,
+    event_mode_used: Fmi3Boolean,
+    _early_return_allowed: Fmi3Boolean,
+    _required_intermediate_variables: *const Fmi3ValueReference,
+    n_required_intermediate_variables: usize,
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+    _intermediate_update: Fmi3IntermediateUpdateCallback,
+) -> Fmi3Instance {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let logger =
+            |name: &str, on: bool| Logger::fmi3(log, environment, name, M::INFO.log_categories, on);
+        let refusal = if event_mode_used != FMI3_FALSE {
+            Some("eventModeUsed is true, but this FMU has no event mode (hasEventMode=\"false\")".to_owned())
+        } else if n_required_intermediate_variables > 0 {
+            Some(format!(
+                "{n_required_intermediate_variables} required intermediate variables: this FMU provides no intermediate update"
+            ))
+        } else {
+            None
+        };
+        // FMI 3.0 passes a file system path (with a trailing separator), not a URI; NULL or
+        // empty when there is no resources folder.
+        let resources = || {
+            if resource_path.is_null() {
+                return Ok(None);
+            }
+            // SAFETY: NUL-terminated per FMI.
+            let path = unsafe { string(resource_path, "resourcePath") }.map_err(|f| f.message)?;
+            Ok((!path.is_empty()).then(|| std::path::PathBuf::from(path)))
+        };
+        // SAFETY: forwarded contract.
+        unsafe {
+            create_instance::<M>(
+                "fmi3InstantiateCoSimulation",
+                instance_name,
+                logger,
+                logging_on != FMI3_FALSE,
+                refusal,
+                (instantiation_token, "instantiationToken"),
+                resources,
+            )
+        }
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi3EnterInitializationMode`: the experiment (`fmi2SetupExperiment`'s checks) and the
+/// entry into initialization mode, in one call.
+///
+/// # Safety
+/// See `export::with_instance` (the checks every call makes).
+pub unsafe fn enter_initialization_mode<M: Model>(
+    c: Fmi3Instance,
+    _tolerance_defined: Fmi3Boolean,
+    _tolerance: f64,
+    start_time: f64,
+    stop_time_defined: Fmi3Boolean,
+    stop_time: f64,
+) -> Fmi3Status {
+    let stop = (stop_time_defined != FMI3_FALSE).then_some(stop_time);
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_instance::<M>(c, Call::EnterInitializationMode, |inst| {
+            inst.setup_experiment(start_time, stop)?;
+            inst.enter_initialization_mode()
+        })
+    }
+}
+
+/// Every variable here is a scalar: `nValues` must equal `nValueReferences`.
+#[inline(always)]
+fn scalars(nvr: usize, n_values: usize) -> CallResult<()> {
+    if nvr != n_values {
+        return mismatch(nvr, n_values);
+    }
+    Ok(())
+}
+
+#[cold]
+fn mismatch(nvr: usize, n_values: usize) -> CallResult<()> {
+    error(format!(
+        "nValues = {n_values} for nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
+    ))
+}
+
+#[cold]
+fn time_is_not_settable() -> Failure {
+    Failure { status: Fmi2Status::Error, message: "'time' is the independent variable: it cannot be set".into() }
+}
+
+/// `fmi3GetFloat64`: the Real variables and the independent variable `time`.
+///
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut f64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetReal, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            match inst.time_vr {
+                Some(t) if vrs.contains(&t) => get_with_time(inst, t, vrs, out),
+                _ => inst.get_real(vrs, out),
+            }
+        })
+    }
+}
+
+/// A get that includes `time` (vr `t`): the others through the instance, all checked first.
+#[cold]
+fn get_with_time<M: Model>(inst: &mut Instance<M>, t: u32, vrs: &[u32], out: &mut [f64]) -> CallResult {
+    let others: Vec<u32> = vrs.iter().copied().filter(|&v| v != t).collect();
+    let mut values = vec![0.0; others.len()];
+    let status = inst.get_real(&others, &mut values)?;
+    let mut rest = values.into_iter();
+    for (&v, slot) in vrs.iter().zip(out.iter_mut()) {
+        *slot = if v == t { inst.time() } else { rest.next().unwrap_or(f64::NAN) };
+    }
+    Ok(status)
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut i32, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetInteger, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Integer)?;
+            inst.get_integer(vrs, out)
+        })
+    }
+}
+
+/// `fmi3GetInt64`: the Enumeration variables (FMI 3.0 section 2.4.7.6: an Enumeration is
+/// read and written as an Int64).
+///
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut i64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::Other("fmi3GetInt64"), |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Enumeration)?;
+            let mut values = vec![0; nvr];
+            let status = inst.get_integer(vrs, &mut values)?;
+            for (slot, v) in out.iter_mut().zip(values) {
+                *slot = i64::from(v);
+            }
+            Ok(status)
+        })
+    }
+}
+
+/// `fmi3SetInt64`: the Enumeration variables (see [`get_int64`]); a value outside the items'
+/// Int32 range is refused.
+///
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const i64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::Other("fmi3SetInt64"), |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Enumeration)?;
+            let narrow = values
+                .iter()
+                .zip(vrs)
+                .map(|(&v, vr)| {
+                    i32::try_from(v).or_else(|_| error(format!("value {v} for value reference {vr} is no item of its enumeration")))
+                })
+                .collect::<CallResult<Vec<i32>>>()?;
+            inst.set_integer(vrs, &narrow)
+        })
+    }
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_boolean<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut Fmi3Boolean, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetBoolean, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            inst.get_boolean(vrs, out)
+        })
+    }
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn get_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *mut Fmi3String, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::GetString, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let out = slice_mut(value, nvr, "values")?;
+            let ptrs = inst.get_string(vrs)?;
+            out.copy_from_slice(&ptrs);
+            Ok(Fmi2Status::OK)
+        })
+    }
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const f64, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetReal, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            if let Some(t) = inst.time_vr
+                && vrs.contains(&t)
+            {
+                return Err(time_is_not_settable());
+            }
+            inst.set_real(vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const i32, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetInteger, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            inst.check_type(vrs, VarType::Integer)?;
+            inst.set_integer(vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_boolean<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const Fmi3Boolean, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetBoolean, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?;
+            inst.set_boolean(vrs, values)
+        })
+    }
+}
+
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); arrays must hold `nvr` elements if non-NULL.
+pub unsafe fn set_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, value: *const Fmi3String, n_values: usize) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::SetString, |inst| {
+            scalars(nvr, n_values)?;
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            let values = slice(value, nvr, "values")?
+                .iter()
+                .map(|&s| string(s, "a string value"))
+                .collect::<CallResult<Vec<_>>>()?;
+            inst.set_string(vrs, &values)
+        })
+    }
+}
+
+/// A get or set of a type this FMU declares no variable of (Float32, Int8 … UInt32, UInt64,
+/// Binary, Clock): with no value reference it does nothing; every value reference is refused by
+/// what it is ("unknown value reference 7", "value reference 3 is the Float64 variable 'u',
+/// not a Float32").
+///
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); `vr` must hold `nvr` elements if non-NULL.
+pub unsafe fn no_variable_of_type<M: Model>(
+    c: Fmi3Instance,
+    function: &'static str,
+    ty: &'static str,
+    vr: *const u32,
+    nvr: usize,
+    n_values: Option<usize>,
+) -> Fmi3Status {
+    // SAFETY: forwarded contracts.
+    unsafe {
+        with_instance::<M>(c, Call::Other(function), |inst| {
+            if let Some(n) = n_values {
+                scalars(nvr, n)?;
+            }
+            let vrs = slice(vr, nvr, "valueReferences")?;
+            match vrs.first() {
+                None => Ok(Fmi2Status::OK),
+                Some(&v) => {
+                    let fmi = inst.logger.fmi();
+                    match M::INFO.variable(v) {
+                        Some(var) => error(format!(
+                            "value reference {v} is the {} variable '{}', not a {ty}",
+                            type_name(var.ty, fmi),
+                            var.name
+                        )),
+                        None if inst.time_vr == Some(v) => {
+                            error(format!("value reference {v} is the Float64 variable 'time', not a {ty}"))
+                        }
+                        None => error(format!("unknown value reference {v} (this FMU has no {ty} variable)")),
+                    }
+                }
+            }
+        })
+    }
+}
+
+/// `fmi3DoStep`. Writes its output arguments on every return that gets past the argument
+/// checks: `eventHandlingNeeded` and `earlyReturn` false (no event mode, no early return),
+/// `terminateSimulation` true when the model ends the simulation, `lastSuccessfulTime` the
+/// instance's time (t + h after a complete step; t after a discard, since the model is left
+/// as it was). After `fmi3Discard` without termination the instance stays in Step Mode, so
+/// that the importer may retry with a shorter step.
+///
+/// # Safety
+/// See `export::with_instance` (the checks every call makes); the output pointers must be NULL or writable.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn do_step<M: Model>(
+    c: Fmi3Instance,
+    t: f64,
+    h: f64,
+    _no_set_fmu_state_prior: Fmi3Boolean,
+    event_handling_needed: *mut Fmi3Boolean,
+    terminate_simulation: *mut Fmi3Boolean,
+    early_return: *mut Fmi3Boolean,
+    last_successful_time: *mut f64,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract; each output pointer is checked for NULL before any write.
+    unsafe {
+        with_instance::<M>(c, Call::DoStep, |inst| {
+            let (Some(event), Some(terminate), Some(early), Some(last)) = (
+                event_handling_needed.as_mut(),
+                terminate_simulation.as_mut(),
+                early_return.as_mut(),
+                last_successful_time.as_mut(),
+            ) else {
+                return null_output(event_handling_needed, terminate_simulation, early_return, last_successful_time);
+            };
+            let result = inst.do_step(t, h);
+            *event = FMI3_FALSE;
+            *early = FMI3_FALSE;
+            *terminate = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
+            *last = inst.last_successful_time();
+            if matches!(&result, Err(f) if f.status == Fmi2Status::Discard) && !inst.terminated() {
+                inst.phase = Phase::StepComplete;
+            }
+            result
+        })
+    }
+}
+
+#[cold]
+fn null_output(event: *mut u8, terminate: *mut u8, early: *mut u8, last: *mut f64) -> CallResult {
+    let names = [
+        (event.is_null(), "eventHandlingNeeded"),
+        (terminate.is_null(), "terminateSimulation"),
+        (early.is_null(), "earlyReturn"),
+        (last.is_null(), "lastSuccessfulTime"),
+    ];
+    let null: Vec<&str> = names.iter().filter(|(n, _)| *n).map(|(_, s)| *s).collect();
+    let (s, are) = if null.len() == 1 { ("", "is") } else { ("s", "are") };
+    error(format!("the output argument{s} {} {are} NULL", null.join(", ")))
+}
+
+/// A function these FMUs do not provide: `fmi3Error` with the reason `$why` (an expression
+/// that may name the model `M`), logged with the instance's name, through the same checks as
+/// every call.
+macro_rules! unsupported {
+    ($fn:ident, $call:expr, $why:expr, ($($ty:ty),*)) => {
+        /// Not provided by this project's FMUs: `fmi3Error`, with the reason logged.
+        ///
+        /// # Safety
+        /// See `export::with_instance` (the checks every call makes).
+        #[allow(clippy::too_many_arguments)]
+        pub unsafe fn $fn<M: Model>(c: Fmi3Instance, $(_: $ty),*) -> Fmi3Status {
+            // SAFETY: forwarded contract.
+            unsafe { with_instance::<M>(c, $call, |_| error($why)) }
+        }
+    };
+}
+
+const NO_EVENT_MODE: &str = "not supported: event mode is not used (hasEventMode is false): the instance is in Step Mode from fmi3ExitInitializationMode on";
+const NO_CLOCKS: &str = "not supported: this FMU has no clocks";
+const NO_STRUCTURAL_PARAMETERS: &str = "not supported: this FMU has no structural parameters (no configuration mode)";
+
+unsupported!(enter_event_mode, Call::EnterEventMode, NO_EVENT_MODE, ());
+unsupported!(enter_step_mode, Call::Other("fmi3EnterStepMode"), NO_EVENT_MODE, ());
+unsupported!(evaluate_discrete_states, Call::Other("fmi3EvaluateDiscreteStates"), NO_EVENT_MODE, ());
+unsupported!(update_discrete_states, Call::NewDiscreteStates, NO_EVENT_MODE,
+    (*mut Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean, *mut f64));
+unsupported!(get_number_of_variable_dependencies, Call::Other("fmi3GetNumberOfVariableDependencies"),
+    "not supported: providesPerElementDependencies is false (the dependencies are in the model description's ModelStructure)",
+    (u32, *mut usize));
+unsupported!(get_variable_dependencies, Call::Other("fmi3GetVariableDependencies"),
+    "not supported: providesPerElementDependencies is false (the dependencies are in the model description's ModelStructure)",
+    (u32, *mut usize, *mut u32, *mut usize, *mut Fmi3Enum, usize));
+unsupported!(get_directional_derivative, Call::Other("fmi3GetDirectionalDerivative"),
+    "not supported: providesDirectionalDerivatives is false",
+    (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize));
+unsupported!(get_adjoint_derivative, Call::Other("fmi3GetAdjointDerivative"),
+    "not supported: providesAdjointDerivatives is false",
+    (*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize));
+unsupported!(enter_configuration_mode, Call::Other("fmi3EnterConfigurationMode"), NO_STRUCTURAL_PARAMETERS, ());
+unsupported!(exit_configuration_mode, Call::Other("fmi3ExitConfigurationMode"), NO_STRUCTURAL_PARAMETERS, ());
+unsupported!(get_interval_decimal, Call::Other("fmi3GetIntervalDecimal"), NO_CLOCKS,
+    (*const u32, usize, *mut f64, *mut Fmi3Enum));
+unsupported!(get_interval_fraction, Call::Other("fmi3GetIntervalFraction"), NO_CLOCKS,
+    (*const u32, usize, *mut u64, *mut u64, *mut Fmi3Enum));
+unsupported!(get_shift_decimal, Call::Other("fmi3GetShiftDecimal"), NO_CLOCKS, (*const u32, usize, *mut f64));
+unsupported!(get_shift_fraction, Call::Other("fmi3GetShiftFraction"), NO_CLOCKS,
+    (*const u32, usize, *mut u64, *mut u64));
+unsupported!(set_interval_decimal, Call::Other("fmi3SetIntervalDecimal"), NO_CLOCKS, (*const u32, usize, *const f64));
+unsupported!(set_interval_fraction, Call::Other("fmi3SetIntervalFraction"), NO_CLOCKS,
+    (*const u32, usize, *const u64, *const u64));
+unsupported!(set_shift_decimal, Call::Other("fmi3SetShiftDecimal"), NO_CLOCKS, (*const u32, usize, *const f64));
+unsupported!(set_shift_fraction, Call::Other("fmi3SetShiftFraction"), NO_CLOCKS,
+    (*const u32, usize, *const u64, *const u64));
+unsupported!(activate_model_partition, Call::Other("fmi3ActivateModelPartition"),
+    "not supported: this FMU is Co-Simulation only (no Scheduled Execution)", (u32, f64));
+unsupported!(get_output_derivatives, Call::Other("fmi3GetOutputDerivatives"),
+    "not supported: maxOutputDerivativeOrder is 0",
+    (*const u32, usize, *const i32, *mut f64, usize));
+unsupported!(enter_continuous_time_mode, Call::EnterContinuousTimeMode, co_simulation_only::<M>(), ());
+unsupported!(completed_integrator_step, Call::CompletedIntegratorStep, co_simulation_only::<M>(),
+    (Fmi3Boolean, *mut Fmi3Boolean, *mut Fmi3Boolean));
+unsupported!(set_time, Call::SetTime, co_simulation_only::<M>(), (f64));
+unsupported!(set_continuous_states, Call::SetContinuousStates, co_simulation_only::<M>(), (*const f64, usize));
+unsupported!(get_continuous_state_derivatives, Call::GetDerivatives, co_simulation_only::<M>(), (*mut f64, usize));
+unsupported!(get_event_indicators, Call::GetEventIndicators, co_simulation_only::<M>(), (*mut f64, usize));
+unsupported!(get_continuous_states, Call::GetContinuousStates, co_simulation_only::<M>(), (*mut f64, usize));
+unsupported!(get_nominals_of_continuous_states, Call::GetNominalsOfContinuousStates, co_simulation_only::<M>(),
+    (*mut f64, usize));
+unsupported!(get_number_of_event_indicators, Call::Other("fmi3GetNumberOfEventIndicators"), co_simulation_only::<M>(),
+    (*mut usize));
+unsupported!(get_number_of_continuous_states, Call::Other("fmi3GetNumberOfContinuousStates"), co_simulation_only::<M>(),
+    (*mut usize));
