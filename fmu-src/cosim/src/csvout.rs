@@ -41,6 +41,7 @@ pub struct CsvRecorder<W: std::io::Write> {
 }
 
 impl<W: std::io::Write> CsvRecorder<W> {
+    /// A recorder writing to `w`.
     pub fn new(w: W) -> Self {
         // Quotes only where a field needs them; one "\n" per row (the csv crate's default is
         // "\r\n"); a row of another length than the header is an error.

@@ -23,6 +23,7 @@ pub const EXIT_IN_FMU: i32 = 1;
 pub struct Label(Box<str>);
 
 impl Label {
+    /// The label `text`.
     pub fn new(text: String) -> Label {
         Label(text.into_boxed_str())
     }
@@ -34,6 +35,7 @@ impl Label {
 pub struct Note(Box<str>);
 
 impl Note {
+    /// Sets this thread's note to `text` until the value is dropped.
     pub fn set(text: String) -> Note {
         let note = Note(text.into_boxed_str());
         NOTE.with(|n| n.set(&*note.0 as *const str));
@@ -207,6 +209,7 @@ static GRACE_MS: AtomicU64 = AtomicU64::new(0);
 pub struct OnThisThread(());
 
 impl OnThisThread {
+    /// Counts this thread as having a live instance.
     pub fn register() -> OnThisThread {
         // SAFETY: pthread_self always succeeds.
         let me = unsafe { libc::pthread_self() };

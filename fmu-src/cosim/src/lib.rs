@@ -10,6 +10,121 @@
 //! - [`ssp`]: SSP 1.0 archives (the system structure, read and written).
 //! - [`master`]: the co-simulation algorithms (Jacobi, Gauss-Seidel, input extrapolation) and
 //!   the recording of results.
+//!
+//! # Guide
+//!
+//! The examples run Probe.fmu, a small FMI 2.0 FMU in C that this crate's tests build
+//! (`tests/probe/`): its Real input `x`, parameter `gain`, outputs `y = gain · x + time` and
+//! `ix`, the integral of `x` as held over each step. (The hidden first lines of each example
+//! compile it; with an FMU of your own, `fmu` is its path.)
+//!
+//! ## One FMU, driven call by call
+//!
+//! [`Fmu::open`] unpacks the FMU, reads its model description and loads its library; a
+//! [`Slave`] is an instance of it, freed when dropped. The calls are FMI's, in FMI's order:
+//! values set before initialization, the experiment, initialization, steps; each failure is an
+//! [`Error`] naming the instance, the call and the time.
+//!
+//! ```
+//! # mod probe { include!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/common/fmus.rs")); }
+//! # let tmp = tempfile::tempdir()?;
+//! # let fmu = probe::probe_in(tmp.path(), &[]);
+//! use cosim::{Fmu, Slave, Step};
+//!
+//! let fmu = Fmu::open(&fmu)?;
+//! let mut p = Slave::new(&fmu, "p", false)?; // instance "p", FMU logging off
+//! let (gain, x, y, ix) = (p.vr("gain")?, p.vr("x")?, p.vr("y")?, p.vr("ix")?);
+//! p.set_real(&[gain, x], &[2.0, 3.0])?;
+//! p.setup_experiment(0.0, Some(1.0))?;
+//! p.enter_initialization_mode()?;
+//! p.exit_initialization_mode()?;
+//! let h = 0.1;
+//! for k in 0..10 {
+//!     assert_eq!(p.do_step(k as f64 * h, h)?, Step::Completed);
+//! }
+//! let mut out = [0.0; 2];
+//! p.get_real(&[y, ix], &mut out)?;
+//! // at t = 1 s: y = 2 · 3 + 1, and x = 3 held for 1 s
+//! assert!((out[0] - 7.0).abs() < 1e-12 && (out[1] - 3.0).abs() < 1e-12, "{out:?}");
+//! p.terminate()?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ## A system built in code
+//!
+//! A [`ssp::System`] names its components (FMU instances, with parameter values) and the
+//! connections between them; [`master::Loaded`] opens the FMUs (component `i` is
+//! `fmus[i]`), and [`master::run_quiet`] (or [`master::run`], with a progress report) runs it
+//! with [`master::Options`] into a [`master::Recorder`], here the CSV one.
+//!
+//! ```
+//! # mod probe { include!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/common/fmus.rs")); }
+//! # let tmp = tempfile::tempdir()?;
+//! # let fmu = probe::probe_in(tmp.path(), &[]);
+//! use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
+//! use cosim::ssp::{Component, Connection, System, Value};
+//!
+//! let probe = |name: &str, parameters: Vec<(String, Value)>| Component { name: name.into(), source: "Probe.fmu".into(), parameters };
+//! // a.y = time (its x stays 0) feeds b.x: b.ix integrates the time
+//! let system = System {
+//!     name: "two probes".into(),
+//!     components: vec![probe("a", vec![]), probe("b", vec![("gain".into(), Value::Real(1.0))])],
+//!     connections: vec![Connection { start_element: "a".into(), start_connector: "y".into(), end_element: "b".into(), end_connector: "x".into() }],
+//!     ..System::default()
+//! };
+//! let loaded = Loaded::open(&[fmu.clone(), fmu])?;
+//! let opts = Options { stop: 1.0, step: 0.1, ordering: Ordering::Jacobi, record: vec!["b.ix".into()], ..Options::default() };
+//! let mut csv = Vec::new();
+//! let stats = master::run_quiet(&system, &loaded, &opts, &mut CsvRecorder::new(&mut csv))?;
+//! assert_eq!(stats.steps, 10);
+//! // Jacobi: b holds a.y at the step's start, t_k, over each step: ∫ = Σ t_k · 0.1 = 0.45
+//! let csv = String::from_utf8(csv)?;
+//! let last = csv.lines().last().unwrap_or_default();
+//! let (time, ix) = last.split_once(',').unwrap_or_default();
+//! assert_eq!(time.parse::<f64>()?, 1.0);
+//! assert!((ix.parse::<f64>()? - 0.45).abs() < 1e-12, "{csv}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ## An SSP file
+//!
+//! [`ssp::read_ssp`] reads an `.ssp` archive's system and unpacks its FMUs (into a folder of
+//! the caller's); [`ssp::write_ssp`] writes one, e.g. of a system built in code, that other
+//! tools (fmpy.ssp) run too. Its `DefaultExperiment` gives the times.
+//!
+//! ```
+//! # mod probe { include!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/common/fmus.rs")); }
+//! # let tmp = tempfile::tempdir()?;
+//! # let fmu = probe::probe_in(tmp.path(), &[]);
+//! use cosim::master::{self, CsvRecorder, Loaded, Options};
+//! use cosim::ssp::{self, Component, System, Value};
+//!
+//! // an .ssp of one Probe with gain = 2 and x = 1 (its input's value from the system), to 0.5 s
+//! let one = System {
+//!     name: "one".into(),
+//!     components: vec![Component { name: "p".into(), source: "resources/Probe.fmu".into(), parameters: vec![("gain".into(), Value::Real(2.0)), ("x".into(), Value::Real(1.0))] }],
+//!     stop_time: Some(0.5),
+//!     ..System::default()
+//! };
+//! let file = tmp.path().join("one.ssp");
+//! ssp::write_ssp(&file, &one.to_ssd(&|_| vec![]), &[("resources/Probe.fmu".into(), fmu)])?;
+//!
+//! let (system, fmus) = ssp::read_ssp(&file, &tmp.path().join("unpacked"))?;
+//! assert_eq!(system, one);
+//! let loaded = Loaded::open(&fmus)?;
+//! let record = master::outputs(&system, &loaded); // every output, as `hev run` records
+//! let stop = system.stop_time.ok_or("no stopTime")?;
+//! let opts = Options { start: system.start_time, stop, step: 0.1, record, ..Options::default() };
+//! let mut csv = Vec::new();
+//! master::run_quiet(&system, &loaded, &opts, &mut CsvRecorder::new(&mut csv))?;
+//! let csv = String::from_utf8(csv)?;
+//! let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
+//! let y = header.iter().position(|c| *c == "p.y").ok_or("no p.y")?;
+//! let last: Vec<&str> = csv.lines().last().unwrap_or_default().split(',').collect();
+//! // at t = 0.5 s: y = 2 · 1 + 0.5
+//! assert!((last[y].parse::<f64>()? - 2.5).abs() < 1e-12, "{csv}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod csvout;
 pub mod fmi3;
@@ -20,7 +135,9 @@ pub mod ssp;
 
 pub use slave::Slave;
 
-use hev_model_description::{ModelDescription, VarType};
+/// The model description types this crate's API takes and returns (see
+/// [`hev_model_description`]), so that a user of `cosim` need not depend on that crate too.
+pub use hev_model_description::{Causality, ModelDescription, ScalarVariable, ValueType, VarType, Variability};
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
@@ -187,6 +304,7 @@ pub struct PrivateDir {
 }
 
 impl PrivateDir {
+    /// The folder.
     pub fn path(&self) -> &Path {
         self.dir.path()
     }
@@ -246,12 +364,20 @@ pub fn sweep_abandoned(dir: &Path, kind: &str) {
 /// The FMU's status codes (any other integer an FMU may return is `Invalid`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
+    /// `fmi2OK`: all well.
     Ok,
+    /// `fmi2Warning`: done, but something looks wrong (the log says what).
     Warning,
+    /// `fmi2Discard`: the call's result cannot be used (from `fmi2DoStep`: the step was not
+    /// completed).
     Discard,
+    /// `fmi2Error`: the call failed; the instance may still be freed.
     Error,
+    /// `fmi2Fatal`: the FMU cannot be used any more.
     Fatal,
+    /// `fmi2Pending`: an asynchronous step is running (never asked for by this master).
     Pending,
+    /// A code the standard does not define.
     Invalid(i32),
 }
 
@@ -272,23 +398,67 @@ impl From<c_int> for Status {
 /// A message the FMU sent to the logger.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogMessage {
+    /// The instance name the FMU gave (at most 256 bytes kept).
     pub instance: String,
+    /// The status of the message.
     pub status: Status,
+    /// Its log category (at most 256 bytes kept).
     pub category: String,
+    /// The text.
     pub message: String,
 }
 
+/// Every error of this crate: each names the FMU file or the instance (or, for SSP, the file),
+/// and what went wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// An FMU that cannot be opened: not an archive, a bad model description, no binary for
+    /// this platform, a library that does not load or lacks a function.
     #[error("{fmu}: {message}")]
-    Load { fmu: PathBuf, message: String },
+    Load {
+        /// The FMU file (as named to [`Fmu::open_as`]).
+        fmu: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// An FMU function that returned an error status.
     #[error("FMU instance '{instance}': {call} returned {status:?} at t = {time} s{log}")]
-    Call { instance: String, call: &'static str, status: Status, time: f64, log: String },
+    Call {
+        /// The instance name.
+        instance: String,
+        /// The FMI function called.
+        call: &'static str,
+        /// What it returned.
+        status: Status,
+        /// The simulation time of the call [s].
+        time: f64,
+        /// The last messages the FMU logged, as text lines (empty if none).
+        log: String,
+    },
+    /// What this master refuses or cannot do, for an instance or a system: an unknown
+    /// variable, a value of the wrong type, an answer of the FMU it cannot use, options that
+    /// cannot be run, results that cannot be written.
     #[error("FMU instance '{instance}': {message}")]
-    Usage { instance: String, message: String },
+    Usage {
+        /// The instance (or system) name.
+        instance: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A value of an instance that cannot be used (e.g. an output that is not a finite number).
     #[error("component '{instance}' ({}): {message}", fmu.display())]
-    Value { instance: String, fmu: PathBuf, message: String },
+    Value {
+        /// The component (instance) name.
+        instance: String,
+        /// Its FMU file.
+        fmu: PathBuf,
+        /// What is wrong with the value.
+        message: String,
+    },
+    /// An SSP archive or system structure that cannot be read or written ([`ssp`]): the
+    /// message names the file (and, where it can, the element, line and column).
+    #[error("{0}")]
+    Ssp(String),
 }
 
 type Comp = *mut c_void;
@@ -328,6 +498,7 @@ fn c_text(s: *const c_char) -> String {
 /// logs at every step would otherwise grow the master's memory without limit. With the
 /// shim's 8 KB per message, at most about 1 MB an instance.
 pub const LOG_KEPT_FIRST: usize = 50;
+/// See [`LOG_KEPT_FIRST`].
 pub const LOG_KEPT_LAST: usize = 50;
 /// The longest instance name or category kept from a message [bytes].
 const LOG_MAX_LABEL: usize = 256;
@@ -436,7 +607,10 @@ pub enum Step {
     /// The FMU answered `fmi2Discard` and wants the simulation to end (`fmi2GetBooleanStatus(
     /// fmi2Terminated)` true, or the FMU cannot tell): its values are valid up to the step's
     /// start; `last_successful_time` is what `fmi2GetRealStatus(fmi2LastSuccessfulTime)` said.
-    Terminated { last_successful_time: Option<f64> },
+    Terminated {
+        /// The time up to which the FMU's values are valid, if it said.
+        last_successful_time: Option<f64>,
+    },
 }
 
 /// Every function an FMI 2.0 Co-Simulation FMU must export.
@@ -612,10 +786,12 @@ impl Fmu {
         Ok(Fmu { path: name.to_path_buf(), dir, md, handle, api })
     }
 
+    /// The FMU file, as named when opened.
     pub fn path(&self) -> &Path {
         &self.path
     }
 
+    /// Its model description (FMI 2.0, or FMI 3.0 read into the same types).
     pub fn model_description(&self) -> &ModelDescription {
         &self.md
     }

@@ -19,8 +19,9 @@ use hev_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-/// How the components are stepped within one communication step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How the components are stepped within one communication step. The default is
+/// [`Ordering::GaussSeidel`] (the `hev` command's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Ordering {
     /// Jacobi as fmpy.ssp, libcosim and ecos run it: one pass per communication step, every
     /// connected output read at t (before any input is set), then every input set, then every
@@ -45,6 +46,7 @@ pub enum Ordering {
     /// exchanged to a fixed point as in [`Ordering::JacobiIterated`], so that a row shows the
     /// outputs with the inputs they are computed with; the inputs are set back after the row, so
     /// that the results do not depend on the output interval.
+    #[default]
     GaussSeidel,
 }
 
@@ -60,11 +62,20 @@ impl std::str::FromStr for Ordering {
     }
 }
 
+/// How a system is run: the time span, the communication step, the ordering, what is recorded.
+///
+/// [`Options::default`] runs from 0 s to 1 s (fmpy's stop time where the FMU gives none) with a
+/// 1 ms communication step (the `hev` command's), Gauss-Seidel, every step recorded, no
+/// extrapolation, and records nothing: set [`Options::record`] (e.g. to [`outputs`]).
 #[derive(Debug, Clone)]
 pub struct Options {
+    /// The start time [s].
     pub start: f64,
+    /// The stop time [s]: `stop - start` must be a whole number of steps.
     pub stop: f64,
+    /// The communication step [s].
     pub step: f64,
+    /// How the components are stepped within a communication step.
     pub ordering: Ordering,
     /// Record every `output_every` communication steps (and the last one).
     pub output_every: u64,
@@ -82,9 +93,18 @@ pub struct Options {
     pub extrapolate: bool,
 }
 
+impl Default for Options {
+    fn default() -> Self {
+        Options { start: 0.0, stop: 1.0, step: 1e-3, ordering: Ordering::default(), output_every: 1, record: Vec::new(), extrapolate: false }
+    }
+}
+
 /// Receives the results as they are computed.
 pub trait Recorder {
+    /// The names of the recorded variables ([`Options::record`], in order), before any row.
     fn header(&mut self, names: &[String]) -> std::io::Result<()>;
+    /// A row: the time [s] and the recorded variables' values, in the header's order (a
+    /// Boolean as 0 or 1, an integer as a double).
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()>;
     /// Flushes; called on success and on failure, so what was computed stays readable.
     fn finish(&mut self) -> std::io::Result<()>;
@@ -289,7 +309,9 @@ impl std::fmt::Display for EarlyEnd {
 /// What a run reports besides the recorded values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunStats {
+    /// The communication steps taken.
     pub steps: u64,
+    /// The time the run ended at [s]: the stop time, or where it ended early.
     pub end_time: f64,
     /// Set when an FMU ended the simulation before the stop time (`fmi2Discard` from
     /// `fmi2DoStep` with `fmi2Terminated`): the run is complete up to `end_time` only.
@@ -301,6 +323,9 @@ pub struct RunStats {
 /// that ends the simulation (`fmi2Discard`, [`Step::Terminated`]) ends the run there, as in
 /// fmpy: the instances are terminated, the results up to that time kept, and
 /// [`RunStats::ended_early`] says who and when.
+///
+/// `progress(steps done, steps in all)` is called as the run goes on (see [`run_quiet`] for a
+/// run without it).
 pub fn run(
     system: &System,
     loaded: &Loaded,
@@ -313,6 +338,11 @@ pub fn run(
     let stats = result?;
     flushed.map_err(|e| Error::Usage { instance: system.name.clone(), message: format!("writing results: {e}") })?;
     Ok(stats)
+}
+
+/// [`run`] without a progress report.
+pub fn run_quiet(system: &System, loaded: &Loaded, opts: &Options, recorder: &mut dyn Recorder) -> Result<RunStats, Error> {
+    run(system, loaded, opts, recorder, &mut |_, _| {})
 }
 
 /// Every output of every component (`component.variable`, Strings included) and the system's

@@ -129,10 +129,12 @@ impl<'f> Slave<'f> {
         Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, _env: env, _callbacks: callbacks })
     }
 
+    /// The instance name.
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// The FMU it is an instance of.
     pub fn fmu(&self) -> &Fmu {
         self.fmu
     }
@@ -216,6 +218,8 @@ impl<'f> Slave<'f> {
         Error::Usage { instance: self.name.clone(), message: format!("the {} {} cannot be {what}", kind.name(), self.var_name(kind, vr)) }
     }
 
+    /// `fmi2SetupExperiment` from `start`, to `stop` if given, without a tolerance (FMI 3.0:
+    /// the times are kept for [`Slave::enter_initialization_mode`]).
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
         self.time = start;
         (self.start, self.stop) = (start, stop);
@@ -230,6 +234,8 @@ impl<'f> Slave<'f> {
         }
     }
 
+    /// `fmi2EnterInitializationMode` (FMI 3.0: `fmi3EnterInitializationMode` with the times
+    /// of [`Slave::setup_experiment`]).
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
         let (start, stop) = (self.start, self.stop);
         let (name, s) = match &self.fmu.api {
@@ -244,6 +250,7 @@ impl<'f> Slave<'f> {
         self.check(name, s).map(drop)
     }
 
+    /// `fmi2ExitInitializationMode`: the instance is ready to step.
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
         // SAFETY: live instance.
@@ -254,6 +261,7 @@ impl<'f> Slave<'f> {
         self.check(name, s).map(drop)
     }
 
+    /// `fmi2Terminate`: the simulation is over (the instance is freed when dropped).
     pub fn terminate(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2Terminate", "fmi3Terminate");
         // SAFETY: live instance.
@@ -264,6 +272,7 @@ impl<'f> Slave<'f> {
         self.check(name, s).map(drop)
     }
 
+    /// `fmi2Reset`: back to the state after instantiation (the time to 0).
     pub fn reset(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2Reset", "fmi3Reset");
         // SAFETY: live instance.
@@ -328,6 +337,8 @@ impl<'f> Slave<'f> {
         Ok(Step::Terminated { last_successful_time: last.filter(|x| x.is_finite()) })
     }
 
+    /// A String variable's value (an FMU that gives no string, or bytes that are not UTF-8, is
+    /// an error).
     pub fn get_string(&mut self, vr: u32) -> Result<String, Error> {
         let mut p: *const c_char = std::ptr::null();
         let name = self.named("fmi2GetString", "fmi3GetString");
@@ -414,6 +425,7 @@ impl<'f> Slave<'f> {
         }
     }
 
+    /// A Boolean.
     #[inline]
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, Error> {
         match &self.fmu.api {
@@ -434,6 +446,7 @@ impl<'f> Slave<'f> {
         }
     }
 
+    /// A Boolean.
     #[inline]
     pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Error> {
         match &self.fmu.api {
@@ -447,6 +460,7 @@ impl<'f> Slave<'f> {
         }
     }
 
+    /// A String (one with a NUL byte is an error: C cannot hold it).
     pub fn set_string(&mut self, vr: u32, value: &str) -> Result<(), Error> {
         let v = CString::new(value).map_err(|e| Error::Usage { instance: self.name.clone(), message: e.to_string() })?;
         let p = v.as_ptr();

@@ -10,6 +10,8 @@ use std::fmt::Write as _;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
+use crate::Error;
+
 /// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...;
 /// "Enumeration:<declared type>" for an Enumeration).
 pub type ConnectorInfo = (String, String, String);
@@ -17,27 +19,38 @@ pub type ConnectorInfo = (String, String, String);
 /// A parameter value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
+    /// `ssv:Real` (set into a Real or Float variable).
     Real(f64),
+    /// `ssv:Integer` (set into an Integer, Enumeration or integer variable).
     Integer(i32),
+    /// `ssv:Boolean`.
     Boolean(bool),
+    /// `ssv:String`.
     String(String),
 }
 
 /// One FMU instance of the system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Component {
+    /// The instance name (unique in the system).
     pub name: String,
     /// The FMU, relative to the .ssp root (e.g. `resources/Battery.fmu`).
     pub source: String,
+    /// The values its parameter bindings give (variable name, value), in order: a later one
+    /// of a name wins.
     pub parameters: Vec<(String, Value)>,
 }
 
 /// `start.connector -> end.connector`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Connection {
+    /// The component the value comes from (empty: the system).
     pub start_element: String,
+    /// Its output (or the system's input connector).
     pub start_connector: String,
+    /// The component the value goes to (empty: the system).
     pub end_element: String,
+    /// Its input (or the system's output connector).
     pub end_connector: String,
 }
 
@@ -45,6 +58,7 @@ pub struct Connection {
 /// components' inputs it is connected to, an output is recorded under its name.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SystemConnector {
+    /// Its name.
     pub name: String,
     /// "input", "output" or "parameter".
     pub kind: String,
@@ -52,16 +66,23 @@ pub struct SystemConnector {
     pub type_name: String,
 }
 
+/// A system of FMU components: what an `.ssp` holds, or what is built in code (with
+/// `..System::default()` for what is left out).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct System {
+    /// The system's name.
     pub name: String,
+    /// Its components, each an FMU instance.
     pub components: Vec<Component>,
     /// An empty element name in a connection means the system's own connector.
     pub connections: Vec<Connection>,
+    /// The system's own connectors.
     pub connectors: Vec<SystemConnector>,
     /// The system's own parameter bindings: values of its input and parameter connectors.
     pub parameters: Vec<(String, Value)>,
+    /// The `DefaultExperiment`'s start time [s] (0 where none is given).
     pub start_time: f64,
+    /// The `DefaultExperiment`'s stop time [s], if given.
     pub stop_time: Option<f64>,
 }
 
@@ -128,6 +149,7 @@ fn attr(e: &BytesStart, key: &str) -> Option<String> {
 }
 
 impl System {
+    /// The component of that name.
     pub fn component(&self, name: &str) -> Option<&Component> {
         self.components.iter().find(|c| c.name == name)
     }
@@ -212,7 +234,7 @@ impl System {
 
     /// Reads a `SystemStructure.ssd` that refers to no other file (namespace prefixes are
     /// ignored: elements are matched by their local names). `origin` names the file in errors.
-    pub fn from_ssd(xml: &str, origin: &str) -> Result<System, String> {
+    pub fn from_ssd(xml: &str, origin: &str) -> Result<System, Error> {
         System::from_ssd_with(xml, origin, &|name| Err(format!("{name} cannot be read here (only inside an .ssp)")))
     }
 
@@ -228,7 +250,12 @@ impl System {
     /// skipped: nested systems, components that are not FMUs or are Model Exchange only, a
     /// binding's `prefix` or `sourceBase="component"`, other transformations, `ssv:Enumeration`
     /// and `ssv:Binary` values, signal dictionaries, connections with a transformation.
-    pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, String> {
+    /// A file `resource` cannot give is an error naming it, with the reason `resource` returns.
+    pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, Error> {
+        System::parse_ssd(xml, origin, resource).map_err(Error::Ssp)
+    }
+
+    fn parse_ssd(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, String> {
         check_xml(xml, origin)?;
         let mut reader = Reader::from_str(xml);
         let mut sys = System::default();
@@ -532,8 +559,8 @@ const SSM_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterMappi
 const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 
 /// The parameters of an `ssv:ParameterSet` (a whole `.ssv` file or an inline set).
-pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, String> {
-    parse_ssv_of(xml, origin, None)
+pub fn parse_ssv(xml: &str, origin: &str) -> Result<Vec<(String, Value)>, Error> {
+    parse_ssv_of(xml, origin, None).map_err(Error::Ssp)
 }
 
 /// [`parse_ssv`] of a set bound to `component` (named in the messages).
@@ -676,12 +703,16 @@ pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<hev
 
 /// Writes `<dest>.ssp`: `SystemStructure.ssd` and the FMUs (`fmus`: archive path, file on disk).
 /// Written to a temporary file and renamed, so a failure leaves no half-written archive.
-pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(), String> {
+pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(), Error> {
     write_ssp_with(dest, ssd, fmus, &[])
 }
 
 /// [`write_ssp`] with text files besides (`texts`: archive path, content), e.g. `.ssv` files.
-pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), String> {
+pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), Error> {
+    write_archive(dest, ssd, fmus, texts).map_err(Error::Ssp)
+}
+
+fn write_archive(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), String> {
     let tmp = dest.with_extension("ssp.partial");
     let result = (|| -> Result<(), String> {
         let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
@@ -712,7 +743,11 @@ pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts:
 
 /// Reads the `SystemStructure.ssd` of an `.ssp` and extracts its FMUs into `dir`; returns the
 /// system and, per component, the path of its FMU on disk.
-pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), String> {
+pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Error> {
+    read_archive(path, dir).map_err(Error::Ssp)
+}
+
+fn read_archive(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), String> {
     let origin = path.display().to_string();
     let mut zip = crate::open_archive(path, ".ssp").map_err(|e| format!("{origin}: {e}"))?;
     let mut ssd = Vec::new();
@@ -742,7 +777,7 @@ pub fn read_ssp(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
         }
         String::from_utf8(text).map_err(|e| format!("not UTF-8: {e}"))
     };
-    let sys = System::from_ssd_with(&ssd, &format!("{origin}/SystemStructure.ssd"), &resource)?;
+    let sys = System::parse_ssd(&ssd, &format!("{origin}/SystemStructure.ssd"), &resource)?;
     let mut zip = zip.into_inner();
     let mut paths = Vec::new();
     for c in &sys.components {
@@ -816,21 +851,21 @@ mod tests {
             assert_eq!(s.components[0].parameters[1].1, Value::Boolean(v), "{raw}");
         }
         let real = |r: &str| sample().to_ssd(&|_| vec![]).replace(r#"<ssv:Real value="0.55"/>"#, &format!(r#"<ssv:Real value="{r}"/>"#));
-        assert!(System::from_ssd(&real("NaN"), "t.ssd").unwrap_err().contains("parameter 'SOC_init' of 'battery': bad value 'NaN'"));
+        assert!(System::from_ssd(&real("NaN"), "t.ssd").unwrap_err().to_string().contains("parameter 'SOC_init' of 'battery': bad value 'NaN'"));
         let stop = sample().to_ssd(&|_| vec![]).replace(r#"stopTime="1180.0""#, r#"stopTime="soon""#);
-        assert_eq!(System::from_ssd(&stop, "t.ssd").unwrap_err(), "t.ssd: the DefaultExperiment's stopTime 'soon' is not a finite number");
+        assert_eq!(System::from_ssd(&stop, "t.ssd").unwrap_err().to_string(), "t.ssd: the DefaultExperiment's stopTime 'soon' is not a finite number");
         for raw in ["maybe", "TRUE", "yes", ""] {
-            let e = System::from_ssd(&with(raw), "t.ssd").unwrap_err();
+            let e = System::from_ssd(&with(raw), "t.ssd").unwrap_err().to_string();
             assert_eq!(e, format!("t.ssd: parameter 'n_modules' of 'battery': bad value '{raw}'"), "{raw}");
         }
         let mut s = sample();
         s.components[1].name = "battery".into();
         s.connections.clear();
-        assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(), "t.ssd: two components are named 'battery' (names must be unique)");
+        assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err().to_string(), "t.ssd: two components are named 'battery' (names must be unique)");
         let mut s = sample();
         s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into() });
         assert_eq!(
-            System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err(),
+            System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err().to_string(),
             "t.ssd: the input battery.i_batt is connected twice (from load.i and from battery.u); an input takes one source"
         );
     }
@@ -840,6 +875,6 @@ mod tests {
         let mut s = sample();
         s.connections[0].end_element = "nobody".into();
         let xml = s.to_ssd(&|_| vec![]);
-        assert!(System::from_ssd(&xml, "t.ssd").unwrap_err().contains("unknown component 'nobody'"));
+        assert!(System::from_ssd(&xml, "t.ssd").unwrap_err().to_string().contains("unknown component 'nobody'"));
     }
 }

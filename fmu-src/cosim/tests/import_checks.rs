@@ -91,12 +91,12 @@ fn undefined_xml_entities_are_named_with_their_place() {
     ];
     for (text, ssv, expected, place) in cases {
         let path = ssp_with(tmp.path(), &text, &[("resources/p.ssv", &ssv), ("resources/m.ssm", ssm)]);
-        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err().to_string();
         assert!(e.contains(expected) && e.ends_with(place), "expected '{expected}' {place} in: {e}");
     }
     // an encoding other than UTF-8, named
     let latin = ssd(&component("p", "resources/Probe.fmu")).replace(r#"encoding="UTF-8""#, r#"encoding="ISO-8859-1""#);
-    let e = ssp::System::from_ssd(&latin, "t.ssd").unwrap_err();
+    let e = ssp::System::from_ssd(&latin, "t.ssd").unwrap_err().to_string();
     assert_eq!(e, "t.ssd: the document declares the encoding 'ISO-8859-1' at line 1:1; only UTF-8 is read");
     // the model description of an FMU too
     let md = probe_md().replace(r#"name="gain" valueReference"#, r#"name="&lol9;" valueReference"#);
@@ -109,10 +109,10 @@ fn undefined_xml_entities_are_named_with_their_place() {
 #[test]
 fn empty_names_are_refused() {
     let component = |name: &str| ssd(&format!("<ssd:Elements><ssd:Component name=\"{name}\" source=\"resources/Probe.fmu\"/></ssd:Elements>"));
-    assert_eq!(ssp::System::from_ssd(&component(""), "t.ssd").unwrap_err(), "t.ssd: a Component has an empty name (at line 4:15)");
-    assert_eq!(ssp::System::from_ssd(&component("  "), "t.ssd").unwrap_err(), "t.ssd: a Component has an empty name (at line 4:15)");
+    assert_eq!(ssp::System::from_ssd(&component(""), "t.ssd").unwrap_err().to_string(), "t.ssd: a Component has an empty name (at line 4:15)");
+    assert_eq!(ssp::System::from_ssd(&component("  "), "t.ssd").unwrap_err().to_string(), "t.ssd: a Component has an empty name (at line 4:15)");
     let connector = ssd("<ssd:Connectors><ssd:Connector name=\"\" kind=\"input\"/></ssd:Connectors><ssd:Elements><ssd:Component name=\"p\" source=\"resources/Probe.fmu\"/></ssd:Elements>");
-    assert_eq!(ssp::System::from_ssd(&connector, "t.ssd").unwrap_err(), "t.ssd: a system Connector has an empty name (at line 4:17)");
+    assert_eq!(ssp::System::from_ssd(&connector, "t.ssd").unwrap_err().to_string(), "t.ssd: a system Connector has an empty name (at line 4:17)");
 }
 
 /// An archive's entries: (name, data, unix mode).
@@ -190,12 +190,12 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
     for (entries, expected) in cases {
         let p = tmp.path().join("bad.ssp");
         zip_raw(&p, &entries);
-        let e = ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        let e = ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err().to_string();
         assert!(e.starts_with(&format!("{}: ", p.display())) && e.contains(expected), "expected '{expected}' in: {e}");
     }
     // a source naming a folder of the archive, not an FMU file
     let p = ssp_with(tmp.path(), &ssd(r#"<ssd:Elements><ssd:Component name="p" source="resources/"/></ssd:Elements>"#), &[]);
-    let e = ssp::read_ssp(&p, &tmp.path().join("y")).map(|_| ()).unwrap_err();
+    let e = ssp::read_ssp(&p, &tmp.path().join("y")).map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("component 'p': its source 'resources/' is not a file of the archive") && !e.contains(tmp.path().join("y").to_str().unwrap()), "{e}");
 }
 
@@ -257,7 +257,7 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
         let names: Vec<String> = std::iter::once(first.to_owned()).chain((1..n).map(|i| format!("resources/{i}"))).collect();
         zip_of_empty_files(&p, &names, None);
         let t = std::time::Instant::now();
-        let e = if name.ends_with(".fmu") { open_error(&p) } else { ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err() };
+        let e = if name.ends_with(".fmu") { open_error(&p) } else { ssp::read_ssp(&p, &tmp.path().join("x")).map(|_| ()).unwrap_err().to_string() };
         eprintln!("{name}: refused in {:.3} s", t.elapsed().as_secs_f64());
         assert!(e.contains(&format!("has {n} entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
         assert!(!tmp.path().join("x").exists(), "nothing unpacked");

@@ -35,7 +35,7 @@ fn a_large_system_reaches_its_checks() {
     let n = 40_000;
     let unknown = chain_ssd(n, r#"<ssd:Connection startElement="p7" startConnector="y" endElement="nobody" endConnector="x"/>"#);
     let t = std::time::Instant::now();
-    let e = ssp::System::from_ssd(&unknown, "big.ssd").unwrap_err();
+    let e = ssp::System::from_ssd(&unknown, "big.ssd").unwrap_err().to_string();
     eprintln!("{n} components, {} connections: from_ssd {:.3} s", 2 * n + 1, t.elapsed().as_secs_f64());
     assert_eq!(e, "big.ssd: a connection names the unknown component 'nobody'");
     // the same system, made here (parsing it again would only take time)

@@ -127,7 +127,7 @@ fn transformations_with_non_finite_factors_or_results_are_refused() {
         (r#"factor="1e308" offset="1e308""#, "the LinearTransformation of 'scaled' (factor 1e308, offset 1e308) gives inf for its value 2.0: not a finite number"),
     ] {
         let path = ssp_with(tmp.path(), &ssd(body), &[("resources/p.ssv", ssv), ("resources/m.ssm", &ssm(lin))]);
-        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err().to_string();
         assert!(e.contains(expected), "expected '{expected}' in: {e}");
     }
 }

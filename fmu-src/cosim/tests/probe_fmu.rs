@@ -337,7 +337,7 @@ fn unsupported_ssp_features_are_refused_by_name() {
     ];
     for (body, extra, expected) in cases {
         let path = ssp_with(tmp.path(), &ssd(&body), &extra);
-        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err();
+        let e = ssp::read_ssp(&path, &tmp.path().join("x")).map(|_| ()).unwrap_err().to_string();
         assert!(e.contains(expected) && e.contains("probe.ssp"), "expected '{expected}' in: {e}");
     }
 }

@@ -354,7 +354,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 let md = loaded.fmu(0).map(|f| f.model_description()).ok_or("the FMU did not open")?;
                 (ssp::System::of_fmu(md, &path), vec![path.clone()], Some(loaded))
             } else {
-                let (system, fmus) = ssp::read_ssp(&path, dir.path())?;
+                let (system, fmus) = ssp::read_ssp(&path, dir.path()).map_err(|e| e.to_string())?;
                 (system, fmus, None)
             };
             let kind = if single { "FMU" } else { "SSP" };
@@ -581,7 +581,7 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     };
     set.extend(ssp::flat_parameter_set(&starts, &|c| descriptions.get(&c.source).cloned()));
     let ssv = ssp::to_ssv(&system.name, &set);
-    ssp::write_ssp_with(dest, &system.to_ssd(&connectors), &fmus, &[("resources/parameters.ssv".into(), ssv)])
+    ssp::write_ssp_with(dest, &system.to_ssd(&connectors), &fmus, &[("resources/parameters.ssv".into(), ssv)]).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

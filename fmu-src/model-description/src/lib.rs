@@ -16,51 +16,94 @@ use std::path::Path;
 /// Errors of reading a model description.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// The file cannot be read.
     #[error("cannot read {path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The text is not a description this crate reads: not well-formed XML, a character or
+    /// reference XML does not allow, a variable with two type elements, or (FMI 3.0, [`fmi3`])
+    /// a feature refused by name.
     #[error("{path}: {message}")]
-    Text { path: String, message: String },
+    Text {
+        /// The file (or the origin given to [`ModelDescription::parse`]).
+        path: String,
+        /// What is wrong, and where.
+        message: String,
+    },
+    /// The XML does not have the structure of an FMI 2.0 model description.
     #[error("{path}: not a valid FMI 2.0 model description: {source}")]
-    Xml { path: String, source: quick_xml::DeError },
+    Xml {
+        /// The file (or the origin given to [`ModelDescription::parse`]).
+        path: String,
+        /// The deserializer's error.
+        source: quick_xml::DeError,
+    },
+    /// The description breaks rules of the standard ([`ModelDescription::read_checked`]).
     #[error("{path}: {count} problem(s):\n  - {list}", count = problems.len(), list = problems.join("\n  - "))]
-    Invalid { path: String, problems: Vec<String> },
+    Invalid {
+        /// The file.
+        path: String,
+        /// Each problem, a sentence.
+        problems: Vec<String>,
+    },
 }
 
 /// The root element `fmiModelDescription` (only what this project reads).
 #[derive(Debug, Clone, Deserialize)]
 pub struct ModelDescription {
+    /// `fmiVersion`: the FMI version, `"2.0"`.
     #[serde(rename = "@fmiVersion")]
     pub fmi_version: String,
+    /// `modelName`: the model's name.
     #[serde(rename = "@modelName")]
     pub model_name: String,
+    /// `guid`: the fingerprint the FMU checks at instantiation (`fmi2Instantiate`'s `fmuGUID`).
     #[serde(rename = "@guid")]
     pub guid: String,
+    /// `description`: a description for a user.
     #[serde(rename = "@description")]
     pub description: Option<String>,
+    /// `author`: the author.
     #[serde(rename = "@author")]
     pub author: Option<String>,
+    /// `version`: the model's version.
     #[serde(rename = "@version")]
     pub version: Option<String>,
+    /// `license`: the license.
     #[serde(rename = "@license")]
     pub license: Option<String>,
+    /// `generationTool`: the tool that generated the FMU.
     #[serde(rename = "@generationTool")]
     pub generation_tool: Option<String>,
+    /// `variableNamingConvention`: `flat` or `structured` (FMI 2.0, 2.2.9).
     #[serde(rename = "@variableNamingConvention")]
     pub variable_naming_convention: Option<String>,
+    /// The `CoSimulation` element: present if the FMU supports Co-Simulation.
     #[serde(rename = "CoSimulation")]
     pub co_simulation: Option<CoSimulation>,
+    /// The `ModelExchange` element: present if the FMU supports Model Exchange.
     #[serde(rename = "ModelExchange")]
     pub model_exchange: Option<ModelExchange>,
+    /// The `UnitDefinitions` element.
     #[serde(rename = "UnitDefinitions")]
     pub unit_definitions: Option<UnitDefinitions>,
+    /// The `TypeDefinitions` element.
     #[serde(rename = "TypeDefinitions")]
     pub type_definitions: Option<TypeDefinitions>,
+    /// The `LogCategories` element.
     #[serde(rename = "LogCategories")]
     pub log_categories: Option<LogCategories>,
+    /// The `DefaultExperiment` element.
     #[serde(rename = "DefaultExperiment")]
     pub default_experiment: Option<DefaultExperiment>,
+    /// The `ModelVariables` element.
     #[serde(rename = "ModelVariables")]
     pub model_variables: ModelVariables,
+    /// The `ModelStructure` element.
     #[serde(rename = "ModelStructure")]
     pub model_structure: ModelStructure,
     /// The index of each variable by name (the first of a name), built on first use: a system
@@ -72,20 +115,26 @@ pub struct ModelDescription {
 /// `TypeDefinitions`: the declared types (only Enumerations are read: their items).
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct TypeDefinitions {
+    /// The `SimpleType` elements.
     #[serde(rename = "SimpleType", default)]
     pub simple_types: Vec<SimpleType>,
 }
 
+/// A `SimpleType`: a declared type, by name.
 #[derive(Debug, Clone, Deserialize)]
 pub struct SimpleType {
+    /// `name`: the name.
     #[serde(rename = "@name")]
     pub name: String,
+    /// The `Enumeration` element.
     #[serde(rename = "Enumeration")]
     pub enumeration: Option<EnumerationType>,
 }
 
+/// The `Enumeration` of a `SimpleType`: its items.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct EnumerationType {
+    /// The `Item` elements.
     #[serde(rename = "Item", default)]
     pub items: Vec<EnumerationItem>,
 }
@@ -93,10 +142,13 @@ pub struct EnumerationType {
 /// An item of an Enumeration type: its name and its (Integer) value.
 #[derive(Debug, Clone, Deserialize)]
 pub struct EnumerationItem {
+    /// `name`: the name.
     #[serde(rename = "@name")]
     pub name: String,
+    /// `value`: the value.
     #[serde(rename = "@value")]
     pub value: i32,
+    /// `description`: a description for a user.
     #[serde(rename = "@description")]
     pub description: Option<String>,
 }
@@ -104,26 +156,37 @@ pub struct EnumerationItem {
 /// `CoSimulation` capabilities.
 #[derive(Debug, Clone, Deserialize)]
 pub struct CoSimulation {
+    /// `modelIdentifier`: the name of the FMU's shared library (without extension) and the prefix of its functions.
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
+    /// `needsExecutionTool`: whether the FMU needs a tool installed to run.
     #[serde(rename = "@needsExecutionTool", default)]
     pub needs_execution_tool: bool,
+    /// `canHandleVariableCommunicationStepSize`: whether the communication step may change between steps.
     #[serde(rename = "@canHandleVariableCommunicationStepSize", default)]
     pub can_handle_variable_communication_step_size: bool,
+    /// `canInterpolateInputs`: whether the FMU interpolates inputs given with their derivatives.
     #[serde(rename = "@canInterpolateInputs", default)]
     pub can_interpolate_inputs: bool,
+    /// `maxOutputDerivativeOrder`: the highest derivative order of the outputs the FMU can give.
     #[serde(rename = "@maxOutputDerivativeOrder", default)]
     pub max_output_derivative_order: u32,
+    /// `canRunAsynchronuously`: whether `fmi2DoStep` may run asynchronously (the standard's spelling).
     #[serde(rename = "@canRunAsynchronuously", default)]
     pub can_run_asynchronuously: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`: whether only one instance per process is allowed.
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`: whether the FMU ignores the master's memory functions.
     #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
     pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`: whether `fmi2GetFMUstate`/`fmi2SetFMUstate` work.
     #[serde(rename = "@canGetAndSetFMUstate", default)]
     pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`: whether FMU states can be serialized.
     #[serde(rename = "@canSerializeFMUstate", default)]
     pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`: whether `fmi2GetDirectionalDerivative` works.
     #[serde(rename = "@providesDirectionalDerivative", default)]
     pub provides_directional_derivative: bool,
 }
@@ -131,50 +194,67 @@ pub struct CoSimulation {
 /// `ModelExchange` (only its identifier: this project exports Co-Simulation only).
 #[derive(Debug, Clone, Deserialize)]
 pub struct ModelExchange {
+    /// `modelIdentifier`: the name of the FMU's shared library (without extension) and the prefix of its functions.
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
 }
 
+/// `UnitDefinitions`: the units the variables use (only their names are read).
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct UnitDefinitions {
+    /// The `Unit` elements.
     #[serde(rename = "Unit", default)]
     pub units: Vec<Unit>,
 }
 
+/// A `Unit`, by name (its SI base-unit exponents are not read).
 #[derive(Debug, Clone, Deserialize)]
 pub struct Unit {
+    /// `name`: the name.
     #[serde(rename = "@name")]
     pub name: String,
 }
 
+/// `LogCategories`: the categories the FMU can log in (`fmi2SetDebugLogging` takes their names).
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct LogCategories {
+    /// The `Category` elements.
     #[serde(rename = "Category", default)]
     pub categories: Vec<Category>,
 }
 
+/// A log `Category`.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Category {
+    /// `name`: the name.
     #[serde(rename = "@name")]
     pub name: String,
+    /// `description`: a description for a user.
     #[serde(rename = "@description")]
     pub description: Option<String>,
 }
 
+/// `DefaultExperiment`: the experiment the FMU suggests (every attribute optional).
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct DefaultExperiment {
+    /// `startTime`: the suggested start time [s].
     #[serde(rename = "@startTime")]
     pub start_time: Option<f64>,
+    /// `stopTime`: the suggested stop time [s].
     #[serde(rename = "@stopTime")]
     pub stop_time: Option<f64>,
+    /// `tolerance`: the suggested relative tolerance.
     #[serde(rename = "@tolerance")]
     pub tolerance: Option<f64>,
+    /// `stepSize`: the suggested communication step [s].
     #[serde(rename = "@stepSize")]
     pub step_size: Option<f64>,
 }
 
+/// `ModelVariables`: every variable, in the order `ModelStructure`'s indices count.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct ModelVariables {
+    /// The `ScalarVariable` elements, in order (index 1 first).
     #[serde(rename = "ScalarVariable", default)]
     pub variables: Vec<ScalarVariable>,
 }
@@ -182,26 +262,37 @@ pub struct ModelVariables {
 /// One `ScalarVariable` with exactly one of its type elements.
 #[derive(Debug, Clone, Deserialize)]
 pub struct ScalarVariable {
+    /// `name`: the name.
     #[serde(rename = "@name")]
     pub name: String,
+    /// `valueReference`: the handle the FMU's get and set functions take.
     #[serde(rename = "@valueReference")]
     pub value_reference: u32,
+    /// `description`: a description for a user.
     #[serde(rename = "@description")]
     pub description: Option<String>,
+    /// `causality`: the causality (FMI default `local`).
     #[serde(rename = "@causality", default)]
     pub causality: Causality,
+    /// `variability`: the variability as declared (see [`ScalarVariable::variability`] for the default).
     #[serde(rename = "@variability")]
     pub variability: Option<Variability>,
+    /// `initial`: `initial` as declared (see [`ScalarVariable::initial`] for the default).
     #[serde(rename = "@initial")]
     pub initial: Option<Initial>,
+    /// The `Real` type element.
     #[serde(rename = "Real")]
     pub real: Option<RealAttributes>,
+    /// The `Integer` type element.
     #[serde(rename = "Integer")]
     pub integer: Option<IntegerAttributes>,
+    /// The `Boolean` type element.
     #[serde(rename = "Boolean")]
     pub boolean: Option<BooleanAttributes>,
+    /// The `String` type element.
     #[serde(rename = "String")]
     pub string: Option<StringAttributes>,
+    /// The `Enumeration` type element.
     #[serde(rename = "Enumeration")]
     pub enumeration: Option<IntegerAttributes>,
     /// The type an FMI 3.0 description declares (its element's name); `None` in FMI 2.0, where
@@ -210,48 +301,67 @@ pub struct ScalarVariable {
     pub fmi3_type: Option<ValueType>,
 }
 
+/// The attributes of a `Real` variable.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct RealAttributes {
+    /// `declaredType`: the name of a `SimpleType` of the `TypeDefinitions`.
     #[serde(rename = "@declaredType")]
     pub declared_type: Option<String>,
+    /// `quantity`: the physical quantity.
     #[serde(rename = "@quantity")]
     pub quantity: Option<String>,
+    /// `unit`: the unit (a `Unit` of the `UnitDefinitions`).
     #[serde(rename = "@unit")]
     pub unit: Option<String>,
+    /// `displayUnit`: the unit to show values in.
     #[serde(rename = "@displayUnit")]
     pub display_unit: Option<String>,
+    /// `start`: the start value.
     #[serde(rename = "@start")]
     pub start: Option<f64>,
+    /// `min`: the smallest allowed value.
     #[serde(rename = "@min")]
     pub min: Option<f64>,
+    /// `max`: the largest allowed value.
     #[serde(rename = "@max")]
     pub max: Option<f64>,
+    /// `nominal`: the nominal (scaling) value.
     #[serde(rename = "@nominal")]
     pub nominal: Option<f64>,
+    /// `derivative`: for a derivative, the 1-based index of the variable it is the derivative of.
     #[serde(rename = "@derivative")]
     pub derivative: Option<u32>,
 }
 
+/// The attributes of an `Integer` (or `Enumeration`) variable.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct IntegerAttributes {
+    /// `declaredType`: the name of a `SimpleType` of the `TypeDefinitions`.
     #[serde(rename = "@declaredType")]
     pub declared_type: Option<String>,
+    /// `start`: the start value.
     #[serde(rename = "@start")]
     pub start: Option<i32>,
+    /// `min`: the smallest allowed value.
     #[serde(rename = "@min")]
     pub min: Option<i32>,
+    /// `max`: the largest allowed value.
     #[serde(rename = "@max")]
     pub max: Option<i32>,
 }
 
+/// The attributes of a `Boolean` variable.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct BooleanAttributes {
+    /// `start`: the start value.
     #[serde(rename = "@start")]
     pub start: Option<bool>,
 }
 
+/// The attributes of a `String` variable.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct StringAttributes {
+    /// `start`: the start value.
     #[serde(rename = "@start")]
     pub start: Option<String>,
 }
@@ -260,12 +370,18 @@ pub struct StringAttributes {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Causality {
+    /// A value set before initialization (or, if tunable, between steps), constant otherwise.
     Parameter,
+    /// A value computed from parameters during initialization.
     CalculatedParameter,
+    /// A value given from outside.
     Input,
+    /// A value given to the outside.
     Output,
+    /// A value of the model's own (the default).
     #[default]
     Local,
+    /// The independent variable (time).
     Independent,
 }
 
@@ -273,10 +389,15 @@ pub enum Causality {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Variability {
+    /// Never changes.
     Constant,
+    /// Fixed after initialization.
     Fixed,
+    /// Constant between external changes (a tunable parameter).
     Tunable,
+    /// Changes only at events (in Co-Simulation: at communication points).
     Discrete,
+    /// May change at any time (Real only).
     Continuous,
 }
 
@@ -284,22 +405,31 @@ pub enum Variability {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub enum Initial {
+    /// Initialized with the start value.
     Exact,
+    /// The start value is a guess for an iteration.
     Approx,
+    /// Computed from other variables; any start value is not used.
     Calculated,
 }
 
 /// The type of a scalar variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum VarType {
+    /// A double.
     Real,
+    /// A 32-bit signed integer.
     Integer,
+    /// A boolean.
     Boolean,
+    /// A text.
     String,
+    /// An integer that is one of the items of a declared Enumeration type.
     Enumeration,
 }
 
 impl VarType {
+    /// The FMI 2.0 element name (`Real`, `Integer`, ...).
     pub fn name(self) -> &'static str {
         match self {
             VarType::Real => "Real",
@@ -315,19 +445,33 @@ impl VarType {
 /// Int32; FMI 3.0 adds the sized numbers and Binary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ValueType {
+    /// A 32-bit float (FMI 3.0).
     Float32,
+    /// A 64-bit float (FMI 2.0's Real).
     Float64,
+    /// An 8-bit signed integer (FMI 3.0).
     Int8,
+    /// An 8-bit unsigned integer (FMI 3.0).
     UInt8,
+    /// A 16-bit signed integer (FMI 3.0).
     Int16,
+    /// A 16-bit unsigned integer (FMI 3.0).
     UInt16,
+    /// A 32-bit signed integer (FMI 2.0's Integer).
     Int32,
+    /// A 32-bit unsigned integer (FMI 3.0).
     UInt32,
+    /// A 64-bit signed integer (FMI 3.0).
     Int64,
+    /// A 64-bit unsigned integer (FMI 3.0).
     UInt64,
+    /// A boolean.
     Boolean,
+    /// A text.
     String,
+    /// An item of a declared Enumeration type.
     Enumeration,
+    /// A byte string (FMI 3.0).
     Binary,
 }
 
@@ -428,9 +572,13 @@ impl ValueType {
 /// A start value of any type.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
+    /// Of a Real.
     Real(f64),
+    /// Of an Integer or an Enumeration.
     Integer(i32),
+    /// Of a Boolean.
     Boolean(bool),
+    /// Of a String.
     String(String),
 }
 
@@ -490,6 +638,7 @@ impl ScalarVariable {
         }
     }
 
+    /// The declared start value, of the variable's type.
     pub fn start(&self) -> Option<Start> {
         if let Some(r) = &self.real {
             return r.start.map(Start::Real);
@@ -514,23 +663,30 @@ impl ScalarVariable {
         (None, None)
     }
 
+    /// The unit of a Real (`None` for other types or where none is declared).
     pub fn unit(&self) -> Option<&str> {
         self.real.as_ref().and_then(|r| r.unit.as_deref())
     }
 }
 
+/// `ModelStructure`: the outputs, derivatives and initial unknowns, with what they depend on.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct ModelStructure {
+    /// The `Outputs` element.
     #[serde(rename = "Outputs")]
     pub outputs: Option<Unknowns>,
+    /// The `Derivatives` element.
     #[serde(rename = "Derivatives")]
     pub derivatives: Option<Unknowns>,
+    /// The `InitialUnknowns` element.
     #[serde(rename = "InitialUnknowns")]
     pub initial_unknowns: Option<Unknowns>,
 }
 
+/// A list of `Unknown`s (`Outputs`, `Derivatives` or `InitialUnknowns`).
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct Unknowns {
+    /// The `Unknown` elements.
     #[serde(rename = "Unknown", default)]
     pub unknowns: Vec<Unknown>,
 }
@@ -539,10 +695,13 @@ pub struct Unknowns {
 /// indices it depends on (absent: depends on everything; empty: on nothing).
 #[derive(Debug, Clone, Deserialize)]
 pub struct Unknown {
+    /// `index`: the 1-based index into `ModelVariables`.
     #[serde(rename = "@index")]
     pub index: usize,
+    /// `dependencies`: the 1-based indices it depends on, space-separated (absent: on everything).
     #[serde(rename = "@dependencies")]
     pub dependencies: Option<String>,
+    /// `dependenciesKind`: how it depends on each of them (`dependent`, `constant`, `fixed`, ...).
     #[serde(rename = "@dependenciesKind")]
     pub dependencies_kind: Option<String>,
 }
@@ -590,6 +749,7 @@ impl ModelDescription {
         }
     }
 
+    /// Every variable, in the order of `ModelVariables`.
     pub fn variables(&self) -> &[ScalarVariable] {
         &self.model_variables.variables
     }
@@ -623,10 +783,13 @@ impl ModelDescription {
             .map_or(&[], |e| e.items.as_slice())
     }
 
+    /// The Co-Simulation `modelIdentifier` (the shared library's name); `None` if the FMU does
+    /// not support Co-Simulation.
     pub fn model_identifier(&self) -> Option<&str> {
         self.co_simulation.as_ref().map(|cs| cs.model_identifier.as_str())
     }
 
+    /// The names of the log categories, in order.
     pub fn log_category_names(&self) -> Vec<&str> {
         self.log_categories
             .as_ref()

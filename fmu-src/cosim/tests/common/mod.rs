@@ -2,9 +2,11 @@
 //! What the integration tests share: Probe.fmu and Probe3.fmu (small FMI 2.0 and 3.0 FMUs in C,
 //! `tests/probe/`, `tests/probe3/`), zip and SSP writing.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+mod fmus;
+pub use fmus::{compile_c, probe_in, zip_files};
 
 /// Probe.fmu, built once per test process into cargo's temporary folder (a folder per process:
 /// cargo-nextest runs each test in a process of its own, and they must not write over the
@@ -22,24 +24,9 @@ pub fn forgetful_probe() -> PathBuf {
 }
 
 fn build_probe(tag: &str, defines: &[&str]) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let so = dir.join("Probe.so");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let st = std::process::Command::new(&cc)
-        .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror"])
-        .args(defines)
-        .arg("-o")
-        .arg(&so)
-        .arg(src.join("probe.c"))
-        .status()
-        .unwrap_or_else(|e| panic!("{cc}: {e}"));
-    assert!(st.success(), "compiling probe.c failed");
-    let fmu = dir.join("Probe.fmu");
-    let md = std::fs::read(src.join("modelDescription.xml")).unwrap();
-    zip_files(&fmu, &[("modelDescription.xml", md), ("binaries/linux64/Probe.so", std::fs::read(&so).unwrap())]);
-    fmu
+    probe_in(&dir, defines)
 }
 
 /// Probe3.fmu, the FMI 3.0 test FMU (`tests/probe3/`, compiled against the standard's headers
@@ -55,16 +42,7 @@ pub fn build_probe3(file: &str, md: &dyn Fn(&str) -> String) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("probe3-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let so = dir.join(format!("{file}.so"));
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let st = std::process::Command::new(&cc)
-        .args(["-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(&src)
-        .arg("-o")
-        .arg(&so)
-        .arg(src.join("probe3.c"))
-        .status()
-        .unwrap_or_else(|e| panic!("{cc}: {e}"));
-    assert!(st.success(), "compiling probe3.c failed");
+    compile_c("probe3", "probe3.c", &[], &so);
     let fmu = dir.join(format!("{file}.fmu"));
     let text = md(&std::fs::read_to_string(src.join("modelDescription.xml")).unwrap());
     let lib = format!("binaries/{}-linux/Probe3.so", std::env::consts::ARCH);
@@ -72,14 +50,6 @@ pub fn build_probe3(file: &str, md: &dyn Fn(&str) -> String) -> PathBuf {
     fmu
 }
 
-pub fn zip_files(dest: &Path, files: &[(&str, Vec<u8>)]) {
-    let mut w = zip::ZipWriter::new(std::fs::File::create(dest).unwrap());
-    for (name, data) in files {
-        w.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
-        w.write_all(data).unwrap();
-    }
-    w.finish().unwrap();
-}
 
 /// An .ssp of Probe components: `ssd` and extra files (`resources/x.ssv`, ...).
 pub fn ssp_with(dir: &Path, ssd: &str, extra: &[(&str, &str)]) -> PathBuf {
