@@ -126,6 +126,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![deny(missing_docs)]
+#![deny(rustdoc::broken_intra_doc_links)]
+
 pub mod csvout;
 pub mod fmi3;
 pub mod guard;
@@ -142,11 +145,11 @@ use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
 
-/// The largest `modelDescription.xml` or `SystemStructure.ssd` read [bytes].
+/// The largest `modelDescription.xml` or `SystemStructure.ssd` read \[bytes\].
 pub const MAX_MODEL_DESCRIPTION_BYTES: u64 = 16 << 20;
-/// The largest file an archive (FMU or SSP) may unpack [bytes] (the project's FMUs are below 1 MB).
+/// The largest file an archive (FMU or SSP) may unpack \[bytes\] (the project's FMUs are below 1 MB).
 pub const MAX_ENTRY_BYTES: u64 = 256 << 20;
-/// The most an archive may unpack in all [bytes].
+/// The most an archive may unpack in all \[bytes\].
 pub const MAX_ARCHIVE_BYTES: u64 = 1 << 30;
 /// The most entries an archive (FMU or SSP) may have (the project's have fewer than 20).
 pub const MAX_ARCHIVE_ENTRIES: usize = 10_000;
@@ -430,7 +433,7 @@ pub enum Error {
         call: &'static str,
         /// What it returned.
         status: Status,
-        /// The simulation time of the call [s].
+        /// The simulation time of the call \[s\].
         time: f64,
         /// The last messages the FMU logged, as text lines (empty if none).
         log: String,

@@ -69,11 +69,11 @@ impl std::str::FromStr for Ordering {
 /// extrapolation, and records nothing: set [`Options::record`] (e.g. to [`outputs`]).
 #[derive(Debug, Clone)]
 pub struct Options {
-    /// The start time [s].
+    /// The start time \[s\].
     pub start: f64,
-    /// The stop time [s]: `stop - start` must be a whole number of steps.
+    /// The stop time \[s\]: `stop - start` must be a whole number of steps.
     pub stop: f64,
-    /// The communication step [s].
+    /// The communication step \[s\].
     pub step: f64,
     /// How the components are stepped within a communication step.
     pub ordering: Ordering,
@@ -103,7 +103,7 @@ impl Default for Options {
 pub trait Recorder {
     /// The names of the recorded variables ([`Options::record`], in order), before any row.
     fn header(&mut self, names: &[String]) -> std::io::Result<()>;
-    /// A row: the time [s] and the recorded variables' values, in the header's order (a
+    /// A row: the time \[s\] and the recorded variables' values, in the header's order (a
     /// Boolean as 0 or 1, an integer as a double).
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()>;
     /// Flushes; called on success and on failure, so what was computed stays readable.
@@ -311,7 +311,7 @@ impl std::fmt::Display for EarlyEnd {
 pub struct RunStats {
     /// The communication steps taken.
     pub steps: u64,
-    /// The time the run ended at [s]: the stop time, or where it ended early.
+    /// The time the run ended at \[s\]: the stop time, or where it ended early.
     pub end_time: f64,
     /// Set when an FMU ended the simulation before the stop time (`fmi2Discard` from
     /// `fmi2DoStep` with `fmi2Terminated`): the run is complete up to `end_time` only.

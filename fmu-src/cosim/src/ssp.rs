@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use crate::Error;
 
 /// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...;
-/// "Enumeration:<declared type>" for an Enumeration).
+/// `"Enumeration:<declared type>"` for an Enumeration).
 pub type ConnectorInfo = (String, String, String);
 
 /// A parameter value.
@@ -80,9 +80,9 @@ pub struct System {
     pub connectors: Vec<SystemConnector>,
     /// The system's own parameter bindings: values of its input and parameter connectors.
     pub parameters: Vec<(String, Value)>,
-    /// The `DefaultExperiment`'s start time [s] (0 where none is given).
+    /// The `DefaultExperiment`'s start time \[s\] (0 where none is given).
     pub start_time: f64,
-    /// The `DefaultExperiment`'s stop time [s], if given.
+    /// The `DefaultExperiment`'s stop time \[s\], if given.
     pub stop_time: Option<f64>,
 }
 
@@ -876,5 +876,15 @@ mod tests {
         s.connections[0].end_element = "nobody".into();
         let xml = s.to_ssd(&|_| vec![]);
         assert!(System::from_ssd(&xml, "t.ssd").unwrap_err().to_string().contains("unknown component 'nobody'"));
+    }
+
+    /// Every SSP function's error is the crate's one error type, its message the sentence itself.
+    #[test]
+    fn ssp_errors_are_the_crates_error() {
+        let e = System::from_ssd("<ssd:SystemStructureDescription", "t.ssd").unwrap_err();
+        assert!(matches!(&e, Error::Ssp(m) if m.starts_with("t.ssd: ") && *m == e.to_string()), "{e:?}");
+        let e = read_ssp(Path::new("/nonexistent/x.ssp"), Path::new("/nonexistent/d")).unwrap_err();
+        assert!(matches!(&e, Error::Ssp(m) if m.starts_with("/nonexistent/x.ssp: cannot open")), "{e:?}");
+        assert!(matches!(parse_ssv("<x", "p.ssv"), Err(Error::Ssp(_))));
     }
 }

@@ -6,6 +6,9 @@
 //!   FMU's Rust declaration generated (`hev_fmi2::decl`), and documents its variables;
 //! - by the co-simulation master, which reads the descriptions of the FMUs it loads.
 
+#![deny(missing_docs)]
+#![deny(rustdoc::broken_intra_doc_links)]
+
 pub mod fmi3;
 pub mod xml;
 
@@ -237,16 +240,16 @@ pub struct Category {
 /// `DefaultExperiment`: the experiment the FMU suggests (every attribute optional).
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct DefaultExperiment {
-    /// `startTime`: the suggested start time [s].
+    /// `startTime`: the suggested start time \[s\].
     #[serde(rename = "@startTime")]
     pub start_time: Option<f64>,
-    /// `stopTime`: the suggested stop time [s].
+    /// `stopTime`: the suggested stop time \[s\].
     #[serde(rename = "@stopTime")]
     pub stop_time: Option<f64>,
     /// `tolerance`: the suggested relative tolerance.
     #[serde(rename = "@tolerance")]
     pub tolerance: Option<f64>,
-    /// `stepSize`: the suggested communication step [s].
+    /// `stepSize`: the suggested communication step \[s\].
     #[serde(rename = "@stepSize")]
     pub step_size: Option<f64>,
 }
