@@ -5,6 +5,35 @@
 //! - by `build-fmu`, which checks ([`ModelDescription::check`]) and packages the XML that an
 //!   FMU's Rust declaration generated (`hev_fmi2::decl`), and documents its variables;
 //! - by the co-simulation master, which reads the descriptions of the FMUs it loads.
+//!
+//! FMI 3.0 descriptions are read ([`fmi3::parse`]) into the same types, so that a master
+//! handles the variables of either version alike.
+//!
+//! ```
+//! use hev_model_description::{Causality, ModelDescription, Start, VarType};
+//!
+//! let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+//! <fmiModelDescription fmiVersion="2.0" modelName="Mass" guid="{5e7b1e5a-0000-4000-8000-000000000001}">
+//!   <CoSimulation modelIdentifier="Mass"/>
+//!   <UnitDefinitions><Unit name="K"/><Unit name="W"/></UnitDefinitions>
+//!   <ModelVariables>
+//!     <ScalarVariable name="Q_in" valueReference="0" causality="input" description="heat flow in"><Real unit="W" start="0"/></ScalarVariable>
+//!     <ScalarVariable name="T" valueReference="1" causality="output" initial="calculated" description="temperature"><Real unit="K" min="0"/></ScalarVariable>
+//!   </ModelVariables>
+//!   <ModelStructure><Outputs><Unknown index="2" dependencies=""/></Outputs><InitialUnknowns><Unknown index="2" dependencies=""/></InitialUnknowns></ModelStructure>
+//! </fmiModelDescription>"#;
+//! let md = ModelDescription::parse(xml, "modelDescription.xml")?;
+//! assert_eq!(md.model_identifier(), Some("Mass"));
+//! let t = md.variable("T").ok_or("no T")?;
+//! assert_eq!((t.causality, t.var_type(), t.unit(), t.range()), (Causality::Output, Some(VarType::Real), Some("K"), (Some(0.0), None)));
+//! assert_eq!(md.variable("Q_in").and_then(|v| v.start()), Some(Start::Real(0.0)));
+//! // the output depends on no input (`dependencies=""`)
+//! let outputs = md.model_structure.outputs.as_ref().ok_or("no Outputs")?;
+//! assert_eq!(outputs.unknowns[0].dependency_indices()?, Some(vec![]));
+//! // what an importer relies on holds (unique names, one type element, aliases consistent)
+//! assert!(md.check_import().is_empty(), "{:?}", md.check_import());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 #![deny(missing_docs)]
 #![deny(rustdoc::broken_intra_doc_links)]
