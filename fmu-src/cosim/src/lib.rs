@@ -29,9 +29,13 @@
 //! # mod probe { include!(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/common/fmus.rs")); }
 //! # let tmp = tempfile::tempdir()?;
 //! # let fmu = probe::probe_in(tmp.path(), &[]);
-//! use cosim::{Fmu, Slave, Step};
+//! use cosim::{Causality, Fmu, Slave, Step};
 //!
 //! let fmu = Fmu::open(&fmu)?;
+//! // its model description, typed
+//! let md = fmu.model_description();
+//! let outputs: Vec<&str> = md.variables().iter().filter(|v| v.causality == Causality::Output).map(|v| v.name.as_str()).collect();
+//! assert!(outputs.contains(&"y") && outputs.contains(&"ix"), "{outputs:?}");
 //! let mut p = Slave::new(&fmu, "p", false)?; // instance "p", FMU logging off
 //! let (gain, x, y, ix) = (p.vr("gain")?, p.vr("x")?, p.vr("y")?, p.vr("ix")?);
 //! p.set_real(&[gain, x], &[2.0, 3.0])?;
@@ -138,9 +142,13 @@ pub mod ssp;
 
 pub use slave::Slave;
 
-/// The model description types this crate's API takes and returns (see
-/// [`hev_model_description`]), so that a user of `cosim` need not depend on that crate too.
-pub use hev_model_description::{Causality, ModelDescription, ScalarVariable, ValueType, VarType, Variability};
+/// The model description types this crate's API takes and returns, so that a user of `cosim`
+/// need not depend on [`hev_model_description`] too (all of it: [`model_description`]).
+pub use hev_model_description::{Causality, ModelDescription, ScalarVariable, Start, ValueType, VarType, Variability};
+
+/// The model description crate, [`hev_model_description`], whose types [`Fmu::model_description`]
+/// holds (its FMI 3.0 reader, the description's elements, its checks).
+pub use hev_model_description as model_description;
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
