@@ -31,6 +31,7 @@ usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmp
 """
 import argparse
 import pathlib
+import os
 import re
 import statistics
 import subprocess
@@ -94,8 +95,9 @@ def timed(cmd):
 
 def callgrind(cmd, tmp, tag):
     out = tmp / f"callgrind.{tag}"
+    # one process: hev's supervising parent would be measured instead of the run (HEV_NO_SUPERVISOR)
     r = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *cmd],
-                       check=True, capture_output=True, text=True)
+                       check=True, capture_output=True, text=True, env=dict(os.environ, HEV_NO_SUPERVISOR="1"))
     m = re.search(r"Collected\s*:\s*([0-9]+)", r.stderr)
     return int(m.group(1)) if m else float("nan")
 

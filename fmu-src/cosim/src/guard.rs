@@ -98,6 +98,38 @@ static mut PREVIOUS: [std::mem::MaybeUninit<libc::sigaction>; 5] = [const { std:
 
 static INSTALL: Once = Once::new();
 
+/// The descriptor a supervising process reads (see [`report_to`]); -1: none.
+static REPORT_FD: AtomicI32 = AtomicI32::new(-1);
+
+/// Reports to a supervising process on the descriptor `fd` (a pipe it reads): "T" when this
+/// module has told an FMU's exit or crash on stderr, and "P <what>" for [`phase`], so that a
+/// process that ends with no chance to speak (SIGKILL, an `_exit` in a library's initializer)
+/// is still reported, and reported once.
+pub fn report_to(fd: libc::c_int) {
+    REPORT_FD.store(fd, Ordering::Relaxed);
+}
+
+fn report(line: &[u8]) {
+    let fd = REPORT_FD.load(Ordering::Relaxed);
+    if fd >= 0 {
+        // SAFETY: write(2) of a live buffer (async-signal-safe; a failed write is of no consequence).
+        unsafe { libc::write(fd, line.as_ptr().cast(), line.len()) };
+    }
+}
+
+/// Tells a supervising process (see [`report_to`]) what the process is doing now, in a few
+/// words (e.g. loading an FMU's library): what it reports if the process ends without a word.
+/// Rare events only: one `write` each.
+pub fn phase(what: &str) {
+    if REPORT_FD.load(Ordering::Relaxed) >= 0 {
+        let mut line = Vec::with_capacity(what.len() + 3);
+        line.extend_from_slice(b"P ");
+        line.extend(what.bytes().map(|b| if b == b'\n' { b' ' } else { b }).take(500));
+        line.push(b'\n');
+        report(&line);
+    }
+}
+
 /// Installs the `atexit` and signal handlers (once per process; later calls do nothing).
 pub fn install() {
     INSTALL.call_once(|| {
@@ -163,6 +195,7 @@ fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     let _ = buf.write_str("\n");
     // SAFETY: write(2) of an initialized buffer.
     unsafe { libc::write(libc::STDERR_FILENO, buf.bytes.as_ptr().cast(), buf.len) };
+    report(b"T\n");
     // told once: a handler that runs after this one (the Rust runtime's stack-overflow handler
     // aborts) says nothing more in our name
     WHO.with(|w| w.set(NONE));

@@ -737,6 +737,7 @@ impl Fmu {
         let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
         guard::install();
         let label = guard::Label::new(format!("FMU {}", name.display()));
+        guard::phase(&format!("loading the library of FMU {} (dlopen runs its initializers)", name.display()));
         let in_call = guard::enter(&label, "loading its library (dlopen runs its initializers)", f64::NAN);
         // SAFETY: loading a library runs its initializers: that is what importing an FMU means.
         let handle = unsafe { libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };

@@ -14,7 +14,7 @@
 //! first step: its inputs hold 0 there.)
 
 use crate::ssp::{System, Value};
-use crate::{Error, Fmu, Slave, Step};
+use crate::{Error, Fmu, Slave, Step, guard};
 use hev_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -696,6 +696,7 @@ fn run_inner(
         r.map_err(|e| usage(system, format!("writing results: {e}")))
     };
     record(&mut slaves, opts.start, recorder)?;
+    guard::phase(&format!("stepping the system '{}' from t = {} s", system.name, opts.start));
     // Ends the run at t because slave `i` ended the simulation (the callers record the values
     // at t first, if they were not and no instance has stepped past t yet).
     let end_early = |slaves: &mut [Slave], i: usize, t: f64, k: u64, last: Option<f64>| -> Result<RunStats, Error> {

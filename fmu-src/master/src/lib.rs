@@ -14,6 +14,7 @@ pub mod plot;
 pub mod reproduce;
 pub mod soc_correction;
 pub mod study;
+pub mod supervise;
 pub mod sweep;
 pub mod trace;
 pub mod vehicle;

@@ -281,6 +281,23 @@ fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn F
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // The commands that load FMUs run in a supervised child: see hev_master::supervise.
+    let supervised = hev_master::supervise::child();
+    if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
+        && !supervised
+        && std::env::var_os(hev_master::supervise::OPT_OUT).is_none()
+        && let Some(code) = hev_master::supervise::run_child()
+    {
+        return code;
+    }
+    let code = run_main(cli);
+    if supervised {
+        hev_master::supervise::finished();
+    }
+    code
+}
+
+fn run_main(cli: Cli) -> ExitCode {
     if let Err(e) = hev_master::outdir::ignore_file_size_signal() {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;

@@ -126,6 +126,46 @@ fn an_fmu_whose_initializer_exits_is_named() {
     assert!(e.contains(&said), "{e}");
 }
 
+/// What the process cannot tell itself, its supervising parent tells (hev_master::supervise):
+/// an FMU that kills the process with SIGKILL inside fmi2DoStep, and one whose library
+/// initializer calls _exit(7) (no atexit handler runs). hev says how the run ended and what it
+/// was doing, and ends as the run did (by SIGKILL; with status 7). Without the supervisor
+/// (HEV_NO_SUPERVISOR) both end without a word: the test shows the difference.
+#[test]
+fn what_the_process_cannot_tell_its_supervisor_tells() {
+    use std::os::unix::process::ExitStatusExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) kill(getpid(), SIGKILL)");
+    let run = |env: &[(&str, &str)]| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hev"));
+        cmd.args(["simulate", "--stop", "5", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus);
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        cmd.output().unwrap()
+    };
+    let o = run(&[]);
+    let e = stderr(&o);
+    assert_eq!(o.status.signal(), Some(9), "{e}");
+    assert!(e.contains("hev: error: the process running the simulation was killed by SIGKILL (signal 9) while stepping the system"), "{e}");
+    let o = run(&[("HEV_NO_SUPERVISOR", "1")]);
+    assert_eq!((o.status.signal(), stderr(&o).contains("hev: error")), (Some(9), false), "{}", stderr(&o));
+
+    std::fs::create_dir(dir.path().join("ctor")).unwrap();
+    let fmus = hostile_fmus(&dir.path().join("ctor"), "");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hev"));
+    cmd.args(["simulate", "--stop", "5", "--out"]).arg(dir.path().join("out2")).arg("--fmu-dir").arg(&fmus);
+    let o = cmd.env("HEV_TEST_CTOR_UNDERSCORE_EXIT", "7").output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(7), "{e}");
+    let said = format!(
+        "hev: error: the process running the simulation ended with status 7 before it finished while loading the library of FMU {}",
+        fmus.join("Battery.fmu").display()
+    );
+    assert!(e.contains(&said), "{e}");
+    assert_eq!(e.matches("hev: error").count(), 1, "{e}");
+}
+
 /// Runs `hev simulate --stop 5` with the FMUs `fmus`, whose Battery creates the file
 /// $HEV_TEST_HUNG when the test is to send `sig`, sends `sig` then, and
 /// gives the status, stderr and the output folder (bounded waits: a broken build fails the

@@ -13,7 +13,8 @@ pub fn fmu_dir() -> PathBuf {
 /// A Battery.fmu whose fmi2DoStep does `act` (C), then steps the real Battery (a wrapper
 /// library, compiled here with gcc, that needs the real one and exports only fmi2DoStep,
 /// fmi2Instantiate and fmi2Terminate; every other function is the real library's; its
-/// initializer calls exit($HEV_TEST_CTOR_EXIT) if that is set): in `dir`/fmus with the other
+/// initializer calls exit($HEV_TEST_CTOR_EXIT) or _exit($HEV_TEST_CTOR_UNDERSCORE_EXIT) if that
+/// is set): in `dir`/fmus with the other
 /// FMUs. See [`hostile_fmus_at`].
 pub fn hostile_fmus(dir: &Path, act: &str) -> PathBuf {
     hostile_fmus_at(dir, "", act)
@@ -72,6 +73,8 @@ static const struct callbacks *cb;
 __attribute__((constructor)) static void ctor(void) {
     const char *e = getenv("HEV_TEST_CTOR_EXIT");
     if (e) exit(atoi(e));
+    const char *f = getenv("HEV_TEST_CTOR_UNDERSCORE_EXIT");
+    if (f) _exit(atoi(f)); /* no atexit handler runs: no chance to speak */
 }
 static void *real(const char *name) {
     Dl_info i;

@@ -1,0 +1,161 @@
+//! A supervising parent for the commands that load FMUs: an FMU's code runs in this process, and
+//! a few ways it can end the process leave no chance to speak — SIGKILL (the kernel's
+//! out-of-memory killer, or the FMU killing itself), `_exit()` in a library's initializer. The
+//! in-process guard (`cosim::guard`) tells every exit and crash it can catch; for the rest, `hev`
+//! runs itself as a child and the parent, which loads no FMU, reports how the child ended and
+//! what it was doing.
+//!
+//! The child reports on a pipe (descriptor [`FD`]): "P <what>" at each phase (loading an FMU's
+//! library, stepping), "T" when the guard has told an exit or crash itself, "D" when `hev` ends
+//! normally, whatever its status. The parent forwards SIGINT, SIGTERM, SIGHUP and SIGQUIT to the
+//! child (which runs in its own process group, so a terminal's Ctrl-C reaches it once, through
+//! the parent) and ends as the child did: with its status, or killed by the same signal.
+
+use std::io::{BufRead, BufReader};
+use std::os::fd::{AsRawFd, OwnedFd};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicI32, Ordering};
+
+/// The environment variable that marks the child (its value: the report descriptor).
+const ENV: &str = "HEV_SUPERVISED";
+/// Set (to anything) to run unsupervised, in one process: e.g. under a profiler that follows
+/// one process.
+pub const OPT_OUT: &str = "HEV_NO_SUPERVISOR";
+/// The child's report descriptor.
+const FD: i32 = 3;
+
+static CHILD: AtomicI32 = AtomicI32::new(0);
+
+extern "C" fn forward(sig: libc::c_int) {
+    let pid = CHILD.load(Ordering::Relaxed);
+    if pid > 0 {
+        // SAFETY: kill(2) is async-signal-safe.
+        unsafe { libc::kill(pid, sig) };
+    }
+}
+
+const FORWARDED: [libc::c_int; 4] = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP, libc::SIGQUIT];
+
+fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGILL => "SIGILL",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGINT => "SIGINT",
+        libc::SIGHUP => "SIGHUP",
+        libc::SIGQUIT => "SIGQUIT",
+        libc::SIGPIPE => "SIGPIPE",
+        libc::SIGXFSZ => "SIGXFSZ",
+        _ => "a signal",
+    }
+}
+
+/// In the child (`hev` run by its supervisor): reports to the parent from now on. Returns
+/// whether this process is a supervised child.
+pub fn child() -> bool {
+    match std::env::var(ENV) {
+        Ok(v) if v == FD.to_string() => {
+            // SAFETY: F_GETFD inspects a descriptor number; F_SETFD closes it on exec, so that
+            // a process this one starts does not take it for its own report pipe (the variable
+            // is inherited, the descriptor is not).
+            if unsafe { libc::fcntl(FD, libc::F_GETFD) } >= 0 && unsafe { libc::fcntl(FD, libc::F_SETFD, libc::FD_CLOEXEC) } >= 0 {
+                cosim::guard::report_to(FD);
+                return true;
+            }
+            false
+        }
+        _ => false,
+    }
+}
+
+/// In the child: `hev` ends normally (its status is its own).
+pub fn finished() {
+    // SAFETY: write(2) of a static buffer on the report descriptor.
+    unsafe { libc::write(FD, b"D\n".as_ptr().cast(), 2) };
+}
+
+/// Runs this executable again as a supervised child with the same arguments, and ends as it
+/// did, telling what the child could not. `None`: the child could not be started (the caller
+/// goes on unsupervised, as before).
+pub fn run_child() -> Option<ExitCode> {
+    let exe = std::env::current_exe().ok()?;
+    let (read, write) = std::io::pipe().ok()?;
+    let write_fd = OwnedFd::from(write);
+    let raw = write_fd.as_raw_fd();
+    let mut cmd = std::process::Command::new(exe);
+    cmd.args(std::env::args_os().skip(1)).env(ENV, FD.to_string());
+    // SAFETY: between fork and exec only async-signal-safe calls: dup2 onto the report
+    // descriptor, a process group of its own (a terminal's signals reach it through the
+    // parent, once), and SIGTERM if the parent dies first (never an orphaned run).
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::dup2(raw, FD) < 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            libc::setpgid(0, 0);
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().ok()?;
+    drop(write_fd);
+    CHILD.store(i32::try_from(child.id()).unwrap_or(0), Ordering::Relaxed);
+    for sig in FORWARDED {
+        // SAFETY: a handler that only calls kill(2).
+        unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = forward as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            action.sa_flags = libc::SA_RESTART;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(sig, &action, std::ptr::null_mut());
+        }
+    }
+    let (mut done, mut told, mut phase) = (false, false, String::new());
+    for line in BufReader::new(read).split(b'\n').map_while(Result::ok) {
+        match line.first() {
+            Some(b'D') => done = true,
+            Some(b'T') => told = true,
+            Some(b'P') => phase = String::from_utf8_lossy(line.get(2..).unwrap_or_default()).into_owned(),
+            _ => {}
+        }
+    }
+    let status = loop {
+        match child.wait() {
+            Ok(s) => break s,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                eprintln!("hev: error: cannot wait for the process running the command: {e}");
+                return Some(ExitCode::FAILURE);
+            }
+        }
+    };
+    let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
+    if let Some(sig) = status.signal() {
+        if !told && !done {
+            eprintln!(
+                "hev: error: the process running the simulation was killed by {} (signal {sig}){doing}: the run is cut short (what was written before is kept)",
+                signal_name(sig)
+            );
+        }
+        // end as the child did, so that a shell or a supervisor sees the same signal
+        // SAFETY: the default action, then the signal to this process.
+        unsafe {
+            libc::signal(sig, libc::SIG_DFL);
+            libc::raise(sig);
+        }
+        return Some(ExitCode::from(u8::try_from(128 + sig).unwrap_or(1)));
+    }
+    let code = status.code().unwrap_or(1);
+    if !done && !told {
+        eprintln!(
+            "hev: error: the process running the simulation ended with status {code} before it finished{doing}, without a word: code it loaded (an FMU's) ended it; the run is cut short"
+        );
+        return Some(ExitCode::from(u8::try_from(code).ok().filter(|&c| c != 0).unwrap_or(1)));
+    }
+    Some(ExitCode::from(u8::try_from(code).unwrap_or(1)))
+}
