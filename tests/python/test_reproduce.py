@@ -22,7 +22,10 @@ def rows(path):
 # sized hybrids drive the first 40 s of NEDC electrically), 1e-4 of the SOC (the runs move it by
 # 2e-3 to 1.6e-2); round-off across platforms moves them by far less. Moved since: the
 # conventional car on US06, 1.2057 -> 1.2161 with its kickdown (held gears, the engine faster
-# under full demand; 2026-12-24).
+# under full demand; 2026-12-24); the sized series car on US06, fuel 0.90882 -> 0.89361, SOC
+# 0.58878 -> 0.58931, balanced 0.96624 -> 0.98273, since Gauss-Seidel's exchange before a
+# recorded row (every 0.1 s of these 10 ms runs) no longer sets the inputs of the next step
+# (2026-12-24; the series genset and the 50 A charge limit make it the run that moves most).
 CHAPTER3_PINNED = {
     ("conventional", "conventional", "", "NEDC"): (2.7281, None, None),
     ("conventional", "conventional", "", "US06"): (1.2161, None, None),
@@ -38,7 +41,7 @@ CHAPTER3_PINNED = {
     ("parallel", "mixed", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
     ("parallel", "mixed", "thesis", "US06"): (0.97225, 0.59750, 1.0315),
     ("series", "series", "sized", "NEDC"): (0.0, 0.59782, 0.0),
-    ("series", "series", "sized", "US06"): (0.90882, 0.58878, 0.96624),
+    ("series", "series", "sized", "US06"): (0.89361, 0.58931, 0.98273),
     ("series", "series", "thesis", "NEDC"): (3.3591, 0.59998, 3.3656),
     ("series", "series", "thesis", "US06"): (2.3156, 0.60063, 2.1768),
 }
