@@ -134,10 +134,12 @@ pub(crate) unsafe fn string(s: Fmi2String, what: &str) -> CallResult<String> {
     c.to_str().map(str::to_owned).or_else(|_| error(format!("{what} is not valid UTF-8")))
 }
 
+/// `fmi2GetTypesPlatform`: `"default"` (the types of [`crate::ffi`]).
 pub fn get_types_platform() -> *const c_char {
     c"default".as_ptr()
 }
 
+/// `fmi2GetVersion`: `"2.0"`.
 pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
@@ -298,7 +300,7 @@ pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
 }
 
 /// # Safety
-/// See [`with_instance`]; `categories` must hold `n` strings if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `categories` must hold `n` strings if non-NULL.
 pub unsafe fn set_debug_logging<M: Model>(
     c: Fmi2Component,
     logging_on: Fmi2Boolean,
@@ -318,7 +320,7 @@ pub unsafe fn set_debug_logging<M: Model>(
 }
 
 /// # Safety
-/// See [`with_instance`].
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed.
 pub unsafe fn setup_experiment<M: Model>(
     c: Fmi2Component,
     _tolerance_defined: Fmi2Boolean,
@@ -336,7 +338,7 @@ macro_rules! simple_call {
     ($(#[$doc:meta])* $fn:ident, $call:ident, $method:ident) => {
         $(#[$doc])*
         /// # Safety
-        /// See [`with_instance`].
+        /// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed.
         pub unsafe fn $fn<M: Model>(c: Fmi2Component) -> Fmi2Status {
             // SAFETY: forwarded contract.
             unsafe { with_instance::<M>(c, Call::$call, |inst| inst.$method()) }
@@ -350,7 +352,7 @@ simple_call!(terminate, Terminate, terminate);
 simple_call!(reset, Reset, reset);
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn get_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut f64) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -363,7 +365,7 @@ pub unsafe fn get_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, v
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn get_integer<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2Integer) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -376,7 +378,7 @@ pub unsafe fn get_integer<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn get_boolean<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -389,7 +391,7 @@ pub unsafe fn get_boolean<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn get_string<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *mut Fmi2String) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -404,7 +406,7 @@ pub unsafe fn get_string<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize,
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn set_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const f64) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -417,7 +419,7 @@ pub unsafe fn set_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, v
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn set_integer<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2Integer) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -430,7 +432,7 @@ pub unsafe fn set_integer<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn set_boolean<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -443,7 +445,7 @@ pub unsafe fn set_boolean<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize
 }
 
 /// # Safety
-/// See [`with_instance`]; arrays must hold `nvr` elements if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; arrays must hold `nvr` elements if non-NULL.
 pub unsafe fn set_string<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, value: *const Fmi2String) -> Fmi2Status {
     // SAFETY: forwarded contracts.
     unsafe {
@@ -484,7 +486,7 @@ fn store_state<M: Model>(inst: &mut Instance<M>, state: &mut Fmi2FMUstate, snaps
 }
 
 /// # Safety
-/// See [`with_instance`]; `state` must be NULL or point to an `fmi2FMUstate`.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `state` must be NULL or point to an `fmi2FMUstate`.
 pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstate) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -497,7 +499,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstate
 }
 
 /// # Safety
-/// See [`with_instance`].
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed.
 pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FMUstate) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -512,7 +514,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FMUstate) -> 
 }
 
 /// # Safety
-/// See [`with_instance`]; `state` must be NULL or point to an `fmi2FMUstate`.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `state` must be NULL or point to an `fmi2FMUstate`.
 pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstate) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -531,7 +533,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FMUstat
 }
 
 /// # Safety
-/// See [`with_instance`]; `size` must be NULL or writable.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `size` must be NULL or writable.
 pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2FMUstate, size: *mut usize) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -545,7 +547,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2F
 }
 
 /// # Safety
-/// See [`with_instance`]; `bytes` must hold `size` writable bytes if non-NULL.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `bytes` must hold `size` writable bytes if non-NULL.
 pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FMUstate, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -563,7 +565,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FMUstat
 }
 
 /// # Safety
-/// See [`with_instance`]; `bytes` must hold `size` readable bytes if non-NULL; `state` must be
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `bytes` must hold `size` readable bytes if non-NULL; `state` must be
 /// NULL or point to an `fmi2FMUstate`.
 pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FMUstate) -> Fmi2Status {
     // SAFETY: forwarded contract.
@@ -584,7 +586,7 @@ macro_rules! unsupported {
         /// Not provided by this project's FMUs: `fmi2Error`, with the reason logged.
         ///
         /// # Safety
-        /// See [`with_instance`].
+        /// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed.
         pub unsafe fn $fn<M: Model>(c: Fmi2Component, $(_: $ty),*) -> Fmi2Status {
             // SAFETY: forwarded contract.
             unsafe { with_instance::<M>(c, Call::$call, |_| error($why)) }
@@ -627,14 +629,14 @@ unsupported!(get_nominals_of_continuous_states, GetNominalsOfContinuousStates, c
     (a: *mut f64, b: usize));
 
 /// # Safety
-/// See [`with_instance`].
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed.
 pub unsafe fn do_step<M: Model>(c: Fmi2Component, t: f64, h: f64, _no_set_fmu_state_prior: Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::DoStep, |inst| inst.do_step(t, h)) }
 }
 
 /// # Safety
-/// See [`with_instance`]. Steps are never asynchronous here, so this is always an illegal call.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed. Steps are never asynchronous here, so this is always an illegal call.
 pub unsafe fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::CancelStep, |_| error("no step is in progress")) }
@@ -644,7 +646,7 @@ pub unsafe fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
 /// provide is answered with `fmi2Discard`.
 ///
 /// # Safety
-/// See [`with_instance`]; `value` must be NULL or writable.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `value` must be NULL or writable.
 pub unsafe fn get_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _value: *mut Fmi2Status) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -657,7 +659,7 @@ pub unsafe fn get_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _val
 }
 
 /// # Safety
-/// See [`with_instance`]; `value` must be NULL or writable.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `value` must be NULL or writable.
 pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut f64) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -674,14 +676,14 @@ pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, 
 }
 
 /// # Safety
-/// See [`with_instance`]; `value` must be NULL or writable.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `value` must be NULL or writable.
 pub unsafe fn get_integer_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _value: *mut Fmi2Integer) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::GetIntegerStatus, |_| Ok(Fmi2Status::Discard)) }
 }
 
 /// # Safety
-/// See [`with_instance`]; `value` must be NULL or writable.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `value` must be NULL or writable.
 pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut Fmi2Boolean) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
@@ -698,7 +700,7 @@ pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKin
 }
 
 /// # Safety
-/// See [`with_instance`]; `value` must be NULL or writable.
+/// `c` must be NULL or a pointer [`instantiate`] returned for `M`, not yet freed; `value` must be NULL or writable.
 pub unsafe fn get_string_status<M: Model>(c: Fmi2Component, _kind: Fmi2StatusKind, _value: *mut Fmi2String) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe { with_instance::<M>(c, Call::GetStringStatus, |_| Ok(Fmi2Status::Discard)) }

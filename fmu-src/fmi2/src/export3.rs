@@ -21,6 +21,7 @@ use crate::state::{Call, Phase};
 use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+/// `fmi3GetVersion`: `"3.0"`.
 pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }

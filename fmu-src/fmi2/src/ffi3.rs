@@ -6,24 +6,37 @@
 use crate::ffi::Fmi2Status;
 use std::ffi::{c_char, c_void};
 
+/// `fmi3Instance`: an instance, as the importer holds it (a `Box` of [`crate::Instance`]).
 pub type Fmi3Instance = *mut c_void;
+/// `fmi3InstanceEnvironment`: the importer's pointer, handed back to its callbacks.
 pub type Fmi3InstanceEnvironment = *mut c_void;
+/// `fmi3FMUState`: a saved FMU state, owned by the instance that made it.
 pub type Fmi3FMUState = *mut c_void;
+/// `fmi3ValueReference`.
 pub type Fmi3ValueReference = u32;
+/// `fmi3Float64` (an FMI 2.0 Real).
 pub type Fmi3Float64 = f64;
+/// `fmi3Int32` (an FMI 2.0 Integer or Enumeration).
 pub type Fmi3Int32 = i32;
 /// `fmi3Boolean` is C's `bool` (one byte). Read as a byte, so that any non-zero value an
 /// importer passes is true (a Rust `bool` other than 0 or 1 would be undefined behaviour).
 pub type Fmi3Boolean = u8;
+/// `fmi3String`: a NUL-terminated UTF-8 string.
 pub type Fmi3String = *const c_char;
+/// `fmi3Byte`: an element of a serialized FMU state.
 pub type Fmi3Byte = u8;
+/// `fmi3Binary` (no variable of this type is ever declared).
 pub type Fmi3Binary = *const u8;
+/// `fmi3Clock` (no clocks are ever declared).
 pub type Fmi3Clock = u8;
+/// `fmi3Status`: the same values as [`Fmi2Status`] (see the module documentation).
 pub type Fmi3Status = Fmi2Status;
 /// `fmi3DependencyKind` and `fmi3IntervalQualifier`: only passed through (never written).
 pub type Fmi3Enum = std::ffi::c_int;
 
+/// `fmi3True`.
 pub const FMI3_TRUE: Fmi3Boolean = 1;
+/// `fmi3False`.
 pub const FMI3_FALSE: Fmi3Boolean = 0;
 
 /// `fmi3LogMessageCallback`: not variadic, and without the instance name (the glue puts it

@@ -140,10 +140,13 @@ impl<M: Model> Instance<M> {
         Ok(model)
     }
 
+    /// The model, as the last call left it.
     pub fn model(&self) -> &M {
         &self.model
     }
 
+    /// The instance's current time \[s\]: the start time until the first step, then the end
+    /// of the last step accepted.
     pub fn time(&self) -> f64 {
         self.time
     }

@@ -1,21 +1,115 @@
-//! The FMI 2.0 and FMI 3.0 Co-Simulation glue of this project, written once.
+//! Export a model written in Rust as an FMI 2.0 and FMI 3.0 Co-Simulation FMU.
 //!
-//! One binary is both FMUs: [`export_fmu!`] defines the functions of `fmi2Functions.h`
-//! ([`export`]) and of `fmi3Functions.h` ([`export3`], the FMI 3.0 differences only) on the
-//! same [`Instance`] and state machine, and the model description of either version is
-//! generated from the one declaration ([`describe::fmi2`], [`describe::fmi3`]).
+//! A model crate (a `cdylib`) states its variables once, in a [`model!`] block, implements the
+//! [`Model`] trait (its equations, its variables by value reference) and calls
+//! [`export_fmu!`]. Everything FMI is here, written once: the C functions of both standards,
+//! the state machine ([`state`]), the checks of every argument, logging, the resource location,
+//! the FMU state (get/set/serialize), and the model description, generated from the declaration
+//! ([`describe`]). `build-fmu` (in this repository) builds the crate and packages the `.fmu`.
 //!
-//! A subsystem FMU is a crate that implements [`Model`] (its equations, its variables by value
-//! reference) and calls [`export_fmu!`]. Everything FMI is here: the exported C functions, the
-//! state machine ([`state`]), the checks of every argument, logging, the resource location, and
-//! the FMU state (get/set/serialize). The variable table [`ModelInfo`] is the FMU's
-//! declaration ([`model!`], [`decl`]), from which its model description is generated
-//! ([`describe`]): one source of truth for value references, types, causalities, ranges,
-//! units, start values and descriptions.
+//! # The declaration: `model!`
+//! Each variable with its causality, type, start, unit, range and description (its doc comment);
+//! outputs say which inputs they depend on directly (`depends(&[])`: none). From it follow
+//! `mod vr` (a value reference per variable), `MODEL_INFO` (the [`ModelInfo`] the glue checks
+//! every call against), units, `ModelStructure`, log categories, `DefaultExperiment` and a GUID
+//! that is a hash of the declaration. What breaks an FMI rule (min > max, a start outside its
+//! range, an undeclared unit, an output depending on a non-input) does not compile: see [`decl`].
 //!
-//! Safety at the boundary: every entry point catches unwinding (a panic becomes `fmi2Fatal` and
-//! a logged message), checks its pointers, and keeps no global mutable state: each instance owns
-//! its data, so any number of instances may live in one process.
+//! # The model: `Model`
+//! The glue applies the start values after [`Model::new`], checks every value set (its type,
+//! the phase, finiteness, the range) before [`Model::set_real`] sees it, calls
+//! [`Model::initialize`] when initialization ends and [`Model::do_step`] for each communication
+//! step. A model reports that it cannot go on with a [`ModelError`], never by panicking.
+//!
+//! # The FMU: `export_fmu!`, packaged by `build-fmu`
+//! [`export_fmu!`] defines every function of `fmi2Functions.h` ([`export`]) and of
+//! `fmi3Functions.h` ([`export3`]) in the one binary, on the same [`Instance`] and state machine,
+//! so one build is both FMUs. From a clone of this repository:
+//!
+//! ```sh
+//! cargo run --release -p build-fmu -- --manifest-path path/to/your/Cargo.toml --fmi both
+//! ```
+//!
+//! builds the crate, reads the model descriptions out of the binary ([`describe::fmi2`],
+//! [`describe::fmi3`]), runs the generic FMI checks on it through its C functions (start values,
+//! FMU state round trips, reset, call sequences, bad arguments), and writes
+//! `<modelIdentifier>.fmu` into `target/fmu/` (FMI 2.0) and `target/fmu3/` (FMI 3.0).
+//!
+//! # Example: a first-order thermal mass
+//! `C dT/dt = Q_in − G (T − T_amb)`, solved exactly over each step with `Q_in` held (as
+//! `examples/thermal-mass` in this repository):
+//!
+//! ```
+//! use hev_fmi2::{Log, Model, ModelError, ModelInfo, decl::Real};
+//!
+//! hev_fmi2::model! {
+//!     /// A first-order thermal mass: C dT/dt = Q_in - G (T - T_amb), T(0) = T_amb.
+//!     ThermalMass { events: "none", experiment: (0.0, 3600.0, 10.0) }
+//!     /// Heat capacity
+//!     C: Real::parameter(50_000.0).unit("J/K").range(1.0, 1e9);
+//!     /// Thermal conductance to the ambient
+//!     G: Real::parameter(25.0).unit("W/K").range(1e-6, 1e6);
+//!     /// Ambient temperature
+//!     T_amb: Real::parameter(293.15).unit("K").range(0.0, 1e4);
+//!     /// Heat flow into the mass
+//!     Q_in: Real::input(0.0).unit("W");
+//!     /// Temperature of the mass
+//!     T: Real::output().unit("K").depends(&[]);
+//! }
+//!
+//! #[derive(Clone, Default, serde::Serialize, serde::Deserialize)]
+//! pub struct ThermalMass([f64; 5]); // C, G, T_amb, Q_in, T: indexed by value reference
+//!
+//! impl Model for ThermalMass {
+//!     const INFO: &'static ModelInfo = &MODEL_INFO;
+//!     fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
+//!         Ok(Self::default())
+//!     }
+//!     fn get_real(&self, vr: u32) -> Option<f64> {
+//!         self.0.get(vr as usize).copied()
+//!     }
+//!     fn set_real(&mut self, vr: u32, x: f64) -> bool {
+//!         self.0.get_mut(vr as usize).map(|v| *v = x).is_some()
+//!     }
+//!     fn initialize(&mut self, _: f64, _: &mut dyn Log) -> Result<(), ModelError> {
+//!         self.0[4] = self.0[2];
+//!         Ok(())
+//!     }
+//!     fn do_step(&mut self, _: f64, h: f64, _: &mut dyn Log) -> Result<(), ModelError> {
+//!         let [c, g, t_amb, q, t] = self.0;
+//!         self.0[4] = t_amb + q / g + (t - t_amb - q / g) * (-h * g / c).exp();
+//!         Ok(())
+//!     }
+//! }
+//!
+//! hev_fmi2::export_fmu!(ThermalMass);
+//!
+//! fn main() {
+//!     // The value references follow the declaration's order.
+//!     assert_eq!((vr::C, vr::Q_in, vr::T), (0, 3, 4));
+//!     // Both model descriptions come from the one declaration.
+//!     let fmi2 = hev_fmi2::describe::fmi2(&MODEL_INFO);
+//!     assert!(fmi2.contains(r#"fmiVersion="2.0""#) && fmi2.contains(r#"unit="J/K""#));
+//!     assert!(fmi2.contains(r#"<Real start="50000" unit="J/K" min="1" max="1000000000"/>"#), "{fmi2}");
+//!     let fmi3 = hev_fmi2::describe::fmi3(&MODEL_INFO);
+//!     assert!(fmi3.contains(r#"fmiVersion="3.0""#) && fmi3.contains(r#"<Float64 name="T""#));
+//!     // The model and its declaration agree (every variable handled, starts accepted, the
+//!     // direct dependencies complete).
+//!     assert_eq!(hev_fmi2::conformance::check_model::<ThermalMass>(None), Vec::<String>::new());
+//!     for line in fmi2.lines().take(3) {
+//!         println!("{line}");
+//!     }
+//! }
+//! ```
+//!
+//! # What the glue guarantees
+//! Every entry point catches unwinding (a panic becomes `fmi2Fatal` with a logged message), checks
+//! its pointers and the phase, and keeps no global mutable state: each instance owns its data,
+//! so any number of instances may live in one process. Every refusal is logged (category
+//! `logStatusError`) with the instance's name and the cause.
+
+#![deny(missing_docs)]
+#![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod conformance;
 pub mod decl;
@@ -42,25 +136,38 @@ use std::path::Path;
 /// The start value of a variable, as declared in the model description.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StartValue {
+    /// No start value (an output or local computed by the model).
     None,
+    /// The start of a Real.
     Real(f64),
+    /// The start of an Integer or Enumeration.
     Integer(i32),
+    /// The start of a Boolean.
     Boolean(bool),
+    /// The start of a String.
     String(&'static str),
 }
 
 /// One variable of the model description.
 #[derive(Debug, Clone, Copy)]
 pub struct VariableInfo {
+    /// The variable's name in the model description.
     pub name: &'static str,
+    /// Its value reference.
     pub vr: u32,
+    /// Its type.
     pub ty: VarType,
+    /// Its causality (parameter, input, output, …).
     pub causality: Causality,
+    /// Its variability (fixed, tunable, discrete, continuous, …).
     pub variability: Variability,
     /// `initial` with the standard's defaults applied; `None` for inputs.
     pub initial: Option<Initial>,
+    /// Its start value.
     pub start: StartValue,
+    /// The least value it may take (Real, Integer), if declared.
     pub min: Option<f64>,
+    /// The greatest value it may take (Real, Integer), if declared.
     pub max: Option<f64>,
     /// For outputs: the value references of the inputs the output depends on directly
     /// (ModelStructure/Outputs); `None` if not declared (depends on all).
@@ -126,6 +233,7 @@ impl ModelInfo {
     pub fn variable(&self, vr: u32) -> Option<&'static VariableInfo> {
         self.variables.iter().find(|v| v.vr == vr)
     }
+    /// The variable named `name` (a linear search).
     pub fn variable_by_name(&self, name: &str) -> Option<&'static VariableInfo> {
         self.variables.iter().find(|v| v.name == name)
     }
@@ -156,6 +264,7 @@ impl VrTable {
     /// The largest dense table built: value references up to 64 Ki plus 16 per variable.
     const DENSE_SLACK: usize = 1 << 16;
 
+    /// The table of `vars` (dense if the value references allow, else sorted).
     pub fn new(vars: &'static [VariableInfo]) -> Self {
         let max = vars.iter().map(|v| v.vr as usize).max();
         let lookup = match max {
@@ -213,12 +322,19 @@ impl VrTable {
 
 /// The log categories the glue itself writes to; every model description declares them.
 pub mod category {
+    /// What the model reports ([`crate::Log::event`]).
     pub const EVENTS: &str = "logEvents";
+    /// Messages with status Warning.
     pub const WARNING: &str = "logStatusWarning";
+    /// Messages with status Discard.
     pub const DISCARD: &str = "logStatusDiscard";
+    /// Messages with status Error: why a call was refused.
     pub const ERROR: &str = "logStatusError";
+    /// Messages with status Fatal.
     pub const FATAL: &str = "logStatusFatal";
+    /// The name of every FMI function called.
     pub const CALLS: &str = "logCalls";
+    /// All six, as [`crate::model!`] declares them.
     pub const REQUIRED: [&str; 6] = [EVENTS, WARNING, DISCARD, ERROR, FATAL, CALLS];
 }
 
@@ -235,13 +351,13 @@ pub enum ModelError {
     Error(String),
 }
 
-/// The most one `fmi2DoStep` of a sub-stepping model may cover [s]: a model whose internal
+/// The most one `fmi2DoStep` of a sub-stepping model may cover \[s\]: a model whose internal
 /// sub-steps are fixed by its dynamics (the Engine, the Driveline) refuses a longer step with
 /// `fmi2Discard` at once, so every call is bounded work (1e5 sub-steps at 1 ms).
 pub const MAX_COMMUNICATION_STEP: f64 = 100.0;
 
 /// `Err(Discard)` when the step `h` at `t` is longer than [`MAX_COMMUNICATION_STEP`] for a
-/// model whose sub-steps are at most `substep` [s] long.
+/// model whose sub-steps are at most `substep` \[s\] long.
 pub fn bounded_step(t: f64, h: f64, substep: f64) -> Result<(), ModelError> {
     if h > MAX_COMMUNICATION_STEP {
         return Err(ModelError::Discard(format!(
@@ -270,25 +386,32 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// A new model. `resources` is the FMU's `resources` folder, if the importer gave one.
     fn new(resources: Option<&Path>) -> Result<Self, String>;
 
+    /// The value of the Real `vr`; `None` if the model has no such variable.
     fn get_real(&self, vr: u32) -> Option<f64>;
     /// Stores a value the glue has already checked (type, phase, finiteness, range).
     /// Returns `false` only if the model has no such variable.
     fn set_real(&mut self, vr: u32, value: f64) -> bool;
+    /// The value of the Integer (or Enumeration) `vr`. The default: none.
     fn get_integer(&self, _vr: u32) -> Option<i32> {
         None
     }
+    /// Stores a checked Integer (or Enumeration) value, as [`Model::set_real`].
     fn set_integer(&mut self, _vr: u32, _value: i32) -> bool {
         false
     }
+    /// The value of the Boolean `vr`. The default: none.
     fn get_boolean(&self, _vr: u32) -> Option<bool> {
         None
     }
+    /// Stores a checked Boolean value, as [`Model::set_real`].
     fn set_boolean(&mut self, _vr: u32, _value: bool) -> bool {
         false
     }
+    /// The value of the String `vr`. The default: none.
     fn get_string(&self, _vr: u32) -> Option<&str> {
         None
     }
+    /// Stores a checked String value, as [`Model::set_real`].
     fn set_string(&mut self, _vr: u32, _value: &str) -> bool {
         false
     }

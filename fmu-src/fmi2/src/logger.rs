@@ -10,7 +10,9 @@ use std::ffi::{CStr, CString};
 /// the logger's callback.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fmi {
+    /// FMI 2.0.
     V2,
+    /// FMI 3.0.
     V3,
 }
 
@@ -26,15 +28,22 @@ enum Callback {
 /// message (made on every FMI call for `logCalls`) is a bit test, not a string compare.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Known {
+    /// `logEvents`: what the model reports (see [`crate::Log::event`]).
     Events = 0,
+    /// `logStatusWarning`: messages with status Warning.
     Warning = 1,
+    /// `logStatusDiscard`: messages with status Discard.
     Discard = 2,
+    /// `logStatusError`: messages with status Error (why a call was refused).
     Error = 3,
+    /// `logStatusFatal`: messages with status Fatal.
     Fatal = 4,
+    /// `logCalls`: the name of every FMI function called.
     Calls = 5,
 }
 
 impl Known {
+    /// Every category, in the order of [`category::REQUIRED`].
     pub const ALL: [Known; 6] = [Known::Events, Known::Warning, Known::Discard, Known::Error, Known::Fatal, Known::Calls];
 
     /// The category's name in the model description.
@@ -82,6 +91,9 @@ fn c_string(text: &str) -> CString {
 }
 
 impl Logger {
+    /// The logger of an FMI 2.0 instance: `callback` (may be NULL) with the importer's
+    /// `environment`; `categories` are those the model description declares, all enabled when
+    /// `logging_on`.
     pub fn new(
         callback: Fmi2CallbackLogger,
         environment: Fmi2ComponentEnvironment,
@@ -222,6 +234,7 @@ impl Logger {
         }
     }
 
+    /// A message with status Error in the category `logStatusError`.
     pub fn error(&self, message: &str) {
         self.log_known(Fmi2Status::Error, Known::Error, message);
     }

@@ -8,17 +8,26 @@ use serde::{Deserialize, Serialize};
 /// After `fmi2Fatal` the instance is in `StartAndEnd`, where only `fmi2FreeInstance` is allowed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
+    /// No usable instance: after `fmi2Fatal` (only `fmi2FreeInstance` remains).
     StartAndEnd,
+    /// After `fmi2Instantiate` (and `fmi2Reset`): parameters and inputs may be set.
     Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
     InitializationMode,
+    /// Ready for the next `fmi2DoStep`.
     StepComplete,
+    /// During an asynchronous step (never entered: steps are synchronous).
     StepInProgress,
+    /// After `fmi2DoStep` returned `fmi2Discard`: the step was not taken (FMI 2.0 `stepFailed`).
     StepFailed,
+    /// After `fmi2CancelStep` (never entered: steps are synchronous).
     StepCanceled,
+    /// After `fmi2Terminate`, or after `fmi2Error` (the standard's error state).
     Terminated,
 }
 
 impl Phase {
+    /// Every phase, in declaration order.
     pub const ALL: [Phase; 8] = [
         Phase::StartAndEnd,
         Phase::Instantiated,
@@ -70,45 +79,85 @@ const FMU_STATE: u16 =
 /// fmi2Functions.h loads the library; on these Co-Simulation FMUs they answer fmi2Error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Call {
+    /// `fmi2SetDebugLogging`.
     SetDebugLogging,
+    /// `fmi2SetupExperiment`.
     SetupExperiment,
+    /// `fmi2EnterInitializationMode`.
     EnterInitializationMode,
+    /// `fmi2ExitInitializationMode`.
     ExitInitializationMode,
+    /// `fmi2Terminate`.
     Terminate,
+    /// `fmi2Reset`.
     Reset,
+    /// `fmi2GetReal`.
     GetReal,
+    /// `fmi2GetInteger`.
     GetInteger,
+    /// `fmi2GetBoolean`.
     GetBoolean,
+    /// `fmi2GetString`.
     GetString,
+    /// `fmi2SetReal`.
     SetReal,
+    /// `fmi2SetInteger`.
     SetInteger,
+    /// `fmi2SetBoolean`.
     SetBoolean,
+    /// `fmi2SetString`.
     SetString,
+    /// `fmi2GetFMUstate`.
     GetFMUstate,
+    /// `fmi2SetFMUstate`.
     SetFMUstate,
+    /// `fmi2FreeFMUstate`.
     FreeFMUstate,
+    /// `fmi2SerializedFMUstateSize`.
     SerializedFMUstateSize,
+    /// `fmi2SerializeFMUstate`.
     SerializeFMUstate,
+    /// `fmi2DeSerializeFMUstate`.
     DeSerializeFMUstate,
+    /// `fmi2GetDirectionalDerivative`.
     GetDirectionalDerivative,
+    /// `fmi2SetRealInputDerivatives`.
     SetRealInputDerivatives,
+    /// `fmi2GetRealOutputDerivatives`.
     GetRealOutputDerivatives,
+    /// `fmi2DoStep`.
     DoStep,
+    /// `fmi2CancelStep`.
     CancelStep,
+    /// `fmi2GetStatus`.
     GetStatus,
+    /// `fmi2GetRealStatus`.
     GetRealStatus,
+    /// `fmi2GetIntegerStatus`.
     GetIntegerStatus,
+    /// `fmi2GetBooleanStatus`.
     GetBooleanStatus,
+    /// `fmi2GetStringStatus`.
     GetStringStatus,
+    /// `fmi2EnterEventMode`.
     EnterEventMode,
+    /// `fmi2NewDiscreteStates`.
     NewDiscreteStates,
+    /// `fmi2EnterContinuousTimeMode`.
     EnterContinuousTimeMode,
+    /// `fmi2CompletedIntegratorStep`.
     CompletedIntegratorStep,
+    /// `fmi2SetTime`.
     SetTime,
+    /// `fmi2SetContinuousStates`.
     SetContinuousStates,
+    /// `fmi2GetDerivatives`.
     GetDerivatives,
+    /// `fmi2GetEventIndicators`.
     GetEventIndicators,
+    /// `fmi2GetContinuousStates`.
     GetContinuousStates,
+    /// `fmi2GetNominalsOfContinuousStates`.
     GetNominalsOfContinuousStates,
     /// A function of FMI 3.0 that has no FMI 2.0 counterpart and that these FMUs do not
     /// support (its C name): it answers an error in every phase of a live instance.
@@ -243,6 +292,8 @@ impl Call {
         }
     }
 
+    /// May the function be called on an instance in `phase`? (FMI 2.0.x, section 4.2.4, and
+    /// FMI 3.0 section 4.2 for the FMI 3.0 names.)
     #[inline(always)]
     pub fn allowed_in(self, phase: Phase) -> bool {
         self.allowed() & phase.bit() != 0
