@@ -59,3 +59,11 @@ def test_the_packaging_command_is_the_readmes():
     command = "cargo run --release -p build-fmu -- --manifest-path"
     assert command in page()
     assert command in (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def test_the_readmes_state_the_measured_thermal_mass_count():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    crate_readme = (ROOT / "fmu-src" / "fmi2" / "README.md").read_text(encoding="utf-8")
+    stated = re.findall(r"the (\d+)-line thermal mass", readme) + re.findall(r"a complete FMU in (\d+) lines", crate_readme)
+    assert len(stated) == 2, stated
+    assert [int(n) for n in stated] == [measured("thermal-mass")] * 2
