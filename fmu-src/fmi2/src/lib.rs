@@ -75,6 +75,7 @@
 //!         self.0[4] = self.0[2];
 //!         Ok(())
 //!     }
+//!     /// The exact solution over the step, Q_in held: T relaxes to T_amb + Q_in/G with C/G.
 //!     fn do_step(&mut self, _: f64, h: f64, _: &mut dyn Log) -> Result<(), ModelError> {
 //!         let [c, g, t_amb, q, t] = self.0;
 //!         self.0[4] = t_amb + q / g + (t - t_amb - q / g) * (-h * g / c).exp();
