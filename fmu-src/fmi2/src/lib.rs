@@ -16,10 +16,12 @@
 //! range, an undeclared unit, an output depending on a non-input) does not compile: see [`decl`].
 //!
 //! # The model: `Model`
-//! The glue applies the start values after [`Model::new`], checks every value set (its type,
-//! the phase, finiteness, the range) before [`Model::set_real`] sees it, calls
-//! [`Model::initialize`] when initialization ends and [`Model::do_step`] for each communication
-//! step. A model reports that it cannot go on with a [`ModelError`], never by panicking.
+//! The glue applies the start values after [`Model::new`] and checks every value set before
+//! [`Model::set_real`] sees it (its type, the phase, finiteness; a parameter outside its range
+//! is refused, an input clamped into it with a warning). It calls [`Model::initialize`] in
+//! initialization mode (before a value is read there, and when it ends) and [`Model::do_step`]
+//! for each communication step. A model reports that it cannot go on with a [`ModelError`]
+//! (a panic is caught too, but ends the instance with `fmi2Fatal`).
 //!
 //! # The FMU: `export_fmu!`, packaged by `build-fmu`
 //! [`export_fmu!`] defines every function of `fmi2Functions.h` ([`export`]) and of
@@ -106,8 +108,9 @@
 //! # What the glue guarantees
 //! Every entry point catches unwinding (a panic becomes `fmi2Fatal` with a logged message), checks
 //! its pointers and the phase, and keeps no global mutable state: each instance owns its data,
-//! so any number of instances may live in one process. Every refusal is logged (category
-//! `logStatusError`) with the instance's name and the cause.
+//! so any number of instances may live in one process. Every refusal on an instance is logged with
+//! its name and the cause (category `logStatusError`, or `logStatusDiscard` for a
+//! step the model discards).
 
 #![deny(missing_docs)]
 #![deny(rustdoc::broken_intra_doc_links)]
