@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 
 use crate::Error;
 
-/// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...;
-/// `"Enumeration:<declared type>"` for an Enumeration).
+/// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...; an
+/// Enumeration is written as an Integer connector, see [`System::to_ssd`]).
 pub type ConnectorInfo = (String, String, String);
 
 /// A parameter value.
@@ -155,7 +155,9 @@ impl System {
     }
 
     /// The `SystemStructure.ssd` text. `connectors(component)` gives each component's
-    /// connectors (name, kind "input"/"output"/"parameter", type "Real"/...), from its FMU.
+    /// connectors (name, kind "input"/"output"/"parameter", type "Real"/...), from its FMU; an
+    /// Enumeration's connector is written as `ssc:Integer`. The components' inline parameter
+    /// sets all bear the system's name.
     pub fn to_ssd(&self, connectors: &dyn Fn(&Component) -> Vec<ConnectorInfo>) -> String {
         let mut x = String::new();
         let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
@@ -191,18 +193,22 @@ impl System {
             if !conns.is_empty() {
                 let _ = writeln!(x, "        <ssd:Connectors>");
                 for (name, kind, ty) in conns {
-                    // "Enumeration:<type>": ssc:Enumeration names its type
-                    let ty = match ty.split_once(':') {
-                        Some(("Enumeration", t)) => format!(r#"Enumeration name="{}""#, esc(t)),
-                        _ => ty,
-                    };
+                    // An Enumeration as an Integer: libcosim's SSP reader aborts on an
+                    // ssc:Enumeration connector ("Don't know how to handle Enumeration type!")
+                    // and ecos's reads it as a Real; FMI 2.0 sets an Enumeration with
+                    // fmi2SetInteger, by its item's value (the value the bindings give).
+                    let ty = if ty == "Enumeration" || ty.starts_with("Enumeration:") { "Integer" } else { ty.as_str() };
                     let _ = writeln!(x, r#"          <ssd:Connector name="{}" kind="{kind}"><ssc:{ty}/></ssd:Connector>"#, esc(&name));
                 }
                 let _ = writeln!(x, "        </ssd:Connectors>");
             }
             if !c.parameters.is_empty() {
+                // Every component's set under the one name, the system's: ecos gathers the
+                // inline sets of all components by name and applies one named set
+                // (`init(parameter_set=...)`), so one name is one parameterization of the whole
+                // system (libcosim applies each component's first set, whatever its name).
                 let _ = writeln!(x, "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>");
-                let _ = writeln!(x, r#"              <ssv:ParameterSet version="1.0" name="{}">"#, esc(&c.name));
+                let _ = writeln!(x, r#"              <ssv:ParameterSet version="1.0" name="{}">"#, esc(&self.name));
                 write_parameters(&mut x, &c.parameters, "                ");
                 let _ = writeln!(x, "              </ssv:ParameterSet>");
                 let _ = writeln!(x, "            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        </ssd:ParameterBindings>");

@@ -549,11 +549,7 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
                             C::Parameter => "parameter",
                             _ => return None,
                         };
-                        let ty = match (v.var_type()?, v.enumeration.as_ref().and_then(|e| e.declared_type.as_deref())) {
-                            (hev_model_description::VarType::Enumeration, Some(t)) => format!("Enumeration:{t}"),
-                            (t, _) => t.name().to_owned(),
-                        };
-                        Some((v.name.clone(), kind.to_owned(), ty))
+                        Some((v.name.clone(), kind.to_owned(), v.var_type()?.name().to_owned()))
                     })
                     .collect()
             })
