@@ -1,0 +1,241 @@
+"""Other masters run the archives `hev export-ssp` writes as `hev run` runs them.
+
+- The three archives (SSD and parameter set) are valid against the SSP 1.0 schema fmpy ships
+  (fmpy/ssp/schema).
+- libcosim (PyPI `libcosimpy`) and ecos (PyPI `ecospy`) read each archive as it is: libcosim
+  applies each component's inline parameter set, ecos the one set named after the system (it
+  gathers the components' inline sets by name). 60 s of NEDC at 1/128 s (a step whose sums are
+  exact: their time is then our k h) against `hev run --ordering jacobi` (their scheme: one pass
+  per step, every output read at t, every input set, every FMU steps, after an initialization
+  that exchanges the connected values): speed, SOC, fuel and distance agree to 1e-6 of their
+  range at every step. fmpy.ssp on the same archives: tests/python/test_ssp_interop.py.
+- Neither libcosim nor ecos sees an FMI 2.0 Enumeration variable (each drops it when it reads the
+  model description), so neither can set the Controller's `strategy`: it keeps its start value,
+  `excluding`, the parallel car's. The series and conventional cars are therefore not compared
+  in them (they would run the parallel strategy); a test asserts that this is still so.
+
+The peers are not in tests/requirements.txt; without them these tests skip, saying so. Install:
+`pip install libcosimpy==0.0.6 ecospy==0.7.2` (ecos needs Debian's libtbb12).
+"""
+import concurrent.futures
+import multiprocessing
+import pathlib
+import zipfile
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from test_whole_vehicle import hev, read_csv, ssp_dir  # noqa: F401  (the module-scoped fixture)
+
+try:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+except ImportError:
+    CosimExecution = None
+try:
+    from ecospy.EcosSimulation import EcosSimulation
+except (ImportError, OSError):  # OSError: libtbb12 missing
+    EcosSimulation = None
+
+VEHICLES = ["parallel", "series", "conventional"]
+STOP, STEP = 60.0, 2.0**-7
+N = round(STOP / STEP)
+NAMES = ["driveline.v_vehicle", "driveline.distance", "engine.fuel_volume", "battery.SOC"]
+needs_libcosim = pytest.mark.skipif(CosimExecution is None, reason="libcosimpy is not installed (pip install libcosimpy==0.0.6)")
+needs_ecos = pytest.mark.skipif(EcosSimulation is None, reason="ecospy is not installed or cannot load (pip install ecospy==0.7.2; apt-get install libtbb12)")
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_the_archives_are_valid_against_the_ssp_1_0_schema(ssp_dir, vehicle):  # noqa: F811
+    import fmpy
+    schema = pathlib.Path(fmpy.__file__).parent / "ssp" / "schema"
+    ssd = etree.XMLSchema(etree.parse(str(schema / "SystemStructureDescription.xsd")))
+    ssv = etree.XMLSchema(etree.parse(str(schema / "SystemStructureParameterValues.xsd")))
+    with zipfile.ZipFile(ssp_dir / f"{vehicle}.ssp") as z:
+        for name, xsd in [("SystemStructure.ssd", ssd), ("resources/parameters.ssv", ssv)]:
+            doc = etree.fromstring(z.read(name))
+            assert xsd.validate(doc), (vehicle, name, [str(e) for e in xsd.error_log])
+            # no connector type the peers cannot read
+            assert not doc.xpath("//ssc:Enumeration", namespaces={"ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon"})
+
+
+def system_name(ssp):
+    with zipfile.ZipFile(ssp) as z:
+        doc = etree.fromstring(z.read("SystemStructure.ssd"))
+    return doc.find("{http://ssp-standard.org/SSP1/SystemStructureDescription}System").get("name")
+
+
+def names_of(vehicle):
+    return [n for n in NAMES if vehicle != "conventional" or n != "battery.SOC"]
+
+
+def run_libcosim(ssp, names):
+    """Row k: the values after the step to k h (k = 1..N)."""
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=round(STEP * 1e9))  # ns: 7812500 exactly
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    refs = []
+    for name in names:
+        component, variable = name.split(".")
+        i = ex.slave_index_from_instance_name(component)
+        refs.append((i, next(v.reference for v in ex.slave_variables(i) if v.name.decode() == variable)))
+    rows = np.empty((N, len(names)))
+    for k in range(N):
+        assert ex.step(1), f"libcosim: step {k} failed"
+        rows[k] = [observer.last_real_values(i, [vr])[0] for i, vr in refs]
+    return rows
+
+
+def run_ecos(ssp, names):
+    """Row k: the values after the step to k h (k = 1..N), the system's parameter set applied."""
+    with EcosSimulation(ssp_path=str(ssp), step_size=STEP) as sim:
+        assert sim.init(parameter_set=system_name(ssp)), "ecos: init failed"
+        rows = np.empty((N, len(names)))
+        ids = [n.replace(".", "::") for n in names]
+        for k in range(N):
+            sim.step(1)
+            rows[k] = [sim.get_real(i) for i in ids]
+        assert sim.get_time() == STOP
+    return rows
+
+
+def in_child(f, *args):
+    """f(*args) in a forked process: a peer that aborts (libcosim's reader ends the process on
+    what it cannot read) fails the test instead of ending the test run."""
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        try:
+            return pool.submit(f, *args).result()
+        except concurrent.futures.process.BrokenProcessPool:
+            pytest.fail(f"{f.__name__}{args}: the peer ended its process")
+
+
+@pytest.fixture(scope="module")
+def hev_jacobi(ssp_dir, tmp_path_factory):  # noqa: F811
+    cache = {}
+
+    def get(vehicle):
+        if vehicle not in cache:
+            out = tmp_path_factory.mktemp(f"jacobi_{vehicle}")
+            hev("run", ssp_dir / f"{vehicle}.ssp", "--stop", STOP, "--step", STEP, "--ordering", "jacobi", "--output-interval", STEP, "--out", out)
+            cache[vehicle] = read_csv(out / "results.csv")
+        return cache[vehicle]
+
+    return get
+
+
+@pytest.mark.parametrize("peer", [pytest.param(run_libcosim, id="libcosim", marks=needs_libcosim),
+                                  pytest.param(run_ecos, id="ecos", marks=needs_ecos)])
+def test_a_peer_master_runs_the_parallel_archive_as_hev_run_jacobi(ssp_dir, hev_jacobi, peer):  # noqa: F811
+    vehicle = "parallel"
+    names = names_of(vehicle)
+    theirs = in_child(peer, ssp_dir / f"{vehicle}.ssp", names)
+    ours = hev_jacobi(vehicle)
+    assert len(ours["time"]) == N + 1
+    np.testing.assert_array_equal(ours["time"][1:], STEP * np.arange(1, N + 1))
+    for j, name in enumerate(names):
+        mine = ours[name][1:]
+        scale = max(mine.max() - mine.min(), 1e-300)
+        diff = np.abs(mine - theirs[:, j]).max()
+        print(f"{peer.__name__} {vehicle} {name}: max difference {diff:.3g} ({diff / scale:.3g} of the range)")
+        assert diff <= 1e-6 * scale, (vehicle, name, diff, scale)
+    assert ours["driveline.distance"][-1] > 90.0  # the car drove (NEDC: 95.6 m by 60 s)
+
+
+SSD_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+
+
+def inline_parameters(ssp):
+    """(component, parameter, type, value) of every component's inline parameter set."""
+    with zipfile.ZipFile(ssp) as z:
+        doc = etree.fromstring(z.read("SystemStructure.ssd"))
+    out = []
+    for c in doc.iterfind(".//ssd:Component", SSD_NS):
+        for p in c.iterfind(".//ssv:Parameter", SSD_NS):
+            v = p[0]
+            ty = etree.QName(v).localname
+            text = v.get("value")
+            value = {"Real": float, "Integer": int, "Boolean": lambda t: t == "true", "String": str}[ty](text)
+            out.append((c.get("name"), p.get("name"), ty, value))
+    return out
+
+
+def libcosim_values(ssp, wanted):
+    """After libcosim's initialization (and one step: parameters do not move), the values of
+    `wanted` [(component, variable)], None for a variable it does not have."""
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=round(STEP * 1e9))
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    assert ex.step(1)
+    read = {0: observer.last_real_values, 1: observer.last_integer_values, 2: observer.last_string_values, 3: observer.last_boolean_values}
+    out = []
+    for component, name in wanted:
+        i = ex.slave_index_from_instance_name(component)
+        v = next((v for v in ex.slave_variables(i) if v.name.decode() == name), None)
+        x = None if v is None else read[v.type](i, [v.reference])[0]
+        out.append(x.decode() if isinstance(x, bytes) else x)
+    return out
+
+
+def ecos_values(ssp, wanted):
+    """After ecos's initialization with the system's parameter set, the values of `wanted`
+    [(component, variable, type)], None for a variable it does not have."""
+    with EcosSimulation(ssp_path=str(ssp), step_size=STEP) as sim:
+        assert sim.init(parameter_set=system_name(ssp))
+        get = {"Real": sim.get_real, "Integer": sim.get_integer, "Boolean": sim.get_bool, "String": sim.get_string}
+        out = []
+        for component, name, ty in wanted:
+            try:
+                out.append(get[ty](f"{component}::{name}"))
+            except Exception as e:  # ecospy raises a bare Exception for an unknown variable
+                assert "No" in str(e) and name in str(e), e
+                out.append(None)
+    return out
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize("peer", [pytest.param("libcosim", marks=needs_libcosim), pytest.param("ecos", marks=needs_ecos)])
+def test_a_peer_master_applies_every_inline_parameter_but_the_strategy(ssp_dir, vehicle, peer):  # noqa: F811
+    """Each value the archive binds (the sized machines, the thesis parameters) is the value the
+    peer's FMU holds after its initialization, every one but the Controller's `strategy`, which
+    neither peer sees (see below)."""
+    ssp = ssp_dir / f"{vehicle}.ssp"
+    params = inline_parameters(ssp)
+    assert len(params) >= 5
+    if peer == "libcosim":
+        got = in_child(libcosim_values, ssp, [(c, n) for c, n, _, _ in params])
+    else:
+        got = in_child(ecos_values, ssp, [(c, n, t) for c, n, t, _ in params])
+    for (c, n, _, want), value in zip(params, got):
+        if (c, n) == ("controller", "strategy"):
+            assert value is None
+        else:
+            assert value == want, (peer, vehicle, c, n, value, want)
+
+
+def libcosim_controller_variables(ssp):
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(ssp, step_size=round(STEP * 1e9))
+    i = ex.slave_index_from_instance_name("controller")
+    return {v.name.decode() for v in ex.slave_variables(i)}
+
+
+@needs_libcosim
+@needs_ecos
+def test_the_peers_still_cannot_set_the_controllers_strategy(ssp_dir):  # noqa: F811
+    """Why the series and conventional cars are not compared in libcosim and ecos: both drop the
+    Controller's `strategy` (an FMI 2.0 Enumeration) when they read its model description, so
+    neither can give it the series (4) or conventional (1) item: those cars would run the parallel
+    strategy. When this fails, a peer sees the variable: compare those cars too."""
+    ssp = str(ssp_dir / "series.ssp")
+    seen = in_child(libcosim_controller_variables, ssp)
+    assert "v_em_limit" in seen and "strategy" not in seen
+    with EcosSimulation(ssp_path=ssp, step_size=STEP) as sim:
+        assert sim.init(parameter_set=system_name(ssp))
+        assert sim.get_real("controller::v_em_limit") > 0
+        with pytest.raises(Exception, match="strategy"):
+            sim.get_integer("controller::strategy")
