@@ -4,7 +4,7 @@
   (fmpy/ssp/schema).
 - libcosim (PyPI `libcosimpy`) and ecos (PyPI `ecospy`) read each archive as it is: libcosim
   applies each component's inline parameter set, ecos the one set named after the system (it
-  gathers the components' inline sets by name). 60 s of NEDC at 1/128 s (a step whose sums are
+  gathers the components' inline sets by name). 120 s of NEDC at 1/128 s (a step whose sums are
   exact: their time is then our k h) against `hev run --ordering jacobi` (their scheme: one pass
   per step, every output read at t, every input set, every FMU steps, after an initialization
   that exchanges the connected values): speed, SOC, fuel and distance agree to 1e-6 of their
@@ -40,7 +40,9 @@ except (ImportError, OSError):  # OSError: libtbb12 missing
     EcosSimulation = None
 
 VEHICLES = ["parallel", "series", "conventional"]
-STOP, STEP = 60.0, 2.0**-7
+# 120 s: the ICE of the parallel car starts at 60.9 s (above v_em_limit, 30 km/h), so the fuel is
+# compared too
+STOP, STEP = 120.0, 2.0**-7
 N = round(STOP / STEP)
 NAMES = ["driveline.v_vehicle", "driveline.distance", "engine.fuel_volume", "battery.SOC"]
 needs_libcosim = pytest.mark.skipif(CosimExecution is None, reason="libcosimpy is not installed (pip install libcosimpy==0.0.6)")
@@ -141,7 +143,8 @@ def test_a_peer_master_runs_the_parallel_archive_as_hev_run_jacobi(ssp_dir, hev_
         diff = np.abs(mine - theirs[:, j]).max()
         print(f"{peer.__name__} {vehicle} {name}: max difference {diff:.3g} ({diff / scale:.3g} of the range)")
         assert diff <= 1e-6 * scale, (vehicle, name, diff, scale)
-    assert ours["driveline.distance"][-1] > 90.0  # the car drove (NEDC: 95.6 m by 60 s)
+    assert ours["driveline.distance"][-1] > 300.0  # the car drove
+    assert ours["engine.fuel_volume"][-1] > 0.0  # and the ICE ran
 
 
 SSD_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
