@@ -1,5 +1,6 @@
-"""README.md's "Extending" recipes name the files a change touches: every path named there
-must exist in the repository (a renamed or moved file must be renamed in the recipe too)."""
+"""The book's "Extending" recipes (docs/extending.md) name the files a change touches: every path
+named there must exist in the repository (a renamed or moved file must be renamed in the recipe
+too). README.md's links resolve, and its map of the documentation lists the book's pages."""
 import pathlib
 import re
 
@@ -7,10 +8,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def extending_section():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    start = text.index("\n## Extending\n")
-    end = text.index("\n## ", start + 1)
-    return text[start:end]
+    return (ROOT / "docs" / "extending.md").read_text(encoding="utf-8")
 
 
 def named_paths(section):
@@ -30,8 +28,43 @@ def test_every_path_the_extending_recipes_name_exists():
     paths = named_paths(extending_section())
     assert len(paths) >= 30, paths
     missing = [p for p in paths if not (ROOT / p).exists()]
-    assert missing == [], f"README.md's Extending section names missing paths: {missing}"
+    assert missing == [], f"docs/extending.md names missing paths: {missing}"
 
 
 def test_the_path_filter_sees_a_missing_path():
     assert named_paths("see `fmu-src/no/such.rs` and `a b` and `<Name>.xml`") == ["fmu-src/no/such.rs"]
+
+
+def relative_links(markdown):
+    """The targets of the Markdown links that are not URLs or anchors, without their anchor."""
+    targets = re.findall(r"\]\(([^)\s]+)\)", markdown)
+    return [t.split("#")[0] for t in targets if not re.match(r"[a-z]+:|#", t)]
+
+
+def test_every_link_of_the_readme_resolves():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    links = relative_links(readme)
+    assert len(links) >= 10, links
+    missing = [t for t in links if not (ROOT / t).exists()]
+    assert missing == [], f"README.md links to missing files: {missing}"
+
+
+def test_the_link_filter_sees_a_missing_file():
+    assert relative_links("[a](docs/x.md#b) [c](https://e.org) [d](#f)") == ["docs/x.md"]
+
+
+def test_the_readme_maps_every_page_of_the_book():
+    """The README's table of pages and mkdocs.yml's nav list the same pages (the nav's home,
+    docs/index.md, aside), and every page in docs/ is in the nav."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    mapped = re.findall(r"^\| \[[^\]]+\]\(docs/([\w.-]+\.md)\) \|", readme, re.M)
+    nav = re.findall(r"^\s+- [^:]+: ([\w.-]+\.md)$", (ROOT / "mkdocs.yml").read_text(encoding="utf-8"), re.M)
+    pages = sorted(p.name for p in (ROOT / "docs").glob("*.md"))
+    assert sorted(nav) == pages
+    assert sorted(mapped) == sorted(set(nav) - {"index.md"})
+    assert len(mapped) == len(set(mapped))
+
+
+def test_the_readme_is_short():
+    lines = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()
+    assert len(lines) <= 150, len(lines)

@@ -1,0 +1,29 @@
+# The book: the pages of docs/, built by `mkdocs build --strict` (tests/run.sh) into target/book.
+site_name: hev-fmu
+docs_dir: docs
+site_dir: target/book
+use_directory_urls: false
+strict: true
+theme:
+  name: mkdocs
+# Every link between pages, and every anchor, must resolve: with --strict a warning fails the build.
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - The hev command: cli.md
+  - The FMUs: fmus.md
+  - Write your own FMU: write-your-own-fmu.md
+  - SSP and other masters: ssp-and-peers.md
+  - Design-space sweeps: sweeps.md
+  - Reproducing the thesis: thesis.md
+  - Reliability and limits: reliability.md
+  - Performance: performance.md
+  - Architecture: architecture.md
+  - Extending: extending.md
+  - Contributing: contributing.md
+  - Sources: sources.md
