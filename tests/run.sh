@@ -6,9 +6,11 @@
 #      master's importer tests load the FMUs built in 1),
 #   3. the Python venv (.venv) from the pinned tests/requirements.txt, with fmpy, and the Dask
 #      sweep package python/hev_sweep with its pinned requirements,
-#   4. the C ABI check compiled against the standard's fmi2Functions.h, on every FMU, under
+#   4. the book (docs/, mkdocs.yml) built by MkDocs into target/book, a warning an error (a
+#      broken link between pages or to an anchor fails it),
+#   5. the C ABI check compiled against the standard's fmi2Functions.h, on every FMU, under
 #      valgrind (tests/c/check.sh),
-#   5. the fmpy-driven test suite (pytest).
+#   6. the fmpy-driven test suite (pytest).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,8 +30,11 @@ fi
 # the Dask sweep package (python/hev_sweep) with its pinned requirements
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r python/hev_sweep/requirements.txt ./python/hev_sweep
 
-echo "== 4. C ABI check against fmi2Functions.h, under valgrind"
+echo "== 4. The book: mkdocs build --strict (into target/book)"
+.venv/bin/python -m mkdocs build --strict --quiet
+
+echo "== 5. C ABI check against fmi2Functions.h, under valgrind"
 bash tests/c/check.sh
 
-echo "== 5. fmpy test suite"
+echo "== 6. fmpy test suite"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider
