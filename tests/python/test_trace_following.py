@@ -5,7 +5,7 @@ from any start SOC in the BMS window, and the series traction motor converts the
 energy it takes efficiently. All at the default 1 ms communication step, Gauss-Seidel.
 
 The whole-cycle figures of every strategy on NEDC, UDDS, FTP75, HWFET, WLTC3b and US06 are in
-the README's status (`hev simulate`); here the urban UDDS (the hardest of the five for the
+the status docs/thesis.md gives (`hev simulate`); here the urban UDDS (the hardest of the five for the
 launches) for every strategy, and the WLTC class 3b (131 km/h) for one strategy of each car.
 """
 import csv

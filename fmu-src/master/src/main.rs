@@ -33,7 +33,7 @@ struct StepArgs {
     /// input set, every FMU steps; direct feedthrough and algebraic loops one step late),
     /// jacobi-iterated (the values exchanged to a fixed point at each step; a loop that does not
     /// settle is an error) or gauss-seidel (sources first, each FMU fed by those stepped before
-    /// it; the README's "orderings" says more).
+    /// it; docs/cli.md, "the orderings", says more).
     #[arg(long, default_value = "gauss-seidel")]
     ordering: Ordering,
     /// Seconds between recorded rows of results.csv.

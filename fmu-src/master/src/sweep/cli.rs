@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Clone)]
 pub struct SweepArgs {
     /// The sweep's spec (TOML): base, grid, table, sample (see `fmu-src/master/src/sweep/spec.rs`
-    /// and the README).
+    /// and docs/sweeps.md).
     pub spec: PathBuf,
     /// Output folder: sweep.csv, the plots, runs/<run_id>/ (with `results = true`).
     #[arg(long)]

@@ -139,7 +139,7 @@ pub struct Pool {
 // SAFETY: a `Loaded` holds the unpacked folders, the model descriptions and the shared
 // libraries' handles and function pointers, none of which change after opening. Each run
 // creates, steps and frees its own instances on its own thread; the project's FMUs keep no
-// global state (any number of instances per process, the README's FMI behaviour), and FMUs
+// global state (any number of instances per process, docs/fmus.md's FMI behaviour), and FMUs
 // that declare canBeInstantiatedOnlyOncePerProcess are refused by `Pool::open`. The pool is
 // dropped (the libraries closed) on the thread that opened it, after every run has ended.
 unsafe impl Sync for Pool {}
