@@ -2,7 +2,8 @@
 # The whole test suite, as CI runs it (and as README.md tells a new user to run it):
 #   1. every FMU built in release mode and packaged by build-fmu, FMI 2.0 and 3.0 (into
 #      target/fmu and target/fmu3),
-#   2. Rust: lints (clippy; the deny-level lints forbid panics in library code) and tests (the
+#   2. Rust: lints (clippy; the deny-level lints forbid panics in library code), the API docs
+#      (cargo doc, a warning an error: a broken intra-doc link, an unclosed tag) and tests (the
 #      master's importer tests load the FMUs built in 1),
 #   3. the Python venv (.venv) from the pinned tests/requirements.txt, with fmpy, and the Dask
 #      sweep package python/hev_sweep with its pinned requirements,
@@ -20,6 +21,7 @@ cargo build --release --quiet -p hev-master
 
 echo "== 2. Rust: clippy and tests"
 cargo clippy --workspace --all-targets --quiet
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 cargo test --workspace --quiet
 
 echo "== 3. Python venv with fmpy (.venv)"

@@ -48,10 +48,10 @@ struct Args {
     /// The FMI version(s) to package.
     #[arg(long, value_enum, default_value = "2")]
     fmi: FmiChoice,
-    /// Output folder of the FMI 2.0 .fmu files [default: <target>/fmu].
+    /// Output folder of the FMI 2.0 .fmu files [default: fmu/ in the target folder].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Output folder of the FMI 3.0 .fmu files [default: <target>/fmu3].
+    /// Output folder of the FMI 3.0 .fmu files [default: fmu3/ in the target folder].
     #[arg(long)]
     out3: Option<PathBuf>,
     /// Use the debug profile instead of release (faster to build, for development).

@@ -102,7 +102,7 @@ static INSTALL: Once = Once::new();
 static REPORT_FD: AtomicI32 = AtomicI32::new(-1);
 
 /// Reports to a supervising process on the descriptor `fd` (a pipe it reads): "T" when this
-/// module has told an FMU's exit or crash on stderr, and "P <what>" for [`phase`], so that a
+/// module has told an FMU's exit or crash on stderr, and `P <what>` for [`phase`], so that a
 /// process that ends with no chance to speak (SIGKILL, an `_exit` in a library's initializer)
 /// is still reported, and reported once.
 pub fn report_to(fd: libc::c_int) {

@@ -34,10 +34,10 @@ pub fn engine_speed_max() -> f64 {
 /// One second (one segment between two points) of the cycle beyond the car.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shortfall {
-    /// The segment [t0, t1] [s].
+    /// The segment [t0, t1] \[s\].
     pub t0: f64,
     pub t1: f64,
-    /// The power the cycle asks at the wheels and the most the car gives there [W] (at the
+    /// The power the cycle asks at the wheels and the most the car gives there \[W\] (at the
     /// end of the segment where the shortfall is larger).
     pub demand_w: f64,
     pub available_w: f64,
@@ -63,7 +63,7 @@ impl Capability {
     }
 
     /// The least force the cycle asks at the wheels at speed `v` [m/s] with acceleration `a`
-    /// [m/s²] [N].
+    /// [m/s²] \[N\].
     pub fn demand_force(&self, v: f64, a: f64) -> f64 {
         let d = &self.plant.driveline;
         let rolling = if v > 0.0 { d.mass * d.g * d.c_rr } else { 0.0 };
@@ -118,7 +118,7 @@ impl Capability {
         p.min(from_supply.max(0.0))
     }
 
-    /// The most the car gives at the wheels at speed `v` [m/s] [W].
+    /// The most the car gives at the wheels at speed `v` [m/s] \[W\].
     pub fn available_w(&self, v: f64) -> f64 {
         let d = &self.plant.driveline;
         let omega_wheel = v / d.r_wheel;
@@ -141,7 +141,7 @@ impl Capability {
         }
     }
 
-    /// The segments of the cycle `points` (time [s], speed [m/s]) beyond the car.
+    /// The segments of the cycle `points` (time \[s\], speed [m/s]) beyond the car.
     pub fn shortfalls(&self, points: &[(f64, f64)]) -> Vec<Shortfall> {
         points
             .windows(2)
@@ -163,7 +163,7 @@ impl Capability {
 }
 
 /// After a second beyond the car, the car is given this long to catch up before a speed error
-/// counts as its control's [s].
+/// counts as its control's \[s\].
 pub const CATCH_UP_MARGIN: f64 = 3.0;
 
 /// The plant components whose overrides the capability does not apply.
@@ -175,14 +175,14 @@ pub enum Beyond {
     /// Not computed (the reason).
     NotComputed(String),
     /// The seconds of the simulated cycle beyond the car, as ranges ("" for none) and in all
-    /// [s], and the largest speed error outside them (and `CATCH_UP_MARGIN` after) [km/h].
+    /// \[s\], and the largest speed error outside them (and `CATCH_UP_MARGIN` after) [km/h].
     Computed { ranges: String, seconds: f64, speed_error_max_kmh: f64 },
     #[default]
     NotAvailable,
 }
 
 impl Beyond {
-    /// The seconds of the cycle `points` (to `end` [s]) beyond the vehicle `cfg`, and the
+    /// The seconds of the cycle `points` (to `end` \[s\]) beyond the vehicle `cfg`, and the
     /// largest speed error of the recorded run (times `t`, speed `v`, demand `vd`, [m/s])
     /// outside them.
     pub fn of_run(cfg: &VehicleConfig, points: &[(f64, f64)], end: f64, t: &[f64], v: &[f64], vd: &[f64]) -> Beyond {
@@ -212,7 +212,7 @@ impl Beyond {
     }
 }
 
-/// Is time `t` within `margin` [s] after a shortfall (the car catches up after it)?
+/// Is time `t` within `margin` \[s\] after a shortfall (the car catches up after it)?
 pub fn near_shortfall(shortfalls: &[Shortfall], t: f64, margin: f64) -> bool {
     shortfalls.iter().any(|s| t >= s.t0 && t <= s.t1 + margin)
 }

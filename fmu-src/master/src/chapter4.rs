@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 /// The cycles of the all-strategies table.
 pub const CYCLES: [&str; 4] = ["NEDC", "US06", "UDDS", "WLTC3b"];
-/// The MPC prediction horizons of the table [s].
+/// The MPC prediction horizons of the table \[s\].
 pub const MPC_HORIZONS_S: [u32; 4] = [10, 30, 60, 120];
 /// SOC at the start, and the target at the end, of every run (4.4).
 pub const SOC_REF: f64 = 0.6;
@@ -59,16 +59,16 @@ impl EmModel {
 pub struct DpReference {
     pub em: EmModel,
     pub split: Split,
-    /// Distance of the quasi-static cycle [m].
+    /// Distance of the quasi-static cycle \[m\].
     pub distance_m: f64,
-    /// Fuel of the optimum from SOC_REF back to SOC_REF [l].
+    /// Fuel of the optimum from SOC_REF back to SOC_REF \[l\].
     pub fuel_l: f64,
     /// The optimum's marginal fuel of charge dJ/dSOC_end [l per unit SOC], by central
     /// difference of DP runs ending at SOC_REF ± 0.01 (one-sided, or a smaller step, where an
     /// end SOC cannot be reached): the price of a run's SOC deviation.
     pub fuel_per_soc: f64,
     /// Samples whose demand exceeds what ICE and EM give together (on the DP's grid), clipped
-    /// to it, and the energy not delivered [J].
+    /// to it, and the energy not delivered \[J\].
     pub clipped_samples: usize,
     pub clipped_energy_j: f64,
     pub seconds: f64,
@@ -269,7 +269,7 @@ pub struct Plan {
     pub label: String,
     pub schedule: PathBuf,
     pub split: Split,
-    /// Distance of the quasi-static cycle [m].
+    /// Distance of the quasi-static cycle \[m\].
     pub distance_m: f64,
     /// The optimizer's EM model, for the validation table.
     pub em_model: String,
@@ -332,7 +332,7 @@ pub struct StrategyRow {
     pub summary: Summary,
     /// l/10 km with the SOC change priced at the DP's marginal fuel of charge.
     pub corrected_l_per_10km: f64,
-    /// Policy evaluation time per call: median and maximum [s] (online policies).
+    /// Policy evaluation time per call: median and maximum \[s\] (online policies).
     pub policy_seconds: Option<(f64, f64)>,
 }
 
@@ -349,7 +349,7 @@ pub struct Validation {
     /// RMS and largest |SOC_sim − SOC_pred| at the sample instants.
     pub soc_rms: f64,
     pub soc_max: f64,
-    /// ICE work [J]: planned (Σ P_ice T_s) and delivered (∫ max(P_ice, 0) dt).
+    /// ICE work \[J\]: planned (Σ P_ice T_s) and delivered (∫ max(P_ice, 0) dt).
     pub ice_work_predicted_j: f64,
     pub ice_work_simulated_j: f64,
     /// The dynamic EM's energy efficiency motoring (∫P_mech / ∫P_elec where P_elec > 0) and
@@ -438,7 +438,7 @@ fn write_split(path: &Path, s: &Split) -> Result<(), String> {
     write_atomic(path, &String::from_utf8_lossy(&buf))
 }
 
-/// `cycle` cut at `stop` [s] as a `time_s,speed_kmh` CSV (the speed interpolated at `stop`).
+/// `cycle` cut at `stop` \[s\] as a `time_s,speed_kmh` CSV (the speed interpolated at `stop`).
 pub fn truncated_csv(cycle: &DriveCycle, stop: f64) -> String {
     let mut s = String::from("time_s,speed_kmh\n");
     for (t, v) in cycle.points().take_while(|(t, _)| *t < stop) {

@@ -19,7 +19,7 @@ pub fn positive(what: &str, x: f64) -> Result<f64, String> {
     if x.is_finite() && x > 0.0 { Ok(x) } else { Err(format!("{what} {x}: expected a finite number above 0")) }
 }
 
-/// The number of `step`s in `span` [s]: a whole number (to 1e-9 of a step) of at most
+/// The number of `step`s in `span` \[s\]: a whole number (to 1e-9 of a step) of at most
 /// `max_steps`. `what` names the span in errors ("the cycle's 10 s").
 pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps: u64) -> Result<u64, String> {
     let n = span / step;

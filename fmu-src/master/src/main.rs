@@ -26,7 +26,7 @@ struct Cli {
 /// How the co-simulation steps (shared by `simulate`, `reproduce` and `run`).
 #[derive(clap::Args, Clone)]
 struct StepArgs {
-    /// Communication step [s].
+    /// Communication step \[s\].
     #[arg(long, default_value_t = 1e-3)]
     step: f64,
     /// jacobi (one pass per step, as fmpy.ssp, libcosim and ecos: every output read at t, every
@@ -43,7 +43,7 @@ struct StepArgs {
     /// those fed by an output that depends on no input).
     #[arg(long)]
     extrapolate: bool,
-    /// Stop before the end of the cycle (or the system's stop time) [s].
+    /// Stop before the end of the cycle (or the system's stop time) \[s\].
     #[arg(long)]
     stop: Option<f64>,
     /// The most communication steps a run may take.
@@ -164,10 +164,10 @@ enum Command {
     Reference {
         #[command(flatten)]
         vehicle: VehicleArgs,
-        /// The fixed step [s].
+        /// The fixed step \[s\].
         #[arg(long, default_value_t = 1e-4)]
         dt: f64,
-        /// Stop before the end of the cycle [s].
+        /// Stop before the end of the cycle \[s\].
         #[arg(long)]
         stop: Option<f64>,
         /// The most steps the run may take.

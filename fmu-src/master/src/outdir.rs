@@ -78,7 +78,7 @@ pub fn signal_name(s: i32) -> String {
     }
 }
 
-/// The summary's line for a run that signal `sig` (its name) stopped at `end` of `planned` [s].
+/// The summary's line for a run that signal `sig` (its name) stopped at `end` of `planned` \[s\].
 pub fn interrupted_warning(sig: &str, end: f64, planned: f64) -> String {
     format!("WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there", secs(end), secs(planned))
 }

@@ -119,7 +119,7 @@ fn draw_panels(path: &Path, root: &Area, title: &str, x_label: &str, panels: &[(
     Ok(())
 }
 
-/// Engine operating points (speed [rpm], torque [N.m]) over a map of brake efficiency, with the
+/// Engine operating points (speed \[rpm\], torque [N.m]) over a map of brake efficiency, with the
 /// full-load curve. `map`: (rpm, N.m, efficiency) on a grid.
 pub fn operating_points(
     path: &Path,

@@ -32,7 +32,7 @@ fn em_limit_kmh(cycle: &str) -> f64 {
 /// Initial SOCs of the extra runs of each hybrid for the SOC-balanced figure.
 const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
 
-/// Fuel at zero SOC change, by the least-squares line of fuel [l] over the SOC change of runs
+/// Fuel at zero SOC change, by the least-squares line of fuel \[l\] over the SOC change of runs
 /// started at different SOCs (the regression of SAE J1711's charge-sustaining correction);
 /// `None` with fewer than two distinct SOC changes.
 pub fn soc_balanced_fuel(points: &[(f64, f64)]) -> Option<f64> {

@@ -40,13 +40,13 @@ pub const P_GENERATOR: &str = "generator.p_electric";
 pub struct GensetCost {
     /// Fuel per joule of the generator's electrical output [l/J].
     pub litres_per_joule: f64,
-    /// The time the genset ran at its operating point [s].
+    /// The time the genset ran at its operating point \[s\].
     pub seconds: f64,
 }
 
 /// The genset's cost over the recorded intervals whose both ends have the engine's power within
-/// [`POINT_BAND`] of `p_set` [W]: their fuel [l, cumulative `fuel`] over the generator's
-/// electrical output (trapezoidal, `p_generator` < 0 when generating [W]). None when the genset
+/// [`POINT_BAND`] of `p_set` \[W\]: their fuel [l, cumulative `fuel`] over the generator's
+/// electrical output (trapezoidal, `p_generator` < 0 when generating \[W\]). None when the genset
 /// never ran at its point or delivered nothing there.
 pub fn genset_cost(time: &[f64], fuel: &[f64], p_ice: &[f64], p_generator: &[f64], p_set: f64) -> Option<GensetCost> {
     let at_point = |p: f64| (p - p_set).abs() <= POINT_BAND * p_set;
@@ -63,7 +63,7 @@ pub fn genset_cost(time: &[f64], fuel: &[f64], p_ice: &[f64], p_generator: &[f64
     (joules > 0.0 && litres.is_finite()).then_some(GensetCost { litres_per_joule: litres / joules, seconds })
 }
 
-/// The series operating power of `cfg` [W]: its `controller.P_series` setting, or the vehicle's.
+/// The series operating power of `cfg` \[W\]: its `controller.P_series` setting, or the vehicle's.
 pub fn series_power(cfg: &VehicleConfig) -> f64 {
     use cosim::ssp::Value;
     cfg.overrides
@@ -77,7 +77,7 @@ pub fn series_power(cfg: &VehicleConfig) -> f64 {
         .unwrap_or(SERIES_P)
 }
 
-/// The pack's energy between SOC `from` and `to` [J] (positive when `to` > `from`): its charge
+/// The pack's energy between SOC `from` and `to` \[J\] (positive when `to` > `from`): its charge
 /// capacity times the module count times the module OCV integrated over SOC (the built-in NiMH
 /// curve; eq. 2.16's source voltage), from the Battery's defaults with the run's settings of
 /// `battery.Q_max` and `battery.n_modules`.
@@ -101,7 +101,7 @@ pub fn pack_energy(cfg: &VehicleConfig, from: f64, to: f64) -> Result<f64, Strin
     Ok(p.capacity_ah * 3600.0 * f64::from(p.n_modules) * integral)
 }
 
-/// The fuel [l] of a series run corrected to its start SOC: `fuel_l` plus the genset's cost of
+/// The fuel \[l\] of a series run corrected to its start SOC: `fuel_l` plus the genset's cost of
 /// the pack energy from `soc_end` back to `soc_start`. None when the results lack a column it
 /// reads or the genset never ran at its operating point (no measured cost).
 pub fn corrected_fuel(cfg: &VehicleConfig, r: &Results, fuel_l: f64, soc_start: f64, soc_end: f64) -> Result<Option<f64>, String> {

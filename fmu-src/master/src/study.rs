@@ -111,9 +111,9 @@ pub struct Summary {
     pub vehicle: String,
     pub strategy: String,
     pub cycle: String,
-    /// The distance driven [km] (the Driveline's `distance` at the end of the run).
+    /// The distance driven \[km\] (the Driveline's `distance` at the end of the run).
     pub distance_km: f64,
-    /// The cycle's distance over the simulated interval, 0 to [`Summary::end_time_s`] [km].
+    /// The cycle's distance over the simulated interval, 0 to [`Summary::end_time_s`] \[km\].
     pub cycle_distance_km: f64,
     pub fuel_l: f64,
     /// Fuel per the distance driven [l/10 km].
@@ -130,17 +130,17 @@ pub struct Summary {
     /// maximum magnitude [km/h].
     pub speed_error_rms_kmh: f64,
     pub speed_error_max_kmh: f64,
-    /// Time outside the EPA band (±2 mph, ±1 s) [s], see [`crate::trace`].
+    /// Time outside the EPA band (±2 mph, ±1 s) \[s\], see [`crate::trace`].
     pub time_outside_band_s: f64,
     /// The Driveline's energy balance.
     pub energy_audit: EnergyAudit,
-    /// Where the run ended [s], and where it was to end (the cycle's end or `--stop`).
+    /// Where the run ended \[s\], and where it was to end (the cycle's end or `--stop`).
     pub end_time_s: f64,
     pub planned_end_s: f64,
-    /// The first stranding, if the car stranded, and the time spent stranded in all [s].
+    /// The first stranding, if the car stranded, and the time spent stranded in all \[s\].
     pub stranding: Option<Stranding>,
     pub stranded_s: f64,
-    /// The communication step of the run [s].
+    /// The communication step of the run \[s\].
     pub step_s: f64,
     /// The signal that stopped the run at [`Summary::end_time_s`], if one did.
     pub interrupted: Option<String>,
@@ -149,14 +149,14 @@ pub struct Summary {
     pub beyond: Beyond,
 }
 
-/// The largest communication step the vehicles are validated at [s]: their
+/// The largest communication step the vehicles are validated at \[s\]: their
 /// controllers' loops (the genset speed loop at about 30 rad/s, the driver at 5.6 rad/s, the
 /// engine's launch speed) and the slipping clutch's lock-up are resolved at 1 ms and agree with
 /// the monolithic reference there (`hev reproduce convergence`); above 10 ms the fuel figures
 /// move by tens of per cent.
 pub const VALIDATED_STEP: f64 = 0.01;
 
-/// A car that has moved less than this [km] (1 mm) has not moved: the distance a cycle that
+/// A car that has moved less than this \[km\] (1 mm) has not moved: the distance a cycle that
 /// stands still asks.
 pub const STANDSTILL_DISTANCE_KM: f64 = 1e-6;
 
@@ -546,7 +546,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
 /// What [`plan`] found a run to be.
 pub struct Plan {
     pub cycle: DriveCycle,
-    /// The run's end [s] (a whole number of steps) and its number of steps.
+    /// The run's end \[s\] (a whole number of steps) and its number of steps.
     pub stop: f64,
     pub steps: u64,
     /// A row every so many steps.
@@ -589,7 +589,7 @@ fn numbers(opts: &SimOptions) -> Result<(f64, u64), String> {
 /// What [`timing`] found a run's time axis to be.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Timing {
-    /// The run's end [s] (a whole number of steps) and its number of steps.
+    /// The run's end \[s\] (a whole number of steps) and its number of steps.
     pub stop: f64,
     pub steps: u64,
     /// A row every so many steps.
@@ -663,7 +663,7 @@ pub fn recorded_with_energy(cfg: &VehicleConfig, system: &cosim::ssp::System, lo
 /// The component whose energy outputs the audit reads.
 const DRIVELINE: &str = "driveline";
 
-/// The summary of the recorded run `r`, planned to end at `planned_end` [s]; `energy` are the
+/// The summary of the recorded run `r`, planned to end at `planned_end` \[s\]; `energy` are the
 /// Driveline's energy outputs (recorded as `driveline.<name>`).
 pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &StrandWatch, planned_end: f64, energy: &[String]) -> Result<Summary, String> {
     let need = |n: &str| r.last(n).ok_or_else(|| format!("the results have no column {n}"));

@@ -5,7 +5,7 @@
 //! runs itself as a child and the parent, which loads no FMU, reports how the child ended and
 //! what it was doing.
 //!
-//! The child reports on a pipe (descriptor [`FD`]): "P <what>" at each phase (loading an FMU's
+//! The child reports on a pipe (descriptor `FD`, 3): `P <what>` at each phase (loading an FMU's
 //! library, stepping), "T" when the guard has told an exit or crash itself, "D" when `hev` ends
 //! normally, whatever its status. The parent forwards SIGINT, SIGTERM, SIGHUP and SIGQUIT to the
 //! child (which runs in its own process group, so a terminal's Ctrl-C reaches it once, through

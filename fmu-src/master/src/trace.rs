@@ -29,14 +29,14 @@ pub const DISTANCE_TOLERANCE: f64 = 1e-3;
 pub const ENERGY_AUDIT_TOLERANCE: f64 = 2e-3;
 /// The EPA band's speed half-width (SAE J2951): 2 mph [m/s].
 pub const EPA_BAND_SPEED: f64 = 2.0 * 0.44704;
-/// The EPA band's time half-width (SAE J2951) [s].
+/// The EPA band's time half-width (SAE J2951) \[s\].
 pub const EPA_BAND_TIME: f64 = 1.0;
 /// Below this speed the car counts as standing still [m/s] (the speed of a car that has
 /// stopped, well below any cycle's creeping speed).
 pub const STANDSTILL_SPEED: f64 = 0.1;
 /// Above this demanded speed the cycle asks for motion [m/s] (3.6 km/h: a launch is under way).
 pub const MOTION_DEMAND: f64 = 1.0;
-/// Standing still while the cycle demands motion this long [s] is stranding: longer than any
+/// Standing still while the cycle demands motion this long \[s\] is stranding: longer than any
 /// launch lag of a car that can still launch (a slow launch reaches 0.1 m/s within a second or
 /// two of the demand passing 1 m/s).
 pub const STRAND_SECONDS: f64 = 5.0;
@@ -127,7 +127,7 @@ fn window_min_max(t: &[f64], x: &[f64], w: f64) -> Vec<(f64, f64)> {
     out
 }
 
-/// Time [s] the speed `v` spends outside the EPA band around `v_demand` (see the module's
+/// Time \[s\] the speed `v` spends outside the EPA band around `v_demand` (see the module's
 /// documentation), on a trace recorded at the increasing times `t`.
 pub fn time_outside_band(t: &[f64], v: &[f64], v_demand: &[f64]) -> f64 {
     let n = t.len().min(v.len()).min(v_demand.len());
@@ -140,7 +140,7 @@ pub fn time_outside_band(t: &[f64], v: &[f64], v_demand: &[f64]) -> f64 {
         .fold(0.0, |sum, i| sum + 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]))
 }
 
-/// The distance [m] of a piecewise-linear trace of `(time, speed)` points from its first point
+/// The distance \[m\] of a piecewise-linear trace of `(time, speed)` points from its first point
 /// to `until` (speed held after the last point).
 pub fn distance_until(points: impl IntoIterator<Item = (f64, f64)>, until: f64) -> f64 {
     let mut d = 0.0;
@@ -167,7 +167,7 @@ pub fn distance_until(points: impl IntoIterator<Item = (f64, f64)>, until: f64) 
 /// The Driveline's energy balance over a run.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EnergyAudit {
-    /// (work in − change of stored energy − energy absorbed) / work in, with the work in [J].
+    /// (work in − change of stored energy − energy absorbed) / work in, with the work in \[J\].
     Residual { relative: f64, work_in_j: f64 },
     /// Why there is no residual.
     NotAvailable(String),
@@ -234,7 +234,7 @@ pub struct StrandWatch {
 }
 
 impl StrandWatch {
-    /// One recorded point: time [s], vehicle speed and demanded speed [m/s].
+    /// One recorded point: time \[s\], vehicle speed and demanded speed [m/s].
     pub fn observe(&mut self, t: f64, v: f64, v_demand: f64) {
         if v < STANDSTILL_SPEED && v_demand > MOTION_DEMAND {
             let since = *self.spell.get_or_insert(t);
@@ -253,7 +253,7 @@ impl StrandWatch {
         }
     }
 
-    /// Total time [s] spent in strandings (spells of at least [`STRAND_SECONDS`]), up to the
+    /// Total time \[s\] spent in strandings (spells of at least [`STRAND_SECONDS`]), up to the
     /// last point observed.
     pub fn stranded_s(&self) -> f64 {
         let open = self.spell.map_or(0.0, |since| if self.last_t - since >= STRAND_SECONDS - 1e-9 { self.last_t - since } else { 0.0 });

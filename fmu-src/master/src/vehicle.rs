@@ -9,7 +9,7 @@
 use cosim::ssp::{Component, Connection, System, Value};
 use hev_physics::electric_machine::ElectricMachineParameters;
 
-/// Series genset power [W]: 12 kW on the 1.15 L engine's optimal operating line
+/// Series genset power \[W\]: 12 kW on the 1.15 L engine's optimal operating line
 /// (`hev_physics::engine::OperatingLine`) is 1260 rpm and 91 N·m at 243 g/kWh (brake efficiency
 /// 0.337; the line is nearly flat, 242–245 g/kWh, from 10 to 25 kW, whereas the former 8 kW at
 /// 4000 rpm was 411 g/kWh). 12 kW mechanical gives about 10 kW into the battery through the
@@ -199,7 +199,7 @@ impl Topology {
         }
     }
 
-    /// Engine displacement [L]: 1.15 L in the hybrids, 2.3 L in the reference car (thesis 3.2, 3.3).
+    /// Engine displacement \[L\]: 1.15 L in the hybrids, 2.3 L in the reference car (thesis 3.2, 3.3).
     pub fn displacement_l(self) -> f64 {
         match self {
             Topology::Conventional => 2.3,

@@ -113,10 +113,10 @@ pub enum FuelCurve {
 #[derive(Debug, Clone, PartialEq)]
 pub struct AccurateModel {
     pub ts: f64,
-    /// Source voltage U [V] (the thesis's constant 273.6 V).
+    /// Source voltage U \[V\] (the thesis's constant 273.6 V).
     pub u: f64,
     pub capacity_ah: f64,
-    /// Pack resistance [Ω] while discharging / charging.
+    /// Pack resistance \[Ω\] while discharging / charging.
     pub r_discharge: f64,
     pub r_charge: f64,
     pub eta_em: f64,
@@ -126,9 +126,9 @@ pub struct AccurateModel {
     pub soc_max: f64,
     pub soc_start: f64,
     pub p_ice_max: f64,
-    /// Fuel [l/s] over P_ice [W] along the optimal operating line.
+    /// Fuel [l/s] over P_ice \[W\] along the optimal operating line.
     pub line: Table1D,
-    /// Engine speed [rad/s] over P_ice [W] along the same line.
+    /// Engine speed [rad/s] over P_ice \[W\] along the same line.
     pub line_omega: Table1D,
     /// Its lower convex hull, simplified to within [`HULL_TOL_L_PER_S`].
     pub hull: Vec<Affine>,
@@ -190,7 +190,7 @@ impl AccurateModel {
         self.current(self.terminal_power(p_em)).map_or(f64::INFINITY, |i| self.u * i)
     }
 
-    /// The most ICE power on the operating line at an engine speed of at most `omega` [W]
+    /// The most ICE power on the operating line at an engine speed of at most `omega` \[W\]
     /// (the line's speed grows with its power; 0 below its lowest speed).
     pub fn line_power_at_speed(&self, omega: f64) -> f64 {
         let (x, y) = (self.line_omega.x(), self.line_omega.y());
@@ -208,7 +208,7 @@ impl AccurateModel {
         best.min(self.p_ice_max)
     }
 
-    /// The most propulsion power the ICE and the EM give together [W].
+    /// The most propulsion power the ICE and the EM give together \[W\].
     pub fn max_propulsion_power(&self) -> f64 {
         self.p_ice_max + self.em_range().1
     }

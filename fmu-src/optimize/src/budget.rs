@@ -83,7 +83,7 @@ pub enum Outcome {
     /// The structure gives no unique answer here; solve the general program.
     Delegate(&'static str),
     /// The window must spend more charge than it can use (μ* = 0): its optimum is not unique
-    /// (where the surplus is burnt), but its first element is (see [`waste`]).
+    /// (where the surplus is burnt), but its first element is (see `waste`).
     First { p_ice: f64, p_em: f64, p_brake: f64 },
 }
 
@@ -114,11 +114,11 @@ fn waste(w: &Window, b: f64) -> Outcome {
 #[derive(Debug, Clone)]
 pub struct BudgetSolution {
     pub split: Split,
-    /// Battery power per sample [W] (on the exact curve).
+    /// Battery power per sample \[W\] (on the exact curve).
     pub p_batt: Vec<f64>,
     /// The budget's multiplier μ* [l/J of battery energy].
     pub mu: f64,
-    /// The dual bound D(μ*) [l] (the Lagrangian's minimum): fuel − dual is the duality gap.
+    /// The dual bound D(μ*) \[l\] (the Lagrangian's minimum): fuel − dual is the duality gap.
     pub dual: f64,
     /// Root-find iterations.
     pub iterations: u32,

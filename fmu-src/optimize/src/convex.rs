@@ -28,7 +28,7 @@ pub struct AccurateSolution {
     pub split: Split,
     pub lp: AccurateLp,
     pub solution: LpSolution,
-    /// The battery power of the LP [W] (≥ the exact curve; equal where it matters).
+    /// The battery power of the LP \[W\] (≥ the exact curve; equal where it matters).
     pub p_batt: Vec<f64>,
 }
 
@@ -38,7 +38,7 @@ impl AccurateSolution {
     }
 }
 
-/// Solves the accurate convex problem on `p_prop` [W] from `soc0` to `soc_end`, with
+/// Solves the accurate convex problem on `p_prop` \[W\] from `soc0` to `soc_end`, with
 /// `n_tangents` tangents per side for the battery curve. The split's fuel is the hull fuel of
 /// its P_ice, its SOC the LP's (P_batt from the LP).
 pub fn solve_interval(m: &AccurateModel, p_prop: &[f64], soc0: f64, soc_end: f64, n_tangents: usize) -> Result<AccurateSolution, String> {

@@ -48,7 +48,7 @@ pub fn max_em_power_on_grid_at(plant: &dyn Plant, k: usize, delta: f64) -> Optio
     plant.em_for_battery_power_at(k, steps * delta * plant.energy_capacity() / plant.ts())
 }
 
-/// Solves min Σ fuel over `p_prop` [W] from `soc0` back to `soc_end` (both put on the grid
+/// Solves min Σ fuel over `p_prop` \[W\] from `soc0` back to `soc_end` (both put on the grid
 /// as the nearest point to `soc0` + m δ).
 pub fn solve(plant: &dyn Plant, p_prop: &[f64], soc0: f64, soc_end: f64, grid: DpGrid) -> Result<DpResult, String> {
     let n = p_prop.len();

@@ -7,7 +7,7 @@
 use crate::model::Split;
 use crate::plant::Plant;
 
-/// The powers of one sample [W] (eq. 4.1: p_prop = p_ice + p_em + p_brake).
+/// The powers of one sample \[W\] (eq. 4.1: p_prop = p_ice + p_em + p_brake).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PowerSplit {
     pub p_ice: f64,
@@ -38,7 +38,7 @@ impl<P: Plant> Ecms<P> {
     }
 }
 
-/// The ECMS split for a demand [W] at a SOC. Candidates: a uniform grid over the EM range and
+/// The ECMS split for a demand \[W\] at a SOC. Candidates: a uniform grid over the EM range and
 /// the kinks of H (0, the limits, pure electric, the ICE at its limit); a candidate that
 /// would leave the SOC window or overload the ICE is skipped; P_em = 0 with the ICE at
 /// max(P_prop, 0) is the fallback. A non-finite demand or SOC gives the all-zero split (no

@@ -12,7 +12,7 @@
 
 use crate::model::{LinearProblem, Split};
 
-/// The optimal fuel [l] of one interval and an optimal split, assuming the SOC bounds do not
+/// The optimal fuel \[l\] of one interval and an optimal split, assuming the SOC bounds do not
 /// bind; `None` if they do on the split constructed here (then the formula is only a bound).
 pub fn optimal_interval(pb: &LinearProblem, p_prop: &[f64], soc0: f64) -> Option<Split> {
     let recoverable: f64 = p_prop.iter().map(|&p| (-p).max(0.0).min(-pb.p_em_min)).sum();

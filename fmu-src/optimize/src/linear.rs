@@ -1,10 +1,10 @@
 //! The thesis's optimization (Table 4.1) as a linear program, solved with Clarabel, and the
 //! horizon study of Table 4.2.
 //!
-//! Variables per sample k of an interval of n samples: P_ice[k], P_em[k], and SOC[0..=n].
+//! Variables per sample k of an interval of n samples: P_ice\[k\], P_em\[k\], and SOC[0..=n].
 //! P_brake = P_prop − P_ice − P_em (eq. 4.1) is eliminated; P_brake ≤ 0 becomes
-//! P_ice + P_em ≥ P_prop. Objective: T_s Σ ψ(P_ice[k]) (eqs. 4.7, 4.8, 4.10); SOC dynamics
-//! (4.3 with 4.9); SOC[n] = SOC[0] = SOC_start (4.4); the bounds of Table 4.1.
+//! P_ice + P_em ≥ P_prop. Objective: T_s Σ ψ(P_ice\[k\]) (eqs. 4.7, 4.8, 4.10); SOC dynamics
+//! (4.3 with 4.9); SOC\[n\] = SOC\[0\] = SOC_start (4.4); the bounds of Table 4.1.
 //! Internally powers are in kW, SOC in percent and fuel in ml, so that the LP is well scaled.
 
 use crate::lp::{Certificate, Lp, LpSolution};
@@ -15,7 +15,7 @@ use crate::model::{LinearProblem, PowerDemand, Split};
 pub struct IntervalLp {
     pub lp: Lp,
     pub n: usize,
-    /// The constant part of the objective [ml] (n T_s ψ0).
+    /// The constant part of the objective \[ml\] (n T_s ψ0).
     pub constant_ml: f64,
 }
 
@@ -31,7 +31,7 @@ impl IntervalLp {
     }
 }
 
-/// Builds the LP of Table 4.1 for `p_prop` [W] from `soc0` to `soc_end`.
+/// Builds the LP of Table 4.1 for `p_prop` \[W\] from `soc0` to `soc_end`.
 pub fn build(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> IntervalLp {
     let n = p_prop.len();
     let mut lp = Lp::new(3 * n + 1);
@@ -154,7 +154,7 @@ pub fn split_with_horizon(pb: &LinearProblem, demand: &PowerDemand, horizon: usi
     Ok(split)
 }
 
-/// Table 4.2 of the thesis: (PH [s], FC [l/10 km], I [%]).
+/// Table 4.2 of the thesis: (PH \[s\], FC [l/10 km], I [%]).
 pub const THESIS_TABLE_4_2: [(u32, f64, f64); 9] = [
     (0, 0.593, 0.0),
     (10, 0.582, 1.9),
@@ -170,9 +170,9 @@ pub const THESIS_TABLE_4_2: [(u32, f64, f64); 9] = [
 /// One row of our Table 4.2.
 #[derive(Debug, Clone)]
 pub struct HorizonRow {
-    /// The thesis's horizon label [s].
+    /// The thesis's horizon label \[s\].
     pub ph_label: u32,
-    /// The horizon actually used [samples] (1200 s on the 1180 s NEDC is the whole cycle).
+    /// The horizon actually used \[samples\] (1200 s on the 1180 s NEDC is the whole cycle).
     pub horizon: usize,
     pub fuel_l: f64,
     pub fc_l_per_10km: f64,

@@ -366,7 +366,7 @@ fn max_step(v: &[f64], dv: &[f64]) -> f64 {
 }
 
 /// Solves the LP of `linear::build(pb, p_prop, soc0, soc_end)`; the solution in that LP's
-/// variable and row layout (x: P_ice, P_em [kW], SOC [%]; z: its rows' duals).
+/// variable and row layout (x: P_ice, P_em \[kW\], SOC [%]; z: its rows' duals).
 pub fn solve(pb: &LinearProblem, p_prop: &[f64], soc0: f64, soc_end: f64) -> Result<LpSolution, String> {
     let start = std::time::Instant::now();
     let n = p_prop.len();

@@ -35,12 +35,12 @@ use hev_physics::electric_machine::ElectricMachineParameters;
 pub struct MachinePlant {
     pub base: AccurateModel,
     /// The EM (the ElectricMachine's parameters): its field-weakened k_eff(ω) [V·s/rad], R_em
-    /// [Ω] and the inverter's rated current limits at each speed.
+    /// \[Ω\] and the inverter's rated current limits at each speed.
     pub em: ElectricMachineParameters,
     /// EM speed per sample [rad/s]; 0 where the EM is not coupled (standstill, or declutched
     /// above `v_em_disengage`): no EM power there.
     pub omega: Vec<f64>,
-    /// The ICE's power limit per sample [W]: the Controller launches on the EM while the CVT
+    /// The ICE's power limit per sample \[W\]: the Controller launches on the EM while the CVT
     /// at `G_ice_max` cannot bring the engine to its operating-line speed for the power
     /// (G_ice_max G_f ω_wheel < ω_line(P_ice)), so the ICE gives at most the line's power at
     /// that reachable speed (nothing below about 8 km/h, the line's 1000 rpm at G_ice_max).
@@ -88,7 +88,7 @@ impl MachinePlant {
         (w > 1e-9).then(|| self.em.resistance / (self.em.k_eff(w) * w).powi(2))
     }
 
-    /// The most propulsion power the ICE and the EM give together at sample k [W].
+    /// The most propulsion power the ICE and the EM give together at sample k \[W\].
     pub fn max_propulsion_at(&self, k: usize) -> f64 {
         self.p_ice_max_at(k) + self.p_em_range_at(k).1
     }
@@ -97,7 +97,7 @@ impl MachinePlant {
         self.omega.get(k).copied().unwrap_or(0.0)
     }
 
-    /// The machine current range at sample k [A]: the inverter's rated limits at the speed,
+    /// The machine current range at sample k \[A\]: the inverter's rated limits at the speed,
     /// the voltage limit k_eff ω + R i ≤ U, and none at standstill.
     pub fn current_range(&self, k: usize) -> (f64, f64) {
         let w = self.omega_at(k);
@@ -109,7 +109,7 @@ impl MachinePlant {
         (-lim.negative, hi)
     }
 
-    /// Terminal power [W] for shaft power `p_em` at sample k (`None` outside the current range).
+    /// Terminal power \[W\] for shaft power `p_em` at sample k (`None` outside the current range).
     pub fn terminal_power_at(&self, k: usize, p_em: f64) -> Option<f64> {
         let w = self.omega_at(k);
         let (lo, hi) = self.current_range(k);

@@ -5,11 +5,11 @@ use hev_physics::battery::BatteryParameters;
 use hev_physics::cycle::DriveCycle;
 use hev_physics::driveline::DrivelineParameters;
 
-/// Nominal voltage of one NiMH module [V] (Prius NHW11: 38 × 7.2 V = 273.6 V, the thesis's
+/// Nominal voltage of one NiMH module \[V\] (Prius NHW11: 38 × 7.2 V = 273.6 V, the thesis's
 /// U_max and its constant U_em of chapter 4).
 pub const MODULE_NOMINAL_V: f64 = 7.2;
 
-/// The thesis's linearised fuel model, eq. 4.7: ψ = 10⁻³ (0.1026 + 0.0001 P_ice[W]) l/s.
+/// The thesis's linearised fuel model, eq. 4.7: ψ = 10⁻³ (0.1026 + 0.0001 P_ice\[W\]) l/s.
 pub const PSI0_L_PER_S: f64 = 0.1026e-3;
 /// Slope of eq. 4.7 [l/J].
 pub const PSI1_L_PER_J: f64 = 1e-7;
@@ -38,13 +38,13 @@ impl Default for Vehicle {
 /// The cycle sampled for the optimization: P_prop per sample interval and the distance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PowerDemand {
-    /// Sample time T_s [s].
+    /// Sample time T_s \[s\].
     pub ts: f64,
-    /// P_prop[k] [W] over the interval [k T_s, (k+1) T_s].
+    /// P_prop\[k\] \[W\] over the interval [k T_s, (k+1) T_s].
     pub p_prop: Vec<f64>,
     /// Mean speed over each interval [m/s].
     pub v_mean: Vec<f64>,
-    /// Distance [m].
+    /// Distance \[m\].
     pub distance: f64,
 }
 
@@ -84,14 +84,14 @@ impl PowerDemand {
         PowerDemand { ts: self.ts, p_prop: self.p_prop[a..b].to_vec(), distance: v_mean.iter().sum::<f64>() * self.ts, v_mean }
     }
 
-    /// The demand limited to `p_max` [W], the most the powertrain can deliver (US06 asks more
+    /// The demand limited to `p_max` \[W\], the most the powertrain can deliver (US06 asks more
     /// of the 1.15 L parallel car than its ICE and EM together give): the clipped demand, the
-    /// number of samples clipped and the propulsion energy not delivered [J].
+    /// number of samples clipped and the propulsion energy not delivered \[J\].
     pub fn clipped(&self, p_max: f64) -> (PowerDemand, usize, f64) {
         self.clipped_by(|_| p_max)
     }
 
-    /// [`PowerDemand::clipped`] with a limit per sample, `p_max(k)` [W].
+    /// [`PowerDemand::clipped`] with a limit per sample, `p_max(k)` \[W\].
     pub fn clipped_by(&self, p_max: impl Fn(usize) -> f64) -> (PowerDemand, usize, f64) {
         let mut d = self.clone();
         let (mut n, mut e) = (0, 0.0);
@@ -131,7 +131,7 @@ impl PowerDemand {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearProblem {
     pub ts: f64,
-    /// Q_max U_em [J].
+    /// Q_max U_em \[J\].
     pub energy_capacity: f64,
     pub eta_em: f64,
     pub p_ice_max: f64,
@@ -168,18 +168,18 @@ impl LinearProblem {
         }
     }
 
-    /// SOC change over one sample for an EM power [W] (eq. 4.3 discretised with 4.9).
+    /// SOC change over one sample for an EM power \[W\] (eq. 4.3 discretised with 4.9).
     pub fn dsoc(&self, p_em: f64) -> f64 {
         -self.ts * p_em / (self.eta_em * self.energy_capacity)
     }
 
-    /// Fuel of one sample [l] (eqs. 4.7, 4.10).
+    /// Fuel of one sample \[l\] (eqs. 4.7, 4.10).
     pub fn fuel(&self, p_ice: f64) -> f64 {
         self.ts * (self.psi0 + self.psi1 * p_ice)
     }
 }
 
-/// The powers a split schedule may hold, from the ratings of the car that replays it [W]. A
+/// The powers a split schedule may hold, from the ratings of the car that replays it \[W\]. A
 /// plan may ask more than the machines give (the replay saturates as the car would: on US06
 /// the thesis's demand reaches 90 kW of an 86.5 kW powertrain), but not more than
 /// [`SplitBounds::MARGIN`] times their ratings: such a schedule was not made for this car, or
@@ -224,7 +224,7 @@ pub struct Split {
     pub p_brake: Vec<f64>,
     /// SOC at the sample instants, one more than the powers.
     pub soc: Vec<f64>,
-    /// Fuel [l].
+    /// Fuel \[l\].
     pub fuel: f64,
 }
 

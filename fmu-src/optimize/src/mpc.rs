@@ -106,7 +106,7 @@ pub fn mpc_step_machine_with(mp: &MachinePlant, k: usize, p_ahead: &[f64], soc: 
     Ok((u, t.elapsed().as_secs_f64()))
 }
 
-/// A closed-loop MPC run: the split, and the solve time of every step [s].
+/// A closed-loop MPC run: the split, and the solve time of every step \[s\].
 #[derive(Debug, Clone)]
 pub struct MpcRun {
     pub split: Split,

@@ -29,7 +29,7 @@ pub enum Kind {
 pub struct OnlinePolicy {
     pub kind: Kind,
     pub demand: PowerDemand,
-    /// Start time of the cycle [s] (sample k covers [t0 + k T_s, t0 + (k+1) T_s]).
+    /// Start time of the cycle \[s\] (sample k covers [t0 + k T_s, t0 + (k+1) T_s]).
     pub t0: f64,
     pub soc_ref: f64,
     ecms: Ecms<AccurateModel>,
@@ -117,7 +117,7 @@ impl PowerSplitPolicy for OnlinePolicy {
 #[derive(Debug, Clone)]
 pub struct SchedulePolicy {
     pub schedule: Split,
-    /// Time of the schedule's first sample [s] (the cycle's start).
+    /// Time of the schedule's first sample \[s\] (the cycle's start).
     pub t0: f64,
 }
 

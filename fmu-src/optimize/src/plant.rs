@@ -6,13 +6,13 @@ use crate::model::LinearProblem;
 /// A quasi-static plant on the sample grid. Powers in W, fuel in l, SOC as a fraction.
 pub trait Plant {
     fn ts(&self) -> f64;
-    /// Q_max U [J]: SOC changes by −T_s P_batt / capacity over a sample.
+    /// Q_max U \[J\]: SOC changes by −T_s P_batt / capacity over a sample.
     fn energy_capacity(&self) -> f64;
-    /// Allowed EM (mechanical) power range [W].
+    /// Allowed EM (mechanical) power range \[W\].
     fn p_em_range(&self) -> (f64, f64);
     fn p_ice_max(&self) -> f64;
     fn soc_range(&self) -> (f64, f64);
-    /// Battery (internal, SOC-changing) power for an EM power [W].
+    /// Battery (internal, SOC-changing) power for an EM power \[W\].
     fn battery_power(&self, p_em: f64) -> f64;
     /// The EM power whose battery power is `p_batt` (inverse of [`Plant::battery_power`]),
     /// `None` outside the allowed range.
@@ -46,7 +46,7 @@ pub trait Plant {
         -self.ts() * self.battery_power(p_em) / self.energy_capacity()
     }
 
-    /// One sample: (P_ice, P_brake, fuel [l]) for a demand and an EM power (eq. 4.1 with
+    /// One sample: (P_ice, P_brake, fuel \[l\]) for a demand and an EM power (eq. 4.1 with
     /// P_ice ≥ 0, P_brake ≤ 0), `None` if the ICE cannot supply the rest.
     fn step(&self, p_prop: f64, p_em: f64) -> Option<(f64, f64, f64)> {
         self.step_at(0, p_prop, p_em)

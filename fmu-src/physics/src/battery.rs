@@ -50,11 +50,11 @@ pub struct BatteryParameters {
     /// Q_max [A·h].
     pub capacity_ah: f64,
     pub n_modules: u32,
-    /// Internal resistance per module while discharging [Ω].
+    /// Internal resistance per module while discharging \[Ω\].
     pub r_module_discharge: f64,
-    /// Internal resistance per module while charging [Ω].
+    /// Internal resistance per module while charging \[Ω\].
     pub r_module_charge: f64,
-    /// BMS current limits [A], both positive numbers.
+    /// BMS current limits \[A\], both positive numbers.
     pub i_discharge_max: f64,
     pub i_charge_max: f64,
     /// BMS state-of-charge window.
@@ -119,14 +119,14 @@ impl BatteryParameters {
 /// What happened during one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct BatteryStep {
-    /// The current the pack accepted [A] (after the current limits), until `cut_after`.
+    /// The current the pack accepted \[A\] (after the current limits), until `cut_after`.
     pub current: f64,
-    /// If the SOC reached its limit inside the step: the time [s] from the step start at which
+    /// If the SOC reached its limit inside the step: the time \[s\] from the step start at which
     /// the current stopped.
     pub cut_after: Option<f64>,
-    /// Energy delivered at the terminals during the step [J] (negative while charging).
+    /// Energy delivered at the terminals during the step \[J\] (negative while charging).
     pub terminal_energy: f64,
-    /// Energy dissipated in the internal resistance [J].
+    /// Energy dissipated in the internal resistance \[J\].
     pub loss_energy: f64,
 }
 
@@ -155,22 +155,22 @@ impl Battery {
         f64::from(self.p.n_modules)
     }
 
-    /// Pack open-circuit voltage [V].
+    /// Pack open-circuit voltage \[V\].
     pub fn ocv(&self) -> f64 {
         self.n() * self.ocv_module.eval(self.soc)
     }
 
-    /// Pack internal resistance for a current [Ω].
+    /// Pack internal resistance for a current \[Ω\].
     pub fn resistance(&self, current: f64) -> f64 {
         self.n() * if current >= 0.0 { self.p.r_module_discharge } else { self.p.r_module_charge }
     }
 
-    /// The discharge current the BMS allows now [A] (0 at or below SOC_min).
+    /// The discharge current the BMS allows now \[A\] (0 at or below SOC_min).
     pub fn discharge_available(&self) -> f64 {
         if self.soc <= self.p.soc_min { 0.0 } else { self.p.i_discharge_max }
     }
 
-    /// The charge current the BMS allows now [A], as a positive number (0 at or above SOC_max).
+    /// The charge current the BMS allows now \[A\], as a positive number (0 at or above SOC_max).
     pub fn charge_available(&self) -> f64 {
         if self.soc >= self.p.soc_max { 0.0 } else { self.p.i_charge_max }
     }
@@ -180,7 +180,7 @@ impl Battery {
         demanded.clamp(-self.charge_available(), self.discharge_available())
     }
 
-    /// Terminal voltage for a current flowing now [V].
+    /// Terminal voltage for a current flowing now \[V\].
     pub fn terminal_voltage(&self, current: f64) -> f64 {
         self.ocv() - self.resistance(current) * current
     }

@@ -5,7 +5,7 @@
 use std::io::Read as _;
 use std::path::Path;
 
-/// The largest table read [bytes]: a 1 Hz cycle of a whole day is about 1 MB.
+/// The largest table read \[bytes\]: a 1 Hz cycle of a whole day is about 1 MB.
 pub const MAX_TABLE_BYTES: u64 = 64 << 20;
 
 /// What a path is, for messages: "a regular file", "a named pipe", "a folder".

@@ -69,7 +69,7 @@ impl DriveCycle {
         Ok(DriveCycle { name, time, speed })
     }
 
-    /// The shortest interval between two points [s] (the cycle's resolution).
+    /// The shortest interval between two points \[s\] (the cycle's resolution).
     pub fn resolution(&self) -> f64 {
         self.time.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min)
     }
@@ -100,7 +100,7 @@ impl DriveCycle {
         self.speed[i] + w * (self.speed[i + 1] - self.speed[i])
     }
 
-    /// Distance of the whole cycle [m] (exact for the piecewise-linear trace).
+    /// Distance of the whole cycle \[m\] (exact for the piecewise-linear trace).
     pub fn distance(&self) -> f64 {
         self.time.windows(2).zip(self.speed.windows(2)).map(|(t, v)| 0.5 * (v[0] + v[1]) * (t[1] - t[0])).sum()
     }

@@ -14,7 +14,7 @@
 //!
 //! The ICE clutch (parallel, conventional) is a friction clutch with a torque capacity set by
 //! its input (`clutch_ice_engagement · T_clutch_max`): open, slipping or locked, with lock-up
-//! and break-away (module [`clutch`]). Only a locked ICE is part of the final node; an open or
+//! and break-away (module `clutch`). Only a locked ICE is part of the final node; an open or
 //! slipping one spins on its own inertia (eq. 2.18, with T_clutch = 0 open, ± the capacity
 //! slipping). The EM clutch (parallel) is an ideal dog clutch: it couples instantly.
 //!
@@ -45,7 +45,7 @@
 //!   momentum at the node it joins is conserved, and the kinetic energy it destroys is added to
 //!   `E_clutch`; opening, it leaves the EM spinning free at its last speed;
 //! - the ICE clutch, given capacity, slips until the speeds meet and then locks (see
-//!   [`clutch`]: the slip power T_c·|slip| is integrated into `E_clutch`); it locks at once only
+//!   `clutch`: the slip power T_c·|slip| is integrated into `E_clutch`); it locks at once only
 //!   at zero slip; without capacity it opens, the engine keeping its speed;
 //! - a ratio (CVT ratio or gear) that changes while the ICE clutch is locked changes the engine's
 //!   speed kinematically (ω_ice = n ω_final, the node speed is kept): the engine's kinetic
@@ -59,7 +59,7 @@ pub use clutch::ClutchState;
 
 use serde::{Deserialize, Serialize};
 
-/// The longest sub-step of the wheel-side integration [s]. The highest shaft mode of the
+/// The longest sub-step of the wheel-side integration \[s\]. The highest shaft mode of the
 /// default parameters (EM alone on the shaft) is about 150 rad/s: ω·dt ≤ 0.08, a midpoint
 /// frequency error below 0.05 %.
 pub const SUBSTEP_MAX: f64 = 0.5e-3;
@@ -240,7 +240,7 @@ pub struct DrivelineInputs {
     pub clutch_em: bool,
     pub g_ice: f64,
     pub gear: i32,
-    /// Road grade [rad], positive uphill.
+    /// Road grade \[rad\], positive uphill.
     pub grade: f64,
 }
 
@@ -274,7 +274,7 @@ pub struct DrivelineState {
     pub omega_wheel: f64,
     /// Speed of the final node (wheel side); equals `omega_wheel` with a stiff shaft.
     pub omega_final: f64,
-    /// Shaft twist φ = θ_final − θ_wheel [rad]; 0 with a stiff shaft.
+    /// Shaft twist φ = θ_final − θ_wheel \[rad\]; 0 with a stiff shaft.
     pub twist: f64,
     /// ICE speed while it is not coupled: clutch open or slipping (parallel, conventional).
     pub omega_ice_free: f64,
@@ -286,7 +286,7 @@ pub struct DrivelineState {
     pub coupling: Coupling,
 }
 
-/// Energies since the start [J].
+/// Energies since the start \[J\].
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Energies {
     pub ice: f64,
@@ -436,7 +436,7 @@ impl Driveline {
         Ok(())
     }
 
-    /// Kinetic energy of every inertia [J].
+    /// Kinetic energy of every inertia \[J\].
     pub fn kinetic_energy(&self, s: &DrivelineState) -> f64 {
         let p = &self.p;
         let c = &s.coupling;

@@ -86,14 +86,14 @@ use serde::{Deserialize, Serialize};
 /// rating is a round number just above `T_max/k`, so that the torque rating is the one that binds.
 /// All three machines reach the same `k·ω_base = 150 V` and about 167 V at full torque.
 pub mod sizing {
-    /// Lowest battery terminal voltage under the full discharge current [V]: 38 modules at
+    /// Lowest battery terminal voltage under the full discharge current \[V\]: 38 modules at
     /// SOC 0.3 (7.587 V, ADVISOR ESS_NIMH6) less 80 A through 38 × 0.030 Ω.
     pub const U_BATT_MIN: f64 = 38.0 * 7.587 - 80.0 * 38.0 * 0.030;
-    /// The design voltage [V]: 85 % of [`U_BATT_MIN`].
+    /// The design voltage \[V\]: 85 % of [`U_BATT_MIN`].
     pub const U_DESIGN: f64 = 0.85 * U_BATT_MIN;
     /// Efficiency at the rated corner (T_max, ω_base) that sets R.
     pub const ETA_RATED: f64 = 0.90;
-    /// The Appendix A machine's electrical time constant L/R [s] (12.9 ms), kept by the sized ones.
+    /// The Appendix A machine's electrical time constant L/R \[s\] (12.9 ms), kept by the sized ones.
     pub const TIME_CONSTANT: f64 = 0.0091 / 0.7050;
 }
 
@@ -103,28 +103,28 @@ pub const RPM_6000: f64 = 628.3185307179587;
 /// Machine parameters. Defaults in the ElectricMachine FMU's model description, with sources.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ElectricMachineParameters {
-    /// R_em [Ω] (Appendix A: 0.7050).
+    /// R_em \[Ω\] (Appendix A: 0.7050).
     pub resistance: f64,
-    /// L_em [H] (Appendix A: 0.0091).
+    /// L_em \[H\] (Appendix A: 0.0091).
     pub inductance: f64,
     /// k_em [N·m/A = V·s/rad], the magnetization of eqs. 2.14–2.15 (below base speed).
     pub k: f64,
     /// Rotor inertia [kg·m²] (Appendix A: 0.01). Not used here: the driveline integrates ω
     /// (eqs. 2.21, 2.27); the master gives it to the Driveline as `I_em` or `I_gen`.
     pub inertia: f64,
-    /// Inverter current rating while motoring [A], a positive number (the current may reach
+    /// Inverter current rating while motoring \[A\], a positive number (the current may reach
     /// `+i_motor_max`).
     pub i_motor_max: f64,
-    /// Inverter current rating while generating [A], a positive number (the current may reach
+    /// Inverter current rating while generating \[A\], a positive number (the current may reach
     /// `−i_generator_max`).
     pub i_generator_max: f64,
-    /// Current at the start [A].
+    /// Current at the start \[A\].
     pub i_init: f64,
     /// Base speed of field weakening ω_base [rad/s]; 0 = no field weakening (the thesis).
     pub omega_base: f64,
     /// Torque rating T_max [N·m], both directions; 0 = no torque rating.
     pub t_max: f64,
-    /// Mechanical power rating P_max [W], both directions; 0 = no power rating.
+    /// Mechanical power rating P_max \[W\], both directions; 0 = no power rating.
     pub p_max: f64,
     /// Speed rating ω_max [rad/s]: above it the machine does not motor; 0 = no speed rating.
     pub omega_max: f64,
@@ -138,7 +138,7 @@ impl Default for ElectricMachineParameters {
     }
 }
 
-/// The current limits of the inverter at one speed [A], both positive numbers: the current
+/// The current limits of the inverter at one speed \[A\], both positive numbers: the current
 /// stays in `[−negative, positive]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurrentLimits {
@@ -319,7 +319,7 @@ impl ElectricMachineParameters {
         Ok(())
     }
 
-    /// The electrical time constant L/R [s].
+    /// The electrical time constant L/R \[s\].
     pub fn time_constant(&self) -> f64 {
         self.inductance / self.resistance
     }
@@ -331,7 +331,7 @@ impl ElectricMachineParameters {
         if self.omega_base > 0.0 && w > self.omega_base { self.k * (self.omega_base / w) } else { self.k }
     }
 
-    /// Back-EMF k_eff(ω)·ω [V] (eq. 2.15); constant `±k_em·ω_base` above base speed.
+    /// Back-EMF k_eff(ω)·ω \[V\] (eq. 2.15); constant `±k_em·ω_base` above base speed.
     pub fn back_emf(&self, omega: f64) -> f64 {
         self.k_eff(omega) * omega
     }
@@ -384,11 +384,11 @@ impl ElectricMachineParameters {
 pub struct MachineInputs {
     /// S_em ∈ [−1, 1], the duty command of the chopper.
     pub s: f64,
-    /// Battery terminal voltage [V], ≥ 0.
+    /// Battery terminal voltage \[V\], ≥ 0.
     pub u_batt: f64,
     /// Shaft speed ω_em [rad/s].
     pub omega: f64,
-    /// Internal resistance of the source behind `u_batt` [Ω], ≥ 0 (the Battery's `r_internal`);
+    /// Internal resistance of the source behind `u_batt` \[Ω\], ≥ 0 (the Battery's `r_internal`);
     /// 0: an ideal voltage source. Over a step the DC voltage then falls with the machine's own
     /// battery current, `u_b = u_batt − r_source (d i − d i0)`, solved with the current (see
     /// [`ElectricMachine::step`]).
@@ -398,7 +398,7 @@ pub struct MachineInputs {
 /// What the inverter does at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Applied {
-    /// The voltage at the machine's terminals [V].
+    /// The voltage at the machine's terminals \[V\].
     pub voltage: f64,
     /// The current limit law is active (the applied voltage is not the commanded one).
     pub limited: bool,
@@ -409,13 +409,13 @@ pub struct Applied {
 /// What happened during one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct StepReport {
-    /// ∫ U_em·i dt [J]: the electrical energy into the machine (= from the battery).
+    /// ∫ U_em·i dt \[J\]: the electrical energy into the machine (= from the battery).
     pub e_electric: f64,
-    /// ∫ T·ω dt [J]: the mechanical energy delivered at the shaft.
+    /// ∫ T·ω dt \[J\]: the mechanical energy delivered at the shaft.
     pub e_mechanical: f64,
-    /// ∫ R·i² dt [J]: the copper losses.
+    /// ∫ R·i² dt \[J\]: the copper losses.
     pub e_loss: f64,
-    /// If the current reached a limit inside the step: the time [s] from the step start.
+    /// If the current reached a limit inside the step: the time \[s\] from the step start.
     pub limit_reached_after: Option<f64>,
     /// The inverter could not hold the limit during (part of) the step.
     pub uncontrolled: bool,
@@ -439,7 +439,7 @@ fn exponential_segment(i0: f64, i_ss: f64, a: f64, d: f64) -> (f64, f64, f64) {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ElectricMachine {
     pub p: ElectricMachineParameters,
-    /// i_em [A], the state of eq. 2.15.
+    /// i_em \[A\], the state of eq. 2.15.
     pub current: f64,
     /// The magnetization k_eff of the last step [N·m/A] (k_em before the first step), for
     /// [`ElectricMachine::torque`].
@@ -466,27 +466,27 @@ impl ElectricMachine {
         self.k_last * self.current
     }
 
-    /// Back-EMF k_eff(ω) · ω_em [V] (eq. 2.15).
+    /// Back-EMF k_eff(ω) · ω_em \[V\] (eq. 2.15).
     pub fn back_emf(&self, omega: f64) -> f64 {
         self.p.back_emf(omega)
     }
 
-    /// The inverter's current limits at speed ω [A].
+    /// The inverter's current limits at speed ω \[A\].
     pub fn current_limits(&self, omega: f64) -> CurrentLimits {
         self.p.current_limits(omega)
     }
 
-    /// The energy in the inductance, L·i²/2 [J].
+    /// The energy in the inductance, L·i²/2 \[J\].
     pub fn magnetic_energy(&self) -> f64 {
         0.5 * self.p.inductance * self.current * self.current
     }
 
-    /// Copper losses R·i² [W].
+    /// Copper losses R·i² \[W\].
     pub fn loss_power(&self) -> f64 {
         self.p.resistance * self.current * self.current
     }
 
-    /// Mechanical power T·ω at the shaft [W] (positive when motoring).
+    /// Mechanical power T·ω at the shaft \[W\] (positive when motoring).
     pub fn mechanical_power(&self, omega: f64) -> f64 {
         self.torque_at(omega) * omega
     }
@@ -532,7 +532,7 @@ impl ElectricMachine {
         if u.u_batt > 0.0 { self.applied(u).voltage / u.u_batt } else { u.s }
     }
 
-    /// The battery current [A], positive = discharge: i_batt = d · i_em, so that
+    /// The battery current \[A\], positive = discharge: i_batt = d · i_em, so that
     /// u_batt · i_batt = U_em · i_em (ideal chopper).
     pub fn battery_current(&self, u: &MachineInputs) -> f64 {
         self.duty(u) * self.current

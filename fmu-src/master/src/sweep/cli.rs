@@ -47,7 +47,7 @@ pub struct SweepArgs {
     /// the sweep goes on).
     #[arg(long)]
     pub in_process: bool,
-    /// In worker processes: the longest a case may take [s]; a case that takes longer (an FMU
+    /// In worker processes: the longest a case may take \[s\]; a case that takes longer (an FMU
     /// that hangs) ends its worker and is an error row that says so, and the sweep goes on.
     #[arg(long, conflicts_with = "in_process")]
     pub case_timeout: Option<f64>,

@@ -291,7 +291,7 @@ pub fn unit_sample(method_lhs: bool, n: usize, dims: usize, seed: u64) -> Vec<Ve
     points
 }
 
-/// Reads and expands the spec at `path` (syntax and structure only; [`super::validate`]
+/// Reads and expands the spec at `path` (syntax and structure only; `validate`
 /// checks the values against the vehicles and their FMUs).
 /// A spec of more than `max_cases` cases is refused before it is expanded.
 pub fn read(path: &Path, max_cases: u64) -> Result<Spec, String> {

@@ -18,9 +18,9 @@
 //! `G_ice` is the Driveline's CVT ratio, `ω_ice = G_ice G_f ω_final`.
 
 //!
-//! One module per part: [`driver`] (eqs. 2.1–2.3), [`parameters`], [`rules`] shared by the
+//! One module per part: [`driver`] (eqs. 2.1–2.3), `parameters`, [`rules`] shared by the
 //! strategies (CVT, chopper duty, battery authority, eq. 3.2), and one per vehicle:
-//! [`parallel`], [`series`], [`conventional`]. [`Controller::advance`] is the one place that
+//! `parallel`, `series`, `conventional`. `Controller::advance` is the one place that
 //! dispatches on the strategy.
 
 mod conventional;
@@ -44,7 +44,7 @@ use crate::cycle::DriveCycle;
 use crate::engine::{EngineParameters, OperatingLine, steady_state_for_torque};
 use serde::{Deserialize, Serialize};
 
-/// Time constant of the Controller's filter on the measured battery voltage `u_batt` [s]: the
+/// Time constant of the Controller's filter on the measured battery voltage `u_batt` \[s\]: the
 /// EM laws set the chopper duty for a voltage S u_batt, so a duty computed from the voltage of
 /// the last communication point, which itself moves with the current that duty draws, closes
 /// a loop through the battery's internal resistance that rings from one step to the next with
@@ -121,7 +121,7 @@ impl Strategy {
     }
 }
 
-/// The power split of an online policy at one instant [W] (eq. 4.1: P_demand = P_ice + P_em
+/// The power split of an online policy at one instant \[W\] (eq. 4.1: P_demand = P_ice + P_em
 /// + P_brake).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PolicySplit {
@@ -129,7 +129,7 @@ pub struct PolicySplit {
     pub p_demand: f64,
     pub p_ice: f64,
     pub p_em: f64,
-    /// Wall-clock time of the computation [s] (0 if not measured).
+    /// Wall-clock time of the computation \[s\] (0 if not measured).
     pub solve_seconds: f64,
 }
 
@@ -172,9 +172,9 @@ pub struct Measurements {
     pub i_discharge_available: f64,
     pub i_charge_available: f64,
     pub p_ice: f64,
-    /// Battery terminal voltage [V] (series DC-bus limit; <= 1 V: not connected).
+    /// Battery terminal voltage \[V\] (series DC-bus limit; <= 1 V: not connected).
     pub u_batt: f64,
-    /// Battery current of the series generator [A], positive when drawing from the battery.
+    /// Battery current of the series generator \[A\], positive when drawing from the battery.
     pub i_gen: f64,
     /// The Driveline's ICE clutch state: 0 open, 1 slipping, 2 locked ([`coupling::CLUTCH_LOCKED`]).
     pub clutch_ice_state: i32,
@@ -196,7 +196,7 @@ pub struct Commands {
     pub mode: Mode,
     /// The driver PI output PI(v_demand, v_actual) of eqs. 2.1–2.3, in [−1, 1].
     pub driver_signal: f64,
-    /// The filtered engine power the CVT ratio is chosen for [W].
+    /// The filtered engine power the CVT ratio is chosen for \[W\].
     pub p_ice_request: f64,
     /// The ICE speed the CVT aims at [rad/s] (optimal operating line).
     pub omega_ice_request: f64,
@@ -270,7 +270,7 @@ pub enum Launch {
 pub struct ControllerState {
     pub driver_integral: f64,
     pub source: Source,
-    /// The source before the switch in progress and the time since it began [s].
+    /// The source before the switch in progress and the time since it began \[s\].
     pub switching_from: Option<(Source, f64)>,
     pub genset_on: bool,
     pub gen_integral: f64,
@@ -280,16 +280,16 @@ pub struct ControllerState {
     pub p_request: f64,
     pub shaft_integral: f64,
     pub shaft_filter: f64,
-    /// Online strategies: the held split and the time of the next evaluation [s].
+    /// Online strategies: the held split and the time of the next evaluation \[s\].
     #[serde(default)]
     pub split: PolicySplit,
     #[serde(default)]
     pub next_split: f64,
     /// Parallel strategies: the car fell behind with the source in use at its limit, so the
-    /// other source helps (`v_behind`), and for how long it has [s].
+    /// other source helps (`v_behind`), and for how long it has \[s\].
     #[serde(default)]
     pub behind: Option<f64>,
-    /// The battery voltage the EM laws use: `u_batt` filtered over `U_BATT_FILTER` [V].
+    /// The battery voltage the EM laws use: `u_batt` filtered over `U_BATT_FILTER` \[V\].
     #[serde(default)]
     pub u_filtered: f64,
     /// The SOC the strategies use: the last reading, followed at most at `SOC_RATE_MAX`

@@ -30,10 +30,10 @@ pub struct ControllerParameters {
     /// this (at `SOC_target`; the threshold follows the SOC, `parallel::assist_threshold`).
     pub s_assist: f64,
     /// Parallel strategies, ICE propelling: the EM takes this power from the shaft to charge,
-    /// fully when the SOC is 0.05 or more below `soc_target`, fading to 0 at it [W].
+    /// fully when the SOC is 0.05 or more below `soc_target`, fading to 0 at it \[W\].
     pub p_charge: f64,
     pub soc_target: f64,
-    /// CVT limits (Driveline's G_ice) and the time constant of the power request filter [s].
+    /// CVT limits (Driveline's G_ice) and the time constant of the power request filter \[s\].
     pub g_ice_min: f64,
     pub g_ice_max: f64,
     pub tau_cvt: f64,
@@ -43,7 +43,7 @@ pub struct ControllerParameters {
     /// G_em G_f ω_wheel (eqs. 2.21–2.27), which the mixed strategy keeps within its speed rating.
     #[serde(default = "default_g_em")]
     pub g_em: f64,
-    /// Engine displacement [m³] for the optimal operating line (the Engine's V_d).
+    /// Engine displacement \[m³\] for the optimal operating line (the Engine's V_d).
     pub v_d: f64,
     /// Idle speed [rad/s], and the engine speed held while the clutch slips at a launch
     /// (conventional car, and a parallel hybrid launching on its ICE) [rad/s].
@@ -57,7 +57,7 @@ pub struct ControllerParameters {
     pub clutch_launch_engagement: f64,
     /// Parallel strategies: when the source in use cannot deliver what the driver asks and the
     /// car falls this far behind the cycle [m/s], the other source steps in, for at least
-    /// `t_behind_min` [s] and until the car has caught up.
+    /// `t_behind_min` \[s\] and until the car has caught up.
     pub v_behind: f64,
     pub t_behind_min: f64,
     /// Idle / launch speed PI on ω_ice: [1/(rad/s)] and [1/rad].
@@ -75,12 +75,12 @@ pub struct ControllerParameters {
     /// speed a kickdown downshift would give.
     #[serde(default = "default_gear_ratios")]
     pub gear_ratios: [f64; 5],
-    /// Series operating point: the genset power [W], on the optimal operating line, or at the
+    /// Series operating point: the genset power \[W\], on the optimal operating line, or at the
     /// speed `omega_series` [rad/s] if that is positive (0 = on the line).
     pub p_series: f64,
     pub omega_series: f64,
     /// Series: the genset's boost power on the optimal line while the car is behind (the
-    /// traction EM at its DC-bus budget) [W].
+    /// traction EM at its DC-bus budget) \[W\].
     pub p_series_max: f64,
     /// Generator: neutral duty per genset speed [s/rad] (k_em / u_batt) and the speed PI.
     pub alpha_gen: f64,
@@ -89,9 +89,9 @@ pub struct ControllerParameters {
     /// envelope (`rules::em_duty_for_torque`). Of it the Controller uses k_em, R_em, the field
     /// weakening's base speed and the ratings (currents, torque, power, speed).
     pub em: ElectricMachineParameters,
-    /// Series strategy: the generator's torque constant [N·m/A] and resistance [Ω], and the
+    /// Series strategy: the generator's torque constant [N·m/A] and resistance \[Ω\], and the
     /// battery current the genset's start (the generator motoring it below
-    /// `CRANK_SPEED_FRACTION` of its set speed) may draw [A], reserved from the EM's share.
+    /// `CRANK_SPEED_FRACTION` of its set speed) may draw \[A\], reserved from the EM's share.
     pub k_gen: f64,
     pub r_gen: f64,
     /// Series: the generator's field-weakening base speed [rad/s] (its ElectricMachine
@@ -106,21 +106,21 @@ pub struct ControllerParameters {
     pub k_i_shaft: f64,
     pub k_d_shaft: f64,
     pub tau_d_shaft: f64,
-    /// Overlap of the control signals at an engine switch, over `overlap_time` [s].
+    /// Overlap of the control signals at an engine switch, over `overlap_time` \[s\].
     pub signal_overlap: bool,
     pub overlap_time: f64,
-    /// Zero-torque switch: ramp the outgoing engine to zero over `zero_torque_time` [s], switch,
+    /// Zero-torque switch: ramp the outgoing engine to zero over `zero_torque_time` \[s\], switch,
     /// ramp the incoming one up over the same time.
     pub zero_torque_switch: bool,
     pub zero_torque_time: f64,
-    /// Online strategies (ecms, mpc): the policy is evaluated every `split_period` [s] and its
+    /// Online strategies (ecms, mpc): the policy is evaluated every `split_period` \[s\] and its
     /// split held in between.
     pub split_period: f64,
     /// ECMS equivalence factor at SOC_target and its SOC feedback gain [1/unit SOC] (defaults:
     /// calibrated in the co-simulation, see modelDescription/Controller.xml).
     pub ecms_s0: f64,
     pub ecms_k_p: f64,
-    /// MPC prediction horizon [s].
+    /// MPC prediction horizon \[s\].
     pub mpc_horizon: f64,
 }
 

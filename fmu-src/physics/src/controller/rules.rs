@@ -4,12 +4,12 @@
 
 use super::{Commands, Controller, Measurements};
 
-/// Below this terminal voltage [V] the series strategy treats `u_batt` as not connected.
+/// Below this terminal voltage \[V\] the series strategy treats `u_batt` as not connected.
 pub const U_BATT_CONNECTED: f64 = 1.0;
 
-/// The EM duty at which the EM's steady-state battery current equals `i_batt` [A] (positive:
-/// discharge), for a machine with back-EMF `e = k ω` [V], resistance `r` [Ω] on the terminal
-/// voltage `u` [V]. With the ElectricMachine's ideal chopper (eq. 2.16) and the steady current
+/// The EM duty at which the EM's steady-state battery current equals `i_batt` \[A\] (positive:
+/// discharge), for a machine with back-EMF `e = k ω` \[V\], resistance `r` \[Ω\] on the terminal
+/// voltage `u` \[V\]. With the ElectricMachine's ideal chopper (eq. 2.16) and the steady current
 /// i = (S u − e)/r, the battery current is S i = S (S u − e)/r: the duty solves
 /// u S² − e S − r i_batt = 0. For a discharge the larger root; for a charge (i_batt < 0) the
 /// larger root too (the duty closest to the neutral e/u), or 0 when no duty in [0, e/u] charges
@@ -77,7 +77,7 @@ impl Controller {
     }
 }
 
-/// The Battery's terminal voltage at SOC 0.5 with no current, to 0.1 V [V]: the default pack's
+/// The Battery's terminal voltage at SOC 0.5 with no current, to 0.1 V \[V\]: the default pack's
 /// module count times its module OCV (eq. 2.16's source voltage; 38 NiMH modules × 7.691 V,
 /// ADVISOR ESS_NIMH6, `crate::battery`), checked against them by
 /// `nominal_battery_voltage_is_the_default_packs_ocv_at_half_charge`. The EM laws' voltage
@@ -91,9 +91,9 @@ pub const U_BATT_NOMINAL: f64 = 292.3;
 pub struct EmEnvelope {
     /// k_eff = k_em min(1, ω_base/|ω|) [N·m/A] (field weakening above base speed).
     pub k_eff: f64,
-    /// Back-EMF k_eff ω [V].
+    /// Back-EMF k_eff ω \[V\].
     pub emf: f64,
-    /// Motoring and generating current limits at this speed [A], both ≥ 0.
+    /// Motoring and generating current limits at this speed \[A\], both ≥ 0.
     pub i_motor: f64,
     pub i_generator: f64,
 }
@@ -109,7 +109,7 @@ pub fn em_envelope(p: &super::ControllerParameters, omega: f64) -> EmEnvelope {
 }
 
 /// The largest motoring current of a machine with back-EMF `e` and resistance `r` whose battery
-/// current (ideal chopper: S i with S = (e + r i)/u, eq. 2.16) stays within `i_batt` [A]:
+/// current (ideal chopper: S i with S = (e + r i)/u, eq. 2.16) stays within `i_batt` \[A\]:
 /// the positive root of r i² + e i − u i_batt = 0.
 pub fn em_current_for_discharge(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
     let e = e.max(0.0);
@@ -118,7 +118,7 @@ pub fn em_current_for_discharge(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
 }
 
 /// The largest generating current magnitude |i| (i < 0) whose battery charge current −S i stays
-/// within `i_batt` [A], with S ≥ 0 (no plugging: i ≥ −e/r): the smaller root of
+/// within `i_batt` \[A\], with S ≥ 0 (no plugging: i ≥ −e/r): the smaller root of
 /// r i² − e |i| + u i_batt = 0, or e/r (zero duty) when every duty charges less.
 pub fn em_current_for_charge(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
     let e = e.max(0.0);

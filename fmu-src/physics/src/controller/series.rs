@@ -7,7 +7,7 @@ use super::rules::{U_BATT_CONNECTED, em_duty_for_battery_current};
 use super::{Commands, Controller, DriverSignals, Measurements, Mode, OVERSPEED, STANDSTILL_SPEED};
 use crate::engine::OperatingLine;
 
-/// Margin [A] the series DC-bus limit keeps from the battery's current limits: the limit uses
+/// Margin \[A\] the series DC-bus limit keeps from the battery's current limits: the limit uses
 /// the measurements of the previous communication point and the EM's steady-state current.
 pub const SERIES_CURRENT_MARGIN: f64 = 3.0;
 

@@ -8,7 +8,7 @@ use super::steady::steady_pressure;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// The largest internal integration sub-step [s] of [`Engine::step`].
+/// The largest internal integration sub-step \[s\] of [`Engine::step`].
 pub const MAX_SUBSTEP: f64 = 1e-3;
 /// The λ reported when (almost) no fuel reaches the cylinders: the lean end of a wide-band
 /// λ sensor.
@@ -37,19 +37,19 @@ impl EngineInputs {
 /// The states of the engine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EngineState {
-    /// Intake manifold pressure p_im [Pa] (eq. 2.5).
+    /// Intake manifold pressure p_im \[Pa\] (eq. 2.5).
     pub p_im: f64,
-    /// Fuel puddle mass m_fp [kg] (eq. 2.6).
+    /// Fuel puddle mass m_fp \[kg\] (eq. 2.6).
     pub m_fp: f64,
     /// λ correction factor λ_reg (eq. 2.7), the integral controller's state.
     pub lambda_reg: f64,
     /// The λ sensor's reading.
     pub lambda_meas: f64,
-    /// Fuel injected (taken from the tank) since the start [kg].
+    /// Fuel injected (taken from the tank) since the start \[kg\].
     pub fuel_mass: f64,
-    /// Brake work delivered at the crankshaft since the start [J].
+    /// Brake work delivered at the crankshaft since the start \[J\].
     pub work: f64,
-    /// The starter's mechanical work at the crankshaft since the start [J] (not engine work).
+    /// The starter's mechanical work at the crankshaft since the start \[J\] (not engine work).
     #[serde(default)]
     pub starter_work: f64,
 }

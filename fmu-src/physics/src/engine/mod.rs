@@ -1,5 +1,5 @@
 //! The internal combustion engine (thesis section 2.3.2, eqs. 2.4–2.13): a mean value engine
-//! model (after Eriksson & Nielsen, the thesis's reference [4]) of a naturally aspirated,
+//! model (after Eriksson & Nielsen, the thesis's reference \[4\]) of a naturally aspirated,
 //! port-injected four-stroke spark-ignition engine.
 //!
 //! - Intake manifold: isothermal filling and emptying (eq. 2.5) between the air flow past the

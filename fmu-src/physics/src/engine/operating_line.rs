@@ -12,12 +12,12 @@ use std::io::Write;
 /// A point of the optimal operating line.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OptimalPoint {
-    /// The demanded power [W].
+    /// The demanded power \[W\].
     pub power: f64,
     pub point: OperatingPoint,
 }
 
-/// The fuel-optimal operating line: for each demanded power [W], the steady operating point of
+/// The fuel-optimal operating line: for each demanded power \[W\], the steady operating point of
 /// least fuel flow among the candidate speeds `omegas` [rad/s] with an accelerator signal in
 /// [0, `s_max`] (a power no candidate speed reaches is left out). This is what the CVT and the
 /// optimization of thesis chapter 4 use (Figs. 4.1–4.2): the best speed for a demanded power.
@@ -40,18 +40,18 @@ pub fn optimal_operating_line(p: &EngineParameters, powers: &[f64], omegas: &[f6
 /// (linear interpolation between the computed points, clamped at the ends).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OperatingLine {
-    /// Speed [rad/s] over power [W].
+    /// Speed [rad/s] over power \[W\].
     pub omega: Table1D,
-    /// Torque [N·m] over power [W].
+    /// Torque [N·m] over power \[W\].
     pub torque: Table1D,
-    /// Accelerator signal [-] over power [W].
+    /// Accelerator signal [-] over power \[W\].
     pub s_ice: Table1D,
-    /// Fuel mass flow [kg/s] over power [W].
+    /// Fuel mass flow [kg/s] over power \[W\].
     pub fuel: Table1D,
 }
 
 impl OperatingLine {
-    /// The line from 0 W to the largest multiple of `power_step` [W] that a candidate speed
+    /// The line from 0 W to the largest multiple of `power_step` \[W\] that a candidate speed
     /// reaches with an accelerator signal up to `s_max`.
     pub fn new(p: &EngineParameters, power_step: f64, omegas: &[f64], s_max: f64) -> Result<Self, String> {
         p.check()?;
@@ -82,7 +82,7 @@ impl OperatingLine {
         OperatingLine::new(p, 500.0, &default_line_speeds(), 1.0)
     }
 
-    /// The largest power on the line [W].
+    /// The largest power on the line \[W\].
     pub fn max_power(&self) -> f64 {
         self.omega.x().last().copied().unwrap_or(0.0)
     }

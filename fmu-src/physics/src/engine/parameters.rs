@@ -16,7 +16,7 @@ pub const PI_LI: f64 = 0.99;
 /// Engine FMU's model description and documentation for each source.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EngineParameters {
-    /// Displacement V_d [m³] (eq. 2.4, 2.9, 2.11, 2.13).
+    /// Displacement V_d \[m³\] (eq. 2.4, 2.9, 2.11, 2.13).
     pub v_d: f64,
     /// Number of cylinders (bore and stroke follow from V_d, this and `bore_stroke_ratio`).
     pub n_cyl: u32,
@@ -36,12 +36,12 @@ pub struct EngineParameters {
     pub rho_fuel: f64,
     /// Intake manifold volume relative to the displacement, V_i / V_d.
     pub v_i_rel: f64,
-    /// Intake manifold temperature T_i [K] (isothermal, eq. 2.4, 2.5).
+    /// Intake manifold temperature T_i \[K\] (isothermal, eq. 2.4, 2.5).
     pub t_im: f64,
-    /// Ambient pressure and temperature upstream of the throttle [Pa], [K].
+    /// Ambient pressure and temperature upstream of the throttle \[Pa\], \[K\].
     pub p_amb: f64,
     pub t_amb: f64,
-    /// Exhaust manifold pressure p_em [Pa] (eq. 2.9).
+    /// Exhaust manifold pressure p_em \[Pa\] (eq. 2.9).
     pub p_em: f64,
     /// Gas constant of air R [J/(kg·K)].
     pub r_air: f64,
@@ -58,11 +58,11 @@ pub struct EngineParameters {
     pub eta_vol_drop: f64,
     /// Fraction of the injected fuel deposited on the wall, χ (eq. 2.6).
     pub chi: f64,
-    /// Fuel puddle evaporation time constant τ_fp [s] (eq. 2.6).
+    /// Fuel puddle evaporation time constant τ_fp \[s\] (eq. 2.6).
     pub tau_fp: f64,
     /// Integral gain of the λ controller, dλ_reg/dt = k_lambda (λ_measured − 1) [1/s].
     pub k_lambda: f64,
-    /// Time constant of the λ sensor [s].
+    /// Time constant of the λ sensor \[s\].
     pub tau_lambda_sensor: f64,
     /// ξ_aux and Π_bl of the FMEP model (eq. 2.12).
     pub xi_aux: f64,
@@ -125,22 +125,22 @@ impl EngineParameters {
         EngineParameters { v_d, ..EngineParameters::default() }
     }
 
-    /// Bore B [m]: V_d / n_cyl = π B² S / 4 with S = B / (bore/stroke).
+    /// Bore B \[m\]: V_d / n_cyl = π B² S / 4 with S = B / (bore/stroke).
     pub fn bore(&self) -> f64 {
         (4.0 * self.bore_stroke_ratio * self.v_d / (PI * f64::from(self.n_cyl))).cbrt()
     }
 
-    /// Stroke S [m].
+    /// Stroke S \[m\].
     pub fn stroke(&self) -> f64 {
         self.bore() / self.bore_stroke_ratio
     }
 
-    /// Intake manifold volume V_i [m³].
+    /// Intake manifold volume V_i \[m³\].
     pub fn v_i(&self) -> f64 {
         self.v_i_rel * self.v_d
     }
 
-    /// Effective throttle area at full opening [m²].
+    /// Effective throttle area at full opening \[m²\].
     pub fn a_th_max(&self) -> f64 {
         self.a_th_per_vd * self.v_d
     }
@@ -256,7 +256,7 @@ impl EngineParameters {
         self.c_ac(omega) * p_im
     }
 
-    /// Effective throttle area A_th(S_ice) [m²]: leakage at 0, `A_th_max` at 1.
+    /// Effective throttle area A_th(S_ice) \[m²\]: leakage at 0, `A_th_max` at 1.
     pub fn throttle_area(&self, s_ice: f64) -> f64 {
         let a = self.a_th_max();
         let leak = self.a_leak_rel * a;
@@ -313,7 +313,7 @@ impl EngineParameters {
         self.eta_ig_ch * (1.0 - self.r_c.powf(1.0 - self.gamma_cyl))
     }
 
-    /// The FMEP of eq. 2.12 written as `fmep = f0 + f1 · BMEP` at a speed: (f0 [Pa], f1 [-]).
+    /// The FMEP of eq. 2.12 written as `fmep = f0 + f1 · BMEP` at a speed: (f0 \[Pa\], f1 [-]).
     pub fn fmep_coefficients(&self, omega: f64) -> (f64, f64) {
         self.terms().fmep_coefficients(omega)
     }
@@ -401,7 +401,7 @@ pub fn bmep_with(p: &EngineParameters, t: &EngineTerms, w_ig: f64, p_im: f64, om
     (w_ig / p.v_d - (p.p_em - p_im) - f0) / (1.0 + f1)
 }
 
-/// BMEP [Pa] from eqs. 2.8–2.13 in closed form. With W = V_d·BMEP (2.13 and 2.8:
+/// BMEP \[Pa\] from eqs. 2.8–2.13 in closed form. With W = V_d·BMEP (2.13 and 2.8:
 /// V_d BMEP = W_ig − W_p − W_f), W_p = V_d (p_em − p_im) (2.9) and
 /// W_f = V_d (f0 + f1 BMEP) (2.11, 2.12) the relation is linear in BMEP:
 /// `BMEP = (W_ig / V_d − (p_em − p_im) − f0) / (1 + f1)`.

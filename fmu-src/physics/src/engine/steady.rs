@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::io::Write;
 
-/// The manifold pressure where m_at = m_ac [Pa], for a throttle area and a speed. m_at − m_ac
+/// The manifold pressure where m_at = m_ac \[Pa\], for a throttle area and a speed. m_at − m_ac
 /// decreases strictly in p_im from m_at(0) >= 0 to −m_ac(p_amb) <= 0: bisection on
 /// [0, p_amb] refined by Newton. With no pumping (standstill) the manifold is at p_amb.
 pub fn steady_pressure(p: &EngineParameters, area: f64, omega: f64) -> f64 {
