@@ -73,7 +73,7 @@
 //! let system = System {
 //!     name: "two probes".into(),
 //!     components: vec![probe("a", vec![]), probe("b", vec![("gain".into(), Value::Real(1.0))])],
-//!     connections: vec![Connection { start_element: "a".into(), start_connector: "y".into(), end_element: "b".into(), end_connector: "x".into() }],
+//!     connections: vec![Connection::new("a", "y", "b", "x")],
 //!     ..System::default()
 //! };
 //! let loaded = Loaded::open(&[fmu.clone(), fmu])?;

@@ -13,7 +13,7 @@
 //! The same exchange follows `fmi2ExitInitializationMode`. (fmpy.ssp exchanges nothing before its
 //! first step: its inputs hold 0 there.)
 
-use crate::ssp::{System, Value};
+use crate::ssp::{System, Transformation, Value};
 use crate::{Error, Fmu, Slave, Step};
 use hev_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
@@ -202,20 +202,47 @@ struct Link {
     /// The source output depends directly on an input of its FMU (see
     /// [`outputs_without_feedthrough`]).
     feedthrough: bool,
-    /// The source's value at the previous and the current communication point.
+    /// The source's value at the previous and the current communication point (transformed:
+    /// a linear transformation and the extrapolation commute).
     history: [Option<f64>; 2],
     /// The destination's declared range: an extrapolated value is kept inside it.
     range: (f64, f64),
     /// The index of the connection in the system.
     connection: usize,
+    /// The connection's transformation (the system's, copied here for the exchange loops).
+    transformation: Option<Transformation>,
 }
 
 impl Link {
-    /// `v`, read from the link's source, or the error that a value which is not a finite number
-    /// would feed the destination (the FMU computing with it would give no right result).
+    /// The value the destination gets for `v`, read from the link's source: `v` transformed as
+    /// the connection says, or the error that a value which is not a finite number would feed
+    /// the destination (the FMU computing with it would give no right result), or that the
+    /// transformation has no value for it.
     #[inline(always)]
-    fn finite(&self, v: f64, system: &System, slaves: &[Slave]) -> Result<f64, Error> {
-        if v.is_finite() { Ok(v) } else { Err(self.not_finite(v, system, slaves)) }
+    fn passed(&self, v: f64, system: &System, slaves: &[Slave]) -> Result<f64, Error> {
+        if !v.is_finite() {
+            return Err(self.not_finite(v, system, slaves));
+        }
+        match &self.transformation {
+            None => Ok(v),
+            Some(t) => t.apply(v).ok_or_else(|| self.not_transformed(t, v, system, slaves)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_transformed(&self, t: &Transformation, v: f64, system: &System, slaves: &[Slave]) -> Error {
+        let c = &system.connections[self.connection];
+        let s = &slaves[self.from.slave];
+        let why = match t {
+            Transformation::Linear { factor, offset } => format!("its {} (factor {factor:?}, offset {offset:?}) gives no finite number for it", t.element()),
+            _ => format!("its {} has no MapEntry for it", t.element()),
+        };
+        Error::Value {
+            instance: s.name().to_owned(),
+            fmu: s.fmu().path().to_path_buf(),
+            message: format!("its output '{}' is {v} at t = {} s, and the connection to {}.{}: {why}", c.start_connector, s.time, c.end_element, c.end_connector),
+        }
     }
 
     #[cold]
@@ -360,6 +387,27 @@ pub fn outputs(system: &System, loaded: &Loaded) -> Vec<String> {
     }
     record.extend(system.connectors.iter().filter(|k| k.kind == "output").map(|k| k.name.clone()));
     record
+}
+
+/// Drops the parameter values of `system`'s components that name no variable of their FMU
+/// (SSP 1.0.1: values for parameters that match no connector are ignored) and returns, as
+/// `component.parameter`, the names of every value ignored: those, and the system's own
+/// [`System::ignored`]. A [`run`] refuses a value that names no variable: an SSP's reader
+/// calls this first to run the file as the standard has it, and reports (or refuses) the list.
+pub fn ignore_unmatched(system: &mut System, loaded: &Loaded) -> Vec<String> {
+    let mut ignored = Vec::new();
+    for (i, c) in system.components.iter_mut().enumerate() {
+        let Some(md) = loaded.fmu(i).map(Fmu::model_description) else { continue };
+        c.parameters.retain(|(name, _)| {
+            let known = md.variable(name).is_some();
+            if !known {
+                ignored.push(format!("{}.{name}", c.name));
+            }
+            known
+        });
+    }
+    ignored.extend(system.ignored.iter().cloned());
+    ignored
 }
 
 /// The value of every connected component input after this master's initialization (the
@@ -538,6 +586,11 @@ fn run_inner(
     let mut system_outputs: HashMap<&str, (Port, &str)> = HashMap::new();
     for (ci, c) in system.connections.iter().enumerate() {
         let name = || format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+        if let Some(t) = &c.transformation
+            && (c.start_element.is_empty() || c.end_element.is_empty())
+        {
+            return Err(usage(system, format!("connection {}: a {} on a connection of the system's own connector is not supported", name(), t.element())));
+        }
         if c.start_element.is_empty() {
             // A system input: its value from the system's parameter binding, else the FMU
             // input's own start value (SSP 1.0 connectors have no start value).
@@ -561,10 +614,29 @@ fn run_inner(
         if !from.kind.connects_to(to.kind) {
             return Err(usage(system, format!("connection {}: types differ ({} -> {})", name(), from.kind.ssp_type(), to.kind.ssp_type())));
         }
+        // (a linear transformation is the conversion the system's author wrote: the units of
+        // its two ends may differ)
+        let converted = matches!(c.transformation, Some(Transformation::Linear { .. }));
         if let (Some(u), Some(w)) = (src.and_then(|v| v.unit()), dest.and_then(|v| v.unit()))
             && u != w
+            && !converted
         {
             return Err(usage(system, format!("connection {}: units differ ('{u}' -> '{w}'); this master converts no units", name())));
+        }
+        if let Some(t) = &c.transformation {
+            let fits = |ty: VarType| match t {
+                Transformation::Linear { .. } => ty == VarType::Real,
+                Transformation::Boolean(_) => ty == VarType::Boolean,
+                Transformation::Integer(_) => matches!(ty, VarType::Integer | VarType::Enumeration),
+            };
+            if !(fits(from.ty) && fits(to.ty)) || from.kind.is_text() || to.kind.is_text() {
+                let takes = match t {
+                    Transformation::Linear { .. } => "Reals",
+                    Transformation::Boolean(_) => "Booleans",
+                    Transformation::Integer(_) => "Integers and Enumerations",
+                };
+                return Err(usage(system, format!("connection {}: a {} joins {}, not {} -> {}", name(), t.element(), takes, from.kind.ssp_type(), to.kind.ssp_type())));
+            }
         }
         if from.kind.is_text() || to.kind.is_text() {
             text_links.push(TextLink { from, to, last: None, connection: ci });
@@ -575,7 +647,8 @@ fn run_inner(
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
         let free = no_feedthrough.entry(std::ptr::from_ref(fmus[a])).or_insert_with(|| outputs_without_feedthrough(fmus[a].model_description()));
         let feedthrough = !free.contains(c.start_connector.as_str());
-        links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci });
+        let transformation = c.transformation.clone();
+        links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci, transformation });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
         if !system_outputs.contains_key(k.name.as_str()) {
@@ -735,7 +808,7 @@ fn run_inner(
                         None => {
                             for &k in into.get(i).map_or(&[][..], Vec::as_slice) {
                                 let l = &mut ex.links[k];
-                                let v = l.finite(read(&mut slaves, l.from)?, system, &slaves)?;
+                                let v = l.passed(read(&mut slaves, l.from)?, system, &slaves)?;
                                 let x = if opts.extrapolate && !stepped[l.from.slave] {
                                     l.remember(v);
                                     l.extrapolated(v)
@@ -820,7 +893,7 @@ fn one_pass(
 ) -> Result<(), Error> {
     for (l, v) in links.iter().zip(sampled.iter_mut()) {
         let x = read(slaves, l.from)?;
-        *v = l.finite(x, system, slaves)?;
+        *v = l.passed(x, system, slaves)?;
     }
     for (l, v) in text_links.iter().zip(sampled_text.iter_mut()) {
         *v = slaves[l.from.slave].get_string(l.from.vr)?;
@@ -926,7 +999,7 @@ impl InputPlan {
         }
         for ((&k, &(g, j)), x) in self.links_in.iter().zip(&self.slots).zip(self.values.iter_mut()) {
             let l = &mut links[k];
-            let v = l.finite(self.buffers[g][j], system, slaves)?;
+            let v = l.passed(self.buffers[g][j], system, slaves)?;
             *x = if extrapolate && !stepped[l.from.slave] {
                 l.remember(v);
                 l.extrapolated(v)
@@ -945,7 +1018,7 @@ impl InputPlan {
                 Err(k) => *k,
             };
             let l = &mut links[k];
-            let v = l.finite(read(slaves, l.from)?, system, slaves)?;
+            let v = l.passed(read(slaves, l.from)?, system, slaves)?;
             let x = if extrapolate && !stepped[l.from.slave] {
                 l.remember(v);
                 l.extrapolated(v)
@@ -1013,7 +1086,7 @@ impl Exchange<'_> {
         }
         if extrapolate {
             for l in self.links.iter_mut() {
-                let v = l.finite(read(slaves, l.from)?, self.system, slaves)?;
+                let v = l.passed(read(slaves, l.from)?, self.system, slaves)?;
                 l.remember(v);
                 let x = l.extrapolated(v);
                 if x != v {
@@ -1052,7 +1125,7 @@ impl Exchange<'_> {
                     continue;
                 }
                 seen[i] = Some(generation);
-                let v = l.finite(read(slaves, l.from)?, self.system, slaves)?;
+                let v = l.passed(read(slaves, l.from)?, self.system, slaves)?;
                 let moved = match l.last {
                     None => true,
                     Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),

@@ -52,6 +52,66 @@ pub struct Connection {
     pub end_element: String,
     /// Its input (or the system's output connector).
     pub end_connector: String,
+    /// What is done to the value on its way (`ssc:LinearTransformation`, ...): none is the
+    /// value passed as it is.
+    pub transformation: Option<Transformation>,
+}
+
+impl Connection {
+    /// `start_element.start_connector -> end_element.end_connector`, the value passed as it is
+    /// (an empty element name: the system's own connector).
+    pub fn new(start_element: &str, start_connector: &str, end_element: &str, end_connector: &str) -> Connection {
+        Connection {
+            start_element: start_element.into(),
+            start_connector: start_connector.into(),
+            end_element: end_element.into(),
+            end_connector: end_connector.into(),
+            transformation: None,
+        }
+    }
+}
+
+/// A transformation of the value a connection passes (SSP 1.0, `ssc:GTransformationChoice`
+/// "to be applied to a value prior to its use in a connection"), applied each time the value is
+/// passed, as libcosim's `linear_transformation_connection` does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Transformation {
+    /// `ssc:LinearTransformation`: destination = factor · source + offset, on a connection of
+    /// Reals.
+    Linear {
+        /// The factor (1 where the SSD gives none).
+        factor: f64,
+        /// The offset (0 where the SSD gives none).
+        offset: f64,
+    },
+    /// `ssc:BooleanMappingTransformation`: each (source, target) `ssc:MapEntry`, on a connection
+    /// of Booleans; a value no entry maps stops the run with an error naming the connection.
+    Boolean(Vec<(bool, bool)>),
+    /// `ssc:IntegerMappingTransformation`: each (source, target) `ssc:MapEntry`, on a connection
+    /// of Integers or Enumerations; a value no entry maps stops the run with an error naming the
+    /// connection.
+    Integer(Vec<(i32, i32)>),
+}
+
+impl Transformation {
+    /// The value the destination gets for the source's `v` (a Boolean as 0 or 1), or `None`
+    /// where a mapping has no entry for `v` or a linear one gives no finite number.
+    pub fn apply(&self, v: f64) -> Option<f64> {
+        match self {
+            Transformation::Linear { factor, offset } => Some(v * factor + offset).filter(|y| y.is_finite()),
+            Transformation::Boolean(map) => map.iter().find(|(s, _)| *s == (v != 0.0)).map(|&(_, t)| if t { 1.0 } else { 0.0 }),
+            Transformation::Integer(map) => map.iter().find(|(s, _)| f64::from(*s) == v).map(|&(_, t)| f64::from(t)),
+        }
+    }
+
+    /// The element's name in the SSD, for messages.
+    pub fn element(&self) -> &'static str {
+        match self {
+            Transformation::Linear { .. } => "ssc:LinearTransformation",
+            Transformation::Boolean(_) => "ssc:BooleanMappingTransformation",
+            Transformation::Integer(_) => "ssc:IntegerMappingTransformation",
+        }
+    }
 }
 
 /// A connector of the system itself (`ssd:System/ssd:Connectors`): an input feeds the
@@ -84,6 +144,11 @@ pub struct System {
     pub start_time: f64,
     /// The `DefaultExperiment`'s stop time \[s\], if given.
     pub stop_time: Option<f64>,
+    /// The names the system's parameter bindings give values for that are neither its input
+    /// or parameter connectors nor `component.parameter` of one of its components: in SSP 1.0.1
+    /// values for parameters that match no connector are ignored; their names are kept here to
+    /// be reported (see [`crate::master::ignore_unmatched`]).
+    pub ignored: Vec<String>,
 }
 
 impl System {
@@ -246,10 +311,14 @@ impl System {
     /// parameter mapping (`ssm:ParameterMapping`, inline or by `source`) whose entries rename
     /// (and, for Reals, scale by `ssc:LinearTransformation`); system-level connectors (connections
     /// without an element), and the system's own parameter bindings (values of its input
-    /// connectors, or of `component.parameter`); `ssd:DefaultExperiment`. Refused by name, never
-    /// skipped: nested systems, components that are not FMUs or are Model Exchange only, a
-    /// binding's `prefix` or `sourceBase="component"`, other transformations, `ssv:Enumeration`
-    /// and `ssv:Binary` values, signal dictionaries, connections with a transformation.
+    /// connectors, or of `component.parameter`; a name that is neither is ignored, as SSP 1.0.1
+    /// has it, and kept in [`System::ignored`]); `ssd:DefaultExperiment`; connections with an
+    /// `ssc:LinearTransformation`, `ssc:BooleanMappingTransformation` or
+    /// `ssc:IntegerMappingTransformation` ([`Transformation`]). Refused by name, never skipped:
+    /// nested systems, components that are not FMUs or are Model Exchange only, a binding's
+    /// `prefix` or `sourceBase="component"`, mapping transformations in a parameter mapping,
+    /// `ssc:EnumerationMappingTransformation` on a connection, `ssv:Enumeration` and
+    /// `ssv:Binary` values, signal dictionaries.
     /// A file `resource` cannot give is an error naming it, with the reason `resource` returns.
     pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, Error> {
         System::parse_ssd(xml, origin, resource).map_err(Error::Ssp)
@@ -385,11 +454,50 @@ impl System {
                                 start_connector: get("startConnector")?,
                                 end_element: attr(e, "endElement").unwrap_or_default(),
                                 end_connector: get("endConnector")?,
+                                transformation: None,
                             });
                             in_connection = !empty;
                         }
                         b"LinearTransformation" | b"BooleanMappingTransformation" | b"IntegerMappingTransformation" | b"EnumerationMappingTransformation" if in_connection => {
-                            return Err(format!("{origin}: connections with a transformation ({}) are not supported", String::from_utf8_lossy(name.as_ref())));
+                            let c = sys.connections.last_mut().ok_or_else(|| format!("{origin}: a transformation outside a Connection ({})", place()))?;
+                            let what = || format!("{origin}: the connection {}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+                            if c.transformation.is_some() {
+                                return Err(format!("{} has two transformations (one at most)", what()));
+                            }
+                            c.transformation = Some(match name.as_ref() {
+                                b"LinearTransformation" => {
+                                    let (factor, offset) = linear(e, origin)?;
+                                    Transformation::Linear { factor, offset }
+                                }
+                                b"BooleanMappingTransformation" => Transformation::Boolean(Vec::new()),
+                                b"IntegerMappingTransformation" => Transformation::Integer(Vec::new()),
+                                _ => return Err(format!("{} has an ssc:EnumerationMappingTransformation, which is not supported (Linear, Boolean and Integer mappings are)", what())),
+                            });
+                        }
+                        b"MapEntry" if in_connection => {
+                            let c = sys.connections.last_mut().ok_or_else(|| format!("{origin}: a MapEntry outside a Connection ({})", place()))?;
+                            let what = format!("{origin}: the connection {}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+                            let get = |k: &str| attr(e, k).ok_or_else(|| format!("{what}: a MapEntry has no {k} ({})", place()));
+                            let (source, target) = (get("source")?, get("target")?);
+                            let bad = |v: &str| format!("{what}: the MapEntry's value '{v}' is not of the mapping's type ({})", place());
+                            match c.transformation.as_mut() {
+                                Some(Transformation::Boolean(map)) => {
+                                    let (s, t) = (xs_boolean(&source).ok_or_else(|| bad(&source))?, xs_boolean(&target).ok_or_else(|| bad(&target))?);
+                                    if map.iter().any(|(k, _)| *k == s) {
+                                        return Err(format!("{what}: the source value {s} is mapped twice"));
+                                    }
+                                    map.push((s, t));
+                                }
+                                Some(Transformation::Integer(map)) => {
+                                    let int = |v: &str| v.trim().parse::<i32>().map_err(|_| bad(v));
+                                    let (s, t) = (int(&source)?, int(&target)?);
+                                    if map.iter().any(|(k, _)| *k == s) {
+                                        return Err(format!("{what}: the source value {s} is mapped twice"));
+                                    }
+                                    map.push((s, t));
+                                }
+                                _ => return Err(format!("{what}: a MapEntry outside a Boolean or Integer mapping ({})", place())),
+                            }
                         }
                         b"DefaultExperiment" => {
                             let time = |k: &str| -> Result<Option<f64>, String> {
@@ -410,7 +518,20 @@ impl System {
                 Event::End(ref e) => match e.local_name().as_ref() {
                     b"Component" => sys.components.extend(component.take()),
                     b"Connector" => sys.connectors.extend(connector.take()),
-                    b"Connection" => in_connection = false,
+                    b"Connection" => {
+                        in_connection = false;
+                        let unmapped = |c: &&Connection| match &c.transformation {
+                            Some(Transformation::Boolean(m)) => m.is_empty(),
+                            Some(Transformation::Integer(m)) => m.is_empty(),
+                            _ => false,
+                        };
+                        if let Some(c) = sys.connections.last().filter(unmapped) {
+                            return Err(format!(
+                                "{origin}: the connection {}.{} -> {}.{}: its mapping has no MapEntry (one at least)",
+                                c.start_element, c.start_connector, c.end_element, c.end_connector
+                            ));
+                        }
+                    }
                     b"ParameterBinding" => {
                         if let Some(b) = binding.take() {
                             apply_binding(&mut sys, component.as_mut(), b, origin)?;
@@ -475,9 +596,7 @@ impl System {
             let comp = name.split_once('.').and_then(|(c, p)| components.get(c).map(|&i| (i, p.to_owned())));
             match comp.and_then(|(i, p)| sys.components.get_mut(i).map(|c| (c, p))) {
                 Some((c, p)) => c.parameters.push((p, v)),
-                None => {
-                    return Err(format!("{origin}: the system's parameter binding sets '{name}', which is neither an input or parameter connector of the system nor component.parameter"));
-                }
+                None => sys.ignored.push(name),
             }
         }
         sys.parameters = own;
@@ -598,11 +717,7 @@ fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<
                         let v = match ty.as_str() {
                             "Real" => Value::Real(raw.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad)?),
                             "Integer" => Value::Integer(raw.trim().parse().map_err(|_| bad())?),
-                            "Boolean" => Value::Boolean(match raw.trim() {
-                                "true" | "1" => true,
-                                "false" | "0" => false,
-                                _ => return Err(bad()),
-                            }),
+                            "Boolean" => Value::Boolean(xs_boolean(&raw).ok_or_else(bad)?),
                             _ => Value::String(raw.clone()),
                         };
                         if !seen.insert(p.clone()) {
@@ -623,6 +738,26 @@ fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<
     Ok(out)
 }
 
+/// An XML Schema `xs:boolean` (`true`, `false`, `1`, `0`, blanks around allowed).
+fn xs_boolean(raw: &str) -> Option<bool> {
+    match raw.trim() {
+        "true" | "1" => Some(true),
+        "false" | "0" => Some(false),
+        _ => None,
+    }
+}
+
+/// An `ssc:LinearTransformation`'s (factor, offset), 1 and 0 where not given, each a finite
+/// number.
+fn linear(e: &BytesStart, origin: &str) -> Result<(f64, f64), String> {
+    let num = |k: &str, d: f64| -> Result<f64, String> {
+        attr(e, k).map_or(Ok(d), |s| {
+            s.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{origin}: LinearTransformation {k}=\"{s}\" is not a finite number"))
+        })
+    };
+    Ok((num("factor", 1.0)?, num("offset", 0.0)?))
+}
+
 /// The entries of an `ssm:ParameterMapping`: (source, target, linear (factor, offset)).
 fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
     check_xml(xml, origin)?;
@@ -641,12 +776,7 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
                     in_entry = matches!(ev, Event::Start(_));
                 }
                 b"LinearTransformation" if in_entry => {
-                    let num = |k: &str, d: f64| -> Result<f64, String> {
-                        attr(e, k).map_or(Ok(d), |s| {
-                            s.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{origin}: LinearTransformation {k}=\"{s}\" is not a finite number"))
-                        })
-                    };
-                    let lin = (num("factor", 1.0)?, num("offset", 0.0)?);
+                    let lin = linear(e, origin)?;
                     if let Some(last) = out.last_mut() {
                         last.2 = Some(lin);
                     }
@@ -827,6 +957,7 @@ mod tests {
                 start_connector: "i".into(),
                 end_element: "battery".into(),
                 end_connector: "i_batt".into(),
+                transformation: None,
             }],
             start_time: 0.0,
             stop_time: Some(1180.0),
@@ -863,7 +994,7 @@ mod tests {
         s.connections.clear();
         assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err().to_string(), "t.ssd: two components are named 'battery' (names must be unique)");
         let mut s = sample();
-        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into() });
+        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into(), transformation: None });
         assert_eq!(
             System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err().to_string(),
             "t.ssd: the input battery.i_batt is connected twice (from load.i and from battery.u); an input takes one source"

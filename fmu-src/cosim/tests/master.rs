@@ -20,12 +20,7 @@ fn system() -> System {
             Component { name: "b".into(), source: "resources/Battery.fmu".into(), parameters: vec![("SOC_init".into(), Value::Real(0.7))] },
             Component { name: "a".into(), source: "resources/Battery.fmu".into(), parameters: vec![("i_batt".into(), Value::Real(10.0))] },
         ],
-        connections: vec![Connection {
-            start_element: "a".into(),
-            start_connector: "i_actual".into(),
-            end_element: "b".into(),
-            end_connector: "i_batt".into(),
-        }],
+        connections: vec![Connection::new("a", "i_actual", "b", "i_batt")],
         start_time: 0.0,
         stop_time: Some(100.0),
         ..System::default()

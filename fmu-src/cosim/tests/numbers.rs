@@ -16,7 +16,7 @@ fn comp(name: &str, parameters: Vec<(&str, Value)>) -> Component {
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
+    Connection::new(a, ac, b, bc)
 }
 
 /// Keeps the rows and the warnings; `summary` lists the columns a summary is computed from.
@@ -75,7 +75,7 @@ fn a_non_finite_output_that_feeds_nothing_is_a_warning_and_in_a_summary_an_error
     let sys = System {
         name: "recorded".into(),
         components: vec![comp("a", vec![("gain", Value::Real(1e308))])],
-        connections: vec![Connection { start_element: String::new(), start_connector: "u".into(), end_element: "a".into(), end_connector: "x".into() }],
+        connections: vec![Connection::new("", "u", "a", "x")],
         connectors: vec![SystemConnector { name: "u".into(), kind: "input".into(), type_name: "Real".into() }],
         parameters: vec![("u".into(), Value::Real(1e308))],
         ..System::default()

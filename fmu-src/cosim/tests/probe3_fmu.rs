@@ -17,7 +17,7 @@ fn comp(name: &str, source: &str, parameters: Vec<(&str, Value)>) -> Component {
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
+    Connection::new(a, ac, b, bc)
 }
 
 fn opts(stop: f64, ordering: Ordering, record: &[&str]) -> Options {

@@ -17,7 +17,7 @@ fn comp(name: &str, parameters: Vec<(&str, Value)>) -> Component {
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
+    Connection::new(a, ac, b, bc)
 }
 
 fn opts(stop: f64, step: f64, ordering: Ordering, record: &[&str]) -> Options {
@@ -310,9 +310,9 @@ fn unsupported_ssp_features_are_refused_by_name() {
             "nested systems are not supported",
         ),
         (
-            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:Component name="q" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startElement="p" startConnector="y" endElement="q" endConnector="x"><ssc:LinearTransformation factor="2"/></ssd:Connection></ssd:Connections>"#.into(),
+            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:Component name="q" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startElement="p" startConnector="y" endElement="q" endConnector="x"><ssc:EnumerationMappingTransformation><ssc:MapEntry source="a" target="b"/></ssc:EnumerationMappingTransformation></ssd:Connection></ssd:Connections>"#.into(),
             vec![],
-            "connections with a transformation (LinearTransformation) are not supported",
+            "the connection p.y -> q.x has an ssc:EnumerationMappingTransformation, which is not supported (Linear, Boolean and Integer mappings are)",
         ),
         (
             r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startConnector="nope" endElement="p" endConnector="x"/></ssd:Connections>"#.into(),
@@ -436,7 +436,7 @@ fn no_value_is_lost_by_an_fmu_that_resets_in_setup_experiment() {
     let sys = System {
         name: "forgetful".into(),
         components: vec![comp("p", parameters)],
-        connections: vec![Connection { start_element: String::new(), start_connector: "u".into(), end_element: "p".into(), end_connector: "x".into() }],
+        connections: vec![Connection::new("", "u", "p", "x")],
         connectors: vec![ssp::SystemConnector { name: "u".into(), kind: "input".into(), type_name: "Real".into() }],
         parameters: vec![("u".into(), Value::Real(2.5))],
         ..System::default()

@@ -159,6 +159,10 @@ enum Command {
         /// Output folder: results.csv (every component output and the system's outputs).
         #[arg(long)]
         out: PathBuf,
+        /// Refuse parameter values that match no connector or variable (SSP 1.0.1 ignores
+        /// them; without --strict they are ignored with one warning that lists them).
+        #[arg(long)]
+        strict: bool,
     },
     /// The monolithic reference (physics called directly, no FMI) of a vehicle on a cycle.
     Reference {
@@ -338,7 +342,7 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Run { ssp: path, steps, out } => {
+        Command::Run { ssp: path, steps, out, strict } => {
             use hev_master::check;
             let StepArgs { step, ordering, output_interval, extrapolate, stop, max_steps } = steps;
             check::positive("--step", step)?;
@@ -349,7 +353,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let dir = cosim::private_tempdir("hev-ssp").map_err(|e| format!("cannot create a temporary folder: {e}"))?;
             // one FMU alone is opened first: its description gives the system's times
             let single = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
-            let (system, fmus, opened) = if single {
+            let (mut system, fmus, opened) = if single {
                 let loaded = Loaded::open(std::slice::from_ref(&path)).map_err(|e| e.to_string())?;
                 let md = loaded.fmu(0).map(|f| f.model_description()).ok_or("the FMU did not open")?;
                 (ssp::System::of_fmu(md, &path), vec![path.clone()], Some(loaded))
@@ -378,6 +382,17 @@ fn run(cli: Cli) -> Result<(), String> {
                     Loaded::open_as(&fmus, &names).map_err(|e| e.to_string())?
                 }
             };
+            // SSP 1.0.1: values for parameters that match no connector are ignored
+            let ignored = master::ignore_unmatched(&mut system, &loaded);
+            let ignored = (!ignored.is_empty()).then(|| {
+                format!("{}: {} parameter value(s) match no connector or variable: {}", path.display(), ignored.len(), ignored.join(", "))
+            });
+            if let Some(note) = &ignored {
+                if strict {
+                    return Err(format!("{note} (refused: --strict)"));
+                }
+                eprintln!("hev: warning: {note} (ignored, as SSP 1.0.1 has it; --strict refuses them)");
+            }
             // every output (Strings too) and the system's outputs
             let record = master::outputs(&system, &loaded);
             // The one thing results.csv cannot represent: a column name twice (a reader such as
@@ -414,6 +429,9 @@ fn run(cli: Cli) -> Result<(), String> {
                 println!("ENDED EARLY: {msg}");
             }
             println!("{} steps to t = {} s; results in {}", stats.steps, stats.end_time, csv.display());
+            if let Some(note) = &ignored {
+                println!("WARNING: {note} (ignored)");
+            }
             Ok(())
         }
         Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir, out, output_interval } => {

@@ -227,7 +227,7 @@ pub struct VehicleConfig {
 }
 
 fn conn(a: &str, ac: &str, b: &str, bc: &str) -> Connection {
-    Connection { start_element: a.into(), start_connector: ac.into(), end_element: b.into(), end_connector: bc.into() }
+    Connection::new(a, ac, b, bc)
 }
 
 /// The genset shaft's inertia of the series car: the ICE's and the generator's [kg·m²].
