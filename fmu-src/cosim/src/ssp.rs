@@ -331,6 +331,10 @@ impl System {
         let mut component: Option<Component> = None;
         let mut binding: Option<Binding> = None;
         let mut depth_system = 0usize;
+        // the systems that contain the one being read, each with the sub-systems flattened
+        // into it so far (their names and connectors)
+        let mut outer: Vec<(System, Vec<SubSystem>)> = Vec::new();
+        let mut subs: Vec<SubSystem> = Vec::new();
         let mut connector: Option<SystemConnector> = None;
         let mut in_connection = false;
         loop {
@@ -351,10 +355,21 @@ impl System {
                     match name.as_ref() {
                         b"System" => {
                             depth_system += 1;
+                            let name = attr(e, "name").unwrap_or_default();
                             if depth_system > 1 {
-                                return Err(format!("{origin}: nested systems are not supported"));
+                                // a sub-system: read as a system of its own, then flattened
+                                if component.is_some() || binding.is_some() || connector.is_some() {
+                                    return Err(format!("{origin}: a System inside a Component, binding or connector ({})", place()));
+                                }
+                                if name.trim().is_empty() {
+                                    return Err(format!("{origin}: a sub-system has no name ({})", place()));
+                                }
+                                outer.push((std::mem::take(&mut sys), std::mem::take(&mut subs)));
                             }
-                            sys.name = attr(e, "name").unwrap_or_default();
+                            sys.name = name;
+                            if empty {
+                                close_system(&mut sys, &mut subs, &mut outer, &mut depth_system, origin)?;
+                            }
                         }
                         b"Component" => {
                             let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Component has no name ({})", place()))?;
@@ -379,7 +394,7 @@ impl System {
                         b"SignalDictionary" | b"SignalDictionaryReference" => {
                             return Err(format!("{origin}: signal dictionaries are not supported"));
                         }
-                        b"Connector" if component.is_none() && depth_system == 1 => {
+                        b"Connector" if component.is_none() && depth_system >= 1 => {
                             let name = attr(e, "name").ok_or_else(|| format!("{origin}: a system Connector has no name ({})", place()))?;
                             if name.trim().is_empty() {
                                 return Err(format!("{origin}: a system Connector has an empty name ({})", place()));
@@ -516,6 +531,7 @@ impl System {
                     }
                 }
                 Event::End(ref e) => match e.local_name().as_ref() {
+                    b"System" => close_system(&mut sys, &mut subs, &mut outer, &mut depth_system, origin)?,
                     b"Component" => sys.components.extend(component.take()),
                     b"Connector" => sys.connectors.extend(connector.take()),
                     b"Connection" => {
@@ -542,9 +558,18 @@ impl System {
                 _ => {}
             }
         }
+        System::finish(sys, &subs, origin)
+    }
+
+    /// The checks of a system read (its sub-systems flattened into it: `subs`), its connections
+    /// through the sub-systems' connectors followed to their components, and its bindings of
+    /// `component.parameter` given to the components.
+    fn finish(mut sys: System, subs: &[SubSystem], origin: &str) -> Result<System, String> {
         if sys.components.is_empty() {
-            return Err(format!("{origin}: the system has no components"));
+            let which = if sys.name.is_empty() { String::new() } else { format!(" '{}'", sys.name) };
+            return Err(format!("{origin}: the system{which} has no components"));
         }
+        resolve_subsystems(&mut sys, subs, origin)?;
         // Every check below is one pass with hashed look-ups: a system of 40 000 components and
         // 80 000 connections is checked in milliseconds.
         let mut components: HashMap<&str, usize> = HashMap::with_capacity(sys.components.len());
@@ -593,7 +618,12 @@ impl System {
                 own.push((name, v));
                 continue;
             }
-            let comp = name.split_once('.').and_then(|(c, p)| components.get(c).map(|&i| (i, p.to_owned())));
+            // component.parameter, where either may contain dots (a sub-system's components
+            // are named sub.component): the longest component name that prefixes it
+            let comp = name
+                .rmatch_indices('.')
+                .filter_map(|(dot, _)| components.get(&name[..dot]).map(|&i| (i, name[dot + 1..].to_owned())))
+                .find(|(_, p)| !p.is_empty());
             match comp.and_then(|(i, p)| sys.components.get_mut(i).map(|c| (c, p))) {
                 Some((c, p)) => c.parameters.push((p, v)),
                 None => sys.ignored.push(name),
@@ -602,6 +632,115 @@ impl System {
         sys.parameters = own;
         Ok(sys)
     }
+}
+
+/// A sub-system flattened into the system that contains it: its name and connectors.
+type SubSystem = (String, Vec<SystemConnector>);
+
+/// Ends the `ssd:System` being read: a sub-system is checked as a system of its own and
+/// flattened into the system around it (which becomes the one being read again).
+fn close_system(sys: &mut System, subs: &mut Vec<SubSystem>, outer: &mut Vec<(System, Vec<SubSystem>)>, depth: &mut usize, origin: &str) -> Result<(), String> {
+    *depth = depth.saturating_sub(1);
+    let Some((parent, parent_subs)) = outer.pop() else { return Ok(()) };
+    let sub = System::finish(std::mem::replace(sys, parent), subs, origin)?;
+    *subs = parent_subs;
+    subs.push((sub.name.clone(), sub.connectors.clone()));
+    flatten(sys, sub)
+}
+
+/// Moves the sub-system `sub` into `sys`: its components named `sub.component`, its
+/// connections kept with its own connectors as the element `sub` (followed to their sources by
+/// [`resolve_subsystems`]), the values its binding gives its input connectors given to the
+/// component inputs they feed (a connection from outside overrides them, as for the system's
+/// own inputs), what it ignored listed as `sub.name`.
+fn flatten(sys: &mut System, mut sub: System) -> Result<(), String> {
+    let prefix = format!("{}.", sub.name);
+    for (k, v) in &sub.parameters {
+        for c in sub.connections.iter().filter(|c| c.start_element.is_empty() && c.start_connector == *k && !c.end_element.is_empty()) {
+            if let Some(t) = &c.transformation {
+                return Err(format!("the sub-system '{}': a {} on the connection from its input '{k}', which its binding sets, is not supported", sub.name, t.element()));
+            }
+            if let Some(comp) = sub.components.iter_mut().find(|x| x.name == c.end_element) {
+                comp.parameters.push((c.end_connector.clone(), v.clone()));
+            }
+        }
+    }
+    for mut c in sub.components {
+        c.name = format!("{prefix}{}", c.name);
+        sys.components.push(c);
+    }
+    let rename = |e: &str| if e.is_empty() { sub.name.clone() } else { format!("{prefix}{e}") };
+    for mut c in sub.connections {
+        c.start_element = rename(&c.start_element);
+        c.end_element = rename(&c.end_element);
+        sys.connections.push(c);
+    }
+    sys.ignored.extend(sub.ignored.into_iter().map(|n| format!("{prefix}{n}")));
+    Ok(())
+}
+
+/// Replaces the connections through the connectors of the sub-systems `subs` (flattened into
+/// `sys`: element `sub`, connector `k`) by connections from the source each chain starts at, as
+/// fmpy.ssp follows them: a component output or the system's own input. A chain whose start
+/// nothing feeds is dropped (its inputs keep their start values or the values the sub-system's
+/// binding gave them). A transformation along the chain is kept; two are refused.
+fn resolve_subsystems(sys: &mut System, subs: &[SubSystem], origin: &str) -> Result<(), String> {
+    if subs.is_empty() {
+        return Ok(());
+    }
+    let declared: HashMap<&str, &[SystemConnector]> = subs.iter().map(|(n, k)| (n.as_str(), k.as_slice())).collect();
+    for (n, _) in subs {
+        if sys.components.iter().any(|c| c.name == *n) {
+            return Err(format!("{origin}: a component and a sub-system are both named '{n}' (names must be unique)"));
+        }
+    }
+    let name = |c: &Connection| format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+    // each sub-system connector a connection ends at, and the connection
+    let mut feeds: HashMap<(&str, &str), &Connection> = HashMap::new();
+    for c in &sys.connections {
+        for (el, k, start) in [(&c.start_element, &c.start_connector, true), (&c.end_element, &c.end_connector, false)] {
+            if let Some(ks) = declared.get(el.as_str()) {
+                // from outside, a sub-system's input or parameter is fed, its output feeds
+                let want: &[&str] = if start { &["output"] } else { &["input", "parameter"] };
+                let from_outside = !c.start_element.starts_with(&format!("{el}.")) && !c.end_element.starts_with(&format!("{el}."));
+                let ok = |kind: &str| if from_outside { want.contains(&kind) } else { true };
+                match ks.iter().find(|x| x.name == *k) {
+                    None => return Err(format!("{origin}: the connection {} names the connector '{k}' of the sub-system '{el}', which it does not declare", name(c))),
+                    Some(x) if !ok(&x.kind) => return Err(format!("{origin}: the connection {}: the sub-system '{el}''s {} connector '{k}' cannot {} it", name(c), x.kind, if start { "start" } else { "end" })),
+                    Some(_) => {}
+                }
+            }
+        }
+        if declared.contains_key(c.end_element.as_str())
+            && let Some(d) = feeds.insert((c.end_element.as_str(), c.end_connector.as_str()), c)
+        {
+            return Err(format!("{origin}: the connector {}.{} is connected twice (by {} and by {})", c.end_element, c.end_connector, name(d), name(c)));
+        }
+    }
+    let mut out = Vec::with_capacity(sys.connections.len());
+    'each: for c in sys.connections.iter().filter(|c| !declared.contains_key(c.end_element.as_str())) {
+        let mut c = c.clone();
+        let mut hops = 0usize;
+        while declared.contains_key(c.start_element.as_str()) {
+            let key = (c.start_element.clone(), c.start_connector.clone());
+            let Some(up) = feeds.get(&(key.0.as_str(), key.1.as_str())) else { continue 'each };
+            c.transformation = match (c.transformation.take(), &up.transformation) {
+                (Some(t), Some(u)) => {
+                    return Err(format!("{origin}: the connections {} and {} both transform the value ({} and {}): one transformation along a chain is supported", name(up), name(&c), u.element(), t.element()));
+                }
+                (t, u) => t.or_else(|| u.clone()),
+            };
+            c.start_element.clone_from(&up.start_element);
+            c.start_connector.clone_from(&up.start_connector);
+            hops += 1;
+            if hops > sys.connections.len() {
+                return Err(format!("{origin}: the connection {} goes round the sub-systems' connectors in a loop", name(&c)));
+            }
+        }
+        out.push(c);
+    }
+    sys.connections = out;
+    Ok(())
 }
 
 /// A parameter mapping entry: the name in the parameter set, the connector it sets, and a

@@ -307,7 +307,7 @@ fn unsupported_ssp_features_are_refused_by_name() {
         (
             r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:System name="inner"/></ssd:Elements>"#.into(),
             vec![],
-            "nested systems are not supported",
+            "the system 'inner' has no components",
         ),
         (
             r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:Component name="q" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startElement="p" startConnector="y" endElement="q" endConnector="x"><ssc:EnumerationMappingTransformation><ssc:MapEntry source="a" target="b"/></ssc:EnumerationMappingTransformation></ssd:Connection></ssd:Connections>"#.into(),

@@ -171,3 +171,80 @@ fn transformations_that_cannot_be_right_are_refused_by_name() {
         assert!(e.contains(expected), "expected '{expected}' in: {e}");
     }
 }
+
+/// A sub-system (`ssd:System` in `ssd:Elements`) with its own connectors and bindings: `in`
+/// fed from src, `out` feeding dst and the system's output `total`, `k` set by its binding
+/// (nothing outside feeds it), its component's gain by its binding of `p.gain`.
+const NESTED: &str = r#"<ssd:Connectors><ssd:Connector name="total" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+<ssd:Elements>
+  <ssd:Component name="src" source="resources/Probe.fmu"/>
+  <ssd:System name="sub">
+    <ssd:Connectors>
+      <ssd:Connector name="in" kind="input"><ssc:Real/></ssd:Connector>
+      <ssd:Connector name="k" kind="input"><ssc:Integer/></ssd:Connector>
+      <ssd:Connector name="out" kind="output"><ssc:Real/></ssd:Connector>
+    </ssd:Connectors>
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="sub"><ssv:Parameters>
+      <ssv:Parameter name="p.gain"><ssv:Real value="2"/></ssv:Parameter>
+      <ssv:Parameter name="k"><ssv:Integer value="4"/></ssv:Parameter>
+      <ssv:Parameter name="p.nothing"><ssv:Real value="2"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    <ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/></ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startConnector="in" endElement="p" endConnector="x"/>
+      <ssd:Connection startConnector="k" endElement="p" endConnector="i_in"/>
+      <ssd:Connection startElement="p" startConnector="y" endConnector="out"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:Component name="dst" source="resources/Probe.fmu"/>
+</ssd:Elements>
+<ssd:Connections>
+  <ssd:Connection startElement="src" startConnector="y" endElement="sub" endConnector="in"/>
+  <ssd:Connection startElement="sub" startConnector="out" endElement="dst" endConnector="x"/>
+  <ssd:Connection startElement="sub" startConnector="out" endConnector="total"/>
+</ssd:Connections>"#;
+
+/// The sub-system flattened: its component named sub.p, the connections through its
+/// connectors followed to their sources (src.y -> sub.p.x, sub.p.y -> dst.x and -> total), its
+/// bound input given to p (i_in = 4: i_out = count 1 + 4 = 5), its unmatched value listed as
+/// sub.p.nothing. The closed forms (src.y = t, x = 0 there): sub.p.y = 2 t + t = 3 t, dst.y =
+/// 3 t + t = 4 t, total = 3 t, with the orderings that exchange before a row.
+#[test]
+fn a_nested_system_is_flattened_with_its_connectors_and_bindings() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (mut sys, loaded) = read(tmp.path(), NESTED).unwrap();
+    let names: Vec<&str> = sys.components.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["src", "sub.p", "dst"]);
+    let links: Vec<String> = sys.connections.iter().map(|c| format!("{}.{}>{}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector)).collect();
+    assert_eq!(links, ["src.y>sub.p.x", "sub.p.y>dst.x", "sub.p.y>.total"]);
+    assert_eq!(master::ignore_unmatched(&mut sys, &loaded), ["sub.p.nothing"]);
+    for ordering in [Ordering::GaussSeidel, Ordering::JacobiIterated] {
+        let rows = run(&sys, &loaded, &opts(0.5, 0.1, ordering, &["sub.p.y", "dst.y", "total", "sub.p.i_out"])).unwrap();
+        assert_eq!(rows.len(), 6);
+        for r in &rows {
+            let t = r[0];
+            assert!((r[1] - 3.0 * t).abs() < 1e-12 && (r[2] - 4.0 * t).abs() < 1e-12 && (r[3] - 3.0 * t).abs() < 1e-12, "{ordering:?} t = {t}: {r:?}");
+            assert_eq!(r[4], 5.0, "{ordering:?} t = {t}");
+        }
+    }
+}
+
+/// A sub-system's wiring that cannot be followed is refused by name.
+#[test]
+fn a_nested_system_that_cannot_be_flattened_is_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases = [
+        (NESTED.replace(r#"endElement="sub" endConnector="in""#, r#"endElement="sub" endConnector="nope""#), "names the connector 'nope' of the sub-system 'sub', which it does not declare"),
+        (NESTED.replace(r#"<ssd:Component name="dst""#, r#"<ssd:Component name="sub""#).replace(r#"endElement="dst""#, r#"endElement="sub""#), "a component and a sub-system are both named 'sub'"),
+        (NESTED.replace(r#"startElement="sub" startConnector="out" endElement="dst""#, r#"startElement="sub" startConnector="in" endElement="dst""#), "the sub-system 'sub''s input connector 'in' cannot start it"),
+        (
+            NESTED.replace(r#"<ssd:Connection startElement="sub" startConnector="out" endElement="dst" endConnector="x"/>"#, r#"<ssd:Connection startElement="sub" startConnector="out" endElement="dst" endConnector="x"><ssc:LinearTransformation factor="2"/></ssd:Connection>"#)
+                .replace(r#"<ssd:Connection startElement="p" startConnector="y" endConnector="out"/>"#, r#"<ssd:Connection startElement="p" startConnector="y" endConnector="out"><ssc:LinearTransformation factor="3"/></ssd:Connection>"#),
+            "both transform the value",
+        ),
+    ];
+    for (body, expected) in cases {
+        let e = read(tmp.path(), &body).map(|_| ()).unwrap_err();
+        assert!(e.contains(expected) && e.contains("probe.ssp"), "expected '{expected}' in: {e}");
+    }
+}
