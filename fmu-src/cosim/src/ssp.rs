@@ -306,7 +306,9 @@ impl System {
     /// Reads a `SystemStructure.ssd`; `resource(path)` gives the text of a file of the archive
     /// (an `.ssv` or `.ssm` named by a `source` attribute, relative to the archive's root).
     ///
-    /// Supported (SSP 1.0): one system of FMU components; their parameter bindings, inline
+    /// Supported (SSP 1.0): a system of FMU components, its nested systems flattened (their
+    /// components named `sub.component`, connections through their connectors followed to the
+    /// sources); the components' parameter bindings, inline
     /// (`ssv:ParameterSet` in `ssd:ParameterValues`) or by `source="resources/x.ssv"`, with a
     /// parameter mapping (`ssm:ParameterMapping`, inline or by `source`) whose entries rename
     /// (and, for Reals, scale by `ssc:LinearTransformation`); system-level connectors (connections
@@ -315,7 +317,7 @@ impl System {
     /// has it, and kept in [`System::ignored`]); `ssd:DefaultExperiment`; connections with an
     /// `ssc:LinearTransformation`, `ssc:BooleanMappingTransformation` or
     /// `ssc:IntegerMappingTransformation` ([`Transformation`]). Refused by name, never skipped:
-    /// nested systems, components that are not FMUs or are Model Exchange only, a binding's
+    /// components that are not FMUs or are Model Exchange only, a binding's
     /// `prefix` or `sourceBase="component"`, mapping transformations in a parameter mapping,
     /// `ssc:EnumerationMappingTransformation` on a connection, `ssv:Enumeration` and
     /// `ssv:Binary` values, signal dictionaries.
