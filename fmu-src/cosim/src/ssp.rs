@@ -560,14 +560,16 @@ impl System {
                 _ => {}
             }
         }
-        System::finish(sys, &subs, origin)
+        System::finish(sys, &subs, true, origin)
     }
 
-    /// The checks of a system read (its sub-systems flattened into it: `subs`), its connections
+    /// The checks of a system read (`top`: the SSD's system, else a sub-system; the
+    /// sub-systems flattened into it: `subs`), its connections
     /// through the sub-systems' connectors followed to their components, and its bindings of
     /// `component.parameter` given to the components.
-    fn finish(mut sys: System, subs: &[SubSystem], origin: &str) -> Result<System, String> {
-        if sys.components.is_empty() {
+    fn finish(mut sys: System, subs: &[SubSystem], top: bool, origin: &str) -> Result<System, String> {
+        // (a sub-system may hold nothing to run: the system around it must)
+        if sys.components.is_empty() && top {
             let which = if sys.name.is_empty() { String::new() } else { format!(" '{}'", sys.name) };
             return Err(format!("{origin}: the system{which} has no components"));
         }
@@ -583,9 +585,14 @@ impl System {
         let mut inputs: HashMap<(&str, &str), &Connection> = HashMap::with_capacity(sys.connections.len());
         for c in &sys.connections {
             if let Some(d) = inputs.insert((c.end_element.as_str(), c.end_connector.as_str()), c) {
+                let what = if c.end_element.is_empty() {
+                    format!("the system '{}''s output {}", sys.name, c.end_connector)
+                } else {
+                    format!("the input {}.{}", c.end_element, c.end_connector)
+                };
                 return Err(format!(
-                    "{origin}: the input {}.{} is connected twice (from {}.{} and from {}.{}); an input takes one source",
-                    c.end_element, c.end_connector, d.start_element, d.start_connector, c.start_element, c.start_connector
+                    "{origin}: {what} is connected twice (from {}.{} and from {}.{}); an input takes one source",
+                    d.start_element, d.start_connector, c.start_element, c.start_connector
                 ));
             }
         }
@@ -644,7 +651,7 @@ type SubSystem = (String, Vec<SystemConnector>);
 fn close_system(sys: &mut System, subs: &mut Vec<SubSystem>, outer: &mut Vec<(System, Vec<SubSystem>)>, depth: &mut usize, origin: &str) -> Result<(), String> {
     *depth = depth.saturating_sub(1);
     let Some((parent, parent_subs)) = outer.pop() else { return Ok(()) };
-    let sub = System::finish(std::mem::replace(sys, parent), subs, origin)?;
+    let sub = System::finish(std::mem::replace(sys, parent), subs, false, origin)?;
     *subs = parent_subs;
     subs.push((sub.name.clone(), sub.connectors.clone()));
     flatten(sys, sub)

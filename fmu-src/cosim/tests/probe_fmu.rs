@@ -305,11 +305,6 @@ fn unsupported_ssp_features_are_refused_by_name() {
             "BooleanMappingTransformation are not supported",
         ),
         (
-            r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:System name="inner"/></ssd:Elements>"#.into(),
-            vec![],
-            "the system 'inner' has no components",
-        ),
-        (
             r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/><ssd:Component name="q" source="resources/Probe.fmu"/></ssd:Elements><ssd:Connections><ssd:Connection startElement="p" startConnector="y" endElement="q" endConnector="x"><ssc:EnumerationMappingTransformation><ssc:MapEntry source="a" target="b"/></ssc:EnumerationMappingTransformation></ssd:Connection></ssd:Connections>"#.into(),
             vec![],
             "the connection p.y -> q.x has an ssc:EnumerationMappingTransformation, which is not supported (Linear, Boolean and Integer mappings are)",

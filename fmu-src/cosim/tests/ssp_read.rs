@@ -229,6 +229,18 @@ fn a_nested_system_is_flattened_with_its_connectors_and_bindings() {
     }
 }
 
+/// A sub-system with nothing to run (OMSimulator writes such, holding only connectors and
+/// annotations) is read as nothing; a system with nothing to run at all is refused.
+#[test]
+fn an_empty_sub_system_is_nothing_and_an_empty_system_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sub = r#"<ssd:System name="inner"><ssd:Connectors><ssd:Connector name="c" kind="input"><ssc:Real/></ssd:Connector></ssd:Connectors></ssd:System>"#;
+    let (sys, _) = read(tmp.path(), &format!(r#"<ssd:Elements><ssd:Component name="p" source="resources/Probe.fmu"/>{sub}<ssd:System name="void"/></ssd:Elements>"#)).unwrap();
+    assert_eq!(sys.components.len(), 1);
+    let e = read(tmp.path(), &format!("<ssd:Elements>{sub}</ssd:Elements>")).map(|_| ()).unwrap_err();
+    assert!(e.ends_with("the system 'probes' has no components"), "{e}");
+}
+
 /// A sub-system's wiring that cannot be followed is refused by name.
 #[test]
 fn a_nested_system_that_cannot_be_flattened_is_refused_by_name() {
