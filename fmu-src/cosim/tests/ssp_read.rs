@@ -260,3 +260,32 @@ fn a_nested_system_that_cannot_be_flattened_is_refused_by_name() {
         assert!(e.contains(expected) && e.contains("probe.ssp"), "expected '{expected}' in: {e}");
     }
 }
+
+/// A transformation on one link of a chain through a sub-system's connector acts on the whole
+/// chain: on sub.out -> dst.x or on the sub-system's own p.y -> out, dst.x = 2 · 3 t, dst.y =
+/// 6 t + t = 7 t. (The chain from p.y to the system's output total then carries it too, which
+/// is refused by name: a system output is recorded as its source is.)
+#[test]
+fn a_transformation_on_a_chain_through_a_sub_system_is_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let outer = r#"<ssd:Connection startElement="sub" startConnector="out" endElement="dst" endConnector="x"/>"#;
+    let inner = r#"<ssd:Connection startElement="p" startConnector="y" endConnector="out"/>"#;
+    let total = r#"<ssd:Connection startElement="sub" startConnector="out" endConnector="total"/>"#;
+    for link in [outer, inner] {
+        let body = NESTED.replace(link, &link.replace("/>", r#"><ssc:LinearTransformation factor="2"/></ssd:Connection>"#));
+        let (mut sys, mut loaded) = read(tmp.path(), &body).unwrap();
+        master::ignore_unmatched(&mut sys, &loaded);
+        let o = opts(0.5, 0.1, Ordering::GaussSeidel, &["dst.x", "dst.y"]);
+        if link == inner {
+            let e = run(&sys, &loaded, &o).unwrap_err();
+            assert!(e.contains("connection sub.p.y -> .total: a ssc:LinearTransformation on a connection of the system's own connector is not supported"), "{e}");
+            let (s, l) = read(tmp.path(), &body.replace(total, "").replace(r#"<ssd:Connector name="total" kind="output"><ssc:Real/></ssd:Connector>"#, "")).unwrap();
+            (sys, loaded) = (s, l);
+            master::ignore_unmatched(&mut sys, &loaded);
+        }
+        for r in &run(&sys, &loaded, &o).unwrap() {
+            let t = r[0];
+            assert!((r[1] - 6.0 * t).abs() < 1e-12 && (r[2] - 7.0 * t).abs() < 1e-12, "{link} t = {t}: {r:?}");
+        }
+    }
+}
