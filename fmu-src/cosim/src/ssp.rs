@@ -573,6 +573,7 @@ impl System {
             let which = if sys.name.is_empty() { String::new() } else { format!(" '{}'", sys.name) };
             return Err(format!("{origin}: the system{which} has no components"));
         }
+        bind_subsystem_inputs(&mut sys, subs, origin)?;
         resolve_subsystems(&mut sys, subs, origin)?;
         // Every check below is one pass with hashed look-ups: a system of 40 000 components and
         // 80 000 connections is checked in milliseconds.
@@ -654,7 +655,7 @@ fn close_system(sys: &mut System, subs: &mut Vec<SubSystem>, outer: &mut Vec<(Sy
     let sub = System::finish(std::mem::replace(sys, parent), subs, false, origin)?;
     *subs = parent_subs;
     subs.push((sub.name.clone(), sub.connectors.clone()));
-    flatten(sys, sub)
+    flatten(sys, sub, origin)
 }
 
 /// Moves the sub-system `sub` into `sys`: its components named `sub.component`, its
@@ -662,12 +663,12 @@ fn close_system(sys: &mut System, subs: &mut Vec<SubSystem>, outer: &mut Vec<(Sy
 /// [`resolve_subsystems`]), the values its binding gives its input connectors given to the
 /// component inputs they feed (a connection from outside overrides them, as for the system's
 /// own inputs), what it ignored listed as `sub.name`.
-fn flatten(sys: &mut System, mut sub: System) -> Result<(), String> {
+fn flatten(sys: &mut System, mut sub: System, origin: &str) -> Result<(), String> {
     let prefix = format!("{}.", sub.name);
     for (k, v) in &sub.parameters {
         for c in sub.connections.iter().filter(|c| c.start_element.is_empty() && c.start_connector == *k && !c.end_element.is_empty()) {
             if let Some(t) = &c.transformation {
-                return Err(format!("the sub-system '{}': a {} on the connection from its input '{k}', which its binding sets, is not supported", sub.name, t.element()));
+                return Err(format!("{origin}: the sub-system '{}': a {} on the connection from its input '{k}', which its binding sets, is not supported", sub.name, t.element()));
             }
             if let Some(comp) = sub.components.iter_mut().find(|x| x.name == c.end_element) {
                 comp.parameters.push((c.end_connector.clone(), v.clone()));
@@ -685,6 +686,39 @@ fn flatten(sys: &mut System, mut sub: System) -> Result<(), String> {
         sys.connections.push(c);
     }
     sys.ignored.extend(sub.ignored.into_iter().map(|n| format!("{prefix}{n}")));
+    Ok(())
+}
+
+/// The system's values of its sub-systems' input and parameter connectors (`sub.k`), each
+/// given to the component inputs the connector feeds, as the sub-system's own binding of `k`
+/// is (see [`flatten`]); taken out of the system's own values.
+fn bind_subsystem_inputs(sys: &mut System, subs: &[SubSystem], origin: &str) -> Result<(), String> {
+    let settable = |name: &str| {
+        subs.iter().find_map(|(n, ks)| {
+            let k = name.strip_prefix(n.as_str())?.strip_prefix('.')?;
+            ks.iter().any(|x| x.name == k && x.kind != "output").then(|| (n.clone(), k.to_owned()))
+        })
+    };
+    let mut own = Vec::new();
+    for (name, v) in std::mem::take(&mut sys.parameters) {
+        let Some((sub, k)) = settable(&name) else {
+            own.push((name, v));
+            continue;
+        };
+        let mut fed: Vec<(String, String)> = Vec::new();
+        for c in sys.connections.iter().filter(|c| c.start_element == sub && c.start_connector == k) {
+            if let Some(t) = &c.transformation {
+                return Err(format!("{origin}: a {} on the connection from the sub-system '{sub}''s input '{k}', which the binding '{name}' sets, is not supported", t.element()));
+            }
+            fed.push((c.end_element.clone(), c.end_connector.clone()));
+        }
+        for (el, input) in fed {
+            if let Some(comp) = sys.components.iter_mut().find(|x| x.name == el) {
+                comp.parameters.push((input, v.clone()));
+            }
+        }
+    }
+    sys.parameters = own;
     Ok(())
 }
 

@@ -289,3 +289,33 @@ fn a_transformation_on_a_chain_through_a_sub_system_is_kept() {
         }
     }
 }
+
+/// The system's binding of a sub-system's input connector (`sub.k`) is that connector's value,
+/// as the sub-system's own binding of `k` is: p.i_in = 4, i_out = 5; it is no unmatched value.
+#[test]
+fn a_binding_of_a_sub_systems_connector_sets_what_it_feeds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let top = r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="top"><ssv:Parameters>
+      <ssv:Parameter name="sub.k"><ssv:Integer value="4"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+<ssd:Elements>"#;
+    let body = NESTED.replace(r#"<ssv:Parameter name="k"><ssv:Integer value="4"/></ssv:Parameter>"#, "").replacen("<ssd:Elements>", top, 1);
+    let (mut sys, loaded) = read(tmp.path(), &body).unwrap();
+    assert_eq!(master::ignore_unmatched(&mut sys, &loaded), ["sub.p.nothing"]);
+    let rows = run(&sys, &loaded, &opts(0.2, 0.1, Ordering::GaussSeidel, &["sub.p.i_out"])).unwrap();
+    assert_eq!(rows.last().unwrap()[1], 5.0);
+    // a value that would have to pass a transformation is refused, by either binding
+    let mapped = |b: &str| {
+        b.replace(
+            r#"<ssd:Connection startConnector="k" endElement="p" endConnector="i_in"/>"#,
+            r#"<ssd:Connection startConnector="k" endElement="p" endConnector="i_in"><ssc:IntegerMappingTransformation><ssc:MapEntry source="4" target="5"/></ssc:IntegerMappingTransformation></ssd:Connection>"#,
+        )
+    };
+    for (b, expected) in [
+        (mapped(&body), "a ssc:IntegerMappingTransformation on the connection from the sub-system 'sub''s input 'k', which the binding 'sub.k' sets, is not supported"),
+        (mapped(NESTED), "the sub-system 'sub': a ssc:IntegerMappingTransformation on the connection from its input 'k', which its binding sets, is not supported"),
+    ] {
+        let e = read(tmp.path(), &b).map(|_| ()).unwrap_err();
+        assert!(e.contains(expected) && e.contains("probe.ssp"), "expected '{expected}' in: {e}");
+    }
+}
