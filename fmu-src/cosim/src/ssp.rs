@@ -52,6 +52,66 @@ pub struct Connection {
     pub end_element: String,
     /// Its input (or the system's output connector).
     pub end_connector: String,
+    /// What is done to the value on its way (`ssc:LinearTransformation`, ...): none is the
+    /// value passed as it is.
+    pub transformation: Option<Transformation>,
+}
+
+impl Connection {
+    /// `start_element.start_connector -> end_element.end_connector`, the value passed as it is
+    /// (an empty element name: the system's own connector).
+    pub fn new(start_element: &str, start_connector: &str, end_element: &str, end_connector: &str) -> Connection {
+        Connection {
+            start_element: start_element.into(),
+            start_connector: start_connector.into(),
+            end_element: end_element.into(),
+            end_connector: end_connector.into(),
+            transformation: None,
+        }
+    }
+}
+
+/// A transformation of the value a connection passes (SSP 1.0, `ssc:GTransformationChoice`
+/// "to be applied to a value prior to its use in a connection"), applied each time the value is
+/// passed, as libcosim's `linear_transformation_connection` does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Transformation {
+    /// `ssc:LinearTransformation`: destination = factor · source + offset, on a connection of
+    /// Reals.
+    Linear {
+        /// The factor (1 where the SSD gives none).
+        factor: f64,
+        /// The offset (0 where the SSD gives none).
+        offset: f64,
+    },
+    /// `ssc:BooleanMappingTransformation`: each (source, target) `ssc:MapEntry`, on a connection
+    /// of Booleans; a value no entry maps stops the run with an error naming the connection.
+    Boolean(Vec<(bool, bool)>),
+    /// `ssc:IntegerMappingTransformation`: each (source, target) `ssc:MapEntry`, on a connection
+    /// of Integers or Enumerations; a value no entry maps stops the run with an error naming the
+    /// connection.
+    Integer(Vec<(i32, i32)>),
+}
+
+impl Transformation {
+    /// The value the destination gets for the source's `v` (a Boolean as 0 or 1), or `None`
+    /// where a mapping has no entry for `v` or a linear one gives no finite number.
+    pub fn apply(&self, v: f64) -> Option<f64> {
+        match self {
+            Transformation::Linear { factor, offset } => Some(v * factor + offset).filter(|y| y.is_finite()),
+            Transformation::Boolean(map) => map.iter().find(|(s, _)| *s == (v != 0.0)).map(|&(_, t)| if t { 1.0 } else { 0.0 }),
+            Transformation::Integer(map) => map.iter().find(|(s, _)| f64::from(*s) == v).map(|&(_, t)| f64::from(t)),
+        }
+    }
+
+    /// The element's name in the SSD, for messages.
+    pub fn element(&self) -> &'static str {
+        match self {
+            Transformation::Linear { .. } => "ssc:LinearTransformation",
+            Transformation::Boolean(_) => "ssc:BooleanMappingTransformation",
+            Transformation::Integer(_) => "ssc:IntegerMappingTransformation",
+        }
+    }
 }
 
 /// A connector of the system itself (`ssd:System/ssd:Connectors`): an input feeds the
@@ -84,6 +144,11 @@ pub struct System {
     pub start_time: f64,
     /// The `DefaultExperiment`'s stop time \[s\], if given.
     pub stop_time: Option<f64>,
+    /// The names the system's parameter bindings give values for that are neither its input
+    /// or parameter connectors nor `component.parameter` of one of its components: in SSP 1.0.1
+    /// values for parameters that match no connector are ignored; their names are kept here to
+    /// be reported (see [`crate::master::ignore_unmatched`]).
+    pub ignored: Vec<String>,
 }
 
 impl System {
@@ -247,15 +312,21 @@ impl System {
     /// Reads a `SystemStructure.ssd`; `resource(path)` gives the text of a file of the archive
     /// (an `.ssv` or `.ssm` named by a `source` attribute, relative to the archive's root).
     ///
-    /// Supported (SSP 1.0): one system of FMU components; their parameter bindings, inline
+    /// Supported (SSP 1.0): a system of FMU components, its nested systems flattened (their
+    /// components named `sub.component`, connections through their connectors followed to the
+    /// sources); the components' parameter bindings, inline
     /// (`ssv:ParameterSet` in `ssd:ParameterValues`) or by `source="resources/x.ssv"`, with a
     /// parameter mapping (`ssm:ParameterMapping`, inline or by `source`) whose entries rename
     /// (and, for Reals, scale by `ssc:LinearTransformation`); system-level connectors (connections
     /// without an element), and the system's own parameter bindings (values of its input
-    /// connectors, or of `component.parameter`); `ssd:DefaultExperiment`. Refused by name, never
-    /// skipped: nested systems, components that are not FMUs or are Model Exchange only, a
-    /// binding's `prefix` or `sourceBase="component"`, other transformations, `ssv:Enumeration`
-    /// and `ssv:Binary` values, signal dictionaries, connections with a transformation.
+    /// connectors, or of `component.parameter`; a name that is neither is ignored, as SSP 1.0.1
+    /// has it, and kept in [`System::ignored`]); `ssd:DefaultExperiment`; connections with an
+    /// `ssc:LinearTransformation`, `ssc:BooleanMappingTransformation` or
+    /// `ssc:IntegerMappingTransformation` ([`Transformation`]). Refused by name, never skipped:
+    /// components that are not FMUs or are Model Exchange only, a binding's
+    /// `prefix` or `sourceBase="component"`, mapping transformations in a parameter mapping,
+    /// `ssc:EnumerationMappingTransformation` on a connection, `ssv:Enumeration` and
+    /// `ssv:Binary` values, signal dictionaries.
     /// A file `resource` cannot give is an error naming it, with the reason `resource` returns.
     pub fn from_ssd_with(xml: &str, origin: &str, resource: &dyn Fn(&str) -> Result<String, String>) -> Result<System, Error> {
         System::parse_ssd(xml, origin, resource).map_err(Error::Ssp)
@@ -268,6 +339,10 @@ impl System {
         let mut component: Option<Component> = None;
         let mut binding: Option<Binding> = None;
         let mut depth_system = 0usize;
+        // the systems that contain the one being read, each with the sub-systems flattened
+        // into it so far (their names and connectors)
+        let mut outer: Vec<(System, Vec<SubSystem>)> = Vec::new();
+        let mut subs: Vec<SubSystem> = Vec::new();
         let mut connector: Option<SystemConnector> = None;
         let mut in_connection = false;
         loop {
@@ -288,10 +363,21 @@ impl System {
                     match name.as_ref() {
                         b"System" => {
                             depth_system += 1;
+                            let name = attr(e, "name").unwrap_or_default();
                             if depth_system > 1 {
-                                return Err(format!("{origin}: nested systems are not supported"));
+                                // a sub-system: read as a system of its own, then flattened
+                                if component.is_some() || binding.is_some() || connector.is_some() {
+                                    return Err(format!("{origin}: a System inside a Component, binding or connector ({})", place()));
+                                }
+                                if name.trim().is_empty() {
+                                    return Err(format!("{origin}: a sub-system has no name ({})", place()));
+                                }
+                                outer.push((std::mem::take(&mut sys), std::mem::take(&mut subs)));
                             }
-                            sys.name = attr(e, "name").unwrap_or_default();
+                            sys.name = name;
+                            if empty {
+                                close_system(&mut sys, &mut subs, &mut outer, &mut depth_system, origin)?;
+                            }
                         }
                         b"Component" => {
                             let name = attr(e, "name").ok_or_else(|| format!("{origin}: a Component has no name ({})", place()))?;
@@ -316,7 +402,7 @@ impl System {
                         b"SignalDictionary" | b"SignalDictionaryReference" => {
                             return Err(format!("{origin}: signal dictionaries are not supported"));
                         }
-                        b"Connector" if component.is_none() && depth_system == 1 => {
+                        b"Connector" if component.is_none() && depth_system >= 1 => {
                             let name = attr(e, "name").ok_or_else(|| format!("{origin}: a system Connector has no name ({})", place()))?;
                             if name.trim().is_empty() {
                                 return Err(format!("{origin}: a system Connector has an empty name ({})", place()));
@@ -391,11 +477,50 @@ impl System {
                                 start_connector: get("startConnector")?,
                                 end_element: attr(e, "endElement").unwrap_or_default(),
                                 end_connector: get("endConnector")?,
+                                transformation: None,
                             });
                             in_connection = !empty;
                         }
                         b"LinearTransformation" | b"BooleanMappingTransformation" | b"IntegerMappingTransformation" | b"EnumerationMappingTransformation" if in_connection => {
-                            return Err(format!("{origin}: connections with a transformation ({}) are not supported", String::from_utf8_lossy(name.as_ref())));
+                            let c = sys.connections.last_mut().ok_or_else(|| format!("{origin}: a transformation outside a Connection ({})", place()))?;
+                            let what = || format!("{origin}: the connection {}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+                            if c.transformation.is_some() {
+                                return Err(format!("{} has two transformations (one at most)", what()));
+                            }
+                            c.transformation = Some(match name.as_ref() {
+                                b"LinearTransformation" => {
+                                    let (factor, offset) = linear(e, origin)?;
+                                    Transformation::Linear { factor, offset }
+                                }
+                                b"BooleanMappingTransformation" => Transformation::Boolean(Vec::new()),
+                                b"IntegerMappingTransformation" => Transformation::Integer(Vec::new()),
+                                _ => return Err(format!("{} has an ssc:EnumerationMappingTransformation, which is not supported (Linear, Boolean and Integer mappings are)", what())),
+                            });
+                        }
+                        b"MapEntry" if in_connection => {
+                            let c = sys.connections.last_mut().ok_or_else(|| format!("{origin}: a MapEntry outside a Connection ({})", place()))?;
+                            let what = format!("{origin}: the connection {}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+                            let get = |k: &str| attr(e, k).ok_or_else(|| format!("{what}: a MapEntry has no {k} ({})", place()));
+                            let (source, target) = (get("source")?, get("target")?);
+                            let bad = |v: &str| format!("{what}: the MapEntry's value '{v}' is not of the mapping's type ({})", place());
+                            match c.transformation.as_mut() {
+                                Some(Transformation::Boolean(map)) => {
+                                    let (s, t) = (xs_boolean(&source).ok_or_else(|| bad(&source))?, xs_boolean(&target).ok_or_else(|| bad(&target))?);
+                                    if map.iter().any(|(k, _)| *k == s) {
+                                        return Err(format!("{what}: the source value {s} is mapped twice"));
+                                    }
+                                    map.push((s, t));
+                                }
+                                Some(Transformation::Integer(map)) => {
+                                    let int = |v: &str| v.trim().parse::<i32>().map_err(|_| bad(v));
+                                    let (s, t) = (int(&source)?, int(&target)?);
+                                    if map.iter().any(|(k, _)| *k == s) {
+                                        return Err(format!("{what}: the source value {s} is mapped twice"));
+                                    }
+                                    map.push((s, t));
+                                }
+                                _ => return Err(format!("{what}: a MapEntry outside a Boolean or Integer mapping ({})", place())),
+                            }
                         }
                         b"DefaultExperiment" => {
                             let time = |k: &str| -> Result<Option<f64>, String> {
@@ -414,9 +539,23 @@ impl System {
                     }
                 }
                 Event::End(ref e) => match e.local_name().as_ref() {
+                    b"System" => close_system(&mut sys, &mut subs, &mut outer, &mut depth_system, origin)?,
                     b"Component" => sys.components.extend(component.take()),
                     b"Connector" => sys.connectors.extend(connector.take()),
-                    b"Connection" => in_connection = false,
+                    b"Connection" => {
+                        in_connection = false;
+                        let unmapped = |c: &&Connection| match &c.transformation {
+                            Some(Transformation::Boolean(m)) => m.is_empty(),
+                            Some(Transformation::Integer(m)) => m.is_empty(),
+                            _ => false,
+                        };
+                        if let Some(c) = sys.connections.last().filter(unmapped) {
+                            return Err(format!(
+                                "{origin}: the connection {}.{} -> {}.{}: its mapping has no MapEntry (one at least)",
+                                c.start_element, c.start_connector, c.end_element, c.end_connector
+                            ));
+                        }
+                    }
                     b"ParameterBinding" => {
                         if let Some(b) = binding.take() {
                             apply_binding(&mut sys, component.as_mut(), b, origin)?;
@@ -427,9 +566,21 @@ impl System {
                 _ => {}
             }
         }
-        if sys.components.is_empty() {
-            return Err(format!("{origin}: the system has no components"));
+        System::finish(sys, &subs, true, origin)
+    }
+
+    /// The checks of a system read (`top`: the SSD's system, else a sub-system; the
+    /// sub-systems flattened into it: `subs`), its connections
+    /// through the sub-systems' connectors followed to their components, and its bindings of
+    /// `component.parameter` given to the components.
+    fn finish(mut sys: System, subs: &[SubSystem], top: bool, origin: &str) -> Result<System, String> {
+        // (a sub-system may hold nothing to run: the system around it must)
+        if sys.components.is_empty() && top {
+            let which = if sys.name.is_empty() { String::new() } else { format!(" '{}'", sys.name) };
+            return Err(format!("{origin}: the system{which} has no components"));
         }
+        bind_subsystem_inputs(&mut sys, subs, origin)?;
+        resolve_subsystems(&mut sys, subs, origin)?;
         // Every check below is one pass with hashed look-ups: a system of 40 000 components and
         // 80 000 connections is checked in milliseconds.
         let mut components: HashMap<&str, usize> = HashMap::with_capacity(sys.components.len());
@@ -441,9 +592,14 @@ impl System {
         let mut inputs: HashMap<(&str, &str), &Connection> = HashMap::with_capacity(sys.connections.len());
         for c in &sys.connections {
             if let Some(d) = inputs.insert((c.end_element.as_str(), c.end_connector.as_str()), c) {
+                let what = if c.end_element.is_empty() {
+                    format!("the system '{}''s output {}", sys.name, c.end_connector)
+                } else {
+                    format!("the input {}.{}", c.end_element, c.end_connector)
+                };
                 return Err(format!(
-                    "{origin}: the input {}.{} is connected twice (from {}.{} and from {}.{}); an input takes one source",
-                    c.end_element, c.end_connector, d.start_element, d.start_connector, c.start_element, c.start_connector
+                    "{origin}: {what} is connected twice (from {}.{} and from {}.{}); an input takes one source",
+                    d.start_element, d.start_connector, c.start_element, c.start_connector
                 ));
             }
         }
@@ -478,17 +634,162 @@ impl System {
                 own.push((name, v));
                 continue;
             }
-            let comp = name.split_once('.').and_then(|(c, p)| components.get(c).map(|&i| (i, p.to_owned())));
+            // component.parameter, where either may contain dots (a sub-system's components
+            // are named sub.component): the longest component name that prefixes it
+            let comp = name
+                .rmatch_indices('.')
+                .filter_map(|(dot, _)| components.get(&name[..dot]).map(|&i| (i, name[dot + 1..].to_owned())))
+                .find(|(_, p)| !p.is_empty());
             match comp.and_then(|(i, p)| sys.components.get_mut(i).map(|c| (c, p))) {
                 Some((c, p)) => c.parameters.push((p, v)),
-                None => {
-                    return Err(format!("{origin}: the system's parameter binding sets '{name}', which is neither an input or parameter connector of the system nor component.parameter"));
-                }
+                None => sys.ignored.push(name),
             }
         }
         sys.parameters = own;
         Ok(sys)
     }
+}
+
+/// A sub-system flattened into the system that contains it: its name and connectors.
+type SubSystem = (String, Vec<SystemConnector>);
+
+/// Ends the `ssd:System` being read: a sub-system is checked as a system of its own and
+/// flattened into the system around it (which becomes the one being read again).
+fn close_system(sys: &mut System, subs: &mut Vec<SubSystem>, outer: &mut Vec<(System, Vec<SubSystem>)>, depth: &mut usize, origin: &str) -> Result<(), String> {
+    *depth = depth.saturating_sub(1);
+    let Some((parent, parent_subs)) = outer.pop() else { return Ok(()) };
+    let sub = System::finish(std::mem::replace(sys, parent), subs, false, origin)?;
+    *subs = parent_subs;
+    subs.push((sub.name.clone(), sub.connectors.clone()));
+    flatten(sys, sub, origin)
+}
+
+/// Moves the sub-system `sub` into `sys`: its components named `sub.component`, its
+/// connections kept with its own connectors as the element `sub` (followed to their sources by
+/// [`resolve_subsystems`]), the values its binding gives its input connectors given to the
+/// component inputs they feed (a connection from outside overrides them, as for the system's
+/// own inputs), what it ignored listed as `sub.name`.
+fn flatten(sys: &mut System, mut sub: System, origin: &str) -> Result<(), String> {
+    let prefix = format!("{}.", sub.name);
+    for (k, v) in &sub.parameters {
+        for c in sub.connections.iter().filter(|c| c.start_element.is_empty() && c.start_connector == *k && !c.end_element.is_empty()) {
+            if let Some(t) = &c.transformation {
+                return Err(format!("{origin}: the sub-system '{}': a {} on the connection from its input '{k}', which its binding sets, is not supported", sub.name, t.element()));
+            }
+            if let Some(comp) = sub.components.iter_mut().find(|x| x.name == c.end_element) {
+                comp.parameters.push((c.end_connector.clone(), v.clone()));
+            }
+        }
+    }
+    for mut c in sub.components {
+        c.name = format!("{prefix}{}", c.name);
+        sys.components.push(c);
+    }
+    let rename = |e: &str| if e.is_empty() { sub.name.clone() } else { format!("{prefix}{e}") };
+    for mut c in sub.connections {
+        c.start_element = rename(&c.start_element);
+        c.end_element = rename(&c.end_element);
+        sys.connections.push(c);
+    }
+    sys.ignored.extend(sub.ignored.into_iter().map(|n| format!("{prefix}{n}")));
+    Ok(())
+}
+
+/// The system's values of its sub-systems' input and parameter connectors (`sub.k`), each
+/// given to the component inputs the connector feeds, as the sub-system's own binding of `k`
+/// is (see [`flatten`]); taken out of the system's own values.
+fn bind_subsystem_inputs(sys: &mut System, subs: &[SubSystem], origin: &str) -> Result<(), String> {
+    let settable = |name: &str| {
+        subs.iter().find_map(|(n, ks)| {
+            let k = name.strip_prefix(n.as_str())?.strip_prefix('.')?;
+            ks.iter().any(|x| x.name == k && x.kind != "output").then(|| (n.clone(), k.to_owned()))
+        })
+    };
+    let mut own = Vec::new();
+    for (name, v) in std::mem::take(&mut sys.parameters) {
+        let Some((sub, k)) = settable(&name) else {
+            own.push((name, v));
+            continue;
+        };
+        let mut fed: Vec<(String, String)> = Vec::new();
+        for c in sys.connections.iter().filter(|c| c.start_element == sub && c.start_connector == k) {
+            if let Some(t) = &c.transformation {
+                return Err(format!("{origin}: a {} on the connection from the sub-system '{sub}''s input '{k}', which the binding '{name}' sets, is not supported", t.element()));
+            }
+            fed.push((c.end_element.clone(), c.end_connector.clone()));
+        }
+        for (el, input) in fed {
+            if let Some(comp) = sys.components.iter_mut().find(|x| x.name == el) {
+                comp.parameters.push((input, v.clone()));
+            }
+        }
+    }
+    sys.parameters = own;
+    Ok(())
+}
+
+/// Replaces the connections through the connectors of the sub-systems `subs` (flattened into
+/// `sys`: element `sub`, connector `k`) by connections from the source each chain starts at, as
+/// fmpy.ssp follows them: a component output or the system's own input. A chain whose start
+/// nothing feeds is dropped (its inputs keep their start values or the values the sub-system's
+/// binding gave them). A transformation along the chain is kept; two are refused.
+fn resolve_subsystems(sys: &mut System, subs: &[SubSystem], origin: &str) -> Result<(), String> {
+    if subs.is_empty() {
+        return Ok(());
+    }
+    let declared: HashMap<&str, &[SystemConnector]> = subs.iter().map(|(n, k)| (n.as_str(), k.as_slice())).collect();
+    for (n, _) in subs {
+        if sys.components.iter().any(|c| c.name == *n) {
+            return Err(format!("{origin}: a component and a sub-system are both named '{n}' (names must be unique)"));
+        }
+    }
+    let name = |c: &Connection| format!("{}.{} -> {}.{}", c.start_element, c.start_connector, c.end_element, c.end_connector);
+    // each sub-system connector a connection ends at, and the connection
+    let mut feeds: HashMap<(&str, &str), &Connection> = HashMap::new();
+    for c in &sys.connections {
+        for (el, k, start) in [(&c.start_element, &c.start_connector, true), (&c.end_element, &c.end_connector, false)] {
+            if let Some(ks) = declared.get(el.as_str()) {
+                // from outside, a sub-system's input or parameter is fed, its output feeds
+                let want: &[&str] = if start { &["output"] } else { &["input", "parameter"] };
+                let from_outside = !c.start_element.starts_with(&format!("{el}.")) && !c.end_element.starts_with(&format!("{el}."));
+                let ok = |kind: &str| if from_outside { want.contains(&kind) } else { true };
+                match ks.iter().find(|x| x.name == *k) {
+                    None => return Err(format!("{origin}: the connection {} names the connector '{k}' of the sub-system '{el}', which it does not declare", name(c))),
+                    Some(x) if !ok(&x.kind) => return Err(format!("{origin}: the connection {}: the sub-system '{el}''s {} connector '{k}' cannot {} it", name(c), x.kind, if start { "start" } else { "end" })),
+                    Some(_) => {}
+                }
+            }
+        }
+        if declared.contains_key(c.end_element.as_str())
+            && let Some(d) = feeds.insert((c.end_element.as_str(), c.end_connector.as_str()), c)
+        {
+            return Err(format!("{origin}: the connector {}.{} is connected twice (by {} and by {})", c.end_element, c.end_connector, name(d), name(c)));
+        }
+    }
+    let mut out = Vec::with_capacity(sys.connections.len());
+    'each: for c in sys.connections.iter().filter(|c| !declared.contains_key(c.end_element.as_str())) {
+        let mut c = c.clone();
+        let mut hops = 0usize;
+        while declared.contains_key(c.start_element.as_str()) {
+            let key = (c.start_element.clone(), c.start_connector.clone());
+            let Some(up) = feeds.get(&(key.0.as_str(), key.1.as_str())) else { continue 'each };
+            c.transformation = match (c.transformation.take(), &up.transformation) {
+                (Some(t), Some(u)) => {
+                    return Err(format!("{origin}: the connections {} and {} both transform the value ({} and {}): one transformation along a chain is supported", name(up), name(&c), u.element(), t.element()));
+                }
+                (t, u) => t.or_else(|| u.clone()),
+            };
+            c.start_element.clone_from(&up.start_element);
+            c.start_connector.clone_from(&up.start_connector);
+            hops += 1;
+            if hops > sys.connections.len() {
+                return Err(format!("{origin}: the connection {} goes round the sub-systems' connectors in a loop", name(&c)));
+            }
+        }
+        out.push(c);
+    }
+    sys.connections = out;
+    Ok(())
 }
 
 /// A parameter mapping entry: the name in the parameter set, the connector it sets, and a
@@ -604,11 +905,7 @@ fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<
                         let v = match ty.as_str() {
                             "Real" => Value::Real(raw.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad)?),
                             "Integer" => Value::Integer(raw.trim().parse().map_err(|_| bad())?),
-                            "Boolean" => Value::Boolean(match raw.trim() {
-                                "true" | "1" => true,
-                                "false" | "0" => false,
-                                _ => return Err(bad()),
-                            }),
+                            "Boolean" => Value::Boolean(xs_boolean(&raw).ok_or_else(bad)?),
                             _ => Value::String(raw.clone()),
                         };
                         if !seen.insert(p.clone()) {
@@ -629,6 +926,26 @@ fn parse_ssv_of(xml: &str, origin: &str, component: Option<&str>) -> Result<Vec<
     Ok(out)
 }
 
+/// An XML Schema `xs:boolean` (`true`, `false`, `1`, `0`, blanks around allowed).
+fn xs_boolean(raw: &str) -> Option<bool> {
+    match raw.trim() {
+        "true" | "1" => Some(true),
+        "false" | "0" => Some(false),
+        _ => None,
+    }
+}
+
+/// An `ssc:LinearTransformation`'s (factor, offset), 1 and 0 where not given, each a finite
+/// number.
+fn linear(e: &BytesStart, origin: &str) -> Result<(f64, f64), String> {
+    let num = |k: &str, d: f64| -> Result<f64, String> {
+        attr(e, k).map_or(Ok(d), |s| {
+            s.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{origin}: LinearTransformation {k}=\"{s}\" is not a finite number"))
+        })
+    };
+    Ok((num("factor", 1.0)?, num("offset", 0.0)?))
+}
+
 /// The entries of an `ssm:ParameterMapping`: (source, target, linear (factor, offset)).
 fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
     check_xml(xml, origin)?;
@@ -647,12 +964,7 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
                     in_entry = matches!(ev, Event::Start(_));
                 }
                 b"LinearTransformation" if in_entry => {
-                    let num = |k: &str, d: f64| -> Result<f64, String> {
-                        attr(e, k).map_or(Ok(d), |s| {
-                            s.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{origin}: LinearTransformation {k}=\"{s}\" is not a finite number"))
-                        })
-                    };
-                    let lin = (num("factor", 1.0)?, num("offset", 0.0)?);
+                    let lin = linear(e, origin)?;
                     if let Some(last) = out.last_mut() {
                         last.2 = Some(lin);
                     }
@@ -833,6 +1145,7 @@ mod tests {
                 start_connector: "i".into(),
                 end_element: "battery".into(),
                 end_connector: "i_batt".into(),
+                transformation: None,
             }],
             start_time: 0.0,
             stop_time: Some(1180.0),
@@ -869,7 +1182,7 @@ mod tests {
         s.connections.clear();
         assert_eq!(System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err().to_string(), "t.ssd: two components are named 'battery' (names must be unique)");
         let mut s = sample();
-        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into() });
+        s.connections.push(Connection { start_element: "battery".into(), start_connector: "u".into(), end_element: "battery".into(), end_connector: "i_batt".into(), transformation: None });
         assert_eq!(
             System::from_ssd(&s.to_ssd(&|_| vec![]), "t.ssd").unwrap_err().to_string(),
             "t.ssd: the input battery.i_batt is connected twice (from load.i and from battery.u); an input takes one source"
