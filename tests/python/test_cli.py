@@ -556,8 +556,16 @@ def test_after_a_sigkill_the_old_results_stay_and_the_next_run_sweeps_the_unpack
     p.communicate(timeout=60)
     # SIGKILL cannot be handled: the earlier results are intact, the partial file is beside them
     assert (out / "results.csv").read_bytes() == before
+    # the FMUs were unpacked by the process that ran them, hev's supervised child, which the
+    # kernel kills with its parent (hev_master::supervise): wait until it is gone
     left = [d.name for d in tmp.iterdir()]
-    assert left and all(n.startswith(f"cosim-fmu-{p.pid}-") for n in left), left
+    assert left and all(n.startswith("cosim-fmu-") for n in left), left
+    import time
+    for pid in {int(n.split("-")[2]) for n in left}:
+        end = time.time() + 30
+        while os.path.exists(f"/proc/{pid}") and time.time() < end:
+            time.sleep(0.05)
+        assert not os.path.exists(f"/proc/{pid}"), pid
     # the next run removes what the killed one left behind
     r = subprocess.run([str(HEV), "simulate", "--stop", "1", "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
                        capture_output=True, text=True, env=env)

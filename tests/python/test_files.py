@@ -4,6 +4,7 @@ relative resource path inside the FMU's resources, refuses FIFOs and devices bef
 them, and cleans up only the unpacked FMUs of runs that no longer hold their folder's lock."""
 import fcntl
 import os
+import pathlib
 import shutil
 import subprocess
 import sys
@@ -275,8 +276,12 @@ def test_a_running_hev_holds_the_lock_of_its_unpacked_fmus(tmp_path):
         while not (tmp_path / "out" / "results.csv.partial").exists():
             assert time.time() < end and p.poll() is None
             time.sleep(0.05)
-        folders = [d for d in tmp.iterdir() if d.name.startswith(f"cosim-fmu-{p.pid}-")]
+        # unpacked by the process that runs the FMUs: hev's supervised child (hev_master::supervise)
+        def ppid(pid):
+            return int(pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        folders = [d for d in tmp.iterdir() if d.name.startswith("cosim-fmu-")]
         assert len(folders) == 5, folders
+        assert all(ppid(int(d.name.split("-")[2])) == p.pid for d in folders), folders
         for d in folders:
             with open(d / ".lock") as f:
                 with pytest.raises(BlockingIOError):

@@ -91,14 +91,15 @@ pub fn run_child() -> Option<ExitCode> {
     cmd.args(std::env::args_os().skip(1)).env(ENV, FD.to_string());
     // SAFETY: between fork and exec only async-signal-safe calls: dup2 onto the report
     // descriptor, a process group of its own (a terminal's signals reach it through the
-    // parent, once), and SIGTERM if the parent dies first (never an orphaned run).
+    // parent, once), and SIGKILL if the parent dies first (never an orphaned run; a parent
+    // killed by SIGKILL cannot forward it, and the run ends as if it had been hev's own).
     unsafe {
         cmd.pre_exec(move || {
             if libc::dup2(raw, FD) < 0 {
                 return Err(std::io::Error::last_os_error());
             }
             libc::setpgid(0, 0);
-            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
             Ok(())
         });
     }
