@@ -33,12 +33,18 @@ def fmu_path(name: str) -> pathlib.Path:
 @pytest.fixture(scope="session")
 def extracted(tmp_path_factory):
     """name -> folder holding the extracted FMU (one extraction per session)."""
+    return extractor(tmp_path_factory, fmu_path, "unzipped")
+
+
+def extractor(tmp_path_factory, path_of, suffix):
+    """name -> a folder holding the archive `path_of(name)` extracted (once per session), named
+    `<name>_<suffix>`."""
     cache = {}
 
     def get(name):
         if name not in cache:
-            d = tmp_path_factory.mktemp(f"{name}_unzipped")
-            with zipfile.ZipFile(fmu_path(name)) as z:
+            d = tmp_path_factory.mktemp(f"{name}_{suffix}")
+            with zipfile.ZipFile(path_of(name)) as z:
                 z.extractall(d)
             cache[name] = d
         return cache[name]

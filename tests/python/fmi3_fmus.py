@@ -5,9 +5,7 @@ with the name-based access of conftest's Slave.
 
 """
 import ctypes
-import os
 import pathlib
-import zipfile
 
 from fmpy import read_model_description
 from fmpy.fmi2 import fmi2LastSuccessfulTime
@@ -15,7 +13,7 @@ from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
 import pytest
 
-from conftest import FMU3_DIR, fmu_path
+from conftest import FMU3_DIR
 
 
 def description_from_binary(so: pathlib.Path, fmi_version: int) -> bytes:
@@ -38,10 +36,10 @@ def fmi3_name(path: str) -> str:
     return path.replace("binaries/linux64/", "binaries/x86_64-linux/", 1)
 
 
-def package_fmi3(name: str, dest: pathlib.Path = None) -> pathlib.Path:
+def package_fmi3(name: str) -> pathlib.Path:
     """The FMI 3.0 FMU `name` as build-fmu packaged it (`--fmi 3`, into target/fmu3 or
     $HEV_FMU3_DIR): the FMI 2.0 archive's binary, documentation and resources, with the FMI 3.0
-    model description the binary generates. (`dest` is not used: kept for the callers.)"""
+    model description the binary generates."""
     path = FMU3_DIR / f"{name}.fmu"
     if not path.is_file():
         pytest.fail(f"{path} is missing: run `cargo run --release -p build-fmu -- --fmi both` first")

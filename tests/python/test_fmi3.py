@@ -18,7 +18,7 @@ from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3ClockUpdateCallback, fmi3Floa
                         fmi3LockPreemptionCallback, fmi3UnlockPreemptionCallback)
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES, ROOT, fmu_path
+from conftest import FMU_NAMES, ROOT, extractor, fmu_path
 from fmi3_fmus import LogCapture3, Slave3, description_from_binary, fmi3_name, package_fmi3
 from scenarios import SCENARIOS
 from test_fmi_common import (  # noqa: F401  (collected here, on FMI 3.0)
@@ -37,32 +37,15 @@ TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": 
 
 
 @pytest.fixture(scope="session")
-def fmu3(tmp_path_factory):
-    """name -> path of the FMI 3.0 FMU (one packaging per session)."""
-    cache = {}
-    root = tmp_path_factory.mktemp("fmu3")
-
-    def get(name):
-        if name not in cache:
-            cache[name] = package_fmi3(name, root)
-        return cache[name]
-
-    return get
+def fmu3():
+    """name -> path of the FMI 3.0 FMU (build-fmu's)."""
+    return package_fmi3
 
 
 @pytest.fixture(scope="session")
-def extracted3(fmu3, tmp_path_factory):
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            d = tmp_path_factory.mktemp(f"{name}_fmi3")
-            with zipfile.ZipFile(fmu3(name)) as z:
-                z.extractall(d)
-            cache[name] = d
-        return cache[name]
-
-    return get
+def extracted3(tmp_path_factory):
+    """name -> folder holding the extracted FMI 3.0 FMU (one extraction per session)."""
+    return extractor(tmp_path_factory, package_fmi3, "fmi3")
 
 
 @pytest.fixture

@@ -223,6 +223,39 @@ fn unit_definitions(x: &mut String, info: &ModelInfo) {
 }
 
 /// The items of an enumeration type, each on a line at `indent`.
+/// The FMI version a description is written for, where the two differ in form only.
+#[derive(Clone, Copy)]
+enum Version {
+    Fmi2,
+    Fmi3,
+}
+
+/// `TypeDefinitions`: the enumeration types the variables use (FMI 2.0 wraps each in a
+/// `SimpleType`, FMI 3.0 names it `EnumerationType`); nothing if there is none.
+fn type_definitions(x: &mut String, info: &ModelInfo, version: Version) {
+    let types = used_types(info);
+    if types.is_empty() {
+        return;
+    }
+    let _ = writeln!(x, "  <TypeDefinitions>");
+    for t in types {
+        let (name, what) = (esc(t.name), esc(t.description));
+        match version {
+            Version::Fmi2 => {
+                let _ = writeln!(x, "    <SimpleType name=\"{name}\" description=\"{what}\">\n      <Enumeration>");
+                enumeration_items(x, t, "        ");
+                let _ = writeln!(x, "      </Enumeration>\n    </SimpleType>");
+            }
+            Version::Fmi3 => {
+                let _ = writeln!(x, "    <EnumerationType name=\"{name}\" description=\"{what}\">");
+                enumeration_items(x, t, "      ");
+                let _ = writeln!(x, "    </EnumerationType>");
+            }
+        }
+    }
+    let _ = writeln!(x, "  </TypeDefinitions>\n");
+}
+
 fn enumeration_items(x: &mut String, t: &EnumType, indent: &str) {
     for (name, value, what) in t.items {
         let _ = writeln!(
@@ -288,21 +321,7 @@ pub fn fmi2(info: &ModelInfo) -> String {
         esc(info.model_identifier)
     );
     unit_definitions(&mut x, info);
-    let types = used_types(info);
-    if !types.is_empty() {
-        let _ = writeln!(x, "  <TypeDefinitions>");
-        for t in types {
-            let _ = writeln!(
-                x,
-                "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
-                esc(t.name),
-                esc(t.description)
-            );
-            enumeration_items(&mut x, t, "        ");
-            let _ = writeln!(x, "      </Enumeration>\n    </SimpleType>");
-        }
-        let _ = writeln!(x, "  </TypeDefinitions>\n");
-    }
+    type_definitions(&mut x, info, Version::Fmi2);
     log_categories_and_experiment(&mut x, info, "fmi2");
     let _ = writeln!(x, "  <ModelVariables>");
     for (i, v) in info.variables.iter().enumerate() {
@@ -440,21 +459,7 @@ pub fn fmi3(info: &ModelInfo) -> String {
         esc(info.model_identifier)
     );
     unit_definitions(&mut x, info);
-    let types = used_types(info);
-    if !types.is_empty() {
-        let _ = writeln!(x, "  <TypeDefinitions>");
-        for t in types {
-            let _ = writeln!(
-                x,
-                "    <EnumerationType name=\"{}\" description=\"{}\">",
-                esc(t.name),
-                esc(t.description)
-            );
-            enumeration_items(&mut x, t, "      ");
-            let _ = writeln!(x, "    </EnumerationType>");
-        }
-        let _ = writeln!(x, "  </TypeDefinitions>\n");
-    }
+    type_definitions(&mut x, info, Version::Fmi3);
     log_categories_and_experiment(&mut x, info, "fmi3");
     let _ = writeln!(x, "  <ModelVariables>");
     let time = time_vr(info);
