@@ -23,6 +23,20 @@ class Scenario:
     # (an input whose meaning is tied to the step start, e.g. the EM's u_batt with r_source)
     split_overrides: Dict[str, object] = field(default_factory=dict)
 
+    def signal(self, md):
+        """The communication times and the inputs at each as fmpy's `simulate_fmu` takes them
+        (a structured array: `time`, then each input in the type the model description `md`
+        gives it)."""
+        import numpy as np
+        types = {v.name: v.type for v in md.modelVariables}
+        times = [self.t0 + k * self.step for k in range(self.n_steps + 1)]
+        rows = [self.inputs(t) for t in times]
+        keys = list(rows[0])
+        dtypes = {"Real": np.float64, "Boolean": np.bool_, "Integer": np.int32}
+        signal = np.array([tuple([t] + [r[k] for k in keys]) for t, r in zip(times, rows)],
+                          dtype=[("time", np.float64)] + [(k, dtypes[types[k]]) for k in keys])
+        return times, signal
+
 
 def _battery(t):
     # discharge, then a charge step, with a ripple on the second current

@@ -169,13 +169,7 @@ def test_fmi3_outputs_are_bit_identical_to_fmi2(name, fmu3):
     of them move, so that the comparison can fail."""
     sc = SCENARIOS[name]
     md = read_model_description(str(fmu_path(name)))
-    types = {v.name: v.type for v in md.modelVariables}
-    times = [sc.t0 + k * sc.step for k in range(sc.n_steps + 1)]
-    rows = [sc.inputs(t) for t in times]
-    keys = list(rows[0])
-    dtypes = {"Real": np.float64, "Boolean": np.bool_, "Integer": np.int32}
-    signal = np.array([tuple([t] + [r[k] for k in keys]) for t, r in zip(times, rows)],
-                      dtype=[("time", np.float64)] + [(k, dtypes[types[k]]) for k in keys])
+    times, signal = sc.signal(md)
     outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.name not in sc.nondeterministic]
     runs = [simulate_fmu(str(path), fmi_type="CoSimulation", start_time=sc.t0, stop_time=times[-1],
                          step_size=sc.step, output_interval=sc.step, output=outputs,

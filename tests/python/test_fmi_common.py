@@ -126,19 +126,13 @@ def test_simulate_fmu_with_inputs_gives_the_trajectory_of_direct_calls(name, mak
     that sub-steps below a maximum length may take one sub-step more), and they move."""
     sc = SCENARIOS[name]
     md = read_model_description(str(fmu_path(name)))
-    types = {v.name: v.type for v in md.modelVariables}
-    times = [sc.t0 + k * sc.step for k in range(sc.n_steps + 1)]
-    rows = [sc.inputs(t) for t in times]
-    keys = list(rows[0])
-    dtypes = {"Real": np.float64, "Boolean": np.bool_, "Integer": np.int32}
-    signal = np.array([tuple([t] + [r[k] for k in keys]) for t, r in zip(times, rows)],
-                      dtype=[("time", np.float64)] + [(k, dtypes[types[k]]) for k in keys])
+    times, signal = sc.signal(md)
     result = simulate_fmu(str(fmu_path(name)), fmi_type="CoSimulation", start_time=sc.t0,
                           stop_time=times[-1], step_size=sc.step, output_interval=sc.step,
                           start_values=fmpy_start_values(md, sc.start_values), input=signal)
     s = make_slave(name)
     # fmpy applies the inputs at the start time before initialization: so do we here
-    s.init({**sc.start_values, **rows[0]}, start_time=sc.t0)
+    s.init({**sc.start_values, **sc.inputs(sc.t0)}, start_time=sc.t0)
     names = [n for n in result.dtype.names[1:] if n not in sc.nondeterministic]
     mine = drive(s, name, 0, sc.n_steps, record=names)
     theirs = np.array([[float(r[n]) for n in names] for r in result[1:]])
