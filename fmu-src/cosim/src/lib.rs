@@ -707,19 +707,16 @@ impl Fmu {
         // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
         let version = fmi_version(&xml).ok_or_else(|| err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into()))?;
         let fmi3 = version == "3.0";
-        let md = if fmi3 {
-            hev_model_description::fmi3::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?
-        } else if version == "2.0" {
-            let md = ModelDescription::parse(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
-            let problems = md.check_import();
-            if !problems.is_empty() {
-                return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
-            }
-            md
-        } else {
+        if !fmi3 && version != "2.0" {
             let shown = if version.starts_with("1.") { "1.0" } else { version.as_str() };
             return Err(err(format!("FMI {shown} is not supported (fmiVersion={version}): this importer runs FMI 2.0 and 3.0 Co-Simulation FMUs")));
-        };
+        }
+        let md = parse_model_description(&xml, "modelDescription.xml").map_err(err)?;
+        // (the FMI 3.0 reader makes its own import checks)
+        let problems = if fmi3 { Vec::new() } else { md.check_import() };
+        if !problems.is_empty() {
+            return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
+        }
         let id = md
             .model_identifier()
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
