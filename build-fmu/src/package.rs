@@ -8,10 +8,8 @@ use hev_model_description::{Causality, ModelDescription};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use hev_model_description::xml::escape;
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
 
 /// `documentation/index.html`: the hand-written fragment (equations, sources) and the
 /// variable tables generated from the model description, so they cannot disagree with it.

@@ -11,6 +11,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::Error;
+use hev_model_description::xml::escape as esc;
 
 /// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...; an
 /// Enumeration is written as an Integer connector, see [`System::to_ssd`]).
@@ -168,9 +169,6 @@ impl System {
     }
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
 
 /// `<ssv:Parameters>` with one `<ssv:Parameter>` per value, indented by `pad`.
 fn write_parameters(x: &mut String, parameters: &[(String, Value)], pad: &str) {

@@ -10,22 +10,8 @@ use crate::{
     Causality, Initial, ModelInfo, StartValue, VarType, Variability, VariableInfo, category,
 };
 use std::fmt::Write;
+use hev_model_description::xml::escape as esc;
 
-/// The text of an attribute value, escaped.
-fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\n' => out.push_str("&#10;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
 
 /// A number as the shortest text that reads back to the same f64 (exponent form for very
 /// large and very small magnitudes).

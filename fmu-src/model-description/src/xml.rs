@@ -13,6 +13,24 @@
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
+/// `s` as the text of an attribute value (or of an element): the markup characters and the
+/// quote as references, a line break as `&#10;` (so that it survives the normalization of
+/// attribute values, XML 1.0 section 3.3.3).
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\n' => out.push_str("&#10;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 /// 1-based line and column (in characters) of byte `pos` of `text`.
 pub fn line_col(text: &str, pos: usize) -> (usize, usize) {
     let mut pos = pos.min(text.len());
