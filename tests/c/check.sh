@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The C ABI checks on every FMU in target/fmu, in both versions: tests/c/fmi2_lifecycle.c on the
-# FMI 2.0 FMU and tests/c/fmi3_lifecycle.c on its FMI 3.0 packaging (tests/python/fmi3_fmus.py),
+# FMI 2.0 FMU and tests/c/fmi3_lifecycle.c on its FMI 3.0 one (build-fmu --fmi 3, in target/fmu3),
 # each compiled against the standard's header as fmpy ships it, with the list of the header's
 # functions generated from the header itself, and run under valgrind's memcheck: any memory
 # error or any byte definitely lost fails the check (so does a failed assertion of the program).
@@ -45,12 +45,12 @@ for fmu in "${fmus[@]}"; do
     guid=$($PY -c "from fmpy import read_model_description as r; import sys; print(r(sys.argv[1]).guid)" "$fmu")
     echo "-- $name (FMI 2.0)"
     run 2 "$name" "$dir" "$name" "$guid"
-    # the FMI 3.0 FMU: packaged from the FMI 2.0 one, extracted; the value reference of `time`
+    # the FMI 3.0 FMU (build-fmu's, target/fmu3), extracted; the value reference of `time`
     time_vr=$(cd tests/python && ../../$PY -c "
-import pathlib, sys, zipfile
+import sys, zipfile
 from fmi3_fmus import package_fmi3
 from fmpy import read_model_description
-fmu = package_fmi3(sys.argv[1], pathlib.Path(sys.argv[2]) / 'fmu3')
+fmu = package_fmi3(sys.argv[1])
 zipfile.ZipFile(fmu).extractall(sys.argv[2] + '/x')
 print(next(v.valueReference for v in read_model_description(str(fmu)).modelVariables if v.name == 'time'))
 " "$name" "$dir3")
