@@ -3,12 +3,12 @@
 # function body replaced by a default value, ...) is built and the Rust tests that can see it
 # are run against it; a mutant the tests do not fail is "missed". A benchmark-like job, not CI:
 # the whole set is about 9,200 mutants (hev-physics 3,480, hev-optimize 2,720, hev-master 2,060,
-# cosim 510, hev-fmi2 410), so the script samples a stated number of mutants per file.
+# cosim 510, fmi-glue 410), so the script samples a stated number of mutants per file.
 #
 #   tests/mutants.sh                          10 mutants per file of every crate below
 #   tests/mutants.sh --per-file 20 --offset 1 another 20 per file (a different spread)
 #   tests/mutants.sh --per-file all           everything (days on this machine)
-#   tests/mutants.sh --crates hev-fmi2 --file fmu-src/fmi2/src/state.rs --per-file all
+#   tests/mutants.sh --crates fmi-glue --file fmu-src/fmi-glue/src/state.rs --per-file all
 #   tests/mutants.sh --in-diff main           every mutant in the lines changed since main
 #   tests/mutants.sh --report                 only rebuild the report from what has run
 #   tests/mutants.sh --remap COMMIT           move the recorded names from COMMIT's line numbers to
@@ -56,7 +56,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
-CRATES="hev-physics hev-fmi2 hev-optimize cosim hev-master"
+CRATES="hev-physics fmi-glue hev-optimize cosim hev-master"
 PER_FILE=10
 OFFSET=0
 FILES=()
@@ -87,7 +87,7 @@ esac
 test_packages() {
     case "$1" in
         hev-physics) echo "hev-physics battery-fmu electric-machine-fmu driveline-fmu engine-fmu controller-fmu hev-optimize hev-master" ;;
-        hev-fmi2) echo "hev-fmi2 battery-fmu electric-machine-fmu driveline-fmu engine-fmu controller-fmu bench-integrator" ;;
+        fmi-glue) echo "fmi-glue battery-fmu electric-machine-fmu driveline-fmu engine-fmu controller-fmu bench-integrator" ;;
         hev-optimize) echo "hev-optimize controller-fmu hev-master" ;;
         cosim) echo "cosim hev-master bench-integrator" ;;
         hev-master) echo "hev-master" ;;

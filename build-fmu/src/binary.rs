@@ -1,5 +1,5 @@
 //! The model description, read from the FMU's own binary: every FMU of this glue exports
-//! `hev_fmi_model_description` (`hev_fmi2::export::model_description`), which writes the
+//! `hev_fmi_model_description` (`fmi_glue::export::model_description`), which writes the
 //! description its declaration generates. The library is loaded here, on the machine that
 //! built it, to ask.
 
@@ -55,11 +55,11 @@ impl Library {
 /// does not provide).
 pub fn descriptions(lib: &Path, versions: &[u32]) -> Result<Vec<Option<String>>, Error> {
     let library = Library::open(lib)?;
-    let Some(f) = library.symbol(hev_fmi2_symbol()) else {
+    let Some(f) = library.symbol(fmi_glue_symbol()) else {
         return Err(Error::Message(format!(
-            "{} exports no {}: is it an FMU of the hev-fmi2 glue (hev_fmi2::model! and export_fmu!)?",
+            "{} exports no {}: is it an FMU of the fmi-glue glue (fmi_glue::model! and export_fmu!)?",
             lib.display(),
-            hev_fmi2_symbol()
+            fmi_glue_symbol()
         )));
     };
     // SAFETY: the glue defines the symbol with exactly this signature.
@@ -85,6 +85,6 @@ pub fn descriptions(lib: &Path, versions: &[u32]) -> Result<Vec<Option<String>>,
         .collect()
 }
 
-fn hev_fmi2_symbol() -> &'static str {
-    hev_fmi2::export::DESCRIPTION_SYMBOL
+fn fmi_glue_symbol() -> &'static str {
+    fmi_glue::export::DESCRIPTION_SYMBOL
 }

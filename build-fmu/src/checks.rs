@@ -14,8 +14,8 @@
 //!
 //! The instances get inputs a little off their start values, so that the states move.
 
-use hev_fmi2::ffi::*;
-use hev_model_description::{Causality, Initial, ModelDescription, ScalarVariable, Start, VarType, Variability};
+use fmi_glue::ffi::*;
+use fmi_model_description::{Causality, Initial, ModelDescription, ScalarVariable, Start, VarType, Variability};
 use std::ffi::{CString, c_void};
 use std::ptr::{null, null_mut};
 

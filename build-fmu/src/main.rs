@@ -1,8 +1,8 @@
-//! `build-fmu`: builds FMU crates (cdylibs of the `hev-fmi2` glue) in one `cargo build` and
+//! `build-fmu`: builds FMU crates (cdylibs of the `fmi-glue` glue) in one `cargo build` and
 //! packages each as `<modelIdentifier>.fmu`, FMI 2.0 and/or 3.0 Co-Simulation.
 //!
 //! Any crate, in this workspace or outside it (`--manifest-path`): the model description is
-//! read from the built binary (generated from the crate's declaration, `hev_fmi2::model!`) and
+//! read from the built binary (generated from the crate's declaration, `fmi_glue::model!`) and
 //! checked; `documentation/index.html` is generated from it around the crate's `doc.html`;
 //! `resources/` holds the crate's `resources/` folder or the files its
 //! `[package.metadata.fmu]` names. Before an FMU is written, the generic FMI checks
@@ -15,7 +15,7 @@ mod package;
 mod sandbox;
 
 use clap::{Parser, ValueEnum};
-use hev_model_description::ModelDescription;
+use fmi_model_description::ModelDescription;
 use package::Version;
 use std::path::{Path, PathBuf};
 
@@ -83,7 +83,7 @@ enum Error {
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
     #[error(transparent)]
-    ModelDescription(#[from] hev_model_description::Error),
+    ModelDescription(#[from] fmi_model_description::Error),
     #[error("{path}: {source}")]
     Zip { path: PathBuf, source: zip::result::ZipError },
 }

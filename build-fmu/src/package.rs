@@ -4,11 +4,11 @@
 //! so an interrupted or failed run never leaves a half-written `.fmu`.
 
 use crate::{Error, io};
-use hev_model_description::{Causality, ModelDescription};
+use fmi_model_description::{Causality, ModelDescription};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use hev_model_description::xml::escape;
+use fmi_model_description::xml::escape;
 
 
 /// `documentation/index.html`: the hand-written fragment (equations, sources) and the
@@ -50,10 +50,10 @@ pub fn documentation(md: &ModelDescription, fragment: &str) -> String {
             let num = |x: Option<f64>| x.map(|x| x.to_string()).unwrap_or_default();
             let start = match v.start() {
                 None => String::new(),
-                Some(hev_model_description::Start::Real(x)) => x.to_string(),
-                Some(hev_model_description::Start::Integer(i)) => i.to_string(),
-                Some(hev_model_description::Start::Boolean(b)) => b.to_string(),
-                Some(hev_model_description::Start::String(s)) => format!("\"{s}\""),
+                Some(fmi_model_description::Start::Real(x)) => x.to_string(),
+                Some(fmi_model_description::Start::Integer(i)) => i.to_string(),
+                Some(fmi_model_description::Start::Boolean(b)) => b.to_string(),
+                Some(fmi_model_description::Start::String(s)) => format!("\"{s}\""),
             };
             let _ = writeln!(
                 html,

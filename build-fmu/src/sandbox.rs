@@ -6,7 +6,7 @@
 //! `error<TAB>message`, and `done` at the end.
 
 use crate::{Error, binary, checks, io};
-use hev_model_description::ModelDescription;
+use fmi_model_description::ModelDescription;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -1,4 +1,4 @@
-"""The user FMUs of examples/ (each its own crate on hev-fmi2 by path), packaged by build-fmu as
+"""The user FMUs of examples/ (each its own crate on fmi-glue by path), packaged by build-fmu as
 a user runs it, validated by fmpy and simulated by fmpy's simulate_fmu against references
 computed here: the mass-spring-damper against the closed form of its free and step responses
 and against the exact zero-order-hold discretization of m x'' + d x' + k x = F; the PI
@@ -108,7 +108,7 @@ def test_the_mass_spring_damper_is_the_exact_zero_order_hold_discretization(pack
 
 def test_the_pi_controller_declares_its_interface(packaged):
     """An Integer mode with its range, a Boolean enable, u depending on every input, and the
-    integral as a local (hev_fmi2::decl's local(), added for it)."""
+    integral as a local (fmi_glue::decl's local(), added for it)."""
     md = read_model_description(str(pi(packaged)))
     v = {x.name: x for x in md.modelVariables}
     assert (v["mode"].type, v["mode"].causality, v["mode"].min, v["mode"].max, v["mode"].start) == ("Integer", "input", "0", "2", "2")

@@ -1,5 +1,5 @@
 """build-fmu packages a crate outside this workspace, written as a user would: the thermal mass of
-examples/thermal-mass (its variables declared once with hev_fmi2::model!), checked by fmpy and
+examples/thermal-mass (its variables declared once with fmi_glue::model!), checked by fmpy and
 against the closed form of its equation; a declaration that breaks an FMI rule does not compile,
 and the error names the variable."""
 import math
@@ -35,7 +35,7 @@ def user_copy(tmp_path, edit=None, example=EXAMPLE):
     crate = tmp_path / example.name
     shutil.copytree(example, crate, ignore=shutil.ignore_patterns("target", "Cargo.lock"))
     toml = crate / "Cargo.toml"
-    toml.write_text(toml.read_text().replace('path = "../../fmu-src/fmi2"', f'path = "{ROOT / "fmu-src" / "fmi2"}"'))
+    toml.write_text(toml.read_text().replace('path = "../../fmu-src/fmi-glue"', f'path = "{ROOT / "fmu-src" / "fmi-glue"}"'))
     if edit:
         lib = crate / "src" / "lib.rs"
         old, new = edit

@@ -63,16 +63,16 @@ def test_the_packaging_command_is_the_readmes():
 
 def test_the_readmes_state_the_measured_thermal_mass_count():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    crate_readme = (ROOT / "fmu-src" / "fmi2" / "README.md").read_text(encoding="utf-8")
+    crate_readme = (ROOT / "fmu-src" / "fmi-glue" / "README.md").read_text(encoding="utf-8")
     stated = re.findall(r"the (\d+)-line thermal mass", readme) + re.findall(r"a complete FMU in (\d+) lines", crate_readme)
     assert len(stated) == 2, stated
     assert [int(n) for n in stated] == [measured("thermal-mass")] * 2
 
 
 def test_the_crate_guides_example_is_the_thermal_mass():
-    """hev-fmi2's crate documentation runs the thermal mass as a doc test: the same code as
+    """fmi-glue's crate documentation runs the thermal mass as a doc test: the same code as
     examples/thermal-mass (its first line, the file's own doc comment, aside)."""
-    lib = (ROOT / "fmu-src" / "fmi2" / "src" / "lib.rs").read_text(encoding="utf-8")
+    lib = (ROOT / "fmu-src" / "fmi-glue" / "src" / "lib.rs").read_text(encoding="utf-8")
     doc = "\n".join(l[4:] if l.startswith("//! ") else l[3:] for l in lib.splitlines() if l.startswith("//!"))
     example = (EXAMPLES / "thermal-mass" / "src" / "lib.rs").read_text().split("\n", 1)[1]
     assert example in doc

@@ -3,10 +3,10 @@
 //! break it, exactly the check of that rule fails, saying what it saw.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 use super::*;
-use hev_fmi2::{Log, Model, ModelError, ModelInfo, decl};
+use fmi_glue::{Log, Model, ModelError, ModelInfo, decl};
 use serde::{Deserialize, Serialize};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// dx/dt = k u; positive = x > 0.
     Toy { events: "none", experiment: (0.0, 1.0, 0.1) }
     /// gain
@@ -64,7 +64,7 @@ impl Model for Toy {
     }
 }
 
-hev_fmi2::export_fmu!(Toy);
+fmi_glue::export_fmu!(Toy);
 use fmi2_exports as e;
 
 fn api() -> Api {
@@ -93,7 +93,7 @@ fn api() -> Api {
 }
 
 fn failures(api: Api) -> Vec<(&'static str, String)> {
-    let md = ModelDescription::parse(&hev_fmi2::describe::fmi2(&MODEL_INFO), "toy").unwrap();
+    let md = ModelDescription::parse(&fmi_glue::describe::fmi2(&MODEL_INFO), "toy").unwrap();
     run(&api, &md, None, &mut |_| {}).unwrap().into_iter().map(|f| (f.check, f.what)).collect()
 }
 

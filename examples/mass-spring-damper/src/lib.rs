@@ -1,7 +1,7 @@
 //! A mass on a linear spring and a viscous damper, m a = F - k x - d v, as an FMU.
-use hev_fmi2::{Log, Model, ModelError, ModelInfo, decl::Real};
+use fmi_glue::{Log, Model, ModelError, ModelInfo, decl::Real};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// A mass-spring-damper: m dv/dt = F - k x - d v, dx/dt = v; x(0) = x0, v(0) = v0.
     MassSpringDamper { events: "none", experiment: (0.0, 10.0, 0.01) }
     /// Mass
@@ -82,4 +82,4 @@ impl Model for MassSpringDamper {
     }
 }
 
-hev_fmi2::export_fmu!(MassSpringDamper);
+fmi_glue::export_fmu!(MassSpringDamper);

@@ -1,9 +1,9 @@
 //! A discrete PI controller with limits and anti-windup, sampled at the communication points.
-use hev_fmi2::decl::{Boolean, Integer, Real};
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::decl::{Boolean, Integer, Real};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use serde::{Deserialize, Serialize};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// A discrete PI controller: e = r - y, u = clamp(Kp e + I, u_min, u_max), I += Ki h e
     /// at each step of length h, except while u is at a limit and e drives it further out
     /// (conditional integration, the anti-windup).
@@ -109,4 +109,4 @@ impl Model for PiController {
     }
 }
 
-hev_fmi2::export_fmu!(PiController);
+fmi_glue::export_fmu!(PiController);

@@ -1,7 +1,7 @@
 //! A first-order thermal mass, C dT/dt = Q_in - G (T - T_amb), as an FMU.
-use hev_fmi2::{Log, Model, ModelError, ModelInfo, decl::Real};
+use fmi_glue::{Log, Model, ModelError, ModelInfo, decl::Real};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// A first-order thermal mass: C dT/dt = Q_in - G (T - T_amb), T(0) = T_amb.
     ThermalMass { events: "none", experiment: (0.0, 3600.0, 10.0) }
     /// Heat capacity
@@ -42,4 +42,4 @@ impl Model for ThermalMass {
     }
 }
 
-hev_fmi2::export_fmu!(ThermalMass);
+fmi_glue::export_fmu!(ThermalMass);

@@ -3,7 +3,7 @@
 //! `hev_physics::battery`; this crate maps it onto the variables of
 //! `modelDescription/Battery.xml`.
 
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use hev_physics::battery::{Battery, BatteryParameters, NIMH_MODULE_OCV_CSV, read_ocv_csv};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -44,7 +44,7 @@ impl BatteryFmu {
             return Ok(p.to_path_buf());
         }
         match &self.resources {
-            Some(dir) => hev_fmi2::resource::inside_resources(dir, &self.ocv_table).map_err(|how| {
+            Some(dir) => fmi_glue::resource::inside_resources(dir, &self.ocv_table).map_err(|how| {
                 format!("ocv_table '{}' leaves the FMU's resources folder {how}: give a file inside it, or an absolute path", self.ocv_table)
             }),
             None => Err(format!(
@@ -204,7 +204,7 @@ impl Model for BatteryFmu {
     }
 }
 
-hev_fmi2::export_fmu!(BatteryFmu);
+fmi_glue::export_fmu!(BatteryFmu);
 
 #[cfg(test)]
 mod tests {
@@ -216,7 +216,7 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        let problems = hev_fmi2::conformance::check_model::<BatteryFmu>(Some(&resources()));
+        let problems = fmi_glue::conformance::check_model::<BatteryFmu>(Some(&resources()));
         assert!(problems.is_empty(), "{problems:#?}");
     }
 
@@ -231,7 +231,7 @@ mod tests {
     /// the monolithic reference and the optimizer use the defaults).
     #[test]
     fn physics_defaults_are_the_start_values() {
-        let m = hev_fmi2::conformance::with_start_values::<BatteryFmu>(Some(&resources())).unwrap();
+        let m = fmi_glue::conformance::with_start_values::<BatteryFmu>(Some(&resources())).unwrap();
         assert_eq!(m.battery.p, hev_physics::battery::BatteryParameters::default());
     }
 }

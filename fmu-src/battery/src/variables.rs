@@ -1,10 +1,10 @@
 //! The variables of Battery.fmu, declared once: the glue checks every call against this
 //! declaration and `modelDescription/Battery.xml` is generated from it (see
-//! `hev_fmi2::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
+//! `fmi_glue::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
 
-use hev_fmi2::decl::{Boolean, Integer, Real, Str};
+use fmi_glue::decl::{Boolean, Integer, Real, Str};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// NiMH traction battery of the thesis (section 2.3.4): SOC by coulomb counting (eq. 2.17),
     /// terminal voltage from an open-circuit-voltage curve f(SOC) (eq. 2.16) and an internal
     /// resistance, with BMS current and SOC limits
@@ -86,7 +86,7 @@ mod tests {
             "/../../modelDescription/Battery.xml"
         );
         assert_eq!(
-            hev_fmi2::describe::committed_is_current(&super::MODEL_INFO, path),
+            fmi_glue::describe::committed_is_current(&super::MODEL_INFO, path),
             Ok(())
         );
     }

@@ -4,7 +4,7 @@
 //! `modelDescription/Controller.xml` and reads the drive cycle (a shipped one from the
 //! resources folder, or a user's CSV file).
 
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use hev_optimize::online::policy_for;
 use hev_physics::controller::{Commands, Controller, ControllerParameters, Measurements, PowerSplitPolicy, Strategy};
 use std::sync::Arc;
@@ -441,7 +441,7 @@ impl Model for ControllerFmu {
     }
 }
 
-hev_fmi2::export_fmu!(ControllerFmu);
+fmi_glue::export_fmu!(ControllerFmu);
 
 #[cfg(test)]
 mod tests {
@@ -453,7 +453,7 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        let problems = hev_fmi2::conformance::check_model::<ControllerFmu>(Some(&resources()));
+        let problems = fmi_glue::conformance::check_model::<ControllerFmu>(Some(&resources()));
         assert!(problems.is_empty(), "{problems:#?}");
     }
 
@@ -465,14 +465,14 @@ mod tests {
     fn physics_defaults_are_the_start_values() {
         let defaults = ControllerFmu::new(Some(&resources())).unwrap();
         let mut checked = 0;
-        for v in MODEL_INFO.variables.iter().filter(|v| v.causality == hev_fmi2::Causality::Parameter) {
+        for v in MODEL_INFO.variables.iter().filter(|v| v.causality == fmi_glue::Causality::Parameter) {
             match v.start {
-                hev_fmi2::StartValue::Real(s) => {
+                fmi_glue::StartValue::Real(s) => {
                     let d = defaults.get_real(v.vr).unwrap();
                     assert!((d - s).abs() <= 1e-9 * s.abs(), "{}: the default {d} is not the start value {s}", v.name);
                     checked += 1;
                 }
-                hev_fmi2::StartValue::Boolean(s) => assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name),
+                fmi_glue::StartValue::Boolean(s) => assert_eq!(defaults.get_boolean(v.vr), Some(s), "{}", v.name),
                 _ => {}
             }
         }
@@ -489,7 +489,7 @@ mod tests {
     #[test]
     fn the_strategy_items_are_the_strategies_in_order() {
         let xml = include_str!("../../../modelDescription/Controller.xml");
-        let md = hev_model_description::ModelDescription::parse(xml, "Controller.xml").unwrap();
+        let md = fmi_model_description::ModelDescription::parse(xml, "Controller.xml").unwrap();
         let v = md.variable("strategy").unwrap();
         let items: Vec<(&str, i32)> = md.enumeration_items(v).iter().map(|i| (i.name.as_str(), i.value)).collect();
         let expected: Vec<(&str, i32)> = Strategy::NAMES.iter().zip(1..).map(|(n, i)| (*n, i)).collect();

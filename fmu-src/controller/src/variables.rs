@@ -1,8 +1,8 @@
 //! The variables of Controller.fmu, declared once: the glue checks every call against this
 //! declaration and `modelDescription/Controller.xml` is generated from it (see
-//! `hev_fmi2::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
+//! `fmi_glue::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
 
-use hev_fmi2::decl::{Boolean, EnumType, Enumeration, Integer, Real, Str};
+use fmi_glue::decl::{Boolean, EnumType, Enumeration, Integer, Real, Str};
 
 /// The Controller's strategies (thesis chapters 3 and 4)
 pub static STRATEGY: EnumType = EnumType {
@@ -42,7 +42,7 @@ pub static STRATEGY: EnumType = EnumType {
         ),
     ],
 };
-hev_fmi2::model! {
+fmi_glue::model! {
     /// Vehicle controller of the thesis: driver PI (2.3.1, eqs. 2.1-2.3) on a drive cycle, the CVT
     /// ratio from the engine optimal operating line (2.3.7), the control strategies of chapter 3
     /// (conventional 3.2, parallel excluding 3.3.1 and mixed 3.3.2, series one-point 3.4) and the
@@ -451,7 +451,7 @@ mod tests {
             "/../../modelDescription/Controller.xml"
         );
         assert_eq!(
-            hev_fmi2::describe::committed_is_current(&super::MODEL_INFO, path),
+            fmi_glue::describe::committed_is_current(&super::MODEL_INFO, path),
             Ok(())
         );
     }

@@ -2,7 +2,7 @@
 //! vehicles it is used for: any SSP of FMI 2.0 or 3.0 Co-Simulation FMUs (mixed too) runs on it.
 //!
 //! - The importer (this module): opens an `.fmu` (safely unzipped into a private temporary
-//!   folder), reads its model description (FMI 2.0, or 3.0: [`hev_model_description::fmi3`]),
+//!   folder), reads its model description (FMI 2.0, or 3.0: [`fmi_model_description::fmi3`]),
 //!   loads its shared library with `dlopen`, resolves every common and Co-Simulation function
 //!   of its version (FMI 3.0's: [`fmi3`]), and drives instances through one safe API
 //!   ([`Slave`], which dispatches on the version). Every failure is an [`Error`] naming the FMU file (or the instance), the call
@@ -143,12 +143,12 @@ pub mod ssp;
 pub use slave::Slave;
 
 /// The model description types this crate's API takes and returns, so that a user of `cosim`
-/// need not depend on [`hev_model_description`] too (all of it: [`model_description`]).
-pub use hev_model_description::{Causality, ModelDescription, ScalarVariable, Start, ValueType, VarType, Variability};
+/// need not depend on [`fmi_model_description`] too (all of it: [`model_description`]).
+pub use fmi_model_description::{Causality, ModelDescription, ScalarVariable, Start, ValueType, VarType, Variability};
 
-/// The model description crate, [`hev_model_description`], whose types [`Fmu::model_description`]
+/// The model description crate, [`fmi_model_description`], whose types [`Fmu::model_description`]
 /// holds (its FMI 3.0 reader, the description's elements, its checks).
-pub use hev_model_description as model_description;
+pub use fmi_model_description as model_description;
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
@@ -485,7 +485,7 @@ struct Callbacks {
 }
 
 unsafe extern "C" {
-    fn hev_fmi2_logger(env: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char, ...);
+    fn fmi_glue_logger(env: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char, ...);
 }
 
 type SinkFn = extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
@@ -828,7 +828,7 @@ impl Fmu {
 /// [`Fmu::open`] for an importer's checks.)
 pub fn parse_model_description(xml: &str, origin: &str) -> Result<ModelDescription, String> {
     match fmi_version(xml).as_deref() {
-        Some("3.0") => hev_model_description::fmi3::parse(xml, origin).map_err(|e| e.to_string()),
+        Some("3.0") => fmi_model_description::fmi3::parse(xml, origin).map_err(|e| e.to_string()),
         _ => ModelDescription::parse(xml, origin).map_err(|e| e.to_string()),
     }
 }

@@ -11,7 +11,7 @@ struct hev_log_env {
     void *user;
 };
 
-void hev_fmi2_logger(void *env, const char *instance, int status, const char *category,
+void fmi_glue_logger(void *env, const char *instance, int status, const char *category,
                      const char *message, ...) {
     char buf[8192];
     struct hev_log_env *e = (struct hev_log_env *)env;

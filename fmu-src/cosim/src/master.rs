@@ -15,7 +15,7 @@
 
 use crate::ssp::{System, Transformation, Value};
 use crate::{Error, Fmu, Slave, Step, guard};
-use hev_model_description::{Causality, ValueType, VarType};
+use fmi_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
@@ -278,7 +278,7 @@ impl Link {
 
 /// The outputs of an FMU that depend on none of its inputs, by its ModelStructure (FMI 2.0,
 /// 2.2.8: an output listed without `dependencies`, or not listed, depends on every input).
-fn outputs_without_feedthrough(md: &hev_model_description::ModelDescription) -> std::collections::HashSet<&str> {
+fn outputs_without_feedthrough(md: &fmi_model_description::ModelDescription) -> std::collections::HashSet<&str> {
     let unknowns = md.model_structure.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
     unknowns
         .iter()
@@ -642,7 +642,7 @@ fn run_inner(
             text_links.push(TextLink { from, to, last: None, connection: ci });
             continue;
         }
-        let continuous = dest.is_some_and(|v| v.variability() == hev_model_description::Variability::Continuous && from.ty == VarType::Real);
+        let continuous = dest.is_some_and(|v| v.variability() == fmi_model_description::Variability::Continuous && from.ty == VarType::Real);
         let (lo, hi) = dest.map(|v| v.range()).unwrap_or((None, None));
         let range = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
         let free = no_feedthrough.entry(std::ptr::from_ref(fmus[a])).or_insert_with(|| outputs_without_feedthrough(fmus[a].model_description()));

@@ -7,8 +7,8 @@
 //! hexadecimal, a 64-bit integer in decimal: exact, where a double is not above 2^53).
 
 use crate::fmi3;
-use crate::{Binding, Callbacks, Comp, Error, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, Fmu, LogBuffer, LogEnv, LogMessage, Status, Step, guard, hev_fmi2_logger, sink};
-use hev_model_description::{ValueType, VarType};
+use crate::{Binding, Callbacks, Comp, Error, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, Fmu, LogBuffer, LogEnv, LogMessage, Status, Step, guard, fmi_glue_logger, sink};
+use fmi_model_description::{ValueType, VarType};
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 
@@ -89,7 +89,7 @@ impl<'f> Slave<'f> {
         let user = &*log as *const RefCell<LogBuffer> as *mut c_void;
         let env = Box::new(LogEnv { sink, user });
         let callbacks = Box::new(Callbacks {
-            logger: Some(hev_fmi2_logger),
+            logger: Some(fmi_glue_logger),
             allocate_memory: Some(libc::calloc),
             free_memory: Some(libc::free),
             step_finished: None,

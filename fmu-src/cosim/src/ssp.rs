@@ -11,7 +11,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::Error;
-use hev_model_description::xml::escape as esc;
+use fmi_model_description::xml::escape as esc;
 
 /// A connector of a component: (name, kind "input"/"output"/"parameter", type "Real"/...; an
 /// Enumeration is written as an Integer connector, see [`System::to_ssd`]).
@@ -156,7 +156,7 @@ impl System {
     /// A system of the one FMU `file` (described by `md`), run alone: one component named by
     /// its model identifier, nothing connected, its inputs at their start values (as fmpy's
     /// `simulate_fmu` runs an FMU), over its `DefaultExperiment` where it has one.
-    pub fn of_fmu(md: &hev_model_description::ModelDescription, file: &std::path::Path) -> System {
+    pub fn of_fmu(md: &fmi_model_description::ModelDescription, file: &std::path::Path) -> System {
         let name = md.model_identifier().unwrap_or(md.model_name.as_str()).to_owned();
         let de = md.default_experiment.clone().unwrap_or_default();
         System {
@@ -196,10 +196,10 @@ pub fn to_ssv(name: &str, parameters: &[(String, Value)]) -> String {
     x
 }
 
-/// The well-formedness checks of every XML file read ([`hev_model_description::xml`]): an
+/// The well-formedness checks of every XML file read ([`fmi_model_description::xml`]): an
 /// undefined entity or a character XML does not allow is named with its line and column.
 fn check_xml(xml: &str, origin: &str) -> Result<(), String> {
-    hev_model_description::xml::check_document(xml).map_err(|m| format!("{origin}: {m}"))
+    fmi_model_description::xml::check_document(xml).map_err(|m| format!("{origin}: {m}"))
 }
 
 /// An attribute's value (the document was checked by [`check_xml`] first: its references
@@ -347,7 +347,7 @@ impl System {
             let at = reader.buffer_position() as usize;
             // where the element just read begins, for messages
             let place = || {
-                let (l, c) = hev_model_description::xml::line_col(xml, at);
+                let (l, c) = fmi_model_description::xml::line_col(xml, at);
                 format!("at line {l}:{c}")
             };
             let ev = reader
@@ -985,8 +985,8 @@ fn parse_ssm(xml: &str, origin: &str) -> Result<Vec<MappingEntry>, String> {
 /// its Integer value (fmpy.ssp sets neither Strings nor Enumeration names; a String that differs
 /// from its start stays, for the importers that set Strings; a Boolean false is left out, since
 /// fmpy.ssp would set it true). `md(component)` is its FMU's model description.
-pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<hev_model_description::ModelDescription>) -> Vec<(String, Value)> {
-    use hev_model_description::Start;
+pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<fmi_model_description::ModelDescription>) -> Vec<(String, Value)> {
+    use fmi_model_description::Start;
     let mut out = Vec::new();
     for c in &system.components {
         let md = md(c);

@@ -135,7 +135,7 @@ fn the_fmus_messages_reach_the_master() {
     let (msgs, _) = s.take_messages();
     assert_eq!((msgs.len(), msgs[0].category.as_str(), msgs[0].message.as_str()), (1, "logEvents", "logged"));
     let vr = s.vr("e_in").unwrap();
-    let e = s.set_text(vr, hev_model_description::ValueType::Enumeration, "5").unwrap_err().to_string();
+    let e = s.set_text(vr, fmi_model_description::ValueType::Enumeration, "5").unwrap_err().to_string();
     assert!(e.contains("fmi3SetInt64 returned Error") && e.contains("5 is no item of Level"), "{e}");
 }
 

@@ -3,7 +3,7 @@
 //! `hev_physics::driveline`; this crate maps it onto the variables of
 //! `modelDescription/Driveline.xml`.
 
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use hev_physics::driveline::{Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParameters, TransitionReport};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -183,7 +183,7 @@ impl Model for DrivelineFmu {
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
-        hev_fmi2::bounded_step(t, h, hev_physics::driveline::SUBSTEP_MAX)?;
+        fmi_glue::bounded_step(t, h, hev_physics::driveline::SUBSTEP_MAX)?;
         self.outputs = None;
         let mut next = self.driveline.clone();
         let mut rep = next.step(&self.inputs, h);
@@ -318,7 +318,7 @@ impl DrivelineFmu {
 
 }
 
-hev_fmi2::export_fmu!(DrivelineFmu);
+fmi_glue::export_fmu!(DrivelineFmu);
 
 #[cfg(test)]
 mod tests {
@@ -326,7 +326,7 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        let problems = hev_fmi2::conformance::check_model::<DrivelineFmu>(None);
+        let problems = fmi_glue::conformance::check_model::<DrivelineFmu>(None);
         assert!(problems.is_empty(), "{problems:#?}");
     }
 
@@ -360,10 +360,10 @@ mod tests {
                 MODEL_INFO
                     .variables
                     .iter()
-                    .filter(|v| v.causality == hev_fmi2::Causality::Output)
+                    .filter(|v| v.causality == fmi_glue::Causality::Output)
                     .filter_map(|v| match v.ty {
-                        hev_fmi2::VarType::Real => m.get_real(v.vr).map(|x| (v.vr, x)),
-                        hev_fmi2::VarType::Integer => m.get_integer(v.vr).map(|x| (v.vr, f64::from(x))),
+                        fmi_glue::VarType::Real => m.get_real(v.vr).map(|x| (v.vr, x)),
+                        fmi_glue::VarType::Integer => m.get_integer(v.vr).map(|x| (v.vr, f64::from(x))),
                         _ => None,
                     })
                     .collect()
@@ -405,9 +405,9 @@ mod tests {
     /// ones computed from the state and inputs at the read; any set drops them.
     #[test]
     fn kept_outputs_are_the_computed_ones() {
-        let mut m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
+        let mut m = fmi_glue::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
         m.initialize(0.0, &mut NullLog).unwrap();
-        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == fmi_glue::VarType::Real).map(|v| v.vr).collect();
         let compare = |m: &DrivelineFmu| {
             assert!(m.outputs.is_some());
             let mut fresh = m.clone();
@@ -440,13 +440,13 @@ mod tests {
     /// the monolithic reference and the optimizer use the defaults).
     #[test]
     fn physics_defaults_are_the_start_values() {
-        let m = hev_fmi2::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
+        let m = fmi_glue::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
         assert_eq!(m.driveline.p, hev_physics::driveline::DrivelineParameters::default());
     }
 
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.
     #[test]
     fn a_huge_step_is_discarded_at_once() {
-        hev_fmi2::conformance::check_huge_steps_discarded::<DrivelineFmu>(None).unwrap();
+        fmi_glue::conformance::check_huge_steps_discarded::<DrivelineFmu>(None).unwrap();
     }
 }

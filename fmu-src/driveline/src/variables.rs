@@ -1,10 +1,10 @@
 //! The variables of Driveline.fmu, declared once: the glue checks every call against this
 //! declaration and `modelDescription/Driveline.xml` is generated from it (see
-//! `hev_fmi2::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
+//! `fmi_glue::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
 
-use hev_fmi2::decl::{Boolean, Integer, Real};
+use fmi_glue::decl::{Boolean, Integer, Real};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// Driveline and vehicle of the thesis (sections 2.3.6-2.3.8, eqs. 2.18-2.27): parallel, series
     /// or conventional topology, a slipping friction clutch for the ICE and a dog clutch for the
     /// EM, CVT ratio or step gearbox, road load T_vehicle with brake, and an optional flexible
@@ -230,7 +230,7 @@ mod tests {
             "/../../modelDescription/Driveline.xml"
         );
         assert_eq!(
-            hev_fmi2::describe::committed_is_current(&super::MODEL_INFO, path),
+            fmi_glue::describe::committed_is_current(&super::MODEL_INFO, path),
             Ok(())
         );
     }

@@ -10,7 +10,7 @@
 //! inertia as its own parameter (`I_em`, `I_gen`), so this FMU has none (an inertia here would
 //! be a second copy of the Driveline's that nothing reads).
 
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use hev_physics::electric_machine::{ElectricMachine, ElectricMachineParameters, MachineInputs};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -204,7 +204,7 @@ impl Model for ElectricMachineFmu {
     }
 }
 
-hev_fmi2::export_fmu!(ElectricMachineFmu);
+fmi_glue::export_fmu!(ElectricMachineFmu);
 
 #[cfg(test)]
 mod tests {
@@ -212,7 +212,7 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        let problems = hev_fmi2::conformance::check_model::<ElectricMachineFmu>(None);
+        let problems = fmi_glue::conformance::check_model::<ElectricMachineFmu>(None);
         assert!(problems.is_empty(), "{problems:#?}");
     }
 
@@ -228,7 +228,7 @@ mod tests {
         // The XML is the source of truth; the Rust defaults must not silently differ from it.
         let d = ElectricMachineParameters::default();
         let start = |name: &str| match MODEL_INFO.variable_by_name(name).map(|v| v.start) {
-            Some(hev_fmi2::StartValue::Real(x)) => x,
+            Some(fmi_glue::StartValue::Real(x)) => x,
             other => panic!("{name}: {other:?}"),
         };
         assert_eq!(start("R_em"), d.resistance);
@@ -253,7 +253,7 @@ mod tests {
         let outputs: Vec<_> = MODEL_INFO
             .variables
             .iter()
-            .filter(|v| v.causality == hev_fmi2::Causality::Output && v.ty == hev_fmi2::VarType::Real)
+            .filter(|v| v.causality == fmi_glue::Causality::Output && v.ty == fmi_glue::VarType::Real)
             .collect();
         let inputs = [vr::S_em, vr::u_batt, vr::omega_em];
         // Points below and above the base speed (94.3 rad/s), at the torque and power limits, and
@@ -307,7 +307,7 @@ mod tests {
     /// the monolithic reference and the optimizer use the defaults).
     #[test]
     fn physics_defaults_are_the_start_values() {
-        let m = hev_fmi2::conformance::with_start_values::<ElectricMachineFmu>(None).unwrap();
+        let m = fmi_glue::conformance::with_start_values::<ElectricMachineFmu>(None).unwrap();
         assert_eq!(m.machine.p, hev_physics::electric_machine::ElectricMachineParameters::default());
     }
 }

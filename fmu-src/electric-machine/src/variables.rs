@@ -1,10 +1,10 @@
 //! The variables of ElectricMachine.fmu, declared once: the glue checks every call against this
 //! declaration and `modelDescription/ElectricMachine.xml` is generated from it (see
-//! `hev_fmi2::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
+//! `fmi_glue::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
 
-use hev_fmi2::decl::{Boolean, Real};
+use fmi_glue::decl::{Boolean, Real};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// Permanent-magnet DC electric machine of the thesis (section 2.3.3, eqs. 2.14-2.16) with
     /// field weakening above a base speed, fed by the battery through an ideal chopper that
     /// enforces the machine's current, torque, power and speed ratings; also the generator of the
@@ -143,7 +143,7 @@ mod tests {
             "/../../modelDescription/ElectricMachine.xml"
         );
         assert_eq!(
-            hev_fmi2::describe::committed_is_current(&super::MODEL_INFO, path),
+            fmi_glue::describe::committed_is_current(&super::MODEL_INFO, path),
             Ok(())
         );
     }

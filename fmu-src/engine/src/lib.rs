@@ -4,7 +4,7 @@
 //! is `hev_physics::engine`; this crate maps it onto the variables of
 //! `modelDescription/Engine.xml` (converting its units: L, rpm, cm² to SI).
 
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use hev_physics::engine::{Engine, EngineInputs, EngineOutputs, EngineParameters, rpm, to_rpm};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -235,7 +235,7 @@ impl Model for EngineFmu {
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
-        hev_fmi2::bounded_step(t, h, hev_physics::engine::MAX_SUBSTEP)?;
+        fmi_glue::bounded_step(t, h, hev_physics::engine::MAX_SUBSTEP)?;
         self.outputs = None;
         let negative = self.inputs.omega < 0.0;
         if negative && !self.was_negative {
@@ -292,7 +292,7 @@ impl Model for EngineFmu {
     }
 }
 
-hev_fmi2::export_fmu!(EngineFmu);
+fmi_glue::export_fmu!(EngineFmu);
 
 #[cfg(test)]
 mod tests {
@@ -307,11 +307,11 @@ mod tests {
             fn event(&mut self, _: &str) {}
             fn warning(&mut self, _: &str) {}
         }
-        let mut m = hev_fmi2::conformance::with_start_values::<EngineFmu>(None).unwrap();
+        let mut m = fmi_glue::conformance::with_start_values::<EngineFmu>(None).unwrap();
         assert!(m.set_boolean(vr::engine_on, true));
         assert!(m.set_real(vr::omega_ice, 200.0));
         m.initialize(0.0, &mut Quiet).unwrap();
-        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == hev_fmi2::VarType::Real).map(|v| v.vr).collect();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == fmi_glue::VarType::Real).map(|v| v.vr).collect();
         let compare = |m: &EngineFmu| {
             assert!(m.outputs.is_some());
             let mut fresh = m.clone();
@@ -333,7 +333,7 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        let problems = hev_fmi2::conformance::check_model::<EngineFmu>(None);
+        let problems = fmi_glue::conformance::check_model::<EngineFmu>(None);
         assert!(problems.is_empty(), "{problems:#?}");
     }
 
@@ -361,7 +361,7 @@ mod tests {
     /// outputs follow its characteristic; the brake power and work exclude it.
     #[test]
     fn t_ice_includes_the_starter_and_p_ice_does_not() {
-        let mut m = hev_fmi2::conformance::with_start_values::<EngineFmu>(None).unwrap();
+        let mut m = fmi_glue::conformance::with_start_values::<EngineFmu>(None).unwrap();
         let omega = 300.0 * std::f64::consts::PI / 30.0;
         assert!(m.set_real(vr::omega_ice, omega) && m.set_real(vr::S_ice, 0.0));
         m.initialize(0.0, &mut NoLog).unwrap();
@@ -396,13 +396,13 @@ mod tests {
     /// the monolithic reference and the optimizer use the defaults).
     #[test]
     fn physics_defaults_are_the_start_values() {
-        let m = hev_fmi2::conformance::with_start_values::<EngineFmu>(None).unwrap();
+        let m = fmi_glue::conformance::with_start_values::<EngineFmu>(None).unwrap();
         assert_eq!(m.engine.p, hev_physics::engine::EngineParameters::default());
     }
 
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.
     #[test]
     fn a_huge_step_is_discarded_at_once() {
-        hev_fmi2::conformance::check_huge_steps_discarded::<EngineFmu>(None).unwrap();
+        fmi_glue::conformance::check_huge_steps_discarded::<EngineFmu>(None).unwrap();
     }
 }

@@ -1,10 +1,10 @@
 //! The variables of Engine.fmu, declared once: the glue checks every call against this
 //! declaration and `modelDescription/Engine.xml` is generated from it (see
-//! `hev_fmi2::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
+//! `fmi_glue::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
 
-use hev_fmi2::decl::{Boolean, Integer, Real};
+use fmi_glue::decl::{Boolean, Integer, Real};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// Spark-ignition engine of the thesis (section 2.3.2): mean value engine model with isothermal
     /// intake manifold (eqs. 2.4-2.5), isentropic throttle flow, fuel film and closed lambda loop
     /// (eqs. 2.6-2.7), and torque from indicated gross, pumping and friction work with the FMEP
@@ -203,7 +203,7 @@ mod tests {
             "/../../modelDescription/Engine.xml"
         );
         assert_eq!(
-            hev_fmi2::describe::committed_is_current(&super::MODEL_INFO, path),
+            fmi_glue::describe::committed_is_current(&super::MODEL_INFO, path),
             Ok(())
         );
     }

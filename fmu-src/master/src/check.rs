@@ -5,7 +5,7 @@
 
 use crate::vehicle::{Topology, VehicleConfig};
 use cosim::ssp::Value;
-use hev_model_description::{Causality, ModelDescription, VarType};
+use fmi_model_description::{Causality, ModelDescription, VarType};
 use std::collections::HashMap;
 use std::io::Read as _;
 use std::path::Path;

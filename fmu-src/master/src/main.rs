@@ -568,7 +568,7 @@ fn export(system: &ssp::System, fmu_dir: &Path, dest: &Path) -> Result<(), Strin
     }
     let system = &system;
     let connectors = |c: &ssp::Component| -> Vec<ssp::ConnectorInfo> {
-        use hev_model_description::Causality as C;
+        use fmi_model_description::Causality as C;
         descriptions
             .get(&c.source)
             .map(|md| {

@@ -646,7 +646,7 @@ pub fn recorded_with_energy(cfg: &VehicleConfig, system: &cosim::ssp::System, lo
             f.model_description()
                 .variables()
                 .iter()
-                .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
+                .filter(|v| v.causality == fmi_model_description::Causality::Output && v.name.starts_with("E_"))
                 .map(|v| v.name.clone())
                 .collect()
         })

@@ -374,11 +374,11 @@ mod tests {
     #[test]
     fn every_energy_output_of_the_driveline_is_classified() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription/Driveline.xml");
-        let md = hev_model_description::ModelDescription::read(&path).unwrap();
+        let md = fmi_model_description::ModelDescription::read(&path).unwrap();
         let outputs: Vec<&str> = md
             .variables()
             .iter()
-            .filter(|v| v.causality == hev_model_description::Causality::Output && v.name.starts_with("E_"))
+            .filter(|v| v.causality == fmi_model_description::Causality::Output && v.name.starts_with("E_"))
             .map(|v| v.name.as_str())
             .collect();
         assert!(outputs.len() >= 11, "{outputs:?}");

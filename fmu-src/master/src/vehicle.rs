@@ -480,7 +480,7 @@ pub fn parse_override(s: &str) -> Result<(String, String, Value), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hev_model_description::{Causality, ModelDescription};
+    use fmi_model_description::{Causality, ModelDescription};
     use std::collections::HashMap;
 
     /// Each hybrid's system with each machine set.

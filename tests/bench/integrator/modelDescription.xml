@@ -7,7 +7,7 @@
   author="hev-fmu developers"
   version="0.1.0"
   license="BSD-2-Clause"
-  generationTool="hev-fmi2 0.1.0 (from the model's Rust declaration)"
+  generationTool="fmi-glue 0.1.0 (from the model's Rust declaration)"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 

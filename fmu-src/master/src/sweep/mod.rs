@@ -15,7 +15,7 @@ pub mod workers;
 use crate::study;
 use crate::vehicle::{Machines, Topology, VehicleConfig};
 use cosim::ssp::Value;
-use hev_model_description::{Causality, ModelDescription, VarType};
+use fmi_model_description::{Causality, ModelDescription, VarType};
 use hev_physics::cycle::DriveCycle;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -219,7 +219,7 @@ impl Descriptions {
     /// overrides), as sorted `component.name=type:value` lines, leaving out those equal to the
     /// FMU's start value.
     pub fn effective_parameters(&mut self, cfg: &VehicleConfig) -> Result<Vec<String>, String> {
-        use hev_model_description::Start;
+        use fmi_model_description::Start;
         let mut lines = Vec::new();
         for c in cfg.system().components {
             let file = Path::new(&c.source).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();

@@ -4,9 +4,9 @@
 //! directly. Three ways, each timed side by side in this one process:
 //! - direct: the model's own Rust step (`u` set, `step`, `x` read: what the monolithic
 //!   reference does);
-//! - glue: the glue's C entry points called in-process (`hev_fmi2::export`, no dlopen): the
+//! - glue: the glue's C entry points called in-process (`fmi_glue::export`, no dlopen): the
 //!   glue's checks, state machine, look-ups and panic guard;
-//! - glue3: the same through the FMI 3.0 entry points (`hev_fmi2::export3`: fmi3SetFloat64 +
+//! - glue3: the same through the FMI 3.0 entry points (`fmi_glue::export3`: fmi3SetFloat64 +
 //!   fmi3DoStep with its output arguments + fmi3GetFloat64);
 //! - master: the `.fmu` opened by the master's importer (`cosim::Fmu`, dlopen) and driven
 //!   through its `Slave` API, as the co-simulation does.
@@ -20,8 +20,8 @@
 //! usage: cargo run --release -p bench-integrator --example glue_overhead -- FMU [--steps N] [--repeat R] [--only WAY]
 
 use bench_integrator::{Integrator, MODEL_INFO, vr};
-use hev_fmi2::Model;
-use hev_fmi2::ffi::{FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Status};
+use fmi_glue::Model;
+use fmi_glue::ffi::{FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Status};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -45,7 +45,7 @@ fn direct(steps: u64) -> f64 {
 /// The model through the `Model` trait (by value reference, as the glue calls it).
 fn model_trait(steps: u64) -> f64 {
     struct NoLog;
-    impl hev_fmi2::Log for NoLog {
+    impl fmi_glue::Log for NoLog {
         fn event(&mut self, _: &str) {}
         fn warning(&mut self, _: &str) {}
     }
@@ -63,7 +63,7 @@ fn model_trait(steps: u64) -> f64 {
 }
 
 fn glue(steps: u64) -> f64 {
-    use hev_fmi2::export as e;
+    use fmi_glue::export as e;
     let callbacks = Fmi2CallbackFunctions {
         logger: None,
         allocate_memory: None,
@@ -96,7 +96,7 @@ fn glue(steps: u64) -> f64 {
 }
 
 fn glue3(steps: u64) -> f64 {
-    use hev_fmi2::{export as e2, export3 as e};
+    use fmi_glue::{export as e2, export3 as e};
     let guid = std::ffi::CString::new(MODEL_INFO.guid).unwrap();
     // SAFETY: valid arguments per FMI 3.0; the instance is freed below.
     unsafe {
@@ -189,7 +189,7 @@ fn main() {
     println!("steps per run {steps}, median of {repeat} runs, ns per FMU per step (SetReal + DoStep + GetReal):");
     println!("  direct (the model's Rust step)           {d:8.1}");
     println!("  the Model trait by value reference       {m:8.1}");
-    println!("  glue in-process (hev_fmi2::export)       {g:8.1}   overhead {:6.1}", g - d);
+    println!("  glue in-process (fmi_glue::export)       {g:8.1}   overhead {:6.1}", g - d);
     println!("  FMI 3.0 glue in-process (export3)        {g3:8.1}   overhead {:6.1}", g3 - d);
     println!("  master importer (cosim::Slave, .fmu)     {s:8.1}   overhead {:6.1}", s - d);
     println!("RESULT direct_ns={d:.2} trait_ns={m:.2} glue_ns={g:.2} glue3_ns={g3:.2} master_ns={s:.2}");

@@ -3,7 +3,7 @@
 //! importer's) cost. Not one of the vehicle's FMUs: build-fmu does not package it;
 //! `tests/bench/glue.py` builds and zips it for its measurement.
 
-use hev_fmi2::{Log, Model, ModelError, ModelInfo};
+use fmi_glue::{Log, Model, ModelError, ModelInfo};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -65,7 +65,7 @@ impl Model for Integrator {
     }
 }
 
-hev_fmi2::export_fmu!(Integrator);
+fmi_glue::export_fmu!(Integrator);
 
 #[cfg(test)]
 mod tests {
@@ -73,7 +73,7 @@ mod tests {
 
     #[test]
     fn model_and_model_description_agree() {
-        assert_eq!(hev_fmi2::conformance::check_model::<Integrator>(None), Vec::<String>::new());
+        assert_eq!(fmi_glue::conformance::check_model::<Integrator>(None), Vec::<String>::new());
     }
 
     /// x(t) = x0 + u t for u held: the exact solution, to rounding.

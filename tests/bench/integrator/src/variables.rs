@@ -1,10 +1,10 @@
 //! The variables of Integrator.fmu, declared once: the glue checks every call against this
 //! declaration and `tests/bench/integrator/modelDescription.xml` is generated from it (see
-//! `hev_fmi2::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
+//! `fmi_glue::decl`). The equations are in `doc.html` and the crate's `lib.rs`.
 
-use hev_fmi2::decl::Real;
+use fmi_glue::decl::Real;
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// Benchmark only (not packaged by build-fmu): a one-state integrator dx/dt = u on the
     /// project's FMI glue, to measure the glue's cost per FMU per step
     Integrator {
@@ -27,7 +27,7 @@ mod tests {
     fn committed_model_description_is_current() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/modelDescription.xml");
         assert_eq!(
-            hev_fmi2::describe::committed_is_current(&super::MODEL_INFO, path),
+            fmi_glue::describe::committed_is_current(&super::MODEL_INFO, path),
             Ok(())
         );
     }

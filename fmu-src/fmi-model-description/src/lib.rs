@@ -3,14 +3,14 @@
 //! This crate is used in two places, so that a model description is understood the same way
 //! everywhere:
 //! - by `build-fmu`, which checks ([`ModelDescription::check`]) and packages the XML that an
-//!   FMU's Rust declaration generated (`hev_fmi2::decl`), and documents its variables;
+//!   FMU's Rust declaration generated (`fmi_glue::decl`), and documents its variables;
 //! - by the co-simulation master, which reads the descriptions of the FMUs it loads.
 //!
 //! FMI 3.0 descriptions are read ([`fmi3::parse`]) into the same types, so that a master
 //! handles the variables of either version alike.
 //!
 //! ```
-//! use hev_model_description::{Causality, ModelDescription, Start, VarType};
+//! use fmi_model_description::{Causality, ModelDescription, Start, VarType};
 //!
 //! let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
 //! <fmiModelDescription fmiVersion="2.0" modelName="Mass" guid="{5e7b1e5a-0000-4000-8000-000000000001}">

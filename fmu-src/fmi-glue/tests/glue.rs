@@ -3,10 +3,10 @@
 //! checks, the panic guard, discard/terminate, FMU states. (The fmpy suite and the C ABI check
 //! exercise the same paths through a real shared library.)
 
-use hev_fmi2::export as x;
-use hev_fmi2::ffi::*;
-use hev_fmi2::state::Phase;
-use hev_fmi2::*;
+use fmi_glue::export as x;
+use fmi_glue::ffi::*;
+use fmi_glue::state::Phase;
+use fmi_glue::*;
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;
 use std::ptr::{null, null_mut};

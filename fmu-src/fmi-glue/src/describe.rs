@@ -10,7 +10,7 @@ use crate::{
     Causality, Initial, ModelInfo, StartValue, VarType, Variability, VariableInfo, category,
 };
 use std::fmt::Write;
-use hev_model_description::xml::escape as esc;
+use fmi_model_description::xml::escape as esc;
 
 
 /// A number as the shortest text that reads back to the same f64 (exponent form for very
@@ -185,7 +185,7 @@ fn header(x: &mut String, info: &ModelInfo, fmi_version: &str, token: &str) {
     }
     let _ = writeln!(
         x,
-        "  generationTool=\"hev-fmi2 {} (from the model's Rust declaration)\"",
+        "  generationTool=\"fmi-glue {} (from the model's Rust declaration)\"",
         env!("CARGO_PKG_VERSION")
     );
     let _ = write!(x, "  variableNamingConvention=\"flat\"");
@@ -531,7 +531,7 @@ pub fn fmi3(info: &ModelInfo) -> String {
 /// Whether the model description committed at `path` is the one `info` generates; with the
 /// environment variable `FMI_BLESS=1` it is (re)written instead. For a crate that keeps its
 /// generated description in version control, in a test:
-/// `assert_eq!(hev_fmi2::describe::committed_is_current(&MODEL_INFO, path), Ok(()))`.
+/// `assert_eq!(fmi_glue::describe::committed_is_current(&MODEL_INFO, path), Ok(()))`.
 pub fn committed_is_current(info: &ModelInfo, path: &str) -> Result<(), String> {
     let generated = fmi2(info);
     if std::env::var_os("FMI_BLESS").is_some_and(|v| v == "1") {

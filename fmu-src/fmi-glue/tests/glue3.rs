@@ -4,11 +4,11 @@
 //! Mode kept after a discard, the independent variable, nValues, and the messages (each naming
 //! the instance and the FMI 3.0 function).
 
-use hev_fmi2::export as x2;
-use hev_fmi2::export3 as x;
-use hev_fmi2::ffi::Fmi2Status as S;
-use hev_fmi2::ffi3::*;
-use hev_fmi2::state::Phase;
+use fmi_glue::export as x2;
+use fmi_glue::export3 as x;
+use fmi_glue::ffi::Fmi2Status as S;
+use fmi_glue::ffi3::*;
+use fmi_glue::state::Phase;
 use std::ffi::{CStr, CString, c_void};
 use std::ptr::null;
 use std::sync::Mutex;
@@ -77,7 +77,7 @@ fn a_step_a_discard_and_a_termination_report_through_the_output_arguments() {
     assert_eq!(step(c, 0.0, 0.5), (S::OK, (0, 0, 0, 0.5)));
     assert_eq!(get(c, XS), 1.0); // k u h = 1 · 2 · 0.5
     // the independent variable: the first value reference after the declared ones
-    let time = hev_fmi2::describe::time_vr(INFO).unwrap();
+    let time = fmi_glue::describe::time_vr(INFO).unwrap();
     assert_eq!(time, 7);
     assert_eq!(get(c, time), 0.5);
 
@@ -170,7 +170,7 @@ fn instantiation_refuses_event_mode_intermediate_variables_a_wrong_token_and_oth
 /// initial unknowns' by value reference.
 #[test]
 fn the_fmi3_description_of_the_toy() {
-    let xml = hev_fmi2::describe::fmi3(INFO);
+    let xml = fmi_glue::describe::fmi3(INFO);
     for expected in [
         "fmiVersion=\"3.0\"",
         &format!("instantiationToken=\"{}\"", INFO.guid),

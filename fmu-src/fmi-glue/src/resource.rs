@@ -72,7 +72,7 @@ mod tests {
     /// link out of the folder is refused, a file or a link inside is the joined path.
     #[test]
     fn a_relative_resource_stays_inside_the_resources_folder() {
-        let dir = std::env::temp_dir().join(format!("hev-fmi2-resources-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("fmi-glue-resources-{}", std::process::id()));
         let res = dir.join("resources");
         std::fs::create_dir_all(res.join("sub")).unwrap();
         std::fs::write(res.join("t.csv"), "x").unwrap();

@@ -1,10 +1,10 @@
 //! The toy model of the glue's tests (glue.rs for FMI 2.0, glue3.rs for FMI 3.0).
 #![allow(dead_code, clippy::panic)]
 
-use hev_fmi2::*;
+use fmi_glue::*;
 use serde::{Deserialize, Serialize};
 
-hev_fmi2::model! {
+fmi_glue::model! {
     /// A toy model for the glue's tests.
     Toy { events: "none", experiment: (0.0, 1.0, 0.1) }
     /// gain of the integrator

@@ -42,9 +42,9 @@
 //! `examples/thermal-mass` in this repository):
 //!
 //! ```
-//! use hev_fmi2::{Log, Model, ModelError, ModelInfo, decl::Real};
+//! use fmi_glue::{Log, Model, ModelError, ModelInfo, decl::Real};
 //!
-//! hev_fmi2::model! {
+//! fmi_glue::model! {
 //!     /// A first-order thermal mass: C dT/dt = Q_in - G (T - T_amb), T(0) = T_amb.
 //!     ThermalMass { events: "none", experiment: (0.0, 3600.0, 10.0) }
 //!     /// Heat capacity
@@ -85,20 +85,20 @@
 //!     }
 //! }
 //!
-//! hev_fmi2::export_fmu!(ThermalMass);
+//! fmi_glue::export_fmu!(ThermalMass);
 //!
 //! fn main() {
 //!     // The value references follow the declaration's order.
 //!     assert_eq!((vr::C, vr::Q_in, vr::T), (0, 3, 4));
 //!     // Both model descriptions come from the one declaration.
-//!     let fmi2 = hev_fmi2::describe::fmi2(&MODEL_INFO);
+//!     let fmi2 = fmi_glue::describe::fmi2(&MODEL_INFO);
 //!     assert!(fmi2.contains(r#"fmiVersion="2.0""#) && fmi2.contains(r#"unit="J/K""#));
 //!     assert!(fmi2.contains(r#"<Real start="50000" unit="J/K" min="1" max="1000000000"/>"#), "{fmi2}");
-//!     let fmi3 = hev_fmi2::describe::fmi3(&MODEL_INFO);
+//!     let fmi3 = fmi_glue::describe::fmi3(&MODEL_INFO);
 //!     assert!(fmi3.contains(r#"fmiVersion="3.0""#) && fmi3.contains(r#"<Float64 name="T""#));
 //!     // The model and its declaration agree (every variable handled, starts accepted, the
 //!     // direct dependencies complete).
-//!     assert_eq!(hev_fmi2::conformance::check_model::<ThermalMass>(None), Vec::<String>::new());
+//!     assert_eq!(fmi_glue::conformance::check_model::<ThermalMass>(None), Vec::<String>::new());
 //!     for line in fmi2.lines().take(3) {
 //!         println!("{line}");
 //!     }
@@ -129,7 +129,7 @@ pub mod resource;
 mod snapshot;
 pub mod state;
 
-pub use hev_model_description::{Causality, Initial, VarType, Variability};
+pub use fmi_model_description::{Causality, Initial, VarType, Variability};
 pub use instance::Instance;
 pub use logger::{Fmi, Known, Logger};
 

@@ -17,8 +17,8 @@
 //! message names the variable, e.g. ``variable 'SOC_init': start value outside [min, max]``.
 //!
 //! ```
-//! use hev_fmi2::decl::{Real, Integer};
-//! hev_fmi2::model! {
+//! use fmi_glue::decl::{Real, Integer};
+//! fmi_glue::model! {
 //!     /// A first-order thermal mass.
 //!     ThermalMass { events: "none", experiment: (0.0, 3600.0, 1.0) }
 //!     /// Heat capacity
@@ -504,7 +504,7 @@ pub const fn check(variables: &[VariableInfo], units: &[Unit]) {
         {
             fail(
                 v.name,
-                "its unit is not in hev_fmi2::decl::UNITS: declare it in the model's units: [...]",
+                "its unit is not in fmi_glue::decl::UNITS: declare it in the model's units: [...]",
             );
         }
         if let (Some(t), StartValue::Integer(k)) = (v.declared_type, v.start) {
@@ -612,7 +612,7 @@ pub const fn guid_text(bytes: &'static [u8; 38]) -> &'static str {
 /// Declares an FMU's interface once: see [`crate::decl`].
 ///
 /// ```text
-/// hev_fmi2::model! {
+/// fmi_glue::model! {
 ///     /// What the model is (the model description's description).
 ///     Name { events: "what logEvents reports", experiment: (start, stop, step) [, units: [Unit, …]] }
 ///     /// What the variable is (its description).
