@@ -183,7 +183,7 @@ impl Model for DrivelineFmu {
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
-        fmi_glue::bounded_step(t, h, hev_physics::driveline::SUBSTEP_MAX)?;
+        fmi_glue::bounded_step(t, h, hev_physics::MAX_COMMUNICATION_STEP, hev_physics::driveline::SUBSTEP_MAX)?;
         self.outputs = None;
         let mut next = self.driveline.clone();
         let mut rep = next.step(&self.inputs, h);
@@ -447,6 +447,6 @@ mod tests {
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.
     #[test]
     fn a_huge_step_is_discarded_at_once() {
-        fmi_glue::conformance::check_huge_steps_discarded::<DrivelineFmu>(None).unwrap();
+        fmi_glue::conformance::check_huge_steps_discarded::<DrivelineFmu>(None, hev_physics::MAX_COMMUNICATION_STEP).unwrap();
     }
 }

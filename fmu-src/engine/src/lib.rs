@@ -235,7 +235,7 @@ impl Model for EngineFmu {
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
-        fmi_glue::bounded_step(t, h, hev_physics::engine::MAX_SUBSTEP)?;
+        fmi_glue::bounded_step(t, h, hev_physics::MAX_COMMUNICATION_STEP, hev_physics::engine::MAX_SUBSTEP)?;
         self.outputs = None;
         let negative = self.inputs.omega < 0.0;
         if negative && !self.was_negative {
@@ -403,6 +403,6 @@ mod tests {
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.
     #[test]
     fn a_huge_step_is_discarded_at_once() {
-        fmi_glue::conformance::check_huge_steps_discarded::<EngineFmu>(None).unwrap();
+        fmi_glue::conformance::check_huge_steps_discarded::<EngineFmu>(None, hev_physics::MAX_COMMUNICATION_STEP).unwrap();
     }
 }

@@ -113,9 +113,10 @@ pub fn with_start_values<M: Model>(resources: Option<&Path>) -> Result<M, String
     if problems.is_empty() { Ok(model) } else { Err(problems.join("; ")) }
 }
 
-/// Checks that steps of 1e4 s up to `f64::MAX` are refused at once with `fmi2Discard` (the
-/// model's work per call is bounded, [`crate::bounded_step`]) and that a 1 ms step still goes.
-pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>) -> Result<(), String> {
+/// Checks that steps longer than `max_step` \[s\], up to `f64::MAX`, are refused at once with
+/// `fmi2Discard` (the model's work per call is bounded, [`crate::bounded_step`]) and that a 1 ms
+/// step still goes.
+pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>, max_step: f64) -> Result<(), String> {
     struct Quiet;
     impl Log for Quiet {
         fn event(&mut self, _message: &str) {}
@@ -124,7 +125,7 @@ pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>) -> Result<
     let mut m = with_start_values::<M>(resources)?;
     m.initialize(0.0, &mut Quiet).map_err(|e| format!("{e:?}"))?;
     let start = std::time::Instant::now();
-    for h in [1e4, 1e6, 1e9, f64::MAX] {
+    for h in [max_step * 1e2, max_step * 1e4, max_step * 1e7, f64::MAX] {
         match m.do_step(0.0, h, &mut Quiet) {
             Err(crate::ModelError::Discard(msg)) if msg.contains("one call takes") => {}
             other => return Err(format!("h = {h} s was not discarded: {other:?}")),

@@ -355,18 +355,15 @@ pub enum ModelError {
     Error(String),
 }
 
-/// The most one `fmi2DoStep` of a sub-stepping model may cover \[s\]: a model whose internal
-/// sub-steps are fixed by its dynamics (the Engine, the Driveline) refuses a longer step with
-/// `fmi2Discard` at once, so every call is bounded work (1e5 sub-steps at 1 ms).
-pub const MAX_COMMUNICATION_STEP: f64 = 100.0;
-
-/// `Err(Discard)` when the step `h` at `t` is longer than [`MAX_COMMUNICATION_STEP`] for a
-/// model whose sub-steps are at most `substep` \[s\] long.
-pub fn bounded_step(t: f64, h: f64, substep: f64) -> Result<(), ModelError> {
-    if h > MAX_COMMUNICATION_STEP {
+/// `Err(Discard)` when the step `h` at `t` is longer than `max_step` \[s\]: for a model whose
+/// internal sub-steps are fixed by its dynamics (at most `substep` \[s\] long), so that every
+/// `fmi2DoStep`/`fmi3DoStep` is bounded work and a huge step is refused at once with
+/// `fmi2Discard` instead of computing for hours. The limit is the model's own choice.
+pub fn bounded_step(t: f64, h: f64, max_step: f64, substep: f64) -> Result<(), ModelError> {
+    if h > max_step {
         return Err(ModelError::Discard(format!(
-            "t = {t} s: the step h = {h} s is longer than the {MAX_COMMUNICATION_STEP} s one call takes ({:.0} internal sub-steps of {substep} s); take shorter communication steps",
-            MAX_COMMUNICATION_STEP / substep
+            "t = {t} s: the step h = {h} s is longer than the {max_step} s one call takes ({:.0} internal sub-steps of {substep} s); take shorter communication steps",
+            max_step / substep
         )));
     }
     Ok(())

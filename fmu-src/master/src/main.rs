@@ -8,7 +8,7 @@
 
 use clap::{Parser, Subcommand};
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
-use hev_master::{default_fmu_dir, reproduce};
+use hev_master::{FmuDirArgs, reproduce};
 use cosim::ssp;
 use hev_master::study::{self, SimOptions};
 use hev_master::vehicle::{Machines, Topology, VehicleConfig, parse_override};
@@ -82,9 +82,8 @@ impl VehicleArgs {
 
 #[derive(clap::Args, Clone)]
 struct SimArgs {
-    /// Folder with the built FMUs (build-fmu's output).
-    #[arg(long, default_value_os_t = default_fmu_dir())]
-    fmu_dir: PathBuf,
+    #[command(flatten)]
+    fmus: FmuDirArgs,
     /// Skip the PNG plots.
     #[arg(long)]
     no_plots: bool,
@@ -93,9 +92,9 @@ struct SimArgs {
 }
 
 impl SimArgs {
-    fn options(&self) -> SimOptions {
-        SimOptions {
-            fmu_dir: self.fmu_dir.clone(),
+    fn options(&self) -> Result<SimOptions, String> {
+        Ok(SimOptions {
+            fmu_dir: self.fmus.dir()?,
             step: self.steps.step,
             ordering: self.steps.ordering,
             output_interval: self.steps.output_interval,
@@ -104,7 +103,7 @@ impl SimArgs {
             extrapolate: self.steps.extrapolate,
             allow_trace_miss: false,
             max_steps: self.steps.max_steps,
-        }
+        })
     }
 }
 
@@ -137,9 +136,9 @@ enum Command {
         /// Output folder: parallel.ssp, series.ssp and conventional.ssp.
         #[arg(long)]
         out: PathBuf,
-        /// Folder with the built FMUs (build-fmu's output), packed into each SSP.
-        #[arg(long, default_value_os_t = default_fmu_dir())]
-        fmu_dir: PathBuf,
+        /// The FMUs packed into each SSP.
+        #[command(flatten)]
+        fmus: FmuDirArgs,
         /// The Controller's cycle: a shipped cycle's name, or a time_s,speed_kmh CSV file
         /// (written by its absolute path).
         #[arg(long, default_value = "NEDC")]
@@ -183,10 +182,9 @@ enum Command {
         /// any other is refused by name.
         #[arg(long = "set", value_name = "C.P=V")]
         set: Vec<String>,
-        /// Folder with the built FMUs (build-fmu's output; a shipped cycle is read from its
-        /// Controller.fmu).
-        #[arg(long, default_value_os_t = default_fmu_dir())]
-        fmu_dir: PathBuf,
+        /// The FMUs (a shipped cycle is read from the Controller.fmu).
+        #[command(flatten)]
+        fmus: FmuDirArgs,
         /// Write results.csv and summary.txt here (as `simulate` does: locked, atomic).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -337,13 +335,14 @@ fn run(cli: Cli) -> Result<(), String> {
             cfg.flexible_shaft = flexible_shaft;
             cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
             let label = format!("{} {} {}", vehicle.name(), cfg.strategy, cfg.cycle);
-            let options = SimOptions { allow_trace_miss, ..sim.options() };
+            let options = SimOptions { allow_trace_miss, ..sim.options()? };
             let (summary, _) = run_with_bar(&label, |p| study::simulate(&cfg, &options, &out, p))?;
             print!("{}", summary.text());
             println!("results in {}", out.display());
             Ok(())
         }
-        Command::ExportSsp { out, fmu_dir, cycle, machines } => {
+        Command::ExportSsp { out, fmus, cycle, machines } => {
+            let fmu_dir = fmus.dir()?;
             let cycle = cycle_for_export(&cycle)?;
             hev_master::outdir::ensure_folder(&out, "--out")?;
             for t in Topology::ALL {
@@ -451,7 +450,8 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmu_dir, out, output_interval } => {
+        Command::Reference { vehicle: va, dt, stop, max_steps, set, fmus, out, output_interval } => {
+            let fmu_dir = fmus.dir()?;
             use hev_master::{check, monolithic, outdir};
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config()?;
@@ -521,7 +521,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Reproduce { experiment, out, cycles, machines, jobs, sim } => {
             let machines = machines.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>()?;
             // A study goes on past a stranded run: its tables say which runs followed the trace.
-            let o = SimOptions { allow_trace_miss: true, ..sim.options() };
+            let o = SimOptions { allow_trace_miss: true, ..sim.options()? };
             match experiment.as_str() {
                 "chapter3" => reproduce::chapter3(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
@@ -641,7 +641,7 @@ mod tests {
         let options = |extra: &[&str]| {
             let args = ["hev", "simulate", "--out", "o"].into_iter().chain(extra.iter().copied());
             let Command::Simulate { sim, .. } = Cli::try_parse_from(args).unwrap().command else { panic!("not simulate") };
-            sim.options()
+            sim.options().unwrap()
         };
         assert!(options(&[]).plots);
         assert!(!options(&["--no-plots"]).plots);

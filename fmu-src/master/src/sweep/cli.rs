@@ -21,9 +21,8 @@ pub struct SweepArgs {
     /// instances).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
-    /// Folder with the built FMUs (build-fmu's output).
-    #[arg(long, default_value_os_t = default_fmu_dir())]
-    pub fmu_dir: PathBuf,
+    #[command(flatten)]
+    pub fmus: crate::FmuDirArgs,
     /// Skip the PNG plots.
     #[arg(long)]
     pub no_plots: bool,
@@ -155,7 +154,8 @@ fn print_line(text: &str) -> Result<(), String> {
 pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     let mut spec = spec::read(&a.spec, a.max_cases)?;
     spec.fixed.max_steps = a.max_steps;
-    let mut mds = Descriptions::new(&a.fmu_dir);
+    let fmu_dir = a.fmus.dir()?;
+    let mut mds = Descriptions::new(&fmu_dir);
     let mut cycles = HashMap::new();
     let planned = plan(&spec, &mut mds, &mut cycles)?;
     // (the expanded cases are all in `planned` now)
@@ -181,7 +181,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case }).collect(),
             pending,
             results: spec.fixed.results,
-            fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
+            fmu_dir: fmu_dir.canonicalize().unwrap_or_else(|_| fmu_dir.clone()),
         };
         use std::io::Write as _;
         let mut w = std::io::BufWriter::new(std::io::stdout().lock());
@@ -208,7 +208,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
             None => None,
         };
-        let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
+        let opts = run::ExecOptions { fmu_dir: fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
         let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);
