@@ -16,6 +16,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - The hev command: cli.md
+  - The hev command, reference: cli-reference.md
   - The FMUs: fmus.md
   - Write your own FMU: write-your-own-fmu.md
   - SSP and other masters: ssp-and-peers.md

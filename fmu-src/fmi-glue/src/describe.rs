@@ -533,9 +533,15 @@ pub fn fmi3(info: &ModelInfo) -> String {
 /// generated description in version control, in a test:
 /// `assert_eq!(fmi_glue::describe::committed_is_current(&MODEL_INFO, path), Ok(()))`.
 pub fn committed_is_current(info: &ModelInfo, path: &str) -> Result<(), String> {
-    let generated = fmi2(info);
+    committed_text_is_current(path, &fmi2(info), &format!("the declaration of {}", info.model_identifier))
+}
+
+/// Whether the file committed at `path` holds `generated`, the text `source` generates (a
+/// model description, a documentation page); with the environment variable `FMI_BLESS=1` it
+/// is (re)written instead. The error names the first line that differs.
+pub fn committed_text_is_current(path: &str, generated: &str, source: &str) -> Result<(), String> {
     if std::env::var_os("FMI_BLESS").is_some_and(|v| v == "1") {
-        return std::fs::write(path, &generated).map_err(|e| format!("{path}: {e}"));
+        return std::fs::write(path, generated).map_err(|e| format!("{path}: {e}"));
     }
     let committed = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
     if committed == generated {
@@ -550,8 +556,7 @@ pub fn committed_is_current(info: &ModelInfo, path: &str) -> Result<(), String> 
             |i| i + 1,
         );
     Err(format!(
-        "{path} is not what the declaration of {} generates (first difference at line {line}); \
-         regenerate it with FMI_BLESS=1 cargo test",
-        info.model_identifier
+        "{path} is not what {source} generates (first difference at line {line}); \
+         regenerate it with FMI_BLESS=1 cargo test"
     ))
 }

@@ -7,6 +7,7 @@
 pub mod capability;
 pub mod chapter4;
 pub mod check;
+pub mod cli_doc;
 pub mod monolithic;
 pub mod outdir;
 pub mod parallel;
@@ -18,6 +19,12 @@ pub mod supervise;
 pub mod sweep;
 pub mod trace;
 pub mod vehicle;
+
+/// Where [`default_fmu_dir`] looks, as `hev --help` says it (the `--fmu-dir` defaults are
+/// found at run time, so their help points here).
+pub const FMU_DIR_RULE: &str = "The FMUs (every command's --fmu-dir default): $HEV_FMU_DIR if set; else fmu/ beside the \
+    executable's folder (target/release/hev finds target/fmu) or inside it (bin/hev with bin/fmu/); else target/fmu \
+    in the working directory.";
 
 /// The built FMUs when `--fmu-dir` is not given (every command of `hev`, the sweeps too):
 /// `$HEV_FMU_DIR` if set; else `fmu/` beside the executable's folder (`target/release/hev`

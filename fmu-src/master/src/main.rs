@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "hev", version, about = "Co-simulate the HEV FMUs of 'Optimal control of hybrid electric vehicles'")]
+#[command(name = "hev", version, about = "Co-simulate the HEV FMUs of 'Optimal control of hybrid electric vehicles'", after_help = hev_master::FMU_DIR_RULE)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -82,8 +82,8 @@ impl VehicleArgs {
 
 #[derive(clap::Args, Clone)]
 struct SimArgs {
-    /// Folder with the built FMUs (build-fmu's output).
-    #[arg(long, default_value_os_t = default_fmu_dir())]
+    /// Folder with the built FMUs (build-fmu's output; default: see `hev --help`).
+    #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
     fmu_dir: PathBuf,
     /// Skip the PNG plots.
     #[arg(long)]
@@ -137,8 +137,9 @@ enum Command {
         /// Output folder: parallel.ssp, series.ssp and conventional.ssp.
         #[arg(long)]
         out: PathBuf,
-        /// Folder with the built FMUs (build-fmu's output), packed into each SSP.
-        #[arg(long, default_value_os_t = default_fmu_dir())]
+        /// Folder with the built FMUs (build-fmu's output; default: see `hev --help`), packed into
+        /// each SSP.
+        #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
         fmu_dir: PathBuf,
         /// The Controller's cycle: a shipped cycle's name, or a time_s,speed_kmh CSV file
         /// (written by its absolute path).
@@ -183,9 +184,9 @@ enum Command {
         /// any other is refused by name.
         #[arg(long = "set", value_name = "C.P=V")]
         set: Vec<String>,
-        /// Folder with the built FMUs (build-fmu's output; a shipped cycle is read from its
-        /// Controller.fmu).
-        #[arg(long, default_value_os_t = default_fmu_dir())]
+        /// Folder with the built FMUs (build-fmu's output; default: see `hev --help`; a shipped cycle
+        /// is read from its Controller.fmu).
+        #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
         fmu_dir: PathBuf,
         /// Write results.csv and summary.txt here (as `simulate` does: locked, atomic).
         #[arg(long)]
@@ -219,7 +220,7 @@ enum Command {
         /// chapter4: pieces run at once (threads: the DP references, Table 4.2 and the
         /// co-simulated runs; the files and tables are the same for any number). Default: the
         /// machine's available parallelism.
-        #[arg(long, default_value_t = hev_master::parallel::default_jobs())]
+        #[arg(long, default_value_t = hev_master::parallel::default_jobs(), hide_default_value = true)]
         jobs: usize,
         #[command(flatten)]
         sim: SimArgs,
@@ -683,6 +684,20 @@ mod tests {
         for (done, pos) in [(1, 0), (99, 0), (100, 100), (150, 100), (199, 100), (200, 200), (249, 200), (250, 250)] {
             assert_eq!(log[done], (Some(250), pos), "after step {done}");
         }
+    }
+
+    /// docs/cli-reference.md is what `hev`'s clap definitions render (`FMI_BLESS=1 cargo test
+    /// -p hev-master --bin hev committed_cli_reference_is_current` rewrites it).
+    #[test]
+    fn committed_cli_reference_is_current() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/cli-reference.md");
+        let intro = "Every command and option of `hev`, rendered from its clap definitions \
+            (`fmu-src/master/src/main.rs`, `fmu-src/master/src/sweep/cli.rs`) by \
+            `hev_master::cli_doc`: `hev COMMAND --help` prints the same. Generated, not edited: \
+            [Contributing](contributing.md#generated-pages) says how to regenerate it. What the \
+            commands do: [The hev command](cli.md).";
+        let page = hev_master::cli_doc::markdown(Cli::command(), intro);
+        assert_eq!(fmi_glue::describe::committed_text_is_current(path, &page, "hev's clap definitions"), Ok(()));
     }
 
     /// Every subcommand, option and argument of `hev` has a help text.

@@ -21,8 +21,8 @@ pub struct SweepArgs {
     /// instances).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
-    /// Folder with the built FMUs (build-fmu's output).
-    #[arg(long, default_value_os_t = default_fmu_dir())]
+    /// Folder with the built FMUs (build-fmu's output; default: see `hev --help`).
+    #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
     pub fmu_dir: PathBuf,
     /// Skip the PNG plots.
     #[arg(long)]
@@ -66,8 +66,8 @@ pub struct CaseArgs {
     /// The case as JSON ({"run_id", "case"}: one entry of `hev sweep --plan`), or - for stdin.
     #[arg(required_unless_present = "serve", conflicts_with = "serve")]
     pub case: Option<PathBuf>,
-    /// Folder with the built FMUs (build-fmu's output).
-    #[arg(long, default_value_os_t = default_fmu_dir())]
+    /// Folder with the built FMUs (build-fmu's output; default: see `hev --help`).
+    #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
     pub fmu_dir: PathBuf,
     /// Also write the run's results.csv and summary.txt to this folder.
     #[arg(long, conflicts_with = "serve")]
