@@ -17,7 +17,13 @@ nav:
   - Getting started: getting-started.md
   - The hev command: cli.md
   - The hev command, reference: cli-reference.md
-  - The FMUs: fmus.md
+  - The FMUs:
+      - Overview: fmus.md
+      - Battery: fmus/Battery.md
+      - Engine: fmus/Engine.md
+      - ElectricMachine: fmus/ElectricMachine.md
+      - Driveline: fmus/Driveline.md
+      - Controller: fmus/Controller.md
   - Write your own FMU: write-your-own-fmu.md
   - SSP and other masters: ssp-and-peers.md
   - Design-space sweeps: sweeps.md

@@ -12,6 +12,9 @@ mod binary;
 mod cargo;
 mod checks;
 mod package;
+// the book's FMU pages, written and kept current by its test (FMI_BLESS=1)
+#[cfg(test)]
+mod pages;
 mod sandbox;
 
 use clap::{Parser, ValueEnum};
@@ -86,6 +89,18 @@ enum Error {
     ModelDescription(#[from] fmi_model_description::Error),
     #[error("{path}: {source}")]
     Zip { path: PathBuf, source: zip::result::ZipError },
+}
+
+/// The crate's hand-written documentation (equations, sources): its `[package.metadata.fmu]`
+/// `documentation`, else its `doc.html`, else none.
+fn documentation_fragment(c: &cargo::Crate) -> Result<String, Error> {
+    Ok(match &c.fmu.documentation {
+        Some(p) => {
+            let p = c.dir.join(p);
+            std::fs::read_to_string(&p).map_err(io(&p))?
+        }
+        None => std::fs::read_to_string(c.dir.join("doc.html")).unwrap_or_default(),
+    })
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
@@ -189,13 +204,7 @@ fn run() -> Result<(), Error> {
         if !args.only.is_empty() && !args.only.contains(&id) {
             continue;
         }
-        let fragment = match &c.fmu.documentation {
-            Some(p) => {
-                let p = c.dir.join(p);
-                std::fs::read_to_string(&p).map_err(io(&p))?
-            }
-            None => std::fs::read_to_string(c.dir.join("doc.html")).unwrap_or_default(),
-        };
+        let fragment = documentation_fragment(c)?;
         let documentation = package::documentation(&md, &fragment);
         check(&md, c, &documentation)?;
         let binary = std::fs::read(lib).map_err(io(lib))?;

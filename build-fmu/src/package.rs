@@ -4,7 +4,7 @@
 //! so an interrupted or failed run never leaves a half-written `.fmu`.
 
 use crate::{Error, io};
-use fmi_model_description::{Causality, ModelDescription};
+use fmi_model_description::{Causality, ModelDescription, Variability};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -28,6 +28,50 @@ pub fn documentation(md: &ModelDescription, fragment: &str) -> String {
         version = escape(md.version.as_deref().unwrap_or("")),
     );
     html.push_str(fragment);
+    for (title, rows) in variable_sections(md) {
+        let _ = write!(
+            html,
+            "\n<h2>{title}</h2>\n<table><tr><th>name</th><th>vr</th><th>variability</th><th>type</th><th>unit</th>\
+             <th>start</th><th>min</th><th>max</th><th>description and source</th></tr>\n"
+        );
+        for r in rows {
+            let _ = writeln!(
+                html,
+                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                escape(&r.name),
+                r.value_reference,
+                r.variability,
+                r.var_type,
+                escape(&r.unit),
+                escape(&r.start),
+                r.min,
+                r.max,
+                escape(&r.description),
+            );
+        }
+        html.push_str("</table>\n");
+    }
+    html.push_str("</body></html>\n");
+    html
+}
+
+/// A variable as the documentation shows it (the FMU's `documentation/index.html` and its
+/// page in the book): every field as text, empty where the description gives nothing.
+pub struct Row {
+    pub name: String,
+    pub value_reference: u32,
+    pub variability: String,
+    pub var_type: &'static str,
+    pub unit: String,
+    pub start: String,
+    pub min: String,
+    pub max: String,
+    pub description: String,
+}
+
+/// The variables of `md` by causality, in the order the documentation shows them (sections
+/// without variables left out), each in the description's order.
+pub fn variable_sections(md: &ModelDescription) -> Vec<(&'static str, Vec<Row>)> {
     let sections = [
         ("Parameters", Causality::Parameter),
         ("Inputs", Causality::Input),
@@ -35,43 +79,51 @@ pub fn documentation(md: &ModelDescription, fragment: &str) -> String {
         ("Calculated parameters", Causality::CalculatedParameter),
         ("Local variables", Causality::Local),
     ];
-    for (title, causality) in sections {
-        let vars: Vec<_> = md.variables().iter().filter(|v| v.causality == causality).collect();
-        if vars.is_empty() {
-            continue;
-        }
-        let _ = write!(
-            html,
-            "\n<h2>{title}</h2>\n<table><tr><th>name</th><th>vr</th><th>type</th><th>unit</th>\
-             <th>start</th><th>min</th><th>max</th><th>description and source</th></tr>\n"
-        );
-        for v in vars {
-            let (min, max) = v.range();
-            let num = |x: Option<f64>| x.map(|x| x.to_string()).unwrap_or_default();
-            let start = match v.start() {
-                None => String::new(),
-                Some(fmi_model_description::Start::Real(x)) => x.to_string(),
-                Some(fmi_model_description::Start::Integer(i)) => i.to_string(),
-                Some(fmi_model_description::Start::Boolean(b)) => b.to_string(),
-                Some(fmi_model_description::Start::String(s)) => format!("\"{s}\""),
-            };
-            let _ = writeln!(
-                html,
-                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                escape(&v.name),
-                v.value_reference,
-                v.var_type().map(|t| t.name()).unwrap_or("?"),
-                escape(v.unit().unwrap_or("")),
-                escape(&start),
-                num(min),
-                num(max),
-                escape(v.description.as_deref().unwrap_or("")),
-            );
-        }
-        html.push_str("</table>\n");
+    let num = |x: Option<f64>| x.map(|x| x.to_string()).unwrap_or_default();
+    sections
+        .into_iter()
+        .map(|(title, causality)| {
+            let rows = md
+                .variables()
+                .iter()
+                .filter(|v| v.causality == causality)
+                .map(|v| {
+                    let (min, max) = v.range();
+                    let start = match v.start() {
+                        None => String::new(),
+                        Some(fmi_model_description::Start::Real(x)) => x.to_string(),
+                        Some(fmi_model_description::Start::Integer(i)) => i.to_string(),
+                        Some(fmi_model_description::Start::Boolean(b)) => b.to_string(),
+                        Some(fmi_model_description::Start::String(s)) => format!("\"{s}\""),
+                    };
+                    Row {
+                        name: v.name.clone(),
+                        value_reference: v.value_reference,
+                        variability: variability_name(v.variability()).to_owned(),
+                        var_type: v.var_type().map(|t| t.name()).unwrap_or("?"),
+                        unit: v.unit().unwrap_or("").to_owned(),
+                        start,
+                        min: num(min),
+                        max: num(max),
+                        description: v.description.clone().unwrap_or_default(),
+                    }
+                })
+                .collect::<Vec<_>>();
+            (title, rows)
+        })
+        .filter(|(_, rows)| !rows.is_empty())
+        .collect()
+}
+
+/// The variability as the description spells it (FMI 2.0, section 2.2.7).
+fn variability_name(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
     }
-    html.push_str("</body></html>\n");
-    html
 }
 
 /// The FMI version of an archive and where its binary goes.
