@@ -28,6 +28,7 @@ nav:
   - SSP and other masters: ssp-and-peers.md
   - Design-space sweeps: sweeps.md
   - Reproducing the thesis: thesis.md
+  - What a WARNING means: warnings.md
   - Reliability and limits: reliability.md
   - Performance: performance.md
   - Architecture: architecture.md
