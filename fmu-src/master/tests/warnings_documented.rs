@@ -1,6 +1,7 @@
 //! Every `WARNING:` line `hev` can print (its summaries, `hev run`) has an entry in
 //! docs/warnings.md that says what it means and what to do, and every entry there is one the
 //! code still prints: a new warning without documentation fails here, as does a stale entry.
+#![allow(clippy::unwrap_used)] // tests may unwrap
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
