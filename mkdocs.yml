@@ -25,6 +25,7 @@ nav:
       - Driveline: fmus/Driveline.md
       - Controller: fmus/Controller.md
   - Write your own FMU: write-your-own-fmu.md
+  - Using the FMUs in other tools: other-tools.md
   - SSP and other masters: ssp-and-peers.md
   - Design-space sweeps: sweeps.md
   - Reproducing the thesis: thesis.md
