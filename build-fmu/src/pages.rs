@@ -112,7 +112,7 @@ mod tests {
             );
             let page = markdown(&md, &crate::documentation_fragment(c).unwrap(), &origin);
             let path = root.join(format!("docs/fmus/{id}.md"));
-            if let Err(e) = fmi_glue::describe::committed_text_is_current(&path.display().to_string(), &page, &format!("modelDescription/{id}.xml")) {
+            if let Err(e) = fmi_glue::describe::committed_text_is_current(&path.display().to_string(), &page, &format!("modelDescription/{id}.xml with {crate_dir}/doc.html")) {
                 stale.push(e);
             }
         }

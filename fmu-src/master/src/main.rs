@@ -697,7 +697,7 @@ mod tests {
             [Contributing](contributing.md#generated-pages) says how to regenerate it. What the \
             commands do: [The hev command](cli.md).";
         let page = hev_master::cli_doc::markdown(Cli::command(), intro);
-        assert_eq!(fmi_glue::describe::committed_text_is_current(path, &page, "hev's clap definitions"), Ok(()));
+        assert_eq!(fmi_glue::describe::committed_text_is_current(path, &page, "hev's command-line definition (clap)"), Ok(()));
     }
 
     /// Every subcommand, option and argument of `hev` has a help text.
