@@ -697,6 +697,12 @@ mod tests {
             [Contributing](contributing.md#generated-pages) says how to regenerate it. What the \
             commands do: [The hev command](cli.md).";
         let page = hev_master::cli_doc::markdown(Cli::command(), intro);
+        // a default computed at run time (a path found from here) would make the page differ
+        // from machine to machine: such an option is marked hide_default_value, its help says it
+        let here = [std::env::current_exe().unwrap().parent().unwrap().to_path_buf(), std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))];
+        for dir in here.iter().filter_map(|d| d.parent()) {
+            assert!(!page.contains(&*dir.to_string_lossy()), "the reference shows a default found at run time ({}): mark it hide_default_value", dir.display());
+        }
         assert_eq!(fmi_glue::describe::committed_text_is_current(path, &page, "hev's command-line definition (clap)"), Ok(()));
     }
 
