@@ -16,11 +16,20 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - The hev command: cli.md
-  - The FMUs: fmus.md
+  - The hev command, reference: cli-reference.md
+  - The FMUs:
+      - Overview: fmus.md
+      - Battery: fmus/Battery.md
+      - Engine: fmus/Engine.md
+      - ElectricMachine: fmus/ElectricMachine.md
+      - Driveline: fmus/Driveline.md
+      - Controller: fmus/Controller.md
   - Write your own FMU: write-your-own-fmu.md
+  - Using the FMUs in other tools: other-tools.md
   - SSP and other masters: ssp-and-peers.md
   - Design-space sweeps: sweeps.md
   - Reproducing the thesis: thesis.md
+  - What a WARNING means: warnings.md
   - Reliability and limits: reliability.md
   - Performance: performance.md
   - Architecture: architecture.md

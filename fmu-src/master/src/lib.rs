@@ -7,6 +7,7 @@
 pub mod capability;
 pub mod chapter4;
 pub mod check;
+pub mod cli_doc;
 pub mod monolithic;
 pub mod outdir;
 pub mod parallel;
@@ -18,6 +19,12 @@ pub mod supervise;
 pub mod sweep;
 pub mod trace;
 pub mod vehicle;
+
+/// Where [`default_fmu_dir`] looks, as `hev --help` says it (the `--fmu-dir` defaults are
+/// found at run time, so their help points here).
+pub const FMU_DIR_RULE: &str = "The FMUs (every command's --fmu-dir default): $HEV_FMU_DIR if set; else fmu/ beside the \
+    executable's folder (target/release/hev finds target/fmu) or inside it (bin/hev with bin/fmu/); else target/fmu \
+    in the working directory. With --fmi 3 (and no --fmu-dir): $HEV_FMU3_DIR, else build-fmu's fmu3/ folder, found the same way.";
 
 /// The built FMI 2.0 FMUs when `--fmu-dir` is not given (every command of `hev`, the sweeps
 /// too): `$HEV_FMU_DIR` if set; else `fmu/` beside the executable's folder (`target/release/hev`
@@ -73,8 +80,7 @@ impl FmiVersion {
 /// `--fmi` version.
 #[derive(clap::Args, Clone, Debug)]
 pub struct FmuDirArgs {
-    /// Folder with the built FMUs (build-fmu's output; default: its `fmu/` folder, `fmu3/` with
-    /// `--fmi 3`).
+    /// Folder with the built FMUs (build-fmu's output; default: see `hev --help`).
     #[arg(long)]
     pub fmu_dir: Option<std::path::PathBuf>,
     /// The FMI version of the FMUs: 2 or 3. Without --fmu-dir it picks build-fmu's folder of

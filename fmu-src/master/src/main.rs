@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "hev", version, about = "Co-simulate the HEV FMUs of 'Optimal control of hybrid electric vehicles'")]
+#[command(name = "hev", version, about = "Co-simulate the HEV FMUs of 'Optimal control of hybrid electric vehicles'", after_help = hev_master::FMU_DIR_RULE)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -217,7 +217,7 @@ enum Command {
         /// chapter4: pieces run at once (threads: the DP references, Table 4.2 and the
         /// co-simulated runs; the files and tables are the same for any number). Default: the
         /// machine's available parallelism.
-        #[arg(long, default_value_t = hev_master::parallel::default_jobs())]
+        #[arg(long, default_value_t = hev_master::parallel::default_jobs(), hide_default_value = true)]
         jobs: usize,
         #[command(flatten)]
         sim: SimArgs,
@@ -683,6 +683,26 @@ mod tests {
         for (done, pos) in [(1, 0), (99, 0), (100, 100), (150, 100), (199, 100), (200, 200), (249, 200), (250, 250)] {
             assert_eq!(log[done], (Some(250), pos), "after step {done}");
         }
+    }
+
+    /// docs/cli-reference.md is what `hev`'s clap definitions render (`FMI_BLESS=1 cargo test
+    /// -p hev-master --bin hev committed_cli_reference_is_current` rewrites it).
+    #[test]
+    fn committed_cli_reference_is_current() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/cli-reference.md");
+        let intro = "Every command and option of `hev`, rendered from its clap definitions \
+            (`fmu-src/master/src/main.rs`, `fmu-src/master/src/sweep/cli.rs`) by \
+            `hev_master::cli_doc`: `hev COMMAND --help` prints the same. Generated, not edited: \
+            [Contributing](contributing.md#generated-pages) says how to regenerate it. What the \
+            commands do: [The hev command](cli.md).";
+        let page = hev_master::cli_doc::markdown(Cli::command(), intro);
+        // a default computed at run time (a path found from here) would make the page differ
+        // from machine to machine: such an option is marked hide_default_value, its help says it
+        let here = [std::env::current_exe().unwrap().parent().unwrap().to_path_buf(), std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))];
+        for dir in here.iter().filter_map(|d| d.parent()) {
+            assert!(!page.contains(&*dir.to_string_lossy()), "the reference shows a default found at run time ({}): mark it hide_default_value", dir.display());
+        }
+        assert_eq!(fmi_glue::describe::committed_text_is_current(path, &page, "hev's command-line definition (clap)"), Ok(()));
     }
 
     /// Every subcommand, option and argument of `hev` has a help text.
