@@ -1,0 +1,38 @@
+"""The tracking figures that docs/thesis.md and the README write are the measured ones: the NEDC
+rows of the table re-measured (`hev simulate`, every vehicle and strategy, 1 ms) and compared
+cell by cell, and the README's claim recomputed from the table (tests/docs/figures.py; `--write`
+regenerates both after a change that moves them)."""
+import sys
+
+import pytest
+
+from conftest import FMU_DIR, ROOT
+
+sys.path.insert(0, str(ROOT / "tests" / "docs"))
+import figures  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def nedc():
+    figures.FMU_DIR = FMU_DIR
+    return figures.measure_all(["NEDC"], jobs=2)
+
+
+def test_the_written_nedc_tracking_figures_are_the_measured_ones(nedc):
+    stale = figures.stale_figures(figures.PAGE.read_text(), figures.README.read_text(), nedc)
+    assert stale == [], "stale (regenerate: .venv/bin/python tests/docs/figures.py --write):\n" + "\n".join(stale)
+    assert len(nedc) == len(figures.CARS)
+
+
+def test_a_figure_that_differs_is_named(nedc):
+    page, readme = figures.PAGE.read_text(), figures.README.read_text()
+    case = ("parallel", "mixed", "NEDC")
+    row = "| " + " | ".join(list(case) + nedc[case]) + " |"
+    assert row in page
+    edited = list(nedc[case])
+    edited[0] = f"{float(edited[0]) + 0.01:.2f}"
+    stale = figures.stale_figures(page.replace(row, "| " + " | ".join(list(case) + edited) + " |"), readme, nedc)
+    assert len(stale) == 1 and stale[0].startswith("parallel mixed NEDC: written"), stale
+    worse = readme.replace(figures.claim(figures.committed(page)), "every car follows every cycle")
+    assert worse != readme
+    assert any("README.md's tracking claim" in s for s in figures.stale_figures(page, worse, nedc))
