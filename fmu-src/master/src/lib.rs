@@ -1,9 +1,10 @@
 //! The thesis's vehicles on the general co-simulation master ([`cosim`]): the vehicles as SSP
 //! systems of our FMUs ([`vehicle`]), the monolithic reference ([`monolithic`]), the studies
-//! and their summaries ([`study`], [`trace`]), the experiments of chapters 3 and 4
+//! and their summaries ([`study`], [`trace`], the energy account [`account`]), the experiments of chapters 3 and 4
 //! ([`reproduce`], [`chapter4`]) and their plots ([`plot`]). The `hev` command line is
 //! `src/main.rs`.
 
+pub mod account;
 pub mod capability;
 pub mod chapter4;
 pub mod check;

@@ -7,6 +7,7 @@
 //!   without and with the oscillation damping (Fig. 3.24).
 
 use cosim::ssp::Value;
+use crate::account::{self, Account};
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
 use crate::vehicle::{Machines, Topology, VehicleConfig};
 use std::fmt::Write as _;
@@ -16,12 +17,23 @@ use std::path::Path;
 pub type WithProgress<'a> =
     dyn FnMut(&str, &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>) -> Result<(Summary, Results), String> + 'a;
 
-/// The thesis's chapter 3 figures, l/10 km: (vehicle, strategy, NEDC, US06).
-pub const THESIS_CHAPTER3: [(Topology, &str, f64, f64); 4] = [
-    (Topology::Conventional, "conventional", 0.84, 0.75),
-    (Topology::Parallel, "excluding", 0.65, 0.69),
-    (Topology::Parallel, "mixed", 0.56, 0.55),
-    (Topology::Series, "series", 0.50, 0.49),
+/// One of the thesis's chapter 3 fuel figures [l/10 km], with the section that states it.
+#[derive(Debug, Clone, Copy)]
+pub struct ThesisFigure {
+    pub topology: Topology,
+    pub strategy: &'static str,
+    pub nedc: f64,
+    pub us06: f64,
+    /// The thesis's section whose text gives both figures (it has no table of them).
+    pub source: &'static str,
+}
+
+/// The thesis's chapter 3 figures, each as its section's text gives it ("… l per 10 km").
+pub const THESIS_CHAPTER3: [ThesisFigure; 4] = [
+    ThesisFigure { topology: Topology::Conventional, strategy: "conventional", nedc: 0.84, us06: 0.75, source: "3.2" },
+    ThesisFigure { topology: Topology::Parallel, strategy: "excluding", nedc: 0.65, us06: 0.69, source: "3.3.1" },
+    ThesisFigure { topology: Topology::Parallel, strategy: "mixed", nedc: 0.56, us06: 0.55, source: "3.3.2" },
+    ThesisFigure { topology: Topology::Series, strategy: "series", nedc: 0.50, us06: 0.49, source: "3.4" },
 ];
 
 /// The excluding strategy's EM speed limit: 30 km/h on NEDC, 52 km/h on US06 (thesis 3.3.1).
@@ -52,22 +64,48 @@ pub struct Chapter3Row {
     /// The hybrids' machine set (`None` for the conventional car, which has none).
     pub machines: Option<Machines>,
     pub thesis: f64,
+    /// The thesis's section that gives [`Chapter3Row::thesis`].
+    pub source: &'static str,
     /// l/10 km at zero SOC change (hybrids), and whether it is an extrapolation.
     pub balanced: Option<(f64, bool)>,
     /// The SOC-corrected l/10 km of the runs from each of `SOC_INITS` (series), in that order,
     /// where every one of them has it: a correction that does its job gives one figure.
     pub corrected_by_start: Option<[f64; 3]>,
+    /// The energy account of the run from SOC 0.6 (the run behind the raw figure and the plots).
+    pub account: Account,
+}
+
+impl Chapter3Row {
+    /// The figure set beside the thesis's: the SOC-balanced one (SAE J1711) of a hybrid, the
+    /// run's own of the conventional car; and its method.
+    pub fn ours(&self) -> (f64, &'static str) {
+        match self.balanced {
+            Some((f, _)) => (f, "SAE J1711 balanced"),
+            None => (self.summary.fuel_l_per_10km, "raw"),
+        }
+    }
+
+    /// Ours − the thesis's [l/10 km], and relative to the thesis's [%].
+    pub fn difference(&self) -> (f64, f64) {
+        let d = self.ours().0 - self.thesis;
+        (d, 100.0 * d / self.thesis)
+    }
 }
 
 pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
     let mut rows = Vec::new();
-    let mut csv = format!("{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km\n", Summary::csv_header());
-    let cases = THESIS_CHAPTER3.iter().flat_map(|&(t, strategy, nedc, us06)| {
-        let sets: Vec<Option<Machines>> = if t.has_battery() { Machines::ALL.iter().map(|&m| Some(m)).collect() } else { vec![None] };
-        sets.into_iter().flat_map(move |m| [("NEDC", nedc), ("US06", us06)].map(|(cycle, thesis)| (t, strategy, m, cycle, thesis)))
+    let mut csv = format!(
+        "{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km,\
+         thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
+        Summary::csv_header(),
+        account::CSV_HEADER
+    );
+    let cases = THESIS_CHAPTER3.iter().flat_map(|f| {
+        let sets: Vec<Option<Machines>> = if f.topology.has_battery() { Machines::ALL.iter().map(|&m| Some(m)).collect() } else { vec![None] };
+        sets.into_iter().flat_map(move |m| [("NEDC", f.nedc), ("US06", f.us06)].map(|(cycle, thesis)| (f.topology, f.strategy, m, cycle, thesis, f.source)))
     });
-    for (topology, strategy, machines, cycle, thesis) in cases {
+    for (topology, strategy, machines, cycle, thesis, source) in cases {
         {
             let mut cfg = VehicleConfig::new(topology);
             cfg.strategy = strategy.into();
@@ -81,7 +119,8 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
             let set = machines.map_or(String::new(), |m| format!("_{}", m.name()));
             let dir = out.join(format!("{}_{}{set}_{}", topology.name(), strategy, cycle));
             let label = format!("{} {strategy}{} {cycle}", topology.name(), set.replace('_', " "));
-            let (summary, _) = progress(&label, &mut |p| study::simulate(&cfg, opts, &dir, p))?;
+            let (summary, results) = progress(&label, &mut |p| study::simulate(&cfg, opts, &dir, p))?;
+            let account = Account::of_run(&cfg, &results).map_err(|e| format!("{label}: {e}"))?;
             let mut corrected = Vec::new();
             let balanced = if topology.has_battery() {
                 let mut points = Vec::new();
@@ -110,14 +149,13 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
                 let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
                 (lo.to_string(), hi.to_string())
             });
-            let _ = writeln!(
-                csv,
-                "{},{},{thesis},{},{lo},{hi}",
-                summary.csv_row(),
-                machines.map_or("", Machines::name),
-                balanced.map_or(String::new(), |b| b.0.to_string())
-            );
-            rows.push(Chapter3Row { summary, machines, thesis, balanced, corrected_by_start });
+            let row = Chapter3Row { summary, machines, thesis, source, balanced, corrected_by_start, account };
+            let ((ours, method), (d, d_pct)) = (row.ours(), row.difference());
+            let mut cells = vec![machines.map_or("", Machines::name).to_owned(), thesis.to_string(), balanced.map_or(String::new(), |b| b.0.to_string()), lo, hi];
+            cells.extend([source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
+            cells.extend(row.account.csv_cells());
+            let _ = writeln!(csv, "{},{}", row.summary.csv_row(), study::csv_line(&cells));
+            rows.push(row);
         }
     }
     write_atomic(&out.join("chapter3.csv"), &csv)?;
@@ -135,10 +173,11 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         "Fuel consumption, l/10 km (thesis chapter 3).\n\
          - SOC-balanced: the fuel at zero SOC change, from the least-squares line of fuel over SOC change of three runs started at SOC 0.45, 0.6 and 0.75 (the regression of SAE J1711); * marks an extrapolation (all three runs end below, or all above, their start).\n\
          - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run; the run from SOC 0.6, in brackets the runs from 0.45 / 0.6 / 0.75 and their spread (what is left is the runs' own difference, not the SOC's).\n\
-         - savings are the SOC-balanced figures against the conventional car.\n"
+         - savings are the SOC-balanced figures against the conventional car; thesis: its figure and the section whose text gives it; \
+         difference: ours (SOC-balanced; the conventional car's raw) − the thesis's, and relative to the thesis's.\n"
     );
-    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, genset-corrected | thesis | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, genset-corrected | thesis | difference | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let reference = |cycle: &str| rows.iter().find(|r| r.summary.vehicle == "conventional" && r.summary.cycle == cycle);
     for r in rows {
         let s = &r.summary;
@@ -156,19 +195,32 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         };
         let balanced = r.balanced.map_or("–".into(), |(f, x)| format!("{f:.3}{}", if x { "*" } else { "" }));
         let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start);
+        let (d, d_pct) = r.difference();
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {balanced} | {:.3} | {corrected} | {:.2} | {saving} | {saving_thesis} | {soc} | {:.2} / {:.1} | {} |",
+            "| {} | {} | {} | {} | {balanced} | {:.3} | {corrected} | {:.2} ({}) | {d:+.3} ({d_pct:+.0} %) | {saving} | {saving_thesis} | {soc} | {:.2} / {:.1} | {} |",
             s.vehicle,
             s.strategy,
             r.machines.map_or("–", Machines::name),
             s.cycle,
             s.fuel_l_per_10km,
             r.thesis,
+            r.source,
             s.speed_error_rms_kmh,
             s.speed_error_max_kmh,
             s.followed_trace_label()
         );
+    }
+    let _ = writeln!(
+        t,
+        "\nEnergy account of each run from SOC 0.6 (energies in MJ; see the account's definitions in `hev_master::account`): \
+         mean ICE efficiency = ICE work / fuel energy; regenerated braking: the traction EM's generating work while the wheels drive the shaft; \
+         the account residual: the Driveline's balance with the integrated works in place of its own.\n"
+    );
+    let _ = writeln!(t, "| vehicle | strategy | machines | cycle {}", account::TABLE_HEADER.replacen("\n|", "\n|---|---|---|---|", 1));
+    for r in rows {
+        let s = &r.summary;
+        let _ = writeln!(t, "| {} | {} | {} | {} | {} |", s.vehicle, s.strategy, r.machines.map_or("–", Machines::name), s.cycle, account::table_cells(&r.account));
     }
     t
 }

@@ -65,16 +65,7 @@ pub fn genset_cost(time: &[f64], fuel: &[f64], p_ice: &[f64], p_generator: &[f64
 
 /// The series operating power of `cfg` \[W\]: its `controller.P_series` setting, or the vehicle's.
 pub fn series_power(cfg: &VehicleConfig) -> f64 {
-    use cosim::ssp::Value;
-    cfg.overrides
-        .iter()
-        .rev()
-        .find_map(|(c, n, v)| match (c.as_str(), n.as_str(), v) {
-            ("controller", "P_series", Value::Real(x)) => Some(*x),
-            ("controller", "P_series", Value::Integer(i)) => Some(f64::from(*i)),
-            _ => None,
-        })
-        .unwrap_or(SERIES_P)
+    cfg.real_setting("controller", "P_series").unwrap_or(SERIES_P)
 }
 
 /// The pack's energy between SOC `from` and `to` \[J\] (positive when `to` > `from`): its charge
@@ -84,12 +75,10 @@ pub fn series_power(cfg: &VehicleConfig) -> f64 {
 pub fn pack_energy(cfg: &VehicleConfig, from: f64, to: f64) -> Result<f64, String> {
     use cosim::ssp::Value;
     let mut p = BatteryParameters::default();
+    p.capacity_ah = cfg.real_setting("battery", "Q_max").unwrap_or(p.capacity_ah);
     for (c, name, v) in &cfg.overrides {
-        match (c.as_str(), name.as_str(), v) {
-            ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
-            ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
-            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
-            _ => {}
+        if let ("battery", "n_modules", Value::Integer(n)) = (c.as_str(), name.as_str(), v) {
+            p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?;
         }
     }
     let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;

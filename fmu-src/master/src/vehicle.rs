@@ -244,6 +244,16 @@ fn comp(name: &str, fmu: &str, parameters: Vec<(&str, Value)>) -> Component {
 }
 
 impl VehicleConfig {
+    /// The number `overrides` set for `component.name` (the last setting, a Real or an
+    /// Integer), if any: what a run's figures computed outside the FMUs read of its settings.
+    pub fn real_setting(&self, component: &str, name: &str) -> Option<f64> {
+        self.overrides.iter().rev().find_map(|(c, n, v)| match v {
+            Value::Real(x) if c == component && n == name => Some(*x),
+            Value::Integer(i) if c == component && n == name => Some(f64::from(*i)),
+            _ => None,
+        })
+    }
+
     pub fn new(topology: Topology) -> Self {
         VehicleConfig {
             topology,
@@ -428,6 +438,7 @@ impl VehicleConfig {
                     .iter()
                     .map(|s| s.to_string()),
             );
+            r.push(crate::account::BATTERY_LOSS.into());
         }
         if self.topology == Topology::Series {
             r.extend(
