@@ -120,7 +120,8 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
     # SOC change of the runs from SOC 0.45, 0.6 and 0.75 (their summary.csv files), at zero SOC
     # change; an extrapolation (* in the table) when all three end below, or all above, their start
     table = {tuple(c.strip() for c in line.split("|")[1:5]): line.split("|")[5].strip()
-             for line in md.splitlines() if line.startswith("| ") and line.split("|")[5].strip() not in ("–", "ours, SOC-balanced")}
+             for line in md.split("\nEnergy account")[0].splitlines()
+             if line.startswith("| ") and line.split("|")[5].strip() not in ("–", "ours, SOC-balanced")}
     marked = []
     for x in r:
         if x["vehicle"] == "conventional":

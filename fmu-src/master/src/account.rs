@@ -1,14 +1,16 @@
 //! The energy account of a run, from its recorded rows (`results.csv`): where the fuel's energy
-//! went. Each figure is a trapezoidal integral over the recorded points or the difference of a
-//! component's own cumulative output between the first and the last row:
+//! went. A figure is the change of a component's own cumulative output between the first and the
+//! last row (exact: integrated by the FMU at every step) where one exists, else a trapezoidal
+//! integral over the recorded points (as exact as the recording interval resolves the power):
 //!
 //! - **fuel energy**: the Engine's `fuel_volume` times the fuel's density and heating value
 //!   (`rho_fuel`, `q_HV`, eq. 2.10's q_HV: the Engine's defaults or the run's settings);
-//! - **ICE work**: the engine's brake power `P_ice` integrated (net: the drag of a motored
-//!   engine counts against it), and the **mean ICE efficiency** ICE work / fuel energy;
-//! - **EM work**, motoring and generating apart: the traction machine's `p_mechanical`, its
-//!   positive and negative parts integrated; the series generator's likewise, its mechanical power
-//!   `T_em · omega_gen` (positive when it drives the genset shaft, as the Driveline counts it);
+//! - **ICE work**: the Driveline's `E_ice`, the engine's torque's work on it (net: the drag of a
+//!   motored engine counts against it), and the **mean ICE efficiency** ICE work / fuel energy;
+//! - **EM work**, motoring and generating apart (integrated over the rows): the traction
+//!   machine's `p_mechanical`, its positive and negative parts; the series generator's likewise,
+//!   its mechanical power `T_em · omega_gen` (positive when it drives the genset shaft, as the
+//!   Driveline counts it);
 //! - **regenerated braking energy**: the traction machine's generating work at the points where
 //!   the wheels drive the drive shaft (shaft torque times wheel speed below zero): the car's
 //!   motion is then the only source of what it generates (the series traction machine's
@@ -18,9 +20,11 @@
 //! - **engine-on time**: the time the Engine reports `running`.
 //!
 //! The account closes on the Driveline's balance ([`crate::trace::energy_audit`], the one
-//! definition): the Driveline's own works of the engines replaced by the integrals above, its
-//! stored and absorbed terms as it reports them. Its residual is what the recorded rows miss of
-//! the Driveline's exact balance (a recording interval coarse against the powers' changes).
+//! definition): the Driveline's own works of the machines (`E_em`, `E_gen`) replaced by the
+//! integrals above, its other terms as it reports them. Its residual is what the recorded rows
+//! miss of the Driveline's exact balance: about 1e-5 of the work in when every step is recorded,
+//! and more where the recording interval is coarse against the machines' power changes (up to
+//! 7 % of a 40 s US06 run recorded every 0.1 s): the account says so rather than hiding it.
 
 use crate::study::Results;
 use crate::trace::{self, EnergyAudit};
@@ -46,7 +50,7 @@ pub struct Account {
 
 /// The recorded columns the account reads.
 const FUEL_VOLUME: &str = "engine.fuel_volume";
-const P_ICE: &str = "engine.P_ice";
+const E_ICE: &str = "driveline.E_ice";
 const RUNNING: &str = "engine.running";
 const P_EM: &str = "em.p_mechanical";
 const T_GEN: &str = "generator.T_em";
@@ -83,7 +87,7 @@ impl Account {
         let rho = cfg.real_setting("engine", "rho_fuel").unwrap_or(engine.rho_fuel * 1e-3);
         let q_hv = cfg.real_setting("engine", "q_HV").unwrap_or(engine.q_hv);
         let fuel_energy_j = change(r, FUEL_VOLUME).ok_or_else(|| format!("the energy account needs the recorded column {FUEL_VOLUME}"))? * rho * q_hv;
-        let ice_work_j = integral(t, &need(P_ICE)?, |_, p| p);
+        let ice_work_j = change(r, E_ICE).ok_or_else(|| format!("the energy account needs the recorded column {E_ICE}"))?;
         let engine_on_s = integral(t, &need(RUNNING)?, |_, on| if on > 0.5 { 1.0 } else { 0.0 });
         let friction_braked_j = change(r, E_BRAKE).ok_or_else(|| format!("the energy account needs the recorded column {E_BRAKE}"))?;
         let (mut em_motoring_j, mut em_generating_j, mut regenerated_braking_j) = (None, None, None);
@@ -101,7 +105,7 @@ impl Account {
         }
         let battery_loss_j = change(r, BATTERY_LOSS);
         let net = |m: Option<f64>, g: Option<f64>| m.zip(g).map(|(m, g)| m - g);
-        let integrated = [("E_ice", Some(ice_work_j)), ("E_em", net(em_motoring_j, em_generating_j)), ("E_gen", net(generator_motoring_j, generator_generating_j))];
+        let integrated = [("E_em", net(em_motoring_j, em_generating_j)), ("E_gen", net(generator_motoring_j, generator_generating_j))];
         let mut terms = Vec::new();
         for (name, _) in trace::ENERGY_TERMS {
             let Some(c) = r.column(&format!("driveline.{name}")) else { continue };
@@ -195,7 +199,6 @@ mod tests {
     #[test]
     fn the_account_by_hand_closes_on_the_drivelines_balance() {
         let time = [0.0, 1.0, 1.0, 2.0, 2.0, 3.0];
-        let p_ice = [10e3, 10e3, 0.0, 0.0, 0.0, 0.0];
         let p_em = [-2e3, -2e3, 5e3, 5e3, -3e3, -3e3];
         let wheel = [1.0, 1.0, 1.0, 1.0, -1.0, -1.0];
         // 1e-3 l of fuel: 0.74 g, 32.56 kJ
@@ -207,13 +210,12 @@ mod tests {
         let r = results(
             &[
                 (FUEL_VOLUME, &fuel),
-                (P_ICE, &p_ice),
                 (RUNNING, &on),
                 (P_EM, &p_em),
                 (SHAFT_TORQUE, &wheel),
                 (OMEGA_WHEEL, &[1.0; 6]),
                 (E_BRAKE, &ramp(0.0, 0.0, 1e3)),
-                ("driveline.E_ice", &ramp(10e3, 10e3, 10e3)),
+                (E_ICE, &ramp(10e3, 10e3, 10e3)),
                 ("driveline.E_em", &ramp(-2e3, 3e3, 0.0)),
                 ("driveline.E_road", &ramp(3e3, 6e3, 8e3)),
                 ("driveline.E_kinetic", &[5e3, 10e3, 10e3, 8e3, 8e3, 6e3]),
@@ -244,11 +246,11 @@ mod tests {
         let mut cfg = VehicleConfig::new(Topology::Conventional);
         cfg.overrides.push(("engine".into(), "rho_fuel".into(), cosim::ssp::Value::Real(0.8)));
         cfg.overrides.push(("engine".into(), "q_HV".into(), cosim::ssp::Value::Real(40e6)));
-        let r = results(&[(FUEL_VOLUME, &[0.0, 2e-3]), (P_ICE, &[0.0, 0.0]), (RUNNING, &[1.0, 1.0]), (E_BRAKE, &[0.0, 0.0])], &[0.0, 1.0]);
+        let r = results(&[(FUEL_VOLUME, &[0.0, 2e-3]), (E_ICE, &[0.0, 0.0]), (RUNNING, &[1.0, 1.0]), (E_BRAKE, &[0.0, 0.0])], &[0.0, 1.0]);
         let a = Account::of_run(&cfg, &r).unwrap();
         assert!((a.fuel_energy_j - 2e-3 * 0.8 * 40e6).abs() < 1e-6, "{a:?}");
         assert_eq!((a.em_motoring_j, a.battery_loss_j, a.ice_efficiency()), (None, None, Some(0.0)));
         let missing = results(&[(FUEL_VOLUME, &[0.0, 2e-3])], &[0.0, 1.0]);
-        assert_eq!(Account::of_run(&cfg, &missing).unwrap_err(), "the energy account needs the recorded column engine.P_ice");
+        assert_eq!(Account::of_run(&cfg, &missing).unwrap_err(), "the energy account needs the recorded column driveline.E_ice");
     }
 }
