@@ -143,6 +143,17 @@ def test_the_thesis_figures_are_the_thesis_s_and_the_difference_is_ours_minus_th
         assert float(x["ours_l_per_10km"]) == ours, x
         assert float(x["difference_l_per_10km"]) == pytest.approx(ours - thesis, abs=1e-12), x
         assert float(x["difference_pct"]) == pytest.approx(100 * (ours / thesis - 1), abs=1e-9), x
+        # the series correction's spread over the three starts, from their summaries (none of
+        # these 40 s runs has a figure from every start: the genset has not run from 0.75; the
+        # spread's arithmetic is reproduce.rs's the_corrected_cell_gives_the_three_starts_and_their_spread)
+        d = run_dir(out, x)
+        starts = [d / "soc_init_0.45", d, d / "soc_init_0.75"] if hybrid else []
+        corrected = [next(csv.DictReader(open(p / "summary.csv")))["fuel_l_per_10km_soc_corrected"] for p in starts]
+        if x["vehicle"] == "series" and all(corrected):
+            c = np.array([float(v) for v in corrected])
+            assert float(x["soc_corrected_spread_pct"]) == pytest.approx(100 * np.ptp(c) / c.mean(), rel=1e-9), x
+        else:
+            assert x["soc_corrected_spread_pct"] == "", x
     md = (out / "chapter3.md").read_text()
     main, account = md.split("\nEnergy account")
     for x in table:

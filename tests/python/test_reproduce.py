@@ -121,7 +121,7 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
     # change; an extrapolation (* in the table) when all three end below, or all above, their start
     table = {tuple(c.strip() for c in line.split("|")[1:5]): line.split("|")[5].strip()
              for line in md.split("\nEnergy account")[0].splitlines()
-             if line.startswith("| ") and line.split("|")[5].strip() not in ("–", "ours, SOC-balanced")}
+             if line.startswith("| ") and line.split("|")[5].strip() not in ("–", "ours, SOC-balanced (SAE J1711)")}
     marked = []
     for x in r:
         if x["vehicle"] == "conventional":

@@ -97,7 +97,7 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
     let mut rows = Vec::new();
     let mut csv = format!(
         "{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km,\
-         thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
+         soc_corrected_spread_pct,thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
         Summary::csv_header(),
         account::CSV_HEADER
     );
@@ -152,7 +152,8 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
             let row = Chapter3Row { summary, machines, thesis, source, balanced, corrected_by_start, account };
             let ((ours, method), (d, d_pct)) = (row.ours(), row.difference());
             let mut cells = vec![machines.map_or("", Machines::name).to_owned(), thesis.to_string(), balanced.map_or(String::new(), |b| b.0.to_string()), lo, hi];
-            cells.extend([source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
+            let spread = corrected_by_start.map_or(String::new(), |b| spread_pct(&b).to_string());
+            cells.extend([spread, source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
             cells.extend(row.account.csv_cells());
             let _ = writeln!(csv, "{},{}", row.summary.csv_row(), study::csv_line(&cells));
             rows.push(row);
@@ -176,7 +177,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
          - savings are the SOC-balanced figures against the conventional car; thesis: its figure and the section whose text gives it; \
          difference: ours (SOC-balanced; the conventional car's raw) − the thesis's, and relative to the thesis's.\n"
     );
-    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced | ours, raw | ours, genset-corrected | thesis | difference | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
+    let _ = writeln!(t, "| vehicle | strategy | machines | cycle | ours, SOC-balanced (SAE J1711) | ours, raw | ours, genset-corrected (series) | thesis | difference | saving ours | saving thesis | SOC 0.6 → end | speed error RMS / max km/h | followed the trace |");
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let reference = |cycle: &str| rows.iter().find(|r| r.summary.vehicle == "conventional" && r.summary.cycle == cycle);
     for r in rows {
@@ -230,13 +231,15 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
 fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>) -> String {
     let Some(c) = run else { return "–".into() };
     match by_start {
-        Some(b) => {
-            let (lo, hi) = b.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), &x| (a.min(x), z.max(x)));
-            let mean = b.iter().sum::<f64>() / 3.0;
-            format!("{c:.3} ({:.3} / {:.3} / {:.3}, spread {:.1} %)", b[0], b[1], b[2], 100.0 * (hi - lo) / mean)
-        }
+        Some(b) => format!("{c:.3} ({:.3} / {:.3} / {:.3}, spread {:.1} %)", b[0], b[1], b[2], spread_pct(&b)),
         None => format!("{c:.3}"),
     }
+}
+
+/// The spread of the figures of the three starts: (max − min) / mean [%].
+fn spread_pct(b: &[f64; 3]) -> f64 {
+    let (lo, hi) = b.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), &x| (a.min(x), z.max(x)));
+    100.0 * (hi - lo) / (b.iter().sum::<f64>() / 3.0)
 }
 
 /// Peak-to-peak of `values` over `time` in [t0, t1].
