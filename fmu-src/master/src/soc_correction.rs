@@ -19,6 +19,14 @@
 //! 0.503, WLTC3b 0.625 / 0.609 / 0.589 l/10 km at the first return), its stop falling anywhere in
 //! the cycle. This correction, over NEDC repeated four times, gives 0.493 / 0.495 / 0.500: the
 //! start's own difference fades with the length of the run.
+//!
+//! No correction of the SOC difference alone gives the three starts one figure within 1 % on
+//! NEDC (measured 2026-12-24, 1 ms, the sized machines): this one spreads 3.2 % (WLTC3b 4.5 %:
+//! 0.623 / 0.611 / 0.595); the best multiple of it, 0.97 times, 2.45 % (WLTC3b: 1.30 times,
+//! 0.19 %); the marginal fuel per SOC measured between the runs (SAE J1711's line, whose residuals
+//! those are) 2.47 % (WLTC3b 0.23 %). The runs differ by more than their SOC: NEDC's friction
+//! braking 0.30 / 0.59 / 0.52 MJ and its engine-on time 412 / 369 / 152 s from 0.45 / 0.6 / 0.75
+//! (the energy account, [`crate::account`]).
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
