@@ -19,6 +19,14 @@
 //! 0.503, WLTC3b 0.625 / 0.609 / 0.589 l/10 km at the first return), its stop falling anywhere in
 //! the cycle. This correction, over NEDC repeated four times, gives 0.493 / 0.495 / 0.500: the
 //! start's own difference fades with the length of the run.
+//!
+//! No correction of the SOC difference alone gives the three starts one figure within 1 % on
+//! NEDC (measured 2026-12-24, 1 ms, the sized machines): this one spreads 3.2 % (WLTC3b 4.5 %:
+//! 0.623 / 0.611 / 0.595); the best multiple of it, 0.97 times, 2.45 % (WLTC3b: 1.30 times,
+//! 0.19 %); the marginal fuel per SOC measured between the runs (SAE J1711's line, whose residuals
+//! those are) 2.47 % (WLTC3b 0.23 %). The runs differ by more than their SOC: NEDC's friction
+//! braking 0.30 / 0.59 / 0.52 MJ and its engine-on time 412 / 369 / 152 s from 0.45 / 0.6 / 0.75
+//! (the energy account, [`crate::account`]).
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
@@ -65,16 +73,7 @@ pub fn genset_cost(time: &[f64], fuel: &[f64], p_ice: &[f64], p_generator: &[f64
 
 /// The series operating power of `cfg` \[W\]: its `controller.P_series` setting, or the vehicle's.
 pub fn series_power(cfg: &VehicleConfig) -> f64 {
-    use cosim::ssp::Value;
-    cfg.overrides
-        .iter()
-        .rev()
-        .find_map(|(c, n, v)| match (c.as_str(), n.as_str(), v) {
-            ("controller", "P_series", Value::Real(x)) => Some(*x),
-            ("controller", "P_series", Value::Integer(i)) => Some(f64::from(*i)),
-            _ => None,
-        })
-        .unwrap_or(SERIES_P)
+    cfg.real_setting("controller", "P_series").unwrap_or(SERIES_P)
 }
 
 /// The pack's energy between SOC `from` and `to` \[J\] (positive when `to` > `from`): its charge
@@ -84,12 +83,10 @@ pub fn series_power(cfg: &VehicleConfig) -> f64 {
 pub fn pack_energy(cfg: &VehicleConfig, from: f64, to: f64) -> Result<f64, String> {
     use cosim::ssp::Value;
     let mut p = BatteryParameters::default();
+    p.capacity_ah = cfg.real_setting("battery", "Q_max").unwrap_or(p.capacity_ah);
     for (c, name, v) in &cfg.overrides {
-        match (c.as_str(), name.as_str(), v) {
-            ("battery", "Q_max", Value::Real(x)) => p.capacity_ah = *x,
-            ("battery", "Q_max", Value::Integer(i)) => p.capacity_ah = f64::from(*i),
-            ("battery", "n_modules", Value::Integer(n)) => p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?,
-            _ => {}
+        if let ("battery", "n_modules", Value::Integer(n)) = (c.as_str(), name.as_str(), v) {
+            p.n_modules = u32::try_from(*n).map_err(|_| format!("battery.n_modules = {n} is negative"))?;
         }
     }
     let ocv = read_ocv_csv(NIMH_MODULE_OCV_CSV, "built-in NiMH curve")?;
