@@ -79,17 +79,22 @@ def table(measured):
     return "\n".join(lines)
 
 
+def label(vehicle, strategy):
+    """"parallel mixed", "series", "conventional": the strategy alone where it is the car's."""
+    return strategy if strategy == vehicle else f"{vehicle} {strategy}"
+
+
 def claim(measured):
     """The README's sentence: the worst RMS and the worst error outside the seconds beyond the
     car, over the cycles the cars follow, and where they are."""
     within = {k: r for k, r in measured.items() if k[2] != "US06"}
     rms_case = max(within, key=lambda k: float(within[k][0]))
     max_case = max(within, key=lambda k: float(within[k][3]))
-    missed = [f"{v} {s} on {c}" for (v, s, c), r in measured.items() if float(r[3]) > TOLERANCE_KMH]
+    missed = [f"{label(v, s)} on {c}" for (v, s, c), r in measured.items() if float(r[3]) > TOLERANCE_KMH]
     text = (f"every car and strategy follows NEDC, UDDS, FTP75, HWFET and WLTC3b within FASTSim's tolerances at 1 ms "
-            f"(speed error at most {within[rms_case][0]} km/h RMS, {rms_case[1]} on {rms_case[2]}, and "
+            f"(speed error at most {within[rms_case][0]} km/h RMS, {label(*rms_case[:2])} on {rms_case[2]}, and "
             f"{within[max_case][3]} km/h outside the seconds the cycle asks more than the car gives, "
-            f"{max_case[1]} on {max_case[2]})")
+            f"{label(*max_case[:2])} on {max_case[2]})")
     if missed:
         text += "; beyond FASTSim's 1 m/s outside those seconds: " + ", ".join(missed)
     return text
