@@ -64,11 +64,16 @@ def cells(row):
     return out
 
 
-def measure_all(cycles, jobs):
+def summaries(cycles, jobs):
+    """The summary rows of every vehicle and strategy on `cycles`, by (vehicle, strategy, cycle)."""
     cases = [(v, s, c) for c in cycles for v, s in CARS]
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        rows = list(pool.map(lambda case: measure(*case), cases))
-    return {case: cells(row) for case, row in zip(cases, rows)}
+        return dict(zip(cases, pool.map(lambda case: measure(*case), cases)))
+
+
+def measure_all(cycles, jobs):
+    """The table's cells of every vehicle and strategy on `cycles`."""
+    return {case: cells(row) for case, row in summaries(cycles, jobs).items()}
 
 
 def table(measured):

@@ -166,3 +166,15 @@ def make_slave(extracted, log):
 def copy_extracted(extracted, name, dest):
     shutil.copytree(extracted(name), dest)
     return dest
+
+
+@pytest.fixture(scope="session")
+def nedc_summaries():
+    """The summary rows of every vehicle and strategy on the whole NEDC (`hev simulate`, 1 ms,
+    rows every 1 s), by (vehicle, strategy, "NEDC"): run once for the tests that read them (the
+    pinned figures, the documentation's tracking table)."""
+    import sys
+    sys.path.insert(0, str(ROOT / "tests" / "docs"))
+    import figures
+    figures.FMU_DIR = FMU_DIR
+    return figures.summaries(["NEDC"], jobs=2)

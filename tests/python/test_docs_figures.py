@@ -6,16 +6,15 @@ import sys
 
 import pytest
 
-from conftest import FMU_DIR, ROOT
+from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "tests" / "docs"))
 import figures  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def nedc():
-    figures.FMU_DIR = FMU_DIR
-    return figures.measure_all(["NEDC"], jobs=2)
+def nedc(nedc_summaries):
+    return {case: figures.cells(row) for case, row in nedc_summaries.items()}
 
 
 def test_the_written_nedc_tracking_figures_are_the_measured_ones(nedc):

@@ -8,12 +8,7 @@ engine map, SOC against the current integral, the road load; test_trace_followin
 Tolerances: 0.5 % of the fuel (a change of the controller or the physics moves it by more;
 round-off across platforms by far less), 0.002 of the SOC.
 """
-import csv
-
 import pytest
-
-from conftest import FMU_DIR
-from test_whole_vehicle import hev
 
 # vehicle, strategy: l/10 km over the distance driven, SOC at the end (None: no battery)
 PINNED = {
@@ -29,11 +24,10 @@ PINNED = {
 
 
 @pytest.mark.parametrize("vehicle,strategy", list(PINNED))
-def test_whole_nedc_figures_are_the_recorded_ones(tmp_path, vehicle, strategy):
-    hev("simulate", "--vehicle", vehicle, "--strategy", strategy, "--cycle", "NEDC", "--no-plots",
-        "--output-interval", 1.0, "--fmu-dir", FMU_DIR, "--out", tmp_path)
-    with open(tmp_path / "summary.csv") as f:
-        s = next(csv.DictReader(f))
+def test_whole_nedc_figures_are_the_recorded_ones(nedc_summaries, vehicle, strategy):
+    # `hev simulate --vehicle V --strategy S --cycle NEDC --output-interval 1`, the one run of
+    # each the documentation's tracking table is checked against too (conftest)
+    s = nedc_summaries[(vehicle, strategy, "NEDC")]
     fuel, soc = PINNED[(vehicle, strategy)]
     assert float(s["fuel_l_per_10km"]) == pytest.approx(fuel, rel=5e-3), s
     if soc is None:
