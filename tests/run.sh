@@ -8,7 +8,9 @@
 #   3. the Python venv (.venv) from the pinned tests/requirements.txt, with fmpy, and the Dask
 #      sweep package python/hev_sweep with its pinned requirements,
 #   4. the book (docs/, mkdocs.yml) built by MkDocs into target/book, a warning an error (a
-#      broken link between pages or to an anchor fails it),
+#      broken link between pages or to an anchor fails it), then tests/docs/check_docs.py:
+#      README.md's links and anchors, every shell block of README.md and docs/ run (unless
+#      tagged `<!-- not run: REASON -->`; the quick start's uses the FMUs of 1), lists nested by 4,
 #   5. the C ABI check compiled against the standard's fmi2Functions.h, on every FMU, under
 #      valgrind (tests/c/check.sh),
 #   6. the fmpy-driven test suite (pytest).
@@ -32,8 +34,9 @@ fi
 # the Dask sweep package (python/hev_sweep) with its pinned requirements
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r python/hev_sweep/requirements.txt ./python/hev_sweep
 
-echo "== 4. The book: mkdocs build --strict (into target/book)"
+echo "== 4. The book: mkdocs build --strict (into target/book), its links and shell blocks"
 .venv/bin/python -m mkdocs build --strict --quiet
+.venv/bin/python tests/docs/check_docs.py
 
 echo "== 5. C ABI check against fmi2Functions.h, under valgrind"
 bash tests/c/check.sh

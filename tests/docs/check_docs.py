@@ -146,7 +146,7 @@ def shell_blocks(page, root=ROOT):
         i += 1
         if language in SHELL_LANGUAGES:
             above = NOT_RUN.match(lines[start - 1].strip()) if start > 0 else None
-            reason = above.group(1).strip() if above else None
+            reason = (above.group(1).strip() or None) if above else None  # no reason: run it
             blocks.append((start + 1, language, "\n".join(body), reason))
     return blocks
 
@@ -211,7 +211,7 @@ def misindented_list_items(page, root=ROOT):
     for number, line in prose_lines(page.read_text(encoding="utf-8")):
         indent = len(line) - len(line.lstrip(" "))
         m = LIST_ITEM.match(line)
-        if m and first is None:
+        if m and (first is None or indent < first):
             first = indent
         elif m and (indent - first) % 4:
             problems.append(f"{name}:{number}: a list item indented by {indent - first} spaces "

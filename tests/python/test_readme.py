@@ -1,6 +1,7 @@
 """The book's "Extending" recipes (docs/extending.md) name the files a change touches: every path
 named there must exist in the repository (a renamed or moved file must be renamed in the recipe
-too). README.md's links resolve, and its map of the documentation lists the book's pages."""
+too). README.md's map of the documentation lists the book's pages (its links and anchors are
+tests/docs/check_docs.py's: test_docs_check.py)."""
 import pathlib
 import re
 
@@ -33,24 +34,6 @@ def test_every_path_the_extending_recipes_name_exists():
 
 def test_the_path_filter_sees_a_missing_path():
     assert named_paths("see `fmu-src/no/such.rs` and `a b` and `<Name>.xml`") == ["fmu-src/no/such.rs"]
-
-
-def relative_links(markdown):
-    """The targets of the Markdown links that are not URLs or anchors, without their anchor."""
-    targets = re.findall(r"\]\(([^)\s]+)\)", markdown)
-    return [t.split("#")[0] for t in targets if not re.match(r"[a-z]+:|#", t)]
-
-
-def test_every_link_of_the_readme_resolves():
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    links = relative_links(readme)
-    assert len(links) >= 10, links
-    missing = [t for t in links if not (ROOT / t).exists()]
-    assert missing == [], f"README.md links to missing files: {missing}"
-
-
-def test_the_link_filter_sees_a_missing_file():
-    assert relative_links("[a](docs/x.md#b) [c](https://e.org) [d](#f)") == ["docs/x.md"]
 
 
 def test_the_readme_maps_every_page_of_the_book():
