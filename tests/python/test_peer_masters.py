@@ -14,8 +14,8 @@
   `excluding`, the parallel car's. The series and conventional cars are therefore not compared
   in them (they would run the parallel strategy); a test asserts that this is still so.
 
-The peers are not in tests/requirements.txt; without them these tests skip, saying so. Install:
-`pip install libcosimpy==0.0.6 ecospy==0.7.2` (ecos needs Debian's libtbb12).
+The peers are pinned in tests/requirements.txt, which tests/run.sh installs (ecos also needs
+Debian's libtbb12, which .ci/run installs); in a venv without them these tests skip, saying so.
 """
 import concurrent.futures
 import multiprocessing
