@@ -9,8 +9,9 @@
 #      sweep package python/hev_sweep with its pinned requirements,
 #   4. the book (docs/, mkdocs.yml) built by MkDocs into target/book, a warning an error (a
 #      broken link between pages or to an anchor fails it), then tests/docs/check_docs.py:
-#      README.md's links and anchors, every shell block of README.md and docs/ run (unless
-#      tagged `<!-- not run: REASON -->`; the quick start's uses the FMUs of 1), lists nested by 4,
+#      the links and anchors of README.md and docs/ as GitHub names headings, every shell
+#      block of README.md and docs/ run unless tagged `<!-- not run: REASON -->` (the quick
+#      start's uses the FMUs of 1), the book's nested lists indented by 4,
 #   5. the C ABI check compiled against the standard's fmi2Functions.h, on every FMU, under
 #      valgrind (tests/c/check.sh),
 #   6. the fmpy-driven test suite (pytest).

@@ -2,11 +2,11 @@
 built (`.venv/bin/python tests/docs/check_docs.py`); each problem is printed as `page:line: what`
 and the exit status is 1 if there is any.
 
-1. Links of README.md (outside the book, read on GitHub): every relative link or image names a
-   file or folder of the repository, and every `#anchor` a heading of the target page, as MkDocs
-   names it (the toc extension's ids, from Python-Markdown itself) for a page of the book and as
-   GitHub does for any page (README.md is read there, and so are the pages it links). The book's
-   own links and anchors are MkDocs' to check: mkdocs.yml's `validation:` makes a link to a
+1. Links of README.md (outside the book, read on GitHub) and of the book's pages: every relative
+   link or image names a file or folder of the repository, and every `#anchor` a heading of the
+   target page as GitHub names it (README.md is read there, and so are the pages it links) and,
+   for a page of the book, as MkDocs does (the toc extension's ids, from Python-Markdown itself).
+   MkDocs checks the book's links too, in the book: mkdocs.yml's `validation:` makes a link to a
    missing page or anchor a warning, and `--strict` a warning an error.
 2. Shell blocks (```sh, bash, shell, console) of README.md and docs/: each is run, in the
    repository, unless the line just above it says why not: `<!-- not run: REASON -->`. A block
@@ -225,7 +225,9 @@ def misindented_list_items(page, root=ROOT):
 
 def main(run=True):
     book = sorted((ROOT / "docs").rglob("*.md"))
-    problems = broken_links(ROOT / "README.md")
+    problems = []
+    for page in [ROOT / "README.md", *book]:
+        problems += broken_links(page)
     for page in book:
         problems += misindented_list_items(page)
     tagged = []

@@ -60,10 +60,11 @@ def test_an_anchor_must_be_the_headings_on_github_and_in_the_book(tmp_path):
     ]
 
 
-def test_the_readmes_links_and_anchors_resolve():
+def test_the_links_and_anchors_of_the_readme_and_the_book_resolve():
     readme = ROOT / "README.md"
     assert len(list(check_docs.links(readme.read_text(encoding="utf-8")))) >= 10
-    assert check_docs.broken_links(readme) == []
+    pages = [readme, *sorted((ROOT / "docs").rglob("*.md"))]
+    assert [p for page in pages for p in check_docs.broken_links(page)] == []
 
 
 def test_a_failing_block_is_named_and_a_tagged_one_is_not_run(tmp_path):
