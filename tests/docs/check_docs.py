@@ -18,6 +18,7 @@ and the exit status is 1 if there is any.
    multiple of 4 spaces is an error.
 """
 import html.parser
+import os
 import pathlib
 import re
 import subprocess
@@ -187,6 +188,8 @@ def run_blocks(pages, root=ROOT):
             else:
                 to_run.setdefault(commands(language, text), []).append(f"{name}:{number}")
     out = root / "out"
+    if out.is_symlink() and not out.exists() and pathlib.Path(os.readlink(out)).name.startswith("hev-docs-"):
+        out.unlink()  # the link of a check that was killed, to its removed folder
     with tempfile.TemporaryDirectory(prefix="hev-docs-") as tmp:
         linked = not out.exists() and not out.is_symlink()
         if linked:

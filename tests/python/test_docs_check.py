@@ -68,6 +68,7 @@ def test_the_links_and_anchors_of_the_readme_and_the_book_resolve():
 
 
 def test_a_failing_block_is_named_and_a_tagged_one_is_not_run(tmp_path):
+    (tmp_path / "out").symlink_to(tmp_path / "hev-docs-gone")  # left by a killed check
     write(tmp_path, {"docs/a.md": (
         "```sh\nmkdir -p out/x && echo ok > out/x/done\n```\n\n"
         "```bash\ntrue\nfalse\ntrue\n```\n\n"
@@ -123,5 +124,7 @@ def test_mkdocs_strict_fails_on_a_broken_link_or_anchor_between_pages(tmp_path):
     done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(tmp_path / "site")],
                           cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode != 0
+    warnings = [line for line in done.stderr.splitlines() if line.startswith("WARNING")]
     for target in ["cli.md#no-such-anchor", "#nor-this-one", "no-such-page.md"]:
-        assert f"contains a link '{target}'" in done.stderr, done.stderr
+        # a warning each (an INFO line would not fail the build)
+        assert any(f"contains a link '{target}'" in line for line in warnings), done.stderr
