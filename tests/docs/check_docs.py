@@ -5,7 +5,7 @@ and the exit status is 1 if there is any.
 1. Links of README.md (outside the book, read on GitHub) and of the book's pages: every relative
    link or image names a file or folder of the repository, and every `#anchor` a heading of the
    target page as GitHub names it (README.md is read there, and so are the pages it links) and,
-   for a page of the book, as MkDocs does (the toc extension's ids, from Python-Markdown itself).
+   for a page of the book, as MkDocs does (Python-Markdown with MkDocs' extensions and options).
    MkDocs checks the book's links too, in the book: mkdocs.yml's `validation:` makes a link to a
    missing page or anchor a warning, and `--strict` a warning an error.
 2. Shell blocks (```sh, bash, shell, console) of README.md and docs/: each is run, in the
@@ -17,6 +17,7 @@ and the exit status is 1 if there is any.
    (2 renders it flat, as a sibling of its parent), so a list item nested by other than a
    multiple of 4 spaces is an error.
 """
+import functools
 import html.parser
 import os
 import pathlib
@@ -26,6 +27,7 @@ import sys
 import tempfile
 
 import markdown
+from mkdocs.config import load_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SHELL_LANGUAGES = {"sh", "bash", "shell", "console"}
@@ -36,8 +38,6 @@ LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 REFERENCE = re.compile(r"^\s{0,3}\[[^\]]+\]:\s*<?([^\s>]+)>?")
 HEADING = re.compile(r"^#{1,6}\s+(.*?)\s*#*\s*$")
 RUN_TIMEOUT_S = 300
-# the extensions MkDocs 1.6 always loads, plus mkdocs.yml's own (none today)
-MKDOCS_EXTENSIONS = ["toc", "tables", "fenced_code"]
 
 
 def prose_lines(text):
@@ -69,10 +69,23 @@ class _Ids(html.parser.HTMLParser):
         self.ids.update(v for k, v in attrs if k == "id" and v)
 
 
+@functools.cache
+def mkdocs_markdown():
+    """The Markdown extensions and their options MkDocs renders the book with: its own (toc,
+    tables, fenced_code) and mkdocs.yml's `markdown_extensions`, as MkDocs reads them."""
+    config = load_config(str(ROOT / "mkdocs.yml"))
+    return {"extensions": config.markdown_extensions, "extension_configs": config.mdx_configs}
+
+
+def render(text):
+    """A page's HTML as MkDocs' Markdown makes it."""
+    return markdown.markdown(text, **mkdocs_markdown())
+
+
 def mkdocs_ids(text):
     """The ids MkDocs gives a page's headings (and any id of its raw HTML)."""
     parser = _Ids()
-    parser.feed(markdown.markdown(text, extensions=MKDOCS_EXTENSIONS))
+    parser.feed(render(text))
     return parser.ids
 
 

@@ -5,11 +5,10 @@ block that fails, a `not run:` tag without a reason or without a block, a list n
 spaces (which Python-Markdown renders flat). And mkdocs.yml's validation fails the book's build
 on a broken link or anchor between its pages, which is why the checker leaves those to it."""
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
-
-import markdown
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "docs"))
@@ -90,8 +89,8 @@ def test_a_failing_block_is_named_and_a_tagged_one_is_not_run(tmp_path):
 
 def nesting(text):
     """The depth of the deepest <ul> Python-Markdown (as MkDocs loads it) makes of `text`."""
-    html, depth, deepest = markdown.markdown(text, extensions=check_docs.MKDOCS_EXTENSIONS), 0, 0
-    for tag in __import__("re").findall(r"</?ul>", html):
+    depth, deepest = 0, 0
+    for tag in re.findall(r"</?ul>", check_docs.render(text)):
         depth += 1 if tag == "<ul>" else -1
         deepest = max(deepest, depth)
     return deepest
