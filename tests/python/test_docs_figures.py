@@ -1,6 +1,7 @@
 """The tracking figures that docs/thesis.md and the README write are the measured ones: the NEDC
 rows of the table re-measured (`hev simulate`, every vehicle and strategy, 1 ms) and compared
-cell by cell, and the README's claim recomputed from the table (tests/docs/figures.py; `--write`
+cell by cell, the README's claim recomputed from the table, and the chapter 3 table's raw NEDC
+figures (the same runs from SOC 0.6) compared with the measured ones (tests/docs/figures.py; `--write`
 regenerates both after a change that moves them)."""
 import sys
 
@@ -10,6 +11,22 @@ from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "tests" / "docs"))
 import figures  # noqa: E402
+
+
+def test_the_chapter3_tables_raw_nedc_figures_are_the_measured_ones(nedc_summaries):
+    page = figures.PAGE.read_text()
+    assert figures.stale_chapter3(page, nedc_summaries) == []
+    raw = figures.chapter3_raw(page)
+    key = ("series", "series", "sized", "NEDC")
+    row = next(line for line in page.splitlines() if line.startswith("| series | series | sized | NEDC |"))
+    cells = row.split("|")
+    header = next(line for line in page.split(figures.C_BEGIN, 1)[1].splitlines() if line.startswith("|"))
+    i = header.split("|").index(" ours, raw ")
+    assert cells[i].strip() == raw[key]
+    cells[i] = f" {float(raw[key]) + 0.001:.3f} "
+    edited = "|".join(cells)
+    stale = figures.stale_chapter3(page.replace(row, edited), nedc_summaries)
+    assert len(stale) == 1 and "series series sized NEDC raw" in stale[0], stale
 
 
 @pytest.fixture(scope="module")
