@@ -378,7 +378,7 @@
       description="The traction EM cannot give the torque asked (its envelope or the battery current limit cuts it)">
       <Boolean/></ScalarVariable>
     <!-- 104 --><ScalarVariable name="behind" valueReference="224" causality="output" variability="discrete"
-      description="Parallel strategies: the other source helps, because the car fell v_behind behind the cycle with the source in use at its limit, or because a hard acceleration (the demand rising by more than 2 m/s over the next second) is coming">
+      description="The other source helps (parallel strategies; the series car's genset runs at P_series_max), because the car fell v_behind behind the cycle with the source in use at its limit, or because a hard acceleration (the demand rising by more than 2 m/s over the next second) is coming">
       <Boolean/></ScalarVariable>
     <!-- 105 --><ScalarVariable name="P_series_max" valueReference="66" causality="parameter" variability="fixed"
       description="Series strategy: the genset power on the engine optimal line while the car is behind the cycle (the traction EM at its DC-bus budget and v_behind behind): the genset then runs at this point whatever the SOC, for at least t_behind_min and until the car has caught up. 32 kW: the power the series car must sustain at the top of WLTC class 3b (131 km/h: about 26 kW at the wheels) with its battery at SOC_min_drive, at 3170 rpm on the 1.15 L engine line, within the sized generator 36 kW rating (ElectricMachine series_generator)">

@@ -25,7 +25,10 @@ def rows(path):
 # under full demand; 2026-12-24); the sized series car on US06, fuel 0.90882 -> 0.89361, SOC
 # 0.58878 -> 0.58931, balanced 0.96624 -> 0.98273, since Gauss-Seidel's exchange before a
 # recorded row (every 0.1 s of these 10 ms runs) no longer sets the inputs of the next step
-# (2026-12-24; the series genset and the 50 A charge limit make it the run that moves most).
+# (2026-12-24; the series genset and the 50 A charge limit make it the run that moves most);
+# both series cars on US06 (sized 0.89361 -> 0.94386, SOC 0.58931 -> 0.59035, balanced
+# 0.98273 -> 0.98959; thesis 2.3156 -> 2.3320, 0.60063 -> 0.60129, 2.1768 -> 2.1179) since the
+# genset starts before a hard acceleration, at US06's launch at 10 s (2026-12-24).
 CHAPTER3_PINNED = {
     ("conventional", "conventional", "", "NEDC"): (2.7281, None, None),
     ("conventional", "conventional", "", "US06"): (1.2161, None, None),
@@ -41,9 +44,9 @@ CHAPTER3_PINNED = {
     ("parallel", "mixed", "thesis", "NEDC"): (0.56639, 0.59706, 0.56642),
     ("parallel", "mixed", "thesis", "US06"): (0.97225, 0.59750, 1.0315),
     ("series", "series", "sized", "NEDC"): (0.0, 0.59782, 0.0),
-    ("series", "series", "sized", "US06"): (0.89361, 0.58931, 0.98273),
+    ("series", "series", "sized", "US06"): (0.94386, 0.59035, 0.98959),
     ("series", "series", "thesis", "NEDC"): (3.3591, 0.59998, 3.3656),
-    ("series", "series", "thesis", "US06"): (2.3156, 0.60063, 2.1768),
+    ("series", "series", "thesis", "US06"): (2.3320, 0.60129, 2.1179),
 }
 
 

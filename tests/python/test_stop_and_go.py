@@ -64,7 +64,13 @@ def test_every_parallel_strategy_and_the_conventional_car_follow_steep_stop_and_
     assert float(s["speed_error_max_kmh"]) <= 3.6, s
 
 
-def test_the_series_car_still_misses_steep_stop_and_go_and_says_so(tmp_path, cycle):
+def test_the_series_car_follows_steep_stop_and_go_wherever_its_traction_supply_can(tmp_path, cycle):
+    """The launches to 50 and 60 km/h ask more than the traction motor's supply (the battery at
+    its 80 A and the generator at its rating) in some seconds: there the car falls behind, and
+    outside them it follows within 1 m/s. Its genset is started before a hard acceleration
+    (> 2 m/s² over the next second); started on the speed error, its start took the battery
+    current the motor needed (3.94 km/h outside the seconds beyond the car)."""
     s = run(tmp_path, cycle, "series", "series")
-    assert float(s["speed_error_max_within_car_kmh"]) > 3.6, s
-    assert s["followed_trace"] == "false" and "speed" in s["trace_miss"].split(";"), s
+    assert float(s["beyond_car_s"]) > 0.0, s
+    assert float(s["speed_error_max_within_car_kmh"]) <= 3.6, s
+    assert "the misses are the car's limits" in (tmp_path / "summary.txt").read_text()

@@ -404,9 +404,10 @@ fmi_glue::model! {
     /// The traction EM cannot give the torque asked (its envelope or the battery current limit cuts
     /// it)
     em_saturated: Boolean::output().depends(&[]);
-    /// Parallel strategies: the other source helps, because the car fell v_behind behind the cycle
-    /// with the source in use at its limit, or because a hard acceleration (the demand rising by
-    /// more than 2 m/s over the next second) is coming
+    /// The other source helps (parallel strategies; the series car's genset runs at
+    /// P_series_max), because the car fell v_behind behind the cycle with the source in use at
+    /// its limit, or because a hard acceleration (the demand rising by more than 2 m/s over the
+    /// next second) is coming
     behind: Boolean::output().depends(&[]);
     /// Series strategy: the genset power on the engine optimal line while the car is behind the
     /// cycle (the traction EM at its DC-bus budget and v_behind behind): the genset then runs at

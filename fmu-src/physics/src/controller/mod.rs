@@ -211,7 +211,8 @@ pub struct Commands {
     /// cut it (the EM cannot deliver what the driver asks).
     pub t_em_request: f64,
     pub em_saturated: bool,
-    /// Parallel strategies: the other source helps because the car fell behind.
+    /// The other source helps (the series car: its genset at its boost point): the car fell
+    /// behind, or a hard acceleration is ahead.
     pub behind: bool,
 }
 

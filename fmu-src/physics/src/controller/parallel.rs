@@ -39,12 +39,6 @@ pub const SOC_DRIVE_HYSTERESIS: f64 = 0.02;
 /// from an interior-point method on a braking sample) must not start or keep the engine.
 pub const P_ICE_PLANNED_MIN: f64 = 1.0;
 
-/// A demand rising faster than this over the next second [m/s²] is a hard acceleration that
-/// brings both sources in at once: above every certification cycle's but US06's (NEDC 1.04,
-/// UDDS and FTP-75 1.48, HWFET 1.43, WLTC class 3b 1.67 m/s²; US06 3.75 m/s², from the shipped
-/// cycles), so that the thesis's cycles run as before.
-pub const HARD_ACCELERATION: f64 = 2.0;
-
 /// A coupled EM kept in above `v_em_disengage` while the car is behind is let go at this
 /// fraction of its speed rating `omega_max` (before the ElectricMachine reports over-speed).
 pub const EM_SPEED_MARGIN: f64 = 0.97;
@@ -170,13 +164,10 @@ impl Controller {
             Source::Ice => self.x.launch == Launch::Driving && (self.out.s_ice >= 0.99 || (self.strategy.uses_policy() && self.out.em_saturated)),
         };
         self.update_behind(h, e1, u, limited);
-        // The driver sees the trace ahead (as a chassis-dynamometer driver's aid shows it): a
-        // hard acceleration coming brings the other source in before the one in use runs out
-        // and the car falls behind, as a production hybrid starts its engine on the driver's
-        // power request rather than on a speed error (the engine needs ~0.5 s to start and its
-        // clutch as long to slip in).
-        let a_ahead = self.demand.speed(t1 + 1.0) - self.demand.speed(t1);
-        if self.x.behind.is_none() && a_ahead > HARD_ACCELERATION && self.em_available(m) {
+        // A hard acceleration ahead brings the other source in before the one in use runs out
+        // and the car falls behind (the engine needs ~0.5 s to start and its clutch as long to
+        // slip in).
+        if self.x.behind.is_none() && self.hard_acceleration_ahead(t1) && self.em_available(m) {
             self.x.behind = Some(0.0);
         }
         if self.x.switching_from.is_none() {

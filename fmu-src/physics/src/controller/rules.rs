@@ -4,6 +4,13 @@
 
 use super::{Commands, Controller, Measurements};
 
+/// A demand rising faster than this over the next second [m/s²] is a hard acceleration that
+/// brings the car's other source in at once (the parallel car's ICE, the series car's genset):
+/// above every certification cycle's but US06's (NEDC 1.04, UDDS and FTP-75 1.48, HWFET 1.43,
+/// WLTC class 3b 1.67 m/s²; US06 3.75 m/s², from the shipped cycles), so that the thesis's
+/// cycles run as before.
+pub const HARD_ACCELERATION: f64 = 2.0;
+
 /// Below this terminal voltage \[V\] the series strategy treats `u_batt` as not connected.
 pub const U_BATT_CONNECTED: f64 = 1.0;
 
@@ -64,6 +71,14 @@ impl Controller {
             Some(t) => Some(t + h),
             None => None,
         };
+    }
+
+    /// Is a hard acceleration ahead at `t1` (the demand rising by more than `HARD_ACCELERATION`
+    /// over the next second)? The driver sees the trace ahead, as a chassis-dynamometer
+    /// driver's aid shows it, and a production hybrid starts its engine on the driver's power
+    /// request rather than on a speed error.
+    pub(super) fn hard_acceleration_ahead(&self, t1: f64) -> bool {
+        self.demand.speed(t1 + 1.0) - self.demand.speed(t1) > HARD_ACCELERATION
     }
 
     /// The eq. 3.2 correction: −PID(ω_final − ω_wheel), added to the coupled engines' signals.

@@ -38,6 +38,15 @@ impl Controller {
         // asks (the DC-bus budget) and the car falls behind, the genset runs at its boost point.
         let e1 = self.demand.speed(t1) - m.v_vehicle;
         self.update_behind(h, e1, u, self.out.em_saturated);
+        // A hard acceleration ahead starts the genset at its boost point before the car falls
+        // behind: its start, cranked from the battery (`i_crank`, reserved from the traction
+        // motor's budget), is over before the launch needs the battery's whole current, and the
+        // motor then has the battery and the genset together (started on the speed error, the
+        // start took the current the motor needed at the worst moment: 3.9 km/h behind a
+        // 2.5 m/s² launch, 6 km/h behind US06's).
+        if self.x.behind.is_none() && self.hard_acceleration_ahead(t1) {
+            self.x.behind = Some(0.0);
+        }
         if self.genset_running() && !self.series_cranking(m) {
             let e = self.genset_set_point().0 - m.omega_gen;
             let pi = self.gen_pi();

@@ -1143,6 +1143,27 @@ fn the_series_genset_boosts_when_the_car_falls_behind_whatever_the_soc() {
     assert!((w_boost * t_boost - p.p_series_max).abs() / p.p_series_max < 0.02 && s_boost > c.series_point.1);
 }
 
+/// The series car standing still before a launch at 2.5 m/s² (from t = 10 s): the genset is
+/// started before the launch, while the car is still on the trace, so that its start (cranked
+/// from the battery) is over before the traction motor needs the battery's whole current; at
+/// 1.5 m/s² (every shipped cycle's launches but US06's) it stays off above SOC_on.
+#[test]
+fn the_series_genset_starts_before_a_hard_acceleration() {
+    let p = ControllerParameters { em: crate::electric_machine::ElectricMachineParameters::series_traction(), ..ControllerParameters::default() };
+    let m = Measurements { u_batt: 290.0, ..meas(0.0, 0.6) };
+    for (a, starts) in [(2.5, true), (1.5, false)] {
+        let mut c = Controller::new(p.clone(), Strategy::Series, cycle(&format!("time_s,speed_kmh\n0,0\n10,0\n20,{}\n", 36.0 * a))).unwrap();
+        c.initialize(0.0, &m);
+        let o = hold(&mut c, &m, 0.0, 0.01, 900);
+        assert!(!o.genset_on && !o.behind, "{a} m/s²: off while the launch is a second away: {o:?}");
+        let o = hold(&mut c, &m, 9.0, 0.01, 90);
+        assert_eq!((o.genset_on, o.behind), (starts, starts), "{a} m/s²: {o:?}");
+        if starts {
+            assert_eq!(o.omega_ice_request, c.series_boost.0, "at its boost point");
+        }
+    }
+}
+
 /// Issue 9's slipping launch on the parallel car's CVT: while the clutch slips, the ratio brings
 /// the final node to the engine's speed, so the slip is zero at every step, and a clutch with
 /// the small launch engagement locks only while the locked torque lies within its capacity, a
