@@ -6,8 +6,9 @@ acceleration, and its ICE joining the EM when the EM is at its limit: it fell 6.
 these launches when it handed over to the ICE alone). Measured (RMS / max km/h): excluding
 and mixed 0.74 / 3.10, ECMS 0.68 / 2.28, MPC 0.69 / 2.34. The conventional car follows it with
 its kickdown (0.72 / 2.46; 5.0 km/h behind without: the NEDC shift points put it in third at
-36 km/h, where full throttle gives 45 kW of the 60 kW the launch asks). The series car (3.94
-km/h outside the 7 s beyond its traction supply) still misses: its summary must say so."""
+36 km/h, where full throttle gives 45 kW of the 60 kW the launch asks). The series car follows
+it wherever its traction supply can: 3.12 km/h outside the 12 s beyond it (1.15 RMS; 3.94 km/h
+when its genset was started on the speed error), the summary saying the misses are the car's."""
 import csv
 import math
 
@@ -65,12 +66,12 @@ def test_every_parallel_strategy_and_the_conventional_car_follow_steep_stop_and_
 
 
 def test_the_series_car_follows_steep_stop_and_go_wherever_its_traction_supply_can(tmp_path, cycle):
-    """The launches to 50 and 60 km/h ask more than the traction motor's supply (the battery at
-    its 80 A and the generator at its rating) in some seconds: there the car falls behind, and
-    outside them it follows within 1 m/s. Its genset is started before a hard acceleration
-    (> 2 m/s² over the next second); started on the speed error, its start took the battery
-    current the motor needed (3.94 km/h outside the seconds beyond the car)."""
+    """Five of the launches ask more than the traction motor's supply (the battery at its 80 A
+    and the generator's 30.2 kW to the bus) in 12 s: there the car falls behind, and outside
+    them it follows within 1 m/s. Its genset is started before a hard acceleration (> 2 m/s²
+    over the next second); started on the speed error, its start took the battery current the
+    motor needed (3.94 km/h outside the seconds beyond the car)."""
     s = run(tmp_path, cycle, "series", "series")
-    assert float(s["beyond_car_s"]) > 0.0, s
+    assert float(s["beyond_car_s"]) == 12.0, s
     assert float(s["speed_error_max_within_car_kmh"]) <= 3.6, s
     assert "the misses are the car's limits" in (tmp_path / "summary.txt").read_text()

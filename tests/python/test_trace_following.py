@@ -118,3 +118,30 @@ def test_parallel_hybrids_follow_us06_wherever_the_car_can(tmp_path, strategy):
     # the summary says where the misses are the car's limits
     text = (tmp_path / "summary.txt").read_text()
     assert "the cycle asks more than the car can give in 13 s" in text and "the misses are the car's limits" in text
+
+
+def test_the_series_and_conventional_cars_on_us06_miss_only_where_their_hardware_does(tmp_path):
+    """US06 asks more than the series car's traction supply gives (the battery at its 80 A and
+    the generator at its rating, 30.2 kW to the bus) in 41 s, more than the conventional car's
+    engine through its gears in 2 s. Outside them (the 3 s after them, and the seconds after
+    those in which the car is still behind at its full power: the series car catching up after
+    138-143 s) the conventional car follows within 1 m/s (3.45 km/h). The series car starts
+    its genset before a hard acceleration (5.97 km/h when its start took the battery current
+    the motor needed at US06's launches); its 4.03 km/h left are the launch at 49 s: 3.75 m/s²,
+    97 % of its motor's torque rating at the wheels, from a standstill on which the driver PI
+    still held the brake (its integral from the stop before), so that the driver's full signal
+    comes only with the error it needs."""
+    figures = {}
+    for vehicle in ["series", "conventional"]:
+        out = tmp_path / vehicle
+        hev("simulate", "--vehicle", vehicle, "--cycle", "US06", "--no-plots", "--output-interval", 0.1,
+            "--fmu-dir", FMU_DIR, "--out", out, "--allow-trace-miss")
+        figures[vehicle] = summary(out), (out / "summary.txt").read_text()
+    conv, text = figures["conventional"]
+    assert float(conv["beyond_car_s"]) == 2.0 and float(conv["speed_error_max_within_car_kmh"]) <= MAX_KMH, conv
+    assert conv["followed_trace"] == "true", conv
+    series, text = figures["series"]
+    assert float(series["beyond_car_s"]) == 41.0, series
+    assert float(series["speed_error_max_within_car_kmh"]) <= 4.1, series
+    assert float(series["speed_error_rms_kmh"]) <= 1.6, series
+    assert "s more in which the car caught up at its full power" in text, text

@@ -15,7 +15,14 @@
 //!   largest torque; the electric machine within its ratings (torque, power, current with field
 //!   weakening, speed) and what the battery gives at its discharge limit at the start SOC
 //!   (OCV less the internal drop, 2.17), less the machine's copper loss (2.14–2.15). The series
-//!   car's traction motor is fed by the battery and the generator at its power rating.
+//!   car's traction motor is fed by the battery and the generator: the most the generator gives
+//!   the DC bus, its shaft power within its ratings and the engine's full throttle less its own
+//!   copper loss, at the best genset speed.
+//!
+//! A car behind the cycle after such a second catches up with what it has left; while it is
+//! behind and delivers its full power (the power its recorded speed asks of the road load, the
+//! lower bound above, within `FULL_POWER_MARGIN` of the upper bound), its speed error is still
+//! its hardware's.
 //!
 //! The plant's parameters are the vehicle's defaults ([`crate::monolithic::Plant`]); overrides of
 //! the plant are not applied (the summary says so).
@@ -50,6 +57,8 @@ pub struct Capability {
     plant: Plant,
     /// What the battery gives at its discharge limit [W].
     battery_w: f64,
+    /// The series car: the most its generator gives the DC bus [W] (0 for the other cars).
+    generator_w: f64,
 }
 
 impl Capability {
@@ -59,7 +68,8 @@ impl Capability {
         let battery = Battery::new(plant.battery.clone(), ocv)?;
         let i = plant.battery.i_discharge_max;
         let battery_w = if cfg.topology.has_battery() { (battery.ocv() - battery.resistance(i) * i) * i } else { 0.0 };
-        Ok(Capability { topology: cfg.topology, plant, battery_w: battery_w.max(0.0) })
+        let generator_w = if cfg.topology == Topology::Series { generator_bus_w(&plant.generator, &plant.engine) } else { 0.0 };
+        Ok(Capability { topology: cfg.topology, plant, battery_w: battery_w.max(0.0), generator_w })
     }
 
     /// The least force the cycle asks at the wheels at speed `v` [m/s] with acceleration `a`
@@ -133,11 +143,7 @@ impl Capability {
                 let ratios: Vec<f64> = (0..=50).map(|k| (c.g_ice_min + (c.g_ice_max - c.g_ice_min) * f64::from(k) / 50.0) * d.g_f).collect();
                 self.engine_w(v, &ratios) + Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w)
             }
-            Topology::Series => {
-                let g = &self.plant.generator;
-                let generator_w = if g.p_max > 0.0 { g.p_max } else { g.k * g.i_generator_max * g.omega_max };
-                Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w + generator_w)
-            }
+            Topology::Series => Self::machine_w(&self.plant.traction, d.g_em * d.g_f * omega_wheel, self.battery_w + self.generator_w),
         }
     }
 
@@ -162,9 +168,41 @@ impl Capability {
     }
 }
 
+/// The most a generator on the engine's crankshaft gives the DC bus [W]: over the engine's
+/// running speeds, its shaft power (within its torque, current with field weakening, power and
+/// speed ratings, and the engine's full-throttle power, eqs. 2.4–2.13) less its copper loss
+/// R i² (2.14–2.15). (The sized generator: 36 kW at its shaft at 240 A, 30.2 kW to the bus.)
+fn generator_bus_w(g: &ElectricMachineParameters, e: &EngineParameters) -> f64 {
+    let (lo, hi) = (e.omega_min, if g.omega_max > 0.0 { engine_speed_max().min(g.omega_max) } else { engine_speed_max() });
+    (0..=200)
+        .map(|k| {
+            let omega = lo + (hi - lo) * f64::from(k) / 200.0;
+            let k_eff = if g.omega_base > 0.0 { g.k * (g.omega_base / omega).min(1.0) } else { g.k };
+            let mut p = (k_eff * g.i_generator_max * omega).min(steady_state(e, omega, 1.0).power.max(0.0));
+            if g.t_max > 0.0 {
+                p = p.min(g.t_max * omega);
+            }
+            if g.p_max > 0.0 {
+                p = p.min(g.p_max);
+            }
+            if k_eff * omega <= 0.0 {
+                return 0.0;
+            }
+            let i = p / (k_eff * omega);
+            p - g.resistance * i * i
+        })
+        .fold(0.0, f64::max)
+}
+
 /// After a second beyond the car, the car is given this long to catch up before a speed error
 /// counts as its control's \[s\].
 pub const CATCH_UP_MARGIN: f64 = 3.0;
+
+/// After that margin, a car still behind the cycle counts as catching up at its full power
+/// while the power its recorded speed asks of the road load (a lower bound of what its engines
+/// give) is at least this fraction short of what the car gives at most there (an upper bound):
+/// 3 %. (The series car catching up after US06's 138–143 s delivers 42.0 kW of its 42.3 kW.)
+pub const FULL_POWER_MARGIN: f64 = 0.03;
 
 /// The plant components whose overrides the capability does not apply.
 const PLANT: [&str; 5] = ["engine", "driveline", "em", "battery", "generator"];
@@ -175,8 +213,9 @@ pub enum Beyond {
     /// Not computed (the reason).
     NotComputed(String),
     /// The seconds of the simulated cycle beyond the car, as ranges ("" for none) and in all
-    /// \[s\], and the largest speed error outside them (and `CATCH_UP_MARGIN` after) [km/h].
-    Computed { ranges: String, seconds: f64, speed_error_max_kmh: f64 },
+    /// \[s\], the seconds after them (and `CATCH_UP_MARGIN`) in which the car caught up at its
+    /// full power \[s\], and the largest speed error outside all of them [km/h].
+    Computed { ranges: String, seconds: f64, catching_up_s: f64, speed_error_max_kmh: f64 },
     #[default]
     NotAvailable,
 }
@@ -202,13 +241,46 @@ impl Beyond {
         {
             s.insert(0, Shortfall { t0, t1: t0 + 1.0, demand_w: f64::INFINITY, available_w: cap.available_w(vd0) });
         }
-        let max = t
-            .iter()
-            .zip(v.iter().zip(vd))
-            .filter(|(t, _)| !near_shortfall(&s, **t, CATCH_UP_MARGIN))
-            .map(|(_, (v, vd))| ((v - vd) * 3.6).abs())
-            .fold(0.0, f64::max);
-        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0, speed_error_max_kmh: max }
+        // Each recorded point: within a shortfall (and the margin after it), or catching up at
+        // full power straight after one (behind, at its full power, as at the point before).
+        let n = t.len().min(v.len()).min(vd.len());
+        let mut excluded = vec![false; n];
+        let mut catching_up_s = 0.0;
+        for i in 0..n {
+            excluded[i] = near_shortfall(&s, t[i], CATCH_UP_MARGIN);
+            if !excluded[i] && i > 0 && excluded[i - 1] && v[i] < vd[i] && cap.at_full_power(t, v, i) {
+                excluded[i] = true;
+                catching_up_s += t[i] - t[i - 1];
+            }
+        }
+        let max = (0..n).filter(|&i| !excluded[i]).map(|i| ((v[i] - vd[i]) * 3.6).abs()).fold(0.0, f64::max);
+        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0, catching_up_s, speed_error_max_kmh: max }
+    }
+}
+
+impl Capability {
+    /// Does the car at the recorded point `i` (times `t`, speeds `v` [m/s]) deliver its full
+    /// power: the road load of its recorded speed and acceleration (central difference) within
+    /// `FULL_POWER_MARGIN` of the most it gives at that speed?
+    fn at_full_power(&self, t: &[f64], v: &[f64], i: usize) -> bool {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(v.len() - 1));
+        if b <= a || t[b] <= t[a] || v[i] <= 0.0 {
+            return false;
+        }
+        let accel = (v[b] - v[a]) / (t[b] - t[a]);
+        let delivered = self.demand_force(v[i], accel) * v[i];
+        let available = self.available_w(v[i]);
+        available > 0.0 && delivered >= (1.0 - FULL_POWER_MARGIN) * available
+    }
+}
+
+/// What the speed error outside the seconds beyond the car leaves out after them, for a
+/// summary: `CATCH_UP_MARGIN`, and the seconds the car caught up at its full power.
+pub fn catch_up_text(catching_up_s: f64) -> String {
+    if catching_up_s > 0.0 {
+        format!("{CATCH_UP_MARGIN} s after, and {catching_up_s:.1} s more in which the car caught up at its full power")
+    } else {
+        format!("{CATCH_UP_MARGIN} s after")
     }
 }
 
@@ -309,7 +381,7 @@ mod tests {
         let v: Vec<f64> = t.iter().map(|&t| if t < 3.0 { t * 3.0 } else { 10.0 + if t == 30.0 { 0.5 } else { 0.0 } }).collect();
         let vd = vec![10.0; t.len()];
         match Beyond::of_run(&cfg, &points, 60.0, &t, &v, &vd) {
-            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh, .. } => {
                 assert_eq!((ranges.as_str(), seconds), ("0–1", 1.0));
                 assert!((speed_error_max_kmh - 1.8).abs() < 1e-9, "{speed_error_max_kmh}");
             }
@@ -321,6 +393,56 @@ mod tests {
             Beyond::Computed { seconds, .. } => assert_eq!(seconds, 0.0),
             other => panic!("{other:?}"),
         }
+    }
+
+    /// The sized generator at its corner and above: 36 kW at its shaft at 240 A (k_eff ω =
+    /// 0.66 × 227.3 = 150 V), less R i² = 0.1 × 240² = 5.76 kW: 30.24 kW to the bus (the
+    /// genset's electric power measured at its boost point on US06).
+    #[test]
+    fn the_series_generator_gives_the_bus_its_shaft_rating_less_its_copper_loss() {
+        let c = car(Topology::Series);
+        assert!((c.generator_w - 30_240.0).abs() < 1.0, "{}", c.generator_w);
+        assert_eq!(car(Topology::Parallel).generator_w, 0.0);
+    }
+
+    /// The series car behind a cycle at 20 m/s from a standstill (its first second beyond the
+    /// car, a step no car follows): accelerating at its full power (the road load of its speed
+    /// equal to what it gives at most, Euler at 1 ms), it is still catching up after the catch-up
+    /// margin, and its error there is its hardware's; at 90 % of that power the same error is
+    /// its control's.
+    #[test]
+    fn a_car_catching_up_at_its_full_power_is_beyond_it_until_it_has_caught_up() {
+        let cfg = VehicleConfig { machines: Machines::Sized, ..VehicleConfig::new(Topology::Series) };
+        let c = Capability::new(&cfg).unwrap();
+        let points = [(0.0, 20.0), (30.0, 20.0)];
+        let run = |share: f64| {
+            let (mut t, mut v) = (vec![0.0], vec![0.0]);
+            let mut x: f64 = 0.0;
+            for k in 1..=30_000 {
+                // a = (P / v − road load at a = 0) / m, the power from a small speed on
+                let p = share * c.available_w(x.max(0.5));
+                let a = ((p / x.max(0.5) - c.demand_force(x, 0.0)) / c.plant.driveline.mass).max(0.0);
+                x = (x + a * 1e-3).min(20.0);
+                if k % 100 == 0 {
+                    t.push(f64::from(k) * 1e-3);
+                    v.push(x);
+                }
+            }
+            let vd = vec![20.0; t.len()];
+            match Beyond::of_run(&cfg, &points, 30.0, &t, &v, &vd) {
+                Beyond::Computed { seconds, catching_up_s, speed_error_max_kmh, .. } => (seconds, catching_up_s, speed_error_max_kmh, v),
+                other => panic!("{other:?}"),
+            }
+        };
+        let (seconds, catching_up_s, max, v) = run(1.0);
+        // 4 s after the start (the second beyond and the margin) it is still well behind
+        assert!(v[40] < 15.0, "{}", v[40]);
+        assert_eq!(seconds, 1.0);
+        assert!(catching_up_s > 1.0 && max < 0.5, "{catching_up_s} s, {max} km/h");
+        let (_, catching_up_s, max, v) = run(0.9);
+        assert!(v[40] < 15.0);
+        assert_eq!(catching_up_s, 0.0);
+        assert!(max >= 3.6 * (20.0 - v[41]) - 1e-9, "{max} km/h: the error just after the margin");
     }
 
     #[test]

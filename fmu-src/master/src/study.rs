@@ -3,7 +3,7 @@
 //! plots.
 
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
-use crate::capability::{Beyond, CATCH_UP_MARGIN};
+use crate::capability::{Beyond, catch_up_text};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
 use crate::vehicle::{Topology, VehicleConfig};
 use hev_physics::cycle::DriveCycle;
@@ -248,9 +248,9 @@ impl Summary {
         }
         if self.speed_missed() {
             let why = match &self.beyond {
-                Beyond::Computed { seconds, speed_error_max_kmh, ranges } if *seconds > 0.0 => format!(
-                    "; the cycle asks more than the car can give in {seconds:.0} s (t = {ranges} s), outside them (and {}s after) the error reaches {speed_error_max_kmh:.2} km/h{}",
-                    CATCH_UP_MARGIN,
+                Beyond::Computed { seconds, speed_error_max_kmh, ranges, catching_up_s } if *seconds > 0.0 => format!(
+                    "; the cycle asks more than the car can give in {seconds:.0} s (t = {ranges} s), outside them (and {}) the error reaches {speed_error_max_kmh:.2} km/h{}",
+                    catch_up_text(*catching_up_s),
                     if trace::within(speed_error_max_kmh / 3.6, trace::SPEED_TOLERANCE) { ": the misses are the car's limits" } else { ": the car's control misses too" }
                 ),
                 Beyond::Computed { .. } => "; nowhere does the cycle ask more than the car can give: the misses are the car's control".to_owned(),
@@ -330,9 +330,10 @@ impl Summary {
         let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
         let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
         match &self.beyond {
-            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh, catching_up_s } => {
                 let at = if ranges.is_empty() { String::new() } else { format!(" (t = {ranges} s)") };
-                let _ = writeln!(s, "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them {speed_error_max_kmh:.3} km/h max");
+                let after = if *seconds > 0.0 { format!(" (and {})", catch_up_text(*catching_up_s)) } else { String::new() };
+                let _ = writeln!(s, "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them{after} {speed_error_max_kmh:.3} km/h max");
             }
             Beyond::NotComputed(why) => {
                 let _ = writeln!(s, "beyond the car     not computed: {why}");
