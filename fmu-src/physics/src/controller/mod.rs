@@ -286,8 +286,9 @@ pub struct ControllerState {
     pub split: PolicySplit,
     #[serde(default)]
     pub next_split: f64,
-    /// Parallel strategies: the car fell behind with the source in use at its limit, so the
-    /// other source helps (`v_behind`), and for how long it has \[s\].
+    /// The car fell behind with the source in use at its limit (`v_behind`), or a hard
+    /// acceleration is ahead, so the other source helps (the series car: its genset at its
+    /// boost point), and for how long it has \[s\].
     #[serde(default)]
     pub behind: Option<f64>,
     /// The battery voltage the EM laws use: `u_batt` filtered over `U_BATT_FILTER` \[V\].
