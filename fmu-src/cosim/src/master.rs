@@ -19,6 +19,9 @@ use fmi_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+mod plan;
+use plan::{InputPlan, Reads};
+
 /// How the components are stepped within one communication step. The default is
 /// [`Ordering::GaussSeidel`] (the `hev` command's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -724,7 +727,19 @@ fn run_inner(
             v.push(k);
         }
     }
-    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get(i).cloned().unwrap_or_default())).collect();
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get(i).map_or(&[][..], Vec::as_slice))).collect();
+    // Gauss-Seidel's reads: at each component in turn, the links into it (a component fed by
+    // itself reads link by link, each value after the sets before it); the component changes
+    // there. Jacobi's: every link at once, before any input is set.
+    let mut planned = vec![true; ex.links.len()];
+    for (&i, plan) in order.iter().zip(&plans) {
+        if plan.is_none() {
+            into.get(i).into_iter().flatten().for_each(|&k| planned[k] = false);
+        }
+    }
+    let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (into.get(i).cloned().unwrap_or_default(), Some(i))).collect();
+    let mut gs_reads = Reads::new(ex.links, &slaves, &sequence, &planned);
+    let mut jacobi_reads = Reads::new(ex.links, &slaves, &[((0..ex.links.len()).collect(), None)], &vec![true; ex.links.len()]);
     let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
     for (k, l) in ex.text_links.iter().enumerate() {
         if let Some(v) = text_into.get_mut(l.to.slave) {
@@ -784,7 +799,7 @@ fn run_inner(
         match opts.ordering {
             Ordering::Jacobi | Ordering::JacobiIterated => {
                 if opts.ordering == Ordering::Jacobi {
-                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut sampled, &mut sampled_text, opts.extrapolate)?;
+                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut jacobi_reads, &mut sampled, &mut sampled_text, opts.extrapolate)?;
                 } else {
                     ex.iterated(&mut slaves, k == 0, opts.extrapolate)?;
                 }
@@ -804,8 +819,9 @@ fn run_inner(
             Ordering::GaussSeidel => {
                 stepped.iter_mut().for_each(|s| *s = false);
                 for (n, (&i, plan)) in order.iter().zip(&mut plans).enumerate() {
+                    gs_reads.fetch(n, &mut slaves)?;
                     match plan {
-                        Some(plan) => plan.set_inputs(system, &mut slaves, ex.links, &stepped, opts.extrapolate)?,
+                        Some(plan) => plan.set_inputs(system, &mut slaves, ex.links, &gs_reads, &stepped, opts.extrapolate)?,
                         None => {
                             for &k in into.get(i).map_or(&[][..], Vec::as_slice) {
                                 let l = &mut ex.links[k];
@@ -888,13 +904,15 @@ fn one_pass(
     slaves: &mut [Slave],
     links: &mut [Link],
     text_links: &mut [TextLink],
+    reads: &mut Reads,
     sampled: &mut [f64],
     sampled_text: &mut [String],
     extrapolate: bool,
 ) -> Result<(), Error> {
-    for (l, v) in links.iter().zip(sampled.iter_mut()) {
-        let x = read(slaves, l.from)?;
-        *v = l.passed(x, system, slaves)?;
+    reads.fetch(0, slaves)?;
+    for (k, v) in sampled.iter_mut().enumerate().take(links.len()) {
+        let x = reads.value(k, links, slaves)?;
+        *v = links[k].passed(x, system, slaves)?;
     }
     for (l, v) in text_links.iter().zip(sampled_text.iter_mut()) {
         *v = slaves[l.from.slave].get_string(l.from.vr)?;
@@ -925,112 +943,6 @@ fn one_pass(
 fn partial_end(components: usize, t: f64, h: f64, last_successful_time: Option<f64>) -> Option<f64> {
     let ts = last_successful_time?;
     (components == 1 && ts > t && ts <= t + h * (1.0 + 1e-9)).then_some(ts)
-}
-
-/// The inputs of one component in a Gauss-Seidel step, batched: one `fmi2GetReal` per source
-/// component for all its Real outputs this component reads, one `fmi2SetReal` for all its Real
-/// inputs between two links of another type (Integer, Boolean: a few flags, one call each). The
-/// same values as link by link: the sources are other instances, whose outputs do not depend on
-/// this component's inputs (a component fed by itself keeps the link-by-link path), and the
-/// inputs are set in the links' order (a model may act on a discrete input when it is set, with
-/// the Real inputs it holds then).
-struct InputPlan {
-    /// (source component, its value references), in the links' order of first appearance.
-    reads: Vec<(usize, Vec<u32>)>,
-    /// The value references of this component's inputs, one per link in `links_in`.
-    write_vrs: Vec<u32>,
-    /// The Real-to-Real links into this component, in their order.
-    links_in: Vec<usize>,
-    /// The calls that set the inputs, in the links' order: `Ok(a..b)` one `fmi2SetReal` of
-    /// `write_vrs[a..b]`, `Err(k)` link `k` of another type (Integer, Enumeration, Boolean at
-    /// either end) alone.
-    sets: Vec<Result<std::ops::Range<usize>, usize>>,
-    /// The slot of each link of `links_in` in the read buffers: (read group, position).
-    slots: Vec<(usize, usize)>,
-    buffers: Vec<Vec<f64>>,
-    values: Vec<f64>,
-    slave: usize,
-}
-
-impl InputPlan {
-    /// The plan of component `i`, whose links are `all_in` (indices into `links`, in their
-    /// order), if every one of them comes from another component.
-    fn new(i: usize, links: &[Link], all_in: Vec<usize>) -> Option<InputPlan> {
-        if all_in.iter().any(|&k| links[k].from.slave == i) {
-            return None;
-        }
-        let real = |k: usize| links[k].from.kind == ValueType::Float64 && links[k].to.kind == ValueType::Float64;
-        let mut sets: Vec<Result<std::ops::Range<usize>, usize>> = Vec::new();
-        let mut n_real = 0;
-        for &k in &all_in {
-            if !real(k) {
-                sets.push(Err(k));
-                continue;
-            }
-            match sets.last_mut() {
-                Some(Ok(r)) => r.end += 1,
-                _ => sets.push(Ok(n_real..n_real + 1)),
-            }
-            n_real += 1;
-        }
-        let links_in: Vec<usize> = all_in.into_iter().filter(|&k| real(k)).collect();
-        let mut reads: Vec<(usize, Vec<u32>)> = Vec::new();
-        let mut slots = Vec::new();
-        for &k in &links_in {
-            let from = links[k].from;
-            let g = match reads.iter().position(|r| r.0 == from.slave) {
-                Some(g) => g,
-                None => {
-                    reads.push((from.slave, Vec::new()));
-                    reads.len() - 1
-                }
-            };
-            slots.push((g, reads[g].1.len()));
-            reads[g].1.push(from.vr);
-        }
-        let buffers = reads.iter().map(|r| vec![0.0; r.1.len()]).collect();
-        let write_vrs = links_in.iter().map(|&k| links[k].to.vr).collect();
-        let values = vec![0.0; links_in.len()];
-        Some(InputPlan { reads, write_vrs, links_in, sets, slots, buffers, values, slave: i })
-    }
-
-    fn set_inputs(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
-        for ((src, vrs), buf) in self.reads.iter().zip(self.buffers.iter_mut()) {
-            slaves[*src].get_real(vrs, buf)?;
-        }
-        for ((&k, &(g, j)), x) in self.links_in.iter().zip(&self.slots).zip(self.values.iter_mut()) {
-            let l = &mut links[k];
-            let v = l.passed(self.buffers[g][j], system, slaves)?;
-            *x = if extrapolate && !stepped[l.from.slave] {
-                l.remember(v);
-                l.extrapolated(v)
-            } else {
-                v
-            };
-            l.last = Some(*x);
-        }
-        for set in &self.sets {
-            let k = match set {
-                Ok(r) => {
-                    let (vrs, values) = (self.write_vrs.get(r.clone()).unwrap_or_default(), self.values.get(r.clone()).unwrap_or_default());
-                    slaves[self.slave].set_real(vrs, values)?;
-                    continue;
-                }
-                Err(k) => *k,
-            };
-            let l = &mut links[k];
-            let v = l.passed(read(slaves, l.from)?, system, slaves)?;
-            let x = if extrapolate && !stepped[l.from.slave] {
-                l.remember(v);
-                l.extrapolated(v)
-            } else {
-                v
-            };
-            write(slaves, l.to, x)?;
-            l.last = Some(x);
-        }
-        Ok(())
-    }
 }
 
 /// Relative change below which a connected value counts as settled.

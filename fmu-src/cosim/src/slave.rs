@@ -398,6 +398,36 @@ impl<'f> Slave<'f> {
         self.check(name, s).map(drop)
     }
 
+    /// Integers (FMI 2.0 Integer or Enumeration, FMI 3.0 Int32), or with `boolean` Booleans
+    /// (as 0 or 1), of several variables: in FMI 2.0 one call for all of them, the values of
+    /// [`Slave::get_integer`] and [`Slave::get_boolean`] for each. (FMI 3.0's Booleans are
+    /// C bools: read one by one.)
+    #[inline]
+    pub fn get_discrete(&mut self, boolean: bool, vrs: &[u32], out: &mut [i32]) -> Result<(), Error> {
+        if vrs.len() != out.len() {
+            return Err(self.lengths_differ("get_discrete"));
+        }
+        let (name, s) = match (&self.fmu.api, boolean) {
+            // SAFETY: arrays of vrs.len() elements (an fmi2Integer and an fmi2Boolean are C ints).
+            (Binding::Fmi2(api), false) => ("fmi2GetInteger", self.call("fmi2GetInteger", self.time, || unsafe { (api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) })),
+            (Binding::Fmi2(api), true) => ("fmi2GetBoolean", self.call("fmi2GetBoolean", self.time, || unsafe { (api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) })),
+            // SAFETY: arrays of vrs.len() elements.
+            (Binding::Fmi3(api), false) => ("fmi3GetInt32", self.call("fmi3GetInt32", self.time, || unsafe { (api.get_int32)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len()) })),
+            (Binding::Fmi3(_), true) => {
+                for (&vr, v) in vrs.iter().zip(out.iter_mut()) {
+                    *v = i32::from(self.get_boolean(vr)?);
+                }
+                return Ok(());
+            }
+        };
+        self.check(name, s)?;
+        if boolean {
+            // (an fmi2Boolean other than 0 is true, as get_boolean reads it)
+            out.iter_mut().for_each(|v| *v = i32::from(*v != 0));
+        }
+        Ok(())
+    }
+
     /// An Integer (FMI 2.0) or Int32 (FMI 3.0).
     #[inline]
     pub fn get_integer(&mut self, vr: u32) -> Result<i32, Error> {
