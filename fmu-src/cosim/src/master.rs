@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 mod plan;
-use plan::{InputPlan, Reads};
+use plan::{InputPlan, Reads, Writes};
 
 /// How the components are stepped within one communication step. The default is
 /// [`Ordering::GaussSeidel`] (the `hev` command's).
@@ -740,6 +740,7 @@ fn run_inner(
     let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (into.get(i).cloned().unwrap_or_default(), Some(i))).collect();
     let mut gs_reads = Reads::new(ex.links, &slaves, &sequence, &planned);
     let mut jacobi_reads = Reads::new(ex.links, &slaves, &[((0..ex.links.len()).collect(), None)], &vec![true; ex.links.len()]);
+    let jacobi_writes = Writes::new(ex.links);
     let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
     for (k, l) in ex.text_links.iter().enumerate() {
         if let Some(v) = text_into.get_mut(l.to.slave) {
@@ -799,7 +800,7 @@ fn run_inner(
         match opts.ordering {
             Ordering::Jacobi | Ordering::JacobiIterated => {
                 if opts.ordering == Ordering::Jacobi {
-                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut jacobi_reads, &mut sampled, &mut sampled_text, opts.extrapolate)?;
+                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut jacobi_reads, &jacobi_writes, &mut sampled, &mut sampled_text, opts.extrapolate)?;
                 } else {
                     ex.iterated(&mut slaves, k == 0, opts.extrapolate)?;
                 }
@@ -905,6 +906,7 @@ fn one_pass(
     links: &mut [Link],
     text_links: &mut [TextLink],
     reads: &mut Reads,
+    writes: &Writes,
     sampled: &mut [f64],
     sampled_text: &mut [String],
     extrapolate: bool,
@@ -917,16 +919,14 @@ fn one_pass(
     for (l, v) in text_links.iter().zip(sampled_text.iter_mut()) {
         *v = slaves[l.from.slave].get_string(l.from.vr)?;
     }
-    for (l, &v) in links.iter_mut().zip(sampled.iter()) {
-        let x = if extrapolate && !l.feedthrough {
-            l.remember(v);
-            l.extrapolated(v)
-        } else {
-            v
-        };
-        write(slaves, l.to, x)?;
-        l.last = Some(x);
+    for (l, v) in links.iter_mut().zip(sampled.iter_mut()) {
+        if extrapolate && !l.feedthrough {
+            l.remember(*v);
+            *v = l.extrapolated(*v);
+        }
+        l.last = Some(*v);
     }
+    writes.set(slaves, links, sampled)?;
     for (l, v) in text_links.iter_mut().zip(sampled_text.iter()) {
         slaves[l.to.slave].set_string(l.to.vr, v)?;
         l.last = Some(v.clone());

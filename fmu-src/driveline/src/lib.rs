@@ -185,16 +185,20 @@ impl Model for DrivelineFmu {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
         fmi_glue::bounded_step(t, h, hev_physics::driveline::SUBSTEP_MAX)?;
         self.outputs = None;
-        let mut next = self.driveline.clone();
-        let mut rep = next.step(&self.inputs, h);
+        // A step that fails leaves the model as it was: a step changes only the state and the
+        // energies (not the parameters nor the held inputs), so those two are kept to undo it,
+        // not the whole model.
+        let (state, energies) = (self.driveline.s.clone(), self.driveline.e.clone());
+        let mut rep = self.driveline.step(&self.inputs, h);
         rep.clutch_loss += self.pending.clutch_loss;
         rep.engaged |= self.pending.engaged;
         rep.disengaged |= self.pending.disengaged;
         rep.ice_locked |= self.pending.ice_locked;
         rep.ice_broke_away |= self.pending.ice_broke_away;
-        let o = next.outputs(&self.inputs);
+        let o = self.driveline.outputs(&self.inputs);
         let finite = [o.omega_ice, o.omega_em, o.omega_gen, o.omega_wheel, o.omega_final, o.shaft_twist, o.distance];
         if finite.iter().any(|x| !x.is_finite()) {
+            (self.driveline.s, self.driveline.e) = (state, energies);
             return Err(ModelError::Error(format!("t = {t} s: the driveline state is no longer finite")));
         }
         if rep.engaged {
@@ -218,7 +222,6 @@ impl Model for DrivelineFmu {
         }
         self.was_standstill = o.standstill;
         self.pending = TransitionReport::default();
-        self.driveline = next;
         self.outputs = Some(o);
         Ok(())
     }
@@ -442,6 +445,26 @@ mod tests {
     fn physics_defaults_are_the_start_values() {
         let m = fmi_glue::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
         assert_eq!(m.driveline.p, hev_physics::driveline::DrivelineParameters::default());
+    }
+
+    /// A step whose state is no longer finite fails and leaves the whole driveline as it was
+    /// before it (parameters, state, energies, held inputs), as it was when the step ran on a
+    /// copy of the model: only the state and the energies are kept to undo it now.
+    #[test]
+    fn a_failed_step_leaves_the_driveline_as_it_was() {
+        let mut m = fmi_glue::conformance::with_start_values::<DrivelineFmu>(None).unwrap();
+        m.initialize(0.0, &mut NullLog).unwrap();
+        for k in 0..200 {
+            assert!(m.set_real(vr::T_em, 50.0));
+            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut NullLog).unwrap();
+        }
+        assert!(m.set_real(vr::T_em, 1e308));
+        assert!(m.set_real(vr::T_ice, 1e308));
+        let before = m.driveline.clone();
+        assert!(before.s.omega_wheel > 0.0, "the car moves before the failed step");
+        let e = m.do_step(0.2, 1e-3, &mut NullLog).unwrap_err();
+        assert!(matches!(&e, ModelError::Error(s) if s.contains("no longer finite")), "{e:?}");
+        assert_eq!(m.driveline, before);
     }
 
     /// A step of 1e4 to 1e9 s is refused at once with fmi2Discard, the instance unchanged.

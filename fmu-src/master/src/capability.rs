@@ -50,6 +50,9 @@ pub struct Capability {
     plant: Plant,
     /// What the battery gives at its discharge limit [W].
     battery_w: f64,
+    /// The engine's largest full-throttle torque over its running range, at most the clutch's
+    /// capacity (what a slipping clutch passes) \[N m\]: the same at every speed, found once.
+    engine_t_max: f64,
 }
 
 impl Capability {
@@ -59,7 +62,13 @@ impl Capability {
         let battery = Battery::new(plant.battery.clone(), ocv)?;
         let i = plant.battery.i_discharge_max;
         let battery_w = if cfg.topology.has_battery() { (battery.ocv() - battery.resistance(i) * i) * i } else { 0.0 };
-        Ok(Capability { topology: cfg.topology, plant, battery_w: battery_w.max(0.0) })
+        let e: &EngineParameters = &plant.engine;
+        let (lo, hi) = (e.omega_min, engine_speed_max());
+        let engine_t_max = (0..=100)
+            .map(|k| steady_state(e, lo + (hi - lo) * f64::from(k) / 100.0, 1.0).torque)
+            .fold(0.0, f64::max)
+            .min(plant.driveline.t_clutch_max);
+        Ok(Capability { topology: cfg.topology, plant, battery_w: battery_w.max(0.0), engine_t_max })
     }
 
     /// The least force the cycle asks at the wheels at speed `v` [m/s] with acceleration `a`
@@ -76,11 +85,7 @@ impl Capability {
         let e: &EngineParameters = &self.plant.engine;
         let omega_wheel = v / self.plant.driveline.r_wheel;
         let (lo, hi) = (e.omega_min, engine_speed_max());
-        // The largest full-throttle torque over the running range (for a slipping clutch).
-        let t_max = (0..=100)
-            .map(|k| steady_state(e, lo + (hi - lo) * f64::from(k) / 100.0, 1.0).torque)
-            .fold(0.0, f64::max)
-            .min(self.plant.driveline.t_clutch_max);
+        let t_max = self.engine_t_max;
         ratios
             .iter()
             .map(|&g| {
@@ -143,17 +148,20 @@ impl Capability {
 
     /// The segments of the cycle `points` (time \[s\], speed [m/s]) beyond the car.
     pub fn shortfalls(&self, points: &[(f64, f64)]) -> Vec<Shortfall> {
+        // (once per point: a point ends one segment and starts the next)
+        let available: Vec<f64> = points.iter().map(|p| self.available_w(p.1)).collect();
         points
             .windows(2)
-            .filter_map(|w| {
+            .zip(available.windows(2))
+            .filter_map(|(w, available)| {
                 let ((t0, v0), (t1, v1)) = (w[0], w[1]);
                 if t1 <= t0 {
                     return None;
                 }
                 let a = (v1 - v0) / (t1 - t0);
-                [v0, v1]
+                [(v0, available[0]), (v1, available[1])]
                     .into_iter()
-                    .map(|v| (self.demand_force(v, a) * v, self.available_w(v)))
+                    .map(|(v, available_w)| (self.demand_force(v, a) * v, available_w))
                     .filter(|(demand, available)| demand > available)
                     .max_by(|x, y| (x.0 - x.1).total_cmp(&(y.0 - y.1)))
                     .map(|(demand_w, available_w)| Shortfall { t0, t1, demand_w, available_w })

@@ -223,3 +223,43 @@ impl InputPlan {
         Ok(())
     }
 }
+
+/// The sets of a Jacobi pass, in the links' order: one `fmi2SetReal` for each run of
+/// consecutive Real links into the same instance, every other link alone. The same calls in
+/// effect as link by link: the same values set in the same order.
+pub(super) struct Writes {
+    /// `Ok((instance, links a..b, their destinations' value references))`, or `Err(k)`: link
+    /// `k` alone.
+    runs: Vec<Result<(usize, Range<usize>, Vec<u32>), usize>>,
+}
+
+impl Writes {
+    pub(super) fn new(links: &[Link]) -> Writes {
+        let mut runs: Vec<Result<(usize, Range<usize>, Vec<u32>), usize>> = Vec::new();
+        for (k, l) in links.iter().enumerate() {
+            if !(l.from.kind == ValueType::Float64 && l.to.kind == ValueType::Float64) {
+                runs.push(Err(k));
+                continue;
+            }
+            match runs.last_mut() {
+                Some(Ok((slave, r, vrs))) if *slave == l.to.slave && r.end == k => {
+                    r.end += 1;
+                    vrs.push(l.to.vr);
+                }
+                _ => runs.push(Ok((l.to.slave, k..k + 1, vec![l.to.vr]))),
+            }
+        }
+        Writes { runs }
+    }
+
+    /// Sets every link's destination to `held[k]`.
+    pub(super) fn set(&self, slaves: &mut [Slave], links: &[Link], held: &[f64]) -> Result<(), Error> {
+        for run in &self.runs {
+            match run {
+                Ok((slave, r, vrs)) => slaves[*slave].set_real(vrs, held.get(r.clone()).unwrap_or_default())?,
+                Err(k) => write(slaves, links[*k].to, held.get(*k).copied().unwrap_or(f64::NAN))?,
+            }
+        }
+        Ok(())
+    }
+}

@@ -23,6 +23,13 @@ pub fn forgetful_probe() -> PathBuf {
     FMU.get_or_init(|| build_probe("forgetful", &["-DPROBE_FORGETS_EARLY_VALUES"])).clone()
 }
 
+/// Probe.fmu compiled with -DPROBE_COUNTS_GETS: its output `steps` counts the fmi2GetReal calls
+/// made on the instance (see probe.c).
+pub fn counting_probe() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| build_probe("counting", &["-DPROBE_COUNTS_GETS"])).clone()
+}
+
 fn build_probe(tag: &str, defines: &[&str]) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -17,7 +17,9 @@
  * Compiled with -DPROBE_FORGETS_EARLY_VALUES, fmi2SetupExperiment resets every value to its start
  * value, as a real FMU does (20-sim's, in libcosim's demo.ssp): a value set before it is lost. The
  * standard allows setting values then (FMI 2.0, 4.2.4: from instantiated on); fmpy and libcosim
- * set them after fmi2SetupExperiment, and so must a master that loses nothing with such FMUs. */
+ * set them after fmi2SetupExperiment, and so must a master that loses nothing with such FMUs.
+ * Compiled with -DPROBE_COUNTS_GETS, the output steps counts the fmi2GetReal calls made on the
+ * instance instead of its steps (a master's calls per step counted where they arrive). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,7 +55,7 @@ typedef struct {
     fmi2CallbackFunctions cb;
     char name[128];
     double x, gain, stop_at, time, x_d, ix, ix_d;
-    int count, i_in, mode, steps;
+    int count, i_in, mode, steps, gets;
     int flag, b_in, partial;
     char label[256], s_in[256], s_out[520];
     int terminated;
@@ -113,6 +115,7 @@ API fmi2Status fmi2Reset(fmi2Component c) {
 
 API fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     Probe *p = c;
+    p->gets++;
     for (size_t i = 0; i < n; i++) switch (vr[i]) {
         case VR_X: v[i] = p->x; break;
         case VR_Y: v[i] = p->gain * p->x + p->time; break;
@@ -145,7 +148,11 @@ API fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], si
         case VR_I_OUT: v[i] = p->count + p->i_in; break;
         case VR_MODE: v[i] = p->mode; break;
         case VR_E_OUT: v[i] = p->mode; break;
+#ifdef PROBE_COUNTS_GETS
+        case VR_STEPS: v[i] = p->gets; break;
+#else
         case VR_STEPS: v[i] = p->steps; break;
+#endif
         default: return fail(p, "fmi2GetInteger: unknown value reference");
     }
     return 0;

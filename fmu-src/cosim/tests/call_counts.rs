@@ -1,0 +1,59 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+//! The FMI calls a communication step makes, counted where they arrive (Probe.fmu compiled to
+//! count its fmi2GetReal calls).
+
+mod common;
+
+use common::counting_probe;
+use cosim::master::{self, Loaded, Options, Ordering, Recorder};
+use cosim::ssp::{Component, Connection, System};
+
+/// Keeps the last row.
+#[derive(Default)]
+struct Last(Vec<f64>);
+
+impl Recorder for Last {
+    fn header(&mut self, _: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn row(&mut self, _: f64, v: &[f64]) -> std::io::Result<()> {
+        self.0 = v.to_vec();
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The fmi2GetReal calls made on `a` in a run of `steps` steps of 0.1 s (rows at the start and
+/// the end only), the system `a.y -> b.x`, `a.y -> c.x`, `a.ix -> c.x_d`.
+fn gets_on_a(ordering: Ordering, steps: u32) -> f64 {
+    let comp = |name: &str| Component { name: name.into(), source: "resources/Probe.fmu".into(), parameters: vec![] };
+    let sys = System {
+        name: "fan-out".into(),
+        components: vec![comp("a"), comp("b"), comp("c")],
+        connections: vec![Connection::new("a", "y", "b", "x"), Connection::new("a", "y", "c", "x"), Connection::new("a", "ix", "c", "x_d")],
+        start_time: 0.0,
+        stop_time: None,
+        ..System::default()
+    };
+    let loaded = Loaded::open(&vec![counting_probe(); 3]).unwrap();
+    let stop = 0.1 * f64::from(steps);
+    let opts = Options { start: 0.0, stop, step: 0.1, ordering, output_every: u64::from(steps), record: vec!["a.steps".into()], extrapolate: false };
+    let mut rec = Last::default();
+    master::run_quiet(&sys, &loaded, &opts, &mut rec).unwrap();
+    rec.0[0]
+}
+
+/// Every value an instance gives between two of its steps is read in one call: `a`'s outputs
+/// feed three inputs of two instances, and each step reads them with one fmi2GetReal, with
+/// Gauss-Seidel (`b` and `c` step after `a`, which does not change in between; two calls when
+/// each instance read its own inputs) and with Jacobi (every output read before any input is
+/// set; three calls when the values were read link by link).
+#[test]
+fn each_source_is_read_once_per_step() {
+    for ordering in [Ordering::GaussSeidel, Ordering::Jacobi] {
+        let per_step = (gets_on_a(ordering, 20) - gets_on_a(ordering, 10)) / 10.0;
+        assert_eq!(per_step, 1.0, "{ordering:?}");
+    }
+}
