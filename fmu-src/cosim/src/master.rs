@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 mod plan;
-use plan::{InputPlan, Reads, Writes};
+use plan::{InputPlan, Pass, Reads, Writes};
 
 /// How the components are stepped within one communication step. The default is
 /// [`Ordering::GaussSeidel`] (the `hev` command's).
@@ -739,8 +739,11 @@ fn run_inner(
     }
     let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (into.get(i).cloned().unwrap_or_default(), Some(i))).collect();
     let mut gs_reads = Reads::new(ex.links, &slaves, &sequence, &planned);
-    let mut jacobi_reads = Reads::new(ex.links, &slaves, &[((0..ex.links.len()).collect(), None)], &vec![true; ex.links.len()]);
-    let jacobi_writes = Writes::new(ex.links);
+    let mut jacobi = Pass {
+        reads: Reads::new(ex.links, &slaves, &[((0..ex.links.len()).collect(), None)], &vec![true; ex.links.len()]),
+        writes: Writes::new(ex.links),
+        held: vec![0.0; ex.links.len()],
+    };
     let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
     for (k, l) in ex.text_links.iter().enumerate() {
         if let Some(v) = text_into.get_mut(l.to.slave) {
@@ -748,7 +751,7 @@ fn run_inner(
         }
     }
     let mut stepped = vec![false; slaves.len()];
-    let (mut sampled, mut sampled_text) = (vec![0.0; ex.links.len()], vec![String::new(); ex.text_links.len()]);
+    let mut sampled_text = vec![String::new(); ex.text_links.len()];
     let names = opts.record.clone();
     recorder.header(&names).map_err(|e| usage(system, format!("writing results: {e}")))?;
     let mut values = vec![0.0; recorded.len()];
@@ -800,7 +803,7 @@ fn run_inner(
         match opts.ordering {
             Ordering::Jacobi | Ordering::JacobiIterated => {
                 if opts.ordering == Ordering::Jacobi {
-                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut jacobi_reads, &jacobi_writes, &mut sampled, &mut sampled_text, opts.extrapolate)?;
+                    one_pass(system, &mut slaves, ex.links, ex.text_links, &mut jacobi, &mut sampled_text, opts.extrapolate)?;
                 } else {
                     ex.iterated(&mut slaves, k == 0, opts.extrapolate)?;
                 }
@@ -897,7 +900,7 @@ fn run_inner(
     Ok(RunStats { steps: n_steps, end_time: opts.start + n_steps as f64 * opts.step, ended_early: None })
 }
 
-/// One Jacobi pass at a communication point: every link's source read first (`sampled`, the
+/// One Jacobi pass at a communication point: every link's source read first (`pass.held`, the
 /// outputs at t with the inputs of the previous step), then every destination set, so that no
 /// value read depends on the order of the connections or on a value set in this pass.
 fn one_pass(
@@ -905,12 +908,11 @@ fn one_pass(
     slaves: &mut [Slave],
     links: &mut [Link],
     text_links: &mut [TextLink],
-    reads: &mut Reads,
-    writes: &Writes,
-    sampled: &mut [f64],
+    pass: &mut Pass,
     sampled_text: &mut [String],
     extrapolate: bool,
 ) -> Result<(), Error> {
+    let Pass { reads, writes, held: sampled } = pass;
     reads.fetch(0, slaves)?;
     for (k, v) in sampled.iter_mut().enumerate().take(links.len()) {
         let x = reads.value(k, links, slaves)?;

@@ -132,12 +132,6 @@ impl Reads {
             None => read(slaves, links[k].from),
         }
     }
-
-    /// The get calls a step makes.
-    #[cfg(test)]
-    pub(super) fn calls(&self) -> usize {
-        self.fetches.len()
-    }
 }
 
 /// The inputs of one component in a Gauss-Seidel step: one `fmi2SetReal` for all its Real
@@ -228,25 +222,30 @@ impl InputPlan {
 /// consecutive Real links into the same instance, every other link alone. The same calls in
 /// effect as link by link: the same values set in the same order.
 pub(super) struct Writes {
-    /// `Ok((instance, links a..b, their destinations' value references))`, or `Err(k)`: link
-    /// `k` alone.
-    runs: Vec<Result<(usize, Range<usize>, Vec<u32>), usize>>,
+    runs: Vec<Run>,
+}
+
+enum Run {
+    /// Links `links` into `slave`, their destinations' value references `vrs`.
+    Reals { slave: usize, links: Range<usize>, vrs: Vec<u32> },
+    /// A link alone.
+    Alone(usize),
 }
 
 impl Writes {
     pub(super) fn new(links: &[Link]) -> Writes {
-        let mut runs: Vec<Result<(usize, Range<usize>, Vec<u32>), usize>> = Vec::new();
+        let mut runs: Vec<Run> = Vec::new();
         for (k, l) in links.iter().enumerate() {
             if !(l.from.kind == ValueType::Float64 && l.to.kind == ValueType::Float64) {
-                runs.push(Err(k));
+                runs.push(Run::Alone(k));
                 continue;
             }
             match runs.last_mut() {
-                Some(Ok((slave, r, vrs))) if *slave == l.to.slave && r.end == k => {
-                    r.end += 1;
+                Some(Run::Reals { slave, links, vrs }) if *slave == l.to.slave && links.end == k => {
+                    links.end += 1;
                     vrs.push(l.to.vr);
                 }
-                _ => runs.push(Ok((l.to.slave, k..k + 1, vec![l.to.vr]))),
+                _ => runs.push(Run::Reals { slave: l.to.slave, links: k..k + 1, vrs: vec![l.to.vr] }),
             }
         }
         Writes { runs }
@@ -256,10 +255,17 @@ impl Writes {
     pub(super) fn set(&self, slaves: &mut [Slave], links: &[Link], held: &[f64]) -> Result<(), Error> {
         for run in &self.runs {
             match run {
-                Ok((slave, r, vrs)) => slaves[*slave].set_real(vrs, held.get(r.clone()).unwrap_or_default())?,
-                Err(k) => write(slaves, links[*k].to, held.get(*k).copied().unwrap_or(f64::NAN))?,
+                Run::Reals { slave, links, vrs } => slaves[*slave].set_real(vrs, held.get(links.clone()).unwrap_or_default())?,
+                Run::Alone(k) => write(slaves, links[*k].to, held.get(*k).copied().unwrap_or(f64::NAN))?,
             }
         }
         Ok(())
     }
+}
+
+/// A Jacobi pass's calls, planned once, and the values it passes (one per link).
+pub(super) struct Pass {
+    pub(super) reads: Reads,
+    pub(super) writes: Writes,
+    pub(super) held: Vec<f64>,
 }
