@@ -146,7 +146,8 @@ def main():
         hev, fmus = a.hev, a.fmu_dir
         sim = lambda ordering: [hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--ordering",
                                 ordering, "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / f"sim_{ordering}")]
-        ref = [hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--fmu-dir", fmus]
+        # (both record every 0.1 s, their default output interval, into results.csv)
+        ref = [hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--fmu-dir", fmus, "--out", str(tmp / "ref")]
         ts = {"gauss-seidel": [], "jacobi": [], "reference": []}
         for _ in range(a.pairs):
             ts["gauss-seidel"].append(timed(sim("gauss-seidel")))
@@ -165,7 +166,7 @@ def main():
         stop = str(a.callgrind)
         hev, fmus = a.hev, a.fmu_dir
         ir_ref = callgrind([hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--stop", stop,
-                            "--fmu-dir", fmus], tmp, "reference")
+                            "--fmu-dir", fmus, "--out", str(tmp / "cg_ref")], tmp, "reference")
         print(f"callgrind, first {stop} s of NEDC, 1 ms: hev reference {ir_ref:,} instructions")
         for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.3)):
             ir = callgrind([hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--stop", stop,
