@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Controller"
-  guid="{4e9733ae-e23f-714b-dd88-3a9a9dbdd49a}"
+  guid="{3a223e3c-4f63-f591-4222-b353d7214b81}"
   description="Vehicle controller of the thesis: driver PI (2.3.1, eqs. 2.1-2.3) on a drive cycle, the CVT ratio from the engine optimal operating line (2.3.7), the control strategies of chapter 3 (conventional 3.2, parallel excluding 3.3.1 and mixed 3.3.2, series one-point 3.4) and the drive-shaft oscillation regulation of 3.5.2 (eq. 3.2). A sampled controller: no direct feedthrough"
   author="hev-fmu developers"
   version="0.1.0"
@@ -407,6 +407,9 @@
     <!-- 113 --><ScalarVariable name="G_gear_5" valueReference="74" causality="parameter" variability="fixed"
       description="Conventional car: gear 5's ratio, the Driveline G_gear_5. 0.837: Driveline default">
       <Real start="0.837" min="0.1" max="20"/></ScalarVariable>
+    <!-- 114 --><ScalarVariable name="cvt_stepped" valueReference="75" causality="parameter" variability="fixed"
+      description="Parallel car: the CVT's rule. false: the ratio that puts the ICE at the optimal operating line's speed for the filtered power (2.3.7, &quot;choose a gear ratio that lets it work at its optimal operating point&quot;); true: the step gearbox's schedule followed softly, the ratio linear in the speed between the gears G_gear_1..5 at the middles of their bands of v_shift_12..45, never below the idle speed (Fig. 3.10: &quot;the CVT follows the behaviour of the step transmission quite well, but changes more softly&quot;)">
+      <Boolean start="false"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>

@@ -326,6 +326,7 @@ impl Model for ControllerFmu {
         let o = self.out();
         Some(match r {
             vr::shaft_damping => self.p.shaft_damping,
+            vr::cvt_stepped => self.p.cvt_stepped,
             vr::signal_overlap => self.p.signal_overlap,
             vr::zero_torque_switch => self.p.zero_torque_switch,
             vr::engine_on => o.engine_on,
@@ -342,6 +343,7 @@ impl Model for ControllerFmu {
     fn set_boolean(&mut self, r: u32, x: bool) -> bool {
         match r {
             vr::shaft_damping => self.p.shaft_damping = x,
+            vr::cvt_stepped => self.p.cvt_stepped = x,
             vr::signal_overlap => self.p.signal_overlap = x,
             vr::zero_torque_switch => self.p.zero_torque_switch = x,
             _ => return false,

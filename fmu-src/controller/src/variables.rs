@@ -438,6 +438,13 @@ fmi_glue::model! {
     G_gear_4: Real::parameter(1.061).range(0.1, 20.0);
     /// Conventional car: gear 5's ratio, the Driveline G_gear_5. 0.837: Driveline default
     G_gear_5: Real::parameter(0.837).range(0.1, 20.0);
+    /// Parallel car: the CVT's rule. false: the ratio that puts the ICE at the optimal operating
+    /// line's speed for the filtered power (2.3.7, "choose a gear ratio that lets it work at its
+    /// optimal operating point"); true: the step gearbox's schedule followed softly, the ratio
+    /// linear in the speed between the gears G_gear_1..5 at the middles of their bands of
+    /// v_shift_12..45, never below the idle speed (Fig. 3.10: "the CVT follows the behaviour of
+    /// the step transmission quite well, but changes more softly")
+    cvt_stepped: Boolean::parameter(false);
 }
 
 #[cfg(test)]

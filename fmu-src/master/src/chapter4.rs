@@ -895,6 +895,8 @@ mod tests {
             step_s: 1e-3,
             interrupted: None,
             beyond: crate::capability::Beyond::NotAvailable,
+            preset: crate::vehicle::Preset::Sized,
+            overridden: Vec::new(),
         }
     }
 

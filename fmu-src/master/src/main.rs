@@ -11,7 +11,7 @@ use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering};
 use hev_master::{default_fmu_dir, reproduce};
 use cosim::ssp;
 use hev_master::study::{self, SimOptions};
-use hev_master::vehicle::{Machines, Topology, VehicleConfig, parse_override};
+use hev_master::vehicle::{Machines, Preset, Topology, VehicleConfig, parse_override};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -62,16 +62,34 @@ struct VehicleArgs {
     /// A shipped cycle (NEDC, US06, UDDS, FTP75, HWFET, WLTC3b) or a time_s,speed_kmh CSV file.
     #[arg(long, default_value = "NEDC")]
     cycle: String,
-    /// The hybrids' electric machines: sized (from public data, the default) or thesis (the
-    /// thesis's Appendix A machine).
+    /// The hybrids' electric machines: sized (from public data) or thesis (the thesis's
+    /// Appendix A machine); default: the preset's. Given, it overrides the preset's (the
+    /// summary says so).
+    #[arg(long)]
+    machines: Option<Machines>,
+    #[command(flatten)]
+    preset: PresetArg,
+}
+
+/// The configuration the vehicles start from (shared by `simulate`, `reference`, `export-ssp`
+/// and `reproduce`).
+#[derive(clap::Args, Clone)]
+struct PresetArg {
+    /// sized (the project's: sized machines, the Driveline's road load, the CVT on the optimal
+    /// operating line; the default) or thesis (Appendix A's machine, the battery's 80 A / 50 A,
+    /// the CVT following the step gearbox as the thesis's Fig. 3.10 shows it, C_rr 0.012
+    /// calibrated on the conventional car: docs/thesis.md). An explicit --machines or --set
+    /// overrides a value of the preset, and the summary says so.
     #[arg(long, default_value = "sized")]
-    machines: Machines,
+    preset: Preset,
 }
 
 impl VehicleArgs {
     fn config(&self) -> Result<VehicleConfig, String> {
-        let mut cfg = VehicleConfig::new(self.vehicle);
-        cfg.machines = self.machines;
+        let mut cfg = VehicleConfig::with_preset(self.vehicle, self.preset.preset);
+        if let Some(m) = self.machines {
+            cfg.machines = m;
+        }
         if let Some(s) = &self.strategy {
             cfg.strategy = s.clone();
         }
@@ -144,9 +162,11 @@ enum Command {
         /// (written by its absolute path).
         #[arg(long, default_value = "NEDC")]
         cycle: String,
-        /// The hybrids' electric machines: sized or thesis (Appendix A).
-        #[arg(long, default_value = "sized")]
-        machines: Machines,
+        /// The hybrids' electric machines: sized or thesis (Appendix A); default: the preset's.
+        #[arg(long)]
+        machines: Option<Machines>,
+        #[command(flatten)]
+        preset: PresetArg,
     },
     /// Run any SSP 1.0 system of FMI 2.0 and 3.0 Co-Simulation FMUs, or one FMU alone (its
     /// inputs at their start values, over its DefaultExperiment, as fmpy's simulate_fmu);
@@ -179,7 +199,8 @@ enum Command {
         max_steps: u64,
         /// Parameter overrides, component.parameter=value (repeatable): the parameters the
         /// vehicles set (the machines, the displacement, the series genset's) and the battery's,
-        /// controller.v_em_limit, shaft_damping, mpc_horizon, ecms_s0, ecms_k_p, split_schedule;
+        /// controller.v_em_limit, shaft_damping, cvt_stepped, mpc_horizon, ecms_s0, ecms_k_p,
+        /// split_schedule, driveline.C_rr;
         /// any other is refused by name.
         #[arg(long = "set", value_name = "C.P=V")]
         set: Vec<String>,
@@ -221,6 +242,9 @@ enum Command {
         /// machine's available parallelism.
         #[arg(long, default_value_t = hev_master::parallel::default_jobs())]
         jobs: usize,
+        /// chapter3: the preset of every car (its values; the hybrids run both machine sets).
+        #[command(flatten)]
+        preset: PresetArg,
         #[command(flatten)]
         sim: SimArgs,
     },
@@ -343,13 +367,15 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("results in {}", out.display());
             Ok(())
         }
-        Command::ExportSsp { out, fmu_dir, cycle, machines } => {
+        Command::ExportSsp { out, fmu_dir, cycle, machines, preset } => {
             let cycle = cycle_for_export(&cycle)?;
             hev_master::outdir::ensure_folder(&out, "--out")?;
             for t in Topology::ALL {
-                let mut cfg = VehicleConfig::new(t);
+                let mut cfg = VehicleConfig::with_preset(t, preset.preset);
                 cfg.cycle = cycle.clone();
-                cfg.machines = machines;
+                if let Some(m) = machines {
+                    cfg.machines = m;
+                }
                 let c = study::load_cycle(&fmu_dir, &cycle)?;
                 let mut system = cfg.system();
                 system.stop_time = Some(c.end_time());
@@ -518,12 +544,16 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),
         Command::SweepCase(a) => hev_master::sweep::cli::case(&a),
-        Command::Reproduce { experiment, out, cycles, machines, jobs, sim } => {
+        Command::Reproduce { experiment, out, cycles, machines, jobs, preset, sim } => {
             let machines = machines.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>()?;
+            let preset = preset.preset;
+            if preset != Preset::Sized && experiment != "chapter3" {
+                return Err(format!("--preset {}: only chapter3 takes a preset ({experiment} runs its own configurations)", preset.name()));
+            }
             // A study goes on past a stranded run: its tables say which runs followed the trace.
             let o = SimOptions { allow_trace_miss: true, ..sim.options() };
             match experiment.as_str() {
-                "chapter3" => reproduce::chapter3(&o, &out, &mut |label, f| run_with_bar(label, f)),
+                "chapter3" => reproduce::chapter3(&o, preset, &out, &mut |label, f| run_with_bar(label, f)),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "convergence" => reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "chapter4" => cycles

@@ -112,6 +112,7 @@ impl Plant {
             },
             ("controller", _, Value::Boolean(b)) => match name {
                 "shaft_damping" => self.controller.shaft_damping = *b,
+                "cvt_stepped" => self.controller.cvt_stepped = *b,
                 _ => return unknown(),
             },
             ("controller", Some(x), _) => {
@@ -154,6 +155,7 @@ impl Plant {
                     "I_gen" => d.i_gen = x,
                     "T_clutch_max" => d.t_clutch_max = x,
                     "omega_ice_init" => d.omega_ice_init = x,
+                    "C_rr" => d.c_rr = x,
                     _ => return unknown(),
                 }
             }

@@ -8,7 +8,7 @@
 
 use cosim::ssp::Value;
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
-use crate::vehicle::{Machines, Topology, VehicleConfig};
+use crate::vehicle::{Machines, Preset, Topology, VehicleConfig};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -59,7 +59,8 @@ pub struct Chapter3Row {
     pub corrected_by_start: Option<[f64; 3]>,
 }
 
-pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
+/// With `preset`'s values for every car (its machine set is one of the two the hybrids run).
+pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
     let mut rows = Vec::new();
     let mut csv = format!("{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km\n", Summary::csv_header());
@@ -69,7 +70,7 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
     });
     for (topology, strategy, machines, cycle, thesis) in cases {
         {
-            let mut cfg = VehicleConfig::new(topology);
+            let mut cfg = VehicleConfig::with_preset(topology, preset);
             cfg.strategy = strategy.into();
             cfg.cycle = cycle.into();
             if let Some(m) = machines {

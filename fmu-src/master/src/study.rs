@@ -5,7 +5,7 @@
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, CATCH_UP_MARGIN};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
-use crate::vehicle::{Topology, VehicleConfig};
+use crate::vehicle::{Preset, Topology, VehicleConfig};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
 use std::io::Read;
@@ -147,6 +147,10 @@ pub struct Summary {
     /// The seconds of the cycle beyond the car ([`crate::capability`]) and the speed error
     /// outside them.
     pub beyond: Beyond,
+    /// The vehicle's preset, and what of it an explicit option replaced
+    /// ([`VehicleConfig::overridden`]).
+    pub preset: Preset,
+    pub overridden: Vec<String>,
 }
 
 /// The largest communication step the vehicles are validated at \[s\]: their
@@ -295,6 +299,11 @@ impl Summary {
         let _ = writeln!(s, "vehicle            {}", self.vehicle);
         let _ = writeln!(s, "strategy           {}", self.strategy);
         let _ = writeln!(s, "cycle              {}", self.cycle);
+        if self.overridden.is_empty() {
+            let _ = writeln!(s, "preset             {}", self.preset.name());
+        } else {
+            let _ = writeln!(s, "preset             {} (overridden by explicit options: {})", self.preset.name(), self.overridden.join(", "));
+        }
         let _ = writeln!(
             s,
             "simulated          0 to {:.1} s{}",
@@ -403,6 +412,14 @@ impl Summary {
     pub fn csv_row(&self) -> String {
         csv_line(&self.csv_cells())
     }
+}
+
+/// summary.csv: [`Summary::csv_header`]'s columns, then the preset and what of it was
+/// overridden (`;`-separated; sweep.csv and chapter3.csv keep the summary's own columns).
+pub fn summary_csv(s: &Summary) -> String {
+    let mut cells = s.csv_cells();
+    cells.extend([s.preset.name().to_owned(), s.overridden.join(";")]);
+    format!("{},preset,overridden\n{}\n", Summary::csv_header(), csv_line(&cells))
 }
 
 /// One CSV line (no line end) of `cells`, quoted where RFC 4180 needs it.
@@ -514,7 +531,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     summary.step_s = opts.step;
     summary.interrupted = crate::outdir::interrupted().map(crate::outdir::signal_name);
     write_atomic(&out.join("summary.txt"), &summary.text())?;
-    write_atomic(&out.join("summary.csv"), &format!("{}\n{}\n", Summary::csv_header(), summary.csv_row()))?;
+    write_atomic(&out.join("summary.csv"), &summary_csv(&summary))?;
     if opts.plots && summary.interrupted.is_none() {
         plots(cfg, &results, out)?;
     } else {
@@ -718,6 +735,8 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
         stranded_s: watch.stranded_s(),
         step_s: f64::NAN,
         interrupted: None,
+        preset: cfg.preset,
+        overridden: cfg.overridden(),
     })
 }
 
@@ -840,6 +859,8 @@ mod tests {
             step_s: 1e-3,
             interrupted: None,
             beyond: Beyond::NotAvailable,
+            preset: Preset::Sized,
+            overridden: Vec::new(),
         }
     }
 

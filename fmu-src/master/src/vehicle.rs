@@ -119,6 +119,82 @@ impl Machines {
     }
 }
 
+/// The road load's rolling resistance coefficient of the thesis preset: the value that gives the
+/// conventional car alone (2.3 L, step gearbox, NEDC, 1 ms) the thesis's 0.84 l/10 km (3.2),
+/// measured 0.840 (the Driveline's default 0.010 gives 0.818); the top of PARAMETERS.md's range
+/// for a 1700 kg sedan, C_rr 0.009–0.012 (NREL FASTSim vehicle data). Calibrated on no hybrid.
+pub const THESIS_C_RR: f64 = 0.012;
+
+/// A named configuration of the vehicles, parsed once and expanded into the configuration
+/// ([`VehicleConfig::with_preset`]); an explicit machine set or parameter value overrides the
+/// preset's ([`VehicleConfig::overridden`] says which).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preset {
+    /// The project's configuration: the sized machines, the Driveline's road load, the CVT on
+    /// the optimal operating line (2.3.7). The default.
+    Sized,
+    /// The thesis's configuration as far as its data go (docs/thesis.md, "the thesis preset"):
+    /// Appendix A's machine ([`Machines::Thesis`]) behind the battery's 80 A / 50 A, the CVT as
+    /// its Fig. 3.10 shows it (the step gearbox's schedule followed softly: Controller
+    /// `cvt_stepped`; `--set controller.cvt_stepped=false` gives 2.3.7's optimal-line CVT) and
+    /// the rolling resistance [`THESIS_C_RR`] calibrated on the conventional car alone.
+    Thesis,
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "sized" => Ok(Preset::Sized),
+            "thesis" => Ok(Preset::Thesis),
+            _ => Err(format!("unknown preset '{s}' (use sized or thesis)")),
+        }
+    }
+}
+
+impl Preset {
+    pub const ALL: [Preset; 2] = [Preset::Sized, Preset::Thesis];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Sized => "sized",
+            Preset::Thesis => "thesis",
+        }
+    }
+
+    /// The hybrids' machine set of the preset.
+    pub fn machines(self) -> Machines {
+        match self {
+            Preset::Sized => Machines::Sized,
+            Preset::Thesis => Machines::Thesis,
+        }
+    }
+
+    /// The parameter values the preset gives a vehicle, (component, parameter, value), applied
+    /// before the vehicle's overrides. The battery's 80 A / 50 A are the Battery's own defaults
+    /// (thesis 2.3.4), set here so that the preset carries them whatever those become.
+    pub fn values(self, t: Topology) -> Vec<(&'static str, &'static str, Value)> {
+        match self {
+            Preset::Sized => Vec::new(),
+            Preset::Thesis => {
+                let mut v = vec![("driveline", "C_rr", Value::Real(THESIS_C_RR))];
+                if t.has_battery() {
+                    v.push(("battery", "I_discharge_max", Value::Real(THESIS_I_DISCHARGE_MAX)));
+                    v.push(("battery", "I_charge_max", Value::Real(THESIS_I_CHARGE_MAX)));
+                }
+                if t == Topology::Parallel {
+                    v.push(("controller", "cvt_stepped", Value::Boolean(true)));
+                }
+                v
+            }
+        }
+    }
+}
+
+/// The battery's discharge and charge current limits of the thesis (2.3.4) [A].
+pub const THESIS_I_DISCHARGE_MAX: f64 = 80.0;
+pub const THESIS_I_CHARGE_MAX: f64 = 50.0;
+
 /// The ElectricMachine FMU's parameters of a machine.
 pub fn machine_parameters(m: &ElectricMachineParameters) -> Vec<(&'static str, Value)> {
     use Value::Real;
@@ -220,9 +296,11 @@ pub struct VehicleConfig {
     /// A shipped cycle name or a path to a `time_s,speed_kmh` file.
     pub cycle: String,
     pub flexible_shaft: bool,
-    /// The hybrids' electric machines.
+    /// The configuration the vehicle starts from (its values applied before `overrides`).
+    pub preset: Preset,
+    /// The hybrids' electric machines (the preset's unless given).
     pub machines: Machines,
-    /// `(component, parameter, value)`, applied after the defaults.
+    /// `(component, parameter, value)`, applied after the defaults and the preset's values.
     pub overrides: Vec<(String, String, Value)>,
 }
 
@@ -250,9 +328,31 @@ impl VehicleConfig {
             strategy: topology.default_strategy().into(),
             cycle: "NEDC".into(),
             flexible_shaft: false,
+            preset: Preset::Sized,
             machines: Machines::Sized,
             overrides: Vec::new(),
         }
+    }
+
+    /// The vehicle of a preset: its machines (and, in [`VehicleConfig::system`], its values).
+    pub fn with_preset(topology: Topology, preset: Preset) -> Self {
+        VehicleConfig { preset, machines: preset.machines(), ..VehicleConfig::new(topology) }
+    }
+
+    /// What of the preset an explicit option replaces: `machines` when the machine set is not
+    /// the preset's (for a vehicle with machines), and each `component.parameter` of the
+    /// preset's values an override sets.
+    pub fn overridden(&self) -> Vec<String> {
+        let mut o = Vec::new();
+        if self.topology.has_battery() && self.machines != self.preset.machines() {
+            o.push("machines".to_owned());
+        }
+        for (c, n, _) in self.preset.values(self.topology) {
+            if self.overrides.iter().any(|(oc, on, _)| oc == c && on == n) {
+                o.push(format!("{c}.{n}"));
+            }
+        }
+        o
     }
 
     /// The system: components with their parameters, and the connections.
@@ -373,10 +473,11 @@ impl VehicleConfig {
                 conn("generator", "i_batt", "controller", "i_gen"),
             ]);
         }
-        for (component, name, value) in &self.overrides {
-            if let Some(cmp) = components.iter_mut().find(|c| &c.name == component) {
-                cmp.parameters.retain(|(n, _)| n != name);
-                cmp.parameters.push((name.clone(), value.clone()));
+        let preset = self.preset.values(t).into_iter().map(|(c, n, v)| (c.to_owned(), n.to_owned(), v));
+        for (component, name, value) in preset.chain(self.overrides.iter().cloned()) {
+            if let Some(cmp) = components.iter_mut().find(|c| c.name == component) {
+                cmp.parameters.retain(|(n, _)| *n != name);
+                cmp.parameters.push((name, value));
             }
         }
         // The Controller's gear ratios are the Driveline's (the series gear, or a --set

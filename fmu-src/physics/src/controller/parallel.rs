@@ -28,7 +28,7 @@
 //! same level").
 
 use super::coupling::CouplingRequest;
-use super::rules::{U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_torque, em_envelope};
+use super::rules::{U_BATT_CONNECTED, U_BATT_NOMINAL, cvt_ratio, em_duty_for_torque, em_envelope, stepped_cvt_ratio};
 use super::{Commands, Controller, DriverSignals, Launch, Measurements, Mode, STANDSTILL_SPEED, Source, Strategy};
 
 /// The EM propels again once the SOC is this far above `SOC_min_drive` (hysteresis of the
@@ -273,6 +273,8 @@ impl Controller {
         c.omega_ice_request = omega_req;
         c.g_ice = if self.x.launch == Launch::Slipping {
             cvt_ratio(m.omega_ice, m.omega_final, self.p.g_f, self.p.g_ice_min, self.p.g_ice_max)
+        } else if self.p.cvt_stepped {
+            stepped_cvt_ratio(&self.p, m.v_vehicle, m.omega_wheel)
         } else {
             cvt_ratio(omega_req, m.omega_wheel, self.p.g_f, self.p.g_ice_min, self.p.g_ice_max)
         };

@@ -37,6 +37,11 @@ pub struct ControllerParameters {
     pub g_ice_min: f64,
     pub g_ice_max: f64,
     pub tau_cvt: f64,
+    /// The CVT's rule: false, the optimal operating line's speed for the filtered power (2.3.7:
+    /// "choose a gear ratio that lets it work at its optimal operating point"); true, the step
+    /// gearbox's schedule followed softly (the thesis's Fig. 3.10, `rules::stepped_cvt_ratio`).
+    #[serde(default)]
+    pub cvt_stepped: bool,
     /// Final drive ratio (the Driveline's G_f).
     pub g_f: f64,
     /// Fixed EM gear ratio (the Driveline's G_em): the coupled traction EM turns at
@@ -144,6 +149,7 @@ impl Default for ControllerParameters {
             g_ice_min: 0.56,
             g_ice_max: 3.5,
             tau_cvt: 1.0,
+            cvt_stepped: false,
             g_f: DrivelineParameters::default().g_f,
             g_em: default_g_em(),
             v_d: EngineParameters::default().v_d,

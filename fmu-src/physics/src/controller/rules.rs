@@ -1,8 +1,9 @@
-//! Rules shared by the strategies: the CVT ratio from the optimal operating line (2.3.7), the
+//! Rules shared by the strategies: the CVT ratio from the optimal operating line (2.3.7) or
+//! following the step gearbox's schedule (Fig. 3.10), the
 //! EM duty for a battery current (eq. 2.16 with the ElectricMachine's ideal chopper), the EM's
 //! authority from the battery's available currents, and the drive-shaft damping of eq. 3.2.
 
-use super::{Commands, Controller, Measurements};
+use super::{Commands, Controller, ControllerParameters, Measurements};
 
 /// Below this terminal voltage \[V\] the series strategy treats `u_batt` as not connected.
 pub const U_BATT_CONNECTED: f64 = 1.0;
@@ -24,6 +25,36 @@ pub fn em_duty_for_battery_current(e: f64, r: f64, u: f64, i_batt: f64) -> f64 {
 pub fn cvt_ratio(omega_ice_req: f64, omega_wheel: f64, g_f: f64, g_min: f64, g_max: f64) -> f64 {
     let prop = g_f * omega_wheel.max(0.0);
     if prop <= 0.0 { g_max } else { (omega_ice_req / prop).clamp(g_min, g_max) }
+}
+
+/// The CVT ratio that follows the step gearbox's schedule softly (the CVT of the thesis's
+/// Fig. 3.10, which "follows the behaviour of the step transmission quite well, but changes more
+/// softly and often chooses a slightly different gear"): linear in the vehicle speed `v` [m/s]
+/// between the ratios of the gears (`p.gear_ratios`) at the middle of their speed bands of the
+/// shift schedule (upshifts at `p.v_shift`; the fifth gear's band taken as wide as the fourth's),
+/// gear 1 below its middle and gear 5 above its own; never a ratio that would turn the engine
+/// below `p.omega_idle` at the wheel speed `omega_wheel` [rad/s] (a step gearbox's driver shifts
+/// down before the engine lugs); within the CVT limits.
+pub fn stepped_cvt_ratio(p: &ControllerParameters, v: f64, omega_wheel: f64) -> f64 {
+    let (v_shift, gear_ratios) = (&p.v_shift, &p.gear_ratios);
+    let mids = [
+        0.5 * v_shift[0],
+        0.5 * (v_shift[0] + v_shift[1]),
+        0.5 * (v_shift[1] + v_shift[2]),
+        0.5 * (v_shift[2] + v_shift[3]),
+        v_shift[3] + 0.5 * (v_shift[3] - v_shift[2]),
+    ];
+    let v = v.max(0.0);
+    let scheduled = if v <= mids[0] {
+        gear_ratios[0]
+    } else {
+        (1..5)
+            .find(|&k| v <= mids[k])
+            .map_or(gear_ratios[4], |k| gear_ratios[k - 1] + (gear_ratios[k] - gear_ratios[k - 1]) * (v - mids[k - 1]) / (mids[k] - mids[k - 1]))
+    };
+    let prop = p.g_f * omega_wheel.max(0.0);
+    let not_below_idle = if prop > 0.0 { scheduled.max(p.omega_idle / prop) } else { p.g_ice_max };
+    not_below_idle.clamp(p.g_ice_min, p.g_ice_max)
 }
 
 /// What the traction EM gives for a torque request ([`Controller::command_em`]).
