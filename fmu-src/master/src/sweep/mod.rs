@@ -13,7 +13,7 @@ pub mod spec;
 pub mod workers;
 
 use crate::study;
-use crate::vehicle::{Machines, Topology, VehicleConfig};
+use crate::vehicle::{Machines, Preset, Topology, VehicleConfig};
 use cosim::ssp::Value;
 use fmi_model_description::{Causality, ModelDescription, VarType};
 use hev_physics::cycle::DriveCycle;
@@ -31,6 +31,9 @@ pub struct RunCase {
     pub strategy: String,
     pub cycle: String,
     pub machines: String,
+    /// The preset the vehicle starts from (a case without it, an older client's: sized).
+    #[serde(default = "default_preset")]
+    pub preset: String,
     pub step: f64,
     pub stop: Option<f64>,
     pub output_interval: f64,
@@ -44,6 +47,10 @@ pub struct RunCase {
     /// the run is refused). A case without it (an older client's) has `simulate`'s default.
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
+}
+
+fn default_preset() -> String {
+    Preset::Sized.name().to_owned()
 }
 
 fn default_max_steps() -> u64 {
@@ -94,7 +101,7 @@ impl RunCase {
 
     /// The vehicle of this run.
     pub fn config(&self) -> Result<VehicleConfig, String> {
-        let mut cfg = VehicleConfig::new(self.topology()?);
+        let mut cfg = VehicleConfig::with_preset(self.topology()?, self.preset.parse::<Preset>()?);
         cfg.strategy = self.strategy.clone();
         cfg.cycle = self.cycle.clone();
         cfg.machines = self.machines.parse::<Machines>()?;
@@ -335,6 +342,13 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         }
         None => topology.default_strategy().to_owned(),
     };
+    let preset = match text(case, spec::PRESET, errors) {
+        Some((p, o)) => p.parse::<Preset>().unwrap_or_else(|e| {
+            errors.at(o, e);
+            Preset::Sized
+        }),
+        None => Preset::Sized,
+    };
     let machines = match text(case, "machines", errors) {
         Some((m, o)) => match m.parse::<Machines>() {
             Ok(x) => x.name().to_owned(),
@@ -343,7 +357,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
                 m.to_owned()
             }
         },
-        None => "sized".to_owned(),
+        None => preset.machines().name().to_owned(),
     };
     let mut cycle = "NEDC".to_owned();
     if let Some((c, o)) = text(case, "cycle", errors) {
@@ -377,7 +391,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     let system = cfg.system();
     let mut parameters: Vec<(String, ParamValue)> = Vec::new();
     for (key, (v, o)) in &case.values {
-        if spec::SETTINGS.contains(&key.as_str()) {
+        if spec::SETTINGS.contains(&key.as_str()) || key == spec::PRESET {
             continue;
         }
         let Some((comp, name)) = key.split_once('.') else {
@@ -453,12 +467,13 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
             let cell = match k.as_str() {
                 "strategy" => strategy.clone(),
                 "machines" => machines.clone(),
+                spec::PRESET => preset.name().to_owned(),
                 "cycle" => cycles.get(&cycle).map_or(cycle.clone(), |_| v.cell()),
                 _ => v.cell(),
             };
             (k.clone(), cell)
         })
-        .chain(std::iter::once(("strategy".to_owned(), strategy.clone())))
+        .chain([("strategy".to_owned(), strategy.clone()), ("machines".to_owned(), machines.clone())])
         .fold(Vec::new(), |mut acc, (k, c)| {
             if !acc.iter().any(|(x, _): &(String, String)| *x == k) {
                 acc.push((k, c));
@@ -470,6 +485,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         strategy,
         cycle: cycle.clone(),
         machines,
+        preset: preset.name().to_owned(),
         step,
         stop: fixed.stop,
         output_interval: fixed.output_interval,

@@ -492,6 +492,7 @@ mod tests {
             strategy: strategy.into(),
             cycle: "NEDC".into(),
             machines: "sized".into(),
+            preset: "sized".into(),
             step: 1e-3,
             stop: None,
             output_interval: 0.1,

@@ -8,7 +8,8 @@
 //! vehicle = "parallel"          # parallel, series, conventional
 //! strategy = "ecms"             # default: the vehicle's own
 //! cycle = "NEDC"                # a shipped cycle or a time_s,speed_kmh CSV (relative to the spec)
-//! machines = "sized"            # sized or thesis
+//! machines = "sized"            # sized or thesis (default: the preset's)
+//! preset = "thesis"             # optional: sized or thesis (hev simulate --preset)
 //! step = 0.001                  # communication step [s]
 //! stop = 60.0                   # optional: the cycle's first 60 s
 //! output_interval = 0.1         # recorded rows [s] (results.csv, the summary's speed error)
@@ -35,7 +36,7 @@
 //! ```
 //!
 //! A table's rows or the sample's points are each combined with the whole grid. Keys are
-//! `vehicle`, `strategy`, `cycle`, `machines`, `step`, or a parameter `component.parameter` of
+//! `vehicle`, `strategy`, `cycle`, `machines`, `preset`, `step`, or a parameter `component.parameter` of
 //! the vehicle's system (the `--set` of `hev simulate`). `engine.V_d` also sets the
 //! Controller's copy of the displacement (`controller.V_d`, its optimal operating line) unless
 //! the case sets that itself.
@@ -130,6 +131,10 @@ pub const MAX_CASES: u64 = 1_000_000;
 /// The keys that are not parameters.
 pub const SETTINGS: [&str; 5] = ["vehicle", "strategy", "cycle", "machines", "step"];
 
+/// The preset key (`hev simulate --preset`): a setting too, a sweep.csv column only where a
+/// case has it; without it a case has the machine set `sized` by default, with it the preset's.
+pub const PRESET: &str = "preset";
+
 /// One case of the sweep: each key's value and where it came from, in the order of the spec.
 #[derive(Debug, Clone, Default)]
 pub struct Case {
@@ -190,6 +195,7 @@ struct RawBase {
     strategy: Option<Spanned<String>>,
     cycle: Option<Spanned<String>>,
     machines: Option<Spanned<String>>,
+    preset: Option<Spanned<String>>,
     step: Option<Spanned<f64>>,
     stop: Option<Spanned<f64>>,
     output_interval: Option<Spanned<f64>>,
@@ -320,6 +326,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         strategy: None,
         cycle: None,
         machines: None,
+        preset: None,
         step: None,
         stop: None,
         output_interval: None,
@@ -343,9 +350,9 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         base.values.insert("cycle".into(), (Scalar::Text("NEDC".into()), Origin { file: file.clone(), line: 1 }));
     }
     text_setting(&mut base, "machines", &b.machines);
-    if !base.values.contains_key("machines") {
-        base.values.insert("machines".into(), (Scalar::Text("sized".into()), Origin { file: file.clone(), line: 1 }));
-    }
+    // (the default machine set is the preset's: given below unless a case has a preset)
+    let machines_at = (!base.values.contains_key("machines")).then_some(base.values.len());
+    text_setting(&mut base, PRESET, &b.preset);
     match &b.step {
         Some(s) => base.values.insert("step".into(), (Scalar::Float(*s.get_ref()), at(s.span()))),
         None => base.values.insert("step".into(), (Scalar::Float(1e-3), Origin { file: file.clone(), line: 1 })),
@@ -494,6 +501,10 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         errors.at(&grid_origin, too_many(&format!("the grid's {} = {grid_cases} cases", sizes.join(" × ")), max_cases));
     }
     errors.into_result()?;
+    let uses_preset = base.values.contains_key(PRESET) || grid.iter().any(|(k, _)| k == PRESET) || rows.iter().flatten().any(|(k, _, _)| k == PRESET);
+    if let (Some(at), false) = (machines_at, uses_preset) {
+        base.values.shift_insert(at, "machines".into(), (Scalar::Text("sized".into()), Origin { file: file.clone(), line: 1 }));
+    }
     let mut cases = Vec::new();
     for row in &rows {
         let mut start = base.clone();
