@@ -176,7 +176,7 @@ pub enum Beyond {
     NotComputed(String),
     /// The seconds of the simulated cycle beyond the car, as ranges ("" for none) and in all
     /// \[s\], and the largest speed error outside them (and `CATCH_UP_MARGIN` after) [km/h].
-    Computed { ranges: String, seconds: f64, speed_error_max_kmh: f64 },
+    Computed { ranges: String, seconds: f64, speed_error_max_kmh: f64, em_alone: Option<EmAlone> },
     #[default]
     NotAvailable,
 }
@@ -208,7 +208,51 @@ impl Beyond {
             .filter(|(t, _)| !near_shortfall(&s, **t, CATCH_UP_MARGIN))
             .map(|(_, (v, vd))| ((v - vd) * 3.6).abs())
             .fold(0.0, f64::max);
-        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0, speed_error_max_kmh: max }
+        let em_alone = EmAlone::of(cfg, &cap, &points);
+        Beyond::Computed { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum::<f64>() + 0.0, speed_error_max_kmh: max, em_alone }
+    }
+}
+
+/// Where the parallel car's EM alone cannot give what the cycle asks although the car could:
+/// below `v_em_limit`, where the excluding and mixed strategies give the EM the whole demand, the
+/// machine within its ratings (its torque k_em × I_motor_max at low speed: 35 N·m for Appendix
+/// A's machine) and the battery's discharge limit. There the car falls behind until the ICE
+/// joins (the Controller's catch-up, `v_behind`): what gives way is the trace, not the car.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EmAlone {
+    pub ranges: String,
+    pub seconds: f64,
+    /// The EM's most torque at its shaft [N·m] and the speed below which it drives alone [km/h].
+    pub torque_nm: f64,
+    pub v_limit_kmh: f64,
+}
+
+impl EmAlone {
+    fn of(cfg: &VehicleConfig, cap: &Capability, points: &[(f64, f64)]) -> Option<EmAlone> {
+        let strategy = hev_physics::controller::Strategy::from_name(&cfg.strategy).ok()?;
+        if cfg.topology != Topology::Parallel || !matches!(strategy, hev_physics::controller::Strategy::Excluding | hev_physics::controller::Strategy::Mixed) {
+            return None;
+        }
+        let system = cfg.system();
+        let v_limit = match system.component("controller").and_then(|c| c.parameters.iter().find(|(n, _)| n == "v_em_limit")).map(|(_, v)| v) {
+            Some(cosim::ssp::Value::Real(x)) => *x,
+            _ => hev_physics::controller::ControllerParameters::default().v_em_limit,
+        };
+        let (d, m) = (&cap.plant.driveline, &cap.plant.traction);
+        let s: Vec<Shortfall> = points
+            .windows(2)
+            .filter_map(|w| {
+                let ((t0, v0), (t1, v1)) = (w[0], w[1]);
+                if t1 <= t0 || v1 >= v_limit {
+                    return None;
+                }
+                let demand_w = cap.demand_force(v1, (v1 - v0) / (t1 - t0)) * v1;
+                let available_w = Capability::machine_w(m, d.g_em * d.g_f * v1 / d.r_wheel, cap.battery_w);
+                (demand_w > available_w).then_some(Shortfall { t0, t1, demand_w, available_w })
+            })
+            .collect();
+        let torque_nm = if m.t_max > 0.0 { (m.k * m.i_motor_max).min(m.t_max) } else { m.k * m.i_motor_max };
+        (!s.is_empty()).then(|| EmAlone { ranges: ranges(&s), seconds: s.iter().map(|x| x.t1 - x.t0).sum(), torque_nm, v_limit_kmh: v_limit * 3.6 })
     }
 }
 
@@ -309,7 +353,7 @@ mod tests {
         let v: Vec<f64> = t.iter().map(|&t| if t < 3.0 { t * 3.0 } else { 10.0 + if t == 30.0 { 0.5 } else { 0.0 } }).collect();
         let vd = vec![10.0; t.len()];
         match Beyond::of_run(&cfg, &points, 60.0, &t, &v, &vd) {
-            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh, .. } => {
                 assert_eq!((ranges.as_str(), seconds), ("0–1", 1.0));
                 assert!((speed_error_max_kmh - 1.8).abs() < 1e-9, "{speed_error_max_kmh}");
             }

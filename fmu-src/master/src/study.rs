@@ -252,10 +252,14 @@ impl Summary {
         }
         if self.speed_missed() {
             let why = match &self.beyond {
-                Beyond::Computed { seconds, speed_error_max_kmh, ranges } if *seconds > 0.0 => format!(
+                Beyond::Computed { seconds, speed_error_max_kmh, ranges, .. } if *seconds > 0.0 => format!(
                     "; the cycle asks more than the car can give in {seconds:.0} s (t = {ranges} s), outside them (and {}s after) the error reaches {speed_error_max_kmh:.2} km/h{}",
                     CATCH_UP_MARGIN,
                     if trace::within(speed_error_max_kmh / 3.6, trace::SPEED_TOLERANCE) { ": the misses are the car's limits" } else { ": the car's control misses too" }
+                ),
+                Beyond::Computed { em_alone: Some(e), .. } => format!(
+                    "; nowhere does the cycle ask more than the car can give, but below {:.0} km/h, where the strategy gives the EM alone the demand, it asks more than the EM's {:.1} N·m (k_em × I_motor_max) and the battery give in {:.0} s (t = {} s): the trace gives way there until the ICE joins",
+                    e.v_limit_kmh, e.torque_nm, e.seconds, e.ranges
                 ),
                 Beyond::Computed { .. } => "; nowhere does the cycle ask more than the car can give: the misses are the car's control".to_owned(),
                 _ => String::new(),
@@ -339,7 +343,7 @@ impl Summary {
         let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
         let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
         match &self.beyond {
-            Beyond::Computed { ranges, seconds, speed_error_max_kmh } => {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh, .. } => {
                 let at = if ranges.is_empty() { String::new() } else { format!(" (t = {ranges} s)") };
                 let _ = writeln!(s, "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them {speed_error_max_kmh:.3} km/h max");
             }

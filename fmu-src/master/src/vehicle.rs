@@ -810,4 +810,51 @@ mod tests {
             assert!((k_i - 4.0 * k_p).abs() < 1e-12 * k_i, "{machines:?}");
         }
     }
+
+    /// The thesis preset gives every vehicle each of its values (the Driveline's C_rr, the
+    /// battery's 80 A / 50 A, the parallel car's stepped CVT, Appendix A's machines in the
+    /// ElectricMachine components), and nothing is overridden; the sized preset is the default
+    /// vehicle exactly (its system is the same, parameter by parameter).
+    #[test]
+    fn the_thesis_preset_applies_each_of_its_values() {
+        for t in Topology::ALL {
+            let cfg = VehicleConfig::with_preset(t, Preset::Thesis);
+            let sys = cfg.system();
+            assert_eq!(parameter(&sys, "driveline", "C_rr"), Some(Value::Real(THESIS_C_RR)), "{t:?}");
+            let stepped = parameter(&sys, "controller", "cvt_stepped");
+            assert_eq!(stepped, (t == Topology::Parallel).then_some(Value::Boolean(true)), "{t:?}");
+            if t.has_battery() {
+                assert_eq!(parameter(&sys, "battery", "I_discharge_max"), Some(Value::Real(80.0)), "{t:?}");
+                assert_eq!(parameter(&sys, "battery", "I_charge_max"), Some(Value::Real(50.0)), "{t:?}");
+                assert_eq!(parameter(&sys, "em", "k_em"), Some(Value::Real(Machines::Thesis.traction(t).k)), "{t:?}");
+                assert_eq!(parameter(&sys, "em", "I_motor_max"), Some(Value::Real(Machines::Thesis.traction(t).i_motor_max)), "{t:?}");
+            }
+            assert!(cfg.overridden().is_empty(), "{t:?}: {:?}", cfg.overridden());
+            let sized = VehicleConfig::with_preset(t, Preset::Sized).system();
+            assert_eq!(format!("{sized:?}"), format!("{:?}", VehicleConfig::new(t).system()), "{t:?}");
+        }
+        assert_eq!("Thesis".parse::<Preset>(), Ok(Preset::Thesis));
+        assert_eq!("appendix".parse::<Preset>().unwrap_err(), "unknown preset 'appendix' (use sized or thesis)");
+    }
+
+    /// An explicit machine set or parameter value wins over the preset's, and `overridden` names
+    /// each (a value the preset does not set is no override of it).
+    #[test]
+    fn an_explicit_option_overrides_the_preset_and_is_named() {
+        let mut cfg = VehicleConfig::with_preset(Topology::Parallel, Preset::Thesis);
+        cfg.machines = Machines::Sized;
+        cfg.overrides.push(("driveline".into(), "C_rr".into(), Value::Real(0.009)));
+        cfg.overrides.push(("controller".into(), "cvt_stepped".into(), Value::Boolean(false)));
+        cfg.overrides.push(("controller".into(), "v_em_limit".into(), Value::Real(10.0)));
+        let sys = cfg.system();
+        assert_eq!(parameter(&sys, "driveline", "C_rr"), Some(Value::Real(0.009)));
+        assert_eq!(parameter(&sys, "controller", "cvt_stepped"), Some(Value::Boolean(false)));
+        assert_eq!(parameter(&sys, "em", "k_em"), Some(Value::Real(ElectricMachineParameters::parallel_em().k)));
+        assert_eq!(parameter(&sys, "battery", "I_discharge_max"), Some(Value::Real(80.0)));
+        assert_eq!(cfg.overridden(), ["machines", "driveline.C_rr", "controller.cvt_stepped"]);
+        // the conventional car has no machines to override
+        let conv = VehicleConfig { machines: Machines::Sized, ..VehicleConfig::with_preset(Topology::Conventional, Preset::Thesis) };
+        assert!(conv.overridden().is_empty());
+    }
+
 }

@@ -1330,3 +1330,31 @@ fn only_the_series_strategy_needs_its_operating_point() {
     let e = Controller::new(p, Strategy::Series, flat(30.0)).unwrap_err();
     assert!(e.contains("P_series"), "{e}");
 }
+
+/// The CVT of Fig. 3.10 (`stepped_cvt_ratio`): at the middle of each gear's band of the shift
+/// schedule it is that gear of the step gearbox; between two middles strictly between their
+/// ratios (it changes softly, no step); never a ratio that turns the engine below idle.
+#[test]
+fn the_stepped_cvt_follows_the_step_gearbox_softly() {
+    use super::rules::stepped_cvt_ratio;
+    let p = ControllerParameters::default();
+    let r = crate::driveline::DrivelineParameters::default().r_wheel;
+    let s = p.v_shift;
+    let mids = [0.5 * s[0], 0.5 * (s[0] + s[1]), 0.5 * (s[1] + s[2]), 0.5 * (s[2] + s[3]), s[3] + 0.5 * (s[3] - s[2])];
+    for (k, v) in mids.iter().enumerate() {
+        let g = stepped_cvt_ratio(&p, *v, v / r);
+        let idle = p.omega_idle / (p.g_f * v / r);
+        assert!((g - p.gear_ratios[k].max(idle).clamp(p.g_ice_min, p.g_ice_max)).abs() < 1e-12, "gear {}: {g}", k + 1);
+    }
+    let mut last = f64::INFINITY;
+    for i in 1..=400 {
+        let v = f64::from(i) * 0.1;
+        let g = stepped_cvt_ratio(&p, v, v / r);
+        assert!(g <= last + 1e-12, "{v} m/s: {g} after {last}");
+        assert!(g * p.g_f * v / r >= p.omega_idle - 1e-9 || g == p.g_ice_max, "{v} m/s: below idle");
+        if (mids[2]..mids[3]).contains(&v) && v > mids[2] + 0.05 {
+            assert!(g < p.gear_ratios[2] && g > p.gear_ratios[3], "{v} m/s: {g}");
+        }
+        last = g;
+    }
+}
