@@ -1,0 +1,111 @@
+"""The thesis preset (`--preset thesis`): its values reach the FMUs, an explicit option overrides
+it and the summary says so, the conventional car gives the thesis's 0.84 l/10 km on NEDC (the one
+figure its C_rr is calibrated on), the parallel car drives NEDC or its summary says what gives
+way, and the sweep key goes through the spec's one check.
+"""
+import csv
+import json
+import subprocess
+import zipfile
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from conftest import FMU_DIR
+from test_whole_vehicle import HEV, hev
+
+
+def summary(out):
+    with open(out / "summary.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 1, rows
+    return rows[0]
+
+
+def ssv_values(path):
+    """The parameter set of an exported SSP: {"component.parameter": value text}."""
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("resources/parameters.ssv"))
+    out = {}
+    for p in root.iter():
+        if p.tag.endswith("Parameter") and "name" in p.attrib:
+            v = next((c for c in p if c.tag.rsplit("}", 1)[-1] in ("Real", "Integer", "Boolean", "String")), None)
+            if v is not None:
+                out[p.attrib["name"]] = v.attrib.get("value")
+    return out
+
+
+def test_the_preset_values_reach_the_exported_fmus(tmp_path):
+    """export-ssp --preset thesis binds each of the preset's values (the default export none of
+    them), and --machines sized overrides its machine set only."""
+    hev("export-ssp", "--out", tmp_path / "t", "--fmu-dir", FMU_DIR, "--preset", "thesis")
+    hev("export-ssp", "--out", tmp_path / "d", "--fmu-dir", FMU_DIR)
+    hev("export-ssp", "--out", tmp_path / "m", "--fmu-dir", FMU_DIR, "--preset", "thesis", "--machines", "sized")
+    t, d, m = (ssv_values(tmp_path / x / "parallel.ssp") for x in "tdm")
+    assert float(t["driveline.C_rr"]) == 0.012 and "driveline.C_rr" not in d
+    assert t["controller.cvt_stepped"] == "true" and "controller.cvt_stepped" not in d
+    assert float(t["em.k_em"]) == 0.44 and float(t["em.I_motor_max"]) == 80.0 and d.get("em.k_em") != t["em.k_em"]
+    # (a value equal to the FMU's start value is not written: the Battery's own are 80 A / 50 A)
+    with zipfile.ZipFile(FMU_DIR / "Battery.fmu") as z:
+        md = ET.fromstring(z.read("modelDescription.xml"))
+    start = {v.attrib["name"]: float(v[0].attrib["start"]) for v in md.iter("ScalarVariable") if v.attrib["name"] in ("I_discharge_max", "I_charge_max")}
+    assert float(t.get("battery.I_discharge_max", start["I_discharge_max"])) == 80.0
+    assert float(t.get("battery.I_charge_max", start["I_charge_max"])) == 50.0
+    assert m.get("em.k_em") == d.get("em.k_em") and float(m["driveline.C_rr"]) == 0.012
+    assert float(ssv_values(tmp_path / "t" / "conventional.ssp")["driveline.C_rr"]) == 0.012
+
+
+def test_an_explicit_option_overrides_the_preset_and_the_summary_says_so(tmp_path):
+    out = tmp_path / "o"
+    hev("simulate", "--vehicle", "parallel", "--preset", "thesis", "--machines", "sized", "--set", "driveline.C_rr=0.011",
+        "--stop", 20, "--no-plots", "--allow-trace-miss", "--fmu-dir", FMU_DIR, "--out", out)
+    s = summary(out)
+    assert (s["preset"], s["overridden"]) == ("thesis", "machines;driveline.C_rr")
+    assert "preset             thesis (overridden by explicit options: machines, driveline.C_rr)" in (out / "summary.txt").read_text()
+    # a value the preset does not set is no override of it; the default preset is named too
+    out2 = tmp_path / "d"
+    hev("simulate", "--vehicle", "conventional", "--set", "controller.K_p=1.0", "--stop", 5, "--no-plots", "--fmu-dir", FMU_DIR, "--out", out2)
+    assert (summary(out2)["preset"], summary(out2)["overridden"]) == ("sized", "")
+    r = subprocess.run([str(HEV), "simulate", "--preset", "appendix", "--out", str(tmp_path / "x")], capture_output=True, text=True)
+    assert r.returncode != 0 and "unknown preset 'appendix' (use sized or thesis)" in r.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_conventional_car_with_the_preset_gives_the_thesis_figure_on_nedc(tmp_path):
+    """C_rr 0.012, the top of PARAMETERS.md's 0.009-0.012 (NREL FASTSim): 0.84 l/10 km (3.2)."""
+    hev("simulate", "--vehicle", "conventional", "--preset", "thesis", "--cycle", "NEDC", "--no-plots", "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    s = summary(tmp_path)
+    assert s["followed_trace"] == "true"
+    assert abs(float(s["fuel_l_per_10km"]) - 0.84) <= 0.005, s["fuel_l_per_10km"]
+
+
+def test_the_preset_parallel_car_drives_nedc_or_says_what_gives_way(tmp_path):
+    """Appendix A's machine gives 0.44 N.m/A x 80 A = 35 N.m: below v_em_limit, where excluding
+    gives it the whole demand, NEDC's launches ask more; the summary names it."""
+    hev("simulate", "--vehicle", "parallel", "--preset", "thesis", "--cycle", "NEDC", "--no-plots", "--allow-trace-miss",
+        "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    s = summary(tmp_path)
+    text = (tmp_path / "summary.txt").read_text()
+    if s["followed_trace"] != "true":
+        assert "the EM's 35.2 N·m (k_em × I_motor_max)" in text and "the trace gives way there until the ICE joins" in text, text
+
+
+def test_the_preset_is_a_sweep_key_checked_before_any_run(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 5.0\n\n[grid]\npreset = ["sized", "thesis"]\n')
+    plan = json.loads(hev("sweep", spec, "--out", tmp_path / "o", "--plan", "--fmu-dir", FMU_DIR))
+    cases = [c["case"] for c in plan["cases"]]
+    assert [(c["preset"], c["machines"]) for c in cases] == [("sized", "sized"), ("thesis", "thesis")]
+    assert "preset" in plan["columns"]
+    # an explicit machine set wins over the preset's
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 5.0\npreset = "thesis"\nmachines = "sized"\n')
+    plan = json.loads(hev("sweep", spec, "--out", tmp_path / "o", "--plan", "--fmu-dir", FMU_DIR))
+    assert [(c["case"]["preset"], c["case"]["machines"]) for c in plan["cases"]] == [("thesis", "sized")]
+    # without the key, sweep.csv keeps its columns (no preset column) and the default machines
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 5.0\n')
+    plan = json.loads(hev("sweep", spec, "--out", tmp_path / "o", "--plan", "--fmu-dir", FMU_DIR))
+    assert "preset" not in plan["columns"] and plan["cases"][0]["case"]["machines"] == "sized"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 5.0\n\n[grid]\npreset = ["sized", "thesys"]\n')
+    r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(tmp_path / "bad"), "--fmu-dir", str(FMU_DIR), "--no-plots"], capture_output=True, text=True)
+    assert r.returncode != 0 and "s.toml:6: unknown preset 'thesys' (use sized or thesis)" in r.stderr, r.stderr
+    assert not (tmp_path / "bad" / "sweep.csv").exists()
