@@ -7,6 +7,7 @@
 pub mod capability;
 pub mod chapter4;
 pub mod check;
+pub mod differences;
 pub mod monolithic;
 pub mod outdir;
 pub mod parallel;

@@ -221,11 +221,13 @@ enum Command {
     /// Run one case of a sweep plan (JSON) and print its sweep.csv row as JSON; with --serve,
     /// case after case from stdin (a Dask worker's long-lived process).
     SweepCase(hev_master::sweep::cli::CaseArgs),
-    /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures), chapter4
-    /// (Table 4.2, all strategies, the 4.4.4 validation), shaft (Fig. 3.24) or convergence.
+    /// Reproduce an experiment of the thesis: chapter3 (the fuel table and figures, then the
+    /// differences from the thesis), chapter4 (Table 4.2, all strategies, the 4.4.4 validation),
+    /// differences (that table alone), shaft (Fig. 3.24) or convergence.
     Reproduce {
-        /// chapter3, chapter4 (Table 4.2, all strategies against the DP optimum, the 4.4.4
-        /// validation), shaft or convergence (co-simulation vs the monolithic reference).
+        /// chapter3 (with the differences table), chapter4 (Table 4.2, all strategies against the
+        /// DP optimum, the 4.4.4 validation), differences (the "differences from the thesis" table
+        /// alone), shaft or convergence (co-simulation vs the monolithic reference).
         experiment: String,
         /// Output folder: the experiment's tables (.md, .csv), figures and each run's folder.
         #[arg(long)]
@@ -554,6 +556,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let o = SimOptions { allow_trace_miss: true, ..sim.options() };
             match experiment.as_str() {
                 "chapter3" => reproduce::chapter3(&o, preset, &out, &mut |label, f| run_with_bar(label, f)),
+                "differences" => hev_master::outdir::ensure_folder(&out, "--out").and_then(|()| {
+                    hev_master::differences::write(&o, &out, &mut |label, f| run_with_bar(label, f)).map(|t| print!("{t}"))
+                }),
                 "shaft" => reproduce::shaft(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "convergence" => reproduce::convergence(&o, &out, &mut |label, f| run_with_bar(label, f)),
                 "chapter4" => cycles
@@ -564,7 +569,7 @@ fn run(cli: Cli) -> Result<(), String> {
                         let bars = MultiProgress::new();
                         hev_master::chapter4::run(&o, &out, &cycles, &machines, jobs, &|label, f| run_with_bars(&bars, label, f))
                     }),
-                other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, shaft or convergence)")),
+                other => Err(format!("unknown experiment '{other}' (use chapter3, chapter4, differences, shaft or convergence)")),
             }
         }
     }

@@ -30,7 +30,7 @@ fn em_limit_kmh(cycle: &str) -> f64 {
 }
 
 /// Initial SOCs of the extra runs of each hybrid for the SOC-balanced figure.
-const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
+pub const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
 
 /// Fuel at zero SOC change, by the least-squares line of fuel \[l\] over the SOC change of runs
 /// started at different SOCs (the regression of SAE J1711's charge-sustaining correction);
@@ -125,6 +125,7 @@ pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut Wi
     let table = chapter3_table(&rows);
     write_atomic(&out.join("chapter3.md"), &table)?;
     print!("{table}");
+    print!("\n{}", crate::differences::write(opts, out, progress)?);
     Ok(())
 }
 
