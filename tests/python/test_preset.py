@@ -109,3 +109,25 @@ def test_the_preset_is_a_sweep_key_checked_before_any_run(tmp_path):
     r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(tmp_path / "bad"), "--fmu-dir", str(FMU_DIR), "--no-plots"], capture_output=True, text=True)
     assert r.returncode != 0 and "s.toml:6: unknown preset 'thesys' (use sized or thesis)" in r.stderr, r.stderr
     assert not (tmp_path / "bad" / "sweep.csv").exists()
+
+
+def test_the_differences_table_starts_from_the_preset_and_undoes_each_cause(tmp_path):
+    """Its conventional figures are those of `simulate` with and without the preset (the road
+    load the one cause the conventional car shares); every hybrid has the five rows."""
+    args = ("--stop", 40, "--step", 0.01, "--no-plots", "--fmu-dir", FMU_DIR)
+    hev("reproduce", "differences", "--out", tmp_path / "d", *args)
+    with open(tmp_path / "d" / "differences.csv") as f:
+        rows = list(csv.DictReader(f))
+    configurations = ["thesis preset", "C_rr 0.012 undone (0.010)", "CVT of Fig. 3.10 undone (2.3.7's optimal line)",
+                      "Appendix A machines undone (sized)", "all undone (the sized configuration)"]
+    assert [(r["strategy"], r["configuration"]) for r in rows] == [(s, c) for s in ("excluding", "mixed", "series") for c in configurations]
+    for preset, out in (("thesis", "p"), ("sized", "s")):
+        hev("simulate", "--vehicle", "conventional", "--preset", preset, "--out", tmp_path / out, *args)
+    conv = {k: float(summary(tmp_path / k)["fuel_l_per_10km"]) for k in "ps"}
+    assert conv["p"] > conv["s"]
+    for r in rows:
+        undone = r["configuration"].startswith(("C_rr", "all"))
+        assert float(r["conventional_l_per_10km"]) == conv["s" if undone else "p"], r
+        saving = 100 * (1 - float(r["fuel_l_per_10km"]) / float(r["conventional_l_per_10km"]))
+        assert float(r["saving_pct"]) == pytest.approx(saving, abs=1e-9)
+        assert float(r["residual_pp"]) == pytest.approx(saving - float(r["thesis_saving_pct"]), abs=1e-9)

@@ -143,8 +143,10 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
 def test_chapter3_plots_the_runs_from_soc_0_6_alone(tmp_path):
     # the extra runs from SOC 0.45 and 0.75 feed the SOC-balanced figure only: no plots of theirs
     hev("reproduce", "chapter3", "--out", tmp_path, "--stop", 2, "--step", 0.01, "--fmu-dir", FMU_DIR)
-    cases = sorted(p for p in tmp_path.iterdir() if p.is_dir())
-    assert len(cases) == 14
+    # (the differences table's runs are in their own folder, plotted by none)
+    cases = sorted(p for p in tmp_path.iterdir() if p.is_dir() and p.name != "differences")
+    assert len(cases) == 14 and (tmp_path / "differences.md").is_file()
+    assert not list((tmp_path / "differences").rglob("*.png"))
     for d in cases:
         assert (d / "traces.png").is_file() and (d / "operating_points.png").is_file(), d
         extra = sorted(p.name for p in d.iterdir() if p.is_dir())
