@@ -144,6 +144,8 @@ pub fn write(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
             let saving = 100.0 * (1.0 - f.l_per_10km / base);
             let residual = saving - thesis_saving;
             let mark = if f.followed { "" } else { "*" };
+            // (the series car has no CVT: its row is the preset's)
+            let name = if t != Topology::Parallel && *undone == (Undone { c_rr: false, cvt: true, machines: false }) { format!("{name} (no CVT: the preset)") } else { (*name).to_owned() };
             let _ = writeln!(
                 md,
                 "| {} {strategy} | {name} | {:.3}{mark}{} | {base:.3} | {saving:.1} % | {thesis_saving:.1} % | {} |",
@@ -158,7 +160,7 @@ pub fn write(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
                 study::csv_line(&[
                     t.name().to_owned(),
                     strategy.to_owned(),
-                    (*name).to_owned(),
+                    Undone::ROWS[k].0.to_owned(),
                     f.l_per_10km.to_string(),
                     f.balanced.to_string(),
                     f.followed.to_string(),
