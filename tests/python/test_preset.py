@@ -131,3 +131,36 @@ def test_the_differences_table_starts_from_the_preset_and_undoes_each_cause(tmp_
         saving = 100 * (1 - float(r["fuel_l_per_10km"]) / float(r["conventional_l_per_10km"]))
         assert float(r["saving_pct"]) == pytest.approx(saving, abs=1e-9)
         assert float(r["residual_pp"]) == pytest.approx(saving - float(r["thesis_saving_pct"]), abs=1e-9)
+
+
+def stepped_ratio(v, omega_wheel):
+    """Fig. 3.10's CVT, computed here from the Controller's documented defaults: the gearbox's
+    ratios at the middles of the shift schedule's bands (15/35/50/70 km/h), linear in between,
+    never below 800 rpm at G_f 4.056, within [0.56, 3.5]."""
+    import numpy as np
+    shift = np.array([15.0, 35.0, 50.0, 70.0]) / 3.6
+    mids = [shift[0] / 2, (shift[0] + shift[1]) / 2, (shift[1] + shift[2]) / 2, (shift[2] + shift[3]) / 2, shift[3] + (shift[3] - shift[2]) / 2]
+    g = np.interp(v, mids, [3.462, 2.053, 1.393, 1.061, 0.837])
+    idle = 800 * np.pi / 30 / (4.056 * np.maximum(omega_wheel, 1e-9))
+    return np.clip(np.maximum(g, idle), 0.56, 3.5)
+
+
+@pytest.mark.parametrize("stepped", [True, False])
+def test_the_preset_cvt_follows_the_step_gearbox_in_the_controller_fmu(tmp_path, stepped):
+    """With the clutch locked, the Controller FMU's G_ice is Fig. 3.10's ratio of the speed it
+    measured (the preset), and with --set controller.cvt_stepped=false it is not (2.3.7)."""
+    import numpy as np
+    extra = [] if stepped else ["--set", "controller.cvt_stepped=false"]
+    hev("simulate", "--vehicle", "parallel", "--preset", "thesis", "--stop", 400, "--no-plots", "--allow-trace-miss", *extra,
+        "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    with open(tmp_path / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    locked = [r for r in rows if r["driveline.clutch_ice_state"] == "2" and float(r["driveline.v_vehicle"]) > 1.0]
+    assert len(locked) > 500, len(locked)
+    g = np.array([float(r["controller.G_ice"]) for r in locked])
+    ref = stepped_ratio(np.array([float(r["driveline.v_vehicle"]) for r in locked]), np.array([float(r["driveline.omega_wheel"]) for r in locked]))
+    off = np.abs(g / ref - 1)
+    if stepped:
+        assert np.quantile(off, 0.98) < 0.01, (np.quantile(off, 0.98), off.max())
+    else:
+        assert np.median(off) > 0.05, np.median(off)
