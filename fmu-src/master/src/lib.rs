@@ -9,6 +9,7 @@ pub mod capability;
 pub mod chapter4;
 pub mod check;
 pub mod cli_doc;
+pub mod differences;
 pub mod monolithic;
 pub mod outdir;
 pub mod parallel;

@@ -9,7 +9,7 @@
 use cosim::ssp::Value;
 use crate::account::{self, Account};
 use crate::study::{self, Results, SimOptions, Summary, write_atomic};
-use crate::vehicle::{Machines, Topology, VehicleConfig};
+use crate::vehicle::{Machines, Preset, Topology, VehicleConfig};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -42,7 +42,7 @@ fn em_limit_kmh(cycle: &str) -> f64 {
 }
 
 /// Initial SOCs of the extra runs of each hybrid for the SOC-balanced figure.
-const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
+pub const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
 
 /// Fuel at zero SOC change, by the least-squares line of fuel \[l\] over the SOC change of runs
 /// started at different SOCs (the regression of SAE J1711's charge-sustaining correction);
@@ -92,7 +92,8 @@ impl Chapter3Row {
     }
 }
 
-pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
+/// With `preset`'s values for every car (its machine set is one of the two the hybrids run).
+pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut WithProgress) -> Result<(), String> {
     crate::outdir::ensure_folder(out, "--out")?;
     let mut rows = Vec::new();
     let mut csv = format!(
@@ -107,7 +108,7 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
     });
     for (topology, strategy, machines, cycle, thesis, source) in cases {
         {
-            let mut cfg = VehicleConfig::new(topology);
+            let mut cfg = VehicleConfig::with_preset(topology, preset);
             cfg.strategy = strategy.into();
             cfg.cycle = cycle.into();
             if let Some(m) = machines {
@@ -163,6 +164,7 @@ pub fn chapter3(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> R
     let table = chapter3_table(&rows);
     write_atomic(&out.join("chapter3.md"), &table)?;
     print!("{table}");
+    print!("\n{}", crate::differences::write(opts, out, progress)?);
     Ok(())
 }
 

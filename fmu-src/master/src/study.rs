@@ -5,7 +5,7 @@
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, catch_up_text};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
-use crate::vehicle::{Topology, VehicleConfig};
+use crate::vehicle::{Preset, Topology, VehicleConfig};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
 use std::io::Read;
@@ -147,6 +147,10 @@ pub struct Summary {
     /// The seconds of the cycle beyond the car ([`crate::capability`]) and the speed error
     /// outside them.
     pub beyond: Beyond,
+    /// The vehicle's preset, and what of it an explicit option replaced
+    /// ([`VehicleConfig::overridden`]).
+    pub preset: Preset,
+    pub overridden: Vec<String>,
 }
 
 /// The largest communication step the vehicles are validated at \[s\]: their
@@ -248,10 +252,14 @@ impl Summary {
         }
         if self.speed_missed() {
             let why = match &self.beyond {
-                Beyond::Computed { seconds, speed_error_max_kmh, ranges, catching_up_s } if *seconds > 0.0 => format!(
+                Beyond::Computed { seconds, speed_error_max_kmh, ranges, catching_up_s, .. } if *seconds > 0.0 => format!(
                     "; the cycle asks more than the car can give in {seconds:.0} s (t = {ranges} s), outside them (and {}) the error reaches {speed_error_max_kmh:.2} km/h{}",
                     catch_up_text(*catching_up_s),
                     if trace::within(speed_error_max_kmh / 3.6, trace::SPEED_TOLERANCE) { ": the misses are the car's limits" } else { ": the car's control misses too" }
+                ),
+                Beyond::Computed { em_alone: Some(e), .. } => format!(
+                    "; nowhere does the cycle ask more than the car can give, but below {:.0} km/h, where the strategy gives the EM alone the demand, it asks more than the EM's {:.1} N·m (k_em × I_motor_max) and the battery give in {:.0} s (t = {} s): the trace gives way there until the ICE joins",
+                    e.v_limit_kmh, e.torque_nm, e.seconds, e.ranges
                 ),
                 Beyond::Computed { .. } => "; nowhere does the cycle ask more than the car can give: the misses are the car's control".to_owned(),
                 _ => String::new(),
@@ -295,6 +303,11 @@ impl Summary {
         let _ = writeln!(s, "vehicle            {}", self.vehicle);
         let _ = writeln!(s, "strategy           {}", self.strategy);
         let _ = writeln!(s, "cycle              {}", self.cycle);
+        if self.overridden.is_empty() {
+            let _ = writeln!(s, "preset             {}", self.preset.name());
+        } else {
+            let _ = writeln!(s, "preset             {} (overridden by explicit options: {})", self.preset.name(), self.overridden.join(", "));
+        }
         let _ = writeln!(
             s,
             "simulated          0 to {:.1} s{}",
@@ -330,7 +343,7 @@ impl Summary {
         let _ = writeln!(s, "speed error        {:.3} km/h RMS, {:.3} km/h max", self.speed_error_rms_kmh, self.speed_error_max_kmh);
         let _ = writeln!(s, "outside EPA band   {:.1} s (speed beyond the demand's range over t ± 1 s, ± 2 mph)", self.time_outside_band_s);
         match &self.beyond {
-            Beyond::Computed { ranges, seconds, speed_error_max_kmh, catching_up_s } => {
+            Beyond::Computed { ranges, seconds, speed_error_max_kmh, catching_up_s, .. } => {
                 let at = if ranges.is_empty() { String::new() } else { format!(" (t = {ranges} s)") };
                 let after = if *seconds > 0.0 { format!(" (and {})", catch_up_text(*catching_up_s)) } else { String::new() };
                 let _ = writeln!(s, "beyond the car     {seconds:.0} s of the cycle{at}; speed error outside them{after} {speed_error_max_kmh:.3} km/h max");
@@ -404,6 +417,14 @@ impl Summary {
     pub fn csv_row(&self) -> String {
         csv_line(&self.csv_cells())
     }
+}
+
+/// summary.csv: [`Summary::csv_header`]'s columns, then the preset and what of it was
+/// overridden (`;`-separated; sweep.csv and chapter3.csv keep the summary's own columns).
+pub fn summary_csv(s: &Summary) -> String {
+    let mut cells = s.csv_cells();
+    cells.extend([s.preset.name().to_owned(), s.overridden.join(";")]);
+    format!("{},preset,overridden\n{}\n", Summary::csv_header(), csv_line(&cells))
 }
 
 /// One CSV line (no line end) of `cells`, quoted where RFC 4180 needs it.
@@ -515,7 +536,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     summary.step_s = opts.step;
     summary.interrupted = crate::outdir::interrupted().map(crate::outdir::signal_name);
     write_atomic(&out.join("summary.txt"), &summary.text())?;
-    write_atomic(&out.join("summary.csv"), &format!("{}\n{}\n", Summary::csv_header(), summary.csv_row()))?;
+    write_atomic(&out.join("summary.csv"), &summary_csv(&summary))?;
     if opts.plots && summary.interrupted.is_none() {
         plots(cfg, &results, out)?;
     } else {
@@ -719,6 +740,8 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
         stranded_s: watch.stranded_s(),
         step_s: f64::NAN,
         interrupted: None,
+        preset: cfg.preset,
+        overridden: cfg.overridden(),
     })
 }
 
@@ -841,6 +864,8 @@ mod tests {
             step_s: 1e-3,
             interrupted: None,
             beyond: Beyond::NotAvailable,
+            preset: Preset::Sized,
+            overridden: Vec::new(),
         }
     }
 

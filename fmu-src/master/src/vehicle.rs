@@ -119,6 +119,82 @@ impl Machines {
     }
 }
 
+/// The road load's rolling resistance coefficient of the thesis preset: the value that gives the
+/// conventional car alone (2.3 L, step gearbox, NEDC, 1 ms) the thesis's 0.84 l/10 km (3.2),
+/// measured 0.840 (the Driveline's default 0.010 gives 0.818); the top of PARAMETERS.md's range
+/// for a 1700 kg sedan, C_rr 0.009–0.012 (NREL FASTSim vehicle data). Calibrated on no hybrid.
+pub const THESIS_C_RR: f64 = 0.012;
+
+/// A named configuration of the vehicles, parsed once and expanded into the configuration
+/// ([`VehicleConfig::with_preset`]); an explicit machine set or parameter value overrides the
+/// preset's ([`VehicleConfig::overridden`] says which).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preset {
+    /// The project's configuration: the sized machines, the Driveline's road load, the CVT on
+    /// the optimal operating line (2.3.7). The default.
+    Sized,
+    /// The thesis's configuration as far as its data go (docs/thesis.md, "the thesis preset"):
+    /// Appendix A's machine ([`Machines::Thesis`]) behind the battery's 80 A / 50 A, the CVT as
+    /// its Fig. 3.10 shows it (the step gearbox's schedule followed softly: Controller
+    /// `cvt_stepped`; `--set controller.cvt_stepped=false` gives 2.3.7's optimal-line CVT) and
+    /// the rolling resistance [`THESIS_C_RR`] calibrated on the conventional car alone.
+    Thesis,
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "sized" => Ok(Preset::Sized),
+            "thesis" => Ok(Preset::Thesis),
+            _ => Err(format!("unknown preset '{s}' (use sized or thesis)")),
+        }
+    }
+}
+
+impl Preset {
+    pub const ALL: [Preset; 2] = [Preset::Sized, Preset::Thesis];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Sized => "sized",
+            Preset::Thesis => "thesis",
+        }
+    }
+
+    /// The hybrids' machine set of the preset.
+    pub fn machines(self) -> Machines {
+        match self {
+            Preset::Sized => Machines::Sized,
+            Preset::Thesis => Machines::Thesis,
+        }
+    }
+
+    /// The parameter values the preset gives a vehicle, (component, parameter, value), applied
+    /// before the vehicle's overrides. The battery's 80 A / 50 A are the Battery's own defaults
+    /// (thesis 2.3.4), set here so that the preset carries them whatever those become.
+    pub fn values(self, t: Topology) -> Vec<(&'static str, &'static str, Value)> {
+        match self {
+            Preset::Sized => Vec::new(),
+            Preset::Thesis => {
+                let mut v = vec![("driveline", "C_rr", Value::Real(THESIS_C_RR))];
+                if t.has_battery() {
+                    v.push(("battery", "I_discharge_max", Value::Real(THESIS_I_DISCHARGE_MAX)));
+                    v.push(("battery", "I_charge_max", Value::Real(THESIS_I_CHARGE_MAX)));
+                }
+                if t == Topology::Parallel {
+                    v.push(("controller", "cvt_stepped", Value::Boolean(true)));
+                }
+                v
+            }
+        }
+    }
+}
+
+/// The battery's discharge and charge current limits of the thesis (2.3.4) [A].
+pub const THESIS_I_DISCHARGE_MAX: f64 = 80.0;
+pub const THESIS_I_CHARGE_MAX: f64 = 50.0;
+
 /// The ElectricMachine FMU's parameters of a machine.
 pub fn machine_parameters(m: &ElectricMachineParameters) -> Vec<(&'static str, Value)> {
     use Value::Real;
@@ -220,9 +296,11 @@ pub struct VehicleConfig {
     /// A shipped cycle name or a path to a `time_s,speed_kmh` file.
     pub cycle: String,
     pub flexible_shaft: bool,
-    /// The hybrids' electric machines.
+    /// The configuration the vehicle starts from (its values applied before `overrides`).
+    pub preset: Preset,
+    /// The hybrids' electric machines (the preset's unless given).
     pub machines: Machines,
-    /// `(component, parameter, value)`, applied after the defaults.
+    /// `(component, parameter, value)`, applied after the defaults and the preset's values.
     pub overrides: Vec<(String, String, Value)>,
 }
 
@@ -260,9 +338,31 @@ impl VehicleConfig {
             strategy: topology.default_strategy().into(),
             cycle: "NEDC".into(),
             flexible_shaft: false,
+            preset: Preset::Sized,
             machines: Machines::Sized,
             overrides: Vec::new(),
         }
+    }
+
+    /// The vehicle of a preset: its machines (and, in [`VehicleConfig::system`], its values).
+    pub fn with_preset(topology: Topology, preset: Preset) -> Self {
+        VehicleConfig { preset, machines: preset.machines(), ..VehicleConfig::new(topology) }
+    }
+
+    /// What of the preset an explicit option replaces: `machines` when the machine set is not
+    /// the preset's (for a vehicle with machines), and each `component.parameter` of the
+    /// preset's values an override sets.
+    pub fn overridden(&self) -> Vec<String> {
+        let mut o = Vec::new();
+        if self.topology.has_battery() && self.machines != self.preset.machines() {
+            o.push("machines".to_owned());
+        }
+        for (c, n, _) in self.preset.values(self.topology) {
+            if self.overrides.iter().any(|(oc, on, _)| oc == c && on == n) {
+                o.push(format!("{c}.{n}"));
+            }
+        }
+        o
     }
 
     /// The system: components with their parameters, and the connections.
@@ -383,10 +483,11 @@ impl VehicleConfig {
                 conn("generator", "i_batt", "controller", "i_gen"),
             ]);
         }
-        for (component, name, value) in &self.overrides {
-            if let Some(cmp) = components.iter_mut().find(|c| &c.name == component) {
-                cmp.parameters.retain(|(n, _)| n != name);
-                cmp.parameters.push((name.clone(), value.clone()));
+        let preset = self.preset.values(t).into_iter().map(|(c, n, v)| (c.to_owned(), n.to_owned(), v));
+        for (component, name, value) in preset.chain(self.overrides.iter().cloned()) {
+            if let Some(cmp) = components.iter_mut().find(|c| c.name == component) {
+                cmp.parameters.retain(|(n, _)| *n != name);
+                cmp.parameters.push((name, value));
             }
         }
         // The Controller's gear ratios are the Driveline's (the series gear, or a --set
@@ -720,4 +821,51 @@ mod tests {
             assert!((k_i - 4.0 * k_p).abs() < 1e-12 * k_i, "{machines:?}");
         }
     }
+
+    /// The thesis preset gives every vehicle each of its values (the Driveline's C_rr, the
+    /// battery's 80 A / 50 A, the parallel car's stepped CVT, Appendix A's machines in the
+    /// ElectricMachine components), and nothing is overridden; the sized preset is the default
+    /// vehicle exactly (its system is the same, parameter by parameter).
+    #[test]
+    fn the_thesis_preset_applies_each_of_its_values() {
+        for t in Topology::ALL {
+            let cfg = VehicleConfig::with_preset(t, Preset::Thesis);
+            let sys = cfg.system();
+            assert_eq!(parameter(&sys, "driveline", "C_rr"), Some(Value::Real(THESIS_C_RR)), "{t:?}");
+            let stepped = parameter(&sys, "controller", "cvt_stepped");
+            assert_eq!(stepped, (t == Topology::Parallel).then_some(Value::Boolean(true)), "{t:?}");
+            if t.has_battery() {
+                assert_eq!(parameter(&sys, "battery", "I_discharge_max"), Some(Value::Real(80.0)), "{t:?}");
+                assert_eq!(parameter(&sys, "battery", "I_charge_max"), Some(Value::Real(50.0)), "{t:?}");
+                assert_eq!(parameter(&sys, "em", "k_em"), Some(Value::Real(Machines::Thesis.traction(t).k)), "{t:?}");
+                assert_eq!(parameter(&sys, "em", "I_motor_max"), Some(Value::Real(Machines::Thesis.traction(t).i_motor_max)), "{t:?}");
+            }
+            assert!(cfg.overridden().is_empty(), "{t:?}: {:?}", cfg.overridden());
+            let sized = VehicleConfig::with_preset(t, Preset::Sized).system();
+            assert_eq!(format!("{sized:?}"), format!("{:?}", VehicleConfig::new(t).system()), "{t:?}");
+        }
+        assert_eq!("Thesis".parse::<Preset>(), Ok(Preset::Thesis));
+        assert_eq!("appendix".parse::<Preset>().unwrap_err(), "unknown preset 'appendix' (use sized or thesis)");
+    }
+
+    /// An explicit machine set or parameter value wins over the preset's, and `overridden` names
+    /// each (a value the preset does not set is no override of it).
+    #[test]
+    fn an_explicit_option_overrides_the_preset_and_is_named() {
+        let mut cfg = VehicleConfig::with_preset(Topology::Parallel, Preset::Thesis);
+        cfg.machines = Machines::Sized;
+        cfg.overrides.push(("driveline".into(), "C_rr".into(), Value::Real(0.009)));
+        cfg.overrides.push(("controller".into(), "cvt_stepped".into(), Value::Boolean(false)));
+        cfg.overrides.push(("controller".into(), "v_em_limit".into(), Value::Real(10.0)));
+        let sys = cfg.system();
+        assert_eq!(parameter(&sys, "driveline", "C_rr"), Some(Value::Real(0.009)));
+        assert_eq!(parameter(&sys, "controller", "cvt_stepped"), Some(Value::Boolean(false)));
+        assert_eq!(parameter(&sys, "em", "k_em"), Some(Value::Real(ElectricMachineParameters::parallel_em().k)));
+        assert_eq!(parameter(&sys, "battery", "I_discharge_max"), Some(Value::Real(80.0)));
+        assert_eq!(cfg.overridden(), ["machines", "driveline.C_rr", "controller.cvt_stepped"]);
+        // the conventional car has no machines to override
+        let conv = VehicleConfig { machines: Machines::Sized, ..VehicleConfig::with_preset(Topology::Conventional, Preset::Thesis) };
+        assert!(conv.overridden().is_empty());
+    }
+
 }
