@@ -40,6 +40,7 @@ import json
 import os
 import pathlib
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -188,6 +189,12 @@ class HevWorker(WorkerPlugin):
         self.fmu_dir = _fmu_cache(self.fmus)
 
     def teardown(self, worker=None):
+        # a case in flight (a run that hangs, a host cut off from the scheduler) holds the
+        # lock until its reply: its process is ended first, so that the reply returns (an
+        # error) and the worker can close
+        p = self._proc
+        if p is not None:
+            _end(p)
         with self._lock:
             self._stop()
 
@@ -195,12 +202,7 @@ class HevWorker(WorkerPlugin):
         p, self._proc = self._proc, None
         if p is None:
             return
-        try:
-            p.stdin.close()  # the process ends at the end of its input
-            p.wait(timeout=5)
-        except (OSError, subprocess.TimeoutExpired):
-            p.kill()
-            p.wait()
+        _end(p)
         p.stdout.close()
         if self._err is not None:
             self._err.close()
@@ -212,7 +214,8 @@ class HevWorker(WorkerPlugin):
         self._err = tempfile.TemporaryFile(mode="w+")
         cmd = [self.hev, "sweep-case", "--serve", "--fmu-dir", str(self.fmu_dir)]
         try:
-            self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._err, text=True, bufsize=1)
+            # its own process group: ended with whatever it started (a wrapper's children too)
+            self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._err, text=True, bufsize=1, start_new_session=True)
         except OSError as e:
             raise RuntimeError(f"{' '.join(cmd)}: {e}") from e
 
@@ -244,6 +247,23 @@ class HevWorker(WorkerPlugin):
         if entry.get("results") and not isinstance(reply.get("files"), dict):
             raise RuntimeError(f"{self.hev} sweep-case sent no files for case {entry.get('run_id')} with results = true (a hev binary older than this package?)")
         return reply
+
+
+def _end(p: subprocess.Popen) -> None:
+    """Ends a worker's ``hev sweep-case --serve``: at the end of its input, or killed with its
+    process group after 5 s."""
+    try:
+        p.stdin.close()  # the process ends at the end of its input
+    except OSError:
+        pass
+    try:
+        p.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        try:
+            os.killpg(p.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        p.wait()
 
 
 def run_case(entry: dict, plugin: str) -> dict:
