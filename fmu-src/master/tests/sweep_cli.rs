@@ -411,6 +411,24 @@ fn a_case_past_its_time_limit_is_an_error_row_and_the_sweep_goes_on() {
     assert!(text.contains("was killed by signal 9 (SIGKILL)"), "{text}");
 }
 
+/// Without `--case-timeout` a case has its own time limit, from its number of steps: an FMU
+/// that never returns from fmi2DoStep (at t = 1 s, a run of 2 s at 1 ms: 2000 steps) ends its
+/// worker after 20.5 s and each run is an error row naming that limit; the sweep ends.
+#[test]
+fn a_case_has_a_default_time_limit_from_its_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) for (;;) sleep(1)");
+    let spec = write(dir.path(), "s.toml", SPEC);
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--jobs", "2", "--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"), "{}", stdout(&o));
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let said = "the run took longer than the limit of 20.5 s for its 2000 steps: by default 20 s and 0.25 ms a step; --case-timeout S sets one for every case, and its worker was ended";
+    assert_eq!(text.matches(said).count(), 2, "{text}");
+    assert_eq!(text.matches("was killed by signal 9 (SIGKILL)").count(), 2, "{text}");
+}
+
 /// A cycle file relative to the spec (as the README allows), the spec itself given by a
 /// relative path: the runs drive it (the Controller is given its absolute path).
 #[test]

@@ -314,7 +314,7 @@ pub struct ExecOptions {
     /// and the sweep goes on; None: on threads of this process.
     pub workers: Option<PathBuf>,
     /// In worker processes: the longest a case may take before its worker is ended and the
-    /// case is an error row (None: no limit).
+    /// case is an error row (None: each case's default, [`super::workers::CaseLimit::of_steps`]).
     pub case_timeout: Option<Duration>,
 }
 
@@ -353,13 +353,20 @@ pub fn execute(
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
-            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out, opts.case_timeout));
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
-                        _ if worker.is_some() => worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results)),
+                        (cfg, cycle) if worker.is_some() => {
+                            let limit = match opts.case_timeout {
+                                Some(t) => super::workers::CaseLimit::given(t),
+                                // (a case whose timing fails was refused by the plan)
+                                None => super::workers::CaseLimit::of_steps(cfg.ok().zip(cycle).and_then(|(cfg, c)| p.case.timing(&cfg, c).ok()).map_or(p.case.max_steps, |t| t.steps)),
+                            };
+                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results, &limit))
+                        }
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));

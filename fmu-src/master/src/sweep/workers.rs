@@ -10,6 +10,7 @@ use super::run::{Row, error_row};
 use std::io::{BufRead as _, BufReader, Read as _, Seek as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::time::Duration;
 
 /// One worker process while it runs.
 struct Running {
@@ -40,15 +41,46 @@ pub struct WorkerProcess {
     fmu_dir: PathBuf,
     /// The sweep's --out, where a run that keeps its files writes them (runs/<run_id>/).
     out: PathBuf,
-    /// The longest a case may take before its worker is ended (None: no limit).
-    limit: Option<std::time::Duration>,
     running: Option<Running>,
+}
+
+/// The longest a case may take before its worker is ended, and where that limit comes from
+/// (for its error row).
+pub struct CaseLimit {
+    pub time: Duration,
+    why: String,
+}
+
+/// A case's limit when `--case-timeout` sets none: this much for the run's start (a worker's
+/// first case opens the FMUs; a run of 20 s takes some 0.1 s in all)...
+const DEFAULT_START: Duration = Duration::from_secs(20);
+/// ... and this much a communication step, a speed of 4000 steps a second: the parallel car
+/// ran 100 s of NEDC at 1 ms (100 000 steps) in 0.45 s (ECMS) and 0.58 s (MPC) of CPU, 1.4 and
+/// 1.8 s on a machine at load 9, some 50 to 70 times faster.
+const DEFAULT_PER_STEP: Duration = Duration::from_micros(250);
+
+impl CaseLimit {
+    /// `--case-timeout`'s limit, the same for every case.
+    pub fn given(time: Duration) -> Self {
+        CaseLimit { time, why: "a case (--case-timeout)".into() }
+    }
+
+    /// The default limit of a run of `steps` communication steps.
+    pub fn of_steps(steps: u64) -> Self {
+        let time = DEFAULT_START.saturating_add(DEFAULT_PER_STEP.saturating_mul(u32::try_from(steps).unwrap_or(u32::MAX)));
+        let why = format!(
+            "for its {steps} steps: by default {} s and {} ms a step; --case-timeout S sets one for every case",
+            DEFAULT_START.as_secs_f64(),
+            DEFAULT_PER_STEP.as_secs_f64() * 1e3
+        );
+        CaseLimit { time, why }
+    }
 }
 
 impl WorkerProcess {
     /// `exe`: the `hev` binary the workers run.
-    pub fn new(exe: &Path, fmu_dir: &Path, out: &Path, limit: Option<std::time::Duration>) -> Self {
-        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), limit, running: None }
+    pub fn new(exe: &Path, fmu_dir: &Path, out: &Path) -> Self {
+        WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), running: None }
     }
 
     fn start(&self) -> Result<Running, String> {
@@ -74,9 +106,9 @@ impl WorkerProcess {
     }
 
     /// The row of planned case `p`, run in this worker (with `keep_results`, the run's files
-    /// are in out/runs/<run_id>/); never fails: a worker that ends mid-case or refuses the case gives
-    /// an error row that says so.
-    pub fn run(&mut self, p: &Planned, keep_results: bool) -> Row {
+    /// are in out/runs/<run_id>/); never fails: a worker that ends mid-case, takes longer than
+    /// `limit` (it is then ended) or refuses the case gives an error row that says so.
+    pub fn run(&mut self, p: &Planned, keep_results: bool, limit: &CaseLimit) -> Row {
         if self.running.is_none() {
             match self.start() {
                 Ok(r) => self.running = Some(r),
@@ -90,12 +122,10 @@ impl WorkerProcess {
             Err(e) => return error_row(&format!("the case as JSON: {e}")),
         };
         let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
-        if let (Ok(()), Some(limit)) = (&sent, self.limit)
-            && !reply_within(&w.stdout, limit)
-        {
+        if sent.is_ok() && !reply_within(&w.stdout, limit.time) {
             let _ = w.child.kill();
             let row = self.ended(&p.run_id);
-            return error_row(&format!("the run took longer than the limit of {} s a case (--case-timeout), and its worker was ended; {}", limit.as_secs_f64(), row.get("error").map_or("", String::as_str)));
+            return error_row(&format!("the run took longer than the limit of {} s {}, and its worker was ended; {}", limit.time.as_secs_f64(), limit.why, row.get("error").map_or("", String::as_str)));
         }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
@@ -125,7 +155,7 @@ impl WorkerProcess {
 
 /// Whether the worker's reply (or its end) comes within `limit`: a reply already read into the
 /// buffer has, else the pipe is polled.
-fn reply_within(stdout: &BufReader<ChildStdout>, limit: std::time::Duration) -> bool {
+fn reply_within(stdout: &BufReader<ChildStdout>, limit: Duration) -> bool {
     use std::os::fd::AsRawFd as _;
     if !stdout.buffer().is_empty() {
         return true;
