@@ -68,6 +68,18 @@ def test_a_worker_whose_fmus_give_another_run_key_refuses_the_case(tmp_path):
     assert p.returncode != 0 and "differ from the client's" in p.stderr, p.stderr
 
 
+def failing_case(tmp_path, base):
+    """A case whose run fails: strategy replay on a split schedule that the plan read and
+    checked (the plan refuses a missing one), removed before the case is sent."""
+    schedule = tmp_path / "schedule.csv"
+    schedule.write_text("time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,6,0,6,0,0.6\n1,12,12,0,0,0.6\n")
+    (tmp_path / "cases.csv").write_text(f"strategy,controller.split_schedule\nreplay,{schedule}\n")
+    (tmp_path / "failing.toml").write_text(f'[base]\nstop = 20.0\n{base}[table]\nfile = "cases.csv"\n')
+    case = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    schedule.unlink()
+    return case
+
+
 def cells_without_wall_time(reply):
     return {k: v for k, v in reply["cells"].items() if k != "wall_time_s"}
 
@@ -78,10 +90,8 @@ def test_a_served_case_gives_the_same_figures_after_other_runs_and_a_refused_cas
     plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
     c0, c1 = plan["cases"][0], plan["cases"][7]
     wrong = {"run_id": "0000000000000000", "case": c1["case"]}
-    # a run that fails: the replay strategy on a schedule file that does not exist
-    (tmp_path / "cases.csv").write_text("strategy,controller.split_schedule\nreplay,/nonexistent/schedule.csv\n")
-    (tmp_path / "failing.toml").write_text('[base]\nstop = 20.0\n[table]\nfile = "cases.csv"\n')
-    failing = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    # a run that fails: the replay strategy on a schedule file that the plan read, gone since
+    failing = failing_case(tmp_path, "")
     lines = [json.dumps(c0), json.dumps(failing), json.dumps(c1), json.dumps(wrong), "{not json", json.dumps(c0)]
     p = subprocess.run([str(HEV), "sweep-case", "--serve", "--fmu-dir", plan["fmu_dir"]], input="\n".join(lines) + "\n", text=True, capture_output=True)
     assert p.returncode == 0, p.stderr
@@ -191,9 +201,7 @@ def test_a_served_case_with_results_gives_its_files_in_the_reply(tmp_path):
     plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
     assert plan["results"] is True and all("results" not in c for c in plan["cases"])
     c0 = plan["cases"][0]
-    (tmp_path / "cases.csv").write_text("strategy,controller.split_schedule\nreplay,/nonexistent/schedule.csv\n")
-    (tmp_path / "failing.toml").write_text('[base]\nstop = 20.0\nresults = true\n[table]\nfile = "cases.csv"\n')
-    failing = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    failing = failing_case(tmp_path, "results = true\n")
     lines = [json.dumps({**c0, "results": True}), json.dumps({**failing, "results": True}), json.dumps(c0)]
     # the worker's temporary folders in a folder of the test's: each is removed after its case
     tmp = tmp_path / "tmp"

@@ -78,6 +78,21 @@ impl Plant {
         Ok(plant)
     }
 
+    /// The split schedule that `cfg`'s Controller replays (strategy replay), read and checked
+    /// as the Controller FMU reads it ([`hev_optimize::online::policy_for`]: an absolute path,
+    /// every power within the car's ratings, errors at the file's line and column), so that a
+    /// sweep refuses a bad one before any run. Only the Controller's parameters are applied:
+    /// the ratings are its own copies.
+    pub fn check_replayed_schedule(cfg: &VehicleConfig, cycle: &DriveCycle) -> Result<(), String> {
+        let mut plant = Plant { strategy: cfg.strategy.clone(), ..Plant::of(&VehicleConfig::new(cfg.topology))? };
+        for c in cfg.system().components.iter().filter(|c| c.name == "controller") {
+            for (name, v) in &c.parameters {
+                plant.apply(&c.name, name, v).map_err(|e| format!("controller.{name}: {e}"))?;
+            }
+        }
+        hev_optimize::online::policy_for(Strategy::Replay, &plant.controller, cycle, &plant.split_schedule).map(drop)
+    }
+
     /// One component parameter, converted as its FMU converts it (the model descriptions'
     /// units: litres for V_d, SI otherwise).
     fn apply(&mut self, component: &str, name: &str, v: &Value) -> Result<(), String> {

@@ -161,21 +161,46 @@ fn a_sweep_resumes_with_only_what_is_missing() {
     assert_eq!((r.total, r.ran), (4, 2));
 }
 
+/// A split schedule that the Controller can replay: 1 s samples (kW) of the EM alone, the ICE
+/// alone, the ICE charging, regenerative braking (test_replay.py's).
+const SCHEDULE: &str = "time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,6,0,6,0,0.6\n1,12,12,0,0,0.6\n2,9,14,-5,0,0.6\n3,-7,0,-4,-3,0.6\n";
+
 #[test]
 fn a_failing_run_is_an_error_row_and_the_sweep_goes_on() {
     let dir = tempfile::tempdir().unwrap();
-    write(dir.path(), "cases.csv", "strategy,controller.split_schedule,controller.v_em_limit\nexcluding,,6\nreplay,/nonexistent/schedule.csv,\nmixed,,6\n");
+    let schedule = write(dir.path(), "schedule.csv", SCHEDULE);
+    write(dir.path(), "cases.csv", &format!("strategy,controller.split_schedule,controller.v_em_limit\nexcluding,,6\nreplay,{},\nmixed,,6\n", schedule.display()));
     let p = write(dir.path(), "f.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
     let out = dir.path().join("out");
-    let r = sweep(&p, &out, 2);
+    // the schedule checked by the plan, then gone before its run
+    let (s, planned, cycles) = planned(&p).unwrap();
+    std::fs::remove_file(&schedule).unwrap();
+    let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: false, workers: None, case_timeout: None };
+    let r = run::execute(&planned, &s.keys, &cycles, &opts, HashMap::new(), &mut |_, _| {}).unwrap();
     assert_eq!((r.total, r.ok, r.failed), (3, 2, 1));
     let rows = read_rows(&out.join("sweep.csv"));
     let failed: Vec<_> = rows.values().filter(|r| r["status"] == "error").collect();
     assert_eq!(failed.len(), 1);
     assert!(failed[0]["error"].contains("split schedule"), "{:?}", failed[0]["error"]);
     assert_eq!(failed[0]["fuel_l_per_10km"], "", "no figure for a failed run");
-    // a failed run is a row: it does not run again
+    // a failed run is a row: it does not run again (the schedule back, as the plan wants it)
+    write(dir.path(), "schedule.csv", SCHEDULE);
     assert_eq!(sweep(&p, &out, 2).ran, 0);
+}
+
+/// A replayed split schedule is checked by the plan, as the cycles are, before any run: one
+/// that the Controller would refuse (beyond the car's ratings, or missing) is refused at the
+/// spec's line with the schedule's file, line and column and the limit.
+#[test]
+fn a_replayed_schedule_beyond_the_cars_ratings_is_refused_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(dir.path(), "bad.csv", &SCHEDULE.replace("1,12,12,0,0,0.6", "1,1e305,1e305,0,0,0.6").replace("3,-7,0,-4,-3,0.6", "3,-7,0,-4,-3,7"));
+    write(dir.path(), "cases.csv", &format!("strategy,controller.split_schedule\nexcluding,\nreplay,{}\nreplay,/nonexistent/schedule.csv\n", bad.display()));
+    let p = write(dir.path(), "f.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
+    let e = planned(&p).unwrap_err();
+    let cases = dir.path().join("cases.csv");
+    assert!(e.contains(&format!("{}:3: {}:3, column 2: P_prop_kW = 1e305 is outside", cases.display(), bad.display())), "{e}");
+    assert!(e.contains(&format!("{}:4: ", cases.display())) && e.contains("/nonexistent/schedule.csv"), "{e}");
 }
 
 #[test]

@@ -490,6 +490,12 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         errors.at(vo, format!("cycle '{cycle}' not loaded"));
         return None;
     };
+    if rc.strategy == "replay"
+        && let Err(e) = crate::monolithic::Plant::check_replayed_schedule(&cfg, dc)
+    {
+        errors.at(case.get("controller.split_schedule").map_or(vo, |(_, o)| o), e);
+        return None;
+    }
     let warnings = match rc.timing(&cfg, dc) {
         Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
         Err(e) => {
