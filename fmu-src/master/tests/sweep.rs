@@ -203,6 +203,21 @@ fn a_replayed_schedule_beyond_the_cars_ratings_is_refused_before_any_run() {
     assert!(e.contains(&format!("{}:4: ", cases.display())) && e.contains("/nonexistent/schedule.csv"), "{e}");
 }
 
+/// An OCV table given to the Battery by its absolute path is checked by the plan as the
+/// Battery reads it: a voltage that is not positive is refused at the spec's line with the
+/// table's line, before any run (the shipped curve's own file passes).
+#[test]
+fn an_ocv_table_the_battery_would_refuse_is_refused_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write(dir.path(), "good.csv", hev_physics::battery::NIMH_MODULE_OCV_CSV);
+    let bad = write(dir.path(), "bad.csv", "soc,ocv_module_V\n0,6.5\n0.5,-7.2\n1,8.1\n");
+    write(dir.path(), "cases.csv", &format!("battery.ocv_table\n{}\n{}\n", good.display(), bad.display()));
+    let p = write(dir.path(), "f.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
+    let e = planned(&p).unwrap_err();
+    assert!(e.contains("1 error(s)"), "{e}");
+    assert!(e.contains(&format!("{}:3: {}, line 3: open-circuit voltage -7.2 V is not positive", dir.path().join("cases.csv").display(), bad.display())), "{e}");
+}
+
 #[test]
 fn one_and_two_threads_give_the_same_sweep_csv() {
     let dir = tempfile::tempdir().unwrap();

@@ -496,6 +496,15 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         errors.at(case.get("controller.split_schedule").map_or(vo, |(_, o)| o), e);
         return None;
     }
+    // an OCV table given by its absolute path is read as the Battery reads it (SOC from 0 to 1,
+    // positive voltages; errors at the file's line), before any run
+    if let Some((_, ParamValue::String(path))) = rc.parameters.iter().find(|(k, _)| k == "battery.ocv_table")
+        && Path::new(path).is_absolute()
+        && let Err(e) = hev_physics::csvfile::read_text_file(Path::new(path), "the OCV table").and_then(|t| hev_physics::battery::read_ocv_csv(&t, path).map(drop))
+    {
+        errors.at(case.get("battery.ocv_table").map_or(vo, |(_, o)| o), e);
+        return None;
+    }
     let warnings = match rc.timing(&cfg, dc) {
         Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
         Err(e) => {
