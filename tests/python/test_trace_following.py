@@ -118,3 +118,24 @@ def test_parallel_hybrids_follow_us06_wherever_the_car_can(tmp_path, strategy):
     # the summary says where the misses are the car's limits
     text = (tmp_path / "summary.txt").read_text()
     assert "the cycle asks more than the car can give in 13 s" in text and "the misses are the car's limits" in text
+
+
+def test_a_run_standing_still_has_no_nan_and_follows_its_trace(tmp_path):
+    """NEDC's first 5 s stand still: nothing is driven, so there is no distance to compare or
+    energy to audit. The summary says so (no "NaN % off", no trace miss)."""
+    hev("simulate", "--vehicle", "parallel", "--stop", 5, "--no-plots", "--fmu-dir", FMU_DIR, "--out", tmp_path)
+    text = (tmp_path / "summary.txt").read_text()
+    assert "NaN" not in text and "followed the trace yes" in text, text
+    assert "no energy audit: no work done on the driveline" in text, text
+
+
+def test_a_cycle_starting_at_speed_blames_the_car_not_its_control(tmp_path):
+    """A cycle that starts at 10 km/h (the car starts at rest): its first second asks more than
+    any car gives, and the summary says that miss is the car's limits, the rest followed."""
+    cycle = tmp_path / "c10.csv"
+    cycle.write_text("time_s,speed_kmh\n0,10\n5,20\n10,20\n15,0\n20,0\n")
+    out = tmp_path / "out"
+    hev("simulate", "--vehicle", "parallel", "--cycle", cycle, "--no-plots", "--fmu-dir", FMU_DIR, "--out", out)
+    text = (out / "summary.txt").read_text()
+    assert "the cycle asks more than the car can give in 1 s (t = 0–1 s)" in text, text
+    assert "the misses are the car's limits" in text and "control" not in text, text
