@@ -69,15 +69,10 @@ def test_a_worker_whose_fmus_give_another_run_key_refuses_the_case(tmp_path):
 
 
 def failing_case(tmp_path, base):
-    """A case whose run fails: strategy replay on a split schedule that the plan read and
-    checked (the plan refuses a missing one), removed before the case is sent."""
-    schedule = tmp_path / "schedule.csv"
-    schedule.write_text("time_s,P_prop_kW,P_ice_kW,P_em_kW,P_brake_kW,SOC\n0,6,0,6,0,0.6\n1,12,12,0,0,0.6\n")
-    (tmp_path / "cases.csv").write_text(f"strategy,controller.split_schedule\nreplay,{schedule}\n")
-    (tmp_path / "failing.toml").write_text(f'[base]\nstop = 20.0\n{base}[table]\nfile = "cases.csv"\n')
-    case = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
-    schedule.unlink()
-    return case
+    """A case whose run fails at its start: a Battery SOC window the Battery refuses (SOC_min
+    above SOC_max; each value within its declared range, so the plan passes it)."""
+    (tmp_path / "failing.toml").write_text(f'[base]\nstop = 20.0\n{base}[grid]\n"battery.SOC_min" = [0.95]\n')
+    return hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
 
 
 def cells_without_wall_time(reply):
@@ -90,7 +85,6 @@ def test_a_served_case_gives_the_same_figures_after_other_runs_and_a_refused_cas
     plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
     c0, c1 = plan["cases"][0], plan["cases"][7]
     wrong = {"run_id": "0000000000000000", "case": c1["case"]}
-    # a run that fails: the replay strategy on a schedule file that the plan read, gone since
     failing = failing_case(tmp_path, "")
     lines = [json.dumps(c0), json.dumps(failing), json.dumps(c1), json.dumps(wrong), "{not json", json.dumps(c0)]
     p = subprocess.run([str(HEV), "sweep-case", "--serve", "--fmu-dir", plan["fmu_dir"]], input="\n".join(lines) + "\n", text=True, capture_output=True)
@@ -100,7 +94,7 @@ def test_a_served_case_gives_the_same_figures_after_other_runs_and_a_refused_cas
     assert [r["run_id"] for r in replies] == [c0["run_id"], failing["run_id"], c1["run_id"], "0000000000000000", None, c0["run_id"]]
     assert replies[0]["cells"]["status"] == "ok" and replies[2]["cells"]["status"] == "ok"
     # a failed run is a row with its error, no figure, and the next case runs
-    assert replies[1]["cells"]["status"] == "error" and "split schedule" in replies[1]["cells"]["error"]
+    assert replies[1]["cells"]["status"] == "error" and "the SOC window [0.95, 0.9]" in replies[1]["cells"]["error"]
     assert replies[1]["cells"]["fuel_l_per_10km"] == ""
     assert "differ from the client's" in replies[3]["refused"]
     assert "the case" in replies[4]["refused"]

@@ -203,6 +203,26 @@ fn a_replayed_schedule_beyond_the_cars_ratings_is_refused_before_any_run() {
     assert!(e.contains(&format!("{}:4: ", cases.display())) && e.contains("/nonexistent/schedule.csv"), "{e}");
 }
 
+/// A replayed schedule's contents are in its run's key, as a cycle file's are: the same file
+/// gives the same run_id, an edited one another run, so a row of the old schedule is not taken
+/// for the new one (a resume refuses it as another spec's row).
+#[test]
+fn an_edited_schedule_is_another_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let schedule = write(dir.path(), "schedule.csv", SCHEDULE);
+    write(dir.path(), "cases.csv", &format!("strategy,controller.split_schedule\nreplay,{}\n", schedule.display()));
+    let p = write(dir.path(), "f.toml", "[base]\nstop = 4.0\n[table]\nfile = \"cases.csv\"\n");
+    let id = |p: &Path| planned(p).unwrap().1[0].run_id.clone();
+    let first = id(&p);
+    assert_eq!(id(&p), first);
+    let out = dir.path().join("out");
+    assert_eq!(sweep(&p, &out, 1).ok, 1);
+    write(dir.path(), "schedule.csv", &SCHEDULE.replace("1,12,12,0,0,0.6", "1,12,10,2,0,0.6"));
+    assert_ne!(id(&p), first);
+    let e = try_sweep(&p, &out, 1, false).unwrap_err();
+    assert!(e.contains("not a case of") && e.contains("--drop-other-rows"), "{e}");
+}
+
 /// An OCV table given to the Battery by its absolute path is checked by the plan as the
 /// Battery reads it: a voltage that is not positive is refused at the spec's line with the
 /// table's line, before any run (the shipped curve's own file passes).

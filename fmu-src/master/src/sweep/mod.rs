@@ -50,6 +50,10 @@ fn default_max_steps() -> u64 {
     crate::check::MAX_STEPS
 }
 
+/// The parameters that name an input table by its path (read by the plan, their contents in
+/// the run's key).
+const INPUT_FILE_PARAMETERS: [&str; 2] = ["controller.split_schedule", "battery.ocv_table"];
+
 /// A parameter value as it travels in JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum ParamValue {
@@ -135,7 +139,8 @@ impl RunCase {
     /// cycle (a file's contents too), machines, step, stop, recording, the parameters every
     /// component gets (`effective`: [`Descriptions::effective_parameters`], so that a value
     /// set to what the vehicle or the FMU has anyway is the same run), and the FMUs it runs
-    /// (`guids`: FMU file name, GUID and content digest).
+    /// (`guids`: FMU file name, GUID and content digest), and the contents of the tables its
+    /// parameters name (`INPUT_FILE_PARAMETERS`).
     pub fn key(&self, effective: &[String], guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
         let mut t = String::from("hev-sweep run v1\n");
         t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
@@ -151,6 +156,16 @@ impl RunCase {
         }
         for (f, g) in guids {
             t.push_str(&format!("fmu {f} guid={g}\n"));
+        }
+        // the tables a parameter names by their absolute path decide the result as the cycle
+        // file does: an edited schedule or OCV table is another run (unreadable: its error row)
+        for (name, v) in &self.parameters {
+            if let (true, ParamValue::String(path)) = (INPUT_FILE_PARAMETERS.contains(&name.as_str()), v)
+                && Path::new(path).is_absolute()
+            {
+                let digest = hev_physics::csvfile::read_text_file(Path::new(path), name).map_or_else(|_| "unreadable".to_owned(), |text| format!("{:x}", Sha256::digest(text.as_bytes())));
+                t.push_str(&format!("file {name} sha256={digest}\n"));
+            }
         }
         let h = Sha256::digest(t.as_bytes());
         h.iter().take(8).map(|b| format!("{b:02x}")).collect()

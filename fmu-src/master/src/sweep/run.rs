@@ -456,7 +456,7 @@ impl Worker {
         if key != run_id {
             // (the key it has here is not told: it would let an edited case be sent again as it)
             return Err(format!(
-                "the case's run_id {run_id} is not its key here: this worker's FMUs ({}) or cycle differ from the client's, or the case was edited",
+                "the case's run_id {run_id} is not its key here: this worker's FMUs ({}), cycle file or input tables differ from the client's, or the case was edited",
                 self.fmu_dir.display()
             ));
         }
