@@ -244,3 +244,24 @@ sed -u 's/, "results": true//' | exec "{HEV}" "$@"
             w.reply({**plan["cases"][0], "results": True})
     finally:
         w.teardown()
+
+
+def test_a_case_past_its_time_limit_ends_its_worker_hev_and_the_next_runs(tmp_path):
+    """The plan gives each case its time limit (hev sweep's default: 20 s and 0.25 ms for each
+    of its steps, 25 s for 20 s at 1 ms; or --case-timeout); a worker whose hev hangs past it
+    has that process ended (with what it started) and fails the case, and the next case runs."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    assert {c["time_limit_s"] for c in hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))["cases"]} == {25.0}
+    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV), case_timeout=2)
+    assert {c["time_limit_s"] for c in plan["cases"]} == {2.0}
+    fmus = {f.name: f.read_bytes() for f in pathlib.Path(plan["fmu_dir"]).glob("*.fmu")}
+    w = hev_sweep.HevWorker(fmus, dying_hev(tmp_path, "exec sleep 600"))
+    w.setup()
+    try:
+        with pytest.raises(RuntimeError, match=r"took longer than its limit of 2.0 s .*sweep-case --serve was ended"):
+            w.run(plan["cases"][0])
+        row = w.run(plan["cases"][0])
+    finally:
+        w.teardown()
+    assert row["status"] == "ok" and row["run_id"] == plan["cases"][0]["run_id"]

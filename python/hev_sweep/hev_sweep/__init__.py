@@ -40,6 +40,7 @@ import json
 import os
 import pathlib
 import re
+import select
 import signal
 import subprocess
 import sys
@@ -65,9 +66,11 @@ def _hev(hev: str, *args: str, stdin: str | None = None, log=None) -> subprocess
     return p
 
 
-def _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows) -> list[str]:
+def _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows, case_timeout=None) -> list[str]:
     """``hev sweep``'s arguments that every call of one sweep shares."""
     args = ["sweep", str(spec), "--out", str(out)]
+    if case_timeout is not None:
+        args += ["--case-timeout", str(case_timeout)]
     if fmu_dir is not None:
         args += ["--fmu-dir", str(fmu_dir)]
     if max_cases is not None:
@@ -88,11 +91,13 @@ def plan(
     max_steps: int | None = None,
     drop_other_rows: bool = False,
     log=None,
+    case_timeout: float | None = None,
 ) -> dict:
     """The spec checked and expanded by ``hev sweep --plan`` (every check of ``hev sweep``:
     the spec's size, each case's step, stop and output interval as ``hev simulate`` checks
-    them, DIR/sweep.csv read strictly): {"columns", "cases", "pending", ...}."""
-    args = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows) + ["--plan"]
+    them, DIR/sweep.csv read strictly): {"columns", "cases", "pending", ...}; each case has
+    its ``time_limit_s`` (``hev sweep``'s default for its steps, or `case_timeout`)."""
+    args = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows, case_timeout) + ["--plan"]
     return json.loads(_hev(hev, *args, log=log).stdout)
 
 
@@ -198,11 +203,11 @@ class HevWorker(WorkerPlugin):
         with self._lock:
             self._stop()
 
-    def _stop(self):
+    def _stop(self, kill=False):
         p, self._proc = self._proc, None
         if p is None:
             return
-        _end(p)
+        _end(p, kill)
         p.stdout.close()
         if self._err is not None:
             self._err.close()
@@ -229,9 +234,14 @@ class HevWorker(WorkerPlugin):
         with self._lock:
             if self._proc is None or self._proc.poll() is not None:
                 self._start()
+            limit = entry.get("time_limit_s")
             try:
                 self._proc.stdin.write(json.dumps(entry) + "\n")
                 self._proc.stdin.flush()
+                if limit is not None and not select.select([self._proc.stdout], [], [], limit)[0]:
+                    # a run that hangs: ended with its process, as hev sweep ends its worker
+                    self._stop(kill=True)
+                    raise RuntimeError(f"case {entry.get('run_id')} took longer than its limit of {limit} s (the plan's time_limit_s: by default 20 s and 0.25 ms a step, or --case-timeout), and its {self.hev} sweep-case --serve was ended")
                 line = self._proc.stdout.readline()
             except OSError:
                 line = ""
@@ -249,15 +259,15 @@ class HevWorker(WorkerPlugin):
         return reply
 
 
-def _end(p: subprocess.Popen) -> None:
+def _end(p: subprocess.Popen, kill: bool = False) -> None:
     """Ends a worker's ``hev sweep-case --serve``: at the end of its input, or killed with its
-    process group after 5 s."""
+    process group after 5 s (at once with `kill`)."""
     try:
         p.stdin.close()  # the process ends at the end of its input
     except OSError:
         pass
     try:
-        p.wait(timeout=5)
+        p.wait(timeout=0 if kill else 5)
     except subprocess.TimeoutExpired:
         try:
             os.killpg(p.pid, signal.SIGKILL)
@@ -353,6 +363,7 @@ def run_sweep(
     max_cases: int | None = None,
     max_steps: int | None = None,
     drop_other_rows: bool = False,
+    case_timeout: float | None = None,
 ) -> dict:
     """Runs the cases of `spec` missing from `out`/sweep.csv on a Dask cluster (`scheduler`
     tcp://host:8786, or a LocalCluster of `n_workers`), then finishes sweep.csv with ``hev``.
@@ -363,10 +374,12 @@ def run_sweep(
     The client holds `out`'s lock (:class:`OutLock`, the one ``hev`` takes) from its plan to its
     last appended row, and ``hev sweep --no-run`` takes it for the end; the plan refuses what
     ``hev sweep`` refuses (`max_cases`, `max_steps` and `drop_other_rows` are its
-    ``--max-cases``, ``--max-steps`` and ``--drop-other-rows``)."""
+    ``--max-cases``, ``--max-steps`` and ``--drop-other-rows``). A case that takes longer than
+    its ``time_limit_s`` (`case_timeout`, ``--case-timeout``, or ``hev sweep``'s default for its
+    steps) has its worker's ``hev`` ended and is not run (it stays missing, with a message)."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    shared = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows)
+    shared = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows, case_timeout)
     finish = shared + ["--no-run"]
     csv_path = out / "sweep.csv"
     lock = OutLock(out)

@@ -130,6 +130,9 @@ struct PlanOut<'a> {
 struct EntryOut<'a> {
     run_id: &'a str,
     case: &'a RunCase,
+    /// The longest the case may take \[s\] (as `hev sweep`'s workers limit it), for a Dask
+    /// worker to end a run that hangs.
+    time_limit_s: f64,
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -174,12 +177,16 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     for n in &resume.notes {
         eprintln!("hev: {n}");
     }
+    let case_timeout = match a.case_timeout {
+        Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
+        None => None,
+    };
     if a.plan {
         let mut seen = std::collections::HashSet::new();
         let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
         let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case }).collect(),
+            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: super::workers::CaseLimit::of(p, case_timeout).time.as_secs_f64() }).collect(),
             pending,
             results: spec.fixed.results,
             fmu_dir: a.fmu_dir.canonicalize().unwrap_or_else(|_| a.fmu_dir.clone()),
@@ -204,10 +211,6 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             (_, true) => None,
             (Some(w), false) => Some(w.clone()),
             (None, false) => Some(std::env::current_exe().map_err(|e| format!("the hev binary for the worker processes: {e} (--in-process runs without them)"))?),
-        };
-        let case_timeout = match a.case_timeout {
-            Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
-            None => None,
         };
         let opts = run::ExecOptions { fmu_dir: a.fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
         let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {

@@ -301,6 +301,8 @@ pub struct Planned {
     pub case: RunCase,
     /// What `hev simulate` would warn of for this case, at the spec's line.
     pub warnings: Vec<String>,
+    /// Its communication steps (what its default time limit is made of).
+    pub steps: u64,
 }
 
 /// Checks every case of the spec against the vehicles and their FMUs (every parameter
@@ -520,8 +522,8 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         errors.at(case.get("battery.ocv_table").map_or(vo, |(_, o)| o), e);
         return None;
     }
-    let warnings = match rc.timing(&cfg, dc) {
-        Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
+    let (warnings, steps) = match rc.timing(&cfg, dc) {
+        Ok(t) => (t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(), t.steps),
         Err(e) => {
             errors.at(&step_origin, e);
             return None;
@@ -535,7 +537,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         }
     };
     let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
-    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings })
+    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings, steps })
 }
 
 

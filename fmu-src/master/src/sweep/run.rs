@@ -359,12 +359,8 @@ pub fn execute(
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
-                        (cfg, cycle) if worker.is_some() => {
-                            let limit = match opts.case_timeout {
-                                Some(t) => super::workers::CaseLimit::given(t),
-                                // (a case whose timing fails was refused by the plan)
-                                None => super::workers::CaseLimit::of_steps(cfg.ok().zip(cycle).and_then(|(cfg, c)| p.case.timing(&cfg, c).ok()).map_or(p.case.max_steps, |t| t.steps)),
-                            };
+                        _ if worker.is_some() => {
+                            let limit = super::workers::CaseLimit::of(p, opts.case_timeout);
                             worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results, &limit))
                         }
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
@@ -508,7 +504,7 @@ mod tests {
             cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
             max_steps: crate::check::MAX_STEPS,
         };
-        Planned { run_id: id.into(), case, warnings: Vec::new() }
+        Planned { run_id: id.into(), case, warnings: Vec::new(), steps: 0 }
     }
 
     fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {

@@ -65,6 +65,11 @@ impl CaseLimit {
         CaseLimit { time, why: "a case (--case-timeout)".into() }
     }
 
+    /// Case `p`'s limit: `--case-timeout`'s if given, else its default.
+    pub fn of(p: &Planned, case_timeout: Option<Duration>) -> Self {
+        case_timeout.map_or_else(|| CaseLimit::of_steps(p.steps), CaseLimit::given)
+    }
+
     /// The default limit of a run of `steps` communication steps.
     pub fn of_steps(steps: u64) -> Self {
         let time = DEFAULT_START.saturating_add(DEFAULT_PER_STEP.saturating_mul(u32::try_from(steps).unwrap_or(u32::MAX)));
