@@ -68,6 +68,13 @@ def test_a_worker_whose_fmus_give_another_run_key_refuses_the_case(tmp_path):
     assert p.returncode != 0 and "differ from the client's" in p.stderr, p.stderr
 
 
+def failing_case(tmp_path, base):
+    """A case whose run fails at its start: a Battery SOC window the Battery refuses (SOC_min
+    above SOC_max; each value within its declared range, so the plan passes it)."""
+    (tmp_path / "failing.toml").write_text(f'[base]\nstop = 20.0\n{base}[grid]\n"battery.SOC_min" = [0.95]\n')
+    return hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+
+
 def cells_without_wall_time(reply):
     return {k: v for k, v in reply["cells"].items() if k != "wall_time_s"}
 
@@ -78,10 +85,7 @@ def test_a_served_case_gives_the_same_figures_after_other_runs_and_a_refused_cas
     plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
     c0, c1 = plan["cases"][0], plan["cases"][7]
     wrong = {"run_id": "0000000000000000", "case": c1["case"]}
-    # a run that fails: the replay strategy on a schedule file that does not exist
-    (tmp_path / "cases.csv").write_text("strategy,controller.split_schedule\nreplay,/nonexistent/schedule.csv\n")
-    (tmp_path / "failing.toml").write_text('[base]\nstop = 20.0\n[table]\nfile = "cases.csv"\n')
-    failing = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    failing = failing_case(tmp_path, "")
     lines = [json.dumps(c0), json.dumps(failing), json.dumps(c1), json.dumps(wrong), "{not json", json.dumps(c0)]
     p = subprocess.run([str(HEV), "sweep-case", "--serve", "--fmu-dir", plan["fmu_dir"]], input="\n".join(lines) + "\n", text=True, capture_output=True)
     assert p.returncode == 0, p.stderr
@@ -90,7 +94,7 @@ def test_a_served_case_gives_the_same_figures_after_other_runs_and_a_refused_cas
     assert [r["run_id"] for r in replies] == [c0["run_id"], failing["run_id"], c1["run_id"], "0000000000000000", None, c0["run_id"]]
     assert replies[0]["cells"]["status"] == "ok" and replies[2]["cells"]["status"] == "ok"
     # a failed run is a row with its error, no figure, and the next case runs
-    assert replies[1]["cells"]["status"] == "error" and "split schedule" in replies[1]["cells"]["error"]
+    assert replies[1]["cells"]["status"] == "error" and "the SOC window [0.95, 0.9]" in replies[1]["cells"]["error"]
     assert replies[1]["cells"]["fuel_l_per_10km"] == ""
     assert "differ from the client's" in replies[3]["refused"]
     assert "the case" in replies[4]["refused"]
@@ -191,9 +195,7 @@ def test_a_served_case_with_results_gives_its_files_in_the_reply(tmp_path):
     plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
     assert plan["results"] is True and all("results" not in c for c in plan["cases"])
     c0 = plan["cases"][0]
-    (tmp_path / "cases.csv").write_text("strategy,controller.split_schedule\nreplay,/nonexistent/schedule.csv\n")
-    (tmp_path / "failing.toml").write_text('[base]\nstop = 20.0\nresults = true\n[table]\nfile = "cases.csv"\n')
-    failing = hev_sweep.plan(tmp_path / "failing.toml", tmp_path / "out2", hev=str(HEV))["cases"][0]
+    failing = failing_case(tmp_path, "results = true\n")
     lines = [json.dumps({**c0, "results": True}), json.dumps({**failing, "results": True}), json.dumps(c0)]
     # the worker's temporary folders in a folder of the test's: each is removed after its case
     tmp = tmp_path / "tmp"
@@ -242,3 +244,24 @@ sed -u 's/, "results": true//' | exec "{HEV}" "$@"
             w.reply({**plan["cases"][0], "results": True})
     finally:
         w.teardown()
+
+
+def test_a_case_past_its_time_limit_ends_its_worker_hev_and_the_next_runs(tmp_path):
+    """The plan gives each case its time limit (hev sweep's default: 20 s and 0.25 ms for each
+    of its steps, 25 s for 20 s at 1 ms; or --case-timeout); a worker whose hev hangs past it
+    has that process ended (with what it started) and fails the case, and the next case runs."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    assert {c["time_limit_s"] for c in hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))["cases"]} == {25.0}
+    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV), case_timeout=2)
+    assert {c["time_limit_s"] for c in plan["cases"]} == {2.0}
+    fmus = {f.name: f.read_bytes() for f in pathlib.Path(plan["fmu_dir"]).glob("*.fmu")}
+    w = hev_sweep.HevWorker(fmus, dying_hev(tmp_path, "exec sleep 600"))
+    w.setup()
+    try:
+        with pytest.raises(RuntimeError, match=r"took longer than its limit of 2.0 s .*sweep-case --serve was ended"):
+            w.run(plan["cases"][0])
+        row = w.run(plan["cases"][0])
+    finally:
+        w.teardown()
+    assert row["status"] == "ok" and row["run_id"] == plan["cases"][0]["run_id"]

@@ -48,6 +48,7 @@ pub struct SweepArgs {
     pub in_process: bool,
     /// In worker processes: the longest a case may take \[s\]; a case that takes longer (an FMU
     /// that hangs) ends its worker and is an error row that says so, and the sweep goes on.
+    /// Without it each case has its own: 20 s and 0.25 ms for each of its communication steps.
     #[arg(long, conflicts_with = "in_process")]
     pub case_timeout: Option<f64>,
     /// The hev binary the worker processes run (default: this one).
@@ -128,6 +129,9 @@ struct PlanOut<'a> {
 struct EntryOut<'a> {
     run_id: &'a str,
     case: &'a RunCase,
+    /// The longest the case may take \[s\] (as `hev sweep`'s workers limit it), for a Dask
+    /// worker to end a run that hangs.
+    time_limit_s: f64,
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -173,12 +177,16 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     for n in &resume.notes {
         eprintln!("hev: {n}");
     }
+    let case_timeout = match a.case_timeout {
+        Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
+        None => None,
+    };
     if a.plan {
         let mut seen = std::collections::HashSet::new();
         let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
         let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case }).collect(),
+            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: super::workers::CaseLimit::of(p, case_timeout).time.as_secs_f64() }).collect(),
             pending,
             results: spec.fixed.results,
             fmu_dir: fmu_dir.canonicalize().unwrap_or_else(|_| fmu_dir.clone()),
@@ -203,10 +211,6 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
             (_, true) => None,
             (Some(w), false) => Some(w.clone()),
             (None, false) => Some(std::env::current_exe().map_err(|e| format!("the hev binary for the worker processes: {e} (--in-process runs without them)"))?),
-        };
-        let case_timeout = match a.case_timeout {
-            Some(t) => Some(std::time::Duration::try_from_secs_f64(crate::check::positive("--case-timeout", t)?).map_err(|e| format!("--case-timeout {t}: {e}"))?),
-            None => None,
         };
         let opts = run::ExecOptions { fmu_dir: fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
         let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {

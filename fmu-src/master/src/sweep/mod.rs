@@ -57,6 +57,10 @@ fn default_max_steps() -> u64 {
     crate::check::MAX_STEPS
 }
 
+/// The parameters that name an input table by its path (read by the plan, their contents in
+/// the run's key).
+const INPUT_FILE_PARAMETERS: [&str; 2] = ["controller.split_schedule", "battery.ocv_table"];
+
 /// A parameter value as it travels in JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum ParamValue {
@@ -142,7 +146,8 @@ impl RunCase {
     /// cycle (a file's contents too), machines, step, stop, recording, the parameters every
     /// component gets (`effective`: [`Descriptions::effective_parameters`], so that a value
     /// set to what the vehicle or the FMU has anyway is the same run), and the FMUs it runs
-    /// (`guids`: FMU file name, GUID and content digest).
+    /// (`guids`: FMU file name, GUID and content digest), and the contents of the tables its
+    /// parameters name (`INPUT_FILE_PARAMETERS`).
     pub fn key(&self, effective: &[String], guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
         let mut t = String::from("hev-sweep run v1\n");
         t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
@@ -158,6 +163,16 @@ impl RunCase {
         }
         for (f, g) in guids {
             t.push_str(&format!("fmu {f} guid={g}\n"));
+        }
+        // the tables a parameter names by their absolute path decide the result as the cycle
+        // file does: an edited schedule or OCV table is another run (unreadable: its error row)
+        for (name, v) in &self.parameters {
+            if let (true, ParamValue::String(path)) = (INPUT_FILE_PARAMETERS.contains(&name.as_str()), v)
+                && Path::new(path).is_absolute()
+            {
+                let digest = hev_physics::csvfile::read_text_file(Path::new(path), name).map_or_else(|_| "unreadable".to_owned(), |text| format!("{:x}", Sha256::digest(text.as_bytes())));
+                t.push_str(&format!("file {name} sha256={digest}\n"));
+            }
         }
         let h = Sha256::digest(t.as_bytes());
         h.iter().take(8).map(|b| format!("{b:02x}")).collect()
@@ -293,6 +308,8 @@ pub struct Planned {
     pub case: RunCase,
     /// What `hev simulate` would warn of for this case, at the spec's line.
     pub warnings: Vec<String>,
+    /// Its communication steps (what its default time limit is made of).
+    pub steps: u64,
 }
 
 /// Checks every case of the spec against the vehicles and their FMUs (every parameter
@@ -506,8 +523,23 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         errors.at(vo, format!("cycle '{cycle}' not loaded"));
         return None;
     };
-    let warnings = match rc.timing(&cfg, dc) {
-        Ok(t) => t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(),
+    if rc.strategy == "replay"
+        && let Err(e) = crate::monolithic::Plant::check_replayed_schedule(&cfg, dc)
+    {
+        errors.at(case.get("controller.split_schedule").map_or(vo, |(_, o)| o), e);
+        return None;
+    }
+    // an OCV table given by its absolute path is read as the Battery reads it (SOC from 0 to 1,
+    // positive voltages; errors at the file's line), before any run
+    if let Some((_, ParamValue::String(path))) = rc.parameters.iter().find(|(k, _)| k == "battery.ocv_table")
+        && Path::new(path).is_absolute()
+        && let Err(e) = hev_physics::csvfile::read_text_file(Path::new(path), "the OCV table").and_then(|t| hev_physics::battery::read_ocv_csv(&t, path).map(drop))
+    {
+        errors.at(case.get("battery.ocv_table").map_or(vo, |(_, o)| o), e);
+        return None;
+    }
+    let (warnings, steps) = match rc.timing(&cfg, dc) {
+        Ok(t) => (t.warnings.iter().map(|w| format!("{step_origin}: warning: {w}")).collect(), t.steps),
         Err(e) => {
             errors.at(&step_origin, e);
             return None;
@@ -521,7 +553,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         }
     };
     let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
-    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings })
+    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings, steps })
 }
 
 

@@ -314,7 +314,7 @@ pub struct ExecOptions {
     /// and the sweep goes on; None: on threads of this process.
     pub workers: Option<PathBuf>,
     /// In worker processes: the longest a case may take before its worker is ended and the
-    /// case is an error row (None: no limit).
+    /// case is an error row (None: each case's default, [`super::workers::CaseLimit::of_steps`]).
     pub case_timeout: Option<Duration>,
 }
 
@@ -353,13 +353,16 @@ pub fn execute(
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
             let (pending, pool, next) = (&pending, &pool, &next);
-            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out, opts.case_timeout));
+            let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out));
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(p) = pending.get(i) else { break };
                     let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
-                        _ if worker.is_some() => worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results)),
+                        _ if worker.is_some() => {
+                            let limit = super::workers::CaseLimit::of(p, opts.case_timeout);
+                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results, &limit))
+                        }
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
@@ -449,7 +452,7 @@ impl Worker {
         if key != run_id {
             // (the key it has here is not told: it would let an edited case be sent again as it)
             return Err(format!(
-                "the case's run_id {run_id} is not its key here: this worker's FMUs ({}) or cycle differ from the client's, or the case was edited",
+                "the case's run_id {run_id} is not its key here: this worker's FMUs ({}), cycle file or input tables differ from the client's, or the case was edited",
                 self.fmu_dir.display()
             ));
         }
@@ -502,7 +505,7 @@ mod tests {
             cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
             max_steps: crate::check::MAX_STEPS,
         };
-        Planned { run_id: id.into(), case, warnings: Vec::new() }
+        Planned { run_id: id.into(), case, warnings: Vec::new(), steps: 0 }
     }
 
     fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {
