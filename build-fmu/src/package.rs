@@ -4,7 +4,7 @@
 //! so an interrupted or failed run never leaves a half-written `.fmu`.
 
 use crate::{Error, io};
-use fmi_model_description::{Causality, ModelDescription, Variability};
+use fmi_model_description::{Causality, ModelDescription};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -99,7 +99,7 @@ pub fn variable_sections(md: &ModelDescription) -> Vec<(&'static str, Vec<Row>)>
                     Row {
                         name: v.name.clone(),
                         value_reference: v.value_reference,
-                        variability: variability_name(v.variability()).to_owned(),
+                        variability: v.variability().name().to_owned(),
                         var_type: v.var_type().map(|t| t.name()).unwrap_or("?"),
                         unit: v.unit().unwrap_or("").to_owned(),
                         start,
@@ -113,17 +113,6 @@ pub fn variable_sections(md: &ModelDescription) -> Vec<(&'static str, Vec<Row>)>
         })
         .filter(|(_, rows)| !rows.is_empty())
         .collect()
-}
-
-/// The variability as the description spells it (FMI 2.0, section 2.2.7).
-fn variability_name(v: Variability) -> &'static str {
-    match v {
-        Variability::Constant => "constant",
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Discrete => "discrete",
-        Variability::Continuous => "continuous",
-    }
 }
 
 /// The FMI version of an archive and where its binary goes.

@@ -77,27 +77,6 @@ pub fn base_unit_attributes(u: &Unit) -> String {
     s
 }
 
-fn causality(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-        Causality::Independent => "independent",
-    }
-}
-
-fn variability(v: Variability) -> &'static str {
-    match v {
-        Variability::Constant => "constant",
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Discrete => "discrete",
-        Variability::Continuous => "continuous",
-    }
-}
-
 /// The `initial` the standard gives a variable that states none (FMI 2.0 table of section
 /// 2.2.7; the same in FMI 3.0).
 pub fn default_initial(c: Causality, v: Variability) -> Option<Initial> {
@@ -317,8 +296,8 @@ pub fn fmi2(info: &ModelInfo) -> String {
             i + 1,
             esc(v.name),
             v.vr,
-            causality(v.causality),
-            variability(v.variability)
+            v.causality.name(),
+            v.variability.name()
         );
         if let Some(init) = v.initial
             && Some(init) != default_initial(v.causality, v.variability)
@@ -462,8 +441,8 @@ pub fn fmi3(info: &ModelInfo) -> String {
             element3(v.ty),
             esc(v.name),
             v.vr,
-            causality(v.causality),
-            variability(v.variability)
+            v.causality.name(),
+            v.variability.name()
         );
         if let Some(init) = v.initial
             && Some(init) != default_initial(v.causality, v.variability)

@@ -417,6 +417,20 @@ pub enum Causality {
     Independent,
 }
 
+impl Causality {
+    /// The attribute value as a model description spells it (FMI 2.0 section 2.2.7).
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+}
+
 /// FMI 2.0 variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -431,6 +445,19 @@ pub enum Variability {
     Discrete,
     /// May change at any time (Real only).
     Continuous,
+}
+
+impl Variability {
+    /// The attribute value as a model description spells it (FMI 2.0 section 2.2.7).
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
 }
 
 /// FMI 2.0 `initial` attribute.

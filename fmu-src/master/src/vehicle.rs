@@ -191,7 +191,7 @@ impl Preset {
     }
 }
 
-/// The battery's discharge and charge current limits of the thesis (2.3.4) [A].
+/// The battery's discharge and charge current limits of the thesis (2.3.4) \[A\].
 pub const THESIS_I_DISCHARGE_MAX: f64 = 80.0;
 pub const THESIS_I_CHARGE_MAX: f64 = 50.0;
 
