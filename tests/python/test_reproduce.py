@@ -1,11 +1,16 @@
 """The experiment commands produce their tables (short runs; the full runs are in the notes)."""
 import csv
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from conftest import FMU_DIR, ROOT
 from test_whole_vehicle import HEV, hev
+
+sys.path.insert(0, str(ROOT / "tests" / "docs"))
+import figures  # noqa: E402
 
 
 def rows(path):
@@ -60,7 +65,6 @@ def test_a_study_goes_on_past_a_stranded_run_and_its_table_says_so(tmp_path):
     series car's traction motor cannot move it off the line. Chapter 3 completes (exit 0), every
     series run goes on to the stop time and says it stranded, and every other row is there."""
     import shutil
-    import subprocess
     import zipfile
     fmus = tmp_path / "fmu"
     shutil.copytree(FMU_DIR, fmus)
@@ -216,6 +220,10 @@ def test_chapter4_table_4_2_all_strategies_and_the_validation(tmp_path):
     assert imp[0] == 0.0 and imp[-1] >= max(imp[:-1]) - 1e-9  # the whole cycle is the best
     assert 15.0 < imp[-1] < 30.0
 
+    # the documentation's Table 4.2 (tests/docs/figures.py --write) is this one
+    stale = figures.stale_table_4_2(figures.PAGE.read_text(), r)
+    assert stale == [], "regenerate: .venv/bin/python tests/docs/figures.py --write\n" + "\n".join(stale)
+
     # table 4.2 pinned (TABLE_4_2_PINNED)
     assert [int(x["PH_s"]) for x in r] == list(TABLE_4_2_PINNED)
     for x in r:
@@ -344,3 +352,13 @@ def test_shaft_experiment_reports_both_cases(tmp_path):
         assert float(x["speed_difference_pp_rad_s"]) == pytest.approx(np.ptp(diff[w]), rel=1e-9), x
         late = diff[(t >= ts + 0.3) & (t <= ts + 2.0)]
         assert float(x["speed_difference_rms_late_rad_s"]) == pytest.approx(np.std(late), rel=1e-6), x
+
+
+@pytest.mark.parametrize("option", [["--jobs", "4"], ["--machines", "sized"], ["--cycles", "NEDC"]])
+def test_an_option_of_chapter4_given_to_another_experiment_is_refused(tmp_path, option):
+    """chapter3 always runs both machine sets on NEDC and US06, one run at a time: a --jobs,
+    --machines or --cycles given to it would not be applied, so it is refused, before any run."""
+    r = subprocess.run([str(HEV), "reproduce", "chapter3", *option, "--out", str(tmp_path / "o"), "--fmu-dir", str(FMU_DIR)],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and f"{option[0]} applies to chapter4 only: chapter3 would not use it" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()

@@ -230,18 +230,21 @@ enum Command {
         /// Output folder: the experiment's tables (.md, .csv), figures and each run's folder.
         #[arg(long)]
         out: PathBuf,
-        /// chapter4: the cycles of the all-strategies table (shipped names, comma-separated).
-        #[arg(long, value_delimiter = ',', default_values_t = hev_master::chapter4::CYCLES.map(String::from))]
-        cycles: Vec<String>,
-        /// chapter4: the machine sets of the all-strategies table, side by side (sized, thesis;
-        /// comma-separated). chapter3 always runs both.
-        #[arg(long, value_delimiter = ',', default_values_t = Machines::ALL.map(|m| m.name().to_owned()))]
-        machines: Vec<String>,
-        /// chapter4: pieces run at once (threads: the DP references, Table 4.2 and the
+        /// chapter4 only: the cycles of the all-strategies table (shipped names, comma-separated;
+        /// default NEDC,US06,UDDS,WLTC3b). Refused by the other experiments.
+        #[arg(long, value_delimiter = ',')]
+        cycles: Option<Vec<String>>,
+        /// chapter4 only: the machine sets of the all-strategies table, side by side (sized,
+        /// thesis; comma-separated; default both). Refused by the other experiments (chapter3
+        /// always runs both).
+        #[arg(long, value_delimiter = ',')]
+        machines: Option<Vec<String>>,
+        /// chapter4 only: pieces run at once (threads: the DP references, Table 4.2 and the
         /// co-simulated runs; the files and tables are the same for any number). Default: the
-        /// machine's available parallelism.
-        #[arg(long, default_value_t = hev_master::parallel::default_jobs(), hide_default_value = true)]
-        jobs: usize,
+        /// machine's available parallelism. Refused by the other experiments (their runs go
+        /// one at a time).
+        #[arg(long)]
+        jobs: Option<usize>,
         /// chapter3: the preset of every car (its values; the hybrids run both machine sets).
         #[command(flatten)]
         preset: PresetArg,
@@ -547,7 +550,15 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Sweep(a) => hev_master::sweep::cli::sweep(&a),
         Command::SweepCase(a) => hev_master::sweep::cli::case(&a),
         Command::Reproduce { experiment, out, cycles, machines, jobs, preset, sim } => {
-            let machines = machines.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>()?;
+            if experiment != "chapter4" {
+                let given = [("--cycles", cycles.is_some()), ("--machines", machines.is_some()), ("--jobs", jobs.is_some())];
+                if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+                    return Err(format!("{name} applies to chapter4 only: {experiment} would not use it"));
+                }
+            }
+            let cycles = cycles.unwrap_or_else(|| hev_master::chapter4::CYCLES.map(String::from).to_vec());
+            let machines = machines.map_or(Ok(Machines::ALL.to_vec()), |m| m.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>())?;
+            let jobs = jobs.unwrap_or_else(hev_master::parallel::default_jobs);
             let preset = preset.preset;
             if preset != Preset::Sized && experiment != "chapter3" {
                 return Err(format!("--preset {}: only chapter3 takes a preset ({experiment} runs its own configurations)", preset.name()));
