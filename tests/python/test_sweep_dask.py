@@ -249,7 +249,8 @@ sed -u 's/, "results": true//' | exec "{HEV}" "$@"
 def test_a_case_past_its_time_limit_ends_its_worker_hev_and_the_next_runs(tmp_path):
     """The plan gives each case its time limit (hev sweep's default: 20 s and 0.25 ms for each
     of its steps, 25 s for 20 s at 1 ms; or --case-timeout); a worker whose hev hangs past it
-    has that process ended (with what it started) and fails the case, and the next case runs."""
+    has that process ended (with what it started) and the case is an error row naming the
+    limit, and the next case runs."""
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
     assert {c["time_limit_s"] for c in hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))["cases"]} == {25.0}
@@ -259,9 +260,36 @@ def test_a_case_past_its_time_limit_ends_its_worker_hev_and_the_next_runs(tmp_pa
     w = hev_sweep.HevWorker(fmus, dying_hev(tmp_path, "exec sleep 600"))
     w.setup()
     try:
-        with pytest.raises(RuntimeError, match=r"took longer than its limit of 2.0 s .*sweep-case --serve was ended"):
-            w.run(plan["cases"][0])
+        late = w.run(plan["cases"][0])
         row = w.run(plan["cases"][0])
     finally:
         w.teardown()
+    assert (late["status"], late["run_id"]) == ("error", plan["cases"][0]["run_id"])
+    assert late["error"] == "the run took longer than the limit of 2 s a case (--case-timeout), and its worker was ended"
     assert row["status"] == "ok" and row["run_id"] == plan["cases"][0]["run_id"]
+
+
+def csv_rows(path):
+    """sweep.csv's rows, each by column."""
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_case_past_its_time_limit_is_hev_sweeps_error_row_and_a_resume_runs_it_not_again(tmp_path):
+    """A case whose worker hev hangs past the plan's time limit is an error row in sweep.csv
+    naming that limit, the row hev sweep writes for it (its worker also hanging), and a resume
+    does not submit it again."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC.replace('[5.0, 10.0]', '[5.0]').replace('[30, 38]', '[30]').replace('["excluding", "mixed"]', '["excluding"]'))
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    (tmp_path / "l").mkdir()
+    (tmp_path / "d").mkdir()
+    subprocess.run([str(HEV), "sweep", str(spec), "--out", str(local), "--no-plots", "--case-timeout", "2", "--worker-hev", dying_hev(tmp_path / "l", "exec sleep 600")], check=True, capture_output=True)
+    s = hev_sweep.run_sweep(spec, dask, n_workers=1, hev=str(HEV), worker_hev=dying_hev(tmp_path / "d", "exec sleep 600"), plots=False, case_timeout=2)
+    assert (s["submitted"], s["failed"], s["not_run"]) == (1, 1, 0)
+    [want], [got] = csv_rows(local / "sweep.csv"), csv_rows(dask / "sweep.csv")
+    said = "the run took longer than the limit of 2 s a case (--case-timeout), and its worker was ended"
+    assert want["error"].startswith(said + "; ") and got["error"] == said
+    assert {k: v for k, v in got.items() if k != "error"} == {k: v for k, v in want.items() if k != "error"}
+    assert got["status"] == "error" and got["run_id"] == hev_sweep.plan(spec, tmp_path / "o", hev=str(HEV))["cases"][0]["run_id"]
+    assert hev_sweep.run_sweep(spec, dask, n_workers=1, hev=str(HEV), plots=False, case_timeout=2)["submitted"] == 0

@@ -169,8 +169,9 @@ class HevWorker(WorkerPlugin):
 
     The process starts at the worker's first case and lives until the plugin is removed (the
     end of the sweep) or the worker closes; one that ended (killed, crashed) is started again
-    at the next case. A run that fails is a row with status "error" (as in ``hev sweep``); a
-    case the worker cannot run at all (no hev binary, other FMUs than the client's: another
+    at the next case. A run that fails is a row with status "error" (as in ``hev sweep``), as
+    is one that takes longer than its ``time_limit_s`` (its process is ended); a case the
+    worker cannot run at all (no hev binary, other FMUs than the client's: another
     run key, the process ending mid-case) raises, and the case stays missing.
     """
 
@@ -239,10 +240,12 @@ class HevWorker(WorkerPlugin):
                 self._proc.stdin.write(json.dumps(entry) + "\n")
                 self._proc.stdin.flush()
                 if limit is not None and not select.select([self._proc.stdout], [], [], limit)[0]:
-                    # a run that hangs: ended with its process, as hev sweep ends its worker
+                    # a run that hangs: ended with its process, as hev sweep ends its worker,
+                    # and hev's error row for it is the reply (the sweep runs it not again)
                     self._stop(kill=True)
-                    raise RuntimeError(f"case {entry.get('run_id')} took longer than its limit of {limit} s (the plan's time_limit_s: by default 20 s and 0.25 ms a step, or --case-timeout), and its {self.hev} sweep-case --serve was ended")
-                line = self._proc.stdout.readline()
+                    line = _hev(self.hev, "sweep-case", "--timed-out", "-", stdin=json.dumps(entry)).stdout
+                else:
+                    line = self._proc.stdout.readline()
             except OSError:
                 line = ""
             if not line:  # the process ended mid-case: say how, and start a new one next time
@@ -376,7 +379,8 @@ def run_sweep(
     ``hev sweep`` refuses (`max_cases`, `max_steps` and `drop_other_rows` are its
     ``--max-cases``, ``--max-steps`` and ``--drop-other-rows``). A case that takes longer than
     its ``time_limit_s`` (`case_timeout`, ``--case-timeout``, or ``hev sweep``'s default for its
-    steps) has its worker's ``hev`` ended and is not run (it stays missing, with a message)."""
+    steps) has its worker's ``hev`` ended and is the error row ``hev sweep`` writes for it,
+    naming the limit (a resume does not run it again)."""
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     shared = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows, case_timeout)

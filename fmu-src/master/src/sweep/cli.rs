@@ -83,6 +83,11 @@ pub struct CaseArgs {
     /// worker processes of `hev sweep`, which share the machine's folders).
     #[arg(long, requires = "serve")]
     pub results_root: Option<PathBuf>,
+    /// Run nothing: reply with the error row of the case (one entry of the plan, with its
+    /// `time_limit_s` and `time_limit_why`) that took longer than its limit, the row `hev
+    /// sweep` writes for it (what a Dask worker sends for a case whose `--serve` it ended).
+    #[arg(long, conflicts_with_all = ["serve", "results"])]
+    pub timed_out: bool,
 }
 
 
@@ -132,6 +137,15 @@ struct EntryOut<'a> {
     /// The longest the case may take \[s\] (as `hev sweep`'s workers limit it), for a Dask
     /// worker to end a run that hangs.
     time_limit_s: f64,
+    /// Where that limit comes from, for the error row of a case past it.
+    time_limit_why: String,
+}
+
+/// What `hev sweep-case --timed-out` reads of a plan's entry besides its case.
+#[derive(Deserialize)]
+struct PlannedLimit {
+    time_limit_s: f64,
+    time_limit_why: String,
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -186,7 +200,13 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
         let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned.iter().map(|p| EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: super::workers::CaseLimit::of(p, case_timeout).time.as_secs_f64() }).collect(),
+            cases: planned
+                .iter()
+                .map(|p| {
+                    let limit = super::workers::CaseLimit::of(p, case_timeout);
+                    EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: limit.time.as_secs_f64(), time_limit_why: limit.why().to_owned() }
+                })
+                .collect(),
             pending,
             results: spec.fixed.results,
             fmu_dir: fmu_dir.canonicalize().unwrap_or_else(|_| fmu_dir.clone()),
@@ -269,13 +289,27 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         }
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
-    let reply = reply(&mut worker, &entry, a.results.as_deref())?;
+    let reply = if a.timed_out { timed_out(&entry, &text)? } else { reply(&mut worker, &entry, a.results.as_deref())? };
     writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
 }
 
 fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
     let cells: std::collections::BTreeMap<&String, &String> = row.iter().collect();
     serde_json::json!({"run_id": run_id, "cells": cells})
+}
+
+/// The reply to a case (`text`, parsed as `entry`) that took longer than its plan's limit:
+/// the error row `hev sweep` writes for it, with no files (a run ended before its end keeps
+/// none that a client could trust).
+fn timed_out(entry: &PlanEntry, text: &str) -> Result<serde_json::Value, String> {
+    let l: PlannedLimit = serde_json::from_str(text).map_err(|e| format!("the case's limit: {e}"))?;
+    let limit = super::workers::CaseLimit::planned(l.time_limit_s, l.time_limit_why)?;
+    let row = run::with_case(run::error_row(&limit.timed_out()), &entry.run_id, &entry.case);
+    let mut v = row_json(&entry.run_id, &row);
+    if entry.results {
+        v["files"] = serde_json::json!({});
+    }
+    Ok(v)
 }
 
 /// The reply to one case: its row; with `results_dir` the run's files are kept there; else,

@@ -476,13 +476,17 @@ impl Worker {
             self.sets.push((files.clone(), Loaded::open(&paths).map_err(|e| e.to_string())?));
         }
         let loaded = self.sets.iter().find(|(s, _)| s.starts_with(&files)).map(|(_, l)| l).ok_or("no opened FMUs for this vehicle")?;
-        let mut row = run_case(case, loaded, &cycle, results_dir);
-        row.insert("run_id".into(), run_id.to_owned());
-        for (k, v) in &case.cells {
-            row.insert(k.clone(), v.clone());
-        }
-        Ok(row)
+        Ok(with_case(run_case(case, loaded, &cycle, results_dir), run_id, case))
     }
+}
+
+/// `row` as a row of sweep.csv: with its run_id and its case's parameter cells.
+pub(super) fn with_case(mut row: Row, run_id: &str, case: &RunCase) -> Row {
+    row.insert("run_id".into(), run_id.to_owned());
+    for (k, v) in &case.cells {
+        row.insert(k.clone(), v.clone());
+    }
+    row
 }
 
 #[cfg(test)]

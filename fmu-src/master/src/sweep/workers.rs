@@ -70,6 +70,23 @@ impl CaseLimit {
         case_timeout.map_or_else(|| CaseLimit::of_steps(p.steps), CaseLimit::given)
     }
 
+    /// The limit a plan gives a case (its `time_limit_s` and `time_limit_why`), for the error
+    /// row of a case that went past it on a Dask worker.
+    pub fn planned(time_s: f64, why: String) -> Result<Self, String> {
+        let time = Duration::try_from_secs_f64(crate::check::positive("time_limit_s", time_s)?).map_err(|e| format!("time_limit_s {time_s}: {e}"))?;
+        Ok(CaseLimit { time, why })
+    }
+
+    /// Where the limit comes from, as its error row says it.
+    pub fn why(&self) -> &str {
+        &self.why
+    }
+
+    /// The error of a run that took longer than this limit and had its worker ended.
+    pub fn timed_out(&self) -> String {
+        format!("the run took longer than the limit of {} s {}, and its worker was ended", self.time.as_secs_f64(), self.why)
+    }
+
     /// The default limit of a run of `steps` communication steps.
     pub fn of_steps(steps: u64) -> Self {
         let time = DEFAULT_START.saturating_add(DEFAULT_PER_STEP.saturating_mul(u32::try_from(steps).unwrap_or(u32::MAX)));
@@ -130,7 +147,7 @@ impl WorkerProcess {
         if sent.is_ok() && !reply_within(&w.stdout, limit.time) {
             let _ = w.child.kill();
             let row = self.ended(&p.run_id);
-            return error_row(&format!("the run took longer than the limit of {} s {}, and its worker was ended; {}", limit.time.as_secs_f64(), limit.why, row.get("error").map_or("", String::as_str)));
+            return error_row(&format!("{}; {}", limit.timed_out(), row.get("error").map_or("", String::as_str)));
         }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
