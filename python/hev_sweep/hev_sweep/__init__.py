@@ -96,7 +96,8 @@ def plan(
     """The spec checked and expanded by ``hev sweep --plan`` (every check of ``hev sweep``:
     the spec's size, each case's step, stop and output interval as ``hev simulate`` checks
     them, DIR/sweep.csv read strictly): {"columns", "cases", "pending", ...}; each case has
-    its ``time_limit_s`` (``hev sweep``'s default for its steps, or `case_timeout`)."""
+    its ``time_limit_s`` (``hev sweep``'s default for its steps, or `case_timeout`) and its
+    ``time_limit_why`` (where that limit comes from, for the error row of a case past it)."""
     args = _sweep_args(spec, out, fmu_dir, max_cases, max_steps, drop_other_rows, case_timeout) + ["--plan"]
     return json.loads(_hev(hev, *args, log=log).stdout)
 

@@ -299,8 +299,8 @@ fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
 }
 
 /// The reply to a case (`text`, parsed as `entry`) that took longer than its plan's limit:
-/// the error row `hev sweep` writes for it, with no files (a run ended before its end keeps
-/// none that a client could trust).
+/// the error row `hev sweep` writes for it, but for the tail `hev sweep` adds on how its
+/// worker ended; with no files.
 fn timed_out(entry: &PlanEntry, text: &str) -> Result<serde_json::Value, String> {
     let l: PlannedLimit = serde_json::from_str(text).map_err(|e| format!("the case's limit: {e}"))?;
     let limit = super::workers::CaseLimit::planned(l.time_limit_s, l.time_limit_why)?;
