@@ -51,8 +51,10 @@ def load():
 def child(cmd):
     """Wall time, CPU time (user + sys) and peak RSS [MB] of a child process (via wait4)."""
     t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    _, status, usage = os.wait4(p.pid, 0)
+    # stdout to a file, not /dev/null: `hev sweep-case` refuses a stdout where its reply is lost
+    with tempfile.TemporaryFile() as out:
+        p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.PIPE, text=True)
+        _, status, usage = os.wait4(p.pid, 0)
     if os.waitstatus_to_exitcode(status) != 0:
         raise RuntimeError(f"{cmd}: {p.stderr.read()}")
     return time.perf_counter() - t0, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
