@@ -1,5 +1,5 @@
 //! The model description, read from the FMU's own binary: every FMU of this glue exports
-//! `hev_fmi_model_description` (`fmi_glue::export::model_description`), which writes the
+//! `fmi_glue_model_description` (`fmi_glue::export::model_description`), which writes the
 //! description its declaration generates. The library is loaded here, on the machine that
 //! built it, to ask.
 

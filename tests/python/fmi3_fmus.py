@@ -1,6 +1,6 @@
 """The FMI 3.0 FMUs, for the tests: build-fmu's (`--fmi 3`: the same binary as the FMI 2.0
 one, which exports both versions' functions, with the FMI 3.0 model description the binary
-generates from its declaration, `hev_fmi_model_description(3, ...)`); and an fmpy FMU3Slave
+generates from its declaration, `fmi_glue_model_description(3, ...)`); and an fmpy FMU3Slave
 with the name-based access of conftest's Slave.
 
 """
@@ -19,7 +19,7 @@ from conftest import FMU3_DIR
 def description_from_binary(so: pathlib.Path, fmi_version: int) -> bytes:
     """The model description the binary `so` generates for `fmi_version` (2 or 3)."""
     lib = ctypes.CDLL(str(so))
-    f = lib.hev_fmi_model_description
+    f = lib.fmi_glue_model_description
     f.restype = ctypes.c_size_t
     f.argtypes = [ctypes.c_uint32, ctypes.c_void_p, ctypes.c_size_t]
     n = f(fmi_version, None, 0)

@@ -132,7 +132,7 @@ def test_fmi3_description_states_the_fmi2_declaration(name, fmu3):
 
 
 def test_the_binary_describes_versions_2_and_3_only(name, extracted3):
-    """hev_fmi_model_description: the FMI 2.0 text is the committed modelDescription/<name>.xml,
+    """fmi_glue_model_description: the FMI 2.0 text is the committed modelDescription/<name>.xml,
     the FMI 3.0 text the packaged one; any other version has none (length 0)."""
     so = extracted3(name) / "binaries" / "x86_64-linux" / f"{name}.so"
     assert description_from_binary(so, 2) == (ROOT / "modelDescription" / f"{name}.xml").read_bytes()

@@ -440,7 +440,7 @@ def test_only_the_fmi_functions_are_exported(name, extracted):
     exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
     fmi3 = set(exported_functions("fmi3Functions.h"))
     assert len(fmi3) == 75
-    assert exported == set(exported_functions("fmi2Functions.h")) | fmi3 | {"hev_fmi_model_description"}
+    assert exported == set(exported_functions("fmi2Functions.h")) | fmi3 | {"fmi_glue_model_description"}
 
 
 def test_an_input_outside_its_range_is_clamped_with_a_warning(name, make_slave, log):

@@ -146,7 +146,7 @@ pub fn get_version() -> *const c_char {
 
 /// The name of the function every FMU of this glue exports beside the FMI ones, for a packager
 /// to read the model description from the binary (see [`model_description`]).
-pub const DESCRIPTION_SYMBOL: &str = "hev_fmi_model_description";
+pub const DESCRIPTION_SYMBOL: &str = "fmi_glue_model_description";
 
 /// The model description of `M` for FMI version `fmi_version` (2 or 3), generated from its
 /// declaration: copies at most `capacity` bytes of the UTF-8 text into `buffer` (which may be
@@ -744,7 +744,7 @@ macro_rules! export_fmu {
             pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char { x::get_types_platform() }
             /// The model description, generated from the declaration (see `export::model_description`).
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn hev_fmi_model_description(fmi_version: u32, buffer: *mut u8, capacity: usize) -> usize {
+            pub unsafe extern "C" fn fmi_glue_model_description(fmi_version: u32, buffer: *mut u8, capacity: usize) -> usize {
                 unsafe { x::model_description::<M>(fmi_version, buffer, capacity) }
             }
             #[unsafe(no_mangle)]

@@ -1,6 +1,6 @@
 //! FMU states: a copy of everything an instance computes with, and its serialized form.
 //!
-//! Serialized layout (little endian): magic `HEVFMUS` + format version byte, the GUID of the
+//! Serialized layout (little endian): magic `FMIGLUE` + format version byte, the GUID of the
 //! FMU (u32 length + UTF-8), the payload length (u64), the CRC-32 of the payload, and the
 //! payload (postcard encoding of [`Snapshot`]). A state of another FMU (other GUID), a
 //! truncated or altered byte vector, or trailing garbage is rejected with the reason.
@@ -9,7 +9,7 @@ use crate::state::Phase;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-const MAGIC: &[u8; 8] = b"HEVFMUS\x01";
+const MAGIC: &[u8; 8] = b"FMIGLUE\x01";
 
 /// What `fmi2GetFMUstate` copies.
 #[derive(Debug, Clone, Serialize, Deserialize)]
