@@ -232,6 +232,20 @@ fn enumeration_items(x: &mut String, t: &EnumType, indent: &str) {
     }
 }
 
+/// A variable's `initial` (where it is not FMI's default for its causality and variability) and
+/// `description` attributes, the same in FMI 2.0 and 3.0.
+fn initial_and_description(x: &mut String, v: &crate::VariableInfo) {
+    if let Some(init) = v.initial
+        && Some(init) != default_initial(v.causality, v.variability)
+    {
+        let _ = write!(x, " initial=\"{}\"", initial(init));
+    }
+    let description = doc_text(v.description);
+    if !description.is_empty() {
+        let _ = write!(x, "\n      description=\"{}\"", esc(&description));
+    }
+}
+
 /// `LogCategories` (the status names of version `fmi`, "fmi2" or "fmi3") and the
 /// `DefaultExperiment`: the same elements in both versions.
 fn log_categories_and_experiment(x: &mut String, info: &ModelInfo, fmi: &str) {
@@ -299,15 +313,7 @@ pub fn fmi2(info: &ModelInfo) -> String {
             v.causality.name(),
             v.variability.name()
         );
-        if let Some(init) = v.initial
-            && Some(init) != default_initial(v.causality, v.variability)
-        {
-            let _ = write!(x, " initial=\"{}\"", initial(init));
-        }
-        let description = doc_text(v.description);
-        if !description.is_empty() {
-            let _ = write!(x, "\n      description=\"{}\"", esc(&description));
-        }
+        initial_and_description(&mut x, v);
         let (element, integer_range) = match v.ty {
             VarType::Real => ("Real", false),
             VarType::Integer => ("Integer", true),
@@ -444,15 +450,7 @@ pub fn fmi3(info: &ModelInfo) -> String {
             v.causality.name(),
             v.variability.name()
         );
-        if let Some(init) = v.initial
-            && Some(init) != default_initial(v.causality, v.variability)
-        {
-            let _ = write!(x, " initial=\"{}\"", initial(init));
-        }
-        let description = doc_text(v.description);
-        if !description.is_empty() {
-            let _ = write!(x, "\n      description=\"{}\"", esc(&description));
-        }
+        initial_and_description(&mut x, v);
         let integer_range = matches!(v.ty, VarType::Integer | VarType::Enumeration);
         match v.start {
             // FMI 3.0: a String's start values are child elements.
