@@ -98,6 +98,23 @@ def test_a_link_planted_as_the_sweeps_partial_file_is_not_written_through(tmp_pa
     assert (out / "sweep.csv").is_file() and not (out / "sweep.csv").is_symlink()
 
 
+
+def test_links_planted_as_export_ssps_partial_files_are_not_written_through(tmp_path):
+    """export-ssp writes each archive to `<name>.ssp.partial`, then renames it: a link planted
+    there (or at the archive's own name) is replaced, its target untouched."""
+    out, victim = tmp_path / "out", tmp_path / "victim"
+    out.mkdir()
+    victim.write_text(PRECIOUS)
+    for n in ["parallel", "series", "conventional"]:
+        (out / f"{n}.ssp.partial").symlink_to(victim)
+    (out / "series.ssp").symlink_to(victim)
+    r = hev("export-ssp", "--out", out, "--fmu-dir", FMU_DIR)
+    assert r.returncode == 0, r.stderr
+    assert victim.read_text() == PRECIOUS
+    for n in ["parallel", "series", "conventional"]:
+        assert (out / f"{n}.ssp").is_file() and not (out / f"{n}.ssp").is_symlink(), n
+        assert not (out / f"{n}.ssp.partial").exists() and not (out / f"{n}.ssp.partial").is_symlink(), n
+
 # --- 2. no byte of a file that failed to parse ------------------------------------------------
 
 SECRET = "s3cr3t-Q7xK"

@@ -292,6 +292,26 @@ fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String
     Ok(names)
 }
 
+/// A fresh file `path` for writing: whatever is at the name (a stale file of a killed run,
+/// a planted symbolic link, a FIFO) is removed first, never opened, and the file is created
+/// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
+pub fn create_fresh(path: &Path) -> Result<std::fs::File, String> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let shown = path.display();
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: a file of that name is written here (move the folder away)")),
+        Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
+        Err(_) => {}
+    }
+    std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            format!("{shown} appeared again while it was replaced (another process writes into its folder): refused")
+        } else {
+            format!("{shown}: {e}")
+        }
+    })
+}
+
 /// Copies the entry `name` of the archive `archive` to `out`, at most [`MAX_ENTRY_BYTES`] and
 /// `budget` (what the archive may still unpack, decreased): an entry larger than its header
 /// says is caught too. The error is an [`Error::Archive`] naming `archive`.

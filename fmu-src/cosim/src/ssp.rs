@@ -1018,7 +1018,9 @@ pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<fmi
 }
 
 /// Writes `<dest>.ssp`: `SystemStructure.ssd` and the FMUs (`fmus`: archive path, file on disk).
-/// Written to a temporary file and renamed, so a failure leaves no half-written archive.
+/// Written to a temporary file and renamed, so a failure leaves no half-written archive. The
+/// temporary file is a fresh one ([`crate::create_fresh`]): a link planted there is replaced,
+/// never written through.
 pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(), Error> {
     write_ssp_with(dest, ssd, fmus, &[])
 }
@@ -1031,7 +1033,7 @@ pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts:
 fn write_archive(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), String> {
     let tmp = dest.with_extension("ssp.partial");
     let result = (|| -> Result<(), String> {
-        let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let file = crate::create_fresh(&tmp)?;
         let mut zip = zip::ZipWriter::new(file);
         let opts = zip::write::SimpleFileOptions::default();
         zip.start_file("SystemStructure.ssd", opts).map_err(|e| e.to_string())?;

@@ -128,25 +128,7 @@ pub fn ensure_own_folder(dir: &Path, what: &str) -> Result<(), String> {
     }
 }
 
-/// A fresh file `dir/name` for writing: whatever is at the name (a stale file of a killed run,
-/// a planted symbolic link, a FIFO) is removed first, never opened, and the file is created
-/// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
-pub fn create_fresh(path: &Path) -> Result<File, String> {
-    use std::os::unix::fs::OpenOptionsExt as _;
-    let shown = path.display();
-    match std::fs::symlink_metadata(path) {
-        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: hev writes a file of that name (move the folder away)")),
-        Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
-        Err(_) => {}
-    }
-    std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::AlreadyExists {
-            format!("{shown} appeared again while hev replaced it (another process writes into its folder): refused")
-        } else {
-            format!("{shown}: {e}")
-        }
-    })
-}
+pub use cosim::create_fresh;
 
 /// Writes `data` to `path` through a fresh temporary file (`name.partial`, [`create_fresh`])
 /// renamed over it, so `path` is either old or complete and never written through a link; a
