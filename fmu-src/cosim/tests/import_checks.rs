@@ -56,6 +56,27 @@ fn model_descriptions_with_clashing_value_references_or_names_are_refused() {
         let e = open_error(&probe_with_md(tmp.path(), &text));
         assert!(e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(expected), "expected '{expected}' in: {e}");
     }
+    // FMI 2.0, 2.2.7: min <= start <= max, an Enumeration's start one of its items and its
+    // declaredType a type of TypeDefinitions; 2.2.8: the ModelStructure's indices name variables
+    // (a dependency out of range would make an output read as depending on no input), an
+    // Outputs entry an output. Each was accepted, and the run went on with the FMU's own value.
+    let gain = r#"description="gain"><Real start="1"/>"#;
+    let mode = r#"description="mode"><Enumeration declaredType="Mode" start="1"/>"#;
+    let y_deps = r#"<Unknown index="2" dependencies="1" dependenciesKind="dependent"/>"#;
+    let values: Vec<(String, &str)> = vec![
+        (md.replace(gain, r#"description="gain"><Real start="5" max="1"/>"#), "variable 'gain': start 5 is outside its range [-inf, 1]"),
+        (md.replace(gain, r#"description="gain"><Real start="1" min="3" max="2"/>"#), "variable 'gain': min 3 > max 2"),
+        (md.replace(gain, r#"description="gain"><Real start="NaN"/>"#), "variable 'gain': start NaN is not a finite number"),
+        (md.replace(mode, r#"description="mode"><Enumeration declaredType="Mode" start="7"/>"#), "Enumeration variable 'mode': start 7 is no item of its type"),
+        (md.replace(mode, r#"description="mode"><Enumeration declaredType="Nope" start="1"/>"#), "Enumeration variable 'mode': declaredType 'Nope' is no Enumeration in TypeDefinitions"),
+        (md.replace(y_deps, r#"<Unknown index="2" dependencies="0 77" dependenciesKind="dependent"/>"#), "ModelStructure/Outputs index 2: dependency 0 out of range"),
+        (md.replace(y_deps, r#"<Unknown index="99" dependencies="1" dependenciesKind="dependent"/>"#), "ModelStructure/Outputs: index 99 out of range 1..=21"),
+        (md.replace(y_deps, r#"<Unknown index="1" dependencies=""/>"#), "ModelStructure/Outputs index 1 is 'x', which is not an output"),
+    ];
+    for (text, expected) in values {
+        let e = open_error(&probe_with_md(tmp.path(), &text));
+        assert!(e.starts_with("sys.ssp/resources/Probe.fmu: modelDescription.xml: ") && e.contains(expected), "expected '{expected}' in: {e}");
+    }
     // Legal: the same value reference for different base types, and a Real alias without units
     // and with one start value.
     let legal = md

@@ -888,21 +888,6 @@ impl ModelDescription {
         let mut vrs: HashMap<u32, &str> = HashMap::new();
         for v in self.variables() {
             let n = &v.name;
-            if let Some(e) = &v.enumeration {
-                // FMI 2.0: an Enumeration names its type, whose items its values are
-                let items = self.enumeration_items(v);
-                match &e.declared_type {
-                    None => p.push(format!("Enumeration variable '{n}' has no declaredType")),
-                    Some(t) if items.is_empty() => p.push(format!("Enumeration variable '{n}': declaredType '{t}' is no Enumeration in TypeDefinitions")),
-                    Some(_) => {
-                        if let Some(start) = e.start
-                            && !items.iter().any(|i| i.value == start)
-                        {
-                            p.push(format!("Enumeration variable '{n}': start {start} is no item of its type"));
-                        }
-                    }
-                }
-            }
             if let Some(other) = vrs.insert(v.value_reference, n) {
                 p.push(format!(
                     "project rule: value reference {} of '{n}' is also used by '{other}' (value references are unique across types here)",
@@ -932,28 +917,6 @@ impl ModelDescription {
                 && !units.contains(unit) {
                     p.push(format!("unit '{unit}' of '{n}' is not in UnitDefinitions"));
                 }
-            let (min, max) = v.range();
-            if let (Some(lo), Some(hi)) = (min, max)
-                && lo > hi {
-                    p.push(format!("'{n}': min {lo} > max {hi}"));
-                }
-            match start {
-                Some(Start::Real(x)) => {
-                    if !x.is_finite() {
-                        p.push(format!("'{n}': start value is not finite"));
-                    }
-                    if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
-                        p.push(format!("'{n}': start {x} outside [min, max]"));
-                    }
-                }
-                Some(Start::Integer(i)) => {
-                    let x = f64::from(i);
-                    if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
-                        p.push(format!("'{n}': start {i} outside [min, max]"));
-                    }
-                }
-                _ => {}
-            }
             if v.description.as_deref().is_none_or(|d| d.trim().is_empty()) {
                 p.push(format!("project rule: variable '{n}' has no description"));
             }
@@ -999,6 +962,43 @@ impl ModelDescription {
                 });
                 continue;
             };
+            if let Some(e) = &v.enumeration {
+                // FMI 2.0: an Enumeration names its type, whose items its values are
+                let items = self.enumeration_items(v);
+                match &e.declared_type {
+                    None => p.push(format!("Enumeration variable '{n}' has no declaredType")),
+                    Some(t) if items.is_empty() => p.push(format!("Enumeration variable '{n}': declaredType '{t}' is no Enumeration in TypeDefinitions")),
+                    Some(_) => {
+                        if let Some(start) = e.start
+                            && !items.iter().any(|i| i.value == start)
+                        {
+                            p.push(format!("Enumeration variable '{n}': start {start} is no item of its type"));
+                        }
+                    }
+                }
+            }
+            let (min, max) = v.range();
+            if let (Some(lo), Some(hi)) = (min, max)
+                && lo > hi {
+                    p.push(format!("variable '{n}': min {lo} > max {hi}"));
+                }
+            match v.start() {
+                Some(Start::Real(x)) => {
+                    if !x.is_finite() {
+                        p.push(format!("variable '{n}': start {x} is not a finite number"));
+                    }
+                    if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
+                        p.push(format!("variable '{n}': start {x} is outside its range {}", shown_range(min, max)));
+                    }
+                }
+                Some(Start::Integer(i)) => {
+                    let x = f64::from(i);
+                    if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
+                        p.push(format!("variable '{n}': start {i} is outside its range {}", shown_range(min, max)));
+                    }
+                }
+                _ => {}
+            }
             let base = match ty {
                 VarType::Real => 0,
                 VarType::Integer | VarType::Enumeration => 1,
@@ -1027,15 +1027,26 @@ impl ModelDescription {
             }
             set.push(v);
         }
+        p.extend(self.check_model_structure_indices());
         p
     }
 
-    fn check_model_structure(&self) -> Vec<String> {
+    /// The ModelStructure's references that an importer follows (FMI 2.0, 2.2.8): every index
+    /// and dependency names a variable, an Outputs entry an output (its dependencies, inputs),
+    /// none twice. (An output the list leaves out depends on every input, which is safe.)
+    fn check_model_structure_indices(&self) -> Vec<String> {
         let mut p = Vec::new();
         let n_vars = self.variables().len();
         let ms = &self.model_structure;
         let outputs = ms.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
         let initial = ms.initial_unknowns.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
+        for u in outputs {
+            if let Some(v) = self.variable_at(u.index)
+                && v.causality != Causality::Output
+            {
+                p.push(format!("ModelStructure/Outputs index {} is '{}', which is not an output", u.index, v.name));
+            }
+        }
         for (section, list) in [("Outputs", outputs), ("InitialUnknowns", initial)] {
             for u in list {
                 if u.index == 0 || u.index > n_vars {
@@ -1068,6 +1079,17 @@ impl ModelDescription {
         if listed.len() != outputs.len() {
             p.push("ModelStructure/Outputs lists a variable twice".into());
         }
+        p
+    }
+
+    /// The rest of the ModelStructure rules (every output listed, the InitialUnknowns exact):
+    /// for this project's own descriptions ([`ModelDescription::check`]).
+    fn check_model_structure(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let ms = &self.model_structure;
+        let outputs = ms.outputs.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
+        let initial = ms.initial_unknowns.as_ref().map(|u| u.unknowns.as_slice()).unwrap_or_default();
+        let listed: BTreeSet<usize> = outputs.iter().map(|u| u.index).collect();
         let expected: BTreeSet<usize> = self
             .variables()
             .iter()
@@ -1161,6 +1183,11 @@ fn check_combination(v: &ScalarVariable) -> Option<String> {
         _ => true,
     };
     (!ok_initial).then(|| format!("variable '{}': initial {:?} not allowed here", v.name, v.initial))
+}
+
+/// `[min, max]` as declared, an absent bound as `-inf` / `inf`.
+fn shown_range(min: Option<f64>, max: Option<f64>) -> String {
+    format!("[{}, {}]", min.unwrap_or(f64::NEG_INFINITY), max.unwrap_or(f64::INFINITY))
 }
 
 #[cfg(test)]
