@@ -101,10 +101,12 @@ static INSTALL: Once = Once::new();
 /// The descriptor a supervising process reads (see [`report_to`]); -1: none.
 static REPORT_FD: AtomicI32 = AtomicI32::new(-1);
 
-/// Reports to a supervising process on the descriptor `fd` (a pipe it reads): "T" when this
-/// module has told an FMU's exit or crash on stderr, and `P <what>` for [`phase`], so that a
+/// Reports to a supervising process on the descriptor `fd` (a pipe it reads): "T <message>"
+/// when this module tells an FMU's exit or crash (the supervisor writes the message on its
+/// stderr; without one this module writes it on stderr itself), and `P <what>` for [`phase`], so that a
 /// process that ends with no chance to speak (SIGKILL, an `_exit` in a library's initializer)
-/// is still reported, and reported once.
+/// is still reported, and reported once; "S" when a signal to stop ([`end_hung_calls`]) has
+/// arrived.
 pub fn report_to(fd: libc::c_int) {
     REPORT_FD.store(fd, Ordering::Relaxed);
 }
@@ -193,13 +195,31 @@ fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
         let _ = write!(buf, "; {note}");
     }
     let _ = buf.write_str("\n");
-    // SAFETY: write(2) of an initialized buffer.
-    unsafe { libc::write(libc::STDERR_FILENO, buf.bytes.as_ptr().cast(), buf.len) };
-    report(b"T\n");
+    told(&buf);
     // told once: a handler that runs after this one (the Rust runtime's stack-overflow handler
     // aborts) says nothing more in our name
     WHO.with(|w| w.set(NONE));
     true
+}
+
+/// Writes the message `buf` (a line): through a supervising process if there is one, else on
+/// stderr.
+fn told(buf: &Buf) {
+    if REPORT_FD.load(Ordering::Relaxed) >= 0 {
+        // told through the supervising process, which writes it on its own stderr: the FMU
+        // that ends this process may have closed or redirected this one's
+        let mut line = [0u8; 1026];
+        line[..2].copy_from_slice(b"T ");
+        let n = buf.len.min(line.len() - 2);
+        for (to, from) in line[2..2 + n].iter_mut().zip(&buf.bytes[..n]) {
+            *to = if *from == b'\n' { b' ' } else { *from };
+        }
+        line[1 + n] = b'\n';
+        report(&line[..2 + n]);
+    } else {
+        // SAFETY: write(2) of an initialized buffer.
+        unsafe { libc::write(libc::STDERR_FILENO, buf.bytes.as_ptr().cast(), buf.len) };
+    }
 }
 
 extern "C" fn at_exit() {
@@ -275,11 +295,47 @@ impl Drop for OnThisThread {
 /// with status 128 + `signal`, as the signal would. Threads outside a call, or in a later one,
 /// go on.
 pub fn end_hung_calls(signal: libc::c_int, grace: std::time::Duration) {
+    // the supervising process learns that the signal arrived (see [`report_to`]): a process
+    // that never says so ignores it, or is stopped, and is ended by the supervisor
+    report(b"S\n");
     STOP_SIGNAL.store(signal, Ordering::SeqCst);
     GRACE_MS.store(u64::try_from(grace.as_millis()).unwrap_or(u64::MAX), Ordering::SeqCst);
     wake_all(PHASE_MARK);
     std::thread::sleep(grace);
-    wake_all(PHASE_CHECK);
+    let before = WOKEN.load(Ordering::SeqCst);
+    let asked = wake_all(PHASE_CHECK);
+    // Each thread asked runs its handler at once, unless it blocks signals (an FMU may block
+    // them on the thread that calls it): then it cannot be asked where it is, and its call
+    // has had the grace too.
+    for _ in 0..100 {
+        if WOKEN.load(Ordering::SeqCst).wrapping_sub(before) >= asked {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let mut buf = Buf { bytes: [0; 1024], len: 0 };
+    let _ = std::fmt::Write::write_fmt(
+        &mut buf,
+        format_args!(
+            "hev: error: a thread that runs an FMU blocks signals (code the FMU runs blocked them) and did not end within {} s of {}: the run is cut short\n",
+            grace.as_secs_f64(),
+            signal_name(signal)
+        ),
+    );
+    told(&buf);
+    // SAFETY: ends the process as the signal would have (a thread is inside the FMU).
+    unsafe { libc::_exit(128 + signal) };
+}
+
+/// How many [`WAKE`]s of [`PHASE_CHECK`] the threads have handled.
+static WOKEN: AtomicU64 = AtomicU64::new(0);
+
+fn signal_name(sig: libc::c_int) -> &'static str {
+    match sig {
+        libc::SIGINT => "SIGINT",
+        libc::SIGTERM => "SIGTERM",
+        _ => "the signal to stop",
+    }
 }
 
 /// What a [`WAKE`] asks: note the call this thread is in, or end the process if it is still in it.
@@ -287,7 +343,8 @@ const PHASE_MARK: u8 = 1;
 const PHASE_CHECK: u8 = 2;
 static PHASE: AtomicU8 = AtomicU8::new(0);
 
-fn wake_all(phase: u8) {
+/// Sends [`WAKE`] to every thread with a live instance; how many.
+fn wake_all(phase: u8) -> u64 {
     PHASE.store(phase, Ordering::SeqCst);
     // Held while signalling: a listed thread cannot drop its last instance and end meanwhile.
     let threads = THREADS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
@@ -295,20 +352,21 @@ fn wake_all(phase: u8) {
         // SAFETY: a listed thread is alive (it holds an instance, see above).
         unsafe { libc::pthread_kill(*t, WAKE) };
     }
+    threads.len() as u64
 }
 
 extern "C" fn on_wake(_: libc::c_int) {
     let in_call = !WHO.with(Cell::get).cast::<u8>().is_null();
     let serial = SERIAL.with(Cell::get);
-    match PHASE.load(Ordering::SeqCst) {
+    let phase = PHASE.load(Ordering::SeqCst);
+    if phase == PHASE_CHECK {
+        WOKEN.fetch_add(1, Ordering::SeqCst);
+    }
+    match phase {
         PHASE_MARK => MARKED.with(|m| m.set(if in_call { serial } else { u64::MAX })),
         PHASE_CHECK if in_call && MARKED.with(Cell::get) == serial => {
             let sig = STOP_SIGNAL.load(Ordering::SeqCst);
-            let name = match sig {
-                libc::SIGINT => "SIGINT",
-                libc::SIGTERM => "SIGTERM",
-                _ => "the signal to stop",
-            };
+            let name = signal_name(sig);
             let grace = GRACE_MS.load(Ordering::SeqCst) as f64 / 1000.0;
             tell(format_args!("did not return from"), format_args!(" within {grace} s of {name}"));
             // SAFETY: ends the process as the signal would have, without the master's shutdown

@@ -6,7 +6,8 @@
 //! what it was doing.
 //!
 //! The child reports on a pipe (descriptor `FD`, 3): `P <what>` at each phase (loading an FMU's
-//! library, stepping), "T" when the guard has told an exit or crash itself, "D" when `hev` ends
+//! library, stepping), "T <message>" when the guard tells an exit or crash (written here, on
+//! the parent's stderr), "S" when a forwarded signal to stop arrived, "D" when `hev` ends
 //! normally, whatever its status. The parent forwards SIGINT, SIGTERM, SIGHUP and SIGQUIT to the
 //! child (which runs in its own process group, so a terminal's Ctrl-C reaches it once, through
 //! the parent) and ends as the child did: with its status, or killed by the same signal.
@@ -27,11 +28,25 @@ const FD: i32 = 3;
 
 static CHILD: AtomicI32 = AtomicI32::new(0);
 
+/// The first signal forwarded (0: none yet), for the deadline of a child that does not end.
+static FORWARDED_SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+/// How long after the first forwarded signal a child that has not said it arrived ("S") is
+/// killed: code the child loaded may ignore the signal or have stopped the process (SIGSTOP).
+/// A child that said so ends a hung call itself ([`crate::outdir::HUNG_CALL_GRACE`]) and may
+/// take its time to end a slow one.
+const KILL_AFTER: std::time::Duration = crate::outdir::HUNG_CALL_GRACE;
+
 extern "C" fn forward(sig: libc::c_int) {
     let pid = CHILD.load(Ordering::Relaxed);
     if pid > 0 {
-        // SAFETY: kill(2) is async-signal-safe.
-        unsafe { libc::kill(pid, sig) };
+        // SAFETY: kill(2) is async-signal-safe. SIGCONT after it: a child stopped (by code it
+        // loaded raising SIGSTOP) gets the signal now, not when someone continues it.
+        unsafe {
+            libc::kill(pid, sig);
+            libc::kill(pid, libc::SIGCONT);
+        }
+        let _ = FORWARDED_SIGNAL.compare_exchange(0, sig, Ordering::Relaxed, Ordering::Relaxed);
     }
 }
 
@@ -79,6 +94,38 @@ pub fn finished() {
     unsafe { libc::write(FD, b"D\n".as_ptr().cast(), 2) };
 }
 
+/// What the child reported so far.
+#[derive(Default)]
+struct Report {
+    /// It ended normally ("D").
+    done: bool,
+    /// The guard told how it ended ("T").
+    told: bool,
+    /// A forwarded signal arrived ("S").
+    heard: bool,
+    /// What it was doing ("P").
+    phase: String,
+}
+
+impl Report {
+    fn take(&mut self, line: &[u8]) {
+        match line.first() {
+            Some(b'D') => self.done = true,
+            Some(b'S') => self.heard = true,
+            Some(b'T') => {
+                self.told = true;
+                // the guard's message, written here: the child's stderr may be closed or
+                // redirected by the code that ended it
+                if let Some(text) = line.get(2..) {
+                    eprintln!("{}", String::from_utf8_lossy(text));
+                }
+            }
+            Some(b'P') => self.phase = String::from_utf8_lossy(line.get(2..).unwrap_or_default()).into_owned(),
+            _ => {}
+        }
+    }
+}
+
 /// Runs this executable again as a supervised child with the same arguments, and ends as it
 /// did, telling what the child could not. `None`: the child could not be started (the caller
 /// goes on unsupervised, as before).
@@ -116,26 +163,56 @@ pub fn run_child() -> Option<ExitCode> {
             libc::sigaction(sig, &action, std::ptr::null_mut());
         }
     }
-    let (mut done, mut told, mut phase) = (false, false, String::new());
-    for line in BufReader::new(read).split(b'\n').map_while(Result::ok) {
-        match line.first() {
-            Some(b'D') => done = true,
-            Some(b'T') => told = true,
-            Some(b'P') => phase = String::from_utf8_lossy(line.get(2..).unwrap_or_default()).into_owned(),
-            _ => {}
+    // The report is read on a thread of its own: a process the child started (an FMU's fork)
+    // may hold the pipe open long after the child ended, and must not keep hev waiting.
+    let (lines, reports) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(read).split(b'\n').map_while(Result::ok) {
+            if lines.send(line).is_err() {
+                break;
+            }
         }
-    }
+    });
+    let mut r = Report::default();
+    let (mut signalled_at, mut killed) = (None, None);
     let status = loop {
-        match child.wait() {
-            Ok(s) => break s,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+        while let Ok(line) = reports.try_recv() {
+            r.take(&line);
+        }
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) => {}
             Err(e) => {
                 eprintln!("hev: error: cannot wait for the process running the command: {e}");
                 return Some(ExitCode::FAILURE);
             }
         }
+        let sig = FORWARDED_SIGNAL.load(Ordering::Relaxed);
+        if sig != 0 && killed.is_none() && !r.heard {
+            let at = *signalled_at.get_or_insert_with(std::time::Instant::now);
+            if at.elapsed() >= KILL_AFTER {
+                let _ = child.kill();
+                killed = Some(sig);
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
     };
+    // what the child wrote before it ended is in the pipe: read until the pipe is closed or quiet
+    while let Ok(line) = reports.recv_timeout(std::time::Duration::from_millis(200)) {
+        r.take(&line);
+    }
+    let Report { done, told, phase, .. } = r;
     let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
+    if let Some(sig) = killed
+        && !told
+    {
+        eprintln!(
+            "hev: error: the process running the simulation did not take {} within {} s{doing} (code it loaded ignores the signal or stopped the process): killed; the run is cut short (what was written before is kept)",
+            signal_name(sig),
+            KILL_AFTER.as_secs()
+        );
+        return Some(ExitCode::from(u8::try_from(128 + sig).unwrap_or(1)));
+    }
     if let Some(sig) = status.signal() {
         if !told && !done {
             eprintln!(

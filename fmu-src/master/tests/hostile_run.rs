@@ -235,3 +235,55 @@ fn a_slow_fmu_inside_a_later_call_after_the_grace_is_not_taken_as_hung() {
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
     assert!(summary.contains("WARNING: interrupted at t = 1.001 s by SIGINT"), "{e}\n{summary}");
 }
+
+/// An FMU that closes stderr, then crashes: the message is written by the supervising parent,
+/// whose stderr the FMU cannot touch (before, hev ended by SIGSEGV with no word).
+#[test]
+fn an_fmu_that_closes_stderr_then_crashes_is_still_named() {
+    use std::os::unix::process::ExitStatusExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) { close(2); *(volatile int *)0 = 1; }");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "5", "--no-plots", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus).output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.signal(), Some(libc::SIGSEGV), "{e}");
+    let said = format!("hev: error: component 'battery' ({}) crashed with SIGSEGV in fmi2DoStep at t = 1 s: the run is cut short", fmus.join("Battery.fmu").display());
+    assert!(e.contains(&said), "{e}");
+    assert_eq!(e.matches("hev: error").count(), 1, "{e}");
+}
+
+/// A process that an FMU forks (a daemon that closes its standard streams and lives on) holds
+/// the supervisor's report pipe: hev ends with its run, not when that process does (before, it
+/// waited for it: the file it makes at its end was there when hev returned).
+#[test]
+fn a_process_an_fmu_forks_does_not_keep_hev_waiting() {
+    let dir = tempfile::tempdir().unwrap();
+    let mark = dir.path().join("daemon-ended");
+    let act = format!(
+        r#"static int forked; if (!forked) {{ forked = 1; if (fork() == 0) {{ close(0); close(1); close(2); sleep(20); fclose(fopen("{}", "w")); _exit(0); }} }}"#,
+        mark.display()
+    );
+    let fmus = hostile_fmus(dir.path(), &act);
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "2", "--no-plots", "--out"]).arg(dir.path().join("out")).arg("--fmu-dir").arg(&fmus).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!mark.exists(), "hev waited for the FMU's forked process to end");
+    assert!(dir.path().join("out/results.csv").is_file());
+}
+
+/// An FMU that hangs after it ignores SIGINT and SIGTERM, or blocks every signal on the thread
+/// that calls it, or stops the process (SIGSTOP): the first signal still ends the run, with a
+/// message that says why (before, each kept hev running after it).
+#[test]
+fn an_fmu_that_ignores_blocks_or_stops_on_the_signal_is_ended_by_it() {
+    let hang = r#"fclose(fopen(getenv("HEV_TEST_HUNG"), "w")); for (;;) sleep(1);"#;
+    let cases = [
+        (format!("if (t >= 1.0) {{ signal(SIGINT, SIG_IGN); signal(SIGTERM, SIG_IGN); {hang} }}"), "the process running the simulation did not take SIGINT within 2 s"),
+        (format!("if (t >= 1.0) {{ sigset_t all; sigfillset(&all); pthread_sigmask(SIG_BLOCK, &all, NULL); {hang} }}"), "a thread that runs an FMU blocks signals (code the FMU runs blocked them) and did not end within 2 s of SIGINT"),
+        (r#"static int stopped; if (t >= 1.0 && !stopped) { stopped = 1; fclose(fopen(getenv("HEV_TEST_HUNG"), "w")); raise(SIGSTOP); }"#.to_owned(), "interrupted by SIGINT at t = 1"),
+    ];
+    for (act, said) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let (status, e, _) = signalled(dir.path(), &hostile_fmus(dir.path(), &act), libc::SIGINT);
+        assert_eq!(status.code(), Some(130), "{act}: {e}");
+        assert!(e.contains(said), "{act}: expected '{said}' in: {e}");
+    }
+}
