@@ -19,6 +19,12 @@ pub fn positive(what: &str, x: f64) -> Result<f64, String> {
     if x.is_finite() && x > 0.0 { Ok(x) } else { Err(format!("{what} {x}: expected a finite number above 0")) }
 }
 
+/// `x` as a message shows it: in exponent form where the plain one would run to dozens of
+/// digits (1e300 s, a step of 1e-300 s).
+pub fn number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e15).contains(&x.abs()) { format!("{x:e}") } else { format!("{x}") }
+}
+
 /// The number of `step`s in `span` \[s\]: a whole number (to 1e-9 of a step) of at most
 /// `max_steps`. `what` names the span in errors ("the cycle's 10 s").
 pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps: u64) -> Result<u64, String> {
@@ -27,24 +33,25 @@ pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps:
     if (n - whole).abs() > 1e-9 * n.max(1.0) || whole < 1.0 {
         let below = (n.floor() * step * 1e9).round() / 1e9;
         return Err(format!(
-            "{what} is not a whole number of {step_flag} {step} s steps ({n:.4} steps): choose a step that divides it, or --stop {below}"
+            "{what} is not a whole number of {step_flag} {} s steps ({n:.4} steps): choose a step that divides it, or --stop {below}",
+            number(step)
         ));
     }
     if whole > max_steps as f64 {
-        return Err(format!(
-            "{what} at {step_flag} {step} s is {whole:.0} steps, more than the limit of {max_steps} (--max-steps N raises it)"
-        ));
+        let count = if whole < 1e15 { format!("{whole:.0}") } else { format!("{whole:.3e}") };
+        return Err(format!("{what} at {step_flag} {} s is {count} steps, more than the limit of {max_steps} (--max-steps N raises it)", number(step)));
     }
     Ok(whole as u64)
 }
 
-/// Every `output_every` steps a row: the output interval is a whole number of steps.
-pub fn output_every(interval: f64, step: f64) -> Result<u64, String> {
+/// Every `output_every` steps a row: the output interval is a whole number of steps (of the
+/// flag `step_flag`: `--step`, or the reference's `--dt`).
+pub fn output_every(interval: f64, step: f64, step_flag: &str) -> Result<u64, String> {
     positive("--output-interval", interval)?;
     let n = interval / step;
     let whole = n.round();
     if whole < 1.0 || (n - whole).abs() > 1e-9 * n.max(1.0) {
-        return Err(format!("--output-interval {interval} s is not a whole number of --step {step} s steps ({n:.4})"));
+        return Err(format!("--output-interval {interval} s is not a whole number of {step_flag} {step} s steps ({n:.4})"));
     }
     Ok(whole as u64)
 }
@@ -203,11 +210,19 @@ mod tests {
         );
         assert!(whole_steps("1e12 s", 1e12, 1e-3, "--step", MAX_STEPS).unwrap_err().contains("more than the limit of 50000000 (--max-steps N raises it)"));
         assert!(whole_steps("1 s", 1.0, 1e-12, "--step", MAX_STEPS).unwrap_err().contains("more than the limit"));
-        assert_eq!(output_every(0.1, 1e-3), Ok(100));
+        assert_eq!(output_every(0.1, 1e-3, "--step"), Ok(100));
         for bad in [0.0, -1.0, f64::NAN] {
-            assert!(output_every(bad, 1e-3).unwrap_err().starts_with("--output-interval"), "{bad}");
+            assert!(output_every(bad, 1e-3, "--step").unwrap_err().starts_with("--output-interval"), "{bad}");
         }
-        assert!(output_every(0.15, 0.1).unwrap_err().contains("not a whole number"));
+        assert!(output_every(0.15, 0.1, "--step").unwrap_err().contains("not a whole number"));
+        // the reference's step is --dt; a number of 300 digits is shown as 1e300
+        assert_eq!(output_every(0.001, 0.01, "--dt").unwrap_err(), "--output-interval 0.001 s is not a whole number of --dt 0.01 s steps (0.1000)");
+        assert_eq!(
+            whole_steps("--stop 2 s", 2.0, 1e-300, "--step", MAX_STEPS).unwrap_err(),
+            "--stop 2 s at --step 1e-300 s is 2.000e300 steps, more than the limit of 50000000 (--max-steps N raises it)"
+        );
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!((number(1180.0), number(0.001), number(0.0)), ("1180".to_owned(), "0.001".to_owned(), "0".to_owned()));
     }
 
     #[test]

@@ -396,7 +396,7 @@ fn run(cli: Cli) -> Result<(), String> {
             if let Some(s) = stop {
                 check::positive("--stop", s)?;
             }
-            let every = check::output_every(output_interval, step)?;
+            let every = check::output_every(output_interval, step, "--step")?;
             let dir = cosim::private_tempdir("hev-ssp").map_err(|e| format!("cannot create a temporary folder: {e}"))?;
             // one FMU alone is opened first: its description gives the system's times
             let single = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
@@ -413,8 +413,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
             }
             let (stop, what) = match (stop, system.stop_time) {
-                (Some(s), _) => (s, format!("--stop {s} s")),
-                (None, Some(s)) => (s, format!("the {kind}'s stopTime {s} s")),
+                (Some(s), _) => (s, format!("--stop {} s", check::number(s))),
+                (None, Some(s)) => (s, format!("the {kind}'s stopTime {} s", check::number(s))),
                 (None, None) => return Err(format!("no --stop and no stopTime in the {kind}'s DefaultExperiment")),
             };
             if !(stop.is_finite() && stop > system.start_time) {
@@ -494,9 +494,9 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let c = study::load_cycle(&fmu_dir, &cycle)?;
             let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
-            check::whole_steps(&format!("{stop} s"), stop, dt, "--dt", max_steps)?;
+            check::whole_steps(&format!("{} s", check::number(stop)), stop, dt, "--dt", max_steps)?;
             // (rows are recorded only into --out)
-            let every = if out.is_some() { check::output_every(output_interval, dt)? } else { u64::MAX };
+            let every = if out.is_some() { check::output_every(output_interval, dt, "--dt")? } else { u64::MAX };
             let label = "monolithic reference";
             let summary = |o: &monolithic::Outcome| {
                 let mut text = format!(

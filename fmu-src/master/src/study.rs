@@ -610,7 +610,7 @@ fn numbers(opts: &SimOptions) -> Result<(f64, u64), String> {
     if let Some(s) = opts.stop_time {
         check::positive("--stop", s)?;
     }
-    Ok((step, check::output_every(opts.output_interval, step)?))
+    Ok((step, check::output_every(opts.output_interval, step, "--step")?))
 }
 
 /// What [`timing`] found a run's time axis to be.
@@ -633,8 +633,8 @@ pub struct Timing {
 pub fn timing(cfg: &VehicleConfig, opts: &SimOptions, cycle: &DriveCycle) -> Result<Timing, String> {
     let (step, every) = numbers(opts)?;
     let (end, what) = match opts.stop_time {
-        Some(s) if s < cycle.end_time() => (s, format!("--stop {s} s")),
-        _ => (cycle.end_time(), format!("the cycle's {} s", cycle.end_time())),
+        Some(s) if s < cycle.end_time() => (s, format!("--stop {} s", crate::check::number(s))),
+        _ => (cycle.end_time(), format!("the cycle's {} s", crate::check::number(cycle.end_time()))),
     };
     let steps = crate::check::whole_steps(&what, end, step, "--step", opts.max_steps)?;
     let mut warnings = Vec::new();
