@@ -38,7 +38,7 @@ pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps:
         ));
     }
     if whole > max_steps as f64 {
-        let count = if whole < 1e15 { format!("{whole:.0}") } else { format!("{whole:.3e}") };
+        let count = if whole < 1e18 { format!("{whole:.0}") } else { format!("{whole:.3e}") };
         return Err(format!("{what} at {step_flag} {} s is {count} steps, more than the limit of {max_steps} (--max-steps N raises it)", number(step)));
     }
     Ok(whole as u64)
