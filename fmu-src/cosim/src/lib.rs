@@ -217,12 +217,21 @@ fn open_zip(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, S
 /// there.
 fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File) -> Result<(), String> {
     let mut names = std::collections::HashSet::new();
-    for name in central_names(file, zip.central_directory_start())? {
+    let all = central_names(file, zip.central_directory_start())?;
+    for name in &all {
         if name.contains('\\') {
             return Err(format!("entry '{name}' uses backslashes (a zip made on Windows?): zip entries are separated by '/'"));
         }
         if !names.insert(name.trim_end_matches('/').to_owned()) {
             return Err(format!("entry '{name}' appears twice in the archive"));
+        }
+    }
+    // a file entry that another entry's path takes as a folder: one name cannot be both
+    let files: std::collections::HashSet<&str> = all.iter().filter(|n| !n.ends_with('/')).map(String::as_str).collect();
+    for name in &all {
+        let mut folders = name.trim_end_matches('/').match_indices('/').map(|(i, _)| &name[..i]);
+        if let Some(file) = folders.find(|f| files.contains(f)) {
+            return Err(format!("entry '{file}' is a file, and the entry '{name}' puts it in a folder of that name"));
         }
     }
     for i in 0..zip.len() {
@@ -702,6 +711,38 @@ impl Drop for Fmu {
     }
 }
 
+/// The library `path` (named `so` in messages) is an ELF shared object of this process's class
+/// and machine (the ELF header, System V gABI: `e_ident[EI_CLASS]` at 4, `e_machine` at 18):
+/// dlopen's own words for another machine's library are "cannot open shared object file: No
+/// such file or directory", for a file that is there.
+fn check_elf(path: &Path, so: &str) -> Result<(), String> {
+    let mut head = [0u8; 20];
+    let read = std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head));
+    if read.is_err() || head[..4] != *b"\x7fELF" {
+        return Err(format!("{so} is not a shared library (no ELF header)"));
+    }
+    let bits = if cfg!(target_pointer_width = "64") { 2 } else { 1 };
+    if head[4] != bits {
+        let (it, me) = if head[4] == 1 { (32, 64) } else { (64, 32) };
+        return Err(format!("{so} is a {it}-bit library; this process is {me}-bit"));
+    }
+    let machine = u16::from_le_bytes([head[18], head[19]]);
+    let name = match machine {
+        3 => "x86",
+        40 => "arm",
+        62 => "x86_64",
+        183 => "aarch64",
+        243 => "riscv64",
+        _ => "",
+    };
+    let here = std::env::consts::ARCH;
+    if !name.is_empty() && name != here || name.is_empty() && matches!(here, "x86_64" | "aarch64") {
+        let it = if name.is_empty() { format!("the ELF machine {machine}") } else { name.to_owned() };
+        return Err(format!("{so} is built for {it}, not for this machine ({here})"));
+    }
+    Ok(())
+}
+
 /// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL.
 pub fn plain_file_name(s: &str) -> bool {
     !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0']) && !s.starts_with('~')
@@ -775,6 +816,7 @@ impl Fmu {
         if !lib.is_file() {
             return Err(err(format!("no binary for this platform: {so} is missing")));
         }
+        check_elf(&lib, &so).map_err(err)?;
         let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
         guard::install();
         let label = guard::Label::new(format!("FMU {}", name.display()));

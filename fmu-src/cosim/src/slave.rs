@@ -124,7 +124,8 @@ impl<'f> Slave<'f> {
         };
         if c.is_null() {
             let msgs = log.borrow().texts();
-            return Err(Error::Load { fmu: fmu.path.clone(), message: format!("{call} of '{name}' failed: {}", msgs.join("; ")) });
+            let message = if msgs.is_empty() { format!("{call} of '{name}' returned NULL (no instance) and logged nothing") } else { format!("{call} of '{name}' failed: {}", msgs.join("; ")) };
+            return Err(Error::Load { fmu: fmu.path.clone(), message });
         }
         Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, _env: env, _callbacks: callbacks })
     }

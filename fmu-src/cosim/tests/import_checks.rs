@@ -296,3 +296,39 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
     let e = open_error(&p);
     assert!(e.contains(&format!("the FMU archive has 200001 entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
 }
+
+/// Entries that fit no folder, and libraries this process cannot load, named as such: a file
+/// entry that another entry puts a file into (before: "File exists" or "Not a directory" with
+/// the temporary folder's path); a library built for another machine (before: "cannot open
+/// shared object file: No such file or directory", for a file that is there) or that is no
+/// ELF library at all ("file too short"). An instance the FMU refuses to make without logging
+/// a word says that it returned NULL (before, the message ended with "failed: ").
+#[test]
+fn entries_that_fit_no_folder_and_foreign_libraries_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let md = probe_md();
+    let mut so = Vec::new();
+    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap().by_name("binaries/linux64/Probe.so").unwrap().read_to_end(&mut so).unwrap();
+    let lib = "binaries/linux64/Probe.so";
+    let mut aarch64 = so.clone();
+    aarch64[18..20].copy_from_slice(&183u16.to_le_bytes());
+    let mut elf32 = so.clone();
+    elf32[4] = 1;
+    let cases: Vec<(Entries, &str)> = vec![
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), ("resources", b"x", 0o644), ("resources/a.txt", b"y", 0o644), (lib, &so, 0o755)], "entry 'resources' is a file, and the entry 'resources/a.txt' puts it in a folder of that name"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), ("binaries", b"x", 0o644), (lib, &so, 0o755)], "entry 'binaries' is a file, and the entry 'binaries/linux64/Probe.so' puts it in a folder of that name"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), (lib, &aarch64, 0o755)], "binaries/linux64/Probe.so is built for aarch64, not for this machine (x86_64)"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), (lib, &elf32, 0o755)], "binaries/linux64/Probe.so is a 32-bit library; this process is 64-bit"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), (lib, b"not a library\n", 0o755)], "binaries/linux64/Probe.so is not a shared library (no ELF header)"),
+    ];
+    for (entries, expected) in cases {
+        let p = tmp.path().join("bad.fmu");
+        zip_raw(&p, &entries);
+        let e = open_error(&p);
+        assert!(e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(expected) && !e.contains("/tmp/"), "expected '{expected}' in: {e}");
+    }
+    let fmu = cosim::Fmu::open(&probe_with_md(tmp.path(), &md.replace("probe0000001", "probe0000002"))).unwrap();
+    let e = cosim::Slave::new(&fmu, "p", false).map(|_| ()).unwrap_err().to_string();
+    assert!(e.ends_with("fmi2Instantiate of 'p' returned NULL (no instance) and logged nothing"), "{e}");
+}
+

@@ -97,7 +97,7 @@ fn broken_archives_are_refused_with_the_file_and_the_reason() {
     assert!(load_error(&no_binary).contains("binaries/linux64/Battery.so is missing"));
 
     let not_a_library = rewritten(tmp.path(), |n, d| Some((n.to_owned(), if n.ends_with(".so") { b"junk".to_vec() } else { d })), &[]);
-    assert!(load_error(&not_a_library).contains("cannot load binaries/linux64/Battery.so"));
+    assert!(load_error(&not_a_library).contains("binaries/linux64/Battery.so is not a shared library (no ELF header)"));
 
     let wrong_guid = rewritten(
         tmp.path(),
