@@ -797,8 +797,8 @@ impl Fmu {
             return Err(err(format!("FMI {shown} is not supported (fmiVersion={version}): this importer runs FMI 2.0 and 3.0 Co-Simulation FMUs")));
         }
         let md = parse_model_description(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
-        // (the FMI 3.0 reader makes its own import checks)
-        let problems = if fmi3 { Vec::new() } else { md.check_import() };
+        // (the FMI 3.0 reader makes its own checks of names and value references)
+        let problems = if fmi3 { md.check_values() } else { md.check_import() };
         if !problems.is_empty() {
             return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
         }

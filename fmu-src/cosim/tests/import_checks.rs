@@ -332,3 +332,27 @@ fn entries_that_fit_no_folder_and_foreign_libraries_are_named() {
     assert!(e.ends_with("fmi2Instantiate of 'p' returned NULL (no instance) and logged nothing"), "{e}");
 }
 
+
+/// FMI 3.0's value rules (2.4.7) at import too: a start outside [min, max], min > max, a start
+/// that is not a number (each was accepted before; the FMI 3.0 reader checked only the names,
+/// the value references and the types' own ranges).
+#[test]
+fn fmi3_values_outside_their_declared_range_are_refused() {
+    let gain = r#"<Float64 name="gain" valueReference="5" causality="parameter" variability="fixed" start="2"/>"#;
+    let cases = [
+        ("start_gt_max", r#"start="2" max="1""#, "variable 'gain': start 2 is outside its range [-inf, 1]"),
+        ("min_gt_max", r#"start="2" min="3" max="1""#, "variable 'gain': min 3 > max 1"),
+        ("start_nan", r#"start="NaN""#, "variable 'gain': start NaN is not a finite number"),
+    ];
+    for (file, attrs, expected) in cases {
+        let fmu = common::build_probe3(file, &|md: &str| {
+            assert!(md.contains(gain));
+            md.replace(gain, &gain.replace(r#"start="2""#, attrs))
+        });
+        let e = match cosim::Fmu::open(&fmu) {
+            Ok(_) => panic!("{file} was opened"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains("modelDescription.xml: ") && e.contains(expected), "expected '{expected}' in: {e}");
+    }
+}

@@ -925,43 +925,13 @@ impl ModelDescription {
         p
     }
 
-    /// The rules of FMI 2.0 that an importer relies on to address the variables of any FMU
-    /// (section 2.2.7), each problem a sentence naming the variables: names unique; exactly one
-    /// type element; a value reference identifies one value per base type (Real, Integer and
-    /// Enumeration, Boolean, String), so that variables of one base type sharing it are
-    /// aliases, which hold one value: at most one of them has a start value (the standard's
-    /// rule), at most one can be set, a parameter or an input (as the INTO-CPS VDMCheck reads
-    /// it), and, this importer's rule, they are declared in one unit: one value cannot be in
-    /// volts and dimensionless at once, and an output given another's value reference by
-    /// mistake shows so.
-    pub fn check_import(&self) -> Vec<String> {
+    /// The values a description declares, as the standard constrains them (FMI 2.0, 2.2.7; FMI
+    /// 3.0, 2.4.7): `min <= max`, a start value inside them and finite, an Enumeration's type
+    /// defined and its start one of its items. Each problem a sentence naming the variable.
+    pub fn check_values(&self) -> Vec<String> {
         let mut p = Vec::new();
-        let mut names: HashSet<&str> = HashSet::new();
-        // (base type, value reference) -> the variables sharing it so far
-        let mut aliases: HashMap<(u8, u32), Vec<&ScalarVariable>> = HashMap::new();
         for v in self.variables() {
             let n = &v.name;
-            if !names.insert(n.as_str()) {
-                p.push(format!("two variables are named '{n}'"));
-            }
-            let types: Vec<&str> = [
-                (v.real.is_some(), "Real"),
-                (v.integer.is_some(), "Integer"),
-                (v.boolean.is_some(), "Boolean"),
-                (v.string.is_some(), "String"),
-                (v.enumeration.is_some(), "Enumeration"),
-            ]
-            .into_iter()
-            .filter_map(|(present, t)| present.then_some(t))
-            .collect();
-            let Some(ty) = v.var_type() else {
-                p.push(if types.is_empty() {
-                    format!("variable '{n}' has no type element (Real, Integer, Boolean, String or Enumeration)")
-                } else {
-                    format!("variable '{n}' has {} type elements ({}), one is allowed", types.len(), types.join(" and "))
-                });
-                continue;
-            };
             if let Some(e) = &v.enumeration {
                 // FMI 2.0: an Enumeration names its type, whose items its values are
                 let items = self.enumeration_items(v);
@@ -999,6 +969,47 @@ impl ModelDescription {
                 }
                 _ => {}
             }
+        }
+        p
+    }
+
+    /// The rules of FMI 2.0 that an importer relies on to address the variables of any FMU
+    /// (section 2.2.7), each problem a sentence naming the variables: names unique; exactly one
+    /// type element; a value reference identifies one value per base type (Real, Integer and
+    /// Enumeration, Boolean, String), so that variables of one base type sharing it are
+    /// aliases, which hold one value: at most one of them has a start value (the standard's
+    /// rule), at most one can be set, a parameter or an input (as the INTO-CPS VDMCheck reads
+    /// it), and, this importer's rule, they are declared in one unit: one value cannot be in
+    /// volts and dimensionless at once, and an output given another's value reference by
+    /// mistake shows so.
+    pub fn check_import(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let mut names: HashSet<&str> = HashSet::new();
+        // (base type, value reference) -> the variables sharing it so far
+        let mut aliases: HashMap<(u8, u32), Vec<&ScalarVariable>> = HashMap::new();
+        for v in self.variables() {
+            let n = &v.name;
+            if !names.insert(n.as_str()) {
+                p.push(format!("two variables are named '{n}'"));
+            }
+            let types: Vec<&str> = [
+                (v.real.is_some(), "Real"),
+                (v.integer.is_some(), "Integer"),
+                (v.boolean.is_some(), "Boolean"),
+                (v.string.is_some(), "String"),
+                (v.enumeration.is_some(), "Enumeration"),
+            ]
+            .into_iter()
+            .filter_map(|(present, t)| present.then_some(t))
+            .collect();
+            let Some(ty) = v.var_type() else {
+                p.push(if types.is_empty() {
+                    format!("variable '{n}' has no type element (Real, Integer, Boolean, String or Enumeration)")
+                } else {
+                    format!("variable '{n}' has {} type elements ({}), one is allowed", types.len(), types.join(" and "))
+                });
+                continue;
+            };
             let base = match ty {
                 VarType::Real => 0,
                 VarType::Integer | VarType::Enumeration => 1,
@@ -1027,6 +1038,7 @@ impl ModelDescription {
             }
             set.push(v);
         }
+        p.extend(self.check_values());
         p.extend(self.check_model_structure_indices());
         p
     }
