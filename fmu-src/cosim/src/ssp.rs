@@ -1106,10 +1106,18 @@ fn read_archive(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
         if c.source.ends_with('/') || rel.file_name().is_none() {
             return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));
         }
-        let dest = dir.join(rel);
+        if rel.extension().is_some_and(|e| e.eq_ignore_ascii_case("ssp")) {
+            return Err(format!(
+                "{origin}: component '{}': its source '{}' is an SSP (a system nested as a package), which is not read: put its elements in this system's SSD as an ssd:System",
+                c.name, c.source
+            ));
+        }
+        // the entry's name: "./resources/x.fmu" is "resources/x.fmu" (a relative URI's "." folders)
+        let name = rel.components().filter(|p| !matches!(p, std::path::Component::CurDir)).map(|p| p.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
+        let dest = dir.join(&name);
         if !dest.is_file() {
             let mut entry = zip
-                .by_name(&c.source)
+                .by_name(&name)
                 .map_err(|_| format!("{origin}: component '{}': {} is not in the archive", c.name, c.source))?;
             if entry.is_dir() {
                 return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));

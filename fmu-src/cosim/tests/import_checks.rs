@@ -356,3 +356,20 @@ fn fmi3_values_outside_their_declared_range_are_refused() {
         assert!(e.contains("modelDescription.xml: ") && e.contains(expected), "expected '{expected}' in: {e}");
     }
 }
+
+/// A component's source as the SSD may spell it: `./resources/Probe.fmu` is the archive's
+/// `resources/Probe.fmu` (before: "is not in the archive"), and an `.ssp` nested as a
+/// component is named as what it is (before: "the archive has no modelDescription.xml").
+#[test]
+fn a_source_with_a_dot_folder_is_found_and_a_nested_ssp_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = ssp_with(tmp.path(), &ssd(r#"<ssd:Elements><ssd:Component name="p" source="./resources/Probe.fmu"/></ssd:Elements>"#), &[]);
+    let (sys, fmus) = ssp::read_ssp(&p, &tmp.path().join("a")).unwrap();
+    assert_eq!((sys.components.len(), fmus.len()), (1, 1));
+    assert!(cosim::Fmu::open(&fmus[0]).is_ok());
+    let inner = std::fs::read(&p).unwrap();
+    let outer = tmp.path().join("outer.ssp");
+    zip_files(&outer, &[("SystemStructure.ssd", ssd(r#"<ssd:Elements><ssd:Component name="q" source="resources/inner.ssp"/></ssd:Elements>"#).into_bytes()), ("resources/inner.ssp", inner)]);
+    let e = ssp::read_ssp(&outer, &tmp.path().join("b")).map(|_| ()).unwrap_err().to_string();
+    assert!(e.ends_with("component 'q': its source 'resources/inner.ssp' is an SSP (a system nested as a package), which is not read: put its elements in this system's SSD as an ssd:System"), "{e}");
+}
