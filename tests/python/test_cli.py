@@ -172,6 +172,8 @@ BEFORE_ANY_WORK = [
      "hev: error: --set controller.shaft_damping: the parameter is a Boolean, the value 'TRUE' is not (a Boolean takes true or false)"),
     (["--set", "controller.v_em_limit=nan"], "hev: error: 'controller.v_em_limit=nan': the value nan is not a finite number"),
     (["--set", "battery.SOC_init=7"], "hev: error: --set battery.SOC_init=7: outside the parameter's range"),
+    (["--set", "battery.SOC_init=0.5", "--set", "battery.SOC_init=0.6"],
+     "hev: error: --set battery.SOC_init is given twice (0.5 and 0.6): give it once"),
     (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
     (["--stop=-1"], "hev: error: --stop -1: expected a finite number above 0"),
     (["--step", "inf"], "hev: error: --step inf: expected a finite number above 0"),
@@ -180,7 +182,7 @@ BEFORE_ANY_WORK = [
     (["--output-interval=-1"], "hev: error: --output-interval -1: expected a finite number above 0"),
     (["--step", "0.3", "--output-interval", "0.3", "--stop", "10"],
      "hev: error: --stop 10 s is not a whole number of --step 0.3 s steps (33.3333 steps): choose a step that divides it, or --stop 9.9"),
-    (["--step", "1e-12"], "hev: error: the cycle's 1180 s at --step 0.000000000001 s is 1180000000000000 steps, "
+    (["--step", "1e-12"], "hev: error: the cycle's 1180 s at --step 1e-12 s is 1180000000000000 steps, "
      "more than the limit of 50000000 (--max-steps N raises it)"),
     (["--max-steps", "999", "--stop", "1"], "hev: error: --stop 1 s at --step 0.001 s is 1000 steps, more than the limit of 999"),
     (["--cycle", "/dev/zero"], "hev: error: cannot read the drive cycle /dev/zero: not a regular file"),

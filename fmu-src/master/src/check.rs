@@ -134,6 +134,17 @@ pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
     cosim::parse_model_description(&xml, &format!("{shown}/modelDescription.xml")).map_err(|e| e.to_string())
 }
 
+/// The user's `--set` overrides, each parameter set once: given twice (`--set battery.SOC_init=0.5
+/// --set battery.SOC_init=0.6`), which one is meant cannot be known (the last won, silently).
+pub fn given_once(overrides: Vec<(String, String, Value)>) -> Result<Vec<(String, String, Value)>, String> {
+    for (i, (c, n, v)) in overrides.iter().enumerate() {
+        if let Some((_, _, first)) = overrides[..i].iter().find(|(c0, n0, _)| c0 == c && n0 == n) {
+            return Err(format!("--set {c}.{n} is given twice ({} and {}): give it once", shown(first), shown(v)));
+        }
+    }
+    Ok(overrides)
+}
+
 /// The `--set` overrides of `cfg`: each names a component of the vehicle exactly and a
 /// parameter of its FMU (`mds`: by the component's source), with a value of the parameter's
 /// type; the overrides that would contradict the command line (the cycle, the strategy, the
@@ -222,6 +233,9 @@ mod tests {
             "--stop 2 s at --step 1e-300 s is 2.000e300 steps, more than the limit of 50000000 (--max-steps N raises it)"
         );
         assert_eq!(number(1e300), "1e300");
+        let set = |v: f64| ("battery".to_owned(), "SOC_init".to_owned(), Value::Real(v));
+        assert_eq!(given_once(vec![set(0.5), set(0.6)]).unwrap_err(), "--set battery.SOC_init is given twice (0.5 and 0.6): give it once");
+        assert_eq!(given_once(vec![set(0.5)]).unwrap().len(), 1);
         assert_eq!((number(1180.0), number(0.001), number(0.0)), ("1180".to_owned(), "0.001".to_owned(), "0".to_owned()));
     }
 

@@ -362,7 +362,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let vehicle = va.vehicle;
             let mut cfg = va.config()?;
             cfg.flexible_shaft = flexible_shaft;
-            cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
+            cfg.overrides = hev_master::check::given_once(set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?)?;
             let label = format!("{} {} {}", vehicle.name(), cfg.strategy, cfg.cycle);
             let options = SimOptions { allow_trace_miss, ..sim.options()? };
             let (summary, _) = run_with_bar(&label, |p| study::simulate(&cfg, &options, &out, p))?;
@@ -486,7 +486,7 @@ fn run(cli: Cli) -> Result<(), String> {
             use hev_master::{check, monolithic, outdir};
             let (vehicle, cycle) = (va.vehicle, va.cycle.clone());
             let mut cfg = va.config()?;
-            cfg.overrides = set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?;
+            cfg.overrides = hev_master::check::given_once(set.iter().map(|s| parse_override(s)).collect::<Result<_, _>>()?)?;
             check::strategy_fits(vehicle, &cfg.strategy)?;
             check::positive("--dt", dt)?;
             if let Some(s) = stop {
