@@ -743,9 +743,10 @@ fn check_elf(path: &Path, so: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL.
+/// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL or
+/// other control character.
 pub fn plain_file_name(s: &str) -> bool {
-    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0']) && !s.starts_with('~')
+    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\']) && !s.contains(char::is_control) && !s.starts_with('~')
 }
 
 impl Fmu {
@@ -807,7 +808,7 @@ impl Fmu {
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
             .to_owned();
         if !plain_file_name(&id) {
-            return Err(err(format!("the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own")));
+            return Err(err(format!("the modelIdentifier '{}' is not a plain file name (no folders, no '..', no control characters): the library must be the FMU's own", id.escape_debug())));
         }
         // the platform folder: FMI 2.0's name, or FMI 3.0's tuple (FMI 3.0, 2.5.1.1)
         let platform = if fmi3 { format!("{}-linux", std::env::consts::ARCH) } else { "linux64".to_owned() };
@@ -984,7 +985,8 @@ mod tests {
     #[test]
     fn a_model_identifier_is_a_plain_file_name() {
         assert!(plain_file_name("Battery"));
-        for bad in ["", ".", "..", "../x", "/tmp/evil", "a\\b", "~x", "a\0b"] {
+        // a line break too (an XML attribute's "&#10;": the library would be "Probe\n.so")
+        for bad in ["", ".", "..", "../x", "/tmp/evil", "a\\b", "~x", "a\0b", "Probe\n", "a\tb"] {
             assert!(!plain_file_name(bad), "{bad:?}");
         }
     }
