@@ -217,12 +217,21 @@ fn open_zip(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, S
 /// there.
 fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File) -> Result<(), String> {
     let mut names = std::collections::HashSet::new();
-    for name in central_names(file, zip.central_directory_start())? {
+    let all = central_names(file, zip.central_directory_start())?;
+    for name in &all {
         if name.contains('\\') {
             return Err(format!("entry '{name}' uses backslashes (a zip made on Windows?): zip entries are separated by '/'"));
         }
         if !names.insert(name.trim_end_matches('/').to_owned()) {
             return Err(format!("entry '{name}' appears twice in the archive"));
+        }
+    }
+    // a file entry that another entry's path takes as a folder: one name cannot be both
+    let files: std::collections::HashSet<&str> = all.iter().filter(|n| !n.ends_with('/')).map(String::as_str).collect();
+    for name in &all {
+        let mut folders = name.trim_end_matches('/').match_indices('/').map(|(i, _)| &name[..i]);
+        if let Some(file) = folders.find(|f| files.contains(f)) {
+            return Err(format!("entry '{file}' is a file, and the entry '{name}' puts it in a folder of that name"));
         }
     }
     for i in 0..zip.len() {
@@ -290,6 +299,26 @@ fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String
         names.push(String::from_utf8_lossy(&name).into_owned());
     }
     Ok(names)
+}
+
+/// A fresh file `path` for writing: whatever is at the name (a stale file of a killed run,
+/// a planted symbolic link, a FIFO) is removed first, never opened, and the file is created
+/// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
+pub fn create_fresh(path: &Path) -> Result<std::fs::File, String> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let shown = path.display();
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: a file of that name is written here (move the folder away)")),
+        Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
+        Err(_) => {}
+    }
+    std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            format!("{shown} appeared again while it was replaced (another process writes into its folder): refused")
+        } else {
+            format!("{shown}: {e}")
+        }
+    })
 }
 
 /// Copies the entry `name` of the archive `archive` to `out`, at most [`MAX_ENTRY_BYTES`] and
@@ -682,9 +711,42 @@ impl Drop for Fmu {
     }
 }
 
-/// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL.
+/// The library `path` (named `so` in messages) is an ELF shared object of this process's class
+/// and machine (the ELF header, System V gABI: `e_ident[EI_CLASS]` at 4, `e_machine` at 18):
+/// dlopen's own words for another machine's library are "cannot open shared object file: No
+/// such file or directory", for a file that is there.
+fn check_elf(path: &Path, so: &str) -> Result<(), String> {
+    let mut head = [0u8; 20];
+    let read = std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head));
+    if read.is_err() || head[..4] != *b"\x7fELF" {
+        return Err(format!("{so} is not a shared library (no ELF header)"));
+    }
+    let bits = if cfg!(target_pointer_width = "64") { 2 } else { 1 };
+    if head[4] != bits {
+        let (it, me) = if head[4] == 1 { (32, 64) } else { (64, 32) };
+        return Err(format!("{so} is a {it}-bit library; this process is {me}-bit"));
+    }
+    let machine = u16::from_le_bytes([head[18], head[19]]);
+    let name = match machine {
+        3 => "x86",
+        40 => "arm",
+        62 => "x86_64",
+        183 => "aarch64",
+        243 => "riscv64",
+        _ => "",
+    };
+    let here = std::env::consts::ARCH;
+    if !name.is_empty() && name != here || name.is_empty() && matches!(here, "x86_64" | "aarch64") {
+        let it = if name.is_empty() { format!("the ELF machine {machine}") } else { name.to_owned() };
+        return Err(format!("{so} is built for {it}, not for this machine ({here})"));
+    }
+    Ok(())
+}
+
+/// A name that is one file in one folder: not empty, no separator, not `.` or `..`, no NUL or
+/// other control character.
 pub fn plain_file_name(s: &str) -> bool {
-    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0']) && !s.starts_with('~')
+    !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\']) && !s.contains(char::is_control) && !s.starts_with('~')
 }
 
 impl Fmu {
@@ -736,8 +798,8 @@ impl Fmu {
             return Err(err(format!("FMI {shown} is not supported (fmiVersion={version}): this importer runs FMI 2.0 and 3.0 Co-Simulation FMUs")));
         }
         let md = parse_model_description(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
-        // (the FMI 3.0 reader makes its own import checks)
-        let problems = if fmi3 { Vec::new() } else { md.check_import() };
+        // (the FMI 3.0 reader makes its own checks of names and value references)
+        let problems = if fmi3 { md.check_values() } else { md.check_import() };
         if !problems.is_empty() {
             return Err(err(format!("modelDescription.xml: {}", problems.join("; "))));
         }
@@ -746,7 +808,7 @@ impl Fmu {
             .ok_or_else(|| err("the FMU does not support Co-Simulation (no CoSimulation element)".into()))?
             .to_owned();
         if !plain_file_name(&id) {
-            return Err(err(format!("the modelIdentifier '{id}' is not a plain file name (no folders, no '..'): the library must be the FMU's own")));
+            return Err(err(format!("the modelIdentifier '{}' is not a plain file name (no folders, no '..', no control characters): the library must be the FMU's own", id.escape_debug())));
         }
         // the platform folder: FMI 2.0's name, or FMI 3.0's tuple (FMI 3.0, 2.5.1.1)
         let platform = if fmi3 { format!("{}-linux", std::env::consts::ARCH) } else { "linux64".to_owned() };
@@ -755,6 +817,7 @@ impl Fmu {
         if !lib.is_file() {
             return Err(err(format!("no binary for this platform: {so} is missing")));
         }
+        check_elf(&lib, &so).map_err(err)?;
         let c_lib = CString::new(lib.as_os_str().as_encoded_bytes()).map_err(|e| err(e.to_string()))?;
         guard::install();
         let label = guard::Label::new(format!("FMU {}", name.display()));
@@ -922,7 +985,8 @@ mod tests {
     #[test]
     fn a_model_identifier_is_a_plain_file_name() {
         assert!(plain_file_name("Battery"));
-        for bad in ["", ".", "..", "../x", "/tmp/evil", "a\\b", "~x", "a\0b"] {
+        // a line break too (an XML attribute's "&#10;": the library would be "Probe\n.so")
+        for bad in ["", ".", "..", "../x", "/tmp/evil", "a\\b", "~x", "a\0b", "Probe\n", "a\tb"] {
             assert!(!plain_file_name(bad), "{bad:?}");
         }
     }

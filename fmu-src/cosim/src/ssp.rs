@@ -1018,7 +1018,9 @@ pub fn flat_parameter_set(system: &System, md: &dyn Fn(&Component) -> Option<fmi
 }
 
 /// Writes `<dest>.ssp`: `SystemStructure.ssd` and the FMUs (`fmus`: archive path, file on disk).
-/// Written to a temporary file and renamed, so a failure leaves no half-written archive.
+/// Written to a temporary file and renamed, so a failure leaves no half-written archive. The
+/// temporary file is a fresh one ([`crate::create_fresh`]): a link planted there is replaced,
+/// never written through.
 pub fn write_ssp(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)]) -> Result<(), Error> {
     write_ssp_with(dest, ssd, fmus, &[])
 }
@@ -1031,7 +1033,7 @@ pub fn write_ssp_with(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts:
 fn write_archive(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(String, String)]) -> Result<(), String> {
     let tmp = dest.with_extension("ssp.partial");
     let result = (|| -> Result<(), String> {
-        let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let file = crate::create_fresh(&tmp)?;
         let mut zip = zip::ZipWriter::new(file);
         let opts = zip::write::SimpleFileOptions::default();
         zip.start_file("SystemStructure.ssd", opts).map_err(|e| e.to_string())?;
@@ -1104,10 +1106,18 @@ fn read_archive(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
         if c.source.ends_with('/') || rel.file_name().is_none() {
             return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));
         }
-        let dest = dir.join(rel);
+        if rel.extension().is_some_and(|e| e.eq_ignore_ascii_case("ssp")) {
+            return Err(format!(
+                "{origin}: component '{}': its source '{}' is an SSP (a system nested as a package), which is not read: put its elements in this system's SSD as an ssd:System",
+                c.name, c.source
+            ));
+        }
+        // the entry's name: "./resources/x.fmu" is "resources/x.fmu" (a relative URI's "." folders)
+        let name = rel.components().filter(|p| !matches!(p, std::path::Component::CurDir)).map(|p| p.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
+        let dest = dir.join(&name);
         if !dest.is_file() {
             let mut entry = zip
-                .by_name(&c.source)
+                .by_name(&name)
                 .map_err(|_| format!("{origin}: component '{}': {} is not in the archive", c.name, c.source))?;
             if entry.is_dir() {
                 return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));

@@ -56,6 +56,27 @@ fn model_descriptions_with_clashing_value_references_or_names_are_refused() {
         let e = open_error(&probe_with_md(tmp.path(), &text));
         assert!(e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(expected), "expected '{expected}' in: {e}");
     }
+    // FMI 2.0, 2.2.7: min <= start <= max, an Enumeration's start one of its items and its
+    // declaredType a type of TypeDefinitions; 2.2.8: the ModelStructure's indices name variables
+    // (a dependency out of range would make an output read as depending on no input), an
+    // Outputs entry an output. Each was accepted, and the run went on with the FMU's own value.
+    let gain = r#"description="gain"><Real start="1"/>"#;
+    let mode = r#"description="mode"><Enumeration declaredType="Mode" start="1"/>"#;
+    let y_deps = r#"<Unknown index="2" dependencies="1" dependenciesKind="dependent"/>"#;
+    let values: Vec<(String, &str)> = vec![
+        (md.replace(gain, r#"description="gain"><Real start="5" max="1"/>"#), "variable 'gain': start 5 is outside its range [-inf, 1]"),
+        (md.replace(gain, r#"description="gain"><Real start="1" min="3" max="2"/>"#), "variable 'gain': min 3 > max 2"),
+        (md.replace(gain, r#"description="gain"><Real start="NaN"/>"#), "variable 'gain': start NaN is not a finite number"),
+        (md.replace(mode, r#"description="mode"><Enumeration declaredType="Mode" start="7"/>"#), "Enumeration variable 'mode': start 7 is no item of its type"),
+        (md.replace(mode, r#"description="mode"><Enumeration declaredType="Nope" start="1"/>"#), "Enumeration variable 'mode': declaredType 'Nope' is no Enumeration in TypeDefinitions"),
+        (md.replace(y_deps, r#"<Unknown index="2" dependencies="0 77" dependenciesKind="dependent"/>"#), "ModelStructure/Outputs index 2: dependency 0 out of range"),
+        (md.replace(y_deps, r#"<Unknown index="99" dependencies="1" dependenciesKind="dependent"/>"#), "ModelStructure/Outputs: index 99 out of range 1..=21"),
+        (md.replace(y_deps, r#"<Unknown index="1" dependencies=""/>"#), "ModelStructure/Outputs index 1 is 'x', which is not an output"),
+    ];
+    for (text, expected) in values {
+        let e = open_error(&probe_with_md(tmp.path(), &text));
+        assert!(e.starts_with("sys.ssp/resources/Probe.fmu: modelDescription.xml: ") && e.contains(expected), "expected '{expected}' in: {e}");
+    }
     // Legal: the same value reference for different base types, and a Real alias without units
     // and with one start value.
     let legal = md
@@ -274,4 +295,81 @@ fn the_number_of_entries_is_bounded_before_unpacking() {
     zip_of_empty_files(&p, &["modelDescription.xml".to_owned()], Some(200_001));
     let e = open_error(&p);
     assert!(e.contains(&format!("the FMU archive has 200001 entries, more than the limit of {}", cosim::MAX_ARCHIVE_ENTRIES)), "{e}");
+}
+
+/// Entries that fit no folder, and libraries this process cannot load, named as such: a file
+/// entry that another entry puts a file into (before: "File exists" or "Not a directory" with
+/// the temporary folder's path); a library built for another machine (before: "cannot open
+/// shared object file: No such file or directory", for a file that is there) or that is no
+/// ELF library at all ("file too short"). An instance the FMU refuses to make without logging
+/// a word says that it returned NULL (before, the message ended with "failed: ").
+#[test]
+fn entries_that_fit_no_folder_and_foreign_libraries_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let md = probe_md();
+    let mut so = Vec::new();
+    zip::ZipArchive::new(std::fs::File::open(probe()).unwrap()).unwrap().by_name("binaries/linux64/Probe.so").unwrap().read_to_end(&mut so).unwrap();
+    let lib = "binaries/linux64/Probe.so";
+    let mut aarch64 = so.clone();
+    aarch64[18..20].copy_from_slice(&183u16.to_le_bytes());
+    let mut elf32 = so.clone();
+    elf32[4] = 1;
+    let cases: Vec<(Entries, &str)> = vec![
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), ("resources", b"x", 0o644), ("resources/a.txt", b"y", 0o644), (lib, &so, 0o755)], "entry 'resources' is a file, and the entry 'resources/a.txt' puts it in a folder of that name"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), ("binaries", b"x", 0o644), (lib, &so, 0o755)], "entry 'binaries' is a file, and the entry 'binaries/linux64/Probe.so' puts it in a folder of that name"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), (lib, &aarch64, 0o755)], "binaries/linux64/Probe.so is built for aarch64, not for this machine (x86_64)"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), (lib, &elf32, 0o755)], "binaries/linux64/Probe.so is a 32-bit library; this process is 64-bit"),
+        (vec![("modelDescription.xml", md.as_bytes(), 0o644), (lib, b"not a library\n", 0o755)], "binaries/linux64/Probe.so is not a shared library (no ELF header)"),
+    ];
+    for (entries, expected) in cases {
+        let p = tmp.path().join("bad.fmu");
+        zip_raw(&p, &entries);
+        let e = open_error(&p);
+        assert!(e.starts_with("sys.ssp/resources/Probe.fmu: ") && e.contains(expected) && !e.contains("/tmp/"), "expected '{expected}' in: {e}");
+    }
+    let fmu = cosim::Fmu::open(&probe_with_md(tmp.path(), &md.replace("probe0000001", "probe0000002"))).unwrap();
+    let e = cosim::Slave::new(&fmu, "p", false).map(|_| ()).unwrap_err().to_string();
+    assert!(e.ends_with("fmi2Instantiate of 'p' returned NULL (no instance) and logged nothing"), "{e}");
+}
+
+
+/// FMI 3.0's value rules (2.4.7) at import too: a start outside [min, max], min > max, a start
+/// that is not a number (each was accepted before; the FMI 3.0 reader checked only the names,
+/// the value references and the types' own ranges).
+#[test]
+fn fmi3_values_outside_their_declared_range_are_refused() {
+    let gain = r#"<Float64 name="gain" valueReference="5" causality="parameter" variability="fixed" start="2"/>"#;
+    let cases = [
+        ("start_gt_max", r#"start="2" max="1""#, "variable 'gain': start 2 is outside its range [-inf, 1]"),
+        ("min_gt_max", r#"start="2" min="3" max="1""#, "variable 'gain': min 3 > max 1"),
+        ("start_nan", r#"start="NaN""#, "variable 'gain': start NaN is not a finite number"),
+    ];
+    for (file, attrs, expected) in cases {
+        let fmu = common::build_probe3(file, &|md: &str| {
+            assert!(md.contains(gain));
+            md.replace(gain, &gain.replace(r#"start="2""#, attrs))
+        });
+        let e = match cosim::Fmu::open(&fmu) {
+            Ok(_) => panic!("{file} was opened"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains("modelDescription.xml: ") && e.contains(expected), "expected '{expected}' in: {e}");
+    }
+}
+
+/// A component's source as the SSD may spell it: `./resources/Probe.fmu` is the archive's
+/// `resources/Probe.fmu` (before: "is not in the archive"), and an `.ssp` nested as a
+/// component is named as what it is (before: "the archive has no modelDescription.xml").
+#[test]
+fn a_source_with_a_dot_folder_is_found_and_a_nested_ssp_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = ssp_with(tmp.path(), &ssd(r#"<ssd:Elements><ssd:Component name="p" source="./resources/Probe.fmu"/></ssd:Elements>"#), &[]);
+    let (sys, fmus) = ssp::read_ssp(&p, &tmp.path().join("a")).unwrap();
+    assert_eq!((sys.components.len(), fmus.len()), (1, 1));
+    assert!(cosim::Fmu::open(&fmus[0]).is_ok());
+    let inner = std::fs::read(&p).unwrap();
+    let outer = tmp.path().join("outer.ssp");
+    zip_files(&outer, &[("SystemStructure.ssd", ssd(r#"<ssd:Elements><ssd:Component name="q" source="resources/inner.ssp"/></ssd:Elements>"#).into_bytes()), ("resources/inner.ssp", inner)]);
+    let e = ssp::read_ssp(&outer, &tmp.path().join("b")).map(|_| ()).unwrap_err().to_string();
+    assert!(e.ends_with("component 'q': its source 'resources/inner.ssp' is an SSP (a system nested as a package), which is not read: put its elements in this system's SSD as an ssd:System"), "{e}");
 }
