@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 mod plan;
-use plan::{InputPlan, Pass, Reads, Writes};
+use plan::{InputPlan, Pass, Reads};
 
 /// How the components are stepped within one communication step. The default is
 /// [`Ordering::GaussSeidel`] (the `hev` command's).
@@ -727,24 +727,20 @@ fn run_inner(
             v.push(k);
         }
     }
-    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get(i).map_or(&[][..], Vec::as_slice), &slaves)).collect();
     // Gauss-Seidel's reads: at each component in turn, the links into it (a component fed by
-    // itself reads link by link, each value after the sets before it); the component changes
-    // there. Jacobi's: every link at once, before any input is set.
+    // itself reads link by link, each value after the sets before it, and has no plan); the
+    // component changes there. Jacobi's: every link at once, before any input is set.
+    let inputs = |i: usize| into.get(i).map_or(&[][..], Vec::as_slice);
+    let fed_by_itself = |i: usize| inputs(i).iter().any(|&k| ex.links[k].from.slave == i);
     let mut planned = vec![true; ex.links.len()];
-    for (&i, plan) in order.iter().zip(&plans) {
-        if plan.is_none() {
-            into.get(i).into_iter().flatten().for_each(|&k| planned[k] = false);
-        }
+    for &i in order.iter().filter(|&&i| fed_by_itself(i)) {
+        inputs(i).iter().for_each(|&k| planned[k] = false);
     }
-    let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (into.get(i).cloned().unwrap_or_default(), Some(i))).collect();
+    let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (inputs(i).to_vec(), Some(i))).collect();
     let link_sources: Vec<Port> = ex.links.iter().map(|l| l.from).collect();
     let mut gs_reads = Reads::new(&link_sources, &slaves, &sequence, &planned);
-    let mut jacobi = Pass {
-        reads: Reads::new(&link_sources, &slaves, &[((0..ex.links.len()).collect(), None)], &vec![true; ex.links.len()]),
-        writes: Writes::new(ex.links, &slaves),
-        held: vec![0.0; ex.links.len()],
-    };
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, inputs(i), &slaves, &gs_reads)).collect();
+    let mut jacobi = Pass::new(ex.links, &slaves);
     let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
     for (k, l) in ex.text_links.iter().enumerate() {
         if let Some(v) = text_into.get_mut(l.to.slave) {
@@ -917,8 +913,11 @@ fn one_pass(
     sampled_text: &mut [String],
     extrapolate: bool,
 ) -> Result<(), Error> {
+    pass.reads.fetch(0, slaves)?;
+    if !extrapolate && text_links.is_empty() && pass.set_read(slaves, links)? {
+        return Ok(());
+    }
     let Pass { reads, writes, held: sampled } = pass;
-    reads.fetch(0, slaves)?;
     for (k, v) in sampled.iter_mut().enumerate().take(links.len()) {
         let x = reads.value(k, links[k].from, slaves)?;
         *v = links[k].passed(x, system, slaves)?;

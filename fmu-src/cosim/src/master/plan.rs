@@ -38,32 +38,38 @@ impl Group {
     }
 }
 
-/// One get call: values of one type of one instance.
+/// One get call: values of one type of one instance, written to `Reads::values` from `at` on.
 struct Fetch {
     slave: usize,
     group: Group,
     vrs: Vec<u32>,
-    reals: Vec<f64>,
+    at: usize,
+    /// The Integers' and the Booleans' values as their call gives them.
     ints: Vec<i32>,
 }
 
 impl Fetch {
-    fn run(&mut self, slaves: &mut [Slave]) -> Result<(), Error> {
-        let s = &mut slaves[self.slave];
+    /// Makes the call; its values go to `values` as [`Slave::get_number`] gives them.
+    #[inline]
+    fn run(&mut self, slaves: &mut [Slave], values: &mut [f64]) -> Result<(), Error> {
+        let (Some(s), Some(out)) = (slaves.get_mut(self.slave), values.get_mut(self.at..self.at + self.vrs.len())) else { return Err(unplanned()) };
         match self.group {
-            Group::Real => s.get_real(&self.vrs, &mut self.reals),
-            Group::Integer => s.get_discrete(false, &self.vrs, &mut self.ints),
-            Group::Boolean => s.get_discrete(true, &self.vrs, &mut self.ints),
+            Group::Real => return s.get_real(&self.vrs, out),
+            Group::Integer => s.get_discrete(false, &self.vrs, &mut self.ints)?,
+            Group::Boolean => s.get_discrete(true, &self.vrs, &mut self.ints)?,
         }
+        for (x, &i) in out.iter_mut().zip(&self.ints) {
+            *x = f64::from(i);
+        }
+        Ok(())
     }
+}
 
-    /// The `j`-th value read, as [`Slave::get_number`] gives it.
-    fn value(&self, j: usize) -> f64 {
-        match self.group {
-            Group::Real => self.reals.get(j).copied().unwrap_or(f64::NAN),
-            Group::Integer | Group::Boolean => self.ints.get(j).map_or(f64::NAN, |&i| f64::from(i)),
-        }
-    }
+/// A plan whose indices do not fit the run's instances or values: this master's own mistake.
+#[cold]
+#[inline(never)]
+fn unplanned() -> Error {
+    Error::Usage { instance: String::new(), message: "internal error: a planned exchange does not fit the system".into() }
 }
 
 /// The source values of the links (or of any ports: the recorded ones), read in as few calls
@@ -72,8 +78,10 @@ pub(super) struct Reads {
     fetches: Vec<Fetch>,
     /// For each position in the step's sequence: the fetches made there.
     at: Vec<Range<usize>>,
-    /// For each source: its value's fetch and place in it, or `None`: read on its own.
-    source: Vec<Option<(usize, usize)>>,
+    /// Every value fetched, as a number, at the places the fetches write them.
+    values: Vec<f64>,
+    /// For each source: its value's place in `values`, or `None`: read on its own.
+    slot: Vec<Option<usize>>,
 }
 
 impl Reads {
@@ -93,7 +101,7 @@ impl Reads {
                 let from = sources[k];
                 let Some(group) = Group::of(from.kind, &slaves[from.slave]).filter(|_| planned.get(k) == Some(&true)) else { continue };
                 let f = *open.entry((from.slave, version[from.slave], group)).or_insert_with(|| {
-                    fetches.push(Fetch { slave: from.slave, group, vrs: Vec::new(), reals: Vec::new(), ints: Vec::new() });
+                    fetches.push(Fetch { slave: from.slave, group, vrs: Vec::new(), at: 0, ints: Vec::new() });
                     fetches.len() - 1
                 });
                 let vrs = &mut fetches[f].vrs;
@@ -108,20 +116,23 @@ impl Reads {
                 version[*i] += 1;
             }
         }
+        let mut n = 0;
         for f in &mut fetches {
-            match f.group {
-                Group::Real => f.reals = vec![0.0; f.vrs.len()],
-                Group::Integer | Group::Boolean => f.ints = vec![0; f.vrs.len()],
+            f.at = n;
+            n += f.vrs.len();
+            if f.group != Group::Real {
+                f.ints = vec![0; f.vrs.len()];
             }
         }
-        Reads { fetches, at, source }
+        let slot = source.iter().map(|s| s.and_then(|(f, j): (usize, usize)| Some(fetches.get(f)?.at + j))).collect();
+        Reads { fetches, at, values: vec![0.0; n], slot }
     }
 
     /// Makes the get calls of position `n`.
     pub(super) fn fetch(&mut self, n: usize, slaves: &mut [Slave]) -> Result<(), Error> {
         let range = self.at.get(n).cloned().unwrap_or_default();
         for f in self.fetches.get_mut(range).unwrap_or_default() {
-            f.run(slaves)?;
+            f.run(slaves, &mut self.values)?;
         }
         Ok(())
     }
@@ -129,8 +140,8 @@ impl Reads {
     /// The value of source `k`, `from` (fetched, or read now).
     #[inline]
     pub(super) fn value(&self, k: usize, from: Port, slaves: &mut [Slave]) -> Result<f64, Error> {
-        match self.source.get(k).copied().flatten() {
-            Some((f, j)) => Ok(self.fetches[f].value(j)),
+        match self.slot.get(k).copied().flatten() {
+            Some(i) => Ok(self.values.get(i).copied().unwrap_or(f64::NAN)),
             None => read(slaves, from),
         }
     }
@@ -154,11 +165,15 @@ pub(super) struct Sets {
     /// The Integers' and the Booleans' values as their calls take them.
     ints: Vec<i32>,
     bools: Vec<i32>,
+    /// The place of each value's source in the [`Reads`] planned with these, if every link is
+    /// plain: its source fetched there, no transformation (the value set is the value read).
+    src: Option<Vec<usize>>,
 }
 
 impl Sets {
-    /// The sets of `into` (indices into `links`, all of them into instance `slave`).
-    fn new(slave: usize, links: &[Link], into: &[usize], slaves: &[Slave]) -> Sets {
+    /// The sets of `into` (indices into `links`, all of them into instance `slave`), their
+    /// sources read by `reads`.
+    fn new(slave: usize, links: &[Link], into: &[usize], slaves: &[Slave], reads: &Reads) -> Sets {
         let group = |k: usize| slaves.get(slave).and_then(|sl| Group::of(links[k].to.kind, sl));
         let mut by_type: Vec<usize> = Vec::with_capacity(into.len());
         let mut ends = [0; 3];
@@ -169,7 +184,8 @@ impl Sets {
         by_type.extend(into.iter().filter(|&&k| group(k).is_none()));
         let vrs = by_type.iter().map(|&k| links[k].to.vr).collect();
         let (ints, bools) = (vec![0; ends[1] - ends[0]], vec![0; ends[2] - ends[1]]);
-        Sets { slave, values: vec![0.0; by_type.len()], links: by_type, vrs, ends, ints, bools }
+        let src = by_type.iter().map(|&k| reads.slot.get(k).copied().flatten().filter(|_| links[k].transformation.is_none())).collect();
+        Sets { slave, values: vec![0.0; by_type.len()], links: by_type, vrs, ends, ints, bools, src }
     }
 
     /// Sets the destination of every link `k` of these to `value(k)` (as [`Slave::set_number`]
@@ -179,8 +195,35 @@ impl Sets {
         for (&k, x) in self.links.iter().zip(self.values.iter_mut()) {
             *x = value(k, links, slaves)?;
         }
+        self.call(links, slaves)
+    }
+
+    /// With every link plain, takes the values read (`read`, the [`Reads`]' values), as
+    /// [`Sets::set_with`] would: `false` (nothing taken) where one is not a finite number, for
+    /// [`Sets::set_with`] to say which.
+    #[inline]
+    fn take_read(&mut self, read: &[f64], links: &mut [Link]) -> bool {
+        let Some(src) = &self.src else { return false };
+        for (x, &i) in self.values.iter_mut().zip(src) {
+            *x = read.get(i).copied().unwrap_or(f64::NAN);
+        }
+        // (one pass with no branch per value: the values are finite but where a run ends)
+        if !self.values.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            return false;
+        }
+        for (&k, &x) in self.links.iter().zip(&self.values) {
+            if let Some(l) = links.get_mut(k) {
+                l.last = Some(x);
+            }
+        }
+        true
+    }
+
+    /// The set calls of the values held.
+    #[inline]
+    fn call(&mut self, links: &[Link], slaves: &mut [Slave]) -> Result<(), Error> {
         let [r, i, b] = self.ends;
-        let s = &mut slaves[self.slave];
+        let Some(s) = slaves.get_mut(self.slave) else { return Err(unplanned()) };
         if r > 0 {
             s.set_real(self.vrs.get(..r).unwrap_or_default(), self.values.get(..r).unwrap_or_default())?;
         }
@@ -215,14 +258,19 @@ pub(super) struct InputPlan {
 impl InputPlan {
     /// The plan of component `i`, whose links are `all_in` (indices into `links`, in their
     /// order), if every one of them comes from another component.
-    pub(super) fn new(i: usize, links: &[Link], all_in: &[usize], slaves: &[Slave]) -> Option<InputPlan> {
+    pub(super) fn new(i: usize, links: &[Link], all_in: &[usize], slaves: &[Slave], reads: &Reads) -> Option<InputPlan> {
         if all_in.iter().any(|&k| links[k].from.slave == i) {
             return None;
         }
-        Some(InputPlan { sets: Sets::new(i, links, all_in, slaves) })
+        Some(InputPlan { sets: Sets::new(i, links, all_in, slaves, reads) })
     }
 
+    /// Sets the component's inputs from `reads` (fetched at its position in the step).
     pub(super) fn set_inputs(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], reads: &Reads, stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
+        // (the values read are the values set where nothing is extrapolated)
+        if !extrapolate && self.sets.take_read(&reads.values, links) {
+            return self.sets.call(links, slaves);
+        }
         self.sets.set_with(links, slaves, |k, links, slaves| {
             let v = reads.value(k, links[k].from, slaves)?;
             let l = &mut links[k];
@@ -245,15 +293,20 @@ pub(super) struct Writes {
 }
 
 impl Writes {
-    pub(super) fn new(links: &[Link], slaves: &[Slave]) -> Writes {
+    pub(super) fn new(links: &[Link], slaves: &[Slave], reads: &Reads) -> Writes {
         let mut into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
         for (k, l) in links.iter().enumerate() {
             if let Some(v) = into.get_mut(l.to.slave) {
                 v.push(k);
             }
         }
-        let sets = into.iter().enumerate().filter(|(_, ks)| !ks.is_empty()).map(|(i, ks)| Sets::new(i, links, ks, slaves)).collect();
+        let sets = into.iter().enumerate().filter(|(_, ks)| !ks.is_empty()).map(|(i, ks)| Sets::new(i, links, ks, slaves, reads)).collect();
         Writes { sets }
+    }
+
+    /// Whether every link is plain (see [`Sets::take_read`]).
+    fn plain(&self) -> bool {
+        self.sets.iter().all(|s| s.src.is_some())
     }
 
     /// Sets every link's destination to `held[k]`.
@@ -270,4 +323,30 @@ pub(super) struct Pass {
     pub(super) reads: Reads,
     pub(super) writes: Writes,
     pub(super) held: Vec<f64>,
+}
+
+impl Pass {
+    /// The pass of `links`: every source read at once, every destination set.
+    pub(super) fn new(links: &[Link], slaves: &[Slave]) -> Pass {
+        let sources: Vec<Port> = links.iter().map(|l| l.from).collect();
+        let reads = Reads::new(&sources, slaves, &[((0..links.len()).collect(), None)], &vec![true; links.len()]);
+        let writes = Writes::new(links, slaves, &reads);
+        Pass { reads, writes, held: vec![0.0; links.len()] }
+    }
+
+    /// With every link plain and every value read a finite number, sets the values read (the
+    /// values [`Writes::set`] would set from `held`); `false` (nothing set) otherwise.
+    pub(super) fn set_read(&mut self, slaves: &mut [Slave], links: &mut [Link]) -> Result<bool, Error> {
+        // (every value read feeds a link: one that is not finite is reported link by link)
+        if !self.writes.plain() || !self.reads.values.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            return Ok(false);
+        }
+        for sets in &mut self.writes.sets {
+            if !sets.take_read(&self.reads.values, links) {
+                return Err(unplanned());
+            }
+            sets.call(links, slaves)?;
+        }
+        Ok(true)
+    }
 }
