@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 mod plan;
-use plan::{InputPlan, Pass, Reads};
+use plan::{InputPlan, OnDemand, Pass, Reads};
 
 /// How the components are stepped within one communication step. The default is
 /// [`Ordering::GaussSeidel`] (the `hev` command's).
@@ -712,7 +712,8 @@ fn run_inner(
         }
         slaves[i].enter_initialization_mode()?;
     }
-    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links };
+    let sources = OnDemand::new(&links.iter().map(|l| l.from).collect::<Vec<_>>(), &slaves);
+    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links, sources };
     ex.run(&mut slaves)?;
     for s in &mut slaves {
         s.exit_initialization_mode()?;
@@ -963,6 +964,8 @@ struct Exchange<'a> {
     system: &'a System,
     links: &'a mut Vec<Link>,
     text_links: &'a mut Vec<TextLink>,
+    /// The links' sources as [`Exchange::run`] reads them.
+    sources: OnDemand,
 }
 
 impl Exchange<'_> {
@@ -1035,6 +1038,7 @@ impl Exchange<'_> {
         // when the link read it.
         let mut sets = vec![0u64; slaves.len()];
         let mut seen: Vec<Option<u64>> = vec![None; self.links.len()];
+        self.sources.forget();
         for _ in 0..MAX_PASSES {
             moving.clear();
             moving_text.clear();
@@ -1044,7 +1048,7 @@ impl Exchange<'_> {
                     continue;
                 }
                 seen[i] = Some(generation);
-                let v = l.passed(read(slaves, l.from)?, self.system, slaves)?;
+                let v = l.passed(self.sources.value(i, l.from, slaves, &sets)?, self.system, slaves)?;
                 let moved = match l.last {
                     None => true,
                     Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),

@@ -107,3 +107,15 @@ fn each_destination_is_set_once_per_type_per_step() {
         assert_eq!(per_step, 111.0, "{ordering:?}");
     }
 }
+
+/// The exchange before a Gauss-Seidel row reads a source instance in one call for all its
+/// values that feed links, not link by link: `a` feeds three links (`a.y` twice, `a.ix` once),
+/// and a row costs one fmi2GetReal on `a` for the exchange and one for the recorded values (four
+/// when the exchange read each link's source on its own).
+#[test]
+fn a_row_exchange_reads_a_source_once() {
+    let record = ["a.y", "a.ix", "a.steps"];
+    let rows = gets_on_a_recording(Ordering::GaussSeidel, 10, 1, &record);
+    let ends = gets_on_a_recording(Ordering::GaussSeidel, 10, 10, &record);
+    assert_eq!((rows - ends) / 9.0, 2.0, "{rows} calls with a row at every step, {ends} with rows at the start and the end");
+}

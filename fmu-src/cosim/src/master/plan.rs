@@ -82,6 +82,8 @@ pub(super) struct Reads {
     values: Vec<f64>,
     /// For each source: its value's place in `values`, or `None`: read on its own.
     slot: Vec<Option<usize>>,
+    /// For each source: the fetch that reads it.
+    fetch_of: Vec<Option<usize>>,
 }
 
 impl Reads {
@@ -125,7 +127,8 @@ impl Reads {
             }
         }
         let slot = source.iter().map(|s| s.and_then(|(f, j): (usize, usize)| Some(fetches.get(f)?.at + j))).collect();
-        Reads { fetches, at, values: vec![0.0; n], slot }
+        let fetch_of = source.iter().map(|s| s.map(|(f, _)| f)).collect();
+        Reads { fetches, at, values: vec![0.0; n], slot, fetch_of }
     }
 
     /// Makes the get calls of position `n`.
@@ -144,6 +147,43 @@ impl Reads {
             Some(i) => Ok(self.values.get(i).copied().unwrap_or(f64::NAN)),
             None => read(slaves, from),
         }
+    }
+}
+
+/// The sources of an exchange that reads them as it goes ([`super::Exchange::run`]): a source's
+/// value read when first needed after its instance was last set, with every other value of its
+/// type that instance gives to a link, in one call; the same values as one by one (nothing is set
+/// into the instance in between: see the module's head).
+pub(super) struct OnDemand {
+    reads: Reads,
+    /// For each fetch: the count of sets into its instance when it read (see
+    /// [`OnDemand::value`]), `None`: not yet.
+    read_at: Vec<Option<u64>>,
+}
+
+impl OnDemand {
+    pub(super) fn new(sources: &[Port], slaves: &[Slave]) -> OnDemand {
+        let reads = Reads::new(sources, slaves, &[((0..sources.len()).collect(), None)], &vec![true; sources.len()]);
+        OnDemand { read_at: vec![None; reads.fetches.len()], reads }
+    }
+
+    /// Forgets every value read (the instances step between exchanges).
+    pub(super) fn forget(&mut self) {
+        self.read_at.iter_mut().for_each(|r| *r = None);
+    }
+
+    /// The value of source `k`, `from`, whose instance has been set `sets[from.slave]` times
+    /// since [`OnDemand::forget`]: read again only if that count moved since it was read.
+    #[inline]
+    pub(super) fn value(&mut self, k: usize, from: Port, slaves: &mut [Slave], sets: &[u64]) -> Result<f64, Error> {
+        let (Some(Some(f)), Some(Some(i))) = (self.reads.fetch_of.get(k), self.reads.slot.get(k)) else { return read(slaves, from) };
+        let now = sets.get(from.slave).copied();
+        let (Some(fetch), Some(at)) = (self.reads.fetches.get_mut(*f), self.read_at.get_mut(*f)) else { return Err(unplanned()) };
+        if *at != now {
+            fetch.run(slaves, &mut self.reads.values)?;
+            *at = now;
+        }
+        Ok(self.reads.values.get(*i).copied().unwrap_or(f64::NAN))
     }
 }
 
