@@ -293,39 +293,69 @@ impl<'f> Slave<'f> {
     /// (`terminateSimulation`, with `lastSuccessfulTime`), whatever its status but an error.
     /// A step discarded without termination would have to be repeated with a smaller size,
     /// which a fixed-step master cannot do: an error.
-    #[inline]
+    #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Step, Error> {
-        let (name, terminated, last) = match &self.fmu.api {
+        // (OK and Warning, the step done: inlined into the master's loop; the rest is not)
+        match &self.fmu.api {
             Binding::Fmi2(api) => {
                 // SAFETY: live instance.
                 let s = self.call("fmi2DoStep", t, || unsafe { (api.do_step)(self.c, t, h, 1) });
-                if Status::from(s) != Status::Discard {
-                    self.check("fmi2DoStep", s)?;
+                if s <= 1 {
                     self.time = t + h;
                     return Ok(Step::Completed);
                 }
-                let mut terminated: c_int = 0;
-                // SAFETY: live instance, one output value.
-                let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, || unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
-                let mut last = 0.0;
-                // SAFETY: live instance, one output value.
-                let ls = Status::from(self.call("fmi2GetRealStatus", self.time, || unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
-                ("fmi2DoStep", !(ts <= Status::Warning && terminated == 0), (ls <= Status::Warning).then_some(last))
+                self.fmi2_step_not_done(t, h, s)
             }
             Binding::Fmi3(api) => {
                 let (mut event, mut terminate, mut early, mut last) = (false, false, false, f64::NAN);
                 // SAFETY: live instance; four output values. (No state is ever set back.)
                 let s = self.call("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
-                if Status::from(s) != Status::Discard {
-                    self.check("fmi3DoStep", s)?;
-                    if !terminate {
-                        self.time = t + h;
-                        return Ok(Step::Completed);
-                    }
+                if s <= 1 && !terminate {
+                    self.time = t + h;
+                    return Ok(Step::Completed);
                 }
-                ("fmi3DoStep", terminate, Some(last))
+                self.fmi3_step_not_done(t, h, s, terminate, last)
             }
-        };
+        }
+    }
+
+    /// [`Slave::do_step`] in FMI 2.0 after `fmi2DoStep` returned `s`, neither OK nor Warning.
+    #[cold]
+    #[inline(never)]
+    fn fmi2_step_not_done(&mut self, t: f64, h: f64, s: c_int) -> Result<Step, Error> {
+        if Status::from(s) != Status::Discard {
+            self.check("fmi2DoStep", s)?;
+            self.time = t + h;
+            return Ok(Step::Completed);
+        }
+        let Binding::Fmi2(api) = &self.fmu.api else { return Err(self.no_such(ValueType::Float64, 0, "asked its FMI 2.0 status")) };
+        let mut terminated: c_int = 0;
+        // SAFETY: live instance, one output value.
+        let ts = Status::from(self.call("fmi2GetBooleanStatus", self.time, || unsafe { (api.get_boolean_status)(self.c, FMI2_TERMINATED, &mut terminated) }));
+        let mut last = 0.0;
+        // SAFETY: live instance, one output value.
+        let ls = Status::from(self.call("fmi2GetRealStatus", self.time, || unsafe { (api.get_real_status)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) }));
+        self.step_ended("fmi2DoStep", t, !(ts <= Status::Warning && terminated == 0), (ls <= Status::Warning).then_some(last))
+    }
+
+    /// [`Slave::do_step`] in FMI 3.0 after `fmi3DoStep` returned `s` and `terminateSimulation`
+    /// (`terminate`, at `last`), not a step done.
+    #[cold]
+    #[inline(never)]
+    fn fmi3_step_not_done(&mut self, t: f64, h: f64, s: c_int, terminate: bool, last: f64) -> Result<Step, Error> {
+        if Status::from(s) != Status::Discard {
+            self.check("fmi3DoStep", s)?;
+            if !terminate {
+                self.time = t + h;
+                return Ok(Step::Completed);
+            }
+        }
+        self.step_ended("fmi3DoStep", t, terminate, Some(last))
+    }
+
+    /// A step that `name` did not complete: ended by the FMU (`terminated`, its last successful
+    /// time `last`), or the error that it must be repeated.
+    fn step_ended(&self, name: &str, t: f64, terminated: bool, last: Option<f64>) -> Result<Step, Error> {
         if !terminated {
             return Err(Error::Usage {
                 instance: self.name.clone(),
@@ -402,7 +432,7 @@ impl<'f> Slave<'f> {
     /// (as 0 or 1), of several variables: in FMI 2.0 one call for all of them, the values of
     /// [`Slave::get_integer`] and [`Slave::get_boolean`] for each. (FMI 3.0's Booleans are
     /// C bools: read one by one.)
-    #[inline]
+    #[inline(always)]
     pub fn get_discrete(&mut self, boolean: bool, vrs: &[u32], out: &mut [i32]) -> Result<(), Error> {
         if vrs.len() != out.len() {
             return Err(self.lengths_differ("get_discrete"));
@@ -413,12 +443,7 @@ impl<'f> Slave<'f> {
             (Binding::Fmi2(api), true) => ("fmi2GetBoolean", self.call("fmi2GetBoolean", self.time, || unsafe { (api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) })),
             // SAFETY: arrays of vrs.len() elements.
             (Binding::Fmi3(api), false) => ("fmi3GetInt32", self.call("fmi3GetInt32", self.time, || unsafe { (api.get_int32)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len()) })),
-            (Binding::Fmi3(_), true) => {
-                for (&vr, v) in vrs.iter().zip(out.iter_mut()) {
-                    *v = i32::from(self.get_boolean(vr)?);
-                }
-                return Ok(());
-            }
+            (Binding::Fmi3(_), true) => return self.get_booleans3(vrs, out),
         };
         self.check(name, s)?;
         if boolean {
@@ -431,7 +456,7 @@ impl<'f> Slave<'f> {
     /// Sets Integers (FMI 2.0 Integer or Enumeration, FMI 3.0 Int32), or with `boolean`
     /// Booleans (as 0 or 1), of several variables in one call: the values
     /// [`Slave::set_integer`] and [`Slave::set_boolean`] set one by one.
-    #[inline]
+    #[inline(always)]
     pub fn set_discrete(&mut self, boolean: bool, vrs: &[u32], values: &[i32]) -> Result<(), Error> {
         if vrs.len() != values.len() {
             return Err(self.lengths_differ("set_discrete"));
@@ -443,13 +468,40 @@ impl<'f> Slave<'f> {
             (Binding::Fmi2(api), true) => ("fmi2SetBoolean", self.call("fmi2SetBoolean", self.time, || unsafe { (api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) })),
             // SAFETY: arrays of vrs.len() elements.
             (Binding::Fmi3(api), false) => ("fmi3SetInt32", self.call("fmi3SetInt32", self.time, || unsafe { (api.set_int32)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len()) })),
-            (Binding::Fmi3(api), true) => {
-                let v: Vec<bool> = values.iter().map(|&v| v != 0).collect();
-                // SAFETY: arrays of vrs.len() elements (a Rust bool is a C bool).
-                ("fmi3SetBoolean", self.call("fmi3SetBoolean", self.time, || unsafe { (api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr(), v.len()) }))
-            }
+            (Binding::Fmi3(_), true) => return self.set_booleans3(vrs, values),
         };
         self.check(name, s).map(drop)
+    }
+
+    /// FMI 3.0's Booleans of [`Slave::get_discrete`], read one by one (C bools).
+    #[inline(never)]
+    fn get_booleans3(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Error> {
+        for (&vr, v) in vrs.iter().zip(out.iter_mut()) {
+            *v = i32::from(self.get_boolean(vr)?);
+        }
+        Ok(())
+    }
+
+    /// FMI 3.0's Booleans of [`Slave::set_discrete`], in one call (as C bools: on the stack
+    /// for up to 64 of them, nothing allocated per call).
+    #[inline(never)]
+    fn set_booleans3(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Error> {
+        let Binding::Fmi3(api) = &self.fmu.api else { return Err(self.no_such(ValueType::Boolean, vrs.first().copied().unwrap_or(0), "set by fmi3SetBoolean in FMI 2.0")) };
+        let mut few = [false; 64];
+        let mut many = Vec::new();
+        let v: &mut [bool] = match few.get_mut(..values.len()) {
+            Some(v) => v,
+            None => {
+                many.resize(values.len(), false);
+                &mut many
+            }
+        };
+        for (b, &x) in v.iter_mut().zip(values) {
+            *b = x != 0;
+        }
+        // SAFETY: arrays of vrs.len() elements (a Rust bool is a C bool).
+        let s = self.call("fmi3SetBoolean", self.time, || unsafe { (api.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr(), v.len()) });
+        self.check("fmi3SetBoolean", s).map(drop)
     }
 
     /// The integer that [`Slave::set_number`] sets into an Integer or Enumeration (FMI 2.0) or

@@ -50,7 +50,7 @@ struct Fetch {
 
 impl Fetch {
     /// Makes the call; its values go to `values` as [`Slave::get_number`] gives them.
-    #[inline]
+    #[inline(always)]
     fn run(&mut self, slaves: &mut [Slave], values: &mut [f64]) -> Result<(), Error> {
         let (Some(s), Some(out)) = (slaves.get_mut(self.slave), values.get_mut(self.at..self.at + self.vrs.len())) else { return Err(unplanned()) };
         match self.group {
@@ -132,6 +132,7 @@ impl Reads {
     }
 
     /// Makes the get calls of position `n`.
+    #[inline(always)]
     pub(super) fn fetch(&mut self, n: usize, slaves: &mut [Slave]) -> Result<(), Error> {
         let range = self.at.get(n).cloned().unwrap_or_default();
         for f in self.fetches.get_mut(range).unwrap_or_default() {
@@ -241,7 +242,7 @@ impl Sets {
     /// With every link plain, takes the values read (`read`, the [`Reads`]' values), as
     /// [`Sets::set_with`] would: `false` (nothing taken) where one is not a finite number, for
     /// [`Sets::set_with`] to say which.
-    #[inline]
+    #[inline(always)]
     fn take_read(&mut self, read: &[f64], links: &mut [Link]) -> bool {
         let Some(src) = &self.src else { return false };
         for (x, &i) in self.values.iter_mut().zip(src) {
@@ -260,7 +261,7 @@ impl Sets {
     }
 
     /// The set calls of the values held.
-    #[inline]
+    #[inline(always)]
     fn call(&mut self, links: &[Link], slaves: &mut [Slave]) -> Result<(), Error> {
         let [r, i, b] = self.ends;
         let Some(s) = slaves.get_mut(self.slave) else { return Err(unplanned()) };
@@ -306,11 +307,19 @@ impl InputPlan {
     }
 
     /// Sets the component's inputs from `reads` (fetched at its position in the step).
+    #[inline(always)]
     pub(super) fn set_inputs(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], reads: &Reads, stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
         // (the values read are the values set where nothing is extrapolated)
         if !extrapolate && self.sets.take_read(&reads.values, links) {
             return self.sets.call(links, slaves);
         }
+        self.set_each(system, slaves, links, reads, stepped, extrapolate)
+    }
+
+    /// [`InputPlan::set_inputs`] link by link: each value extrapolated where asked, or the
+    /// error that one is not a finite number.
+    #[inline(never)]
+    fn set_each(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], reads: &Reads, stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
         self.sets.set_with(links, slaves, |k, links, slaves| {
             let v = reads.value(k, links[k].from, slaves)?;
             let l = &mut links[k];
