@@ -871,13 +871,18 @@ fn run_inner(
             // Jacobi-iterated starts its next step from its own fixed point; Gauss-Seidel's next
             // step must start from the inputs it set, not from the exchange's, or the results
             // would move with the output interval: they are set back after the row.
+            // (the plans leave the links' `last` to this: every plan has set its values)
             let restore = match opts.ordering {
-                Ordering::Jacobi => None,
+                Ordering::Jacobi => {
+                    jacobi.sync_last(ex.links);
+                    None
+                }
                 Ordering::JacobiIterated => {
                     ex.run(&mut slaves)?;
                     None
                 }
                 Ordering::GaussSeidel => {
+                    plans.iter().flatten().for_each(|p| p.sync_last(ex.links));
                     let before = ex.destinations();
                     ex.run(&mut slaves)?;
                     Some(before)

@@ -240,24 +240,26 @@ impl Sets {
     }
 
     /// With every link plain, takes the values read (`read`, the [`Reads`]' values), as
-    /// [`Sets::set_with`] would: `false` (nothing taken) where one is not a finite number, for
-    /// [`Sets::set_with`] to say which.
+    /// [`Sets::set_with`] would, but for the links' `last` (see [`Sets::sync_last`]): `false`
+    /// where one is not a finite number, for [`Sets::set_with`] to say which.
     #[inline(always)]
-    fn take_read(&mut self, read: &[f64], links: &mut [Link]) -> bool {
+    fn take_read(&mut self, read: &[f64]) -> bool {
         let Some(src) = &self.src else { return false };
         for (x, &i) in self.values.iter_mut().zip(src) {
             *x = read.get(i).copied().unwrap_or(f64::NAN);
         }
         // (one pass with no branch per value: the values are finite but where a run ends)
-        if !self.values.iter().fold(true, |ok, v| ok & v.is_finite()) {
-            return false;
-        }
+        self.values.iter().fold(true, |ok, v| ok & v.is_finite())
+    }
+
+    /// Sets each link's `last` to the value these last set (see [`Sets::take_read`], which
+    /// leaves it: read only by the exchange before a row).
+    fn sync_last(&self, links: &mut [Link]) {
         for (&k, &x) in self.links.iter().zip(&self.values) {
             if let Some(l) = links.get_mut(k) {
                 l.last = Some(x);
             }
         }
-        true
     }
 
     /// The set calls of the values held.
@@ -310,10 +312,15 @@ impl InputPlan {
     #[inline(always)]
     pub(super) fn set_inputs(&mut self, system: &System, slaves: &mut [Slave], links: &mut [Link], reads: &Reads, stepped: &[bool], extrapolate: bool) -> Result<(), Error> {
         // (the values read are the values set where nothing is extrapolated)
-        if !extrapolate && self.sets.take_read(&reads.values, links) {
+        if !extrapolate && self.sets.take_read(&reads.values) {
             return self.sets.call(links, slaves);
         }
         self.set_each(system, slaves, links, reads, stepped, extrapolate)
+    }
+
+    /// Sets the links' `last` to the values set (before an exchange reads them).
+    pub(super) fn sync_last(&self, links: &mut [Link]) {
+        self.sets.sync_last(links);
     }
 
     /// [`InputPlan::set_inputs`] link by link: each value extrapolated where asked, or the
@@ -383,6 +390,11 @@ impl Pass {
         Pass { reads, writes, held: vec![0.0; links.len()] }
     }
 
+    /// Sets the links' `last` to the values set (see [`Sets::sync_last`]).
+    pub(super) fn sync_last(&self, links: &mut [Link]) {
+        self.writes.sets.iter().for_each(|s| s.sync_last(links));
+    }
+
     /// With every link plain and every value read a finite number, sets the values read (the
     /// values [`Writes::set`] would set from `held`); `false` (nothing set) otherwise.
     pub(super) fn set_read(&mut self, slaves: &mut [Slave], links: &mut [Link]) -> Result<bool, Error> {
@@ -391,7 +403,7 @@ impl Pass {
             return Ok(false);
         }
         for sets in &mut self.writes.sets {
-            if !sets.take_read(&self.reads.values, links) {
+            if !sets.take_read(&self.reads.values) {
                 return Err(unplanned());
             }
             sets.call(links, slaves)?;
