@@ -57,31 +57,16 @@ const EMPTY: *const str = "";
 /// No instance.
 const NONE: *const str = std::ptr::slice_from_raw_parts(std::ptr::null::<u8>(), 0) as *const str;
 
-/// A thread's call: the instance in it (null when none), the call, the time, and how many
-/// calls the thread has entered. (One thread-local value: each call finds it once.)
-struct Current {
-    who: Cell<*const str>,
-    call: Cell<&'static str>,
-    time: Cell<f64>,
-    serial: Cell<u64>,
-}
-
 thread_local! {
-    static NOW: Current = const { Current { who: Cell::new(NONE), call: Cell::new(""), time: Cell::new(0.0), serial: Cell::new(0) } };
+    /// The instance in a call (null when none), the call and the time.
+    static WHO: Cell<*const str> = const { Cell::new(NONE) };
+    static CALL: Cell<&'static str> = const { Cell::new("") };
+    static TIME: Cell<f64> = const { Cell::new(0.0) };
     static NOTE: Cell<*const str> = const { Cell::new(EMPTY) };
-    /// The count of calls when [`end_hung_calls`] marked this thread inside a call
-    /// (`u64::MAX`: not marked).
+    /// How many calls this thread has entered, and that count when [`end_hung_calls`] marked
+    /// it inside a call (`u64::MAX`: not marked).
+    static SERIAL: Cell<u64> = const { Cell::new(0) };
     static MARKED: Cell<u64> = const { Cell::new(u64::MAX) };
-}
-
-/// The instance this thread is calling (null: none).
-fn who() -> *const str {
-    NOW.with(|n| n.who.get())
-}
-
-/// This thread is in no call.
-fn leave() {
-    NOW.with(|n| n.who.set(NONE));
 }
 
 /// Inside an FMU call while the value lives.
@@ -90,7 +75,7 @@ pub struct InCall(());
 impl Drop for InCall {
     #[inline(always)]
     fn drop(&mut self) {
-        leave();
+        WHO.with(|w| w.set(NONE));
     }
 }
 
@@ -98,12 +83,10 @@ impl Drop for InCall {
 /// until the value is dropped. `who` must outlive the value (the instance's label, alive while the instance is).
 #[inline(always)]
 pub fn enter(who: &Label, call: &'static str, time: f64) -> InCall {
-    NOW.with(|n| {
-        n.call.set(call);
-        n.time.set(time);
-        n.serial.set(n.serial.get().wrapping_add(1));
-        n.who.set(&*who.0 as *const str);
-    });
+    CALL.with(|c| c.set(call));
+    TIME.with(|t| t.set(time));
+    SERIAL.with(|n| n.set(n.get().wrapping_add(1)));
+    WHO.with(|w| w.set(&*who.0 as *const str));
     InCall(())
 }
 
@@ -192,16 +175,16 @@ impl std::fmt::Write for Buf {
 /// alternate signal stack; `format_args!` allocates nothing.
 fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     use std::fmt::Write as _;
-    let who = who();
+    let who = WHO.with(Cell::get);
     if who.cast::<u8>().is_null() {
         return false;
     }
     // SAFETY: WHO points at a live label while it is not null; NOTE at a live note or "".
     let (who, note) = unsafe { (&*who, &*NOTE.with(Cell::get)) };
     let mut buf = Buf { bytes: [0; 1024], len: 0 };
-    let _ = write!(buf, "hev: error: {who} {what} {}", NOW.with(|n| n.call.get()));
+    let _ = write!(buf, "hev: error: {who} {what} {}", CALL.with(Cell::get));
     // NaN: a call outside the simulated time (loading the library)
-    let time = NOW.with(|n| n.time.get());
+    let time = TIME.with(Cell::get);
     if !time.is_nan() {
         let _ = write!(buf, " at t = {time} s");
     }
@@ -215,7 +198,7 @@ fn tell(what: std::fmt::Arguments, then: std::fmt::Arguments) -> bool {
     report(b"T\n");
     // told once: a handler that runs after this one (the Rust runtime's stack-overflow handler
     // aborts) says nothing more in our name
-    leave();
+    WHO.with(|w| w.set(NONE));
     true
 }
 
@@ -315,8 +298,8 @@ fn wake_all(phase: u8) {
 }
 
 extern "C" fn on_wake(_: libc::c_int) {
-    let in_call = !who().cast::<u8>().is_null();
-    let serial = NOW.with(|n| n.serial.get());
+    let in_call = !WHO.with(Cell::get).cast::<u8>().is_null();
+    let serial = SERIAL.with(Cell::get);
     match PHASE.load(Ordering::SeqCst) {
         PHASE_MARK => MARKED.with(|m| m.set(if in_call { serial } else { u64::MAX })),
         PHASE_CHECK if in_call && MARKED.with(Cell::get) == serial => {
