@@ -244,12 +244,20 @@ impl Sets {
     /// where one is not a finite number, for [`Sets::set_with`] to say which.
     #[inline(always)]
     fn take_read(&mut self, read: &[f64]) -> bool {
+        // (one pass with no branch per value: the values are finite but where a run ends)
+        self.fill(read) && self.values.iter().fold(true, |ok, v| ok & v.is_finite())
+    }
+
+    /// [`Sets::take_read`] without the check (the caller checked the values read): whether
+    /// every link is plain and read there.
+    #[inline(always)]
+    fn fill(&mut self, read: &[f64]) -> bool {
         let Some(src) = &self.src else { return false };
         for (x, &i) in self.values.iter_mut().zip(src) {
-            *x = read.get(i).copied().unwrap_or(f64::NAN);
+            let Some(&v) = read.get(i) else { return false };
+            *x = v;
         }
-        // (one pass with no branch per value: the values are finite but where a run ends)
-        self.values.iter().fold(true, |ok, v| ok & v.is_finite())
+        true
     }
 
     /// Sets each link's `last` to the value these last set (see [`Sets::take_read`], which
@@ -403,7 +411,7 @@ impl Pass {
             return Ok(false);
         }
         for sets in &mut self.writes.sets {
-            if !sets.take_read(&self.reads.values) {
+            if !sets.fill(&self.reads.values) {
                 return Err(unplanned());
             }
             sets.call(links, slaves)?;
