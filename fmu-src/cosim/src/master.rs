@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 mod plan;
-use plan::{InputPlan, Pass, Reads, Writes};
+use plan::{InputPlan, OnDemand, Pass, Reads};
 
 /// How the components are stepped within one communication step. The default is
 /// [`Ordering::GaussSeidel`] (the `hev` command's).
@@ -712,7 +712,8 @@ fn run_inner(
         }
         slaves[i].enter_initialization_mode()?;
     }
-    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links };
+    let sources = OnDemand::new(&links.iter().map(|l| l.from).collect::<Vec<_>>(), &slaves);
+    let mut ex = Exchange { system, links: &mut links, text_links: &mut text_links, sources };
     ex.run(&mut slaves)?;
     for s in &mut slaves {
         s.exit_initialization_mode()?;
@@ -727,24 +728,20 @@ fn run_inner(
             v.push(k);
         }
     }
-    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, into.get(i).map_or(&[][..], Vec::as_slice), &slaves)).collect();
     // Gauss-Seidel's reads: at each component in turn, the links into it (a component fed by
-    // itself reads link by link, each value after the sets before it); the component changes
-    // there. Jacobi's: every link at once, before any input is set.
+    // itself reads link by link, each value after the sets before it, and has no plan); the
+    // component changes there. Jacobi's: every link at once, before any input is set.
+    let inputs = |i: usize| into.get(i).map_or(&[][..], Vec::as_slice);
+    let fed_by_itself = |i: usize| inputs(i).iter().any(|&k| ex.links[k].from.slave == i);
     let mut planned = vec![true; ex.links.len()];
-    for (&i, plan) in order.iter().zip(&plans) {
-        if plan.is_none() {
-            into.get(i).into_iter().flatten().for_each(|&k| planned[k] = false);
-        }
+    for &i in order.iter().filter(|&&i| fed_by_itself(i)) {
+        inputs(i).iter().for_each(|&k| planned[k] = false);
     }
-    let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (into.get(i).cloned().unwrap_or_default(), Some(i))).collect();
+    let sequence: Vec<(Vec<usize>, Option<usize>)> = order.iter().map(|&i| (inputs(i).to_vec(), Some(i))).collect();
     let link_sources: Vec<Port> = ex.links.iter().map(|l| l.from).collect();
     let mut gs_reads = Reads::new(&link_sources, &slaves, &sequence, &planned);
-    let mut jacobi = Pass {
-        reads: Reads::new(&link_sources, &slaves, &[((0..ex.links.len()).collect(), None)], &vec![true; ex.links.len()]),
-        writes: Writes::new(ex.links, &slaves),
-        held: vec![0.0; ex.links.len()],
-    };
+    let mut plans: Vec<Option<InputPlan>> = order.iter().map(|&i| InputPlan::new(i, ex.links, inputs(i), &slaves, &gs_reads)).collect();
+    let mut jacobi = Pass::new(ex.links, &slaves);
     let mut text_into: Vec<Vec<usize>> = vec![Vec::new(); slaves.len()];
     for (k, l) in ex.text_links.iter().enumerate() {
         if let Some(v) = text_into.get_mut(l.to.slave) {
@@ -874,13 +871,18 @@ fn run_inner(
             // Jacobi-iterated starts its next step from its own fixed point; Gauss-Seidel's next
             // step must start from the inputs it set, not from the exchange's, or the results
             // would move with the output interval: they are set back after the row.
+            // (the plans leave the links' `last` to this: every plan has set its values)
             let restore = match opts.ordering {
-                Ordering::Jacobi => None,
+                Ordering::Jacobi => {
+                    jacobi.sync_last(ex.links);
+                    None
+                }
                 Ordering::JacobiIterated => {
                     ex.run(&mut slaves)?;
                     None
                 }
                 Ordering::GaussSeidel => {
+                    plans.iter().flatten().for_each(|p| p.sync_last(ex.links));
                     let before = ex.destinations();
                     ex.run(&mut slaves)?;
                     Some(before)
@@ -917,8 +919,11 @@ fn one_pass(
     sampled_text: &mut [String],
     extrapolate: bool,
 ) -> Result<(), Error> {
+    pass.reads.fetch(0, slaves)?;
+    if !extrapolate && text_links.is_empty() && pass.set_read(slaves, links)? {
+        return Ok(());
+    }
     let Pass { reads, writes, held: sampled } = pass;
-    reads.fetch(0, slaves)?;
     for (k, v) in sampled.iter_mut().enumerate().take(links.len()) {
         let x = reads.value(k, links[k].from, slaves)?;
         *v = links[k].passed(x, system, slaves)?;
@@ -964,6 +969,8 @@ struct Exchange<'a> {
     system: &'a System,
     links: &'a mut Vec<Link>,
     text_links: &'a mut Vec<TextLink>,
+    /// The links' sources as [`Exchange::run`] reads them.
+    sources: OnDemand,
 }
 
 impl Exchange<'_> {
@@ -1036,6 +1043,7 @@ impl Exchange<'_> {
         // when the link read it.
         let mut sets = vec![0u64; slaves.len()];
         let mut seen: Vec<Option<u64>> = vec![None; self.links.len()];
+        self.sources.forget();
         for _ in 0..MAX_PASSES {
             moving.clear();
             moving_text.clear();
@@ -1045,7 +1053,7 @@ impl Exchange<'_> {
                     continue;
                 }
                 seen[i] = Some(generation);
-                let v = l.passed(read(slaves, l.from)?, self.system, slaves)?;
+                let v = l.passed(self.sources.value(i, l.from, slaves, &sets)?, self.system, slaves)?;
                 let moved = match l.last {
                     None => true,
                     Some(old) => (v - old).abs() > SETTLED * v.abs().max(old.abs()).max(1.0) || (v.is_nan() != old.is_nan()),
