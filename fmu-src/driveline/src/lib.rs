@@ -35,7 +35,6 @@ impl DrivelineFmu {
     }
 }
 
-const GEAR_VRS: [u32; 5] = [vr::G_gear_1, vr::G_gear_2, vr::G_gear_3, vr::G_gear_4, vr::G_gear_5];
 
 
 impl Model for DrivelineFmu {
@@ -53,10 +52,13 @@ impl Model for DrivelineFmu {
     fn get_real(&self, r: u32) -> Option<f64> {
         let p = &self.driveline.p;
         let u = &self.inputs;
-        if let Some(i) = GEAR_VRS.iter().position(|&g| g == r) {
-            return p.gear_ratios.get(i).copied();
-        }
         let parameter_or_input = match r {
+            // (one match on the value reference, a jump table: the gear ratios among the rest)
+            vr::G_gear_1 => Some(p.gear_ratios[0]),
+            vr::G_gear_2 => Some(p.gear_ratios[1]),
+            vr::G_gear_3 => Some(p.gear_ratios[2]),
+            vr::G_gear_4 => Some(p.gear_ratios[3]),
+            vr::G_gear_5 => Some(p.gear_ratios[4]),
             vr::m_vehicle => Some(p.mass),
             vr::r_wheel => Some(p.r_wheel),
             vr::I_ice => Some(p.i_ice),
@@ -251,11 +253,12 @@ impl DrivelineFmu {
     fn set_real_value(&mut self, r: u32, x: f64) -> bool {
         let p = &mut self.driveline.p;
         let u = &mut self.inputs;
-        if let Some(g) = GEAR_VRS.iter().position(|&g| g == r).and_then(|i| p.gear_ratios.get_mut(i)) {
-            *g = x;
-            return true;
-        }
         match r {
+            vr::G_gear_1 => p.gear_ratios[0] = x,
+            vr::G_gear_2 => p.gear_ratios[1] = x,
+            vr::G_gear_3 => p.gear_ratios[2] = x,
+            vr::G_gear_4 => p.gear_ratios[3] = x,
+            vr::G_gear_5 => p.gear_ratios[4] = x,
             vr::m_vehicle => p.mass = x,
             vr::r_wheel => p.r_wheel = x,
             vr::I_ice => p.i_ice = x,

@@ -359,7 +359,7 @@ pub unsafe fn get_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, v
         with_instance::<M>(c, Call::GetReal, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
-            inst.get_real(vrs, out)
+            inst.get_real(vrs, out, None)
         })
     }
 }

@@ -15,7 +15,7 @@ use crate::{Model, VarType};
 use crate::export::{self as x, co_simulation_only, create_instance, slice, slice_mut, string, with_instance};
 use crate::ffi::Fmi2Status;
 use crate::ffi3::*;
-use crate::instance::{CallResult, Failure, Instance, error, type_name};
+use crate::instance::{CallResult, Failure, error, type_name};
 use crate::logger::Logger;
 use crate::state::{Call, Phase};
 use std::ffi::c_char;
@@ -200,25 +200,10 @@ pub unsafe fn get_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize,
             scalars(nvr, n_values)?;
             let vrs = slice(vr, nvr, "valueReferences")?;
             let out = slice_mut(value, nvr, "values")?;
-            match inst.time_vr {
-                Some(t) if vrs.contains(&t) => get_with_time(inst, t, vrs, out),
-                _ => inst.get_real(vrs, out),
-            }
+            // (the independent variable `time` read with the others, in their order)
+            inst.get_real(vrs, out, inst.time_vr)
         })
     }
-}
-
-/// A get that includes `time` (vr `t`): the others through the instance, all checked first.
-#[cold]
-fn get_with_time<M: Model>(inst: &mut Instance<M>, t: u32, vrs: &[u32], out: &mut [f64]) -> CallResult {
-    let others: Vec<u32> = vrs.iter().copied().filter(|&v| v != t).collect();
-    let mut values = vec![0.0; others.len()];
-    let status = inst.get_real(&others, &mut values)?;
-    let mut rest = values.into_iter();
-    for (&v, slot) in vrs.iter().zip(out.iter_mut()) {
-        *slot = if v == t { inst.time() } else { rest.next().unwrap_or(f64::NAN) };
-    }
-    Ok(status)
 }
 
 /// # Safety
@@ -249,10 +234,15 @@ pub unsafe fn get_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
             let vrs = slice(vr, nvr, "valueReferences")?;
             let out = slice_mut(value, nvr, "values")?;
             inst.check_type(vrs, VarType::Enumeration)?;
-            let mut values = vec![0; nvr];
-            let status = inst.get_integer(vrs, &mut values)?;
-            for (slot, v) in out.iter_mut().zip(values) {
-                *slot = i64::from(v);
+            // read as Int32 through a buffer on the stack (no allocation), widened
+            let mut buffer = [0i32; 16];
+            let mut status = Fmi2Status::OK;
+            for (vrs, out) in vrs.chunks(buffer.len()).zip(out.chunks_mut(buffer.len())) {
+                let values = &mut buffer[..vrs.len()];
+                status = inst.get_integer(vrs, values)?;
+                for (slot, &v) in out.iter_mut().zip(values.iter()) {
+                    *slot = i64::from(v);
+                }
             }
             Ok(status)
         })
@@ -272,14 +262,10 @@ pub unsafe fn set_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
             let vrs = slice(vr, nvr, "valueReferences")?;
             let values = slice(value, nvr, "values")?;
             inst.check_type(vrs, VarType::Enumeration)?;
-            let narrow = values
-                .iter()
-                .zip(vrs)
-                .map(|(&v, vr)| {
-                    i32::try_from(v).or_else(|_| error(format!("value {v} for value reference {vr} is no item of its enumeration")))
-                })
-                .collect::<CallResult<Vec<i32>>>()?;
-            inst.set_integer(vrs, &narrow)
+            if let Some((&v, vr)) = values.iter().zip(vrs).find(|(v, _)| i32::try_from(**v).is_err()) {
+                return error(format!("value {v} for value reference {vr} is no item of its enumeration"));
+            }
+            inst.set_integer(vrs, values)
         })
     }
 }

@@ -56,6 +56,27 @@ impl CBool for crate::ffi3::Fmi3Boolean {
     }
 }
 
+/// An Integer value as the setters take it: `fmi2Integer`/`fmi3Int32`, or an `fmi3Int64`
+/// (an Enumeration's) already checked to fit an `i32`.
+pub(crate) trait IntValue: Copy {
+    fn to_i32(self) -> i32;
+}
+
+impl IntValue for i32 {
+    #[inline(always)]
+    fn to_i32(self) -> i32 {
+        self
+    }
+}
+
+impl IntValue for i64 {
+    #[inline(always)]
+    fn to_i32(self) -> i32 {
+        // (the caller refused every value outside i32 first)
+        i32::try_from(self).unwrap_or(if self < 0 { i32::MIN } else { i32::MAX })
+    }
+}
+
 /// The name of a variable type in the version `fmi` of the standard (FMI 3.0: Float64, Int32).
 pub(crate) fn type_name(ty: VarType, fmi: crate::Fmi) -> &'static str {
     match (ty, fmi) {
@@ -359,6 +380,7 @@ impl<M: Model> Instance<M> {
         ))
     }
 
+    #[cold]
     fn model_lacks_vr(vr: u32) -> Failure {
         let name = M::INFO.variable(vr).map_or("?", |v| v.name);
         Failure {
@@ -367,6 +389,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[cold]
     fn model_lacks(v: &VariableInfo) -> Failure {
         Failure {
             status: Fmi2Status::Error,
@@ -376,19 +399,28 @@ impl<M: Model> Instance<M> {
 
     // The getters check every value reference first (no output written for a refused call),
     // then compute the outputs once, then read: no allocation on this hot path of a master.
-    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+    // Inlined into the entry points (fmi2GetReal, fmi3GetFloat64): one call per FMI call.
+    /// `time_vr`: the value reference that reads the instance's time (FMI 3.0's independent
+    /// variable), `None` for FMI 2.0.
+    #[inline(always)]
+    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64], time_vr: Option<u32>) -> CallResult {
         for &vr in vrs {
-            if self.index.type_of(vr) != Some(VarType::Real) {
+            if self.index.type_of(vr) != Some(VarType::Real) && Some(vr) != time_vr {
                 self.lookup(vr, VarType::Real)?;
             }
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
+            *slot = if Some(vr) == time_vr {
+                self.time
+            } else {
+                self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?
+            };
         }
         Ok(Fmi2Status::OK)
     }
 
+    #[inline(always)]
     pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         for &vr in vrs {
             if !matches!(self.index.type_of(vr), Some(VarType::Integer | VarType::Enumeration)) {
@@ -402,6 +434,7 @@ impl<M: Model> Instance<M> {
         Ok(Fmi2Status::OK)
     }
 
+    #[inline(always)]
     pub(crate) fn get_boolean<B: CBool>(&mut self, vrs: &[u32], out: &mut [B]) -> CallResult {
         for &vr in vrs {
             if self.index.type_of(vr) != Some(VarType::Boolean) {
@@ -429,6 +462,7 @@ impl<M: Model> Instance<M> {
         Ok(self.strings.iter().map(|s| s.as_ptr()).collect())
     }
 
+    #[inline(always)]
     pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
         // The call of a master's every step: Real inputs only, finite values. Inputs may be set
         // in every phase that allows fmi2SetReal at all (the state machine checked it), and
@@ -438,7 +472,8 @@ impl<M: Model> Instance<M> {
             let mut status = Fmi2Status::OK;
             for (&vr, &x) in vrs.iter().zip(values) {
                 let Some((lo, hi)) = self.index.real_input_range(vr) else { return Err(Self::model_refuses(vr)) };
-                let c = x.clamp(lo, hi);
+                // (as f64::clamp, without its check of lo <= hi: the declaration checked it)
+                let c = if x < lo { lo } else if x > hi { hi } else { x };
                 if c != x {
                     if let Some(v) = self.index.get(vr) {
                         self.clamped(v, Call::SetReal, x, c);
@@ -521,11 +556,26 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
+    /// fmi2SetInteger, fmi3SetInt32 (`i32` values) and fmi3SetInt64 (`i64` values, each
+    /// already checked to fit an `i32`).
+    #[inline(always)]
+    pub(crate) fn set_integer<T: IntValue>(&mut self, vrs: &[u32], values: &[T]) -> CallResult {
+        let phase = self.phase;
         for (&vr, &x) in vrs.iter().zip(values) {
-            let v = self
-                .check_settable(vr, VarType::Integer)
-                .or_else(|_| self.check_settable(vr, VarType::Enumeration))?;
+            let x = x.to_i32();
+            // A variable settable now, by the table (an index, nothing built); else the checks
+            // that say why not.
+            let v = match self.index.get(vr) {
+                Some(v)
+                    if self.index.settable_as(vr, VarType::Integer, phase)
+                        || self.index.settable_as(vr, VarType::Enumeration, phase) =>
+                {
+                    v
+                }
+                _ => self
+                    .check_settable(vr, VarType::Integer)
+                    .or_else(|_| self.check_settable(vr, VarType::Enumeration))?,
+            };
             if v.causality != crate::Causality::Input {
                 Self::check_range(v, f64::from(x))?;
             }
@@ -537,9 +587,9 @@ impl<M: Model> Instance<M> {
         }
         let mut status = Fmi2Status::OK;
         for (&vr, &x) in vrs.iter().zip(values) {
-            let x = self.clamp_input(vr, f64::from(x), Call::SetInteger, &mut status) as i32;
+            let x = self.clamp_input(vr, f64::from(x.to_i32()), Call::SetInteger, &mut status) as i32;
             if !self.model.set_integer(vr, x) {
-                return error(format!("internal error: the model does not accept value reference {vr}"));
+                return Err(Self::model_refuses(vr));
             }
         }
         self.dirty |= !vrs.is_empty();
@@ -553,6 +603,7 @@ impl<M: Model> Instance<M> {
         error(format!("value {x} for '{}' is no item of its type {} ({})", v.name, t.name, t.listing()))
     }
 
+    #[inline(always)]
     pub(crate) fn set_boolean<B: CBool>(&mut self, vrs: &[u32], values: &[B]) -> CallResult {
         for &vr in vrs {
             if !self.index.settable_as(vr, VarType::Boolean, self.phase) {
@@ -561,7 +612,7 @@ impl<M: Model> Instance<M> {
         }
         for (&vr, &x) in vrs.iter().zip(values) {
             if !self.model.set_boolean(vr, x.is_true()) {
-                return error(format!("internal error: the model does not accept value reference {vr}"));
+                return Err(Self::model_refuses(vr));
             }
         }
         self.dirty |= !vrs.is_empty();
@@ -583,6 +634,7 @@ impl<M: Model> Instance<M> {
 
     // --- stepping ---------------------------------------------------------------------------
 
+    #[inline(always)]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         if !t.is_finite() || !h.is_finite() {
             return error(format!("non-finite communication point {t} or step size {h}"));
@@ -623,6 +675,7 @@ impl<M: Model> Instance<M> {
     /// A step whose end t + h is not finite, is t itself (h below the spacing of doubles at t),
     /// or is off from t by more than `STEP_ROUNDING` h, cannot advance the time by h: it would
     /// repeat a time stamp or integrate over another step than the master's.
+    #[inline(always)]
     fn check_step_advances(t: f64, h: f64) -> CallResult<()> {
         let end = t + h;
         if !end.is_finite() {

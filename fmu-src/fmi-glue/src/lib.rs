@@ -267,11 +267,10 @@ pub struct VrTable {
     /// of a master's every step, see `Instance::set_real`): by value reference where the table
     /// is dense (one load per look-up), else by position.
     real_inputs: Box<[Option<(f64, f64)>]>,
-    /// The type of each variable, indexed as `real_inputs` (the getters' check of every call).
-    types: Box<[Option<VarType>]>,
-    /// The phases in which each variable may be set ([`VariableInfo::settable_in`], one bit per
-    /// phase), indexed as `real_inputs` (the Integer and Boolean setters' check).
-    settable: Box<[Option<u16>]>,
+    /// The type of each variable and the phases in which it may be set
+    /// ([`VariableInfo::settable_in`], one bit per phase), indexed as `real_inputs`: the
+    /// getters' and the Integer and Boolean setters' check, one load.
+    kinds: Box<[Option<(VarType, u16)>]>,
 }
 
 #[derive(Debug, Clone)]
@@ -310,11 +309,9 @@ impl VrTable {
             (v.ty == VarType::Real && v.causality == Causality::Input).then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
         };
         let real_inputs = Self::per_vr(&lookup, vars, range);
-        let types = Self::per_vr(&lookup, vars, |v| Some(v.ty));
-        use state::Phase as P;
-        const PHASES: [P; 8] = [P::StartAndEnd, P::Instantiated, P::InitializationMode, P::StepComplete, P::StepInProgress, P::StepFailed, P::StepCanceled, P::Terminated];
-        let settable = Self::per_vr(&lookup, vars, |v| Some(PHASES.iter().filter(|&&p| v.settable_in(p)).fold(0, |m, &p| m | p.bit())));
-        VrTable { vars, lookup, real_inputs, types, settable }
+        let settable = |v: &VariableInfo| state::Phase::ALL.iter().filter(|&&p| v.settable_in(p)).fold(0, |m, &p| m | p.bit());
+        let kinds = Self::per_vr(&lookup, vars, |v| Some((v.ty, settable(v))));
+        VrTable { vars, lookup, real_inputs, kinds }
     }
 
     /// `f` of each variable, by value reference where the table is dense, else by position.
@@ -346,23 +343,24 @@ impl VrTable {
         }
     }
 
+    #[inline]
+    fn kind(&self, vr: u32) -> Option<(VarType, u16)> {
+        match &self.lookup {
+            VrLookup::Dense(_) => *self.kinds.get(vr as usize)?,
+            VrLookup::Sorted(_) => *self.kinds.get(self.position(vr)?)?,
+        }
+    }
+
     /// The type of the variable with value reference `vr`.
     #[inline]
     pub fn type_of(&self, vr: u32) -> Option<VarType> {
-        match &self.lookup {
-            VrLookup::Dense(_) => *self.types.get(vr as usize)?,
-            VrLookup::Sorted(_) => *self.types.get(self.position(vr)?)?,
-        }
+        self.kind(vr).map(|k| k.0)
     }
 
     /// Whether the variable with value reference `vr` has type `ty` and may be set in `phase`.
     #[inline]
     pub fn settable_as(&self, vr: u32, ty: VarType, phase: state::Phase) -> bool {
-        let mask = match &self.lookup {
-            VrLookup::Dense(_) => self.settable.get(vr as usize).copied().flatten(),
-            VrLookup::Sorted(_) => self.position(vr).and_then(|i| self.settable.get(i).copied().flatten()),
-        };
-        self.type_of(vr) == Some(ty) && mask.is_some_and(|m| m & phase.bit() != 0)
+        self.kind(vr).is_some_and(|(t, mask)| t == ty && mask & phase.bit() != 0)
     }
 
     /// The variable with value reference `vr`.
