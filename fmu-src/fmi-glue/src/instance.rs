@@ -464,28 +464,19 @@ impl<M: Model> Instance<M> {
 
     #[inline(always)]
     pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        // The call of a master's every step: Real inputs only, finite values. Inputs may be set
-        // in every phase that allows fmi2SetReal at all (the state machine checked it), and
-        // are clamped into their range, not refused: so these are all the checks there are.
+        // The call of a master's every step: Real inputs only, finite values within their
+        // ranges. Inputs may be set in every phase that allows fmi2SetReal at all (the state
+        // machine checked it), so these are all the checks there are: the values are stored as
+        // they are. (A value to clamp, or to refuse, takes the checks below.)
         let index = &self.index;
-        if vrs.iter().zip(values).all(|(&vr, x)| x.is_finite() && index.real_input_range(vr).is_some()) {
-            let mut status = Fmi2Status::OK;
+        if vrs.iter().zip(values).all(|(&vr, &x)| index.takes_real_input(vr, x)) {
             for (&vr, &x) in vrs.iter().zip(values) {
-                let Some((lo, hi)) = self.index.real_input_range(vr) else { return Err(Self::model_refuses(vr)) };
-                // (as f64::clamp, without its check of lo <= hi: the declaration checked it)
-                let c = if x < lo { lo } else if x > hi { hi } else { x };
-                if c != x {
-                    if let Some(v) = self.index.get(vr) {
-                        self.clamped(v, Call::SetReal, x, c);
-                    }
-                    status = Fmi2Status::Warning;
-                }
-                if !self.model.set_real(vr, c) {
+                if !self.model.set_real(vr, x) {
                     return Err(Self::model_refuses(vr));
                 }
             }
             self.dirty |= !vrs.is_empty();
-            return Ok(status);
+            return Ok(Fmi2Status::OK);
         }
         // Check everything first, so that a refused call changes nothing.
         for (&vr, &x) in vrs.iter().zip(values) {
@@ -636,24 +627,20 @@ impl<M: Model> Instance<M> {
 
     #[inline(always)]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> CallResult {
-        if !t.is_finite() || !h.is_finite() {
-            return error(format!("non-finite communication point {t} or step size {h}"));
+        // The checks of `check_step` as one expression, every part true for a step it accepts
+        // (all the values finite: `<=` is its `!(>)`); a step that fails one takes them in
+        // order, for the message.
+        let end = t + h;
+        let within_stop = self.stop_time.is_none_or(|stop| end <= stop + TIME_TOLERANCE * stop.abs().max(1.0));
+        let good = t.is_finite()
+            && h > 0.0
+            && end.is_finite()
+            && ((end - t) - h).abs() <= STEP_ROUNDING * h
+            && (t - self.time).abs() <= TIME_TOLERANCE * self.time.abs().max(1.0)
+            && within_stop;
+        if !good {
+            self.check_step(t, h)?;
         }
-        if h <= 0.0 {
-            return error(format!("communication step size {h} is not positive"));
-        }
-        Self::check_step_advances(t, h)?;
-        let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
-        if (t - self.time).abs() > tol {
-            return error(format!(
-                "currentCommunicationPoint {t} does not match the instance's time {}",
-                self.time
-            ));
-        }
-        if let Some(stop) = self.stop_time
-            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
-                return error(format!("the step to {} goes past the stop time {stop}", t + h));
-            }
         let mut log = ModelLog(&self.logger);
         match self.model.do_step(t, h, &mut log) {
             Ok(()) => {
@@ -672,10 +659,34 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// Why the step from `t` by `h` is refused: the first of the checks that fails.
+    #[cold]
+    #[inline(never)]
+    fn check_step(&self, t: f64, h: f64) -> CallResult<()> {
+        if !t.is_finite() || !h.is_finite() {
+            return error(format!("non-finite communication point {t} or step size {h}"));
+        }
+        if h <= 0.0 {
+            return error(format!("communication step size {h} is not positive"));
+        }
+        Self::check_step_advances(t, h)?;
+        let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
+        if (t - self.time).abs() > tol {
+            return error(format!(
+                "currentCommunicationPoint {t} does not match the instance's time {}",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.stop_time
+            && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return error(format!("the step to {} goes past the stop time {stop}", t + h));
+            }
+        Ok(())
+    }
+
     /// A step whose end t + h is not finite, is t itself (h below the spacing of doubles at t),
     /// or is off from t by more than `STEP_ROUNDING` h, cannot advance the time by h: it would
     /// repeat a time stamp or integrate over another step than the master's.
-    #[inline(always)]
     fn check_step_advances(t: f64, h: f64) -> CallResult<()> {
         let end = t + h;
         if !end.is_finite() {

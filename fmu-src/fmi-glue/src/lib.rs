@@ -263,10 +263,11 @@ impl ModelInfo {
 pub struct VrTable {
     vars: &'static [VariableInfo],
     lookup: VrLookup,
-    /// The clamping range of each Real input, `None` for every other variable (the set path
-    /// of a master's every step, see `Instance::set_real`): by value reference where the table
-    /// is dense (one load per look-up), else by position.
-    real_inputs: Box<[Option<(f64, f64)>]>,
+    /// The clamping range [min, max] of each Real input, (NaN, NaN) for every other variable
+    /// (so that no value lies in it: the set path of a master's every step tests a value and
+    /// the variable at once, see `Instance::set_real`): by value reference where the table is
+    /// dense (one load per look-up), else by position.
+    real_inputs: Box<[(f64, f64)]>,
     /// The type of each variable and the phases in which it may be set
     /// ([`VariableInfo::settable_in`], one bit per phase), indexed as `real_inputs`: the
     /// getters' and the Integer and Boolean setters' check, one load.
@@ -308,7 +309,10 @@ impl VrTable {
         let range = |v: &VariableInfo| {
             (v.ty == VarType::Real && v.causality == Causality::Input).then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
         };
-        let real_inputs = Self::per_vr(&lookup, vars, range);
+        let real_inputs = Self::per_vr(&lookup, vars, range)
+            .iter()
+            .map(|r| r.unwrap_or((f64::NAN, f64::NAN)))
+            .collect();
         let settable = |v: &VariableInfo| state::Phase::ALL.iter().filter(|&&p| v.settable_in(p)).fold(0, |m, &p| m | p.bit());
         let kinds = Self::per_vr(&lookup, vars, |v| Some((v.ty, settable(v))));
         VrTable { vars, lookup, real_inputs, kinds }
@@ -337,10 +341,22 @@ impl VrTable {
     /// input, else `None`.
     #[inline]
     pub fn real_input_range(&self, vr: u32) -> Option<(f64, f64)> {
+        self.real_input(vr).filter(|r| !r.0.is_nan())
+    }
+
+    #[inline(always)]
+    fn real_input(&self, vr: u32) -> Option<(f64, f64)> {
         match &self.lookup {
-            VrLookup::Dense(_) => *self.real_inputs.get(vr as usize)?,
-            VrLookup::Sorted(_) => *self.real_inputs.get(self.position(vr)?)?,
+            VrLookup::Dense(_) => self.real_inputs.get(vr as usize).copied(),
+            VrLookup::Sorted(_) => self.real_inputs.get(self.position(vr)?).copied(),
         }
+    }
+
+    /// Whether `vr` is a Real input and `x` a finite value within its range: what
+    /// `fmi2SetReal` stores as it is (one load and three comparisons).
+    #[inline(always)]
+    pub fn takes_real_input(&self, vr: u32, x: f64) -> bool {
+        self.real_input(vr).is_some_and(|(lo, hi)| x.is_finite() && lo <= x && x <= hi)
     }
 
     #[inline]
@@ -562,6 +578,10 @@ mod tests {
         assert_eq!(t.real_input_range(2), Some((-1.0, f64::INFINITY)));
         assert_eq!(t.real_input_range(5), Some((f64::NEG_INFINITY, f64::INFINITY)));
         assert_eq!((t.real_input_range(6), t.real_input_range(7), t.real_input_range(3)), (None, None, None));
+        // what fmi2SetReal stores as it is: a finite value within a Real input's range
+        assert!(t.takes_real_input(2, -1.0) && t.takes_real_input(2, 1e300) && t.takes_real_input(5, -1e300));
+        assert!(!t.takes_real_input(2, -1.5) && !t.takes_real_input(2, f64::NAN) && !t.takes_real_input(5, f64::INFINITY));
+        assert!(!t.takes_real_input(6, 0.0) && !t.takes_real_input(7, 0.0) && !t.takes_real_input(3, 0.0));
         assert_eq!((t.type_of(2), t.type_of(6), t.type_of(3)), (Some(VarType::Real), Some(VarType::Integer), None));
         // inputs may be set in every phase but the ended ones, a local variable never
         let step = state::Phase::StepComplete;
