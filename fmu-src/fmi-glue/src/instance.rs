@@ -516,7 +516,7 @@ impl<M: Model> Instance<M> {
     /// message (a parameter outside its range is an error): masters that start every signal at
     /// 0 before the first exchange (e.g. fmpy.ssp) stay usable, and the model never computes
     /// with a value it is not designed for.
-    #[inline]
+    #[inline(always)]
     fn clamp_input(&self, vr: u32, x: f64, call: Call, status: &mut Fmi2Status) -> f64 {
         let Some(v) = self.index.get(vr) else { return x };
         if v.causality != crate::Causality::Input {

@@ -422,14 +422,20 @@ pub enum ModelError {
 /// internal sub-steps are fixed by its dynamics (at most `substep` \[s\] long), so that every
 /// `fmi2DoStep`/`fmi3DoStep` is bounded work and a huge step is refused at once with
 /// `fmi2Discard` instead of computing for hours. The limit is the model's own choice.
+#[inline]
 pub fn bounded_step(t: f64, h: f64, max_step: f64, substep: f64) -> Result<(), ModelError> {
     if h > max_step {
-        return Err(ModelError::Discard(format!(
-            "t = {t} s: the step h = {h} s is longer than the {max_step} s one call takes ({:.0} internal sub-steps of {substep} s); take shorter communication steps",
-            max_step / substep
-        )));
+        return step_too_long(t, h, max_step, substep);
     }
     Ok(())
+}
+
+#[cold]
+fn step_too_long(t: f64, h: f64, max_step: f64, substep: f64) -> Result<(), ModelError> {
+    Err(ModelError::Discard(format!(
+        "t = {t} s: the step h = {h} s is longer than the {max_step} s one call takes ({:.0} internal sub-steps of {substep} s); take shorter communication steps",
+        max_step / substep
+    )))
 }
 
 /// Messages a model may send to the importer while it computes.
