@@ -30,8 +30,16 @@ impl DrivelineFmu {
     fn with_outputs<R>(&self, f: impl FnOnce(&DrivelineOutputs) -> R) -> R {
         match &self.outputs {
             Some(o) => f(o),
-            None => f(&self.driveline.outputs(&self.inputs)),
+            None => self.with_computed_outputs(f),
         }
+    }
+
+    /// `f` of the outputs computed now: apart, so that a read of the kept ones needs no room
+    /// for them on its stack.
+    #[cold]
+    #[inline(never)]
+    fn with_computed_outputs<R>(&self, f: impl FnOnce(&DrivelineOutputs) -> R) -> R {
+        f(&self.driveline.outputs(&self.inputs))
     }
 }
 
