@@ -479,3 +479,49 @@ fn the_model_exchange_functions_say_the_fmu_is_co_simulation_only() {
     assert_eq!((info.new_discrete_states_needed, info.next_event_time), (5, 7.0));
     unsafe { x::free_instance::<Toy>(c) };
 }
+
+/// A step is taken exactly when the rules of fmi2DoStep hold (written out here from its
+/// documentation: finite arguments, h > 0, an end t + h that is finite and advances the time by
+/// h to 1e-6 h, t within 1e-9 (relative, at least absolute) of the instance's time, the end
+/// within as much of the stop time): over a grid of times, communication points, steps and
+/// stop times at and around each bound, the good path's single test and the ordered checks
+/// behind it agree with the rules.
+#[test]
+fn a_step_is_taken_exactly_when_the_rules_hold() {
+    let tol = |x: f64| 1e-9 * x.abs().max(1.0);
+    let mut cases = 0;
+    for time in [0.0, 1.0, 1e5] {
+        for dt in [0.0, 0.5, -0.5, 2.0, -2.0] {
+            let t = time + dt * tol(time);
+            for h in [1e-3, 0.1, 0.0, -1e-3, 1e-30, f64::NAN, f64::INFINITY] {
+                for stop in [None, Some(time + 1e-3), Some(time + 1e-3 - 2.0 * tol(time + 1e-3)), Some(time + 1.0)] {
+                    let end = t + h;
+                    let rules = t.is_finite()
+                        && h.is_finite()
+                        && h > 0.0
+                        && end.is_finite()
+                        && end - t != 0.0
+                        && ((end - t) - h).abs() <= 1e-6 * h
+                        && (t - time).abs() <= tol(time)
+                        && stop.is_none_or(|s| end <= s + tol(s));
+                    let c = new_instance();
+                    let (defined, s) = stop.map_or((0, 0.0), |s| (1, s));
+                    let status = unsafe {
+                        assert_eq!(x::setup_experiment::<Toy>(c, 0, 0.0, time, defined, s), Fmi2Status::OK);
+                        assert_eq!(x::enter_initialization_mode::<Toy>(c), Fmi2Status::OK);
+                        assert_eq!(x::exit_initialization_mode::<Toy>(c), Fmi2Status::OK);
+                        x::do_step::<Toy>(c, t, h, 1)
+                    };
+                    let expected = if rules { Fmi2Status::OK } else { Fmi2Status::Error };
+                    assert_eq!(status, expected, "time {time}, t {t}, h {h}, stop {stop:?}");
+                    if !rules {
+                        assert!(cause(c).contains("fmi2DoStep"), "{}", cause(c));
+                    }
+                    unsafe { x::free_instance::<Toy>(c) };
+                    cases += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 3 * 5 * 7 * 4);
+}
