@@ -551,6 +551,18 @@ impl<M: Model> Instance<M> {
     /// already checked to fit an `i32`).
     #[inline(always)]
     pub(crate) fn set_integer<T: IntValue>(&mut self, vrs: &[u32], values: &[T]) -> CallResult {
+        // A master's every step: Integer inputs within their ranges, stored as they are (as
+        // for fmi2SetReal: an input may be set in every phase the state machine let through).
+        let index = &self.index;
+        if vrs.iter().zip(values).all(|(&vr, &x)| index.takes_integer_input(vr, x.to_i32())) {
+            for (&vr, &x) in vrs.iter().zip(values) {
+                if !self.model.set_integer(vr, x.to_i32()) {
+                    return Err(Self::model_refuses(vr));
+                }
+            }
+            self.dirty |= !vrs.is_empty();
+            return Ok(Fmi2Status::OK);
+        }
         let phase = self.phase;
         for (&vr, &x) in vrs.iter().zip(values) {
             let x = x.to_i32();

@@ -268,6 +268,9 @@ pub struct VrTable {
     /// the variable at once, see `Instance::set_real`): by value reference where the table is
     /// dense (one load per look-up), else by position.
     real_inputs: Box<[(f64, f64)]>,
+    /// The same for the Integer inputs (Enumerations, whose values are their items, are not
+    /// among them): the range of each, (NaN, NaN) for every other variable.
+    integer_inputs: Box<[(f64, f64)]>,
     /// The type of each variable and the phases in which it may be set
     /// ([`VariableInfo::settable_in`], one bit per phase), indexed as `real_inputs`: the
     /// getters' and the Integer and Boolean setters' check, one load.
@@ -306,16 +309,16 @@ impl VrTable {
                 VrLookup::Sorted(pairs.into_boxed_slice())
             }
         };
-        let range = |v: &VariableInfo| {
-            (v.ty == VarType::Real && v.causality == Causality::Input).then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
+        let inputs = |ty: VarType| -> Box<[(f64, f64)]> {
+            let range = |v: &VariableInfo| {
+                (v.ty == ty && v.causality == Causality::Input).then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
+            };
+            Self::per_vr(&lookup, vars, range).iter().map(|r| r.unwrap_or((f64::NAN, f64::NAN))).collect()
         };
-        let real_inputs = Self::per_vr(&lookup, vars, range)
-            .iter()
-            .map(|r| r.unwrap_or((f64::NAN, f64::NAN)))
-            .collect();
+        let (real_inputs, integer_inputs) = (inputs(VarType::Real), inputs(VarType::Integer));
         let settable = |v: &VariableInfo| state::Phase::ALL.iter().filter(|&&p| v.settable_in(p)).fold(0, |m, &p| m | p.bit());
         let kinds = Self::per_vr(&lookup, vars, |v| Some((v.ty, settable(v))));
-        VrTable { vars, lookup, real_inputs, kinds }
+        VrTable { vars, lookup, real_inputs, integer_inputs, kinds }
     }
 
     /// `f` of each variable, by value reference where the table is dense, else by position.
@@ -346,10 +349,23 @@ impl VrTable {
 
     #[inline(always)]
     fn real_input(&self, vr: u32) -> Option<(f64, f64)> {
+        self.input_range(&self.real_inputs, vr)
+    }
+
+    #[inline(always)]
+    fn input_range(&self, ranges: &[(f64, f64)], vr: u32) -> Option<(f64, f64)> {
         match &self.lookup {
-            VrLookup::Dense(_) => self.real_inputs.get(vr as usize).copied(),
-            VrLookup::Sorted(_) => self.real_inputs.get(self.position(vr)?).copied(),
+            VrLookup::Dense(_) => ranges.get(vr as usize).copied(),
+            VrLookup::Sorted(_) => ranges.get(self.position(vr)?).copied(),
         }
+    }
+
+    /// Whether `vr` is an Integer input and `x` within its range: what `fmi2SetInteger`
+    /// stores as it is.
+    #[inline(always)]
+    pub fn takes_integer_input(&self, vr: u32, x: i32) -> bool {
+        let x = f64::from(x);
+        self.input_range(&self.integer_inputs, vr).is_some_and(|(lo, hi)| lo <= x && x <= hi)
     }
 
     /// Whether `vr` is a Real input and `x` a finite value within its range: what
@@ -588,6 +604,15 @@ mod tests {
         assert!(t.takes_real_input(2, -1.0) && t.takes_real_input(2, 1e300) && t.takes_real_input(5, -1e300));
         assert!(!t.takes_real_input(2, -1.5) && !t.takes_real_input(2, f64::NAN) && !t.takes_real_input(5, f64::INFINITY));
         assert!(!t.takes_real_input(6, 0.0) && !t.takes_real_input(7, 0.0) && !t.takes_real_input(3, 0.0));
+        assert!(t.takes_integer_input(6, i32::MIN) && t.takes_integer_input(6, i32::MAX));
+        assert!(!t.takes_integer_input(2, 0) && !t.takes_integer_input(7, 0) && !t.takes_integer_input(3, 0));
+        let ranged: &'static [VariableInfo] = Box::leak(Box::new([
+            VariableInfo { causality: Causality::Input, ty: VarType::Integer, min: Some(1.0), max: Some(5.0), ..var(0, "gear") },
+            VariableInfo { causality: Causality::Parameter, ty: VarType::Integer, ..var(1, "n") },
+        ]));
+        let r = VrTable::new(ranged);
+        assert!(r.takes_integer_input(0, 1) && r.takes_integer_input(0, 5) && !r.takes_integer_input(0, 0) && !r.takes_integer_input(0, 6));
+        assert!(!r.takes_integer_input(1, 1), "a parameter is no input");
         assert_eq!((t.type_of(2), t.type_of(6), t.type_of(3)), (Some(VarType::Real), Some(VarType::Integer), None));
         // inputs may be set in every phase but the ended ones, a local variable never
         let step = state::Phase::StepComplete;
