@@ -15,7 +15,7 @@ use crate::{Model, VarType};
 use crate::export::{self as x, co_simulation_only, create_instance, slice, slice_mut, string, with_instance};
 use crate::ffi::Fmi2Status;
 use crate::ffi3::*;
-use crate::instance::{CallResult, Failure, error, type_name};
+use crate::instance::{CallResult, error, type_name};
 use crate::logger::Logger;
 use crate::state::{Call, Phase};
 use std::ffi::c_char;
@@ -184,11 +184,6 @@ fn mismatch(nvr: usize, n_values: usize) -> CallResult<()> {
     ))
 }
 
-#[cold]
-fn time_is_not_settable() -> Failure {
-    Failure { status: Fmi2Status::Error, message: "'time' is the independent variable: it cannot be set".into() }
-}
-
 /// `fmi3GetFloat64`: the Real variables and the independent variable `time`.
 ///
 /// # Safety
@@ -309,12 +304,7 @@ pub unsafe fn set_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize,
             scalars(nvr, n_values)?;
             let vrs = slice(vr, nvr, "valueReferences")?;
             let values = slice(value, nvr, "values")?;
-            if let Some(t) = inst.time_vr
-                && vrs.contains(&t)
-            {
-                return Err(time_is_not_settable());
-            }
-            inst.set_real(vrs, values)
+            inst.set_real(vrs, values, inst.time_vr)
         })
     }
 }

@@ -404,14 +404,19 @@ impl<M: Model> Instance<M> {
     /// variable), `None` for FMI 2.0.
     #[inline(always)]
     pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64], time_vr: Option<u32>) -> CallResult {
+        let mut with_time = false;
         for &vr in vrs {
-            if self.index.type_of(vr) != Some(VarType::Real) && Some(vr) != time_vr {
-                self.lookup(vr, VarType::Real)?;
+            if self.index.type_of(vr) != Some(VarType::Real) {
+                if Some(vr) == time_vr {
+                    with_time = true;
+                } else {
+                    self.lookup(vr, VarType::Real)?;
+                }
             }
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = if Some(vr) == time_vr {
+            *slot = if with_time && Some(vr) == time_vr {
                 self.time
             } else {
                 self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?
@@ -462,8 +467,10 @@ impl<M: Model> Instance<M> {
         Ok(self.strings.iter().map(|s| s.as_ptr()).collect())
     }
 
+    /// `time_vr`: FMI 3.0's independent variable, refused first of all (it is never an input,
+    /// so the good path below does not meet it); `None` for FMI 2.0.
     #[inline(always)]
-    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
+    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64], time_vr: Option<u32>) -> CallResult {
         // The call of a master's every step: Real inputs only, finite values within their
         // ranges. Inputs may be set in every phase that allows fmi2SetReal at all (the state
         // machine checked it), so these are all the checks there are: the values are stored as
@@ -477,6 +484,11 @@ impl<M: Model> Instance<M> {
             }
             self.dirty |= !vrs.is_empty();
             return Ok(Fmi2Status::OK);
+        }
+        if let Some(t) = time_vr
+            && vrs.contains(&t)
+        {
+            return Err(Self::time_is_not_settable());
         }
         // Check everything first, so that a refused call changes nothing.
         for (&vr, &x) in vrs.iter().zip(values) {
@@ -497,6 +509,11 @@ impl<M: Model> Instance<M> {
         }
         self.dirty |= !vrs.is_empty();
         Ok(status)
+    }
+
+    #[cold]
+    fn time_is_not_settable() -> Failure {
+        Failure { status: Fmi2Status::Error, message: "'time' is the independent variable: it cannot be set".into() }
     }
 
     #[cold]
