@@ -56,6 +56,27 @@ impl CBool for crate::ffi3::Fmi3Boolean {
     }
 }
 
+/// An Integer value as the setters take it: `fmi2Integer`/`fmi3Int32`, or an `fmi3Int64`
+/// (an Enumeration's) already checked to fit an `i32`.
+pub(crate) trait IntValue: Copy {
+    fn to_i32(self) -> i32;
+}
+
+impl IntValue for i32 {
+    #[inline(always)]
+    fn to_i32(self) -> i32 {
+        self
+    }
+}
+
+impl IntValue for i64 {
+    #[inline(always)]
+    fn to_i32(self) -> i32 {
+        // (the caller refused every value outside i32 first)
+        i32::try_from(self).unwrap_or(if self < 0 { i32::MIN } else { i32::MAX })
+    }
+}
+
 /// The name of a variable type in the version `fmi` of the standard (FMI 3.0: Float64, Int32).
 pub(crate) fn type_name(ty: VarType, fmi: crate::Fmi) -> &'static str {
     match (ty, fmi) {
@@ -359,6 +380,7 @@ impl<M: Model> Instance<M> {
         ))
     }
 
+    #[cold]
     fn model_lacks_vr(vr: u32) -> Failure {
         let name = M::INFO.variable(vr).map_or("?", |v| v.name);
         Failure {
@@ -367,6 +389,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[cold]
     fn model_lacks(v: &VariableInfo) -> Failure {
         Failure {
             status: Fmi2Status::Error,
@@ -376,19 +399,33 @@ impl<M: Model> Instance<M> {
 
     // The getters check every value reference first (no output written for a refused call),
     // then compute the outputs once, then read: no allocation on this hot path of a master.
-    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+    // Inlined into the entry points (fmi2GetReal, fmi3GetFloat64): one call per FMI call.
+    /// `time_vr`: the value reference that reads the instance's time (FMI 3.0's independent
+    /// variable), `None` for FMI 2.0.
+    #[inline(always)]
+    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64], time_vr: Option<u32>) -> CallResult {
+        let mut with_time = false;
         for &vr in vrs {
             if self.index.type_of(vr) != Some(VarType::Real) {
-                self.lookup(vr, VarType::Real)?;
+                if Some(vr) == time_vr {
+                    with_time = true;
+                } else {
+                    self.lookup(vr, VarType::Real)?;
+                }
             }
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
+            *slot = if with_time && Some(vr) == time_vr {
+                self.time
+            } else {
+                self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?
+            };
         }
         Ok(Fmi2Status::OK)
     }
 
+    #[inline(always)]
     pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         for &vr in vrs {
             if !matches!(self.index.type_of(vr), Some(VarType::Integer | VarType::Enumeration)) {
@@ -402,6 +439,7 @@ impl<M: Model> Instance<M> {
         Ok(Fmi2Status::OK)
     }
 
+    #[inline(always)]
     pub(crate) fn get_boolean<B: CBool>(&mut self, vrs: &[u32], out: &mut [B]) -> CallResult {
         for &vr in vrs {
             if self.index.type_of(vr) != Some(VarType::Boolean) {
@@ -429,28 +467,28 @@ impl<M: Model> Instance<M> {
         Ok(self.strings.iter().map(|s| s.as_ptr()).collect())
     }
 
-    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
-        // The call of a master's every step: Real inputs only, finite values. Inputs may be set
-        // in every phase that allows fmi2SetReal at all (the state machine checked it), and
-        // are clamped into their range, not refused: so these are all the checks there are.
+    /// `time_vr`: FMI 3.0's independent variable, refused first of all (it is never an input,
+    /// so the good path below does not meet it); `None` for FMI 2.0.
+    #[inline(always)]
+    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64], time_vr: Option<u32>) -> CallResult {
+        // The call of a master's every step: Real inputs only, finite values within their
+        // ranges. Inputs may be set in every phase that allows fmi2SetReal at all (the state
+        // machine checked it), so these are all the checks there are: the values are stored as
+        // they are. (A value to clamp, or to refuse, takes the checks below.)
         let index = &self.index;
-        if vrs.iter().zip(values).all(|(&vr, x)| x.is_finite() && index.real_input_range(vr).is_some()) {
-            let mut status = Fmi2Status::OK;
+        if vrs.iter().zip(values).all(|(&vr, &x)| index.takes_real_input(vr, x)) {
             for (&vr, &x) in vrs.iter().zip(values) {
-                let Some((lo, hi)) = self.index.real_input_range(vr) else { return Err(Self::model_refuses(vr)) };
-                let c = x.clamp(lo, hi);
-                if c != x {
-                    if let Some(v) = self.index.get(vr) {
-                        self.clamped(v, Call::SetReal, x, c);
-                    }
-                    status = Fmi2Status::Warning;
-                }
-                if !self.model.set_real(vr, c) {
+                if !self.model.set_real(vr, x) {
                     return Err(Self::model_refuses(vr));
                 }
             }
             self.dirty |= !vrs.is_empty();
-            return Ok(status);
+            return Ok(Fmi2Status::OK);
+        }
+        if let Some(t) = time_vr
+            && vrs.contains(&t)
+        {
+            return Err(Self::time_is_not_settable());
         }
         // Check everything first, so that a refused call changes nothing.
         for (&vr, &x) in vrs.iter().zip(values) {
@@ -474,6 +512,11 @@ impl<M: Model> Instance<M> {
     }
 
     #[cold]
+    fn time_is_not_settable() -> Failure {
+        Failure { status: Fmi2Status::Error, message: "'time' is the independent variable: it cannot be set".into() }
+    }
+
+    #[cold]
     fn not_finite(v: &VariableInfo, x: f64) -> CallResult {
         error(format!("value {x} for '{}' is not a finite number", v.name))
     }
@@ -490,7 +533,7 @@ impl<M: Model> Instance<M> {
     /// message (a parameter outside its range is an error): masters that start every signal at
     /// 0 before the first exchange (e.g. fmpy.ssp) stay usable, and the model never computes
     /// with a value it is not designed for.
-    #[inline]
+    #[inline(always)]
     fn clamp_input(&self, vr: u32, x: f64, call: Call, status: &mut Fmi2Status) -> f64 {
         let Some(v) = self.index.get(vr) else { return x };
         if v.causality != crate::Causality::Input {
@@ -521,11 +564,38 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
+    /// fmi2SetInteger, fmi3SetInt32 (`i32` values) and fmi3SetInt64 (`i64` values, each
+    /// already checked to fit an `i32`).
+    #[inline(always)]
+    pub(crate) fn set_integer<T: IntValue>(&mut self, vrs: &[u32], values: &[T]) -> CallResult {
+        // A master's every step: Integer inputs within their ranges, stored as they are (as
+        // for fmi2SetReal: an input may be set in every phase the state machine let through).
+        let index = &self.index;
+        if vrs.iter().zip(values).all(|(&vr, &x)| index.takes_integer_input(vr, x.to_i32())) {
+            for (&vr, &x) in vrs.iter().zip(values) {
+                if !self.model.set_integer(vr, x.to_i32()) {
+                    return Err(Self::model_refuses(vr));
+                }
+            }
+            self.dirty |= !vrs.is_empty();
+            return Ok(Fmi2Status::OK);
+        }
+        let phase = self.phase;
         for (&vr, &x) in vrs.iter().zip(values) {
-            let v = self
-                .check_settable(vr, VarType::Integer)
-                .or_else(|_| self.check_settable(vr, VarType::Enumeration))?;
+            let x = x.to_i32();
+            // A variable settable now, by the table (an index, nothing built); else the checks
+            // that say why not.
+            let v = match self.index.get(vr) {
+                Some(v)
+                    if self.index.settable_as(vr, VarType::Integer, phase)
+                        || self.index.settable_as(vr, VarType::Enumeration, phase) =>
+                {
+                    v
+                }
+                _ => self
+                    .check_settable(vr, VarType::Integer)
+                    .or_else(|_| self.check_settable(vr, VarType::Enumeration))?,
+            };
             if v.causality != crate::Causality::Input {
                 Self::check_range(v, f64::from(x))?;
             }
@@ -537,9 +607,9 @@ impl<M: Model> Instance<M> {
         }
         let mut status = Fmi2Status::OK;
         for (&vr, &x) in vrs.iter().zip(values) {
-            let x = self.clamp_input(vr, f64::from(x), Call::SetInteger, &mut status) as i32;
+            let x = self.clamp_input(vr, f64::from(x.to_i32()), Call::SetInteger, &mut status) as i32;
             if !self.model.set_integer(vr, x) {
-                return error(format!("internal error: the model does not accept value reference {vr}"));
+                return Err(Self::model_refuses(vr));
             }
         }
         self.dirty |= !vrs.is_empty();
@@ -553,6 +623,7 @@ impl<M: Model> Instance<M> {
         error(format!("value {x} for '{}' is no item of its type {} ({})", v.name, t.name, t.listing()))
     }
 
+    #[inline(always)]
     pub(crate) fn set_boolean<B: CBool>(&mut self, vrs: &[u32], values: &[B]) -> CallResult {
         for &vr in vrs {
             if !self.index.settable_as(vr, VarType::Boolean, self.phase) {
@@ -561,7 +632,7 @@ impl<M: Model> Instance<M> {
         }
         for (&vr, &x) in vrs.iter().zip(values) {
             if !self.model.set_boolean(vr, x.is_true()) {
-                return error(format!("internal error: the model does not accept value reference {vr}"));
+                return Err(Self::model_refuses(vr));
             }
         }
         self.dirty |= !vrs.is_empty();
@@ -583,7 +654,44 @@ impl<M: Model> Instance<M> {
 
     // --- stepping ---------------------------------------------------------------------------
 
+    #[inline(always)]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> CallResult {
+        // The checks of `check_step` as one expression, every part true for a step it accepts
+        // (all the values finite: `<=` is its `!(>)`); a step that fails one takes them in
+        // order, for the message.
+        let end = t + h;
+        let within_stop = self.stop_time.is_none_or(|stop| end <= stop + TIME_TOLERANCE * stop.abs().max(1.0));
+        let good = t.is_finite()
+            && h > 0.0
+            && end.is_finite()
+            && ((end - t) - h).abs() <= STEP_ROUNDING * h
+            && (t - self.time).abs() <= TIME_TOLERANCE * self.time.abs().max(1.0)
+            && within_stop;
+        if !good {
+            self.check_step(t, h)?;
+        }
+        let mut log = ModelLog(&self.logger);
+        match self.model.do_step(t, h, &mut log) {
+            Ok(()) => {
+                // Take the master's time, so that rounding does not accumulate here.
+                self.time = t + h;
+                self.dirty = false;
+                Ok(Fmi2Status::OK)
+            }
+            Err(e) => {
+                let failure = self.model_failure(e);
+                if failure.status == Fmi2Status::Discard {
+                    self.phase = Phase::StepFailed;
+                }
+                Err(failure)
+            }
+        }
+    }
+
+    /// Why the step from `t` by `h` is refused: the first of the checks that fails.
+    #[cold]
+    #[inline(never)]
+    fn check_step(&self, t: f64, h: f64) -> CallResult<()> {
         if !t.is_finite() || !h.is_finite() {
             return error(format!("non-finite communication point {t} or step size {h}"));
         }
@@ -602,22 +710,7 @@ impl<M: Model> Instance<M> {
             && t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
                 return error(format!("the step to {} goes past the stop time {stop}", t + h));
             }
-        let mut log = ModelLog(&self.logger);
-        match self.model.do_step(t, h, &mut log) {
-            Ok(()) => {
-                // Take the master's time, so that rounding does not accumulate here.
-                self.time = t + h;
-                self.dirty = false;
-                Ok(Fmi2Status::OK)
-            }
-            Err(e) => {
-                let failure = self.model_failure(e);
-                if failure.status == Fmi2Status::Discard {
-                    self.phase = Phase::StepFailed;
-                }
-                Err(failure)
-            }
-        }
+        Ok(())
     }
 
     /// A step whose end t + h is not finite, is t itself (h below the spacing of doubles at t),

@@ -263,15 +263,18 @@ impl ModelInfo {
 pub struct VrTable {
     vars: &'static [VariableInfo],
     lookup: VrLookup,
-    /// The clamping range of each Real input, `None` for every other variable (the set path
-    /// of a master's every step, see `Instance::set_real`): by value reference where the table
-    /// is dense (one load per look-up), else by position.
-    real_inputs: Box<[Option<(f64, f64)>]>,
-    /// The type of each variable, indexed as `real_inputs` (the getters' check of every call).
-    types: Box<[Option<VarType>]>,
-    /// The phases in which each variable may be set ([`VariableInfo::settable_in`], one bit per
-    /// phase), indexed as `real_inputs` (the Integer and Boolean setters' check).
-    settable: Box<[Option<u16>]>,
+    /// The clamping range [min, max] of each Real input, (NaN, NaN) for every other variable
+    /// (so that no value lies in it: the set path of a master's every step tests a value and
+    /// the variable at once, see `Instance::set_real`): by value reference where the table is
+    /// dense (one load per look-up), else by position.
+    real_inputs: Box<[(f64, f64)]>,
+    /// The same for the Integer inputs (Enumerations, whose values are their items, are not
+    /// among them): the range of each, (NaN, NaN) for every other variable.
+    integer_inputs: Box<[(f64, f64)]>,
+    /// The type of each variable and the phases in which it may be set
+    /// ([`VariableInfo::settable_in`], one bit per phase), indexed as `real_inputs`: the
+    /// getters' and the Integer and Boolean setters' check, one load.
+    kinds: Box<[Option<(VarType, u16)>]>,
 }
 
 #[derive(Debug, Clone)]
@@ -306,15 +309,16 @@ impl VrTable {
                 VrLookup::Sorted(pairs.into_boxed_slice())
             }
         };
-        let range = |v: &VariableInfo| {
-            (v.ty == VarType::Real && v.causality == Causality::Input).then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
+        let inputs = |ty: VarType| -> Box<[(f64, f64)]> {
+            let range = |v: &VariableInfo| {
+                (v.ty == ty && v.causality == Causality::Input).then(|| (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)))
+            };
+            Self::per_vr(&lookup, vars, range).iter().map(|r| r.unwrap_or((f64::NAN, f64::NAN))).collect()
         };
-        let real_inputs = Self::per_vr(&lookup, vars, range);
-        let types = Self::per_vr(&lookup, vars, |v| Some(v.ty));
-        use state::Phase as P;
-        const PHASES: [P; 8] = [P::StartAndEnd, P::Instantiated, P::InitializationMode, P::StepComplete, P::StepInProgress, P::StepFailed, P::StepCanceled, P::Terminated];
-        let settable = Self::per_vr(&lookup, vars, |v| Some(PHASES.iter().filter(|&&p| v.settable_in(p)).fold(0, |m, &p| m | p.bit())));
-        VrTable { vars, lookup, real_inputs, types, settable }
+        let (real_inputs, integer_inputs) = (inputs(VarType::Real), inputs(VarType::Integer));
+        let settable = |v: &VariableInfo| state::Phase::ALL.iter().filter(|&&p| v.settable_in(p)).fold(0, |m, &p| m | p.bit());
+        let kinds = Self::per_vr(&lookup, vars, |v| Some((v.ty, settable(v))));
+        VrTable { vars, lookup, real_inputs, integer_inputs, kinds }
     }
 
     /// `f` of each variable, by value reference where the table is dense, else by position.
@@ -340,29 +344,55 @@ impl VrTable {
     /// input, else `None`.
     #[inline]
     pub fn real_input_range(&self, vr: u32) -> Option<(f64, f64)> {
+        self.real_input(vr).filter(|r| !r.0.is_nan())
+    }
+
+    #[inline(always)]
+    fn real_input(&self, vr: u32) -> Option<(f64, f64)> {
+        self.input_range(&self.real_inputs, vr)
+    }
+
+    #[inline(always)]
+    fn input_range(&self, ranges: &[(f64, f64)], vr: u32) -> Option<(f64, f64)> {
         match &self.lookup {
-            VrLookup::Dense(_) => *self.real_inputs.get(vr as usize)?,
-            VrLookup::Sorted(_) => *self.real_inputs.get(self.position(vr)?)?,
+            VrLookup::Dense(_) => ranges.get(vr as usize).copied(),
+            VrLookup::Sorted(_) => ranges.get(self.position(vr)?).copied(),
+        }
+    }
+
+    /// Whether `vr` is an Integer input and `x` within its range: what `fmi2SetInteger`
+    /// stores as it is.
+    #[inline(always)]
+    pub fn takes_integer_input(&self, vr: u32, x: i32) -> bool {
+        let x = f64::from(x);
+        self.input_range(&self.integer_inputs, vr).is_some_and(|(lo, hi)| lo <= x && x <= hi)
+    }
+
+    /// Whether `vr` is a Real input and `x` a finite value within its range: what
+    /// `fmi2SetReal` stores as it is (one load and three comparisons).
+    #[inline(always)]
+    pub fn takes_real_input(&self, vr: u32, x: f64) -> bool {
+        self.real_input(vr).is_some_and(|(lo, hi)| x.is_finite() && lo <= x && x <= hi)
+    }
+
+    #[inline]
+    fn kind(&self, vr: u32) -> Option<(VarType, u16)> {
+        match &self.lookup {
+            VrLookup::Dense(_) => *self.kinds.get(vr as usize)?,
+            VrLookup::Sorted(_) => *self.kinds.get(self.position(vr)?)?,
         }
     }
 
     /// The type of the variable with value reference `vr`.
     #[inline]
     pub fn type_of(&self, vr: u32) -> Option<VarType> {
-        match &self.lookup {
-            VrLookup::Dense(_) => *self.types.get(vr as usize)?,
-            VrLookup::Sorted(_) => *self.types.get(self.position(vr)?)?,
-        }
+        self.kind(vr).map(|k| k.0)
     }
 
     /// Whether the variable with value reference `vr` has type `ty` and may be set in `phase`.
     #[inline]
     pub fn settable_as(&self, vr: u32, ty: VarType, phase: state::Phase) -> bool {
-        let mask = match &self.lookup {
-            VrLookup::Dense(_) => self.settable.get(vr as usize).copied().flatten(),
-            VrLookup::Sorted(_) => self.position(vr).and_then(|i| self.settable.get(i).copied().flatten()),
-        };
-        self.type_of(vr) == Some(ty) && mask.is_some_and(|m| m & phase.bit() != 0)
+        self.kind(vr).is_some_and(|(t, mask)| t == ty && mask & phase.bit() != 0)
     }
 
     /// The variable with value reference `vr`.
@@ -408,14 +438,20 @@ pub enum ModelError {
 /// internal sub-steps are fixed by its dynamics (at most `substep` \[s\] long), so that every
 /// `fmi2DoStep`/`fmi3DoStep` is bounded work and a huge step is refused at once with
 /// `fmi2Discard` instead of computing for hours. The limit is the model's own choice.
+#[inline]
 pub fn bounded_step(t: f64, h: f64, max_step: f64, substep: f64) -> Result<(), ModelError> {
     if h > max_step {
-        return Err(ModelError::Discard(format!(
-            "t = {t} s: the step h = {h} s is longer than the {max_step} s one call takes ({:.0} internal sub-steps of {substep} s); take shorter communication steps",
-            max_step / substep
-        )));
+        return step_too_long(t, h, max_step, substep);
     }
     Ok(())
+}
+
+#[cold]
+fn step_too_long(t: f64, h: f64, max_step: f64, substep: f64) -> Result<(), ModelError> {
+    Err(ModelError::Discard(format!(
+        "t = {t} s: the step h = {h} s is longer than the {max_step} s one call takes ({:.0} internal sub-steps of {substep} s); take shorter communication steps",
+        max_step / substep
+    )))
 }
 
 /// Messages a model may send to the importer while it computes.
@@ -564,6 +600,19 @@ mod tests {
         assert_eq!(t.real_input_range(2), Some((-1.0, f64::INFINITY)));
         assert_eq!(t.real_input_range(5), Some((f64::NEG_INFINITY, f64::INFINITY)));
         assert_eq!((t.real_input_range(6), t.real_input_range(7), t.real_input_range(3)), (None, None, None));
+        // what fmi2SetReal stores as it is: a finite value within a Real input's range
+        assert!(t.takes_real_input(2, -1.0) && t.takes_real_input(2, 1e300) && t.takes_real_input(5, -1e300));
+        assert!(!t.takes_real_input(2, -1.5) && !t.takes_real_input(2, f64::NAN) && !t.takes_real_input(5, f64::INFINITY));
+        assert!(!t.takes_real_input(6, 0.0) && !t.takes_real_input(7, 0.0) && !t.takes_real_input(3, 0.0));
+        assert!(t.takes_integer_input(6, i32::MIN) && t.takes_integer_input(6, i32::MAX));
+        assert!(!t.takes_integer_input(2, 0) && !t.takes_integer_input(7, 0) && !t.takes_integer_input(3, 0));
+        let ranged: &'static [VariableInfo] = Box::leak(Box::new([
+            VariableInfo { causality: Causality::Input, ty: VarType::Integer, min: Some(1.0), max: Some(5.0), ..var(0, "gear") },
+            VariableInfo { causality: Causality::Parameter, ty: VarType::Integer, ..var(1, "n") },
+        ]));
+        let r = VrTable::new(ranged);
+        assert!(r.takes_integer_input(0, 1) && r.takes_integer_input(0, 5) && !r.takes_integer_input(0, 0) && !r.takes_integer_input(0, 6));
+        assert!(!r.takes_integer_input(1, 1), "a parameter is no input");
         assert_eq!((t.type_of(2), t.type_of(6), t.type_of(3)), (Some(VarType::Real), Some(VarType::Integer), None));
         // inputs may be set in every phase but the ended ones, a local variable never
         let step = state::Phase::StepComplete;
