@@ -391,6 +391,48 @@ def test_a_case_that_kills_every_worker_running_it_is_an_error_row_naming_that(t
     assert row["error"].startswith("Dask gave up on the run: each of the 2 worker processes that ran it died during it (KilledWorker, the last tcp://"), row["error"]
 
 
+def test_a_run_whose_fmu_segfaults_with_results_true_keeps_its_rows_so_far_on_dask_as_hev_sweep_does(tmp_path):
+    """(on Dask nothing of it reached the client) results = true and an FMU that segfaults at
+    t = 15 s: the client's runs/<run_id>/ has the results.csv.partial that `hev sweep` leaves,
+    byte for byte (its rows up to the crash, as far as they reached the disk), and the error
+    row names it there; a case that ends well after it keeps its two files."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nvehicle = "parallel"\nstop = 20.0\nresults = true\n[grid]\nstrategy = ["excluding"]\n')
+    fmus = hostile_fmus(tmp_path, "if (t >= 15.0) *(volatile int *)0 = 0")
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    subprocess.run([str(HEV), "sweep", str(spec), "--out", str(local), "--no-plots", "--fmu-dir", str(fmus)], check=True, capture_output=True)
+    s = hev_sweep.run_sweep(spec, dask, n_workers=1, hev=str(HEV), fmu_dir=fmus, plots=False)
+    assert (s["submitted"], s["failed"], s["not_run"]) == (1, 1, 0)
+    want, got = run_files(local), run_files(dask)
+    [run_id] = want
+    assert list(want[run_id]) == ["results.csv.partial"] and want[run_id]["results.csv.partial"].startswith(b"time,controller.v_demand,")
+    assert got == want
+    [row] = csv_rows(dask / "sweep.csv")
+    assert f"runs/{run_id}/results.csv.partial holds the rows written to disk so far" in row["error"] and str(tmp_path) not in row["error"].replace(str(fmus), ""), row["error"]
+    # a worker's next case, that ends, has its files, and no folder of the crashed run is left
+    plan = hev_sweep.plan(spec, tmp_path / "o", hev=str(HEV))
+    w = hev_sweep.HevWorker(plan_fmus(plan), str(HEV))
+    w.setup()
+    try:
+        reply = w.reply({**plan["cases"][0], "results": True})
+        assert sorted(reply["files"]) == ["results.csv", "summary.txt"] and reply["cells"]["status"] == "ok"
+        assert list((w.runs_root / "runs").iterdir()) == []
+    finally:
+        w.teardown()
+    assert not w.runs_root.exists()
+
+
+def test_a_run_dask_gave_up_on_with_results_true_says_its_rows_were_lost(tmp_path):
+    """The row of a case whose every worker died (KilledWorker) with results = true says that
+    the rows its run had written were lost with those workers (they had them)."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(RESULTS_SPEC)
+    entry = {**hev_sweep.plan(spec, tmp_path / "o", hev=str(HEV))["cases"][0], "results": True}
+    reply = json.loads(subprocess.run([str(HEV), "sweep-case", "--workers-died", "2", "-"], input=json.dumps(entry), capture_output=True, text=True, check=True).stdout)
+    assert reply["cells"]["error"].endswith(f"; the rows it had written (runs/{entry['run_id']}/results.csv.partial) were lost with those workers"), reply["cells"]["error"]
+    assert reply["files"] == {}
+
+
 def test_a_worker_hev_that_floods_its_stderr_holds_only_its_end(tmp_path):
     """(a 5 s run held 40 MB in the worker's file; a whole NEDC 9.4 GB) An FMU that prints 8 kB
     on stdout each step (which hev sends to its stderr): the worker holds at most 2 × 64 kB of
@@ -441,9 +483,12 @@ def test_a_link_planted_as_the_workers_fmu_cache_is_refused_not_followed(tmp_pat
     assert list(victim.iterdir()) == []
 
 
-def test_a_worker_hev_does_not_outlive_its_killed_worker(tmp_path):
+@pytest.mark.parametrize("wrapper", [None, "forks"])
+def test_a_worker_hev_does_not_outlive_its_killed_worker(tmp_path, wrapper):
     """A Dask worker process killed (SIGKILL: its plugin cannot end anything) while its hev runs
-    a case whose FMU hangs in fmi2DoStep: that hev is killed with it, not left hanging."""
+    a case whose FMU hangs in fmi2DoStep: that hev is killed with it, not left hanging; also
+    where the worker's hev is a wrapper script that forks hev and waits for it (hev's parent,
+    the script, lives on: hev watches a pipe the worker holds, not only its parent)."""
     import signal
     import sys
     import time
@@ -455,10 +500,16 @@ def test_a_worker_hev_does_not_outlive_its_killed_worker(tmp_path):
     (tmp_path / "case.json").write_text(json.dumps(plan["cases"][0]))
     tmp = tmp_path / "tmp"
     tmp.mkdir()
+    worker_hev = str(HEV)
+    if wrapper:
+        script = tmp_path / "hev-wrapper"
+        script.write_text(f'#!/bin/sh\n"{HEV}" "$@"\nstatus=$?\nexit $status\n')
+        script.chmod(0o755)
+        worker_hev = str(script)
     worker = subprocess.Popen([sys.executable, "-c", f"""
 import json, pathlib, hev_sweep
 fmus = pathlib.Path({str(fmus)!r})
-w = hev_sweep.HevWorker({{f.name: f.read_bytes() for f in fmus.glob("*.fmu")}}, {str(HEV)!r})
+w = hev_sweep.HevWorker({{f.name: f.read_bytes() for f in fmus.glob("*.fmu")}}, {worker_hev!r})
 w.setup()
 w.run(json.loads(pathlib.Path({str(tmp_path / "case.json")!r}).read_text()))
 """], env={**os.environ, "TMPDIR": str(tmp)})
@@ -475,16 +526,17 @@ w.run(json.loads(pathlib.Path({str(tmp_path / "case.json")!r}).read_text()))
         return pids
 
     deadline = time.monotonic() + 60
-    while not served() and time.monotonic() < deadline:
+    while len(served()) < (2 if wrapper else 1) and time.monotonic() < deadline:
         time.sleep(0.05)
-    [pid] = served()
+    pids = served()
+    assert len(pids) == (2 if wrapper else 1), pids
     time.sleep(2)  # in its hung call by then
     worker.send_signal(signal.SIGKILL)
     worker.wait()
     deadline = time.monotonic() + 10
-    while pid in served() and time.monotonic() < deadline:
+    while set(pids) & set(served()) and time.monotonic() < deadline:
         time.sleep(0.05)
-    left = pid in served()
-    if left:
+    left = set(pids) & set(served())
+    for pid in left:
         os.kill(pid, signal.SIGKILL)
-    assert not left, f"hev {pid} outlived its worker"
+    assert not left, f"{left} outlived their worker"

@@ -16,15 +16,19 @@ plots: the same file, figure for figure, as ``hev sweep`` writes (``wall_time_s`
 run's own).
 
 A spec with ``results = true`` keeps each run's files, as ``hev sweep`` does: the client asks for
-them with each case (``"results": true`` on its line), the worker's ``hev`` runs the case with a
-results folder in a fresh temporary directory and sends the files' contents back in its reply
-(``"files": {"results.csv": ..., "summary.txt": ...}``; the directory is then removed), so that
-workers on other machines need no shared file system. The client writes them to
-DIR/runs/<run_id>/ (each through a temporary file in that folder and ``os.replace``) before it
-appends the run's row to DIR/sweep.csv: a row there always has its files. A run that failed
-before its first row has none (its row says why); one that failed later has its results.csv up
-to there, as with ``hev sweep``. A worker whose ``hev`` sends no files when asked (an older
-binary) fails the case: it stays missing, with a message, rather than a row without its files.
+them with each case (``"results": true`` on its line), the worker's ``hev`` writes them to
+runs/<run_id>/ in the plugin's own fresh temporary folder (``--results-root``), and the plugin
+sends their contents back with the row (``"files": {"results.csv": ..., "summary.txt": ...}``;
+the run's folder is then removed), so that workers on other machines need no shared file
+system. The client writes them to DIR/runs/<run_id>/ (each through a temporary file in that
+folder and ``os.replace``) before it appends the run's row to DIR/sweep.csv: a row there always
+has its files. A run that failed before its first row has none (its row says why); one that
+failed later has its results.csv up to there, as with ``hev sweep``. A run whose worker's
+``hev`` crashed, exited or was ended past its time limit keeps, as under ``hev sweep``, the rows
+written so far as DIR/runs/<run_id>/results.csv.partial, and its error row names that file; a
+run whose Dask worker died with it (``KilledWorker``) has no files, and its row says that they
+were lost with that worker. A worker whose ``hev`` sends no files when asked (an older binary)
+fails the case: it stays missing, with a message, rather than a row without its files.
 
 What a worker needs: Python with this package's requirements (requirements.txt), this package,
 and the ``hev`` binary built for the worker's platform (``--worker-hev`` gives its path on the
@@ -41,6 +45,7 @@ import os
 import pathlib
 import re
 import select
+import shutil
 import signal
 import stat
 import subprocess
@@ -55,6 +60,8 @@ __all__ = ["plan", "run_sweep", "OutLock", "run_case", "write_run_files", "HevWo
 
 # the files a run with a results folder keeps (``hev sweep-case``'s RUN_FILES)
 RUN_FILES = ("results.csv", "summary.txt")
+# what is left of a run whose worker's hev ended mid-run: the rows it had written
+PARTIAL = "results.csv.partial"
 
 
 def _hev(hev: str, *args: str, stdin: str | None = None, log=None) -> subprocess.CompletedProcess:
@@ -276,6 +283,10 @@ class HevWorker(WorkerPlugin):
 
     def setup(self, worker=None):
         self.fmu_dir = _fmu_cache(self.fmus)
+        # where the worker's hev writes a case's files (runs/<run_id>/), as hev sweep's workers
+        # write them into --out: a fresh folder of this user's (mode 0700), so that what a run
+        # that crashed had written is there to be sent to the client
+        self.runs_root = pathlib.Path(tempfile.mkdtemp(prefix="hev-sweep-runs-"))
 
     def teardown(self, worker=None):
         # a case in flight (a run that hangs, a host cut off from the scheduler) holds the
@@ -288,6 +299,9 @@ class HevWorker(WorkerPlugin):
             _end(p)
         with self._lock:
             self._stop()
+            root = getattr(self, "runs_root", None)
+            if root is not None:
+                shutil.rmtree(root, ignore_errors=True)
 
     def _stop(self, kill=False):
         p, self._proc = self._proc, None
@@ -295,17 +309,41 @@ class HevWorker(WorkerPlugin):
             return
         _end(p, kill)
         p.stdout.close()
+        os.close(self._lifeline)
         self._err = None  # (its thread ends with the pipe)
 
     def _start(self):
         self._stop()
-        cmd = [self.hev, "sweep-case", "--serve", "--fmu-dir", str(self.fmu_dir)]
+        # the read end of a pipe whose write end only this process holds (not inherited by
+        # anything else it starts): hev ends when it closes, this process having died, even
+        # where a wrapper script (worker_hev) is hev's parent and lives on
+        r, self._lifeline = os.pipe()
+        cmd = [self.hev, "sweep-case", "--serve", "--fmu-dir", str(self.fmu_dir), "--results-root", str(self.runs_root), "--parent-fd", str(r)]
         try:
             # its own process group: ended with whatever it started (a wrapper's children too)
-            self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1, start_new_session=True)
+            self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1, start_new_session=True, pass_fds=(r,))
         except OSError as e:
+            os.close(self._lifeline)
             raise RuntimeError(f"{' '.join(cmd)}: {e}") from e
+        finally:
+            os.close(r)
         self._err = _LogTail(self._proc.stderr)
+
+    def _take_files(self, run_id) -> dict:
+        """The files the worker's hev kept of run `run_id` (a plain folder name: the plan's
+        run key) in runs/<run_id>/ of the plugin's folder, name to contents (a run ended
+        mid-way: its rows so far as :data:`PARTIAL`); the folder is removed."""
+        if not isinstance(run_id, str) or not _SAFE_RUN_ID.fullmatch(run_id):
+            raise RuntimeError(f"run_id {run_id!r} is not a plain folder name")
+        d = self.runs_root / "runs" / run_id
+        files = {}
+        for name in (*RUN_FILES, PARTIAL):
+            try:
+                files[name] = (d / name).read_bytes().decode("utf-8", errors="replace")
+            except FileNotFoundError:
+                pass
+        shutil.rmtree(d, ignore_errors=True)
+        return files
 
     def log_held(self) -> int:
         """The bytes held of the worker hev's stderr (0 without a process)."""
@@ -318,10 +356,13 @@ class HevWorker(WorkerPlugin):
     def reply(self, entry: dict) -> dict:
         """The worker's reply to the case: {"run_id", "cells": the row by column} and, for a
         case with ``"results": true``, "files": {name: contents} (what the run kept)."""
+        run_id = entry.get("run_id")
         with self._lock:
             if self._proc is None or self._proc.poll() is not None:
                 self._start()
             limit = entry.get("time_limit_s")
+            # (the folder of the run's files, named in hev's messages, as the client has it)
+            here, there = str(self.runs_root / "runs" / str(run_id)), f"runs/{run_id}"
             try:
                 self._proc.stdin.write(json.dumps(entry) + "\n")
                 self._proc.stdin.flush()
@@ -337,16 +378,23 @@ class HevWorker(WorkerPlugin):
             if not line:  # the process ended mid-case; a new one is started next time
                 p, err = self._proc, self._err
                 self._stop()
-                log = err.text()
+                log = err.text().replace(here, there)
                 if self._closing:  # ended by teardown: not the case's doing
-                    raise RuntimeError(f"{self.hev} sweep-case --serve was ended during case {entry.get('run_id')} as its worker closed (exit status {p.returncode}): the case stays missing")
+                    raise RuntimeError(f"{self.hev} sweep-case --serve was ended during case {run_id} as its worker closed (exit status {p.returncode}): the case stays missing")
                 # by itself (an FMU crashed or exited): hev sweep's error row for it
                 line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, "worker_log": log})).stdout
-        reply = json.loads(line)
-        if "refused" in reply:
-            raise RuntimeError(f"{self.hev} sweep-case: {reply['refused']}")
-        if entry.get("results") and not isinstance(reply.get("files"), dict):
-            raise RuntimeError(f"{self.hev} sweep-case sent no files for case {entry.get('run_id')} with results = true (a hev binary older than this package?)")
+            reply = json.loads(line)
+            if "refused" in reply:
+                raise RuntimeError(f"{self.hev} sweep-case: {reply['refused']}")
+            if entry.get("results"):
+                # what the run wrote, ended or cut short (then its rows so far, as PARTIAL)
+                files = self._take_files(run_id)
+                cells = reply.get("cells", {})
+                if cells.get("status") in ("ok", "stranded") and not set(RUN_FILES) <= set(files):
+                    raise RuntimeError(f"{self.hev} sweep-case sent no files for case {run_id} with results = true (a hev binary older than this package?)")
+                reply["files"] = files
+                if "error" in cells:
+                    cells["error"] = cells["error"].replace(here, there)
         return reply
 
 
@@ -391,17 +439,17 @@ def write_run_files(out: str | os.PathLike, run_id: str, files: dict[str, str]) 
     """Writes a run's files (name to contents, from a worker's reply) to `out`/runs/`run_id`/,
     each atomically (a temporary file in that folder, then ``os.replace``); no files, no
     folder. `run_id` must be one plain path component and each name one of :data:`RUN_FILES`
-    (both come from the worker)."""
+    or :data:`PARTIAL` (both come from the worker)."""
     if not isinstance(run_id, str) or not _SAFE_RUN_ID.fullmatch(run_id):
         raise ValueError(f"run_id {run_id!r} is not a plain folder name")
     if not files:
         return
-    unknown = sorted(set(files) - set(RUN_FILES))
+    unknown = sorted(set(files) - {*RUN_FILES, PARTIAL})
     if unknown:
-        raise ValueError(f"run {run_id}: unexpected files {unknown} (a run keeps {', '.join(RUN_FILES)})")
+        raise ValueError(f"run {run_id}: unexpected files {unknown} (a run keeps {', '.join(RUN_FILES)}, or {PARTIAL} when it was cut short)")
     d = pathlib.Path(out) / "runs" / run_id
     d.mkdir(parents=True, exist_ok=True)
-    for name in RUN_FILES:
+    for name in (*RUN_FILES, PARTIAL):
         if name not in files:
             continue
         # the bytes hev wrote: UTF-8, its own line ends

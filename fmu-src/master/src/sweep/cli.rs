@@ -86,6 +86,12 @@ pub struct CaseArgs {
     /// worker processes of `hev sweep`, which share the machine's folders).
     #[arg(long, requires = "serve")]
     pub results_root: Option<PathBuf>,
+    /// With --serve: the read end of a pipe whose write end only the process that sends the
+    /// cases holds (a Dask worker); this process ends as soon as that end closes, that process
+    /// having died, even where a wrapper script (`--worker-hev`) stands between the two and
+    /// is still alive, which the check of this process's own parent misses.
+    #[arg(long, requires = "serve", value_name = "FD")]
+    pub parent_fd: Option<i32>,
     /// Run nothing: reply with the error row of the case (one entry of the plan, with its
     /// `time_limit_s` and `time_limit_why`) that took longer than its limit, the row `hev
     /// sweep` writes for it (what a Dask worker sends for a case whose `--serve` it ended).
@@ -182,8 +188,10 @@ fn lost_error(a: &CaseArgs, entry: &PlanEntry, text: &str) -> Result<Option<Stri
     }
     let n = a.workers_died.unwrap_or_default();
     let last = l.last_worker.map(|w| format!(", the last {w}")).unwrap_or_default();
+    // (the files of a run are sent with its row by the worker that ran it: one that died sent none)
+    let files = if entry.results { format!("; the rows it had written (runs/{}/results.csv.partial) were lost with those workers", entry.run_id) } else { String::new() };
     Ok(Some(format!(
-        "Dask gave up on the run: each of the {n} worker processes that ran it died during it (KilledWorker{last}), as one whose FMU kills its process or takes more memory than a worker may have does"
+        "Dask gave up on the run: each of the {n} worker processes that ran it died during it (KilledWorker{last}), as one whose FMU kills its process or takes more memory than a worker may have does{files}"
     )))
 }
 
@@ -317,7 +325,7 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let mut out = std::io::LineWriter::new(replies_stream()?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        end_with_parent()?;
+        end_with_parent(a.parent_fd)?;
         serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
@@ -342,20 +350,35 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
 
 /// Ends this process (a worker serving cases) once the process that started it has died (a
 /// Dask worker or a sweep killed: nothing else would end a case whose FMU hangs), checked each
-/// second by a thread. (Not PR_SET_PDEATHSIG: it fires when the parent's *thread* that started
-/// the worker ends, which a Dask worker's thread pool may do while another thread's case runs.)
-fn end_with_parent() -> Result<(), String> {
+/// second by a thread; with `parent_fd` (`--parent-fd`) also once that pipe's write end has
+/// closed, which the sender's death does however many processes stand between the two. (Not
+/// PR_SET_PDEATHSIG: it fires when the parent's *thread* that started the worker ends, which a
+/// Dask worker's thread pool may do while another thread's case runs.)
+fn end_with_parent(parent_fd: Option<i32>) -> Result<(), String> {
+    if let Some(fd) = parent_fd {
+        // SAFETY: fstat(2) on a descriptor number into a zeroed struct this function owns.
+        let mut st: libc::stat = unsafe { std::mem::zeroed() };
+        if fd < 0 || unsafe { libc::fstat(fd, &mut st) } != 0 || st.st_mode & libc::S_IFMT != libc::S_IFIFO {
+            return Err(format!("--parent-fd {fd}: not an open pipe of this process (the read end of one whose write end the process sending the cases holds)"));
+        }
+    }
     // SAFETY: getppid(2) cannot fail and touches no memory.
     let parent = unsafe { libc::getppid() };
     std::thread::Builder::new()
         .name("parent-watch".into())
         .spawn(move || {
             loop {
-                std::thread::sleep(std::time::Duration::from_secs(1));
+                let ended = match parent_fd {
+                    Some(fd) => pipe_closed(fd, 1000),
+                    None => {
+                        std::thread::sleep(std::time::Duration::from_secs(1));
+                        false
+                    }
+                };
                 // SAFETY: as above; _exit(2) ends the process without running anything of it
                 // (the case in flight has no row to give: its client is gone).
                 unsafe {
-                    if libc::getppid() != parent {
+                    if ended || libc::getppid() != parent {
                         libc::_exit(1);
                     }
                 }
@@ -363,6 +386,24 @@ fn end_with_parent() -> Result<(), String> {
         })
         .map(drop)
         .map_err(|e| format!("a thread watching the worker's parent: {e}"))
+}
+
+/// Whether the write end of the pipe `fd` reads from has closed, waiting at most `ms` for it
+/// (bytes written into it, which its holder does not, are read and dropped).
+fn pipe_closed(fd: i32, ms: i32) -> bool {
+    let mut p = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+    // SAFETY: poll on one pollfd this function owns.
+    let r = unsafe { libc::poll(&mut p, 1, ms) };
+    if r <= 0 {
+        // (EINTR: looked at again at the next turn)
+        return false;
+    }
+    if p.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 {
+        return true;
+    }
+    let mut buf = [0u8; 64];
+    // SAFETY: read(2) into a buffer this function owns, at most its length.
+    unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) == 0 }
 }
 
 fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
