@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap (the helpers too)
 
 use hev_master::sweep::run::{self, ExecOptions};
-use hev_master::sweep::{Descriptions, Planned, plan, resume, spec};
+use hev_master::sweep::{Descriptions, Planned, Resolver, plan, resume, spec};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -20,13 +20,16 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-type Plan = (spec::Spec, Vec<Planned>, HashMap<String, hev_physics::cycle::DriveCycle>);
+/// The spec and each of its cases resolved.
+fn planned(path: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
+    hev_master::sweep::cli::planned(path, &fmu_dir()).map(|(s, _, all)| (s, all))
+}
 
-fn planned(path: &Path) -> Result<Plan, String> {
-    let s = spec::read(path, spec::MAX_CASES)?;
-    let mut cycles = HashMap::new();
-    let p = plan(&s, &mut Descriptions::new(&fmu_dir()), &mut cycles)?;
-    Ok((s, p, cycles))
+/// The cases of spec `s` missing from `rows` run, as `hev sweep` runs them.
+fn execute(s: &spec::Spec, opts: &ExecOptions, rows: HashMap<String, run::Row>) -> Result<run::Report, String> {
+    let mut r = Resolver::new(s, &opts.fmu_dir);
+    let p = plan(&mut r)?;
+    run::execute(&p, &s.keys, &std::sync::Mutex::new(r), opts, rows, &mut |_, _| {})
 }
 
 fn sweep(path: &Path, out: &Path, jobs: usize) -> run::Report {
@@ -35,10 +38,12 @@ fn sweep(path: &Path, out: &Path, jobs: usize) -> run::Report {
 
 /// As `hev sweep` resumes: the rows of out/sweep.csv read strictly, then the missing runs.
 fn try_sweep(path: &Path, out: &Path, jobs: usize, drop_other_rows: bool) -> Result<run::Report, String> {
-    let (s, p, cycles) = planned(path).unwrap();
+    let s = spec::read(path, spec::MAX_CASES)?;
+    let mut r = Resolver::new(&s, &fmu_dir());
+    let p = plan(&mut r)?;
     let rows = resume::read(&out.join("sweep.csv"), &s.keys, &p, path, drop_other_rows)?.rows;
     let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.to_path_buf(), jobs, keep_results: false, workers: None, case_timeout: None };
-    run::execute(&p, &s.keys, &cycles, &opts, rows, &mut |_, _| {})
+    run::execute(&p, &s.keys, &std::sync::Mutex::new(r), &opts, rows, &mut |_, _| {})
 }
 
 /// sweep.csv's rows by run_id, as written.
@@ -75,14 +80,14 @@ fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_
     // the first axis varies slowest
     let v: Vec<String> = s.cases.iter().map(|c| c.get("engine.V_d").unwrap().0.cell()).collect();
     assert_eq!(v[..4], ["1", "1", "1", "1"]);
-    assert_eq!(s.cases[1].get("cycle").unwrap().0.cell(), "US06");
+    assert_eq!(s.cases.get(1).unwrap().get("cycle").unwrap().0.cell(), "US06");
     // a table of 3 cases × a grid of 2
     write(dir.path(), "cases.csv", "strategy,controller.v_em_limit\nexcluding,5\nmixed,\necms,8\n");
     let t = write(dir.path(), "t.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n[grid]\n\"battery.SOC_init\" = [0.5, 0.7]\n");
     let s = spec::read(&t, spec::MAX_CASES).unwrap();
     assert_eq!(s.cases.len(), 6);
-    assert!(s.cases[2].get("controller.v_em_limit").is_none(), "an empty cell leaves the base's value");
-    assert_eq!(s.cases[2].get("strategy").unwrap().1.line, 3, "a table's case names its CSV line");
+    assert!(s.cases.get(2).unwrap().get("controller.v_em_limit").is_none(), "an empty cell leaves the base's value");
+    assert_eq!(s.cases.get(2).unwrap().get("strategy").unwrap().1.line, 3, "a table's case names its CSV line");
     // a Latin hypercube: each of n strata of each range once; the same seed the same points
     let l = write(dir.path(), "l.toml", "[sample]\nmethod = \"lhs\"\nn = 10\nseed = 7\nranges = { \"controller.v_em_limit\" = [0.0, 10.0], \"battery.n_modules\" = [30, 39] }\n");
     let s = spec::read(&l, spec::MAX_CASES).unwrap();
@@ -94,7 +99,7 @@ fn the_grid_is_the_product_of_its_axes_and_each_row_or_sample_point_is_combined_
     modules.sort();
     assert_eq!(modules, (30..40).collect::<Vec<_>>(), "integer ranges give integers, each stratum once");
     let again = spec::read(&l, spec::MAX_CASES).unwrap();
-    assert_eq!(format!("{:?}", again.cases), format!("{:?}", s.cases));
+    assert_eq!(format!("{:?}", again.cases.iter().collect::<Vec<_>>()), format!("{:?}", s.cases.iter().collect::<Vec<_>>()));
 }
 
 #[test]
@@ -173,10 +178,12 @@ fn a_failing_run_is_an_error_row_and_the_sweep_goes_on() {
     let p = write(dir.path(), "f.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
     let out = dir.path().join("out");
     // the schedule checked by the plan, then gone before its run
-    let (s, planned, cycles) = planned(&p).unwrap();
+    let s = spec::read(&p, spec::MAX_CASES).unwrap();
+    let mut resolver = Resolver::new(&s, &fmu_dir());
+    let planned = plan(&mut resolver).unwrap();
     std::fs::remove_file(&schedule).unwrap();
     let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: false, workers: None, case_timeout: None };
-    let r = run::execute(&planned, &s.keys, &cycles, &opts, HashMap::new(), &mut |_, _| {}).unwrap();
+    let r = run::execute(&planned, &s.keys, &std::sync::Mutex::new(resolver), &opts, HashMap::new(), &mut |_, _| {}).unwrap();
     assert_eq!((r.total, r.ok, r.failed), (3, 2, 1));
     let rows = read_rows(&out.join("sweep.csv"));
     let failed: Vec<_> = rows.values().filter(|r| r["status"] == "error").collect();
@@ -277,11 +284,11 @@ fn runs_that_differ_only_in_their_start_soc_give_the_soc_balanced_fuel() {
 fn with_results_each_run_keeps_its_results_csv_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "r.toml", "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
-    let (s, planned, cycles) = planned(&p).unwrap();
+    let (s, planned) = planned(&p).unwrap();
     assert!(s.fixed.results);
     let out = dir.path().join("out");
     let opts = ExecOptions { fmu_dir: fmu_dir(), out: out.clone(), jobs: 2, keep_results: s.fixed.results, workers: None, case_timeout: None };
-    run::execute(&planned, &s.keys, &cycles, &opts, HashMap::new(), &mut |_, _| {}).unwrap();
+    execute(&s, &opts, HashMap::new()).unwrap();
     for p in &planned {
         let d = out.join("runs").join(&p.run_id);
         let csv = std::fs::read_to_string(d.join("results.csv")).unwrap();
@@ -295,7 +302,7 @@ fn a_served_case_with_results_replies_with_its_files() {
     use hev_master::sweep::cli::{self, PlanEntry};
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "r.toml", "[base]\nstop = 20.0\nresults = true\n[grid]\nstrategy = [\"excluding\"]\n");
-    let (_, planned, _) = planned(&p).unwrap();
+    let (_, planned) = planned(&p).unwrap();
     let entry = |results| serde_json::to_string(&PlanEntry { run_id: planned[0].run_id.clone(), case: planned[0].case.clone(), results }).unwrap();
     // a plan's entry has no "results" (and still parses: serde's default)
     assert!(!entry(false).contains("\"results\""));
@@ -339,7 +346,7 @@ fn a_stop_between_two_steps_is_refused_as_simulate_refuses_it() {
 fn a_worker_refuses_a_case_simulate_would_refuse() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
-    let (_, planned, _) = planned(&p).unwrap();
+    let (_, planned) = planned(&p).unwrap();
     let mut mds = Descriptions::new(&fmu_dir());
     let mut w = run::Worker::new(&fmu_dir());
     for (step, stop, interval, want) in [
@@ -384,7 +391,7 @@ fn a_worker_keeps_a_shipped_cycle_for_its_next_cases() {
     }
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
-    let (_, planned, _) = planned(&p).unwrap();
+    let (_, planned) = planned(&p).unwrap();
     let mut w = run::Worker::new(fmus.path());
     let first = w.run(&planned[0].run_id, &planned[0].case, None).unwrap();
     assert_eq!(first["status"], "ok", "{first:?}");
@@ -417,7 +424,7 @@ fn a_runs_key_changes_with_the_fmus_it_runs_on() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "k.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
     let spec = spec::read(&p, spec::MAX_CASES).unwrap();
-    let key = |fmus: &Path| plan(&spec, &mut Descriptions::new(fmus), &mut HashMap::new()).unwrap()[0].run_id.clone();
+    let key = |fmus: &Path| plan(&mut Resolver::new(&spec, fmus)).unwrap().run_id(0).to_owned();
     let copy = |name: &str| {
         let d = dir.path().join(name);
         std::fs::create_dir(&d).unwrap();
@@ -448,7 +455,7 @@ fn a_runs_key_changes_with_the_fmus_it_runs_on() {
 fn a_worker_refuses_an_edited_case_without_telling_its_key() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
-    let (_, planned, _) = planned(&p).unwrap();
+    let (_, planned) = planned(&p).unwrap();
     let mut edited = planned[0].case.clone();
     edited.stop = Some(1.0);
     let mut mds = Descriptions::new(&fmu_dir());

@@ -798,3 +798,33 @@ fn a_killed_sweeps_worker_does_not_outlive_it() {
     }
     assert!(!left, "the worker {worker} outlived its sweep");
 }
+
+/// The peak resident memory \[kB\] of `hev sweep SPEC --plan`, its JSON sent nowhere.
+#[allow(clippy::zombie_processes)] // (reaped by wait4, which gives its rusage)
+fn plan_peak_rss_kb(spec: &Path, out: &Path) -> i64 {
+    let child = spawn_plan(spec, out, &fmu_dir(), Stdio::null());
+    let pid = i32::try_from(child.id()).unwrap();
+    let (mut status, mut usage) = (0, unsafe { std::mem::zeroed::<libc::rusage>() });
+    // (stderr is a pipe: a plan that warned much could fill it; this one warns of nothing)
+    assert_eq!(unsafe { libc::wait4(pid, &mut status, 0, &mut usage) }, pid);
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "status {status}");
+    usage.ru_maxrss
+}
+
+/// (2.7 kB a case: the default limit of 1e6 cases took 2.7 GB to plan, 100 000 cases 279 MB)
+/// The plan makes each case from the spec's grid when it needs it and keeps of each only its
+/// key, steps and cells: the memory of a plan of 20 000 cases, above that of one of 10, is
+/// under 400 bytes a case (1e6 cases planned in 136 MB).
+#[test]
+fn the_plan_of_a_grid_holds_a_few_hundred_bytes_a_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = |n: usize| {
+        let v: Vec<String> = (0..n / 10).map(|i| format!("{:?}", 3.0 + 16.0 * i as f64 / n as f64)).collect();
+        let soc: Vec<String> = (0..10).map(|i| format!("{:?}", 0.5 + 0.02 * f64::from(i))).collect();
+        write(dir.path(), &format!("g{n}.toml"), &format!("[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [{}]\n\"battery.SOC_init\" = [{}]\n", v.join(", "), soc.join(", ")))
+    };
+    let small = plan_peak_rss_kb(&grid(10), &dir.path().join("o1"));
+    let big = plan_peak_rss_kb(&grid(20_000), &dir.path().join("o2"));
+    let per_case = (big - small) as f64 * 1024.0 / (20_000.0 - 10.0);
+    assert!(per_case < 400.0, "{per_case:.0} bytes a case ({small} kB for 10 cases, {big} kB for 20 000)");
+}

@@ -1,11 +1,10 @@
 //! `hev sweep` and `hev sweep-case` (the Dask workers' command).
 
 use super::run::{self, Row};
-use super::{Descriptions, Planned, RunCase, plan, resume, spec};
+use super::{Plan, Planned, Resolver, RunCase, plan, resume, spec};
 use crate::default_fmu_dir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
@@ -139,15 +138,36 @@ pub struct PlanJson {
     pub fmu_dir: PathBuf,
 }
 
-/// [`PlanJson`] as `--plan` writes it: the cases borrowed, not copied, and streamed to stdout
-/// (a plan of a million cases is some 500 MB of JSON).
+/// [`PlanJson`] as `--plan` writes it: streamed to stdout, each case resolved again as it is
+/// written (a plan of a million cases is some 500 MB of JSON).
 #[derive(Serialize)]
-struct PlanOut<'a> {
+struct PlanOut<'a, 'b> {
     columns: Vec<String>,
-    cases: Vec<EntryOut<'a>>,
+    cases: PlanCases<'a, 'b>,
     pending: Vec<&'a str>,
     results: bool,
     fmu_dir: PathBuf,
+}
+
+/// The plan's cases, resolved one by one as they are written.
+struct PlanCases<'a, 'b> {
+    resolver: std::cell::RefCell<&'b mut Resolver<'a>>,
+    n: usize,
+    case_timeout: Option<std::time::Duration>,
+}
+
+impl Serialize for PlanCases<'_, '_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::{Error as _, SerializeSeq as _};
+        let mut seq = s.serialize_seq(Some(self.n))?;
+        let mut r = self.resolver.try_borrow_mut().map_err(S::Error::custom)?;
+        for i in 0..self.n {
+            let p = r.planned(i).map_err(S::Error::custom)?;
+            let limit = super::workers::CaseLimit::of(&p, self.case_timeout);
+            seq.serialize_element(&EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: limit.time.as_secs_f64(), time_limit_why: limit.why().to_owned() })?;
+        }
+        seq.end()
+    }
 }
 
 #[derive(Serialize)]
@@ -220,16 +240,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     let mut spec = spec::read(&a.spec, a.max_cases)?;
     spec.fixed.max_steps = a.max_steps;
     let fmu_dir = a.fmus.dir()?;
-    let mut mds = Descriptions::new(&fmu_dir);
-    let mut cycles = HashMap::new();
-    let planned = plan(&spec, &mut mds, &mut cycles)?;
-    // (the expanded cases are all in `planned` now)
-    spec.cases = Vec::new();
-    let mut warned = std::collections::HashSet::new();
-    for w in planned.iter().flat_map(|p| &p.warnings) {
-        if warned.insert(w) {
-            eprintln!("{w}");
-        }
+    let mut resolver = Resolver::new(&spec, &fmu_dir);
+    let plan = plan(&mut resolver)?;
+    for w in &plan.warnings {
+        eprintln!("{w}");
     }
     let csv_path = a.out.join("sweep.csv");
     let workers = match (&a.worker_hev, a.in_process || a.plan || a.no_run) {
@@ -243,7 +257,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
     // the plan only reads; a run and --no-run write, under simulate's lock of --out
     let _lock = if a.plan { None } else { Some(crate::outdir::lock(&a.out)?) };
-    let resume = resume::read(&csv_path, &spec.keys, &planned, &a.spec, a.drop_other_rows)?;
+    let resume = resume::read(&csv_path, &spec.keys, &plan, &a.spec, a.drop_other_rows)?;
     for n in &resume.notes {
         eprintln!("hev: {n}");
     }
@@ -253,16 +267,11 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     };
     if a.plan {
         let mut seen = std::collections::HashSet::new();
-        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
+        let pending = (0..plan.len()).map(|i| plan.run_id(i)).filter(|id| !resume.rows.contains_key(*id) && seen.insert(*id)).collect();
+        drop(seen);
         let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned
-                .iter()
-                .map(|p| {
-                    let limit = super::workers::CaseLimit::of(p, case_timeout);
-                    EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: limit.time.as_secs_f64(), time_limit_why: limit.why().to_owned() }
-                })
-                .collect(),
+            cases: PlanCases { resolver: std::cell::RefCell::new(&mut resolver), n: plan.len(), case_timeout },
             pending,
             results: spec.fixed.results,
             fmu_dir: fmu_dir.canonicalize().unwrap_or_else(|_| fmu_dir.clone()),
@@ -277,14 +286,15 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
     let report = if a.no_run {
         let mut rows = resume.rows;
-        run::write_rows(&csv_path, &spec.keys, &planned, &mut rows)?;
+        run::write_rows(&csv_path, &spec.keys, &plan, &mut rows)?;
         None
     } else {
-        let distinct: std::collections::HashSet<&str> = planned.iter().map(|p| p.run_id.as_str()).collect();
-        eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
+        let distinct: std::collections::HashSet<&str> = (0..plan.len()).map(|i| plan.run_id(i)).collect();
+        eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), plan.len(), distinct.len());
+        drop(distinct);
         let b = bar(0);
         let opts = run::ExecOptions { fmu_dir: fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
-        let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
+        let r = run::execute(&plan, &spec.keys, &std::sync::Mutex::new(resolver), &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);
         });
@@ -292,8 +302,8 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         Some(r?)
     };
     if !a.no_plots {
-        let rows = resume::read(&csv_path, &spec.keys, &planned, &a.spec, false)?.rows;
-        let ordered: Vec<Row> = planned.iter().filter_map(|p| rows.get(&p.run_id).cloned()).collect();
+        let rows = resume::read(&csv_path, &spec.keys, &plan, &a.spec, false)?.rows;
+        let ordered: Vec<Row> = (0..plan.len()).filter_map(|i| rows.get(plan.run_id(i)).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
     match report {
@@ -544,10 +554,12 @@ pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &m
     Ok(())
 }
 
-/// The planned cases of a spec (for tests and tools).
-pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
+/// The plan of a spec and each of its cases resolved (for tests and tools).
+pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Plan, Vec<Planned>), String> {
     let spec = spec::read(spec_path, spec::MAX_CASES)?;
-    let mut mds = Descriptions::new(fmu_dir);
-    let planned = plan(&spec, &mut mds, &mut HashMap::new())?;
-    Ok((spec, planned))
+    let mut r = Resolver::new(&spec, fmu_dir);
+    let plan = plan(&mut r)?;
+    let all = (0..plan.len()).map(|i| r.planned(i)).collect::<Result<Vec<_>, _>>()?;
+    drop(r);
+    Ok((spec, plan, all))
 }

@@ -324,21 +324,154 @@ pub struct Planned {
     pub steps: u64,
 }
 
+/// A spec's cases resolved one at a time ([`Resolver::planned`]), with the FMUs' model
+/// descriptions and the cycles read once for all of them.
+pub struct Resolver<'a> {
+    pub spec: &'a Spec,
+    spec_dir: PathBuf,
+    pub mds: Descriptions,
+    pub cycles: HashMap<String, DriveCycle>,
+}
+
+impl<'a> Resolver<'a> {
+    pub fn new(spec: &'a Spec, fmu_dir: &Path) -> Self {
+        Resolver { spec, spec_dir: spec.path.parent().map(Path::to_path_buf).unwrap_or_default(), mds: Descriptions::new(fmu_dir), cycles: HashMap::new() }
+    }
+
+    /// Case `i` checked and resolved ([`plan`]'s checks), with its key.
+    pub fn planned(&mut self, i: usize) -> Result<Planned, String> {
+        let case = self.spec.cases.get(i).ok_or_else(|| format!("the spec has no case {i}"))?;
+        let mut errors = Errors::default();
+        let p = resolve(&case, &self.spec.fixed, &self.spec_dir, &mut self.mds, &mut self.cycles, &mut errors);
+        errors.into_result()?;
+        p.ok_or_else(|| format!("case {i} could not be resolved"))
+    }
+}
+
+/// What a sweep keeps of each case between its check and its run: its key, its steps, the
+/// FMUs it opens and its cells, a few dozen bytes (a case resolved, [`Planned`], is some
+/// 1.5 kB: a million cases would take gigabytes); each case is resolved again where it is
+/// needed whole ([`Resolver::planned`]), for its run or for the plan's JSON.
+pub struct Plan {
+    /// Per case: its run_id (16 hexadecimal digits), its communication steps, which of
+    /// `lists` it opens.
+    entries: Vec<([u8; 16], u64, u32)>,
+    /// The FMU file lists of the cases, each once.
+    pub lists: Vec<Vec<String>>,
+    /// Per case, one per key of the spec (`keys`): its cell's text in `values`, or NO_CELL.
+    cells: Vec<u32>,
+    keys: Vec<String>,
+    values: Vec<String>,
+    value_index: HashMap<String, u32>,
+    /// What `hev simulate` would warn of for the cases, each once, in order.
+    pub warnings: Vec<String>,
+    warned: std::collections::HashSet<String>,
+}
+
+const NO_CELL: u32 = u32::MAX;
+
+impl Plan {
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Case `i`'s run_id.
+    pub fn run_id(&self, i: usize) -> &str {
+        self.entries.get(i).and_then(|e| std::str::from_utf8(&e.0).ok()).unwrap_or_default()
+    }
+
+    /// Case `i`'s communication steps.
+    pub fn steps(&self, i: usize) -> u64 {
+        self.entries.get(i).map_or(0, |e| e.1)
+    }
+
+    /// Case `i`'s FMU files ([`fmu_files`]).
+    pub fn fmu_list(&self, i: usize) -> &[String] {
+        self.entries.get(i).and_then(|e| self.lists.get(e.2 as usize)).map_or(&[], Vec::as_slice)
+    }
+
+    /// Case `i`'s cells (its `RunCase::cells`), by key, in the order of the spec's keys.
+    pub fn cells(&self, i: usize) -> impl Iterator<Item = (&str, &str)> + '_ {
+        let n = self.keys.len();
+        self.cells.get(i * n..(i + 1) * n).unwrap_or_default().iter().zip(&self.keys).filter(|(v, _)| **v != NO_CELL).map(|(v, k)| (k.as_str(), self.values.get(*v as usize).map_or("", String::as_str)))
+    }
+
+    /// Case `i`'s cell of `key`, if it has one.
+    pub fn cell(&self, i: usize, key: &str) -> Option<&str> {
+        self.cells(i).find(|(k, _)| *k == key).map(|(_, v)| v)
+    }
+}
+
 /// Checks every case of the spec against the vehicles and their FMUs (every parameter
 /// exists in its component's FMU as a parameter, its value has the type and lies within the
 /// declared range; the vehicle, strategy, machines and cycle exist), all errors at once with
-/// the line each value came from; then resolves each case and computes its key.
-pub fn plan(spec: &Spec, mds: &mut Descriptions, cycles: &mut HashMap<String, DriveCycle>) -> Result<Vec<Planned>, String> {
+/// the line each value came from; then resolves each case and keeps its key ([`Plan`]).
+pub fn plan(r: &mut Resolver) -> Result<Plan, String> {
+    let spec = r.spec;
     let mut errors = Errors::default();
-    let mut planned = Vec::new();
-    let spec_dir = spec.path.parent().map(Path::to_path_buf).unwrap_or_default();
-    for case in &spec.cases {
-        if let Some(p) = resolve(case, &spec.fixed, &spec_dir, mds, cycles, &mut errors) {
-            planned.push(p);
+    let mut plan = Plan::new(&spec.keys);
+    plan.entries.reserve(spec.cases.len());
+    for case in spec.cases.iter() {
+        if let Some(p) = resolve(&case, &spec.fixed, &r.spec_dir, &mut r.mds, &mut r.cycles, &mut errors) {
+            plan.push(p)?;
         }
     }
     errors.into_result()?;
-    Ok(planned)
+    Ok(plan)
+}
+
+impl Plan {
+    fn new(keys: &[String]) -> Plan {
+        Plan { entries: Vec::new(), lists: Vec::new(), cells: Vec::new(), keys: keys.to_vec(), values: Vec::new(), value_index: HashMap::new(), warnings: Vec::new(), warned: std::collections::HashSet::new() }
+    }
+
+    /// The plan of these resolved cases, whose spec has these keys.
+    pub fn of(keys: &[String], planned: &[Planned]) -> Result<Plan, String> {
+        let mut plan = Plan::new(keys);
+        for p in planned {
+            plan.push(p.clone())?;
+        }
+        Ok(plan)
+    }
+
+    /// Keeps what the plan needs of `p`, the next case.
+    fn push(&mut self, p: Planned) -> Result<(), String> {
+        let list = fmu_files(&p.case.config()?);
+        let l = match self.lists.iter().position(|x| *x == list) {
+            Some(l) => l,
+            None => {
+                self.lists.push(list);
+                self.lists.len() - 1
+            }
+        };
+        let id: [u8; 16] = p.run_id.as_bytes().try_into().map_err(|_| format!("run_id {} is not 16 digits", p.run_id))?;
+        self.entries.push((id, p.steps, u32::try_from(l).unwrap_or(u32::MAX)));
+        for k in &self.keys {
+            let v = match p.case.cells.iter().find(|(c, _)| c == k) {
+                Some((_, v)) => match self.value_index.get(v) {
+                    Some(i) => *i,
+                    None => {
+                        let i = u32::try_from(self.values.len()).ok().filter(|i| *i != NO_CELL).ok_or("more distinct cells than 2^32 - 1")?;
+                        self.values.push(v.clone());
+                        self.value_index.insert(v.clone(), i);
+                        i
+                    }
+                },
+                None => NO_CELL,
+            };
+            self.cells.push(v);
+        }
+        for w in p.warnings {
+            if self.warned.insert(w.clone()) {
+                self.warnings.push(w);
+            }
+        }
+        Ok(())
+    }
 }
 
 fn text<'a>(case: &'a Case, key: &str, errors: &mut Errors) -> Option<(&'a str, &'a Origin)> {

@@ -6,7 +6,7 @@
 //! The one thing handled rather than refused is a last line an interrupted write cut short (no
 //! line end, and not a whole row): it is left out and its run runs again, and the notes say so.
 
-use super::Planned;
+use super::Plan;
 use super::run::{Cell, Row, SUMMARY_COLUMNS, header};
 use std::collections::HashMap;
 use std::path::Path;
@@ -23,10 +23,10 @@ pub struct Resume {
     pub notes: Vec<String>,
 }
 
-/// Reads `path` (an existing sweep.csv, or none) for the runs `planned` of the spec at
+/// Reads `path` (an existing sweep.csv, or none) for the runs `plan` of the spec at
 /// `spec_path`, whose parameter columns are `keys`. Rows of runs that are not planned (another
 /// spec's, this spec's before a change, runs on other FMUs) are refused unless `drop_other`.
-pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
+pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
     let shown = path.display().to_string();
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
@@ -52,8 +52,9 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
         return Ok(resume);
     }
     let other_spec = head != expected && check_header(&shown, &head, &expected)?;
-    let by_id: HashMap<&str, Vec<&Planned>> = planned.iter().fold(HashMap::new(), |mut m, p| {
-        m.entry(p.run_id.as_str()).or_default().push(p);
+    // each run's cases (a run may be several cases: values equal to the defaults)
+    let by_id: HashMap<&str, Vec<usize>> = (0..plan.len()).fold(HashMap::new(), |mut m, i| {
+        m.entry(plan.run_id(i)).or_default().push(i);
         m
     });
     let mut first_line: HashMap<String, u64> = HashMap::new();
@@ -106,16 +107,15 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
             foreign = (foreign.0 + 1, if foreign.0 == 0 { line } else { foreign.1 });
         }
         // the row's key cells are its case's (hev writes the first case's for each)
-        let fits = |p: &&&Planned| p.case.cells.iter().all(|(k, v)| row.get(k).is_none_or(|c| c == v));
-        let Some(case) = cases.iter().find(fits) else {
-            let p = cases[0];
-            let (k, v) = p.case.cells.iter().find(|(k, v)| row.get(k).is_some_and(|c| c != v)).cloned().unwrap_or_default();
+        let fits = |i: &&usize| plan.cells(**i).all(|(k, v)| row.get(k).is_none_or(|c| c == v));
+        let Some(&case) = cases.iter().find(fits) else {
+            let (k, v) = plan.cells(cases[0]).find(|(k, v)| row.get(*k).is_some_and(|c| c != v)).unwrap_or_default();
             let c = head.iter().position(|h| *h == k).map_or(0, |c| c + 1);
             return Err(format!("{shown}:{line}: column {c} ({k}) is not the value of its run's case, {v}: the row's figures would be taken for another case; mend or delete the row (a deleted row runs again)"));
         };
         let mut row = row;
-        for (k, v) in &case.case.cells {
-            row.insert(k.clone(), v.clone());
+        for (k, v) in plan.cells(case) {
+            row.insert(k.to_owned(), v.to_owned());
         }
         resume.rows.insert(id, row);
     }

@@ -5,7 +5,7 @@
 //! (atomically) as rows come in, in the spec's order, so that an interrupted sweep started
 //! again runs only what is missing.
 
-use super::{Descriptions, Planned, RunCase, fmu_files};
+use super::{Descriptions, Plan, Resolver, RunCase, fmu_files};
 use crate::study::{self, Results};
 use crate::trace::StrandWatch;
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
@@ -79,17 +79,11 @@ pub fn header(keys: &[String]) -> Vec<String> {
 /// ([`SOC_INIT_KEY`]), the fuel at zero SOC change from the least-squares line of l/10 km over
 /// the SOC change (SAE J1711's regression, as `hev reproduce chapter3`); empty where fewer than
 /// two such runs with distinct SOC changes finished.
-fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>) {
-    let group_key = |p: &Planned| -> String {
-        keys.iter()
-            .filter(|k| k.as_str() != SOC_INIT_KEY)
-            .map(|k| p.case.cells.iter().find(|(c, _)| c == k).map_or("", |(_, v)| v.as_str()))
-            .collect::<Vec<_>>()
-            .join("\u{1f}")
-    };
+fn balance(keys: &[String], plan: &Plan, rows: &mut HashMap<String, Row>) {
+    let group_key = |i: usize| -> String { keys.iter().filter(|k| k.as_str() != SOC_INIT_KEY).map(|k| plan.cell(i, k).unwrap_or("")).collect::<Vec<_>>().join("\u{1f}") };
     let mut groups: HashMap<String, Vec<&str>> = HashMap::new();
-    for p in planned {
-        groups.entry(group_key(p)).or_default().push(&p.run_id);
+    for i in 0..plan.len() {
+        groups.entry(group_key(i)).or_default().push(plan.run_id(i));
     }
     let num = |r: &Row, c: &str| r.get(c).and_then(|s| s.parse::<f64>().ok());
     for ids in groups.values() {
@@ -115,13 +109,13 @@ fn balance(keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>
 }
 
 /// Writes sweep.csv: the planned runs that have a row, in the spec's order.
-pub fn write_rows(path: &Path, keys: &[String], planned: &[Planned], rows: &mut HashMap<String, Row>) -> Result<(), String> {
-    balance(keys, planned, rows);
+pub fn write_rows(path: &Path, keys: &[String], plan: &Plan, rows: &mut HashMap<String, Row>) -> Result<(), String> {
+    balance(keys, plan, rows);
     let header = header(keys);
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     w.write_record(&header).map_err(|e| e.to_string())?;
-    for p in planned {
-        if let Some(r) = rows.get(&p.run_id) {
+    for i in 0..plan.len() {
+        if let Some(r) = rows.get(plan.run_id(i)) {
             w.write_record(header.iter().map(|h| r.get(h).map_or("", String::as_str))).map_err(|e| e.to_string())?;
         }
     }
@@ -335,34 +329,29 @@ pub struct ExecOptions {
 }
 
 /// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
-pub fn execute(
-    planned: &[Planned],
-    keys: &[String],
-    cycles: &HashMap<String, DriveCycle>,
-    opts: &ExecOptions,
-    rows: HashMap<String, Row>,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Result<Report, String> {
+/// Each case to run is resolved again by `resolver` (the plan keeps only its key and cells).
+pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolver>, opts: &ExecOptions, rows: HashMap<String, Row>, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     crate::outdir::ensure_folder(out, "--out")?;
     let csv_path = out.join("sweep.csv");
     let mut rows = rows;
-    let pending: Vec<&Planned> = {
+    // the cases to run: each run once (the first case of its run_id), in order
+    let pending: Vec<usize> = {
         let mut seen = std::collections::HashSet::new();
-        planned.iter().filter(|p| !rows.contains_key(&p.run_id) && seen.insert(p.run_id.clone())).collect()
+        (0..plan.len()).filter(|i| !rows.contains_key(plan.run_id(*i)) && seen.insert(plan.run_id(*i))).collect()
     };
     let mut lists: Vec<Vec<String>> = Vec::new();
-    for p in &pending {
-        let l = fmu_files(&p.case.config()?);
-        if !lists.contains(&l) {
-            lists.push(l);
+    for i in &pending {
+        let l = plan.fmu_list(*i);
+        if !lists.iter().any(|x| x.as_slice() == l) {
+            lists.push(l.to_vec());
         }
     }
     // (worker processes open their own FMUs)
     let pool = if opts.workers.is_some() { Pool { sets: Vec::new() } } else { Pool::open(fmu_dir, &lists)? };
     let total = pending.len();
     let next = AtomicUsize::new(0);
-    let mut report = Report { total: planned.len(), ran: total, ..Report::default() };
+    let mut report = Report { total: plan.len(), ran: total, ..Report::default() };
     progress(0, total);
     let (tx, rx) = std::sync::mpsc::channel::<(String, Row)>();
     let result = std::thread::scope(|s| -> Result<(), String> {
@@ -373,23 +362,42 @@ pub fn execute(
             s.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
-                    let Some(p) = pending.get(i) else { break };
-                    let row = match (p.case.config(), cycles.get(&p.case.cycle)) {
+                    let Some(&case) = pending.get(i) else { break };
+                    // the case whole again, and its cycle (all read by the plan)
+                    let resolved = resolver.lock().map_err(|_| "the plan's resolver was poisoned".to_owned()).and_then(|mut r| {
+                        let p = r.planned(case)?;
+                        let cycle = r.cycles.get(&p.case.cycle).cloned();
+                        Ok((p, cycle))
+                    });
+                    let (p, cycle) = match resolved {
+                        Ok(x) => x,
+                        Err(e) => {
+                            // (a file it names changed since the plan: its error row)
+                            let mut row = error_row(&e);
+                            row.insert("run_id".into(), plan.run_id(case).to_owned());
+                            row.extend(plan.cells(case).map(|(k, v)| (k.to_owned(), v.to_owned())));
+                            if tx.send((plan.run_id(case).to_owned(), row)).is_err() {
+                                break;
+                            }
+                            continue;
+                        }
+                    };
+                    let row = match (p.case.config(), cycle) {
                         _ if worker.is_some() => {
-                            let limit = super::workers::CaseLimit::of(p, opts.case_timeout);
-                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(p, keep_results, &limit))
+                            let limit = super::workers::CaseLimit::of(&p, opts.case_timeout);
+                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(&p, keep_results, &limit))
                         }
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
-                                run_case(&p.case, loaded, cycle, dir.as_deref(), Some(&super::workers::CaseLimit::of(p, opts.case_timeout)))
+                                run_case(&p.case, loaded, &cycle, dir.as_deref(), Some(&super::workers::CaseLimit::of(&p, opts.case_timeout)))
                             }
                             None => error_row("no opened FMUs for this vehicle"),
                         },
                         (Err(e), _) => error_row(&e),
                         (_, None) => error_row(&format!("cycle '{}' not loaded", p.case.cycle)),
                     };
-                    if tx.send((p.run_id.clone(), row)).is_err() {
+                    if tx.send((p.run_id.clone(), with_case(row, &p.run_id, &p.case))).is_err() {
                         break;
                     }
                 }
@@ -398,27 +406,21 @@ pub fn execute(
         drop(tx);
         let mut last_write = Instant::now();
         let mut done = 0;
-        for (id, mut row) in rx {
+        for (id, row) in rx {
             done += 1;
-            if let Some(p) = planned.iter().find(|p| p.run_id == id) {
-                row.insert("run_id".into(), id.clone());
-                for (k, v) in &p.case.cells {
-                    row.insert(k.clone(), v.clone());
-                }
-            }
             rows.insert(id, row);
             if last_write.elapsed() > Duration::from_secs(1) {
-                write_rows(&csv_path, keys, planned, &mut rows)?;
+                write_rows(&csv_path, keys, plan, &mut rows)?;
                 last_write = Instant::now();
             }
             progress(done, total);
         }
         Ok(())
     });
-    write_rows(&csv_path, keys, planned, &mut rows)?;
+    write_rows(&csv_path, keys, plan, &mut rows)?;
     result?;
-    for p in planned {
-        if let Some(r) = rows.get(&p.run_id) {
+    for i in 0..plan.len() {
+        if let Some(r) = rows.get(plan.run_id(i)) {
             match r.get("status").map(String::as_str) {
                 Some("ok") => report.ok += 1,
                 _ => report.failed += 1,
@@ -508,9 +510,11 @@ pub(super) fn with_case(mut row: Row, run_id: &str, case: &RunCase) -> Row {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Planned;
     use super::*;
 
     fn planned(id: &str, soc: &str, strategy: &str) -> Planned {
+        let id = format!("{id:0>16}");
         let case = RunCase {
             vehicle: "parallel".into(),
             strategy: strategy.into(),
@@ -526,7 +530,7 @@ mod tests {
             cells: vec![("strategy".into(), strategy.into()), (SOC_INIT_KEY.into(), soc.into())],
             max_steps: crate::check::MAX_STEPS,
         };
-        Planned { run_id: id.into(), case, warnings: Vec::new(), steps: 0 }
+        Planned { run_id: id, case, warnings: Vec::new(), steps: 0 }
     }
 
     fn row(soc_start: &str, soc_end: &str, fuel: &str) -> Row {
@@ -540,15 +544,16 @@ mod tests {
         // change, beyond both runs. Group "mixed": changes -0.25 and +0.25 with 6 and 4: 5
         // at zero change, between them.
         let keys: Vec<String> = ["strategy", SOC_INIT_KEY].map(String::from).to_vec();
-        let planned = [planned("a", "0.5", "ecms"), planned("b", "0.75", "ecms"), planned("c", "0.5", "mixed"), planned("d", "0.25", "mixed")];
+        let planned = Plan::of(&keys, &[planned("a", "0.5", "ecms"), planned("b", "0.75", "ecms"), planned("c", "0.5", "mixed"), planned("d", "0.25", "mixed")]).unwrap();
         let mut rows: HashMap<String, Row> =
             [("a", row("0.5", "0.25", "6")), ("b", row("0.75", "0.625", "5")), ("c", row("0.5", "0.25", "6")), ("d", row("0.25", "0.5", "4"))]
                 .into_iter()
-                .map(|(id, r)| (id.to_owned(), r))
+                .map(|(id, r)| (format!("{id:0>16}"), r))
                 .collect();
         balance(&keys, &planned, &mut rows);
         for (id, fuel, extrapolated) in [("a", "4", "true"), ("b", "4", "true"), ("c", "5", "false"), ("d", "5", "false")] {
-            assert_eq!((rows[id]["fuel_l_per_10km_soc_balanced"].as_str(), rows[id]["soc_balanced_extrapolated"].as_str()), (fuel, extrapolated), "run {id}");
+            let r = &rows[&format!("{id:0>16}")];
+            assert_eq!((r["fuel_l_per_10km_soc_balanced"].as_str(), r["soc_balanced_extrapolated"].as_str()), (fuel, extrapolated), "run {id}");
         }
     }
 }

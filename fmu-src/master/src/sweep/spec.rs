@@ -162,12 +162,74 @@ pub struct Fixed {
     pub max_steps: u64,
 }
 
-/// The spec, expanded: every case, in order.
+/// The cases of a spec, made one at a time from the base, the table's rows (or the sample's
+/// points) and the grid's axes, never all held: a million cases would take gigabytes.
+#[derive(Debug, Clone)]
+pub struct Cases {
+    base: Case,
+    /// The table's rows or the sample's points (one empty row without either).
+    rows: Vec<Vec<(String, Scalar, Origin)>>,
+    /// The grid's axes, the first varying slowest.
+    grid: Vec<(String, Vec<(Scalar, Origin)>)>,
+    /// Cases per row: the grid's size (at most the case limit, checked before).
+    per_row: usize,
+}
+
+impl Cases {
+    /// How many cases there are.
+    pub fn len(&self) -> usize {
+        self.rows.len() * self.per_row
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Case `i`: row `i / per_row` combined with the grid's point `i % per_row` (the base's
+    /// values, then the row's, then the grid's, each replacing a value of the same key).
+    pub fn get(&self, i: usize) -> Option<Case> {
+        let row = self.rows.get(i / self.per_row.max(1))?;
+        let mut c = self.base.clone();
+        for (k, v, o) in row {
+            c.values.insert(k.clone(), (v.clone(), o.clone()));
+        }
+        let mut rest = i % self.per_row.max(1);
+        let mut stride = self.per_row;
+        for (k, values) in &self.grid {
+            stride /= values.len().max(1);
+            let (v, o) = values.get(rest / stride.max(1))?;
+            rest %= stride.max(1);
+            c.values.insert(k.clone(), (v.clone(), o.clone()));
+        }
+        Some(c)
+    }
+
+    /// Every case, in order.
+    pub fn iter(&self) -> impl Iterator<Item = Case> + '_ {
+        (0..self.len()).filter_map(|i| self.get(i))
+    }
+
+    /// Every key a case has, in the order they first appear (case by case, as [`Cases::get`]
+    /// orders each case's keys): the same for every case of one row, so one case a row.
+    fn keys(&self) -> Vec<String> {
+        let mut keys: Vec<String> = Vec::new();
+        for r in 0..self.rows.len() {
+            for k in self.get(r * self.per_row).iter().flat_map(|c| c.values.keys()) {
+                if !keys.contains(k) {
+                    keys.push(k.clone());
+                }
+            }
+        }
+        keys
+    }
+}
+
+/// The spec, checked for its size: its cases made on demand.
 #[derive(Debug, Clone)]
 pub struct Spec {
     pub path: PathBuf,
     pub fixed: Fixed,
-    pub cases: Vec<Case>,
+    pub cases: Cases,
     /// The grid's axes (keys), the table's columns or the sample's ranges: what the plots put
     /// on their x axes.
     pub axes: Vec<String>,
@@ -505,35 +567,15 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
     if let (Some(at), false) = (machines_at, uses_preset) {
         base.values.shift_insert(at, "machines".into(), (Scalar::Text("sized".into()), Origin { file: file.clone(), line: 1 }));
     }
-    let mut cases = Vec::new();
-    for row in &rows {
-        let mut start = base.clone();
-        for (k, v, o) in row {
-            start.values.insert(k.clone(), (v.clone(), o.clone()));
-        }
-        let mut partial = vec![start];
-        for (k, values) in &grid {
-            partial = partial
-                .into_iter()
-                .flat_map(|c| {
-                    values.iter().map(move |(v, o)| {
-                        let mut c = c.clone();
-                        c.values.insert(k.clone(), (v.clone(), o.clone()));
-                        c
-                    })
-                })
-                .collect();
-        }
-        cases.extend(partial);
-    }
+    // (the grid's size is at most the case limit here, which fits a usize)
+    let per_row = usize::try_from(grid_cases).map_err(|_| too_many(&format!("the grid's {grid_cases} cases"), max_cases))?;
+    let cases = Cases { base, rows, grid, per_row };
     // the settings first (strategy even where only the vehicle's default gives it), then the
     // parameters in the order they appear
     let mut keys: Vec<String> = SETTINGS.iter().map(|s| s.to_string()).collect();
-    for c in &cases {
-        for k in c.values.keys() {
-            if !keys.contains(k) {
-                keys.push(k.clone());
-            }
+    for k in cases.keys() {
+        if !keys.contains(&k) {
+            keys.push(k);
         }
     }
     let fixed = Fixed {
