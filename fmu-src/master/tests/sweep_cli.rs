@@ -828,3 +828,77 @@ fn the_plan_of_a_grid_holds_a_few_hundred_bytes_a_case() {
     let per_case = (big - small) as f64 * 1024.0 / (20_000.0 - 10.0);
     assert!(per_case < 400.0, "{per_case:.0} bytes a case ({small} kB for 10 cases, {big} kB for 20 000)");
 }
+
+/// `hev sweep SPEC --out OUT --no-plots` with at most 1 GB of address space (a spec read
+/// without bound takes the machine's memory), ended after 20 s (one that blocks for ever):
+/// its output, or None if it had to be ended.
+fn bounded_sweep(spec: &Path, out: &Path) -> Option<Output> {
+    use std::os::unix::process::CommandExt as _;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hev"));
+    cmd.arg("sweep").arg(spec).arg("--out").arg(out).args(["--no-plots", "--fmu-dir"]).arg(fmu_dir()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    // SAFETY: setrlimit between fork and exec, async-signal-safe.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit { rlim_cur: 1 << 30, rlim_max: 1 << 30 };
+            libc::setrlimit(libc::RLIMIT_AS, &lim);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Some(child.wait_with_output().unwrap())
+}
+
+/// (a FIFO blocked the sweep for ever in open(), a link to /dev/zero read it until memory ran
+/// out) A sweep.csv in --out that is a named pipe, or a link to a device, is refused before it
+/// is opened, saying what it is; so is a spec that is a device (a pipe, `<(make-spec)`, is
+/// read).
+#[test]
+fn a_sweep_csv_or_spec_that_is_a_pipe_or_a_device_is_refused_before_it_is_opened() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n");
+    for (name, make) in [("fifo", "mkfifo"), ("zero", "ln")] {
+        let out = dir.path().join(name);
+        std::fs::create_dir(&out).unwrap();
+        let csv = out.join("sweep.csv");
+        let made = if make == "ln" { Command::new("ln").arg("-s").arg("/dev/zero").arg(&csv).status() } else { Command::new("mkfifo").arg(&csv).status() };
+        assert!(made.unwrap().success());
+        let o = bounded_sweep(&spec, &out).unwrap_or_else(|| panic!("{name}: the sweep did not end"));
+        let kind = if name == "fifo" { "a named pipe" } else { "a character device" };
+        assert!(!o.status.success() && stderr(&o).contains(&format!("{}: not a regular file ({kind})", csv.display())), "{name}: {}", stderr(&o));
+    }
+    let o = bounded_sweep(Path::new("/dev/zero"), &dir.path().join("z")).expect("the sweep did not end");
+    assert!(!o.status.success() && stderr(&o).contains("/dev/zero: not a sweep spec: a character device"), "{}", stderr(&o));
+    let piped = Command::new("bash").arg("-c").arg(format!("'{}' sweep <(cat '{}') --out '{}' --plan --fmu-dir '{}'", env!("CARGO_BIN_EXE_hev"), spec.display(), dir.path().join("p").display(), fmu_dir().display())).output().unwrap();
+    assert!(piped.status.success(), "{}", stderr(&piped));
+}
+
+/// (a table's key given twice took the last value: `strategy,strategy` with `excluding,mixed`
+/// ran mixed alone; `pareto` naming no column drew no Pareto front, without a word) A table
+/// whose header names a key twice, and a `pareto` that is not a column of numbers, are
+/// refused with their line before any run.
+#[test]
+fn a_tables_key_given_twice_and_a_pareto_of_no_numbers_are_refused_at_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "dup.csv", "strategy,controller.v_em_limit,strategy\nexcluding,5,mixed\n");
+    let spec = write(dir.path(), "dup.toml", "[base]\nstop = 2.0\n[table]\nfile = \"dup.csv\"\n");
+    let o = sweep(&spec, &dir.path().join("a"), &[]);
+    assert!(!o.status.success() && stderr(&o).contains(&format!("{}:1: column 3 of the header, strategy, is column 1 again", dir.path().join("dup.csv").display())), "{}", stderr(&o));
+    assert!(!dir.path().join("a").join("sweep.csv").exists());
+    for (pareto, ok) in [("no_such_column", false), ("trace_miss", false), ("status", false), ("fuel_l", true), ("controller.v_em_limit", true), ("battery.n_modules", false)] {
+        let spec = write(dir.path(), "p.toml", &format!("[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [5.0]\n[plots]\npareto = \"{pareto}\"\n"));
+        let o = sweep(&spec, &dir.path().join(format!("p-{pareto}")), &["--plan"]);
+        assert_eq!(o.status.success(), ok, "{pareto}: {}", stderr(&o));
+        if !ok {
+            assert!(stderr(&o).contains(&format!("p.toml:6: pareto = \"{pareto}\" is not a column of sweep.csv that holds numbers")), "{pareto}: {}", stderr(&o));
+        }
+    }
+}

@@ -28,7 +28,7 @@ pub struct Resume {
 /// spec's, this spec's before a change, runs on other FMUs) are refused unless `drop_other`.
 pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
     let shown = path.display().to_string();
-    let bytes = match std::fs::read(path) {
+    let bytes = match read_bounded(path, plan.len()) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Resume::default()),
         Err(e) => return Err(format!("{shown}: {e}")),
@@ -140,6 +140,32 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
         resume.notes.push(format!("{shown}: dropped {} (--drop-other-rows)", parts.join(", and the cells of ")));
     }
     Ok(resume)
+}
+
+/// The most bytes a sweep.csv of `cases` cases is read to: hev writes some 600 bytes a row
+/// (a long error message some more), so this much a case and a margin for hand-edited ones.
+const MAX_BYTES_A_CASE: u64 = 16 << 10;
+
+/// The bytes of sweep.csv at `path`, a regular file (a FIFO or a device there, a link planted to
+/// /dev/zero, would block or never end: refused before it is opened) of at most
+/// [`MAX_BYTES_A_CASE`] a case of the sweep and 64 MB.
+fn read_bounded(path: &Path, cases: usize) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let max = hev_physics::csvfile::MAX_TABLE_BYTES.saturating_add(MAX_BYTES_A_CASE.saturating_mul(cases as u64));
+    let (file, len) = hev_physics::csvfile::open_regular(path).map_err(|e| match std::fs::metadata(path) {
+        Err(m) if m.kind() == std::io::ErrorKind::NotFound => m,
+        _ => std::io::Error::other(format!("{e}: hev keeps sweep.csv as a regular file of its own; move it away")),
+    })?;
+    let too_big = |n: u64| std::io::Error::other(format!("{n} bytes, more than a sweep.csv of {cases} cases can hold ({max} bytes): not a sweep.csv hev wrote; move it away"));
+    if len > max {
+        return Err(too_big(len));
+    }
+    let mut bytes = Vec::new();
+    file.take(max + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
 /// A header other than `expected`: Ok(true) when it is a sweep.csv of another spec (the

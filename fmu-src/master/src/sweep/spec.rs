@@ -285,7 +285,7 @@ struct RawSample {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlots {
-    pareto: Option<String>,
+    pareto: Option<Spanned<String>>,
 }
 
 /// The 1-based line of byte `offset` in `text`.
@@ -363,7 +363,22 @@ pub fn unit_sample(method_lhs: bool, n: usize, dims: usize, seed: u64) -> Vec<Ve
 /// checks the values against the vehicles and their FMUs).
 /// A spec of more than `max_cases` cases is refused before it is expanded.
 pub fn read(path: &Path, max_cases: u64) -> Result<Spec, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    use std::io::Read as _;
+    use std::os::unix::fs::FileTypeExt as _;
+    let shown = path.display();
+    // a regular file, or a pipe (`hev sweep <(make-spec)`): a device (/dev/zero) or a folder
+    // is refused before it is opened, and what is read is bounded
+    let meta = std::fs::metadata(path).map_err(|e| format!("{shown}: {e}"))?;
+    if !(meta.is_file() || meta.file_type().is_fifo()) {
+        return Err(format!("{shown}: not a sweep spec: {} (give the spec's TOML file)", hev_physics::csvfile::kind_of(meta.file_type())));
+    }
+    let mut bytes = Vec::new();
+    let max = hev_physics::csvfile::MAX_TABLE_BYTES;
+    std::fs::File::open(path).and_then(|f| f.take(max + 1).read_to_end(&mut bytes)).map_err(|e| format!("{shown}: {e}"))?;
+    if bytes.len() as u64 > max {
+        return Err(format!("{shown}: more than {max} bytes, more than a sweep spec holds (a long list of cases goes in a [table] file)"));
+    }
+    let text = hev_physics::csvfile::text_of(bytes, &shown.to_string())?;
     parse(&text, path, max_cases)
 }
 
@@ -470,6 +485,10 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
             Err(e) => errors.at(&at(t.file.span()), format!("cannot read the table {csv_name}: {e}")),
             Ok(mut r) => {
                 let header: Vec<String> = r.headers().map(|h| h.iter().map(str::to_owned).collect()).unwrap_or_default();
+                // (a key twice: one of its values would be dropped without a word)
+                if let Some((i, k)) = header.iter().enumerate().find(|(i, k)| header[..*i].contains(k)) {
+                    errors.at(&Origin { file: csv_name.clone(), line: 1 }, format!("column {} of the header, {k}, is column {} again: a case has one value of a key", i + 1, header.iter().position(|h| h == k).map_or(0, |p| p + 1)));
+                }
                 axes.extend(header.iter().cloned());
                 rows.clear();
                 let max_rows = u128::from(max_cases) / grid_cases;
@@ -562,6 +581,19 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         let sizes: Vec<String> = grid.iter().map(|(_, v)| v.len().to_string()).collect();
         errors.at(&grid_origin, too_many(&format!("the grid's {} = {grid_cases} cases", sizes.join(" × ")), max_cases));
     }
+    // the Pareto front's objective: a column of sweep.csv that holds numbers (a parameter's, or
+    // a figure of the summary), checked now rather than found missing when the plots are drawn
+    let pareto = raw.plots.and_then(|p| p.pareto).map(|p| {
+        let name = p.get_ref();
+        let figure = super::run::SUMMARY_COLUMNS.iter().find(|(c, _)| c == name).map(|(_, kind)| *kind);
+        let is_key = name.contains('.') && (base.values.contains_key(name) || grid.iter().any(|(k, _)| k == name) || rows.iter().flatten().any(|(k, _, _)| k == name));
+        use super::run::Cell;
+        if !(is_key || matches!(figure, Some(Cell::Number | Cell::OptionalNumber | Cell::WallTime))) {
+            let numbers: Vec<&str> = super::run::SUMMARY_COLUMNS.iter().filter(|(_, k)| matches!(k, Cell::Number | Cell::OptionalNumber)).map(|(c, _)| *c).collect();
+            errors.at(&at(p.span()), format!("pareto = \"{name}\" is not a column of sweep.csv that holds numbers: a parameter of the spec's cases, or one of {}", numbers.join(", ")));
+        }
+        name.clone()
+    });
     errors.into_result()?;
     let uses_preset = base.values.contains_key(PRESET) || grid.iter().any(|(k, _)| k == PRESET) || rows.iter().flatten().any(|(k, _, _)| k == PRESET);
     if let (Some(at), false) = (machines_at, uses_preset) {
@@ -584,7 +616,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         allow_trace_miss: b.allow_trace_miss.unwrap_or(false),
         flexible_shaft: b.flexible_shaft.unwrap_or(false),
         results: b.results.unwrap_or(false),
-        pareto: raw.plots.and_then(|p| p.pareto).unwrap_or_else(|| "speed_error_rms_kmh".into()),
+        pareto: pareto.unwrap_or_else(|| "speed_error_rms_kmh".into()),
         max_steps: crate::check::MAX_STEPS,
     };
     Ok(Spec { path: path.to_path_buf(), fixed, cases, axes, keys })
