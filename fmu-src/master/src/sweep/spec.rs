@@ -32,7 +32,7 @@
 //! ranges = { "controller.v_em_limit" = [2.8, 19.4], "battery.n_modules" = [30, 46] }
 //!
 //! [plots]
-//! pareto = "speed_error_rms_kmh"   # the second objective of the Pareto front (a sweep.csv column)
+//! pareto = "speed_error_rms_kmh"   # the Pareto front's second objective (a sweep.csv column of numbers)
 //! ```
 //!
 //! A table's rows or the sample's points are each combined with the whole grid. Keys are
