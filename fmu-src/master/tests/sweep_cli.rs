@@ -902,3 +902,39 @@ fn a_tables_key_given_twice_and_a_pareto_of_no_numbers_are_refused_at_their_line
         }
     }
 }
+
+/// (the worker blocked for ever in open(), hashing the file for the run's key) A case sent to
+/// `hev sweep-case --serve` whose cycle names a FIFO is refused, and the worker goes on to the
+/// next case.
+#[test]
+fn a_served_case_whose_cycle_is_a_fifo_is_refused_not_waited_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n");
+    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o")).args(["--plan", "--fmu-dir"]).arg(fmu_dir()).output().unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let good = plan["cases"][0].clone();
+    let fifo = dir.path().join("cycle.csv");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let mut bad = good.clone();
+    bad["case"]["cycle"] = serde_json::Value::String(fifo.display().to_string());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev")).args(["sweep-case", "--serve", "--fmu-dir"]).arg(fmu_dir()).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
+    {
+        use std::io::Write as _;
+        let mut stdin = child.stdin.take().unwrap();
+        writeln!(stdin, "{bad}\n{good}").unwrap();
+    }
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() && started.elapsed() < std::time::Duration::from_secs(20) {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let hung = child.try_wait().unwrap().is_none();
+    if hung {
+        child.kill().unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(!hung, "the worker did not end");
+    let replies: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(replies.len(), 2);
+    assert!(replies[0]["refused"].as_str().is_some_and(|r| r.contains("is not its key here")), "{}", replies[0]);
+    assert_eq!(replies[1]["cells"]["status"], "ok", "{}", replies[1]);
+}

@@ -192,6 +192,14 @@ fn spec_file(spec_dir: &Path, path: &str) -> String {
     std::path::absolute(&joined).unwrap_or(joined).display().to_string()
 }
 
+/// The contents of the cycle file `cycle` names, for the run's key (None: a shipped cycle, or a
+/// file that cannot be read, which its run then refuses): read as the cycle is read, a regular
+/// file of bounded size, so that a case naming a FIFO or a device (a hand-made case sent to
+/// `hev sweep-case`) cannot block or exhaust the worker before it is refused.
+pub fn cycle_file_bytes(cycle: &str) -> Option<Vec<u8>> {
+    is_cycle_file(cycle).then(|| hev_physics::csvfile::read_text_file(Path::new(cycle), "the drive cycle").ok()).flatten().map(String::into_bytes)
+}
+
 /// Whether `cycle` names a file (not a shipped cycle): as [`study::load_cycle`] decides.
 pub fn is_cycle_file(cycle: &str) -> bool {
     Path::new(cycle).is_absolute() || cycle.contains('/') || cycle.ends_with(".csv")
@@ -692,7 +700,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
             return None;
         }
     };
-    let bytes = if is_cycle_file(&cycle) { std::fs::read(&cycle).ok() } else { None };
+    let bytes = cycle_file_bytes(&cycle);
     Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings, steps })
 }
 

@@ -465,7 +465,7 @@ impl Worker {
         let guids = self.mds.guids(&cfg)?;
         let effective = self.mds.effective_parameters(&cfg)?;
         let file = super::is_cycle_file(&case.cycle);
-        let bytes = if file { std::fs::read(&case.cycle).ok() } else { None };
+        let bytes = super::cycle_file_bytes(&case.cycle);
         let key = case.key(&effective, &guids, bytes.as_deref());
         if key != run_id {
             // (the key it has here is not told: it would let an edited case be sent again as it)
