@@ -938,3 +938,29 @@ fn a_served_case_whose_cycle_is_a_fifo_is_refused_not_waited_on() {
     assert!(replies[0]["refused"].as_str().is_some_and(|r| r.contains("is not its key here")), "{}", replies[0]);
     assert_eq!(replies[1]["cells"]["status"], "ok", "{}", replies[1]);
 }
+
+/// (`hev sweep-case /dev/zero` read it until memory ran out; a 20 MB file was read whole) A
+/// case file is read as stdin is: a device or a folder is refused before it is opened, a file
+/// longer than any case is refused, with its name.
+#[test]
+fn a_case_file_that_is_a_device_or_too_long_is_refused() {
+    use std::os::unix::process::CommandExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.json");
+    std::fs::write(&big, vec![b' '; 20 << 20]).unwrap();
+    for (file, want) in [(PathBuf::from("/dev/zero"), "/dev/zero: not a case: a character device".to_owned()), (big.clone(), format!("the case on {} is longer than 16777216 bytes", big.display()))] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hev"));
+        cmd.arg("sweep-case").arg(&file).args(["--fmu-dir"]).arg(fmu_dir());
+        // SAFETY: setrlimit between fork and exec, async-signal-safe (a read without bound
+        // stops at 1 GB instead of taking the machine's memory).
+        unsafe {
+            cmd.pre_exec(|| {
+                let lim = libc::rlimit { rlim_cur: 1 << 30, rlim_max: 1 << 30 };
+                libc::setrlimit(libc::RLIMIT_AS, &lim);
+                Ok(())
+            });
+        }
+        let o = cmd.output().unwrap();
+        assert!(!o.status.success() && stderr(&o).contains(&want), "{}: {}", file.display(), stderr(&o));
+    }
+}

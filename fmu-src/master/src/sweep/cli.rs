@@ -340,15 +340,18 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
-        Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
-        _ => {
-            let mut bytes = Vec::new();
-            std::io::stdin().take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("stdin: {e}"))?;
-            if bytes.len() > MAX_CASE_BYTES {
-                return Err(format!("the case on stdin is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
+        Some(p) if p.as_os_str() != "-" => {
+            use std::os::unix::fs::FileTypeExt as _;
+            // a regular file or a pipe (`<(…)`), read as stdin is: a device (/dev/zero) or a
+            // folder is refused before it is opened
+            let meta = std::fs::metadata(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            if !(meta.is_file() || meta.file_type().is_fifo()) {
+                return Err(format!("{}: not a case: {} (give a file of one entry of `hev sweep --plan`, or - for stdin)", p.display(), hev_physics::csvfile::kind_of(meta.file_type())));
             }
-            String::from_utf8(bytes).map_err(|_| "the case on stdin is not UTF-8 text".to_owned())?
+            let file = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            read_case(file, &p.display().to_string())?
         }
+        _ => read_case(std::io::stdin(), "stdin")?,
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
     let reply = match lost_error(a, &entry, &text)? {
@@ -356,6 +359,16 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         None => reply(&mut worker, &entry, a.results.as_deref())?,
     };
     writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
+}
+
+/// The case `from` (`what`: stdin or its file) holds: UTF-8 text of at most [`MAX_CASE_BYTES`].
+fn read_case(from: impl std::io::Read, what: &str) -> Result<String, String> {
+    let mut bytes = Vec::new();
+    from.take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{what}: {e}"))?;
+    if bytes.len() > MAX_CASE_BYTES {
+        return Err(format!("the case on {what} is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
+    }
+    String::from_utf8(bytes).map_err(|_| format!("the case on {what} is not UTF-8 text"))
 }
 
 /// Ends this process (a worker serving cases) once the process that started it has died (a
