@@ -540,3 +540,25 @@ w.run(json.loads(pathlib.Path({str(tmp_path / "case.json")!r}).read_text()))
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, f"{left} outlived their worker"
+
+
+def test_a_worker_hev_older_than_the_plugin_leaves_the_case_missing_not_an_error_row(tmp_path):
+    """A worker's hev that refuses the plugin's options (one older than this package, without
+    --parent-fd) runs nothing: the case raises and stays missing, to be run by a resume with the
+    right binary, rather than a permanent error row naming its exit status."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
+    script = tmp_path / "hev-old"
+    script.write_text(f"""#!/bin/sh
+for a in "$@"; do [ "$a" = --parent-fd ] && {{ echo "error: unexpected argument '--parent-fd' found" >&2; exit 2; }}; done
+exec "{HEV}" "$@"
+""")
+    script.chmod(0o755)
+    w = hev_sweep.HevWorker(plan_fmus(plan), str(script))
+    w.setup()
+    try:
+        with pytest.raises(RuntimeError, match="older than this package.*the case stays missing"):
+            w.reply(plan["cases"][0])
+    finally:
+        w.teardown()

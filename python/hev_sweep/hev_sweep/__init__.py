@@ -381,6 +381,10 @@ class HevWorker(WorkerPlugin):
                 log = err.text().replace(here, there)
                 if self._closing:  # ended by teardown: not the case's doing
                     raise RuntimeError(f"{self.hev} sweep-case --serve was ended during case {run_id} as its worker closed (exit status {p.returncode}): the case stays missing")
+                if p.returncode == 2 and "unexpected argument" in log:
+                    # a hev that does not take this plugin's options (older than this package)
+                    # ran nothing: not the case's error row
+                    raise RuntimeError(f"{self.hev} does not take `{' '.join(p.args[1:])}` (a hev binary older than this package?): {log.strip().splitlines()[0]}; the case stays missing")
                 # by itself (an FMU crashed or exited): hev sweep's error row for it
                 line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, "worker_log": log})).stdout
             reply = json.loads(line)
