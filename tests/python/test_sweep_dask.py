@@ -562,3 +562,16 @@ exec "{HEV}" "$@"
             w.reply(plan["cases"][0])
     finally:
         w.teardown()
+
+
+@pytest.mark.parametrize("planted", ["runs", "runs/0123456789abcdef"])
+def test_a_link_planted_as_the_clients_runs_folder_is_refused_not_written_through(tmp_path, planted):
+    """(the client wrote a run's files through it) A symbolic link planted in --out as runs/ or
+    runs/<run_id>/ is refused, as `hev sweep` refuses it; nothing is written where it points."""
+    out, victim = tmp_path / "out", tmp_path / "victim"
+    victim.mkdir()
+    (out / planted).parent.mkdir(parents=True)
+    (out / planted).symlink_to(victim)
+    with pytest.raises(RuntimeError, match="is a symbolic link: refused"):
+        hev_sweep.write_run_files(out, "0123456789abcdef", {"results.csv": "time\n"})
+    assert list(victim.iterdir()) == []

@@ -439,6 +439,22 @@ def run_case(entry: dict, plugin: str) -> dict:
 _SAFE_RUN_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 
 
+def _hevs_folder(path: pathlib.Path, what: str) -> pathlib.Path:
+    """`path`, a folder hev makes itself in `out` (runs/, runs/<run_id>/), made or found as a
+    real folder: a symbolic link planted there, or a file, is refused, never followed (as
+    ``hev sweep`` refuses them)."""
+    try:
+        os.mkdir(path)
+    except FileExistsError:
+        pass
+    st = os.lstat(path)
+    if stat.S_ISLNK(st.st_mode):
+        raise RuntimeError(f"{what} {path} is a symbolic link: refused (hev makes this folder itself; remove the link)")
+    if not stat.S_ISDIR(st.st_mode):
+        raise RuntimeError(f"{what} {path} is not a folder: move it away")
+    return path
+
+
 def write_run_files(out: str | os.PathLike, run_id: str, files: dict[str, str]) -> None:
     """Writes a run's files (name to contents, from a worker's reply) to `out`/runs/`run_id`/,
     each atomically (a temporary file in that folder, then ``os.replace``); no files, no
@@ -451,8 +467,8 @@ def write_run_files(out: str | os.PathLike, run_id: str, files: dict[str, str]) 
     unknown = sorted(set(files) - {*RUN_FILES, PARTIAL})
     if unknown:
         raise ValueError(f"run {run_id}: unexpected files {unknown} (a run keeps {', '.join(RUN_FILES)}, or {PARTIAL} when it was cut short)")
-    d = pathlib.Path(out) / "runs" / run_id
-    d.mkdir(parents=True, exist_ok=True)
+    pathlib.Path(out).mkdir(parents=True, exist_ok=True)  # (the user's: a link to a folder is followed)
+    d = _hevs_folder(_hevs_folder(pathlib.Path(out) / "runs", "the sweep's runs folder") / run_id, "the run's folder")
     for name in (*RUN_FILES, PARTIAL):
         if name not in files:
             continue
