@@ -575,3 +575,17 @@ def test_a_link_planted_as_the_clients_runs_folder_is_refused_not_written_throug
     with pytest.raises(RuntimeError, match="is a symbolic link: refused"):
         hev_sweep.write_run_files(out, "0123456789abcdef", {"results.csv": "time\n"})
     assert list(victim.iterdir()) == []
+
+
+def test_a_link_planted_as_runs_refuses_a_dask_sweep_with_results_before_submitting(tmp_path):
+    """With results = true a link planted as --out's runs/ is refused before any case is
+    submitted (not found at each run's files, each then a case not run)."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(RESULTS_SPEC)
+    out, victim = tmp_path / "out", tmp_path / "victim"
+    out.mkdir()
+    victim.mkdir()
+    (out / "runs").symlink_to(victim)
+    with pytest.raises(RuntimeError, match="runs folder .* is a symbolic link: refused"):
+        hev_sweep.run_sweep(spec, out, n_workers=1, hev=str(HEV), plots=False)
+    assert list(victim.iterdir()) == [] and not (out / "sweep.csv").exists()

@@ -964,3 +964,20 @@ fn a_case_file_that_is_a_device_or_too_long_is_refused() {
         assert!(!o.status.success() && stderr(&o).contains(&want), "{}: {}", file.display(), stderr(&o));
     }
 }
+
+/// (every run was an error row naming the link, kept for good: exit 0, and a resume after the
+/// link was removed ran none of them) With `results = true`, a symbolic link planted as --out's
+/// runs/ refuses the sweep before any run, and sweep.csv is not written.
+#[test]
+fn a_link_planted_as_runs_refuses_a_sweep_with_results_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
+    let (out, victim) = (dir.path().join("out"), dir.path().join("victim"));
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::create_dir(&victim).unwrap();
+    std::os::unix::fs::symlink(&victim, out.join("runs")).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(!o.status.success() && stderr(&o).contains(&format!("the sweep's runs folder {} is a symbolic link: refused", out.join("runs").display())), "{}", stderr(&o));
+    assert!(!out.join("sweep.csv").exists());
+    assert_eq!(std::fs::read_dir(&victim).unwrap().count(), 0);
+}

@@ -583,6 +583,9 @@ def _run_locked(out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, shared
         if e["run_id"] in pending and e["run_id"] not in seen:
             seen.add(e["run_id"])
             todo.append({**e, "results": True} if results else e)
+    if todo and results:
+        # (a link there is refused before any case is submitted, not at each run's files)
+        _hevs_folder(out / "runs", "the sweep's runs folder")
     stats = {"total": len(p["cases"]), "submitted": len(todo), "ok": 0, "failed": 0, "not_run": 0}
     entries = {e["run_id"]: e for e in todo}
     if todo:

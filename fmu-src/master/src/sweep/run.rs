@@ -333,6 +333,11 @@ pub struct ExecOptions {
 pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolver>, opts: &ExecOptions, rows: HashMap<String, Row>, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     crate::outdir::ensure_folder(out, "--out")?;
+    if keep_results {
+        // (a link or a file there would make every run an error row, kept for good: refused
+        // now, before any run)
+        crate::outdir::ensure_own_folder(&out.join("runs"), "the sweep's runs folder")?;
+    }
     let csv_path = out.join("sweep.csv");
     let mut rows = rows;
     // the cases to run: each run once (the first case of its run_id), in order
