@@ -967,7 +967,8 @@ fn a_case_file_that_is_a_device_or_too_long_is_refused() {
 
 /// (every run was an error row naming the link, kept for good: exit 0, and a resume after the
 /// link was removed ran none of them) With `results = true`, a symbolic link planted as --out's
-/// runs/ refuses the sweep before any run, and sweep.csv is not written.
+/// runs/, or a file as a run's folder, refuses the sweep before any run, and sweep.csv is not
+/// written; once it is moved away, the sweep runs every run.
 #[test]
 fn a_link_planted_as_runs_refuses_a_sweep_with_results_before_any_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -980,4 +981,16 @@ fn a_link_planted_as_runs_refuses_a_sweep_with_results_before_any_run() {
     assert!(!o.status.success() && stderr(&o).contains(&format!("the sweep's runs folder {} is a symbolic link: refused", out.join("runs").display())), "{}", stderr(&o));
     assert!(!out.join("sweep.csv").exists());
     assert_eq!(std::fs::read_dir(&victim).unwrap().count(), 0);
+    // a run's folder that is a file (its run was an error row, not run again once it was moved)
+    std::fs::remove_file(out.join("runs")).unwrap();
+    std::fs::create_dir(out.join("runs")).unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&sweep(&spec, &out, &["--plan"]).stdout).unwrap();
+    let id = plan["cases"][1]["run_id"].as_str().unwrap().to_owned();
+    std::fs::write(out.join("runs").join(&id), "").unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(!o.status.success() && stderr(&o).contains(&format!("the run's folder {} is not a folder (a regular file): move it away", out.join("runs").join(&id).display())), "{}", stderr(&o));
+    assert!(!out.join("sweep.csv").exists());
+    std::fs::remove_file(out.join("runs").join(&id)).unwrap();
+    assert!(sweep(&spec, &out, &[]).status.success());
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap().matches(",ok,").count(), 2);
 }

@@ -345,6 +345,16 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
         let mut seen = std::collections::HashSet::new();
         (0..plan.len()).filter(|i| !rows.contains_key(plan.run_id(*i)) && seen.insert(plan.run_id(*i))).collect()
     };
+    if keep_results {
+        // a run's folder that is a file or a link would make its run an error row kept for
+        // good (a resume after it is moved away would not run it): refused before any run
+        for i in &pending {
+            let d = out.join("runs").join(plan.run_id(*i));
+            if std::fs::symlink_metadata(&d).is_ok_and(|m| !m.is_dir()) {
+                crate::outdir::ensure_own_folder(&d, "the run's folder")?;
+            }
+        }
+    }
     let mut lists: Vec<Vec<String>> = Vec::new();
     for i in &pending {
         let l = plan.fmu_list(*i);
