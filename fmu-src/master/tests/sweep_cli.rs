@@ -558,26 +558,6 @@ fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     assert!(stderr(&o).contains("Battery.fmu: not a regular file (a named pipe)"), "{}", stderr(&o));
 }
 
-/// A sweep that keeps each run's files makes `runs/` and `runs/<run_id>/` itself: a link planted
-/// as `runs/` is refused by name in every row and nothing is written through it.
-#[test]
-fn a_link_planted_as_the_runs_folder_is_refused_not_written_through() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
-    let out = dir.path().join("out");
-    let elsewhere = dir.path().join("elsewhere");
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::create_dir_all(&elsewhere).unwrap();
-    std::os::unix::fs::symlink(&elsewhere, out.join("runs")).unwrap();
-    let o = sweep(&spec, &out, &[]);
-    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    assert_eq!(text.lines().count(), 3, "{text}\n{}", stderr(&o));
-    for row in text.lines().skip(1) {
-        assert!(row.contains("is a symbolic link: refused"), "{row}");
-    }
-    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "written through the link");
-}
-
 /// The worked examples of docs/sweeps.md are specs `hev sweep` takes, with the number of runs
 /// the page gives them: an edit of hev that breaks a shipped spec, or of a spec that changes
 /// its size without the page, fails here (by `--plan`: checked whole, nothing run).
@@ -965,10 +945,11 @@ fn a_case_file_that_is_a_device_or_too_long_is_refused() {
     }
 }
 
-/// (every run was an error row naming the link, kept for good: exit 0, and a resume after the
-/// link was removed ran none of them) With `results = true`, a symbolic link planted as --out's
-/// runs/, or a file as a run's folder, refuses the sweep before any run, and sweep.csv is not
-/// written; once it is moved away, the sweep runs every run.
+/// A sweep that keeps each run's files makes `runs/` and `runs/<run_id>/` itself. (Every run
+/// was an error row naming a link planted as runs/, kept for good: exit 0, and a resume after
+/// the link was removed ran none of them.) With `results = true`, a symbolic link planted as
+/// --out's runs/, or a file as a run's folder, refuses the sweep before any run: sweep.csv is
+/// not written, nothing is written through the link; once it is moved away, every run runs.
 #[test]
 fn a_link_planted_as_runs_refuses_a_sweep_with_results_before_any_run() {
     let dir = tempfile::tempdir().unwrap();
