@@ -558,26 +558,6 @@ fn a_fifo_for_an_fmu_is_refused_by_the_plan_not_waited_on() {
     assert!(stderr(&o).contains("Battery.fmu: not a regular file (a named pipe)"), "{}", stderr(&o));
 }
 
-/// A sweep that keeps each run's files makes `runs/` and `runs/<run_id>/` itself: a link planted
-/// as `runs/` is refused by name in every row and nothing is written through it.
-#[test]
-fn a_link_planted_as_the_runs_folder_is_refused_not_written_through() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
-    let out = dir.path().join("out");
-    let elsewhere = dir.path().join("elsewhere");
-    std::fs::create_dir_all(&out).unwrap();
-    std::fs::create_dir_all(&elsewhere).unwrap();
-    std::os::unix::fs::symlink(&elsewhere, out.join("runs")).unwrap();
-    let o = sweep(&spec, &out, &[]);
-    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    assert_eq!(text.lines().count(), 3, "{text}\n{}", stderr(&o));
-    for row in text.lines().skip(1) {
-        assert!(row.contains("is a symbolic link: refused"), "{row}");
-    }
-    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "written through the link");
-}
-
 /// The worked examples of docs/sweeps.md are specs `hev sweep` takes, with the number of runs
 /// the page gives them: an edit of hev that breaks a shipped spec, or of a spec that changes
 /// its size without the page, fails here (by `--plan`: checked whole, nothing run).
@@ -797,4 +777,201 @@ fn a_killed_sweeps_worker_does_not_outlive_it() {
         unsafe { libc::kill(i32::try_from(worker).unwrap(), libc::SIGKILL) };
     }
     assert!(!left, "the worker {worker} outlived its sweep");
+}
+
+/// The peak resident memory \[kB\] of `hev sweep SPEC --plan`, its JSON sent nowhere.
+#[allow(clippy::zombie_processes)] // (reaped by wait4, which gives its rusage)
+fn plan_peak_rss_kb(spec: &Path, out: &Path) -> i64 {
+    let child = spawn_plan(spec, out, &fmu_dir(), Stdio::null());
+    let pid = i32::try_from(child.id()).unwrap();
+    let (mut status, mut usage) = (0, unsafe { std::mem::zeroed::<libc::rusage>() });
+    // (stderr is a pipe: a plan that warned much could fill it; this one warns of nothing)
+    assert_eq!(unsafe { libc::wait4(pid, &mut status, 0, &mut usage) }, pid);
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "status {status}");
+    usage.ru_maxrss
+}
+
+/// (2.7 kB a case: the default limit of 1e6 cases took 2.7 GB to plan, 100 000 cases 279 MB)
+/// The plan makes each case from the spec's grid when it needs it and keeps of each only its
+/// key, steps and cells: the memory of a plan of 20 000 cases, above that of one of 10, is
+/// under 400 bytes a case (1e6 cases planned in 136 MB).
+#[test]
+fn the_plan_of_a_grid_holds_a_few_hundred_bytes_a_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = |n: usize| {
+        let v: Vec<String> = (0..n / 10).map(|i| format!("{:?}", 3.0 + 16.0 * i as f64 / n as f64)).collect();
+        let soc: Vec<String> = (0..10).map(|i| format!("{:?}", 0.5 + 0.02 * f64::from(i))).collect();
+        write(dir.path(), &format!("g{n}.toml"), &format!("[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [{}]\n\"battery.SOC_init\" = [{}]\n", v.join(", "), soc.join(", ")))
+    };
+    let small = plan_peak_rss_kb(&grid(10), &dir.path().join("o1"));
+    let big = plan_peak_rss_kb(&grid(20_000), &dir.path().join("o2"));
+    let per_case = (big - small) as f64 * 1024.0 / (20_000.0 - 10.0);
+    assert!(per_case < 400.0, "{per_case:.0} bytes a case ({small} kB for 10 cases, {big} kB for 20 000)");
+}
+
+/// `hev sweep SPEC --out OUT --no-plots` with at most 1 GB of address space (a spec read
+/// without bound takes the machine's memory), ended after 20 s (one that blocks for ever):
+/// its output, or None if it had to be ended.
+fn bounded_sweep(spec: &Path, out: &Path) -> Option<Output> {
+    use std::os::unix::process::CommandExt as _;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hev"));
+    cmd.arg("sweep").arg(spec).arg("--out").arg(out).args(["--no-plots", "--fmu-dir"]).arg(fmu_dir()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    // SAFETY: setrlimit between fork and exec, async-signal-safe.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit { rlim_cur: 1 << 30, rlim_max: 1 << 30 };
+            libc::setrlimit(libc::RLIMIT_AS, &lim);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Some(child.wait_with_output().unwrap())
+}
+
+/// (a FIFO blocked the sweep for ever in open(), a link to /dev/zero read it until memory ran
+/// out) A sweep.csv in --out that is a named pipe, or a link to a device, is refused before it
+/// is opened, saying what it is; so is a spec that is a device (a pipe, `<(make-spec)`, is
+/// read).
+#[test]
+fn a_sweep_csv_or_spec_that_is_a_pipe_or_a_device_is_refused_before_it_is_opened() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n");
+    for (name, make) in [("fifo", "mkfifo"), ("zero", "ln")] {
+        let out = dir.path().join(name);
+        std::fs::create_dir(&out).unwrap();
+        let csv = out.join("sweep.csv");
+        let made = if make == "ln" { Command::new("ln").arg("-s").arg("/dev/zero").arg(&csv).status() } else { Command::new("mkfifo").arg(&csv).status() };
+        assert!(made.unwrap().success());
+        let o = bounded_sweep(&spec, &out).unwrap_or_else(|| panic!("{name}: the sweep did not end"));
+        let kind = if name == "fifo" { "a named pipe" } else { "a character device" };
+        assert!(!o.status.success() && stderr(&o).contains(&format!("{}: not a regular file ({kind})", csv.display())), "{name}: {}", stderr(&o));
+    }
+    let o = bounded_sweep(Path::new("/dev/zero"), &dir.path().join("z")).expect("the sweep did not end");
+    assert!(!o.status.success() && stderr(&o).contains("/dev/zero: not a sweep spec: a character device"), "{}", stderr(&o));
+    let piped = Command::new("bash").arg("-c").arg(format!("'{}' sweep <(cat '{}') --out '{}' --plan --fmu-dir '{}'", env!("CARGO_BIN_EXE_hev"), spec.display(), dir.path().join("p").display(), fmu_dir().display())).output().unwrap();
+    assert!(piped.status.success(), "{}", stderr(&piped));
+}
+
+/// (a table's key given twice took the last value: `strategy,strategy` with `excluding,mixed`
+/// ran mixed alone; `pareto` naming no column drew no Pareto front, without a word) A table
+/// whose header names a key twice, and a `pareto` that is not a column of numbers, are
+/// refused with their line before any run.
+#[test]
+fn a_tables_key_given_twice_and_a_pareto_of_no_numbers_are_refused_at_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "dup.csv", "strategy,controller.v_em_limit,strategy\nexcluding,5,mixed\n");
+    let spec = write(dir.path(), "dup.toml", "[base]\nstop = 2.0\n[table]\nfile = \"dup.csv\"\n");
+    let o = sweep(&spec, &dir.path().join("a"), &[]);
+    assert!(!o.status.success() && stderr(&o).contains(&format!("{}:1: column 3 of the header, strategy, is column 1 again", dir.path().join("dup.csv").display())), "{}", stderr(&o));
+    assert!(!dir.path().join("a").join("sweep.csv").exists());
+    for (pareto, ok) in [("no_such_column", false), ("trace_miss", false), ("status", false), ("fuel_l", true), ("controller.v_em_limit", true), ("battery.n_modules", false)] {
+        let spec = write(dir.path(), "p.toml", &format!("[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [5.0]\n[plots]\npareto = \"{pareto}\"\n"));
+        let o = sweep(&spec, &dir.path().join(format!("p-{pareto}")), &["--plan"]);
+        assert_eq!(o.status.success(), ok, "{pareto}: {}", stderr(&o));
+        if !ok {
+            assert!(stderr(&o).contains(&format!("p.toml:6: pareto = \"{pareto}\" is not a column of sweep.csv that holds numbers")), "{pareto}: {}", stderr(&o));
+        }
+    }
+}
+
+/// (the worker blocked for ever in open(), hashing the file for the run's key) A case sent to
+/// `hev sweep-case --serve` whose cycle names a FIFO is refused, and the worker goes on to the
+/// next case.
+#[test]
+fn a_served_case_whose_cycle_is_a_fifo_is_refused_not_waited_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n");
+    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o")).args(["--plan", "--fmu-dir"]).arg(fmu_dir()).output().unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let good = plan["cases"][0].clone();
+    let fifo = dir.path().join("cycle.csv");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let mut bad = good.clone();
+    bad["case"]["cycle"] = serde_json::Value::String(fifo.display().to_string());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev")).args(["sweep-case", "--serve", "--fmu-dir"]).arg(fmu_dir()).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
+    {
+        use std::io::Write as _;
+        let mut stdin = child.stdin.take().unwrap();
+        writeln!(stdin, "{bad}\n{good}").unwrap();
+    }
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() && started.elapsed() < std::time::Duration::from_secs(20) {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let hung = child.try_wait().unwrap().is_none();
+    if hung {
+        child.kill().unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(!hung, "the worker did not end");
+    let replies: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(replies.len(), 2);
+    assert!(replies[0]["refused"].as_str().is_some_and(|r| r.contains("is not its key here")), "{}", replies[0]);
+    assert_eq!(replies[1]["cells"]["status"], "ok", "{}", replies[1]);
+}
+
+/// (`hev sweep-case /dev/zero` read it until memory ran out; a 20 MB file was read whole) A
+/// case file is read as stdin is: a device or a folder is refused before it is opened, a file
+/// longer than any case is refused, with its name.
+#[test]
+fn a_case_file_that_is_a_device_or_too_long_is_refused() {
+    use std::os::unix::process::CommandExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.json");
+    std::fs::write(&big, vec![b' '; 20 << 20]).unwrap();
+    for (file, want) in [(PathBuf::from("/dev/zero"), "/dev/zero: not a case: a character device".to_owned()), (big.clone(), format!("the case on {} is longer than 16777216 bytes", big.display()))] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hev"));
+        cmd.arg("sweep-case").arg(&file).args(["--fmu-dir"]).arg(fmu_dir());
+        // SAFETY: setrlimit between fork and exec, async-signal-safe (a read without bound
+        // stops at 1 GB instead of taking the machine's memory).
+        unsafe {
+            cmd.pre_exec(|| {
+                let lim = libc::rlimit { rlim_cur: 1 << 30, rlim_max: 1 << 30 };
+                libc::setrlimit(libc::RLIMIT_AS, &lim);
+                Ok(())
+            });
+        }
+        let o = cmd.output().unwrap();
+        assert!(!o.status.success() && stderr(&o).contains(&want), "{}: {}", file.display(), stderr(&o));
+    }
+}
+
+/// A sweep that keeps each run's files makes `runs/` and `runs/<run_id>/` itself. (Every run
+/// was an error row naming a link planted as runs/, kept for good: exit 0, and a resume after
+/// the link was removed ran none of them.) With `results = true`, a symbolic link planted as
+/// --out's runs/, or a file as a run's folder, refuses the sweep before any run: sweep.csv is
+/// not written, nothing is written through the link; once it is moved away, every run runs.
+#[test]
+fn a_link_planted_as_runs_refuses_a_sweep_with_results_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nresults = true\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
+    let (out, victim) = (dir.path().join("out"), dir.path().join("victim"));
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::create_dir(&victim).unwrap();
+    std::os::unix::fs::symlink(&victim, out.join("runs")).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(!o.status.success() && stderr(&o).contains(&format!("the sweep's runs folder {} is a symbolic link: refused", out.join("runs").display())), "{}", stderr(&o));
+    assert!(!out.join("sweep.csv").exists());
+    assert_eq!(std::fs::read_dir(&victim).unwrap().count(), 0);
+    // a run's folder that is a file (its run was an error row, not run again once it was moved)
+    std::fs::remove_file(out.join("runs")).unwrap();
+    std::fs::create_dir(out.join("runs")).unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&sweep(&spec, &out, &["--plan"]).stdout).unwrap();
+    let id = plan["cases"][1]["run_id"].as_str().unwrap().to_owned();
+    std::fs::write(out.join("runs").join(&id), "").unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(!o.status.success() && stderr(&o).contains(&format!("the run's folder {} is not a folder (a regular file): move it away", out.join("runs").join(&id).display())), "{}", stderr(&o));
+    assert!(!out.join("sweep.csv").exists());
+    std::fs::remove_file(out.join("runs").join(&id)).unwrap();
+    assert!(sweep(&spec, &out, &[]).status.success());
+    assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap().matches(",ok,").count(), 2);
 }

@@ -1,11 +1,10 @@
 //! `hev sweep` and `hev sweep-case` (the Dask workers' command).
 
 use super::run::{self, Row};
-use super::{Descriptions, Planned, RunCase, plan, resume, spec};
+use super::{Plan, Planned, Resolver, RunCase, plan, resume, spec};
 use crate::default_fmu_dir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
@@ -86,6 +85,12 @@ pub struct CaseArgs {
     /// worker processes of `hev sweep`, which share the machine's folders).
     #[arg(long, requires = "serve")]
     pub results_root: Option<PathBuf>,
+    /// With --serve: the read end of a pipe whose write end only the process that sends the
+    /// cases holds (a Dask worker); this process ends as soon as that end closes, that process
+    /// having died, even where a wrapper script (`--worker-hev`) stands between the two and
+    /// is still alive, which the check of this process's own parent misses.
+    #[arg(long, requires = "serve", value_name = "FD")]
+    pub parent_fd: Option<i32>,
     /// Run nothing: reply with the error row of the case (one entry of the plan, with its
     /// `time_limit_s` and `time_limit_why`) that took longer than its limit, the row `hev
     /// sweep` writes for it (what a Dask worker sends for a case whose `--serve` it ended).
@@ -133,15 +138,36 @@ pub struct PlanJson {
     pub fmu_dir: PathBuf,
 }
 
-/// [`PlanJson`] as `--plan` writes it: the cases borrowed, not copied, and streamed to stdout
-/// (a plan of a million cases is some 500 MB of JSON).
+/// [`PlanJson`] as `--plan` writes it: streamed to stdout, each case resolved again as it is
+/// written (a plan of a million cases is some 500 MB of JSON).
 #[derive(Serialize)]
-struct PlanOut<'a> {
+struct PlanOut<'a, 'b> {
     columns: Vec<String>,
-    cases: Vec<EntryOut<'a>>,
+    cases: PlanCases<'a, 'b>,
     pending: Vec<&'a str>,
     results: bool,
     fmu_dir: PathBuf,
+}
+
+/// The plan's cases, resolved one by one as they are written.
+struct PlanCases<'a, 'b> {
+    resolver: std::cell::RefCell<&'b mut Resolver<'a>>,
+    n: usize,
+    case_timeout: Option<std::time::Duration>,
+}
+
+impl Serialize for PlanCases<'_, '_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::{Error as _, SerializeSeq as _};
+        let mut seq = s.serialize_seq(Some(self.n))?;
+        let mut r = self.resolver.try_borrow_mut().map_err(S::Error::custom)?;
+        for i in 0..self.n {
+            let p = r.planned(i).map_err(S::Error::custom)?;
+            let limit = super::workers::CaseLimit::of(&p, self.case_timeout);
+            seq.serialize_element(&EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: limit.time.as_secs_f64(), time_limit_why: limit.why().to_owned() })?;
+        }
+        seq.end()
+    }
 }
 
 #[derive(Serialize)]
@@ -182,8 +208,10 @@ fn lost_error(a: &CaseArgs, entry: &PlanEntry, text: &str) -> Result<Option<Stri
     }
     let n = a.workers_died.unwrap_or_default();
     let last = l.last_worker.map(|w| format!(", the last {w}")).unwrap_or_default();
+    // (the files of a run are sent with its row by the worker that ran it: one that died sent none)
+    let files = if entry.results { format!("; the rows it had written (runs/{}/results.csv.partial) were lost with those workers", entry.run_id) } else { String::new() };
     Ok(Some(format!(
-        "Dask gave up on the run: each of the {n} worker processes that ran it died during it (KilledWorker{last}), as one whose FMU kills its process or takes more memory than a worker may have does"
+        "Dask gave up on the run: each of the {n} worker processes that ran it died during it (KilledWorker{last}), as one whose FMU kills its process or takes more memory than a worker may have does{files}"
     )))
 }
 
@@ -212,16 +240,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     let mut spec = spec::read(&a.spec, a.max_cases)?;
     spec.fixed.max_steps = a.max_steps;
     let fmu_dir = a.fmus.dir()?;
-    let mut mds = Descriptions::new(&fmu_dir);
-    let mut cycles = HashMap::new();
-    let planned = plan(&spec, &mut mds, &mut cycles)?;
-    // (the expanded cases are all in `planned` now)
-    spec.cases = Vec::new();
-    let mut warned = std::collections::HashSet::new();
-    for w in planned.iter().flat_map(|p| &p.warnings) {
-        if warned.insert(w) {
-            eprintln!("{w}");
-        }
+    let mut resolver = Resolver::new(&spec, &fmu_dir);
+    let plan = plan(&mut resolver)?;
+    for w in &plan.warnings {
+        eprintln!("{w}");
     }
     let csv_path = a.out.join("sweep.csv");
     let workers = match (&a.worker_hev, a.in_process || a.plan || a.no_run) {
@@ -235,7 +257,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
     // the plan only reads; a run and --no-run write, under simulate's lock of --out
     let _lock = if a.plan { None } else { Some(crate::outdir::lock(&a.out)?) };
-    let resume = resume::read(&csv_path, &spec.keys, &planned, &a.spec, a.drop_other_rows)?;
+    let resume = resume::read(&csv_path, &spec.keys, &plan, &a.spec, a.drop_other_rows)?;
     for n in &resume.notes {
         eprintln!("hev: {n}");
     }
@@ -245,16 +267,11 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     };
     if a.plan {
         let mut seen = std::collections::HashSet::new();
-        let pending = planned.iter().filter(|p| !resume.rows.contains_key(&p.run_id) && seen.insert(p.run_id.as_str())).map(|p| p.run_id.as_str()).collect();
+        let pending = (0..plan.len()).map(|i| plan.run_id(i)).filter(|id| !resume.rows.contains_key(*id) && seen.insert(*id)).collect();
+        drop(seen);
         let out = PlanOut {
             columns: run::header(&spec.keys),
-            cases: planned
-                .iter()
-                .map(|p| {
-                    let limit = super::workers::CaseLimit::of(p, case_timeout);
-                    EntryOut { run_id: &p.run_id, case: &p.case, time_limit_s: limit.time.as_secs_f64(), time_limit_why: limit.why().to_owned() }
-                })
-                .collect(),
+            cases: PlanCases { resolver: std::cell::RefCell::new(&mut resolver), n: plan.len(), case_timeout },
             pending,
             results: spec.fixed.results,
             fmu_dir: fmu_dir.canonicalize().unwrap_or_else(|_| fmu_dir.clone()),
@@ -269,14 +286,15 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
     let report = if a.no_run {
         let mut rows = resume.rows;
-        run::write_rows(&csv_path, &spec.keys, &planned, &mut rows)?;
+        run::write_rows(&csv_path, &spec.keys, &plan, &mut rows)?;
         None
     } else {
-        let distinct: std::collections::HashSet<&str> = planned.iter().map(|p| p.run_id.as_str()).collect();
-        eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), planned.len(), distinct.len());
+        let distinct: std::collections::HashSet<&str> = (0..plan.len()).map(|i| plan.run_id(i)).collect();
+        eprintln!("{}: {} cases ({} distinct runs), checked", a.spec.display(), plan.len(), distinct.len());
+        drop(distinct);
         let b = bar(0);
         let opts = run::ExecOptions { fmu_dir: fmu_dir.clone(), out: a.out.clone(), jobs: a.jobs, keep_results: spec.fixed.results, workers, case_timeout };
-        let r = run::execute(&planned, &spec.keys, &cycles, &opts, resume.rows, &mut |done, total| {
+        let r = run::execute(&plan, &spec.keys, &std::sync::Mutex::new(resolver), &opts, resume.rows, &mut |done, total| {
             b.set_length(total as u64);
             b.set_position(done as u64);
         });
@@ -284,8 +302,8 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         Some(r?)
     };
     if !a.no_plots {
-        let rows = resume::read(&csv_path, &spec.keys, &planned, &a.spec, false)?.rows;
-        let ordered: Vec<Row> = planned.iter().filter_map(|p| rows.get(&p.run_id).cloned()).collect();
+        let rows = resume::read(&csv_path, &spec.keys, &plan, &a.spec, false)?.rows;
+        let ordered: Vec<Row> = (0..plan.len()).filter_map(|i| rows.get(plan.run_id(i)).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
     match report {
@@ -317,20 +335,23 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let mut out = std::io::LineWriter::new(replies_stream()?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        end_with_parent()?;
+        end_with_parent(a.parent_fd)?;
         serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
-        Some(p) if p.as_os_str() != "-" => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
-        _ => {
-            let mut bytes = Vec::new();
-            std::io::stdin().take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("stdin: {e}"))?;
-            if bytes.len() > MAX_CASE_BYTES {
-                return Err(format!("the case on stdin is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
+        Some(p) if p.as_os_str() != "-" => {
+            use std::os::unix::fs::FileTypeExt as _;
+            // a regular file or a pipe (`<(…)`), read as stdin is: a device (/dev/zero) or a
+            // folder is refused before it is opened
+            let meta = std::fs::metadata(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            if !(meta.is_file() || meta.file_type().is_fifo()) {
+                return Err(format!("{}: not a case: {} (give a file of one entry of `hev sweep --plan`, or - for stdin)", p.display(), hev_physics::csvfile::kind_of(meta.file_type())));
             }
-            String::from_utf8(bytes).map_err(|_| "the case on stdin is not UTF-8 text".to_owned())?
+            let file = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            read_case(file, &p.display().to_string())?
         }
+        _ => read_case(std::io::stdin(), "stdin")?,
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
     let reply = match lost_error(a, &entry, &text)? {
@@ -340,22 +361,47 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
 }
 
+/// The case `from` (`what`: stdin or its file) holds: UTF-8 text of at most [`MAX_CASE_BYTES`].
+fn read_case(from: impl std::io::Read, what: &str) -> Result<String, String> {
+    let mut bytes = Vec::new();
+    from.take(MAX_CASE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{what}: {e}"))?;
+    if bytes.len() > MAX_CASE_BYTES {
+        return Err(format!("the case on {what} is longer than {MAX_CASE_BYTES} bytes: not a case of `hev sweep --plan`"));
+    }
+    String::from_utf8(bytes).map_err(|_| format!("the case on {what} is not UTF-8 text"))
+}
+
 /// Ends this process (a worker serving cases) once the process that started it has died (a
 /// Dask worker or a sweep killed: nothing else would end a case whose FMU hangs), checked each
-/// second by a thread. (Not PR_SET_PDEATHSIG: it fires when the parent's *thread* that started
-/// the worker ends, which a Dask worker's thread pool may do while another thread's case runs.)
-fn end_with_parent() -> Result<(), String> {
+/// second by a thread; with `parent_fd` (`--parent-fd`) also once that pipe's write end has
+/// closed, which the sender's death does however many processes stand between the two. (Not
+/// PR_SET_PDEATHSIG: it fires when the parent's *thread* that started the worker ends, which a
+/// Dask worker's thread pool may do while another thread's case runs.)
+fn end_with_parent(parent_fd: Option<i32>) -> Result<(), String> {
+    if let Some(fd) = parent_fd {
+        // SAFETY: fstat(2) on a descriptor number into a zeroed struct this function owns.
+        let mut st: libc::stat = unsafe { std::mem::zeroed() };
+        if fd < 0 || unsafe { libc::fstat(fd, &mut st) } != 0 || st.st_mode & libc::S_IFMT != libc::S_IFIFO {
+            return Err(format!("--parent-fd {fd}: not an open pipe of this process (the read end of one whose write end the process sending the cases holds)"));
+        }
+    }
     // SAFETY: getppid(2) cannot fail and touches no memory.
     let parent = unsafe { libc::getppid() };
     std::thread::Builder::new()
         .name("parent-watch".into())
         .spawn(move || {
             loop {
-                std::thread::sleep(std::time::Duration::from_secs(1));
+                let ended = match parent_fd {
+                    Some(fd) => pipe_closed(fd, 1000),
+                    None => {
+                        std::thread::sleep(std::time::Duration::from_secs(1));
+                        false
+                    }
+                };
                 // SAFETY: as above; _exit(2) ends the process without running anything of it
                 // (the case in flight has no row to give: its client is gone).
                 unsafe {
-                    if libc::getppid() != parent {
+                    if ended || libc::getppid() != parent {
                         libc::_exit(1);
                     }
                 }
@@ -363,6 +409,24 @@ fn end_with_parent() -> Result<(), String> {
         })
         .map(drop)
         .map_err(|e| format!("a thread watching the worker's parent: {e}"))
+}
+
+/// Whether the write end of the pipe `fd` reads from has closed, waiting at most `ms` for it
+/// (bytes written into it, which its holder does not, are read and dropped).
+fn pipe_closed(fd: i32, ms: i32) -> bool {
+    let mut p = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+    // SAFETY: poll on one pollfd this function owns.
+    let r = unsafe { libc::poll(&mut p, 1, ms) };
+    if r <= 0 {
+        // (EINTR: looked at again at the next turn)
+        return false;
+    }
+    if p.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 {
+        return true;
+    }
+    let mut buf = [0u8; 64];
+    // SAFETY: read(2) into a buffer this function owns, at most its length.
+    unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) == 0 }
 }
 
 fn row_json(run_id: &str, row: &Row) -> serde_json::Value {
@@ -503,10 +567,12 @@ pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &m
     Ok(())
 }
 
-/// The planned cases of a spec (for tests and tools).
-pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
+/// The plan of a spec and each of its cases resolved (for tests and tools).
+pub fn planned(spec_path: &Path, fmu_dir: &Path) -> Result<(spec::Spec, Plan, Vec<Planned>), String> {
     let spec = spec::read(spec_path, spec::MAX_CASES)?;
-    let mut mds = Descriptions::new(fmu_dir);
-    let planned = plan(&spec, &mut mds, &mut HashMap::new())?;
-    Ok((spec, planned))
+    let mut r = Resolver::new(&spec, fmu_dir);
+    let plan = plan(&mut r)?;
+    let all = (0..plan.len()).map(|i| r.planned(i)).collect::<Result<Vec<_>, _>>()?;
+    drop(r);
+    Ok((spec, plan, all))
 }

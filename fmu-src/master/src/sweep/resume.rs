@@ -6,7 +6,7 @@
 //! The one thing handled rather than refused is a last line an interrupted write cut short (no
 //! line end, and not a whole row): it is left out and its run runs again, and the notes say so.
 
-use super::Planned;
+use super::Plan;
 use super::run::{Cell, Row, SUMMARY_COLUMNS, header};
 use std::collections::HashMap;
 use std::path::Path;
@@ -23,12 +23,12 @@ pub struct Resume {
     pub notes: Vec<String>,
 }
 
-/// Reads `path` (an existing sweep.csv, or none) for the runs `planned` of the spec at
+/// Reads `path` (an existing sweep.csv, or none) for the runs `plan` of the spec at
 /// `spec_path`, whose parameter columns are `keys`. Rows of runs that are not planned (another
 /// spec's, this spec's before a change, runs on other FMUs) are refused unless `drop_other`.
-pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
+pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
     let shown = path.display().to_string();
-    let bytes = match std::fs::read(path) {
+    let bytes = match read_bounded(path, plan.len()) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Resume::default()),
         Err(e) => return Err(format!("{shown}: {e}")),
@@ -52,8 +52,9 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
         return Ok(resume);
     }
     let other_spec = head != expected && check_header(&shown, &head, &expected)?;
-    let by_id: HashMap<&str, Vec<&Planned>> = planned.iter().fold(HashMap::new(), |mut m, p| {
-        m.entry(p.run_id.as_str()).or_default().push(p);
+    // each run's cases (a run may be several cases: values equal to the defaults)
+    let by_id: HashMap<&str, Vec<usize>> = (0..plan.len()).fold(HashMap::new(), |mut m, i| {
+        m.entry(plan.run_id(i)).or_default().push(i);
         m
     });
     let mut first_line: HashMap<String, u64> = HashMap::new();
@@ -106,16 +107,15 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
             foreign = (foreign.0 + 1, if foreign.0 == 0 { line } else { foreign.1 });
         }
         // the row's key cells are its case's (hev writes the first case's for each)
-        let fits = |p: &&&Planned| p.case.cells.iter().all(|(k, v)| row.get(k).is_none_or(|c| c == v));
-        let Some(case) = cases.iter().find(fits) else {
-            let p = cases[0];
-            let (k, v) = p.case.cells.iter().find(|(k, v)| row.get(k).is_some_and(|c| c != v)).cloned().unwrap_or_default();
+        let fits = |i: &&usize| plan.cells(**i).all(|(k, v)| row.get(k).is_none_or(|c| c == v));
+        let Some(&case) = cases.iter().find(fits) else {
+            let (k, v) = plan.cells(cases[0]).find(|(k, v)| row.get(*k).is_some_and(|c| c != v)).unwrap_or_default();
             let c = head.iter().position(|h| *h == k).map_or(0, |c| c + 1);
             return Err(format!("{shown}:{line}: column {c} ({k}) is not the value of its run's case, {v}: the row's figures would be taken for another case; mend or delete the row (a deleted row runs again)"));
         };
         let mut row = row;
-        for (k, v) in &case.case.cells {
-            row.insert(k.clone(), v.clone());
+        for (k, v) in plan.cells(case) {
+            row.insert(k.to_owned(), v.to_owned());
         }
         resume.rows.insert(id, row);
     }
@@ -140,6 +140,32 @@ pub fn read(path: &Path, keys: &[String], planned: &[Planned], spec_path: &Path,
         resume.notes.push(format!("{shown}: dropped {} (--drop-other-rows)", parts.join(", and the cells of ")));
     }
     Ok(resume)
+}
+
+/// The most bytes a sweep.csv of `cases` cases is read to: hev writes some 600 bytes a row
+/// (a long error message some more), so this much a case and a margin for hand-edited ones.
+const MAX_BYTES_A_CASE: u64 = 16 << 10;
+
+/// The bytes of sweep.csv at `path`, a regular file (a FIFO or a device there, a link planted to
+/// /dev/zero, would block or never end: refused before it is opened) of at most
+/// [`MAX_BYTES_A_CASE`] a case of the sweep and 64 MB.
+fn read_bounded(path: &Path, cases: usize) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let max = hev_physics::csvfile::MAX_TABLE_BYTES.saturating_add(MAX_BYTES_A_CASE.saturating_mul(cases as u64));
+    let (file, len) = hev_physics::csvfile::open_regular(path).map_err(|e| match std::fs::metadata(path) {
+        Err(m) if m.kind() == std::io::ErrorKind::NotFound => m,
+        _ => std::io::Error::other(format!("{e}: hev keeps sweep.csv as a regular file of its own; move it away")),
+    })?;
+    let too_big = |n: u64| std::io::Error::other(format!("{n} bytes, more than a sweep.csv of {cases} cases can hold ({max} bytes): not a sweep.csv hev wrote; move it away"));
+    if len > max {
+        return Err(too_big(len));
+    }
+    let mut bytes = Vec::new();
+    file.take(max + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
 /// A header other than `expected`: Ok(true) when it is a sweep.csv of another spec (the

@@ -32,7 +32,7 @@
 //! ranges = { "controller.v_em_limit" = [2.8, 19.4], "battery.n_modules" = [30, 46] }
 //!
 //! [plots]
-//! pareto = "speed_error_rms_kmh"   # the second objective of the Pareto front (a sweep.csv column)
+//! pareto = "speed_error_rms_kmh"   # the Pareto front's second objective (a sweep.csv column of numbers)
 //! ```
 //!
 //! A table's rows or the sample's points are each combined with the whole grid. Keys are
@@ -162,12 +162,74 @@ pub struct Fixed {
     pub max_steps: u64,
 }
 
-/// The spec, expanded: every case, in order.
+/// The cases of a spec, made one at a time from the base, the table's rows (or the sample's
+/// points) and the grid's axes, never all held: a million cases would take gigabytes.
+#[derive(Debug, Clone)]
+pub struct Cases {
+    base: Case,
+    /// The table's rows or the sample's points (one empty row without either).
+    rows: Vec<Vec<(String, Scalar, Origin)>>,
+    /// The grid's axes, the first varying slowest.
+    grid: Vec<(String, Vec<(Scalar, Origin)>)>,
+    /// Cases per row: the grid's size (at most the case limit, checked before).
+    per_row: usize,
+}
+
+impl Cases {
+    /// How many cases there are.
+    pub fn len(&self) -> usize {
+        self.rows.len() * self.per_row
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Case `i`: row `i / per_row` combined with the grid's point `i % per_row` (the base's
+    /// values, then the row's, then the grid's, each replacing a value of the same key).
+    pub fn get(&self, i: usize) -> Option<Case> {
+        let row = self.rows.get(i / self.per_row.max(1))?;
+        let mut c = self.base.clone();
+        for (k, v, o) in row {
+            c.values.insert(k.clone(), (v.clone(), o.clone()));
+        }
+        let mut rest = i % self.per_row.max(1);
+        let mut stride = self.per_row;
+        for (k, values) in &self.grid {
+            stride /= values.len().max(1);
+            let (v, o) = values.get(rest / stride.max(1))?;
+            rest %= stride.max(1);
+            c.values.insert(k.clone(), (v.clone(), o.clone()));
+        }
+        Some(c)
+    }
+
+    /// Every case, in order.
+    pub fn iter(&self) -> impl Iterator<Item = Case> + '_ {
+        (0..self.len()).filter_map(|i| self.get(i))
+    }
+
+    /// Every key a case has, in the order they first appear (case by case, as [`Cases::get`]
+    /// orders each case's keys): the same for every case of one row, so one case a row.
+    fn keys(&self) -> Vec<String> {
+        let mut keys: Vec<String> = Vec::new();
+        for r in 0..self.rows.len() {
+            for k in self.get(r * self.per_row).iter().flat_map(|c| c.values.keys()) {
+                if !keys.contains(k) {
+                    keys.push(k.clone());
+                }
+            }
+        }
+        keys
+    }
+}
+
+/// The spec, checked for its size: its cases made on demand.
 #[derive(Debug, Clone)]
 pub struct Spec {
     pub path: PathBuf,
     pub fixed: Fixed,
-    pub cases: Vec<Case>,
+    pub cases: Cases,
     /// The grid's axes (keys), the table's columns or the sample's ranges: what the plots put
     /// on their x axes.
     pub axes: Vec<String>,
@@ -223,7 +285,7 @@ struct RawSample {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlots {
-    pareto: Option<String>,
+    pareto: Option<Spanned<String>>,
 }
 
 /// The 1-based line of byte `offset` in `text`.
@@ -301,7 +363,22 @@ pub fn unit_sample(method_lhs: bool, n: usize, dims: usize, seed: u64) -> Vec<Ve
 /// checks the values against the vehicles and their FMUs).
 /// A spec of more than `max_cases` cases is refused before it is expanded.
 pub fn read(path: &Path, max_cases: u64) -> Result<Spec, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    use std::io::Read as _;
+    use std::os::unix::fs::FileTypeExt as _;
+    let shown = path.display();
+    // a regular file, or a pipe (`hev sweep <(make-spec)`): a device (/dev/zero) or a folder
+    // is refused before it is opened, and what is read is bounded
+    let meta = std::fs::metadata(path).map_err(|e| format!("{shown}: {e}"))?;
+    if !(meta.is_file() || meta.file_type().is_fifo()) {
+        return Err(format!("{shown}: not a sweep spec: {} (give the spec's TOML file)", hev_physics::csvfile::kind_of(meta.file_type())));
+    }
+    let mut bytes = Vec::new();
+    let max = hev_physics::csvfile::MAX_TABLE_BYTES;
+    std::fs::File::open(path).and_then(|f| f.take(max + 1).read_to_end(&mut bytes)).map_err(|e| format!("{shown}: {e}"))?;
+    if bytes.len() as u64 > max {
+        return Err(format!("{shown}: more than {max} bytes, more than a sweep spec holds (a long list of cases goes in a [table] file)"));
+    }
+    let text = hev_physics::csvfile::text_of(bytes, &shown.to_string())?;
     parse(&text, path, max_cases)
 }
 
@@ -408,6 +485,10 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
             Err(e) => errors.at(&at(t.file.span()), format!("cannot read the table {csv_name}: {e}")),
             Ok(mut r) => {
                 let header: Vec<String> = r.headers().map(|h| h.iter().map(str::to_owned).collect()).unwrap_or_default();
+                // (a key twice: one of its values would be dropped without a word)
+                if let Some((i, k)) = header.iter().enumerate().find(|(i, k)| header[..*i].contains(k)) {
+                    errors.at(&Origin { file: csv_name.clone(), line: 1 }, format!("column {} of the header, {k}, is column {} again: a case has one value of a key", i + 1, header.iter().position(|h| h == k).map_or(0, |p| p + 1)));
+                }
                 axes.extend(header.iter().cloned());
                 rows.clear();
                 let max_rows = u128::from(max_cases) / grid_cases;
@@ -500,40 +581,33 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         let sizes: Vec<String> = grid.iter().map(|(_, v)| v.len().to_string()).collect();
         errors.at(&grid_origin, too_many(&format!("the grid's {} = {grid_cases} cases", sizes.join(" × ")), max_cases));
     }
+    // the Pareto front's objective: a column of sweep.csv that holds numbers (a parameter's, or
+    // a figure of the summary), checked now rather than found missing when the plots are drawn
+    let pareto = raw.plots.and_then(|p| p.pareto).map(|p| {
+        let name = p.get_ref();
+        let figure = super::run::SUMMARY_COLUMNS.iter().find(|(c, _)| c == name).map(|(_, kind)| *kind);
+        let is_key = name.contains('.') && (base.values.contains_key(name) || grid.iter().any(|(k, _)| k == name) || rows.iter().flatten().any(|(k, _, _)| k == name));
+        use super::run::Cell;
+        if !(is_key || matches!(figure, Some(Cell::Number | Cell::OptionalNumber | Cell::WallTime))) {
+            let numbers: Vec<&str> = super::run::SUMMARY_COLUMNS.iter().filter(|(_, k)| matches!(k, Cell::Number | Cell::OptionalNumber)).map(|(c, _)| *c).collect();
+            errors.at(&at(p.span()), format!("pareto = \"{name}\" is not a column of sweep.csv that holds numbers: a parameter of the spec's cases, or one of {}", numbers.join(", ")));
+        }
+        name.clone()
+    });
     errors.into_result()?;
     let uses_preset = base.values.contains_key(PRESET) || grid.iter().any(|(k, _)| k == PRESET) || rows.iter().flatten().any(|(k, _, _)| k == PRESET);
     if let (Some(at), false) = (machines_at, uses_preset) {
         base.values.shift_insert(at, "machines".into(), (Scalar::Text("sized".into()), Origin { file: file.clone(), line: 1 }));
     }
-    let mut cases = Vec::new();
-    for row in &rows {
-        let mut start = base.clone();
-        for (k, v, o) in row {
-            start.values.insert(k.clone(), (v.clone(), o.clone()));
-        }
-        let mut partial = vec![start];
-        for (k, values) in &grid {
-            partial = partial
-                .into_iter()
-                .flat_map(|c| {
-                    values.iter().map(move |(v, o)| {
-                        let mut c = c.clone();
-                        c.values.insert(k.clone(), (v.clone(), o.clone()));
-                        c
-                    })
-                })
-                .collect();
-        }
-        cases.extend(partial);
-    }
+    // (the grid's size is at most the case limit here, which fits a usize)
+    let per_row = usize::try_from(grid_cases).map_err(|_| too_many(&format!("the grid's {grid_cases} cases"), max_cases))?;
+    let cases = Cases { base, rows, grid, per_row };
     // the settings first (strategy even where only the vehicle's default gives it), then the
     // parameters in the order they appear
     let mut keys: Vec<String> = SETTINGS.iter().map(|s| s.to_string()).collect();
-    for c in &cases {
-        for k in c.values.keys() {
-            if !keys.contains(k) {
-                keys.push(k.clone());
-            }
+    for k in cases.keys() {
+        if !keys.contains(&k) {
+            keys.push(k);
         }
     }
     let fixed = Fixed {
@@ -542,7 +616,7 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         allow_trace_miss: b.allow_trace_miss.unwrap_or(false),
         flexible_shaft: b.flexible_shaft.unwrap_or(false),
         results: b.results.unwrap_or(false),
-        pareto: raw.plots.and_then(|p| p.pareto).unwrap_or_else(|| "speed_error_rms_kmh".into()),
+        pareto: pareto.unwrap_or_else(|| "speed_error_rms_kmh".into()),
         max_steps: crate::check::MAX_STEPS,
     };
     Ok(Spec { path: path.to_path_buf(), fixed, cases, axes, keys })
