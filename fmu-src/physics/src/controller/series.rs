@@ -87,16 +87,20 @@ impl Controller {
     /// The battery currents the traction EM may draw and give [A] (discharge, charge): with
     /// `u_batt` connected, the DC-bus limit (thesis 3.4: the EM must not draw more than flows
     /// in): what the battery may give plus what the generator delivers (the generator's start
-    /// reserved), and what the battery may take less what the generator charges, each less a
-    /// margin, so that the battery's net current never reaches its limits. Without `u_batt`,
-    /// the battery's available currents.
+    /// reserved), less a margin; and what the battery may take, less the margin: regenerative
+    /// braking has priority over the genset's charging (the generator takes what the EM's
+    /// braking leaves, `series_commands`): braking energy not taken is lost for good, while
+    /// the genset's charge can be made later, its fuel spent only when it is. With the
+    /// generator first, NEDC from SOC 0.6, its genset on through the braking, friction-braked
+    /// 0.63 MJ, from 0.45 0.30 MJ (measured 2026-12-24, 1 ms). Without `u_batt`, the battery's
+    /// available currents.
     pub(super) fn series_battery_budget(&self, m: &Measurements) -> (f64, f64) {
         if m.u_batt.is_nan() || m.u_batt <= U_BATT_CONNECTED {
             return (m.i_discharge_available.max(0.0), m.i_charge_available.max(0.0));
         }
         let i_gen = if self.series_cranking(m) { m.i_gen.max(self.p.i_crank) } else { m.i_gen };
         let i_dis = (self.series_battery_share(m) - i_gen - SERIES_CURRENT_MARGIN).max(0.0);
-        let i_chg = (m.i_charge_available + m.i_gen - SERIES_CURRENT_MARGIN).max(0.0);
+        let i_chg = (m.i_charge_available - SERIES_CURRENT_MARGIN).max(0.0);
         (i_dis, i_chg)
     }
 
@@ -154,13 +158,21 @@ impl Controller {
                 c.s_gen = c.s_gen.min(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, budget));
             } else if m.u_batt > U_BATT_CONNECTED {
                 // The DC-bus limit of the generator: it charges at most what the battery may
-                // take plus what the traction EM draws (its duty times the current it aims at),
-                // less the margin; the engine's excess then drives the genset into its
-                // overspeed cut instead of the pack past its charge limit.
+                // take plus what the traction EM draws (its duty times the current it aims at,
+                // negative when it regenerates: its braking comes first), less the margin; the
+                // engine's excess then drives the genset into its overspeed cut instead of the
+                // pack past its charge limit.
                 let e_gen = self.p.k_gen * fw * w_gen;
-                let i_em_batt = (c.s_em * em.current).max(0.0);
+                let i_em_batt = c.s_em * em.current;
                 let charge = (m.i_charge_available + i_em_batt - SERIES_CURRENT_MARGIN).max(0.0);
                 c.s_gen = c.s_gen.max(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, -charge));
+                // While the driver brakes and the EM's braking leaves the generator less than
+                // it charges, the engine idles (idle air, the Engine's leakage area) rather
+                // than run at its point into the overspeed cut: its fuel would be spent for
+                // nothing the pack can take.
+                if brake > 0.0 && -m.i_gen > charge {
+                    c.s_ice = 0.0;
+                }
             }
             c.omega_ice_request = omega_set;
         }
