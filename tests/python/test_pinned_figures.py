@@ -21,8 +21,12 @@ PINNED = {
     # the driver releases the brake when the cycle moves off and brakes with the cycle's
     # deceleration; the genset boosts while the battery's share is faded (2026-12-24): the SOC
     # is 0.006 lower by 720 s, so the genset starts at SOC_on at 740 s instead of 820 s and the
-    # run ends at SOC 0.58 (SOC-corrected 0.490 -> 0.497 l/10 km); the other cars moved < 0.1 %
-    ("series", "series"): (0.48383, 0.58005),
+    # run ends at SOC 0.58 (SOC-corrected 0.490 -> 0.497 l/10 km); the other cars moved < 0.1 %.
+    # Regenerative braking before the genset's charging at the pack's charge limit (2026-12-24,
+    # measured against the build before): the genset on through the EUDC's braking no longer
+    # makes the EM friction-brake (0.63 -> 0.18 MJ), 0.48383 -> 0.45066 l/10 km, SOC 0.58005 ->
+    # 0.58375 (SOC-corrected 0.497 -> 0.461)
+    ("series", "series"): (0.45066, 0.58375),
     ("conventional", "conventional"): (0.81751, None),
 }
 
