@@ -21,12 +21,12 @@ Why NEDC's SPREAD is 6 % and not 1 %: its three runs follow different control tr
 only different SOC. The run from 0.6 has its genset on at its operating point through the whole
 EUDC (737 s to the end); the runs from 0.45 and 0.75 (genset off there, hysteresis 0.4 / 0.8)
 drive the EUDC's accelerations on the battery until its discharge limit, when the genset starts
-at its boost point (80 s and 67 s, at 0.117 l/MJ of electrical output against the point's
-0.108). The fuel beyond the point's price (boosts, starts, idling while braking) is 25 / 13 /
-24 ml, 0.023 / 0.012 / 0.022 l/10 km: the spread itself. No correction of the SOC difference
+at its boost point (79 s and 59 s, at 0.115 to 0.118 l/MJ of electrical output against the
+point's 0.108). The fuel beyond the point's price (boosts, starts, idling while braking) is
+25 / 13 / 24 ml, 0.023 / 0.012 / 0.022 l/10 km: the spread itself. No correction of the SOC difference
 alone removes it; with the battery's losses in the price (the surplus stored through the charge
 resistance, the deficit's discharge losses) it spreads 6.4 %, the charge-sustaining literal
-recharge 7.2 %. The WLTC3b runs, whose genset trajectories agree, meet 1 %.
+recharge 7.2 %. The WLTC3b runs, whose genset trajectories agree, meet 1 % (0.28 %).
 """
 import csv
 from concurrent.futures import ThreadPoolExecutor

@@ -8,11 +8,7 @@
 //! consumption: that values a unit of SOC at the run's average fuel per metre, which moves with
 //! the SOC the run ended at (the run that charged has spent fuel on the battery too), and it has
 //! no meaning for a deficit. Measured on NEDC from SOC_init 0.45 / 0.6 / 0.75 it gave 0.477 /
-//! 0.505 / 0.587 l/10 km; this correction gives 0.497 / 0.490 / 0.506 (SAE J1711's regression
-//! over the three: 0.496). What remains is the runs' own difference, not the correction's: the
-//! run from 0.6 charges through the EUDC's final braking, where the generator's current takes the
-//! pack's charge limit and the traction EM friction-brakes 0.59 MJ (0.30 MJ from 0.45), and the
-//! run from 0.75 needs its genset's boost point on the EUDC's acceleration.
+//! 0.505 / 0.587 l/10 km, a 20.9 % spread.
 //!
 //! Why not the literal rule, the run continued (the cycle repeated) until the SOC is back at its
 //! start: it costs up to three more cycles per run and spreads as much (NEDC 0.485 / 0.492 /
@@ -20,14 +16,26 @@
 //! the cycle. This correction, over NEDC repeated four times, gives 0.493 / 0.495 / 0.500: the
 //! start's own difference fades with the length of the run.
 //!
-//! No correction of the SOC difference alone gives the three starts one figure within 1 % on
-//! NEDC (measured 2026-12-24, 1 ms, the sized machines): this one spreads 3.2 % (1.9 % with the
-//! driver that releases the brake when the cycle moves off, 0.497 / 0.497 / 0.506; WLTC3b 4.5 %:
-//! 0.623 / 0.611 / 0.595); the best multiple of it, 0.97 times, 2.45 % (WLTC3b: 1.30 times,
-//! 0.19 %); the marginal fuel per SOC measured between the runs (SAE J1711's line, whose residuals
-//! those are) 2.47 % (WLTC3b 0.23 %). The runs differ by more than their SOC: NEDC's friction
-//! braking 0.30 / 0.59 / 0.52 MJ and its engine-on time 412 / 369 / 152 s from 0.45 / 0.6 / 0.75
-//! (the energy account, [`crate::account`]).
+//! What it gives (2026-12-24, 1 ms, the sized machines, from 0.45 / 0.6 / 0.75), since the series
+//! Controller lets the traction EM's regenerative braking come before the genset's charging at
+//! the pack's charge limit (before it, the run whose genset happened to be on through a braking
+//! friction-braked what the EM could have recovered: NEDC 0.30 / 0.63 / 0.52 MJ, now 0.18 / 0.18
+//! / 0.19): WLTC3b 0.585 / 0.584 / 0.583 l/10 km, spread 0.28 % (4.5 % before; SAE J1711's
+//! regression over the three 0.585); US06 0.837 / 0.843 / 0.868, 3.7 % (2.7 %; J1711 0.835);
+//! NEDC 0.487 / 0.461 / 0.480, 5.5 % (1.9 %; J1711 0.476).
+//!
+//! NEDC's spread is not the correction's but its runs': they follow different genset
+//! trajectories (the hysteresis SOC_on 0.4 / SOC_off 0.8). From 0.6 the genset runs at its
+//! operating point through the whole EUDC; from 0.45 and 0.75 it is off there, the traction EM
+//! reaches the battery's discharge limit on the EUDC's accelerations and the genset starts at
+//! its boost point (79 s and 59 s, 0.115 to 0.118 l/MJ of electrical output against the
+//! point's 0.108). The fuel beyond the point's price (boosts, the starts before hard
+//! accelerations, idling while braking) is 25 / 13 / 24 ml, 0.023 / 0.012 / 0.022 l/10 km: the
+//! spread itself (the energy account, [`crate::account`]). No price of the SOC difference alone removes it: with the
+//! battery's losses in it (a surplus stored through the charge resistance, a deficit's
+//! discharge losses, both measured in the run) NEDC spreads 6.4 % and WLTC3b 2.8 %; the literal
+//! recharge at the point through the charge losses (a deficit and a surplus alike) 7.2 % and
+//! 0.8 %. The price at the point alone spreads least on both.
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
