@@ -24,9 +24,10 @@ PINNED = {
     # run ends at SOC 0.58 (SOC-corrected 0.490 -> 0.497 l/10 km); the other cars moved < 0.1 %.
     # Regenerative braking before the genset's charging at the pack's charge limit (2026-12-24,
     # measured against the build before): the genset on through the EUDC's braking no longer
-    # makes the EM friction-brake (0.63 -> 0.18 MJ), 0.48383 -> 0.45066 l/10 km, SOC 0.58005 ->
-    # 0.58375 (SOC-corrected 0.497 -> 0.461)
-    ("series", "series"): (0.45066, 0.58375),
+    # makes the EM friction-brake (0.63 -> 0.18 MJ), its engine's accelerator cut above the set
+    # speed meanwhile instead of the overspeed cut: 0.48383 -> 0.44842 l/10 km, SOC 0.58005 ->
+    # 0.58365 (SOC-corrected 0.497 -> 0.459)
+    ("series", "series"): (0.44842, 0.58365),
     ("conventional", "conventional"): (0.81751, None),
 }
 

@@ -43,8 +43,10 @@ def rows(path):
 # used to lock at the old one and then change ratio; at the 10 ms step here: sized excluding
 # 0.90225 -> 0.88619, mixed 0.8232 -> 0.80368; measured against the build before that change).
 # The sized series car's US06 row since its regenerative braking comes before the genset's
-# charging at the pack's charge limit (2026-12-24, against the build before: fuel 0.9447 ->
-# 0.91683, SOC 0.5903 -> 0.58991, balanced 0.88811 -> 0.94088; every other row within 0.1 %).
+# charging at the pack's charge limit, the engine's accelerator cut above its set speed
+# meanwhile (2026-12-24, against the build before: fuel 0.9447 -> 0.88152, SOC 0.5903 ->
+# 0.58739, balanced 0.88811 -> 1.0052, three 40 s runs extrapolated; every other row within
+# 0.1 %).
 CHAPTER3_PINNED = {
     ("conventional", "conventional", "", "NEDC"): (2.743, None, None),
     ("conventional", "conventional", "", "US06"): (1.2188, None, None),
@@ -60,7 +62,7 @@ CHAPTER3_PINNED = {
     ("parallel", "mixed", "thesis", "NEDC"): (0.56999, 0.59708, 0.57002),
     ("parallel", "mixed", "thesis", "US06"): (0.97146, 0.59761, 1.0261),
     ("series", "series", "sized", "NEDC"): (0.0, 0.59784, 0.0),
-    ("series", "series", "sized", "US06"): (0.91683, 0.58991, 0.94088),
+    ("series", "series", "sized", "US06"): (0.88152, 0.58739, 1.0052),
     ("series", "series", "thesis", "NEDC"): (3.3851, 0.59998, 3.3922),
     ("series", "series", "thesis", "US06"): (2.3439, 0.60159, 2.0684),
 }

@@ -103,7 +103,8 @@ def test_series_vehicle_feeds_the_em_from_battery_and_genset_within_the_battery_
     80 A discharge limit when the genset charges, yet the battery's BMS never clamps its net
     current (limit_active stays false, and its current is exactly the EM's plus the
     generator's: no energy goes missing); the genset runs at its point on the engine's optimal
-    line (12 kW at 1260 rpm); the car follows the demand (1 km/h RMS, 3.6 km/h at most)."""
+    line (12 kW at 1260 rpm), below it while the car brakes (the EM's regeneration first); the
+    car follows the demand (1 km/h RMS, 3.6 km/h at most)."""
     hev("simulate", "--vehicle", "series", "--cycle", "NEDC", "--stop", 300, "--no-plots",
         "--set", "battery.SOC_init=0.41", "--fmu-dir", FMU_DIR, "--out", tmp_path)
     r = read_csv(tmp_path / "results.csv")
@@ -118,7 +119,11 @@ def test_series_vehicle_feeds_the_em_from_battery_and_genset_within_the_battery_
     assert r["engine.running"][running].all()
     omega_line = 1260 * np.pi / 30
     assert np.all(np.abs(r["driveline.omega_gen"][running] / omega_line - 1) < 0.1)
-    assert np.mean(r["engine.P_ice"][running]) == pytest.approx(12e3, rel=0.02)
+    # at its point while the car drives or stands; lowered while it brakes, where the traction
+    # EM's regeneration has the pack's charge current first (before: 12.0 kW braking too)
+    braking = r["controller.mode"] == 4
+    assert np.mean(r["engine.P_ice"][running & ~braking]) == pytest.approx(12e3, rel=0.02)
+    assert np.mean(r["engine.P_ice"][running & braking]) < 0.95 * 12e3
     with open(tmp_path / "summary.csv") as f:
         summary = next(csv.DictReader(f))
     assert float(summary["speed_error_rms_kmh"]) < 1.0

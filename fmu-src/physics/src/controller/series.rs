@@ -165,14 +165,19 @@ impl Controller {
                 let e_gen = self.p.k_gen * fw * w_gen;
                 let i_em_batt = c.s_em * em.current;
                 let charge = (m.i_charge_available + i_em_batt - SERIES_CURRENT_MARGIN).max(0.0);
-                c.s_gen = c.s_gen.max(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, -charge));
-                // While the driver brakes and the EM's braking leaves the generator less than
-                // it charges, the engine idles (idle air, the Engine's leakage area) rather
-                // than run at its point into the overspeed cut: its fuel would be spent for
-                // nothing the pack can take.
-                if brake > 0.0 && -m.i_gen > charge {
+                let at_limit = em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, -charge);
+                // While the driver brakes and that limit holds the generator (the EM's braking
+                // has the pack's charge current first), the engine's accelerator is cut above
+                // the set speed: the genset's power is lowered to what the DC bus takes, at the
+                // set speed, instead of the engine's excess driving it to the overspeed cut (1.2
+                // times the set speed, where it ran at 13 kW, its fuel spent for nothing the pack
+                // took). Not while driving: cut there too (the boost point giving more than the
+                // EM and the pack take), the genset lagged at the next demand and US06's speed
+                // error rose from 10.4 to 12.2 km/h.
+                if brake > 0.0 && at_limit >= c.s_gen && m.omega_gen > omega_set {
                     c.s_ice = 0.0;
                 }
+                c.s_gen = c.s_gen.max(at_limit);
             }
             c.omega_ice_request = omega_set;
         }

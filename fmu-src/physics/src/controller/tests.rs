@@ -621,19 +621,23 @@ fn series_em_draws_at_most_the_battery_limit_plus_the_generator_current() {
     // Braking hard while the genset charges with 45 A of the 50 A the battery takes: the
     // braking comes first, the EM regenerates the battery's 50 A less the margin, the friction
     // brake takes only the rest; the generator may then charge nothing more (its duty at least
-    // the one of zero battery current) and the engine idles.
-    let mut c = Controller::new(ControllerParameters { soc_on: 0.6, ..p.clone() }, Strategy::Series, flat(20.0)).unwrap();
-    let m = Measurements { omega_gen: c.series_point.0, ..at(-45.0) };
-    c.initialize(0.0, &m);
-    let o = *c.step(0.0, 0.01, &m);
-    let brake = -o.driver_signal;
-    let (torque, i) = em_steady(&p, o.s_em, &m);
-    assert!((i + (50.0 - SERIES_CURRENT_MARGIN)).abs() < 1e-9, "{i}");
-    assert!((o.s_brake - (brake + torque / p.em.t_max)).abs() < 1e-9, "{} {brake} {torque}", o.s_brake);
-    assert!(o.genset_on && o.s_ice == 0.0, "{o:?}");
-    let w = c.series_point.0;
-    let e_gen = p.k_gen * w * if w > p.omega_base_gen { p.omega_base_gen / w } else { 1.0 };
-    assert!(o.s_gen >= e_gen / u - 1e-9, "generator duty {} below its zero-current duty {}", o.s_gen, e_gen / u);
+    // the one of zero battery current), and the engine's accelerator is cut above its set speed
+    // (the genset's power lowered to what the DC bus takes), kept below it.
+    let pb = ControllerParameters { soc_on: 0.6, ..p.clone() };
+    let (w_set, s_point, _) = Controller::new(pb.clone(), Strategy::Series, flat(20.0)).unwrap().series_point;
+    for (w, s_ice) in [(1.01 * w_set, 0.0), (0.99 * w_set, s_point)] {
+        let mut c = Controller::new(pb.clone(), Strategy::Series, flat(20.0)).unwrap();
+        let m = Measurements { omega_gen: w, ..at(-45.0) };
+        c.initialize(0.0, &m);
+        let o = *c.step(0.0, 0.01, &m);
+        let brake = -o.driver_signal;
+        let (torque, i) = em_steady(&p, o.s_em, &m);
+        assert!((i + (50.0 - SERIES_CURRENT_MARGIN)).abs() < 1e-9, "{i}");
+        assert!((o.s_brake - (brake + torque / p.em.t_max)).abs() < 1e-9, "{} {brake} {torque}", o.s_brake);
+        assert!(o.genset_on && (o.s_ice - s_ice).abs() < 1e-12, "at {w} rad/s: {o:?}");
+        let e_gen = p.k_gen * w * if w > p.omega_base_gen { p.omega_base_gen / w } else { 1.0 };
+        assert!(o.s_gen >= e_gen / u - 1e-9, "generator duty {} below its zero-current duty {}", o.s_gen, e_gen / u);
+    }
     // An empty battery and no generator: no battery current at all.
     let m = Measurements { i_discharge_available: 0.0, ..at(0.0) };
     let mut c = Controller::new(p.clone(), Strategy::Series, flat(100.0)).unwrap();
