@@ -12,21 +12,22 @@ Measured (2026-12-24), before -> after the traction EM's regenerative braking to
 the genset's charging at the pack's 50 A charge limit:
 - NEDC friction-braked 0.30 / 0.63 / 0.52 -> 0.18 / 0.18 / 0.19 MJ (the genset on through a
   braking took the charge limit, the EM friction-braked what it could have recovered);
-- WLTC3b corrected 0.623 / 0.606 / 0.596 -> 0.585 / 0.584 / 0.583 l/10 km, spread 4.5 -> 0.28 %
-  (J1711 0.620 -> 0.585);
-- NEDC corrected 0.497 / 0.497 / 0.506 -> 0.487 / 0.461 / 0.480, spread 1.9 -> 5.5 % (J1711
-  0.498 -> 0.476).
+- WLTC3b corrected 0.623 / 0.606 / 0.596 -> 0.583 / 0.583 / 0.581 l/10 km, spread 4.5 -> 0.31 %
+  (J1711 0.620 -> 0.583);
+- NEDC corrected 0.497 / 0.497 / 0.506 -> 0.486 / 0.459 / 0.478, spread 1.9 -> 5.7 % (J1711
+  0.498 -> 0.475).
 
 Why NEDC's SPREAD is 6 % and not 1 %: its three runs follow different control trajectories, not
 only different SOC. The run from 0.6 has its genset on at its operating point through the whole
 EUDC (737 s to the end); the runs from 0.45 and 0.75 (genset off there, hysteresis 0.4 / 0.8)
 drive the EUDC's accelerations on the battery until its discharge limit, when the genset starts
 at its boost point (79 s and 59 s, at 0.115 to 0.118 l/MJ of electrical output against the
-point's 0.108). The fuel beyond the point's price (boosts, starts, idling while braking) is
-25 / 13 / 24 ml, 0.023 / 0.012 / 0.022 l/10 km: the spread itself. No correction of the SOC difference
-alone removes it; with the battery's losses in the price (the surplus stored through the charge
-resistance, the deficit's discharge losses) it spreads 6.4 %, the charge-sustaining literal
-recharge 7.2 %. The WLTC3b runs, whose genset trajectories agree, meet 1 % (0.28 %).
+point's 0.108). The fuel beyond the point's price (boosts, starts, the genset lowered while
+braking) is 20 / 10 / 20 ml, 0.018 / 0.009 / 0.018 l/10 km, the battery's losses 0.88 / 0.71 /
+0.80 MJ. No correction of the SOC difference alone removes that; with the battery's losses in
+the price (the surplus stored through the charge resistance, the deficit's discharge losses) it
+spreads 6.6 %, the literal recharge through the charge losses 7.3 %. The WLTC3b runs, whose
+genset trajectories agree, meet 1 % (0.31 %).
 """
 import csv
 from concurrent.futures import ThreadPoolExecutor

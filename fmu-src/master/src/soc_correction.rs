@@ -20,9 +20,9 @@
 //! Controller lets the traction EM's regenerative braking come before the genset's charging at
 //! the pack's charge limit (before it, the run whose genset happened to be on through a braking
 //! friction-braked what the EM could have recovered: NEDC 0.30 / 0.63 / 0.52 MJ, now 0.18 / 0.18
-//! / 0.19): WLTC3b 0.585 / 0.584 / 0.583 l/10 km, spread 0.28 % (4.5 % before; SAE J1711's
-//! regression over the three 0.585); US06 0.837 / 0.843 / 0.868, 3.7 % (2.7 %; J1711 0.835);
-//! NEDC 0.487 / 0.461 / 0.480, 5.5 % (1.9 %; J1711 0.476).
+//! / 0.19): WLTC3b 0.583 / 0.583 / 0.581 l/10 km, spread 0.31 % (4.5 % before; SAE J1711's
+//! regression over the three 0.583); US06 0.833 / 0.839 / 0.867, 4.0 % (2.7 %; J1711 0.831);
+//! NEDC 0.486 / 0.459 / 0.478, 5.7 % (1.9 %; J1711 0.475).
 //!
 //! NEDC's spread is not the correction's but its runs': they follow different genset
 //! trajectories (the hysteresis SOC_on 0.4 / SOC_off 0.8). From 0.6 the genset runs at its
@@ -30,12 +30,14 @@
 //! reaches the battery's discharge limit on the EUDC's accelerations and the genset starts at
 //! its boost point (79 s and 59 s, 0.115 to 0.118 l/MJ of electrical output against the
 //! point's 0.108). The fuel beyond the point's price (boosts, the starts before hard
-//! accelerations, idling while braking) is 25 / 13 / 24 ml, 0.023 / 0.012 / 0.022 l/10 km: the
-//! spread itself (the energy account, [`crate::account`]). No price of the SOC difference alone removes it: with the
-//! battery's losses in it (a surplus stored through the charge resistance, a deficit's
-//! discharge losses, both measured in the run) NEDC spreads 6.4 % and WLTC3b 2.8 %; the literal
-//! recharge at the point through the charge losses (a deficit and a surplus alike) 7.2 % and
-//! 0.8 %. The price at the point alone spreads least on both.
+//! accelerations, the genset lowered while braking) is 20 / 10 / 20 ml, 0.018 / 0.009 / 0.018
+//! l/10 km, and the battery's Joule losses 0.88 / 0.71 / 0.80 MJ (the run from 0.45 charges 320
+//! s at the genset's current): the energy account, [`crate::account`]. No price of the SOC
+//! difference alone removes that: with the battery's losses in it (a surplus stored through the
+//! charge resistance, a deficit's discharge losses, both measured in the run) NEDC spreads
+//! 6.6 % and WLTC3b 2.8 %; the literal recharge at the point through the charge losses (a
+//! deficit and a surplus alike) 7.3 % and 0.96 %. The price at the point alone spreads least on
+//! both.
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
