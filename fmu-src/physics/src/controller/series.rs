@@ -87,16 +87,20 @@ impl Controller {
     /// The battery currents the traction EM may draw and give [A] (discharge, charge): with
     /// `u_batt` connected, the DC-bus limit (thesis 3.4: the EM must not draw more than flows
     /// in): what the battery may give plus what the generator delivers (the generator's start
-    /// reserved), and what the battery may take less what the generator charges, each less a
-    /// margin, so that the battery's net current never reaches its limits. Without `u_batt`,
-    /// the battery's available currents.
+    /// reserved), less a margin; and what the battery may take, less the margin: regenerative
+    /// braking has priority over the genset's charging (the generator takes what the EM's
+    /// braking leaves, `series_commands`): braking energy not taken is lost for good, while
+    /// the genset's charge can be made later, its fuel spent only when it is. With the
+    /// generator first, NEDC from SOC 0.6, its genset on through the braking, friction-braked
+    /// 0.63 MJ, from 0.45 0.30 MJ (measured 2026-12-24, 1 ms). Without `u_batt`, the battery's
+    /// available currents.
     pub(super) fn series_battery_budget(&self, m: &Measurements) -> (f64, f64) {
         if m.u_batt.is_nan() || m.u_batt <= U_BATT_CONNECTED {
             return (m.i_discharge_available.max(0.0), m.i_charge_available.max(0.0));
         }
         let i_gen = if self.series_cranking(m) { m.i_gen.max(self.p.i_crank) } else { m.i_gen };
         let i_dis = (self.series_battery_share(m) - i_gen - SERIES_CURRENT_MARGIN).max(0.0);
-        let i_chg = (m.i_charge_available + m.i_gen - SERIES_CURRENT_MARGIN).max(0.0);
+        let i_chg = (m.i_charge_available - SERIES_CURRENT_MARGIN).max(0.0);
         (i_dis, i_chg)
     }
 
@@ -154,13 +158,26 @@ impl Controller {
                 c.s_gen = c.s_gen.min(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, budget));
             } else if m.u_batt > U_BATT_CONNECTED {
                 // The DC-bus limit of the generator: it charges at most what the battery may
-                // take plus what the traction EM draws (its duty times the current it aims at),
-                // less the margin; the engine's excess then drives the genset into its
-                // overspeed cut instead of the pack past its charge limit.
+                // take plus what the traction EM draws (its duty times the current it aims at,
+                // negative when it regenerates: its braking comes first), less the margin; the
+                // engine's excess then drives the genset into its overspeed cut instead of the
+                // pack past its charge limit.
                 let e_gen = self.p.k_gen * fw * w_gen;
-                let i_em_batt = (c.s_em * em.current).max(0.0);
+                let i_em_batt = c.s_em * em.current;
                 let charge = (m.i_charge_available + i_em_batt - SERIES_CURRENT_MARGIN).max(0.0);
-                c.s_gen = c.s_gen.max(em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, -charge));
+                let at_limit = em_duty_for_battery_current(e_gen, self.p.r_gen, m.u_batt, -charge);
+                // While the driver brakes and that limit holds the generator (the EM's braking
+                // has the pack's charge current first), the engine's accelerator is cut above
+                // the set speed: the genset's power is lowered to what the DC bus takes, at the
+                // set speed, instead of the engine's excess driving it to the overspeed cut (1.2
+                // times the set speed, where it ran at 13 kW, its fuel spent for nothing the pack
+                // took). Not while driving: cut there too (the boost point giving more than the
+                // EM and the pack take), the genset lagged at the next demand and US06's speed
+                // error rose from 10.4 to 12.2 km/h.
+                if brake > 0.0 && at_limit >= c.s_gen && m.omega_gen > omega_set {
+                    c.s_ice = 0.0;
+                }
+                c.s_gen = c.s_gen.max(at_limit);
             }
             c.omega_ice_request = omega_set;
         }
