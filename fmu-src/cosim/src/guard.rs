@@ -101,7 +101,7 @@ static INSTALL: Once = Once::new();
 /// The descriptor a supervising process reads (see [`report_to`]); -1: none.
 static REPORT_FD: AtomicI32 = AtomicI32::new(-1);
 
-/// Reports to a supervising process on the descriptor `fd` (a pipe it reads): "T <message>"
+/// Reports to a supervising process on the descriptor `fd` (a pipe it reads): `T <message>`
 /// when this module tells an FMU's exit or crash (the supervisor writes the message on its
 /// stderr; without one this module writes it on stderr itself), and `P <what>` for [`phase`], so that a
 /// process that ends with no chance to speak (SIGKILL, an `_exit` in a library's initializer)

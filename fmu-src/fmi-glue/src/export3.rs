@@ -1,5 +1,5 @@
 //! The FMI 3.0 Co-Simulation entry points, generic over the model: what differs from FMI 2.0,
-//! on the same [`Instance`] and state machine ([`crate::state`]). [`export_fmu!`](crate::export_fmu)
+//! on the same [`Instance`](crate::Instance) and state machine ([`crate::state`]). [`export_fmu!`](crate::export_fmu)
 //! defines the `fmi3*` symbols beside the `fmi2*` ones in the same library.
 //!
 //! The differences (FMI 3.0, chapters 2 and 4): instantiation by kind (only Co-Simulation

@@ -6,7 +6,7 @@
 //! what it was doing.
 //!
 //! The child reports on a pipe (descriptor `FD`, 3): `P <what>` at each phase (loading an FMU's
-//! library, stepping), "T <message>" when the guard tells an exit or crash (written here, on
+//! library, stepping), `T <message>` when the guard tells an exit or crash (written here, on
 //! the parent's stderr), "S" when a forwarded signal to stop arrived, "D" when `hev` ends
 //! normally, whatever its status. The parent forwards SIGINT, SIGTERM, SIGHUP and SIGQUIT to the
 //! child (which runs in its own process group, so a terminal's Ctrl-C reaches it once, through
