@@ -359,7 +359,7 @@ pub unsafe fn get_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, v
         with_instance::<M>(c, Call::GetReal, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
-            inst.get_real(vrs, out, None)
+            inst.get_real(vrs, out, false)
         })
     }
 }
@@ -413,7 +413,7 @@ pub unsafe fn set_real<M: Model>(c: Fmi2Component, vr: *const u32, nvr: usize, v
         with_instance::<M>(c, Call::SetReal, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let values = slice(value, nvr, "value")?;
-            inst.set_real(vrs, values, None)
+            inst.set_real(vrs, values, false)
         })
     }
 }

@@ -12,7 +12,7 @@
 //! FMU state, logging) are [`crate::export`]'s, unchanged.
 
 use crate::{Model, VarType};
-use crate::export::{self as x, co_simulation_only, create_instance, slice, slice_mut, string, with_instance};
+use crate::export::{self as x, co_simulation_only, create_instance, slice, string, with_instance};
 use crate::ffi::Fmi2Status;
 use crate::ffi3::*;
 use crate::instance::{CallResult, error, type_name};
@@ -169,19 +169,67 @@ pub unsafe fn enter_initialization_mode<M: Model>(
 }
 
 /// Every variable here is a scalar: `nValues` must equal `nValueReferences`.
-#[inline(always)]
 fn scalars(nvr: usize, n_values: usize) -> CallResult<()> {
     if nvr != n_values {
-        return mismatch(nvr, n_values);
+        return error(format!(
+            "nValues = {n_values} for nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
+        ));
     }
     Ok(())
 }
 
+/// The arrays of a typed get or set: the value references and the values' pointer, valid for
+/// `nvr` elements. A master's call (`nValues` equal to `nValueReferences`, both arrays given)
+/// passes in one branch; any other takes the checks in order ([`scalars`], then
+/// `valueReferences`, then `values`), for the message (NULL arrays with no element pass).
+///
+/// # Safety
+/// Non-NULL arrays must hold `nvr` elements.
+#[inline(always)]
+unsafe fn arrays<'a, T>(vr: *const u32, nvr: usize, values: *const T, n_values: usize) -> CallResult<(&'a [u32], *const T)> {
+    if (nvr != n_values) | vr.is_null() | values.is_null() {
+        // SAFETY: forwarded contract.
+        return unsafe { arrays_checked(vr, nvr, values, n_values) };
+    }
+    // SAFETY: vr is not NULL and holds nvr elements (contract above).
+    Ok((unsafe { std::slice::from_raw_parts(vr, nvr) }, values))
+}
+
+/// # Safety
+/// As [`arrays`].
 #[cold]
-fn mismatch(nvr: usize, n_values: usize) -> CallResult<()> {
-    error(format!(
-        "nValues = {n_values} for nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
-    ))
+#[inline(never)]
+unsafe fn arrays_checked<'a, T>(vr: *const u32, nvr: usize, values: *const T, n_values: usize) -> CallResult<(&'a [u32], *const T)> {
+    scalars(nvr, n_values)?;
+    // SAFETY: forwarded contract.
+    let vrs = unsafe { slice(vr, nvr, "valueReferences") }?;
+    // SAFETY: forwarded contract; an empty slice's pointer is not NULL.
+    let values = unsafe { slice(values, nvr, "values") }?;
+    Ok((vrs, values.as_ptr()))
+}
+
+/// [`arrays`] for a get: the values' array as the slice to write.
+///
+/// # Safety
+/// As [`arrays`]; a non-NULL `values` must be writable.
+#[inline(always)]
+unsafe fn outputs<'a, T>(vr: *const u32, nvr: usize, values: *mut T, n_values: usize) -> CallResult<(&'a [u32], &'a mut [T])> {
+    // SAFETY: forwarded contract.
+    let (vrs, values) = unsafe { arrays(vr, nvr, values.cast_const(), n_values) }?;
+    // SAFETY: `arrays` checked it (not NULL, nvr elements), writable per the contract.
+    Ok((vrs, unsafe { std::slice::from_raw_parts_mut(values.cast_mut(), nvr) }))
+}
+
+/// [`arrays`] for a set: the values as a slice.
+///
+/// # Safety
+/// As [`arrays`].
+#[inline(always)]
+unsafe fn inputs<'a, T>(vr: *const u32, nvr: usize, values: *const T, n_values: usize) -> CallResult<(&'a [u32], &'a [T])> {
+    // SAFETY: forwarded contract.
+    let (vrs, values) = unsafe { arrays(vr, nvr, values, n_values) }?;
+    // SAFETY: `arrays` checked it (not NULL, nvr elements).
+    Ok((vrs, unsafe { std::slice::from_raw_parts(values, nvr) }))
 }
 
 /// `fmi3GetFloat64`: the Real variables and the independent variable `time`.
@@ -192,11 +240,9 @@ pub unsafe fn get_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize,
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetReal, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let out = slice_mut(value, nvr, "values")?;
+            let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             // (the independent variable `time` read with the others, in their order)
-            inst.get_real(vrs, out, inst.time_vr)
+            inst.get_real(vrs, out, true)
         })
     }
 }
@@ -207,9 +253,7 @@ pub unsafe fn get_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetInteger, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let out = slice_mut(value, nvr, "values")?;
+            let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             inst.check_type(vrs, VarType::Integer)?;
             inst.get_integer(vrs, out)
         })
@@ -225,9 +269,7 @@ pub unsafe fn get_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::Other("fmi3GetInt64"), |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let out = slice_mut(value, nvr, "values")?;
+            let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             inst.check_type(vrs, VarType::Enumeration)?;
             // read as Int32 through a buffer on the stack (no allocation), widened
             let mut buffer = [0i32; 16];
@@ -253,9 +295,7 @@ pub unsafe fn set_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::Other("fmi3SetInt64"), |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let values = slice(value, nvr, "values")?;
+            let (vrs, values) = inputs(vr, nvr, value, n_values)?;
             inst.check_type(vrs, VarType::Enumeration)?;
             if let Some((&v, vr)) = values.iter().zip(vrs).find(|(v, _)| i32::try_from(**v).is_err()) {
                 return error(format!("value {v} for value reference {vr} is no item of its enumeration"));
@@ -271,9 +311,7 @@ pub unsafe fn get_boolean<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize,
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetBoolean, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let out = slice_mut(value, nvr, "values")?;
+            let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             inst.get_boolean(vrs, out)
         })
     }
@@ -285,9 +323,7 @@ pub unsafe fn get_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, 
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::GetString, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let out = slice_mut(value, nvr, "values")?;
+            let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             let ptrs = inst.get_string(vrs)?;
             out.copy_from_slice(&ptrs);
             Ok(Fmi2Status::OK)
@@ -301,10 +337,8 @@ pub unsafe fn set_float64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize,
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetReal, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let values = slice(value, nvr, "values")?;
-            inst.set_real(vrs, values, inst.time_vr)
+            let (vrs, values) = inputs(vr, nvr, value, n_values)?;
+            inst.set_real(vrs, values, true)
         })
     }
 }
@@ -315,9 +349,7 @@ pub unsafe fn set_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetInteger, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let values = slice(value, nvr, "values")?;
+            let (vrs, values) = inputs(vr, nvr, value, n_values)?;
             inst.check_type(vrs, VarType::Integer)?;
             inst.set_integer(vrs, values)
         })
@@ -330,9 +362,7 @@ pub unsafe fn set_boolean<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize,
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetBoolean, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let values = slice(value, nvr, "values")?;
+            let (vrs, values) = inputs(vr, nvr, value, n_values)?;
             inst.set_boolean(vrs, values)
         })
     }
@@ -344,9 +374,8 @@ pub unsafe fn set_string<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, 
     // SAFETY: forwarded contracts.
     unsafe {
         with_instance::<M>(c, Call::SetString, |inst| {
-            scalars(nvr, n_values)?;
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let values = slice(value, nvr, "values")?
+            let (vrs, values) = inputs(vr, nvr, value, n_values)?;
+            let values = values
                 .iter()
                 .map(|&s| string(s, "a string value"))
                 .collect::<CallResult<Vec<_>>>()?;
@@ -418,28 +447,36 @@ pub unsafe fn do_step<M: Model>(
     early_return: *mut Fmi3Boolean,
     last_successful_time: *mut f64,
 ) -> Fmi3Status {
-    // SAFETY: forwarded contract; each output pointer is checked for NULL before any write.
+    // SAFETY: forwarded contract; the output pointers are checked for NULL before any write.
     unsafe {
         with_instance::<M>(c, Call::DoStep, |inst| {
-            let (Some(event), Some(terminate), Some(early), Some(last)) = (
-                event_handling_needed.as_mut(),
-                terminate_simulation.as_mut(),
-                early_return.as_mut(),
-                last_successful_time.as_mut(),
-            ) else {
+            // (one branch for the four: a master passes them all)
+            if event_handling_needed.is_null() | terminate_simulation.is_null() | early_return.is_null()
+                | last_successful_time.is_null()
+            {
                 return null_output(event_handling_needed, terminate_simulation, early_return, last_successful_time);
-            };
-            let result = inst.do_step(t, h);
-            *event = FMI3_FALSE;
-            *early = FMI3_FALSE;
-            *terminate = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
-            *last = inst.last_successful_time();
-            if matches!(&result, Err(f) if f.status == Fmi2Status::Discard) && !inst.terminated() {
-                inst.phase = Phase::StepComplete;
             }
-            result
+            let result = inst.do_step(t, h);
+            *event_handling_needed = FMI3_FALSE;
+            *early_return = FMI3_FALSE;
+            *terminate_simulation = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
+            *last_successful_time = inst.last_successful_time();
+            match result {
+                Ok(status) => Ok(status),
+                Err(failure) => step_not_taken(inst, failure),
+            }
         })
     }
+}
+
+/// A step refused or not completed: after fmi3Discard without termination the instance stays
+/// in Step Mode (FMI 3.0 has no "step failed" state).
+#[cold]
+fn step_not_taken<M: Model>(inst: &mut crate::instance::Instance<M>, failure: crate::instance::Failure) -> CallResult {
+    if failure.status == Fmi2Status::Discard && !inst.terminated() {
+        inst.phase = Phase::StepComplete;
+    }
+    Err(failure)
 }
 
 #[cold]

@@ -400,23 +400,40 @@ impl<M: Model> Instance<M> {
     // The getters check every value reference first (no output written for a refused call),
     // then compute the outputs once, then read: no allocation on this hot path of a master.
     // Inlined into the entry points (fmi2GetReal, fmi3GetFloat64): one call per FMI call.
-    /// `time_vr`: the value reference that reads the instance's time (FMI 3.0's independent
-    /// variable), `None` for FMI 2.0.
+    /// `fmi3`: the instance's `time_vr` reads its time (FMI 3.0's independent variable); it is
+    /// looked at only for a value reference that is no Real variable's, so that the good path
+    /// (Real variables only) is FMI 2.0's.
     #[inline(always)]
-    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64], time_vr: Option<u32>) -> CallResult {
-        let mut with_time = false;
+    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64], fmi3: bool) -> CallResult {
         for &vr in vrs {
             if self.index.type_of(vr) != Some(VarType::Real) {
-                if Some(vr) == time_vr {
-                    with_time = true;
-                } else {
-                    self.lookup(vr, VarType::Real)?;
+                if fmi3 {
+                    return self.get_real_with_time(vrs, out);
                 }
+                self.lookup(vr, VarType::Real)?;
             }
         }
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = if with_time && Some(vr) == time_vr {
+            *slot = self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
+        }
+        Ok(Fmi2Status::OK)
+    }
+
+    /// [`Self::get_real`] for FMI 3.0 where a value reference is no Real variable's: `time`,
+    /// read with the others in their order, or the refusal of the first that is neither.
+    #[cold]
+    #[inline(never)]
+    fn get_real_with_time(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
+        let is_time = |inst: &Self, vr: u32| Some(vr) == inst.time_vr && inst.index.type_of(vr) != Some(VarType::Real);
+        for &vr in vrs {
+            if self.index.type_of(vr) != Some(VarType::Real) && !is_time(self, vr) {
+                self.lookup(vr, VarType::Real)?;
+            }
+        }
+        self.bring_up_to_date()?;
+        for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            *slot = if is_time(self, vr) {
                 self.time
             } else {
                 self.model.get_real(vr).ok_or_else(|| Self::model_lacks_vr(vr))?
@@ -467,10 +484,10 @@ impl<M: Model> Instance<M> {
         Ok(self.strings.iter().map(|s| s.as_ptr()).collect())
     }
 
-    /// `time_vr`: FMI 3.0's independent variable, refused first of all (it is never an input,
-    /// so the good path below does not meet it); `None` for FMI 2.0.
+    /// `fmi3`: the instance's `time_vr` is FMI 3.0's independent variable, refused first of
+    /// all the checks (it is never an input, so the good path below does not meet it).
     #[inline(always)]
-    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64], time_vr: Option<u32>) -> CallResult {
+    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64], fmi3: bool) -> CallResult {
         // The call of a master's every step: Real inputs only, finite values within their
         // ranges. Inputs may be set in every phase that allows fmi2SetReal at all (the state
         // machine checked it), so these are all the checks there are: the values are stored as
@@ -485,7 +502,8 @@ impl<M: Model> Instance<M> {
             self.dirty |= !vrs.is_empty();
             return Ok(Fmi2Status::OK);
         }
-        if let Some(t) = time_vr
+        if fmi3
+            && let Some(t) = self.time_vr
             && vrs.contains(&t)
         {
             return Err(Self::time_is_not_settable());

@@ -190,3 +190,48 @@ fn the_fmi3_description_of_the_toy() {
     assert!(!xml.contains("<Real") && !xml.contains("guid=") && !xml.contains("fmi2Error"), "{xml}");
     assert_eq!(xml.matches("<InitialUnknown ").count(), 3); // x, y, positive
 }
+
+/// The typed getters' and setters' arguments that a master's call does not have (the good path
+/// checks them in one branch): NULL arrays with no element pass; otherwise nValues, then
+/// valueReferences, then values, each with its message; `time` is read among the Real
+/// variables in their order, and a refused value reference beside it is named.
+#[test]
+fn array_arguments_off_the_good_path_keep_their_order_and_messages() {
+    use std::ptr::null_mut;
+    let log = Messages::default();
+    let c = instantiate(&log, "arr", INFO.guid, false, 0);
+    let init = || unsafe {
+        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
+        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
+    };
+    let refused = |status: S, message: &str| {
+        assert_eq!(status, S::Error);
+        assert_eq!(last_message(&log), message);
+        unsafe { x2::reset::<Toy>(c) };
+        init();
+    };
+    init();
+    unsafe {
+        assert_eq!(x::get_float64::<Toy>(c, null(), 0, null_mut(), 0), S::OK);
+        assert_eq!(x::set_float64::<Toy>(c, null(), 0, null(), 0), S::OK);
+        assert_eq!(x::get_int32::<Toy>(c, &K, 0, null_mut(), 0), S::OK);
+        assert_eq!(x::set_boolean::<Toy>(c, null(), 0, &1u8, 0), S::OK);
+        refused(x::set_float64::<Toy>(c, null(), 1, null(), 2),
+            "[arr] fmi3SetFloat64: nValues = 2 for nValueReferences = 1: every variable of this FMU is a scalar, so they must be equal");
+        refused(x::set_float64::<Toy>(c, null(), 1, null(), 1), "[arr] fmi3SetFloat64: valueReferences is NULL with 1 elements");
+        refused(x::get_float64::<Toy>(c, &XS, 1, null_mut(), 1), "[arr] fmi3GetFloat64: values is NULL with 1 elements");
+        refused(x::get_int64::<Toy>(c, &K, 1, null_mut(), 1), "[arr] fmi3GetInt64: values is NULL with 1 elements");
+    }
+    assert_eq!(set(c, U, 1.0), S::OK);
+    assert_eq!(step(c, 0.0, 0.25).0, S::OK);
+    let x_now = get(c, XS);
+    let vrs = [XS, 7, U, 7];
+    let mut out = [f64::NAN; 4];
+    assert_eq!(unsafe { x::get_float64::<Toy>(c, vrs.as_ptr(), 4, out.as_mut_ptr(), 4) }, S::OK);
+    assert_eq!(out, [x_now, 0.25, 1.0, 0.25]);
+    let vrs = [7, HOLD];
+    assert_eq!(unsafe { x::get_float64::<Toy>(c, vrs.as_ptr(), 2, out.as_mut_ptr(), 2) }, S::Error);
+    assert!(last_message(&log).starts_with(&format!("[arr] fmi3GetFloat64: value reference {HOLD} is the Boolean variable")),
+        "{}", last_message(&log));
+    unsafe { x2::free_instance::<Toy>(c) };
+}
