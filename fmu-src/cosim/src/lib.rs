@@ -135,6 +135,7 @@
 
 pub mod csvout;
 pub mod fmi3;
+mod fpenv;
 pub mod guard;
 pub mod master;
 mod slave;

@@ -760,6 +760,13 @@ fn run_inner(
     // same values as one by one).
     let mut row_reads = Reads::new(&recorded, &slaves, &[((0..recorded.len()).collect(), None)], &vec![true; recorded.len()]);
     let mut record = |slaves: &mut [Slave], t: f64, recorder: &mut dyn Recorder| -> Result<(), Error> {
+        // an FMU that changed the floating-point environment (set back after the call), told
+        // with the first row after it
+        for s in slaves.iter() {
+            if let Some(w) = s.take_fp_warning() {
+                recorder.warn(&w);
+            }
+        }
         row_reads.fetch(0, slaves)?;
         for (j, ((v, text), p)) in values.iter_mut().zip(texts.iter_mut()).zip(&recorded).enumerate() {
             if p.kind.is_text() {

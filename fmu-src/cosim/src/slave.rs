@@ -7,9 +7,10 @@
 //! hexadecimal, a 64-bit integer in decimal: exact, where a double is not above 2^53).
 
 use crate::fmi3;
+use crate::fpenv;
 use crate::{Binding, Callbacks, Comp, Error, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, Fmu, LogBuffer, LogEnv, LogMessage, Status, Step, guard, fmi_glue_logger, sink};
 use fmi_model_description::{ValueType, VarType};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 
 /// One instance of an FMU, driven through the FMI 2.0 or 3.0 Co-Simulation calls.
@@ -26,6 +27,11 @@ pub struct Slave<'f> {
     /// How crash and exit messages name it.
     label: guard::Label,
     _thread: guard::OnThisThread,
+    /// The master's floating-point control bits (see [`fpenv`]), set back after any call that
+    /// changed them; the first such call (its name, time and the FMU's bits) until it is told.
+    fp: u32,
+    fp_changed: Cell<Option<(&'static str, f64, u32)>>,
+    fp_told: Cell<bool>,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
@@ -38,6 +44,8 @@ impl Drop for Slave<'_> {
             Binding::Fmi2(api) => unsafe { (api.free_instance)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.free_instance)(self.c) },
         }
+        // (nobody is told any more: the environment is only set back for what runs next)
+        fpenv::restore(self.fp);
     }
 }
 
@@ -101,6 +109,7 @@ impl<'f> Slave<'f> {
         guard::install();
         let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
         let thread = guard::OnThisThread::register();
+        let fp = fpenv::control();
         let (call, c) = match &fmu.api {
             Binding::Fmi2(api) => {
                 let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
@@ -122,12 +131,15 @@ impl<'f> Slave<'f> {
                 ("fmi3InstantiateCoSimulation", c)
             }
         };
+        let theirs = fpenv::control();
+        let fp_changed = Cell::new((theirs != fp).then_some((call, 0.0, theirs)));
+        fpenv::restore(fp);
         if c.is_null() {
             let msgs = log.borrow().texts();
             let message = if msgs.is_empty() { format!("{call} of '{name}' returned NULL (no instance) and logged nothing") } else { format!("{call} of '{name}' failed: {}", msgs.join("; ")) };
             return Err(Error::Load { fmu: fmu.path.clone(), message });
         }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, _env: env, _callbacks: callbacks })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, fp, fp_changed, fp_told: Cell::new(false), _env: env, _callbacks: callbacks })
     }
 
     /// The instance name.
@@ -177,7 +189,38 @@ impl<'f> Slave<'f> {
     #[inline(always)]
     fn call<R>(&self, name: &'static str, time: f64, f: impl FnOnce() -> R) -> R {
         let _in = guard::enter(&self.label, name, time);
-        f()
+        let r = f();
+        let theirs = fpenv::control();
+        if theirs != self.fp {
+            self.fp_restored(name, time, theirs);
+        }
+        r
+    }
+
+    /// After call `name` at `time` left the control bits `theirs`: the master's set back, and
+    /// the first time kept to be told ([`Slave::take_fp_warning`]).
+    #[cold]
+    #[inline(never)]
+    fn fp_restored(&self, name: &'static str, time: f64, theirs: u32) {
+        fpenv::restore(self.fp);
+        if !self.fp_told.get() && self.fp_changed.get().is_none() {
+            self.fp_changed.set(Some((name, time, theirs)));
+        }
+    }
+
+    /// The warning, once per instance, that a call of it changed the master's floating-point
+    /// environment (set back after that call and every later one: the results are the master's
+    /// own arithmetic, but the FMU computed that call, and may compute every later one, with
+    /// its own).
+    pub fn take_fp_warning(&self) -> Option<String> {
+        let (call, time, theirs) = self.fp_changed.take()?;
+        self.fp_told.set(true);
+        Some(format!(
+            "component '{}' ({}): {call} at t = {time} s changed the floating-point environment ({}); the master set its own back after that call and sets it back after every later one, without another warning",
+            self.name,
+            self.fmu.path.display(),
+            fpenv::describe(self.fp, theirs)
+        ))
     }
 
     #[cold]

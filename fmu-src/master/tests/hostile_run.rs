@@ -287,3 +287,38 @@ fn an_fmu_that_ignores_blocks_or_stops_on_the_signal_is_ended_by_it() {
         assert!(e.contains(said), "{act}: expected '{said}' in: {e}");
     }
 }
+
+/// `hev simulate --stop 2 --no-plots` with the FMUs of `fmus` into `out`.
+fn simulate(fmus: &Path, out: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "2", "--no-plots", "--out"]).arg(out).arg("--fmu-dir").arg(fmus).output().unwrap()
+}
+
+/// An FMU that sets the rounding mode upward in every fmi2DoStep (the master's time stamps
+/// `start + k h` came out 1 ulp high: 1.0000000000000002), or flush-to-zero and
+/// denormals-are-zero in fmi2Instantiate (as a library built with -ffast-math does when
+/// loaded): the MXCSR is the master's too. The master sets its own back after the call: its
+/// results.csv is byte for byte that of the real FMUs (the real Battery steps with the master's
+/// bits, as the wrapper changes them after it), and one warning names the component, the call
+/// and what changed.
+#[test]
+fn an_fmu_that_changes_the_floating_point_environment_is_set_back_and_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = simulate(&common::fmu_dir(), &dir.path().join("good"));
+    assert_eq!(good.status.code(), Some(0), "{}", stderr(&good));
+    let reference = std::fs::read(dir.path().join("good/results.csv")).unwrap();
+    let cases = [
+        ("", "int s = real_step(c, t, h, no_set); fesetround(FE_UPWARD); return s", "fmi2DoStep at t = 0 s changed the floating-point environment (the rounding mode from to nearest to upward)"),
+        ("_mm_setcsr(_mm_getcsr() | 0x8040)", "", "fmi2Instantiate at t = 0 s changed the floating-point environment (flush-to-zero from off to on; denormals-are-zero from off to on)"),
+    ];
+    for (n, (inst, step, said)) in cases.into_iter().enumerate() {
+        let d = dir.path().join(n.to_string());
+        std::fs::create_dir(&d).unwrap();
+        let fmus = common::hostile_fmus_at(&d, inst, step);
+        let o = simulate(&fmus, &d.join("out"));
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{e}");
+        assert_eq!(e.matches("changed the floating-point environment").count(), 1, "{e}");
+        assert!(e.contains("component 'battery' (") && e.contains(said), "{e}");
+        assert!(std::fs::read(d.join("out/results.csv")).unwrap() == reference, "case {n}: results.csv differs from the real FMUs'");
+    }
+}

@@ -2,12 +2,14 @@
    its three placeholders in capitals are replaced by C statements before it is compiled. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <fenv.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <xmmintrin.h>
 struct callbacks {
     void (*logger)(void *, const char *, int, const char *, const char *, ...);
     void *(*alloc)(size_t, size_t);
