@@ -317,8 +317,8 @@ fn an_fmu_that_changes_the_floating_point_environment_is_set_back_and_named() {
         let o = simulate(&fmus, &d.join("out"));
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(0), "{e}");
+        assert!(std::fs::read(d.join("out/results.csv")).unwrap() == reference, "case {n}: results.csv differs from the real FMUs'");
         assert_eq!(e.matches("changed the floating-point environment").count(), 1, "{e}");
         assert!(e.contains("component 'battery' (") && e.contains(said), "{e}");
-        assert!(std::fs::read(d.join("out/results.csv")).unwrap() == reference, "case {n}: results.csv differs from the real FMUs'");
     }
 }
