@@ -214,6 +214,9 @@ struct Link {
     connection: usize,
     /// The connection's transformation (the system's, copied here for the exchange loops).
     transformation: Option<Transformation>,
+    /// The values of the items of the source's type where it is an Enumeration: a value that is
+    /// none of them is no value of the source (the link is then not plain: see `plan`).
+    items: Option<Box<[i32]>>,
 }
 
 impl Link {
@@ -225,6 +228,13 @@ impl Link {
     fn passed(&self, v: f64, system: &System, slaves: &[Slave]) -> Result<f64, Error> {
         if !v.is_finite() {
             return Err(self.not_finite(v, system, slaves));
+        }
+        if let Some(items) = &self.items
+            && !is_item(items, v)
+        {
+            let c = &system.connections[self.connection];
+            let s = &slaves[self.from.slave];
+            return Err(no_item(s, &c.start_connector, v, s.time, &format!(", and it feeds {}.{}", c.end_element, c.end_connector)));
         }
         match &self.transformation {
             None => Ok(v),
@@ -263,6 +273,30 @@ impl Link {
 #[inline(never)]
 fn not_finite(s: &Slave, var: &str, v: f64, time: f64, consequence: &str) -> Error {
     Error::Value { instance: s.name().to_owned(), fmu: s.fmu().path().to_path_buf(), message: format!("its output '{var}' is {v} at t = {time} s{consequence}") }
+}
+
+/// The values of the items of `p`'s type, where it is an Enumeration.
+fn items_of(fmu: &Fmu, p: Port) -> Option<Box<[i32]>> {
+    if p.ty != VarType::Enumeration {
+        return None;
+    }
+    let md = fmu.model_description();
+    let v = md.variables().iter().find(|v| v.value_reference == p.vr && v.var_type() == Some(VarType::Enumeration))?;
+    Some(md.enumeration_items(v).iter().map(|i| i.value).collect())
+}
+
+/// Whether `v` is the value of one of `items`.
+fn is_item(items: &[i32], v: f64) -> bool {
+    items.iter().any(|&i| f64::from(i) == v)
+}
+
+/// The error (or warning) that instance `s`'s Enumeration output `var` is `v`, none of its
+/// type's items, at `time` (FMI 2.0, 2.2.3; FMI 3.0, 2.4.4: an Enumeration's value is one
+/// of its items); `consequence` says what it would feed.
+#[cold]
+#[inline(never)]
+fn no_item(s: &Slave, var: &str, v: f64, time: f64, consequence: &str) -> Error {
+    Error::Value { instance: s.name().to_owned(), fmu: s.fmu().path().to_path_buf(), message: format!("its Enumeration output '{var}' is {v} at t = {time} s, none of its type's items{consequence}") }
 }
 
 impl Link {
@@ -651,7 +685,8 @@ fn run_inner(
         let free = no_feedthrough.entry(std::ptr::from_ref(fmus[a])).or_insert_with(|| outputs_without_feedthrough(fmus[a].model_description()));
         let feedthrough = !free.contains(c.start_connector.as_str());
         let transformation = c.transformation.clone();
-        links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci, transformation });
+        let items = items_of(fmus[a], from);
+        links.push(Link { from, to, last: None, continuous, feedthrough, history: [None, None], range, connection: ci, transformation, items });
     }
     for k in system.connectors.iter().filter(|k| k.kind == "output") {
         if !system_outputs.contains_key(k.name.as_str()) {
@@ -756,6 +791,7 @@ fn run_inner(
     let mut texts: Vec<Option<String>> = vec![None; recorded.len()];
     let last_row = std::cell::Cell::new(f64::NEG_INFINITY);
     let mut warned = vec![false; recorded.len()];
+    let recorded_items: Vec<Option<Box<[i32]>>> = recorded.iter().map(|p| items_of(fmus[p.slave], *p)).collect();
     // A row's numbers in one get call per instance and type (nothing is set between them: the
     // same values as one by one).
     let mut row_reads = Reads::new(&recorded, &slaves, &[((0..recorded.len()).collect(), None)], &vec![true; recorded.len()]);
@@ -790,6 +826,21 @@ fn run_inner(
             if !warned[j] {
                 warned[j] = true;
                 recorder.warn(&not_finite(s, recorded_vars[j], *v, t, " (recorded as it is; it feeds no input)").to_string());
+            }
+        }
+        // An Enumeration's value that is none of its items, as one that is not finite.
+        for (j, items) in recorded_items.iter().enumerate() {
+            let Some(items) = items else { continue };
+            if is_item(items, values[j]) {
+                continue;
+            }
+            let s = &slaves[recorded[j].slave];
+            if recorder.feeds_summary(j) {
+                return Err(no_item(s, recorded_vars[j], values[j], t, ", and the results' summary is computed from it"));
+            }
+            if !warned[j] {
+                warned[j] = true;
+                recorder.warn(&no_item(s, recorded_vars[j], values[j], t, " (recorded as it is; it feeds no input)").to_string());
             }
         }
         last_row.set(t);

@@ -157,3 +157,35 @@ fn a_string_output_that_is_null_or_not_utf8_is_an_error() {
         assert!(e.starts_with("FMU instance 'a': ") && e.contains(expected), "expected '{expected}' in: {e}");
     }
 }
+
+/// Probe's e_out is its parameter mode, an Enumeration of the type Mode (items 1 to 3): with
+/// mode = 99 the output is no item. Feeding b.i_in, the run stops naming a, e_out, 99 and the
+/// time; recorded only, a warning, once, and the value recorded as it is; recorded where the
+/// summary is computed from it, an error.
+#[test]
+fn an_enumeration_output_that_is_no_item_is_an_error_where_it_feeds_an_input_else_a_warning() {
+    let fed = System {
+        name: "fed".into(),
+        components: vec![comp("a", vec![("mode", Value::Integer(99))]), comp("b", vec![])],
+        connections: vec![conn("a", "e_out", "b", "i_in")],
+        ..System::default()
+    };
+    let mut rec = Rows::default();
+    let e = run(&fed, 0.0, 1.0, 0.5, &["b.i_out"], &mut rec).unwrap_err();
+    assert!(e.contains("component 'a' (") && e.contains("Probe.fmu): its Enumeration output 'e_out' is 99 at t = 0 s, none of its type's items, and it feeds b.i_in"), "{e}");
+    let alone = System { name: "alone".into(), components: vec![comp("a", vec![("mode", Value::Integer(99))])], ..System::default() };
+    let mut rec = Rows::default();
+    let stats = run(&alone, 0.0, 1.0, 0.5, &["a.time_s", "a.e_out"], &mut rec).unwrap();
+    assert_eq!(stats.end_time, 1.0);
+    assert_eq!(rec.rows.iter().map(|r| r.1[1]).collect::<Vec<_>>(), vec![99.0; 3]);
+    assert_eq!(rec.warnings.len(), 1, "{:?}", rec.warnings);
+    assert!(rec.warnings[0].contains("Probe.fmu): its Enumeration output 'e_out' is 99 at t = 0 s, none of its type's items (recorded as it is; it feeds no input)"), "{:?}", rec.warnings);
+    let mut rec = Rows { summary: vec![1], ..Rows::default() };
+    let e = run(&alone, 0.0, 1.0, 0.5, &["a.time_s", "a.e_out"], &mut rec).unwrap_err();
+    assert!(e.contains("its Enumeration output 'e_out' is 99 at t = 0 s, none of its type's items, and the results' summary is computed from it"), "{e}");
+    // an item (mode = 3) passes, as before
+    let good = System { name: "good".into(), components: vec![comp("a", vec![("mode", Value::Integer(3))]), comp("b", vec![])], connections: vec![conn("a", "e_out", "b", "i_in")], ..System::default() };
+    let mut rec = Rows::default();
+    run(&good, 0.0, 1.0, 0.5, &["a.e_out", "b.i_out"], &mut rec).unwrap();
+    assert!(rec.warnings.is_empty() && rec.rows.iter().all(|r| r.1[0] == 3.0), "{:?}", rec.warnings);
+}

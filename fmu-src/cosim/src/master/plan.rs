@@ -207,7 +207,8 @@ pub(super) struct Sets {
     ints: Vec<i32>,
     bools: Vec<i32>,
     /// The place of each value's source in the [`Reads`] planned with these, if every link is
-    /// plain: its source fetched there, no transformation (the value set is the value read).
+    /// plain: its source fetched there, no transformation (the value set is the value read), no
+    /// Enumeration source (whose value is checked against its items link by link).
     src: Option<Vec<usize>>,
 }
 
@@ -225,7 +226,7 @@ impl Sets {
         by_type.extend(into.iter().filter(|&&k| group(k).is_none()));
         let vrs = by_type.iter().map(|&k| links[k].to.vr).collect();
         let (ints, bools) = (vec![0; ends[1] - ends[0]], vec![0; ends[2] - ends[1]]);
-        let src = by_type.iter().map(|&k| reads.slot.get(k).copied().flatten().filter(|_| links[k].transformation.is_none())).collect();
+        let src = by_type.iter().map(|&k| reads.slot.get(k).copied().flatten().filter(|_| links[k].transformation.is_none() && links[k].items.is_none())).collect();
         Sets { slave, values: vec![0.0; by_type.len()], links: by_type, vrs, ends, ints, bools, src }
     }
 
