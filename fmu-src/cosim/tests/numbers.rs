@@ -158,22 +158,22 @@ fn a_string_output_that_is_null_or_not_utf8_is_an_error() {
     }
 }
 
-/// Probe's e_out is its parameter mode, an Enumeration of the type Mode (items 1 to 3): with
-/// mode = 99 the output is no item. Feeding b.i_in, the run stops naming a, e_out, 99 and the
+/// Probe's e_out, an Enumeration of the type Mode (items 1 to 3), is 99 with label "bad-enum":
+/// no item. Feeding b.i_in, the run stops naming a, e_out, 99 and the
 /// time; recorded only, a warning, once, and the value recorded as it is; recorded where the
 /// summary is computed from it, an error.
 #[test]
 fn an_enumeration_output_that_is_no_item_is_an_error_where_it_feeds_an_input_else_a_warning() {
     let fed = System {
         name: "fed".into(),
-        components: vec![comp("a", vec![("mode", Value::Integer(99))]), comp("b", vec![])],
+        components: vec![comp("a", vec![("label", Value::String("bad-enum".into()))]), comp("b", vec![])],
         connections: vec![conn("a", "e_out", "b", "i_in")],
         ..System::default()
     };
     let mut rec = Rows::default();
     let e = run(&fed, 0.0, 1.0, 0.5, &["b.i_out"], &mut rec).unwrap_err();
     assert!(e.contains("component 'a' (") && e.contains("Probe.fmu): its Enumeration output 'e_out' is 99 at t = 0 s, none of its type's items, and it feeds b.i_in"), "{e}");
-    let alone = System { name: "alone".into(), components: vec![comp("a", vec![("mode", Value::Integer(99))])], ..System::default() };
+    let alone = System { name: "alone".into(), components: vec![comp("a", vec![("label", Value::String("bad-enum".into()))])], ..System::default() };
     let mut rec = Rows::default();
     let stats = run(&alone, 0.0, 1.0, 0.5, &["a.time_s", "a.e_out"], &mut rec).unwrap();
     assert_eq!(stats.end_time, 1.0);

@@ -4,7 +4,8 @@
  *   y      = gain * x + time                        (Real output; x Real input)
  *   i_out  = count + i_in                            (Integer output)
  *   b_out  = flag != b_in                            (Boolean output)
- *   e_out  = mode                                    (Enumeration output, 1..3)
+ *   e_out  = mode                                    (Enumeration output, 1..3; with label
+ *            "bad-enum" 99, none of its type's items: a hostile FMU's answer)
  *   s_out  = label + ":" + s_in                      (String output; with label "NULL" a NULL
  *            pointer, with label "bad-utf8" bytes that are not UTF-8: a hostile FMU's answers)
  *   steps  = completed steps                         (Integer output)
@@ -150,7 +151,7 @@ API fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], si
         case VR_I_IN: v[i] = p->i_in; break;
         case VR_I_OUT: v[i] = p->count + p->i_in; break;
         case VR_MODE: v[i] = p->mode; break;
-        case VR_E_OUT: v[i] = p->mode; break;
+        case VR_E_OUT: v[i] = !strcmp(p->label, "bad-enum") ? 99 : p->mode; break;
 #if defined(PROBE_COUNTS_GETS)
         case VR_STEPS: v[i] = p->gets; break;
 #elif defined(PROBE_COUNTS_SETS)
