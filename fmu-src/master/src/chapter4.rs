@@ -894,6 +894,7 @@ mod tests {
             stranded_s: 0.0,
             step_s: 1e-3,
             interrupted: None,
+            run_warnings: Vec::new(),
             beyond: crate::capability::Beyond::NotAvailable,
             preset: crate::vehicle::Preset::Sized,
             overridden: Vec::new(),

@@ -64,6 +64,8 @@ struct Tee<W: std::io::Write> {
     speeds: Option<(usize, usize)>,
     /// End the run when the car strands.
     stop_on_strand: bool,
+    /// The master's warnings, for the summary.
+    warnings: Vec<String>,
 }
 
 impl<W: std::io::Write> Recorder for Tee<W> {
@@ -97,6 +99,7 @@ impl<W: std::io::Write> Recorder for Tee<W> {
         true
     }
     fn warn(&mut self, message: &str) {
+        self.warnings.push(message.to_owned());
         self.csv.warn(message)
     }
 }
@@ -144,6 +147,9 @@ pub struct Summary {
     pub step_s: f64,
     /// The signal that stopped the run at [`Summary::end_time_s`], if one did.
     pub interrupted: Option<String>,
+    /// The master's warnings of the run (e.g. an FMU that changed the floating-point
+    /// environment), as it gave them.
+    pub run_warnings: Vec<String>,
     /// The seconds of the cycle beyond the car ([`crate::capability`]) and the speed error
     /// outside them.
     pub beyond: Beyond,
@@ -232,6 +238,9 @@ impl Summary {
         let mut w = Vec::new();
         if let Some(sig) = &self.interrupted {
             w.push(crate::outdir::interrupted_warning(sig, self.end_time_s, self.planned_end_s));
+        }
+        for m in &self.run_warnings {
+            w.push(format!("WARNING: the co-simulation: {m}"));
         }
         if self.step_s > VALIDATED_STEP {
             w.push(format!(
@@ -526,6 +535,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         watch: StrandWatch::default(),
         speeds: None,
         stop_on_strand: !opts.allow_trace_miss,
+        warnings: Vec::new(),
     };
     let run = master::run(&system, &loaded, &options, &mut tee, progress).and_then(|stats| match stats.ended_early {
         // A vehicle that did not run to the end of its cycle has no summary to give.
@@ -540,6 +550,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     let mut summary = summarize(cfg, &cycle, &results, &watch, stop, &energy)?;
     summary.step_s = opts.step;
     summary.interrupted = crate::outdir::interrupted().map(crate::outdir::signal_name);
+    summary.run_warnings = tee.warnings;
     write_atomic(&out.join("summary.txt"), &summary.text())?;
     write_atomic(&out.join("summary.csv"), &summary_csv(&summary))?;
     if opts.plots && summary.interrupted.is_none() {
@@ -745,6 +756,7 @@ pub fn summarize(cfg: &VehicleConfig, cycle: &DriveCycle, r: &Results, watch: &S
         stranded_s: watch.stranded_s(),
         step_s: f64::NAN,
         interrupted: None,
+        run_warnings: Vec::new(),
         preset: cfg.preset,
         overridden: cfg.overridden(),
     })
@@ -833,7 +845,7 @@ mod tests {
     #[test]
     fn a_stranded_car_stops_the_run_unless_trace_misses_are_allowed() {
         for stop_on_strand in [true, false] {
-            let mut tee = Tee { csv: crate::outdir::Guarded::new(CsvRecorder::new(Vec::new())), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand };
+            let mut tee = Tee { csv: crate::outdir::Guarded::new(CsvRecorder::new(Vec::new())), results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand, warnings: Vec::new() };
             tee.header(&[V_VEHICLE.to_owned(), V_DEMAND.to_owned()]).unwrap();
             for t in 0..5 {
                 tee.row(f64::from(t), &[0.0, 10.0]).unwrap();
@@ -868,6 +880,7 @@ mod tests {
             stranded_s: 0.0,
             step_s: 1e-3,
             interrupted: None,
+            run_warnings: Vec::new(),
             beyond: Beyond::NotAvailable,
             preset: Preset::Sized,
             overridden: Vec::new(),

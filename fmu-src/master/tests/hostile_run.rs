@@ -298,8 +298,8 @@ fn simulate(fmus: &Path, out: &Path) -> Output {
 /// denormals-are-zero in fmi2Instantiate (as a library built with -ffast-math does when
 /// loaded): the MXCSR is the master's too. The master sets its own back after the call: its
 /// results.csv is byte for byte that of the real FMUs (the real Battery steps with the master's
-/// bits, as the wrapper changes them after it), and one warning names the component, the call
-/// and what changed.
+/// bits, as the wrapper changes them after it), and one warning, on stderr and in summary.txt,
+/// names the component, the call and what changed.
 #[test]
 fn an_fmu_that_changes_the_floating_point_environment_is_set_back_and_named() {
     let dir = tempfile::tempdir().unwrap();
@@ -320,5 +320,7 @@ fn an_fmu_that_changes_the_floating_point_environment_is_set_back_and_named() {
         assert!(std::fs::read(d.join("out/results.csv")).unwrap() == reference, "case {n}: results.csv differs from the real FMUs'");
         assert_eq!(e.matches("changed the floating-point environment").count(), 1, "{e}");
         assert!(e.contains("component 'battery' (") && e.contains(said), "{e}");
+        let summary = std::fs::read_to_string(d.join("out/summary.txt")).unwrap();
+        assert!(summary.contains("WARNING: the co-simulation: component 'battery' (") && summary.contains(said), "{summary}");
     }
 }
