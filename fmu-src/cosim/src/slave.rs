@@ -189,7 +189,15 @@ impl<'f> Slave<'f> {
     #[inline(always)]
     fn call<R>(&self, name: &'static str, time: f64, f: impl FnOnce() -> R) -> R {
         let _in = guard::enter(&self.label, name, time);
-        let r = f();
+        f()
+    }
+
+    /// [`Slave::call`] of a call that runs the model (initialization, a step, terminate,
+    /// reset): the floating-point environment checked after it. (Not after the gets and sets,
+    /// which run once per variable type and step: +3 % of the instructions of a Jacobi run.)
+    #[inline(always)]
+    fn run<R>(&self, name: &'static str, time: f64, f: impl FnOnce() -> R) -> R {
+        let r = self.call(name, time, f);
         let theirs = fpenv::control();
         if theirs != self.fp {
             self.fp_restored(name, time, theirs);
@@ -270,7 +278,7 @@ impl<'f> Slave<'f> {
         match &self.fmu.api {
             Binding::Fmi2(api) => {
                 // SAFETY: live instance.
-                let s = self.call("fmi2SetupExperiment", self.time, || unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
+                let s = self.run("fmi2SetupExperiment", self.time, || unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
                 self.check("fmi2SetupExperiment", s).map(drop)
             }
             // (FMI 3.0 has no such call: the times go with fmi3EnterInitializationMode)
@@ -284,11 +292,11 @@ impl<'f> Slave<'f> {
         let (start, stop) = (self.start, self.stop);
         let (name, s) = match &self.fmu.api {
             // SAFETY: live instance.
-            Binding::Fmi2(api) => ("fmi2EnterInitializationMode", self.call("fmi2EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c) })),
+            Binding::Fmi2(api) => ("fmi2EnterInitializationMode", self.run("fmi2EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c) })),
             Binding::Fmi3(api) => (
                 "fmi3EnterInitializationMode",
                 // SAFETY: live instance; no tolerance.
-                self.call("fmi3EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)) }),
+                self.run("fmi3EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)) }),
             ),
         };
         self.check(name, s).map(drop)
@@ -298,7 +306,7 @@ impl<'f> Slave<'f> {
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
         // SAFETY: live instance.
-        let s = self.call(name, self.time, || match &self.fmu.api {
+        let s = self.run(name, self.time, || match &self.fmu.api {
             Binding::Fmi2(api) => unsafe { (api.exit_initialization_mode)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.exit_initialization_mode)(self.c) },
         });
@@ -309,7 +317,7 @@ impl<'f> Slave<'f> {
     pub fn terminate(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2Terminate", "fmi3Terminate");
         // SAFETY: live instance.
-        let s = self.call(name, self.time, || match &self.fmu.api {
+        let s = self.run(name, self.time, || match &self.fmu.api {
             Binding::Fmi2(api) => unsafe { (api.terminate)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.terminate)(self.c) },
         });
@@ -320,7 +328,7 @@ impl<'f> Slave<'f> {
     pub fn reset(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2Reset", "fmi3Reset");
         // SAFETY: live instance.
-        let s = self.call(name, self.time, || match &self.fmu.api {
+        let s = self.run(name, self.time, || match &self.fmu.api {
             Binding::Fmi2(api) => unsafe { (api.reset)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.reset)(self.c) },
         });
@@ -343,7 +351,7 @@ impl<'f> Slave<'f> {
         match &self.fmu.api {
             Binding::Fmi2(api) => {
                 // SAFETY: live instance.
-                let s = self.call("fmi2DoStep", t, || unsafe { (api.do_step)(self.c, t, h, 1) });
+                let s = self.run("fmi2DoStep", t, || unsafe { (api.do_step)(self.c, t, h, 1) });
                 if s <= 1 {
                     self.time = t + h;
                     return Ok(Step::Completed);
@@ -353,7 +361,7 @@ impl<'f> Slave<'f> {
             Binding::Fmi3(api) => {
                 let (mut event, mut terminate, mut early, mut last) = (false, false, false, f64::NAN);
                 // SAFETY: live instance; four output values. (No state is ever set back.)
-                let s = self.call("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
+                let s = self.run("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
                 if s <= 1 && !terminate {
                     self.time = t + h;
                     return Ok(Step::Completed);
