@@ -222,3 +222,20 @@ fn a_batched_int32_input_refuses_a_value_out_of_its_range() {
         assert!(e.contains("2147483648 cannot be set into the Int32 'i32_in'"), "{ordering:?}: {e}");
     }
 }
+
+/// FMI 3.0: Probe3's e_out is 99 with s_in "bad-enum" (a hostile FMU's answer), none of Level's
+/// items (1 to 3): feeding b.e_in, in either ordering, the run stops there naming a, e_out, the
+/// value and the time.
+#[test]
+fn an_fmi_3_enumeration_output_that_is_no_item_is_an_error_where_it_feeds_an_input() {
+    let sys = System {
+        name: "s".into(),
+        components: vec![comp("a", "Probe3.fmu", vec![("s_in", Value::String("bad-enum".into()))]), comp("b", "Probe3.fmu", vec![])],
+        connections: vec![conn("a", "e_out", "b", "e_in")],
+        ..System::default()
+    };
+    for ordering in [Ordering::GaussSeidel, Ordering::Jacobi] {
+        let e = run(&sys, &[probe3(), probe3()], &opts(0.5, ordering, &["b.e_out"])).unwrap_err();
+        assert!(e.contains("Probe3.fmu): its Enumeration output 'e_out' is 99 at t = 0 s, none of its type's items, and it feeds b.e_in"), "{ordering:?}: {e}");
+    }
+}

@@ -223,7 +223,7 @@ SETTER(Int32, fmi3Int32, case I32_IN: p->i32_in = values[i]; break;)
 GETTER(UInt32, fmi3UInt32, case U32_IN: values[i] = p->u32_in; break; case U32_OUT: values[i] = p->u32_in + (uint32_t)p->count; break;)
 SETTER(UInt32, fmi3UInt32, case U32_IN: p->u32_in = values[i]; break;)
 GETTER(Int64, fmi3Int64, case I64_IN: values[i] = p->i64_in; break; case I64_OUT: values[i] = p->i64_in + p->count; break;
-       case E_IN: values[i] = p->e_in; break; case E_OUT: values[i] = (p->e_in - 1 + p->count) % 3 + 1; break;)
+       case E_IN: values[i] = p->e_in; break; case E_OUT: values[i] = !strcmp(p->s_in, "bad-enum") ? 99 : (p->e_in - 1 + p->count) % 3 + 1; break;)
 SETTER(Int64, fmi3Int64, case I64_IN: p->i64_in = values[i]; break;
        case E_IN: if (values[i] < 1 || values[i] > 3) return fail(p, "%s: %u is no item of Level", "fmi3SetInt64", (unsigned)values[i]); p->e_in = values[i]; break;)
 GETTER(UInt64, fmi3UInt64, case U64_IN: values[i] = p->u64_in; break; case U64_OUT: values[i] = p->u64_in + (uint64_t)p->count; break;)
