@@ -7,9 +7,10 @@
 //! hexadecimal, a 64-bit integer in decimal: exact, where a double is not above 2^53).
 
 use crate::fmi3;
+use crate::fpenv;
 use crate::{Binding, Callbacks, Comp, Error, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, Fmu, LogBuffer, LogEnv, LogMessage, Status, Step, guard, fmi_glue_logger, sink};
 use fmi_model_description::{ValueType, VarType};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 
 /// One instance of an FMU, driven through the FMI 2.0 or 3.0 Co-Simulation calls.
@@ -26,6 +27,11 @@ pub struct Slave<'f> {
     /// How crash and exit messages name it.
     label: guard::Label,
     _thread: guard::OnThisThread,
+    /// The master's floating-point control bits (see [`fpenv`]), set back after any call that
+    /// changed them; the first such call (its name, time and the FMU's bits) until it is told.
+    fp: u32,
+    fp_changed: Cell<Option<(&'static str, f64, u32)>>,
+    fp_told: Cell<bool>,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
@@ -38,6 +44,8 @@ impl Drop for Slave<'_> {
             Binding::Fmi2(api) => unsafe { (api.free_instance)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.free_instance)(self.c) },
         }
+        // (nobody is told any more: the environment is only set back for what runs next)
+        fpenv::restore(self.fp);
     }
 }
 
@@ -101,6 +109,7 @@ impl<'f> Slave<'f> {
         guard::install();
         let label = guard::Label::new(format!("component '{name}' ({})", fmu.path.display()));
         let thread = guard::OnThisThread::register();
+        let fp = fpenv::control();
         let (call, c) = match &fmu.api {
             Binding::Fmi2(api) => {
                 let uri = CString::new(fmu.resource_uri()).map_err(|e| usage(e.to_string()))?;
@@ -122,12 +131,15 @@ impl<'f> Slave<'f> {
                 ("fmi3InstantiateCoSimulation", c)
             }
         };
+        let theirs = fpenv::control();
+        let fp_changed = Cell::new((theirs != fp).then_some((call, 0.0, theirs)));
+        fpenv::restore(fp);
         if c.is_null() {
             let msgs = log.borrow().texts();
             let message = if msgs.is_empty() { format!("{call} of '{name}' returned NULL (no instance) and logged nothing") } else { format!("{call} of '{name}' failed: {}", msgs.join("; ")) };
             return Err(Error::Load { fmu: fmu.path.clone(), message });
         }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, _env: env, _callbacks: callbacks })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, fp, fp_changed, fp_told: Cell::new(false), _env: env, _callbacks: callbacks })
     }
 
     /// The instance name.
@@ -180,6 +192,45 @@ impl<'f> Slave<'f> {
         f()
     }
 
+    /// [`Slave::call`] of a call that runs the model (initialization, a step, terminate,
+    /// reset): the floating-point environment checked after it. (Not after the gets and sets,
+    /// which run once per variable type and step: +3 % of the instructions of a Jacobi run.)
+    #[inline(always)]
+    fn run<R>(&self, name: &'static str, time: f64, f: impl FnOnce() -> R) -> R {
+        let r = self.call(name, time, f);
+        let theirs = fpenv::control();
+        if theirs != self.fp {
+            self.fp_restored(name, time, theirs);
+        }
+        r
+    }
+
+    /// After call `name` at `time` left the control bits `theirs`: the master's set back, and
+    /// the first time kept to be told ([`Slave::take_fp_warning`]).
+    #[cold]
+    #[inline(never)]
+    fn fp_restored(&self, name: &'static str, time: f64, theirs: u32) {
+        fpenv::restore(self.fp);
+        if !self.fp_told.get() && self.fp_changed.get().is_none() {
+            self.fp_changed.set(Some((name, time, theirs)));
+        }
+    }
+
+    /// The warning, once per instance, that a call of it changed the master's floating-point
+    /// environment (set back after that call and every later one: the results are the master's
+    /// own arithmetic, but the FMU computed that call, and may compute every later one, with
+    /// its own).
+    pub fn take_fp_warning(&self) -> Option<String> {
+        let (call, time, theirs) = self.fp_changed.take()?;
+        self.fp_told.set(true);
+        Some(format!(
+            "component '{}' ({}): {call} at t = {time} s changed the floating-point environment ({}); the master set its own back after that call and sets it back after every later one, without another warning",
+            self.name,
+            self.fmu.path.display(),
+            fpenv::describe(self.fp, theirs)
+        ))
+    }
+
     #[cold]
     #[inline(never)]
     fn failed(&self, call: &'static str, status: c_int) -> Error {
@@ -227,7 +278,7 @@ impl<'f> Slave<'f> {
         match &self.fmu.api {
             Binding::Fmi2(api) => {
                 // SAFETY: live instance.
-                let s = self.call("fmi2SetupExperiment", self.time, || unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
+                let s = self.run("fmi2SetupExperiment", self.time, || unsafe { (api.setup_experiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)) });
                 self.check("fmi2SetupExperiment", s).map(drop)
             }
             // (FMI 3.0 has no such call: the times go with fmi3EnterInitializationMode)
@@ -241,11 +292,11 @@ impl<'f> Slave<'f> {
         let (start, stop) = (self.start, self.stop);
         let (name, s) = match &self.fmu.api {
             // SAFETY: live instance.
-            Binding::Fmi2(api) => ("fmi2EnterInitializationMode", self.call("fmi2EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c) })),
+            Binding::Fmi2(api) => ("fmi2EnterInitializationMode", self.run("fmi2EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c) })),
             Binding::Fmi3(api) => (
                 "fmi3EnterInitializationMode",
                 // SAFETY: live instance; no tolerance.
-                self.call("fmi3EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)) }),
+                self.run("fmi3EnterInitializationMode", self.time, || unsafe { (api.enter_initialization_mode)(self.c, false, 0.0, start, stop.is_some(), stop.unwrap_or(0.0)) }),
             ),
         };
         self.check(name, s).map(drop)
@@ -255,7 +306,7 @@ impl<'f> Slave<'f> {
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
         // SAFETY: live instance.
-        let s = self.call(name, self.time, || match &self.fmu.api {
+        let s = self.run(name, self.time, || match &self.fmu.api {
             Binding::Fmi2(api) => unsafe { (api.exit_initialization_mode)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.exit_initialization_mode)(self.c) },
         });
@@ -266,7 +317,7 @@ impl<'f> Slave<'f> {
     pub fn terminate(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2Terminate", "fmi3Terminate");
         // SAFETY: live instance.
-        let s = self.call(name, self.time, || match &self.fmu.api {
+        let s = self.run(name, self.time, || match &self.fmu.api {
             Binding::Fmi2(api) => unsafe { (api.terminate)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.terminate)(self.c) },
         });
@@ -277,7 +328,7 @@ impl<'f> Slave<'f> {
     pub fn reset(&mut self) -> Result<(), Error> {
         let name = self.named("fmi2Reset", "fmi3Reset");
         // SAFETY: live instance.
-        let s = self.call(name, self.time, || match &self.fmu.api {
+        let s = self.run(name, self.time, || match &self.fmu.api {
             Binding::Fmi2(api) => unsafe { (api.reset)(self.c) },
             Binding::Fmi3(api) => unsafe { (api.reset)(self.c) },
         });
@@ -300,7 +351,7 @@ impl<'f> Slave<'f> {
         match &self.fmu.api {
             Binding::Fmi2(api) => {
                 // SAFETY: live instance.
-                let s = self.call("fmi2DoStep", t, || unsafe { (api.do_step)(self.c, t, h, 1) });
+                let s = self.run("fmi2DoStep", t, || unsafe { (api.do_step)(self.c, t, h, 1) });
                 if s <= 1 {
                     self.time = t + h;
                     return Ok(Step::Completed);
@@ -310,7 +361,7 @@ impl<'f> Slave<'f> {
             Binding::Fmi3(api) => {
                 let (mut event, mut terminate, mut early, mut last) = (false, false, false, f64::NAN);
                 // SAFETY: live instance; four output values. (No state is ever set back.)
-                let s = self.call("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
+                let s = self.run("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
                 if s <= 1 && !terminate {
                     self.time = t + h;
                     return Ok(Step::Completed);
