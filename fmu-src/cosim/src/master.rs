@@ -139,6 +139,21 @@ pub trait Recorder {
     }
 }
 
+/// A recorder that keeps nothing: a run wanted for its statistics or its end alone.
+pub struct NoRecording;
+
+impl Recorder for NoRecording {
+    fn header(&mut self, _: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn row(&mut self, _: f64, _: &[f64]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 // results.csv (written through the `csv` crate, see [`crate::csvout`]).
 pub use crate::csvout::{CsvRecorder, csv_number};
 

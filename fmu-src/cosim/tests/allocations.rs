@@ -5,7 +5,7 @@
 mod common;
 
 use common::{probe, probe3};
-use cosim::master::{self, Loaded, Options, Ordering, Recorder};
+use cosim::master::{self, Loaded, Options, Ordering};
 use cosim::ssp::{Component, Connection, System};
 use std::alloc::{GlobalAlloc, Layout, System as Heap};
 use std::cell::Cell;
@@ -38,19 +38,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static COUNTING: Counting = Counting;
 
-struct Nothing;
-
-impl Recorder for Nothing {
-    fn header(&mut self, _: &[String]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn row(&mut self, _: f64, _: &[f64]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
 
 /// The allocations of a run of `steps` steps (rows at the start and the end only) of `a -> b`
 /// joined by `links` (output, input), both instances of `fmu`.
@@ -67,7 +54,7 @@ fn allocations(fmu: &std::path::Path, links: &[(&str, &str)], ordering: Ordering
     let loaded = Loaded::open(&vec![fmu.to_path_buf(); 2]).unwrap();
     let opts = Options { start: 0.0, stop: 0.1 * f64::from(steps), step: 0.1, ordering, output_every: u64::from(steps), record: vec![format!("b.{}", links[0].1)], extrapolate: false };
     let before = ALLOCATIONS.with(Cell::get);
-    master::run_quiet(&sys, &loaded, &opts, &mut Nothing).unwrap();
+    master::run_quiet(&sys, &loaded, &opts, &mut master::NoRecording).unwrap();
     ALLOCATIONS.with(Cell::get) - before
 }
 

@@ -517,7 +517,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 text
             };
             let Some(out) = out else {
-                let mut rec = outdir::Guarded::new(monolithic::NoResults);
+                let mut rec = outdir::Guarded::new(cosim::master::NoRecording);
                 let o = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p))?;
                 print!("{}", summary(&o));
                 return match outdir::interrupted() {

@@ -205,23 +205,9 @@ impl Plant {
 /// Runs `cfg` on `cycle` to `stop` (at most the cycle's end) with the fixed step `dt`,
 /// recording nothing.
 pub fn run(cfg: &VehicleConfig, cycle: DriveCycle, stop: f64, dt: f64, progress: &mut dyn FnMut(u64, u64)) -> Result<Outcome, String> {
-    run_recorded(cfg, cycle, stop, dt, u64::MAX, &mut NoResults, progress)
+    run_recorded(cfg, cycle, stop, dt, u64::MAX, &mut cosim::master::NoRecording, progress)
 }
 
-/// A recorder that keeps nothing (a reference run without results.csv).
-pub struct NoResults;
-
-impl Recorder for NoResults {
-    fn header(&mut self, _: &[String]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn row(&mut self, _: f64, _: &[f64]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
 
 /// The columns the reference records ([`run_recorded`]), named as the co-simulation records
 /// the same quantities ([`VehicleConfig::record`]), so that the two results.csv compare column
