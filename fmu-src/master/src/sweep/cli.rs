@@ -303,7 +303,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     };
     if !a.no_plots {
         let rows = resume::read(&csv_path, &spec.keys, &plan, &a.spec, false)?.rows;
-        let ordered: Vec<Row> = (0..plan.len()).filter_map(|i| rows.get(plan.run_id(i)).cloned()).collect();
+        let ordered: Vec<super::stored::Stored> = (0..plan.len()).filter_map(|i| rows.get(plan.run_id(i)).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
     match report {
@@ -320,7 +320,7 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
     }
 }
 
-fn run_plots(out: &Path, spec: &spec::Spec, rows: &[Row]) -> Result<(), String> {
+fn run_plots(out: &Path, spec: &spec::Spec, rows: &[super::stored::Stored]) -> Result<(), String> {
     super::plot::all(out, &spec.axes, rows, &spec.fixed.pareto).map(drop)
 }
 

@@ -10,6 +10,7 @@ pub mod plot;
 pub mod resume;
 pub mod run;
 pub mod spec;
+pub mod stored;
 pub mod workers;
 
 use crate::study;

@@ -4,7 +4,7 @@
 //! error unless the spec names another column). Runs that missed the trace are drawn as
 //! crosses and never on a front; failed runs are not drawn.
 
-use super::run::Row;
+use super::stored::Stored as Row;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -21,7 +21,7 @@ fn num(r: &Row, c: &str) -> Option<f64> {
 }
 
 fn followed(r: &Row) -> bool {
-    r.get("followed_trace").is_some_and(|s| s == "true")
+    r.get("followed_trace") == Some("true")
 }
 
 fn file_part(s: &str) -> String {
@@ -182,7 +182,7 @@ pub fn all(out: &Path, axes: &[String], rows: &[Row], pareto: &str) -> Result<Ve
     if ok.is_empty() {
         return Ok(written);
     }
-    let series = |r: &Row| format!("{} {} {}", r.get("vehicle").map_or("", String::as_str), r.get("strategy").map_or("", String::as_str), r.get("cycle").map_or("", String::as_str));
+    let series = |r: &Row| format!("{} {} {}", r.get("vehicle").unwrap_or(""), r.get("strategy").unwrap_or(""), r.get("cycle").unwrap_or(""));
     let numeric: Vec<&String> = axes.iter().filter(|a| ok.iter().all(|r| num(r, a).is_some())).collect();
     for a in &numeric {
         let mut g = Groups::new();

@@ -8,6 +8,7 @@
 
 use super::Plan;
 use super::run::{Cell, Row, SUMMARY_COLUMNS, header};
+use super::stored::Stored;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -18,7 +19,7 @@ const STATUSES: [&str; 3] = ["ok", "stranded", "error"];
 #[derive(Debug, Default)]
 pub struct Resume {
     /// The rows of this spec's runs, by run_id, in this spec's columns.
-    pub rows: HashMap<String, Row>,
+    pub rows: HashMap<String, Stored>,
     /// What the user should know (a last line cut off, rows dropped when asked to).
     pub notes: Vec<String>,
 }
@@ -57,7 +58,10 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
         m.entry(plan.run_id(i)).or_default().push(i);
         m
     });
-    let mut first_line: HashMap<String, u64> = HashMap::new();
+    let stored_head: std::sync::Arc<[String]> = expected.clone().into();
+    // each run_id's first line and the byte where it begins (a row read again from there when
+    // the run_id comes again: the rows are kept in this spec's columns only)
+    let mut first_line: HashMap<String, (u64, usize)> = HashMap::new();
     // the lines of rows of runs that are not planned; the rows of planned runs under another
     // spec's header with a cell in a column this spec has not (kept with --drop-other-rows,
     // without that cell: their figures are this spec's runs')
@@ -84,19 +88,18 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
             return Err(format!("{shown}:{line}: {e}; mend or delete the row (a deleted row runs again)"));
         }
         let id = row.get("run_id").cloned().unwrap_or_default();
-        if let Some(l) = first_line.get(&id) {
+        if let Some(&(l, at)) = first_line.get(&id) {
             // hev writes one run's row once for each case of it: the same cells
-            if resume.rows.get(&id).is_some_and(|r| same_cells(&head, r, &row)) || other_ids.contains(&id) {
-                continue;
-            }
-            let c = head.iter().position(|h| resume.rows.get(&id).and_then(|r| r.get(h)) != row.get(h)).unwrap_or(0);
+            let first = bytes.get(at..).and_then(|b| csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(b).records().next()).and_then(Result::ok);
+            let c = first.map_or(Some(0), |f| f.iter().zip(rec.iter()).position(|(a, b)| a != b));
+            let Some(c) = c.filter(|_| !other_ids.contains(&id)) else { continue };
             return Err(format!(
                 "{shown}:{line}: the run_id of line {l} again, with another {} (column {}): keep one of the two rows, or delete both to run it again",
                 head[c],
                 c + 1
             ));
         }
-        first_line.insert(id.clone(), line);
+        first_line.insert(id.clone(), (line, byte));
         let Some(cases) = by_id.get(id.as_str()) else {
             other.push(line);
             other_ids.insert(id);
@@ -117,7 +120,7 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
         for (k, v) in plan.cells(case) {
             row.insert(k.to_owned(), v.to_owned());
         }
-        resume.rows.insert(id, row);
+        resume.rows.insert(id, Stored::new(&stored_head, &row));
     }
     if !other.is_empty() || foreign.0 > 0 {
         let spec = spec_path.display();
@@ -233,10 +236,6 @@ fn check_row(head: &[String], row: &Row) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-fn same_cells(head: &[String], a: &Row, b: &Row) -> bool {
-    head.iter().all(|h| a.get(h) == b.get(h))
 }
 
 /// A CSV error with its line (the csv crate's: a cell that is not UTF-8 text).

@@ -5,6 +5,7 @@
 //! (atomically) as rows come in, in the spec's order, so that an interrupted sweep started
 //! again runs only what is missing.
 
+use super::stored::Stored;
 use super::{Descriptions, Plan, Resolver, RunCase, fmu_files};
 use crate::study::{self, Results};
 use crate::trace::StrandWatch;
@@ -79,13 +80,13 @@ pub fn header(keys: &[String]) -> Vec<String> {
 /// ([`SOC_INIT_KEY`]), the fuel at zero SOC change from the least-squares line of l/10 km over
 /// the SOC change (SAE J1711's regression, as `hev reproduce chapter3`); empty where fewer than
 /// two such runs with distinct SOC changes finished.
-fn balance(keys: &[String], plan: &Plan, rows: &mut HashMap<String, Row>) {
+fn balance(keys: &[String], plan: &Plan, rows: &mut HashMap<String, Stored>) {
     let group_key = |i: usize| -> String { keys.iter().filter(|k| k.as_str() != SOC_INIT_KEY).map(|k| plan.cell(i, k).unwrap_or("")).collect::<Vec<_>>().join("\u{1f}") };
     let mut groups: HashMap<String, Vec<&str>> = HashMap::new();
     for i in 0..plan.len() {
         groups.entry(group_key(i)).or_default().push(plan.run_id(i));
     }
-    let num = |r: &Row, c: &str| r.get(c).and_then(|s| s.parse::<f64>().ok());
+    let num = |r: &Stored, c: &str| r.get(c).and_then(|s| s.parse::<f64>().ok());
     for ids in groups.values() {
         let points: Vec<(f64, f64)> = ids
             .iter()
@@ -101,22 +102,23 @@ fn balance(keys: &[String], plan: &Plan, rows: &mut HashMap<String, Row>) {
         let extrapolated = fuel.map(|_| one_side.to_string()).unwrap_or_default();
         for id in ids {
             if let Some(r) = rows.get_mut(*id) {
-                r.insert("fuel_l_per_10km_soc_balanced".into(), balanced.clone());
-                r.insert("soc_balanced_extrapolated".into(), extrapolated.clone());
+                r.set("fuel_l_per_10km_soc_balanced", &balanced);
+                r.set("soc_balanced_extrapolated", &extrapolated);
             }
         }
     }
 }
 
 /// Writes sweep.csv: the planned runs that have a row, in the spec's order.
-pub fn write_rows(path: &Path, keys: &[String], plan: &Plan, rows: &mut HashMap<String, Row>) -> Result<(), String> {
+pub fn write_rows(path: &Path, keys: &[String], plan: &Plan, rows: &mut HashMap<String, Stored>) -> Result<(), String> {
     balance(keys, plan, rows);
     let header = header(keys);
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     w.write_record(&header).map_err(|e| e.to_string())?;
     for i in 0..plan.len() {
         if let Some(r) = rows.get(plan.run_id(i)) {
-            w.write_record(header.iter().map(|h| r.get(h).map_or("", String::as_str))).map_err(|e| e.to_string())?;
+            // (each row is stored in this header's columns, `super::resume` and `execute`)
+            w.write_record(r.cells()).map_err(|e| e.to_string())?;
         }
     }
     let bytes = w.into_inner().map_err(|e| e.to_string())?;
@@ -330,7 +332,7 @@ pub struct ExecOptions {
 
 /// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
 /// Each case to run is resolved again by `resolver` (the plan keeps only its key and cells).
-pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolver>, opts: &ExecOptions, rows: HashMap<String, Row>, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
+pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolver>, opts: &ExecOptions, rows: HashMap<String, Stored>, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     crate::outdir::ensure_folder(out, "--out")?;
     if keep_results {
@@ -419,33 +421,56 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
             });
         }
         drop(tx);
-        let mut last_write = Instant::now();
+        let head: std::sync::Arc<[String]> = header(keys).into();
+        let mut next_write = Instant::now() + MIN_WRITE_INTERVAL;
         let mut done = 0;
         for (id, row) in rx {
             done += 1;
-            rows.insert(id, row);
-            if last_write.elapsed() > Duration::from_secs(1) {
+            rows.insert(id, Stored::new(&head, &row));
+            if Instant::now() >= next_write {
+                let started = Instant::now();
                 write_rows(&csv_path, keys, plan, &mut rows)?;
-                last_write = Instant::now();
+                next_write = Instant::now() + next_write_after(started.elapsed());
+                count_write();
             }
             progress(done, total);
         }
         Ok(())
     });
     write_rows(&csv_path, keys, plan, &mut rows)?;
+    count_write();
     result?;
     for i in 0..plan.len() {
         if let Some(r) = rows.get(plan.run_id(i)) {
-            match r.get("status").map(String::as_str) {
+            match r.get("status") {
                 Some("ok") => report.ok += 1,
                 _ => report.failed += 1,
             }
-            if r.get("followed_trace").is_some_and(|f| f == "false") {
+            if r.get("followed_trace") == Some("false") {
                 report.missed_trace += 1;
             }
         }
     }
     Ok(report)
+}
+
+/// The least time between two rewrites of sweep.csv while a sweep runs.
+const MIN_WRITE_INTERVAL: Duration = Duration::from_secs(1);
+
+/// How long after a rewrite of sweep.csv that took `took` the next one may begin: at least
+/// [`MIN_WRITE_INTERVAL`] and 20 times as long, so that rewriting the whole file (O(rows)
+/// bytes: 300 MB for 1e6 rows) takes at most 1/21 of a sweep's time whatever its size; what
+/// an interrupted sweep loses is the rows since the last rewrite, which a resume runs again.
+fn next_write_after(took: Duration) -> Duration {
+    MIN_WRITE_INTERVAL.max(took.saturating_mul(20))
+}
+
+/// With `HEV_SWEEP_COUNT_WRITES` set (the tests' hook), each rewrite of sweep.csv says so on
+/// stderr, for a test to count them.
+fn count_write() {
+    if std::env::var_os("HEV_SWEEP_COUNT_WRITES").is_some() {
+        eprintln!("hev: sweep.csv written");
+    }
 }
 
 pub(super) fn error_row(e: &str) -> Row {
@@ -560,15 +585,16 @@ mod tests {
         // at zero change, between them.
         let keys: Vec<String> = ["strategy", SOC_INIT_KEY].map(String::from).to_vec();
         let planned = Plan::of(&keys, &[planned("a", "0.5", "ecms"), planned("b", "0.75", "ecms"), planned("c", "0.5", "mixed"), planned("d", "0.25", "mixed")]).unwrap();
-        let mut rows: HashMap<String, Row> =
+        let head: std::sync::Arc<[String]> = header(&keys).into();
+        let mut rows: HashMap<String, Stored> =
             [("a", row("0.5", "0.25", "6")), ("b", row("0.75", "0.625", "5")), ("c", row("0.5", "0.25", "6")), ("d", row("0.25", "0.5", "4"))]
                 .into_iter()
-                .map(|(id, r)| (format!("{id:0>16}"), r))
+                .map(|(id, r)| (format!("{id:0>16}"), Stored::new(&head, &r)))
                 .collect();
         balance(&keys, &planned, &mut rows);
         for (id, fuel, extrapolated) in [("a", "4", "true"), ("b", "4", "true"), ("c", "5", "false"), ("d", "5", "false")] {
             let r = &rows[&format!("{id:0>16}")];
-            assert_eq!((r["fuel_l_per_10km_soc_balanced"].as_str(), r["soc_balanced_extrapolated"].as_str()), (fuel, extrapolated), "run {id}");
+            assert_eq!((r.get("fuel_l_per_10km_soc_balanced"), r.get("soc_balanced_extrapolated")), (Some(fuel), Some(extrapolated)), "run {id}");
         }
     }
 }
