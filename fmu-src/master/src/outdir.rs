@@ -139,9 +139,19 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
 
 /// [`write_atomic`] for bytes (a PNG).
 pub fn write_atomic_bytes(path: &Path, data: &[u8]) -> Result<(), String> {
+    write_atomic_with(path, |w| w.write_all(data).map_err(|e| e.to_string()))
+}
+
+/// [`write_atomic`] of what `write` writes (buffered), for a file too big to hold in memory
+/// whole first (a sweep's sweep.csv).
+pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), String>) -> Result<(), String> {
     use std::io::Write as _;
     let tmp = path.with_extension("partial");
-    let written = create_fresh(&tmp).and_then(|mut f| f.write_all(data).map_err(|e| e.to_string()));
+    let written = create_fresh(&tmp).and_then(|f| {
+        let mut w = std::io::BufWriter::new(f);
+        write(&mut w)?;
+        w.flush().map_err(|e| e.to_string())
+    });
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
         return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));

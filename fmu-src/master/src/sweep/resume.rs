@@ -29,17 +29,19 @@ pub struct Resume {
 /// spec's, this spec's before a change, runs on other FMUs) are refused unless `drop_other`.
 pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_other: bool) -> Result<Resume, String> {
     let shown = path.display().to_string();
-    let bytes = match read_bounded(path, plan.len()) {
-        Ok(b) => b,
+    let (file, max) = match open_bounded(path, plan.len()) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Resume::default()),
         Err(e) => return Err(format!("{shown}: {e}")),
     };
     let expected = header(keys);
     let mut resume = Resume::default();
     // the byte where a last line without its line end begins (none: the file ends with one)
-    let open_from = if bytes.is_empty() || bytes.ends_with(b"\n") { usize::MAX } else { bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1) };
+    let open_from = last_line_open_at(&file).map_err(|e| format!("{shown}: {e}"))?;
+    // (read as a stream, not whole: 300 MB for 1e6 rows, besides the rows kept)
+    let at = |pos: u64, limit: u64| std::io::BufReader::new(std::io::Read::take(At { file: &file, pos }, limit));
     let cut = |line: u64, why: &str| format!("{shown}:{line}: the last line is cut short ({why}, and no line end: an interrupted write); it is left out and its run runs again");
-    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes.as_slice());
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(at(0, max + 1));
     let mut records = reader.records();
     let Some(first) = records.next() else { return Ok(resume) };
     let head = first.map_err(|e| at_error(&shown, &e))?;
@@ -70,6 +72,9 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
     let mut foreign = (0, 0);
     for rec in records {
         let rec = rec.map_err(|e| at_error(&shown, &e))?;
+        if rec.position().is_some_and(|p| p.byte() > max) {
+            return Err(format!("{shown}: {}", too_big(max, plan.len())));
+        }
         let (line, byte) = rec.position().map_or((0, 0), |p| (p.line(), p.byte() as usize));
         let open = byte >= open_from;
         if rec.len() != head.len() {
@@ -88,9 +93,9 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
             return Err(format!("{shown}:{line}: {e}; mend or delete the row (a deleted row runs again)"));
         }
         let id = row.get("run_id").cloned().unwrap_or_default();
-        if let Some(&(l, at)) = first_line.get(&id) {
+        if let Some(&(l, first_at)) = first_line.get(&id) {
             // hev writes one run's row once for each case of it: the same cells
-            let first = bytes.get(at..).and_then(|b| csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(b).records().next()).and_then(Result::ok);
+            let first = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(at(first_at as u64, max)).records().next().and_then(Result::ok);
             let c = first.map_or(Some(0), |f| f.iter().zip(rec.iter()).position(|(a, b)| a != b));
             let Some(c) = c.filter(|_| !other_ids.contains(&id)) else { continue };
             return Err(format!(
@@ -149,26 +154,59 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
 /// (a long error message some more), so this much a case and a margin for hand-edited ones.
 const MAX_BYTES_A_CASE: u64 = 16 << 10;
 
-/// The bytes of sweep.csv at `path`, a regular file (a FIFO or a device there, a link planted to
+/// Opens sweep.csv at `path`, a regular file (a FIFO or a device there, a link planted to
 /// /dev/zero, would block or never end: refused before it is opened) of at most
-/// [`MAX_BYTES_A_CASE`] a case of the sweep and 64 MB.
-fn read_bounded(path: &Path, cases: usize) -> std::io::Result<Vec<u8>> {
-    use std::io::Read as _;
+/// [`MAX_BYTES_A_CASE`] a case of the sweep and 64 MB; gives it and that bound.
+fn open_bounded(path: &Path, cases: usize) -> std::io::Result<(std::fs::File, u64)> {
     let max = hev_physics::csvfile::MAX_TABLE_BYTES.saturating_add(MAX_BYTES_A_CASE.saturating_mul(cases as u64));
     let (file, len) = hev_physics::csvfile::open_regular(path).map_err(|e| match std::fs::metadata(path) {
         Err(m) if m.kind() == std::io::ErrorKind::NotFound => m,
         _ => std::io::Error::other(format!("{e}: hev keeps sweep.csv as a regular file of its own; move it away")),
     })?;
-    let too_big = |n: u64| std::io::Error::other(format!("{n} bytes, more than a sweep.csv of {cases} cases can hold ({max} bytes): not a sweep.csv hev wrote; move it away"));
     if len > max {
-        return Err(too_big(len));
+        return Err(std::io::Error::other(too_big(max, cases)));
     }
-    let mut bytes = Vec::new();
-    file.take(max + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > max {
-        return Err(too_big(bytes.len() as u64));
+    Ok((file, max))
+}
+
+fn too_big(max: u64, cases: usize) -> String {
+    format!("more bytes than a sweep.csv of {cases} cases can hold ({max} bytes): not a sweep.csv hev wrote; move it away")
+}
+
+/// Reads `file` from `pos` on (`pread`: readers at several places of one file).
+struct At<'a> {
+    file: &'a std::fs::File,
+    pos: u64,
+}
+
+impl std::io::Read for At<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = std::os::unix::fs::FileExt::read_at(self.file, buf, self.pos)?;
+        self.pos += n as u64;
+        Ok(n)
     }
-    Ok(bytes)
+}
+
+/// The byte where the file's last line begins if it has no line end (an interrupted write),
+/// else `usize::MAX`: found from the end, a block at a time.
+fn last_line_open_at(file: &std::fs::File) -> std::io::Result<usize> {
+    use std::os::unix::fs::FileExt as _;
+    let len = file.metadata()?.len();
+    let mut end = len;
+    let mut block = vec![0u8; 64 << 10];
+    while end > 0 {
+        let start = end.saturating_sub(block.len() as u64);
+        let part = block.get_mut(..(end - start) as usize).unwrap_or_default();
+        file.read_exact_at(part, start)?;
+        if end == len && part.last() == Some(&b'\n') {
+            return Ok(usize::MAX);
+        }
+        if let Some(i) = part.iter().rposition(|b| *b == b'\n') {
+            return Ok(usize::try_from(start).unwrap_or(usize::MAX).saturating_add(i + 1));
+        }
+        end = start;
+    }
+    Ok(if len == 0 { usize::MAX } else { 0 })
 }
 
 /// A header other than `expected`: Ok(true) when it is a sweep.csv of another spec (the

@@ -112,17 +112,18 @@ fn balance(keys: &[String], plan: &Plan, rows: &mut HashMap<String, Stored>) {
 /// Writes sweep.csv: the planned runs that have a row, in the spec's order.
 pub fn write_rows(path: &Path, keys: &[String], plan: &Plan, rows: &mut HashMap<String, Stored>) -> Result<(), String> {
     balance(keys, plan, rows);
-    let header = header(keys);
-    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
-    w.write_record(&header).map_err(|e| e.to_string())?;
-    for i in 0..plan.len() {
-        if let Some(r) = rows.get(plan.run_id(i)) {
-            // (each row is stored in this header's columns, `super::resume` and `execute`)
-            w.write_record(r.cells()).map_err(|e| e.to_string())?;
+    // (streamed to the file: a copy of it in memory would be 300 MB for 1e6 rows)
+    crate::outdir::write_atomic_with(path, |out| {
+        let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(out);
+        w.write_record(header(keys)).map_err(|e| e.to_string())?;
+        for i in 0..plan.len() {
+            if let Some(r) = rows.get(plan.run_id(i)) {
+                // (each row is stored in this header's columns, `super::resume` and `execute`)
+                w.write_record(r.cells()).map_err(|e| e.to_string())?;
+            }
         }
-    }
-    let bytes = w.into_inner().map_err(|e| e.to_string())?;
-    study::write_atomic(path, &String::from_utf8_lossy(&bytes))
+        w.flush().map_err(|e| e.to_string())
+    })
 }
 
 /// The opened FMUs of a sweep, each archive unpacked once: one [`Loaded`] per list of
