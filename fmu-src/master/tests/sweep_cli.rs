@@ -809,6 +809,78 @@ fn the_plan_of_a_grid_holds_a_few_hundred_bytes_a_case() {
     assert!(per_case < 400.0, "{per_case:.0} bytes a case ({small} kB for 10 cases, {big} kB for 20 000)");
 }
 
+/// The peak resident memory \[kB\] of `hev sweep SPEC --out OUT --no-run --no-plots` (a
+/// resume that only rewrites sweep.csv): its VmHWM, read every millisecond until it ends (wait4's
+/// maxrss would be this test process's own, which a child inherits at fork and exec, and this
+/// test holds its plan's JSON). The rows are held from the read to the end of the rewrite, so
+/// the peak is reached well before the last reading.
+fn resume_peak_rss_kb(spec: &Path, out: &Path) -> i64 {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(spec).arg("--out").arg(out).args(["--no-run", "--no-plots", "--fmu-dir"]).arg(fmu_dir()).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let status = format!("/proc/{}/status", child.id());
+    let mut peak = 0;
+    while child.try_wait().unwrap().is_none() {
+        let hwm = std::fs::read_to_string(&status).ok().and_then(|s| s.lines().find_map(|l| l.strip_prefix("VmHWM:").and_then(|v| v.trim().trim_end_matches(" kB").trim().parse::<i64>().ok())));
+        peak = peak.max(hwm.unwrap_or(0));
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    assert!(child.wait().unwrap().success());
+    peak
+}
+
+/// Writes `out/sweep.csv` with a finished row (ok, every figure a number of 16 significant
+/// digits, as hev writes them) for every case of the plan of `spec`; gives its size \[bytes\].
+fn finished_sweep_csv(spec: &Path, out: &Path) -> usize {
+    let plan = spawn_plan(spec, out, &fmu_dir(), Stdio::piped()).wait_with_output().unwrap();
+    assert!(plan.status.success(), "{}", String::from_utf8_lossy(&plan.stderr));
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let columns: Vec<&str> = plan["columns"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
+    let mut text = columns.join(",") + "\n";
+    for c in plan["cases"].as_array().unwrap() {
+        let cells: std::collections::HashMap<&str, &str> = c["case"]["cells"].as_array().unwrap().iter().map(|kv| (kv[0].as_str().unwrap(), kv[1].as_str().unwrap())).collect();
+        let row: Vec<&str> = columns
+            .iter()
+            .map(|&k| match k {
+                "run_id" => c["run_id"].as_str().unwrap(),
+                "followed_trace" => "true",
+                "soc_balanced_extrapolated" => "false",
+                "trace_miss" | "error" => "",
+                "status" => "ok",
+                _ => cells.get(k).copied().unwrap_or("0.1234567890123456"),
+            })
+            .collect();
+        text += &(row.join(",") + "\n");
+    }
+    std::fs::create_dir_all(out).unwrap();
+    std::fs::write(out.join("sweep.csv"), &text).unwrap();
+    text.len()
+}
+
+/// (a resume kept each row as a map of column names to cells and the file's bytes whole: 6.1
+/// kB a row of 444 bytes here, 592 MB to resume 100 000 rows) A resume of a finished sweep
+/// keeps each row compactly and reads and writes sweep.csv as a stream: its memory for 20 000
+/// rows above that for 2 000 is under 4 times the rows' bytes in the file (1.4 kB a row
+/// measured here; 0.75 kB a row for 100 000 rows, 94 MB).
+#[test]
+fn a_resume_holds_less_than_four_times_a_rows_bytes_a_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid = |n: usize| {
+        let v: Vec<String> = (0..n / 10).map(|i| format!("{:?}", 3.0 + 16.0 * i as f64 / n as f64)).collect();
+        let soc: Vec<String> = (0..10).map(|i| format!("{:?}", 0.5 + 0.02 * f64::from(i))).collect();
+        write(dir.path(), &format!("g{n}.toml"), &format!("[base]\nstop = 2.0\n[grid]\n\"controller.v_em_limit\" = [{}]\n\"battery.SOC_init\" = [{}]\n", v.join(", "), soc.join(", ")))
+    };
+    let (small_spec, big_spec) = (grid(2_000), grid(20_000));
+    let (o1, o2) = (dir.path().join("o1"), dir.path().join("o2"));
+    finished_sweep_csv(&small_spec, &o1);
+    let bytes = finished_sweep_csv(&big_spec, &o2);
+    let small = resume_peak_rss_kb(&small_spec, &o1);
+    let big = resume_peak_rss_kb(&big_spec, &o2);
+    let (per_row, row_bytes) = ((big - small) as f64 * 1024.0 / 18_000.0, bytes as f64 / 20_000.0);
+    assert!(per_row < 4.0 * row_bytes, "{per_row:.0} bytes a row of {row_bytes:.0} bytes ({small} kB for 2 000 rows, {big} kB for 20 000)");
+    // every row kept: the file rewritten whole, in the plan's order
+    let text = std::fs::read_to_string(o2.join("sweep.csv")).unwrap();
+    assert_eq!(text.lines().count(), 20_001);
+}
+
 /// `hev sweep SPEC --out OUT --no-plots` with at most 1 GB of address space (a spec read
 /// without bound takes the machine's memory), ended after 20 s (one that blocks for ever):
 /// its output, or None if it had to be ended.
