@@ -26,7 +26,7 @@ fn planned(path: &Path) -> Result<(spec::Spec, Vec<Planned>), String> {
 }
 
 /// The cases of spec `s` missing from `rows` run, as `hev sweep` runs them.
-fn execute(s: &spec::Spec, opts: &ExecOptions, rows: HashMap<String, run::Row>) -> Result<run::Report, String> {
+fn execute(s: &spec::Spec, opts: &ExecOptions, rows: HashMap<String, hev_master::sweep::stored::Stored>) -> Result<run::Report, String> {
     let mut r = Resolver::new(s, &opts.fmu_dir);
     let p = plan(&mut r)?;
     run::execute(&p, &s.keys, &std::sync::Mutex::new(r), opts, rows, &mut |_, _| {})
