@@ -816,14 +816,17 @@ fn the_plan_of_a_grid_holds_a_few_hundred_bytes_a_case() {
 /// the peak is reached well before the last reading.
 fn resume_peak_rss_kb(spec: &Path, out: &Path) -> i64 {
     let mut child = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(spec).arg("--out").arg(out).args(["--no-run", "--no-plots", "--fmu-dir"]).arg(fmu_dir()).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
-    let status = format!("/proc/{}/status", child.id());
+    let (status, exe) = (format!("/proc/{}/status", child.id()), format!("/proc/{}/exe", child.id()));
+    let hev = std::fs::canonicalize(env!("CARGO_BIN_EXE_hev")).unwrap();
     let mut peak = 0;
     while child.try_wait().unwrap().is_none() {
-        let hwm = std::fs::read_to_string(&status).ok().and_then(|s| s.lines().find_map(|l| l.strip_prefix("VmHWM:").and_then(|v| v.trim().trim_end_matches(" kB").trim().parse::<i64>().ok())));
+        // (before its exec the child's memory is this process's: read only once it is hev)
+        let is_hev = std::fs::read_link(&exe).ok().as_ref() == Some(&hev);
+        let hwm = std::fs::read_to_string(&status).ok().filter(|_| is_hev).and_then(|s| s.lines().find_map(|l| l.strip_prefix("VmHWM:").and_then(|v| v.trim().trim_end_matches(" kB").trim().parse::<i64>().ok())));
         peak = peak.max(hwm.unwrap_or(0));
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    assert!(child.wait().unwrap().success());
+    assert!(child.wait().unwrap().success() && peak > 0, "peak {peak} kB");
     peak
 }
 
