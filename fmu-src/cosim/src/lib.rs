@@ -433,6 +433,17 @@ pub enum Status {
     Invalid(i32),
 }
 
+impl Status {
+    /// The status as an error message names it: its name, or the code where it is none the
+    /// standard defines.
+    pub fn shown(&self) -> String {
+        match self {
+            Status::Invalid(code) => format!("{code}, which is no status of the standard (0 to 5)"),
+            other => format!("{other:?}"),
+        }
+    }
+}
+
 impl From<c_int> for Status {
     fn from(s: c_int) -> Self {
         match s {
@@ -474,7 +485,7 @@ pub enum Error {
         message: String,
     },
     /// An FMU function that returned an error status.
-    #[error("FMU instance '{instance}': {call} returned {status:?} at t = {time} s{log}")]
+    #[error("FMU instance '{instance}': {call} returned {} at t = {time} s{log}", .status.shown())]
     Call {
         /// The instance name.
         instance: String,
@@ -981,6 +992,13 @@ mod tests {
         assert_eq!(log.last_texts(2), vec![format!("m{}", n - 2), format!("m{}", n - 1)]);
         assert_eq!(truncated("aé".repeat(200), 255).len(), 255);
         assert_eq!(truncated("é".repeat(200), 255).len(), 254);
+    }
+
+    #[test]
+    fn a_status_the_standard_does_not_define_is_named_as_such() {
+        let e = |status| Error::Call { instance: "b".into(), call: "fmi2DoStep", status, time: 1.0, log: String::new() }.to_string();
+        assert_eq!(e(Status::from(42)), "FMU instance 'b': fmi2DoStep returned 42, which is no status of the standard (0 to 5) at t = 1 s");
+        assert_eq!(e(Status::from(3)), "FMU instance 'b': fmi2DoStep returned Error at t = 1 s");
     }
 
     #[test]

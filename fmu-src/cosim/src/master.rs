@@ -621,7 +621,8 @@ fn run_inner(
             usage(system, format!("component '{}' ({}) has no variable '{var}'", system.components[comp].name, fmus[comp].path().display()))
         })?;
         if !want.is_empty() && !want.contains(&v.causality) {
-            return Err(usage(system, format!("'{}.{var}' is a {:?}, expected {:?}", system.components[comp].name, v.causality, want)));
+            let wanted: Vec<&str> = want.iter().map(|c| c.name()).collect();
+            return Err(usage(system, format!("'{}.{var}' has causality {}, where a connection needs {}", system.components[comp].name, v.causality.name(), wanted.join(" or "))));
         }
         // (the importer refused a variable with no type element or two)
         let (ty, kind) = v.var_type().zip(v.value_type()).ok_or_else(|| usage(system, format!("'{}.{var}' ({}) has no type", system.components[comp].name, fmus[comp].path().display())))?;

@@ -79,7 +79,7 @@ fn bad_wiring_is_reported_before_running() {
     let opts = Options { start: 0.0, stop: 1.0, step: 0.5, ordering: Ordering::Jacobi, output_every: 1, record: vec![], extrapolate: false };
     let mut rec = CsvRecorder::new(Vec::new());
     let e = master::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();
-    assert!(e.contains("'a.i_batt' is a Input"), "{e}");
+    assert!(e.contains("'a.i_batt' has causality input, where a connection needs output"), "{e}");
     let mut sys = system();
     sys.connections[0].end_connector = "nothing".into();
     let e = master::run(&sys, &loaded, &opts, &mut rec, &mut |_, _| {}).unwrap_err().to_string();

@@ -66,6 +66,14 @@ fn signal_name(sig: i32) -> &'static str {
         libc::SIGQUIT => "SIGQUIT",
         libc::SIGPIPE => "SIGPIPE",
         libc::SIGXFSZ => "SIGXFSZ",
+        libc::SIGXCPU => "SIGXCPU",
+        libc::SIGALRM => "SIGALRM",
+        libc::SIGVTALRM => "SIGVTALRM",
+        libc::SIGPROF => "SIGPROF",
+        libc::SIGUSR1 => "SIGUSR1",
+        libc::SIGUSR2 => "SIGUSR2",
+        libc::SIGSYS => "SIGSYS",
+        libc::SIGTRAP => "SIGTRAP",
         _ => "a signal",
     }
 }
