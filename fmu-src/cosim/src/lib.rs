@@ -801,7 +801,8 @@ impl Fmu {
         if md_path.metadata().map_or(0, |m| m.len()) > MAX_MODEL_DESCRIPTION_BYTES {
             return Err(err(format!("modelDescription.xml is more than the limit of {MAX_MODEL_DESCRIPTION_BYTES} bytes")));
         }
-        let xml = std::fs::read_to_string(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
+        let bytes = std::fs::read(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
+        let xml = utf8_text(bytes, "modelDescription.xml").map_err(err)?;
         // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
         let version = fmi_version(&xml).ok_or_else(|| err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into()))?;
         let fmi3 = version == "3.0";
@@ -954,6 +955,21 @@ fn fmi_version(xml: &str) -> Option<String> {
     }
 }
 
+/// A file's bytes as text: FMI's XML files are UTF-8 (FMI 2.0 section 2.2, FMI 3.0 section
+/// 2.4.1). Text in another encoding is named as such where its byte order mark or its zero
+/// bytes say so (UTF-16 or UTF-32, as some Windows tools write), not as a bad byte at an offset.
+pub(crate) fn utf8_text(bytes: Vec<u8>, name: &str) -> Result<String, String> {
+    String::from_utf8(bytes).map_err(|e| {
+        let b = e.as_bytes();
+        let wide = b.starts_with(&[0xFF, 0xFE]) || b.starts_with(&[0xFE, 0xFF]) || b.iter().take(64).any(|&c| c == 0);
+        if wide {
+            format!("{name} is not UTF-8 but a wide encoding (UTF-16 or UTF-32, by its byte order mark or its zero bytes): FMI requires UTF-8; save it as UTF-8")
+        } else {
+            format!("{name} is not UTF-8: {}", e.utf8_error())
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
@@ -992,6 +1008,16 @@ mod tests {
         assert_eq!(log.last_texts(2), vec![format!("m{}", n - 2), format!("m{}", n - 1)]);
         assert_eq!(truncated("aé".repeat(200), 255).len(), 255);
         assert_eq!(truncated("é".repeat(200), 255).len(), 254);
+    }
+
+    #[test]
+    fn a_description_in_utf16_is_named_as_such() {
+        let utf16: Vec<u8> = [0xFF, 0xFE].into_iter().chain("<?xml version=\"1.0\"?>".encode_utf16().flat_map(u16::to_le_bytes)).collect();
+        let e = utf8_text(utf16, "modelDescription.xml").unwrap_err();
+        assert!(e.contains("not UTF-8 but a wide encoding (UTF-16 or UTF-32"), "{e}");
+        let e = utf8_text(b"<a name=\"\xE9\"/>".to_vec(), "modelDescription.xml").unwrap_err();
+        assert!(e.starts_with("modelDescription.xml is not UTF-8: invalid utf-8"), "{e}");
+        assert_eq!(utf8_text(b"<a/>".to_vec(), "x").unwrap(), "<a/>");
     }
 
     #[test]
