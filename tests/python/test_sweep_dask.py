@@ -114,6 +114,15 @@ def plan_fmus(plan):
     return {f.name: f.read_bytes() for f in pathlib.Path(plan["fmu_dir"]).glob("*.fmu")}
 
 
+def dying_worker(tmp_path, action):
+    """The plan of SPEC into tmp_path/out, and a worker whose first hev does `action`
+    (`dying_hev`)."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
+    return plan, hev_sweep.HevWorker(plan_fmus(plan), dying_hev(tmp_path, action))
+
+
 def dying_hev(tmp_path, action):
     """A stand-in for the workers' hev: the first process started does `action` (shell) when
     its first case comes in; every later one is the real hev, as is its help (which `hev
@@ -131,11 +140,7 @@ exec "{HEV}" "$@"
 def test_a_worker_hev_that_dies_mid_case_is_an_error_row_and_is_started_again(tmp_path):
     """A worker's hev that ends by itself mid-case (exit status 3) makes the case an error row
     naming that and the process's last message; the next case starts a new process."""
-    spec = tmp_path / "spec.toml"
-    spec.write_text(SPEC)
-    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
-    fmus = plan_fmus(plan)
-    w = hev_sweep.HevWorker(fmus, dying_hev(tmp_path, "echo 'a crash' >&2; exit 3"))
+    plan, w = dying_worker(tmp_path, "echo 'a crash' >&2; exit 3")
     w.setup()
     try:
         died = w.run(plan["cases"][0])
@@ -155,11 +160,7 @@ def test_a_case_in_flight_when_its_worker_closes_stays_missing(tmp_path):
     import threading
     import time
 
-    spec = tmp_path / "spec.toml"
-    spec.write_text(SPEC)
-    plan = hev_sweep.plan(spec, tmp_path / "out", hev=str(HEV))
-    fmus = plan_fmus(plan)
-    w = hev_sweep.HevWorker(fmus, dying_hev(tmp_path, "exec sleep 600"))
+    plan, w = dying_worker(tmp_path, "exec sleep 600")
     w.setup()
     got = []
 
