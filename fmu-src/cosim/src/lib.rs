@@ -377,7 +377,8 @@ pub const LOCK_FILE: &str = ".lock";
 /// tells a live folder from an abandoned one, whichever PID namespace the process runs in.
 pub struct PrivateDir {
     dir: tempfile::TempDir,
-    _lock: std::fs::File,
+    /// Held while the folder lives (None only while it is removed).
+    lock: Option<std::fs::File>,
 }
 
 impl PrivateDir {
@@ -385,6 +386,38 @@ impl PrivateDir {
     pub fn path(&self) -> &Path {
         self.dir.path()
     }
+}
+
+impl Drop for PrivateDir {
+    fn drop(&mut self) {
+        // Removed by path, one descriptor at a time, with the lock still held: a run that
+        // failed for want of descriptors (`ulimit -n`) has few left, where a removal that
+        // opens each level of the tree (the standard library's, `TempDir`'s own, after this
+        // one) fails and would leave the folder to the next run's cleaner. With none left at
+        // all, the lock's own is given up for it (a cleaner that takes the lock meanwhile
+        // removes the same folder).
+        remove_by_path(self.dir.path());
+        if std::fs::symlink_metadata(self.dir.path()).is_ok() {
+            drop(self.lock.take());
+            remove_by_path(self.dir.path());
+        }
+    }
+}
+
+/// Removes the folder `dir` and what it holds, by path: each folder's entries are listed (its
+/// descriptor closed) before any is removed, so that at most one descriptor is open at a time.
+/// A symbolic link is removed, never followed. What cannot be removed is left.
+fn remove_by_path(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let entries: Vec<(PathBuf, bool)> = entries.flatten().map(|e| (e.path(), e.file_type().is_ok_and(|t| t.is_dir()))).collect();
+    for (path, is_dir) in entries {
+        if is_dir {
+            remove_by_path(&path);
+        } else {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+    let _ = std::fs::remove_dir(dir);
 }
 
 /// A temporary folder `<kind>-<pid>-XXXXXX` (removed when dropped), locked while it lives. The
@@ -405,7 +438,7 @@ pub fn private_tempdir(kind: &str) -> std::io::Result<PrivateDir> {
     let lock = std::fs::OpenOptions::new().write(true).create_new(true).open(&fresh)?;
     flock(&lock, libc::LOCK_EX)?;
     std::fs::rename(&fresh, dir.path().join(LOCK_FILE))?;
-    Ok(PrivateDir { dir, _lock: lock })
+    Ok(PrivateDir { dir, lock: Some(lock) })
 }
 
 fn flock(file: &std::fs::File, op: c_int) -> std::io::Result<()> {

@@ -424,7 +424,10 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
     let reply = match lost_error(a, &entry, &text)? {
         Some(error) => lost(&entry, &error),
-        None => reply(&mut worker, &entry, a.results.as_deref())?,
+        None => reply(&mut worker, &entry, a.results.as_deref()).map_err(|why| match why {
+            run::NoRow::Refused(e) => e,
+            run::NoRow::Machine(m) => m.message,
+        })?,
     };
     writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
 }
@@ -519,11 +522,12 @@ fn lost(entry: &PlanEntry, error: &str) -> serde_json::Value {
 /// and the reply carries the files it kept, `"files": {name: contents}` (none for a run that
 /// failed before its first row; a run that failed later keeps its results.csv up to there, as
 /// `hev sweep` keeps it), and the folder is removed. An error is a case this worker refuses.
-pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&Path>) -> Result<serde_json::Value, String> {
+pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&Path>) -> Result<serde_json::Value, run::NoRow> {
     if results_dir.is_some() || !entry.results {
         return Ok(row_json(&entry.run_id, &worker.run(&entry.run_id, &entry.case, results_dir)?));
     }
-    let tmp = tempfile::Builder::new().prefix("hev-sweep-case-").tempdir().map_err(|e| format!("a temporary folder for the run's files: {e}"))?;
+    let own = run::NoRow::of;
+    let tmp = tempfile::Builder::new().prefix("hev-sweep-case-").tempdir().map_err(|e| own(format!("a temporary folder for the run's files: {e}")))?;
     let mut row = worker.run(&entry.run_id, &entry.case, Some(tmp.path()))?;
     // an error that names the temporary folder names the client's folder of the run instead
     if let Some(e) = row.get_mut("error") {
@@ -533,14 +537,28 @@ pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&P
     for name in RUN_FILES {
         let path = tmp.path().join(name);
         if path.is_file() {
-            let text = std::fs::read_to_string(&path).map_err(|e| format!("the run's {name}: {e}"))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| own(format!("the run's {name}: {e}")))?;
             files.insert(name.to_owned(), serde_json::Value::String(text));
         }
     }
-    tmp.close().map_err(|e| format!("removing the run's temporary folder: {e}"))?;
+    tmp.close().map_err(|e| own(format!("removing the run's temporary folder: {e}")))?;
     let mut v = row_json(&entry.run_id, &row);
     v["files"] = serde_json::Value::Object(files);
     Ok(v)
+}
+
+/// The key of `hev sweep-case --serve`'s reply to a case it could not run for a failure of
+/// the machine (a full disk, too few descriptors, no memory: [`super::machine`]), its value the
+/// error naming the file: `{"run_id", "machine": error}`. Not a row: the sender stops the
+/// sweep and leaves the case missing, for a resume to run.
+pub const MACHINE_REPLY: &str = "machine";
+
+/// The reply to a case a served worker gives no row for.
+fn no_row(run_id: &str, why: run::NoRow) -> serde_json::Value {
+    match why {
+        run::NoRow::Refused(e) => serde_json::json!({"run_id": run_id, "refused": e}),
+        run::NoRow::Machine(m) => serde_json::json!({"run_id": run_id, MACHINE_REPLY: m.message}),
+    }
 }
 
 /// The longest case `hev sweep-case` reads (a case of a plan is a few kB; a table's case with
@@ -624,8 +642,9 @@ pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &m
             Ok(line) if line.trim().is_empty() => continue,
             Ok(line) => match serde_json::from_str::<PlanEntry>(&line) {
                 Ok(entry) => kept_in(results_root, &entry)
+                    .map_err(run::NoRow::Refused)
                     .and_then(|dir| reply(worker, &entry, dir.as_deref()))
-                    .unwrap_or_else(|e| serde_json::json!({"run_id": entry.run_id, "refused": e})),
+                    .unwrap_or_else(|why| no_row(&entry.run_id, why)),
                 Err(e) => serde_json::json!({"run_id": null, "refused": format!("the case: {e}")}),
             },
             Err(why) => serde_json::json!({"run_id": null, "refused": format!("the case: {why}")}),

@@ -6,6 +6,7 @@
 //! `python/hev_sweep`, whose workers each keep one `hev sweep-case --serve` fed case after case.
 
 pub mod cli;
+pub mod machine;
 pub mod plot;
 pub mod resume;
 pub mod run;

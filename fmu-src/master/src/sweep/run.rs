@@ -5,6 +5,7 @@
 //! (atomically) as rows come in, in the spec's order, so that an interrupted sweep started
 //! again runs only what is missing.
 
+use super::machine::MachineError;
 use super::stored::Stored;
 use super::{Descriptions, Plan, Resolver, RunCase, fmu_files};
 use crate::study::{self, Results};
@@ -13,7 +14,7 @@ use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use hev_physics::cycle::DriveCycle;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering as AtomicOrdering};
 use std::time::{Duration, Instant};
 
 /// The columns after the parameters, in order. `wall_time_s` is last: the only column that
@@ -213,13 +214,15 @@ impl Recorder for SweepRecorder {
 }
 
 /// Runs one case on `loaded` (whose components are the case's vehicle's, or begin with them)
-/// and gives its row's summary cells; never fails: an error is the row's status and message.
-/// With `limit` (in process, where no supervising process can end the run) the run is stopped
-/// between two communication steps once it has taken longer, and is an error row saying so.
-pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>, limit: Option<&super::workers::CaseLimit>) -> Row {
+/// and gives its row's summary cells; a failed run is a row with its status and message, a
+/// failure of the machine (writing its files on a full disk, …) is no row
+/// ([`MachineError`]). With `limit` (in process, where no supervising process can end the
+/// run) the run is stopped between two communication steps once it has taken longer, and is
+/// an error row saying so.
+pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>, limit: Option<&super::workers::CaseLimit>) -> Result<Row, MachineError> {
     let started = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(case, loaded, cycle, results_dir, limit)))
-        .unwrap_or_else(|_| Err("the run panicked".into()));
+        .unwrap_or_else(|_| Err(Failure::Case("the run panicked".into())));
     let mut row: Row = SUMMARY_COLUMNS.iter().map(|(c, _)| (c.to_string(), String::new())).collect();
     match outcome {
         Ok((s, stranded_early)) => {
@@ -241,24 +244,43 @@ pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir
                 row.insert("error".into(), "the car stranded; the run ended there and every figure is up to end_time_s (allow_trace_miss = true lets it go on)".into());
             }
         }
-        Err(e) => {
+        Err(Failure::Machine(m)) => return Err(m),
+        Err(Failure::Case(e)) => {
             row.insert("status".into(), "error".into());
             // one line per row
             row.insert("error".into(), e.replace(['\n', '\r'], " "));
         }
     }
     row.insert("wall_time_s".into(), format!("{:.3}", started.elapsed().as_secs_f64()));
-    row
+    Ok(row)
+}
+
+/// Why a run gave no figures: its own failure (an error row) or the machine's (no row).
+enum Failure {
+    Case(String),
+    Machine(MachineError),
+}
+
+impl From<String> for Failure {
+    fn from(e: String) -> Self {
+        Failure::Case(e)
+    }
+}
+
+/// `r`, the outcome of the master's own work on the run's files: an OS error of the machine's
+/// ([`MachineError::of`]) is the machine's failure, any other the run's.
+fn own<T>(r: Result<T, String>) -> Result<T, Failure> {
+    r.map_err(|e| super::machine::classify(e).map_or_else(Failure::Machine, Failure::Case))
 }
 
 /// The run itself: as `study::simulate`, without plots, results.csv only when asked.
-fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>, limit: Option<&super::workers::CaseLimit>) -> Result<(study::Summary, bool), String> {
+fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Option<&Path>, limit: Option<&super::workers::CaseLimit>) -> Result<(study::Summary, bool), Failure> {
     let cfg = case.config()?;
     let system = cfg.system();
     for (i, c) in system.components.iter().enumerate() {
         let want = Path::new(&c.source).file_name().map(|f| f.to_os_string()).unwrap_or_default();
         if loaded.fmu(i).and_then(|f| f.path().file_name()).map(|f| f.to_os_string()) != Some(want) {
-            return Err(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name));
+            return Err(Failure::Case(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name)));
         }
     }
     let study::Timing { stop, every, .. } = case.timing(&cfg, cycle)?;
@@ -270,10 +292,10 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
         Some(d) => {
             // runs/ and runs/<run_id>/ are hev's own folders: a link or a file there is refused
             if let Some(runs) = d.parent() {
-                crate::outdir::ensure_own_folder(runs, "the sweep's runs folder")?;
+                own(crate::outdir::ensure_own_folder(runs, "the sweep's runs folder"))?;
             }
-            crate::outdir::ensure_own_folder(d, "the run's folder")?;
-            let (partial, file) = crate::outdir::Partial::create(d.join("results.csv"))?;
+            own(crate::outdir::ensure_own_folder(d, "the run's folder"))?;
+            let (partial, file) = own(crate::outdir::Partial::create(d.join("results.csv")))?;
             (Some(partial), Some(crate::outdir::Guarded::new(CsvRecorder::new(file))))
         }
         None => (None, None),
@@ -283,20 +305,27 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     let result = master::run(&system, loaded, &options, &mut rec, &mut |_, _| {});
     let end_time = result.as_ref().map(|r| r.end_time).ok();
     match (partial, rec.csv.as_mut()) {
-        (Some(partial), Some(csv)) => partial.settle(csv, result, "", None).map(drop)?,
+        (Some(partial), Some(csv)) => {
+            // a write of results.csv that failed is the master's own work; an error of the
+            // run itself (an FMU's) is the case's, whatever its words
+            let wrote = csv.write_error.is_some();
+            let ran = result.is_ok();
+            let settled = partial.settle(csv, result, "", None).map(drop);
+            if wrote || ran { own(settled)? } else { settled? }
+        }
         _ => result.map(drop).map_err(|e| e.to_string())?,
     }
     if let (true, Some(l), Some(t)) = (rec.late.get(), limit, end_time) {
-        return Err(l.stopped_in_process(t));
+        return Err(Failure::Case(l.stopped_in_process(t)));
     }
     if rec.speeds.is_none() {
-        return Err("the results have no driveline.v_vehicle or controller.v_demand".into());
+        return Err(Failure::Case("the results have no driveline.v_vehicle or controller.v_demand".into()));
     }
     let mut summary = study::summarize(&cfg, cycle, &rec.results, &rec.watch, stop, &energy)?;
     summary.step_s = case.step;
     let stranded_early = summary.stranding.is_some() && !case.allow_trace_miss;
     if let Some(d) = results_dir {
-        study::write_atomic(&d.join("summary.txt"), &summary.text())?;
+        own(study::write_atomic(&d.join("summary.txt"), &summary.text()))?;
     }
     Ok((summary, stranded_early))
 }
@@ -371,14 +400,18 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
     let next = AtomicUsize::new(0);
     let mut report = Report { total: plan.len(), ran: total, ..Report::default() };
     progress(0, total);
-    let (tx, rx) = std::sync::mpsc::channel::<(String, Row)>();
+    // a failure of the machine (a full disk, too few descriptors) stops the sweep: no case is
+    // started after it, its case has no row
+    let stop = AtomicBool::new(false);
+    let mut stopped: Option<(usize, MachineError)> = None;
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, Result<Row, MachineError>)>();
     let result = std::thread::scope(|s| -> Result<(), String> {
         for _ in 0..jobs.max(1).min(total.max(1)) {
             let tx = tx.clone();
-            let (pending, pool, next) = (&pending, &pool, &next);
+            let (pending, pool, next, stop) = (&pending, &pool, &next, &stop);
             let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out));
             s.spawn(move || {
-                loop {
+                while !stop.load(AtomicOrdering::SeqCst) {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(&case) = pending.get(i) else { break };
                     // the case whole again, and its cycle (all read by the plan)
@@ -390,11 +423,15 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
                     let (p, cycle) = match resolved {
                         Ok(x) => x,
                         Err(e) => {
-                            // (a file it names changed since the plan: its error row)
-                            let mut row = error_row(&e);
-                            row.insert("run_id".into(), plan.run_id(case).to_owned());
-                            row.extend(plan.cells(case).map(|(k, v)| (k.to_owned(), v.to_owned())));
-                            if tx.send((plan.run_id(case).to_owned(), row)).is_err() {
+                            // (a file it names changed since the plan: its error row; one that
+                            // cannot be read for the machine's failure: none)
+                            let row = super::machine::classify(e).map(|e| {
+                                let mut row = error_row(&e);
+                                row.insert("run_id".into(), plan.run_id(case).to_owned());
+                                row.extend(plan.cells(case).map(|(k, v)| (k.to_owned(), v.to_owned())));
+                                row
+                            });
+                            if tx.send((case, row)).is_err() {
                                 break;
                             }
                             continue;
@@ -403,19 +440,19 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
                     let row = match (p.case.config(), cycle) {
                         _ if worker.is_some() => {
                             let limit = super::workers::CaseLimit::of(&p, opts.case_timeout);
-                            worker.as_mut().map_or_else(|| error_row("no worker"), |w| w.run(&p, keep_results, &limit))
+                            worker.as_mut().map_or_else(|| Ok(error_row("no worker")), |w| w.run(&p, keep_results, &limit))
                         }
                         (Ok(cfg), Some(cycle)) => match pool.get(&fmu_files(&cfg)) {
                             Some(loaded) => {
                                 let dir = keep_results.then(|| out.join("runs").join(&p.run_id));
                                 run_case(&p.case, loaded, &cycle, dir.as_deref(), Some(&super::workers::CaseLimit::of(&p, opts.case_timeout)))
                             }
-                            None => error_row("no opened FMUs for this vehicle"),
+                            None => Ok(error_row("no opened FMUs for this vehicle")),
                         },
-                        (Err(e), _) => error_row(&e),
-                        (_, None) => error_row(&format!("cycle '{}' not loaded", p.case.cycle)),
+                        (Err(e), _) => Ok(error_row(&e)),
+                        (_, None) => Ok(error_row(&format!("cycle '{}' not loaded", p.case.cycle))),
                     };
-                    if tx.send((p.run_id.clone(), with_case(row, &p.run_id, &p.case))).is_err() {
+                    if tx.send((case, row.map(|r| with_case(r, &p.run_id, &p.case)))).is_err() {
                         break;
                     }
                 }
@@ -425,12 +462,23 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
         let head: std::sync::Arc<[String]> = header(keys).into();
         let mut next_write = Instant::now() + MIN_WRITE_INTERVAL;
         let mut done = 0;
-        for (id, row) in rx {
+        for (case, row) in rx {
             done += 1;
-            rows.insert(id, Stored::new(&head, &row));
+            let row = match row {
+                Ok(row) => row,
+                Err(m) => {
+                    stop.store(true, AtomicOrdering::SeqCst);
+                    stopped.get_or_insert((case, m));
+                    continue;
+                }
+            };
+            rows.insert(plan.run_id(case).to_owned(), Stored::new(&head, &row));
             if Instant::now() >= next_write {
                 let started = Instant::now();
-                write_rows(&csv_path, keys, plan, &mut rows)?;
+                if let Err(e) = write_rows(&csv_path, keys, plan, &mut rows) {
+                    stop.store(true, AtomicOrdering::SeqCst);
+                    return Err(e);
+                }
                 next_write = Instant::now() + next_write_after(started.elapsed());
                 count_write();
             }
@@ -441,6 +489,11 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
     write_rows(&csv_path, keys, plan, &mut rows)?;
     count_write();
     result?;
+    if let Some((case, m)) = stopped {
+        let missing = pending.iter().filter(|i| !rows.contains_key(plan.run_id(**i))).count();
+        let cells: Vec<String> = plan.cells(case).map(|(k, v)| format!("{k} = {v}")).collect();
+        return Err(m.stopped(plan.run_id(case), &cells.join(", "), missing));
+    }
     for i in 0..plan.len() {
         if let Some(r) = rows.get(plan.run_id(i)) {
             match r.get("status") {
@@ -499,28 +552,33 @@ impl Worker {
     }
 
     /// Checks the key against this machine's FMUs (a worker with other FMUs would compute
-    /// other figures under the same key), runs the case and gives its row; an error is a case
-    /// this worker refuses (its row would not be the client's), a failed run is a row.
-    pub fn run(&mut self, run_id: &str, case: &RunCase, results_dir: Option<&Path>) -> Result<Row, String> {
-        let cfg = case.config()?;
-        let guids = self.mds.guids(&cfg)?;
-        let effective = self.mds.effective_parameters(&cfg)?;
+    /// other figures under the same key), runs the case and gives its row; a case this worker
+    /// refuses (its row would not be the client's) or cannot run for a failure of the machine
+    /// (its FMUs not unpacked for a full temporary folder, …) has none ([`NoRow`]); a failed
+    /// run is a row.
+    pub fn run(&mut self, run_id: &str, case: &RunCase, results_dir: Option<&Path>) -> Result<Row, NoRow> {
+        // (reading the FMUs and the cycle, unpacking the FMUs: the master's own work, whose
+        // OS errors may be the machine's)
+        let own = NoRow::of;
+        let cfg = case.config().map_err(NoRow::Refused)?;
+        let guids = self.mds.guids(&cfg).map_err(own)?;
+        let effective = self.mds.effective_parameters(&cfg).map_err(own)?;
         let file = super::is_cycle_file(&case.cycle);
         let bytes = super::cycle_file_bytes(&case.cycle);
         let key = case.key(&effective, &guids, bytes.as_deref());
         if key != run_id {
             // (the key it has here is not told: it would let an edited case be sent again as it)
-            return Err(format!(
+            return Err(NoRow::Refused(format!(
                 "the case's run_id {run_id} is not its key here: this worker's FMUs ({}), cycle file or input tables differ from the client's, or the case was edited",
                 self.fmu_dir.display()
-            ));
+            )));
         }
         // a cycle file is read again for each case (its contents are in the key); a shipped
         // cycle is in the FMUs, which do not change under a key
         let cycle = match self.cycles.get(&case.cycle) {
             Some(c) if !file => c.clone(),
             _ => {
-                let c = study::load_cycle(&self.fmu_dir, &case.cycle)?;
+                let c = study::load_cycle(&self.fmu_dir, &case.cycle).map_err(own)?;
                 if !file {
                     self.cycles.insert(case.cycle.clone(), c.clone());
                 }
@@ -528,15 +586,32 @@ impl Worker {
             }
         };
         // a case `hev simulate` would refuse is refused here too (a client's plan refuses it)
-        case.timing(&cfg, &cycle)?;
+        case.timing(&cfg, &cycle).map_err(NoRow::Refused)?;
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
-            self.sets.push((files.clone(), Loaded::open(&paths).map_err(|e| e.to_string())?));
+            self.sets.push((files.clone(), Loaded::open(&paths).map_err(|e| own(e.to_string()))?));
         }
-        let loaded = self.sets.iter().find(|(s, _)| s.starts_with(&files)).map(|(_, l)| l).ok_or("no opened FMUs for this vehicle")?;
+        let loaded = self.sets.iter().find(|(s, _)| s.starts_with(&files)).map(|(_, l)| l).ok_or_else(|| NoRow::Refused("no opened FMUs for this vehicle".into()))?;
         // (no limit here: the process that sent the case ends this one past its limit)
-        Ok(with_case(run_case(case, loaded, &cycle, results_dir, None), run_id, case))
+        let row = run_case(case, loaded, &cycle, results_dir, None).map_err(NoRow::Machine)?;
+        Ok(with_case(row, run_id, case))
+    }
+}
+
+/// Why a worker gives no row for a case.
+#[derive(Debug)]
+pub enum NoRow {
+    /// It cannot run this case here (not this worker's key, a case `hev simulate` refuses).
+    Refused(String),
+    /// The machine failed ([`MachineError`]): a resume runs the case.
+    Machine(MachineError),
+}
+
+impl NoRow {
+    /// An error of the worker's own work on its files: the machine's, or a refusal.
+    pub fn of(e: String) -> NoRow {
+        super::machine::classify(e).map_or_else(NoRow::Machine, NoRow::Refused)
     }
 }
 

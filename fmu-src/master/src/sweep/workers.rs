@@ -6,6 +6,7 @@
 
 use super::Planned;
 use super::cli::PlanEntry;
+use super::machine::MachineError;
 use super::run::{Row, error_row};
 use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::sync::{Arc, Mutex, mpsc};
@@ -230,7 +231,7 @@ impl WorkerProcess {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("{} sweep-case --serve: {e}", self.exe.display()))?;
+            .map_err(|e| format!("starting a worker process, {} sweep-case --serve: {e}", self.exe.display()))?;
         let (Some(stdin), Some(stdout), Some(stderr)) = (child.stdin.take(), child.stdout.take(), child.stderr.take()) else {
             let _ = child.kill();
             return Err("a worker without its pipes".into());
@@ -246,31 +247,31 @@ impl WorkerProcess {
     }
 
     /// The row of planned case `p`, run in this worker (with `keep_results`, the run's files
-    /// are in out/runs/<run_id>/); never fails: a worker that ends mid-case, takes longer than
-    /// `limit` (it is then ended) or refuses the case gives an error row that says so.
-    pub fn run(&mut self, p: &Planned, keep_results: bool, limit: &CaseLimit) -> Row {
+    /// are in out/runs/<run_id>/): a worker that ends mid-case, takes longer than `limit` (it
+    /// is then ended) or refuses the case gives an error row that says so; one that cannot be
+    /// started, or replies that the machine failed (a full disk, too few descriptors), gives
+    /// no row ([`MachineError`]): that is not the case's result.
+    pub fn run(&mut self, p: &Planned, keep_results: bool, limit: &CaseLimit) -> Result<Row, MachineError> {
         if self.running.is_none() {
-            match self.start() {
-                Ok(r) => self.running = Some(r),
-                Err(e) => return error_row(&e),
-            }
+            // (the case never reached a worker: whatever stopped the start is the machine's)
+            self.running = Some(self.start().map_err(|message| MachineError { message })?);
         }
-        let Some(w) = self.running.as_mut() else { return error_row("no worker") };
+        let Some(w) = self.running.as_mut() else { return Ok(error_row("no worker")) };
         let entry = PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: keep_results };
         let line = match serde_json::to_string(&entry) {
             Ok(l) => l,
-            Err(e) => return error_row(&format!("the case as JSON: {e}")),
+            Err(e) => return Ok(error_row(&format!("the case as JSON: {e}"))),
         };
         let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
         if sent.is_ok() && !reply_within(&w.stdout, limit.time) {
             let _ = w.child.kill();
             let row = self.ended(&p.run_id);
-            return error_row(&format!("{}; {}", limit.timed_out(), row.get("error").map_or("", String::as_str)));
+            return Ok(error_row(&format!("{}; {}", limit.timed_out(), row.get("error").map_or("", String::as_str))));
         }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
         if !matches!(got, Ok(n) if n > 0) {
-            return self.ended(&p.run_id);
+            return Ok(self.ended(&p.run_id));
         }
         row_of(&reply)
     }
@@ -355,17 +356,21 @@ fn signal_name(s: i32) -> Option<&'static str> {
     })
 }
 
-/// A worker's reply as a row: its cells, or an error row with why it refused the case.
-fn row_of(reply: &str) -> Row {
+/// A worker's reply as a row: its cells, or an error row with why it refused the case; a
+/// reply that the machine failed is no row.
+fn row_of(reply: &str) -> Result<Row, MachineError> {
     let v: serde_json::Value = match serde_json::from_str(reply) {
         Ok(v) => v,
-        Err(e) => return error_row(&format!("the worker's reply is not JSON: {e}")),
+        Err(e) => return Ok(error_row(&format!("the worker's reply is not JSON: {e}"))),
     };
-    if let Some(why) = v.get("refused") {
-        return error_row(&format!("the worker refused the case: {}", why.as_str().unwrap_or_default()));
+    if let Some(message) = v.get(super::cli::MACHINE_REPLY) {
+        return Err(MachineError { message: message.as_str().unwrap_or_default().to_owned() });
     }
-    let Some(cells) = v.get("cells").and_then(|c| c.as_object()) else { return error_row("the worker's reply has no cells") };
-    cells.iter().map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned())).collect()
+    if let Some(why) = v.get("refused") {
+        return Ok(error_row(&format!("the worker refused the case: {}", why.as_str().unwrap_or_default())));
+    }
+    let Some(cells) = v.get("cells").and_then(|c| c.as_object()) else { return Ok(error_row("the worker's reply has no cells")) };
+    Ok(cells.iter().map(|(k, c)| (k.clone(), c.as_str().unwrap_or_default().to_owned())).collect())
 }
 
 #[cfg(test)]
