@@ -40,6 +40,7 @@ FMUs travel with the plugin.
 from __future__ import annotations
 
 import csv
+import errno
 import fcntl
 import hashlib
 import json
@@ -64,6 +65,17 @@ __all__ = ["plan", "run_sweep", "OutLock", "run_case", "write_run_files", "HevWo
 RUN_FILES = ("results.csv", "summary.txt")
 # what is left of a run whose worker's hev ended mid-run: the rows it had written
 PARTIAL = "results.csv.partial"
+# the key of a worker's reply to a case it could not run for a failure of the machine (hev
+# sweep-case's MACHINE_REPLY): not a row; the client stops and leaves the case missing
+MACHINE = "machine"
+# the OS errors that are the machine's, not the case's (hev's sweep::machine): a full disk or
+# quota, a read-only folder, too few descriptors, no memory
+MACHINE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EMFILE, errno.ENFILE, errno.ENOMEM}
+
+
+def _machine_error(e: BaseException) -> bool:
+    """Whether `e` is an OS error of the machine's (:data:`MACHINE_ERRNOS`)."""
+    return isinstance(e, OSError) and e.errno in MACHINE_ERRNOS
 
 
 def _hev(hev: str, *args: str, stdin: str | None = None, log=None) -> subprocess.CompletedProcess:
@@ -352,10 +364,18 @@ class HevWorker(WorkerPlugin):
     def __setstate__(self, state):
         self.__dict__.update(state)
         self._proc, self._err, self._lock, self._closing = None, None, threading.Lock(), False
-        self._runs_lock = None
+        self._runs_lock, self._machine = None, None
 
     def setup(self, worker=None):
-        self.fmu_dir = _fmu_cache(self.fmus)
+        self._machine = None
+        try:
+            self.fmu_dir = _fmu_cache(self.fmus)
+        except OSError as e:
+            if not _machine_error(e):
+                raise
+            # (the worker's temporary folder full: each case is told so, not a row)
+            self._machine = f"writing the worker's copy of the FMUs: {e}"
+            return
         # where the worker's hev writes a case's files (runs/<run_id>/), as hev sweep's workers
         # write them into --out: a fresh folder of this user's (mode 0700), so that what a run
         # that crashed had written is there to be sent to the client; locked while this
@@ -436,8 +456,16 @@ class HevWorker(WorkerPlugin):
         case with ``"results": true``, "files": {name: contents} (what the run kept)."""
         run_id = entry.get("run_id")
         with self._lock:
+            if getattr(self, "_machine", None):
+                return {"run_id": run_id, MACHINE: self._machine}
             if self._proc is None or self._proc.poll() is not None:
-                self._start()
+                try:
+                    self._start()
+                except RuntimeError as e:
+                    if not _machine_error(e.__cause__):
+                        raise
+                    # (the case never reached a hev: too few descriptors, no memory)
+                    return {"run_id": run_id, MACHINE: f"starting the worker's hev: {e}"}
             limit = entry.get("time_limit_s")
             # (the folder of the run's files, named in hev's messages, as the client has it)
             here, there = str(self.runs_root / "runs" / str(run_id)), f"runs/{run_id}"
@@ -466,6 +494,8 @@ class HevWorker(WorkerPlugin):
                 # by itself (an FMU crashed or exited): hev sweep's error row for it
                 line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, "worker_log": log})).stdout
             reply = json.loads(line)
+            if MACHINE in reply:  # (the client stops: the case stays missing)
+                return reply
             if "refused" in reply:
                 raise RuntimeError(f"{self.hev} sweep-case: {reply['refused']}")
             if entry.get("results"):
@@ -754,9 +784,11 @@ def _run_plan(plan, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, cs
         # the entry of each case submitted and not yet handled
         futures = {}
         running = as_completed()
+        # the case at which the machine failed, and its error: no case is submitted after it
+        stopped = None
 
         def submit_next() -> None:
-            e = next(cases, None)
+            e = None if stopped else next(cases, None)
             if e is not None:
                 e = {**e, "results": True} if results else e
                 fut = client.submit(run_case, e, plugin.name, key=f"hev-sweep-{e['run_id']}", pure=False)
@@ -775,6 +807,8 @@ def _run_plan(plan, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, cs
                 # for a whole NEDC) is then released from its worker's memory
                 entry = futures.pop(fut)
                 run_id = entry["run_id"]
+                if fut.cancelled():  # (after the machine failed: it stays missing)
+                    continue
                 submit_next()
                 try:
                     try:
@@ -782,6 +816,8 @@ def _run_plan(plan, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, cs
                     except KilledWorker as exc:
                         # every worker that ran it died (Dask gave up): hev's error row
                         reply = _workers_died(hev, entry, exc)
+                    if MACHINE in reply:
+                        raise _MachineFailed(reply[MACHINE])
                     row = reply["cells"]
                     if row.get("run_id") != run_id:
                         raise RuntimeError(f"the worker's row is of run {row.get('run_id')!r}")
@@ -790,7 +826,18 @@ def _run_plan(plan, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, cs
                         if row.get("status") in ("ok", "stranded") and sorted(files) != sorted(RUN_FILES):
                             raise RuntimeError(f"the worker sent {sorted(files)} for a run that ended, not {list(RUN_FILES)}")
                         # the files first: a row in sweep.csv always has its files
-                        write_run_files(out, run_id, files)
+                        try:
+                            write_run_files(out, run_id, files)
+                        except OSError as e:
+                            if _machine_error(e):
+                                raise _MachineFailed(f"writing the run's files to {out / 'runs' / run_id}: {e}") from None
+                            raise
+                except _MachineFailed as e:
+                    # not the case's result: it stays missing, and no case is started after it
+                    if stopped is None:
+                        stopped = (entry, str(e))
+                        client.cancel([x for x in futures if not x.done()])
+                    continue
                 except Exception as exc:  # the worker could not run it: it stays missing
                     stats["not_run"] += 1
                     print(f"hev_sweep: case {run_id} was not run: {exc}", file=log)
@@ -807,4 +854,17 @@ def _run_plan(plan, out, hev, worker_hev, fmu_dir, scheduler, n_workers, log, cs
         client.close()
         if cluster is not None:
             cluster.close()
+    if stopped is not None:
+        entry, error = stopped
+        cells = ", ".join(f"{k} = {v}" for k, v in entry["case"].get("cells", []))
+        missing = n - stats["ok"] - stats["failed"]
+        raise RuntimeError(
+            f"the sweep stopped at case {entry['run_id']} ({cells}): the machine failed, not the case: {error}; no further case was started; "
+            f"the rows returned are kept in {csv_path}, and the {missing} case(s) not run (this one among them) have no row: once the machine has room "
+            "(space, descriptors, memory), the same command runs them")
     return stats
+
+
+class _MachineFailed(Exception):
+    """A case that could not be run for a failure of the machine (a worker's hev said so, or
+    the client could not write its files): the sweep stops, the case stays missing."""
