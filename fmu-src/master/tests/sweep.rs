@@ -358,7 +358,8 @@ fn a_worker_refuses_a_case_simulate_would_refuse() {
         let cfg = case.config().unwrap();
         let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
         match w.run(&key, &case, None) {
-            Err(e) => assert!(e.contains(want), "{e}"),
+            Err(run::NoRow::Refused(e)) => assert!(e.contains(want), "{e}"),
+            Err(other) => panic!("step {step}, stop {stop}, interval {interval}: not refused: {other:?}"),
             Ok(row) => panic!("step {step}, stop {stop}, interval {interval}: run, not refused: {row:?}"),
         }
     }
@@ -461,6 +462,6 @@ fn a_worker_refuses_an_edited_case_without_telling_its_key() {
     let mut mds = Descriptions::new(&fmu_dir());
     let cfg = edited.config().unwrap();
     let key = edited.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
-    let e = run::Worker::new(&fmu_dir()).run(&planned[0].run_id, &edited, None).unwrap_err();
+    let run::NoRow::Refused(e) = run::Worker::new(&fmu_dir()).run(&planned[0].run_id, &edited, None).unwrap_err() else { panic!("not refused") };
     assert!(e.contains("differ from the client's") && !e.contains(&key), "{e}");
 }
