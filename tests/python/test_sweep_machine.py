@@ -132,17 +132,23 @@ def worker_wrapper(tmp_path, line):
     return script
 
 
-@pytest.mark.parametrize("where", ["sweep", "worker"])
-def test_too_few_descriptors_stop_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted, where):
-    """`ulimit -n` too low for the sweep to start its worker (its pipes), or for the worker to
-    unpack its FMUs: EMFILE stops the sweep; with the limit lifted a resume completes it."""
+@pytest.mark.parametrize("where,said", [
+    ("sweep", "Too many open files"),
+    ("ulimit -n 9", "Too many open files"),
+    ("ulimit -n 3", "error while loading shared libraries"),
+], ids=["sweep", "worker", "worker-loader"])
+def test_too_few_descriptors_stop_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted, where, said):
+    """`ulimit -n` too low for the sweep to start its worker (its pipes), for the worker to
+    unpack its FMUs, or for the loader to start the worker at all: EMFILE stops the sweep; with
+    the limit lifted a resume completes it."""
     spec = spec_file(tmp_path, False)
     out = tmp_path / "out"
     if where == "sweep":
         p = sweep(spec, out, nofile=10)
     else:
-        p = sweep(spec, out, "--worker-hev", str(worker_wrapper(tmp_path, "ulimit -n 9")))
-    assert_stopped(p, out, "Too many open files", "", 0)
+        p = sweep(spec, out, "--worker-hev", str(worker_wrapper(tmp_path, where)))
+    assert_stopped(p, out, said, "", 0)
+    assert "the machine failed (EMFILE)" in p.stderr, p.stderr
     p = sweep(spec, out)
     assert p.returncode == 0, p.stderr
     assert figures(out / "sweep.csv") == uninterrupted[False]
@@ -198,7 +204,8 @@ def test_a_full_runs_folder_stops_a_dask_sweep_and_a_resume_completes_it(tmp_pat
 @pytest.mark.parametrize("line,error", [
     (None, "No space left on device"),
     ("ulimit -n 9", "Too many open files"),
-], ids=["full-tmpdir", "too-few-descriptors"])
+    ("ulimit -n 3", "error while loading shared libraries"),
+], ids=["full-tmpdir", "too-few-descriptors", "too-few-for-the-loader"])
 def test_a_machine_error_on_a_dask_worker_stops_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted, line, error):
     """A worker's hev that cannot unpack its FMUs (its TMPDIR full, or `ulimit -n` too low)
     replies with the machine's error, not a row: the client stops, the cases stay missing."""

@@ -491,8 +491,14 @@ class HevWorker(WorkerPlugin):
                     # a hev that does not take this plugin's options (older than this package)
                     # ran nothing: not the case's error row
                     raise RuntimeError(f"{self.hev} does not take `{' '.join(p.args[1:])}` (a hev binary older than this package?): {log.strip().splitlines()[0]}; the case stays missing")
-                # by itself (an FMU crashed or exited): hev sweep's error row for it
-                line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, "worker_log": log})).stdout
+                # by itself (an FMU crashed or exited): hev sweep's error row for it (or hev's
+                # word that the machine failed: its loader could not start it)
+                try:
+                    line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, "worker_log": log})).stdout
+                except RuntimeError as e:
+                    # a hev that cannot run even to say so (too few descriptors for its loader):
+                    # the machine's failure, not the case's
+                    return {"run_id": run_id, MACHINE: f"the worker's hev could not be run: {e}"}
             reply = json.loads(line)
             if MACHINE in reply:  # (the client stops: the case stays missing)
                 return reply

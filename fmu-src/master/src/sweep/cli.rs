@@ -249,15 +249,16 @@ struct LostCase {
     last_worker: Option<String>,
 }
 
-/// How a Dask worker lost a case it sent no row for: the row's error, written here once.
-fn lost_error(a: &CaseArgs, entry: &PlanEntry, text: &str) -> Result<Option<String>, String> {
+/// How a Dask worker lost a case it sent no row for: the row's error, written here once (or,
+/// for a worker whose loader could not start it, the machine's failure: no row).
+fn lost_error(a: &CaseArgs, entry: &PlanEntry, text: &str) -> Result<Option<Result<String, super::machine::MachineError>>, String> {
     if !a.timed_out && a.ended.is_none() && a.workers_died.is_none() {
         return Ok(None);
     }
     let l: LostCase = serde_json::from_str(text).map_err(|e| format!("the case: {e}"))?;
     if a.timed_out {
         let (Some(time), Some(why)) = (l.time_limit_s, l.time_limit_why) else { return Err("the case has no time_limit_s and time_limit_why (an entry of hev sweep --plan)".into()) };
-        return Ok(Some(super::workers::CaseLimit::planned(time, why)?.timed_out()));
+        return Ok(Some(Ok(super::workers::CaseLimit::planned(time, why)?.timed_out())));
     }
     if let Some(code) = a.ended {
         return Ok(Some(super::workers::ended_error(&super::workers::describe_returncode(code), &entry.run_id, &l.worker_log)));
@@ -266,9 +267,9 @@ fn lost_error(a: &CaseArgs, entry: &PlanEntry, text: &str) -> Result<Option<Stri
     let last = l.last_worker.map(|w| format!(", the last {w}")).unwrap_or_default();
     // (the files of a run are sent with its row by the worker that ran it: one that died sent none)
     let files = if entry.results { format!("; the rows it had written (runs/{}/results.csv.partial) were lost with those workers", entry.run_id) } else { String::new() };
-    Ok(Some(format!(
+    Ok(Some(Ok(format!(
         "Dask gave up on the run: each of the {n} worker processes that ran it died during it (KilledWorker{last}), as one whose FMU kills its process or takes more memory than a worker may have does{files}"
-    )))
+    ))))
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -402,10 +403,10 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         return Err("stdout is closed (or /dev/null): the replies, each run's row, would be lost; give hev sweep-case a stdout that is read".into());
     }
     use std::io::Write as _;
-    let mut out = std::io::LineWriter::new(replies_stream()?);
+    let mut out = std::io::LineWriter::new(replies_stream().map_err(|e| not_started(a.serve, e))?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        end_with_parent(a.parent_fd)?;
+        end_with_parent(a.parent_fd).map_err(|e| not_started(true, e))?;
         serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
@@ -425,13 +426,27 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     };
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
     let reply = match lost_error(a, &entry, &text)? {
-        Some(error) => lost(&entry, &error),
+        Some(Ok(error)) => lost(&entry, &error),
+        Some(Err(m)) => serde_json::json!({"run_id": entry.run_id, MACHINE_REPLY: m.message}),
         None => reply(&mut worker, &entry, a.results.as_deref()).map_err(|why| match why {
             run::NoRow::Refused(e) => e,
             run::NoRow::Machine(m) => m.message,
         })?,
     };
     writeln!(out, "{reply}").and_then(|()| out.flush()).map_err(|e| format!("stdout: {e}"))
+}
+
+/// The error `e` of a worker (`serve`) that could not start serving: one of the machine's (too
+/// few descriptors for its replies' stream, no memory for a thread) is also said as the reply
+/// to the case it was sent, `{"run_id": null, "machine": e}` on stdout (best effort), so that
+/// the sender stops the sweep rather than make that case an error row.
+fn not_started(serve: bool, e: String) -> String {
+    use std::io::Write as _;
+    if serve && super::machine::MachineError::of(&e).is_some() {
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{}", serde_json::json!({"run_id": null, MACHINE_REPLY: e})).and_then(|()| out.flush());
+    }
+    e
 }
 
 /// The case `from` (`what`: stdin or its file) holds: UTF-8 text of at most [`MAX_CASE_BYTES`].

@@ -21,15 +21,19 @@ pub struct MachineError {
 }
 
 /// The name of the machine's OS error ([`ERRNOS`]) that `message` ends with, if any: Rust's
-/// `io::Error` ends such a text with "(os error N)", the dynamic loader (`dlopen`) with the
-/// error's own words after "cannot open shared object file".
+/// `io::Error` ends such a text with "(os error N)", the dynamic loader (`dlerror`, which
+/// cosim's "cannot load" quotes last) with the error's own words after a colon.
 fn errno_in(message: &str) -> Option<&'static str> {
     ERRNOS
         .iter()
         .find(|(n, _)| {
             let io = std::io::Error::from_raw_os_error(*n).to_string();
             let words = io.rsplit_once(" (os error").map_or(io.as_str(), |(w, _)| w);
-            message.contains(&format!("(os error {n})")) || message.contains(&format!("cannot open shared object file: {words}"))
+            // (the loader starting a process, short of descriptors for strerror's table,
+            // gives the number: "cannot open shared object file: Error 24")
+            message.contains(&format!("(os error {n})"))
+                || message.contains("cannot load ") && message.ends_with(&format!(": {words}"))
+                || message.contains(&format!("shared object file: Error {n}"))
         })
         .map(|(_, name)| *name)
 }
@@ -83,10 +87,12 @@ mod tests {
         assert_eq!(MachineError::of(full).map(|m| m.errno()), Some("ENOSPC"));
         let fds = "fmu/Battery.fmu: cannot load binaries/linux64/Battery.so: /tmp/x/binaries/linux64/Battery.so: cannot open shared object file: Too many open files";
         assert_eq!(MachineError::of(fds).map(|m| m.errno()), Some("EMFILE"));
+        let memory = "fmu/Battery.fmu: cannot load binaries/linux64/Battery.so: /tmp/x/binaries/linux64/Battery.so: failed to map segment from shared object: Cannot allocate memory";
+        assert_eq!(MachineError::of(memory).map(|m| m.errno()), Some("ENOMEM"));
         let e = std::io::Error::from_raw_os_error(libc::EROFS);
         assert_eq!(MachineError::of_io("starting a worker", &e).map(|m| m.errno()), Some("EROFS"));
         assert_eq!(MachineError::of_io("starting a worker", &std::io::Error::from_raw_os_error(libc::ENOENT)), None);
-        for not in ["cycle.csv: No such file or directory (os error 2)", "the SOC window [0.95, 0.9] is empty", "an FMU said: No space left on device"] {
+        for not in ["cycle.csv: No such file or directory (os error 2)", "the SOC window [0.95, 0.9] is empty", "an FMU said: No space left on device", "cannot load x.so: y.so: cannot open shared object file: No such file or directory"] {
             assert_eq!(MachineError::of(not), None, "{not}");
         }
     }

@@ -265,34 +265,36 @@ impl WorkerProcess {
         let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
         if sent.is_ok() && !reply_within(&w.stdout, limit.time) {
             let _ = w.child.kill();
-            let row = self.ended(&p.run_id);
+            let row = self.ended(&p.run_id).unwrap_or_else(|m| error_row(&m.message));
             return Ok(error_row(&format!("{}; {}", limit.timed_out(), row.get("error").map_or("", String::as_str))));
         }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
         if !matches!(got, Ok(n) if n > 0) {
-            return Ok(self.ended(&p.run_id));
+            return self.ended(&p.run_id);
         }
         row_of(&reply)
     }
 
-    /// The error row of a run whose worker ended without its reply; the worker is replaced at
-    /// the next case.
-    fn ended(&mut self, run_id: &str) -> Row {
-        let Some(mut w) = self.running.take() else { return error_row("no worker") };
+    /// The error row of a run whose worker ended without its reply ([`ended_error`]); the
+    /// worker is replaced at the next case.
+    fn ended(&mut self, run_id: &str) -> Result<Row, MachineError> {
+        let Some(mut w) = self.running.take() else { return Ok(error_row("no worker")) };
         drop(w.stdin.take());
         let how = match w.child.wait() {
             Ok(status) => describe(status),
             Err(e) => format!("could not be waited for: {e}"),
         };
-        error_row(&ended_error(&how, run_id, &w.err.text()))
+        ended_error(&how, run_id, &w.err.text()).map(|e| error_row(&e))
     }
 }
 
 /// The error of run `run_id` whose worker process ended mid-case (`how`: `describe`'s text),
 /// with the last line of what the worker wrote on its stderr (`log`): the same text for `hev
-/// sweep`'s workers and a Dask worker's (`hev sweep-case --ended`).
-pub fn ended_error(how: &str, run_id: &str, log: &str) -> String {
+/// sweep`'s workers and a Dask worker's (`hev sweep-case --ended`). A worker whose dynamic
+/// loader could not start it (its last message the loader's "error while loading shared
+/// libraries", as at `ulimit -n 3`: nothing of hev ran, nor the case) is the machine's failure.
+pub fn ended_error(how: &str, run_id: &str, log: &str) -> Result<String, MachineError> {
     // (hev's own message may end a line an FMU left unfinished, its printf cut by the crash:
     // it is quoted from where it begins)
     let last = log
@@ -302,7 +304,10 @@ pub fn ended_error(how: &str, run_id: &str, log: &str) -> String {
         .map(|l| l.rfind("hev: error: ").map_or(l, |i| &l[i..]))
         .map(|l| format!("; its last message: {}", l.chars().take(300).collect::<String>()))
         .unwrap_or_default();
-    format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}")
+    if let Some(l) = log.lines().rev().find(|l| !l.trim().is_empty()).filter(|l| l.contains(": error while loading shared libraries: ")) {
+        return Err(MachineError { message: format!("the worker process {how} before it could run anything (its dynamic loader: {})", l.chars().take(300).collect::<String>()) });
+    }
+    Ok(format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"))
 }
 
 /// `describe` of a process's end as Python's `Popen.returncode` gives it: the exit status,
@@ -382,9 +387,12 @@ mod tests {
     #[test]
     fn the_last_message_is_quoted_from_where_hev_began_it() {
         let log = format!("an earlier line\n{}hev: error: component 'battery' crashed with SIGSEGV\n\n", " ".repeat(7000));
-        let e = ended_error("was killed by signal 11 (SIGSEGV)", "ab", &log);
+        let e = ended_error("was killed by signal 11 (SIGSEGV)", "ab", &log).unwrap();
         assert!(e.ends_with("during run ab; a new worker runs the next case; its last message: hev: error: component 'battery' crashed with SIGSEGV"), "{e}");
-        assert!(ended_error("exited with status 3", "ab", "").ends_with("the next case"));
+        assert!(ended_error("exited with status 3", "ab", "").unwrap().ends_with("the next case"));
+        // a worker its loader could not start ran nothing: the machine's failure, not a row
+        let loader = "/usr/bin/hev: error while loading shared libraries: libgcc_s.so.1: cannot open shared object file: Error 24\n";
+        assert!(ended_error("exited with status 127", "ab", loader).is_err_and(|m| m.message.contains("before it could run anything")));
     }
 
     /// A worker that writes 50 MB on its stderr, then its last message: the tail holds at most
