@@ -29,10 +29,11 @@ needs_root = pytest.mark.skipif(os.geteuid() != 0, reason="mounts a tmpfs (root,
 
 
 @contextlib.contextmanager
-def tmpfs(path, size, fill=False):
-    """A tmpfs of `size` mounted on `path` (made), `fill`ed to its last byte, unmounted after."""
+def tmpfs(path, options, fill=False):
+    """A tmpfs mounted on `path` (made) with `options` ("size=28k"), `fill`ed to its last
+    byte, unmounted after."""
     path.mkdir(parents=True, exist_ok=True)
-    subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)], check=True)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)], check=True)
     try:
         if fill:
             with contextlib.suppress(OSError), open(path / "fill", "wb", buffering=0) as f:
@@ -93,15 +94,21 @@ def assert_stopped(p, out, error, file, started_at_most):
 
 
 @needs_root
-def test_a_full_runs_folder_stops_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted):
+@pytest.mark.parametrize("in_process", [False, True], ids=["workers", "in-process"])
+@pytest.mark.parametrize("options,said,at_most", [
+    ("size=28k", "No space left on device", 3),
+    ("size=1m,ro", "Read-only file system", 0),
+], ids=["full", "read-only"])
+def test_a_full_or_read_only_runs_folder_stops_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted, in_process, options, said, at_most):
     spec = spec_file(tmp_path, True)
     out = tmp_path / "out"
-    with tmpfs(out / "runs", "28k"):
-        p = sweep(spec, out)
-        got = assert_stopped(p, out, "No space left on device", f"{out}/runs/", 3)
+    flags = ["--in-process"] if in_process else []
+    with tmpfs(out / "runs", options):
+        p = sweep(spec, out, *flags)
+        got = assert_stopped(p, out, said, f"{out}/runs/", at_most)
         # no case after the failed one: only its folder and those of the rows are there
         assert len(list((out / "runs").iterdir())) <= len(got) + 1
-    p = sweep(spec, out)
+    p = sweep(spec, out, *flags)
     assert p.returncode == 0, p.stderr
     assert figures(out / "sweep.csv") == uninterrupted[True]
 
@@ -112,7 +119,7 @@ def test_a_full_tmpdir_stops_the_sweep_and_a_resume_completes_it(tmp_path, unint
     spec = spec_file(tmp_path, False)
     out = tmp_path / "out"
     flags = ["--in-process"] if in_process else []
-    with tmpfs(tmp_path / "tmp", "64k", fill=True) as tmp:
+    with tmpfs(tmp_path / "tmp", "size=64k", fill=True) as tmp:
         p = sweep(spec, out, *flags, env={"TMPDIR": str(tmp)})
         if in_process:  # the FMUs are unpacked once, before any case: refused at once
             assert p.returncode != 0 and "No space left on device" in p.stderr and str(tmp) in p.stderr, p.stderr
@@ -188,7 +195,7 @@ def test_a_full_runs_folder_stops_a_dask_sweep_and_a_resume_completes_it(tmp_pat
     before are kept, and run_sweep raises naming the error, the file and the case."""
     spec = spec_file(tmp_path, True)
     out = tmp_path / "out"
-    with tmpfs(out / "runs", "28k"):
+    with tmpfs(out / "runs", "size=28k"):
         with pytest.raises(RuntimeError, match=r"the sweep stopped at case [0-9a-f]{16}") as e:
             dask_sweep(spec, out)
         said = str(e.value)
@@ -215,7 +222,7 @@ def test_a_machine_error_on_a_dask_worker_stops_the_sweep_and_a_resume_completes
     out = tmp_path / "out"
     with contextlib.ExitStack() as stack:
         if line is None:
-            tmp = stack.enter_context(tmpfs(tmp_path / "tmp", "64k", fill=True))
+            tmp = stack.enter_context(tmpfs(tmp_path / "tmp", "size=64k", fill=True))
             line = f"export TMPDIR={tmp}"
         with pytest.raises(RuntimeError, match=r"the sweep stopped at case [0-9a-f]{16}") as e:
             dask_sweep(spec, out, worker_hev=str(worker_wrapper(tmp_path, line)))
