@@ -13,8 +13,8 @@ const ERRNOS: [(i32, &str); 6] = [
     (libc::ENOMEM, "ENOMEM"),
 ];
 
-/// A case that could not be run for a failure of the machine ([`ERRNOS`]): `message` names
-/// the file (or the process) and the OS error.
+/// A case that could not be run for a failure of the machine (an OS error of `ERRNOS`):
+/// `message` names the file (or the process) and the OS error.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MachineError {
     pub message: String,
@@ -41,15 +41,9 @@ fn errno_in(message: &str) -> Option<&'static str> {
 impl MachineError {
     /// `message`, an error of the master's own work (on a file it names: unpacking an FMU,
     /// writing a run's files, starting a worker), as a machine's error if its OS error is one
-    /// of [`ERRNOS`]. (An FMU's own errors are not given here: they are the case's.)
+    /// of `ERRNOS`. (An FMU's own errors are not given here: they are the case's.)
     pub fn of(message: &str) -> Option<MachineError> {
         errno_in(message).map(|_| MachineError { message: message.to_owned() })
-    }
-
-    /// [`MachineError::of`] an `io::Error` of the master's own work `what` (which names the
-    /// file or the process).
-    pub fn of_io(what: &str, e: &std::io::Error) -> Option<MachineError> {
-        e.raw_os_error().filter(|n| ERRNOS.iter().any(|(m, _)| m == n)).map(|_| MachineError { message: format!("{what}: {e}") })
     }
 
     /// The name of its OS error (ENOSPC, …).
@@ -89,9 +83,8 @@ mod tests {
         assert_eq!(MachineError::of(fds).map(|m| m.errno()), Some("EMFILE"));
         let memory = "fmu/Battery.fmu: cannot load binaries/linux64/Battery.so: /tmp/x/binaries/linux64/Battery.so: failed to map segment from shared object: Cannot allocate memory";
         assert_eq!(MachineError::of(memory).map(|m| m.errno()), Some("ENOMEM"));
-        let e = std::io::Error::from_raw_os_error(libc::EROFS);
-        assert_eq!(MachineError::of_io("starting a worker", &e).map(|m| m.errno()), Some("EROFS"));
-        assert_eq!(MachineError::of_io("starting a worker", &std::io::Error::from_raw_os_error(libc::ENOENT)), None);
+        let ro = format!("the run's folder out/runs/ab: {}", std::io::Error::from_raw_os_error(libc::EROFS));
+        assert_eq!(MachineError::of(&ro).map(|m| m.errno()), Some("EROFS"));
         for not in ["cycle.csv: No such file or directory (os error 2)", "the SOC window [0.95, 0.9] is empty", "an FMU said: No space left on device", "cannot load x.so: y.so: cannot open shared object file: No such file or directory"] {
             assert_eq!(MachineError::of(not), None, "{not}");
         }
