@@ -12,7 +12,7 @@
 //! child (which runs in its own process group, so a terminal's Ctrl-C reaches it once, through
 //! the parent) and ends as the child did: with its status, or killed by the same signal.
 
-use std::io::{BufRead, BufReader};
+use std::io::Read as _;
 use std::os::fd::{AsRawFd, OwnedFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::process::ExitCode;
@@ -134,6 +134,67 @@ impl Report {
     }
 }
 
+/// The report pipe's read end, read without blocking from the supervisor's own loop: no thread
+/// (under a low `ulimit -v` a thread can start and then fail to allocate its signal stack, which
+/// the standard library reports only by a panic), and a process the child started (an FMU's
+/// fork) that holds the pipe open after the child ended keeps no one waiting.
+struct Reports {
+    pipe: std::io::PipeReader,
+    /// The bytes of a line not yet ended.
+    part: Vec<u8>,
+    /// The pipe has ended (every writer closed it).
+    closed: bool,
+}
+
+/// The longest report line kept \[bytes\] (a guard's message is some hundred): the rest of a
+/// longer one is dropped.
+const MAX_REPORT_LINE: usize = 64 << 10;
+
+impl Reports {
+    fn new(pipe: std::io::PipeReader) -> Option<Reports> {
+        let fd = pipe.as_raw_fd();
+        // SAFETY: fcntl(2) on a descriptor this process owns, adding O_NONBLOCK to its flags.
+        let ok = unsafe { libc::fcntl(fd, libc::F_SETFL, libc::fcntl(fd, libc::F_GETFL) | libc::O_NONBLOCK) } == 0;
+        ok.then_some(Reports { pipe, part: Vec::new(), closed: false })
+    }
+
+    /// Gives `r` the lines the pipe holds now; whether any byte came.
+    fn drain(&mut self, r: &mut Report) -> bool {
+        let mut buf = [0u8; 4096];
+        let mut any = false;
+        while !self.closed {
+            match self.pipe.read(&mut buf) {
+                Ok(0) => {
+                    // (a last line the child could not end is still its report)
+                    if !self.part.is_empty() {
+                        r.take(&self.part);
+                        self.part.clear();
+                    }
+                    self.closed = true;
+                }
+                Ok(n) => {
+                    any = true;
+                    for &b in &buf[..n] {
+                        if b == b'\n' {
+                            r.take(&self.part);
+                            self.part.clear();
+                        } else if self.part.len() < MAX_REPORT_LINE {
+                            self.part.push(b);
+                        }
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                // (WouldBlock: nothing more now; another error: read as the pipe's end)
+                Err(e) => {
+                    self.closed = e.kind() != std::io::ErrorKind::WouldBlock;
+                    break;
+                }
+            }
+        }
+        any
+    }
+}
+
 /// Runs this executable again as a supervised child with the same arguments, and ends as it
 /// did, telling what the child could not. `None`: the child could not be started (the caller
 /// goes on unsupervised, as before).
@@ -158,20 +219,8 @@ pub fn run_child() -> Option<ExitCode> {
             Ok(())
         });
     }
-    // The report is read on a thread of its own: a process the child started (an FMU's fork)
-    // may hold the pipe open long after the child ended, and must not keep hev waiting. Started
-    // before the child: a thread that cannot start (a low `ulimit -v`) leaves no child unread.
-    let (lines, reports) = std::sync::mpsc::channel();
-    std::thread::Builder::new()
-        .name("supervisor".into())
-        .spawn(move || {
-            for line in BufReader::new(read).split(b'\n').map_while(Result::ok) {
-                if lines.send(line).is_err() {
-                    break;
-                }
-            }
-        })
-        .ok()?;
+    // (read in this loop, without blocking: `Reports`)
+    let mut reports = Reports::new(read)?;
     let mut child = cmd.spawn().ok()?;
     drop(write_fd);
     CHILD.store(i32::try_from(child.id()).unwrap_or(0), Ordering::Relaxed);
@@ -188,9 +237,7 @@ pub fn run_child() -> Option<ExitCode> {
     let mut r = Report::default();
     let (mut signalled_at, mut killed) = (None, None);
     let status = loop {
-        while let Ok(line) = reports.try_recv() {
-            r.take(&line);
-        }
+        reports.drain(&mut r);
         match child.try_wait() {
             Ok(Some(s)) => break s,
             Ok(None) => {}
@@ -209,9 +256,14 @@ pub fn run_child() -> Option<ExitCode> {
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
-    // what the child wrote before it ended is in the pipe: read until the pipe is closed or quiet
-    while let Ok(line) = reports.recv_timeout(std::time::Duration::from_millis(200)) {
-        r.take(&line);
+    // what the child wrote before it ended is in the pipe: read until the pipe is closed or
+    // quiet for 200 ms
+    let mut quiet_since = std::time::Instant::now();
+    while !reports.closed && quiet_since.elapsed() < std::time::Duration::from_millis(200) {
+        if reports.drain(&mut r) {
+            quiet_since = std::time::Instant::now();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
     }
     let Report { done, told, phase, .. } = r;
     let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
