@@ -654,7 +654,10 @@ def run_sweep(
     naming the limit (a resume does not run it again); so is a case whose worker's ``hev``
     ends by itself mid-case (an FMU that crashes or exits), and a case on which Dask gives up
     because every worker process that ran it died (``KilledWorker``) is an error row naming
-    that."""
+    that. A failure of the machine (a worker's hev replying ``"machine"``: its TMPDIR full, too
+    few descriptors; the client unable to write a run's files) is no row: nothing more is
+    submitted, the queued cases are cancelled, and a RuntimeError names the error, the file
+    and the case, which stays missing for a resume."""
     if not scheduler and n_workers < 1:
         raise RuntimeError(f"n_workers = {n_workers}: a LocalCluster needs at least 1 worker (--workers)")
     out = pathlib.Path(out)

@@ -362,6 +362,8 @@ pub struct ExecOptions {
 
 /// `rows`: those `out/sweep.csv` has ([`super::resume::read`]), which are not run again.
 /// Each case to run is resolved again by `resolver` (the plan keeps only its key and cells).
+/// A case the machine fails ([`MachineError`]) stops the sweep: no case is started after it,
+/// the rows so far are written, and the error ([`MachineError::stopped`]) names it.
 pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolver>, opts: &ExecOptions, rows: HashMap<String, Stored>, progress: &mut dyn FnMut(usize, usize)) -> Result<Report, String> {
     let (fmu_dir, out, jobs, keep_results) = (opts.fmu_dir.as_path(), opts.out.as_path(), opts.jobs, opts.keep_results);
     crate::outdir::ensure_folder(out, "--out")?;

@@ -2,7 +2,8 @@
 //! --serve` (the Dask workers' process: the FMUs opened once, one case in on its stdin, its row
 //! out on its stdout), so that an FMU that crashes, aborts or calls `exit()` ends only that
 //! worker: its run becomes an error row that says how the worker ended, a new worker takes the
-//! next case, and the sweep goes on.
+//! next case, and the sweep goes on. A worker that cannot be started, or replies that the
+//! machine failed ([`super::machine`]), gives no row: the sweep stops.
 
 use super::Planned;
 use super::cli::PlanEntry;
