@@ -173,6 +173,9 @@ impl Model for BatteryFmu {
         Ok(()) // every output is computed from the state and the input when read
     }
 
+    // (inlined into fmi2DoStep/fmi3DoStep: a call of its own, with its frame and its result
+    // passed through memory, cost about 20 instructions a step)
+    #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         let s = self.battery.step(self.demanded(), h);
         self.e_terminal += s.terminal_energy;

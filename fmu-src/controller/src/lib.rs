@@ -89,6 +89,22 @@ impl ControllerFmu {
     }
 }
 
+/// The commands whose changes over a step are events (`do_step`).
+#[derive(Clone, Copy)]
+struct Switches {
+    clutch_ice: bool,
+    clutch_em: bool,
+    starter: bool,
+    behind: bool,
+    gear: i32,
+}
+
+impl Switches {
+    fn of(c: &Commands) -> Self {
+        Switches { clutch_ice: c.clutch_ice, clutch_em: c.clutch_em, starter: c.starter, behind: c.behind, gear: c.gear }
+    }
+}
+
 fn placeholder() -> Result<Controller, String> {
     let cycle = DriveCycle::from_csv("time_s,speed_kmh\n0,0\n1,0\n", "placeholder")?;
     Controller::new(ControllerParameters::default(), Strategy::Conventional, cycle)
@@ -386,18 +402,25 @@ impl Model for ControllerFmu {
         Ok(()) // a sampled controller: the outputs change in do_step only
     }
 
+    // (inlined into fmi2DoStep/fmi3DoStep: a call of its own, with its frame and its result
+    // passed through memory, cost about 20 instructions a step)
+    #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
-        let before = *self.out();
+        // (only what the events below compare is kept from before the step, and the commands
+        // after it are read where they lie: copying both sets of commands cost 40 instructions
+        // a step)
+        let before = Switches::of(self.out());
         let genset_before = self.ctl.x.genset_on;
-        let after = if self.ctl.strategy.uses_policy() {
+        if self.ctl.strategy.uses_policy() {
             self.ensure_policy().map_err(ModelError::Error)?;
             match self.policy.as_deref() {
-                Some(policy) => *self.ctl.step_with_policy(t, h, &self.m, policy).map_err(ModelError::Error)?,
+                Some(policy) => self.ctl.step_with_policy(t, h, &self.m, policy).map_err(ModelError::Error)?,
                 None => return Err(ModelError::Error("the online power-split policy is missing".into())),
-            }
+            };
         } else {
-            *self.ctl.step(t, h, &self.m)
-        };
+            self.ctl.step(t, h, &self.m);
+        }
+        let after = Switches::of(self.out());
         let t1 = t + h;
         if after.clutch_ice != before.clutch_ice {
             log.event(&format!(
@@ -422,7 +445,7 @@ impl Model for ControllerFmu {
                 "t = {t1:.6} s: {} (v = {:.2} km/h, demand {:.2} km/h)",
                 if after.behind { "the car fell behind: the other source steps in" } else { "caught up with the cycle" },
                 self.m.v_vehicle * 3.6,
-                after.v_demand * 3.6
+                self.out().v_demand * 3.6
             ));
         }
         if self.ctl.x.genset_on != genset_before {

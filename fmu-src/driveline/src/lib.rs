@@ -193,6 +193,9 @@ impl Model for DrivelineFmu {
         Ok(())
     }
 
+    // (inlined into fmi2DoStep/fmi3DoStep: a call of its own, with its frame and its result
+    // passed through memory, cost about 20 instructions a step)
+    #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
         fmi_glue::bounded_step(t, h, hev_physics::MAX_COMMUNICATION_STEP, hev_physics::driveline::SUBSTEP_MAX)?;

@@ -142,6 +142,9 @@ impl Model for ElectricMachineFmu {
         Ok(()) // every output is computed from the state and the inputs when read
     }
 
+    // (inlined into fmi2DoStep/fmi3DoStep: a call of its own, with its frame and its result
+    // passed through memory, cost about 20 instructions a step)
+    #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         let s = self.machine.step(&self.inputs, h);
         self.e_electric += s.e_electric;

@@ -70,7 +70,12 @@ impl Model for EngineFmu {
         let e = &self.engine;
         let p = &e.p;
         let x = &e.x;
-        let o = || self.outputs.unwrap_or_else(|| e.outputs(&self.inputs));
+        // (a field of the kept outputs read where it lies: taking a copy of them for each value
+        // read cost 18 instructions a value)
+        let o = |field: fn(&EngineOutputs) -> f64| match &self.outputs {
+            Some(kept) => field(kept),
+            None => field(&e.outputs(&self.inputs)),
+        };
         Some(match r {
             vr::V_d => p.v_d * 1e3,
             vr::bore_stroke_ratio => p.bore_stroke_ratio,
@@ -109,22 +114,22 @@ impl Model for EngineFmu {
             vr::A_th_max => p.a_th_max() * 1e4,
             vr::S_ice => self.inputs.s_ice,
             vr::omega_ice => self.inputs.omega,
-            vr::T_ice => o().torque + self.starter_torque(),
-            vr::P_ice => o().power,
-            vr::m_dot_fuel => o().m_fi,
-            vr::m_dot_fc => o().m_fc,
-            vr::fuel_volume_flow => o().m_fi / p.rho_fuel * 1e3,
+            vr::T_ice => o(|k| k.torque) + self.starter_torque(),
+            vr::P_ice => o(|k| k.power),
+            vr::m_dot_fuel => o(|k| k.m_fi),
+            vr::m_dot_fc => o(|k| k.m_fc),
+            vr::fuel_volume_flow => o(|k| k.m_fi) / p.rho_fuel * 1e3,
             vr::fuel_mass => x.fuel_mass,
             vr::fuel_volume => x.fuel_mass / p.rho_fuel * 1e3,
-            vr::lambda => o().lambda,
+            vr::lambda => o(|k| k.lambda),
             vr::lambda_reg => x.lambda_reg,
             vr::lambda_measured => x.lambda_meas,
             vr::p_im => x.p_im,
-            vr::m_dot_at => o().m_at,
-            vr::m_dot_ac => o().m_ac,
+            vr::m_dot_at => o(|k| k.m_at),
+            vr::m_dot_ac => o(|k| k.m_ac),
             vr::m_fp => x.m_fp,
-            vr::BMEP => o().bmep,
-            vr::eta_brake => o().eta_brake,
+            vr::BMEP => o(|k| k.bmep),
+            vr::eta_brake => o(|k| k.eta_brake),
             vr::E_ice => x.work,
             vr::T_starter => self.starter_torque(),
             vr::P_starter => self.starter_torque() * self.inputs.omega.max(0.0),
@@ -239,6 +244,9 @@ impl Model for EngineFmu {
         Ok(())
     }
 
+    // (inlined into fmi2DoStep/fmi3DoStep: a call of its own, with its frame and its result
+    // passed through memory, cost about 20 instructions a step)
+    #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         // bounded work per call: the internal sub-steps are fixed by the dynamics
         fmi_glue::bounded_step(t, h, hev_physics::MAX_COMMUNICATION_STEP, hev_physics::engine::MAX_SUBSTEP)?;
@@ -279,11 +287,12 @@ impl Model for EngineFmu {
         // copy of the whole engine.
         let before = self.engine.x;
         self.engine.step_with_starter(&self.inputs, self.starter, h);
-        let x = self.engine.x;
+        let x = &self.engine.x;
         let finite = [x.p_im, x.m_fp, x.lambda_reg, x.lambda_meas, x.fuel_mass, x.work, x.starter_work];
         if finite.iter().any(|v| !v.is_finite()) {
+            let message = format!("t = {t} s: the engine states are not finite: {x:?}");
             self.engine.x = before;
-            return Err(ModelError::Error(format!("t = {t} s: the engine states are not finite: {x:?}")));
+            return Err(ModelError::Error(message));
         }
         self.outputs = Some(self.engine.outputs(&self.inputs));
         Ok(())
