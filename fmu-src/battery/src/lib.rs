@@ -22,6 +22,12 @@ pub struct BatteryFmu {
     limit_was_active: bool,
     e_terminal: f64,
     e_loss: f64,
+    /// The current flowing (`i_actual`), kept from the end of the last step or of the
+    /// initialization until a value is set: a step's BMS event and the reads of its outputs
+    /// take it from here rather than each computing it again; `None` (after a set, and in a
+    /// restored state): computed where it is read.
+    #[serde(skip)]
+    kept_i_actual: Option<f64>,
 }
 
 impl BatteryFmu {
@@ -31,7 +37,12 @@ impl BatteryFmu {
     }
 
     fn i_actual(&self) -> f64 {
-        self.battery.accepted_current(self.demanded())
+        self.kept_i_actual.unwrap_or_else(|| self.battery.accepted_current(self.demanded()))
+    }
+
+    /// Keeps the current flowing now (after a step or the initialization).
+    fn keep_i_actual(&mut self) {
+        self.kept_i_actual = Some(self.battery.accepted_current(self.demanded()));
     }
 
     fn limit_active(&self) -> bool {
@@ -71,6 +82,7 @@ impl Model for BatteryFmu {
             limit_was_active: false,
             e_terminal: 0.0,
             e_loss: 0.0,
+            kept_i_actual: None,
         })
     }
 
@@ -107,6 +119,7 @@ impl Model for BatteryFmu {
 
     #[inline]
     fn set_real(&mut self, r: u32, x: f64) -> bool {
+        self.kept_i_actual = None;
         let p = &mut self.battery.p;
         match r {
             vr::SOC_init => p.soc_init = x,
@@ -132,6 +145,7 @@ impl Model for BatteryFmu {
 
     #[inline]
     fn set_integer(&mut self, r: u32, x: i32) -> bool {
+        self.kept_i_actual = None;
         match (r, u32::try_from(x)) {
             (vr::n_modules, Ok(n)) => {
                 self.battery.p.n_modules = n;
@@ -154,17 +168,20 @@ impl Model for BatteryFmu {
         if r != vr::ocv_table {
             return false;
         }
+        self.kept_i_actual = None;
         self.ocv_table = x.to_owned();
         true
     }
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        self.kept_i_actual = None;
         let path = self.ocv_path().map_err(ModelError::Error)?;
         let text = hev_physics::csvfile::read_text_file(&path, "the OCV table").map_err(ModelError::Error)?;
         let ocv = read_ocv_csv(&text, &path.display().to_string()).map_err(ModelError::Error)?;
         self.battery = Battery::new(self.battery.p.clone(), ocv).map_err(ModelError::Error)?;
         self.e_terminal = 0.0;
         self.e_loss = 0.0;
+        self.keep_i_actual();
         self.limit_was_active = self.limit_active();
         Ok(())
     }
@@ -177,6 +194,7 @@ impl Model for BatteryFmu {
     // passed through memory, cost about 20 instructions a step)
     #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.kept_i_actual = None;
         let s = self.battery.step(self.demanded(), h);
         self.e_terminal += s.terminal_energy;
         self.e_loss += s.loss_energy;
@@ -188,6 +206,7 @@ impl Model for BatteryFmu {
                 s.current
             ));
         }
+        self.keep_i_actual();
         let active = self.limit_active();
         if active != self.limit_was_active {
             log.event(&format!(
@@ -220,6 +239,41 @@ mod tests {
 
     fn resources() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../physics/data")
+    }
+
+    /// A log that drops every message.
+    struct Quiet;
+    impl Log for Quiet {
+        fn event(&mut self, _: &str) {}
+        fn warning(&mut self, _: &str) {}
+    }
+
+    /// The current kept after a step or the initialization gives, bit for bit, the outputs
+    /// computed from the state and the inputs at the read; any set drops it (here: currents that
+    /// reach the BMS limits, so that the current flowing is not the demanded one).
+    #[test]
+    fn kept_current_gives_the_computed_outputs() {
+        let mut m = fmi_glue::conformance::with_start_values::<BatteryFmu>(Some(&resources())).unwrap();
+        m.initialize(0.0, &mut Quiet).unwrap();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == fmi_glue::VarType::Real).map(|v| v.vr).collect();
+        let compare = |m: &BatteryFmu| {
+            let mut fresh = m.clone();
+            fresh.kept_i_actual = None;
+            for &r in &reals {
+                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
+            }
+            assert_eq!(m.get_boolean(vr::limit_active), fresh.get_boolean(vr::limit_active));
+        };
+        assert!(m.kept_i_actual.is_some());
+        compare(&m);
+        for k in 0..400 {
+            assert!(m.set_real(vr::i_batt, 2000.0 * (f64::from(k) * 0.05).sin()));
+            assert!(m.kept_i_actual.is_none(), "a set drops the kept current");
+            compare(&m);
+            m.do_step(f64::from(k), 1.0, &mut Quiet).unwrap();
+            assert!(m.kept_i_actual.is_some());
+            compare(&m);
+        }
     }
 
     #[test]
