@@ -39,13 +39,50 @@
 //! removed that (with the battery's losses in it NEDC spread 6.6 %; the literal recharge
 //! through the charge losses 7.3 %). With the demand start every run starts its genset at the
 //! first ECE acceleration to 32 km/h and the SOC stays near SOC_off after (all three end at
-//! 0.765): fuel beyond the point's price 5.9 / 4.8 / 5.7 ml. What remains of NEDC's 1.06 % is
-//! of the order of the runs' different battery losses, 0.655 / 0.618 / 0.570 MJ (the run from
-//! 0.45 stores 0.315 of SOC through the charge resistance; 0.085 MJ at 0.108 l/MJ is 0.008
-//! l/10 km, the spread's sign). Pricing the surplus through the charge losses (8.0 % of the
-//! terminal energy in, measured in each run) overshoots: NEDC 0.443 / 0.450 / 0.455, 2.7 %;
-//! WLTC3b 0.72 %; US06 0.67 %. A demand start that ran the genset only while the demand lasted
-//! kept the trajectories apart (WLTC3b 3.95 %). The energy account: [`crate::account`].
+//! 0.765).
+//!
+//! Where NEDC's remaining 1.06 % comes from (the energy account of each run, recorded every
+//! 0.1 s; a balanced run added, started at the 0.7654 the others end at). On the electrical bus
+//! the genset's output is the traction machine's input plus the pack's OCV energy gained plus
+//! the battery's I²R losses (eq. 2.16; closing within 0.002 MJ on NEDC, 0.02 on WLTC3b), so a
+//! corrected figure is the point's price c times (the traction energy + the battery losses)
+//! plus the fuel the genset burns off its point beyond c (starts, the boost point). Between the
+//! runs from 0.45 and 0.75, in ml over the cycle (corrected 507.5 against 502.2, balanced
+//! 501.1; c 108.3 ml/MJ in all): traction 0.0 (3.863 MJ in each); losses while charging from
+//! the genset +16.0 (the 0.3 more SOC stored through the charge resistance, at the genset's
+//! 33 A); losses while charging from regeneration alone -1.5 and while discharging -5.2 (the
+//! run from 0.45 has its genset on 236 s longer, so its traction draws 0.37 MJ less from the
+//! pack); the genset off its point -3.8 (0.24 MJ less generated there); the bus's residual
+//! -0.1: +5.3 ml, 0.0048 l/10 km. What is left is thus the charge losses of the SOC
+//! difference, two thirds of them offset by the run's trajectory: the higher the start, the
+//! more often the genset starts and stops (11 / 13 / 14 starts from 0.45 / 0.6 / 0.75, 14 in
+//! the balanced run), the longer it boosts (73 / 82 / 89 s) and the more the pack carries the
+//! traction. The offset is the cycle's: on WLTC3b the same terms are +18.2 against -18.1
+//! (0.08 %), on US06 +6.3 against -9.9 (its run from 0.6, +0.64 % from the balanced run, spends
+//! 17.8 ml more in discharge losses than the one from 0.45). The fuel's slope over the pack
+//! energy of the three runs (the price the runs themselves put on it) is 111.0 ml/MJ on NEDC,
+//! 108.4 on WLTC3b, 105.1 on US06, against c's 108.3 to 108.6: above and below it, so no one
+//! price of the SOC difference removes all three. Against the balanced runs (started at the
+//! SOC the others end at: NEDC 0.455, WLTC3b 0.575, US06 0.832 l/10 km) the corrected figures
+//! lie within +0.20 to +1.26 %, +0.06 to +0.13 %, +0.06 to +0.64 %.
+//!
+//! Prices measured against it (spread NEDC / WLTC3b / US06 from 0.45 / 0.6 / 0.75): the
+//! surplus through the average charge loss (8.0 % of the terminal energy in) 2.7 / 0.72 /
+//! 0.67 %; through the marginal loss, the pack energy plus the I²R loss of carrying the SOC
+//! difference at the run's own charge-weighted charging current from the genset (R_charge
+//! 0.76 Ω, 33 to 37 A) 2.61 / 1.43 / 1.63 %, both the other sign on NEDC: they price the
+//! charge losses and not the trajectory's offset; the genset's mean fuel per joule over the
+//! whole run (off-point running included) 0.05 / 1.10 / 1.32 %, NEDC's by coincidence; the
+//! sensitivity method (chapter 4's: the fuel's slope over the SOC change by runs from SOC_init
+//! ± 0.01, two more runs per figure) 1.22 / 0.74 / 21.3 %. Within ± 0.01 a run keeps its
+//! genset's starts, so the local slope (NEDC 749 / 769 / 773 ml per unit SOC against the three
+//! runs' 728) is the marginal loss's price again; and from 0.75 on US06 the end SOC follows
+//! the start (0.545 / 0.565 from 0.74 / 0.76), leaving no SOC change to divide by. A demand
+//! start that ran the genset only while the demand lasted kept the trajectories apart (WLTC3b
+//! 3.95 %). What would remove the start: SAE J1711's preconditioning, the cycle run again from
+//! the SOC the first run ended at (NEDC and WLTC3b then end within 1e-4 of their start; US06
+//! from 0.75 needs a second repeat), one or two more runs per figure. The energy account:
+//! [`crate::account`].
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
