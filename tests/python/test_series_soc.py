@@ -23,12 +23,18 @@ on at its operating point through the EUDC; the runs from 0.45 and 0.75 (genset 
 hysteresis 0.4 / 0.8) drove the EUDC's accelerations on the battery to its discharge limit, fell
 behind and boosted (79 s and 59 s at 0.115 to 0.118 l/MJ of electrical output against the
 point's 0.108). Now all three start their genset at the first ECE acceleration to 32 km/h (58 s)
-and run it alike, near SOC_off (at its boost point 70 / 79 / 85 s, fuel beyond the point's price 5.9 / 4.8 /
-5.7 ml, recorded every 1 s). NEDC's SPREAD, 1.2 %, is what remains, of the order of the runs'
-different battery losses, 0.655 / 0.618 / 0.570 MJ (the run from 0.45 stores 0.315 of SOC
-through the charge resistance; 0.085 MJ at 0.108 l/MJ is 0.008 l/10 km, the spread's sign).
-Pricing the surplus through the charge losses (8 % of the terminal energy in) overshoots: 0.443
-/ 0.450 / 0.455, 2.7 %.
+and end near SOC_off (0.765). NEDC's SPREAD, 1.2 %, is what remains (the account by term in
+`hev_master::soc_correction`): the run from 0.45 pays 16.0 ml more in losses charging from the
+genset than the run from 0.75 and saves 10.7 ml on its trajectory (fewer genset starts, less
+boost, less traction from the pack), +5.3 ml; on WLTC3b the two cancel. No price of the SOC
+difference removes it on every cycle (pricing the charge losses too: NEDC 2.6 % the other way).
+
+The balanced run: the car started at the SOC the run from 0.6 ends at ends there again (the
+demand start holds the end SOC whatever the start), so its raw figure is the cycle's
+charge-sustaining fuel, measured rather than extrapolated (NEDC's three runs all end above their
+start: J1711's figure extrapolates). Every corrected figure must lie within TO_BALANCED of it.
+Measured (2026-12-24): balanced NEDC 0.4550 (from 0.7654, ends 0.76547), WLTC3b 0.5751 (from
+0.5796, ends 0.57956) l/10 km; the corrected figures +0.20 to +1.26 %, +0.06 to +0.13 % from it.
 """
 import csv
 from concurrent.futures import ThreadPoolExecutor
@@ -42,44 +48,50 @@ from test_whole_vehicle import hev
 SOC_INIT = (0.45, 0.6, 0.75)
 SPREAD = {"NEDC": 0.012, "WLTC3b": 0.003}
 TO_J1711 = {"NEDC": 0.012, "WLTC3b": 0.003}
+# every corrected figure lies within this of the balanced run's (relative)
+TO_BALANCED = {"NEDC": 0.014, "WLTC3b": 0.003}
+# the balanced run ends within this of its start SOC
+BALANCED_SOC = 0.002
 # the friction-braked energies of the three NEDC runs agree within this of their mean
 BRAKE_SPREAD = 0.10
 
 
+def one_run(base, cycle, soc):
+    """(summary, first row, last row of results.csv) of the series car on `cycle` from `soc`."""
+    out = base / f"series_{cycle}_{soc}"
+    hev("simulate", "--vehicle", "series", "--cycle", cycle, "--no-plots", "--output-interval", 1.0,
+        "--fmu-dir", FMU_DIR, "--out", out, "--set", f"battery.SOC_init={soc}")
+    with open(out / "summary.csv") as f:
+        summary = next(csv.DictReader(f))
+    with open(out / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    return summary, rows[0], rows[-1]
+
+
 def three_runs(base, cycle):
-    """(summary, last row of results.csv) of the series car on `cycle` from each SOC_INIT."""
-
-    def one(soc):
-        out = base / f"series_{cycle}_{soc}"
-        hev("simulate", "--vehicle", "series", "--cycle", cycle, "--no-plots", "--output-interval", 1.0,
-            "--fmu-dir", FMU_DIR, "--out", out, "--set", f"battery.SOC_init={soc}")
-        with open(out / "summary.csv") as f:
-            summary = next(csv.DictReader(f))
-        with open(out / "results.csv") as f:
-            rows = list(csv.DictReader(f))
-        return summary, rows[0], rows[-1]
-
+    """[`one_run`] of the series car on `cycle` from each SOC_INIT."""
     with ThreadPoolExecutor(max_workers=2) as pool:
-        return list(pool.map(one, SOC_INIT))
+        return list(pool.map(lambda soc: one_run(base, cycle, soc), SOC_INIT))
 
 
 @pytest.fixture(scope="module", params=["NEDC", "WLTC3b"])
 def runs(request, tmp_path_factory):
-    return request.param, three_runs(tmp_path_factory.mktemp("series_soc"), request.param)
+    base = tmp_path_factory.mktemp("series_soc")
+    return request.param, three_runs(base, request.param), base
 
 
 def test_the_series_car_friction_brakes_the_same_from_every_start(runs):
     """Regenerative braking comes before the genset's charging: what the traction EM can
     recover is not friction-braked because the genset happened to be on (before: 0.30 / 0.63 /
     0.52 MJ on NEDC)."""
-    cycle, three = runs
+    cycle, three, _ = runs
     brake = np.array([float(last["driveline.E_brake"]) - float(first["driveline.E_brake"]) for _, first, last in three])
     spread = (brake.max() - brake.min()) / brake.mean()
     assert spread <= BRAKE_SPREAD, f"{cycle}: friction-braked {brake / 1e6} MJ"
 
 
 def test_the_series_soc_correction_gives_one_figure_from_every_start(runs):
-    cycle, three = runs
+    cycle, three, _ = runs
     runs = [summary for summary, _, _ in three]
     d_soc = np.array([float(r["soc_end"]) - float(r["soc_start"]) for r in runs])
     # the runs end far apart from their starts: the correction has SOC differences to remove
@@ -91,6 +103,20 @@ def test_the_series_soc_correction_gives_one_figure_from_every_start(runs):
     assert spread <= SPREAD[cycle], f"{cycle}: corrected {corrected} l/10 km: spread {100 * spread:.1f} %"
     off = np.abs(corrected / j1711 - 1.0)
     assert off.max() <= TO_J1711[cycle], f"{cycle}: corrected {corrected} against J1711's {j1711:.4f} l/10 km"
+
+
+def test_the_corrected_figures_lie_at_the_balanced_run(runs):
+    """The run started at the SOC the run from 0.6 ended at ends there again, and its raw figure
+    (no correction to speak of) is what every start's corrected figure must give."""
+    cycle, three, base = runs
+    soc = float(three[1][0]["soc_end"])
+    balanced, _, _ = one_run(base, cycle, round(soc, 6))
+    d_soc = float(balanced["soc_end"]) - float(balanced["soc_start"])
+    assert abs(d_soc) <= BALANCED_SOC, f"{cycle}: from {soc} the run ends {d_soc:+.4f} away"
+    reference = float(balanced["fuel_l_per_10km"])
+    corrected = np.array([float(s["fuel_l_per_10km_soc_corrected"]) for s, _, _ in three])
+    off = corrected / reference - 1.0
+    assert np.abs(off).max() <= TO_BALANCED[cycle], f"{cycle}: corrected {corrected} against the balanced run's {reference:.4f} l/10 km"
 
 
 def test_a_series_run_whose_genset_never_ran_says_its_correction_is_not_computed(tmp_path):
