@@ -17,6 +17,37 @@ use std::path::Path;
 pub type WithProgress<'a> =
     dyn FnMut(&str, &mut dyn FnMut(&mut dyn FnMut(u64, u64)) -> Result<(Summary, Results), String>) -> Result<(Summary, Results), String> + 'a;
 
+/// A run counts as balanced when it ends within this of its start SOC.
+pub const BALANCED_SOC: f64 = 0.002;
+
+/// The most runs a balanced run may take: the demand start holds the series car's end SOC
+/// whatever its start on NEDC and WLTC3b (one repeat balances them), US06 from 0.75 takes two.
+pub const BALANCE_RUNS: usize = 3;
+
+/// The series car's balanced run (SAE J1711's preconditioning; thesis 3.4's "until the SOC
+/// values are equal"): the cycle run again from the SOC the run `from` ended at, and again from
+/// each repeat's end, until a run ends within [`BALANCED_SOC`] of its start, at most
+/// [`BALANCE_RUNS`] runs. Its SOC-corrected l/10 km (what is left of its SOC difference costed
+/// as the genset's), or None when no run balanced or the last has no corrected figure.
+fn balanced_run(cfg: &VehicleConfig, opts: &SimOptions, dir: &Path, label: &str, from: &Summary, progress: &mut WithProgress) -> Result<Option<f64>, String> {
+    let mut end = from.soc_end;
+    for k in 1..=BALANCE_RUNS {
+        let Some(soc) = end else { return Ok(None) };
+        let mut c = cfg.clone();
+        c.overrides.push(("battery".into(), "SOC_init".into(), Value::Real(soc)));
+        let o = SimOptions { plots: false, ..opts.clone() };
+        let d = dir.join(format!("balanced_{k}"));
+        let s = progress(&format!("{label} balanced run {k}"), &mut |p| study::simulate(&c, &o, &d, p))?.0;
+        if let (Some(a), Some(b)) = (s.soc_start, s.soc_end)
+            && (b - a).abs() <= BALANCED_SOC
+        {
+            return Ok(s.fuel_l_per_10km_soc_corrected);
+        }
+        end = s.soc_end;
+    }
+    Ok(None)
+}
+
 /// One of the thesis's chapter 3 fuel figures [l/10 km], with the section that states it.
 #[derive(Debug, Clone, Copy)]
 pub struct ThesisFigure {
@@ -71,6 +102,9 @@ pub struct Chapter3Row {
     /// The SOC-corrected l/10 km of the runs from each of `SOC_INITS` (series), in that order,
     /// where every one of them has it: a correction that does its job gives one figure.
     pub corrected_by_start: Option<[f64; 3]>,
+    /// The series car's balanced run ([`balanced_run`]): None for the other cars; Some(None)
+    /// when no run balanced.
+    pub balanced_run: Option<Option<f64>>,
     /// The energy account of the run from SOC 0.6 (the run behind the raw figure and the plots).
     pub account: Account,
 }
@@ -98,7 +132,7 @@ pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut Wi
     let mut rows = Vec::new();
     let mut csv = format!(
         "{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km,\
-         soc_corrected_spread_pct,thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
+         soc_corrected_spread_pct,soc_balanced_run_l_per_10km,thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
         Summary::csv_header(),
         account::CSV_HEADER
     );
@@ -146,15 +180,20 @@ pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut Wi
                 None
             };
             let corrected_by_start: Option<[f64; 3]> = corrected.try_into().ok();
+            let balanced_run = match topology {
+                Topology::Series => Some(balanced_run(&cfg, opts, &dir, &label, &summary, progress)?),
+                _ => None,
+            };
             let (lo, hi) = corrected_by_start.map_or((String::new(), String::new()), |c| {
                 let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
                 (lo.to_string(), hi.to_string())
             });
-            let row = Chapter3Row { summary, machines, thesis, source, balanced, corrected_by_start, account };
+            let row = Chapter3Row { summary, machines, thesis, source, balanced, corrected_by_start, balanced_run, account };
             let ((ours, method), (d, d_pct)) = (row.ours(), row.difference());
             let mut cells = vec![machines.map_or("", Machines::name).to_owned(), thesis.to_string(), balanced.map_or(String::new(), |b| b.0.to_string()), lo, hi];
             let spread = corrected_by_start.map_or(String::new(), |b| spread_pct(&b).to_string());
-            cells.extend([spread, source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
+            let balanced_cell = balanced_run.flatten().map_or(String::new(), |f| f.to_string());
+            cells.extend([spread, balanced_cell, source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
             cells.extend(row.account.csv_cells());
             let _ = writeln!(csv, "{},{}", row.summary.csv_row(), study::csv_line(&cells));
             rows.push(row);
@@ -175,7 +214,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         t,
         "Fuel consumption, l/10 km (thesis chapter 3).\n\
          - SOC-balanced: the fuel at zero SOC change, from the least-squares line of fuel over SOC change of three runs started at SOC 0.45, 0.6 and 0.75 (the regression of SAE J1711); * marks an extrapolation (all three runs end below, or all above, their start).\n\
-         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run; the run from SOC 0.6, in brackets the runs from 0.45 / 0.6 / 0.75 and their spread (what is left is the runs' own difference, not the SOC's).\n\
+         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run; the run from SOC 0.6, in brackets the runs from 0.45 / 0.6 / 0.75 and their spread (what is left is the runs' own difference, not the SOC's), and the balanced run: the cycle run again from the SOC the run from 0.6 ended at until a run ends within {BALANCED_SOC} of its start (SAE J1711's preconditioning; at most {BALANCE_RUNS} runs).\n\
          - savings are the SOC-balanced figures against the conventional car; thesis: its figure and the section whose text gives it; \
          difference: ours (SOC-balanced; the conventional car's raw) − the thesis's, and relative to the thesis's.\n"
     );
@@ -197,7 +236,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
             _ => "–".into(),
         };
         let balanced = r.balanced.map_or("–".into(), |(f, x)| format!("{f:.3}{}", if x { "*" } else { "" }));
-        let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start);
+        let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start, r.balanced_run);
         let (d, d_pct) = r.difference();
         let _ = writeln!(
             t,
@@ -228,13 +267,19 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
     t
 }
 
-/// The genset-corrected cell: the run's figure, and those of the three starts with their spread
-/// (max − min over their mean).
-fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>) -> String {
+/// The genset-corrected cell: the run's figure, those of the three starts with their spread
+/// (max − min over their mean), and the balanced run's.
+fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>, balanced_run: Option<Option<f64>>) -> String {
     let Some(c) = run else { return "–".into() };
+    let balanced = match balanced_run {
+        Some(Some(f)) => format!("; balanced run {f:.3}"),
+        Some(None) => format!("; no run balanced in {BALANCE_RUNS}"),
+        None => String::new(),
+    };
     match by_start {
-        Some(b) => format!("{c:.3} ({:.3} / {:.3} / {:.3}, spread {:.1} %)", b[0], b[1], b[2], spread_pct(&b)),
-        None => format!("{c:.3}"),
+        Some(b) => format!("{c:.3} ({:.3} / {:.3} / {:.3}, spread {:.1} %{balanced})", b[0], b[1], b[2], spread_pct(&b)),
+        None if balanced.is_empty() => format!("{c:.3}"),
+        None => format!("{c:.3} ({})", balanced.trim_start_matches("; ")),
     }
 }
 
@@ -383,9 +428,14 @@ mod tests {
     #[test]
     fn the_corrected_cell_gives_the_three_starts_and_their_spread() {
         // spread (0.506 − 0.490) / 0.4977 = 3.2 %
-        assert_eq!(corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506])), "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %)");
-        assert_eq!(corrected_cell(Some(0.49), None), "0.490");
-        assert_eq!(corrected_cell(None, Some([0.497, 0.49, 0.506])), "–");
+        assert_eq!(corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), None), "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %)");
+        assert_eq!(corrected_cell(Some(0.49), None, None), "0.490");
+        assert_eq!(corrected_cell(None, Some([0.497, 0.49, 0.506]), Some(Some(0.5))), "–");
+        assert_eq!(
+            corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), Some(Some(0.4951))),
+            "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %; balanced run 0.495)"
+        );
+        assert_eq!(corrected_cell(Some(0.49), None, Some(None)), "0.490 (no run balanced in 3)");
     }
 
     #[test]
