@@ -154,6 +154,26 @@ def test_the_thesis_figures_are_the_thesis_s_and_the_difference_is_ours_minus_th
             assert float(x["soc_corrected_spread_pct"]) == pytest.approx(100 * np.ptp(c) / c.mean(), rel=1e-9), x
         else:
             assert x["soc_corrected_spread_pct"] == "", x
+        # the series car's balanced run: each repeat starts at the SOC its predecessor (the run
+        # from 0.6 first) ended at, and the figure is the corrected one of the first repeat that
+        # ends within 0.002 of its start, the last; none when three repeats did not
+        repeats = sorted(d.glob("balanced_*"), key=lambda p: int(p.name.split("_")[1]))
+        if x["vehicle"] != "series":
+            assert repeats == [] and x["soc_balanced_run_l_per_10km"] == "", x
+            continue
+        summaries = [next(csv.DictReader(open(p / "summary.csv"))) for p in repeats]
+        previous = next(csv.DictReader(open(d / "summary.csv")))
+        balanced = None
+        for k, r in enumerate(summaries):
+            assert repeats[k].name == f"balanced_{k + 1}", repeats
+            assert float(r["soc_start"]) == pytest.approx(float(previous["soc_end"]), rel=1e-12, abs=0), (x, k, r)
+            if abs(float(r["soc_end"]) - float(r["soc_start"])) <= 0.002:
+                balanced = r
+                assert k == len(summaries) - 1, (x, k)
+            previous = r
+        assert 1 <= len(summaries) <= 3 and (balanced is not None or len(summaries) == 3), (x, summaries)
+        want = "" if balanced is None else balanced["fuel_l_per_10km_soc_corrected"]
+        assert x["soc_balanced_run_l_per_10km"] == want, (x, summaries)
     md = (out / "chapter3.md").read_text()
     main, account = md.split("\nEnergy account")
     for x in table:

@@ -167,7 +167,8 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
 
 
 def test_chapter3_plots_the_runs_from_soc_0_6_alone(tmp_path):
-    # the extra runs from SOC 0.45 and 0.75 feed the SOC-balanced figure only: no plots of theirs
+    # the extra runs from SOC 0.45 and 0.75 feed the SOC-balanced figure only, the series car's
+    # repeats its balanced run: no plots of theirs
     hev("reproduce", "chapter3", "--out", tmp_path, "--stop", 2, "--step", 0.01, "--fmu-dir", FMU_DIR)
     # (the differences table's runs are in their own folder, plotted by none)
     cases = sorted(p for p in tmp_path.iterdir() if p.is_dir() and p.name != "differences")
@@ -176,7 +177,12 @@ def test_chapter3_plots_the_runs_from_soc_0_6_alone(tmp_path):
     for d in cases:
         assert (d / "traces.png").is_file() and (d / "operating_points.png").is_file(), d
         extra = sorted(p.name for p in d.iterdir() if p.is_dir())
-        assert extra == ([] if d.name.startswith("conventional") else ["soc_init_0.45", "soc_init_0.75"]), d
+        starts = [] if d.name.startswith("conventional") else ["soc_init_0.45", "soc_init_0.75"]
+        # the series car's balanced run: its repeats, one to three
+        repeats = [e for e in extra if e.startswith("balanced_")]
+        assert repeats == ([f"balanced_{k}" for k in range(1, len(repeats) + 1)] if d.name.startswith("series") else []), d
+        assert d.name.startswith("series") <= (1 <= len(repeats) <= 3), d
+        assert extra == sorted(repeats + starts), d
         for e in extra:
             assert (d / e / "summary.csv").is_file() and not list((d / e).glob("*.png")), d / e
 

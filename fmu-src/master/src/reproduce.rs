@@ -28,11 +28,14 @@ pub const BALANCE_RUNS: usize = 3;
 /// values are equal"): the cycle run again from the SOC the run `from` ended at, and again from
 /// each repeat's end, until a run ends within [`BALANCED_SOC`] of its start, at most
 /// [`BALANCE_RUNS`] runs. Its SOC-corrected l/10 km (what is left of its SOC difference costed
-/// as the genset's), or None when no run balanced or the last has no corrected figure.
-fn balanced_run(cfg: &VehicleConfig, opts: &SimOptions, dir: &Path, label: &str, from: &Summary, progress: &mut WithProgress) -> Result<Option<f64>, String> {
+/// as the genset's), or why there is none (no run balanced, or the one that did has no
+/// corrected figure).
+fn balanced_run(
+    cfg: &VehicleConfig, opts: &SimOptions, dir: &Path, label: &str, from: &Summary, progress: &mut WithProgress,
+) -> Result<Result<f64, String>, String> {
     let mut end = from.soc_end;
     for k in 1..=BALANCE_RUNS {
-        let Some(soc) = end else { return Ok(None) };
+        let Some(soc) = end else { return Ok(Err("no SOC recorded".into())) };
         let mut c = cfg.clone();
         c.overrides.push(("battery".into(), "SOC_init".into(), Value::Real(soc)));
         let o = SimOptions { plots: false, ..opts.clone() };
@@ -41,11 +44,11 @@ fn balanced_run(cfg: &VehicleConfig, opts: &SimOptions, dir: &Path, label: &str,
         if let (Some(a), Some(b)) = (s.soc_start, s.soc_end)
             && (b - a).abs() <= BALANCED_SOC
         {
-            return Ok(s.fuel_l_per_10km_soc_corrected);
+            return Ok(s.fuel_l_per_10km_soc_corrected.ok_or_else(|| format!("run {k} balanced, its correction not computed")));
         }
         end = s.soc_end;
     }
-    Ok(None)
+    Ok(Err(format!("no run balanced in {BALANCE_RUNS}")))
 }
 
 /// One of the thesis's chapter 3 fuel figures [l/10 km], with the section that states it.
@@ -102,9 +105,9 @@ pub struct Chapter3Row {
     /// The SOC-corrected l/10 km of the runs from each of `SOC_INITS` (series), in that order,
     /// where every one of them has it: a correction that does its job gives one figure.
     pub corrected_by_start: Option<[f64; 3]>,
-    /// The series car's balanced run ([`balanced_run`]): None for the other cars; Some(None)
-    /// when no run balanced.
-    pub balanced_run: Option<Option<f64>>,
+    /// The series car's balanced run ([`balanced_run`]; why it has none): None for the other
+    /// cars.
+    pub balanced_run: Option<Result<f64, String>>,
     /// The energy account of the run from SOC 0.6 (the run behind the raw figure and the plots).
     pub account: Account,
 }
@@ -192,7 +195,7 @@ pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut Wi
             let ((ours, method), (d, d_pct)) = (row.ours(), row.difference());
             let mut cells = vec![machines.map_or("", Machines::name).to_owned(), thesis.to_string(), balanced.map_or(String::new(), |b| b.0.to_string()), lo, hi];
             let spread = corrected_by_start.map_or(String::new(), |b| spread_pct(&b).to_string());
-            let balanced_cell = balanced_run.flatten().map_or(String::new(), |f| f.to_string());
+            let balanced_cell = row.balanced_run.as_ref().and_then(|b| b.as_ref().ok()).map_or(String::new(), f64::to_string);
             cells.extend([spread, balanced_cell, source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
             cells.extend(row.account.csv_cells());
             let _ = writeln!(csv, "{},{}", row.summary.csv_row(), study::csv_line(&cells));
@@ -236,7 +239,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
             _ => "–".into(),
         };
         let balanced = r.balanced.map_or("–".into(), |(f, x)| format!("{f:.3}{}", if x { "*" } else { "" }));
-        let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start, r.balanced_run);
+        let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start, r.balanced_run.as_ref());
         let (d, d_pct) = r.difference();
         let _ = writeln!(
             t,
@@ -269,11 +272,11 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
 
 /// The genset-corrected cell: the run's figure, those of the three starts with their spread
 /// (max − min over their mean), and the balanced run's.
-fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>, balanced_run: Option<Option<f64>>) -> String {
+fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>, balanced_run: Option<&Result<f64, String>>) -> String {
     let Some(c) = run else { return "–".into() };
     let balanced = match balanced_run {
-        Some(Some(f)) => format!("; balanced run {f:.3}"),
-        Some(None) => format!("; no run balanced in {BALANCE_RUNS}"),
+        Some(Ok(f)) => format!("; balanced run {f:.3}"),
+        Some(Err(why)) => format!("; balanced run: {why}"),
         None => String::new(),
     };
     match by_start {
@@ -430,12 +433,12 @@ mod tests {
         // spread (0.506 − 0.490) / 0.4977 = 3.2 %
         assert_eq!(corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), None), "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %)");
         assert_eq!(corrected_cell(Some(0.49), None, None), "0.490");
-        assert_eq!(corrected_cell(None, Some([0.497, 0.49, 0.506]), Some(Some(0.5))), "–");
+        assert_eq!(corrected_cell(None, Some([0.497, 0.49, 0.506]), Some(&Ok(0.5))), "–");
         assert_eq!(
-            corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), Some(Some(0.4951))),
+            corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), Some(&Ok(0.4951))),
             "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %; balanced run 0.495)"
         );
-        assert_eq!(corrected_cell(Some(0.49), None, Some(None)), "0.490 (no run balanced in 3)");
+        assert_eq!(corrected_cell(Some(0.49), None, Some(&Err("no run balanced in 3".into()))), "0.490 (balanced run: no run balanced in 3)");
     }
 
     #[test]
