@@ -105,8 +105,9 @@ pub struct Chapter3Row {
     /// The SOC-corrected l/10 km of the runs from each of `SOC_INITS` (series), in that order,
     /// where every one of them has it: a correction that does its job gives one figure.
     pub corrected_by_start: Option<[f64; 3]>,
-    /// The series car's balanced run ([`balanced_run`]; why it has none): None for the other
-    /// cars.
+    /// The series car's balanced run, the corrected l/10 km of the first repeat of the cycle
+    /// from its predecessor's end SOC that ends within [`BALANCED_SOC`] of its start (or why
+    /// it has none); None for the other cars.
     pub balanced_run: Option<Result<f64, String>>,
     /// The energy account of the run from SOC 0.6 (the run behind the raw figure and the plots).
     pub account: Account,

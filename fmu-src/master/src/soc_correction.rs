@@ -79,10 +79,10 @@
 //! runs' 728) is the marginal loss's price again; and from 0.75 on US06 the end SOC follows
 //! the start (0.545 / 0.565 from 0.74 / 0.76), leaving no SOC change to divide by. A demand
 //! start that ran the genset only while the demand lasted kept the trajectories apart (WLTC3b
-//! 3.95 %). What would remove the start: SAE J1711's preconditioning, the cycle run again from
-//! the SOC the first run ended at (NEDC and WLTC3b then end within 1e-4 of their start; US06
-//! from 0.75 needs a second repeat), one or two more runs per figure. The energy account:
-//! [`crate::account`].
+//! 3.95 %). What removes the start is SAE J1711's preconditioning, the cycle run again from the
+//! SOC the first run ended at (NEDC and WLTC3b then end within 1e-4 of their start; US06 from
+//! 0.75 needs a second repeat): one or two more runs per figure, which `hev reproduce chapter3`
+//! gives beside this correction (its balanced run). The energy account: [`crate::account`].
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
