@@ -338,6 +338,10 @@ impl Sets {
         let [r, i, b] = self.ends;
         let Some(s) = slaves.get_mut(self.slave) else { return Err(unplanned()) };
         let fresh = self.changes != Some(s.input_changes());
+        // (most steps of most instances: their inputs hold these values already, no call)
+        if !fresh && !(moved[0] | moved[1] | moved[2]) && b == self.links.len() {
+            return Ok(());
+        }
         let reals = r > 0 && (fresh || moved[0]);
         let integers = i > r && (fresh || moved[1]);
         let booleans = b > i && (fresh || moved[2]);
