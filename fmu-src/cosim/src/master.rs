@@ -907,6 +907,7 @@ fn run_inner(
                 if opts.extrapolate {
                     stepped.iter_mut().for_each(|s| *s = false);
                 }
+                gs_reads.carry_over(&mut slaves)?;
                 for (n, (&i, plan)) in order.iter().zip(&mut plans).enumerate() {
                     gs_reads.fetch(n, &mut slaves)?;
                     match plan {

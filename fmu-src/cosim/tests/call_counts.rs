@@ -169,3 +169,39 @@ fn a_row_exchange_reads_a_source_once() {
     let ends = gets_on_a_recording(Ordering::GaussSeidel, 10, 10, &record);
     assert_eq!((rows - ends) / 9.0, 2.0, "{rows} calls with a row at every step, {ends} with rows at the start and the end");
 }
+
+/// The fmi2GetReal calls made on `a` per step of 0.1 s with Gauss-Seidel, rows every `every`
+/// steps (`None`: at the start and the end only), in the loop `c.ix -> a.x`, `a.ix -> b.x`, `b.ix -> c.x` (integrals: no direct
+/// feedthrough) with `a.ix -> d.x` too: the order is b, c, a, d, so that `b` reads `a` before
+/// `a` steps and `d` after it.
+fn gets_on_a_in_a_loop(every: Option<u64>) -> f64 {
+    let comp = |name: &str| Component { name: name.into(), source: "resources/Probe.fmu".into(), parameters: vec![] };
+    let sys = System {
+        name: "loop".into(),
+        components: vec![comp("a"), comp("b"), comp("c"), comp("d")],
+        connections: vec![Connection::new("c", "ix", "a", "x"), Connection::new("a", "ix", "b", "x"), Connection::new("b", "ix", "c", "x"), Connection::new("a", "ix", "d", "x")],
+        start_time: 0.0,
+        stop_time: None,
+        ..System::default()
+    };
+    let loaded = Loaded::open(&vec![counting_probe(); 4]).unwrap();
+    let run = |steps: u32| {
+        let opts = Options { start: 0.0, stop: 0.1 * f64::from(steps), step: 0.1, ordering: Ordering::GaussSeidel, output_every: every.unwrap_or(u64::from(steps)), record: vec!["a.steps".into()], extrapolate: false };
+        let mut rec = Last::default();
+        master::run_quiet(&sys, &loaded, &opts, &mut rec).unwrap();
+        rec.0.last().copied().unwrap()
+    };
+    (run(20) - run(10)) / 10.0
+}
+
+/// What `a` gives after its step in one step is what it gives before its step in the next
+/// (nothing is set into it or steps it in between), so that `b`'s read of `a.ix` at the start of
+/// a Gauss-Seidel step is the value `d` read at the end of the step before: one fmi2GetReal on
+/// `a` a step (two when each step read `a` before and after its step). With a row at every
+/// step, two: the row's exchange reads `a` too (and sets nothing into it: `a.x` holds what `c`
+/// gives after its step already), and the row itself records only the Integer `a.steps`.
+#[test]
+fn a_value_read_after_a_step_serves_the_next_step() {
+    assert_eq!(gets_on_a_in_a_loop(None), 1.0);
+    assert_eq!(gets_on_a_in_a_loop(Some(1)), 2.0);
+}

@@ -46,6 +46,11 @@ struct Fetch {
     at: usize,
     /// The Integers' and the Booleans' values as their call gives them.
     ints: Vec<i32>,
+    /// Whether some of its values are taken in the next step, before the instance changes
+    /// ([`Reads::carry_over`]), and its instance's [`Slave::input_changes`] when it last read
+    /// (`None`: not yet).
+    carry: bool,
+    read_at: Option<u64>,
 }
 
 impl Fetch {
@@ -53,6 +58,9 @@ impl Fetch {
     #[inline(always)]
     fn run(&mut self, slaves: &mut [Slave], values: &mut [f64]) -> Result<(), Error> {
         let (Some(s), Some(out)) = (slaves.get_mut(self.slave), values.get_mut(self.at..self.at + self.vrs.len())) else { return Err(unplanned()) };
+        if self.carry {
+            self.read_at = Some(s.input_changes());
+        }
         match self.group {
             Group::Real => return s.get_real(&self.vrs, out),
             Group::Integer => s.get_discrete(false, &self.vrs, &mut self.ints)?,
@@ -91,32 +99,68 @@ impl Reads {
     /// there (indices into `sources`) and the instance that is set and may step after them (its
     /// state changes there: a later read of it is a new call). Sources marked `false` in
     /// `planned` are read on their own.
+    ///
+    /// The sequence repeats, step after step: a source read before its instance changes in a
+    /// step is read in the same state as after its last change in the step before (nothing
+    /// steps it or is set into it in between), so that where the step reads that instance and
+    /// type after its last change too, that call reads it for the next step as well
+    /// ([`Reads::carry_over`]).
     pub(super) fn new(sources: &[Port], slaves: &[Slave], sequence: &[(Vec<usize>, Option<usize>)], planned: &[bool]) -> Reads {
+        let group = |k: usize| Group::of(sources[k].kind, &slaves[sources[k].slave]).filter(|_| planned.get(k) == Some(&true));
+        // each instance's version at the end of the step, and the instances and types read then
+        let mut last = vec![0u64; slaves.len()];
+        let mut read_last = std::collections::HashSet::new();
+        for (consumed, changed) in sequence.iter().rev() {
+            // (a position's reads come before its change)
+            if let Some(i) = changed {
+                last[*i] += 1;
+            }
+            for &k in consumed {
+                let i = sources[k].slave;
+                if let Some(g) = group(k).filter(|_| last[i] == 0) {
+                    read_last.insert((i, g));
+                }
+            }
+        }
         let mut version = vec![0u64; slaves.len()];
         let mut open: HashMap<(usize, u64, Group), usize> = HashMap::new();
         let mut fetches: Vec<Fetch> = Vec::new();
         let mut at = Vec::with_capacity(sequence.len());
         let mut source = vec![None; sources.len()];
+        let mut carried = Vec::new();
+        let take = |fetches: &mut Vec<Fetch>, f: usize, vr: u32| {
+            let vrs = &mut fetches[f].vrs;
+            vrs.iter().position(|&v| v == vr).unwrap_or_else(|| {
+                vrs.push(vr);
+                vrs.len() - 1
+            })
+        };
         for (consumed, changed) in sequence {
             let start = fetches.len();
             for &k in consumed {
                 let from = sources[k];
-                let Some(group) = Group::of(from.kind, &slaves[from.slave]).filter(|_| planned.get(k) == Some(&true)) else { continue };
-                let f = *open.entry((from.slave, version[from.slave], group)).or_insert_with(|| {
-                    fetches.push(Fetch { slave: from.slave, group, vrs: Vec::new(), at: 0, ints: Vec::new() });
+                let Some(g) = group(k) else { continue };
+                let v = version[from.slave];
+                if v == 0 && last[from.slave] > 0 && read_last.contains(&(from.slave, g)) {
+                    carried.push((k, g));
+                    continue;
+                }
+                let f = *open.entry((from.slave, v, g)).or_insert_with(|| {
+                    fetches.push(Fetch { slave: from.slave, group: g, vrs: Vec::new(), at: 0, ints: Vec::new(), carry: false, read_at: None });
                     fetches.len() - 1
                 });
-                let vrs = &mut fetches[f].vrs;
-                let j = vrs.iter().position(|&vr| vr == from.vr).unwrap_or_else(|| {
-                    vrs.push(from.vr);
-                    vrs.len() - 1
-                });
-                source[k] = Some((f, j));
+                source[k] = Some((f, take(&mut fetches, f, from.vr)));
             }
             at.push(start..fetches.len());
             if let Some(i) = changed {
                 version[*i] += 1;
             }
+        }
+        for (k, g) in carried {
+            let from = sources[k];
+            let Some(&f) = open.get(&(from.slave, last[from.slave], g)) else { continue };
+            fetches[f].carry = true;
+            source[k] = Some((f, take(&mut fetches, f, from.vr)));
         }
         let mut n = 0;
         for f in &mut fetches {
@@ -129,6 +173,20 @@ impl Reads {
         let slot = source.iter().map(|s| s.and_then(|(f, j): (usize, usize)| Some(fetches.get(f)?.at + j))).collect();
         let fetch_of = source.iter().map(|s| s.map(|(f, _)| f)).collect();
         Reads { fetches, at, values: vec![0.0; n], slot, fetch_of }
+    }
+
+    /// Before a step: makes the get calls whose values the step takes before it reads them
+    /// itself ([`Reads::new`]) where they did not read in the step before, or their instance
+    /// was set since (the exchange before a row sets inputs and sets them back; every call
+    /// that may change an instance's inputs counts: [`Slave::input_changes`]).
+    #[inline(always)]
+    pub(super) fn carry_over(&mut self, slaves: &mut [Slave]) -> Result<(), Error> {
+        for f in self.fetches.iter_mut().filter(|f| f.carry) {
+            if f.read_at != slaves.get(f.slave).map(Slave::input_changes) {
+                f.run(slaves, &mut self.values)?;
+            }
+        }
+        Ok(())
     }
 
     /// Makes the get calls of position `n`.
