@@ -562,17 +562,28 @@ impl<'f> Slave<'f> {
     /// [`Slave::get_boolean`] reads one: a byte other than 0 is true).
     #[inline(never)]
     fn get_booleans3(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Error> {
-        let Binding::Fmi3(api) = &self.fmu.api else { return Err(self.no_such(ValueType::Boolean, vrs.first().copied().unwrap_or(0), "read by fmi3GetBoolean in FMI 2.0")) };
         // (as bytes, as get_boolean reads one: on the stack for up to 64 of them)
         let (mut few, mut many) = ([0u8; 64], Vec::new());
         let v = scratch(&mut few, &mut many, out.len());
-        // SAFETY: arrays of vrs.len() elements, each of the size of C's bool.
-        let s = self.call("fmi3GetBoolean", self.time, || unsafe { (api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr().cast(), v.len()) });
-        self.check("fmi3GetBoolean", s)?;
+        self.get_bool_bytes(vrs, v)?;
         for (x, &b) in out.iter_mut().zip(v.iter()) {
             *x = i32::from(b != 0);
         }
         Ok(())
+    }
+
+    /// FMI 3.0's Booleans in one call as the C bools `fmi3GetBoolean` writes, each a byte (read
+    /// as bytes: a C bool the FMU wrote as another value than 0 or 1 is never an invalid Rust
+    /// bool); in FMI 2.0 an error.
+    #[inline(always)]
+    pub(crate) fn get_bool_bytes(&mut self, vrs: &[u32], bytes: &mut [u8]) -> Result<(), Error> {
+        let Binding::Fmi3(api) = &self.fmu.api else { return Err(self.no_such(ValueType::Boolean, vrs.first().copied().unwrap_or(0), "read by fmi3GetBoolean in FMI 2.0")) };
+        if vrs.len() != bytes.len() {
+            return Err(self.lengths_differ("get_bool_bytes"));
+        }
+        // SAFETY: arrays of vrs.len() elements, each of the size of C's bool.
+        let s = self.call("fmi3GetBoolean", self.time, || unsafe { (api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), bytes.as_mut_ptr().cast(), bytes.len()) });
+        self.check("fmi3GetBoolean", s).map(drop)
     }
 
     /// FMI 3.0's Booleans of [`Slave::set_discrete`], in one call (as C bools: on the stack

@@ -44,8 +44,10 @@ struct Fetch {
     group: Group,
     vrs: Vec<u32>,
     at: usize,
-    /// The Integers' and the Booleans' values as their call gives them.
+    /// The Integers' and FMI 2.0's Booleans' values as their call gives them; FMI 3.0's
+    /// Booleans' (C bools, a byte each).
     ints: Vec<i32>,
+    bytes: Vec<u8>,
     /// Whether some of its values are taken in the next step, before the instance changes
     /// ([`Reads::carry_over`]), and its instance's [`Slave::input_changes`] when it last read
     /// (`None`: not yet).
@@ -64,6 +66,13 @@ impl Fetch {
         match self.group {
             Group::Real => return s.get_real(&self.vrs, out),
             Group::Integer => s.get_discrete(false, &self.vrs, &mut self.ints)?,
+            Group::Boolean if !self.bytes.is_empty() => {
+                s.get_bool_bytes(&self.vrs, &mut self.bytes)?;
+                for (x, &b) in out.iter_mut().zip(&self.bytes) {
+                    *x = f64::from(u8::from(b != 0));
+                }
+                return Ok(());
+            }
             Group::Boolean => s.get_discrete(true, &self.vrs, &mut self.ints)?,
         }
         for (x, &i) in out.iter_mut().zip(&self.ints) {
@@ -146,7 +155,7 @@ impl Reads {
                     continue;
                 }
                 let f = *open.entry((from.slave, v, g)).or_insert_with(|| {
-                    fetches.push(Fetch { slave: from.slave, group: g, vrs: Vec::new(), at: 0, ints: Vec::new(), carry: false, read_at: None });
+                    fetches.push(Fetch { slave: from.slave, group: g, vrs: Vec::new(), at: 0, ints: Vec::new(), bytes: Vec::new(), carry: false, read_at: None });
                     fetches.len() - 1
                 });
                 source[k] = Some((f, take(&mut fetches, f, from.vr)));
@@ -166,8 +175,11 @@ impl Reads {
         for f in &mut fetches {
             f.at = n;
             n += f.vrs.len();
-            if f.group != Group::Real {
-                f.ints = vec![0; f.vrs.len()];
+            let fmi3 = slaves.get(f.slave).is_some_and(|s| matches!(s.fmu().api, Binding::Fmi3(_)));
+            match f.group {
+                Group::Real => {}
+                Group::Boolean if fmi3 => f.bytes = vec![0; f.vrs.len()],
+                Group::Integer | Group::Boolean => f.ints = vec![0; f.vrs.len()],
             }
         }
         let slot = source.iter().map(|s| s.and_then(|(f, j): (usize, usize)| Some(fetches.get(f)?.at + j))).collect();
