@@ -965,8 +965,9 @@ pub fn parse_model_description(xml: &str, origin: &str) -> Result<ModelDescripti
     .map_err(Error::Description)
 }
 
-/// The `fmiVersion` attribute of the root element of a model description.
-fn fmi_version(xml: &str) -> Option<String> {
+/// The `fmiVersion` attribute of the root element of a model description (the one
+/// [`parse_model_description`] reads it by), read without reading the rest.
+pub fn fmi_version(xml: &str) -> Option<String> {
     let mut reader = quick_xml::Reader::from_str(xml);
     loop {
         match reader.read_event().ok()? {

@@ -114,6 +114,21 @@ pub fn strategies_listed(t: Topology) -> String {
 
 /// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).
 pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
+    let xml = description_text(fmu)?;
+    cosim::parse_model_description(&xml, &format!("{}/modelDescription.xml", fmu.display())).map_err(|e| e.to_string())
+}
+
+/// The `fmiVersion` of the model description inside an `.fmu`, read without parsing the rest
+/// (a description without one: the error [`model_description_of`] gives for it).
+pub fn fmi_version_of(fmu: &Path) -> Result<String, String> {
+    match cosim::fmi_version(&description_text(fmu)?) {
+        Some(v) => Ok(v),
+        None => model_description_of(fmu).map(|md| md.fmi_version),
+    }
+}
+
+/// The text of the model description inside an `.fmu` (bounded, nothing unpacked).
+fn description_text(fmu: &Path) -> Result<String, String> {
     let shown = fmu.display();
     let (file, _) = hev_physics::csvfile::open_regular(fmu).map_err(|e| match std::fs::symlink_metadata(fmu) {
         Ok(_) => format!("{shown}: {e}"),
@@ -126,8 +141,7 @@ pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
         .take(cosim::MAX_MODEL_DESCRIPTION_BYTES)
         .read_to_end(&mut xml)
         .map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
-    let xml = String::from_utf8(xml).map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
-    cosim::parse_model_description(&xml, &format!("{shown}/modelDescription.xml")).map_err(|e| e.to_string())
+    String::from_utf8(xml).map_err(|e| format!("{shown}/modelDescription.xml: {e}"))
 }
 
 /// The user's `--set` overrides, each parameter set once: given twice (`--set battery.SOC_init=0.5

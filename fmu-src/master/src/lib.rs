@@ -104,7 +104,7 @@ impl FmuDirArgs {
         };
         if let Some(v) = self.fmi {
             let fmu = dir.join("Controller.fmu");
-            let found = check::model_description_of(&fmu)?.fmi_version;
+            let found = check::fmi_version_of(&fmu)?;
             if found != v.attribute() {
                 return Err(format!(
                     "--fmi {}: {} is an FMI {found} FMU (build-fmu --fmi both writes FMI 2.0 FMUs to target/fmu and FMI 3.0 ones to target/fmu3)",
