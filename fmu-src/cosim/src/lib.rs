@@ -801,6 +801,14 @@ impl Fmu {
     /// [`Fmu::open`], naming the FMU `name` in every message (e.g. `system.ssp/resources/X.fmu`
     /// for an FMU that was extracted from an SSP into a temporary folder).
     pub fn open_as(path: &Path, name: &Path) -> Result<Fmu, Error> {
+        Fmu::open_known(path, name, None)
+    }
+
+    /// [`Fmu::open_as`] with the description `known` gives (its text and that text parsed by
+    /// [`parse_model_description`], as a caller that read the archive before had it), taken
+    /// where the archive's description is that text, byte for byte (parsed again otherwise);
+    /// every check of it is made as after a parse.
+    pub fn open_known(path: &Path, name: &Path, known: Option<(String, ModelDescription)>) -> Result<Fmu, Error> {
         let err = |message: String| Error::Load { fmu: name.to_path_buf(), message };
         let mut zip = open_zip(path, "FMU").map_err(err)?;
         let mut budget = MAX_ARCHIVE_BYTES;
@@ -841,7 +849,10 @@ impl Fmu {
             let shown = if version.starts_with("1.") { "1.0" } else { version.as_str() };
             return Err(err(format!("FMI {shown} is not supported (fmiVersion={version}): this importer runs FMI 2.0 and 3.0 Co-Simulation FMUs")));
         }
-        let md = parse_model_description(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?;
+        let md = match known {
+            Some((text, md)) if text == xml => md,
+            _ => parse_model_description(&xml, "modelDescription.xml").map_err(|e| err(e.to_string()))?,
+        };
         // (the FMI 3.0 reader makes its own checks of names and value references)
         let problems = if fmi3 { md.check_values() } else { md.check_import() };
         if !problems.is_empty() {

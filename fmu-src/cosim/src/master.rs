@@ -23,7 +23,7 @@ use crate::ssp::{System, Transformation, Value};
 use crate::{Error, Fmu, Slave, Step, guard};
 use fmi_model_description::{Causality, ValueType, VarType};
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 mod plan;
 use plan::{InputPlan, OnDemand, Pass, Reads};
@@ -177,6 +177,12 @@ impl Loaded {
 
     /// [`Loaded::open`], each FMU named `names[i]` in messages (see [`Fmu::open_as`]).
     pub fn open_as(fmu_paths: &[PathBuf], names: &[PathBuf]) -> Result<Loaded, Error> {
+        Loaded::open_known(fmu_paths, names, &mut |_| None)
+    }
+
+    /// [`Loaded::open_as`], each FMU's description taken from `known(path)` where it gives
+    /// the archive's (see [`Fmu::open_known`]).
+    pub fn open_known(fmu_paths: &[PathBuf], names: &[PathBuf], known: &mut dyn FnMut(&Path) -> Option<(String, crate::ModelDescription)>) -> Result<Loaded, Error> {
         let mut fmus: Vec<Fmu> = Vec::new();
         let mut seen: HashMap<PathBuf, usize> = HashMap::new();
         // the same path given again needs no canonicalization (40 000 components of one FMU)
@@ -191,7 +197,7 @@ impl Loaded {
             let idx = match seen.get(&canon) {
                 Some(&i) => i,
                 None => {
-                    fmus.push(Fmu::open_as(p, names.get(i).unwrap_or(p))?);
+                    fmus.push(Fmu::open_known(p, names.get(i).unwrap_or(p), known(p))?);
                     seen.insert(canon, fmus.len() - 1);
                     fmus.len() - 1
                 }

@@ -114,8 +114,14 @@ pub fn strategies_listed(t: Topology) -> String {
 
 /// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).
 pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
+    description_of(fmu).map(|(_, md)| md)
+}
+
+/// [`model_description_of`] and the text it was parsed from.
+pub fn description_of(fmu: &Path) -> Result<(String, ModelDescription), String> {
     let xml = description_text(fmu)?;
-    cosim::parse_model_description(&xml, &format!("{}/modelDescription.xml", fmu.display())).map_err(|e| e.to_string())
+    let md = cosim::parse_model_description(&xml, &format!("{}/modelDescription.xml", fmu.display())).map_err(|e| e.to_string())?;
+    Ok((xml, md))
 }
 
 /// The `fmiVersion` of the model description inside an `.fmu`, read without parsing the rest

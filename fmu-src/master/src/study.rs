@@ -510,7 +510,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     for w in &plan.warnings {
         eprintln!("hev: warning: {w}");
     }
-    let Plan { cycle, stop, every, .. } = plan;
+    let Plan { cycle, stop, every, mut descriptions, .. } = plan;
     let _lock = crate::outdir::lock(out)?;
     let system = cfg.system();
     let paths: Vec<PathBuf> = system
@@ -523,7 +523,8 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
             return Err(format!("{} is missing: run `cargo run --release -p build-fmu` first", p.display()));
         }
     }
-    let loaded = Loaded::open(&paths).map_err(|e| e.to_string())?;
+    // (the descriptions the checks read, not parsed again where the archives still hold them)
+    let loaded = Loaded::open_known(&paths, &paths, &mut |p| descriptions.remove(p)).map_err(|e| e.to_string())?;
     // The vehicle's variables, and every energy output the Driveline has (for the audit).
     let (record, energy) = recorded_with_energy(cfg, &system, &loaded);
     let options = Options { start: 0.0, stop, step: opts.step, ordering: opts.ordering, output_every: every, record, extrapolate: opts.extrapolate };
@@ -603,6 +604,9 @@ pub struct Plan {
     pub every: u64,
     /// What the user should know (the step coarser than the cycle or the controller's sample).
     pub warnings: Vec<String>,
+    /// Each FMU's model description as the checks read it (its text and the text parsed), by
+    /// the FMU's path.
+    pub descriptions: std::collections::HashMap<PathBuf, (String, cosim::ModelDescription)>,
 }
 
 /// Checks everything `cfg` and `opts` give before any work ([`crate::check`]): the strategy
@@ -614,15 +618,18 @@ pub fn plan(cfg: &VehicleConfig, opts: &SimOptions) -> Result<Plan, String> {
     numbers(opts)?;
     let cycle = load_cycle(&opts.fmu_dir, &cfg.cycle)?;
     let mut mds = std::collections::HashMap::new();
+    let mut descriptions = std::collections::HashMap::new();
     for c in cfg.system().components {
         if !mds.contains_key(&c.source) {
             let path = opts.fmu_dir.join(Path::new(&c.source).file_name().unwrap_or_default());
-            mds.insert(c.source.clone(), check::model_description_of(&path)?);
+            let (text, md) = check::description_of(&path)?;
+            mds.insert(c.source.clone(), md.clone());
+            descriptions.insert(path, (text, md));
         }
     }
     check::overrides(cfg, &mds)?;
     let Timing { stop, steps, every, warnings } = timing(cfg, opts, &cycle)?;
-    Ok(Plan { cycle, stop, steps, every, warnings })
+    Ok(Plan { cycle, stop, steps, every, warnings, descriptions })
 }
 
 /// The step, the stop time and the output interval each on its own: finite and positive, the
