@@ -823,7 +823,11 @@ def test_an_address_space_limit_ends_hev_with_a_message_never_a_panic(tmp_path):
     bytes failed" where the allocation that fails is the supervising process's own, which then
     aborts: where that falls moves with the address space's layout from run to run) or
     succeeds; never a panic (the supervisor's reader thread that could not start panicked at
-    10-11 MB)."""
+    10-11 MB). The one panic accepted is the Rust runtime's own before `main`, where the
+    loader mapped the executable but no room is left for the main thread's signal stack
+    ("failed to allocate an alternative stack: Cannot allocate memory", then an abort): no code
+    of hev's has run, and whether a megabyte of the scan falls there moves with the
+    executable's size (at 9 MB after a 10 KB larger build)."""
     import resource
     out = tmp_path / "out"
     ends = []
@@ -832,8 +836,9 @@ def test_an_address_space_limit_ends_hev_with_a_message_never_a_panic(tmp_path):
         r = subprocess.run([str(HEV), "simulate", "--stop", "1", "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots"],
                            capture_output=True, text=True, timeout=60,
                            preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (limit, limit)))
-        assert "panicked" not in r.stderr and r.returncode != 101, (mb, r.stderr)
-        said = "error" in r.stderr or re.search(r"memory allocation of \d+ bytes failed", r.stderr)
+        runtime = re.search(r"panicked at \S*/std/src/sys/pal/unix/stack_overflow\.rs:\d+:\d+:\nfailed to allocate an alternative stack: Cannot allocate memory", r.stderr)
+        assert ("panicked" not in r.stderr or runtime) and r.returncode != 101, (mb, r.stderr)
+        said = "error" in r.stderr or re.search(r"memory allocation of \d+ bytes failed", r.stderr) or runtime
         assert r.returncode == 0 or said, (mb, r.returncode, r.stderr)
         ends.append(r.returncode)
     assert ends[-1] == 0, "no run succeeded under 24 MB: the scan no longer reaches a working limit"
