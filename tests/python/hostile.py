@@ -27,7 +27,7 @@ def hostile_fmus(dir: pathlib.Path, act: str) -> pathlib.Path:
     lib.mkdir()
     (lib / "Battery_real.so").write_bytes(real)
     c = dir / "hostile.c"
-    c.write_text(SOURCE.read_text().replace("INSTANTIATE_ACT", "").replace("TERMINATE_ACT", "").replace("ACT", act))
+    c.write_text(SOURCE.read_text().replace("FILE_SCOPE", "").replace("INSTANTIATE_ACT", "").replace("TERMINATE_ACT", "").replace("ACT", act))
     so = dir / "Battery.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(so), str(c), f"-L{lib}", "-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"], check=True, capture_output=True)
     with zipfile.ZipFile(fmus / "Battery.fmu", "w", zipfile.ZIP_DEFLATED) as out:

@@ -12,7 +12,7 @@
 //! can be per thread (runs on several threads at once each have their own).
 
 use std::cell::Cell;
-use std::sync::atomic::{AtomicI32, AtomicU64, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Mutex, Once};
 
 /// The status the process ends with when an FMU called `exit()` inside a call (whatever
@@ -153,8 +153,33 @@ pub fn install() {
             action.sa_flags = libc::SA_ONSTACK | libc::SA_RESTART;
             libc::sigemptyset(&mut action.sa_mask);
             libc::sigaction(WAKE, &action, std::ptr::null_mut());
+            libc::pthread_atfork(None, None, Some(forked));
         }
     });
+}
+
+/// Set in the copy of the process that an FMU's `fork()` makes (`pthread_atfork`'s child
+/// handler), never in the process itself.
+static FORKED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn forked() {
+    FORKED.store(true, Ordering::Relaxed);
+}
+
+/// Ends this process at once, silently, if it is a copy that an FMU made by calling `fork()`
+/// inside a call and that came back from it into hev (POSIX `fork`: the copy returns from the
+/// same call). Such a copy would go on as a second master: write rows into the same open
+/// results file, reply to the same sweep that sent the case (a reply the sweep then takes for
+/// the next case's). An FMU's child that runs its own code or `exec`s never comes here; the
+/// process itself goes on. To be called before anything the run tells the world: a row, a
+/// reply. `_exit`: no `atexit` handler runs (the copy would be told as an FMU's `exit()`) and
+/// no buffered output of the process is written twice.
+#[inline]
+pub fn end_if_forked_copy() {
+    if FORKED.load(Ordering::Relaxed) {
+        // SAFETY: _exit ends the process without running any of its code.
+        unsafe { libc::_exit(0) }
+    }
 }
 
 /// A fixed buffer for the message (no allocation in a handler).

@@ -144,7 +144,7 @@ enum Command {
         allow_trace_miss: bool,
         /// Output folder: results.csv, summary.txt, summary.csv and the plots (locked while a
         /// run writes into it).
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         #[command(flatten)]
         sim: SimArgs,
@@ -152,7 +152,7 @@ enum Command {
     /// Write the thesis's three vehicles as SSP 1.0 archives (FMUs included) to --out.
     ExportSsp {
         /// Output folder: parallel.ssp, series.ssp and conventional.ssp.
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         /// The FMUs packed into each SSP.
         #[command(flatten)]
@@ -176,7 +176,7 @@ enum Command {
         #[command(flatten)]
         steps: StepArgs,
         /// Output folder: results.csv (every component output and the system's outputs).
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         /// Refuse parameter values that match no connector or variable (SSP 1.0.1 ignores
         /// them; without --strict they are ignored with one warning that lists them).
@@ -207,7 +207,7 @@ enum Command {
         #[command(flatten)]
         fmus: FmuDirArgs,
         /// Write results.csv and summary.txt here (as `simulate` does: locked, atomic).
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: Option<PathBuf>,
         /// Seconds between recorded rows of results.csv.
         #[arg(long, default_value_t = 0.1)]
@@ -228,7 +228,7 @@ enum Command {
         /// alone), shaft or convergence (co-simulation vs the monolithic reference).
         experiment: String,
         /// Output folder: the experiment's tables (.md, .csv), figures and each run's folder.
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         /// chapter4 only: the cycles of the all-strategies table (shipped names, comma-separated;
         /// default NEDC,US06,UDDS,WLTC3b). Refused by the other experiments.

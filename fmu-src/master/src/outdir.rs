@@ -83,6 +83,15 @@ pub fn interrupted_warning(sig: &str, end: f64, planned: f64) -> String {
     format!("WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there", secs(end), secs(planned))
 }
 
+/// An output folder's argument (`--out`) as the path hev uses: made absolute against the
+/// working folder when hev starts (`std::path::absolute`: lexically, no link resolved, so a
+/// user's `--out` that is a link is still followed). An FMU is native code in this process and
+/// may `chdir()` (to its resources, say) during a run; a relative path would then name a
+/// folder elsewhere, and the files written after the change would land there.
+pub fn absolute(arg: &str) -> Result<PathBuf, String> {
+    std::path::absolute(arg).map_err(|e| format!("{arg:?}: {e}"))
+}
+
 /// The exclusive lock on an output folder, held while the value lives.
 pub struct OutLock {
     _file: File,
@@ -239,6 +248,8 @@ impl Partial {
     /// - the run failed before any row: nothing is kept, the error is the run's;
     /// - the run ended (to its end, or stopped by a signal): the file becomes `dest`.
     pub fn settle<R: Recorder, T, E: std::fmt::Display>(self, rec: &mut Guarded<R>, result: Result<T, E>, besides: &str, stale: Option<&[&str]>) -> Result<T, String> {
+        // (an FMU that forked in its last calls: its copy ends here, before it renames the file)
+        cosim::guard::end_if_forked_copy();
         if let Some(e) = rec.write_error.take() {
             let (tmp, dest) = (self.tmp.display().to_string(), self.dest.display().to_string());
             self.discard();
@@ -247,7 +258,10 @@ impl Partial {
         }
         match (result, rec.last_row) {
             (Ok(v), _) => {
+                let dest = self.dest.clone();
                 self.keep()?;
+                // what a supervisor says of an end from here on (a thread an FMU left running)
+                cosim::guard::phase(&format!("{} (its rows complete in {})", crate::supervise::AFTER_RUN, dest.display()));
                 Ok(v)
             }
             (Err(e), Some(t)) => {
@@ -298,24 +312,30 @@ impl<R: Recorder> Guarded<R> {
     }
 }
 
+// Every row first ends a copy of the process that an FMU's fork() made (it would write its
+// rows into the same open file): cosim::guard::end_if_forked_copy.
 impl<R: Recorder> Recorder for Guarded<R> {
     fn header(&mut self, names: &[String]) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.header(names);
         self.note(r)
     }
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.row(time, values);
         self.note(r)?;
         self.last_row = Some(time);
         Ok(())
     }
     fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.row_text(time, values, texts);
         self.note(r)?;
         self.last_row = Some(time);
         Ok(())
     }
     fn finish(&mut self) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.finish();
         self.note(r)
     }

@@ -23,6 +23,11 @@ const ENV: &str = "HEV_SUPERVISED";
 /// Set (to anything) to run unsupervised, in one process: e.g. under a profiler that follows
 /// one process.
 pub const OPT_OUT: &str = "HEV_NO_SUPERVISOR";
+/// The phase once a run's rows are complete (`P` reports that begin so): an end from there on,
+/// such as a crash of a thread an FMU left running after fmi2FreeInstance, cuts no run short,
+/// and the message says what may be missing instead.
+pub const AFTER_RUN: &str = "finishing after the run";
+
 /// The child's report descriptor.
 const FD: i32 = 3;
 
@@ -215,11 +220,16 @@ pub fn run_child() -> Option<ExitCode> {
     }
     let Report { done, told, phase, .. } = r;
     let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
+    let cut_short = if phase.starts_with(AFTER_RUN) {
+        "the summary and plots not written yet are missing, or an earlier run's"
+    } else {
+        "the run is cut short (what was written before is kept)"
+    };
     if let Some(sig) = killed
         && !told
     {
         eprintln!(
-            "hev: error: the process running the simulation did not take {} within {} s{doing} (code it loaded ignores the signal or stopped the process): killed; the run is cut short (what was written before is kept)",
+            "hev: error: the process running the simulation did not take {} within {} s{doing} (code it loaded ignores the signal or stopped the process): killed; {cut_short}",
             signal_name(sig),
             KILL_AFTER.as_secs()
         );
@@ -228,7 +238,7 @@ pub fn run_child() -> Option<ExitCode> {
     if let Some(sig) = status.signal() {
         if !told && !done {
             eprintln!(
-                "hev: error: the process running the simulation was killed by {} (signal {sig}){doing}: the run is cut short (what was written before is kept)",
+                "hev: error: the process running the simulation was killed by {} (signal {sig}){doing}: {cut_short}",
                 signal_name(sig)
             );
         }
@@ -243,7 +253,8 @@ pub fn run_child() -> Option<ExitCode> {
     let code = status.code().unwrap_or(1);
     if !done && !told {
         eprintln!(
-            "hev: error: the process running the simulation ended with status {code} before it finished{doing}, without a word: code it loaded (an FMU's) ended it; the run is cut short"
+            "hev: error: the process running the simulation ended with status {code} before it finished{doing}, without a word: code it loaded (an FMU's) ended it; {}",
+            cut_short.trim_end_matches(" (what was written before is kept)")
         );
         return Some(ExitCode::from(u8::try_from(code).ok().filter(|&c| c != 0).unwrap_or(1)));
     }

@@ -324,3 +324,67 @@ fn an_fmu_that_changes_the_floating_point_environment_is_set_back_and_named() {
         assert!(summary.contains("WARNING: the co-simulation: component 'battery' (") && summary.contains(said), "{summary}");
     }
 }
+
+/// An FMU that forks inside fmi2DoStep, both processes coming back from the call: the copy
+/// ends there, silently, and hev's results.csv is byte for byte that of the real FMUs, exit 0.
+/// Before, both went on as masters writing rows into the one open results file (twice the
+/// rows) and one of them failed on the rename ("results.csv: No such file or directory").
+#[test]
+fn an_fmu_that_forks_and_returns_twice_leaves_one_master() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = simulate(&common::fmu_dir(), &dir.path().join("good"));
+    assert_eq!(good.status.code(), Some(0), "{}", stderr(&good));
+    let fmus = hostile_fmus(dir.path(), "static int forked; if (t >= 1.0 && !forked) { forked = 1; fork(); }");
+    let o = simulate(&fmus, &dir.path().join("out"));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("error"), "{}", stderr(&o));
+    let rows = std::fs::read(dir.path().join("out/results.csv")).unwrap();
+    assert!(rows == std::fs::read(dir.path().join("good/results.csv")).unwrap(), "results.csv differs from the real FMUs'");
+}
+
+/// An FMU that changes the working folder inside a call, with a relative `--out`: every file
+/// of the run is in that `--out`, none where the FMU went, exit 0. Before, the rename of
+/// results.csv.partial was looked for from the FMU's folder: "out/results.csv: No such file or
+/// directory", the rows left in the .partial, and the summary and plots would have gone there.
+#[test]
+fn an_fmu_that_changes_the_working_folder_moves_no_file_of_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir_all(elsewhere.join("out")).unwrap();
+    let fmus = hostile_fmus(dir.path(), &format!("if (t >= 1.0) chdir(\"{}\")", elsewhere.display()));
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).current_dir(dir.path()).args(["simulate", "--stop", "2", "--out", "out", "--fmu-dir"]).arg(&fmus).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for f in ["results.csv", "summary.txt", "summary.csv", "traces.png"] {
+        assert!(dir.path().join("out").join(f).is_file(), "{f}");
+    }
+    assert_eq!(std::fs::read_dir(elsewhere.join("out")).unwrap().count(), 0, "files written where the FMU went");
+}
+
+/// A thread that an FMU starts in fmi2Terminate and that crashes once the run's results.csv is
+/// there (while the summary and plots are written): the supervisor says so, not that the run
+/// was cut short while stepping (before: "while stepping the system … from t = 0 s: the run is
+/// cut short"); hev ends by the same signal and results.csv holds the complete rows.
+#[test]
+fn a_crash_after_the_run_is_told_as_after_the_run() {
+    use std::os::unix::process::ExitStatusExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let late = "#include <pthread.h>\nstatic void *late(void *a) { while (access(getenv(\"HEV_TEST_RESULTS\"), F_OK) != 0) usleep(100); *(volatile int *)0 = 1; return a; }";
+    let fmus = common::hostile_fmus_defining(dir.path(), late, "", "", "pthread_t th; pthread_create(&th, 0, late, 0)");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .args(["simulate", "--stop", "2", "--out"])
+        .arg(&out)
+        .arg("--fmu-dir")
+        .arg(&fmus)
+        .env("HEV_TEST_RESULTS", out.join("results.csv"))
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.signal(), Some(libc::SIGSEGV), "{e}");
+    let said = format!(
+        "hev: error: the process running the simulation was killed by SIGSEGV (signal 11) while finishing after the run (its rows complete in {}): the summary and plots not written yet are missing, or an earlier run's",
+        out.join("results.csv").display()
+    );
+    assert!(e.contains(&said), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("results.csv")).unwrap().lines().last().unwrap().split(',').next(), Some("2"));
+}

@@ -1156,3 +1156,51 @@ fn the_plan_lines_list_each_missing_run_once_as_the_plan_does() {
     assert_eq!(got[0]["pending"].as_u64(), Some(pending.len() as u64 - 1));
     assert_eq!(got[1..].iter().map(|e| e["run_id"].as_str().unwrap()).collect::<Vec<_>>(), pending[1..]);
 }
+
+/// `hev sweep SPEC --out out --no-plots --fmu-dir FMUS` run in `dir` (its `--out` relative).
+fn sweep_in(dir: &Path, spec: &Path, fmus: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hev")).current_dir(dir).arg("sweep").arg(spec).args(["--out", "out", "--no-plots", "--fmu-dir"]).arg(fmus).output().unwrap()
+}
+
+/// An FMU that forks inside fmi2DoStep, both processes coming back from the call into the
+/// worker: the copy ends there, and every row of the sweep has its own case's figures, those
+/// of the real FMUs. Before, the copy went on as a second worker and replied too: the sweep
+/// took its reply for the next case's (the 46-module row had the 30-module run's SOC), exit 0.
+#[test]
+fn an_fmu_that_forks_in_a_worker_gives_no_row_another_cases_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "static int forked; if (t >= 1.0 && !forked) { forked = 1; fork(); }");
+    let spec = write(dir.path(), "s.toml", "[base]\nvehicle = \"parallel\"\nstop = 20.0\nstep = 0.1\n[grid]\n\"battery.n_modules\" = [30, 38, 46, 50]\n");
+    let soc = |o: &Output, out: &Path| {
+        assert!(o.status.success(), "{}", stderr(o));
+        rows_of(out).iter().map(|r| (r["battery.n_modules"].clone(), r["status"].clone(), r["soc_end"].clone())).collect::<Vec<_>>()
+    };
+    let o = sweep(&spec, &dir.path().join("real"), &[]);
+    let real = soc(&o, &dir.path().join("real"));
+    let o = sweep_in(dir.path(), &spec, &fmus);
+    let hostile = soc(&o, &dir.path().join("out"));
+    assert_eq!(hostile, real);
+}
+
+/// An FMU that changes the working folder inside a call (`chdir`, to its resources, say), in a
+/// sweep given a relative `--out` with `results = true`: every run's results.csv is in
+/// `out/runs/<run_id>/` and nothing is written in the folder the FMU went to. Before, the
+/// runs' files followed the FMU there (ok rows, their files outside `--out`), and the runs
+/// on the way were error rows ("out/runs/…/results.csv: No such file or directory").
+#[test]
+fn an_fmu_that_changes_the_working_folder_moves_no_file_of_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir_all(elsewhere.join("out/runs")).unwrap();
+    let fmus = hostile_fmus(dir.path(), &format!("if (t >= 1.0) chdir(\"{}\")", elsewhere.display()));
+    let spec = write(dir.path(), "s.toml", "[base]\nvehicle = \"parallel\"\nstop = 5.0\nstep = 0.1\nresults = true\n[grid]\n\"battery.n_modules\" = [30, 38, 46]\n");
+    let o = sweep_in(dir.path(), &spec, &fmus);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = rows_of(&dir.path().join("out"));
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert_eq!((r["status"].as_str(), r["error"].as_str()), ("ok", ""), "{r:?}");
+        assert!(dir.path().join("out/runs").join(&r["run_id"]).join("results.csv").is_file(), "{r:?}");
+    }
+    assert_eq!(std::fs::read_dir(elsewhere.join("out/runs")).unwrap().count(), 0, "files written where the FMU went");
+}

@@ -14,7 +14,7 @@ pub struct SweepArgs {
     /// and docs/sweeps.md).
     pub spec: PathBuf,
     /// Output folder: sweep.csv, the plots, runs/<run_id>/ (with `results = true`).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::outdir::absolute)]
     pub out: PathBuf,
     /// Runs at once (worker processes, or threads with --in-process; each run its own FMU
     /// instances).

@@ -191,6 +191,8 @@ impl Recorder for SweepRecorder {
         self.csv.as_mut().map_or(Ok(()), |c| c.header(names))
     }
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        // a copy that an FMU's fork() made ends here (it would reply to the sweep as this process)
+        cosim::guard::end_if_forked_copy();
         if let Some((v, d)) = self.speeds
             && let (Some(&v), Some(&d)) = (values.get(v), values.get(d))
         {
@@ -220,6 +222,8 @@ pub fn run_case(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir
     let started = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(case, loaded, cycle, results_dir, limit)))
         .unwrap_or_else(|_| Err("the run panicked".into()));
+    // (an FMU that forked in its last calls, after the last row)
+    cosim::guard::end_if_forked_copy();
     let mut row: Row = SUMMARY_COLUMNS.iter().map(|(c, _)| (c.to_string(), String::new())).collect();
     match outcome {
         Ok((s, stranded_early)) => {

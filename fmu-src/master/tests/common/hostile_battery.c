@@ -1,5 +1,6 @@
 /* The hostile Battery of the tests (fmu-src/master/tests/common/mod.rs, tests/python/hostile.py):
-   its three placeholders in capitals are replaced by C statements before it is compiled. */
+   its three placeholders in capitals ending in ACT are replaced by C statements before it is
+   compiled, FILE_SCOPE by C definitions (a thread's function) or nothing. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <fenv.h>
@@ -24,6 +25,7 @@ typedef void *(*inst_t)(const char *, int, const char *, const char *, const str
 static step_t real_step;
 static inst_t real_inst;
 static const struct callbacks *cb;
+FILE_SCOPE
 /* a library initializer that ends the process when the test asks (dlopen runs it) */
 __attribute__((constructor)) static void ctor(void) {
     const char *e = getenv("HEV_TEST_CTOR_EXIT");

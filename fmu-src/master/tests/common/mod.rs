@@ -29,6 +29,12 @@ pub fn hostile_fmus_at(dir: &Path, instantiate_act: &str, act: &str) -> PathBuf 
 
 /// [`hostile_fmus_at`] whose fmi2Terminate also does `terminate_act` (C) before the real one.
 pub fn hostile_fmus_all(dir: &Path, instantiate_act: &str, act: &str, terminate_act: &str) -> PathBuf {
+    hostile_fmus_defining(dir, "", instantiate_act, act, terminate_act)
+}
+
+/// [`hostile_fmus_all`] whose C source also has `definitions` at file scope (after `cb`), e.g. the
+/// function of a thread an act starts (`#include <pthread.h>` there: it links with libc's).
+pub fn hostile_fmus_defining(dir: &Path, definitions: &str, instantiate_act: &str, act: &str, terminate_act: &str) -> PathBuf {
     use std::io::{Read as _, Write as _};
     let fmus = dir.join("fmus");
     std::fs::create_dir(&fmus).unwrap();
@@ -48,6 +54,7 @@ pub fn hostile_fmus_all(dir: &Path, instantiate_act: &str, act: &str, terminate_
     std::fs::write(
         &c,
         include_str!("hostile_battery.c")
+        .replace("FILE_SCOPE", definitions)
         .replace("INSTANTIATE_ACT", instantiate_act)
         .replace("TERMINATE_ACT", terminate_act)
         .replace("ACT", act),
