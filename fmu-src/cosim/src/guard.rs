@@ -12,7 +12,7 @@
 //! can be per thread (runs on several threads at once each have their own).
 
 use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU64, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Mutex, Once};
 
 /// The status the process ends with when an FMU called `exit()` inside a call (whatever
@@ -132,8 +132,30 @@ pub fn phase(what: &str) {
     }
 }
 
+/// The process's umask before any FMU was loaded (`u32::MAX`: not read yet).
+static UMASK: AtomicU32 = AtomicU32::new(u32::MAX);
+
+/// The umask of the process as it was before any FMU was loaded (read by [`install`], which
+/// every loading calls first, or now if no FMU was loaded yet): code an FMU runs may change it.
+pub fn umask_at_start() -> u32 {
+    let m = UMASK.load(Ordering::Relaxed);
+    if m != u32::MAX {
+        return m;
+    }
+    // SAFETY: umask only sets the process's file mode mask; it is set back at once (POSIX
+    // has no call that only reads it).
+    let m = unsafe {
+        let m = libc::umask(0o022);
+        libc::umask(m);
+        m
+    };
+    let _ = UMASK.compare_exchange(u32::MAX, m, Ordering::Relaxed, Ordering::Relaxed);
+    UMASK.load(Ordering::Relaxed)
+}
+
 /// Installs the `atexit` and signal handlers (once per process; later calls do nothing).
 pub fn install() {
+    umask_at_start();
     INSTALL.call_once(|| {
         // SAFETY: registering a handler with no captured state; it touches only this module's
         // thread-local cells and async-signal-safe calls.

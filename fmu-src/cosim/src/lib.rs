@@ -309,6 +309,8 @@ fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String
 /// A fresh file `path` for writing: whatever is at the name (a stale file of a killed run,
 /// a planted symbolic link, a FIFO) is removed first, never opened, and the file is created
 /// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
+/// Its mode is 0666 less the umask the process started with ([`guard::umask_at_start`]), not
+/// one an FMU set since (`umask(0)` would make the results writable by anyone).
 pub fn create_fresh(path: &Path) -> Result<std::fs::File, String> {
     use std::os::unix::fs::OpenOptionsExt as _;
     let shown = path.display();
@@ -317,7 +319,7 @@ pub fn create_fresh(path: &Path) -> Result<std::fs::File, String> {
         Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
         Err(_) => {}
     }
-    std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).open(path).map_err(|e| {
+    std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).mode(0o666 & !guard::umask_at_start()).open(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::AlreadyExists {
             format!("{shown} appeared again while it was replaced (another process writes into its folder): refused")
         } else {

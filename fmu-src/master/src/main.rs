@@ -329,6 +329,7 @@ fn main() -> ExitCode {
 }
 
 fn run_main(cli: Cli) -> ExitCode {
+    hev_master::outdir::keep_stdout();
     if let Err(e) = hev_master::outdir::ignore_file_size_signal() {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;
@@ -366,6 +367,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let label = format!("{} {} {}", vehicle.name(), cfg.strategy, cfg.cycle);
             let options = SimOptions { allow_trace_miss, ..sim.options()? };
             let (summary, _) = run_with_bar(&label, |p| study::simulate(&cfg, &options, &out, p))?;
+            if let Some(w) = hev_master::outdir::stdout_back() {
+                eprintln!("hev: warning: {w}");
+            }
             print!("{}", summary.text());
             println!("results in {}", out.display());
             Ok(())
@@ -459,6 +463,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
             let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
             let stats = partial.settle(&mut rec, result, "", None)?;
+            if let Some(w) = hev_master::outdir::stdout_back() {
+                eprintln!("hev: warning: {w}");
+            }
             if let Some(s) = hev_master::outdir::interrupted() {
                 return Err(format!(
                     "interrupted by {} at t = {} s: {} has the complete rows up to there",

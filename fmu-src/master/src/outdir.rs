@@ -10,7 +10,7 @@
 use cosim::master::Recorder;
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicUsize, Ordering};
 
 /// The signal that asked the run to stop (0: none).
 static SIGNAL: AtomicUsize = AtomicUsize::new(0);
@@ -54,6 +54,46 @@ pub fn ignore_file_size_signal() -> Result<(), String> {
         return Err(format!("cannot ignore SIGXFSZ: {}", std::io::Error::last_os_error()));
     }
     Ok(())
+}
+
+/// A copy of standard output as hev was given it (a descriptor; -1: none), see [`stdout_back`].
+static STDOUT_COPY: AtomicI32 = AtomicI32::new(-1);
+
+/// Keeps a copy of standard output (descriptor 1), before any FMU is loaded, for
+/// [`stdout_back`].
+pub fn keep_stdout() {
+    // SAFETY: fcntl(F_DUPFD_CLOEXEC) of descriptor 1 into a new descriptor this module owns (it
+    // fails, giving -1, if descriptor 1 is closed).
+    let fd = unsafe { libc::fcntl(1, libc::F_DUPFD_CLOEXEC, 3) };
+    STDOUT_COPY.store(fd, Ordering::Relaxed);
+}
+
+/// Puts standard output back where hev was given it if code it loaded (an FMU, native code in
+/// this process) closed descriptor 1 or made it another file during the run: what hev prints
+/// next (the summary) would go nowhere, without a word (a write to a closed standard output is
+/// taken as done), or into that file. Gives the warning to print then, or nothing if
+/// descriptor 1 is as it was.
+pub fn stdout_back() -> Option<String> {
+    let copy = STDOUT_COPY.load(Ordering::Relaxed);
+    if copy < 0 {
+        return None;
+    }
+    let id = |fd: libc::c_int| {
+        // SAFETY: fstat into a zeroed stat buffer of this closure's.
+        let (r, st) = unsafe {
+            let mut st: libc::stat = std::mem::zeroed();
+            (libc::fstat(fd, &mut st), st)
+        };
+        (r == 0).then_some((st.st_dev, st.st_ino))
+    };
+    if id(1).is_some() && id(1) == id(copy) {
+        return None;
+    }
+    // SAFETY: dup2 of this module's copy onto descriptor 1 (closing what an FMU left there).
+    if unsafe { libc::dup2(copy, 1) } < 0 {
+        return Some(format!("code hev loaded (an FMU) closed or replaced standard output during the run, and it cannot be put back ({}): hev's summary there is lost; its files are complete", std::io::Error::last_os_error()));
+    }
+    Some("code hev loaded (an FMU) closed or replaced standard output during the run: hev put it back for its own output".into())
 }
 
 /// The signal received, if any (2 SIGINT, 15 SIGTERM).

@@ -388,3 +388,25 @@ fn a_crash_after_the_run_is_told_as_after_the_run() {
     assert!(e.contains(&said), "{e}");
     assert_eq!(std::fs::read_to_string(out.join("results.csv")).unwrap().lines().last().unwrap().split(',').next(), Some("2"));
 }
+
+/// An FMU that closes standard output (descriptor 1) inside a call: hev puts it back for its
+/// summary and says so, exit 0 (before: the summary went nowhere, exit 0, not a word). One
+/// that sets the umask to 0: the files hev writes keep the mode of the umask hev started with
+/// (0644 under 022; before: 0666, writable by anyone).
+#[test]
+fn an_fmu_that_closes_stdout_or_changes_the_umask_changes_nothing_hev_writes() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) { close(1); umask(0); }");
+    let out = dir.path().join("out");
+    let o = Command::new("sh").arg("-c").arg("umask 022; exec \"$0\" simulate --stop 2 --out \"$1\" --fmu-dir \"$2\"").arg(env!("CARGO_BIN_EXE_hev")).arg(&out).arg(&fmus).output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{e}");
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(printed.contains(&format!("results in {}", out.display())), "stdout: {printed}");
+    assert!(e.contains("hev: warning: code hev loaded (an FMU) closed or replaced standard output during the run: hev put it back for its own output"), "{e}");
+    for f in ["results.csv", "summary.txt", "summary.csv", "traces.png", "operating_points.png"] {
+        let mode = std::fs::metadata(out.join(f)).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o644, "{f}: {mode:o}");
+    }
+}
