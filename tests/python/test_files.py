@@ -84,6 +84,28 @@ def test_a_link_planted_in_a_reference_out_is_not_written_through(tmp_path):
     assert (out / "results.csv").is_file() and not (out / "results.csv").is_symlink()
 
 
+def test_a_link_planted_as_a_reproduce_runs_folder_is_refused_not_followed(tmp_path):
+    # the folders below `hev reproduce --out` are the study's own: a link planted as one
+    # (damping_on/off of the shaft study) is refused before anything is written through it;
+    # before, the runs wrote their results.csv, summary and lock where it pointed
+    out, outside = tmp_path / "out", tmp_path / "outside"
+    out.mkdir()
+    outside.mkdir()
+    for name in ["damping_on", "damping_off"]:
+        (out / name).symlink_to(outside)
+    p = subprocess.Popen([str(HEV), "reproduce", "shaft", "--out", str(out), "--fmu-dir", str(FMU_DIR)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        # (the old code ran the study through the link)
+        p.kill()
+        _, err = p.communicate()
+    assert sorted(os.listdir(outside)) == [], err
+    assert p.returncode == 1, err
+    assert f"{out / 'damping_'}" in err and "is a symbolic link: refused (hev makes this folder itself; remove the link)" in err, err
+
+
 def test_a_link_planted_as_the_sweeps_partial_file_is_not_written_through(tmp_path):
     """A sweep writes sweep.csv through the same fresh-file-then-rename as simulate."""
     out, victim = tmp_path / "out", tmp_path / "victim"

@@ -472,7 +472,7 @@ fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[
     let mut cases: Vec<CycleCase> = Vec::new();
     for name in cycles {
         let dir = out.join(name);
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        crate::outdir::ensure_folder(&dir, "the cycle's folder")?;
         let full = study::load_cycle(&opts.fmu_dir, name)?;
         // A shortened cycle (--stop) is a cycle of its own: the DP, the policies' preview and
         // the driver all see the same one.
@@ -487,7 +487,7 @@ fn strategies(opts: &SimOptions, out: &Path, cycles: &[String], machine_sets: &[
         };
         for &machines in machine_sets {
             let mdir = if machine_sets.len() > 1 { dir.join(machines.name()) } else { dir.clone() };
-            std::fs::create_dir_all(&mdir).map_err(|e| format!("{}: {e}", mdir.display()))?;
+            crate::outdir::ensure_folder(&mdir, "the machines' folder")?;
         }
         cases.push(CycleCase { name: name.clone(), dir, cycle, arg });
     }

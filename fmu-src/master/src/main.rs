@@ -572,6 +572,8 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             // A study goes on past a stranded run: its tables say which runs followed the trace.
             let o = SimOptions { allow_trace_miss: true, ..sim.options()? };
+            // every folder below --out is the study's own: a link planted there is refused
+            hev_master::outdir::manage_below(&out);
             match experiment.as_str() {
                 "chapter3" => reproduce::chapter3(&o, preset, &out, &mut |label, f| run_with_bar(label, f)),
                 "differences" => hev_master::outdir::ensure_folder(&out, "--out").and_then(|()| {

@@ -137,11 +137,35 @@ pub struct OutLock {
     _file: File,
 }
 
+/// The folder below which hev makes every folder itself (see [`manage_below`]).
+static MANAGED_ROOT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Marks `root` (`hev reproduce --out`) as a folder whose subfolders (each run's, each table's)
+/// hev makes itself: from here on [`ensure_folder`] makes a folder below it one level at a
+/// time as [`ensure_own_folder`] does, so a link planted at any of them is refused, not
+/// followed out of `root` (`root` itself, the user's, may be a link). Once per process.
+pub fn manage_below(root: &Path) {
+    let _ = MANAGED_ROOT.set(root.to_path_buf());
+}
+
 /// `dir` as a folder to write into: created (with its parents) if missing, followed if it is a
 /// link to a folder; anything else is refused before any work, naming it: "--out /dev/null is
-/// not a folder (a character device)". `what` names it ("--out").
+/// not a folder (a character device)". `what` names it ("--out"). Below a root given to
+/// [`manage_below`], each level is hev's own folder ([`ensure_own_folder`]).
 pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
     use hev_physics::csvfile::kind_of;
+    if let Some(root) = MANAGED_ROOT.get()
+        && let Ok(below) = dir.strip_prefix(root)
+        && !below.as_os_str().is_empty()
+    {
+        ensure_folder(root, "--out")?;
+        let mut at = root.clone();
+        for level in below.components() {
+            at.push(level);
+            ensure_own_folder(&at, what)?;
+        }
+        return Ok(());
+    }
     match std::fs::metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
         Ok(m) => Err(format!("{what} {} is not a folder ({})", dir.display(), kind_of(m.file_type()))),
@@ -523,6 +547,29 @@ mod tests {
         assert!(ensure_folder(&dir.path().join("dangling"), "--out").unwrap_err().ends_with("is a symbolic link to nothing: not a folder"));
         ensure_folder(&dir.path().join("a/b"), "--out").unwrap();
         assert!(dir.path().join("a/b").is_dir());
+    }
+
+    /// Below a root given to `manage_below` (hev reproduce's --out), a folder asked for is made
+    /// level by level as hev's own: a link planted at any level is refused and nothing is made
+    /// where it points; the root itself may be a link (the user's); outside the root, folders
+    /// are as before (a link followed).
+    #[test]
+    fn below_a_managed_root_every_level_is_hevs_own_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let (real, root, elsewhere) = (dir.path().join("real"), dir.path().join("root"), dir.path().join("elsewhere"));
+        std::fs::create_dir(&real).unwrap();
+        std::fs::create_dir(&elsewhere).unwrap();
+        std::os::unix::fs::symlink(&real, &root).unwrap();
+        manage_below(&root);
+        ensure_folder(&root.join("a/b"), "the run's folder").unwrap();
+        assert!(real.join("a/b").is_dir());
+        std::os::unix::fs::symlink(&elsewhere, real.join("a/planted")).unwrap();
+        let e = ensure_folder(&root.join("a/planted/run"), "the run's folder").unwrap_err();
+        assert_eq!(e, format!("the run's folder {} is a symbolic link: refused (hev makes this folder itself; remove the link)", root.join("a/planted").display()));
+        assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+        let other = dir.path().join("other");
+        std::os::unix::fs::symlink(&elsewhere, &other).unwrap();
+        ensure_folder(&other, "--out").unwrap();
     }
 
     /// A folder hev makes inside one it manages is made, or kept if it is one; a link or a
