@@ -310,7 +310,8 @@ impl Partial {
     ///   row's time; `stale` (the files of an earlier run that would describe other results) are
     ///   removed and the error says there is no summary;
     /// - the run failed before any row: nothing is kept, the error is the run's;
-    /// - the run ended (to its end, or stopped by a signal): the file becomes `dest`.
+    /// - the run ended (to its end, or stopped by a signal): `stale` are removed and the file
+    ///   becomes `dest`.
     pub fn settle<R: Recorder, T, E: std::fmt::Display>(self, rec: &mut Guarded<R>, result: Result<T, E>, besides: &str, stale: Option<&[&str]>) -> Result<T, String> {
         // (an FMU that forked in its last calls: its copy ends here, before it renames the file)
         cosim::guard::end_if_forked_copy();
@@ -323,6 +324,12 @@ impl Partial {
         match (result, rec.last_row) {
             (Ok(v), _) => {
                 let dest = self.dest.clone();
+                // the files of the earlier run go first: a process that ends between the rename
+                // and the new summary (killed, a thread an FMU left crashing) leaves none of
+                // them beside results they do not describe
+                if let (Some(stale), Some(out)) = (stale, dest.parent()) {
+                    remove_stale(out, stale);
+                }
                 self.keep()?;
                 // what a supervisor says of an end from here on (a thread an FMU left running)
                 cosim::guard::phase(&format!("{} (its rows complete in {})", crate::supervise::AFTER_RUN, dest.display()));

@@ -221,7 +221,7 @@ pub fn run_child() -> Option<ExitCode> {
     let Report { done, told, phase, .. } = r;
     let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
     let cut_short = if phase.starts_with(AFTER_RUN) {
-        "the summary and plots not written yet are missing, or an earlier run's"
+        "the summary and plots not written yet are missing (none of an earlier run is left beside the rows)"
     } else {
         "the run is cut short (what was written before is kept)"
     };

@@ -361,15 +361,20 @@ fn an_fmu_that_changes_the_working_folder_moves_no_file_of_the_run() {
 }
 
 /// A thread that an FMU starts in fmi2Terminate and that crashes once the run's results.csv is
-/// there (while the summary and plots are written): the supervisor says so, not that the run
-/// was cut short while stepping (before: "while stepping the system … from t = 0 s: the run is
-/// cut short"); hev ends by the same signal and results.csv holds the complete rows.
+/// there (while the summary and plots are written), into an `--out` that holds an earlier
+/// run's files: the supervisor says so, not that the run was cut short while stepping (before:
+/// "while stepping the system … from t = 0 s: the run is cut short"); hev ends by the same
+/// signal, results.csv holds the complete rows and no summary or plot of the earlier run is
+/// beside them (before: the earlier run's summary.txt and plots, of another stop time).
 #[test]
 fn a_crash_after_the_run_is_told_as_after_the_run() {
     use std::os::unix::process::ExitStatusExt as _;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let late = "#include <pthread.h>\nstatic void *late(void *a) { while (access(getenv(\"HEV_TEST_RESULTS\"), F_OK) != 0) usleep(100); *(volatile int *)0 = 1; return a; }";
+    let earlier = Command::new(env!("CARGO_BIN_EXE_hev")).args(["simulate", "--stop", "3", "--out"]).arg(&out).arg("--fmu-dir").arg(common::fmu_dir()).output().unwrap();
+    assert!(earlier.status.success(), "{}", stderr(&earlier));
+    // (the thread waits for the new results.csv: another file at the name than the earlier one)
+    let late = "#include <pthread.h>\n#include <sys/stat.h>\nstatic void *late(void *a) { struct stat was, now; stat(getenv(\"HEV_TEST_RESULTS\"), &was); while (stat(getenv(\"HEV_TEST_RESULTS\"), &now) != 0 || now.st_ino == was.st_ino) usleep(100); *(volatile int *)0 = 1; return a; }";
     let fmus = common::hostile_fmus_defining(dir.path(), late, "", "", "pthread_t th; pthread_create(&th, 0, late, 0)");
     let o = Command::new(env!("CARGO_BIN_EXE_hev"))
         .args(["simulate", "--stop", "2", "--out"])
@@ -382,11 +387,16 @@ fn a_crash_after_the_run_is_told_as_after_the_run() {
     let e = stderr(&o);
     assert_eq!(o.status.signal(), Some(libc::SIGSEGV), "{e}");
     let said = format!(
-        "hev: error: the process running the simulation was killed by SIGSEGV (signal 11) while finishing after the run (its rows complete in {}): the summary and plots not written yet are missing, or an earlier run's",
+        "hev: error: the process running the simulation was killed by SIGSEGV (signal 11) while finishing after the run (its rows complete in {}): the summary and plots not written yet are missing (none of an earlier run is left beside the rows)",
         out.join("results.csv").display()
     );
     assert!(e.contains(&said), "{e}");
     assert_eq!(std::fs::read_to_string(out.join("results.csv")).unwrap().lines().last().unwrap().split(',').next(), Some("2"));
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap_or_default();
+    assert!(!summary.contains("0 to 3.0 s"), "the earlier run's summary beside the new rows: {summary}");
+    for plot in ["traces.png", "operating_points.png"] {
+        assert!(!out.join(plot).exists() || summary.contains("0 to 2.0 s"), "the earlier run's {plot} beside the new rows");
+    }
 }
 
 /// An FMU that closes standard output (descriptor 1) inside a call: hev puts it back for its
