@@ -232,6 +232,28 @@ fn a_truncated_last_line_is_cut_off_and_its_run_runs_again() {
     assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), after);
 }
 
+/// The same in a sweep.csv whose lines end in CRLF (saved by an editor on Windows): the last
+/// line cut short is told at its own line and runs again, nothing else is lost; an error in a
+/// whole row names that row's line. Before, the cut line was a refusal naming the line before
+/// it ("sweep.csv:2: 16 cells, the header has 31"), and every error was a line early.
+#[test]
+fn in_a_crlf_sweep_csv_a_cut_last_line_runs_again_and_errors_name_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (spec, out, before) = swept(dir.path());
+    let crlf = before.replace('\n', "\r\n");
+    let cut = &crlf[..crlf.len() - before.lines().nth(2).unwrap().len() / 2];
+    std::fs::write(out.join("sweep.csv"), cut).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sweep.csv:3: the last line is cut short"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("(1 run now)"), "{}", stdout(&o));
+    assert_eq!(figures(&std::fs::read_to_string(out.join("sweep.csv")).unwrap()), figures(&before));
+    let bad = crlf.replacen(",ok,", ",fine,", 2).replacen(",fine,", ",ok,", 1);
+    std::fs::write(out.join("sweep.csv"), &bad).unwrap();
+    let o = sweep(&spec, &out, &[]);
+    assert!(!o.status.success() && stderr(&o).contains("sweep.csv:3: "), "{}", stderr(&o));
+}
+
 /// `sh -c 'ulimit -v 3 GB; exec hev sweep SPEC --out OUT --plan EXTRA'`: a sweep expanded
 /// without a limit would end in an allocation failure here, not take the machine's memory.
 fn plan_bounded(spec: &Path, out: &Path, extra: &str) -> Output {

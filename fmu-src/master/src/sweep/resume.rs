@@ -81,7 +81,7 @@ pub fn read(path: &Path, keys: &[String], plan: &Plan, spec_path: &Path, drop_ot
         if rec.position().is_some_and(|p| p.byte() > max) {
             return Err(format!("{shown}: {}", too_big(max, plan.len())));
         }
-        let (line, byte) = rec.position().map_or((0, 0), |p| (p.line(), p.byte() as usize));
+        let (line, byte) = rec.position().map_or((0, 0), |p| record_start(&file, p));
         let open = byte >= open_from;
         if rec.len() != head.len() {
             if open {
@@ -190,6 +190,19 @@ impl std::io::Read for At<'_> {
         let n = std::os::unix::fs::FileExt::read_at(self.file, buf, self.pos)?;
         self.pos += n as u64;
         Ok(n)
+    }
+}
+
+/// The line and byte where the record at `p` begins. After a CRLF line end (a file saved by an
+/// editor on Windows) csv gives the position of the LF, the record before having ended at the
+/// CR: a byte and a line before the record itself (its errors would name the line before, and
+/// a cut last line would not be seen as the open one).
+fn record_start(file: &std::fs::File, p: &csv::Position) -> (u64, usize) {
+    let (line, byte) = (p.line(), usize::try_from(p.byte()).unwrap_or(usize::MAX));
+    let mut b = [0u8; 1];
+    match std::os::unix::fs::FileExt::read_exact_at(file, &mut b, p.byte()) {
+        Ok(()) if b[0] == b'\n' => (line + 1, byte.saturating_add(1)),
+        _ => (line, byte),
     }
 }
 
