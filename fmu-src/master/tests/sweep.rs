@@ -62,6 +62,22 @@ fn figures(out: &Path) -> Vec<String> {
     text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_owned()).collect()
 }
 
+/// A table saved with CRLF line ends (an editor on Windows): each case names its own CSV line,
+/// and so does a row with a cell too many. Before, each was a line early (csv gives a record
+/// after a CRLF the position of the LF).
+#[test]
+fn a_crlf_tables_cases_and_errors_name_their_own_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "cases.csv", "strategy,controller.v_em_limit\r\nexcluding,5\r\nmixed,\r\necms,8\r\n");
+    let t = write(dir.path(), "t.toml", "[base]\nstop = 20.0\n[table]\nfile = \"cases.csv\"\n");
+    let s = spec::read(&t, spec::MAX_CASES).unwrap();
+    let lines: Vec<usize> = (0..3).map(|i| s.cases.get(i).unwrap().get("strategy").unwrap().1.line).collect();
+    assert_eq!(lines, [2, 3, 4]);
+    write(dir.path(), "cases.csv", "strategy,controller.v_em_limit\r\nexcluding,5\r\nmixed,6,7\r\n");
+    let e = spec::read(&t, spec::MAX_CASES).err().unwrap();
+    assert!(e.contains("cases.csv:3: "), "{e}");
+}
+
 const SMALL: &str = r#"[base]
 vehicle = "parallel"
 stop = 20.0

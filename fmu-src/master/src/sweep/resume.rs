@@ -197,7 +197,7 @@ impl std::io::Read for At<'_> {
 /// editor on Windows) csv gives the position of the LF, the record before having ended at the
 /// CR: a byte and a line before the record itself (its errors would name the line before, and
 /// a cut last line would not be seen as the open one).
-fn record_start(file: &std::fs::File, p: &csv::Position) -> (u64, usize) {
+pub(crate) fn record_start(file: &std::fs::File, p: &csv::Position) -> (u64, usize) {
     let (line, byte) = (p.line(), usize::try_from(p.byte()).unwrap_or(usize::MAX));
     let mut b = [0u8; 1];
     match std::os::unix::fs::FileExt::read_exact_at(file, &mut b, p.byte()) {

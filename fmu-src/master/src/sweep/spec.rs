@@ -484,6 +484,9 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
         match csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(&csv_path) {
             Err(e) => errors.at(&at(t.file.span()), format!("cannot read the table {csv_name}: {e}")),
             Ok(mut r) => {
+                // (a second handle, to tell a record's own line after a CRLF line end)
+                let raw_file = std::fs::File::open(&csv_path).ok();
+                let line_of = |p: &csv::Position| raw_file.as_ref().map_or(p.line(), |f| super::resume::record_start(f, p).0) as usize;
                 let header: Vec<String> = r.headers().map(|h| h.iter().map(str::to_owned).collect()).unwrap_or_default();
                 // (a key twice: one of its values would be dropped without a word)
                 if let Some((i, k)) = header.iter().enumerate().find(|(i, k)| header[..*i].contains(k)) {
@@ -498,9 +501,9 @@ pub fn parse(text: &str, path: &Path, max_cases: u64) -> Result<Spec, String> {
                         break;
                     }
                     match rec {
-                        Err(e) => errors.at(&Origin { file: csv_name.clone(), line: e.position().map_or(0, |p| p.line() as usize) }, e),
+                        Err(e) => errors.at(&Origin { file: csv_name.clone(), line: e.position().map_or(0, line_of) }, e),
                         Ok(rec) => {
-                            let line = rec.position().map_or(0, |p| p.line() as usize);
+                            let line = rec.position().map_or(0, line_of);
                             let o = Origin { file: csv_name.clone(), line };
                             rows.push(
                                 header
