@@ -24,6 +24,20 @@ def test_reproduce_with_no_jobs_is_refused_before_any_work(tmp_path):
     assert not (tmp_path / "c4").exists()
 
 
+@pytest.mark.parametrize("experiment, flag, value", [
+    ("shaft", "--stop", 10), ("shaft", "--output-interval", 0.5),
+    ("convergence", "--step", 0.05), ("convergence", "--output-interval", 0.5),
+])
+def test_reproduce_refuses_a_step_setting_its_experiment_would_not_use(tmp_path, experiment, flag, value):
+    # shaft runs NEDC's first 90 s with a row every step; convergence its own steps with a row
+    # every second: a --stop, --step or --output-interval given to them was ignored (the study
+    # ran, exit 0, with other settings than the ones asked for)
+    r = subprocess.run([str(HEV), "reproduce", experiment, flag, str(value), "--out", str(tmp_path / "r"), "--fmu-dir", str(FMU_DIR)],
+                       capture_output=True, text=True, timeout=20)
+    assert r.returncode == 1 and f"hev: error: {flag} does not apply to {experiment}" in r.stderr, r.stderr
+    assert not (tmp_path / "r").exists()
+
+
 def test_unknown_strategy_is_named_with_the_known_ones(tmp_path):
     r = run("simulate", "--vehicle", "parallel", "--strategy", "teleport", "--stop", 1, "--out", tmp_path,
             "--fmu-dir", FMU_DIR, "--no-plots")

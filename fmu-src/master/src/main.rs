@@ -311,7 +311,17 @@ fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn F
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    // the settings given on the command line (not their defaults) of `reproduce`: an
+    // experiment refuses one it would not use
+    let given: Vec<String> = matches
+        .subcommand_matches("reproduce")
+        .map(|m| m.ids().filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)).map(|id| id.to_string()).collect())
+        .unwrap_or_default();
     // The commands that load FMUs run in a supervised child: see hev_master::supervise.
     let supervised = hev_master::supervise::child();
     if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
@@ -321,14 +331,14 @@ fn main() -> ExitCode {
     {
         return code;
     }
-    let code = run_main(cli);
+    let code = run_main(cli, &given);
     if supervised {
         hev_master::supervise::finished();
     }
     code
 }
 
-fn run_main(cli: Cli) -> ExitCode {
+fn run_main(cli: Cli, given: &[String]) -> ExitCode {
     hev_master::outdir::keep_stdout();
     if let Err(e) = hev_master::outdir::ignore_file_size_signal() {
         eprintln!("hev: error: {e}");
@@ -340,7 +350,7 @@ fn run_main(cli: Cli) -> ExitCode {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;
     }
-    match run(cli) {
+    match run(cli, given) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("hev: error: {e}");
@@ -357,7 +367,7 @@ fn run_main(cli: Cli) -> ExitCode {
 /// them).
 const REFERENCE_STALE: [&str; 1] = ["summary.txt"];
 
-fn run(cli: Cli) -> Result<(), String> {
+fn run(cli: Cli, given: &[String]) -> Result<(), String> {
     match cli.command {
         Command::Simulate { vehicle: va, flexible_shaft, set, allow_trace_miss, out, sim } => {
             let vehicle = va.vehicle;
@@ -562,6 +572,16 @@ fn run(cli: Cli) -> Result<(), String> {
                 if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
                     return Err(format!("{name} applies to chapter4 only: {experiment} would not use it"));
                 }
+            }
+            // shaft runs NEDC's first 90 s with a row every step (Fig. 3.24); convergence its own
+            // steps with a row every second
+            let own: &[(&str, &str)] = match experiment.as_str() {
+                "shaft" => &[("stop", "--stop"), ("output_interval", "--output-interval")],
+                "convergence" => &[("step", "--step"), ("output_interval", "--output-interval")],
+                _ => &[],
+            };
+            if let Some((_, flag)) = own.iter().find(|(id, _)| given.iter().any(|g| g == id)) {
+                return Err(format!("{flag} does not apply to {experiment}, which sets its own: it would not use it"));
             }
             let cycles = cycles.unwrap_or_else(|| hev_master::chapter4::CYCLES.map(String::from).to_vec());
             let machines = machines.map_or(Ok(Machines::ALL.to_vec()), |m| m.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>())?;
