@@ -78,7 +78,7 @@ pub struct CaseArgs {
     #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
     pub fmu_dir: PathBuf,
     /// Also write the run's results.csv and summary.txt to this folder.
-    #[arg(long, conflicts_with = "serve")]
+    #[arg(long, conflicts_with = "serve", value_parser = crate::outdir::absolute)]
     pub results: Option<PathBuf>,
     /// Run case after case: one case (JSON, as above) per line on stdin, one line of JSON per
     /// case on stdout (the row, or the reason the case was refused), until stdin ends; the FMUs
@@ -89,7 +89,7 @@ pub struct CaseArgs {
     /// With --serve: a case with `"results": true` keeps its run's files in
     /// DIR/runs/<run_id>/, as `hev sweep` does, instead of sending them in its reply (the
     /// worker processes of `hev sweep`, which share the machine's folders).
-    #[arg(long, requires = "serve")]
+    #[arg(long, requires = "serve", value_parser = crate::outdir::absolute)]
     pub results_root: Option<PathBuf>,
     /// With --serve: the read end of a pipe whose write end only the process that sends the
     /// cases holds (a Dask worker); this process ends as soon as that end closes, that process
