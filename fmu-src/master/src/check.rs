@@ -28,10 +28,9 @@ pub fn whole_steps(what: &str, span: f64, step: f64, step_flag: &str, max_steps:
     let whole = n.round();
     if (n - whole).abs() > 1e-9 * n.max(1.0) || whole < 1.0 {
         let below = (n.floor() * step * 1e9).round() / 1e9;
-        return Err(format!(
-            "{what} is not a whole number of {step_flag} {} s steps ({n:.4} steps): choose a step that divides it, or --stop {below}",
-            number(step)
-        ));
+        // (a span shorter than one step has no whole number of steps below it: --stop 0 is no run)
+        let or_stop = if below > 0.0 { format!(", or --stop {below}") } else { format!(" (it is shorter than one step: a --stop of {} s or more)", number(step)) };
+        return Err(format!("{what} is not a whole number of {step_flag} {} s steps ({n:.4} steps): choose a step that divides it{or_stop}", number(step)));
     }
     if whole > max_steps as f64 {
         let count = if whole < 1e18 { format!("{whole:.0}") } else { format!("{whole:.3e}") };
@@ -216,6 +215,11 @@ mod tests {
             "the cycle's 10 s is not a whole number of --step 0.3 s steps (33.3333 steps): choose a step that divides it, or --stop 9.9"
         );
         assert!(whole_steps("1e12 s", 1e12, 1e-3, "--step", MAX_STEPS).unwrap_err().contains("more than the limit of 50000000 (--max-steps N raises it)"));
+        // shorter than one step: no "--stop 0" (itself refused) suggested
+        assert_eq!(
+            whole_steps("--stop 1e-12 s", 1e-12, 1e-3, "--step", MAX_STEPS).unwrap_err(),
+            "--stop 1e-12 s is not a whole number of --step 0.001 s steps (0.0000 steps): choose a step that divides it (it is shorter than one step: a --stop of 0.001 s or more)"
+        );
         assert!(whole_steps("1 s", 1.0, 1e-12, "--step", MAX_STEPS).unwrap_err().contains("more than the limit"));
         assert_eq!(output_every(0.1, 1e-3, "--step"), Ok(100));
         for bad in [0.0, -1.0, f64::NAN] {
