@@ -1226,3 +1226,17 @@ fn an_fmu_that_changes_the_working_folder_moves_no_file_of_the_sweep() {
     }
     assert_eq!(std::fs::read_dir(elsewhere.join("out/runs")).unwrap().count(), 0, "files written where the FMU went");
 }
+
+/// An FMU that closes standard output inside a call of a sweep run in process: hev puts it
+/// back for its last line and says so (before: the line went nowhere, exit 0, not a word).
+#[test]
+fn an_fmu_that_closes_stdout_in_process_loses_no_line_of_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmus = hostile_fmus(dir.path(), "if (t >= 1.0) close(1)");
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\", \"mixed\"]\n");
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--in-process", "--no-plots", "--fmu-dir"]).arg(&fmus).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 runs (2 run now): 2 ok, 0 failed"), "stdout: {}", stdout(&o));
+    assert!(stderr(&o).contains("hev: warning: code hev loaded (an FMU) closed or replaced standard output during the run"), "{}", stderr(&o));
+}

@@ -374,6 +374,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         let ordered: Vec<super::stored::Stored> = (0..plan.len()).filter_map(|i| rows.get(plan.run_id(i)).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
     }
+    // (an FMU run in this process, --in-process, may have closed stdout)
+    if let Some(w) = crate::outdir::stdout_back() {
+        eprintln!("hev: warning: {w}");
+    }
     match report {
         Some(r) => print_line(&format!(
             "{} runs ({} run now): {} ok, {} failed, {} missed the trace; {}",
