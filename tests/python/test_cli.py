@@ -507,6 +507,32 @@ def test_an_ssp_stop_time_of_1e12_s_is_refused_before_any_work(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_an_fmus_stop_time_beyond_a_double_is_named_as_such(tmp_path):
+    # a stopTime whose text overflows a double reads as infinite: said so (before: "the FMU's
+    # stopTime inf s is not after the start time 0 s")
+    import zipfile
+    fmu = tmp_path / "Battery.fmu"
+    with zipfile.ZipFile(FMU_DIR / "Battery.fmu") as src, zipfile.ZipFile(fmu, "w") as dst:
+        for i in src.infolist():
+            data = src.read(i)
+            if i.filename == "modelDescription.xml":
+                data = re.sub(rb'stopTime="[^"]*"', b'stopTime="1e400"', data, count=1)
+            dst.writestr(i, data)
+    r = run("run", fmu, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "hev: error: the FMU's stopTime is not a finite number (its text overflows a double, above 1.8e308)" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_start_time_in_a_message_is_written_to_its_size(tmp_path):
+    # (before: -1e308 written out with its 308 digits)
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]).replace('startTime="0.0" stopTime="1.0"', 'startTime="-1e308" stopTime="1.0"'))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "hev: error: the SSP's stopTime 1 s from -1e308 s at --step 0.001 s is inf steps" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("args,error", [
     (["--stop", "nan"], "hev: error: --stop NaN: expected a finite number above 0"),
     (["--step", "0.3"], "hev: error: --output-interval 0.1 s is not a whole number of --step 0.3 s steps"),

@@ -426,15 +426,18 @@ fn run(cli: Cli, given: &[String]) -> Result<(), String> {
             if !system.start_time.is_finite() {
                 return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
             }
+            if system.stop_time.is_some_and(|s| !s.is_finite()) && stop.is_none() {
+                return Err(format!("the {kind}'s stopTime is not a finite number (its text overflows a double, above 1.8e308)"));
+            }
             let (stop, what) = match (stop, system.stop_time) {
                 (Some(s), _) => (s, format!("--stop {} s", check::number(s))),
                 (None, Some(s)) => (s, format!("the {kind}'s stopTime {} s", check::number(s))),
                 (None, None) => return Err(format!("no --stop and no stopTime in the {kind}'s DefaultExperiment")),
             };
             if !(stop.is_finite() && stop > system.start_time) {
-                return Err(format!("{what} is not after the start time {} s", system.start_time));
+                return Err(format!("{what} is not after the start time {} s", check::number(system.start_time)));
             }
-            check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
+            check::whole_steps(&format!("{what} from {} s", check::number(system.start_time)), stop - system.start_time, step, "--step", max_steps)?;
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
             let loaded = match opened {
                 Some(loaded) => loaded,
