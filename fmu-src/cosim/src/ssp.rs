@@ -1145,8 +1145,12 @@ fn read_archive(path: &Path, dir: &Path) -> Result<(System, Vec<PathBuf>), Strin
     let mut paths = Vec::new();
     for c in &sys.components {
         let rel = Path::new(&c.source);
-        if rel.is_absolute() || rel.components().any(|p| matches!(p, std::path::Component::ParentDir)) {
-            return Err(format!("{origin}: component '{}' has the source '{}' outside the archive", c.name, c.source));
+        if rel.is_absolute() {
+            return Err(format!("{origin}: component '{}' has the absolute source '{}', outside the archive", c.name, c.source));
+        }
+        // (refused even where it comes back inside: a source is an entry's path from the root)
+        if rel.components().any(|p| matches!(p, std::path::Component::ParentDir)) {
+            return Err(format!("{origin}: component '{}' has the source '{}' with a '..': a source names an entry of the archive from its root, without '..'", c.name, c.source));
         }
         if c.source.ends_with('/') || rel.file_name().is_none() {
             return Err(format!("{origin}: component '{}': its source '{}' is not a file of the archive (a folder)", c.name, c.source));

@@ -354,3 +354,14 @@ fn systems_nested_too_deep_are_refused_by_name() {
     let e = read(tmp.path(), &nested(deepest + 1)).map(|_| ()).unwrap_err();
     assert!(e.contains(&format!("systems nested more than {} deep (at line ", cosim::MAX_SYSTEM_DEPTH)) && e.contains(&format!("sub-system 's{}'): refused", deepest + 1)), "{e}");
 }
+
+/// A component's source with a `..` is refused as such, even where it would come back inside
+/// the archive (before: "outside the archive", which it was not); an absolute one is outside.
+#[test]
+fn a_source_with_a_parent_step_is_named_as_such() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = read(tmp.path(), r#"<ssd:Elements><ssd:Component name="p" source="resources/../resources/Probe.fmu"/></ssd:Elements>"#).map(|_| ()).unwrap_err();
+    assert!(e.ends_with("component 'p' has the source 'resources/../resources/Probe.fmu' with a '..': a source names an entry of the archive from its root, without '..'"), "{e}");
+    let e = read(tmp.path(), r#"<ssd:Elements><ssd:Component name="p" source="/resources/Probe.fmu"/></ssd:Elements>"#).map(|_| ()).unwrap_err();
+    assert!(e.ends_with("component 'p' has the absolute source '/resources/Probe.fmu', outside the archive"), "{e}");
+}
