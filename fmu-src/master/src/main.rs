@@ -311,17 +311,21 @@ fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn F
 }
 
 fn main() -> ExitCode {
-    let matches = <Cli as clap::CommandFactory>::command().get_matches();
-    let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
-        Ok(cli) => cli,
-        Err(e) => e.exit(),
-    };
     // the settings given on the command line (not their defaults) of `reproduce`: an
-    // experiment refuses one it would not use
-    let given: Vec<String> = matches
-        .subcommand_matches("reproduce")
-        .map(|m| m.ids().filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)).map(|id| id.to_string()).collect())
-        .unwrap_or_default();
+    // experiment refuses one it would not use (the matches dropped at once, as Cli::parse does:
+    // the supervising process below starts its thread under a `ulimit -v` of a few MB)
+    let (cli, given) = {
+        let matches = <Cli as clap::CommandFactory>::command().get_matches();
+        let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
+            Ok(cli) => cli,
+            Err(e) => e.exit(),
+        };
+        let given: Vec<String> = matches
+            .subcommand_matches("reproduce")
+            .map(|m| m.ids().filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)).map(|id| id.to_string()).collect())
+            .unwrap_or_default();
+        (cli, given)
+    };
     // The commands that load FMUs run in a supervised child: see hev_master::supervise.
     let supervised = hev_master::supervise::child();
     if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })

@@ -66,6 +66,19 @@ pub fn keep_stdout() {
     // fails, giving -1, if descriptor 1 is closed).
     let fd = unsafe { libc::fcntl(1, libc::F_DUPFD_CLOEXEC, 3) };
     STDOUT_COPY.store(fd, Ordering::Relaxed);
+    // A process an FMU forks (a daemon that closes its standard streams and lives on) must not
+    // hold hev's standard output open through the copy: a reader of hev's output would wait
+    // for that process to end.
+    // SAFETY: registers a child handler of fork that only closes the copy.
+    unsafe { libc::pthread_atfork(None, None, Some(close_stdout_copy)) };
+}
+
+extern "C" fn close_stdout_copy() {
+    let fd = STDOUT_COPY.swap(-1, Ordering::Relaxed);
+    if fd >= 0 {
+        // SAFETY: close(2) of this module's copy, in the child of a fork (async-signal-safe).
+        unsafe { libc::close(fd) };
+    }
 }
 
 /// Puts standard output back where hev was given it if code it loaded (an FMU, native code in

@@ -12,7 +12,6 @@
 //! child (which runs in its own process group, so a terminal's Ctrl-C reaches it once, through
 //! the parent) and ends as the child did: with its status, or killed by the same signal.
 
-use std::io::{BufRead, BufReader};
 use std::os::fd::{AsRawFd, OwnedFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::process::ExitCode;
@@ -139,6 +138,56 @@ impl Report {
     }
 }
 
+/// What a read of the report pipe found.
+enum Read {
+    Some,
+    Nothing,
+    Closed,
+}
+
+/// The report pipe's read end, read without blocking, and the part of a line read so far.
+struct Reports {
+    pipe: std::io::PipeReader,
+    partial: Vec<u8>,
+}
+
+impl Reports {
+    fn new(pipe: std::io::PipeReader) -> Option<Reports> {
+        // SAFETY: fcntl on a descriptor this function owns: O_NONBLOCK added to its flags.
+        let ok = unsafe {
+            let flags = libc::fcntl(pipe.as_raw_fd(), libc::F_GETFL);
+            flags >= 0 && libc::fcntl(pipe.as_raw_fd(), libc::F_SETFL, flags | libc::O_NONBLOCK) >= 0
+        };
+        ok.then_some(Reports { pipe, partial: Vec::new() })
+    }
+
+    /// Reads what is in the pipe now and gives `r` each whole line.
+    fn take_into(&mut self, r: &mut Report) -> Read {
+        use std::io::Read as _;
+        let mut buf = [0u8; 4096];
+        let mut found = Read::Nothing;
+        loop {
+            match self.pipe.read(&mut buf) {
+                Ok(0) => return Read::Closed,
+                Ok(n) => {
+                    found = Read::Some;
+                    self.partial.extend_from_slice(buf.get(..n).unwrap_or_default());
+                    while let Some(end) = self.partial.iter().position(|&b| b == b'\n') {
+                        let line: Vec<u8> = self.partial.drain(..=end).collect();
+                        r.take(line.get(..end).unwrap_or_default());
+                    }
+                    // (hev's own lines are short: a line without end is not its, and is dropped)
+                    if self.partial.len() > 1 << 16 {
+                        self.partial.clear();
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(_) => return found,
+            }
+        }
+    }
+}
+
 /// Runs this executable again as a supervised child with the same arguments, and ends as it
 /// did, telling what the child could not. `None`: the child could not be started (the caller
 /// goes on unsupervised, as before).
@@ -163,20 +212,11 @@ pub fn run_child() -> Option<ExitCode> {
             Ok(())
         });
     }
-    // The report is read on a thread of its own: a process the child started (an FMU's fork)
-    // may hold the pipe open long after the child ended, and must not keep hev waiting. Started
-    // before the child: a thread that cannot start (a low `ulimit -v`) leaves no child unread.
-    let (lines, reports) = std::sync::mpsc::channel();
-    std::thread::Builder::new()
-        .name("supervisor".into())
-        .spawn(move || {
-            for line in BufReader::new(read).split(b'\n').map_while(Result::ok) {
-                if lines.send(line).is_err() {
-                    break;
-                }
-            }
-        })
-        .ok()?;
+    // The report is read without blocking, between the waits for the child: a process the
+    // child started (an FMU's fork) may hold the pipe open long after the child ended, and must
+    // not keep hev waiting. No thread: under a low `ulimit -v` a thread's start can fail inside
+    // the runtime (its signal stack), a panic no caller can catch.
+    let mut reports = Reports::new(read)?;
     let mut child = cmd.spawn().ok()?;
     drop(write_fd);
     CHILD.store(i32::try_from(child.id()).unwrap_or(0), Ordering::Relaxed);
@@ -193,9 +233,7 @@ pub fn run_child() -> Option<ExitCode> {
     let mut r = Report::default();
     let (mut signalled_at, mut killed) = (None, None);
     let status = loop {
-        while let Ok(line) = reports.try_recv() {
-            r.take(&line);
-        }
+        reports.take_into(&mut r);
         match child.try_wait() {
             Ok(Some(s)) => break s,
             Ok(None) => {}
@@ -215,8 +253,13 @@ pub fn run_child() -> Option<ExitCode> {
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
     // what the child wrote before it ended is in the pipe: read until the pipe is closed or quiet
-    while let Ok(line) = reports.recv_timeout(std::time::Duration::from_millis(200)) {
-        r.take(&line);
+    let mut quiet_since = std::time::Instant::now();
+    while quiet_since.elapsed() < std::time::Duration::from_millis(200) {
+        match reports.take_into(&mut r) {
+            Read::Closed => break,
+            Read::Some => quiet_since = std::time::Instant::now(),
+            Read::Nothing => std::thread::sleep(std::time::Duration::from_millis(5)),
+        }
     }
     let Report { done, told, phase, .. } = r;
     let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
