@@ -24,6 +24,20 @@ def test_reproduce_with_no_jobs_is_refused_before_any_work(tmp_path):
     assert not (tmp_path / "c4").exists()
 
 
+@pytest.mark.parametrize("experiment, flag, value", [
+    ("shaft", "--stop", 10), ("shaft", "--output-interval", 0.5),
+    ("convergence", "--step", 0.05), ("convergence", "--output-interval", 0.5),
+])
+def test_reproduce_refuses_a_step_setting_its_experiment_would_not_use(tmp_path, experiment, flag, value):
+    # shaft runs NEDC's first 90 s with a row every step; convergence its own steps with a row
+    # every second: a --stop, --step or --output-interval given to them was ignored (the study
+    # ran, exit 0, with other settings than the ones asked for)
+    r = subprocess.run([str(HEV), "reproduce", experiment, flag, str(value), "--out", str(tmp_path / "r"), "--fmu-dir", str(FMU_DIR)],
+                       capture_output=True, text=True, timeout=20)
+    assert r.returncode == 1 and f"hev: error: {flag} does not apply to {experiment}" in r.stderr, r.stderr
+    assert not (tmp_path / "r").exists()
+
+
 def test_unknown_strategy_is_named_with_the_known_ones(tmp_path):
     r = run("simulate", "--vehicle", "parallel", "--strategy", "teleport", "--stop", 1, "--out", tmp_path,
             "--fmu-dir", FMU_DIR, "--no-plots")
@@ -490,6 +504,32 @@ def test_an_ssp_stop_time_of_1e12_s_is_refused_before_any_work(tmp_path):
     assert r.returncode == 1
     assert ("hev: error: the SSP's stopTime 1000000000000 s from 0 s at --step 0.001 s is 1000000000000000 steps, more "
             "than the limit of 50000000") in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_fmus_stop_time_beyond_a_double_is_named_as_such(tmp_path):
+    # a stopTime whose text overflows a double reads as infinite: said so (before: "the FMU's
+    # stopTime inf s is not after the start time 0 s")
+    import zipfile
+    fmu = tmp_path / "Battery.fmu"
+    with zipfile.ZipFile(FMU_DIR / "Battery.fmu") as src, zipfile.ZipFile(fmu, "w") as dst:
+        for i in src.infolist():
+            data = src.read(i)
+            if i.filename == "modelDescription.xml":
+                data = re.sub(rb'stopTime="[^"]*"', b'stopTime="1e400"', data, count=1)
+            dst.writestr(i, data)
+    r = run("run", fmu, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "hev: error: the FMU's stopTime is not a finite number (its text overflows a double, above 1.8e308)" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_start_time_in_a_message_is_written_to_its_size(tmp_path):
+    # (before: -1e308 written out with its 308 digits)
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY]).replace('startTime="0.0" stopTime="1.0"', 'startTime="-1e308" stopTime="1.0"'))
+    r = run("run", path, "--out", tmp_path / "out")
+    assert r.returncode == 1
+    assert "hev: error: the SSP's stopTime 1 s from -1e308 s at --step 0.001 s is inf steps" in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
 
 

@@ -12,7 +12,7 @@
 //! can be per thread (runs on several threads at once each have their own).
 
 use std::cell::Cell;
-use std::sync::atomic::{AtomicI32, AtomicU64, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, AtomicU64, AtomicU8, Ordering};
 use std::sync::{Mutex, Once};
 
 /// The status the process ends with when an FMU called `exit()` inside a call (whatever
@@ -132,8 +132,30 @@ pub fn phase(what: &str) {
     }
 }
 
+/// The process's umask before any FMU was loaded (`u32::MAX`: not read yet).
+static UMASK: AtomicU32 = AtomicU32::new(u32::MAX);
+
+/// The umask of the process as it was before any FMU was loaded (read by [`install`], which
+/// every loading calls first, or now if no FMU was loaded yet): code an FMU runs may change it.
+pub fn umask_at_start() -> u32 {
+    let m = UMASK.load(Ordering::Relaxed);
+    if m != u32::MAX {
+        return m;
+    }
+    // SAFETY: umask only sets the process's file mode mask; it is set back at once (POSIX
+    // has no call that only reads it).
+    let m = unsafe {
+        let m = libc::umask(0o022);
+        libc::umask(m);
+        m
+    };
+    let _ = UMASK.compare_exchange(u32::MAX, m, Ordering::Relaxed, Ordering::Relaxed);
+    UMASK.load(Ordering::Relaxed)
+}
+
 /// Installs the `atexit` and signal handlers (once per process; later calls do nothing).
 pub fn install() {
+    umask_at_start();
     INSTALL.call_once(|| {
         // SAFETY: registering a handler with no captured state; it touches only this module's
         // thread-local cells and async-signal-safe calls.
@@ -153,8 +175,33 @@ pub fn install() {
             action.sa_flags = libc::SA_ONSTACK | libc::SA_RESTART;
             libc::sigemptyset(&mut action.sa_mask);
             libc::sigaction(WAKE, &action, std::ptr::null_mut());
+            libc::pthread_atfork(None, None, Some(forked));
         }
     });
+}
+
+/// Set in the copy of the process that an FMU's `fork()` makes (`pthread_atfork`'s child
+/// handler), never in the process itself.
+static FORKED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn forked() {
+    FORKED.store(true, Ordering::Relaxed);
+}
+
+/// Ends this process at once, silently, if it is a copy that an FMU made by calling `fork()`
+/// inside a call and that came back from it into hev (POSIX `fork`: the copy returns from the
+/// same call). Such a copy would go on as a second master: write rows into the same open
+/// results file, reply to the same sweep that sent the case (a reply the sweep then takes for
+/// the next case's). An FMU's child that runs its own code or `exec`s never comes here; the
+/// process itself goes on. To be called before anything the run tells the world: a row, a
+/// reply. `_exit`: no `atexit` handler runs (the copy would be told as an FMU's `exit()`) and
+/// no buffered output of the process is written twice.
+#[inline]
+pub fn end_if_forked_copy() {
+    if FORKED.load(Ordering::Relaxed) {
+        // SAFETY: _exit ends the process without running any of its code.
+        unsafe { libc::_exit(0) }
+    }
 }
 
 /// A fixed buffer for the message (no allocation in a handler).

@@ -144,7 +144,7 @@ enum Command {
         allow_trace_miss: bool,
         /// Output folder: results.csv, summary.txt, summary.csv and the plots (locked while a
         /// run writes into it).
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         #[command(flatten)]
         sim: SimArgs,
@@ -152,7 +152,7 @@ enum Command {
     /// Write the thesis's three vehicles as SSP 1.0 archives (FMUs included) to --out.
     ExportSsp {
         /// Output folder: parallel.ssp, series.ssp and conventional.ssp.
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         /// The FMUs packed into each SSP.
         #[command(flatten)]
@@ -176,7 +176,7 @@ enum Command {
         #[command(flatten)]
         steps: StepArgs,
         /// Output folder: results.csv (every component output and the system's outputs).
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         /// Refuse parameter values that match no connector or variable (SSP 1.0.1 ignores
         /// them; without --strict they are ignored with one warning that lists them).
@@ -207,7 +207,7 @@ enum Command {
         #[command(flatten)]
         fmus: FmuDirArgs,
         /// Write results.csv and summary.txt here (as `simulate` does: locked, atomic).
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: Option<PathBuf>,
         /// Seconds between recorded rows of results.csv.
         #[arg(long, default_value_t = 0.1)]
@@ -228,7 +228,7 @@ enum Command {
         /// alone), shaft or convergence (co-simulation vs the monolithic reference).
         experiment: String,
         /// Output folder: the experiment's tables (.md, .csv), figures and each run's folder.
-        #[arg(long)]
+        #[arg(long, value_parser = hev_master::outdir::absolute)]
         out: PathBuf,
         /// chapter4 only: the cycles of the all-strategies table (shipped names, comma-separated;
         /// default NEDC,US06,UDDS,WLTC3b). Refused by the other experiments.
@@ -311,7 +311,21 @@ fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn F
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // the settings given on the command line (not their defaults) of `reproduce`: an
+    // experiment refuses one it would not use (the matches dropped at once, as Cli::parse does:
+    // the supervising process below starts its thread under a `ulimit -v` of a few MB)
+    let (cli, given) = {
+        let matches = <Cli as clap::CommandFactory>::command().get_matches();
+        let cli = match <Cli as clap::FromArgMatches>::from_arg_matches(&matches) {
+            Ok(cli) => cli,
+            Err(e) => e.exit(),
+        };
+        let given: Vec<String> = matches
+            .subcommand_matches("reproduce")
+            .map(|m| m.ids().filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)).map(|id| id.to_string()).collect())
+            .unwrap_or_default();
+        (cli, given)
+    };
     // The commands that load FMUs run in a supervised child: see hev_master::supervise.
     let supervised = hev_master::supervise::child();
     if matches!(cli.command, Command::Simulate { .. } | Command::Run { .. } | Command::Reproduce { .. })
@@ -321,14 +335,15 @@ fn main() -> ExitCode {
     {
         return code;
     }
-    let code = run_main(cli);
+    let code = run_main(cli, &given);
     if supervised {
         hev_master::supervise::finished();
     }
     code
 }
 
-fn run_main(cli: Cli) -> ExitCode {
+fn run_main(cli: Cli, given: &[String]) -> ExitCode {
+    hev_master::outdir::keep_stdout();
     if let Err(e) = hev_master::outdir::ignore_file_size_signal() {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;
@@ -339,7 +354,7 @@ fn run_main(cli: Cli) -> ExitCode {
         eprintln!("hev: error: {e}");
         return ExitCode::FAILURE;
     }
-    match run(cli) {
+    match run(cli, given) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("hev: error: {e}");
@@ -356,7 +371,7 @@ fn run_main(cli: Cli) -> ExitCode {
 /// them).
 const REFERENCE_STALE: [&str; 1] = ["summary.txt"];
 
-fn run(cli: Cli) -> Result<(), String> {
+fn run(cli: Cli, given: &[String]) -> Result<(), String> {
     match cli.command {
         Command::Simulate { vehicle: va, flexible_shaft, set, allow_trace_miss, out, sim } => {
             let vehicle = va.vehicle;
@@ -366,6 +381,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let label = format!("{} {} {}", vehicle.name(), cfg.strategy, cfg.cycle);
             let options = SimOptions { allow_trace_miss, ..sim.options()? };
             let (summary, _) = run_with_bar(&label, |p| study::simulate(&cfg, &options, &out, p))?;
+            if let Some(w) = hev_master::outdir::stdout_back() {
+                eprintln!("hev: warning: {w}");
+            }
             print!("{}", summary.text());
             println!("results in {}", out.display());
             Ok(())
@@ -412,15 +430,18 @@ fn run(cli: Cli) -> Result<(), String> {
             if !system.start_time.is_finite() {
                 return Err(format!("{}: the DefaultExperiment's startTime {} is not a finite number", path.display(), system.start_time));
             }
+            if system.stop_time.is_some_and(|s| !s.is_finite()) && stop.is_none() {
+                return Err(format!("the {kind}'s stopTime is not a finite number (its text overflows a double, above 1.8e308)"));
+            }
             let (stop, what) = match (stop, system.stop_time) {
                 (Some(s), _) => (s, format!("--stop {} s", check::number(s))),
                 (None, Some(s)) => (s, format!("the {kind}'s stopTime {} s", check::number(s))),
                 (None, None) => return Err(format!("no --stop and no stopTime in the {kind}'s DefaultExperiment")),
             };
             if !(stop.is_finite() && stop > system.start_time) {
-                return Err(format!("{what} is not after the start time {} s", system.start_time));
+                return Err(format!("{what} is not after the start time {} s", check::number(system.start_time)));
             }
-            check::whole_steps(&format!("{what} from {} s", system.start_time), stop - system.start_time, step, "--step", max_steps)?;
+            check::whole_steps(&format!("{what} from {} s", check::number(system.start_time)), stop - system.start_time, step, "--step", max_steps)?;
             // messages name the FMU inside the SSP, not the temporary folder it was extracted to
             let loaded = match opened {
                 Some(loaded) => loaded,
@@ -459,6 +480,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
             let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
             let stats = partial.settle(&mut rec, result, "", None)?;
+            if let Some(w) = hev_master::outdir::stdout_back() {
+                eprintln!("hev: warning: {w}");
+            }
             if let Some(s) = hev_master::outdir::interrupted() {
                 return Err(format!(
                     "interrupted by {} at t = {} s: {} has the complete rows up to there",
@@ -556,6 +580,16 @@ fn run(cli: Cli) -> Result<(), String> {
                     return Err(format!("{name} applies to chapter4 only: {experiment} would not use it"));
                 }
             }
+            // shaft runs NEDC's first 90 s with a row every step (Fig. 3.24); convergence its own
+            // steps with a row every second
+            let own: &[(&str, &str)] = match experiment.as_str() {
+                "shaft" => &[("stop", "--stop"), ("output_interval", "--output-interval")],
+                "convergence" => &[("step", "--step"), ("output_interval", "--output-interval")],
+                _ => &[],
+            };
+            if let Some((_, flag)) = own.iter().find(|(id, _)| given.iter().any(|g| g == id)) {
+                return Err(format!("{flag} does not apply to {experiment}, which sets its own: it would not use it"));
+            }
             let cycles = cycles.unwrap_or_else(|| hev_master::chapter4::CYCLES.map(String::from).to_vec());
             let machines = machines.map_or(Ok(Machines::ALL.to_vec()), |m| m.iter().map(|m| m.parse::<Machines>()).collect::<Result<Vec<_>, _>>())?;
             let jobs = jobs.unwrap_or_else(hev_master::parallel::default_jobs);
@@ -565,6 +599,8 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             // A study goes on past a stranded run: its tables say which runs followed the trace.
             let o = SimOptions { allow_trace_miss: true, ..sim.options()? };
+            // every folder below --out is the study's own: a link planted there is refused
+            hev_master::outdir::manage_below(&out);
             match experiment.as_str() {
                 "chapter3" => reproduce::chapter3(&o, preset, &out, &mut |label, f| run_with_bar(label, f)),
                 "differences" => hev_master::outdir::ensure_folder(&out, "--out").and_then(|()| {

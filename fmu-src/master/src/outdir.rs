@@ -10,7 +10,7 @@
 use cosim::master::Recorder;
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicUsize, Ordering};
 
 /// The signal that asked the run to stop (0: none).
 static SIGNAL: AtomicUsize = AtomicUsize::new(0);
@@ -56,6 +56,59 @@ pub fn ignore_file_size_signal() -> Result<(), String> {
     Ok(())
 }
 
+/// A copy of standard output as hev was given it (a descriptor; -1: none), see [`stdout_back`].
+static STDOUT_COPY: AtomicI32 = AtomicI32::new(-1);
+
+/// Keeps a copy of standard output (descriptor 1), before any FMU is loaded, for
+/// [`stdout_back`].
+pub fn keep_stdout() {
+    // SAFETY: fcntl(F_DUPFD_CLOEXEC) of descriptor 1 into a new descriptor this module owns (it
+    // fails, giving -1, if descriptor 1 is closed).
+    let fd = unsafe { libc::fcntl(1, libc::F_DUPFD_CLOEXEC, 3) };
+    STDOUT_COPY.store(fd, Ordering::Relaxed);
+    // A process an FMU forks (a daemon that closes its standard streams and lives on) must not
+    // hold hev's standard output open through the copy: a reader of hev's output would wait
+    // for that process to end.
+    // SAFETY: registers a child handler of fork that only closes the copy.
+    unsafe { libc::pthread_atfork(None, None, Some(close_stdout_copy)) };
+}
+
+extern "C" fn close_stdout_copy() {
+    let fd = STDOUT_COPY.swap(-1, Ordering::Relaxed);
+    if fd >= 0 {
+        // SAFETY: close(2) of this module's copy, in the child of a fork (async-signal-safe).
+        unsafe { libc::close(fd) };
+    }
+}
+
+/// Puts standard output back where hev was given it if code it loaded (an FMU, native code in
+/// this process) closed descriptor 1 or made it another file during the run: what hev prints
+/// next (the summary) would go nowhere, without a word (a write to a closed standard output is
+/// taken as done), or into that file. Gives the warning to print then, or nothing if
+/// descriptor 1 is as it was.
+pub fn stdout_back() -> Option<String> {
+    let copy = STDOUT_COPY.load(Ordering::Relaxed);
+    if copy < 0 {
+        return None;
+    }
+    let id = |fd: libc::c_int| {
+        // SAFETY: fstat into a zeroed stat buffer of this closure's.
+        let (r, st) = unsafe {
+            let mut st: libc::stat = std::mem::zeroed();
+            (libc::fstat(fd, &mut st), st)
+        };
+        (r == 0).then_some((st.st_dev, st.st_ino))
+    };
+    if id(1).is_some() && id(1) == id(copy) {
+        return None;
+    }
+    // SAFETY: dup2 of this module's copy onto descriptor 1 (closing what an FMU left there).
+    if unsafe { libc::dup2(copy, 1) } < 0 {
+        return Some(format!("code hev loaded (an FMU) closed or replaced standard output during the run, and it cannot be put back ({}): hev's summary there is lost; its files are complete", std::io::Error::last_os_error()));
+    }
+    Some("code hev loaded (an FMU) closed or replaced standard output during the run: hev put it back for its own output".into())
+}
+
 /// The signal received, if any (2 SIGINT, 15 SIGTERM).
 pub fn interrupted() -> Option<i32> {
     match SIGNAL.load(Ordering::SeqCst) {
@@ -83,16 +136,49 @@ pub fn interrupted_warning(sig: &str, end: f64, planned: f64) -> String {
     format!("WARNING: interrupted at t = {} s by {sig}, of {} s planned: the run is incomplete, every figure is up to there", secs(end), secs(planned))
 }
 
+/// An output folder's argument (`--out`) as the path hev uses: made absolute against the
+/// working folder when hev starts (`std::path::absolute`: lexically, no link resolved, so a
+/// user's `--out` that is a link is still followed). An FMU is native code in this process and
+/// may `chdir()` (to its resources, say) during a run; a relative path would then name a
+/// folder elsewhere, and the files written after the change would land there.
+pub fn absolute(arg: &str) -> Result<PathBuf, String> {
+    std::path::absolute(arg).map_err(|e| format!("{arg:?}: {e}"))
+}
+
 /// The exclusive lock on an output folder, held while the value lives.
 pub struct OutLock {
     _file: File,
 }
 
+/// The folder below which hev makes every folder itself (see [`manage_below`]).
+static MANAGED_ROOT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Marks `root` (`hev reproduce --out`) as a folder whose subfolders (each run's, each table's)
+/// hev makes itself: from here on [`ensure_folder`] makes a folder below it one level at a
+/// time as [`ensure_own_folder`] does, so a link planted at any of them is refused, not
+/// followed out of `root` (`root` itself, the user's, may be a link). Once per process.
+pub fn manage_below(root: &Path) {
+    let _ = MANAGED_ROOT.set(root.to_path_buf());
+}
+
 /// `dir` as a folder to write into: created (with its parents) if missing, followed if it is a
 /// link to a folder; anything else is refused before any work, naming it: "--out /dev/null is
-/// not a folder (a character device)". `what` names it ("--out").
+/// not a folder (a character device)". `what` names it ("--out"). Below a root given to
+/// [`manage_below`], each level is hev's own folder ([`ensure_own_folder`]).
 pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
     use hev_physics::csvfile::kind_of;
+    if let Some(root) = MANAGED_ROOT.get()
+        && let Ok(below) = dir.strip_prefix(root)
+        && !below.as_os_str().is_empty()
+    {
+        ensure_folder(root, "--out")?;
+        let mut at = root.clone();
+        for level in below.components() {
+            at.push(level);
+            ensure_own_folder(&at, what)?;
+        }
+        return Ok(());
+    }
     match std::fs::metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
         Ok(m) => Err(format!("{what} {} is not a folder ({})", dir.display(), kind_of(m.file_type()))),
@@ -237,8 +323,11 @@ impl Partial {
     ///   row's time; `stale` (the files of an earlier run that would describe other results) are
     ///   removed and the error says there is no summary;
     /// - the run failed before any row: nothing is kept, the error is the run's;
-    /// - the run ended (to its end, or stopped by a signal): the file becomes `dest`.
+    /// - the run ended (to its end, or stopped by a signal): `stale` are removed and the file
+    ///   becomes `dest`.
     pub fn settle<R: Recorder, T, E: std::fmt::Display>(self, rec: &mut Guarded<R>, result: Result<T, E>, besides: &str, stale: Option<&[&str]>) -> Result<T, String> {
+        // (an FMU that forked in its last calls: its copy ends here, before it renames the file)
+        cosim::guard::end_if_forked_copy();
         if let Some(e) = rec.write_error.take() {
             let (tmp, dest) = (self.tmp.display().to_string(), self.dest.display().to_string());
             self.discard();
@@ -247,7 +336,16 @@ impl Partial {
         }
         match (result, rec.last_row) {
             (Ok(v), _) => {
+                let dest = self.dest.clone();
+                // the files of the earlier run go first: a process that ends between the rename
+                // and the new summary (killed, a thread an FMU left crashing) leaves none of
+                // them beside results they do not describe
+                if let (Some(stale), Some(out)) = (stale, dest.parent()) {
+                    remove_stale(out, stale);
+                }
                 self.keep()?;
+                // what a supervisor says of an end from here on (a thread an FMU left running)
+                cosim::guard::phase(&format!("{} (its rows complete in {})", crate::supervise::AFTER_RUN, dest.display()));
                 Ok(v)
             }
             (Err(e), Some(t)) => {
@@ -298,24 +396,30 @@ impl<R: Recorder> Guarded<R> {
     }
 }
 
+// Every row first ends a copy of the process that an FMU's fork() made (it would write its
+// rows into the same open file): cosim::guard::end_if_forked_copy.
 impl<R: Recorder> Recorder for Guarded<R> {
     fn header(&mut self, names: &[String]) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.header(names);
         self.note(r)
     }
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.row(time, values);
         self.note(r)?;
         self.last_row = Some(time);
         Ok(())
     }
     fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.row_text(time, values, texts);
         self.note(r)?;
         self.last_row = Some(time);
         Ok(())
     }
     fn finish(&mut self) -> std::io::Result<()> {
+        cosim::guard::end_if_forked_copy();
         let r = self.inner.finish();
         self.note(r)
     }
@@ -463,6 +567,29 @@ mod tests {
         assert!(ensure_folder(&dir.path().join("dangling"), "--out").unwrap_err().ends_with("is a symbolic link to nothing: not a folder"));
         ensure_folder(&dir.path().join("a/b"), "--out").unwrap();
         assert!(dir.path().join("a/b").is_dir());
+    }
+
+    /// Below a root given to `manage_below` (hev reproduce's --out), a folder asked for is made
+    /// level by level as hev's own: a link planted at any level is refused and nothing is made
+    /// where it points; the root itself may be a link (the user's); outside the root, folders
+    /// are as before (a link followed).
+    #[test]
+    fn below_a_managed_root_every_level_is_hevs_own_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let (real, root, elsewhere) = (dir.path().join("real"), dir.path().join("root"), dir.path().join("elsewhere"));
+        std::fs::create_dir(&real).unwrap();
+        std::fs::create_dir(&elsewhere).unwrap();
+        std::os::unix::fs::symlink(&real, &root).unwrap();
+        manage_below(&root);
+        ensure_folder(&root.join("a/b"), "the run's folder").unwrap();
+        assert!(real.join("a/b").is_dir());
+        std::os::unix::fs::symlink(&elsewhere, real.join("a/planted")).unwrap();
+        let e = ensure_folder(&root.join("a/planted/run"), "the run's folder").unwrap_err();
+        assert_eq!(e, format!("the run's folder {} is a symbolic link: refused (hev makes this folder itself; remove the link)", root.join("a/planted").display()));
+        assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+        let other = dir.path().join("other");
+        std::os::unix::fs::symlink(&elsewhere, &other).unwrap();
+        ensure_folder(&other, "--out").unwrap();
     }
 
     /// A folder hev makes inside one it manages is made, or kept if it is one; a link or a

@@ -14,7 +14,7 @@ pub struct SweepArgs {
     /// and docs/sweeps.md).
     pub spec: PathBuf,
     /// Output folder: sweep.csv, the plots, runs/<run_id>/ (with `results = true`).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::outdir::absolute)]
     pub out: PathBuf,
     /// Runs at once (worker processes, or threads with --in-process; each run its own FMU
     /// instances).
@@ -78,7 +78,7 @@ pub struct CaseArgs {
     #[arg(long, default_value_os_t = default_fmu_dir(), hide_default_value = true)]
     pub fmu_dir: PathBuf,
     /// Also write the run's results.csv and summary.txt to this folder.
-    #[arg(long, conflicts_with = "serve")]
+    #[arg(long, conflicts_with = "serve", value_parser = crate::outdir::absolute)]
     pub results: Option<PathBuf>,
     /// Run case after case: one case (JSON, as above) per line on stdin, one line of JSON per
     /// case on stdout (the row; the reason the case was refused; or, for a case the machine
@@ -91,7 +91,7 @@ pub struct CaseArgs {
     /// With --serve: a case with `"results": true` keeps its run's files in
     /// DIR/runs/<run_id>/, as `hev sweep` does, instead of sending them in its reply (the
     /// worker processes of `hev sweep`, which share the machine's folders).
-    #[arg(long, requires = "serve")]
+    #[arg(long, requires = "serve", value_parser = crate::outdir::absolute)]
     pub results_root: Option<PathBuf>,
     /// With --serve: the read end of a pipe whose write end only the process that sends the
     /// cases holds (a Dask worker); this process ends as soon as that end closes, that process
@@ -376,6 +376,10 @@ pub fn sweep(a: &SweepArgs) -> Result<(), String> {
         let rows = resume::read(&csv_path, &spec.keys, &plan, &a.spec, false)?.rows;
         let ordered: Vec<super::stored::Stored> = (0..plan.len()).filter_map(|i| rows.get(plan.run_id(i)).cloned()).collect();
         run_plots(&a.out, &spec, &ordered)?;
+    }
+    // (an FMU run in this process, --in-process, may have closed stdout)
+    if let Some(w) = crate::outdir::stdout_back() {
+        eprintln!("hev: warning: {w}");
     }
     match report {
         Some(r) => print_line(&format!(
