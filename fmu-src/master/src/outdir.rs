@@ -287,6 +287,9 @@ pub fn lock(out: &Path) -> Result<OutLock, String> {
 pub struct Partial {
     pub tmp: PathBuf,
     pub dest: PathBuf,
+    /// The device and inode of the file this run writes: what `tmp` must still be when it is
+    /// renamed (a file or link put in its place while the run wrote would become `dest`).
+    file_id: (u64, u64),
     /// What an FMU that ends the process while the file is written leaves on disk.
     _note: cosim::guard::Note,
 }
@@ -302,12 +305,31 @@ impl Partial {
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
         let file = create_fresh(&tmp)?;
+        let m = file.metadata().map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let file_id = (std::os::unix::fs::MetadataExt::dev(&m), std::os::unix::fs::MetadataExt::ino(&m));
         let note = cosim::guard::Note::set(format!("{} is as before the run; {} holds the rows written to disk so far", dest.display(), tmp.display()));
-        Ok((Partial { tmp, dest, _note: note }, file))
+        Ok((Partial { tmp, dest, file_id, _note: note }, file))
     }
-    /// The file is complete (up to where the run ended): it becomes `dest`.
+    /// The file is complete (up to where the run ended): it becomes `dest`, if `tmp` is still
+    /// the file this run wrote (not a link or another file put in its place meanwhile: the
+    /// rows are then in no file, and the error says so; `dest` is as before).
     pub fn keep(self) -> Result<(), String> {
+        self.still_ours()?;
         std::fs::rename(&self.tmp, &self.dest).map_err(|e| format!("{}: {e}", self.dest.display()))
+    }
+    /// Whether `tmp` is still the file this run wrote ([`Partial::keep`]).
+    fn still_ours(&self) -> Result<(), String> {
+        use std::os::unix::fs::MetadataExt as _;
+        match std::fs::symlink_metadata(&self.tmp) {
+            Ok(m) if m.file_type().is_file() && (m.dev(), m.ino()) == self.file_id => Ok(()),
+            Ok(m) => Err(format!(
+                "{} is no longer the file this run wrote (now {}, put there while the run wrote it): its rows are lost; nothing is renamed, {} is as before the run",
+                self.tmp.display(),
+                if m.file_type().is_file() { "another file" } else { hev_physics::csvfile::kind_of(m.file_type()) },
+                self.dest.display()
+            )),
+            Err(e) => Err(format!("{} (removed while the run wrote it?): {e}; its rows are lost, {} is as before the run", self.tmp.display(), self.dest.display())),
+        }
     }
     /// Nothing of it is kept (`dest`, if any, is unchanged).
     pub fn discard(self) {
@@ -337,6 +359,8 @@ impl Partial {
         match (result, rec.last_row) {
             (Ok(v), _) => {
                 let dest = self.dest.clone();
+                // (checked before the earlier run's files go: they stay if nothing replaces them)
+                self.still_ours()?;
                 // the files of the earlier run go first: a process that ends between the rename
                 // and the new summary (killed, a thread an FMU left crashing) leaves none of
                 // them beside results they do not describe
@@ -626,5 +650,40 @@ mod tests {
         p.keep().unwrap();
         assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new");
         assert!(!dir.path().join("results.csv.partial").exists());
+    }
+
+    /// A link or another file put in place of the partial file while the run wrote it is not
+    /// renamed to `dest` (which would then be the planted file, the rows gone without a word):
+    /// the error names it, `dest` and the link's target are as they were.
+    #[test]
+    fn a_partial_file_replaced_during_the_run_is_not_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("results.csv");
+        std::fs::write(&dest, "old").unwrap();
+        let target = dir.path().join("elsewhere.csv");
+        std::fs::write(&target, "theirs").unwrap();
+        let tmp = dir.path().join("results.csv.partial");
+        for planted in ["link", "file"] {
+            let (p, f) = Partial::create(dest.clone()).unwrap();
+            std::io::Write::write_all(&mut &f, b"rows").unwrap();
+            std::fs::remove_file(&tmp).unwrap();
+            if planted == "link" {
+                std::os::unix::fs::symlink(&target, &tmp).unwrap();
+            } else {
+                std::fs::write(&tmp, "theirs").unwrap();
+            }
+            let e = p.keep().unwrap_err();
+            let now = if planted == "link" { "a symbolic link" } else { "another file" };
+            assert!(e.contains(&format!("{} is no longer the file this run wrote (now {now}", tmp.display())), "{e}");
+            assert!(e.contains("its rows are lost"), "{e}");
+            assert_eq!(std::fs::read_to_string(&dest).unwrap(), "old");
+            assert_eq!(std::fs::read_to_string(&target).unwrap(), "theirs");
+            std::fs::remove_file(&tmp).unwrap();
+        }
+        let (p, _) = Partial::create(dest.clone()).unwrap();
+        std::fs::remove_file(&tmp).unwrap();
+        let e = p.keep().unwrap_err();
+        assert!(e.contains("removed while the run wrote it"), "{e}");
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "old");
     }
 }
