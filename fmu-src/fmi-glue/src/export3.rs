@@ -450,15 +450,18 @@ pub unsafe fn do_step<M: Model>(
     // SAFETY: forwarded contract; the output pointers are checked for NULL before any write.
     unsafe {
         with_instance::<M>(c, Call::DoStep, |inst| {
-            // (one branch for the four: a master passes them all)
-            if event_handling_needed.is_null() | terminate_simulation.is_null() | early_return.is_null()
-                | last_successful_time.is_null()
-            {
+            // NULL among the four is the lowest address being 0: three compares and one branch
+            // (their four `is_null()` joined by `|` or `||` became a vector compare here).
+            let lowest = (event_handling_needed.addr().min(terminate_simulation.addr()))
+                .min(early_return.addr().min(last_successful_time.addr()));
+            if lowest == 0 {
                 return null_output(event_handling_needed, terminate_simulation, early_return, last_successful_time);
             }
-            let result = inst.do_step(t, h);
+            // The two that do not depend on the step before it, so that only two pointers are
+            // kept across the model's step.
             *event_handling_needed = FMI3_FALSE;
             *early_return = FMI3_FALSE;
+            let result = inst.do_step(t, h);
             *terminate_simulation = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
             *last_successful_time = inst.last_successful_time();
             match result {
