@@ -155,32 +155,40 @@ impl Battery {
         f64::from(self.p.n_modules)
     }
 
+    // #[inline] on this and the small accessors below: the Battery FMU calls them on every
+    // step and output read, and without it a call into this crate is not inlined there.
     /// Pack open-circuit voltage \[V\].
+    #[inline]
     pub fn ocv(&self) -> f64 {
         self.n() * self.ocv_module.eval(self.soc)
     }
 
     /// Pack internal resistance for a current \[Ω\].
+    #[inline]
     pub fn resistance(&self, current: f64) -> f64 {
         self.n() * if current >= 0.0 { self.p.r_module_discharge } else { self.p.r_module_charge }
     }
 
     /// The discharge current the BMS allows now \[A\] (0 at or below SOC_min).
+    #[inline]
     pub fn discharge_available(&self) -> f64 {
         if self.soc <= self.p.soc_min { 0.0 } else { self.p.i_discharge_max }
     }
 
     /// The charge current the BMS allows now \[A\], as a positive number (0 at or above SOC_max).
+    #[inline]
     pub fn charge_available(&self) -> f64 {
         if self.soc >= self.p.soc_max { 0.0 } else { self.p.i_charge_max }
     }
 
     /// The current the pack lets flow for a demanded one.
+    #[inline]
     pub fn accepted_current(&self, demanded: f64) -> f64 {
         demanded.clamp(-self.charge_available(), self.discharge_available())
     }
 
     /// Terminal voltage for a current flowing now \[V\].
+    #[inline]
     pub fn terminal_voltage(&self, current: f64) -> f64 {
         self.ocv() - self.resistance(current) * current
     }

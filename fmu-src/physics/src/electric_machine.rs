@@ -527,13 +527,17 @@ impl ElectricMachine {
         }
     }
 
+    // #[inline] (here and on battery_current): read by the Electric Machine FMU on every
+    // output read, where a call into this crate is not inlined otherwise.
     /// The applied chopper duty d = U_em / u_batt (S_em when the battery voltage is 0).
+    #[inline]
     pub fn duty(&self, u: &MachineInputs) -> f64 {
         if u.u_batt > 0.0 { self.applied(u).voltage / u.u_batt } else { u.s }
     }
 
     /// The battery current \[A\], positive = discharge: i_batt = d · i_em, so that
     /// u_batt · i_batt = U_em · i_em (ideal chopper).
+    #[inline]
     pub fn battery_current(&self, u: &MachineInputs) -> f64 {
         self.duty(u) * self.current
     }
