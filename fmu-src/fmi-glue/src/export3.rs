@@ -255,7 +255,7 @@ pub unsafe fn get_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
         with_instance::<M>(c, Call::GetInteger, |inst| {
             let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             inst.check_type(vrs, VarType::Integer)?;
-            inst.get_integer(vrs, out)
+            inst.read_integers(vrs, out)
         })
     }
 }
@@ -276,7 +276,7 @@ pub unsafe fn get_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
             let mut status = Fmi2Status::OK;
             for (vrs, out) in vrs.chunks(buffer.len()).zip(out.chunks_mut(buffer.len())) {
                 let values = &mut buffer[..vrs.len()];
-                status = inst.get_integer(vrs, values)?;
+                status = inst.read_integers(vrs, values)?;
                 for (slot, &v) in out.iter_mut().zip(values.iter()) {
                     *slot = i64::from(v);
                 }

@@ -487,6 +487,13 @@ impl<M: Model> Instance<M> {
         if !vrs.iter().all(|&vr| matches!(index.type_of(vr), Some(VarType::Integer | VarType::Enumeration))) {
             self.refuse_integers(vrs)?;
         }
+        self.read_integers(vrs, out)
+    }
+
+    /// The values of `vrs`, each already checked to be an Integer or an Enumeration variable
+    /// (by [`Self::get_integer`], or by the FMI 3.0 getters' narrower [`Self::check_type`]).
+    #[inline(always)]
+    pub(crate) fn read_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         self.bring_up_to_date()?;
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             *slot = self.model.get_integer(vr).ok_or_else(|| Self::model_lacks_vr(vr))?;
