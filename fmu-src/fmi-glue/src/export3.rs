@@ -255,7 +255,7 @@ pub unsafe fn get_int32<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
         with_instance::<M>(c, Call::GetInteger, |inst| {
             let (vrs, out) = outputs(vr, nvr, value, n_values)?;
             inst.check_type(vrs, VarType::Integer)?;
-            inst.get_integer(vrs, out)
+            inst.read_integers(vrs, out)
         })
     }
 }
@@ -276,7 +276,7 @@ pub unsafe fn get_int64<M: Model>(c: Fmi3Instance, vr: *const u32, nvr: usize, v
             let mut status = Fmi2Status::OK;
             for (vrs, out) in vrs.chunks(buffer.len()).zip(out.chunks_mut(buffer.len())) {
                 let values = &mut buffer[..vrs.len()];
-                status = inst.get_integer(vrs, values)?;
+                status = inst.read_integers(vrs, values)?;
                 for (slot, &v) in out.iter_mut().zip(values.iter()) {
                     *slot = i64::from(v);
                 }
@@ -450,15 +450,18 @@ pub unsafe fn do_step<M: Model>(
     // SAFETY: forwarded contract; the output pointers are checked for NULL before any write.
     unsafe {
         with_instance::<M>(c, Call::DoStep, |inst| {
-            // (one branch for the four: a master passes them all)
-            if event_handling_needed.is_null() | terminate_simulation.is_null() | early_return.is_null()
-                | last_successful_time.is_null()
-            {
+            // NULL among the four is the lowest address being 0: three compares and one branch
+            // (their four `is_null()` joined by `|` or `||` became a vector compare here).
+            let lowest = (event_handling_needed.addr().min(terminate_simulation.addr()))
+                .min(early_return.addr().min(last_successful_time.addr()));
+            if lowest == 0 {
                 return null_output(event_handling_needed, terminate_simulation, early_return, last_successful_time);
             }
-            let result = inst.do_step(t, h);
+            // The two that do not depend on the step before it, so that only two pointers are
+            // kept across the model's step.
             *event_handling_needed = FMI3_FALSE;
             *early_return = FMI3_FALSE;
+            let result = inst.do_step(t, h);
             *terminate_simulation = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
             *last_successful_time = inst.last_successful_time();
             match result {
