@@ -236,16 +236,10 @@ fmi_glue::export_fmu!(BatteryFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi_glue::conformance::NullLog;
 
     fn resources() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../physics/data")
-    }
-
-    /// A log that drops every message.
-    struct Quiet;
-    impl Log for Quiet {
-        fn event(&mut self, _: &str) {}
-        fn warning(&mut self, _: &str) {}
     }
 
     /// The current kept after a step or the initialization gives, bit for bit, the outputs
@@ -254,7 +248,7 @@ mod tests {
     #[test]
     fn kept_current_gives_the_computed_outputs() {
         let mut m = fmi_glue::conformance::with_start_values::<BatteryFmu>(Some(&resources())).unwrap();
-        m.initialize(0.0, &mut Quiet).unwrap();
+        m.initialize(0.0, &mut NullLog).unwrap();
         let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == fmi_glue::VarType::Real).map(|v| v.vr).collect();
         let compare = |m: &BatteryFmu| {
             let mut fresh = m.clone();
@@ -270,7 +264,7 @@ mod tests {
             assert!(m.set_real(vr::i_batt, 2000.0 * (f64::from(k) * 0.05).sin()));
             assert!(m.kept_i_actual.is_none(), "a set drops the kept current");
             compare(&m);
-            m.do_step(f64::from(k), 1.0, &mut Quiet).unwrap();
+            m.do_step(f64::from(k), 1.0, &mut NullLog).unwrap();
             assert!(m.kept_i_actual.is_some());
             compare(&m);
         }

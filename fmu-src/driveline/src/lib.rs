@@ -305,6 +305,7 @@ fmi_glue::export_fmu!(DrivelineFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi_glue::conformance::NullLog;
 
     #[test]
     fn model_and_model_description_agree() {
@@ -375,12 +376,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    struct NullLog;
-    impl Log for NullLog {
-        fn event(&mut self, _: &str) {}
-        fn warning(&mut self, _: &str) {}
     }
 
     /// The outputs kept after a step, an update or the initialization are, bit for bit, the

@@ -315,13 +315,7 @@ fmi_glue::export_fmu!(EngineFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A log that drops every message.
-    struct Quiet;
-    impl Log for Quiet {
-        fn event(&mut self, _: &str) {}
-        fn warning(&mut self, _: &str) {}
-    }
+    use fmi_glue::conformance::NullLog;
 
     /// The outputs kept after a step, an update or the initialization are, bit for bit, the
     /// ones computed from the states and inputs at the read; any set drops them.
@@ -330,7 +324,7 @@ mod tests {
         let mut m = fmi_glue::conformance::with_start_values::<EngineFmu>(None).unwrap();
         assert!(m.set_boolean(vr::engine_on, true));
         assert!(m.set_real(vr::omega_ice, 200.0));
-        m.initialize(0.0, &mut Quiet).unwrap();
+        m.initialize(0.0, &mut NullLog).unwrap();
         let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == fmi_glue::VarType::Real).map(|v| v.vr).collect();
         let compare = |m: &EngineFmu| {
             assert!(m.outputs.is_some());
@@ -346,7 +340,7 @@ mod tests {
             assert!(m.outputs.is_none());
             m.update_outputs().unwrap();
             compare(&m);
-            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut Quiet).unwrap();
+            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut NullLog).unwrap();
             compare(&m);
         }
     }
@@ -384,7 +378,7 @@ mod tests {
         let mut m = fmi_glue::conformance::with_start_values::<EngineFmu>(None).unwrap();
         let omega = 300.0 * std::f64::consts::PI / 30.0;
         assert!(m.set_real(vr::omega_ice, omega) && m.set_real(vr::S_ice, 0.0));
-        m.initialize(0.0, &mut NoLog).unwrap();
+        m.initialize(0.0, &mut NullLog).unwrap();
         let brake = m.get_real(vr::T_ice).unwrap();
         assert_eq!(m.get_real(vr::T_starter), Some(0.0));
         assert_eq!(m.get_boolean(vr::cranking), Some(false));
@@ -397,19 +391,13 @@ mod tests {
         assert!((m.get_real(vr::T_ice).unwrap() - (brake + ts)).abs() < 1e-12);
         assert!((m.get_real(vr::P_ice).unwrap() - brake * omega).abs() < 1e-9);
         assert!((m.get_real(vr::P_starter).unwrap() - ts * omega).abs() < 1e-9);
-        m.do_step(0.0, 0.1, &mut NoLog).unwrap();
+        m.do_step(0.0, 0.1, &mut NullLog).unwrap();
         assert!((m.get_real(vr::E_starter).unwrap() - ts * omega * 0.1).abs() < 1e-9);
         assert!(m.get_real(vr::E_ice).unwrap() < 0.0); // drag only: the starter's work is not in it
         // above the free speed the overrunning clutch disengages
         assert!(m.set_real(vr::omega_ice, 1500.0 * std::f64::consts::PI / 30.0));
         assert_eq!(m.get_real(vr::T_starter), Some(0.0));
         assert_eq!(m.get_boolean(vr::cranking), Some(false));
-    }
-
-    struct NoLog;
-    impl Log for NoLog {
-        fn event(&mut self, _: &str) {}
-        fn warning(&mut self, _: &str) {}
     }
 
     /// The physics defaults are the model description's start values (the XML is the source;
@@ -429,14 +417,14 @@ mod tests {
         assert!(m.set_boolean(vr::engine_on, true));
         assert!(m.set_real(vr::omega_ice, 200.0));
         assert!(m.set_real(vr::S_ice, 0.3));
-        m.initialize(0.0, &mut Quiet).unwrap();
+        m.initialize(0.0, &mut NullLog).unwrap();
         for k in 0..200 {
-            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut Quiet).unwrap();
+            m.do_step(f64::from(k) * 1e-3, 1e-3, &mut NullLog).unwrap();
         }
         assert!(m.set_real(vr::omega_ice, 1e308));
         let (p, x) = (m.engine.p.clone(), m.engine.x);
         assert!(x.fuel_mass > 0.0, "the engine ran before the failed step");
-        let e = m.do_step(0.2, 1e-3, &mut Quiet).unwrap_err();
+        let e = m.do_step(0.2, 1e-3, &mut NullLog).unwrap_err();
         assert!(matches!(&e, ModelError::Error(s) if s.contains("not finite")), "{e:?}");
         assert_eq!((m.engine.p, m.engine.x), (p, x));
     }

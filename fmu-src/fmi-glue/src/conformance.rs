@@ -10,7 +10,8 @@
 use crate::{Causality, Log, Model, StartValue, VarType, category};
 use std::path::Path;
 
-struct NullLog;
+/// A log that drops every message: for checks and tests that call a model directly.
+pub struct NullLog;
 impl Log for NullLog {
     fn event(&mut self, _: &str) {}
     fn warning(&mut self, _: &str) {}
@@ -117,16 +118,11 @@ pub fn with_start_values<M: Model>(resources: Option<&Path>) -> Result<M, String
 /// `fmi2Discard` (the model's work per call is bounded, [`crate::bounded_step`]) and that a 1 ms
 /// step still goes.
 pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>, max_step: f64) -> Result<(), String> {
-    struct Quiet;
-    impl Log for Quiet {
-        fn event(&mut self, _message: &str) {}
-        fn warning(&mut self, _message: &str) {}
-    }
     let mut m = with_start_values::<M>(resources)?;
-    m.initialize(0.0, &mut Quiet).map_err(|e| format!("{e:?}"))?;
+    m.initialize(0.0, &mut NullLog).map_err(|e| format!("{e:?}"))?;
     let start = std::time::Instant::now();
     for h in [max_step * 1e2, max_step * 1e4, max_step * 1e7, f64::MAX] {
-        match m.do_step(0.0, h, &mut Quiet) {
+        match m.do_step(0.0, h, &mut NullLog) {
             Err(crate::ModelError::Discard(msg)) if msg.contains("one call takes") => {}
             other => return Err(format!("h = {h} s was not discarded: {other:?}")),
         }
@@ -134,5 +130,5 @@ pub fn check_huge_steps_discarded<M: Model>(resources: Option<&Path>, max_step: 
     if start.elapsed().as_secs_f64() > 1.0 {
         return Err(format!("refusing the huge steps took {:?}", start.elapsed()));
     }
-    m.do_step(0.0, 1e-3, &mut Quiet).map_err(|e| format!("a 1 ms step after them: {e:?}"))
+    m.do_step(0.0, 1e-3, &mut NullLog).map_err(|e| format!("a 1 ms step after them: {e:?}"))
 }
