@@ -481,3 +481,40 @@ fn a_worker_refuses_an_edited_case_without_telling_its_key() {
     let run::NoRow::Refused(e) = run::Worker::new(&fmu_dir()).run(&planned[0].run_id, &edited, None).unwrap_err() else { panic!("not refused") };
     assert!(e.contains("differ from the client's") && !e.contains(&key), "{e}");
 }
+
+/// What a worker sends back for a case whose files it cannot take (sent by whoever can reach
+/// `sweep-case --serve`, under its own run_id, so that the worker goes on to read them): a
+/// cycle file that is no cycle is located (file, line, column), none of its bytes told; an OCV
+/// table path that leaves the Battery's resources folder is refused before it is opened.
+#[test]
+fn a_served_case_tells_no_byte_of_a_file_it_cannot_take() {
+    const SECRET: &str = "Qx7secretHashValue";
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "w.toml", "[base]\nstop = 2.0\n[grid]\nstrategy = [\"excluding\"]\n");
+    let (_, planned) = planned(&p).unwrap();
+    let shadow = write(dir.path(), "shadow", &format!("root:$6${SECRET}$x:19000:0:99999:7:::\ndaemon:*:19000::\n"));
+    let mut worker = run::Worker::new(&fmu_dir());
+    let mut served = |case: &hev_master::sweep::RunCase| {
+        let mut mds = Descriptions::new(&fmu_dir());
+        let cfg = case.config().unwrap();
+        let bytes = hev_master::sweep::cycle_file_bytes(&case.cycle);
+        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), bytes.as_deref());
+        match worker.run(&key, case, None) {
+            Ok(row) => format!("{:?}", row),
+            Err(run::NoRow::Refused(e)) => e,
+            Err(other) => format!("{other:?}"),
+        }
+    };
+
+    let mut cycle = planned[0].case.clone();
+    cycle.cycle = shadow.to_string_lossy().into_owned();
+    let told = served(&cycle);
+    assert!(!told.contains(SECRET) && !told.contains("root:"), "{told}");
+    assert!(told.contains(&format!("{}, line 1, column 1", shadow.display())), "{told}");
+
+    let mut table = planned[0].case.clone();
+    table.parameters.push(("battery.ocv_table".into(), hev_master::sweep::ParamValue::String("../../../../etc/passwd".into())));
+    let told = served(&table);
+    assert!(!told.contains("root:") && !told.contains("/bin/"), "{told}");
+    assert!(told.contains("ocv_table '../../../../etc/passwd' leaves the FMU's resources folder ('..')"), "{told}");
+}
