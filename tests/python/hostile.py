@@ -13,8 +13,10 @@ SOURCE = ROOT / "fmu-src" / "master" / "tests" / "common" / "hostile_battery.c"
 REAL = "binaries/linux64/Battery.so"
 
 
-def hostile_fmus(dir: pathlib.Path, act: str) -> pathlib.Path:
-    """`dir`/fmus: the built FMUs, with a Battery.fmu whose fmi2DoStep does `act` first."""
+def hostile_fmus(dir: pathlib.Path, act: str, file_scope: str = "", rename: tuple[bytes, bytes] = (b"", b"")) -> pathlib.Path:
+    """`dir`/fmus: the built FMUs, with a Battery.fmu whose fmi2DoStep does `act` first
+    (`file_scope`: C definitions before it); `rename` (old, new: of one length) replaces a
+    name in the built library, for a symbol name C cannot spell."""
     fmus = dir / "fmus"
     fmus.mkdir()
     for f in FMU_DIR.glob("*.fmu"):
@@ -27,12 +29,12 @@ def hostile_fmus(dir: pathlib.Path, act: str) -> pathlib.Path:
     lib.mkdir()
     (lib / "Battery_real.so").write_bytes(real)
     c = dir / "hostile.c"
-    c.write_text(SOURCE.read_text().replace("FILE_SCOPE", "").replace("INSTANTIATE_ACT", "").replace("TERMINATE_ACT", "").replace("ACT", act))
+    c.write_text(SOURCE.read_text().replace("FILE_SCOPE", file_scope).replace("INSTANTIATE_ACT", "").replace("TERMINATE_ACT", "").replace("ACT", act))
     so = dir / "Battery.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(so), str(c), f"-L{lib}", "-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"], check=True, capture_output=True)
     with zipfile.ZipFile(fmus / "Battery.fmu", "w", zipfile.ZIP_DEFLATED) as out:
         for info, data in entries:
             out.writestr(info, data)
         out.writestr("binaries/linux64/Battery_real.so", real)
-        out.writestr(REAL, so.read_bytes())
+        out.writestr(REAL, so.read_bytes().replace(*rename) if rename[0] else so.read_bytes())
     return fmus

@@ -231,3 +231,58 @@ def test_a_machine_error_on_a_dask_worker_stops_the_sweep_and_a_resume_completes
     s = dask_sweep(spec, out)
     assert (s["submitted"], s["ok"], s["not_run"]) == (4, 4, 0), s
     assert figures(out / "sweep.csv") == uninterrupted[False]
+
+
+# --- an FMU's words are not the machine's failure -----------------------------------------------
+
+from hostile import hostile_fmus  # noqa: E402
+
+TWO_CASES = '[base]\nstop = 2.0\n[grid]\nstrategy = ["excluding", "mixed"]\n'
+# what the FMU says in each: words of a full disk, of a file-descriptor shortage, of a loader
+# that could not start the process; none of them is the machine's
+ENOSPC_WORDS = "No space left on device (os error 28)"
+HOSTILE_WORDS = {
+    # fmi2DoStep logs the words and fails
+    "logs": ("", f'if (t >= 1.0) {{ cb->logger(cb->env, "battery", 3, "logError", "{ENOSPC_WORDS}"); return 3; }}'),
+    # the library does not load: dlopen's error names an undefined symbol of those words
+    "fails-to-load": ("extern void no_space_left_on_device_os_error_28__(void);", "if (t < 0.0) no_space_left_on_device_os_error_28__()"),
+    # prints the dynamic loader's words of a descriptor shortage, then ends the worker with
+    # the loader's status
+    "prints-the-loader": ("", r'if (t >= 1.0) { fprintf(stderr, "hev: error while loading shared libraries: libgcc_s.so.1: cannot open shared object file: Error 24\n"); fflush(stderr); _exit(127); }'),
+}
+
+
+
+
+def words_fmus(tmp_path, what):
+    file_scope, act = HOSTILE_WORDS[what]
+    return hostile_fmus(tmp_path, act, file_scope, (b"no_space_left_on_device_os_error_28__", ENOSPC_WORDS.encode()))
+
+
+@pytest.mark.parametrize("what", sorted(HOSTILE_WORDS))
+def test_an_fmus_words_of_a_full_disk_or_a_failed_loader_are_an_error_row_not_the_machines_failure(tmp_path, what):
+    """An FMU that logs, fails to load or prints words of the machine's failures ("No space left
+    on device (os error 28)", the loader's "error while loading shared libraries") in `hev
+    sweep`'s workers: each case is an error row and the sweep goes on to its end (exit 0),
+    never "the machine failed"."""
+    fmus = words_fmus(tmp_path, what)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(TWO_CASES)
+    out = tmp_path / "out"
+    p = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(out), "--fmu-dir", str(fmus), "--no-plots"], capture_output=True, text=True)
+    assert p.returncode == 0 and "the machine failed" not in p.stderr, p.stderr
+    got = rows(out / "sweep.csv")
+    assert [r["status"] for r in got] == ["error", "error"], got
+    assert all("machine" not in r["error"] for r in got), [r["error"] for r in got]
+
+
+@pytest.mark.parametrize("what", sorted(HOSTILE_WORDS))
+def test_an_fmus_words_of_the_machines_failures_are_an_error_row_on_dask(tmp_path, what):
+    """The same FMUs on a Dask worker: error rows, and the sweep ends (no RuntimeError)."""
+    fmus = words_fmus(tmp_path, what)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(TWO_CASES)
+    s = hev_sweep.run_sweep(spec, tmp_path / "out", n_workers=1, hev=str(HEV), fmu_dir=fmus, plots=False)
+    assert (s["submitted"], s["failed"], s["not_run"]) == (2, 2, 0), s
+    got = rows(tmp_path / "out" / "sweep.csv")
+    assert all(r["status"] == "error" and "machine" not in r["error"] for r in got), got
