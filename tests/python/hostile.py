@@ -13,9 +13,9 @@ SOURCE = ROOT / "fmu-src" / "master" / "tests" / "common" / "hostile_battery.c"
 REAL = "binaries/linux64/Battery.so"
 
 
-def hostile_fmus(dir: pathlib.Path, act: str, file_scope: str = "", rename: tuple[bytes, bytes] = (b"", b"")) -> pathlib.Path:
+def hostile_fmus(dir: pathlib.Path, act: str, file_scope: str = "", rename: tuple[bytes, bytes] = (b"", b""), instantiate_act: str = "") -> pathlib.Path:
     """`dir`/fmus: the built FMUs, with a Battery.fmu whose fmi2DoStep does `act` first
-    (`file_scope`: C definitions before it); `rename` (old, new: of one length) replaces a
+    (`file_scope`: C definitions before it; `instantiate_act`: what fmi2Instantiate does first); `rename` (old, new: of one length) replaces a
     name in the built library, for a symbol name C cannot spell."""
     fmus = dir / "fmus"
     fmus.mkdir()
@@ -29,7 +29,7 @@ def hostile_fmus(dir: pathlib.Path, act: str, file_scope: str = "", rename: tupl
     lib.mkdir()
     (lib / "Battery_real.so").write_bytes(real)
     c = dir / "hostile.c"
-    c.write_text(SOURCE.read_text().replace("FILE_SCOPE", file_scope).replace("INSTANTIATE_ACT", "").replace("TERMINATE_ACT", "").replace("ACT", act))
+    c.write_text(SOURCE.read_text().replace("FILE_SCOPE", file_scope).replace("INSTANTIATE_ACT", instantiate_act).replace("TERMINATE_ACT", "").replace("ACT", act))
     so = dir / "Battery.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(so), str(c), f"-L{lib}", "-Wl,--no-as-needed", "-l:Battery_real.so", "-Wl,-rpath,$ORIGIN", "-ldl"], check=True, capture_output=True)
     with zipfile.ZipFile(fmus / "Battery.fmu", "w", zipfile.ZIP_DEFLATED) as out:
