@@ -67,7 +67,8 @@ def test_an_fmu_that_closes_the_workers_stdin_leaves_every_row_right(tmp_path, c
     fmus = hostile_fmus(tmp_path, CLOSES_STDIN[1], CLOSES_STDIN[0])
     got = how(tmp_path, fmus, tmp_path / "out")
     assert [r["status"] for r in got] == ["ok"] * 3, [r["error"] for r in got]
-    assert figures(tmp_path / "out" / "sweep.csv") == clean
+    # (the run_id differs: it is the key of the FMUs' contents)
+    assert [r[1:] for r in figures(tmp_path / "out" / "sweep.csv")] == [r[1:] for r in clean]
 
 
 @pytest.mark.parametrize("how", [sweep, dask_sweep], ids=["hev-sweep", "dask"])

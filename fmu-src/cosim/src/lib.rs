@@ -172,42 +172,44 @@ pub const MAX_SYSTEM_DEPTH: usize = 1000;
 /// at most [`MAX_ARCHIVE_ENTRIES`] entries and [`MAX_ARCHIVE_BYTES`] in all, no symbolic link,
 /// no name twice and no backslash in a name. The error is an [`Error::Archive`] naming `path`.
 pub fn open_archive(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, Error> {
-    open_zip(path, kind).map_err(|message| Error::Archive { path: path.to_path_buf(), message })
+    open_zip(path, kind).map_err(|f| Error::Archive { path: path.to_path_buf(), message: f.message, errno: f.errno })
 }
 
-fn open_zip(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, String> {
+fn open_zip(path: &Path, kind: &str) -> Result<zip::ZipArchive<std::fs::File>, OsFailure> {
     use std::os::unix::fs::OpenOptionsExt as _;
-    let meta = std::fs::metadata(path).map_err(|e| format!("cannot open: {e}"))?;
+    let cannot = |e: std::io::Error| OsFailure::io(format!("cannot open: {e}"), &e);
+    let meta = std::fs::metadata(path).map_err(cannot)?;
     if !meta.is_file() {
         return Err("cannot open: not a regular file".into());
     }
     // Without blocking, and checked again on the descriptor: a FIFO put there since is refused
     // instead of waiting for a writer (O_NONBLOCK changes nothing for a regular file's reads).
-    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(|e| format!("cannot open: {e}"))?;
+    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(cannot)?;
     if !file.metadata().is_ok_and(|m| m.is_file()) {
         return Err("cannot open: not a regular file".into());
     }
-    let names_of = file.try_clone().map_err(|e| format!("cannot open: {e}"))?;
+    let names_of = file.try_clone().map_err(cannot)?;
     // the count the archive declares, before the zip reader parses (and allocates for) every entry
     if let Some(n) = declared_entries(&names_of, meta.len())
         && n > MAX_ARCHIVE_ENTRIES
     {
-        return Err(format!("the {kind} archive has {n} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}"));
+        return Err(format!("the {kind} archive has {n} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}").into());
     }
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("not a valid {kind} (zip) archive, or a truncated one: {e}"))?;
     if zip.offset() != 0 {
         return Err(format!(
             "the {kind} archive is truncated or damaged: its own directory is missing ({} bytes precede the only zip directory found, an archive stored inside it)",
             zip.offset()
-        ));
+        )
+        .into());
     }
     if zip.len() > MAX_ARCHIVE_ENTRIES {
-        return Err(format!("the {kind} archive has {} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}", zip.len()));
+        return Err(format!("the {kind} archive has {} entries, more than the limit of {MAX_ARCHIVE_ENTRIES}", zip.len()).into());
     }
     if let Some(total) = zip.decompressed_size()
         && total > u128::from(MAX_ARCHIVE_BYTES)
     {
-        return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}"));
+        return Err(format!("the {kind} archive unpacks to {total} bytes, more than the limit of {MAX_ARCHIVE_BYTES}").into());
     }
     check_entries(&mut zip, &names_of)?;
     Ok(zip)
@@ -311,21 +313,76 @@ fn central_names(file: &std::fs::File, start: u64) -> Result<Vec<String>, String
 /// with `O_EXCL|O_NOFOLLOW`, so it is the one this call made. A folder at the name is refused.
 /// Its mode is 0666 less the umask the process started with ([`guard::umask_at_start`]), not
 /// one an FMU set since (`umask(0)` would make the results writable by anyone).
-pub fn create_fresh(path: &Path) -> Result<std::fs::File, String> {
+pub fn create_fresh(path: &Path) -> Result<std::fs::File, OsFailure> {
     use std::os::unix::fs::OpenOptionsExt as _;
     let shown = path.display();
     match std::fs::symlink_metadata(path) {
-        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: a file of that name is written here (move the folder away)")),
-        Ok(_) => std::fs::remove_file(path).map_err(|e| format!("{shown}: cannot replace it: {e}"))?,
+        Ok(m) if m.is_dir() => return Err(format!("{shown} is a folder: a file of that name is written here (move the folder away)").into()),
+        Ok(_) => std::fs::remove_file(path).map_err(|e| OsFailure::io(format!("{shown}: cannot replace it: {e}"), &e))?,
         Err(_) => {}
     }
     std::fs::OpenOptions::new().write(true).create_new(true).custom_flags(libc::O_NOFOLLOW).mode(0o666 & !guard::umask_at_start()).open(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::AlreadyExists {
-            format!("{shown} appeared again while it was replaced (another process writes into its folder): refused")
+            format!("{shown} appeared again while it was replaced (another process writes into its folder): refused").into()
         } else {
-            format!("{shown}: {e}")
+            OsFailure::io(format!("{shown}: {e}"), &e)
         }
     })
+}
+
+/// A failure of the importer's (or its application's) own work on a file or on the process,
+/// with the OS error it failed with where the OS gave one: the number, taken where the call
+/// failed, tells a machine's failure (a full disk, too few descriptors) from any other,
+/// whatever a message says (an FMU's words are never one).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OsFailure {
+    /// What failed, naming the file.
+    pub message: String,
+    /// The OS error (errno), if the failure is one.
+    pub errno: Option<i32>,
+}
+
+impl OsFailure {
+    /// `message`, of the OS error `e`.
+    pub fn io(message: String, e: &std::io::Error) -> OsFailure {
+        OsFailure { message, errno: e.raw_os_error() }
+    }
+}
+
+impl From<String> for OsFailure {
+    /// A failure that is no OS error (a refusal, a check).
+    fn from(message: String) -> Self {
+        OsFailure { message, errno: None }
+    }
+}
+
+impl From<&str> for OsFailure {
+    fn from(message: &str) -> Self {
+        OsFailure { message: message.to_owned(), errno: None }
+    }
+}
+
+impl From<OsFailure> for String {
+    fn from(f: OsFailure) -> Self {
+        f.message
+    }
+}
+
+impl std::fmt::Display for OsFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl Error {
+    /// The OS error that the importer's own work on an FMU or archive failed with
+    /// ([`Error::Load`], [`Error::Archive`]), if any: never taken from a message.
+    pub fn errno(&self) -> Option<i32> {
+        match self {
+            Error::Load { errno, .. } | Error::Archive { errno, .. } => *errno,
+            _ => None,
+        }
+    }
 }
 
 /// Copies the entry `name` of the archive `archive` to `out`, at most [`MAX_ENTRY_BYTES`] and
@@ -333,23 +390,24 @@ pub fn create_fresh(path: &Path) -> Result<std::fs::File, String> {
 /// says is caught too. The error is an [`Error::Archive`] naming `archive` (and `into`, the
 /// file `out` writes, when writing failed).
 pub fn copy_bounded(entry: &mut impl std::io::Read, archive: &Path, name: &str, out: &mut dyn std::io::Write, into: &Path, budget: &mut u64) -> Result<(), Error> {
-    copy_limited(entry, name, out, into, budget).map_err(|message| Error::Archive { path: archive.to_path_buf(), message })
+    copy_limited(entry, name, out, into, budget).map_err(|f| Error::Archive { path: archive.to_path_buf(), message: f.message, errno: f.errno })
 }
 
-fn copy_limited(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::io::Write, into: &Path, budget: &mut u64) -> Result<(), String> {
+fn copy_limited(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::io::Write, into: &Path, budget: &mut u64) -> Result<(), OsFailure> {
     let limit = MAX_ENTRY_BYTES.min(*budget);
     let mut out = WriteSide { out, failed: false };
     let n = std::io::copy(&mut std::io::Read::take(entry, limit + 1), &mut out).map_err(|e| {
         // a write that fails is the destination's (a full or read-only temporary folder), a
         // read that fails the archive's
-        if out.failed { format!("extracting '{name}' to {}: {e}", into.display()) } else { format!("extracting '{name}': {e}") }
+        if out.failed { OsFailure::io(format!("extracting '{name}' to {}: {e}", into.display()), &e) } else { format!("extracting '{name}': {e}").into() }
     })?;
     if n > limit {
         return Err(if limit == MAX_ENTRY_BYTES {
             format!("'{name}' unpacks to more than the limit of {MAX_ENTRY_BYTES} bytes per file")
         } else {
             format!("the archive unpacks to more than the limit of {MAX_ARCHIVE_BYTES} bytes (at '{name}')")
-        });
+        }
+        .into());
     }
     *budget -= n;
     Ok(())
@@ -543,6 +601,10 @@ pub enum Error {
         fmu: PathBuf,
         /// What is wrong.
         message: String,
+        /// The OS error (errno) that the importer's own work on it failed with, where the OS
+        /// gave one (unpacking it, reading its files, the loader's for its library): what
+        /// tells a machine's failure from the FMU's, whatever the message says.
+        errno: Option<i32>,
     },
     /// An FMU function that returned an error status.
     #[error("FMU instance '{instance}': {call} returned {} at t = {time} s{log}", .status.shown())]
@@ -590,6 +652,8 @@ pub enum Error {
         path: PathBuf,
         /// What is wrong.
         message: String,
+        /// The OS error (errno) that reading or unpacking it failed with, where the OS gave one.
+        errno: Option<i32>,
     },
     /// A model description that cannot be read ([`parse_model_description`]); it names its
     /// origin, and where it can the line and column.
@@ -844,10 +908,12 @@ impl Fmu {
     /// where the archive's description is that text, byte for byte (parsed again otherwise);
     /// every check of it is made as after a parse.
     pub fn open_known(path: &Path, name: &Path, known: Option<(String, ModelDescription)>) -> Result<Fmu, Error> {
-        let err = |message: String| Error::Load { fmu: name.to_path_buf(), message };
-        let mut zip = open_zip(path, "FMU").map_err(err)?;
+        let failed = |f: OsFailure| Error::Load { fmu: name.to_path_buf(), message: f.message, errno: f.errno };
+        let err = |message: String| failed(message.into());
+        let os = |message: String, e: &std::io::Error| failed(OsFailure::io(message, e));
+        let mut zip = open_zip(path, "FMU").map_err(failed)?;
         let mut budget = MAX_ARCHIVE_BYTES;
-        let dir = private_tempdir("cosim-fmu").map_err(|e| err(format!("cannot create a temporary folder: {e}")))?;
+        let dir = private_tempdir("cosim-fmu").map_err(|e| os(format!("cannot create a temporary folder: {e}"), &e))?;
         for i in 0..zip.len() {
             let mut entry = zip.by_index(i).map_err(|e| err(format!("zip entry {i}: {e}")))?;
             let Some(rel) = entry.enclosed_name() else {
@@ -855,18 +921,18 @@ impl Fmu {
             };
             let dest = dir.path().join(rel);
             if entry.is_dir() {
-                std::fs::create_dir_all(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
+                std::fs::create_dir_all(&dest).map_err(|e| os(format!("{}: {e}", dest.display()), &e))?;
                 continue;
             }
             if let Some(parent) = dest.parent() {
-                std::fs::create_dir_all(parent).map_err(|e| err(format!("{}: {e}", parent.display())))?;
+                std::fs::create_dir_all(parent).map_err(|e| os(format!("{}: {e}", parent.display()), &e))?;
             }
             if entry.size() > MAX_ENTRY_BYTES {
                 return Err(err(format!("'{}' unpacks to {} bytes, more than the limit of {MAX_ENTRY_BYTES} bytes per file", entry.name(), entry.size())));
             }
             let name = entry.name().to_owned();
-            let mut out = std::fs::File::create(&dest).map_err(|e| err(format!("{}: {e}", dest.display())))?;
-            copy_limited(&mut entry, &name, &mut out, &dest, &mut budget).map_err(err)?;
+            let mut out = std::fs::File::create(&dest).map_err(|e| os(format!("{}: {e}", dest.display()), &e))?;
+            copy_limited(&mut entry, &name, &mut out, &dest, &mut budget).map_err(failed)?;
         }
         let md_path = dir.path().join("modelDescription.xml");
         if !md_path.is_file() {
@@ -875,7 +941,7 @@ impl Fmu {
         if md_path.metadata().map_or(0, |m| m.len()) > MAX_MODEL_DESCRIPTION_BYTES {
             return Err(err(format!("modelDescription.xml is more than the limit of {MAX_MODEL_DESCRIPTION_BYTES} bytes")));
         }
-        let bytes = std::fs::read(&md_path).map_err(|e| err(format!("modelDescription.xml: {e}")))?;
+        let bytes = std::fs::read(&md_path).map_err(|e| os(format!("modelDescription.xml: {e}"), &e))?;
         let xml = utf8_text(bytes, "modelDescription.xml").map_err(err)?;
         // The version first: an FMI 1.0 or 3.0 description does not parse as FMI 2.0.
         let version = fmi_version(&xml).ok_or_else(|| err("modelDescription.xml has no fmiModelDescription element with an fmiVersion".into()))?;
@@ -914,12 +980,23 @@ impl Fmu {
         guard::phase(&format!("loading the library of FMU {} (dlopen runs its initializers)", name.display()));
         let in_call = guard::enter(&label, "loading its library (dlopen runs its initializers)", f64::NAN);
         // SAFETY: loading a library runs its initializers: that is what importing an FMU means.
-        let handle = unsafe { libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        // (errno cleared first: what it holds after a failed load is the loader's)
+        let handle = unsafe {
+            *libc::__errno_location() = 0;
+            libc::dlopen(c_lib.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL)
+        };
+        let errno = std::io::Error::last_os_error();
         drop(in_call);
         if handle.is_null() {
             // SAFETY: dlerror returns a message or NULL.
             let why = c_text(unsafe { libc::dlerror() });
-            return Err(err(format!("cannot load {so}: {why}")));
+            // the loader's OS error, where its message is of that error (a failure to open or
+            // map a file: "…: cannot open shared object file: Too many open files"); a missing
+            // symbol or library, whatever its name, is none
+            let words = errno.to_string();
+            let words = words.rsplit_once(" (os error").map_or(words.as_str(), |(w, _)| w);
+            let errno = errno.raw_os_error().filter(|n| *n != 0 && why.ends_with(&format!(": {words}")));
+            return Err(failed(OsFailure { message: format!("cannot load {so}: {why}"), errno }));
         }
         let required: &[&str] = if fmi3 { &fmi3::REQUIRED_SYMBOLS } else { &REQUIRED_SYMBOLS };
         let missing: Vec<&str> = required

@@ -140,7 +140,7 @@ impl<'f> Slave<'f> {
         if c.is_null() {
             let msgs = log.borrow().texts();
             let message = if msgs.is_empty() { format!("{call} of '{name}' returned NULL (no instance) and logged nothing") } else { format!("{call} of '{name}' failed: {}", msgs.join("; ")) };
-            return Err(Error::Load { fmu: fmu.path.clone(), message });
+            return Err(Error::Load { fmu: fmu.path.clone(), message, errno: None });
         }
         Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, fp, fp_changed, fp_told: Cell::new(false), input_changes: Cell::new(0), _env: env, _callbacks: callbacks })
     }

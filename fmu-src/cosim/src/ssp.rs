@@ -1094,7 +1094,7 @@ fn write_archive(dest: &Path, ssd: &str, fmus: &[(String, PathBuf)], texts: &[(S
     }
     let bytes = zip.finish().map_err(|e| e.to_string())?.into_inner();
     let tmp = dest.with_extension("ssp.partial");
-    let written = crate::create_fresh(&tmp).and_then(|mut f| f.write_all(&bytes).and_then(|()| f.sync_all()).map_err(|e| e.to_string()));
+    let written = crate::create_fresh(&tmp).map_err(String::from).and_then(|mut f| f.write_all(&bytes).and_then(|()| f.sync_all()).map_err(|e| e.to_string()));
     match written {
         Ok(()) => std::fs::rename(&tmp, dest).map_err(|e| format!("{}: {e}", dest.display())),
         Err(e) => {

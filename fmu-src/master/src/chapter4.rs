@@ -435,7 +435,7 @@ fn plot_validation(path: &Path, title: &str, split: &Split, r: &Results) -> Resu
 fn write_split(path: &Path, s: &Split) -> Result<(), String> {
     let mut buf = Vec::new();
     s.write_csv(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
-    write_atomic(path, &String::from_utf8_lossy(&buf))
+    write_atomic(path, &String::from_utf8_lossy(&buf)).map_err(String::from)
 }
 
 /// `cycle` cut at `stop` \[s\] as a `time_s,speed_kmh` CSV (the speed interpolated at `stop`).

@@ -557,7 +557,7 @@ fn run(cli: Cli, given: &[String]) -> Result<(), String> {
             let o = partial.settle(&mut rec, result, " and the summary", Some(&REFERENCE_STALE))?;
             let text = summary(&o);
             let summary_path = out.join("summary.txt");
-            study::write_atomic(&summary_path, &text).map_err(|e| study::unwritten(&out, &csv, e, &REFERENCE_STALE, "no summary"))?;
+            study::write_atomic(&summary_path, &text).map_err(|e| study::unwritten(&out, &csv, e.into(), &REFERENCE_STALE, "no summary"))?;
             print!("{text}");
             if let Some(s) = outdir::interrupted() {
                 return Err(format!(

@@ -198,51 +198,55 @@ pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
 /// `runs/<id>`): created if missing (its parent must exist), kept if it is a folder; a
 /// symbolic link there is refused (a planted link would take the writes out of the folder), and
 /// so is anything else, naming what it is.
-pub fn ensure_own_folder(dir: &Path, what: &str) -> Result<(), String> {
+pub fn ensure_own_folder(dir: &Path, what: &str) -> Result<(), OsFailure> {
     use hev_physics::csvfile::kind_of;
     let shown = dir.display();
     match std::fs::symlink_metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
-        Ok(m) if m.file_type().is_symlink() => Err(format!("{what} {shown} is a symbolic link: refused (hev makes this folder itself; remove the link)")),
-        Ok(m) => Err(format!("{what} {shown} is not a folder ({}): move it away", kind_of(m.file_type()))),
+        Ok(m) if m.file_type().is_symlink() => Err(format!("{what} {shown} is a symbolic link: refused (hev makes this folder itself; remove the link)").into()),
+        Ok(m) => Err(format!("{what} {shown} is not a folder ({}): move it away", kind_of(m.file_type())).into()),
         Err(_) => match std::fs::create_dir(dir) {
-            Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => Err(format!("{what} {shown}: {e}")),
+            Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => Err(OsFailure::io(format!("{what} {shown}: {e}"), &e)),
             // (made by another process meanwhile: checked again, once)
-            Err(_) if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) => Err(format!("{what} {shown} appeared as something else than a folder: refused")),
+            Err(_) if !std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) => Err(format!("{what} {shown} appeared as something else than a folder: refused").into()),
             _ => Ok(()),
         },
     }
 }
 
-pub use cosim::create_fresh;
+pub use cosim::{OsFailure, create_fresh};
 
 /// Writes `data` to `path` through a fresh temporary file (`name.partial`, [`create_fresh`])
 /// renamed over it, so `path` is either old or complete and never written through a link; a
 /// failed write (a full disk) removes the temporary file and says that `path` is unchanged.
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), OsFailure> {
     write_atomic_bytes(path, text.as_bytes())
 }
 
 /// [`write_atomic`] for bytes (a PNG).
-pub fn write_atomic_bytes(path: &Path, data: &[u8]) -> Result<(), String> {
-    write_atomic_with(path, |w| w.write_all(data).map_err(|e| e.to_string()))
+pub fn write_atomic_bytes(path: &Path, data: &[u8]) -> Result<(), OsFailure> {
+    write_atomic_os(path, |w| w.write_all(data).map_err(|e| OsFailure::io(e.to_string(), &e)))
 }
 
 /// [`write_atomic`] of what `write` writes (buffered), for a file too big to hold in memory
 /// whole first (a sweep's sweep.csv).
-pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), String>) -> Result<(), String> {
+pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), String>) -> Result<(), OsFailure> {
+    write_atomic_os(path, |w| write(w).map_err(OsFailure::from))
+}
+
+fn write_atomic_os(path: &Path, write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), OsFailure>) -> Result<(), OsFailure> {
     use std::io::Write as _;
     let tmp = path.with_extension("partial");
     let written = create_fresh(&tmp).and_then(|f| {
         let mut w = std::io::BufWriter::new(f);
         write(&mut w)?;
-        w.flush().map_err(|e| e.to_string())
+        w.flush().map_err(|e| OsFailure::io(e.to_string(), &e))
     });
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
-        return Err(format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()));
+        return Err(OsFailure { message: format!("writing {} failed: {e}; {} is as before", tmp.display(), path.display()), errno: e.errno });
     }
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::rename(&tmp, path).map_err(|e| OsFailure::io(format!("{}: {e}", path.display()), &e))
 }
 
 /// Creates `out` ([`ensure_folder`]) and takes its lock (`out/.hev.lock`, `flock`): a second
@@ -297,15 +301,15 @@ pub struct Partial {
 impl Partial {
     /// Starts `dest`'s partial file (fresh, [`create_fresh`]); a folder at `dest`, which the
     /// rename at the end could not replace, is refused now, before any work.
-    pub fn create(dest: PathBuf) -> Result<(Partial, File), String> {
+    pub fn create(dest: PathBuf) -> Result<(Partial, File), OsFailure> {
         if std::fs::symlink_metadata(&dest).is_ok_and(|m| m.is_dir()) {
-            return Err(format!("{} is a folder: hev writes a file of that name (move the folder away)", dest.display()));
+            return Err(format!("{} is a folder: hev writes a file of that name (move the folder away)", dest.display()).into());
         }
         let mut tmp = dest.clone().into_os_string();
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
         let file = create_fresh(&tmp)?;
-        let m = file.metadata().map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let m = file.metadata().map_err(|e| OsFailure::io(format!("{}: {e}", tmp.display()), &e))?;
         let file_id = (std::os::unix::fs::MetadataExt::dev(&m), std::os::unix::fs::MetadataExt::ino(&m));
         let note = cosim::guard::Note::set(format!("{} is as before the run; {} holds the rows written to disk so far", dest.display(), tmp.display()));
         Ok((Partial { tmp, dest, file_id, _note: note }, file))
@@ -402,19 +406,22 @@ pub fn remove_stale(out: &Path, names: &[&str]) {
 pub struct Guarded<R: Recorder> {
     pub inner: R,
     pub write_error: Option<String>,
+    /// The OS error of that failure, if it was one (ENOSPC: a full disk).
+    pub write_errno: Option<i32>,
     /// The time of the last row written in full.
     pub last_row: Option<f64>,
 }
 
 impl<R: Recorder> Guarded<R> {
     pub fn new(inner: R) -> Self {
-        Guarded { inner, write_error: None, last_row: None }
+        Guarded { inner, write_error: None, write_errno: None, last_row: None }
     }
     fn note<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
         if let Err(e) = &r
             && self.write_error.is_none()
         {
             self.write_error = Some(e.to_string());
+            self.write_errno = e.raw_os_error();
         }
         r
     }

@@ -47,7 +47,7 @@ pub(crate) fn render(path: &Path, size: (u32, u32), draw: impl FnOnce(&Area) -> 
     }
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png).write_image(&rgb, size.0, size.1, image::ColorType::Rgb8).map_err(|e| err(path, e))?;
-    crate::outdir::write_atomic_bytes(path, &png)
+    crate::outdir::write_atomic_bytes(path, &png).map_err(String::from)
 }
 
 /// A named series of (x, y) points.

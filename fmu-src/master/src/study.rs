@@ -554,8 +554,8 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     summary.run_warnings = tee.warnings;
     // results.csv is this run's from here: a file that cannot be written (a disk that filled
     // meanwhile) leaves none of an earlier run's summary or plots beside it
-    write_atomic(&out.join("summary.txt"), &summary.text()).map_err(|e| unwritten(out, &csv_path, e, &STALE, "no summary and no plots"))?;
-    write_atomic(&out.join("summary.csv"), &summary_csv(&summary)).map_err(|e| unwritten(out, &csv_path, e, &STALE[1..], "summary.txt, no summary.csv and no plots"))?;
+    write_atomic(&out.join("summary.txt"), &summary.text()).map_err(|e| unwritten(out, &csv_path, e.into(), &STALE, "no summary and no plots"))?;
+    write_atomic(&out.join("summary.csv"), &summary_csv(&summary)).map_err(|e| unwritten(out, &csv_path, e.into(), &STALE[1..], "summary.txt, no summary.csv and no plots"))?;
     if opts.plots && summary.interrupted.is_none() {
         plots(cfg, &results, out).map_err(|e| unwritten(out, &csv_path, e, &PLOTS, "its summary, no plots"))?;
     } else {

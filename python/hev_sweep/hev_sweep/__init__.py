@@ -68,6 +68,8 @@ PARTIAL = "results.csv.partial"
 # the key of a worker's reply to a case it could not run for a failure of the machine (hev
 # sweep-case's MACHINE_REPLY): not a row; the client stops and leaves the case missing
 MACHINE = "machine"
+# beside it, the OS error (errno) that made the failure the machine's (hev's MACHINE_ERRNO)
+MACHINE_ERRNO = "errno"
 # the OS errors that are the machine's, not the case's (hev's sweep::machine): a full disk or
 # quota, a read-only folder, too few descriptors, no memory
 MACHINE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EMFILE, errno.ENFILE, errno.ENOMEM}
@@ -303,6 +305,7 @@ class _LogTail:
 
     def __init__(self, pipe):
         self._buf = bytearray()
+        self._total = 0  # (every byte the process wrote)
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._drain, args=(pipe,), name="hev-stderr", daemon=True)
         self._thread.start()
@@ -313,6 +316,7 @@ class _LogTail:
             while chunk := os.read(fd, 65536):
                 with self._lock:
                     self._buf += chunk
+                    self._total += len(chunk)
                     if len(self._buf) > 2 * LOG_TAIL:
                         del self._buf[:-LOG_TAIL]
         except OSError:
@@ -325,12 +329,21 @@ class _LogTail:
         with self._lock:
             return len(self._buf)
 
-    def text(self) -> str:
+    def written(self) -> int:
+        """How many bytes the process has written so far (the mark of a case's start)."""
+        with self._lock:
+            return self._total
+
+    def text(self, mark: int = 0) -> tuple[str, str | None]:
         """The last :data:`LOG_TAIL` bytes as text (an FMU's bytes need not be UTF-8), once the
-        pipe has ended or after a second (a process hev started may hold it open)."""
+        pipe has ended or after a second (a process hev started may hold it open), and those
+        of them written after `mark` (:meth:`written`; None if some were not kept)."""
         self._thread.join(1.0)
         with self._lock:
-            return bytes(self._buf[-LOG_TAIL:]).decode("utf-8", errors="replace")
+            last = bytes(self._buf[-LOG_TAIL:])
+            n = self._total - mark
+            since = last[len(last) - n:].decode("utf-8", errors="replace") if n <= len(last) else None
+            return last.decode("utf-8", errors="replace"), since
 
 
 class HevWorker(WorkerPlugin):
@@ -374,7 +387,7 @@ class HevWorker(WorkerPlugin):
             if not _machine_error(e):
                 raise
             # (the worker's temporary folder full: each case is told so, not a row)
-            self._machine = f"writing the worker's copy of the FMUs: {e}"
+            self._machine = {MACHINE: f"writing the worker's copy of the FMUs: {e}", MACHINE_ERRNO: e.errno}
             return
         # where the worker's hev writes a case's files (runs/<run_id>/), as hev sweep's workers
         # write them into --out: a fresh folder of this user's (mode 0700), so that what a run
@@ -426,6 +439,7 @@ class HevWorker(WorkerPlugin):
         finally:
             os.close(r)
         self._err = _LogTail(self._proc.stderr)
+        self._served = 0  # (the cases this process replied to)
 
     def _take_files(self, run_id) -> dict:
         """The files the worker's hev kept of run `run_id` (a plain folder name: the plan's
@@ -457,7 +471,7 @@ class HevWorker(WorkerPlugin):
         run_id = entry.get("run_id")
         with self._lock:
             if getattr(self, "_machine", None):
-                return {"run_id": run_id, MACHINE: self._machine}
+                return {"run_id": run_id, **self._machine}
             if self._proc is None or self._proc.poll() is not None:
                 try:
                     self._start()
@@ -465,13 +479,16 @@ class HevWorker(WorkerPlugin):
                     if not _machine_error(e.__cause__):
                         raise
                     # (the case never reached a hev: too few descriptors, no memory)
-                    return {"run_id": run_id, MACHINE: f"starting the worker's hev: {e}"}
+                    return {"run_id": run_id, MACHINE: f"starting the worker's hev: {e}", MACHINE_ERRNO: e.__cause__.errno}
             limit = entry.get("time_limit_s")
             # (the folder of the run's files, named in hev's messages, as the client has it)
             here, there = str(self.runs_root / "runs" / str(run_id)), f"runs/{run_id}"
+            mark, sent = self._err.written(), None
             try:
-                self._proc.stdin.write(json.dumps(entry) + "\n")
+                line = json.dumps(entry) + "\n"
+                self._proc.stdin.write(line)
                 self._proc.stdin.flush()
+                sent = len(line.encode())
                 if limit is not None and not select.select([self._proc.stdout], [], [], limit)[0]:
                     # a run that hangs: ended with its process, as hev sweep ends its worker,
                     # and hev's error row for it is the reply (the sweep runs it not again)
@@ -482,9 +499,11 @@ class HevWorker(WorkerPlugin):
             except OSError:
                 line = ""
             if not line:  # the process ended mid-case; a new one is started next time
-                p, err = self._proc, self._err
+                p, err, served = self._proc, self._err, self._served
+                # the case's line still whole in hev's input: it ended before reading it
+                read_nothing = sent is None or _unread(p.stdin) == sent
                 self._stop()
-                log = err.text().replace(here, there)
+                log, log_of_case = (t.replace(here, there) if t is not None else None for t in err.text(mark))
                 if self._closing:  # ended by teardown: not the case's doing
                     raise RuntimeError(f"{self.hev} sweep-case --serve was ended during case {run_id} as its worker closed (exit status {p.returncode}): the case stays missing")
                 if p.returncode == 2 and "unexpected argument" in log:
@@ -494,11 +513,14 @@ class HevWorker(WorkerPlugin):
                 # by itself (an FMU crashed or exited): hev sweep's error row for it (or hev's
                 # word that the machine failed: its loader could not start it)
                 try:
-                    line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, "worker_log": log})).stdout
+                    told = {"worker_log": log, "worker_log_of_case": log_of_case, "worker_cases_before": served, "worker_read_nothing": read_nothing}
+                    line = _hev(self.hev, "sweep-case", "--ended", str(p.returncode), "-", stdin=json.dumps({**entry, **told})).stdout
                 except RuntimeError as e:
                     # a hev that cannot run even to say so (too few descriptors for its loader):
                     # the machine's failure, not the case's
                     return {"run_id": run_id, MACHINE: f"the worker's hev could not be run: {e}"}
+            else:
+                self._served += 1
             reply = json.loads(line)
             if MACHINE in reply:  # (the client stops: the case stays missing)
                 return reply
@@ -514,6 +536,20 @@ class HevWorker(WorkerPlugin):
                 if "error" in cells:
                     cells["error"] = cells["error"].replace(here, there)
         return reply
+
+
+def _unread(pipe) -> int | None:
+    """The bytes written into `pipe` (a process's stdin) and not read yet (FIONREAD, which Linux
+    answers on either end of a pipe), or None."""
+    import array
+    import termios
+
+    n = array.array("i", [0])
+    try:
+        fcntl.ioctl(pipe.fileno(), termios.FIONREAD, n)
+    except (OSError, ValueError):
+        return None
+    return n[0]
 
 
 def _end(p: subprocess.Popen, kill: bool = False) -> None:

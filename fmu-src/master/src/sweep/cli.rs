@@ -245,6 +245,15 @@ struct LostCase {
     time_limit_why: Option<String>,
     #[serde(default)]
     worker_log: String,
+    /// What the worker wrote on its stderr since the case was sent, if all of it was kept.
+    #[serde(default)]
+    worker_log_of_case: Option<String>,
+    /// The cases the worker's process had replied to before this one.
+    #[serde(default)]
+    worker_cases_before: usize,
+    /// Whether it ended before reading the case (its line still unread in the process's input).
+    #[serde(default)]
+    worker_read_nothing: bool,
     #[serde(default)]
     last_worker: Option<String>,
 }
@@ -261,7 +270,15 @@ fn lost_error(a: &CaseArgs, entry: &PlanEntry, text: &str) -> Result<Option<Resu
         return Ok(Some(Ok(super::workers::CaseLimit::planned(time, why)?.timed_out())));
     }
     if let Some(code) = a.ended {
-        return Ok(Some(super::workers::ended_error(&super::workers::describe_returncode(code), &entry.run_id, &l.worker_log)));
+        let end = super::workers::WorkerEnd {
+            code,
+            run_id: &entry.run_id,
+            log: &l.worker_log,
+            log_of_case: l.worker_log_of_case.as_deref(),
+            cases_before: l.worker_cases_before,
+            read_nothing: l.worker_read_nothing,
+        };
+        return Ok(Some(super::workers::ended_error(&end)));
     }
     let n = a.workers_died.unwrap_or_default();
     let last = l.last_worker.map(|w| format!(", the last {w}")).unwrap_or_default();
@@ -411,7 +428,8 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
         end_with_parent(a.parent_fd).map_err(|e| not_started(true, e))?;
-        serve(&mut worker, std::io::stdin().lock(), &mut out, a.results_root.as_deref())?;
+        let requests = requests_stream().map_err(|e| not_started(true, e))?;
+        serve(&mut worker, std::io::BufReader::new(requests), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
     let text = match a.case.as_deref() {
@@ -431,7 +449,7 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
     let entry: PlanEntry = serde_json::from_str(&text).map_err(|e| format!("the case: {e}"))?;
     let reply = match lost_error(a, &entry, &text)? {
         Some(Ok(error)) => lost(&entry, &error),
-        Some(Err(m)) => serde_json::json!({"run_id": entry.run_id, MACHINE_REPLY: m.message}),
+        Some(Err(m)) => machine_reply(serde_json::json!(entry.run_id), &m),
         None => reply(&mut worker, &entry, a.results.as_deref()).map_err(|why| match why {
             run::NoRow::Refused(e) => e,
             run::NoRow::Machine(m) => m.message,
@@ -444,13 +462,19 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
 /// few descriptors for its replies' stream, no memory for a thread) is also said as the reply
 /// to the case it was sent, `{"run_id": null, "machine": e}` on stdout (best effort), so that
 /// the sender stops the sweep rather than make that case an error row.
-fn not_started(serve: bool, e: String) -> String {
+fn not_started(serve: bool, e: crate::outdir::OsFailure) -> String {
     use std::io::Write as _;
-    if serve && super::machine::MachineError::of(&e).is_some() {
+    if serve && let Some(m) = super::machine::MachineError::of(&e) {
         let mut out = std::io::stdout().lock();
-        let _ = writeln!(out, "{}", serde_json::json!({"run_id": null, MACHINE_REPLY: e})).and_then(|()| out.flush());
+        let _ = writeln!(out, "{}", machine_reply(serde_json::Value::Null, &m)).and_then(|()| out.flush());
     }
-    e
+    e.message
+}
+
+/// The reply to a case the machine's failure `m` kept from running: `{"run_id", "machine":
+/// its message, "errno": its OS error}`.
+fn machine_reply(run_id: serde_json::Value, m: &super::machine::MachineError) -> serde_json::Value {
+    serde_json::json!({"run_id": run_id, MACHINE_REPLY: m.message, MACHINE_ERRNO: m.errno})
 }
 
 /// The case `from` (`what`: stdin or its file) holds: UTF-8 text of at most [`MAX_CASE_BYTES`].
@@ -469,12 +493,12 @@ fn read_case(from: impl std::io::Read, what: &str) -> Result<String, String> {
 /// closed, which the sender's death does however many processes stand between the two. (Not
 /// PR_SET_PDEATHSIG: it fires when the parent's *thread* that started the worker ends, which a
 /// Dask worker's thread pool may do while another thread's case runs.)
-fn end_with_parent(parent_fd: Option<i32>) -> Result<(), String> {
+fn end_with_parent(parent_fd: Option<i32>) -> Result<(), crate::outdir::OsFailure> {
     if let Some(fd) = parent_fd {
         // SAFETY: fstat(2) on a descriptor number into a zeroed struct this function owns.
         let mut st: libc::stat = unsafe { std::mem::zeroed() };
         if fd < 0 || unsafe { libc::fstat(fd, &mut st) } != 0 || st.st_mode & libc::S_IFMT != libc::S_IFIFO {
-            return Err(format!("--parent-fd {fd}: not an open pipe of this process (the read end of one whose write end the process sending the cases holds)"));
+            return Err(format!("--parent-fd {fd}: not an open pipe of this process (the read end of one whose write end the process sending the cases holds)").into());
         }
     }
     // SAFETY: getppid(2) cannot fail and touches no memory.
@@ -500,7 +524,7 @@ fn end_with_parent(parent_fd: Option<i32>) -> Result<(), String> {
             }
         })
         .map(drop)
-        .map_err(|e| format!("a thread watching the worker's parent: {e}"))
+        .map_err(|e| crate::outdir::OsFailure::io(format!("a thread watching the worker's parent: {e}"), &e))
 }
 
 /// Whether the write end of the pipe `fd` reads from has closed, waiting at most `ms` for it
@@ -547,8 +571,8 @@ pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&P
     if results_dir.is_some() || !entry.results {
         return Ok(row_json(&entry.run_id, &worker.run(&entry.run_id, &entry.case, results_dir)?));
     }
-    let own = run::NoRow::of;
-    let tmp = tempfile::Builder::new().prefix("hev-sweep-case-").tempdir().map_err(|e| own(format!("a temporary folder for the run's files: {e}")))?;
+    let own = |what: String, e: std::io::Error| run::NoRow::of(crate::outdir::OsFailure::io(format!("{what}: {e}"), &e));
+    let tmp = tempfile::Builder::new().prefix("hev-sweep-case-").tempdir().map_err(|e| own("a temporary folder for the run's files".into(), e))?;
     let mut row = worker.run(&entry.run_id, &entry.case, Some(tmp.path()))?;
     // an error that names the temporary folder names the client's folder of the run instead
     if let Some(e) = row.get_mut("error") {
@@ -558,11 +582,11 @@ pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&P
     for name in RUN_FILES {
         let path = tmp.path().join(name);
         if path.is_file() {
-            let text = std::fs::read_to_string(&path).map_err(|e| own(format!("the run's {name}: {e}")))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| own(format!("the run's {name}"), e))?;
             files.insert(name.to_owned(), serde_json::Value::String(text));
         }
     }
-    tmp.close().map_err(|e| own(format!("removing the run's temporary folder: {e}")))?;
+    tmp.close().map_err(|e| own("removing the run's temporary folder".into(), e))?;
     let mut v = row_json(&entry.run_id, &row);
     v["files"] = serde_json::Value::Object(files);
     Ok(v)
@@ -574,11 +598,15 @@ pub fn reply(worker: &mut run::Worker, entry: &PlanEntry, results_dir: Option<&P
 /// sweep and leaves the case missing, for a resume to run.
 pub const MACHINE_REPLY: &str = "machine";
 
+/// The key of the OS error (errno, a number) beside [`MACHINE_REPLY`]'s message: what makes the
+/// failure the machine's, carried from where it happened.
+pub const MACHINE_ERRNO: &str = "errno";
+
 /// The reply to a case a served worker gives no row for.
 fn no_row(run_id: &str, why: run::NoRow) -> serde_json::Value {
     match why {
         run::NoRow::Refused(e) => serde_json::json!({"run_id": run_id, "refused": e}),
-        run::NoRow::Machine(m) => serde_json::json!({"run_id": run_id, MACHINE_REPLY: m.message}),
+        run::NoRow::Machine(m) => machine_reply(serde_json::json!(run_id), &m),
     }
 }
 
@@ -631,16 +659,46 @@ fn kept_in(root: Option<&Path>, entry: &PlanEntry) -> Result<Option<PathBuf>, St
 /// The replies' own copy of stdout, with stdout itself (descriptor 1) pointed at stderr: what
 /// an FMU prints (a `printf` in fmi2DoStep) goes to the worker's log, never into the replies
 /// its reader parses.
-fn replies_stream() -> Result<std::fs::File, String> {
+fn replies_stream() -> Result<std::fs::File, crate::outdir::OsFailure> {
     use std::os::fd::AsFd as _;
-    let replies = std::io::stdout().as_fd().try_clone_to_owned().map_err(|e| format!("stdout: {e}"))?;
+    let replies = std::io::stdout().as_fd().try_clone_to_owned().map_err(|e| crate::outdir::OsFailure::io(format!("stdout: {e}"), &e))?;
     // SAFETY: dup2 of this process's own stderr onto its descriptor 1; the replies keep the
     // copy just made, and nothing holds descriptor 1 apart from Rust's stdout, which then
     // writes to stderr.
     if unsafe { libc::dup2(2, 1) } < 0 {
-        return Err(format!("stdout: {}", std::io::Error::last_os_error()));
+        let e = std::io::Error::last_os_error();
+        return Err(crate::outdir::OsFailure::io(format!("stdout: {e}"), &e));
     }
     Ok(std::fs::File::from(replies))
+}
+
+/// The cases' own copy of stdin, with /dev/null put at descriptor 0: an FMU that closes its
+/// standard input (or reads it) touches /dev/null, never the stream the worker's next cases come
+/// on (which it read at descriptor 0: the next case found it closed, or a file hev opened there
+/// since, and the worker ended).
+fn requests_stream() -> Result<std::fs::File, crate::outdir::OsFailure> {
+    use std::os::fd::{AsFd as _, AsRawFd as _};
+    let os = |e: std::io::Error| crate::outdir::OsFailure::io(format!("stdin: {e}"), &e);
+    let requests = std::io::stdin().as_fd().try_clone_to_owned().map_err(os)?;
+    let null = std::fs::File::open("/dev/null").map_err(os)?;
+    // SAFETY: dup2 of a descriptor this function holds onto descriptor 0, which only Rust's
+    // stdin uses, and nothing reads from it now.
+    if unsafe { libc::dup2(null.as_raw_fd(), 0) } < 0 {
+        return Err(os(std::io::Error::last_os_error()));
+    }
+    Ok(std::fs::File::from(requests))
+}
+
+/// Puts /dev/null at descriptor 0 if it is closed (an FMU of the last case closed it), so
+/// that no file hev opens next takes that number, which an FMU that closes it again would
+/// close under hev.
+fn null_stdin() -> std::io::Result<()> {
+    // SAFETY: fcntl(F_GETFD) only asks whether descriptor 0 is open.
+    if unsafe { libc::fcntl(0, libc::F_GETFD) } < 0 {
+        // (the lowest free descriptor: 0)
+        std::mem::forget(std::fs::File::open("/dev/null")?);
+    }
+    Ok(())
 }
 
 /// Whether stdout goes nowhere: closed when hev started (Rust then opens /dev/null in its place,
@@ -659,6 +717,8 @@ fn stdout_goes_nowhere() -> bool {
 /// With `results_root`, a case that asks for its files keeps them in `results_root/runs/<run_id>/`.
 pub fn serve(worker: &mut run::Worker, mut input: impl std::io::BufRead, out: &mut impl std::io::Write, results_root: Option<&Path>) -> Result<(), String> {
     while let Some(line) = next_line(&mut input, MAX_CASE_BYTES).map_err(|e| format!("stdin: {e}"))? {
+        // (best effort: a process out of descriptors fails its case's own work, and says so)
+        let _ = null_stdin();
         let reply = match line {
             Ok(line) if line.trim().is_empty() => continue,
             Ok(line) => match serde_json::from_str::<PlanEntry>(&line) {

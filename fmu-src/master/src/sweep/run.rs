@@ -125,6 +125,7 @@ pub fn write_rows(path: &Path, keys: &[String], plan: &Plan, rows: &mut HashMap<
         }
         w.flush().map_err(|e| e.to_string())
     })
+    .map_err(String::from)
 }
 
 /// The opened FMUs of a sweep, each archive unpacked once: one [`Loaded`] per list of
@@ -273,7 +274,7 @@ impl From<String> for Failure {
 
 /// `r`, the outcome of the master's own work on the run's files: an OS error of the machine's
 /// ([`MachineError::of`]) is the machine's failure, any other the run's.
-fn own<T>(r: Result<T, String>) -> Result<T, Failure> {
+fn own<T>(r: Result<T, crate::outdir::OsFailure>) -> Result<T, Failure> {
     r.map_err(|e| super::machine::classify(e).map_or_else(Failure::Machine, Failure::Case))
 }
 
@@ -310,12 +311,12 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     let end_time = result.as_ref().map(|r| r.end_time).ok();
     match (partial, rec.csv.as_mut()) {
         (Some(partial), Some(csv)) => {
-            // a write of results.csv that failed is the master's own work; an error of the
-            // run itself (an FMU's) is the case's, whatever its words
-            let wrote = csv.write_error.is_some();
-            let ran = result.is_ok();
+            // a write of results.csv that failed is the master's own work, the machine's
+            // failure by its OS error; an error of the run itself (an FMU's) is the case's,
+            // whatever its words
+            let errno = csv.write_errno;
             let settled = partial.settle(csv, result, "", None).map(drop);
-            if wrote || ran { own(settled)? } else { settled? }
+            own(settled.map_err(|message| crate::outdir::OsFailure { message, errno }))?
         }
         _ => result.map(drop).map_err(|e| e.to_string())?,
     }
@@ -431,7 +432,7 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
                         Err(e) => {
                             // (a file it names changed since the plan: its error row; one that
                             // cannot be read for the machine's failure: none)
-                            let row = super::machine::classify(e).map(|e| {
+                            let row = super::machine::classify(e.into()).map(|e| {
                                 let mut row = error_row(&e);
                                 row.insert("run_id".into(), plan.run_id(case).to_owned());
                                 row.extend(plan.cells(case).map(|(k, v)| (k.to_owned(), v.to_owned())));
@@ -565,7 +566,9 @@ impl Worker {
     pub fn run(&mut self, run_id: &str, case: &RunCase, results_dir: Option<&Path>) -> Result<Row, NoRow> {
         // (reading the FMUs and the cycle, unpacking the FMUs: the master's own work, whose
         // OS errors may be the machine's)
-        let own = NoRow::of;
+        // (the FMUs' descriptions and the cycle were read by the plan: a failure to read them
+        // again is told, not taken for the machine's; see docs/reliability.md)
+        let own = NoRow::Refused;
         let cfg = case.config().map_err(NoRow::Refused)?;
         let guids = self.mds.guids(&cfg).map_err(own)?;
         let effective = self.mds.effective_parameters(&cfg).map_err(own)?;
@@ -596,7 +599,12 @@ impl Worker {
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
-            self.sets.push((files.clone(), Loaded::open(&paths).map_err(|e| own(e.to_string()))?));
+            match Loaded::open(&paths) {
+                Ok(l) => self.sets.push((files.clone(), l)),
+                // the machine's by the OS error of unpacking or loading; else the FMUs' own
+                // failure, the case's error row
+                Err(e) => return MachineError::of_load(&e).map_or_else(|| Ok(with_case(error_row(&e.to_string()), run_id, case)), |m| Err(NoRow::Machine(m))),
+            }
         }
         let loaded = self.sets.iter().find(|(s, _)| s.starts_with(&files)).map(|(_, l)| l).ok_or_else(|| NoRow::Refused("no opened FMUs for this vehicle".into()))?;
         // (no limit here: the process that sent the case ends this one past its limit)
@@ -615,8 +623,8 @@ pub enum NoRow {
 }
 
 impl NoRow {
-    /// An error of the worker's own work on its files: the machine's, or a refusal.
-    pub fn of(e: String) -> NoRow {
+    /// A failure of the worker's own work on its files: the machine's, or a refusal.
+    pub fn of(e: crate::outdir::OsFailure) -> NoRow {
         super::machine::classify(e).map_or_else(NoRow::Machine, NoRow::Refused)
     }
 }

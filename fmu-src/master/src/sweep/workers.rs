@@ -9,6 +9,7 @@ use super::Planned;
 use super::cli::PlanEntry;
 use super::machine::MachineError;
 use super::run::{Row, error_row};
+use crate::outdir::OsFailure;
 use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::sync::{Arc, Mutex, mpsc};
 use std::path::{Path, PathBuf};
@@ -22,6 +23,8 @@ struct Running {
     stdout: BufReader<ChildStdout>,
     /// The end of what it writes on its stderr.
     err: LogTail,
+    /// The cases it replied to.
+    served: usize,
 }
 
 /// The most of a worker's stderr kept \[bytes\]: its last message is what a row quotes, and an
@@ -29,16 +32,16 @@ struct Running {
 const LOG_TAIL: usize = 64 << 10;
 
 /// A worker's stderr, drained as it comes by a thread (a full pipe would block the worker),
-/// its last [`LOG_TAIL`] bytes kept.
+/// its last [`LOG_TAIL`] bytes kept, with the count of all the bytes it wrote.
 struct LogTail {
-    tail: Arc<Mutex<Vec<u8>>>,
+    tail: Arc<Mutex<(Vec<u8>, u64)>>,
     /// Told when the pipe has ended (the worker and whatever it started are gone).
     ended: mpsc::Receiver<()>,
 }
 
 impl LogTail {
-    fn start(mut from: std::process::ChildStderr) -> Result<Self, String> {
-        let tail = Arc::new(Mutex::new(Vec::new()));
+    fn start(mut from: std::process::ChildStderr) -> Result<Self, OsFailure> {
+        let tail = Arc::new(Mutex::new((Vec::new(), 0)));
         let (tx, ended) = mpsc::channel();
         let kept = Arc::clone(&tail);
         std::thread::Builder::new()
@@ -49,7 +52,9 @@ impl LogTail {
                     match from.read(&mut buf) {
                         Ok(0) => break,
                         Ok(n) => {
-                            if let Ok(mut v) = kept.lock() {
+                            if let Ok(mut kept) = kept.lock() {
+                                let (v, total) = &mut *kept;
+                                *total += n as u64;
                                 v.extend_from_slice(&buf[..n]);
                                 if v.len() > 2 * LOG_TAIL {
                                     let cut = v.len() - LOG_TAIL;
@@ -63,21 +68,31 @@ impl LogTail {
                 }
                 let _ = tx.send(());
             })
-            .map_err(|e| format!("a thread for a worker's stderr: {e}"))?;
+            .map_err(|e| OsFailure::io(format!("a thread for a worker's stderr: {e}"), &e))?;
         Ok(LogTail { tail, ended })
     }
 
     /// The bytes kept (at most 2 [`LOG_TAIL`]).
     #[cfg(test)]
     fn held(&self) -> usize {
-        self.tail.lock().map_or(0, |v| v.len())
+        self.tail.lock().map_or(0, |v| v.0.len())
+    }
+
+    /// How many bytes the worker has written so far (the mark of a case's start).
+    fn written(&self) -> u64 {
+        self.tail.lock().map_or(0, |v| v.1)
     }
 
     /// The last [`LOG_TAIL`] bytes, as text (an FMU's bytes need not be UTF-8), once the pipe
-    /// has ended or after a second (a process the worker started may hold it open).
-    fn text(&self) -> String {
+    /// has ended or after a second (a process the worker started may hold it open), and those
+    /// of them written after `mark` ([`LogTail::written`]; None if some were not kept).
+    fn text(&self, mark: u64) -> (String, Option<String>) {
         let _ = self.ended.recv_timeout(Duration::from_secs(1));
-        self.tail.lock().map_or_else(|_| String::new(), |v| String::from_utf8_lossy(&v[v.len().saturating_sub(LOG_TAIL)..]).into_owned())
+        let Ok(kept) = self.tail.lock() else { return (String::new(), None) };
+        let (v, total) = &*kept;
+        let last = &v[v.len().saturating_sub(LOG_TAIL)..];
+        let since = usize::try_from(total.saturating_sub(mark)).ok().filter(|n| *n <= last.len()).map(|n| String::from_utf8_lossy(&last[last.len() - n..]).into_owned());
+        (String::from_utf8_lossy(last).into_owned(), since)
     }
 }
 
@@ -210,7 +225,7 @@ impl WorkerProcess {
         WorkerProcess { exe: exe.to_path_buf(), fmu_dir: fmu_dir.to_path_buf(), out: out.to_path_buf(), running: None }
     }
 
-    fn start(&self) -> Result<Running, String> {
+    fn start(&self) -> Result<Running, OsFailure> {
         use std::os::unix::process::CommandExt as _;
         let mut cmd = Command::new(&self.exe);
         cmd.arg("sweep-case").arg("--serve").arg("--fmu-dir").arg(&self.fmu_dir).arg("--results-root").arg(&self.out);
@@ -232,7 +247,7 @@ impl WorkerProcess {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("starting a worker process, {} sweep-case --serve: {e}", self.exe.display()))?;
+            .map_err(|e| OsFailure::io(format!("starting a worker process, {} sweep-case --serve: {e}", self.exe.display()), &e))?;
         let (Some(stdin), Some(stdout), Some(stderr)) = (child.stdin.take(), child.stdout.take(), child.stderr.take()) else {
             let _ = child.kill();
             return Err("a worker without its pipes".into());
@@ -244,7 +259,7 @@ impl WorkerProcess {
                 return Err(e);
             }
         };
-        Ok(Running { child, stdin: Some(stdin), stdout: BufReader::new(stdout), err })
+        Ok(Running { child, stdin: Some(stdin), stdout: BufReader::new(stdout), err, served: 0 })
     }
 
     /// The row of planned case `p`, run in this worker (with `keep_results`, the run's files
@@ -255,7 +270,7 @@ impl WorkerProcess {
     pub fn run(&mut self, p: &Planned, keep_results: bool, limit: &CaseLimit) -> Result<Row, MachineError> {
         if self.running.is_none() {
             // (the case never reached a worker: whatever stopped the start is the machine's)
-            self.running = Some(self.start().map_err(|message| MachineError { message })?);
+            self.running = Some(self.start().map_err(|f| MachineError { message: f.message, errno: f.errno })?);
         }
         let Some(w) = self.running.as_mut() else { return Ok(error_row("no worker")) };
         let entry = PlanEntry { run_id: p.run_id.clone(), case: p.case.clone(), results: keep_results };
@@ -263,50 +278,118 @@ impl WorkerProcess {
             Ok(l) => l,
             Err(e) => return Ok(error_row(&format!("the case as JSON: {e}"))),
         };
+        let mark = w.err.written();
         let sent = w.stdin.as_mut().map_or(Ok(()), |s| writeln!(s, "{line}").and_then(|()| s.flush()));
+        let case = Sent { run_id: &p.run_id, mark, bytes: sent.is_ok().then_some(line.len() + 1) };
         if sent.is_ok() && !reply_within(&w.stdout, limit.time) {
             let _ = w.child.kill();
-            let row = self.ended(&p.run_id).unwrap_or_else(|m| error_row(&m.message));
+            let row = self.ended(&case).unwrap_or_else(|m| error_row(&m.message));
             return Ok(error_row(&format!("{}; {}", limit.timed_out(), row.get("error").map_or("", String::as_str))));
         }
         let mut reply = String::new();
         let got = sent.and_then(|()| w.stdout.read_line(&mut reply));
         if !matches!(got, Ok(n) if n > 0) {
-            return self.ended(&p.run_id);
+            return self.ended(&case);
         }
+        w.served += 1;
         row_of(&reply)
     }
 
     /// The error row of a run whose worker ended without its reply ([`ended_error`]); the
     /// worker is replaced at the next case.
-    fn ended(&mut self, run_id: &str) -> Result<Row, MachineError> {
+    fn ended(&mut self, case: &Sent) -> Result<Row, MachineError> {
         let Some(mut w) = self.running.take() else { return Ok(error_row("no worker")) };
+        // the case's line still whole in the worker's input: it ended before reading it
+        let read_nothing = case.bytes.is_none_or(|n| w.stdin.as_ref().and_then(unread).is_some_and(|left| left == n));
         drop(w.stdin.take());
-        let how = match w.child.wait() {
-            Ok(status) => describe(status),
-            Err(e) => format!("could not be waited for: {e}"),
+        let code = match w.child.wait() {
+            Ok(status) => returncode(status),
+            Err(e) => return Ok(error_row(&format!("the worker process of run {} ended, and could not be waited for: {e}", case.run_id))),
         };
-        ended_error(&how, run_id, &w.err.text()).map(|e| error_row(&e))
+        let (log, log_of_case) = w.err.text(case.mark);
+        let end = WorkerEnd { code, run_id: case.run_id, log: &log, log_of_case: log_of_case.as_deref(), cases_before: w.served, read_nothing };
+        ended_error(&end).map(|e| error_row(&e))
     }
 }
 
-/// The error of run `run_id` whose worker process ended mid-case (`how`: `describe`'s text),
-/// with the last line of what the worker wrote on its stderr (`log`): the same text for `hev
-/// sweep`'s workers and a Dask worker's (`hev sweep-case --ended`). A worker whose dynamic
-/// loader could not start it (its last message the loader's "error while loading shared
-/// libraries", as at `ulimit -n 3`: nothing of hev ran, nor the case) is the machine's failure.
-pub fn ended_error(how: &str, run_id: &str, log: &str) -> Result<String, MachineError> {
+/// A case sent to a worker: its run, the mark of the worker's log at its start, the bytes of
+/// its line written (None: the write failed, the worker gone).
+struct Sent<'a> {
+    run_id: &'a str,
+    mark: u64,
+    bytes: Option<usize>,
+}
+
+/// The bytes written into the pipe `to` and not read yet (`FIONREAD`, which Linux answers on
+/// either end of a pipe).
+fn unread(to: &ChildStdin) -> Option<usize> {
+    use std::os::fd::AsRawFd as _;
+    let mut n: libc::c_int = 0;
+    // SAFETY: FIONREAD writes one int into `n`, on a descriptor the ChildStdin holds open.
+    let r = unsafe { libc::ioctl(to.as_raw_fd(), libc::FIONREAD, &mut n) };
+    if r == 0 { usize::try_from(n).ok() } else { None }
+}
+
+/// A process's end as Python's `Popen.returncode` has it: the exit status, or minus the signal.
+fn returncode(status: std::process::ExitStatus) -> i32 {
+    use std::os::unix::process::ExitStatusExt as _;
+    status.code().or_else(|| status.signal().map(|s| -s)).unwrap_or(-1)
+}
+
+/// How a worker process ended mid-case, as the process that sent the case knows it (`hev
+/// sweep`'s [`WorkerProcess`], or a Dask worker through `hev sweep-case --ended`).
+pub struct WorkerEnd<'a> {
+    /// Its end as `Popen.returncode`: the exit status, or minus the signal.
+    pub code: i32,
+    pub run_id: &'a str,
+    /// The end of what it wrote on its stderr.
+    pub log: &'a str,
+    /// What it wrote on its stderr since the case was sent (None: not known).
+    pub log_of_case: Option<&'a str>,
+    /// The cases it had replied to before this one.
+    pub cases_before: usize,
+    /// Whether it ended before reading the case (the case's line still unread in its input).
+    pub read_nothing: bool,
+}
+
+/// The error of a run whose worker process ended mid-case, with the last line of what the
+/// worker wrote on its stderr: the same text for `hev sweep`'s workers and a Dask worker's
+/// (`hev sweep-case --ended`).
+/// - A fresh worker that ended before it read its first case ran nothing of the case and no
+///   FMU code (it loads FMUs for a case it has read): if its dynamic loader says it could not
+///   start it for one of the machine's OS errors ("error while loading shared libraries: …:
+///   Error 24", as at `ulimit -n 3`), that is the machine's failure; else an error row saying
+///   the case did not run. The same words from a worker that had read the case are an FMU's.
+/// - A crash (SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL) that hev's crash handler did not tell
+///   happened outside any FMU call of the case (the handler tells every crash inside one,
+///   naming the FMU and the call): a thread an FMU left running, on a worker that had run
+///   earlier cases most likely one of theirs.
+pub fn ended_error(end: &WorkerEnd) -> Result<String, MachineError> {
+    let how = describe_returncode(end.code);
+    let case_log = end.log_of_case.unwrap_or(end.log);
     // (hev's own message may end a line an FMU left unfinished, its printf cut by the crash:
     // it is quoted from where it begins)
-    let last = log
-        .lines()
-        .rev()
-        .find(|l| !l.trim().is_empty())
+    let last_line = case_log.lines().rev().find(|l| !l.trim().is_empty());
+    let last = last_line
         .map(|l| l.rfind("hev: error: ").map_or(l, |i| &l[i..]))
         .map(|l| format!("; its last message: {}", l.chars().take(300).collect::<String>()))
         .unwrap_or_default();
-    if let Some(l) = log.lines().rev().find(|l| !l.trim().is_empty()).filter(|l| l.contains(": error while loading shared libraries: ")) {
-        return Err(MachineError { message: format!("the worker process {how} before it could run anything (its dynamic loader: {})", l.chars().take(300).collect::<String>()) });
+    let run_id = end.run_id;
+    if end.read_nothing && end.cases_before == 0 {
+        let loader = last_line.filter(|l| l.contains(": error while loading shared libraries: "));
+        if let Some((l, errno)) = loader.and_then(|l| super::machine::loader_errno(l).map(|n| (l, n))) {
+            return Err(MachineError { message: format!("the worker process {how} before it could run anything (its dynamic loader: {})", l.chars().take(300).collect::<String>()), errno: Some(errno) });
+        }
+        return Ok(format!("the worker process {how} before it read run {run_id}, its first case: nothing of the case ran (a worker that cannot start?); a new worker runs the next case{last}"));
+    }
+    let crashed = end.code < 0 && [libc::SIGSEGV, libc::SIGBUS, libc::SIGABRT, libc::SIGFPE, libc::SIGILL].contains(&end.code.saturating_neg());
+    if crashed && end.log_of_case.is_some_and(|l| !l.contains("hev: error: ")) {
+        let whose = if end.cases_before > 0 {
+            format!("a thread left running by the FMU of an earlier case? this worker had run {} case(s) before", end.cases_before)
+        } else {
+            "a thread this case's FMU left running?".to_owned()
+        };
+        return Ok(format!("the run's worker process {how}: it crashed outside this case's FMU calls ({whose}) during run {run_id}; a new worker runs the next case{last}"));
     }
     Ok(format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"))
 }
@@ -370,7 +453,8 @@ fn row_of(reply: &str) -> Result<Row, MachineError> {
         Err(e) => return Ok(error_row(&format!("the worker's reply is not JSON: {e}"))),
     };
     if let Some(message) = v.get(super::cli::MACHINE_REPLY) {
-        return Err(MachineError { message: message.as_str().unwrap_or_default().to_owned() });
+        let errno = v.get(super::cli::MACHINE_ERRNO).and_then(serde_json::Value::as_i64).and_then(|n| i32::try_from(n).ok());
+        return Err(MachineError { message: message.as_str().unwrap_or_default().to_owned(), errno });
     }
     if let Some(why) = v.get("refused") {
         return Ok(error_row(&format!("the worker refused the case: {}", why.as_str().unwrap_or_default())));
@@ -388,12 +472,18 @@ mod tests {
     #[test]
     fn the_last_message_is_quoted_from_where_hev_began_it() {
         let log = format!("an earlier line\n{}hev: error: component 'battery' crashed with SIGSEGV\n\n", " ".repeat(7000));
-        let e = ended_error("was killed by signal 11 (SIGSEGV)", "ab", &log).unwrap();
+        let end = |code, log, read_nothing| WorkerEnd { code, run_id: "ab", log, log_of_case: Some(log), cases_before: 0, read_nothing };
+        let e = ended_error(&end(-11, &log, false)).unwrap();
         assert!(e.ends_with("during run ab; a new worker runs the next case; its last message: hev: error: component 'battery' crashed with SIGSEGV"), "{e}");
-        assert!(ended_error("exited with status 3", "ab", "").unwrap().ends_with("the next case"));
-        // a worker its loader could not start ran nothing: the machine's failure, not a row
+        assert!(ended_error(&end(3, "", false)).unwrap().ends_with("the next case"));
+        // a worker its loader could not start ran nothing: the machine's failure, not a row;
+        // the same words from a worker that had read the case are an FMU's: a row
         let loader = "/usr/bin/hev: error while loading shared libraries: libgcc_s.so.1: cannot open shared object file: Error 24\n";
-        assert!(ended_error("exited with status 127", "ab", loader).is_err_and(|m| m.message.contains("before it could run anything")));
+        assert!(ended_error(&end(127, loader, true)).is_err_and(|m| m.message.contains("before it could run anything") && m.errno == Some(libc::EMFILE)));
+        assert!(ended_error(&end(127, loader, false)).is_ok_and(|e| e.contains("an FMU crashed or ended the process")));
+        // a crash hev's handler did not tell: outside the case's FMU calls
+        let e = ended_error(&WorkerEnd { cases_before: 2, ..end(-11, "", false) }).unwrap();
+        assert!(e.contains("crashed outside this case's FMU calls (a thread left running by the FMU of an earlier case? this worker had run 2 case(s) before)"), "{e}");
     }
 
     /// A worker that writes 50 MB on its stderr, then its last message: the tail holds at most
@@ -412,7 +502,8 @@ mod tests {
             most = most.max(tail.held());
             std::thread::sleep(Duration::from_millis(5));
         }
-        let text = tail.text();
+        let (text, since) = tail.text(0);
+        assert_eq!(since, None, "more was written than kept");
         assert!(most <= 2 * LOG_TAIL && tail.held() <= 2 * LOG_TAIL, "{most}");
         assert!(text.len() >= LOG_TAIL && text.ends_with("\u{fffd} not UTF-8\nthe last message\n"), "{}", &text[text.len() - 40..]);
     }
