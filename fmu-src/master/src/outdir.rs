@@ -556,11 +556,11 @@ mod tests {
             assert_eq!(std::fs::read_to_string(out.join(n)).unwrap(), text);
         }
         std::fs::create_dir(out.join("a.csv")).unwrap();
-        let e = Partial::create(out.join("a.csv")).err().unwrap();
+        let e = Partial::create(out.join("a.csv")).err().unwrap().message;
         assert_eq!(e, format!("{} is a folder: hev writes a file of that name (move the folder away)", out.join("a.csv").display()));
         assert!(!out.join("a.csv.partial").exists());
         std::fs::create_dir(out.join("x.partial")).unwrap();
-        let e = write_atomic(&out.join("x.csv"), "x").unwrap_err();
+        let e = write_atomic(&out.join("x.csv"), "x").unwrap_err().message;
         assert!(e.contains(&format!("{} is a folder", out.join("x.partial").display())), "{e}");
     }
 
@@ -635,10 +635,10 @@ mod tests {
         let elsewhere = dir.path().join("elsewhere");
         std::fs::create_dir(&elsewhere).unwrap();
         std::os::unix::fs::symlink(&elsewhere, runs.join("linked")).unwrap();
-        let e = ensure_own_folder(&runs.join("linked"), "the run's folder").unwrap_err();
+        let e = ensure_own_folder(&runs.join("linked"), "the run's folder").unwrap_err().message;
         assert_eq!(e, format!("the run's folder {} is a symbolic link: refused (hev makes this folder itself; remove the link)", runs.join("linked").display()));
         std::fs::write(runs.join("abc"), "x").unwrap();
-        let e = ensure_own_folder(&runs.join("abc"), "the run's folder").unwrap_err();
+        let e = ensure_own_folder(&runs.join("abc"), "the run's folder").unwrap_err().message;
         assert_eq!(e, format!("the run's folder {} is not a folder (a regular file): move it away", runs.join("abc").display()));
         assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
     }
