@@ -389,7 +389,7 @@ pub fn ended_error(end: &WorkerEnd) -> Result<String, MachineError> {
         } else {
             "a thread this case's FMU left running?".to_owned()
         };
-        return Ok(format!("the run's worker process {how}: it crashed outside this case's FMU calls ({whose}) during run {run_id}; a new worker runs the next case{last}"));
+        return Ok(format!("the run ended its worker process, which {how}: it crashed outside this case's FMU calls ({whose}) during run {run_id}; a new worker runs the next case{last}"));
     }
     Ok(format!("the run ended its worker process, which {how} (an FMU crashed or ended the process) during run {run_id}; a new worker runs the next case{last}"))
 }
