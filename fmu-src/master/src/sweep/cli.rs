@@ -82,8 +82,8 @@ pub struct CaseArgs {
     pub results: Option<PathBuf>,
     /// Run case after case: one case (JSON, as above) per line on stdin, one line of JSON per
     /// case on stdout (the row; the reason the case was refused; or, for a case the machine
-    /// could not run, a full disk or too few descriptors, {"run_id", "machine": error}: not a
-    /// row, the sender stops), until stdin ends; the FMUs
+    /// could not run, a full disk or too few descriptors, {"run_id", "machine": error, "errno":
+    /// its OS error number}: not a row, the sender stops), until stdin ends; the FMUs
     /// are opened once for all of them (a Dask worker's long-lived process). A case with
     /// `"results": true` has its run's files in its reply line (`"files"`: name to contents).
     #[arg(long)]
