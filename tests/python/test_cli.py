@@ -250,10 +250,23 @@ def test_a_coarse_step_warns(tmp_path):
     (["--dt", "0"], "hev: error: --dt 0: expected a finite number above 0"),
     (["--dt", "0.3", "--stop", "10"], "hev: error: 10 s is not a whole number of --dt 0.3 s steps"),
     (["--strategy", "series"], "hev: error: --strategy series does not fit the parallel vehicle"),
+    # (without --out an output interval was not checked at all: accepted, and not used)
+    (["--stop", "1", "--output-interval=-1"], "hev: error: --output-interval sets the rows of results.csv, which only --out writes"),
+    (["--stop", "1", "--output-interval", "0.2"], "hev: error: --output-interval sets the rows of results.csv, which only --out writes"),
 ])
 def test_reference_refuses_bad_numbers(args, error):
     r = run("reference", *args, "--fmu-dir", FMU_DIR)
     assert r.returncode == 1 and error in r.stderr, r.stderr
+
+
+def test_a_reference_that_drives_no_distance_gives_no_nan_consumption(tmp_path):
+    """(NEDC's first second, standing still: "fuel 0.000000 l = NaN l/10 km") The consumption
+    over no distance is said not to be defined, as simulate's summary says it, on stdout and in
+    summary.txt."""
+    r = run("reference", "--stop", 1, "--dt", 0.001, "--out", tmp_path / "out", "--fmu-dir", FMU_DIR)
+    assert r.returncode == 0, r.stderr
+    for text in (r.stdout, (tmp_path / "out" / "summary.txt").read_text()):
+        assert "NaN" not in text and "fuel 0.000000 l, consumption not defined (no distance)" in text, text
 
 
 def test_chapter4_refuses_an_unknown_cycle_before_any_work(tmp_path):

@@ -27,17 +27,24 @@ from fmpy.validation import validate_fmu
 
 from conftest import ROOT
 from test_ssp_interop import probe_fmu  # noqa: F401  (the module-scoped fixture)
-from test_whole_vehicle import hev
+from test_whole_vehicle import HEV, hev
 
 PROBE3 = ROOT / "fmu-src" / "cosim" / "tests" / "probe3"
 
 
-def build(tmp, name, stop_at=None):
-    """Probe3 as tmp/name.fmu; `stop_at` its start value in the C code and the description."""
+def build(tmp, name, stop_at=None, edit=None):
+    """Probe3 as tmp/name.fmu; `stop_at` its start value in the C code and the description;
+    `edit` (old, new) a change of its C source."""
     so = tmp / f"{name}.so"
     defines = [f"-DPROBE3_STOP_AT={stop_at}"] if stop_at is not None else []
+    source = PROBE3 / "probe3.c"
+    if edit:
+        text = source.read_text()
+        assert edit[0] in text
+        source = tmp / f"{name}.c"
+        source.write_text(text.replace(edit[0], edit[1]))
     subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wall", "-Werror", *defines,
-                    "-I", str(PROBE3), "-o", str(so), str(PROBE3 / "probe3.c")], check=True)
+                    "-I", str(PROBE3), "-o", str(so), str(source)], check=True)
     md = (PROBE3 / "modelDescription.xml").read_text()
     if stop_at is not None:
         md = md.replace('name="stop_at" valueReference="30" causality="parameter" variability="fixed" start="1e9"',
@@ -118,3 +125,22 @@ def test_hev_run_of_an_fmi2_fmu_is_fmpys_simulate_fmu(probe_fmu, tmp_path):  # n
         col = columns["time" if name == "time" else f"Probe.{name}"]
         for k, (row, r) in enumerate(zip(rows, ref)):
             assert same_value(row[col], r[name]), (name, k, row[col], r[name])
+
+
+@pytest.mark.parametrize("call,edit", [
+    # a Binary of 4 GB claimed over Probe3's 257 bytes
+    ("fmi3GetBinary", ("valueSizes[i] = n + 1;", "valueSizes[i] = (size_t)4 << 30;")),
+    # a String pointer that points at no string
+    ("fmi3GetString", ("values[i] = p->s_out; break;", "values[i] = (fmi3String)(uintptr_t)16; break;")),
+])
+def test_a_value_an_fmu_gives_that_is_not_its_memory_is_named_with_its_call(tmp_path, call, edit):
+    """(the master's copy of the bytes crashed outside any call, and the supervisor told the
+    last phase it knew: "killed by SIGSEGV while loading the library of FMU …", which was
+    done) An FMI 3.0 FMU whose fmi3GetBinary claims more bytes than it has, or whose
+    fmi3GetString gives a pointer that is no string, ends the run with a message naming the
+    instance, the call and the time; hev ends by SIGSEGV as the process did."""
+    fmu = build(tmp_path, "Bad", edit=edit)
+    r = subprocess.run([str(HEV), "run", str(fmu), "--step", "0.1", "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == -11, (r.returncode, r.stderr)
+    assert f"hev: error: component 'Probe3' ({fmu}) crashed with SIGSEGV in {call} at t = 0 s: the run is cut short" in r.stderr, r.stderr
+    assert "loading the library" not in r.stderr, r.stderr

@@ -28,6 +28,21 @@ def test_values_that_match_nothing_are_ignored_with_one_warning(tmp_path):
     assert float(body[0][header.index("battery.SOC")]) == 0.5
 
 
+def test_thousands_of_values_that_match_nothing_are_counted_not_all_listed(tmp_path):
+    """(an .ssv of 200 000 unknown names gave a warning line of 2 MB, on stderr and again on
+    stdout) The warning names the first ten and counts the rest; --strict's refusal too."""
+    params = "".join(f'<ssv:Parameter name="ghost_{i}"><ssv:Real value="1"/></ssv:Parameter>' for i in range(5000))
+    path = write_ssp(tmp_path / "s.ssp", ssd([BATTERY], params=param("ghost_x", "Real", "1").replace("</ssv:Parameters>", params + "</ssv:Parameters>")))
+    r = run("run", path, "--stop", "0.5", "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    first = ", ".join(["battery.ghost_x"] + [f"battery.ghost_{i}" for i in range(9)])
+    listed = f"{path}: 5001 parameter value(s) match no connector or variable: {first} and 4991 more"
+    assert f"hev: warning: {listed} (ignored" in r.stderr and len(r.stderr) < 2000, r.stderr[:3000]
+    assert f"WARNING: {listed} (ignored)" in r.stdout and len(r.stdout) < 2000, r.stdout[:3000]
+    r = run("run", path, "--strict", "--out", tmp_path / "out2")
+    assert r.returncode == 1 and f"hev: error: {listed} (refused: --strict)" in r.stderr and len(r.stderr) < 2000, r.stderr[:3000]
+
+
 def test_strict_refuses_them_before_any_work(tmp_path):
     path = unmatched_ssp(tmp_path)
     r = run("run", path, "--strict", "--out", tmp_path / "out")

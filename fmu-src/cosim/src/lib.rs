@@ -449,6 +449,26 @@ fn flock(file: &std::fs::File, op: c_int) -> std::io::Result<()> {
     if unsafe { libc::flock(file.as_raw_fd(), op) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
 }
 
+/// The private temporary folder ([`private_tempdir`]: `<kind>-<pid>-*` in the temporary folder,
+/// holding a [`LOCK_FILE`]) that `path` lies in, links resolved, if any: such a folder and all
+/// it holds is removed when its run ends (or by a later run's cleaner, once abandoned), so a
+/// user's output folder there would go with it.
+pub fn inside_private_tempdir(path: &Path) -> Option<PathBuf> {
+    let tmp = std::fs::canonicalize(std::env::temp_dir()).ok()?;
+    // the deepest part of `path` that exists, its links resolved, and the rest as given
+    let existing = path.ancestors().find_map(|a| std::fs::canonicalize(a).ok().map(|c| (a, c)))?;
+    let full = existing.1.join(path.strip_prefix(existing.0).unwrap_or(Path::new("")));
+    let below = full.strip_prefix(&tmp).ok()?;
+    let first = below.components().next()?;
+    let name = first.as_os_str().to_str()?;
+    // `<kind>-<pid>-XXXXXX` (tempfile's six random characters)
+    let parts: Vec<&str> = name.rsplitn(3, '-').collect();
+    let private = matches!(parts[..], [random, pid, kind] if random.len() == 6 && random.bytes().all(|b| b.is_ascii_alphanumeric())
+        && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) && !kind.is_empty());
+    let dir = tmp.join(name);
+    (private && std::fs::symlink_metadata(dir.join(LOCK_FILE)).is_ok_and(|m| m.is_file())).then_some(dir)
+}
+
 /// Removes the abandoned `dir/<kind>-<pid>-*` folders of this user: those whose [`LOCK_FILE`]
 /// no process holds (taken here, without waiting, and held while the folder is removed). A
 /// folder whose lock is held is in use, whatever its recorded pid; one with no lock file is

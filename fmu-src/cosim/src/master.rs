@@ -617,6 +617,9 @@ fn run_inner(
         return Err(usage(system, format!("the interval {}..{} s is not a whole number of {} s steps", opts.start, opts.stop, opts.step)));
     }
     check_time_resolution(system, opts)?;
+    // (what a supervisor tells of a process that ends without a word from here on: no longer
+    // the loading of the last FMU's library)
+    guard::phase(&format!("instantiating and initializing the system '{}'", system.name));
     // The wiring is checked in full before any instance exists, each look-up hashed: a system
     // of 40 000 components and 80 000 connections is checked in a fraction of a second.
     let fmus: Vec<&Fmu> = system

@@ -467,8 +467,9 @@ impl<'f> Slave<'f> {
         if p.is_null() {
             return Err(self.bad_string(vr, "no string (a NULL pointer)".into()));
         }
-        // SAFETY: a non-NULL string is NUL-terminated, the FMU's until its next call.
-        let bytes = unsafe { CStr::from_ptr(p) }.to_bytes();
+        // SAFETY: a non-NULL string is NUL-terminated, the FMU's until its next call. (Read
+        // as part of the call: a pointer that is no string's crashes there, and is told so.)
+        let bytes = self.call(name, self.time, || unsafe { CStr::from_ptr(p) }.to_bytes());
         match std::str::from_utf8(bytes) {
             Ok(text) => Ok(text.to_owned()),
             Err(_) => Err(self.bad_string(vr, format!("bytes that are not UTF-8 ({} of them, from {})", bytes.len(), bytes.iter().take(16).flat_map(|b| std::ascii::escape_default(*b)).map(char::from).collect::<String>()))),
@@ -697,8 +698,9 @@ impl<'f> Slave<'f> {
         if p.is_null() {
             return if size == 0 { Ok(Vec::new()) } else { Err(self.no_such(ValueType::Binary, vr, &format!("read: fmi3GetBinary gave {size} bytes at a NULL pointer"))) };
         }
-        // SAFETY: the FMU gave `size` bytes at p, its own until its next call.
-        Ok(unsafe { std::slice::from_raw_parts(p, size) }.to_vec())
+        // SAFETY: the FMU gave `size` bytes at p, its own until its next call. (Copied as part
+        // of the call: a size or pointer that is not the FMU's bytes crashes there, told so.)
+        Ok(self.call("fmi3GetBinary", self.time, || unsafe { std::slice::from_raw_parts(p, size) }.to_vec()))
     }
 
     /// Sets a Binary's bytes (FMI 3.0).

@@ -311,8 +311,9 @@ fn run_with_bars<T>(bars: &MultiProgress, label: &str, f: impl FnOnce(&mut dyn F
 }
 
 fn main() -> ExitCode {
-    // the settings given on the command line (not their defaults) of `reproduce`: an
-    // experiment refuses one it would not use (the matches dropped at once, as Cli::parse does:
+    // the settings given on the command line (not their defaults) of `reproduce` and
+    // `reference`: an experiment refuses one it would not use, and so does a reference
+    // without --out its --output-interval (the matches dropped at once, as Cli::parse does:
     // the supervising process below starts its thread under a `ulimit -v` of a few MB)
     let (cli, given) = {
         let matches = <Cli as clap::CommandFactory>::command().get_matches();
@@ -321,7 +322,9 @@ fn main() -> ExitCode {
             Err(e) => e.exit(),
         };
         let given: Vec<String> = matches
-            .subcommand_matches("reproduce")
+            .subcommand()
+            .filter(|(name, _)| ["reproduce", "reference"].contains(name))
+            .map(|(_, m)| m)
             .map(|m| m.ids().filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine)).map(|id| id.to_string()).collect())
             .unwrap_or_default();
         (cli, given)
@@ -453,7 +456,10 @@ fn run(cli: Cli, given: &[String]) -> Result<(), String> {
             // SSP 1.0.1: values for parameters that match no connector are ignored
             let ignored = master::ignore_unmatched(&mut system, &loaded);
             let ignored = (!ignored.is_empty()).then(|| {
-                format!("{}: {} parameter value(s) match no connector or variable: {}", path.display(), ignored.len(), ignored.join(", "))
+                // the first ten by name: an .ssv of 200 000 made a warning of megabytes
+                let more = ignored.len().saturating_sub(10);
+                let more = if more > 0 { format!(" and {more} more") } else { String::new() };
+                format!("{}: {} parameter value(s) match no connector or variable: {}{more}", path.display(), ignored.len(), ignored[..ignored.len().min(10)].join(", "))
             });
             if let Some(note) = &ignored {
                 if strict {
@@ -519,19 +525,23 @@ fn run(cli: Cli, given: &[String]) -> Result<(), String> {
             let c = study::load_cycle(&fmu_dir, &cycle)?;
             let stop = stop.map_or(c.end_time(), |s| s.min(c.end_time()));
             check::whole_steps(&format!("{} s", check::number(stop)), stop, dt, "--dt", max_steps)?;
-            // (rows are recorded only into --out)
+            // (rows are recorded only into --out: without it an --output-interval given would not be used)
+            if out.is_none() && given.iter().any(|g| g == "output_interval") {
+                return Err("--output-interval sets the rows of results.csv, which only --out writes: without --out it would not be used".into());
+            }
             let every = if out.is_some() { check::output_every(output_interval, dt, "--dt")? } else { u64::MAX };
             let label = "monolithic reference";
             let summary = |o: &monolithic::Outcome| {
+                // (over no distance, e.g. a stop before the cycle moves, no consumption: not NaN)
+                let consumption = if o.distance_m > 0.0 { format!(" = {:.4} l/10 km", o.fuel_l / (o.distance_m / 1e4)) } else { ", consumption not defined (no distance)".to_owned() };
                 let mut text = format!(
-                    "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l = {:.4} l/10 km, SOC end {}\n",
+                    "monolithic {} {} {}: t = {} s, distance {:.4} km, fuel {:.6} l{consumption}, SOC end {}\n",
                     vehicle.name(),
                     cfg.strategy,
                     cycle,
                     outdir::secs(o.end_time),
                     o.distance_m / 1e3,
                     o.fuel_l,
-                    o.fuel_l / (o.distance_m / 1e4),
                     o.soc_end.map_or("-".into(), |s| format!("{s:.5}"))
                 );
                 if let Some(s) = outdir::interrupted() {

@@ -167,6 +167,13 @@ pub fn manage_below(root: &Path) {
 /// [`manage_below`], each level is hev's own folder ([`ensure_own_folder`]).
 pub fn ensure_folder(dir: &Path, what: &str) -> Result<(), String> {
     use hev_physics::csvfile::kind_of;
+    if let Some(tmp) = cosim::inside_private_tempdir(dir) {
+        return Err(format!(
+            "{what} {} is inside {}, a temporary folder of hev's (unpacked FMUs) that is removed with all it holds when its run ends: choose a folder of your own",
+            dir.display(),
+            tmp.display()
+        ));
+    }
     if let Some(root) = MANAGED_ROOT.get()
         && let Ok(below) = dir.strip_prefix(root)
         && !below.as_os_str().is_empty()
@@ -461,6 +468,25 @@ impl<R: Recorder> Recorder for Guarded<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// (an --out inside an unpacked FMUs' folder went with it: removed, results and all, when
+    /// its run ended or by the next run's cleaner once it was abandoned) An output folder inside
+    /// one of hev's private temporary folders, directly or through a link, is refused before
+    /// anything is made; a folder of the user's in the temporary folder is not.
+    #[test]
+    fn an_out_inside_hevs_temporary_folder_is_refused() {
+        let private = cosim::private_tempdir("hev-outtest").unwrap();
+        let out = private.path().join("out");
+        let e = ensure_folder(&out, "--out").unwrap_err();
+        assert!(e.contains("a temporary folder of hev's (unpacked FMUs) that is removed with all it holds when its run ends"), "{e}");
+        assert!(!out.exists());
+        let own = tempfile::tempdir().unwrap();
+        let link = own.path().join("link");
+        std::os::unix::fs::symlink(private.path(), &link).unwrap();
+        assert!(ensure_folder(&link.join("out"), "--out").unwrap_err().contains("is inside"));
+        assert!(lock(&link.join("deeper/out")).is_err() && !private.path().join("deeper").exists());
+        ensure_folder(&own.path().join("out"), "--out").unwrap();
+    }
 
     /// A time in a message is the time to the nanosecond, without the binary round-off of its
     /// sum of steps.

@@ -1240,3 +1240,45 @@ fn an_fmu_that_closes_stdout_in_process_loses_no_line_of_the_sweep() {
     assert!(stdout(&o).contains("2 runs (2 run now): 2 ok, 0 failed"), "stdout: {}", stdout(&o));
     assert!(stderr(&o).contains("hev: warning: code hev loaded (an FMU) closed or replaced standard output during the run"), "{}", stderr(&o));
 }
+
+/// (a case's cells were put into its row unchecked: a case sent with battery.SOC_init = 0.9 in
+/// its cells ran 0.5 and its row said 0.9; a cell named `status` overwrote the run's own) A
+/// served case whose cells are not its settings' and parameters' values is refused, and the
+/// worker goes on; the plan's own case runs and its row carries its cells.
+#[test]
+fn a_served_case_whose_cells_are_not_its_own_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nstep = 0.01\n[grid]\n\"battery.SOC_init\" = [0.5, 0.6]\ncycle = [\"NEDC\"]\n");
+    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o")).args(["--plan", "--fmu-dir"]).arg(fmu_dir()).output().unwrap();
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let good = plan["cases"][0].clone();
+    let with_cells = |cells: serde_json::Value| {
+        let mut c = good.clone();
+        c["case"]["cells"] = cells;
+        c
+    };
+    let relabelled = with_cells(serde_json::json!([["cycle", "NEDC"], ["battery.SOC_init", "0.9"], ["strategy", "excluding"]]));
+    let over_status = with_cells(serde_json::json!([["battery.SOC_init", "0.5"], ["status", "ok"]]));
+    let other_cycle = with_cells(serde_json::json!([["cycle", "WLTC3b"], ["battery.SOC_init", "0.5"]]));
+    let input = format!("{relabelled}\n{over_status}\n{other_cycle}\n{good}\n");
+    let out = Command::new(env!("CARGO_BIN_EXE_hev"))
+        .args(["sweep-case", "--serve", "--fmu-dir"])
+        .arg(fmu_dir())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write as _;
+            child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+            child.wait_with_output()
+        })
+        .unwrap();
+    let replies: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(replies.len(), 4);
+    for (r, cell) in replies[..3].iter().zip(["battery.SOC_init = \"0.9\"", "status = \"ok\"", "cycle = \"WLTC3b\""]) {
+        assert!(r["refused"].as_str().is_some_and(|m| m.contains(&format!("the case's cell {cell} is not one of its settings"))), "{r}");
+    }
+    assert_eq!(replies[3]["cells"]["status"], "ok", "{}", replies[3]);
+    assert_eq!(replies[3]["cells"]["battery.SOC_init"], "0.5", "{}", replies[3]);
+}

@@ -119,6 +119,43 @@ impl RunCase {
         Ok(cfg)
     }
 
+    /// Whether the case's cells, the sweep.csv columns its row is labelled with, are its own
+    /// settings' (the plan makes them so): the key covers the settings, not the labels, so a
+    /// case sent with other cells (a hand-made or edited one) would give a row labelled with
+    /// values it did not run, or with a cell put over one of the run's own columns (`status`).
+    pub fn check_cells(&self) -> Result<(), String> {
+        // a file's cell is the spec's text, the case holds it made absolute (spec_file)
+        let names_file = |full: &str, cell: &str| {
+            let rel: PathBuf = Path::new(cell).components().filter(|c| !matches!(c, std::path::Component::CurDir)).collect();
+            full == cell || (!rel.as_os_str().is_empty() && Path::new(full).ends_with(&rel))
+        };
+        let number = |cell: &str, x: f64| cell.trim().parse::<f64>().is_ok_and(|c| c == x);
+        for (k, cell) in &self.cells {
+            let fits = match k.as_str() {
+                "vehicle" => *cell == self.vehicle,
+                "strategy" => *cell == self.strategy,
+                "machines" => *cell == self.machines,
+                spec::PRESET => *cell == self.preset,
+                "step" => number(cell, self.step),
+                "cycle" => cell.eq_ignore_ascii_case(&self.cycle) || names_file(&self.cycle, cell),
+                _ => match self.parameters.iter().find(|(p, _)| p == k).map(|(_, v)| v) {
+                    Some(ParamValue::Real(x)) => number(cell, *x),
+                    Some(ParamValue::Integer(i)) => number(cell, f64::from(*i)),
+                    Some(ParamValue::Boolean(b)) => *cell == b.to_string(),
+                    Some(ParamValue::String(s)) => names_file(s, cell),
+                    None => false,
+                },
+            };
+            if !fits {
+                let shown: String = cell.chars().take(80).collect();
+                return Err(format!(
+                    "the case's cell {k} = {shown:?} is not one of its settings or parameters, or not its value: the row would be labelled with what the run did not run; the case was edited (send the cases of `hev sweep --plan` as they are)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// How `hev simulate` would be told to run this case.
     pub fn sim_options(&self, fmu_dir: &Path) -> study::SimOptions {
         study::SimOptions {

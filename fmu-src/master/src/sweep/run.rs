@@ -593,6 +593,7 @@ impl Worker {
         };
         // a case `hev simulate` would refuse is refused here too (a client's plan refuses it)
         case.timing(&cfg, &cycle).map_err(NoRow::Refused)?;
+        case.check_cells().map_err(NoRow::Refused)?;
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
