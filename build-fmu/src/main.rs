@@ -21,6 +21,7 @@ use clap::{Parser, ValueEnum};
 use fmi_model_description::ModelDescription;
 use package::Version;
 use std::path::{Path, PathBuf};
+use std::os::unix::fs::MetadataExt as _;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum FmiChoice {
@@ -123,17 +124,25 @@ fn resources(c: &cargo::Crate) -> Result<Vec<(String, PathBuf)>, Error> {
     };
     let mut out = Vec::new();
     for p in listed {
-        let meta = std::fs::metadata(&p).map_err(io(&p))?;
+        let meta = resource_kind(&p)?;
         if meta.is_dir() {
-            let mut stack = vec![p.clone()];
-            while let Some(dir) = stack.pop() {
+            // each folder with the folders it is in, by device and inode: a link to one of them
+            // (`a -> .`) would be walked without end (two such links: 2^40 paths before the
+            // kernel's limit of links in a path)
+            let mut stack = vec![(p.clone(), Vec::new())];
+            while let Some((dir, mut above)) = stack.pop() {
+                let m = std::fs::metadata(&dir).map_err(io(&dir))?;
+                if above.contains(&(m.dev(), m.ino())) {
+                    return Err(Error::Message(format!("{}: a link to a folder it is in (a loop): refused, its files would be shipped without end", dir.display())));
+                }
+                above.push((m.dev(), m.ino()));
                 let mut entries: Vec<_> =
                     std::fs::read_dir(&dir).map_err(io(&dir))?.collect::<Result<_, _>>().map_err(io(&dir))?;
                 entries.sort_by_key(|e| e.path());
                 for e in entries {
                     let path = e.path();
-                    if path.is_dir() {
-                        stack.push(path);
+                    if resource_kind(&path)?.is_dir() {
+                        stack.push((path, above.clone()));
                     } else if let Ok(rel) = path.strip_prefix(&p) {
                         out.push((rel.to_string_lossy().replace('\\', "/"), path.clone()));
                     }
@@ -144,6 +153,17 @@ fn resources(c: &cargo::Crate) -> Result<Vec<(String, PathBuf)>, Error> {
         }
     }
     Ok(out)
+}
+
+/// A resource's metadata (links followed): a regular file or a folder; a FIFO, a device or a
+/// socket is refused before it is opened (reading one would wait for ever, or never end).
+fn resource_kind(p: &Path) -> Result<std::fs::Metadata, Error> {
+    let meta = std::fs::metadata(p).map_err(io(p))?;
+    if meta.is_dir() || meta.is_file() {
+        Ok(meta)
+    } else {
+        Err(Error::Message(format!("{}: not a regular file or a folder (a named pipe, a device or a socket): a resource is a file's contents", p.display())))
+    }
 }
 
 /// The FMI rules are errors; this project's own rules ("project rule: …") are errors only

@@ -102,3 +102,25 @@ def test_a_declaration_that_breaks_an_fmi_rule_does_not_compile(tmp_path, edit, 
     assert message in r.stderr, r.stderr[-3000:]
     assert not (tmp_path / "out").exists()
 
+
+
+@pytest.mark.parametrize("plant", ["fifo", "loop"])
+def test_a_resource_that_is_no_file_is_refused_before_it_is_read(tmp_path, plant):
+    """(a named pipe in the crate's resources/ hung build-fmu for ever in its read; a link to
+    the folder it is in was walked until the kernel's limit of links, 2^40 paths with two
+    such links) A resource that is a FIFO, a device or a socket, and a link that loops, are
+    refused, naming the path, and no FMU is written."""
+    manifest = user_copy(tmp_path)
+    res = manifest.parent / "resources"
+    res.mkdir()
+    (res / "table.txt").write_text("1 2\n")
+    if plant == "fifo":
+        os.mkfifo(res / "pipe")
+        want = f"build-fmu: error: {res / 'pipe'}: not a regular file or a folder (a named pipe, a device or a socket)"
+    else:
+        (res / "sub").mkdir()
+        (res / "sub" / "up").symlink_to("..")
+        want = f"build-fmu: error: {res / 'sub' / 'up'}: a link to a folder it is in (a loop)"
+    r = build_fmu(manifest, tmp_path / "out", "--no-check")
+    assert r.returncode == 1 and want in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
