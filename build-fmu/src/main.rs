@@ -95,12 +95,20 @@ enum Error {
 /// The crate's hand-written documentation (equations, sources): its `[package.metadata.fmu]`
 /// `documentation`, else its `doc.html`, else none.
 fn documentation_fragment(c: &cargo::Crate) -> Result<String, Error> {
+    // (a FIFO or a device is refused before it is opened, as a resource is)
     Ok(match &c.fmu.documentation {
         Some(p) => {
             let p = c.dir.join(p);
+            resource_kind(&p)?;
             std::fs::read_to_string(&p).map_err(io(&p))?
         }
-        None => std::fs::read_to_string(c.dir.join("doc.html")).unwrap_or_default(),
+        None => {
+            let p = c.dir.join("doc.html");
+            if std::fs::symlink_metadata(&p).is_ok() {
+                resource_kind(&p)?;
+            }
+            std::fs::read_to_string(p).unwrap_or_default()
+        }
     })
 }
 

@@ -104,17 +104,21 @@ def test_a_declaration_that_breaks_an_fmi_rule_does_not_compile(tmp_path, edit, 
 
 
 
-@pytest.mark.parametrize("plant", ["fifo", "loop"])
+@pytest.mark.parametrize("plant", ["fifo", "loop", "doc"])
 def test_a_resource_that_is_no_file_is_refused_before_it_is_read(tmp_path, plant):
     """(a named pipe in the crate's resources/ hung build-fmu for ever in its read; a link to
     the folder it is in was walked until the kernel's limit of links, 2^40 paths with two
-    such links) A resource that is a FIFO, a device or a socket, and a link that loops, are
-    refused, naming the path, and no FMU is written."""
+    such links; a doc.html that is a named pipe hung it too) A resource or documentation that is
+    a FIFO, a device or a socket, and a link that loops, are refused, naming the path, and no
+    FMU is written."""
     manifest = user_copy(tmp_path)
     res = manifest.parent / "resources"
     res.mkdir()
     (res / "table.txt").write_text("1 2\n")
-    if plant == "fifo":
+    if plant == "doc":
+        os.mkfifo(manifest.parent / "doc.html")
+        want = f"build-fmu: error: {manifest.parent / 'doc.html'}: not a regular file or a folder (a named pipe, a device or a socket)"
+    elif plant == "fifo":
         os.mkfifo(res / "pipe")
         want = f"build-fmu: error: {res / 'pipe'}: not a regular file or a folder (a named pipe, a device or a socket)"
     else:
