@@ -382,6 +382,14 @@ def test_shaft_experiment_reports_both_cases(tmp_path):
         assert float(x["speed_difference_rms_late_rad_s"]) == pytest.approx(np.std(late), rel=1e-6), x
 
 
+def test_shaft_with_no_plots_draws_none(tmp_path):
+    """(--no-plots was accepted and each case's switch.png drawn all the same) With --no-plots
+    the experiment writes its tables and runs and no PNG at all."""
+    hev("reproduce", "shaft", "--out", tmp_path, "--step", 0.002, "--no-plots", "--fmu-dir", FMU_DIR)
+    assert (tmp_path / "shaft.csv").is_file() and (tmp_path / "damping_on" / "results.csv").is_file()
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*.png")) == []
+
+
 @pytest.mark.parametrize("option", [["--jobs", "4"], ["--machines", "sized"], ["--cycles", "NEDC"]])
 def test_an_option_of_chapter4_given_to_another_experiment_is_refused(tmp_path, option):
     """chapter3 always runs both machine sets on NEDC and US06, one run at a time: a --jobs,

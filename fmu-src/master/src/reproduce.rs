@@ -332,6 +332,10 @@ pub fn shaft(opts: &SimOptions, out: &Path, progress: &mut WithProgress) -> Resu
         let rms = (late.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / late.len().max(1) as f64).sqrt();
         let _ = writeln!(report, "| {label} | {ts:.2} s | {tpp:.1} | {dpp:.3} | {rms:.4} |");
         let _ = writeln!(csv, "{},{ts},{tpp},{dpp},{rms}", if damping { "on" } else { "off" });
+        // (--no-plots: none, this figure too)
+        if !opts.plots {
+            continue;
+        }
         let window = switch_window(&r.time, ts);
         let pick = |v: &[f64], s: f64| window.iter().map(|&i| (r.time[i], v[i] * s)).collect::<Vec<_>>();
         let v = r.column("driveline.v_vehicle").unwrap_or_default();
