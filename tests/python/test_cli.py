@@ -269,6 +269,21 @@ def test_a_reference_that_drives_no_distance_gives_no_nan_consumption(tmp_path):
         assert "NaN" not in text and "fuel 0.000000 l, consumption not defined (no distance)" in text, text
 
 
+def test_a_reference_or_a_run_into_simulates_out_leaves_none_of_its_summary_or_plots(tmp_path):
+    """(a reference into an --out that a simulate had written left its summary.csv and plots,
+    of a 2 s run, beside the reference's rows of 1 s; `hev run` left all four) The rows that
+    take results.csv's place have no file of another run beside them."""
+    out = tmp_path / "out"
+    files = lambda: sorted(p.name for p in out.iterdir())
+    for second, left in [(["reference", "--stop", 1, "--fmu-dir", FMU_DIR], ["results.csv", "summary.txt"]),
+                         (["run", FMU_DIR / "Battery.fmu", "--stop", 1], ["results.csv"])]:
+        r = run("simulate", "--stop", 2, "--out", out, "--fmu-dir", FMU_DIR)
+        assert r.returncode == 0 and {"summary.csv", "summary.txt", "traces.png"} <= set(files()), r.stderr
+        r = run(*second, "--out", out)
+        assert r.returncode == 0, r.stderr
+        assert files() == [".hev.lock", *left], (second[0], files())
+
+
 def test_chapter4_refuses_an_unknown_cycle_before_any_work(tmp_path):
     r = run("reproduce", "chapter4", "--cycles", "NEDC,FOO", "--out", tmp_path / "out", "--fmu-dir", FMU_DIR)
     assert r.returncode == 1

@@ -370,9 +370,10 @@ fn run_main(cli: Cli, given: &[String]) -> ExitCode {
     }
 }
 
-/// The files of a reference run besides results.csv (removed when a run leaves results without
-/// them).
-const REFERENCE_STALE: [&str; 1] = ["summary.txt"];
+/// The files besides results.csv that a run into an --out may find there (`simulate`'s summary
+/// and plots): removed when a `reference` or a `run` puts its rows in place, so that none of
+/// another run is left beside rows it does not describe.
+const STALE: &[&str] = &hev_master::study::STALE;
 
 fn run(cli: Cli, given: &[String]) -> Result<(), String> {
     match cli.command {
@@ -485,7 +486,7 @@ fn run(cli: Cli, given: &[String]) -> Result<(), String> {
             let (partial, file) = hev_master::outdir::Partial::create(csv.clone())?;
             let mut rec = hev_master::outdir::Guarded::new(CsvRecorder::new(file));
             let result = run_with_bar(&system.name, |p| master::run(&system, &loaded, &opts, &mut rec, p));
-            let stats = partial.settle(&mut rec, result, "", None)?;
+            let stats = partial.settle(&mut rec, result, "", Some(STALE))?;
             if let Some(w) = hev_master::outdir::stdout_back() {
                 eprintln!("hev: warning: {w}");
             }
@@ -564,10 +565,10 @@ fn run(cli: Cli, given: &[String]) -> Result<(), String> {
             let (partial, file) = outdir::Partial::create(csv.clone())?;
             let mut rec = outdir::Guarded::new(CsvRecorder::new(file));
             let result = run_with_bar(label, |p| monolithic::run_recorded(&cfg, c, stop, dt, every, &mut rec, p));
-            let o = partial.settle(&mut rec, result, " and the summary", Some(&REFERENCE_STALE))?;
+            let o = partial.settle(&mut rec, result, " and the summary", Some(STALE))?;
             let text = summary(&o);
             let summary_path = out.join("summary.txt");
-            study::write_atomic(&summary_path, &text).map_err(|e| study::unwritten(&out, &csv, e, &REFERENCE_STALE, "no summary"))?;
+            study::write_atomic(&summary_path, &text).map_err(|e| study::unwritten(&out, &csv, e, STALE, "no summary"))?;
             print!("{text}");
             if let Some(s) = outdir::interrupted() {
                 return Err(format!(

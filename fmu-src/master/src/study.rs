@@ -689,9 +689,10 @@ pub fn timing(cfg: &VehicleConfig, opts: &SimOptions, cycle: &DriveCycle) -> Res
 }
 
 /// The plots a run writes, and every file besides results.csv (removed when a run leaves
-/// results without them, so that none describes other results).
+/// results without them, so that none describes other results: `reference` and `run`, which
+/// write fewer files into an --out, remove them too).
 const PLOTS: [&str; 2] = ["traces.png", "operating_points.png"];
-const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
+pub const STALE: [&str; 4] = ["summary.txt", "summary.csv", "traces.png", "operating_points.png"];
 
 /// The variables a run of `cfg` records: the vehicle's own, and every energy output of the
 /// Driveline (the audit's terms, also returned by name).
