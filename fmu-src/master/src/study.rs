@@ -538,11 +538,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
         stop_on_strand: !opts.allow_trace_miss,
         warnings: Vec::new(),
     };
-    let run = master::run(&system, &loaded, &options, &mut tee, progress).and_then(|stats| match stats.ended_early {
-        // A vehicle that did not run to the end of its cycle has no summary to give.
-        Some(end) => Err(cosim::Error::Usage { instance: system.name.clone(), message: format!("{end}, before the end of the cycle") }),
-        None => Ok(stats),
-    });
+    let run = to_the_end(&system, master::run(&system, &loaded, &options, &mut tee, progress));
     partial.settle(&mut tee.csv, run, " and the summary", Some(&STALE))?;
     if tee.speeds.is_none() {
         return Err(format!("the results have no {V_VEHICLE} or {V_DEMAND}: cannot tell whether the car followed the cycle"));
@@ -686,6 +682,16 @@ pub fn timing(cfg: &VehicleConfig, opts: &SimOptions, cycle: &DriveCycle) -> Res
         warnings.push(format!("--step {step} s is coarser than the Controller's split_period of {split_period} s: the {} policy is evaluated once per step", cfg.strategy));
     }
     Ok(Timing { stop: steps as f64 * step, steps, every, warnings })
+}
+
+/// A vehicle's run that an FMU ended before the stop (fmi2Discard with fmi2Terminated, FMI
+/// 3.0's terminateSimulation) has no summary to give: an error, in `simulate` and in a sweep
+/// alike (a sweep's row was "ok" with figures over the part run).
+pub fn to_the_end(system: &cosim::ssp::System, run: Result<master::RunStats, cosim::Error>) -> Result<master::RunStats, cosim::Error> {
+    run.and_then(|stats| match stats.ended_early {
+        Some(end) => Err(cosim::Error::Usage { instance: system.name.clone(), message: format!("{end}, before the end of the cycle") }),
+        None => Ok(stats),
+    })
 }
 
 /// The plots a run writes, and every file besides results.csv (removed when a run leaves

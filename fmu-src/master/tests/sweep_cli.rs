@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{fmu_dir, hostile_fmus};
+use common::{fmu_dir, hostile_fmus, hostile_fmus_defining};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -1281,4 +1281,25 @@ fn a_served_case_whose_cells_are_not_its_own_is_refused() {
     }
     assert_eq!(replies[3]["cells"]["status"], "ok", "{}", replies[3]);
     assert_eq!(replies[3]["cells"]["battery.SOC_init"], "0.5", "{}", replies[3]);
+}
+
+/// (a run whose Battery ended the simulation at 1 s of 2, fmi2Discard with fmi2Terminated,
+/// was an "ok" row with figures over that part; `hev simulate` refuses it) The run is an
+/// error row that says the FMU ended it before the end of the cycle, with workers and in
+/// process.
+#[test]
+fn a_run_an_fmu_ends_early_is_an_error_row_as_simulate_has_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let terminated = "int fmi2GetBooleanStatus(void *c, int s, int *v) { (void)c; (void)s; *v = 1; return 0; }";
+    let fmus = hostile_fmus_defining(dir.path(), terminated, "", "if (t >= 1.0) return 2", "");
+    let spec = write(dir.path(), "s.toml", SPEC);
+    for (k, extra) in [&[][..], &["--in-process"][..]].iter().enumerate() {
+        let out = dir.path().join(format!("out{k}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(&out).args(["--no-plots", "--fmu-dir"]).arg(&fmus).args(*extra).output().unwrap();
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        assert!(stdout(&o).contains("2 runs (2 run now): 0 ok, 2 failed"), "{extra:?}: {}", stdout(&o));
+        let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        let said = format!("battery ({}) ended the simulation at t = 1 s (fmi2Discard), before the end of the cycle", fmus.join("Battery.fmu").display());
+        assert_eq!(text.matches(&said).count(), 2, "{extra:?}: {text}");
+    }
 }

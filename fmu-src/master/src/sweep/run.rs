@@ -306,7 +306,7 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     };
     let deadline = limit.and_then(|l| Instant::now().checked_add(l.time));
     let mut rec = SweepRecorder { csv, results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !case.allow_trace_miss, deadline, late: false.into() };
-    let result = master::run(&system, loaded, &options, &mut rec, &mut |_, _| {});
+    let result = study::to_the_end(&system, master::run(&system, loaded, &options, &mut rec, &mut |_, _| {}));
     let end_time = result.as_ref().map(|r| r.end_time).ok();
     match (partial, rec.csv.as_mut()) {
         (Some(partial), Some(csv)) => {
