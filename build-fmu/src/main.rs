@@ -210,7 +210,6 @@ fn run() -> Result<(), Error> {
     }
     let manifest = args.manifest_path.as_deref().map(absolute).transpose()?;
     let (crates, target) = cargo::select(manifest.as_deref(), &args.packages)?;
-    let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
     let versions: Vec<Version> = match args.fmi {
         FmiChoice::Two => vec![Version::Fmi2],
         FmiChoice::Three => vec![Version::Fmi3],
@@ -218,6 +217,16 @@ fn run() -> Result<(), Error> {
     };
     let out2 = args.out.as_deref().map(absolute).transpose()?.unwrap_or_else(|| target.join("fmu"));
     let out3 = args.out3.as_deref().map(absolute).transpose()?.unwrap_or_else(|| target.join("fmu3"));
+    // Both versions of an FMU have one file name: in one folder the FMI 3.0 archive would
+    // replace the FMI 2.0 one just written (refused before any build; links resolved).
+    let same = |a: &Path, b: &Path| a == b || std::fs::canonicalize(a).is_ok_and(|a| std::fs::canonicalize(b).is_ok_and(|b| a == b));
+    if versions.len() == 2 && same(&out2, &out3) {
+        return Err(Error::Message(format!(
+            "--fmi both into one folder ({}): the FMI 3.0 FMUs would replace the FMI 2.0 ones of the same names; give --out and --out3 two folders",
+            out2.display()
+        )));
+    }
+    let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
     let mut seen = Vec::new();
     let mut written = Vec::new();
     for (c, lib) in crates.iter().zip(&libs) {

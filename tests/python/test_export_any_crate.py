@@ -128,3 +128,13 @@ def test_a_resource_that_is_no_file_is_refused_before_it_is_read(tmp_path, plant
     r = build_fmu(manifest, tmp_path / "out", "--no-check")
     assert r.returncode == 1 and want in r.stderr, r.stderr
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_both_versions_into_one_folder_are_refused_before_any_build(tmp_path):
+    """(--fmi both with --out3 the --out folder wrote ThermalMass.fmu twice, the FMI 3.0 archive
+    over the FMI 2.0 one, "wrote" said for both) Refused before any build, nothing written."""
+    out = tmp_path / "out"
+    r = build_fmu(user_copy(tmp_path), out, "--fmi", "both", "--out3", out, "--no-check")
+    assert r.returncode == 1, r.stderr
+    assert f"build-fmu: error: --fmi both into one folder ({out}): the FMI 3.0 FMUs would replace the FMI 2.0 ones" in r.stderr, r.stderr
+    assert not out.exists() and "Compiling" not in r.stderr
