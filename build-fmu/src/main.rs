@@ -226,9 +226,14 @@ fn run() -> Result<(), Error> {
             out2.display()
         )));
     }
+    // an --out or --out3 that is a file (or a device) is no folder to write into
+    for (flag, out) in [("--out", &out2), ("--out3", &out3)] {
+        if std::fs::metadata(out).is_ok_and(|m| !m.is_dir()) {
+            return Err(Error::Message(format!("{flag} {} is not a folder", out.display())));
+        }
+    }
     let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
-    let mut seen = Vec::new();
-    let mut written = Vec::new();
+    let mut described = Vec::new();
     for (c, lib) in crates.iter().zip(&libs) {
         // FMI 2.0's description is read (and checked) always: the documentation comes from it.
         let texts = binary::descriptions(lib, &[2, 3])?;
@@ -237,7 +242,16 @@ fn run() -> Result<(), Error> {
         };
         let md = ModelDescription::parse(&fmi2_xml, &format!("{} (generated)", c.package))?;
         let id = md.model_identifier().unwrap_or(&md.model_name).to_owned();
-        seen.push(id.clone());
+        described.push((c, lib, texts, fmi2_xml, md, id));
+    }
+    // an --only that names no FMU built is refused before any is written (it came after the
+    // others were, which the error then did not name)
+    let seen: Vec<&str> = described.iter().map(|d| d.5.as_str()).collect();
+    if let Some(unknown) = args.only.iter().find(|n| !seen.contains(&n.as_str())) {
+        return Err(Error::Message(format!("no FMU '{unknown}' among the packages built; built: {}", seen.join(", "))));
+    }
+    let mut written = Vec::new();
+    for (c, lib, texts, fmi2_xml, md, id) in described {
         if !args.only.is_empty() && !args.only.contains(&id) {
             continue;
         }
@@ -272,9 +286,6 @@ fn run() -> Result<(), Error> {
             };
             written.push(package::write(&archive, out)?);
         }
-    }
-    if let Some(unknown) = args.only.iter().find(|n| !seen.contains(n)) {
-        return Err(Error::Message(format!("no FMU '{unknown}' among the packages built; built: {}", seen.join(", "))));
     }
     for dest in written {
         let size = std::fs::metadata(&dest).map(|m| m.len()).unwrap_or(0);

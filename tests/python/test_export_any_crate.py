@@ -138,3 +138,16 @@ def test_both_versions_into_one_folder_are_refused_before_any_build(tmp_path):
     assert r.returncode == 1, r.stderr
     assert f"build-fmu: error: --fmi both into one folder ({out}): the FMI 3.0 FMUs would replace the FMI 2.0 ones" in r.stderr, r.stderr
     assert not out.exists() and "Compiling" not in r.stderr
+
+
+def test_an_unknown_only_or_an_out_that_is_a_file_writes_nothing(tmp_path):
+    """(--only ThermalMass --only Nope wrote ThermalMass.fmu, then failed without naming it; an
+    --out that is a file gave "File exists (os error 17)") Both refused, nothing written."""
+    manifest = user_copy(tmp_path)
+    r = build_fmu(manifest, tmp_path / "out", "--only", "ThermalMass", "--only", "Nope", "--no-check")
+    assert r.returncode == 1 and "build-fmu: error: no FMU 'Nope' among the packages built; built: ThermalMass" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+    (tmp_path / "file").write_text("mine\n")
+    r = build_fmu(manifest, tmp_path / "file", "--no-check")
+    assert r.returncode == 1 and f"build-fmu: error: --out {tmp_path / 'file'} is not a folder" in r.stderr, r.stderr
+    assert (tmp_path / "file").read_text() == "mine\n"
