@@ -21,6 +21,7 @@ use clap::{Parser, ValueEnum};
 use fmi_model_description::ModelDescription;
 use package::Version;
 use std::path::{Path, PathBuf};
+use std::os::unix::fs::MetadataExt as _;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum FmiChoice {
@@ -94,12 +95,20 @@ enum Error {
 /// The crate's hand-written documentation (equations, sources): its `[package.metadata.fmu]`
 /// `documentation`, else its `doc.html`, else none.
 fn documentation_fragment(c: &cargo::Crate) -> Result<String, Error> {
+    // (a FIFO or a device is refused before it is opened, as a resource is)
     Ok(match &c.fmu.documentation {
         Some(p) => {
             let p = c.dir.join(p);
+            resource_kind(&p)?;
             std::fs::read_to_string(&p).map_err(io(&p))?
         }
-        None => std::fs::read_to_string(c.dir.join("doc.html")).unwrap_or_default(),
+        None => {
+            let p = c.dir.join("doc.html");
+            if std::fs::symlink_metadata(&p).is_ok() {
+                resource_kind(&p)?;
+            }
+            std::fs::read_to_string(p).unwrap_or_default()
+        }
     })
 }
 
@@ -123,17 +132,25 @@ fn resources(c: &cargo::Crate) -> Result<Vec<(String, PathBuf)>, Error> {
     };
     let mut out = Vec::new();
     for p in listed {
-        let meta = std::fs::metadata(&p).map_err(io(&p))?;
+        let meta = resource_kind(&p)?;
         if meta.is_dir() {
-            let mut stack = vec![p.clone()];
-            while let Some(dir) = stack.pop() {
+            // each folder with the folders it is in, by device and inode: a link to one of them
+            // (`a -> .`) would be walked without end (two such links: 2^40 paths before the
+            // kernel's limit of links in a path)
+            let mut stack = vec![(p.clone(), Vec::new())];
+            while let Some((dir, mut above)) = stack.pop() {
+                let m = std::fs::metadata(&dir).map_err(io(&dir))?;
+                if above.contains(&(m.dev(), m.ino())) {
+                    return Err(Error::Message(format!("{}: a link to a folder it is in (a loop): refused, its files would be shipped without end", dir.display())));
+                }
+                above.push((m.dev(), m.ino()));
                 let mut entries: Vec<_> =
                     std::fs::read_dir(&dir).map_err(io(&dir))?.collect::<Result<_, _>>().map_err(io(&dir))?;
                 entries.sort_by_key(|e| e.path());
                 for e in entries {
                     let path = e.path();
-                    if path.is_dir() {
-                        stack.push(path);
+                    if resource_kind(&path)?.is_dir() {
+                        stack.push((path, above.clone()));
                     } else if let Ok(rel) = path.strip_prefix(&p) {
                         out.push((rel.to_string_lossy().replace('\\', "/"), path.clone()));
                     }
@@ -144,6 +161,17 @@ fn resources(c: &cargo::Crate) -> Result<Vec<(String, PathBuf)>, Error> {
         }
     }
     Ok(out)
+}
+
+/// A resource's metadata (links followed): a regular file or a folder; a FIFO, a device or a
+/// socket is refused before it is opened (reading one would wait for ever, or never end).
+fn resource_kind(p: &Path) -> Result<std::fs::Metadata, Error> {
+    let meta = std::fs::metadata(p).map_err(io(p))?;
+    if meta.is_dir() || meta.is_file() {
+        Ok(meta)
+    } else {
+        Err(Error::Message(format!("{}: not a regular file or a folder (a named pipe, a device or a socket): a resource is a file's contents", p.display())))
+    }
 }
 
 /// The FMI rules are errors; this project's own rules ("project rule: …") are errors only
@@ -182,7 +210,6 @@ fn run() -> Result<(), Error> {
     }
     let manifest = args.manifest_path.as_deref().map(absolute).transpose()?;
     let (crates, target) = cargo::select(manifest.as_deref(), &args.packages)?;
-    let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
     let versions: Vec<Version> = match args.fmi {
         FmiChoice::Two => vec![Version::Fmi2],
         FmiChoice::Three => vec![Version::Fmi3],
@@ -190,8 +217,23 @@ fn run() -> Result<(), Error> {
     };
     let out2 = args.out.as_deref().map(absolute).transpose()?.unwrap_or_else(|| target.join("fmu"));
     let out3 = args.out3.as_deref().map(absolute).transpose()?.unwrap_or_else(|| target.join("fmu3"));
-    let mut seen = Vec::new();
-    let mut written = Vec::new();
+    // Both versions of an FMU have one file name: in one folder the FMI 3.0 archive would
+    // replace the FMI 2.0 one just written (refused before any build; links resolved).
+    let same = |a: &Path, b: &Path| a == b || std::fs::canonicalize(a).is_ok_and(|a| std::fs::canonicalize(b).is_ok_and(|b| a == b));
+    if versions.len() == 2 && same(&out2, &out3) {
+        return Err(Error::Message(format!(
+            "--fmi both into one folder ({}): the FMI 3.0 FMUs would replace the FMI 2.0 ones of the same names; give --out and --out3 two folders",
+            out2.display()
+        )));
+    }
+    // an --out or --out3 that is a file (or a device) is no folder to write into
+    for (flag, out) in [("--out", &out2), ("--out3", &out3)] {
+        if std::fs::metadata(out).is_ok_and(|m| !m.is_dir()) {
+            return Err(Error::Message(format!("{flag} {} is not a folder", out.display())));
+        }
+    }
+    let libs = cargo::build(manifest.as_deref(), &crates, args.debug, args.jobs)?;
+    let mut described = Vec::new();
     for (c, lib) in crates.iter().zip(&libs) {
         // FMI 2.0's description is read (and checked) always: the documentation comes from it.
         let texts = binary::descriptions(lib, &[2, 3])?;
@@ -200,7 +242,16 @@ fn run() -> Result<(), Error> {
         };
         let md = ModelDescription::parse(&fmi2_xml, &format!("{} (generated)", c.package))?;
         let id = md.model_identifier().unwrap_or(&md.model_name).to_owned();
-        seen.push(id.clone());
+        described.push((c, lib, texts, fmi2_xml, md, id));
+    }
+    // an --only that names no FMU built is refused before any is written (it came after the
+    // others were, which the error then did not name)
+    let seen: Vec<&str> = described.iter().map(|d| d.5.as_str()).collect();
+    if let Some(unknown) = args.only.iter().find(|n| !seen.contains(&n.as_str())) {
+        return Err(Error::Message(format!("no FMU '{unknown}' among the packages built; built: {}", seen.join(", "))));
+    }
+    let mut written = Vec::new();
+    for (c, lib, texts, fmi2_xml, md, id) in described {
         if !args.only.is_empty() && !args.only.contains(&id) {
             continue;
         }
@@ -235,9 +286,6 @@ fn run() -> Result<(), Error> {
             };
             written.push(package::write(&archive, out)?);
         }
-    }
-    if let Some(unknown) = args.only.iter().find(|n| !seen.contains(n)) {
-        return Err(Error::Message(format!("no FMU '{unknown}' among the packages built; built: {}", seen.join(", "))));
     }
     for dest in written {
         let size = std::fs::metadata(&dest).map(|m| m.len()).unwrap_or(0);

@@ -102,3 +102,52 @@ def test_a_declaration_that_breaks_an_fmi_rule_does_not_compile(tmp_path, edit, 
     assert message in r.stderr, r.stderr[-3000:]
     assert not (tmp_path / "out").exists()
 
+
+
+@pytest.mark.parametrize("plant", ["fifo", "loop", "doc"])
+def test_a_resource_that_is_no_file_is_refused_before_it_is_read(tmp_path, plant):
+    """(a named pipe in the crate's resources/ hung build-fmu for ever in its read; a link to
+    the folder it is in was walked until the kernel's limit of links, 2^40 paths with two
+    such links; a doc.html that is a named pipe hung it too) A resource or documentation that is
+    a FIFO, a device or a socket, and a link that loops, are refused, naming the path, and no
+    FMU is written."""
+    manifest = user_copy(tmp_path)
+    res = manifest.parent / "resources"
+    res.mkdir()
+    (res / "table.txt").write_text("1 2\n")
+    if plant == "doc":
+        os.mkfifo(manifest.parent / "doc.html")
+        want = f"build-fmu: error: {manifest.parent / 'doc.html'}: not a regular file or a folder (a named pipe, a device or a socket)"
+    elif plant == "fifo":
+        os.mkfifo(res / "pipe")
+        want = f"build-fmu: error: {res / 'pipe'}: not a regular file or a folder (a named pipe, a device or a socket)"
+    else:
+        (res / "sub").mkdir()
+        (res / "sub" / "up").symlink_to("..")
+        want = f"build-fmu: error: {res / 'sub' / 'up'}: a link to a folder it is in (a loop)"
+    r = build_fmu(manifest, tmp_path / "out", "--no-check")
+    assert r.returncode == 1 and want in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_both_versions_into_one_folder_are_refused_before_any_build(tmp_path):
+    """(--fmi both with --out3 the --out folder wrote ThermalMass.fmu twice, the FMI 3.0 archive
+    over the FMI 2.0 one, "wrote" said for both) Refused before any build, nothing written."""
+    out = tmp_path / "out"
+    r = build_fmu(user_copy(tmp_path), out, "--fmi", "both", "--out3", out, "--no-check")
+    assert r.returncode == 1, r.stderr
+    assert f"build-fmu: error: --fmi both into one folder ({out}): the FMI 3.0 FMUs would replace the FMI 2.0 ones" in r.stderr, r.stderr
+    assert not out.exists() and "Compiling" not in r.stderr
+
+
+def test_an_unknown_only_or_an_out_that_is_a_file_writes_nothing(tmp_path):
+    """(--only ThermalMass --only Nope wrote ThermalMass.fmu, then failed without naming it; an
+    --out that is a file gave "File exists (os error 17)") Both refused, nothing written."""
+    manifest = user_copy(tmp_path)
+    r = build_fmu(manifest, tmp_path / "out", "--only", "ThermalMass", "--only", "Nope", "--no-check")
+    assert r.returncode == 1 and "build-fmu: error: no FMU 'Nope' among the packages built; built: ThermalMass" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+    (tmp_path / "file").write_text("mine\n")
+    r = build_fmu(manifest, tmp_path / "file", "--no-check")
+    assert r.returncode == 1 and f"build-fmu: error: --out {tmp_path / 'file'} is not a folder" in r.stderr, r.stderr
+    assert (tmp_path / "file").read_text() == "mine\n"

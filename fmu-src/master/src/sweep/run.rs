@@ -307,7 +307,7 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
     };
     let deadline = limit.and_then(|l| Instant::now().checked_add(l.time));
     let mut rec = SweepRecorder { csv, results: Results::default(), watch: StrandWatch::default(), speeds: None, stop_on_strand: !case.allow_trace_miss, deadline, late: false.into() };
-    let result = master::run(&system, loaded, &options, &mut rec, &mut |_, _| {});
+    let result = study::to_the_end(&system, master::run(&system, loaded, &options, &mut rec, &mut |_, _| {}));
     let end_time = result.as_ref().map(|r| r.end_time).ok();
     match (partial, rec.csv.as_mut()) {
         (Some(partial), Some(csv)) => {
@@ -596,6 +596,7 @@ impl Worker {
         };
         // a case `hev simulate` would refuse is refused here too (a client's plan refuses it)
         case.timing(&cfg, &cycle).map_err(NoRow::Refused)?;
+        case.check_cells().map_err(NoRow::Refused)?;
         let files = fmu_files(&cfg);
         if !self.sets.iter().any(|(s, _)| s.starts_with(&files)) {
             let paths: Vec<PathBuf> = files.iter().map(|f| self.fmu_dir.join(f)).collect();
