@@ -35,6 +35,9 @@ pub struct Slave<'f> {
     /// How many calls so far may have changed the values its inputs hold (see
     /// [`Slave::input_changes`]).
     input_changes: Cell<u64>,
+    /// `fmi3DoStep`'s four output arguments, set once here and read after each step (not
+    /// initialised on the stack for every call).
+    step_out: StepOutputs,
     _env: Box<LogEnv>,
     _callbacks: Box<Callbacks>,
 }
@@ -49,6 +52,29 @@ impl Drop for Slave<'_> {
         }
         // (nobody is told any more: the environment is only set back for what runs next)
         fpenv::restore(self.fp);
+    }
+}
+
+/// Where `fmi3DoStep` writes its output arguments (FMI 3.0, 4.2.1): cells, so that their
+/// addresses may be handed to the FMU from a shared borrow of the slave. The FMU must write
+/// all four on every return; one that did not would leave the previous step's values, of a
+/// step that did not end the simulation, since the run ends at one that does (and a reset
+/// sets them back).
+struct StepOutputs {
+    event_handling_needed: Cell<bool>,
+    terminate: Cell<bool>,
+    early_return: Cell<bool>,
+    last_successful_time: Cell<f64>,
+}
+
+impl Default for StepOutputs {
+    fn default() -> Self {
+        StepOutputs {
+            event_handling_needed: Cell::new(false),
+            terminate: Cell::new(false),
+            early_return: Cell::new(false),
+            last_successful_time: Cell::new(f64::NAN),
+        }
     }
 }
 
@@ -142,7 +168,7 @@ impl<'f> Slave<'f> {
             let message = if msgs.is_empty() { format!("{call} of '{name}' returned NULL (no instance) and logged nothing") } else { format!("{call} of '{name}' failed: {}", msgs.join("; ")) };
             return Err(Error::Load { fmu: fmu.path.clone(), message });
         }
-        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, fp, fp_changed, fp_told: Cell::new(false), input_changes: Cell::new(0), _env: env, _callbacks: callbacks })
+        Ok(Slave { fmu, c, name: name.to_owned(), time: 0.0, start: 0.0, stop: None, log, label, _thread: thread, fp, fp_changed, fp_told: Cell::new(false), input_changes: Cell::new(0), step_out: StepOutputs::default(), _env: env, _callbacks: callbacks })
     }
 
     /// The instance name.
@@ -367,6 +393,7 @@ impl<'f> Slave<'f> {
             Binding::Fmi3(api) => unsafe { (api.reset)(self.c) },
         });
         self.time = 0.0;
+        self.step_out = StepOutputs::default();
         self.check(name, s).map(drop)
     }
 
@@ -393,14 +420,18 @@ impl<'f> Slave<'f> {
                 self.fmi2_step_not_done(t, h, s)
             }
             Binding::Fmi3(api) => {
-                let (mut event, mut terminate, mut early, mut last) = (false, false, false, f64::NAN);
-                // SAFETY: live instance; four output values. (No state is ever set back.)
-                let s = self.run("fmi3DoStep", t, || unsafe { (api.do_step)(self.c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) });
+                let o = &self.step_out;
+                // SAFETY: live instance; four output values, cells of this slave that nothing
+                // borrows during the call. (No state is ever set back.)
+                let s = self.run("fmi3DoStep", t, || unsafe {
+                    (api.do_step)(self.c, t, h, true, o.event_handling_needed.as_ptr(), o.terminate.as_ptr(), o.early_return.as_ptr(), o.last_successful_time.as_ptr())
+                });
+                let terminate = o.terminate.get();
                 if s <= 1 && !terminate {
                     self.time = t + h;
                     return Ok(Step::Completed);
                 }
-                self.fmi3_step_not_done(t, h, s, terminate, last)
+                self.fmi3_step_not_done(t, h, s, terminate, self.step_out.last_successful_time.get())
             }
         }
     }
