@@ -77,6 +77,52 @@ pub(crate) unsafe fn with_instance<M: Model>(
     if inst.logger.enabled(Known::Calls) {
         log_call(inst, call);
     }
+    checked(inst, call, body)
+}
+
+/// [`with_instance`] for an entry point called several times a step: its arguments `args`
+/// handed by value to `body`, which captures nothing, so that the call's log (category
+/// `logCalls`) out of line takes them along, where with [`with_instance`] they are kept
+/// across the log call in callee-saved registers, saved and restored on every call.
+///
+/// # Safety
+/// As [`with_instance`].
+#[inline(always)]
+pub(crate) unsafe fn with_args<M: Model, A: Copy>(
+    c: Fmi2Component,
+    call: Call,
+    args: A,
+    body: impl FnOnce(&mut Instance<M>, A) -> CallResult,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    let Some(inst) = (unsafe { instance::<M>(c) }) else {
+        return Fmi2Status::Error;
+    };
+    if inst.logger.enabled(Known::Calls) {
+        // (a copy made here, handed by its address: the one the good path reads stays in
+        // registers, not stored at the entry for this branch)
+        return logged(inst, std::hint::black_box(call), std::hint::black_box(args), body);
+    }
+    checked(inst, call, move |inst| body(inst, args))
+}
+
+/// [`with_args`] with the call logged first.
+#[cold]
+#[inline(never)]
+fn logged<M: Model, A: Copy>(
+    inst: &mut Instance<M>,
+    call: Call,
+    args: A,
+    body: impl FnOnce(&mut Instance<M>, A) -> CallResult,
+) -> Fmi2Status {
+    log_call(inst, call);
+    checked(inst, call, move |inst| body(inst, args))
+}
+
+/// [`with_instance`] after the instance's check and the call's log: the call sequence's check,
+/// then `body` inside the panic guard.
+#[inline(always)]
+fn checked<M: Model>(inst: &mut Instance<M>, call: Call, body: impl FnOnce(&mut Instance<M>) -> CallResult) -> Fmi2Status {
     if !call.allowed_in(inst.phase) {
         return illegal_call(inst, call);
     }

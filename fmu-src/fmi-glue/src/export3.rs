@@ -430,13 +430,14 @@ pub unsafe fn no_variable_of_type<M: Model>(
 /// `fmi3DoStep`. Writes its output arguments on every return that gets past the argument
 /// checks: `eventHandlingNeeded` and `earlyReturn` false (no event mode, no early return),
 /// `terminateSimulation` true when the model ends the simulation, `lastSuccessfulTime` the
-/// instance's time (t + h after a complete step; t after a discard, since the model is left
-/// as it was). After `fmi3Discard` without termination the instance stays in Step Mode, so
-/// that the importer may retry with a shorter step.
+/// instance's time (t + h after a complete step; t after a step refused or discarded, since
+/// the model is left as it was). After `fmi3Discard` without termination the instance stays
+/// in Step Mode, so that the importer may retry with a shorter step.
 ///
 /// # Safety
 /// See `export::with_instance` (the checks every call makes); the output pointers must be NULL or writable.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub unsafe fn do_step<M: Model>(
     c: Fmi3Instance,
     t: f64,
@@ -447,52 +448,77 @@ pub unsafe fn do_step<M: Model>(
     early_return: *mut Fmi3Boolean,
     last_successful_time: *mut f64,
 ) -> Fmi3Status {
-    // SAFETY: forwarded contract; the output pointers are checked for NULL before any write.
-    unsafe {
-        with_instance::<M>(c, Call::DoStep, |inst| {
-            // NULL among the four is the lowest address being 0: three compares and one branch
-            // (their four `is_null()` joined by `|` or `||` became a vector compare here).
-            let lowest = (event_handling_needed.addr().min(terminate_simulation.addr()))
-                .min(early_return.addr().min(last_successful_time.addr()));
-            if lowest == 0 {
-                return null_output(event_handling_needed, terminate_simulation, early_return, last_successful_time);
-            }
-            // The two that do not depend on the step before it, so that only two pointers are
-            // kept across the model's step.
-            *event_handling_needed = FMI3_FALSE;
-            *early_return = FMI3_FALSE;
-            let result = inst.do_step(t, h);
-            *terminate_simulation = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
-            *last_successful_time = inst.last_successful_time();
-            match result {
-                Ok(status) => Ok(status),
-                Err(failure) => step_not_taken(inst, failure),
-            }
-        })
+    // NULL among the four is the lowest address being 0: three compares and one branch
+    // (their four `is_null()` joined by `|` or `||` became a vector compare here). Tested
+    // before the instance's checks, so that the body has one way out; the refusal takes them
+    // all, in the same order, for the same messages.
+    let lowest = (event_handling_needed.addr().min(terminate_simulation.addr()))
+        .min(early_return.addr().min(last_successful_time.addr()));
+    if lowest == 0 {
+        // SAFETY: forwarded contract.
+        return unsafe { null_output::<M>(c, event_handling_needed, terminate_simulation, early_return, last_successful_time) };
     }
+    let outputs = (event_handling_needed, terminate_simulation, early_return, last_successful_time);
+    // SAFETY: forwarded contract; the output pointers are not NULL, writable per the contract.
+    unsafe { x::with_args::<M, _>(c, Call::DoStep, (t, h, outputs), |inst, (t, h, (event, terminate, early, last))| {
+        // All four written before the model's step, with what a step done leaves (the time
+        // t + h, `terminated` unchanged by it), so that no pointer is kept across the step on
+        // its good path; a step refused or not done writes the two it changes again, through
+        // the pointers kept in the instance.
+        *event = FMI3_FALSE;
+        *early = FMI3_FALSE;
+        *terminate = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
+        *last = t + h;
+        inst.step_outputs = (terminate, last);
+        // (the result returned as the step gave it, as `fmi2DoStep` does, the failure's
+        // status looked at apart: matched and made again, it went through memory)
+        let result = inst.do_step(t, h);
+        if let Err(failure) = &result {
+            step_not_taken(inst, failure.status);
+        }
+        result
+    }) }
 }
 
-/// A step refused or not completed: after fmi3Discard without termination the instance stays
-/// in Step Mode (FMI 3.0 has no "step failed" state).
+/// A step refused or not completed: `terminateSimulation` and `lastSuccessfulTime` as the
+/// instance is left (the model's request to end the simulation, the time before the step);
+/// after fmi3Discard without termination the instance stays in Step Mode (FMI 3.0 has no
+/// "step failed" state).
 #[cold]
-fn step_not_taken<M: Model>(inst: &mut crate::instance::Instance<M>, failure: crate::instance::Failure) -> CallResult {
-    if failure.status == Fmi2Status::Discard && !inst.terminated() {
+fn step_not_taken<M: Model>(inst: &mut crate::instance::Instance<M>, status: Fmi2Status) {
+    let (terminate_simulation, last_successful_time) = inst.step_outputs;
+    // SAFETY: the pointers of this call's arguments, checked not NULL, writable per its contract.
+    unsafe {
+        *terminate_simulation = if inst.terminated() { FMI3_TRUE } else { FMI3_FALSE };
+        *last_successful_time = inst.last_successful_time();
+    }
+    if status == Fmi2Status::Discard && !inst.terminated() {
         inst.phase = Phase::StepComplete;
     }
-    Err(failure)
 }
 
+/// `fmi3DoStep` with a NULL output argument: through the checks every call makes, then
+/// refused, every NULL one named.
+///
+/// # Safety
+/// See `export::with_instance`.
 #[cold]
-fn null_output(event: *mut u8, terminate: *mut u8, early: *mut u8, last: *mut f64) -> CallResult {
+#[inline(never)]
+unsafe fn null_output<M: Model>(c: Fmi3Instance, event: *mut u8, terminate: *mut u8, early: *mut u8, last: *mut f64) -> Fmi3Status {
     let names = [
         (event.is_null(), "eventHandlingNeeded"),
         (terminate.is_null(), "terminateSimulation"),
         (early.is_null(), "earlyReturn"),
         (last.is_null(), "lastSuccessfulTime"),
     ];
-    let null: Vec<&str> = names.iter().filter(|(n, _)| *n).map(|(_, s)| *s).collect();
-    let (s, are) = if null.len() == 1 { ("", "is") } else { ("s", "are") };
-    error(format!("the output argument{s} {} {are} NULL", null.join(", ")))
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_instance::<M>(c, Call::DoStep, |_| {
+            let null: Vec<&str> = names.iter().filter(|(n, _)| *n).map(|(_, s)| *s).collect();
+            let (s, are) = if null.len() == 1 { ("", "is") } else { ("s", "are") };
+            error(format!("the output argument{s} {} {are} NULL", null.join(", ")))
+        })
+    }
 }
 
 /// A function these FMUs do not provide: `fmi3Error` with the reason `$why` (an expression

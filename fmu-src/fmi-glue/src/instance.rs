@@ -121,6 +121,10 @@ pub struct Instance<M: Model> {
     /// The value reference of the independent variable `time` of the FMI 3.0 model
     /// description, if the glue adds it ([`crate::describe::time_vr`]).
     pub(crate) time_vr: Option<u32>,
+    /// Where `fmi3DoStep` writes `terminateSimulation` and `lastSuccessfulTime` during a step:
+    /// kept here for a step refused or not done, which writes them again, so that the good
+    /// path keeps no pointer across the model's step.
+    pub(crate) step_outputs: (*mut u8, *mut f64),
 }
 
 impl<M: Model> Instance<M> {
@@ -145,6 +149,7 @@ impl<M: Model> Instance<M> {
             strings: Vec::new(),
             error_cause: None,
             time_vr: crate::describe::time_vr(M::INFO),
+            step_outputs: (std::ptr::null_mut(), std::ptr::null_mut()),
         })
     }
 

@@ -102,6 +102,36 @@ fn a_step_a_discard_and_a_termination_report_through_the_output_arguments() {
     unsafe { x2::free_instance::<Toy>(c) };
 }
 
+/// `fmi3DoStep` writes its outputs before the model's step as a step done leaves them, and a
+/// step that is not done writes them again: a step refused (not at the instance's time)
+/// reports the instance's time and no termination, not t + h. The logged way in (`logCalls`
+/// on, out of line) steps alike; NULL outputs on an instance that may not step are refused as
+/// the illegal call first, as every call's checks come before its arguments'.
+#[test]
+fn fmi3_do_step_reports_the_instance_as_it_is_on_every_way_out() {
+    let log = Messages::default();
+    let c = instantiate(&log, "out3", INFO.guid, false, 0);
+    let calls = [c"logCalls".as_ptr()];
+    unsafe {
+        assert_eq!(x::set_debug_logging::<Toy>(c, 1, 1, calls.as_ptr()), S::OK);
+        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
+        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
+    }
+    assert_eq!(set(c, U, 2.0), S::OK);
+    assert_eq!(step(c, 0.0, 0.5), (S::OK, (0, 0, 0, 0.5)));
+    assert_eq!(last_message(&log), "[out3] fmi3DoStep");
+    assert_eq!(get(c, XS), 1.0);
+    assert_eq!(step(c, 0.5, 0.5), (S::OK, (0, 0, 0, 1.0)));
+    assert_eq!(get(c, XS), 2.0);
+    // refused: t = 0.25 is not the instance's time 1.0
+    assert_eq!(step(c, 0.25, 0.5), (S::Error, (0, 0, 0, 1.0)));
+    assert!(last_message(&log).contains("currentCommunicationPoint 0.25 does not match the instance's time 1"), "{}", last_message(&log));
+    let status = unsafe { x::do_step::<Toy>(c, 1.0, 0.5, 1, std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null_mut()) };
+    assert_eq!(status, S::Error);
+    assert!(last_message(&log).contains("fmi3DoStep: illegal call sequence"), "{}", last_message(&log));
+    unsafe { x2::free_instance::<Toy>(c) };
+}
+
 #[test]
 fn bad_arguments_are_refused_with_a_message_naming_the_instance_and_the_function() {
     let log = Messages::default();
