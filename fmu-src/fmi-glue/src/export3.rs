@@ -448,13 +448,17 @@ pub unsafe fn do_step<M: Model>(
     early_return: *mut Fmi3Boolean,
     last_successful_time: *mut f64,
 ) -> Fmi3Status {
-    // NULL among the four is the lowest address being 0: three compares and one branch
-    // (their four `is_null()` joined by `|` or `||` became a vector compare here). Tested
-    // before the instance's checks, so that the body has one way out; the refusal takes them
-    // all, in the same order, for the same messages.
-    let lowest = (event_handling_needed.addr().min(terminate_simulation.addr()))
-        .min(early_return.addr().min(last_successful_time.addr()));
-    if lowest == 0 {
+    // Tested before the instance's checks, so that the body has one way out; the refusal takes
+    // them through those checks, in the same order, for the same messages. Written as a loop
+    // over the three Boolean pointers and one test, this is four tests and branches (joined
+    // by `|` or `||` they became a vector compare, by `min` three compares and moves).
+    for p in [event_handling_needed, terminate_simulation, early_return] {
+        if p.is_null() {
+            // SAFETY: forwarded contract.
+            return unsafe { null_output::<M>(c, event_handling_needed, terminate_simulation, early_return, last_successful_time) };
+        }
+    }
+    if last_successful_time.is_null() {
         // SAFETY: forwarded contract.
         return unsafe { null_output::<M>(c, event_handling_needed, terminate_simulation, early_return, last_successful_time) };
     }
