@@ -144,3 +144,23 @@ def test_a_value_an_fmu_gives_that_is_not_its_memory_is_named_with_its_call(tmp_
     assert r.returncode == -11, (r.returncode, r.stderr)
     assert f"hev: error: component 'Probe3' ({fmu}) crashed with SIGSEGV in {call} at t = 0 s: the run is cut short" in r.stderr, r.stderr
     assert "loading the library" not in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("last,refused", [("p->time - communicationStepSize / 2", True), ("p->time", False)])
+def test_an_early_return_this_master_did_not_allow_is_an_error(tmp_path, last, refused):
+    """(the step's rows were recorded as if the step were whole, exit 0) An FMI 3.0 FMU
+    instantiated with earlyReturnAllowed = false that sets earlyReturn with lastSuccessfulTime
+    halfway through its step ends the run with an error naming the instance, the time and
+    where it stopped; one that sets the flag over a whole step (lastSuccessfulTime its end)
+    has completed it."""
+    fmu = build(tmp_path, "Early", edit=("*earlyReturn = false;\n    *terminateSimulation = p->time >= p->stop_at;\n    *lastSuccessfulTime = p->time;",
+                                         f"*earlyReturn = p->count >= 3;\n    *terminateSimulation = p->time >= p->stop_at;\n    *lastSuccessfulTime = {last};"))
+    out = tmp_path / "out"
+    r = subprocess.run([str(HEV), "run", str(fmu), "--step", "0.125", "--output-interval", "0.125", "--stop", "1", "--out", str(out)], capture_output=True, text=True, timeout=60)
+    if refused:
+        assert r.returncode == 1, r.stderr
+        assert "fmi3DoStep returned early at t = 0.25 s (earlyReturn, lastSuccessfulTime = 0.3125 s, not the step's end 0.375 s), though instantiated with earlyReturnAllowed = false" in r.stderr, r.stderr
+    else:
+        assert r.returncode == 0, r.stderr
+        with open(out / "results.csv") as f:
+            assert float(list(csv.reader(f))[-1][0]) == 1.0

@@ -427,7 +427,7 @@ impl<'f> Slave<'f> {
                     (api.do_step)(self.c, t, h, true, o.event_handling_needed.as_ptr(), o.terminate.as_ptr(), o.early_return.as_ptr(), o.last_successful_time.as_ptr())
                 });
                 let terminate = o.terminate.get();
-                if s <= 1 && !terminate {
+                if s <= 1 && !(terminate | o.early_return.get()) {
                     self.time = t + h;
                     return Ok(Step::Completed);
                 }
@@ -463,6 +463,17 @@ impl<'f> Slave<'f> {
         if Status::from(s) != Status::Discard {
             self.check("fmi3DoStep", s)?;
             if !terminate {
+                // (an early return short of t + h, which this master did not allow at
+                // instantiation, would have the step's rows recorded as if it were whole)
+                if self.step_out.early_return.get() && last != t + h {
+                    return Err(Error::Usage {
+                        instance: self.name.clone(),
+                        message: format!(
+                            "fmi3DoStep returned early at t = {t} s (earlyReturn, lastSuccessfulTime = {last} s, not the step's end {} s), though instantiated with earlyReturnAllowed = false: this fixed-step master cannot go on from part of a step",
+                            t + h
+                        ),
+                    });
+                }
                 self.time = t + h;
                 return Ok(Step::Completed);
             }
