@@ -40,6 +40,9 @@ ACCOUNT_CLOSURE = 0.015
 ACCOUNT_COLUMNS = ["fuel_energy_mj", "ice_work_mj", "ice_efficiency", "em_motoring_mj", "em_generating_mj",
                    "generator_motoring_mj", "generator_generating_mj", "regenerated_braking_mj", "friction_braked_mj",
                    "battery_loss_mj", "engine_on_s", "account_residual"]
+PRECONDITIONED_COLUMNS = ["soc_balanced_run_l_per_10km", "soc_preconditioned_l_per_10km", "soc_preconditioned_min_l_per_10km",
+                          "soc_preconditioned_max_l_per_10km", "soc_preconditioned_spread_pct", "soc_preconditioned_balanced",
+                          "soc_preconditioned_residual_max", "soc_preconditioned_runs"]
 THESIS_SECTIONS = {"3.2": "3.2 A Conventional Vehicle", "3.3.1": "3.3.1 Excluding Strategy",
                    "3.3.2": "3.3.2 Mixed Strategy", "3.4": "3.4 Series HEV Control Strategies"}
 
@@ -121,8 +124,25 @@ def test_the_account_has_its_columns_and_closes(chapter3):
     print(f"\nworst account residual of a hybrid: {100 * worst:.2f} % of the work in")
 
 
+def preconditioning(start):
+    """The summaries of the repeats in `start`/balanced_k, checked to start each at the SOC its
+    predecessor (the run in `start` first) ended at and to stop at the first that balances."""
+    repeats = sorted(start.glob("balanced_*"), key=lambda p: int(p.name.split("_")[1]))
+    summaries = [next(csv.DictReader(open(p / "summary.csv"))) for p in repeats]
+    previous = next(csv.DictReader(open(start / "summary.csv")))
+    for k, r in enumerate(summaries):
+        assert repeats[k].name == f"balanced_{k + 1}", repeats
+        assert float(r["soc_start"]) == pytest.approx(float(previous["soc_end"]), rel=1e-12, abs=0), (start, k, r)
+        balanced = abs(float(r["soc_end"]) - float(r["soc_start"])) <= 0.002
+        assert not balanced or k == len(summaries) - 1, (start, k)
+        previous = r
+    assert 1 <= len(summaries) <= 3 and (balanced or len(summaries) == 3), (start, summaries)
+    return summaries
+
+
 def test_the_thesis_figures_are_the_thesis_s_and_the_difference_is_ours_minus_them(chapter3):
     out, table = chapter3
+    series_cells = {}
     text = thesis_text()
     headings = re.compile(r"^\d\.\d(\.\d)? [A-Z]", re.M)
     for x in table:
@@ -145,7 +165,7 @@ def test_the_thesis_figures_are_the_thesis_s_and_the_difference_is_ours_minus_th
         assert float(x["difference_pct"]) == pytest.approx(100 * (ours / thesis - 1), abs=1e-9), x
         # the series correction's spread over the three starts, from their summaries (none of
         # these 40 s runs has a figure from every start: the genset has not run from 0.75; the
-        # spread's arithmetic is reproduce.rs's the_corrected_cell_gives_the_three_starts_and_their_spread)
+        # spread's arithmetic is reproduce.rs's the_corrected_cell_gives_the_three_starts_their_spread_and_what_did_not_balance)
         d = run_dir(out, x)
         starts = [d / "soc_init_0.45", d, d / "soc_init_0.75"] if hybrid else []
         corrected = [next(csv.DictReader(open(p / "summary.csv")))["fuel_l_per_10km_soc_corrected"] for p in starts]
@@ -154,28 +174,36 @@ def test_the_thesis_figures_are_the_thesis_s_and_the_difference_is_ours_minus_th
             assert float(x["soc_corrected_spread_pct"]) == pytest.approx(100 * np.ptp(c) / c.mean(), rel=1e-9), x
         else:
             assert x["soc_corrected_spread_pct"] == "", x
-        # the series car's balanced run: each repeat starts at the SOC its predecessor (the run
-        # from 0.6 first) ended at, and the figure is the corrected one of the first repeat that
-        # ends within 0.002 of its start, the last; none when three repeats did not
-        repeats = sorted(d.glob("balanced_*"), key=lambda p: int(p.name.split("_")[1]))
+        # the series car's preconditioning from each start: each repeat starts at the SOC its
+        # predecessor (the run from the start first) ended at, and the figure is the corrected
+        # one of the first repeat that ends within 0.002 of its start, the last; the last of
+        # three where none does, the row then saying it did not balance
         if x["vehicle"] != "series":
-            assert repeats == [] and x["soc_balanced_run_l_per_10km"] == "", x
+            assert not list(d.glob("**/balanced_*")), x
+            assert [x[c] for c in PRECONDITIONED_COLUMNS] == [""] * len(PRECONDITIONED_COLUMNS), x
             continue
-        summaries = [next(csv.DictReader(open(p / "summary.csv"))) for p in repeats]
-        previous = next(csv.DictReader(open(d / "summary.csv")))
-        balanced = None
-        for k, r in enumerate(summaries):
-            assert repeats[k].name == f"balanced_{k + 1}", repeats
-            assert float(r["soc_start"]) == pytest.approx(float(previous["soc_end"]), rel=1e-12, abs=0), (x, k, r)
-            if abs(float(r["soc_end"]) - float(r["soc_start"])) <= 0.002:
-                balanced = r
-                assert k == len(summaries) - 1, (x, k)
-            previous = r
-        assert 1 <= len(summaries) <= 3 and (balanced is not None or len(summaries) == 3), (x, summaries)
-        want = "" if balanced is None else balanced["fuel_l_per_10km_soc_corrected"]
-        assert x["soc_balanced_run_l_per_10km"] == want, (x, summaries)
+        chains = [preconditioning(p) for p in starts]
+        balanced_from_06 = chains[1][-1] if abs(float(chains[1][-1]["soc_end"]) - float(chains[1][-1]["soc_start"])) <= 0.002 else None
+        assert x["soc_balanced_run_l_per_10km"] == ("" if balanced_from_06 is None else balanced_from_06["fuel_l_per_10km_soc_corrected"]), x
+        assert x["soc_preconditioned_l_per_10km"] == chains[1][-1]["fuel_l_per_10km_soc_corrected"], x
+        figures = [c[-1]["fuel_l_per_10km_soc_corrected"] for c in chains]
+        if all(figures):
+            f = np.array([float(v) for v in figures])
+            assert (float(x["soc_preconditioned_min_l_per_10km"]), float(x["soc_preconditioned_max_l_per_10km"])) == (f.min(), f.max()), x
+            assert float(x["soc_preconditioned_spread_pct"]) == pytest.approx(100 * np.ptp(f) / f.mean(), rel=1e-9), x
+        else:
+            assert x["soc_preconditioned_min_l_per_10km"] == x["soc_preconditioned_spread_pct"] == "", x
+        residuals = [abs(float(c[-1]["soc_end"]) - float(c[-1]["soc_start"])) for c in chains]
+        assert x["soc_preconditioned_balanced"] == str(max(residuals) <= 0.002).lower(), (x, residuals)
+        assert float(x["soc_preconditioned_residual_max"]) == max(residuals), (x, residuals)
+        assert int(x["soc_preconditioned_runs"]) == sum(len(c) for c in chains), x
+        series_cells[(x["machines"], x["cycle"])] = [(soc, r) for soc, r in zip(("0.45", "0.6", "0.75"), residuals) if r > 0.002]
     md = (out / "chapter3.md").read_text()
     main, account = md.split("\nEnergy account")
+    # a start that did not balance is named in the genset-corrected cell
+    for (machines, cycle), off in series_cells.items():
+        line = next(l for l in main.splitlines() if l.startswith(f"| series | series | {machines} | {cycle} |"))
+        assert [soc for soc, _ in off] == re.findall(r"from ([0-9.]+): not balanced in 3 runs", line), (line, off)
     for x in table:
         machines = x["machines"] or "–"
         key = f"| {x['vehicle']} | {x['strategy']} | {machines} | {x['cycle']} |"

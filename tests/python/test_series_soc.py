@@ -42,7 +42,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from conftest import FMU_DIR
+from conftest import FMU_DIR, ROOT
 from test_whole_vehicle import hev
 
 SOC_INIT = (0.45, 0.6, 0.75)
@@ -50,22 +50,46 @@ SPREAD = {"NEDC": 0.012, "WLTC3b": 0.003}
 TO_J1711 = {"NEDC": 0.012, "WLTC3b": 0.003}
 # every corrected figure lies within this of the balanced run's (relative)
 TO_BALANCED = {"NEDC": 0.014, "WLTC3b": 0.003}
-# the balanced run ends within this of its start SOC
+# the balanced run ends within this of its start SOC (reproduce.rs's BALANCED_SOC), in at most
+# BALANCE_RUNS repeats
 BALANCED_SOC = 0.002
+BALANCE_RUNS = 3
+# the preconditioned figures from the three starts agree within this of their mean; measured
+# (2026-12-24, 1 ms) NEDC 0.45491 / 0.45492 / 0.45491 l/10 km, 0.0016 %; WLTC3b 0.5752 from
+# each, 0.003 %; US06 0.8323 / 0.8313 / 0.8323, 0.11 % (the repeat from 0.6 ends 0.0011 from its
+# start, within BALANCED_SOC, the others closer). The one-run correction's spread on NEDC,
+# 1.06 %, fails every one of them.
+PRECONDITIONED_SPREAD = {"NEDC": 0.001, "WLTC3b": 0.001, "US06": 0.003}
 # the friction-braked energies of the three NEDC runs agree within this of their mean
 BRAKE_SPREAD = 0.10
 
 
-def one_run(base, cycle, soc):
-    """(summary, first row, last row of results.csv) of the series car on `cycle` from `soc`."""
-    out = base / f"series_{cycle}_{soc}"
-    hev("simulate", "--vehicle", "series", "--cycle", cycle, "--no-plots", "--output-interval", 1.0,
-        "--fmu-dir", FMU_DIR, "--out", out, "--set", f"battery.SOC_init={soc}")
+def one_run(base, cycle, soc, machines="sized"):
+    """(summary, first row, last row of results.csv) of the series car on `cycle` from `soc` (a
+    number or the text of a summary's SOC, passed as written: the exact SOC it ended at)."""
+    out = base / f"series_{machines}_{cycle}_{soc}"
+    if not (out / "summary.csv").is_file():
+        hev("simulate", "--vehicle", "series", "--cycle", cycle, "--machines", machines, "--no-plots",
+            "--output-interval", 1.0, "--fmu-dir", FMU_DIR, "--out", out, "--set", f"battery.SOC_init={soc}")
     with open(out / "summary.csv") as f:
         summary = next(csv.DictReader(f))
     with open(out / "results.csv") as f:
         rows = list(csv.DictReader(f))
     return summary, rows[0], rows[-1]
+
+
+def preconditioned(base, cycle, start, machines="sized"):
+    """SAE J1711's preconditioning, computed here from `hev simulate` runs: the cycle run again
+    from the SOC the previous run ended at until a run ends within BALANCED_SOC of its own start,
+    at most BALANCE_RUNS repeats. The summaries of the repeats (the figure is the last's)."""
+    previous, repeats = one_run(base, cycle, start, machines)[0], []
+    for _ in range(BALANCE_RUNS):
+        s = one_run(base, cycle, previous["soc_end"], machines)[0]
+        repeats.append(s)
+        if abs(float(s["soc_end"]) - float(s["soc_start"])) <= BALANCED_SOC:
+            break
+        previous = s
+    return repeats
 
 
 def three_runs(base, cycle):
@@ -109,14 +133,31 @@ def test_the_corrected_figures_lie_at_the_balanced_run(runs):
     """The run started at the SOC the run from 0.6 ended at ends there again, and its raw figure
     (no correction to speak of) is what every start's corrected figure must give."""
     cycle, three, base = runs
-    soc = float(three[1][0]["soc_end"])
-    balanced, _, _ = one_run(base, cycle, round(soc, 6))
+    soc = three[1][0]["soc_end"]
+    balanced, _, _ = one_run(base, cycle, soc)
     d_soc = float(balanced["soc_end"]) - float(balanced["soc_start"])
     assert abs(d_soc) <= BALANCED_SOC, f"{cycle}: from {soc} the run ends {d_soc:+.4f} away"
     reference = float(balanced["fuel_l_per_10km"])
     corrected = np.array([float(s["fuel_l_per_10km_soc_corrected"]) for s, _, _ in three])
     off = corrected / reference - 1.0
     assert np.abs(off).max() <= TO_BALANCED[cycle], f"{cycle}: corrected {corrected} against the balanced run's {reference:.4f} l/10 km"
+
+
+@pytest.mark.parametrize("cycle", ["NEDC", "WLTC3b", "US06"])
+def test_the_preconditioned_correction_gives_one_figure_from_every_start(cycle, tmp_path_factory):
+    """The figure the chapter 3 table gives as genset-corrected: from each start the cycle
+    repeated until a run ends where it started, that run's corrected figure. It must not depend
+    on the start (the one-run correction spreads 1.06 % on NEDC)."""
+    base = tmp_path_factory.mktemp(f"preconditioned_{cycle}")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        chains = list(pool.map(lambda soc: preconditioned(base, cycle, soc), SOC_INIT))
+    for soc, repeats in zip(SOC_INIT, chains):
+        last = repeats[-1]
+        assert abs(float(last["soc_end"]) - float(last["soc_start"])) <= BALANCED_SOC, (cycle, soc, repeats)
+    figures = np.array([float(r[-1]["fuel_l_per_10km_soc_corrected"]) for r in chains])
+    spread = (figures.max() - figures.min()) / figures.mean()
+    print(f"\n{cycle}: preconditioned {figures} l/10 km in {[len(r) for r in chains]} repeats, spread {100 * spread:.3f} %")
+    assert spread <= PRECONDITIONED_SPREAD[cycle], f"{cycle}: preconditioned {figures} l/10 km: spread {100 * spread:.2f} %"
 
 
 def test_a_series_run_whose_genset_never_ran_says_its_correction_is_not_computed(tmp_path):
@@ -129,3 +170,23 @@ def test_a_series_run_whose_genset_never_ran_says_its_correction_is_not_computed
     assert s["fuel_l_per_10km_soc_corrected"] == "", s
     text = (tmp_path / "summary.txt").read_text()
     assert "fuel, SOC-corrected not computed: no distance driven, or the genset never ran at its operating point" in text, text
+
+
+def test_the_thesis_machines_on_us06_do_not_balance_and_the_table_says_so(tmp_path):
+    """With the Appendix A machines on US06 the SOC climbs run after run towards the pack's limit
+    (measured 0.709, 0.804, 0.871, 0.900 from 0.6): no repeat ends where it started, and the
+    chapter 3 table (docs/thesis.md, written by `hev reproduce chapter3`) gives the last repeat's
+    corrected figure marked as not balanced, with how far off it ended. (The last two repeats
+    have no corrected figure: their genset never ran at its operating point, and the table says
+    that too.)"""
+    repeats = preconditioned(tmp_path, "US06", 0.6, "thesis")
+    residuals = [float(r["soc_end"]) - float(r["soc_start"]) for r in repeats]
+    assert len(repeats) == BALANCE_RUNS and min(abs(d) for d in residuals) > BALANCED_SOC, residuals
+    page = (ROOT / "docs" / "thesis.md").read_text()
+    row = next(line for line in page.splitlines() if line.startswith("| series | series | thesis | US06 |"))
+    corrected = repeats[-1]["fuel_l_per_10km_soc_corrected"]
+    figure = f"{float(corrected):.3f}" if corrected else "–"
+    assert f"| {figure} (" in row, (figure, row)
+    if not corrected:
+        assert f"from 0.6: not balanced in {BALANCE_RUNS} runs (the last ends {residuals[-1]:+.3f} from its start), repeat {BALANCE_RUNS} has no corrected figure" in row, row
+    assert f"from 0.6: not balanced in {BALANCE_RUNS} runs (the last ends {residuals[-1]:+.3f} from its start)" in row, (residuals, row)

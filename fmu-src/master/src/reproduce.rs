@@ -24,31 +24,60 @@ pub const BALANCED_SOC: f64 = 0.002;
 /// whatever its start on NEDC and WLTC3b (one repeat balances them), US06 from 0.75 takes two.
 pub const BALANCE_RUNS: usize = 3;
 
-/// The series car's balanced run (SAE J1711's preconditioning; thesis 3.4's "until the SOC
-/// values are equal"): the cycle run again from the SOC the run `from` ended at, and again from
-/// each repeat's end, until a run ends within [`BALANCED_SOC`] of its start, at most
-/// [`BALANCE_RUNS`] runs. Its SOC-corrected l/10 km (what is left of its SOC difference costed
-/// as the genset's), or why there is none (no run balanced, or the one that did has no
-/// corrected figure).
-fn balanced_run(
+/// The series car's figure from one start by SAE J1711's preconditioning (thesis 3.4's "run the
+/// electric machine until the SOC values are equal"): the cycle run again from the SOC the run
+/// `from` ended at, and again from each repeat's end, until a repeat ends within
+/// [`BALANCED_SOC`] of its own start, at most [`BALANCE_RUNS`] repeats (`dir/balanced_k`). The
+/// figure is that repeat's SOC-corrected l/10 km (what is left of its SOC difference costed as
+/// the genset's), or the last repeat's where none balanced.
+fn precondition(
     cfg: &VehicleConfig, opts: &SimOptions, dir: &Path, label: &str, from: &Summary, progress: &mut WithProgress,
-) -> Result<Result<f64, String>, String> {
+) -> Result<Preconditioned, String> {
     let mut end = from.soc_end;
+    let mut last = Preconditioned { runs: 0, soc_residual: None, l_per_10km: None };
     for k in 1..=BALANCE_RUNS {
-        let Some(soc) = end else { return Ok(Err("no SOC recorded".into())) };
+        let Some(soc) = end else { break };
         let mut c = cfg.clone();
         c.overrides.push(("battery".into(), "SOC_init".into(), Value::Real(soc)));
         let o = SimOptions { plots: false, ..opts.clone() };
         let d = dir.join(format!("balanced_{k}"));
         let s = progress(&format!("{label} balanced run {k}"), &mut |p| study::simulate(&c, &o, &d, p))?.0;
-        if let (Some(a), Some(b)) = (s.soc_start, s.soc_end)
-            && (b - a).abs() <= BALANCED_SOC
-        {
-            return Ok(s.fuel_l_per_10km_soc_corrected.ok_or_else(|| format!("run {k} balanced, its correction not computed")));
+        last = Preconditioned { runs: k, soc_residual: s.soc_start.zip(s.soc_end).map(|(a, b)| b - a), l_per_10km: s.fuel_l_per_10km_soc_corrected };
+        if last.balanced() {
+            break;
         }
         end = s.soc_end;
     }
-    Ok(Err(format!("no run balanced in {BALANCE_RUNS}")))
+    Ok(last)
+}
+
+/// What [`precondition`] gives from one start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Preconditioned {
+    /// The repeats run (0 when the run it starts from recorded no SOC).
+    pub runs: usize,
+    /// The end SOC − the start SOC of the last repeat, the one the figure comes from (None: no
+    /// SOC recorded).
+    pub soc_residual: Option<f64>,
+    /// That repeat's SOC-corrected l/10 km (None: not computed, e.g. the genset never ran at its
+    /// operating point).
+    pub l_per_10km: Option<f64>,
+}
+
+impl Preconditioned {
+    /// Whether the figure's repeat ended within [`BALANCED_SOC`] of its start.
+    pub fn balanced(&self) -> bool {
+        self.soc_residual.is_some_and(|r| r.abs() <= BALANCED_SOC)
+    }
+
+    /// Why the figure is not a balanced repeat's, in words (None when it is).
+    fn problem(&self) -> Option<String> {
+        let Some(r) = self.soc_residual else { return Some("no SOC recorded".into()) };
+        let off = (r.abs() > BALANCED_SOC).then(|| format!("not balanced in {} runs (the last ends {r:+.3} from its start)", self.runs));
+        let uncorrected = self.l_per_10km.is_none().then(|| format!("repeat {} has no corrected figure", self.runs));
+        let both: Vec<String> = off.into_iter().chain(uncorrected).collect();
+        (!both.is_empty()).then(|| both.join(", "))
+    }
 }
 
 /// One of the thesis's chapter 3 fuel figures [l/10 km], with the section that states it.
@@ -78,6 +107,9 @@ pub(crate) fn em_limit_kmh(cycle: &str) -> f64 {
 /// Initial SOCs of the extra runs of each hybrid for the SOC-balanced figure.
 pub const SOC_INITS: [f64; 3] = [0.45, 0.6, 0.75];
 
+/// The index in [`SOC_INITS`] of the run behind the raw figure, the plots and the account (0.6).
+pub const RAW_START: usize = 1;
+
 /// Fuel at zero SOC change, by the least-squares line of fuel \[l\] over the SOC change of runs
 /// started at different SOCs (the regression of SAE J1711's charge-sustaining correction);
 /// `None` with fewer than two distinct SOC changes.
@@ -102,13 +134,16 @@ pub struct Chapter3Row {
     pub source: &'static str,
     /// l/10 km at zero SOC change (hybrids), and whether it is an extrapolation.
     pub balanced: Option<(f64, bool)>,
-    /// The SOC-corrected l/10 km of the runs from each of `SOC_INITS` (series), in that order,
-    /// where every one of them has it: a correction that does its job gives one figure.
+    /// The series car's SOC-corrected l/10 km from each of [`SOC_INITS`], in that order, by
+    /// preconditioning ([`Chapter3Row::preconditioned`]), where every start has one: the figure
+    /// that does not depend on the start.
     pub corrected_by_start: Option<[f64; 3]>,
-    /// The series car's balanced run, the corrected l/10 km of the first repeat of the cycle
-    /// from its predecessor's end SOC that ends within [`BALANCED_SOC`] of its start (or why
-    /// it has none); None for the other cars.
-    pub balanced_run: Option<Result<f64, String>>,
+    /// The one-run correction of the runs from each of [`SOC_INITS`] (each run's own end SOC
+    /// priced back to its start, `Summary::fuel_l_per_10km_soc_corrected`), where every one has
+    /// it: the diagnostic a single `hev simulate` gives.
+    pub one_run_by_start: Option<[f64; 3]>,
+    /// The series car's preconditioning from each of [`SOC_INITS`] (empty for the other cars).
+    pub preconditioned: Vec<Preconditioned>,
     /// The energy account of the run from SOC 0.6 (the run behind the raw figure and the plots).
     pub account: Account,
 }
@@ -136,7 +171,9 @@ pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut Wi
     let mut rows = Vec::new();
     let mut csv = format!(
         "{},machines,thesis_l_per_10km,soc_balanced_l_per_10km,soc_corrected_min_l_per_10km,soc_corrected_max_l_per_10km,\
-         soc_corrected_spread_pct,soc_balanced_run_l_per_10km,thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
+         soc_corrected_spread_pct,soc_balanced_run_l_per_10km,soc_preconditioned_l_per_10km,soc_preconditioned_min_l_per_10km,\
+         soc_preconditioned_max_l_per_10km,soc_preconditioned_spread_pct,soc_preconditioned_balanced,soc_preconditioned_residual_max,\
+         soc_preconditioned_runs,thesis_source,ours_l_per_10km,ours_method,difference_l_per_10km,difference_pct,{}\n",
         Summary::csv_header(),
         account::CSV_HEADER
     );
@@ -160,44 +197,58 @@ pub fn chapter3(opts: &SimOptions, preset: Preset, out: &Path, progress: &mut Wi
             let label = format!("{} {strategy}{} {cycle}", topology.name(), set.replace('_', " "));
             let (summary, results) = progress(&label, &mut |p| study::simulate(&cfg, opts, &dir, p))?;
             let account = Account::of_run(&cfg, &results).map_err(|e| format!("{label}: {e}"))?;
-            let mut corrected = Vec::new();
+            let mut one_run = Vec::new();
+            let mut preconditioned = Vec::new();
             let balanced = if topology.has_battery() {
                 let mut points = Vec::new();
                 for soc in SOC_INITS {
-                    let s = if soc == 0.6 {
-                        summary.clone()
+                    let (s, d) = if soc == SOC_INITS[RAW_START] {
+                        (summary.clone(), dir.clone())
                     } else {
                         let mut c = cfg.clone();
                         c.overrides.push(("battery".into(), "SOC_init".into(), Value::Real(soc)));
                         let o = SimOptions { plots: false, ..opts.clone() };
                         let d = dir.join(format!("soc_init_{soc}"));
-                        progress(&format!("{label} SOC_init {soc}"), &mut |p| study::simulate(&c, &o, &d, p))?.0
+                        (progress(&format!("{label} SOC_init {soc}"), &mut |p| study::simulate(&c, &o, &d, p))?.0, d)
                     };
                     if let (Some(a), Some(b)) = (s.soc_start, s.soc_end) {
                         points.push((b - a, s.fuel_l / s.distance_km * 10.0));
                     }
-                    corrected.extend(s.fuel_l_per_10km_soc_corrected);
+                    one_run.extend(s.fuel_l_per_10km_soc_corrected);
+                    if topology == Topology::Series {
+                        preconditioned.push(precondition(&cfg, opts, &d, &format!("{label} from {soc}"), &s, progress)?);
+                    }
                 }
                 let all_same_side = points.iter().all(|p| p.0 < 0.0) || points.iter().all(|p| p.0 > 0.0);
                 soc_balanced_fuel(&points).map(|f| (f, all_same_side))
             } else {
                 None
             };
-            let corrected_by_start: Option<[f64; 3]> = corrected.try_into().ok();
-            let balanced_run = match topology {
-                Topology::Series => Some(balanced_run(&cfg, opts, &dir, &label, &summary, progress)?),
-                _ => None,
-            };
-            let (lo, hi) = corrected_by_start.map_or((String::new(), String::new()), |c| {
-                let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-                (lo.to_string(), hi.to_string())
-            });
-            let row = Chapter3Row { summary, machines, thesis, source, balanced, corrected_by_start, balanced_run, account };
+            let one_run_by_start: Option<[f64; 3]> = one_run.try_into().ok();
+            let corrected_by_start: Option<[f64; 3]> = preconditioned.iter().map(|p| p.l_per_10km).collect::<Option<Vec<f64>>>().and_then(|v| v.try_into().ok());
+            let row = Chapter3Row { summary, machines, thesis, source, balanced, corrected_by_start, one_run_by_start, preconditioned, account };
             let ((ours, method), (d, d_pct)) = (row.ours(), row.difference());
-            let mut cells = vec![machines.map_or("", Machines::name).to_owned(), thesis.to_string(), balanced.map_or(String::new(), |b| b.0.to_string()), lo, hi];
-            let spread = corrected_by_start.map_or(String::new(), |b| spread_pct(&b).to_string());
-            let balanced_cell = row.balanced_run.as_ref().and_then(|b| b.as_ref().ok()).map_or(String::new(), f64::to_string);
-            cells.extend([spread, balanced_cell, source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
+            let number = |x: Option<f64>| x.map_or(String::new(), |x| x.to_string());
+            let min_max = |b: Option<[f64; 3]>| {
+                b.map_or([String::new(), String::new()], |c| {
+                    let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                    [lo.to_string(), hi.to_string()]
+                })
+            };
+            let from_raw_start = row.preconditioned.get(RAW_START);
+            let series = !row.preconditioned.is_empty();
+            let mut cells = vec![machines.map_or("", Machines::name).to_owned(), thesis.to_string(), number(balanced.map(|b| b.0))];
+            cells.extend(min_max(one_run_by_start));
+            cells.push(number(one_run_by_start.map(|b| spread_pct(&b))));
+            cells.push(number(from_raw_start.filter(|p| p.balanced()).and_then(|p| p.l_per_10km)));
+            cells.push(number(from_raw_start.and_then(|p| p.l_per_10km)));
+            cells.extend(min_max(corrected_by_start));
+            cells.push(number(corrected_by_start.map(|b| spread_pct(&b))));
+            cells.push(if series { row.preconditioned.iter().all(Preconditioned::balanced).to_string() } else { String::new() });
+            let residual = row.preconditioned.iter().map(|p| p.soc_residual.map(f64::abs)).collect::<Option<Vec<f64>>>();
+            cells.push(number(residual.filter(|_| series).map(|r| r.into_iter().fold(0.0, f64::max))));
+            cells.push(if series { row.preconditioned.iter().map(|p| p.runs).sum::<usize>().to_string() } else { String::new() });
+            cells.extend([source.to_owned(), ours.to_string(), method.to_owned(), d.to_string(), d_pct.to_string()]);
             cells.extend(row.account.csv_cells());
             let _ = writeln!(csv, "{},{}", row.summary.csv_row(), study::csv_line(&cells));
             rows.push(row);
@@ -218,7 +269,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
         t,
         "Fuel consumption, l/10 km (thesis chapter 3).\n\
          - SOC-balanced: the fuel at zero SOC change, from the least-squares line of fuel over SOC change of three runs started at SOC 0.45, 0.6 and 0.75 (the regression of SAE J1711); * marks an extrapolation (all three runs end below, or all above, their start).\n\
-         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal): the pack energy from the end SOC back to the start costed at the genset's fuel per kWh at its operating point, measured in the run; the run from SOC 0.6, in brackets the runs from 0.45 / 0.6 / 0.75 and their spread (what is left is the runs' own difference, not the SOC's), and the balanced run: the cycle run again from the SOC the run from 0.6 ended at until a run ends within {BALANCED_SOC} of its start (SAE J1711's preconditioning; at most {BALANCE_RUNS} runs).\n\
+         - raw: the run from SOC 0.6; genset-corrected (series, thesis 3.4: the SOC made equal, as SAE J1711's preconditioning): from each start SOC the cycle run again from the SOC the previous run ended at until a run ends within {BALANCED_SOC} of its own start (at most {BALANCE_RUNS} runs), that run's fuel with what is left of its SOC difference costed at the genset's fuel per kWh at its operating point, measured in the run; the figure from SOC 0.6, in brackets those from 0.45 / 0.6 / 0.75 and their spread, a start whose last run did not balance, and the one-run correction (the run from 0.6 corrected by its own SOC difference, as `hev simulate` gives it) with its spread over the three starts.\n\
          - savings are the SOC-balanced figures against the conventional car; thesis: its figure and the section whose text gives it; \
          difference: ours (SOC-balanced; the conventional car's raw) − the thesis's, and relative to the thesis's.\n"
     );
@@ -240,7 +291,7 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
             _ => "–".into(),
         };
         let balanced = r.balanced.map_or("–".into(), |(f, x)| format!("{f:.3}{}", if x { "*" } else { "" }));
-        let corrected = corrected_cell(s.fuel_l_per_10km_soc_corrected, r.corrected_by_start, r.balanced_run.as_ref());
+        let corrected = corrected_cell(&r.preconditioned, s.fuel_l_per_10km_soc_corrected, r.one_run_by_start);
         let (d, d_pct) = r.difference();
         let _ = writeln!(
             t,
@@ -271,20 +322,21 @@ fn chapter3_table(rows: &[Chapter3Row]) -> String {
     t
 }
 
-/// The genset-corrected cell: the run's figure, those of the three starts with their spread
-/// (max − min over their mean), and the balanced run's.
-fn corrected_cell(run: Option<f64>, by_start: Option<[f64; 3]>, balanced_run: Option<&Result<f64, String>>) -> String {
-    let Some(c) = run else { return "–".into() };
-    let balanced = match balanced_run {
-        Some(Ok(f)) => format!("; balanced run {f:.3}"),
-        Some(Err(why)) => format!("; balanced run: {why}"),
-        None => String::new(),
-    };
-    match by_start {
-        Some(b) => format!("{c:.3} ({:.3} / {:.3} / {:.3}, spread {:.1} %{balanced})", b[0], b[1], b[2], spread_pct(&b)),
-        None if balanced.is_empty() => format!("{c:.3}"),
-        None => format!("{c:.3} ({})", balanced.trim_start_matches("; ")),
+/// The genset-corrected cell (series): the preconditioned figure from SOC 0.6, those from the
+/// three starts ([`SOC_INITS`], `pre` in that order) with their spread (max − min over their
+/// mean), every start whose figure is not a balanced run's and why, and the one-run correction
+/// of the run from 0.6 (`one_run`) with its spread over the starts (`one_run_by_start`).
+fn corrected_cell(pre: &[Preconditioned], one_run: Option<f64>, one_run_by_start: Option<[f64; 3]>) -> String {
+    let Some(raw) = pre.get(RAW_START) else { return "–".into() };
+    let figure = |x: Option<f64>| x.map_or("–".to_owned(), |f| format!("{f:.3}"));
+    let mut parts = Vec::new();
+    if let Some(b) = pre.iter().map(|p| p.l_per_10km).collect::<Option<Vec<f64>>>().and_then(|v| <[f64; 3]>::try_from(v).ok()) {
+        parts.push(format!("{:.3} / {:.3} / {:.3}, spread {:.1} %", b[0], b[1], b[2], spread_pct(&b)));
     }
+    parts.extend(SOC_INITS.iter().zip(pre).filter_map(|(soc, p)| p.problem().map(|why| format!("from {soc}: {why}"))));
+    let spread = one_run_by_start.map_or(String::new(), |b| format!(" (spread {:.1} %)", spread_pct(&b)));
+    parts.push(format!("one run: {}{spread}", figure(one_run)));
+    format!("{} ({})", figure(raw.l_per_10km), parts.join("; "))
 }
 
 /// The spread of the figures of the three starts: (max − min) / mean [%].
@@ -430,16 +482,29 @@ mod tests {
     }
 
     #[test]
-    fn the_corrected_cell_gives_the_three_starts_and_their_spread() {
-        // spread (0.506 − 0.490) / 0.4977 = 3.2 %
-        assert_eq!(corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), None), "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %)");
-        assert_eq!(corrected_cell(Some(0.49), None, None), "0.490");
-        assert_eq!(corrected_cell(None, Some([0.497, 0.49, 0.506]), Some(&Ok(0.5))), "–");
+    fn the_corrected_cell_gives_the_three_starts_their_spread_and_what_did_not_balance() {
+        let ok = |f: f64| Preconditioned { runs: 1, soc_residual: Some(1e-4), l_per_10km: Some(f) };
+        // spread (0.506 − 0.490) / 0.4977 = 3.2 %; the one-run correction's (0.52 − 0.48) / 0.5 = 8.0 %
         assert_eq!(
-            corrected_cell(Some(0.49), Some([0.497, 0.49, 0.506]), Some(&Ok(0.4951))),
-            "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %; balanced run 0.495)"
+            corrected_cell(&[ok(0.497), ok(0.49), ok(0.506)], Some(0.5), Some([0.48, 0.5, 0.52])),
+            "0.490 (0.497 / 0.490 / 0.506, spread 3.2 %; one run: 0.500 (spread 8.0 %))"
         );
-        assert_eq!(corrected_cell(Some(0.49), None, Some(&Err("no run balanced in 3".into()))), "0.490 (balanced run: no run balanced in 3)");
+        assert_eq!(corrected_cell(&[], Some(0.5), None), "–");
+        // the last of three repeats still 0.031 above its start: its figure, marked
+        let off = Preconditioned { runs: 3, soc_residual: Some(0.0312), l_per_10km: Some(0.854) };
+        assert!(!off.balanced() && ok(0.5).balanced());
+        assert_eq!(
+            corrected_cell(&[ok(0.85), off, ok(0.86)], Some(0.85), None),
+            "0.854 (0.850 / 0.854 / 0.860, spread 1.2 %; from 0.6: not balanced in 3 runs (the last ends +0.031 from its start); one run: 0.850)"
+        );
+        // a balanced repeat without a corrected figure, one neither balanced nor corrected, none run
+        let none = Preconditioned { runs: 2, soc_residual: Some(0.0), l_per_10km: None };
+        let neither = Preconditioned { runs: 3, soc_residual: Some(0.029), l_per_10km: None };
+        assert_eq!(
+            corrected_cell(&[none, neither, Preconditioned { runs: 0, soc_residual: None, l_per_10km: None }], None, None),
+            "– (from 0.45: repeat 2 has no corrected figure; from 0.6: not balanced in 3 runs (the last ends +0.029 from its start), \
+             repeat 3 has no corrected figure; from 0.75: no SOC recorded; one run: –)"
+        );
     }
 
     #[test]
