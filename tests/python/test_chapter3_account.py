@@ -211,3 +211,15 @@ def test_the_thesis_figures_are_the_thesis_s_and_the_difference_is_ours_minus_th
         assert f"{key} " in main and f"| {float(x['thesis_l_per_10km']):.2f} ({x['thesis_source']}) | {d:+.3f} (" in main, key
         line = next(l for l in account.splitlines() if l.startswith(key))
         assert f"| {float(x['fuel_energy_mj']):.3f} | {float(x['ice_work_mj']):.3f} |" in line, line
+
+
+def test_every_chapter3_column_is_documented(chapter3):
+    """docs/cli.md's "Chapter 3's columns" names every chapter3.csv column beyond the summary's
+    and the account's (each documented with their own)."""
+    out, table = chapter3
+    summary = next(csv.reader(open(run_dir(out, table[0]) / "summary.csv")))
+    own = [c for c in table[0] if c not in summary and c not in ACCOUNT_COLUMNS]
+    cli = (ROOT / "docs" / "cli.md").read_text()
+    section = cli.split("## Chapter 3's columns", 1)[1].split("\n## ", 1)[0]
+    documented = set(re.findall(r"`([a-z0-9_]+)`", section))
+    assert "soc_preconditioned_spread_pct" in own and [c for c in own if c not in documented] == [], own

@@ -188,5 +188,5 @@ def test_the_thesis_machines_on_us06_do_not_balance_and_the_table_says_so(tmp_pa
     figure = f"{float(corrected):.3f}" if corrected else "–"
     assert f"| {figure} (" in row, (figure, row)
     if not corrected:
-        assert f"from 0.6: not balanced in {BALANCE_RUNS} runs (the last ends {residuals[-1]:+.3f} from its start), repeat {BALANCE_RUNS} has no corrected figure" in row, row
-    assert f"from 0.6: not balanced in {BALANCE_RUNS} runs (the last ends {residuals[-1]:+.3f} from its start)" in row, (residuals, row)
+        assert f"from 0.6: not balanced in {BALANCE_RUNS} runs (the last ends {residuals[-1]:+.4f} from its start), repeat {BALANCE_RUNS} has no corrected figure" in row, row
+    assert f"from 0.6: not balanced in {BALANCE_RUNS} runs (the last ends {residuals[-1]:+.4f} from its start)" in row, (residuals, row)

@@ -2,7 +2,17 @@
 //!
 //! - `chapter3`: fuel consumption of the conventional car and of the excluding, mixed and
 //!   series strategies on NEDC and US06 (thesis 3.2–3.4), beside the thesis's figures; the
-//!   hybrids with the sized machines and with the thesis's Appendix A machine.
+//!   hybrids with the sized machines and with the thesis's Appendix A machine. Every hybrid
+//!   runs from SOC 0.45, 0.6 and 0.75 for SAE J1711's regression (the SOC-balanced figure);
+//!   the series car's genset-corrected figure is SAE J1711's preconditioning from each of the
+//!   three starts (`precondition`: the cycle repeated from the previous run's end SOC until a
+//!   run ends within [`BALANCED_SOC`] of its start, at most [`BALANCE_RUNS`] repeats, that run
+//!   corrected by `crate::soc_correction`), so that it does not depend on the start (spread
+//!   0.0016 % on NEDC, 0.003 % on WLTC3b, 0.11 % on US06 with the sized machines, against the
+//!   one-run correction's 1.06 %, 0.08 %, 0.53 %); the one-run correction stays beside it as
+//!   the diagnostic `hev simulate` gives. The preconditioning repeats are the cost: one to
+//!   three more runs per start (`DIR/balanced_k` below the start's folder), the repeat from
+//!   0.6's end the same run as the former balanced run.
 //! - `shaft`: the engine switch of the parallel vehicle with the flexible drive shaft (3.5),
 //!   without and with the oscillation damping (Fig. 3.24).
 
@@ -20,8 +30,10 @@ pub type WithProgress<'a> =
 /// A run counts as balanced when it ends within this of its start SOC.
 pub const BALANCED_SOC: f64 = 0.002;
 
-/// The most runs a balanced run may take: the demand start holds the series car's end SOC
-/// whatever its start on NEDC and WLTC3b (one repeat balances them), US06 from 0.75 takes two.
+/// The most repeats the preconditioning from one start may take: the demand start holds the
+/// series car's end SOC whatever its start on NEDC and WLTC3b (one repeat balances them), US06
+/// from 0.75 takes two; with the thesis's machines on US06 none balances (the SOC climbs
+/// towards the pack's limit), and the bound keeps that row at three repeats per start.
 pub const BALANCE_RUNS: usize = 3;
 
 /// The series car's figure from one start by SAE J1711's preconditioning (thesis 3.4's "run the
@@ -51,7 +63,7 @@ fn precondition(
     Ok(last)
 }
 
-/// What [`precondition`] gives from one start.
+/// What the preconditioning from one start gives (`precondition`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Preconditioned {
     /// The repeats run (0 when the run it starts from recorded no SOC).
@@ -73,7 +85,7 @@ impl Preconditioned {
     /// Why the figure is not a balanced repeat's, in words (None when it is).
     fn problem(&self) -> Option<String> {
         let Some(r) = self.soc_residual else { return Some("no SOC recorded".into()) };
-        let off = (r.abs() > BALANCED_SOC).then(|| format!("not balanced in {} runs (the last ends {r:+.3} from its start)", self.runs));
+        let off = (r.abs() > BALANCED_SOC).then(|| format!("not balanced in {} runs (the last ends {r:+.4} from its start)", self.runs));
         let uncorrected = self.l_per_10km.is_none().then(|| format!("repeat {} has no corrected figure", self.runs));
         let both: Vec<String> = off.into_iter().chain(uncorrected).collect();
         (!both.is_empty()).then(|| both.join(", "))
@@ -495,14 +507,14 @@ mod tests {
         assert!(!off.balanced() && ok(0.5).balanced());
         assert_eq!(
             corrected_cell(&[ok(0.85), off, ok(0.86)], Some(0.85), None),
-            "0.854 (0.850 / 0.854 / 0.860, spread 1.2 %; from 0.6: not balanced in 3 runs (the last ends +0.031 from its start); one run: 0.850)"
+            "0.854 (0.850 / 0.854 / 0.860, spread 1.2 %; from 0.6: not balanced in 3 runs (the last ends +0.0312 from its start); one run: 0.850)"
         );
         // a balanced repeat without a corrected figure, one neither balanced nor corrected, none run
         let none = Preconditioned { runs: 2, soc_residual: Some(0.0), l_per_10km: None };
         let neither = Preconditioned { runs: 3, soc_residual: Some(0.029), l_per_10km: None };
         assert_eq!(
             corrected_cell(&[none, neither, Preconditioned { runs: 0, soc_residual: None, l_per_10km: None }], None, None),
-            "– (from 0.45: repeat 2 has no corrected figure; from 0.6: not balanced in 3 runs (the last ends +0.029 from its start), \
+            "– (from 0.45: repeat 2 has no corrected figure; from 0.6: not balanced in 3 runs (the last ends +0.0290 from its start), \
              repeat 3 has no corrected figure; from 0.75: no SOC recorded; one run: –)"
         );
     }

@@ -4,6 +4,12 @@
 //! voltage) times the genset's fuel per joule of electrical output at the one operating point it
 //! ran at, measured in the same run. A deficit adds that fuel, a surplus takes it off.
 //!
+//! Where it is used: alone, on one run, in `hev simulate`'s summary (the one-run correction: a
+//! single run cannot be preconditioned), where it leaves the start's effect described below
+//! (NEDC 1.06 %); and in `hev reproduce chapter3` on the run that SAE J1711's preconditioning
+//! ends with, whose SOC difference is then within `reproduce::BALANCED_SOC` (0.002) of zero, so
+//! that the price of it hardly matters: the figure that table gives (the last paragraph).
+//!
 //! Why not the thesis's own wording, the surplus "driven electrically" at the cycle's electric
 //! consumption: that values a unit of SOC at the run's average fuel per metre, which moves with
 //! the SOC the run ended at (the run that charged has spent fuel on the battery too), and it has
@@ -14,9 +20,9 @@
 //! start: it costs up to three more cycles per run and spreads as much (NEDC 0.485 / 0.492 /
 //! 0.503, WLTC3b 0.625 / 0.609 / 0.589 l/10 km at the first return), its stop falling anywhere in
 //! the cycle. This correction, over NEDC repeated four times, gives 0.493 / 0.495 / 0.500: the
-//! start's own difference fades with the length of the run. Nor a preconditioning cycle (SAE
-//! J1711's) or the periodic regime's last cycle: before the demand start (below) the
-//! thermostat's period spanned about three NEDCs (the SOC at the ends of four cycles from 0.6:
+//! start's own difference fades with the length of the run. A preconditioning cycle (SAE
+//! J1711's) or the periodic regime's last cycle did not help before the demand start (below):
+//! the thermostat's period spanned about three NEDCs (the SOC at the ends of four cycles from 0.6:
 //! 0.584 / 0.525 / 0.741 / 0.449, from 0.45 a cycle out of phase), one cycle's raw figure moving
 //! from 0.29 to 0.61 l/10 km with the phase it fell in; the four cycles' correction above (1.4 %)
 //! took four times the run time.
@@ -79,10 +85,24 @@
 //! runs' 728) is the marginal loss's price again; and from 0.75 on US06 the end SOC follows
 //! the start (0.545 / 0.565 from 0.74 / 0.76), leaving no SOC change to divide by. A demand
 //! start that ran the genset only while the demand lasted kept the trajectories apart (WLTC3b
-//! 3.95 %). What removes the start is SAE J1711's preconditioning, the cycle run again from the
-//! SOC the first run ended at (NEDC and WLTC3b then end within 1e-4 of their start; US06 from
-//! 0.75 needs a second repeat): one or two more runs per figure, which `hev reproduce chapter3`
-//! gives beside this correction (its balanced run). The energy account: [`crate::account`].
+//! 3.95 %).
+//!
+//! What removes the start is SAE J1711's preconditioning (J1711's charge-sustaining test runs a
+//! preconditioning cycle and measures the next; thesis 3.4's "run the electric machine until
+//! the SOC values are equal"), which `hev reproduce chapter3` gives as its genset-corrected
+//! figure: from each start the cycle run again from the SOC the previous run ended at until a
+//! run ends within `reproduce::BALANCED_SOC` of its own start (at most `reproduce::BALANCE_RUNS`
+//! repeats), that run corrected by this correction. With the demand start the series car's end
+//! SOC hardly depends on its start, so one repeat balances NEDC and WLTC3b (within 1e-4) and
+//! US06 from 0.45 and 0.6, two US06 from 0.75. Measured (2026-12-24, 1 ms, the sized machines,
+//! from 0.45 / 0.6 / 0.75): NEDC 0.45491 / 0.45492 / 0.45491 l/10 km, spread 0.0016 %; WLTC3b
+//! 0.5752 from each, 0.003 %; US06 0.8323 / 0.8313 / 0.8323, 0.11 % (the repeat from 0.6 ends
+//! 0.0011 from its start, the correction of that difference the 0.11 %). With the thesis's
+//! machines on US06 the SOC climbs run after run (0.709, 0.804, 0.871, 0.900 from 0.6) and no
+//! repeat balances in three; the table then gives the last repeat's figure (none where, as
+//! there, its genset never ran at its point) and says how far it ended from its start. It costs
+//! the repeats: one to three more runs per start, four to nine per series row. The energy
+//! account: [`crate::account`].
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
