@@ -168,7 +168,7 @@ def test_chapter3_table_has_every_case_beside_the_thesis(tmp_path):
 
 def test_chapter3_plots_the_runs_from_soc_0_6_alone(tmp_path):
     # the extra runs from SOC 0.45 and 0.75 feed the SOC-balanced figure only, the series car's
-    # repeats its balanced run: no plots of theirs
+    # repeats its preconditioning from each start: no plots of theirs
     hev("reproduce", "chapter3", "--out", tmp_path, "--stop", 2, "--step", 0.01, "--fmu-dir", FMU_DIR)
     # (the differences table's runs are in their own folder, plotted by none)
     cases = sorted(p for p in tmp_path.iterdir() if p.is_dir() and p.name != "differences")
@@ -185,6 +185,13 @@ def test_chapter3_plots_the_runs_from_soc_0_6_alone(tmp_path):
         assert extra == sorted(repeats + starts), d
         for e in extra:
             assert (d / e / "summary.csv").is_file() and not list((d / e).glob("*.png")), d / e
+        # the preconditioning from 0.45 and 0.75: their repeats below their own folders
+        for e in starts:
+            inner = sorted(p.name for p in (d / e).iterdir() if p.is_dir())
+            assert d.name.startswith("series") <= (1 <= len(inner) <= 3), d / e
+            assert inner == ([f"balanced_{k}" for k in range(1, len(inner) + 1)] if d.name.startswith("series") else []), d / e
+            for k in inner:
+                assert (d / e / k / "summary.csv").is_file() and not list((d / e / k).glob("*.png")), d / e / k
 
 
 # Labelled regressions, not references: this code's own chapter 4 figures of the run below
