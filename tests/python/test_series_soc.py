@@ -56,9 +56,9 @@ BALANCED_SOC = 0.002
 BALANCE_RUNS = 3
 # the preconditioned figures from the three starts agree within this of their mean; measured
 # (2026-12-24, 1 ms) NEDC 0.45491 / 0.45492 / 0.45491 l/10 km, 0.0016 %; WLTC3b 0.5752 from
-# each, 0.003 %; US06 0.8323 / 0.8313 / 0.8323, 0.11 % (the repeat from 0.6 ends 0.0011 from its
-# start, within BALANCED_SOC, the others closer). The one-run correction's spread on NEDC,
-# 1.06 %, fails every one of them.
+# each, 0.003 %; US06 0.8323 / 0.8313 / 0.8323, 0.11 % (the three balanced repeats start within
+# 2e-5 of SOC of each other and end within 2e-5 of their starts: their raw figures differ as
+# much). The one-run correction's spread on NEDC, 1.06 %, fails every one of them.
 PRECONDITIONED_SPREAD = {"NEDC": 0.001, "WLTC3b": 0.001, "US06": 0.003}
 # the friction-braked energies of the three NEDC runs agree within this of their mean
 BRAKE_SPREAD = 0.10

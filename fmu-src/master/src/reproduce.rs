@@ -9,7 +9,7 @@
 //!   run ends within [`BALANCED_SOC`] of its start, at most [`BALANCE_RUNS`] repeats, that run
 //!   corrected by `crate::soc_correction`), so that it does not depend on the start (spread
 //!   0.0016 % on NEDC, 0.003 % on WLTC3b, 0.11 % on US06 with the sized machines, against the
-//!   one-run correction's 1.06 %, 0.08 %, 0.53 %); the one-run correction stays beside it as
+//!   one-run correction's 1.06 %, 0.08 %, 0.58 %); the one-run correction stays beside it as
 //!   the diagnostic `hev simulate` gives. The preconditioning repeats are the cost: one to
 //!   three more runs per start (`DIR/balanced_k` below the start's folder), the repeat from
 //!   0.6's end the same run as the former balanced run.

@@ -96,8 +96,10 @@
 //! SOC hardly depends on its start, so one repeat balances NEDC and WLTC3b (within 1e-4) and
 //! US06 from 0.45 and 0.6, two US06 from 0.75. Measured (2026-12-24, 1 ms, the sized machines,
 //! from 0.45 / 0.6 / 0.75): NEDC 0.45491 / 0.45492 / 0.45491 l/10 km, spread 0.0016 %; WLTC3b
-//! 0.5752 from each, 0.003 %; US06 0.8323 / 0.8313 / 0.8323, 0.11 % (the repeat from 0.6 ends
-//! 0.0011 from its start, the correction of that difference the 0.11 %). With the thesis's
+//! 0.5752 from each, 0.003 %; US06 0.8323 / 0.8313 / 0.8323, 0.11 % (not the correction's: the
+//! three balanced repeats start within 2e-5 of SOC of each other, at 0.4647, end within 2e-5 of
+//! their starts, and their raw figures differ as much, the cycle's own sensitivity to where its
+//! genset events fall). With the thesis's
 //! machines on US06 the SOC climbs run after run (0.709, 0.804, 0.871, 0.900 from 0.6) and no
 //! repeat balances in three; the table then gives the last repeat's figure (none where, as
 //! there, its genset never ran at its point) and says how far it ended from its start. It costs
