@@ -103,8 +103,8 @@
 //! machines on US06 the SOC climbs run after run (0.709, 0.804, 0.871, 0.900 from 0.6) and no
 //! repeat balances in three; the table then gives the last repeat's figure (none where, as
 //! there, its genset never ran at its point) and says how far it ended from its start. It costs
-//! the repeats: one to three more runs per start, four to nine per series row. The energy
-//! account: [`crate::account`].
+//! the repeats: one to three more runs per start, three to nine per series row (19 in chapter
+//! 3, against 6 for the balanced run from 0.6 alone). The energy account: [`crate::account`].
 
 use crate::study::Results;
 use crate::vehicle::{SERIES_P, VehicleConfig};
