@@ -64,6 +64,15 @@ def test_a_link_planted_as_the_lock_is_refused_and_creates_nothing(tmp_path):
     assert not (out / "results.csv").exists()
 
 
+@pytest.mark.parametrize("out", ["/proc/self", "/proc/self/fd"])
+def test_an_out_where_no_file_can_be_made_says_so(tmp_path, out):
+    """(it said "/proc/self/.hev.lock: No such file or directory", as if a file were missing)"""
+    r = simulate(out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1
+    assert f"cannot create hev's lock {out}/.hev.lock in --out {out}: " in r.stderr, r.stderr
+    assert "--out must be a folder hev can create files in" in r.stderr, r.stderr
+
+
 def test_a_users_own_out_that_is_a_link_is_followed(tmp_path):
     real, link = tmp_path / "real", tmp_path / "link"
     real.mkdir()

@@ -274,7 +274,8 @@ pub fn lock(out: &Path) -> Result<OutLock, String> {
         .open(&path)
         .map_err(|e| match e.raw_os_error() {
             Some(libc::ELOOP) => format!("{} is a symbolic link: refused (hev's lock is a file of its own; remove the link)", path.display()),
-            _ => format!("{}: {e}", path.display()),
+            // (a folder of the kernel's, /proc/self or /sys, gives ENOENT or EACCES here)
+            _ => format!("cannot create hev's lock {} in --out {}: {e}; --out must be a folder hev can create files in", path.display(), out.display()),
         })?;
     match file.metadata() {
         Ok(m) if m.is_file() => {}
