@@ -1260,7 +1260,8 @@ fn a_served_case_whose_cells_are_not_its_own_is_refused() {
     let relabelled = with_cells(serde_json::json!([["cycle", "NEDC"], ["battery.SOC_init", "0.9"], ["strategy", "excluding"]]));
     let over_status = with_cells(serde_json::json!([["battery.SOC_init", "0.5"], ["status", "ok"]]));
     let other_cycle = with_cells(serde_json::json!([["cycle", "WLTC3b"], ["battery.SOC_init", "0.5"]]));
-    let input = format!("{relabelled}\n{over_status}\n{other_cycle}\n{good}\n");
+    let unlabelled = with_cells(serde_json::json!([]));
+    let input = format!("{relabelled}\n{over_status}\n{other_cycle}\n{unlabelled}\n{good}\n");
     let out = Command::new(env!("CARGO_BIN_EXE_hev"))
         .args(["sweep-case", "--serve", "--fmu-dir"])
         .arg(fmu_dir())
@@ -1275,12 +1276,14 @@ fn a_served_case_whose_cells_are_not_its_own_is_refused() {
         })
         .unwrap();
     let replies: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    assert_eq!(replies.len(), 4);
+    assert_eq!(replies.len(), 5);
     for (r, cell) in replies[..3].iter().zip(["battery.SOC_init = \"0.9\"", "status = \"ok\"", "cycle = \"WLTC3b\""]) {
         assert!(r["refused"].as_str().is_some_and(|m| m.contains(&format!("the case's cell {cell} is not one of its settings"))), "{r}");
     }
-    assert_eq!(replies[3]["cells"]["status"], "ok", "{}", replies[3]);
-    assert_eq!(replies[3]["cells"]["battery.SOC_init"], "0.5", "{}", replies[3]);
+    // (a case with no cells gave a row with its labels blank)
+    assert!(replies[3]["refused"].as_str().is_some_and(|m| m.contains("the case has no cell strategy, which the plan gives every case")), "{}", replies[3]);
+    assert_eq!(replies[4]["cells"]["status"], "ok", "{}", replies[4]);
+    assert_eq!(replies[4]["cells"]["battery.SOC_init"], "0.5", "{}", replies[4]);
 }
 
 /// (a run whose Battery ended the simulation at 1 s of 2, fmi2Discard with fmi2Terminated,

@@ -153,6 +153,11 @@ impl RunCase {
                 ));
             }
         }
+        // (the plan labels every row with its strategy and machines: a case without them
+        // would give a row with those columns blank)
+        if let Some(k) = ["strategy", "machines"].into_iter().find(|k| !self.cells.iter().any(|(c, _)| c == k)) {
+            return Err(format!("the case has no cell {k}, which the plan gives every case: its row would have it blank; the case was edited (send the cases of `hev sweep --plan` as they are)"));
+        }
         Ok(())
     }
 
