@@ -14,9 +14,39 @@ use std::fmt::Write as _;
 /// (`1e-308`, not 326 digits); `NaN`, `inf`, `-inf` as pandas and numpy read them.
 pub fn write_number(out: &mut String, v: f64) {
     out.clear();
-    let a = v.abs();
-    // (writing into a String cannot fail)
-    let _ = if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&a) { write!(out, "{v}") } else { write!(out, "{v:e}") };
+    if v == 0.0 || !v.is_finite() || !ryu_writes_as_std(v) {
+        // (writing into a String cannot fail)
+        let _ = if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&v.abs()) { write!(out, "{v}") } else { write!(out, "{v:e}") };
+        return;
+    }
+    // Ryu's digits are the shortest that read back as v and the closest to v among them
+    // (Adams, "Ryu: fast float-to-string conversion", PLDI 2018), as std's are, at a fraction of
+    // core::fmt's instructions (formatting is the CSV's largest cost); it writes without an
+    // exponent over the same range, 1e-5 <= |v| < 1e16, an integer there as "12.0" where
+    // `Display` writes "12".
+    let mut digits = ryu::Buffer::new();
+    let text = digits.format_finite(v);
+    out.push_str(text.strip_suffix(".0").unwrap_or(text));
+}
+
+/// Whether Ryu gives v's digits as std does. They differ only where two shortest texts are
+/// equally close to v (Ryu rounds the tie to even, std up: 0.87213897705078125 is
+/// "0.8721389770507812" and "0.8721389770507813"): then v is exactly the midpoint of two texts
+/// of at most 17 digits, so its own exact decimal has at most 18. v = m 2^e with m odd and e < 0
+/// is m 5^-e / 10^-e, exactly m 5^-e's digits; an integer below 2^53 is its own shortest text
+/// (its neighbours lie 1 or less away); from 2^53 on std writes (no such values are recorded).
+fn ryu_writes_as_std(v: f64) -> bool {
+    const TWO_53: f64 = 9_007_199_254_740_992.0;
+    let bits = v.abs().to_bits();
+    if f64::from_bits(bits) >= TWO_53 {
+        return false;
+    }
+    let (biased, fraction) = ((bits >> 52) as i32, bits & ((1 << 52) - 1));
+    let (m, e) = if biased == 0 { (fraction, -1074) } else { (fraction | 1 << 52, biased - 1075) };
+    let zeros = m.trailing_zeros();
+    let (m, e) = (m >> zeros, e + zeros as i32);
+    // (5^26 > 10^18: from there on m 5^-e has more than 18 digits for any m)
+    e >= 0 || e <= -26 || u128::from(m) * 5u128.pow(e.unsigned_abs()) >= 10u128.pow(18)
 }
 
 /// A number as results.csv writes it ([`write_number`]), as a new String.
@@ -141,6 +171,46 @@ mod tests {
         let mut r = CsvRecorder::new(&mut buf);
         r.header(&["a".to_owned(), "b".to_owned()]).unwrap();
         assert!(r.row(0.0, &[1.0]).is_err());
+    }
+
+    /// The text std's formatter gives (`Display` over 1e-5 <= |v| < 1e16, `LowerExp` beyond):
+    /// the independent reference of [`write_number`]'s.
+    fn std_text(v: f64) -> String {
+        if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&v.abs()) { format!("{v}") } else { format!("{v:e}") }
+    }
+
+    /// Every number written as std's formatter writes it: the edges of the range without an
+    /// exponent, integers, subnormals, the extremes, a tie between two shortest texts, and a
+    /// million doubles of random bits and a million of the magnitudes results.csv holds with 1
+    /// to 53 significant bits (a 64-bit xorshift, fixed seed).
+    #[test]
+    fn numbers_are_written_as_std_writes_them() {
+        let mut s = String::new();
+        let mut check = |v: f64| {
+            write_number(&mut s, v);
+            assert_eq!(s, std_text(v), "bits {:#018x}", v.to_bits());
+        };
+        let down = |v: f64| f64::from_bits(v.to_bits() - 1);
+        for v in [1e-5, down(1e-5), 1e16, down(1e16), 1.0, 12.0, 0.872_138_977_050_781_25, 0.5, 0.375, 2.5, 9_007_199_254_740_991.0, 1e15, 9_007_199_254_740_993.0, 0.1, 0.3, 5e-324, f64::MIN_POSITIVE, down(f64::MIN_POSITIVE), f64::MAX, 1e300, 1e-300, 123_456.789, 2.5e-7] {
+            check(v);
+            check(-v);
+        }
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..1_000_000 {
+            check(f64::from_bits(next()));
+            // a magnitude in 1e-8 ..= 1e8, a sign, and 1 to 53 significant bits
+            let m = (next() >> 11) as f64 / (1u64 << 53) as f64;
+            let e = (next() % 33) as i32 - 16;
+            let keep = 1 + next() % 53;
+            let v = f64::from_bits((m * 10f64.powi(e / 2)).to_bits() & !((1u64 << (53 - keep)) - 1));
+            check(if next() & 1 == 0 { v } else { -v });
+        }
     }
 
     #[test]

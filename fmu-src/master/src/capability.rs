@@ -154,8 +154,10 @@ impl Capability {
 
     /// The segments of the cycle `points` (time \[s\], speed [m/s]) beyond the car.
     pub fn shortfalls(&self, points: &[(f64, f64)]) -> Vec<Shortfall> {
-        // (once per point: a point ends one segment and starts the next)
-        let available: Vec<f64> = points.iter().map(|p| self.available_w(p.1)).collect();
+        // (once per point: a point ends one segment and starts the next; once per speed, as a
+        // function of it alone: a cycle holds its speeds, NEDC has 147 in its 1181 points)
+        let mut by_speed = std::collections::HashMap::new();
+        let available: Vec<f64> = points.iter().map(|p| *by_speed.entry(p.1.to_bits()).or_insert_with(|| self.available_w(p.1))).collect();
         points
             .windows(2)
             .zip(available.windows(2))
