@@ -180,9 +180,10 @@ mod tests {
     }
 
     /// Every number written as std's formatter writes it: the edges of the range without an
-    /// exponent, integers, subnormals, the extremes, a tie between two shortest texts, and a
-    /// million doubles of random bits and a million of the magnitudes results.csv holds with 1
-    /// to 53 significant bits (a 64-bit xorshift, fixed seed).
+    /// exponent, integers, subnormals, the extremes, a tie between two shortest texts
+    /// (0.87213897705078125, the bits below), a million doubles of random bits and a million of
+    /// the magnitudes results.csv holds with 1 to 53 significant bits (a 64-bit xorshift, fixed
+    /// seed).
     #[test]
     fn numbers_are_written_as_std_writes_them() {
         let mut s = String::new();
@@ -191,7 +192,7 @@ mod tests {
             assert_eq!(s, std_text(v), "bits {:#018x}", v.to_bits());
         };
         let down = |v: f64| f64::from_bits(v.to_bits() - 1);
-        for v in [1e-5, down(1e-5), 1e16, down(1e16), 1.0, 12.0, 0.872_138_977_050_781_25, 0.5, 0.375, 2.5, 9_007_199_254_740_991.0, 1e15, 9_007_199_254_740_993.0, 0.1, 0.3, 5e-324, f64::MIN_POSITIVE, down(f64::MIN_POSITIVE), f64::MAX, 1e300, 1e-300, 123_456.789, 2.5e-7] {
+        for v in [1e-5, down(1e-5), 1e16, down(1e16), 1.0, 12.0, f64::from_bits(0x3feb_e890_0000_0000), 0.5, 0.375, 2.5, 9_007_199_254_740_991.0, 1e15, 9_007_199_254_740_993.0, 0.1, 0.3, 5e-324, f64::MIN_POSITIVE, down(f64::MIN_POSITIVE), f64::MAX, 1e300, 1e-300, 123_456.789, 2.5e-7] {
             check(v);
             check(-v);
         }
