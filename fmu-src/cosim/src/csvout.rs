@@ -14,7 +14,12 @@ use std::fmt::Write as _;
 /// (`1e-308`, not 326 digits); `NaN`, `inf`, `-inf` as pandas and numpy read them.
 pub fn write_number(out: &mut String, v: f64) {
     out.clear();
-    if v == 0.0 || !v.is_finite() || !ryu_writes_as_std(v) {
+    if v == 0.0 {
+        // (about 40 % of a car's recorded values: a machine at rest, a flow that stopped)
+        out.push_str(if v.is_sign_negative() { "-0" } else { "0" });
+        return;
+    }
+    if !v.is_finite() || !ryu_writes_as_std(v) {
         // (writing into a String cannot fail)
         let _ = if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&v.abs()) { write!(out, "{v}") } else { write!(out, "{v:e}") };
         return;
@@ -192,7 +197,7 @@ mod tests {
             assert_eq!(s, std_text(v), "bits {:#018x}", v.to_bits());
         };
         let down = |v: f64| f64::from_bits(v.to_bits() - 1);
-        for v in [1e-5, down(1e-5), 1e16, down(1e16), 1.0, 12.0, f64::from_bits(0x3feb_e890_0000_0000), 0.5, 0.375, 2.5, 9_007_199_254_740_991.0, 1e15, 9_007_199_254_740_993.0, 0.1, 0.3, 5e-324, f64::MIN_POSITIVE, down(f64::MIN_POSITIVE), f64::MAX, 1e300, 1e-300, 123_456.789, 2.5e-7] {
+        for v in [0.0, 1e-5, down(1e-5), 1e16, down(1e16), 1.0, 12.0, f64::from_bits(0x3feb_e890_0000_0000), 0.5, 0.375, 2.5, 9_007_199_254_740_991.0, 1e15, 9_007_199_254_740_993.0, 0.1, 0.3, 5e-324, f64::MIN_POSITIVE, down(f64::MIN_POSITIVE), f64::MAX, 1e300, 1e-300, 123_456.789, 2.5e-7] {
             check(v);
             check(-v);
         }
