@@ -190,6 +190,7 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
         (vec![("modelDescription.xml", md, 0o644), (lib, b"/usr/lib/x86_64-linux-gnu/libc.so.6", 0o120777)], format!("entry '{lib}' is a symbolic link (to '/usr/lib/x86_64-linux-gnu/libc.so.6')")),
         (vec![("modelDescription.xml", b"/etc/passwd", 0o120777), (lib, so, 0o755)], "entry 'modelDescription.xml' is a symbolic link".into()),
         (vec![("modelDescription.xml", md, 0o644), ("resources", b"/", 0o120777), (lib, so, 0o755)], "entry 'resources' is a symbolic link".into()),
+        (vec![("modelDescription.xml", md, 0o644), ("binaries", b"/usr/lib", 0o120777)], "entry 'binaries' is a symbolic link (to '/usr/lib')".into()),
         (vec![("modelDescription.xml", md, 0o644), (lib, so, 0o755), (lib, b"garbage", 0o755)], format!("entry '{lib}' appears twice")),
         (vec![("modelDescription.xml", md, 0o644), ("binaries\\linux64\\Probe.so", so, 0o755)], "entry 'binaries\\linux64\\Probe.so' uses backslashes (a zip made on Windows?)".into()),
     ];

@@ -52,10 +52,11 @@ fn an_fmu_that_exits_or_crashes_inside_a_call_is_named_with_the_call_and_time() 
     let segv = "*(volatile int *)0 = 0";
     // (fmi2Instantiate's act, fmi2DoStep's, what hev says, exit status, signal)
     type Case<'a> = (&'a str, &'a str, &'a str, Option<i32>, Option<i32>);
-    let cases: [Case; 6] = [
+    let cases: [Case; 7] = [
         ("", "if (t >= 1.0) exit(0)", "called exit() in fmi2DoStep at t = 1 s", Some(1), None),
         ("", "if (t >= 1.0) exit(3)", "called exit() in fmi2DoStep at t = 1 s", Some(1), None),
         ("exit(0)", "", "called exit() in fmi2Instantiate at t = 0 s", Some(1), None),
+        ("exit(3)", "", "called exit() in fmi2Instantiate at t = 0 s", Some(1), None),
         ("", &format!("if (t >= 1.0) {segv}"), "crashed with SIGSEGV in fmi2DoStep at t = 1 s", None, Some(11)),
         ("", "if (t >= 1.0) abort()", "crashed with SIGABRT in fmi2DoStep at t = 1 s", None, Some(6)),
         (segv, "", "crashed with SIGSEGV in fmi2Instantiate at t = 0 s", None, Some(11)),

@@ -269,12 +269,13 @@ fn a_sweep_too_large_to_expand_is_refused_before_it_is_expanded() {
     let grid = write(dir.path(), "grid.toml", &format!("[grid]\n{axes}"));
     let sample = |n: &str| format!("[sample]\nmethod = \"random\"\nn = {n}\nranges = {{ \"controller.v_em_limit\" = [3.0, 19.0] }}\n");
     let big = write(dir.path(), "big.toml", &sample("1000000000000"));
+    let mid = write(dir.path(), "mid.toml", &sample("100000000"));
     let max = write(dir.path(), "max.toml", &sample(&i64::MAX.to_string()));
     let mut table = String::from("strategy\n");
     table.push_str(&"excluding\n".repeat(1_000_001));
     write(dir.path(), "cases.csv", &table);
     let rows = write(dir.path(), "table.toml", "[table]\nfile = \"cases.csv\"\n");
-    for (spec, n) in [(&grid, "1000000000"), (&big, "1000000000000"), (&max, &i64::MAX.to_string()[..]), (&rows, "more than 1000000")] {
+    for (spec, n) in [(&grid, "1000000000"), (&big, "1000000000000"), (&mid, "100000000"), (&max, &i64::MAX.to_string()[..]), (&rows, "more than 1000000")] {
         let o = plan_bounded(spec, &out, "");
         let e = stderr(&o);
         assert!(!o.status.success() && o.status.code() == Some(1), "{}: {:?} {e}", spec.display(), o.status);
