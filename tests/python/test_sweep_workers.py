@@ -20,12 +20,14 @@ SPEC = '[base]\nstop = 2.0\n[grid]\nstrategy = ["excluding", "mixed", "ecms"]\n'
 
 # fmi2DoStep closes descriptor 0 once per process, at t = 1 s of its first run
 CLOSES_STDIN = ("static int closed;", "if (t >= 1.0 && !closed) { closed = 1; close(0); }", "")
-# the first instance starts a thread that crashes (SIGSEGV) once a second instance is made:
-# in the next case on the same worker, outside any of its FMU calls
+# the first instance starts a thread that crashes (SIGSEGV) once a second instance, in the next
+# case on the same worker, reaches t = 1 s; that instance's step then waits for the crash, so
+# the crash falls in that case whatever the machine's speed (on the thread's own stack: outside
+# any of the case's FMU calls, which are the main thread's)
 LEAVES_A_THREAD = (
-    "#include <pthread.h>\nstatic volatile int made;\n"
-    "static void *bomb(void *a) { (void)a; while (made < 2) usleep(1000); usleep(20000); *(volatile int *)0 = 0; return 0; }",
-    "",
+    "#include <pthread.h>\nstatic volatile int made, go;\n"
+    "static void *bomb(void *a) { (void)a; while (!go) usleep(1000); *(volatile int *)0 = 0; return 0; }",
+    "if (made >= 2 && t >= 1.0) { go = 1; for (;;) usleep(1000); }",
     "if (++made == 1) { pthread_t th; pthread_create(&th, 0, bomb, 0); }",
 )
 
