@@ -65,10 +65,16 @@ impl Table1D {
         if b < a {
             return -self.integral(b, a);
         }
-        let mut points = vec![a];
-        points.extend(self.x.iter().copied().filter(|&x| x > a && x < b));
-        points.push(b);
-        points.windows(2).map(|w| 0.5 * (self.eval(w[0]) + self.eval(w[1])) * (w[1] - w[0])).sum()
+        // The trapezoids over a, the breakpoints strictly between a and b, and b, summed in that
+        // order from -0.0 (as `Iterator::sum` does): no list of the points is made, since the
+        // Battery and the Controller integrate every step.
+        let (mut sum, mut x0, mut y0) = (-0.0, a, self.eval(a));
+        for &x1 in self.x.iter().filter(|&&x| x > a && x < b).chain(std::iter::once(&b)) {
+            let y1 = self.eval(x1);
+            sum += 0.5 * (y0 + y1) * (x1 - x0);
+            (x0, y0) = (x1, y1);
+        }
+        sum
     }
 }
 
@@ -97,6 +103,27 @@ mod tests {
         assert!((t.integral(3.0, 0.0) + 7.0).abs() < 1e-15);
         // 0.5..2: (2+3)/2*0.5 + (3+2.5)/2*1 = 1.25 + 2.75
         assert!((t.integral(0.5, 2.0) - 4.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn integral_is_the_point_lists_sum_bit_for_bit() {
+        // the sum as it was written before the list went: every window of [a, inside.., b]
+        fn with_list(t: &Table1D, a: f64, b: f64) -> f64 {
+            if b < a {
+                return -with_list(t, b, a);
+            }
+            let mut points = vec![a];
+            points.extend(t.x().iter().copied().filter(|&x| x > a && x < b));
+            points.push(b);
+            points.windows(2).map(|w| 0.5 * (t.eval(w[0]) + t.eval(w[1])) * (w[1] - w[0])).sum()
+        }
+        let t = Table1D::new(vec![-1.0, 0.0, 0.3, 1.0, 3.0], vec![0.0, -0.0, 2.5, -1.0, 0.0]).unwrap();
+        let at = [-2.0, -1.0, -0.5, -0.0, 0.0, 1e-300, 0.1, 0.3, 0.7, 1.0, 2.2, 3.0, 4.0];
+        for &a in &at {
+            for &b in &at {
+                assert_eq!(t.integral(a, b).to_bits(), with_list(&t, a, b).to_bits(), "a = {a}, b = {b}");
+            }
+        }
     }
 
     #[test]
