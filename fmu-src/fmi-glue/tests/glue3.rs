@@ -36,6 +36,14 @@ fn instantiate(messages: &Messages, name: &str, token: &str, event_mode: bool, n
     }
 }
 
+/// Through initialization (no tolerance, start 0, no stop time) into Step Mode.
+fn initialized(c: Fmi3Instance) {
+    unsafe {
+        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
+        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
+    }
+}
+
 fn last_message(messages: &Messages) -> String {
     messages.lock().unwrap().last().map(|m| m.2.clone()).unwrap_or_default()
 }
@@ -70,8 +78,7 @@ fn a_step_a_discard_and_a_termination_report_through_the_output_arguments() {
     let discard = [c"logStatusDiscard".as_ptr()];
     unsafe {
         assert_eq!(x::set_debug_logging::<Toy>(c, 1, 1, discard.as_ptr()), S::OK);
-        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
-        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
+        initialized(c);
     }
     assert_eq!(set(c, U, 2.0), S::OK);
     assert_eq!(step(c, 0.0, 0.5), (S::OK, (0, 0, 0, 0.5)));
@@ -114,8 +121,7 @@ fn fmi3_do_step_reports_the_instance_as_it_is_on_every_way_out() {
     let calls = [c"logCalls".as_ptr()];
     unsafe {
         assert_eq!(x::set_debug_logging::<Toy>(c, 1, 1, calls.as_ptr()), S::OK);
-        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
-        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
+        initialized(c);
     }
     assert_eq!(set(c, U, 2.0), S::OK);
     assert_eq!(step(c, 0.0, 0.5), (S::OK, (0, 0, 0, 0.5)));
@@ -160,8 +166,7 @@ fn bad_arguments_are_refused_with_a_message_naming_the_instance_and_the_function
     // the boolean input reaches the model from a C bool of any non-zero value
     unsafe {
         assert_eq!(x::set_boolean::<Toy>(c, &HOLD, 1, &2u8, 1), S::OK);
-        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
-        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
+        initialized(c);
         assert_eq!(x::get_boolean::<Toy>(c, &HOLD, 1, &mut b, 1), S::OK);
     }
     assert_eq!(b, 1);
@@ -230,10 +235,7 @@ fn array_arguments_off_the_good_path_keep_their_order_and_messages() {
     use std::ptr::null_mut;
     let log = Messages::default();
     let c = instantiate(&log, "arr", INFO.guid, false, 0);
-    let init = || unsafe {
-        assert_eq!(x::enter_initialization_mode::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), S::OK);
-        assert_eq!(x2::exit_initialization_mode::<Toy>(c), S::OK);
-    };
+    let init = || initialized(c);
     let refused = |status: S, message: &str| {
         assert_eq!(status, S::Error);
         assert_eq!(last_message(&log), message);
