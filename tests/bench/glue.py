@@ -8,7 +8,11 @@ side in this one run:
    (FMU2Slave) on the same .fmu; with --callgrind, also the instructions per step of the FMI
    2.0 and the FMI 3.0 glue;
 2. the parallel car on NEDC at 1 ms: `hev simulate` (Gauss-Seidel and Jacobi) against the
-   monolithic `hev reference --dt 0.001`, as medians of --pairs runs taken in turn;
+   monolithic `hev reference --dt 0.001`, in --pairs rounds of the three runs in turn (the order
+   rotated through all six, every run on one CPU, --cpu), FMI 2.0 or 3.0 (--fmi): the medians,
+   and the median of the rounds' ratios with its 95 % interval, whose place against the target
+   gives the verdict (this VM host's speed wanders by tens of percent for seconds to minutes at
+   a time, independently on each core: the spread of the runs alone would void any verdict);
 3. with --callgrind SECONDS: valgrind callgrind instruction counts (stable where wall time is
    noisy) of `hev simulate` (both orderings) and `hev reference` over the first SECONDS of NEDC;
 4. with --mpc: the parallel car on NEDC with the online MPC against ECMS (`hev simulate
@@ -25,11 +29,12 @@ side in this one run:
    peak RSS.
 
 usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmpy-steps 200000]
-           [--callgrind 200] [--mpc] [--lp] [--chapter4] [--jobs N] [--skip-vehicle] [--hev target/release/hev] [--fmu-dir target/fmu]
+           [--callgrind 200] [--mpc] [--lp] [--chapter4] [--jobs N] [--skip-vehicle] [--hev target/release/hev] [--fmi 2|3] [--fmu-dir target/fmu] [--cpu 0]
            [--integrator-dir DIR (a cargo release folder with libbench_integrator.so and examples/glue_overhead built
            at another commit, e.g. CARGO_TARGET_DIR=/tmp/base cargo build --release -p bench-integrator --lib --example glue_overhead)]
 """
 import argparse
+import math
 import pathlib
 import os
 import re
@@ -87,10 +92,25 @@ def fmpy_loop(fmu, steps, h=1e-3):
     return dt * 1e9 / steps
 
 
-def timed(cmd):
+def timed(cmd, cpu=None):
+    """Wall time of one run; on one CPU if `cpu` is given (the runs compared then share a core:
+    on this VM host the cores' speeds wander apart independently, for seconds to minutes)."""
+    pin = (lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None else None
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    subprocess.run(cmd, check=True, capture_output=True, text=True, preexec_fn=pin)
     return time.perf_counter() - t0
+
+
+def median_ci(xs, level=0.95):
+    """The median of xs and a distribution-free confidence interval for it (the sign test's: the
+    order statistics k and n + 1 - k with P(Binomial(n, 1/2) < k) <= (1 - level) / 2); None for
+    the interval where n is too small to give one at that level (n < 6 at 95 %)."""
+    xs, n = sorted(xs), len(xs)
+    tail, k, below = (1 - level) / 2, 0, 0.0
+    while below + math.comb(n, k) / 2 ** n <= tail:
+        below += math.comb(n, k) / 2 ** n
+        k += 1
+    return statistics.median(xs), ((xs[k - 1], xs[n - k]) if k >= 1 else None)
 
 
 def callgrind(cmd, tmp, tag):
@@ -117,10 +137,7 @@ class Verdict:
         self.start = os.getloadavg()[0]
 
     def __call__(self, ok, missed, runs=()):
-        end, cores = os.getloadavg()[0], os.cpu_count() or 1
-        why = []
-        if max(self.start, end) > cores:
-            why.append(f"the machine is loaded: load average {self.start:.1f} -> {end:.1f} on {cores} cores")
+        why = self.loaded()
         if len(runs) > 1:
             spread = (max(runs) - min(runs)) / statistics.median(runs)
             if spread > SPREAD:
@@ -128,6 +145,28 @@ class Verdict:
         if why:
             return "no verdict: " + "; ".join(why) + ": noise"
         return "met" if ok else missed
+
+    def loaded(self):
+        end, cores = os.getloadavg()[0], os.cpu_count() or 1
+        if max(self.start, end) > cores:
+            return [f"the machine is loaded: load average {self.start:.1f} -> {end:.1f} on {cores} cores"]
+        return []
+
+    def paired(self, ratios, target):
+        """The verdict on a ratio from pairs of runs taken side by side: by the 95 % interval of
+        the pairs' median ratio, which the runs' spread widens but does not void (each pair's two
+        runs meet the same state of a machine whose speed wanders over tens of percent): met
+        where the interval lies at or below the target, missed where above, else no verdict."""
+        med, ci = median_ci(ratios)
+        why = self.loaded()
+        if ci is None:
+            why.append(f"{len(ratios)} round(s) give no 95 % interval (at least 6)")
+        elif ci[0] <= target < ci[1]:
+            why.append(f"the target lies inside the rounds' 95 % interval {ci[0]:.3f}-{ci[1]:.3f}")
+        if why:
+            return "no verdict: " + "; ".join(why)
+        return (f"met (95 % interval {ci[0]:.3f}-{ci[1]:.3f})" if ci[1] <= target
+                else f"missed by {med - target:.3f} (95 % interval {ci[0]:.3f}-{ci[1]:.3f})")
 
 
 def main():
@@ -143,9 +182,14 @@ def main():
     ap.add_argument("--skip-vehicle", action="store_true")
     ap.add_argument("--skip-glue", action="store_true")
     ap.add_argument("--hev", default=str(ROOT / "target" / "release" / "hev"))
-    ap.add_argument("--fmu-dir", default=str(ROOT / "target" / "fmu"))
+    ap.add_argument("--fmu-dir", default=None, help="the FMUs' folder (default: build-fmu's for --fmi)")
+    ap.add_argument("--fmi", choices=("2", "3"), default="2", help="the FMI version of the vehicles' FMUs")
+    ap.add_argument("--cpu", type=int, default=0, help="the CPU every timed vehicle run is pinned to (-1: none)")
     ap.add_argument("--integrator-dir", default=None)
     a = ap.parse_args()
+    if a.fmu_dir is None:
+        a.fmu_dir = str(ROOT / "target" / ("fmu" if a.fmi == "2" else "fmu3"))
+    cpu = None if a.cpu < 0 else a.cpu
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="bench_glue_"))
 
     if not a.skip_glue:
@@ -174,34 +218,43 @@ def main():
     if not a.skip_vehicle:
         hev, fmus = a.hev, a.fmu_dir
         sim = lambda ordering: [hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--ordering",
-                                ordering, "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / f"sim_{ordering}")]
+                                ordering, "--no-plots", "--fmi", a.fmi, "--fmu-dir", fmus, "--out", str(tmp / f"sim_{ordering}")]
         # (both record every 0.1 s, their default output interval, into results.csv)
-        ref = [hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--fmu-dir", fmus, "--out", str(tmp / "ref")]
-        ts = {"gauss-seidel": [], "jacobi": [], "reference": []}
+        ref = [hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--fmi", a.fmi, "--fmu-dir", fmus,
+               "--out", str(tmp / "ref")]
+        cmds = {"reference": ref, "gauss-seidel": sim("gauss-seidel"), "jacobi": sim("jacobi")}
+        ts = {k: [] for k in cmds}
         verdict = Verdict()
-        for _ in range(a.pairs):
-            ts["gauss-seidel"].append(timed(sim("gauss-seidel")))
-            ts["reference"].append(timed(ref))
-            ts["jacobi"].append(timed(sim("jacobi")))
+        order = list(cmds)
+        for i in range(a.pairs):
+            # each round the three in another order (all six in turn), none always first or last
+            perm = [order[(j + i) % 3] for j in range(3)] if i % 2 == 0 else [order[(2 - j + i) % 3] for j in range(3)]
+            for k in perm:
+                ts[k].append(timed(cmds[k], cpu))
         med = {k: statistics.median(v) for k, v in ts.items()}
-        print(f"parallel car, NEDC, 1 ms, medians of {a.pairs} (runs in turn):")
-        print(f"  hev reference --dt 0.001 (monolithic)   {med['reference']:6.2f} s  {ts['reference']}")
-        for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.3)):
-            ratio = med[o] / med["reference"]
-            ratios = [round(s / r, 2) for s, r in zip(ts[o], ts["reference"])]
-            print(f"  hev simulate --ordering {o:<13}   {med[o]:6.2f} s  ratio {ratio:.2f} (pairs {ratios}; "
-                  f"target <= {target}: {verdict(ratio <= target, f'missed by {ratio - target:.2f}', ratios)})")
+        where = "on one CPU" if cpu is not None else "on any CPU"
+        print(f"parallel car, NEDC, 1 ms, FMI {a.fmi}, {a.pairs} rounds of the three (in turn, the order rotated, {where}):")
+        print(f"  hev reference --dt 0.001 (monolithic)   median {med['reference']:6.2f} s  "
+              f"(runs {min(ts['reference']):.2f}-{max(ts['reference']):.2f} s)")
+        for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.2)):
+            ratios = [s / r for s, r in zip(ts[o], ts["reference"])]
+            print(f"  hev simulate --ordering {o:<13}   median {med[o]:6.2f} s  (runs {min(ts[o]):.2f}-{max(ts[o]):.2f} s); "
+                  f"ratio of the medians {med[o] / med['reference']:.3f}; median of the {len(ratios)} rounds' ratios "
+                  f"{statistics.median(ratios):.3f}; target <= {target}: {verdict.paired(ratios, target)}")
+        print("  rounds (reference, gauss-seidel, jacobi; s): " +
+              " ".join(f"{r:.2f}/{g:.2f}/{j:.2f}" for r, g, j in zip(ts["reference"], ts["gauss-seidel"], ts["jacobi"])))
 
     if a.callgrind > 0:
         stop = str(a.callgrind)
         hev, fmus = a.hev, a.fmu_dir
         ir_ref = callgrind([hev, "reference", "--vehicle", "parallel", "--cycle", "NEDC", "--dt", "0.001", "--stop", stop,
-                            "--fmu-dir", fmus, "--out", str(tmp / "cg_ref")], tmp, "reference")
+                            "--fmi", a.fmi, "--fmu-dir", fmus, "--out", str(tmp / "cg_ref")], tmp, "reference")
         print(f"callgrind, first {stop} s of NEDC, 1 ms: hev reference {ir_ref:,} instructions")
-        for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.3)):
+        for o, target in (("gauss-seidel", 1.2), ("jacobi", 1.2)):
             ir = callgrind([hev, "simulate", "--vehicle", "parallel", "--cycle", "NEDC", "--step", "0.001", "--stop", stop,
-                            "--ordering", o, "--no-plots", "--fmu-dir", fmus, "--out", str(tmp / f"cg_sim_{o}")], tmp, o)
-            print(f"  hev simulate --ordering {o:<13} {ir:,} instructions: ratio {ir / ir_ref:.2f} (target <= {target})")
+                            "--ordering", o, "--no-plots", "--fmi", a.fmi, "--fmu-dir", fmus, "--out", str(tmp / f"cg_sim_{o}")], tmp, o)
+            print(f"  hev simulate --ordering {o:<13} {ir:,} instructions: ratio {ir / ir_ref:.3f} "
+                  f"(target <= {target}: {'met' if ir <= target * ir_ref else 'missed'})")
         print(f"  (files in {tmp})")
 
     if a.mpc:
