@@ -142,12 +142,19 @@ def worker_wrapper(tmp_path, line):
 @pytest.mark.parametrize("where,said", [
     ("sweep", "Too many open files"),
     ("ulimit -n 9", "Too many open files"),
+    ("ulimit -n 7", "Battery.fmu: cannot open: Too many open files"),
+    ("ulimit -n 6", "stdin: Too many open files"),
+    ("ulimit -n 4", "stdout: Too many open files"),
     ("ulimit -n 3", "error while loading shared libraries"),
-], ids=["sweep", "worker", "worker-loader"])
+], ids=["sweep", "worker", "worker-reread", "worker-stdin", "worker-stdout", "worker-loader"])
 def test_too_few_descriptors_stop_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted, where, said):
     """`ulimit -n` too low for the sweep to start its worker (its pipes), for the worker to
-    unpack its FMUs, or for the loader to start the worker at all: EMFILE stops the sweep; with
-    the limit lifted a resume completes it."""
+    unpack its FMUs, to read again the FMUs the plan read (at 7 it has the descriptor for a
+    model description but not the two for the archive's digest of the run's key: before, the
+    worker refused the case, an error row for each), to take its own copies of stdin and stdout
+    (at 6 and 4: before, its reply went to its stderr, or it said that stdout was closed, and
+    each case was an error row), or for the loader to start the worker at all: EMFILE stops
+    the sweep; with the limit lifted a resume completes it."""
     spec = spec_file(tmp_path, False)
     out = tmp_path / "out"
     if where == "sweep":
@@ -211,11 +218,16 @@ def test_a_full_runs_folder_stops_a_dask_sweep_and_a_resume_completes_it(tmp_pat
 @pytest.mark.parametrize("line,error", [
     (None, "No space left on device"),
     ("ulimit -n 9", "Too many open files"),
+    ("ulimit -n 7", "Battery.fmu: cannot open: Too many open files"),
+    ("ulimit -n 5", "stdin: Too many open files"),
+    ("ulimit -n 4", "stdout: Too many open files"),
     ("ulimit -n 3", "error while loading shared libraries"),
-], ids=["full-tmpdir", "too-few-descriptors", "too-few-for-the-loader"])
+], ids=["full-tmpdir", "too-few-descriptors", "too-few-to-read-again", "too-few-for-stdin", "too-few-for-stdout", "too-few-for-the-loader"])
 def test_a_machine_error_on_a_dask_worker_stops_the_sweep_and_a_resume_completes_it(tmp_path, uninterrupted, line, error):
-    """A worker's hev that cannot unpack its FMUs (its TMPDIR full, or `ulimit -n` too low)
-    replies with the machine's error, not a row: the client stops, the cases stay missing."""
+    """A worker's hev that cannot unpack its FMUs (its TMPDIR full, or `ulimit -n` too low),
+    read again the FMUs the plan read, or take its own copies of stdin and stdout (before:
+    error rows, the sweep went on; at 4 it said stdout was closed) replies with the machine's
+    error, not a row: the client stops, the cases stay missing."""
     if line is None and os.geteuid() != 0:
         pytest.skip("mounts a tmpfs (root, as CI runs)")
     spec = spec_file(tmp_path, False)
@@ -286,3 +298,19 @@ def test_an_fmus_words_of_the_machines_failures_are_an_error_row_on_dask(tmp_pat
     assert (s["submitted"], s["failed"], s["not_run"]) == (2, 2, 0), s
     got = rows(tmp_path / "out" / "sweep.csv")
     assert all(r["status"] == "error" and "machine" not in r["error"] for r in got), got
+
+
+@pytest.mark.parametrize("nofile", [None, 4], ids=["descriptors", "too-few-descriptors"])
+@pytest.mark.parametrize("stdout", ["devnull", "closed"])
+def test_a_worker_whose_stdout_goes_nowhere_is_refused_also_short_of_descriptors(stdout, nofile):
+    """`hev sweep-case --serve` with stdout at /dev/null or closed says its replies would be
+    lost and ends with status 1, also when it has no descriptor to spare (stdout is looked at
+    itself, not through a copy of it: a failed copy is the machine's EMFILE, not "closed")."""
+    def limit():
+        if stdout == "closed":
+            os.close(1)
+        if nofile is not None:
+            resource.setrlimit(resource.RLIMIT_NOFILE, (nofile, nofile))
+    p = subprocess.run([str(HEV), "sweep-case", "--serve", "--fmu-dir", str(FMU_DIR)], input="", stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True, preexec_fn=limit)
+    assert p.returncode == 1 and "stdout is closed (or /dev/null): the replies, each run's row, would be lost" in p.stderr, p.stderr

@@ -238,7 +238,11 @@ fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File)
     for name in &all {
         let mut folders = name.trim_end_matches('/').match_indices('/').map(|(i, _)| &name[..i]);
         if let Some(file) = folders.find(|f| files.contains(f)) {
-            return Err(format!("entry '{file}' is a file, and the entry '{name}' puts it in a folder of that name"));
+            let what = match zip.index_for_name(file) {
+                Some(i) if zip.by_index_raw(i).is_ok_and(|e| e.is_symlink()) => format!("a symbolic link (to '{}')", link_target(zip, i)),
+                _ => "a file".to_owned(),
+            };
+            return Err(format!("entry '{file}' is {what}, and the entry '{name}' puts it in a folder of that name"));
         }
     }
     for i in 0..zip.len() {
@@ -248,14 +252,19 @@ fn check_entries(zip: &mut zip::ZipArchive<std::fs::File>, file: &std::fs::File)
         }
         let name = entry.name().to_owned();
         drop(entry);
-        // the link's target is its content (a path, short): read at most 4 KB of it
-        let mut target = Vec::new();
-        if let Ok(e) = zip.by_index(i) {
-            let _ = std::io::Read::read_to_end(&mut std::io::Read::take(e, 4096), &mut target);
-        }
-        return Err(format!("entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders", String::from_utf8_lossy(&target).escape_default()));
+        return Err(format!("entry '{name}' is a symbolic link (to '{}'); an archive's entries must be files or folders", link_target(zip, i)));
     }
     Ok(())
+}
+
+/// The target of the symbolic link entry `i`, escaped for a message: its content (a path,
+/// short), at most 4 KB of it read.
+fn link_target(zip: &mut zip::ZipArchive<std::fs::File>, i: usize) -> String {
+    let mut target = Vec::new();
+    if let Ok(e) = zip.by_index(i) {
+        let _ = std::io::Read::read_to_end(&mut std::io::Read::take(e, 4096), &mut target);
+    }
+    String::from_utf8_lossy(&target).escape_default().to_string()
 }
 
 /// The number of entries the end of central directory record declares (APPNOTE 4.3.16: the
@@ -365,6 +374,13 @@ impl From<&str> for OsFailure {
 impl From<OsFailure> for String {
     fn from(f: OsFailure) -> Self {
         f.message
+    }
+}
+
+impl From<&Error> for OsFailure {
+    /// The failure `e`, its OS error ([`Error::errno`]) kept.
+    fn from(e: &Error) -> Self {
+        OsFailure { message: e.to_string(), errno: e.errno() }
     }
 }
 

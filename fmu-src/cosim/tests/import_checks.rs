@@ -191,6 +191,8 @@ fn archive_entries_that_are_links_duplicates_or_backslashes_are_named() {
         (vec![("modelDescription.xml", b"/etc/passwd", 0o120777), (lib, so, 0o755)], "entry 'modelDescription.xml' is a symbolic link".into()),
         (vec![("modelDescription.xml", md, 0o644), ("resources", b"/", 0o120777), (lib, so, 0o755)], "entry 'resources' is a symbolic link".into()),
         (vec![("modelDescription.xml", md, 0o644), ("binaries", b"/usr/lib", 0o120777)], "entry 'binaries' is a symbolic link (to '/usr/lib')".into()),
+        // a link with entries under it: said to be a link, not a file
+        (vec![("modelDescription.xml", md, 0o644), ("binaries", b"/usr/lib", 0o120777), (lib, so, 0o755)], format!("entry 'binaries' is a symbolic link (to '/usr/lib'), and the entry '{lib}' puts it in a folder of that name")),
         (vec![("modelDescription.xml", md, 0o644), (lib, so, 0o755), (lib, b"garbage", 0o755)], format!("entry '{lib}' appears twice")),
         (vec![("modelDescription.xml", md, 0o644), ("binaries\\linux64\\Probe.so", so, 0o755)], "entry 'binaries\\linux64\\Probe.so' uses backslashes (a zip made on Windows?)".into()),
     ];

@@ -4,6 +4,7 @@
 //! vehicle, and one source for the cycle. Each error says what is wrong and where.
 
 use crate::vehicle::{Topology, VehicleConfig};
+use cosim::OsFailure;
 use cosim::ssp::Value;
 use fmi_model_description::{Causality, ModelDescription, VarType};
 use std::collections::HashMap;
@@ -112,12 +113,12 @@ pub fn strategies_listed(t: Topology) -> String {
 }
 
 /// The model description inside an `.fmu` (read from the archive, bounded, nothing unpacked).
-pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, String> {
+pub fn model_description_of(fmu: &Path) -> Result<ModelDescription, OsFailure> {
     description_of(fmu).map(|(_, md)| md)
 }
 
 /// [`model_description_of`] and the text it was parsed from.
-pub fn description_of(fmu: &Path) -> Result<(String, ModelDescription), String> {
+pub fn description_of(fmu: &Path) -> Result<(String, ModelDescription), OsFailure> {
     let xml = description_text(fmu)?;
     let md = cosim::parse_model_description(&xml, &format!("{}/modelDescription.xml", fmu.display())).map_err(|e| e.to_string())?;
     Ok((xml, md))
@@ -125,28 +126,33 @@ pub fn description_of(fmu: &Path) -> Result<(String, ModelDescription), String> 
 
 /// The `fmiVersion` of the model description inside an `.fmu`, read without parsing the rest
 /// (a description without one: the error [`model_description_of`] gives for it).
-pub fn fmi_version_of(fmu: &Path) -> Result<String, String> {
+pub fn fmi_version_of(fmu: &Path) -> Result<String, OsFailure> {
     match cosim::fmi_version(&description_text(fmu)?) {
         Some(v) => Ok(v),
         None => model_description_of(fmu).map(|md| md.fmi_version),
     }
 }
 
-/// The text of the model description inside an `.fmu` (bounded, nothing unpacked).
-fn description_text(fmu: &Path) -> Result<String, String> {
+/// The text of the model description inside an `.fmu` (bounded, nothing unpacked); an error
+/// of the OS (too few descriptors, no memory) with its number, taken where the call failed.
+fn description_text(fmu: &Path) -> Result<String, OsFailure> {
     let shown = fmu.display();
-    let (file, _) = hev_physics::csvfile::open_regular(fmu).map_err(|e| match std::fs::symlink_metadata(fmu) {
-        Ok(_) => format!("{shown}: {e}"),
-        Err(_) => format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"),
+    let (file, _) = hev_physics::csvfile::open_regular(fmu).map_err(|e| {
+        let message = match std::fs::symlink_metadata(fmu) {
+            Ok(_) => format!("{shown}: {e}"),
+            Err(_) => format!("{shown}: {e} (run `cargo run --release -p build-fmu` first)"),
+        };
+        OsFailure { message, errno: e.errno }
     })?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{shown}: not a valid FMU (zip) archive: {e}"))?;
+    let zip_failure = |message: String, e: &zip::result::ZipError| OsFailure { message, errno: if let zip::result::ZipError::Io(io) = e { io.raw_os_error() } else { None } };
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| zip_failure(format!("{shown}: not a valid FMU (zip) archive: {e}"), &e))?;
     let mut xml = Vec::new();
     zip.by_name("modelDescription.xml")
-        .map_err(|e| format!("{shown}: no modelDescription.xml: {e}"))?
+        .map_err(|e| zip_failure(format!("{shown}: no modelDescription.xml: {e}"), &e))?
         .take(cosim::MAX_MODEL_DESCRIPTION_BYTES)
         .read_to_end(&mut xml)
-        .map_err(|e| format!("{shown}/modelDescription.xml: {e}"))?;
-    String::from_utf8(xml).map_err(|e| format!("{shown}/modelDescription.xml: {e}"))
+        .map_err(|e| OsFailure::io(format!("{shown}/modelDescription.xml: {e}"), &e))?;
+    String::from_utf8(xml).map_err(|e| format!("{shown}/modelDescription.xml: {e}").into())
 }
 
 /// The user's `--set` overrides, each parameter set once: given twice (`--set battery.SOC_init=0.5

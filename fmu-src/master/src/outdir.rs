@@ -223,6 +223,12 @@ pub fn ensure_own_folder(dir: &Path, what: &str) -> Result<(), OsFailure> {
 
 pub use cosim::{OsFailure, create_fresh};
 
+/// A table or FMU file that could not be read ([`hev_physics::csvfile::FileError`]) as the
+/// master's failure, its OS error kept.
+pub fn file_failure(e: hev_physics::csvfile::FileError) -> OsFailure {
+    OsFailure { message: e.message, errno: e.errno }
+}
+
 /// Writes `data` to `path` through a fresh temporary file (`name.partial`, [`create_fresh`])
 /// renamed over it, so `path` is either old or complete and never written through a link; a
 /// failed write (a full disk) removes the temporary file and says that `path` is unchanged.

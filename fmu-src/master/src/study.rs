@@ -5,6 +5,7 @@
 use cosim::master::{self, CsvRecorder, Loaded, Options, Ordering, Recorder};
 use crate::capability::{Beyond, catch_up_text};
 use crate::trace::{self, EnergyAudit, StrandWatch, Stranding};
+use crate::outdir::OsFailure;
 use crate::vehicle::{Preset, Topology, VehicleConfig};
 use hev_physics::cycle::DriveCycle;
 use std::fmt::Write as _;
@@ -473,15 +474,18 @@ pub fn cycle_for_fmu(cycle: &str) -> Result<String, String> {
 
 /// The drive cycle, read from the Controller FMU's own resources (shipped names) or the user's
 /// file: the same data the Controller uses.
-pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
+pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, OsFailure> {
     if let Some(p) = cycle_file(cycle) {
-        let text = hev_physics::csvfile::read_text_file(p, "the drive cycle")?;
-        return DriveCycle::from_csv(&text, &p.display().to_string());
+        let text = hev_physics::csvfile::read_text(p, "the drive cycle").map_err(crate::outdir::file_failure)?;
+        return Ok(DriveCycle::from_csv(&text, &p.display().to_string())?);
     }
     let fmu = fmu_dir.join("Controller.fmu");
-    let (file, _) = hev_physics::csvfile::open_regular(&fmu).map_err(|e| match std::fs::symlink_metadata(&fmu) {
-        Ok(_) => format!("{}: {e}", fmu.display()),
-        Err(_) => format!("{}: {e} (run build-fmu first)", fmu.display()),
+    let (file, _) = hev_physics::csvfile::open_regular(&fmu).map_err(|e| {
+        let message = match std::fs::symlink_metadata(&fmu) {
+            Ok(_) => format!("{}: {e}", fmu.display()),
+            Err(_) => format!("{}: {e} (run build-fmu first)", fmu.display()),
+        };
+        OsFailure { message, errno: e.errno }
     })?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let entry = format!("resources/{cycle}.csv");
@@ -494,9 +498,9 @@ pub fn load_cycle(fmu_dir: &Path, cycle: &str) -> Result<DriveCycle, String> {
         .map_err(|_| format!("unknown cycle '{cycle}': shipped cycles are {}; or give a path to a time_s,speed_kmh CSV", known.join(", ")))?
         .take(hev_physics::csvfile::MAX_TABLE_BYTES)
         .read_to_end(&mut bytes)
-        .map_err(|e| format!("{}/{entry}: {e}", fmu.display()))?;
+        .map_err(|e| OsFailure::io(format!("{}/{entry}: {e}", fmu.display()), &e))?;
     let text = hev_physics::csvfile::text_of(bytes, &format!("{}/{entry}", fmu.display()))?;
-    DriveCycle::from_csv(&text, cycle)
+    Ok(DriveCycle::from_csv(&text, cycle)?)
 }
 
 /// Simulates `cfg`, writes `results.csv`, `summary.txt`, `summary.csv` and the plots to `out`.

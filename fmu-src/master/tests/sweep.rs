@@ -372,7 +372,7 @@ fn a_worker_refuses_a_case_simulate_would_refuse() {
         let mut case = planned[0].case.clone();
         (case.step, case.stop, case.output_interval) = (step, Some(stop), interval);
         let cfg = case.config().unwrap();
-        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
+        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None).unwrap();
         match w.run(&key, &case, None) {
             Err(run::NoRow::Refused(e)) => assert!(e.contains(want), "{e}"),
             Err(other) => panic!("step {step}, stop {stop}, interval {interval}: not refused: {other:?}"),
@@ -477,7 +477,7 @@ fn a_worker_refuses_an_edited_case_without_telling_its_key() {
     edited.stop = Some(1.0);
     let mut mds = Descriptions::new(&fmu_dir());
     let cfg = edited.config().unwrap();
-    let key = edited.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None);
+    let key = edited.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), None).unwrap();
     let run::NoRow::Refused(e) = run::Worker::new(&fmu_dir()).run(&planned[0].run_id, &edited, None).unwrap_err() else { panic!("not refused") };
     assert!(e.contains("differ from the client's") && !e.contains(&key), "{e}");
 }
@@ -497,8 +497,8 @@ fn a_served_case_tells_no_byte_of_a_file_it_cannot_take() {
     let mut served = |case: &hev_master::sweep::RunCase| {
         let mut mds = Descriptions::new(&fmu_dir());
         let cfg = case.config().unwrap();
-        let bytes = hev_master::sweep::cycle_file_bytes(&case.cycle);
-        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), bytes.as_deref());
+        let bytes = hev_master::sweep::cycle_file_bytes(&case.cycle).unwrap();
+        let key = case.key(&mds.effective_parameters(&cfg).unwrap(), &mds.guids(&cfg).unwrap(), bytes.as_deref()).unwrap();
         match worker.run(&key, case, None) {
             Ok(row) => format!("{:?}", row),
             Err(run::NoRow::Refused(e)) => e,

@@ -63,6 +63,12 @@ fn spawn_plan(spec: &Path, out: &Path, fmus: &Path, stdout: Stdio) -> std::proce
         .unwrap()
 }
 
+/// The plan `hev sweep SPEC --plan` prints (its cases as the workers are sent them).
+fn planned(spec: &Path, out: &Path, fmus: &Path) -> serde_json::Value {
+    let plan = spawn_plan(spec, out, fmus, Stdio::piped()).wait_with_output().unwrap();
+    serde_json::from_slice(&plan.stdout).unwrap()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -492,8 +498,7 @@ fn an_fmu_that_prints_on_stdout_corrupts_no_reply() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("2 runs (2 run now): 2 ok, 0 failed"), "{}\n{}", stdout(&o), std::fs::read_to_string(out.join("sweep.csv")).unwrap_or_default());
     // the served replies themselves: each line of stdout one reply, the FMU's lines on stderr
-    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o2")).args(["--plan", "--fmu-dir"]).arg(&fmus).output().unwrap();
-    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let plan = planned(&spec, &dir.path().join("o2"), &fmus);
     let input: String = plan["cases"].as_array().unwrap().iter().map(|c| format!("{c}\n")).collect();
     let mut child = Command::new(env!("CARGO_BIN_EXE_hev"))
         .args(["sweep-case", "--serve", "--fmu-dir"])
@@ -990,14 +995,13 @@ fn a_tables_key_given_twice_and_a_pareto_of_no_numbers_are_refused_at_their_line
 }
 
 /// (the worker blocked for ever in open(), hashing the file for the run's key) A case sent to
-/// `hev sweep-case --serve` whose cycle names a FIFO is refused, and the worker goes on to the
-/// next case.
+/// `hev sweep-case --serve` whose cycle names a FIFO is refused, saying what the file is, and
+/// the worker goes on to the next case.
 #[test]
 fn a_served_case_whose_cycle_is_a_fifo_is_refused_not_waited_on() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\n");
-    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o")).args(["--plan", "--fmu-dir"]).arg(fmu_dir()).output().unwrap();
-    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let plan = planned(&spec, &dir.path().join("o"), &fmu_dir());
     let good = plan["cases"][0].clone();
     let fifo = dir.path().join("cycle.csv");
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
@@ -1021,7 +1025,9 @@ fn a_served_case_whose_cycle_is_a_fifo_is_refused_not_waited_on() {
     assert!(!hung, "the worker did not end");
     let replies: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(replies.len(), 2);
-    assert!(replies[0]["refused"].as_str().is_some_and(|r| r.contains("is not its key here")), "{}", replies[0]);
+    // refused for what the file is (its key cannot be computed without its bytes), naming it
+    let refused = replies[0]["refused"].as_str().unwrap_or_default();
+    assert!(refused.contains(&format!("{}: not a regular file (a named pipe)", fifo.display())), "{}", replies[0]);
     assert_eq!(replies[1]["cells"]["status"], "ok", "{}", replies[1]);
 }
 
@@ -1250,8 +1256,7 @@ fn an_fmu_that_closes_stdout_in_process_loses_no_line_of_the_sweep() {
 fn a_served_case_whose_cells_are_not_its_own_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write(dir.path(), "s.toml", "[base]\nstop = 2.0\nstep = 0.01\n[grid]\n\"battery.SOC_init\" = [0.5, 0.6]\ncycle = [\"NEDC\"]\n");
-    let plan = Command::new(env!("CARGO_BIN_EXE_hev")).arg("sweep").arg(&spec).arg("--out").arg(dir.path().join("o")).args(["--plan", "--fmu-dir"]).arg(fmu_dir()).output().unwrap();
-    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let plan = planned(&spec, &dir.path().join("o"), &fmu_dir());
     let good = plan["cases"][0].clone();
     let with_cells = |cells: serde_json::Value| {
         let mut c = good.clone();

@@ -30,20 +30,60 @@ pub fn kind_of(t: std::fs::FileType) -> &'static str {
     }
 }
 
+/// A file that could not be read: what failed, naming the file, and the OS error where an OS
+/// call failed (taken there, so that a caller can tell a machine's failure, too few
+/// descriptors or no memory, from a missing or refused file without reading the words).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileError {
+    pub message: String,
+    /// The OS error (errno) of the call that failed; None for a refusal (a FIFO, too big).
+    pub errno: Option<i32>,
+}
+
+impl FileError {
+    /// `message`, of the OS error `e`.
+    pub fn io(message: String, e: &std::io::Error) -> FileError {
+        FileError { message, errno: e.raw_os_error() }
+    }
+
+    /// A refusal, no OS error.
+    pub fn refused(message: String) -> FileError {
+        FileError { message, errno: None }
+    }
+
+    /// The same failure, its message made by `f` from the message.
+    pub fn map(self, f: impl FnOnce(String) -> String) -> FileError {
+        FileError { message: f(self.message), errno: self.errno }
+    }
+}
+
+impl std::fmt::Display for FileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl From<FileError> for String {
+    fn from(e: FileError) -> Self {
+        e.message
+    }
+}
+
 /// Opens `path` for reading if it is a regular file, with its size. A FIFO, a device or a folder
 /// is refused before it is opened (opening a FIFO waits for a writer, opening a device may act
 /// on it), and again on the open descriptor: the open does not block (`O_NONBLOCK`, which
 /// changes nothing for a regular file's reads), so a FIFO put there in between is refused too.
 /// The error reads "not a regular file (a named pipe)".
-pub fn open_regular(path: &Path) -> Result<(std::fs::File, u64), String> {
+pub fn open_regular(path: &Path) -> Result<(std::fs::File, u64), FileError> {
     use std::os::unix::fs::OpenOptionsExt as _;
-    let refuse = |t: std::fs::FileType| format!("not a regular file ({})", kind_of(t));
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    let refuse = |t: std::fs::FileType| FileError::refused(format!("not a regular file ({})", kind_of(t)));
+    let os = |e: std::io::Error| FileError::io(e.to_string(), &e);
+    let meta = std::fs::metadata(path).map_err(os)?;
     if !meta.is_file() {
         return Err(refuse(meta.file_type()));
     }
-    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(|e| e.to_string())?;
-    let meta = file.metadata().map_err(|e| e.to_string())?;
+    let file = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(path).map_err(os)?;
+    let meta = file.metadata().map_err(os)?;
     if !meta.is_file() {
         return Err(refuse(meta.file_type()));
     }
@@ -52,19 +92,25 @@ pub fn open_regular(path: &Path) -> Result<(std::fs::File, u64), String> {
 
 /// Reads `path` as UTF-8 text: a regular file ([`open_regular`]: a FIFO, a device or a folder is
 /// refused before it is opened, so nothing blocks) of at most [`MAX_TABLE_BYTES`]. `what` names
-/// it in errors ("the drive cycle").
+/// it in errors ("the drive cycle"). [`read_text`] with the error as text.
 pub fn read_text_file(path: &Path, what: &str) -> Result<String, String> {
+    read_text(path, what).map_err(String::from)
+}
+
+/// [`read_text_file`], its error with the OS error where an OS call failed.
+pub fn read_text(path: &Path, what: &str) -> Result<String, FileError> {
     let shown = path.display();
-    let (file, len) = open_regular(path).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    let cannot = |e: FileError| e.map(|m| format!("cannot read {what} {shown}: {m}"));
+    let (file, len) = open_regular(path).map_err(cannot)?;
     if len > MAX_TABLE_BYTES {
-        return Err(format!("cannot read {what} {shown}: {len} bytes, more than the limit of {MAX_TABLE_BYTES}"));
+        return Err(FileError::refused(format!("cannot read {what} {shown}: {len} bytes, more than the limit of {MAX_TABLE_BYTES}")));
     }
     let mut bytes = Vec::new();
-    file.take(MAX_TABLE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read {what} {shown}: {e}"))?;
+    file.take(MAX_TABLE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| cannot(FileError::io(e.to_string(), &e)))?;
     if bytes.len() as u64 > MAX_TABLE_BYTES {
-        return Err(format!("cannot read {what} {shown}: more than the limit of {MAX_TABLE_BYTES} bytes"));
+        return Err(FileError::refused(format!("cannot read {what} {shown}: more than the limit of {MAX_TABLE_BYTES} bytes")));
     }
-    text_of(bytes, &shown.to_string())
+    text_of(bytes, &shown.to_string()).map_err(FileError::refused)
 }
 
 /// `bytes` as UTF-8 text, or an error naming the line of the first byte that is not.

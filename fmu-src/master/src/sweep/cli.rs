@@ -424,11 +424,12 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
         return Err("stdout is closed (or /dev/null): the replies, each run's row, would be lost; give hev sweep-case a stdout that is read".into());
     }
     use std::io::Write as _;
-    let mut out = std::io::LineWriter::new(replies_stream().map_err(|e| not_started(a.serve, e))?);
+    // (descriptor 1 is still stdout if its copy could not be made)
+    let mut out = std::io::LineWriter::new(replies_stream().map_err(|e| not_started(a.serve, e, &mut std::io::stdout().lock()))?);
     let mut worker = run::Worker::new(&a.fmu_dir);
     if a.serve {
-        end_with_parent(a.parent_fd).map_err(|e| not_started(true, e))?;
-        let requests = requests_stream().map_err(|e| not_started(true, e))?;
+        end_with_parent(a.parent_fd).map_err(|e| not_started(true, e, &mut out))?;
+        let requests = requests_stream().map_err(|e| not_started(true, e, &mut out))?;
         serve(&mut worker, std::io::BufReader::new(requests), &mut out, a.results_root.as_deref())?;
         return out.flush().map_err(|e| format!("stdout: {e}"));
     }
@@ -459,13 +460,12 @@ pub fn case(a: &CaseArgs) -> Result<(), String> {
 }
 
 /// The error `e` of a worker (`serve`) that could not start serving: one of the machine's (too
-/// few descriptors for its replies' stream, no memory for a thread) is also said as the reply
-/// to the case it was sent, `{"run_id": null, "machine": e}` on stdout (best effort), so that
-/// the sender stops the sweep rather than make that case an error row.
-fn not_started(serve: bool, e: crate::outdir::OsFailure) -> String {
-    use std::io::Write as _;
+/// few descriptors for its replies' stream or its requests', no memory for a thread) is also
+/// said as the reply to the case it was sent, `{"run_id": null, "machine": e}` on `out`, the
+/// replies' stream (best effort), so that the sender stops the sweep rather than make that
+/// case an error row.
+fn not_started(serve: bool, e: crate::outdir::OsFailure, out: &mut dyn std::io::Write) -> String {
     if serve && let Some(m) = super::machine::MachineError::of(&e) {
-        let mut out = std::io::stdout().lock();
         let _ = writeln!(out, "{}", machine_reply(serde_json::Value::Null, &m)).and_then(|()| out.flush());
     }
     e.message
@@ -705,11 +705,16 @@ fn null_stdin() -> std::io::Result<()> {
 /// and a write to a closed descriptor would be taken as done anyway) or /dev/null, so that
 /// every reply would be lost without a word.
 fn stdout_goes_nowhere() -> bool {
-    use std::os::fd::AsFd as _;
-    use std::os::unix::fs::{FileTypeExt as _, MetadataExt as _};
-    let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() else { return true };
-    let (Ok(out), Ok(null)) = (std::fs::File::from(fd).metadata(), std::fs::metadata("/dev/null")) else { return false };
-    out.file_type().is_char_device() && out.rdev() == null.rdev()
+    use std::os::unix::fs::MetadataExt as _;
+    // fstat(1) itself, no copy of it: a process short of descriptors has stdout all the same
+    // (its replies' stream then fails with EMFILE, the machine's failure)
+    // SAFETY: fstat(2) on descriptor 1 into a zeroed struct this function owns.
+    let mut st: libc::stat = unsafe { std::mem::zeroed() };
+    if unsafe { libc::fstat(1, &mut st) } != 0 {
+        return std::io::Error::last_os_error().raw_os_error() == Some(libc::EBADF);
+    }
+    let Ok(null) = std::fs::metadata("/dev/null") else { return false };
+    st.st_mode & libc::S_IFMT == libc::S_IFCHR && st.st_rdev == null.rdev()
 }
 
 /// `hev sweep-case --serve`: a line in, a line out (flushed), so that the reader gets each row

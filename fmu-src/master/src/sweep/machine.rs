@@ -31,7 +31,7 @@ pub struct MachineError {
 }
 
 /// Whether the OS error `errno` is the machine's ([`ERRNOS`]).
-fn is_machines(errno: Option<i32>) -> bool {
+pub(super) fn is_machines(errno: Option<i32>) -> bool {
     errno.is_some_and(|n| ERRNOS.iter().any(|(e, _)| *e == n))
 }
 
@@ -51,7 +51,7 @@ impl MachineError {
     /// The failure `e` of opening FMUs (unpacking them, loading their libraries), as a
     /// machine's error if its OS error ([`cosim::Error::errno`]) is one of `ERRNOS`.
     pub fn of_load(e: &cosim::Error) -> Option<MachineError> {
-        MachineError::of(&OsFailure { message: e.to_string(), errno: e.errno() })
+        MachineError::of(&OsFailure::from(e))
     }
 
     /// The name of its OS error (ENOSPC, …).
@@ -111,5 +111,80 @@ mod tests {
         assert_eq!(loader_errno("hev: error while loading shared libraries: libgcc_s.so.1: cannot open shared object file: Error 24"), Some(libc::EMFILE));
         assert_eq!(loader_errno("hev: error while loading shared libraries: libc.so.6: failed to map segment from shared object: Cannot allocate memory"), Some(libc::ENOMEM));
         assert_eq!(loader_errno("hev: error while loading shared libraries: libx.so: cannot open shared object file: No such file or directory"), None);
+    }
+
+    /// `read` run in a child process whose soft RLIMIT_NOFILE is its lowest free descriptor
+    /// (every open fails with EMFILE; a child, so that the test's other threads keep theirs):
+    /// its exit status is the OS error `read` gave (100 + n: none, it read, the limit not set).
+    fn errno_without_descriptors(read: impl FnOnce() -> Result<(), OsFailure>) -> i32 {
+        // SAFETY: the child runs `read` (system calls, allocations) and _exits.
+        let pid = unsafe { libc::fork() };
+        assert!(pid >= 0);
+        if pid == 0 {
+            // SAFETY: plain system calls on an rlimit read back first.
+            let limited = unsafe {
+                let free = libc::dup(0);
+                libc::close(free);
+                let mut lim = std::mem::zeroed::<libc::rlimit>();
+                libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim);
+                lim.rlim_cur = free as libc::rlim_t;
+                libc::setrlimit(libc::RLIMIT_NOFILE, &lim) == 0
+            };
+            let code = match (limited, read()) {
+                (false, _) => 102,
+                (true, Ok(())) => 101,
+                (true, Err(f)) => f.errno.unwrap_or(100),
+            };
+            // SAFETY: ends the child without the parent's exit handlers.
+            unsafe { libc::_exit(code) };
+        }
+        let mut status = 0;
+        // SAFETY: waits for the child forked above.
+        assert_eq!(unsafe { libc::waitpid(pid, &mut status, 0) }, pid);
+        assert!(libc::WIFEXITED(status), "{status}");
+        libc::WEXITSTATUS(status)
+    }
+
+    /// Reading again what the plan read, an FMU's model description, a cycle file (for the
+    /// run's key and for the run), with too few descriptors fails with EMFILE, the number
+    /// taken from the failed open: the machine's failure; the same files refused (a folder)
+    /// are not.
+    #[test]
+    fn rereading_an_fmus_description_or_a_cycle_file_without_descriptors_is_the_machines_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        let fmu = dir.path().join("Battery.fmu");
+        let cycle = dir.path().join("city.csv");
+        std::fs::write(&fmu, b"PK").unwrap();
+        std::fs::write(&cycle, "time_s,speed_kmh\n0,0\n10,20\n").unwrap();
+        let c = cycle.display().to_string();
+        let description = || crate::check::model_description_of(&fmu).map(drop);
+        let key_bytes = || super::super::cycle_file_bytes(&c).map(drop);
+        let run_cycle = || crate::study::load_cycle(dir.path(), &c).map(drop);
+        assert_eq!(errno_without_descriptors(description), libc::EMFILE, "the model description");
+        assert_eq!(errno_without_descriptors(key_bytes), libc::EMFILE, "the cycle file's bytes");
+        assert_eq!(errno_without_descriptors(run_cycle), libc::EMFILE, "the cycle");
+        let e = crate::check::model_description_of(dir.path()).unwrap_err();
+        assert_eq!((e.errno, MachineError::of(&e)), (None, None), "{e}");
+        let e = crate::study::load_cycle(dir.path(), &format!("{}/", dir.path().display())).unwrap_err();
+        assert_eq!((e.errno, MachineError::of(&e)), (None, None), "{e}");
+    }
+
+    /// The sweep's own process resolves each case again before its run (the plan keeps only
+    /// its key): a cycle file it cannot read again for too few descriptors is the machine's
+    /// failure (EMFILE), one since removed is the case's (ENOENT, an error row).
+    #[test]
+    fn a_case_resolved_again_without_descriptors_is_the_machines_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("city.csv"), "time_s,speed_kmh\n0,0\n10,20\n20,0\n").unwrap();
+        let spec_path = dir.path().join("s.toml");
+        std::fs::write(&spec_path, "[base]\nstop = 2.0\ncycle = \"city.csv\"\n[grid]\nstrategy = [\"excluding\"]\n").unwrap();
+        let spec = super::super::spec::read(&spec_path, super::super::spec::MAX_CASES).unwrap();
+        let fmu_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu");
+        let mut r = super::super::Resolver::new(&spec, &fmu_dir);
+        super::super::plan(&mut r).unwrap();
+        assert_eq!(errno_without_descriptors(|| r.planned(0).map(drop)), libc::EMFILE);
+        std::fs::remove_file(dir.path().join("city.csv")).unwrap();
+        let e = r.planned(0).unwrap_err();
+        assert_eq!((e.errno, classify(e.clone()).is_ok()), (Some(libc::ENOENT), true), "{e}");
     }
 }

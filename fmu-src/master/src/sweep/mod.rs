@@ -14,6 +14,7 @@ pub mod spec;
 pub mod stored;
 pub mod workers;
 
+use crate::outdir::OsFailure;
 use crate::study;
 use crate::vehicle::{Machines, Preset, Topology, VehicleConfig};
 use cosim::ssp::Value;
@@ -192,7 +193,7 @@ impl RunCase {
     /// set to what the vehicle or the FMU has anyway is the same run), and the FMUs it runs
     /// (`guids`: FMU file name, GUID and content digest), and the contents of the tables its
     /// parameters name (`INPUT_FILE_PARAMETERS`).
-    pub fn key(&self, effective: &[String], guids: &[(String, String)], cycle_file: Option<&[u8]>) -> String {
+    pub fn key(&self, effective: &[String], guids: &[(String, String)], cycle_file: Option<&[u8]>) -> Result<String, OsFailure> {
         let mut t = String::from("hev-sweep run v1\n");
         t.push_str(&format!("vehicle={}\nstrategy={}\ncycle={}\nmachines={}\n", self.vehicle, self.strategy, self.cycle, self.machines));
         if let Some(bytes) = cycle_file {
@@ -209,17 +210,22 @@ impl RunCase {
             t.push_str(&format!("fmu {f} guid={g}\n"));
         }
         // the tables a parameter names by their absolute path decide the result as the cycle
-        // file does: an edited schedule or OCV table is another run (unreadable: its error row)
+        // file does: an edited schedule or OCV table is another run (unreadable: its error row;
+        // unread for the machine's failure, too few descriptors: that failure, by its number)
         for (name, v) in &self.parameters {
             if let (true, ParamValue::String(path)) = (INPUT_FILE_PARAMETERS.contains(&name.as_str()), v)
                 && Path::new(path).is_absolute()
             {
-                let digest = hev_physics::csvfile::read_text_file(Path::new(path), name).map_or_else(|_| "unreadable".to_owned(), |text| format!("{:x}", Sha256::digest(text.as_bytes())));
+                let digest = match hev_physics::csvfile::read_text(Path::new(path), name) {
+                    Ok(text) => format!("{:x}", Sha256::digest(text.as_bytes())),
+                    Err(e) if machine::is_machines(e.errno) => return Err(crate::outdir::file_failure(e)),
+                    Err(_) => "unreadable".to_owned(),
+                };
                 t.push_str(&format!("file {name} sha256={digest}\n"));
             }
         }
         let h = Sha256::digest(t.as_bytes());
-        h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+        Ok(h.iter().take(8).map(|b| format!("{b:02x}")).collect())
     }
 }
 
@@ -236,12 +242,17 @@ fn spec_file(spec_dir: &Path, path: &str) -> String {
     std::path::absolute(&joined).unwrap_or(joined).display().to_string()
 }
 
-/// The contents of the cycle file `cycle` names, for the run's key (None: a shipped cycle, or a
-/// file that cannot be read, which its run then refuses): read as the cycle is read, a regular
-/// file of bounded size, so that a case naming a FIFO or a device (a hand-made case sent to
-/// `hev sweep-case`) cannot block or exhaust the worker before it is refused.
-pub fn cycle_file_bytes(cycle: &str) -> Option<Vec<u8>> {
-    is_cycle_file(cycle).then(|| hev_physics::csvfile::read_text_file(Path::new(cycle), "the drive cycle").ok()).flatten().map(String::into_bytes)
+/// The contents of the cycle file `cycle` names, for the run's key (None: a shipped cycle):
+/// read as the cycle is read, a regular file of bounded size, so that a case naming a FIFO or a
+/// device (a hand-made case sent to `hev sweep-case`) cannot block or exhaust the worker before
+/// it is refused; a file that cannot be read is an error with its OS error (too few descriptors
+/// are the machine's failure, not a key of other bytes).
+pub fn cycle_file_bytes(cycle: &str) -> Result<Option<Vec<u8>>, OsFailure> {
+    if !is_cycle_file(cycle) {
+        return Ok(None);
+    }
+    let text = hev_physics::csvfile::read_text(Path::new(cycle), "the drive cycle").map_err(crate::outdir::file_failure)?;
+    Ok(Some(text.into_bytes()))
 }
 
 /// Whether `cycle` names a file (not a shipped cycle): as [`study::load_cycle`] decides.
@@ -270,7 +281,7 @@ impl Descriptions {
         Descriptions { fmu_dir: fmu_dir.to_path_buf(), mds: HashMap::new(), digests: HashMap::new() }
     }
 
-    pub fn get(&mut self, file: &str) -> Result<&ModelDescription, String> {
+    pub fn get(&mut self, file: &str) -> Result<&ModelDescription, OsFailure> {
         if !self.mds.contains_key(file) {
             let path = self.fmu_dir.join(file);
             // its model description read from it, bounded, as every command reads it (a
@@ -281,14 +292,14 @@ impl Descriptions {
             self.digest(file)?;
             self.mds.insert(file.to_owned(), md);
         }
-        self.mds.get(file).ok_or_else(|| format!("{file}: not read"))
+        self.mds.get(file).ok_or_else(|| format!("{file}: not read").into())
     }
 
     /// The (file name, GUID and content digest) of each FMU of the vehicle, sorted and once
     /// each. The digest (SHA-256 of the archive's entries, names and bytes, not the zip's
     /// timestamps) changes with the FMU's binary even where its GUID, which this project keeps
     /// in the hand-written model description, does not.
-    pub fn guids(&mut self, cfg: &VehicleConfig) -> Result<Vec<(String, String)>, String> {
+    pub fn guids(&mut self, cfg: &VehicleConfig) -> Result<Vec<(String, String)>, OsFailure> {
         let mut files = fmu_files(cfg);
         files.sort();
         files.dedup();
@@ -304,7 +315,7 @@ impl Descriptions {
     /// The parameters each component of the vehicle is given (the vehicle's own and the
     /// overrides), as sorted `component.name=type:value` lines, leaving out those equal to the
     /// FMU's start value.
-    pub fn effective_parameters(&mut self, cfg: &VehicleConfig) -> Result<Vec<String>, String> {
+    pub fn effective_parameters(&mut self, cfg: &VehicleConfig) -> Result<Vec<String>, OsFailure> {
         use fmi_model_description::Start;
         let mut lines = Vec::new();
         for c in cfg.system().components {
@@ -334,7 +345,7 @@ impl Descriptions {
         Ok(lines)
     }
 
-    fn digest(&mut self, file: &str) -> Result<String, String> {
+    fn digest(&mut self, file: &str) -> Result<String, OsFailure> {
         if let Some(d) = self.digests.get(file) {
             return Ok(d.clone());
         }
@@ -342,7 +353,7 @@ impl Descriptions {
         let at = |e: String| format!("{}: {e}", path.display());
         // opened and read as an FMU is unpacked: every entry streamed into the hash, each at
         // most cosim::MAX_ENTRY_BYTES and all at most cosim::MAX_ARCHIVE_BYTES
-        let mut zip = cosim::open_archive(&path, "FMU").map_err(|e| e.to_string())?;
+        let mut zip = cosim::open_archive(&path, "FMU").map_err(|e| OsFailure::from(&e))?;
         let mut names: Vec<String> = zip.file_names().map(str::to_owned).collect();
         names.sort();
         let mut h = Sha256::new();
@@ -354,9 +365,9 @@ impl Descriptions {
             h.update(n.as_bytes());
             h.update(size.to_le_bytes());
             let before = budget;
-            cosim::copy_bounded(&mut e, &path, &n, &mut h, &path, &mut budget).map_err(|e| e.to_string())?;
+            cosim::copy_bounded(&mut e, &path, &n, &mut h, &path, &mut budget).map_err(|e| OsFailure::from(&e))?;
             if before - budget != size {
-                return Err(at(format!("'{n}' unpacks to {} bytes, not the {size} its header says", before - budget)));
+                return Err(at(format!("'{n}' unpacks to {} bytes, not the {size} its header says", before - budget)).into());
             }
         }
         let d = format!("{:x}", h.finalize());
@@ -391,12 +402,14 @@ impl<'a> Resolver<'a> {
     }
 
     /// Case `i` checked and resolved ([`plan`]'s checks), with its key.
-    pub fn planned(&mut self, i: usize) -> Result<Planned, String> {
+    /// An error has the OS error of a file it failed to read again, if any ([`Errors::errno`]).
+    pub fn planned(&mut self, i: usize) -> Result<Planned, OsFailure> {
         let case = self.spec.cases.get(i).ok_or_else(|| format!("the spec has no case {i}"))?;
         let mut errors = Errors::default();
         let p = resolve(&case, &self.spec.fixed, &self.spec_dir, &mut self.mds, &mut self.cycles, &mut errors);
-        errors.into_result()?;
-        p.ok_or_else(|| format!("case {i} could not be resolved"))
+        let errno = errors.errno();
+        errors.into_result().map_err(|message| OsFailure { message, errno })?;
+        Ok(p.ok_or_else(|| format!("case {i} could not be resolved"))?)
     }
 }
 
@@ -581,7 +594,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
                 Ok(dc) => {
                     cycles.insert(cycle.clone(), dc);
                 }
-                Err(e) => errors.at(o, e),
+                Err(e) => errors.at_os(o, e),
             }
         }
     }
@@ -615,7 +628,7 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
         let md = match mds.get(&file) {
             Ok(md) => md,
             Err(e) => {
-                errors.at(o, e);
+                errors.at_os(o, e);
                 continue;
             }
         };
@@ -725,9 +738,9 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     // positive voltages; errors at the file's line), before any run
     if let Some((_, ParamValue::String(path))) = rc.parameters.iter().find(|(k, _)| k == "battery.ocv_table")
         && Path::new(path).is_absolute()
-        && let Err(e) = hev_physics::csvfile::read_text_file(Path::new(path), "the OCV table").and_then(|t| hev_physics::battery::read_ocv_csv(&t, path).map(drop))
+        && let Err(e) = hev_physics::csvfile::read_text(Path::new(path), "the OCV table").map_err(crate::outdir::file_failure).and_then(|t| Ok(hev_physics::battery::read_ocv_csv(&t, path).map(drop)?))
     {
-        errors.at(case.get("battery.ocv_table").map_or(vo, |(_, o)| o), e);
+        errors.at_os(case.get("battery.ocv_table").map_or(vo, |(_, o)| o), e);
         return None;
     }
     let (warnings, steps) = match rc.timing(&cfg, dc) {
@@ -740,12 +753,25 @@ fn resolve(case: &Case, fixed: &Fixed, spec_dir: &Path, mds: &mut Descriptions, 
     let (guids, effective) = match (mds.guids(&cfg), mds.effective_parameters(&cfg)) {
         (Ok(g), Ok(p)) => (g, p),
         (Err(e), _) | (_, Err(e)) => {
-            errors.at(vo, e);
+            errors.at_os(vo, e);
             return None;
         }
     };
-    let bytes = cycle_file_bytes(&cycle);
-    Some(Planned { run_id: rc.key(&effective, &guids, bytes.as_deref()), case: rc, warnings, steps })
+    let cycle_origin = case.get("cycle").map_or(vo, |(_, o)| o);
+    let bytes = match cycle_file_bytes(&cycle) {
+        Ok(b) => b,
+        Err(e) => {
+            errors.at_os(cycle_origin, e);
+            return None;
+        }
+    };
+    match rc.key(&effective, &guids, bytes.as_deref()) {
+        Ok(run_id) => Some(Planned { run_id, case: rc, warnings, steps }),
+        Err(e) => {
+            errors.at_os(vo, e);
+            None
+        }
+    }
 }
 
 

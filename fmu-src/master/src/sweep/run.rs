@@ -418,11 +418,20 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
             let (pending, pool, next, stop) = (&pending, &pool, &next, &stop);
             let mut worker = opts.workers.as_deref().map(|exe| super::workers::WorkerProcess::new(exe, fmu_dir, out));
             s.spawn(move || {
+                // a row for the receiver; the machine failed: this thread starts no further
+                // case (the receiver stops the others; before it has, this one would start
+                // its next case, and a worker that ended gives it an error row)
+                let send = |case: usize, row: Result<Row, MachineError>| {
+                    if row.is_err() {
+                        stop.store(true, AtomicOrdering::SeqCst);
+                    }
+                    tx.send((case, row)).is_ok()
+                };
                 while !stop.load(AtomicOrdering::SeqCst) {
                     let i = next.fetch_add(1, AtomicOrdering::SeqCst);
                     let Some(&case) = pending.get(i) else { break };
                     // the case whole again, and its cycle (all read by the plan)
-                    let resolved = resolver.lock().map_err(|_| "the plan's resolver was poisoned".to_owned()).and_then(|mut r| {
+                    let resolved = resolver.lock().map_err(|_| crate::outdir::OsFailure::from("the plan's resolver was poisoned")).and_then(|mut r| {
                         let p = r.planned(case)?;
                         let cycle = r.cycles.get(&p.case.cycle).cloned();
                         Ok((p, cycle))
@@ -432,13 +441,13 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
                         Err(e) => {
                             // (a file it names changed since the plan: its error row; one that
                             // cannot be read for the machine's failure: none)
-                            let row = super::machine::classify(e.into()).map(|e| {
+                            let row = super::machine::classify(e).map(|e| {
                                 let mut row = error_row(&e);
                                 row.insert("run_id".into(), plan.run_id(case).to_owned());
                                 row.extend(plan.cells(case).map(|(k, v)| (k.to_owned(), v.to_owned())));
                                 row
                             });
-                            if tx.send((case, row)).is_err() {
+                            if !send(case, row) {
                                 break;
                             }
                             continue;
@@ -459,7 +468,7 @@ pub fn execute(plan: &Plan, keys: &[String], resolver: &std::sync::Mutex<Resolve
                         (Err(e), _) => Ok(error_row(&e)),
                         (_, None) => Ok(error_row(&format!("cycle '{}' not loaded", p.case.cycle))),
                     };
-                    if tx.send((case, row.map(|r| with_case(r, &p.run_id, &p.case)))).is_err() {
+                    if !send(case, row.map(|r| with_case(r, &p.run_id, &p.case))) {
                         break;
                     }
                 }
@@ -564,17 +573,15 @@ impl Worker {
     /// (its FMUs not unpacked for a full temporary folder, …) has none ([`NoRow`]); a failed
     /// run is a row.
     pub fn run(&mut self, run_id: &str, case: &RunCase, results_dir: Option<&Path>) -> Result<Row, NoRow> {
-        // (reading the FMUs and the cycle, unpacking the FMUs: the master's own work, whose
-        // OS errors may be the machine's)
-        // (the FMUs' descriptions and the cycle were read by the plan: a failure to read them
-        // again is told, not taken for the machine's; see docs/reliability.md)
-        let own = NoRow::Refused;
+        // (reading the FMUs' descriptions and the cycle again, unpacking the FMUs: the
+        // master's own work, whose OS errors may be the machine's, by their number)
+        let own = NoRow::of;
         let cfg = case.config().map_err(NoRow::Refused)?;
         let guids = self.mds.guids(&cfg).map_err(own)?;
         let effective = self.mds.effective_parameters(&cfg).map_err(own)?;
         let file = super::is_cycle_file(&case.cycle);
-        let bytes = super::cycle_file_bytes(&case.cycle);
-        let key = case.key(&effective, &guids, bytes.as_deref());
+        let bytes = super::cycle_file_bytes(&case.cycle).map_err(own)?;
+        let key = case.key(&effective, &guids, bytes.as_deref()).map_err(own)?;
         if key != run_id {
             // (the key it has here is not told: it would let an edited case be sent again as it)
             return Err(NoRow::Refused(format!(

@@ -295,7 +295,7 @@ pub fn line_of(text: &str, offset: usize) -> usize {
 
 /// Errors collected while reading: all are reported at once.
 #[derive(Default)]
-pub struct Errors(pub Vec<String>);
+pub struct Errors(pub Vec<String>, Option<i32>);
 
 impl Errors {
     pub fn at(&mut self, o: &Origin, msg: impl std::fmt::Display) {
@@ -303,6 +303,20 @@ impl Errors {
         if !self.0.contains(&m) {
             self.0.push(m);
         }
+    }
+
+    /// [`Errors::at`] for a failure of reading a file, its OS error kept: the machine's if
+    /// any is, else the first ([`Errors::errno`]).
+    pub fn at_os(&mut self, o: &Origin, f: crate::outdir::OsFailure) {
+        if !super::machine::is_machines(self.1) && f.errno.is_some() {
+            self.1 = f.errno;
+        }
+        self.at(o, f.message);
+    }
+
+    /// The OS error of a file's failure among these errors ([`Errors::at_os`]).
+    pub fn errno(&self) -> Option<i32> {
+        self.1
     }
     /// All errors, ordered by file and line.
     pub fn into_result(mut self) -> Result<(), String> {
