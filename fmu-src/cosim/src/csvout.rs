@@ -3,11 +3,15 @@
 //! as it was, by pandas or any CSV reader; numbers in the shortest form that reads back as the
 //! same double.
 //!
-//! The recorder is called at every output interval: a row formats its numbers into one reused
-//! text buffer and the `csv` writer's own buffer, so that nothing is allocated per value.
+//! The recorder is called at every output interval: a row of numbers is formatted into one
+//! reused line and written as it is (a number never needs quotes: its text is digits, `.`,
+//! `-`, `e`, `NaN` or `inf`, none of the bytes the `csv` crate quotes for), so that nothing is
+//! allocated or scanned per value; the header and a row with a String value go through the
+//! `csv` crate's quoting.
 
 use crate::master::Recorder;
 use std::fmt::Write as _;
+use std::io::Write as _;
 
 /// Writes `v` into `out` (cleared first) as results.csv has it: the shortest text that reads back
 /// as the same f64 (Rust's `Display`), with an exponent below 1e-5 and from 1e16 on in magnitude
@@ -53,7 +57,6 @@ fn ryu_writes_as_std(v: f64) -> bool {
     // (5^26 > 10^18: from there on m 5^-e has more than 18 digits for any m)
     e >= 0 || e <= -26 || u128::from(m) * 5u128.pow(e.unsigned_abs()) >= 10u128.pow(18)
 }
-
 /// A number as results.csv writes it ([`write_number`]), as a new String.
 pub fn csv_number(v: f64) -> String {
     let mut s = String::new();
@@ -70,50 +73,99 @@ fn io(e: csv::Error) -> std::io::Error {
 
 /// CSV results (`time,<comp.var>...`), readable by pandas and fmpy's tools.
 pub struct CsvRecorder<W: std::io::Write> {
-    out: csv::Writer<W>,
+    /// results.csv, buffered as the `csv` crate's writer buffers (8 KiB).
+    out: std::io::BufWriter<W>,
+    /// The `csv` writer that quotes the header and the rows with a String value into its
+    /// `Vec`, taken back to copy them to `out` (None only while it is).
+    quoted: Option<csv::Writer<Vec<u8>>>,
+    /// The columns of the first record (the header): a row of another length is an error.
+    columns: Option<usize>,
+    /// A row of numbers as it is written (reused).
+    line: Vec<u8>,
     /// The text of the number being written (reused: no allocation per value).
     number: String,
+}
+
+/// The `csv` writer of results.csv's quoted records, writing into `buf`: quotes only where a
+/// field needs them, one "\n" per row (the csv crate's default is "\r\n").
+fn quoting(buf: Vec<u8>) -> csv::Writer<Vec<u8>> {
+    csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .quote_style(csv::QuoteStyle::Necessary)
+        .buffer_capacity(1024)
+        .from_writer(buf)
 }
 
 impl<W: std::io::Write> CsvRecorder<W> {
     /// A recorder writing to `w`.
     pub fn new(w: W) -> Self {
-        // Quotes only where a field needs them; one "\n" per row (the csv crate's default is
-        // "\r\n"); a row of another length than the header is an error.
-        let out = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).quote_style(csv::QuoteStyle::Necessary).from_writer(w);
-        CsvRecorder { out, number: String::with_capacity(32) }
+        let out = std::io::BufWriter::with_capacity(8 * 1024, w);
+        CsvRecorder { out, quoted: Some(quoting(Vec::new())), columns: None, line: Vec::with_capacity(1024), number: String::with_capacity(32) }
+    }
+
+    /// The writer of quoted records.
+    fn quoted(&mut self) -> &mut csv::Writer<Vec<u8>> {
+        self.quoted.get_or_insert_with(|| quoting(Vec::new()))
     }
 
     fn field_number(&mut self, v: f64) -> std::io::Result<()> {
         write_number(&mut self.number, v);
-        self.out.write_field(&self.number).map_err(io)
+        self.quoted.get_or_insert_with(|| quoting(Vec::new())).write_field(&self.number).map_err(io)
+    }
+
+    /// A record of `n` fields: of the first record's length (the first sets it).
+    fn check_columns(&mut self, n: usize) -> std::io::Result<()> {
+        match *self.columns.get_or_insert(n) {
+            c if c == n => Ok(()),
+            c => Err(std::io::Error::other(format!("a row of {n} fields, where the header has {c}"))),
+        }
+    }
+
+    /// Ends the record written through the `csv` writer and copies it to `out`.
+    fn write_quoted(&mut self) -> std::io::Result<()> {
+        self.quoted().write_record(None::<&[u8]>).map_err(io)?;
+        let Some(writer) = self.quoted.take() else { return Ok(()) };
+        let mut bytes = writer.into_inner().map_err(|e| e.into_error())?;
+        let written = self.out.write_all(&bytes);
+        bytes.clear();
+        self.quoted = Some(quoting(bytes));
+        written
     }
 }
 
 impl<W: std::io::Write> Recorder for CsvRecorder<W> {
     fn header(&mut self, names: &[String]) -> std::io::Result<()> {
-        self.out.write_field("time").map_err(io)?;
+        self.check_columns(names.len() + 1)?;
+        let quoted = self.quoted();
+        quoted.write_field("time").map_err(io)?;
         for n in names {
-            self.out.write_field(n).map_err(io)?;
+            quoted.write_field(n).map_err(io)?;
         }
-        self.out.write_record(None::<&[u8]>).map_err(io)
+        self.write_quoted()
     }
     fn row(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
-        self.field_number(time)?;
-        for v in values {
-            self.field_number(*v)?;
+        self.check_columns(values.len() + 1)?;
+        self.line.clear();
+        write_number(&mut self.number, time);
+        self.line.extend_from_slice(self.number.as_bytes());
+        for &v in values {
+            write_number(&mut self.number, v);
+            self.line.push(b',');
+            self.line.extend_from_slice(self.number.as_bytes());
         }
-        self.out.write_record(None::<&[u8]>).map_err(io)
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)
     }
     fn row_text(&mut self, time: f64, values: &[f64], texts: &[Option<String>]) -> std::io::Result<()> {
+        self.check_columns(values.len() + 1)?;
         self.field_number(time)?;
         for (i, v) in values.iter().enumerate() {
             match texts.get(i) {
-                Some(Some(t)) => self.out.write_field(t).map_err(io)?,
+                Some(Some(t)) => self.quoted().write_field(t).map_err(io)?,
                 _ => self.field_number(*v)?,
             }
         }
-        self.out.write_record(None::<&[u8]>).map_err(io)
+        self.write_quoted()
     }
     fn finish(&mut self) -> std::io::Result<()> {
         self.out.flush()
@@ -169,13 +221,41 @@ mod tests {
         assert_eq!(&rows[1][2], "x\n,\"y\"");
     }
 
+    /// The rows of numbers, written as they are, and the rows with texts, through the `csv`
+    /// crate, in any order: byte for byte what the `csv` crate's writer makes of the same
+    /// fields (the numbers' texts as [`write_number`] gives them).
+    #[test]
+    fn rows_are_what_the_csv_crates_writer_writes() {
+        let names = ["a,b.c", "q.\"x\"", "plain.v"];
+        let rows: Vec<Row> = vec![
+            (0.0, vec![1.0, -0.0, f64::NAN], vec![]),
+            (0.1, vec![2.5e-7, 0.0, 1e300], vec![None, Some("say \"hi\""), None]),
+            (0.2, vec![f64::INFINITY, -3.25, 7.0], vec![]),
+            (0.3, vec![0.0, 0.0, 0.0], vec![Some(""), Some("two\nlines"), Some("")]),
+            (0.4, vec![f64::MIN_POSITIVE, 123_456.789, -1e-300], vec![]),
+        ];
+        let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).quote_style(csv::QuoteStyle::Necessary).from_writer(Vec::new());
+        w.write_record(std::iter::once("time").chain(names)).unwrap();
+        for (t, values, texts) in &rows {
+            let mut fields = vec![csv_number(*t)];
+            for (i, v) in values.iter().enumerate() {
+                fields.push(texts.get(i).copied().flatten().map_or_else(|| csv_number(*v), str::to_owned));
+            }
+            w.write_record(&fields).unwrap();
+        }
+        let reference = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(written(&names, &rows), reference);
+    }
+
     /// A row with fewer values than the header is an error.
     #[test]
     fn a_short_row_is_an_error() {
         let mut buf = Vec::new();
         let mut r = CsvRecorder::new(&mut buf);
         r.header(&["a".to_owned(), "b".to_owned()]).unwrap();
-        assert!(r.row(0.0, &[1.0]).is_err());
+        assert_eq!(r.row(0.0, &[1.0]).unwrap_err().to_string(), "a row of 2 fields, where the header has 3");
+        assert!(r.row_text(0.0, &[1.0, 2.0, 3.0], &[]).is_err());
+        r.row(0.0, &[1.0, 2.0]).unwrap();
     }
 
     /// The text std's formatter gives (`Display` over 1e-5 <= |v| < 1e16, `LowerExp` beyond):
