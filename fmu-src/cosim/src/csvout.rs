@@ -76,8 +76,8 @@ pub struct CsvRecorder<W: std::io::Write> {
     /// results.csv, buffered as the `csv` crate's writer buffers (8 KiB).
     out: std::io::BufWriter<W>,
     /// The `csv` writer that quotes the header and the rows with a String value into its
-    /// `Vec`, taken back to copy them to `out` (None only while it is).
-    quoted: Option<csv::Writer<Vec<u8>>>,
+    /// `Vec`, taken back to copy them to `out`.
+    quoted: csv::Writer<Vec<u8>>,
     /// The columns of the first record (the header): a row of another length is an error.
     columns: Option<usize>,
     /// A row of numbers as it is written (reused).
@@ -100,17 +100,12 @@ impl<W: std::io::Write> CsvRecorder<W> {
     /// A recorder writing to `w`.
     pub fn new(w: W) -> Self {
         let out = std::io::BufWriter::with_capacity(8 * 1024, w);
-        CsvRecorder { out, quoted: Some(quoting(Vec::new())), columns: None, line: Vec::with_capacity(1024), number: String::with_capacity(32) }
-    }
-
-    /// The writer of quoted records.
-    fn quoted(&mut self) -> &mut csv::Writer<Vec<u8>> {
-        self.quoted.get_or_insert_with(|| quoting(Vec::new()))
+        CsvRecorder { out, quoted: quoting(Vec::new()), columns: None, line: Vec::with_capacity(1024), number: String::with_capacity(32) }
     }
 
     fn field_number(&mut self, v: f64) -> std::io::Result<()> {
         write_number(&mut self.number, v);
-        self.quoted.get_or_insert_with(|| quoting(Vec::new())).write_field(&self.number).map_err(io)
+        self.quoted.write_field(&self.number).map_err(io)
     }
 
     /// A record of `n` fields: of the first record's length (the first sets it).
@@ -123,12 +118,12 @@ impl<W: std::io::Write> CsvRecorder<W> {
 
     /// Ends the record written through the `csv` writer and copies it to `out`.
     fn write_quoted(&mut self) -> std::io::Result<()> {
-        self.quoted().write_record(None::<&[u8]>).map_err(io)?;
-        let Some(writer) = self.quoted.take() else { return Ok(()) };
+        self.quoted.write_record(None::<&[u8]>).map_err(io)?;
+        let writer = std::mem::replace(&mut self.quoted, quoting(Vec::new()));
         let mut bytes = writer.into_inner().map_err(|e| e.into_error())?;
         let written = self.out.write_all(&bytes);
         bytes.clear();
-        self.quoted = Some(quoting(bytes));
+        self.quoted = quoting(bytes);
         written
     }
 }
@@ -136,7 +131,7 @@ impl<W: std::io::Write> CsvRecorder<W> {
 impl<W: std::io::Write> Recorder for CsvRecorder<W> {
     fn header(&mut self, names: &[String]) -> std::io::Result<()> {
         self.check_columns(names.len() + 1)?;
-        let quoted = self.quoted();
+        let quoted = &mut self.quoted;
         quoted.write_field("time").map_err(io)?;
         for n in names {
             quoted.write_field(n).map_err(io)?;
@@ -161,7 +156,7 @@ impl<W: std::io::Write> Recorder for CsvRecorder<W> {
         self.field_number(time)?;
         for (i, v) in values.iter().enumerate() {
             match texts.get(i) {
-                Some(Some(t)) => self.quoted().write_field(t).map_err(io)?,
+                Some(Some(t)) => self.quoted.write_field(t).map_err(io)?,
                 _ => self.field_number(*v)?,
             }
         }
