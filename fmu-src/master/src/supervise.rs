@@ -163,6 +163,19 @@ impl Reports {
         ok.then_some(Reports { pipe, part: Vec::new(), closed: false })
     }
 
+    /// Waits until the pipe has bytes or has ended, the child has ended (`exit`, its pidfd), a
+    /// signal has arrived, or `most` has passed.
+    fn wait(&self, exit: Option<&OwnedFd>, most: std::time::Duration) {
+        let fd = |f: Option<libc::c_int>| libc::pollfd { fd: f.unwrap_or(-1), events: libc::POLLIN, revents: 0 };
+        // (a descriptor of -1 is left out: the pipe once it has ended, where it would wake the
+        // wait at once, every time)
+        let mut fds = [fd((!self.closed).then(|| self.pipe.as_raw_fd())), fd(exit.map(AsRawFd::as_raw_fd))];
+        let ms = libc::c_int::try_from(most.as_millis()).unwrap_or(libc::c_int::MAX);
+        // SAFETY: poll(2) on an array of two pollfd that lives across the call. Its result
+        // needs no look: the caller reads the pipe and asks for the child in any case.
+        unsafe { libc::poll(fds.as_mut_ptr(), 2, ms) };
+    }
+
     /// Gives `r` the lines the pipe holds now; whether any byte came.
     fn drain(&mut self, r: &mut Report) -> bool {
         let mut buf = [0u8; 4096];
@@ -198,6 +211,27 @@ impl Reports {
         }
         any
     }
+}
+
+/// How often the supervisor looks at a child it cannot wait for by a pidfd (a kernel before
+/// 5.3, or one that refuses the call): the child's end is seen up to this late.
+const POLL_EVERY: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// How long the supervisor waits at most between two looks at a child whose end wakes it (by
+/// its pidfd): the deadline of [`KILL_AFTER`] is kept to this (a signal that arrives just
+/// before a wait does not end that wait).
+const WAKE_AT_LEAST_EVERY: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// A descriptor that becomes readable when process `pid`, a child of this one, ends
+/// (pidfd_open(2)); `None` where the kernel does not give one.
+fn pidfd(pid: u32) -> Option<OwnedFd> {
+    let pid = libc::pid_t::try_from(pid).ok()?;
+    // SAFETY: pidfd_open(2) with no flags; a result >= 0 is a new descriptor that this process
+    // owns (a child not yet waited for has a pid that no other process can take).
+    let fd = unsafe { libc::syscall(libc::SYS_pidfd_open, pid, 0) };
+    let fd = libc::c_int::try_from(fd).ok().filter(|&fd| fd >= 0)?;
+    // SAFETY: a descriptor just opened, owned by nothing else.
+    Some(unsafe { <OwnedFd as std::os::fd::FromRawFd>::from_raw_fd(fd) })
 }
 
 /// Runs this executable again as a supervised child with the same arguments, and ends as it
@@ -241,6 +275,8 @@ pub fn run_child() -> Option<ExitCode> {
     }
     let mut r = Report::default();
     let (mut signalled_at, mut killed) = (None, None);
+    // (woken by the child's end itself where the kernel gives a descriptor for it)
+    let exit = pidfd(child.id());
     let status = loop {
         reports.drain(&mut r);
         match child.try_wait() {
@@ -259,16 +295,18 @@ pub fn run_child() -> Option<ExitCode> {
                 killed = Some(sig);
             }
         }
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        // (a forwarded signal ends the wait early: poll(2) is never restarted after a handler)
+        reports.wait(exit.as_ref(), if exit.is_some() { WAKE_AT_LEAST_EVERY } else { POLL_EVERY });
     };
     // what the child wrote before it ended is in the pipe: read until the pipe is closed or
     // quiet for 200 ms
+    let quiet = std::time::Duration::from_millis(200);
     let mut quiet_since = std::time::Instant::now();
-    while !reports.closed && quiet_since.elapsed() < std::time::Duration::from_millis(200) {
+    while !reports.closed && quiet_since.elapsed() < quiet {
         if reports.drain(&mut r) {
             quiet_since = std::time::Instant::now();
         }
-        std::thread::sleep(std::time::Duration::from_millis(10));
+        reports.wait(None, quiet.saturating_sub(quiet_since.elapsed()));
     }
     let Report { done, told, phase, .. } = r;
     let doing = if phase.is_empty() { String::new() } else { format!(" while {phase}") };
