@@ -814,6 +814,7 @@ fn run_inner(
             v.push(k);
         }
     }
+    let any_text_link = !ex.text_links.is_empty();
     let mut stepped = vec![false; slaves.len()];
     let mut sampled_text = vec![String::new(); ex.text_links.len()];
     let names = opts.record.clone();
@@ -936,7 +937,7 @@ fn run_inner(
                             }
                         }
                     }
-                    for &k in text_into.get(i).map_or(&[][..], Vec::as_slice) {
+                    for &k in text_into.get(i).filter(|_| any_text_link).map_or(&[][..], Vec::as_slice) {
                         let l = &mut ex.text_links[k];
                         let v = slaves[l.from.slave].get_text(l.from.vr, l.from.kind)?;
                         slaves[i].set_text(l.to.vr, l.to.kind, &v)?;

@@ -101,6 +101,8 @@ pub(super) struct Reads {
     slot: Vec<Option<usize>>,
     /// For each source: the fetch that reads it.
     fetch_of: Vec<Option<usize>>,
+    /// The fetches whose values serve the next step too ([`Fetch::carry`]).
+    carried: Vec<usize>,
 }
 
 impl Reads {
@@ -184,7 +186,8 @@ impl Reads {
         }
         let slot = source.iter().map(|s| s.and_then(|(f, j): (usize, usize)| Some(fetches.get(f)?.at + j))).collect();
         let fetch_of = source.iter().map(|s| s.map(|(f, _)| f)).collect();
-        Reads { fetches, at, values: vec![0.0; n], slot, fetch_of }
+        let carried = fetches.iter().enumerate().filter(|(_, f)| f.carry).map(|(k, _)| k).collect();
+        Reads { fetches, at, values: vec![0.0; n], slot, fetch_of, carried }
     }
 
     /// Before a step: makes the get calls whose values the step takes before it reads them
@@ -193,7 +196,8 @@ impl Reads {
     /// that may change an instance's inputs counts: [`Slave::input_changes`]).
     #[inline(always)]
     pub(super) fn carry_over(&mut self, slaves: &mut [Slave]) -> Result<(), Error> {
-        for f in self.fetches.iter_mut().filter(|f| f.carry) {
+        for &k in &self.carried {
+            let Some(f) = self.fetches.get_mut(k) else { return Err(unplanned()) };
             if f.read_at != slaves.get(f.slave).map(Slave::input_changes) {
                 f.run(slaves, &mut self.values)?;
             }
