@@ -890,6 +890,8 @@ fn run_inner(
         let fmu = slaves[i].fmu().path().to_path_buf();
         Ok(RunStats { steps: k, end_time: t, ended_early: Some(EarlyEnd { instance: slaves[i].name().to_owned(), fmu, time: t, last_successful_time: last, signal: slaves[i].termination_signal() }) })
     };
+    let output_every = opts.output_every.max(1);
+    let mut row_in = output_every;
     for k in 0..n_steps {
         let t = opts.start + k as f64 * opts.step;
         match opts.ordering {
@@ -961,7 +963,10 @@ fn run_inner(
         }
         let done = k + 1;
         // a stop asked between rows (e.g. by a signal) ends the run at this step, recorded
-        if done % opts.output_every.max(1) == 0 || done == n_steps || recorder.stop_requested() {
+        // (`row_in`: steps until the next multiple of the output interval)
+        row_in -= 1;
+        if row_in == 0 || done == n_steps || recorder.stop_requested() {
+            row_in = output_every;
             // Outputs at t + h with the inputs they were computed with: the exchange propagates
             // first (Jacobi records the values as they are after the step, as its peers do).
             // Jacobi-iterated starts its next step from its own fixed point; Gauss-Seidel's next

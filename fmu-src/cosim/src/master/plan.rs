@@ -435,8 +435,11 @@ impl Sets {
             }
             s.set_discrete(true, self.vrs.get(i..b).unwrap_or_default(), &self.bools)?;
         }
-        for (&k, &v) in self.links.get(b..).unwrap_or_default().iter().zip(self.values.get(b..).unwrap_or_default()) {
-            write(slaves, links[k].to, v)?;
+        // (the types set one by one: FMI 3.0's sized integers, Float32 and Enumerations)
+        if b < self.links.len() {
+            for (&k, &v) in self.links.get(b..).unwrap_or_default().iter().zip(self.values.get(b..).unwrap_or_default()) {
+                write(slaves, links[k].to, v)?;
+            }
         }
         self.changes = slaves.get(self.slave).map(Slave::input_changes);
         Ok(())
