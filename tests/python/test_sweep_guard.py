@@ -165,6 +165,69 @@ def test_python_m_hev_sweep_interrupted_keeps_its_rows_and_says_so(tmp_path):
     assert (s["submitted"], s["ok"]) == (12 - kept, 12 - kept)
 
 
+# Ctrl-C while a Dask client's blocking call has not started its coroutine yet (the loop busy):
+# distributed's sync() then schedules a cancel that raises NameError in the event loop, which
+# tornado logs with its traceback. Run apart: the interrupt is this script's own.
+CANCEL_RACE = """
+import asyncio, os, signal, sys, threading, time
+import hev_sweep
+from distributed.utils import LoopRunner, sync
+if sys.argv[1] == "quieted":
+    hev_sweep._quiet_cancel_race()
+runner = LoopRunner(asynchronous=False)
+runner.start()
+async def never():
+    await asyncio.sleep(10)
+runner.loop.add_callback(lambda: time.sleep(0.5))
+threading.Timer(0.1, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    sync(runner.loop, never)
+except KeyboardInterrupt:
+    print("interrupted")
+time.sleep(1.0)
+runner.stop()
+"""
+
+
+def test_ctrl_c_before_a_dask_call_starts_prints_no_library_traceback():
+    """(a traceback) The race that made test_python_m_hev_sweep_interrupted_keeps_its_rows_and_says_so
+    fail now and then: reproduced as it is (distributed's NameError and traceback on stderr),
+    then with hev_sweep's filter on tornado's logger, which a sweep's client installs: the
+    interrupt as before, no traceback. (Should distributed mend its sync(), the first half fails:
+    the filter can go.)"""
+    import sys
+
+    bare = subprocess.run([sys.executable, "-c", CANCEL_RACE, "bare"], capture_output=True, text=True, timeout=60)
+    assert "interrupted" in bare.stdout and "NameError" in bare.stderr and "in cancel" in bare.stderr, (bare.stdout, bare.stderr)
+    quieted = subprocess.run([sys.executable, "-c", CANCEL_RACE, "quieted"], capture_output=True, text=True, timeout=60)
+    assert "interrupted" in quieted.stdout and "Traceback" not in quieted.stderr and "NameError" not in quieted.stderr, (quieted.stdout, quieted.stderr)
+
+
+def test_the_cancel_race_filter_passes_every_other_record():
+    """(a traceback) The filter drops only distributed's NameError in its sync()'s cancel: a
+    NameError elsewhere, another exception there, a record without one all pass."""
+    import logging
+
+    import distributed.utils
+
+    def record_of(exc_type, name, filename):
+        code = compile(f"def {name}():\n    raise {exc_type.__name__}('x')\n", filename, "exec")
+        scope = {}
+        exec(code, scope)
+        try:
+            scope[name]()
+        except exc_type as e:
+            return logging.LogRecord("tornado.application", logging.ERROR, filename, 1, "Exception in callback", None, (exc_type, e, e.__traceback__))
+        raise AssertionError("not raised")
+
+    f = hev_sweep._QuietCancelRace()
+    assert not f.filter(record_of(NameError, "cancel", distributed.utils.__file__))
+    assert f.filter(record_of(NameError, "cancel", "/elsewhere/utils.py"))
+    assert f.filter(record_of(NameError, "other", distributed.utils.__file__))
+    assert f.filter(record_of(ValueError, "cancel", distributed.utils.__file__))
+    assert f.filter(logging.LogRecord("tornado.application", logging.ERROR, "x", 1, "no exception", None, None))
+
+
 def test_python_m_hev_sweep_with_no_scheduler_there_says_so(tmp_path):
     """(a traceback) A scheduler address where none listens: exit status 1 and one line, after
     Dask's connect timeout (2 s here)."""

@@ -649,9 +649,40 @@ def local_cluster(n_workers: int = 2):
         return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None)
 
 
+class _QuietCancelRace:
+    """A logging filter that drops one record: the traceback distributed (2026.11.0 and the
+    releases before it) logs, through tornado's "tornado.application" logger, when Ctrl-C
+    reaches a client's blocking call before that call's coroutine has started: its ``sync()``
+    then schedules a ``cancel`` that reads the coroutine's future before it was assigned and
+    raises NameError in the event loop. There is nothing to cancel then (the call never
+    started), the KeyboardInterrupt goes on as it should, and the sweep says it was
+    interrupted; the traceback would only tell a user who pressed Ctrl-C that something broke.
+    Every other record passes."""
+
+    def filter(self, record) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        if not isinstance(exc, NameError):
+            return True
+        tb = exc.__traceback__
+        while tb is not None and tb.tb_next is not None:
+            tb = tb.tb_next
+        code = tb.tb_frame.f_code if tb is not None else None
+        return not (code is not None and code.co_name == "cancel" and pathlib.PurePath(code.co_filename).parts[-2:] == ("distributed", "utils.py"))
+
+
+def _quiet_cancel_race() -> None:
+    """Installs :class:`_QuietCancelRace` on tornado's logger, once."""
+    import logging
+
+    logger = logging.getLogger("tornado.application")
+    if not any(isinstance(f, _QuietCancelRace) for f in logger.filters):
+        logger.addFilter(_QuietCancelRace())
+
+
 def _client(scheduler: str | None, n_workers: int):
     from dask.distributed import Client
 
+    _quiet_cancel_race()
     if scheduler:
         return Client(scheduler), None
     cluster = local_cluster(n_workers)
