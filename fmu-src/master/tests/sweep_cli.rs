@@ -1114,7 +1114,7 @@ fn rewrites(child: &mut std::process::Child, out: &Path) -> Vec<(std::time::Inst
 
 /// (an older hev rewrote sweep.csv every second whatever its size: 2 s of every 3 spent on a
 /// large file) A running sweep rewrites sweep.csv at most every max(1 s, 20 × the last
-/// rewrite's duration): over a resume of 31 runs of 60 s of NEDC into a sweep.csv of 40 MB
+/// rewrite's duration): over a resume of 31 runs of 150 s of NEDC into a sweep.csv of 40 MB
 /// (one row kept with a cell of 40 MB, as hev keeps a cell; a rewrite took 0.3 to 0.4 s),
 /// each rewrite but the last (the one at the end, whenever the runs end) is followed by at
 /// least 10 times its observed duration before the next begins (half the 20: the polling's
@@ -1122,7 +1122,9 @@ fn rewrites(child: &mut std::process::Child, out: &Path) -> Vec<(std::time::Inst
 #[test]
 fn a_running_sweep_rewrites_a_large_sweep_csv_at_most_every_20_times_its_duration() {
     let dir = tempfile::tempdir().unwrap();
-    let grid = "[base]\nvehicle = \"parallel\"\nstop = 60.0\n[grid]\n\"controller.v_em_limit\" = [5.0, 10.0]\n\"battery.n_modules\" = [30, 38]\nstrategy = [\"excluding\", \"mixed\"]\n\"battery.SOC_init\" = [0.5, 0.55, 0.6, 0.65]\n";
+    // (runs of 150 s: 31 of 60 s ended 2.6-2.8 s after the first rewrite on a quick machine,
+    // too soon for the window below)
+    let grid = "[base]\nvehicle = \"parallel\"\nstop = 150.0\n[grid]\n\"controller.v_em_limit\" = [5.0, 10.0]\n\"battery.n_modules\" = [30, 38]\nstrategy = [\"excluding\", \"mixed\"]\n\"battery.SOC_init\" = [0.5, 0.55, 0.6, 0.65]\n";
     // one of its cases first (the same columns, the same run key), then its row made large
     let one = write(dir.path(), "one.toml", &grid.replace("[5.0, 10.0]", "[5.0]").replace("[30, 38]", "[30]").replace("[\"excluding\", \"mixed\"]", "[\"excluding\"]").replace("[0.5, 0.55, 0.6, 0.65]", "[0.5]"));
     let out = dir.path().join("out");
