@@ -411,11 +411,15 @@ pub fn copy_bounded(entry: &mut impl std::io::Read, archive: &Path, name: &str, 
 
 fn copy_limited(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::io::Write, into: &Path, budget: &mut u64) -> Result<(), OsFailure> {
     let limit = MAX_ENTRY_BYTES.min(*budget);
-    let mut out = WriteSide { out, failed: false };
-    let n = std::io::copy(&mut std::io::Read::take(entry, limit + 1), &mut out).map_err(|e| {
+    // (through a buffer of COPY_BUFFER bytes, which std::io::copy reads into: a library of
+    // 1 MB in 4 writes, not in 128 of 8 kB)
+    let mut out = std::io::BufWriter::with_capacity(COPY_BUFFER, WriteSide { out, failed: false });
+    let copied = std::io::copy(&mut std::io::Read::take(entry, limit + 1), &mut out).and_then(|n| std::io::Write::flush(&mut out).map(|()| n));
+    let failed = out.get_ref().failed;
+    let n = copied.map_err(|e| {
         // a write that fails is the destination's (a full or read-only temporary folder), a
         // read that fails the archive's
-        if out.failed { OsFailure::io(format!("extracting '{name}' to {}: {e}", into.display()), &e) } else { format!("extracting '{name}': {e}").into() }
+        if failed { OsFailure::io(format!("extracting '{name}' to {}: {e}", into.display()), &e) } else { format!("extracting '{name}': {e}").into() }
     })?;
     if n > limit {
         return Err(if limit == MAX_ENTRY_BYTES {
@@ -428,6 +432,9 @@ fn copy_limited(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::i
     *budget -= n;
     Ok(())
 }
+
+/// The buffer an archive's entry is unpacked through \[bytes\].
+const COPY_BUFFER: usize = 256 << 10;
 
 /// A writer that tells whether a write failed (not the reader that fed it).
 struct WriteSide<'a> {
