@@ -415,7 +415,9 @@ fn copy_limited(entry: &mut impl std::io::Read, name: &str, out: &mut dyn std::i
     // 1 MB in 4 writes, not in 128 of 8 kB)
     let mut out = std::io::BufWriter::with_capacity(COPY_BUFFER, WriteSide { out, failed: false });
     let copied = std::io::copy(&mut std::io::Read::take(entry, limit + 1), &mut out).and_then(|n| std::io::Write::flush(&mut out).map(|()| n));
-    let failed = out.get_ref().failed;
+    // (taken apart, not dropped: what a failed write left in the buffer is not written again)
+    let (side, _unwritten) = out.into_parts();
+    let failed = side.failed;
     let n = copied.map_err(|e| {
         // a write that fails is the destination's (a full or read-only temporary folder), a
         // read that fails the archive's
