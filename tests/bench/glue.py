@@ -34,10 +34,12 @@ usage: .venv/bin/python tests/bench/glue.py [--pairs 3] [--steps 2000000] [--fmp
            at another commit, e.g. CARGO_TARGET_DIR=/tmp/base cargo build --release -p bench-integrator --lib --example glue_overhead)]
 """
 import argparse
+import atexit
 import math
 import pathlib
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -191,6 +193,9 @@ def main():
         a.fmu_dir = str(ROOT / "target" / ("fmu" if a.fmi == "2" else "fmu3"))
     cpu = None if a.cpu < 0 else a.cpu
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="bench_glue_"))
+    # (removed at the end, but where callgrind's files were asked for: kept, and named)
+    if a.callgrind <= 0:
+        atexit.register(shutil.rmtree, tmp, True)
 
     if not a.skip_glue:
         fmu, exe = build_integrator(tmp, a.integrator_dir)

@@ -43,8 +43,13 @@ class _Port:
 
 
 def run_ssp(ssp_path, stop, step, record, output_every=1):
-    """Runs the SSP; returns (time array, {name: array}) for `record` = ["comp.var", ...]."""
-    workdir = tempfile.mkdtemp(prefix="fmpy_master_")
+    """Runs the SSP; returns (time array, {name: array}) for `record` = ["comp.var", ...]. The
+    archive is unpacked into a temporary folder, removed after the run."""
+    with tempfile.TemporaryDirectory(prefix="fmpy_master_") as workdir:
+        return _run_in(workdir, ssp_path, stop, step, record, output_every)
+
+
+def _run_in(workdir, ssp_path, stop, step, record, output_every):
     with zipfile.ZipFile(ssp_path) as z:
         z.extractall(workdir)
     ssd = read_ssd(ssp_path)

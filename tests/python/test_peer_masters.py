@@ -25,8 +25,12 @@ The peers are pinned in tests/requirements.txt, which tests/run.sh installs (eco
 Debian's libtbb12, which .ci/run installs); in a venv without them these tests skip, saying so.
 """
 import concurrent.futures
+import contextlib
 import multiprocessing
+import os
 import pathlib
+import shutil
+import tempfile
 import zipfile
 
 import numpy as np
@@ -102,9 +106,27 @@ def run_libcosim(ssp, names):
     return rows
 
 
+@contextlib.contextmanager
+def ecos_simulation(ssp):
+    """ecos's simulation of `ssp`, which it unpacks into $TMPDIR/ecos_ssp_<uuid> and leaves
+    there (4 MB a run, six a test run): here into a temporary folder of its own, removed after."""
+    d = tempfile.mkdtemp(prefix="peer_ecos_")
+    old = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = d  # (read by ecos's C++, std::filesystem::temp_directory_path)
+    try:
+        with EcosSimulation(ssp_path=str(ssp), step_size=STEP) as sim:
+            yield sim
+    finally:
+        if old is None:
+            os.environ.pop("TMPDIR", None)
+        else:
+            os.environ["TMPDIR"] = old
+        shutil.rmtree(d, ignore_errors=True)
+
+
 def run_ecos(ssp, names):
     """Row k: the values after the step to k h (k = 1..N), the system's parameter set applied."""
-    with EcosSimulation(ssp_path=str(ssp), step_size=STEP) as sim:
+    with ecos_simulation(ssp) as sim:
         assert sim.init(parameter_set=system_name(ssp)), "ecos: init failed"
         rows = np.empty((N, len(names)))
         ids = [n.replace(".", "::") for n in names]
@@ -217,7 +239,7 @@ def libcosim_values(ssp, wanted):
 def ecos_values(ssp, wanted):
     """After ecos's initialization with the system's parameter set, the values of `wanted`
     [(component, variable, type)], None for a variable it does not have."""
-    with EcosSimulation(ssp_path=str(ssp), step_size=STEP) as sim:
+    with ecos_simulation(ssp) as sim:
         assert sim.init(parameter_set=system_name(ssp))
         get = {"Real": sim.get_real, "Integer": sim.get_integer, "Boolean": sim.get_bool, "String": sim.get_string}
         out = []

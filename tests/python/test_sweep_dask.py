@@ -517,6 +517,119 @@ def test_a_link_planted_as_the_workers_fmu_cache_is_refused_not_followed(tmp_pat
     assert list(victim.iterdir()) == []
 
 
+def _cache_folders(tmp):
+    """The folders of the workers' FMU cache in `tmp`."""
+    return sorted(p.name for p in (tmp / f"hev_sweep_fmus-{os.getuid()}").iterdir() if p.is_dir())
+
+
+def _fmus(tag: bytes):
+    """A set of FMUs of its own (its own hash): our Battery.fmu's bytes with `tag` after them."""
+    return {"Battery.fmu": (FMU_DIR / "Battery.fmu").read_bytes() + tag}
+
+
+def test_the_workers_fmu_cache_keeps_only_the_copies_a_worker_holds(tmp_path, monkeypatch):
+    """(each build swept left 4.5 MB in the temporary folder, never removed: 93 folders, 420 MB
+    after a day of this suite) A worker's setup removes the cache folders no worker holds: those
+    of plugins torn down, and one made by a version that kept no lock; the folder of a worker
+    still set up is kept, with its files, whatever other FMUs are set up beside it."""
+    import tempfile
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    root = tmp / f"hev_sweep_fmus-{os.getuid()}"
+    a = hev_sweep.HevWorker(_fmus(b"a"), str(HEV))
+    a.setup()
+    old = root / "0123456789abcdef"  # (a folder of a version before the locks)
+    old.mkdir()
+    (old / "Battery.fmu").write_bytes(b"old")
+    b = hev_sweep.HevWorker(_fmus(b"b"), str(HEV))
+    b.setup()
+    try:
+        # a's folder is held: kept beside b's; the old one is gone
+        assert _cache_folders(tmp) == sorted([a.fmu_dir.name, b.fmu_dir.name])
+        assert (a.fmu_dir / "Battery.fmu").read_bytes() == _fmus(b"a")["Battery.fmu"]
+        a2 = hev_sweep.HevWorker(_fmus(b"a"), str(HEV))  # (a second worker of the same FMUs)
+        a2.setup()
+        assert a2.fmu_dir == a.fmu_dir
+        a.teardown()
+        c = hev_sweep.HevWorker(_fmus(b"c"), str(HEV))
+        c.setup()
+        # a2 still holds a's folder
+        assert _cache_folders(tmp) == sorted([a.fmu_dir.name, b.fmu_dir.name, c.fmu_dir.name])
+        a2.teardown()
+        c.teardown()
+        c.setup()  # (set up again: a's folder, held by no one now, goes)
+        assert _cache_folders(tmp) == sorted([b.fmu_dir.name, c.fmu_dir.name])
+        assert (c.fmu_dir / "Battery.fmu").read_bytes() == _fmus(b"c")["Battery.fmu"]
+        c.teardown()
+    finally:
+        b.teardown()
+    d = hev_sweep.HevWorker(_fmus(b"c"), str(HEV))
+    d.setup()
+    d.teardown()
+    assert _cache_folders(tmp) == [d.fmu_dir.name]
+    # only the folders have lock files
+    assert sorted(p.name for p in root.iterdir() if p.is_file()) == [d.fmu_dir.name + ".lock"]
+
+
+def test_the_fmu_cache_folder_of_a_killed_worker_is_removed_by_the_next_setup(tmp_path):
+    """A worker killed (SIGKILL: no teardown) leaves its copy of the FMUs; its lock goes with its
+    process, and the next worker's setup, of other FMUs, removes the folder."""
+    import signal
+    import sys
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    code = """
+import os, signal, sys
+import hev_sweep
+from pathlib import Path
+w = hev_sweep.HevWorker({"Battery.fmu": Path(sys.argv[1]).read_bytes() + sys.argv[2].encode()}, sys.argv[3])
+w.setup()
+print(w.fmu_dir.name, flush=True)
+if sys.argv[2] == "killed":
+    os.kill(os.getpid(), signal.SIGKILL)
+w.teardown()
+"""
+    p = subprocess.run([sys.executable, "-c", code, str(FMU_DIR / "Battery.fmu"), "killed", str(HEV)], env=env, capture_output=True, text=True)
+    assert p.returncode == -signal.SIGKILL, p.stderr
+    killed = p.stdout.strip()
+    assert _cache_folders(tmp) == [killed]
+    p = subprocess.run([sys.executable, "-c", code, str(FMU_DIR / "Battery.fmu"), "next", str(HEV)], env=env, capture_output=True, text=True, check=True)
+    assert _cache_folders(tmp) == [p.stdout.strip()] and p.stdout.strip() != killed
+
+
+def test_a_lock_of_the_fmu_cache_removed_while_waited_for_is_taken_again(tmp_path):
+    """A worker that waits for a cache folder's lock while a cleaner holds it, and the cleaner
+    removes the lock file: the worker's lock is on the file at that path once it holds it (a
+    lock on the removed file would protect nothing), not on the one it opened first."""
+    import fcntl
+    import threading
+
+    lock = tmp_path / "0123456789abcdef.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o600)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    first = os.fstat(fd).st_ino
+    got = []
+    t = threading.Thread(target=lambda: got.append(hev_sweep._hold_shared(lock)))
+    t.start()
+    t.join(0.3)
+    assert t.is_alive() and not got, "took the lock a cleaner holds"
+    os.unlink(lock)
+    # (the cleaner done: its lock released, the removed file kept open so that the new one
+    # cannot have its inode number)
+    fcntl.flock(fd, fcntl.LOCK_UN)
+    t.join(10)
+    [held] = got
+    try:
+        assert os.fstat(held).st_ino == os.lstat(lock).st_ino != first
+    finally:
+        os.close(held)
+        os.close(fd)
+
+
 @pytest.mark.parametrize("wrapper", [None, "forks"])
 def test_a_worker_hev_does_not_outlive_its_killed_worker(tmp_path, wrapper):
     """A Dask worker process killed (SIGKILL: its plugin cannot end anything) while its hev runs
@@ -674,3 +787,44 @@ def test_the_client_reads_the_plan_as_a_stream_and_holds_a_bounded_number_of_cas
     big = client_peak_kb(grid_spec(tmp_path / "g3e4.toml", 30_000), tmp_path / "o3e4")
     per_case = (big - small) * 1024 / (30_000 - 2_000)
     assert per_case < 100, f"{per_case:.0f} bytes a case ({small} kB for 2 000 cases, {big} kB for 30 000)"
+
+
+def test_a_workers_folder_whose_removal_was_cut_short_is_removed_by_the_next_cleaner(tmp_path, monkeypatch):
+    """The folder of a worker's run files is removed with its lock file last: a removal cut short
+    (here: interrupted at its second entry) leaves the lock file, by which the next worker's
+    setup finds the folder abandoned and removes it (a folder without one is taken for one
+    being made, and was left for ever)."""
+    import shutil
+    import tempfile
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    d, fd = hev_sweep._private_tempdir(hev_sweep.RUNS_KIND)
+    for sub in ["a", "b", "c"]:
+        (d / "runs" / sub).mkdir(parents=True)
+        (d / "runs" / sub / "results.csv").write_text("t\n")
+    (d / "x").mkdir()
+    calls = []
+
+    def cut(path, *args, **kw):
+        calls.append(path)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # (the process ended here)
+        return real(path, *args, **kw)
+
+    real = shutil.rmtree
+    monkeypatch.setattr(shutil, "rmtree", cut)
+    with pytest.raises(KeyboardInterrupt):
+        hev_sweep._remove_locked(d)
+    monkeypatch.setattr(shutil, "rmtree", real)
+    os.close(fd)  # (the process's end: its lock released)
+    assert (d / hev_sweep.LOCK_FILE).is_file() and len(calls) == 2
+    live = hev_sweep.HevWorker({}, str(HEV))
+    live.setup()
+    try:
+        assert not d.exists()
+        assert sorted(tmp.glob(f"{hev_sweep.RUNS_KIND}-*")) == [live.runs_root]
+    finally:
+        live.teardown()
+    assert list(tmp.glob(f"{hev_sweep.RUNS_KIND}-*")) == []

@@ -481,20 +481,41 @@ impl Drop for PrivateDir {
         // one) fails and would leave the folder to the next run's cleaner. With none left at
         // all, the lock's own is given up for it (a cleaner that takes the lock meanwhile
         // removes the same folder).
-        remove_by_path(self.dir.path());
+        remove_locked(self.dir.path());
         if std::fs::symlink_metadata(self.dir.path()).is_ok() {
             drop(self.lock.take());
-            remove_by_path(self.dir.path());
+            remove_locked(self.dir.path());
         }
     }
+}
+
+/// Removes the locked folder `dir` ([`PrivateDir`]) by path ([`remove_by_path`]), its
+/// [`LOCK_FILE`] last: a removal cut short (the process killed meanwhile, a cleaner's or the
+/// run's own) leaves a folder that still has its lock file, which the next run's cleaner takes
+/// and removes, where one without it would be taken for a folder being made and left for ever.
+/// (Only the empty folder is left without it, between the lock file's removal and its own.)
+fn remove_locked(dir: &Path) {
+    remove_contents(dir, Some(LOCK_FILE));
+    let _ = std::fs::remove_file(dir.join(LOCK_FILE));
+    let _ = std::fs::remove_dir(dir);
 }
 
 /// Removes the folder `dir` and what it holds, by path: each folder's entries are listed (its
 /// descriptor closed) before any is removed, so that at most one descriptor is open at a time.
 /// A symbolic link is removed, never followed. What cannot be removed is left.
 fn remove_by_path(dir: &Path) {
+    remove_contents(dir, None);
+    let _ = std::fs::remove_dir(dir);
+}
+
+/// What the folder `dir` holds, removed as [`remove_by_path`] removes it, but its entry `keep`.
+fn remove_contents(dir: &Path, keep: Option<&str>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
-    let entries: Vec<(PathBuf, bool)> = entries.flatten().map(|e| (e.path(), e.file_type().is_ok_and(|t| t.is_dir()))).collect();
+    let entries: Vec<(PathBuf, bool)> = entries
+        .flatten()
+        .filter(|e| keep.is_none_or(|k| e.file_name() != k))
+        .map(|e| (e.path(), e.file_type().is_ok_and(|t| t.is_dir())))
+        .collect();
     for (path, is_dir) in entries {
         if is_dir {
             remove_by_path(&path);
@@ -502,7 +523,6 @@ fn remove_by_path(dir: &Path) {
             let _ = std::fs::remove_file(&path);
         }
     }
-    let _ = std::fs::remove_dir(dir);
 }
 
 /// A temporary folder `<kind>-<pid>-XXXXXX` (removed when dropped), locked while it lives. The
@@ -571,7 +591,7 @@ pub fn sweep_abandoned(dir: &Path, kind: &str) {
         let lock = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK).open(e.path().join(LOCK_FILE));
         let Ok(lock) = lock else { continue };
         if lock.metadata().is_ok_and(|m| m.is_file()) && flock(&lock, libc::LOCK_EX | libc::LOCK_NB).is_ok() {
-            let _ = std::fs::remove_dir_all(e.path());
+            remove_locked(&e.path());
         }
     }
 }
@@ -1316,5 +1336,25 @@ mod sweep_tests {
         let path = d.path().to_path_buf();
         drop(d);
         assert!(!path.exists());
+    }
+
+    /// A private folder's removal takes its lock file last: cut short before that (here: its
+    /// contents removed, the lock file not yet), the folder still has the lock file by which the
+    /// next run's cleaner finds it abandoned; the cleaner removes it the same way.
+    #[test]
+    fn a_removal_cut_short_leaves_the_lock_file_for_the_cleaner() {
+        let parent = tempfile::tempdir().unwrap();
+        let d = parent.path().join("cosim-cut-1-abcdef");
+        std::fs::create_dir_all(d.join("documentation/deep")).unwrap();
+        std::fs::create_dir(d.join("resources")).unwrap();
+        for f in ["a", "documentation/index.html", "documentation/deep/b", "z"] {
+            std::fs::write(d.join(f), "x").unwrap();
+        }
+        std::fs::write(d.join(LOCK_FILE), "").unwrap();
+        remove_contents(&d, Some(LOCK_FILE));
+        let left: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, [LOCK_FILE]);
+        sweep_abandoned(parent.path(), "cosim-cut");
+        assert!(!d.exists());
     }
 }

@@ -191,20 +191,102 @@ def _own_folder(path: pathlib.Path) -> pathlib.Path:
     return path
 
 
-def _fmu_cache(fmus: dict[str, bytes]) -> pathlib.Path:
+# a folder of the workers' FMU cache: the first 16 hex digits of the FMUs' hash; beside it,
+# <key>.lock, which every worker using the folder holds (a shared ``flock``) while it lives
+_CACHE_KEY = re.compile(r"[0-9a-f]{16}")
+_CACHE_LOCK = ".lock"
+
+
+def _open_lock(path: pathlib.Path, nonblocking: bool = False) -> int:
+    """A descriptor of the lock file `path` of this user's cache folder, made if missing (never
+    through a link: O_NOFOLLOW)."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC | (os.O_NONBLOCK if nonblocking else 0)
+    return os.open(path, flags, 0o600)
+
+
+def _is_still(fd: int, path: pathlib.Path) -> bool:
+    """Whether the file `fd` is open on is the one at `path` now (a cleaner that held it may have
+    removed it while this process waited for its lock: a lock on a removed file protects nothing)."""
+    st = os.fstat(fd)
+    try:
+        now = os.lstat(path)
+    except FileNotFoundError:
+        return False
+    return stat.S_ISREG(now.st_mode) and (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino)
+
+
+def _hold_shared(path: pathlib.Path) -> int:
+    """A descriptor holding a shared ``flock`` on the lock file `path`, the one at that path once
+    the lock is held (taken again where a cleaner removed the file meanwhile)."""
+    for _ in range(100):
+        fd = _open_lock(path)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH)
+            if _is_still(fd, path):
+                return fd
+        except BaseException:
+            os.close(fd)
+            raise
+        os.close(fd)
+    raise RuntimeError(f"{path}: removed each of 100 times it was locked: another process keeps removing the workers' FMU cache")
+
+
+def _remove_unheld(root: pathlib.Path, keep: str) -> None:
+    """Removes the folders of the FMU cache `root` that no worker holds, but `keep`'s: each
+    folder's lock taken without waiting (a folder whose lock is held is in use) and held while
+    the folder, then its lock file, is removed; a folder with no lock file (made by a version
+    before the locks) gets one to take. What cannot be removed is left."""
+    try:
+        names = {e.name.removesuffix(_CACHE_LOCK) for e in os.scandir(root)}
+    except OSError:
+        return
+    for key in sorted(names):
+        if key == keep or not _CACHE_KEY.fullmatch(key):
+            continue
+        lock = root / (key + _CACHE_LOCK)
+        try:
+            fd = _open_lock(lock, nonblocking=True)
+        except OSError:  # a link planted there, a folder: not ours to take
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if not _is_still(fd, lock):
+                continue
+            d = root / key
+            if d.is_dir() and not d.is_symlink():
+                shutil.rmtree(d, ignore_errors=True)
+            if not d.exists() and not d.is_symlink():
+                os.unlink(lock)
+        except OSError:  # held: in use
+            pass
+        finally:
+            os.close(fd)
+
+
+def _fmu_cache(fmus: dict[str, bytes]) -> tuple[pathlib.Path, int]:
     """The worker's folder with these FMUs, written once (by their hash), in this user's own
     folder of the temporary folder; each file written to a fresh temporary file there, then
-    renamed into place."""
+    renamed into place. Returned with the descriptor that holds the folder's lock (shared,
+    with the other workers of these FMUs) until it is closed: the folders no worker holds (those
+    of sweeps that have ended, or whose workers were killed) are removed here, so that the
+    cache holds the FMUs of the sweeps running now, not one copy per build ever swept."""
     h = hashlib.sha256()
     for name in sorted(fmus):
         h.update(name.encode())
         h.update(hashlib.sha256(fmus[name]).digest())
     root = _own_folder(pathlib.Path(tempfile.gettempdir()) / f"hev_sweep_fmus-{os.getuid()}")
-    d = _own_folder(root / h.hexdigest()[:16])
-    if not all((d / n).is_file() for n in fmus):
-        for name, data in fmus.items():
-            _write_atomically(d, name, data)
-    return d
+    key = h.hexdigest()[:16]
+    fd = _hold_shared(root / (key + _CACHE_LOCK))
+    try:
+        _remove_unheld(root, keep=key)
+        d = _own_folder(root / key)
+        if not all((d / n).is_file() for n in fmus):
+            for name, data in fmus.items():
+                _write_atomically(d, name, data)
+    except BaseException:
+        os.close(fd)
+        raise
+    return d, fd
 
 
 def _umask() -> int:
@@ -247,6 +329,31 @@ RUNS_KIND = "hev-sweep-runs"
 LOCK_FILE = ".lock"
 
 
+def _remove_locked(d) -> None:
+    """Removes the locked folder `d` (:func:`_private_tempdir`), its :data:`LOCK_FILE` last, as
+    hev removes its own (cosim's ``remove_locked``): a removal cut short (the process killed
+    meanwhile) leaves a folder that still has its lock file, which the next cleaner takes and
+    removes, where one without it would be taken for a folder being made and left for ever.
+    What cannot be removed is left."""
+    try:
+        entries = [e for e in os.scandir(d) if e.name != LOCK_FILE]
+    except OSError:
+        return
+    for e in entries:
+        try:
+            if e.is_dir(follow_symlinks=False):
+                shutil.rmtree(e.path, ignore_errors=True)
+            else:
+                os.unlink(e.path)
+        except OSError:
+            pass
+    for remove in (lambda: os.unlink(os.path.join(d, LOCK_FILE)), lambda: os.rmdir(d)):
+        try:
+            remove()
+        except OSError:
+            pass
+
+
 def _sweep_abandoned(root: pathlib.Path, kind: str) -> None:
     """Removes the abandoned `root`/`kind`-<pid>-* folders of this user, as hev removes its own
     (cosim's ``sweep_abandoned``): those whose :data:`LOCK_FILE` no process holds (taken here
@@ -267,7 +374,7 @@ def _sweep_abandoned(root: pathlib.Path, kind: str) -> None:
         try:
             if stat.S_ISREG(os.fstat(fd).st_mode):
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                shutil.rmtree(e.path, ignore_errors=True)
+                _remove_locked(e.path)
         except OSError:  # held: in use
             pass
         finally:
@@ -377,12 +484,12 @@ class HevWorker(WorkerPlugin):
     def __setstate__(self, state):
         self.__dict__.update(state)
         self._proc, self._err, self._lock, self._closing = None, None, threading.Lock(), False
-        self._runs_lock, self._machine = None, None
+        self._runs_lock, self._machine, self._fmu_lock = None, None, None
 
     def setup(self, worker=None):
         self._machine = None
         try:
-            self.fmu_dir = _fmu_cache(self.fmus)
+            self.fmu_dir, self._fmu_lock = _fmu_cache(self.fmus)
         except OSError as e:
             if not _machine_error(e):
                 raise
@@ -409,8 +516,13 @@ class HevWorker(WorkerPlugin):
             self._stop()
             root = getattr(self, "runs_root", None)
             if root is not None:
-                shutil.rmtree(root, ignore_errors=True)
+                _remove_locked(root)
             lock, self._runs_lock = getattr(self, "_runs_lock", None), None
+            if lock is not None:
+                os.close(lock)
+            # (the FMUs' folder is left to the next worker's setup, which removes it if no
+            # worker holds it then)
+            lock, self._fmu_lock = getattr(self, "_fmu_lock", None), None
             if lock is not None:
                 os.close(lock)
 
