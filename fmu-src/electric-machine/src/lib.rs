@@ -11,7 +11,7 @@
 //! be a second copy of the Driveline's that nothing reads).
 
 use fmi_glue::{Log, Model, ModelError, ModelInfo};
-use hev_physics::electric_machine::{ElectricMachine, ElectricMachineParameters, MachineInputs};
+use hev_physics::electric_machine::{Applied, ElectricMachine, ElectricMachineParameters, MachineInputs};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -29,11 +29,25 @@ pub struct ElectricMachineFmu {
     e_electric: f64,
     e_mechanical: f64,
     e_loss: f64,
+    /// The inverter's action at the end of the last step ([`ElectricMachine::applied`] of the
+    /// inputs and the current then), kept until a value is set (the inputs or the parameters
+    /// it depends on may change) or the machine is made again: the step computes it for its
+    /// events, and the outputs a master reads after the step (`i_batt`, `u_em`,
+    /// `current_limited`) take it rather than each computing it again. Not part of a saved
+    /// state (computed again after a restore).
+    #[serde(skip)]
+    kept: Option<Applied>,
 }
 
 impl ElectricMachineFmu {
+    /// The inverter's action now: the kept one, or computed.
+    #[inline]
+    fn applied(&self) -> Applied {
+        self.kept.unwrap_or_else(|| self.machine.applied(&self.inputs))
+    }
+
     fn u_em(&self) -> f64 {
-        self.machine.applied(&self.inputs).voltage
+        self.applied().voltage
     }
 }
 
@@ -50,6 +64,7 @@ impl Model for ElectricMachineFmu {
             e_electric: 0.0,
             e_mechanical: 0.0,
             e_loss: 0.0,
+            kept: None,
         })
     }
 
@@ -71,7 +86,7 @@ impl Model for ElectricMachineFmu {
             vr::omega_em => u.omega,
             vr::T_em => m.torque_at(u.omega),
             vr::i_em => m.current,
-            vr::i_batt => m.battery_current(u),
+            vr::i_batt => m.battery_current_with(u, self.applied()),
             vr::u_em => self.u_em(),
             vr::p_electric => self.u_em() * m.current,
             vr::p_mechanical => m.mechanical_power(u.omega),
@@ -95,6 +110,7 @@ impl Model for ElectricMachineFmu {
 
     #[inline]
     fn set_real(&mut self, r: u32, x: f64) -> bool {
+        self.kept = None;
         let p = &mut self.machine.p;
         let u = &mut self.inputs;
         match r {
@@ -120,13 +136,14 @@ impl Model for ElectricMachineFmu {
     #[inline]
     fn get_boolean(&self, r: u32) -> Option<bool> {
         match r {
-            vr::current_limited => Some(self.machine.applied(&self.inputs).limited),
+            vr::current_limited => Some(self.applied().limited),
             vr::over_speed => Some(self.machine.p.over_speed(self.inputs.omega)),
             _ => None,
         }
     }
 
     fn initialize(&mut self, _start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
+        self.kept = None;
         self.machine = ElectricMachine::new(self.machine.p.clone()).map_err(ModelError::Error)?;
         self.e_electric = 0.0;
         self.e_mechanical = 0.0;
@@ -146,6 +163,7 @@ impl Model for ElectricMachineFmu {
     // passed through memory, cost about 20 instructions a step)
     #[inline(always)]
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.kept = None;
         let s = self.machine.step(&self.inputs, h);
         self.e_electric += s.e_electric;
         self.e_mechanical += s.e_mechanical;
@@ -193,6 +211,7 @@ impl Model for ElectricMachineFmu {
             ));
             self.limit_was_active = a.limited;
         }
+        self.kept = Some(a);
         Ok(())
     }
 
@@ -297,6 +316,40 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The inverter's action kept from a step gives every output bit for bit as computed from
+    /// the state and the inputs at the read; any set drops it. Commands that reach both current
+    /// limits, field weakening and overspeed (the limit law active, the action not the command).
+    #[test]
+    fn kept_action_gives_the_computed_outputs() {
+        let mut m = fmi_glue::conformance::with_start_values::<ElectricMachineFmu>(None).unwrap();
+        m.initialize(0.0, &mut fmi_glue::conformance::NullLog).unwrap();
+        let reals: Vec<u32> = MODEL_INFO.variables.iter().filter(|v| v.ty == fmi_glue::VarType::Real).map(|v| v.vr).collect();
+        let compare = |m: &ElectricMachineFmu| {
+            let mut fresh = m.clone();
+            fresh.kept = None;
+            for &r in &reals {
+                assert_eq!(m.get_real(r).map(f64::to_bits), fresh.get_real(r).map(f64::to_bits), "vr {r}");
+            }
+            for b in [vr::current_limited, vr::over_speed] {
+                assert_eq!(m.get_boolean(b), fresh.get_boolean(b), "vr {b}");
+            }
+        };
+        assert!(m.set_real(vr::u_batt, 273.6));
+        let mut limited = 0;
+        for k in 0..600 {
+            let x = f64::from(k) * 0.05;
+            assert!(m.set_real(vr::S_em, x.sin()));
+            assert!(m.set_real(vr::omega_em, 700.0 * (0.3 * x).sin()));
+            assert!(m.kept.is_none(), "a set drops the kept action");
+            compare(&m);
+            m.do_step(x, 0.01, &mut fmi_glue::conformance::NullLog).unwrap();
+            assert!(m.kept.is_some());
+            limited += usize::from(m.get_boolean(vr::current_limited) == Some(true));
+            compare(&m);
+        }
+        assert!(limited > 20, "the limit law was active at {limited} steps only: the test misses it");
     }
 
     #[test]

@@ -532,7 +532,14 @@ impl ElectricMachine {
     /// The applied chopper duty d = U_em / u_batt (S_em when the battery voltage is 0).
     #[inline]
     pub fn duty(&self, u: &MachineInputs) -> f64 {
-        if u.u_batt > 0.0 { self.applied(u).voltage / u.u_batt } else { u.s }
+        Self::duty_of(u, || self.applied(u))
+    }
+
+    /// [`ElectricMachine::duty`] with the inverter's action `applied` (what [`ElectricMachine::applied`]
+    /// gives for `u` at the present current), computed only where the battery voltage is above 0.
+    #[inline]
+    fn duty_of(u: &MachineInputs, applied: impl FnOnce() -> Applied) -> f64 {
+        if u.u_batt > 0.0 { applied().voltage / u.u_batt } else { u.s }
     }
 
     /// The battery current \[A\], positive = discharge: i_batt = d · i_em, so that
@@ -540,6 +547,13 @@ impl ElectricMachine {
     #[inline]
     pub fn battery_current(&self, u: &MachineInputs) -> f64 {
         self.duty(u) * self.current
+    }
+
+    /// [`ElectricMachine::battery_current`] where the inverter's action for `u` at the present
+    /// current is known (`applied`: [`ElectricMachine::applied`]'s value), the same number.
+    #[inline]
+    pub fn battery_current_with(&self, u: &MachineInputs, applied: Applied) -> f64 {
+        Self::duty_of(u, || applied) * self.current
     }
 
     /// Advances by `h` seconds with the inputs held constant, exactly.
