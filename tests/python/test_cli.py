@@ -943,3 +943,60 @@ def test_a_sweep_draws_its_plots_unless_told_not_to(tmp_path):
         assert ("fuel_vs_controller.v_em_limit.png" in pngs) == drawn, (flags, pngs)
         if not drawn:
             assert pngs == [], pngs
+
+
+def _mem_available():
+    with open("/proc/meminfo") as f:
+        for line in f:
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    return None
+
+
+# A custom cycle of 500 000 s (standing still): at 1 ms steps and a row every step, 5e8 rows
+# of about 40 values (about 250 GB kept for the summary and the plots): more than any machine
+# these tests run on has, refused at once instead of running until the kernel kills it.
+LONG_CYCLE = "time_s,speed_kmh\n0,0\n500000,0\n"
+
+
+@pytest.mark.skipif((_mem_available() or 0) > 200e9, reason="this machine has more than 200 GB available: the rows would fit")
+def test_a_run_whose_recorded_rows_do_not_fit_in_memory_is_refused_before_it_starts(tmp_path):
+    """(a run kept every recorded row in memory, about 0.4 kB a row, with no bound: a long cycle
+    recorded every step ran until the kernel's out-of-memory killer ended it, its results.csv
+    tens of GB) Refused before any step, naming the rows, the memory and what to change; no
+    results.csv is written."""
+    cycle = tmp_path / "long.csv"
+    cycle.write_text(LONG_CYCLE)
+    out = tmp_path / "out"
+    r = run("simulate", "--cycle", cycle, "--max-steps", "600000000", "--output-interval", "0.001", "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 1, r.stderr
+    assert re.search(r"hev: error: a row every 0\.001 s over 500000 s is 500000001 rows of \d+ values, kept in memory for the summary and the plots: "
+                     r"about \d+\.\d GB, more than the \d+\.\d GB this machine has available \(MemAvailable\): "
+                     r"record less often \(--output-interval\) or stop sooner \(--stop\)", r.stderr), r.stderr
+    assert not (out / "results.csv").exists() and not (out / "results.csv.partial").exists()
+    # a row every 10 s of the same run fits (50 001 rows): it is not refused for its rows (its
+    # 5e8 steps are only planned here: --stop 1 runs one second of it)
+    r = run("simulate", "--cycle", cycle, "--max-steps", "600000000", "--output-interval", "10", "--stop", "10", "--out", out, "--fmu-dir", FMU_DIR, "--no-plots")
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.skipif((_mem_available() or 0) > 200e9, reason="this machine has more than 200 GB available: the rows would fit")
+def test_a_sweep_case_whose_recorded_rows_do_not_fit_is_its_error_row(tmp_path):
+    """The same refusal in a sweep: the case's error row, in the spec's words, before its run;
+    the sweep's other case runs."""
+    cycle, short = tmp_path / "long.csv", tmp_path / "short.csv"
+    cycle.write_text(LONG_CYCLE)
+    short.write_text("time_s,speed_kmh\n0,0\n1,3.6\n2,3.6\n")
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'[base]\noutput_interval = 0.001\n\n[grid]\ncycle = ["{cycle}", "{short}"]\n')
+    out = tmp_path / "out"
+    r = subprocess.run([str(HEV), "sweep", str(spec), "--out", str(out), "--fmu-dir", str(FMU_DIR), "--no-plots", "--max-steps", "600000000"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr  # (a sweep's error row is its result: status 0)
+    import csv
+    with open(out / "sweep.csv", newline="") as f:
+        rows = {row["cycle"]: row for row in csv.DictReader(f)}
+    assert rows[str(short)]["status"] == "ok", rows
+    bad = rows[str(cycle)]
+    assert bad["status"] == "error" and "is 500000001 rows of" in bad["error"], bad
+    assert "record less often (output_interval) or stop sooner (stop)" in bad["error"], bad["error"]

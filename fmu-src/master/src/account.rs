@@ -187,11 +187,11 @@ mod tests {
     use crate::vehicle::Topology;
 
     fn results(columns: &[(&str, &[f64])], time: &[f64]) -> Results {
-        Results {
-            names: columns.iter().map(|(n, _)| (*n).to_owned()).collect(),
-            time: time.to_vec(),
-            rows: (0..time.len()).map(|i| columns.iter().map(|(_, c)| c[i]).collect()).collect(),
-        }
+        Results::from_rows(
+            columns.iter().map(|(n, _)| (*n).to_owned()).collect(),
+            time.to_vec(),
+            &(0..time.len()).map(|i| columns.iter().map(|(_, c)| c[i]).collect()).collect::<Vec<_>>(),
+        )
     }
 
     /// A parallel car over 3 s by hand: 1 s of the ICE at 10 kW with the EM charging at 2 kW,
@@ -235,8 +235,8 @@ mod tests {
         // an integral off the Driveline's shows in the residual: the EM's motoring 1 kJ short
         let mut short = r.clone();
         let k = short.names.iter().position(|n| n == P_EM).unwrap();
-        short.rows[2][k] = 4e3;
-        short.rows[3][k] = 4e3;
+        short.set(2, k, 4e3);
+        short.set(3, k, 4e3);
         let b = Account::of_run(&VehicleConfig::new(Topology::Parallel), &short).unwrap();
         assert!((b.closure.residual().unwrap() + 1e3 / 9e3).abs() < 1e-12, "{:?}", b.closure);
     }

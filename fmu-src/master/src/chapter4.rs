@@ -966,11 +966,11 @@ mod tests {
         // the split: 2 s samples, SOC 0.6, 0.59, 0.58; ICE 1 kW then 2 kW (6 kJ planned)
         let split = Split { ts: 2.0, p_prop: vec![0.0; 2], p_ice: vec![1000.0, 2000.0], p_em: vec![0.0; 2], p_brake: vec![0.0; 2], soc: vec![0.6, 0.59, 0.58], fuel: 0.002 };
         let plan = Plan { label: "DP".into(), schedule: PathBuf::from("s.csv"), split, distance_m: 50.0, em_model: "eta_em 0.9".into() };
-        let r = Results {
-            names: ["battery.SOC", "engine.P_ice", "em.p_electric", "em.p_mechanical"].map(String::from).to_vec(),
-            time: vec![0.0, 2.0, 4.0, 5.0],
-            rows: vec![vec![0.6, 0.0, 1000.0, 900.0], vec![0.592, 1000.0, -800.0, -1000.0], vec![0.577, 3000.0, -400.0, -500.0], vec![0.57, -500.0, 7.0, 7.0]],
-        };
+        let r = Results::from_rows(
+            ["battery.SOC", "engine.P_ice", "em.p_electric", "em.p_mechanical"].map(String::from).to_vec(),
+            vec![0.0, 2.0, 4.0, 5.0],
+            &[vec![0.6, 0.0, 1000.0, 900.0], vec![0.592, 1000.0, -800.0, -1000.0], vec![0.577, 3000.0, -400.0, -500.0], vec![0.57, -500.0, 7.0, 7.0]],
+        );
         let v = validate("c", Machines::Sized, &plan, &summary(0.0025, 0.05, 0.57), &r).unwrap();
         assert!((v.predicted_l_per_10km - 0.4).abs() < 1e-12 && (v.simulated_l_per_10km - 0.5).abs() < 1e-12);
         assert_eq!((v.predicted_soc_end, v.simulated_soc_end), (0.58, 0.57));

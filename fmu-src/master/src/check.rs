@@ -52,6 +52,54 @@ pub fn output_every(interval: f64, step: f64, step_flag: &str) -> Result<u64, St
     Ok(whole as u64)
 }
 
+/// The rows a run of `steps` steps records with a row every `every` steps: the first, one
+/// every `every` steps, and the last where `steps` is not a multiple of `every`.
+pub fn recorded_rows(steps: u64, every: u64) -> u64 {
+    let every = every.max(1);
+    steps / every + 1 + u64::from(!steps.is_multiple_of(every))
+}
+
+/// What a run keeps in memory for each recorded row of `columns` values, beside the rows
+/// themselves (8 bytes a value and the time): the columns the summary and the plots take
+/// from them. Measured: the parallel car's whole NEDC recording every step (1.18 million rows
+/// of 42 values, 0.41 GB of rows) peaked at 0.44 GB without plots and 0.55 GB with them
+/// (`maxrss`); 1.5 times the rows covers both.
+const MEMORY_PER_ROW_FACTOR: f64 = 1.5;
+
+/// The memory \[bytes\] a run keeps for `rows` rows of `columns` values ([`MEMORY_PER_ROW_FACTOR`]).
+pub fn rows_memory(rows: u64, columns: usize) -> f64 {
+    rows as f64 * (columns as f64 + 1.0) * 8.0 * MEMORY_PER_ROW_FACTOR
+}
+
+/// The memory the machine has available for new work \[bytes\]: Linux's `MemAvailable`
+/// (`/proc/meminfo`); None where the machine does not say.
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = text.lines().find_map(|l| l.strip_prefix("MemAvailable:"))?.split_whitespace().next()?.parse().ok()?;
+    kb.checked_mul(1024)
+}
+
+/// A run's recorded rows ([`recorded_rows`] of `columns` values), which it keeps in memory for
+/// its summary and plots, fit in the memory the machine has available (`available`, from
+/// [`available_memory`]; None: not known, not checked): else the error that says how much they
+/// need, refused before the run rather than ended by the kernel's out-of-memory killer part way
+/// (`interval` and `span`: the output interval and the simulated time \[s\], for the message).
+pub fn recorded_rows_fit(rows: u64, columns: usize, interval: f64, span: f64, available: Option<u64>) -> Result<(), String> {
+    let need = rows_memory(rows, columns);
+    match available {
+        Some(have) if need > have as f64 => Err(format!(
+            "a row every {} s over {} s is {rows} rows of {columns} values, kept in memory for the summary and the plots: \
+             about {:.1} GB, more than the {:.1} GB this machine has available (MemAvailable): \
+             record less often (--output-interval) or stop sooner (--stop)",
+            number(interval),
+            number(span),
+            need / 1e9,
+            have as f64 / 1e9
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The closest of `known` to `name` (case-insensitive edit distance), for "did you mean".
 pub fn did_you_mean<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let lower = name.to_lowercase();
@@ -230,6 +278,26 @@ fn shown(v: &Value) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rows a run records, their memory, and the refusal of those that do not fit.
+    #[test]
+    fn recorded_rows_are_counted_and_refused_where_they_do_not_fit() {
+        // NEDC at 1 ms, a row every 0.1 s: 11 801 rows; every step: 1 180 001; 10 steps of 3
+        assert_eq!((recorded_rows(1_180_000, 100), recorded_rows(1_180_000, 1), recorded_rows(10, 3), recorded_rows(0, 5)), (11_801, 1_180_001, 5, 1));
+        assert_eq!(rows_memory(1000, 42), 1000.0 * 43.0 * 8.0 * 1.5);
+        let need = rows_memory(1_180_001, 42) as u64;
+        assert_eq!(recorded_rows_fit(1_180_001, 42, 0.001, 1180.0, Some(need)), Ok(()));
+        assert_eq!(recorded_rows_fit(1_180_001, 42, 0.001, 1180.0, None), Ok(()));
+        let e = recorded_rows_fit(1_180_001, 42, 0.001, 1180.0, Some(need - 1)).unwrap_err();
+        assert_eq!(
+            e,
+            "a row every 0.001 s over 1180 s is 1180001 rows of 42 values, kept in memory for the summary and the plots: about 0.6 GB, more than the 0.6 GB this machine has available (MemAvailable): record less often (--output-interval) or stop sooner (--stop)"
+        );
+        // this machine says what it has (Linux)
+        if cfg!(target_os = "linux") {
+            assert!(available_memory().is_some_and(|m| m > 0));
+        }
+    }
 
     #[test]
     fn numbers_and_steps() {

@@ -32,18 +32,47 @@ pub struct SimOptions {
     pub max_steps: u64,
 }
 
-/// Recorded results, in memory.
+/// Recorded results, in memory: each row's time, and its values one row after another
+/// (`names.len()` a row, 8 bytes each: no allocation of its own per row).
 #[derive(Debug, Clone, Default)]
 pub struct Results {
     pub names: Vec<String>,
     pub time: Vec<f64>,
-    pub rows: Vec<Vec<f64>>,
+    values: Vec<f64>,
 }
 
 impl Results {
+    /// The results of `names` with these rows (each of `names.len()` values) at `time`.
+    pub fn from_rows(names: Vec<String>, time: Vec<f64>, rows: &[Vec<f64>]) -> Results {
+        let mut r = Results { names, time: Vec::new(), values: Vec::new() };
+        for (&t, row) in time.iter().zip(rows) {
+            r.push(t, row);
+        }
+        r
+    }
+
+    /// Adds the row `values` (one per name; a row of another length is cut or padded with NaN,
+    /// so that every column stays in its place) at `time`.
+    pub fn push(&mut self, time: f64, values: &[f64]) {
+        let width = self.names.len();
+        self.time.push(time);
+        self.values.extend(values.iter().copied().chain(std::iter::repeat(f64::NAN)).take(width));
+    }
+
+    /// The value of column `column` in row `row`, set to `value` (a row or column that does
+    /// not exist is left).
+    #[cfg(test)]
+    pub fn set(&mut self, row: usize, column: usize, value: f64) {
+        if column < self.names.len()
+            && let Some(x) = self.values.get_mut(row * self.names.len() + column)
+        {
+            *x = value;
+        }
+    }
+
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.names.iter().position(|n| n == name)?;
-        Some(self.rows.iter().map(|r| r[i]).collect())
+        Some(self.values.iter().skip(i).step_by(self.names.len()).copied().collect())
     }
     fn last(&self, name: &str) -> Option<f64> {
         self.column(name).and_then(|c| c.last().copied())
@@ -83,8 +112,7 @@ impl<W: std::io::Write> Recorder for Tee<W> {
             self.watch.observe(time, v, d);
         }
         self.csv.row(time, values)?;
-        self.results.time.push(time);
-        self.results.rows.push(values.to_vec());
+        self.results.push(time, values);
         Ok(())
     }
     fn finish(&mut self) -> std::io::Result<()> {
@@ -514,7 +542,7 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     for w in &plan.warnings {
         eprintln!("hev: warning: {w}");
     }
-    let Plan { cycle, stop, every, mut descriptions, .. } = plan;
+    let Plan { cycle, stop, steps, every, mut descriptions, .. } = plan;
     let _lock = crate::outdir::lock(out)?;
     let system = cfg.system();
     let paths: Vec<PathBuf> = system
@@ -531,6 +559,8 @@ pub fn simulate(cfg: &VehicleConfig, opts: &SimOptions, out: &Path, progress: &m
     let loaded = Loaded::open_known(&paths, &paths, &mut |p| descriptions.remove(p)).map_err(|e| e.to_string())?;
     // The vehicle's variables, and every energy output the Driveline has (for the audit).
     let (record, energy) = recorded_with_energy(cfg, &system, &loaded);
+    let rows = crate::check::recorded_rows(steps, every);
+    crate::check::recorded_rows_fit(rows, record.len(), every as f64 * opts.step, stop, crate::check::available_memory())?;
     let options = Options { start: 0.0, stop, step: opts.step, ordering: opts.ordering, output_every: every, record, extrapolate: opts.extrapolate };
     let csv_path = out.join("results.csv");
     let (partial, file) = crate::outdir::Partial::create(csv_path.clone())?;
@@ -921,11 +951,11 @@ mod tests {
     /// last recorded rows of their column; a column not recorded has none.
     #[test]
     fn the_first_and_last_values_are_the_first_and_last_rows() {
-        let r = Results {
-            names: vec!["battery.SOC".into(), "driveline.E_road".into()],
-            time: vec![0.0, 0.5, 1.0],
-            rows: vec![vec![0.6, 0.0], vec![0.59, 12.5], vec![0.585, 30.0]],
-        };
+        let r = Results::from_rows(
+            vec!["battery.SOC".into(), "driveline.E_road".into()],
+            vec![0.0, 0.5, 1.0],
+            &[vec![0.6, 0.0], vec![0.59, 12.5], vec![0.585, 30.0]],
+        );
         assert_eq!((r.first("battery.SOC"), r.last("battery.SOC")), (Some(0.6), Some(0.585)));
         assert_eq!((r.first("driveline.E_road"), r.last("driveline.E_road")), (Some(0.0), Some(30.0)));
         assert_eq!((r.first("engine.fuel_volume"), r.last("engine.fuel_volume")), (None, None));

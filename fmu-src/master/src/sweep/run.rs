@@ -200,8 +200,7 @@ impl Recorder for SweepRecorder {
         {
             self.watch.observe(time, v, d);
         }
-        self.results.time.push(time);
-        self.results.rows.push(values.to_vec());
+        self.results.push(time, values);
         self.csv.as_mut().map_or(Ok(()), |c| c.row(time, values))
     }
     fn finish(&mut self) -> std::io::Result<()> {
@@ -288,8 +287,12 @@ fn simulate(case: &RunCase, loaded: &Loaded, cycle: &DriveCycle, results_dir: Op
             return Err(Failure::Case(format!("component '{}': the sweep's opened FMUs do not fit this vehicle", c.name)));
         }
     }
-    let study::Timing { stop, every, .. } = case.timing(&cfg, cycle)?;
+    let study::Timing { stop, steps, every, .. } = case.timing(&cfg, cycle)?;
     let (record, energy) = crate::study::recorded_with_energy(&cfg, &system, loaded);
+    // (each case alone: the sweep's other jobs keep their own rows beside it)
+    let rows = crate::check::recorded_rows(steps, every);
+    crate::check::recorded_rows_fit(rows, record.len(), every as f64 * case.step, stop, crate::check::available_memory())
+        .map_err(|e| e.replace("--output-interval", "output_interval").replace("--stop", "stop"))?;
     let options = Options { start: 0.0, stop, step: case.step, ordering: Ordering::GaussSeidel, output_every: every, record, extrapolate: false };
     // results.csv written as results.csv.partial and renamed when its rows are complete
     // (crate::outdir::Partial::settle: a failed write keeps nothing, and says so)
