@@ -64,7 +64,7 @@ pub fn recorded_rows(steps: u64, every: u64) -> u64 {
 /// from them. Measured: the parallel car's whole NEDC recording every step (1.18 million rows
 /// of 42 values, 0.41 GB of rows) peaked at 0.44 GB without plots and 0.55 GB with them
 /// (`maxrss`); 1.5 times the rows covers both.
-const MEMORY_PER_ROW_FACTOR: f64 = 1.5;
+pub const MEMORY_PER_ROW_FACTOR: f64 = 1.5;
 
 /// The memory \[bytes\] a run keeps for `rows` rows of `columns` values ([`MEMORY_PER_ROW_FACTOR`]).
 pub fn rows_memory(rows: u64, columns: usize) -> f64 {
