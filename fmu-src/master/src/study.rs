@@ -61,7 +61,6 @@ impl Results {
 
     /// The value of column `column` in row `row`, set to `value` (a row or column that does
     /// not exist is left).
-    #[cfg(test)]
     pub fn set(&mut self, row: usize, column: usize, value: f64) {
         if column < self.names.len()
             && let Some(x) = self.values.get_mut(row * self.names.len() + column)
